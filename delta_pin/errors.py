@@ -1,0 +1,73 @@
+"""Exception hierarchy of delta_pin.
+
+Every error the package raises on purpose derives from :class:`DeltaPinError`, so
+callers (and the CLI, which turns them into exit code 2) can catch them in one place.
+Exceptions carry the offending data as attributes, not only in their message.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class DeltaPinError(Exception):
+    """Base class of all delta_pin errors."""
+
+
+class InvalidParametersError(DeltaPinError, ValueError):
+    """A parameter (robot, trajectory, grid, option) has a value outside its domain.
+
+    Attributes:
+        name: the parameter's name (``None`` when the problem involves several).
+        value: the offending value.
+    """
+
+    def __init__(self, message: str, name: str | None = None, value: object = None):
+        super().__init__(message)
+        self.name = name
+        self.value = value
+
+
+class UnreachableError(DeltaPinError, ValueError):
+    """A platform position (or motor-angle triple) the robot cannot reach.
+
+    Attributes:
+        point: the offending platform position [m] (or motor angles [rad] for FK), shape (3,).
+        leg: the leg (1, 2 or 3) whose loop cannot close, or ``None`` when no single leg is to blame.
+        index: the sample index in a batch, or ``None``.
+        time: the trajectory time [s] of the sample, when known.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        point: np.ndarray | None = None,
+        leg: int | None = None,
+        index: int | None = None,
+        time: float | None = None,
+    ):
+        super().__init__(message)
+        self.point = None if point is None else np.asarray(point, dtype=float)
+        self.leg = leg
+        self.index = index
+        self.time = time
+
+
+class SingularConfigurationError(DeltaPinError, ArithmeticError):
+    """A configuration at which a Jacobian or a linear system is singular (or ill-posed).
+
+    Attributes:
+        index: the sample index in a batch, or ``None``.
+        value: a measure of the singularity (determinant, rank, condition number).
+    """
+
+    def __init__(self, message: str, index: int | None = None, value: float | None = None):
+        super().__init__(message)
+        self.index = index
+        self.value = value
+
+
+def format_point(p) -> str:
+    """Format a 3-vector in metres with a fixed precision for error messages."""
+    p = np.asarray(p, dtype=float).reshape(-1)
+    return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"

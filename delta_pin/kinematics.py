@@ -1,0 +1,330 @@
+"""Closed-form kinematics of the rotary delta, vectorized over samples.
+
+Conventions (the project's, see the README):
+
+* Global frame: origin at the centre of the base plane, z up; the platform works at z < 0.
+* Leg i has the outward unit vector ``u_i = (cos φ_i, sin φ_i, 0)``, the shaft direction
+  ``w_i = ẑ × u_i`` and the downward vector ``d = −ẑ``. Its arm turns about ``w_i``; the arm
+  direction is ``g(θ1) = cos θ1·u_i + sin θ1·d``, so ``θ1 > 0`` moves the arm tip down.
+* Elbow ``E_i = RA·u_i + L1·g(θ1i)``; platform joint ``P_i = p + RB·u_i``; closure ``|P_i − E_i| = L2``.
+* Passive angles (Tsai's convention, as the thesis's Method A uses them): the forearm unit
+  vector is ``f_i = sin θ3i·g(θ1i + θ2i) + cos θ3i·w_i``: θ3 is the forearm's angle to the
+  shaft direction, θ2 the signed angle from the arm to the forearm's projection on the arm plane.
+* Open-chain joints of a leg: the motor (θ1, about w), ``elbow_a`` (θ2, about w) and
+  ``elbow_b`` (β = π/2 − θ3, about the arm-plane normal of the rotated frame): the exact
+  equivalent of the parallelogram for a translating platform.
+
+Shapes: a single point is ``(3,)``, a batch ``(N, 3)``; per-leg quantities are ``(N, 3)``
+with the leg axis last, or ``(N, 3, 3)`` (sample, leg, xyz) for vectors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import SingularConfigurationError, UnreachableError, format_point
+from .params import DeltaParams
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+# ---------------------------------------------------------------------------- frames
+def leg_axes(params: DeltaParams) -> tuple[np.ndarray, np.ndarray]:
+    """Outward vectors ``u`` and shaft directions ``w`` of the three legs, each (3, 3) [row = leg]."""
+    phi = np.asarray(params.motor_azimuths, dtype=float)
+    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], axis=1)
+    w = np.stack([-np.sin(phi), np.cos(phi), np.zeros(3)], axis=1)
+    return u, w
+
+
+def _batch(x, name: str) -> tuple[np.ndarray, bool]:
+    x = np.asarray(x, dtype=float)
+    single = x.ndim == 1
+    x = np.atleast_2d(x)
+    if x.ndim != 2 or x.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (N, 3), got {np.shape(x)}")
+    if not np.all(np.isfinite(x)):
+        bad = int(np.argmax(~np.all(np.isfinite(x), axis=1)))
+        raise UnreachableError(f"{name} has a non-finite value at sample {bad}: {x[bad]}", x[bad], None, bad)
+    return x, single
+
+
+def _out(x: np.ndarray, single: bool) -> np.ndarray:
+    return x[0] if single else x
+
+
+def elbow_positions(params: DeltaParams, theta) -> np.ndarray:
+    """Elbow centres ``E_i`` [m] for motor angles ``theta`` [rad]: (N, 3) → (N, 3, 3)."""
+    theta, single = _batch(theta, "theta")
+    u, _ = leg_axes(params)
+    radial = params.RA + params.L1 * np.cos(theta)  # (N, 3)
+    e = radial[:, :, None] * u[None, :, :]
+    e[:, :, 2] -= params.L1 * np.sin(theta)
+    return _out(e, single)
+
+
+# ---------------------------------------------------------------------------- IK / FK
+def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
+    """Motor angles θ [rad] (elbow-out branch) for platform positions ``p`` [m].
+
+    Args:
+        p: (3,) or (N, 3) platform centre positions [m].
+        times: optional (N,) sample times [s], only used to name the offending time in errors.
+
+    Returns:
+        (3,) or (N, 3) motor angles in (−π, π].
+
+    Raises:
+        UnreachableError: naming the first unreachable point and its leg.
+    """
+    p, single = _batch(p, "platform position")
+    u, w = leg_axes(params)
+    # Leg-local coordinates of P_i − A_i: c along u, y along w, z vertical.
+    c = p @ u.T + (params.RB - params.RA)  # (N, 3)
+    y = p @ w.T
+    z = p[:, 2:3]
+    a = -2.0 * params.L1 * c
+    b = 2.0 * params.L1 * np.broadcast_to(z, c.shape)
+    rhs = params.L2**2 - params.L1**2 - c**2 - y**2 - z**2
+    disc = a**2 + b**2 - rhs**2
+    bad = disc < 0.0
+    if np.any(bad):
+        i, leg = np.argwhere(bad)[0]
+        when = "" if times is None else f" at t = {float(np.asarray(times)[i]):.6g} s"
+        raise UnreachableError(
+            f"platform position {format_point(p[i])} m{when} is out of reach of leg {leg + 1}: "
+            f"the forearm (L2 = {params.L2} m) cannot span the gap to the elbow circle",
+            p[i], int(leg) + 1, int(i), None if times is None else float(np.asarray(times)[i]),
+        )
+    phi0 = np.arctan2(b, a)
+    delta = np.arctan2(np.sqrt(disc), rhs)
+    # Of θ = φ0 ± δ the elbow-out solution has the larger cos θ (elbow farther from the axis);
+    # cos(φ0 + δ) − cos(φ0 − δ) = −2 sin φ0 sin δ with sin δ ≥ 0 and sign(sin φ0) = sign(b).
+    theta = np.where(b <= 0.0, phi0 + delta, phi0 - delta)
+    return _out(_wrap(theta), single)
+
+
+def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
+    """Platform position p [m] for motor angles θ [rad]: the three-sphere intersection below the base.
+
+    Args:
+        theta: (3,) or (N, 3) motor angles [rad].
+
+    Returns:
+        (3,) or (N, 3) platform positions [m].
+
+    Raises:
+        UnreachableError: the three spheres do not meet (the loops cannot close).
+        SingularConfigurationError: the sphere centres are collinear.
+    """
+    theta, single = _batch(theta, "motor angles")
+    u, _ = leg_axes(params)
+    centres = elbow_positions(params, theta) - params.RB * u[None]  # (N, 3, 3): |p − C_i| = L2
+    p = _trilaterate(centres, params.L2, theta)
+    return _out(p, single)
+
+
+def _trilaterate(centres: np.ndarray, radius: float, theta: np.ndarray) -> np.ndarray:
+    c1, c2, c3 = centres[:, 0], centres[:, 1], centres[:, 2]
+    d12 = c2 - c1
+    d = np.linalg.norm(d12, axis=1)
+    ex = d12 / d[:, None]
+    d13 = c3 - c1
+    i = np.einsum("ij,ij->i", ex, d13)
+    ey_raw = d13 - i[:, None] * ex
+    j = np.linalg.norm(ey_raw, axis=1)
+    scale = np.maximum(np.linalg.norm(d13, axis=1), d)
+    singular = (j <= 1e-12 * scale) | (d <= 1e-12)
+    if np.any(singular):
+        k = int(np.argmax(singular))
+        raise SingularConfigurationError(
+            f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; "
+            "forward kinematics is singular",
+            k, float(j[k]),
+        )
+    ey = ey_raw / j[:, None]
+    ez = np.cross(ex, ey)
+    x = d / 2.0  # equal radii
+    y = (i**2 + j**2 - 2.0 * i * x) / (2.0 * j)
+    h2 = radius**2 - x**2 - y**2
+    if np.any(h2 < 0.0):
+        k = int(np.argmax(h2 < 0.0))
+        raise UnreachableError(
+            f"motor angles {format_point(theta[k])} rad cannot close the loops: the forearm spheres "
+            f"(radius {radius} m) do not meet",
+            theta[k], None, k,
+        )
+    h = np.sqrt(h2)
+    side = np.where(ez[:, 2] > 0.0, -1.0, 1.0)  # the intersection with the lower z
+    p = c1 + x[:, None] * ex + y[:, None] * ey + (side * h)[:, None] * ez
+    # One Newton step on |p − C_i|² = r² recovers the digits the algebra above loses.
+    diff = p[:, None, :] - centres
+    resid = np.einsum("nij,nij->ni", diff, diff) - radius**2
+    jac = 2.0 * diff
+    ok = np.abs(np.linalg.det(jac)) > 1e-9 * radius**3
+    step = np.zeros_like(p)
+    if np.any(ok):
+        step[ok] = np.linalg.solve(jac[ok], resid[ok][..., None])[..., 0]
+    return p - step
+
+
+def _wrap(angle: np.ndarray) -> np.ndarray:
+    """Wrap angles to (−π, π]."""
+    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
+
+
+# ---------------------------------------------------------------------------- passive angles, Jacobians
+def forearm_directions(params: DeltaParams, p, theta) -> np.ndarray:
+    """Unit forearm vectors ``f_i = (P_i − E_i)/|P_i − E_i|``: (N, 3) × (N, 3) → (N, 3, 3)."""
+    p, single = _batch(p, "platform position")
+    theta, _ = _batch(theta, "motor angles")
+    u, _ = leg_axes(params)
+    s = p[:, None, :] + params.RB * u[None] - elbow_positions(params, theta)
+    f = s / np.linalg.norm(s, axis=2, keepdims=True)
+    return _out(f, single)
+
+
+def passive_angles(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:
+    """Passive angles θ2 (signed elbow angle) and θ3 (forearm to shaft), each (N, 3) [rad].
+
+    θ2 ∈ (−π, π] is measured from the arm to the forearm's projection on the arm plane, positive
+    in the sense of θ1; θ3 ∈ [0, π] is the angle between the forearm and the shaft direction w.
+    """
+    p, single = _batch(p, "platform position")
+    theta, _ = _batch(theta, "motor angles")
+    u, w = leg_axes(params)
+    f = forearm_directions(params, p, theta)
+    fu = np.einsum("nij,ij->ni", f, u)
+    fw = np.einsum("nij,ij->ni", f, w)
+    fd = -f[:, :, 2]
+    theta3 = np.arctan2(np.hypot(fu, fd), fw)
+    theta2 = _wrap(np.arctan2(fd, fu) - theta)
+    return _out(theta2, single), _out(theta3, single)
+
+
+def jacobians(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:
+    """Method A's Jacobians of ``J_x·v = J_θ·θ̇``.
+
+    Returns:
+        J_x: (N, 3, 3) [1], row i the unit forearm vector f_i (the thesis's rows in the global frame).
+        J_theta: (N, 3) [m], the diagonal ``L1·sin θ2i·sin θ3i``.
+    """
+    p, single = _batch(p, "platform position")
+    theta, _ = _batch(theta, "motor angles")
+    theta2, theta3 = passive_angles(params, p, theta)
+    f = forearm_directions(params, p, theta)
+    j_theta = params.L1 * np.sin(theta2) * np.sin(theta3)
+    return _out(f, single), _out(j_theta, single)
+
+
+def motor_velocity(params: DeltaParams, p, theta, v) -> np.ndarray:
+    """Motor rates θ̇ = J_θ⁻¹·J_x·v [rad/s] for platform velocity v [m/s], (N, 3)."""
+    v, single = _batch(v, "platform velocity")
+    j_x, j_theta = jacobians(params, np.atleast_2d(p), np.atleast_2d(theta))
+    _check_nonsingular(j_theta, "J_θ")
+    return _out(np.einsum("nij,nj->ni", j_x, v) / j_theta, single)
+
+
+def _check_nonsingular(diag: np.ndarray, name: str) -> None:
+    bad = np.abs(diag) < 1e-12
+    if np.any(bad):
+        k, leg = np.argwhere(bad)[0]
+        raise SingularConfigurationError(
+            f"{name} is singular at sample {k} (leg {leg + 1}: {diag[k, leg]:.3g})", int(k), float(diag[k, leg])
+        )
+
+
+# ---------------------------------------------------------------------------- full joint motion
+@dataclass(frozen=True)
+class JointMotion:
+    """Positions, velocities and accelerations of every joint of the open-chain model.
+
+    Attributes (N samples):
+        p, v, a: (N, 3) platform position [m], velocity [m/s], acceleration [m/s²].
+        q, qd, qdd: (N, 3, 3) leg joints [rad, rad/s, rad/s²], indexed (sample, leg, joint) with
+            joint 0 = motor θ1, 1 = elbow_a θ2, 2 = elbow_b β = π/2 − θ3.
+    """
+
+    p: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Motor angles θ1i [rad], (N, 3)."""
+        return self.q[:, :, 0]
+
+    @property
+    def theta_dot(self) -> np.ndarray:
+        """Motor rates [rad/s], (N, 3)."""
+        return self.qd[:, :, 0]
+
+    @property
+    def theta_ddot(self) -> np.ndarray:
+        """Motor accelerations [rad/s²], (N, 3)."""
+        return self.qdd[:, :, 0]
+
+    def __len__(self) -> int:
+        return self.p.shape[0]
+
+
+def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> JointMotion:
+    """All joint positions, velocities and accelerations for a platform motion.
+
+    Velocities and accelerations satisfy the closure constraints exactly: each leg's tip moves
+    with the platform (``J_leg·q̇_leg = v`` and ``J_leg·q̈_leg + J̇_leg·q̇_leg = a``).
+
+    Args:
+        p, v, a: (N, 3) platform position [m], velocity [m/s] (default 0), acceleration [m/s²] (default 0).
+        times: optional (N,) sample times [s] for error messages.
+
+    Raises:
+        UnreachableError: a point is out of reach.
+        SingularConfigurationError: a leg is at a serial singularity (its 3×3 Jacobian is singular).
+    """
+    p, _ = _batch(p, "platform position")
+    v = np.zeros_like(p) if v is None else _batch(v, "platform velocity")[0]
+    a = np.zeros_like(p) if a is None else _batch(a, "platform acceleration")[0]
+    if not (p.shape == v.shape == a.shape):
+        raise ValueError(f"p, v, a must share a shape, got {p.shape}, {v.shape}, {a.shape}")
+    theta1 = inverse_kinematics(params, p, times=times)
+    theta2, theta3 = passive_angles(params, p, theta1)
+    beta = 0.5 * np.pi - theta3
+    psi = theta1 + theta2
+    u, w = leg_axes(params)
+    down = -_Z
+
+    def g(angle):  # (N, 3) → (N, 3, 3): cos·u + sin·d
+        return np.cos(angle)[..., None] * u[None] + np.sin(angle)[..., None] * down
+
+    def g_prime(angle):
+        return -np.sin(angle)[..., None] * u[None] + np.cos(angle)[..., None] * down
+
+    cb, sb = np.cos(beta)[..., None], np.sin(beta)[..., None]
+    g_psi, gp_psi = g(psi), g_prime(psi)
+    f = cb * g_psi + sb * w[None]
+    # Tip position relative to the shaft in reduced coordinates r = (θ1, ψ, β); columns ∂P/∂r.
+    cols = np.stack([params.L1 * g_prime(theta1), params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])],
+                    axis=-1)  # (N, leg, xyz, r)
+    det = np.linalg.det(cols)
+    tol = 1e-9 * params.L1 * params.L2**2
+    if np.any(np.abs(det) < tol):
+        k, leg = np.argwhere(np.abs(det) < tol)[0]
+        raise SingularConfigurationError(
+            f"leg {leg + 1} is at a serial singularity at platform position {format_point(p[k])} m "
+            f"(|det J_leg| = {abs(det[k, leg]):.3g} m³)", int(k), float(det[k, leg]),
+        )
+    rd = np.linalg.solve(cols, np.broadcast_to(v[:, None, :], cols.shape[:3])[..., None])[..., 0]
+    t1d, psid, bd = rd[..., 0, None], rd[..., 1, None], rd[..., 2, None]
+    drift = (-params.L1 * t1d**2 * g(theta1)
+             + params.L2 * (-cb * g_psi * psid**2 - 2.0 * sb * gp_psi * psid * bd - f * bd**2))
+    rdd = np.linalg.solve(cols, (a[:, None, :] - drift)[..., None])[..., 0]
+    q = np.stack([theta1, theta2, beta], axis=-1)
+    qd = np.stack([rd[..., 0], rd[..., 1] - rd[..., 0], rd[..., 2]], axis=-1)
+    qdd = np.stack([rdd[..., 0], rdd[..., 1] - rdd[..., 0], rdd[..., 2]], axis=-1)
+    return JointMotion(p=p, v=v, a=a, q=q, qd=qd, qdd=qdd)

@@ -1,0 +1,1 @@
+../../xacro/delta.urdf.xacro

@@ -1,0 +1,88 @@
+"""DeltaParams: defaults, TOML, overrides and validation."""
+
+import dataclasses
+import math
+
+import pytest
+
+from delta_pin import DeltaParams, InvalidParametersError
+
+
+def test_defaults_are_the_thesis_robot():
+    p = DeltaParams()
+    assert (p.L1, p.L2, p.RA, p.RB) == (0.620, 0.880, 0.210, 0.050)
+    assert (p.m1, p.m2, p.mp, p.payload, p.m_elbow, p.I_motor, p.r_mass, p.g) == (
+        2.213, 0.6575, 0.510, 0.0, 0.0, 0.0, 0.5, 9.81)
+    assert [round(math.degrees(a), 12) for a in p.motor_azimuths] == [150.0, 270.0, 30.0]
+    # Reference README: lumped platform mass and arm inertia about the shaft.
+    assert p.lumped_platform_mass == pytest.approx(2.4825, abs=1e-12)
+    assert (p.m1 / 3 + p.m2) * p.L1**2 == pytest.approx(0.53630, abs=5e-6)
+    assert p.g * p.L1 * (p.m1 / 2 + p.m2) == pytest.approx(10.729, abs=5e-4)
+
+
+def test_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        DeltaParams().L1 = 1.0
+
+
+def test_replace_and_degrees():
+    p = DeltaParams().replace(L1=0.5, theta1_step_deg=1.0, motor_azimuths_deg=(90, 210, 330))
+    assert p.L1 == 0.5
+    assert p.theta1_step == pytest.approx(math.radians(1.0), rel=1e-15)
+    assert p.motor_azimuths[0] == pytest.approx(math.pi / 2, rel=1e-15)
+
+
+def test_from_toml(tmp_path):
+    f = tmp_path / "robot.toml"
+    f.write_text("L1 = 0.5\npayload = 1\ntheta2_min_deg = 10\n")
+    p = DeltaParams.from_toml(f)
+    assert (p.L1, p.payload, p.L2) == (0.5, 1.0, 0.88)
+    assert p.theta2_min == pytest.approx(math.radians(10), rel=1e-15)
+    (tmp_path / "t.toml").write_text("[robot]\nL2 = 1.0\n")
+    assert DeltaParams.from_toml(tmp_path / "t.toml").L2 == 1.0
+
+
+def test_assignments():
+    p = DeltaParams().with_assignments(["L1=0.5", "motor_azimuths_deg=0,120,240"])
+    assert p.L1 == 0.5 and p.motor_azimuths[1] == pytest.approx(2 * math.pi / 3, rel=1e-15)
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        ({"L1": -1.0}, "L1 must be > 0 m, got -1.0"),
+        ({"L2": 0.0}, "L2 must be > 0 m"),
+        ({"RA": -0.1}, "RA must be ≥ 0 m"),
+        ({"m1": -2.0}, "m1 must be ≥ 0 kg, got -2.0"),
+        ({"payload": -0.1}, "payload must be ≥ 0 kg"),
+        ({"r_mass": 1.5}, r"r_mass must lie in \[0, 1\], got 1.5"),
+        ({"L1": float("nan")}, "L1 must be finite"),
+        ({"g": float("inf")}, "g must be finite"),
+        ({"RA": 3.0, "RB": 0.0}, "the loops cannot close: .* exceeds L1 \\+ L2 = 1.5 m"),
+        ({"motor_azimuths": (0.0, 0.0, 2.0)}, "motor azimuths 1 and 2 coincide"),
+        ({"theta2_min": 2.0, "theta2_max": 1.0}, "theta2_min .* must be smaller than theta2_max"),
+        ({"theta1_step": 0.0}, "theta1_step must be > 0"),
+        ({"wheels": 4}, "unknown parameter 'wheels'"),
+        ({"L1": "long"}, "L1 must be a number, got 'long'"),
+        ({"L1_deg": 3.0}, "L1 is not an angle"),
+        ({"motor_azimuths": (1.0, 2.0)}, "motor_azimuths needs three values"),
+    ],
+)
+def test_invalid(overrides, message):
+    with pytest.raises(InvalidParametersError, match=message):
+        DeltaParams().replace(**overrides)
+
+
+def test_error_carries_the_value():
+    with pytest.raises(InvalidParametersError) as info:
+        DeltaParams(L1=-1.0)
+    assert info.value.name == "L1" and info.value.value == -1.0
+
+
+def test_malformed_toml(tmp_path):
+    f = tmp_path / "bad.toml"
+    f.write_text("L1 = [\n")
+    with pytest.raises(InvalidParametersError, match="malformed TOML"):
+        DeltaParams.from_toml(f)
+    with pytest.raises(InvalidParametersError, match="not found"):
+        DeltaParams.from_toml(tmp_path / "missing.toml")
