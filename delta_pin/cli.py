@@ -18,13 +18,13 @@ from .params import DeltaParams
 PROG = "delta-pin"
 
 
-class _UsageError(Exception):
+class UsageError(Exception):
     """A command-line usage problem (reported in one line, exit 2)."""
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, not argparse's usage block
-        raise _UsageError(f"{self.prog}: {message}")
+        raise UsageError(f"{self.prog}: {message}")
 
 
 # ---------------------------------------------------------------------------- shared options
@@ -54,36 +54,26 @@ def write_text(text: str, output: Path | None) -> None:
     try:
         output.write_text(text, encoding="utf-8")
     except OSError as exc:
-        raise _UsageError(f"cannot write {output}: {exc.strerror}") from None
+        raise UsageError(f"cannot write {output}: {exc.strerror}") from None
 
 
 # ---------------------------------------------------------------------------- subcommands
-def _cmd_urdf(args: argparse.Namespace) -> int:
-    from .description import urdf_text
+def _subcommand_modules():
+    """One module per subcommand under ``delta_pin.commands``; each has ``register(subparsers)``.
 
-    write_text(urdf_text(robot_params(args), args.mass_model), args.output)
-    return 0
+    A subcommand module imports the heavy library parts inside its handler, so ``--help`` stays fast.
+    """
+    from .commands import urdf
 
-
-def _add_urdf(sub) -> None:
-    p = sub.add_parser("urdf", help="write the open-chain URDF of the robot",
-                       description="Render the parameterized xacro into the delta's open-chain URDF "
-                                   "(loop closures are named <leg>_loop_a / <leg>_loop_b).")
-    add_robot_options(p)
-    p.add_argument("-o", "--output", type=Path, metavar="FILE", help="output file (default: stdout)")
-    p.set_defaults(func=_cmd_urdf)
-
-
-SUBCOMMANDS = [_add_urdf]
-"""Functions adding one subcommand each to the parser, in the order ``--help`` lists them."""
+    return [urdf]
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="Model-driven kinematics and dynamics of rotary delta robots.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    for add in SUBCOMMANDS:
-        add(sub)
+    for module in _subcommand_modules():
+        module.register(sub)
     return parser
 
 
@@ -93,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = parser.parse_args(argv)
         return args.func(args)
-    except (_UsageError, DeltaPinError) as exc:
+    except (UsageError, DeltaPinError) as exc:
         message = " ".join(str(exc).split())
         if not message.startswith(PROG):
             message = f"{PROG}: error: {message}"
