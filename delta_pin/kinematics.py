@@ -65,6 +65,17 @@ def elbow_positions(params: DeltaParams, theta) -> np.ndarray:
     return _out(e, single)
 
 
+def elbow_derivatives(params: DeltaParams, theta) -> tuple[np.ndarray, np.ndarray]:
+    """First and second derivatives of ``E_i`` with respect to θ1i [m/rad, m/rad²]: (N, 3) → 2 × (N, 3, 3)."""
+    theta, single = _batch(theta, "theta")
+    u, _ = leg_axes(params)
+    c, s = np.cos(theta)[..., None], np.sin(theta)[..., None]
+    down = -_Z
+    first = params.L1 * (-s * u[None] + c * down)
+    second = params.L1 * (-c * u[None] - s * down)
+    return _out(first, single), _out(second, single)
+
+
 # ---------------------------------------------------------------------------- IK / FK
 def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
     """Motor angles θ [rad] (elbow-out branch) for platform positions ``p`` [m].
@@ -176,14 +187,18 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- passive angles, Jacobians
-def forearm_directions(params: DeltaParams, p, theta) -> np.ndarray:
-    """Unit forearm vectors ``f_i = (P_i − E_i)/|P_i − E_i|``: (N, 3) × (N, 3) → (N, 3, 3)."""
+def forearm_vectors(params: DeltaParams, p, theta) -> np.ndarray:
+    """Forearm vectors ``s_i = P_i − E_i`` [m] (length L2 on a closed loop): (N, 3) × (N, 3) → (N, 3, 3)."""
     p, single = _batch(p, "platform position")
     theta, _ = _batch(theta, "motor angles")
     u, _ = leg_axes(params)
-    s = p[:, None, :] + params.RB * u[None] - elbow_positions(params, theta)
-    f = s / np.linalg.norm(s, axis=2, keepdims=True)
-    return _out(f, single)
+    return _out(p[:, None, :] + params.RB * u[None] - elbow_positions(params, theta), single)
+
+
+def forearm_directions(params: DeltaParams, p, theta) -> np.ndarray:
+    """Unit forearm vectors ``f_i = s_i/|s_i|``: (N, 3) × (N, 3) → (N, 3, 3)."""
+    s = forearm_vectors(params, p, theta)
+    return s / np.linalg.norm(s, axis=-1, keepdims=True)
 
 
 def passive_angles(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:

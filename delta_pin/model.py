@@ -55,6 +55,7 @@ class DeltaModel:
         actuated_v: (3,) velocity indices of the motor joints, leg order.
         leg_q: (3, 3) configuration indices of the leg joints, (leg, joint) as in :data:`LEG_JOINTS`.
         platform_q: (3,) configuration indices of the platform's x, y, z slides.
+        platform_joint: id of the joint carrying the platform body (its frame is world-aligned).
     """
 
     def __init__(self, params: DeltaParams | None = None, mass_model: str = "lumped"):
@@ -62,6 +63,7 @@ class DeltaModel:
         self.mass_model = check_mass_model(mass_model)
         self.urdf = urdf_text(self.params, mass_model)
         self.model = pin.buildModelFromXML(self.urdf)
+        self.model.gravity.linear = np.array([0.0, 0.0, -self.params.g])
         self.data = self.model.createData()
         pairs = closure_pairs(self.urdf)
         self.closure_frames = [(_frame_id(self.model, a), _frame_id(self.model, b)) for a, b in pairs]
@@ -77,6 +79,7 @@ class DeltaModel:
             [[self.model.idx_qs[self.model.getJointId(f"leg{i}_{j}")] for j in LEG_JOINTS] for i in (1, 2, 3)]
         )
         self.platform_q = np.array([self.model.idx_qs[self.model.getJointId(n)] for n in PLATFORM_JOINTS])
+        self.platform_joint = self.model.getJointId(PLATFORM_JOINTS[-1])  # carries the platform body
         # Every joint here is 1-DoF, so configuration and velocity indices coincide.
         assert self.model.nq == self.model.nv
 

@@ -127,6 +127,16 @@ class DeltaParams:
         return self.m_elbow + 2.0 * self.r_mass * self.m2
 
     @property
+    def lumped_arm_inertia(self) -> float:
+        """Lumped model: arm, elbow mass and rotor inertia about the shaft, I_m + L1²(m1/3 + m_elbow + 2r·m2) [kg·m²]."""
+        return self.I_motor + self.L1**2 * (self.m1 / 3.0 + self.lumped_elbow_mass)
+
+    @property
+    def lumped_arm_gravity_moment(self) -> float:
+        """Lumped model: gravity moment amplitude of an arm, g·L1·(m1/2 + m_elbow + 2r·m2) [N·m]."""
+        return self.g * self.L1 * (self.m1 / 2.0 + self.lumped_elbow_mass)
+
+    @property
     def total_mass(self) -> float:
         """Total moving mass: 3 m1 + 6 m2 + 3 m_elbow + mp + payload [kg]."""
         return 3.0 * (self.m1 + 2.0 * self.m2 + self.m_elbow) + self.mp + self.payload

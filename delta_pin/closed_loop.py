@@ -1,0 +1,149 @@
+"""Actuated inverse dynamics of any Pinocchio model closed by rigid constraints.
+
+Pinocchio computes the open-chain inverse dynamics ``b = rnea(q, v, a) = M·a + h(q, v)``; in a
+closed mechanism those generalized forces are supplied by the actuators and the constraints:
+
+    Sᵀ·τ + J_cᵀ·λ = b,
+
+with ``S`` selecting the actuated velocity coordinates (passive joints carry no torque) and
+``J_c`` the constraint Jacobian. With ``N`` an orthonormal basis of ker J_c (the directions the
+mechanism can move in), ``Nᵀ·J_cᵀ = 0``, so the actuator torques solve the square system
+``(Nᵀ·Sᵀ)·τ = Nᵀ·b`` and the constraint forces follow from ``J_cᵀ·λ = b − Sᵀ·τ``. This works for
+redundant constraint rows (a planar loop written with 3-D point constraints) and reports, rather
+than least-squares-guesses, any mechanism whose torques are not uniquely defined.
+
+Nothing here knows about deltas: it serves any model, constraint list and actuated-joint list.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import SingularConfigurationError
+
+
+@dataclass(frozen=True)
+class ClosedLoopForces:
+    """Result of :func:`inverse_dynamics`, N samples.
+
+    Attributes:
+        tau: (N, n_actuated) actuator efforts [N·m or N], in the order of ``actuated_v``.
+        constraint_forces: (N, n_constraint_rows) λ, in each constraint's own frame and sign
+            (minimum-norm where constraint rows are redundant).
+        mobility: dimension of ker J_c (= n_actuated for a well-posed mechanism).
+    """
+
+    tau: np.ndarray
+    constraint_forces: np.ndarray
+    mobility: int
+
+
+def constraint_jacobians(model: pin.Model, data: pin.Data, constraint_models, constraint_datas,
+                         q: np.ndarray) -> np.ndarray:
+    """J_c at each configuration, (N, n_rows, nv). Refreshes joint Jacobians and every constraint first."""
+    q = np.atleast_2d(q)
+    rows = sum(cm.residualSize() for cm in constraint_models)
+    out = np.empty((q.shape[0], rows, model.nv))
+    for k, qk in enumerate(q):
+        pin.computeJointJacobians(model, data, qk)
+        for cm, cd in zip(constraint_models, constraint_datas):
+            cm.calc(model, data, cd)
+        out[k] = pin.getConstraintsJacobian(model, data, constraint_models, constraint_datas)
+    return out
+
+
+def generalized_forces(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                       fext=None) -> np.ndarray:
+    """``rnea(q, v, a[, fext])`` for each sample, (N, nv).
+
+    Args:
+        fext: optional external forces, a callable ``k -> StdVec_Force`` (one ``pin.Force`` per
+            joint, in the joint's local frame) or one ``StdVec_Force`` for every sample.
+    """
+    q, v, a = (np.atleast_2d(x) for x in (q, v, a))
+    out = np.empty((q.shape[0], model.nv))
+    for k in range(q.shape[0]):
+        if fext is None:
+            out[k] = pin.rnea(model, data, q[k], v[k], a[k])
+        else:
+            out[k] = pin.rnea(model, data, q[k], v[k], a[k], fext(k) if callable(fext) else fext)
+    return out
+
+
+def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: float = 1e-10,
+                    cond_max: float = 1e10) -> ClosedLoopForces:
+    """Solve ``Sᵀτ + J_cᵀλ = b`` for τ and λ at every sample (batched linear algebra).
+
+    Args:
+        jc: (N, m, nv) constraint Jacobians; b: (N, nv) generalized forces.
+        actuated_v: velocity indices of the actuated joints.
+        rank_tol: singular values of J_c below ``rank_tol·σ_max`` count as zero.
+        cond_max: largest acceptable condition number of ``Nᵀ·Sᵀ``.
+
+    Raises:
+        SingularConfigurationError: the constraint rank changes between samples, the mobility
+            differs from the number of actuators (under- or over-actuated), or ``Nᵀ·Sᵀ`` is singular.
+    """
+    actuated_v = np.asarray(actuated_v, dtype=int)
+    n, m, nv = jc.shape
+    na = actuated_v.size
+    if m == 0:
+        u_mat = np.zeros((n, 0, 0))
+        sigma = np.zeros((n, 0))
+        vt = np.broadcast_to(np.eye(nv), (n, nv, nv))
+        rank = np.zeros(n, dtype=int)
+    else:
+        u_mat, sigma, vt = np.linalg.svd(jc, full_matrices=True)
+        scale = np.maximum(sigma[:, :1], np.finfo(float).tiny)
+        rank = np.sum(sigma > rank_tol * scale, axis=1)
+    if np.any(rank != rank[0]):
+        k = int(np.argmax(rank != rank[0]))
+        raise SingularConfigurationError(
+            f"constraint Jacobian rank changes from {rank[0]} to {rank[k]} at sample {k}: the mechanism "
+            "passes a constraint singularity", k, float(rank[k]))
+    r = int(rank[0])
+    mobility = nv - r
+    if mobility != na:
+        raise SingularConfigurationError(
+            f"ill-posed actuation: the constraints leave {mobility} degrees of freedom but {na} joints are "
+            "actuated; the torques are not uniquely defined", None, float(mobility))
+    null = vt[:, r:, :]  # (N, mobility, nv), rows span ker J_c
+    a_mat = null[:, :, actuated_v]  # Nᵀ·Sᵀ
+    sv = np.linalg.svd(a_mat, compute_uv=False)
+    cond = sv[:, 0] / np.maximum(sv[:, -1], np.finfo(float).tiny) if na else np.ones(n)
+    if np.any(cond > cond_max):
+        k = int(np.argmax(cond))
+        raise SingularConfigurationError(
+            f"actuation singularity at sample {k}: the actuated joints cannot move the mechanism "
+            f"(condition number {cond[k]:.3g} exceeds {cond_max:.3g})", k, float(cond[k]))
+    tau = np.linalg.solve(a_mat, np.einsum("nij,nj->ni", null, b)[..., None])[..., 0] if na else np.zeros((n, 0))
+    rest = b.copy()
+    rest[:, actuated_v] -= tau
+    # λ = J_cᵀ⁺·rest through the SVD: J_cᵀ = Vᵀᵀ Σ Uᵀ restricted to the first r singular directions.
+    lam = np.zeros((n, m))
+    if r:
+        coeff = np.einsum("nij,nj->ni", vt[:, :r, :], rest) / sigma[:, :r]
+        lam = np.einsum("nij,nj->ni", u_mat[:, :, :r], coeff)
+    return ClosedLoopForces(tau=tau, constraint_forces=lam, mobility=mobility)
+
+
+def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models, constraint_datas, actuated_v,
+                     q, v, a, fext=None, **solver_options) -> ClosedLoopForces:
+    """Actuator torques and constraint forces of a constrained model at constraint-consistent q, v, a.
+
+    Args:
+        model, data: any Pinocchio model and its data.
+        constraint_models, constraint_datas: ``StdVec_RigidConstraintModel`` / ``…Data`` (may be empty).
+        actuated_v: velocity indices of the actuated joints.
+        q, v, a: (N, nq), (N, nv), (N, nv) or single vectors; they must satisfy the constraints
+            at position, velocity and acceleration level (this function does not project them).
+        fext: optional external forces (see :func:`generalized_forces`).
+        solver_options: ``rank_tol``, ``cond_max`` of :func:`solve_actuation`.
+    """
+    q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+    b = generalized_forces(model, data, q, v, a, fext)
+    jc = constraint_jacobians(model, data, constraint_models, constraint_datas, q)
+    return solve_actuation(jc, b, actuated_v, **solver_options)

@@ -1,0 +1,81 @@
+"""One entry point for actuator torques by any of the three methods.
+
+* ``"pinocchio"``: Pinocchio RNEA on the open-chain model plus the closure-constraint Jacobians
+  (:mod:`delta_pin.closed_loop`), for any mass model;
+* ``"lagrange"``: the thesis's Method A (:mod:`delta_pin.lagrange`), lumped model only;
+* ``"virtual_work"``: the thesis's Method B (:mod:`delta_pin.virtual_work`), lumped model only.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+import pinocchio as pin
+
+from . import lagrange, virtual_work
+from .closed_loop import ClosedLoopForces, inverse_dynamics
+from .description import check_mass_model
+from .errors import InvalidParametersError
+from .kinematics import JointMotion
+from .model import DeltaModel
+from .params import DeltaParams
+
+METHODS = ("pinocchio", "lagrange", "virtual_work")
+"""Names of the inverse-dynamics methods."""
+
+
+@lru_cache(maxsize=16)
+def delta_model(params: DeltaParams, mass_model: str = "lumped") -> DeltaModel:
+    """A cached :class:`DeltaModel` (parameters are frozen, so they key the cache)."""
+    return DeltaModel(params, mass_model)
+
+
+def check_method(method: str) -> str:
+    if method not in METHODS:
+        raise InvalidParametersError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}",
+                                     "method", method)
+    return method
+
+
+def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext=None) -> ClosedLoopForces:
+    """Closed-loop inverse dynamics of the delta for a joint motion; τ in motor order 1, 2, 3.
+
+    Args:
+        f_ext: external force on the platform [N] (3,) or (N, 3), applied at its centre.
+    """
+    q, v, a = model.to_generalized(motion)
+    fext = None
+    if f_ext is not None:
+        forces = np.broadcast_to(np.asarray(f_ext, dtype=float), (len(motion), 3))
+        joint = model.platform_joint
+
+        def fext(k):
+            out = pin.StdVec_Force()
+            for _ in range(model.model.njoints):
+                out.append(pin.Force.Zero())
+            # The platform joint frame is parallel to the world frame (a pure translation chain).
+            out[joint] = pin.Force(forces[k], np.zeros(3))
+            return out
+
+    return inverse_dynamics(model.model, model.data, model.constraint_models, model.constraint_datas,
+                            model.actuated_v, q, v, a, fext)
+
+
+def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio", mass_model: str = "lumped",
+            f_ext=None) -> np.ndarray:
+    """Motor torques τ [N·m], (N, 3), for a joint motion (e.g. ``trajectory.joints``).
+
+    Raises:
+        InvalidParametersError: unknown method or mass model, or Method A/B with a mass model
+            other than ``lumped`` (they are the thesis's lumped model by construction).
+    """
+    check_method(method)
+    check_mass_model(mass_model)
+    if method == "pinocchio":
+        return pinocchio_forces(delta_model(params, mass_model), motion, f_ext).tau
+    if mass_model != "lumped":
+        raise InvalidParametersError(
+            f"method {method} models only the lumped mass model, not {mass_model!r}", "mass_model", mass_model)
+    solver = lagrange.torques if method == "lagrange" else virtual_work.torques
+    return solver(params, motion.p, motion.v, motion.a, f_ext)

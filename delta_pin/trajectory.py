@@ -1,0 +1,238 @@
+"""Straight-line platform trajectories with a trapezoidal (LSPB) speed profile.
+
+A path ``p(s) = start + s·û`` (û the unit direction, s the arc length [m]) is timed by a
+linear-segment-with-parabolic-blends profile: constant acceleration ``amax`` for the blend time
+τ = vmax/amax, cruise at ``vmax``, constant deceleration; when the path is too short to reach
+``vmax`` the profile is a triangle (τ = √(L/amax), peak speed amax·τ).
+
+Acceleration jumps at the switch times 0, τ, T − τ, T. A sample exactly on a switch is given the
+phase that *starts* there (the command applied from that instant), except that t = T belongs to
+the deceleration. Compare quantities on either side of a switch, never across it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InvalidParametersError, format_point
+from .kinematics import JointMotion, joint_motion
+from .params import DeltaParams
+from .reference import thesis_trajectory
+
+ACCELERATE, CRUISE, DECELERATE = 0, 1, 2
+"""Phase indices of an LSPB profile."""
+
+
+@dataclass(frozen=True)
+class LSPBProfile:
+    """Trapezoidal (or triangular) time law of the arc length s(t) ∈ [0, length].
+
+    Attributes:
+        length: path length L [m].
+        vmax: requested cruise speed [m/s].
+        amax: acceleration and deceleration magnitude [m/s²].
+        blend_time: τ [s], the duration of each parabolic blend.
+        duration: T [s].
+        peak_speed: the speed reached [m/s] (vmax, or amax·τ if triangular).
+        triangular: True when vmax is not reached.
+    """
+
+    length: float
+    vmax: float
+    amax: float
+    blend_time: float = field(init=False)
+    duration: float = field(init=False)
+    peak_speed: float = field(init=False)
+    triangular: bool = field(init=False)
+
+    def __post_init__(self):
+        for name in ("length", "vmax", "amax"):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise InvalidParametersError(f"{name} must be finite, got {value}", name, value)
+        if self.length <= 0.0:
+            raise InvalidParametersError(f"path length must be > 0 m, got {self.length} (start = end?)",
+                                         "length", self.length)
+        if self.vmax <= 0.0:
+            raise InvalidParametersError(f"vmax must be > 0 m/s, got {self.vmax}", "vmax", self.vmax)
+        if self.amax <= 0.0:
+            raise InvalidParametersError(f"amax must be > 0 m/s², got {self.amax}", "amax", self.amax)
+        triangular = self.length < self.vmax**2 / self.amax
+        tau = math.sqrt(self.length / self.amax) if triangular else self.vmax / self.amax
+        peak = self.amax * tau
+        duration = 2.0 * tau if triangular else self.length / self.vmax + tau
+        for name, value in (("blend_time", tau), ("duration", duration), ("peak_speed", peak),
+                            ("triangular", triangular)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """The instants [s] where the acceleration jumps: 0, τ, T − τ, T (τ = T − τ if triangular)."""
+        return np.array([0.0, self.blend_time, self.duration - self.blend_time, self.duration])
+
+    def phase(self, t: np.ndarray) -> np.ndarray:
+        """Phase of each time: a switch belongs to the phase it starts; T to the deceleration."""
+        t = np.asarray(t, dtype=float)
+        tau, t2 = self.blend_time, self.duration - self.blend_time
+        ph = np.where(t < tau, ACCELERATE, np.where(t < t2, CRUISE, DECELERATE))
+        return ph
+
+    def evaluate(self, t, phase=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Arc length s [m], speed ṡ [m/s] and acceleration s̈ [m/s²] at times t [s], each (N,).
+
+        ``phase`` (N,) picks the formula for each sample (default :meth:`phase`); each formula is
+        exact on its own phase and continuous in s and ṡ at the switches.
+        """
+        t = np.asarray(t, dtype=float)
+        if np.any((t < 0.0) | (t > self.duration)) or not np.all(np.isfinite(t)):
+            bad = t[(t < 0.0) | (t > self.duration) | ~np.isfinite(t)][0]
+            raise InvalidParametersError(f"time {bad} s lies outside the profile [0, {self.duration:.6g}] s", "t", bad)
+        ph = self.phase(t) if phase is None else np.asarray(phase)
+        a, tau, T, L, v = self.amax, self.blend_time, self.duration, self.length, self.peak_speed
+        rest = T - t
+        s = np.select([ph == ACCELERATE, ph == CRUISE], [0.5 * a * t**2, 0.5 * a * tau**2 + v * (t - tau)],
+                      L - 0.5 * a * rest**2)
+        sd = np.select([ph == ACCELERATE, ph == CRUISE], [a * t, np.full_like(t, v)], a * rest)
+        sdd = np.select([ph == ACCELERATE, ph == CRUISE], [np.full_like(t, a), np.zeros_like(t)], np.full_like(t, -a))
+        return s, sd, sdd
+
+
+# ---------------------------------------------------------------------------- sampling grids
+def uniform_grid(profile: LSPBProfile, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """Times at a uniform step ``dt`` [s] with the switch times and both ends always included.
+
+    Returns:
+        t (N,) [s] and the phase (N,) of each sample.
+    """
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise InvalidParametersError(f"time step dt must be > 0 s, got {dt}", "dt", dt)
+    if dt > profile.duration:
+        raise InvalidParametersError(
+            f"time step dt = {dt} s exceeds the trajectory duration {profile.duration:.6g} s", "dt", dt)
+    n = int(math.floor(profile.duration / dt + 1e-9))
+    t = np.concatenate([np.arange(n + 1) * dt, profile.switch_times])
+    t = np.unique(np.clip(t, 0.0, profile.duration))
+    # merge samples closer than a rounding error to a switch time into the switch itself
+    keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(1.0, profile.duration)])
+    t = t[keep]
+    return t, profile.phase(t)
+
+
+def thesis_grid(profile: LSPBProfile, pas1: int = 50, pas2: int = 150) -> tuple[np.ndarray, np.ndarray]:
+    """The thesis's sampling: ``pas1 + 1`` samples over [0, τ], ``pas2`` up to T − τ, ``pas1 − 1``, then T.
+
+    Times are accumulated step by step as the thesis did, so they match its stored ``t_s`` column
+    to the last digits; phases follow :meth:`LSPBProfile.phase` of those accumulated times, which
+    is also what reproduces the thesis's stored torques at the switch samples.
+
+    Returns:
+        t (pas1 + pas2 + pas1 + 1,) [s] and the phase of each sample.
+    """
+    if pas1 < 1 or pas2 < 1:
+        raise InvalidParametersError(f"pas1 and pas2 must be ≥ 1, got {pas1}, {pas2}", "pas", (pas1, pas2))
+    tau, T = profile.blend_time, profile.duration
+    steps = np.concatenate([np.full(pas1, tau / pas1), np.full(pas2, (T - 2.0 * tau) / pas2),
+                            np.full(pas1 - 1, tau / pas1)])
+    t = np.empty(steps.size + 2)
+    t[0] = 0.0
+    acc = 0.0
+    for k, step in enumerate(steps, start=1):  # sequential sums: the thesis's rounding, not cumsum's
+        acc += step
+        t[k] = acc
+    t[-1] = T
+    return t, profile.phase(t)
+
+
+# ---------------------------------------------------------------------------- trajectories
+@dataclass(frozen=True)
+class Trajectory:
+    """A sampled straight-line platform trajectory and the joint motion that realises it.
+
+    Attributes:
+        t: (N,) sample times [s].
+        phase: (N,) LSPB phase of each sample (0 accelerate, 1 cruise, 2 decelerate).
+        p, v, a: (N, 3) platform position [m], velocity [m/s], acceleration [m/s²].
+        joints: every joint's q, q̇, q̈ (motors: ``joints.theta`` etc.).
+        start, end: (3,) end points [m]; profile: the time law.
+    """
+
+    t: np.ndarray
+    phase: np.ndarray
+    p: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    joints: JointMotion
+    start: np.ndarray
+    end: np.ndarray
+    profile: LSPBProfile
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Motor angles [rad], (N, 3)."""
+        return self.joints.theta
+
+    def __len__(self) -> int:
+        return self.t.size
+
+
+def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *, dt: float | None = 1e-3,
+                    grid: str = "uniform", pas1: int = 50, pas2: int = 150) -> Trajectory:
+    """A straight line from ``start`` to ``end`` [m] with an LSPB profile.
+
+    Args:
+        vmax [m/s], amax [m/s²]: cruise speed and acceleration (triangular if vmax is not reached).
+        dt: uniform time step [s] for ``grid="uniform"`` (switch times and ends always included).
+        grid: ``"uniform"`` or ``"thesis"`` (the thesis's 251-sample grid with pas1, pas2).
+
+    Raises:
+        InvalidParametersError: zero-length path, vmax ≤ 0, amax ≤ 0, non-finite input, bad dt.
+        UnreachableError: naming the first time and point that leave the reachable space.
+    """
+    start, end = _point(start, "start"), _point(end, "end")
+    delta = end - start
+    length = float(np.linalg.norm(delta))
+    if length == 0.0:
+        raise InvalidParametersError(f"start and end coincide at {format_point(start)} m: zero-length path",
+                                     "end", end)
+    profile = LSPBProfile(length, float(vmax), float(amax))
+    if grid == "uniform":
+        t, phase = uniform_grid(profile, 1e-3 if dt is None else dt)
+    elif grid == "thesis":
+        t, phase = thesis_grid(profile, pas1, pas2)
+    else:
+        raise InvalidParametersError(f"unknown grid {grid!r}; expected 'uniform' or 'thesis'", "grid", grid)
+    return sample_line(params, start, end, profile, t, phase)
+
+
+def sample_line(params: DeltaParams, start, end, profile: LSPBProfile, t, phase=None) -> Trajectory:
+    """Evaluate a line trajectory at arbitrary times ``t`` [s] (optionally with explicit phases)."""
+    start, end = _point(start, "start"), _point(end, "end")
+    t = np.asarray(t, dtype=float)
+    direction = (end - start) / profile.length
+    s, sd, sdd = profile.evaluate(t, phase)
+    p = start + s[:, None] * direction
+    v = sd[:, None] * direction
+    a = sdd[:, None] * direction
+    joints = joint_motion(params, p, v, a, times=t)
+    return Trajectory(t=t, phase=profile.phase(t) if phase is None else np.asarray(phase), p=p, v=v, a=a,
+                      joints=joints, start=start, end=end, profile=profile)
+
+
+def builtin_trajectory(number: int, params: DeltaParams | None = None, *, dt: float | None = 1e-3,
+                       grid: str = "uniform") -> Trajectory:
+    """One of the thesis's eight test trajectories (1–8), on the thesis robot by default."""
+    spec = thesis_trajectory(number)
+    return line_trajectory(DeltaParams() if params is None else params, spec.start, spec.end, spec.vmax,
+                           spec.amax, dt=dt, grid=grid, pas1=spec.pas1, pas2=spec.pas2)
+
+
+def _point(x, name: str) -> np.ndarray:
+    x = np.asarray(x, dtype=float)
+    if x.shape != (3,):
+        raise InvalidParametersError(f"{name} must be a point (x, y, z) in m, got shape {x.shape}", name, x)
+    if not np.all(np.isfinite(x)):
+        raise InvalidParametersError(f"{name} must be finite, got {format_point(x)}", name, x)
+    return x

@@ -1,0 +1,69 @@
+"""Method B: inverse dynamics by virtual work, ``τ = M(θ)·θ̈ + C(θ, θ̇)·θ̇ + G(θ)`` (the thesis's Method B).
+
+Same lumped mass model as Method A. The closures ``|s_i|² = L2²`` give ``S·ṗ = D·θ̇`` with
+``S`` the matrix of rows ``s_iᵀ`` and ``D = diag(s_i·E'_i)``; in the seed's notation
+``J1 = S⁻¹``, ``J2 = diag(s_i·b_i)`` with ``b_i = −E'_i``, so ``ṗ = J·θ̇`` with ``J = −J1·J2``.
+D'Alembert's principle with ``δp = J·δθ``:
+
+* mass matrix ``M = I_b·𝟙 + m·JᵀJ``;
+* Coriolis/centripetal ``C = m·JᵀJ̇`` with ``J̇ = S⁻¹(Ḋ − Ṡ·J)``;
+* gravity and external load ``G = −Jᵀ(F_g + F_ext) − τ_Gb``, ``F_g = −m·g·ẑ``, ``τ_Gb,i = G_arm·cos θ_i``.
+
+Everything is computed in joint space from θ, θ̇, θ̈, which come from Method B's own Jacobian
+(``θ̇ = J⁻¹v``, ``θ̈ = J⁻¹(a − J̇θ̇)``), independently of Method A's route.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import SingularConfigurationError
+from .kinematics import elbow_derivatives, forearm_vectors, inverse_kinematics
+from .params import DeltaParams
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+def jacobian_and_rate(params: DeltaParams, p, v, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """J = −J1·J2 (N, 3, 3) [m/rad], θ̇ (N, 3) [rad/s] and J̇ (N, 3, 3) [m/(rad·s)] at platform state p, v."""
+    s = forearm_vectors(params, p, theta)
+    e1, e2 = elbow_derivatives(params, theta)
+    d = np.einsum("nij,nij->ni", s, e1)  # −s_i·b_i
+    det_s = np.linalg.det(s)
+    _require(np.abs(det_s) > 1e-12 * params.L2**3, "J1 (the forearm matrix)", det_s)
+    _require(np.abs(d).min(axis=1) > 1e-12 * params.L1 * params.L2, "J2", d.min(axis=1))
+    s_inv = np.linalg.inv(s)
+    jac = s_inv * d[:, None, :]  # S⁻¹·diag(d)
+    theta_dot = np.linalg.solve(jac, v[..., None])[..., 0]
+    s_dot = v[:, None, :] - e1 * theta_dot[..., None]
+    d_dot = np.einsum("nij,nij->ni", s_dot, e1) + np.einsum("nij,nij->ni", s, e2) * theta_dot
+    jac_dot = s_inv @ (d_dot[:, :, None] * np.eye(3) - s_dot @ jac)
+    return jac, theta_dot, jac_dot
+
+
+def torques(params: DeltaParams, p, v, a, f_ext=None) -> np.ndarray:
+    """Actuator torques τ [N·m], (N, 3), of the lumped model for platform motion p, v, a (N, 3).
+
+    Args:
+        f_ext: external force on the platform [N], (3,) or (N, 3) (default none).
+    """
+    p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
+    theta = inverse_kinematics(params, p)
+    jac, theta_dot, jac_dot = jacobian_and_rate(params, p, v, theta)
+    theta_ddot = np.linalg.solve(jac, (a - np.einsum("nij,nj->ni", jac_dot, theta_dot))[..., None])[..., 0]
+    m = params.lumped_platform_mass
+    jac_t = np.transpose(jac, (0, 2, 1))
+    mass = params.lumped_arm_inertia * np.eye(3) + m * jac_t @ jac
+    coriolis = m * jac_t @ jac_dot
+    load = np.broadcast_to(-m * params.g * _Z, p.shape)
+    if f_ext is not None:
+        load = load + np.broadcast_to(np.asarray(f_ext, dtype=float), p.shape)
+    gravity = -np.einsum("nij,nj->ni", jac_t, load) - params.lumped_arm_gravity_moment * np.cos(theta)
+    return (np.einsum("nij,nj->ni", mass, theta_ddot) + np.einsum("nij,nj->ni", coriolis, theta_dot) + gravity)
+
+
+def _require(ok: np.ndarray, name: str, values: np.ndarray) -> None:
+    if not np.all(ok):
+        k = int(np.argmax(~ok))
+        raise SingularConfigurationError(f"{name} is singular at sample {k} (value {values[k]:.3g})",
+                                         k, float(values[k]))
