@@ -17,14 +17,26 @@ from .kinematics import (
     motor_velocity,
     passive_angles,
 )
+from .closed_loop import ClosedLoopForces, inverse_dynamics
+from .dynamics import METHODS, torques
 from .model import DeltaModel
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
+from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "METHODS",
     "MASS_MODELS",
+    "ClosedLoopForces",
+    "LSPBProfile",
+    "Trajectory",
+    "builtin_trajectory",
+    "inverse_dynamics",
+    "line_trajectory",
+    "sample_line",
+    "torques",
     "DeltaModel",
     "DeltaParams",
     "DeltaPinError",

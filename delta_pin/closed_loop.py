@@ -113,7 +113,11 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: floa
     null = vt[:, r:, :]  # (N, mobility, nv), rows span ker J_c
     a_mat = null[:, :, actuated_v]  # Nᵀ·Sᵀ
     sv = np.linalg.svd(a_mat, compute_uv=False)
-    cond = sv[:, 0] / np.maximum(sv[:, -1], np.finfo(float).tiny) if na else np.ones(n)
+    if na:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cond = np.where(sv[:, -1] > 0.0, sv[:, 0] / sv[:, -1], np.inf)
+    else:
+        cond = np.ones(n)
     if np.any(cond > cond_max):
         k = int(np.argmax(cond))
         raise SingularConfigurationError(

@@ -4,6 +4,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pinocchio as pin
 import pytest
 
@@ -103,3 +104,53 @@ def test_console_script_installed():
     done = subprocess.run([*cmd, "urdf", "--set", "L1=-1"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
+
+
+# ---------------------------------------------------------------------------- torques
+def read_csv(path):
+    header = path.read_text().splitlines()[0].split(",")
+    return header, np.loadtxt(path, delimiter=",", skiprows=1)
+
+
+def test_torques_builtin_trajectory(tmp_path, capsys):
+    out, plot = tmp_path / "t3.csv", tmp_path / "t3.png"
+    code, _, err = run(["torques", "--trajectory", "3", "-o", str(out), "--plot", str(plot)], capsys)
+    assert code == 0, err
+    header, table = read_csv(out)
+    assert header[:7] == ["t", "x", "y", "z", "theta1", "theta2", "theta3"]
+    assert header[7:] == [f"{m}_tau{k}" for m in ("pinocchio", "lagrange", "virtual_work") for k in (1, 2, 3)]
+    assert np.all(np.isfinite(table))
+    assert table[0, 0] == 0.0 and table[-1, 0] == pytest.approx(0.41742346141747666, rel=1e-15)
+    np.testing.assert_allclose(table[:, 10:13], table[:, 7:10], atol=1e-9 * np.abs(table[:, 7:10]).max())
+    assert plot.stat().st_size > 10_000 and plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_torques_line_and_options(tmp_path, capsys):
+    out = tmp_path / "line.csv"
+    code, _, err = run(["torques", "--start", "0", "0", "-0.5", "--end", "0.1", "0.1", "-0.6", "--vmax", "1",
+                        "--amax", "20", "--methods", "pinocchio", "--mass-model", "adams", "--set", "payload=1",
+                        "--thesis-grid", "-o", str(out)], capsys)
+    assert code == 0, err
+    header, table = read_csv(out)
+    assert header[7:] == ["pinocchio_tau1", "pinocchio_tau2", "pinocchio_tau3"] and table.shape == (251, 10)
+
+
+@pytest.mark.parametrize(
+    "extra, fragments",
+    [
+        (["--start", "0", "0", "-0.6", "--end", "0", "0", "-2", "--vmax", "1", "--amax", "10"],
+         ["out of reach", "at t ="]),
+        (["--start", "0", "0", "-0.6", "--end", "0.1", "0", "-0.6", "--vmax", "-1", "--amax", "10"],
+         ["vmax must be > 0 m/s, got -1.0"]),
+        (["--trajectory", "3", "--methods", "pinocchio,euler"], ["unknown method 'euler'"]),
+        (["--trajectory", "9"], ["trajectory 9"]),
+        (["--trajectory", "3", "--vmax", "1"], ["not both"]),
+        (["--start", "0", "0", "-0.6", "--vmax", "1"], ["also needs --end --amax"]),
+        ([], ["give --trajectory N"]),
+        (["--trajectory", "3", "--dt", "0"], ["dt must be > 0"]),
+    ],
+)
+def test_torques_bad_input(tmp_path, extra, fragments, capsys):
+    code, _, err = run(["torques", *extra, "-o", str(tmp_path / "x.csv")], capsys)
+    assert_usage_error(code, err, *fragments)
+    assert not (tmp_path / "x.csv").exists()

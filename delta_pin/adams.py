@@ -1,0 +1,72 @@
+"""Comparison with the thesis's ADAMS torques (trajectories 1–4) in the smooth region.
+
+ADAMS ran slightly past the end of trajectories 1–3 (samples with t > T are discarded) and shows
+spikes a few samples long at each acceleration switch; the comparison excludes ``margin``
+ADAMS samples on either side of every switch time (0, τ, T − τ, T).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamics import torques
+from .params import DeltaParams
+from .reference import thesis_adams
+from .trajectory import builtin_trajectory, sample_line
+
+SWITCH_MARGIN = 10
+"""ADAMS samples excluded on each side of an acceleration switch."""
+
+
+@dataclass(frozen=True)
+class AdamsComparison:
+    """Model torques against ADAMS on ADAMS's own time samples.
+
+    Attributes:
+        t: (N,) ADAMS times within [0, T] [s]; smooth: (N,) mask of the compared samples.
+        adams, model: (N, 3) torques [N·m].
+        rms, max: (3,) RMS and max |model − ADAMS| over the smooth samples, per motor [N·m].
+    """
+
+    t: np.ndarray
+    smooth: np.ndarray
+    adams: np.ndarray
+    model: np.ndarray
+    rms: np.ndarray
+    max: np.ndarray
+
+
+def adams_series(number: int, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """ADAMS times (N,) [s] and torques (N, 3) [N·m] of trajectory ``number``, samples with t > T dropped."""
+    data = thesis_adams(number)
+    keep = data.t_s <= duration * (1.0 + 1e-12)
+    tau = np.column_stack([data.tau1_Nm, data.tau2_Nm, data.tau3_Nm])
+    return np.asarray(data.t_s[keep]), tau[keep]
+
+
+def smooth_mask(t: np.ndarray, switch_times: np.ndarray, margin: int = SWITCH_MARGIN) -> np.ndarray:
+    """True for samples more than ``margin`` samples away from the sample nearest each switch time."""
+    mask = np.ones(t.size, dtype=bool)
+    for ts in switch_times:
+        k = int(np.argmin(np.abs(t - ts)))
+        mask[max(0, k - margin): k + margin + 1] = False
+    return mask
+
+
+def compare_series(t: np.ndarray, smooth: np.ndarray, adams: np.ndarray, model: np.ndarray) -> AdamsComparison:
+    """RMS and max difference of two (N, 3) torque series over the smooth samples."""
+    diff = (model - adams)[smooth]
+    return AdamsComparison(t=t, smooth=smooth, adams=adams, model=model,
+                           rms=np.sqrt(np.mean(diff**2, axis=0)), max=np.max(np.abs(diff), axis=0))
+
+
+def compare_to_adams(params: DeltaParams, number: int, mass_model: str = "lumped",
+                     method: str = "pinocchio") -> AdamsComparison:
+    """Torques of ``method``/``mass_model`` at ADAMS's samples of thesis trajectory ``number`` (1–4)."""
+    traj = builtin_trajectory(number, params, dt=None, grid="thesis")
+    t, tau_adams = adams_series(number, traj.profile.duration)
+    at_adams = sample_line(params, traj.start, traj.end, traj.profile, t)
+    model = torques(params, at_adams.joints, method, mass_model)
+    return compare_series(t, smooth_mask(t, traj.profile.switch_times), tau_adams, model)
