@@ -22,6 +22,7 @@ from .dynamics import METHODS, torques
 from .model import DeltaModel
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
+from .replay import Replay, replay
 from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
 
 __version__ = "0.1.0"
@@ -30,6 +31,8 @@ __all__ = [
     "METHODS",
     "MASS_MODELS",
     "ClosedLoopForces",
+    "Replay",
+    "replay",
     "LSPBProfile",
     "Trajectory",
     "builtin_trajectory",
