@@ -1,7 +1,9 @@
 """One entry point for actuator torques by any of the three methods.
 
-* ``"pinocchio"``: Pinocchio RNEA on the open-chain model plus the closure-constraint Jacobians
-  (:mod:`delta_pin.closed_loop`), for any mass model;
+* ``"pinocchio"``: Pinocchio RNEA on the open-chain model plus the closure-constraint Jacobians,
+  for any mass model; solved by the delta's per-leg block structure (:mod:`delta_pin.leg_solver`,
+  the default) or by the generic dense solver (:mod:`delta_pin.closed_loop`), which agree to
+  rounding error;
 * ``"lagrange"``: the thesis's Method A (:mod:`delta_pin.lagrange`), lumped model only;
 * ``"virtual_work"``: the thesis's Method B (:mod:`delta_pin.virtual_work`), lumped model only.
 """
@@ -13,7 +15,7 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
-from . import lagrange, virtual_work
+from . import lagrange, leg_solver, virtual_work
 from .closed_loop import ClosedLoopForces, inverse_dynamics
 from .description import check_mass_model
 from .errors import InvalidParametersError
@@ -62,9 +64,17 @@ def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext=None) -> Clos
                             model.actuated_v, q, v, a, fext)
 
 
+SOLVERS = ("structured", "generic")
+"""Solvers of the Pinocchio method: per-leg block structure, or the generic null-space solver."""
+
+
 def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio", mass_model: str = "lumped",
-            f_ext=None) -> np.ndarray:
+            f_ext=None, solver: str = "structured") -> np.ndarray:
     """Motor torques τ [N·m], (N, 3), for a joint motion (e.g. ``trajectory.joints``).
+
+    Args:
+        f_ext: external force on the platform [N], (3,) or (N, 3).
+        solver: for ``method="pinocchio"``, one of :data:`SOLVERS`.
 
     Raises:
         InvalidParametersError: unknown method or mass model, or Method A/B with a mass model
@@ -73,7 +83,13 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
     check_method(method)
     check_mass_model(mass_model)
     if method == "pinocchio":
-        return pinocchio_forces(delta_model(params, mass_model), motion, f_ext).tau
+        if solver not in SOLVERS:
+            raise InvalidParametersError(f"unknown solver {solver!r}; expected one of {', '.join(SOLVERS)}",
+                                         "solver", solver)
+        model = delta_model(params, mass_model)
+        if solver == "structured":
+            return leg_solver.forces(model, motion, f_ext)[0]
+        return pinocchio_forces(model, motion, f_ext).tau
     if mass_model != "lumped":
         raise InvalidParametersError(
             f"method {method} models only the lumped mass model, not {mass_model!r}", "mass_model", mass_model)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .closed_loop import inverse_dynamics
+from . import leg_solver
 from .description import check_mass_model
 from .errors import DeltaPinError, InvalidParametersError
 from .model import DeltaModel
@@ -117,13 +117,11 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
                          np.concatenate(stage_t), np.concatenate(stage_phase))
     q_ref, v_ref, a_ref = dm.to_generalized(states.joints)
     feed = dm if torque_params is None or torque_params == params else DeltaModel(torque_params, mass_model)
-    plain = inverse_dynamics(feed.model, feed.data, feed.constraint_models, feed.constraint_datas,
-                             feed.actuated_v, q_ref, v_ref, a_ref).tau
+    plain = leg_solver.forces(feed, states.joints)[0]
     for m in {id(dm): dm, id(feed): feed}.values():
         m.model.armature = np.zeros(model.nv)
-        m.model.armature[passive] = armature
-    tau = inverse_dynamics(feed.model, feed.data, feed.constraint_models, feed.constraint_datas,
-                           feed.actuated_v, q_ref, v_ref, a_ref).tau
+        m.model.armature[passive] = armature  # rnea, hence the solver, includes armature·a
+    tau = leg_solver.forces(feed, states.joints)[0]
     effect = float(np.max(np.abs(tau - plain)))
 
     for cm in dm.constraint_models:
