@@ -76,6 +76,42 @@ def elbow_derivatives(params: DeltaParams, theta) -> tuple[np.ndarray, np.ndarra
     return _out(first, single), _out(second, single)
 
 
+def closure_terms(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forearm vectors s_i = P_i − E_i, E'_i and E''_i in one pass (one cos/sin of θ), each (N, 3, 3).
+
+    The building blocks of Methods A and B; equal to :func:`forearm_vectors` and
+    :func:`elbow_derivatives`, computed without their intermediate broadcasts (hot path).
+    """
+    u, _ = leg_axes(params)
+    c, s = np.cos(theta), np.sin(theta)
+    radial = params.RB - params.RA - params.L1 * c  # along u_i: RB − (RA + L1 cos θ)
+    n = theta.shape[0]
+    vec, d1, d2 = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
+    for k in range(2):  # x and y components scale with u_i
+        vec[:, :, k] = p[:, k:k + 1] + radial * u[:, k]
+        d1[:, :, k] = -params.L1 * s * u[:, k]
+        d2[:, :, k] = -params.L1 * c * u[:, k]
+    vec[:, :, 2] = p[:, 2:3] + params.L1 * s
+    d1[:, :, 2] = -params.L1 * c
+    d2[:, :, 2] = params.L1 * s
+    return vec, d1, d2
+
+
+def solve_columns(c: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Solve ``[c_0 c_1 c_2]·x = rhs`` for stacks of 3 × 3 systems given by their columns, (N, 3, 3) × (N, 3).
+
+    Cramer's rule with cross products (rows of the inverse are c_j × c_k / det): several times
+    faster than a batched LU for 3 × 3, and exact to rounding for the well-conditioned systems here.
+
+    Returns:
+        x (N, 3) and det (N,).
+    """
+    r0, r1, r2 = np.cross(c[:, 1], c[:, 2]), np.cross(c[:, 2], c[:, 0]), np.cross(c[:, 0], c[:, 1])
+    det = np.einsum("ij,ij->i", c[:, 0], r0)
+    x = np.stack([np.einsum("ij,ij->i", r, rhs) for r in (r0, r1, r2)], axis=1) / det[:, None]
+    return x, det
+
+
 # ---------------------------------------------------------------------------- IK / FK
 def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
     """Motor angles θ [rad] (elbow-out branch) for platform positions ``p`` [m].

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import SingularConfigurationError
-from .kinematics import elbow_derivatives, forearm_vectors, inverse_kinematics
+from .kinematics import closure_terms, inverse_kinematics
 from .params import DeltaParams
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -26,19 +26,24 @@ _Z = np.array([0.0, 0.0, 1.0])
 
 def jacobian_and_rate(params: DeltaParams, p, v, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """J = −J1·J2 (N, 3, 3) [m/rad], θ̇ (N, 3) [rad/s] and J̇ (N, 3, 3) [m/(rad·s)] at platform state p, v."""
-    s = forearm_vectors(params, p, theta)
-    e1, e2 = elbow_derivatives(params, theta)
-    d = np.einsum("nij,nij->ni", s, e1)  # −s_i·b_i
-    det_s = np.linalg.det(s)
-    _require(np.abs(det_s) > 1e-12 * params.L2**3, "J1 (the forearm matrix)", det_s)
+    p, v, theta = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, theta))
+    return _jacobian_and_rate(params, v, *closure_terms(params, p, theta))[:3]
+
+
+def _jacobian_and_rate(params: DeltaParams, v, s, e1, e2):
+    d = np.einsum("nij,nij->ni", s, e1)  # −s_i·b_i, the diagonal of −J2
     _require(np.abs(d).min(axis=1) > 1e-12 * params.L1 * params.L2, "J2", d.min(axis=1))
-    s_inv = np.linalg.inv(s)
+    # S⁻¹ = J1 from cross products: its columns are (s_j × s_k)/det S
+    cols = np.stack([np.cross(s[:, 1], s[:, 2]), np.cross(s[:, 2], s[:, 0]), np.cross(s[:, 0], s[:, 1])], axis=2)
+    det_s = np.einsum("ij,ij->i", s[:, 0], cols[:, :, 0])
+    _require(np.abs(det_s) > 1e-12 * params.L2**3, "J1 (the forearm matrix)", det_s)
+    s_inv = cols / det_s[:, None, None]
     jac = s_inv * d[:, None, :]  # S⁻¹·diag(d)
-    theta_dot = np.linalg.solve(jac, v[..., None])[..., 0]
+    theta_dot = np.einsum("nij,nj->ni", s, v) / d  # J⁻¹ = diag(d)⁻¹·S
     s_dot = v[:, None, :] - e1 * theta_dot[..., None]
     d_dot = np.einsum("nij,nij->ni", s_dot, e1) + np.einsum("nij,nij->ni", s, e2) * theta_dot
     jac_dot = s_inv @ (d_dot[:, :, None] * np.eye(3) - s_dot @ jac)
-    return jac, theta_dot, jac_dot
+    return jac, theta_dot, jac_dot, s, d
 
 
 def torques(params: DeltaParams, p, v, a, f_ext=None) -> np.ndarray:
@@ -49,17 +54,18 @@ def torques(params: DeltaParams, p, v, a, f_ext=None) -> np.ndarray:
     """
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
     theta = inverse_kinematics(params, p)
-    jac, theta_dot, jac_dot = jacobian_and_rate(params, p, v, theta)
-    theta_ddot = np.linalg.solve(jac, (a - np.einsum("nij,nj->ni", jac_dot, theta_dot))[..., None])[..., 0]
+    jac, theta_dot, jac_dot, s, d = _jacobian_and_rate(params, v, *closure_terms(params, p, theta))
+    # θ̈ = J⁻¹(a − J̇θ̇) with J⁻¹ = diag(d)⁻¹·S
+    theta_ddot = np.einsum("nij,nj->ni", s, a - np.einsum("nij,nj->ni", jac_dot, theta_dot)) / d
     m = params.lumped_platform_mass
-    jac_t = np.transpose(jac, (0, 2, 1))
+    jac_t = np.swapaxes(jac, 1, 2)
     mass = params.lumped_arm_inertia * np.eye(3) + m * jac_t @ jac
     coriolis = m * jac_t @ jac_dot
     load = np.broadcast_to(-m * params.g * _Z, p.shape)
     if f_ext is not None:
         load = load + np.broadcast_to(np.asarray(f_ext, dtype=float), p.shape)
     gravity = -np.einsum("nij,nj->ni", jac_t, load) - params.lumped_arm_gravity_moment * np.cos(theta)
-    return (np.einsum("nij,nj->ni", mass, theta_ddot) + np.einsum("nij,nj->ni", coriolis, theta_dot) + gravity)
+    return np.einsum("nij,nj->ni", mass, theta_ddot) + np.einsum("nij,nj->ni", coriolis, theta_dot) + gravity
 
 
 def _require(ok: np.ndarray, name: str, values: np.ndarray) -> None:
