@@ -130,3 +130,35 @@ def test_method_errors():
         torques(THESIS, motion, "lagrange", "adams")
     with pytest.raises(InvalidParametersError, match="unknown mass model"):
         torques(THESIS, motion, "pinocchio", "heavy")
+
+
+def test_scalar_reference_equals_vectorized_method_a():
+    """The plain-Python transcription and the vectorized Method A agree to 1e-12 relative."""
+    from delta_pin.lagrange import torques_reference
+
+    traj = builtin_trajectory(3, dt=5e-3)
+    fast = method_a(THESIS, traj.p, traj.v, traj.a)
+    slow = np.array(torques_reference(THESIS, traj.p.tolist(), traj.v.tolist(), traj.a.tolist()))
+    assert np.max(np.abs(slow - fast)) <= 1e-12 * np.max(np.abs(fast))
+
+
+@settings(max_examples=25, deadline=None)
+@given(params=geometries(), theta=motor_angles)
+def test_method_b_jacobian_and_its_rate(params, theta):
+    """J = −J1·J2 equals ∂p/∂θ of FK (central differences, h = 1e-6 rad), and J̇ equals d/dt J."""
+    from delta_pin.virtual_work import jacobian_and_rate
+
+    assume(well_conditioned(params, theta))
+    p = forward_kinematics(params, theta)
+    h = 1e-6
+    j_fd = np.column_stack([(forward_kinematics(params, theta + h * e) - forward_kinematics(params, theta - h * e))
+                            / (2 * h) for e in np.eye(3)])
+    theta_dot = np.array([0.4, -0.3, 0.2])
+    jac, td, jac_dot = jacobian_and_rate(params, p, j_fd @ theta_dot, theta)
+    np.testing.assert_allclose(jac[0], j_fd, atol=1e-8 * params.L1)
+    np.testing.assert_allclose(td[0], theta_dot, atol=1e-7)
+    jp = jacobian_and_rate(params, forward_kinematics(params, theta + h * theta_dot), j_fd @ theta_dot,
+                           theta + h * theta_dot)[0]
+    jm = jacobian_and_rate(params, forward_kinematics(params, theta - h * theta_dot), j_fd @ theta_dot,
+                           theta - h * theta_dot)[0]
+    np.testing.assert_allclose(jac_dot[0], (jp[0] - jm[0]) / (2 * h), atol=1e-6 * params.L1)
