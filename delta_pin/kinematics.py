@@ -80,6 +80,25 @@ def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
         UnreachableError: naming the first unreachable point and its leg.
     """
     p, single = _batch(p, "platform position")
+    theta, closes = _inverse_masked(params, p)
+    if not np.all(closes):
+        i, leg = np.argwhere(~closes)[0]
+        when = "" if times is None else f" at t = {float(np.asarray(times)[i]):.6g} s"
+        raise UnreachableError(
+            f"platform position {format_point(p[i])} m{when} is out of reach of leg {leg + 1}: "
+            f"the forearm (L2 = {params.L2} m) cannot span the gap to the elbow circle",
+            p[i], int(leg) + 1, int(i), None if times is None else float(np.asarray(times)[i]),
+        )
+    return _out(theta, single)
+
+
+def _inverse_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Elbow-out IK of an (N, 3) batch that flags instead of raising (the one IK implementation).
+
+    Returns:
+        theta: (N, 3) motor angles [rad] in (−π, π], NaN where a leg cannot close.
+        closes: (N, 3) bool, True where leg i's loop closes at sample n.
+    """
     u, w = leg_axes(params)
     # Leg-local coordinates of P_i − A_i: c along u, y along w, z vertical.
     c = p @ u.T + (params.RB - params.RA)  # (N, 3)
@@ -89,21 +108,13 @@ def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
     b = 2.0 * params.L1 * np.broadcast_to(z, c.shape)
     rhs = params.L2**2 - params.L1**2 - c**2 - y**2 - z**2
     disc = a**2 + b**2 - rhs**2
-    bad = disc < 0.0
-    if np.any(bad):
-        i, leg = np.argwhere(bad)[0]
-        when = "" if times is None else f" at t = {float(np.asarray(times)[i]):.6g} s"
-        raise UnreachableError(
-            f"platform position {format_point(p[i])} m{when} is out of reach of leg {leg + 1}: "
-            f"the forearm (L2 = {params.L2} m) cannot span the gap to the elbow circle",
-            p[i], int(leg) + 1, int(i), None if times is None else float(np.asarray(times)[i]),
-        )
+    closes = disc >= 0.0
     phi0 = np.arctan2(b, a)
-    delta = np.arctan2(np.sqrt(disc), rhs)
+    delta = np.arctan2(np.sqrt(np.where(closes, disc, np.nan)), rhs)
     # Of θ = φ0 ± δ the elbow-out solution has the larger cos θ (elbow farther from the axis);
     # cos(φ0 + δ) − cos(φ0 − δ) = −2 sin φ0 sin δ with sin δ ≥ 0 and sign(sin φ0) = sign(b).
     theta = np.where(b <= 0.0, phi0 + delta, phi0 - delta)
-    return _out(_wrap(theta), single)
+    return _wrap(theta), closes
 
 
 def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
@@ -120,54 +131,76 @@ def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
         SingularConfigurationError: the sphere centres are collinear.
     """
     theta, single = _batch(theta, "motor angles")
-    u, _ = leg_axes(params)
-    centres = elbow_positions(params, theta) - params.RB * u[None]  # (N, 3, 3): |p − C_i| = L2
-    p = _trilaterate(centres, params.L2, theta)
+    p, collinear, apart, spread = _trilaterate(_sphere_centres(params, theta), params.L2)
+    if np.any(collinear):
+        k = int(np.argmax(collinear))
+        raise SingularConfigurationError(
+            f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; "
+            "forward kinematics is singular",
+            k, float(spread[k]),
+        )
+    if np.any(apart):
+        k = int(np.argmax(apart))
+        raise UnreachableError(
+            f"motor angles {format_point(theta[k])} rad cannot close the loops: the forearm spheres "
+            f"(radius {params.L2} m) do not meet",
+            theta[k], None, k,
+        )
     return _out(p, single)
 
 
-def _trilaterate(centres: np.ndarray, radius: float, theta: np.ndarray) -> np.ndarray:
+def _forward_masked(params: DeltaParams, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """FK of an (N, 3) batch that flags instead of raising (same implementation as forward_kinematics).
+
+    Returns:
+        p: (N, 3) platform positions [m], NaN where the loops cannot close.
+        closes: (N,) bool, True where the three spheres meet (and their centres are not collinear).
+    """
+    p, collinear, apart, _ = _trilaterate(_sphere_centres(params, theta), params.L2)
+    return p, ~(collinear | apart)
+
+
+def _sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
+    """Centres ``C_i = E_i − RB·u_i`` [m] of the spheres the platform centre lies on: (N, 3) → (N, 3, 3)."""
+    u, _ = leg_axes(params)
+    return elbow_positions(params, theta) - params.RB * u[None]
+
+
+def _trilaterate(centres: np.ndarray, radius: float):
+    """Lower intersection of three spheres of equal ``radius`` about ``centres`` (N, 3, 3).
+
+    Returns ``(p, collinear, apart, spread)``: p (N, 3) [m] (NaN rows where there is no
+    solution), the (N,) masks of collinear centres and of spheres that do not meet, and the
+    distance [m] of the third centre from the line through the first two.
+    """
     c1, c2, c3 = centres[:, 0], centres[:, 1], centres[:, 2]
     d12 = c2 - c1
     d = np.linalg.norm(d12, axis=1)
-    ex = d12 / d[:, None]
     d13 = c3 - c1
+    ex = d12 / np.where(d > 0.0, d, 1.0)[:, None]
     i = np.einsum("ij,ij->i", ex, d13)
     ey_raw = d13 - i[:, None] * ex
     j = np.linalg.norm(ey_raw, axis=1)
     scale = np.maximum(np.linalg.norm(d13, axis=1), d)
-    singular = (j <= 1e-12 * scale) | (d <= 1e-12)
-    if np.any(singular):
-        k = int(np.argmax(singular))
-        raise SingularConfigurationError(
-            f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; "
-            "forward kinematics is singular",
-            k, float(j[k]),
-        )
-    ey = ey_raw / j[:, None]
+    collinear = (j <= 1e-12 * scale) | (d <= 1e-12)
+    ey = ey_raw / np.where(collinear, 1.0, j)[:, None]
     ez = np.cross(ex, ey)
     x = d / 2.0  # equal radii
-    y = (i**2 + j**2 - 2.0 * i * x) / (2.0 * j)
+    y = (i**2 + j**2 - 2.0 * i * x) / (2.0 * np.where(collinear, 1.0, j))
     h2 = radius**2 - x**2 - y**2
-    if np.any(h2 < 0.0):
-        k = int(np.argmax(h2 < 0.0))
-        raise UnreachableError(
-            f"motor angles {format_point(theta[k])} rad cannot close the loops: the forearm spheres "
-            f"(radius {radius} m) do not meet",
-            theta[k], None, k,
-        )
-    h = np.sqrt(h2)
+    apart = ~collinear & (h2 < 0.0)
+    h = np.sqrt(np.where(collinear | apart, np.nan, h2))
     side = np.where(ez[:, 2] > 0.0, -1.0, 1.0)  # the intersection with the lower z
     p = c1 + x[:, None] * ex + y[:, None] * ey + (side * h)[:, None] * ez
     # One Newton step on |p − C_i|² = r² recovers the digits the algebra above loses.
-    diff = p[:, None, :] - centres
+    solved = np.flatnonzero(~(collinear | apart))
+    diff = p[solved, None, :] - centres[solved]
     resid = np.einsum("nij,nij->ni", diff, diff) - radius**2
     jac = 2.0 * diff
     ok = np.abs(np.linalg.det(jac)) > 1e-9 * radius**3
-    step = np.zeros_like(p)
     if np.any(ok):
-        step[ok] = np.linalg.solve(jac[ok], resid[ok][..., None])[..., 0]
-    return p - step
+        p[solved[ok]] -= np.linalg.solve(jac[ok], resid[ok][..., None])[..., 0]
+    return p, collinear, apart, j
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
