@@ -1,0 +1,630 @@
+"""Workspace analysis: the thesis's discretization method, its constraints and usable volumes.
+
+The discretization method (the seed's objective 3)
+---------------------------------------------------
+1. **Grid.** Every combination of the three motor angles θ1i ∈ {θmin, θmin + Δθ, …, θmax}
+   (``params.theta1_min``, ``theta1_max``, ``theta1_step``; both ends included, and Δθ must
+   divide the range): n³ combinations, n = (θmax − θmin)/Δθ + 1. The defaults, −90°…90° by 5°,
+   give 37³ = 50 653.
+2. **Forward kinematics** of each combination. A combination is *reachable* when the three
+   forearm spheres meet (the loops close); FK takes the lower of the two intersections, as
+   :func:`~delta_pin.kinematics.forward_kinematics` does.
+3. **Constraints**, each evaluated on every reachable point (limits from ``params``):
+
+   ============  ===============================================================
+   ``theta2``    θ2i strictly inside (theta2_min, theta2_max) for all three legs
+   ``theta3``    θ3i strictly inside (theta3_min, theta3_max) for all three legs
+   ``det_jx``    |det J_x| > det_jx_min (J_x rows: unit forearm vectors, [1])
+   ``det_jtheta``  |det J_θ| > det_jtheta_min, det J_θ = Π L1 sin θ2i sin θ3i [m³]
+   ``box``       x ∈ (x_min, x_max), y ∈ (y_min, y_max), z ∈ (z_min, z_max) [m]
+   ============  ===============================================================
+
+**Counting semantics.** ``grid_points`` = n³; ``reachable`` = grid combinations whose FK
+exists; ``removed[c]`` = how many *reachable* points violate constraint ``c``. The constraints
+are counted **separately**, so a point violating several is counted under each and the removed
+counts overlap (they need not add up to ``reachable − effective``); ``effective`` = reachable
+points that satisfy all constraints.
+
+Usable volumes (Cartesian, IK-based)
+------------------------------------
+A joint-space grid is non-uniform in Cartesian space (points crowd where the Jacobian is small),
+so counting occupied voxels of the effective point cloud is a poor volume estimate. Instead
+:func:`in_effective_workspace` decides, for any Cartesian point, whether it belongs to the
+effective workspace: elbow-out IK, θ1i within [theta1_min, theta1_max], the point is the
+lower sphere intersection (the one FK returns), and exactly the same constraints. The θ2 limits keep
+0 < θ2 < π, which is the elbow-out branch, so this IK test describes the same set the grid
+samples. It is used for
+
+* the **volume**: midpoint rule on a regular Cartesian grid of cells of about ``cell_m`` filling
+  the constraint box (deterministic; for the thesis robot with a box opened to ±1 m it changes
+  by < 0.5 % between 3 cm, 2 cm, 1.5 cm and 1 cm cells);
+* the **largest cylinder** — vertical, centred on the z axis, largest by volume;
+* the **largest box** — axis-aligned, centred on the z axis, with a **square** cross-section
+  (the delta is three-fold symmetric), largest by volume.
+
+Both solids are found the same way (:func:`largest_cylinder`, :func:`largest_box`): on z levels
+``cell_m`` apart, march 72 rays out from the axis to find the largest inscribed radius
+(half-width) of each level's section, take the z interval that maximises the volume, refine its
+ends by bisection, then check the solid by sampling its caps, side and inside (shrinking it if a
+sample is outside). The default ``cell_m`` of 2 cm keeps the whole analysis of the 5° grid under
+a second.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .errors import InvalidParametersError
+from .kinematics import _forward_masked, _inverse_masked, _sphere_centres, forearm_directions, passive_angles
+from .params import DeltaParams
+
+#: The constraints in the order of their bits in :attr:`WorkspaceResult.violations`.
+CONSTRAINTS = ("theta2", "theta3", "det_jx", "det_jtheta", "box")
+_BIT = {name: np.uint8(1 << k) for k, name in enumerate(CONSTRAINTS)}
+
+#: Default Cartesian resolution of the volume, cylinder and box estimates [m].
+DEFAULT_CELL_M = 0.02
+
+_CHUNK = 1 << 15  # samples per vectorized batch: a few MB of temporaries, cache friendly
+_PROGRESS_MIN_SAMPLES = 500_000  # ≈ 1 s of work: below it a progress bar is noise
+_DEG = 180.0 / math.pi
+
+
+# ---------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class UsableCylinder:
+    """A vertical cylinder centred on the z axis [m]; all zeros (and NaN z) when there is none."""
+
+    diameter_m: float
+    height_m: float
+    z_min_m: float
+    z_max_m: float
+
+    @property
+    def radius_m(self) -> float:
+        return 0.5 * self.diameter_m
+
+    @property
+    def volume_m3(self) -> float:
+        return math.pi * self.radius_m**2 * self.height_m
+
+    def as_dict(self) -> dict:
+        return _finite_or_none({"diameter_m": self.diameter_m, "height_m": self.height_m,
+                                "z_min_m": self.z_min_m, "z_max_m": self.z_max_m})
+
+
+@dataclass(frozen=True)
+class UsableBox:
+    """An axis-aligned box with a square cross-section centred on the z axis [m].
+
+    It spans x, y ∈ [−width_m/2, width_m/2] and z ∈ [z_min_m, z_max_m].
+    """
+
+    width_m: float
+    height_m: float
+    z_min_m: float
+    z_max_m: float
+
+    @property
+    def volume_m3(self) -> float:
+        return self.width_m**2 * self.height_m
+
+    def as_dict(self) -> dict:
+        return _finite_or_none({"width_m": self.width_m, "depth_m": self.width_m, "height_m": self.height_m,
+                                "z_min_m": self.z_min_m, "z_max_m": self.z_max_m})
+
+
+@dataclass(frozen=True)
+class WorkspaceResult:
+    """The discretized workspace and its usable volumes.
+
+    Attributes:
+        params: the parameters analysed (robot and limits).
+        grid_rad: (n,) the motor-angle values of the grid [rad]; the grid is their n³ triples.
+        points_m: (N, 3) platform positions of the N reachable combinations [m].
+        theta_rad: (N, 3) their motor angles θ11, θ12, θ13 [rad].
+        violations: (N,) uint8 bitmask; bit k set ⇔ the point violates ``CONSTRAINTS[k]``.
+        volume_m3: estimated volume of the effective workspace [m³] (Cartesian, see module doc).
+        cylinder, box: the largest usable cylinder and square box.
+        cell_m: the Cartesian resolution of the volume, cylinder and box estimates [m].
+    """
+
+    params: DeltaParams
+    grid_rad: np.ndarray
+    points_m: np.ndarray
+    theta_rad: np.ndarray
+    violations: np.ndarray
+    volume_m3: float
+    cylinder: UsableCylinder
+    box: UsableBox
+    cell_m: float
+
+    # -- counts ------------------------------------------------------------------------
+    @property
+    def grid_points(self) -> int:
+        """Number of motor-angle combinations, n³."""
+        return len(self.grid_rad) ** 3
+
+    @property
+    def reachable(self) -> int:
+        """Combinations whose forward kinematics exists."""
+        return len(self.points_m)
+
+    @property
+    def removed(self) -> dict[str, int]:
+        """Reachable points violating each constraint, counted separately (they overlap)."""
+        return {name: int(np.count_nonzero(self.violations & _BIT[name])) for name in CONSTRAINTS}
+
+    @property
+    def effective(self) -> int:
+        """Reachable points that satisfy every constraint."""
+        return int(np.count_nonzero(self.effective_mask))
+
+    # -- point sets --------------------------------------------------------------------
+    @property
+    def effective_mask(self) -> np.ndarray:
+        """(N,) bool over the reachable points: True for the effective workspace."""
+        return self.violations == 0
+
+    @property
+    def effective_points_m(self) -> np.ndarray:
+        """(M, 3) the effective workspace as a point cloud [m]."""
+        return self.points_m[self.effective_mask]
+
+    @property
+    def effective_theta_rad(self) -> np.ndarray:
+        """(M, 3) the motor angles of each effective point [rad]."""
+        return self.theta_rad[self.effective_mask]
+
+    def violates(self, *names: str) -> np.ndarray:
+        """(N,) bool: True where a reachable point violates any of the named constraints."""
+        bits = np.uint8(0)
+        for name in names:
+            bits |= _BIT[name]
+        return (self.violations & bits) != 0
+
+    # -- export ------------------------------------------------------------------------
+    def summary(self) -> dict:
+        """The JSON-ready summary: counts, volume, cylinder and box (SI, units in the keys)."""
+        return {
+            "grid_points": self.grid_points,
+            "reachable": self.reachable,
+            "removed": self.removed,
+            "effective": self.effective,
+            "volume_m3": float(self.volume_m3),
+            "cylinder": self.cylinder.as_dict(),
+            "box": self.box.as_dict(),
+            "theta1_step_rad": float(self.params.theta1_step),
+            "cell_m": float(self.cell_m),
+        }
+
+    def save_npz(self, path: str | Path) -> None:
+        """Write the point cloud and the summary to an ``.npz`` archive.
+
+        Arrays: ``points_m``, ``theta_rad`` and ``violations`` of every reachable point
+        (effective points: ``violations == 0``), ``constraints`` (bit k ↔ constraints[k]),
+        ``grid_rad``, and scalars ``volume_m3``, ``cylinder_*``, ``box_*``, counts.
+        """
+        scalars = {f"cylinder_{k}": v for k, v in vars(self.cylinder).items()}
+        scalars |= {f"box_{k}": v for k, v in vars(self.box).items()}
+        with open(path, "wb") as file:  # exactly this path (np.savez would append ".npz" to a name)
+            np.savez(
+                file, points_m=self.points_m, theta_rad=self.theta_rad, violations=self.violations,
+                constraints=np.array(CONSTRAINTS), grid_rad=self.grid_rad,
+                removed=np.array([self.removed[c] for c in CONSTRAINTS]),
+                grid_points=self.grid_points, reachable=self.reachable, effective=self.effective,
+                volume_m3=self.volume_m3, cell_m=self.cell_m, **scalars,
+            )
+
+
+def _finite_or_none(values: dict) -> dict:
+    """JSON has no NaN: an undefined length (no solid found) becomes ``None``."""
+    return {k: (float(v) if math.isfinite(v) else None) for k, v in values.items()}
+
+
+# ---------------------------------------------------------------------------- the analysis
+def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, progress: bool | None = None) -> WorkspaceResult:
+    """Run the discretization method and the usable-volume estimates.
+
+    Args:
+        params: robot and workspace limits (``theta1_*`` define the grid).
+        cell_m: Cartesian resolution of the volume, cylinder and box estimates [m].
+        progress: show a tqdm bar on stderr; ``None`` (default) shows it on a terminal only,
+            and only for grids large enough to take about a second.
+
+    Raises:
+        InvalidParametersError: the step does not divide the θ1 range, or ``cell_m`` ≤ 0.
+    """
+    grid = motor_angle_grid(params)
+    _check_cell(cell_m)
+    points, theta, violations = evaluate_grid(params, progress=progress)
+    return WorkspaceResult(
+        params=params, grid_rad=grid, points_m=points, theta_rad=theta, violations=violations,
+        volume_m3=estimate_volume(params, cell_m), cylinder=largest_cylinder(params, cell_m),
+        box=largest_box(params, cell_m), cell_m=cell_m,
+    )
+
+
+def motor_angle_grid(params: DeltaParams) -> np.ndarray:
+    """The motor-angle values θmin, θmin + Δθ, …, θmax of the grid [rad], shape (n,).
+
+    Raises:
+        InvalidParametersError: the range is not a whole number of steps (relative tolerance
+            1e-9 on the quotient, so 180°/5° passes despite rounding in radians).
+    """
+    span = params.theta1_max - params.theta1_min
+    steps = span / params.theta1_step
+    n = round(steps)
+    if n < 1 or abs(steps - n) > 1e-9 * max(1.0, steps):
+        raise InvalidParametersError(
+            f"theta1 range {span * _DEG:.6g}° (theta1_min {params.theta1_min * _DEG:.6g}° to theta1_max "
+            f"{params.theta1_max * _DEG:.6g}°) is not a whole number of {params.theta1_step * _DEG:.6g}° "
+            f"steps ({steps:.6g} steps)",
+            "theta1_step", params.theta1_step,
+        )
+    return np.linspace(params.theta1_min, params.theta1_max, n + 1)
+
+
+def evaluate_grid(params: DeltaParams, *, progress: bool | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """FK and constraints of every grid combination, in chunks (memory stays bounded).
+
+    Returns:
+        points (N, 3) [m], theta (N, 3) [rad] and violations (N,) uint8 of the reachable
+        combinations, in grid order (θ11 slowest, θ13 fastest).
+    """
+    grid = motor_angle_grid(params)
+    n = len(grid)
+
+    def chunk(start: int, stop: int):
+        i, j, k = np.unravel_index(np.arange(start, stop), (n, n, n))
+        theta = np.column_stack([grid[i], grid[j], grid[k]])
+        p, closes = _forward_masked(params, theta)
+        p, theta = p[closes], theta[closes]
+        return p, theta, constraint_violations(params, p, theta)
+
+    parts = _map_chunks(chunk, n**3, progress=progress, desc="workspace grid")
+    return tuple(np.concatenate([part[k] for part in parts]) for k in range(3))
+
+
+def constraint_violations(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Which constraints each closed configuration violates, as a (N,) uint8 bitmask.
+
+    Args:
+        p: (N, 3) platform positions [m]; theta: (N, 3) motor angles [rad] that close the loops there.
+
+    Each test is written as "the constraint holds", so a NaN counts as a violation.
+    """
+    theta2, theta3 = passive_angles(params, p, theta)
+    det_jx, det_jtheta = jacobian_determinants(params, p, theta, theta2, theta3)
+    holds = {
+        "theta2": np.all(_strictly_inside(theta2, params.theta2_min, params.theta2_max), axis=1),
+        "theta3": np.all(_strictly_inside(theta3, params.theta3_min, params.theta3_max), axis=1),
+        "det_jx": np.abs(det_jx) > params.det_jx_min,
+        "det_jtheta": np.abs(det_jtheta) > params.det_jtheta_min,
+        "box": _in_box(params, p),
+    }
+    flags = np.zeros(len(p), dtype=np.uint8)
+    for name, ok in holds.items():
+        flags[~ok] |= _BIT[name]
+    return flags
+
+
+def jacobian_determinants(params: DeltaParams, p, theta, theta2, theta3) -> tuple[np.ndarray, np.ndarray]:
+    """det J_x [1] and det J_θ [m³] of Method A (see :func:`~delta_pin.kinematics.jacobians`), each (N,).
+
+    J_x's rows are the unit forearm vectors, so det J_x = f1·(f2 × f3); J_θ = diag(L1 sin θ2i sin θ3i),
+    so det J_θ is the product of its diagonal. Taking the passive angles the caller already has
+    avoids computing them twice, which matters on millions of grid points.
+    """
+    f = forearm_directions(params, p, theta)
+    det_jx = np.einsum("ij,ij->i", f[:, 0], np.cross(f[:, 1], f[:, 2]))
+    det_jtheta = np.prod(params.L1 * np.sin(theta2) * np.sin(theta3), axis=1)
+    return det_jx, det_jtheta
+
+
+def _strictly_inside(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    return (x > lo) & (x < hi)
+
+
+def _in_box(params: DeltaParams, p: np.ndarray) -> np.ndarray:
+    return (_strictly_inside(p[:, 0], params.x_min, params.x_max)
+            & _strictly_inside(p[:, 1], params.y_min, params.y_max)
+            & _strictly_inside(p[:, 2], params.z_min, params.z_max))
+
+
+# ---------------------------------------------------------------------------- IK-based membership
+def in_effective_workspace(params: DeltaParams, points) -> np.ndarray:
+    """Whether Cartesian points belong to the effective workspace, by inverse kinematics.
+
+    A point belongs iff its elbow-out IK exists, every θ1i lies in [theta1_min, theta1_max]
+    (the grid's closed range), the point is the sphere intersection FK gives for those angles
+    (the lower one; the upper one is not part of the grid's workspace), and every
+    constraint of :func:`constraint_violations` holds — the same tests the grid applies.
+
+    Args:
+        points: (3,) or (N, 3) platform positions [m].
+
+    Returns:
+        bool, or (N,) bool array.
+    """
+    pts = np.asarray(points, dtype=float)
+    single = pts.ndim == 1
+    pts = pts.reshape(-1, 3)
+    parts = _map_chunks(lambda a, b: _membership(params, pts[a:b]), len(pts), progress=False)
+    inside = np.concatenate(parts) if parts else np.zeros(0, dtype=bool)
+    return bool(inside[0]) if single else inside
+
+
+def _membership(params: DeltaParams, p: np.ndarray) -> np.ndarray:
+    inside = _in_box(params, p)  # the cheapest test first: it settles most samples of a bounding grid
+    idx = np.flatnonzero(inside)
+    theta, closes = _inverse_masked(params, p[idx])
+    ok = np.all(closes, axis=1) & np.all(_in_angle_range(theta, params.theta1_min, params.theta1_max), axis=1)
+    idx, theta = idx[ok], theta[ok]
+    lower = _is_lower_intersection(params, p[idx], theta)
+    idx, theta = idx[lower], theta[lower]
+    inside[:] = False
+    inside[idx] = constraint_violations(params, p[idx], theta) == 0
+    return inside
+
+
+def _is_lower_intersection(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Whether p is the sphere intersection FK returns for θ: the lower one, (N,) bool.
+
+    The two intersections mirror each other in the plane of the three sphere centres; FK takes
+    the one below it. (On the plane both coincide and the forearms are coplanar, det J_x = 0.)
+    """
+    c = _sphere_centres(params, theta)
+    normal = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    normal *= np.where(normal[:, 2] < 0.0, -1.0, 1.0)[:, None]  # pointing up
+    return np.einsum("ij,ij->i", p - c[:, 0], normal) <= 0.0
+
+
+def _in_angle_range(theta: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """θ (in (−π, π]) equals some angle of [lo, hi] modulo 2π.
+
+    A margin of 1e-12 rad each side: IK returns a grid angle to ~1e-15 rad, and the grid's end
+    angles θmin and θmax belong to the range.
+    """
+    return np.mod(theta - (lo - 1e-12), 2.0 * np.pi) <= hi - lo + 2e-12
+
+
+# ---------------------------------------------------------------------------- volume
+def estimate_volume(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> float:
+    """Volume of the effective workspace [m³]: midpoint rule on a Cartesian grid.
+
+    The domain is the constraint box, clipped to the robot's reach (|x|, |y| ≤ |RA − RB| + L1 + L2,
+    |z| ≤ L1 + L2); it is tiled by cells of about ``cell_m`` (each side adjusted so that a whole
+    number of cells fits) and the volume is (cells whose centre is in the effective workspace)
+    × (cell volume). Only boundary cells err, by at most a cell each and with random signs.
+    """
+    _check_cell(cell_m)
+    axes, sides = zip(*(_cells(lo, hi, cell_m) for lo, hi in _domain(params)))
+    shape = tuple(len(a) for a in axes)
+
+    def count(start: int, stop: int) -> int:
+        i, j, k = np.unravel_index(np.arange(start, stop), shape)
+        return int(np.count_nonzero(_membership(params, np.column_stack([axes[0][i], axes[1][j], axes[2][k]]))))
+
+    return sum(_map_chunks(count, math.prod(shape), progress=False)) * math.prod(sides)
+
+
+def _domain(params: DeltaParams) -> list[tuple[float, float]]:
+    """Cartesian bounds [m] that contain the effective workspace: the box within the reach."""
+    r_xy = abs(params.RA - params.RB) + params.L1 + params.L2
+    r_z = params.L1 + params.L2
+    bounds = [(max(params.x_min, -r_xy), min(params.x_max, r_xy)),
+              (max(params.y_min, -r_xy), min(params.y_max, r_xy)),
+              (max(params.z_min, -r_z), min(params.z_max, r_z))]
+    return [(lo, max(lo, hi)) for lo, hi in bounds]
+
+
+def _cells(lo: float, hi: float, cell_m: float) -> tuple[np.ndarray, float]:
+    """Centres of a whole number of equal cells of about ``cell_m`` tiling [lo, hi], and their side [m]."""
+    n = max(1, math.ceil((hi - lo) / cell_m - 1e-9))
+    side = (hi - lo) / n
+    return lo + side * (np.arange(n) + 0.5), side
+
+
+def _check_cell(cell_m: float) -> None:
+    if not (math.isfinite(cell_m) and cell_m > 0.0):
+        raise InvalidParametersError(f"cell_m must be a finite length > 0 m, got {cell_m}", "cell_m", cell_m)
+
+
+# ---------------------------------------------------------------------------- cylinder and box
+_RAYS = 72  # search azimuths, 5° apart: a multiple of 12 holds the motor and mid-plane directions
+
+
+def largest_cylinder(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> UsableCylinder:
+    """The largest-volume vertical cylinder centred on the z axis inside the effective workspace.
+
+    Searched on z levels ``cell_m`` apart along 72 rays (see the module doc) and checked by
+    sampling its caps and side every ``cell_m`` and its inside every 2·cell_m; radius and z
+    ends are resolved to cell_m/100, the optimum to about one ``cell_m``.
+    """
+    angle = np.arange(_RAYS) * (2.0 * np.pi / _RAYS)
+    rays = np.column_stack([np.cos(angle), np.sin(angle)])  # to the unit circle
+    radius, z0, z1 = _largest_prism(params, cell_m, rays, lambda r: np.pi * r**2, _disc)
+    if radius == 0.0:
+        return UsableCylinder(0.0, 0.0, math.nan, math.nan)
+    return UsableCylinder(2.0 * radius, z1 - z0, z0, z1)
+
+
+def largest_box(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> UsableBox:
+    """The largest-volume axis-aligned box with a square section centred on the z axis.
+
+    Same search as :func:`largest_cylinder`, with the rays scaled to the unit square (Chebyshev
+    norm 1), so that the inscribed "radius" of a section is the square's half-width.
+    """
+    angle = np.arange(_RAYS) * (2.0 * np.pi / _RAYS)
+    rays = np.column_stack([np.cos(angle), np.sin(angle)])
+    rays /= np.max(np.abs(rays), axis=1, keepdims=True)
+    half, z0, z1 = _largest_prism(params, cell_m, rays, lambda a: 4.0 * a**2, _square)
+    if half == 0.0:
+        return UsableBox(0.0, 0.0, math.nan, math.nan)
+    return UsableBox(2.0 * half, z1 - z0, z0, z1)
+
+
+def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, float]:
+    """Largest-volume vertical prism of the section shape that ``rays`` and ``section`` describe.
+
+    1. the inscribed size (radius or half-width) of every level's section;
+    2. the z interval [z_i, z_j] maximising area(min size over it) × (z_j − z_i);
+    3. each end moved by bisection towards the next level while the section keeps that size;
+    4. the solid sampled; if a sample is outside (a feature thinner than the search resolution),
+       back to the searched levels, shrunk by 1 % steps until every sample is inside.
+
+    Returns ``(size, z0, z1)`` [m]; size 0 when no prism of positive volume exists.
+    """
+    _check_cell(cell_m)
+    z_lo, z_hi = _domain(params)[2]
+    z, _ = _cells(z_lo, z_hi, cell_m)
+    size = _inscribed_sizes(params, z, rays, cell_m)
+    best_volume, i, j = 0.0, 0, 0
+    for start in range(len(z)):
+        running = np.minimum.accumulate(size[start:])  # the section every level in z[start..] allows
+        volume = area(running) * (z[start:] - z[start])
+        k = int(np.argmax(volume))
+        if volume[k] > best_volume:
+            best_volume, i, j = float(volume[k]), start, start + k
+    if best_volume == 0.0:
+        return 0.0, 0.0, 0.0
+    s = float(np.min(size[i:j + 1]))
+
+    def keeps_size(level: float) -> bool:
+        return bool(_inscribed_sizes(params, np.array([level]), rays, cell_m)[0] >= s)
+
+    def fits(size_m: float, z0: float, z1: float) -> bool:
+        return bool(np.all(_membership(params, _prism_samples(section, size_m, z0, z1, cell_m))))
+
+    z0 = _bisect_end(keeps_size, float(z[i]), float(z[i - 1]) if i > 0 else z_lo, cell_m / 100.0)
+    z1 = _bisect_end(keeps_size, float(z[j]), float(z[j + 1]) if j + 1 < len(z) else z_hi, cell_m / 100.0)
+    if fits(s, z0, z1):
+        return s, z0, z1
+    # A feature thinner than the search resolution: fall back to the searched levels, then shrink.
+    z0, z1 = float(z[i]), float(z[j])
+    for _ in range(100):  # down to 0.99**100 ≈ 37 % of the searched size at most
+        if fits(s, z0, z1):
+            return s, z0, z1
+        s *= 0.99
+    return 0.0, 0.0, 0.0
+
+
+def _bisect_end(good: Callable[[float], bool], inside: float, outside: float, tol: float) -> float:
+    """Move ``inside`` (where ``good`` holds) towards ``outside`` (where it fails) to within ``tol``."""
+    while abs(outside - inside) > tol:
+        mid = 0.5 * (inside + outside)
+        inside, outside = (mid, outside) if good(mid) else (inside, mid)
+    return inside
+
+
+def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_m: float) -> np.ndarray:
+    """For each z level (L,), the largest s with every point t·d, 0 ≤ t ≤ s, inside along every ray d [m].
+
+    Each ray is marched outwards in steps of ``cell_m`` to its first outside sample, then that
+    crossing is bisected to cell_m/100. All levels and rays are evaluated together; a level
+    whose axis point is outside has size 0.
+    """
+    step = cell_m
+    reach = _section_reach(params) / np.min(np.linalg.norm(rays, axis=1))  # beyond it: outside the domain
+    t = np.arange(0.0, reach + 2.0 * step, step)  # t[0] = 0: the axis itself
+    inside = _ray_membership(params, z, rays, t)  # (L, K, M)
+    first_out = np.where(np.all(inside, axis=2), len(t) - 1, np.argmin(inside, axis=2))
+    axis_out = first_out == 0
+    lo, hi = t[np.maximum(first_out - 1, 0)], t[first_out]
+    for _ in range(math.ceil(math.log2(100.0 * step / cell_m))):
+        mid = 0.5 * (lo + hi)
+        ok = _ray_membership(params, z, rays, mid[..., None])[..., 0]
+        lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    return np.where(np.any(axis_out, axis=1), 0.0, np.min(lo, axis=1))
+
+
+def _section_reach(params: DeltaParams) -> float:
+    """A distance from the axis beyond which no point of the domain lies [m]."""
+    (x0, x1), (y0, y1), _ = _domain(params)
+    return math.hypot(max(abs(x0), abs(x1)), max(abs(y0), abs(y1)))
+
+
+def _ray_membership(params, z: np.ndarray, rays: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Membership of the points (t·d, z) for levels z (L,), rays d (K, 2) and t (M,) or (L, K, M)."""
+    t = np.broadcast_to(t, (len(z), len(rays), t.shape[-1]))
+    xy = t[..., None] * rays[None, :, None, :]
+    zz = np.broadcast_to(z[:, None, None, None], (*t.shape, 1))
+    return in_effective_workspace(params, np.concatenate([xy, zz], axis=-1).reshape(-1, 3)).reshape(t.shape)
+
+
+def _disc(radius: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """A disc section: (lattice points inside it plus its rim, the rim alone), every ``spacing`` [m]."""
+    phi = np.linspace(0.0, 2.0 * np.pi, max(12, math.ceil(2.0 * np.pi * radius / spacing)), endpoint=False)
+    rim = radius * np.column_stack([np.cos(phi), np.sin(phi)])
+    g = np.arange(-radius, radius + 1e-12, spacing)
+    x, y = (a.ravel() for a in np.meshgrid(g, g))
+    return np.vstack([np.column_stack([x, y])[x**2 + y**2 <= radius**2], rim]), rim
+
+
+def _square(half: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """A square section of half-width ``half``: (lattice including its edges, the edges alone)."""
+    g = np.linspace(-half, half, max(2, math.ceil(2.0 * half / spacing) + 1))
+    x, y = (a.ravel() for a in np.meshgrid(g, g))
+    lattice = np.column_stack([x, y])
+    return lattice, lattice[(np.abs(x) == half) | (np.abs(y) == half)]
+
+
+def _prism_samples(section, size: float, z0: float, z1: float, cell_m: float) -> np.ndarray:
+    """Points checking a prism [m], (N, 3): both caps and the side every cell_m, inside every 2·cell_m."""
+    cap, rim = section(size, cell_m)
+    coarse, _ = section(size, 2.0 * cell_m)
+    return np.vstack([_at_levels(cap, np.array([z0, z1])), _at_levels(rim, _levels(z0, z1, cell_m)),
+                      _at_levels(coarse, _levels(z0, z1, 2.0 * cell_m))])
+
+
+def _levels(z0: float, z1: float, spacing: float) -> np.ndarray:
+    """Levels from z0 to z1, both included, at most ``spacing`` apart [m]."""
+    return np.linspace(z0, z1, max(2, math.ceil((z1 - z0) / spacing) + 1))
+
+
+def _at_levels(section: np.ndarray, z: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.tile(section, (len(z), 1)), np.repeat(z, len(section))])
+
+
+# ---------------------------------------------------------------------------- chunked, threaded map
+def _map_chunks(fn: Callable[[int, int], object], n_items: int, *, progress: bool | None, desc: str = "") -> list:
+    """``[fn(start, stop) for each chunk of range(n_items)]``, chunks evaluated on a thread pool.
+
+    NumPy releases the GIL inside its array loops, so threads use the cores without copying
+    data; results come back in chunk order, so the output is deterministic.
+    """
+    bounds = [(a, min(a + _CHUNK, n_items)) for a in range(0, n_items, _CHUNK)]
+    if len(bounds) <= 1:
+        return [fn(a, b) for a, b in bounds]
+    with _progress_bar(n_items, desc, progress) as bar, ThreadPoolExecutor(min(len(bounds), _cores())) as pool:
+        results = []
+        for (a, b), out in zip(bounds, pool.map(lambda ab: fn(*ab), bounds)):
+            results.append(out)
+            bar.update(b - a)
+    return results
+
+
+def _cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _progress_bar(total: int, desc: str, progress: bool | None):
+    from tqdm import tqdm
+
+    if progress is None:  # automatic: a terminal, and a run long enough to be worth a bar
+        disable = None if total >= _PROGRESS_MIN_SAMPLES else True
+    else:
+        disable = not progress
+    return tqdm(total=total, desc=desc, unit="pt", unit_scale=True, file=sys.stderr, disable=disable, leave=False)
