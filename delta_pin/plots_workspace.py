@@ -1,0 +1,102 @@
+"""Figures of the workspace analysis, after the seed's four-panel figure (matplotlib, Agg).
+
+(a) reachable points within the passive-angle limits, coloured by z;
+(b) of those, the points |det J_x| ≤ det_jx_min removes (green) among the rest (blue);
+(c) the same for |det J_θ| ≤ det_jtheta_min;
+(d) the XZ view: points within the angle limits (grey) and the effective workspace (red), with
+    the largest usable cylinder and box outlined.
+
+Large clouds are thinned to a fixed number of points per panel by a regular stride (so the figure
+is deterministic and quick to draw); each panel says how many points it stands for.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .workspace import WorkspaceResult
+
+MAX_POINTS_PER_SET = 20_000  # per drawn set: enough to see the shape, small enough to draw fast
+
+
+def plot_workspace(result: WorkspaceResult, path: str | Path, *, dpi: int = 110) -> Path:
+    """Draw the four panels into one PNG at ``path`` and return the path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    params = result.params
+    angles_ok = ~result.violates("theta2", "theta3")
+    p = result.points_m
+    fig = plt.figure(figsize=(13, 10.5))
+    fig.suptitle(
+        f"Workspace of the delta (L1 = {params.L1} m, L2 = {params.L2} m, RA = {params.RA} m, RB = {params.RB} m): "
+        f"{result.grid_points} motor-angle combinations, step {np.degrees(params.theta1_step):.4g}°",
+        fontsize=11,
+    )
+
+    ax = fig.add_subplot(2, 2, 1, projection="3d")
+    shown = _thin(p[angles_ok])
+    cloud = ax.scatter(*shown.T, c=shown[:, 2], cmap="viridis", s=1.5, linewidths=0)
+    fig.colorbar(cloud, ax=ax, shrink=0.6, pad=0.12, label="z [m]")
+    _label_3d(ax, f"(a) reachable within the θ2, θ3 limits ({np.count_nonzero(angles_ok)} points)")
+
+    for index, (name, label) in enumerate(
+        [("det_jx", f"|det J_x| ≤ {params.det_jx_min:g}"), ("det_jtheta", f"|det J_θ| ≤ {params.det_jtheta_min:g} m³")]
+    ):
+        ax = fig.add_subplot(2, 2, 2 + index, projection="3d")
+        removed = angles_ok & result.violates(name)
+        ax.scatter(*_thin(p[angles_ok & ~removed]).T, color="tab:blue", s=1.5, alpha=0.4, linewidths=0,
+                   label="within the angle limits")
+        ax.scatter(*_thin(p[removed]).T, color="tab:green", s=2.0, linewidths=0,
+                   label=f"removed: {label} ({np.count_nonzero(removed)})")
+        ax.legend(loc="upper left", fontsize=8, markerscale=5)
+        _label_3d(ax, f"({'bc'[index]}) singularities J_{'x' if name == 'det_jx' else 'θ'} ≈ 0 against the angle limits")
+
+    ax = fig.add_subplot(2, 2, 4)
+    ax.scatter(*_thin(p[angles_ok])[:, [0, 2]].T, color="0.75", s=1.0, linewidths=0,
+               label="within the angle limits")
+    ax.scatter(*_thin(result.effective_points_m)[:, [0, 2]].T, color="tab:red", s=1.5, linewidths=0,
+               label=f"effective workspace ({result.effective} points)")
+    _outline(ax, result)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, linewidth=0.3)
+    ax.legend(loc="lower left", fontsize=8, markerscale=5)
+    ax.set_title(f"(d) XZ view; volume ≈ {result.volume_m3:.4g} m³", fontsize=10)
+
+    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
+def _thin(points: np.ndarray) -> np.ndarray:
+    """At most MAX_POINTS_PER_SET points, every k-th one (deterministic)."""
+    stride = max(1, -(-len(points) // MAX_POINTS_PER_SET))
+    return points[::stride]
+
+
+def _label_3d(ax, title: str) -> None:
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(title, fontsize=10)
+    ax.tick_params(labelsize=7)
+
+
+def _outline(ax, result: WorkspaceResult) -> None:
+    """The usable cylinder and box as rectangles in the XZ plane (y = 0)."""
+    for solid, half, style, name in ((result.cylinder, result.cylinder.radius_m, "-", "cylinder"),
+                                     (result.box, 0.5 * result.box.width_m, "--", "box")):
+        if solid.height_m <= 0.0:
+            continue
+        xs = [-half, half, half, -half, -half]
+        zs = [solid.z_min_m, solid.z_min_m, solid.z_max_m, solid.z_max_m, solid.z_min_m]
+        ax.plot(xs, zs, style, color="black", linewidth=1.0,
+                label=f"largest {name}: {2 * half:.3f} m × {solid.height_m:.3f} m")
