@@ -20,6 +20,14 @@ from .kinematics import (
 from .model import DeltaModel
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
+from .workspace import (
+    UsableBox,
+    UsableCylinder,
+    WorkspaceResult,
+    analyze_workspace,
+    in_effective_workspace,
+    motor_angle_grid,
+)
 
 __version__ = "0.1.0"
 
@@ -32,14 +40,20 @@ __all__ = [
     "JointMotion",
     "SingularConfigurationError",
     "UnreachableError",
+    "UsableBox",
+    "UsableCylinder",
+    "WorkspaceResult",
     "actuated_joints",
+    "analyze_workspace",
     "closure_pairs",
     "elbow_positions",
     "forward_kinematics",
+    "in_effective_workspace",
     "inverse_kinematics",
     "jacobians",
     "joint_motion",
     "leg_axes",
+    "motor_angle_grid",
     "motor_velocity",
     "passive_angles",
     "thesis_adams",
