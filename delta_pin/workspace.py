@@ -246,6 +246,8 @@ def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, pr
     grid = motor_angle_grid(params)
     _check_cell(cell_m)
     points, theta, violations = evaluate_grid(params, progress=progress)
+    for array in (grid, points, theta, violations):
+        array.flags.writeable = False  # the result is frozen, its arrays too
     return WorkspaceResult(
         params=params, grid_rad=grid, points_m=points, theta_rad=theta, violations=violations,
         volume_m3=estimate_volume(params, cell_m), cylinder=largest_cylinder(params, cell_m),
@@ -275,6 +277,9 @@ def motor_angle_grid(params: DeltaParams) -> np.ndarray:
 
 def evaluate_grid(params: DeltaParams, *, progress: bool | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """FK and constraints of every grid combination, in chunks (memory stays bounded).
+
+    Args:
+        progress: tqdm bar on stderr; ``None`` shows it on a terminal for large grids only.
 
     Returns:
         points (N, 3) [m], theta (N, 3) [rad] and violations (N,) uint8 of the reachable
@@ -357,6 +362,8 @@ def in_effective_workspace(params: DeltaParams, points) -> np.ndarray:
     """
     pts = np.asarray(points, dtype=float)
     single = pts.ndim == 1
+    if pts.shape[-1:] != (3,) or pts.ndim > 2:
+        raise ValueError(f"points must have shape (3,) or (N, 3), got {pts.shape}")
     pts = pts.reshape(-1, 3)
     parts = _map_chunks(lambda a, b: _membership(params, pts[a:b]), len(pts), progress=False)
     inside = np.concatenate(parts) if parts else np.zeros(0, dtype=bool)
@@ -448,7 +455,8 @@ def largest_cylinder(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> Usa
 
     Searched on z levels ``cell_m`` apart along 72 rays (see the module doc) and checked by
     sampling its caps and side every ``cell_m`` and its inside every 2·cell_m; radius and z
-    ends are resolved to cell_m/100, the optimum to about one ``cell_m``.
+    ends are resolved to cell_m/100 and then pulled in by cell_m/20 as a safety margin, so the
+    result is a slightly conservative estimate of the optimum (within about one ``cell_m``).
     """
     angle = np.arange(_RAYS) * (2.0 * np.pi / _RAYS)
     rays = np.column_stack([np.cos(angle), np.sin(angle)])  # to the unit circle
@@ -479,7 +487,8 @@ def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, f
     1. the inscribed size (radius or half-width) of every level's section;
     2. the z interval [z_i, z_j] maximising area(min size over it) × (z_j − z_i);
     3. each end moved by bisection towards the next level while the section keeps that size;
-    4. the solid sampled; if a sample is outside (a feature thinner than the search resolution),
+    4. size and ends pulled in by small margins (cell_m/20, and the rays' spacing);
+    5. the solid sampled; if a sample is outside (a feature thinner than the search resolution),
        back to the searched levels, shrunk by 1 % steps until every sample is inside.
 
     Returns ``(size, z0, z1)`` [m]; size 0 when no prism of positive volume exists.
@@ -497,7 +506,13 @@ def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, f
             best_volume, i, j = float(volume[k]), start, start + k
     if best_volume == 0.0:
         return 0.0, 0.0, 0.0
-    s = float(np.min(size[i:j + 1]))
+    # Samples do not see between themselves: a wall tangent between two rays is nearer than the
+    # rays say by the factor cos(π/K), and a nearly flat end surface, crossed by the bisection
+    # within its tolerance, can dip over a wide area just past it. Margins keep clear of both.
+    margin = cell_m / 20.0
+    s = float(np.min(size[i:j + 1])) * math.cos(math.pi / len(rays)) - margin
+    if s <= 0.0:
+        return 0.0, 0.0, 0.0
 
     def keeps_size(level: float) -> bool:
         return bool(_inscribed_sizes(params, np.array([level]), rays, cell_m)[0] >= s)
@@ -505,12 +520,12 @@ def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, f
     def fits(size_m: float, z0: float, z1: float) -> bool:
         return bool(np.all(_membership(params, _prism_samples(section, size_m, z0, z1, cell_m))))
 
-    z0 = _bisect_end(keeps_size, float(z[i]), float(z[i - 1]) if i > 0 else z_lo, cell_m / 100.0)
-    z1 = _bisect_end(keeps_size, float(z[j]), float(z[j + 1]) if j + 1 < len(z) else z_hi, cell_m / 100.0)
+    z0 = _bisect_end(keeps_size, float(z[i]), float(z[i - 1]) if i > 0 else z_lo, cell_m / 100.0) + margin
+    z1 = _bisect_end(keeps_size, float(z[j]), float(z[j + 1]) if j + 1 < len(z) else z_hi, cell_m / 100.0) - margin
     if fits(s, z0, z1):
         return s, z0, z1
     # A feature thinner than the search resolution: fall back to the searched levels, then shrink.
-    z0, z1 = float(z[i]), float(z[j])
+    z0, z1 = float(z[i]) + margin, float(z[j]) - margin
     for _ in range(100):  # down to 0.99**100 ≈ 37 % of the searched size at most
         if fits(s, z0, z1):
             return s, z0, z1
@@ -533,14 +548,13 @@ def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_
     crossing is bisected to cell_m/100. All levels and rays are evaluated together; a level
     whose axis point is outside has size 0.
     """
-    step = cell_m
     reach = _section_reach(params) / np.min(np.linalg.norm(rays, axis=1))  # beyond it: outside the domain
-    t = np.arange(0.0, reach + 2.0 * step, step)  # t[0] = 0: the axis itself
+    t = np.arange(0.0, reach + 2.0 * cell_m, cell_m)  # t[0] = 0: the axis itself
     inside = _ray_membership(params, z, rays, t)  # (L, K, M)
     first_out = np.where(np.all(inside, axis=2), len(t) - 1, np.argmin(inside, axis=2))
     axis_out = first_out == 0
     lo, hi = t[np.maximum(first_out - 1, 0)], t[first_out]
-    for _ in range(math.ceil(math.log2(100.0 * step / cell_m))):
+    for _ in range(7):  # cell_m / 2⁷ < cell_m / 100
         mid = 0.5 * (lo + hi)
         ok = _ray_membership(params, z, rays, mid[..., None])[..., 0]
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)

@@ -251,6 +251,7 @@ def test_thresholds_are_far_from_every_grid_value(thesis_result):
 def test_counting_semantics(thesis_result):
     """Removed counts are per constraint over the reachable points, so they overlap."""
     r = thesis_result
+    assert not r.points_m.flags.writeable  # a frozen result
     violates_any = np.count_nonzero(r.violations)
     assert r.effective == r.reachable - violates_any
     assert sum(r.removed.values()) > violates_any  # overlaps exist on the thesis grid
@@ -459,10 +460,15 @@ def test_cli_json(capsys, thesis_result):
     assert data["cylinder"]["diameter_m"] == thesis_result.cylinder.diameter_m
 
 
-def test_cli_step_and_set(capsys):
+def test_cli_step_params_and_set(tmp_path, capsys):
     code, out, _ = run(["workspace", "--json", "--step-deg", "10", "--set", "L2=0.7"], capsys)
     data = json.loads(out)
     assert code == 0 and data["grid_points"] == 19**3 and data["reachable"] < 19**3
+    robot = tmp_path / "robot.toml"
+    robot.write_text("theta1_step_deg = 15\nz_min = -0.6\n")
+    code, out, _ = run(["workspace", "--json", "--params", str(robot)], capsys)
+    data = json.loads(out)
+    assert code == 0 and data["grid_points"] == 13**3 and data["cylinder"]["z_min_m"] > -0.6
 
 
 def test_cli_table(capsys):
