@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import SingularConfigurationError
-from .kinematics import closure_terms, inverse_kinematics, solve_columns
+from .kinematics import inverse_kinematics, leg_axes
 from .params import DeltaParams
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -30,21 +30,45 @@ def motor_rates(params: DeltaParams, p, v, a, theta=None) -> tuple[np.ndarray, n
     """θ [rad], θ̇ [rad/s], θ̈ [rad/s²] of the motors, each (N, 3), from platform p, v, a (N, 3)."""
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
     theta = inverse_kinematics(params, p) if theta is None else theta
-    return (theta, *_rates(params, v, a, *closure_terms(params, p, theta))[:2])
+    legs = _LegTerms(params, p, theta)
+    theta_dot, theta_ddot, _ = legs.rates(v, a)
+    return theta, theta_dot, theta_ddot
 
 
-def _rates(params: DeltaParams, v, a, s, e1, e2):
-    """θ̇, θ̈ and s_i·E'_i from the closure terms.
+class _LegTerms:
+    """s_i = P_i − E_i, E'_i and E''_i as x, y, z component arrays (N, 3) [leg last].
 
-    J_x's rows are the unit forearm vectors f_i = s_i/L2 and J_θ = diag(f_i·E'_i) =
-    diag(L1 sin θ2i sin θ3i) (:func:`delta_pin.kinematics.jacobians`, formed here from f directly).
+    Component arrays instead of (N, 3, 3) stacks: Method A is all dot products of leg vectors,
+    and elementwise products of (N, 3) arrays are its fastest form in numpy.
     """
-    s_e1 = np.einsum("nij,nij->ni", s, e1)  # L2·J_θ
-    _require(np.abs(s_e1) > 1e-12 * params.L1 * params.L2, "J_θ", s_e1)
-    theta_dot = np.einsum("nij,nj->ni", s, v) / s_e1  # θ̇ = J_θ⁻¹·J_x·v
-    rel = v[:, None, :] - e1 * theta_dot[..., None]  # ṡ_i = v − E'_i·θ̇_i
-    num = np.einsum("nij,nij->ni", rel, rel) + np.einsum("nij,nij->ni", s, a[:, None, :] - e2 * theta_dot[..., None] ** 2)
-    return theta_dot, num / s_e1, s_e1
+
+    def __init__(self, params: DeltaParams, p: np.ndarray, theta: np.ndarray):
+        u, _ = leg_axes(params)
+        c, s = np.cos(theta), np.sin(theta)
+        radial = params.RB - params.RA - params.L1 * c
+        self.params, self.theta, self.cos = params, theta, c
+        self.s = (p[:, :1] + radial * u[:, 0], p[:, 1:2] + radial * u[:, 1], p[:, 2:3] + params.L1 * s)
+        ls, lc = params.L1 * s, params.L1 * c
+        self.e1 = (-ls * u[:, 0], -ls * u[:, 1], -lc)
+        self.e2 = (-lc * u[:, 0], -lc * u[:, 1], ls)
+
+    def rates(self, v: np.ndarray, a: np.ndarray):
+        """θ̇, θ̈ (N, 3) and s_i·E'_i (N, 3).
+
+        J_x's rows are the unit forearm vectors f_i = s_i/L2 and J_θ = diag(f_i·E'_i) =
+        diag(L1 sin θ2i sin θ3i) (:func:`delta_pin.kinematics.jacobians`), so θ̇ = J_θ⁻¹·J_x·v =
+        (s_i·v)/(s_i·E'_i); differentiating the closure rows s_i·(v − E'_i·θ̇_i) = 0 once more gives θ̈.
+        """
+        (sx, sy, sz), (e1x, e1y, e1z), (e2x, e2y, e2z) = self.s, self.e1, self.e2
+        vx, vy, vz = v[:, :1], v[:, 1:2], v[:, 2:3]
+        s_e1 = sx * e1x + sy * e1y + sz * e1z  # L2·J_θ
+        _require(np.abs(s_e1) > 1e-12 * self.params.L1 * self.params.L2, "J_θ", s_e1)
+        theta_dot = (sx * vx + sy * vy + sz * vz) / s_e1
+        rx, ry, rz = vx - e1x * theta_dot, vy - e1y * theta_dot, vz - e1z * theta_dot  # ṡ_i
+        td2 = theta_dot * theta_dot
+        num = (rx * rx + ry * ry + rz * rz + sx * (a[:, :1] - e2x * td2) + sy * (a[:, 1:2] - e2y * td2)
+               + sz * (a[:, 2:3] - e2z * td2))
+        return theta_dot, num / s_e1, s_e1
 
 
 def torques(params: DeltaParams, p, v, a, f_ext=None, *, return_multipliers: bool = False):
@@ -55,15 +79,22 @@ def torques(params: DeltaParams, p, v, a, f_ext=None, *, return_multipliers: boo
         return_multipliers: also return the Lagrange multipliers λ (N, 3) [N/m].
     """
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
-    theta = inverse_kinematics(params, p)
-    s, e1, e2 = closure_terms(params, p, theta)
-    _, theta_ddot, s_e1 = _rates(params, v, a, s, e1, e2)
+    legs = _LegTerms(params, p, inverse_kinematics(params, p))
+    _, theta_ddot, s_e1 = legs.rates(v, a)
     force = params.lumped_platform_mass * (a + params.g * _Z)
     if f_ext is not None:
         force = force - np.broadcast_to(np.asarray(f_ext, dtype=float), force.shape)
-    lam, det = solve_columns(2.0 * s, force)  # Σ_i 2λ_i s_i = force; columns 2 s_i
-    _require(np.abs(det) > 1e-12 * (2.0 * params.L2) ** 3, "J_x", det)
-    tau = params.lumped_arm_inertia * theta_ddot - params.lumped_arm_gravity_moment * np.cos(theta) + 2.0 * lam * s_e1
+    # Σ_i 2λ_i s_i = force by Cramer's rule: λ_i = (s_j × s_k)·force / (2 s_i·(s_j × s_k))
+    sx, sy, sz = legs.s
+    j, k = [1, 2, 0], [2, 0, 1]  # column i of the result is s_j × s_k
+    cx = sy[:, j] * sz[:, k] - sz[:, j] * sy[:, k]
+    cy = sz[:, j] * sx[:, k] - sx[:, j] * sz[:, k]
+    cz = sx[:, j] * sy[:, k] - sy[:, j] * sx[:, k]
+    det = sx[:, :1] * cx[:, :1] + sy[:, :1] * cy[:, :1] + sz[:, :1] * cz[:, :1]  # det[s_0 s_1 s_2]
+    _require(np.abs(det) > 1e-12 * params.L2**3, "J_x", det)
+    lam = (cx * force[:, :1] + cy * force[:, 1:2] + cz * force[:, 2:3]) / (2.0 * det)
+    tau = (params.lumped_arm_inertia * theta_ddot - params.lumped_arm_gravity_moment * legs.cos
+           + 2.0 * lam * s_e1)
     return (tau, lam) if return_multipliers else tau
 
 
