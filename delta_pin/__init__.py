@@ -19,6 +19,7 @@ from .kinematics import (
 )
 from .closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics import METHODS, torques
+from .mjcf import mjcf_text
 from .model import DeltaModel
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
@@ -61,4 +62,5 @@ __all__ = [
     "thesis_ros",
     "thesis_trajectory",
     "urdf_text",
+    "mjcf_text",
 ]

@@ -63,9 +63,9 @@ def _subcommand_modules():
 
     A subcommand module imports the heavy library parts inside its handler, so ``--help`` stays fast.
     """
-    from .commands import torques, urdf, validate
+    from .commands import mjcf, torques, urdf, validate
 
-    return [urdf, torques, validate]
+    return [urdf, mjcf, torques, validate]
 
 
 def build_parser() -> argparse.ArgumentParser:
