@@ -209,16 +209,17 @@ def inverse_torques(params: DeltaParams, motion: JointMotion, mass_model: str = 
     n = len(motion)
     qfrc = np.empty((n, eng.nv))
     jac = np.empty((n, 9, eng.nv))
-    viol = np.empty(n)
-    vel = np.empty(n)
+    sites = np.concatenate([eng.site_a, eng.site_b])
+    xpos = np.empty((n, 6, 3))
     with eng.disabled("EQUALITY", "CONTACT"):
         for k in range(n):
             d.qpos[:], d.qvel[:], d.qacc[:] = q[k], v[k], a[k]
             mj.mj_inverse(m, d)  # positions, com, Jacobian prerequisites and qfrc_inverse
             qfrc[k] = d.qfrc_inverse
             jac[k] = eng.equality_jacobian()
-            viol[k] = np.max(np.abs(eng.equality_residual()))
-            vel[k] = np.max(np.abs(jac[k] @ v[k]))
+            xpos[k] = d.site_xpos[sites]
+    viol = np.max(np.abs(xpos[:, :3] - xpos[:, 3:]), axis=(1, 2))
+    vel = np.max(np.abs(np.einsum("nij,nj->ni", jac, v)), axis=1)
     forces = solve_actuation(jac, qfrc, eng.actuated_v)
     # solve_actuation's λ multiplies J_eqᵀ on the left-hand side, i.e. it is the force the closure
     # applies to the forearm tip (and −λ to the platform), in world axes.
