@@ -7,7 +7,10 @@ For each selected thesis trajectory (1–8):
    error, and the size of the correction (trajectories 1–4);
 3. a forward-dynamics replay of the computed torques per mass model (:mod:`delta_pin.replay`);
 4. the mass-model study: peak and RMS torque per motor for each mass model;
-5. against ADAMS (trajectories 1–4), per mass model and for the thesis's own stored torques.
+5. against ADAMS (trajectories 1–4), per mass model and for the thesis's own stored torques;
+6. MuJoCo as a second engine (:mod:`delta_pin.mujoco_engine`), per mass model: its rigid inverse
+   dynamics against Pinocchio's torques, and an open-loop forward replay of those torques (skipped,
+   and said so in the report, when MuJoCo is not installed).
 
 :func:`run_validation` computes; :func:`write_outputs` writes ``report.md``, ``summary.json`` and
 the PNG plots. Every number in the report comes from the run.
@@ -32,6 +35,9 @@ from .reference import ADAMS_TRAJECTORIES, THESIS_TRAJECTORIES, thesis_ros, thes
 from .replay import Replay, replay
 from .trajectory import Trajectory, builtin_trajectory
 
+MUJOCO_END_ERROR_BOUND = 5e-6
+"""Issue target [m] for the open-loop MuJoCo replay's end error; the report says which runs meet it."""
+
 DEFAULT_DT = 1e-3
 """Uniform time step [s] of the trajectories of the study."""
 
@@ -49,6 +55,8 @@ class TrajectoryResult:
     rms: dict[str, np.ndarray]
     adams: dict[str, AdamsComparison] = field(default_factory=dict)
     stored: dict[str, float] = field(default_factory=dict)  # thesis stored-torque checks
+    mujoco_inverse: dict[str, dict[str, float]] = field(default_factory=dict)  # per mass model, inverse_agreement
+    mujoco_replays: dict = field(default_factory=dict)  # per mass model, mujoco_engine.MujocoReplay
 
 
 def _progress(total: int, enabled: bool):
@@ -58,12 +66,30 @@ def _progress(total: int, enabled: bool):
                 bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}] {postfix}")
 
 
+def mujoco_version() -> str | None:
+    """The installed MuJoCo's version, or None if the optional dependency is missing (or too old)."""
+    from .errors import DeltaPinError
+
+    try:
+        from .mujoco_engine import require_mujoco
+
+        return require_mujoco().__version__
+    except DeltaPinError:
+        return None
+
+
 def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None = None,
-                   progress: bool = True) -> dict[int, TrajectoryResult]:
-    """Run the whole validation on the thesis robot (or ``params``) for the given trajectories."""
+                   progress: bool = True, mujoco: bool | None = None) -> dict[int, TrajectoryResult]:
+    """Run the whole validation on the thesis robot (or ``params``) for the given trajectories.
+
+    Args:
+        mujoco: run the MuJoCo section (default: if MuJoCo is installed).
+    """
     params = DeltaParams() if params is None else params
+    mujoco = mujoco_version() is not None if mujoco is None else mujoco
     results = {}
-    with _progress(len(trajectories) * (2 + len(MASS_MODELS)), progress) as bar:
+    per_trajectory = 2 + len(MASS_MODELS) * (2 if mujoco else 1)
+    with _progress(len(trajectories) * per_trajectory, progress) as bar:
         for n in trajectories:
             bar.set_postfix_str(f"trajectory {n}: inverse dynamics")
             traj = builtin_trajectory(n, params, dt=DEFAULT_DT)
@@ -90,6 +116,15 @@ def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None 
                 bar.set_postfix_str(f"trajectory {n}: replay {mm}")
                 result.replays[mm] = replay(params, traj, mm)
                 bar.update()
+            if mujoco:
+                from . import mujoco_engine
+
+                schedule = mujoco_engine.step_schedule(params, traj)  # shared by the mass models
+                for mm in MASS_MODELS:
+                    bar.set_postfix_str(f"trajectory {n}: MuJoCo {mm}")
+                    result.mujoco_inverse[mm] = mujoco_engine.inverse_agreement(params, traj, mm, tau[mm])
+                    result.mujoco_replays[mm] = mujoco_engine.replay(params, traj, mm, schedule=schedule)
+                    bar.update()
             results[n] = result
     return results
 
@@ -138,6 +173,12 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
             "peak_torque_Nm": {mm: r.peak[mm].tolist() for mm in MASS_MODELS},
             "rms_torque_Nm": {mm: r.rms[mm].tolist() for mm in MASS_MODELS},
         }
+        if r.mujoco_replays:
+            entry["mujoco_inverse_rel"] = {mm: r.mujoco_inverse[mm]["rel"] for mm in MASS_MODELS}
+            entry["mujoco_replay_end_error_m"] = {mm: r.mujoco_replays[mm].end_error for mm in MASS_MODELS}
+            entry["mujoco_replay_max_error_m"] = {mm: r.mujoco_replays[mm].max_error for mm in MASS_MODELS}
+            entry["mujoco_replay_constraint_violation_m"] = {
+                mm: float(r.mujoco_replays[mm].constraint_violation.max()) for mm in MASS_MODELS}
         if r.adams:
             entry["adams_rms_Nm"] = {k: c.rms.tolist() for k, c in r.adams.items()}
             entry["adams_max_Nm"] = {k: c.max.tolist() for k, c in r.adams.items()}
@@ -145,6 +186,10 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
         out[str(n)] = entry
     out["meta"] = {"time_step_s": DEFAULT_DT, "mass_models": list(MASS_MODELS),
                    "adams_switch_margin_samples": SWITCH_MARGIN}
+    mj = [r.mujoco_replays for r in results.values() if r.mujoco_replays]
+    out["meta"]["mujoco_version"] = mujoco_version() if mj else None
+    if mj:
+        out["meta"]["mujoco_timestep_s"] = next(iter(mj[0].values())).timestep
     if elapsed_s is not None:
         out["meta"]["elapsed_s"] = elapsed_s
     return out
@@ -192,6 +237,22 @@ def report_markdown(results: dict[int, TrajectoryResult], plots: dict[str, list[
                for mm in ("distributed", "adams"))
     lines.append(f"- **The lumped simplification** moves peak torques by up to {diff:.2f} N·m against the other "
                  "mass models.")
+    mj_ns = [n for n in ns if results[n].mujoco_replays]
+    if mj_ns:
+        inv = max(results[n].mujoco_inverse[mm]["rel"] for n in mj_ns for mm in MASS_MODELS)
+        ends = [results[n].mujoco_replays[mm].end_error for n in mj_ns for mm in MASS_MODELS]
+        within = sum(e <= MUJOCO_END_ERROR_BOUND for e in ends)
+        best_out = max((e for e in ends if e <= MUJOCO_END_ERROR_BOUND), default=float("nan"))
+        if within == len(ends):
+            replay_text = f"all {len(ends)} runs end within {_fmt(max(ends))} m of the plan"
+        else:
+            replay_text = (f"{within} of {len(ends)} runs end within {MUJOCO_END_ERROR_BOUND:g} m of the plan (worst of "
+                           f"those {_fmt(best_out)} m), the others at up to {_fmt(max(ends))} m")
+        lines.append(f"- **MuJoCo, an independent engine, agrees**: its rigid inverse dynamics gives Pinocchio's torques "
+                     f"to {inv:.1e} of the peak on every trajectory and mass model; replaying them open loop in MuJoCo, "
+                     f"{replay_text} (section 6).")
+    else:
+        lines.append(f"- **MuJoCo**: {_mujoco_skipped()}")
     lines += ["", "## 1. Three inverse-dynamics methods (lumped model)", "",
               "All three use the same lumped mass model; they are independent derivations (Pinocchio's "
               "recursive Newton–Euler on the open chains with the closure Jacobians, Lagrange's equations with "
@@ -270,6 +331,7 @@ def report_markdown(results: dict[int, TrajectoryResult], plots: dict[str, list[
         for n in adams_ns:
             for k, c in results[n].adams.items():
                 lines.append(f"| {n} | {k} | {_triple(c.rms)} | {_triple(c.max)} |")
+    lines += _mujoco_section(results, ns)
     lines += ["", "## Plots", ""]
     for title, files in plots.items():
         lines.append(f"**{title}**")
@@ -279,6 +341,69 @@ def report_markdown(results: dict[int, TrajectoryResult], plots: dict[str, list[
     lines += ["## Reproduce", "", "```bash", "delta-pin validate --out validation --trajectories "
               f"{_range_text(ns)}", "```", ""]
     return "\n".join(lines)
+
+
+def _mujoco_skipped() -> str:
+    if mujoco_version() is None:
+        return "MuJoCo is not installed, so its cross-check was skipped: `pip install .[mujoco]` and rerun."
+    return "the MuJoCo cross-check was not requested in this run (`run_validation(..., mujoco=False)`)."
+
+
+def _mujoco_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
+    """Section 6: MuJoCo's inverse cross-check and open-loop replay (every number from ``results``)."""
+    mj_ns = [n for n in ns if results[n].mujoco_replays]
+    lines = ["", "## 6. MuJoCo: a second, independent engine", ""]
+    if not mj_ns:
+        return lines + [_mujoco_skipped()]
+    from .mjcf import SOLIMP, SOLREF_TIMESTEPS
+
+    dt = results[mj_ns[0]].mujoco_replays[MASS_MODELS[0]].timestep
+    lines += ["The same robot and mass models as an MJCF (`delta-pin mjcf`), simulated by MuJoCo "
+              f"{mujoco_version()}: its own model compiler, recursive dynamics, soft equality constraints and "
+              "integrator. **Inverse**: with the equality constraints disabled, `mj_inverse` at the closed-form "
+              "q, q̇, q̈ gives the open-chain generalized forces; the motor torques follow from "
+              "Sᵀτ + J_eqᵀλ = qfrc_inverse with J_eq from MuJoCo's site Jacobians. (MuJoCo's inverse with the "
+              "equalities enabled is no actuator torque: its soft constraint forces depend on solref/solimp.)", "",
+              "| trajectory | mass model | max \\|τ_MuJoCo − τ_Pinocchio\\| / peak | closure error at the closed-form "
+              "states [m] |", "|---|---|---|---|"]
+    for n in mj_ns:
+        for mm in MASS_MODELS:
+            a = results[n].mujoco_inverse[mm]
+            lines.append(f"| {n} | {mm} | {a['rel']:.2e} | {a['equality_violation_m']:.1e} |")
+    lines += ["", f"**Forward replay**: Pinocchio's torques drive MuJoCo's motors open loop from the exact initial "
+              f"state, RK4 with steps of at most {dt:g} s aligned to the acceleration switches, each step's control "
+              "the step mean of the torque (two-point Gauss–Legendre on the analytic trajectory), the closures "
+              f"soft with solref = ({SOLREF_TIMESTEPS:g}·dt, 1) and solimp = {SOLIMP[0]:g}.", "",
+              "| trajectory | mass model | steps | end error [m] | max error [m] | max closure violation [m] |",
+              "|---|---|---|---|---|---|"]
+    for n in mj_ns:
+        for mm in MASS_MODELS:
+            rp = results[n].mujoco_replays[mm]
+            lines.append(f"| {n} | {mm} | {rp.steps} | {rp.end_error:.2e} | {rp.max_error:.2e} | "
+                         f"{rp.constraint_violation.max():.2e} |")
+    runs = [(n, mm) for n in mj_ns for mm in MASS_MODELS]
+    over = [(n, mm) for n, mm in runs if results[n].mujoco_replays[mm].end_error > MUJOCO_END_ERROR_BOUND]
+    lines += ["", f"{len(runs) - len(over)} of {len(runs)} runs end within the target of "
+              f"{MUJOCO_END_ERROR_BOUND:g} m."]
+    if over:
+        worst = max(over, key=lambda k: results[k[0]].mujoco_replays[k[1]].end_error)
+        rp = results[worst[0]].mujoco_replays[worst[1]]
+        one_s = int(np.searchsorted(rp.t, rp.t[-1] - 1.0))
+        growth = rp.error[-1] / max(rp.error[one_s], np.finfo(float).tiny)
+        pin_end = results[worst[0]].replays[worst[1]].end_error
+        by_n = {}
+        for n, mm in over:
+            by_n.setdefault(n, []).append(mm)
+        names = "; ".join(f"trajectory {n} ({', '.join(mms)})" for n, mms in by_n.items())
+        lines += ["", f"Beyond it: {names}. On the worst, trajectory {worst[0]} ({worst[1]}), the error "
+                  f"grows ×{growth:.0f} over the last second: open loop, the motion is unstable and amplifies "
+                  "the replay's small O(dt²) departures from exact forward dynamics: the motor command is held "
+                  "over each step, and MuJoCo's closures are soft with a time constant it ties to 2·dt. Both shrink "
+                  "only with the time step. Pinocchio's rigid replay of the same run (exact torques at every RK4 "
+                  "stage) grows alike from a smaller "
+                  f"seed and ends at {_fmt(pin_end)} m. A PD loop on the motor angles "
+                  "(`delta_pin.mujoco_engine.replay(..., pd=(Kp, Kd))`) holds such runs on the path."]
+    return lines
 
 
 def _range_text(ns: list[int]) -> str:
@@ -314,6 +439,9 @@ def write_plots(results: dict[int, TrajectoryResult], out: Path) -> dict[str, li
             files["ADAMS overlay"].append(name)
     replay_error_figure({n: r.replays for n, r in results.items()}, out / "replay_error.png")
     files["Replay error"].append("replay_error.png")
+    if all(r.mujoco_replays for r in results.values()):
+        replay_error_figure({n: r.mujoco_replays for n, r in results.items()}, out / "mujoco_replay_error.png")
+        files["MuJoCo replay error"] = ["mujoco_replay_error.png"]
     return {k: v for k, v in files.items() if v}
 
 

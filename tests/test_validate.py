@@ -6,6 +6,7 @@ import pytest
 
 from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS
+from delta_pin.validate import report_markdown, run_validation, summary
 
 
 @pytest.fixture(scope="module")
@@ -28,6 +29,14 @@ def test_summary_keys_and_bounds(validation):
         for mm in ("distributed", "adams"):
             assert entry["replay_end_error_m"][mm] <= 1e-6
         assert all(len(entry["peak_torque_Nm"][mm]) == 3 for mm in MASS_MODELS)
+        # MuJoCo: rigid inverse within 1e-9 of the peak, open-loop replay within 5e-6 m, closures sub-nanometre
+        for key in ("mujoco_inverse_rel", "mujoco_replay_end_error_m", "mujoco_replay_constraint_violation_m"):
+            assert set(entry[key]) == set(MASS_MODELS)
+        for mm in MASS_MODELS:
+            assert entry["mujoco_inverse_rel"][mm] <= 1e-9
+            assert entry["mujoco_replay_end_error_m"][mm] <= 5e-6
+            assert entry["mujoco_replay_constraint_violation_m"][mm] <= 1e-9
+    assert summary["meta"]["mujoco_version"] and summary["meta"]["mujoco_timestep_s"] == 1e-4
     adams = summary["1"]["adams_rms_Nm"]
     assert max(adams["adams"]) <= 1.5 and max(adams["lumped"]) <= 3.7
     assert len(adams["thesis_stored"]) == 3
@@ -43,7 +52,11 @@ def test_report_opens_with_a_summary_of_the_run(validation):
     end = max(summary[n]["replay_end_error_m"]["distributed"] for n in ("1", "5"))
     assert f"{end:.3g}" in head  # the summary's numbers are the run's
     assert f"{summary['1']['thesis_stored']['correction_Nm']:.2f}" in report
-    for name in ("torques_methods_1.png", "torques_mass_models_5.png", "adams_1.png", "replay_error.png"):
+    inverse = max(summary[n]["mujoco_inverse_rel"][mm] for n in ("1", "5") for mm in MASS_MODELS)
+    assert f"{inverse:.1e} of the peak" in head
+    assert "## 6. MuJoCo" in report and "6 of 6 runs end within the target" in report
+    for name in ("torques_methods_1.png", "torques_mass_models_5.png", "adams_1.png", "replay_error.png",
+                 "mujoco_replay_error.png"):
         assert (out / name).stat().st_size > 10_000
         assert f"]({name})" in report
 
@@ -54,3 +67,16 @@ def test_bad_trajectory_lists(tmp_path, capsys, text, fragment):
     assert main(["validate", "--out", str(tmp_path), "--trajectories", text]) == 2
     err = capsys.readouterr().err
     assert fragment in err and len(err.strip().splitlines()) == 1
+
+
+def test_validation_without_mujoco_says_so(monkeypatch):
+    """MuJoCo is optional: without it the run still completes and the report says what was skipped."""
+    import delta_pin.validate as validate_module
+
+    results = run_validation([4], progress=False, mujoco=False)
+    entry = summary(results)["4"]
+    assert not any(key.startswith("mujoco") for key in entry)
+    assert "not requested" in report_markdown(results, {})
+    monkeypatch.setattr(validate_module, "mujoco_version", lambda: None)  # as if it were not installed
+    report = report_markdown(results, {})
+    assert "MuJoCo is not installed" in report and "pip install .[mujoco]" in report
