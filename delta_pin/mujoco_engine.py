@@ -14,7 +14,8 @@ three site differences ``loop_a − loop_b`` (from ``mj_jacSite``) and S selecti
 **Why MuJoCo's own inverse with the equalities enabled is not the actuator torque.** MuJoCo's
 constraints are soft: its inverse dynamics *infers* the constraint force from the motion,
 ``f = −D·(J·q̈ − a_ref)``, with the gain D = 1/R set by ``solimp`` (and the inverse mass) and the
-reference acceleration ``a_ref = −J̇·q̇ − b·J·q̇ − k·r`` from ``solref``. That makes inverse dynamics
+reference acceleration ``a_ref = −J̇·q̇ − b·J·q̇ − k·r`` from ``solref`` (MuJoCo 4.0's, measured: it
+includes the −J̇·q̇ term). That makes inverse dynamics
 well defined for *any* q̈, but at a rigidly consistent state (r = 0, J·q̇ = 0, J·q̈ = −J̇·q̇) it
 infers no closure force at all (f ≈ 0, only rounding times D), and ``qfrc_inverse`` charges the
 whole open-chain force M·q̈ + c to the joints: passive elbows and platform slides included, and the
@@ -30,6 +31,12 @@ initial state. Steps are aligned with the LSPB switch times (:func:`delta_pin.re
 analytic-trajectory torque over the step (two-point Gauss–Legendre, exact to O(h⁴)), which gives
 the velocity change of each step the right impulse even where the acceleration jumps. The torques
 come from Pinocchio's RNEA at every node (:func:`feed_torques`), never from interpolating a coarse grid.
+
+The replay departs from exact forward dynamics by O(dt²): the held command (its step mean is right,
+its position effect is off by ~dt²/12 of the torque change) and the soft closures (time constant
+clamped at 2·dt). A well-conditioned motion hardly notices (thesis trajectories 1–7 end within
+6e-7 m at 1e-4 s); an open-loop unstable one amplifies it (trajectory 8 ends 3e-5–8e-5 m off at
+1e-4 s, 2e-6–5e-6 m at 2.5e-5 s). ``pd=(Kp, Kd)`` closes the loop.
 """
 
 from __future__ import annotations
@@ -428,6 +435,10 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
     if sched.h.max() > timestep * (1.0 + 1e-9):
         raise InvalidParametersError(
             f"the schedule's steps ({sched.h.max():.6g} s) exceed the timestep {timestep} s", "schedule", sched.h.max())
+    if abs(sched.t[-1] - trajectory.profile.duration) > 1e-12 * max(1.0, trajectory.profile.duration):
+        raise InvalidParametersError(
+            f"the schedule ends at {sched.t[-1]:.9g} s, the trajectory at {trajectory.profile.duration:.9g} s: "
+            "a schedule of another trajectory", "schedule", sched.t[-1])
     feed_params = params if torque_params is None else torque_params
     feed = feed_torques(feed_params, sched.nodes.joints, mass_model)
     feed = feed.reshape(sched.steps, len(GAUSS_NODES), 3).mean(axis=1)

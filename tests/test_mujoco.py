@@ -335,6 +335,11 @@ def test_replay_rejects_bad_options(fast, kwargs, fragment):
         replay(THESIS, traj, "distributed", schedule=sched, **kwargs)
 
 
+def test_replay_rejects_another_trajectorys_schedule(fast, slow):
+    with pytest.raises(DeltaPinError, match="a schedule of another trajectory"):
+        replay(THESIS, fast[0], "distributed", schedule=slow[1])
+
+
 # ---------------------------------------------------------------------------- errors and CLI
 def test_missing_mujoco_is_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # makes `import mujoco` raise ImportError
