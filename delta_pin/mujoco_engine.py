@@ -279,21 +279,20 @@ def leg_jacobians(params: DeltaParams, q: np.ndarray) -> np.ndarray:
     """
     u, w = leg_axes(params)
     theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
-
-    def g(angle):
-        out = np.cos(angle)[..., None] * u
-        out[..., 2] -= np.sin(angle)
-        return out
-
-    def g_prime(angle):
-        out = -np.sin(angle)[..., None] * u
-        out[..., 2] -= np.cos(angle)
-        return out
-
-    cb, sb = np.cos(beta)[..., None], np.sin(beta)[..., None]
-    d_psi = params.L2 * cb * g_prime(psi)
-    d_beta = params.L2 * (-sb * g(psi) + cb * w)
-    return np.stack([params.L1 * g_prime(theta1) + d_psi, d_psi, d_beta], axis=-1)
+    c1, s1, cp, sp = np.cos(theta1), np.sin(theta1), np.cos(psi), np.sin(psi)
+    cb, sb = np.cos(beta), np.sin(beta)
+    out = np.empty(q.shape[:-1] + (3, 3))
+    l1, l2 = params.L1, params.L2
+    # g(a) = cos a·u − sin a·ẑ and g'(a) = −sin a·u − cos a·ẑ (u horizontal), written per component
+    d_psi_h = (-l2 * cb * sp)[..., None] * u  # horizontal part of L2·cos β·g'(ψ)
+    d_psi_z = -l2 * cb * cp
+    out[..., :, 1] = d_psi_h
+    out[..., 2, 1] += d_psi_z
+    out[..., :, 0] = (-l1 * s1)[..., None] * u + d_psi_h
+    out[..., 2, 0] += -l1 * c1 + d_psi_z
+    out[..., :, 2] = (-l2 * sb * cp)[..., None] * u + (l2 * cb)[..., None] * w
+    out[..., 2, 2] += l2 * sb * sp
+    return out
 
 
 def feed_torques(params: DeltaParams, motion: JointMotion, mass_model: str) -> np.ndarray:
