@@ -56,6 +56,9 @@ from .trajectory import Trajectory, sample_line
 
 MIN_MUJOCO = (3, 2)
 """Oldest MuJoCo release with site-based ``connect`` and the API used here."""
+DEFAULT_PD_GAINS = (1e4, 200.0)
+"""Kp [N·m/rad], Kd [N·m·s/rad] of the optional PD loop: ~100 rad/s, critically damped, on an arm of
+~1 kg·m², far below the 1e4 rad/s step rate (so holding it over a step is harmless)."""
 GAUSS_NODES = (0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0))
 """Two-point Gauss–Legendre nodes on [0, 1] (equal weights): the step mean of a smooth torque to O(h⁴)."""
 

@@ -57,6 +57,7 @@ class TrajectoryResult:
     stored: dict[str, float] = field(default_factory=dict)  # thesis stored-torque checks
     mujoco_inverse: dict[str, dict[str, float]] = field(default_factory=dict)  # per mass model, inverse_agreement
     mujoco_replays: dict = field(default_factory=dict)  # per mass model, mujoco_engine.MujocoReplay
+    mujoco_pd: dict = field(default_factory=dict)  # the worst run beyond the bound, replayed with the PD loop
 
 
 def _progress(total: int, enabled: bool):
@@ -125,6 +126,13 @@ def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None 
                     result.mujoco_inverse[mm] = mujoco_engine.inverse_agreement(params, traj, mm, tau[mm])
                     result.mujoco_replays[mm] = mujoco_engine.replay(params, traj, mm, schedule=schedule)
                     bar.update()
+                worst = max(MASS_MODELS, key=lambda k: result.mujoco_replays[k].end_error)
+                if result.mujoco_replays[worst].end_error > MUJOCO_END_ERROR_BOUND:
+                    # Closed loop, the same torques: if the PD loop stays idle, the torques are right and the
+                    # open-loop error is the motion's instability amplifying tiny departures.
+                    bar.set_postfix_str(f"trajectory {n}: MuJoCo {worst} with PD")
+                    result.mujoco_pd[worst] = mujoco_engine.replay(params, traj, worst, schedule=schedule,
+                                                                   pd=mujoco_engine.DEFAULT_PD_GAINS)
             results[n] = result
     return results
 
@@ -179,6 +187,9 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
             entry["mujoco_replay_max_error_m"] = {mm: r.mujoco_replays[mm].max_error for mm in MASS_MODELS}
             entry["mujoco_replay_constraint_violation_m"] = {
                 mm: float(r.mujoco_replays[mm].constraint_violation.max()) for mm in MASS_MODELS}
+            if r.mujoco_pd:
+                entry["mujoco_pd_replay_end_error_m"] = {mm: rp.end_error for mm, rp in r.mujoco_pd.items()}
+                entry["mujoco_pd_max_torque_Nm"] = {mm: rp.max_pd_torque for mm, rp in r.mujoco_pd.items()}
         if r.adams:
             entry["adams_rms_Nm"] = {k: c.rms.tolist() for k, c in r.adams.items()}
             entry["adams_max_Nm"] = {k: c.max.tolist() for k, c in r.adams.items()}
@@ -401,8 +412,14 @@ def _mujoco_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list
                   "over each step, and MuJoCo's closures are soft with a time constant it ties to 2·dt. Both shrink "
                   "only with the time step. Pinocchio's rigid replay of the same run (exact torques at every RK4 "
                   "stage) grows alike from a smaller "
-                  f"seed and ends at {_fmt(pin_end)} m. A PD loop on the motor angles "
-                  "(`delta_pin.mujoco_engine.replay(..., pd=(Kp, Kd))`) holds such runs on the path."]
+                  f"seed and ends at {_fmt(pin_end)} m."]
+        pd = results[worst[0]].mujoco_pd.get(worst[1])
+        if pd is not None:
+            lines[-1] += (f" Replayed with a PD loop on the motor angles (Kp = {pd.pd_gains[0]:g} N·m/rad, "
+                          f"Kd = {pd.pd_gains[1]:g} N·m·s/rad) around the same feed-forward torques, it ends "
+                          f"{_fmt(pd.end_error)} m from the plan while the loop adds at most "
+                          f"{_fmt(pd.max_pd_torque)} N·m: the torques are right; open loop, nothing corrects "
+                          "the drift.")
     return lines
 
 

@@ -29,13 +29,12 @@ from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS, total_mass, urdf_text
 from delta_pin import mjcf as mjcf_module
 from delta_pin.mjcf import SOLIMP, body_inertials, mjcf_text
-from delta_pin.mujoco_engine import (MujocoDelta, feed_torques, inverse_agreement, inverse_torques, replay,
-                                     require_mujoco, soft_inverse, step_schedule)
+from delta_pin.mujoco_engine import (DEFAULT_PD_GAINS, MujocoDelta, feed_torques, inverse_agreement, inverse_torques,
+                                     replay, require_mujoco, soft_inverse, step_schedule)
 
 LOADED = THESIS.replace(payload=0.3, m_elbow=0.05, I_motor=0.02, r_mass=0.3)
 """Payload, elbow mass, rotor inertia and an unequal forearm split: every term of the mass models."""
-PD_GAINS = (1e4, 200.0)
-"""Kp [N·m/rad], Kd [N·m·s/rad]: ~100 rad/s on an arm of ~1 kg·m², far below the 1e4 rad/s step rate."""
+PD_GAINS = DEFAULT_PD_GAINS  # 1e4 N·m/rad, 200 N·m·s/rad
 
 
 @pytest.fixture(scope="module")

@@ -80,3 +80,19 @@ def test_validation_without_mujoco_says_so(monkeypatch):
     monkeypatch.setattr(validate_module, "mujoco_version", lambda: None)  # as if it were not installed
     report = report_markdown(results, {})
     assert "MuJoCo is not installed" in report and "pip install .[mujoco]" in report
+
+
+def test_runs_beyond_the_mujoco_target_are_replayed_with_a_pd_loop(monkeypatch):
+    """A run over the 5e-6 m target (here: any run, with the target lowered to 1e-12 m) gets a PD replay,
+    whose idle loop and small end error the summary and the report state."""
+    import delta_pin.validate as validate_module
+
+    monkeypatch.setattr(validate_module, "MUJOCO_END_ERROR_BOUND", 1e-12)
+    results = run_validation([1], progress=False)
+    entry = summary(results)["1"]
+    (mm, end), = entry["mujoco_pd_replay_end_error_m"].items()
+    assert mm == max(MASS_MODELS, key=lambda k: entry["mujoco_replay_end_error_m"][k])
+    assert end <= 5e-6 and entry["mujoco_pd_max_torque_Nm"][mm] <= 1e-2
+    report = report_markdown(results, {})
+    assert "0 of 3 runs end within the target" in report and "Replayed with a PD loop" in report
+    assert f"{entry['mujoco_pd_max_torque_Nm'][mm]:.3g} N·m" in report
