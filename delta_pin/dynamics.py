@@ -47,25 +47,28 @@ def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext=None) -> Clos
         f_ext: external force on the platform [N] (3,) or (N, 3), applied at its centre.
     """
     q, v, a = model.to_generalized(motion)
-    fext = None
-    if f_ext is not None:
-        forces = np.broadcast_to(np.asarray(f_ext, dtype=float), (len(motion), 3))
-        joint = model.platform_joint
-
-        def fext(k):
-            out = pin.StdVec_Force()
-            for _ in range(model.model.njoints):
-                out.append(pin.Force.Zero())
-            # The platform joint frame is parallel to the world frame (a pure translation chain).
-            out[joint] = pin.Force(forces[k], np.zeros(3))
-            return out
-
+    fext = None if f_ext is None else _platform_forces(model, f_ext, len(motion))
     return inverse_dynamics(model.model, model.data, model.constraint_models, model.constraint_datas,
                             model.actuated_v, q, v, a, fext)
 
 
 SOLVERS = ("structured", "generic")
 """Solvers of the Pinocchio method: per-leg block structure, or the generic null-space solver."""
+
+
+def _platform_forces(model: DeltaModel, f_ext, n: int):
+    """``k -> StdVec_Force`` putting the platform force of sample k on the platform joint."""
+    forces = np.broadcast_to(np.asarray(f_ext, dtype=float), (n, 3))
+
+    def at(k):
+        out = pin.StdVec_Force()
+        for _ in range(model.model.njoints):
+            out.append(pin.Force.Zero())
+        # The platform joint frame is parallel to the world frame (a pure translation chain).
+        out[model.platform_joint] = pin.Force(forces[k], np.zeros(3))
+        return out
+
+    return at
 
 
 def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio", mass_model: str = "lumped",

@@ -47,8 +47,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .description import check_mass_model
-from .errors import DeltaPinError, InvalidParametersError, SingularConfigurationError
-from .kinematics import JointMotion, leg_axes
+from .errors import DeltaPinError, InvalidParametersError
+from .kinematics import JointMotion
 from .mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
 from .params import DeltaParams
 from .replay import step_grid
@@ -274,63 +274,15 @@ def inverse_agreement(params: DeltaParams, trajectory: Trajectory, mass_model: s
 
 
 # ---------------------------------------------------------------------------- Pinocchio's feed torques
-def leg_jacobians(params: DeltaParams, q: np.ndarray) -> np.ndarray:
-    """∂(forearm tip)/∂(θ1, θ2, β) of each leg's open chain, world axes: (N, 3, 3) → (N, leg, xyz, joint) [m/rad].
-
-    The xacro's chain: tip = RA·u + L1·g(θ1) + L2·(cos β·g(ψ) + sin β·w), ψ = θ1 + θ2,
-    g(a) = cos a·u − sin a·ẑ (the same vectors :func:`delta_pin.kinematics.joint_motion` uses).
-    """
-    u, w = leg_axes(params)
-    theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
-    c1, s1, cp, sp = np.cos(theta1), np.sin(theta1), np.cos(psi), np.sin(psi)
-    cb, sb = np.cos(beta), np.sin(beta)
-    out = np.empty(q.shape[:-1] + (3, 3))
-    l1, l2 = params.L1, params.L2
-    # g(a) = cos a·u − sin a·ẑ and g'(a) = −sin a·u − cos a·ẑ (u horizontal), written per component
-    d_psi_h = (-l2 * cb * sp)[..., None] * u  # horizontal part of L2·cos β·g'(ψ)
-    d_psi_z = -l2 * cb * cp
-    out[..., :, 1] = d_psi_h
-    out[..., 2, 1] += d_psi_z
-    out[..., :, 0] = (-l1 * s1)[..., None] * u + d_psi_h
-    out[..., 2, 0] += -l1 * c1 + d_psi_z
-    out[..., :, 2] = (-l2 * sb * cp)[..., None] * u + (l2 * cb)[..., None] * w
-    out[..., 2, 2] += l2 * sb * sp
-    return out
-
-
 def feed_torques(params: DeltaParams, motion: JointMotion, mass_model: str) -> np.ndarray:
-    """Pinocchio's closed-loop motor torques τ (N, 3) [N·m], fast: the same equations, the delta's structure.
+    """Pinocchio's closed-loop motor torques τ (N, 3) [N·m] for the replay's many samples.
 
-    Pinocchio's RNEA gives the open-chain forces b; a leg's joints and the platform slides then
-    balance ``b_leg,i = e_motor·τ_i + J_iᵀ·f_i`` and ``b_platform = −Σ f_i`` (f_i the closure force
-    on forearm tip i, J_i from :func:`leg_jacobians`), twelve equations for τ and the f_i, solved
-    with batched 3 × 3 systems. This is :func:`delta_pin.dynamics.torques` (``"pinocchio"``) to
-    rounding (a test checks it) at a sixth of the cost, which the replay's 10⁵ samples need.
+    The structured solver of :mod:`delta_pin.leg_solver` (one ``rnea`` per sample, the per-leg
+    decoupling batched), i.e. :func:`delta_pin.dynamics.torques` with ``"pinocchio"``.
     """
-    from .closed_loop import generalized_forces
-    from .dynamics import delta_model
+    from .dynamics import torques
 
-    dm = delta_model(params, mass_model)
-    q, v, a = dm.to_generalized(motion)
-    b = generalized_forces(dm.model, dm.data, q, v, a)
-    b_leg = b[:, dm.leg_q]  # (N, leg, joint): Pinocchio's q and v indices coincide
-    b_plat = b[:, dm.platform_q]
-    jt = np.swapaxes(leg_jacobians(params, motion.q), -1, -2)  # (N, leg, joint, xyz)
-    e_motor = np.zeros(jt.shape[:-1])
-    e_motor[..., 0] = 1.0
-    y = np.linalg.solve(jt, b_leg[..., None])[..., 0]  # J_i⁻ᵀ·b_leg,i
-    c = np.linalg.solve(jt, e_motor[..., None])[..., 0]  # J_i⁻ᵀ·e_motor
-    rhs = b_plat + y.sum(axis=1)
-    cmat = np.swapaxes(c, -1, -2)  # (N, xyz, leg)
-    # Actuation singularity check without an SVD per sample: |det| against the product of the column
-    # norms (Hadamard's bound) is 1 for orthogonal columns and 0 for dependent ones.
-    ratio = np.abs(np.linalg.det(cmat)) / np.prod(np.linalg.norm(cmat, axis=1), axis=-1)
-    if np.any(~(ratio > 1e-10)):
-        k = int(np.argmin(np.where(np.isfinite(ratio), ratio, -1.0)))
-        raise SingularConfigurationError(
-            f"actuation singularity at sample {k}: the motors cannot move the platform (|det| / Hadamard bound "
-            f"{ratio[k]:.3g} ≤ 1e-10)", k, float(ratio[k]))
-    return np.linalg.solve(cmat, rhs[..., None])[..., 0]
+    return torques(params, motion, "pinocchio", mass_model)
 
 
 # ---------------------------------------------------------------------------- forward replay

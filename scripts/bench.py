@@ -23,7 +23,6 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pinocchio as pin
 
 from delta_pin import DeltaParams, builtin_trajectory

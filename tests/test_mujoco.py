@@ -24,12 +24,12 @@ import pytest
 from hypothesis import assume, given, settings
 
 from conftest import THESIS, geometries, motor_angles, well_conditioned
-from delta_pin import DeltaModel, DeltaPinError, builtin_trajectory, forward_kinematics, jacobians, joint_motion, torques
+from delta_pin import DeltaModel, DeltaPinError, builtin_trajectory, forward_kinematics, jacobians, joint_motion
 from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS, total_mass, urdf_text
 from delta_pin import mjcf as mjcf_module
 from delta_pin.mjcf import SOLIMP, body_inertials, mjcf_text
-from delta_pin.mujoco_engine import (DEFAULT_PD_GAINS, MujocoDelta, feed_torques, inverse_agreement, inverse_torques,
+from delta_pin.mujoco_engine import (DEFAULT_PD_GAINS, MujocoDelta, inverse_agreement, inverse_torques,
                                      replay, require_mujoco, soft_inverse, step_schedule)
 
 LOADED = THESIS.replace(payload=0.3, m_elbow=0.05, I_motor=0.02, r_mass=0.3)
@@ -256,13 +256,6 @@ def test_soft_inverse_is_not_the_actuator_torque():
 
 
 # ---------------------------------------------------------------------------- forward replay
-@pytest.mark.parametrize("mass_model", MASS_MODELS)
-def test_feed_torques_are_pinocchios(mass_model):
-    traj = builtin_trajectory(5, LOADED)
-    ref = torques(LOADED, traj.joints, "pinocchio", mass_model)
-    assert np.max(np.abs(feed_torques(LOADED, traj.joints, mass_model) - ref)) <= 1e-12 * np.max(np.abs(ref))
-
-
 @pytest.fixture(scope="module")
 def fast():
     traj = builtin_trajectory(1)
