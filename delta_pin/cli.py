@@ -63,9 +63,9 @@ def _subcommand_modules():
 
     A subcommand module imports the heavy library parts inside its handler, so ``--help`` stays fast.
     """
-    from .commands import urdf
+    from .commands import urdf, view
 
-    return [urdf]
+    return [urdf, view]
 
 
 def build_parser() -> argparse.ArgumentParser:

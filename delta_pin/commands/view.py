@@ -1,0 +1,138 @@
+"""``delta-pin view``: the robot in meshcat, live or as a self-contained HTML animation."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from ..cli import UsageError, add_robot_options, robot_params
+
+_LINE_OPTIONS = ("start", "end", "vmax", "amax")
+_REPEAT_PAUSE = 1.0  # s the live viewer holds the end pose before playing the motion again
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "view", help="show the robot in meshcat: a live viewer, or a self-contained HTML animation",
+        description="Show the robot (base, arms, forearm centre lines, platform) in meshcat, at a pose or "
+                    "moving along a straight-line trajectory whose path is drawn. Without --html it starts a "
+                    "viewer on 127.0.0.1 only, prints its URL and plays the motion in real time, repeating "
+                    "until Ctrl-C. With --html it writes one HTML file that needs no network: the scene and "
+                    "the animation with play controls. Poses come from the closed-form kinematics, so the "
+                    "loops are closed in every frame.")
+    what = p.add_argument_group(
+        "what to show (one of them; default: the platform at the centre of the workspace box)")
+    what.add_argument("--position", nargs=3, type=float, metavar=("X", "Y", "Z"),
+                      help="a static pose: the platform centre [m]")
+    what.add_argument("--trajectory", type=int, metavar="N", help="the thesis's trajectory N (1–8)")
+    what.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "Z"),
+                      help="a straight line from this platform position [m] (with --end, --vmax, --amax)")
+    what.add_argument("--end", nargs=3, type=float, metavar=("X", "Y", "Z"), help="the line's end [m]")
+    what.add_argument("--vmax", type=float, metavar="V", help="the line's cruise speed [m/s]")
+    what.add_argument("--amax", type=float, metavar="A", help="the line's acceleration [m/s²]")
+    show = p.add_argument_group("display")
+    show.add_argument("--frames", action="store_true",
+                      help="draw the link frames as triads (x red, y green, z blue), like RViz's tf view")
+    show.add_argument("--fps", type=float, metavar="FPS",
+                      help="animation frame rate [1/s] (default: 30)")
+    show.add_argument("--html", type=Path, metavar="OUT.html",
+                      help="write a self-contained HTML file instead of starting a live viewer")
+    show.add_argument("--no-wait", action="store_true",
+                      help="live viewer: play the motion once (or just draw the pose), then stop the server "
+                           "and exit")
+    show.add_argument("--open", action="store_true", help="live viewer: open its URL in the web browser")
+    add_robot_options(p, mass_model=False)
+    p.set_defaults(func=run)
+
+
+def _mode(args: argparse.Namespace) -> str:
+    """``"position"``, ``"trajectory"`` or ``"line"``, after checking the options fit together."""
+    given = []
+    if args.position is not None:
+        given.append("--position")
+    if args.trajectory is not None:
+        given.append("--trajectory")
+    line = [f"--{name}" for name in _LINE_OPTIONS if getattr(args, name) is not None]
+    if line:
+        given.append("/".join(line))
+    if len(given) > 1:
+        raise UsageError(f"delta-pin view: choose one of --position, --trajectory or --start/--end/--vmax/--amax, "
+                         f"got {' and '.join(given)}")
+    if line and len(line) < len(_LINE_OPTIONS):
+        missing = ", ".join(f"--{n}" for n in _LINE_OPTIONS if getattr(args, n) is None)
+        raise UsageError(f"delta-pin view: a line needs --start, --end, --vmax and --amax; missing {missing}")
+    if args.html is not None and (args.no_wait or args.open):
+        raise UsageError("delta-pin view: --no-wait and --open are for the live viewer, not for --html")
+    return "trajectory" if args.trajectory is not None else "line" if line else "position"
+
+
+def run(args: argparse.Namespace) -> int:
+    from .. import viewer
+    from ..model import DeltaModel
+    from ..trajectory import builtin_trajectory, line_trajectory
+
+    mode = _mode(args)
+    fps = viewer.DEFAULT_FPS if args.fps is None else args.fps
+    viewer.check_fps(fps)
+    params = robot_params(args)
+    model = DeltaModel(params)
+    trajectory = position = None
+    if mode == "trajectory":
+        trajectory = builtin_trajectory(args.trajectory, params)
+    elif mode == "line":
+        trajectory = line_trajectory(params, args.start, args.end, args.vmax, args.amax)
+    else:
+        position = args.position if args.position is not None else [
+            0.5 * (params.x_min + params.x_max), 0.5 * (params.y_min + params.y_max),
+            0.5 * (params.z_min + params.z_max)]
+        viewer.configurations(model, position)  # an unreachable pose fails before a server starts
+
+    if args.html is not None:
+        try:
+            viewer.write_html(args.html, model, position=position, trajectory=trajectory, frames=args.frames,
+                              fps=fps, title=f"delta_pin: {_describe(args, mode)}")
+        except OSError as exc:
+            raise UsageError(f"cannot write {args.html}: {exc.strerror}") from None
+        return 0
+    return _live(viewer, model, position, trajectory, fps, args)
+
+
+def _live(viewer, model, position, trajectory, fps: float, args: argparse.Namespace) -> int:
+    """Serve the scene until Ctrl-C (or once, with --no-wait); the server is stopped on every way out."""
+    server = None
+    try:
+        server = viewer.MeshcatServer()
+        print(server.url, flush=True)
+        print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
+              file=sys.stderr, flush=True)
+        scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames)
+        if args.open:
+            import webbrowser
+
+            webbrowser.open(server.url, new=2)
+        if trajectory is None:
+            scene.show_position(position)
+            while not args.no_wait:
+                time.sleep(3600.0)
+        else:
+            while True:
+                scene.play(trajectory, fps)
+                if args.no_wait:
+                    break
+                time.sleep(_REPEAT_PAUSE)
+    except KeyboardInterrupt:  # the normal way to leave the live viewer
+        print("delta-pin view: stopped", file=sys.stderr)
+    finally:
+        if server is not None:
+            server.close()
+    return 0
+
+
+def _describe(args: argparse.Namespace, mode: str) -> str:
+    if mode == "trajectory":
+        return f"thesis trajectory {args.trajectory}"
+    if mode == "line":
+        return f"line {tuple(args.start)} → {tuple(args.end)} m"
+    return "pose" if args.position is None else f"pose {tuple(args.position)} m"
