@@ -68,6 +68,17 @@ class ViewerServerError(DeltaPinError, RuntimeError):
     """The live meshcat server could not be started or stopped answering."""
 
 
+def _meshcat():
+    """Import meshcat, without the DeprecationWarning its server module raises on import (pyzmq ≥ 17)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "zmq.eventloop.ioloop is deprecated", DeprecationWarning)
+        import meshcat
+        import meshcat.servers.zmqserver  # noqa: F401 - the module that warns
+    return meshcat
+
+
 # ---------------------------------------------------------------------------- configurations
 def configurations(model: DeltaModel, p) -> np.ndarray:
     """Generalized configurations q (N, nq) of ``model`` for platform positions ``p`` (N, 3) or (3,) [m].
@@ -135,6 +146,7 @@ class DeltaScene:
     """
 
     def __init__(self, model: DeltaModel, viewer, *, frames: bool = False, axis_length: float | None = None):
+        _meshcat()
         from pinocchio.visualize import MeshcatVisualizer  # heavy import, only when drawing
 
         self.model = model
@@ -250,33 +262,42 @@ def displayed_frames(model: DeltaModel) -> list[int]:
     return ids
 
 
+def view_point(params) -> tuple[np.ndarray, np.ndarray]:
+    """Where the default camera looks from: the robot's middle (3,) [m, robot frame] and the eye's
+    offset from it (3,) [m, world axes].
+
+    The middle is halfway down from the base (z = 0) to the workspace's ``z_min``; the eye is in
+    front, to the right and above, at a distance proportional to L1 + L2.
+    """
+    size = params.L1 + params.L2
+    return np.array([0.0, 0.0, 0.5 * params.z_min]), size * np.array([0.8, -1.0, 0.6])
+
+
 def stage(viewer, params) -> None:
     """Camera on the robot, and a floor grid under the workspace instead of meshcat's 20 m grid.
 
-    meshcat 0.3's orbit controls always aim at the world origin, so instead of aiming the camera
-    at the middle of the robot's height (base at z = 0, workspace down to ``z_min``) the scene
-    content (``/meshcat`` and meshcat's world axes) is lifted so that point *is* the origin.
-    Drawn transforms under ``/meshcat`` stay in the robot's frame. The camera looks from the front
-    right, at a distance proportional to L1 + L2.
+    meshcat 0.3's orbit controls always aim at the world origin, so instead of aiming the camera at
+    the robot's middle (:func:`view_point`) the scene content (``/meshcat`` and meshcat's world
+    axes) is shifted so that the middle *is* the origin. Drawn transforms under ``/meshcat`` stay
+    in the robot's frame.
     """
     import meshcat.geometry as mg
     import meshcat.transformations as tf
 
     size = params.L1 + params.L2
-    centre = np.array([0.0, 0.0, 0.5 * params.z_min])
-    lift = tf.translation_matrix(-centre)
-    viewer["/meshcat"].set_transform(lift)
-    viewer["/Axes"].set_transform(lift)
+    centre, eye = view_point(params)
+    shift = tf.translation_matrix(-centre)
+    viewer["/meshcat"].set_transform(shift)
+    viewer["/Axes"].set_transform(shift)
     # meshcat's grid lies in z = 0, through the base: hide it, draw a floor just below the workspace
     viewer["/Grid"].set_property("visible", False)
     viewer[FLOOR_NODE].set_object(mg.LineSegments(
         mg.PointsGeometry(floor_grid(params.RA + params.L1 + 0.1 * size, size / 15.0,
                                      params.z_min - 0.1 * size).astype(np.float32).T),
         mg.LineBasicMaterial(color=_FLOOR_COLOR)))
-    offset = size * np.array([0.8, -1.0, 0.6])  # camera position from the robot's middle, world axes
     # meshcat's camera sits in a frame turned +90° about x (three.js is y-up): world (x, y, z) is
     # (x, z, −y) there.
-    viewer["/Cameras/default/rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
+    viewer["/Cameras/default/rotated/<object>"].set_property("position", [eye[0], eye[2], -eye[1]])
 
 
 def floor_grid(half_width: float, spacing: float, z: float) -> np.ndarray:
@@ -302,6 +323,7 @@ class _SceneRecorder:
     """
 
     def __init__(self):
+        _meshcat()
         from meshcat.servers.tree import SceneTree
 
         self.tree = SceneTree()
@@ -352,9 +374,7 @@ class _SceneRecorder:
 
 def offline_visualizer():
     """A ``meshcat.Visualizer`` that needs no server: it records the scene for :func:`scene_html`."""
-    import meshcat
-
-    return meshcat.Visualizer(window=_SceneRecorder())
+    return _meshcat().Visualizer(window=_SceneRecorder())
 
 
 _HTML = """<!DOCTYPE html>
@@ -523,8 +543,9 @@ class MeshcatServer:
 
     def visualizer(self):
         """A ``meshcat.Visualizer`` connected to this server (quiet: meshcat's URL banner is dropped)."""
-        import meshcat
         import zmq
+
+        meshcat = _meshcat()
 
         if not self.running:
             raise ViewerServerError(f"the meshcat server has exited (code {self.process.returncode})")

@@ -1,0 +1,648 @@
+"""meshcat viewing: closed loops in every drawn frame, self-contained HTML that Chromium renders,
+and a loopback-only live server that leaves no process behind."""
+
+from __future__ import annotations
+
+import base64
+import math
+import os
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import umsgpack
+
+from delta_pin import DeltaModel, InvalidParametersError, UnreachableError, elbow_positions, leg_axes
+from delta_pin.cli import main
+from delta_pin.trajectory import builtin_trajectory, line_trajectory
+from delta_pin.viewer import (
+    FLOOR_NODE,
+    PATH_NODE,
+    ROOT_NODE,
+    DeltaScene,
+    MeshcatServer,
+    animation_samples,
+    configurations,
+    displayed_frames,
+    floor_grid,
+    frame_times,
+    offline_visualizer,
+    scene_html,
+    stage,
+    view_point,
+    write_html,
+)
+
+ROOT = Path(__file__).resolve().parent.parent
+VISUALS = f"/meshcat/{ROOT_NODE}/visuals"
+FPS = 30.0
+
+
+# ---------------------------------------------------------------------------- helpers
+def html_commands(html: str) -> list[dict]:
+    """The meshcat commands embedded in a page written by scene_html, decoded, in order."""
+    block = html.split("var commands = [", 1)[1].split("];", 1)[0]
+    return [umsgpack.unpackb(base64.b64decode(text)) for text in re.findall(r'"([A-Za-z0-9+/=]+)"', block)]
+
+
+def animation_tracks(commands: list[dict]) -> dict[str, dict[str, tuple[np.ndarray, np.ndarray]]]:
+    """{node path: {property: (key times [frames], values (K, n))}} of the page's one animation."""
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    out = {}
+    for entry in anim["animations"]:
+        clip = entry["clip"]
+        out[entry["path"]] = {
+            track["name"].lstrip("."): (np.array([k["time"] for k in track["keys"]]),
+                                        np.array([k["value"] for k in track["keys"]], dtype=float))
+            for track in clip["tracks"]
+        }
+        out[entry["path"]]["fps"] = clip["fps"]
+    return out
+
+
+def static_transforms(commands: list[dict]) -> dict[str, np.ndarray]:
+    """{node path: 4×4 matrix} of the page's last set_transform per node."""
+    return {c["path"]: np.array(c["matrix"], dtype=float).reshape(4, 4).T
+            for c in commands if c["type"] == "set_transform"}
+
+
+def rotation_from_js_quaternion(xyzw: np.ndarray) -> np.ndarray:
+    x, y, z, w = xyzw
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()
+
+
+def sockets(model: DeltaModel, platform: np.ndarray) -> np.ndarray:
+    """Platform sockets P_i = p + RB·u_i (K, 3, 3) [m] for platform positions (K, 3)."""
+    u, _ = leg_axes(model.params)
+    return platform[:, None, :] + model.params.RB * u[None]
+
+
+def closure_gaps(model: DeltaModel, q: np.ndarray) -> np.ndarray:
+    """|oMf(leg_i_loop_a) − oMf(leg_i_loop_b)| (K, 3) [m] computed by Pinocchio for each row of q."""
+    data = model.model.createData()
+    gaps = np.empty((len(q), 3))
+    for k, qk in enumerate(q):
+        pin.framesForwardKinematics(model.model, data, qk)
+        for leg in range(3):
+            a = data.oMf[model.model.getFrameId(f"leg{leg + 1}_loop_a")].translation
+            b = data.oMf[model.model.getFrameId(f"leg{leg + 1}_loop_b")].translation
+            gaps[k, leg] = np.linalg.norm(a - b)
+    return gaps
+
+
+def process_alive(pid: int) -> bool:
+    """True while ``pid`` runs (a zombie counts as gone: it no longer runs or listens)."""
+    stat = Path(f"/proc/{pid}/stat")
+    if Path("/proc/self").exists():
+        try:
+            return stat.read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except (FileNotFoundError, ProcessLookupError):
+            return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def wait_gone(pid: int, timeout: float = 10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while process_alive(pid):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def server_children(parent: int) -> list[int]:
+    """Live processes whose parent is ``parent`` and that run the meshcat server entry point."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (entry / "cmdline").read_bytes()
+        except (OSError, IndexError, ValueError):
+            continue
+        if ppid == parent and b"delta_pin.viewer import _serve" in cmdline and process_alive(int(entry.name)):
+            found.append(int(entry.name))
+    return found
+
+
+def listening_addresses(pid: int) -> list[str]:
+    """``host:port`` of every TCP socket ``pid`` listens on (Linux /proc)."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            link = os.readlink(fd)
+        except OSError:
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[len("socket:["):-1])
+    found = []
+    for table in ("tcp", "tcp6"):
+        for line in Path(f"/proc/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            local, state, inode = fields[1], fields[3], fields[9]
+            if state != "0A" or inode not in inodes:  # 0A: LISTEN
+                continue
+            host_hex, port_hex = local.split(":")
+            if table == "tcp":
+                host = ".".join(str(b) for b in reversed(bytes.fromhex(host_hex)))
+            else:
+                host = f"[{host_hex}]"  # any IPv6 listener is a failure: report it raw
+            found.append(f"{host}:{int(port_hex, 16)}")
+    return found
+
+
+def port_open(url: str) -> bool:
+    host, port = re.match(r"https?://([^:/]+):(\d+)", url).groups()
+    with socket.socket() as s:
+        s.settimeout(1.0)
+        return s.connect_ex((host, int(port))) == 0
+
+
+linux_only = pytest.mark.skipif(not Path("/proc/self/fd").exists(), reason="needs Linux /proc")
+
+
+# ---------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def model() -> DeltaModel:
+    return DeltaModel()
+
+
+@pytest.fixture(scope="module")
+def t3(model):
+    return builtin_trajectory(3, model.params)
+
+
+@pytest.fixture(scope="module")
+def t3_page(model, t3, tmp_path_factory):
+    """Thesis trajectory 3 written as HTML (not playing on load: the first frame is shown)."""
+    path = tmp_path_factory.mktemp("html") / "t3.html"
+    recording = write_html(path, model, trajectory=t3, fps=FPS, play=False)
+    return path, recording
+
+
+@pytest.fixture
+def server():
+    srv = MeshcatServer()
+    try:
+        yield srv
+    finally:
+        srv.close()
+
+
+# ---------------------------------------------------------------------------- sampling
+def test_frame_times_cover_the_motion_at_the_frame_rate():
+    t = frame_times(0.41742346141747666, 30.0)
+    assert t[0] == 0.0 and t[-1] == 0.41742346141747666
+    assert np.all(np.diff(t) <= 1.0 / 30.0 + 1e-15) and np.allclose(np.diff(t), np.diff(t)[0])
+    assert len(t) == math.ceil(0.41742346141747666 * 30.0) + 1
+    assert len(frame_times(1.0, 30.0)) == 31  # an exact multiple gets no extra frame
+    for bad in (0.0, -5.0, float("nan"), float("inf")):
+        with pytest.raises(InvalidParametersError, match="frame rate must be > 0"):
+            frame_times(1.0, bad)
+
+
+def test_animation_samples_follow_the_trajectory_time_law(model, t3):
+    samples = animation_samples(model, t3, 60.0)
+    assert np.allclose(samples.p[0], t3.start, atol=1e-15) and np.allclose(samples.p[-1], t3.end, atol=1e-12)
+    # same time law as the 1 ms trajectory: compare at the common end points and one interior time
+    k = np.argmin(np.abs(t3.t - samples.t[7]))
+    assert abs(t3.t[k] - samples.t[7]) < 5e-4
+    assert np.linalg.norm(samples.p[7] - t3.p[k]) < 5e-4 * np.max(np.linalg.norm(t3.v, axis=1))
+
+
+def test_configurations_close_the_loops(model):
+    points = np.array([[0.0, 0.0, -0.6], [0.3, -0.15, -0.45], [-0.35, 0.2, -0.72]])
+    q = configurations(model, points)
+    assert q.shape == (3, model.nq)
+    assert closure_gaps(model, q).max() <= 1e-9
+    with pytest.raises(UnreachableError, match="out of reach"):
+        configurations(model, [0.0, 0.0, -0.1])
+
+
+def test_floor_grid_is_square_and_covers_the_half_width():
+    ends = floor_grid(0.95, 0.1, -0.9)
+    assert ends.shape == (2 * 2 * 21, 3) and np.all(ends[:, 2] == -0.9)
+    assert np.isclose(np.abs(ends[:, :2]).max(), 1.0)  # 0.95 rounded up to whole cells
+
+
+def test_displayed_frames_are_the_links_without_mass_carriers(model):
+    names = {model.model.frames[i].name for i in displayed_frames(model)}
+    assert {"base_link", "platform", "leg1_arm", "leg2_forearm", "leg3_loop_a", "leg3_loop_b"} <= names
+    assert not any(n.endswith("_mass") or n.startswith("platform_slide") for n in names)
+    assert all(model.model.frames[i].type == pin.FrameType.BODY for i in displayed_frames(model))
+
+
+# ---------------------------------------------------------------------------- exported animation
+def test_exported_animation_keeps_every_loop_closed(model, t3, t3_page):
+    path, recording = t3_page
+    tracks = animation_tracks(html_commands(path.read_text(encoding="utf-8")))
+    # the q sent to meshcat: Pinocchio puts each forearm tip on its socket
+    assert closure_gaps(model, recording.q).max() <= 1e-9
+    # what the page draws: keyframes at t·fps, so the animation plays in real time
+    platform = tracks[f"{VISUALS}/platform_0"]
+    times, p = platform["position"]
+    assert platform["fps"] == FPS
+    assert np.allclose(times / FPS, recording.t, rtol=0, atol=1e-12)
+    assert np.allclose(p[0], t3.start, atol=1e-12) and np.allclose(p[-1], t3.end, atol=1e-12)
+    want = sockets(model, p)  # (K, leg, 3)
+    half = 0.5 * model.params.L2
+    for leg in range(3):
+        tip_times, tip = tracks[f"{VISUALS}/leg{leg + 1}_loop_a_0"]["position"]
+        assert np.array_equal(tip_times, times)
+        assert np.abs(tip - want[:, leg]).max() <= 1e-9
+        # the drawn forearm rod (a cylinder of length L2 along its local z) ends on the socket
+        centre = tracks[f"{VISUALS}/leg{leg + 1}_forearm_0"]["position"][1]
+        quats = tracks[f"{VISUALS}/leg{leg + 1}_forearm_0"]["quaternion"][1]
+        for k in range(len(times)):
+            axis = rotation_from_js_quaternion(quats[k])[:, 2]
+            end = min((centre[k] + s * half * axis for s in (1.0, -1.0)),
+                      key=lambda e: np.linalg.norm(e - want[k, leg]))
+            assert np.linalg.norm(end - want[k, leg]) <= 1e-9
+
+
+def test_exported_page_draws_path_start_pose_and_hidden_frames(model, t3, t3_page):
+    path, recording = t3_page
+    commands = html_commands(path.read_text(encoding="utf-8"))
+    assert commands[-1]["type"] == "set_animation"  # after the objects it animates
+    assert commands[-1]["options"] == {"play": False, "repetitions": 1}
+    objects = {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
+    line = objects[f"/meshcat/{PATH_NODE}/line"]
+    assert line["object"]["type"] == "Line"
+    assert f"/meshcat/{FLOOR_NODE}" in objects
+    transforms = static_transforms(commands)
+    # the pose shown before playing is the first frame, closed as well
+    assert np.allclose(transforms[f"{VISUALS}/platform_0"][:3, 3], t3.start, atol=1e-12)
+    tips = np.array([transforms[f"{VISUALS}/leg{i}_loop_a_0"][:3, 3] for i in (1, 2, 3)])
+    assert np.abs(tips - sockets(model, recording.p[:1])[0]).max() <= 1e-9
+    props = [(c["path"], c["property"], c["value"]) for c in commands if c["type"] == "set_property"]
+    assert (f"/meshcat/{ROOT_NODE}/frames", "visible", False) in props
+    assert ("/Grid", "visible", False) in props
+    assert not any(p.startswith(f"/meshcat/{ROOT_NODE}/frames/") for p in objects)
+
+
+def test_frames_option_draws_a_triad_per_link(model, tmp_path):
+    out = tmp_path / "frames.html"
+    write_html(out, model, position=[0.1, -0.05, -0.6], frames=True)
+    commands = html_commands(out.read_text(encoding="utf-8"))
+    assert not any(c["type"] == "set_animation" for c in commands)
+    triads = {c["path"].rsplit("/", 1)[1] for c in commands
+              if c["type"] == "set_object" and c["path"].startswith(f"/meshcat/{ROOT_NODE}/frames/")}
+    assert triads == {model.model.frames[i].name for i in displayed_frames(model)}
+    transforms = static_transforms(commands)
+    a = transforms[f"/meshcat/{ROOT_NODE}/frames/leg1_loop_a"][:3, 3]
+    b = transforms[f"/meshcat/{ROOT_NODE}/frames/leg1_loop_b"][:3, 3]
+    assert np.linalg.norm(a - b) <= 1e-9 and np.allclose(b, [0.1 + model.params.RB * leg_axes(model.params)[0][0, 0],
+                                                             -0.05 + model.params.RB * leg_axes(model.params)[0][0, 1],
+                                                             -0.6])
+
+
+def test_write_html_needs_exactly_one_motion(model, t3, tmp_path):
+    with pytest.raises(InvalidParametersError, match="exactly one"):
+        write_html(tmp_path / "x.html", model)
+    with pytest.raises(InvalidParametersError, match="exactly one"):
+        write_html(tmp_path / "x.html", model, position=[0, 0, -0.6], trajectory=t3)
+    with pytest.raises(UnreachableError):
+        write_html(tmp_path / "x.html", model, position=[0, 0, -0.1])
+    assert not (tmp_path / "x.html").exists()
+
+
+# ---------------------------------------------------------------------------- self-contained HTML
+_REMOTE = re.compile(
+    r"""(?:\bsrc\s*=|\bhref\s*=|\burl\s*\(|@import|\bimport\s*\(?|importScripts\s*\(|fetch\s*\(|\baction\s*=|
+          \bXMLHttpRequest|\bWebSocket\s*\(|\.open\s*\(\s*["']GET)\s*["']?\s*(?:https?:)?//""",
+    re.IGNORECASE | re.VERBOSE,
+)
+
+
+def test_html_has_no_remote_reference(t3_page):
+    html = t3_page[0].read_text(encoding="utf-8")
+    assert "MeshCat.Viewer" in html and len(html) > 500_000  # meshcat's viewer is inline
+    assert not re.search(r"<script[^>]*\bsrc\s*=", html, re.IGNORECASE)
+    assert not re.search(r"<link\b", html, re.IGNORECASE)
+    assert not _REMOTE.search(html), _REMOTE.search(html)
+    # the only absolute URLs in the file are XML namespace names (createElementNS), never fetched
+    urls = set(re.findall(r"https?://[^\s\"'`)]*", html, re.IGNORECASE))
+    assert all(u.startswith("http://www.w3.org/") for u in urls), sorted(urls)
+
+
+def test_remote_reference_pattern_catches_remote_assets():
+    for bad in ('<script src="https://cdn.example.com/three.js">', "<img src='//example.com/a.png'>",
+                'background: url(https://example.com/x.png)', 'import("https://esm.sh/three")',
+                '<link href="http://example.com/a.css">', 'fetch("https://example.com/scene.bin")'):
+        assert _REMOTE.search(bad), bad
+    assert not _REMOTE.search('background:#000 url(data:image/gif;base64,R0lG)')
+
+
+# ---------------------------------------------------------------------------- Chromium
+WINDOW = (800, 600)
+MESHCAT_FOV_DEG = 75.0  # meshcat 0.3's default PerspectiveCamera (vertical field of view)
+
+
+def chromium() -> str:
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        message = "Chromium not found (install Debian's chromium: apt-get install -y chromium)"
+        if os.environ.get("CI"):
+            pytest.fail(message)
+        pytest.skip(message)
+    return exe
+
+
+def screenshot(exe: str, page: Path, out: Path) -> np.ndarray:
+    """Render ``page`` in headless Chromium (software WebGL, no network) and return its RGB pixels."""
+    with tempfile.TemporaryDirectory() as profile:
+        cmd = [exe, "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+               "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+               "--disable-sync", "--no-first-run", "--disable-quic", "--disable-extensions",
+               "--disable-dev-shm-usage", "--hide-scrollbars", "--mute-audio",
+               "--host-resolver-rules=MAP * ~NOTFOUND",  # any remote host would fail to resolve
+               f"--user-data-dir={profile}", f"--window-size={WINDOW[0]},{WINDOW[1]}",
+               "--virtual-time-budget=5000", f"--screenshot={out}", page.resolve().as_uri()]
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and out.exists(), done.stderr[-2000:]
+    import matplotlib.image
+
+    pixels = matplotlib.image.imread(str(out))[..., :3]
+    assert pixels.shape == (WINDOW[1], WINDOW[0], 3)
+    return pixels
+
+
+def project(params, points: np.ndarray) -> np.ndarray:
+    """Pixel (column, row) of robot-frame points (N, 3) [m] in the default view of :func:`stage`."""
+    centre, eye = view_point(params)
+    forward = -eye / np.linalg.norm(eye)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    rel = np.atleast_2d(points) - centre - eye
+    depth = rel @ forward
+    half_h = math.tan(math.radians(MESHCAT_FOV_DEG) / 2.0)
+    half_w = half_h * WINDOW[0] / WINDOW[1]
+    col = WINDOW[0] / 2.0 * (1.0 + (rel @ right) / (depth * half_w))
+    row = WINDOW[1] / 2.0 * (1.0 - (rel @ up) / (depth * half_h))
+    return np.column_stack([col, row])
+
+
+def robot_points(model: DeltaModel, p: np.ndarray) -> np.ndarray:
+    """Points on the arms and forearms (at 30, 50, 70 % of each) and the platform centre, (19, 3) [m]."""
+    theta = configurations(model, p)[0, model.leg_q[:, 0]]
+    shafts = model.params.RA * leg_axes(model.params)[0]
+    elbows = elbow_positions(model.params, theta)
+    joints = sockets(model, np.atleast_2d(p))[0]
+    pts = [np.asarray(p, dtype=float)]
+    for a, b in ((shafts, elbows), (elbows, joints)):
+        for f in (0.3, 0.5, 0.7):
+            pts.extend(a + f * (b - a))
+    return np.array(pts)
+
+
+def drawn_at(diff: np.ndarray, pixels: np.ndarray, radius: int = 4) -> np.ndarray:
+    """For each (column, row), whether a pixel within ``radius`` differs from the empty scene."""
+    hits = []
+    for col, row in np.rint(pixels).astype(int):
+        window = diff[max(row - radius, 0):row + radius + 1, max(col - radius, 0):col + radius + 1]
+        hits.append(window.size > 0 and bool(window.any()))
+    return np.array(hits)
+
+
+def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
+    """Thesis trajectory 3 in a real headless Chromium: the robot is drawn, first and after playing.
+
+    Criterion: against a screenshot of the same stage without the robot, pixels change (max RGB
+    difference > 0.1) within 4 px of every projected point on the arms, forearms and platform, and
+    the changed pixels are a plausible share of the picture for a thin robot.
+    """
+    exe = chromium()
+    started = time.monotonic()
+    empty_page = tmp_path / "empty.html"
+    viewer = offline_visualizer()
+    stage(viewer, model.params)
+    empty_page.write_text(scene_html(viewer), encoding="utf-8")
+    played_page = tmp_path / "played.html"
+    write_html(played_page, model, trajectory=t3, fps=FPS, play=True)
+
+    empty = screenshot(exe, empty_page, tmp_path / "empty.png")
+    first = screenshot(exe, t3_page[0], tmp_path / "first.png")
+    played = screenshot(exe, played_page, tmp_path / "played.png")
+    elapsed = time.monotonic() - started
+
+    for pixels, pose in ((first, t3.start), (played, t3.end)):  # a played animation rests at its end
+        diff = np.abs(pixels - empty).max(axis=2) > 0.1
+        points = project(model.params, robot_points(model, pose))
+        assert np.all((points >= 0) & (points < WINDOW)), "the robot must be in view"
+        hits = drawn_at(diff, points)
+        assert hits.all(), f"robot missing at {points[~hits]} (changed {diff.mean():.4f} of the pixels)"
+        assert 0.005 < diff.mean() < 0.25, diff.mean()
+    moved = np.abs(played - first).max(axis=2) > 0.1
+    assert moved.mean() > 0.002, "playing must move the robot"
+    print(f"changed pixels: first {np.mean(np.abs(first - empty).max(axis=2) > 0.1):.4f}, "
+          f"played {np.mean(np.abs(played - empty).max(axis=2) > 0.1):.4f}, moved {moved.mean():.4f}; "
+          f"Chromium {elapsed:.1f} s")
+    assert elapsed < 60.0
+
+
+# ---------------------------------------------------------------------------- live server
+@linux_only
+def test_live_server_listens_on_loopback_only_and_stops(server):
+    assert server.url.startswith("http://127.0.0.1:") and server.zmq_url.startswith("tcp://127.0.0.1:")
+    addresses = listening_addresses(server.pid)
+    assert len(addresses) >= 2 and all(a.startswith("127.0.0.1:") for a in addresses), addresses
+    with urllib.request.urlopen(server.url, timeout=10) as reply:  # the viewer page itself
+        assert reply.status == 200 and b"main.min.js" in reply.read()
+    pid = server.pid
+    server.close()
+    assert not server.running and wait_gone(pid, 5.0)
+    assert not port_open(server.url)
+    server.close()  # idempotent
+
+
+def test_live_scene_plays_in_real_time_and_the_server_keeps_it_closed(model, server):
+    trajectory = line_trajectory(model.params, [0.2, 0.0, -0.55], [-0.2, 0.1, -0.65], 1.0, 10.0)
+    scene = DeltaScene(model, server.visualizer(), frames=True)
+    started = time.monotonic()
+    recording = scene.play(trajectory, fps=FPS)
+    elapsed = time.monotonic() - started
+    duration = trajectory.profile.duration
+    assert duration - 1e-3 <= elapsed < duration + 2.0
+    assert np.allclose(recording.p[-1], trajectory.end)
+    # meshcat's own static_html() of the live scene holds the last pose sent, loops closed
+    html = scene.viewer.static_html()
+    blobs = re.findall(r'data:application/octet-binary;base64,([A-Za-z0-9+/=]+)"', html)
+    commands = [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+    transforms = static_transforms(commands)
+    tips = np.array([transforms[f"{VISUALS}/leg{i}_loop_a_0"][:3, 3] for i in (1, 2, 3)])
+    assert np.allclose(transforms[f"{VISUALS}/platform_0"][:3, 3], trajectory.end, atol=1e-12)
+    assert np.abs(tips - sockets(model, trajectory.end[None])[0]).max() <= 1e-9
+
+
+def test_fake_clock_playback_waits_for_each_frame(model):
+    now = [0.0]
+    waits = []
+
+    def sleep(dt):
+        waits.append(dt)
+        now[0] += dt
+
+    trajectory = line_trajectory(model.params, [0.0, 0.0, -0.5], [0.0, 0.0, -0.7], 0.5, 5.0)
+    scene = DeltaScene(model, offline_visualizer())
+    recording = scene.play(trajectory, fps=20.0, clock=lambda: now[0], sleep=sleep, speed=2.0)
+    assert now[0] == pytest.approx(trajectory.profile.duration / 2.0)
+    assert len(waits) == len(recording.t) - 1 and all(w > 0 for w in waits)
+    with pytest.raises(InvalidParametersError, match="speed"):
+        scene.play(trajectory, speed=0.0)
+
+
+@linux_only
+def test_server_exits_when_its_parent_dies(tmp_path):
+    """Killing the process that started the server (no chance to clean up) still stops the server."""
+    script = ("import sys; sys.path.insert(0, sys.argv[1]); from delta_pin.viewer import MeshcatServer; "
+              "s = MeshcatServer(); print(s.pid, flush=True); import time; time.sleep(60)")
+    parent = subprocess.Popen([sys.executable, "-c", script, str(ROOT)], stdout=subprocess.PIPE, text=True)
+    pid = None
+    try:
+        pid = int(parent.stdout.readline())
+        assert process_alive(pid)
+        parent.kill()
+        parent.wait(10)
+        assert wait_gone(pid, 10.0), "the orphaned server must stop by itself"
+    finally:
+        if parent.poll() is None:
+            parent.kill()
+            parent.wait()
+        if pid is not None and process_alive(pid):
+            os.kill(pid, signal.SIGKILL)
+        parent.stdout.close()
+
+
+# ---------------------------------------------------------------------------- command line
+def run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@linux_only
+def test_cli_live_no_wait_starts_and_stops_its_server(capsys):
+    code, out, err = run(["view", "--trajectory", "3", "--frames", "--no-wait"], capsys)
+    assert code == 0 and "Traceback" not in err
+    assert re.fullmatch(r"http://127\.0\.0\.1:\d+/static/\n", out), out
+    assert server_children(os.getpid()) == []
+    assert not port_open(out.strip())
+
+
+@linux_only
+def test_cli_live_pose_no_wait(capsys):
+    code, out, _ = run(["view", "--position", "0.1", "0", "-0.6", "--no-wait"], capsys)
+    assert code == 0 and out.startswith("http://127.0.0.1:")
+    assert server_children(os.getpid()) == []
+
+
+@linux_only
+def test_cli_ctrl_c_stops_the_viewer_and_its_server():
+    """The live viewer repeats until Ctrl-C; SIGINT exits cleanly, with no traceback and no server left."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "delta_pin", "view", "--trajectory", "7"], cwd=ROOT, env=env,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        # a shell's background job may inherit an ignored SIGINT: give the child the default back
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    servers = []
+    try:
+        url = proc.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:"), url
+        deadline = time.monotonic() + 10.0
+        while not servers and time.monotonic() < deadline:
+            servers = server_children(proc.pid)
+            time.sleep(0.05)
+        assert len(servers) == 1
+        time.sleep(1.0)  # let it draw and play a little
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=15)
+        assert proc.returncode in (0, 130), err
+        assert "Traceback" not in err and "stopped" in err
+        assert wait_gone(servers[0], 5.0) and not port_open(url)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+        for pid in servers:
+            if process_alive(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+def test_cli_writes_html_for_a_line_and_a_pose(tmp_path, capsys):
+    line = tmp_path / "line.html"
+    code, out, err = run(["view", "--start", "0.2", "0", "-0.5", "--end", "-0.2", "0.1", "-0.7", "--vmax", "1",
+                          "--amax", "10", "--fps", "20", "--html", str(line)], capsys)
+    assert (code, out, err) == (0, "", "")
+    tracks = animation_tracks(html_commands(line.read_text(encoding="utf-8")))
+    times, p = tracks[f"{VISUALS}/platform_0"]["position"]
+    assert tracks[f"{VISUALS}/platform_0"]["fps"] == 20.0
+    assert np.allclose(p[0], [0.2, 0.0, -0.5]) and np.allclose(p[-1], [-0.2, 0.1, -0.7])
+    assert np.all(np.diff(times) <= 1.0 + 1e-9)  # one key per frame at most 1/20 s apart
+    pose = tmp_path / "pose.html"
+    code, _, _ = run(["view", "--html", str(pose), "--set", "L1=0.6"], capsys)
+    commands = html_commands(pose.read_text(encoding="utf-8"))
+    assert code == 0 and not any(c["type"] == "set_animation" for c in commands)
+    platform = static_transforms(commands)[f"{VISUALS}/platform_0"][:3, 3]
+    assert np.allclose(platform, [0.0, 0.0, -0.525])  # default: the workspace box centre
+
+
+@pytest.mark.parametrize(
+    "argv, fragments",
+    [
+        (["--position", "0", "0", "-0.6", "--trajectory", "3"], ["choose one of", "--position and --trajectory"]),
+        (["--trajectory", "3", "--start", "0", "0", "-0.6"], ["choose one of", "--trajectory and --start"]),
+        (["--start", "0", "0", "-0.6", "--end", "0.1", "0", "-0.6", "--vmax", "1"], ["missing --amax"]),
+        (["--vmax", "1", "--amax", "2"], ["missing --start, --end"]),
+        (["--position", "0", "0", "-0.1", "--html", "x.html"], ["out of reach of leg", "(0, 0, -0.1)"]),
+        (["--position", "0", "0", "-0.1"], ["out of reach of leg"]),
+        (["--trajectory", "9", "--html", "x.html"], ["trajectory 9", "available: 1, 2, 3"]),
+        (["--trajectory", "3", "--fps", "0", "--html", "x.html"], ["frame rate must be > 0", "got 0.0"]),
+        (["--start", "0", "0", "-0.6", "--end", "0", "0", "-0.6", "--vmax", "1", "--amax", "2", "--html", "x.html"],
+         ["zero-length path"]),
+        (["--start", "0", "0", "-0.6", "--end", "0.1", "0", "-0.6", "--vmax", "-1", "--amax", "2",
+          "--html", "x.html"], ["vmax must be > 0 m/s, got -1.0"]),
+        (["--trajectory", "3", "--html", "x.html", "--no-wait"], ["--no-wait and --open are for the live viewer"]),
+        (["--position", "0", "0"], ["expected 3 arguments"]),
+        (["--set", "L2=-1", "--html", "x.html"], ["L2 must be > 0 m"]),
+    ],
+)
+def test_cli_bad_input_is_one_line_exit_2(argv, fragments, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(["view", *argv], capsys)
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+    assert not (tmp_path / "x.html").exists()
+
+
+def test_cli_unwritable_html_is_a_usage_error(tmp_path, capsys):
+    code, _, err = run(["view", "--html", str(tmp_path / "missing" / "x.html")], capsys)
+    assert code == 2 and err.count("\n") == 1 and "cannot write" in err
+
+
+def test_importing_the_package_does_not_import_meshcat():
+    done = subprocess.run([sys.executable, "-c", "import sys, delta_pin, delta_pin.viewer; "
+                           "print(any(m.startswith(('meshcat', 'pinocchio.visualize')) for m in sys.modules))"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert done.stdout.strip() == "False", done.stderr
+
