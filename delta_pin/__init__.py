@@ -20,6 +20,7 @@ from .kinematics import (
 from .model import DeltaModel
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
+from .viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
 __version__ = "0.1.0"
 
@@ -28,10 +29,13 @@ __all__ = [
     "DeltaModel",
     "DeltaParams",
     "DeltaPinError",
+    "DeltaScene",
     "InvalidParametersError",
     "JointMotion",
+    "MeshcatServer",
     "SingularConfigurationError",
     "UnreachableError",
+    "ViewerServerError",
     "actuated_joints",
     "closure_pairs",
     "elbow_positions",
@@ -46,4 +50,5 @@ __all__ = [
     "thesis_ros",
     "thesis_trajectory",
     "urdf_text",
+    "write_html",
 ]
