@@ -61,7 +61,7 @@ FLOOR_NODE = "floor"
 _PATH_COLOR = 0xD62728  # red: stands out against the grey/orange robot and the blue background
 _FLOOR_COLOR = 0xA0A8B4  # light grey lines, quieter than the robot
 _SERVER_START_TIMEOUT = 30.0  # s; a cold start imports pinocchio, tornado and zmq
-_SERVER_REPLY_TIMEOUT_MS = 20_000  # a stuck server must raise, not hang the client forever
+_SERVER_REPLY_TIMEOUT = 20.0  # s; a stuck server must raise, not hang the client forever
 
 
 class ViewerServerError(DeltaPinError, RuntimeError):
@@ -77,6 +77,16 @@ def _meshcat():
         import meshcat
         import meshcat.servers.zmqserver  # noqa: F401 - the module that warns
     return meshcat
+
+
+def import_drawing_modules() -> None:
+    """Import meshcat and ``pinocchio.visualize`` now (≈ 1 s: Pinocchio loads all its back-ends).
+
+    They are otherwise imported on first use; a caller can do it at a moment of its choosing, e.g.
+    where an interrupt would not leave a half-imported library behind.
+    """
+    _meshcat()
+    import pinocchio.visualize  # noqa: F401
 
 
 # ---------------------------------------------------------------------------- configurations
@@ -199,8 +209,8 @@ class DeltaScene:
                repetitions: int = 1) -> Recording:
         """Record ``trajectory`` as a meshcat animation (with play controls) resampled at ``fps``.
 
-        The robot is also drawn at the first frame, the pose shown before (and after) playing,
-        and the platform's path is drawn.
+        The robot is also drawn at the first frame, the pose shown before playing (a played
+        animation rests on its last frame), and the platform's path is drawn.
 
         Args:
             play: start playing as soon as a browser loads the scene.
@@ -476,15 +486,20 @@ class MeshcatServer:
             scene = DeltaScene(model, server.visualizer())
             print(server.url)
 
+    Args:
+        timeout: how long to wait for the server to start [s].
+        reply_timeout: how long a client waits for each reply before raising [s].
+
     Attributes:
         url: the viewer's address (``http://127.0.0.1:<port>/static/``).
         zmq_url: the command socket (``tcp://127.0.0.1:<port>``).
         process: the ``subprocess.Popen`` of the server.
     """
 
-    def __init__(self, timeout: float = _SERVER_START_TIMEOUT):
+    def __init__(self, timeout: float = _SERVER_START_TIMEOUT, reply_timeout: float = _SERVER_REPLY_TIMEOUT):
+        self.reply_timeout = reply_timeout
         self._stderr = tempfile.TemporaryFile()
-        self._clients = []
+        self._context = None  # ZeroMQ context of the clients, made by the first visualizer()
         env = dict(os.environ)
         # the child must import this very delta_pin (a source checkout as well as an install)
         package_root = str(Path(__file__).resolve().parent.parent)
@@ -511,7 +526,8 @@ class MeshcatServer:
                 lines.put(raw.decode("utf-8", "replace").strip())
             lines.put(None)
 
-        threading.Thread(target=pump, args=(self.process.stdout,), daemon=True).start()
+        self._pump = threading.Thread(target=pump, args=(self.process.stdout,), daemon=True)
+        self._pump.start()
         found = {}
         deadline = time.monotonic() + timeout
         while len(found) < 2:
@@ -542,28 +558,38 @@ class MeshcatServer:
         return self.process.poll() is None
 
     def visualizer(self):
-        """A ``meshcat.Visualizer`` connected to this server (quiet: meshcat's URL banner is dropped)."""
+        """A ``meshcat.Visualizer`` connected to this server (quiet: meshcat's URL banner is dropped).
+
+        Its ZeroMQ sockets belong to this server's own context, with reply timeouts and no linger,
+        so :meth:`close` can close them whatever state an interruption left them in.
+        """
         import zmq
 
         meshcat = _meshcat()
+        from meshcat.visualizer import ViewerWindow
 
         if not self.running:
             raise ViewerServerError(f"the meshcat server has exited (code {self.process.returncode})")
-        with contextlib.redirect_stdout(io.StringIO()):
-            viewer = meshcat.Visualizer(zmq_url=self.zmq_url)
-        socket = viewer.window.zmq_socket
-        socket.setsockopt(zmq.RCVTIMEO, _SERVER_REPLY_TIMEOUT_MS)
-        socket.setsockopt(zmq.SNDTIMEO, _SERVER_REPLY_TIMEOUT_MS)
-        socket.setsockopt(zmq.LINGER, 0)  # closing never waits for a dead server
-        self._clients.append(viewer)
-        return viewer
+        if self._context is None:
+            self._context = zmq.Context()
+            for option, value in ((zmq.RCVTIMEO, round(1000 * self.reply_timeout)),
+                                  (zmq.SNDTIMEO, round(1000 * self.reply_timeout)), (zmq.LINGER, 0)):
+                self._context.setsockopt(option, value)  # the default of every socket made from it
+        window_type = type("_ServerWindow", (ViewerWindow,), {"context": self._context})
+        try:
+            with contextlib.redirect_stdout(io.StringIO()):
+                window = window_type(zmq_url=self.zmq_url, start_server=False, server_args=[])
+        except zmq.error.Again:
+            raise ViewerServerError(f"the meshcat server did not answer within {self.reply_timeout:g} s") from None
+        window.send = _answered(window.send, self)
+        return meshcat.Visualizer(window=window)
 
     def close(self, timeout: float = 5.0) -> None:
         """Stop the server (terminate, then kill after ``timeout`` s) and release its resources. Idempotent."""
-        for viewer in self._clients:
+        if self._context is not None:
             with contextlib.suppress(Exception):
-                viewer.window.zmq_socket.close(linger=0)
-        self._clients.clear()
+                self._context.destroy(linger=0)  # closes every client socket, then terminates
+            self._context = None
         proc = self.process
         if proc.poll() is None:
             proc.terminate()
@@ -572,6 +598,9 @@ class MeshcatServer:
             except (subprocess.TimeoutExpired, KeyboardInterrupt):
                 proc.kill()  # a second Ctrl-C while stopping still must not leave it running
                 proc.wait()
+        pump = getattr(self, "_pump", None)
+        if pump is not None:
+            pump.join(timeout)  # the pipe is at EOF now; let the reader finish before closing it
         with contextlib.suppress(Exception):
             proc.stdout.close()
         with contextlib.suppress(Exception):
@@ -583,6 +612,21 @@ class MeshcatServer:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _answered(send, server: MeshcatServer):
+    """Wrap a meshcat window's ``send`` so a server that stops answering raises ViewerServerError."""
+    import zmq
+
+    def guarded(command):
+        try:
+            return send(command)
+        except zmq.error.Again:
+            raise ViewerServerError(
+                f"the meshcat server did not answer within {server.reply_timeout:g} s"
+                + ("" if server.running else f" (it exited with code {server.process.returncode})")) from None
+
+    return guarded
 
 
 def _serve(parent_pid: int) -> None:  # pragma: no cover - runs in the server subprocess
