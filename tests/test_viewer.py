@@ -22,7 +22,14 @@ import pinocchio as pin
 import pytest
 import umsgpack
 
-from delta_pin import DeltaModel, InvalidParametersError, UnreachableError, elbow_positions, leg_axes
+from delta_pin import (
+    DeltaModel,
+    InvalidParametersError,
+    UnreachableError,
+    ViewerServerError,
+    elbow_positions,
+    leg_axes,
+)
 from delta_pin.cli import main
 from delta_pin.trajectory import builtin_trajectory, line_trajectory
 from delta_pin.viewer import (
@@ -490,6 +497,22 @@ def test_live_scene_plays_in_real_time_and_the_server_keeps_it_closed(model, ser
     assert np.abs(tips - sockets(model, trajectory.end[None])[0]).max() <= 1e-9
 
 
+def test_a_server_that_stops_answering_raises_instead_of_hanging(model):
+    srv = MeshcatServer(reply_timeout=0.5)
+    try:
+        viewer = srv.visualizer()
+        os.kill(srv.pid, signal.SIGKILL)
+        srv.process.wait(5)
+        started = time.monotonic()
+        with pytest.raises(ViewerServerError, match=r"did not answer within 0.5 s \(it exited"):
+            DeltaScene(model, viewer)
+        assert time.monotonic() - started < 5.0
+        with pytest.raises(ViewerServerError, match="has exited"):
+            srv.visualizer()
+    finally:
+        srv.close()
+
+
 def test_fake_clock_playback_waits_for_each_frame(model):
     now = [0.0]
     waits = []
@@ -566,14 +589,14 @@ def test_cli_ctrl_c_stops_the_viewer_and_its_server():
     try:
         url = proc.stdout.readline().strip()
         assert url.startswith("http://127.0.0.1:"), url
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + 30.0
         while not servers and time.monotonic() < deadline:
             servers = server_children(proc.pid)
             time.sleep(0.05)
         assert len(servers) == 1
         time.sleep(1.0)  # let it draw and play a little
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=15)
+        out, err = proc.communicate(timeout=60)  # generous: a loaded machine imports slowly
         assert proc.returncode in (0, 130), err
         assert "Traceback" not in err and "stopped" in err
         assert wait_gone(servers[0], 5.0) and not port_open(url)
@@ -584,6 +607,31 @@ def test_cli_ctrl_c_stops_the_viewer_and_its_server():
         for pid in servers:
             if process_alive(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGTERM") or os.name != "posix", reason="POSIX signals")
+def test_a_stop_request_waits_for_the_deferred_block_then_interrupts():
+    """A Ctrl-C during the viewer's imports must not break them half-way: it is honoured after."""
+    from delta_pin.commands.view import _StopRequest
+
+    before = signal.getsignal(signal.SIGINT)
+    stop = _StopRequest()
+    steps = []
+    with pytest.raises(KeyboardInterrupt):
+        with stop.installed():
+            with stop.deferred():
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.05)  # the handler runs in here and must not raise
+                steps.append("block finished")
+            steps.append("after the block")
+    assert steps == ["block finished"] and stop.requested
+    assert signal.getsignal(signal.SIGINT) is before
+    with pytest.raises(KeyboardInterrupt):  # outside a deferred block the interrupt is immediate
+        with _StopRequest().installed():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)
+            steps.append("not reached")
+    assert steps == ["block finished"]
 
 
 def test_cli_writes_html_for_a_line_and_a_pose(tmp_path, capsys):

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -99,30 +102,78 @@ def run(args: argparse.Namespace) -> int:
     return _live(viewer, model, position, trajectory, fps, args)
 
 
+class _StopRequest:
+    """SIGINT/SIGTERM handler: raises KeyboardInterrupt, except inside :meth:`deferred` blocks.
+
+    A KeyboardInterrupt landing in the middle of an import can leave a third-party library half
+    imported and broken (trimesh, imported by pinocchio.visualize, then fails with a TypeError;
+    pinocchio.visualize itself swallows it in a bare ``except:``). So the scene set-up, which does
+    those imports, runs with the request held, and the request is honoured right after it.
+    """
+
+    def __init__(self):
+        self.requested = False
+        self._defer = False
+
+    def __call__(self, signum, frame):
+        self.requested = True
+        if not self._defer:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def deferred(self):
+        self._defer = True
+        try:
+            yield
+        finally:
+            self._defer = False
+        if self.requested:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def installed(self):
+        if threading.current_thread() is not threading.main_thread():  # only the main thread gets signals
+            yield self
+            return
+        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        for s in previous:
+            signal.signal(s, self)
+        try:
+            yield self
+        finally:
+            for s, handler in previous.items():
+                signal.signal(s, handler)
+
+
 def _live(viewer, model, position, trajectory, fps: float, args: argparse.Namespace) -> int:
     """Serve the scene until Ctrl-C (or once, with --no-wait); the server is stopped on every way out."""
     server = None
+    stop = _StopRequest()
     try:
-        server = viewer.MeshcatServer()
-        print(server.url, flush=True)
-        print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
-              file=sys.stderr, flush=True)
-        scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames)
-        if args.open:
-            import webbrowser
+        with stop.installed():
+            with stop.deferred():  # the drawing imports (≈ 1 s) run to completion before a server starts
+                viewer.import_drawing_modules()
+            server = viewer.MeshcatServer()
+            print(server.url, flush=True)
+            print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
+                  file=sys.stderr, flush=True)
+            with stop.deferred():  # so does the scene set-up
+                scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames)
+            if args.open:
+                import webbrowser
 
-            webbrowser.open(server.url, new=2)
-        if trajectory is None:
-            scene.show_position(position)
-            while not args.no_wait:
-                time.sleep(3600.0)
-        else:
-            while True:
+                webbrowser.open(server.url, new=2)
+            if trajectory is None:
+                scene.show_position(position)
+            else:
                 scene.play(trajectory, fps)
-                if args.no_wait:
-                    break
-                time.sleep(_REPEAT_PAUSE)
-    except KeyboardInterrupt:  # the normal way to leave the live viewer
+            while not args.no_wait:  # until Ctrl-C: hold the pose, or replay the motion after a pause
+                if trajectory is None:
+                    time.sleep(3600.0)
+                else:
+                    time.sleep(_REPEAT_PAUSE)
+                    scene.play(trajectory, fps)
+    except KeyboardInterrupt:  # the normal way to leave the live viewer (Ctrl-C, or SIGTERM)
         print("delta-pin view: stopped", file=sys.stderr)
     finally:
         if server is not None:
