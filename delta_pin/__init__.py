@@ -33,6 +33,7 @@ from .workspace import (
     in_effective_workspace,
     motor_angle_grid,
 )
+from .viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
 __version__ = "0.1.0"
 
@@ -52,13 +53,16 @@ __all__ = [
     "DeltaModel",
     "DeltaParams",
     "DeltaPinError",
+    "DeltaScene",
     "InvalidParametersError",
     "JointMotion",
+    "MeshcatServer",
     "SingularConfigurationError",
     "UnreachableError",
     "UsableBox",
     "UsableCylinder",
     "WorkspaceResult",
+    "ViewerServerError",
     "actuated_joints",
     "analyze_workspace",
     "closure_pairs",
@@ -77,4 +81,5 @@ __all__ = [
     "thesis_trajectory",
     "urdf_text",
     "mjcf_text",
+    "write_html",
 ]

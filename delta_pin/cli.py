@@ -63,9 +63,9 @@ def _subcommand_modules():
 
     A subcommand module imports the heavy library parts inside its handler, so ``--help`` stays fast.
     """
-    from .commands import mjcf, torques, urdf, validate, workspace
+    from .commands import mjcf, torques, urdf, validate, view, workspace
 
-    return [urdf, mjcf, torques, workspace, validate]
+    return [urdf, mjcf, torques, workspace, view, validate]
 
 
 def build_parser() -> argparse.ArgumentParser:
