@@ -112,6 +112,21 @@ def solve_columns(c: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return x, det
 
 
+def solve_rows(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Solve ``A·x = rhs`` for stacks of 3 × 3 matrices given by their rows a_i, (N, 3, 3) × (N, 3).
+
+    The columns of A⁻¹ are (a_j × a_k)/det A, so x = Σ_i rhs_i·(a_j × a_k)/det A.
+
+    Returns:
+        x (N, 3) and det (N,); rows of x with det = 0 are not finite.
+    """
+    c0, c1, c2 = np.cross(rows[:, 1], rows[:, 2]), np.cross(rows[:, 2], rows[:, 0]), np.cross(rows[:, 0], rows[:, 1])
+    det = np.einsum("ij,ij->i", rows[:, 0], c0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = (rhs[:, :1] * c0 + rhs[:, 1:2] * c1 + rhs[:, 2:3] * c2) / det[:, None]
+    return x, det
+
+
 # ---------------------------------------------------------------------------- IK / FK
 def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
     """Motor angles θ [rad] (elbow-out branch) for platform positions ``p`` [m].
@@ -243,10 +258,9 @@ def _trilaterate(centres: np.ndarray, radius: float):
     solved = np.flatnonzero(~(collinear | apart))
     diff = p[solved, None, :] - centres[solved]
     resid = np.einsum("nij,nij->ni", diff, diff) - radius**2
-    jac = 2.0 * diff
-    ok = np.abs(np.linalg.det(jac)) > 1e-9 * radius**3
-    if np.any(ok):
-        p[solved[ok]] -= np.linalg.solve(jac[ok], resid[ok][..., None])[..., 0]
+    step, det = solve_rows(2.0 * diff, resid)
+    ok = np.abs(det) > 1e-9 * radius**3
+    p[solved[ok]] -= step[ok]
     return p, collinear, apart, j
 
 

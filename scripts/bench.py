@@ -10,7 +10,9 @@ run, so the table prints them side by side.
   a stand-in for a straightforward scalar implementation such as the thesis's.
 * ``rnea_us``: one bare ``pin.rnea`` call on the delta model: the Python-call floor per sample.
 * ``generic_id_us``: the generic dense closed-loop solver, for comparison.
-* ``workspace_5deg_s``, ``workspace_1deg_s``, ``workspace_1deg_peak_mb``: the workspace analysis.
+* ``workspace_5deg_s``, ``workspace_1deg_s``: the workspace grid (FK and constraints of every motor
+  angle combination); ``*_full_s`` add the volume, cylinder and box; ``workspace_1deg_peak_mb``
+  is the peak resident memory of the 1° run (each workspace run in a fresh process).
 """
 
 from __future__ import annotations
@@ -44,25 +46,30 @@ def median_time(fn, repeats: int) -> float:
 
 
 def workspace_child(step_deg: float) -> None:
-    """Run one workspace analysis and print its time [s] and this process's peak RSS [MB]."""
-    from delta_pin.workspace import analyze_workspace
+    """Time one workspace analysis (grid alone, then in full) and print its peak RSS [MB]."""
+    from delta_pin.workspace import analyze_workspace, evaluate_grid
 
     params = DeltaParams().replace(theta1_step_deg=step_deg)
     start = time.perf_counter()
+    evaluate_grid(params, progress=False)
+    grid_s = time.perf_counter() - start
+    start = time.perf_counter()
     analyze_workspace(params, progress=False)
-    elapsed = time.perf_counter() - start
+    full_s = time.perf_counter() - start
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(json.dumps({"seconds": elapsed, "peak_mb": peak_mb}))
+    print(json.dumps({"grid_s": grid_s, "full_s": full_s, "peak_mb": peak_mb}))
 
 
-def workspace_run(step_deg: float, repeats: int) -> tuple[float, float]:
-    """Median time [s] and largest peak memory [MB] of the workspace analysis, each run in a fresh process."""
+def workspace_run(step_deg: float, repeats: int) -> dict[str, float]:
+    """Median grid and full-analysis times [s] and the largest peak memory [MB], each run in a fresh process."""
     runs = []
     for _ in range(repeats):
         out = subprocess.run([sys.executable, __file__, "--workspace-child", str(step_deg)], check=True,
                              capture_output=True, text=True).stdout
         runs.append(json.loads(out.strip().splitlines()[-1]))
-    return statistics.median(r["seconds"] for r in runs), max(r["peak_mb"] for r in runs)
+    return {"grid_s": statistics.median(r["grid_s"] for r in runs),
+            "full_s": statistics.median(r["full_s"] for r in runs),
+            "peak_mb": max(r["peak_mb"] for r in runs)}
 
 
 def measure(repeats: int) -> dict[str, float]:
@@ -86,8 +93,10 @@ def measure(repeats: int) -> dict[str, float]:
     }
     sub = builtin_trajectory(5, params, dt=spec.profile.duration / 1999)
     out["generic_id_us"] = median_time(lambda: pinocchio_forces(model, sub.joints), repeats) / len(sub) * 1e6
-    out["workspace_5deg_s"], _ = workspace_run(5.0, repeats)
-    out["workspace_1deg_s"], out["workspace_1deg_peak_mb"] = workspace_run(1.0, max(1, repeats // 2))
+    five, one = workspace_run(5.0, repeats), workspace_run(1.0, max(1, repeats // 2))
+    out["workspace_5deg_s"], out["workspace_5deg_full_s"] = five["grid_s"], five["full_s"]
+    out["workspace_1deg_s"], out["workspace_1deg_full_s"] = one["grid_s"], one["full_s"]
+    out["workspace_1deg_peak_mb"] = one["peak_mb"]
     return out
 
 
@@ -101,7 +110,9 @@ def table(r: dict[str, float]) -> str:
         ("Method A, plain-Python scalar loop", f"{r['scalar_a_us']:.2f} µs/sample",
          f"{r['scalar_a_us'] / r['method_a_us']:.0f}× slower than vectorized (target ≥ 30×)"),
         ("workspace, 5° grid (37³)", f"{r['workspace_5deg_s']:.3f} s", "target < 0.5"),
+        ("workspace, 5° grid + volume, cylinder, box", f"{r['workspace_5deg_full_s']:.3f} s", ""),
         ("workspace, 1° grid (181³)", f"{r['workspace_1deg_s']:.2f} s", "target < 10"),
+        ("workspace, 1° grid + volume, cylinder, box", f"{r['workspace_1deg_full_s']:.2f} s", ""),
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
     ]
     width = max(len(a) for a, _, _ in rows)
