@@ -51,7 +51,7 @@ from .errors import DeltaPinError, InvalidParametersError
 from .kinematics import JointMotion
 from .mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
 from .params import DeltaParams
-from .replay import step_grid
+from .replay import Tracking, step_grid
 from .trajectory import Trajectory, sample_line
 
 MIN_MUJOCO = (3, 2)
@@ -326,36 +326,22 @@ def step_schedule(params: DeltaParams, trajectory: Trajectory, timestep: float =
 
 
 @dataclass(frozen=True)
-class MujocoReplay:
-    """Result of :func:`replay` at the step boundaries (M = steps + 1).
+class MujocoReplay(Tracking):
+    """Result of :func:`replay`: the :class:`~delta_pin.replay.Tracking` fields (the constraint
+    violation from MuJoCo's site positions), and
 
     Attributes:
-        t: (M,) times [s].
-        p, p_ref: (M, 3) simulated and planned platform positions [m].
-        theta, theta_ref: (M, 3) simulated and planned motor angles [rad].
-        error: (M,) platform tracking error |p − p_ref| [m]; end_error, max_error: at the end, maximum [m].
-        constraint_violation: (M,) largest |loop_a − loop_b| [m] (MuJoCo's site positions).
         feed_torque: (S, 3) each step's feed-forward torque, the step mean of Pinocchio's [N·m].
         pd_torque: (S, 3) the PD loop's torque per step [N·m] (zeros open loop); max_pd_torque its max |·|.
         pd_gains: (Kp [N·m/rad], Kd [N·m·s/rad]) or None (open loop).
-        timestep: the longest step [s]; steps: number of RK4 steps.
+        timestep: the longest step [s].
     """
 
-    t: np.ndarray
-    p: np.ndarray
-    p_ref: np.ndarray
-    theta: np.ndarray
-    theta_ref: np.ndarray
-    error: np.ndarray
-    constraint_violation: np.ndarray
-    end_error: float
-    max_error: float
     feed_torque: np.ndarray
     pd_torque: np.ndarray
     max_pd_torque: float
     pd_gains: tuple[float, float] | None
     timestep: float
-    steps: int
 
 
 def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distributed", *,

@@ -37,8 +37,8 @@ DEFAULT_BAUMGARTE = (100.0, 20.0)
 
 
 @dataclass(frozen=True)
-class Replay:
-    """Result of :func:`replay` at the step ends (M = number of steps + 1).
+class Tracking:
+    """A simulated motion against its plan, at the step boundaries (M = number of steps + 1).
 
     Attributes:
         t: (M,) times [s].
@@ -47,9 +47,7 @@ class Replay:
         error: (M,) platform tracking error |p − p_ref| [m].
         constraint_violation: (M,) largest closure position error [m].
         end_error: tracking error at the end [m]; max_error: its maximum over time [m].
-        armature: the passive-joint armature used [kg·m²].
-        armature_torque_effect: max |τ(with armature) − τ(without)| along the steps [N·m].
-        steps: number of RK4 steps.
+        steps: number of integration steps.
     """
 
     t: np.ndarray
@@ -61,9 +59,20 @@ class Replay:
     constraint_violation: np.ndarray
     end_error: float
     max_error: float
+    steps: int
+
+
+@dataclass(frozen=True)
+class Replay(Tracking):
+    """Result of :func:`replay`: the :class:`Tracking` fields, and
+
+    Attributes:
+        armature: the passive-joint armature used [kg·m²].
+        armature_torque_effect: max |τ(with armature) − τ(without)| along the steps [N·m].
+    """
+
     armature: float
     armature_torque_effect: float
-    steps: int
 
 
 def step_grid(trajectory: Trajectory, max_step: float) -> list[tuple[int, np.ndarray]]:

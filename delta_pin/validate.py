@@ -296,13 +296,7 @@ def report_markdown(results: dict[int, TrajectoryResult], plots: dict[str, list[
               f"closed. Massless forearms (lumped, adams) are regularized with a passive-joint armature of "
               f"{results[ns[0]].replays['lumped'].armature:g} kg·m² included in both directions; it changes the "
               f"torques by at most {effect:.2e} N·m.", "",
-              "| trajectory | mass model | steps | end error [m] | max error [m] | max closure violation [m] |",
-              "|---|---|---|---|---|---|"]
-    for n in ns:
-        for mm in MASS_MODELS:
-            rp = results[n].replays[mm]
-            lines.append(f"| {n} | {mm} | {rp.steps} | {rp.end_error:.2e} | {rp.max_error:.2e} | "
-                         f"{rp.constraint_violation.max():.2e} |")
+              *_tracking_table({(n, mm): results[n].replays[mm] for n in ns for mm in MASS_MODELS})]
     worst = max(((n, mm) for n in ns for mm in MASS_MODELS), key=lambda k: results[k[0]].replays[k[1]].end_error)
     worst_rp = results[worst[0]].replays[worst[1]]
     lines += ["", f"The largest end error, {worst_rp.end_error:.2e} m, is on trajectory {worst[0]} ({worst[1]}): an "
@@ -385,13 +379,7 @@ def _mujoco_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list
               f"state, RK4 with steps of at most {dt:g} s aligned to the acceleration switches, each step's control "
               "the step mean of the torque (two-point Gauss–Legendre on the analytic trajectory), the closures "
               f"soft with solref = ({SOLREF_TIMESTEPS:g}·dt, 1) and solimp = {SOLIMP[0]:g}.", "",
-              "| trajectory | mass model | steps | end error [m] | max error [m] | max closure violation [m] |",
-              "|---|---|---|---|---|---|"]
-    for n in mj_ns:
-        for mm in MASS_MODELS:
-            rp = results[n].mujoco_replays[mm]
-            lines.append(f"| {n} | {mm} | {rp.steps} | {rp.end_error:.2e} | {rp.max_error:.2e} | "
-                         f"{rp.constraint_violation.max():.2e} |")
+              *_tracking_table({(n, mm): results[n].mujoco_replays[mm] for n in mj_ns for mm in MASS_MODELS})]
     runs = [(n, mm) for n in mj_ns for mm in MASS_MODELS]
     over = [(n, mm) for n, mm in runs if results[n].mujoco_replays[mm].end_error > MUJOCO_END_ERROR_BOUND]
     lines += ["", f"{len(runs) - len(over)} of {len(runs)} runs end within the target of "
@@ -420,6 +408,16 @@ def _mujoco_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list
                           f"{_fmt(pd.end_error)} m from the plan while the loop adds at most "
                           f"{_fmt(pd.max_pd_torque)} N·m: the torques are right; open loop, nothing corrects "
                           "the drift.")
+    return lines
+
+
+def _tracking_table(runs: dict) -> list[str]:
+    """Markdown rows of replay results keyed by (trajectory, mass model)."""
+    lines = ["| trajectory | mass model | steps | end error [m] | max error [m] | max closure violation [m] |",
+             "|---|---|---|---|---|---|"]
+    for (n, mm), rp in runs.items():
+        lines.append(f"| {n} | {mm} | {rp.steps} | {rp.end_error:.2e} | {rp.max_error:.2e} | "
+                     f"{rp.constraint_violation.max():.2e} |")
     return lines
 
 
