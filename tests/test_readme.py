@@ -15,7 +15,7 @@ def readme_commands() -> list[str]:
 def test_two_setup_commands():
     commands = readme_commands()
     assert len(commands) == 2
-    assert "pip install ." in commands[0] and "delta-pin" in commands[0]
+    assert "pip install" in commands[0] and "delta-pin validate" in commands[0]
     assert "pytest" in commands[1]
 
 
