@@ -1,0 +1,192 @@
+"""A time law s(t) on an arc-length grid: ṡ² at the grid points, s̈ linear in s within each interval.
+
+On interval i (σ = s − s_i ∈ [0, h_i]) the path acceleration runs linearly from α_i (just after s_i)
+to ω_i (just before s_{i+1}):
+
+    s̈(σ) = α_i + C_i·σ,   C_i = (ω_i − α_i)/h_i,   ṡ²(σ) = x_i + 2α_i·σ + C_i·σ²,   x_{i+1} = x_i + h_i(α_i + ω_i),
+
+so ṡ is continuous and s̈ may jump at the grid points (the jumps of a bang-bang law). With α_i = ω_i
+this is the usual piecewise-constant s̈ (TOPP-RA's discretization). In time, σ(τ) solves the linear
+ODE σ̈ = α + C·σ with σ(0) = 0, σ̇(0) = ṡ_i, in closed form:
+
+    σ(τ) = ṡ_i·S(τ) + α·K(τ),   S = sinh(√C·τ)/√C,   K = (cosh(√C·τ) − 1)/C
+
+(entire functions of C·τ², evaluated by series near 0, trigonometric for C < 0). Interval durations
+∫ dσ/ṡ are exact for constant s̈ and otherwise 16-point Gauss–Legendre in a variable that clusters
+at both ends (it removes the 1/√σ singularity of an interval that starts or ends at rest).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InvalidParametersError
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
+_V = 0.5 * (_GL_NODES + 1.0)  # nodes on [0, 1]
+_W = 0.5 * _GL_WEIGHTS
+# σ = h·(3v² − 2v³): dσ/dv = 6h·v(1 − v) vanishes at both ends, cancelling ṡ ∝ √σ at rest
+_MAP = 3.0 * _V**2 - 2.0 * _V**3
+_DMAP = 6.0 * _V * (1.0 - _V)
+
+
+@dataclass(frozen=True)
+class TimeLaw:
+    """A timing from rest to rest on a grid (N points, N − 1 intervals), SI.
+
+    Attributes:
+        s: (N,) grid [m]; x: (N,) ṡ² at the grid points [m²/s²].
+        alpha: (N − 1,) s̈ at the start of each interval [m/s²]; omega: (N − 1,) s̈ at its end.
+    """
+
+    s: np.ndarray
+    x: np.ndarray
+    alpha: np.ndarray
+    omega: np.ndarray
+    _dt: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        for name in ("s", "x", "alpha", "omega"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+        if not (self.s.ndim == 1 and self.x.shape == self.s.shape
+                and self.alpha.shape == self.omega.shape == (len(self.s) - 1,)):
+            raise InvalidParametersError("a time law needs s, x (N,) and alpha, omega (N − 1,)", "law", None)
+        object.__setattr__(self, "x", np.maximum(self.x, 0.0))
+        object.__setattr__(self, "_dt", _durations(self))
+
+    @classmethod
+    def constant(cls, s, x) -> "TimeLaw":
+        """The law with s̈ constant on each interval, s̈_i = (x_{i+1} − x_i)/(2h_i)."""
+        s, x = np.asarray(s, dtype=float), np.asarray(x, dtype=float)
+        u = np.diff(x) / (2.0 * np.diff(s))
+        return cls(s, x, u, u.copy())
+
+    # -- grid quantities -------------------------------------------------------------------
+    @property
+    def sd(self) -> np.ndarray:
+        """ṡ at the grid points [m/s], (N,)."""
+        return np.sqrt(self.x)
+
+    @property
+    def curvature(self) -> np.ndarray:
+        """C_i = (ω_i − α_i)/h_i [1/s²], (N − 1,)."""
+        return (self.omega - self.alpha) / np.diff(self.s)
+
+    @property
+    def dt(self) -> np.ndarray:
+        """Interval durations [s], (N − 1,)."""
+        return self._dt
+
+    @property
+    def t(self) -> np.ndarray:
+        """Times of the grid points [s], (N,)."""
+        return np.concatenate([[0.0], np.cumsum(self._dt)])
+
+    @property
+    def duration(self) -> float:
+        return float(np.sum(self._dt))
+
+    @property
+    def is_constant(self) -> bool:
+        return bool(np.array_equal(self.alpha, self.omega))
+
+    # -- evaluation ------------------------------------------------------------------------
+    def local(self, i, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, ṡ, s̈ at local times τ ∈ [0, dt_i] [s] of intervals i (arrays of one shape)."""
+        i = np.asarray(i)
+        tau = np.asarray(tau, dtype=float)
+        h = self.s[i + 1] - self.s[i]
+        q0, alpha, c = self.sd[i], self.alpha[i], self.curvature[i]
+        big_s, big_k = _sk(c * tau**2, tau)
+        sigma = np.clip(q0 * big_s + alpha * big_k, 0.0, h)
+        sd = np.maximum(q0 * (1.0 + c * big_k) + alpha * big_s, 0.0)
+        return self.s[i] + sigma, sd, alpha + c * sigma
+
+    def at(self, t, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s [m], ṡ [m/s], s̈ [m/s²] at times t ∈ [0, duration] [s], each (M,).
+
+        At a grid point s̈ may jump: ``side="right"`` takes the interval that starts there (the last
+        point takes the last interval), ``side="left"`` the one that ends there (t = 0 the first).
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        grid_t = self.t
+        if np.any(t < -1e-12 * grid_t[-1]) or np.any(t > grid_t[-1] * (1.0 + 1e-12)):
+            raise InvalidParametersError(f"times outside [0, {grid_t[-1]:.6g}] s", "t", t)
+        if side not in ("left", "right"):
+            raise InvalidParametersError(f"side must be 'left' or 'right', got {side!r}", "side", side)
+        i = np.clip(np.searchsorted(grid_t, t, side=side) - 1, 0, len(self.s) - 2)
+        return self.local(i, np.clip(t - grid_t[i], 0.0, self._dt[i]))
+
+    def sample(self, per_interval: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Samples at ``per_interval`` (odd, ≥ 3) equally spaced times in every interval, both ends included.
+
+        Every grid point appears twice (end of one interval, start of the next), so a jump of s̈
+        there is resolved. Returns t, s, ṡ, s̈ (M,) and Simpson weights (M,) [s] per interval,
+        whose sum is the duration: ``weights @ f`` integrates f over time with each interval's
+        smooth pieces integrated separately.
+        """
+        k = int(per_interval)
+        if k < 3 or k % 2 == 0:
+            raise InvalidParametersError(f"per_interval must be odd and ≥ 3, got {per_interval}", "per_interval",
+                                         per_interval)
+        frac = np.linspace(0.0, 1.0, k)
+        n = len(self.s) - 1
+        i = np.repeat(np.arange(n), k)
+        tau = (frac[None, :] * self._dt[:, None]).ravel()
+        s, sd, sdd = self.local(i, tau)
+        simpson = np.ones(k)
+        simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
+        weights = (self._dt[:, None] * simpson[None, :] / (3.0 * (k - 1))).ravel()
+        return self.t[i] + tau, s, sd, sdd, weights
+
+    def reversed(self) -> "TimeLaw":
+        """The time-reversed law on the reversed path (s̃ = L − s): the same motion played backwards."""
+        length = self.s[-1]
+        return TimeLaw(length - self.s[::-1], self.x[::-1], -self.omega[::-1], -self.alpha[::-1])
+
+
+def _sk(z: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """S(τ) = τ·Σ zⁿ/(2n+1)!, K(τ) = τ²·Σ zⁿ/(2n+2)! with z = C·τ² (sinh/cosh forms, series near 0)."""
+    z = np.asarray(z, dtype=float)
+    small = np.abs(z) <= 1.0
+    zs = np.where(small, z, 0.0)
+    f1, f2 = np.zeros_like(zs), np.zeros_like(zs)
+    term1, term2 = np.ones_like(zs), np.full_like(zs, 0.5)
+    for n in range(1, 14):  # |z| ≤ 1: the 13th terms are below 1e-25
+        f1 += term1
+        f2 += term2
+        term1 = term1 * zs / ((2 * n) * (2 * n + 1))
+        term2 = term2 * zs / ((2 * n + 1) * (2 * n + 2))
+    zl = np.where(small, 1.0, z)
+    root = np.sqrt(np.abs(zl))
+    pos = zl > 0.0
+    with np.errstate(over="ignore"):
+        g1 = np.where(pos, np.sinh(root), np.sin(root)) / root
+        g2 = np.where(pos, np.cosh(root) - 1.0, 1.0 - np.cos(root)) / root**2
+    f1 = np.where(small, f1, g1)
+    f2 = np.where(small, f2, g2)
+    return tau * f1, tau**2 * f2
+
+
+def _durations(law: TimeLaw) -> np.ndarray:
+    h = np.diff(law.s)
+    q = np.sqrt(law.x)
+    const = law.alpha == law.omega
+    dt = np.empty_like(h)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt[const] = 2.0 * h[const] / (q[:-1][const] + q[1:][const])
+    idx = np.flatnonzero(~const)
+    if idx.size:
+        hh = h[idx][:, None]
+        sigma = hh * _MAP[None, :]
+        c = ((law.omega[idx] - law.alpha[idx]) / h[idx])[:, None]
+        xs = law.x[idx][:, None] + 2.0 * law.alpha[idx][:, None] * sigma + c * sigma**2
+        dt[idx] = (hh * (_W * _DMAP)[None, :] / np.sqrt(np.maximum(xs, 1e-300))).sum(axis=1)
+    if not np.all(np.isfinite(dt)) or np.any(dt <= 0.0):
+        k = int(np.argmax(~np.isfinite(dt) | (dt <= 0.0)))
+        raise InvalidParametersError(f"the time law stops inside interval {k} (ṡ = 0 at both of its ends)",
+                                     "law", k)
+    return dt

@@ -1,0 +1,467 @@
+"""Minimum-time timing along a fixed path (the phase-plane problem), exact per-step solves.
+
+The problem
+-----------
+Find the fastest s(t) from rest to rest such that at every instant, for each motor k,
+
+    |a_k(s)·s̈ + b_k(s)·ṡ² + c_k(s)| ≤ T_k·(1 − |θ′_k(s)|·ṡ/Ω_k)          (the torque–speed envelope)
+
+(:mod:`delta_pin.cycle.coefficients`, :mod:`delta_pin.cycle.limits`), and the optional caps
+ṡ ≤ v_cap and s̈² + κ²ṡ⁴ ≤ a_cap². In the phase plane (x = ṡ², u = s̈) the ṡ = √x term makes
+the admissible region non-linear, so each step below is solved exactly in closed form rather
+than by linear programming.
+
+Discretization
+--------------
+On the grid s_0 … s_{N−1} the law of :class:`~delta_pin.cycle.timelaw.TimeLaw` is used:
+``scheme="linear"`` (default) lets s̈ run linearly in s from α_i to ω_i within interval i, and
+requires (s_i, x_i, α_i) and (s_{i+1}, x_{i+1}, ω_i) to be admissible — both ends of every
+interval can then sit on the limit, and the torque between grid points deviates from it by
+O(h²) only. ``scheme="constant"`` (α_i = ω_i: TOPP-RA's interpolation discretization) requires
+the single s̈_i to be admissible at both ends; there the end that is not binding lies O(h)
+below the limit (a saw-tooth in time).
+
+With one end fixed, the constraints of that end bound its acceleration linearly; the free end's
+acceleration is affine in its x = r², so its constraints are quadratics in r — each step's
+extreme is an admissible root or bound, found exactly (:class:`_Steps`).
+
+* **backward pass** (the controllable set): β_{N−1} = 0; β_i is the largest x_i ≤ MVC_i from
+  which interval i reaches some x_{i+1} ≤ β_{i+1}. The greedy step (maximal deceleration into
+  x_{i+1} = β_{i+1}) gives it except near the maximum-velocity curve, where the threshold of
+  "a forward step exists" is bisected;
+* **forward pass**: x_0 = 0 and each x_{i+1} the largest admissible value ≤ β_{i+1}: maximal
+  acceleration until the braking bound is met, then along it — the bang-bang law.
+
+Accuracy safeguards
+-------------------
+* **Grid.** :func:`timing_grid` spaces the points evenly in a blend of arc length and time taken
+  from a coarse first solve, so that slow stretches (leaving and reaching rest, the dips of the
+  maximum-velocity curve in the fillets) get short intervals.
+* **Margin.** The envelope is planned with a relative margin δ (per grid point, default
+  :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`). After a solve, the torques at every
+  interval's mid-time are computed by inverse dynamics; where one uses more than 1 − δ/2 of the
+  full envelope the margins at that interval's ends are raised and the problem re-solved
+  (a few rounds at most). Tests resample the result finely and check it against the full
+  envelope.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import lagrange
+from ..dynamics import torques
+from ..errors import InvalidParametersError, format_point
+from ..kinematics import inverse_kinematics, joint_motion, motor_velocity
+from ..params import DeltaParams
+from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
+from .limits import Limits, check_static
+from .path import PlanarPath
+from .timelaw import TimeLaw
+
+SCHEMES = ("linear", "constant")
+"""Discretizations of s̈ within an interval (see the module doc)."""
+
+#: Weight of time (vs arc length) in the grid spacing of :func:`timing_grid`.
+DEFAULT_TIME_WEIGHT = 0.8
+
+#: Fraction of the maximum-velocity curve above which the backward pass checks the greedy step.
+NEAR_MVC = 0.95
+
+#: Most re-solves of the margin check.
+MAX_MARGIN_ROUNDS = 6
+
+
+# ---------------------------------------------------------------------------- per-step solves
+class _Steps:
+    """Exact per-step solves on plain Python floats (the sequential passes' inner loop).
+
+    Point j's constraints: for each motor k, ``|a u + b x + c| ≤ T_jk − γ_jk·√x`` (T, γ margined
+    at point j), and the caps.
+    """
+
+    def __init__(self, dyn: PathDynamics, limits: Limits, margins: np.ndarray, mvc: np.ndarray, linear: bool):
+        torque = (1.0 - margins)[:, None] * np.asarray(limits.torque, dtype=float)[None, :]  # (N, 3)
+        gamma = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed, dtype=float)[None, :]
+        self.n = len(dyn.s)
+        self.h = dyn.steps.tolist()
+        self.linear = linear
+        self.a, self.b, self.c = dyn.a.tolist(), dyn.b.tolist(), dyn.c.tolist()
+        self.g, self.T = gamma.tolist(), torque.tolist()
+        self.tol = (1e-12 * np.asarray(limits.torque)).tolist()
+        self.x_cap = math.inf if limits.max_speed is None else limits.max_speed**2
+        self.acc = limits.max_accel
+        self.k2 = (dyn.kappa**2).tolist()
+        self.mvc = mvc.tolist()
+
+    def u_range(self, j: int, x: float) -> tuple[float, float] | None:
+        """Admissible s̈ interval at point j with ṡ² = x, or None."""
+        r = math.sqrt(x)
+        lo, hi = -math.inf, math.inf
+        aj, bj, cj, gj, tj = self.a[j], self.b[j], self.c[j], self.g[j], self.T[j]
+        for k in range(3):
+            room = tj[k] - gj[k] * r
+            if room < -self.tol[k]:
+                return None
+            num = bj[k] * x + cj[k]
+            ak = aj[k]
+            if abs(ak) <= 1e-12 * tj[k]:
+                if abs(num) > room + self.tol[k]:
+                    return None
+                continue
+            u1, u2 = (-room - num) / ak, (room - num) / ak
+            if u1 > u2:
+                u1, u2 = u2, u1
+            lo, hi = max(lo, u1), min(hi, u2)
+        if self.acc is not None:
+            room = self.acc**2 - self.k2[j] * x * x
+            if room < 0.0:
+                return None
+            lim = math.sqrt(room)
+            lo, hi = max(lo, -lim), min(hi, lim)
+        return (lo, hi) if lo <= hi + 1e-12 * max(1.0, abs(hi)) else None
+
+    def free_end(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> float | None:
+        """Largest v ∈ [v_lo, v_hi] admissible at point j as ṡ² = v with s̈ = p·v + q, or None.
+
+        Each torque constraint ±(a(p·r² + q) + b·r² + c) + γ·r ≤ T is a quadratic in r = √v;
+        the acceleration cap (p·v + q)² + κ²v² ≤ a_cap² a quadratic in v.
+        """
+        if self.acc is not None:
+            qa, qb, qc = p * p + self.k2[j], 2.0 * p * q, q * q - self.acc**2
+            disc = qb * qb - 4.0 * qa * qc
+            if disc < 0.0:
+                return None
+            sq = math.sqrt(disc)
+            v_lo, v_hi = max(v_lo, (-qb - sq) / (2.0 * qa)), min(v_hi, (-qb + sq) / (2.0 * qa))
+        if v_hi < v_lo:
+            if v_hi < v_lo - 1e-12 * max(1.0, v_lo):
+                return None
+            v_lo = v_hi  # a rounding-level overlap: keep the upper bound (it is a hard one, e.g. β)
+        aj, bj, cj, gj, tj, tol = self.a[j], self.b[j], self.c[j], self.g[j], self.T[j], self.tol
+        quads = []
+        for k in range(3):
+            alpha = aj[k] * p + bj[k]
+            beta = aj[k] * q + cj[k]
+            quads.append((alpha, gj[k], beta - tj[k], tol[k]))
+            quads.append((-alpha, gj[k], -beta - tj[k], tol[k]))
+        r_lo, r = math.sqrt(max(v_lo, 0.0)), math.sqrt(max(v_hi, 0.0))
+        # Walk down from the top: while some constraint is violated at r, move r to that
+        # constraint's largest root below it. Every constraint holds at the returned r, and no
+        # larger r ≤ r_hi satisfies them all (each move skips only values violating one of them).
+        for _ in range(24):
+            for qa, qb, qc, qt in quads:
+                if (qa * r + qb) * r + qc > qt:
+                    r = _root_below(qa, qb, qc, r)
+                    break
+            else:
+                return min(r * r, v_hi)  # r_hi² may round above v_hi
+            if r < r_lo * (1.0 - 1e-15) - 1e-300:
+                return None
+        return None
+
+    # -- the two steps ---------------------------------------------------------------------
+    def forward(self, i: int, x: float, y_max: float) -> tuple[float, float, float] | None:
+        """(x_{i+1}, α_i, ω_i): the largest admissible x_{i+1} ≤ y_max from x_i = x, or None."""
+        rng = self.u_range(i, x)
+        if rng is None:
+            return None
+        h, j = self.h[i], i + 1
+        y_max = min(y_max, self.x_cap, self.mvc[j] * (1.0 + 1e-9) + 1e-300)
+        if self._linear(i):
+            # α at its upper bound, the free end's ω = (y − x)/h − α
+            alpha = rng[1]
+            y = self.free_end(j, 1.0 / h, -x / h - alpha, 0.0, y_max)
+            step = None if y is None else (y, alpha, (y - x) / h - alpha)
+            if step is None:
+                # The free end needs more deceleration than ω allows at any y ≤ y_max: y_max
+                # itself may be admissible with a smaller α (the braking bound is reached).
+                # (When a y < y_max is returned, its upper side binds and a smaller α cannot help.)
+                step = self._split(i, x, y_max, rng)
+            if step is not None and step[1] * step[2] >= 0.0:
+                return step
+        # constant s̈ (also where the linear law would change sign inside the interval)
+        e = 0.5 / h
+        lo, hi = max(0.0, x + rng[0] / e), min(y_max, x + rng[1] / e)
+        y = self.free_end(j, e, -e * x, lo, hi)
+        return None if y is None else (y, (y - x) * e, (y - x) * e)
+
+    def _linear(self, i: int) -> bool:
+        # At rest (x = 0) ṡ ∝ √σ is not smooth in s; the constant law is the accurate one there.
+        return self.linear and 0 < i < self.n - 2
+
+    def _split(self, i: int, x: float, y: float, rng) -> tuple[float, float, float] | None:
+        """α, ω with α + ω = (y − x)/h for a given y (ω as large as admissible), or None."""
+        r2 = self.u_range(i + 1, y)
+        if r2 is None:
+            return None
+        total = (y - x) / self.h[i]
+        lo, hi = max(rng[0], total - r2[1]), min(rng[1], total - r2[0])
+        # (y − x)/h carries a rounding error of about ε·max(x, y)/h
+        if lo > hi + 1e-12 * max(1.0, abs(hi)) + 1e-13 * max(x, y) / self.h[i]:
+            return None
+        lo = min(lo, hi)
+        if lo < 0.0 < total - lo:  # prefer a split without a sign change
+            lo = min(max(0.0, total - r2[1]), hi) if total >= 0.0 else lo
+        return y, lo, total - lo
+
+    def backward(self, i: int, y: float) -> float | None:
+        """Largest admissible x_i from which interval i reaches x_{i+1} = y (maximal deceleration)."""
+        j = i + 1
+        rng = self.u_range(j, y)
+        if rng is None:
+            return None
+        h = self.h[i]
+        x_hi = min(self.x_cap, self.mvc[i] * (1.0 + 1e-9) + 1e-300)
+        if self._linear(i):
+            omega = rng[0]  # ω at its lower bound, the free end's α = (y − x)/h − ω
+            x = self.free_end(i, -1.0 / h, y / h - omega, 0.0, x_hi)
+            if x is not None and ((y - x) / h - omega) * omega >= 0.0:
+                return x
+        e = 0.5 / h
+        return self.free_end(i, -e, e * y, max(0.0, y - rng[1] / e), min(x_hi, y - rng[0] / e))
+
+    def controllable(self, i: int, y_max: float, x_greedy: float | None) -> float | None:
+        """β_i: the largest x_i ≤ MVC_i with an admissible step to some x_{i+1} ≤ y_max.
+
+        The greedy step gives a lower bound; near the maximum-velocity curve a lower x_{i+1} can
+        admit a larger x_i, so the threshold of "a forward step exists" is bisected.
+        """
+        x_mvc = self.mvc[i]
+        if self.forward(i, x_mvc, y_max) is not None:
+            return x_mvc
+        lo = x_greedy
+        if lo is not None and self.forward(i, lo * (1.0 + 1e-9) + 1e-15, y_max) is None:
+            return lo
+        if lo is None:
+            lo = 0.0
+            if self.forward(i, 0.0, y_max) is None:
+                return None
+        hi = x_mvc
+        while hi - lo > 1e-12 * hi:
+            mid = 0.5 * (lo + hi)
+            if self.forward(i, mid, y_max) is not None:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+
+
+def _root_below(qa: float, qb: float, qc: float, r: float) -> float:
+    """The largest root ρ < r of qa·ρ² + qb·ρ + qc (positive at r), or −1 if there is none."""
+    if abs(qa) <= 1e-300:
+        return -qc / qb if qb > 0.0 else -1.0
+    disc = qb * qb - 4.0 * qa * qc
+    if disc < 0.0:
+        return -1.0
+    root = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
+    r1 = root / qa
+    r2 = qc / root if root != 0.0 else r1
+    lo, hi = (r1, r2) if r1 <= r2 else (r2, r1)
+    # qa > 0: positive outside [lo, hi], so r > hi and hi is the crossing; qa < 0: positive inside,
+    # so r ∈ (lo, hi) and lo is the crossing.
+    return hi if qa > 0.0 else lo
+
+
+# ---------------------------------------------------------------------------- the passes
+@dataclass(frozen=True)
+class MinimumTime:
+    """A minimum-time law and its by-products.
+
+    Attributes:
+        law: the time law.
+        dyn: the coefficients it was planned on (its grid).
+        limits: the limits.
+        beta: (N,) controllable bound on ṡ² [m²/s²] (backward pass).
+        mvc: (N,) maximum-velocity curve [m²/s²] (with the margins).
+        margins: (N,) the relative envelope margins finally used at the grid points.
+        rounds: solves run by the margin check (1 = the first plan passed).
+    """
+
+    law: TimeLaw
+    dyn: PathDynamics
+    limits: Limits
+    beta: np.ndarray
+    mvc: np.ndarray
+    margins: np.ndarray
+    rounds: int
+
+    @property
+    def duration(self) -> float:
+        return self.law.duration
+
+
+def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool):
+    mvc = max_velocity_curve(dyn, limits, margins)
+    steps = _Steps(dyn, limits, margins, mvc, linear)
+    n = steps.n
+    beta = [0.0] * n
+    for i in range(n - 2, -1, -1):
+        x = steps.backward(i, beta[i + 1])
+        # Away from the MVC the admissible s̈ bounds vary smoothly with ṡ², so x_i grows with
+        # x_{i+1} and the greedy step is the controllable bound; near it (where the s̈ interval
+        # closes like √(MVC − x)) a lower x_{i+1} can admit a larger x_i.
+        if x is None or steps.mvc[i] * NEAR_MVC <= x < steps.mvc[i] * (1.0 - 1e-9):
+            x_cap = steps.controllable(i, beta[i + 1], x)
+            if x_cap is not None and (x is None or x_cap > x):
+                x = x_cap
+        if x is None:
+            raise InvalidParametersError(
+                f"no admissible motion through {format_point(dyn.p[i])} m (grid point {i}): the envelope "
+                "cannot brake the platform there", "path", dyn.p[i])
+        beta[i] = x
+    x = [0.0] * n
+    alpha, omega = [0.0] * (n - 1), [0.0] * (n - 1)
+    for i in range(n - 1):
+        step = steps.forward(i, x[i], beta[i + 1])
+        if step is None:  # cannot happen when the controllable sets are intervals (x_i ≤ β_i)
+            raise InvalidParametersError(
+                f"the forward pass found no admissible step at {format_point(dyn.p[i])} m (grid point {i}); "
+                "the admissible speeds there are not an interval — try another grid", "path", dyn.p[i])
+        x[i + 1], alpha[i], omega[i] = step
+    x[-1] = 0.0
+    return TimeLaw(dyn.s, np.array(x), np.array(alpha), np.array(omega)), np.array(beta), mvc
+
+
+def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", check: bool = True) -> MinimumTime:
+    """The fastest s(t) from rest to rest along ``dyn.path`` within ``limits`` on ``dyn``'s grid.
+
+    Args:
+        scheme: ``"linear"`` or ``"constant"`` s̈ within an interval (see the module doc).
+        check: run the mid-interval margin check (re-solving with raised margins where needed).
+
+    Raises:
+        InvalidParametersError: a motor cannot hold the platform statically somewhere on the path,
+            or no admissible motion exists.
+    """
+    if scheme not in SCHEMES:
+        raise InvalidParametersError(f"unknown scheme {scheme!r}; expected one of {', '.join(SCHEMES)}",
+                                     "scheme", scheme)
+    check_static(dyn, limits)
+    margins = np.full(len(dyn.s), limits.margin)
+    rounds = 0
+    while True:
+        rounds += 1
+        law, beta, mvc = _solve(dyn, limits, margins, scheme == "linear")
+        if not check or rounds >= MAX_MARGIN_ROUNDS:
+            break
+        usage = midpoint_usage(dyn, law, limits)
+        over = usage - (1.0 - 0.5 * limits.margin)
+        bad = np.flatnonzero(over > 0.0)
+        if bad.size == 0:
+            break
+        bump = 2.0 * over[bad] + 0.5 * limits.margin
+        margins[bad] = np.maximum(margins[bad], margins[bad] + bump)
+        margins[bad + 1] = np.maximum(margins[bad + 1], margins[bad + 1] + bump)
+        if np.any(margins >= 0.5):
+            raise InvalidParametersError("the margin check did not converge (the torque varies too fast between "
+                                         "grid points); use a finer grid", "grid", len(dyn.s))
+    return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
+
+
+def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarray:
+    """Largest |τ_k|/τ_avail,k over the motors at ¼, ½ and ¾ of every interval's duration, (N − 1,) [1].
+
+    The torques come from inverse dynamics of the actual motion (not from a, b, c) — Method A for the
+    lumped model, else the planning method — against the unmargined envelope.
+    """
+    n = len(law.s) - 1
+    frac = np.array([0.25, 0.5, 0.75])
+    idx = np.repeat(np.arange(n), frac.size)
+    s, sd, sdd = law.local(idx, (frac[None, :] * law.dt[:, None]).ravel())
+    p, dp, ddp = dyn.path.evaluate(s)
+    v, a = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
+    if dyn.mass_model == "lumped":
+        # Method A is the lumped model exactly (it agrees with Pinocchio to ~1e-15) and ~20× faster
+        tau = lagrange.torques(dyn.params, p, v, a)
+        theta_dot = motor_velocity(dyn.params, p, inverse_kinematics(dyn.params, p), v)
+    else:
+        motion = joint_motion(dyn.params, p, v, a)
+        tau, theta_dot = torques(dyn.params, motion, dyn.method, dyn.mass_model), motion.theta_dot
+    avail = limits.available(theta_dot)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        use = np.where(avail > 0.0, np.abs(tau) / np.where(avail > 0.0, avail, 1.0), np.inf)
+    use = use.max(axis=1)
+    if limits.max_accel is not None:
+        acc = np.linalg.norm(a, axis=1)
+        use = np.maximum(use, acc / limits.max_accel)
+    if limits.max_speed is not None:
+        use = np.maximum(use, sd / limits.max_speed)
+    return use.reshape(n, frac.size).max(axis=1)
+
+
+def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins=None, iterations: int = 64) -> np.ndarray:
+    """The maximum-velocity curve: the largest ṡ² with a non-empty admissible s̈ range, (N,) [m²/s²].
+
+    Vectorized bisection per grid point from x = 0 (an island of admissible speeds above a gap
+    would be missed; the passes never go above this curve).
+    """
+    margins = np.full(len(dyn.s), limits.margin) if margins is None else np.asarray(margins)
+    torque = (1.0 - margins)[:, None] * np.asarray(limits.torque)[None, :]
+    gamma = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed)[None, :]
+
+    def feasible(x):
+        r = np.sqrt(x)[:, None]
+        room = torque - gamma * r
+        num = dyn.b * x[:, None] + dyn.c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u1, u2 = (-room - num) / dyn.a, (room - num) / dyn.a
+        lo = np.minimum(u1, u2).max(axis=1)
+        hi = np.maximum(u1, u2).min(axis=1)
+        ok = (room.min(axis=1) >= 0.0) & (lo <= hi)
+        if limits.max_accel is not None:
+            room_a = limits.max_accel**2 - dyn.kappa**2 * x**2
+            cap = np.sqrt(np.maximum(room_a, 0.0))
+            ok &= (room_a >= 0.0) & (np.maximum(lo, -cap) <= np.minimum(hi, cap))
+        return ok
+
+    with np.errstate(divide="ignore"):
+        bound = np.min(np.asarray(limits.speed) / np.maximum(np.abs(dyn.dtheta), 1e-300), axis=1) ** 2
+    hi = np.minimum(bound, 1e6)
+    if limits.max_speed is not None:
+        hi = np.minimum(hi, limits.max_speed**2)
+    lo = np.zeros_like(hi)
+    top = feasible(hi)
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        ok = feasible(mid)
+        lo = np.where(ok, mid, lo)
+        hi = np.where(ok, hi, mid)
+    return np.where(top, hi, lo)
+
+
+# ---------------------------------------------------------------------------- grid and one call
+def timing_grid(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
+                time_weight: float = DEFAULT_TIME_WEIGHT, mass_model: str = "lumped",
+                method: str = "pinocchio") -> np.ndarray:
+    """Arc lengths [m] of an ``n_points`` grid spaced evenly in ``(1 − w)·s/L + w·t(s)/T``.
+
+    t(s) is the minimum-time law of a coarse uniform solve (n_points/4 points, at least 60):
+    slow stretches get short intervals, so every interval lasts about as long (w = 1) or is as
+    long (w = 0).
+    """
+    if not 0.0 <= time_weight <= 1.0:
+        raise InvalidParametersError(f"time_weight must lie in [0, 1], got {time_weight}", "time_weight", time_weight)
+    coarse = path_dynamics(params, path, max(60, n_points // 4), mass_model=mass_model, method=method)
+    law = minimum_time(coarse, limits, check=False).law
+    xi = (1.0 - time_weight) * law.s / law.s[-1] + time_weight * law.t / law.duration
+    s = np.interp(np.linspace(0.0, 1.0, n_points), xi, law.s)
+    s[0], s[-1] = 0.0, path.length
+    return s
+
+
+def time_optimal(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
+                 graded: bool = True, scheme: str = "linear", mass_model: str = "lumped",
+                 method: str = "pinocchio") -> MinimumTime:
+    """Minimum time along ``path``: grid (graded by a coarse solve, or uniform), coefficients, passes.
+
+    Args:
+        params: the robot as it moves (payload and reflected rotor inertia included).
+    """
+    grid = timing_grid(params, path, limits, n_points, mass_model=mass_model, method=method) if graded \
+        else n_points
+    dyn = path_dynamics(params, path, grid, mass_model=mass_model, method=method)
+    return minimum_time(dyn, limits, scheme=scheme)
