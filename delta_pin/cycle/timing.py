@@ -27,8 +27,9 @@ extreme is an admissible root or bound, found exactly (:class:`_Steps`).
 
 * **backward pass** (the controllable set): β_{N−1} = 0; β_i is the largest x_i ≤ MVC_i from
   which interval i reaches some x_{i+1} ≤ β_{i+1}. The greedy step (maximal deceleration into
-  x_{i+1} = β_{i+1}) gives it except near the maximum-velocity curve, where the threshold of
-  "a forward step exists" is bisected;
+  x_{i+1} = β_{i+1}) gives it unless a slightly larger x_i still has a forward step (near the
+  maximum-velocity curve a lower x_{i+1} can admit a larger x_i); then the threshold of "a
+  forward step exists" is bisected;
 * **forward pass**: x_0 = 0 and each x_{i+1} the largest admissible value ≤ β_{i+1}: maximal
   acceleration until the braking bound is met, then along it — the bang-bang law.
 
@@ -67,9 +68,6 @@ SCHEMES = ("linear", "constant")
 
 #: Weight of time (vs arc length) in the grid spacing of :func:`timing_grid`.
 DEFAULT_TIME_WEIGHT = 0.8
-
-#: Fraction of the maximum-velocity curve above which the backward pass checks the greedy step.
-NEAR_MVC = 0.95
 
 #: Most re-solves of the margin check.
 MAX_MARGIN_ROUNDS = 6
@@ -227,15 +225,18 @@ class _Steps:
     def controllable(self, i: int, y_max: float, x_greedy: float | None) -> float | None:
         """β_i: the largest x_i ≤ MVC_i with an admissible step to some x_{i+1} ≤ y_max.
 
-        The greedy step gives a lower bound; near the maximum-velocity curve a lower x_{i+1} can
-        admit a larger x_i, so the threshold of "a forward step exists" is bisected.
+        The greedy step (maximal deceleration into x_{i+1} = y_max) is a lower bound, and it is the
+        bound unless a slightly larger x_i still has a forward step — which happens where the
+        fixed end's admissible s̈ interval closes steeply with speed (near the maximum-velocity
+        curve), so that a lower x_{i+1} admits a larger x_i. Then the threshold of "a forward
+        step exists" is bisected between the greedy value and the MVC.
         """
-        x_mvc = self.mvc[i]
-        if self.forward(i, x_mvc, y_max) is not None:
-            return x_mvc
         lo = x_greedy
         if lo is not None and self.forward(i, lo * (1.0 + 1e-9) + 1e-15, y_max) is None:
             return lo
+        x_mvc = self.mvc[i]
+        if self.forward(i, x_mvc, y_max) is not None:
+            return x_mvc
         if lo is None:
             lo = 0.0
             if self.forward(i, 0.0, y_max) is None:
@@ -301,10 +302,7 @@ def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool)
     beta = [0.0] * n
     for i in range(n - 2, -1, -1):
         x = steps.backward(i, beta[i + 1])
-        # Away from the MVC the admissible s̈ bounds vary smoothly with ṡ², so x_i grows with
-        # x_{i+1} and the greedy step is the controllable bound; near it (where the s̈ interval
-        # closes like √(MVC − x)) a lower x_{i+1} can admit a larger x_i.
-        if x is None or steps.mvc[i] * NEAR_MVC <= x < steps.mvc[i] * (1.0 - 1e-9):
+        if x is None or x < steps.mvc[i] * (1.0 - 1e-9):
             x_cap = steps.controllable(i, beta[i + 1], x)
             if x_cap is not None and (x is None or x_cap > x):
                 x = x_cap
