@@ -24,6 +24,7 @@ from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
 from .replay import Replay, replay
 from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
+from .cycle import Cycle, MotorParams, PlanarPath, corner_path, pareto_front, pick_place_path, plan_cycle
 from .workspace import (
     UsableBox,
     UsableCylinder,
@@ -39,6 +40,13 @@ __all__ = [
     "METHODS",
     "MASS_MODELS",
     "ClosedLoopForces",
+    "Cycle",
+    "MotorParams",
+    "PlanarPath",
+    "corner_path",
+    "pareto_front",
+    "pick_place_path",
+    "plan_cycle",
     "Replay",
     "replay",
     "LSPBProfile",

@@ -63,9 +63,9 @@ def _subcommand_modules():
 
     A subcommand module imports the heavy library parts inside its handler, so ``--help`` stays fast.
     """
-    from .commands import torques, urdf, validate, workspace
+    from .commands import cycle, torques, urdf, validate, workspace
 
-    return [urdf, torques, workspace, validate]
+    return [urdf, torques, workspace, validate, cycle]
 
 
 def build_parser() -> argparse.ArgumentParser:

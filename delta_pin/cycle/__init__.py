@@ -5,5 +5,43 @@
 * :mod:`.coefficients` — τ = a(s)·s̈ + b(s)·ṡ² + c(s) along a path from the inverse dynamics;
 * :mod:`.limits` — the envelope at the arms and platform caps;
 * :mod:`.timelaw` — time laws on an arc-length grid;
-* :mod:`.timing` — minimum-time timing (exact forward/backward phase-plane passes).
+* :mod:`.timing` — minimum-time timing (exact forward/backward phase-plane passes);
+* :mod:`.energy` — the time–energy trade-off J_κ = ∫(κ + (1 − κ)u²) dt (tridiagonal barrier method);
+* :mod:`.plan` — the cycle pick → place → pick, objectives, Pareto front, metrics;
+* :mod:`.lspb` — the thesis-style LSPB timing of the corner path (the baseline);
+* :mod:`.plots` — torque–speed plane, Pareto front and cycle figures.
 """
+
+from .coefficients import PathDynamics, path_dynamics
+from .energy import kappa_timing, weighted_timing
+from .limits import Limits
+from .motor import MotorMetrics, MotorParams, motor_metrics
+from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
+from .plan import Cycle, Leg, ParetoPoint, pareto_front, plan_cycle
+from .timelaw import TimeLaw
+from .timing import MinimumTime, minimum_time, time_optimal
+
+__all__ = [
+    "Cycle",
+    "Leg",
+    "Limits",
+    "MinimumTime",
+    "MotorMetrics",
+    "MotorParams",
+    "PHQuintic",
+    "ParetoPoint",
+    "PathDynamics",
+    "PlanarPath",
+    "TimeLaw",
+    "check_in_workspace",
+    "corner_path",
+    "kappa_timing",
+    "minimum_time",
+    "motor_metrics",
+    "pareto_front",
+    "path_dynamics",
+    "pick_place_path",
+    "plan_cycle",
+    "time_optimal",
+    "weighted_timing",
+]

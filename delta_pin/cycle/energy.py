@@ -1,0 +1,318 @@
+"""Time–energy trade-off along a fixed path: the seed's cost J_κ = ∫(κ + (1 − κ)·u²) dt.
+
+Cost
+----
+u² = Σ_k (τ_k/T_k)²/3 is the mean squared torque normalized by the envelope at standstill
+(T_k = G·τ_peak at the arm), so ``∫u² dt = E/(3·P_peak)``: the copper losses
+E = Σ_k ∫ (τ_k/(G·k_m))² dt [J] of three identical motors over their loss at peak torque
+P_peak = (τ_peak/k_m)² [W] (:mod:`delta_pin.cycle.motor`). J_κ is in seconds; κ = 1 is minimum
+time, κ = 0 minimum energy. A fixed cycle time S with minimum energy is the same problem with a
+weight w on time, ``J = w·T + ∫u² dt``, w chosen so that T = S (:func:`fixed_time`; w < 0 for
+cycles slower than the minimum-energy one, whose copper losses rise again as the motors hold
+the arms up longer).
+
+Discretization and solver
+-------------------------
+Unknowns are ṡ² at the interior grid points, x_1 … x_{N−2} (x_0 = x_{N−1} = 0), with s̈ constant on
+each interval (u_i = (x_{i+1} − x_i)/(2h_i), the law of :meth:`TimeLaw.constant`); interval i lasts
+2h_i/(√x_i + √x_{i+1}) and its ∫u² dt is that duration times the mean of u² at its two ends. The
+envelope (with the planning margins) and the caps are required at both ends of every interval,
+as in :mod:`delta_pin.cycle.timing`. Every term couples only x_i and x_{i+1}, so the Hessian is
+tridiagonal: a log-barrier interior-point method takes Newton steps by an O(N) LDLᵀ solve.
+The time and energy terms are convex (∫u² dt is a sum of squares of affine functions of x over
+the concave √x_i + √x_{i+1}); the envelope's speed term makes the constraints slightly non-convex,
+so an indefinite Hessian is damped (Levenberg) until the factorization is positive definite.
+It starts from the minimum-time law slowed down (strictly inside the envelope).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidParametersError
+from .coefficients import PathDynamics
+from .limits import Limits
+from .timelaw import TimeLaw
+from .timing import MAX_MARGIN_ROUNDS, _solve, midpoint_usage
+
+#: Relative duality gap at which the barrier method stops.
+GAP_TOL = 1e-9
+
+
+def check_kappa(kappa: float) -> float:
+    """κ as a float in [0, 1], or InvalidParametersError."""
+    k = float(kappa)
+    if not (math.isfinite(k) and 0.0 <= k <= 1.0):
+        raise InvalidParametersError(f"kappa must lie in [0, 1], got {kappa}", "kappa", kappa)
+    return k
+
+
+@dataclass(frozen=True)
+class Weighted:
+    """A timing that minimizes ``w_time·T + w_energy·∫u² dt``.
+
+    Attributes:
+        law: the time law (s̈ constant per interval).
+        duration: T [s]; effort: ∫u² dt [s] (copper losses E = 3·P_peak·effort).
+        margins: (N,) envelope margins used; newton_steps: total Newton steps.
+    """
+
+    law: TimeLaw
+    duration: float
+    effort: float
+    margins: np.ndarray
+    newton_steps: int
+
+
+class _Problem:
+    """The discretized problem on one grid: cost, barrier, gradient and tridiagonal Hessian."""
+
+    def __init__(self, dyn: PathDynamics, limits: Limits, margins: np.ndarray, w_time: float, w_energy: float):
+        self.h = dyn.steps
+        self.e = 0.5 / self.h
+        self.a, self.b, self.c = dyn.a, dyn.b, dyn.c
+        self.inv_t2 = 1.0 / np.asarray(limits.torque, dtype=float) ** 2 / 3.0  # u² = Σ τ²/T²/3
+        torque = (1.0 - margins)[:, None] * np.asarray(limits.torque, dtype=float)[None, :]
+        self.T = torque
+        self.g = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed, dtype=float)[None, :]
+        self.k2 = dyn.kappa**2
+        self.v2 = None if limits.max_speed is None else limits.max_speed**2
+        self.a2 = None if limits.max_accel is None else limits.max_accel**2
+        self.w_time, self.w_energy = w_time, w_energy
+        self.n = len(dyn.s)
+        # number of inequality constraints (for the duality gap m/t)
+        self.m = 12 * (self.n - 1) + (self.n - 2) * (1 + (self.v2 is not None)) + 2 * (self.n - 1) * (self.a2 is not None)
+
+    # -- pieces ----------------------------------------------------------------------------
+    def _torques(self, x):
+        u = np.diff(x) * self.e
+        tl = self.a[:-1] * u[:, None] + self.b[:-1] * x[:-1, None] + self.c[:-1]
+        tr = self.a[1:] * u[:, None] + self.b[1:] * x[1:, None] + self.c[1:]
+        return u, tl, tr
+
+    def constraints(self, x) -> np.ndarray:
+        """All inequality values g ≤ 0 stacked (feasibility test), plus −x for the interior points."""
+        q = np.sqrt(np.maximum(x, 0.0))
+        u, tl, tr = self._torques(x)
+        gl = self.g[:-1] * q[:-1, None] - self.T[:-1]
+        gr = self.g[1:] * q[1:, None] - self.T[1:]
+        parts = [tl + gl, -tl + gl, tr + gr, -tr + gr, -x[1:-1, None]]
+        if self.v2 is not None:
+            parts.append((x[1:-1] - self.v2)[:, None])
+        if self.a2 is not None:
+            parts.append((u**2 + self.k2[:-1] * x[:-1] ** 2 - self.a2)[:, None])
+            parts.append((u**2 + self.k2[1:] * x[1:] ** 2 - self.a2)[:, None])
+        return np.concatenate([p.ravel() for p in parts])
+
+    def cost(self, x) -> tuple[float, float]:
+        """(T, ∫u² dt) of the law with these grid speeds."""
+        q = np.sqrt(np.maximum(x, 0.0))
+        dt = 2.0 * self.h / (q[:-1] + q[1:])
+        _, tl, tr = self._torques(x)
+        mean_sq = 0.5 * ((tl**2 * self.inv_t2).sum(axis=1) + (tr**2 * self.inv_t2).sum(axis=1))
+        return float(dt.sum()), float((dt * mean_sq).sum())
+
+    def value(self, x, t) -> float:
+        g = self.constraints(x)
+        if np.any(g >= 0.0):
+            return math.inf
+        duration, effort = self.cost(x)
+        return self.w_time * duration + self.w_energy * effort - np.log(-g).sum() / t
+
+    def derivatives(self, x, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gradient (N,), Hessian diagonal (N,) and off-diagonal (N − 1,) of F = J + Φ/t in x."""
+        n = self.n
+        h, e = self.h, self.e
+        q = np.sqrt(np.maximum(x, 0.0))
+        interior = np.zeros(n, dtype=bool)
+        interior[1:-1] = True
+        qs = np.where(q > 0.0, q, 1.0)  # safe divisor; terms of the fixed end points are dropped
+        ql, qr = qs[:-1], qs[1:]
+        ml, mr = interior[:-1].astype(float), interior[1:].astype(float)  # free ends of each interval
+        s = q[:-1] + q[1:]
+        # pair-wise accumulators: gradient (N−1, 2) and Hessian blocks (N−1, 2, 2) per interval
+        grad = np.zeros((n - 1, 2))
+        hess = np.zeros((n - 1, 2, 2))
+
+        # time: D = 2h/(q_l + q_r)
+        dur = 2.0 * h / s
+        d_d = np.stack([-h / (s**2 * ql) * ml, -h / (s**2 * qr) * mr], axis=1)
+        dd_ll = (h / (s**3 * ql**2) + h / (2.0 * s**2 * ql**3)) * ml
+        dd_rr = (h / (s**3 * qr**2) + h / (2.0 * s**2 * qr**3)) * mr
+        dd_lr = h / (s**3 * ql * qr) * ml * mr
+        h_d = np.stack([np.stack([dd_ll, dd_lr], axis=1), np.stack([dd_lr, dd_rr], axis=1)], axis=1)
+
+        # effort: D·M, M = mean over the two ends of Σ τ²/T²/3
+        u, tl, tr = self._torques(x)
+        dtl = np.stack([-self.a[:-1] * e[:, None] + self.b[:-1], self.a[:-1] * e[:, None]], axis=1)  # (n−1, 2, 3)
+        dtr = np.stack([-self.a[1:] * e[:, None], self.a[1:] * e[:, None] + self.b[1:]], axis=1)
+        w = self.inv_t2
+        mean_sq = 0.5 * ((tl**2 * w).sum(axis=1) + (tr**2 * w).sum(axis=1))
+        d_m = (np.einsum("nk,npk->np", tl * w, dtl) + np.einsum("nk,npk->np", tr * w, dtr))
+        h_m = (np.einsum("npk,nqk->npq", dtl * w, dtl) + np.einsum("npk,nqk->npq", dtr * w, dtr))
+        grad += self.w_time * d_d + self.w_energy * (mean_sq[:, None] * d_d + dur[:, None] * d_m)
+        hess += self.w_time * h_d + self.w_energy * (
+            mean_sq[:, None, None] * h_d + d_d[:, :, None] * d_m[:, None, :] + d_m[:, :, None] * d_d[:, None, :]
+            + dur[:, None, None] * h_m)
+
+        # barrier of the envelope at both ends: g = ±τ + γ·q − T
+        inv_t = 1.0 / t
+        for tau, dtau, gam, tt, qq, end, mask in ((tl, dtl, self.g[:-1], self.T[:-1], ql, 0, ml),
+                                                  (tr, dtr, self.g[1:], self.T[1:], qr, 1, mr)):
+            dq = np.zeros((n - 1, 2, 3))
+            dq[:, end, :] = (gam / (2.0 * qq[:, None])) * mask[:, None]
+            ddq = -(gam / (4.0 * qq[:, None] ** 3)) * mask[:, None]  # (n−1, 3) on the (end, end) entry
+            for sign in (1.0, -1.0):
+                g = sign * tau + gam * (qq * mask)[:, None] - tt
+                dg = sign * dtau + dq  # (n−1, 2, 3)
+                r = 1.0 / -g
+                grad += inv_t * np.einsum("nk,npk->np", r, dg)
+                hess += inv_t * np.einsum("nk,npk,nqk->npq", r**2, dg, dg)
+                hess[:, end, end] += inv_t * (r * ddq).sum(axis=1)
+        if self.a2 is not None:
+            for end, kk, xx in ((0, self.k2[:-1], x[:-1]), (1, self.k2[1:], x[1:])):
+                g = u**2 + kk * xx**2 - self.a2
+                dg = np.stack([-2.0 * u * e, 2.0 * u * e], axis=1)
+                dg[:, end] += 2.0 * kk * xx
+                hg = np.zeros((n - 1, 2, 2))
+                hg[:, 0, 0] = hg[:, 1, 1] = 2.0 * e**2
+                hg[:, 0, 1] = hg[:, 1, 0] = -2.0 * e**2
+                hg[:, end, end] += 2.0 * kk
+                r = 1.0 / -g
+                grad += inv_t * r[:, None] * dg
+                hess += inv_t * (r[:, None, None] * hg + (r**2)[:, None, None] * dg[:, :, None] * dg[:, None, :])
+
+        # assemble the per-interval pairs onto the grid
+        g_full = np.zeros(n)
+        g_full[:-1] += grad[:, 0]
+        g_full[1:] += grad[:, 1]
+        diag = np.zeros(n)
+        diag[:-1] += hess[:, 0, 0]
+        diag[1:] += hess[:, 1, 1]
+        off = hess[:, 0, 1].copy()
+        # x > 0 and the speed cap at the interior points
+        xi = x[1:-1]
+        g_full[1:-1] += -inv_t / xi
+        diag[1:-1] += inv_t / xi**2
+        if self.v2 is not None:
+            g_full[1:-1] += inv_t / (self.v2 - xi)
+            diag[1:-1] += inv_t / (self.v2 - xi) ** 2
+        return g_full, diag, off
+
+
+def _ldl_solve(diag, off, rhs):
+    """Solve the symmetric tridiagonal system by LDLᵀ; None unless positive definite."""
+    n = len(diag)
+    d = [0.0] * n
+    lo = [0.0] * n
+    y = [0.0] * n
+    d0 = diag[0]
+    if not d0 > 0.0:
+        return None
+    d[0], y[0] = d0, rhs[0]
+    for k in range(1, n):
+        lk = off[k - 1] / d[k - 1]
+        dk = diag[k] - lk * off[k - 1]
+        if not dk > 0.0:
+            return None
+        lo[k], d[k] = lk, dk
+        y[k] = rhs[k] - lk * y[k - 1]
+    z = [0.0] * n
+    z[-1] = y[-1] / d[-1]
+    for k in range(n - 2, -1, -1):
+        z[k] = y[k] / d[k] - lo[k + 1] * z[k + 1]
+    return z
+
+
+def _barrier(problem: _Problem, x0: np.ndarray, gap_tol: float = GAP_TOL, max_newton: int = 400) -> tuple[np.ndarray, int]:
+    """Minimize w_T·T + w_E·∫u² dt inside the constraints from the strictly feasible x0."""
+    x = x0.copy()
+    duration, effort = problem.cost(x)
+    scale = max(abs(problem.w_time) * duration + abs(problem.w_energy) * effort, 1e-12)
+    t = 10.0 * problem.m / scale
+    steps = 0
+    while True:
+        for _ in range(100):
+            grad, diag, off = problem.derivatives(x, t)
+            gi, di, oi = grad[1:-1], diag[1:-1], off[1:-1]
+            damping = 0.0
+            while True:
+                dx = _ldl_solve((di + damping * np.maximum(di, 1e-300)).tolist(), oi.tolist(), (-gi).tolist())
+                if dx is not None:
+                    break
+                damping = 1e-8 if damping == 0.0 else damping * 10.0
+                if damping > 1e8:
+                    raise InvalidParametersError("the energy optimization found no descent direction", "energy", None)
+            dx = np.asarray(dx)
+            decrement = -float(gi @ dx)
+            steps += 1
+            if decrement <= 1e-12 * scale or steps > max_newton:
+                break
+            f0 = problem.value(x, t)
+            step = 1.0
+            full = np.zeros_like(x)
+            full[1:-1] = dx
+            while step > 1e-12:
+                trial = x + step * full
+                f1 = problem.value(trial, t)
+                if f1 <= f0 - 0.25 * step * decrement:
+                    break
+                step *= 0.5
+            else:
+                break
+            x = trial
+        if problem.m / t <= gap_tol * scale or steps > max_newton:
+            return x, steps
+        t *= 10.0
+
+
+def _start(dyn: PathDynamics, limits: Limits, margins: np.ndarray) -> np.ndarray:
+    """A strictly feasible point: the minimum-time law (same grid, constant s̈, same margins) slowed down."""
+    law, _, _ = _solve(dyn, limits, margins, False)
+    probe = _Problem(dyn, limits, margins, 1.0, 0.0)
+    for factor in (0.25, 0.1, 0.03, 0.01, 1e-3):
+        x = law.x * factor
+        if np.all(probe.constraints(x) < 0.0):
+            return x
+    raise InvalidParametersError("found no point strictly inside the envelope to start the energy optimization",
+                                 "energy", None)
+
+
+def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: float, *,
+                    start: np.ndarray | None = None, check: bool = True) -> Weighted:
+    """The law minimizing ``w_time·T + w_energy·∫u² dt`` on ``dyn``'s grid (see the module doc).
+
+    Args:
+        start: a strictly feasible x to start from (e.g. a neighbouring solution of a sweep).
+        check: run the mid-interval margin check of :func:`~delta_pin.cycle.timing.minimum_time`
+            (re-solving with raised margins where the torque bulges between grid points).
+    """
+    margins = np.full(len(dyn.s), limits.margin)
+    steps_total = 0
+    for rounds in range(1, MAX_MARGIN_ROUNDS + 1):
+        problem = _Problem(dyn, limits, margins, w_time, w_energy)
+        x0 = start if start is not None and np.all(problem.constraints(start) < 0.0) else _start(dyn, limits, margins)
+        x, steps = _barrier(problem, x0)
+        steps_total += steps
+        law = TimeLaw.constant(dyn.s, x)
+        if not check:
+            break
+        over = midpoint_usage(dyn, law, limits) - (1.0 - 0.5 * limits.margin)
+        bad = np.flatnonzero(over > 0.0)
+        if bad.size == 0:
+            break
+        bump = 2.0 * over[bad] + 0.5 * limits.margin
+        margins[bad] += bump
+        margins[bad + 1] += bump
+        start = None
+    duration, effort = _Problem(dyn, limits, margins, w_time, w_energy).cost(x)
+    return Weighted(law, duration, effort, margins, steps_total)
+
+
+def kappa_timing(dyn: PathDynamics, limits: Limits, kappa: float, **kwargs) -> Weighted:
+    """The law minimizing the seed's J_κ = ∫(κ + (1 − κ)·u²) dt, κ ∈ [0, 1]."""
+    kappa = check_kappa(kappa)
+    return weighted_timing(dyn, limits, kappa, 1.0 - kappa, **kwargs)

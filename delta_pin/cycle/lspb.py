@@ -1,0 +1,129 @@
+"""The thesis-style timing of the corner path: each straight segment an LSPB profile, rest at corners.
+
+For every segment the fastest trapezoidal (LSPB) profile whose torques stay inside the motor
+envelope is searched: for each cruise speed v_max of a geometric grid, the largest feasible
+acceleration a_max by bisection (torques by inverse dynamics on samples of the profile), then
+the (v_max, a_max) pair with the shortest duration. This gives the corner path its best LSPB
+chance — the baseline the minimum-time PH cycle must beat.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..dynamics import torques
+from ..errors import InvalidParametersError
+from ..params import DeltaParams
+from ..trajectory import LSPBProfile, line_trajectory
+from .limits import Limits
+from .plan import cycle_legs
+
+#: Samples per LSPB segment for the envelope check.
+SAMPLES = 300
+
+
+@dataclass(frozen=True)
+class LSPBSegment:
+    """The fastest feasible LSPB timing of one straight segment.
+
+    Attributes:
+        start, end: (3,) [m]; vmax [m/s], amax [m/s²]; duration [s]; usage: max |τ|/τ_avail [1].
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    vmax: float
+    amax: float
+    duration: float
+    usage: float
+
+
+def lspb_usage(params: DeltaParams, limits: Limits, start, end, vmax: float, amax: float,
+               mass_model: str = "lumped") -> float:
+    """Largest |τ_k|/τ_avail,k (full envelope) along the LSPB line from ``start`` to ``end``."""
+    length = float(np.linalg.norm(np.asarray(end, dtype=float) - np.asarray(start, dtype=float)))
+    duration = LSPBProfile(length, vmax, amax).duration
+    traj = line_trajectory(params, start, end, vmax, amax, dt=duration / SAMPLES)
+    method = "lagrange" if mass_model == "lumped" else "pinocchio"  # Method A is the lumped model, faster
+    tau = torques(params, traj.joints, method, mass_model)
+    avail = limits.available(traj.joints.theta_dot)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return float(np.max(np.where(avail > 0.0, np.abs(tau) / np.where(avail > 0.0, avail, 1.0), np.inf)))
+
+
+def fastest_lspb(params: DeltaParams, limits: Limits, start, end, *, mass_model: str = "lumped",
+                 speeds: int = 10, bisections: int = 16, refinements: int = 8) -> LSPBSegment:
+    """The (v_max, a_max) LSPB profile of shortest duration inside the envelope (see the module doc).
+
+    A geometric grid of ``speeds`` cruise speeds (0.1–10 m/s), each with its largest feasible a_max
+    (``bisections`` halvings in log a over 1–2000 m/s²), then a golden-section refinement of
+    log v_max around the best grid speed.
+    """
+    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    length = float(np.linalg.norm(end - start))
+
+    def largest_accel(vmax: float) -> float | None:
+        lo, hi = 1.0, 2000.0  # lo feasible, hi not (both checked)
+        if lspb_usage(params, limits, start, end, vmax, lo, mass_model) > 1.0:
+            return None  # even a gentle acceleration at this speed leaves the envelope
+        if lspb_usage(params, limits, start, end, vmax, hi, mass_model) <= 1.0:
+            return hi
+        for _ in range(bisections):
+            mid = math.sqrt(lo * hi)
+            if lspb_usage(params, limits, start, end, vmax, mid, mass_model) <= 1.0:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+
+    def duration(log_v: float) -> tuple[float, float | None]:
+        amax = largest_accel(math.exp(log_v))
+        return (math.inf, None) if amax is None else (LSPBProfile(length, math.exp(log_v), amax).duration, amax)
+
+    grid = np.log(np.geomspace(0.1, 10.0, speeds))
+    values = [duration(g) for g in grid]
+    k = int(np.argmin([v[0] for v in values]))
+    if not math.isfinite(values[k][0]):
+        raise InvalidParametersError("no LSPB profile of this segment stays inside the envelope", "motor", None)
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    best_v, (best_t, best_a) = grid[k], values[k]
+    ratio = 0.5 * (math.sqrt(5.0) - 1.0)
+    m1, m2 = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+    f1, f2 = duration(m1), duration(m2)
+    for _ in range(refinements):
+        for m, f in ((m1, f1), (m2, f2)):
+            if f[0] < best_t:
+                best_v, (best_t, best_a) = m, f
+        if f1[0] <= f2[0]:
+            hi, m2, f2 = m2, m1, f1
+            m1 = hi - ratio * (hi - lo)
+            f1 = duration(m1)
+        else:
+            lo, m1, f1 = m1, m2, f2
+            m2 = lo + ratio * (hi - lo)
+            f2 = duration(m2)
+    vmax = math.exp(best_v)
+    return LSPBSegment(start, end, vmax, best_a, best_t, lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
+
+
+def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick, place, height: float = 0.025, *,
+                      payload: float = 0.0, mass_model: str = "lumped") -> list[LSPBSegment]:
+    """The six LSPB segments of the corner cycle (up, across, down with the payload; back empty).
+
+    Args:
+        params: the robot with the reflected rotor inertia (:meth:`MotorParams.apply_to`).
+    """
+    legs, _ = cycle_legs(pick, place, height, "corner")
+    loaded = params.replace(payload=params.payload + payload)
+    out = [fastest_lspb(loaded, limits, leg.start, leg.end, mass_model=mass_model)
+           for _, leg, is_loaded in legs if is_loaded]
+    if payload == 0.0:
+        # time reversal: the empty return segments take the outward ones' times (in reverse order)
+        back = [LSPBSegment(s.end, s.start, s.vmax, s.amax, s.duration, s.usage) for s in reversed(out)]
+    else:
+        back = [fastest_lspb(params, limits, leg.start, leg.end, mass_model=mass_model)
+                for _, leg, is_loaded in legs if not is_loaded]
+    return out + back

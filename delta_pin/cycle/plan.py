@@ -1,0 +1,436 @@
+"""A pick-and-place cycle: paths, legs, timing by objective, the resampled trajectory and its metrics.
+
+The cycle is pick → place → pick ("and back"). The picked object (``payload``) is carried from pick
+to place and the platform returns empty; the robot's own ``params.payload`` (e.g. a gripper) rides
+on both legs. Each leg starts and ends at rest: the PH path is one leg each way, the corner path
+(only G0 at its corners) three. Without friction and with an envelope symmetric in speed, a leg
+played backwards in time is admissible on the reversed path, so with equal loads the return leg
+takes exactly as long as the outward one (a test checks it).
+
+Objectives (:func:`plan_cycle`):
+
+* ``"time"``: minimum time per leg (:func:`~delta_pin.cycle.timing.time_optimal`);
+* ``"kappa"``: the seed's J_κ = ∫(κ + (1 − κ)·u²) dt per leg with the same κ
+  (:mod:`delta_pin.cycle.energy`; κ = 1 is minimum time, κ = 0 minimum energy);
+* ``"energy"``: minimum copper losses — alone (κ = 0) or with a fixed cycle time S, found as the
+  common weight w on time (``w·T + ∫u² dt`` per leg) whose legs add up to S.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..dynamics import torques
+from ..errors import InvalidParametersError, format_point
+from ..kinematics import JointMotion, joint_motion
+from ..params import DeltaParams
+from .coefficients import DEFAULT_POINTS, path_dynamics
+from .energy import check_kappa, kappa_timing, weighted_timing
+from .limits import DEFAULT_MARGIN, Limits
+from .motor import MotorMetrics, MotorParams, motor_metrics
+from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
+from .timelaw import TimeLaw
+from .timing import time_optimal, timing_grid
+
+PATHS = ("ph", "corner")
+OBJECTIVES = ("time", "energy", "kappa")
+
+#: Grid points of the energy and κ optimizations (the barrier method's grid).
+DEFAULT_ENERGY_POINTS = 300
+
+#: Samples per grid interval for the metrics (Simpson, odd).
+METRIC_SAMPLES = 5
+
+
+@dataclass(frozen=True)
+class Leg:
+    """One rest-to-rest stretch of the cycle.
+
+    Attributes:
+        name: e.g. ``"pick→place"`` or ``"place→pick 2/3"``.
+        path: its path; params: the robot moving it (payload and reflected rotor inertia included).
+        load_kg: the picked object's mass carried on this leg [kg].
+        law: its time law.
+    """
+
+    name: str
+    path: PlanarPath
+    params: DeltaParams
+    load_kg: float
+    law: TimeLaw
+
+    @property
+    def duration(self) -> float:
+        return self.law.duration
+
+    def motion(self, t, side: str = "right") -> JointMotion:
+        """Platform and joint motion at local times t ∈ [0, duration] [s]."""
+        s, sd, sdd = self.law.at(t, side)
+        return _motion(self.params, self.path, s, sd, sdd)
+
+
+def _motion(params, path, s, sd, sdd) -> JointMotion:
+    p, dp, ddp = path.evaluate(s)
+    return joint_motion(params, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
+
+
+@dataclass(frozen=True)
+class Cycle:
+    """A planned cycle and what sizing needs from it.
+
+    Attributes:
+        legs: the legs in order (pick → place, then back).
+        motor: the motor; limits: the envelope and caps used.
+        path_kind: ``"ph"`` or ``"corner"``; objective: ``"time"``, ``"energy"`` or ``"kappa"``.
+        kappa: κ of a ``"kappa"`` objective (1 for time, 0 for pure energy), else None.
+        weight: the weight on time of a fixed-cycle-time energy plan, else None.
+        mass_model: the inverse-dynamics mass model.
+    """
+
+    legs: tuple[Leg, ...]
+    motor: MotorParams
+    limits: Limits
+    path_kind: str
+    objective: str
+    kappa: float | None = None
+    weight: float | None = None
+    mass_model: str = "lumped"
+
+    @property
+    def cycle_time(self) -> float:
+        """Duration of pick → place → pick [s]."""
+        return float(sum(leg.duration for leg in self.legs))
+
+    @property
+    def picks_per_min(self) -> float:
+        return 60.0 / self.cycle_time
+
+    @property
+    def starts(self) -> np.ndarray:
+        """Start time of each leg [s]."""
+        return np.concatenate([[0.0], np.cumsum([leg.duration for leg in self.legs])[:-1]])
+
+    @cached_property
+    def quadrature(self) -> dict:
+        """Samples of every leg (:data:`METRIC_SAMPLES` per grid interval, both ends) with Simpson
+        weights, their joint motion and torques from an independent inverse-dynamics run."""
+        parts = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
+            t, s, sd, sdd, w = leg.law.sample(METRIC_SAMPLES)
+            motion = _motion(leg.params, leg.path, s, sd, sdd)
+            parts["t"].append(t0 + t)
+            parts["w"].append(w)
+            parts["theta_dot"].append(motion.theta_dot)
+            parts["tau"].append(torques(leg.params, motion, "pinocchio", self.mass_model))
+            parts["leg"].append(np.full(len(t), k))
+        return {key: np.concatenate(v) for key, v in parts.items()}
+
+    @cached_property
+    def metrics(self) -> MotorMetrics:
+        """Peak/RMS torque, peak speed, envelope margin per motor and copper losses over the cycle."""
+        q = self.quadrature
+        return motor_metrics(self.motor, q["w"], q["theta_dot"], q["tau"])
+
+    def sample(self, dt: float = 1e-3) -> dict:
+        """The cycle on a uniform time grid (plus every leg's start and end), SI arrays.
+
+        Keys: ``t`` (M,), ``p``, ``v``, ``a`` (M, 3) platform; ``theta``, ``theta_dot``,
+        ``theta_ddot``, ``tau`` (M, 3) motors. A leg's end (rest) is included once, as the next
+        leg's start, except for the cycle's last instant.
+        """
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise InvalidParametersError(f"sample step dt must be > 0 s, got {dt}", "dt", dt)
+        out = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot", "tau")}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
+            n = max(1, int(math.ceil(leg.duration / dt - 1e-9)))
+            local = np.linspace(0.0, leg.duration, n + 1)
+            if k < len(self.legs) - 1:
+                local = local[:-1]
+            motion = leg.motion(local)
+            tau = torques(leg.params, motion, "pinocchio", self.mass_model)
+            for key, value in (("t", t0 + local), ("p", motion.p), ("v", motion.v), ("a", motion.a),
+                               ("theta", motion.theta), ("theta_dot", motion.theta_dot),
+                               ("theta_ddot", motion.theta_ddot), ("tau", tau)):
+                out[key].append(value)
+        return {k: np.concatenate(v) for k, v in out.items()}
+
+    def summary(self) -> dict:
+        """The JSON summary of ``delta-pin cycle --json`` (SI; per-motor lists in motor order)."""
+        m = self.metrics
+        return {
+            "cycle_time_s": self.cycle_time,
+            "picks_per_min": self.picks_per_min,
+            "peak_torque_Nm": m.peak_torque_Nm.tolist(),
+            "rms_torque_Nm": m.rms_torque_Nm.tolist(),
+            "peak_speed_rad_s": m.peak_speed_rad_s.tolist(),
+            "envelope_margin": m.envelope_margin.tolist(),
+            "energy_J": m.energy_J,
+            "rms_ratio": m.rms_ratio.tolist(),
+            "continuous_torque_Nm": self.motor.joint_continuous_torque,
+            "path": self.path_kind,
+            "objective": self.objective,
+            "kappa": self.kappa,
+            "legs": [{"name": leg.name, "duration_s": leg.duration, "load_kg": leg.load_kg,
+                      "length_m": leg.path.length, "grid_points": len(leg.law.s)} for leg in self.legs],
+            "motor": self.motor.name,
+        }
+
+
+# ---------------------------------------------------------------------------- planning
+def cycle_legs(pick, place, height: float = 0.025, path: str = "ph", fillet_width: float | None = None
+               ) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
+    """The legs (name, path, loaded) of a cycle, and the pick → place path.
+
+    Raises:
+        InvalidParametersError: bad points, height, path kind.
+    """
+    if path not in PATHS:
+        raise InvalidParametersError(f"unknown path {path!r}; expected one of {', '.join(PATHS)}", "path", path)
+    out = pick_place_path(pick, place, height, fillet_width=fillet_width) if path == "ph" \
+        else corner_path(pick, place, height)
+    back = out.reversed()
+    legs = []
+    for name, p, loaded in (("pick→place", out, True), ("place→pick", back, False)):
+        pieces = p.legs()
+        for k, piece in enumerate(pieces):
+            label = name if len(pieces) == 1 else f"{name} {k + 1}/{len(pieces)}"
+            legs.append((label, piece, loaded))
+    return legs, out
+
+
+def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_model: str, what: str) -> None:
+    """Raise unless every motor can hold the platform at every point of ``path`` (1 mm sampling).
+
+    Raises:
+        InvalidParametersError: naming the first point along the path, the motor, the torque needed.
+    """
+    s, p = path.sample()
+    zero = np.zeros_like(p)
+    c = torques(params, joint_motion(params, p, zero, zero), "pinocchio", mass_model)
+    limit = (1.0 - limits.margin) * np.asarray(limits.torque)
+    over = np.abs(c) >= limit
+    if np.any(over):
+        i = int(np.argmax(over.any(axis=1)))
+        k = int(np.argmax(over[i]))
+        raise InvalidParametersError(
+            f"motor {k + 1} is too weak to hold the platform{what} against gravity at {format_point(p[i])} m "
+            f"(arc length {s[i]:.4g} m along the path): it needs {abs(c[i, k]):.4g} N·m at the arm, the "
+            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", "motor", p[i])
+
+
+@dataclass(frozen=True)
+class _Setup:
+    """Limits and the minimum-time legs of a cycle: what every objective starts from."""
+
+    limits: Limits
+    path_kind: str
+    mass_model: str
+    n_energy: int
+    legs: tuple  # (name, path, params, load_kg, MinimumTime)
+
+    @property
+    def minimum_time(self) -> float:
+        return float(sum(res.duration for *_, res in self.legs))
+
+    def energy_dynamics(self) -> list:
+        """Coefficients of every leg on the energy grid (graded by its minimum-time law)."""
+        return [path_dynamics(prm, p, _energy_grid(res.law, self.n_energy), mass_model=self.mass_model)
+                for _, p, prm, _, res in self.legs]
+
+    def cycle(self, motor, laws, objective, kappa=None, weight=None) -> Cycle:
+        legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws))
+        return Cycle(legs, motor, self.limits, self.path_kind, objective, kappa, weight, mass_model=self.mass_model)
+
+
+def _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
+           mass_model, margin, fillet_width) -> _Setup:
+    payload = float(payload)
+    if not (math.isfinite(payload) and payload >= 0.0):
+        raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
+    limits = Limits.from_motor(motor, margin=margin, max_speed=max_speed, max_accel=max_accel)
+    specs, out = cycle_legs(pick, place, height, path, fillet_width)
+    check_in_workspace(params, out)
+    robot = motor.apply_to(params)
+    loaded = robot.replace(payload=robot.payload + payload)
+    for what, p, prm in ((f" with a {payload:g} kg payload" if payload else "", out, loaded),
+                         ("", out.reversed(), robot)):
+        check_holding(prm, p, limits, mass_model, what)
+    legs = []
+    for name, leg_path, is_loaded in specs:
+        prm = loaded if is_loaded else robot
+        legs.append((name, leg_path, prm, payload if is_loaded else 0.0,
+                     time_optimal(prm, leg_path, limits, n_points, mass_model=mass_model)))
+    return _Setup(limits, path, mass_model, n_energy, tuple(legs))
+
+
+def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: float = 0.025, *,
+               path: str = "ph", objective: str = "time", kappa: float | None = None,
+               cycle_time: float | None = None, payload: float = 0.0, max_speed: float | None = None,
+               max_accel: float | None = None, n_points: int = DEFAULT_POINTS,
+               n_energy: int = DEFAULT_ENERGY_POINTS, mass_model: str = "lumped",
+               margin: float = DEFAULT_MARGIN, fillet_width: float | None = None) -> Cycle:
+    """Plan the cycle pick → place → pick and time it by ``objective``.
+
+    Args:
+        params: the robot (``params.payload`` rides on both legs); motor: its three motors.
+        pick, place: (3,) points [m]; height: lift above the higher one [m].
+        path: ``"ph"`` (smooth) or ``"corner"`` (up, across, down; stops at the corners).
+        objective: ``"time"``, ``"energy"`` (with ``cycle_time`` S [s]: minimum energy in S) or
+            ``"kappa"`` (with ``kappa`` ∈ [0, 1]).
+        payload: the picked object's mass [kg], carried from pick to place only.
+        max_speed [m/s], max_accel [m/s²]: optional platform caps.
+        n_points: grid points of a minimum-time leg; n_energy: of an energy/κ leg.
+
+    Raises:
+        InvalidParametersError: bad input (equal points, height ≤ 0, κ outside [0, 1], a cycle time
+            below the minimum, a motor too weak to hold the platform, …).
+        UnreachableError: a path leaves the effective workspace (naming the first point).
+    """
+    if objective not in OBJECTIVES:
+        raise InvalidParametersError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
+                                     "objective", objective)
+    if objective == "kappa":
+        if kappa is None:
+            raise InvalidParametersError("the kappa objective needs a value of kappa in [0, 1]", "kappa", kappa)
+        kappa = check_kappa(kappa)
+    elif kappa is not None:
+        raise InvalidParametersError(f"kappa applies only to the kappa objective, not {objective!r}", "kappa", kappa)
+    if cycle_time is not None:
+        if objective != "energy":
+            raise InvalidParametersError("a fixed cycle time applies only to the energy objective", "cycle_time",
+                                         cycle_time)
+        if not (math.isfinite(cycle_time) and cycle_time > 0.0):
+            raise InvalidParametersError(f"cycle time must be > 0 s, got {cycle_time}", "cycle_time", cycle_time)
+    setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
+                   mass_model, margin, fillet_width)
+    if objective == "time" or (objective == "kappa" and kappa == 1.0):
+        return setup.cycle(motor, [res.law for *_, res in setup.legs], objective,
+                           1.0 if objective == "kappa" else None)
+    if cycle_time is not None and cycle_time < setup.minimum_time * (1.0 - 1e-9):
+        raise InvalidParametersError(
+            f"cycle time {cycle_time:.6g} s is shorter than the minimum {setup.minimum_time:.6g} s of this cycle "
+            "with this motor", "cycle_time", cycle_time)
+    dyns = setup.energy_dynamics()
+    if cycle_time is None:
+        k = 0.0 if kappa is None else kappa
+        return setup.cycle(motor, [kappa_timing(d, setup.limits, k).law for d in dyns], objective, k)
+    laws, weight = fixed_time(dyns, setup.limits, cycle_time)
+    return setup.cycle(motor, laws, objective, None, weight)
+
+
+#: κ values of a Pareto sweep: denser where the cycle time changes fastest (small κ).
+DEFAULT_KAPPAS = (1.0, 0.8, 0.6, 0.45, 0.35, 0.27, 0.2, 0.15, 0.1, 0.06, 0.03, 0.0)
+
+
+@dataclass(frozen=True)
+class ParetoPoint:
+    """One point of the time–energy front: κ, the cycle time [s] and its copper losses [J]."""
+
+    kappa: float
+    cycle_time_s: float
+    energy_J: float
+
+
+def pareto_front(params: DeltaParams, motor: MotorParams, pick, place, height: float = 0.025, *,
+                 kappas=DEFAULT_KAPPAS, path: str = "ph", payload: float = 0.0, max_speed: float | None = None,
+                 max_accel: float | None = None, n_points: int = DEFAULT_POINTS,
+                 n_energy: int = DEFAULT_ENERGY_POINTS, mass_model: str = "lumped", margin: float = DEFAULT_MARGIN,
+                 fillet_width: float | None = None) -> list[ParetoPoint]:
+    """Cycle time and copper losses of the J_κ-optimal cycles for each κ (κ = 1: the minimum-time cycle).
+
+    Each κ < 1 is warm-started from the previous solution; the energies are those of
+    :attr:`Cycle.metrics` (resampled, independent inverse dynamics).
+    """
+    kappas = [check_kappa(k) for k in kappas]
+    setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
+                   mass_model, margin, fillet_width)
+    dyns = None
+    starts = None
+    points = []
+    for k in sorted(kappas, reverse=True):
+        if k == 1.0:
+            cycle = setup.cycle(motor, [res.law for *_, res in setup.legs], "kappa", 1.0)
+        else:
+            if dyns is None:
+                dyns = setup.energy_dynamics()
+                starts = [None] * len(dyns)
+            results = [kappa_timing(d, setup.limits, k, start=x0) for d, x0 in zip(dyns, starts)]
+            starts = [r.law.x for r in results]
+            cycle = setup.cycle(motor, [r.law for r in results], "kappa", k)
+        points.append(ParetoPoint(k, cycle.cycle_time, cycle.metrics.energy_J))
+    return points
+
+
+def _energy_grid(law: TimeLaw, n: int, time_weight: float = 0.5) -> np.ndarray:
+    """A grid of n points graded like :func:`timing_grid`, from a known (minimum-time) law."""
+    xi = (1.0 - time_weight) * law.s / law.s[-1] + time_weight * law.t / law.duration
+    s = np.interp(np.linspace(0.0, 1.0, n), xi, law.s)
+    s[0], s[-1] = 0.0, law.s[-1]
+    return s
+
+
+def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -> tuple[list[TimeLaw], float]:
+    """Minimum copper losses with the legs' durations adding up to ``cycle_time`` [s].
+
+    Minimizes ``Σ_legs (w·T + ∫u² dt)`` with one weight w for all legs (the Lagrange multiplier of
+    the time constraint), found by a safeguarded secant search so that ΣT = S to ``rtol``.
+    w > 0 for cycles faster than the minimum-energy one, w < 0 (bounded below by the cheapest
+    holding effort) for slower ones.
+
+    Returns:
+        the legs' laws and w.
+
+    Raises:
+        InvalidParametersError: the search fails (e.g. S unreachably long).
+    """
+    starts = [None] * len(dyns)
+
+    def total(w):
+        res = [weighted_timing(d, limits, w, 1.0, start=x0) for d, x0 in zip(dyns, starts)]
+        for k, r in enumerate(res):
+            starts[k] = r.law.x
+        return sum(r.duration for r in res) - cycle_time, [r.law for r in res]
+
+    f0, laws0 = total(0.0)
+    if abs(f0) <= rtol * cycle_time:
+        return laws0, 0.0
+    if f0 > 0.0:  # faster than the minimum-energy cycle: w > 0, search in φ = log w
+        lo, hi = math.log(1e-6), math.log(1e6)
+        to_w = math.exp
+    else:  # slower: w ∈ (−B, 0) with B the cheapest holding effort rate; φ ∈ (0, 1) → w = −B·φ
+        rate = min(float(np.min((d.c**2 / np.asarray(limits.torque) ** 2).sum(axis=1) / 3.0)) for d in dyns)
+        lo, hi = 1e-6, 1.0 - 1e-6
+        to_w = lambda phi: -rate * phi  # noqa: E731
+    f_lo, laws_lo = total(to_w(lo)) if f0 > 0.0 else (f0, laws0)
+    f_hi, laws_hi = total(to_w(hi))
+    if f0 > 0.0 and f_hi > 0.0:
+        raise InvalidParametersError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach", "cycle_time",
+                                     cycle_time)
+    if f0 < 0.0 and f_hi < 0.0:
+        raise InvalidParametersError(
+            f"cycle time {cycle_time:.6g} s is too long: even lingering costs less effort than the time weight allows",
+            "cycle_time", cycle_time)
+    if f0 < 0.0:
+        lo = 0.0
+    side = 0
+    for _ in range(60):  # Illinois (modified regula falsi) on φ
+        phi = hi - f_hi * (hi - lo) / (f_hi - f_lo)
+        f, laws = total(to_w(phi))
+        if abs(f) <= rtol * cycle_time:
+            return laws, to_w(phi)
+        if (f > 0.0) == (f_lo > 0.0):
+            lo, f_lo = phi, f
+            if side == -1:
+                f_hi *= 0.5
+            side = -1
+        else:
+            hi, f_hi = phi, f
+            if side == 1:
+                f_lo *= 0.5
+            side = 1
+    raise InvalidParametersError(f"the fixed cycle time {cycle_time:.6g} s search did not converge", "cycle_time",
+                                 cycle_time)

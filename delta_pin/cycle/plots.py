@@ -1,0 +1,122 @@
+"""Figures of a pick-and-place cycle: torque–speed plane, torques over time, path, Pareto front (Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..plots import _pyplot
+from .motor import MotorParams
+
+_COLOURS = ("tab:blue", "tab:orange", "tab:green")
+# motors 1 and 3 mirror each other on a cycle symmetric about the y–z plane: distinct styles keep both visible
+_STYLES = ({"linewidth": 2.2}, {"linewidth": 1.1}, {"linewidth": 1.1, "linestyle": "--"})
+
+
+def envelope_polygon(motor: MotorParams) -> tuple[np.ndarray, np.ndarray]:
+    """The four-quadrant envelope |τ| ≤ T(1 − |θ̇|/Ω) at the arm as a closed polygon (θ̇ [rad/s], τ [N·m])."""
+    t, w = motor.joint_peak_torque, motor.joint_no_load_speed
+    return np.array([w, 0.0, -w, 0.0, w]), np.array([0.0, t, 0.0, -t, 0.0])
+
+
+def draw_torque_speed(ax, motor: MotorParams, theta_dot: np.ndarray, tau: np.ndarray, rms=None) -> None:
+    """The torque–speed plane: envelope, continuous rating, each motor's (θ̇, τ) path and RMS torque."""
+    w, t = envelope_polygon(motor)
+    ax.fill(w, t, color="0.92", zorder=0)
+    ax.plot(w, t, color="k", linewidth=1.2, label="envelope (peak → no-load)")
+    cont = motor.joint_continuous_torque
+    ax.axhline(cont, color="0.4", linestyle="--", linewidth=1.0, label=f"continuous rating ±{cont:.4g} N·m")
+    ax.axhline(-cont, color="0.4", linestyle="--", linewidth=1.0)
+    for k in range(3):
+        ax.plot(theta_dot[:, k], tau[:, k], color=_COLOURS[k], label=f"motor {k + 1}", **_STYLES[k])
+        if rms is not None:
+            ax.plot([0.0], [rms[k]], marker="_", markersize=18, color=_COLOURS[k])
+    ax.set_xlabel("arm speed θ̇ [rad/s]")
+    ax.set_ylabel("arm torque τ [N·m]")
+    ax.set_title("torque–speed plane (arm side)", fontsize=10, loc="left")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="lower left")
+
+
+def draw_pareto(ax, points, chosen=None) -> None:
+    """Cycle time vs copper losses of a κ sweep, the chosen cycle marked."""
+    t = [p.cycle_time_s for p in points]
+    e = [p.energy_J for p in points]
+    ax.plot(t, e, "o-", color="tab:purple", markersize=4, label="J_κ-optimal cycles")
+    for p in points:
+        ax.annotate(f"κ={p.kappa:g}", (p.cycle_time_s, p.energy_J), fontsize=6, xytext=(3, 3),
+                    textcoords="offset points")
+    if chosen is not None:
+        ax.plot([chosen[0]], [chosen[1]], "*", color="tab:red", markersize=14, label="this cycle")
+    ax.set_xlabel("cycle time [s]")
+    ax.set_ylabel("copper losses per cycle [J]")
+    ax.set_title("time–energy Pareto front", fontsize=10, loc="left")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def cycle_figure(cycle, path: str | Path, pareto=None, corner=None) -> Path:
+    """Four panels: the path in its plane, the torque–speed plane, torques over time, and the Pareto
+    front (when ``pareto`` points are given) or the platform speed over time. Saved as PNG.
+
+    Args:
+        cycle: a :class:`~delta_pin.cycle.plan.Cycle`.
+        pareto: optional list of :class:`~delta_pin.cycle.plan.ParetoPoint`.
+        corner: optional corner :class:`~delta_pin.cycle.path.PlanarPath` drawn for comparison.
+    """
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(12, 9))
+    q = cycle.quadrature
+    leg0 = cycle.legs[0].path
+    e, o = np.asarray(leg0.direction), np.asarray(leg0.origin)
+
+    ax = axes[0, 0]
+    for leg in cycle.legs[: len(cycle.legs) // 2]:
+        s, p = leg.path.sample(5e-4)
+        ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="tab:blue", linewidth=1.6)
+    if corner is not None:
+        s, p = corner.sample(5e-4)
+        ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="0.5", linestyle="--", linewidth=1.0,
+                label="corner path")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("horizontal distance from pick [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_title(f"{cycle.path_kind} path (vertical plane through pick and place)", fontsize=10, loc="left")
+    ax.grid(True, alpha=0.3)
+
+    m = cycle.metrics
+    draw_torque_speed(axes[0, 1], cycle.motor, q["theta_dot"], q["tau"], m.rms_torque_Nm)
+
+    ax = axes[1, 0]
+    avail = cycle.motor.available_torque(q["theta_dot"])
+    for k in range(3):
+        ax.plot(q["t"], q["tau"][:, k], color=_COLOURS[k], label=f"τ{k + 1}", **_STYLES[k])
+        ax.plot(q["t"], avail[:, k], color=_COLOURS[k], linewidth=0.6, linestyle=":")
+        ax.plot(q["t"], -avail[:, k], color=_COLOURS[k], linewidth=0.6, linestyle=":")
+    for t0 in cycle.starts[1:]:
+        ax.axvline(t0, color="0.6", linewidth=0.8)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("arm torque τ [N·m] (dotted: ±envelope at the current speed)")
+    ax.set_title(f"torques over the cycle ({cycle.cycle_time:.4g} s, {cycle.picks_per_min:.4g} picks/min)",
+                 fontsize=10, loc="left")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+
+    ax = axes[1, 1]
+    if pareto:
+        draw_pareto(ax, pareto, (cycle.cycle_time, m.energy_J))
+    else:
+        for leg, t0 in zip(cycle.legs, cycle.starts):
+            t = t0 + leg.law.t
+            ax.plot(t, leg.law.sd, color="tab:blue", linewidth=1.2)
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel("platform speed ṡ [m/s]")
+        ax.set_title("platform speed along the path", fontsize=10, loc="left")
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"Pick-and-place cycle — {cycle.objective} objective, motor: {cycle.motor.name}", fontsize=11)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
