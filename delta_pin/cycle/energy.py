@@ -79,8 +79,9 @@ class _Problem:
         self.T = torque
         self.g = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed, dtype=float)[None, :]
         self.k2 = dyn.kappa**2
-        self.v2 = None if limits.max_speed is None else limits.max_speed**2
-        self.a2 = None if limits.max_accel is None else limits.max_accel**2
+        scale = 1.0 - margins  # the margins apply to the caps too
+        self.v2 = None if limits.max_speed is None else (limits.max_speed * scale[1:-1]) ** 2
+        self.a2 = None if limits.max_accel is None else (limits.max_accel * scale) ** 2
         self.w_time, self.w_energy = w_time, w_energy
         self.n = len(dyn.s)
         # number of inequality constraints (for the duality gap m/t)
@@ -103,8 +104,8 @@ class _Problem:
         if self.v2 is not None:
             parts.append((x[1:-1] - self.v2)[:, None])
         if self.a2 is not None:
-            parts.append((u**2 + self.k2[:-1] * x[:-1] ** 2 - self.a2)[:, None])
-            parts.append((u**2 + self.k2[1:] * x[1:] ** 2 - self.a2)[:, None])
+            parts.append((u**2 + self.k2[:-1] * x[:-1] ** 2 - self.a2[:-1])[:, None])
+            parts.append((u**2 + self.k2[1:] * x[1:] ** 2 - self.a2[1:])[:, None])
         return np.concatenate([p.ravel() for p in parts])
 
     def cost(self, x) -> tuple[float, float]:
@@ -173,8 +174,8 @@ class _Problem:
                 hess += inv_t * np.einsum("nk,npk,nqk->npq", r**2, dg, dg)
                 hess[:, end, end] += inv_t * (r * ddq).sum(axis=1)
         if self.a2 is not None:
-            for end, kk, xx in ((0, self.k2[:-1], x[:-1]), (1, self.k2[1:], x[1:])):
-                g = u**2 + kk * xx**2 - self.a2
+            for end, kk, xx, cap in ((0, self.k2[:-1], x[:-1], self.a2[:-1]), (1, self.k2[1:], x[1:], self.a2[1:])):
+                g = u**2 + kk * xx**2 - cap
                 dg = np.stack([-2.0 * u * e, 2.0 * u * e], axis=1)
                 dg[:, end] += 2.0 * kk * xx
                 hg = np.zeros((n - 1, 2, 2))

@@ -90,8 +90,10 @@ class _Steps:
         self.a, self.b, self.c = dyn.a.tolist(), dyn.b.tolist(), dyn.c.tolist()
         self.g, self.T = gamma.tolist(), torque.tolist()
         self.tol = (1e-12 * np.asarray(limits.torque)).tolist()
-        self.x_cap = math.inf if limits.max_speed is None else limits.max_speed**2
-        self.acc = limits.max_accel
+        # the margins apply to the caps as well: the mid-interval check covers them too
+        scale = (1.0 - margins).tolist()
+        self.x_cap = [math.inf] * self.n if limits.max_speed is None else [(limits.max_speed * f) ** 2 for f in scale]
+        self.acc = None if limits.max_accel is None else [limits.max_accel * f for f in scale]
         self.k2 = (dyn.kappa**2).tolist()
         self.mvc = mvc.tolist()
 
@@ -115,7 +117,7 @@ class _Steps:
                 u1, u2 = u2, u1
             lo, hi = max(lo, u1), min(hi, u2)
         if self.acc is not None:
-            room = self.acc**2 - self.k2[j] * x * x
+            room = self.acc[j] ** 2 - self.k2[j] * x * x
             if room < 0.0:
                 return None
             lim = math.sqrt(room)
@@ -129,7 +131,7 @@ class _Steps:
         the acceleration cap (p·v + q)² + κ²v² ≤ a_cap² a quadratic in v.
         """
         if self.acc is not None:
-            qa, qb, qc = p * p + self.k2[j], 2.0 * p * q, q * q - self.acc**2
+            qa, qb, qc = p * p + self.k2[j], 2.0 * p * q, q * q - self.acc[j] ** 2
             disc = qb * qb - 4.0 * qa * qc
             if disc < 0.0:
                 return None
@@ -168,7 +170,7 @@ class _Steps:
         if rng is None:
             return None
         h, j = self.h[i], i + 1
-        y_max = min(y_max, self.x_cap, self.mvc[j] * (1.0 + 1e-9) + 1e-300)
+        y_max = min(y_max, self.x_cap[j], self.mvc[j] * (1.0 + 1e-9) + 1e-300)
         if self._linear(i):
             # α at its upper bound, the free end's ω = (y − x)/h − α
             alpha = rng[1]
@@ -213,7 +215,7 @@ class _Steps:
         if rng is None:
             return None
         h = self.h[i]
-        x_hi = min(self.x_cap, self.mvc[i] * (1.0 + 1e-9) + 1e-300)
+        x_hi = min(self.x_cap[i], self.mvc[i] * (1.0 + 1e-9) + 1e-300)
         if self._linear(i):
             omega = rng[0]  # ω at its lower bound, the free end's α = (y − x)/h − ω
             x = self.free_end(i, -1.0 / h, y / h - omega, 0.0, x_hi)
@@ -411,7 +413,7 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins=None, iteratio
         hi = np.maximum(u1, u2).min(axis=1)
         ok = (room.min(axis=1) >= 0.0) & (lo <= hi)
         if limits.max_accel is not None:
-            room_a = limits.max_accel**2 - dyn.kappa**2 * x**2
+            room_a = (limits.max_accel * (1.0 - margins)) ** 2 - dyn.kappa**2 * x**2
             cap = np.sqrt(np.maximum(room_a, 0.0))
             ok &= (room_a >= 0.0) & (np.maximum(lo, -cap) <= np.minimum(hi, cap))
         return ok
@@ -420,7 +422,7 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins=None, iteratio
         bound = np.min(np.asarray(limits.speed) / np.maximum(np.abs(dyn.dtheta), 1e-300), axis=1) ** 2
     hi = np.minimum(bound, 1e6)
     if limits.max_speed is not None:
-        hi = np.minimum(hi, limits.max_speed**2)
+        hi = np.minimum(hi, (limits.max_speed * (1.0 - margins)) ** 2)
     lo = np.zeros_like(hi)
     top = feasible(hi)
     for _ in range(iterations):
