@@ -11,6 +11,9 @@ run, so the table prints them side by side.
 * ``rnea_us``: one bare ``pin.rnea`` call on the delta model: the Python-call floor per sample.
 * ``generic_id_us``: the generic dense closed-loop solver, for comparison.
 * ``workspace_5deg_s``, ``workspace_1deg_s``, ``workspace_1deg_peak_mb``: the workspace analysis.
+* ``cycle_leg_1000_s``: minimum-time timing of the default pick-and-place cycle's path (25/305/25 mm,
+  example motor) on a 1,000-point grid: graded grid, coefficients, passes, margin check.
+* ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
 """
 
 from __future__ import annotations
@@ -66,6 +69,20 @@ def workspace_run(step_deg: float, repeats: int) -> tuple[float, float]:
     return statistics.median(r["seconds"] for r in runs), max(r["peak_mb"] for r in runs)
 
 
+def cycle_run(repeats: int) -> dict[str, float]:
+    """Median times [s] of the default cycle's minimum-time timing (one leg) and of the whole plan."""
+    from delta_pin.cycle import MotorParams, pick_place_path, plan_cycle, time_optimal
+    from delta_pin.cycle.limits import Limits
+
+    motor = MotorParams.example()
+    robot = motor.apply_to(DeltaParams())
+    pick, place = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
+    path = pick_place_path(pick, place, 0.025)
+    limits = Limits.from_motor(motor)
+    return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, path, limits, 1000), repeats),
+            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, pick, place), repeats)}
+
+
 def measure(repeats: int) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -87,6 +104,7 @@ def measure(repeats: int) -> dict[str, float]:
     }
     sub = builtin_trajectory(5, params, dt=spec.profile.duration / 1999)
     out["generic_id_us"] = median_time(lambda: pinocchio_forces(model, sub.joints), repeats) / len(sub) * 1e6
+    out.update(cycle_run(repeats))
     out["workspace_5deg_s"], _ = workspace_run(5.0, repeats)
     out["workspace_1deg_s"], out["workspace_1deg_peak_mb"] = workspace_run(1.0, max(1, repeats // 2))
     return out
@@ -104,6 +122,8 @@ def table(r: dict[str, float]) -> str:
         ("workspace, 5° grid (37³)", f"{r['workspace_5deg_s']:.3f} s", "target < 0.5"),
         ("workspace, 1° grid (181³)", f"{r['workspace_1deg_s']:.2f} s", "target < 10"),
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
+        ("cycle: minimum time, one leg, 1000 points", f"{r['cycle_leg_1000_s']:.3f} s", "target < 0.5"),
+        ("cycle: default cycle planned (two legs)", f"{r['cycle_plan_s']:.3f} s", ""),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]

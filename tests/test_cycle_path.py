@@ -2,7 +2,7 @@
 
 | check | tolerance | reason |
 |---|---|---|
-| closed-form arc length vs adaptive quadrature of |r′| | 1e-10 m | issue requirement; observed ~1e-17 m (quad at epsabs 1e-14) |
+| closed-form arc length vs adaptive quadrature of |r′| | 1e-10 m | issue requirement; observed ~1e-17 m (quad at epsabs 1e-12, far below the bound) |
 | |r′(t)| = σ(t) (the polynomial) | 1e-14 relative | exact identity of PH curves, rounding only |
 | Bernstein control polygon vs power-basis r(t) | 1e-15 m | two exact forms of one quintic |
 | G2 at joints: position, unit tangent, curvature | 1e-12 m, 1e-12, 1e-9 1/m | exact by construction (κ = 0 both sides); rounding of mm-scale coordinates |
@@ -28,7 +28,7 @@ complexes = st.builds(complex, st.floats(-1.0, 1.0), st.floats(-1.0, 1.0))
 
 
 def quad_length(piece: PHQuintic) -> float:
-    return quad(lambda t: abs(piece.hodograph(t)), 0.0, 1.0, epsabs=1e-14, epsrel=1e-14, limit=200)[0]
+    return quad(lambda t: abs(piece.hodograph(t)), 0.0, 1.0, epsabs=1e-12, epsrel=1e-12, limit=200)[0]
 
 
 @settings(max_examples=60, deadline=None)
@@ -41,7 +41,7 @@ def test_arc_length_is_the_closed_form_polynomial(w0, w1, w2):
     # |r′(t)| is the quartic σ(t) = |w(t)|²: a polynomial, not a square root of one
     scale = max(abs(w0), abs(w1), abs(w2)) ** 2
     np.testing.assert_allclose(np.abs(piece.hodograph(t)), piece.speed(t), rtol=1e-14, atol=1e-14 * scale)
-    partial = [quad(lambda u: abs(piece.hodograph(u)), 0.0, tk, epsabs=1e-14, epsrel=1e-14)[0] for tk in t]
+    partial = [quad(lambda u: abs(piece.hodograph(u)), 0.0, tk, epsabs=1e-12, epsrel=1e-12)[0] for tk in t]
     np.testing.assert_allclose(piece.arc_length(t), partial, rtol=0, atol=1e-10)
 
 
