@@ -85,7 +85,7 @@ def test_copper_losses_match_the_optimizer():
     c = plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="kappa", kappa=0.3, **FAST)
     leg = c.legs[0]
     law = time_optimal(leg.params, leg.path, c.limits, 400).law
-    res = kappa_timing(path_dynamics(leg.params, leg.path, _energy_grid(law, 150)), c.limits, 0.3)
+    res = kappa_timing(path_dynamics(leg.params, leg.path, _energy_grid(leg.path, law, 150)), c.limits, 0.3)
     estimate = 2 * 3 * MOTOR.copper_loss_at_peak * res.effort  # two equal legs
     assert c.metrics.energy_J == pytest.approx(estimate, rel=0.01)
 

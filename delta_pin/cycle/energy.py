@@ -36,7 +36,7 @@ from ..errors import InvalidParametersError
 from .coefficients import PathDynamics
 from .limits import Limits
 from .timelaw import TimeLaw
-from .timing import MAX_MARGIN_ROUNDS, _solve, midpoint_usage
+from .timing import MAX_MARGIN_ROUNDS, _solve, margin_bumps, raise_unconverged
 
 #: Relative duality gap at which the barrier method stops.
 GAP_TOL = 1e-9
@@ -301,11 +301,11 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
         law = TimeLaw.constant(dyn.s, x)
         if not check:
             break
-        over = midpoint_usage(dyn, law, limits) - (1.0 - 0.5 * limits.margin)
-        bad = np.flatnonzero(over > 0.0)
+        bad, bump = margin_bumps(dyn, law, limits)
         if bad.size == 0:
             break
-        bump = 2.0 * over[bad] + 0.5 * limits.margin
+        if rounds >= MAX_MARGIN_ROUNDS or np.any(margins[bad] + bump >= 0.5):
+            raise_unconverged(dyn)
         margins[bad] += bump
         margins[bad + 1] += bump
         start = None

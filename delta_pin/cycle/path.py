@@ -292,6 +292,23 @@ class PlanarPath:
                 out[m] = piece.curvature(t[m])
         return out
 
+    def turning(self, s, samples_per_piece: int = 2000) -> np.ndarray:
+        """Cumulative absolute turning of the tangent ∫|κ| ds [rad] at arc lengths s [m], (N,).
+
+        From the tangent angle 2·arg w(t) of every piece sampled in t (exact at the samples),
+        interpolated in s.
+        """
+        t = np.linspace(0.0, 1.0, samples_per_piece)
+        arcs, turns, offset, total = [], [], 0.0, 0.0
+        for piece in self.pieces:
+            angle = np.unwrap(2.0 * np.angle(piece.preimage(t)))
+            turn = total + np.concatenate([[0.0], np.cumsum(np.abs(np.diff(angle)))])
+            arcs.append(offset + piece.arc_length(t))
+            turns.append(turn)
+            offset += piece.length
+            total = turn[-1]
+        return np.interp(np.asarray(s, dtype=float), np.concatenate(arcs), np.concatenate(turns))
+
     def reversed(self) -> "PlanarPath":
         """The same geometry from end to start (the return leg of a cycle)."""
         return PlanarPath(tuple(pc.reversed() for pc in reversed(self.pieces)), self.origin, self.direction,

@@ -34,7 +34,7 @@ from .limits import DEFAULT_MARGIN, Limits
 from .motor import MotorMetrics, MotorParams, motor_metrics
 from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
 from .timelaw import TimeLaw
-from .timing import time_optimal, timing_grid
+from .timing import graded_grid, time_optimal
 
 PATHS = ("ph", "corner")
 OBJECTIVES = ("time", "energy", "kappa")
@@ -238,7 +238,7 @@ class _Setup:
 
     def energy_dynamics(self) -> list:
         """Coefficients of every leg on the energy grid (graded by its minimum-time law)."""
-        return [path_dynamics(prm, p, _energy_grid(res.law, self.n_energy), mass_model=self.mass_model)
+        return [path_dynamics(prm, p, _energy_grid(p, res.law, self.n_energy), mass_model=self.mass_model)
                 for _, p, prm, _, res in self.legs]
 
     def cycle(self, motor, laws, objective, kappa=None, weight=None) -> Cycle:
@@ -365,12 +365,10 @@ def pareto_front(params: DeltaParams, motor: MotorParams, pick, place, height: f
     return points
 
 
-def _energy_grid(law: TimeLaw, n: int, time_weight: float = 0.5) -> np.ndarray:
-    """A grid of n points graded like :func:`timing_grid`, from a known (minimum-time) law."""
-    xi = (1.0 - time_weight) * law.s / law.s[-1] + time_weight * law.t / law.duration
-    s = np.interp(np.linspace(0.0, 1.0, n), xi, law.s)
-    s[0], s[-1] = 0.0, law.s[-1]
-    return s
+def _energy_grid(path: PlanarPath, law: TimeLaw, n: int) -> np.ndarray:
+    """The energy optimization's grid: graded by arc length, turning and the minimum-time law's
+    time (less by time than the minimum-time grid: slower laws spread their time more evenly)."""
+    return graded_grid(path, n, (0.3, 0.3, 0.4), law)
 
 
 def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -> tuple[list[TimeLaw], float]:

@@ -17,7 +17,9 @@ On the grid s_0 … s_{N−1} the law of :class:`~delta_pin.cycle.timelaw.TimeLa
 ``scheme="linear"`` (default) lets s̈ run linearly in s from α_i to ω_i within interval i, and
 requires (s_i, x_i, α_i) and (s_{i+1}, x_{i+1}, ω_i) to be admissible — both ends of every
 interval can then sit on the limit, and the torque between grid points deviates from it by
-O(h²) only. ``scheme="constant"`` (α_i = ω_i: TOPP-RA's interpolation discretization) requires
+O(h²) only. It falls back to constant s̈ where ṡ² would overshoot both ends of an interval
+(α > 0 > ω: it could cross the maximum-velocity curve between them) and where ṡ changes by more
+than a quarter within the interval — near rest, where ṡ ∝ √σ is not smooth in s. ``scheme="constant"`` (α_i = ω_i: TOPP-RA's interpolation discretization) requires
 the single s̈_i to be admissible at both ends; there the end that is not binding lies O(h)
 below the limit (a saw-tooth in time).
 
@@ -31,18 +33,21 @@ extreme is an admissible root or bound, found exactly (:class:`_Steps`).
   maximum-velocity curve a lower x_{i+1} can admit a larger x_i); then the threshold of "a
   forward step exists" is bisected;
 * **forward pass**: x_0 = 0 and each x_{i+1} the largest admissible value ≤ β_{i+1}: maximal
-  acceleration until the braking bound is met, then along it — the bang-bang law.
+  acceleration until the braking bound is met, then along it — the bang-bang law. Where a speed
+  below β_i has no admissible step (the controllable speeds are not an interval there — rare, on
+  coarse grids), β_i is lowered to the largest speed that has one and the previous step redone.
 
 Accuracy safeguards
 -------------------
-* **Grid.** :func:`timing_grid` spaces the points evenly in a blend of arc length and time taken
-  from a coarse first solve, so that slow stretches (leaving and reaching rest, the dips of the
-  maximum-velocity curve in the fillets) get short intervals.
+* **Grid.** :func:`timing_grid` spaces the points evenly in a blend of arc length, the tangent's
+  turning angle and time taken from a coarse first solve, so that sharp turns (a small lift's
+  fillets turn within millimetres) and slow stretches (leaving and reaching rest, the dips of the
+  maximum-velocity curve) get short intervals.
 * **Margin.** The envelope is planned with a relative margin δ (per grid point, default
-  :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`). After a solve, the torques at every
-  interval's mid-time are computed by inverse dynamics; where one uses more than 1 − δ/2 of the
-  full envelope the margins at that interval's ends are raised and the problem re-solved
-  (a few rounds at most). Tests resample the result finely and check it against the full
+  :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`; it scales the caps too). After a solve, the
+  torques at seven instants inside every interval are computed by inverse dynamics; where one
+  uses more than 1 − δ/2 of the full envelope the margins at that interval's ends are raised and
+  the problem re-solved (two or three rounds typically; an error if it does not settle). Tests resample the result finely and check it against the full
   envelope.
 """
 
@@ -66,11 +71,19 @@ from .timelaw import TimeLaw
 SCHEMES = ("linear", "constant")
 """Discretizations of s̈ within an interval (see the module doc)."""
 
-#: Weight of time (vs arc length) in the grid spacing of :func:`timing_grid`.
-DEFAULT_TIME_WEIGHT = 0.8
+#: Weights of arc length, tangent turning and time in the grid spacing of :func:`timing_grid`.
+DEFAULT_GRID_WEIGHTS = (0.1, 0.2, 0.7)
+
+#: Largest change of ṡ within an interval, relative to its smaller end value, for the linear law.
+LINEAR_SPEED_CHANGE = 0.25
+
+#: Instants of every interval (fractions of its duration) where the margin check evaluates the
+#: torques. Seven: where s̈ changes much within an interval (a switch) the bulge can peak close to
+#: an end, between the quarter points.
+CHECK_FRACTIONS = np.arange(1, 8) / 8.0
 
 #: Most re-solves of the margin check.
-MAX_MARGIN_ROUNDS = 6
+MAX_MARGIN_ROUNDS = 8
 
 
 # ---------------------------------------------------------------------------- per-step solves
@@ -171,7 +184,7 @@ class _Steps:
             return None
         h, j = self.h[i], i + 1
         y_max = min(y_max, self.x_cap[j], self.mvc[j] * (1.0 + 1e-9) + 1e-300)
-        if self._linear(i):
+        if self.linear:
             # α at its upper bound, the free end's ω = (y − x)/h − α
             alpha = rng[1]
             y = self.free_end(j, 1.0 / h, -x / h - alpha, 0.0, y_max)
@@ -181,7 +194,7 @@ class _Steps:
                 # itself may be admissible with a smaller α (the braking bound is reached).
                 # (When a y < y_max is returned, its upper side binds and a smaller α cannot help.)
                 step = self._split(i, x, y_max, rng)
-            if step is not None and step[1] * step[2] >= 0.0:
+            if step is not None and self._smooth(i, x, step[0], step[1], step[2]):
                 return step
         # constant s̈ (also where the linear law would change sign inside the interval)
         e = 0.5 / h
@@ -189,9 +202,6 @@ class _Steps:
         y = self.free_end(j, e, -e * x, lo, hi)
         return None if y is None else (y, (y - x) * e, (y - x) * e)
 
-    def _linear(self, i: int) -> bool:
-        # At rest (x = 0) ṡ ∝ √σ is not smooth in s; the constant law is the accurate one there.
-        return self.linear and 0 < i < self.n - 2
 
     def _split(self, i: int, x: float, y: float, rng) -> tuple[float, float, float] | None:
         """α, ω with α + ω = (y − x)/h for a given y (ω as large as admissible), or None."""
@@ -204,9 +214,23 @@ class _Steps:
         if lo > hi + 1e-12 * max(1.0, abs(hi)) + 1e-13 * max(x, y) / self.h[i]:
             return None
         lo = min(lo, hi)
-        if lo < 0.0 < total - lo:  # prefer a split without a sign change
-            lo = min(max(0.0, total - r2[1]), hi) if total >= 0.0 else lo
-        return y, lo, total - lo
+        # prefer a split without a sign change (α, ω both of the sign of their sum), else keep ω largest
+        same_lo, same_hi = (max(lo, 0.0), min(hi, total)) if total >= 0.0 else (max(lo, total), min(hi, 0.0))
+        alpha = same_lo if same_lo <= same_hi else lo
+        return y, alpha, total - alpha
+
+    def _smooth(self, i: int, x: float, y: float, alpha: float, omega: float) -> bool:
+        """Whether the linear law (α, ω) of interval i from ṡ² = x to y is acceptable.
+
+        ṡ must change by at most :data:`LINEAR_SPEED_CHANGE` of its smaller end value (near rest
+        ṡ ∝ √σ is not smooth in s, and the envelope's speed term bulges between the ends), and ṡ²
+        must neither overshoot both ends (α > 0 > ω: it could cross the maximum-velocity curve) nor
+        dip below zero.
+        """
+        qx, qy = math.sqrt(x), math.sqrt(y)
+        if abs(qy - qx) > LINEAR_SPEED_CHANGE * min(qx, qy) or alpha > 0.0 > omega:
+            return False
+        return not (alpha < 0.0 < omega and x - alpha * alpha * self.h[i] / (omega - alpha) < 0.0)
 
     def backward(self, i: int, y: float) -> float | None:
         """Largest admissible x_i from which interval i reaches x_{i+1} = y (maximal deceleration)."""
@@ -216,10 +240,10 @@ class _Steps:
             return None
         h = self.h[i]
         x_hi = min(self.x_cap[i], self.mvc[i] * (1.0 + 1e-9) + 1e-300)
-        if self._linear(i):
+        if self.linear:
             omega = rng[0]  # ω at its lower bound, the free end's α = (y − x)/h − ω
             x = self.free_end(i, -1.0 / h, y / h - omega, 0.0, x_hi)
-            if x is not None and ((y - x) / h - omega) * omega >= 0.0:
+            if x is not None and self._smooth(i, x, y, (y - x) / h - omega, omega):
                 return x
         e = 0.5 / h
         return self.free_end(i, -e, e * y, max(0.0, y - rng[1] / e), min(x_hi, y - rng[0] / e))
@@ -315,15 +339,37 @@ def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool)
         beta[i] = x
     x = [0.0] * n
     alpha, omega = [0.0] * (n - 1), [0.0] * (n - 1)
-    for i in range(n - 1):
+    i = 0
+    while i < n - 1:
         step = steps.forward(i, x[i], beta[i + 1])
-        if step is None:  # cannot happen when the controllable sets are intervals (x_i ≤ β_i)
-            raise InvalidParametersError(
-                f"the forward pass found no admissible step at {format_point(dyn.p[i])} m (grid point {i}); "
-                "the admissible speeds there are not an interval — try another grid", "path", dyn.p[i])
+        if step is None:
+            # x_i ≤ β_i but no step from it: the controllable speeds at i are not an interval
+            # (rare: coarse grids, switches between the two laws). Lower β_i to the largest x with
+            # a step and redo the previous step under the tighter bound.
+            if i == 0 or steps.forward(i, 0.0, beta[i + 1]) is None:
+                raise InvalidParametersError(
+                    f"the forward pass found no admissible step at {format_point(dyn.p[i])} m (grid point {i}); "
+                    "try another grid", "path", dyn.p[i])
+            beta[i] = _largest_with_step(steps, i, x[i], beta[i + 1])
+            i -= 1
+            continue
         x[i + 1], alpha[i], omega[i] = step
+        i += 1
     x[-1] = 0.0
     return TimeLaw(dyn.s, np.array(x), np.array(alpha), np.array(omega)), np.array(beta), mvc
+
+
+def _largest_with_step(steps: _Steps, i: int, x: float, y_max: float) -> float:
+    """The largest x' < x with an admissible forward step from grid point i (bisection from x' = 0,
+    which has one)."""
+    lo, hi = 0.0, x
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        if steps.forward(i, mid, y_max) is not None:
+            lo = mid
+        else:
+            hi = mid
+    return lo
 
 
 def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", check: bool = True) -> MinimumTime:
@@ -346,30 +392,41 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
     while True:
         rounds += 1
         law, beta, mvc = _solve(dyn, limits, margins, scheme == "linear")
-        if not check or rounds >= MAX_MARGIN_ROUNDS:
+        if not check:
             break
-        usage = midpoint_usage(dyn, law, limits)
-        over = usage - (1.0 - 0.5 * limits.margin)
-        bad = np.flatnonzero(over > 0.0)
+        bad, bump = margin_bumps(dyn, law, limits)
         if bad.size == 0:
             break
-        bump = 2.0 * over[bad] + 0.5 * limits.margin
-        margins[bad] = np.maximum(margins[bad], margins[bad] + bump)
-        margins[bad + 1] = np.maximum(margins[bad + 1], margins[bad + 1] + bump)
-        if np.any(margins >= 0.5):
-            raise InvalidParametersError("the margin check did not converge (the torque varies too fast between "
-                                         "grid points); use a finer grid", "grid", len(dyn.s))
+        if rounds >= MAX_MARGIN_ROUNDS or np.any(margins[bad] + bump >= 0.5):
+            raise_unconverged(dyn)
+        margins[bad] += bump
+        margins[bad + 1] += bump
     return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
 
 
+def margin_bumps(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
+    """Intervals whose checked torques use more than 1 − δ/2 of the full envelope, and the margin
+    increase for both of their ends (twice the excess plus δ/2: the bulge's own size, with room)."""
+    over = midpoint_usage(dyn, law, limits) - (1.0 - 0.5 * limits.margin)
+    bad = np.flatnonzero(over > 0.0)
+    return bad, 2.0 * over[bad] + 0.5 * limits.margin
+
+
+def raise_unconverged(dyn: PathDynamics) -> None:
+    raise InvalidParametersError(
+        f"the envelope check between grid points did not settle in {MAX_MARGIN_ROUNDS} rounds on a grid of "
+        f"{len(dyn.s)} points (the torque varies too fast between them); use more points", "grid", len(dyn.s))
+
+
 def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarray:
-    """Largest |τ_k|/τ_avail,k over the motors at ¼, ½ and ¾ of every interval's duration, (N − 1,) [1].
+    """Largest |τ_k|/τ_avail,k over the motors at :data:`CHECK_FRACTIONS` of every interval's
+    duration, (N − 1,) [1] (also the caps' usage, when given).
 
     The torques come from inverse dynamics of the actual motion (not from a, b, c) — Method A for the
     lumped model, else the planning method — against the unmargined envelope.
     """
     n = len(law.s) - 1
-    frac = np.array([0.25, 0.5, 0.75])
+    frac = CHECK_FRACTIONS
     idx = np.repeat(np.arange(n), frac.size)
     s, sd, sdd = law.local(idx, (frac[None, :] * law.dt[:, None]).ravel())
     p, dp, ddp = dyn.path.evaluate(s)
@@ -434,23 +491,47 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins=None, iteratio
 
 
 # ---------------------------------------------------------------------------- grid and one call
-def timing_grid(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
-                time_weight: float = DEFAULT_TIME_WEIGHT, mass_model: str = "lumped",
-                method: str = "pinocchio") -> np.ndarray:
-    """Arc lengths [m] of an ``n_points`` grid spaced evenly in ``(1 − w)·s/L + w·t(s)/T``.
+def graded_grid(path: PlanarPath, n_points: int, weights: tuple[float, float, float], law: TimeLaw | None = None
+                ) -> np.ndarray:
+    """Arc lengths [m] of ``n_points`` spaced evenly in w_s·s/L + w_θ·θ(s)/Θ + w_t·t(s)/T.
 
-    t(s) is the minimum-time law of a coarse uniform solve (n_points/4 points, at least 60):
-    slow stretches get short intervals, so every interval lasts about as long (w = 1) or is as
-    long (w = 0).
+    θ is the tangent's cumulative turning (:meth:`PlanarPath.turning`, Θ its total) and t(s) the
+    time of ``law`` (its weight is ignored without one): points crowd where the path turns and
+    where the motion is slow.
     """
-    if not 0.0 <= time_weight <= 1.0:
-        raise InvalidParametersError(f"time_weight must lie in [0, 1], got {time_weight}", "time_weight", time_weight)
-    coarse = path_dynamics(params, path, max(60, n_points // 4), mass_model=mass_model, method=method)
-    law = minimum_time(coarse, limits, check=False).law
-    xi = (1.0 - time_weight) * law.s / law.s[-1] + time_weight * law.t / law.duration
-    s = np.interp(np.linspace(0.0, 1.0, n_points), xi, law.s)
+    w_s, w_turn, w_t = weights
+    fine = np.linspace(0.0, path.length, max(4 * n_points, 2000))
+    xi = w_s * fine / path.length
+    turn = path.turning(fine)
+    if turn[-1] > 1e-9:
+        xi = xi + w_turn * turn / turn[-1]
+    else:
+        xi = xi + w_turn * fine / path.length
+    if law is not None:
+        t = np.interp(fine, law.s, law.t)
+        xi = xi + w_t * t / law.duration
+    else:
+        xi = xi / (w_s + w_turn)
+    s = np.interp(np.linspace(0.0, xi[-1], n_points), xi, fine)
     s[0], s[-1] = 0.0, path.length
     return s
+
+
+def timing_grid(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
+                weights: tuple[float, float, float] = DEFAULT_GRID_WEIGHTS, mass_model: str = "lumped",
+                method: str = "pinocchio") -> np.ndarray:
+    """Arc lengths [m] of an ``n_points`` grid graded by arc length, turning and time (:func:`graded_grid`).
+
+    The time comes from a coarse minimum-time solve (n_points/4 points, at least 60) on a grid
+    graded by arc length and turning alone: slow stretches and sharp turns get short intervals.
+    """
+    if len(weights) != 3 or any(not (w >= 0.0) for w in weights) or sum(weights) <= 0.0:
+        raise InvalidParametersError(f"grid weights must be three values ≥ 0, not all 0, got {weights}",
+                                     "weights", weights)
+    coarse_grid = graded_grid(path, max(60, n_points // 4), (0.5, 0.5, 0.0))
+    coarse = path_dynamics(params, path, coarse_grid, mass_model=mass_model, method=method)
+    law = minimum_time(coarse, limits, check=False).law
+    return graded_grid(path, n_points, weights, law)
 
 
 def time_optimal(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
