@@ -5,11 +5,11 @@
 | a·s̈ + b·ṡ² + c vs direct inverse dynamics | 1e-10 of peak |τ| | exact identity (ID is affine in q̈, quadratic in q̇); observed ~1e-14 |
 | interval durations vs adaptive quadrature | 1e-11 relative | 16-point Gauss–Legendre on an end-clustered variable |
 | within-interval motion vs an ODE solve | 1e-9 m, 1e-8 m/s | closed form vs solve_ivp at rtol 1e-12 |
-| fine-resampled minimum-time torques vs the full envelope | excess ≤ 1e-6 of T | issue requirement; observed ≤ −5e-5 (planning margin 1e-4 + mid-interval check) |
-| bang-bang: time with some constraint within 1e-3 of its limit | ≥ 95 % | issue requirement; observed ≈ 97.6 % (1000 points); the rest: switch intervals |
+| fine-resampled minimum-time torques vs the full envelope | excess ≤ 1e-6 of T | issue requirement; observed ≤ −4.9e-5 (planning margin 1e-4 + mid-interval check) |
+| bang-bang: time with some constraint within 1e-3 of its limit | ≥ 95 % | issue requirement; observed 97.4 % (1000 points; 99.5 % within 1e-2); the rest: switch intervals and the constant-s̈ intervals leaving rest |
 | constant-s̈ scheme vs toppra, same grid, constant limits | 1e-6 relative | same discretization (TOPP-RA's interpolation scheme); observed ~1e-8 (toppra's LP tolerance) |
-| default timing vs toppra | 1 % | issue requirement; observed ~0.1 % (a finer, second-order discretization) |
-| κ = 1 barrier vs TOPP passes, same grid and margins | 1e-3 relative | two solvers of one discrete problem; the greedy pass is slightly suboptimal at the MVC touch (observed 3e-4 at 200 points, 1e-5 at 400) |
+| default timing vs toppra | 1 % | issue requirement; observed 0.1–0.3 % faster (a second-order discretization on a graded grid converges from below) |
+| κ = 1 barrier vs TOPP passes, same grid and margins | 1e-3 relative | two solvers of one discrete problem; the greedy forward pass is slightly suboptimal near the MVC touch (observed 5.5e-5 at 200 points) |
 | time reversal (torques of the law played backwards) | 1e-9 of peak |τ| | exact symmetry without friction |
 """
 

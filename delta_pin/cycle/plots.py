@@ -6,10 +6,20 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plots import _pyplot
 from .motor import MotorParams
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
 # motors 1 and 3 mirror each other on a cycle symmetric about the y–z plane: distinct styles keep both visible
 _STYLES = ({"linewidth": 2.2}, {"linewidth": 1.1}, {"linewidth": 1.1, "linestyle": "--"})
 

@@ -18,7 +18,6 @@ at both ends (it removes the 1/√σ singularity of an interval that starts or e
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -196,15 +196,18 @@ class _Steps:
                 step = self._split(i, x, y_max, rng)
             if step is not None and self._smooth(i, x, step[0], step[1], step[2]):
                 return step
-        # constant s̈ (also where the linear law would change sign inside the interval)
+        # constant s̈ (the scheme asked for, or where the linear law is not acceptable: _smooth)
         e = 0.5 / h
         lo, hi = max(0.0, x + rng[0] / e), min(y_max, x + rng[1] / e)
         y = self.free_end(j, e, -e * x, lo, hi)
         return None if y is None else (y, (y - x) * e, (y - x) * e)
 
-
     def _split(self, i: int, x: float, y: float, rng) -> tuple[float, float, float] | None:
-        """α, ω with α + ω = (y − x)/h for a given y (ω as large as admissible), or None."""
+        """(y, α, ω) with α + ω = (y − x)/h admissible at both ends for a given y, or None.
+
+        Among the admissible splits one with α and ω of the same sign is preferred (no overshoot or
+        dip of ṡ² inside the interval); otherwise ω is as large as admissible.
+        """
         r2 = self.u_range(i + 1, y)
         if r2 is None:
             return None
