@@ -13,6 +13,9 @@ run, so the table prints them side by side.
 * ``workspace_5deg_s``, ``workspace_1deg_s``: the workspace grid (FK and constraints of every motor
   angle combination); ``*_full_s`` add the volume, cylinder and box; ``workspace_1deg_peak_mb``
   is the peak resident memory of the 1° run (each workspace run in a fresh process).
+* ``cycle_leg_1000_s``: minimum-time timing of the default pick-and-place cycle's path (25/305/25 mm,
+  example motor) on a 1,000-point grid: graded grid, coefficients, passes, margin check.
+* ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
 """
 
 from __future__ import annotations
@@ -72,6 +75,20 @@ def workspace_run(step_deg: float, repeats: int) -> dict[str, float]:
             "peak_mb": max(r["peak_mb"] for r in runs)}
 
 
+def cycle_run(repeats: int) -> dict[str, float]:
+    """Median times [s] of the default cycle's minimum-time timing (one leg) and of the whole plan."""
+    from delta_pin.cycle import MotorParams, pick_place_path, plan_cycle, time_optimal
+    from delta_pin.cycle.limits import Limits
+
+    motor = MotorParams.example()
+    robot = motor.apply_to(DeltaParams())
+    pick, place = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
+    path = pick_place_path(pick, place, 0.025)
+    limits = Limits.from_motor(motor)
+    return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, path, limits, 1000), repeats),
+            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, pick, place), repeats)}
+
+
 def measure(repeats: int) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -97,6 +114,7 @@ def measure(repeats: int) -> dict[str, float]:
     out["workspace_5deg_s"], out["workspace_5deg_full_s"] = five["grid_s"], five["full_s"]
     out["workspace_1deg_s"], out["workspace_1deg_full_s"] = one["grid_s"], one["full_s"]
     out["workspace_1deg_peak_mb"] = one["peak_mb"]
+    out.update(cycle_run(repeats))
     return out
 
 
@@ -114,6 +132,8 @@ def table(r: dict[str, float]) -> str:
         ("workspace, 1° grid (181³)", f"{r['workspace_1deg_s']:.2f} s", "target < 10"),
         ("workspace, 1° grid + volume, cylinder, box", f"{r['workspace_1deg_full_s']:.2f} s", ""),
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
+        ("cycle: minimum time, one leg, 1000 points", f"{r['cycle_leg_1000_s']:.3f} s", "target < 0.5"),
+        ("cycle: default cycle planned (two legs)", f"{r['cycle_plan_s']:.3f} s", ""),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]

@@ -1,0 +1,551 @@
+"""Minimum-time timing along a fixed path (the phase-plane problem), exact per-step solves.
+
+The problem
+-----------
+Find the fastest s(t) from rest to rest such that at every instant, for each motor k,
+
+    |a_k(s)·s̈ + b_k(s)·ṡ² + c_k(s)| ≤ T_k·(1 − |θ′_k(s)|·ṡ/Ω_k)          (the torque–speed envelope)
+
+(:mod:`delta_pin.cycle.coefficients`, :mod:`delta_pin.cycle.limits`), and the optional caps
+ṡ ≤ v_cap and s̈² + κ²ṡ⁴ ≤ a_cap². In the phase plane (x = ṡ², u = s̈) the ṡ = √x term makes
+the admissible region non-linear, so each step below is solved exactly in closed form rather
+than by linear programming.
+
+Discretization
+--------------
+On the grid s_0 … s_{N−1} the law of :class:`~delta_pin.cycle.timelaw.TimeLaw` is used:
+``scheme="linear"`` (default) lets s̈ run linearly in s from α_i to ω_i within interval i, and
+requires (s_i, x_i, α_i) and (s_{i+1}, x_{i+1}, ω_i) to be admissible — both ends of every
+interval can then sit on the limit, and the torque between grid points deviates from it by
+O(h²) only. It falls back to constant s̈ where ṡ² would overshoot both ends of an interval
+(α > 0 > ω: it could cross the maximum-velocity curve between them) and where ṡ changes by more
+than a quarter within the interval — near rest, where ṡ ∝ √σ is not smooth in s. ``scheme="constant"`` (α_i = ω_i: TOPP-RA's interpolation discretization) requires
+the single s̈_i to be admissible at both ends; there the end that is not binding lies O(h)
+below the limit (a saw-tooth in time).
+
+With one end fixed, the constraints of that end bound its acceleration linearly; the free end's
+acceleration is affine in its x = r², so its constraints are quadratics in r — each step's
+extreme is an admissible root or bound, found exactly (:class:`_Steps`).
+
+* **backward pass** (the controllable set): β_{N−1} = 0; β_i is the largest x_i ≤ MVC_i from
+  which interval i reaches some x_{i+1} ≤ β_{i+1}. The greedy step (maximal deceleration into
+  x_{i+1} = β_{i+1}) gives it unless a slightly larger x_i still has a forward step (near the
+  maximum-velocity curve a lower x_{i+1} can admit a larger x_i); then the threshold of "a
+  forward step exists" is bisected;
+* **forward pass**: x_0 = 0 and each x_{i+1} the largest admissible value ≤ β_{i+1}: maximal
+  acceleration until the braking bound is met, then along it — the bang-bang law. Where a speed
+  below β_i has no admissible step (the controllable speeds are not an interval there — rare, on
+  coarse grids), β_i is lowered to the largest speed that has one and the previous step redone.
+
+Accuracy safeguards
+-------------------
+* **Grid.** :func:`timing_grid` spaces the points evenly in a blend of arc length, the tangent's
+  turning angle and time taken from a coarse first solve, so that sharp turns (a small lift's
+  fillets turn within millimetres) and slow stretches (leaving and reaching rest, the dips of the
+  maximum-velocity curve) get short intervals.
+* **Margin.** The envelope is planned with a relative margin δ (per grid point, default
+  :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`; it scales the caps too). After a solve, the
+  torques at seven instants inside every interval are computed by inverse dynamics; where one
+  uses more than 1 − δ/2 of the full envelope the margins at that interval's ends are raised and
+  the problem re-solved (two or three rounds typically; an error if it does not settle). Tests resample the result finely and check it against the full
+  envelope.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import lagrange
+from ..dynamics import torques
+from ..errors import InvalidParametersError, format_point
+from ..kinematics import inverse_kinematics, joint_motion, motor_velocity
+from ..params import DeltaParams
+from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
+from .limits import Limits, check_static
+from .path import PlanarPath
+from .timelaw import TimeLaw
+
+SCHEMES = ("linear", "constant")
+"""Discretizations of s̈ within an interval (see the module doc)."""
+
+#: Weights of arc length, tangent turning and time in the grid spacing of :func:`timing_grid`.
+DEFAULT_GRID_WEIGHTS = (0.1, 0.2, 0.7)
+
+#: Largest change of ṡ within an interval, relative to its smaller end value, for the linear law.
+LINEAR_SPEED_CHANGE = 0.25
+
+#: Instants of every interval (fractions of its duration) where the margin check evaluates the
+#: torques. Seven: where s̈ changes much within an interval (a switch) the bulge can peak close to
+#: an end, between the quarter points.
+CHECK_FRACTIONS = np.arange(1, 8) / 8.0
+
+#: Most re-solves of the margin check.
+MAX_MARGIN_ROUNDS = 8
+
+
+# ---------------------------------------------------------------------------- per-step solves
+class _Steps:
+    """Exact per-step solves on plain Python floats (the sequential passes' inner loop).
+
+    Point j's constraints: for each motor k, ``|a u + b x + c| ≤ T_jk − γ_jk·√x`` (T, γ margined
+    at point j), and the caps.
+    """
+
+    def __init__(self, dyn: PathDynamics, limits: Limits, margins: np.ndarray, mvc: np.ndarray, linear: bool):
+        torque = (1.0 - margins)[:, None] * np.asarray(limits.torque, dtype=float)[None, :]  # (N, 3)
+        gamma = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed, dtype=float)[None, :]
+        self.n = len(dyn.s)
+        self.h = dyn.steps.tolist()
+        self.linear = linear
+        self.a, self.b, self.c = dyn.a.tolist(), dyn.b.tolist(), dyn.c.tolist()
+        self.g, self.T = gamma.tolist(), torque.tolist()
+        self.tol = (1e-12 * np.asarray(limits.torque)).tolist()
+        # the margins apply to the caps as well: the mid-interval check covers them too
+        scale = (1.0 - margins).tolist()
+        self.x_cap = [math.inf] * self.n if limits.max_speed is None else [(limits.max_speed * f) ** 2 for f in scale]
+        self.acc = None if limits.max_accel is None else [limits.max_accel * f for f in scale]
+        self.k2 = (dyn.kappa**2).tolist()
+        self.mvc = mvc.tolist()
+
+    def u_range(self, j: int, x: float) -> tuple[float, float] | None:
+        """Admissible s̈ interval at point j with ṡ² = x, or None."""
+        r = math.sqrt(x)
+        lo, hi = -math.inf, math.inf
+        aj, bj, cj, gj, tj = self.a[j], self.b[j], self.c[j], self.g[j], self.T[j]
+        for k in range(3):
+            room = tj[k] - gj[k] * r
+            if room < -self.tol[k]:
+                return None
+            num = bj[k] * x + cj[k]
+            ak = aj[k]
+            if abs(ak) <= 1e-12 * tj[k]:
+                if abs(num) > room + self.tol[k]:
+                    return None
+                continue
+            u1, u2 = (-room - num) / ak, (room - num) / ak
+            if u1 > u2:
+                u1, u2 = u2, u1
+            lo, hi = max(lo, u1), min(hi, u2)
+        if self.acc is not None:
+            room = self.acc[j] ** 2 - self.k2[j] * x * x
+            if room < 0.0:
+                return None
+            lim = math.sqrt(room)
+            lo, hi = max(lo, -lim), min(hi, lim)
+        return (lo, hi) if lo <= hi + 1e-12 * max(1.0, abs(hi)) else None
+
+    def free_end(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> float | None:
+        """Largest v ∈ [v_lo, v_hi] admissible at point j as ṡ² = v with s̈ = p·v + q, or None.
+
+        Each torque constraint ±(a(p·r² + q) + b·r² + c) + γ·r ≤ T is a quadratic in r = √v;
+        the acceleration cap (p·v + q)² + κ²v² ≤ a_cap² a quadratic in v.
+        """
+        if self.acc is not None:
+            qa, qb, qc = p * p + self.k2[j], 2.0 * p * q, q * q - self.acc[j] ** 2
+            disc = qb * qb - 4.0 * qa * qc
+            if disc < 0.0:
+                return None
+            sq = math.sqrt(disc)
+            v_lo, v_hi = max(v_lo, (-qb - sq) / (2.0 * qa)), min(v_hi, (-qb + sq) / (2.0 * qa))
+        if v_hi < v_lo:
+            if v_hi < v_lo - 1e-12 * max(1.0, v_lo):
+                return None
+            v_lo = v_hi  # a rounding-level overlap: keep the upper bound (it is a hard one, e.g. β)
+        aj, bj, cj, gj, tj, tol = self.a[j], self.b[j], self.c[j], self.g[j], self.T[j], self.tol
+        quads = []
+        for k in range(3):
+            alpha = aj[k] * p + bj[k]
+            beta = aj[k] * q + cj[k]
+            quads.append((alpha, gj[k], beta - tj[k], tol[k]))
+            quads.append((-alpha, gj[k], -beta - tj[k], tol[k]))
+        r_lo, r = math.sqrt(max(v_lo, 0.0)), math.sqrt(max(v_hi, 0.0))
+        # Walk down from the top: while some constraint is violated at r, move r to that
+        # constraint's largest root below it. Every constraint holds at the returned r, and no
+        # larger r ≤ r_hi satisfies them all (each move skips only values violating one of them).
+        for _ in range(24):
+            for qa, qb, qc, qt in quads:
+                if (qa * r + qb) * r + qc > qt:
+                    r = _root_below(qa, qb, qc, r)
+                    break
+            else:
+                return min(r * r, v_hi)  # r_hi² may round above v_hi
+            if r < r_lo * (1.0 - 1e-15) - 1e-300:
+                return None
+        return None
+
+    # -- the two steps ---------------------------------------------------------------------
+    def forward(self, i: int, x: float, y_max: float) -> tuple[float, float, float] | None:
+        """(x_{i+1}, α_i, ω_i): the largest admissible x_{i+1} ≤ y_max from x_i = x, or None."""
+        rng = self.u_range(i, x)
+        if rng is None:
+            return None
+        h, j = self.h[i], i + 1
+        y_max = min(y_max, self.x_cap[j], self.mvc[j] * (1.0 + 1e-9) + 1e-300)
+        if self.linear:
+            # α at its upper bound, the free end's ω = (y − x)/h − α
+            alpha = rng[1]
+            y = self.free_end(j, 1.0 / h, -x / h - alpha, 0.0, y_max)
+            step = None if y is None else (y, alpha, (y - x) / h - alpha)
+            if step is None:
+                # The free end needs more deceleration than ω allows at any y ≤ y_max: y_max
+                # itself may be admissible with a smaller α (the braking bound is reached).
+                # (When a y < y_max is returned, its upper side binds and a smaller α cannot help.)
+                step = self._split(i, x, y_max, rng)
+            if step is not None and self._smooth(i, x, step[0], step[1], step[2]):
+                return step
+        # constant s̈ (the scheme asked for, or where the linear law is not acceptable: _smooth)
+        e = 0.5 / h
+        lo, hi = max(0.0, x + rng[0] / e), min(y_max, x + rng[1] / e)
+        y = self.free_end(j, e, -e * x, lo, hi)
+        return None if y is None else (y, (y - x) * e, (y - x) * e)
+
+    def _split(self, i: int, x: float, y: float, rng) -> tuple[float, float, float] | None:
+        """(y, α, ω) with α + ω = (y − x)/h admissible at both ends for a given y, or None.
+
+        Among the admissible splits one with α and ω of the same sign is preferred (no overshoot or
+        dip of ṡ² inside the interval); otherwise ω is as large as admissible.
+        """
+        r2 = self.u_range(i + 1, y)
+        if r2 is None:
+            return None
+        total = (y - x) / self.h[i]
+        lo, hi = max(rng[0], total - r2[1]), min(rng[1], total - r2[0])
+        # (y − x)/h carries a rounding error of about ε·max(x, y)/h
+        if lo > hi + 1e-12 * max(1.0, abs(hi)) + 1e-13 * max(x, y) / self.h[i]:
+            return None
+        lo = min(lo, hi)
+        # prefer a split without a sign change (α, ω both of the sign of their sum), else keep ω largest
+        same_lo, same_hi = (max(lo, 0.0), min(hi, total)) if total >= 0.0 else (max(lo, total), min(hi, 0.0))
+        alpha = same_lo if same_lo <= same_hi else lo
+        return y, alpha, total - alpha
+
+    def _smooth(self, i: int, x: float, y: float, alpha: float, omega: float) -> bool:
+        """Whether the linear law (α, ω) of interval i from ṡ² = x to y is acceptable.
+
+        ṡ must change by at most :data:`LINEAR_SPEED_CHANGE` of its smaller end value (near rest
+        ṡ ∝ √σ is not smooth in s, and the envelope's speed term bulges between the ends), and ṡ²
+        must neither overshoot both ends (α > 0 > ω: it could cross the maximum-velocity curve) nor
+        dip below zero.
+        """
+        qx, qy = math.sqrt(x), math.sqrt(y)
+        if abs(qy - qx) > LINEAR_SPEED_CHANGE * min(qx, qy) or alpha > 0.0 > omega:
+            return False
+        return not (alpha < 0.0 < omega and x - alpha * alpha * self.h[i] / (omega - alpha) < 0.0)
+
+    def backward(self, i: int, y: float) -> float | None:
+        """Largest admissible x_i from which interval i reaches x_{i+1} = y (maximal deceleration)."""
+        j = i + 1
+        rng = self.u_range(j, y)
+        if rng is None:
+            return None
+        h = self.h[i]
+        x_hi = min(self.x_cap[i], self.mvc[i] * (1.0 + 1e-9) + 1e-300)
+        if self.linear:
+            omega = rng[0]  # ω at its lower bound, the free end's α = (y − x)/h − ω
+            x = self.free_end(i, -1.0 / h, y / h - omega, 0.0, x_hi)
+            if x is not None and self._smooth(i, x, y, (y - x) / h - omega, omega):
+                return x
+        e = 0.5 / h
+        return self.free_end(i, -e, e * y, max(0.0, y - rng[1] / e), min(x_hi, y - rng[0] / e))
+
+    def controllable(self, i: int, y_max: float, x_greedy: float | None) -> float | None:
+        """β_i: the largest x_i ≤ MVC_i with an admissible step to some x_{i+1} ≤ y_max.
+
+        The greedy step (maximal deceleration into x_{i+1} = y_max) is a lower bound, and it is the
+        bound unless a slightly larger x_i still has a forward step — which happens where the
+        fixed end's admissible s̈ interval closes steeply with speed (near the maximum-velocity
+        curve), so that a lower x_{i+1} admits a larger x_i. Then the threshold of "a forward
+        step exists" is bisected between the greedy value and the MVC.
+        """
+        lo = x_greedy
+        if lo is not None and self.forward(i, lo * (1.0 + 1e-9) + 1e-15, y_max) is None:
+            return lo
+        x_mvc = self.mvc[i]
+        if self.forward(i, x_mvc, y_max) is not None:
+            return x_mvc
+        if lo is None:
+            lo = 0.0
+            if self.forward(i, 0.0, y_max) is None:
+                return None
+        hi = x_mvc
+        while hi - lo > 1e-12 * hi:
+            mid = 0.5 * (lo + hi)
+            if self.forward(i, mid, y_max) is not None:
+                lo = mid
+            else:
+                hi = mid
+        return lo
+
+
+def _root_below(qa: float, qb: float, qc: float, r: float) -> float:
+    """The largest root ρ < r of qa·ρ² + qb·ρ + qc (positive at r), or −1 if there is none."""
+    if abs(qa) <= 1e-300:
+        return -qc / qb if qb > 0.0 else -1.0
+    disc = qb * qb - 4.0 * qa * qc
+    if disc < 0.0:
+        return -1.0
+    root = -0.5 * (qb + math.copysign(math.sqrt(disc), qb))
+    r1 = root / qa
+    r2 = qc / root if root != 0.0 else r1
+    lo, hi = (r1, r2) if r1 <= r2 else (r2, r1)
+    # qa > 0: positive outside [lo, hi], so r > hi and hi is the crossing; qa < 0: positive inside,
+    # so r ∈ (lo, hi) and lo is the crossing.
+    return hi if qa > 0.0 else lo
+
+
+# ---------------------------------------------------------------------------- the passes
+@dataclass(frozen=True)
+class MinimumTime:
+    """A minimum-time law and its by-products.
+
+    Attributes:
+        law: the time law.
+        dyn: the coefficients it was planned on (its grid).
+        limits: the limits.
+        beta: (N,) controllable bound on ṡ² [m²/s²] (backward pass).
+        mvc: (N,) maximum-velocity curve [m²/s²] (with the margins).
+        margins: (N,) the relative envelope margins finally used at the grid points.
+        rounds: solves run by the margin check (1 = the first plan passed).
+    """
+
+    law: TimeLaw
+    dyn: PathDynamics
+    limits: Limits
+    beta: np.ndarray
+    mvc: np.ndarray
+    margins: np.ndarray
+    rounds: int
+
+    @property
+    def duration(self) -> float:
+        return self.law.duration
+
+
+def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool):
+    mvc = max_velocity_curve(dyn, limits, margins)
+    steps = _Steps(dyn, limits, margins, mvc, linear)
+    n = steps.n
+    beta = [0.0] * n
+    for i in range(n - 2, -1, -1):
+        x = steps.backward(i, beta[i + 1])
+        if x is None or x < steps.mvc[i] * (1.0 - 1e-9):
+            x_cap = steps.controllable(i, beta[i + 1], x)
+            if x_cap is not None and (x is None or x_cap > x):
+                x = x_cap
+        if x is None:
+            raise InvalidParametersError(
+                f"no admissible motion through {format_point(dyn.p[i])} m (grid point {i}): the envelope "
+                "cannot brake the platform there", "path", dyn.p[i])
+        beta[i] = x
+    x = [0.0] * n
+    alpha, omega = [0.0] * (n - 1), [0.0] * (n - 1)
+    i = 0
+    while i < n - 1:
+        step = steps.forward(i, x[i], beta[i + 1])
+        if step is None:
+            # x_i ≤ β_i but no step from it: the controllable speeds at i are not an interval
+            # (rare: coarse grids, switches between the two laws). Lower β_i to the largest x with
+            # a step and redo the previous step under the tighter bound.
+            if i == 0 or steps.forward(i, 0.0, beta[i + 1]) is None:
+                raise InvalidParametersError(
+                    f"the forward pass found no admissible step at {format_point(dyn.p[i])} m (grid point {i}); "
+                    "try another grid", "path", dyn.p[i])
+            beta[i] = _largest_with_step(steps, i, x[i], beta[i + 1])
+            i -= 1
+            continue
+        x[i + 1], alpha[i], omega[i] = step
+        i += 1
+    x[-1] = 0.0
+    return TimeLaw(dyn.s, np.array(x), np.array(alpha), np.array(omega)), np.array(beta), mvc
+
+
+def _largest_with_step(steps: _Steps, i: int, x: float, y_max: float) -> float:
+    """The largest x' < x with an admissible forward step from grid point i (bisection from x' = 0,
+    which has one)."""
+    lo, hi = 0.0, x
+    while hi - lo > 1e-12 * hi:
+        mid = 0.5 * (lo + hi)
+        if steps.forward(i, mid, y_max) is not None:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", check: bool = True) -> MinimumTime:
+    """The fastest s(t) from rest to rest along ``dyn.path`` within ``limits`` on ``dyn``'s grid.
+
+    Args:
+        scheme: ``"linear"`` or ``"constant"`` s̈ within an interval (see the module doc).
+        check: run the mid-interval margin check (re-solving with raised margins where needed).
+
+    Raises:
+        InvalidParametersError: a motor cannot hold the platform statically somewhere on the path,
+            or no admissible motion exists.
+    """
+    if scheme not in SCHEMES:
+        raise InvalidParametersError(f"unknown scheme {scheme!r}; expected one of {', '.join(SCHEMES)}",
+                                     "scheme", scheme)
+    check_static(dyn, limits)
+    margins = np.full(len(dyn.s), limits.margin)
+    rounds = 0
+    while True:
+        rounds += 1
+        law, beta, mvc = _solve(dyn, limits, margins, scheme == "linear")
+        if not check:
+            break
+        bad, bump = margin_bumps(dyn, law, limits)
+        if bad.size == 0:
+            break
+        if rounds >= MAX_MARGIN_ROUNDS or np.any(margins[bad] + bump >= 0.5):
+            raise_unconverged(dyn)
+        margins[bad] += bump
+        margins[bad + 1] += bump
+    return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
+
+
+def margin_bumps(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
+    """Intervals whose checked torques use more than 1 − δ/2 of the full envelope, and the margin
+    increase for both of their ends (twice the excess plus δ/2: the bulge's own size, with room)."""
+    over = midpoint_usage(dyn, law, limits) - (1.0 - 0.5 * limits.margin)
+    bad = np.flatnonzero(over > 0.0)
+    return bad, 2.0 * over[bad] + 0.5 * limits.margin
+
+
+def raise_unconverged(dyn: PathDynamics) -> None:
+    raise InvalidParametersError(
+        f"the envelope check between grid points did not settle in {MAX_MARGIN_ROUNDS} rounds on a grid of "
+        f"{len(dyn.s)} points (the torque varies too fast between them); use more points", "grid", len(dyn.s))
+
+
+def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarray:
+    """Largest |τ_k|/τ_avail,k over the motors at :data:`CHECK_FRACTIONS` of every interval's
+    duration, (N − 1,) [1] (also the caps' usage, when given).
+
+    The torques come from inverse dynamics of the actual motion (not from a, b, c) — Method A for the
+    lumped model, else the planning method — against the unmargined envelope.
+    """
+    n = len(law.s) - 1
+    frac = CHECK_FRACTIONS
+    idx = np.repeat(np.arange(n), frac.size)
+    s, sd, sdd = law.local(idx, (frac[None, :] * law.dt[:, None]).ravel())
+    p, dp, ddp = dyn.path.evaluate(s)
+    v, a = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
+    if dyn.mass_model == "lumped":
+        # Method A is the lumped model exactly (it agrees with Pinocchio to ~1e-15) and ~20× faster
+        tau = lagrange.torques(dyn.params, p, v, a)
+        theta_dot = motor_velocity(dyn.params, p, inverse_kinematics(dyn.params, p), v)
+    else:
+        motion = joint_motion(dyn.params, p, v, a)
+        tau, theta_dot = torques(dyn.params, motion, dyn.method, dyn.mass_model), motion.theta_dot
+    avail = limits.available(theta_dot)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        use = np.where(avail > 0.0, np.abs(tau) / np.where(avail > 0.0, avail, 1.0), np.inf)
+    use = use.max(axis=1)
+    if limits.max_accel is not None:
+        acc = np.linalg.norm(a, axis=1)
+        use = np.maximum(use, acc / limits.max_accel)
+    if limits.max_speed is not None:
+        use = np.maximum(use, sd / limits.max_speed)
+    return use.reshape(n, frac.size).max(axis=1)
+
+
+def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins=None, iterations: int = 64) -> np.ndarray:
+    """The maximum-velocity curve: the largest ṡ² with a non-empty admissible s̈ range, (N,) [m²/s²].
+
+    Vectorized bisection per grid point from x = 0 (an island of admissible speeds above a gap
+    would be missed; the passes never go above this curve).
+    """
+    margins = np.full(len(dyn.s), limits.margin) if margins is None else np.asarray(margins)
+    torque = (1.0 - margins)[:, None] * np.asarray(limits.torque)[None, :]
+    gamma = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed)[None, :]
+
+    def feasible(x):
+        r = np.sqrt(x)[:, None]
+        room = torque - gamma * r
+        num = dyn.b * x[:, None] + dyn.c
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u1, u2 = (-room - num) / dyn.a, (room - num) / dyn.a
+        lo = np.minimum(u1, u2).max(axis=1)
+        hi = np.maximum(u1, u2).min(axis=1)
+        ok = (room.min(axis=1) >= 0.0) & (lo <= hi)
+        if limits.max_accel is not None:
+            room_a = (limits.max_accel * (1.0 - margins)) ** 2 - dyn.kappa**2 * x**2
+            cap = np.sqrt(np.maximum(room_a, 0.0))
+            ok &= (room_a >= 0.0) & (np.maximum(lo, -cap) <= np.minimum(hi, cap))
+        return ok
+
+    with np.errstate(divide="ignore"):
+        bound = np.min(np.asarray(limits.speed) / np.maximum(np.abs(dyn.dtheta), 1e-300), axis=1) ** 2
+    hi = np.minimum(bound, 1e6)
+    if limits.max_speed is not None:
+        hi = np.minimum(hi, (limits.max_speed * (1.0 - margins)) ** 2)
+    lo = np.zeros_like(hi)
+    top = feasible(hi)
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        ok = feasible(mid)
+        lo = np.where(ok, mid, lo)
+        hi = np.where(ok, hi, mid)
+    return np.where(top, hi, lo)
+
+
+# ---------------------------------------------------------------------------- grid and one call
+def graded_grid(path: PlanarPath, n_points: int, weights: tuple[float, float, float], law: TimeLaw | None = None
+                ) -> np.ndarray:
+    """Arc lengths [m] of ``n_points`` spaced evenly in w_s·s/L + w_θ·θ(s)/Θ + w_t·t(s)/T.
+
+    θ is the tangent's cumulative turning (:meth:`PlanarPath.turning`, Θ its total) and t(s) the
+    time of ``law`` (its weight is ignored without one): points crowd where the path turns and
+    where the motion is slow.
+    """
+    w_s, w_turn, w_t = weights
+    fine = np.linspace(0.0, path.length, max(4 * n_points, 2000))
+    xi = w_s * fine / path.length
+    turn = path.turning(fine)
+    if turn[-1] > 1e-9:
+        xi = xi + w_turn * turn / turn[-1]
+    else:
+        xi = xi + w_turn * fine / path.length
+    if law is not None:
+        t = np.interp(fine, law.s, law.t)
+        xi = xi + w_t * t / law.duration
+    else:
+        xi = xi / (w_s + w_turn)
+    s = np.interp(np.linspace(0.0, xi[-1], n_points), xi, fine)
+    s[0], s[-1] = 0.0, path.length
+    return s
+
+
+def timing_grid(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
+                weights: tuple[float, float, float] = DEFAULT_GRID_WEIGHTS, mass_model: str = "lumped",
+                method: str = "pinocchio") -> np.ndarray:
+    """Arc lengths [m] of an ``n_points`` grid graded by arc length, turning and time (:func:`graded_grid`).
+
+    The time comes from a coarse minimum-time solve (n_points/4 points, at least 60) on a grid
+    graded by arc length and turning alone: slow stretches and sharp turns get short intervals.
+    """
+    if len(weights) != 3 or any(not (w >= 0.0) for w in weights) or sum(weights) <= 0.0:
+        raise InvalidParametersError(f"grid weights must be three values ≥ 0, not all 0, got {weights}",
+                                     "weights", weights)
+    coarse_grid = graded_grid(path, max(60, n_points // 4), (0.5, 0.5, 0.0))
+    coarse = path_dynamics(params, path, coarse_grid, mass_model=mass_model, method=method)
+    law = minimum_time(coarse, limits, check=False).law
+    return graded_grid(path, n_points, weights, law)
+
+
+def time_optimal(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
+                 graded: bool = True, scheme: str = "linear", mass_model: str = "lumped",
+                 method: str = "pinocchio") -> MinimumTime:
+    """Minimum time along ``path``: grid (graded by a coarse solve, or uniform), coefficients, passes.
+
+    Args:
+        params: the robot as it moves (payload and reflected rotor inertia included).
+    """
+    grid = timing_grid(params, path, limits, n_points, mass_model=mass_model, method=method) if graded \
+        else n_points
+    dyn = path_dynamics(params, path, grid, mass_model=mass_model, method=method)
+    return minimum_time(dyn, limits, scheme=scheme)
