@@ -71,3 +71,13 @@ def format_point(p) -> str:
     """Format a 3-vector in metres with a fixed precision for error messages."""
     p = np.asarray(p, dtype=float).reshape(-1)
     return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
+
+
+def check_point(x, name: str) -> np.ndarray:
+    """``x`` as a finite (3,) point [m], or :class:`InvalidParametersError` naming ``name``."""
+    x = np.asarray(x, dtype=float)
+    if x.shape != (3,):
+        raise InvalidParametersError(f"{name} must be a point (x, y, z) in m, got shape {x.shape}", name, x)
+    if not np.all(np.isfinite(x)):
+        raise InvalidParametersError(f"{name} must be finite, got {format_point(x)}", name, x)
+    return x

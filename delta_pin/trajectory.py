@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InvalidParametersError, format_point
+from .errors import InvalidParametersError, check_point, format_point
 from .kinematics import JointMotion, joint_motion
 from .params import DeltaParams
 from .reference import thesis_trajectory
@@ -191,7 +191,7 @@ def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *
         InvalidParametersError: zero-length path, vmax ≤ 0, amax ≤ 0, non-finite input, bad dt.
         UnreachableError: naming the first time and point that leave the reachable space.
     """
-    start, end = _point(start, "start"), _point(end, "end")
+    start, end = check_point(start, "start"), check_point(end, "end")
     delta = end - start
     length = float(np.linalg.norm(delta))
     if length == 0.0:
@@ -209,7 +209,7 @@ def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *
 
 def sample_line(params: DeltaParams, start, end, profile: LSPBProfile, t, phase=None) -> Trajectory:
     """Evaluate a line trajectory at arbitrary times ``t`` [s] (optionally with explicit phases)."""
-    start, end = _point(start, "start"), _point(end, "end")
+    start, end = check_point(start, "start"), check_point(end, "end")
     t = np.asarray(t, dtype=float)
     direction = (end - start) / profile.length
     s, sd, sdd = profile.evaluate(t, phase)
@@ -227,12 +227,3 @@ def builtin_trajectory(number: int, params: DeltaParams | None = None, *, dt: fl
     spec = thesis_trajectory(number)
     return line_trajectory(DeltaParams() if params is None else params, spec.start, spec.end, spec.vmax,
                            spec.amax, dt=dt, grid=grid, pas1=spec.pas1, pas2=spec.pas2)
-
-
-def _point(x, name: str) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.shape != (3,):
-        raise InvalidParametersError(f"{name} must be a point (x, y, z) in m, got shape {x.shape}", name, x)
-    if not np.all(np.isfinite(x)):
-        raise InvalidParametersError(f"{name} must be finite, got {format_point(x)}", name, x)
-    return x

@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InvalidParametersError, UnreachableError, format_point
+from ..errors import InvalidParametersError, UnreachableError, check_point, format_point
 from ..params import DeltaParams
 
 _K = 1.0 / (3.0 * math.sqrt(2.0))  # Re(e^{iπ/4})/3: the cross term of a fillet's displacement
@@ -340,8 +340,8 @@ class PlanarPath:
 
 # ---------------------------------------------------------------------------- constructors
 def _plane(pick, place) -> tuple[np.ndarray, np.ndarray, float, tuple, tuple]:
-    pick = _point(pick, "pick")
-    place = _point(place, "place")
+    pick = check_point(pick, "pick")
+    place = check_point(place, "place")
     if np.array_equal(pick, place):
         raise InvalidParametersError(f"pick and place coincide at {format_point(pick)} m", "place", place)
     dxy = place[:2] - pick[:2]
@@ -351,15 +351,6 @@ def _plane(pick, place) -> tuple[np.ndarray, np.ndarray, float, tuple, tuple]:
             f"pick {format_point(pick)} m and place {format_point(place)} m are {distance:.3g} m apart "
             "horizontally; a pick-and-place path needs them at least 1e-06 m apart", "place", place)
     return pick, place, distance, (float(pick[0]), float(pick[1])), (float(dxy[0] / distance), float(dxy[1] / distance))
-
-
-def _point(x, name: str) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    if x.shape != (3,):
-        raise InvalidParametersError(f"{name} must be a point (x, y, z) in m, got shape {x.shape}", name, x)
-    if not np.all(np.isfinite(x)):
-        raise InvalidParametersError(f"{name} must be finite, got {format_point(x)}", name, x)
-    return x
 
 
 def _height(height: float) -> float:
