@@ -36,7 +36,7 @@ from ..errors import InvalidParametersError
 from .coefficients import PathDynamics
 from .limits import Limits
 from .timelaw import TimeLaw
-from .timing import MAX_MARGIN_ROUNDS, _solve, margin_bumps, raise_unconverged
+from .timing import _solve, with_margin_check
 
 #: Relative duality gap at which the barrier method stops.
 GAP_TOL = 1e-9
@@ -291,24 +291,19 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
         check: run the mid-interval margin check of :func:`~delta_pin.cycle.timing.minimum_time`
             (re-solving with raised margins where the torque bulges between grid points).
     """
-    margins = np.full(len(dyn.s), limits.margin)
     steps_total = 0
-    for rounds in range(1, MAX_MARGIN_ROUNDS + 1):
+
+    def solve(margins):
+        nonlocal start, steps_total
         problem = _Problem(dyn, limits, margins, w_time, w_energy)
         x0 = start if start is not None and np.all(problem.constraints(start) < 0.0) else _start(dyn, limits, margins)
+        start = None  # a re-solve with raised margins starts afresh
         x, steps = _barrier(problem, x0)
         steps_total += steps
         law = TimeLaw.constant(dyn.s, x)
-        if not check:
-            break
-        bad, bump = margin_bumps(dyn, law, limits)
-        if bad.size == 0:
-            break
-        if rounds >= MAX_MARGIN_ROUNDS or np.any(margins[bad] + bump >= 0.5):
-            raise_unconverged(dyn)
-        margins[bad] += bump
-        margins[bad + 1] += bump
-        start = None
+        return law, (law, x)
+
+    (law, x), margins, _ = with_margin_check(dyn, limits, solve, check)
     duration, effort = _Problem(dyn, limits, margins, w_time, w_energy).cost(x)
     return Weighted(law, duration, effort, margins, steps_total)
 

@@ -390,11 +390,28 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
         raise InvalidParametersError(f"unknown scheme {scheme!r}; expected one of {', '.join(SCHEMES)}",
                                      "scheme", scheme)
     check_static(dyn, limits)
-    margins = np.full(len(dyn.s), limits.margin)
-    rounds = 0
-    while True:
-        rounds += 1
+
+    def solve(margins):
         law, beta, mvc = _solve(dyn, limits, margins, scheme == "linear")
+        return law, (law, beta, mvc)
+
+    (law, beta, mvc), margins, rounds = with_margin_check(dyn, limits, solve, check)
+    return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
+
+
+def with_margin_check(dyn: PathDynamics, limits: Limits, solve, check: bool = True):
+    """Solve with the planning margins, then raise them where the torque bulges between grid points.
+
+    Args:
+        solve: ``margins -> (law, result)``; it is called again after each raise.
+        check: run the mid-interval check at all (else one solve with the default margins).
+
+    Returns:
+        (result, margins, rounds) of the last solve.
+    """
+    margins = np.full(len(dyn.s), limits.margin)
+    for rounds in range(1, MAX_MARGIN_ROUNDS + 1):
+        law, result = solve(margins)
         if not check:
             break
         bad, bump = margin_bumps(dyn, law, limits)
@@ -404,7 +421,7 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
             raise_unconverged(dyn)
         margins[bad] += bump
         margins[bad + 1] += bump
-    return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
+    return result, margins, rounds
 
 
 def margin_bumps(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> tuple[np.ndarray, np.ndarray]:
