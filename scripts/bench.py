@@ -48,31 +48,32 @@ def median_time(fn, repeats: int) -> float:
     return statistics.median(times)
 
 
-def workspace_child(step_deg: float) -> None:
-    """Time one workspace analysis (grid alone, then in full) and print its peak RSS [MB]."""
+def workspace_child(step_deg: float, full: bool) -> None:
+    """Time one workspace run (the grid alone, or the full analysis) and print its peak RSS [MB]."""
     from delta_pin.workspace import analyze_workspace, evaluate_grid
 
     params = DeltaParams().replace(theta1_step_deg=step_deg)
     start = time.perf_counter()
-    evaluate_grid(params, progress=False)
-    grid_s = time.perf_counter() - start
-    start = time.perf_counter()
-    analyze_workspace(params, progress=False)
-    full_s = time.perf_counter() - start
+    if full:
+        analyze_workspace(params, progress=False)
+    else:
+        evaluate_grid(params, progress=False)
+    elapsed = time.perf_counter() - start
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    print(json.dumps({"grid_s": grid_s, "full_s": full_s, "peak_mb": peak_mb}))
+    print(json.dumps({"seconds": elapsed, "peak_mb": peak_mb}))
 
 
 def workspace_run(step_deg: float, repeats: int) -> dict[str, float]:
     """Median grid and full-analysis times [s] and the largest peak memory [MB], each run in a fresh process."""
-    runs = []
+    runs = {"grid": [], "full": []}
     for _ in range(repeats):
-        out = subprocess.run([sys.executable, __file__, "--workspace-child", str(step_deg)], check=True,
-                             capture_output=True, text=True).stdout
-        runs.append(json.loads(out.strip().splitlines()[-1]))
-    return {"grid_s": statistics.median(r["grid_s"] for r in runs),
-            "full_s": statistics.median(r["full_s"] for r in runs),
-            "peak_mb": max(r["peak_mb"] for r in runs)}
+        for kind in runs:
+            out = subprocess.run([sys.executable, __file__, "--workspace-child", str(step_deg), kind], check=True,
+                                 capture_output=True, text=True).stdout
+            runs[kind].append(json.loads(out.strip().splitlines()[-1]))
+    return {"grid_s": statistics.median(r["seconds"] for r in runs["grid"]),
+            "full_s": statistics.median(r["seconds"] for r in runs["full"]),
+            "peak_mb": max(r["peak_mb"] for r in runs["grid"] + runs["full"])}
 
 
 def cycle_run(repeats: int) -> dict[str, float]:
@@ -147,10 +148,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     parser.add_argument("--repeats", type=int, default=5, help="repeats per measurement (median)")
-    parser.add_argument("--workspace-child", type=float, help=argparse.SUPPRESS)
+    parser.add_argument("--workspace-child", nargs=2, metavar=("STEP_DEG", "KIND"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.workspace_child is not None:
-        workspace_child(args.workspace_child)
+        step, kind = args.workspace_child
+        workspace_child(float(step), kind == "full")
         return 0
     result = measure(args.repeats)
     print(json.dumps(result, indent=2) if args.json else table(result))
