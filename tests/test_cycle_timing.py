@@ -119,7 +119,7 @@ def test_caps_are_respected_and_bind():
 
 
 def toppra_time(params, path, grid, torque_limit):
-    ta = pytest.importorskip("toppra")
+    import toppra as ta  # a test dependency: missing, the test must fail, not skip
     import toppra.algorithm as algo
     import toppra.constraint as tc
     from toppra.interpolator import AbstractGeometricPath

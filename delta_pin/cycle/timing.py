@@ -270,14 +270,7 @@ class _Steps:
             lo = 0.0
             if self.forward(i, 0.0, y_max) is None:
                 return None
-        hi = x_mvc
-        while hi - lo > 1e-12 * hi:
-            mid = 0.5 * (lo + hi)
-            if self.forward(i, mid, y_max) is not None:
-                lo = mid
-            else:
-                hi = mid
-        return lo
+        return _largest_with_step(self, i, lo, x_mvc, y_max)
 
 
 def _root_below(qa: float, qb: float, qc: float, r: float) -> float:
@@ -353,7 +346,7 @@ def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool)
                 raise InvalidParametersError(
                     f"the forward pass found no admissible step at {format_point(dyn.p[i])} m (grid point {i}); "
                     "try another grid", "path", dyn.p[i])
-            beta[i] = _largest_with_step(steps, i, x[i], beta[i + 1])
+            beta[i] = _largest_with_step(steps, i, 0.0, x[i], beta[i + 1])
             i -= 1
             continue
         x[i + 1], alpha[i], omega[i] = step
@@ -362,10 +355,9 @@ def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool)
     return TimeLaw(dyn.s, np.array(x), np.array(alpha), np.array(omega)), np.array(beta), mvc
 
 
-def _largest_with_step(steps: _Steps, i: int, x: float, y_max: float) -> float:
-    """The largest x' < x with an admissible forward step from grid point i (bisection from x' = 0,
-    which has one)."""
-    lo, hi = 0.0, x
+def _largest_with_step(steps: _Steps, i: int, lo: float, hi: float, y_max: float) -> float:
+    """The largest x' in [lo, hi) with an admissible forward step from grid point i, by bisection
+    (``lo`` must have one, ``hi`` not)."""
     while hi - lo > 1e-12 * hi:
         mid = 0.5 * (lo + hi)
         if steps.forward(i, mid, y_max) is not None:
