@@ -1,4 +1,4 @@
-"""Comparison with the thesis's ADAMS torques (trajectories 1–4) in the smooth region.
+"""Comparison with the thesis's ADAMS torques (all eight trajectories) in the smooth region.
 
 ADAMS ran slightly past the end of trajectories 1–3 (samples with t > T are discarded) and shows
 spikes a few samples long at each acceleration switch; the comparison excludes ``margin``
@@ -12,9 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamics import torques
+from .kinematics import JointMotion
 from .params import DeltaParams
 from .reference import thesis_adams
-from .trajectory import builtin_trajectory, sample_line
+from .trajectory import builtin_profile, sample_line
 
 SWITCH_MARGIN = 10
 """ADAMS samples excluded on each side of an acceleration switch."""
@@ -62,11 +63,39 @@ def compare_series(t: np.ndarray, smooth: np.ndarray, adams: np.ndarray, model: 
                            rms=np.sqrt(np.mean(diff**2, axis=0)), max=np.max(np.abs(diff), axis=0))
 
 
-def compare_to_adams(params: DeltaParams, number: int, mass_model: str = "lumped",
-                     method: str = "pinocchio") -> AdamsComparison:
-    """Torques of ``method``/``mass_model`` at ADAMS's samples of thesis trajectory ``number`` (1–4)."""
-    traj = builtin_trajectory(number, params, dt=None, grid="thesis")
-    t, tau_adams = adams_series(number, traj.profile.duration)
-    at_adams = sample_line(params, traj.start, traj.end, traj.profile, t)
-    model = torques(params, at_adams.joints, method, mass_model)
-    return compare_series(t, smooth_mask(t, traj.profile.switch_times), tau_adams, model)
+@dataclass(frozen=True)
+class AdamsRun:
+    """ADAMS's samples of one thesis trajectory and the planned motion at those instants.
+
+    Attributes:
+        number: the thesis trajectory (1–8).
+        t: (N,) ADAMS times within [0, T] [s]; tau: (N, 3) ADAMS torques [N·m].
+        smooth: (N,) mask of the samples away from the acceleration switches.
+        motion: the joint motion of the planned trajectory at ``t`` (shared by every model compared).
+    """
+
+    number: int
+    t: np.ndarray
+    tau: np.ndarray
+    smooth: np.ndarray
+    motion: JointMotion
+
+
+def adams_run(params: DeltaParams, number: int) -> AdamsRun:
+    """ADAMS's torques of thesis trajectory ``number`` and the planned motion at ADAMS's sample times."""
+    start, end, profile = builtin_profile(number)
+    t, tau_adams = adams_series(number, profile.duration)
+    motion = sample_line(params, start, end, profile, t).joints
+    return AdamsRun(number=number, t=t, tau=tau_adams, smooth=smooth_mask(t, profile.switch_times), motion=motion)
+
+
+def compare_to_adams(params: DeltaParams, number: int, mass_model: str = "lumped", method: str = "pinocchio",
+                     run: AdamsRun | None = None) -> AdamsComparison:
+    """Torques of ``method``/``mass_model`` at ADAMS's samples of thesis trajectory ``number`` (1–8).
+
+    Args:
+        run: :func:`adams_run` of ``params`` and ``number`` to reuse (built if omitted).
+    """
+    run = adams_run(params, number) if run is None else run
+    model = torques(params, run.motion, method, mass_model)
+    return compare_series(run.t, run.smooth, run.tau, model)

@@ -15,8 +15,8 @@ from .errors import InvalidParametersError
 
 THESIS_TRAJECTORIES = tuple(range(1, 9))
 """Numbers of the thesis's eight test trajectories."""
-ADAMS_TRAJECTORIES = (1, 2, 3, 4)
-"""Trajectories with stored ROS and ADAMS results."""
+ADAMS_TRAJECTORIES = THESIS_TRAJECTORIES
+"""Trajectories with stored ROS and ADAMS results (all eight)."""
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ def thesis_trajectory(number: int) -> ThesisTrajectory:
 
 
 def thesis_ros(number: int) -> np.recarray:
-    """The thesis's ROS output for trajectory 1–4: ``t_s, x_m, y_m, z_m, theta{1,2,3}_rad, tauA{1,2,3}_Nm``.
+    """The thesis's ROS output for trajectory 1–8: ``t_s, x_m, y_m, z_m, theta{1,2,3}_rad, tauA{1,2,3}_Nm``.
 
     The ``tauA`` columns are the thesis's stored Method A torques, which carry its documented
     velocity/acceleration error (see the data README).
@@ -71,7 +71,7 @@ def thesis_ros(number: int) -> np.recarray:
 
 
 def thesis_adams(number: int) -> np.recarray:
-    """ADAMS motor torques for trajectory 1–4: ``t_s, tau{1,2,3}_Nm`` (project sign convention)."""
+    """ADAMS motor torques for trajectory 1–8: ``t_s, tau{1,2,3}_Nm`` (project sign convention)."""
     _check(number, ADAMS_TRAJECTORIES)
     return _table(f"t{number}_adams.csv")
 

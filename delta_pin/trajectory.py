@@ -125,8 +125,11 @@ def thesis_grid(profile: LSPBProfile, pas1: int = 50, pas2: int = 150) -> tuple[
     """The thesis's sampling: ``pas1 + 1`` samples over [0, τ], ``pas2`` up to T − τ, ``pas1 − 1``, then T.
 
     Times are accumulated step by step as the thesis did, so they match its stored ``t_s`` column
-    to the last digits; phases follow :meth:`LSPBProfile.phase` of those accumulated times, which
-    is also what reproduces the thesis's stored torques at the switch samples.
+    to the last digits. Phases follow the thesis's own rule, not :meth:`LSPBProfile.phase`: its
+    time law is piecewise with inclusive upper ends (accelerate for t ≤ τ, cruise for
+    τ < t ≤ T − τ, decelerate after), so a sample that lands exactly on a switch takes the phase
+    that *ends* there. That is what reproduces its stored torques at the switch samples (on the
+    slow trajectories 5–8 the accumulated time of sample 50 is exactly τ).
 
     Returns:
         t (pas1 + pas2 + pas1 + 1,) [s] and the phase of each sample.
@@ -143,7 +146,8 @@ def thesis_grid(profile: LSPBProfile, pas1: int = 50, pas2: int = 150) -> tuple[
         acc += step
         t[k] = acc
     t[-1] = T
-    return t, profile.phase(t)
+    phase = np.where(t <= tau, ACCELERATE, np.where(t <= T - tau, CRUISE, DECELERATE))
+    return t, phase
 
 
 # ---------------------------------------------------------------------------- trajectories
@@ -191,13 +195,7 @@ def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *
         InvalidParametersError: zero-length path, vmax ≤ 0, amax ≤ 0, non-finite input, bad dt.
         UnreachableError: naming the first time and point that leave the reachable space.
     """
-    start, end = check_point(start, "start"), check_point(end, "end")
-    delta = end - start
-    length = float(np.linalg.norm(delta))
-    if length == 0.0:
-        raise InvalidParametersError(f"start and end coincide at {format_point(start)} m: zero-length path",
-                                     "end", end)
-    profile = LSPBProfile(length, float(vmax), float(amax))
+    start, end, profile = line_profile(start, end, vmax, amax)
     if grid == "uniform":
         t, phase = uniform_grid(profile, 1e-3 if dt is None else dt)
     elif grid == "thesis":
@@ -205,6 +203,26 @@ def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *
     else:
         raise InvalidParametersError(f"unknown grid {grid!r}; expected 'uniform' or 'thesis'", "grid", grid)
     return sample_line(params, start, end, profile, t, phase)
+
+
+def line_profile(start, end, vmax: float, amax: float) -> tuple[np.ndarray, np.ndarray, LSPBProfile]:
+    """The checked end points (3,) [m] and the LSPB profile of a straight line from ``start`` to ``end``.
+
+    Raises:
+        InvalidParametersError: non-finite or coincident end points, vmax ≤ 0 or amax ≤ 0.
+    """
+    start, end = check_point(start, "start"), check_point(end, "end")
+    length = float(np.linalg.norm(end - start))
+    if length == 0.0:
+        raise InvalidParametersError(f"start and end coincide at {format_point(start)} m: zero-length path",
+                                     "end", end)
+    return start, end, LSPBProfile(length, float(vmax), float(amax))
+
+
+def builtin_profile(number: int) -> tuple[np.ndarray, np.ndarray, LSPBProfile]:
+    """Start, end [m] and LSPB profile of thesis trajectory ``number`` (1–8), as :func:`builtin_trajectory` has them."""
+    spec = thesis_trajectory(number)
+    return line_profile(spec.start, spec.end, spec.vmax, spec.amax)
 
 
 def sample_line(params: DeltaParams, start, end, profile: LSPBProfile, t, phase=None) -> Trajectory:

@@ -4,8 +4,8 @@
 |---|---|---|
 | Pinocchio vs A vs B | 1e-9 of peak |τ| | issue requirement; observed ~1e-15 (same physics, exact algebra) |
 | power balance | 1e-6 relative | central difference with h = 1e-6 s: O(h²) truncation, O(ε·E/h) ≈ 1e-8 rounding |
-| stored Method A | 1e-9 N·m | issue requirement; observed ~1e-13 |
-| ADAMS RMS | 1.5 / 3.7 N·m | issue bounds (ADAMS is another model: point masses, its own solver) |
+| stored Method A | 1e-12 N·m | issue requirement; observed ≤ 9e-13 (the slow trajectories add p0 ≈ 0.5 to a) |
+| ADAMS RMS | 1.5 / 3.7 N·m (1–4), 0.5 N·m (5–8) | issue bounds (ADAMS is another model: point masses, its own solver) |
 """
 
 import numpy as np
@@ -78,28 +78,34 @@ def test_power_balance(mass_model, n):
         assert power == pytest.approx(de_dt, rel=1e-6, abs=1e-6 * np.abs(tau).max())
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 4])
+@pytest.mark.parametrize("n", range(1, 9))
 def test_reproduces_the_thesis_stored_method_a_with_its_documented_error(n):
-    """The thesis added p0 to v and a; doing the same reproduces its stored torques."""
+    """The thesis added p0 to v and a; doing the same reproduces its stored torques (to 1e-12 N·m: the
+    same formulas in double precision, observed ≤ 9e-13 on the slow ones, whose a carries p0 ≈ 0.5)."""
     traj = builtin_trajectory(n, grid="thesis")
     ros = thesis_ros(n)
     stored = np.column_stack([ros.tauA1_Nm, ros.tauA2_Nm, ros.tauA3_Nm])
     wrong = method_a(THESIS, traj.p, traj.v + traj.start, traj.a + traj.start)
-    assert np.max(np.abs(wrong - stored)) <= 1e-9
-    # … and the correct physics differs from them by several N·m (reference README: up to 6.2–8.4)
+    assert np.max(np.abs(wrong - stored)) <= 1e-12
+    # … and the correct physics differs from them by several N·m on the fast trajectories and about
+    # 1 N·m on the slow ones (reference README: up to 6.2–8.4 and about 1)
     correct = method_a(THESIS, traj.p, traj.v, traj.a)
-    assert 3.0 < np.max(np.abs(correct - stored)) < 10.0
+    low, high = (3.0, 10.0) if n <= 4 else (0.5, 2.0)
+    assert low < np.max(np.abs(correct - stored)) < high
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 4])
-@pytest.mark.parametrize("mass_model, bound", [("adams", 1.5), ("lumped", 3.7)])
+@pytest.mark.parametrize("n, mass_model, bound", [(n, "adams", 1.5) for n in (1, 2, 3, 4)]
+                         + [(n, "lumped", 3.7) for n in (1, 2, 3, 4)]
+                         + [(n, mm, 0.5) for n in (5, 6, 7, 8) for mm in ("adams", "lumped")])
 def test_against_adams(n, mass_model, bound):
     cmp = compare_to_adams(THESIS, n, mass_model)
     assert cmp.smooth.sum() > 900  # almost all of ADAMS's ~1000 samples are compared
     assert np.all(cmp.rms <= bound), cmp.rms
 
 
-def test_adams_layout_is_closer_to_adams_than_lumped():
+def test_adams_layout_is_closer_to_adams_than_lumped_on_the_fast_trajectories():
+    """Where inertia matters (1–4) the point-mass layout wins clearly; on the slow ones gravity dominates
+    and all models are within ~0.01 N·m of each other (not asserted: no model is meant to win there)."""
     for n in (1, 2, 3, 4):
         assert compare_to_adams(THESIS, n, "adams").rms.mean() < compare_to_adams(THESIS, n, "lumped").rms.mean()
 

@@ -48,7 +48,7 @@ def test_fk_of_zero():
     np.testing.assert_allclose(forward_kinematics(THESIS, np.zeros(3)), (0.0, 0.0, -0.4074309757), atol=1e-10)
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 4])
+@pytest.mark.parametrize("n", range(1, 9))
 def test_thesis_theta_columns(n):
     ros = thesis_ros(n)
     p = np.column_stack([ros.x_m, ros.y_m, ros.z_m])

@@ -73,7 +73,7 @@ def test_uniform_grid_includes_switches_and_ends():
     assert np.all(np.diff(t) > 0) and np.max(np.diff(t)) <= 1e-3 + 1e-15
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 4])
+@pytest.mark.parametrize("n", range(1, 9))
 def test_thesis_grid_reproduces_the_thesis_times(n):
     tr = builtin_trajectory(n, grid="thesis")
     ros = thesis_ros(n)
@@ -107,6 +107,12 @@ def test_thesis_grid_shape_and_errors():
     assert t.size == 251 and t[-1] == prof.duration
     with pytest.raises(InvalidParametersError):
         thesis_grid(prof, 0, 150)
+    # The thesis's time law has inclusive upper ends: a sample exactly on a switch takes the phase that
+    # ends there (trajectory 8's sample 50 lands exactly on τ = 0.02 s; its stored torques need this).
+    slow = LSPBProfile(0.8, 0.2, 10.0)
+    t, phase = thesis_grid(slow, 50, 150)
+    assert t[50] == slow.blend_time and phase[50] == ACCELERATE and phase[51] == CRUISE
+    assert phase[201] == DECELERATE and phase[-1] == DECELERATE
 
 
 @pytest.mark.parametrize(
