@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from functools import lru_cache
 from importlib import resources
 
 from .errors import InvalidParametersError
@@ -62,9 +63,15 @@ def urdf_text(params: DeltaParams | None = None, mass_model: str = "lumped") -> 
     Raises:
         InvalidParametersError: unknown mass model.
     """
+    return _render(DeltaParams() if params is None else params, check_mass_model(mass_model))
+
+
+@lru_cache(maxsize=64)
+def _render(params: DeltaParams, mass_model: str) -> str:
+    """The xacro rendering behind :func:`urdf_text`, cached: it is a pure function of frozen
+    parameters and returns an immutable string, and xacro takes ~0.1 s per call (every model build)."""
     import xacro  # imported here: xacro is only needed to render
 
-    params = DeltaParams() if params is None else params
     args = xacro_arguments(params, mass_model)
     doc = xacro.parse(xacro_text())
     xacro.process_doc(doc, mappings=args)

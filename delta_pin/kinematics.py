@@ -426,3 +426,32 @@ def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> Joint
     qd = np.stack([rd[..., 0], rd[..., 1] - rd[..., 0], rd[..., 2]], axis=-1)
     qdd = np.stack([rdd[..., 0], rdd[..., 1] - rdd[..., 0], rdd[..., 2]], axis=-1)
     return JointMotion(p=p, v=v, a=a, q=q, qd=qd, qdd=qdd)
+
+
+def forearm_tips(params: DeltaParams, q: np.ndarray) -> np.ndarray:
+    """Forearm tip positions [m] of the open chains for leg joint angles ``q`` (N, leg, joint) → (N, 3, 3).
+
+    The chain the URDF and the MJCF build: shaft ``A_i = RA·u_i``, arm ``L1·g(θ1)``, forearm
+    ``L2·(cos β·g(ψ) + sin β·w_i)`` with ψ = θ1 + θ2 (joint order as in :class:`JointMotion`). On a
+    closed loop the tip sits on its platform socket; for a simulated state :func:`closure_gaps` is
+    the closure error, evaluated for a whole run at once instead of one engine call per step.
+    """
+    q = np.asarray(q, dtype=float)
+    u, w = leg_axes(params)
+    theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
+
+    def g(angle):
+        return np.cos(angle)[..., None] * u + np.sin(angle)[..., None] * -_Z
+
+    return (params.RA * u + params.L1 * g(theta1)
+            + params.L2 * (np.cos(beta)[..., None] * g(psi) + np.sin(beta)[..., None] * w))
+
+
+def closure_gaps(params: DeltaParams, q: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Forearm tip minus platform socket ``P_tip,i − (p + RB·u_i)`` [m], (N, leg, xyz).
+
+    Args:
+        q: (N, 3, 3) leg joint angles [rad] (sample, leg, joint); p: (N, 3) platform positions [m].
+    """
+    u, _ = leg_axes(params)
+    return forearm_tips(params, q) - (np.asarray(p, dtype=float)[:, None, :] + params.RB * u)

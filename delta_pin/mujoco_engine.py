@@ -42,13 +42,14 @@ clamped at 2·dt). A well-conditioned motion hardly notices (thesis trajectories
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
 
 from .description import check_mass_model
 from .errors import DeltaPinError, InvalidParametersError
-from .kinematics import JointMotion
+from .kinematics import JointMotion, closure_gaps
 from .mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
 from .params import DeltaParams
 from .replay import Tracking, step_grid
@@ -74,6 +75,23 @@ def require_mujoco():
         raise DeltaPinError(f"MuJoCo {mujoco.__version__} is too old: delta_pin needs mujoco >= "
                             f"{'.'.join(map(str, MIN_MUJOCO))} (pip install -U 'delta_pin[mujoco]')")
     return mujoco
+
+
+@contextmanager
+def captured_warnings(mujoco):
+    """Collect MuJoCo's warnings in a list while inside; restore the previous handler after.
+
+    MuJoCo's default handler appends every warning to ``MUJOCO_LOG.TXT`` in the working directory,
+    a file the user never asked for; the engine reports what matters (divergence) as errors. The
+    handler is process-global: do not step MuJoCo from two threads of one process inside it.
+    """
+    previous = mujoco.get_mju_user_warning()
+    messages: list[str] = []
+    mujoco.set_mju_user_warning(messages.append)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 # ---------------------------------------------------------------------------- the model
@@ -346,8 +364,14 @@ class MujocoReplay(Tracking):
 
 def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distributed", *,
            timestep: float = DEFAULT_TIMESTEP, pd: tuple[float, float] | None = None,
-           torque_params: DeltaParams | None = None, schedule: StepSchedule | None = None) -> MujocoReplay:
+           torque_params: DeltaParams | None = None, schedule: StepSchedule | None = None,
+           feed: np.ndarray | None = None) -> MujocoReplay:
     """Drive MuJoCo's delta with Pinocchio's torques for a trajectory; RK4, exact initial state.
+
+    Open loop the controls are known before the run, so MuJoCo steps them by itself
+    (``mujoco.rollout``, one call per LSPB phase, the solver's warm start carried across):
+    the same ``mj_step`` sequence as a Python loop, bit for bit, without the interpreter between
+    steps. With ``pd`` the loop needs the state at each step and runs in Python.
 
     Args:
         params, trajectory: the robot (MJCF and reference) and the planned motion.
@@ -359,9 +383,12 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
             mass (say a 10 g heavier payload) shows how the replay exposes a model error.
         schedule: a :func:`step_schedule` of the same trajectory and timestep to reuse (it does not
             depend on the mass model).
+        feed: the step-mean feed torques (S, 3) [N·m] of this schedule and mass model to reuse (a
+            previous replay's ``feed_torque``); ``torque_params`` is then ignored.
 
     Raises:
-        InvalidParametersError: bad timestep or gains, or a schedule of another timestep.
+        InvalidParametersError: bad timestep or gains, a schedule of another timestep, or a feed of
+            another shape.
         DeltaPinError: the simulation produced non-finite states.
     """
     check_mass_model(mass_model)
@@ -379,57 +406,88 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
         raise InvalidParametersError(
             f"the schedule ends at {sched.t[-1]:.9g} s, the trajectory at {trajectory.profile.duration:.9g} s: "
             "a schedule of another trajectory", "schedule", sched.t[-1])
-    feed_params = params if torque_params is None else torque_params
-    feed = feed_torques(feed_params, sched.nodes.joints, mass_model)
-    feed = feed.reshape(sched.steps, len(GAUSS_NODES), 3).mean(axis=1)
+    if feed is None:
+        feed_params = params if torque_params is None else torque_params
+        feed = feed_torques(feed_params, sched.nodes.joints, mass_model)
+        feed = feed.reshape(sched.steps, len(GAUSS_NODES), 3).mean(axis=1)
+    elif np.shape(feed) != (sched.steps, 3):
+        raise InvalidParametersError(f"feed must have shape ({sched.steps}, 3) for this schedule, got "
+                                     f"{np.shape(feed)}", "feed", np.shape(feed))
 
     eng = MujocoDelta(params, mass_model, timestep=timestep)
-    mj, m, d = eng._mj, eng.model, eng.data
+    mj, m = eng._mj, eng.model
     q_ref, v_ref, _ = eng.to_generalized(sched.reference.joints)
-    motor_q, motor_v = eng.leg_q[:, 0], eng.actuated_v
-    n_steps = sched.steps
-    qpos = np.empty((n_steps + 1, m.nq))
-    pd_torque = np.zeros((n_steps, 3))
     if hasattr(mj.mjtDisableBit, "mjDSBL_AUTORESET"):  # a diverging run must fail, not restart from qpos0
         m.opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_AUTORESET)
     eng.set_state(q_ref[0], v_ref[0])
-    qpos[0] = d.qpos
-    controls = np.zeros((n_steps, m.nu))
+    controls = np.zeros((sched.steps, m.nu))
     controls[:, eng.actuators] = feed
-    ctrl, step = d.ctrl, mj.mj_step
-    # One MuJoCo time step per LSPB phase: the steps of a phase are equal.
-    bounds = np.flatnonzero(np.diff(sched.phase)) + 1
-    for lo, hi in zip(np.concatenate([[0], bounds]), np.concatenate([bounds, [n_steps]])):
-        m.opt.timestep = float(sched.h[lo])
+    with captured_warnings(mj) as warnings:
         if pd is None:
-            for k in range(lo, hi):
-                ctrl[:] = controls[k]
-                step(m, d)
-                qpos[k + 1] = d.qpos
+            qpos, pd_torque = _step_open_loop(eng, sched, controls), np.zeros((sched.steps, 3))
         else:
-            kp, kd = pd
-            for k in range(lo, hi):
-                fb = kp * (q_ref[k, motor_q] - d.qpos[motor_q]) + kd * (v_ref[k, motor_v] - d.qvel[motor_v])
-                pd_torque[k] = fb
-                ctrl[:] = controls[k]
-                ctrl[eng.actuators] += fb
-                step(m, d)
-                qpos[k + 1] = d.qpos
-        bad = int(d.warning[int(mj.mjtWarning.mjWARN_BADQACC)].number)
-        if bad or not np.all(np.isfinite(qpos[hi])):
-            raise DeltaPinError(f"MuJoCo replay diverged before t = {sched.t[hi]:.6g} s ({mass_model} model)")
-    sites = np.concatenate([eng.site_a, eng.site_b])
-    xpos = np.empty((n_steps + 1, 6, 3))
-    for k in range(n_steps + 1):  # positions only: mj_kinematics is all the sites need
-        d.qpos[:] = qpos[k]
-        mj.mj_kinematics(m, d)
-        xpos[k] = d.site_xpos[sites]
-    violation = np.max(np.linalg.norm(xpos[:, :3] - xpos[:, 3:], axis=2), axis=1)
+            qpos, pd_torque = _step_with_pd(eng, sched, controls, q_ref, v_ref, pd)
+    # Every MuJoCo warning here means a bad control or an unstable simulation (it then zeroes the
+    # control or the state and carries on): the replay has failed, whatever it ended at.
+    if warnings or not np.all(np.isfinite(qpos)):
+        detail = warnings[0] if warnings else (
+            f"non-finite state at t = {sched.t[int(np.argmax(~np.all(np.isfinite(qpos), axis=1)))]:.6g} s")
+        raise DeltaPinError(f"MuJoCo replay diverged ({mass_model} model): {detail}")
     p = qpos[:, eng.platform_q]
+    gaps = closure_gaps(params, qpos[:, eng.leg_q], p)
+    violation = np.max(np.linalg.norm(gaps, axis=2), axis=1)
     p_ref = sched.reference.p
     error = np.linalg.norm(p - p_ref, axis=1)
-    return MujocoReplay(t=sched.t, p=p, p_ref=p_ref, theta=qpos[:, motor_q], theta_ref=sched.reference.theta,
+    return MujocoReplay(t=sched.t, p=p, p_ref=p_ref, theta=qpos[:, eng.leg_q[:, 0]], theta_ref=sched.reference.theta,
                         error=error, constraint_violation=violation, end_error=float(error[-1]),
                         max_error=float(error.max()), feed_torque=feed, pd_torque=pd_torque,
                         max_pd_torque=float(np.max(np.abs(pd_torque))), pd_gains=pd, timestep=timestep,
-                        steps=n_steps)
+                        steps=sched.steps)
+
+
+def _phase_runs(sched: StepSchedule) -> list[tuple[int, int]]:
+    """(first, end) step indices of each run of equal steps (one per LSPB phase)."""
+    bounds = np.flatnonzero(np.diff(sched.phase)) + 1
+    return list(zip(np.concatenate([[0], bounds]).tolist(), np.concatenate([bounds, [sched.steps]]).tolist()))
+
+
+def _step_open_loop(eng: MujocoDelta, sched: StepSchedule, controls: np.ndarray) -> np.ndarray:
+    """qpos (S + 1, nq) at the step boundaries, stepped by ``mujoco.rollout`` phase by phase."""
+    from mujoco import rollout
+
+    mj, m, d = eng._mj, eng.model, eng.data
+    spec = mj.mjtState.mjSTATE_FULLPHYSICS
+    state = np.empty(mj.mj_stateSize(m, spec))
+    qpos = np.empty((sched.steps + 1, m.nq))
+    qpos[0] = d.qpos
+    for lo, hi in _phase_runs(sched):
+        m.opt.timestep = float(sched.h[lo])
+        mj.mj_getState(m, d, state, spec)
+        # rollout steps ``d`` itself and leaves it in the final state, so its warm start (not part
+        # of the physics state) carries into the next phase exactly as a plain mj_step loop does.
+        states, _ = rollout.rollout(m, d, state, controls[None, lo:hi], initial_warmstart=d.qacc_warmstart.copy())
+        qpos[lo + 1:hi + 1] = states[0, :, 1:1 + m.nq]  # the state vector starts with time, then qpos
+    return qpos
+
+
+def _step_with_pd(eng: MujocoDelta, sched: StepSchedule, controls: np.ndarray, q_ref: np.ndarray,
+                  v_ref: np.ndarray, gains: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """qpos (S + 1, nq) and the PD torques (S, 3) of a replay with a PD loop on the motor angles."""
+    mj, m, d = eng._mj, eng.model, eng.data
+    kp, kd = gains
+    motor_q, motor_v, act = eng.leg_q[:, 0], eng.actuated_v, eng.actuators
+    q_motor, v_motor = q_ref[:, motor_q], v_ref[:, motor_v]  # the references at the step starts
+    qpos = np.empty((sched.steps + 1, m.nq))
+    qpos[0] = d.qpos
+    pd_torque = np.empty((sched.steps, 3))
+    ctrl, q, v, step = d.ctrl, d.qpos, d.qvel, mj.mj_step
+    for lo, hi in _phase_runs(sched):
+        m.opt.timestep = float(sched.h[lo])
+        for k in range(lo, hi):
+            fb = kp * (q_motor[k] - q[motor_q]) + kd * (v_motor[k] - v[motor_v])
+            pd_torque[k] = fb
+            ctrl[:] = controls[k]
+            ctrl[act] += fb
+            step(m, d)
+            qpos[k + 1] = q
+    return qpos, pd_torque

@@ -26,6 +26,7 @@ import pinocchio as pin
 from . import leg_solver
 from .description import check_mass_model
 from .errors import DeltaPinError, InvalidParametersError
+from .kinematics import closure_gaps
 from .model import DeltaModel
 from .params import DeltaParams
 from .trajectory import ACCELERATE, CRUISE, DECELERATE, Trajectory, sample_line
@@ -172,7 +173,7 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
     p_ref = q_ref[ref_index][:, dm.platform_q]
     theta = out_q[:, dm.leg_q[:, 0]]
     theta_ref = q_ref[ref_index][:, dm.leg_q[:, 0]]
-    violation = np.array([np.max(np.abs(dm.constraint_residual(qk))) for qk in out_q])
+    violation = np.max(np.abs(closure_gaps(params, out_q[:, dm.leg_q], p)), axis=(1, 2))
     error = np.linalg.norm(p - p_ref, axis=1)
     return Replay(t=np.array(out_t), p=p, p_ref=p_ref, theta=theta, theta_ref=theta_ref, error=error,
                   constraint_violation=violation, end_error=float(error[-1]), max_error=float(error.max()),

@@ -312,6 +312,54 @@ def test_pd_loop_is_idle_with_correct_torques_and_carries_a_payload_mistake(requ
     assert np.sqrt(np.mean(mismatch**2)) <= 0.05 * np.sqrt(np.mean(error[cruise] ** 2))
 
 
+def test_open_loop_replay_is_a_plain_step_loop_bit_for_bit(fast):
+    """The rollout path is an optimisation only: a plain Python mj_step loop with the replay's own
+    controls and steps gives the same states to the last bit."""
+    traj, sched = fast
+    rp = replay(THESIS, traj, "adams", schedule=sched)
+    eng = MujocoDelta(THESIS, "adams")
+    eng.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+    q_ref, v_ref, _ = eng.to_generalized(sched.reference.joints)
+    eng.set_state(q_ref[0], v_ref[0])
+    platform = [eng.data.qpos[eng.platform_q].copy()]
+    first = {ph: np.flatnonzero(sched.phase == ph)[0] for ph in np.unique(sched.phase)}
+    for k, ph in enumerate(sched.phase):
+        eng.model.opt.timestep = sched.h[first[ph]]  # one MuJoCo step per phase: its steps are equal
+        eng.data.ctrl[eng.actuators] = rp.feed_torque[k]
+        mujoco.mj_step(eng.model, eng.data)
+        platform.append(eng.data.qpos[eng.platform_q].copy())
+    np.testing.assert_array_equal(rp.p, np.array(platform))
+
+
+def test_closure_violation_is_measured_on_mujocos_own_sites():
+    """The replay's closure violation comes from closed-form open-chain kinematics of MuJoCo's qpos; at
+    arbitrary (unassembled) states it equals the distance of MuJoCo's own sites to 1e-12 m (rounding on
+    ~1 m links)."""
+    from delta_pin.kinematics import closure_gaps
+
+    eng = MujocoDelta(THESIS, "distributed")
+    rng = np.random.default_rng(3)
+    qpos = rng.normal(size=(20, eng.model.nq)) * 0.5
+    for q in qpos:
+        eng.data.qpos[:] = q
+        mujoco.mj_kinematics(eng.model, eng.data)
+        sites = eng.data.site_xpos[eng.site_a] - eng.data.site_xpos[eng.site_b]
+        gaps = closure_gaps(THESIS, q[eng.leg_q][None], q[eng.platform_q][None])[0]
+        assert np.max(np.abs(gaps - sites)) <= 1e-12
+
+
+@pytest.mark.parametrize("feed, fragment", [(1e6, "huge value in QVEL"), (1e12, "huge value in CTRL")])
+def test_a_diverging_replay_is_an_error_and_writes_no_log(fast, tmp_path, monkeypatch, feed, fragment):
+    """MuJoCo's warnings (which it would append to MUJOCO_LOG.TXT in the working directory) become the
+    message of the error; no file appears where the user runs the command."""
+    traj, sched = fast
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DeltaPinError, match=f"MuJoCo replay diverged.*{fragment}"):
+        replay(THESIS, traj, "distributed", schedule=sched, feed=np.full((sched.steps, 3), feed))
+    assert list(tmp_path.iterdir()) == []
+    assert mujoco.get_mju_user_warning() is None  # the previous (default) handler is back
+
+
 def test_open_loop_replay_exposes_a_payload_mistake(fast):
     traj, sched = fast
     wrong = replay(THESIS, traj, "distributed", schedule=sched, torque_params=THESIS.replace(payload=0.01))
@@ -320,7 +368,8 @@ def test_open_loop_replay_exposes_a_payload_mistake(fast):
 
 @pytest.mark.parametrize("kwargs, fragment", [({"timestep": 0.0}, "timestep must be > 0"),
                                               ({"pd": (1.0, -1.0)}, "PD gains"),
-                                              ({"timestep": 1e-5}, "exceed the timestep")])
+                                              ({"timestep": 1e-5}, "exceed the timestep"),
+                                              ({"feed": np.zeros((3, 3))}, "feed must have shape")])
 def test_replay_rejects_bad_options(fast, kwargs, fragment):
     traj, sched = fast
     with pytest.raises(DeltaPinError, match=fragment):
