@@ -47,11 +47,13 @@ def torque_figure(t: np.ndarray, series: dict[str, np.ndarray], path: str | Path
     return path
 
 
-def replay_error_figure(replays: dict[int, dict], path: str | Path) -> Path:
+def replay_error_figure(replays: dict[int, dict], path: str | Path,
+                        title: str = "Forward-dynamics replay of the computed torques") -> Path:
     """Platform tracking error of forward-dynamics replays over normalized time, log scale.
 
     Args:
-        replays: trajectory number → {mass model → :class:`~delta_pin.replay.Replay`}.
+        replays: trajectory number → {mass model → a :class:`~delta_pin.replay.Tracking`}.
+        title: the figure's title (say which engine replayed).
     """
     plt = _pyplot()
     models = list(next(iter(replays.values())))
@@ -66,7 +68,45 @@ def replay_error_figure(replays: dict[int, dict], path: str | Path) -> Path:
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].set_ylabel("platform tracking error |p − p_ref| [m]")
     axes[0][-1].legend(fontsize=8, loc="best")
-    fig.suptitle("Forward-dynamics replay of the computed torques")
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def growth_figure(results: dict, path: str | Path) -> Path:
+    """Open-loop replay errors of exponentially growing runs against exp(λt) of the linearized plant.
+
+    Args:
+        results: trajectory number → :class:`~delta_pin.validate.TrajectoryResult` (with stability,
+            and MuJoCo replays when it ran).
+    """
+    plt = _pyplot()
+    first = next(iter(results.values()))
+    models = list(first.stability)
+    fig, axes = plt.subplots(len(results), len(models), figsize=(4.2 * len(models), 3.6 * len(results)),
+                             sharey=True, squeeze=False)
+    floor = 1e-16
+    for row, (n, r) in zip(axes, results.items()):
+        for ax, mm in zip(row, models):
+            runs = {"Pinocchio": r.replays[mm]}
+            if r.mujoco_replays:
+                runs["MuJoCo"] = r.mujoco_replays[mm]
+            for label, rp in runs.items():
+                ax.semilogy(rp.t, np.maximum(rp.error, floor), label=f"{label} open loop", linewidth=1.2)
+                # the linearized growth, anchored at the run's end error
+                lam = r.stability[mm].linearized_rate
+                window = rp.t >= rp.t[-1] - 1.0
+                ax.semilogy(rp.t[window], rp.error[-1] * np.exp(lam * (rp.t[window] - rp.t[-1])), "k--",
+                            linewidth=0.9, label="exp(λt), linearized" if label == "Pinocchio" else None)
+            ax.set_title(f"trajectory {n}, {mm} (λ = {r.stability[mm].linearized_rate:.2f} 1/s)", fontsize=9)
+            ax.set_xlabel("time t [s]")
+            ax.grid(True, which="both", alpha=0.3)
+        row[0].set_ylabel("|p − p_ref| [m]")
+    axes[0][-1].legend(fontsize=8, loc="lower right")
+    fig.suptitle("Open-loop growth of the replay error: fitted vs the linearized plant at the end state")
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

@@ -6,20 +6,22 @@ import pytest
 
 from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS
-from delta_pin.validate import report_markdown, run_validation, summary
+from delta_pin.validate import run_validation, summary
+from delta_pin.validation_report import report_markdown
 
 
 @pytest.fixture(scope="module")
 def validation(tmp_path_factory):
+    """Trajectories 1 (fast, stable enough open loop) and 8 (slow, open-loop unstable), in two workers."""
     out = tmp_path_factory.mktemp("validation")
-    assert main(["validate", "--out", str(out), "--trajectories", "1,5", "--quiet"]) == 0
+    assert main(["validate", "--out", str(out), "--trajectories", "1,8", "--quiet"]) == 0
     return out, json.loads((out / "summary.json").read_text())
 
 
 def test_summary_keys_and_bounds(validation):
     _, summary = validation
-    assert set(summary) == {"1", "5", "meta"}
-    for n in ("1", "5"):
+    assert set(summary) == {"1", "8", "meta"}
+    for n in ("1", "8"):
         entry = summary[n]
         peak = max(max(v) for v in entry["peak_torque_Nm"].values())
         # the three methods agree to 1e-9 of the peak torque
@@ -29,19 +31,39 @@ def test_summary_keys_and_bounds(validation):
         for mm in ("distributed", "adams"):
             assert entry["replay_end_error_m"][mm] <= 1e-6
         assert all(len(entry["peak_torque_Nm"][mm]) == 3 for mm in MASS_MODELS)
-        # MuJoCo: rigid inverse within 1e-9 of the peak, open-loop replay within 5e-6 m, closures sub-nanometre
-        for key in ("mujoco_inverse_rel", "mujoco_replay_end_error_m", "mujoco_replay_constraint_violation_m"):
+        # MuJoCo: rigid inverse within 1e-9 of the peak, closures sub-nanometre
+        for key in ("mujoco_inverse_rel", "mujoco_replay_end_error_m", "mujoco_replay_constraint_violation_m",
+                    "linearized_growth_rate_1_s"):
             assert set(entry[key]) == set(MASS_MODELS)
+        assert set(entry["open_loop_growth_rate_1_s"]) == {"pinocchio", "mujoco"}
         for mm in MASS_MODELS:
             assert entry["mujoco_inverse_rel"][mm] <= 1e-9
-            assert entry["mujoco_replay_end_error_m"][mm] <= 5e-6
             assert entry["mujoco_replay_constraint_violation_m"][mm] <= 1e-9
+        # the thesis's stored torques reproduced with its error to 1e-12 N·m (all eight have them now)
+        assert entry["thesis_stored"]["reproduction_Nm"] <= 1e-12
+        assert len(entry["adams_rms_Nm"]["thesis_stored"]) == 3
     assert summary["meta"]["mujoco_version"] and summary["meta"]["mujoco_timestep_s"] == 1e-4
-    adams = summary["1"]["adams_rms_Nm"]
-    assert max(adams["adams"]) <= 1.5 and max(adams["lumped"]) <= 3.7
-    assert len(adams["thesis_stored"]) == 3
-    assert "adams_rms_Nm" not in summary["5"]  # no ADAMS data for the slow trajectories
-    assert summary["1"]["thesis_stored"]["reproduction_Nm"] <= 1e-9
+    assert max(summary["1"]["adams_rms_Nm"]["adams"]) <= 1.5 and max(summary["1"]["adams_rms_Nm"]["lumped"]) <= 3.7
+    assert max(summary["8"]["adams_rms_Nm"]["adams"]) <= 0.5 and max(summary["8"]["adams_rms_Nm"]["lumped"]) <= 0.5
+
+
+def test_trajectory_8_is_decided(validation):
+    """Trajectory 1 is judged open loop (≤ 5e-6 m); trajectory 8 grows exponentially, so it is judged
+    closed loop: the PD replay ends ≤ 5e-6 m with a loop adding ≤ 1e-3 of the peak torque, and its
+    open-loop error grows at the linearized plant's rate (within 25 %) in both engines."""
+    _, summary = validation
+    fast, slow = summary["1"], summary["8"]
+    assert not fast["exponential_growth"] and "mujoco_pd_end_error_m" not in fast
+    assert max(fast["mujoco_replay_end_error_m"].values()) <= 5e-6
+    assert slow["exponential_growth"]
+    assert min(slow["linearized_amplification"].values()) > summary["meta"]["exponential_amplification"]
+    for mm in MASS_MODELS:
+        peak = max(slow["peak_torque_Nm"][mm])
+        assert slow["mujoco_pd_end_error_m"][mm] <= 5e-6
+        assert slow["mujoco_pd_max_torque_Nm"][mm] <= 1e-3 * peak
+        rate = slow["linearized_growth_rate_1_s"][mm]
+        for engine in ("pinocchio", "mujoco"):
+            assert slow["open_loop_growth_rate_1_s"][engine][mm] == pytest.approx(rate, rel=0.25)
 
 
 def test_report_opens_with_a_summary_of_the_run(validation):
@@ -49,14 +71,19 @@ def test_report_opens_with_a_summary_of_the_run(validation):
     report = (out / "report.md").read_text()
     head = report.split("## 1.", 1)[0]
     assert "## Summary" in head and len(head.splitlines()) < 20
-    end = max(summary[n]["replay_end_error_m"]["distributed"] for n in ("1", "5"))
+    end = max(summary[n]["replay_end_error_m"]["distributed"] for n in ("1", "8"))
     assert f"{end:.3g}" in head  # the summary's numbers are the run's
     assert f"{summary['1']['thesis_stored']['correction_Nm']:.2f}" in report
-    inverse = max(summary[n]["mujoco_inverse_rel"][mm] for n in ("1", "5") for mm in MASS_MODELS)
+    inverse = max(summary[n]["mujoco_inverse_rel"][mm] for n in ("1", "8") for mm in MASS_MODELS)
     assert f"{inverse:.1e} of the peak" in head
-    assert "## 6. MuJoCo" in report and "6 of 6 runs end within the target" in report
-    for name in ("torques_methods_1.png", "torques_mass_models_5.png", "adams_1.png", "replay_error.png",
-                 "mujoco_replay_error.png"):
+    assert "## 6. MuJoCo" in report and "3 of 3 runs without exponential growth end within the target" in report
+    assert "## 7. Open-loop stability" in report
+    rate = summary["8"]["linearized_growth_rate_1_s"]["distributed"]
+    fitted = summary["8"]["open_loop_growth_rate_1_s"]["mujoco"]["distributed"]
+    assert f"{rate:.3f}" in report and f"{fitted:.3g}" in report  # a number per trajectory, from the run
+    assert "Trajectory 8: fitted" in report and "it grows exponentially" in report
+    for name in ("torques_methods_1.png", "torques_mass_models_8.png", "adams_1.png", "adams_8.png",
+                 "replay_error.png", "mujoco_replay_error.png", "open_loop_growth.png"):
         assert (out / name).stat().st_size > 10_000
         assert f"]({name})" in report
 
@@ -71,28 +98,31 @@ def test_bad_trajectory_lists(tmp_path, capsys, text, fragment):
 
 def test_validation_without_mujoco_says_so(monkeypatch):
     """MuJoCo is optional: without it the run still completes and the report says what was skipped."""
-    import delta_pin.validate as validate_module
+    import delta_pin.validation_report as report_module
 
-    results = run_validation([4], progress=False, mujoco=False)
+    results = run_validation([4], progress=False, mujoco=False, workers=1)
     entry = summary(results)["4"]
     assert not any(key.startswith("mujoco") for key in entry)
+    assert set(entry["open_loop_growth_rate_1_s"]) == {"pinocchio"}
     assert "not requested" in report_markdown(results, {})
-    monkeypatch.setattr(validate_module, "mujoco_version", lambda: None)  # as if it were not installed
+    monkeypatch.setattr(report_module, "mujoco_version", lambda: None)  # as if it were not installed
     report = report_markdown(results, {})
     assert "MuJoCo is not installed" in report and "pip install .[mujoco]" in report
 
 
-def test_runs_beyond_the_mujoco_target_are_replayed_with_a_pd_loop(monkeypatch):
-    """A run over the 5e-6 m target (here: any run, with the target lowered to 1e-12 m) gets a PD replay,
-    whose idle loop and small end error the summary and the report state."""
+def test_exponential_runs_are_replayed_with_a_pd_loop(monkeypatch):
+    """A run the plant amplifies beyond the threshold (here: trajectory 1, with the threshold lowered to 1)
+    gets a PD replay per mass model, whose idle loop and small end error the summary and the report state."""
     import delta_pin.validate as validate_module
+    from delta_pin.validation_report import report_markdown
 
-    monkeypatch.setattr(validate_module, "MUJOCO_END_ERROR_BOUND", 1e-12)
-    results = run_validation([1], progress=False)
+    monkeypatch.setattr(validate_module, "EXPONENTIAL_AMPLIFICATION", 1.0)
+    results = run_validation([1], progress=False, workers=1)
     entry = summary(results)["1"]
-    (mm, end), = entry["mujoco_pd_replay_end_error_m"].items()
-    assert mm == max(MASS_MODELS, key=lambda k: entry["mujoco_replay_end_error_m"][k])
-    assert end <= 5e-6 and entry["mujoco_pd_max_torque_Nm"][mm] <= 1e-2
+    assert entry["exponential_growth"] and set(entry["mujoco_pd_end_error_m"]) == set(MASS_MODELS)
+    for mm in MASS_MODELS:
+        assert entry["mujoco_pd_end_error_m"][mm] <= 5e-6 and entry["mujoco_pd_max_torque_Nm"][mm] <= 1e-2
     report = report_markdown(results, {})
-    assert "0 of 3 runs end within the target" in report and "Replayed with a PD loop" in report
-    assert f"{entry['mujoco_pd_max_torque_Nm'][mm]:.3g} N·m" in report
+    assert "0 of 0 runs without exponential growth" in report and "replayed with a PD loop" in report
+    rel = entry["mujoco_pd_max_torque_Nm"]["lumped"] / max(entry["peak_torque_Nm"]["lumped"])
+    assert f"{rel:.1e} |" in report  # the table's last column, from the run
