@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli import UsageError, add_robot_options, robot_params
+from . import UsageError, add_robot_options, robot_params
 
 CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3",
                "theta1_dot", "theta2_dot", "theta3_dot", "theta1_ddot", "theta2_ddot", "theta3_ddot",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..cli import add_robot_options, robot_params, write_text
+from . import add_robot_options, robot_params, write_text
 
 
 def register(subparsers) -> None:

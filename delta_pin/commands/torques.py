@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cli import UsageError, add_robot_options, robot_params
+from . import UsageError, add_robot_options, robot_params
 
 
 def add_trajectory_options(parser: argparse.ArgumentParser, required: bool = True) -> None:

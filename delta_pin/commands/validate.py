@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..cli import UsageError
+from . import UsageError
 
 
 def parse_trajectories(text: str) -> list[int]:

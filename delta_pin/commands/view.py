@@ -10,7 +10,7 @@ import threading
 import time
 from pathlib import Path
 
-from ..cli import UsageError, add_robot_options, robot_params
+from . import UsageError, add_robot_options, robot_params
 
 _LINE_OPTIONS = ("start", "end", "vmax", "amax")
 _REPEAT_PAUSE = 1.0  # s the live viewer holds the end pose before playing the motion again

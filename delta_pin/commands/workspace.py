@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from ..cli import UsageError, add_robot_options, robot_params
+from . import UsageError, add_robot_options, robot_params
 
 
 def register(subparsers) -> None:
