@@ -142,7 +142,7 @@ def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
         UnreachableError: naming the first unreachable point and its leg.
     """
     p, single = _batch(p, "platform position")
-    theta, closes = _inverse_masked(params, p)
+    theta, closes = inverse_kinematics_masked(params, p)
     if not np.all(closes):
         i, leg = np.argwhere(~closes)[0]
         when = "" if times is None else f" at t = {float(np.asarray(times)[i]):.6g} s"
@@ -154,8 +154,14 @@ def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
     return _out(theta, single)
 
 
-def _inverse_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Elbow-out IK of an (N, 3) batch that flags instead of raising (the one IK implementation).
+def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Elbow-out IK of a batch that flags unreachable legs instead of raising (the one IK implementation).
+
+    :func:`inverse_kinematics` is this plus the error; callers that expect unreachable points
+    (workspace membership, error messages) use the mask directly.
+
+    Args:
+        p: (N, 3) platform centre positions [m] (a batch: a single point is ``p[None]``).
 
     Returns:
         theta: (N, 3) motor angles [rad] in (−π, π], NaN where a leg cannot close.
@@ -193,7 +199,7 @@ def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
         SingularConfigurationError: the sphere centres are collinear.
     """
     theta, single = _batch(theta, "motor angles")
-    p, collinear, apart, spread = _trilaterate(_sphere_centres(params, theta), params.L2)
+    p, collinear, apart, spread = _trilaterate(sphere_centres(params, theta), params.L2)
     if np.any(collinear):
         k = int(np.argmax(collinear))
         raise SingularConfigurationError(
@@ -211,19 +217,29 @@ def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
     return _out(p, single)
 
 
-def _forward_masked(params: DeltaParams, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """FK of an (N, 3) batch that flags instead of raising (same implementation as forward_kinematics).
+def forward_kinematics_masked(params: DeltaParams, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """FK of a batch that flags instead of raising (same implementation as :func:`forward_kinematics`).
+
+    Args:
+        theta: (N, 3) motor angles [rad] (a batch: a single set is ``theta[None]``).
 
     Returns:
         p: (N, 3) platform positions [m], NaN where the loops cannot close.
         closes: (N,) bool, True where the three spheres meet (and their centres are not collinear).
     """
-    p, collinear, apart, _ = _trilaterate(_sphere_centres(params, theta), params.L2)
+    p, collinear, apart, _ = _trilaterate(sphere_centres(params, theta), params.L2)
     return p, ~(collinear | apart)
 
 
-def _sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
-    """Centres ``C_i = E_i − RB·u_i`` [m] of the spheres the platform centre lies on: (N, 3) → (N, 3, 3)."""
+def sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
+    """Centres ``C_i = E_i − RB·u_i`` [m] of the spheres (radius L2) the platform centre lies on.
+
+    Args:
+        theta: (N, 3) motor angles [rad].
+
+    Returns:
+        (N, 3, 3) centres [m] (sample, leg, xyz).
+    """
     u, _ = leg_axes(params)
     return elbow_positions(params, theta) - params.RB * u[None]
 

@@ -63,7 +63,13 @@ from typing import Callable
 import numpy as np
 
 from .errors import InvalidParametersError
-from .kinematics import _forward_masked, _inverse_masked, _sphere_centres, forearm_directions, passive_angles
+from .kinematics import (
+    forearm_directions,
+    forward_kinematics_masked,
+    inverse_kinematics_masked,
+    passive_angles,
+    sphere_centres,
+)
 from .params import DeltaParams
 
 #: The constraints in the order of their bits in :attr:`WorkspaceResult.violations`.
@@ -291,7 +297,7 @@ def evaluate_grid(params: DeltaParams, *, progress: bool | None = None) -> tuple
     def chunk(start: int, stop: int):
         i, j, k = np.unravel_index(np.arange(start, stop), (n, n, n))
         theta = np.column_stack([grid[i], grid[j], grid[k]])
-        p, closes = _forward_masked(params, theta)
+        p, closes = forward_kinematics_masked(params, theta)
         p, theta = p[closes], theta[closes]
         return p, theta, constraint_violations(params, p, theta)
 
@@ -373,7 +379,7 @@ def in_effective_workspace(params: DeltaParams, points) -> np.ndarray:
 def _membership(params: DeltaParams, p: np.ndarray) -> np.ndarray:
     inside = _in_box(params, p)  # the cheapest test first: it settles most samples of a bounding grid
     idx = np.flatnonzero(inside)
-    theta, closes = _inverse_masked(params, p[idx])
+    theta, closes = inverse_kinematics_masked(params, p[idx])
     ok = np.all(closes, axis=1) & np.all(_in_angle_range(theta, params.theta1_min, params.theta1_max), axis=1)
     idx, theta = idx[ok], theta[ok]
     lower = _is_lower_intersection(params, p[idx], theta)
@@ -389,7 +395,7 @@ def _is_lower_intersection(params: DeltaParams, p: np.ndarray, theta: np.ndarray
     The two intersections mirror each other in the plane of the three sphere centres; FK takes
     the one below it. (On the plane both coincide and the forearms are coplanar, det J_x = 0.)
     """
-    c = _sphere_centres(params, theta)
+    c = sphere_centres(params, theta)
     normal = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
     normal *= np.where(normal[:, 2] < 0.0, -1.0, 1.0)[:, None]  # pointing up
     return np.einsum("ij,ij->i", p - c[:, 0], normal) <= 0.0

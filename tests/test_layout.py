@@ -2,6 +2,8 @@
 
 * The command line's dependencies run one way: ``delta_pin.cli`` imports ``delta_pin.commands``,
   never the reverse (a circle made the subcommands depend on the entry point's import order).
+* No library module uses a private (``_name``) name of another module: what others need is
+  public, documented with units and shapes, so it cannot change behind their back.
 """
 
 from __future__ import annotations
@@ -23,6 +25,20 @@ def library_files() -> list[Path]:
     return sorted(PACKAGE.rglob("*.py"))
 
 
+def absolute_module(path: Path, node: ast.ImportFrom) -> str:
+    """The absolute module of ``from <node.module> import ...`` in ``path`` (resolving ``.`` and ``..``)."""
+    if not node.level:
+        return node.module
+    here = module_name(path)
+    package = (here if path.name == "__init__.py" else here.rpartition(".")[0]).split(".")
+    base = ".".join(package[: len(package) - (node.level - 1)])
+    return f"{base}.{node.module}" if node.module else base
+
+
+def parse(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+
+
 def imported_modules(path: Path) -> list[tuple[int, str, str | None]]:
     """Every import of ``path``, anywhere in it (also inside functions), as absolute names.
 
@@ -31,19 +47,12 @@ def imported_modules(path: Path) -> list[tuple[int, str, str | None]]:
         ``delta_pin/commands/urdf.py`` gives ``(line, "delta_pin.cli", "main")``, ``import x.y``
         gives ``(line, "x.y", None)``. ``name`` may itself be a submodule (``from . import cli``).
     """
-    here = module_name(path)
-    package = here if path.name == "__init__.py" else here.rpartition(".")[0]
     found = []
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+    for node in ast.walk(parse(path)):
         if isinstance(node, ast.Import):
             found += [(node.lineno, alias.name, None) for alias in node.names]
         elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = ".".join(package.split(".")[: len(package.split(".")) - (node.level - 1)])
-                module = f"{base}.{node.module}" if node.module else base
-            else:
-                module = node.module
-            found += [(node.lineno, module, alias.name) for alias in node.names]
+            found += [(node.lineno, absolute_module(path, node), alias.name) for alias in node.names]
     return found
 
 
@@ -70,3 +79,61 @@ def test_the_cli_imports_the_commands():
     # relative imports, also ``..`` ones inside functions (else the test before it would pass on anything).
     assert imports_module(PACKAGE / "cli.py", "delta_pin.commands")
     assert imports_module(PACKAGE / "commands" / "urdf.py", "delta_pin.description")
+
+
+# Cross-module private imports that remain, as (importing module, imported module, name). Each is
+# known and to be removed by a later architecture issue; add none. An entry that no longer occurs
+# fails the test too, so the list only shrinks.
+KNOWN_PRIVATE_IMPORTS = {
+    # The barrier method starts from the minimum-time solution of the same path and limits.
+    ("delta_pin.cycle.energy", "delta_pin.cycle.timing", "_solve"),
+}
+
+
+def is_private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def private_uses(path: Path, modules: set[str]) -> set[tuple[str, str, str]]:
+    """``(this module, other module, name)`` for every private name of another package module used in ``path``.
+
+    Covers ``from M import _x`` and attribute access ``M._x`` through a name bound to a package
+    module (``from . import kinematics`` then ``kinematics._x``, ``import delta_pin.kinematics``
+    then ``delta_pin.kinematics._x``, or an ``as`` alias of either).
+    """
+    here = module_name(path)
+    tree = parse(path)
+    uses, bound = set(), {}  # bound: local name → the module it names
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                local = alias.asname or alias.name.split(".")[0]
+                bound[local] = alias.name if alias.asname else local
+        elif isinstance(node, ast.ImportFrom):
+            module = absolute_module(path, node)
+            for alias in node.names:
+                if f"{module}.{alias.name}" in modules:
+                    bound[alias.asname or alias.name] = f"{module}.{alias.name}"
+                elif module in modules and module != here and is_private(alias.name):
+                    uses.add((here, module, alias.name))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and is_private(node.attr):
+            chain, value = [], node.value
+            while isinstance(value, ast.Attribute):
+                chain.insert(0, value.attr)
+                value = value.value
+            if isinstance(value, ast.Name) and value.id in bound:
+                target = ".".join([bound[value.id], *chain])
+                if target in modules and target != here:
+                    uses.add((here, target, node.attr))
+    return uses
+
+
+def test_no_module_uses_another_modules_private_names():
+    files = library_files()
+    modules = {module_name(f) for f in files}
+    found = set().union(*(private_uses(f, modules) for f in files))
+    new = sorted(found - KNOWN_PRIVATE_IMPORTS)
+    assert not new, f"make these public (with a docstring: units, shapes) instead of importing them: {new}"
+    gone = sorted(KNOWN_PRIVATE_IMPORTS - found)
+    assert not gone, f"remove these from KNOWN_PRIVATE_IMPORTS, they no longer occur: {gone}"

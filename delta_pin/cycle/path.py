@@ -437,10 +437,10 @@ def check_in_workspace(params: DeltaParams, path: PlanarPath, spacing: float = 1
 
 def _why_outside(params: DeltaParams, point: np.ndarray) -> str:
     """Which workspace constraint a point violates, in words (for the error message)."""
-    from ..kinematics import _inverse_masked
+    from ..kinematics import inverse_kinematics_masked
     from ..workspace import CONSTRAINTS, constraint_violations
 
-    theta, closes = _inverse_masked(params, point[None])
+    theta, closes = inverse_kinematics_masked(params, point[None])
     if not np.all(closes):
         return f"leg {int(np.argmin(closes[0])) + 1} cannot reach it"
     flags = int(constraint_violations(params, point[None], theta)[0])
