@@ -1,8 +1,8 @@
 """Robot description: render the parameterized xacro into open-chain URDF text.
 
-The xacro (``xacro/delta.urdf.xacro`` in the repository, shipped inside the package) takes
-every geometric and inertial parameter and a ``mass_model``. Closures and actuators are
-discoverable from the URDF itself:
+The xacro (``delta_pin/xacro/delta.urdf.xacro``, package data; the repository's
+``xacro/delta.urdf.xacro`` is a symlink to it) takes every geometric and inertial parameter and a
+``mass_model``. Closures and actuators are discoverable from the URDF itself:
 
 * every link ``<name>_loop_a`` must be pinned to the link ``<name>_loop_b`` (a 3-D point
   closure); :func:`closure_pairs` lists them;

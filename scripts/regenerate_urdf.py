@@ -1,7 +1,8 @@
 """Regenerate the committed URDFs of the thesis robot (``urdf/``), one per mass model.
 
 Run from the repository root: ``python scripts/regenerate_urdf.py``. A test checks that the
-committed files equal a fresh rendering, so run this after every change to the xacro.
+committed files equal a fresh rendering, so run this after every change to the xacro
+(``delta_pin/xacro/delta.urdf.xacro``; ``xacro/delta.urdf.xacro`` is a symlink to it).
 """
 
 from pathlib import Path

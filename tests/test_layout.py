@@ -4,11 +4,13 @@
   never the reverse (a circle made the subcommands depend on the entry point's import order).
 * No library module uses a private (``_name``) name of another module: what others need is
   public, documented with units and shapes, so it cannot change behind their back.
+* The xacro has one source, the package's copy; the repository's ``xacro/`` path links to it.
 """
 
 from __future__ import annotations
 
 import ast
+import os
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -137,3 +139,14 @@ def test_no_module_uses_another_modules_private_names():
     assert not new, f"make these public (with a docstring: units, shapes) instead of importing them: {new}"
     gone = sorted(KNOWN_PRIVATE_IMPORTS - found)
     assert not gone, f"remove these from KNOWN_PRIVATE_IMPORTS, they no longer occur: {gone}"
+
+
+def test_the_repository_xacro_is_a_link_to_the_packaged_one():
+    source = PACKAGE / "xacro" / "delta.urdf.xacro"
+    link = ROOT / "xacro" / "delta.urdf.xacro"
+    # The package data must be a regular file: every build and install then ships its bytes,
+    # also from checkouts where git cannot create symlinks.
+    assert source.is_file() and not source.is_symlink()
+    assert link.is_symlink(), "xacro/delta.urdf.xacro must be a symlink to delta_pin/xacro/delta.urdf.xacro"
+    assert not os.path.isabs(os.readlink(link)), "a relative link, so it holds in every clone"
+    assert link.resolve() == source.resolve()
