@@ -1,0 +1,152 @@
+"""The package's layout rules, read from the source with ``ast`` (nothing is imported or run).
+
+* The command line's dependencies run one way: ``delta_pin.cli`` imports ``delta_pin.commands``,
+  never the reverse (a circle made the subcommands depend on the entry point's import order).
+* No library module uses a private (``_name``) name of another module: what others need is
+  public, documented with units and shapes, so it cannot change behind their back.
+* The xacro has one source, the package's copy; the repository's ``xacro/`` path links to it.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGE = ROOT / "delta_pin"
+
+
+def module_name(path: Path) -> str:
+    """``delta_pin/commands/urdf.py`` → ``delta_pin.commands.urdf``; a package's ``__init__.py`` → the package."""
+    parts = path.relative_to(ROOT).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def library_files() -> list[Path]:
+    return sorted(PACKAGE.rglob("*.py"))
+
+
+def absolute_module(path: Path, node: ast.ImportFrom) -> str:
+    """The absolute module of ``from <node.module> import ...`` in ``path`` (resolving ``.`` and ``..``)."""
+    if not node.level:
+        return node.module
+    here = module_name(path)
+    package = (here if path.name == "__init__.py" else here.rpartition(".")[0]).split(".")
+    base = ".".join(package[: len(package) - (node.level - 1)])
+    return f"{base}.{node.module}" if node.module else base
+
+
+def parse(path: Path) -> ast.Module:
+    return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+
+
+def imported_modules(path: Path) -> list[tuple[int, str, str | None]]:
+    """Every import of ``path``, anywhere in it (also inside functions), as absolute names.
+
+    Returns:
+        (line, module, name) per imported name: ``from ..cli import main`` in
+        ``delta_pin/commands/urdf.py`` gives ``(line, "delta_pin.cli", "main")``, ``import x.y``
+        gives ``(line, "x.y", None)``. ``name`` may itself be a submodule (``from . import cli``).
+    """
+    found = []
+    for node in ast.walk(parse(path)):
+        if isinstance(node, ast.Import):
+            found += [(node.lineno, alias.name, None) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            found += [(node.lineno, absolute_module(path, node), alias.name) for alias in node.names]
+    return found
+
+
+def targets(module: str, name: str | None) -> set[str]:
+    """The modules an import may load: the module itself and, for ``from M import N``, ``M.N``."""
+    return {module} if name is None else {module, f"{module}.{name}"}
+
+
+def imports_module(path: Path, wanted: str) -> list[int]:
+    """Lines of ``path`` that import ``wanted`` or one of its submodules."""
+    return sorted({line for line, module, name in imported_modules(path)
+                   if any(t == wanted or t.startswith(wanted + ".") for t in targets(module, name))})
+
+
+def test_commands_never_import_the_cli():
+    files = sorted((PACKAGE / "commands").glob("*.py"))
+    assert len(files) > 1
+    offenders = {str(f.relative_to(ROOT)): lines for f in files if (lines := imports_module(f, "delta_pin.cli"))}
+    assert not offenders, f"move what these need from delta_pin/cli.py into delta_pin/commands/: {offenders}"
+
+
+def test_the_cli_imports_the_commands():
+    # The other half of the one-way rule, and a check that the import resolution above finds
+    # relative imports, also ``..`` ones inside functions (else the test before it would pass on anything).
+    assert imports_module(PACKAGE / "cli.py", "delta_pin.commands")
+    assert imports_module(PACKAGE / "commands" / "urdf.py", "delta_pin.description")
+
+
+# Cross-module private imports that remain, as (importing module, imported module, name). Each is
+# known and to be removed by a later architecture issue; add none. An entry that no longer occurs
+# fails the test too, so the list only shrinks.
+KNOWN_PRIVATE_IMPORTS = {
+    # The barrier method starts from the minimum-time solution of the same path and limits.
+    ("delta_pin.cycle.energy", "delta_pin.cycle.timing", "_solve"),
+}
+
+
+def is_private(name: str) -> bool:
+    return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
+
+
+def private_uses(path: Path, modules: set[str]) -> set[tuple[str, str, str]]:
+    """``(this module, other module, name)`` for every private name of another package module used in ``path``.
+
+    Covers ``from M import _x`` and attribute access ``M._x`` through a name bound to a package
+    module (``from . import kinematics`` then ``kinematics._x``, ``import delta_pin.kinematics``
+    then ``delta_pin.kinematics._x``, or an ``as`` alias of either).
+    """
+    here = module_name(path)
+    tree = parse(path)
+    uses, bound = set(), {}  # bound: local name → the module it names
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                local = alias.asname or alias.name.split(".")[0]
+                bound[local] = alias.name if alias.asname else local
+        elif isinstance(node, ast.ImportFrom):
+            module = absolute_module(path, node)
+            for alias in node.names:
+                if f"{module}.{alias.name}" in modules:
+                    bound[alias.asname or alias.name] = f"{module}.{alias.name}"
+                elif module in modules and module != here and is_private(alias.name):
+                    uses.add((here, module, alias.name))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and is_private(node.attr):
+            chain, value = [], node.value
+            while isinstance(value, ast.Attribute):
+                chain.insert(0, value.attr)
+                value = value.value
+            if isinstance(value, ast.Name) and value.id in bound:
+                target = ".".join([bound[value.id], *chain])
+                if target in modules and target != here:
+                    uses.add((here, target, node.attr))
+    return uses
+
+
+def test_no_module_uses_another_modules_private_names():
+    files = library_files()
+    modules = {module_name(f) for f in files}
+    found = set().union(*(private_uses(f, modules) for f in files))
+    new = sorted(found - KNOWN_PRIVATE_IMPORTS)
+    assert not new, f"make these public (with a docstring: units, shapes) instead of importing them: {new}"
+    gone = sorted(KNOWN_PRIVATE_IMPORTS - found)
+    assert not gone, f"remove these from KNOWN_PRIVATE_IMPORTS, they no longer occur: {gone}"
+
+
+def test_the_repository_xacro_is_a_link_to_the_packaged_one():
+    source = PACKAGE / "xacro" / "delta.urdf.xacro"
+    link = ROOT / "xacro" / "delta.urdf.xacro"
+    # The package data must be a regular file: every build and install then ships its bytes,
+    # also from checkouts where git cannot create symlinks.
+    assert source.is_file() and not source.is_symlink()
+    assert link.is_symlink(), "xacro/delta.urdf.xacro must be a symlink to delta_pin/xacro/delta.urdf.xacro"
+    assert not os.path.isabs(os.readlink(link)), "a relative link, so it holds in every clone"
+    assert link.resolve() == source.resolve()
