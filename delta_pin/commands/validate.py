@@ -36,10 +36,13 @@ def register(subparsers) -> None:
         "validate", help="validation run on the thesis robot: report, plots and summary.json",
         description="Check the thesis robot's dynamics every way: the three inverse-dynamics methods against "
                     "each other, a forward-dynamics replay per mass model, the mass-model study, the thesis's "
-                    "stored torques and the ADAMS curves. Writes DIR/report.md, DIR/summary.json and PNG plots.")
+                    "stored torques, the ADAMS curves, MuJoCo as a second engine and the open-loop stability of "
+                    "each run. Writes DIR/report.md, DIR/summary.json and PNG plots.")
     p.add_argument("--out", type=Path, default=Path("validation"), metavar="DIR",
                    help="output directory (default: ./validation)")
     p.add_argument("--trajectories", default="1-8", metavar="LIST", help="thesis trajectories, e.g. 1-8 or 1,5")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes (default: one per core, at most one per trajectory; 1: no workers)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=run)
 
@@ -48,10 +51,12 @@ def run(args: argparse.Namespace) -> int:
     from ..validate import validate
 
     numbers = parse_trajectories(args.trajectories)
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers must be ≥ 1, got {args.workers}")
     try:
         args.out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UsageError(f"cannot create {args.out}: {exc.strerror}") from None
-    summary = validate(args.out, numbers, progress=not args.quiet)
+    summary = validate(args.out, numbers, progress=not args.quiet, workers=args.workers)
     print(f"wrote {args.out / 'report.md'} ({summary['meta']['elapsed_s']:.1f} s)")
     return 0
