@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import SingularConfigurationError
+from .errors import InvalidParametersError, SingularConfigurationError
 
 
 @dataclass(frozen=True)
@@ -55,21 +55,50 @@ def constraint_jacobians(model: pin.Model, data: pin.Data, constraint_models, co
     return out
 
 
+def _check_threads(num_threads) -> int:
+    if isinstance(num_threads, (bool, np.bool_)) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1:
+        raise InvalidParametersError(f"num_threads must be an integer ≥ 1, got {num_threads!r}", "num_threads",
+                                     num_threads)
+    return int(num_threads)
+
+
+def batched_rnea(model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, num_threads: int = 1) -> np.ndarray:
+    """``rnea(q_k, v_k, a_k)`` of every sample in one ``pin.rneaInParallel`` call, (N, nv).
+
+    Bit-identical to a Python loop of ``pin.rnea`` (the same C++ per sample; a test checks it). The
+    model pool is made for each call: it copies the model as it is now (a cached pool would miss later
+    edits such as ``model.armature``), and ``rneaInParallel`` releases the GIL, so one pool shared
+    between calls would be raced on by threads. Making it costs about 0.1 ms (measured: under 1 % of
+    a 3,459-sample call).
+
+    Args:
+        q: (N, nq); v, a: (N, nv). num_threads: OpenMP threads (default 1: callers parallelize).
+    """
+    num_threads = _check_threads(num_threads)
+    pool = pin.ModelPool(model, num_threads)
+    # Transposed (N, n) C-ordered arrays are the (n, N) column-major batches it takes: no copies.
+    out = pin.rneaInParallel(num_threads, pool, q.T, v.T, a.T)
+    return out.reshape(model.nv, q.shape[0]).T  # one sample comes back as a 1-D vector
+
+
 def generalized_forces(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-                       fext=None) -> np.ndarray:
+                       fext=None, *, num_threads: int = 1) -> np.ndarray:
     """``rnea(q, v, a[, fext])`` for each sample, (N, nv).
+
+    Without external forces, one batched call (:func:`batched_rnea`, ``data`` unused); with them,
+    one ``pin.rnea`` per sample on ``data`` (Pinocchio has no batched form taking forces).
 
     Args:
         fext: optional external forces, a callable ``k -> StdVec_Force`` (one ``pin.Force`` per
             joint, in the joint's local frame) or one ``StdVec_Force`` for every sample.
+        num_threads: threads of the batched call.
     """
     q, v, a = (np.atleast_2d(x) for x in (q, v, a))
+    if fext is None:
+        return batched_rnea(model, q, v, a, num_threads)
     out = np.empty((q.shape[0], model.nv))
     for k in range(q.shape[0]):
-        if fext is None:
-            out[k] = pin.rnea(model, data, q[k], v[k], a[k])
-        else:
-            out[k] = pin.rnea(model, data, q[k], v[k], a[k], fext(k) if callable(fext) else fext)
+        out[k] = pin.rnea(model, data, q[k], v[k], a[k], fext(k) if callable(fext) else fext)
     return out
 
 
@@ -135,7 +164,7 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: floa
 
 
 def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models, constraint_datas, actuated_v,
-                     q, v, a, fext=None, **solver_options) -> ClosedLoopForces:
+                     q, v, a, fext=None, *, num_threads: int = 1, **solver_options) -> ClosedLoopForces:
     """Actuator torques and constraint forces of a constrained model at constraint-consistent q, v, a.
 
     Args:
@@ -145,9 +174,10 @@ def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models, constr
         q, v, a: (N, nq), (N, nv), (N, nv) or single vectors; they must satisfy the constraints
             at position, velocity and acceleration level (this function does not project them).
         fext: optional external forces (see :func:`generalized_forces`).
+        num_threads: threads of the batched ``rnea`` (used without ``fext``).
         solver_options: ``rank_tol``, ``cond_max`` of :func:`solve_actuation`.
     """
     q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
-    b = generalized_forces(model, data, q, v, a, fext)
+    b = generalized_forces(model, data, q, v, a, fext, num_threads=num_threads)
     jc = constraint_jacobians(model, data, constraint_models, constraint_datas, q)
     return solve_actuation(jc, b, actuated_v, **solver_options)

@@ -40,16 +40,18 @@ def check_method(method: str) -> str:
     return method
 
 
-def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext=None) -> ClosedLoopForces:
+def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
+                     num_threads: int = 1) -> ClosedLoopForces:
     """Closed-loop inverse dynamics of the delta for a joint motion; τ in motor order 1, 2, 3.
 
     Args:
         f_ext: external force on the platform [N] (3,) or (N, 3), applied at its centre.
+        num_threads: threads of the batched ``rnea`` (used without ``f_ext``).
     """
     q, v, a = model.to_generalized(motion)
     fext = None if f_ext is None else _platform_forces(model, f_ext, len(motion))
     return inverse_dynamics(model.model, model.data, model.constraint_models, model.constraint_datas,
-                            model.actuated_v, q, v, a, fext)
+                            model.actuated_v, q, v, a, fext, num_threads=num_threads)
 
 
 SOLVERS = ("structured", "generic")
@@ -72,12 +74,14 @@ def _platform_forces(model: DeltaModel, f_ext, n: int):
 
 
 def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio", mass_model: str = "lumped",
-            f_ext=None, solver: str = "structured") -> np.ndarray:
+            f_ext=None, solver: str = "structured", *, num_threads: int = 1) -> np.ndarray:
     """Motor torques τ [N·m], (N, 3), for a joint motion (e.g. ``trajectory.joints``).
 
     Args:
         f_ext: external force on the platform [N], (3,) or (N, 3).
         solver: for ``method="pinocchio"``, one of :data:`SOLVERS`.
+        num_threads: for ``method="pinocchio"``, threads of its batched ``rnea`` (default 1: callers
+            parallelize; the result is the same bit for bit). Methods A and B are numpy only.
 
     Raises:
         InvalidParametersError: unknown method or mass model, or Method A/B with a mass model
@@ -91,8 +95,8 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
                                          "solver", solver)
         model = delta_model(params, mass_model)
         if solver == "structured":
-            return leg_solver.forces(model, motion, f_ext)[0]
-        return pinocchio_forces(model, motion, f_ext).tau
+            return leg_solver.forces(model, motion, f_ext, num_threads=num_threads)[0]
+        return pinocchio_forces(model, motion, f_ext, num_threads=num_threads).tau
     if mass_model != "lumped":
         raise InvalidParametersError(
             f"method {method} models only the lumped mass model, not {mass_model!r}", "mass_model", mass_model)

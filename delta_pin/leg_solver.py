@@ -10,80 +10,108 @@ columns of J_i are ∂P_tip/∂(θ1, θ2, β). Then, per sample:
 * the platform rows, ``−Σ λ_i = b_p``, give μ from the 3 × 3 system with columns f_i;
 * the motor rows give ``τ_i = b_i[0] − J_i[:, 0]·λ_i``.
 
-Only ``rnea`` is called per sample; the Jacobians are the closed-form ones of
-:mod:`delta_pin.kinematics` (tests check them against Pinocchio's ``getConstraintsJacobian``),
-and everything else is batched numpy. The result equals the generic solver's to rounding error.
+Pinocchio is called once per batch (``rneaInParallel``, :func:`closed_loop.batched_rnea`); the
+Jacobians are the closed-form ones of :mod:`delta_pin.kinematics` (tests check them against
+Pinocchio's ``getConstraintsJacobian``), and the small systems are solved in closed form (the 2 × 2
+Gram matrices by their adjugate, the 3 × 3 one by Cramer's rule), batched over samples. The result
+equals the generic solver's to rounding error.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
+from .closed_loop import batched_rnea
 from .errors import SingularConfigurationError
-from .kinematics import JointMotion, leg_axes
+from .kinematics import JointMotion, leg_axes, solve_columns
 from .model import DeltaModel
+
+
+def _leg_columns(model: DeltaModel, q: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The columns ∂P_tip/∂(θ1, θ2, β) of each leg in its own frame (u_i, w_i, ẑ) [m/rad].
+
+    In that frame the motor and elbow_a columns have no w component, which is what makes the
+    per-leg algebra short. Args: q (N, leg, joint) [rad]. Returns the components, each (N, 3)
+    (sample, leg): ``t1u, t1z`` (θ1 column), ``pu, pz`` (θ2 column), ``bu, bw, bz`` (β column).
+    """
+    params = model.params
+    theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
+    s_psi, c_psi = np.sin(psi), np.cos(psi)
+    l2_cb, l2_sb = params.L2 * np.cos(beta), params.L2 * np.sin(beta)
+    # ∂/∂θ2 = L2 cos β·g′(ψ) and ∂/∂β = L2(−sin β·g(ψ) + cos β·w), with g(ψ) = (cos ψ, 0, −sin ψ),
+    # g′(ψ) = (−sin ψ, 0, −cos ψ) here; ψ = θ1 + θ2 moves with the motor too, hence θ1's column.
+    pu, pz = -l2_cb * s_psi, -l2_cb * c_psi
+    bu, bw, bz = -l2_sb * c_psi, l2_cb, l2_sb * s_psi
+    t1u, t1z = pu - params.L1 * np.sin(theta1), pz - params.L1 * np.cos(theta1)
+    return t1u, t1z, pu, pz, bu, bw, bz
+
+
+def _to_world(model: DeltaModel, cu: np.ndarray, cw, cz: np.ndarray) -> np.ndarray:
+    """Leg-frame components (each (N, 3), sample × leg) → world vectors (N, leg, xyz); ``cw`` may be 0."""
+    u, w = leg_axes(model.params)
+    out = np.empty(cu.shape + (3,))
+    out[..., 0] = cu * u[:, 0] + cw * w[:, 0]
+    out[..., 1] = cu * u[:, 1] + cw * w[:, 1]
+    out[..., 2] = cz
+    return out
 
 
 def leg_jacobians(model: DeltaModel, motion: JointMotion) -> np.ndarray:
     """∂P_tip,i/∂(θ1, θ2, β) of each leg in the world frame [m/rad], (N, leg, xyz, joint)."""
-    params = model.params
-    u, w = leg_axes(params)
-    down = np.array([0.0, 0.0, -1.0])
-    theta1, theta2, beta = motion.q[..., 0], motion.q[..., 1], motion.q[..., 2]
-    psi = theta1 + theta2
-
-    def g_prime(angle):
-        return -np.sin(angle)[..., None] * u[None] + np.cos(angle)[..., None] * down
-
-    g_psi = np.cos(psi)[..., None] * u[None] + np.sin(psi)[..., None] * down
-    d_psi = params.L2 * np.cos(beta)[..., None] * g_prime(psi)
-    d_beta = params.L2 * (-np.sin(beta)[..., None] * g_psi + np.cos(beta)[..., None] * w[None])
-    d_theta1 = params.L1 * g_prime(theta1) + d_psi  # ψ = θ1 + θ2 moves with the motor too
-    return np.stack([d_theta1, d_psi, d_beta], axis=-1)
+    t1u, t1z, pu, pz, bu, bw, bz = _leg_columns(model, motion.q)
+    return np.stack([_to_world(model, t1u, 0.0, t1z), _to_world(model, pu, 0.0, pz), _to_world(model, bu, bw, bz)],
+                    axis=-1)
 
 
-def generalized_forces(model: DeltaModel, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """``rnea`` per sample, (N, nv): the only per-sample Pinocchio call of the fast path."""
-    m, d = model.model, model.data
-    return np.array([pin.rnea(m, d, q[k], v[k], a[k]) for k in range(q.shape[0])])
+def generalized_forces(model: DeltaModel, q: np.ndarray, v: np.ndarray, a: np.ndarray, *,
+                       num_threads: int = 1) -> np.ndarray:
+    """``rnea`` of every sample, (N, nv): the only Pinocchio call of the fast path (one, batched)."""
+    return batched_rnea(model.model, q, v, a, num_threads)
 
 
-def forces(model: DeltaModel, motion: JointMotion, f_ext=None) -> tuple[np.ndarray, np.ndarray]:
+def forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
+           num_threads: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Motor torques τ (N, 3) [N·m] and closure forces λ (N, 3 legs, 3) [N, world frame].
 
     Args:
         f_ext: external force on the platform [N], (3,) or (N, 3).
+        num_threads: threads of the batched ``rnea`` (default 1: the callers parallelize).
 
     Raises:
         SingularConfigurationError: a leg's passive joints or the forearm directions are degenerate.
     """
     q, v, a = model.to_generalized(motion)
-    b = generalized_forces(model, q, v, a)
+    b = generalized_forces(model, q, v, a, num_threads=num_threads)
     b_leg = b[:, model.leg_q]  # (N, leg, joint): idx_v = idx_q for these 1-DoF joints
     b_plat = b[:, model.platform_q]
     if f_ext is not None:
         b_plat = b_plat - np.broadcast_to(np.asarray(f_ext, dtype=float), b_plat.shape)
-    jac = leg_jacobians(model, motion)
-    passive = np.swapaxes(jac[..., 1:], -1, -2)  # (N, leg, 2, 3): rows J_i[:, 1:]ᵀ
-    gram = passive @ np.swapaxes(passive, -1, -2)  # (N, leg, 2, 2)
-    det = np.linalg.det(gram)
+    t1u, t1z, pu, pz, bu, bw, bz = _leg_columns(model, motion.q)
+    # Gram matrix of the passive columns c_θ2, c_β and its determinant (rotation-invariant, so the
+    # leg frame gives the world frame's values).
+    g11, g12, g22 = pu * pu + pz * pz, pu * bu + pz * bz, bu * bu + bw * bw + bz * bz
+    det = g11 * g22 - g12 * g12
     scale = (model.params.L2**2) ** 2
     if np.any(det <= 1e-12 * scale):
         k, leg = np.argwhere(det <= 1e-12 * scale)[0]
         raise SingularConfigurationError(f"leg {leg + 1}'s passive joints are singular at sample {k}", int(k),
                                          float(det[k, leg]))
-    # minimum-norm particular solution λ⁰_i = Aᵀ(AAᵀ)⁻¹·b_i[1:]
-    lam0 = (np.swapaxes(passive, -1, -2) @ np.linalg.solve(gram, b_leg[..., 1:, None]))[..., 0]
-    normal = np.cross(jac[..., 1], jac[..., 2])  # ∥ forearm direction
-    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
-    columns = np.swapaxes(normal, -1, -2)  # (N, xyz, leg)
-    det_f = np.linalg.det(columns)
+    # minimum-norm particular solution λ⁰_i = Aᵀ(AAᵀ)⁻¹·b_i[1:], the 2 × 2 inverse by its adjugate
+    r1, r2 = b_leg[..., 1], b_leg[..., 2]
+    x1, x2 = (g22 * r1 - g12 * r2) / det, (g11 * r2 - g12 * r1) / det
+    lam0_u, lam0_w, lam0_z = x1 * pu + x2 * bu, x2 * bw, x1 * pz + x2 * bz
+    # common normal of the passive columns, c_θ2 × c_β (∥ forearm direction)
+    nu, nw, nz = -pz * bw, pz * bu - pu * bz, pu * bw
+    norm = np.sqrt(nu * nu + nw * nw + nz * nz)
+    nu, nw, nz = nu / norm, nw / norm, nz / norm
+    normal = _to_world(model, nu, nw, nz)
+    rhs = -b_plat - _to_world(model, lam0_u, lam0_w, lam0_z).sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):  # det_f = 0 is reported just below
+        mu, det_f = solve_columns(normal, rhs)
     if np.any(np.abs(det_f) <= 1e-12):
         k = int(np.argmax(np.abs(det_f) <= 1e-12))
         raise SingularConfigurationError(f"the forearm directions are coplanar at sample {k} (det J_x = "
                                          f"{det_f[k]:.3g})", k, float(det_f[k]))
-    mu = np.linalg.solve(columns, (-b_plat - lam0.sum(axis=1))[..., None])[..., 0]
-    lam = lam0 + mu[..., None] * normal
-    tau = b_leg[..., 0] - np.einsum("nlx,nlx->nl", jac[..., 0], lam)
-    return tau, lam
+    lam_u, lam_w, lam_z = lam0_u + mu * nu, lam0_w + mu * nw, lam0_z + mu * nz
+    tau = b_leg[..., 0] - (t1u * lam_u + t1z * lam_z)  # the motor column has no w component
+    return tau, _to_world(model, lam_u, lam_w, lam_z)

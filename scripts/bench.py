@@ -4,11 +4,17 @@ Each figure is the median over repeats. Ratios only mean something between numbe
 run, so the table prints them side by side.
 
 * ``pinocchio_id_us``: closed-loop Pinocchio inverse dynamics (structured solver) per sample over a
-  10,000-sample trajectory, including the closed-form joint motion it needs.
+  10,000-sample trajectory, given the closed-form joint motion (``trajectory.joints``).
+* ``pinocchio_id_reference_us``: the same by the structured solver as it was before batching
+  (:func:`_reference_forces`: a Python loop of ``pin.rnea``, batched LU solves and determinants);
+  ``structured_vs_reference_rel``: the largest torque difference between the two over the peak |τ|.
 * ``method_a_us`` / ``method_b_us``: Methods A and B per sample, vectorized over the same samples.
 * ``scalar_a_us``: Method A one sample at a time in plain Python (``lagrange.torques_reference``),
   a stand-in for a straightforward scalar implementation such as the thesis's.
-* ``rnea_us``: one bare ``pin.rnea`` call on the delta model: the Python-call floor per sample.
+* ``rnea_us``: one bare ``pin.rnea`` call per sample from Python on the delta model: the floor of
+  any per-sample Pinocchio path (the reference solver's).
+* ``rnea_parallel_us``: one ``pin.rneaInParallel`` call (1 thread, pool made beforehand) over all
+  samples, per sample: the floor of the batched solver; ``model_pool_us``: making that pool, per call.
 * ``generic_id_us``: the generic dense closed-loop solver, for comparison.
 * ``workspace_5deg_s``, ``workspace_1deg_s``: the workspace grid (FK and constraints of every motor
   angle combination); ``*_full_s`` add the volume, cylinder and box; ``workspace_1deg_peak_mb``
@@ -28,13 +34,70 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pinocchio as pin
 
-from delta_pin import DeltaParams, builtin_trajectory
+from delta_pin import DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
 from delta_pin import lagrange, virtual_work
 from delta_pin.dynamics import delta_model, pinocchio_forces, torques
 
 SAMPLES = 10_000
+
+
+# ---------------------------------------------------------------------------- the solver before batching
+def _reference_leg_jacobians(model, motion) -> np.ndarray:
+    """The structured solver's leg Jacobians before batching (world frame), (N, leg, xyz, joint)."""
+    params = model.params
+    u, w = leg_axes(params)
+    down = np.array([0.0, 0.0, -1.0])
+    theta1, theta2, beta = motion.q[..., 0], motion.q[..., 1], motion.q[..., 2]
+    psi = theta1 + theta2
+
+    def g_prime(angle):
+        return -np.sin(angle)[..., None] * u[None] + np.cos(angle)[..., None] * down
+
+    g_psi = np.cos(psi)[..., None] * u[None] + np.sin(psi)[..., None] * down
+    d_psi = params.L2 * np.cos(beta)[..., None] * g_prime(psi)
+    d_beta = params.L2 * (-np.sin(beta)[..., None] * g_psi + np.cos(beta)[..., None] * w[None])
+    d_theta1 = params.L1 * g_prime(theta1) + d_psi
+    return np.stack([d_theta1, d_psi, d_beta], axis=-1)
+
+
+def _reference_forces(model, motion, f_ext=None):
+    """``delta_pin.leg_solver.forces`` as it was before batching, for this benchmark only.
+
+    One ``pin.rnea`` call per sample from Python, batched ``numpy.linalg`` solves and determinants
+    of the 2 × 2 Gram and 3 × 3 platform systems. Returns τ (N, 3) [N·m] and λ (N, 3, 3) [N].
+    """
+    q, v, a = model.to_generalized(motion)
+    m, d = model.model, model.data
+    b = np.array([pin.rnea(m, d, q[k], v[k], a[k]) for k in range(q.shape[0])])
+    b_leg = b[:, model.leg_q]
+    b_plat = b[:, model.platform_q]
+    if f_ext is not None:
+        b_plat = b_plat - np.broadcast_to(np.asarray(f_ext, dtype=float), b_plat.shape)
+    jac = _reference_leg_jacobians(model, motion)
+    passive = np.swapaxes(jac[..., 1:], -1, -2)
+    gram = passive @ np.swapaxes(passive, -1, -2)
+    det = np.linalg.det(gram)
+    scale = (model.params.L2**2) ** 2
+    if np.any(det <= 1e-12 * scale):
+        k, leg = np.argwhere(det <= 1e-12 * scale)[0]
+        raise SingularConfigurationError(f"leg {leg + 1}'s passive joints are singular at sample {k}", int(k),
+                                         float(det[k, leg]))
+    lam0 = (np.swapaxes(passive, -1, -2) @ np.linalg.solve(gram, b_leg[..., 1:, None]))[..., 0]
+    normal = np.cross(jac[..., 1], jac[..., 2])
+    normal /= np.linalg.norm(normal, axis=-1, keepdims=True)
+    columns = np.swapaxes(normal, -1, -2)
+    det_f = np.linalg.det(columns)
+    if np.any(np.abs(det_f) <= 1e-12):
+        k = int(np.argmax(np.abs(det_f) <= 1e-12))
+        raise SingularConfigurationError(f"the forearm directions are coplanar at sample {k} (det J_x = "
+                                         f"{det_f[k]:.3g})", k, float(det_f[k]))
+    mu = np.linalg.solve(columns, (-b_plat - lam0.sum(axis=1))[..., None])[..., 0]
+    lam = lam0 + mu[..., None] * normal
+    tau = b_leg[..., 0] - np.einsum("nlx,nlx->nl", jac[..., 0], lam)
+    return tau, lam
 
 
 def median_time(fn, repeats: int) -> float:
@@ -99,15 +162,23 @@ def measure(repeats: int) -> dict[str, float]:
     q, v, a = model.to_generalized(traj.joints)
     p_list, v_list, a_list = traj.p.tolist(), traj.v.tolist(), traj.a.tolist()
     short = slice(0, 2000)  # the scalar loop and the generic solver are slow: time a slice
+    q_cols, v_cols, a_cols = q.T, v.T, a.T  # (nq, N) column-major views, as rneaInParallel takes them
+    pool = pin.ModelPool(model.model, 1)
+    new, old = torques(params, traj.joints, "pinocchio"), _reference_forces(model, traj.joints)[0]
     out = {
         "samples": n,
         "pinocchio_id_us": median_time(lambda: torques(params, traj.joints, "pinocchio"), repeats) / n * 1e6,
+        "pinocchio_id_reference_us": median_time(lambda: _reference_forces(model, traj.joints), repeats) / n * 1e6,
+        "structured_vs_reference_rel": float(np.max(np.abs(new - old)) / np.max(np.abs(old))),
         "method_a_us": median_time(lambda: lagrange.torques(params, traj.p, traj.v, traj.a), repeats) / n * 1e6,
         "method_b_us": median_time(lambda: virtual_work.torques(params, traj.p, traj.v, traj.a), repeats) / n * 1e6,
         "scalar_a_us": median_time(lambda: lagrange.torques_reference(params, p_list[short], v_list[short],
                                                                       a_list[short]), repeats) / 2000 * 1e6,
         "rnea_us": median_time(lambda: [pin.rnea(model.model, model.data, q[k], v[k], a[k]) for k in range(n)],
                                repeats) / n * 1e6,
+        "rnea_parallel_us": median_time(lambda: pin.rneaInParallel(1, pool, q_cols, v_cols, a_cols),
+                                        repeats) / n * 1e6,
+        "model_pool_us": median_time(lambda: pin.ModelPool(model.model, 1), 5 * repeats) * 1e6,
     }
     sub = builtin_trajectory(5, params, dt=spec.profile.duration / 1999)
     out["generic_id_us"] = median_time(lambda: pinocchio_forces(model, sub.joints), repeats) / len(sub) * 1e6
@@ -121,9 +192,14 @@ def measure(repeats: int) -> dict[str, float]:
 
 def table(r: dict[str, float]) -> str:
     rows = [
-        ("closed-loop Pinocchio ID (structured)", f"{r['pinocchio_id_us']:.2f} µs/sample", "target ≤ 20"),
+        ("closed-loop Pinocchio ID (structured)", f"{r['pinocchio_id_us']:.2f} µs/sample",
+         f"target ≤ 20; {r['pinocchio_id_us'] / r['pinocchio_id_reference_us']:.2f}× the unbatched (target ≤ 0.6×)"),
+        ("closed-loop Pinocchio ID (structured, unbatched)", f"{r['pinocchio_id_reference_us']:.2f} µs/sample",
+         f"the solver before batching; max |Δτ| {r['structured_vs_reference_rel']:.1e} of peak"),
         ("closed-loop Pinocchio ID (generic dense)", f"{r['generic_id_us']:.2f} µs/sample", ""),
-        ("bare pin.rnea call (floor)", f"{r['rnea_us']:.2f} µs/sample", ""),
+        ("bare pin.rnea call (floor)", f"{r['rnea_us']:.2f} µs/sample", "one Python call per sample"),
+        ("pin.rneaInParallel, 1 thread (floor)", f"{r['rnea_parallel_us']:.2f} µs/sample",
+         f"one call per batch; its ModelPool {r['model_pool_us']:.0f} µs/call"),
         ("Method A, vectorized", f"{r['method_a_us']:.3f} µs/sample", "target ≤ 2"),
         ("Method B, vectorized", f"{r['method_b_us']:.3f} µs/sample", "target ≤ 2"),
         ("Method A, plain-Python scalar loop", f"{r['scalar_a_us']:.2f} µs/sample",
@@ -139,7 +215,9 @@ def table(r: dict[str, float]) -> str:
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]
     lines += [f"{a:<{width}}  {b:>18}  {c}" for a, b, c in rows]
-    lines.append(f"(pinocchio ID / rnea floor: {r['pinocchio_id_us'] / r['rnea_us']:.1f}×; "
+    lines.append(f"(pinocchio ID / rnea loop floor: {r['pinocchio_id_us'] / r['rnea_us']:.1f}×, "
+                 f"/ rneaInParallel floor: {r['pinocchio_id_us'] / r['rnea_parallel_us']:.1f}×; "
+                 f"unbatched / batched: {r['pinocchio_id_reference_us'] / r['pinocchio_id_us']:.1f}×; "
                  f"generic / structured: {r['generic_id_us'] / r['pinocchio_id_us']:.1f}×; {r['samples']} samples)")
     return "\n".join(lines)
 

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from delta_pin import SingularConfigurationError
-from delta_pin.closed_loop import inverse_dynamics, solve_actuation
+from delta_pin.closed_loop import generalized_forces, inverse_dynamics, solve_actuation
 
 
 def ur5_model() -> pin.Model:
@@ -27,6 +27,18 @@ def test_serial_arm_without_constraints_equals_rnea():
     expected = np.array([pin.rnea(model, data, q[k], v[k], a[k]) for k in range(20)])
     np.testing.assert_allclose(out.tau, expected, rtol=0, atol=1e-12 * np.abs(expected).max())
     assert out.constraint_forces.shape == (20, 0) and out.mobility == model.nv
+
+
+def test_batched_rnea_is_bit_identical_to_the_per_sample_loop():
+    """One rneaInParallel call runs the same C++ rnea per sample as a Python loop: equal bit for bit."""
+    model = ur5_model()
+    data = model.createData()
+    rng = np.random.default_rng(5)
+    q = np.array([pin.randomConfiguration(model) for _ in range(50)])
+    v, a = rng.normal(size=(50, model.nv)), rng.normal(size=(50, model.nv))
+    expected = np.array([pin.rnea(model, data, q[k], v[k], a[k]) for k in range(50)])
+    for threads in (1, 2):
+        assert np.array_equal(generalized_forces(model, data, q, v, a, num_threads=threads), expected)
 
 
 # ---------------------------------------------------------------------------- planar four-bar

@@ -1,18 +1,30 @@
 """The per-leg structured solver against the generic dense one and against Pinocchio's Jacobians.
 
-Tolerance 1e-12 relative: both solve the same exact linear system in double precision (12
-unknowns, condition numbers ~1e2 on these trajectories), so they differ by rounding only.
+| check | tolerance | reason |
+|---|---|---|
+| structured vs generic τ | 1e-12 of peak |τ| | the same exact linear system (12 unknowns, condition ~1e2 here) solved two ways in double precision: rounding only (observed ~3e-16) |
+| structured vs generic λ | 1e-10 of peak |λ| | λ also goes through the generic solver's SVD pseudo-inverse and a frame rotation |
+| leg Jacobians vs Pinocchio | 1e-13 m/rad | closed form vs Pinocchio's kinematics of the same chain, entries ≤ ~2.5 m/rad |
+| batched vs per-sample rnea, threads | bit for bit | the same C++ ``rnea`` on the same inputs per sample; threads only split the samples |
 """
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
+import pinocchio as pin
 import pytest
 from hypothesis import assume, given, settings
 
 from conftest import THESIS, geometries, motor_angles, well_conditioned
-from delta_pin import DeltaModel, builtin_trajectory, forward_kinematics, joint_motion
+from delta_pin import DeltaModel, InvalidParametersError, builtin_trajectory, forward_kinematics, joint_motion
 from delta_pin.description import MASS_MODELS
-from delta_pin.dynamics import pinocchio_forces
-from delta_pin.leg_solver import forces, leg_jacobians
+from delta_pin.dynamics import pinocchio_forces, torques
+from delta_pin.leg_solver import forces, generalized_forces, leg_jacobians
+
+
+def rnea_loop(model: DeltaModel, q, v, a) -> np.ndarray:
+    """One ``pin.rnea`` per sample from Python: the solver's previous implementation of this step."""
+    return np.array([pin.rnea(model.model, model.data, q[k], v[k], a[k]) for k in range(q.shape[0])])
 
 
 @pytest.mark.parametrize("mass_model", MASS_MODELS)
@@ -47,3 +59,49 @@ def test_leg_jacobians_equal_pinocchios_constraint_jacobian(params, theta):
         world = cd.oMc1.rotation @ jc[3 * i: 3 * i + 3]
         np.testing.assert_allclose(world[:, model.leg_q[i]], jac[i], atol=1e-13)
         np.testing.assert_allclose(world[:, model.platform_q], -np.eye(3), atol=1e-13)
+
+
+@pytest.mark.parametrize("mass_model", MASS_MODELS)
+def test_batched_rnea_is_bit_identical_to_the_per_sample_loop(mass_model):
+    params = THESIS.replace(payload=0.3, m_elbow=0.05, I_motor=0.004)
+    model = DeltaModel(params, mass_model)
+    q, v, a = model.to_generalized(builtin_trajectory(1, params).joints)
+    expected = rnea_loop(model, q, v, a)
+    assert np.abs(expected).max() > 1.0  # a real load, not zeros on both sides
+    for threads in (1, 2):
+        assert np.array_equal(generalized_forces(model, q, v, a, num_threads=threads), expected)
+    # one sample: rneaInParallel returns a vector then, the solver still gives (1, nv)
+    assert np.array_equal(generalized_forces(model, q[:1], v[:1], a[:1]), expected[:1])
+
+
+def test_batched_rnea_sees_later_model_edits():
+    """A pool copies the model: one kept across calls would miss an edit such as replay's armature."""
+    model = DeltaModel(THESIS, "lumped")
+    motion = builtin_trajectory(3).joints
+    q, v, a = model.to_generalized(motion)
+    before = forces(model, motion)[0]
+    passive = np.setdiff1d(np.arange(model.model.nv), model.actuated_v)
+    armature = np.zeros(model.model.nv)
+    armature[passive] = 1e-3  # kg·m²
+    model.model.armature = armature
+    assert np.array_equal(generalized_forces(model, q, v, a), rnea_loop(model, q, v, a))
+    after = forces(model, motion)[0]
+    # passive armature loads the motors through the loops: at 1e-3 kg·m² about 1e-3 N·m
+    assert np.max(np.abs(after - before)) > 1e-5
+
+
+def test_torques_from_eight_threads_at_once_equal_the_serial_result():
+    params = THESIS.replace(payload=0.3)
+    motions = [builtin_trajectory(n, params).joints for n in range(1, 9)]
+    serial = [torques(params, m, "pinocchio", "distributed") for m in motions]
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        threaded = list(pool.map(lambda m: torques(params, m, "pinocchio", "distributed"), motions * 3))
+    for k, tau in enumerate(threaded):
+        assert np.array_equal(tau, serial[k % 8])
+    assert np.array_equal(torques(params, motions[0], "pinocchio", "distributed", num_threads=2), serial[0])
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_num_threads_must_be_a_positive_integer(bad):
+    with pytest.raises(InvalidParametersError, match="num_threads must be an integer ≥ 1"):
+        torques(THESIS, builtin_trajectory(1).joints, "pinocchio", num_threads=bad)
