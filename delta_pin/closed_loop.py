@@ -10,9 +10,12 @@ with ``S`` selecting the actuated velocity coordinates (passive joints carry no 
 mechanism can move in), ``Nᵀ·J_cᵀ = 0``, so the actuator torques solve the square system
 ``(Nᵀ·Sᵀ)·τ = Nᵀ·b`` and the constraint forces follow from ``J_cᵀ·λ = b − Sᵀ·τ``. This works for
 redundant constraint rows (a planar loop written with 3-D point constraints) and reports, rather
-than least-squares-guesses, any mechanism whose torques are not uniquely defined.
+than least-squares-guesses, any mechanism whose torques are not unique (over-actuated) or do not
+exist for an arbitrary motion (under-actuated), and the first sample at a singularity.
 
-Nothing here knows about deltas: it serves any model, constraint list and actuated-joint list.
+Nothing here knows about deltas: it serves any model, constraint list and actuated-joint list,
+so its inputs are checked as a new user's would need: malformed ``actuated_v``, q, v or a raise
+:class:`InvalidParametersError` naming the value and the limit (not numpy's or Pinocchio's error).
 """
 
 from __future__ import annotations
@@ -102,22 +105,107 @@ def generalized_forces(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.nd
     return out
 
 
+def _show(x) -> str:
+    """``x`` as a short literal for error messages (lists of numpy scalars print as plain numbers)."""
+    if isinstance(x, (list, tuple)) and any(isinstance(e, (bool, np.bool_)) for e in x):
+        return repr(list(x))
+    try:
+        return repr(np.asarray(x).tolist())
+    except (TypeError, ValueError):
+        return repr(x)
+
+
+def actuated_indices(actuated_v, nv: int) -> np.ndarray:
+    """``actuated_v`` checked as distinct velocity indices 0 ≤ i < nv, as an (n_actuated,) int array.
+
+    Numpy integer types are accepted; bools, floats (even integral ones: 2.0 is a typo as likely as
+    a count) and negative indices (numpy would wrap them around) are not.
+
+    Raises:
+        InvalidParametersError: not 1-D, not integers, out of range or repeated; the message names
+            the value and the limit.
+    """
+    shown = _show(actuated_v)
+    try:
+        arr = np.asarray(actuated_v)
+    except (TypeError, ValueError):
+        arr = np.asarray(None)  # ragged or otherwise unconvertible: reported as not 1-D below
+    if arr.ndim != 1 or arr.dtype == object:
+        raise InvalidParametersError(f"actuated_v must be a 1-D sequence of velocity indices, got {shown}",
+                                     "actuated_v", actuated_v)
+    if arr.size == 0:
+        return np.zeros(0, dtype=int)
+    has_bool = arr.dtype.kind == "b" or (
+        isinstance(actuated_v, (list, tuple)) and any(isinstance(e, (bool, np.bool_)) for e in actuated_v))
+    if has_bool or arr.dtype.kind not in "iu":
+        raise InvalidParametersError(f"actuated_v must hold integer velocity indices, got {shown}", "actuated_v",
+                                     actuated_v)
+    outside = (arr < 0) | (arr >= nv)
+    if np.any(outside):
+        raise InvalidParametersError(
+            f"actuated_v = {shown}: index {int(arr[np.argmax(outside)])} is outside 0 ≤ i < nv = {nv}",
+            "actuated_v", actuated_v)
+    values, counts = np.unique(arr, return_counts=True)
+    if np.any(counts > 1):
+        raise InvalidParametersError(
+            f"actuated_v = {shown} lists velocity index {int(values[np.argmax(counts > 1)])} more than once",
+            "actuated_v", actuated_v)
+    return arr.astype(int)
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
+def _samples(x, name: str, width: int, width_name: str) -> np.ndarray:
+    """``x`` as a finite (N, width) float array with N ≥ 1 (a single vector is one sample)."""
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InvalidParametersError(f"{name} must be a numeric array, got {_show(x)} ({err})", name, x) from None
+    if arr.ndim == 1:
+        arr = arr[None]
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise InvalidParametersError(f"{name} must have shape ({width},) or (N, {width}) ({width_name} = {width}), "
+                                     f"got {np.shape(x)}", name, x)
+    if arr.shape[0] == 0:
+        raise InvalidParametersError(f"{name} has no samples (shape {arr.shape})", name, x)
+    finite = np.all(np.isfinite(arr), axis=1)
+    if not np.all(finite):
+        k = int(np.argmin(finite))
+        raise InvalidParametersError(f"{name} has a non-finite value at sample {k}: {_show(arr[k])}", name, x)
+    return arr
+
+
 def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: float = 1e-10,
                     cond_max: float = 1e10) -> ClosedLoopForces:
     """Solve ``Sᵀτ + J_cᵀλ = b`` for τ and λ at every sample (batched linear algebra).
 
     Args:
         jc: (N, m, nv) constraint Jacobians; b: (N, nv) generalized forces.
-        actuated_v: velocity indices of the actuated joints.
+        actuated_v: distinct velocity indices 0 ≤ i < nv of the actuated joints (see
+            :func:`actuated_indices`).
         rank_tol: singular values of J_c below ``rank_tol·σ_max`` count as zero.
         cond_max: largest acceptable condition number of ``Nᵀ·Sᵀ``.
 
     Raises:
-        SingularConfigurationError: the constraint rank changes between samples, the mobility
-            differs from the number of actuators (under- or over-actuated), or ``Nᵀ·Sᵀ`` is singular.
+        InvalidParametersError: malformed ``actuated_v``, or ``jc``/``b`` of mismatched shapes or
+            not finite.
+        SingularConfigurationError: the constraint rank drops at some sample (naming the first),
+            the mobility differs from the number of actuators (over- or under-actuated), or ``Nᵀ·Sᵀ``
+            is singular (naming the first singular sample).
     """
-    actuated_v = np.asarray(actuated_v, dtype=int)
+    jc, b = np.asarray(jc, dtype=float), np.asarray(b, dtype=float)
+    if jc.ndim != 3 or b.shape != (jc.shape[0], jc.shape[2]) or jc.shape[0] == 0:
+        raise InvalidParametersError(f"jc must be (N, m, nv) and b (N, nv) with N ≥ 1, got {jc.shape} and {b.shape}",
+                                     "jc", jc.shape)
+    for name, x in (("jc", jc), ("b", b)):
+        finite = np.all(np.isfinite(x.reshape(x.shape[0], -1)), axis=1)
+        if not np.all(finite):
+            k = int(np.argmin(finite))
+            raise InvalidParametersError(f"{name} has a non-finite value at sample {k}", name, k)
     n, m, nv = jc.shape
+    actuated_v = actuated_indices(actuated_v, nv)
     na = actuated_v.size
     if m == 0:
         u_mat = np.zeros((n, 0, 0))
@@ -128,17 +216,24 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: floa
         u_mat, sigma, vt = np.linalg.svd(jc, full_matrices=True)
         scale = np.maximum(sigma[:, :1], np.finfo(float).tiny)
         rank = np.sum(sigma > rank_tol * scale, axis=1)
-    if np.any(rank != rank[0]):
-        k = int(np.argmax(rank != rank[0]))
+    full = rank.max()  # the generic rank: samples below it sit on a constraint singularity
+    if np.any(rank != full):
+        k = int(np.argmax(rank != full))
         raise SingularConfigurationError(
-            f"constraint Jacobian rank changes from {rank[0]} to {rank[k]} at sample {k}: the mechanism "
+            f"constraint Jacobian rank changes from {full} to {rank[k]} at sample {k}: the mechanism "
             "passes a constraint singularity", k, float(rank[k]))
-    r = int(rank[0])
+    r = int(full)
     mobility = nv - r
-    if mobility != na:
+    if na > mobility:
         raise SingularConfigurationError(
-            f"ill-posed actuation: the constraints leave {mobility} degrees of freedom but {na} joints are "
-            "actuated; the torques are not uniquely defined", None, float(mobility))
+            f"over-actuated: {_count(na, 'actuated joint')} on a mechanism of mobility {mobility} (the degrees of "
+            "freedom its constraints leave); the torques are not unique: the actuators can load the constraints "
+            "without moving it", None, float(mobility))
+    if na < mobility:
+        raise SingularConfigurationError(
+            f"under-actuated: {_count(na, 'actuated joint')} on a mechanism of mobility {mobility} (the degrees of "
+            f"freedom its constraints leave); no torques reproduce an arbitrary motion "
+            f"({_count(mobility - na, 'degree')} of freedom without an actuator)", None, float(mobility))
     null = vt[:, r:, :]  # (N, mobility, nv), rows span ker J_c
     a_mat = null[:, :, actuated_v]  # Nᵀ·Sᵀ
     sv = np.linalg.svd(a_mat, compute_uv=False)
@@ -148,7 +243,7 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: floa
     else:
         cond = np.ones(n)
     if np.any(cond > cond_max):
-        k = int(np.argmax(cond))
+        k = int(np.argmax(cond > cond_max))  # the first singular sample, not the worst
         raise SingularConfigurationError(
             f"actuation singularity at sample {k}: the actuated joints cannot move the mechanism "
             f"(condition number {cond[k]:.3g} exceeds {cond_max:.3g})", k, float(cond[k]))
@@ -170,14 +265,24 @@ def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models, constr
     Args:
         model, data: any Pinocchio model and its data.
         constraint_models, constraint_datas: ``StdVec_RigidConstraintModel`` / ``…Data`` (may be empty).
-        actuated_v: velocity indices of the actuated joints.
-        q, v, a: (N, nq), (N, nv), (N, nv) or single vectors; they must satisfy the constraints
+        actuated_v: distinct velocity indices 0 ≤ i < nv of the actuated joints (integers).
+        q, v, a: (N, nq), (N, nv), (N, nv) or single vectors, finite; they must satisfy the constraints
             at position, velocity and acceleration level (this function does not project them).
         fext: optional external forces (see :func:`generalized_forces`).
         num_threads: threads of the batched ``rnea`` (used without ``fext``).
         solver_options: ``rank_tol``, ``cond_max`` of :func:`solve_actuation`.
+
+    Raises:
+        InvalidParametersError: malformed ``actuated_v``, q, v or a (shape, sample count, non-finite).
+        SingularConfigurationError: see :func:`solve_actuation`.
     """
-    q, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, v, a))
+    actuated_v = actuated_indices(actuated_v, model.nv)  # before any Pinocchio work
+    q = _samples(q, "q", model.nq, "nq")
+    v = _samples(v, "v", model.nv, "nv")
+    a = _samples(a, "a", model.nv, "nv")
+    if not q.shape[0] == v.shape[0] == a.shape[0]:
+        raise InvalidParametersError(f"q, v, a must have the same number of samples, got {q.shape[0]}, "
+                                     f"{v.shape[0]}, {a.shape[0]}", "q", (q.shape[0], v.shape[0], a.shape[0]))
     b = generalized_forces(model, data, q, v, a, fext, num_threads=num_threads)
     jc = constraint_jacobians(model, data, constraint_models, constraint_datas, q)
     return solve_actuation(jc, b, actuated_v, **solver_options)
