@@ -423,9 +423,11 @@ def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> Joint
     g_psi, gp_psi = g(psi), g_prime(psi)
     f = cb * g_psi + sb * w[None]
     # Tip position relative to the shaft in reduced coordinates r = (θ1, ψ, β); columns ∂P/∂r.
-    cols = np.stack([params.L1 * g_prime(theta1), params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])],
-                    axis=-1)  # (N, leg, xyz, r)
-    det = np.linalg.det(cols)
+    # Columns of the leg's Jacobian ∂P/∂r, each (N, leg, xyz). The 3 × 3 systems are solved by Cramer's
+    # rule: the rows of the inverse are (c_j × c_k)/det, several times cheaper than a batched LU.
+    c0, c1, c2 = params.L1 * g_prime(theta1), params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])
+    inv_rows = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-2)  # (N, leg, r, xyz)·det
+    det = np.einsum("nlx,nlx->nl", c0, inv_rows[..., 0, :])
     tol = 1e-9 * params.L1 * params.L2**2
     if np.any(np.abs(det) < tol):
         k, leg = np.argwhere(np.abs(det) < tol)[0]
@@ -433,11 +435,11 @@ def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> Joint
             f"leg {leg + 1} is at a serial singularity at platform position {format_point(p[k])} m "
             f"(|det J_leg| = {abs(det[k, leg]):.3g} m³)", int(k), float(det[k, leg]),
         )
-    rd = np.linalg.solve(cols, np.broadcast_to(v[:, None, :], cols.shape[:3])[..., None])[..., 0]
+    rd = np.einsum("nlrx,nx->nlr", inv_rows, v) / det[..., None]
     t1d, psid, bd = rd[..., 0, None], rd[..., 1, None], rd[..., 2, None]
     drift = (-params.L1 * t1d**2 * g(theta1)
              + params.L2 * (-cb * g_psi * psid**2 - 2.0 * sb * gp_psi * psid * bd - f * bd**2))
-    rdd = np.linalg.solve(cols, (a[:, None, :] - drift)[..., None])[..., 0]
+    rdd = np.einsum("nlrx,nlx->nlr", inv_rows, a[:, None, :] - drift) / det[..., None]
     q = np.stack([theta1, theta2, beta], axis=-1)
     qd = np.stack([rd[..., 0], rd[..., 1] - rd[..., 0], rd[..., 2]], axis=-1)
     qdd = np.stack([rdd[..., 0], rdd[..., 1] - rdd[..., 0], rdd[..., 2]], axis=-1)

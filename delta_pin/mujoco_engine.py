@@ -295,7 +295,7 @@ def inverse_agreement(params: DeltaParams, trajectory: Trajectory, mass_model: s
 def feed_torques(params: DeltaParams, motion: JointMotion, mass_model: str) -> np.ndarray:
     """Pinocchio's closed-loop motor torques τ (N, 3) [N·m] for the replay's many samples.
 
-    The structured solver of :mod:`delta_pin.leg_solver` (one ``rnea`` per sample, the per-leg
+    The structured solver of :mod:`delta_pin.leg_solver` (one batched ``rnea`` call, the per-leg
     decoupling batched), i.e. :func:`delta_pin.dynamics.torques` with ``"pinocchio"``.
     """
     from .dynamics import torques
@@ -424,7 +424,7 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
     controls[:, eng.actuators] = feed
     with captured_warnings(mj) as warnings:
         if pd is None:
-            qpos, pd_torque = _step_open_loop(eng, sched, controls), np.zeros((sched.steps, 3))
+            qpos, pd_torque = step_open_loop(eng, sched, controls), np.zeros((sched.steps, 3))
         else:
             qpos, pd_torque = _step_with_pd(eng, sched, controls, q_ref, v_ref, pd)
     # Every MuJoCo warning here means a bad control or an unstable simulation (it then zeroes the
@@ -451,8 +451,12 @@ def _phase_runs(sched: StepSchedule) -> list[tuple[int, int]]:
     return list(zip(np.concatenate([[0], bounds]).tolist(), np.concatenate([bounds, [sched.steps]]).tolist()))
 
 
-def _step_open_loop(eng: MujocoDelta, sched: StepSchedule, controls: np.ndarray) -> np.ndarray:
-    """qpos (S + 1, nq) at the step boundaries, stepped by ``mujoco.rollout`` phase by phase."""
+def step_open_loop(eng: MujocoDelta, sched: StepSchedule, controls: np.ndarray) -> np.ndarray:
+    """Step ``eng`` from its current state through ``sched`` with known controls (S, nu).
+
+    ``mujoco.rollout`` phase by phase (each phase one MuJoCo time step). Returns qpos (S + 1, nq) at
+    the step boundaries; ``eng.data`` is left in the final state.
+    """
     from mujoco import rollout
 
     mj, m, d = eng._mj, eng.model, eng.data

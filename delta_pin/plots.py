@@ -37,10 +37,12 @@ def torque_figure(t: np.ndarray, series: dict[str, np.ndarray], path: str | Path
         ax.set_title(f"motor {k + 1}", fontsize=10, loc="left")
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time t [s]")
-    axes[0].legend(loc="best", fontsize=9)
+    # A fixed legend place and fixed margins: "best" and tight_layout search the drawing and cost
+    # more than the plot itself (the validation draws two dozen of these).
+    axes[0].legend(loc="upper right", fontsize=9)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.09, right=0.98, bottom=0.07, top=0.92 if title else 0.96, hspace=0.28)
     path = Path(path)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -105,6 +105,15 @@ class TrajectoryResult:
         """True if some run of this trajectory grows exponentially open loop."""
         return any(s.exponential for s in self.stability.values())
 
+    def add(self, run: "Run") -> None:
+        """Record one mass model's :class:`Run`."""
+        mm = run.mass_model
+        self.replays[mm], self.stability[mm] = run.replay, run.stability
+        if run.mujoco_replay is not None:
+            self.mujoco_inverse[mm], self.mujoco_replays[mm] = run.mujoco_inverse, run.mujoco_replay
+        if run.mujoco_pd is not None:
+            self.mujoco_pd[mm] = run.mujoco_pd
+
 
 def mujoco_version() -> str | None:
     """The installed MuJoCo's version, or None if the optional dependency is missing (or too old)."""
@@ -119,12 +128,35 @@ def mujoco_version() -> str | None:
 
 
 # ---------------------------------------------------------------------------- one trajectory
-def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: bool = True) -> TrajectoryResult:
-    """Every section of the validation for thesis trajectory ``number`` (1–8).
+@dataclass
+class Run:
+    """One (trajectory, mass model) run of the validation: replays and open-loop stability."""
 
-    Runs in a worker process under :func:`run_validation`, so it takes and returns only picklable data.
-    """
+    mass_model: str
+    replay: Replay
+    stability: Stability
+    mujoco_inverse: dict[str, float] | None = None
+    mujoco_replay: object = None  # mujoco_engine.MujocoReplay
+    mujoco_pd: object = None  # its PD replay, for exponentially growing runs
+
+
+def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: bool = True) -> TrajectoryResult:
+    """Every section of the validation for thesis trajectory ``number`` (1–8), in this process."""
     params = DeltaParams() if params is None else params
+    result = trajectory_torques(number, params)
+    schedule = None
+    if mujoco:
+        from .mujoco_engine import step_schedule
+
+        schedule = step_schedule(params, result.trajectory)  # shared by the mass models
+    for mm in MASS_MODELS:
+        result.add(trajectory_run(number, mm, params, mujoco, tau=result.tau[mm], schedule=schedule))
+    return result
+
+
+def trajectory_torques(number: int, params: DeltaParams) -> TrajectoryResult:
+    """Sections 1, 2, 4 and 5 of trajectory ``number``: torques by every method and mass model, their
+    agreement, peaks and RMS, the thesis's stored torques and ADAMS (no replays yet)."""
     traj = builtin_trajectory(number, params, dt=DEFAULT_DT)
     tau = {m: torques(params, traj.joints, m, "lumped") for m in ("pinocchio", "lagrange", "virtual_work")}
     for mm in MASS_MODELS:
@@ -142,36 +174,39 @@ def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: 
         thesis_grid = builtin_trajectory(number, params, dt=None, grid="thesis")
         result.adams.update(_stored_against_adams(params, number, thesis_grid))
         result.stored = _stored_checks(params, number, thesis_grid)
-    for mm in MASS_MODELS:
-        result.replays[mm] = replay(params, traj, mm)
-    rates = {mm: linearize_at_rest(params, mm, traj.end, armature=result.replays[mm].armature).growth_rate
-             for mm in MASS_MODELS}
-    fitted = {mm: {"pinocchio": fitted_growth_rate(result.replays[mm].t, result.replays[mm].error)}
-              for mm in MASS_MODELS}
-    if mujoco:
-        _mujoco_sections(params, result, fitted, rates)
-    duration = traj.profile.duration
-    result.stability = {mm: Stability(linearized_rate=rates[mm], amplification=math.exp(rates[mm] * duration),
-                                      fitted_rate=fitted[mm]) for mm in MASS_MODELS}
     return result
 
 
-def _mujoco_sections(params: DeltaParams, result: TrajectoryResult, fitted: dict, rates: dict) -> None:
-    """MuJoCo's inverse cross-check and open-loop replays; the PD replays of the exponential runs."""
-    from . import mujoco_engine
+def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bool = True, *,
+                   tau: np.ndarray | None = None, schedule=None) -> Run:
+    """Sections 3, 6 and 7 of one mass model on trajectory ``number``: the Pinocchio replay, the
+    linearized stability and, with ``mujoco``, MuJoCo's inverse check, open-loop replay and (for an
+    exponentially growing run) the PD replay.
 
-    traj = result.trajectory
-    schedule = mujoco_engine.step_schedule(params, traj)  # shared by the mass models
-    for mm in MASS_MODELS:
-        result.mujoco_inverse[mm] = mujoco_engine.inverse_agreement(params, traj, mm, result.tau[mm])
-        rp = mujoco_engine.replay(params, traj, mm, schedule=schedule)
-        result.mujoco_replays[mm] = rp
-        fitted[mm]["mujoco"] = fitted_growth_rate(rp.t, rp.error)
-        if math.exp(rates[mm] * traj.profile.duration) > EXPONENTIAL_AMPLIFICATION:
+    Args:
+        tau: the run's Pinocchio torques on the trajectory's 1 ms grid (computed if omitted).
+        schedule: a MuJoCo step schedule of the trajectory to reuse (built if omitted).
+    """
+    traj = builtin_trajectory(number, params, dt=DEFAULT_DT)
+    rp = replay(params, traj, mass_model)
+    rate = linearize_at_rest(params, mass_model, traj.end, armature=rp.armature).growth_rate
+    amplification = math.exp(rate * traj.profile.duration)
+    fitted = {"pinocchio": fitted_growth_rate(rp.t, rp.error)}
+    run = Run(mass_model=mass_model, replay=rp, stability=Stability(rate, amplification, fitted))
+    if mujoco:
+        from . import mujoco_engine
+
+        tau = torques(params, traj.joints, "pinocchio", mass_model) if tau is None else tau
+        schedule = mujoco_engine.step_schedule(params, traj) if schedule is None else schedule
+        run.mujoco_inverse = mujoco_engine.inverse_agreement(params, traj, mass_model, tau)
+        run.mujoco_replay = mujoco_engine.replay(params, traj, mass_model, schedule=schedule)
+        fitted["mujoco"] = fitted_growth_rate(run.mujoco_replay.t, run.mujoco_replay.error)
+        if run.stability.exponential:
             # Closed loop, the same feed-forward: if the loop stays idle the torques are right, and the
             # open-loop drift was the unstable plant amplifying tiny departures.
-            result.mujoco_pd[mm] = mujoco_engine.replay(params, traj, mm, schedule=schedule, feed=rp.feed_torque,
-                                                        pd=mujoco_engine.DEFAULT_PD_GAINS)
+            run.mujoco_pd = mujoco_engine.replay(params, traj, mass_model, schedule=schedule,
+                                                 feed=run.mujoco_replay.feed_torque, pd=mujoco_engine.DEFAULT_PD_GAINS)
+    return run
 
 
 def _stored_torques(n: int) -> np.ndarray:
@@ -224,10 +259,13 @@ def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None 
                    executor: Executor | None = None) -> dict[int, TrajectoryResult]:
     """Run the whole validation on the thesis robot (or ``params``) for the given trajectories.
 
+    In parallel, each trajectory's torques and each (trajectory, mass model) run are separate tasks,
+    the longest runs first, so that no single slow trajectory holds up the end.
+
     Args:
         mujoco: run the MuJoCo section (default: if MuJoCo is installed).
         workers: worker processes (default :func:`default_workers`; 1 runs in this process).
-        executor: an executor to run the trajectories on instead (``workers`` is then ignored).
+        executor: an executor to run the tasks on instead (``workers`` is then ignored).
 
     Returns:
         trajectory number → its :class:`TrajectoryResult`, in the order given.
@@ -237,30 +275,37 @@ def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None 
     params = DeltaParams() if params is None else params
     mujoco = mujoco_version() is not None if mujoco is None else mujoco
     numbers = list(trajectories)
-    # Longest first, so that the last to finish is a short one.
     order = sorted(numbers, key=lambda n: -thesis_trajectory(n).duration)
     workers = default_workers(len(numbers)) if workers is None else workers
-    bar = tqdm(total=len(numbers), desc="validate", unit="trajectory", file=sys.stderr,
-               disable=not (progress and sys.stderr.isatty()))
-    results = {}
+    serial = executor is None and workers <= 1
+    bar = tqdm(total=len(numbers) * (1 if serial else 1 + len(MASS_MODELS)), desc="validate", file=sys.stderr,
+               unit="trajectory" if serial else "task", disable=not (progress and sys.stderr.isatty()))
     with bar:
-        if executor is None and workers <= 1:
+        if serial:
+            results = {}
             for n in order:
                 bar.set_postfix_str(f"trajectory {n}")
                 results[n] = validate_trajectory(n, params, mujoco)
                 bar.update()
-        else:
-            own = executor is None
-            pool = process_pool(workers) if own else executor
-            try:
-                futures = {pool.submit(validate_trajectory, n, params, mujoco): n for n in order}
-                for future in as_completed(futures):
-                    results[futures[future]] = future.result()
-                    bar.set_postfix_str(f"trajectory {futures[future]} done")
-                    bar.update()
-            finally:
-                if own:
-                    pool.shutdown(cancel_futures=True)
+            return {n: results[n] for n in numbers}
+        pool = process_pool(workers) if executor is None else executor
+        try:
+            runs = {pool.submit(trajectory_run, n, mm, params, mujoco): (n, mm) for n in order for mm in MASS_MODELS}
+            bases = {pool.submit(trajectory_torques, n, params): n for n in order}
+            done_runs = []
+            for future in as_completed([*runs, *bases]):
+                if future in bases:
+                    bar.set_postfix_str(f"trajectory {bases[future]}: torques")
+                else:
+                    done_runs.append(future)
+                    bar.set_postfix_str(f"trajectory {runs[future][0]}: {runs[future][1]} replays")
+                bar.update()
+            results = {bases[f]: f.result() for f in bases}
+            for future in sorted(done_runs, key=lambda f: MASS_MODELS.index(runs[f][1])):
+                results[runs[future][0]].add(future.result())
+        finally:
+            if executor is None:
+                pool.shutdown(cancel_futures=True)
     return {n: results[n] for n in numbers}
 
 

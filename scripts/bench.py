@@ -22,6 +22,10 @@ run, so the table prints them side by side.
 * ``cycle_leg_1000_s``: minimum-time timing of the default pick-and-place cycle's path (25/305/25 mm,
   example motor) on a 1,000-point grid: graded grid, coefficients, passes, margin check.
 * ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
+* ``mujoco_rollout_steps_per_s`` / ``mujoco_loop_steps_per_s``: MuJoCo RK4 steps per second of the
+  open-loop replay of thesis trajectory 1 (distributed model, 1e-4 s), stepped by ``mujoco.rollout``
+  (the library's path) and by a plain Python ``mj_step`` loop with the same controls (the path it
+  replaced); ``mujoco_mj_step_us`` is the C cost of one step alone, the floor of either.
 """
 
 from __future__ import annotations
@@ -187,7 +191,49 @@ def measure(repeats: int) -> dict[str, float]:
     out["workspace_1deg_s"], out["workspace_1deg_full_s"] = one["grid_s"], one["full_s"]
     out["workspace_1deg_peak_mb"] = one["peak_mb"]
     out.update(cycle_run(repeats))
+    out.update(mujoco_run(repeats))
     return out
+
+
+def mujoco_run(repeats: int) -> dict[str, float]:
+    """Steps per second of the open-loop MuJoCo replay: rollout against a Python mj_step loop."""
+    import mujoco
+
+    from delta_pin.mujoco_engine import MujocoDelta, captured_warnings, replay, step_open_loop, step_schedule
+
+    params = DeltaParams()
+    traj = builtin_trajectory(1, params)
+    sched = step_schedule(params, traj)
+    feed = replay(params, traj, "distributed", schedule=sched).feed_torque
+    eng = MujocoDelta(params, "distributed")
+    q_ref, v_ref, _ = eng.to_generalized(sched.reference.joints)
+    controls = np.zeros((sched.steps, eng.model.nu))
+    controls[:, eng.actuators] = feed
+    first = {ph: int(np.flatnonzero(sched.phase == ph)[0]) for ph in np.unique(sched.phase)}
+    m, d = eng.model, eng.data
+
+    def rollout_path():
+        eng.set_state(q_ref[0], v_ref[0])
+        step_open_loop(eng, sched, controls)
+
+    def loop_path():
+        eng.set_state(q_ref[0], v_ref[0])
+        for k, ph in enumerate(sched.phase):
+            m.opt.timestep = sched.h[first[ph]]
+            d.ctrl[:] = controls[k]
+            mujoco.mj_step(m, d)
+
+    def bare_steps():
+        eng.set_state(q_ref[0], v_ref[0])
+        for _ in range(sched.steps):
+            mujoco.mj_step(m, d)
+
+    with captured_warnings(mujoco):  # no MUJOCO_LOG.TXT in the working directory
+        t_roll, t_loop = median_time(rollout_path, repeats), median_time(loop_path, repeats)
+        t_step = median_time(bare_steps, repeats)
+    return {"mujoco_steps": sched.steps, "mujoco_rollout_steps_per_s": sched.steps / t_roll,
+            "mujoco_loop_steps_per_s": sched.steps / t_loop, "mujoco_mj_step_us": t_step / sched.steps * 1e6}
+
 
 
 def table(r: dict[str, float]) -> str:
@@ -211,6 +257,11 @@ def table(r: dict[str, float]) -> str:
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
         ("cycle: minimum time, one leg, 1000 points", f"{r['cycle_leg_1000_s']:.3f} s", "target < 0.5"),
         ("cycle: default cycle planned (two legs)", f"{r['cycle_plan_s']:.3f} s", ""),
+        ("MuJoCo replay, mujoco.rollout", f"{r['mujoco_rollout_steps_per_s']:.0f} steps/s",
+         f"{r['mujoco_rollout_steps_per_s'] / r['mujoco_loop_steps_per_s']:.2f}× the Python loop (target ≥ 5×)"),
+        ("MuJoCo replay, Python mj_step loop", f"{r['mujoco_loop_steps_per_s']:.0f} steps/s", ""),
+        ("MuJoCo mj_step alone (C floor)", f"{r['mujoco_mj_step_us']:.1f} µs/step",
+         f"at most {1e6 / r['mujoco_mj_step_us'] / r['mujoco_loop_steps_per_s']:.2f}× the loop by leaving Python"),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]
