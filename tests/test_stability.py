@@ -41,6 +41,12 @@ def _method_b_rest_eigenvalues(params, point, h=1e-6):
     return eig[np.argsort(-eig.real, kind="stable")]
 
 
+def _ordered(eig):
+    """Eigenvalues by real part, then imaginary part; real parts that are rounding noise (±1e-16 on the
+    oscillatory pairs) count as equal, so that the pairs sort by frequency in both lists."""
+    return eig[np.lexsort((eig.imag, np.round(eig.real, 6)))]
+
+
 @pytest.mark.parametrize("n", [1, 4])
 def test_linearization_equals_method_b_at_the_thesis_end_points(n):
     point = builtin_trajectory(n, dt=None, grid="thesis").end
@@ -48,7 +54,7 @@ def test_linearization_equals_method_b_at_the_thesis_end_points(n):
     assert lin.rest_acceleration <= 1e-9
     expected = _method_b_rest_eigenvalues(THESIS, point)
     assert lin.growth_rate > 0.5  # both end points are unstable rest states of the thesis robot
-    np.testing.assert_allclose(np.sort_complex(lin.eigenvalues), np.sort_complex(expected), rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(_ordered(lin.eigenvalues), _ordered(expected), rtol=1e-4, atol=1e-6)
 
 
 @settings(max_examples=10, deadline=None)
