@@ -1,8 +1,8 @@
 """Robot description: render the parameterized xacro into open-chain URDF text.
 
-The xacro (``xacro/delta.urdf.xacro`` in the repository, shipped inside the package) takes
-every geometric and inertial parameter and a ``mass_model``. Closures and actuators are
-discoverable from the URDF itself:
+The xacro (``delta_pin/xacro/delta.urdf.xacro``, package data; the repository's
+``xacro/delta.urdf.xacro`` is a symlink to it) takes every geometric and inertial parameter and a
+``mass_model``. Closures and actuators are discoverable from the URDF itself:
 
 * every link ``<name>_loop_a`` must be pinned to the link ``<name>_loop_b`` (a 3-D point
   closure); :func:`closure_pairs` lists them;
@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
+from functools import lru_cache
 from importlib import resources
 
 from .errors import InvalidParametersError
@@ -62,9 +63,15 @@ def urdf_text(params: DeltaParams | None = None, mass_model: str = "lumped") -> 
     Raises:
         InvalidParametersError: unknown mass model.
     """
+    return _render(DeltaParams() if params is None else params, check_mass_model(mass_model))
+
+
+@lru_cache(maxsize=64)
+def _render(params: DeltaParams, mass_model: str) -> str:
+    """The xacro rendering behind :func:`urdf_text`, cached: it is a pure function of frozen
+    parameters and returns an immutable string, and xacro takes ~0.1 s per call (every model build)."""
     import xacro  # imported here: xacro is only needed to render
 
-    params = DeltaParams() if params is None else params
     args = xacro_arguments(params, mass_model)
     doc = xacro.parse(xacro_text())
     xacro.process_doc(doc, mappings=args)

@@ -142,7 +142,7 @@ def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
         UnreachableError: naming the first unreachable point and its leg.
     """
     p, single = _batch(p, "platform position")
-    theta, closes = _inverse_masked(params, p)
+    theta, closes = inverse_kinematics_masked(params, p)
     if not np.all(closes):
         i, leg = np.argwhere(~closes)[0]
         when = "" if times is None else f" at t = {float(np.asarray(times)[i]):.6g} s"
@@ -154,8 +154,14 @@ def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
     return _out(theta, single)
 
 
-def _inverse_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Elbow-out IK of an (N, 3) batch that flags instead of raising (the one IK implementation).
+def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Elbow-out IK of a batch that flags unreachable legs instead of raising (the one IK implementation).
+
+    :func:`inverse_kinematics` is this plus the error; callers that expect unreachable points
+    (workspace membership, error messages) use the mask directly.
+
+    Args:
+        p: (N, 3) platform centre positions [m] (a batch: a single point is ``p[None]``).
 
     Returns:
         theta: (N, 3) motor angles [rad] in (−π, π], NaN where a leg cannot close.
@@ -193,7 +199,7 @@ def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
         SingularConfigurationError: the sphere centres are collinear.
     """
     theta, single = _batch(theta, "motor angles")
-    p, collinear, apart, spread = _trilaterate(_sphere_centres(params, theta), params.L2)
+    p, collinear, apart, spread = _trilaterate(sphere_centres(params, theta), params.L2)
     if np.any(collinear):
         k = int(np.argmax(collinear))
         raise SingularConfigurationError(
@@ -211,19 +217,29 @@ def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
     return _out(p, single)
 
 
-def _forward_masked(params: DeltaParams, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """FK of an (N, 3) batch that flags instead of raising (same implementation as forward_kinematics).
+def forward_kinematics_masked(params: DeltaParams, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """FK of a batch that flags instead of raising (same implementation as :func:`forward_kinematics`).
+
+    Args:
+        theta: (N, 3) motor angles [rad] (a batch: a single set is ``theta[None]``).
 
     Returns:
         p: (N, 3) platform positions [m], NaN where the loops cannot close.
         closes: (N,) bool, True where the three spheres meet (and their centres are not collinear).
     """
-    p, collinear, apart, _ = _trilaterate(_sphere_centres(params, theta), params.L2)
+    p, collinear, apart, _ = _trilaterate(sphere_centres(params, theta), params.L2)
     return p, ~(collinear | apart)
 
 
-def _sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
-    """Centres ``C_i = E_i − RB·u_i`` [m] of the spheres the platform centre lies on: (N, 3) → (N, 3, 3)."""
+def sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
+    """Centres ``C_i = E_i − RB·u_i`` [m] of the spheres (radius L2) the platform centre lies on.
+
+    Args:
+        theta: (N, 3) motor angles [rad].
+
+    Returns:
+        (N, 3, 3) centres [m] (sample, leg, xyz).
+    """
     u, _ = leg_axes(params)
     return elbow_positions(params, theta) - params.RB * u[None]
 
@@ -407,9 +423,11 @@ def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> Joint
     g_psi, gp_psi = g(psi), g_prime(psi)
     f = cb * g_psi + sb * w[None]
     # Tip position relative to the shaft in reduced coordinates r = (θ1, ψ, β); columns ∂P/∂r.
-    cols = np.stack([params.L1 * g_prime(theta1), params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])],
-                    axis=-1)  # (N, leg, xyz, r)
-    det = np.linalg.det(cols)
+    # Columns of the leg's Jacobian ∂P/∂r, each (N, leg, xyz). The 3 × 3 systems are solved by Cramer's
+    # rule: the rows of the inverse are (c_j × c_k)/det, several times cheaper than a batched LU.
+    c0, c1, c2 = params.L1 * g_prime(theta1), params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])
+    inv_rows = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-2)  # (N, leg, r, xyz)·det
+    det = np.einsum("nlx,nlx->nl", c0, inv_rows[..., 0, :])
     tol = 1e-9 * params.L1 * params.L2**2
     if np.any(np.abs(det) < tol):
         k, leg = np.argwhere(np.abs(det) < tol)[0]
@@ -417,12 +435,41 @@ def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> Joint
             f"leg {leg + 1} is at a serial singularity at platform position {format_point(p[k])} m "
             f"(|det J_leg| = {abs(det[k, leg]):.3g} m³)", int(k), float(det[k, leg]),
         )
-    rd = np.linalg.solve(cols, np.broadcast_to(v[:, None, :], cols.shape[:3])[..., None])[..., 0]
+    rd = np.einsum("nlrx,nx->nlr", inv_rows, v) / det[..., None]
     t1d, psid, bd = rd[..., 0, None], rd[..., 1, None], rd[..., 2, None]
     drift = (-params.L1 * t1d**2 * g(theta1)
              + params.L2 * (-cb * g_psi * psid**2 - 2.0 * sb * gp_psi * psid * bd - f * bd**2))
-    rdd = np.linalg.solve(cols, (a[:, None, :] - drift)[..., None])[..., 0]
+    rdd = np.einsum("nlrx,nlx->nlr", inv_rows, a[:, None, :] - drift) / det[..., None]
     q = np.stack([theta1, theta2, beta], axis=-1)
     qd = np.stack([rd[..., 0], rd[..., 1] - rd[..., 0], rd[..., 2]], axis=-1)
     qdd = np.stack([rdd[..., 0], rdd[..., 1] - rdd[..., 0], rdd[..., 2]], axis=-1)
     return JointMotion(p=p, v=v, a=a, q=q, qd=qd, qdd=qdd)
+
+
+def forearm_tips(params: DeltaParams, q: np.ndarray) -> np.ndarray:
+    """Forearm tip positions [m] of the open chains for leg joint angles ``q`` (N, leg, joint) → (N, 3, 3).
+
+    The chain the URDF and the MJCF build: shaft ``A_i = RA·u_i``, arm ``L1·g(θ1)``, forearm
+    ``L2·(cos β·g(ψ) + sin β·w_i)`` with ψ = θ1 + θ2 (joint order as in :class:`JointMotion`). On a
+    closed loop the tip sits on its platform socket; for a simulated state :func:`closure_gaps` is
+    the closure error, evaluated for a whole run at once instead of one engine call per step.
+    """
+    q = np.asarray(q, dtype=float)
+    u, w = leg_axes(params)
+    theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
+
+    def g(angle):
+        return np.cos(angle)[..., None] * u + np.sin(angle)[..., None] * -_Z
+
+    return (params.RA * u + params.L1 * g(theta1)
+            + params.L2 * (np.cos(beta)[..., None] * g(psi) + np.sin(beta)[..., None] * w))
+
+
+def closure_gaps(params: DeltaParams, q: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Forearm tip minus platform socket ``P_tip,i − (p + RB·u_i)`` [m], (N, leg, xyz).
+
+    Args:
+        q: (N, 3, 3) leg joint angles [rad] (sample, leg, joint); p: (N, 3) platform positions [m].
+    """
+    u, _ = leg_axes(params)
+    return forearm_tips(params, q) - (np.asarray(p, dtype=float)[:, None, :] + params.RB * u)
