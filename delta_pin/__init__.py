@@ -17,24 +17,24 @@ from .kinematics import (
     motor_velocity,
     passive_angles,
 )
-from .closed_loop import ClosedLoopForces, inverse_dynamics
-from .dynamics import METHODS, torques
-from .mjcf import mjcf_text
+from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
+from .dynamics.dispatch import METHODS, torques
+from .export.mjcf import mjcf_text
 from .model import DeltaModel
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
-from .replay import Replay, replay
+from .sim.replay import Replay, replay
 from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
 from .cycle import Cycle, MotorParams, PlanarPath, corner_path, pareto_front, pick_place_path, plan_cycle
-from .workspace import (
+from .limits import in_effective_workspace
+from .analysis.workspace import (
     UsableBox,
     UsableCylinder,
     WorkspaceResult,
     analyze_workspace,
-    in_effective_workspace,
     motor_angle_grid,
 )
-from .viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
+from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
 __version__ = "0.1.0"
 

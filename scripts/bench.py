@@ -42,7 +42,8 @@ import numpy as np
 import pinocchio as pin
 
 from delta_pin import DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
-from delta_pin import lagrange, virtual_work
+from delta_pin.dynamics import lagrange
+from delta_pin.dynamics import virtual_work
 from delta_pin.dynamics import delta_model, pinocchio_forces, torques
 
 SAMPLES = 10_000
@@ -68,7 +69,7 @@ def _reference_leg_jacobians(model, motion) -> np.ndarray:
 
 
 def _reference_forces(model, motion, f_ext=None):
-    """``delta_pin.leg_solver.forces`` as it was before batching, for this benchmark only.
+    """``delta_pin.dynamics.leg_solver.forces`` as it was before batching, for this benchmark only.
 
     One ``pin.rnea`` call per sample from Python, batched ``numpy.linalg`` solves and determinants
     of the 2 × 2 Gram and 3 × 3 platform systems. Returns τ (N, 3) [N·m] and λ (N, 3, 3) [N].
@@ -117,7 +118,7 @@ def median_time(fn, repeats: int) -> float:
 
 def workspace_child(step_deg: float, full: bool) -> None:
     """Time one workspace run (the grid alone, or the full analysis) and print its peak RSS [MB]."""
-    from delta_pin.workspace import analyze_workspace, evaluate_grid
+    from delta_pin.analysis.workspace import analyze_workspace, evaluate_grid
 
     params = DeltaParams().replace(theta1_step_deg=step_deg)
     start = time.perf_counter()
@@ -199,7 +200,7 @@ def mujoco_run(repeats: int) -> dict[str, float]:
     """Steps per second of the open-loop MuJoCo replay: rollout against a Python mj_step loop."""
     import mujoco
 
-    from delta_pin.mujoco_engine import MujocoDelta, captured_warnings, replay, step_open_loop, step_schedule
+    from delta_pin.sim.mujoco_engine import MujocoDelta, captured_warnings, replay, step_open_loop, step_schedule
 
     params = DeltaParams()
     traj = builtin_trajectory(1, params)

@@ -20,7 +20,7 @@ import pinocchio as pin
 import pytest
 
 from delta_pin import InvalidParametersError, SingularConfigurationError
-from delta_pin.closed_loop import generalized_forces, inverse_dynamics, solve_actuation
+from delta_pin.dynamics.closed_loop import generalized_forces, inverse_dynamics, solve_actuation
 
 
 def ur5_model() -> pin.Model:

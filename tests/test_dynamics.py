@@ -16,10 +16,10 @@ from hypothesis import strategies as st
 
 from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import InvalidParametersError, forward_kinematics, joint_motion, thesis_ros
-from delta_pin.adams import compare_to_adams
+from delta_pin.analysis.adams import compare_to_adams
 from delta_pin.description import MASS_MODELS
 from delta_pin.dynamics import delta_model, torques
-from delta_pin.lagrange import torques as method_a
+from delta_pin.dynamics.lagrange import torques as method_a
 from delta_pin.trajectory import builtin_trajectory, sample_line
 
 METHODS_AB = ("lagrange", "virtual_work")
@@ -140,7 +140,7 @@ def test_method_errors():
 
 def test_scalar_reference_equals_vectorized_method_a():
     """The plain-Python transcription and the vectorized Method A agree to 1e-12 relative."""
-    from delta_pin.lagrange import torques_reference
+    from delta_pin.dynamics.lagrange import torques_reference
 
     traj = builtin_trajectory(3, dt=5e-3)
     fast = method_a(THESIS, traj.p, traj.v, traj.a)
@@ -152,7 +152,7 @@ def test_scalar_reference_equals_vectorized_method_a():
 @given(params=geometries(), theta=motor_angles)
 def test_method_b_jacobian_and_its_rate(params, theta):
     """J = −J1·J2 equals ∂p/∂θ of FK (central differences, h = 1e-6 rad), and J̇ equals d/dt J."""
-    from delta_pin.virtual_work import jacobian_and_rate
+    from delta_pin.dynamics.virtual_work import jacobian_and_rate
 
     assume(well_conditioned(params, theta))
     p = forward_kinematics(params, theta)

@@ -19,7 +19,7 @@ from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import DeltaModel, InvalidParametersError, builtin_trajectory, forward_kinematics, joint_motion
 from delta_pin.description import MASS_MODELS
 from delta_pin.dynamics import pinocchio_forces, torques
-from delta_pin.leg_solver import forces, generalized_forces, leg_jacobians
+from delta_pin.dynamics.leg_solver import forces, generalized_forces, leg_jacobians
 
 
 def rnea_loop(model: DeltaModel, q, v, a) -> np.ndarray:

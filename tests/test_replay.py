@@ -10,7 +10,7 @@ import pytest
 from conftest import THESIS
 from delta_pin import DeltaPinError, builtin_trajectory
 from delta_pin.description import MASS_MODELS
-from delta_pin.replay import DEFAULT_ARMATURE, replay, step_grid
+from delta_pin.sim.replay import DEFAULT_ARMATURE, replay, step_grid
 
 
 @pytest.fixture(scope="module")

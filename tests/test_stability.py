@@ -17,10 +17,10 @@ from hypothesis import assume, given, settings
 
 from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import InvalidParametersError, forward_kinematics
-from delta_pin.replay import DEFAULT_ARMATURE, replay
-from delta_pin.stability import fitted_growth_rate, linearize_at_rest
+from delta_pin.sim.replay import DEFAULT_ARMATURE, replay
+from delta_pin.sim.stability import fitted_growth_rate, linearize_at_rest
 from delta_pin.trajectory import builtin_trajectory
-from delta_pin.virtual_work import jacobian_and_rate, torques as method_b
+from delta_pin.dynamics.virtual_work import jacobian_and_rate, torques as method_b
 
 
 def _method_b_rest_eigenvalues(params, point, h=1e-6):
@@ -90,7 +90,7 @@ def test_linearization_rejects_bad_options():
 def test_trajectory_8_grows_at_the_rate_of_the_linearized_plant():
     """The open-loop error of trajectory 8 grows exponentially in both engines, at the rate the linearized
     dynamics at its end state predicts: the drift is the plant's instability, not a torque error."""
-    from delta_pin.mujoco_engine import replay as mujoco_replay
+    from delta_pin.sim.mujoco_engine import replay as mujoco_replay
 
     traj = builtin_trajectory(8)
     rate = linearize_at_rest(THESIS, "distributed", traj.end).growth_rate

@@ -6,8 +6,8 @@ import pytest
 
 from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS
-from delta_pin.validate import run_validation, summary
-from delta_pin.validation_report import report_markdown
+from delta_pin.analysis.validate import run_validation, summary
+from delta_pin.analysis.report import report_markdown
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +98,7 @@ def test_bad_trajectory_lists(tmp_path, capsys, text, fragment):
 
 def test_validation_without_mujoco_says_so(monkeypatch):
     """MuJoCo is optional: without it the run still completes and the report says what was skipped."""
-    import delta_pin.validation_report as report_module
+    import delta_pin.analysis.report as report_module
 
     results = run_validation([4], progress=False, mujoco=False, workers=1)
     entry = summary(results)["4"]
@@ -113,8 +113,8 @@ def test_validation_without_mujoco_says_so(monkeypatch):
 def test_exponential_runs_are_replayed_with_a_pd_loop(monkeypatch):
     """A run the plant amplifies beyond the threshold (here: trajectory 1, with the threshold lowered to 1)
     gets a PD replay per mass model, whose idle loop and small end error the summary and the report state."""
-    import delta_pin.validate as validate_module
-    from delta_pin.validation_report import report_markdown
+    import delta_pin.analysis.validate as validate_module
+    from delta_pin.analysis.report import report_markdown
 
     monkeypatch.setattr(validate_module, "EXPONENTIAL_AMPLIFICATION", 1.0)
     results = run_validation([1], progress=False, workers=1)

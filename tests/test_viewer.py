@@ -32,7 +32,7 @@ from delta_pin import (
 )
 from delta_pin.cli import main
 from delta_pin.trajectory import builtin_trajectory, line_trajectory
-from delta_pin.viewer import (
+from delta_pin.viz.viewer import (
     FLOOR_NODE,
     PATH_NODE,
     ROOT_NODE,
@@ -142,7 +142,7 @@ def server_children(parent: int) -> list[int]:
             cmdline = (entry / "cmdline").read_bytes()
         except (OSError, IndexError, ValueError):
             continue
-        if ppid == parent and b"delta_pin.viewer import _serve" in cmdline and process_alive(int(entry.name)):
+        if ppid == parent and b"delta_pin.viz.viewer import _serve" in cmdline and process_alive(int(entry.name)):
             found.append(int(entry.name))
     return found
 
@@ -533,7 +533,7 @@ def test_fake_clock_playback_waits_for_each_frame(model):
 @linux_only
 def test_server_exits_when_its_parent_dies(tmp_path):
     """Killing the process that started the server (no chance to clean up) still stops the server."""
-    script = ("import sys; sys.path.insert(0, sys.argv[1]); from delta_pin.viewer import MeshcatServer; "
+    script = ("import sys; sys.path.insert(0, sys.argv[1]); from delta_pin.viz.viewer import MeshcatServer; "
               "s = MeshcatServer(); print(s.pid, flush=True); import time; time.sleep(60)")
     parent = subprocess.Popen([sys.executable, "-c", script, str(ROOT)], stdout=subprocess.PIPE, text=True)
     pid = None
@@ -689,7 +689,7 @@ def test_cli_unwritable_html_is_a_usage_error(tmp_path, capsys):
 
 
 def test_importing_the_package_does_not_import_meshcat():
-    done = subprocess.run([sys.executable, "-c", "import sys, delta_pin, delta_pin.viewer; "
+    done = subprocess.run([sys.executable, "-c", "import sys, delta_pin, delta_pin.viz.viewer; "
                            "print(any(m.startswith(('meshcat', 'pinocchio.visualize')) for m in sys.modules))"],
                           cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.stdout.strip() == "False", done.stderr

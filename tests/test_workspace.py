@@ -1,6 +1,6 @@
 """Workspace analysis: counts against an independent recount, per-point re-checks, usable volumes.
 
-The reference implementations below share no code with :mod:`delta_pin.workspace` or
+The reference implementations below share no code with :mod:`delta_pin.analysis.workspace` or
 :mod:`delta_pin.kinematics`: forward kinematics by the radical plane of the three spheres (a plain
 loop, one combination at a time), inverse kinematics by intersecting the elbow circle with the
 forearm sphere's trace on the arm plane, and the constraints from their definitions
@@ -26,13 +26,8 @@ import pytest
 from conftest import THESIS
 from delta_pin import InvalidParametersError
 from delta_pin.cli import main
-from delta_pin.workspace import (
-    CONSTRAINTS,
-    analyze_workspace,
-    evaluate_grid,
-    in_effective_workspace,
-    motor_angle_grid,
-)
+from delta_pin.analysis.workspace import analyze_workspace, evaluate_grid, motor_angle_grid
+from delta_pin.limits import CONSTRAINTS, in_effective_workspace
 
 # The thesis box opened wide, so that the angle and singularity limits shape the workspace.
 OPEN_BOX = THESIS.replace(x_min=-1.0, x_max=1.0, y_min=-1.0, y_max=1.0, z_min=-1.5, z_max=0.0)
@@ -235,7 +230,7 @@ def test_every_point_rechecked_from_its_own_angles(thesis_result, thesis_referen
 def test_thresholds_are_far_from_every_grid_value(thesis_result):
     """Why exact counts are meaningful: no grid value sits within rounding of a limit."""
     from delta_pin.kinematics import passive_angles
-    from delta_pin.workspace import jacobian_determinants
+    from delta_pin.limits import jacobian_determinants
 
     r, prm = thesis_result, THESIS
     t2, t3 = passive_angles(prm, r.points_m, r.theta_rad)
@@ -321,7 +316,7 @@ def test_membership_matches_the_reference_on_random_points():
 def test_volume_by_change_of_variables(thesis_result, open_result):
     """∫ dV = ∫ |det ∂p/∂θ| dθ with ∂p/∂θ = J_x⁻¹ J_θ, summed over the effective grid points."""
     from delta_pin.kinematics import passive_angles
-    from delta_pin.workspace import jacobian_determinants
+    from delta_pin.limits import jacobian_determinants
 
     for result in (thesis_result, open_result):
         p, th, prm = result.effective_points_m, result.effective_theta_rad, result.params

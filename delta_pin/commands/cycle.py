@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     _write_csv(cycle, args.output, args.dt)
     if args.plot is not None:
         from ..cycle.path import corner_path
-        from ..cycle.plots import cycle_figure
+        from ..viz.cycle_plots import cycle_figure
 
         front = pareto_front(params, motor, args.pick, args.place, args.height, **common) \
             if objective != "time" else None

@@ -23,7 +23,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..mjcf import DEFAULT_TIMESTEP, mjcf_text
+    from ..export.mjcf import DEFAULT_TIMESTEP, mjcf_text
 
     timestep = DEFAULT_TIMESTEP if args.timestep is None else args.timestep
     write_text(mjcf_text(robot_params(args), args.mass_model, timestep=timestep), args.output)

@@ -60,7 +60,7 @@ def register(subparsers) -> None:
 
 
 def parse_methods(text: str) -> list[str]:
-    from ..dynamics import check_method
+    from ..dynamics.dispatch import check_method
 
     methods = [m.strip() for m in text.split(",") if m.strip()]
     if not methods:
@@ -69,8 +69,8 @@ def parse_methods(text: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..dynamics import torques
-    from ..plots import torque_figure
+    from ..dynamics.dispatch import torques
+    from ..viz.plots import torque_figure
 
     methods = parse_methods(args.methods)
     params = robot_params(args)

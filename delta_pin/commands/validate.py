@@ -48,7 +48,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..validate import validate
+    from ..viz.validation import validate
 
     numbers = parse_trajectories(args.trajectories)
     if args.workers is not None and args.workers < 1:

@@ -72,7 +72,7 @@ def _mode(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .. import viewer
+    from ..viz import viewer
     from ..model import DeltaModel
     from ..trajectory import builtin_trajectory, line_trajectory
 

@@ -30,7 +30,7 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..workspace import DEFAULT_CELL_M, analyze_workspace
+    from ..analysis.workspace import DEFAULT_CELL_M, analyze_workspace
 
     params = robot_params(args)
     if args.step_deg is not None:
@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     if args.output is not None:
         _write(args.output, result.save_npz)
     if args.plot is not None:
-        from ..plots_workspace import plot_workspace
+        from ..viz.workspace_plots import plot_workspace
 
         _write(args.plot, lambda path: plot_workspace(result, path))
     summary = result.summary()

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics import torques
+from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError
 from ..kinematics import joint_motion
 from ..params import DeltaParams

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..dynamics import torques
+from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError
 from ..params import DeltaParams
 from ..trajectory import LSPBProfile, line_trajectory

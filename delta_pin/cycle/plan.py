@@ -24,7 +24,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..dynamics import torques
+from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError, format_point
 from ..kinematics import JointMotion, joint_motion
 from ..params import DeltaParams

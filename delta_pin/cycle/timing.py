@@ -58,8 +58,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import lagrange
-from ..dynamics import torques
+from ..dynamics import lagrange
+from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError, format_point
 from ..kinematics import inverse_kinematics, joint_motion, motor_velocity
 from ..params import DeltaParams

@@ -2,14 +2,14 @@
 
 Pinocchio's ``constraintDynamics`` shares Pinocchio's code with the inverse dynamics it checks;
 MuJoCo does not (its own model compiler, recursive algorithms, soft equality constraints and
-integrators). The MJCF comes from :mod:`delta_pin.mjcf`, built from the same parameters.
+integrators). The MJCF comes from :mod:`delta_pin.export.mjcf`, built from the same parameters.
 
 **Rigid inverse cross-check** (:func:`inverse_torques`). With the equality constraints disabled,
 ``mj_inverse`` at the closed-form q, q̇, q̈ returns the generalized forces of the open chains,
 ``qfrc_inverse = M(q)·q̈ + c(q, q̇)`` (armature included). In the closed mechanism the motors and the
 loop closures supply them: ``Sᵀ·τ + J_eqᵀ·λ = qfrc_inverse``, with J_eq the 9 × nv Jacobian of the
 three site differences ``loop_a − loop_b`` (from ``mj_jacSite``) and S selecting the motor DoFs.
-:func:`delta_pin.closed_loop.solve_actuation` solves it by null-space projection.
+:func:`delta_pin.dynamics.closed_loop.solve_actuation` solves it by null-space projection.
 
 **Why MuJoCo's own inverse with the equalities enabled is not the actuator torque.** MuJoCo's
 constraints are soft: its inverse dynamics *infers* the constraint force from the motion,
@@ -26,7 +26,7 @@ exists to show the difference (see the tests).
 
 **Forward replay** (:func:`replay`). Pinocchio's torques drive MuJoCo's motors open loop (or with an
 optional PD loop on the motor angles around the reference), RK4 at ``timestep`` from the exact
-initial state. Steps are aligned with the LSPB switch times (:func:`delta_pin.replay.step_grid`); a
+initial state. Steps are aligned with the LSPB switch times (:func:`delta_pin.sim.replay.step_grid`); a
 ``motor`` actuator holds its control over a step, so each step's control is the *mean* of the
 analytic-trajectory torque over the step (two-point Gauss–Legendre, exact to O(h⁴)), which gives
 the velocity change of each step the right impulse even where the acceleration jumps. The torques
@@ -47,13 +47,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .description import check_mass_model
-from .errors import DeltaPinError, InvalidParametersError
-from .kinematics import JointMotion, closure_gaps
-from .mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
-from .params import DeltaParams
+from ..description import check_mass_model
+from ..errors import DeltaPinError, InvalidParametersError
+from ..kinematics import JointMotion, closure_gaps
+from ..export.mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
+from ..params import DeltaParams
 from .replay import Tracking, step_grid
-from .trajectory import Trajectory, sample_line
+from ..trajectory import Trajectory, sample_line
 
 MIN_MUJOCO = (3, 2)
 """Oldest MuJoCo release with site-based ``connect`` and the API used here."""
@@ -229,7 +229,7 @@ def inverse_torques(params: DeltaParams, motion: JointMotion, mass_model: str = 
     Raises:
         SingularConfigurationError: the closure solve is singular (see ``solve_actuation``).
     """
-    from .closed_loop import solve_actuation
+    from ..dynamics.closed_loop import solve_actuation
 
     eng = MujocoDelta(params, mass_model) if engine is None else engine
     mj, m, d = eng._mj, eng.model, eng.data
@@ -280,7 +280,7 @@ def inverse_agreement(params: DeltaParams, trajectory: Trajectory, mass_model: s
         largest equality violation [m] and J_eq·q̇ [m/s] at the closed-form states.
     """
     if reference is None:
-        from .dynamics import torques
+        from ..dynamics.dispatch import torques
 
         reference = torques(params, trajectory.joints, "pinocchio", mass_model)
     inv = inverse_torques(params, trajectory.joints, mass_model, engine=engine)
@@ -295,10 +295,10 @@ def inverse_agreement(params: DeltaParams, trajectory: Trajectory, mass_model: s
 def feed_torques(params: DeltaParams, motion: JointMotion, mass_model: str) -> np.ndarray:
     """Pinocchio's closed-loop motor torques τ (N, 3) [N·m] for the replay's many samples.
 
-    The structured solver of :mod:`delta_pin.leg_solver` (one batched ``rnea`` call, the per-leg
+    The structured solver of :mod:`delta_pin.dynamics.leg_solver` (one batched ``rnea`` call, the per-leg
     decoupling batched), i.e. :func:`delta_pin.dynamics.torques` with ``"pinocchio"``.
     """
-    from .dynamics import torques
+    from ..dynamics.dispatch import torques
 
     return torques(params, motion, "pinocchio", mass_model)
 
@@ -345,7 +345,7 @@ def step_schedule(params: DeltaParams, trajectory: Trajectory, timestep: float =
 
 @dataclass(frozen=True)
 class MujocoReplay(Tracking):
-    """Result of :func:`replay`: the :class:`~delta_pin.replay.Tracking` fields (the constraint
+    """Result of :func:`replay`: the :class:`~delta_pin.sim.replay.Tracking` fields (the constraint
     violation from MuJoCo's site positions), and
 
     Attributes:

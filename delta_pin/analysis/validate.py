@@ -6,21 +6,21 @@ trajectory and its torques once and handing them to every section:
 1. the three inverse-dynamics methods against each other (lumped model);
 2. the thesis's stored Method A torques reproduced with its documented velocity/acceleration
    error, and the size of the correction;
-3. a forward-dynamics replay of the computed torques per mass model (:mod:`delta_pin.replay`);
+3. a forward-dynamics replay of the computed torques per mass model (:mod:`delta_pin.sim.replay`);
 4. the mass-model study: peak and RMS torque per motor for each mass model;
 5. against ADAMS, per mass model and for the thesis's own stored torques;
-6. MuJoCo as a second engine (:mod:`delta_pin.mujoco_engine`), per mass model: its rigid inverse
+6. MuJoCo as a second engine (:mod:`delta_pin.sim.mujoco_engine`), per mass model: its rigid inverse
    dynamics against Pinocchio's torques, and an open-loop forward replay of those torques (skipped,
    and said so in the report, when MuJoCo is not installed);
-7. open-loop stability (:mod:`delta_pin.stability`): the growth rate of each replay's error
+7. open-loop stability (:mod:`delta_pin.sim.stability`): the growth rate of each replay's error
    against the linearized dynamics at the end state. Where the plant amplifies departures by more
    than :data:`EXPONENTIAL_AMPLIFICATION` over the run, the open-loop end error measures the
    plant's instability, not the torques; those runs are replayed with a PD loop around the same
    feed-forward torques instead.
 
 :func:`run_validation` computes (trajectories in parallel worker processes), :func:`summary` is
-``summary.json``, and :func:`write_outputs` writes the report and the plots
-(:mod:`delta_pin.validation_report`).
+``summary.json``, :func:`delta_pin.analysis.report.report_markdown` the report; the figures and the
+files are written by :mod:`delta_pin.viz.validation` (``delta-pin validate``).
 """
 
 from __future__ import annotations
@@ -37,15 +37,15 @@ from pathlib import Path
 
 import numpy as np
 
-from . import lagrange
+from ..dynamics import lagrange
 from .adams import SWITCH_MARGIN, AdamsComparison, adams_run, adams_series, compare_series, compare_to_adams
-from .description import MASS_MODELS
-from .dynamics import torques
-from .params import DeltaParams
-from .reference import ADAMS_TRAJECTORIES, THESIS_TRAJECTORIES, thesis_ros, thesis_trajectory
-from .replay import DEFAULT_ARMATURE, Replay, replay
-from .stability import fitted_growth_rate, linearize_at_rest
-from .trajectory import Trajectory, builtin_trajectory
+from ..description import MASS_MODELS
+from ..dynamics.dispatch import torques
+from ..params import DeltaParams
+from ..reference import ADAMS_TRAJECTORIES, THESIS_TRAJECTORIES, thesis_ros, thesis_trajectory
+from ..sim.replay import DEFAULT_ARMATURE, Replay, replay
+from ..sim.stability import fitted_growth_rate, linearize_at_rest
+from ..trajectory import Trajectory, builtin_trajectory
 
 MUJOCO_END_ERROR_BOUND = 5e-6
 """Target [m] for the end error of the MuJoCo replays: open loop where the plant does not amplify
@@ -69,7 +69,7 @@ class Stability:
         linearized_rate: largest real part of the linearized dynamics at the end state [1/s].
         amplification: exp(linearized_rate · duration) [1].
         fitted_rate: engine ("pinocchio", "mujoco") → log-slope of the open-loop error over the last
-            second [1/s] (:func:`delta_pin.stability.fitted_growth_rate`).
+            second [1/s] (:func:`delta_pin.sim.stability.fitted_growth_rate`).
     """
 
     linearized_rate: float
@@ -117,10 +117,10 @@ class TrajectoryResult:
 
 def mujoco_version() -> str | None:
     """The installed MuJoCo's version, or None if the optional dependency is missing (or too old)."""
-    from .errors import DeltaPinError
+    from ..errors import DeltaPinError
 
     try:
-        from .mujoco_engine import require_mujoco
+        from ..sim.mujoco_engine import require_mujoco
 
         return require_mujoco().__version__
     except DeltaPinError:
@@ -146,7 +146,7 @@ def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: 
     result = trajectory_torques(number, params)
     schedule = None
     if mujoco:
-        from .mujoco_engine import step_schedule
+        from ..sim.mujoco_engine import step_schedule
 
         schedule = step_schedule(params, result.trajectory)  # shared by the mass models
     for mm in MASS_MODELS:
@@ -194,7 +194,7 @@ def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bo
     fitted = {"pinocchio": fitted_growth_rate(rp.t, rp.error)}
     run = Run(mass_model=mass_model, replay=rp, stability=Stability(rate, amplification, fitted))
     if mujoco:
-        from . import mujoco_engine
+        from ..sim import mujoco_engine
 
         tau = torques(params, traj.joints, "pinocchio", mass_model) if tau is None else tau
         schedule = mujoco_engine.step_schedule(params, traj) if schedule is None else schedule
@@ -353,46 +353,3 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
     if elapsed_s is not None:
         out["meta"]["elapsed_s"] = elapsed_s
     return out
-
-
-# ---------------------------------------------------------------------------- files
-def write_outputs(results: dict[int, TrajectoryResult], out: str | Path, *, started: float | None = None,
-                  executor: Executor | None = None) -> Path:
-    """Write the plots, ``report.md`` and ``summary.json`` into ``out``; returns the report path.
-
-    Args:
-        started: ``time.perf_counter()`` at the start of the run; ``meta.elapsed_s`` of the summary
-            is then the wall time up to the last file.
-        executor: draws the per-trajectory figures in parallel (default: in this process).
-    """
-    from .validation_report import report_markdown, write_plots
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    plots = write_plots(results, out, executor=executor)
-    report = out / "report.md"
-    report.write_text(report_markdown(results, plots), encoding="utf-8")
-    elapsed = None if started is None else time.perf_counter() - started
-    (out / "summary.json").write_text(json.dumps(summary(results, elapsed), indent=2) + "\n", encoding="utf-8")
-    return report
-
-
-def validate(out: str | Path, trajectories=THESIS_TRAJECTORIES, progress: bool = True,
-             workers: int | None = None) -> dict:
-    """Run the validation and write its outputs; returns the summary dictionary (as written).
-
-    Args:
-        workers: worker processes shared by the computation and the figures (default one per core,
-            at most one per trajectory; 1 runs everything in this process).
-    """
-    started = time.perf_counter()
-    numbers = list(trajectories)
-    workers = default_workers(len(numbers)) if workers is None else workers
-    pool = process_pool(workers) if workers > 1 else None
-    try:
-        results = run_validation(numbers, progress=progress, workers=workers, executor=pool)
-        report = write_outputs(results, out, started=started, executor=pool)
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    return json.loads((report.parent / "summary.json").read_text(encoding="utf-8"))

@@ -1,6 +1,6 @@
 """Closed-loop inverse dynamics of the delta, exploiting its per-leg block structure.
 
-The generic solver (:mod:`delta_pin.closed_loop`) treats ``Sᵀτ + J_cᵀλ = b`` as a dense
+The generic solver (:mod:`delta_pin.dynamics.closed_loop`) treats ``Sᵀτ + J_cᵀλ = b`` as a dense
 12 × 12 problem per sample. For the delta it decouples. With λ_i the force (world frame) that
 closure i exerts, the closure Jacobian is ``[J_i | −𝟙]`` on (leg i's joints, platform), where the
 columns of J_i are ∂P_tip/∂(θ1, θ2, β). Then, per sample:
@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 
 from .closed_loop import batched_rnea
-from .errors import SingularConfigurationError
-from .kinematics import JointMotion, leg_axes, solve_columns
-from .model import DeltaModel
+from ..errors import SingularConfigurationError
+from ..kinematics import JointMotion, leg_axes, solve_columns
+from ..model import DeltaModel
 
 
 def _leg_columns(model: DeltaModel, q: np.ndarray) -> tuple[np.ndarray, ...]:

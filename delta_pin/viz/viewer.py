@@ -41,10 +41,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .errors import DeltaPinError, InvalidParametersError
-from .kinematics import joint_motion
-from .model import DeltaModel
-from .trajectory import Trajectory, sample_line
+from ..errors import DeltaPinError, InvalidParametersError
+from ..kinematics import joint_motion
+from ..model import DeltaModel
+from ..trajectory import Trajectory, sample_line
 
 ROOT_NODE = "delta"
 """meshcat path (under ``/meshcat``) of the robot; visuals under ``delta/visuals/<geometry name>``."""
@@ -504,7 +504,7 @@ class MeshcatServer:
         # the child must import this very delta_pin (a source checkout as well as an install)
         package_root = str(Path(__file__).resolve().parent.parent)
         env["PYTHONPATH"] = os.pathsep.join([package_root, *filter(None, [env.get("PYTHONPATH")])])
-        code = "import sys; from delta_pin.viewer import _serve; _serve(int(sys.argv[1]))"
+        code = "import sys; from delta_pin.viz.viewer import _serve; _serve(int(sys.argv[1]))"
         self.process = subprocess.Popen(
             [sys.executable, "-u", "-c", code, str(os.getpid())],
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr, env=env,

@@ -62,24 +62,15 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InvalidParametersError
-from .kinematics import (
-    forearm_directions,
-    forward_kinematics_masked,
-    inverse_kinematics_masked,
-    passive_angles,
-    sphere_centres,
-)
-from .params import DeltaParams
-
-#: The constraints in the order of their bits in :attr:`WorkspaceResult.violations`.
-CONSTRAINTS = ("theta2", "theta3", "det_jx", "det_jtheta", "box")
-_BIT = {name: np.uint8(1 << k) for k, name in enumerate(CONSTRAINTS)}
+from ..errors import InvalidParametersError
+from ..kinematics import forward_kinematics_masked
+from ..limits import (CHUNK, CONSTRAINT_BITS, CONSTRAINTS, constraint_violations, effective_mask, in_effective_workspace,
+                      jacobian_determinants)
+from ..params import DeltaParams
 
 #: Default Cartesian resolution of the volume, cylinder and box estimates [m].
 DEFAULT_CELL_M = 0.02
 
-_CHUNK = 1 << 15  # samples per vectorized batch: a few MB of temporaries, cache friendly
 _PROGRESS_MIN_SAMPLES = 500_000  # ≈ 1 s of work: below it a progress bar is noise
 _DEG = 180.0 / math.pi
 
@@ -167,7 +158,7 @@ class WorkspaceResult:
     @property
     def removed(self) -> dict[str, int]:
         """Reachable points violating each constraint, counted separately (they overlap)."""
-        return {name: int(np.count_nonzero(self.violations & _BIT[name])) for name in CONSTRAINTS}
+        return {name: int(np.count_nonzero(self.violations & CONSTRAINT_BITS[name])) for name in CONSTRAINTS}
 
     @property
     def effective(self) -> int:
@@ -194,7 +185,7 @@ class WorkspaceResult:
         """(N,) bool: True where a reachable point violates any of the named constraints."""
         bits = np.uint8(0)
         for name in names:
-            bits |= _BIT[name]
+            bits |= CONSTRAINT_BITS[name]
         return (self.violations & bits) != 0
 
     # -- export ------------------------------------------------------------------------
@@ -305,112 +296,6 @@ def evaluate_grid(params: DeltaParams, *, progress: bool | None = None) -> tuple
     return tuple(np.concatenate([part[k] for part in parts]) for k in range(3))
 
 
-def constraint_violations(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Which constraints each closed configuration violates, as a (N,) uint8 bitmask.
-
-    Args:
-        p: (N, 3) platform positions [m]; theta: (N, 3) motor angles [rad] that close the loops there.
-
-    Each test is written as "the constraint holds", so a NaN counts as a violation.
-    """
-    theta2, theta3 = passive_angles(params, p, theta)
-    det_jx, det_jtheta = jacobian_determinants(params, p, theta, theta2, theta3)
-    holds = {
-        "theta2": np.all(_strictly_inside(theta2, params.theta2_min, params.theta2_max), axis=1),
-        "theta3": np.all(_strictly_inside(theta3, params.theta3_min, params.theta3_max), axis=1),
-        "det_jx": np.abs(det_jx) > params.det_jx_min,
-        "det_jtheta": np.abs(det_jtheta) > params.det_jtheta_min,
-        "box": _in_box(params, p),
-    }
-    flags = np.zeros(len(p), dtype=np.uint8)
-    for name, ok in holds.items():
-        flags[~ok] |= _BIT[name]
-    return flags
-
-
-def jacobian_determinants(params: DeltaParams, p, theta, theta2, theta3) -> tuple[np.ndarray, np.ndarray]:
-    """det J_x [1] and det J_θ [m³] of Method A (see :func:`~delta_pin.kinematics.jacobians`), each (N,).
-
-    J_x's rows are the unit forearm vectors, so det J_x = f1·(f2 × f3); J_θ = diag(L1 sin θ2i sin θ3i),
-    so det J_θ is the product of its diagonal. Taking the passive angles the caller already has
-    avoids computing them twice, which matters on millions of grid points.
-    """
-    f = forearm_directions(params, p, theta)
-    det_jx = np.einsum("ij,ij->i", f[:, 0], np.cross(f[:, 1], f[:, 2]))
-    det_jtheta = np.prod(params.L1 * np.sin(theta2) * np.sin(theta3), axis=1)
-    return det_jx, det_jtheta
-
-
-def _strictly_inside(x: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    return (x > lo) & (x < hi)
-
-
-def _in_box(params: DeltaParams, p: np.ndarray) -> np.ndarray:
-    return (_strictly_inside(p[:, 0], params.x_min, params.x_max)
-            & _strictly_inside(p[:, 1], params.y_min, params.y_max)
-            & _strictly_inside(p[:, 2], params.z_min, params.z_max))
-
-
-# ---------------------------------------------------------------------------- IK-based membership
-def in_effective_workspace(params: DeltaParams, points) -> np.ndarray:
-    """Whether Cartesian points belong to the effective workspace, by inverse kinematics.
-
-    A point belongs iff its elbow-out IK exists, every θ1i lies in [theta1_min, theta1_max]
-    (the grid's closed range), the point is the sphere intersection FK gives for those angles
-    (the lower one; the upper one is not part of the grid's workspace), and every
-    constraint of :func:`constraint_violations` holds — the same tests the grid applies.
-
-    Args:
-        points: (3,) or (N, 3) platform positions [m].
-
-    Returns:
-        bool, or (N,) bool array.
-    """
-    pts = np.asarray(points, dtype=float)
-    single = pts.ndim == 1
-    if pts.shape[-1:] != (3,) or pts.ndim > 2:
-        raise ValueError(f"points must have shape (3,) or (N, 3), got {pts.shape}")
-    pts = pts.reshape(-1, 3)
-    parts = _map_chunks(lambda a, b: _membership(params, pts[a:b]), len(pts), progress=False)
-    inside = np.concatenate(parts) if parts else np.zeros(0, dtype=bool)
-    return bool(inside[0]) if single else inside
-
-
-def _membership(params: DeltaParams, p: np.ndarray) -> np.ndarray:
-    inside = _in_box(params, p)  # the cheapest test first: it settles most samples of a bounding grid
-    idx = np.flatnonzero(inside)
-    theta, closes = inverse_kinematics_masked(params, p[idx])
-    ok = np.all(closes, axis=1) & np.all(_in_angle_range(theta, params.theta1_min, params.theta1_max), axis=1)
-    idx, theta = idx[ok], theta[ok]
-    lower = _is_lower_intersection(params, p[idx], theta)
-    idx, theta = idx[lower], theta[lower]
-    inside[:] = False
-    inside[idx] = constraint_violations(params, p[idx], theta) == 0
-    return inside
-
-
-def _is_lower_intersection(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Whether p is the sphere intersection FK returns for θ: the lower one, (N,) bool.
-
-    The two intersections mirror each other in the plane of the three sphere centres; FK takes
-    the one below it. (On the plane both coincide and the forearms are coplanar, det J_x = 0.)
-    """
-    c = sphere_centres(params, theta)
-    normal = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
-    normal *= np.where(normal[:, 2] < 0.0, -1.0, 1.0)[:, None]  # pointing up
-    return np.einsum("ij,ij->i", p - c[:, 0], normal) <= 0.0
-
-
-def _in_angle_range(theta: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """θ (in (−π, π]) equals some angle of [lo, hi] modulo 2π.
-
-    A margin of 1e-12 rad each side: IK returns a grid angle to ~1e-15 rad, and the grid's end
-    angles θmin and θmax belong to the range.
-    """
-    return np.mod(theta - (lo - 1e-12), 2.0 * np.pi) <= hi - lo + 2e-12
-
-
-# ---------------------------------------------------------------------------- volume
 def estimate_volume(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> float:
     """Volume of the effective workspace [m³]: midpoint rule on a Cartesian grid.
 
@@ -425,7 +310,7 @@ def estimate_volume(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> floa
 
     def count(start: int, stop: int) -> int:
         i, j, k = np.unravel_index(np.arange(start, stop), shape)
-        return int(np.count_nonzero(_membership(params, np.column_stack([axes[0][i], axes[1][j], axes[2][k]]))))
+        return int(np.count_nonzero(effective_mask(params, np.column_stack([axes[0][i], axes[1][j], axes[2][k]]))))
 
     return sum(_map_chunks(count, math.prod(shape), progress=False)) * math.prod(sides)
 
@@ -524,7 +409,7 @@ def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, f
         return bool(_inscribed_sizes(params, np.array([level]), rays, cell_m)[0] >= s)
 
     def fits(size_m: float, z0: float, z1: float) -> bool:
-        return bool(np.all(_membership(params, _prism_samples(section, size_m, z0, z1, cell_m))))
+        return bool(np.all(effective_mask(params, _prism_samples(section, size_m, z0, z1, cell_m))))
 
     z0 = _bisect_end(keeps_size, float(z[i]), float(z[i - 1]) if i > 0 else z_lo, cell_m / 100.0) + margin
     z1 = _bisect_end(keeps_size, float(z[j]), float(z[j + 1]) if j + 1 < len(z) else z_hi, cell_m / 100.0) - margin
@@ -556,13 +441,13 @@ def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_
     """
     reach = _section_reach(params) / np.min(np.linalg.norm(rays, axis=1))  # beyond it: outside the domain
     t = np.arange(0.0, reach + 2.0 * cell_m, cell_m)  # t[0] = 0: the axis itself
-    inside = _ray_membership(params, z, rays, t)  # (L, K, M)
+    inside = _rayeffective_mask(params, z, rays, t)  # (L, K, M)
     first_out = np.where(np.all(inside, axis=2), len(t) - 1, np.argmin(inside, axis=2))
     axis_out = first_out == 0
     lo, hi = t[np.maximum(first_out - 1, 0)], t[first_out]
     for _ in range(7):  # cell_m / 2⁷ < cell_m / 100
         mid = 0.5 * (lo + hi)
-        ok = _ray_membership(params, z, rays, mid[..., None])[..., 0]
+        ok = _rayeffective_mask(params, z, rays, mid[..., None])[..., 0]
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
     return np.where(np.any(axis_out, axis=1), 0.0, np.min(lo, axis=1))
 
@@ -573,12 +458,14 @@ def _section_reach(params: DeltaParams) -> float:
     return math.hypot(max(abs(x0), abs(x1)), max(abs(y0), abs(y1)))
 
 
-def _ray_membership(params, z: np.ndarray, rays: np.ndarray, t: np.ndarray) -> np.ndarray:
+def _rayeffective_mask(params, z: np.ndarray, rays: np.ndarray, t: np.ndarray) -> np.ndarray:
     """Membership of the points (t·d, z) for levels z (L,), rays d (K, 2) and t (M,) or (L, K, M)."""
     t = np.broadcast_to(t, (len(z), len(rays), t.shape[-1]))
     xy = t[..., None] * rays[None, :, None, :]
     zz = np.broadcast_to(z[:, None, None, None], (*t.shape, 1))
-    return in_effective_workspace(params, np.concatenate([xy, zz], axis=-1).reshape(-1, 3)).reshape(t.shape)
+    pts = np.concatenate([xy, zz], axis=-1).reshape(-1, 3)
+    parts = _map_chunks(lambda a, b: effective_mask(params, pts[a:b]), len(pts), progress=False)
+    return np.concatenate(parts).reshape(t.shape)
 
 
 def _disc(radius: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:
@@ -622,7 +509,7 @@ def _map_chunks(fn: Callable[[int, int], object], n_items: int, *, progress: boo
     NumPy releases the GIL inside its array loops, so threads use the cores without copying
     data; results come back in chunk order, so the output is deterministic.
     """
-    bounds = [(a, min(a + _CHUNK, n_items)) for a in range(0, n_items, _CHUNK)]
+    bounds = [(a, min(a + CHUNK, n_items)) for a in range(0, n_items, CHUNK)]
     if len(bounds) <= 1:
         return [fn(a, b) for a, b in bounds]
     with _progress_bar(n_items, desc, progress) as bar, ThreadPoolExecutor(min(len(bounds), _cores())) as pool:

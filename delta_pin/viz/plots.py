@@ -54,7 +54,7 @@ def replay_error_figure(replays: dict[int, dict], path: str | Path,
     """Platform tracking error of forward-dynamics replays over normalized time, log scale.
 
     Args:
-        replays: trajectory number → {mass model → a :class:`~delta_pin.replay.Tracking`}.
+        replays: trajectory number → {mass model → a :class:`~delta_pin.sim.replay.Tracking`}.
         title: the figure's title (say which engine replayed).
     """
     plt = _pyplot()
@@ -82,7 +82,7 @@ def growth_figure(results: dict, path: str | Path) -> Path:
     """Open-loop replay errors of exponentially growing runs against exp(λt) of the linearized plant.
 
     Args:
-        results: trajectory number → :class:`~delta_pin.validate.TrajectoryResult` (with stability,
+        results: trajectory number → :class:`~delta_pin.analysis.validate.TrajectoryResult` (with stability,
             and MuJoCo replays when it ran).
     """
     plt = _pyplot()

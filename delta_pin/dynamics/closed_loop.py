@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidParametersError, SingularConfigurationError
+from ..errors import InvalidParametersError, SingularConfigurationError
 
 
 @dataclass(frozen=True)

@@ -1,11 +1,11 @@
 """One entry point for actuator torques by any of the three methods.
 
 * ``"pinocchio"``: Pinocchio RNEA on the open-chain model plus the closure-constraint Jacobians,
-  for any mass model; solved by the delta's per-leg block structure (:mod:`delta_pin.leg_solver`,
-  the default) or by the generic dense solver (:mod:`delta_pin.closed_loop`), which agree to
+  for any mass model; solved by the delta's per-leg block structure (:mod:`delta_pin.dynamics.leg_solver`,
+  the default) or by the generic dense solver (:mod:`delta_pin.dynamics.closed_loop`), which agree to
   rounding error;
-* ``"lagrange"``: the thesis's Method A (:mod:`delta_pin.lagrange`), lumped model only;
-* ``"virtual_work"``: the thesis's Method B (:mod:`delta_pin.virtual_work`), lumped model only.
+* ``"lagrange"``: the thesis's Method A (:mod:`delta_pin.dynamics.lagrange`), lumped model only;
+* ``"virtual_work"``: the thesis's Method B (:mod:`delta_pin.dynamics.virtual_work`), lumped model only.
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ import pinocchio as pin
 
 from . import lagrange, leg_solver, virtual_work
 from .closed_loop import ClosedLoopForces, inverse_dynamics
-from .description import check_mass_model
-from .errors import InvalidParametersError
-from .kinematics import JointMotion
-from .model import DeltaModel
-from .params import DeltaParams
+from ..description import check_mass_model
+from ..errors import InvalidParametersError
+from ..kinematics import JointMotion
+from ..model import DeltaModel
+from ..params import DeltaParams
 
 METHODS = ("pinocchio", "lagrange", "virtual_work")
 """Names of the inverse-dynamics methods."""

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import torques
-from .kinematics import JointMotion
-from .params import DeltaParams
-from .reference import thesis_adams
-from .trajectory import builtin_profile, sample_line
+from ..dynamics.dispatch import torques
+from ..kinematics import JointMotion
+from ..params import DeltaParams
+from ..reference import thesis_adams
+from ..trajectory import builtin_profile, sample_line
 
 SWITCH_MARGIN = 10
 """ADAMS samples excluded on each side of an acceleration switch."""

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import SingularConfigurationError
-from .kinematics import inverse_kinematics, leg_axes
-from .params import DeltaParams
+from ..errors import SingularConfigurationError
+from ..kinematics import inverse_kinematics, leg_axes
+from ..params import DeltaParams
 
 _Z = np.array([0.0, 0.0, 1.0])
 

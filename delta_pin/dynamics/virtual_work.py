@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import SingularConfigurationError
-from .kinematics import closure_terms, inverse_kinematics
-from .params import DeltaParams
+from ..errors import SingularConfigurationError
+from ..kinematics import closure_terms, inverse_kinematics
+from ..params import DeltaParams
 
 _Z = np.array([0.0, 0.0, 1.0])
 

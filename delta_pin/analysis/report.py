@@ -1,18 +1,15 @@
-"""The validation run's report (``report.md``) and figures; every number is read from the results.
+"""The validation run's report (``report.md``); every number is read from the results.
 
-:func:`report_markdown` assembles one function per section; :func:`write_plots` draws the figures,
-the per-trajectory ones in parallel when given an executor.
+:func:`report_markdown` assembles one function per section; the figures it links are drawn by
+:mod:`delta_pin.viz.validation`.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import Executor
-from pathlib import Path
-
 import numpy as np
 
 from .adams import SWITCH_MARGIN
-from .description import MASS_MODELS
+from ..description import MASS_MODELS
 from .validate import (EXPONENTIAL_AMPLIFICATION, MUJOCO_END_ERROR_BOUND, PD_TORQUE_BOUND, TrajectoryResult,
                        mujoco_version)
 
@@ -240,7 +237,7 @@ def _mujoco_section(results, ns) -> list[str]:
     lines = ["", "## 6. MuJoCo: a second, independent engine", ""]
     if not mj_ns:
         return lines + [_mujoco_skipped()]
-    from .mjcf import SOLIMP, SOLREF_TIMESTEPS
+    from ..export.mjcf import SOLIMP, SOLREF_TIMESTEPS
 
     dt = results[mj_ns[0]].mujoco_replays[MASS_MODELS[0]].timestep
     lines += ["The same robot and mass models as an MJCF (`delta-pin mjcf`), simulated by MuJoCo "
@@ -329,72 +326,3 @@ def _tracking_table(runs: dict) -> list[str]:
         lines.append(f"| {n} | {mm} | {rp.steps} | {rp.end_error:.2e} | {rp.max_error:.2e} | "
                      f"{rp.constraint_violation.max():.2e} |")
     return lines
-
-
-# ---------------------------------------------------------------------------- figures
-def _figure_inputs(r: TrajectoryResult) -> dict:
-    """What the per-trajectory figures need, small enough to send to a worker process."""
-    return {"number": r.number, "t": r.trajectory.t, "tau": r.tau, "adams": r.adams}
-
-
-def trajectory_figures(inputs: dict, out: Path) -> dict[str, list[str]]:
-    """The figures of one trajectory (methods, mass models, ADAMS overlay); section title → file names."""
-    from .plots import torque_figure
-
-    n, t, tau, adams = inputs["number"], inputs["t"], inputs["tau"], inputs["adams"]
-    files = {}
-    name = f"torques_methods_{n}.png"
-    torque_figure(t, {"Pinocchio": tau["pinocchio"], "Method A": tau["lagrange"], "Method B": tau["virtual_work"]},
-                  out / name, title=f"Trajectory {n}: three methods (lumped)",
-                  styles={"Method A": {"linestyle": "--"}, "Method B": {"linestyle": ":", "linewidth": 2}})
-    files["Torques by method"] = [name]
-    name = f"torques_mass_models_{n}.png"
-    torque_figure(t, {mm: tau[mm] for mm in MASS_MODELS}, out / name, title=f"Trajectory {n}: mass models")
-    files["Torques by mass model"] = [name]
-    if adams:
-        name = f"adams_{n}.png"
-        c = adams["adams"]
-        times = {"ADAMS": c.t, "adams layout": c.t, "lumped": adams["lumped"].t, "thesis stored": adams["thesis_stored"].t}
-        torque_figure(times, {"ADAMS": c.adams, "adams layout": c.model, "lumped": adams["lumped"].model,
-                              "thesis stored": adams["thesis_stored"].model}, out / name,
-                      title=f"Trajectory {n}: against ADAMS",
-                      styles={"ADAMS": {"color": "black", "linewidth": 2.2, "alpha": 0.5},
-                              "thesis stored": {"linestyle": ":"}})
-        files["ADAMS overlay"] = [name]
-    return files
-
-
-def write_plots(results: dict[int, TrajectoryResult], out: Path, *,
-                executor: Executor | None = None) -> dict[str, list[str]]:
-    """PNG figures; returns section title → file names (relative to ``out``), in trajectory order.
-
-    The per-trajectory figures go to ``executor`` when given, while this process draws the
-    figures that span all trajectories.
-    """
-    from .plots import growth_figure, replay_error_figure
-
-    ns = sorted(results)
-    if executor is None:
-        per = [trajectory_figures(_figure_inputs(results[n]), out) for n in ns]
-    else:
-        futures = [executor.submit(trajectory_figures, _figure_inputs(results[n]), out) for n in ns]
-    files: dict[str, list[str]] = {"Torques by method": [], "Torques by mass model": [], "ADAMS overlay": []}
-    shared = {}
-    replay_error_figure({n: results[n].replays for n in ns}, out / "replay_error.png",
-                        title="Pinocchio: open-loop forward-dynamics replay of the computed torques")
-    shared["Replay error (Pinocchio)"] = ["replay_error.png"]
-    if all(results[n].mujoco_replays for n in ns):
-        replay_error_figure({n: results[n].mujoco_replays for n in ns}, out / "mujoco_replay_error.png",
-                            title="MuJoCo: open-loop replay of Pinocchio's torques")
-        shared["Replay error (MuJoCo)"] = ["mujoco_replay_error.png"]
-    unstable = [n for n in ns if results[n].exponential]
-    if unstable:
-        growth_figure({n: results[n] for n in unstable}, out / "open_loop_growth.png")
-        shared["Open-loop growth against the linearized rate"] = ["open_loop_growth.png"]
-    if executor is not None:
-        per = [f.result() for f in futures]
-    for fig_files in per:
-        for title, names in fig_files.items():
-            files[title] += names
-    files.update(shared)
-    return {k: v for k, v in files.items() if v}

@@ -23,13 +23,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import leg_solver
-from .description import check_mass_model
-from .errors import DeltaPinError, InvalidParametersError
-from .kinematics import closure_gaps
-from .model import DeltaModel
-from .params import DeltaParams
-from .trajectory import ACCELERATE, CRUISE, DECELERATE, Trajectory, sample_line
+from ..dynamics import leg_solver
+from ..description import check_mass_model
+from ..errors import DeltaPinError, InvalidParametersError
+from ..kinematics import closure_gaps
+from ..model import DeltaModel
+from ..params import DeltaParams
+from ..trajectory import ACCELERATE, CRUISE, DECELERATE, Trajectory, sample_line
 
 DEFAULT_ARMATURE = 1e-6
 """Rotor-like inertia [kg·m²] added to every passive joint to regularize massless bodies."""

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .workspace import WorkspaceResult
+from ..analysis.workspace import WorkspaceResult
 
 MAX_POINTS_PER_SET = 20_000  # per drawn set: enough to see the shape, small enough to draw fast
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .motor import MotorParams
+from ..cycle.motor import MotorParams
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 

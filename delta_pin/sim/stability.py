@@ -19,12 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from . import leg_solver
-from .description import check_mass_model
-from .errors import InvalidParametersError
-from .kinematics import forward_kinematics, jacobians, joint_motion
-from .model import DeltaModel
-from .params import DeltaParams
+from ..dynamics import leg_solver
+from ..description import check_mass_model
+from ..errors import InvalidParametersError
+from ..kinematics import forward_kinematics, jacobians, joint_motion
+from ..model import DeltaModel
+from ..params import DeltaParams
 
 FD_STEP = 1e-6
 """Central-difference step [rad, rad/s]: truncation ~h² of a smooth map, rounding ~1e-16/h."""

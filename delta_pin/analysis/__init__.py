@@ -1,0 +1,9 @@
+"""Studies of a robot: workspace, the validation run, the comparison with ADAMS.
+
+* :mod:`~delta_pin.analysis.workspace` — the discretization method, counts, volume, cylinder, box;
+* :mod:`~delta_pin.analysis.adams` — the thesis's ADAMS torques in the smooth region;
+* :mod:`~delta_pin.analysis.validate` — the validation run and its ``summary.json``;
+* :mod:`~delta_pin.analysis.report` — its ``report.md``.
+
+Imports the core, :mod:`delta_pin.dynamics`, :mod:`delta_pin.sim` and :mod:`delta_pin.export`.
+"""

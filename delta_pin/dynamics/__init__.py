@@ -1,0 +1,14 @@
+"""Inverse dynamics of the delta: three methods behind one entry point.
+
+* :mod:`~delta_pin.dynamics.dispatch` — :func:`torques`, the entry point for every method;
+* :mod:`~delta_pin.dynamics.closed_loop` — generic actuated inverse dynamics of any Pinocchio model
+  with rigid constraints;
+* :mod:`~delta_pin.dynamics.leg_solver` — the same for the delta by its per-leg structure (fast);
+* :mod:`~delta_pin.dynamics.lagrange` — the thesis's Method A; :mod:`~delta_pin.dynamics.virtual_work` — Method B.
+
+Imports only the core modules (parameters, errors, description, kinematics, model, trajectory).
+"""
+
+from .dispatch import METHODS, SOLVERS, check_method, delta_model, pinocchio_forces, torques
+
+__all__ = ["METHODS", "SOLVERS", "check_method", "delta_model", "pinocchio_forces", "torques"]
