@@ -75,17 +75,17 @@ class DeltaParams:
         _validate(self)
 
     # -- construction ------------------------------------------------------------------
-    def replace(self, **overrides) -> "DeltaParams":
+    def replace(self, **overrides) -> DeltaParams:
         """A copy with some fields changed (validated). ``<angle>_deg`` keys are accepted."""
         return dataclasses.replace(self, **_normalise(overrides))
 
     @classmethod
-    def from_dict(cls, values: dict, base: "DeltaParams | None" = None) -> "DeltaParams":
+    def from_dict(cls, values: dict, base: DeltaParams | None = None) -> DeltaParams:
         """Parameters from a mapping of field names to values, on top of ``base`` (defaults)."""
         return (base or cls()).replace(**values)
 
     @classmethod
-    def from_toml(cls, path: str | Path, base: "DeltaParams | None" = None) -> "DeltaParams":
+    def from_toml(cls, path: str | Path, base: DeltaParams | None = None) -> DeltaParams:
         """Parameters from a TOML file of ``name = value`` lines (a ``[robot]`` table is also accepted)."""
         path = Path(path)
         try:
@@ -98,7 +98,7 @@ class DeltaParams:
             data = data["robot"]
         return cls.from_dict(data, base)
 
-    def with_assignments(self, assignments: list[str] | tuple[str, ...]) -> "DeltaParams":
+    def with_assignments(self, assignments: list[str] | tuple[str, ...]) -> DeltaParams:
         """Apply ``NAME=VALUE`` strings (the CLI's ``--set``); VALUE is a number or a comma list."""
         values = {}
         for text in assignments:

@@ -6,7 +6,7 @@ See ``delta_pin/data/thesis/README.md`` for provenance, units and known errors. 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from importlib import resources
 
 import numpy as np
@@ -45,7 +45,7 @@ def _table(name: str) -> np.ndarray:
     return np.rec.fromarrays(values.T, names=header)
 
 
-@lru_cache(maxsize=None)
+@cache
 def thesis_trajectory(number: int) -> ThesisTrajectory:
     """The thesis's trajectory ``number`` (1–8)."""
     _check(number, THESIS_TRAJECTORIES)

@@ -42,9 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from delta_pin import DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
-from delta_pin.dynamics import lagrange
-from delta_pin.dynamics import virtual_work
-from delta_pin.dynamics import delta_model, pinocchio_forces, torques
+from delta_pin.dynamics import delta_model, lagrange, pinocchio_forces, torques, virtual_work
 
 SAMPLES = 10_000
 

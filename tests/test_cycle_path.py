@@ -14,13 +14,13 @@ import math
 
 import numpy as np
 import pytest
+from conftest import THESIS
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from conftest import THESIS
 from delta_pin import InvalidParametersError, UnreachableError
-from delta_pin.cycle.path import PHQuintic, corner_path, ph_fillet, pick_place_path, check_in_workspace
+from delta_pin.cycle.path import PHQuintic, check_in_workspace, corner_path, ph_fillet, pick_place_path
 
 PICK, PLACE = np.array([-0.1525, 0.0, -0.6]), np.array([0.1525, 0.0, -0.6])
 

@@ -13,8 +13,8 @@
 
 import numpy as np
 import pytest
-
 from conftest import THESIS
+
 from delta_pin import InvalidParametersError, UnreachableError
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.lspb import corner_lspb_cycle

@@ -15,9 +15,9 @@
 
 import numpy as np
 import pytest
+from conftest import THESIS
 from scipy.integrate import quad, solve_ivp
 
-from conftest import THESIS
 from delta_pin import InvalidParametersError, joint_motion, torques
 from delta_pin.cycle.coefficients import path_dynamics
 from delta_pin.cycle.energy import _Problem, _start, kappa_timing

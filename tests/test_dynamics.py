@@ -11,10 +11,10 @@
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import InvalidParametersError, forward_kinematics, joint_motion, thesis_ros
 from delta_pin.analysis.adams import compare_to_adams
 from delta_pin.description import MASS_MODELS

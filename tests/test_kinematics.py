@@ -13,9 +13,9 @@ Tolerances:
 
 import numpy as np
 import pytest
+from conftest import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
-from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import (
     SingularConfigurationError,
     UnreachableError,

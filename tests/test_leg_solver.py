@@ -13,9 +13,9 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
-from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import DeltaModel, InvalidParametersError, builtin_trajectory, forward_kinematics, joint_motion
 from delta_pin.description import MASS_MODELS
 from delta_pin.dynamics import pinocchio_forces, torques

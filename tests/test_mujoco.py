@@ -21,16 +21,24 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
-from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import DeltaModel, DeltaPinError, builtin_trajectory, forward_kinematics, jacobians, joint_motion
 from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS, total_mass, urdf_text
 from delta_pin.export import mjcf as mjcf_module
 from delta_pin.export.mjcf import SOLIMP, body_inertials, mjcf_text
-from delta_pin.sim.mujoco_engine import (DEFAULT_PD_GAINS, MujocoDelta, inverse_agreement, inverse_torques,
-                                     replay, require_mujoco, soft_inverse, step_schedule)
+from delta_pin.sim.mujoco_engine import (
+    DEFAULT_PD_GAINS,
+    MujocoDelta,
+    inverse_agreement,
+    inverse_torques,
+    replay,
+    require_mujoco,
+    soft_inverse,
+    step_schedule,
+)
 
 LOADED = THESIS.replace(payload=0.3, m_elbow=0.05, I_motor=0.02, r_mass=0.3)
 """Payload, elbow mass, rotor inertia and an unequal forearm split: every term of the mass models."""

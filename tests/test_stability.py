@@ -13,14 +13,15 @@ Tolerances and why:
 
 import numpy as np
 import pytest
+from conftest import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
-from conftest import THESIS, geometries, motor_angles, well_conditioned
 from delta_pin import InvalidParametersError, forward_kinematics
+from delta_pin.dynamics.virtual_work import jacobian_and_rate
+from delta_pin.dynamics.virtual_work import torques as method_b
 from delta_pin.sim.replay import DEFAULT_ARMATURE, replay
 from delta_pin.sim.stability import fitted_growth_rate, linearize_at_rest
 from delta_pin.trajectory import builtin_trajectory
-from delta_pin.dynamics.virtual_work import jacobian_and_rate, torques as method_b
 
 
 def _method_b_rest_eigenvalues(params, point, h=1e-6):

@@ -6,10 +6,10 @@ few ulps of values ~1); thesis times 1e-12 s (issue requirement; same accumulati
 
 import numpy as np
 import pytest
+from conftest import THESIS
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from conftest import THESIS
 from delta_pin import InvalidParametersError, UnreachableError, thesis_ros, thesis_trajectory
 from delta_pin.trajectory import (
     ACCELERATE,

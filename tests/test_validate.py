@@ -4,10 +4,10 @@ import json
 
 import pytest
 
+from delta_pin.analysis.report import report_markdown
+from delta_pin.analysis.validate import run_validation, summary
 from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS
-from delta_pin.analysis.validate import run_validation, summary
-from delta_pin.analysis.report import report_markdown
 
 
 @pytest.fixture(scope="module")

@@ -617,13 +617,12 @@ def test_a_stop_request_waits_for_the_deferred_block_then_interrupts():
     before = signal.getsignal(signal.SIGINT)
     stop = _StopRequest()
     steps = []
-    with pytest.raises(KeyboardInterrupt):
-        with stop.installed():
-            with stop.deferred():
-                os.kill(os.getpid(), signal.SIGINT)
-                time.sleep(0.05)  # the handler runs in here and must not raise
-                steps.append("block finished")
-            steps.append("after the block")
+    with pytest.raises(KeyboardInterrupt), stop.installed():
+        with stop.deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler runs in here and must not raise
+            steps.append("block finished")
+        steps.append("after the block")
     assert steps == ["block finished"] and stop.requested
     assert signal.getsignal(signal.SIGINT) is before
     with pytest.raises(KeyboardInterrupt):  # outside a deferred block the interrupt is immediate

@@ -22,11 +22,11 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import THESIS
+
 from delta_pin import InvalidParametersError
-from delta_pin.cli import main
 from delta_pin.analysis.workspace import analyze_workspace, evaluate_grid, motor_angle_grid
+from delta_pin.cli import main
 from delta_pin.limits import CONSTRAINTS, in_effective_workspace
 
 # The thesis box opened wide, so that the angle and singularity limits shape the workspace.

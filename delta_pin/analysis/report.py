@@ -8,10 +8,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .adams import SWITCH_MARGIN
 from ..description import MASS_MODELS
-from .validate import (EXPONENTIAL_AMPLIFICATION, MUJOCO_END_ERROR_BOUND, PD_TORQUE_BOUND, TrajectoryResult,
-                       mujoco_version)
+from .adams import SWITCH_MARGIN
+from .validate import (
+    EXPONENTIAL_AMPLIFICATION,
+    MUJOCO_END_ERROR_BOUND,
+    PD_TORQUE_BOUND,
+    TrajectoryResult,
+    mujoco_version,
+)
 
 FAST = (1, 2, 3, 4)
 """The fast thesis trajectories (2 m/s, 40 m/s²); 5–8 are the same paths at 0.2 m/s, 10 m/s²."""

@@ -25,27 +25,24 @@ files are written by :mod:`delta_pin.viz.validation` (``delta-pin validate``).
 
 from __future__ import annotations
 
-import json
 import math
 import multiprocessing
 import os
 import sys
-import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from ..dynamics import lagrange
-from .adams import SWITCH_MARGIN, AdamsComparison, adams_run, adams_series, compare_series, compare_to_adams
 from ..description import MASS_MODELS
+from ..dynamics import lagrange
 from ..dynamics.dispatch import torques
 from ..params import DeltaParams
 from ..reference import ADAMS_TRAJECTORIES, THESIS_TRAJECTORIES, thesis_ros, thesis_trajectory
-from ..sim.replay import DEFAULT_ARMATURE, Replay, replay
+from ..sim.replay import Replay, replay
 from ..sim.stability import fitted_growth_rate, linearize_at_rest
 from ..trajectory import Trajectory, builtin_trajectory
+from .adams import SWITCH_MARGIN, AdamsComparison, adams_run, adams_series, compare_series, compare_to_adams
 
 MUJOCO_END_ERROR_BOUND = 5e-6
 """Target [m] for the end error of the MuJoCo replays: open loop where the plant does not amplify
@@ -105,7 +102,7 @@ class TrajectoryResult:
         """True if some run of this trajectory grows exponentially open loop."""
         return any(s.exponential for s in self.stability.values())
 
-    def add(self, run: "Run") -> None:
+    def add(self, run: Run) -> None:
         """Record one mass model's :class:`Run`."""
         mm = run.mass_model
         self.replays[mm], self.stability[mm] = run.replay, run.stability

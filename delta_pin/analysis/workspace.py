@@ -55,17 +55,22 @@ from __future__ import annotations
 import math
 import os
 import sys
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from ..errors import InvalidParametersError
 from ..kinematics import forward_kinematics_masked
-from ..limits import (CHUNK, CONSTRAINT_BITS, CONSTRAINTS, constraint_violations, effective_mask, in_effective_workspace,
-                      jacobian_determinants)
+from ..limits import (
+    CHUNK,
+    CONSTRAINT_BITS,
+    CONSTRAINTS,
+    constraint_violations,
+    effective_mask,
+)
 from ..params import DeltaParams
 
 #: Default Cartesian resolution of the volume, cylinder and box estimates [m].

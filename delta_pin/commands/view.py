@@ -72,9 +72,9 @@ def _mode(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..viz import viewer
     from ..model import DeltaModel
     from ..trajectory import builtin_trajectory, line_trajectory
+    from ..viz import viewer
 
     mode = _mode(args)
     fps = viewer.DEFAULT_FPS if args.fps is None else args.fps

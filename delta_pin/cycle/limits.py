@@ -56,7 +56,7 @@ class Limits:
 
     @classmethod
     def from_motor(cls, motor: MotorParams, *, margin: float = DEFAULT_MARGIN, max_speed: float | None = None,
-                   max_accel: float | None = None) -> "Limits":
+                   max_accel: float | None = None) -> Limits:
         """The motor's linear torque–speed envelope at the arm, on all three motors."""
         return cls((motor.joint_peak_torque,) * 3, (motor.joint_no_load_speed,) * 3, margin, max_speed, max_accel)
 

@@ -67,12 +67,12 @@ class MotorParams:
         _validate(self)
 
     # -- construction ------------------------------------------------------------------
-    def replace(self, **overrides) -> "MotorParams":
+    def replace(self, **overrides) -> MotorParams:
         """A copy with some fields changed (validated). ``<speed>_rpm`` keys are accepted."""
         return dataclasses.replace(self, **_normalise(overrides))
 
     @classmethod
-    def from_dict(cls, values: dict, base: "MotorParams | None" = None) -> "MotorParams":
+    def from_dict(cls, values: dict, base: MotorParams | None = None) -> MotorParams:
         """Motor parameters from a mapping of field names to values (on top of ``base``, if given)."""
         values = _normalise(values)
         if base is not None:
@@ -84,7 +84,7 @@ class MotorParams:
         return cls(**values)
 
     @classmethod
-    def from_toml(cls, path: str | Path, base: "MotorParams | None" = None) -> "MotorParams":
+    def from_toml(cls, path: str | Path, base: MotorParams | None = None) -> MotorParams:
         """Motor parameters from a TOML file of ``name = value`` lines (a ``[motor]`` table is also accepted)."""
         path = Path(path)
         try:
@@ -98,7 +98,7 @@ class MotorParams:
         return cls.from_dict(data, base)
 
     @classmethod
-    def example(cls) -> "MotorParams":
+    def example(cls) -> MotorParams:
         """The documented example motor, read from the packaged ``data/motors/example.toml``."""
         text = resources.files("delta_pin").joinpath("data/motors/example.toml").read_text(encoding="utf-8")
         data = tomllib.loads(text)

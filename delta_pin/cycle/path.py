@@ -160,7 +160,7 @@ class PHQuintic:
                 break
         return t
 
-    def reversed(self) -> "PHQuintic":
+    def reversed(self) -> PHQuintic:
         """The same curve traversed backwards: r̃(t) = r(1 − t), i.e. w̃ = i·w(1 − t)."""
         return PHQuintic(1j * self.w2, 1j * self.w1, 1j * self.w0, self.end)
 
@@ -309,12 +309,12 @@ class PlanarPath:
             total = turn[-1]
         return np.interp(np.asarray(s, dtype=float), np.concatenate(arcs), np.concatenate(turns))
 
-    def reversed(self) -> "PlanarPath":
+    def reversed(self) -> PlanarPath:
         """The same geometry from end to start (the return leg of a cycle)."""
         return PlanarPath(tuple(pc.reversed() for pc in reversed(self.pieces)), self.origin, self.direction,
                           self.name)
 
-    def legs(self) -> list["PlanarPath"]:
+    def legs(self) -> list[PlanarPath]:
         """Sub-paths between tangent discontinuities: a timing must come to rest at each corner.
 
         A smooth (G1) path is one leg; the corner path has three.

@@ -57,7 +57,7 @@ class TimeLaw:
         object.__setattr__(self, "_dt", _durations(self))
 
     @classmethod
-    def constant(cls, s, x) -> "TimeLaw":
+    def constant(cls, s, x) -> TimeLaw:
         """The law with s̈ constant on each interval, s̈_i = (x_{i+1} − x_i)/(2h_i)."""
         s, x = np.asarray(s, dtype=float), np.asarray(x, dtype=float)
         u = np.diff(x) / (2.0 * np.diff(s))
@@ -141,7 +141,7 @@ class TimeLaw:
         weights = (self._dt[:, None] * simpson[None, :] / (3.0 * (k - 1))).ravel()
         return self.t[i] + tau, s, sd, sdd, weights
 
-    def reversed(self) -> "TimeLaw":
+    def reversed(self) -> TimeLaw:
         """The time-reversed law on the reversed path (s̃ = L − s): the same motion played backwards."""
         length = self.s[-1]
         return TimeLaw(length - self.s[::-1], self.x[::-1], -self.omega[::-1], -self.alpha[::-1])

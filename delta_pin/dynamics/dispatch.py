@@ -15,13 +15,13 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
-from . import lagrange, leg_solver, virtual_work
-from .closed_loop import ClosedLoopForces, inverse_dynamics
 from ..description import check_mass_model
 from ..errors import InvalidParametersError
 from ..kinematics import JointMotion
 from ..model import DeltaModel
 from ..params import DeltaParams
+from . import lagrange, leg_solver, virtual_work
+from .closed_loop import ClosedLoopForces, inverse_dynamics
 
 METHODS = ("pinocchio", "lagrange", "virtual_work")
 """Names of the inverse-dynamics methods."""

@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .closed_loop import batched_rnea
 from ..errors import SingularConfigurationError
 from ..kinematics import JointMotion, leg_axes, solve_columns
 from ..model import DeltaModel
+from .closed_loop import batched_rnea
 
 
 def _leg_columns(model: DeltaModel, q: np.ndarray) -> tuple[np.ndarray, ...]:

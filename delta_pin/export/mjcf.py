@@ -85,21 +85,21 @@ class BodyInertial:
     inertia: np.ndarray
 
     @staticmethod
-    def point(mass: float, x=(0.0, 0.0, 0.0)) -> "BodyInertial":
+    def point(mass: float, x=(0.0, 0.0, 0.0)) -> BodyInertial:
         return BodyInertial(float(mass), np.asarray(x, dtype=float), np.zeros((3, 3)))
 
     @staticmethod
-    def rod(mass: float, length: float) -> "BodyInertial":
+    def rod(mass: float, length: float) -> BodyInertial:
         """A thin uniform rod along x from the origin (no moment about its axis)."""
         i = mass * length**2 / 12.0
         return BodyInertial(float(mass), np.array([length / 2.0, 0.0, 0.0]), np.diag([0.0, i, i]))
 
     @staticmethod
-    def sphere(mass: float, x=(0.0, 0.0, 0.0), radius: float = ADAMS_SPHERE_RADIUS) -> "BodyInertial":
+    def sphere(mass: float, x=(0.0, 0.0, 0.0), radius: float = ADAMS_SPHERE_RADIUS) -> BodyInertial:
         return BodyInertial(float(mass), np.asarray(x, dtype=float), 0.4 * mass * radius**2 * np.eye(3))
 
     @staticmethod
-    def rotor(inertia: np.ndarray) -> "BodyInertial":
+    def rotor(inertia: np.ndarray) -> BodyInertial:
         """A massless inertia (3, 3) [kg·m²] (its position does not matter)."""
         return BodyInertial(0.0, np.zeros(3), np.asarray(inertia, dtype=float))
 

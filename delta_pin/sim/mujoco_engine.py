@@ -49,11 +49,11 @@ import numpy as np
 
 from ..description import check_mass_model
 from ..errors import DeltaPinError, InvalidParametersError
-from ..kinematics import JointMotion, closure_gaps
 from ..export.mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
+from ..kinematics import JointMotion, closure_gaps
 from ..params import DeltaParams
-from .replay import Tracking, step_grid
 from ..trajectory import Trajectory, sample_line
+from .replay import Tracking, step_grid
 
 MIN_MUJOCO = (3, 2)
 """Oldest MuJoCo release with site-based ``connect`` and the API used here."""

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics import leg_solver
 from ..description import check_mass_model
+from ..dynamics import leg_solver
 from ..errors import DeltaPinError, InvalidParametersError
 from ..kinematics import closure_gaps
 from ..model import DeltaModel

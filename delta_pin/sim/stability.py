@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics import leg_solver
 from ..description import check_mass_model
+from ..dynamics import leg_solver
 from ..errors import InvalidParametersError
 from ..kinematics import forward_kinematics, jacobians, joint_motion
 from ..model import DeltaModel

@@ -75,7 +75,7 @@ def _meshcat():
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "zmq.eventloop.ioloop is deprecated", DeprecationWarning)
         import meshcat
-        import meshcat.servers.zmqserver  # noqa: F401 - the module that warns
+        import meshcat.servers.zmqserver
     return meshcat
 
 
@@ -607,7 +607,7 @@ class MeshcatServer:
             self._stderr.close()
         atexit.unregister(self.close)
 
-    def __enter__(self) -> "MeshcatServer":
+    def __enter__(self) -> MeshcatServer:
         return self
 
     def __exit__(self, *exc) -> None:
