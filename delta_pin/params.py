@@ -2,105 +2,121 @@
 
 Defaults describe the thesis robot (an ABB FlexPicker-type rotary delta). Angles are in
 radians inside the library; TOML files and ``--set`` accept an angular field either in
-radians under its own name or in degrees under ``<name>_deg`` (the edge conversion).
+radians under its own name or in degrees under ``<name>_deg`` (the edge conversion, done by
+:mod:`delta_pin._config` like every parameter class's).
+
+DESIGN
+------
+The fields fall into groups (geometry, inertia, environment, workspace limits), declared in each
+field's metadata and returned by ``params.geometry()`` etc. as dicts of flat name → SI value, not as
+nested dataclasses: the flat names are what TOML files, ``--set`` and every caller already use, so a
+group is a view that ``DeltaParams(**params.geometry(), ...)`` and ``params.replace(**group)`` take
+back unchanged, and a field is declared once (a nested class would repeat it, or rename it).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import sys
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
+from ._config import DEG, Schema, param
 from .errors import InvalidParametersError
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
+_DEG = DEG.scale
 
-_DEG = math.pi / 180.0
-
-
-def _f(default: float, unit: str, doc: str, *, angle: bool = False):
-    return field(default=default, metadata={"unit": unit, "doc": doc, "angle": angle})
+#: The groups of :class:`DeltaParams`' fields, in the order the docs list them.
+GEOMETRY, INERTIA, ENVIRONMENT, WORKSPACE_LIMITS = "geometry", "inertia", "environment", "workspace_limits"
+GROUPS = (GEOMETRY, INERTIA, ENVIRONMENT, WORKSPACE_LIMITS)
 
 
-@dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True)
 class DeltaParams:
     """Geometry, masses and workspace limits of a rotary delta robot [SI].
 
     Frame: origin at the centre of the fixed base plane, z up. Motor i sits at azimuth
     ``motor_azimuths[i]`` about +z; its arm turns in the vertical plane through that
     azimuth, and ``theta > 0`` moves the arm tip down.
+
+    The fields, by group (each group's values, name → SI value, from the method named after it;
+    the README's "The robot model" has the table of units, defaults and meanings):
+
+    * :meth:`geometry` [m, rad]: ``L1``, ``L2``, ``RA``, ``RB``, ``motor_azimuths`` — what the
+      kinematics needs;
+    * :meth:`inertia` [kg, kg·m², 1]: ``m1``, ``m2``, ``mp``, ``payload``, ``m_elbow``, ``I_motor``,
+      ``r_mass`` — what the dynamics adds to the geometry;
+    * :meth:`environment` [m/s²]: ``g`` — not a property of the robot but of where it works;
+    * :meth:`workspace_limits` [rad, 1, m³, m]: ``theta1_min``, ``theta1_max``, ``theta1_step`` (the
+      motor-angle grid), ``theta2_min`` … ``theta3_max`` (passive angles), ``det_jx_min``,
+      ``det_jtheta_min`` (singularities), ``x_min`` … ``z_max`` (the box).
+
+    The names stay flat (``params.L1``, ``L1 = 0.5`` in TOML, ``--set L1=0.5``); the groups are views.
     """
 
-    # geometry [m]
-    L1: float = _f(0.620, "m", "arm length, shaft axis to elbow")
-    L2: float = _f(0.880, "m", "forearm length, elbow to platform joint")
-    RA: float = _f(0.210, "m", "base radius, centre to motor shaft")
-    RB: float = _f(0.050, "m", "platform radius, centre to platform joint")
-    # masses and inertia
-    m1: float = _f(2.213, "kg", "mass of one arm")
-    m2: float = _f(0.6575, "kg", "mass of one forearm rod (a forearm is a pair of rods)")
-    mp: float = _f(0.510, "kg", "mass of the moving platform")
-    payload: float = _f(0.0, "kg", "payload carried at the platform centre")
-    m_elbow: float = _f(0.0, "kg", "point mass at each elbow (joint hardware)")
-    I_motor: float = _f(0.0, "kg·m²", "rotor inertia of each motor about its shaft")
-    r_mass: float = _f(0.5, "1", "lumped model: fraction of the forearm mass put at the elbow")
-    g: float = _f(9.81, "m/s²", "gravitational acceleration (along −z)")
-    motor_azimuths: tuple[float, float, float] = field(
-        default=(150.0 * _DEG, 270.0 * _DEG, 30.0 * _DEG),
-        metadata={"unit": "rad", "doc": "azimuth of motors 1, 2, 3 about +z from +x", "angle": True},
-    )
-    # workspace constraints
-    theta1_min: float = _f(-90.0 * _DEG, "rad", "lowest motor angle of the workspace grid", angle=True)
-    theta1_max: float = _f(90.0 * _DEG, "rad", "highest motor angle of the workspace grid", angle=True)
-    theta1_step: float = _f(5.0 * _DEG, "rad", "motor-angle step of the workspace grid", angle=True)
-    theta2_min: float = _f(5.0 * _DEG, "rad", "passive elbow angle θ2, lower limit (exclusive)", angle=True)
-    theta2_max: float = _f(175.0 * _DEG, "rad", "passive elbow angle θ2, upper limit (exclusive)", angle=True)
-    theta3_min: float = _f(45.0 * _DEG, "rad", "passive forearm angle θ3, lower limit (exclusive)", angle=True)
-    theta3_max: float = _f(135.0 * _DEG, "rad", "passive forearm angle θ3, upper limit (exclusive)", angle=True)
-    det_jx_min: float = _f(0.6, "1", "singularity threshold: |det J_x| must exceed it")
-    det_jtheta_min: float = _f(4e-3, "m³", "singularity threshold: |det J_θ| must exceed it")
-    x_min: float = _f(-0.40, "m", "workspace box, lower x (exclusive)")
-    x_max: float = _f(0.40, "m", "workspace box, upper x (exclusive)")
-    y_min: float = _f(-0.40, "m", "workspace box, lower y (exclusive)")
-    y_max: float = _f(0.40, "m", "workspace box, upper y (exclusive)")
-    z_min: float = _f(-0.75, "m", "workspace box, lower z (exclusive)")
-    z_max: float = _f(-0.30, "m", "workspace box, upper z (exclusive)")
+    # Declaration order is the order of the constructor's arguments, of as_dict() and of the
+    # "known:" list in messages; the groups (not this order) are what the docs follow.
+    L1: float = param("m", "arm length, shaft axis to elbow", 0.620, group=GEOMETRY)
+    L2: float = param("m", "forearm length, elbow to platform joint", 0.880, group=GEOMETRY)
+    RA: float = param("m", "base radius, centre to motor shaft", 0.210, group=GEOMETRY)
+    RB: float = param("m", "platform radius, centre to platform joint", 0.050, group=GEOMETRY)
+    m1: float = param("kg", "mass of one arm", 2.213, group=INERTIA)
+    m2: float = param("kg", "mass of one forearm rod (a forearm is a pair of rods)", 0.6575, group=INERTIA)
+    mp: float = param("kg", "mass of the moving platform", 0.510, group=INERTIA)
+    payload: float = param("kg", "payload carried at the platform centre", 0.0, group=INERTIA)
+    m_elbow: float = param("kg", "point mass at each elbow (joint hardware)", 0.0, group=INERTIA)
+    I_motor: float = param("kg·m²", "rotor inertia of each motor about its shaft", 0.0, group=INERTIA)
+    r_mass: float = param("1", "lumped model: fraction of the forearm mass put at the elbow", 0.5, group=INERTIA)
+    g: float = param("m/s²", "gravitational acceleration (along −z)", 9.81, group=ENVIRONMENT)
+    motor_azimuths: tuple[float, float, float] = param(
+        "rad", "azimuth of motors 1, 2, 3 about +z from +x", (150.0 * _DEG, 270.0 * _DEG, 30.0 * _DEG),
+        suffix=DEG, group=GEOMETRY)
+    theta1_min: float = param("rad", "lowest motor angle of the workspace grid", -90.0 * _DEG, suffix=DEG,
+                              group=WORKSPACE_LIMITS)
+    theta1_max: float = param("rad", "highest motor angle of the workspace grid", 90.0 * _DEG, suffix=DEG,
+                              group=WORKSPACE_LIMITS)
+    theta1_step: float = param("rad", "motor-angle step of the workspace grid", 5.0 * _DEG, suffix=DEG,
+                               group=WORKSPACE_LIMITS)
+    theta2_min: float = param("rad", "passive elbow angle θ2, lower limit (exclusive)", 5.0 * _DEG, suffix=DEG,
+                              group=WORKSPACE_LIMITS)
+    theta2_max: float = param("rad", "passive elbow angle θ2, upper limit (exclusive)", 175.0 * _DEG, suffix=DEG,
+                              group=WORKSPACE_LIMITS)
+    theta3_min: float = param("rad", "passive forearm angle θ3, lower limit (exclusive)", 45.0 * _DEG, suffix=DEG,
+                              group=WORKSPACE_LIMITS)
+    theta3_max: float = param("rad", "passive forearm angle θ3, upper limit (exclusive)", 135.0 * _DEG, suffix=DEG,
+                              group=WORKSPACE_LIMITS)
+    det_jx_min: float = param("1", "singularity threshold: |det J_x| must exceed it", 0.6, group=WORKSPACE_LIMITS)
+    det_jtheta_min: float = param("m³", "singularity threshold: |det J_θ| must exceed it", 4e-3,
+                                  group=WORKSPACE_LIMITS)
+    x_min: float = param("m", "workspace box, lower x (exclusive)", -0.40, group=WORKSPACE_LIMITS)
+    x_max: float = param("m", "workspace box, upper x (exclusive)", 0.40, group=WORKSPACE_LIMITS)
+    y_min: float = param("m", "workspace box, lower y (exclusive)", -0.40, group=WORKSPACE_LIMITS)
+    y_max: float = param("m", "workspace box, upper y (exclusive)", 0.40, group=WORKSPACE_LIMITS)
+    z_min: float = param("m", "workspace box, lower z (exclusive)", -0.75, group=WORKSPACE_LIMITS)
+    z_max: float = param("m", "workspace box, upper z (exclusive)", -0.30, group=WORKSPACE_LIMITS)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _validate(self)
 
     # -- construction ------------------------------------------------------------------
-    def replace(self, **overrides) -> DeltaParams:
+    def replace(self, **overrides: Any) -> DeltaParams:
         """A copy with some fields changed (validated). ``<angle>_deg`` keys are accepted."""
-        return dataclasses.replace(self, **_normalise(overrides))
+        return dataclasses.replace(self, **SCHEMA.normalise(overrides))
 
     @classmethod
-    def from_dict(cls, values: dict, base: DeltaParams | None = None) -> DeltaParams:
+    def from_dict(cls, values: Mapping[str, Any], base: DeltaParams | None = None) -> DeltaParams:
         """Parameters from a mapping of field names to values, on top of ``base`` (defaults)."""
         return (base or cls()).replace(**values)
 
     @classmethod
     def from_toml(cls, path: str | Path, base: DeltaParams | None = None) -> DeltaParams:
         """Parameters from a TOML file of ``name = value`` lines (a ``[robot]`` table is also accepted)."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InvalidParametersError(f"parameter file not found: {path}", "params", str(path)) from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InvalidParametersError(f"malformed TOML in {path}: {exc}", "params", str(path)) from None
-        if set(data) == {"robot"} and isinstance(data["robot"], dict):
-            data = data["robot"]
-        return cls.from_dict(data, base)
+        return cls.from_dict(SCHEMA.load(path), base)
 
     def with_assignments(self, assignments: list[str] | tuple[str, ...]) -> DeltaParams:
         """Apply ``NAME=VALUE`` strings (the CLI's ``--set``); VALUE is a number or a comma list."""
-        values = {}
+        values: dict[str, float | tuple[float, ...]] = {}
         for text in assignments:
             name, sep, raw = text.partition("=")
             name = name.strip()
@@ -128,7 +144,10 @@ class DeltaParams:
 
     @property
     def lumped_arm_inertia(self) -> float:
-        """Lumped model: arm, elbow mass and rotor inertia about the shaft, I_m + L1²(m1/3 + m_elbow + 2r·m2) [kg·m²]."""
+        """Lumped model: arm, elbow mass and rotor inertia about the shaft [kg·m²].
+
+        I_m + L1²(m1/3 + m_elbow + 2r·m2).
+        """
         return self.I_motor + self.L1**2 * (self.m1 / 3.0 + self.lumped_elbow_mass)
 
     @property
@@ -141,50 +160,46 @@ class DeltaParams:
         """Total moving mass: 3 m1 + 6 m2 + 3 m_elbow + mp + payload [kg]."""
         return 3.0 * (self.m1 + 2.0 * self.m2 + self.m_elbow) + self.mp + self.payload
 
+    # -- the groups of fields ------------------------------------------------------------
+    def geometry(self) -> dict[str, Any]:
+        """``L1``, ``L2``, ``RA``, ``RB`` [m] and ``motor_azimuths`` [rad]: name → value."""
+        return SCHEMA.group_values(self, GEOMETRY)
+
+    def inertia(self) -> dict[str, Any]:
+        """The masses [kg], ``I_motor`` [kg·m²] and ``r_mass`` [1]: name → value."""
+        return SCHEMA.group_values(self, INERTIA)
+
+    def environment(self) -> dict[str, Any]:
+        """``g`` [m/s²]: name → value."""
+        return SCHEMA.group_values(self, ENVIRONMENT)
+
+    def workspace_limits(self) -> dict[str, Any]:
+        """The workspace grid and limits (angles [rad], det J_x [1], det J_θ [m³], box [m]): name → value."""
+        return SCHEMA.group_values(self, WORKSPACE_LIMITS)
+
+    @staticmethod
+    def groups() -> dict[str, tuple[str, ...]]:
+        """Group → the names of its fields (:data:`GROUPS` order; within a group, declaration order)."""
+        groups = SCHEMA.groups()
+        return {group: groups[group] for group in GROUPS}
+
     @staticmethod
     def field_names() -> tuple[str, ...]:
-        return tuple(f.name for f in dataclasses.fields(DeltaParams))
+        """Every field's name, in declaration order."""
+        return tuple(SCHEMA.specs)
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
+        """Field name → value (SI), in declaration order."""
         return dataclasses.asdict(self)
 
 
-_FIELDS = {f.name: f for f in dataclasses.fields(DeltaParams)}
-
-
-def _normalise(values: dict) -> dict:
-    """Map ``<angle>_deg`` keys to radians, reject unknown names, coerce numbers."""
-    out = {}
-    for key, value in values.items():
-        name, scale = key, 1.0
-        if key not in _FIELDS and key.endswith("_deg") and key[:-4] in _FIELDS:
-            name, scale = key[:-4], _DEG
-            if not _FIELDS[name].metadata["angle"]:
-                raise InvalidParametersError(f"{name} is not an angle; it has no {key} form", key, value)
-        if name not in _FIELDS:
-            known = ", ".join(_FIELDS)
-            raise InvalidParametersError(f"unknown parameter {key!r}; known: {known}", key, value)
-        if name in out:
-            raise InvalidParametersError(f"parameter {name} given twice (as {name} and {name}_deg)", name, value)
-        if name == "motor_azimuths":
-            if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
-                raise InvalidParametersError(
-                    f"motor_azimuths needs three values, got {value!r}", name, value
-                )
-            out[name] = tuple(_number(name, v) * scale for v in value)
-        else:
-            out[name] = _number(name, value) * scale
-    return out
-
-
-def _number(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InvalidParametersError(f"{name} must be a number, got {value!r}", name, value)
-    return float(value)
+SCHEMA = Schema(DeltaParams, subject="", noun="parameter", table="robot", file_label="parameter file",
+                file_key="params")
+"""How :class:`DeltaParams` is written in files and overrides (:mod:`delta_pin._config`)."""
 
 
 def _validate(p: DeltaParams) -> None:
-    for name in _FIELDS:
+    for name in SCHEMA.specs:
         value = getattr(p, name)
         values = value if isinstance(value, tuple) else (value,)
         for v in values:
@@ -200,7 +215,7 @@ def _validate(p: DeltaParams) -> None:
             raise InvalidParametersError(f"{name} must be ≥ 0 m, got {getattr(p, name)}", name, getattr(p, name))
     for name in ("m1", "m2", "mp", "payload", "m_elbow", "I_motor", "g", "det_jx_min", "det_jtheta_min"):
         if getattr(p, name) < 0.0:
-            unit = _FIELDS[name].metadata["unit"]
+            unit = SCHEMA.specs[name].unit
             raise InvalidParametersError(
                 f"{name} must be ≥ 0 {unit}, got {getattr(p, name)}", name, getattr(p, name)
             )

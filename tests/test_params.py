@@ -86,3 +86,65 @@ def test_malformed_toml(tmp_path):
         DeltaParams.from_toml(f)
     with pytest.raises(InvalidParametersError, match="not found"):
         DeltaParams.from_toml(tmp_path / "missing.toml")
+
+
+# ---------------------------------------------------------------------------- field groups
+def test_the_groups_partition_the_fields():
+    groups = DeltaParams.groups()
+    assert tuple(groups) == ("geometry", "inertia", "environment", "workspace_limits")
+    names = [name for members in groups.values() for name in members]
+    assert len(names) == len(set(names))  # no field in two groups
+    assert set(names) == set(DeltaParams.field_names())  # and none left out
+    p = DeltaParams().replace(L1=0.5, m2=0.7, g=9.80665, z_min=-0.7, motor_azimuths_deg=(90, 210, 330))
+    views = {"geometry": p.geometry(), "inertia": p.inertia(), "environment": p.environment(),
+             "workspace_limits": p.workspace_limits()}
+    for group, values in views.items():
+        assert tuple(values) == groups[group]
+        assert all(values[name] == getattr(p, name) for name in values)
+    # The views use the flat names, so together they rebuild the parameters exactly.
+    assert DeltaParams(**views["geometry"], **views["inertia"], **views["environment"],
+                       **views["workspace_limits"]) == p
+    assert DeltaParams().replace(**p.geometry()).L1 == 0.5
+
+
+def _readme_rows() -> list[list[str]]:
+    """The parameter table of the README's "The robot model", as lists of cells (``\\|`` unescaped)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    section = text.split("## The robot model", 1)[1].split("\n## ", 1)[0]
+    table = section.split("\n| field | unit |", 1)[1].split("\n\n", 1)[0]
+    rows = [line for line in ("| field | unit |" + table).splitlines() if line.startswith("| ")]
+    return [[cell.strip().replace("\\|", "|") for cell in re.split(r"(?<!\\)\|", row)[1:-1]] for row in rows]
+
+
+def test_the_readme_table_is_the_field_metadata():
+    from delta_pin.params import SCHEMA
+
+    rows = _readme_rows()
+    assert rows[0] == ["field", "unit", "default", "meaning"]
+    defaults = DeltaParams()
+    listed: dict[str, list[str]] = {}
+    group = None
+    for field, unit, default, meaning in rows[1:]:
+        if field.startswith("**"):  # a group's heading row names its method
+            group = field.split("`params.", 1)[1].split("()", 1)[0]
+            listed[group] = []
+            continue
+        name = field.strip("`")
+        listed[group].append(name)
+        spec = SCHEMA.specs[name]
+        assert (unit, meaning) == (spec.unit, spec.doc), name
+        value = getattr(defaults, name)
+        values = value if isinstance(value, tuple) else (value,)
+        si, _, degrees = default.partition(" (")
+        shown = [float(v.replace("−", "-")) for v in si.split(", ")]
+        assert shown == pytest.approx(values, rel=5e-6, abs=1e-12), name  # printed to 6 significant digits
+        if degrees:  # angles also in degrees, as the NAME_deg form takes them
+            assert spec.suffix is not None
+            shown_deg = [float(v.rstrip("°)").replace("−", "-")) for v in degrees.split(", ")]
+            assert shown_deg == pytest.approx([math.degrees(v) for v in values], rel=5e-6), name
+        else:
+            assert spec.suffix is None, f"{name} takes {name}_{spec.suffix.text}: show it in the table"
+    assert {g: tuple(names) for g, names in listed.items()} == DeltaParams.groups()

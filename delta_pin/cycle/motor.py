@@ -21,30 +21,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from .._config import RPM, Schema, param
 from ..errors import InvalidParametersError
 from ..params import DeltaParams
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
-
-_RPM = 2.0 * math.pi / 60.0
-
-
-_REQUIRED = object()
-
-
-def _f(unit: str, doc: str, default=_REQUIRED, *, speed: bool = False):
-    meta = {"unit": unit, "doc": doc, "speed": speed}
-    return field(metadata=meta) if default is _REQUIRED else field(default=default, metadata=meta)
+#: The packaged example motor, relative to the package.
+EXAMPLE_FILE = "data/motors/example.toml"
 
 
 @dataclass(frozen=True)
@@ -55,54 +45,41 @@ class MotorParams:
     (``delta_pin/data/motors/example.toml``).
     """
 
-    peak_torque: float = _f("N·m", "peak (stall) torque of the motor")
-    continuous_torque: float = _f("N·m", "continuous (rated) torque of the motor")
-    no_load_speed: float = _f("rad/s", "motor speed at which the envelope reaches zero torque", speed=True)
-    motor_constant: float = _f("N·m/√W", "motor constant k_m = k_t/√R (copper losses (τ/k_m)² W)")
-    gear_ratio: float = _f("1", "gear ratio G = motor speed / arm speed", 1.0)
-    rotor_inertia: float = _f("kg·m²", "rotor (+ gearbox input) inertia about the motor shaft", 0.0)
-    name: str = _f("", "a label for reports", "motor")
+    peak_torque: float = param("N·m", "peak (stall) torque of the motor")
+    continuous_torque: float = param("N·m", "continuous (rated) torque of the motor")
+    no_load_speed: float = param("rad/s", "motor speed at which the envelope reaches zero torque", suffix=RPM)
+    motor_constant: float = param("N·m/√W", "motor constant k_m = k_t/√R (copper losses (τ/k_m)² W)")
+    gear_ratio: float = param("1", "gear ratio G = motor speed / arm speed", 1.0)
+    rotor_inertia: float = param("kg·m²", "rotor (+ gearbox input) inertia about the motor shaft", 0.0)
+    name: str = param("", "a label for reports", "motor")
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         _validate(self)
 
     # -- construction ------------------------------------------------------------------
-    def replace(self, **overrides) -> MotorParams:
+    def replace(self, **overrides: Any) -> MotorParams:
         """A copy with some fields changed (validated). ``<speed>_rpm`` keys are accepted."""
-        return dataclasses.replace(self, **_normalise(overrides))
+        return dataclasses.replace(self, **SCHEMA.normalise(overrides))
 
     @classmethod
-    def from_dict(cls, values: dict, base: MotorParams | None = None) -> MotorParams:
+    def from_dict(cls, values: Mapping[str, Any], base: MotorParams | None = None) -> MotorParams:
         """Motor parameters from a mapping of field names to values (on top of ``base``, if given)."""
-        values = _normalise(values)
+        normalised = SCHEMA.normalise(values)
         if base is not None:
-            return dataclasses.replace(base, **values)
-        missing = [name for name, f in _FIELDS.items()
-                   if f.default is dataclasses.MISSING and name not in values]
-        if missing:
-            raise InvalidParametersError(f"motor parameters missing: {', '.join(missing)}", missing[0], None)
-        return cls(**values)
+            return dataclasses.replace(base, **normalised)
+        SCHEMA.check_complete(normalised)
+        return cls(**normalised)
 
     @classmethod
     def from_toml(cls, path: str | Path, base: MotorParams | None = None) -> MotorParams:
         """Motor parameters from a TOML file of ``name = value`` lines (a ``[motor]`` table is also accepted)."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InvalidParametersError(f"motor file not found: {path}", "motor", str(path)) from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InvalidParametersError(f"malformed TOML in {path}: {exc}", "motor", str(path)) from None
-        if set(data) == {"motor"} and isinstance(data["motor"], dict):
-            data = data["motor"]
-        return cls.from_dict(data, base)
+        return cls.from_dict(SCHEMA.load(path), base)
 
     @classmethod
     def example(cls) -> MotorParams:
         """The documented example motor, read from the packaged ``data/motors/example.toml``."""
-        text = resources.files("delta_pin").joinpath("data/motors/example.toml").read_text(encoding="utf-8")
-        data = tomllib.loads(text)
-        return cls.from_dict(data.get("motor", data))
+        text = resources.files("delta_pin").joinpath(EXAMPLE_FILE).read_text(encoding="utf-8")
+        return cls.from_dict(SCHEMA.loads(text, f"delta_pin/{EXAMPLE_FILE}"))
 
     # -- joint side --------------------------------------------------------------------
     @property
@@ -147,43 +124,21 @@ class MotorParams:
         return dataclasses.asdict(self)
 
 
-_FIELDS = {f.name: f for f in dataclasses.fields(MotorParams)}
-
-
-def _normalise(values: dict) -> dict:
-    out = {}
-    for key, value in values.items():
-        name, scale = key, 1.0
-        if key not in _FIELDS and key.endswith("_rpm") and key[:-4] in _FIELDS:
-            name, scale = key[:-4], _RPM
-            if not _FIELDS[name].metadata["speed"]:
-                raise InvalidParametersError(f"motor {name} is not a speed; it has no {key} form", key, value)
-        if name not in _FIELDS:
-            known = ", ".join(_FIELDS)
-            raise InvalidParametersError(f"unknown motor parameter {key!r}; known: {known}", key, value)
-        if name in out:
-            raise InvalidParametersError(f"motor parameter {name} given twice (as {name} and {name}_rpm)", name, value)
-        if name == "name":
-            if not isinstance(value, str):
-                raise InvalidParametersError(f"motor name must be a string, got {value!r}", name, value)
-            out[name] = value
-            continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InvalidParametersError(f"motor {name} must be a number, got {value!r}", name, value)
-        out[name] = float(value) * scale
-    return out
+SCHEMA = Schema(MotorParams, subject="motor ", noun="motor parameter", table="motor", file_label="motor file",
+                file_key="motor")
+"""How :class:`MotorParams` is written in files and overrides (:mod:`delta_pin._config`)."""
 
 
 def _validate(m: MotorParams) -> None:
-    for name, f in _FIELDS.items():
-        if name == "name":
+    for name, spec in SCHEMA.specs.items():
+        if spec.text:
             continue
         v = getattr(m, name)
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise InvalidParametersError(f"motor {name} must be a finite number, got {v!r}", name, v)
     for name in ("peak_torque", "continuous_torque", "no_load_speed", "gear_ratio", "motor_constant"):
         if getattr(m, name) <= 0.0:
-            unit = _FIELDS[name].metadata["unit"]
+            unit = SCHEMA.specs[name].unit
             raise InvalidParametersError(f"motor {name} must be > 0 {unit}, got {getattr(m, name)}", name,
                                          getattr(m, name))
     if m.rotor_inertia < 0.0:
