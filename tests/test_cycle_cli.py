@@ -21,7 +21,7 @@ def run(argv, capsys):
 
 def test_json_and_csv(tmp_path, capsys):
     out = tmp_path / "cycle.csv"
-    code, stdout, err = run(BENCH + ["--payload", "1", "--points", "400", "-o", str(out), "--json"], capsys)
+    code, stdout, err = run([*BENCH, "--payload", "1", "--points", "400", "-o", str(out), "--json"], capsys)
     assert code == 0, err
     summary = json.loads(stdout)
     for key in KEYS:
@@ -46,12 +46,12 @@ def test_table_plot_and_options(tmp_path, capsys):
     motor.write_text("peak_torque = 8\ncontinuous_torque = 3\nno_load_speed_rpm = 4000\nmotor_constant = 0.4\n"
                      "gear_ratio = 30\nrotor_inertia = 1e-4\n")
     plot = tmp_path / "cycle.png"
-    code, stdout, err = run(BENCH + ["--motor", str(motor), "--objective", "kappa=0.5", "--points", "200",
-                                     "--max-speed", "3", "-o", str(tmp_path / "c.csv"), "--plot", str(plot)], capsys)
+    code, stdout, err = run([*BENCH, "--motor", str(motor), "--objective", "kappa=0.5", "--points", "200",
+                             "--max-speed", "3", "-o", str(tmp_path / "c.csv"), "--plot", str(plot)], capsys)
     assert code == 0, err
     assert "picks/min" in stdout and "envelope margin" in stdout
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and plot.stat().st_size > 20_000
-    code, stdout, err = run(BENCH + ["--path", "corner", "--points", "200", "--json", "-o", str(tmp_path / "k.csv")],
+    code, stdout, err = run([*BENCH, "--path", "corner", "--points", "200", "--json", "-o", str(tmp_path / "k.csv")],
                             capsys)
     assert code == 0, err
     assert len(json.loads(stdout)["legs"]) == 6
@@ -89,3 +89,18 @@ def test_bad_input(tmp_path, capsys, extra, fragment):
     assert len(lines) == 1 and "Traceback" not in err, err
     assert fragment in lines[0]
     assert not out.exists()
+
+
+def test_unwritable_outputs_are_one_line(tmp_path, capsys):
+    from delta_pin.commands import UsageError, write_output
+
+    missing = tmp_path / "no" / "cycle.csv"
+    code, _, err = run([*BENCH, "--points", "100", "-o", str(missing)], capsys)
+    assert code == 2
+    assert err.strip().splitlines() == [f"delta-pin: error: cannot write {missing}: No such file or directory"]
+    # the one helper behind every subcommand's files (cycle, workspace, urdf, mjcf)
+    with pytest.raises(UsageError, match=r"^delta-pin workspace: error: cannot write .*: Is a directory$"):
+        write_output(tmp_path, lambda p: p.write_text("x"), prog="delta-pin workspace")
+    written = tmp_path / "ok.txt"
+    write_output(written, lambda p: p.write_text("fine"))
+    assert written.read_text() == "fine"

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from ..description import MASS_MODELS
@@ -45,7 +46,22 @@ def write_text(text: str, output: Path | None) -> None:
     if output is None:
         sys.stdout.write(text)
         return
+    write_output(output, lambda path: path.write_text(text, encoding="utf-8"))
+
+
+def write_output(path: Path, writer: Callable[[Path], object], *, prog: str | None = None) -> None:
+    """Run ``writer(path)``; an ``OSError`` (no such directory, no permission, …) becomes one line.
+
+    Args:
+        writer: writes the file, e.g. ``lambda p: np.savetxt(p, table)`` or a figure's save.
+        prog: the message's prefix (``"delta-pin workspace"`` gives "delta-pin workspace: error: …");
+            without it the command line adds its own ("delta-pin: error: …").
+
+    Raises:
+        UsageError: ``cannot write PATH: REASON``.
+    """
     try:
-        output.write_text(text, encoding="utf-8")
+        writer(path)
     except OSError as exc:
-        raise UsageError(f"cannot write {output}: {exc.strerror}") from None
+        prefix = f"{prog}: error: " if prog else ""
+        raise UsageError(f"{prefix}cannot write {path}: {exc.strerror}") from None

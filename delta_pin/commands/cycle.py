@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from . import UsageError, add_robot_options, robot_params
+from . import UsageError, add_robot_options, robot_params, write_output
 
 CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3",
                "theta1_dot", "theta2_dot", "theta3_dot", "theta1_ddot", "theta2_ddot", "theta3_ddot",
@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
         front = pareto_front(params, motor, args.pick, args.place, args.height, **common) \
             if objective != "time" else None
         corner = corner_path(args.pick, args.place, args.height) if args.path == "ph" else None
-        _write(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
+        write_output(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
     summary = cycle.summary()
     summary["payload_kg"] = args.payload
     sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
@@ -114,15 +114,8 @@ def _write_csv(cycle, path: Path, dt: float) -> None:
                        data["theta_ddot"], data["tau"]])
     if not np.all(np.isfinite(table)):
         raise UsageError("internal error: non-finite values in the result")  # never written silently
-    _write(path, lambda p: np.savetxt(p, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
-                                      fmt="%.17g"))
-
-
-def _write(path: Path, writer) -> None:
-    try:
-        writer(path)
-    except OSError as exc:
-        raise UsageError(f"cannot write {path}: {exc.strerror}") from None
+    write_output(path, lambda p: np.savetxt(p, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
+                                            fmt="%.17g"))
 
 
 def _table(s: dict) -> str:

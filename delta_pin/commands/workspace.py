@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from . import UsageError, add_robot_options, robot_params
+from . import UsageError, add_robot_options, robot_params, write_output
 
 
 def register(subparsers) -> None:
@@ -39,21 +39,14 @@ def run(args: argparse.Namespace) -> int:
         params = params.replace(theta1_step_deg=args.step_deg)
     result = analyze_workspace(params, cell_m=DEFAULT_CELL_M if args.cell_m is None else args.cell_m)
     if args.output is not None:
-        _write(args.output, result.save_npz)
+        write_output(args.output, result.save_npz, prog="delta-pin workspace")
     if args.plot is not None:
         from ..viz.workspace_plots import plot_workspace
 
-        _write(args.plot, lambda path: plot_workspace(result, path))
+        write_output(args.plot, lambda path: plot_workspace(result, path), prog="delta-pin workspace")
     summary = result.summary()
     sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
     return 0
-
-
-def _write(path: Path, writer) -> None:
-    try:
-        writer(path)
-    except OSError as exc:
-        raise UsageError(f"delta-pin workspace: error: cannot write {path}: {exc.strerror}") from None
 
 
 def _table(s: dict) -> str:
