@@ -79,13 +79,11 @@ def test_pareto_front_and_fixed_cycle_time():
 def test_copper_losses_match_the_optimizer():
     from delta_pin.cycle.coefficients import path_dynamics
     from delta_pin.cycle.energy import kappa_timing
-    from delta_pin.cycle.plan import _energy_grid
-    from delta_pin.cycle.timing import time_optimal
 
     c = plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="kappa", kappa=0.3, **FAST)
     leg = c.legs[0]
-    law = time_optimal(leg.params, leg.path, c.limits, 400).law
-    res = kappa_timing(path_dynamics(leg.params, leg.path, _energy_grid(leg.path, law, 150)), c.limits, 0.3)
+    # the optimizer's own estimate, re-solved on the grid the plan used (the leg's law's grid)
+    res = kappa_timing(path_dynamics(leg.params, leg.path, leg.law.s), c.limits, 0.3)
     estimate = 2 * 3 * MOTOR.copper_loss_at_peak * res.effort  # two equal legs
     assert c.metrics.energy_J == pytest.approx(estimate, rel=0.01)
 

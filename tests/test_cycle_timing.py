@@ -11,7 +11,7 @@
 | default timing vs toppra | 1 % | issue requirement; observed 0.1–0.3 % faster (a second-order discretization on a graded grid converges from below) |
 | κ = 1 barrier vs TOPP passes, same grid and margins | 1e-3 relative | two solvers of one discrete problem; the greedy forward pass is slightly suboptimal near the MVC touch (observed 5.5e-5 at 200 points) |
 | time reversal (torques of the law played backwards) | 1e-9 of peak |τ| | exact symmetry without friction |
-"""
+"""  # noqa: E501 - Markdown table rows cannot wrap
 
 import numpy as np
 import pytest
@@ -20,7 +20,7 @@ from scipy.integrate import quad, solve_ivp
 
 from delta_pin import InvalidParametersError, joint_motion, torques
 from delta_pin.cycle.coefficients import path_dynamics
-from delta_pin.cycle.energy import _Problem, _start, kappa_timing
+from delta_pin.cycle.energy import BarrierProblem, feasible_start, kappa_timing
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.motor import MotorParams
 from delta_pin.cycle.path import pick_place_path
@@ -38,9 +38,9 @@ def resample(params, path, law, per_interval=9, uniform=20001):
     """Torques, arm speeds, platform v and a by inverse dynamics of the resampled law: per interval
     (both ends) and on a uniform time grid."""
     out = []
-    t, s, sd, sdd, _ = law.sample(per_interval)
+    per_interval_samples = law.sample(per_interval)[1:4]  # (s, ṡ, s̈)
     times = np.linspace(0.0, law.duration, uniform)
-    for s, sd, sdd in ((s, sd, sdd), law.at(times)):
+    for s, sd, sdd in (per_interval_samples, law.at(times)):
         p, dp, ddp = path.evaluate(s)
         v, a = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
         motion = joint_motion(params, p, v, a)
@@ -78,10 +78,10 @@ def test_time_law_durations_and_motion():
     law = TimeLaw(s, x, alpha, np.diff(x) / h - alpha)
     for i in range(4):
         c = (law.omega[i] - alpha[i]) / h[i]
-        ref = quad(lambda g: 1.0 / np.sqrt(x[i] + 2 * alpha[i] * g + c * g * g), 0.0, h[i], epsabs=1e-16,
-                   epsrel=1e-13, limit=200)[0]
+        ref = quad(lambda g, i=i, c=c: 1.0 / np.sqrt(x[i] + 2 * alpha[i] * g + c * g * g), 0.0, h[i],
+                   epsabs=1e-16, epsrel=1e-13, limit=200)[0]
         assert law.dt[i] == pytest.approx(ref, rel=1e-11)
-        sol = solve_ivp(lambda t, y: [y[1], alpha[i] + c * y[0]], [0.0, law.dt[i]], [0.0, np.sqrt(x[i])],
+        sol = solve_ivp(lambda t, y, i=i, c=c: [y[1], alpha[i] + c * y[0]], [0.0, law.dt[i]], [0.0, np.sqrt(x[i])],
                         rtol=1e-12, atol=1e-14, dense_output=True)
         tau = np.linspace(0.0, law.dt[i], 9)
         si, sdi, sddi = law.local(np.full(9, i), tau)
@@ -173,8 +173,8 @@ def test_barrier_derivatives_against_finite_differences():
     limits = Limits.from_motor(MOTOR, max_speed=3.0, max_accel=80.0)
     dyn = path_dynamics(ROBOT, PATH, 14)
     margins = np.full(14, limits.margin)
-    x = _start(dyn, limits, margins)
-    problem = _Problem(dyn, limits, margins, 0.7, 0.3)
+    x = feasible_start(dyn, limits, margins)
+    problem = BarrierProblem(dyn, limits, margins, 0.7, 0.3)
     grad, diag, off = problem.derivatives(x, 50.0)
     hess = np.zeros((14, 14))
     fd = np.zeros(14)

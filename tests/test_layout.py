@@ -86,10 +86,7 @@ def test_the_cli_imports_the_commands():
 # Cross-module private imports that remain, as (importing module, imported module, name). Each is
 # known and to be removed by a later architecture issue; add none. An entry that no longer occurs
 # fails the test too, so the list only shrinks.
-KNOWN_PRIVATE_IMPORTS = {
-    # The barrier method starts from the minimum-time solution of the same path and limits.
-    ("delta_pin.cycle.energy", "delta_pin.cycle.timing", "_solve"),
-}
+KNOWN_PRIVATE_IMPORTS: set[tuple[str, str, str]] = set()
 
 
 def is_private(name: str) -> bool:

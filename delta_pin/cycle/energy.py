@@ -36,7 +36,7 @@ from ..errors import InvalidParametersError
 from .coefficients import PathDynamics
 from .limits import Limits
 from .timelaw import TimeLaw
-from .timing import _solve, with_margin_check
+from .timing import phase_plane_passes, with_margin_check
 
 #: Relative duality gap at which the barrier method stops.
 GAP_TOL = 1e-9
@@ -67,8 +67,18 @@ class Weighted:
     newton_steps: int
 
 
-class _Problem:
-    """The discretized problem on one grid: cost, barrier, gradient and tridiagonal Hessian."""
+class BarrierProblem:
+    """The discretized problem on one grid: cost, barrier, gradient and tridiagonal Hessian.
+
+    The unknowns x (N,) are ṡ² at the grid points [m²/s²], x_0 = x_{N−1} = 0 (see the module doc).
+    The objective is ``w_time·T + w_energy·∫u² dt`` [s]; :meth:`value` and :meth:`derivatives` add
+    the log barrier Φ of the constraints, F = J + Φ/t with the barrier parameter t [1/s].
+
+    Args:
+        dyn: the path's coefficients on its grid of N points; limits: the envelope and caps.
+        margins: (N,) relative envelope margins δ at the grid points [1].
+        w_time, w_energy: weights on the duration and on ∫u² dt [1].
+    """
 
     def __init__(self, dyn: PathDynamics, limits: Limits, margins: np.ndarray, w_time: float, w_energy: float):
         self.h = dyn.steps
@@ -85,16 +95,17 @@ class _Problem:
         self.w_time, self.w_energy = w_time, w_energy
         self.n = len(dyn.s)
         # number of inequality constraints (for the duality gap m/t)
-        self.m = 12 * (self.n - 1) + (self.n - 2) * (1 + (self.v2 is not None)) + 2 * (self.n - 1) * (self.a2 is not None)
+        self.m = (12 * (self.n - 1) + (self.n - 2) * (1 + (self.v2 is not None))
+                  + 2 * (self.n - 1) * (self.a2 is not None))
 
     # -- pieces ----------------------------------------------------------------------------
-    def _torques(self, x):
+    def _torques(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         u = np.diff(x) * self.e
         tl = self.a[:-1] * u[:, None] + self.b[:-1] * x[:-1, None] + self.c[:-1]
         tr = self.a[1:] * u[:, None] + self.b[1:] * x[1:, None] + self.c[1:]
         return u, tl, tr
 
-    def constraints(self, x) -> np.ndarray:
+    def constraints(self, x: np.ndarray) -> np.ndarray:
         """All inequality values g ≤ 0 stacked (feasibility test), plus −x for the interior points."""
         q = np.sqrt(np.maximum(x, 0.0))
         u, tl, tr = self._torques(x)
@@ -108,22 +119,23 @@ class _Problem:
             parts.append((u**2 + self.k2[1:] * x[1:] ** 2 - self.a2[1:])[:, None])
         return np.concatenate([p.ravel() for p in parts])
 
-    def cost(self, x) -> tuple[float, float]:
-        """(T, ∫u² dt) of the law with these grid speeds."""
+    def cost(self, x: np.ndarray) -> tuple[float, float]:
+        """(T, ∫u² dt) [s, s] of the law with these grid speeds x (N,) [m²/s²]."""
         q = np.sqrt(np.maximum(x, 0.0))
         dt = 2.0 * self.h / (q[:-1] + q[1:])
         _, tl, tr = self._torques(x)
         mean_sq = 0.5 * ((tl**2 * self.inv_t2).sum(axis=1) + (tr**2 * self.inv_t2).sum(axis=1))
         return float(dt.sum()), float((dt * mean_sq).sum())
 
-    def value(self, x, t) -> float:
+    def value(self, x: np.ndarray, t: float) -> float:
+        """F = J + Φ/t at x (N,) [m²/s²]; inf outside the strictly feasible set."""
         g = self.constraints(x)
         if np.any(g >= 0.0):
             return math.inf
         duration, effort = self.cost(x)
         return self.w_time * duration + self.w_energy * effort - np.log(-g).sum() / t
 
-    def derivatives(self, x, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def derivatives(self, x: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gradient (N,), Hessian diagonal (N,) and off-diagonal (N − 1,) of F = J + Φ/t in x."""
         n = self.n
         h, e = self.h, self.e
@@ -228,7 +240,8 @@ def _ldl_solve(diag, off, rhs):
     return z
 
 
-def _barrier(problem: _Problem, x0: np.ndarray, gap_tol: float = GAP_TOL, max_newton: int = 400) -> tuple[np.ndarray, int]:
+def _barrier(problem: BarrierProblem, x0: np.ndarray, gap_tol: float = GAP_TOL, max_newton: int = 400
+             ) -> tuple[np.ndarray, int]:
     """Minimize w_T·T + w_E·∫u² dt inside the constraints from the strictly feasible x0."""
     x = x0.copy()
     duration, effort = problem.cost(x)
@@ -270,10 +283,17 @@ def _barrier(problem: _Problem, x0: np.ndarray, gap_tol: float = GAP_TOL, max_ne
         t *= 10.0
 
 
-def _start(dyn: PathDynamics, limits: Limits, margins: np.ndarray) -> np.ndarray:
-    """A strictly feasible point: the minimum-time law (same grid, constant s̈, same margins) slowed down."""
-    law, _, _ = _solve(dyn, limits, margins, False)
-    probe = _Problem(dyn, limits, margins, 1.0, 0.0)
+def feasible_start(dyn: PathDynamics, limits: Limits, margins: np.ndarray) -> np.ndarray:
+    """A strictly feasible x (N,) [m²/s²]: the minimum-time law (same grid, constant s̈, same margins) slowed down.
+
+    Args:
+        margins: (N,) relative envelope margins δ at the grid points [1].
+
+    Raises:
+        InvalidParametersError: no point strictly inside the envelope was found.
+    """
+    law, _, _ = phase_plane_passes(dyn, limits, margins, False)
+    probe = BarrierProblem(dyn, limits, margins, 1.0, 0.0)
     for factor in (0.25, 0.1, 0.03, 0.01, 1e-3):
         x = law.x * factor
         if np.all(probe.constraints(x) < 0.0):
@@ -295,8 +315,9 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
 
     def solve(margins):
         nonlocal start, steps_total
-        problem = _Problem(dyn, limits, margins, w_time, w_energy)
-        x0 = start if start is not None and np.all(problem.constraints(start) < 0.0) else _start(dyn, limits, margins)
+        problem = BarrierProblem(dyn, limits, margins, w_time, w_energy)
+        x0 = start if start is not None and np.all(problem.constraints(start) < 0.0) \
+            else feasible_start(dyn, limits, margins)
         start = None  # a re-solve with raised margins starts afresh
         x, steps = _barrier(problem, x0)
         steps_total += steps
@@ -304,7 +325,7 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
         return law, (law, x)
 
     (law, x), margins, _ = with_margin_check(dyn, limits, solve, check)
-    duration, effort = _Problem(dyn, limits, margins, w_time, w_energy).cost(x)
+    duration, effort = BarrierProblem(dyn, limits, margins, w_time, w_energy).cost(x)
     return Weighted(law, duration, effort, margins, steps_total)
 
 

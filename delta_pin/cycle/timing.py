@@ -317,7 +317,23 @@ class MinimumTime:
         return self.law.duration
 
 
-def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool):
+def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool
+                       ) -> tuple[TimeLaw, np.ndarray, np.ndarray]:
+    """The backward and forward passes on ``dyn``'s grid with these margins (one solve, no margin check).
+
+    Args:
+        dyn: the path's coefficients on its grid of N points; limits: the envelope and caps.
+        margins: (N,) relative envelope margins δ at the grid points [1].
+        linear: s̈ linear in s within an interval (``scheme="linear"``), else constant (the law of
+            :meth:`TimeLaw.constant`, which :mod:`delta_pin.cycle.energy` starts from).
+
+    Returns:
+        (law, β, mvc): the bang-bang time law, the controllable bound β on ṡ² (N,) [m²/s²] and the
+        maximum-velocity curve (N,) [m²/s²].
+
+    Raises:
+        InvalidParametersError: no admissible motion (the envelope cannot brake or move the platform).
+    """
     mvc = max_velocity_curve(dyn, limits, margins)
     steps = _Steps(dyn, limits, margins, mvc, linear)
     n = steps.n
@@ -384,7 +400,7 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
     check_static(dyn, limits)
 
     def solve(margins):
-        law, beta, mvc = _solve(dyn, limits, margins, scheme == "linear")
+        law, beta, mvc = phase_plane_passes(dyn, limits, margins, scheme == "linear")
         return law, (law, beta, mvc)
 
     (law, beta, mvc), margins, rounds = with_margin_check(dyn, limits, solve, check)
