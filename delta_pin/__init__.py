@@ -11,7 +11,17 @@ from .analysis.workspace import (
     analyze_workspace,
     motor_angle_grid,
 )
-from .cycle import Cycle, MotorParams, PlanarPath, corner_path, pareto_front, pick_place_path, plan_cycle
+from .cycle import (
+    Cycle,
+    CycleTask,
+    MotorParams,
+    PlanarPath,
+    SolverOptions,
+    corner_path,
+    pareto_front,
+    pick_place_path,
+    plan_cycle,
+)
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics.dispatch import METHODS, torques
@@ -43,6 +53,7 @@ __all__ = [
     "METHODS",
     "ClosedLoopForces",
     "Cycle",
+    "CycleTask",
     "DeltaModel",
     "DeltaParams",
     "DeltaPinError",
@@ -55,6 +66,7 @@ __all__ = [
     "PlanarPath",
     "Replay",
     "SingularConfigurationError",
+    "SolverOptions",
     "Trajectory",
     "UnreachableError",
     "UsableBox",

@@ -144,16 +144,15 @@ def workspace_run(step_deg: float, repeats: int) -> dict[str, float]:
 
 def cycle_run(repeats: int) -> dict[str, float]:
     """Median times [s] of the default cycle's minimum-time timing (one leg) and of the whole plan."""
-    from delta_pin.cycle import MotorParams, pick_place_path, plan_cycle, time_optimal
+    from delta_pin.cycle import CycleTask, MotorParams, plan_cycle, time_optimal
     from delta_pin.cycle.limits import Limits
 
     motor = MotorParams.example()
     robot = motor.apply_to(DeltaParams())
-    pick, place = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
-    path = pick_place_path(pick, place, 0.025)
+    task = CycleTask([-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6], 0.025)
     limits = Limits.from_motor(motor)
-    return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, path, limits, 1000), repeats),
-            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, pick, place), repeats)}
+    return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, task.path, limits, 1000), repeats),
+            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats)}
 
 
 def measure(repeats: int) -> dict[str, float]:

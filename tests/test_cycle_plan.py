@@ -9,7 +9,11 @@
 | κ = 0 cold vs warm start | 1e-6 in time, 1e-9 in energy | the optimum is flat in time; barrier gap 1e-9 |
 | energy at a fixed cycle time vs the κ sweep | between the bracketing points | both are points of one (decreasing) front |
 | resampled copper losses vs the optimizer's own estimate | 1 % | Simpson on the resampled law vs trapezoid at the grid points |
-"""
+| envelope margin with ``SolverOptions(margin=δ)`` | ≥ δ/2 | the margin check keeps checked instants within 1 − δ/2 of the envelope; observed 0.046 for δ = 0.05 |
+| a mass model's plan under its own torques | margin in [−1e-6, 1e-3] | on the limit, as the default cycle (timing and metrics use one model) |
+"""  # noqa: E501 - Markdown table rows cannot wrap
+
+import dataclasses
 
 import numpy as np
 import pytest
@@ -19,16 +23,17 @@ from delta_pin import InvalidParametersError, UnreachableError
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.lspb import corner_lspb_cycle
 from delta_pin.cycle.motor import MotorParams
-from delta_pin.cycle.plan import pareto_front, plan_cycle
+from delta_pin.cycle.plan import CycleTask, SolverOptions, pareto_front, plan_cycle
 
 MOTOR = MotorParams.example()
 PICK, PLACE = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
-FAST = dict(n_points=400, n_energy=150)  # coarser grids keep the sweeps quick
+TASK = CycleTask(PICK, PLACE)
+FAST = SolverOptions(n_points=400, n_energy=150)  # coarser grids keep the sweeps quick
 
 
 @pytest.fixture(scope="module")
 def default_cycle():
-    return plan_cycle(THESIS, MOTOR, PICK, PLACE)
+    return plan_cycle(THESIS, MOTOR, TASK)
 
 
 def test_default_cycle(default_cycle):
@@ -42,7 +47,7 @@ def test_default_cycle(default_cycle):
     assert np.all(m.peak_torque_Nm <= MOTOR.joint_peak_torque)
     s = c.summary()
     assert s["cycle_time_s"] == c.cycle_time and len(s["rms_torque_Nm"]) == 3
-    loaded = plan_cycle(THESIS, MOTOR, PICK, PLACE, payload=1.0)
+    loaded = plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, payload=1.0))
     assert loaded.legs[0].duration > out.duration
     assert loaded.legs[1].duration == pytest.approx(back.duration, rel=1e-9)  # the return leg is empty
 
@@ -52,25 +57,25 @@ def test_minimum_time_beats_the_corner_path(default_cycle):
     lspb = corner_lspb_cycle(MOTOR.apply_to(THESIS), limits, PICK, PLACE)
     assert all(seg.usage <= 1.0 for seg in lspb)
     lspb_time = sum(seg.duration for seg in lspb)
-    corner = plan_cycle(THESIS, MOTOR, PICK, PLACE, path="corner")
+    corner = plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, path_kind="corner"))
     assert len(corner.legs) == 6 and np.all(corner.metrics.envelope_margin >= -1e-6)
     assert default_cycle.cycle_time < corner.cycle_time < lspb_time
 
 
 def test_pareto_front_and_fixed_cycle_time():
-    front = pareto_front(THESIS, MOTOR, PICK, PLACE, kappas=(1.0, 0.5, 0.2, 0.05, 0.0), **FAST)
+    front = pareto_front(THESIS, MOTOR, TASK, kappas=(1.0, 0.5, 0.2, 0.05, 0.0), options=FAST)
     times = [p.cycle_time_s for p in front]
     energies = [p.energy_J for p in front]
     assert np.all(np.diff(times) > 0.0) and np.all(np.diff(energies) < 0.0)  # κ falls: slower, cheaper
     s = 0.5 * (times[1] + times[2])
-    fixed = plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", cycle_time=s, **FAST)
+    fixed = plan_cycle(THESIS, MOTOR, TASK, objective="energy", cycle_time=s, options=FAST)
     assert fixed.cycle_time == pytest.approx(s, rel=1e-6)
     assert energies[2] < fixed.metrics.energy_J < energies[1]
     assert fixed.weight > 0.0
-    slow = plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", cycle_time=1.5 * times[-1], **FAST)
+    slow = plan_cycle(THESIS, MOTOR, TASK, objective="energy", cycle_time=1.5 * times[-1], options=FAST)
     assert slow.cycle_time == pytest.approx(1.5 * times[-1], rel=1e-6)
     assert slow.weight < 0.0 and slow.metrics.energy_J > energies[-1]  # holding the arms up costs more
-    least = plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", **FAST)
+    least = plan_cycle(THESIS, MOTOR, TASK, objective="energy", options=FAST)
     # κ = 0 from a cold start and warm-started along the sweep: one optimum (a flat one in time)
     assert least.cycle_time == pytest.approx(times[-1], rel=1e-6)
     assert least.metrics.energy_J == pytest.approx(energies[-1], rel=1e-9)
@@ -80,7 +85,7 @@ def test_copper_losses_match_the_optimizer():
     from delta_pin.cycle.coefficients import path_dynamics
     from delta_pin.cycle.energy import kappa_timing
 
-    c = plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="kappa", kappa=0.3, **FAST)
+    c = plan_cycle(THESIS, MOTOR, TASK, objective="kappa", kappa=0.3, options=FAST)
     leg = c.legs[0]
     # the optimizer's own estimate, re-solved on the grid the plan used (the leg's law's grid)
     res = kappa_timing(path_dynamics(leg.params, leg.path, leg.law.s), c.limits, 0.3)
@@ -88,24 +93,95 @@ def test_copper_losses_match_the_optimizer():
     assert c.metrics.energy_J == pytest.approx(estimate, rel=0.01)
 
 
-@pytest.mark.parametrize("kwargs, error, message", [
-    (dict(objective="kappa", kappa=1.2), InvalidParametersError, r"kappa must lie in \[0, 1\], got 1.2"),
-    (dict(objective="kappa", kappa=-0.1), InvalidParametersError, r"kappa must lie in \[0, 1\]"),
-    (dict(objective="energy", cycle_time=0.1), InvalidParametersError, "shorter than the minimum"),
-    (dict(cycle_time=1.0), InvalidParametersError, "only to the energy objective"),
-    (dict(payload=-1.0), InvalidParametersError, "payload must be ≥ 0 kg"),
-    (dict(path="zigzag"), InvalidParametersError, "unknown path 'zigzag'"),
-    (dict(objective="speed"), InvalidParametersError, "unknown objective 'speed'"),
+@pytest.mark.parametrize("task, kwargs, error, message", [
+    ({}, dict(objective="kappa", kappa=1.2), InvalidParametersError, r"kappa must lie in \[0, 1\], got 1.2"),
+    ({}, dict(objective="kappa", kappa=-0.1), InvalidParametersError, r"kappa must lie in \[0, 1\]"),
+    ({}, dict(objective="energy", cycle_time=0.1), InvalidParametersError, "shorter than the minimum"),
+    ({}, dict(cycle_time=1.0), InvalidParametersError, "only to the energy objective"),
+    (dict(payload=-1.0), {}, InvalidParametersError, "payload must be ≥ 0 kg"),
+    (dict(path_kind="zigzag"), {}, InvalidParametersError, "unknown path 'zigzag'"),
+    ({}, dict(objective="speed"), InvalidParametersError, "unknown objective 'speed'"),
 ])
-def test_bad_input(kwargs, error, message):
+def test_bad_input(task, kwargs, error, message):
     with pytest.raises(error, match=message):
-        plan_cycle(THESIS, MOTOR, PICK, PLACE, n_points=200, **kwargs)
+        plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, **task), options=SolverOptions(n_points=200), **kwargs)
 
 
 def test_weak_motor_names_the_first_point():
     weak = MOTOR.replace(peak_torque=0.75, continuous_torque=0.5)  # 22.5 N·m at the arm
     with pytest.raises(InvalidParametersError, match=r"too weak to hold the platform with a 2 kg payload .* "
                                                      r"at \(-0.1525, 0, -0.6\) m \(arc length 0 m"):
-        plan_cycle(THESIS, weak, PICK, PLACE, payload=2.0)
+        plan_cycle(THESIS, weak, CycleTask(PICK, PLACE, payload=2.0))
     with pytest.raises(UnreachableError, match="leaves the effective workspace"):
-        plan_cycle(THESIS, MOTOR, [0.0, 0.0, -0.6], [0.5, 0.0, -0.6])
+        plan_cycle(THESIS, MOTOR, CycleTask([0.0, 0.0, -0.6], [0.5, 0.0, -0.6]))
+
+
+# ---------------------------------------------------------------------------- task and options
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(payload=-1.0), "payload must be ≥ 0 kg, got -1.0"),
+    (dict(payload=float("nan")), "payload must be ≥ 0 kg, got nan"),
+    (dict(payload="1"), "payload must be a number, got '1'"),
+    (dict(path_kind="zigzag"), "unknown path 'zigzag'; expected one of ph, corner"),
+    (dict(place=PICK), r"pick and place coincide at \(-0.1525, 0, -0.6\) m"),
+    (dict(place=[-0.1525, 0.0, -0.5]), "apart horizontally"),
+    (dict(pick=[0.0, 0.0]), r"pick must be a point \(x, y, z\) in m, got shape \(2,\)"),
+    (dict(height=0.0), "lift height must be > 0 m, got 0.0"),
+    (dict(height=True), "height must be a number, got True"),
+    (dict(fillet_width=0.2), r"fillet width must lie in \(0, 0.1525\] m"),
+    (dict(fillet_width=0.05, path_kind="corner"), "fillet_width applies only to the ph path, not 'corner'"),
+    (dict(max_speed=0.0), "max_speed must be > 0 m/s, got 0.0"),
+    (dict(max_accel=-1.0), "max_accel must be > 0 m/s², got -1.0"),
+])
+def test_a_task_is_checked_when_made(kwargs, message):
+    with pytest.raises(InvalidParametersError, match=message):
+        CycleTask(**{"pick": PICK, "place": PLACE, **kwargs})
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(n_points=2), r"n_points must be an integer ≥ 3 \(a path grid needs at least 3 points\), got 2"),
+    (dict(n_energy=150.0), "n_energy must be an integer ≥ 3"),
+    (dict(n_points=True), "n_points must be an integer ≥ 3"),
+    (dict(margin=0.5), r"margin must lie in \[0, 0.5\), got 0.5"),
+    (dict(margin=float("nan")), r"margin must lie in \[0, 0.5\), got nan"),
+    (dict(mass_model="steel"), "unknown mass model 'steel'; expected one of lumped, distributed, adams"),
+])
+def test_options_are_checked_when_made(kwargs, message):
+    with pytest.raises(InvalidParametersError, match=message):
+        SolverOptions(**kwargs)
+
+
+def test_task_values_are_frozen_floats_and_paths():
+    task = CycleTask(np.array(PICK), (np.float64(0.1525), 0, -0.6), height=np.float64(0.03), payload=1)
+    assert task == CycleTask(PICK, PLACE, 0.03, payload=1.0) and hash(task) == hash(CycleTask(PICK, PLACE, 0.03, 1.0))
+    assert task.pick == tuple(PICK) and all(type(v) is float for v in (*task.pick, *task.place, task.payload))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        task.payload = 2.0
+    # the legs are the path and its reverse; the path rises 30 mm above the points
+    (out_name, out, loaded), (back_name, back, empty) = task.legs
+    assert (out_name, loaded, back_name, empty) == ("pick→place", True, "place→pick", False)
+    assert out == task.path and back.length == pytest.approx(out.length, rel=1e-12)
+    _, p = out.sample()
+    assert p[:, 2].max() == pytest.approx(-0.6 + 0.03, abs=1e-12)
+    corner = dataclasses.replace(task, path_kind="corner")
+    assert [name for name, *_ in corner.legs] == [f"{d} {k}/3" for d in ("pick→place", "place→pick") for k in (1, 2, 3)]
+
+
+def test_plan_cycle_takes_only_the_objects():
+    with pytest.raises(InvalidParametersError, match="task must be a CycleTask, got list"):
+        plan_cycle(THESIS, MOTOR, PICK)
+    with pytest.raises(InvalidParametersError, match="options must be a SolverOptions, got dict"):
+        plan_cycle(THESIS, MOTOR, TASK, options=dict(n_points=400))
+    with pytest.raises(TypeError):  # the old keywords are gone, not silently ignored
+        plan_cycle(THESIS, MOTOR, TASK, n_points=400)
+
+
+def test_options_reach_the_timing_and_the_metrics(default_cycle):
+    delta = 0.05
+    wide = plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=400, margin=delta))
+    assert wide.limits.margin == delta and wide.cycle_time > default_cycle.cycle_time  # less envelope, slower
+    assert np.min(wide.metrics.envelope_margin) >= 0.5 * delta
+    other = plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=400, mass_model="distributed"))
+    assert other.mass_model == "distributed"
+    # timed and checked with one model: on its envelope limit, as the lumped plan is on its own
+    assert np.all(other.metrics.envelope_margin >= -1e-6) and np.min(other.metrics.envelope_margin) <= 1e-3
+    assert abs(other.cycle_time / default_cycle.cycle_time - 1.0) > 0.01  # the models' masses differ

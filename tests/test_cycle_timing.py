@@ -231,15 +231,16 @@ def test_weak_motor_names_the_point():
 def test_random_cycles_stay_inside_the_envelope():
     """Random pick/place points in the workspace, lifts, payloads and caps (a fixed seed): every
     leg's fine-resampled torques stay inside the full envelope and the caps."""
-    from delta_pin.cycle.plan import plan_cycle
+    from delta_pin.cycle.plan import CycleTask, SolverOptions, plan_cycle
 
     rng = np.random.default_rng(2024)
     for case in range(6):
         pick, place = (np.array([*rng.uniform(-0.3, 0.3, 2), rng.uniform(-0.72, -0.4)]) for _ in range(2))
         caps = dict(max_speed=float(rng.uniform(1.0, 4.0)), max_accel=float(rng.uniform(20.0, 80.0))) \
             if case % 3 == 2 else {}
-        cycle = plan_cycle(THESIS, MOTOR, pick, place, float(rng.uniform(0.005, 0.08)), payload=float(rng.choice(
-            [0.0, 1.0, 3.0])), n_points=300, path="corner" if case == 4 else "ph", **caps)
+        task = CycleTask(pick, place, float(rng.uniform(0.005, 0.08)), payload=float(rng.choice([0.0, 1.0, 3.0])),
+                         path_kind="corner" if case == 4 else "ph", **caps)
+        cycle = plan_cycle(THESIS, MOTOR, task, options=SolverOptions(n_points=300))
         for leg in cycle.legs:
             (tau, speed, v, a), _ = resample(leg.params, leg.path, leg.law, uniform=3)
             excess = (np.abs(tau) - cycle.limits.available(speed)) / np.asarray(cycle.limits.torque)

@@ -7,8 +7,12 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from . import UsageError, add_robot_options, robot_params, write_output
+
+if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..cycle.plan import Cycle
 
 CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3",
                "theta1_dot", "theta2_dot", "theta3_dot", "theta1_ddot", "theta2_ddot", "theta3_ddot",
@@ -74,7 +78,7 @@ def _check(name: str, value, positive: bool = True) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..cycle.motor import MotorParams
-    from ..cycle.plan import pareto_front, plan_cycle
+    from ..cycle.plan import CycleTask, SolverOptions, pareto_front, plan_cycle
 
     objective, kappa = parse_objective(args.objective)
     if args.cycle_time is not None and objective != "energy":
@@ -87,18 +91,18 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--points must be at least 20, got {args.points}")
     params = robot_params(args)
     motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
-    common = dict(path=args.path, payload=args.payload, max_speed=args.max_speed, max_accel=args.max_accel,
-                  n_points=args.points, mass_model=args.mass_model)
-    cycle = plan_cycle(params, motor, args.pick, args.place, args.height, objective=objective, kappa=kappa,
-                       cycle_time=args.cycle_time, **common)
+    task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
+                     max_speed=args.max_speed, max_accel=args.max_accel)
+    options = SolverOptions(n_points=args.points, mass_model=args.mass_model)
+    cycle = plan_cycle(params, motor, task, objective=objective, kappa=kappa, cycle_time=args.cycle_time,
+                       options=options)
     _write_csv(cycle, args.output, args.dt)
     if args.plot is not None:
         from ..cycle.path import corner_path
         from ..viz.cycle_plots import cycle_figure
 
-        front = pareto_front(params, motor, args.pick, args.place, args.height, **common) \
-            if objective != "time" else None
-        corner = corner_path(args.pick, args.place, args.height) if args.path == "ph" else None
+        front = pareto_front(params, motor, task, options=options) if objective != "time" else None
+        corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
         write_output(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
     summary = cycle.summary()
     summary["payload_kg"] = args.payload
@@ -106,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _write_csv(cycle, path: Path, dt: float) -> None:
+def _write_csv(cycle: Cycle, path: Path, dt: float) -> None:
     import numpy as np
 
     data = cycle.sample(dt)

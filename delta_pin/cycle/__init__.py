@@ -17,12 +17,13 @@ from .energy import kappa_timing, weighted_timing
 from .limits import Limits
 from .motor import MotorMetrics, MotorParams, motor_metrics
 from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
-from .plan import Cycle, Leg, ParetoPoint, pareto_front, plan_cycle
+from .plan import Cycle, CycleTask, Leg, ParetoPoint, SolverOptions, pareto_front, plan_cycle
 from .timelaw import TimeLaw
 from .timing import MinimumTime, minimum_time, time_optimal
 
 __all__ = [
     "Cycle",
+    "CycleTask",
     "Leg",
     "Limits",
     "MinimumTime",
@@ -32,6 +33,7 @@ __all__ = [
     "ParetoPoint",
     "PathDynamics",
     "PlanarPath",
+    "SolverOptions",
     "TimeLaw",
     "check_in_workspace",
     "corner_path",

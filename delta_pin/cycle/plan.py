@@ -7,6 +7,12 @@ on both legs. Each leg starts and ends at rest: the PH path is one leg each way,
 played backwards in time is admissible on the reversed path, so with equal loads the return leg
 takes exactly as long as the outward one (a test checks it).
 
+A plan takes the robot (:class:`~delta_pin.params.DeltaParams`), its motors
+(:class:`~delta_pin.cycle.motor.MotorParams`), a :class:`CycleTask` — *what* to do: pick, place,
+lift, payload, path kind, platform caps — and :class:`SolverOptions` — *how* to compute it: grid
+sizes, the envelope's planning margin, the mass model. Both are frozen and validated when made, so a
+task can be planned with several objectives or motors (:func:`plan_cycle`, :func:`pareto_front`).
+
 Objectives (:func:`plan_cycle`):
 
 * ``"time"``: minimum time per leg (:func:`~delta_pin.cycle.timing.time_optimal`);
@@ -19,22 +25,26 @@ Objectives (:func:`plan_cycle`):
 from __future__ import annotations
 
 import math
+import numbers
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
 
+from ..description import check_mass_model
 from ..dynamics.dispatch import torques
-from ..errors import InvalidParametersError, format_point
+from ..errors import InvalidParametersError, check_point, format_point
 from ..kinematics import JointMotion, joint_motion
 from ..params import DeltaParams
-from .coefficients import DEFAULT_POINTS, path_dynamics
+from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
 from .limits import DEFAULT_MARGIN, Limits
 from .motor import MotorMetrics, MotorParams, motor_metrics
 from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
 from .timelaw import TimeLaw
-from .timing import graded_grid, time_optimal
+from .timing import MinimumTime, graded_grid, time_optimal
 
 PATHS = ("ph", "corner")
 OBJECTIVES = ("time", "energy", "kappa")
@@ -181,9 +191,123 @@ class Cycle:
 
 
 # ---------------------------------------------------------------------------- planning
-def cycle_legs(pick, place, height: float = 0.025, path: str = "ph", fillet_width: float | None = None
-               ) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
+def _real(name: str, value: object) -> float:
+    """``value`` as a float, or InvalidParametersError (a bool or a non-number is refused)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParametersError(f"{name} must be a number, got {value!r}", name, value)
+    return float(value)
+
+
+@dataclass(frozen=True)
+class CycleTask:
+    """What the cycle is: pick → place → pick, the load and the platform's caps [SI].
+
+    Validated when made (the messages name the value and the limit); the paths are built then too,
+    so a bad lift or pair of points fails here, before any planning.
+
+    Attributes:
+        pick, place: (3,) points [m] (any array-like; stored as tuples of floats).
+        height: lift above the higher of the two points [m], > 0.
+        payload: the picked object's mass [kg], ≥ 0, carried from pick to place only (the robot's
+            own ``params.payload`` rides both ways).
+        path_kind: ``"ph"`` (smooth, G2) or ``"corner"`` (up, across, down; stops at the corners).
+        fillet_width: horizontal span of each fillet of the ``"ph"`` path [m], at most half the
+            horizontal distance; None: that largest one.
+        max_speed: platform speed cap [m/s] > 0, or None; max_accel: acceleration cap [m/s²] > 0, or None.
+
+    Raises:
+        InvalidParametersError: a point not a finite (3,) point, pick = place or the same horizontal
+            position, height ≤ 0, a bad fillet width (or one for the corner path), payload < 0, an
+            unknown path kind, a cap ≤ 0.
+    """
+
+    pick: tuple[float, float, float]
+    place: tuple[float, float, float]
+    height: float = 0.025
+    payload: float = 0.0
+    path_kind: str = "ph"
+    fillet_width: float | None = None
+    max_speed: float | None = None
+    max_accel: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("pick", "place"):
+            object.__setattr__(self, name, tuple(float(v) for v in check_point(getattr(self, name), name)))
+        payload = _real("payload", self.payload)
+        if not (math.isfinite(payload) and payload >= 0.0):
+            raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
+        object.__setattr__(self, "payload", payload)
+        object.__setattr__(self, "height", _real("height", self.height))
+        for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²"), ("fillet_width", "m")):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            value = _real(name, value)
+            if name != "fillet_width" and not (math.isfinite(value) and value > 0.0):
+                raise InvalidParametersError(f"{name} must be > 0 {unit}, got {value}", name, value)
+            object.__setattr__(self, name, value)
+        if self.fillet_width is not None and self.path_kind != "ph":
+            # the corner path has no fillets: a width would be silently ignored
+            raise InvalidParametersError(f"fillet_width applies only to the ph path, not {self.path_kind!r}",
+                                         "fillet_width", self.fillet_width)
+        _ = self._route  # building the paths runs their checks (points, height, path kind, fillet width)
+
+    @cached_property
+    def _route(self) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
+        return cycle_legs(self.pick, self.place, self.height, self.path_kind, self.fillet_width)
+
+    @property
+    def path(self) -> PlanarPath:
+        """The pick → place path (the return leg runs it backwards)."""
+        return self._route[1]
+
+    @property
+    def legs(self) -> tuple[tuple[str, PlanarPath, bool], ...]:
+        """Every rest-to-rest leg in order as (name, path, loaded): one each way on ``"ph"``, three on ``"corner"``."""
+        return tuple(self._route[0])
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How a cycle is planned: grid sizes, the envelope's planning margin, the mass model.
+
+    Attributes:
+        n_points: grid points of a minimum-time leg (≥ 3; :data:`~delta_pin.cycle.coefficients.DEFAULT_POINTS`).
+        n_energy: grid points of an energy or κ leg (≥ 3; :data:`DEFAULT_ENERGY_POINTS`).
+        margin: relative planning margin δ on the envelope [1], in [0, 0.5) (:mod:`delta_pin.cycle.limits`).
+        mass_model: the inverse dynamics' mass model (``"lumped"``, ``"distributed"``, ``"adams"``).
+
+    Raises:
+        InvalidParametersError: a grid size not an integer ≥ 3, a margin outside [0, 0.5), an unknown
+            mass model.
+    """
+
+    n_points: int = DEFAULT_POINTS
+    n_energy: int = DEFAULT_ENERGY_POINTS
+    margin: float = DEFAULT_MARGIN
+    mass_model: str = "lumped"
+
+    def __post_init__(self) -> None:
+        for name in ("n_points", "n_energy"):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 3:
+                raise InvalidParametersError(
+                    f"{name} must be an integer ≥ 3 (a path grid needs at least 3 points), got {n!r}", name, n)
+            object.__setattr__(self, name, int(n))
+        margin = _real("margin", self.margin)
+        if not (0.0 <= margin < 0.5):
+            raise InvalidParametersError(f"margin must lie in [0, 0.5), got {margin}", "margin", margin)
+        object.__setattr__(self, "margin", margin)
+        check_mass_model(self.mass_model)
+
+
+def cycle_legs(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025, path: str = "ph",
+               fillet_width: float | None = None) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
     """The legs (name, path, loaded) of a cycle, and the pick → place path.
+
+    Args:
+        pick, place: (3,) points [m]; height: lift [m]; path: ``"ph"`` or ``"corner"``;
+        fillet_width: of the ``"ph"`` path [m] (None: the largest).
 
     Raises:
         InvalidParametersError: bad points, height, path kind.
@@ -193,7 +317,7 @@ def cycle_legs(pick, place, height: float = 0.025, path: str = "ph", fillet_widt
     out = pick_place_path(pick, place, height, fillet_width=fillet_width) if path == "ph" \
         else corner_path(pick, place, height)
     back = out.reversed()
-    legs = []
+    legs: list[tuple[str, PlanarPath, bool]] = []
     for name, p, loaded in (("pick→place", out, True), ("place→pick", back, False)):
         pieces = p.legs()
         for k, piece in enumerate(pieces):
@@ -224,70 +348,78 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
 
 @dataclass(frozen=True)
 class _Setup:
-    """Limits and the minimum-time legs of a cycle: what every objective starts from."""
+    """Limits and the minimum-time legs of a cycle: what every objective starts from.
 
+    ``legs``: per leg (name, path, the robot moving it, load [kg], its minimum-time solution).
+    """
+
+    task: CycleTask
+    options: SolverOptions
     limits: Limits
-    path_kind: str
-    mass_model: str
-    n_energy: int
-    legs: tuple  # (name, path, params, load_kg, MinimumTime)
+    legs: tuple[tuple[str, PlanarPath, DeltaParams, float, MinimumTime], ...]
 
     @property
     def minimum_time(self) -> float:
         return float(sum(res.duration for *_, res in self.legs))
 
-    def energy_dynamics(self) -> list:
+    def minimum_time_laws(self) -> list[TimeLaw]:
+        return [res.law for *_, res in self.legs]
+
+    def energy_dynamics(self) -> list[PathDynamics]:
         """Coefficients of every leg on the energy grid (graded by its minimum-time law)."""
-        return [path_dynamics(prm, p, _energy_grid(p, res.law, self.n_energy), mass_model=self.mass_model)
+        n, mass_model = self.options.n_energy, self.options.mass_model
+        return [path_dynamics(prm, p, _energy_grid(p, res.law, n), mass_model=mass_model)
                 for _, p, prm, _, res in self.legs]
 
-    def cycle(self, motor, laws, objective, kappa=None, weight=None) -> Cycle:
-        legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws))
-        return Cycle(legs, motor, self.limits, self.path_kind, objective, kappa, weight, mass_model=self.mass_model)
+    def cycle(self, motor: MotorParams, laws: Sequence[TimeLaw], objective: str, kappa: float | None = None,
+              weight: float | None = None) -> Cycle:
+        legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws, strict=True))
+        return Cycle(legs, motor, self.limits, self.task.path_kind, objective, kappa, weight,
+                     mass_model=self.options.mass_model)
 
 
-def _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
-           mass_model, margin, fillet_width) -> _Setup:
-    payload = float(payload)
-    if not (math.isfinite(payload) and payload >= 0.0):
-        raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
-    limits = Limits.from_motor(motor, margin=margin, max_speed=max_speed, max_accel=max_accel)
-    specs, out = cycle_legs(pick, place, height, path, fillet_width)
+def _check_type(name: str, value: object, kind: type) -> None:
+    # The signature changed from keywords to these objects: say so rather than fail on an attribute.
+    if not isinstance(value, kind):
+        raise InvalidParametersError(f"{name} must be a {kind.__name__}, got {type(value).__name__} {value!r}",
+                                     name, value)
+
+
+def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: SolverOptions) -> _Setup:
+    """Check the task against the robot and motor (workspace, holding torque) and time every leg fastest."""
+    _check_type("task", task, CycleTask)
+    _check_type("options", options, SolverOptions)
+    limits = Limits.from_motor(motor, margin=options.margin, max_speed=task.max_speed, max_accel=task.max_accel)
+    out = task.path
     check_in_workspace(params, out)
     robot = motor.apply_to(params)
-    loaded = robot.replace(payload=robot.payload + payload)
-    for what, p, prm in ((f" with a {payload:g} kg payload" if payload else "", out, loaded),
+    loaded = robot.replace(payload=robot.payload + task.payload)
+    for what, p, prm in ((f" with a {task.payload:g} kg payload" if task.payload else "", out, loaded),
                          ("", out.reversed(), robot)):
-        check_holding(prm, p, limits, mass_model, what)
+        check_holding(prm, p, limits, options.mass_model, what)
     legs = []
-    for name, leg_path, is_loaded in specs:
+    for name, leg_path, is_loaded in task.legs:
         prm = loaded if is_loaded else robot
-        legs.append((name, leg_path, prm, payload if is_loaded else 0.0,
-                     time_optimal(prm, leg_path, limits, n_points, mass_model=mass_model)))
-    return _Setup(limits, path, mass_model, n_energy, tuple(legs))
+        legs.append((name, leg_path, prm, task.payload if is_loaded else 0.0,
+                     time_optimal(prm, leg_path, limits, options.n_points, mass_model=options.mass_model)))
+    return _Setup(task, options, limits, tuple(legs))
 
 
-def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: float = 0.025, *,
-               path: str = "ph", objective: str = "time", kappa: float | None = None,
-               cycle_time: float | None = None, payload: float = 0.0, max_speed: float | None = None,
-               max_accel: float | None = None, n_points: int = DEFAULT_POINTS,
-               n_energy: int = DEFAULT_ENERGY_POINTS, mass_model: str = "lumped",
-               margin: float = DEFAULT_MARGIN, fillet_width: float | None = None) -> Cycle:
-    """Plan the cycle pick → place → pick and time it by ``objective``.
+def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, objective: str = "time",
+               kappa: float | None = None, cycle_time: float | None = None,
+               options: SolverOptions = SolverOptions()) -> Cycle:
+    """Plan the cycle pick → place → pick of ``task`` and time it by ``objective``.
 
     Args:
         params: the robot (``params.payload`` rides on both legs); motor: its three motors.
-        pick, place: (3,) points [m]; height: lift above the higher one [m].
-        path: ``"ph"`` (smooth) or ``"corner"`` (up, across, down; stops at the corners).
+        task: what to do (points, lift, payload, path kind, platform caps).
         objective: ``"time"``, ``"energy"`` (with ``cycle_time`` S [s]: minimum energy in S) or
             ``"kappa"`` (with ``kappa`` ∈ [0, 1]).
-        payload: the picked object's mass [kg], carried from pick to place only.
-        max_speed [m/s], max_accel [m/s²]: optional platform caps.
-        n_points: grid points of a minimum-time leg; n_energy: of an energy/κ leg.
+        options: how to compute it (grid sizes, planning margin, mass model).
 
     Raises:
-        InvalidParametersError: bad input (equal points, height ≤ 0, κ outside [0, 1], a cycle time
-            below the minimum, a motor too weak to hold the platform, …).
+        InvalidParametersError: bad input (κ outside [0, 1], a cycle time below the minimum, a motor
+            too weak to hold the platform, …; the task's and options' own checks run when they are made).
         UnreachableError: a path leaves the effective workspace (naming the first point).
     """
     if objective not in OBJECTIVES:
@@ -305,11 +437,9 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: flo
                                          cycle_time)
         if not (math.isfinite(cycle_time) and cycle_time > 0.0):
             raise InvalidParametersError(f"cycle time must be > 0 s, got {cycle_time}", "cycle_time", cycle_time)
-    setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
-                   mass_model, margin, fillet_width)
+    setup = _setup(params, motor, task, options)
     if objective == "time" or (objective == "kappa" and kappa == 1.0):
-        return setup.cycle(motor, [res.law for *_, res in setup.legs], objective,
-                           1.0 if objective == "kappa" else None)
+        return setup.cycle(motor, setup.minimum_time_laws(), objective, 1.0 if objective == "kappa" else None)
     if cycle_time is not None and cycle_time < setup.minimum_time * (1.0 - 1e-9):
         raise InvalidParametersError(
             f"cycle time {cycle_time:.6g} s is shorter than the minimum {setup.minimum_time:.6g} s of this cycle "
@@ -335,30 +465,27 @@ class ParetoPoint:
     energy_J: float
 
 
-def pareto_front(params: DeltaParams, motor: MotorParams, pick, place, height: float = 0.025, *,
-                 kappas=DEFAULT_KAPPAS, path: str = "ph", payload: float = 0.0, max_speed: float | None = None,
-                 max_accel: float | None = None, n_points: int = DEFAULT_POINTS,
-                 n_energy: int = DEFAULT_ENERGY_POINTS, mass_model: str = "lumped", margin: float = DEFAULT_MARGIN,
-                 fillet_width: float | None = None) -> list[ParetoPoint]:
-    """Cycle time and copper losses of the J_κ-optimal cycles for each κ (κ = 1: the minimum-time cycle).
+def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
+                 kappas: Iterable[float] = DEFAULT_KAPPAS, options: SolverOptions = SolverOptions()
+                 ) -> list[ParetoPoint]:
+    """Cycle time and copper losses of the J_κ-optimal cycles of ``task`` for each κ (κ = 1: minimum time).
 
     Each κ < 1 is warm-started from the previous solution; the energies are those of
     :attr:`Cycle.metrics` (resampled, independent inverse dynamics).
     """
     kappas = [check_kappa(k) for k in kappas]
-    setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
-                   mass_model, margin, fillet_width)
-    dyns = None
-    starts = None
+    setup = _setup(params, motor, task, options)
+    dyns: list[PathDynamics] | None = None
+    starts: list[np.ndarray | None] = []
     points = []
     for k in sorted(kappas, reverse=True):
         if k == 1.0:
-            cycle = setup.cycle(motor, [res.law for *_, res in setup.legs], "kappa", 1.0)
+            cycle = setup.cycle(motor, setup.minimum_time_laws(), "kappa", 1.0)
         else:
             if dyns is None:
                 dyns = setup.energy_dynamics()
                 starts = [None] * len(dyns)
-            results = [kappa_timing(d, setup.limits, k, start=x0) for d, x0 in zip(dyns, starts)]
+            results = [kappa_timing(d, setup.limits, k, start=x0) for d, x0 in zip(dyns, starts, strict=True)]
             starts = [r.law.x for r in results]
             cycle = setup.cycle(motor, [r.law for r in results], "kappa", k)
         points.append(ParetoPoint(k, cycle.cycle_time, cycle.metrics.energy_J))
