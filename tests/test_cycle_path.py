@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import THESIS
+from helpers import THESIS
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad

@@ -13,7 +13,7 @@
 
 import numpy as np
 import pytest
-from conftest import THESIS
+from helpers import THESIS
 
 from delta_pin import InvalidParametersError, UnreachableError
 from delta_pin.cycle.limits import Limits

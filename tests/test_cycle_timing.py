@@ -15,7 +15,7 @@
 
 import numpy as np
 import pytest
-from conftest import THESIS
+from helpers import THESIS
 from scipy.integrate import quad, solve_ivp
 
 from delta_pin import InvalidParametersError, joint_motion, torques

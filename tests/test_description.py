@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
-from conftest import THESIS
+from helpers import THESIS
 
 from delta_pin import InvalidParametersError, actuated_joints, closure_pairs, urdf_text
 from delta_pin.description import MASS_MODELS, URDF_FILES, total_mass, xacro_text

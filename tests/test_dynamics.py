@@ -11,7 +11,7 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 

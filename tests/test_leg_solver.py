@@ -13,7 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
 from delta_pin import DeltaModel, InvalidParametersError, builtin_trajectory, forward_kinematics, joint_motion

@@ -7,7 +7,7 @@ velocity/acceleration constraint 1e-11 (rates up to ~30 rad/s and ~10³ rad/s² 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import THESIS, motor_angles, well_conditioned
+from helpers import THESIS, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
 from delta_pin import DeltaModel, elbow_positions, forward_kinematics, joint_motion, leg_axes

@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
 from delta_pin import DeltaModel, DeltaPinError, builtin_trajectory, forward_kinematics, jacobians, joint_motion

@@ -6,7 +6,7 @@ violation ≤ 1e-9 m (Baumgarte-stabilized, exact initial state, RK4 with 1 ms s
 
 import numpy as np
 import pytest
-from conftest import THESIS
+from helpers import THESIS
 
 from delta_pin import DeltaPinError, builtin_trajectory
 from delta_pin.description import MASS_MODELS

@@ -13,7 +13,7 @@ Tolerances and why:
 
 import numpy as np
 import pytest
-from conftest import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
 from delta_pin import InvalidParametersError, forward_kinematics

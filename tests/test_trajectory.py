@@ -6,7 +6,7 @@ few ulps of values ~1); thesis times 1e-12 s (issue requirement; same accumulati
 
 import numpy as np
 import pytest
-from conftest import THESIS
+from helpers import THESIS
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import THESIS
+from helpers import THESIS
 
 from delta_pin import InvalidParametersError
 from delta_pin.analysis.workspace import analyze_workspace, evaluate_grid, motor_angle_grid
