@@ -3,9 +3,20 @@
 :class:`DeltaModel` owns a ``pinocchio.Model``, its ``Data``, and the three 3-D point
 ``RigidConstraintModel``\\ s that pin each forearm tip to its platform socket. Closure frames and
 actuated joints are found from the URDF (see :mod:`delta_pin.description`), never listed by hand.
+
+DESIGN: no shared mutable state. Every Pinocchio algorithm writes its ``Data`` (and the closures'
+``RigidConstraintData``), so two threads computing on one ``Data`` race: one thread's joint
+Jacobians are overwritten by another's between two calls. The model and the constraint models are
+only read, so one :class:`DeltaModel` holds them once and gives each thread its own ``Data`` and
+constraint datas (:attr:`DeltaModel.data`, :attr:`DeltaModel.constraint_datas`, made on a thread's
+first use, about 0.15 ms). A model can therefore be cached and shared between threads (as
+:func:`delta_pin.dynamics.delta_model` does) as long as nobody edits its ``pin.Model``; code that
+edits it (an armature, say) builds its own :class:`DeltaModel`.
 """
 
 from __future__ import annotations
+
+import threading
 
 import numpy as np
 import pinocchio as pin
@@ -50,8 +61,10 @@ class DeltaModel:
         params: the robot parameters it was built from.
         mass_model: ``"lumped"``, ``"distributed"`` or ``"adams"``.
         urdf: the URDF text it was built from.
-        model, data: Pinocchio model and data.
-        constraint_models, constraint_datas: the three closures (``StdVec`` containers).
+        model: the Pinocchio model (read by every computation, written by none).
+        data: the calling thread's Pinocchio data (each thread its own, see the module's DESIGN note).
+        constraint_models: the three closures (a ``StdVec_RigidConstraintModel``, read only).
+        constraint_datas: the calling thread's data of the three closures (``StdVec_RigidConstraintData``).
         actuated_v: (3,) velocity indices of the motor joints, leg order.
         leg_q: (3, 3) configuration indices of the leg joints, (leg, joint) as in :data:`LEG_JOINTS`.
         platform_q: (3,) configuration indices of the platform's x, y, z slides.
@@ -64,15 +77,12 @@ class DeltaModel:
         self.urdf = urdf_text(self.params, mass_model)
         self.model = pin.buildModelFromXML(self.urdf)
         self.model.gravity.linear = np.array([0.0, 0.0, -self.params.g])
-        self.data = self.model.createData()
         pairs = closure_pairs(self.urdf)
         self.closure_frames = [(_frame_id(self.model, a), _frame_id(self.model, b)) for a, b in pairs]
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for cm in closure_constraints(self.model, pairs):
             self.constraint_models.append(cm)
-        self.constraint_datas = pin.StdVec_RigidConstraintData()
-        for cm in self.constraint_models:
-            self.constraint_datas.append(cm.createData())
+        self._per_thread = threading.local()
         self.actuated_joint_names = actuated_joints(self.urdf)
         self.actuated_v = np.array([self.model.idx_vs[self.model.getJointId(n)] for n in self.actuated_joint_names])
         self.leg_q = np.array(
@@ -82,6 +92,26 @@ class DeltaModel:
         self.platform_joint = self.model.getJointId(PLATFORM_JOINTS[-1])  # carries the platform body
         # Every joint here is 1-DoF, so configuration and velocity indices coincide.
         assert self.model.nq == self.model.nv
+
+    # ------------------------------------------------------------------ per-thread data
+    @property
+    def data(self) -> pin.Data:
+        """The calling thread's ``pin.Data`` of :attr:`model` (made on its first use, then kept)."""
+        return self._thread_datas()[0]
+
+    @property
+    def constraint_datas(self) -> pin.StdVec_RigidConstraintData:
+        """The calling thread's data of the three closures, in the order of :attr:`constraint_models`."""
+        return self._thread_datas()[1]
+
+    def _thread_datas(self) -> tuple[pin.Data, pin.StdVec_RigidConstraintData]:
+        datas: tuple[pin.Data, pin.StdVec_RigidConstraintData] | None = getattr(self._per_thread, "datas", None)
+        if datas is None:  # only this thread reads or writes its slot, so making it needs no lock
+            constraint_datas = pin.StdVec_RigidConstraintData()
+            for cm in self.constraint_models:
+                constraint_datas.append(cm.createData())
+            datas = self._per_thread.datas = (self.model.createData(), constraint_datas)
+        return datas
 
     @property
     def nq(self) -> int:

@@ -29,7 +29,12 @@ METHODS = ("pinocchio", "lagrange", "virtual_work")
 
 @lru_cache(maxsize=16)
 def delta_model(params: DeltaParams, mass_model: str = "lumped") -> DeltaModel:
-    """A cached :class:`DeltaModel` (parameters are frozen, so they key the cache)."""
+    """A cached :class:`DeltaModel` (parameters are frozen, so they key the cache), shared by all callers.
+
+    Safe from any number of threads at once: the computations only read its ``pin.Model`` and write
+    the calling thread's own ``Data`` (:attr:`DeltaModel.data`). Treat it as read-only; to edit the
+    Pinocchio model (an armature, say) build a :class:`DeltaModel` of your own.
+    """
     return DeltaModel(params, mass_model)
 
 
