@@ -121,9 +121,9 @@ def workspace_child(step_deg: float, full: bool) -> None:
     params = DeltaParams().replace(theta1_step_deg=step_deg)
     start = time.perf_counter()
     if full:
-        analyze_workspace(params, progress=False)
+        analyze_workspace(params)
     else:
-        evaluate_grid(params, progress=False)
+        evaluate_grid(params)
     elapsed = time.perf_counter() - start
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(json.dumps({"seconds": elapsed, "peak_mb": peak_mb}))

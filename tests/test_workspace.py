@@ -12,22 +12,28 @@ Tolerances:
 |---|---|---|
 | counts, flags | exact | every grid value is ≥ 1.4e-6 from its threshold (checked), far above rounding |
 | positions, FK vs reference | 1e-12 m | two closed forms in double precision on well-separated spheres |
-| joint-space volume vs Cartesian | 1 % | change of variables ∫|det J_θ / det J_x| dθ on the 5° grid; its box-boundary error is ≈ 0.05 % here |
+| joint vs Cartesian volume | 1 % | change of variables ∫|det J_θ / det J_x| dθ, 5° grid; box-boundary error ≈ 0.05 % |
 | similarity scaling | 1e-9 relative | the same decisions on a scaled robot, up to rounding in the scaled lengths |
 | cylinder / box optimum | cell/100 + cell/20 per side, 5° rays | the search's bisection tolerance and safety margins |
 """
 
+import io
+import itertools
 import json
 import math
+import multiprocessing
+import re
+import sys
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
 import pytest
 from helpers import THESIS
 
 from delta_pin import InvalidParametersError
-from delta_pin.analysis.workspace import analyze_workspace, evaluate_grid, motor_angle_grid
+from delta_pin.analysis.workspace import analyze_workspace, estimate_volume, evaluate_grid, motor_angle_grid
 from delta_pin.cli import main
-from delta_pin.limits import CONSTRAINTS, in_effective_workspace
+from delta_pin.limits import CHUNK, CONSTRAINTS, in_effective_workspace
 
 # The thesis box opened wide, so that the angle and singularity limits shape the workspace.
 OPEN_BOX = THESIS.replace(x_min=-1.0, x_max=1.0, y_min=-1.0, y_max=1.0, z_min=-1.5, z_max=0.0)
@@ -67,7 +73,7 @@ def reference_fk(params, angles):
     they fix the foot p0 (Cramer's rule); p = p0 ± s·n along the normal n.
     """
     centres = []
-    for (u, _), t in zip(_legs(params), angles):
+    for (u, _), t in zip(_legs(params), angles, strict=True):
         e = _elbow(params, u, t)
         centres.append((e[0] - params.RB * u[0], e[1] - params.RB * u[1], e[2]))
     c1, c2, c3 = centres
@@ -78,12 +84,12 @@ def reference_fk(params, angles):
     d = _det3(*rows)
     if abs(d) < 1e-15:
         return None
-    cols = list(zip(*rows))
+    cols = list(zip(*rows, strict=True))
     p0 = []
     for k in range(3):
         replaced = [list(c) for c in cols]
         replaced[k] = rhs
-        p0.append(_det3(*zip(*replaced)) / d)
+        p0.append(_det3(*zip(*replaced, strict=True)) / d)
     gap = _sub(p0, c1)
     s2 = (params.L2**2 - _dot(gap, gap)) / _dot(n, n)
     if s2 < 0.0:
@@ -95,7 +101,7 @@ def reference_fk(params, angles):
 def reference_violations(params, angles, p):
     """The names of the constraints the configuration (angles, p) violates."""
     passive, forearms = [], []
-    for (u, w), t in zip(_legs(params), angles):
+    for (u, w), t in zip(_legs(params), angles, strict=True):
         e = _elbow(params, u, t)
         s = (p[0] + params.RB * u[0] - e[0], p[1] + params.RB * u[1] - e[1], p[2] - e[2])
         length = math.sqrt(_dot(s, s))
@@ -220,9 +226,9 @@ def test_counts_match_the_plain_loop(thesis_result, thesis_reference):
 
 def test_every_point_rechecked_from_its_own_angles(thesis_result, thesis_reference):
     """Effective points satisfy every constraint; a point counted under c violates c, and only those."""
-    for key, p, flags in zip(_grid_keys(thesis_result), thesis_result.points_m, thesis_result.violations):
+    for key, p, flags in zip(_grid_keys(thesis_result), thesis_result.points_m, thesis_result.violations, strict=True):
         p_ref, bad = thesis_reference[key]
-        assert max(abs(a - b) for a, b in zip(p, p_ref)) <= 1e-12
+        assert max(abs(a - b) for a, b in zip(p, p_ref, strict=True)) <= 1e-12
         counted = {name for k, name in enumerate(CONSTRAINTS) if flags & (1 << k)}
         assert counted == bad, key
 
@@ -258,11 +264,11 @@ def test_unreachable_combinations_on_a_sub_grid():
     """A short forearm leaves combinations whose spheres do not meet; a coarse sub-range recount."""
     params = THESIS.replace(L2=0.7, theta1_min_deg=-60, theta1_max_deg=80, theta1_step_deg=10)
     ref = reference_recount(params)
-    points, theta, flags = evaluate_grid(params)
+    points, _, flags = evaluate_grid(params)
     assert 0 < len(ref) < 15**3
     assert len(points) == len(ref)
     assert np.count_nonzero(flags == 0) == sum(not bad for _, bad in ref.values())
-    for name, bit in zip(CONSTRAINTS, range(5)):
+    for name, bit in zip(CONSTRAINTS, range(5), strict=True):
         assert np.count_nonzero(flags & (1 << bit)) == sum(name in bad for _, bad in ref.values())
 
 
@@ -403,7 +409,7 @@ def test_longer_forearm_reaches_lower():
     for l2 in (0.80, 0.88, 1.00):
         points, _, flags = evaluate_grid(OPEN_BOX.replace(L2=l2, theta1_step_deg=10))
         lows.append((points[:, 2].min(), points[flags == 0, 2].min()))
-    reach, effective = zip(*lows)
+    reach, effective = zip(*lows, strict=True)
     assert reach[0] > reach[1] > reach[2] and effective[0] > effective[1] > effective[2]
     # All arms straight down (θ = 90°) is the lowest reachable pose: z = −L1 − √(L2² − (RA − RB)²).
     assert reach[1] == pytest.approx(-THESIS.L1 - math.sqrt(0.88**2 - (THESIS.RA - THESIS.RB) ** 2), abs=1e-12)
@@ -486,7 +492,8 @@ def test_cli_writes_npz_and_png(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, fragment",
     [
-        (["--step-deg", "7"], "theta1 range 180° (theta1_min -90° to theta1_max 90°) is not a whole number of 7° steps"),
+        (["--step-deg", "7"],
+         "theta1 range 180° (theta1_min -90° to theta1_max 90°) is not a whole number of 7° steps"),
         (["--step-deg", "0"], "--step-deg must be a finite angle > 0°, got 0.0"),
         (["--step-deg", "-5"], "--step-deg must be a finite angle > 0°, got -5.0"),
         (["--set", "theta1_min_deg=30", "--set", "theta1_max_deg=30"], "theta1_min"),
@@ -503,10 +510,81 @@ def test_cli_bad_input(argv, fragment, capsys):
     assert fragment in lines[0]
 
 
-def test_progress_bar_only_when_asked(capsys):
-    params = THESIS.replace(theta1_step_deg=4)  # 46³ ≈ 97 000 combinations: several chunks
-    evaluate_grid(params)
-    assert capsys.readouterr().err == ""
-    evaluate_grid(params, progress=True)
-    assert "workspace grid" in capsys.readouterr().err
+# ---------------------------------------------------------------------------- executors and progress
+def _same_result(a, b):
+    """Two analyses equal in every number: the point cloud, its flags, the volume and both solids."""
+    assert np.array_equal(a.points_m, b.points_m) and np.array_equal(a.theta_rad, b.theta_rad)
+    assert np.array_equal(a.violations, b.violations)
+    assert a.summary() == b.summary()
 
+
+def test_workers_and_executors_give_the_same_workspace(thesis_result):
+    """Inline, two threads, a caller's thread pool and the default pool: one result, bit for bit.
+
+    The 5° grid is two chunks of the grid, two of the volume cells and several of the solids' rays,
+    so every stage really is split across the pool."""
+    assert thesis_result.grid_points > CHUNK and not math.isnan(thesis_result.cylinder.z_min_m)
+    with ThreadPoolExecutor(3) as pool:
+        for result in (analyze_workspace(THESIS, workers=1), analyze_workspace(THESIS, workers=2),
+                       analyze_workspace(THESIS, executor=pool)):
+            _same_result(result, thesis_result)
+        assert pool.submit(int, "7").result() == 7  # the caller's pool is used, not shut down
+
+
+def test_a_process_pool_evaluates_the_grid_like_threads():
+    """The chunk functions pickle: a process pool (fresh interpreters) gives the threads' numbers."""
+    params = THESIS.replace(theta1_step_deg=4)  # 46³ ≈ 97 000 combinations: three chunks
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        points, theta, flags = evaluate_grid(params, executor=pool)
+        volume = estimate_volume(params, 0.04, executor=pool)
+    ref_points, ref_theta, ref_flags = evaluate_grid(params, workers=1)
+    assert np.array_equal(points, ref_points) and np.array_equal(theta, ref_theta)
+    assert np.array_equal(flags, ref_flags)
+    assert volume == estimate_volume(params, 0.04, workers=1) > 0.0
+
+
+def test_progress_counts_grid_points_up_to_the_total(capsys):
+    params = THESIS.replace(theta1_step_deg=4)  # 46³ = 97 336 combinations: three chunks
+    for run_on in ({"workers": 1}, {"workers": 2}):
+        calls: list[tuple[int, int]] = []
+        evaluate_grid(params, progress=lambda done, total, seen=calls: seen.append((done, total)), **run_on)
+        done = [d for d, _ in calls]
+        assert {t for _, t in calls} == {46**3}
+        assert done[0] == 0 and done[-1] == 46**3 and len(done) == 1 + math.ceil(46**3 / CHUNK)
+        assert all(b > a for a, b in itertools.pairwise(done))  # strictly increasing: one call per chunk
+    assert capsys.readouterr().err == ""  # the library draws nothing itself
+
+
+@pytest.mark.parametrize("kwargs, fragment", [
+    ({"workers": 0}, "workers must be an integer ≥ 1, got 0"),
+    ({"workers": 2.0}, "workers must be an integer ≥ 1, got 2.0"),
+    ({"workers": True}, "workers must be an integer ≥ 1, got True"),
+    ({"executor": 4}, "executor must be a concurrent.futures.Executor, got 4"),
+    ({"progress": True}, "progress must be a callable progress(done, total) or None, got True"),
+])
+def test_bad_executor_arguments(kwargs, fragment):
+    with pytest.raises(InvalidParametersError, match=re.escape(fragment)):
+        evaluate_grid(THESIS.replace(theta1_step_deg=30), **kwargs)
+
+
+def test_workers_and_executor_exclude_each_other():
+    with ThreadPoolExecutor(1) as pool, pytest.raises(InvalidParametersError, match="workers or executor, not both"):
+        estimate_volume(THESIS, 0.1, workers=2, executor=pool)
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_cli_draws_a_bar_on_a_terminal_for_large_grids_only(monkeypatch, capsys):
+    """The bar is the command's: on a terminal and from PROGRESS_MIN_POINTS grid points on."""
+    from delta_pin.commands import workspace as command
+
+    for threshold, drawn in ((19**3, True), (19**3 + 1, False)):  # the 10° grid has 19³ points
+        monkeypatch.setattr(command, "PROGRESS_MIN_POINTS", threshold)
+        terminal = _Terminal()
+        monkeypatch.setattr(sys, "stderr", terminal)
+        assert main(["workspace", "--json", "--step-deg", "10"]) == 0
+        assert ("workspace grid" in terminal.getvalue()) is drawn
+        assert json.loads(capsys.readouterr().out)["grid_points"] == 19**3

@@ -48,17 +48,32 @@ Both solids are found the same way (:func:`largest_cylinder`, :func:`largest_box
 ends by bisection, then check the solid by sampling its caps, side and inside (shrinking it if a
 sample is outside). The default ``cell_m`` of 2 cm keeps the whole analysis of the 5° grid under
 a second.
+
+Parallelism and progress
+------------------------
+Every stage evaluates its points in chunks of :data:`~delta_pin.limits.CHUNK`. NumPy releases the
+GIL in its array loops, so by default the chunks run on a thread pool with one thread per core,
+made for the call. Inside a worker process that already has its share of the cores (a Dask
+worker, a process pool) that oversubscribes: pass ``workers=1`` (inline, no pool), another
+``workers`` count, or an ``executor`` of your own (any :class:`concurrent.futures.Executor`; it is
+used, not shut down; the chunk functions pickle, so a process pool works too). Results come back in
+chunk order whatever runs them, so the numbers do not depend on the choice. ``progress(done,
+total)`` is called from the calling thread with the grid points evaluated so far (first 0, last
+the total, never decreasing); the library draws nothing itself (``delta-pin workspace`` turns it
+into a bar on a terminal).
 """
 
 from __future__ import annotations
 
 import math
 import os
-import sys
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Executor, ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -76,8 +91,11 @@ from ..params import DeltaParams
 #: Default Cartesian resolution of the volume, cylinder and box estimates [m].
 DEFAULT_CELL_M = 0.02
 
-_PROGRESS_MIN_SAMPLES = 500_000  # ≈ 1 s of work: below it a progress bar is noise
+Progress = Callable[[int, int], None]
+"""A progress callback: ``progress(done, total)`` with the points evaluated so far and their total."""
+
 _DEG = 180.0 / math.pi
+_T = TypeVar("_T")
 
 
 # ---------------------------------------------------------------------------- results
@@ -233,27 +251,34 @@ def _finite_or_none(values: dict) -> dict:
 
 
 # ---------------------------------------------------------------------------- the analysis
-def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, progress: bool | None = None) -> WorkspaceResult:
+def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, workers: int | None = None,
+                      executor: Executor | None = None, progress: Progress | None = None) -> WorkspaceResult:
     """Run the discretization method and the usable-volume estimates.
 
     Args:
         params: robot and workspace limits (``theta1_*`` define the grid).
         cell_m: Cartesian resolution of the volume, cylinder and box estimates [m].
-        progress: show a tqdm bar on stderr; ``None`` (default) shows it on a terminal only,
-            and only for grids large enough to take about a second.
+        workers: threads evaluating the chunks (default: one per core; 1 runs them inline, with no
+            pool). One pool serves every stage of the analysis.
+        executor: run the chunks on this executor instead (not shut down here); excludes ``workers``.
+        progress: ``progress(done, total)`` as the grid's points are evaluated (see the module doc);
+            the volume and solids that follow are not counted.
 
     Raises:
-        InvalidParametersError: the step does not divide the θ1 range, or ``cell_m`` ≤ 0.
+        InvalidParametersError: the step does not divide the θ1 range, ``cell_m`` ≤ 0, or a bad
+            ``workers``, ``executor`` or ``progress``.
     """
     grid = motor_angle_grid(params)
     _check_cell(cell_m)
-    points, theta, violations = evaluate_grid(params, progress=progress)
+    with _chunk_runner(workers, executor) as pool:
+        points, theta, violations = _evaluate_grid(params, grid, pool, _check_progress(progress))
+        volume = _estimate_volume(params, cell_m, pool)
+        cylinder, box = _largest_cylinder(params, cell_m, pool), _largest_box(params, cell_m, pool)
     for array in (grid, points, theta, violations):
         array.flags.writeable = False  # the result is frozen, its arrays too
     return WorkspaceResult(
         params=params, grid_rad=grid, points_m=points, theta_rad=theta, violations=violations,
-        volume_m3=estimate_volume(params, cell_m), cylinder=largest_cylinder(params, cell_m),
-        box=largest_box(params, cell_m), cell_m=cell_m,
+        volume_m3=volume, cylinder=cylinder, box=box, cell_m=cell_m,
     )
 
 
@@ -277,47 +302,68 @@ def motor_angle_grid(params: DeltaParams) -> np.ndarray:
     return np.linspace(params.theta1_min, params.theta1_max, n + 1)
 
 
-def evaluate_grid(params: DeltaParams, *, progress: bool | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def evaluate_grid(params: DeltaParams, *, workers: int | None = None, executor: Executor | None = None,
+                  progress: Progress | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """FK and constraints of every grid combination, in chunks (memory stays bounded).
 
     Args:
-        progress: tqdm bar on stderr; ``None`` shows it on a terminal for large grids only.
+        workers, executor: what evaluates the chunks (see :func:`analyze_workspace`).
+        progress: ``progress(done, total)`` with the grid points evaluated so far, of n³.
 
     Returns:
         points (N, 3) [m], theta (N, 3) [rad] and violations (N,) uint8 of the reachable
         combinations, in grid order (θ11 slowest, θ13 fastest).
     """
     grid = motor_angle_grid(params)
+    progress = _check_progress(progress)
+    with _chunk_runner(workers, executor) as pool:
+        return _evaluate_grid(params, grid, pool, progress)
+
+
+def _evaluate_grid(params: DeltaParams, grid: np.ndarray, pool: Executor | None,
+                   progress: Progress | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    parts = _map_chunks(partial(_grid_chunk, params, grid), _bounds(len(grid) ** 3), pool, progress)
+    points, theta, violations = (np.concatenate([part[k] for part in parts]) for k in range(3))
+    return points, theta, violations
+
+
+def _grid_chunk(params: DeltaParams, grid: np.ndarray, start: int,
+                stop: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """FK and constraints of the grid combinations start … stop − 1 (flat index, θ13 fastest)."""
     n = len(grid)
-
-    def chunk(start: int, stop: int):
-        i, j, k = np.unravel_index(np.arange(start, stop), (n, n, n))
-        theta = np.column_stack([grid[i], grid[j], grid[k]])
-        p, closes = forward_kinematics_masked(params, theta)
-        p, theta = p[closes], theta[closes]
-        return p, theta, constraint_violations(params, p, theta)
-
-    parts = _map_chunks(chunk, n**3, progress=progress, desc="workspace grid")
-    return tuple(np.concatenate([part[k] for part in parts]) for k in range(3))
+    i, j, k = np.unravel_index(np.arange(start, stop), (n, n, n))
+    theta = np.column_stack([grid[i], grid[j], grid[k]])
+    p, closes = forward_kinematics_masked(params, theta)
+    p, theta = p[closes], theta[closes]
+    return p, theta, constraint_violations(params, p, theta)
 
 
-def estimate_volume(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> float:
+def estimate_volume(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, *, workers: int | None = None,
+                    executor: Executor | None = None) -> float:
     """Volume of the effective workspace [m³]: midpoint rule on a Cartesian grid.
 
     The domain is the constraint box, clipped to the robot's reach (|x|, |y| ≤ |RA − RB| + L1 + L2,
     |z| ≤ L1 + L2); it is tiled by cells of about ``cell_m`` (each side adjusted so that a whole
     number of cells fits) and the volume is (cells whose centre is in the effective workspace)
     × (cell volume). Only boundary cells err, by at most a cell each and with random signs.
+    ``workers``, ``executor``: what evaluates the chunks (see :func:`analyze_workspace`).
     """
     _check_cell(cell_m)
-    axes, sides = zip(*(_cells(lo, hi, cell_m) for lo, hi in _domain(params)))
+    with _chunk_runner(workers, executor) as pool:
+        return _estimate_volume(params, cell_m, pool)
+
+
+def _estimate_volume(params: DeltaParams, cell_m: float, pool: Executor | None) -> float:
+    axes, sides = zip(*(_cells(lo, hi, cell_m) for lo, hi in _domain(params)), strict=True)
     shape = tuple(len(a) for a in axes)
+    counts = _map_chunks(partial(_count_effective_cells, params, axes), _bounds(math.prod(shape)), pool)
+    return sum(counts) * math.prod(sides)
 
-    def count(start: int, stop: int) -> int:
-        i, j, k = np.unravel_index(np.arange(start, stop), shape)
-        return int(np.count_nonzero(effective_mask(params, np.column_stack([axes[0][i], axes[1][j], axes[2][k]]))))
 
-    return sum(_map_chunks(count, math.prod(shape), progress=False)) * math.prod(sides)
+def _count_effective_cells(params: DeltaParams, axes: tuple[np.ndarray, ...], start: int, stop: int) -> int:
+    """How many of the cells start … stop − 1 (flat index over the axes' grid) have their centre inside."""
+    i, j, k = np.unravel_index(np.arange(start, stop), tuple(len(a) for a in axes))
+    return int(np.count_nonzero(effective_mask(params, np.column_stack([axes[0][i], axes[1][j], axes[2][k]]))))
 
 
 def _domain(params: DeltaParams) -> list[tuple[float, float]]:
@@ -346,38 +392,56 @@ def _check_cell(cell_m: float) -> None:
 _RAYS = 72  # search azimuths, 5° apart: a multiple of 12 holds the motor and mid-plane directions
 
 
-def largest_cylinder(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> UsableCylinder:
+def largest_cylinder(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, *, workers: int | None = None,
+                     executor: Executor | None = None) -> UsableCylinder:
     """The largest-volume vertical cylinder centred on the z axis inside the effective workspace.
 
     Searched on z levels ``cell_m`` apart along 72 rays (see the module doc) and checked by
     sampling its caps and side every ``cell_m`` and its inside every 2·cell_m; radius and z
     ends are resolved to cell_m/100 and then pulled in by cell_m/20 as a safety margin, so the
     result is a slightly conservative estimate of the optimum (within about one ``cell_m``).
+    ``workers``, ``executor``: what evaluates the chunks (see :func:`analyze_workspace`).
     """
+    _check_cell(cell_m)
+    with _chunk_runner(workers, executor) as pool:
+        return _largest_cylinder(params, cell_m, pool)
+
+
+def _largest_cylinder(params: DeltaParams, cell_m: float, pool: Executor | None) -> UsableCylinder:
     angle = np.arange(_RAYS) * (2.0 * np.pi / _RAYS)
     rays = np.column_stack([np.cos(angle), np.sin(angle)])  # to the unit circle
-    radius, z0, z1 = _largest_prism(params, cell_m, rays, lambda r: np.pi * r**2, _disc)
+    radius, z0, z1 = _largest_prism(params, cell_m, rays, lambda r: np.pi * r**2, _disc, pool)
     if radius == 0.0:
         return UsableCylinder(0.0, 0.0, math.nan, math.nan)
     return UsableCylinder(2.0 * radius, z1 - z0, z0, z1)
 
 
-def largest_box(params: DeltaParams, cell_m: float = DEFAULT_CELL_M) -> UsableBox:
+def largest_box(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, *, workers: int | None = None,
+                executor: Executor | None = None) -> UsableBox:
     """The largest-volume axis-aligned box with a square section centred on the z axis.
 
     Same search as :func:`largest_cylinder`, with the rays scaled to the unit square (Chebyshev
     norm 1), so that the inscribed "radius" of a section is the square's half-width.
+    ``workers``, ``executor``: what evaluates the chunks (see :func:`analyze_workspace`).
     """
+    _check_cell(cell_m)
+    with _chunk_runner(workers, executor) as pool:
+        return _largest_box(params, cell_m, pool)
+
+
+def _largest_box(params: DeltaParams, cell_m: float, pool: Executor | None) -> UsableBox:
     angle = np.arange(_RAYS) * (2.0 * np.pi / _RAYS)
     rays = np.column_stack([np.cos(angle), np.sin(angle)])
     rays /= np.max(np.abs(rays), axis=1, keepdims=True)
-    half, z0, z1 = _largest_prism(params, cell_m, rays, lambda a: 4.0 * a**2, _square)
+    half, z0, z1 = _largest_prism(params, cell_m, rays, lambda a: 4.0 * a**2, _square, pool)
     if half == 0.0:
         return UsableBox(0.0, 0.0, math.nan, math.nan)
     return UsableBox(2.0 * half, z1 - z0, z0, z1)
 
 
-def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, float]:
+def _largest_prism(params: DeltaParams, cell_m: float, rays: np.ndarray, area: Callable[[Any], Any],
+                   section: Callable[[float, float], tuple[np.ndarray, np.ndarray]],
+                   pool: Executor | None) -> tuple[float, float, float]:
     """Largest-volume vertical prism of the section shape that ``rays`` and ``section`` describe.
 
     1. the inscribed size (radius or half-width) of every level's section;
@@ -392,7 +456,7 @@ def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, f
     _check_cell(cell_m)
     z_lo, z_hi = _domain(params)[2]
     z, _ = _cells(z_lo, z_hi, cell_m)
-    size = _inscribed_sizes(params, z, rays, cell_m)
+    size = _inscribed_sizes(params, z, rays, cell_m, pool)
     best_volume, i, j = 0.0, 0, 0
     for start in range(len(z)):
         running = np.minimum.accumulate(size[start:])  # the section every level in z[start..] allows
@@ -411,7 +475,7 @@ def _largest_prism(params, cell_m, rays, area, section) -> tuple[float, float, f
         return 0.0, 0.0, 0.0
 
     def keeps_size(level: float) -> bool:
-        return bool(_inscribed_sizes(params, np.array([level]), rays, cell_m)[0] >= s)
+        return bool(_inscribed_sizes(params, np.array([level]), rays, cell_m, pool)[0] >= s)
 
     def fits(size_m: float, z0: float, z1: float) -> bool:
         return bool(np.all(effective_mask(params, _prism_samples(section, size_m, z0, z1, cell_m))))
@@ -437,7 +501,8 @@ def _bisect_end(good: Callable[[float], bool], inside: float, outside: float, to
     return inside
 
 
-def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_m: float) -> np.ndarray:
+def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_m: float,
+                     pool: Executor | None) -> np.ndarray:
     """For each z level (L,), the largest s with every point t·d, 0 ≤ t ≤ s, inside along every ray d [m].
 
     Each ray is marched outwards in steps of ``cell_m`` to its first outside sample, then that
@@ -446,13 +511,13 @@ def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_
     """
     reach = _section_reach(params) / np.min(np.linalg.norm(rays, axis=1))  # beyond it: outside the domain
     t = np.arange(0.0, reach + 2.0 * cell_m, cell_m)  # t[0] = 0: the axis itself
-    inside = _rayeffective_mask(params, z, rays, t)  # (L, K, M)
+    inside = _rayeffective_mask(params, z, rays, t, pool)  # (L, K, M)
     first_out = np.where(np.all(inside, axis=2), len(t) - 1, np.argmin(inside, axis=2))
     axis_out = first_out == 0
     lo, hi = t[np.maximum(first_out - 1, 0)], t[first_out]
     for _ in range(7):  # cell_m / 2⁷ < cell_m / 100
         mid = 0.5 * (lo + hi)
-        ok = _rayeffective_mask(params, z, rays, mid[..., None])[..., 0]
+        ok = _rayeffective_mask(params, z, rays, mid[..., None], pool)[..., 0]
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
     return np.where(np.any(axis_out, axis=1), 0.0, np.min(lo, axis=1))
 
@@ -463,13 +528,14 @@ def _section_reach(params: DeltaParams) -> float:
     return math.hypot(max(abs(x0), abs(x1)), max(abs(y0), abs(y1)))
 
 
-def _rayeffective_mask(params, z: np.ndarray, rays: np.ndarray, t: np.ndarray) -> np.ndarray:
+def _rayeffective_mask(params: DeltaParams, z: np.ndarray, rays: np.ndarray, t: np.ndarray,
+                       pool: Executor | None) -> np.ndarray:
     """Membership of the points (t·d, z) for levels z (L,), rays d (K, 2) and t (M,) or (L, K, M)."""
     t = np.broadcast_to(t, (len(z), len(rays), t.shape[-1]))
     xy = t[..., None] * rays[None, :, None, :]
     zz = np.broadcast_to(z[:, None, None, None], (*t.shape, 1))
     pts = np.concatenate([xy, zz], axis=-1).reshape(-1, 3)
-    parts = _map_chunks(lambda a, b: effective_mask(params, pts[a:b]), len(pts), progress=False)
+    parts = _map_chunks(partial(effective_mask, params), _bounds(len(pts)), pool, rows=pts)
     return np.concatenate(parts).reshape(t.shape)
 
 
@@ -490,7 +556,8 @@ def _square(half: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:
     return lattice, lattice[(np.abs(x) == half) | (np.abs(y) == half)]
 
 
-def _prism_samples(section, size: float, z0: float, z1: float, cell_m: float) -> np.ndarray:
+def _prism_samples(section: Callable[[float, float], tuple[np.ndarray, np.ndarray]], size: float, z0: float,
+                   z1: float, cell_m: float) -> np.ndarray:
     """Points checking a prism [m], (N, 3): both caps and the side every cell_m, inside every 2·cell_m."""
     cap, rim = section(size, cell_m)
     coarse, _ = section(size, 2.0 * cell_m)
@@ -507,22 +574,73 @@ def _at_levels(section: np.ndarray, z: np.ndarray) -> np.ndarray:
     return np.column_stack([np.tile(section, (len(z), 1)), np.repeat(z, len(section))])
 
 
-# ---------------------------------------------------------------------------- chunked, threaded map
-def _map_chunks(fn: Callable[[int, int], object], n_items: int, *, progress: bool | None, desc: str = "") -> list:
-    """``[fn(start, stop) for each chunk of range(n_items)]``, chunks evaluated on a thread pool.
+# ---------------------------------------------------------------------------- chunked map, executors, progress
+def _bounds(n_items: int) -> list[tuple[int, int]]:
+    """``(start, stop)`` of each chunk of ``range(n_items)``, :data:`~delta_pin.limits.CHUNK` items each."""
+    return [(a, min(a + CHUNK, n_items)) for a in range(0, n_items, CHUNK)]
 
-    NumPy releases the GIL inside its array loops, so threads use the cores without copying
-    data; results come back in chunk order, so the output is deterministic.
+
+def _map_chunks(fn: Callable[..., _T], bounds: Sequence[tuple[int, int]], pool: Executor | None,
+                progress: Progress | None = None, *, rows: np.ndarray | None = None) -> list[_T]:
+    """``[fn(start, stop) for each chunk]`` (or ``fn(rows[start:stop])``), on ``pool``, in chunk order.
+
+    ``pool`` ``None`` runs inline, and so does a single chunk (a pool would only add its overhead).
+    Given ``rows``, each chunk's slice is the argument: a view for threads, and only that slice is
+    pickled for a process pool. ``progress(done, total)`` counts items, once before the first chunk
+    and once after each.
     """
-    bounds = [(a, min(a + CHUNK, n_items)) for a in range(0, n_items, CHUNK)]
-    if len(bounds) <= 1:
-        return [fn(a, b) for a, b in bounds]
-    with _progress_bar(n_items, desc, progress) as bar, ThreadPoolExecutor(min(len(bounds), _cores())) as pool:
-        results = []
-        for (a, b), out in zip(bounds, pool.map(lambda ab: fn(*ab), bounds)):
-            results.append(out)
-            bar.update(b - a)
+    total, done = (bounds[-1][1] if bounds else 0), 0
+    if progress is not None:
+        progress(0, total)
+    if not bounds:
+        return []
+    columns = ([rows[a:b] for a, b in bounds],) if rows is not None else tuple(zip(*bounds, strict=True))
+    outputs = map(fn, *columns) if pool is None or len(bounds) <= 1 else pool.map(fn, *columns)
+    results = []
+    for (a, b), out in zip(bounds, outputs, strict=True):  # in chunk order, as each completes
+        results.append(out)
+        done += b - a
+        if progress is not None:
+            progress(done, total)
     return results
+
+
+@contextmanager
+def _chunk_runner(workers: int | None, executor: Executor | None) -> Iterator[Executor | None]:
+    """The executor the chunks run on (``None``: inline), from a public function's arguments.
+
+    The caller's ``executor`` is used as it is; otherwise a thread pool of ``workers`` threads (by
+    default one per core) is made for the call and shut down after it; ``workers=1`` means inline.
+
+    Raises:
+        InvalidParametersError: both given, ``workers`` not an integer ≥ 1, or ``executor`` not a
+            :class:`concurrent.futures.Executor`.
+    """
+    if executor is not None:
+        if workers is not None:
+            raise InvalidParametersError(f"pass workers or executor, not both (got workers={workers!r} and an "
+                                         "executor)", "workers", workers)
+        if not isinstance(executor, Executor):
+            raise InvalidParametersError(f"executor must be a concurrent.futures.Executor, got {executor!r}",
+                                         "executor", executor)
+        yield executor
+        return
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
+                                or workers < 1):
+        raise InvalidParametersError(f"workers must be an integer ≥ 1, got {workers!r}", "workers", workers)
+    threads = _cores() if workers is None else int(workers)
+    if threads == 1:
+        yield None
+        return
+    with ThreadPoolExecutor(threads) as pool:
+        yield pool
+
+
+def _check_progress(progress: object) -> Progress | None:
+    if progress is not None and not callable(progress):
+        raise InvalidParametersError(f"progress must be a callable progress(done, total) or None, got {progress!r}",
+                                     "progress", progress)
+    return progress
 
 
 def _cores() -> int:
@@ -530,13 +648,3 @@ def _cores() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return os.cpu_count() or 1
-
-
-def _progress_bar(total: int, desc: str, progress: bool | None):
-    from tqdm import tqdm
-
-    if progress is None:  # automatic: a terminal, and a run long enough to be worth a bar
-        disable = None if total >= _PROGRESS_MIN_SAMPLES else True
-    else:
-        disable = not progress
-    return tqdm(total=total, desc=desc, unit="pt", unit_scale=True, file=sys.stderr, disable=disable, leave=False)

@@ -6,9 +6,15 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from . import UsageError, add_robot_options, robot_params
+
+PROGRESS_MIN_POINTS = 500_000
+"""Grid points from which the command draws a progress bar (about a second of work: below it a bar is noise)."""
 
 
 def register(subparsers) -> None:
@@ -37,7 +43,9 @@ def run(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.step_deg) and args.step_deg > 0.0):
             raise UsageError(f"delta-pin workspace: error: --step-deg must be a finite angle > 0°, got {args.step_deg}")
         params = params.replace(theta1_step_deg=args.step_deg)
-    result = analyze_workspace(params, cell_m=DEFAULT_CELL_M if args.cell_m is None else args.cell_m)
+    with grid_progress_bar() as progress:
+        result = analyze_workspace(params, cell_m=DEFAULT_CELL_M if args.cell_m is None else args.cell_m,
+                                   progress=progress)
     if args.output is not None:
         _write(args.output, result.save_npz)
     if args.plot is not None:
@@ -47,6 +55,34 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary()
     sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
     return 0
+
+
+@contextmanager
+def grid_progress_bar() -> Iterator[Callable[[int, int], None]]:
+    """A ``progress(done, total)`` callback drawing a tqdm bar on stderr, closed on exit.
+
+    The bar appears only on a terminal and only for grids of at least :data:`PROGRESS_MIN_POINTS`
+    points; off a terminal (a pipe, a log file, the tests) nothing is written.
+    """
+    bar: Any = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            if not (sys.stderr.isatty() and total >= PROGRESS_MIN_POINTS):
+                bar = False  # decided once, at the first call
+                return
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, desc="workspace grid", unit="pt", unit_scale=True, file=sys.stderr, leave=False)
+        if bar:
+            bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        if bar:
+            bar.close()
 
 
 def _write(path: Path, writer) -> None:
