@@ -20,7 +20,7 @@ import pinocchio as pin
 import pytest
 
 from delta_pin import InvalidParametersError, SingularConfigurationError
-from delta_pin.dynamics.closed_loop import generalized_forces, inverse_dynamics, solve_actuation
+from delta_pin.dynamics.closed_loop import inverse_dynamics, open_chain_forces, solve_actuation
 
 
 def ur5_model() -> pin.Model:
@@ -51,7 +51,7 @@ def test_batched_rnea_is_bit_identical_to_the_per_sample_loop():
     v, a = rng.normal(size=(50, model.nv)), rng.normal(size=(50, model.nv))
     expected = np.array([pin.rnea(model, data, q[k], v[k], a[k]) for k in range(50)])
     for threads in (1, 2):
-        assert np.array_equal(generalized_forces(model, data, q, v, a, num_threads=threads), expected)
+        assert np.array_equal(open_chain_forces(model, data, q, v, a, num_threads=threads), expected)
 
 
 # ---------------------------------------------------------------------------- planar four-bar

@@ -19,7 +19,7 @@ from hypothesis import assume, given, settings
 from delta_pin import DeltaModel, InvalidParametersError, builtin_trajectory, forward_kinematics, joint_motion
 from delta_pin.description import MASS_MODELS
 from delta_pin.dynamics import pinocchio_forces, torques
-from delta_pin.dynamics.leg_solver import forces, generalized_forces, leg_jacobians
+from delta_pin.dynamics.leg_solver import delta_rnea, forces, leg_jacobians
 
 
 def rnea_loop(model: DeltaModel, q, v, a) -> np.ndarray:
@@ -69,9 +69,9 @@ def test_batched_rnea_is_bit_identical_to_the_per_sample_loop(mass_model):
     expected = rnea_loop(model, q, v, a)
     assert np.abs(expected).max() > 1.0  # a real load, not zeros on both sides
     for threads in (1, 2):
-        assert np.array_equal(generalized_forces(model, q, v, a, num_threads=threads), expected)
+        assert np.array_equal(delta_rnea(model, q, v, a, num_threads=threads), expected)
     # one sample: rneaInParallel returns a vector then, the solver still gives (1, nv)
-    assert np.array_equal(generalized_forces(model, q[:1], v[:1], a[:1]), expected[:1])
+    assert np.array_equal(delta_rnea(model, q[:1], v[:1], a[:1]), expected[:1])
 
 
 def test_batched_rnea_sees_later_model_edits():
@@ -84,7 +84,7 @@ def test_batched_rnea_sees_later_model_edits():
     armature = np.zeros(model.model.nv)
     armature[passive] = 1e-3  # kg·m²
     model.model.armature = armature
-    assert np.array_equal(generalized_forces(model, q, v, a), rnea_loop(model, q, v, a))
+    assert np.array_equal(delta_rnea(model, q, v, a), rnea_loop(model, q, v, a))
     after = forces(model, motion)[0]
     # passive armature loads the motors through the loops: at 1e-3 kg·m² about 1e-3 N·m
     assert np.max(np.abs(after - before)) > 1e-5

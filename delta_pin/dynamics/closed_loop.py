@@ -20,12 +20,17 @@ so its inputs are checked as a new user's would need: malformed ``actuated_v``, 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeAlias
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidParametersError, SingularConfigurationError
+
+ExternalForces: TypeAlias = "Callable[[int], pin.StdVec_Force] | pin.StdVec_Force"
+"""External forces for :func:`open_chain_forces`: ``k -> StdVec_Force`` per sample, or one for all samples."""
 
 
 @dataclass(frozen=True)
@@ -84,9 +89,9 @@ def batched_rnea(model: pin.Model, q: np.ndarray, v: np.ndarray, a: np.ndarray, 
     return out.reshape(model.nv, q.shape[0]).T  # one sample comes back as a 1-D vector
 
 
-def generalized_forces(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-                       fext=None, *, num_threads: int = 1) -> np.ndarray:
-    """``rnea(q, v, a[, fext])`` for each sample, (N, nv).
+def open_chain_forces(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                      fext: ExternalForces | None = None, *, num_threads: int = 1) -> np.ndarray:
+    """The open chains' generalized forces ``b = rnea(q, v, a[, fext])`` of each sample, any model, (N, nv).
 
     Without external forces, one batched call (:func:`batched_rnea`, ``data`` unused); with them,
     one ``pin.rnea`` per sample on ``data`` (Pinocchio has no batched form taking forces).
@@ -268,7 +273,7 @@ def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models, constr
         actuated_v: distinct velocity indices 0 ≤ i < nv of the actuated joints (integers).
         q, v, a: (N, nq), (N, nv), (N, nv) or single vectors, finite; they must satisfy the constraints
             at position, velocity and acceleration level (this function does not project them).
-        fext: optional external forces (see :func:`generalized_forces`).
+        fext: optional external forces (see :func:`open_chain_forces`).
         num_threads: threads of the batched ``rnea`` (used without ``fext``).
         solver_options: ``rank_tol``, ``cond_max`` of :func:`solve_actuation`.
 
@@ -283,6 +288,6 @@ def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models, constr
     if not q.shape[0] == v.shape[0] == a.shape[0]:
         raise InvalidParametersError(f"q, v, a must have the same number of samples, got {q.shape[0]}, "
                                      f"{v.shape[0]}, {a.shape[0]}", "q", (q.shape[0], v.shape[0], a.shape[0]))
-    b = generalized_forces(model, data, q, v, a, fext, num_threads=num_threads)
+    b = open_chain_forces(model, data, q, v, a, fext, num_threads=num_threads)
     jc = constraint_jacobians(model, data, constraint_models, constraint_datas, q)
     return solve_actuation(jc, b, actuated_v, **solver_options)

@@ -63,9 +63,12 @@ def leg_jacobians(model: DeltaModel, motion: JointMotion) -> np.ndarray:
                     axis=-1)
 
 
-def generalized_forces(model: DeltaModel, q: np.ndarray, v: np.ndarray, a: np.ndarray, *,
-                       num_threads: int = 1) -> np.ndarray:
-    """``rnea`` of every sample, (N, nv): the only Pinocchio call of the fast path (one, batched)."""
+def delta_rnea(model: DeltaModel, q: np.ndarray, v: np.ndarray, a: np.ndarray, *, num_threads: int = 1) -> np.ndarray:
+    """The delta's open-chain ``rnea`` of every sample, (N, nv): the fast path's only Pinocchio call (one, batched).
+
+    External platform forces are not passed to Pinocchio: :func:`forces` subtracts them from the
+    platform rows, which is what ``rnea(…, fext)`` would do for a force at the world-aligned platform joint.
+    """
     return batched_rnea(model.model, q, v, a, num_threads)
 
 
@@ -81,7 +84,7 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
         SingularConfigurationError: a leg's passive joints or the forearm directions are degenerate.
     """
     q, v, a = model.to_generalized(motion)
-    b = generalized_forces(model, q, v, a, num_threads=num_threads)
+    b = delta_rnea(model, q, v, a, num_threads=num_threads)
     b_leg = b[:, model.leg_q]  # (N, leg, joint): idx_v = idx_q for these 1-DoF joints
     b_plat = b[:, model.platform_q]
     if f_ext is not None:
