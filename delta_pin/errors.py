@@ -7,7 +7,10 @@ Exceptions carry the offending data as attributes, not only in their message.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 class DeltaPinError(Exception):
@@ -81,3 +84,36 @@ def check_point(x, name: str) -> np.ndarray:
     if not np.all(np.isfinite(x)):
         raise InvalidParametersError(f"{name} must be finite, got {format_point(x)}", name, x)
     return x
+
+
+# ---------------------------------------------------------------------------- the singularity test
+def singular_mask(values: ArrayLike, tolerance: ArrayLike) -> np.ndarray:
+    """The package's one singularity test: ``|values| ≤ tolerance``, and NaN counts as singular (bool array).
+
+    Written as "not nonsingular" so that a NaN never passes. Each quantity's tolerance is documented
+    where the quantity is defined (for the delta's Jacobians: :mod:`delta_pin.kinematics`).
+    """
+    return ~(np.abs(values) > tolerance)
+
+
+def check_nonsingular(values: ArrayLike, tolerance: ArrayLike, message: Callable[[int, int | None, float], str],
+                      *, measure: ArrayLike | None = None) -> None:
+    """Raise :class:`SingularConfigurationError` at the first singular entry of ``values`` (:func:`singular_mask`).
+
+    Args:
+        values: (N,) one value per sample, or (N, L) one per sample and leg.
+        tolerance: the limit, a scalar or broadcastable to ``values`` (same unit).
+        message: ``message(sample, leg, value)`` → the error's text in the check's own words, naming
+            the value and the limit (``leg`` is ``None`` for one value per sample).
+        measure: what the error reports as its ``value`` and passes to ``message`` (same shape as
+            ``values``; default ``values``), e.g. a condition number where ``values`` is its reciprocal.
+
+    Raises:
+        SingularConfigurationError: with ``index`` the first singular sample (and, in it, the first leg).
+    """
+    bad = singular_mask(values, tolerance)
+    if not np.any(bad):
+        return
+    where = tuple(int(i) for i in np.argwhere(bad)[0])
+    value = float(np.asarray(values if measure is None else measure)[where])
+    raise SingularConfigurationError(message(where[0], where[1] if len(where) > 1 else None, value), where[0], value)

@@ -16,18 +16,62 @@ Conventions (the project's, see the README):
 
 Shapes: a single point is ``(3,)``, a batch ``(N, 3)``; per-leg quantities are ``(N, 3)``
 with the leg axis last, or ``(N, 3, 3)`` (sample, leg, xyz) for vectors.
+
+Singularity tolerances
+----------------------
+Every singularity check of the package runs one test, :func:`delta_pin.errors.check_nonsingular`
+(``|value| ≤ tolerance``, NaN included), with one tolerance per quantity, relative to the
+quantity's natural scale so that it means the same on any robot size:
+
+====================  ==========================  ============  =====  ====================================
+constant              quantity                    scale         rel.   checked by
+====================  ==========================  ============  =====  ====================================
+``J_THETA_TOL``       J_θ,i = L1 sin θ2 sin θ3    L1 [m]        1e-12  :func:`motor_velocity`; Methods A, B
+                      (= s_i·E'_i / L2)                                (their s_i·E'_i, against it × L2)
+``DET_JX_TOL``        det J_x (rows: the unit     1             1e-12  the structured solver; Methods A, B
+                      forearm vectors f_i)                             (det[s_i] = L2³ det J_x)
+``DET_JLEG_TOL``      det J_leg, the columns      L1·L2² [m³]   1e-9   :func:`joint_motion`
+                      ∂P_tip/∂(θ1, ψ, β)
+``PASSIVE_GRAM_TOL``  Gram determinant of a       L2⁴ [m⁴]      1e-12  the structured solver
+                      leg's passive columns
+``COLLINEAR_TOL``     the third sphere centre's   L2 [m], the   1e-12  :func:`forward_kinematics`
+                      distance from the line of   spheres'
+                      the first two               radius
+====================  ==========================  ============  =====  ====================================
+
+Why these values: each check is meant to catch configurations that are singular to working
+precision, where the solution is no longer determined (a division by a rounding residue), not
+near-singular ones; keeping clear of those is the workspace limits' job (``det_jx_min``,
+``det_jtheta_min``, the passive-angle limits). A relative 1e-12 is about 4500 ulps of the scale:
+below it the quantity is rounding noise. ``DET_JLEG_TOL`` is looser, 1e-9, because
+:func:`joint_motion` solves with det J_leg twice (the rates, then the accelerations from a drift
+quadratic in the rates), each solve amplifying rounding by about scale/det: at 1e-9 the rates
+already carry relative errors of order 1e9·ε ≈ 2e-7, and the accelerations more. The generic
+solver (:mod:`delta_pin.dynamics.closed_loop`) serves any model, so its limits are its own
+parameters (``rank_tol``, and ``cond_max``, which it checks by the same test).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .errors import SingularConfigurationError, UnreachableError, format_point
+from .errors import UnreachableError, check_nonsingular, format_point, singular_mask
 from .params import DeltaParams
 
-_Z = np.array([0.0, 0.0, 1.0])
+J_THETA_TOL = 1e-12
+"""|J_θ,i| ≤ J_THETA_TOL·L1 is singular (see the module's table)."""
+DET_JX_TOL = 1e-12
+"""|det J_x| ≤ DET_JX_TOL is singular (J_x's rows are unit vectors: no scale)."""
+DET_JLEG_TOL = 1e-9
+"""|det J_leg| ≤ DET_JLEG_TOL·L1·L2² is a serial singularity of the leg."""
+PASSIVE_GRAM_TOL = 1e-12
+"""A leg's passive columns are singular when the determinant of their Gram matrix is ≤ PASSIVE_GRAM_TOL·L2⁴."""
+COLLINEAR_TOL = 1e-12
+"""The three sphere centres are collinear when the third is within COLLINEAR_TOL·L2 of the others' line."""
 
 
 # ---------------------------------------------------------------------------- frames
@@ -37,6 +81,28 @@ def leg_axes(params: DeltaParams) -> tuple[np.ndarray, np.ndarray]:
     u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], axis=1)
     w = np.stack([-np.sin(phi), np.cos(phi), np.zeros(3)], axis=1)
     return u, w
+
+
+def arm_plane_components(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Leg-frame components of the arm-plane direction g(angle) = cos·u + sin·d (d = −ẑ) and of g′ = dg/d(angle).
+
+    In the leg frame (u_i, w_i, ẑ) neither has a w component: g = (cos, 0, −sin), g′ = (−sin, 0, −cos).
+    The one definition of g and g′: the arm is L1·g(θ1), the forearm's arm-plane part g(θ1 + θ2).
+
+    Returns:
+        g_u, g_z, g′_u, g′_z [1], each shaped like ``angle`` [rad].
+    """
+    c, s = np.cos(angle), np.sin(angle)
+    return c, -s, -s, -c
+
+
+def arm_plane_vectors(params: DeltaParams, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """g(angle) and g′(angle) of :func:`arm_plane_components` as world vectors [1]: (..., 3 legs) → 2 × (..., 3, 3)."""
+    u, _ = leg_axes(params)
+    g_u, g_z, gp_u, gp_z = arm_plane_components(angle)
+    g, gp = g_u[..., None] * u, gp_u[..., None] * u  # u has no z component: the z column is g_z alone
+    g[..., 2], gp[..., 2] = g_z, gp_z
+    return g, gp
 
 
 def _batch(x, name: str) -> tuple[np.ndarray, bool]:
@@ -55,7 +121,7 @@ def _out(x: np.ndarray, single: bool) -> np.ndarray:
     return x[0] if single else x
 
 
-def elbow_positions(params: DeltaParams, theta) -> np.ndarray:
+def elbow_positions(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
     """Elbow centres ``E_i`` [m] for motor angles ``theta`` [rad]: (N, 3) → (N, 3, 3)."""
     theta, single = _batch(theta, "theta")
     u, _ = leg_axes(params)
@@ -65,36 +131,52 @@ def elbow_positions(params: DeltaParams, theta) -> np.ndarray:
     return _out(e, single)
 
 
-def elbow_derivatives(params: DeltaParams, theta) -> tuple[np.ndarray, np.ndarray]:
-    """First and second derivatives of ``E_i`` with respect to θ1i [m/rad, m/rad²]: (N, 3) → 2 × (N, 3, 3)."""
-    theta, single = _batch(theta, "theta")
-    u, _ = leg_axes(params)
-    c, s = np.cos(theta)[..., None], np.sin(theta)[..., None]
-    down = -_Z
-    first = params.L1 * (-s * u[None] + c * down)
-    second = params.L1 * (-c * u[None] - s * down)
-    return _out(first, single), _out(second, single)
+Components = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""A stack of leg vectors as its x, y, z components, each (N, 3) (sample, leg)."""
 
 
-def closure_terms(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Forearm vectors s_i = P_i − E_i, E'_i and E''_i in one pass (one cos/sin of θ), each (N, 3, 3).
+@dataclass(frozen=True)
+class ClosureTerms:
+    """The closure algebra of Methods A and B: s_i = P_i − E_i, E'_i = ∂E_i/∂θ_i and E''_i, N samples.
 
-    The building blocks of Methods A and B; equal to :func:`forearm_vectors` and
-    :func:`elbow_derivatives`, computed without their intermediate broadcasts (hot path).
+    Attributes:
+        s: forearm vectors [m] (length L2 on a closed loop), as x, y, z components, each (N, 3).
+        e1, e2: first and second derivatives of the elbow E_i with respect to θ_i [m/rad, m/rad²],
+            the same way (E_i = RA·u_i + L1·g(θ_i), so E' = L1·g′ and E'' = −L1·g).
+        cos: cos θ_i (N, 3), which the gravity moments need.
+
+    Component arrays, not (N, 3, 3) stacks: Method A is all dot products of leg vectors, and
+    elementwise products of (N, 3) arrays are its fastest form in numpy; :meth:`vectors` stacks
+    them for Method B's matrix algebra. One cos/sin of θ for all of it (a hot path).
+    """
+
+    s: Components
+    e1: Components
+    e2: Components
+    cos: np.ndarray
+
+    def vectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s, E', E'' as (N, 3, 3) stacks (sample, leg, xyz)."""
+        s, e1, e2 = (np.stack(x, axis=-1) for x in (self.s, self.e1, self.e2))
+        return s, e1, e2
+
+
+def closure_terms(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> ClosureTerms:
+    """:class:`ClosureTerms` at platform positions p (N, 3) [m] and motor angles θ (N, 3) [rad].
+
+    Equal to :func:`forearm_vectors` and to the derivatives of :func:`elbow_positions` (tested),
+    computed without their intermediate broadcasts.
     """
     u, _ = leg_axes(params)
-    c, s = np.cos(theta), np.sin(theta)
-    radial = params.RB - params.RA - params.L1 * c  # along u_i: RB − (RA + L1 cos θ)
-    n = theta.shape[0]
-    vec, d1, d2 = np.empty((n, 3, 3)), np.empty((n, 3, 3)), np.empty((n, 3, 3))
-    for k in range(2):  # x and y components scale with u_i
-        vec[:, :, k] = p[:, k:k + 1] + radial * u[:, k]
-        d1[:, :, k] = -params.L1 * s * u[:, k]
-        d2[:, :, k] = -params.L1 * c * u[:, k]
-    vec[:, :, 2] = p[:, 2:3] + params.L1 * s
-    d1[:, :, 2] = -params.L1 * c
-    d2[:, :, 2] = params.L1 * s
-    return vec, d1, d2
+    g_u, g_z, gp_u, gp_z = arm_plane_components(theta)
+    lg_u, lg_z, lgp_u, lgp_z = (params.L1 * x for x in (g_u, g_z, gp_u, gp_z))
+    radial = params.RB - params.RA - lg_u  # s along u_i: RB − (RA + L1 cos θ)
+    return ClosureTerms(
+        s=(p[:, :1] + radial * u[:, 0], p[:, 1:2] + radial * u[:, 1], p[:, 2:3] - lg_z),
+        e1=(lgp_u * u[:, 0], lgp_u * u[:, 1], lgp_z),  # E' = L1·g′(θ)
+        e2=(-lg_u * u[:, 0], -lg_u * u[:, 1], -lg_z),  # E'' = −L1·g(θ)
+        cos=g_u,
+    )
 
 
 def solve_columns(c: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -128,7 +210,7 @@ def solve_rows(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 
 # ---------------------------------------------------------------------------- IK / FK
-def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
+def inverse_kinematics(params: DeltaParams, p: ArrayLike, *, times: ArrayLike | None = None) -> np.ndarray:
     """Motor angles θ [rad] (elbow-out branch) for platform positions ``p`` [m].
 
     Args:
@@ -185,7 +267,7 @@ def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.nd
     return _wrap(theta), closes
 
 
-def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
+def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
     """Platform position p [m] for motor angles θ [rad]: the three-sphere intersection below the base.
 
     Args:
@@ -199,14 +281,10 @@ def forward_kinematics(params: DeltaParams, theta) -> np.ndarray:
         SingularConfigurationError: the sphere centres are collinear.
     """
     theta, single = _batch(theta, "motor angles")
-    p, collinear, apart, spread = _trilaterate(sphere_centres(params, theta), params.L2)
-    if np.any(collinear):
-        k = int(np.argmax(collinear))
-        raise SingularConfigurationError(
-            f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; "
-            "forward kinematics is singular",
-            k, float(spread[k]),
-        )
+    p, _, apart, spread, limit = _trilaterate(sphere_centres(params, theta), params.L2)
+    check_nonsingular(spread, limit, lambda k, _, value: (
+        f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; forward kinematics "
+        f"is singular (the third centre is {value:.3g} m from the line of the others, limit {limit:.3g} m)"))
     if np.any(apart):
         k = int(np.argmax(apart))
         raise UnreachableError(
@@ -227,7 +305,7 @@ def forward_kinematics_masked(params: DeltaParams, theta: np.ndarray) -> tuple[n
         p: (N, 3) platform positions [m], NaN where the loops cannot close.
         closes: (N,) bool, True where the three spheres meet (and their centres are not collinear).
     """
-    p, collinear, apart, _ = _trilaterate(sphere_centres(params, theta), params.L2)
+    p, collinear, apart, _, _ = _trilaterate(sphere_centres(params, theta), params.L2)
     return p, ~(collinear | apart)
 
 
@@ -244,13 +322,16 @@ def sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
     return elbow_positions(params, theta) - params.RB * u[None]
 
 
-def _trilaterate(centres: np.ndarray, radius: float):
-    """Lower intersection of three spheres of equal ``radius`` about ``centres`` (N, 3, 3).
+class _Trilateration(NamedTuple):
+    p: np.ndarray  # (N, 3) [m], NaN rows where there is no solution
+    collinear: np.ndarray  # (N,) bool: the centres are on a line (singular_mask(spread, limit))
+    apart: np.ndarray  # (N,) bool: the spheres do not meet
+    spread: np.ndarray  # (N,) [m] the third centre's distance from the line of the first two (0 if those coincide)
+    limit: float  # [m] COLLINEAR_TOL × the spheres' radius (L2)
 
-    Returns ``(p, collinear, apart, spread)``: p (N, 3) [m] (NaN rows where there is no
-    solution), the (N,) masks of collinear centres and of spheres that do not meet, and the
-    distance [m] of the third centre from the line through the first two.
-    """
+
+def _trilaterate(centres: np.ndarray, radius: float) -> _Trilateration:
+    """Lower intersection of three spheres of equal ``radius`` about ``centres`` (N, 3, 3)."""
     c1, c2, c3 = centres[:, 0], centres[:, 1], centres[:, 2]
     d12 = c2 - c1
     d = np.linalg.norm(d12, axis=1)
@@ -259,8 +340,9 @@ def _trilaterate(centres: np.ndarray, radius: float):
     i = np.einsum("ij,ij->i", ex, d13)
     ey_raw = d13 - i[:, None] * ex
     j = np.linalg.norm(ey_raw, axis=1)
-    scale = np.maximum(np.linalg.norm(d13, axis=1), d)
-    collinear = (j <= 1e-12 * scale) | (d <= 1e-12)
+    limit = COLLINEAR_TOL * radius
+    spread = np.where(singular_mask(d, limit), 0.0, j)  # two coincident centres are on a line with any third
+    collinear = singular_mask(spread, limit)
     ey = ey_raw / np.where(collinear, 1.0, j)[:, None]
     ez = np.cross(ex, ey)
     x = d / 2.0  # equal radii
@@ -275,9 +357,10 @@ def _trilaterate(centres: np.ndarray, radius: float):
     diff = p[solved, None, :] - centres[solved]
     resid = np.einsum("nij,nij->ni", diff, diff) - radius**2
     step, det = solve_rows(2.0 * diff, resid)
+    # Not a singularity check (nothing is rejected): near det = 0 the step is unreliable, so it is skipped.
     ok = np.abs(det) > 1e-9 * radius**3
     p[solved[ok]] -= step[ok]
-    return p, collinear, apart, j
+    return _Trilateration(p, collinear, apart, spread, limit)
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -286,7 +369,7 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- passive angles, Jacobians
-def forearm_vectors(params: DeltaParams, p, theta) -> np.ndarray:
+def forearm_vectors(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> np.ndarray:
     """Forearm vectors ``s_i = P_i − E_i`` [m] (length L2 on a closed loop): (N, 3) × (N, 3) → (N, 3, 3)."""
     p, single = _batch(p, "platform position")
     theta, _ = _batch(theta, "motor angles")
@@ -294,13 +377,13 @@ def forearm_vectors(params: DeltaParams, p, theta) -> np.ndarray:
     return _out(p[:, None, :] + params.RB * u[None] - elbow_positions(params, theta), single)
 
 
-def forearm_directions(params: DeltaParams, p, theta) -> np.ndarray:
+def forearm_directions(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> np.ndarray:
     """Unit forearm vectors ``f_i = s_i/|s_i|``: (N, 3) × (N, 3) → (N, 3, 3)."""
     s = forearm_vectors(params, p, theta)
     return s / np.linalg.norm(s, axis=-1, keepdims=True)
 
 
-def passive_angles(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:
+def passive_angles(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Passive angles θ2 (signed elbow angle) and θ3 (forearm to shaft), each (N, 3) [rad].
 
     θ2 ∈ (−π, π] is measured from the arm to the forearm's projection on the arm plane, positive
@@ -318,7 +401,7 @@ def passive_angles(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarra
     return _out(theta2, single), _out(theta3, single)
 
 
-def jacobians(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:
+def jacobians(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Method A's Jacobians of ``J_x·v = J_θ·θ̇``.
 
     Returns:
@@ -333,21 +416,41 @@ def jacobians(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:
     return _out(f, single), _out(j_theta, single)
 
 
-def motor_velocity(params: DeltaParams, p, theta, v) -> np.ndarray:
+def motor_velocity(params: DeltaParams, p: ArrayLike, theta: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Motor rates θ̇ = J_θ⁻¹·J_x·v [rad/s] for platform velocity v [m/s], (N, 3)."""
     v, single = _batch(v, "platform velocity")
     j_x, j_theta = jacobians(params, np.atleast_2d(p), np.atleast_2d(theta))
-    _check_nonsingular(j_theta, "J_θ")
+    check_j_theta(params, j_theta)
     return _out(np.einsum("nij,nj->ni", j_x, v) / j_theta, single)
 
 
-def _check_nonsingular(diag: np.ndarray, name: str) -> None:
-    bad = np.abs(diag) < 1e-12
-    if np.any(bad):
-        k, leg = np.argwhere(bad)[0]
-        raise SingularConfigurationError(
-            f"{name} is singular at sample {k} (leg {leg + 1}: {diag[k, leg]:.3g})", int(k), float(diag[k, leg])
-        )
+def check_j_theta(params: DeltaParams, j_theta: np.ndarray, name: str = "J_θ", per_metre: float = 1.0) -> None:
+    """Raise :class:`SingularConfigurationError` where a J_θ diagonal entry is singular (``J_THETA_TOL``).
+
+    Args:
+        j_theta: (N, 3) values proportional to J_θ's diagonal, ``per_metre`` × J_θ [m] (Methods A and
+            B check s_i·E'_i = L2·J_θ,i directly: ``per_metre = L2``).
+        name: the matrix named in the message.
+    """
+    limit = J_THETA_TOL * params.L1
+
+    def message(k: int, leg: int | None, value: float) -> str:
+        where = "" if leg is None else f"leg {leg + 1}: "
+        return f"{name} is singular at sample {k} ({where}|J_θ| = {abs(value) / per_metre:.3g} m ≤ {limit:.3g} m)"
+
+    check_nonsingular(j_theta, limit * per_metre, message)
+
+
+def check_det_jx(det_jx: np.ndarray, subject: str = "J_x is singular", per_unit: float = 1.0) -> None:
+    """Raise :class:`SingularConfigurationError` where det J_x (N,) is singular (``DET_JX_TOL``).
+
+    Args:
+        det_jx: (N,) values proportional to det J_x, ``per_unit`` × det J_x (Methods A and B check
+            det[s_i] = L2³·det J_x: ``per_unit = L2³``).
+        subject: the message's opening (the structured solver's: "the forearm directions are coplanar").
+    """
+    check_nonsingular(det_jx, DET_JX_TOL * per_unit, lambda k, _, value: (
+        f"{subject} at sample {k} (det J_x = {value / per_unit:.3g}, |det J_x| ≤ {DET_JX_TOL:.3g})"))
 
 
 # ---------------------------------------------------------------------------- full joint motion
@@ -387,7 +490,8 @@ class JointMotion:
         return self.p.shape[0]
 
 
-def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> JointMotion:
+def joint_motion(params: DeltaParams, p: ArrayLike, v: ArrayLike | None = None, a: ArrayLike | None = None, *,
+                 times: ArrayLike | None = None) -> JointMotion:
     """All joint positions, velocities and accelerations for a platform motion.
 
     Velocities and accelerations satisfy the closure constraints exactly: each leg's tip moves
@@ -410,34 +514,24 @@ def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> Joint
     theta2, theta3 = passive_angles(params, p, theta1)
     beta = 0.5 * np.pi - theta3
     psi = theta1 + theta2
-    u, w = leg_axes(params)
-    down = -_Z
-
-    def g(angle):  # (N, 3) → (N, 3, 3): cos·u + sin·d
-        return np.cos(angle)[..., None] * u[None] + np.sin(angle)[..., None] * down
-
-    def g_prime(angle):
-        return -np.sin(angle)[..., None] * u[None] + np.cos(angle)[..., None] * down
-
+    _, w = leg_axes(params)
     cb, sb = np.cos(beta)[..., None], np.sin(beta)[..., None]
-    g_psi, gp_psi = g(psi), g_prime(psi)
+    g_theta1, gp_theta1 = arm_plane_vectors(params, theta1)  # (N, leg, xyz)
+    g_psi, gp_psi = arm_plane_vectors(params, psi)
     f = cb * g_psi + sb * w[None]
     # Tip position relative to the shaft in reduced coordinates r = (θ1, ψ, β); columns ∂P/∂r.
     # Columns of the leg's Jacobian ∂P/∂r, each (N, leg, xyz). The 3 × 3 systems are solved by Cramer's
     # rule: the rows of the inverse are (c_j × c_k)/det, several times cheaper than a batched LU.
-    c0, c1, c2 = params.L1 * g_prime(theta1), params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])
+    c0, c1, c2 = params.L1 * gp_theta1, params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])
     inv_rows = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-2)  # (N, leg, r, xyz)·det
     det = np.einsum("nlx,nlx->nl", c0, inv_rows[..., 0, :])
-    tol = 1e-9 * params.L1 * params.L2**2
-    if np.any(np.abs(det) < tol):
-        k, leg = np.argwhere(np.abs(det) < tol)[0]
-        raise SingularConfigurationError(
-            f"leg {leg + 1} is at a serial singularity at platform position {format_point(p[k])} m "
-            f"(|det J_leg| = {abs(det[k, leg]):.3g} m³)", int(k), float(det[k, leg]),
-        )
+    limit = DET_JLEG_TOL * params.L1 * params.L2**2
+    check_nonsingular(det, limit, lambda k, leg, value: (
+        f"leg {(leg or 0) + 1} is at a serial singularity at platform position {format_point(p[k])} m "
+        f"(|det J_leg| = {abs(value):.3g} m³ ≤ {limit:.3g} m³)"))
     rd = np.einsum("nlrx,nx->nlr", inv_rows, v) / det[..., None]
     t1d, psid, bd = rd[..., 0, None], rd[..., 1, None], rd[..., 2, None]
-    drift = (-params.L1 * t1d**2 * g(theta1)
+    drift = (-params.L1 * t1d**2 * g_theta1
              + params.L2 * (-cb * g_psi * psid**2 - 2.0 * sb * gp_psi * psid * bd - f * bd**2))
     rdd = np.einsum("nlrx,nlx->nlr", inv_rows, a[:, None, :] - drift) / det[..., None]
     q = np.stack([theta1, theta2, beta], axis=-1)
@@ -457,12 +551,9 @@ def forearm_tips(params: DeltaParams, q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     u, w = leg_axes(params)
     theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
-
-    def g(angle):
-        return np.cos(angle)[..., None] * u + np.sin(angle)[..., None] * -_Z
-
-    return (params.RA * u + params.L1 * g(theta1)
-            + params.L2 * (np.cos(beta)[..., None] * g(psi) + np.sin(beta)[..., None] * w))
+    g_theta1, g_psi = arm_plane_vectors(params, theta1)[0], arm_plane_vectors(params, psi)[0]
+    return (params.RA * u + params.L1 * g_theta1
+            + params.L2 * (np.cos(beta)[..., None] * g_psi + np.sin(beta)[..., None] * w))
 
 
 def closure_gaps(params: DeltaParams, q: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -131,28 +131,33 @@ class DeltaModel:
             x[:, self.leg_q] = leg
             x[:, self.platform_q] = plat
             out.append(x)
-        return tuple(out)
+        q, v, a = out
+        return q, v, a
 
     # ------------------------------------------------------------------ constraint quantities (one sample)
-    def _update(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
+    def _update(self, q: np.ndarray,
+                v: np.ndarray | None = None) -> tuple[pin.Data, pin.StdVec_RigidConstraintData]:
+        """Kinematics, joint Jacobians and closures at q (and v) in this thread's data, which it returns."""
+        data, constraint_datas = self._thread_datas()
         v = np.zeros(self.nq) if v is None else v
-        pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nq))
-        pin.updateFramePlacements(self.model, self.data)
-        pin.computeJointJacobians(self.model, self.data, q)
-        for cm, cd in zip(self.constraint_models, self.constraint_datas):
-            cm.calc(self.model, self.data, cd)
+        pin.forwardKinematics(self.model, data, q, v, np.zeros(self.nq))
+        pin.updateFramePlacements(self.model, data)
+        pin.computeJointJacobians(self.model, data, q)
+        for cm, cd in zip(self.constraint_models, constraint_datas, strict=True):
+            cm.calc(self.model, data, cd)
+        return data, constraint_datas
 
     def constraint_residual(self, q: np.ndarray) -> np.ndarray:
         """Closure position errors ``oMc1 − oMc2`` (forearm tip minus socket) [m], world axes, (9,)."""
-        self._update(q)
+        _, constraint_datas = self._update(q)
         return np.concatenate(
-            [cd.oMc1.translation - cd.oMc2.translation for cd in self.constraint_datas]
+            [cd.oMc1.translation - cd.oMc2.translation for cd in constraint_datas]
         )
 
     def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Constraint Jacobian J_c (9, nv): ∂(tip − socket)/∂q in each closure's LOCAL frame (Pinocchio's sign)."""
-        self._update(q)
-        return pin.getConstraintsJacobian(self.model, self.data, self.constraint_models, self.constraint_datas)
+        data, constraint_datas = self._update(q)
+        return pin.getConstraintsJacobian(self.model, data, self.constraint_models, constraint_datas)
 
     def constraint_drift(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The term ``J̇_c·v``: relative classical acceleration (tip − socket) at zero joint acceleration, (9,).
@@ -161,11 +166,11 @@ class DeltaModel:
         of each closure's first frame, like :meth:`constraint_jacobian`). Classical, not spatial,
         accelerations: the spatial one of a point is not the second derivative of its position.
         """
-        self._update(q, v)
+        data, constraint_datas = self._update(q, v)
         world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         drifts = []
-        for (fa, fb), cd in zip(self.closure_frames, self.constraint_datas):
-            a1 = pin.getFrameClassicalAcceleration(self.model, self.data, fa, world).linear
-            a2 = pin.getFrameClassicalAcceleration(self.model, self.data, fb, world).linear
+        for (fa, fb), cd in zip(self.closure_frames, constraint_datas, strict=True):
+            a1 = pin.getFrameClassicalAcceleration(self.model, data, fa, world).linear
+            a2 = pin.getFrameClassicalAcceleration(self.model, data, fb, world).linear
             drifts.append(cd.oMc1.rotation.T @ (a1 - a2))
         return np.concatenate(drifts)

@@ -8,6 +8,8 @@
 | ADAMS RMS | 1.5 / 3.7 N·m (1–4), 0.5 N·m (5–8) | issue bounds (ADAMS is another model: point masses, its own solver) |
 """
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -15,7 +17,14 @@ from helpers import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from delta_pin import InvalidParametersError, forward_kinematics, joint_motion, thesis_ros
+from delta_pin import (
+    InvalidParametersError,
+    SingularConfigurationError,
+    forward_kinematics,
+    jacobians,
+    joint_motion,
+    thesis_ros,
+)
 from delta_pin.analysis.adams import compare_to_adams
 from delta_pin.description import MASS_MODELS
 from delta_pin.dynamics import delta_model, torques
@@ -168,3 +177,29 @@ def test_method_b_jacobian_and_its_rate(params, theta):
     jm = jacobian_and_rate(params, forward_kinematics(params, theta - h * theta_dot), j_fd @ theta_dot,
                            theta - h * theta_dot)[0]
     np.testing.assert_allclose(jac_dot[0], (jp[0] - jm[0]) / (2 * h), atol=1e-6 * params.L1)
+
+
+def test_every_route_refuses_coplanar_forearms():
+    """A parallel (type-2) singularity inside the workspace: every torque route raises, naming the sample.
+
+    On a robot with L1 = 1 m, L2 = 0.5 m, RA − RB = 0.2 m and all arms at θ = arccos 0.3, the platform
+    at (0, 0, −sin θ) has its three forearms horizontal (f_i = −u_i): det J_x = 0 exactly, while each
+    leg alone is regular (J_θ ≈ 0.95 m). No force along z can be balanced there.
+    """
+    params = THESIS.replace(L1=1.0, L2=0.5, RA=0.3, RB=0.1)
+    theta = math.acos(0.3)
+    singular = [0.0, 0.0, -math.sin(theta)]
+    motion = joint_motion(params, [[0.0, 0.0, -math.sin(theta) - 0.05], singular])  # regular, then singular
+    assert abs(np.linalg.det(jacobians(params, singular, motion.theta[1])[0])) <= 1e-15
+    expected = {
+        ("pinocchio", "structured"): r"forearm directions are coplanar at sample 1 \(det J_x = .*, \|det J_x\| ≤ 1e-12",
+        ("pinocchio", "generic"): r"actuation singularity at sample 1: .*condition number .* exceeds 1e\+10",
+        ("lagrange", "structured"): r"J_x is singular at sample 1 \(det J_x = ",
+        ("virtual_work", "structured"): r"J1 \(the forearm matrix\) is singular at sample 1 \(det J_x = ",
+    }
+    regular = joint_motion(params, motion.p[:1])
+    for (method, solver), message in expected.items():
+        with pytest.raises(SingularConfigurationError, match=message) as info:
+            torques(params, motion, method, solver=solver)
+        assert info.value.index == 1
+        assert np.all(np.isfinite(torques(params, regular, method, solver=solver)))  # 5 cm above: solved

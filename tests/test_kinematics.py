@@ -11,6 +11,8 @@ Tolerances:
 | finite differences | see each test | O(h²) truncation plus O(ε/h²) rounding |
 """
 
+import re
+
 import numpy as np
 import pytest
 from helpers import THESIS, geometries, motor_angles, well_conditioned
@@ -28,6 +30,16 @@ from delta_pin import (
     motor_velocity,
     passive_angles,
     thesis_ros,
+)
+from delta_pin.errors import check_nonsingular, singular_mask
+from delta_pin.kinematics import (
+    DET_JX_TOL,
+    J_THETA_TOL,
+    arm_plane_vectors,
+    check_det_jx,
+    check_j_theta,
+    closure_terms,
+    forearm_vectors,
 )
 
 WORKED = [
@@ -96,7 +108,7 @@ def test_unreachable_names_point_and_leg():
         inverse_kinematics(THESIS, [[0.0, 0.0, -0.6], [0.0, 0.0, -2.0]])
     assert info.value.index == 1 and info.value.leg == 1
     np.testing.assert_array_equal(info.value.point, [0.0, 0.0, -2.0])
-    with pytest.raises(UnreachableError, match="t = 0.5 s"):
+    with pytest.raises(UnreachableError, match=r"t = 0\.5 s"):
         inverse_kinematics(THESIS, [[0.0, 0.0, -0.6], [0.0, 0.0, -2.0]], times=[0.0, 0.5])
     with pytest.raises(UnreachableError, match="non-finite"):
         inverse_kinematics(THESIS, [0.0, np.nan, -0.6])
@@ -154,7 +166,8 @@ def test_jacobians_against_fk_differences(params, theta):
     assume(well_conditioned(params, theta))
     p = forward_kinematics(params, theta)
     h = 1e-6
-    j_fd = np.column_stack([(forward_kinematics(params, theta + h * e) - forward_kinematics(params, theta - h * e)) / (2 * h)
+    j_fd = np.column_stack([(forward_kinematics(params, theta + h * e) - forward_kinematics(params, theta - h * e))
+                            / (2 * h)
                             for e in np.eye(3)])
     j_x, j_theta = jacobians(params, p, theta)
     np.testing.assert_allclose(j_x @ j_fd, np.diag(j_theta), atol=1e-8 * params.L1)
@@ -197,3 +210,99 @@ def test_joint_motion_rejects_singular_legs():
     point = reach * u[0] - params.RB * u[0]
     with pytest.raises((SingularConfigurationError, UnreachableError)):
         joint_motion(params, point)
+
+
+# ---------------------------------------------------------------------------- shared building blocks
+@settings(max_examples=30, deadline=None)
+@given(params=geometries(), theta=motor_angles)
+def test_arm_plane_direction_and_its_derivative(params, theta):
+    """g(θ) is the unit arm direction (E = RA·u + L1·g(θ)); g′ is its θ-derivative, in the arm plane.
+
+    Central differences with h = 1e-6 rad: truncation O(h²) ≈ 1e-12, rounding O(ε/h) ≈ 2e-10.
+    """
+    u, w = leg_axes(params)
+    g, gp = arm_plane_vectors(params, theta[None])
+    np.testing.assert_allclose(elbow_positions(params, theta[None]), params.RA * u + params.L1 * g, atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(g, axis=-1), 1.0, atol=1e-15)
+    np.testing.assert_allclose(np.einsum("nlx,lx->nl", gp, w), 0.0, atol=1e-15)  # no shaft component
+    h = 1e-6
+    g_fd = (arm_plane_vectors(params, theta[None] + h)[0] - arm_plane_vectors(params, theta[None] - h)[0]) / (2 * h)
+    np.testing.assert_allclose(gp, g_fd, atol=1e-9)
+
+
+@settings(max_examples=30, deadline=None)
+@given(params=geometries(), theta=motor_angles)
+def test_closure_terms_are_the_forearm_vectors_and_elbow_derivatives(params, theta):
+    """Methods A and B's s = P − E, E′ and E″ against their definitions (E″ by a second difference,
+    h = 1e-4 rad: truncation O(h²·L1) ≈ 1e-8·L1, rounding O(ε·L1/h²) ≈ 2e-8·L1)."""
+    assume(well_conditioned(params, theta))
+    p = forward_kinematics(params, theta)[None]
+    terms = closure_terms(params, p, theta[None])
+    s, e1, e2 = terms.vectors()
+    np.testing.assert_allclose(s, forearm_vectors(params, p, theta[None]), atol=1e-15 * params.L2)
+    np.testing.assert_allclose(np.linalg.norm(s, axis=-1), params.L2, rtol=1e-13)  # a closed loop
+    for k, component in enumerate(terms.s):  # the component arrays are the stacks' columns
+        assert np.array_equal(component, s[..., k])
+    np.testing.assert_array_equal(terms.cos, np.cos(theta[None]))
+    # E_i depends on θ_i only: perturb all three angles at once and read each leg's own column.
+    h1, h2 = 1e-6, 1e-4
+    e_fd = (elbow_positions(params, theta[None] + h1) - elbow_positions(params, theta[None] - h1)) / (2 * h1)
+    np.testing.assert_allclose(e1, e_fd, atol=1e-9 * params.L1)
+    e_dd = (elbow_positions(params, theta[None] + h2) - 2 * elbow_positions(params, theta[None])
+            + elbow_positions(params, theta[None] - h2)) / h2**2
+    np.testing.assert_allclose(e2, e_dd, atol=1e-7 * params.L1)
+
+
+# ---------------------------------------------------------------------------- the singularity test
+def test_singular_mask_counts_nan_and_the_limit_itself_as_singular():
+    values = np.array([1.0, -1e-13, 1e-12, 1.0000001e-12, np.nan, -np.inf])
+    np.testing.assert_array_equal(singular_mask(values, 1e-12), [False, True, True, False, True, False])
+
+
+def test_check_nonsingular_names_the_first_sample_and_leg():
+    values = np.ones((4, 3))
+    values[2, 1] = 1e-14  # the first singular entry …
+    values[3, 0] = 0.0  # … not the worst
+    with pytest.raises(SingularConfigurationError, match=r"^sample 2 leg 1 value 1e-14$") as info:
+        check_nonsingular(values, 1e-12, lambda k, leg, value: f"sample {k} leg {leg} value {value:.3g}")
+    assert info.value.index == 2 and info.value.value == 1e-14
+    check_nonsingular(values[:2], 1e-12, lambda *_: "unreachable")  # nonsingular samples pass
+    with pytest.raises(SingularConfigurationError, match=r"^sample 1 leg None value 1e\+12$") as info:
+        check_nonsingular(np.array([1.0, 1e-12]), 1e-10,
+                          lambda k, leg, value: f"sample {k} leg {leg} value {value:.3g}",
+                          measure=np.array([1.0, 1e12]))  # e.g. a condition number whose reciprocal is tested
+    assert info.value.value == 1e12
+
+
+def test_j_theta_and_det_jx_checks_use_their_documented_tolerances():
+    """J_θ is singular at |J_θ| ≤ J_THETA_TOL·L1 [m] whichever multiple of it a method holds; det J_x at DET_JX_TOL."""
+    params = THESIS
+    limit = J_THETA_TOL * params.L1
+    j_theta = np.full((2, 3), 0.3)
+    j_theta[1, 2] = limit * (1 + 1e-9)  # just nonsingular
+    check_j_theta(params, j_theta)
+    check_j_theta(params, params.L2 * j_theta, per_metre=params.L2)  # Methods A and B hold s·E′ = L2·J_θ
+    j_theta[1, 2] = -limit
+    with pytest.raises(SingularConfigurationError, match=re.escape(f"J2 is singular at sample 1 (leg 3: |J_θ| = "
+                                                                   f"{limit:.3g} m ≤ {limit:.3g} m)")):
+        check_j_theta(params, params.L2 * j_theta, "J2", per_metre=params.L2)
+    det = np.array([0.7, DET_JX_TOL * (1 + 1e-9)])
+    check_det_jx(det)
+    with pytest.raises(SingularConfigurationError, match=re.escape("J_x is singular at sample 1 (det J_x = 1e-12, "
+                                                                   "|det J_x| ≤ 1e-12)")):
+        check_det_jx(params.L2**3 * np.array([0.7, DET_JX_TOL]), per_unit=params.L2**3)
+
+
+def test_a_stretched_leg_has_a_singular_j_theta():
+    """Leg 2's forearm continuing its arm (θ2 = 0): J_θ,2 = L1 sin θ2 sin θ3 is rounding noise, and
+    :func:`motor_velocity` refuses that leg rather than dividing by it (the other legs' angles are
+    arbitrary: J_θ is per leg)."""
+    params = THESIS
+    theta = np.array([0.3, 1.1, -0.2])
+    u, _ = leg_axes(params)
+    g, _ = arm_plane_vectors(params, theta[None])
+    p = (params.RA - params.RB) * u[1] + (params.L1 + params.L2) * g[0, 1]  # leg 2's socket on its arm's line
+    j_theta = jacobians(params, p, theta)[1]
+    assert abs(j_theta[1]) <= J_THETA_TOL * params.L1 < 1e-3 * np.abs(j_theta[[0, 2]]).min()
+    with pytest.raises(SingularConfigurationError, match=r"J_θ is singular at sample 0 \(leg 2: \|J_θ\| = .* m ≤ "):
+        motor_velocity(params, p, theta, [0.1, 0.0, 0.0])

@@ -8,8 +8,8 @@ and both solvers (structured and generic, with and without an external platform 
 
 | check | tolerance | reason |
 |---|---|---|
-| threaded vs serial torques | bit for bit | the same arithmetic on the same inputs; only a shared, raced ``Data`` could change a digit |
-| a shared ``Data`` is raced | some sample differs | the check above is not vacuous: the same jobs on one ``Data`` object give wrong torques |
+| threaded vs serial torques | bit for bit | same arithmetic, same inputs: only a raced ``Data`` changes a digit |
+| one shared ``Data`` | some sample differs | the check above can fail: jobs sharing one ``Data`` go wrong |
 """
 
 from __future__ import annotations

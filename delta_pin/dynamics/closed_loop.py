@@ -26,8 +26,9 @@ from typing import TypeAlias
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
-from ..errors import InvalidParametersError, SingularConfigurationError
+from ..errors import InvalidParametersError, SingularConfigurationError, check_nonsingular
 
 ExternalForces: TypeAlias = "Callable[[int], pin.StdVec_Force] | pin.StdVec_Force"
 """External forces for :func:`open_chain_forces`: ``k -> StdVec_Force`` per sample, or one for all samples."""
@@ -49,21 +50,21 @@ class ClosedLoopForces:
     mobility: int
 
 
-def constraint_jacobians(model: pin.Model, data: pin.Data, constraint_models, constraint_datas,
-                         q: np.ndarray) -> np.ndarray:
+def constraint_jacobians(model: pin.Model, data: pin.Data, constraint_models: pin.StdVec_RigidConstraintModel,
+                         constraint_datas: pin.StdVec_RigidConstraintData, q: np.ndarray) -> np.ndarray:
     """J_c at each configuration, (N, n_rows, nv). Refreshes joint Jacobians and every constraint first."""
     q = np.atleast_2d(q)
     rows = sum(cm.residualSize() for cm in constraint_models)
     out = np.empty((q.shape[0], rows, model.nv))
     for k, qk in enumerate(q):
         pin.computeJointJacobians(model, data, qk)
-        for cm, cd in zip(constraint_models, constraint_datas):
+        for cm, cd in zip(constraint_models, constraint_datas, strict=True):
             cm.calc(model, data, cd)
         out[k] = pin.getConstraintsJacobian(model, data, constraint_models, constraint_datas)
     return out
 
 
-def _check_threads(num_threads) -> int:
+def _check_threads(num_threads: object) -> int:
     if isinstance(num_threads, (bool, np.bool_)) or not isinstance(num_threads, (int, np.integer)) or num_threads < 1:
         raise InvalidParametersError(f"num_threads must be an integer ≥ 1, got {num_threads!r}", "num_threads",
                                      num_threads)
@@ -110,7 +111,7 @@ def open_chain_forces(model: pin.Model, data: pin.Data, q: np.ndarray, v: np.nda
     return out
 
 
-def _show(x) -> str:
+def _show(x: object) -> str:
     """``x`` as a short literal for error messages (lists of numpy scalars print as plain numbers)."""
     if isinstance(x, (list, tuple)) and any(isinstance(e, (bool, np.bool_)) for e in x):
         return repr(list(x))
@@ -120,7 +121,7 @@ def _show(x) -> str:
         return repr(x)
 
 
-def actuated_indices(actuated_v, nv: int) -> np.ndarray:
+def actuated_indices(actuated_v: ArrayLike, nv: int) -> np.ndarray:
     """``actuated_v`` checked as distinct velocity indices 0 ≤ i < nv, as an (n_actuated,) int array.
 
     Numpy integer types are accepted; bools, floats (even integral ones: 2.0 is a typo as likely as
@@ -162,7 +163,7 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
-def _samples(x, name: str, width: int, width_name: str) -> np.ndarray:
+def _samples(x: ArrayLike, name: str, width: int, width_name: str) -> np.ndarray:
     """``x`` as a finite (N, width) float array with N ≥ 1 (a single vector is one sample)."""
     try:
         arr = np.asarray(x, dtype=float)
@@ -182,7 +183,7 @@ def _samples(x, name: str, width: int, width_name: str) -> np.ndarray:
     return arr
 
 
-def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: float = 1e-10,
+def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v: ArrayLike, *, rank_tol: float = 1e-10,
                     cond_max: float = 1e10) -> ClosedLoopForces:
     """Solve ``Sᵀτ + J_cᵀλ = b`` for τ and λ at every sample (batched linear algebra).
 
@@ -241,17 +242,15 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: floa
             f"({_count(mobility - na, 'degree')} of freedom without an actuator)", None, float(mobility))
     null = vt[:, r:, :]  # (N, mobility, nv), rows span ker J_c
     a_mat = null[:, :, actuated_v]  # Nᵀ·Sᵀ
-    sv = np.linalg.svd(a_mat, compute_uv=False)
     if na:
+        sv = np.linalg.svd(a_mat, compute_uv=False)
         with np.errstate(divide="ignore", invalid="ignore"):
             cond = np.where(sv[:, -1] > 0.0, sv[:, 0] / sv[:, -1], np.inf)
-    else:
-        cond = np.ones(n)
-    if np.any(cond > cond_max):
-        k = int(np.argmax(cond > cond_max))  # the first singular sample, not the worst
-        raise SingularConfigurationError(
+        # The package's singularity test on the reciprocal condition number (0 when singular); the
+        # error names the first singular sample, not the worst, with its condition number.
+        check_nonsingular(1.0 / cond, 1.0 / cond_max, lambda k, _, value: (
             f"actuation singularity at sample {k}: the actuated joints cannot move the mechanism "
-            f"(condition number {cond[k]:.3g} exceeds {cond_max:.3g})", k, float(cond[k]))
+            f"(condition number {value:.3g} exceeds {cond_max:.3g})"), measure=cond)
     tau = np.linalg.solve(a_mat, np.einsum("nij,nj->ni", null, b)[..., None])[..., 0] if na else np.zeros((n, 0))
     rest = b.copy()
     rest[:, actuated_v] -= tau
@@ -263,8 +262,10 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v, *, rank_tol: floa
     return ClosedLoopForces(tau=tau, constraint_forces=lam, mobility=mobility)
 
 
-def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models, constraint_datas, actuated_v,
-                     q, v, a, fext=None, *, num_threads: int = 1, **solver_options) -> ClosedLoopForces:
+def inverse_dynamics(model: pin.Model, data: pin.Data, constraint_models: pin.StdVec_RigidConstraintModel,
+                     constraint_datas: pin.StdVec_RigidConstraintData, actuated_v: ArrayLike, q: ArrayLike,
+                     v: ArrayLike, a: ArrayLike, fext: ExternalForces | None = None, *, num_threads: int = 1,
+                     **solver_options: float) -> ClosedLoopForces:
     """Actuator torques and constraint forces of a constrained model at constraint-consistent q, v, a.
 
     Args:

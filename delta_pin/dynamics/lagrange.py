@@ -17,70 +17,59 @@ derivative, i.e. from differentiating the closure rows ``s_i·(v − E'_i·θ̇_
 
 from __future__ import annotations
 
-import numpy as np
+import math
+from collections.abc import Sequence
+from typing import Literal, overload
 
-from ..errors import SingularConfigurationError
-from ..kinematics import inverse_kinematics, leg_axes
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
 from ..params import DeltaParams
 
 _Z = np.array([0.0, 0.0, 1.0])
 
 
-def motor_rates(params: DeltaParams, p, v, a, theta=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """θ [rad], θ̇ [rad/s], θ̈ [rad/s²] of the motors, each (N, 3), from platform p, v, a (N, 3)."""
-    p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
-    theta = inverse_kinematics(params, p) if theta is None else theta
-    legs = _LegTerms(params, p, theta)
-    theta_dot, theta_ddot, _ = legs.rates(v, a)
-    return theta, theta_dot, theta_ddot
+def _motor_rates(params: DeltaParams, legs: ClosureTerms, v: np.ndarray,
+                 a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """θ̇ [rad/s], θ̈ [rad/s²] and s_i·E'_i [m²], each (N, 3), for platform v, a (N, 3).
 
-
-class _LegTerms:
-    """s_i = P_i − E_i, E'_i and E''_i as x, y, z component arrays (N, 3) [leg last].
-
-    Component arrays instead of (N, 3, 3) stacks: Method A is all dot products of leg vectors,
-    and elementwise products of (N, 3) arrays are its fastest form in numpy.
+    J_x's rows are the unit forearm vectors f_i = s_i/L2 and J_θ = diag(f_i·E'_i) =
+    diag(L1 sin θ2i sin θ3i) (:func:`delta_pin.kinematics.jacobians`), so θ̇ = J_θ⁻¹·J_x·v =
+    (s_i·v)/(s_i·E'_i); differentiating the closure rows s_i·(v − E'_i·θ̇_i) = 0 once more gives θ̈.
     """
-
-    def __init__(self, params: DeltaParams, p: np.ndarray, theta: np.ndarray):
-        u, _ = leg_axes(params)
-        c, s = np.cos(theta), np.sin(theta)
-        radial = params.RB - params.RA - params.L1 * c
-        self.params, self.theta, self.cos = params, theta, c
-        self.s = (p[:, :1] + radial * u[:, 0], p[:, 1:2] + radial * u[:, 1], p[:, 2:3] + params.L1 * s)
-        ls, lc = params.L1 * s, params.L1 * c
-        self.e1 = (-ls * u[:, 0], -ls * u[:, 1], -lc)
-        self.e2 = (-lc * u[:, 0], -lc * u[:, 1], ls)
-
-    def rates(self, v: np.ndarray, a: np.ndarray):
-        """θ̇, θ̈ (N, 3) and s_i·E'_i (N, 3).
-
-        J_x's rows are the unit forearm vectors f_i = s_i/L2 and J_θ = diag(f_i·E'_i) =
-        diag(L1 sin θ2i sin θ3i) (:func:`delta_pin.kinematics.jacobians`), so θ̇ = J_θ⁻¹·J_x·v =
-        (s_i·v)/(s_i·E'_i); differentiating the closure rows s_i·(v − E'_i·θ̇_i) = 0 once more gives θ̈.
-        """
-        (sx, sy, sz), (e1x, e1y, e1z), (e2x, e2y, e2z) = self.s, self.e1, self.e2
-        vx, vy, vz = v[:, :1], v[:, 1:2], v[:, 2:3]
-        s_e1 = sx * e1x + sy * e1y + sz * e1z  # L2·J_θ
-        _require(np.abs(s_e1) > 1e-12 * self.params.L1 * self.params.L2, "J_θ", s_e1)
-        theta_dot = (sx * vx + sy * vy + sz * vz) / s_e1
-        rx, ry, rz = vx - e1x * theta_dot, vy - e1y * theta_dot, vz - e1z * theta_dot  # ṡ_i
-        td2 = theta_dot * theta_dot
-        num = (rx * rx + ry * ry + rz * rz + sx * (a[:, :1] - e2x * td2) + sy * (a[:, 1:2] - e2y * td2)
-               + sz * (a[:, 2:3] - e2z * td2))
-        return theta_dot, num / s_e1, s_e1
+    (sx, sy, sz), (e1x, e1y, e1z), (e2x, e2y, e2z) = legs.s, legs.e1, legs.e2
+    vx, vy, vz = v[:, :1], v[:, 1:2], v[:, 2:3]
+    s_e1 = sx * e1x + sy * e1y + sz * e1z  # L2·J_θ
+    check_j_theta(params, s_e1, per_metre=params.L2)
+    theta_dot = (sx * vx + sy * vy + sz * vz) / s_e1
+    rx, ry, rz = vx - e1x * theta_dot, vy - e1y * theta_dot, vz - e1z * theta_dot  # ṡ_i
+    td2 = theta_dot * theta_dot
+    num = (rx * rx + ry * ry + rz * rz + sx * (a[:, :1] - e2x * td2) + sy * (a[:, 1:2] - e2y * td2)
+           + sz * (a[:, 2:3] - e2z * td2))
+    return theta_dot, num / s_e1, s_e1
 
 
-def torques(params: DeltaParams, p, v, a, f_ext=None, *, return_multipliers: bool = False):
+@overload
+def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext: ArrayLike | None = None, *,
+            return_multipliers: Literal[False] = False) -> np.ndarray: ...
+@overload
+def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext: ArrayLike | None = None, *,
+            return_multipliers: Literal[True]) -> tuple[np.ndarray, np.ndarray]: ...
+def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext: ArrayLike | None = None, *,
+            return_multipliers: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Actuator torques τ [N·m], (N, 3), of the lumped model for platform motion p, v, a (N, 3).
 
     Args:
         f_ext: external force on the platform [N], (3,) or (N, 3) (default none).
         return_multipliers: also return the Lagrange multipliers λ (N, 3) [N/m].
+
+    Raises:
+        SingularConfigurationError: J_θ or J_x is singular (see :mod:`delta_pin.kinematics`'s tolerances).
     """
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
-    legs = _LegTerms(params, p, inverse_kinematics(params, p))
-    _, theta_ddot, s_e1 = legs.rates(v, a)
+    legs = closure_terms(params, p, inverse_kinematics(params, p))
+    _, theta_ddot, s_e1 = _motor_rates(params, legs, v, a)
     force = params.lumped_platform_mass * (a + params.g * _Z)
     if f_ext is not None:
         force = force - np.broadcast_to(np.asarray(f_ext, dtype=float), force.shape)
@@ -90,33 +79,25 @@ def torques(params: DeltaParams, p, v, a, f_ext=None, *, return_multipliers: boo
     cx = sy[:, j] * sz[:, k] - sz[:, j] * sy[:, k]
     cy = sz[:, j] * sx[:, k] - sx[:, j] * sz[:, k]
     cz = sx[:, j] * sy[:, k] - sy[:, j] * sx[:, k]
-    det = sx[:, :1] * cx[:, :1] + sy[:, :1] * cy[:, :1] + sz[:, :1] * cz[:, :1]  # det[s_0 s_1 s_2]
-    _require(np.abs(det) > 1e-12 * params.L2**3, "J_x", det)
+    det = sx[:, :1] * cx[:, :1] + sy[:, :1] * cy[:, :1] + sz[:, :1] * cz[:, :1]  # det[s_0 s_1 s_2] = L2³ det J_x
+    check_det_jx(det[:, 0], per_unit=params.L2**3)
     lam = (cx * force[:, :1] + cy * force[:, 1:2] + cz * force[:, 2:3]) / (2.0 * det)
     tau = (params.lumped_arm_inertia * theta_ddot - params.lumped_arm_gravity_moment * legs.cos
            + 2.0 * lam * s_e1)
     return (tau, lam) if return_multipliers else tau
 
 
-def _require(ok: np.ndarray, name: str, values: np.ndarray) -> None:
-    if not np.all(ok):
-        k = int(np.argmax(~ok.reshape(ok.shape[0], -1).all(axis=1)))
-        raise SingularConfigurationError(f"{name} is singular at sample {k} (value {np.ravel(values[k])[0]:.3g})",
-                                         k, float(np.ravel(values[k])[0]))
-
-
-def torques_reference(params: DeltaParams, p, v, a) -> list[list[float]]:
+def torques_reference(params: DeltaParams, p: Sequence[Sequence[float]], v: Sequence[Sequence[float]],
+                      a: Sequence[Sequence[float]]) -> list[list[float]]:
     """Method A one sample at a time in plain Python (``math`` only): a literal transcription.
 
     A readable reference for the vectorized :func:`torques` (a test checks they agree to 1e-12
     relative) and the benchmark's stand-in for a straightforward scalar implementation such as
     the thesis's. Args are sequences of (x, y, z) [m, m/s, m/s²]; returns one [τ1, τ2, τ3] per sample.
     """
-    import math
-
     m_p, i_b, g_arm = params.lumped_platform_mass, params.lumped_arm_inertia, params.lumped_arm_gravity_moment
     out = []
-    for (px, py, pz), (vx, vy, vz), (ax, ay, az) in zip(p, v, a):
+    for (px, py, pz), (vx, vy, vz), (ax, ay, az) in zip(p, v, a, strict=True):
         legs = []
         for phi in params.motor_azimuths:
             c, s = math.cos(phi), math.sin(phi)
@@ -142,7 +123,7 @@ def torques_reference(params: DeltaParams, p, v, a) -> list[list[float]]:
             thd = (sv[0] * vx + sv[1] * vy + sv[2] * vz) / se1
             rel = (vx - e1[0] * thd, vy - e1[1] * thd, vz - e1[2] * thd)
             num = rel[0] ** 2 + rel[1] ** 2 + rel[2] ** 2 + sum(
-                si * (ai - ei * thd * thd) for si, ai, ei in zip(sv, (ax, ay, az), e2))
+                si * (ai - ei * thd * thd) for si, ai, ei in zip(sv, (ax, ay, az), e2, strict=True))
             rows.append(sv)
             rhs_tau.append((th, num / se1, se1))
         # platform: Σ 2 λ_i s_i = m (a + g ẑ)  → Cramer's rule on the 3 × 3 system
@@ -154,10 +135,10 @@ def torques_reference(params: DeltaParams, p, v, a) -> list[list[float]]:
             mod = [[f[i] if k == j else cols[i][k] for k in range(3)] for i in range(3)]
             lam.append(_det3(mod) / det)
         out.append([i_b * thdd - g_arm * math.cos(th) + 2.0 * lam_i * se1
-                    for (th, thdd, se1), lam_i in zip(rhs_tau, lam)])
+                    for (th, thdd, se1), lam_i in zip(rhs_tau, lam, strict=True)])
     return out
 
 
-def _det3(m) -> float:
+def _det3(m: list[list[float]]) -> float:
     return (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
             + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))

@@ -20,9 +20,10 @@ equals the generic solver's to rounding error.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..errors import SingularConfigurationError
-from ..kinematics import JointMotion, leg_axes, solve_columns
+from ..errors import check_nonsingular
+from ..kinematics import PASSIVE_GRAM_TOL, JointMotion, arm_plane_components, check_det_jx, leg_axes, solve_columns
 from ..model import DeltaModel
 from .closed_loop import batched_rnea
 
@@ -36,20 +37,21 @@ def _leg_columns(model: DeltaModel, q: np.ndarray) -> tuple[np.ndarray, ...]:
     """
     params = model.params
     theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
-    s_psi, c_psi = np.sin(psi), np.cos(psi)
+    g_u, g_z, gp_u, gp_z = arm_plane_components(psi)
     l2_cb, l2_sb = params.L2 * np.cos(beta), params.L2 * np.sin(beta)
-    # ∂/∂θ2 = L2 cos β·g′(ψ) and ∂/∂β = L2(−sin β·g(ψ) + cos β·w), with g(ψ) = (cos ψ, 0, −sin ψ),
-    # g′(ψ) = (−sin ψ, 0, −cos ψ) here; ψ = θ1 + θ2 moves with the motor too, hence θ1's column.
-    pu, pz = -l2_cb * s_psi, -l2_cb * c_psi
-    bu, bw, bz = -l2_sb * c_psi, l2_cb, l2_sb * s_psi
-    t1u, t1z = pu - params.L1 * np.sin(theta1), pz - params.L1 * np.cos(theta1)
+    # ∂/∂θ2 = L2 cos β·g′(ψ) and ∂/∂β = L2(−sin β·g(ψ) + cos β·w); ψ = θ1 + θ2 moves with the motor
+    # too, hence θ1's column L1·g′(θ1) + ∂/∂θ2.
+    pu, pz = l2_cb * gp_u, l2_cb * gp_z
+    bu, bw, bz = -l2_sb * g_u, l2_cb, -l2_sb * g_z
+    _, _, arm_u, arm_z = arm_plane_components(theta1)
+    t1u, t1z = pu + params.L1 * arm_u, pz + params.L1 * arm_z
     return t1u, t1z, pu, pz, bu, bw, bz
 
 
-def _to_world(model: DeltaModel, cu: np.ndarray, cw, cz: np.ndarray) -> np.ndarray:
+def _to_world(model: DeltaModel, cu: np.ndarray, cw: np.ndarray | float, cz: np.ndarray) -> np.ndarray:
     """Leg-frame components (each (N, 3), sample × leg) → world vectors (N, leg, xyz); ``cw`` may be 0."""
     u, w = leg_axes(model.params)
-    out = np.empty(cu.shape + (3,))
+    out = np.empty((*cu.shape, 3))
     out[..., 0] = cu * u[:, 0] + cw * w[:, 0]
     out[..., 1] = cu * u[:, 1] + cw * w[:, 1]
     out[..., 2] = cz
@@ -72,7 +74,7 @@ def delta_rnea(model: DeltaModel, q: np.ndarray, v: np.ndarray, a: np.ndarray, *
     return batched_rnea(model.model, q, v, a, num_threads)
 
 
-def forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
+def forces(model: DeltaModel, motion: JointMotion, f_ext: ArrayLike | None = None, *,
            num_threads: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Motor torques τ (N, 3) [N·m] and closure forces λ (N, 3 legs, 3) [N, world frame].
 
@@ -81,7 +83,8 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
         num_threads: threads of the batched ``rnea`` (default 1: the callers parallelize).
 
     Raises:
-        SingularConfigurationError: a leg's passive joints or the forearm directions are degenerate.
+        SingularConfigurationError: a leg's passive joints or the forearm directions are degenerate
+            (``PASSIVE_GRAM_TOL``, ``DET_JX_TOL`` of :mod:`delta_pin.kinematics`).
     """
     q, v, a = model.to_generalized(motion)
     b = delta_rnea(model, q, v, a, num_threads=num_threads)
@@ -94,11 +97,10 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
     # leg frame gives the world frame's values).
     g11, g12, g22 = pu * pu + pz * pz, pu * bu + pz * bz, bu * bu + bw * bw + bz * bz
     det = g11 * g22 - g12 * g12
-    scale = (model.params.L2**2) ** 2
-    if np.any(det <= 1e-12 * scale):
-        k, leg = np.argwhere(det <= 1e-12 * scale)[0]
-        raise SingularConfigurationError(f"leg {leg + 1}'s passive joints are singular at sample {k}", int(k),
-                                         float(det[k, leg]))
+    limit = PASSIVE_GRAM_TOL * model.params.L2**4
+    check_nonsingular(det, limit, lambda k, leg, value: (
+        f"leg {(leg or 0) + 1}'s passive joints are singular at sample {k} (the determinant of their Gram matrix "
+        f"is {value:.3g} m⁴ ≤ {limit:.3g} m⁴)"))
     # minimum-norm particular solution λ⁰_i = Aᵀ(AAᵀ)⁻¹·b_i[1:], the 2 × 2 inverse by its adjugate
     r1, r2 = b_leg[..., 1], b_leg[..., 2]
     x1, x2 = (g22 * r1 - g12 * r2) / det, (g11 * r2 - g12 * r1) / det
@@ -111,10 +113,7 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
     rhs = -b_plat - _to_world(model, lam0_u, lam0_w, lam0_z).sum(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):  # det_f = 0 is reported just below
         mu, det_f = solve_columns(normal, rhs)
-    if np.any(np.abs(det_f) <= 1e-12):
-        k = int(np.argmax(np.abs(det_f) <= 1e-12))
-        raise SingularConfigurationError(f"the forearm directions are coplanar at sample {k} (det J_x = "
-                                         f"{det_f[k]:.3g})", k, float(det_f[k]))
+    check_det_jx(det_f, "the forearm directions are coplanar")  # the normals are the unit forearm vectors
     lam_u, lam_w, lam_z = lam0_u + mu * nu, lam0_w + mu * nw, lam0_z + mu * nz
     tau = b_leg[..., 0] - (t1u * lam_u + t1z * lam_z)  # the motor column has no w component
     return tau, _to_world(model, lam_u, lam_w, lam_z)

@@ -16,27 +16,32 @@ Everything is computed in joint space from θ, θ̇, θ̈, which come from Metho
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..errors import SingularConfigurationError
-from ..kinematics import closure_terms, inverse_kinematics
+from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
 from ..params import DeltaParams
 
 _Z = np.array([0.0, 0.0, 1.0])
 
 
-def jacobian_and_rate(params: DeltaParams, p, v, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def jacobian_and_rate(params: DeltaParams, p: ArrayLike, v: ArrayLike,
+                      theta: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """J = −J1·J2 (N, 3, 3) [m/rad], θ̇ (N, 3) [rad/s] and J̇ (N, 3, 3) [m/(rad·s)] at platform state p, v."""
     p, v, theta = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, theta))
-    return _jacobian_and_rate(params, v, *closure_terms(params, p, theta))[:3]
+    jac, theta_dot, jac_dot, _, _ = _jacobian_and_rate(params, v, closure_terms(params, p, theta))
+    return jac, theta_dot, jac_dot
 
 
-def _jacobian_and_rate(params: DeltaParams, v, s, e1, e2):
-    d = np.einsum("nij,nij->ni", s, e1)  # −s_i·b_i, the diagonal of −J2
-    _require(np.abs(d).min(axis=1) > 1e-12 * params.L1 * params.L2, "J2", d.min(axis=1))
+def _jacobian_and_rate(params: DeltaParams, v: np.ndarray,
+                       legs: ClosureTerms) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """J, θ̇, J̇ (as :func:`jacobian_and_rate`) and the forearm vectors s (N, 3, 3), d = s_i·E'_i (N, 3)."""
+    s, e1, e2 = legs.vectors()
+    d = np.einsum("nij,nij->ni", s, e1)  # −s_i·b_i, the diagonal of −J2: L2·J_θ
+    check_j_theta(params, d, "J2", per_metre=params.L2)
     # S⁻¹ = J1 from cross products: its columns are (s_j × s_k)/det S
     cols = np.stack([np.cross(s[:, 1], s[:, 2]), np.cross(s[:, 2], s[:, 0]), np.cross(s[:, 0], s[:, 1])], axis=2)
-    det_s = np.einsum("ij,ij->i", s[:, 0], cols[:, :, 0])
-    _require(np.abs(det_s) > 1e-12 * params.L2**3, "J1 (the forearm matrix)", det_s)
+    det_s = np.einsum("ij,ij->i", s[:, 0], cols[:, :, 0])  # L2³ det J_x
+    check_det_jx(det_s, "J1 (the forearm matrix) is singular", per_unit=params.L2**3)
     s_inv = cols / det_s[:, None, None]
     jac = s_inv * d[:, None, :]  # S⁻¹·diag(d)
     theta_dot = np.einsum("nij,nj->ni", s, v) / d  # J⁻¹ = diag(d)⁻¹·S
@@ -46,15 +51,19 @@ def _jacobian_and_rate(params: DeltaParams, v, s, e1, e2):
     return jac, theta_dot, jac_dot, s, d
 
 
-def torques(params: DeltaParams, p, v, a, f_ext=None) -> np.ndarray:
+def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike,
+            f_ext: ArrayLike | None = None) -> np.ndarray:
     """Actuator torques τ [N·m], (N, 3), of the lumped model for platform motion p, v, a (N, 3).
 
     Args:
         f_ext: external force on the platform [N], (3,) or (N, 3) (default none).
+
+    Raises:
+        SingularConfigurationError: J2 (J_θ) or J1 (J_x) is singular (see :mod:`delta_pin.kinematics`'s tolerances).
     """
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
     theta = inverse_kinematics(params, p)
-    jac, theta_dot, jac_dot, s, d = _jacobian_and_rate(params, v, *closure_terms(params, p, theta))
+    jac, theta_dot, jac_dot, s, d = _jacobian_and_rate(params, v, closure_terms(params, p, theta))
     # θ̈ = J⁻¹(a − J̇θ̇) with J⁻¹ = diag(d)⁻¹·S
     theta_ddot = np.einsum("nij,nj->ni", s, a - np.einsum("nij,nj->ni", jac_dot, theta_dot)) / d
     m = params.lumped_platform_mass
@@ -66,10 +75,3 @@ def torques(params: DeltaParams, p, v, a, f_ext=None) -> np.ndarray:
         load = load + np.broadcast_to(np.asarray(f_ext, dtype=float), p.shape)
     gravity = -np.einsum("nij,nj->ni", jac_t, load) - params.lumped_arm_gravity_moment * np.cos(theta)
     return np.einsum("nij,nj->ni", mass, theta_ddot) + np.einsum("nij,nj->ni", coriolis, theta_dot) + gravity
-
-
-def _require(ok: np.ndarray, name: str, values: np.ndarray) -> None:
-    if not np.all(ok):
-        k = int(np.argmax(~ok))
-        raise SingularConfigurationError(f"{name} is singular at sample {k} (value {values[k]:.3g})",
-                                         k, float(values[k]))
