@@ -1,14 +1,21 @@
 """The generic closed-loop inverse dynamics on mechanisms that are not the delta.
 
-| check | tolerance | reason |
-|---|---|---|
-| UR5 without constraints vs rnea | 1e-12 of peak | the same rnea through an identity null space; rounding only |
-| batched vs per-sample rnea | bit for bit | the same C++ rnea per sample |
-| four-bar vs its hand solution | 1e-10 relative | two exact solutions, the hand one through two 2 × 2 solves and a power ratio |
-| closure after Newton, J_c·v, J_c·a + J̇_c·v | 1e-13 (m, rad, their rates) | Newton converges quadratically to rounding (observed ≤ 1e-15; link lengths ≤ 0.4 m) |
-| constraintDynamics round trip | 1e-9 relative | forward and inverse dynamics are independent solves of well-conditioned systems (measured condition numbers: open-chain M ≤ 1.3e3 for the 7R, ≤ 9 for the five-bar; J_c's nonzero part ≤ 24; Nᵀ·Sᵀ ≤ 2.5); observed 6e-15 (five-bar) and 3e-14 (7R) |
-| power: vᵀ·rnea = τᵀ·θ̇ | 1e-12 relative | constraint forces do no work (J_c·v = 0 to 1e-15); observed 3e-16 (five-bar), 2e-14 (7R) |
-| power: d(T + V)/dt = τᵀ·θ̇ | 1e-8 relative | central difference, h = 1e-5 s: O(h²) truncation (deterministic) observed 5e-10 (five-bar) and 3e-9 (7R), rounding ε·E/h ≈ 1e-10 W |
+Tolerances (check — tolerance: reason):
+
+* UR5 without constraints vs rnea — 1e-12 of peak: the same rnea through an identity null space;
+  rounding only.
+* batched vs per-sample rnea — bit for bit: the same C++ rnea per sample.
+* four-bar vs its hand solution — 1e-10 relative: two exact solutions, the hand one through two
+  2 × 2 solves and a power ratio.
+* closure after Newton, J_c·v, J_c·a + J̇_c·v — 1e-13 (m, rad, their rates): Newton converges
+  quadratically to rounding (observed ≤ 1e-15; link lengths ≤ 0.4 m).
+* constraintDynamics round trip — 1e-9 relative: forward and inverse dynamics are independent solves
+  of well-conditioned systems (measured condition numbers: open-chain M ≤ 1.3e3 for the 7R, ≤ 9 for
+  the five-bar; J_c's nonzero part ≤ 24; Nᵀ·Sᵀ ≤ 2.5); observed 6e-15 (five-bar) and 3e-14 (7R).
+* power: vᵀ·rnea = τᵀ·θ̇ — 1e-12 relative: constraint forces do no work (J_c·v = 0 to 1e-15);
+  observed 3e-16 (five-bar), 2e-14 (7R).
+* power: d(T + V)/dt = τᵀ·θ̇ — 1e-8 relative: central difference, h = 1e-5 s: O(h²) truncation
+  (deterministic) observed 5e-10 (five-bar) and 3e-9 (7R), rounding ε·E/h ≈ 1e-10 W.
 """
 
 import importlib.metadata
@@ -121,11 +128,11 @@ def test_four_bar_matches_its_hand_solution(t1, w1, a1):
 def test_ill_posed_actuation_is_an_error():
     model, data, cms, cds = four_bar()
     q, v, a, _ = four_bar_by_hand(0.3, 2.0, -5.0)
-    with pytest.raises(SingularConfigurationError, match="over-actuated: 2 actuated joints on a mechanism of "
-                                                         "mobility 1 .*not unique"):
+    with pytest.raises(SingularConfigurationError, match=r"over-actuated: 2 actuated joints on a mechanism of "
+                                                         r"mobility 1 .*not unique"):
         inverse_dynamics(model, data, cms, cds, [0, 2], q, v, a)  # two motors on a 1-DoF loop
-    with pytest.raises(SingularConfigurationError, match="under-actuated: 0 actuated joints on a mechanism of "
-                                                         "mobility 1 .*no torques reproduce an arbitrary motion"):
+    with pytest.raises(SingularConfigurationError, match=r"under-actuated: 0 actuated joints on a mechanism of "
+                                                         r"mobility 1 .*no torques reproduce an arbitrary motion"):
         inverse_dynamics(model, data, cms, cds, [], q, v, a)
 
 
@@ -207,8 +214,8 @@ def seven_r_loop(seed: int = 7) -> Mechanism:
         placement = pin.SE3(pin.rpy.rpyToMatrix(*rng.uniform(-1.2, 1.2, 3)),
                             rng.uniform(-0.1, 0.1, 3) + np.array([0.25 if i else 0.0, 0.0, 0.0]))
         joint = model.addJoint(joint, pin.JointModelRZ(), placement, f"j{i}")
-        model.appendBodyToJoint(joint, pin.Inertia(rng.uniform(0.5, 1.5), rng.uniform(-0.05, 0.05, 3) + [0.1, 0, 0],
-                                                   np.diag(rng.uniform(0.005, 0.02, 3))), pin.SE3.Identity())
+        mass, com = rng.uniform(0.5, 1.5), rng.uniform(-0.05, 0.05, 3) + np.array([0.1, 0, 0])  # draws in order
+        model.appendBodyToJoint(joint, pin.Inertia(mass, com, np.diag(rng.uniform(0.005, 0.02, 3))), pin.SE3.Identity())
     tip = pin.SE3(np.eye(3), np.array([0.2, 0.0, 0.0]))
     q0 = rng.uniform(-1.0, 1.0, 7)
     data = model.createData()
@@ -226,7 +233,7 @@ def closure_error(mech: Mechanism, q: np.ndarray) -> tuple[np.ndarray, np.ndarra
     m, d = mech.model, mech.data
     pin.computeJointJacobians(m, d, q)
     rows = []
-    for cm, cd in zip(mech.cms, mech.cds):
+    for cm, cd in zip(mech.cms, mech.cds, strict=True):
         cm.calc(m, d, cd)
         if cm.type == pin.ContactType.CONTACT_3D:
             rows.append(cd.oMc1.rotation.T @ (cd.oMc1.translation - cd.oMc2.translation))
@@ -245,7 +252,7 @@ def velocity_drift(mech: Mechanism, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     pin.updateFramePlacements(m, d)
     world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     rows = []
-    for cm, (f1, f2) in zip(mech.cms, mech.frames):
+    for cm, (f1, f2) in zip(mech.cms, mech.frames, strict=True):
         rel = pin.getFrameClassicalAcceleration(m, d, f1, world) - pin.getFrameClassicalAcceleration(m, d, f2, world)
         rot_t = d.oMf[f1].rotation.T
         rows.append(rot_t @ rel.linear if cm.type == pin.ContactType.CONTACT_3D

@@ -1,11 +1,15 @@
 """The per-leg structured solver against the generic dense one and against Pinocchio's Jacobians.
 
-| check | tolerance | reason |
-|---|---|---|
-| structured vs generic τ | 1e-12 of peak |τ| | the same exact linear system (12 unknowns, condition ~1e2 here) solved two ways in double precision: rounding only (observed ~3e-16) |
-| structured vs generic λ | 1e-10 of peak |λ| | λ also goes through the generic solver's SVD pseudo-inverse and a frame rotation |
-| leg Jacobians vs Pinocchio | 1e-13 m/rad | closed form vs Pinocchio's kinematics of the same chain, entries ≤ ~2.5 m/rad |
-| batched vs per-sample rnea, threads | bit for bit | the same C++ ``rnea`` on the same inputs per sample; threads only split the samples |
+Tolerances (check — tolerance: reason):
+
+* structured vs generic τ — 1e-12 of peak |τ|: the same exact linear system (12 unknowns, condition
+  ~1e2 here) solved two ways in double precision: rounding only (observed ~3e-16).
+* structured vs generic λ — 1e-10 of peak |λ|: λ also goes through the generic solver's SVD
+  pseudo-inverse and a frame rotation.
+* leg Jacobians vs Pinocchio — 1e-13 m/rad: closed form vs Pinocchio's kinematics of the same chain,
+  entries ≤ ~2.5 m/rad.
+* batched vs per-sample rnea, threads — bit for bit: the same C++ ``rnea`` on the same inputs per
+  sample; threads only split the samples.
 """
 
 from concurrent.futures import ThreadPoolExecutor

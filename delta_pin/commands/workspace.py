@@ -17,7 +17,7 @@ PROGRESS_MIN_POINTS = 500_000
 """Grid points from which the command draws a progress bar (about a second of work: below it a bar is noise)."""
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "workspace", help="analyse the workspace on a motor-angle grid",
         description="Forward kinematics of every motor-angle combination of the grid (theta1_min … "
@@ -92,9 +92,9 @@ def _write(path: Path, writer) -> None:
         raise UsageError(f"delta-pin workspace: error: cannot write {path}: {exc.strerror}") from None
 
 
-def _table(s: dict) -> str:
+def _table(s: dict[str, Any]) -> str:
     """The summary as aligned text lines."""
-    def length(v):
+    def length(v: float | None) -> str:
         return "—" if v is None else f"{v:.4f} m"
 
     cyl, box = s["cylinder"], s["box"]
