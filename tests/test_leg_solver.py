@@ -1,11 +1,15 @@
 """The per-leg structured solver against the generic dense one and against Pinocchio's Jacobians.
 
-| check | tolerance | reason |
-|---|---|---|
-| structured vs generic τ | 1e-12 of peak |τ| | the same exact linear system (12 unknowns, condition ~1e2 here) solved two ways in double precision: rounding only (observed ~3e-16) |
-| structured vs generic λ | 1e-10 of peak |λ| | λ also goes through the generic solver's SVD pseudo-inverse and a frame rotation |
-| leg Jacobians vs Pinocchio | 1e-13 m/rad | closed form vs Pinocchio's kinematics of the same chain, entries ≤ ~2.5 m/rad |
-| batched vs per-sample rnea, threads | bit for bit | the same C++ ``rnea`` on the same inputs per sample; threads only split the samples |
+Tolerances (check — tolerance: reason):
+
+* structured vs generic τ — 1e-12 of peak |τ|: the same exact linear system (12 unknowns, condition
+  ~1e2 here) solved two ways in double precision: rounding only (observed ~3e-16).
+* structured vs generic λ — 1e-10 of peak |λ|: λ also goes through the generic solver's SVD
+  pseudo-inverse and a frame rotation.
+* leg Jacobians vs Pinocchio — 1e-13 m/rad: closed form vs Pinocchio's kinematics of the same chain,
+  entries ≤ ~2.5 m/rad.
+* batched vs per-sample rnea, threads — bit for bit: the same C++ ``rnea`` on the same inputs per
+  sample; threads only split the samples.
 """
 
 from concurrent.futures import ThreadPoolExecutor
@@ -13,13 +17,13 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 
 from delta_pin import DeltaModel, InvalidParametersError, builtin_trajectory, forward_kinematics, joint_motion
 from delta_pin.description import MASS_MODELS
 from delta_pin.dynamics import pinocchio_forces, torques
-from delta_pin.dynamics.leg_solver import forces, generalized_forces, leg_jacobians
+from delta_pin.dynamics.leg_solver import delta_rnea, forces, leg_jacobians
 
 
 def rnea_loop(model: DeltaModel, q, v, a) -> np.ndarray:
@@ -69,9 +73,9 @@ def test_batched_rnea_is_bit_identical_to_the_per_sample_loop(mass_model):
     expected = rnea_loop(model, q, v, a)
     assert np.abs(expected).max() > 1.0  # a real load, not zeros on both sides
     for threads in (1, 2):
-        assert np.array_equal(generalized_forces(model, q, v, a, num_threads=threads), expected)
+        assert np.array_equal(delta_rnea(model, q, v, a, num_threads=threads), expected)
     # one sample: rneaInParallel returns a vector then, the solver still gives (1, nv)
-    assert np.array_equal(generalized_forces(model, q[:1], v[:1], a[:1]), expected[:1])
+    assert np.array_equal(delta_rnea(model, q[:1], v[:1], a[:1]), expected[:1])
 
 
 def test_batched_rnea_sees_later_model_edits():
@@ -84,7 +88,7 @@ def test_batched_rnea_sees_later_model_edits():
     armature = np.zeros(model.model.nv)
     armature[passive] = 1e-3  # kg·m²
     model.model.armature = armature
-    assert np.array_equal(generalized_forces(model, q, v, a), rnea_loop(model, q, v, a))
+    assert np.array_equal(delta_rnea(model, q, v, a), rnea_loop(model, q, v, a))
     after = forces(model, motion)[0]
     # passive armature loads the motors through the loops: at 1e-3 kg·m² about 1e-3 N·m
     assert np.max(np.abs(after - before)) > 1e-5

@@ -6,12 +6,18 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from . import UsageError, add_robot_options, robot_params, write_output
 
+PROGRESS_MIN_POINTS = 500_000
+"""Grid points from which the command draws a progress bar (about a second of work: below it a bar is noise)."""
 
-def register(subparsers) -> None:
+
+def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "workspace", help="analyse the workspace on a motor-angle grid",
         description="Forward kinematics of every motor-angle combination of the grid (theta1_min … "
@@ -37,7 +43,9 @@ def run(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.step_deg) and args.step_deg > 0.0):
             raise UsageError(f"delta-pin workspace: error: --step-deg must be a finite angle > 0°, got {args.step_deg}")
         params = params.replace(theta1_step_deg=args.step_deg)
-    result = analyze_workspace(params, cell_m=DEFAULT_CELL_M if args.cell_m is None else args.cell_m)
+    with grid_progress_bar() as progress:
+        result = analyze_workspace(params, cell_m=DEFAULT_CELL_M if args.cell_m is None else args.cell_m,
+                                   progress=progress)
     if args.output is not None:
         write_output(args.output, result.save_npz, prog="delta-pin workspace")
     if args.plot is not None:
@@ -49,9 +57,37 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _table(s: dict) -> str:
+@contextmanager
+def grid_progress_bar() -> Iterator[Callable[[int, int], None]]:
+    """A ``progress(done, total)`` callback drawing a tqdm bar on stderr, closed on exit.
+
+    The bar appears only on a terminal and only for grids of at least :data:`PROGRESS_MIN_POINTS`
+    points; off a terminal (a pipe, a log file, the tests) nothing is written.
+    """
+    bar: Any = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            if not (sys.stderr.isatty() and total >= PROGRESS_MIN_POINTS):
+                bar = False  # decided once, at the first call
+                return
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, desc="workspace grid", unit="pt", unit_scale=True, file=sys.stderr, leave=False)
+        if bar:
+            bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        if bar:
+            bar.close()
+
+
+def _table(s: dict[str, Any]) -> str:
     """The summary as aligned text lines."""
-    def length(v):
+    def length(v: float | None) -> str:
         return "—" if v is None else f"{v:.4f} m"
 
     cyl, box = s["cylinder"], s["box"]
