@@ -8,6 +8,11 @@ linear-segment-with-parabolic-blends profile: constant acceleration ``amax`` for
 Acceleration jumps at the switch times 0, τ, T − τ, T. A sample exactly on a switch is given the
 phase that *starts* there (the command applied from that instant), except that t = T belongs to
 the deceleration. Compare quantities on either side of a switch, never across it.
+
+A :class:`Trajectory` is a :class:`~delta_pin.motion.Motion`: it keeps the robot it was built for,
+and :meth:`Trajectory.evaluate` gives the line at any time, on either side of a switch
+(``side="right"``: the phase that starts there, as above; ``"left"``: the one that ends there, the
+thesis grid's rule). One segment: the same robot all along.
 """
 
 from __future__ import annotations
@@ -16,9 +21,11 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InvalidParametersError, check_point, format_point
 from .kinematics import JointMotion, joint_motion
+from .motion import Segment, check_side
 from .params import DeltaParams
 from .reference import thesis_trajectory
 
@@ -48,7 +55,7 @@ class LSPBProfile:
     peak_speed: float = field(init=False)
     triangular: bool = field(init=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("length", "vmax", "amax"):
             value = getattr(self, name)
             if not math.isfinite(value):
@@ -73,14 +80,29 @@ class LSPBProfile:
         """The instants [s] where the acceleration jumps: 0, τ, T − τ, T (τ = T − τ if triangular)."""
         return np.array([0.0, self.blend_time, self.duration - self.blend_time, self.duration])
 
-    def phase(self, t: np.ndarray) -> np.ndarray:
-        """Phase of each time: a switch belongs to the phase it starts; T to the deceleration."""
+    @property
+    def distinct_switch_times(self) -> np.ndarray:
+        """The switch times without the empty cruise of a triangular profile (or one shorter than 1e-12·T)."""
+        s = self.switch_times
+        keep = [s[0]]
+        for x in s[1:-1]:
+            if x - keep[-1] > 1e-12 * self.duration:
+                keep.append(x)
+        if s[-1] - keep[-1] <= 1e-12 * self.duration:
+            keep.pop()
+        keep.append(s[-1])
+        return np.array(keep)
+
+    def phase(self, t: ArrayLike, side: str = "right") -> np.ndarray:
+        """Phase of each time: a switch belongs to the phase it starts (``side="right"``, T to the
+        deceleration) or to the phase it ends (``side="left"``, 0 to the acceleration)."""
         t = np.asarray(t, dtype=float)
         tau, t2 = self.blend_time, self.duration - self.blend_time
-        ph = np.where(t < tau, ACCELERATE, np.where(t < t2, CRUISE, DECELERATE))
-        return ph
+        if check_side(side) == "left":
+            return np.where(t <= tau, ACCELERATE, np.where(t <= t2, CRUISE, DECELERATE))
+        return np.where(t < tau, ACCELERATE, np.where(t < t2, CRUISE, DECELERATE))
 
-    def evaluate(self, t, phase=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: ArrayLike, phase: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Arc length s [m], speed ṡ [m/s] and acceleration s̈ [m/s²] at times t [s], each (N,).
 
         ``phase`` (N,) picks the formula for each sample (default :meth:`phase`); each formula is
@@ -112,7 +134,7 @@ def uniform_grid(profile: LSPBProfile, dt: float = 1e-3) -> tuple[np.ndarray, np
     if dt > profile.duration:
         raise InvalidParametersError(
             f"time step dt = {dt} s exceeds the trajectory duration {profile.duration:.6g} s", "dt", dt)
-    n = int(math.floor(profile.duration / dt + 1e-9))
+    n = math.floor(profile.duration / dt + 1e-9)
     t = np.concatenate([np.arange(n + 1) * dt, profile.switch_times])
     t = np.unique(np.clip(t, 0.0, profile.duration))
     # merge samples closer than a rounding error to a switch time into the switch itself
@@ -146,14 +168,14 @@ def thesis_grid(profile: LSPBProfile, pas1: int = 50, pas2: int = 150) -> tuple[
         acc += step
         t[k] = acc
     t[-1] = T
-    phase = np.where(t <= tau, ACCELERATE, np.where(t <= T - tau, CRUISE, DECELERATE))
-    return t, phase
+    return t, profile.phase(t, side="left")
 
 
 # ---------------------------------------------------------------------------- trajectories
 @dataclass(frozen=True)
 class Trajectory:
-    """A sampled straight-line platform trajectory and the joint motion that realises it.
+    """A sampled straight-line platform trajectory and the joint motion that realises it; a
+    :class:`~delta_pin.motion.Motion` (it can be evaluated at any time, not only at its samples).
 
     Attributes:
         t: (N,) sample times [s].
@@ -161,6 +183,7 @@ class Trajectory:
         p, v, a: (N, 3) platform position [m], velocity [m/s], acceleration [m/s²].
         joints: every joint's q, q̇, q̈ (motors: ``joints.theta`` etc.).
         start, end: (3,) end points [m]; profile: the time law.
+        params: the robot it was built for (its one segment's robot).
     """
 
     t: np.ndarray
@@ -172,6 +195,7 @@ class Trajectory:
     start: np.ndarray
     end: np.ndarray
     profile: LSPBProfile
+    params: DeltaParams
 
     @property
     def theta(self) -> np.ndarray:
@@ -179,10 +203,38 @@ class Trajectory:
         return self.joints.theta
 
     def __len__(self) -> int:
-        return self.t.size
+        return int(self.t.size)
+
+    # -------------------------------------------------------------- the Motion protocol
+    @property
+    def duration(self) -> float:
+        """T [s]."""
+        return self.profile.duration
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """0, τ, T − τ, T [s] (0, τ, T if triangular): where the acceleration jumps."""
+        return self.profile.distinct_switch_times
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        """One segment: the robot the trajectory was built for, from 0 to T."""
+        return (Segment(0.0, self.profile.duration, self.params),)
+
+    def evaluate(self, t: ArrayLike, side: str = "right") -> JointMotion:
+        """The line's joint motion at times t (N,) [s]; at a switch the phase that starts (``"right"``)
+        or ends (``"left"``) there.
+
+        Raises:
+            InvalidParametersError: a time outside [0, T].
+            UnreachableError, SingularConfigurationError: see :func:`~delta_pin.kinematics.joint_motion`.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        return _line_motion(self.params, self.start, self.end, self.profile, t, self.profile.phase(t, side))[3]
 
 
-def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *, dt: float | None = 1e-3,
+def line_trajectory(params: DeltaParams, start: ArrayLike, end: ArrayLike, vmax: float, amax: float, *,
+                    dt: float | None = 1e-3,
                     grid: str = "uniform", pas1: int = 50, pas2: int = 150) -> Trajectory:
     """A straight line from ``start`` to ``end`` [m] with an LSPB profile.
 
@@ -205,7 +257,8 @@ def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *
     return sample_line(params, start, end, profile, t, phase)
 
 
-def line_profile(start, end, vmax: float, amax: float) -> tuple[np.ndarray, np.ndarray, LSPBProfile]:
+def line_profile(start: ArrayLike, end: ArrayLike, vmax: float, amax: float
+                 ) -> tuple[np.ndarray, np.ndarray, LSPBProfile]:
     """The checked end points (3,) [m] and the LSPB profile of a straight line from ``start`` to ``end``.
 
     Raises:
@@ -225,18 +278,26 @@ def builtin_profile(number: int) -> tuple[np.ndarray, np.ndarray, LSPBProfile]:
     return line_profile(spec.start, spec.end, spec.vmax, spec.amax)
 
 
-def sample_line(params: DeltaParams, start, end, profile: LSPBProfile, t, phase=None) -> Trajectory:
+def sample_line(params: DeltaParams, start: ArrayLike, end: ArrayLike, profile: LSPBProfile, t: ArrayLike,
+                phase: ArrayLike | None = None) -> Trajectory:
     """Evaluate a line trajectory at arbitrary times ``t`` [s] (optionally with explicit phases)."""
     start, end = check_point(start, "start"), check_point(end, "end")
     t = np.asarray(t, dtype=float)
+    phase = profile.phase(t) if phase is None else np.asarray(phase)
+    p, v, a, joints = _line_motion(params, start, end, profile, t, phase)
+    return Trajectory(t=t, phase=phase, p=p, v=v, a=a, joints=joints, start=start, end=end, profile=profile,
+                      params=params)
+
+
+def _line_motion(params: DeltaParams, start: np.ndarray, end: np.ndarray, profile: LSPBProfile, t: np.ndarray,
+                 phase: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, JointMotion]:
+    """p, v, a (N, 3) and the joint motion of the line at times t (N,) [s] in the given phases (N,)."""
     direction = (end - start) / profile.length
     s, sd, sdd = profile.evaluate(t, phase)
     p = start + s[:, None] * direction
     v = sd[:, None] * direction
     a = sdd[:, None] * direction
-    joints = joint_motion(params, p, v, a, times=t)
-    return Trajectory(t=t, phase=profile.phase(t) if phase is None else np.asarray(phase), p=p, v=v, a=a,
-                      joints=joints, start=start, end=end, profile=profile)
+    return p, v, a, joint_motion(params, p, v, a, times=t)
 
 
 def builtin_trajectory(number: int, params: DeltaParams | None = None, *, dt: float | None = 1e-3,

@@ -14,6 +14,10 @@ Objectives (:func:`plan_cycle`):
   (:mod:`delta_pin.cycle.energy`; κ = 1 is minimum time, κ = 0 minimum energy);
 * ``"energy"``: minimum copper losses — alone (κ = 0) or with a fixed cycle time S, found as the
   common weight w on time (``w·T + ∫u² dt`` per leg) whose legs add up to S.
+
+A :class:`Cycle` is a :class:`~delta_pin.motion.Motion`: its switch times are every grid point of
+every leg's time law (s̈ may jump at each), its segments are its legs with their robots (the
+payload on the loaded legs only), so it can be replayed, simulated and shown like a line.
 """
 
 from __future__ import annotations
@@ -23,10 +27,12 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError, format_point
 from ..kinematics import JointMotion, joint_motion
+from ..motion import Segment, assemble, check_side
 from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
@@ -67,9 +73,15 @@ class Leg:
     def duration(self) -> float:
         return self.law.duration
 
-    def motion(self, t, side: str = "right") -> JointMotion:
+    def motion(self, t: ArrayLike, side: str = "right") -> JointMotion:
         """Platform and joint motion at local times t ∈ [0, duration] [s]."""
         s, sd, sdd = self.law.at(t, side)
+        return _motion(self.params, self.path, s, sd, sdd)
+
+    def motion_in(self, interval: np.ndarray, tau: np.ndarray) -> JointMotion:
+        """Platform and joint motion at times τ (N,) [s] after the start of grid intervals ``interval`` (N,)
+        of its law (each τ within [0, dt_i]): the formula of that interval even at its ends."""
+        s, sd, sdd = self.law.local(interval, np.clip(tau, 0.0, self.law.dt[interval]))
         return _motion(self.params, self.path, s, sd, sdd)
 
 
@@ -114,12 +126,66 @@ class Cycle:
         """Start time of each leg [s]."""
         return np.concatenate([[0.0], np.cumsum([leg.duration for leg in self.legs])[:-1]])
 
+    # -------------------------------------------------------------- the Motion protocol
+    @property
+    def duration(self) -> float:
+        """The cycle time [s]."""
+        return self.cycle_time
+
+    @cached_property
+    def _grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every grid point of every leg in cycle time (K + 1,) [s], and per grid interval (K,) its leg
+        and its index in that leg's law. A leg's end is the next leg's start; the last is the cycle time."""
+        times, leg, index = [], [], []
+        for k, (law_leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
+            n = len(law_leg.law.s) - 1
+            times.append(t0 + law_leg.law.t[:-1])
+            leg.append(np.full(n, k))
+            index.append(np.arange(n))
+        return np.concatenate([*times, [self.cycle_time]]), np.concatenate(leg), np.concatenate(index)
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Every grid point of every leg's time law [s] (s̈ may jump at each), 0 first, the cycle time last."""
+        return self._grid[0]
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        """One per leg, with the leg's robot: the picked object's mass rides on the loaded legs only."""
+        starts = self.starts
+        ends = [*starts[1:], self.cycle_time]
+        return tuple(Segment(float(t0), float(t1), leg.params)
+                     for leg, t0, t1 in zip(self.legs, starts, ends, strict=True))
+
+    def evaluate(self, t: ArrayLike, side: str = "right") -> JointMotion:
+        """The cycle's joint motion at cycle times t (N,) [s]; on a grid point (a leg's start or end
+        included) the interval that starts there (``"right"``) or ends there (``"left"``).
+
+        Raises:
+            InvalidParametersError: a time outside [0, cycle time] or a bad side.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        times, leg_of, index_of = self._grid
+        slack = 1e-12 * self.cycle_time
+        if np.any(t < -slack) or np.any(t > times[-1] + slack) or not np.all(np.isfinite(t)):
+            bad = t[(t < -slack) | (t > times[-1] + slack) | ~np.isfinite(t)][0]
+            raise InvalidParametersError(f"time {bad} s lies outside the cycle [0, {self.cycle_time:.6g}] s", "t", bad)
+        j = np.clip(np.searchsorted(times, t, side=check_side(side)) - 1, 0, len(leg_of) - 1)
+        # τ from the interval's own start time in cycle time, so a t on a grid point is exactly τ = 0
+        # (or the interval's full length from the left), never a rounding away on the wrong side
+        tau = t - times[j]
+        parts = []
+        for k in np.unique(leg_of[j]):
+            idx = np.flatnonzero(leg_of[j] == k)
+            parts.append((idx, self.legs[int(k)].motion_in(index_of[j[idx]], tau[idx])))
+        return parts[0][1] if len(parts) == 1 else assemble(len(t), parts)
+
     @cached_property
     def quadrature(self) -> dict:
         """Samples of every leg (:data:`METRIC_SAMPLES` per grid interval, both ends) with Simpson
         weights, their joint motion and torques from an independent inverse-dynamics run."""
-        parts = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
+        parts: dict[str, list[np.ndarray]] = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
             t, s, sd, sdd, w = leg.law.sample(METRIC_SAMPLES)
             motion = _motion(leg.params, leg.path, s, sd, sdd)
             parts["t"].append(t0 + t)
@@ -144,9 +210,10 @@ class Cycle:
         """
         if not (math.isfinite(dt) and dt > 0.0):
             raise InvalidParametersError(f"sample step dt must be > 0 s, got {dt}", "dt", dt)
-        out = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot", "tau")}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
-            n = max(1, int(math.ceil(leg.duration / dt - 1e-9)))
+        out: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot",
+                                                          "tau")}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
+            n = max(1, math.ceil(leg.duration / dt - 1e-9))
             local = np.linspace(0.0, leg.duration, n + 1)
             if k < len(self.legs) - 1:
                 local = local[:-1]
