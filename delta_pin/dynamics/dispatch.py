@@ -6,6 +6,9 @@
   rounding error;
 * ``"lagrange"``: the thesis's Method A (:mod:`delta_pin.dynamics.lagrange`), lumped model only;
 * ``"virtual_work"``: the thesis's Method B (:mod:`delta_pin.dynamics.virtual_work`), lumped model only.
+
+:func:`motion_torques` gives the torques of a :class:`~delta_pin.motion.Motion` at any times, each
+sample computed for the robot of its segment (a cycle's payload on its loaded legs only).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from ..description import check_mass_model
 from ..errors import InvalidParametersError
 from ..kinematics import JointMotion
 from ..model import DeltaModel
+from ..motion import Motion, MotionSamples, per_segment, sample, take
 from ..params import DeltaParams
 from . import lagrange, leg_solver, virtual_work
 from .closed_loop import ClosedLoopForces, inverse_dynamics
@@ -102,3 +106,27 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
             f"method {method} models only the lumped mass model, not {mass_model!r}", "mass_model", mass_model)
     solver = lagrange.torques if method == "lagrange" else virtual_work.torques
     return solver(params, motion.p, motion.v, motion.a, f_ext)
+
+
+def motion_torques(motion: Motion, t: np.ndarray, method: str = "pinocchio", mass_model: str = "lumped", *,
+                   side: str = "right", num_threads: int = 1) -> np.ndarray:
+    """Motor torques τ [N·m], (N, 3), of a motion at times t (N,) [s], each for the robot of its segment.
+
+    At a segment boundary ``side`` picks the segment: ``"right"`` the one that starts there, ``"left"``
+    the one that ends there (a cycle's place instant: without and with the payload).
+    """
+    return sampled_torques(motion, sample(motion, t, side), method, mass_model, num_threads=num_threads)
+
+
+def sampled_torques(motion: Motion, samples: MotionSamples, method: str = "pinocchio", mass_model: str = "lumped",
+                    *, num_threads: int = 1) -> np.ndarray:
+    """Motor torques τ [N·m], (N, 3), of samples of ``motion`` (:func:`~delta_pin.motion.sample`), each
+    computed for the robot (``segments[k].params``) of its segment, one batch per segment."""
+    segments = motion.segments
+    parts = per_segment(samples)
+    if len(parts) == 1:  # the whole batch at once: the same call as torques() on it
+        return torques(segments[parts[0][0]].params, samples.joints, method, mass_model, num_threads=num_threads)
+    out = np.empty((len(samples), 3))
+    for k, idx in parts:
+        out[idx] = torques(segments[k].params, take(samples.joints, idx), method, mass_model, num_threads=num_threads)
+    return out
