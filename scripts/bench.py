@@ -198,26 +198,27 @@ def mujoco_run(repeats: int) -> dict[str, float]:
     """Steps per second of the open-loop MuJoCo replay: rollout against a Python mj_step loop."""
     import mujoco
 
-    from delta_pin.sim.mujoco_engine import MujocoDelta, captured_warnings, replay, step_open_loop, step_schedule
+    from delta_pin.sim.mujoco_engine import MujocoDelta, captured_warnings, replay, step_schedule
+    from delta_pin.sim.mujoco_loop import step_open_loop
 
     params = DeltaParams()
     traj = builtin_trajectory(1, params)
-    sched = step_schedule(params, traj)
+    sched = step_schedule(traj)
     feed = replay(params, traj, "distributed", schedule=sched).feed_torque
     eng = MujocoDelta(params, "distributed")
     q_ref, v_ref, _ = eng.to_generalized(sched.reference.joints)
     controls = np.zeros((sched.steps, eng.model.nu))
     controls[:, eng.actuators] = feed
-    first = {ph: int(np.flatnonzero(sched.phase == ph)[0]) for ph in np.unique(sched.phase)}
+    first = {ph: int(np.flatnonzero(sched.stretch == ph)[0]) for ph in np.unique(sched.stretch)}
     m, d = eng.model, eng.data
 
     def rollout_path():
         eng.set_state(q_ref[0], v_ref[0])
-        step_open_loop(eng, sched, controls)
+        step_open_loop([eng], sched, controls)
 
     def loop_path():
         eng.set_state(q_ref[0], v_ref[0])
-        for k, ph in enumerate(sched.phase):
+        for k, ph in enumerate(sched.stretch):
             m.opt.timestep = sched.h[first[ph]]
             d.ctrl[:] = controls[k]
             mujoco.mj_step(m, d)

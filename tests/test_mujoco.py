@@ -267,13 +267,13 @@ def test_soft_inverse_is_not_the_actuator_torque():
 @pytest.fixture(scope="module")
 def fast():
     traj = builtin_trajectory(1)
-    return traj, step_schedule(THESIS, traj)
+    return traj, step_schedule(traj)
 
 
 @pytest.fixture(scope="module")
 def slow():
     traj = builtin_trajectory(5)
-    return traj, step_schedule(THESIS, traj)
+    return traj, step_schedule(traj)
 
 
 def test_schedule_is_aligned_and_fine(fast):
@@ -281,10 +281,10 @@ def test_schedule_is_aligned_and_fine(fast):
     for ts in traj.profile.switch_times:
         assert np.min(np.abs(sched.t - ts)) == 0.0
     assert sched.h.max() <= 1e-4 * (1 + 1e-12) and sched.t[-1] == traj.profile.duration
-    # each node pair lies inside its step, with the step's phase
+    # each node pair lies inside its step, with the step's stretch (its LSPB phase)
     nodes = sched.nodes.t.reshape(-1, 2)
     assert np.all((nodes > sched.t[:-1, None]) & (nodes < sched.t[1:, None]))
-    np.testing.assert_array_equal(sched.nodes.phase.reshape(-1, 2)[:, 0], sched.phase)
+    np.testing.assert_array_equal(sched.nodes.stretch.reshape(-1, 2)[:, 0], sched.stretch)
 
 
 @pytest.mark.parametrize("mass_model", MASS_MODELS)
@@ -330,8 +330,8 @@ def test_open_loop_replay_is_a_plain_step_loop_bit_for_bit(fast):
     q_ref, v_ref, _ = eng.to_generalized(sched.reference.joints)
     eng.set_state(q_ref[0], v_ref[0])
     platform = [eng.data.qpos[eng.platform_q].copy()]
-    first = {ph: np.flatnonzero(sched.phase == ph)[0] for ph in np.unique(sched.phase)}
-    for k, ph in enumerate(sched.phase):
+    first = {ph: np.flatnonzero(sched.stretch == ph)[0] for ph in np.unique(sched.stretch)}
+    for k, ph in enumerate(sched.stretch):
         eng.model.opt.timestep = sched.h[first[ph]]  # one MuJoCo step per phase: its steps are equal
         eng.data.ctrl[eng.actuators] = rp.feed_torque[k]
         mujoco.mj_step(eng.model, eng.data)

@@ -145,7 +145,7 @@ def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: 
     if mujoco:
         from ..sim.mujoco_engine import step_schedule
 
-        schedule = step_schedule(params, result.trajectory)  # shared by the mass models
+        schedule = step_schedule(result.trajectory)  # shared by the mass models
     for mm in MASS_MODELS:
         result.add(trajectory_run(number, mm, params, mujoco, tau=result.tau[mm], schedule=schedule))
     return result
@@ -194,7 +194,7 @@ def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bo
         from ..sim import mujoco_engine
 
         tau = torques(params, traj.joints, "pinocchio", mass_model) if tau is None else tau
-        schedule = mujoco_engine.step_schedule(params, traj) if schedule is None else schedule
+        schedule = mujoco_engine.step_schedule(traj) if schedule is None else schedule
         run.mujoco_inverse = mujoco_engine.inverse_agreement(params, traj, mass_model, tau)
         run.mujoco_replay = mujoco_engine.replay(params, traj, mass_model, schedule=schedule)
         fitted["mujoco"] = fitted_growth_rate(run.mujoco_replay.t, run.mujoco_replay.error)

@@ -24,13 +24,18 @@ of the soft model would take an acceleration that violates the closures by exact
 that depends on ``solimp``. The actuator torques need the rigid solve above; :func:`soft_inverse`
 exists to show the difference (see the tests).
 
-**Forward replay** (:func:`replay`). Pinocchio's torques drive MuJoCo's motors open loop (or with an
-optional PD loop on the motor angles around the reference), RK4 at ``timestep`` from the exact
-initial state. Steps are aligned with the LSPB switch times (:func:`delta_pin.sim.replay.step_grid`); a
-``motor`` actuator holds its control over a step, so each step's control is the *mean* of the
-analytic-trajectory torque over the step (two-point Gauss–Legendre, exact to O(h⁴)), which gives
-the velocity change of each step the right impulse even where the acceleration jumps. The torques
-come from Pinocchio's RNEA at every node (:func:`feed_torques`), never from interpolating a coarse grid.
+**Forward replay** (:func:`replay`). Pinocchio's torques drive MuJoCo's motors, RK4 at ``timestep``
+from the exact initial state, for any :class:`~delta_pin.motion.Motion` (a line, a cycle, …). Steps are
+aligned with every switch time of the motion (:mod:`delta_pin.sim.mujoco_loop`); a ``motor``
+actuator holds its control over a step, so each step's feed-forward is the *mean* of the motion's
+torque over the step (two-point Gauss–Legendre, exact to O(h⁴)), which gives the velocity change of
+each step the right impulse even where the acceleration jumps. The torques come from Pinocchio's
+RNEA at every node, each for its segment's robot (:func:`~delta_pin.dynamics.dispatch.sampled_torques`),
+never from interpolating a coarse grid, and each segment is stepped on the MuJoCo model of its robot
+(a cycle's payload rides on the platform body from pick to place only; the state and the solver's
+warm start carry across). A controller object (:mod:`delta_pin.sim.controllers`) turns the
+feed-forward into the motor commands: open loop by default, ``pd=(Kp, Kd)`` for a PD loop on the
+motor angles around it, or any ``controller=``.
 
 The replay departs from exact forward dynamics by O(dt²): the held command (its step mean is right,
 its position effect is off by ~dt²/12 of the torque change) and the soft closures (time constant
@@ -51,17 +56,32 @@ from ..description import check_mass_model
 from ..errors import DeltaPinError, InvalidParametersError
 from ..export.mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
 from ..kinematics import JointMotion, closure_gaps
+from ..motion import Motion, check_motion, segment_robots
 from ..params import DeltaParams
-from ..trajectory import Trajectory, sample_line
-from .replay import Tracking, step_grid
+from ..trajectory import Trajectory
+from .controllers import DEFAULT_PD_GAINS, Controller, FeedForward, PDController, check_gains
+from .mujoco_loop import GAUSS_NODES, StepSchedule, simulate, step_schedule
+from .replay import Tracking
 
 MIN_MUJOCO = (3, 2)
 """Oldest MuJoCo release with site-based ``connect`` and the API used here."""
-DEFAULT_PD_GAINS = (1e4, 200.0)
-"""Kp [N·m/rad], Kd [N·m·s/rad] of the optional PD loop: ~100 rad/s, critically damped, on an arm of
-~1 kg·m², far below the 1e4 rad/s step rate (so holding it over a step is harmless)."""
-GAUSS_NODES = (0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0))
-"""Two-point Gauss–Legendre nodes on [0, 1] (equal weights): the step mean of a smooth torque to O(h⁴)."""
+__all__ = [
+    "DEFAULT_PD_GAINS",
+    "GAUSS_NODES",
+    "MIN_MUJOCO",
+    "MujocoDelta",
+    "MujocoInverse",
+    "MujocoReplay",
+    "StepSchedule",
+    "captured_warnings",
+    "feed_torques",
+    "inverse_agreement",
+    "inverse_torques",
+    "replay",
+    "require_mujoco",
+    "soft_inverse",
+    "step_schedule",
+]
 
 
 def require_mujoco():
@@ -100,7 +120,9 @@ class MujocoDelta:
 
     Attributes:
         params, mass_model, xml: what it was built from (the MJCF text).
+        mujoco: the ``mujoco`` module (so code using an engine needs no import of its own).
         model, data: ``mujoco.MjModel`` / ``MjData``.
+        platform_body: the platform body's id (its mass is the platform's plus the payload's).
         leg_q, leg_v: (3, 3) qpos / dof addresses of the leg joints, (leg, joint) as in ``LEG_JOINTS``.
         platform_q, platform_v: (3,) addresses of the platform slides x, y, z.
         actuated_v: (3,) dof addresses of the motors; actuators: (3,) their actuator ids, motor order.
@@ -110,7 +132,7 @@ class MujocoDelta:
     def __init__(self, params: DeltaParams | None = None, mass_model: str = "lumped", *,
                  timestep: float = DEFAULT_TIMESTEP):
         mujoco = require_mujoco()
-        self._mj = mujoco
+        self.mujoco = mujoco
         self.params = DeltaParams() if params is None else params
         self.mass_model = check_mass_model(mass_model)
         self.xml = mjcf_text(self.params, mass_model, timestep=timestep)
@@ -128,6 +150,7 @@ class MujocoDelta:
         self.actuators = np.array([m.actuator(f"motor{i}").id for i in LEGS])
         self.site_a = np.array([m.site(f"leg{i}_loop_a").id for i in LEGS])
         self.site_b = np.array([m.site(f"leg{i}_loop_b").id for i in LEGS])
+        self.platform_body = int(m.body("platform").id)
         self._jac = (np.zeros((3, m.nv)), np.zeros((3, m.nv)))
 
     @property
@@ -150,7 +173,7 @@ class MujocoDelta:
         """Load a state and run the position and velocity stages (``mj_forward``)."""
         self.data.qpos[:] = qpos
         self.data.qvel[:] = 0.0 if qvel is None else qvel
-        self._mj.mj_forward(self.model, self.data)
+        self.mujoco.mj_forward(self.model, self.data)
 
     def equality_residual(self) -> np.ndarray:
         """``loop_a − loop_b`` site positions [m] of the current state, world axes, (9,) (legs in order)."""
@@ -161,9 +184,9 @@ class MujocoDelta:
         """J_eq (9, nv): ∂(loop_a − loop_b)/∂q̇ from ``mj_jacSite`` at the current (computed) positions."""
         jac = np.empty((9, self.nv))
         ja, jb = self._jac
-        for leg, (sa, sb) in enumerate(zip(self.site_a, self.site_b)):
-            self._mj.mj_jacSite(self.model, self.data, ja, None, int(sa))
-            self._mj.mj_jacSite(self.model, self.data, jb, None, int(sb))
+        for leg, (sa, sb) in enumerate(zip(self.site_a, self.site_b, strict=True)):
+            self.mujoco.mj_jacSite(self.model, self.data, ja, None, int(sa))
+            self.mujoco.mj_jacSite(self.model, self.data, jb, None, int(sb))
             jac[3 * leg:3 * leg + 3] = ja - jb
         return jac
 
@@ -171,9 +194,9 @@ class MujocoDelta:
         """The open-chain joint-space mass matrix (nv, nv) [SI] at the current state (armature included)."""
         out = np.zeros((self.nv, self.nv))
         try:  # MuJoCo 4 takes the data; 3.x took the packed matrix data.qM
-            self._mj.mj_fullM(self.model, self.data, out)
+            self.mujoco.mj_fullM(self.model, self.data, out)
         except TypeError:
-            self._mj.mj_fullM(self.model, out, self.data.qM)
+            self.mujoco.mj_fullM(self.model, out, self.data.qM)
         return out
 
     def disabled(self, *flags):
@@ -186,7 +209,7 @@ class _Disabled:
         self.opt = engine.model.opt
         self.bits = 0
         for name in flags:
-            self.bits |= int(getattr(engine._mj.mjtDisableBit, f"mjDSBL_{name}"))
+            self.bits |= int(getattr(engine.mujoco.mjtDisableBit, f"mjDSBL_{name}"))
 
     def __enter__(self):
         self.saved = int(self.opt.disableflags)
@@ -232,7 +255,7 @@ def inverse_torques(params: DeltaParams, motion: JointMotion, mass_model: str = 
     from ..dynamics.closed_loop import solve_actuation
 
     eng = MujocoDelta(params, mass_model) if engine is None else engine
-    mj, m, d = eng._mj, eng.model, eng.data
+    mj, m, d = eng.mujoco, eng.model, eng.data
     q, v, a = eng.to_generalized(motion)
     n = len(motion)
     qfrc = np.empty((n, eng.nv))
@@ -261,7 +284,7 @@ def soft_inverse(engine: MujocoDelta, qpos: np.ndarray, qvel: np.ndarray, qacc: 
     Not actuator torques (see the module docstring): the soft constraint force is computed from the
     state and ``solref``/``solimp``, and the rest is attributed to every DoF, passive ones included.
     """
-    mj, d = engine._mj, engine.data
+    mj, d = engine.mujoco, engine.data
     with engine.disabled("CONTACT"):
         d.qpos[:], d.qvel[:], d.qacc[:] = qpos, qvel, qacc
         mj.mj_inverse(engine.model, d)
@@ -305,54 +328,18 @@ def feed_torques(params: DeltaParams, motion: JointMotion, mass_model: str) -> n
 
 # ---------------------------------------------------------------------------- forward replay
 @dataclass(frozen=True)
-class StepSchedule:
-    """The RK4 steps of a replay and the trajectory evaluated where the replay needs it.
-
-    Attributes:
-        t: (S + 1,) step boundaries [s], aligned with the LSPB switches.
-        h: (S,) step lengths [s]; phase: (S,) LSPB phase of each step.
-        reference: the trajectory at ``t`` (each step's start state and its end target).
-        nodes: the trajectory at the Gauss–Legendre nodes, (2S,) samples, node pairs per step, each
-            with its step's phase.
-    """
-
-    t: np.ndarray
-    h: np.ndarray
-    phase: np.ndarray
-    reference: Trajectory
-    nodes: Trajectory
-
-    @property
-    def steps(self) -> int:
-        return int(self.h.size)
-
-
-def step_schedule(params: DeltaParams, trajectory: Trajectory, timestep: float = DEFAULT_TIMESTEP) -> StepSchedule:
-    """Steps no longer than ``timestep`` [s] per LSPB phase, and the trajectory at their boundaries and nodes."""
-    grid = step_grid(trajectory, timestep)
-    t = np.concatenate([grid[0][1][:1]] + [ends[1:] for _, ends in grid])
-    h = np.concatenate([np.diff(ends) for _, ends in grid])
-    phase = np.concatenate([np.full(ends.size - 1, ph) for ph, ends in grid])
-    starts = t[:-1]
-    node_t = np.stack([starts + x * h for x in GAUSS_NODES], axis=1).reshape(-1)
-    node_phase = np.repeat(phase, len(GAUSS_NODES))
-    prof = trajectory.profile
-    node_t = np.clip(node_t, 0.0, prof.duration)
-    ref = sample_line(params, trajectory.start, trajectory.end, prof, t)
-    nodes = sample_line(params, trajectory.start, trajectory.end, prof, node_t, node_phase)
-    return StepSchedule(t=t, h=h, phase=phase, reference=ref, nodes=nodes)
-
-
-@dataclass(frozen=True)
 class MujocoReplay(Tracking):
     """Result of :func:`replay`: the :class:`~delta_pin.sim.replay.Tracking` fields (the constraint
     violation from MuJoCo's site positions), and
 
     Attributes:
         feed_torque: (S, 3) each step's feed-forward torque, the step mean of Pinocchio's [N·m].
-        pd_torque: (S, 3) the PD loop's torque per step [N·m] (zeros open loop); max_pd_torque its max |·|.
-        pd_gains: (Kp [N·m/rad], Kd [N·m·s/rad]) or None (open loop).
+        pd_torque: (S, 3) the feedback part of the applied torque per step [N·m] (the PD loop's own
+            torque; zeros open loop); max_pd_torque its max |·|.
+        pd_gains: (Kp [N·m/rad], Kd [N·m·s/rad]) of a PD loop, or None.
         timestep: the longest step [s].
+        torque: (S, 3) the torque applied over each step [N·m].
+        platform_mass: (S,) the plant's platform body mass over each step [kg] (platform + payload).
     """
 
     feed_torque: np.ndarray
@@ -360,138 +347,137 @@ class MujocoReplay(Tracking):
     max_pd_torque: float
     pd_gains: tuple[float, float] | None
     timestep: float
+    torque: np.ndarray
+    platform_mass: np.ndarray
 
 
-def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distributed", *,
+def replay(params: DeltaParams | None, motion: Motion, mass_model: str = "distributed", *,
            timestep: float = DEFAULT_TIMESTEP, pd: tuple[float, float] | None = None,
-           torque_params: DeltaParams | None = None, schedule: StepSchedule | None = None,
-           feed: np.ndarray | None = None) -> MujocoReplay:
-    """Drive MuJoCo's delta with Pinocchio's torques for a trajectory; RK4, exact initial state.
+           controller: Controller | None = None, torque_params: DeltaParams | None = None,
+           schedule: StepSchedule | None = None, feed: np.ndarray | None = None) -> MujocoReplay:
+    """Drive MuJoCo's delta with Pinocchio's torques for a motion; RK4, exact initial state.
 
     Open loop the controls are known before the run, so MuJoCo steps them by itself
-    (``mujoco.rollout``, one call per LSPB phase, the solver's warm start carried across):
-    the same ``mj_step`` sequence as a Python loop, bit for bit, without the interpreter between
-    steps. With ``pd`` the loop needs the state at each step and runs in Python.
+    (``mujoco.rollout``, one call per stretch, the solver's warm start carried across): the same
+    ``mj_step`` sequence as a Python loop, bit for bit, without the interpreter between steps. A
+    controller that measures the state (``pd``, most custom ones) runs in the Python loop.
 
     Args:
-        params, trajectory: the robot (MJCF and reference) and the planned motion.
+        params: the robot (checked to be every segment's), or None to take each segment's robot
+            from the motion (the MJCF of each segment and its torques).
+        motion: the planned motion (a :class:`~delta_pin.trajectory.Trajectory`, a cycle, …).
         mass_model: ``lumped``, ``distributed`` or ``adams`` (the same for the MJCF and the torques).
-        timestep: longest RK4 step [s] (steps are aligned with the LSPB switches).
+        timestep: longest RK4 step [s] (steps are aligned with the motion's switch times).
         pd: optional (Kp, Kd) of a PD loop on the motor angles around the reference, sampled at each
-            step start and held over the step like the feed-forward.
-        torque_params: the robot the feed torques are computed for (default ``params``); a different
-            mass (say a 10 g heavier payload) shows how the replay exposes a model error.
-        schedule: a :func:`step_schedule` of the same trajectory and timestep to reuse (it does not
+            step start and held over the step like the feed-forward (a :class:`PDController`).
+        controller: a controller to run instead, e.g. one built on this replay's ``schedule`` and
+            ``feed`` (not with ``pd``).
+        torque_params: the robot the feed torques are computed for on every segment (default: each
+            segment's own); a different mass (say a 10 g heavier payload) shows how the replay
+            exposes a model error.
+        schedule: a :func:`step_schedule` of the same motion and timestep to reuse (it does not
             depend on the mass model).
         feed: the step-mean feed torques (S, 3) [N·m] of this schedule and mass model to reuse (a
             previous replay's ``feed_torque``); ``torque_params`` is then ignored.
 
     Raises:
-        InvalidParametersError: bad timestep or gains, a schedule of another timestep, or a feed of
-            another shape.
+        InvalidParametersError: bad timestep or gains, ``pd`` with ``controller``, a schedule of
+            another timestep or motion, a feed of another shape, ``params`` not the motion's robot.
         DeltaPinError: the simulation produced non-finite states.
     """
     check_mass_model(mass_model)
+    motion = check_motion(motion)
+    robots = segment_robots(motion, params)
     if not (math.isfinite(timestep) and timestep > 0.0):
         raise InvalidParametersError(f"timestep must be > 0 s, got {timestep}", "timestep", timestep)
     if pd is not None:
-        if len(pd) != 2 or not all(math.isfinite(g) and g >= 0.0 for g in pd):
-            raise InvalidParametersError(f"PD gains (Kp, Kd) must be two finite numbers ≥ 0, got {pd!r}", "pd", pd)
-        pd = (float(pd[0]), float(pd[1]))
-    sched = step_schedule(params, trajectory, timestep) if schedule is None else schedule
-    if sched.h.max() > timestep * (1.0 + 1e-9):
-        raise InvalidParametersError(
-            f"the schedule's steps ({sched.h.max():.6g} s) exceed the timestep {timestep} s", "schedule", sched.h.max())
-    if abs(sched.t[-1] - trajectory.profile.duration) > 1e-12 * max(1.0, trajectory.profile.duration):
-        raise InvalidParametersError(
-            f"the schedule ends at {sched.t[-1]:.9g} s, the trajectory at {trajectory.profile.duration:.9g} s: "
-            "a schedule of another trajectory", "schedule", sched.t[-1])
-    if feed is None:
-        feed_params = params if torque_params is None else torque_params
-        feed = feed_torques(feed_params, sched.nodes.joints, mass_model)
-        feed = feed.reshape(sched.steps, len(GAUSS_NODES), 3).mean(axis=1)
-    elif np.shape(feed) != (sched.steps, 3):
-        raise InvalidParametersError(f"feed must have shape ({sched.steps}, 3) for this schedule, got "
-                                     f"{np.shape(feed)}", "feed", np.shape(feed))
-
-    eng = MujocoDelta(params, mass_model, timestep=timestep)
-    mj, m = eng._mj, eng.model
-    q_ref, v_ref, _ = eng.to_generalized(sched.reference.joints)
-    if hasattr(mj.mjtDisableBit, "mjDSBL_AUTORESET"):  # a diverging run must fail, not restart from qpos0
-        m.opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_AUTORESET)
-    eng.set_state(q_ref[0], v_ref[0])
-    controls = np.zeros((sched.steps, m.nu))
-    controls[:, eng.actuators] = feed
+        if controller is not None:
+            raise InvalidParametersError("give either pd gains or a controller, not both", "pd", pd)
+        pd = check_gains(pd)
+    sched = _checked_schedule(motion, timestep, schedule)
+    feed = _step_mean_feed(motion, sched, mass_model, torque_params) if feed is None else _checked_feed(feed, sched)
+    feed_forward = FeedForward(sched.t[:-1], feed)
+    if controller is None:
+        controller = feed_forward if pd is None else PDController(
+            feed_forward, sched.t[:-1], sched.reference.theta[:-1], sched.reference.theta_dot[:-1], pd)
+    plants = _segment_plants(robots, mass_model, timestep)
+    mj = plants[0].mujoco
     with captured_warnings(mj) as warnings:
-        if pd is None:
-            qpos, pd_torque = step_open_loop(eng, sched, controls), np.zeros((sched.steps, 3))
-        else:
-            qpos, pd_torque = _step_with_pd(eng, sched, controls, q_ref, v_ref, pd)
+        run = simulate(plants, sched, controller)
+    qpos = run.qpos
     # Every MuJoCo warning here means a bad control or an unstable simulation (it then zeroes the
     # control or the state and carries on): the replay has failed, whatever it ended at.
     if warnings or not np.all(np.isfinite(qpos)):
         detail = warnings[0] if warnings else (
             f"non-finite state at t = {sched.t[int(np.argmax(~np.all(np.isfinite(qpos), axis=1)))]:.6g} s")
         raise DeltaPinError(f"MuJoCo replay diverged ({mass_model} model): {detail}")
+    if isinstance(controller, PDController):
+        pd_torque, gains = controller.feedback, controller.gains
+    else:
+        pd_torque, gains = run.torque - feed, None
+    return _result(plants[0], robots[0], sched, qpos, feed, run.torque, pd_torque, gains, timestep,
+                   np.array([float(plants[int(k)].model.body_mass[plants[0].platform_body]) for k in sched.segment]))
+
+
+def _checked_schedule(motion: Motion, timestep: float, schedule: StepSchedule | None) -> StepSchedule:
+    """The given schedule if it fits the motion and the time step, else a new one."""
+    if schedule is None:
+        return step_schedule(motion, timestep)
+    if schedule.h.max() > timestep * (1.0 + 1e-9):
+        raise InvalidParametersError(f"the schedule's steps ({schedule.h.max():.6g} s) exceed the timestep "
+                                     f"{timestep} s", "schedule", schedule.h.max())
+    duration = motion.duration
+    if abs(schedule.t[-1] - duration) > 1e-12 * max(1.0, duration) or schedule.segment[-1] != len(motion.segments) - 1:
+        raise InvalidParametersError(
+            f"the schedule ends at {schedule.t[-1]:.9g} s, the motion at {duration:.9g} s: a schedule of another "
+            "trajectory", "schedule", schedule.t[-1])
+    return schedule
+
+
+def _step_mean_feed(motion: Motion, sched: StepSchedule, mass_model: str,
+                    torque_params: DeltaParams | None) -> np.ndarray:
+    """Each step's mean (S, 3) [N·m] of Pinocchio's torques at its Gauss nodes, for each segment's robot
+    (or ``torque_params`` on every segment)."""
+    from ..dynamics.dispatch import sampled_torques
+
+    if torque_params is None:
+        tau = sampled_torques(motion, sched.nodes, "pinocchio", mass_model)
+    else:
+        tau = feed_torques(torque_params, sched.nodes.joints, mass_model)
+    return tau.reshape(sched.steps, len(GAUSS_NODES), 3).mean(axis=1)
+
+
+def _checked_feed(feed: np.ndarray, sched: StepSchedule) -> np.ndarray:
+    if np.shape(feed) != (sched.steps, 3):
+        raise InvalidParametersError(f"feed must have shape ({sched.steps}, 3) for this schedule, got "
+                                     f"{np.shape(feed)}", "feed", np.shape(feed))
+    return np.asarray(feed, dtype=float)
+
+
+def _segment_plants(robots: list[DeltaParams], mass_model: str, timestep: float) -> list[MujocoDelta]:
+    """The MuJoCo model of each segment's robot (one per distinct robot), AUTORESET off."""
+    built: dict[DeltaParams, MujocoDelta] = {}
+    for robot in robots:
+        if robot not in built:
+            eng = MujocoDelta(robot, mass_model, timestep=timestep)
+            mj = eng.mujoco
+            if hasattr(mj.mjtDisableBit, "mjDSBL_AUTORESET"):  # a diverging run must fail, not restart from qpos0
+                eng.model.opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_AUTORESET)
+            built[robot] = eng
+    return [built[robot] for robot in robots]
+
+
+def _result(eng: MujocoDelta, robot: DeltaParams, sched: StepSchedule, qpos: np.ndarray, feed: np.ndarray,
+            torque: np.ndarray, pd_torque: np.ndarray, gains: tuple[float, float] | None, timestep: float,
+            platform_mass: np.ndarray) -> MujocoReplay:
+    """The replay's tracking (positions, closure gaps from ``robot``'s geometry) and its torques."""
     p = qpos[:, eng.platform_q]
-    gaps = closure_gaps(params, qpos[:, eng.leg_q], p)
+    gaps = closure_gaps(robot, qpos[:, eng.leg_q], p)
     violation = np.max(np.linalg.norm(gaps, axis=2), axis=1)
     p_ref = sched.reference.p
     error = np.linalg.norm(p - p_ref, axis=1)
     return MujocoReplay(t=sched.t, p=p, p_ref=p_ref, theta=qpos[:, eng.leg_q[:, 0]], theta_ref=sched.reference.theta,
                         error=error, constraint_violation=violation, end_error=float(error[-1]),
                         max_error=float(error.max()), feed_torque=feed, pd_torque=pd_torque,
-                        max_pd_torque=float(np.max(np.abs(pd_torque))), pd_gains=pd, timestep=timestep,
-                        steps=sched.steps)
-
-
-def _phase_runs(sched: StepSchedule) -> list[tuple[int, int]]:
-    """(first, end) step indices of each run of equal steps (one per LSPB phase)."""
-    bounds = np.flatnonzero(np.diff(sched.phase)) + 1
-    return list(zip(np.concatenate([[0], bounds]).tolist(), np.concatenate([bounds, [sched.steps]]).tolist()))
-
-
-def step_open_loop(eng: MujocoDelta, sched: StepSchedule, controls: np.ndarray) -> np.ndarray:
-    """Step ``eng`` from its current state through ``sched`` with known controls (S, nu).
-
-    ``mujoco.rollout`` phase by phase (each phase one MuJoCo time step). Returns qpos (S + 1, nq) at
-    the step boundaries; ``eng.data`` is left in the final state.
-    """
-    from mujoco import rollout
-
-    mj, m, d = eng._mj, eng.model, eng.data
-    spec = mj.mjtState.mjSTATE_FULLPHYSICS
-    state = np.empty(mj.mj_stateSize(m, spec))
-    qpos = np.empty((sched.steps + 1, m.nq))
-    qpos[0] = d.qpos
-    for lo, hi in _phase_runs(sched):
-        m.opt.timestep = float(sched.h[lo])
-        mj.mj_getState(m, d, state, spec)
-        # rollout steps ``d`` itself and leaves it in the final state, so its warm start (not part
-        # of the physics state) carries into the next phase exactly as a plain mj_step loop does.
-        states, _ = rollout.rollout(m, d, state, controls[None, lo:hi], initial_warmstart=d.qacc_warmstart.copy())
-        qpos[lo + 1:hi + 1] = states[0, :, 1:1 + m.nq]  # the state vector starts with time, then qpos
-    return qpos
-
-
-def _step_with_pd(eng: MujocoDelta, sched: StepSchedule, controls: np.ndarray, q_ref: np.ndarray,
-                  v_ref: np.ndarray, gains: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """qpos (S + 1, nq) and the PD torques (S, 3) of a replay with a PD loop on the motor angles."""
-    mj, m, d = eng._mj, eng.model, eng.data
-    kp, kd = gains
-    motor_q, motor_v, act = eng.leg_q[:, 0], eng.actuated_v, eng.actuators
-    q_motor, v_motor = q_ref[:, motor_q], v_ref[:, motor_v]  # the references at the step starts
-    qpos = np.empty((sched.steps + 1, m.nq))
-    qpos[0] = d.qpos
-    pd_torque = np.empty((sched.steps, 3))
-    ctrl, q, v, step = d.ctrl, d.qpos, d.qvel, mj.mj_step
-    for lo, hi in _phase_runs(sched):
-        m.opt.timestep = float(sched.h[lo])
-        for k in range(lo, hi):
-            fb = kp * (q_motor[k] - q[motor_q]) + kd * (v_motor[k] - v[motor_v])
-            pd_torque[k] = fb
-            ctrl[:] = controls[k]
-            ctrl[act] += fb
-            step(m, d)
-            qpos[k + 1] = q
-    return qpos, pd_torque
+                        max_pd_torque=float(np.max(np.abs(pd_torque))), pd_gains=gains, timestep=timestep,
+                        steps=sched.steps, torque=torque, platform_mass=platform_mass)
