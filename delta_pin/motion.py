@@ -234,8 +234,8 @@ def sample_within(motion: Motion, t: ArrayLike, stretch: ArrayLike) -> MotionSam
         raise InvalidParametersError(f"time {t[k]!r} s lies outside its stretch [{lo[k]!r}, {hi[k]!r}] s",
                                      "t", t[k])
     left = t == hi
-    if not np.any(left):
-        joints = motion.evaluate(t, "right")
+    if np.all(left) or not np.any(left):
+        joints = motion.evaluate(t, "left" if left.size and left[0] else "right")
     else:
         right = np.flatnonzero(~left)
         ends = np.flatnonzero(left)

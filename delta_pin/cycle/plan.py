@@ -84,6 +84,22 @@ class Leg:
         s, sd, sdd = self.law.local(interval, np.clip(tau, 0.0, self.law.dt[interval]))
         return _motion(self.params, self.path, s, sd, sdd)
 
+    def joint_times(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the leg passes the joints of its path's pieces that are no grid point of its law: the
+        grid interval (J,) and the time τ (J,) [s] into it (the path's curvature, or its rate, may
+        change there). Bisection on the interval's closed-form s(τ), to the last bit."""
+        s = self.law.s
+        joints = self.path.breaks[1:-1]
+        i = np.clip(np.searchsorted(s, joints, side="right") - 1, 0, len(s) - 2)
+        inside = (joints > s[i]) & (joints < s[i + 1])
+        i, joints = i[inside], joints[inside]
+        lo, hi = np.zeros(joints.size), self.law.dt[i].copy()
+        for _ in range(80):  # s(τ) increases on the interval (ṡ > 0 inside a leg): halve until lo, hi meet
+            mid = 0.5 * (lo + hi)
+            below = self.law.local(i, mid)[0] < joints
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return i, hi
+
 
 def _motion(params, path, s, sd, sdd) -> JointMotion:
     p, dp, ddp = path.evaluate(s)
@@ -133,20 +149,31 @@ class Cycle:
         return self.cycle_time
 
     @cached_property
-    def _grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Every grid point of every leg in cycle time (K + 1,) [s], and per grid interval (K,) its leg
-        and its index in that leg's law. A leg's end is the next leg's start; the last is the cycle time."""
-        times, leg, index = [], [], []
+    def _grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The switch times (K + 1,) [s] in cycle time, and per stretch (K,) its leg, the index of the
+        leg's grid interval it lies in and that interval's start time [s]. A leg's end is the next
+        leg's start; the last is the cycle time."""
+        starts, leg, index, origin = [], [], [], []
         for k, (law_leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
-            n = len(law_leg.law.s) - 1
-            times.append(t0 + law_leg.law.t[:-1])
-            leg.append(np.full(n, k))
-            index.append(np.arange(n))
-        return np.concatenate([*times, [self.cycle_time]]), np.concatenate(leg), np.concatenate(index)
+            law = law_leg.law
+            n = len(law.s) - 1
+            grid = t0 + law.t[:-1]
+            inner, tau = law_leg.joint_times()
+            starts += [grid, grid[inner] + tau]
+            leg += [np.full(n + inner.size, k)]
+            index += [np.arange(n), inner]
+            origin += [grid, grid[inner]]
+        t, ij = np.concatenate(starts), np.concatenate(index)
+        order = np.argsort(t, kind="stable")
+        keep = np.concatenate([[True], np.diff(t[order]) > 0.0])  # a joint within rounding of a grid point
+        order = order[keep]
+        return (np.concatenate([t[order], [self.cycle_time]]), np.concatenate(leg)[order], ij[order],
+                np.concatenate(origin)[order])
 
     @property
     def switch_times(self) -> np.ndarray:
-        """Every grid point of every leg's time law [s] (s̈ may jump at each), 0 first, the cycle time last."""
+        """Every grid point of every leg's time law [s] (s̈ may jump at each) and every joint of its path's
+        pieces (the curvature's rate may jump there), 0 first, the cycle time last."""
         return self._grid[0]
 
     @property
@@ -165,7 +192,7 @@ class Cycle:
             InvalidParametersError: a time outside [0, cycle time] or a bad side.
         """
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        times, leg_of, index_of = self._grid
+        times, leg_of, index_of, origin = self._grid
         slack = 1e-12 * self.cycle_time
         if np.any(t < -slack) or np.any(t > times[-1] + slack) or not np.all(np.isfinite(t)):
             bad = t[(t < -slack) | (t > times[-1] + slack) | ~np.isfinite(t)][0]
@@ -173,12 +200,14 @@ class Cycle:
         j = np.clip(np.searchsorted(times, t, side=check_side(side)) - 1, 0, len(leg_of) - 1)
         # τ from the interval's own start time in cycle time, so a t on a grid point is exactly τ = 0
         # (or the interval's full length from the left), never a rounding away on the wrong side
-        tau = t - times[j]
+        tau = t - origin[j]
         parts = []
         for k in np.unique(leg_of[j]):
             idx = np.flatnonzero(leg_of[j] == k)
             parts.append((idx, self.legs[int(k)].motion_in(index_of[j[idx]], tau[idx])))
-        return parts[0][1] if len(parts) == 1 else assemble(len(t), parts)
+        if len(parts) == 1:
+            return parts[0][1]
+        return assemble(len(t), parts) if parts else self.legs[0].motion_in(j, tau)  # none: an empty motion
 
     @cached_property
     def quadrature(self) -> dict:
