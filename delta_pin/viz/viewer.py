@@ -11,9 +11,15 @@ Two back-ends share the scene code (:class:`DeltaScene` drives any ``meshcat.Vis
 * **offline** (:func:`offline_visualizer`, :func:`scene_html`, :func:`write_html`): the visualizer's
   window records the commands into a scene tree, as the meshcat server would, and the tree becomes
   one self-contained HTML file — meshcat's JavaScript inline, the commands as base64 msgpack, the
-  trajectory as a meshcat animation with its play controls. No server, no network.
-* **live** (:class:`MeshcatServer`): a meshcat server subprocess whose HTTP/websocket and ZeroMQ
-  sockets listen on 127.0.0.1 only; :meth:`DeltaScene.play` steps the robot in real time.
+  motion as a meshcat animation with its play controls. No server, no network.
+* **live** (:class:`MeshcatServer`, a context manager): a meshcat server subprocess whose
+  HTTP/websocket and ZeroMQ sockets listen on 127.0.0.1 only; :meth:`DeltaScene.play` steps the
+  robot in real time.
+
+Anything that is a :class:`~delta_pin.motion.Motion` can be shown: a line
+(:class:`~delta_pin.trajectory.Trajectory`), a pick-and-place :class:`~delta_pin.cycle.plan.Cycle`, …
+It is evaluated at the frame times and at its segment boundaries (a cycle's place instant), so the
+animation passes through the pose where the payload is released.
 
 Units: SI (m, s); frame rates in frames per second [1/s]. meshcat's heavy imports (meshcat,
 ``pinocchio.visualize``, tornado) happen inside the functions that need them, so importing
@@ -22,7 +28,6 @@ Units: SI (m, s); frame rates in frames per second [1/s]. meshcat's heavy import
 
 from __future__ import annotations
 
-import atexit
 import base64
 import contextlib
 import io
@@ -34,17 +39,19 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from ..errors import DeltaPinError, InvalidParametersError
 from ..kinematics import joint_motion
 from ..model import DeltaModel
-from ..trajectory import Trajectory, sample_line
+from ..motion import GEOMETRY, Motion, MotionSamples, check_motion, same_geometry, sample, segment_starts
 
 ROOT_NODE = "delta"
 """meshcat path (under ``/meshcat``) of the robot; visuals under ``delta/visuals/<geometry name>``."""
@@ -113,10 +120,21 @@ def frame_times(duration: float, fps: float = DEFAULT_FPS) -> np.ndarray:
     return np.linspace(0.0, duration, count + 1)
 
 
-def animation_samples(model: DeltaModel, trajectory: Trajectory, fps: float = DEFAULT_FPS) -> Trajectory:
-    """``trajectory`` re-evaluated at the frame times :func:`frame_times` (its own time law, exactly)."""
-    t = frame_times(trajectory.profile.duration, fps)
-    return sample_line(model.params, trajectory.start, trajectory.end, trajectory.profile, t)
+def animation_samples(model: DeltaModel, motion: Motion, fps: float = DEFAULT_FPS) -> MotionSamples:
+    """``motion`` evaluated at the frame times :func:`frame_times` and at its segment boundaries (its own
+    time law, exactly).
+
+    Raises:
+        InvalidParametersError: a malformed motion, a bad fps, or a motion of a robot with another
+            geometry than ``model``'s (its forearms would not reach the drawn platform).
+    """
+    motion = check_motion(motion)
+    robot = motion.segments[0].params
+    if not same_geometry(robot, model.params):
+        raise InvalidParametersError(
+            f"the motion's robot differs from the model's in its geometry ({', '.join(GEOMETRY)})", "motion", robot)
+    t = np.union1d(frame_times(motion.duration, fps), segment_starts(motion))
+    return sample(motion, t)
 
 
 def check_fps(fps: float) -> None:
@@ -205,9 +223,10 @@ class DeltaScene:
             node[name].set_transform(tf.translation_matrix(point))
 
     # -------------------------------------------------------------- motion
-    def record(self, trajectory: Trajectory, fps: float = DEFAULT_FPS, *, play: bool = True,
+    def record(self, motion: Motion, fps: float = DEFAULT_FPS, *, play: bool = True,
                repetitions: int = 1) -> Recording:
-        """Record ``trajectory`` as a meshcat animation (with play controls) resampled at ``fps``.
+        """Record ``motion`` as a meshcat animation (with play controls) resampled at ``fps`` [1/s]
+        (:func:`animation_samples`).
 
         The robot is also drawn at the first frame, the pose shown before playing (a played
         animation rests on its last frame), and the platform's path is drawn.
@@ -218,13 +237,13 @@ class DeltaScene:
         """
         from meshcat.animation import Animation
 
-        samples = animation_samples(self.model, trajectory, fps)
+        samples = animation_samples(self.model, motion, fps)
         q = self.model.to_generalized(samples.joints)[0]
         self.draw_path(samples.p)
         animation = Animation(default_framerate=fps)
         live = self._viz.viewer
         try:
-            for t, qk in zip(samples.t, q):
+            for t, qk in zip(samples.t, q, strict=True):
                 # Pinocchio's display() writes set_transform to self.viewer: aim it at one keyframe.
                 # The keyframe index is t·fps, fractional where needed, so playback is real time.
                 self._viz.viewer = animation.at_frame(live, float(t * fps))
@@ -235,20 +254,20 @@ class DeltaScene:
         live.set_animation(animation, play=play, repetitions=repetitions)
         return Recording(t=samples.t, q=q, p=samples.p)
 
-    def play(self, trajectory: Trajectory, fps: float = DEFAULT_FPS, *, speed: float = 1.0,
-             clock=time.monotonic, sleep=time.sleep) -> Recording:
-        """Step the robot along ``trajectory`` in real time (``speed`` × real time), frame by frame.
+    def play(self, motion: Motion, fps: float = DEFAULT_FPS, *, speed: float = 1.0,
+             clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep) -> Recording:
+        """Step the robot along ``motion`` in real time (``speed`` × real time), frame by frame.
 
         Each frame waits for its own wall-clock instant, so slow drawing drops no time. Draws the
         platform's path first.
         """
         if not (math.isfinite(speed) and speed > 0.0):
             raise InvalidParametersError(f"playback speed must be > 0, got {speed}", "speed", speed)
-        samples = animation_samples(self.model, trajectory, fps)
+        samples = animation_samples(self.model, motion, fps)
         q = self.model.to_generalized(samples.joints)[0]
         self.draw_path(samples.p)
         start = clock()
-        for t, qk in zip(samples.t, q):
+        for t, qk in zip(samples.t, q, strict=True):
             delay = start + t / speed - clock()
             if delay > 0.0:
                 sleep(delay)
@@ -443,28 +462,33 @@ def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
-def write_html(path, model: DeltaModel, *, position=None, trajectory: Trajectory | None = None,
-               frames: bool = False, fps: float = DEFAULT_FPS, play: bool = True,
-               title: str = "delta_pin") -> Recording | None:
-    """Write a self-contained HTML file: the robot at ``position`` [m], or animating ``trajectory``.
+def write_html(path: str | os.PathLike[str], model: DeltaModel, *, position: ArrayLike | None = None,
+               motion: Motion | None = None, trajectory: Motion | None = None, frames: bool = False,
+               fps: float = DEFAULT_FPS, play: bool = True, title: str = "delta_pin") -> Recording | None:
+    """Write a self-contained HTML file: the robot at ``position`` [m], or animating ``motion``.
 
-    With a trajectory the file holds a meshcat animation (play/pause/reset, time scrubber, speed)
-    resampled at ``fps`` [1/s] and the platform's path; the page starts playing if ``play``.
+    With a motion (a line, a cycle, …; ``trajectory`` is the same argument under its older name) the
+    file holds a meshcat animation (play/pause/reset, time scrubber, speed) resampled at ``fps``
+    [1/s] and the platform's path; the page starts playing if ``play``.
 
     Returns:
         The :class:`Recording` of the animation (None for a static pose).
 
     Raises:
-        InvalidParametersError: both or neither of position and trajectory, or a bad fps.
+        InvalidParametersError: not exactly one of position and motion, or a bad fps.
         UnreachableError: the position is out of reach.
     """
-    if (position is None) == (trajectory is None):
-        raise InvalidParametersError("write_html needs exactly one of position and trajectory", None, None)
+    if motion is not None and trajectory is not None:
+        raise InvalidParametersError("write_html needs exactly one of position and motion (motion and trajectory "
+                                     "are one argument)", "trajectory", None)
+    motion = trajectory if motion is None else motion
+    if (position is None) == (motion is None):
+        raise InvalidParametersError("write_html needs exactly one of position and motion", None, None)
     viewer = offline_visualizer()
     scene = DeltaScene(model, viewer, frames=frames)
     recording = None
-    if trajectory is not None:
-        recording = scene.record(trajectory, fps, play=play)
+    if motion is not None:
+        recording = scene.record(motion, fps, play=play)
     else:
         scene.show_position(position)
     Path(path).write_text(scene_html(viewer, title), encoding="utf-8")
@@ -473,12 +497,13 @@ def write_html(path, model: DeltaModel, *, position=None, trajectory: Trajectory
 
 # ---------------------------------------------------------------------------- live server
 class MeshcatServer:
-    """A meshcat server subprocess listening on 127.0.0.1 only; stop it with :meth:`close`.
+    """A meshcat server subprocess listening on 127.0.0.1 only: a context manager (or stop it with :meth:`close`).
 
     meshcat's own launcher binds ZeroMQ to 127.0.0.1 but its tornado web server to every interface;
-    this one runs meshcat's bridge with the web server bound to the loopback address too. The
-    server also exits by itself if this process dies (it watches its parent), so it cannot be
-    orphaned.
+    this one runs meshcat's bridge with the web server bound to the loopback address too. No exit
+    hook is registered: a server that is never closed still stops within about a second of this
+    process ending, however it ends (the subprocess watches its parent, see ``_serve``), so it
+    cannot be orphaned.
 
     Use as a context manager::
 
@@ -498,7 +523,7 @@ class MeshcatServer:
 
     def __init__(self, timeout: float = _SERVER_START_TIMEOUT, reply_timeout: float = _SERVER_REPLY_TIMEOUT):
         self.reply_timeout = reply_timeout
-        self._stderr = tempfile.TemporaryFile()
+        self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 - open for the server's lifetime, closed by close()
         self._context = None  # ZeroMQ context of the clients, made by the first visualizer()
         env = dict(os.environ)
         # the child must import this very delta_pin (a source checkout as well as an install)
@@ -511,7 +536,6 @@ class MeshcatServer:
             # own session: a Ctrl-C in the terminal reaches only us, and we stop the server in order
             start_new_session=True,
         )
-        atexit.register(self.close)
         try:
             self.zmq_url, self.url = self._read_urls(timeout)
         except BaseException:
@@ -605,7 +629,6 @@ class MeshcatServer:
             proc.stdout.close()
         with contextlib.suppress(Exception):
             self._stderr.close()
-        atexit.unregister(self.close)
 
     def __enter__(self) -> MeshcatServer:
         return self
