@@ -13,9 +13,16 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..description import MASS_MODELS
 from ..params import DeltaParams
+
+if TYPE_CHECKING:  # the heavy library parts are imported where they are used
+    from ..trajectory import Trajectory
+
+LINE_OPTIONS = ("start", "end", "vmax", "amax")
+"""The options of a straight-line trajectory (``--start X Y Z --end X Y Z --vmax V --amax A``)."""
 
 
 class UsageError(Exception):
@@ -32,6 +39,58 @@ def add_robot_options(parser: argparse.ArgumentParser, mass_model: bool = True) 
     if mass_model:
         group.add_argument("--mass-model", choices=MASS_MODELS, default="lumped",
                            help="mass model of the description (default: lumped, the thesis's model)")
+
+
+def add_trajectory_options(parser: argparse.ArgumentParser, required: bool = True,
+                           group: argparse._ArgumentGroup | None = None) -> argparse._ArgumentGroup:
+    """``--trajectory N`` or ``--start X Y Z --end X Y Z --vmax V --amax A`` (SI), in ``group`` (default: a
+    new group "trajectory"); with ``required``, :func:`trajectory_from_args` insists on one of them."""
+    if group is None:
+        group = parser.add_argument_group("trajectory (SI: m, m/s, m/s²)")
+    group.add_argument("--trajectory", type=int, metavar="N", help="one of the thesis's trajectories 1–8")
+    group.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                       help="a straight line from this platform position [m] (with --end, --vmax, --amax)")
+    group.add_argument("--end", type=float, nargs=3, metavar=("X", "Y", "Z"), help="the line's end [m]")
+    group.add_argument("--vmax", type=float, metavar="V", help="the line's cruise speed [m/s]")
+    group.add_argument("--amax", type=float, metavar="A", help="the line's acceleration [m/s²]")
+    parser.set_defaults(trajectory_required=required)
+    return group
+
+
+def given_line_options(args: argparse.Namespace) -> list[str]:
+    """The line options an invocation gives, as ``--name`` in :data:`LINE_OPTIONS` order."""
+    return [f"--{name}" for name in LINE_OPTIONS if getattr(args, name) is not None]
+
+
+def missing_line_options(args: argparse.Namespace) -> list[str]:
+    """The line options an invocation leaves out, as ``--name``."""
+    return [f"--{name}" for name in LINE_OPTIONS if getattr(args, name) is None]
+
+
+def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: float | None = 1e-3,
+                         grid: str = "uniform") -> Trajectory | None:
+    """The trajectory an invocation asks for (see :func:`add_trajectory_options`), or None if optional and absent.
+
+    Args:
+        dt: uniform time step [s] (None: the grid's default); grid: ``"uniform"`` or ``"thesis"``.
+
+    Raises:
+        UsageError: both a built-in trajectory and line options, an incomplete line, or none when required.
+    """
+    from ..trajectory import builtin_trajectory, line_trajectory
+
+    line = given_line_options(args)
+    if args.trajectory is not None:
+        if line:
+            raise UsageError("give either --trajectory N or --start/--end/--vmax/--amax, not both")
+        return builtin_trajectory(args.trajectory, params, dt=dt, grid=grid)
+    if len(line) == len(LINE_OPTIONS):
+        return line_trajectory(params, args.start, args.end, args.vmax, args.amax, dt=dt, grid=grid)
+    if line:
+        raise UsageError(f"a line trajectory also needs {' '.join(missing_line_options(args))}")
+    if args.trajectory_required:
+        raise UsageError("give --trajectory N or --start X Y Z --end X Y Z --vmax V --amax A")
+    return None
 
 
 def robot_params(args: argparse.Namespace) -> DeltaParams:

@@ -7,40 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import UsageError, add_robot_options, robot_params
+from . import UsageError, add_robot_options, add_trajectory_options, robot_params, trajectory_from_args
 
 
-def add_trajectory_options(parser: argparse.ArgumentParser, required: bool = True) -> None:
-    """``--trajectory N`` or ``--start X Y Z --end X Y Z --vmax V --amax A`` (SI)."""
-    group = parser.add_argument_group("trajectory (SI: m, m/s, m/s²)")
-    group.add_argument("--trajectory", type=int, metavar="N", help="one of the thesis's trajectories 1–8")
-    group.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "Z"), help="start point [m]")
-    group.add_argument("--end", type=float, nargs=3, metavar=("X", "Y", "Z"), help="end point [m]")
-    group.add_argument("--vmax", type=float, metavar="V", help="cruise speed [m/s]")
-    group.add_argument("--amax", type=float, metavar="A", help="acceleration [m/s²]")
-    parser.set_defaults(trajectory_required=required)
-
-
-def trajectory_from_args(args: argparse.Namespace, params, *, dt: float | None, grid: str = "uniform"):
-    """The trajectory an invocation asks for (see :func:`add_trajectory_options`), or None if optional and absent."""
-    from ..trajectory import builtin_trajectory, line_trajectory
-
-    line = [args.start, args.end, args.vmax, args.amax]
-    if args.trajectory is not None:
-        if any(x is not None for x in line):
-            raise UsageError("give either --trajectory N or --start/--end/--vmax/--amax, not both")
-        return builtin_trajectory(args.trajectory, params, dt=dt, grid=grid)
-    if all(x is not None for x in line):
-        return line_trajectory(params, args.start, args.end, args.vmax, args.amax, dt=dt, grid=grid)
-    if any(x is not None for x in line):
-        missing = [n for n, x in zip(("--start", "--end", "--vmax", "--amax"), line) if x is None]
-        raise UsageError(f"a line trajectory also needs {' '.join(missing)}")
-    if args.trajectory_required:
-        raise UsageError("give --trajectory N or --start X Y Z --end X Y Z --vmax V --amax A")
-    return None
-
-
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "torques", help="motor torques along a straight-line trajectory",
         description="Motor torques [N·m] along a straight line with a trapezoidal (LSPB) speed profile, by "
@@ -76,9 +46,10 @@ def run(args: argparse.Namespace) -> int:
     params = robot_params(args)
     traj = trajectory_from_args(args, params, dt=None if args.thesis_grid else args.dt,
                                 grid="thesis" if args.thesis_grid else "uniform")
+    assert traj is not None  # the options are required: trajectory_from_args raised instead
     results = {m: torques(params, traj.joints, m, args.mass_model if m == "pinocchio" else "lumped")
                for m in methods}
-    columns = [traj.t[:, None], traj.p, traj.theta] + list(results.values())
+    columns = [traj.t[:, None], traj.p, traj.theta, *results.values()]
     table = np.hstack(columns)
     if not np.all(np.isfinite(table)):
         raise UsageError("internal error: non-finite values in the result")  # never written silently

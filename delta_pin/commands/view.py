@@ -9,14 +9,28 @@ import sys
 import threading
 import time
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
-from . import UsageError, add_robot_options, robot_params
+from . import (
+    LINE_OPTIONS,
+    UsageError,
+    add_robot_options,
+    add_trajectory_options,
+    given_line_options,
+    missing_line_options,
+    robot_params,
+    trajectory_from_args,
+)
 
-_LINE_OPTIONS = ("start", "end", "vmax", "amax")
+if TYPE_CHECKING:  # the library parts are imported in the handler, so --help stays fast
+    from ..model import DeltaModel
+    from ..motion import Motion
+
 _REPEAT_PAUSE = 1.0  # s the live viewer holds the end pose before playing the motion again
 
 
-def register(subparsers) -> None:
+def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "view", help="show the robot in meshcat: a live viewer, or a self-contained HTML animation",
         description="Show the robot (base, arms, forearm centre lines, platform) in meshcat, at a pose or "
@@ -29,12 +43,7 @@ def register(subparsers) -> None:
         "what to show (one of them; default: the platform at the centre of the workspace box)")
     what.add_argument("--position", nargs=3, type=float, metavar=("X", "Y", "Z"),
                       help="a static pose: the platform centre [m]")
-    what.add_argument("--trajectory", type=int, metavar="N", help="the thesis's trajectory N (1–8)")
-    what.add_argument("--start", nargs=3, type=float, metavar=("X", "Y", "Z"),
-                      help="a straight line from this platform position [m] (with --end, --vmax, --amax)")
-    what.add_argument("--end", nargs=3, type=float, metavar=("X", "Y", "Z"), help="the line's end [m]")
-    what.add_argument("--vmax", type=float, metavar="V", help="the line's cruise speed [m/s]")
-    what.add_argument("--amax", type=float, metavar="A", help="the line's acceleration [m/s²]")
+    add_trajectory_options(p, required=False, group=what)
     show = p.add_argument_group("display")
     show.add_argument("--frames", action="store_true",
                       help="draw the link frames as triads (x red, y green, z blue), like RViz's tf view")
@@ -57,14 +66,14 @@ def _mode(args: argparse.Namespace) -> str:
         given.append("--position")
     if args.trajectory is not None:
         given.append("--trajectory")
-    line = [f"--{name}" for name in _LINE_OPTIONS if getattr(args, name) is not None]
+    line = given_line_options(args)
     if line:
         given.append("/".join(line))
     if len(given) > 1:
         raise UsageError(f"delta-pin view: choose one of --position, --trajectory or --start/--end/--vmax/--amax, "
                          f"got {' and '.join(given)}")
-    if line and len(line) < len(_LINE_OPTIONS):
-        missing = ", ".join(f"--{n}" for n in _LINE_OPTIONS if getattr(args, n) is None)
+    if line and len(line) < len(LINE_OPTIONS):
+        missing = ", ".join(missing_line_options(args))
         raise UsageError(f"delta-pin view: a line needs --start, --end, --vmax and --amax; missing {missing}")
     if args.html is not None and (args.no_wait or args.open):
         raise UsageError("delta-pin view: --no-wait and --open are for the live viewer, not for --html")
@@ -73,7 +82,6 @@ def _mode(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from ..model import DeltaModel
-    from ..trajectory import builtin_trajectory, line_trajectory
     from ..viz import viewer
 
     mode = _mode(args)
@@ -81,12 +89,9 @@ def run(args: argparse.Namespace) -> int:
     viewer.check_fps(fps)
     params = robot_params(args)
     model = DeltaModel(params)
-    trajectory = position = None
-    if mode == "trajectory":
-        trajectory = builtin_trajectory(args.trajectory, params)
-    elif mode == "line":
-        trajectory = line_trajectory(params, args.start, args.end, args.vmax, args.amax)
-    else:
+    position = None
+    motion = trajectory_from_args(args, params)  # _mode has checked the options: no error of its own here
+    if motion is None:
         position = args.position if args.position is not None else [
             0.5 * (params.x_min + params.x_max), 0.5 * (params.y_min + params.y_max),
             0.5 * (params.z_min + params.z_max)]
@@ -94,12 +99,12 @@ def run(args: argparse.Namespace) -> int:
 
     if args.html is not None:
         try:
-            viewer.write_html(args.html, model, position=position, trajectory=trajectory, frames=args.frames,
+            viewer.write_html(args.html, model, position=position, motion=motion, frames=args.frames,
                               fps=fps, title=f"delta_pin: {_describe(args, mode)}")
         except OSError as exc:
             raise UsageError(f"cannot write {args.html}: {exc.strerror}") from None
         return 0
-    return _live(viewer, model, position, trajectory, fps, args)
+    return _live(viewer, model, position, motion, fps, args)
 
 
 class _StopRequest:
@@ -145,39 +150,36 @@ class _StopRequest:
                 signal.signal(s, handler)
 
 
-def _live(viewer, model, position, trajectory, fps: float, args: argparse.Namespace) -> int:
+def _live(viewer: ModuleType, model: DeltaModel, position: list[float] | None, motion: Motion | None, fps: float,
+          args: argparse.Namespace) -> int:
     """Serve the scene until Ctrl-C (or once, with --no-wait); the server is stopped on every way out."""
-    server = None
     stop = _StopRequest()
     try:
         with stop.installed():
             with stop.deferred():  # the drawing imports (≈ 1 s) run to completion before a server starts
                 viewer.import_drawing_modules()
-            server = viewer.MeshcatServer()
-            print(server.url, flush=True)
-            print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
-                  file=sys.stderr, flush=True)
-            with stop.deferred():  # so does the scene set-up
-                scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames)
-            if args.open:
-                import webbrowser
+            with viewer.MeshcatServer() as server:
+                print(server.url, flush=True)
+                print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
+                      file=sys.stderr, flush=True)
+                with stop.deferred():  # so does the scene set-up
+                    scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames)
+                if args.open:
+                    import webbrowser
 
-                webbrowser.open(server.url, new=2)
-            if trajectory is None:
-                scene.show_position(position)
-            else:
-                scene.play(trajectory, fps)
-            while not args.no_wait:  # until Ctrl-C: hold the pose, or replay the motion after a pause
-                if trajectory is None:
-                    time.sleep(3600.0)
+                    webbrowser.open(server.url, new=2)
+                if motion is None:
+                    scene.show_position(position)
                 else:
-                    time.sleep(_REPEAT_PAUSE)
-                    scene.play(trajectory, fps)
+                    scene.play(motion, fps)
+                while not args.no_wait:  # until Ctrl-C: hold the pose, or replay the motion after a pause
+                    if motion is None:
+                        time.sleep(3600.0)
+                    else:
+                        time.sleep(_REPEAT_PAUSE)
+                        scene.play(motion, fps)
     except KeyboardInterrupt:  # the normal way to leave the live viewer (Ctrl-C, or SIGTERM)
         print("delta-pin view: stopped", file=sys.stderr)
-    finally:
-        if server is not None:
-            server.close()
     return 0
 
 
