@@ -30,6 +30,7 @@ from .kinematics import (
 )
 from .limits import in_effective_workspace
 from .model import DeltaModel
+from .motion import Motion
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
 from .sim.replay import Replay, replay
@@ -51,6 +52,7 @@ __all__ = [
     "JointMotion",
     "LSPBProfile",
     "MeshcatServer",
+    "Motion",
     "MotorParams",
     "PlanarPath",
     "Replay",

@@ -234,8 +234,10 @@ def sample_within(motion: Motion, t: ArrayLike, stretch: ArrayLike) -> MotionSam
         raise InvalidParametersError(f"time {t[k]!r} s lies outside its stretch [{lo[k]!r}, {hi[k]!r}] s",
                                      "t", t[k])
     left = t == hi
-    if np.all(left) or not np.any(left):
-        joints = motion.evaluate(t, "left" if left.size and left[0] else "right")
+    if not np.any(left):
+        joints = motion.evaluate(t, "right")
+    elif np.all(left):
+        joints = motion.evaluate(t, "left")
     else:
         right = np.flatnonzero(~left)
         ends = np.flatnonzero(left)
