@@ -154,3 +154,26 @@ def test_torques_bad_input(tmp_path, extra, fragments, capsys):
     code, _, err = run(["torques", *extra, "-o", str(tmp_path / "x.csv")], capsys)
     assert_usage_error(code, err, *fragments)
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_torques_and_view_read_one_line_from_the_shared_options(tmp_path, capsys):
+    """One option group for both commands: the same --start/--end/--vmax/--amax give the same line, so
+    the viewer's animation starts and ends where the torques' CSV does, after the same duration."""
+    import base64
+    import re
+
+    import umsgpack
+
+    line = ["--start", "0.1", "-0.05", "-0.55", "--end", "-0.15", "0.1", "-0.7", "--vmax", "1.5", "--amax", "12"]
+    csv, html = tmp_path / "line.csv", tmp_path / "line.html"
+    assert run(["torques", *line, "--methods", "lagrange", "-o", str(csv)], capsys)[0] == 0
+    assert run(["view", *line, "--fps", "25", "--html", str(html)], capsys)[0] == 0
+    _, table = read_csv(csv)
+    block = html.read_text(encoding="utf-8").split("var commands = [", 1)[1].split("];", 1)[0]
+    commands = [umsgpack.unpackb(base64.b64decode(t)) for t in re.findall(r'"([A-Za-z0-9+/=]+)"', block)]
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    track = next(tr for e in anim["animations"] if e["path"].endswith("/platform_0")
+                 for tr in e["clip"]["tracks"] if tr["name"] == ".position")
+    keys = np.array([k["value"] for k in track["keys"]])
+    np.testing.assert_allclose(keys[[0, -1]], table[[0, -1], 1:4], rtol=0, atol=1e-12)
+    assert track["keys"][-1]["time"] / 25.0 == pytest.approx(table[-1, 0], rel=1e-12)

@@ -25,10 +25,12 @@ import umsgpack
 from delta_pin import (
     DeltaModel,
     InvalidParametersError,
+    MotorParams,
     UnreachableError,
     ViewerServerError,
     elbow_positions,
     leg_axes,
+    plan_cycle,
 )
 from delta_pin.cli import main
 from delta_pin.trajectory import builtin_trajectory, line_trajectory
@@ -165,10 +167,8 @@ def listening_addresses(pid: int) -> list[str]:
             if state != "0A" or inode not in inodes:  # 0A: LISTEN
                 continue
             host_hex, port_hex = local.split(":")
-            if table == "tcp":
-                host = ".".join(str(b) for b in reversed(bytes.fromhex(host_hex)))
-            else:
-                host = f"[{host_hex}]"  # any IPv6 listener is a failure: report it raw
+            # any IPv6 listener is a failure: report it raw
+            host = ".".join(str(b) for b in reversed(bytes.fromhex(host_hex))) if table == "tcp" else f"[{host_hex}]"
             found.append(f"{host}:{int(port_hex, 16)}")
     return found
 
@@ -318,11 +318,37 @@ def test_frames_option_draws_a_triad_per_link(model, tmp_path):
                                                              -0.6])
 
 
+def test_a_pick_and_place_cycle_animates_with_its_place_pose(model, tmp_path):
+    """A Motion other than a line: the default cycle with 1 kg (pick → place → pick). Its place instant,
+    where the robot drops the payload, is a keyframe at the place point; every frame keeps the loops closed."""
+    pick, place = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
+    cycle = plan_cycle(model.params, MotorParams.example(), pick, place, payload=1.0)
+    path = tmp_path / "cycle.html"
+    recording = write_html(path, model, motion=cycle, fps=FPS, play=False)
+    t_place = cycle.starts[1]
+    assert t_place in recording.t and recording.t[-1] == cycle.duration
+    assert np.all(np.diff(recording.t) <= 1.0 / FPS + 1e-12)
+    tracks = animation_tracks(html_commands(path.read_text(encoding="utf-8")))
+    times, p = tracks[f"{VISUALS}/platform_0"]["position"]
+    np.testing.assert_allclose(times / FPS, recording.t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p[[0, -1]], [pick, pick], rtol=0, atol=1e-12)  # there and back
+    np.testing.assert_allclose(p[np.flatnonzero(recording.t == t_place)[0]], place, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p, cycle.evaluate(recording.t).p, rtol=0, atol=1e-12)  # the cycle's own time law
+    assert closure_gaps(model, recording.q).max() <= 1e-9
+    for leg in range(3):
+        tips = tracks[f"{VISUALS}/leg{leg + 1}_loop_a_0"]["position"][1]
+        assert np.abs(tips - sockets(model, p)[:, leg]).max() <= 1e-9
+    with pytest.raises(InvalidParametersError, match="geometry"):
+        write_html(tmp_path / "other.html", DeltaModel(model.params.replace(L1=0.6)), motion=cycle)
+
+
 def test_write_html_needs_exactly_one_motion(model, t3, tmp_path):
     with pytest.raises(InvalidParametersError, match="exactly one"):
         write_html(tmp_path / "x.html", model)
     with pytest.raises(InvalidParametersError, match="exactly one"):
         write_html(tmp_path / "x.html", model, position=[0, 0, -0.6], trajectory=t3)
+    with pytest.raises(InvalidParametersError, match="exactly one"):
+        write_html(tmp_path / "x.html", model, motion=t3, trajectory=t3)
     with pytest.raises(UnreachableError):
         write_html(tmp_path / "x.html", model, position=[0, 0, -0.1])
     assert not (tmp_path / "x.html").exists()
@@ -552,6 +578,22 @@ def test_server_exits_when_its_parent_dies(tmp_path):
         parent.stdout.close()
 
 
+@linux_only
+def test_an_unclosed_server_stops_when_its_process_exits(tmp_path):
+    """No exit hook: a process that ends normally without closing its server leaves no server behind
+    (the server sees its parent gone within its 1 s watch period)."""
+    script = ("import sys; sys.path.insert(0, sys.argv[1]); from delta_pin.viz.viewer import MeshcatServer; "
+              "s = MeshcatServer(); print(s.pid, flush=True)")
+    done = subprocess.run([sys.executable, "-c", script, str(ROOT)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    pid = int(done.stdout.split()[0])
+    try:
+        assert wait_gone(pid, 10.0), "the unclosed server must stop by itself"
+    finally:
+        if process_alive(pid):
+            os.kill(pid, signal.SIGKILL)
+
+
 # ---------------------------------------------------------------------------- command line
 def run(argv, capsys):
     code = main(argv)
@@ -596,7 +638,7 @@ def test_cli_ctrl_c_stops_the_viewer_and_its_server():
         assert len(servers) == 1
         time.sleep(1.0)  # let it draw and play a little
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)  # generous: a loaded machine imports slowly
+        _, err = proc.communicate(timeout=60)  # generous: a loaded machine imports slowly
         assert proc.returncode in (0, 130), err
         assert "Traceback" not in err and "stopped" in err
         assert wait_gone(servers[0], 5.0) and not port_open(url)
@@ -625,11 +667,10 @@ def test_a_stop_request_waits_for_the_deferred_block_then_interrupts():
         steps.append("after the block")
     assert steps == ["block finished"] and stop.requested
     assert signal.getsignal(signal.SIGINT) is before
-    with pytest.raises(KeyboardInterrupt):  # outside a deferred block the interrupt is immediate
-        with _StopRequest().installed():
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(1.0)
-            steps.append("not reached")
+    with pytest.raises(KeyboardInterrupt), _StopRequest().installed():  # outside a deferred block: immediate
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(1.0)
+        steps.append("not reached")
     assert steps == ["block finished"]
 
 
