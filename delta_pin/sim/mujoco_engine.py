@@ -63,8 +63,6 @@ from .controllers import DEFAULT_PD_GAINS, Controller, FeedForward, PDController
 from .mujoco_loop import GAUSS_NODES, StepSchedule, simulate, step_schedule
 from .replay import Tracking
 
-MIN_MUJOCO = (3, 2)
-"""Oldest MuJoCo release with site-based ``connect`` and the API used here."""
 __all__ = [
     "DEFAULT_PD_GAINS",
     "GAUSS_NODES",
@@ -82,6 +80,9 @@ __all__ = [
     "soft_inverse",
     "step_schedule",
 ]
+
+MIN_MUJOCO = (3, 2)
+"""Oldest MuJoCo release with site-based ``connect`` and the API used here."""
 
 
 def require_mujoco():
