@@ -20,6 +20,10 @@ Objectives (:func:`plan_cycle`):
   (:mod:`delta_pin.cycle.energy`; κ = 1 is minimum time, κ = 0 minimum energy);
 * ``"energy"``: minimum copper losses — alone (κ = 0) or with a fixed cycle time S, found as the
   common weight w on time (``w·T + ∫u² dt`` per leg) whose legs add up to S.
+
+A :class:`Cycle` is a :class:`~delta_pin.motion.Motion`: its switch times are every grid point of
+every leg's time law (s̈ may jump at each), its segments are its legs with their robots (the
+payload on the loaded legs only), so it can be replayed, simulated and shown like a line.
 """
 
 from __future__ import annotations
@@ -32,11 +36,13 @@ from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
+from numpy.typing import ArrayLike
 
 from ..description import check_mass_model
 from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError, check_point, format_point
 from ..kinematics import JointMotion, joint_motion
+from ..motion import Segment, assemble, check_side
 from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
@@ -77,10 +83,32 @@ class Leg:
     def duration(self) -> float:
         return self.law.duration
 
-    def motion(self, t, side: str = "right") -> JointMotion:
+    def motion(self, t: ArrayLike, side: str = "right") -> JointMotion:
         """Platform and joint motion at local times t ∈ [0, duration] [s]."""
         s, sd, sdd = self.law.at(t, side)
         return _motion(self.params, self.path, s, sd, sdd)
+
+    def motion_in(self, interval: np.ndarray, tau: np.ndarray) -> JointMotion:
+        """Platform and joint motion at times τ (N,) [s] after the start of grid intervals ``interval`` (N,)
+        of its law (each τ within [0, dt_i]): the formula of that interval even at its ends."""
+        s, sd, sdd = self.law.local(interval, np.clip(tau, 0.0, self.law.dt[interval]))
+        return _motion(self.params, self.path, s, sd, sdd)
+
+    def joint_times(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the leg passes the joints of its path's pieces that are no grid point of its law: the
+        grid interval (J,) and the time τ (J,) [s] into it (the path's curvature, or its rate, may
+        change there). Bisection on the interval's closed-form s(τ), to the last bit."""
+        s = self.law.s
+        joints = self.path.breaks[1:-1]
+        i = np.clip(np.searchsorted(s, joints, side="right") - 1, 0, len(s) - 2)
+        inside = (joints > s[i]) & (joints < s[i + 1])
+        i, joints = i[inside], joints[inside]
+        lo, hi = np.zeros(joints.size), self.law.dt[i].copy()
+        for _ in range(80):  # s(τ) increases on the interval (ṡ > 0 inside a leg): halve until lo, hi meet
+            mid = 0.5 * (lo + hi)
+            below = self.law.local(i, mid)[0] < joints
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return i, hi
 
 
 def _motion(params, path, s, sd, sdd) -> JointMotion:
@@ -124,12 +152,79 @@ class Cycle:
         """Start time of each leg [s]."""
         return np.concatenate([[0.0], np.cumsum([leg.duration for leg in self.legs])[:-1]])
 
+    # -------------------------------------------------------------- the Motion protocol
+    @property
+    def duration(self) -> float:
+        """The cycle time [s]."""
+        return self.cycle_time
+
+    @cached_property
+    def _grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The switch times (K + 1,) [s] in cycle time, and per stretch (K,) its leg, the index of the
+        leg's grid interval it lies in and that interval's start time [s]. A leg's end is the next
+        leg's start; the last is the cycle time."""
+        starts, leg, index, origin = [], [], [], []
+        for k, (law_leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
+            law = law_leg.law
+            n = len(law.s) - 1
+            grid = t0 + law.t[:-1]
+            inner, tau = law_leg.joint_times()
+            starts += [grid, grid[inner] + tau]
+            leg += [np.full(n + inner.size, k)]
+            index += [np.arange(n), inner]
+            origin += [grid, grid[inner]]
+        t, ij = np.concatenate(starts), np.concatenate(index)
+        order = np.argsort(t, kind="stable")
+        keep = np.concatenate([[True], np.diff(t[order]) > 0.0])  # a joint within rounding of a grid point
+        order = order[keep]
+        return (np.concatenate([t[order], [self.cycle_time]]), np.concatenate(leg)[order], ij[order],
+                np.concatenate(origin)[order])
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Every grid point of every leg's time law [s] (s̈ may jump at each) and every joint of its path's
+        pieces (the curvature's rate may jump there), 0 first, the cycle time last."""
+        return self._grid[0]
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        """One per leg, with the leg's robot: the picked object's mass rides on the loaded legs only."""
+        starts = self.starts
+        ends = [*starts[1:], self.cycle_time]
+        return tuple(Segment(float(t0), float(t1), leg.params)
+                     for leg, t0, t1 in zip(self.legs, starts, ends, strict=True))
+
+    def evaluate(self, t: ArrayLike, side: str = "right") -> JointMotion:
+        """The cycle's joint motion at cycle times t (N,) [s]; on a grid point (a leg's start or end
+        included) the interval that starts there (``"right"``) or ends there (``"left"``).
+
+        Raises:
+            InvalidParametersError: a time outside [0, cycle time] or a bad side.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        times, leg_of, index_of, origin = self._grid
+        slack = 1e-12 * self.cycle_time
+        if np.any(t < -slack) or np.any(t > times[-1] + slack) or not np.all(np.isfinite(t)):
+            bad = t[(t < -slack) | (t > times[-1] + slack) | ~np.isfinite(t)][0]
+            raise InvalidParametersError(f"time {bad} s lies outside the cycle [0, {self.cycle_time:.6g}] s", "t", bad)
+        j = np.clip(np.searchsorted(times, t, side=check_side(side)) - 1, 0, len(leg_of) - 1)
+        # τ from the interval's own start time in cycle time, so a t on a grid point is exactly τ = 0
+        # (or the interval's full length from the left), never a rounding away on the wrong side
+        tau = t - origin[j]
+        parts = []
+        for k in np.unique(leg_of[j]):
+            idx = np.flatnonzero(leg_of[j] == k)
+            parts.append((idx, self.legs[int(k)].motion_in(index_of[j[idx]], tau[idx])))
+        if len(parts) == 1:
+            return parts[0][1]
+        return assemble(len(t), parts) if parts else self.legs[0].motion_in(j, tau)  # none: an empty motion
+
     @cached_property
     def quadrature(self) -> dict:
         """Samples of every leg (:data:`METRIC_SAMPLES` per grid interval, both ends) with Simpson
         weights, their joint motion and torques from an independent inverse-dynamics run."""
-        parts = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
+        parts: dict[str, list[np.ndarray]] = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
             t, s, sd, sdd, w = leg.law.sample(METRIC_SAMPLES)
             motion = _motion(leg.params, leg.path, s, sd, sdd)
             parts["t"].append(t0 + t)
@@ -154,9 +249,10 @@ class Cycle:
         """
         if not (math.isfinite(dt) and dt > 0.0):
             raise InvalidParametersError(f"sample step dt must be > 0 s, got {dt}", "dt", dt)
-        out = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot", "tau")}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
-            n = max(1, int(math.ceil(leg.duration / dt - 1e-9)))
+        out: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot",
+                                                          "tau")}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
+            n = max(1, math.ceil(leg.duration / dt - 1e-9))
             local = np.linspace(0.0, leg.duration, n + 1)
             if k < len(self.legs) - 1:
                 local = local[:-1]
