@@ -15,7 +15,15 @@ from .cycle import Cycle, MotorParams, PlanarPath, corner_path, pareto_front, pi
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics.dispatch import METHODS, torques
-from .errors import DeltaPinError, InvalidParametersError, SingularConfigurationError, UnreachableError
+from .errors import (
+    ConvergenceError,
+    DeltaPinError,
+    InfeasibleError,
+    InvalidParametersError,
+    MissingDependencyError,
+    SingularConfigurationError,
+    UnreachableError,
+)
 from .export.mjcf import mjcf_text
 from .kinematics import (
     JointMotion,
@@ -42,15 +50,18 @@ __all__ = [
     "MASS_MODELS",
     "METHODS",
     "ClosedLoopForces",
+    "ConvergenceError",
     "Cycle",
     "DeltaModel",
     "DeltaParams",
     "DeltaPinError",
     "DeltaScene",
+    "InfeasibleError",
     "InvalidParametersError",
     "JointMotion",
     "LSPBProfile",
     "MeshcatServer",
+    "MissingDependencyError",
     "MotorParams",
     "PlanarPath",
     "Replay",

@@ -1,11 +1,33 @@
-"""Exception hierarchy of delta_pin.
+"""Exception hierarchy of delta_pin, and the input checks that raise it.
 
 Every error the package raises on purpose derives from :class:`DeltaPinError`, so
 callers (and the CLI, which turns them into exit code 2) can catch them in one place.
 Exceptions carry the offending data as attributes, not only in their message.
+
+What went wrong decides the class, so that a design study can tell "this call is wrong" from
+"this design cannot" from "the solver gave up":
+
+==============================  ==============================================================
+:class:`InvalidParametersError` the input is malformed or outside its domain (fix the call)
+:class:`UnreachableError`       a position or motor-angle triple outside the robot's reach
+:class:`SingularConfigurationError`  a Jacobian or a linear system is singular there
+:class:`InfeasibleError`        a valid request the robot cannot carry out (fix the design)
+:class:`ConvergenceError`       an iterative solver stopped without converging
+:class:`MissingDependencyError` an optional extra (or a dependency) is not installed
+==============================  ==============================================================
+
+The checks at the end (:func:`as_real`, :func:`as_count`, :func:`as_float_array`,
+:func:`check_batch`, :func:`check_point`) turn user input into floats and float arrays or raise
+:class:`InvalidParametersError` naming the value, so that no builtin ``TypeError`` or
+``ValueError`` from numpy's conversions reaches the caller: bools, strings, ``None``, mappings,
+complex numbers and ragged nestings are not numbers here.
 """
 
 from __future__ import annotations
+
+import numbers
+from collections.abc import Mapping
+from typing import cast
 
 import numpy as np
 
@@ -67,17 +89,180 @@ class SingularConfigurationError(DeltaPinError, ArithmeticError):
         self.value = value
 
 
-def format_point(p) -> str:
+class InfeasibleError(DeltaPinError):
+    """The request is valid but the robot (with its motors) cannot carry it out.
+
+    A motor too weak to hold or to move the payload, no admissible motion along a path, a cycle
+    time shorter than the fastest possible, a required workspace not inside the robot's: the
+    design, not the call, has to change.
+
+    Attributes:
+        quantity: what falls short, e.g. ``"holding torque of motor 1"`` or ``"cycle time"``.
+        required: the amount the request needs, in ``unit`` (``None`` when it has no single value).
+        available: the amount the design offers, in ``unit`` (``None`` when it has no single value).
+        unit: the SI unit of ``required`` and ``available`` (e.g. ``"N·m"``, ``"s"``; ``""`` if none).
+        point: the platform position [m] (3,) where it fails, or ``None``.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        quantity: str,
+        required: float | None = None,
+        available: float | None = None,
+        unit: str = "",
+        point: np.ndarray | None = None,
+    ) -> None:
+        super().__init__(message)
+        self.quantity = quantity
+        self.required = None if required is None else float(required)
+        self.available = None if available is None else float(available)
+        self.unit = unit
+        self.point = None if point is None else np.asarray(point, dtype=float)
+
+
+class ConvergenceError(DeltaPinError, RuntimeError):
+    """An iterative solver stopped without meeting its tolerance.
+
+    The request may well be feasible; another grid, start or iteration budget may succeed.
+
+    Attributes:
+        solver: which iteration, e.g. ``"envelope margin check"``.
+        iterations: the iterations (rounds, Newton steps, search steps) it ran.
+        residual: how far from converged it stopped, in ``unit`` (``None`` if it has no measure).
+        unit: the unit of ``residual`` (``""`` for a relative one).
+    """
+
+    def __init__(self, message: str, solver: str, iterations: int, residual: float | None = None,
+                 unit: str = "") -> None:
+        super().__init__(message)
+        self.solver = solver
+        self.iterations = int(iterations)
+        self.residual = None if residual is None else float(residual)
+        self.unit = unit
+
+
+class MissingDependencyError(DeltaPinError, ImportError):
+    """An optional extra (or a dependency) the call needs is not installed, or is too old.
+
+    Also an :class:`ImportError`, so code that guards an optional feature with ``except ImportError``
+    keeps working.
+
+    Attributes:
+        package: the module that failed to import (e.g. ``"mujoco"``).
+        install: the command that installs it (e.g. ``"pip install delta_pin[mujoco]"``); the message
+            contains it too.
+        found_version: the version found when it is too old, else ``None``.
+    """
+
+    def __init__(self, message: str, package: str, install: str, found_version: str | None = None) -> None:
+        super().__init__(message, name=package)
+        self.package = package
+        self.install = install
+        self.found_version = found_version
+
+
+def format_point(p: object) -> str:
     """Format a 3-vector in metres with a fixed precision for error messages."""
-    p = np.asarray(p, dtype=float).reshape(-1)
-    return "(" + ", ".join(f"{c:.6g}" for c in p) + ")"
+    coords = np.asarray(p, dtype=float).reshape(-1)
+    return "(" + ", ".join(f"{c:.6g}" for c in coords) + ")"
 
 
-def check_point(x, name: str) -> np.ndarray:
+# ---------------------------------------------------------------------------- input checks
+def _shown(value: object) -> str:
+    """A short repr of an offending value for a message (arrays and long containers abbreviated)."""
+    text = repr(value) if not isinstance(value, np.ndarray) else f"array of shape {value.shape} ({value.dtype})"
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _is_real(value: object) -> bool:
+    """A real number: a Python or numpy int or float (or a 0-d array of one), never a bool."""
+    if isinstance(value, (bool, np.bool_)):
+        return False
+    if isinstance(value, np.ndarray):
+        return value.ndim == 0 and value.dtype.kind in "iuf"
+    return isinstance(value, numbers.Real)
+
+
+def as_real(value: object, name: str, unit: str = "") -> float:
+    """``value`` as a float, or :class:`InvalidParametersError` naming ``name`` (and its ``unit``).
+
+    Only the type is checked (finite values and the domain are the caller's, with its own limits):
+    bools, strings (even ``"1.0"``), ``None``, containers and complex numbers are refused.
+    """
+    if not _is_real(value):
+        what = f" in {unit}" if unit else ""
+        raise InvalidParametersError(f"{name} must be a number{what}, got {_shown(value)}", name, value)
+    return float(cast("float", value))  # _is_real: a real number
+
+
+def as_count(value: object, name: str, minimum: int | None = 1) -> int:
+    """``value`` as an int ≥ ``minimum``, or :class:`InvalidParametersError` naming ``name``.
+
+    Python and numpy integers only: a float (even 3.0) or a bool is refused rather than truncated.
+    ``minimum=None`` checks the type only (for a caller with its own message about the limit).
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        limit = "" if minimum is None else f" ≥ {minimum}"
+        raise InvalidParametersError(f"{name} must be an integer{limit}, got {_shown(value)}", name, value)
+    if minimum is not None and int(value) < minimum:
+        raise InvalidParametersError(f"{name} must be an integer ≥ {minimum}, got {int(value)}", name, value)
+    return int(value)
+
+
+def as_float_array(x: object, name: str) -> np.ndarray:
+    """``x`` (nested sequences or an array of real numbers) as a float array, any shape.
+
+    Raises:
+        InvalidParametersError: naming ``name``, for ``None``, strings, mappings, ragged nestings and
+            arrays of bools, strings, complex numbers or other objects (numpy would either fail with a
+            builtin error or, for bools and numeric strings, convert them silently).
+    """
+    if x is None or isinstance(x, (str, bytes, Mapping, set, frozenset)):
+        raise InvalidParametersError(f"{name} must be an array of numbers, got {_shown(x)}", name, x)
+    try:
+        arr = np.asarray(x)
+    except (TypeError, ValueError) as err:  # ragged nestings
+        raise InvalidParametersError(f"{name} must be a rectangular array of numbers, got {_shown(x)} ({err})",
+                                     name, x) from None
+    kind = arr.dtype.kind
+    if kind == "O" and all(_is_real(e) for e in arr.flat):
+        kind = "f"  # e.g. a list mixing numpy and Python numbers
+    if kind not in "iuf":
+        raise InvalidParametersError(f"{name} must be an array of real numbers, got {_shown(x)}", name, x)
+    return arr.astype(float, copy=False)  # no copy of a float array, as np.asarray(x, dtype=float)
+
+
+def check_batch(x: object, name: str, width: int = 3, *, samples: int | None = None,
+                finite: bool = True) -> tuple[np.ndarray, bool]:
+    """``x`` of shape (width,) or (N, width) as an (N, width) float array, and whether it was a single row.
+
+    Args:
+        samples: the N the caller needs (e.g. that of another argument), or ``None`` for any N ≥ 0.
+        finite: also refuse NaN and ±inf (naming the first offending sample).
+
+    Raises:
+        InvalidParametersError: a non-numeric input, another shape or N, or a non-finite value.
+    """
+    arr = as_float_array(x, name)
+    if arr.ndim not in (1, 2) or arr.shape[-1] != width:
+        raise InvalidParametersError(f"{name} must have shape ({width},) or (N, {width}), got {arr.shape}", name, x)
+    single = arr.ndim == 1
+    arr = np.atleast_2d(arr)
+    if samples is not None and len(arr) != samples:
+        raise InvalidParametersError(f"{name} has {len(arr)} samples where {samples} are needed "
+                                     f"(shape {arr.shape})", name, x)
+    if finite and not np.all(np.isfinite(arr)):
+        bad = int(np.argmax(~np.all(np.isfinite(arr), axis=1)))
+        raise InvalidParametersError(f"{name} has a non-finite value at sample {bad}: {arr[bad]}", name, x)
+    return arr, single
+
+
+def check_point(x: object, name: str) -> np.ndarray:
     """``x`` as a finite (3,) point [m], or :class:`InvalidParametersError` naming ``name``."""
-    x = np.asarray(x, dtype=float)
-    if x.shape != (3,):
-        raise InvalidParametersError(f"{name} must be a point (x, y, z) in m, got shape {x.shape}", name, x)
-    if not np.all(np.isfinite(x)):
-        raise InvalidParametersError(f"{name} must be finite, got {format_point(x)}", name, x)
-    return x
+    point = as_float_array(x, name)
+    if point.shape != (3,):
+        raise InvalidParametersError(f"{name} must be a point (x, y, z) in m, got shape {point.shape}", name, point)
+    if not np.all(np.isfinite(point)):
+        raise InvalidParametersError(f"{name} must be finite, got {format_point(point)}", name, point)
+    return point
