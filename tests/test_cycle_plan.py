@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from conftest import THESIS
 
-from delta_pin import InvalidParametersError, UnreachableError
+from delta_pin import InfeasibleError, InvalidParametersError, UnreachableError
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.lspb import corner_lspb_cycle
 from delta_pin.cycle.motor import MotorParams
@@ -93,7 +93,7 @@ def test_copper_losses_match_the_optimizer():
 @pytest.mark.parametrize("kwargs, error, message", [
     (dict(objective="kappa", kappa=1.2), InvalidParametersError, r"kappa must lie in \[0, 1\], got 1.2"),
     (dict(objective="kappa", kappa=-0.1), InvalidParametersError, r"kappa must lie in \[0, 1\]"),
-    (dict(objective="energy", cycle_time=0.1), InvalidParametersError, "shorter than the minimum"),
+    (dict(objective="energy", cycle_time=0.1), InfeasibleError, "shorter than the minimum"),
     (dict(cycle_time=1.0), InvalidParametersError, "only to the energy objective"),
     (dict(payload=-1.0), InvalidParametersError, "payload must be ≥ 0 kg"),
     (dict(path="zigzag"), InvalidParametersError, "unknown path 'zigzag'"),
@@ -106,7 +106,7 @@ def test_bad_input(kwargs, error, message):
 
 def test_weak_motor_names_the_first_point():
     weak = MOTOR.replace(peak_torque=0.75, continuous_torque=0.5)  # 22.5 N·m at the arm
-    with pytest.raises(InvalidParametersError, match=r"too weak to hold the platform with a 2 kg payload .* "
+    with pytest.raises(InfeasibleError, match=r"too weak to hold the platform with a 2 kg payload .* "
                                                      r"at \(-0.1525, 0, -0.6\) m \(arc length 0 m"):
         plan_cycle(THESIS, weak, PICK, PLACE, payload=2.0)
     with pytest.raises(UnreachableError, match="leaves the effective workspace"):

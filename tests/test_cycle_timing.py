@@ -18,7 +18,7 @@ import pytest
 from conftest import THESIS
 from scipy.integrate import quad, solve_ivp
 
-from delta_pin import InvalidParametersError, joint_motion, torques
+from delta_pin import InfeasibleError, joint_motion, torques
 from delta_pin.cycle.coefficients import path_dynamics
 from delta_pin.cycle.energy import _Problem, _start, kappa_timing
 from delta_pin.cycle.limits import Limits
@@ -224,7 +224,7 @@ def test_higher_lift_or_heavier_payload_is_never_faster():
 def test_weak_motor_names_the_point():
     weak = Limits((20.0, 20.0, 20.0), (17.0, 17.0, 17.0))
     dyn = path_dynamics(ROBOT.replace(payload=2.0), PATH, 100)
-    with pytest.raises(InvalidParametersError, match=r"motor 1 is too weak to hold the platform .* at \(-0.1525, 0"):
+    with pytest.raises(InfeasibleError, match=r"motor 1 is too weak to hold the platform .* at \(-0.1525, 0"):
         minimum_time(dyn, weak)
 
 

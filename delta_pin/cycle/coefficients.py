@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.dispatch import torques
-from ..errors import InvalidParametersError
+from ..errors import InvalidParametersError, as_count, as_float_array
 from ..kinematics import joint_motion
 from ..params import DeltaParams
 from .path import PlanarPath
@@ -81,14 +81,14 @@ def path_dynamics(params: DeltaParams, path: PlanarPath, grid: int | np.ndarray 
             (from 0 to the path length; see :func:`timing_grid`).
         method, mass_model: as :func:`delta_pin.dynamics.torques` (Method A is ``"lagrange"``).
     """
-    if np.ndim(grid) == 0:
-        if int(grid) < 3:
+    if not isinstance(grid, (list, tuple, np.ndarray)):  # a number of points
+        if as_count(grid, "grid", None) < 3:
             raise InvalidParametersError(f"a path grid needs at least 3 points, got {grid}", "grid", grid)
         s = np.linspace(0.0, path.length, int(grid))
     else:
-        s = np.asarray(grid, dtype=float)
-        if s.ndim != 1 or len(s) < 3 or s[0] != 0.0 or abs(s[-1] - path.length) > 1e-12 * path.length \
-                or np.any(np.diff(s) <= 0.0):
+        s = as_float_array(grid, "grid")
+        if s.ndim != 1 or len(s) < 3 or not np.all(np.isfinite(s)) or s[0] != 0.0 \
+                or abs(s[-1] - path.length) > 1e-12 * path.length or np.any(np.diff(s) <= 0.0):
             raise InvalidParametersError("a path grid must be ≥ 3 increasing arc lengths from 0 to the path length",
                                          "grid", s)
         s = s.copy()

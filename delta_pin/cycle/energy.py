@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InvalidParametersError
+from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_real
 from .coefficients import PathDynamics
 from .limits import Limits
 from .timelaw import TimeLaw
@@ -44,7 +44,7 @@ GAP_TOL = 1e-9
 
 def check_kappa(kappa: float) -> float:
     """κ as a float in [0, 1], or InvalidParametersError."""
-    k = float(kappa)
+    k = as_real(kappa, "kappa")
     if not (math.isfinite(k) and 0.0 <= k <= 1.0):
         raise InvalidParametersError(f"kappa must lie in [0, 1], got {kappa}", "kappa", kappa)
     return k
@@ -85,7 +85,8 @@ class _Problem:
         self.w_time, self.w_energy = w_time, w_energy
         self.n = len(dyn.s)
         # number of inequality constraints (for the duality gap m/t)
-        self.m = 12 * (self.n - 1) + (self.n - 2) * (1 + (self.v2 is not None)) + 2 * (self.n - 1) * (self.a2 is not None)
+        self.m = (12 * (self.n - 1) + (self.n - 2) * (1 + (self.v2 is not None))
+                  + 2 * (self.n - 1) * (self.a2 is not None))
 
     # -- pieces ----------------------------------------------------------------------------
     def _torques(self, x):
@@ -228,7 +229,8 @@ def _ldl_solve(diag, off, rhs):
     return z
 
 
-def _barrier(problem: _Problem, x0: np.ndarray, gap_tol: float = GAP_TOL, max_newton: int = 400) -> tuple[np.ndarray, int]:
+def _barrier(problem: _Problem, x0: np.ndarray, gap_tol: float = GAP_TOL,
+             max_newton: int = 400) -> tuple[np.ndarray, int]:
     """Minimize w_T·T + w_E·∫u² dt inside the constraints from the strictly feasible x0."""
     x = x0.copy()
     duration, effort = problem.cost(x)
@@ -246,7 +248,8 @@ def _barrier(problem: _Problem, x0: np.ndarray, gap_tol: float = GAP_TOL, max_ne
                     break
                 damping = 1e-8 if damping == 0.0 else damping * 10.0
                 if damping > 1e8:
-                    raise InvalidParametersError("the energy optimization found no descent direction", "energy", None)
+                    raise ConvergenceError("the energy optimization found no descent direction",
+                                           "barrier Newton method", steps, float(np.linalg.norm(gi)))
             dx = np.asarray(dx)
             decrement = -float(gi @ dx)
             steps += 1
@@ -278,8 +281,8 @@ def _start(dyn: PathDynamics, limits: Limits, margins: np.ndarray) -> np.ndarray
         x = law.x * factor
         if np.all(probe.constraints(x) < 0.0):
             return x
-    raise InvalidParametersError("found no point strictly inside the envelope to start the energy optimization",
-                                 "energy", None)
+    raise InfeasibleError("found no point strictly inside the envelope to start the energy optimization",
+                          "motion strictly inside the envelope")
 
 
 def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: float, *,

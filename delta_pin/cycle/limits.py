@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InvalidParametersError, format_point
+from ..errors import InfeasibleError, InvalidParametersError, as_float_array, as_real, format_point
 from .coefficients import PathDynamics
 from .motor import MotorParams
 
@@ -40,18 +40,20 @@ class Limits:
     max_speed: float | None = None
     max_accel: float | None = None
 
-    def __post_init__(self):
-        if len(self.torque) != 3 or any(not (math.isfinite(t) and t > 0.0) for t in self.torque):
+    def __post_init__(self) -> None:
+        torque, speed = _three(self.torque), _three(self.speed)
+        if torque is None or any(not (math.isfinite(t) and t > 0.0) for t in torque):
             raise InvalidParametersError(f"torque limits must be three finite values > 0 N·m, got {self.torque}",
                                          "torque", self.torque)
-        if len(self.speed) != 3 or any(not (w > 0.0) for w in self.speed):
+        if speed is None or any(not (w > 0.0) for w in speed):
             raise InvalidParametersError(f"speed limits must be three values > 0 rad/s, got {self.speed}",
                                          "speed", self.speed)
-        if not (0.0 <= self.margin < 0.5):
+        margin = as_real(self.margin, "margin")
+        if not (0.0 <= margin < 0.5):
             raise InvalidParametersError(f"margin must lie in [0, 0.5), got {self.margin}", "margin", self.margin)
         for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²")):
             v = getattr(self, name)
-            if v is not None and not (math.isfinite(v) and v > 0.0):
+            if v is not None and not (math.isfinite(as_real(v, name, unit)) and v > 0.0):
                 raise InvalidParametersError(f"{name} must be > 0 {unit}, got {v}", name, v)
 
     @classmethod
@@ -66,20 +68,29 @@ class Limits:
         return t * np.maximum(0.0, 1.0 - np.abs(np.asarray(theta_dot, dtype=float)) / w)
 
 
+def _three(values: object) -> tuple[float, ...] | None:
+    """Three real numbers as floats, or None (the caller names the limits in its message)."""
+    try:
+        arr = as_float_array(values, "limits")
+    except InvalidParametersError:
+        return None
+    return tuple(float(v) for v in arr) if arr.shape == (3,) else None
+
+
 def check_static(dyn: PathDynamics, limits: Limits, what: str = "") -> None:
     """Raise unless every motor can hold the platform still at every grid point (|c| < margined T).
 
     Raises:
-        InvalidParametersError: naming the motor, the point, the torque needed and the limit.
+        InfeasibleError: naming the motor, the point, the torque needed and the limit.
     """
     limit = (1.0 - limits.margin) * np.asarray(limits.torque)
     over = np.abs(dyn.c) >= limit
     if np.any(over):
         i, k = np.argwhere(over)[0]
         load = f" with {what}" if what else ""
-        raise InvalidParametersError(
+        raise InfeasibleError(
             f"motor {k + 1} is too weak to hold the platform{load} against gravity at {format_point(dyn.p[i])} m: "
             f"it needs {abs(dyn.c[i, k]):.4g} N·m at the arm, the envelope gives {limits.torque[k]:.4g} N·m "
-            f"at standstill", "motor", dyn.p[i])
+            f"at standstill", f"holding torque of motor {k + 1}", abs(dyn.c[i, k]), limits.torque[k], "N·m", dyn.p[i])
 
 

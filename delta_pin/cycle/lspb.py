@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.dispatch import torques
-from ..errors import InvalidParametersError
+from ..errors import InfeasibleError
 from ..params import DeltaParams
 from ..trajectory import LSPBProfile, line_trajectory
 from .limits import Limits
@@ -87,7 +87,8 @@ def fastest_lspb(params: DeltaParams, limits: Limits, start, end, *, mass_model:
     values = [duration(g) for g in grid]
     k = int(np.argmin([v[0] for v in values]))
     if not math.isfinite(values[k][0]):
-        raise InvalidParametersError("no LSPB profile of this segment stays inside the envelope", "motor", None)
+        raise InfeasibleError("no LSPB profile of this segment stays inside the envelope",
+                              "LSPB profile inside the envelope", point=start)
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
     best_v, (best_t, best_a) = grid[k], values[k]
     ratio = 0.5 * (math.sqrt(5.0) - 1.0)
@@ -106,7 +107,8 @@ def fastest_lspb(params: DeltaParams, limits: Limits, start, end, *, mass_model:
             m2 = lo + ratio * (hi - lo)
             f2 = duration(m2)
     vmax = math.exp(best_v)
-    return LSPBSegment(start, end, vmax, best_a, best_t, lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
+    return LSPBSegment(start, end, vmax, best_a, best_t,
+                       lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
 
 
 def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick, place, height: float = 0.025, *,

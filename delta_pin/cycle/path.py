@@ -52,7 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InvalidParametersError, UnreachableError, check_point, format_point
+from ..errors import InvalidParametersError, UnreachableError, as_real, check_point, format_point
 from ..params import DeltaParams
 
 _K = 1.0 / (3.0 * math.sqrt(2.0))  # Re(e^{iπ/4})/3: the cross term of a fillet's displacement
@@ -79,17 +79,18 @@ class PHQuintic:
     start: complex = 0j
     _poly: tuple = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         a, b, c = self.w0, 2.0 * (self.w1 - self.w0), self.w0 - 2.0 * self.w1 + self.w2
         # σ(t) = |A + Bt + Ct²|² in the power basis, then s(t) = ∫σ (closed form, exact up to rounding)
         sigma = (abs(a) ** 2, 2.0 * (a * b.conjugate()).real, abs(b) ** 2 + 2.0 * (a * c.conjugate()).real,
                  2.0 * (b * c.conjugate()).real, abs(c) ** 2)
-        arc = (0.0,) + tuple(sk / (k + 1) for k, sk in enumerate(sigma))
+        arc = (0.0, *(sk / (k + 1) for k, sk in enumerate(sigma)))
         # r(t) = start + ∫ w² = start + A²t + ABt² + (B² + 2AC)t³/3 + BCt⁴/2 + C²t⁵/5
         pos = (self.start, a * a, a * b, (b * b + 2.0 * a * c) / 3.0, b * c / 2.0, c * c / 5.0)
         object.__setattr__(self, "_poly", ((a, b, c), sigma, arc, pos))
         if self.length <= 0.0:
-            raise InvalidParametersError("a PH quintic needs a non-zero preimage w(t)", "w", (self.w0, self.w1, self.w2))
+            raise InvalidParametersError("a PH quintic needs a non-zero preimage w(t)", "w",
+                                         (self.w0, self.w1, self.w2))
 
     # -- closed-form quantities ----------------------------------------------------------
     @property
@@ -243,7 +244,7 @@ class PlanarPath:
 
     def _embed(self, z: np.ndarray, translate: bool = True) -> np.ndarray:
         e = np.asarray(self.direction)
-        out = np.empty(z.shape + (3,))
+        out = np.empty((*z.shape, 3))
         out[..., 0] = z.real * e[0] + (self.origin[0] if translate else 0.0)
         out[..., 1] = z.real * e[1] + (self.origin[1] if translate else 0.0)
         out[..., 2] = z.imag
@@ -320,7 +321,7 @@ class PlanarPath:
         A smooth (G1) path is one leg; the corner path has three.
         """
         groups, current = [], [self.pieces[0]]
-        for prev, nxt in zip(self.pieces[:-1], self.pieces[1:]):
+        for prev, nxt in zip(self.pieces[:-1], self.pieces[1:], strict=True):
             t_out, t_in = prev.hodograph(1.0), nxt.hodograph(0.0)
             cross = (np.conj(t_out) * t_in).imag / (abs(t_out) * abs(t_in))
             dot = (np.conj(t_out) * t_in).real
@@ -333,7 +334,7 @@ class PlanarPath:
 
     def sample(self, spacing: float = 1.0 / WORKSPACE_SAMPLES_PER_M) -> tuple[np.ndarray, np.ndarray]:
         """Arc lengths at about ``spacing`` [m] (every joint included) and their points, (M,), (M, 3)."""
-        n = max(2, int(math.ceil(self.length / spacing)) + 1)
+        n = max(2, math.ceil(self.length / spacing) + 1)
         s = np.unique(np.concatenate([np.linspace(0.0, self.length, n), self.breaks]))
         return s, self.evaluate(s)[0]
 
@@ -354,7 +355,7 @@ def _plane(pick, place) -> tuple[np.ndarray, np.ndarray, float, tuple, tuple]:
 
 
 def _height(height: float) -> float:
-    height = float(height)
+    height = as_real(height, "height", "m")
     if not (math.isfinite(height) and height > 0.0):
         raise InvalidParametersError(f"lift height must be > 0 m, got {height}", "height", height)
     return height
@@ -376,7 +377,7 @@ def pick_place_path(pick, place, height: float = 0.025, *, fillet_width: float |
     height = _height(height)
     z_top = max(pick[2], place[2]) + height
     rise = height
-    width = 0.5 * distance if fillet_width is None else float(fillet_width)
+    width = 0.5 * distance if fillet_width is None else as_real(fillet_width, "fillet_width", "m")
     if not (math.isfinite(width) and 0.0 < width <= 0.5 * distance * (1.0 + 1e-12)):
         raise InvalidParametersError(
             f"fillet width must lie in (0, {0.5 * distance:.6g}] m (half the horizontal distance), got {width}",

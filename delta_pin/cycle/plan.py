@@ -25,7 +25,15 @@ from functools import cached_property
 import numpy as np
 
 from ..dynamics.dispatch import torques
-from ..errors import InvalidParametersError, format_point
+from ..errors import (
+    ConvergenceError,
+    InfeasibleError,
+    InvalidParametersError,
+    as_count,
+    as_float_array,
+    as_real,
+    format_point,
+)
 from ..kinematics import JointMotion, joint_motion
 from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, path_dynamics
@@ -142,7 +150,7 @@ class Cycle:
         ``theta_ddot``, ``tau`` (M, 3) motors. A leg's end (rest) is included once, as the next
         leg's start, except for the cycle's last instant.
         """
-        if not (math.isfinite(dt) and dt > 0.0):
+        if not (math.isfinite(as_real(dt, "dt", "s")) and dt > 0.0):
             raise InvalidParametersError(f"sample step dt must be > 0 s, got {dt}", "dt", dt)
         out = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot", "tau")}
         for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
@@ -188,7 +196,7 @@ def cycle_legs(pick, place, height: float = 0.025, path: str = "ph", fillet_widt
     Raises:
         InvalidParametersError: bad points, height, path kind.
     """
-    if path not in PATHS:
+    if not isinstance(path, str) or path not in PATHS:
         raise InvalidParametersError(f"unknown path {path!r}; expected one of {', '.join(PATHS)}", "path", path)
     out = pick_place_path(pick, place, height, fillet_width=fillet_width) if path == "ph" \
         else corner_path(pick, place, height)
@@ -206,7 +214,7 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
     """Raise unless every motor can hold the platform at every point of ``path`` (1 mm sampling).
 
     Raises:
-        InvalidParametersError: naming the first point along the path, the motor, the torque needed.
+        InfeasibleError: naming the first point along the path, the motor, the torque needed.
     """
     s, p = path.sample()
     zero = np.zeros_like(p)
@@ -216,10 +224,11 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
     if np.any(over):
         i = int(np.argmax(over.any(axis=1)))
         k = int(np.argmax(over[i]))
-        raise InvalidParametersError(
+        raise InfeasibleError(
             f"motor {k + 1} is too weak to hold the platform{what} against gravity at {format_point(p[i])} m "
             f"(arc length {s[i]:.4g} m along the path): it needs {abs(c[i, k]):.4g} N·m at the arm, the "
-            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", "motor", p[i])
+            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", f"holding torque of motor {k + 1}",
+            abs(c[i, k]), limits.torque[k], "N·m", p[i])
 
 
 @dataclass(frozen=True)
@@ -248,7 +257,8 @@ class _Setup:
 
 def _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
            mass_model, margin, fillet_width) -> _Setup:
-    payload = float(payload)
+    payload = as_real(payload, "payload", "kg")
+    n_energy = as_count(n_energy, "n_energy", 3)
     if not (math.isfinite(payload) and payload >= 0.0):
         raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
     limits = Limits.from_motor(motor, margin=margin, max_speed=max_speed, max_accel=max_accel)
@@ -286,11 +296,13 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: flo
         n_points: grid points of a minimum-time leg; n_energy: of an energy/κ leg.
 
     Raises:
-        InvalidParametersError: bad input (equal points, height ≤ 0, κ outside [0, 1], a cycle time
-            below the minimum, a motor too weak to hold the platform, …).
+        InvalidParametersError: bad input (equal points, height ≤ 0, κ outside [0, 1], …).
         UnreachableError: a path leaves the effective workspace (naming the first point).
+        InfeasibleError: a motor too weak to hold the platform, no admissible motion, a cycle time
+            below the minimum.
+        ConvergenceError: a timing solver did not converge (the margin check, the fixed-time search).
     """
-    if objective not in OBJECTIVES:
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise InvalidParametersError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
                                      "objective", objective)
     if objective == "kappa":
@@ -303,7 +315,7 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: flo
         if objective != "energy":
             raise InvalidParametersError("a fixed cycle time applies only to the energy objective", "cycle_time",
                                          cycle_time)
-        if not (math.isfinite(cycle_time) and cycle_time > 0.0):
+        if not (math.isfinite(as_real(cycle_time, "cycle_time", "s")) and cycle_time > 0.0):
             raise InvalidParametersError(f"cycle time must be > 0 s, got {cycle_time}", "cycle_time", cycle_time)
     setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
                    mass_model, margin, fillet_width)
@@ -311,9 +323,9 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: flo
         return setup.cycle(motor, [res.law for *_, res in setup.legs], objective,
                            1.0 if objective == "kappa" else None)
     if cycle_time is not None and cycle_time < setup.minimum_time * (1.0 - 1e-9):
-        raise InvalidParametersError(
+        raise InfeasibleError(
             f"cycle time {cycle_time:.6g} s is shorter than the minimum {setup.minimum_time:.6g} s of this cycle "
-            "with this motor", "cycle_time", cycle_time)
+            "with this motor", "cycle time", cycle_time, setup.minimum_time, "s")
     dyns = setup.energy_dynamics()
     if cycle_time is None:
         k = 0.0 if kappa is None else kappa
@@ -345,7 +357,11 @@ def pareto_front(params: DeltaParams, motor: MotorParams, pick, place, height: f
     Each κ < 1 is warm-started from the previous solution; the energies are those of
     :attr:`Cycle.metrics` (resampled, independent inverse dynamics).
     """
-    kappas = [check_kappa(k) for k in kappas]
+    values = as_float_array(kappas, "kappas")
+    if values.ndim != 1 or values.size == 0:
+        raise InvalidParametersError(f"kappas must be a non-empty sequence of κ values in [0, 1], got {kappas!r}",
+                                     "kappas", kappas)
+    kappas = [check_kappa(k) for k in values]
     setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
                    mass_model, margin, fillet_width)
     dyns = None
@@ -383,7 +399,8 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
         the legs' laws and w.
 
     Raises:
-        InvalidParametersError: the search fails (e.g. S unreachably long).
+        ConvergenceError: the search fails (e.g. S unreachably long); ``iterations`` counts its
+            secant steps (0: no weight brackets S), ``residual`` is ΣT − S [s] where it stopped.
     """
     starts = [None] * len(dyns)
 
@@ -406,12 +423,12 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
     f_lo, laws_lo = total(to_w(lo)) if f0 > 0.0 else (f0, laws0)
     f_hi, laws_hi = total(to_w(hi))
     if f0 > 0.0 and f_hi > 0.0:
-        raise InvalidParametersError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach", "cycle_time",
-                                     cycle_time)
+        raise ConvergenceError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach",
+                               "fixed-cycle-time weight search", 0, f_hi, "s")
     if f0 < 0.0 and f_hi < 0.0:
-        raise InvalidParametersError(
+        raise ConvergenceError(
             f"cycle time {cycle_time:.6g} s is too long: even lingering costs less effort than the time weight allows",
-            "cycle_time", cycle_time)
+            "fixed-cycle-time weight search", 0, f_hi, "s")
     if f0 < 0.0:
         lo = 0.0
     side = 0
@@ -430,5 +447,5 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
             if side == 1:
                 f_lo *= 0.5
             side = 1
-    raise InvalidParametersError(f"the fixed cycle time {cycle_time:.6g} s search did not converge", "cycle_time",
-                                 cycle_time)
+    raise ConvergenceError(f"the fixed cycle time {cycle_time:.6g} s search did not converge",
+                           "fixed-cycle-time weight search", 60, f, "s")  # the 60 steps of the loop above

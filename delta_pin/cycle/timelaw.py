@@ -21,8 +21,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
-from ..errors import InvalidParametersError
+from ..errors import InvalidParametersError, as_count, as_float_array
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
 _V = 0.5 * (_GL_NODES + 1.0)  # nodes on [0, 1]
@@ -104,20 +105,23 @@ class TimeLaw:
         sd = np.maximum(q0 * (1.0 + c * big_k) + alpha * big_s, 0.0)
         return self.s[i] + sigma, sd, alpha + c * sigma
 
-    def at(self, t, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, t: npt.ArrayLike, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s [m], ṡ [m/s], s̈ [m/s²] at times t ∈ [0, duration] [s], each (M,).
 
         At a grid point s̈ may jump: ``side="right"`` takes the interval that starts there (the last
         point takes the last interval), ``side="left"`` the one that ends there (t = 0 the first).
         """
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        times = np.atleast_1d(as_float_array(t, "t"))
+        if times.ndim != 1:
+            raise InvalidParametersError(f"t must be a time or a 1-D array of times [s], got shape {times.shape}",
+                                         "t", t)
         grid_t = self.t
-        if np.any(t < -1e-12 * grid_t[-1]) or np.any(t > grid_t[-1] * (1.0 + 1e-12)):
-            raise InvalidParametersError(f"times outside [0, {grid_t[-1]:.6g}] s", "t", t)
-        if side not in ("left", "right"):
+        if not np.all((times >= -1e-12 * grid_t[-1]) & (times <= grid_t[-1] * (1.0 + 1e-12))):  # NaN fails too
+            raise InvalidParametersError(f"times outside [0, {grid_t[-1]:.6g}] s", "t", times)
+        if not isinstance(side, str) or side not in ("left", "right"):
             raise InvalidParametersError(f"side must be 'left' or 'right', got {side!r}", "side", side)
-        i = np.clip(np.searchsorted(grid_t, t, side=side) - 1, 0, len(self.s) - 2)
-        return self.local(i, np.clip(t - grid_t[i], 0.0, self._dt[i]))
+        i = np.clip(np.searchsorted(grid_t, times, side="left" if side == "left" else "right") - 1, 0, len(self.s) - 2)
+        return self.local(i, np.clip(times - grid_t[i], 0.0, self._dt[i]))
 
     def sample(self, per_interval: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Samples at ``per_interval`` (odd, ≥ 3) equally spaced times in every interval, both ends included.
@@ -127,7 +131,7 @@ class TimeLaw:
         whose sum is the duration: ``weights @ f`` integrates f over time with each interval's
         smooth pieces integrated separately.
         """
-        k = int(per_interval)
+        k = as_count(per_interval, "per_interval", None)
         if k < 3 or k % 2 == 0:
             raise InvalidParametersError(f"per_interval must be odd and ≥ 3, got {per_interval}", "per_interval",
                                          per_interval)

@@ -19,9 +19,10 @@ requires (s_i, x_i, α_i) and (s_{i+1}, x_{i+1}, ω_i) to be admissible — both
 interval can then sit on the limit, and the torque between grid points deviates from it by
 O(h²) only. It falls back to constant s̈ where ṡ² would overshoot both ends of an interval
 (α > 0 > ω: it could cross the maximum-velocity curve between them) and where ṡ changes by more
-than a quarter within the interval — near rest, where ṡ ∝ √σ is not smooth in s. ``scheme="constant"`` (α_i = ω_i: TOPP-RA's interpolation discretization) requires
-the single s̈_i to be admissible at both ends; there the end that is not binding lies O(h)
-below the limit (a saw-tooth in time).
+than a quarter within the interval — near rest, where ṡ ∝ √σ is not smooth in s.
+``scheme="constant"`` (α_i = ω_i: TOPP-RA's interpolation discretization) requires the single s̈_i
+to be admissible at both ends; there the end that is not binding lies O(h) below the limit (a
+saw-tooth in time).
 
 With one end fixed, the constraints of that end bound its acceleration linearly; the free end's
 acceleration is affine in its x = r², so its constraints are quadratics in r — each step's
@@ -47,20 +48,22 @@ Accuracy safeguards
   :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`; it scales the caps too). After a solve, the
   torques at seven instants inside every interval are computed by inverse dynamics; where one
   uses more than 1 − δ/2 of the full envelope the margins at that interval's ends are raised and
-  the problem re-solved (two or three rounds typically; an error if it does not settle). Tests resample the result finely and check it against the full
-  envelope.
+  the problem re-solved (two or three rounds typically; a :class:`~delta_pin.errors.ConvergenceError`
+  if it does not settle). Tests resample the result finely and check it against the full envelope.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ..dynamics import lagrange
 from ..dynamics.dispatch import torques
-from ..errors import InvalidParametersError, format_point
+from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_count, as_float_array, format_point
 from ..kinematics import inverse_kinematics, joint_motion, motor_velocity
 from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
@@ -317,22 +320,23 @@ class MinimumTime:
         return self.law.duration
 
 
-def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool):
+def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray,
+           linear: bool) -> tuple[TimeLaw, np.ndarray, np.ndarray]:
     mvc = max_velocity_curve(dyn, limits, margins)
     steps = _Steps(dyn, limits, margins, mvc, linear)
     n = steps.n
     beta = [0.0] * n
     for i in range(n - 2, -1, -1):
-        x = steps.backward(i, beta[i + 1])
-        if x is None or x < steps.mvc[i] * (1.0 - 1e-9):
-            x_cap = steps.controllable(i, beta[i + 1], x)
-            if x_cap is not None and (x is None or x_cap > x):
-                x = x_cap
-        if x is None:
-            raise InvalidParametersError(
+        xb = steps.backward(i, beta[i + 1])
+        if xb is None or xb < steps.mvc[i] * (1.0 - 1e-9):
+            x_cap = steps.controllable(i, beta[i + 1], xb)
+            if x_cap is not None and (xb is None or x_cap > xb):
+                xb = x_cap
+        if xb is None:
+            raise InfeasibleError(
                 f"no admissible motion through {format_point(dyn.p[i])} m (grid point {i}): the envelope "
-                "cannot brake the platform there", "path", dyn.p[i])
-        beta[i] = x
+                "cannot brake the platform there", "admissible motion", point=dyn.p[i])
+        beta[i] = xb
     x = [0.0] * n
     alpha, omega = [0.0] * (n - 1), [0.0] * (n - 1)
     i = 0
@@ -343,9 +347,10 @@ def _solve(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool)
             # (rare: coarse grids, switches between the two laws). Lower β_i to the largest x with
             # a step and redo the previous step under the tighter bound.
             if i == 0 or steps.forward(i, 0.0, beta[i + 1]) is None:
-                raise InvalidParametersError(
+                # the backward pass found speeds there, so the discretization failed, not the design
+                raise ConvergenceError(
                     f"the forward pass found no admissible step at {format_point(dyn.p[i])} m (grid point {i}); "
-                    "try another grid", "path", dyn.p[i])
+                    "try another grid", "phase-plane forward pass", i)
             beta[i] = _largest_with_step(steps, i, 0.0, x[i], beta[i + 1])
             i -= 1
             continue
@@ -375,10 +380,12 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
         check: run the mid-interval margin check (re-solving with raised margins where needed).
 
     Raises:
-        InvalidParametersError: a motor cannot hold the platform statically somewhere on the path,
-            or no admissible motion exists.
+        InvalidParametersError: an unknown scheme.
+        InfeasibleError: a motor cannot hold the platform statically somewhere on the path, or no
+            admissible motion exists.
+        ConvergenceError: the forward pass or the margin check did not settle on this grid.
     """
-    if scheme not in SCHEMES:
+    if not isinstance(scheme, str) or scheme not in SCHEMES:
         raise InvalidParametersError(f"unknown scheme {scheme!r}; expected one of {', '.join(SCHEMES)}",
                                      "scheme", scheme)
     check_static(dyn, limits)
@@ -391,7 +398,8 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
     return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
 
 
-def with_margin_check(dyn: PathDynamics, limits: Limits, solve, check: bool = True):
+def with_margin_check(dyn: PathDynamics, limits: Limits, solve: Callable[[np.ndarray], tuple[TimeLaw, Any]],
+                      check: bool = True) -> tuple[Any, np.ndarray, int]:
     """Solve with the planning margins, then raise them where the torque bulges between grid points.
 
     Args:
@@ -410,7 +418,7 @@ def with_margin_check(dyn: PathDynamics, limits: Limits, solve, check: bool = Tr
         if bad.size == 0:
             break
         if rounds >= MAX_MARGIN_ROUNDS or np.any(margins[bad] + bump >= 0.5):
-            raise_unconverged(dyn)
+            raise_unconverged(dyn, rounds, float(np.max(bump) - 0.5 * limits.margin) / 2.0)
         margins[bad] += bump
         margins[bad + 1] += bump
     return result, margins, rounds
@@ -424,10 +432,17 @@ def margin_bumps(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> tuple[np.nd
     return bad, 2.0 * over[bad] + 0.5 * limits.margin
 
 
-def raise_unconverged(dyn: PathDynamics) -> None:
-    raise InvalidParametersError(
+def raise_unconverged(dyn: PathDynamics, rounds: int = MAX_MARGIN_ROUNDS, excess: float | None = None) -> None:
+    """Raise the :class:`ConvergenceError` of a margin check that did not settle.
+
+    Args:
+        rounds: the solves run; excess: the largest checked torque's excess over 1 − δ/2 of the
+            envelope in the last round [1] (its residual).
+    """
+    raise ConvergenceError(
         f"the envelope check between grid points did not settle in {MAX_MARGIN_ROUNDS} rounds on a grid of "
-        f"{len(dyn.s)} points (the torque varies too fast between them); use more points", "grid", len(dyn.s))
+        f"{len(dyn.s)} points (the torque varies too fast between them); use more points",
+        "envelope margin check", rounds, excess)
 
 
 def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarray:
@@ -511,14 +526,12 @@ def graded_grid(path: PlanarPath, n_points: int, weights: tuple[float, float, fl
     time of ``law`` (its weight is ignored without one): points crowd where the path turns and
     where the motion is slow.
     """
+    n_points = as_count(n_points, "n_points", 3)
     w_s, w_turn, w_t = weights
     fine = np.linspace(0.0, path.length, max(4 * n_points, 2000))
     xi = w_s * fine / path.length
     turn = path.turning(fine)
-    if turn[-1] > 1e-9:
-        xi = xi + w_turn * turn / turn[-1]
-    else:
-        xi = xi + w_turn * fine / path.length
+    xi = xi + (w_turn * turn / turn[-1] if turn[-1] > 1e-9 else w_turn * fine / path.length)
     if law is not None:
         t = np.interp(fine, law.s, law.t)
         xi = xi + w_t * t / law.duration
@@ -537,7 +550,9 @@ def timing_grid(params: DeltaParams, path: PlanarPath, limits: Limits, n_points:
     The time comes from a coarse minimum-time solve (n_points/4 points, at least 60) on a grid
     graded by arc length and turning alone: slow stretches and sharp turns get short intervals.
     """
-    if len(weights) != 3 or any(not (w >= 0.0) for w in weights) or sum(weights) <= 0.0:
+    n_points = as_count(n_points, "n_points", 3)
+    w = as_float_array(weights, "weights")
+    if w.shape != (3,) or not np.all(w >= 0.0) or w.sum() <= 0.0 or not np.isfinite(w.sum()):
         raise InvalidParametersError(f"grid weights must be three values ≥ 0, not all 0, got {weights}",
                                      "weights", weights)
     coarse_grid = graded_grid(path, max(60, n_points // 4), (0.5, 0.5, 0.0))
@@ -554,6 +569,7 @@ def time_optimal(params: DeltaParams, path: PlanarPath, limits: Limits, n_points
     Args:
         params: the robot as it moves (payload and reflected rotor inertia included).
     """
+    n_points = as_count(n_points, "n_points", 3)
     grid = timing_grid(params, path, limits, n_points, mass_model=mass_model, method=method) if graded \
         else n_points
     dyn = path_dynamics(params, path, grid, mass_model=mass_model, method=method)
