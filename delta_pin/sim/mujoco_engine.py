@@ -44,11 +44,12 @@ from __future__ import annotations
 import math
 from contextlib import contextmanager
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
 from ..description import check_mass_model
-from ..errors import DeltaPinError, InvalidParametersError
+from ..errors import DeltaPinError, InvalidParametersError, MissingDependencyError, as_float_array, as_real
 from ..export.mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
 from ..kinematics import JointMotion, closure_gaps
 from ..params import DeltaParams
@@ -64,16 +65,24 @@ GAUSS_NODES = (0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0))
 """Two-point Gauss–Legendre nodes on [0, 1] (equal weights): the step mean of a smooth torque to O(h⁴)."""
 
 
-def require_mujoco():
-    """The ``mujoco`` module, or a :class:`DeltaPinError` saying how to install it."""
+def require_mujoco() -> ModuleType:
+    """The ``mujoco`` module, or a :class:`MissingDependencyError` saying how to install it.
+
+    Raises:
+        MissingDependencyError: MuJoCo is not installed (the ``mujoco`` extra), or older than
+            :data:`MIN_MUJOCO`; ``install`` holds the pip command, which the message quotes.
+    """
     try:
         import mujoco
     except ImportError:
-        raise DeltaPinError("MuJoCo is not installed: pip install delta_pin[mujoco]") from None
+        install = "pip install delta_pin[mujoco]"
+        raise MissingDependencyError(f"MuJoCo is not installed: {install}", "mujoco", install) from None
     version = tuple(int(x) for x in mujoco.__version__.split(".")[:2])
     if version < MIN_MUJOCO:
-        raise DeltaPinError(f"MuJoCo {mujoco.__version__} is too old: delta_pin needs mujoco >= "
-                            f"{'.'.join(map(str, MIN_MUJOCO))} (pip install -U 'delta_pin[mujoco]')")
+        install = "pip install -U 'delta_pin[mujoco]'"
+        raise MissingDependencyError(f"MuJoCo {mujoco.__version__} is too old: delta_pin needs mujoco >= "
+                                     f"{'.'.join(map(str, MIN_MUJOCO))} ({install})", "mujoco", install,
+                                     mujoco.__version__)
     return mujoco
 
 
@@ -392,12 +401,13 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
         DeltaPinError: the simulation produced non-finite states.
     """
     check_mass_model(mass_model)
-    if not (math.isfinite(timestep) and timestep > 0.0):
+    if not (math.isfinite(as_real(timestep, "timestep", "s")) and timestep > 0.0):
         raise InvalidParametersError(f"timestep must be > 0 s, got {timestep}", "timestep", timestep)
     if pd is not None:
-        if len(pd) != 2 or not all(math.isfinite(g) and g >= 0.0 for g in pd):
+        gains = as_float_array(pd, "pd")
+        if gains.shape != (2,) or not all(math.isfinite(g) and g >= 0.0 for g in gains):
             raise InvalidParametersError(f"PD gains (Kp, Kd) must be two finite numbers ≥ 0, got {pd!r}", "pd", pd)
-        pd = (float(pd[0]), float(pd[1]))
+        pd = (float(gains[0]), float(gains[1]))
     sched = step_schedule(params, trajectory, timestep) if schedule is None else schedule
     if sched.h.max() > timestep * (1.0 + 1e-9):
         raise InvalidParametersError(
@@ -410,9 +420,11 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
         feed_params = params if torque_params is None else torque_params
         feed = feed_torques(feed_params, sched.nodes.joints, mass_model)
         feed = feed.reshape(sched.steps, len(GAUSS_NODES), 3).mean(axis=1)
-    elif np.shape(feed) != (sched.steps, 3):
-        raise InvalidParametersError(f"feed must have shape ({sched.steps}, 3) for this schedule, got "
-                                     f"{np.shape(feed)}", "feed", np.shape(feed))
+    else:
+        feed = as_float_array(feed, "feed")
+        if feed.shape != (sched.steps, 3) or not np.all(np.isfinite(feed)):
+            raise InvalidParametersError(f"feed must have shape ({sched.steps}, 3) for this schedule and be finite, "
+                                         f"got {feed.shape}", "feed", feed.shape)
 
     eng = MujocoDelta(params, mass_model, timestep=timestep)
     mj, m = eng._mj, eng.model

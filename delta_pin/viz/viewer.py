@@ -37,11 +37,13 @@ import time
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import DeltaPinError, InvalidParametersError
+from ..errors import DeltaPinError, InvalidParametersError, MissingDependencyError, as_real, check_point
 from ..kinematics import joint_motion
 from ..model import DeltaModel
 from ..trajectory import Trajectory, sample_line
@@ -68,14 +70,19 @@ class ViewerServerError(DeltaPinError, RuntimeError):
     """The live meshcat server could not be started or stopped answering."""
 
 
-def _meshcat():
+def _meshcat() -> ModuleType:
     """Import meshcat, without the DeprecationWarning its server module raises on import (pyzmq ≥ 17)."""
     import warnings
 
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "zmq.eventloop.ioloop is deprecated", DeprecationWarning)
-        import meshcat
-        import meshcat.servers.zmqserver
+        try:
+            import meshcat
+            import meshcat.servers.zmqserver
+        except ImportError as err:  # a dependency, but an installation can still lack it (or zmq, tornado)
+            install = "pip install 'meshcat>=0.3.2,<0.4'"
+            raise MissingDependencyError(f"the viewer needs meshcat, which failed to import ({err}): {install}",
+                                         "meshcat", install) from err
     return meshcat
 
 
@@ -90,7 +97,7 @@ def import_drawing_modules() -> None:
 
 
 # ---------------------------------------------------------------------------- configurations
-def configurations(model: DeltaModel, p) -> np.ndarray:
+def configurations(model: DeltaModel, p: object) -> np.ndarray:
     """Generalized configurations q (N, nq) of ``model`` for platform positions ``p`` (N, 3) or (3,) [m].
 
     From the closed-form kinematics, so the three closures hold to rounding in every row.
@@ -98,8 +105,7 @@ def configurations(model: DeltaModel, p) -> np.ndarray:
     Raises:
         UnreachableError: a position is out of reach (naming it and the leg).
     """
-    p = np.atleast_2d(np.asarray(p, dtype=float))
-    q, _, _ = model.to_generalized(joint_motion(model.params, p))
+    q, _, _ = model.to_generalized(joint_motion(model.params, p))  # it checks p's shape and type
     return q
 
 
@@ -121,7 +127,7 @@ def animation_samples(model: DeltaModel, trajectory: Trajectory, fps: float = DE
 
 def check_fps(fps: float) -> None:
     """Raise :class:`InvalidParametersError` unless ``fps`` [1/s] is finite and > 0."""
-    if not (math.isfinite(fps) and fps > 0.0):
+    if not (math.isfinite(as_real(fps, "fps", "frames/s")) and fps > 0.0):
         raise InvalidParametersError(f"frame rate must be > 0 frames/s, got {fps}", "fps", fps)
 
 
@@ -155,7 +161,12 @@ class DeltaScene:
     through the base, by a floor under the workspace (:func:`stage`).
     """
 
-    def __init__(self, model: DeltaModel, viewer, *, frames: bool = False, axis_length: float | None = None):
+    def __init__(self, model: DeltaModel, viewer: Any, *, frames: bool = False,
+                 axis_length: float | None = None) -> None:
+        if axis_length is not None and not (math.isfinite(as_real(axis_length, "axis_length", "m"))
+                                            and axis_length > 0.0):
+            raise InvalidParametersError(f"axis_length must be a length > 0 m, got {axis_length}", "axis_length",
+                                         axis_length)
         _meshcat()
         from pinocchio.visualize import MeshcatVisualizer  # heavy import, only when drawing
 
@@ -177,13 +188,13 @@ class DeltaScene:
         """Draw the robot at configuration ``q`` (nq,) (positions from the caller: keep it closed-loop)."""
         self._viz.display(np.asarray(q, dtype=float))
 
-    def show_position(self, p) -> np.ndarray:
+    def show_position(self, p: object) -> np.ndarray:
         """Draw the robot with its platform at ``p`` (3,) [m]; return the configuration q (nq,).
 
         Raises:
             UnreachableError: ``p`` is out of reach.
         """
-        q = configurations(self.model, p)[0]
+        q = configurations(self.model, check_point(p, "position"))[0]
         self.show(q)
         return q
 
@@ -430,11 +441,12 @@ def viewer_javascript() -> str:
     return js.replace("</script", "<\\/script")
 
 
-def scene_html(viewer, title: str = "delta_pin") -> str:
+def scene_html(viewer: Any, title: str = "delta_pin") -> str:
     """One self-contained HTML page (no network needed) showing an :func:`offline_visualizer`'s scene."""
     window = viewer.window
     if not isinstance(window, _SceneRecorder):
-        raise TypeError("scene_html needs an offline_visualizer(); a live one has static_html()")
+        raise InvalidParametersError("scene_html needs an offline_visualizer(); a live one has static_html()",
+                                     "viewer", viewer)
     lines = ",\n".join(f'    "{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
     return _HTML.format(title=_escape(title), viewer_js=viewer_javascript(), commands=lines)
 
@@ -497,6 +509,9 @@ class MeshcatServer:
     """
 
     def __init__(self, timeout: float = _SERVER_START_TIMEOUT, reply_timeout: float = _SERVER_REPLY_TIMEOUT):
+        for name, value in (("timeout", timeout), ("reply_timeout", reply_timeout)):
+            if not (math.isfinite(as_real(value, name, "s")) and value > 0.0):  # before a server is started
+                raise InvalidParametersError(f"{name} must be a finite time > 0 s, got {value}", name, value)
         self.reply_timeout = reply_timeout
         self._stderr = tempfile.TemporaryFile()
         self._context = None  # ZeroMQ context of the clients, made by the first visualizer()
