@@ -2,8 +2,10 @@
 
 Each subcommand (a module of :mod:`delta_pin.commands`, which also holds the parts they share)
 parses its arguments, calls the library and prints or writes the result. This module builds the
-parser from them and is the entry point: package errors (:class:`~delta_pin.errors.DeltaPinError`)
-and bad arguments become one line on stderr and exit code 2, never a traceback.
+parser from them and is the entry point: package errors (:class:`~delta_pin.errors.DeltaPinError`
+and all its subclasses: invalid input, unreachable or singular configurations, infeasible requests,
+unconverged solvers, missing optional dependencies) and bad arguments become one line on stderr and
+exit code 2, never a traceback.
 """
 
 from __future__ import annotations

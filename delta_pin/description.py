@@ -36,7 +36,7 @@ def xacro_text() -> str:
 
 def check_mass_model(mass_model: str) -> str:
     """Return ``mass_model`` if known, else raise :class:`InvalidParametersError`."""
-    if mass_model not in MASS_MODELS:
+    if not isinstance(mass_model, str) or mass_model not in MASS_MODELS:
         raise InvalidParametersError(
             f"unknown mass model {mass_model!r}; expected one of {', '.join(MASS_MODELS)}", "mass_model", mass_model
         )

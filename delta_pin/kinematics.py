@@ -24,7 +24,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import SingularConfigurationError, UnreachableError, format_point
+from .errors import (
+    InvalidParametersError,
+    SingularConfigurationError,
+    UnreachableError,
+    as_float_array,
+    check_batch,
+    format_point,
+)
 from .params import DeltaParams
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -39,16 +46,32 @@ def leg_axes(params: DeltaParams) -> tuple[np.ndarray, np.ndarray]:
     return u, w
 
 
-def _batch(x, name: str) -> tuple[np.ndarray, bool]:
-    x = np.asarray(x, dtype=float)
-    single = x.ndim == 1
-    x = np.atleast_2d(x)
-    if x.ndim != 2 or x.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (3,) or (N, 3), got {np.shape(x)}")
-    if not np.all(np.isfinite(x)):
-        bad = int(np.argmax(~np.all(np.isfinite(x), axis=1)))
-        raise UnreachableError(f"{name} has a non-finite value at sample {bad}: {x[bad]}", x[bad], None, bad)
-    return x, single
+def _batch(x: object, name: str, samples: int | None = None) -> tuple[np.ndarray, bool]:
+    """``x`` (3,) or (N, 3) as an (N, 3) float array and whether it was a single sample.
+
+    Args:
+        samples: the N another argument of the call has, which ``x`` must match (``None``: any N).
+
+    Raises:
+        InvalidParametersError: not an array of real numbers, another shape, or another N.
+        UnreachableError: a NaN or ±inf, naming the first such sample (no configuration is there).
+    """
+    arr, single = check_batch(x, name, samples=samples, finite=False)
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.argmax(~np.all(np.isfinite(arr), axis=1)))
+        raise UnreachableError(f"{name} has a non-finite value at sample {bad}: {arr[bad]}", arr[bad], None, bad)
+    return arr, single
+
+
+def _sample_times(times: object, samples: int) -> np.ndarray | None:
+    """Optional sample times [s] (N,) for error messages, checked against the N samples."""
+    if times is None:
+        return None
+    t = as_float_array(times, "times")
+    if t.shape != (samples,):
+        raise InvalidParametersError(f"times must have shape ({samples},) like the samples, got {t.shape}",
+                                     "times", times)
+    return t
 
 
 def _out(x: np.ndarray, single: bool) -> np.ndarray:
@@ -142,6 +165,7 @@ def inverse_kinematics(params: DeltaParams, p, *, times=None) -> np.ndarray:
         UnreachableError: naming the first unreachable point and its leg.
     """
     p, single = _batch(p, "platform position")
+    times = _sample_times(times, len(p))
     theta, closes = inverse_kinematics_masked(params, p)
     if not np.all(closes):
         i, leg = np.argwhere(~closes)[0]
@@ -289,7 +313,7 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
 def forearm_vectors(params: DeltaParams, p, theta) -> np.ndarray:
     """Forearm vectors ``s_i = P_i − E_i`` [m] (length L2 on a closed loop): (N, 3) × (N, 3) → (N, 3, 3)."""
     p, single = _batch(p, "platform position")
-    theta, _ = _batch(theta, "motor angles")
+    theta, _ = _batch(theta, "motor angles", len(p))
     u, _ = leg_axes(params)
     return _out(p[:, None, :] + params.RB * u[None] - elbow_positions(params, theta), single)
 
@@ -307,7 +331,7 @@ def passive_angles(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarra
     in the sense of θ1; θ3 ∈ [0, π] is the angle between the forearm and the shaft direction w.
     """
     p, single = _batch(p, "platform position")
-    theta, _ = _batch(theta, "motor angles")
+    theta, _ = _batch(theta, "motor angles", len(p))
     u, w = leg_axes(params)
     f = forearm_directions(params, p, theta)
     fu = np.einsum("nij,ij->ni", f, u)
@@ -326,7 +350,7 @@ def jacobians(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:
         J_theta: (N, 3) [m], the diagonal ``L1·sin θ2i·sin θ3i``.
     """
     p, single = _batch(p, "platform position")
-    theta, _ = _batch(theta, "motor angles")
+    theta, _ = _batch(theta, "motor angles", len(p))
     theta2, theta3 = passive_angles(params, p, theta)
     f = forearm_directions(params, p, theta)
     j_theta = params.L1 * np.sin(theta2) * np.sin(theta3)
@@ -336,7 +360,7 @@ def jacobians(params: DeltaParams, p, theta) -> tuple[np.ndarray, np.ndarray]:
 def motor_velocity(params: DeltaParams, p, theta, v) -> np.ndarray:
     """Motor rates θ̇ = J_θ⁻¹·J_x·v [rad/s] for platform velocity v [m/s], (N, 3)."""
     v, single = _batch(v, "platform velocity")
-    j_x, j_theta = jacobians(params, np.atleast_2d(p), np.atleast_2d(theta))
+    j_x, j_theta = jacobians(params, _batch(p, "platform position", len(v))[0], theta)
     _check_nonsingular(j_theta, "J_θ")
     return _out(np.einsum("nij,nj->ni", j_x, v) / j_theta, single)
 
@@ -402,10 +426,9 @@ def joint_motion(params: DeltaParams, p, v=None, a=None, *, times=None) -> Joint
         SingularConfigurationError: a leg is at a serial singularity (its 3×3 Jacobian is singular).
     """
     p, _ = _batch(p, "platform position")
-    v = np.zeros_like(p) if v is None else _batch(v, "platform velocity")[0]
-    a = np.zeros_like(p) if a is None else _batch(a, "platform acceleration")[0]
-    if not (p.shape == v.shape == a.shape):
-        raise ValueError(f"p, v, a must share a shape, got {p.shape}, {v.shape}, {a.shape}")
+    # v and a must have p's samples: a single (3,) v or a is not broadcast over a batch of p
+    v = np.zeros_like(p) if v is None else _batch(v, "platform velocity", len(p))[0]
+    a = np.zeros_like(p) if a is None else _batch(a, "platform acceleration", len(p))[0]
     theta1 = inverse_kinematics(params, p, times=times)
     theta2, theta3 = passive_angles(params, p, theta1)
     beta = 0.5 * np.pi - theta3

@@ -20,8 +20,9 @@ the usable workspace; they live in the core because they need nothing but kinema
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
-from .errors import InvalidParametersError
+from .errors import check_batch
 from .kinematics import forearm_directions, inverse_kinematics_masked, passive_angles, sphere_centres
 from .params import DeltaParams
 
@@ -80,7 +81,7 @@ def _in_box(params: DeltaParams, p: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- IK-based membership
-def in_effective_workspace(params: DeltaParams, points) -> np.ndarray:
+def in_effective_workspace(params: DeltaParams, points: npt.ArrayLike) -> bool | np.ndarray:
     """Whether Cartesian points belong to the effective workspace, by inverse kinematics.
 
     A point belongs iff its elbow-out IK exists, every θ1i lies in [theta1_min, theta1_max]
@@ -92,13 +93,12 @@ def in_effective_workspace(params: DeltaParams, points) -> np.ndarray:
         points: (3,) or (N, 3) platform positions [m].
 
     Returns:
-        bool, or (N,) bool array.
+        bool, or (N,) bool array (empty for an empty (0, 3) batch).
+
+    Raises:
+        InvalidParametersError: not a (3,) or (N, 3) array of finite real numbers.
     """
-    pts = np.asarray(points, dtype=float)
-    single = pts.ndim == 1
-    if pts.shape[-1:] != (3,) or pts.ndim > 2:
-        raise InvalidParametersError(f"points must have shape (3,) or (N, 3), got {pts.shape}", "points", pts.shape)
-    pts = pts.reshape(-1, 3)
+    pts, single = check_batch(points, "points")  # a NaN is refused, not silently "outside"
     # In chunks, so that millions of points need only a few MB of temporaries at a time.
     inside = np.concatenate([effective_mask(params, pts[a:a + CHUNK]) for a in range(0, len(pts), CHUNK)]
                             or [np.zeros(0, dtype=bool)])

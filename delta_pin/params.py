@@ -186,6 +186,9 @@ def _number(name: str, value) -> float:
 def _validate(p: DeltaParams) -> None:
     for name in _FIELDS:
         value = getattr(p, name)
+        if name == "motor_azimuths" and not (isinstance(value, tuple) and len(value) == 3):
+            raise InvalidParametersError(f"motor_azimuths must be a tuple of three angles in rad, got {value!r}",
+                                         name, value)
         values = value if isinstance(value, tuple) else (value,)
         for v in values:
             if isinstance(v, bool) or not isinstance(v, (int, float)):

@@ -5,6 +5,7 @@ See ``delta_pin/data/thesis/README.md`` for provenance, units and known errors. 
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from functools import cache
 from importlib import resources
@@ -45,10 +46,14 @@ def _table(name: str) -> np.ndarray:
     return np.rec.fromarrays(values.T, names=header)
 
 
-@cache
 def thesis_trajectory(number: int) -> ThesisTrajectory:
     """The thesis's trajectory ``number`` (1–8)."""
-    _check(number, THESIS_TRAJECTORIES)
+    _check(number, THESIS_TRAJECTORIES)  # before the cache: an unhashable number must not reach it
+    return _thesis_trajectory(int(number))
+
+
+@cache
+def _thesis_trajectory(number: int) -> ThesisTrajectory:
     row = _table("trajectories.csv")[number - 1]
     return ThesisTrajectory(
         number=int(row.n),
@@ -76,8 +81,9 @@ def thesis_adams(number: int) -> np.recarray:
     return _table(f"t{number}_adams.csv")
 
 
-def _check(number: int, allowed: tuple[int, ...]) -> None:
-    if number not in allowed:
+def _check(number: object, allowed: tuple[int, ...]) -> None:
+    # an integer, not a bool (True == 1) nor a float (1.0 == 1) that would pass the membership test
+    if isinstance(number, bool) or not isinstance(number, numbers.Integral) or number not in allowed:
         raise InvalidParametersError(
             f"no thesis data for trajectory {number!r}; available: {', '.join(map(str, allowed))}", "trajectory", number
         )

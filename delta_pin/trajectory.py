@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InvalidParametersError, check_point, format_point
+from .errors import InvalidParametersError, as_count, as_float_array, as_real, check_point, format_point
 from .kinematics import JointMotion, joint_motion
 from .params import DeltaParams
 from .reference import thesis_trajectory
@@ -48,11 +48,12 @@ class LSPBProfile:
     peak_speed: float = field(init=False)
     triangular: bool = field(init=False)
 
-    def __post_init__(self):
-        for name in ("length", "vmax", "amax"):
-            value = getattr(self, name)
+    def __post_init__(self) -> None:
+        for name, unit in (("length", "m"), ("vmax", "m/s"), ("amax", "m/s²")):
+            value = as_real(getattr(self, name), name, unit)
             if not math.isfinite(value):
                 raise InvalidParametersError(f"{name} must be finite, got {value}", name, value)
+            object.__setattr__(self, name, value)
         if self.length <= 0.0:
             raise InvalidParametersError(f"path length must be > 0 m, got {self.length} (start = end?)",
                                          "length", self.length)
@@ -107,6 +108,7 @@ def uniform_grid(profile: LSPBProfile, dt: float = 1e-3) -> tuple[np.ndarray, np
     Returns:
         t (N,) [s] and the phase (N,) of each sample.
     """
+    dt = as_real(dt, "dt", "s")
     if not (math.isfinite(dt) and dt > 0.0):
         raise InvalidParametersError(f"time step dt must be > 0 s, got {dt}", "dt", dt)
     if dt > profile.duration:
@@ -134,6 +136,7 @@ def thesis_grid(profile: LSPBProfile, pas1: int = 50, pas2: int = 150) -> tuple[
     Returns:
         t (pas1 + pas2 + pas1 + 1,) [s] and the phase of each sample.
     """
+    pas1, pas2 = as_count(pas1, "pas1", None), as_count(pas2, "pas2", None)  # the limit: below
     if pas1 < 1 or pas2 < 1:
         raise InvalidParametersError(f"pas1 and pas2 must be ≥ 1, got {pas1}, {pas2}", "pas", (pas1, pas2))
     tau, T = profile.blend_time, profile.duration
@@ -195,13 +198,13 @@ def line_trajectory(params: DeltaParams, start, end, vmax: float, amax: float, *
         InvalidParametersError: zero-length path, vmax ≤ 0, amax ≤ 0, non-finite input, bad dt.
         UnreachableError: naming the first time and point that leave the reachable space.
     """
+    if not isinstance(grid, str) or grid not in ("uniform", "thesis"):
+        raise InvalidParametersError(f"unknown grid {grid!r}; expected 'uniform' or 'thesis'", "grid", grid)
     start, end, profile = line_profile(start, end, vmax, amax)
     if grid == "uniform":
         t, phase = uniform_grid(profile, 1e-3 if dt is None else dt)
-    elif grid == "thesis":
-        t, phase = thesis_grid(profile, pas1, pas2)
     else:
-        raise InvalidParametersError(f"unknown grid {grid!r}; expected 'uniform' or 'thesis'", "grid", grid)
+        t, phase = thesis_grid(profile, pas1, pas2)
     return sample_line(params, start, end, profile, t, phase)
 
 
@@ -216,7 +219,7 @@ def line_profile(start, end, vmax: float, amax: float) -> tuple[np.ndarray, np.n
     if length == 0.0:
         raise InvalidParametersError(f"start and end coincide at {format_point(start)} m: zero-length path",
                                      "end", end)
-    return start, end, LSPBProfile(length, float(vmax), float(amax))
+    return start, end, LSPBProfile(length, as_real(vmax, "vmax", "m/s"), as_real(amax, "amax", "m/s²"))
 
 
 def builtin_profile(number: int) -> tuple[np.ndarray, np.ndarray, LSPBProfile]:
@@ -228,7 +231,9 @@ def builtin_profile(number: int) -> tuple[np.ndarray, np.ndarray, LSPBProfile]:
 def sample_line(params: DeltaParams, start, end, profile: LSPBProfile, t, phase=None) -> Trajectory:
     """Evaluate a line trajectory at arbitrary times ``t`` [s] (optionally with explicit phases)."""
     start, end = check_point(start, "start"), check_point(end, "end")
-    t = np.asarray(t, dtype=float)
+    t = as_float_array(t, "t")
+    if t.ndim != 1 or t.size == 0:
+        raise InvalidParametersError(f"t must be a 1-D array of at least one time [s], got shape {t.shape}", "t", t)
     direction = (end - start) / profile.length
     s, sd, sdd = profile.evaluate(t, phase)
     p = start + s[:, None] * direction

@@ -62,7 +62,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidParametersError
+from ..errors import InvalidParametersError, as_real
 from ..kinematics import forward_kinematics_masked
 from ..limits import (
     CHUNK,
@@ -190,6 +190,9 @@ class WorkspaceResult:
         """(N,) bool: True where a reachable point violates any of the named constraints."""
         bits = np.uint8(0)
         for name in names:
+            if not isinstance(name, str) or name not in CONSTRAINT_BITS:
+                raise InvalidParametersError(f"unknown constraint {name!r}; expected one of {', '.join(CONSTRAINTS)}",
+                                             "constraint", name)
             bits |= CONSTRAINT_BITS[name]
         return (self.violations & bits) != 0
 
@@ -338,7 +341,7 @@ def _cells(lo: float, hi: float, cell_m: float) -> tuple[np.ndarray, float]:
 
 
 def _check_cell(cell_m: float) -> None:
-    if not (math.isfinite(cell_m) and cell_m > 0.0):
+    if not (math.isfinite(as_real(cell_m, "cell_m", "m")) and cell_m > 0.0):  # as_real: a number, else an error
         raise InvalidParametersError(f"cell_m must be a finite length > 0 m, got {cell_m}", "cell_m", cell_m)
 
 

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidParametersError, SingularConfigurationError
+from ..errors import InvalidParametersError, SingularConfigurationError, as_float_array
 
 
 @dataclass(frozen=True)
@@ -157,17 +157,18 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
-def _samples(x, name: str, width: int, width_name: str) -> np.ndarray:
+def _samples(x: object, name: str, width: int, width_name: str) -> np.ndarray:
     """``x`` as a finite (N, width) float array with N ≥ 1 (a single vector is one sample)."""
     try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as err:
+        arr = as_float_array(x, name)  # also refuses bools and numeric strings, which numpy would convert
+    except InvalidParametersError as err:
         raise InvalidParametersError(f"{name} must be a numeric array, got {_show(x)} ({err})", name, x) from None
+    given = arr.shape
     if arr.ndim == 1:
         arr = arr[None]
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidParametersError(f"{name} must have shape ({width},) or (N, {width}) ({width_name} = {width}), "
-                                     f"got {np.shape(x)}", name, x)
+                                     f"got {given}", name, x)
     if arr.shape[0] == 0:
         raise InvalidParametersError(f"{name} has no samples (shape {arr.shape})", name, x)
     finite = np.all(np.isfinite(arr), axis=1)

@@ -13,10 +13,11 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ..description import check_mass_model
-from ..errors import InvalidParametersError
+from ..errors import InvalidParametersError, check_batch
 from ..kinematics import JointMotion
 from ..model import DeltaModel
 from ..params import DeltaParams
@@ -34,7 +35,7 @@ def delta_model(params: DeltaParams, mass_model: str = "lumped") -> DeltaModel:
 
 
 def check_method(method: str) -> str:
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise InvalidParametersError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}",
                                      "method", method)
     return method
@@ -52,6 +53,16 @@ def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
     fext = None if f_ext is None else _platform_forces(model, f_ext, len(motion))
     return inverse_dynamics(model.model, model.data, model.constraint_models, model.constraint_datas,
                             model.actuated_v, q, v, a, fext, num_threads=num_threads)
+
+
+def check_platform_force(f_ext: object, samples: int) -> np.ndarray:
+    """A platform force [N] as a finite (3,) array (one for all samples) or (``samples``, 3), else
+    :class:`InvalidParametersError` naming its shape or first non-finite sample."""
+    force, single = check_batch(f_ext, "f_ext")
+    if not single and len(force) not in (1, samples):
+        raise InvalidParametersError(f"f_ext must have shape (3,) or ({samples}, 3) for {samples} samples, got "
+                                     f"{force.shape}", "f_ext", f_ext)
+    return force[0] if single else force
 
 
 SOLVERS = ("structured", "generic")
@@ -74,7 +85,7 @@ def _platform_forces(model: DeltaModel, f_ext, n: int):
 
 
 def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio", mass_model: str = "lumped",
-            f_ext=None, solver: str = "structured", *, num_threads: int = 1) -> np.ndarray:
+            f_ext: npt.ArrayLike | None = None, solver: str = "structured", *, num_threads: int = 1) -> np.ndarray:
     """Motor torques τ [N·m], (N, 3), for a joint motion (e.g. ``trajectory.joints``).
 
     Args:
@@ -84,13 +95,16 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
             parallelize; the result is the same bit for bit). Methods A and B are numpy only.
 
     Raises:
-        InvalidParametersError: unknown method or mass model, or Method A/B with a mass model
-            other than ``lumped`` (they are the thesis's lumped model by construction).
+        InvalidParametersError: unknown method or mass model, Method A/B with a mass model
+            other than ``lumped`` (they are the thesis's lumped model by construction), or an
+            ``f_ext`` that is not a finite (3,), (1, 3) or (N, 3) force.
     """
     check_method(method)
     check_mass_model(mass_model)
+    if f_ext is not None:
+        f_ext = check_platform_force(f_ext, len(motion))
     if method == "pinocchio":
-        if solver not in SOLVERS:
+        if not isinstance(solver, str) or solver not in SOLVERS:
             raise InvalidParametersError(f"unknown solver {solver!r}; expected one of {', '.join(SOLVERS)}",
                                          "solver", solver)
         model = delta_model(params, mass_model)
@@ -100,5 +114,5 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
     if mass_model != "lumped":
         raise InvalidParametersError(
             f"method {method} models only the lumped mass model, not {mass_model!r}", "mass_model", mass_model)
-    solver = lagrange.torques if method == "lagrange" else virtual_work.torques
-    return solver(params, motion.p, motion.v, motion.a, f_ext)
+    method_a_or_b = lagrange.torques if method == "lagrange" else virtual_work.torques
+    return method_a_or_b(params, motion.p, motion.v, motion.a, f_ext)

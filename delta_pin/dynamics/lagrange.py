@@ -17,9 +17,11 @@ derivative, i.e. from differentiating the closure rows ``s_i·(v − E'_i·θ̇_
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
+
 import numpy as np
 
-from ..errors import SingularConfigurationError
+from ..errors import SingularConfigurationError, UnreachableError
 from ..kinematics import inverse_kinematics, leg_axes
 from ..params import DeltaParams
 
@@ -105,7 +107,8 @@ def _require(ok: np.ndarray, name: str, values: np.ndarray) -> None:
                                          k, float(np.ravel(values[k])[0]))
 
 
-def torques_reference(params: DeltaParams, p, v, a) -> list[list[float]]:
+def torques_reference(params: DeltaParams, p: Iterable[Sequence[float]], v: Iterable[Sequence[float]],
+                      a: Iterable[Sequence[float]]) -> list[list[float]]:
     """Method A one sample at a time in plain Python (``math`` only): a literal transcription.
 
     A readable reference for the vectorized :func:`torques` (a test checks they agree to 1e-12
@@ -127,7 +130,7 @@ def torques_reference(params: DeltaParams, p, v, a) -> list[list[float]]:
             cc = params.L2**2 - params.L1**2 - xl**2 - yl**2 - pz**2
             disc = aa * aa + bb * bb - cc * cc
             if disc < 0.0:
-                raise ValueError(f"unreachable platform position ({px}, {py}, {pz})")
+                raise UnreachableError(f"unreachable platform position ({px}, {py}, {pz})", np.array([px, py, pz]))
             phi0, delta = math.atan2(bb, aa), math.atan2(math.sqrt(disc), cc)
             th = phi0 + delta if bb <= 0.0 else phi0 - delta
             ct, st = math.cos(th), math.sin(th)

@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..description import ADAMS_SPHERE_RADIUS, check_mass_model
-from ..errors import DeltaPinError, InvalidParametersError
+from ..errors import DeltaPinError, InvalidParametersError, as_real
 from ..params import DeltaParams
 
 DEFAULT_TIMESTEP = 1e-4
@@ -222,6 +222,7 @@ def mjcf_text(params: DeltaParams | None = None, mass_model: str = "lumped", *,
     """
     params = DeltaParams() if params is None else params
     check_mass_model(mass_model)
+    timestep = as_real(timestep, "timestep", "s")
     if not (math.isfinite(timestep) and timestep > 0.0):
         raise InvalidParametersError(f"timestep must be > 0 s, got {timestep}", "timestep", timestep)
     p = params

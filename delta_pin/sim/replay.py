@@ -25,7 +25,7 @@ import pinocchio as pin
 
 from ..description import check_mass_model
 from ..dynamics import leg_solver
-from ..errors import DeltaPinError, InvalidParametersError
+from ..errors import DeltaPinError, InvalidParametersError, as_float_array, as_real
 from ..kinematics import closure_gaps
 from ..model import DeltaModel
 from ..params import DeltaParams
@@ -78,7 +78,7 @@ class Replay(Tracking):
 
 def step_grid(trajectory: Trajectory, max_step: float) -> list[tuple[int, np.ndarray]]:
     """Per LSPB phase, its phase index and the step-end times (equal steps ≤ ``max_step`` [s])."""
-    if not (math.isfinite(max_step) and max_step > 0.0):
+    if not (math.isfinite(as_real(max_step, "max_step", "s")) and max_step > 0.0):
         raise InvalidParametersError(f"max_step must be > 0 s, got {max_step}", "max_step", max_step)
     prof = trajectory.profile
     bounds = prof.switch_times
@@ -111,13 +111,17 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
             massless bodies).
     """
     check_mass_model(mass_model)
+    gains = as_float_array(baumgarte, "baumgarte")
+    if gains.shape != (2,) or not np.all(np.isfinite(gains) & (gains >= 0.0)):
+        raise InvalidParametersError(f"baumgarte gains (Kp, Kd) must be two finite numbers ≥ 0, got {baumgarte!r}",
+                                     "baumgarte", baumgarte)
     dm = DeltaModel(params, mass_model)
     model, data = dm.model, dm.data
     passive = np.setdiff1d(np.arange(model.nv), dm.actuated_v)
     grid = step_grid(trajectory, max_step)
     if armature is None:
         armature = DEFAULT_ARMATURE if _mass_matrix_singular(dm, trajectory) else 0.0
-    if armature < 0.0 or not math.isfinite(armature):
+    if not math.isfinite(as_real(armature, "armature", "kg·m²")) or armature < 0.0:
         raise InvalidParametersError(f"armature must be ≥ 0 kg·m², got {armature}", "armature", armature)
 
     # All RK4 stage times of a phase: t_k + j·h/2, j = 0 … 2n (shared between neighbouring steps).
@@ -135,7 +139,7 @@ def replay(params: DeltaParams, trajectory: Trajectory, mass_model: str = "distr
     effect = float(np.max(np.abs(tau - plain)))
 
     for cm in dm.constraint_models:
-        cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(*baumgarte))
+        cm.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(*map(float, gains)))
     pin.initConstraintDynamics(model, data, dm.constraint_models, dm.constraint_datas)
     prox = pin.ProximalSettings(1e-12, 0.0, 1)
     generalized = np.zeros((tau.shape[0], model.nv))

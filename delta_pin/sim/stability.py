@@ -17,11 +17,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ..description import check_mass_model
 from ..dynamics import leg_solver
-from ..errors import InvalidParametersError
+from ..errors import InvalidParametersError, as_float_array, as_real, check_point
 from ..kinematics import forward_kinematics, jacobians, joint_motion
 from ..model import DeltaModel
 from ..params import DeltaParams
@@ -57,7 +58,7 @@ class RestLinearization:
         return float(self.eigenvalues[0].real)
 
 
-def linearize_at_rest(params: DeltaParams, mass_model: str, point, *, armature: float = 0.0,
+def linearize_at_rest(params: DeltaParams, mass_model: str, point: npt.ArrayLike, *, armature: float = 0.0,
                       step: float = FD_STEP) -> RestLinearization:
     """Linearize the closed-loop forward dynamics about the platform at rest at ``point`` [m].
 
@@ -75,16 +76,17 @@ def linearize_at_rest(params: DeltaParams, mass_model: str, point, *, armature: 
         UnreachableError, SingularConfigurationError: from the kinematics at ``point``.
     """
     check_mass_model(mass_model)
-    if not (math.isfinite(step) and step > 0.0):
+    at = check_point(point, "point")
+    if not (math.isfinite(as_real(step, "step")) and step > 0.0):
         raise InvalidParametersError(f"step must be > 0, got {step}", "step", step)
-    if not (math.isfinite(armature) and armature >= 0.0):
+    if not (math.isfinite(as_real(armature, "armature", "kg·m²")) and armature >= 0.0):
         raise InvalidParametersError(f"armature must be ≥ 0 kg·m², got {armature}", "armature", armature)
     dm = DeltaModel(params, mass_model)
     model, data = dm.model, dm.data
     passive = np.setdiff1d(np.arange(model.nv), dm.actuated_v)
     model.armature = np.zeros(model.nv)
     model.armature[passive] = armature
-    rest = joint_motion(params, np.asarray(point, dtype=float)[None])
+    rest = joint_motion(params, at[None])
     hold = leg_solver.forces(dm, rest)[0][0]
     generalized = np.zeros(model.nv)
     generalized[dm.actuated_v] = hold
@@ -121,8 +123,11 @@ def fitted_growth_rate(t: np.ndarray, error: np.ndarray, window: float = GROWTH_
     Raises:
         InvalidParametersError: fewer than two positive error samples in the window.
     """
-    t, error = np.asarray(t, dtype=float), np.asarray(error, dtype=float)
-    keep = (t >= t[-1] - window) & (error > 0.0)
+    t, error = as_float_array(t, "t"), as_float_array(error, "error")
+    if t.ndim != 1 or t.shape != error.shape or t.size == 0 or not np.all(np.isfinite(t) & np.isfinite(error)):
+        raise InvalidParametersError(f"t and error must be finite (M,) arrays of one length, got shapes {t.shape} "
+                                     f"and {error.shape}", "t", t.shape)
+    keep = (t >= t[-1] - as_real(window, "window", "s")) & (error > 0.0)
     if np.count_nonzero(keep) < 2:
         raise InvalidParametersError("a growth rate needs at least two positive error samples in the window",
                                      "error", int(np.count_nonzero(keep)))
