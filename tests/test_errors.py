@@ -1,0 +1,647 @@
+"""Package errors: the exception classes, their data, and no builtin exception for a bad user input.
+
+The library's public callables (``delta_pin.__all__`` and the subpackages' main functions) are fed
+malformed inputs — wrong shapes, ragged nestings, NaN and ±inf, wrong types (strings, ``None``,
+mappings, bools, complex numbers where numbers go), empty arrays, values outside the domain — and
+must raise a :class:`~delta_pin.errors.DeltaPinError` of the expected subclass: never a builtin
+``ValueError``/``TypeError``/``IndexError``/``KeyError``/…, never a silent NaN result. First as a
+table of (callable, bad argument, expected subclass), then with hypothesis building random
+malformed arrays for the array arguments.
+
+What is not fuzzed, and why:
+
+* arguments typed as package objects (``DeltaParams``, ``DeltaModel``, ``JointMotion``,
+  ``Trajectory``, ``MotorParams``, ``Limits``): they are built and validated by their own
+  constructors (fuzzed here); passing, say, a string as the robot is a programming error mypy
+  reports, not a user value;
+* the result dataclasses of ``__all__`` (``Cycle``, ``Replay``, ``JointMotion``, ``Trajectory``,
+  ``WorkspaceResult``, ``UsableBox``, ``UsableCylinder``, ``ClosedLoopForces``, ``PlanarPath``): the
+  library builds them; users read them;
+* an empty (0, 3) batch for the kinematics and ``in_effective_workspace``: a legitimate input,
+  mapped to an empty result (the workspace analysis relies on it), so those rows are dropped.
+
+The checks are exception classes, message fragments (the offending parameter must be named) and
+the errors' attributes against independently computed values; those few numerical comparisons state
+their tolerance and its reason where they are made.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import types
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import THESIS
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import delta_pin
+from delta_pin import (
+    ConvergenceError,
+    DeltaModel,
+    DeltaParams,
+    DeltaPinError,
+    DeltaScene,
+    InfeasibleError,
+    InvalidParametersError,
+    LSPBProfile,
+    MeshcatServer,
+    MissingDependencyError,
+    UnreachableError,
+    analyze_workspace,
+    builtin_trajectory,
+    corner_path,
+    elbow_positions,
+    forward_kinematics,
+    in_effective_workspace,
+    inverse_dynamics,
+    inverse_kinematics,
+    jacobians,
+    joint_motion,
+    line_trajectory,
+    mjcf_text,
+    motor_angle_grid,
+    motor_velocity,
+    pareto_front,
+    passive_angles,
+    pick_place_path,
+    plan_cycle,
+    replay,
+    sample_line,
+    thesis_adams,
+    thesis_ros,
+    thesis_trajectory,
+    torques,
+    urdf_text,
+    write_html,
+)
+from delta_pin.cli import main
+from delta_pin.cycle import timing
+from delta_pin.cycle.coefficients import path_dynamics
+from delta_pin.cycle.energy import check_kappa
+from delta_pin.cycle.limits import Limits
+from delta_pin.cycle.motor import MotorParams
+from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
+from delta_pin.errors import as_count, as_float_array, as_real, check_batch
+from delta_pin.sim import mujoco_engine, stability
+from delta_pin.viz import viewer
+
+MOTOR = MotorParams.example()
+ROBOT = MOTOR.apply_to(THESIS)
+LIMITS = Limits.from_motor(MOTOR)
+PICK, PLACE = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
+P0 = [0.0, 0.0, -0.6]
+THETA0 = inverse_kinematics(THESIS, P0)
+UNREACHABLE = [0.0, 0.0, -2.0]
+
+
+# ---------------------------------------------------------------------------- shared objects (built once)
+@cache
+def model() -> DeltaModel:
+    return DeltaModel(THESIS)
+
+
+@cache
+def motion():
+    """A two-sample joint motion (so a (3, 3) force has the wrong number of samples)."""
+    return joint_motion(THESIS, [P0, [0.1, 0.0, -0.6]], [[0.2, 0.0, 0.0]] * 2, [[0.0, 0.0, 1.0]] * 2)
+
+
+@cache
+def trajectory():
+    return builtin_trajectory(1)
+
+
+@cache
+def ph_path():
+    return pick_place_path(PICK, PLACE)
+
+
+@cache
+def cycle():
+    return plan_cycle(THESIS, MOTOR, PICK, PLACE, n_points=200)
+
+
+@cache
+def small_workspace():
+    return analyze_workspace(THESIS.replace(theta1_step_deg=30.0), cell_m=0.1)
+
+
+_SCRATCH: list[Path] = []
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _scratch_dir(tmp_path_factory):
+    _SCRATCH.append(tmp_path_factory.mktemp("errors"))
+
+
+def scratch() -> Path:
+    """A directory for the files a call would write (it must fail before writing them)."""
+    return _SCRATCH[-1]
+
+
+def generalized():
+    m = model()
+    q, v, a = m.to_generalized(motion())
+    return m, q, v, a
+
+
+def id_call(**overrides):
+    """``inverse_dynamics`` of the thesis robot's closed loops with one of q, v, a replaced."""
+    m, q, v, a = generalized()
+    args = dict(q=q, v=v, a=a) | overrides
+    return inverse_dynamics(m.model, m.data, m.constraint_models, m.constraint_datas, m.actuated_v,
+                            args["q"], args["v"], args["a"])
+
+
+# ---------------------------------------------------------------------------- bad values
+NOT_NUMBERS = {"str": "abc", "numeric str": "1.0", "None": None, "dict": {"x": 1.0}, "bool": True, "list": [1.0],
+               "complex": 1j, "array": np.array([1.0, 2.0])}
+NOT_NUMBERS_OPTIONAL = {k: v for k, v in NOT_NUMBERS.items() if k != "None"}  # None means "not given" there
+NON_FINITE = {"nan": math.nan, "inf": math.inf}
+NOT_NAMES = {"unknown": "foo", "None": None, "int": 3, "dict": {}, "list": ["lumped"],
+             "array": np.array(["lumped", "adams"])}
+NOT_COUNTS = {"str": "10", "None": None, "fraction": 10.5, "whole float": 10.0, "bool": True, "list": [10]}
+NOT_POINTS = {"(2,)": [0.0, 0.0], "(3, 2)": np.zeros((3, 2)), "(4,)": [0.0, 0.0, 0.0, 0.0],
+              "ragged": [[0.0, 0.0, -0.6], [0.0, 0.0]], "(2, 3, 3)": np.zeros((2, 3, 3)), "scalar": 0.5,
+              "empty (0,)": [], "str": "abc", "numeric strs": ["0", "0", "-0.6"], "None": None, "dict": {"x": 0.0},
+              "bools": [True, False, True], "complex": [1j, 0.0, -0.6], "None inside": [0.0, None, -0.6]}
+NON_FINITE_POINTS = {"nan": [math.nan, 0.0, -0.6], "inf": [0.0, math.inf, -0.6], "-inf in a batch":
+                     [P0, [0.0, -math.inf, -0.6]]}
+NOT_SINGLE_POINTS = NOT_POINTS | {"batch (2, 3)": [P0, P0], "empty (0, 3)": np.zeros((0, 3))}
+NOT_POINTS_OPTIONAL = {k: v for k, v in NOT_POINTS.items() if k != "None"}  # None: the default (zero, no force)
+
+
+def with_(base: dict, **extra) -> dict:
+    return base | {k.replace("_", " "): v for k, v in extra.items()}
+
+
+# (name, callable of the bad value, bad values, expected class, message fragments: one must appear, or None)
+IPE, UE = InvalidParametersError, UnreachableError
+GROUPS = [
+    # -- kinematics: malformed arrays are invalid input; a NaN or inf has no configuration (UnreachableError)
+    ("inverse_kinematics p", lambda x: inverse_kinematics(THESIS, x), NOT_POINTS, IPE, ("platform position",)),
+    ("inverse_kinematics p", lambda x: inverse_kinematics(THESIS, x), NON_FINITE_POINTS, UE, ("non-finite",)),
+    ("inverse_kinematics times", lambda x: inverse_kinematics(THESIS, UNREACHABLE, times=x),
+     {"str": "abc", "dict": {}, "wrong length": [0.0, 1.0], "bools": [True]}, IPE, ("times",)),
+    ("forward_kinematics theta", lambda x: forward_kinematics(THESIS, x), NOT_POINTS, IPE, ("motor angles",)),
+    ("forward_kinematics theta", lambda x: forward_kinematics(THESIS, x), NON_FINITE_POINTS, UE, ("non-finite",)),
+    ("elbow_positions theta", lambda x: elbow_positions(THESIS, x), NOT_POINTS, IPE, ("theta",)),
+    ("passive_angles p", lambda x: passive_angles(THESIS, x, THETA0), NOT_POINTS, IPE, ("platform position",)),
+    ("passive_angles theta", lambda x: passive_angles(THESIS, P0, x),
+     with_(NOT_POINTS, two_samples_for_one=[THETA0, THETA0], no_sample_for_one=np.zeros((0, 3))), IPE,
+     ("motor angles",)),
+    ("jacobians p", lambda x: jacobians(THESIS, x, THETA0), NOT_POINTS, IPE, ("platform position",)),
+    ("motor_velocity v", lambda x: motor_velocity(THESIS, P0, THETA0, x), NOT_POINTS, IPE, ("platform velocity",)),
+    ("motor_velocity p", lambda x: motor_velocity(THESIS, x, THETA0, [0.1, 0.0, 0.0]),
+     with_(NOT_POINTS, no_sample_for_one=np.zeros((0, 3))), IPE, ("platform position",)),
+    ("joint_motion p", lambda x: joint_motion(THESIS, x), NOT_POINTS, IPE, ("platform position",)),
+    ("joint_motion p", lambda x: joint_motion(THESIS, x), NON_FINITE_POINTS, UE, ("non-finite",)),
+    ("joint_motion v", lambda x: joint_motion(THESIS, P0, v=x),
+     with_(NOT_POINTS_OPTIONAL, two_samples_for_one=[P0, P0]), IPE, ("platform velocity",)),
+    ("joint_motion a", lambda x: joint_motion(THESIS, P0, a=x), NOT_POINTS_OPTIONAL, IPE, ("platform acceleration",)),
+    ("joint_motion v", lambda x: joint_motion(THESIS, P0, v=x), {k: NON_FINITE_POINTS[k] for k in ("nan", "inf")},
+     UE, ("non-finite",)),
+    ("in_effective_workspace points", lambda x: in_effective_workspace(THESIS, x), NOT_POINTS | NON_FINITE_POINTS,
+     IPE, ("points",)),
+    # -- trajectories
+    ("line_trajectory start", lambda x: line_trajectory(THESIS, x, [0.1, 0.0, -0.6], 1.0, 1.0),
+     NOT_SINGLE_POINTS | NON_FINITE_POINTS, IPE, ("start",)),
+    ("line_trajectory vmax", lambda x: line_trajectory(THESIS, P0, [0.1, 0.0, -0.6], x, 1.0),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("vmax",)),
+    ("line_trajectory amax", lambda x: line_trajectory(THESIS, P0, [0.1, 0.0, -0.6], 1.0, x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("amax",)),
+    ("line_trajectory dt", lambda x: line_trajectory(THESIS, P0, [0.1, 0.0, -0.6], 1.0, 1.0, dt=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0}, IPE, ("dt",)),
+    ("line_trajectory grid", lambda x: line_trajectory(THESIS, P0, [0.1, 0.0, -0.6], 1.0, 1.0, grid=x),
+     NOT_NAMES, IPE, ("grid",)),
+    ("line_trajectory pas1", lambda x: line_trajectory(THESIS, P0, [0.1, 0.0, -0.6], 1.0, 1.0, grid="thesis",
+                                                       pas1=x), with_(NOT_COUNTS, zero=0), IPE, ("pas1",)),
+    ("LSPBProfile vmax", lambda x: LSPBProfile(0.1, x, 1.0), NOT_NUMBERS | NON_FINITE, IPE, ("vmax",)),
+    ("sample_line t", lambda x: sample_line(THESIS, trajectory().start, trajectory().end, trajectory().profile, x),
+     {"(3, 2)": np.zeros((3, 2)), "ragged": [[0.0], [0.0, 0.1]], "str": "abc", "None": None, "dict": {},
+      "empty": [], "bools": [True, False], "nan": [0.0, math.nan], "outside": [-1.0]}, IPE, None),
+    ("builtin_trajectory number", lambda x: builtin_trajectory(x),
+     {"str": "1", "None": None, "float": 1.0, "bool": True, "nine": 9, "zero": 0, "list": [1], "dict": {}}, IPE,
+     ("trajectory",)),
+    ("builtin_trajectory dt", lambda x: builtin_trajectory(1, dt=x), NOT_NUMBERS_OPTIONAL | NON_FINITE, IPE, ("dt",)),
+    ("thesis_adams number", thesis_adams, {"bool": True, "str": "1", "float": 1.0, "array": np.array([1, 2])}, IPE,
+     ("trajectory",)),
+    ("thesis_ros number", thesis_ros, {"bool": True, "nine": 9, "dict": {}}, IPE, ("trajectory",)),
+    ("thesis_trajectory number", thesis_trajectory, {"dict": {}, "list": [1], "array": np.array([1])}, IPE,
+     ("trajectory",)),
+    # -- parameters
+    ("DeltaParams L1", lambda x: DeltaParams(L1=x), NOT_NUMBERS | NON_FINITE | {"negative": -0.1}, IPE, ("l1",)),
+    ("DeltaParams.replace L1", lambda x: THESIS.replace(L1=x), NOT_NUMBERS | NON_FINITE, IPE, ("l1",)),
+    ("DeltaParams motor_azimuths", lambda x: DeltaParams(motor_azimuths=x),
+     {"scalar": 0.5, "two": (1.0, 2.0), "str": "abc", "None": None, "str inside": (1.0, 2.0, "c"),
+      "array": np.array([0.5, 2.5, 4.5]), "coincident": (0.0, 0.0, 2.0)}, IPE, ("motor",)),
+    ("DeltaParams.with_assignments", THESIS.with_assignments,
+     {"no value": ["L1"], "not a number": ["L1=abc"], "no name": ["=1"], "unknown": ["nope=1"]}, IPE, None),
+    ("DeltaParams.from_dict", DeltaParams.from_dict,
+     {"numeric str": {"L1": "0.5"}, "None": {"L1": None}, "bool": {"mp": True}, "unknown": {"L7": 1.0}}, IPE, None),
+    ("MotorParams.replace peak_torque", lambda x: MOTOR.replace(peak_torque=x),
+     NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("peak_torque",)),
+    ("MotorParams peak_torque", lambda x: MotorParams(x, 1.0, 1.0, 1.0), NOT_NUMBERS | NON_FINITE, IPE,
+     ("peak_torque",)),
+    # -- descriptions and models
+    ("urdf_text mass_model", lambda x: urdf_text(THESIS, x), NOT_NAMES, IPE, ("mass model",)),
+    ("mjcf_text mass_model", lambda x: mjcf_text(THESIS, x), NOT_NAMES, IPE, ("mass model",)),
+    ("mjcf_text timestep", lambda x: mjcf_text(THESIS, timestep=x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE,
+     ("timestep",)),
+    ("DeltaModel mass_model", lambda x: DeltaModel(THESIS, x), NOT_NAMES, IPE, ("mass model",)),
+    # -- inverse dynamics
+    ("torques method", lambda x: torques(THESIS, motion(), x), NOT_NAMES, IPE, ("method",)),
+    ("torques mass_model", lambda x: torques(THESIS, motion(), "pinocchio", x), NOT_NAMES, IPE, ("mass model",)),
+    ("torques solver", lambda x: torques(THESIS, motion(), solver=x), NOT_NAMES, IPE, ("solver",)),
+    ("torques f_ext", lambda x: torques(THESIS, motion(), f_ext=x),
+     with_(NOT_POINTS_OPTIONAL | NON_FINITE_POINTS, three_samples_for_two=np.zeros((3, 3)), empty=np.zeros((0, 3))),
+     IPE,
+     ("f_ext",)),
+    ("torques f_ext Method A", lambda x: torques(THESIS, motion(), "lagrange", f_ext=x),
+     {"nan": [math.nan, 0.0, 0.0], "(2,)": [1.0, 0.0], "str": "abc"}, IPE, ("f_ext",)),
+    ("torques f_ext Method B", lambda x: torques(THESIS, motion(), "virtual_work", f_ext=x),
+     {"inf": [0.0, 0.0, math.inf], "(4,)": [1.0, 0.0, 0.0, 0.0]}, IPE, ("f_ext",)),
+    ("torques Method A mass model", lambda x: torques(THESIS, motion(), "lagrange", x),
+     {"distributed": "distributed", "adams": "adams"}, IPE, ("lumped",)),
+    ("torques num_threads", lambda x: torques(THESIS, motion(), num_threads=x), with_(NOT_COUNTS, zero=0), IPE,
+     ("num_threads",)),
+    ("inverse_dynamics q", lambda x: id_call(q=x),
+     {"(3, 3)": np.zeros((3, 3)), "str": "abc", "None": None, "nan": np.full((2, 12), math.nan),
+      "one sample for two": np.zeros((1, 12))}, IPE, None),
+    ("inverse_dynamics v", lambda x: id_call(v=x), {"ragged": [[0.0] * 12, [0.0]], "bools": np.ones((2, 12), bool)},
+     IPE, None),
+    # -- workspace
+    ("analyze_workspace cell_m", lambda x: analyze_workspace(THESIS.replace(theta1_step_deg=30.0), cell_m=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "negative": -0.02}, IPE, ("cell_m",)),
+    ("motor_angle_grid step", lambda x: motor_angle_grid(THESIS.replace(theta1_step_deg=x)), {"7°": 7.0}, IPE,
+     ("whole number",)),
+    ("WorkspaceResult.violates name", lambda x: small_workspace().violates(x), {"unknown": "foo", "None": None,
+                                                                                 "int": 1}, IPE, ("constraint",)),
+    # -- cycles: paths, motors, limits, timing, plans
+    ("pick_place_path pick", lambda x: pick_place_path(x, PLACE), NOT_SINGLE_POINTS | NON_FINITE_POINTS, IPE,
+     ("pick",)),
+    ("pick_place_path height", lambda x: pick_place_path(PICK, PLACE, x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "negative": -0.01}, IPE, ("height",)),
+    ("pick_place_path fillet_width", lambda x: pick_place_path(PICK, PLACE, fillet_width=x),
+     NOT_NUMBERS_OPTIONAL | {"nan": math.nan, "zero": 0.0, "too wide": 1.0}, IPE, ("fillet width",)),
+    ("corner_path place", lambda x: corner_path(PICK, x), NOT_SINGLE_POINTS | NON_FINITE_POINTS, IPE, ("place",)),
+    ("corner_path height", lambda x: corner_path(PICK, PLACE, x), NOT_NUMBERS | NON_FINITE, IPE, ("height",)),
+    ("Limits torque", lambda x: Limits(x), NOT_POINTS | NON_FINITE_POINTS | {"zero": [0.0, 1.0, 1.0]}, IPE,
+     ("torque",)),
+    ("Limits margin", lambda x: Limits((1.0, 1.0, 1.0), margin=x), NOT_NUMBERS | {"nan": math.nan, "half": 0.5},
+     IPE, ("margin",)),
+    ("Limits.from_motor max_speed", lambda x: Limits.from_motor(MOTOR, max_speed=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0}, IPE, ("max_speed",)),
+    ("check_kappa", check_kappa, NOT_NUMBERS | {"nan": math.nan, "above 1": 1.5}, IPE, ("kappa",)),
+    ("path_dynamics grid", lambda x: path_dynamics(ROBOT, ph_path(), x),
+     with_(NOT_COUNTS, two=2, nan_inside=[0.0, math.nan, ph_path().length], ragged=[[0.0], [0.0, 1.0]],
+           strs=["0", "0.1", "0.2"]), IPE, ("grid",)),
+    ("time_optimal n_points", lambda x: time_optimal(ROBOT, ph_path(), LIMITS, x), with_(NOT_COUNTS, two=2), IPE,
+     ("n_points",)),
+    ("plan_cycle pick", lambda x: plan_cycle(THESIS, MOTOR, x, PLACE, n_points=200),
+     NOT_SINGLE_POINTS | NON_FINITE_POINTS, IPE, ("pick",)),
+    ("plan_cycle height", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, x, n_points=200),
+     NOT_NUMBERS | NON_FINITE, IPE, ("height",)),
+    ("plan_cycle payload", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, payload=x, n_points=200),
+     NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("payload",)),
+    ("plan_cycle kappa", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="kappa", kappa=x, n_points=200),
+     NOT_NUMBERS | {"nan": math.nan, "above 1": 1.5}, IPE, ("kappa",)),
+    ("plan_cycle cycle_time", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", cycle_time=x,
+                                                   n_points=200), NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0},
+     IPE, ("cycle time",)),
+    ("plan_cycle max_speed", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, max_speed=x, n_points=200),
+     NOT_NUMBERS_OPTIONAL | {"nan": math.nan, "zero": 0.0}, IPE, ("max_speed",)),
+    ("plan_cycle max_accel", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, max_accel=x, n_points=200),
+     NOT_NUMBERS_OPTIONAL | {"inf": math.inf}, IPE, ("max_accel",)),
+    ("plan_cycle n_points", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, n_points=x), with_(NOT_COUNTS, two=2),
+     IPE, ("n_points",)),
+    ("plan_cycle n_energy", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", n_points=200,
+                                                 n_energy=x), with_(NOT_COUNTS, two=2), IPE, ("n_energy",)),
+    ("plan_cycle margin", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, margin=x, n_points=200),
+     NOT_NUMBERS | {"nan": math.nan, "half": 0.5}, IPE, ("margin",)),
+    ("plan_cycle objective", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective=x), NOT_NAMES, IPE,
+     ("objective",)),
+    ("plan_cycle path", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, path=x), NOT_NAMES, IPE, ("path",)),
+    ("plan_cycle mass_model", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, mass_model=x, n_points=200),
+     NOT_NAMES, IPE, ("mass model",)),
+    ("plan_cycle fillet_width", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, fillet_width=x, n_points=200),
+     NOT_NUMBERS_OPTIONAL, IPE, ("fillet width",)),
+    ("pareto_front kappas", lambda x: pareto_front(THESIS, MOTOR, PICK, PLACE, kappas=x, n_points=200),
+     {"str": "abc", "None": None, "scalar": 0.5, "empty": [], "(3, 2)": np.zeros((3, 2)), "ragged": [[1.0], []],
+      "dict": {"k": 1.0}, "nan": [1.0, math.nan], "above 1": [1.5], "complex": [1j]}, IPE, ("kappa",)),
+    ("Cycle.sample dt", lambda x: cycle().sample(x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("dt",)),
+    ("TimeLaw.at t", lambda x: cycle().legs[0].law.at(x),
+     {"str": "abc", "None": None, "nan": [math.nan], "2-D": [[0.0, 0.1]], "outside": [-1.0]}, IPE, ("t",)),
+    ("TimeLaw.at side", lambda x: cycle().legs[0].law.at([0.0], x), NOT_NAMES, IPE, ("side",)),
+    # -- forward simulation and stability
+    ("replay max_step", lambda x: replay(THESIS, trajectory(), max_step=x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0},
+     IPE, ("max_step",)),
+    ("replay armature", lambda x: replay(THESIS, trajectory(), max_step=0.05, armature=x),
+     NOT_NUMBERS_OPTIONAL | {"nan": math.nan, "negative": -1.0}, IPE, ("armature",)),
+    ("replay baumgarte", lambda x: replay(THESIS, trajectory(), max_step=0.05, baumgarte=x),
+     {"three": [1.0, 2.0, 3.0], "str": "ab", "None": None, "nan": [math.nan, 1.0], "negative": [-1.0, 1.0],
+      "ragged": [[1.0], [1.0, 2.0]], "bools": [True, True]}, IPE, ("baumgarte",)),
+    ("replay mass_model", lambda x: replay(THESIS, trajectory(), x), NOT_NAMES, IPE, ("mass model",)),
+    ("linearize_at_rest point", lambda x: stability.linearize_at_rest(THESIS, "lumped", x),
+     NOT_SINGLE_POINTS | NON_FINITE_POINTS, IPE, ("point",)),
+    ("linearize_at_rest step", lambda x: stability.linearize_at_rest(THESIS, "lumped", P0, step=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("step",)),
+    ("fitted_growth_rate t", lambda x: stability.fitted_growth_rate(x, np.ones(3)),
+     {"None": None, "str": "abc", "empty": [], "other length": [0.0, 1.0], "nan": [0.0, math.nan, 2.0]}, IPE, None),
+    # -- MuJoCo (the input checks run before MuJoCo is needed, except for the mass model: see the test)
+    ("mujoco replay timestep", lambda x: mujoco_engine.replay(THESIS, trajectory(), timestep=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("timestep",)),
+    ("mujoco replay pd", lambda x: mujoco_engine.replay(THESIS, trajectory(), timestep=1e-3, pd=x),
+     {"scalar": 1.0, "three": [1.0, 2.0, 3.0], "str": "ab", "nan": [math.nan, 1.0], "negative": [-1.0, 1.0],
+      "ragged": [[1.0], [1.0, 2.0]], "dict": {"Kp": 1.0, "Kd": 1.0}}, IPE, ("pd",)),
+    ("mujoco replay feed", lambda x: mujoco_engine.replay(THESIS, trajectory(), timestep=1e-3, feed=x),
+     {"(3, 3)": np.zeros((3, 3)), "ragged": [[0.0, 0.0, 0.0], [0.0]], "str": "abc"}, IPE, ("feed",)),
+    # -- viewer (fails before a file is written or a server started)
+    ("write_html position", lambda x: write_html(scratch() / "x.html", model(), position=x),
+     {k: NOT_SINGLE_POINTS[k] for k in ("(2,)", "ragged", "str", "dict", "batch (2, 3)", "empty (0, 3)", "bools")}
+     | NON_FINITE_POINTS, IPE, ("position",)),
+    ("write_html fps", lambda x: write_html(scratch() / "x.html", model(), trajectory=trajectory(), fps=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("fps", "frame rate")),
+    ("DeltaScene axis_length", lambda x: DeltaScene(model(), viewer.offline_visualizer(), frames=True,
+                                                    axis_length=x),
+     NOT_NUMBERS_OPTIONAL | {"nan": math.nan, "zero": 0.0}, IPE, ("axis_length",)),
+    ("MeshcatServer timeout", lambda x: MeshcatServer(timeout=x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE,
+     ("timeout",)),
+    ("scene_html viewer", lambda x: viewer.scene_html(x), {"live-like": types.SimpleNamespace(window=object())},
+     IPE, ("offline_visualizer",)),
+]
+MUJOCO_ROWS = [
+    # MujocoDelta needs MuJoCo before it checks the mass model: without it the call is a MissingDependencyError.
+    ("mujoco inverse_torques mass_model", lambda x: mujoco_engine.inverse_torques(THESIS, motion(), x), NOT_NAMES,
+     IPE, ("mass model",)),
+]
+
+
+def _cases(groups):
+    for name, fn, values, expected, fragments in groups:
+        for label, value in values.items():
+            yield pytest.param(fn, value, expected, fragments, id=f"{name}-{label}")
+
+
+def _normalized(text: str) -> str:
+    return text.lower().replace("_", " ")
+
+
+def check_raises(fn, value, expected, fragments) -> DeltaPinError:
+    with pytest.raises(expected) as info:  # a builtin exception or a return fails this
+        fn(value)
+    message = _normalized(str(info.value))
+    assert message.strip(), "an empty message"
+    if fragments is not None:
+        assert any(_normalized(f) in message for f in fragments), f"{fragments} not in {info.value}"
+    return info.value
+
+
+@pytest.mark.parametrize("fn, value, expected, fragments", list(_cases(GROUPS)))
+def test_bad_input_raises_a_package_error(fn, value, expected, fragments):
+    check_raises(fn, value, expected, fragments)
+
+
+@pytest.mark.parametrize("fn, value, expected, fragments", list(_cases(MUJOCO_ROWS)))
+def test_bad_input_raises_a_package_error_mujoco(fn, value, expected, fragments):
+    pytest.importorskip("mujoco")
+    check_raises(fn, value, expected, fragments)
+
+
+def test_the_table_covers_every_public_callable():
+    """Every function and class of ``delta_pin.__all__`` is fuzzed above, or listed here as not
+    taking user values (see the module docstring)."""
+    not_fuzzed = {
+        "MASS_MODELS", "METHODS", "__version__",  # constants
+        "ClosedLoopForces", "Cycle", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
+        "UsableCylinder", "WorkspaceResult",  # results the library builds
+        "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",
+        "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
+        "actuated_joints", "closure_pairs",  # read the library's own URDF text
+        "leg_axes",  # takes only the (validated) parameters
+    }
+    names = " ".join(name for name, *_ in GROUPS + MUJOCO_ROWS)
+    missing = [n for n in delta_pin.__all__ if n not in not_fuzzed and n not in names]
+    assert missing == []
+
+
+# ---------------------------------------------------------------------------- hypothesis: random malformed arrays
+finite = st.floats(-1.0, 1.0)
+
+
+def malformed(width: int, valid_shapes: list[tuple[int, ...]], valid):
+    """Random arrays ``valid`` refuses: wrong shapes (random and near misses), a NaN or ±inf at a random
+    place of a valid shape, bool/complex/string/object dtypes, ragged nestings and non-arrays."""
+    wrong_shape = st.one_of(
+        hnp.array_shapes(min_dims=0, max_dims=3, min_side=0, max_side=width + 1),
+        st.sampled_from([(width - 1,), (width + 1,), (2, width - 1), (1, width, 1), (2, width + 1)]),
+    ).filter(lambda s: not valid(s)).flatmap(lambda s: hnp.arrays(np.float64, s, elements=finite))
+
+    @st.composite
+    def non_finite(draw):
+        arr = draw(hnp.arrays(np.float64, st.sampled_from(valid_shapes), elements=finite))
+        flat = arr.reshape(-1)
+        flat[draw(st.integers(0, flat.size - 1))] = draw(st.sampled_from([math.nan, math.inf, -math.inf]))
+        return arr
+
+    wrong_dtype = st.sampled_from(valid_shapes).flatmap(lambda s: st.one_of(
+        hnp.arrays(np.bool_, s),
+        hnp.arrays(np.complex128, s, elements=st.complex_numbers(max_magnitude=1.0, allow_nan=False)),
+        hnp.arrays("U3", s, elements=st.text("0123456789.-", min_size=1, max_size=3)),
+        hnp.arrays(object, s, elements=st.one_of(st.none(), st.just("x"), st.just({}))),
+    ))
+    ragged = st.lists(st.lists(finite, min_size=0, max_size=width + 1), min_size=2, max_size=4).filter(
+        lambda rows: len({len(r) for r in rows}) > 1)
+    others = st.sampled_from(["abc", {"x": 1.0}, 1j, True, object()])  # None: a default for some, in the table
+    return st.one_of(wrong_shape, non_finite(), wrong_dtype, ragged, others)
+
+
+def batch(width=3):
+    return lambda s: (len(s) == 1 and s[0] == width) or (len(s) == 2 and s[1] == width)
+
+
+def rows(counts: tuple[int, ...], width=3):
+    return lambda s: (s == (width,) and 1 in counts) or (len(s) == 2 and s[1] == width and s[0] in counts)
+
+
+ARRAY_TARGETS = [
+    # (name, callable of the array, valid shapes for the non-finite and dtype variants, validity of a shape)
+    ("inverse_kinematics", lambda x: inverse_kinematics(THESIS, x), [(3,), (4, 3)], batch()),
+    ("forward_kinematics", lambda x: forward_kinematics(THESIS, x), [(3,), (2, 3)], batch()),
+    ("joint_motion p", lambda x: joint_motion(THESIS, x), [(3,), (3, 3)], batch()),
+    ("joint_motion v", lambda x: joint_motion(THESIS, P0, v=x), [(3,), (1, 3)], rows((1,))),
+    ("passive_angles theta", lambda x: passive_angles(THESIS, P0, x), [(3,), (1, 3)], rows((1,))),
+    ("in_effective_workspace", lambda x: in_effective_workspace(THESIS, x), [(3,), (5, 3)], batch()),
+    ("torques f_ext", lambda x: torques(THESIS, motion(), f_ext=x), [(3,), (2, 3)], rows((1, 2))),
+    ("line_trajectory end", lambda x: line_trajectory(THESIS, P0, x, 1.0, 1.0), [(3,)], lambda s: s == (3,)),
+    ("pick_place_path place", lambda x: pick_place_path(PICK, x), [(3,)], lambda s: s == (3,)),
+    ("inverse_dynamics a", lambda x: id_call(a=x), [(12,), (2, 12)], rows((1, 2), 12)),
+]
+
+
+@pytest.mark.parametrize("name, fn, shapes, valid", ARRAY_TARGETS, ids=[t[0] for t in ARRAY_TARGETS])
+def test_random_malformed_arrays_raise_package_errors(name, fn, shapes, valid):
+    width = shapes[0][-1]
+
+    @settings(max_examples=60, deadline=None)
+    @given(x=malformed(width, shapes, valid))
+    def check(x):
+        with pytest.raises(DeltaPinError):
+            fn(x)
+
+    check()
+
+
+def test_the_checks_accept_what_numpy_users_pass():
+    """Positive controls, so that the refusals above are not everything being refused: numpy scalars,
+    0-d arrays, integer and float32 arrays, lists mixing numpy and Python numbers, a (1, 3) batch."""
+    assert as_real(np.float32(0.5), "x") == 0.5 and as_real(np.array(2), "x") == 2.0 and as_real(3, "x") == 3.0
+    assert as_count(np.int64(7), "n") == 7
+    np.testing.assert_array_equal(as_float_array([np.float64(1.0), 2, np.int32(3)], "x"), [1.0, 2.0, 3.0])
+    arr, single = check_batch(np.array([[0, 0, -1]], dtype=np.int16), "p")
+    assert arr.dtype == np.float64 and arr.shape == (1, 3) and not single
+    theta = inverse_kinematics(THESIS, np.array(P0, dtype=np.float32))
+    np.testing.assert_allclose(theta, THETA0, atol=1e-7)  # float32 input rounds P0 to ~3e-8 m
+    np.testing.assert_array_equal(torques(THESIS, motion(), f_ext=[[0.0, 0.0, 1.0]]),
+                                  torques(THESIS, motion(), f_ext=np.array([0, 0, 1])))
+
+
+# ---------------------------------------------------------------------------- the classes and their data
+def test_the_classes_tell_wrong_call_from_infeasible_from_unconverged():
+    for cls in (InfeasibleError, ConvergenceError, MissingDependencyError):
+        assert issubclass(cls, DeltaPinError)
+        assert not issubclass(cls, InvalidParametersError) and not issubclass(InvalidParametersError, cls)
+    assert not issubclass(InfeasibleError, ConvergenceError) and not issubclass(ConvergenceError, InfeasibleError)
+    assert issubclass(MissingDependencyError, ImportError)  # `except ImportError` guards keep working
+    err = InfeasibleError("m", "cycle time", 0.1, 0.29, "s", [0, 0, -0.6])
+    assert (err.quantity, err.required, err.available, err.unit) == ("cycle time", 0.1, 0.29, "s")
+    assert err.point.dtype == np.float64 and err.point.tolist() == [0.0, 0.0, -0.6]
+    err = ConvergenceError("m", "secant", np.int64(5), np.float64(1e-3), "s")
+    assert (err.solver, err.iterations, err.residual, err.unit) == ("secant", 5, 1e-3, "s")
+    assert type(err.iterations) is int and type(err.residual) is float
+
+
+def test_a_weak_motor_is_infeasible_and_says_by_how_much():
+    """The data match an independent static inverse dynamics (Method A) at the reported point."""
+    weak = Limits((20.0, 20.0, 20.0), (17.0, 17.0, 17.0))
+    loaded = ROBOT.replace(payload=2.0)
+    dyn = path_dynamics(loaded, ph_path(), 100)
+    with pytest.raises(InfeasibleError, match="motor 1 is too weak to hold") as info:
+        minimum_time(dyn, weak)
+    err = info.value
+    assert (err.quantity, err.unit, err.available) == ("holding torque of motor 1", "N·m", 20.0)
+    hold = torques(loaded, joint_motion(loaded, err.point), "lagrange")[0]
+    # Pinocchio's structured solver (the path coefficients) and Method A agree to ~1e-15 of the peak
+    assert err.required == pytest.approx(abs(hold[0]), rel=1e-9)
+    assert err.required > err.available
+
+
+def test_a_cycle_time_below_the_minimum_is_infeasible_with_the_minimum():
+    with pytest.raises(InfeasibleError, match="shorter than the minimum") as info:
+        plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", cycle_time=0.1, n_points=200)
+    err = info.value
+    assert (err.quantity, err.unit, err.required) == ("cycle time", "s", 0.1)
+    # the same deterministic minimum-time legs: equal to rounding
+    assert err.available == pytest.approx(cycle().cycle_time, rel=1e-12)
+    assert err.available > err.required
+
+
+def test_an_unsettled_margin_check_is_a_convergence_error_with_its_excess(monkeypatch):
+    """With one round allowed, a 100-point grid's first plan (whose torques bulge between grid
+    points, measured: about 10 % over the envelope) stops the check; the residual is that excess."""
+    dyn = path_dynamics(ROBOT, ph_path(), 100)
+    first = minimum_time(dyn, LIMITS, check=False)
+    excess = float(np.max(midpoint_usage(dyn, first.law, LIMITS))) - (1.0 - 0.5 * LIMITS.margin)
+    assert excess > 0.0
+    monkeypatch.setattr(timing, "MAX_MARGIN_ROUNDS", 1)
+    with pytest.raises(ConvergenceError, match="did not settle in 1 rounds") as info:
+        minimum_time(dyn, LIMITS)
+    err = info.value
+    assert (err.solver, err.iterations) == ("envelope margin check", 1)
+    assert err.residual == pytest.approx(excess, rel=1e-12)  # the same computation, redone
+
+
+def test_missing_mujoco_is_a_missing_dependency_with_its_install_command(monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # makes `import mujoco` raise ImportError
+    with pytest.raises(MissingDependencyError) as info:
+        mujoco_engine.require_mujoco()
+    err = info.value
+    assert (err.package, err.install, err.found_version) == ("mujoco", "pip install delta_pin[mujoco]", None)
+    assert err.install in str(err) and err.name == "mujoco"
+    with pytest.raises(MissingDependencyError):  # the engine needs it before anything else
+        mujoco_engine.MujocoDelta(THESIS)
+
+
+def test_an_old_mujoco_is_a_missing_dependency_naming_its_version(monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", types.SimpleNamespace(__version__="3.1.6"))
+    with pytest.raises(MissingDependencyError, match=r"MuJoCo 3\.1\.6 is too old") as info:
+        mujoco_engine.require_mujoco()
+    assert info.value.found_version == "3.1.6" and info.value.install in str(info.value)
+    assert "-U" in info.value.install
+
+
+def test_missing_meshcat_is_a_missing_dependency(monkeypatch):
+    monkeypatch.setitem(sys.modules, "meshcat", None)
+    with pytest.raises(MissingDependencyError) as info:
+        viewer.offline_visualizer()
+    assert info.value.package == "meshcat" and info.value.install in str(info.value)
+
+
+def test_unreachable_keeps_its_data_with_checked_times():
+    with pytest.raises(UnreachableError) as info:
+        inverse_kinematics(THESIS, [P0, UNREACHABLE], times=[0.0, 0.5])
+    err = info.value
+    assert (err.index, err.time) == (1, 0.5) and err.point.tolist() == UNREACHABLE and err.leg in (1, 2, 3)
+
+
+# ---------------------------------------------------------------------------- the command line
+def run(argv, capsys):
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_exit_2(code, err, *fragments):
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for fragment in fragments:
+        assert fragment in lines[0]
+
+
+def test_cli_infeasible_cycle_exits_2_in_one_line(tmp_path, capsys):
+    motor = tmp_path / "weak.toml"
+    motor.write_text("peak_torque = 0.5\ncontinuous_torque = 0.3\nno_load_speed_rpm = 3000\nmotor_constant = 0.1\n"
+                     "gear_ratio = 30\n")
+    argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--motor", str(motor), "--points", "200",
+            "-o", str(tmp_path / "c.csv")]
+    code, _, err = run(argv, capsys)
+    assert_one_line_exit_2(code, err, "delta-pin: error:", "too weak to hold the platform")
+    assert not (tmp_path / "c.csv").exists()
+    with pytest.raises(InfeasibleError):  # what the command ran into
+        plan_cycle(THESIS, MotorParams.from_toml(motor), PICK, PLACE, n_points=200)
+
+
+def test_cli_missing_mujoco_exits_2_in_one_line(monkeypatch, capsys):
+    """No subcommand needs MuJoCo (``validate`` skips its section without it), so a stand-in ``mjcf``
+    handler asks for it as a MuJoCo subcommand would; the handler must still print one line."""
+    from delta_pin.commands import mjcf
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    monkeypatch.setattr(mjcf, "run", lambda args: mujoco_engine.require_mujoco() and 0)
+    code, _, err = run(["mjcf"], capsys)
+    assert_one_line_exit_2(code, err, "MuJoCo is not installed: pip install delta_pin[mujoco]")
+
+
+def test_cli_missing_meshcat_exits_2_in_one_line(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "meshcat", None)
+    out = tmp_path / "v.html"
+    code, _, err = run(["view", "--html", str(out)], capsys)
+    assert_one_line_exit_2(code, err, "meshcat", "pip install")
+    assert not out.exists()
