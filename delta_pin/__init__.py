@@ -25,7 +25,15 @@ from .cycle import (
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics.dispatch import METHODS, torques
-from .errors import DeltaPinError, InvalidParametersError, SingularConfigurationError, UnreachableError
+from .errors import (
+    ConvergenceError,
+    DeltaPinError,
+    InfeasibleError,
+    InvalidParametersError,
+    MissingDependencyError,
+    SingularConfigurationError,
+    UnreachableError,
+)
 from .export.mjcf import mjcf_text
 from .kinematics import (
     JointMotion,
@@ -53,17 +61,20 @@ __all__ = [
     "MASS_MODELS",
     "METHODS",
     "ClosedLoopForces",
+    "ConvergenceError",
     "Cycle",
     "CycleTask",
     "DeltaModel",
     "DeltaParams",
     "DeltaPinError",
     "DeltaScene",
+    "InfeasibleError",
     "InvalidParametersError",
     "JointMotion",
     "LSPBProfile",
     "MeshcatServer",
     "Motion",
+    "MissingDependencyError",
     "MotorParams",
     "PlanarPath",
     "Replay",

@@ -40,7 +40,15 @@ from numpy.typing import ArrayLike
 
 from ..description import check_mass_model
 from ..dynamics.dispatch import torques
-from ..errors import InvalidParametersError, check_point, format_point
+from ..errors import (
+    ConvergenceError,
+    InfeasibleError,
+    InvalidParametersError,
+    as_float_array,
+    as_real,
+    check_point,
+    format_point,
+)
 from ..kinematics import JointMotion, joint_motion
 from ..motion import Segment, assemble, check_side
 from ..params import DeltaParams
@@ -247,7 +255,7 @@ class Cycle:
         ``theta_ddot``, ``tau`` (M, 3) motors. A leg's end (rest) is included once, as the next
         leg's start, except for the cycle's last instant.
         """
-        if not (math.isfinite(dt) and dt > 0.0):
+        if not (math.isfinite(as_real(dt, "dt", "s")) and dt > 0.0):
             raise InvalidParametersError(f"sample step dt must be > 0 s, got {dt}", "dt", dt)
         out: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot",
                                                           "tau")}
@@ -408,7 +416,7 @@ def cycle_legs(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025,
     Raises:
         InvalidParametersError: bad points, height, path kind.
     """
-    if path not in PATHS:
+    if not isinstance(path, str) or path not in PATHS:
         raise InvalidParametersError(f"unknown path {path!r}; expected one of {', '.join(PATHS)}", "path", path)
     out = pick_place_path(pick, place, height, fillet_width=fillet_width) if path == "ph" \
         else corner_path(pick, place, height)
@@ -426,7 +434,7 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
     """Raise unless every motor can hold the platform at every point of ``path`` (1 mm sampling).
 
     Raises:
-        InvalidParametersError: naming the first point along the path, the motor, the torque needed.
+        InfeasibleError: naming the first point along the path, the motor, the torque needed.
     """
     s, p = path.sample()
     zero = np.zeros_like(p)
@@ -436,10 +444,11 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
     if np.any(over):
         i = int(np.argmax(over.any(axis=1)))
         k = int(np.argmax(over[i]))
-        raise InvalidParametersError(
+        raise InfeasibleError(
             f"motor {k + 1} is too weak to hold the platform{what} against gravity at {format_point(p[i])} m "
             f"(arc length {s[i]:.4g} m along the path): it needs {abs(c[i, k]):.4g} N·m at the arm, the "
-            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", "motor", p[i])
+            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", f"holding torque of motor {k + 1}",
+            abs(c[i, k]), limits.torque[k], "N·m", p[i])
 
 
 @dataclass(frozen=True)
@@ -514,11 +523,15 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         options: how to compute it (grid sizes, planning margin, mass model).
 
     Raises:
-        InvalidParametersError: bad input (κ outside [0, 1], a cycle time below the minimum, a motor
-            too weak to hold the platform, …; the task's and options' own checks run when they are made).
+        InvalidParametersError: bad input (κ outside [0, 1], …; the task's and options' own checks run
+            when they are made).
+        InfeasibleError: a cycle time below the minimum, a motor too weak to hold the platform.
         UnreachableError: a path leaves the effective workspace (naming the first point).
+        InfeasibleError: a motor too weak to hold the platform, no admissible motion, a cycle time
+            below the minimum.
+        ConvergenceError: a timing solver did not converge (the margin check, the fixed-time search).
     """
-    if objective not in OBJECTIVES:
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise InvalidParametersError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
                                      "objective", objective)
     if objective == "kappa":
@@ -531,15 +544,15 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         if objective != "energy":
             raise InvalidParametersError("a fixed cycle time applies only to the energy objective", "cycle_time",
                                          cycle_time)
-        if not (math.isfinite(cycle_time) and cycle_time > 0.0):
+        if not (math.isfinite(as_real(cycle_time, "cycle_time", "s")) and cycle_time > 0.0):
             raise InvalidParametersError(f"cycle time must be > 0 s, got {cycle_time}", "cycle_time", cycle_time)
     setup = _setup(params, motor, task, options)
     if objective == "time" or (objective == "kappa" and kappa == 1.0):
         return setup.cycle(motor, setup.minimum_time_laws(), objective, 1.0 if objective == "kappa" else None)
     if cycle_time is not None and cycle_time < setup.minimum_time * (1.0 - 1e-9):
-        raise InvalidParametersError(
+        raise InfeasibleError(
             f"cycle time {cycle_time:.6g} s is shorter than the minimum {setup.minimum_time:.6g} s of this cycle "
-            "with this motor", "cycle_time", cycle_time)
+            "with this motor", "cycle time", cycle_time, setup.minimum_time, "s")
     dyns = setup.energy_dynamics()
     if cycle_time is None:
         k = 0.0 if kappa is None else kappa
@@ -569,7 +582,11 @@ def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
     Each κ < 1 is warm-started from the previous solution; the energies are those of
     :attr:`Cycle.metrics` (resampled, independent inverse dynamics).
     """
-    kappas = [check_kappa(k) for k in kappas]
+    values = as_float_array(kappas, "kappas")
+    if values.ndim != 1 or values.size == 0:
+        raise InvalidParametersError(f"kappas must be a non-empty sequence of κ values in [0, 1], got {kappas!r}",
+                                     "kappas", kappas)
+    kappas = [check_kappa(k) for k in values]
     setup = _setup(params, motor, task, options)
     dyns: list[PathDynamics] | None = None
     starts: list[np.ndarray | None] = []
@@ -606,7 +623,8 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
         the legs' laws and w.
 
     Raises:
-        InvalidParametersError: the search fails (e.g. S unreachably long).
+        ConvergenceError: the search fails (e.g. S unreachably long); ``iterations`` counts its
+            secant steps (0: no weight brackets S), ``residual`` is ΣT − S [s] where it stopped.
     """
     starts = [None] * len(dyns)
 
@@ -629,12 +647,12 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
     f_lo, laws_lo = total(to_w(lo)) if f0 > 0.0 else (f0, laws0)
     f_hi, laws_hi = total(to_w(hi))
     if f0 > 0.0 and f_hi > 0.0:
-        raise InvalidParametersError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach", "cycle_time",
-                                     cycle_time)
+        raise ConvergenceError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach",
+                               "fixed-cycle-time weight search", 0, f_hi, "s")
     if f0 < 0.0 and f_hi < 0.0:
-        raise InvalidParametersError(
+        raise ConvergenceError(
             f"cycle time {cycle_time:.6g} s is too long: even lingering costs less effort than the time weight allows",
-            "cycle_time", cycle_time)
+            "fixed-cycle-time weight search", 0, f_hi, "s")
     if f0 < 0.0:
         lo = 0.0
     side = 0
@@ -653,5 +671,5 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
             if side == 1:
                 f_lo *= 0.5
             side = 1
-    raise InvalidParametersError(f"the fixed cycle time {cycle_time:.6g} s search did not converge", "cycle_time",
-                                 cycle_time)
+    raise ConvergenceError(f"the fixed cycle time {cycle_time:.6g} s search did not converge",
+                           "fixed-cycle-time weight search", 60, f, "s")  # the 60 steps of the loop above

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidParametersError, SingularConfigurationError, check_nonsingular
+from ..errors import InvalidParametersError, SingularConfigurationError, as_float_array, check_nonsingular
 
 ExternalForces: TypeAlias = "Callable[[int], pin.StdVec_Force] | pin.StdVec_Force"
 """External forces for :func:`open_chain_forces`: ``k -> StdVec_Force`` per sample, or one for all samples."""
@@ -163,17 +163,18 @@ def _count(n: int, noun: str) -> str:
     return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
-def _samples(x: ArrayLike, name: str, width: int, width_name: str) -> np.ndarray:
+def _samples(x: object, name: str, width: int, width_name: str) -> np.ndarray:
     """``x`` as a finite (N, width) float array with N ≥ 1 (a single vector is one sample)."""
     try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as err:
+        arr = as_float_array(x, name)  # also refuses bools and numeric strings, which numpy would convert
+    except InvalidParametersError as err:
         raise InvalidParametersError(f"{name} must be a numeric array, got {_show(x)} ({err})", name, x) from None
+    given = arr.shape
     if arr.ndim == 1:
         arr = arr[None]
     if arr.ndim != 2 or arr.shape[1] != width:
         raise InvalidParametersError(f"{name} must have shape ({width},) or (N, {width}) ({width_name} = {width}), "
-                                     f"got {np.shape(x)}", name, x)
+                                     f"got {given}", name, x)
     if arr.shape[0] == 0:
         raise InvalidParametersError(f"{name} has no samples (shape {arr.shape})", name, x)
     finite = np.all(np.isfinite(arr), axis=1)

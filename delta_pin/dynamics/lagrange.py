@@ -18,12 +18,13 @@ derivative, i.e. from differentiating the closure rows ``s_i·(v − E'_i·θ̇_
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..errors import UnreachableError
 from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
 from ..params import DeltaParams
 
@@ -87,8 +88,8 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
     return (tau, lam) if return_multipliers else tau
 
 
-def torques_reference(params: DeltaParams, p: Sequence[Sequence[float]], v: Sequence[Sequence[float]],
-                      a: Sequence[Sequence[float]]) -> list[list[float]]:
+def torques_reference(params: DeltaParams, p: Iterable[Sequence[float]], v: Iterable[Sequence[float]],
+                      a: Iterable[Sequence[float]]) -> list[list[float]]:
     """Method A one sample at a time in plain Python (``math`` only): a literal transcription.
 
     A readable reference for the vectorized :func:`torques` (a test checks they agree to 1e-12
@@ -108,7 +109,7 @@ def torques_reference(params: DeltaParams, p: Sequence[Sequence[float]], v: Sequ
             cc = params.L2**2 - params.L1**2 - xl**2 - yl**2 - pz**2
             disc = aa * aa + bb * bb - cc * cc
             if disc < 0.0:
-                raise ValueError(f"unreachable platform position ({px}, {py}, {pz})")
+                raise UnreachableError(f"unreachable platform position ({px}, {py}, {pz})", np.array([px, py, pz]))
             phi0, delta = math.atan2(bb, aa), math.atan2(math.sqrt(disc), cc)
             th = phi0 + delta if bb <= 0.0 else phi0 - delta
             ct, st = math.cos(th), math.sin(th)

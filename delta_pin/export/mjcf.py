@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..description import ADAMS_SPHERE_RADIUS, check_mass_model
-from ..errors import DeltaPinError, InvalidParametersError
+from ..errors import DeltaPinError, InvalidParametersError, as_real
 from ..params import DeltaParams
 
 DEFAULT_TIMESTEP = 1e-4
@@ -224,6 +224,7 @@ def mjcf_text(params: DeltaParams | None = None, mass_model: str = "lumped", *,
     """
     params = DeltaParams() if params is None else params
     check_mass_model(mass_model)
+    timestep = as_real(timestep, "timestep", "s")
     if not (math.isfinite(timestep) and timestep > 0.0):
         raise InvalidParametersError(f"timestep must be > 0 s, got {timestep}", "timestep", timestep)
     bodies = body_inertials(params, mass_model)

@@ -29,22 +29,23 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidParametersError
+from ..errors import InvalidParametersError, as_float_array
 
 DEFAULT_PD_GAINS = (1e4, 200.0)
 """Kp [N·m/rad], Kd [N·m·s/rad] of the PD loop: ~100 rad/s, critically damped, on an arm of
 ~1 kg·m², far below the 1e4 rad/s step rate (so holding it over a step is harmless)."""
 
 
-def check_gains(gains: tuple[float, float]) -> tuple[float, float]:
+def check_gains(gains: object) -> tuple[float, float]:
     """PD gains (Kp [N·m/rad], Kd [N·m·s/rad]) as floats.
 
     Raises:
         InvalidParametersError: not two finite numbers ≥ 0.
     """
-    if len(gains) != 2 or not all(math.isfinite(g) and g >= 0.0 for g in gains):
+    values = as_float_array(gains, "pd")
+    if values.shape != (2,) or not all(math.isfinite(g) and g >= 0.0 for g in values):
         raise InvalidParametersError(f"PD gains (Kp, Kd) must be two finite numbers ≥ 0, got {gains!r}", "pd", gains)
-    return float(gains[0]), float(gains[1])
+    return float(values[0]), float(values[1])
 
 
 @dataclass(frozen=True)

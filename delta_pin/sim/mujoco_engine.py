@@ -49,11 +49,12 @@ from __future__ import annotations
 import math
 from contextlib import contextmanager
 from dataclasses import dataclass
+from types import ModuleType
 
 import numpy as np
 
 from ..description import check_mass_model
-from ..errors import DeltaPinError, InvalidParametersError
+from ..errors import DeltaPinError, InvalidParametersError, MissingDependencyError, as_float_array, as_real
 from ..export.mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, mjcf_text
 from ..kinematics import JointMotion, closure_gaps
 from ..motion import Motion, check_motion, segment_robots
@@ -85,16 +86,24 @@ MIN_MUJOCO = (3, 2)
 """Oldest MuJoCo release with site-based ``connect`` and the API used here."""
 
 
-def require_mujoco():
-    """The ``mujoco`` module, or a :class:`DeltaPinError` saying how to install it."""
+def require_mujoco() -> ModuleType:
+    """The ``mujoco`` module, or a :class:`MissingDependencyError` saying how to install it.
+
+    Raises:
+        MissingDependencyError: MuJoCo is not installed (the ``mujoco`` extra), or older than
+            :data:`MIN_MUJOCO`; ``install`` holds the pip command, which the message quotes.
+    """
     try:
         import mujoco
     except ImportError:
-        raise DeltaPinError("MuJoCo is not installed: pip install delta_pin[mujoco]") from None
+        install = "pip install delta_pin[mujoco]"
+        raise MissingDependencyError(f"MuJoCo is not installed: {install}", "mujoco", install) from None
     version = tuple(int(x) for x in mujoco.__version__.split(".")[:2])
     if version < MIN_MUJOCO:
-        raise DeltaPinError(f"MuJoCo {mujoco.__version__} is too old: delta_pin needs mujoco >= "
-                            f"{'.'.join(map(str, MIN_MUJOCO))} (pip install -U 'delta_pin[mujoco]')")
+        install = "pip install -U 'delta_pin[mujoco]'"
+        raise MissingDependencyError(f"MuJoCo {mujoco.__version__} is too old: delta_pin needs mujoco >= "
+                                     f"{'.'.join(map(str, MIN_MUJOCO))} ({install})", "mujoco", install,
+                                     mujoco.__version__)
     return mujoco
 
 
@@ -389,7 +398,7 @@ def replay(params: DeltaParams | None, motion: Motion, mass_model: str = "distri
     check_mass_model(mass_model)
     motion = check_motion(motion)
     robots = segment_robots(motion, params)
-    if not (math.isfinite(timestep) and timestep > 0.0):
+    if not (math.isfinite(as_real(timestep, "timestep", "s")) and timestep > 0.0):
         raise InvalidParametersError(f"timestep must be > 0 s, got {timestep}", "timestep", timestep)
     if pd is not None:
         if controller is not None:
@@ -448,11 +457,12 @@ def _step_mean_feed(motion: Motion, sched: StepSchedule, mass_model: str,
     return tau.reshape(sched.steps, len(GAUSS_NODES), 3).mean(axis=1)
 
 
-def _checked_feed(feed: np.ndarray, sched: StepSchedule) -> np.ndarray:
-    if np.shape(feed) != (sched.steps, 3):
-        raise InvalidParametersError(f"feed must have shape ({sched.steps}, 3) for this schedule, got "
-                                     f"{np.shape(feed)}", "feed", np.shape(feed))
-    return np.asarray(feed, dtype=float)
+def _checked_feed(feed: object, sched: StepSchedule) -> np.ndarray:
+    arr = as_float_array(feed, "feed")
+    if arr.shape != (sched.steps, 3) or not np.all(np.isfinite(arr)):
+        raise InvalidParametersError(f"feed must have shape ({sched.steps}, 3) for this schedule and be finite, "
+                                     f"got {arr.shape}", "feed", arr.shape)
+    return arr
 
 
 def _segment_plants(robots: list[DeltaParams], mass_model: str, timestep: float) -> list[MujocoDelta]:

@@ -32,7 +32,7 @@ import pinocchio as pin
 
 from ..description import check_mass_model
 from ..dynamics import leg_solver
-from ..errors import DeltaPinError, InvalidParametersError
+from ..errors import DeltaPinError, InvalidParametersError, as_float_array, as_real
 from ..kinematics import JointMotion, closure_gaps
 from ..model import DeltaModel
 from ..motion import (
@@ -94,7 +94,7 @@ class Replay(Tracking):
 
 def step_grid(motion: Motion, max_step: float) -> list[tuple[int, np.ndarray]]:
     """Each stretch between consecutive switch times: its index and its step ends (equal steps ≤ ``max_step`` [s])."""
-    if not (math.isfinite(max_step) and max_step > 0.0):
+    if not (math.isfinite(as_real(max_step, "max_step", "s")) and max_step > 0.0):
         raise InvalidParametersError(f"max_step must be > 0 s, got {max_step}", "max_step", max_step)
     bounds = motion.switch_times
     grid = []
@@ -136,6 +136,11 @@ def replay(params: DeltaParams | None, motion: Motion, mass_model: str = "distri
             massless bodies).
     """
     check_mass_model(mass_model)
+    gains = as_float_array(baumgarte, "baumgarte")
+    if gains.shape != (2,) or not np.all(np.isfinite(gains) & (gains >= 0.0)):
+        raise InvalidParametersError(f"baumgarte gains (Kp, Kd) must be two finite numbers ≥ 0, got {baumgarte!r}",
+                                     "baumgarte", baumgarte)
+    baumgarte = (float(gains[0]), float(gains[1]))
     motion = check_motion(motion)
     plants = _plants(segment_robots(motion, params), mass_model, torque_params)
     grid = step_grid(motion, max_step)
@@ -144,7 +149,7 @@ def replay(params: DeltaParams | None, motion: Motion, mass_model: str = "distri
     q_ref, v_ref, _ = first.to_generalized(stages.joints)
     if armature is None:
         armature = DEFAULT_ARMATURE if _mass_matrix_singular(first, q_ref[0]) else 0.0
-    if armature < 0.0 or not math.isfinite(armature):
+    if not math.isfinite(as_real(armature, "armature", "kg·m²")) or armature < 0.0:
         raise InvalidParametersError(f"armature must be ≥ 0 kg·m², got {armature}", "armature", armature)
     tau, effect = _feed_torques(plants, stages, armature)
     generalized = np.zeros((tau.shape[0], first.model.nv))
