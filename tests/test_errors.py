@@ -87,6 +87,7 @@ from delta_pin.cycle.energy import check_kappa
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.motor import MotorParams
 from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
+from delta_pin.cycle.plan import CycleTask, SolverOptions
 from delta_pin.errors import as_count, as_float_array, as_real, check_batch
 from delta_pin.sim import mujoco_engine, stability
 from delta_pin.viz import viewer
@@ -98,6 +99,8 @@ PICK, PLACE = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
 P0 = [0.0, 0.0, -0.6]
 THETA0 = inverse_kinematics(THESIS, P0)
 UNREACHABLE = [0.0, 0.0, -2.0]
+TASK = CycleTask(PICK, PLACE)
+OPT200 = SolverOptions(n_points=200)  # a coarse grid: the rows test input checks, not timing
 
 
 # ---------------------------------------------------------------------------- shared objects (built once)
@@ -124,7 +127,7 @@ def ph_path():
 
 @cache
 def cycle():
-    return plan_cycle(THESIS, MOTOR, PICK, PLACE, n_points=200)
+    return plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE), options=SolverOptions(n_points=200))
 
 
 @cache
@@ -304,35 +307,35 @@ GROUPS = [
            strs=["0", "0.1", "0.2"]), IPE, ("grid",)),
     ("time_optimal n_points", lambda x: time_optimal(ROBOT, ph_path(), LIMITS, x), with_(NOT_COUNTS, two=2), IPE,
      ("n_points",)),
-    ("plan_cycle pick", lambda x: plan_cycle(THESIS, MOTOR, x, PLACE, n_points=200),
+    ("CycleTask pick", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(x, PLACE), options=OPT200),
      NOT_SINGLE_POINTS | NON_FINITE_POINTS, IPE, ("pick",)),
-    ("plan_cycle height", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, x, n_points=200),
+    ("CycleTask height", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, x), options=OPT200),
      NOT_NUMBERS | NON_FINITE, IPE, ("height",)),
-    ("plan_cycle payload", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, payload=x, n_points=200),
+    ("CycleTask payload", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, payload=x), options=OPT200),
      NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("payload",)),
-    ("plan_cycle kappa", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="kappa", kappa=x, n_points=200),
+    ("plan_cycle kappa", lambda x: plan_cycle(THESIS, MOTOR, TASK, objective="kappa", kappa=x, options=OPT200),
      NOT_NUMBERS | {"nan": math.nan, "above 1": 1.5}, IPE, ("kappa",)),
-    ("plan_cycle cycle_time", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", cycle_time=x,
-                                                   n_points=200), NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0},
+    ("plan_cycle cycle_time", lambda x: plan_cycle(THESIS, MOTOR, TASK, objective="energy", cycle_time=x,
+                                                   options=OPT200), NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0},
      IPE, ("cycle time",)),
-    ("plan_cycle max_speed", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, max_speed=x, n_points=200),
+    ("CycleTask max_speed", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, max_speed=x), options=OPT200),
      NOT_NUMBERS_OPTIONAL | {"nan": math.nan, "zero": 0.0}, IPE, ("max_speed",)),
-    ("plan_cycle max_accel", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, max_accel=x, n_points=200),
+    ("CycleTask max_accel", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, max_accel=x), options=OPT200),
      NOT_NUMBERS_OPTIONAL | {"inf": math.inf}, IPE, ("max_accel",)),
-    ("plan_cycle n_points", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, n_points=x), with_(NOT_COUNTS, two=2),
+    ("SolverOptions n_points", lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=x)), with_(NOT_COUNTS, two=2),
      IPE, ("n_points",)),
-    ("plan_cycle n_energy", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", n_points=200,
-                                                 n_energy=x), with_(NOT_COUNTS, two=2), IPE, ("n_energy",)),
-    ("plan_cycle margin", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, margin=x, n_points=200),
+    ("SolverOptions n_energy", lambda x: plan_cycle(THESIS, MOTOR, TASK, objective="energy",
+                                                 options=SolverOptions(n_points=200, n_energy=x)), with_(NOT_COUNTS, two=2), IPE, ("n_energy",)),
+    ("SolverOptions margin", lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=200, margin=x)),
      NOT_NUMBERS | {"nan": math.nan, "half": 0.5}, IPE, ("margin",)),
-    ("plan_cycle objective", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, objective=x), NOT_NAMES, IPE,
+    ("plan_cycle objective", lambda x: plan_cycle(THESIS, MOTOR, TASK, objective=x), NOT_NAMES, IPE,
      ("objective",)),
-    ("plan_cycle path", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, path=x), NOT_NAMES, IPE, ("path",)),
-    ("plan_cycle mass_model", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, mass_model=x, n_points=200),
+    ("CycleTask path", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, path_kind=x)), NOT_NAMES, IPE, ("path",)),
+    ("SolverOptions mass_model", lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=200, mass_model=x)),
      NOT_NAMES, IPE, ("mass model",)),
-    ("plan_cycle fillet_width", lambda x: plan_cycle(THESIS, MOTOR, PICK, PLACE, fillet_width=x, n_points=200),
+    ("CycleTask fillet_width", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, fillet_width=x), options=OPT200),
      NOT_NUMBERS_OPTIONAL, IPE, ("fillet width",)),
-    ("pareto_front kappas", lambda x: pareto_front(THESIS, MOTOR, PICK, PLACE, kappas=x, n_points=200),
+    ("pareto_front kappas", lambda x: pareto_front(THESIS, MOTOR, TASK, kappas=x, options=OPT200),
      {"str": "abc", "None": None, "scalar": 0.5, "empty": [], "(3, 2)": np.zeros((3, 2)), "ragged": [[1.0], []],
       "dict": {"k": 1.0}, "nan": [1.0, math.nan], "above 1": [1.5], "complex": [1j]}, IPE, ("kappa",)),
     ("Cycle.sample dt", lambda x: cycle().sample(x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("dt",)),
@@ -425,6 +428,7 @@ def test_the_table_covers_every_public_callable():
         "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
         "actuated_joints", "closure_pairs",  # read the library's own URDF text
         "leg_axes",  # takes only the (validated) parameters
+        "Motion",  # a protocol: nothing to call
     }
     names = " ".join(name for name, *_ in GROUPS + MUJOCO_ROWS)
     missing = [n for n in delta_pin.__all__ if n not in not_fuzzed and n not in names]
