@@ -548,7 +548,7 @@ def test_a_weak_motor_is_infeasible_and_says_by_how_much():
 
 def test_a_cycle_time_below_the_minimum_is_infeasible_with_the_minimum():
     with pytest.raises(InfeasibleError, match="shorter than the minimum") as info:
-        plan_cycle(THESIS, MOTOR, PICK, PLACE, objective="energy", cycle_time=0.1, n_points=200)
+        plan_cycle(THESIS, MOTOR, TASK, objective="energy", cycle_time=0.1, options=OPT200)
     err = info.value
     assert (err.quantity, err.unit, err.required) == ("cycle time", "s", 0.1)
     # the same deterministic minimum-time legs: equal to rounding
@@ -629,7 +629,7 @@ def test_cli_infeasible_cycle_exits_2_in_one_line(tmp_path, capsys):
     assert_one_line_exit_2(code, err, "delta-pin: error:", "too weak to hold the platform")
     assert not (tmp_path / "c.csv").exists()
     with pytest.raises(InfeasibleError):  # what the command ran into
-        plan_cycle(THESIS, MotorParams.from_toml(motor), PICK, PLACE, n_points=200)
+        plan_cycle(THESIS, MotorParams.from_toml(motor), TASK, options=OPT200)
 
 
 def test_cli_missing_mujoco_exits_2_in_one_line(monkeypatch, capsys):
