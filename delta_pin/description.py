@@ -83,9 +83,18 @@ def _render(params: DeltaParams, mass_model: str) -> str:
     return doc.toprettyxml(indent="  ")
 
 
+def _attribute(element: ET.Element, attribute: str) -> str:
+    """The value of a URDF element's required attribute, or :class:`InvalidParametersError` naming it."""
+    value = element.get(attribute)
+    if value is None:
+        raise InvalidParametersError(f"URDF <{element.tag}> element without the required attribute {attribute!r}",
+                                     "urdf", ET.tostring(element, encoding="unicode"))
+    return value
+
+
 def closure_pairs(urdf: str) -> list[tuple[str, str]]:
     """Pairs of link names ``(<name>_loop_a, <name>_loop_b)`` to be pinned together, sorted by name."""
-    links = {link.get("name") for link in ET.fromstring(urdf).iter("link")}
+    links = {_attribute(link, "name") for link in ET.fromstring(urdf).iter("link")}
     pairs = []
     for name in sorted(links):
         if name.endswith(LOOP_SUFFIX_A):
@@ -99,12 +108,12 @@ def closure_pairs(urdf: str) -> list[tuple[str, str]]:
 def actuated_joints(urdf: str) -> list[str]:
     """Names of the joints driven through a ``<transmission>``, in document order."""
     root = ET.fromstring(urdf)
-    return [joint.get("name") for tr in root.iter("transmission") for joint in tr.iter("joint")]
+    return [_attribute(joint, "name") for tr in root.iter("transmission") for joint in tr.iter("joint")]
 
 
 def total_mass(urdf: str) -> float:
     """Sum of the link masses of a URDF [kg]."""
-    return math.fsum(float(m.get("value")) for m in ET.fromstring(urdf).iter("mass"))
+    return math.fsum(float(_attribute(m, "value")) for m in ET.fromstring(urdf).iter("mass"))
 
 
 URDF_FILES = {"lumped": "delta.urdf", "distributed": "delta_distributed.urdf", "adams": "delta_adams.urdf"}

@@ -25,9 +25,8 @@ complex numbers and ragged nestings are not numbers here.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 import numbers
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import cast
 
 import numpy as np

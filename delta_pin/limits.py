@@ -57,12 +57,18 @@ def constraint_violations(params: DeltaParams, p: np.ndarray, theta: np.ndarray)
     return flags
 
 
-def jacobian_determinants(params: DeltaParams, p, theta, theta2, theta3) -> tuple[np.ndarray, np.ndarray]:
+def jacobian_determinants(
+    params: DeltaParams, p: np.ndarray, theta: np.ndarray, theta2: np.ndarray, theta3: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """det J_x [1] and det J_θ [m³] of Method A (see :func:`~delta_pin.kinematics.jacobians`), each (N,).
 
     J_x's rows are the unit forearm vectors, so det J_x = f1·(f2 × f3); J_θ = diag(L1 sin θ2i sin θ3i),
     so det J_θ is the product of its diagonal. Taking the passive angles the caller already has
     avoids computing them twice, which matters on millions of grid points.
+
+    Args:
+        p: (N, 3) platform positions [m]; theta: (N, 3) motor angles [rad] closing the loops there;
+        theta2, theta3: (N, 3) passive angles [rad] of that configuration (:func:`passive_angles`).
     """
     f = forearm_directions(params, p, theta)
     det_jx = np.einsum("ij,ij->i", f[:, 0], np.cross(f[:, 1], f[:, 2]))

@@ -38,12 +38,13 @@ class ThesisTrajectory:
     adams_dt: float
 
 
-def _table(name: str) -> np.ndarray:
+def _table(name: str) -> np.recarray:
     text = resources.files("delta_pin").joinpath("data").joinpath("thesis").joinpath(name).read_text("utf-8")
     lines = text.strip().splitlines()
     header = lines[0].split(",")
     values = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
-    return np.rec.fromarrays(values.T, names=header)
+    # every column is float64; spelt out as a dtype because numpy's stubs accept names only with formats
+    return np.rec.fromarrays(values.T, dtype=[(column, np.float64) for column in header])
 
 
 def thesis_trajectory(number: int) -> ThesisTrajectory:

@@ -13,6 +13,7 @@ sample computed for the robot of its segment (a cycle's payload on its loaded le
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import lru_cache
 
 import numpy as np
@@ -44,13 +45,14 @@ def delta_model(params: DeltaParams, mass_model: str = "lumped") -> DeltaModel:
 
 
 def check_method(method: str) -> str:
+    """Return ``method`` if it is one of :data:`METHODS`, else raise :class:`InvalidParametersError`."""
     if not isinstance(method, str) or method not in METHODS:
         raise InvalidParametersError(f"unknown method {method!r}; expected one of {', '.join(METHODS)}",
                                      "method", method)
     return method
 
 
-def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext=None, *,
+def pinocchio_forces(model: DeltaModel, motion: JointMotion, f_ext: npt.ArrayLike | None = None, *,
                      num_threads: int = 1) -> ClosedLoopForces:
     """Closed-loop inverse dynamics of the delta for a joint motion; τ in motor order 1, 2, 3.
 
@@ -78,11 +80,11 @@ SOLVERS = ("structured", "generic")
 """Solvers of the Pinocchio method: per-leg block structure, or the generic null-space solver."""
 
 
-def _platform_forces(model: DeltaModel, f_ext, n: int):
-    """``k -> StdVec_Force`` putting the platform force of sample k on the platform joint."""
+def _platform_forces(model: DeltaModel, f_ext: npt.ArrayLike, n: int) -> Callable[[int], pin.StdVec_Force]:
+    """``k -> StdVec_Force`` putting the platform force [N] of sample k (f_ext (3,) or (n, 3)) on the platform joint."""
     forces = np.broadcast_to(np.asarray(f_ext, dtype=float), (n, 3))
 
-    def at(k):
+    def at(k: int) -> pin.StdVec_Force:
         out = pin.StdVec_Force()
         for _ in range(model.model.njoints):
             out.append(pin.Force.Zero())
