@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError, as_count, as_float_array
@@ -60,7 +61,7 @@ class PathDynamics:
         """Δ_i = s_{i+1} − s_i [m], (N − 1,)."""
         return np.diff(self.s)
 
-    def torque(self, sdd, x) -> np.ndarray:
+    def torque(self, sdd: npt.ArrayLike, x: npt.ArrayLike) -> np.ndarray:
         """τ = a·s̈ + b·ṡ² + c (N, 3) [N·m] for per-point s̈ [m/s²] and ṡ² [m²/s²], each (N,) or scalar."""
         sdd = np.broadcast_to(np.asarray(sdd, dtype=float), self.s.shape)[:, None]
         x = np.broadcast_to(np.asarray(x, dtype=float), self.s.shape)[:, None]

@@ -216,8 +216,9 @@ class BarrierProblem:
         return g_full, diag, off
 
 
-def _ldl_solve(diag, off, rhs):
-    """Solve the symmetric tridiagonal system by LDLᵀ; None unless positive definite."""
+def _ldl_solve(diag: list[float], off: list[float], rhs: list[float]) -> list[float] | None:
+    """Solve the symmetric tridiagonal system (diagonal (n,), off-diagonal (n − 1,)) for rhs (n,) by LDLᵀ;
+    None unless positive definite."""
     n = len(diag)
     d = [0.0] * n
     lo = [0.0] * n
@@ -254,14 +255,14 @@ def _barrier(problem: BarrierProblem, x0: np.ndarray, gap_tol: float = GAP_TOL,
             gi, di, oi = grad[1:-1], diag[1:-1], off[1:-1]
             damping = 0.0
             while True:
-                dx = _ldl_solve((di + damping * np.maximum(di, 1e-300)).tolist(), oi.tolist(), (-gi).tolist())
-                if dx is not None:
+                solution = _ldl_solve((di + damping * np.maximum(di, 1e-300)).tolist(), oi.tolist(), (-gi).tolist())
+                if solution is not None:
                     break
                 damping = 1e-8 if damping == 0.0 else damping * 10.0
                 if damping > 1e8:
                     raise ConvergenceError("the energy optimization found no descent direction",
                                            "barrier Newton method", steps, float(np.linalg.norm(gi)))
-            dx = np.asarray(dx)
+            dx = np.asarray(solution)
             decrement = -float(gi @ dx)
             steps += 1
             if decrement <= 1e-12 * scale or steps > max_newton:
@@ -314,7 +315,7 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
     """
     steps_total = 0
 
-    def solve(margins):
+    def solve(margins: np.ndarray) -> tuple[TimeLaw, tuple[TimeLaw, np.ndarray]]:
         nonlocal start, steps_total
         problem = BarrierProblem(dyn, limits, margins, w_time, w_energy)
         x0 = start if start is not None and np.all(problem.constraints(start) < 0.0) \
@@ -330,7 +331,9 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
     return Weighted(law, duration, effort, margins, steps_total)
 
 
-def kappa_timing(dyn: PathDynamics, limits: Limits, kappa: float, **kwargs) -> Weighted:
-    """The law minimizing the seed's J_κ = ∫(κ + (1 − κ)·u²) dt, κ ∈ [0, 1]."""
+def kappa_timing(dyn: PathDynamics, limits: Limits, kappa: float, *, start: np.ndarray | None = None,
+                 check: bool = True) -> Weighted:
+    """The law minimizing the seed's J_κ = ∫(κ + (1 − κ)·u²) dt, κ ∈ [0, 1] (``start`` and ``check`` as
+    in :func:`weighted_timing`)."""
     kappa = check_kappa(kappa)
-    return weighted_timing(dyn, limits, kappa, 1.0 - kappa, **kwargs)
+    return weighted_timing(dyn, limits, kappa, 1.0 - kappa, start=start, check=check)

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import InfeasibleError, InvalidParametersError, as_float_array, as_real, format_point
 from .coefficients import PathDynamics
@@ -62,7 +63,7 @@ class Limits:
         """The motor's linear torque–speed envelope at the arm, on all three motors."""
         return cls((motor.joint_peak_torque,) * 3, (motor.joint_no_load_speed,) * 3, margin, max_speed, max_accel)
 
-    def available(self, theta_dot) -> np.ndarray:
+    def available(self, theta_dot: npt.ArrayLike) -> np.ndarray:
         """Unmargined envelope T_k·max(0, 1 − |θ̇_k|/Ω_k) [N·m], (…, 3)."""
         t, w = np.asarray(self.torque), np.asarray(self.speed)
         return t * np.maximum(0.0, 1.0 - np.abs(np.asarray(theta_dot, dtype=float)) / w)

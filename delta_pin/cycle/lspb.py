@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ..dynamics.dispatch import torques
 from ..errors import InfeasibleError
@@ -41,9 +42,9 @@ class LSPBSegment:
     usage: float
 
 
-def lspb_usage(params: DeltaParams, limits: Limits, start, end, vmax: float, amax: float,
-               mass_model: str = "lumped") -> float:
-    """Largest |τ_k|/τ_avail,k (full envelope) along the LSPB line from ``start`` to ``end``."""
+def lspb_usage(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end: npt.ArrayLike, vmax: float,
+               amax: float, mass_model: str = "lumped") -> float:
+    """Largest |τ_k|/τ_avail,k [1] (full envelope) along the LSPB line from ``start`` to ``end`` (3,) [m]."""
     length = float(np.linalg.norm(np.asarray(end, dtype=float) - np.asarray(start, dtype=float)))
     duration = LSPBProfile(length, vmax, amax).duration
     traj = line_trajectory(params, start, end, vmax, amax, dt=duration / SAMPLES)
@@ -54,9 +55,11 @@ def lspb_usage(params: DeltaParams, limits: Limits, start, end, vmax: float, ama
         return float(np.max(np.where(avail > 0.0, np.abs(tau) / np.where(avail > 0.0, avail, 1.0), np.inf)))
 
 
-def fastest_lspb(params: DeltaParams, limits: Limits, start, end, *, mass_model: str = "lumped",
-                 speeds: int = 10, bisections: int = 16, refinements: int = 8) -> LSPBSegment:
-    """The (v_max, a_max) LSPB profile of shortest duration inside the envelope (see the module doc).
+def fastest_lspb(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end: npt.ArrayLike, *,
+                 mass_model: str = "lumped", speeds: int = 10, bisections: int = 16,
+                 refinements: int = 8) -> LSPBSegment:
+    """The (v_max, a_max) LSPB profile of shortest duration inside the envelope from ``start`` to ``end`` (3,) [m]
+    (see the module doc).
 
     A geometric grid of ``speeds`` cruise speeds (0.1–10 m/s), each with its largest feasible a_max
     (``bisections`` halvings in log a over 1–2000 m/s²), then a golden-section refinement of
@@ -106,17 +109,20 @@ def fastest_lspb(params: DeltaParams, limits: Limits, start, end, *, mass_model:
             lo, m1, f1 = m1, m2, f2
             m2 = lo + ratio * (hi - lo)
             f2 = duration(m2)
+    # the best duration is finite (grid point k is, and only shorter ones replace it), so its a_max exists
+    assert best_a is not None
     vmax = math.exp(best_v)
     return LSPBSegment(start, end, vmax, best_a, best_t,
                        lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
 
 
-def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick, place, height: float = 0.025, *,
-                      payload: float = 0.0, mass_model: str = "lumped") -> list[LSPBSegment]:
+def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick: npt.ArrayLike, place: npt.ArrayLike,
+                      height: float = 0.025, *, payload: float = 0.0, mass_model: str = "lumped") -> list[LSPBSegment]:
     """The six LSPB segments of the corner cycle (up, across, down with the payload; back empty).
 
     Args:
         params: the robot with the reflected rotor inertia (:meth:`MotorParams.apply_to`).
+        pick, place: (3,) platform positions [m]; height: lift above them [m]; payload [kg].
     """
     legs, _ = cycle_legs(pick, place, height, "corner")
     loaded = params.replace(payload=params.payload + payload)

@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .._config import RPM, Schema, param
 from ..errors import InvalidParametersError
@@ -107,12 +108,12 @@ class MotorParams:
         """(τ_peak/k_m)² [W]: one motor's Joule heating at peak torque (the energy normalization)."""
         return (self.peak_torque / self.motor_constant) ** 2
 
-    def available_torque(self, theta_dot) -> np.ndarray:
+    def available_torque(self, theta_dot: npt.ArrayLike) -> np.ndarray:
         """τ_avail(θ̇) = G·τ_peak·max(0, 1 − |θ̇|/(ω_nl/G)) [N·m] at the arm, for arm speeds θ̇ [rad/s]."""
         w = np.abs(np.asarray(theta_dot, dtype=float))
         return self.joint_peak_torque * np.maximum(0.0, 1.0 - w / self.joint_no_load_speed)
 
-    def copper_power(self, tau_joint) -> np.ndarray:
+    def copper_power(self, tau_joint: npt.ArrayLike) -> np.ndarray:
         """Joule heating (τ_joint/(G·k_m))² [W] of each motor for arm torques τ [N·m] (same shape)."""
         return (np.asarray(tau_joint, dtype=float) / (self.gear_ratio * self.motor_constant)) ** 2
 
@@ -180,12 +181,13 @@ class MotorMetrics:
                 "envelope_margin": self.envelope_margin.tolist(), "energy_J": self.energy_J}
 
 
-def envelope_usage(motor: MotorParams, theta_dot, tau) -> np.ndarray:
-    """|τ|/τ_avail(θ̇) (same shape as τ): ≤ 1 inside the envelope (inf where τ_avail = 0 and τ ≠ 0)."""
+def envelope_usage(motor: MotorParams, theta_dot: npt.ArrayLike, tau: npt.ArrayLike) -> np.ndarray:
+    """|τ|/τ_avail(θ̇) [1] for arm speeds θ̇ [rad/s] and torques τ [N·m] (same shape as τ): ≤ 1 inside the
+    envelope (inf where τ_avail = 0 and τ ≠ 0)."""
     avail = motor.available_torque(theta_dot)
-    tau = np.abs(np.asarray(tau, dtype=float))
+    size = np.abs(np.asarray(tau, dtype=float))
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(avail > 0.0, tau / np.where(avail > 0.0, avail, 1.0), np.where(tau > 0.0, np.inf, 0.0))
+        return np.where(avail > 0.0, size / np.where(avail > 0.0, avail, 1.0), np.where(size > 0.0, np.inf, 0.0))
 
 
 def motor_metrics(motor: MotorParams, weights: np.ndarray, theta_dot: np.ndarray, tau: np.ndarray) -> MotorMetrics:

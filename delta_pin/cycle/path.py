@@ -48,9 +48,11 @@ All lengths in metres; shapes: ``(N,)`` arc lengths in, ``(N, 3)`` points/deriva
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
 from ..errors import InvalidParametersError, UnreachableError, as_real, check_point, format_point
 from ..params import DeltaParams
@@ -108,29 +110,29 @@ class PHQuintic:
         steps = [w0 * w0 / 5.0, w0 * w1 / 5.0, (2.0 * w1 * w1 + w0 * w2) / 15.0, w1 * w2 / 5.0, w2 * w2 / 5.0]
         return self.start + np.concatenate([[0.0], np.cumsum(steps)])
 
-    def preimage(self, t) -> np.ndarray:
-        """w(t) (complex) [√m]."""
+    def preimage(self, t: npt.ArrayLike) -> np.ndarray:
+        """w(t) (complex) [√m] at parameters t ∈ [0, 1] (same shape)."""
         (a, b, c), _, _, _ = self._poly
         t = np.asarray(t, dtype=float)
         return a + t * (b + t * c)
 
-    def speed(self, t) -> np.ndarray:
+    def speed(self, t: npt.ArrayLike) -> np.ndarray:
         """Parametric speed σ(t) = |r′(t)| = |w(t)|² [m], a quartic polynomial in t."""
         return _horner(self._poly[1], np.asarray(t, dtype=float))
 
-    def arc_length(self, t) -> np.ndarray:
+    def arc_length(self, t: npt.ArrayLike) -> np.ndarray:
         """s(t) = ∫₀ᵗ σ [m], a quintic polynomial in t (closed form)."""
         return _horner(self._poly[2], np.asarray(t, dtype=float))
 
-    def point(self, t) -> np.ndarray:
+    def point(self, t: npt.ArrayLike) -> np.ndarray:
         """r(t) (complex) [m]."""
         return _horner(self._poly[3], np.asarray(t, dtype=float))
 
-    def hodograph(self, t) -> np.ndarray:
+    def hodograph(self, t: npt.ArrayLike) -> np.ndarray:
         """r′(t) = w(t)² (complex) [m]."""
         return self.preimage(t) ** 2
 
-    def curvature(self, t) -> np.ndarray:
+    def curvature(self, t: npt.ArrayLike) -> np.ndarray:
         """Signed curvature κ(t) = 2·Im(w̄·w′)/|w|⁴ [1/m] (positive turning counter-clockwise in (h, z))."""
         (a, b, c), _, _, _ = self._poly
         t = np.asarray(t, dtype=float)
@@ -138,17 +140,17 @@ class PHQuintic:
         dw = b + 2.0 * c * t
         return 2.0 * (np.conj(w) * dw).imag / np.abs(w) ** 4
 
-    def parameter(self, s) -> np.ndarray:
+    def parameter(self, s: npt.ArrayLike) -> np.ndarray:
         """t(s): the inverse of the arc length, by safeguarded Newton on the closed-form quintic.
 
         Args:
             s: arc lengths in [0, length] [m].
         """
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        t = s / self.length
+        arc = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        t = arc / self.length
         lo, hi = np.zeros_like(t), np.ones_like(t)
         for _ in range(60):
-            f = self.arc_length(t) - s
+            f = self.arc_length(t) - arc
             lo = np.where(f <= 0.0, t, lo)  # s(t) is increasing: keep a bracket
             hi = np.where(f >= 0.0, t, hi)
             step = f / self.speed(t)
@@ -169,9 +171,10 @@ class PHQuintic:
         return self.w0 == self.w1 == self.w2
 
 
-def _horner(coeffs, t):
+def _horner(coeffs: Sequence[complex], t: np.ndarray) -> np.ndarray:
+    """The polynomial Σ coeffs[k]·tᵏ (power basis, real or complex coefficients) at t, by Horner's rule."""
     dtype = complex if any(isinstance(c, complex) for c in coeffs) else float
-    out = np.zeros_like(t, dtype=dtype) + coeffs[-1]
+    out: np.ndarray = np.zeros_like(t, dtype=dtype) + coeffs[-1]
     for c in reversed(coeffs[:-1]):
         out = out * t + c
     return out
@@ -250,7 +253,7 @@ class PlanarPath:
         out[..., 2] = z.imag
         return out
 
-    def locate(self, s) -> tuple[np.ndarray, np.ndarray]:
+    def locate(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Piece index and piece parameter t of arc lengths s [m], each (N,)."""
         s = np.asarray(s, dtype=float)
         breaks = self.breaks
@@ -264,7 +267,7 @@ class PlanarPath:
                 t[m] = piece.parameter(s[m] - breaks[k])
         return idx, t
 
-    def evaluate(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position p(s) [m], unit tangent p′(s) [1] and curvature vector p″(s) [1/m], each (N, 3).
 
         s is the arc length from the start; p′ = r′/σ, p″ = κ·n with n the left normal (|p′| = 1, p′ ⊥ p″).
@@ -283,7 +286,7 @@ class PlanarPath:
                 kappa[m] = piece.curvature(t[m])
         return self._embed(z), self._embed(tangent, False), self._embed(1j * kappa * tangent, False)
 
-    def curvature(self, s) -> np.ndarray:
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         """Signed curvature κ(s) [1/m] in the (h, z) plane, (N,)."""
         idx, t = self.locate(np.atleast_1d(np.asarray(s, dtype=float)))
         out = np.empty(t.shape)
@@ -293,7 +296,7 @@ class PlanarPath:
                 out[m] = piece.curvature(t[m])
         return out
 
-    def turning(self, s, samples_per_piece: int = 2000) -> np.ndarray:
+    def turning(self, s: npt.ArrayLike, samples_per_piece: int = 2000) -> np.ndarray:
         """Cumulative absolute turning of the tangent ∫|κ| ds [rad] at arc lengths s [m], (N,).
 
         From the tangent angle 2·arg w(t) of every piece sampled in t (exact at the samples),
@@ -340,7 +343,10 @@ class PlanarPath:
 
 
 # ---------------------------------------------------------------------------- constructors
-def _plane(pick, place) -> tuple[np.ndarray, np.ndarray, float, tuple, tuple]:
+def _plane(pick: npt.ArrayLike, place: npt.ArrayLike
+           ) -> tuple[np.ndarray, np.ndarray, float, tuple[float, float], tuple[float, float]]:
+    """Pick and place (3,) [m] checked, their horizontal distance [m], and the path plane's origin (pick's xy)
+    and horizontal unit direction (towards place)."""
     pick = check_point(pick, "pick")
     place = check_point(place, "place")
     if np.array_equal(pick, place):
@@ -361,7 +367,8 @@ def _height(height: float) -> float:
     return height
 
 
-def pick_place_path(pick, place, height: float = 0.025, *, fillet_width: float | None = None) -> PlanarPath:
+def pick_place_path(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025, *,
+                    fillet_width: float | None = None) -> PlanarPath:
     """The smooth (G2) pick-to-place path of PH quintics through the travel height (see the module doc).
 
     Args:
@@ -402,7 +409,7 @@ def pick_place_path(pick, place, height: float = 0.025, *, fillet_width: float |
     return PlanarPath(tuple(pieces), origin, direction, "ph")
 
 
-def corner_path(pick, place, height: float = 0.025) -> PlanarPath:
+def corner_path(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025) -> PlanarPath:
     """The thesis-style corner path: straight up to the travel height, across, straight down [m].
 
     Raises:

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -119,7 +119,8 @@ class Leg:
         return i, hi
 
 
-def _motion(params, path, s, sd, sdd) -> JointMotion:
+def _motion(params: DeltaParams, path: PlanarPath, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray) -> JointMotion:
+    """The joint motion of ``path`` at arc lengths s [m] with path speeds ṡ [m/s] and accelerations s̈ [m/s²], (N,)."""
     p, dp, ddp = path.evaluate(s)
     return joint_motion(params, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
 
@@ -611,7 +612,8 @@ def _energy_grid(path: PlanarPath, law: TimeLaw, n: int) -> np.ndarray:
     return graded_grid(path, n, (0.3, 0.3, 0.4), law)
 
 
-def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -> tuple[list[TimeLaw], float]:
+def fixed_time(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, *,
+               rtol: float = 1e-6) -> tuple[list[TimeLaw], float]:
     """Minimum copper losses with the legs' durations adding up to ``cycle_time`` [s].
 
     Minimizes ``Σ_legs (w·T + ∫u² dt)`` with one weight w for all legs (the Lagrange multiplier of
@@ -626,10 +628,10 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
         ConvergenceError: the search fails (e.g. S unreachably long); ``iterations`` counts its
             secant steps (0: no weight brackets S), ``residual`` is ΣT − S [s] where it stopped.
     """
-    starts = [None] * len(dyns)
+    starts: list[np.ndarray | None] = [None] * len(dyns)  # each leg's last solution warm-starts its next solve
 
-    def total(w):
-        res = [weighted_timing(d, limits, w, 1.0, start=x0) for d, x0 in zip(dyns, starts)]
+    def total(w: float) -> tuple[float, list[TimeLaw]]:
+        res = [weighted_timing(d, limits, w, 1.0, start=x0) for d, x0 in zip(dyns, starts, strict=True)]
         for k, r in enumerate(res):
             starts[k] = r.law.x
         return sum(r.duration for r in res) - cycle_time, [r.law for r in res]
@@ -637,6 +639,7 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
     f0, laws0 = total(0.0)
     if abs(f0) <= rtol * cycle_time:
         return laws0, 0.0
+    to_w: Callable[[float], float]
     if f0 > 0.0:  # faster than the minimum-energy cycle: w > 0, search in φ = log w
         lo, hi = math.log(1e-6), math.log(1e6)
         to_w = math.exp
@@ -644,8 +647,8 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
         rate = min(float(np.min((d.c**2 / np.asarray(limits.torque) ** 2).sum(axis=1) / 3.0)) for d in dyns)
         lo, hi = 1e-6, 1.0 - 1e-6
         to_w = lambda phi: -rate * phi  # noqa: E731
-    f_lo, laws_lo = total(to_w(lo)) if f0 > 0.0 else (f0, laws0)
-    f_hi, laws_hi = total(to_w(hi))
+    f_lo = total(to_w(lo))[0] if f0 > 0.0 else f0
+    f_hi = total(to_w(hi))[0]
     if f0 > 0.0 and f_hi > 0.0:
         raise ConvergenceError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach",
                                "fixed-cycle-time weight search", 0, f_hi, "s")

@@ -48,7 +48,7 @@ class TimeLaw:
     omega: np.ndarray
     _dt: np.ndarray = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name in ("s", "x", "alpha", "omega"):
             object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
         if not (self.s.ndim == 1 and self.x.shape == self.s.shape
@@ -58,8 +58,9 @@ class TimeLaw:
         object.__setattr__(self, "_dt", _durations(self))
 
     @classmethod
-    def constant(cls, s, x) -> TimeLaw:
-        """The law with s̈ constant on each interval, s̈_i = (x_{i+1} − x_i)/(2h_i)."""
+    def constant(cls, s: npt.ArrayLike, x: npt.ArrayLike) -> TimeLaw:
+        """The law with s̈ constant on each interval, s̈_i = (x_{i+1} − x_i)/(2h_i), for a grid s (N,) [m]
+        and ṡ² there x (N,) [m²/s²]."""
         s, x = np.asarray(s, dtype=float), np.asarray(x, dtype=float)
         u = np.diff(x) / (2.0 * np.diff(s))
         return cls(s, x, u, u.copy())
@@ -94,7 +95,7 @@ class TimeLaw:
         return bool(np.array_equal(self.alpha, self.omega))
 
     # -- evaluation ------------------------------------------------------------------------
-    def local(self, i, tau) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def local(self, i: npt.ArrayLike, tau: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """s, ṡ, s̈ at local times τ ∈ [0, dt_i] [s] of intervals i (arrays of one shape)."""
         i = np.asarray(i)
         tau = np.asarray(tau, dtype=float)

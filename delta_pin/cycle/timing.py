@@ -57,9 +57,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 from ..dynamics import lagrange
 from ..dynamics.dispatch import torques
@@ -87,6 +88,9 @@ CHECK_FRACTIONS = np.arange(1, 8) / 8.0
 
 #: Most re-solves of the margin check.
 MAX_MARGIN_ROUNDS = 8
+
+#: What a solve of :func:`with_margin_check` hands back besides its law.
+Result = TypeVar("Result")
 
 
 # ---------------------------------------------------------------------------- per-step solves
@@ -205,8 +209,9 @@ class _Steps:
         y = self.free_end(j, e, -e * x, lo, hi)
         return None if y is None else (y, (y - x) * e, (y - x) * e)
 
-    def _split(self, i: int, x: float, y: float, rng) -> tuple[float, float, float] | None:
-        """(y, α, ω) with α + ω = (y − x)/h admissible at both ends for a given y, or None.
+    def _split(self, i: int, x: float, y: float, rng: tuple[float, float]) -> tuple[float, float, float] | None:
+        """(y, α, ω) with α + ω = (y − x)/h admissible at both ends for a given y, or None (``rng``: the
+        admissible s̈ range at the interval's start, :meth:`u_range`).
 
         Among the admissible splits one with α and ω of the same sign is preferred (no overshoot or
         dip of ṡ² inside the interval); otherwise ω is as large as admissible.
@@ -405,7 +410,7 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
                                      "scheme", scheme)
     check_static(dyn, limits)
 
-    def solve(margins):
+    def solve(margins: np.ndarray) -> tuple[TimeLaw, tuple[TimeLaw, np.ndarray, np.ndarray]]:
         law, beta, mvc = phase_plane_passes(dyn, limits, margins, scheme == "linear")
         return law, (law, beta, mvc)
 
@@ -413,8 +418,8 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
     return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
 
 
-def with_margin_check(dyn: PathDynamics, limits: Limits, solve: Callable[[np.ndarray], tuple[TimeLaw, Any]],
-                      check: bool = True) -> tuple[Any, np.ndarray, int]:
+def with_margin_check(dyn: PathDynamics, limits: Limits, solve: Callable[[np.ndarray], tuple[TimeLaw, Result]],
+                      check: bool = True) -> tuple[Result, np.ndarray, int]:
     """Solve with the planning margins, then raise them where the torque bulges between grid points.
 
     Args:
@@ -492,8 +497,11 @@ def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarra
     return use.reshape(n, frac.size).max(axis=1)
 
 
-def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins=None, iterations: int = 64) -> np.ndarray:
+def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins: npt.ArrayLike | None = None,
+                       iterations: int = 64) -> np.ndarray:
     """The maximum-velocity curve: the largest ṡ² with a non-empty admissible s̈ range, (N,) [m²/s²].
+
+    ``margins``: the envelope margin δ per grid point (N,) [1] (default: ``limits.margin`` everywhere).
 
     Vectorized bisection per grid point from x = 0 (an island of admissible speeds above a gap
     would be missed; the passes never go above this curve).
@@ -502,7 +510,7 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins=None, iteratio
     torque = (1.0 - margins)[:, None] * np.asarray(limits.torque)[None, :]
     gamma = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed)[None, :]
 
-    def feasible(x):
+    def feasible(x: np.ndarray) -> np.ndarray:
         r = np.sqrt(x)[:, None]
         room = torque - gamma * r
         num = dyn.b * x[:, None] + dyn.c
