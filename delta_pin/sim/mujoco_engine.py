@@ -47,9 +47,11 @@ clamped at 2·dt). A well-conditioned motion hardly notices (thesis trajectories
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from types import ModuleType
+from typing import Literal
 
 import numpy as np
 
@@ -108,7 +110,7 @@ def require_mujoco() -> ModuleType:
 
 
 @contextmanager
-def captured_warnings(mujoco):
+def captured_warnings(mujoco: ModuleType) -> Iterator[list[str]]:
     """Collect MuJoCo's warnings in a list while inside; restore the previous handler after.
 
     MuJoCo's default handler appends every warning to ``MUJOCO_LOG.TXT`` in the working directory,
@@ -169,7 +171,7 @@ class MujocoDelta:
 
     def to_generalized(self, motion: JointMotion) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """qpos, qvel, qacc in MuJoCo's order for a :class:`JointMotion`, each (N, nq)."""
-        out = []
+        out: list[np.ndarray] = []
         for leg, plat, idx_leg, idx_plat, size in ((motion.q, motion.p, self.leg_q, self.platform_q, self.model.nq),
                                                    (motion.qd, motion.v, self.leg_v, self.platform_v, self.nv),
                                                    (motion.qdd, motion.a, self.leg_v, self.platform_v, self.nv)):
@@ -177,7 +179,8 @@ class MujocoDelta:
             x[:, idx_leg] = leg
             x[:, idx_plat] = plat
             out.append(x)
-        return tuple(out)
+        qpos, qvel, qacc = out
+        return qpos, qvel, qacc
 
     def set_state(self, qpos: np.ndarray, qvel: np.ndarray | None = None) -> None:
         """Load a state and run the position and velocity stages (``mj_forward``)."""
@@ -209,24 +212,26 @@ class MujocoDelta:
             self.mujoco.mj_fullM(self.model, out, self.data.qM)
         return out
 
-    def disabled(self, *flags):
+    def disabled(self, *flags: str) -> _Disabled:
         """Context manager: the given ``mjtDisableBit`` names (e.g. ``"EQUALITY"``) disabled inside it."""
         return _Disabled(self, flags)
 
 
 class _Disabled:
-    def __init__(self, engine: MujocoDelta, flags):
+    """The context manager of :meth:`MujocoDelta.disabled`: sets the flags' bits on entry, restores on exit."""
+
+    def __init__(self, engine: MujocoDelta, flags: Iterable[str]):
         self.opt = engine.model.opt
         self.bits = 0
         for name in flags:
             self.bits |= int(getattr(engine.mujoco.mjtDisableBit, f"mjDSBL_{name}"))
 
-    def __enter__(self):
+    def __enter__(self) -> _Disabled:
         self.saved = int(self.opt.disableflags)
         self.opt.disableflags = self.saved | self.bits
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> Literal[False]:
         self.opt.disableflags = self.saved
         return False
 
