@@ -6,9 +6,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
+
 import numpy as np
 
 from ..description import MASS_MODELS
+from ..sim.replay import Tracking
 from .adams import SWITCH_MARGIN
 from .validate import (
     EXPONENTIAL_AMPLIFICATION,
@@ -26,7 +29,8 @@ def _fmt(x: float, digits: int = 3) -> str:
     return f"{x:.{digits}g}" if abs(x) < 1e-3 or abs(x) >= 1e4 else f"{x:.{digits}f}"
 
 
-def _triple(x) -> str:
+def _triple(x: Iterable[float]) -> str:
+    """Three per-motor values [N·m], two decimals, as ``a / b / c``."""
     return " / ".join(f"{v:.2f}" for v in x)
 
 
@@ -39,7 +43,7 @@ def _runs(results: dict[int, TrajectoryResult], ns: list[int], exponential: bool
     return [(n, mm) for n in ns for mm in MASS_MODELS if results[n].stability[mm].exponential == exponential]
 
 
-def _pd_worst(results, runs) -> tuple[float, float]:
+def _pd_worst(results: dict[int, TrajectoryResult], runs: list[tuple[int, str]]) -> tuple[float, float]:
     """Largest PD end error [m] and largest PD torque over the run's peak [1] of ``runs``."""
     end = max(results[n].mujoco_pd[mm].end_error for n, mm in runs)
     rel = max(results[n].mujoco_pd[mm].max_pd_torque / float(np.max(results[n].peak[mm])) for n, mm in runs)
@@ -119,20 +123,20 @@ def _summary(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
         lines.append(text + " (section 6).")
     else:
         lines.append(f"- **MuJoCo**: {_mujoco_skipped()}")
-    unstable = [n for n in ns if results[n].exponential]
-    if unstable:
-        worst = max(((n, mm) for n in unstable for mm in MASS_MODELS),
+    unstable_ns = [n for n in ns if results[n].exponential]
+    if unstable_ns:
+        worst = max(((n, mm) for n in unstable_ns for mm in MASS_MODELS),
                     key=lambda k: results[k[0]].stability[k[1]].amplification)
         st = results[worst[0]].stability[worst[1]]
         fits = " and ".join(f"{rate:.2f} 1/s ({engine})" for engine, rate in st.fitted_rate.items())
         lines.append(f"- **Open-loop drift is the plant's instability**: on trajectory "
-                     f"{', '.join(map(str, unstable))} the replay error grows as exp(λt), fitted λ = {fits} on the "
+                     f"{', '.join(map(str, unstable_ns))} the replay error grows as exp(λt), fitted λ = {fits} on the "
                      f"{worst[1]} model against the linearized dynamics' {st.linearized_rate:.2f} 1/s at the end "
                      "state (section 7).")
     return lines
 
 
-def _methods_section(results, ns) -> list[str]:
+def _methods_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
     lines = ["", "## 1. Three inverse-dynamics methods (lumped model)", "",
              "All three use the same lumped mass model; they are independent derivations (Pinocchio's recursive "
              "Newton–Euler on the open chains with the closure Jacobians, Lagrange's equations with multipliers, and "
@@ -143,11 +147,12 @@ def _methods_section(results, ns) -> list[str]:
     for n in ns:
         r = results[n]
         lines.append(f"| {n} | {len(r.trajectory)} | {float(np.max(r.peak['lumped'])):.2f} | "
-                     f"{r.agreement['pinocchio_vs_lagrange_Nm']:.2e} | {r.agreement['lagrange_vs_virtual_work_Nm']:.2e} |")
+                     f"{r.agreement['pinocchio_vs_lagrange_Nm']:.2e} | "
+                     f"{r.agreement['lagrange_vs_virtual_work_Nm']:.2e} |")
     return lines
 
 
-def _stored_section(results, ns) -> list[str]:
+def _stored_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
     adams_ns = [n for n in ns if results[n].stored]
     if not adams_ns:
         return []
@@ -167,7 +172,7 @@ def _stored_section(results, ns) -> list[str]:
     return lines
 
 
-def _replay_section(results, ns) -> list[str]:
+def _replay_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
     effect = max(results[n].replays[mm].armature_torque_effect for n in ns for mm in ("lumped", "adams"))
     lines = ["", "## 3. Forward-dynamics replay", "",
              "The inverse-dynamics torques are integrated open loop through Pinocchio's constrained forward dynamics "
@@ -180,14 +185,14 @@ def _replay_section(results, ns) -> list[str]:
              *_tracking_table({(n, mm): results[n].replays[mm] for n in ns for mm in MASS_MODELS})]
     worst = max(((n, mm) for n in ns for mm in MASS_MODELS), key=lambda k: results[k[0]].replays[k[1]].end_error)
     rp = results[worst[0]].replays[worst[1]]
-    lines += ["", f"The largest end error, {rp.end_error:.2e} m, is on trajectory {worst[0]} ({worst[1]}): an open-loop "
-              "replay has nothing that corrects a deviation, and where the plant is unstable it amplifies the "
-              "integrator's truncation and rounding errors exponentially (section 7; a straight line on the log "
+    lines += ["", f"The largest end error, {rp.end_error:.2e} m, is on trajectory {worst[0]} ({worst[1]}): "
+              "an open-loop replay has nothing that corrects a deviation, and where the plant is unstable it amplifies "
+              "the integrator's truncation and rounding errors exponentially (section 7; a straight line on the log "
               "scale of the replay-error plot)."]
     return lines
 
 
-def _mass_model_section(results, ns) -> list[str]:
+def _mass_model_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
     lines = ["", "## 4. Mass-model study", "",
              "Peak and RMS torque per motor (motor 1 / 2 / 3) for each mass model, and the difference of the "
              "distributed and adams models from the thesis's lumped model: what the lumped simplification costs when "
@@ -202,8 +207,8 @@ def _mass_model_section(results, ns) -> list[str]:
                          f"{_triple(table['adams'] - table['lumped'])} |")
     fast = [n for n in ns if n in FAST]
     if fast:
-        share = max(float(np.max((results[n].peak["lumped"] - results[n].peak["distributed"]) / results[n].peak["lumped"]))
-                    for n in fast)
+        peak = {n: results[n].peak for n in fast}
+        share = max(float(np.max((peak[n]["lumped"] - peak[n]["distributed"]) / peak[n]["lumped"])) for n in fast)
         lines += ["", f"On the fast trajectories the lumped model's peaks exceed the distributed model's by up to "
                   f"{100 * share:.0f} %: inertia dominates the acceleration blends, so where the mass sits matters "
                   "there. On slow trajectories gravity dominates and the three models' RMS torques nearly coincide "
@@ -211,18 +216,18 @@ def _mass_model_section(results, ns) -> list[str]:
     return lines
 
 
-def _adams_section(results, ns) -> list[str]:
+def _adams_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
     adams_ns = [n for n in ns if results[n].adams]
     if not adams_ns:
         return []
     lines = ["", "## 5. Comparison with ADAMS", "",
              f"ADAMS torques (samples after the trajectory's end discarded), compared in the smooth region: "
-             f"{SWITCH_MARGIN} ADAMS samples on either side of each acceleration switch are excluded, where ADAMS shows "
-             "spikes. Model torques are evaluated at ADAMS's own sample times. The thesis's stored torques exist only "
-             "on its 251-sample grid, so they are compared there (ADAMS interpolated linearly; it is 5× finer), next "
-             "to the corrected lumped model on the same grid. The ADAMS model uses point masses (see the mass models "
-             "in the README), which is why the `adams` layout is closest on the fast trajectories; on the slow ones "
-             "gravity dominates and every mass model is within a few tenths of a newton-metre.", "",
+             f"{SWITCH_MARGIN} ADAMS samples on either side of each acceleration switch are excluded, where ADAMS "
+             "shows spikes. Model torques are evaluated at ADAMS's own sample times. The thesis's stored torques exist "
+             "only on its 251-sample grid, so they are compared there (ADAMS interpolated linearly; it is 5× finer), "
+             "next to the corrected lumped model on the same grid. The ADAMS model uses point masses (see the mass "
+             "models in the README), which is why the `adams` layout is closest on the fast trajectories; on the slow "
+             "ones gravity dominates and every mass model is within a few tenths of a newton-metre.", "",
              "| trajectory | torques | RMS [N·m] (motor 1 / 2 / 3) | max [N·m] |", "|---|---|---|---|"]
     for n in adams_ns:
         for k, c in results[n].adams.items():
@@ -236,12 +241,12 @@ def _mujoco_skipped() -> str:
     return "the MuJoCo cross-check was not requested in this run (`run_validation(..., mujoco=False)`)."
 
 
-def _mujoco_section(results, ns) -> list[str]:
+def _mujoco_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
     """Section 6: MuJoCo's inverse cross-check, open-loop replays and the PD replays of the unstable runs."""
     mj_ns = [n for n in ns if results[n].mujoco_replays]
     lines = ["", "## 6. MuJoCo: a second, independent engine", ""]
     if not mj_ns:
-        return lines + [_mujoco_skipped()]
+        return [*lines, _mujoco_skipped()]
     from ..export.mjcf import SOLIMP, SOLREF_TIMESTEPS
 
     dt = results[mj_ns[0]].mujoco_replays[MASS_MODELS[0]].timestep
@@ -269,6 +274,7 @@ def _mujoco_section(results, ns) -> list[str]:
               f"{MUJOCO_END_ERROR_BOUND:g} m."]
     if unstable:
         pd = results[unstable[0][0]].mujoco_pd[unstable[0][1]]
+        assert pd.pd_gains is not None  # trajectory_run's PD replays are run with gains
         lines += ["", f"The {len(unstable)} runs whose open-loop error grows exponentially (section 7) are replayed "
                   f"with a PD loop on the motor angles (Kp = {pd.pd_gains[0]:g} N·m/rad, Kd = {pd.pd_gains[1]:g} "
                   "N·m·s/rad, sampled at each step) around the same feed-forward torques. The target is an end error "
@@ -284,7 +290,7 @@ def _mujoco_section(results, ns) -> list[str]:
     return lines
 
 
-def _stability_section(results, ns) -> list[str]:
+def _stability_section(results: dict[int, TrajectoryResult], ns: list[int]) -> list[str]:
     """Section 7: fitted growth rates against the linearized dynamics at the end state."""
     lines = ["", "## 7. Open-loop stability", "",
              "Where a motion ends, the motors hold constant torques and the arms rest. Linearizing Pinocchio's "
@@ -317,13 +323,13 @@ def _stability_section(results, ns) -> list[str]:
         verdict = ("grows exponentially: its open-loop end error measures the plant's instability, and the MuJoCo "
                    "bound applies to the PD replay" if r.exponential else
                    "does not grow exponentially over the run: its open-loop end error tests the torques")
+        amplification = max(s.amplification for s in sts)
         lines.append(f"- Trajectory {n}: fitted {fits}; linearized {lin[0]:.2f}–{lin[1]:.2f} 1/s over "
-                     f"{r.trajectory.profile.duration:.2f} s (amplification up to {max(s.amplification for s in sts):.3g}); "
-                     f"it {verdict}.")
+                     f"{r.trajectory.profile.duration:.2f} s (amplification up to {amplification:.3g}); it {verdict}.")
     return lines
 
 
-def _tracking_table(runs: dict) -> list[str]:
+def _tracking_table(runs: Mapping[tuple[int, str], Tracking]) -> list[str]:
     """Markdown rows of replay results keyed by (trajectory, mass model)."""
     lines = ["| trajectory | mass model | steps | end error [m] | max error [m] | max closure violation [m] |",
              "|---|---|---|---|---|---|"]

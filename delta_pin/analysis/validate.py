@@ -29,8 +29,10 @@ import math
 import multiprocessing
 import os
 import sys
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from collections.abc import Iterable
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,6 +45,10 @@ from ..sim.replay import Replay, replay
 from ..sim.stability import fitted_growth_rate, linearize_at_rest
 from ..trajectory import Trajectory, builtin_trajectory
 from .adams import SWITCH_MARGIN, AdamsComparison, adams_run, adams_series, compare_series, compare_to_adams
+
+if TYPE_CHECKING:  # the MuJoCo engine is imported where it runs: it is optional
+    from ..sim.mujoco_engine import MujocoReplay
+    from ..sim.mujoco_loop import StepSchedule
 
 MUJOCO_END_ERROR_BOUND = 5e-6
 """Target [m] for the end error of the MuJoCo replays: open loop where the plant does not amplify
@@ -94,8 +100,8 @@ class TrajectoryResult:
     adams: dict[str, AdamsComparison] = field(default_factory=dict)
     stored: dict[str, float] = field(default_factory=dict)  # thesis stored-torque checks
     mujoco_inverse: dict[str, dict[str, float]] = field(default_factory=dict)  # per mass model, inverse_agreement
-    mujoco_replays: dict = field(default_factory=dict)  # per mass model, mujoco_engine.MujocoReplay
-    mujoco_pd: dict = field(default_factory=dict)  # per mass model of the exponential runs, the PD replay
+    mujoco_replays: dict[str, MujocoReplay] = field(default_factory=dict)  # per mass model
+    mujoco_pd: dict[str, MujocoReplay] = field(default_factory=dict)  # PD replays, per mass model of exponential runs
 
     @property
     def exponential(self) -> bool:
@@ -106,7 +112,7 @@ class TrajectoryResult:
         """Record one mass model's :class:`Run`."""
         mm = run.mass_model
         self.replays[mm], self.stability[mm] = run.replay, run.stability
-        if run.mujoco_replay is not None:
+        if run.mujoco_inverse is not None and run.mujoco_replay is not None:  # set together by trajectory_run
             self.mujoco_inverse[mm], self.mujoco_replays[mm] = run.mujoco_inverse, run.mujoco_replay
         if run.mujoco_pd is not None:
             self.mujoco_pd[mm] = run.mujoco_pd
@@ -133,8 +139,8 @@ class Run:
     replay: Replay
     stability: Stability
     mujoco_inverse: dict[str, float] | None = None
-    mujoco_replay: object = None  # mujoco_engine.MujocoReplay
-    mujoco_pd: object = None  # its PD replay, for exponentially growing runs
+    mujoco_replay: MujocoReplay | None = None
+    mujoco_pd: MujocoReplay | None = None  # its PD replay, for exponentially growing runs
 
 
 def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: bool = True) -> TrajectoryResult:
@@ -175,7 +181,7 @@ def trajectory_torques(number: int, params: DeltaParams) -> TrajectoryResult:
 
 
 def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bool = True, *,
-                   tau: np.ndarray | None = None, schedule=None) -> Run:
+                   tau: np.ndarray | None = None, schedule: StepSchedule | None = None) -> Run:
     """Sections 3, 6 and 7 of one mass model on trajectory ``number``: the Pinocchio replay, the
     linearized stability and, with ``mujoco``, MuJoCo's inverse check, open-loop replay and (for an
     exponentially growing run) the PD replay.
@@ -251,7 +257,7 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
 
-def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None = None,
+def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: DeltaParams | None = None,
                    progress: bool = True, mujoco: bool | None = None, *, workers: int | None = None,
                    executor: Executor | None = None) -> dict[int, TrajectoryResult]:
     """Run the whole validation on the thesis robot (or ``params``) for the given trajectories.
@@ -289,17 +295,17 @@ def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None 
         try:
             runs = {pool.submit(trajectory_run, n, mm, params, mujoco): (n, mm) for n in order for mm in MASS_MODELS}
             bases = {pool.submit(trajectory_torques, n, params): n for n in order}
-            done_runs = []
-            for future in as_completed([*runs, *bases]):
-                if future in bases:
-                    bar.set_postfix_str(f"trajectory {bases[future]}: torques")
-                else:
-                    done_runs.append(future)
-                    bar.set_postfix_str(f"trajectory {runs[future][0]}: {runs[future][1]} replays")
+            # keyed by futures of both kinds: as_completed hands them back as Future[object]
+            labels: dict[object, str] = {**{f: f"trajectory {n}: {mm} replays" for f, (n, mm) in runs.items()},
+                                         **{f: f"trajectory {n}: torques" for f, n in bases.items()}}
+            pending: list[Future[Run] | Future[TrajectoryResult]] = [*runs, *bases]
+            for future in as_completed(pending):
+                bar.set_postfix_str(labels[future])
                 bar.update()
             results = {bases[f]: f.result() for f in bases}
-            for future in sorted(done_runs, key=lambda f: MASS_MODELS.index(runs[f][1])):
-                results[runs[future][0]].add(future.result())
+            # each trajectory's runs in mass-model order, whatever order they finished in
+            for run_future in sorted(runs, key=lambda f: MASS_MODELS.index(runs[f][1])):
+                results[runs[run_future][0]].add(run_future.result())
         finally:
             if executor is None:
                 pool.shutdown(cancel_futures=True)
@@ -315,7 +321,8 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
             "agreement": r.agreement,
             "replay_end_error_m": {mm: r.replays[mm].end_error for mm in MASS_MODELS},
             "replay_max_error_m": {mm: r.replays[mm].max_error for mm in MASS_MODELS},
-            "replay_constraint_violation_m": {mm: float(r.replays[mm].constraint_violation.max()) for mm in MASS_MODELS},
+            "replay_constraint_violation_m": {
+                mm: float(r.replays[mm].constraint_violation.max()) for mm in MASS_MODELS},
             "peak_torque_Nm": {mm: r.peak[mm].tolist() for mm in MASS_MODELS},
             "rms_torque_Nm": {mm: r.rms[mm].tolist() for mm in MASS_MODELS},
             "linearized_growth_rate_1_s": {mm: r.stability[mm].linearized_rate for mm in MASS_MODELS},
