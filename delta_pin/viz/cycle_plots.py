@@ -2,16 +2,26 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..cycle.motor import MotorParams
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from ..cycle.path import PlanarPath
+    from ..cycle.plan import Cycle, ParetoPoint
+
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 
 
-def _pyplot():
+def _pyplot() -> ModuleType:
+    """``matplotlib.pyplot`` on the Agg backend (selected before pyplot is first imported)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -30,8 +40,13 @@ def envelope_polygon(motor: MotorParams) -> tuple[np.ndarray, np.ndarray]:
     return np.array([w, 0.0, -w, 0.0, w]), np.array([0.0, t, 0.0, -t, 0.0])
 
 
-def draw_torque_speed(ax, motor: MotorParams, theta_dot: np.ndarray, tau: np.ndarray, rms=None) -> None:
-    """The torque–speed plane: envelope, continuous rating, each motor's (θ̇, τ) path and RMS torque."""
+def draw_torque_speed(ax: Axes, motor: MotorParams, theta_dot: np.ndarray, tau: np.ndarray,
+                      rms: np.ndarray | None = None) -> None:
+    """The torque–speed plane: envelope, continuous rating, each motor's (θ̇, τ) path and RMS torque.
+
+    Args:
+        theta_dot: (N, 3) arm speeds [rad/s]; tau: (N, 3) arm torques [N·m]; rms: (3,) RMS torques [N·m].
+    """
     w, t = envelope_polygon(motor)
     ax.fill(w, t, color="0.92", zorder=0)
     ax.plot(w, t, color="k", linewidth=1.2, label="envelope (peak → no-load)")
@@ -49,8 +64,8 @@ def draw_torque_speed(ax, motor: MotorParams, theta_dot: np.ndarray, tau: np.nda
     ax.legend(fontsize=7, loc="lower left")
 
 
-def draw_pareto(ax, points, chosen=None) -> None:
-    """Cycle time vs copper losses of a κ sweep, the chosen cycle marked."""
+def draw_pareto(ax: Axes, points: Sequence[ParetoPoint], chosen: tuple[float, float] | None = None) -> None:
+    """Cycle time vs copper losses of a κ sweep, the chosen cycle (cycle time [s], copper losses [J]) marked."""
     t = [p.cycle_time_s for p in points]
     e = [p.energy_J for p in points]
     ax.plot(t, e, "o-", color="tab:purple", markersize=4, label="J_κ-optimal cycles")
@@ -66,7 +81,8 @@ def draw_pareto(ax, points, chosen=None) -> None:
     ax.legend(fontsize=8)
 
 
-def cycle_figure(cycle, path: str | Path, pareto=None, corner=None) -> Path:
+def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] | None = None,
+                 corner: PlanarPath | None = None) -> Path:
     """Four panels: the path in its plane, the torque–speed plane, torques over time, and the Pareto
     front (when ``pareto`` points are given) or the platform speed over time. Saved as PNG.
 
@@ -83,10 +99,10 @@ def cycle_figure(cycle, path: str | Path, pareto=None, corner=None) -> Path:
 
     ax = axes[0, 0]
     for leg in cycle.legs[: len(cycle.legs) // 2]:
-        s, p = leg.path.sample(5e-4)
+        _, p = leg.path.sample(5e-4)
         ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="tab:blue", linewidth=1.6)
     if corner is not None:
-        s, p = corner.sample(5e-4)
+        _, p = corner.sample(5e-4)
         ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="0.5", linestyle="--", linewidth=1.0,
                 label="corner path")
         ax.legend(fontsize=8)
@@ -117,7 +133,7 @@ def cycle_figure(cycle, path: str | Path, pareto=None, corner=None) -> Path:
     if pareto:
         draw_pareto(ax, pareto, (cycle.cycle_time, m.energy_J))
     else:
-        for leg, t0 in zip(cycle.legs, cycle.starts):
+        for leg, t0 in zip(cycle.legs, cycle.starts, strict=True):
             t = t0 + leg.law.t
             ax.plot(t, leg.law.sd, color="tab:blue", linewidth=1.2)
         ax.set_xlabel("time t [s]")

@@ -2,12 +2,21 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..sim.replay import Tracking
 
-def _pyplot():
+if TYPE_CHECKING:
+    from ..analysis.validate import TrajectoryResult
+
+
+def _pyplot() -> ModuleType:
+    """``matplotlib.pyplot`` on the Agg backend (selected before pyplot is first imported)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -16,8 +25,8 @@ def _pyplot():
     return plt
 
 
-def torque_figure(t: np.ndarray, series: dict[str, np.ndarray], path: str | Path, title: str = "",
-                  styles: dict[str, dict] | None = None) -> Path:
+def torque_figure(t: np.ndarray | dict[str, np.ndarray], series: dict[str, np.ndarray], path: str | Path,
+                  title: str = "", styles: dict[str, dict[str, Any]] | None = None) -> Path:
     """Motor torques over time, one panel per motor, every series overlaid; saved as PNG.
 
     Args:
@@ -49,7 +58,7 @@ def torque_figure(t: np.ndarray, series: dict[str, np.ndarray], path: str | Path
     return path
 
 
-def replay_error_figure(replays: dict[int, dict], path: str | Path,
+def replay_error_figure(replays: Mapping[int, Mapping[str, Tracking]], path: str | Path,
                         title: str = "Forward-dynamics replay of the computed torques") -> Path:
     """Platform tracking error of forward-dynamics replays over normalized time, log scale.
 
@@ -61,7 +70,7 @@ def replay_error_figure(replays: dict[int, dict], path: str | Path,
     models = list(next(iter(replays.values())))
     fig, axes = plt.subplots(1, len(models), figsize=(4.2 * len(models), 4), sharey=True, squeeze=False)
     floor = 1e-16  # the error starts at exactly 0; keep it visible on a log axis
-    for ax, mm in zip(axes[0], models):
+    for ax, mm in zip(axes[0], models, strict=True):
         for n, by_model in replays.items():
             rp = by_model[mm]
             ax.semilogy(rp.t / rp.t[-1], np.maximum(rp.error, floor), label=f"trajectory {n}", linewidth=1.2)
@@ -78,7 +87,7 @@ def replay_error_figure(replays: dict[int, dict], path: str | Path,
     return path
 
 
-def growth_figure(results: dict, path: str | Path) -> Path:
+def growth_figure(results: Mapping[int, TrajectoryResult], path: str | Path) -> Path:
     """Open-loop replay errors of exponentially growing runs against exp(λt) of the linearized plant.
 
     Args:
@@ -91,9 +100,9 @@ def growth_figure(results: dict, path: str | Path) -> Path:
     fig, axes = plt.subplots(len(results), len(models), figsize=(4.2 * len(models), 3.6 * len(results)),
                              sharey=True, squeeze=False)
     floor = 1e-16
-    for row, (n, r) in zip(axes, results.items()):
-        for ax, mm in zip(row, models):
-            runs = {"Pinocchio": r.replays[mm]}
+    for row, (n, r) in zip(axes, results.items(), strict=True):
+        for ax, mm in zip(row, models, strict=True):
+            runs: dict[str, Tracking] = {"Pinocchio": r.replays[mm]}
             if r.mujoco_replays:
                 runs["MuJoCo"] = r.mujoco_replays[mm]
             for label, rp in runs.items():

@@ -8,9 +8,14 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Iterable
 from concurrent.futures import Executor
 from pathlib import Path
+from typing import TypedDict
 
+import numpy as np
+
+from ..analysis.adams import AdamsComparison
 from ..analysis.report import report_markdown
 from ..analysis.validate import TrajectoryResult, default_workers, process_pool, run_validation, summary
 from ..description import MASS_MODELS
@@ -18,12 +23,21 @@ from ..reference import THESIS_TRAJECTORIES
 
 
 # ---------------------------------------------------------------------------- figures
-def _figure_inputs(r: TrajectoryResult) -> dict:
-    """What the per-trajectory figures need, small enough to send to a worker process."""
+class FigureInputs(TypedDict):
+    """What the per-trajectory figures need, small enough to send to a worker process (SI units)."""
+
+    number: int
+    t: np.ndarray  # (N,) sample times [s]
+    tau: dict[str, np.ndarray]  # method or mass model → (N, 3) torques [N·m]
+    adams: dict[str, AdamsComparison]
+
+
+def _figure_inputs(r: TrajectoryResult) -> FigureInputs:
+    """The :class:`FigureInputs` of one trajectory's results."""
     return {"number": r.number, "t": r.trajectory.t, "tau": r.tau, "adams": r.adams}
 
 
-def trajectory_figures(inputs: dict, out: Path) -> dict[str, list[str]]:
+def trajectory_figures(inputs: FigureInputs, out: Path) -> dict[str, list[str]]:
     """The figures of one trajectory (methods, mass models, ADAMS overlay); section title → file names."""
     from .plots import torque_figure
 
@@ -40,7 +54,8 @@ def trajectory_figures(inputs: dict, out: Path) -> dict[str, list[str]]:
     if adams:
         name = f"adams_{n}.png"
         c = adams["adams"]
-        times = {"ADAMS": c.t, "adams layout": c.t, "lumped": adams["lumped"].t, "thesis stored": adams["thesis_stored"].t}
+        times = {"ADAMS": c.t, "adams layout": c.t, "lumped": adams["lumped"].t,
+                 "thesis stored": adams["thesis_stored"].t}
         torque_figure(times, {"ADAMS": c.adams, "adams layout": c.model, "lumped": adams["lumped"].model,
                               "thesis stored": adams["thesis_stored"].model}, out / name,
                       title=f"Trajectory {n}: against ADAMS",
@@ -106,7 +121,7 @@ def write_outputs(results: dict[int, TrajectoryResult], out: str | Path, *, star
     return report
 
 
-def validate(out: str | Path, trajectories=THESIS_TRAJECTORIES, progress: bool = True,
+def validate(out: str | Path, trajectories: Iterable[int] = THESIS_TRAJECTORIES, progress: bool = True,
              workers: int | None = None) -> dict:
     """Run the validation and write its outputs; returns the summary dictionary (as written).
 

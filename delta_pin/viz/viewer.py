@@ -44,7 +44,7 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import IO, TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -54,6 +54,11 @@ from ..errors import DeltaPinError, InvalidParametersError, MissingDependencyErr
 from ..kinematics import joint_motion
 from ..model import DeltaModel
 from ..motion import GEOMETRY, Motion, MotionSamples, check_motion, same_geometry, sample, segment_starts
+from ..params import DeltaParams
+
+if TYPE_CHECKING:  # imported where they are used: meshcat and zmq are slow to import
+    import meshcat
+    import zmq
 
 ROOT_NODE = "delta"
 """meshcat path (under ``/meshcat``) of the robot; visuals under ``delta/visuals/<geometry name>``."""
@@ -104,7 +109,7 @@ def import_drawing_modules() -> None:
 
 
 # ---------------------------------------------------------------------------- configurations
-def configurations(model: DeltaModel, p: object) -> np.ndarray:
+def configurations(model: DeltaModel, p: ArrayLike) -> np.ndarray:
     """Generalized configurations q (N, nq) of ``model`` for platform positions ``p`` (N, 3) or (3,) [m].
 
     From the closed-form kinematics, so the three closures hold to rounding in every row.
@@ -179,7 +184,7 @@ class DeltaScene:
     through the base, by a floor under the workspace (:func:`stage`).
     """
 
-    def __init__(self, model: DeltaModel, viewer: Any, *, frames: bool = False,
+    def __init__(self, model: DeltaModel, viewer: meshcat.Visualizer, *, frames: bool = False,
                  axis_length: float | None = None) -> None:
         if axis_length is not None and not (math.isfinite(as_real(axis_length, "axis_length", "m"))
                                             and axis_length > 0.0):
@@ -216,7 +221,7 @@ class DeltaScene:
         self.show(q)
         return q
 
-    def draw_path(self, points) -> None:
+    def draw_path(self, points: ArrayLike) -> None:
         """Draw the polyline through ``points`` (N, 3) [m] (the platform's path), and its two ends.
 
         WebGL draws lines one pixel wide whatever their width, so small spheres mark the ends.
@@ -302,7 +307,7 @@ def displayed_frames(model: DeltaModel) -> list[int]:
     return ids
 
 
-def view_point(params) -> tuple[np.ndarray, np.ndarray]:
+def view_point(params: DeltaParams) -> tuple[np.ndarray, np.ndarray]:
     """Where the default camera looks from: the robot's middle (3,) [m, robot frame] and the eye's
     offset from it (3,) [m, world axes].
 
@@ -313,7 +318,7 @@ def view_point(params) -> tuple[np.ndarray, np.ndarray]:
     return np.array([0.0, 0.0, 0.5 * params.z_min]), size * np.array([0.8, -1.0, 0.6])
 
 
-def stage(viewer, params) -> None:
+def stage(viewer: meshcat.Visualizer, params: DeltaParams) -> None:
     """Camera on the robot, and a floor grid under the workspace instead of meshcat's 20 m grid.
 
     meshcat 0.3's orbit controls always aim at the world origin, so instead of aiming the camera at
@@ -355,6 +360,12 @@ def floor_grid(half_width: float, spacing: float, z: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- offline scenes → HTML
+class _Command(Protocol):
+    """A meshcat command (``meshcat.commands.SetObject``, ``SetTransform``, …): its message as a dict."""
+
+    def lower(self) -> dict[str, Any]: ...
+
+
 class _SceneRecorder:
     """Stands in for meshcat's ``ViewerWindow`` without a server: keeps the scene tree the server keeps.
 
@@ -362,13 +373,13 @@ class _SceneRecorder:
     animation, as msgpack bytes, exactly what the server would replay to a browser.
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         _meshcat()
         from meshcat.servers.tree import SceneTree
 
         self.tree = SceneTree()
 
-    def send(self, command) -> None:
+    def send(self, command: _Command) -> None:
         import umsgpack
         from meshcat.servers.tree import SceneTree, find_node
 
@@ -412,7 +423,7 @@ class _SceneRecorder:
         return scene + [node.animation for node in nodes if node.animation is not None]
 
 
-def offline_visualizer():
+def offline_visualizer() -> meshcat.Visualizer:
     """A ``meshcat.Visualizer`` that needs no server: it records the scene for :func:`scene_html`."""
     return _meshcat().Visualizer(window=_SceneRecorder())
 
@@ -455,12 +466,12 @@ html, body {{ margin: 0; height: 100%; overflow: hidden; }}
 
 def viewer_javascript() -> str:
     """meshcat's bundled browser viewer (three.js included), as shipped in the meshcat package."""
-    js = resources.files("meshcat").joinpath("viewer", "dist", "main.min.js").read_text(encoding="utf-8")
+    js = resources.files("meshcat").joinpath("viewer").joinpath("dist").joinpath("main.min.js").read_text("utf-8")
     # Inline in <script>: a literal "</script" would end the element early ("<\\/" is the same JS text).
     return js.replace("</script", "<\\/script")
 
 
-def scene_html(viewer: Any, title: str = "delta_pin") -> str:
+def scene_html(viewer: meshcat.Visualizer, title: str = "delta_pin") -> str:
     """One self-contained HTML page (no network needed) showing an :func:`offline_visualizer`'s scene."""
     window = viewer.window
     if not isinstance(window, _SceneRecorder):
@@ -539,7 +550,7 @@ class MeshcatServer:
                 raise InvalidParametersError(f"{name} must be a finite time > 0 s, got {value}", name, value)
         self.reply_timeout = reply_timeout
         self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 - open for the server's lifetime, closed by close()
-        self._context = None  # ZeroMQ context of the clients, made by the first visualizer()
+        self._context: zmq.Context[zmq.Socket[bytes]] | None = None  # the clients', made by the first visualizer()
         env = dict(os.environ)
         # the child must import this very delta_pin (a source checkout as well as an install)
         package_root = str(Path(__file__).resolve().parent.parent)
@@ -558,16 +569,16 @@ class MeshcatServer:
             raise
 
     def _read_urls(self, timeout: float) -> tuple[str, str]:
-        lines: queue.Queue = queue.Queue()
+        lines: queue.Queue[str | None] = queue.Queue()
 
-        def pump(stream):  # a thread, so the wait has a timeout on every platform
+        def pump(stream: IO[bytes]) -> None:  # a thread, so the wait has a timeout on every platform
             for raw in stream:
                 lines.put(raw.decode("utf-8", "replace").strip())
             lines.put(None)
 
         self._pump = threading.Thread(target=pump, args=(self.process.stdout,), daemon=True)
         self._pump.start()
-        found = {}
+        found: dict[str, str] = {}
         deadline = time.monotonic() + timeout
         while len(found) < 2:
             try:
@@ -596,7 +607,7 @@ class MeshcatServer:
     def running(self) -> bool:
         return self.process.poll() is None
 
-    def visualizer(self):
+    def visualizer(self) -> meshcat.Visualizer:
         """A ``meshcat.Visualizer`` connected to this server (quiet: meshcat's URL banner is dropped).
 
         Its ZeroMQ sockets belong to this server's own context, with reply timeouts and no linger,
@@ -640,23 +651,25 @@ class MeshcatServer:
         pump = getattr(self, "_pump", None)
         if pump is not None:
             pump.join(timeout)  # the pipe is at EOF now; let the reader finish before closing it
-        with contextlib.suppress(Exception):
-            proc.stdout.close()
+        if proc.stdout is not None:
+            with contextlib.suppress(Exception):
+                proc.stdout.close()
         with contextlib.suppress(Exception):
             self._stderr.close()
 
     def __enter__(self) -> MeshcatServer:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def _answered(send, server: MeshcatServer):
-    """Wrap a meshcat window's ``send`` so a server that stops answering raises ViewerServerError."""
+def _answered(send: Callable[[_Command], bytes], server: MeshcatServer) -> Callable[[_Command], bytes]:
+    """Wrap a meshcat window's ``send`` (it returns the server's reply) so a server that stops answering
+    raises ViewerServerError."""
     import zmq
 
-    def guarded(command):
+    def guarded(command: _Command) -> bytes:
         try:
             return send(command)
         except zmq.error.Again:
@@ -672,10 +685,11 @@ def _serve(parent_pid: int) -> None:  # pragma: no cover - runs in the server su
     import signal
 
     import tornado.ioloop
+    import tornado.web
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
     class LoopbackBridge(ZMQWebSocketBridge):
-        def make_app(self):
+        def make_app(self) -> tornado.web.Application:
             app = super().make_app()
             listen = app.listen
             # meshcat calls app.listen(port): tornado would then listen on every interface
@@ -686,7 +700,7 @@ def _serve(parent_pid: int) -> None:  # pragma: no cover - runs in the server su
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
 
-    def orphaned():  # the parent died without stopping us: stop too
+    def orphaned() -> None:  # the parent died without stopping us: stop too
         if os.getppid() != parent_pid:
             tornado.ioloop.IOLoop.current().stop()
 

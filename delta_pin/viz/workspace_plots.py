@@ -13,10 +13,15 @@ is deterministic and quick to draw); each panel says how many points it stands f
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..analysis.workspace import WorkspaceResult
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from mpl_toolkits.mplot3d import Axes3D
 
 MAX_POINTS_PER_SET = 20_000  # per drawn set: enough to see the shape, small enough to draw fast
 
@@ -55,20 +60,21 @@ def plot_workspace(result: WorkspaceResult, path: str | Path, *, dpi: int = 110)
         ax.scatter(*_thin(p[removed]).T, color="tab:green", s=2.0, linewidths=0,
                    label=f"removed: {label} ({np.count_nonzero(removed)})")
         ax.legend(loc="upper left", fontsize=8, markerscale=5)
-        _label_3d(ax, f"({'bc'[index]}) singularities J_{'x' if name == 'det_jx' else 'θ'} ≈ 0 against the angle limits")
+        jacobian = "x" if name == "det_jx" else "θ"
+        _label_3d(ax, f"({'bc'[index]}) singularities J_{jacobian} ≈ 0 against the angle limits")
 
-    ax = fig.add_subplot(2, 2, 4)
-    ax.scatter(*_thin(p[angles_ok])[:, [0, 2]].T, color="0.75", s=1.0, linewidths=0,
-               label="within the angle limits")
-    ax.scatter(*_thin(result.effective_points_m)[:, [0, 2]].T, color="tab:red", s=1.5, linewidths=0,
+    xz = fig.add_subplot(2, 2, 4)
+    within, effective = _thin(p[angles_ok]), _thin(result.effective_points_m)
+    xz.scatter(within[:, 0], within[:, 2], color="0.75", s=1.0, linewidths=0, label="within the angle limits")
+    xz.scatter(effective[:, 0], effective[:, 2], color="tab:red", s=1.5, linewidths=0,
                label=f"effective workspace ({result.effective} points)")
-    _outline(ax, result)
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("z [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, linewidth=0.3)
-    ax.legend(loc="lower left", fontsize=8, markerscale=5)
-    ax.set_title(f"(d) XZ view; volume ≈ {result.volume_m3:.4g} m³", fontsize=10)
+    _outline(xz, result)
+    xz.set_xlabel("x [m]")
+    xz.set_ylabel("z [m]")
+    xz.set_aspect("equal", adjustable="datalim")
+    xz.grid(True, linewidth=0.3)
+    xz.legend(loc="lower left", fontsize=8, markerscale=5)
+    xz.set_title(f"(d) XZ view; volume ≈ {result.volume_m3:.4g} m³", fontsize=10)
 
     fig.tight_layout(rect=(0, 0, 1, 0.96))
     fig.savefig(path, dpi=dpi)
@@ -82,7 +88,7 @@ def _thin(points: np.ndarray) -> np.ndarray:
     return points[::stride]
 
 
-def _label_3d(ax, title: str) -> None:
+def _label_3d(ax: Axes3D, title: str) -> None:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -90,7 +96,7 @@ def _label_3d(ax, title: str) -> None:
     ax.tick_params(labelsize=7)
 
 
-def _outline(ax, result: WorkspaceResult) -> None:
+def _outline(ax: Axes, result: WorkspaceResult) -> None:
     """The usable cylinder and box as rectangles in the XZ plane (y = 0)."""
     for solid, half, style, name in ((result.cylinder, result.cylinder.radius_m, "-", "cylinder"),
                                      (result.box, 0.5 * result.box.width_m, "--", "box")):
