@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import NoReturn
 
 from .commands import UsageError, cycle, mjcf, torques, urdf, validate, view, workspace
 from .errors import DeltaPinError
@@ -20,7 +21,7 @@ PROG = "delta-pin"
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, not argparse's usage block
+    def error(self, message: str) -> NoReturn:  # one line, not argparse's usage block
         raise UsageError(f"{self.prog}: {message}")
 
 

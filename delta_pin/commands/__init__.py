@@ -14,13 +14,16 @@ import argparse
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeAlias
 
 from ..description import MASS_MODELS
 from ..params import DeltaParams
 
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
     from ..trajectory import Trajectory
+
+Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
+"""What ``register(subparsers)`` of each subcommand module adds its parser to."""
 
 LINE_OPTIONS = ("start", "end", "vmax", "amax")
 """The options of a straight-line trajectory (``--start X Y Z --end X Y Z --vmax V --amax A``)."""

@@ -6,10 +6,11 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Iterable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from . import UsageError, add_robot_options, robot_params, write_output
+from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.plan import Cycle
@@ -20,7 +21,7 @@ CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1",
 """Columns of the CSV (SI: s, m, m/s, m/s², rad, rad/s, rad/s², N·m at the arms)."""
 
 
-def register(subparsers) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "cycle", help="time a pick-and-place cycle and size its motors",
         description="Pick → place → pick along a smooth PH-quintic path (or the corner path: up, across, "
@@ -71,7 +72,9 @@ def parse_objective(text: str) -> tuple[str, float | None]:
     raise UsageError(f"--objective must be time, energy or kappa=K, got {text!r}")
 
 
-def _check(name: str, value, positive: bool = True) -> None:
+def _check(name: str, value: float | None, positive: bool = True) -> None:
+    """Raise :class:`UsageError` if an option was given (not None) but is not finite and > 0 (≥ 0 if not
+    ``positive``)."""
     if value is not None and not (math.isfinite(value) and (value > 0.0 if positive else value >= 0.0)):
         raise UsageError(f"{name} must be a finite number {'> 0' if positive else '≥ 0'}, got {value}")
 
@@ -122,8 +125,10 @@ def _write_csv(cycle: Cycle, path: Path, dt: float) -> None:
                                             fmt="%.17g"))
 
 
-def _table(s: dict) -> str:
-    def triple(values, fmt):
+def _table(s: dict[str, Any]) -> str:
+    """The human-readable summary of :meth:`Cycle.summary` ``s``, one quantity a line."""
+
+    def triple(values: Iterable[float], fmt: str) -> str:
         return "  ".join(format(v, fmt) for v in values)
 
     rows = [

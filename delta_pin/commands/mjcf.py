@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from . import add_robot_options, robot_params, write_text
+from . import Subparsers, add_robot_options, robot_params, write_text
 
 
-def register(subparsers) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "mjcf", help="write the robot as a MuJoCo model (MJCF)",
         description="Write the delta as an MJCF: each leg a motor hinge (actuator motor<i>, gear 1), an arm, two "

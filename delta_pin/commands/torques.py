@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from . import UsageError, add_robot_options, add_trajectory_options, robot_params, trajectory_from_args
+from . import Subparsers, UsageError, add_robot_options, add_trajectory_options, robot_params, trajectory_from_args
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "torques", help="motor torques along a straight-line trajectory",
         description="Motor torques [N·m] along a straight line with a trapezoidal (LSPB) speed profile, by "
@@ -61,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         labels = {"pinocchio": f"Pinocchio ({args.mass_model})", "lagrange": "Method A (Lagrange)",
                   "virtual_work": "Method B (virtual work)"}
-        styles = {labels["lagrange"]: {"linestyle": "--"}, labels["virtual_work"]: {"linestyle": ":", "linewidth": 2}}
+        styles: dict[str, dict[str, Any]] = {labels["lagrange"]: {"linestyle": "--"},
+                                             labels["virtual_work"]: {"linestyle": ":", "linewidth": 2}}
         torque_figure(traj.t, {labels[m]: tau for m, tau in results.items()}, args.plot,
                       title="Motor torques along the trajectory", styles=styles)
     return 0

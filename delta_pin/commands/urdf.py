@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from . import add_robot_options, robot_params, write_text
+from . import Subparsers, add_robot_options, robot_params, write_text
 
 
-def register(subparsers) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "urdf", help="write the open-chain URDF of the robot",
         description="Render the parameterized xacro into the delta's open-chain URDF "

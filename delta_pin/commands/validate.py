@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from . import UsageError
+from . import Subparsers, UsageError
 
 
 def parse_trajectories(text: str) -> list[int]:
     """``"1-8"``, ``"1,5"`` or ``"1-4,7"`` → sorted unique trajectory numbers within 1–8."""
     from ..reference import THESIS_TRAJECTORIES
 
-    numbers = set()
+    numbers: set[int] = set()
     for part in text.split(","):
         part = part.strip()
         try:
@@ -31,7 +31,7 @@ def parse_trajectories(text: str) -> list[int]:
     return sorted(numbers)
 
 
-def register(subparsers) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "validate", help="validation run on the thesis robot: report, plots and summary.json",
         description="Check the thesis robot's dynamics every way: the three inverse-dynamics methods against "

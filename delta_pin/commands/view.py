@@ -8,12 +8,14 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
-from types import ModuleType
+from types import FrameType, ModuleType
 from typing import TYPE_CHECKING
 
 from . import (
     LINE_OPTIONS,
+    Subparsers,
     UsageError,
     add_robot_options,
     add_trajectory_options,
@@ -30,7 +32,7 @@ if TYPE_CHECKING:  # the library parts are imported in the handler, so --help st
 _REPEAT_PAUSE = 1.0  # s the live viewer holds the end pose before playing the motion again
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "view", help="show the robot in meshcat: a live viewer, or a self-contained HTML animation",
         description="Show the robot (base, arms, forearm centre lines, platform) in meshcat, at a pose or "
@@ -116,17 +118,17 @@ class _StopRequest:
     those imports, runs with the request held, and the request is honoured right after it.
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.requested = False
         self._defer = False
 
-    def __call__(self, signum, frame):
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
         self.requested = True
         if not self._defer:
             raise KeyboardInterrupt
 
     @contextlib.contextmanager
-    def deferred(self):
+    def deferred(self) -> Iterator[None]:
         self._defer = True
         try:
             yield
@@ -136,7 +138,7 @@ class _StopRequest:
             raise KeyboardInterrupt
 
     @contextlib.contextmanager
-    def installed(self):
+    def installed(self) -> Iterator[_StopRequest]:
         if threading.current_thread() is not threading.main_thread():  # only the main thread gets signals
             yield self
             return

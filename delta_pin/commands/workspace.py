@@ -11,13 +11,13 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from . import UsageError, add_robot_options, robot_params, write_output
+from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
 
 PROGRESS_MIN_POINTS = 500_000
 """Grid points from which the command draws a progress bar (about a second of work: below it a bar is noise)."""
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "workspace", help="analyse the workspace on a motor-angle grid",
         description="Forward kinematics of every motor-angle combination of the grid (theta1_min … "
