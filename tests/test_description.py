@@ -81,6 +81,20 @@ def test_discovery():
     assert actuated_joints(text) == ["leg1_motor", "leg2_motor", "leg3_motor"]
 
 
+@pytest.mark.parametrize("reader, old, new, element", [
+    (closure_pairs, '<link name="leg2_loop_a"', "<link", "link"),
+    (actuated_joints, '<joint name="leg3_motor">', "<joint>", "joint"),  # the transmission's joint
+    (total_mass, '<mass value="', '<mass kilograms="', "mass"),
+])
+def test_urdf_element_without_its_required_attribute(reader, old, new, element):
+    text = urdf_text()
+    assert old in text
+    attribute = "value" if element == "mass" else "name"
+    with pytest.raises(InvalidParametersError, match=f"URDF <{element}> element without the required attribute "
+                                                     f"'{attribute}'"):
+        reader(text.replace(old, new, 1))
+
+
 def test_bad_mass_model():
     with pytest.raises(InvalidParametersError, match="unknown mass model 'foo'"):
         urdf_text(THESIS, "foo")
