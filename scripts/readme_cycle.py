@@ -92,7 +92,7 @@ def replace_block(text: str, block: str) -> str:
 
 
 def current_block(text: str) -> str:
-    head, rest = text.split(BEGIN, 1)
+    _, rest = text.split(BEGIN, 1)
     return BEGIN + rest.split(END, 1)[0] + END
 
 

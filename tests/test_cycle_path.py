@@ -8,7 +8,7 @@
 | G2 at joints: position, unit tangent, curvature | 1e-12 m, 1e-12, 1e-9 1/m | exact by construction (κ = 0 both sides); rounding of mm-scale coordinates |
 | vertical ends | 4e-15 | w0² ∝ i exactly; a few ulp of rounding in e^{±iπ/4}² |
 | p′, p″ vs finite differences of p(s) | 1e-6, 1e-3 relative | central differences, h = 1e-6 m / 1e-4 m |
-"""
+"""  # noqa: E501 - Markdown table rows cannot wrap
 
 import math
 
@@ -77,7 +77,7 @@ def test_fillet_spans_and_end_conditions(rise, width):
 def g2_errors(path):
     """Largest jumps of position, unit tangent and curvature across the joints of the pieces."""
     pos = tan = curv = 0.0
-    for a, b in zip(path.pieces[:-1], path.pieces[1:]):
+    for a, b in zip(path.pieces[:-1], path.pieces[1:], strict=True):
         pos = max(pos, abs(a.end - b.start))
         ta, tb = a.hodograph(1.0), b.hodograph(0.0)
         tan = max(tan, abs(ta / abs(ta) - tb / abs(tb)))
@@ -107,7 +107,7 @@ def test_g2_joints_and_vertical_ends(place, height, width):
 def test_arc_length_parameterization_by_finite_differences():
     path = pick_place_path(PICK, PLACE, 0.025)
     s = np.array([1e-3, 0.02, 0.1, 0.1668, 0.3])
-    p, dp, ddp = path.evaluate(s)
+    _, dp, ddp = path.evaluate(s)
     np.testing.assert_allclose(np.linalg.norm(dp, axis=1), 1.0, atol=1e-14)
     np.testing.assert_allclose(np.einsum("ij,ij->i", dp, ddp), 0.0, atol=1e-12)
     h = 1e-6
@@ -143,7 +143,7 @@ def test_corner_path_legs():
 
 @pytest.mark.parametrize("pick, place, height, message", [
     (PICK, PICK, 0.025, "pick and place coincide"),
-    (PICK, PICK + [0, 0, 0.1], 0.025, "apart horizontally"),
+    (PICK, PICK + np.array([0, 0, 0.1]), 0.025, "apart horizontally"),  # the point 0.1 m above
     (PICK, PLACE, 0.0, "lift height must be > 0 m, got 0.0"),
     (PICK, PLACE, -0.01, "lift height must be > 0 m"),
     (PICK, [0.1, np.nan, -0.6], 0.025, "place must be finite"),
@@ -163,7 +163,7 @@ def test_path_leaving_the_workspace_names_the_first_point():
     with pytest.raises(UnreachableError, match=r"leaves the effective workspace at \(0\.400") as info:
         check_in_workspace(THESIS, path)
     assert info.value.point[0] > 0.4 >= 0.3999  # the first sample past x_max
-    s, pts = path.sample()
+    _, pts = path.sample()
     assert np.all(pts[: info.value.index, 0] < 0.4)
     with pytest.raises(UnreachableError, match=r"z ∈ \(-0.75, -0.3\)"):  # the lift rises above z_max
         check_in_workspace(THESIS, pick_place_path([0.0, 0.0, -0.31], [0.1, 0.0, -0.31], 0.02))

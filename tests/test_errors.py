@@ -86,8 +86,8 @@ from delta_pin.cycle.coefficients import path_dynamics
 from delta_pin.cycle.energy import check_kappa
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.motor import MotorParams
-from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
 from delta_pin.cycle.plan import CycleTask, SolverOptions
+from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
 from delta_pin.errors import as_count, as_float_array, as_real, check_batch
 from delta_pin.sim import mujoco_engine, stability
 from delta_pin.viz import viewer
@@ -322,18 +322,22 @@ GROUPS = [
      NOT_NUMBERS_OPTIONAL | {"nan": math.nan, "zero": 0.0}, IPE, ("max_speed",)),
     ("CycleTask max_accel", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, max_accel=x), options=OPT200),
      NOT_NUMBERS_OPTIONAL | {"inf": math.inf}, IPE, ("max_accel",)),
-    ("SolverOptions n_points", lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=x)), with_(NOT_COUNTS, two=2),
-     IPE, ("n_points",)),
+    ("SolverOptions n_points", lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=x)),
+     with_(NOT_COUNTS, two=2), IPE, ("n_points",)),
     ("SolverOptions n_energy", lambda x: plan_cycle(THESIS, MOTOR, TASK, objective="energy",
-                                                 options=SolverOptions(n_points=200, n_energy=x)), with_(NOT_COUNTS, two=2), IPE, ("n_energy",)),
+                                                 options=SolverOptions(n_points=200, n_energy=x)),
+     with_(NOT_COUNTS, two=2), IPE, ("n_energy",)),
     ("SolverOptions margin", lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=200, margin=x)),
      NOT_NUMBERS | {"nan": math.nan, "half": 0.5}, IPE, ("margin",)),
     ("plan_cycle objective", lambda x: plan_cycle(THESIS, MOTOR, TASK, objective=x), NOT_NAMES, IPE,
      ("objective",)),
-    ("CycleTask path", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, path_kind=x)), NOT_NAMES, IPE, ("path",)),
-    ("SolverOptions mass_model", lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=200, mass_model=x)),
+    ("CycleTask path", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, path_kind=x)), NOT_NAMES, IPE,
+     ("path",)),
+    ("SolverOptions mass_model",
+     lambda x: plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=200, mass_model=x)),
      NOT_NAMES, IPE, ("mass model",)),
-    ("CycleTask fillet_width", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, fillet_width=x), options=OPT200),
+    ("CycleTask fillet_width",
+     lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, fillet_width=x), options=OPT200),
      NOT_NUMBERS_OPTIONAL, IPE, ("fillet width",)),
     ("pareto_front kappas", lambda x: pareto_front(THESIS, MOTOR, TASK, kappas=x, options=OPT200),
      {"str": "abc", "None": None, "scalar": 0.5, "empty": [], "(3, 2)": np.zeros((3, 2)), "ragged": [[1.0], []],
