@@ -17,6 +17,9 @@ def test_two_setup_commands():
     assert len(commands) == 2
     assert "pip install" in commands[0] and "delta-pin validate" in commands[0]
     assert "pytest" in commands[1]
+    # the static checks run before the tests: the import layering, ruff and mypy
+    for check in ("lint-imports", "ruff check .", "mypy"):
+        assert f"&& {check} &&" in commands[1]
 
 
 def test_ci_runs_exactly_the_readme_test_command():

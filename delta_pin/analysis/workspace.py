@@ -9,15 +9,9 @@ The discretization method (the seed's objective 3)
 2. **Forward kinematics** of each combination. A combination is *reachable* when the three
    forearm spheres meet (the loops close); FK takes the lower of the two intersections, as
    :func:`~delta_pin.kinematics.forward_kinematics` does.
-3. **Constraints**, each evaluated on every reachable point (limits from ``params``):
-
-   ============  ===============================================================
-   ``theta2``    θ2i strictly inside (theta2_min, theta2_max) for all three legs
-   ``theta3``    θ3i strictly inside (theta3_min, theta3_max) for all three legs
-   ``det_jx``    |det J_x| > det_jx_min (J_x rows: unit forearm vectors, [1])
-   ``det_jtheta``  |det J_θ| > det_jtheta_min, det J_θ = Π L1 sin θ2i sin θ3i [m³]
-   ``box``       x ∈ (x_min, x_max), y ∈ (y_min, y_max), z ∈ (z_min, z_max) [m]
-   ============  ===============================================================
+3. **Constraints**, each evaluated on every reachable point (limits from ``params``): the five of
+   :mod:`delta_pin.limits` (``theta2``, ``theta3``, ``det_jx``, ``det_jtheta``, ``box``; its table
+   gives each one's test and unit).
 
 **Counting semantics.** ``grid_points`` = n³; ``reachable`` = grid combinations whose FK
 exists; ``removed[c]`` = how many *reachable* points violate constraint ``c``. The constraints
