@@ -2,14 +2,17 @@
 
 Each subcommand (a module of :mod:`delta_pin.commands`, which also holds the parts they share)
 parses its arguments, calls the library and prints or writes the result. This module builds the
-parser from them and is the entry point: package errors (:class:`~delta_pin.errors.DeltaPinError`)
-and bad arguments become one line on stderr and exit code 2, never a traceback.
+parser from them and is the entry point: package errors (:class:`~delta_pin.errors.DeltaPinError`
+and all its subclasses: invalid input, unreachable or singular configurations, infeasible requests,
+unconverged solvers, missing optional dependencies) and bad arguments become one line on stderr and
+exit code 2, never a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import NoReturn
 
 from .commands import UsageError, cycle, mjcf, torques, urdf, validate, view, workspace
 from .errors import DeltaPinError
@@ -18,7 +21,7 @@ PROG = "delta-pin"
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, not argparse's usage block
+    def error(self, message: str) -> NoReturn:  # one line, not argparse's usage block
         raise UsageError(f"{self.prog}: {message}")
 
 

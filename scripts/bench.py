@@ -42,8 +42,7 @@ import numpy as np
 import pinocchio as pin
 
 from delta_pin import DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
-from delta_pin import lagrange, virtual_work
-from delta_pin.dynamics import delta_model, pinocchio_forces, torques
+from delta_pin.dynamics import delta_model, lagrange, pinocchio_forces, torques, virtual_work
 
 SAMPLES = 10_000
 
@@ -68,7 +67,7 @@ def _reference_leg_jacobians(model, motion) -> np.ndarray:
 
 
 def _reference_forces(model, motion, f_ext=None):
-    """``delta_pin.leg_solver.forces`` as it was before batching, for this benchmark only.
+    """``delta_pin.dynamics.leg_solver.forces`` as it was before batching, for this benchmark only.
 
     One ``pin.rnea`` call per sample from Python, batched ``numpy.linalg`` solves and determinants
     of the 2 × 2 Gram and 3 × 3 platform systems. Returns τ (N, 3) [N·m] and λ (N, 3, 3) [N].
@@ -117,14 +116,14 @@ def median_time(fn, repeats: int) -> float:
 
 def workspace_child(step_deg: float, full: bool) -> None:
     """Time one workspace run (the grid alone, or the full analysis) and print its peak RSS [MB]."""
-    from delta_pin.workspace import analyze_workspace, evaluate_grid
+    from delta_pin.analysis.workspace import analyze_workspace, evaluate_grid
 
     params = DeltaParams().replace(theta1_step_deg=step_deg)
     start = time.perf_counter()
     if full:
-        analyze_workspace(params, progress=False)
+        analyze_workspace(params)
     else:
-        evaluate_grid(params, progress=False)
+        evaluate_grid(params)
     elapsed = time.perf_counter() - start
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(json.dumps({"seconds": elapsed, "peak_mb": peak_mb}))
@@ -145,16 +144,15 @@ def workspace_run(step_deg: float, repeats: int) -> dict[str, float]:
 
 def cycle_run(repeats: int) -> dict[str, float]:
     """Median times [s] of the default cycle's minimum-time timing (one leg) and of the whole plan."""
-    from delta_pin.cycle import MotorParams, pick_place_path, plan_cycle, time_optimal
+    from delta_pin.cycle import CycleTask, MotorParams, plan_cycle, time_optimal
     from delta_pin.cycle.limits import Limits
 
     motor = MotorParams.example()
     robot = motor.apply_to(DeltaParams())
-    pick, place = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
-    path = pick_place_path(pick, place, 0.025)
+    task = CycleTask([-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6], 0.025)
     limits = Limits.from_motor(motor)
-    return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, path, limits, 1000), repeats),
-            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, pick, place), repeats)}
+    return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, task.path, limits, 1000), repeats),
+            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats)}
 
 
 def measure(repeats: int) -> dict[str, float]:
@@ -199,26 +197,27 @@ def mujoco_run(repeats: int) -> dict[str, float]:
     """Steps per second of the open-loop MuJoCo replay: rollout against a Python mj_step loop."""
     import mujoco
 
-    from delta_pin.mujoco_engine import MujocoDelta, captured_warnings, replay, step_open_loop, step_schedule
+    from delta_pin.sim.mujoco_engine import MujocoDelta, captured_warnings, replay, step_schedule
+    from delta_pin.sim.mujoco_loop import step_open_loop
 
     params = DeltaParams()
     traj = builtin_trajectory(1, params)
-    sched = step_schedule(params, traj)
+    sched = step_schedule(traj)
     feed = replay(params, traj, "distributed", schedule=sched).feed_torque
     eng = MujocoDelta(params, "distributed")
     q_ref, v_ref, _ = eng.to_generalized(sched.reference.joints)
     controls = np.zeros((sched.steps, eng.model.nu))
     controls[:, eng.actuators] = feed
-    first = {ph: int(np.flatnonzero(sched.phase == ph)[0]) for ph in np.unique(sched.phase)}
+    first = {ph: int(np.flatnonzero(sched.stretch == ph)[0]) for ph in np.unique(sched.stretch)}
     m, d = eng.model, eng.data
 
     def rollout_path():
         eng.set_state(q_ref[0], v_ref[0])
-        step_open_loop(eng, sched, controls)
+        step_open_loop([eng], sched, controls)
 
     def loop_path():
         eng.set_state(q_ref[0], v_ref[0])
-        for k, ph in enumerate(sched.phase):
+        for k, ph in enumerate(sched.stretch):
             m.opt.timestep = sched.h[first[ph]]
             d.ctrl[:] = controls[k]
             mujoco.mj_step(m, d)

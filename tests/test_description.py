@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
+from helpers import THESIS
 
-from conftest import THESIS
 from delta_pin import InvalidParametersError, actuated_joints, closure_pairs, urdf_text
 from delta_pin.description import MASS_MODELS, URDF_FILES, total_mass, xacro_text
 
@@ -79,6 +79,20 @@ def test_discovery():
     text = urdf_text()
     assert closure_pairs(text) == [(f"leg{i}_loop_a", f"leg{i}_loop_b") for i in (1, 2, 3)]
     assert actuated_joints(text) == ["leg1_motor", "leg2_motor", "leg3_motor"]
+
+
+@pytest.mark.parametrize("reader, old, new, element", [
+    (closure_pairs, '<link name="leg2_loop_a"', "<link", "link"),
+    (actuated_joints, '<joint name="leg3_motor">', "<joint>", "joint"),  # the transmission's joint
+    (total_mass, '<mass value="', '<mass kilograms="', "mass"),
+])
+def test_urdf_element_without_its_required_attribute(reader, old, new, element):
+    text = urdf_text()
+    assert old in text
+    attribute = "value" if element == "mass" else "name"
+    with pytest.raises(InvalidParametersError, match=f"URDF <{element}> element without the required attribute "
+                                                     f"'{attribute}'"):
+        reader(text.replace(old, new, 1))
 
 
 def test_bad_mass_model():

@@ -12,10 +12,21 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, TypeAlias
 
 from ..description import MASS_MODELS
 from ..params import DeltaParams
+
+if TYPE_CHECKING:  # the heavy library parts are imported where they are used
+    from ..trajectory import Trajectory
+
+Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
+"""What ``register(subparsers)`` of each subcommand module adds its parser to."""
+
+LINE_OPTIONS = ("start", "end", "vmax", "amax")
+"""The options of a straight-line trajectory (``--start X Y Z --end X Y Z --vmax V --amax A``)."""
 
 
 class UsageError(Exception):
@@ -34,6 +45,58 @@ def add_robot_options(parser: argparse.ArgumentParser, mass_model: bool = True) 
                            help="mass model of the description (default: lumped, the thesis's model)")
 
 
+def add_trajectory_options(parser: argparse.ArgumentParser, required: bool = True,
+                           group: argparse._ArgumentGroup | None = None) -> argparse._ArgumentGroup:
+    """``--trajectory N`` or ``--start X Y Z --end X Y Z --vmax V --amax A`` (SI), in ``group`` (default: a
+    new group "trajectory"); with ``required``, :func:`trajectory_from_args` insists on one of them."""
+    if group is None:
+        group = parser.add_argument_group("trajectory (SI: m, m/s, m/s²)")
+    group.add_argument("--trajectory", type=int, metavar="N", help="one of the thesis's trajectories 1–8")
+    group.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                       help="a straight line from this platform position [m] (with --end, --vmax, --amax)")
+    group.add_argument("--end", type=float, nargs=3, metavar=("X", "Y", "Z"), help="the line's end [m]")
+    group.add_argument("--vmax", type=float, metavar="V", help="the line's cruise speed [m/s]")
+    group.add_argument("--amax", type=float, metavar="A", help="the line's acceleration [m/s²]")
+    parser.set_defaults(trajectory_required=required)
+    return group
+
+
+def given_line_options(args: argparse.Namespace) -> list[str]:
+    """The line options an invocation gives, as ``--name`` in :data:`LINE_OPTIONS` order."""
+    return [f"--{name}" for name in LINE_OPTIONS if getattr(args, name) is not None]
+
+
+def missing_line_options(args: argparse.Namespace) -> list[str]:
+    """The line options an invocation leaves out, as ``--name``."""
+    return [f"--{name}" for name in LINE_OPTIONS if getattr(args, name) is None]
+
+
+def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: float | None = 1e-3,
+                         grid: str = "uniform") -> Trajectory | None:
+    """The trajectory an invocation asks for (see :func:`add_trajectory_options`), or None if optional and absent.
+
+    Args:
+        dt: uniform time step [s] (None: the grid's default); grid: ``"uniform"`` or ``"thesis"``.
+
+    Raises:
+        UsageError: both a built-in trajectory and line options, an incomplete line, or none when required.
+    """
+    from ..trajectory import builtin_trajectory, line_trajectory
+
+    line = given_line_options(args)
+    if args.trajectory is not None:
+        if line:
+            raise UsageError("give either --trajectory N or --start/--end/--vmax/--amax, not both")
+        return builtin_trajectory(args.trajectory, params, dt=dt, grid=grid)
+    if len(line) == len(LINE_OPTIONS):
+        return line_trajectory(params, args.start, args.end, args.vmax, args.amax, dt=dt, grid=grid)
+    if line:
+        raise UsageError(f"a line trajectory also needs {' '.join(missing_line_options(args))}")
+    if args.trajectory_required:
+        raise UsageError("give --trajectory N or --start X Y Z --end X Y Z --vmax V --amax A")
+    return None
+
+
 def robot_params(args: argparse.Namespace) -> DeltaParams:
     """The parameters an invocation asks for: defaults, then ``--params``, then ``--set``."""
     params = DeltaParams.from_toml(args.params) if args.params else DeltaParams()
@@ -45,7 +108,22 @@ def write_text(text: str, output: Path | None) -> None:
     if output is None:
         sys.stdout.write(text)
         return
+    write_output(output, lambda path: path.write_text(text, encoding="utf-8"))
+
+
+def write_output(path: Path, writer: Callable[[Path], object], *, prog: str | None = None) -> None:
+    """Run ``writer(path)``; an ``OSError`` (no such directory, no permission, …) becomes one line.
+
+    Args:
+        writer: writes the file, e.g. ``lambda p: np.savetxt(p, table)`` or a figure's save.
+        prog: the message's prefix (``"delta-pin workspace"`` gives "delta-pin workspace: error: …");
+            without it the command line adds its own ("delta-pin: error: …").
+
+    Raises:
+        UsageError: ``cannot write PATH: REASON``.
+    """
     try:
-        output.write_text(text, encoding="utf-8")
+        writer(path)
     except OSError as exc:
-        raise UsageError(f"cannot write {output}: {exc.strerror}") from None
+        prefix = f"{prog}: error: " if prog else ""
+        raise UsageError(f"{prefix}cannot write {path}: {exc.strerror}") from None

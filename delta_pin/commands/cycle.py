@@ -6,9 +6,14 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-from . import UsageError, add_robot_options, robot_params
+from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
+
+if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..cycle.plan import Cycle
 
 CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3",
                "theta1_dot", "theta2_dot", "theta3_dot", "theta1_ddot", "theta2_ddot", "theta3_ddot",
@@ -16,7 +21,7 @@ CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1",
 """Columns of the CSV (SI: s, m, m/s, m/s², rad, rad/s, rad/s², N·m at the arms)."""
 
 
-def register(subparsers) -> None:
+def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "cycle", help="time a pick-and-place cycle and size its motors",
         description="Pick → place → pick along a smooth PH-quintic path (or the corner path: up, across, "
@@ -67,14 +72,16 @@ def parse_objective(text: str) -> tuple[str, float | None]:
     raise UsageError(f"--objective must be time, energy or kappa=K, got {text!r}")
 
 
-def _check(name: str, value, positive: bool = True) -> None:
+def _check(name: str, value: float | None, positive: bool = True) -> None:
+    """Raise :class:`UsageError` if an option was given (not None) but is not finite and > 0 (≥ 0 if not
+    ``positive``)."""
     if value is not None and not (math.isfinite(value) and (value > 0.0 if positive else value >= 0.0)):
         raise UsageError(f"{name} must be a finite number {'> 0' if positive else '≥ 0'}, got {value}")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..cycle.motor import MotorParams
-    from ..cycle.plan import pareto_front, plan_cycle
+    from ..cycle.plan import CycleTask, SolverOptions, pareto_front, plan_cycle
 
     objective, kappa = parse_objective(args.objective)
     if args.cycle_time is not None and objective != "energy":
@@ -87,26 +94,26 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--points must be at least 20, got {args.points}")
     params = robot_params(args)
     motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
-    common = dict(path=args.path, payload=args.payload, max_speed=args.max_speed, max_accel=args.max_accel,
-                  n_points=args.points, mass_model=args.mass_model)
-    cycle = plan_cycle(params, motor, args.pick, args.place, args.height, objective=objective, kappa=kappa,
-                       cycle_time=args.cycle_time, **common)
+    task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
+                     max_speed=args.max_speed, max_accel=args.max_accel)
+    options = SolverOptions(n_points=args.points, mass_model=args.mass_model)
+    cycle = plan_cycle(params, motor, task, objective=objective, kappa=kappa, cycle_time=args.cycle_time,
+                       options=options)
     _write_csv(cycle, args.output, args.dt)
     if args.plot is not None:
         from ..cycle.path import corner_path
-        from ..cycle.plots import cycle_figure
+        from ..viz.cycle_plots import cycle_figure
 
-        front = pareto_front(params, motor, args.pick, args.place, args.height, **common) \
-            if objective != "time" else None
-        corner = corner_path(args.pick, args.place, args.height) if args.path == "ph" else None
-        _write(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
+        front = pareto_front(params, motor, task, options=options) if objective != "time" else None
+        corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
+        write_output(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
     summary = cycle.summary()
     summary["payload_kg"] = args.payload
     sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
     return 0
 
 
-def _write_csv(cycle, path: Path, dt: float) -> None:
+def _write_csv(cycle: Cycle, path: Path, dt: float) -> None:
     import numpy as np
 
     data = cycle.sample(dt)
@@ -114,19 +121,14 @@ def _write_csv(cycle, path: Path, dt: float) -> None:
                        data["theta_ddot"], data["tau"]])
     if not np.all(np.isfinite(table)):
         raise UsageError("internal error: non-finite values in the result")  # never written silently
-    _write(path, lambda p: np.savetxt(p, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
-                                      fmt="%.17g"))
+    write_output(path, lambda p: np.savetxt(p, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
+                                            fmt="%.17g"))
 
 
-def _write(path: Path, writer) -> None:
-    try:
-        writer(path)
-    except OSError as exc:
-        raise UsageError(f"cannot write {path}: {exc.strerror}") from None
+def _table(s: dict[str, Any]) -> str:
+    """The human-readable summary of :meth:`Cycle.summary` ``s``, one quantity a line."""
 
-
-def _table(s: dict) -> str:
-    def triple(values, fmt):
+    def triple(values: Iterable[float], fmt: str) -> str:
         return "  ".join(format(v, fmt) for v in values)
 
     rows = [

@@ -48,11 +48,13 @@ All lengths in metres; shapes: ``(N,)`` arc lengths in, ``(N, 3)`` points/deriva
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import numpy.typing as npt
 
-from ..errors import InvalidParametersError, UnreachableError, check_point, format_point
+from ..errors import InvalidParametersError, UnreachableError, as_real, check_point, format_point
 from ..params import DeltaParams
 
 _K = 1.0 / (3.0 * math.sqrt(2.0))  # Re(e^{iπ/4})/3: the cross term of a fillet's displacement
@@ -79,17 +81,18 @@ class PHQuintic:
     start: complex = 0j
     _poly: tuple = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         a, b, c = self.w0, 2.0 * (self.w1 - self.w0), self.w0 - 2.0 * self.w1 + self.w2
         # σ(t) = |A + Bt + Ct²|² in the power basis, then s(t) = ∫σ (closed form, exact up to rounding)
         sigma = (abs(a) ** 2, 2.0 * (a * b.conjugate()).real, abs(b) ** 2 + 2.0 * (a * c.conjugate()).real,
                  2.0 * (b * c.conjugate()).real, abs(c) ** 2)
-        arc = (0.0,) + tuple(sk / (k + 1) for k, sk in enumerate(sigma))
+        arc = (0.0, *(sk / (k + 1) for k, sk in enumerate(sigma)))
         # r(t) = start + ∫ w² = start + A²t + ABt² + (B² + 2AC)t³/3 + BCt⁴/2 + C²t⁵/5
         pos = (self.start, a * a, a * b, (b * b + 2.0 * a * c) / 3.0, b * c / 2.0, c * c / 5.0)
         object.__setattr__(self, "_poly", ((a, b, c), sigma, arc, pos))
         if self.length <= 0.0:
-            raise InvalidParametersError("a PH quintic needs a non-zero preimage w(t)", "w", (self.w0, self.w1, self.w2))
+            raise InvalidParametersError("a PH quintic needs a non-zero preimage w(t)", "w",
+                                         (self.w0, self.w1, self.w2))
 
     # -- closed-form quantities ----------------------------------------------------------
     @property
@@ -107,29 +110,29 @@ class PHQuintic:
         steps = [w0 * w0 / 5.0, w0 * w1 / 5.0, (2.0 * w1 * w1 + w0 * w2) / 15.0, w1 * w2 / 5.0, w2 * w2 / 5.0]
         return self.start + np.concatenate([[0.0], np.cumsum(steps)])
 
-    def preimage(self, t) -> np.ndarray:
-        """w(t) (complex) [√m]."""
+    def preimage(self, t: npt.ArrayLike) -> np.ndarray:
+        """w(t) (complex) [√m] at parameters t ∈ [0, 1] (same shape)."""
         (a, b, c), _, _, _ = self._poly
         t = np.asarray(t, dtype=float)
         return a + t * (b + t * c)
 
-    def speed(self, t) -> np.ndarray:
+    def speed(self, t: npt.ArrayLike) -> np.ndarray:
         """Parametric speed σ(t) = |r′(t)| = |w(t)|² [m], a quartic polynomial in t."""
         return _horner(self._poly[1], np.asarray(t, dtype=float))
 
-    def arc_length(self, t) -> np.ndarray:
+    def arc_length(self, t: npt.ArrayLike) -> np.ndarray:
         """s(t) = ∫₀ᵗ σ [m], a quintic polynomial in t (closed form)."""
         return _horner(self._poly[2], np.asarray(t, dtype=float))
 
-    def point(self, t) -> np.ndarray:
+    def point(self, t: npt.ArrayLike) -> np.ndarray:
         """r(t) (complex) [m]."""
         return _horner(self._poly[3], np.asarray(t, dtype=float))
 
-    def hodograph(self, t) -> np.ndarray:
+    def hodograph(self, t: npt.ArrayLike) -> np.ndarray:
         """r′(t) = w(t)² (complex) [m]."""
         return self.preimage(t) ** 2
 
-    def curvature(self, t) -> np.ndarray:
+    def curvature(self, t: npt.ArrayLike) -> np.ndarray:
         """Signed curvature κ(t) = 2·Im(w̄·w′)/|w|⁴ [1/m] (positive turning counter-clockwise in (h, z))."""
         (a, b, c), _, _, _ = self._poly
         t = np.asarray(t, dtype=float)
@@ -137,17 +140,17 @@ class PHQuintic:
         dw = b + 2.0 * c * t
         return 2.0 * (np.conj(w) * dw).imag / np.abs(w) ** 4
 
-    def parameter(self, s) -> np.ndarray:
+    def parameter(self, s: npt.ArrayLike) -> np.ndarray:
         """t(s): the inverse of the arc length, by safeguarded Newton on the closed-form quintic.
 
         Args:
             s: arc lengths in [0, length] [m].
         """
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        t = s / self.length
+        arc = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        t = arc / self.length
         lo, hi = np.zeros_like(t), np.ones_like(t)
         for _ in range(60):
-            f = self.arc_length(t) - s
+            f = self.arc_length(t) - arc
             lo = np.where(f <= 0.0, t, lo)  # s(t) is increasing: keep a bracket
             hi = np.where(f >= 0.0, t, hi)
             step = f / self.speed(t)
@@ -160,7 +163,7 @@ class PHQuintic:
                 break
         return t
 
-    def reversed(self) -> "PHQuintic":
+    def reversed(self) -> PHQuintic:
         """The same curve traversed backwards: r̃(t) = r(1 − t), i.e. w̃ = i·w(1 − t)."""
         return PHQuintic(1j * self.w2, 1j * self.w1, 1j * self.w0, self.end)
 
@@ -168,9 +171,10 @@ class PHQuintic:
         return self.w0 == self.w1 == self.w2
 
 
-def _horner(coeffs, t):
+def _horner(coeffs: Sequence[complex], t: np.ndarray) -> np.ndarray:
+    """The polynomial Σ coeffs[k]·tᵏ (power basis, real or complex coefficients) at t, by Horner's rule."""
     dtype = complex if any(isinstance(c, complex) for c in coeffs) else float
-    out = np.zeros_like(t, dtype=dtype) + coeffs[-1]
+    out: np.ndarray = np.zeros_like(t, dtype=dtype) + coeffs[-1]
     for c in reversed(coeffs[:-1]):
         out = out * t + c
     return out
@@ -243,13 +247,13 @@ class PlanarPath:
 
     def _embed(self, z: np.ndarray, translate: bool = True) -> np.ndarray:
         e = np.asarray(self.direction)
-        out = np.empty(z.shape + (3,))
+        out = np.empty((*z.shape, 3))
         out[..., 0] = z.real * e[0] + (self.origin[0] if translate else 0.0)
         out[..., 1] = z.real * e[1] + (self.origin[1] if translate else 0.0)
         out[..., 2] = z.imag
         return out
 
-    def locate(self, s) -> tuple[np.ndarray, np.ndarray]:
+    def locate(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Piece index and piece parameter t of arc lengths s [m], each (N,)."""
         s = np.asarray(s, dtype=float)
         breaks = self.breaks
@@ -263,7 +267,7 @@ class PlanarPath:
                 t[m] = piece.parameter(s[m] - breaks[k])
         return idx, t
 
-    def evaluate(self, s) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, s: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position p(s) [m], unit tangent p′(s) [1] and curvature vector p″(s) [1/m], each (N, 3).
 
         s is the arc length from the start; p′ = r′/σ, p″ = κ·n with n the left normal (|p′| = 1, p′ ⊥ p″).
@@ -282,7 +286,7 @@ class PlanarPath:
                 kappa[m] = piece.curvature(t[m])
         return self._embed(z), self._embed(tangent, False), self._embed(1j * kappa * tangent, False)
 
-    def curvature(self, s) -> np.ndarray:
+    def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         """Signed curvature κ(s) [1/m] in the (h, z) plane, (N,)."""
         idx, t = self.locate(np.atleast_1d(np.asarray(s, dtype=float)))
         out = np.empty(t.shape)
@@ -292,7 +296,7 @@ class PlanarPath:
                 out[m] = piece.curvature(t[m])
         return out
 
-    def turning(self, s, samples_per_piece: int = 2000) -> np.ndarray:
+    def turning(self, s: npt.ArrayLike, samples_per_piece: int = 2000) -> np.ndarray:
         """Cumulative absolute turning of the tangent ∫|κ| ds [rad] at arc lengths s [m], (N,).
 
         From the tangent angle 2·arg w(t) of every piece sampled in t (exact at the samples),
@@ -309,18 +313,18 @@ class PlanarPath:
             total = turn[-1]
         return np.interp(np.asarray(s, dtype=float), np.concatenate(arcs), np.concatenate(turns))
 
-    def reversed(self) -> "PlanarPath":
+    def reversed(self) -> PlanarPath:
         """The same geometry from end to start (the return leg of a cycle)."""
         return PlanarPath(tuple(pc.reversed() for pc in reversed(self.pieces)), self.origin, self.direction,
                           self.name)
 
-    def legs(self) -> list["PlanarPath"]:
+    def legs(self) -> list[PlanarPath]:
         """Sub-paths between tangent discontinuities: a timing must come to rest at each corner.
 
         A smooth (G1) path is one leg; the corner path has three.
         """
         groups, current = [], [self.pieces[0]]
-        for prev, nxt in zip(self.pieces[:-1], self.pieces[1:]):
+        for prev, nxt in zip(self.pieces[:-1], self.pieces[1:], strict=True):
             t_out, t_in = prev.hodograph(1.0), nxt.hodograph(0.0)
             cross = (np.conj(t_out) * t_in).imag / (abs(t_out) * abs(t_in))
             dot = (np.conj(t_out) * t_in).real
@@ -333,13 +337,16 @@ class PlanarPath:
 
     def sample(self, spacing: float = 1.0 / WORKSPACE_SAMPLES_PER_M) -> tuple[np.ndarray, np.ndarray]:
         """Arc lengths at about ``spacing`` [m] (every joint included) and their points, (M,), (M, 3)."""
-        n = max(2, int(math.ceil(self.length / spacing)) + 1)
+        n = max(2, math.ceil(self.length / spacing) + 1)
         s = np.unique(np.concatenate([np.linspace(0.0, self.length, n), self.breaks]))
         return s, self.evaluate(s)[0]
 
 
 # ---------------------------------------------------------------------------- constructors
-def _plane(pick, place) -> tuple[np.ndarray, np.ndarray, float, tuple, tuple]:
+def _plane(pick: npt.ArrayLike, place: npt.ArrayLike
+           ) -> tuple[np.ndarray, np.ndarray, float, tuple[float, float], tuple[float, float]]:
+    """Pick and place (3,) [m] checked, their horizontal distance [m], and the path plane's origin (pick's xy)
+    and horizontal unit direction (towards place)."""
     pick = check_point(pick, "pick")
     place = check_point(place, "place")
     if np.array_equal(pick, place):
@@ -354,13 +361,14 @@ def _plane(pick, place) -> tuple[np.ndarray, np.ndarray, float, tuple, tuple]:
 
 
 def _height(height: float) -> float:
-    height = float(height)
+    height = as_real(height, "height", "m")
     if not (math.isfinite(height) and height > 0.0):
         raise InvalidParametersError(f"lift height must be > 0 m, got {height}", "height", height)
     return height
 
 
-def pick_place_path(pick, place, height: float = 0.025, *, fillet_width: float | None = None) -> PlanarPath:
+def pick_place_path(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025, *,
+                    fillet_width: float | None = None) -> PlanarPath:
     """The smooth (G2) pick-to-place path of PH quintics through the travel height (see the module doc).
 
     Args:
@@ -376,7 +384,7 @@ def pick_place_path(pick, place, height: float = 0.025, *, fillet_width: float |
     height = _height(height)
     z_top = max(pick[2], place[2]) + height
     rise = height
-    width = 0.5 * distance if fillet_width is None else float(fillet_width)
+    width = 0.5 * distance if fillet_width is None else as_real(fillet_width, "fillet_width", "m")
     if not (math.isfinite(width) and 0.0 < width <= 0.5 * distance * (1.0 + 1e-12)):
         raise InvalidParametersError(
             f"fillet width must lie in (0, {0.5 * distance:.6g}] m (half the horizontal distance), got {width}",
@@ -401,7 +409,7 @@ def pick_place_path(pick, place, height: float = 0.025, *, fillet_width: float |
     return PlanarPath(tuple(pieces), origin, direction, "ph")
 
 
-def corner_path(pick, place, height: float = 0.025) -> PlanarPath:
+def corner_path(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025) -> PlanarPath:
     """The thesis-style corner path: straight up to the travel height, across, straight down [m].
 
     Raises:
@@ -418,12 +426,12 @@ def corner_path(pick, place, height: float = 0.025) -> PlanarPath:
 def check_in_workspace(params: DeltaParams, path: PlanarPath, spacing: float = 1.0 / WORKSPACE_SAMPLES_PER_M) -> None:
     """Raise if any point of the path (sampled every ``spacing`` m) leaves the effective workspace.
 
-    Uses :func:`delta_pin.workspace.in_effective_workspace` (the Workspace issue's constraints).
+    Uses :func:`delta_pin.limits.in_effective_workspace` (the Workspace issue's constraints).
 
     Raises:
         UnreachableError: naming the first point along the path that leaves it, its arc length and why.
     """
-    from ..workspace import in_effective_workspace
+    from ..limits import in_effective_workspace
 
     s, points = path.sample(spacing)
     inside = in_effective_workspace(params, points)
@@ -438,7 +446,7 @@ def check_in_workspace(params: DeltaParams, path: PlanarPath, spacing: float = 1
 def _why_outside(params: DeltaParams, point: np.ndarray) -> str:
     """Which workspace constraint a point violates, in words (for the error message)."""
     from ..kinematics import inverse_kinematics_masked
-    from ..workspace import CONSTRAINTS, constraint_violations
+    from ..limits import CONSTRAINTS, constraint_violations
 
     theta, closes = inverse_kinematics_masked(params, point[None])
     if not np.all(closes):

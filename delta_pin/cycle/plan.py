@@ -7,6 +7,12 @@ on both legs. Each leg starts and ends at rest: the PH path is one leg each way,
 played backwards in time is admissible on the reversed path, so with equal loads the return leg
 takes exactly as long as the outward one (a test checks it).
 
+A plan takes the robot (:class:`~delta_pin.params.DeltaParams`), its motors
+(:class:`~delta_pin.cycle.motor.MotorParams`), a :class:`CycleTask` — *what* to do: pick, place,
+lift, payload, path kind, platform caps — and :class:`SolverOptions` — *how* to compute it: grid
+sizes, the envelope's planning margin, the mass model. Both are frozen and validated when made, so a
+task can be planned with several objectives or motors (:func:`plan_cycle`, :func:`pareto_front`).
+
 Objectives (:func:`plan_cycle`):
 
 * ``"time"``: minimum time per leg (:func:`~delta_pin.cycle.timing.time_optimal`);
@@ -14,27 +20,45 @@ Objectives (:func:`plan_cycle`):
   (:mod:`delta_pin.cycle.energy`; κ = 1 is minimum time, κ = 0 minimum energy);
 * ``"energy"``: minimum copper losses — alone (κ = 0) or with a fixed cycle time S, found as the
   common weight w on time (``w·T + ∫u² dt`` per leg) whose legs add up to S.
+
+A :class:`Cycle` is a :class:`~delta_pin.motion.Motion`: its switch times are every grid point of
+every leg's time law (s̈ may jump at each), its segments are its legs with their robots (the
+payload on the loaded legs only), so it can be replayed, simulated and shown like a line.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import numpy.typing as npt
+from numpy.typing import ArrayLike
 
-from ..dynamics import torques
-from ..errors import InvalidParametersError, format_point
+from ..description import check_mass_model
+from ..dynamics.dispatch import torques
+from ..errors import (
+    ConvergenceError,
+    InfeasibleError,
+    InvalidParametersError,
+    as_float_array,
+    as_real,
+    check_point,
+    format_point,
+)
 from ..kinematics import JointMotion, joint_motion
+from ..motion import Segment, assemble, check_side
 from ..params import DeltaParams
-from .coefficients import DEFAULT_POINTS, path_dynamics
+from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
 from .limits import DEFAULT_MARGIN, Limits
 from .motor import MotorMetrics, MotorParams, motor_metrics
 from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
 from .timelaw import TimeLaw
-from .timing import graded_grid, time_optimal
+from .timing import MinimumTime, graded_grid, time_optimal
 
 PATHS = ("ph", "corner")
 OBJECTIVES = ("time", "energy", "kappa")
@@ -67,13 +91,36 @@ class Leg:
     def duration(self) -> float:
         return self.law.duration
 
-    def motion(self, t, side: str = "right") -> JointMotion:
+    def motion(self, t: ArrayLike, side: str = "right") -> JointMotion:
         """Platform and joint motion at local times t ∈ [0, duration] [s]."""
         s, sd, sdd = self.law.at(t, side)
         return _motion(self.params, self.path, s, sd, sdd)
 
+    def motion_in(self, interval: np.ndarray, tau: np.ndarray) -> JointMotion:
+        """Platform and joint motion at times τ (N,) [s] after the start of grid intervals ``interval`` (N,)
+        of its law (each τ within [0, dt_i]): the formula of that interval even at its ends."""
+        s, sd, sdd = self.law.local(interval, np.clip(tau, 0.0, self.law.dt[interval]))
+        return _motion(self.params, self.path, s, sd, sdd)
 
-def _motion(params, path, s, sd, sdd) -> JointMotion:
+    def joint_times(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the leg passes the joints of its path's pieces that are no grid point of its law: the
+        grid interval (J,) and the time τ (J,) [s] into it (the path's curvature, or its rate, may
+        change there). Bisection on the interval's closed-form s(τ), to the last bit."""
+        s = self.law.s
+        joints = self.path.breaks[1:-1]
+        i = np.clip(np.searchsorted(s, joints, side="right") - 1, 0, len(s) - 2)
+        inside = (joints > s[i]) & (joints < s[i + 1])
+        i, joints = i[inside], joints[inside]
+        lo, hi = np.zeros(joints.size), self.law.dt[i].copy()
+        for _ in range(80):  # s(τ) increases on the interval (ṡ > 0 inside a leg): halve until lo, hi meet
+            mid = 0.5 * (lo + hi)
+            below = self.law.local(i, mid)[0] < joints
+            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+        return i, hi
+
+
+def _motion(params: DeltaParams, path: PlanarPath, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray) -> JointMotion:
+    """The joint motion of ``path`` at arc lengths s [m] with path speeds ṡ [m/s] and accelerations s̈ [m/s²], (N,)."""
     p, dp, ddp = path.evaluate(s)
     return joint_motion(params, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
 
@@ -114,12 +161,79 @@ class Cycle:
         """Start time of each leg [s]."""
         return np.concatenate([[0.0], np.cumsum([leg.duration for leg in self.legs])[:-1]])
 
+    # -------------------------------------------------------------- the Motion protocol
+    @property
+    def duration(self) -> float:
+        """The cycle time [s]."""
+        return self.cycle_time
+
+    @cached_property
+    def _grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The switch times (K + 1,) [s] in cycle time, and per stretch (K,) its leg, the index of the
+        leg's grid interval it lies in and that interval's start time [s]. A leg's end is the next
+        leg's start; the last is the cycle time."""
+        starts, leg, index, origin = [], [], [], []
+        for k, (law_leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
+            law = law_leg.law
+            n = len(law.s) - 1
+            grid = t0 + law.t[:-1]
+            inner, tau = law_leg.joint_times()
+            starts += [grid, grid[inner] + tau]
+            leg += [np.full(n + inner.size, k)]
+            index += [np.arange(n), inner]
+            origin += [grid, grid[inner]]
+        t, ij = np.concatenate(starts), np.concatenate(index)
+        order = np.argsort(t, kind="stable")
+        keep = np.concatenate([[True], np.diff(t[order]) > 0.0])  # a joint within rounding of a grid point
+        order = order[keep]
+        return (np.concatenate([t[order], [self.cycle_time]]), np.concatenate(leg)[order], ij[order],
+                np.concatenate(origin)[order])
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """Every grid point of every leg's time law [s] (s̈ may jump at each) and every joint of its path's
+        pieces (the curvature's rate may jump there), 0 first, the cycle time last."""
+        return self._grid[0]
+
+    @property
+    def segments(self) -> tuple[Segment, ...]:
+        """One per leg, with the leg's robot: the picked object's mass rides on the loaded legs only."""
+        starts = self.starts
+        ends = [*starts[1:], self.cycle_time]
+        return tuple(Segment(float(t0), float(t1), leg.params)
+                     for leg, t0, t1 in zip(self.legs, starts, ends, strict=True))
+
+    def evaluate(self, t: ArrayLike, side: str = "right") -> JointMotion:
+        """The cycle's joint motion at cycle times t (N,) [s]; on a grid point (a leg's start or end
+        included) the interval that starts there (``"right"``) or ends there (``"left"``).
+
+        Raises:
+            InvalidParametersError: a time outside [0, cycle time] or a bad side.
+        """
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        times, leg_of, index_of, origin = self._grid
+        slack = 1e-12 * self.cycle_time
+        if np.any(t < -slack) or np.any(t > times[-1] + slack) or not np.all(np.isfinite(t)):
+            bad = t[(t < -slack) | (t > times[-1] + slack) | ~np.isfinite(t)][0]
+            raise InvalidParametersError(f"time {bad} s lies outside the cycle [0, {self.cycle_time:.6g}] s", "t", bad)
+        j = np.clip(np.searchsorted(times, t, side=check_side(side)) - 1, 0, len(leg_of) - 1)
+        # τ from the interval's own start time in cycle time, so a t on a grid point is exactly τ = 0
+        # (or the interval's full length from the left), never a rounding away on the wrong side
+        tau = t - origin[j]
+        parts = []
+        for k in np.unique(leg_of[j]):
+            idx = np.flatnonzero(leg_of[j] == k)
+            parts.append((idx, self.legs[int(k)].motion_in(index_of[j[idx]], tau[idx])))
+        if len(parts) == 1:
+            return parts[0][1]
+        return assemble(len(t), parts) if parts else self.legs[0].motion_in(j, tau)  # none: an empty motion
+
     @cached_property
     def quadrature(self) -> dict:
         """Samples of every leg (:data:`METRIC_SAMPLES` per grid interval, both ends) with Simpson
         weights, their joint motion and torques from an independent inverse-dynamics run."""
-        parts = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
+        parts: dict[str, list[np.ndarray]] = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
             t, s, sd, sdd, w = leg.law.sample(METRIC_SAMPLES)
             motion = _motion(leg.params, leg.path, s, sd, sdd)
             parts["t"].append(t0 + t)
@@ -142,11 +256,12 @@ class Cycle:
         ``theta_ddot``, ``tau`` (M, 3) motors. A leg's end (rest) is included once, as the next
         leg's start, except for the cycle's last instant.
         """
-        if not (math.isfinite(dt) and dt > 0.0):
+        if not (math.isfinite(as_real(dt, "dt", "s")) and dt > 0.0):
             raise InvalidParametersError(f"sample step dt must be > 0 s, got {dt}", "dt", dt)
-        out = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot", "tau")}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts)):
-            n = max(1, int(math.ceil(leg.duration / dt - 1e-9)))
+        out: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot",
+                                                          "tau")}
+        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
+            n = max(1, math.ceil(leg.duration / dt - 1e-9))
             local = np.linspace(0.0, leg.duration, n + 1)
             if k < len(self.legs) - 1:
                 local = local[:-1]
@@ -181,19 +296,133 @@ class Cycle:
 
 
 # ---------------------------------------------------------------------------- planning
-def cycle_legs(pick, place, height: float = 0.025, path: str = "ph", fillet_width: float | None = None
-               ) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
+def _real(name: str, value: object) -> float:
+    """``value`` as a float, or InvalidParametersError (a bool or a non-number is refused)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidParametersError(f"{name} must be a number, got {value!r}", name, value)
+    return float(value)
+
+
+@dataclass(frozen=True)
+class CycleTask:
+    """What the cycle is: pick → place → pick, the load and the platform's caps [SI].
+
+    Validated when made (the messages name the value and the limit); the paths are built then too,
+    so a bad lift or pair of points fails here, before any planning.
+
+    Attributes:
+        pick, place: (3,) points [m] (any array-like; stored as tuples of floats).
+        height: lift above the higher of the two points [m], > 0.
+        payload: the picked object's mass [kg], ≥ 0, carried from pick to place only (the robot's
+            own ``params.payload`` rides both ways).
+        path_kind: ``"ph"`` (smooth, G2) or ``"corner"`` (up, across, down; stops at the corners).
+        fillet_width: horizontal span of each fillet of the ``"ph"`` path [m], at most half the
+            horizontal distance; None: that largest one.
+        max_speed: platform speed cap [m/s] > 0, or None; max_accel: acceleration cap [m/s²] > 0, or None.
+
+    Raises:
+        InvalidParametersError: a point not a finite (3,) point, pick = place or the same horizontal
+            position, height ≤ 0, a bad fillet width (or one for the corner path), payload < 0, an
+            unknown path kind, a cap ≤ 0.
+    """
+
+    pick: tuple[float, float, float]
+    place: tuple[float, float, float]
+    height: float = 0.025
+    payload: float = 0.0
+    path_kind: str = "ph"
+    fillet_width: float | None = None
+    max_speed: float | None = None
+    max_accel: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("pick", "place"):
+            object.__setattr__(self, name, tuple(float(v) for v in check_point(getattr(self, name), name)))
+        payload = _real("payload", self.payload)
+        if not (math.isfinite(payload) and payload >= 0.0):
+            raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
+        object.__setattr__(self, "payload", payload)
+        object.__setattr__(self, "height", _real("height", self.height))
+        for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²"), ("fillet_width", "m")):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            value = _real(name, value)
+            if name != "fillet_width" and not (math.isfinite(value) and value > 0.0):
+                raise InvalidParametersError(f"{name} must be > 0 {unit}, got {value}", name, value)
+            object.__setattr__(self, name, value)
+        if self.fillet_width is not None and self.path_kind != "ph":
+            # the corner path has no fillets: a width would be silently ignored
+            raise InvalidParametersError(f"fillet_width applies only to the ph path, not {self.path_kind!r}",
+                                         "fillet_width", self.fillet_width)
+        _ = self._route  # building the paths runs their checks (points, height, path kind, fillet width)
+
+    @cached_property
+    def _route(self) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
+        return cycle_legs(self.pick, self.place, self.height, self.path_kind, self.fillet_width)
+
+    @property
+    def path(self) -> PlanarPath:
+        """The pick → place path (the return leg runs it backwards)."""
+        return self._route[1]
+
+    @property
+    def legs(self) -> tuple[tuple[str, PlanarPath, bool], ...]:
+        """Every rest-to-rest leg in order as (name, path, loaded): one each way on ``"ph"``, three on ``"corner"``."""
+        return tuple(self._route[0])
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How a cycle is planned: grid sizes, the envelope's planning margin, the mass model.
+
+    Attributes:
+        n_points: grid points of a minimum-time leg (≥ 3; :data:`~delta_pin.cycle.coefficients.DEFAULT_POINTS`).
+        n_energy: grid points of an energy or κ leg (≥ 3; :data:`DEFAULT_ENERGY_POINTS`).
+        margin: relative planning margin δ on the envelope [1], in [0, 0.5) (:mod:`delta_pin.cycle.limits`).
+        mass_model: the inverse dynamics' mass model (``"lumped"``, ``"distributed"``, ``"adams"``).
+
+    Raises:
+        InvalidParametersError: a grid size not an integer ≥ 3, a margin outside [0, 0.5), an unknown
+            mass model.
+    """
+
+    n_points: int = DEFAULT_POINTS
+    n_energy: int = DEFAULT_ENERGY_POINTS
+    margin: float = DEFAULT_MARGIN
+    mass_model: str = "lumped"
+
+    def __post_init__(self) -> None:
+        for name in ("n_points", "n_energy"):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 3:
+                raise InvalidParametersError(
+                    f"{name} must be an integer ≥ 3 (a path grid needs at least 3 points), got {n!r}", name, n)
+            object.__setattr__(self, name, int(n))
+        margin = _real("margin", self.margin)
+        if not (0.0 <= margin < 0.5):
+            raise InvalidParametersError(f"margin must lie in [0, 0.5), got {margin}", "margin", margin)
+        object.__setattr__(self, "margin", margin)
+        check_mass_model(self.mass_model)
+
+
+def cycle_legs(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025, path: str = "ph",
+               fillet_width: float | None = None) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
     """The legs (name, path, loaded) of a cycle, and the pick → place path.
+
+    Args:
+        pick, place: (3,) points [m]; height: lift [m]; path: ``"ph"`` or ``"corner"``;
+        fillet_width: of the ``"ph"`` path [m] (None: the largest).
 
     Raises:
         InvalidParametersError: bad points, height, path kind.
     """
-    if path not in PATHS:
+    if not isinstance(path, str) or path not in PATHS:
         raise InvalidParametersError(f"unknown path {path!r}; expected one of {', '.join(PATHS)}", "path", path)
     out = pick_place_path(pick, place, height, fillet_width=fillet_width) if path == "ph" \
         else corner_path(pick, place, height)
     back = out.reversed()
-    legs = []
+    legs: list[tuple[str, PlanarPath, bool]] = []
     for name, p, loaded in (("pick→place", out, True), ("place→pick", back, False)):
         pieces = p.legs()
         for k, piece in enumerate(pieces):
@@ -206,7 +435,7 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
     """Raise unless every motor can hold the platform at every point of ``path`` (1 mm sampling).
 
     Raises:
-        InvalidParametersError: naming the first point along the path, the motor, the torque needed.
+        InfeasibleError: naming the first point along the path, the motor, the torque needed.
     """
     s, p = path.sample()
     zero = np.zeros_like(p)
@@ -216,81 +445,94 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
     if np.any(over):
         i = int(np.argmax(over.any(axis=1)))
         k = int(np.argmax(over[i]))
-        raise InvalidParametersError(
+        raise InfeasibleError(
             f"motor {k + 1} is too weak to hold the platform{what} against gravity at {format_point(p[i])} m "
             f"(arc length {s[i]:.4g} m along the path): it needs {abs(c[i, k]):.4g} N·m at the arm, the "
-            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", "motor", p[i])
+            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", f"holding torque of motor {k + 1}",
+            abs(c[i, k]), limits.torque[k], "N·m", p[i])
 
 
 @dataclass(frozen=True)
 class _Setup:
-    """Limits and the minimum-time legs of a cycle: what every objective starts from."""
+    """Limits and the minimum-time legs of a cycle: what every objective starts from.
 
+    ``legs``: per leg (name, path, the robot moving it, load [kg], its minimum-time solution).
+    """
+
+    task: CycleTask
+    options: SolverOptions
     limits: Limits
-    path_kind: str
-    mass_model: str
-    n_energy: int
-    legs: tuple  # (name, path, params, load_kg, MinimumTime)
+    legs: tuple[tuple[str, PlanarPath, DeltaParams, float, MinimumTime], ...]
 
     @property
     def minimum_time(self) -> float:
         return float(sum(res.duration for *_, res in self.legs))
 
-    def energy_dynamics(self) -> list:
+    def minimum_time_laws(self) -> list[TimeLaw]:
+        return [res.law for *_, res in self.legs]
+
+    def energy_dynamics(self) -> list[PathDynamics]:
         """Coefficients of every leg on the energy grid (graded by its minimum-time law)."""
-        return [path_dynamics(prm, p, _energy_grid(p, res.law, self.n_energy), mass_model=self.mass_model)
+        n, mass_model = self.options.n_energy, self.options.mass_model
+        return [path_dynamics(prm, p, _energy_grid(p, res.law, n), mass_model=mass_model)
                 for _, p, prm, _, res in self.legs]
 
-    def cycle(self, motor, laws, objective, kappa=None, weight=None) -> Cycle:
-        legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws))
-        return Cycle(legs, motor, self.limits, self.path_kind, objective, kappa, weight, mass_model=self.mass_model)
+    def cycle(self, motor: MotorParams, laws: Sequence[TimeLaw], objective: str, kappa: float | None = None,
+              weight: float | None = None) -> Cycle:
+        legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws, strict=True))
+        return Cycle(legs, motor, self.limits, self.task.path_kind, objective, kappa, weight,
+                     mass_model=self.options.mass_model)
 
 
-def _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
-           mass_model, margin, fillet_width) -> _Setup:
-    payload = float(payload)
-    if not (math.isfinite(payload) and payload >= 0.0):
-        raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
-    limits = Limits.from_motor(motor, margin=margin, max_speed=max_speed, max_accel=max_accel)
-    specs, out = cycle_legs(pick, place, height, path, fillet_width)
+def _check_type(name: str, value: object, kind: type) -> None:
+    # The signature changed from keywords to these objects: say so rather than fail on an attribute.
+    if not isinstance(value, kind):
+        raise InvalidParametersError(f"{name} must be a {kind.__name__}, got {type(value).__name__} {value!r}",
+                                     name, value)
+
+
+def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: SolverOptions) -> _Setup:
+    """Check the task against the robot and motor (workspace, holding torque) and time every leg fastest."""
+    _check_type("task", task, CycleTask)
+    _check_type("options", options, SolverOptions)
+    limits = Limits.from_motor(motor, margin=options.margin, max_speed=task.max_speed, max_accel=task.max_accel)
+    out = task.path
     check_in_workspace(params, out)
     robot = motor.apply_to(params)
-    loaded = robot.replace(payload=robot.payload + payload)
-    for what, p, prm in ((f" with a {payload:g} kg payload" if payload else "", out, loaded),
+    loaded = robot.replace(payload=robot.payload + task.payload)
+    for what, p, prm in ((f" with a {task.payload:g} kg payload" if task.payload else "", out, loaded),
                          ("", out.reversed(), robot)):
-        check_holding(prm, p, limits, mass_model, what)
+        check_holding(prm, p, limits, options.mass_model, what)
     legs = []
-    for name, leg_path, is_loaded in specs:
+    for name, leg_path, is_loaded in task.legs:
         prm = loaded if is_loaded else robot
-        legs.append((name, leg_path, prm, payload if is_loaded else 0.0,
-                     time_optimal(prm, leg_path, limits, n_points, mass_model=mass_model)))
-    return _Setup(limits, path, mass_model, n_energy, tuple(legs))
+        legs.append((name, leg_path, prm, task.payload if is_loaded else 0.0,
+                     time_optimal(prm, leg_path, limits, options.n_points, mass_model=options.mass_model)))
+    return _Setup(task, options, limits, tuple(legs))
 
 
-def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: float = 0.025, *,
-               path: str = "ph", objective: str = "time", kappa: float | None = None,
-               cycle_time: float | None = None, payload: float = 0.0, max_speed: float | None = None,
-               max_accel: float | None = None, n_points: int = DEFAULT_POINTS,
-               n_energy: int = DEFAULT_ENERGY_POINTS, mass_model: str = "lumped",
-               margin: float = DEFAULT_MARGIN, fillet_width: float | None = None) -> Cycle:
-    """Plan the cycle pick → place → pick and time it by ``objective``.
+def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, objective: str = "time",
+               kappa: float | None = None, cycle_time: float | None = None,
+               options: SolverOptions = SolverOptions()) -> Cycle:
+    """Plan the cycle pick → place → pick of ``task`` and time it by ``objective``.
 
     Args:
         params: the robot (``params.payload`` rides on both legs); motor: its three motors.
-        pick, place: (3,) points [m]; height: lift above the higher one [m].
-        path: ``"ph"`` (smooth) or ``"corner"`` (up, across, down; stops at the corners).
+        task: what to do (points, lift, payload, path kind, platform caps).
         objective: ``"time"``, ``"energy"`` (with ``cycle_time`` S [s]: minimum energy in S) or
             ``"kappa"`` (with ``kappa`` ∈ [0, 1]).
-        payload: the picked object's mass [kg], carried from pick to place only.
-        max_speed [m/s], max_accel [m/s²]: optional platform caps.
-        n_points: grid points of a minimum-time leg; n_energy: of an energy/κ leg.
+        options: how to compute it (grid sizes, planning margin, mass model).
 
     Raises:
-        InvalidParametersError: bad input (equal points, height ≤ 0, κ outside [0, 1], a cycle time
-            below the minimum, a motor too weak to hold the platform, …).
+        InvalidParametersError: bad input (κ outside [0, 1], …; the task's and options' own checks run
+            when they are made).
+        InfeasibleError: a cycle time below the minimum, a motor too weak to hold the platform.
         UnreachableError: a path leaves the effective workspace (naming the first point).
+        InfeasibleError: a motor too weak to hold the platform, no admissible motion, a cycle time
+            below the minimum.
+        ConvergenceError: a timing solver did not converge (the margin check, the fixed-time search).
     """
-    if objective not in OBJECTIVES:
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise InvalidParametersError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
                                      "objective", objective)
     if objective == "kappa":
@@ -303,17 +545,15 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, pick, place, height: flo
         if objective != "energy":
             raise InvalidParametersError("a fixed cycle time applies only to the energy objective", "cycle_time",
                                          cycle_time)
-        if not (math.isfinite(cycle_time) and cycle_time > 0.0):
+        if not (math.isfinite(as_real(cycle_time, "cycle_time", "s")) and cycle_time > 0.0):
             raise InvalidParametersError(f"cycle time must be > 0 s, got {cycle_time}", "cycle_time", cycle_time)
-    setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
-                   mass_model, margin, fillet_width)
+    setup = _setup(params, motor, task, options)
     if objective == "time" or (objective == "kappa" and kappa == 1.0):
-        return setup.cycle(motor, [res.law for *_, res in setup.legs], objective,
-                           1.0 if objective == "kappa" else None)
+        return setup.cycle(motor, setup.minimum_time_laws(), objective, 1.0 if objective == "kappa" else None)
     if cycle_time is not None and cycle_time < setup.minimum_time * (1.0 - 1e-9):
-        raise InvalidParametersError(
+        raise InfeasibleError(
             f"cycle time {cycle_time:.6g} s is shorter than the minimum {setup.minimum_time:.6g} s of this cycle "
-            "with this motor", "cycle_time", cycle_time)
+            "with this motor", "cycle time", cycle_time, setup.minimum_time, "s")
     dyns = setup.energy_dynamics()
     if cycle_time is None:
         k = 0.0 if kappa is None else kappa
@@ -335,30 +575,31 @@ class ParetoPoint:
     energy_J: float
 
 
-def pareto_front(params: DeltaParams, motor: MotorParams, pick, place, height: float = 0.025, *,
-                 kappas=DEFAULT_KAPPAS, path: str = "ph", payload: float = 0.0, max_speed: float | None = None,
-                 max_accel: float | None = None, n_points: int = DEFAULT_POINTS,
-                 n_energy: int = DEFAULT_ENERGY_POINTS, mass_model: str = "lumped", margin: float = DEFAULT_MARGIN,
-                 fillet_width: float | None = None) -> list[ParetoPoint]:
-    """Cycle time and copper losses of the J_κ-optimal cycles for each κ (κ = 1: the minimum-time cycle).
+def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
+                 kappas: Iterable[float] = DEFAULT_KAPPAS, options: SolverOptions = SolverOptions()
+                 ) -> list[ParetoPoint]:
+    """Cycle time and copper losses of the J_κ-optimal cycles of ``task`` for each κ (κ = 1: minimum time).
 
     Each κ < 1 is warm-started from the previous solution; the energies are those of
     :attr:`Cycle.metrics` (resampled, independent inverse dynamics).
     """
-    kappas = [check_kappa(k) for k in kappas]
-    setup = _setup(params, motor, pick, place, height, path, payload, max_speed, max_accel, n_points, n_energy,
-                   mass_model, margin, fillet_width)
-    dyns = None
-    starts = None
+    values = as_float_array(kappas, "kappas")
+    if values.ndim != 1 or values.size == 0:
+        raise InvalidParametersError(f"kappas must be a non-empty sequence of κ values in [0, 1], got {kappas!r}",
+                                     "kappas", kappas)
+    kappas = [check_kappa(k) for k in values]
+    setup = _setup(params, motor, task, options)
+    dyns: list[PathDynamics] | None = None
+    starts: list[np.ndarray | None] = []
     points = []
     for k in sorted(kappas, reverse=True):
         if k == 1.0:
-            cycle = setup.cycle(motor, [res.law for *_, res in setup.legs], "kappa", 1.0)
+            cycle = setup.cycle(motor, setup.minimum_time_laws(), "kappa", 1.0)
         else:
             if dyns is None:
                 dyns = setup.energy_dynamics()
                 starts = [None] * len(dyns)
-            results = [kappa_timing(d, setup.limits, k, start=x0) for d, x0 in zip(dyns, starts)]
+            results = [kappa_timing(d, setup.limits, k, start=x0) for d, x0 in zip(dyns, starts, strict=True)]
             starts = [r.law.x for r in results]
             cycle = setup.cycle(motor, [r.law for r in results], "kappa", k)
         points.append(ParetoPoint(k, cycle.cycle_time, cycle.metrics.energy_J))
@@ -371,7 +612,8 @@ def _energy_grid(path: PlanarPath, law: TimeLaw, n: int) -> np.ndarray:
     return graded_grid(path, n, (0.3, 0.3, 0.4), law)
 
 
-def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -> tuple[list[TimeLaw], float]:
+def fixed_time(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, *,
+               rtol: float = 1e-6) -> tuple[list[TimeLaw], float]:
     """Minimum copper losses with the legs' durations adding up to ``cycle_time`` [s].
 
     Minimizes ``Σ_legs (w·T + ∫u² dt)`` with one weight w for all legs (the Lagrange multiplier of
@@ -383,12 +625,13 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
         the legs' laws and w.
 
     Raises:
-        InvalidParametersError: the search fails (e.g. S unreachably long).
+        ConvergenceError: the search fails (e.g. S unreachably long); ``iterations`` counts its
+            secant steps (0: no weight brackets S), ``residual`` is ΣT − S [s] where it stopped.
     """
-    starts = [None] * len(dyns)
+    starts: list[np.ndarray | None] = [None] * len(dyns)  # each leg's last solution warm-starts its next solve
 
-    def total(w):
-        res = [weighted_timing(d, limits, w, 1.0, start=x0) for d, x0 in zip(dyns, starts)]
+    def total(w: float) -> tuple[float, list[TimeLaw]]:
+        res = [weighted_timing(d, limits, w, 1.0, start=x0) for d, x0 in zip(dyns, starts, strict=True)]
         for k, r in enumerate(res):
             starts[k] = r.law.x
         return sum(r.duration for r in res) - cycle_time, [r.law for r in res]
@@ -396,6 +639,7 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
     f0, laws0 = total(0.0)
     if abs(f0) <= rtol * cycle_time:
         return laws0, 0.0
+    to_w: Callable[[float], float]
     if f0 > 0.0:  # faster than the minimum-energy cycle: w > 0, search in φ = log w
         lo, hi = math.log(1e-6), math.log(1e6)
         to_w = math.exp
@@ -403,15 +647,15 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
         rate = min(float(np.min((d.c**2 / np.asarray(limits.torque) ** 2).sum(axis=1) / 3.0)) for d in dyns)
         lo, hi = 1e-6, 1.0 - 1e-6
         to_w = lambda phi: -rate * phi  # noqa: E731
-    f_lo, laws_lo = total(to_w(lo)) if f0 > 0.0 else (f0, laws0)
-    f_hi, laws_hi = total(to_w(hi))
+    f_lo = total(to_w(lo))[0] if f0 > 0.0 else f0
+    f_hi = total(to_w(hi))[0]
     if f0 > 0.0 and f_hi > 0.0:
-        raise InvalidParametersError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach", "cycle_time",
-                                     cycle_time)
+        raise ConvergenceError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach",
+                               "fixed-cycle-time weight search", 0, f_hi, "s")
     if f0 < 0.0 and f_hi < 0.0:
-        raise InvalidParametersError(
+        raise ConvergenceError(
             f"cycle time {cycle_time:.6g} s is too long: even lingering costs less effort than the time weight allows",
-            "cycle_time", cycle_time)
+            "fixed-cycle-time weight search", 0, f_hi, "s")
     if f0 < 0.0:
         lo = 0.0
     side = 0
@@ -430,5 +674,5 @@ def fixed_time(dyns, limits: Limits, cycle_time: float, *, rtol: float = 1e-6) -
             if side == 1:
                 f_lo *= 0.5
             side = 1
-    raise InvalidParametersError(f"the fixed cycle time {cycle_time:.6g} s search did not converge", "cycle_time",
-                                 cycle_time)
+    raise ConvergenceError(f"the fixed cycle time {cycle_time:.6g} s search did not converge",
+                           "fixed-cycle-time weight search", 60, f, "s")  # the 60 steps of the loop above

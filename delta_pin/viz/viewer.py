@@ -11,9 +11,15 @@ Two back-ends share the scene code (:class:`DeltaScene` drives any ``meshcat.Vis
 * **offline** (:func:`offline_visualizer`, :func:`scene_html`, :func:`write_html`): the visualizer's
   window records the commands into a scene tree, as the meshcat server would, and the tree becomes
   one self-contained HTML file — meshcat's JavaScript inline, the commands as base64 msgpack, the
-  trajectory as a meshcat animation with its play controls. No server, no network.
-* **live** (:class:`MeshcatServer`): a meshcat server subprocess whose HTTP/websocket and ZeroMQ
-  sockets listen on 127.0.0.1 only; :meth:`DeltaScene.play` steps the robot in real time.
+  motion as a meshcat animation with its play controls. No server, no network.
+* **live** (:class:`MeshcatServer`, a context manager): a meshcat server subprocess whose
+  HTTP/websocket and ZeroMQ sockets listen on 127.0.0.1 only; :meth:`DeltaScene.play` steps the
+  robot in real time.
+
+Anything that is a :class:`~delta_pin.motion.Motion` can be shown: a line
+(:class:`~delta_pin.trajectory.Trajectory`), a pick-and-place :class:`~delta_pin.cycle.plan.Cycle`, …
+It is evaluated at the frame times and at its segment boundaries (a cycle's place instant), so the
+animation passes through the pose where the payload is released.
 
 Units: SI (m, s); frame rates in frames per second [1/s]. meshcat's heavy imports (meshcat,
 ``pinocchio.visualize``, tornado) happen inside the functions that need them, so importing
@@ -22,7 +28,6 @@ Units: SI (m, s); frame rates in frames per second [1/s]. meshcat's heavy import
 
 from __future__ import annotations
 
-import atexit
 import base64
 import contextlib
 import io
@@ -34,17 +39,26 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+from types import ModuleType
+from typing import IO, TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
-from .errors import DeltaPinError, InvalidParametersError
-from .kinematics import joint_motion
-from .model import DeltaModel
-from .trajectory import Trajectory, sample_line
+from ..errors import DeltaPinError, InvalidParametersError, MissingDependencyError, as_real, check_point
+from ..kinematics import joint_motion
+from ..model import DeltaModel
+from ..motion import GEOMETRY, Motion, MotionSamples, check_motion, same_geometry, sample, segment_starts
+from ..params import DeltaParams
+
+if TYPE_CHECKING:  # imported where they are used: meshcat and zmq are slow to import
+    import meshcat
+    import zmq
 
 ROOT_NODE = "delta"
 """meshcat path (under ``/meshcat``) of the robot; visuals under ``delta/visuals/<geometry name>``."""
@@ -68,14 +82,19 @@ class ViewerServerError(DeltaPinError, RuntimeError):
     """The live meshcat server could not be started or stopped answering."""
 
 
-def _meshcat():
+def _meshcat() -> ModuleType:
     """Import meshcat, without the DeprecationWarning its server module raises on import (pyzmq ≥ 17)."""
     import warnings
 
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "zmq.eventloop.ioloop is deprecated", DeprecationWarning)
-        import meshcat
-        import meshcat.servers.zmqserver  # noqa: F401 - the module that warns
+        try:
+            import meshcat
+            import meshcat.servers.zmqserver
+        except ImportError as err:  # a dependency, but an installation can still lack it (or zmq, tornado)
+            install = "pip install 'meshcat>=0.3.2,<0.4'"
+            raise MissingDependencyError(f"the viewer needs meshcat, which failed to import ({err}): {install}",
+                                         "meshcat", install) from err
     return meshcat
 
 
@@ -90,7 +109,7 @@ def import_drawing_modules() -> None:
 
 
 # ---------------------------------------------------------------------------- configurations
-def configurations(model: DeltaModel, p) -> np.ndarray:
+def configurations(model: DeltaModel, p: ArrayLike) -> np.ndarray:
     """Generalized configurations q (N, nq) of ``model`` for platform positions ``p`` (N, 3) or (3,) [m].
 
     From the closed-form kinematics, so the three closures hold to rounding in every row.
@@ -98,8 +117,7 @@ def configurations(model: DeltaModel, p) -> np.ndarray:
     Raises:
         UnreachableError: a position is out of reach (naming it and the leg).
     """
-    p = np.atleast_2d(np.asarray(p, dtype=float))
-    q, _, _ = model.to_generalized(joint_motion(model.params, p))
+    q, _, _ = model.to_generalized(joint_motion(model.params, p))  # it checks p's shape and type
     return q
 
 
@@ -113,15 +131,26 @@ def frame_times(duration: float, fps: float = DEFAULT_FPS) -> np.ndarray:
     return np.linspace(0.0, duration, count + 1)
 
 
-def animation_samples(model: DeltaModel, trajectory: Trajectory, fps: float = DEFAULT_FPS) -> Trajectory:
-    """``trajectory`` re-evaluated at the frame times :func:`frame_times` (its own time law, exactly)."""
-    t = frame_times(trajectory.profile.duration, fps)
-    return sample_line(model.params, trajectory.start, trajectory.end, trajectory.profile, t)
+def animation_samples(model: DeltaModel, motion: Motion, fps: float = DEFAULT_FPS) -> MotionSamples:
+    """``motion`` evaluated at the frame times :func:`frame_times` and at its segment boundaries (its own
+    time law, exactly).
+
+    Raises:
+        InvalidParametersError: a malformed motion, a bad fps, or a motion of a robot with another
+            geometry than ``model``'s (its forearms would not reach the drawn platform).
+    """
+    motion = check_motion(motion)
+    robot = motion.segments[0].params
+    if not same_geometry(robot, model.params):
+        raise InvalidParametersError(
+            f"the motion's robot differs from the model's in its geometry ({', '.join(GEOMETRY)})", "motion", robot)
+    t = np.union1d(frame_times(motion.duration, fps), segment_starts(motion))
+    return sample(motion, t)
 
 
 def check_fps(fps: float) -> None:
     """Raise :class:`InvalidParametersError` unless ``fps`` [1/s] is finite and > 0."""
-    if not (math.isfinite(fps) and fps > 0.0):
+    if not (math.isfinite(as_real(fps, "fps", "frames/s")) and fps > 0.0):
         raise InvalidParametersError(f"frame rate must be > 0 frames/s, got {fps}", "fps", fps)
 
 
@@ -155,7 +184,12 @@ class DeltaScene:
     through the base, by a floor under the workspace (:func:`stage`).
     """
 
-    def __init__(self, model: DeltaModel, viewer, *, frames: bool = False, axis_length: float | None = None):
+    def __init__(self, model: DeltaModel, viewer: meshcat.Visualizer, *, frames: bool = False,
+                 axis_length: float | None = None) -> None:
+        if axis_length is not None and not (math.isfinite(as_real(axis_length, "axis_length", "m"))
+                                            and axis_length > 0.0):
+            raise InvalidParametersError(f"axis_length must be a length > 0 m, got {axis_length}", "axis_length",
+                                         axis_length)
         _meshcat()
         from pinocchio.visualize import MeshcatVisualizer  # heavy import, only when drawing
 
@@ -177,17 +211,17 @@ class DeltaScene:
         """Draw the robot at configuration ``q`` (nq,) (positions from the caller: keep it closed-loop)."""
         self._viz.display(np.asarray(q, dtype=float))
 
-    def show_position(self, p) -> np.ndarray:
+    def show_position(self, p: object) -> np.ndarray:
         """Draw the robot with its platform at ``p`` (3,) [m]; return the configuration q (nq,).
 
         Raises:
             UnreachableError: ``p`` is out of reach.
         """
-        q = configurations(self.model, p)[0]
+        q = configurations(self.model, check_point(p, "position"))[0]
         self.show(q)
         return q
 
-    def draw_path(self, points) -> None:
+    def draw_path(self, points: ArrayLike) -> None:
         """Draw the polyline through ``points`` (N, 3) [m] (the platform's path), and its two ends.
 
         WebGL draws lines one pixel wide whatever their width, so small spheres mark the ends.
@@ -205,9 +239,10 @@ class DeltaScene:
             node[name].set_transform(tf.translation_matrix(point))
 
     # -------------------------------------------------------------- motion
-    def record(self, trajectory: Trajectory, fps: float = DEFAULT_FPS, *, play: bool = True,
+    def record(self, motion: Motion, fps: float = DEFAULT_FPS, *, play: bool = True,
                repetitions: int = 1) -> Recording:
-        """Record ``trajectory`` as a meshcat animation (with play controls) resampled at ``fps``.
+        """Record ``motion`` as a meshcat animation (with play controls) resampled at ``fps`` [1/s]
+        (:func:`animation_samples`).
 
         The robot is also drawn at the first frame, the pose shown before playing (a played
         animation rests on its last frame), and the platform's path is drawn.
@@ -218,13 +253,13 @@ class DeltaScene:
         """
         from meshcat.animation import Animation
 
-        samples = animation_samples(self.model, trajectory, fps)
+        samples = animation_samples(self.model, motion, fps)
         q = self.model.to_generalized(samples.joints)[0]
         self.draw_path(samples.p)
         animation = Animation(default_framerate=fps)
         live = self._viz.viewer
         try:
-            for t, qk in zip(samples.t, q):
+            for t, qk in zip(samples.t, q, strict=True):
                 # Pinocchio's display() writes set_transform to self.viewer: aim it at one keyframe.
                 # The keyframe index is t·fps, fractional where needed, so playback is real time.
                 self._viz.viewer = animation.at_frame(live, float(t * fps))
@@ -235,20 +270,20 @@ class DeltaScene:
         live.set_animation(animation, play=play, repetitions=repetitions)
         return Recording(t=samples.t, q=q, p=samples.p)
 
-    def play(self, trajectory: Trajectory, fps: float = DEFAULT_FPS, *, speed: float = 1.0,
-             clock=time.monotonic, sleep=time.sleep) -> Recording:
-        """Step the robot along ``trajectory`` in real time (``speed`` × real time), frame by frame.
+    def play(self, motion: Motion, fps: float = DEFAULT_FPS, *, speed: float = 1.0,
+             clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep) -> Recording:
+        """Step the robot along ``motion`` in real time (``speed`` × real time), frame by frame.
 
         Each frame waits for its own wall-clock instant, so slow drawing drops no time. Draws the
         platform's path first.
         """
         if not (math.isfinite(speed) and speed > 0.0):
             raise InvalidParametersError(f"playback speed must be > 0, got {speed}", "speed", speed)
-        samples = animation_samples(self.model, trajectory, fps)
+        samples = animation_samples(self.model, motion, fps)
         q = self.model.to_generalized(samples.joints)[0]
         self.draw_path(samples.p)
         start = clock()
-        for t, qk in zip(samples.t, q):
+        for t, qk in zip(samples.t, q, strict=True):
             delay = start + t / speed - clock()
             if delay > 0.0:
                 sleep(delay)
@@ -272,7 +307,7 @@ def displayed_frames(model: DeltaModel) -> list[int]:
     return ids
 
 
-def view_point(params) -> tuple[np.ndarray, np.ndarray]:
+def view_point(params: DeltaParams) -> tuple[np.ndarray, np.ndarray]:
     """Where the default camera looks from: the robot's middle (3,) [m, robot frame] and the eye's
     offset from it (3,) [m, world axes].
 
@@ -283,7 +318,7 @@ def view_point(params) -> tuple[np.ndarray, np.ndarray]:
     return np.array([0.0, 0.0, 0.5 * params.z_min]), size * np.array([0.8, -1.0, 0.6])
 
 
-def stage(viewer, params) -> None:
+def stage(viewer: meshcat.Visualizer, params: DeltaParams) -> None:
     """Camera on the robot, and a floor grid under the workspace instead of meshcat's 20 m grid.
 
     meshcat 0.3's orbit controls always aim at the world origin, so instead of aiming the camera at
@@ -325,6 +360,12 @@ def floor_grid(half_width: float, spacing: float, z: float) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------- offline scenes → HTML
+class _Command(Protocol):
+    """A meshcat command (``meshcat.commands.SetObject``, ``SetTransform``, …): its message as a dict."""
+
+    def lower(self) -> dict[str, Any]: ...
+
+
 class _SceneRecorder:
     """Stands in for meshcat's ``ViewerWindow`` without a server: keeps the scene tree the server keeps.
 
@@ -332,13 +373,13 @@ class _SceneRecorder:
     animation, as msgpack bytes, exactly what the server would replay to a browser.
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         _meshcat()
         from meshcat.servers.tree import SceneTree
 
         self.tree = SceneTree()
 
-    def send(self, command) -> None:
+    def send(self, command: _Command) -> None:
         import umsgpack
         from meshcat.servers.tree import SceneTree, find_node
 
@@ -382,7 +423,7 @@ class _SceneRecorder:
         return scene + [node.animation for node in nodes if node.animation is not None]
 
 
-def offline_visualizer():
+def offline_visualizer() -> meshcat.Visualizer:
     """A ``meshcat.Visualizer`` that needs no server: it records the scene for :func:`scene_html`."""
     return _meshcat().Visualizer(window=_SceneRecorder())
 
@@ -425,16 +466,17 @@ html, body {{ margin: 0; height: 100%; overflow: hidden; }}
 
 def viewer_javascript() -> str:
     """meshcat's bundled browser viewer (three.js included), as shipped in the meshcat package."""
-    js = resources.files("meshcat").joinpath("viewer", "dist", "main.min.js").read_text(encoding="utf-8")
+    js = resources.files("meshcat").joinpath("viewer").joinpath("dist").joinpath("main.min.js").read_text("utf-8")
     # Inline in <script>: a literal "</script" would end the element early ("<\\/" is the same JS text).
     return js.replace("</script", "<\\/script")
 
 
-def scene_html(viewer, title: str = "delta_pin") -> str:
+def scene_html(viewer: meshcat.Visualizer, title: str = "delta_pin") -> str:
     """One self-contained HTML page (no network needed) showing an :func:`offline_visualizer`'s scene."""
     window = viewer.window
     if not isinstance(window, _SceneRecorder):
-        raise TypeError("scene_html needs an offline_visualizer(); a live one has static_html()")
+        raise InvalidParametersError("scene_html needs an offline_visualizer(); a live one has static_html()",
+                                     "viewer", viewer)
     lines = ",\n".join(f'    "{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
     return _HTML.format(title=_escape(title), viewer_js=viewer_javascript(), commands=lines)
 
@@ -443,28 +485,33 @@ def _escape(text: str) -> str:
     return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
 
 
-def write_html(path, model: DeltaModel, *, position=None, trajectory: Trajectory | None = None,
-               frames: bool = False, fps: float = DEFAULT_FPS, play: bool = True,
-               title: str = "delta_pin") -> Recording | None:
-    """Write a self-contained HTML file: the robot at ``position`` [m], or animating ``trajectory``.
+def write_html(path: str | os.PathLike[str], model: DeltaModel, *, position: ArrayLike | None = None,
+               motion: Motion | None = None, trajectory: Motion | None = None, frames: bool = False,
+               fps: float = DEFAULT_FPS, play: bool = True, title: str = "delta_pin") -> Recording | None:
+    """Write a self-contained HTML file: the robot at ``position`` [m], or animating ``motion``.
 
-    With a trajectory the file holds a meshcat animation (play/pause/reset, time scrubber, speed)
-    resampled at ``fps`` [1/s] and the platform's path; the page starts playing if ``play``.
+    With a motion (a line, a cycle, …; ``trajectory`` is the same argument under its older name) the
+    file holds a meshcat animation (play/pause/reset, time scrubber, speed) resampled at ``fps``
+    [1/s] and the platform's path; the page starts playing if ``play``.
 
     Returns:
         The :class:`Recording` of the animation (None for a static pose).
 
     Raises:
-        InvalidParametersError: both or neither of position and trajectory, or a bad fps.
+        InvalidParametersError: not exactly one of position and motion, or a bad fps.
         UnreachableError: the position is out of reach.
     """
-    if (position is None) == (trajectory is None):
-        raise InvalidParametersError("write_html needs exactly one of position and trajectory", None, None)
+    if motion is not None and trajectory is not None:
+        raise InvalidParametersError("write_html needs exactly one of position and motion (motion and trajectory "
+                                     "are one argument)", "trajectory", None)
+    motion = trajectory if motion is None else motion
+    if (position is None) == (motion is None):
+        raise InvalidParametersError("write_html needs exactly one of position and motion", None, None)
     viewer = offline_visualizer()
     scene = DeltaScene(model, viewer, frames=frames)
     recording = None
-    if trajectory is not None:
-        recording = scene.record(trajectory, fps, play=play)
+    if motion is not None:
+        recording = scene.record(motion, fps, play=play)
     else:
         scene.show_position(position)
     Path(path).write_text(scene_html(viewer, title), encoding="utf-8")
@@ -473,12 +520,13 @@ def write_html(path, model: DeltaModel, *, position=None, trajectory: Trajectory
 
 # ---------------------------------------------------------------------------- live server
 class MeshcatServer:
-    """A meshcat server subprocess listening on 127.0.0.1 only; stop it with :meth:`close`.
+    """A meshcat server subprocess listening on 127.0.0.1 only: a context manager (or stop it with :meth:`close`).
 
     meshcat's own launcher binds ZeroMQ to 127.0.0.1 but its tornado web server to every interface;
-    this one runs meshcat's bridge with the web server bound to the loopback address too. The
-    server also exits by itself if this process dies (it watches its parent), so it cannot be
-    orphaned.
+    this one runs meshcat's bridge with the web server bound to the loopback address too. No exit
+    hook is registered: a server that is never closed still stops within about a second of this
+    process ending, however it ends (the subprocess watches its parent, see ``_serve``), so it
+    cannot be orphaned.
 
     Use as a context manager::
 
@@ -497,21 +545,23 @@ class MeshcatServer:
     """
 
     def __init__(self, timeout: float = _SERVER_START_TIMEOUT, reply_timeout: float = _SERVER_REPLY_TIMEOUT):
+        for name, value in (("timeout", timeout), ("reply_timeout", reply_timeout)):
+            if not (math.isfinite(as_real(value, name, "s")) and value > 0.0):  # before a server is started
+                raise InvalidParametersError(f"{name} must be a finite time > 0 s, got {value}", name, value)
         self.reply_timeout = reply_timeout
-        self._stderr = tempfile.TemporaryFile()
-        self._context = None  # ZeroMQ context of the clients, made by the first visualizer()
+        self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 - open for the server's lifetime, closed by close()
+        self._context: zmq.Context[zmq.Socket[bytes]] | None = None  # the clients', made by the first visualizer()
         env = dict(os.environ)
         # the child must import this very delta_pin (a source checkout as well as an install)
         package_root = str(Path(__file__).resolve().parent.parent)
         env["PYTHONPATH"] = os.pathsep.join([package_root, *filter(None, [env.get("PYTHONPATH")])])
-        code = "import sys; from delta_pin.viewer import _serve; _serve(int(sys.argv[1]))"
+        code = "import sys; from delta_pin.viz.viewer import _serve; _serve(int(sys.argv[1]))"
         self.process = subprocess.Popen(
             [sys.executable, "-u", "-c", code, str(os.getpid())],
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr, env=env,
             # own session: a Ctrl-C in the terminal reaches only us, and we stop the server in order
             start_new_session=True,
         )
-        atexit.register(self.close)
         try:
             self.zmq_url, self.url = self._read_urls(timeout)
         except BaseException:
@@ -519,16 +569,16 @@ class MeshcatServer:
             raise
 
     def _read_urls(self, timeout: float) -> tuple[str, str]:
-        lines: queue.Queue = queue.Queue()
+        lines: queue.Queue[str | None] = queue.Queue()
 
-        def pump(stream):  # a thread, so the wait has a timeout on every platform
+        def pump(stream: IO[bytes]) -> None:  # a thread, so the wait has a timeout on every platform
             for raw in stream:
                 lines.put(raw.decode("utf-8", "replace").strip())
             lines.put(None)
 
         self._pump = threading.Thread(target=pump, args=(self.process.stdout,), daemon=True)
         self._pump.start()
-        found = {}
+        found: dict[str, str] = {}
         deadline = time.monotonic() + timeout
         while len(found) < 2:
             try:
@@ -557,7 +607,7 @@ class MeshcatServer:
     def running(self) -> bool:
         return self.process.poll() is None
 
-    def visualizer(self):
+    def visualizer(self) -> meshcat.Visualizer:
         """A ``meshcat.Visualizer`` connected to this server (quiet: meshcat's URL banner is dropped).
 
         Its ZeroMQ sockets belong to this server's own context, with reply timeouts and no linger,
@@ -601,24 +651,25 @@ class MeshcatServer:
         pump = getattr(self, "_pump", None)
         if pump is not None:
             pump.join(timeout)  # the pipe is at EOF now; let the reader finish before closing it
-        with contextlib.suppress(Exception):
-            proc.stdout.close()
+        if proc.stdout is not None:
+            with contextlib.suppress(Exception):
+                proc.stdout.close()
         with contextlib.suppress(Exception):
             self._stderr.close()
-        atexit.unregister(self.close)
 
-    def __enter__(self) -> "MeshcatServer":
+    def __enter__(self) -> MeshcatServer:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
 
-def _answered(send, server: MeshcatServer):
-    """Wrap a meshcat window's ``send`` so a server that stops answering raises ViewerServerError."""
+def _answered(send: Callable[[_Command], bytes], server: MeshcatServer) -> Callable[[_Command], bytes]:
+    """Wrap a meshcat window's ``send`` (it returns the server's reply) so a server that stops answering
+    raises ViewerServerError."""
     import zmq
 
-    def guarded(command):
+    def guarded(command: _Command) -> bytes:
         try:
             return send(command)
         except zmq.error.Again:
@@ -634,10 +685,11 @@ def _serve(parent_pid: int) -> None:  # pragma: no cover - runs in the server su
     import signal
 
     import tornado.ioloop
+    import tornado.web
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
     class LoopbackBridge(ZMQWebSocketBridge):
-        def make_app(self):
+        def make_app(self) -> tornado.web.Application:
             app = super().make_app()
             listen = app.listen
             # meshcat calls app.listen(port): tornado would then listen on every interface
@@ -648,7 +700,7 @@ def _serve(parent_pid: int) -> None:  # pragma: no cover - runs in the server su
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
 
-    def orphaned():  # the parent died without stopping us: stop too
+    def orphaned() -> None:  # the parent died without stopping us: stop too
         if os.getppid() != parent_pid:
             tornado.ioloop.IOLoop.current().stop()
 

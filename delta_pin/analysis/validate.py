@@ -6,46 +6,49 @@ trajectory and its torques once and handing them to every section:
 1. the three inverse-dynamics methods against each other (lumped model);
 2. the thesis's stored Method A torques reproduced with its documented velocity/acceleration
    error, and the size of the correction;
-3. a forward-dynamics replay of the computed torques per mass model (:mod:`delta_pin.replay`);
+3. a forward-dynamics replay of the computed torques per mass model (:mod:`delta_pin.sim.replay`);
 4. the mass-model study: peak and RMS torque per motor for each mass model;
 5. against ADAMS, per mass model and for the thesis's own stored torques;
-6. MuJoCo as a second engine (:mod:`delta_pin.mujoco_engine`), per mass model: its rigid inverse
+6. MuJoCo as a second engine (:mod:`delta_pin.sim.mujoco_engine`), per mass model: its rigid inverse
    dynamics against Pinocchio's torques, and an open-loop forward replay of those torques (skipped,
    and said so in the report, when MuJoCo is not installed);
-7. open-loop stability (:mod:`delta_pin.stability`): the growth rate of each replay's error
+7. open-loop stability (:mod:`delta_pin.sim.stability`): the growth rate of each replay's error
    against the linearized dynamics at the end state. Where the plant amplifies departures by more
    than :data:`EXPONENTIAL_AMPLIFICATION` over the run, the open-loop end error measures the
    plant's instability, not the torques; those runs are replayed with a PD loop around the same
    feed-forward torques instead.
 
 :func:`run_validation` computes (trajectories in parallel worker processes), :func:`summary` is
-``summary.json``, and :func:`write_outputs` writes the report and the plots
-(:mod:`delta_pin.validation_report`).
+``summary.json``, :func:`delta_pin.analysis.report.report_markdown` the report; the figures and the
+files are written by :mod:`delta_pin.viz.validation` (``delta-pin validate``).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import multiprocessing
 import os
 import sys
-import time
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from collections.abc import Iterable
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import lagrange
+from ..description import MASS_MODELS
+from ..dynamics import lagrange
+from ..dynamics.dispatch import torques
+from ..params import DeltaParams
+from ..reference import ADAMS_TRAJECTORIES, THESIS_TRAJECTORIES, thesis_ros, thesis_trajectory
+from ..sim.replay import Replay, replay
+from ..sim.stability import fitted_growth_rate, linearize_at_rest
+from ..trajectory import Trajectory, builtin_trajectory
 from .adams import SWITCH_MARGIN, AdamsComparison, adams_run, adams_series, compare_series, compare_to_adams
-from .description import MASS_MODELS
-from .dynamics import torques
-from .params import DeltaParams
-from .reference import ADAMS_TRAJECTORIES, THESIS_TRAJECTORIES, thesis_ros, thesis_trajectory
-from .replay import DEFAULT_ARMATURE, Replay, replay
-from .stability import fitted_growth_rate, linearize_at_rest
-from .trajectory import Trajectory, builtin_trajectory
+
+if TYPE_CHECKING:  # the MuJoCo engine is imported where it runs: it is optional
+    from ..sim.mujoco_engine import MujocoReplay
+    from ..sim.mujoco_loop import StepSchedule
 
 MUJOCO_END_ERROR_BOUND = 5e-6
 """Target [m] for the end error of the MuJoCo replays: open loop where the plant does not amplify
@@ -69,7 +72,7 @@ class Stability:
         linearized_rate: largest real part of the linearized dynamics at the end state [1/s].
         amplification: exp(linearized_rate · duration) [1].
         fitted_rate: engine ("pinocchio", "mujoco") → log-slope of the open-loop error over the last
-            second [1/s] (:func:`delta_pin.stability.fitted_growth_rate`).
+            second [1/s] (:func:`delta_pin.sim.stability.fitted_growth_rate`).
     """
 
     linearized_rate: float
@@ -97,19 +100,19 @@ class TrajectoryResult:
     adams: dict[str, AdamsComparison] = field(default_factory=dict)
     stored: dict[str, float] = field(default_factory=dict)  # thesis stored-torque checks
     mujoco_inverse: dict[str, dict[str, float]] = field(default_factory=dict)  # per mass model, inverse_agreement
-    mujoco_replays: dict = field(default_factory=dict)  # per mass model, mujoco_engine.MujocoReplay
-    mujoco_pd: dict = field(default_factory=dict)  # per mass model of the exponential runs, the PD replay
+    mujoco_replays: dict[str, MujocoReplay] = field(default_factory=dict)  # per mass model
+    mujoco_pd: dict[str, MujocoReplay] = field(default_factory=dict)  # PD replays, per mass model of exponential runs
 
     @property
     def exponential(self) -> bool:
         """True if some run of this trajectory grows exponentially open loop."""
         return any(s.exponential for s in self.stability.values())
 
-    def add(self, run: "Run") -> None:
+    def add(self, run: Run) -> None:
         """Record one mass model's :class:`Run`."""
         mm = run.mass_model
         self.replays[mm], self.stability[mm] = run.replay, run.stability
-        if run.mujoco_replay is not None:
+        if run.mujoco_inverse is not None and run.mujoco_replay is not None:  # set together by trajectory_run
             self.mujoco_inverse[mm], self.mujoco_replays[mm] = run.mujoco_inverse, run.mujoco_replay
         if run.mujoco_pd is not None:
             self.mujoco_pd[mm] = run.mujoco_pd
@@ -117,10 +120,10 @@ class TrajectoryResult:
 
 def mujoco_version() -> str | None:
     """The installed MuJoCo's version, or None if the optional dependency is missing (or too old)."""
-    from .errors import DeltaPinError
+    from ..errors import DeltaPinError
 
     try:
-        from .mujoco_engine import require_mujoco
+        from ..sim.mujoco_engine import require_mujoco
 
         return require_mujoco().__version__
     except DeltaPinError:
@@ -136,8 +139,8 @@ class Run:
     replay: Replay
     stability: Stability
     mujoco_inverse: dict[str, float] | None = None
-    mujoco_replay: object = None  # mujoco_engine.MujocoReplay
-    mujoco_pd: object = None  # its PD replay, for exponentially growing runs
+    mujoco_replay: MujocoReplay | None = None
+    mujoco_pd: MujocoReplay | None = None  # its PD replay, for exponentially growing runs
 
 
 def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: bool = True) -> TrajectoryResult:
@@ -146,9 +149,9 @@ def validate_trajectory(number: int, params: DeltaParams | None = None, mujoco: 
     result = trajectory_torques(number, params)
     schedule = None
     if mujoco:
-        from .mujoco_engine import step_schedule
+        from ..sim.mujoco_engine import step_schedule
 
-        schedule = step_schedule(params, result.trajectory)  # shared by the mass models
+        schedule = step_schedule(result.trajectory)  # shared by the mass models
     for mm in MASS_MODELS:
         result.add(trajectory_run(number, mm, params, mujoco, tau=result.tau[mm], schedule=schedule))
     return result
@@ -178,7 +181,7 @@ def trajectory_torques(number: int, params: DeltaParams) -> TrajectoryResult:
 
 
 def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bool = True, *,
-                   tau: np.ndarray | None = None, schedule=None) -> Run:
+                   tau: np.ndarray | None = None, schedule: StepSchedule | None = None) -> Run:
     """Sections 3, 6 and 7 of one mass model on trajectory ``number``: the Pinocchio replay, the
     linearized stability and, with ``mujoco``, MuJoCo's inverse check, open-loop replay and (for an
     exponentially growing run) the PD replay.
@@ -194,10 +197,10 @@ def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bo
     fitted = {"pinocchio": fitted_growth_rate(rp.t, rp.error)}
     run = Run(mass_model=mass_model, replay=rp, stability=Stability(rate, amplification, fitted))
     if mujoco:
-        from . import mujoco_engine
+        from ..sim import mujoco_engine
 
         tau = torques(params, traj.joints, "pinocchio", mass_model) if tau is None else tau
-        schedule = mujoco_engine.step_schedule(params, traj) if schedule is None else schedule
+        schedule = mujoco_engine.step_schedule(traj) if schedule is None else schedule
         run.mujoco_inverse = mujoco_engine.inverse_agreement(params, traj, mass_model, tau)
         run.mujoco_replay = mujoco_engine.replay(params, traj, mass_model, schedule=schedule)
         fitted["mujoco"] = fitted_growth_rate(run.mujoco_replay.t, run.mujoco_replay.error)
@@ -254,7 +257,7 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
 
-def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None = None,
+def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: DeltaParams | None = None,
                    progress: bool = True, mujoco: bool | None = None, *, workers: int | None = None,
                    executor: Executor | None = None) -> dict[int, TrajectoryResult]:
     """Run the whole validation on the thesis robot (or ``params``) for the given trajectories.
@@ -292,17 +295,17 @@ def run_validation(trajectories=THESIS_TRAJECTORIES, params: DeltaParams | None 
         try:
             runs = {pool.submit(trajectory_run, n, mm, params, mujoco): (n, mm) for n in order for mm in MASS_MODELS}
             bases = {pool.submit(trajectory_torques, n, params): n for n in order}
-            done_runs = []
-            for future in as_completed([*runs, *bases]):
-                if future in bases:
-                    bar.set_postfix_str(f"trajectory {bases[future]}: torques")
-                else:
-                    done_runs.append(future)
-                    bar.set_postfix_str(f"trajectory {runs[future][0]}: {runs[future][1]} replays")
+            # keyed by futures of both kinds: as_completed hands them back as Future[object]
+            labels: dict[object, str] = {**{f: f"trajectory {n}: {mm} replays" for f, (n, mm) in runs.items()},
+                                         **{f: f"trajectory {n}: torques" for f, n in bases.items()}}
+            pending: list[Future[Run] | Future[TrajectoryResult]] = [*runs, *bases]
+            for future in as_completed(pending):
+                bar.set_postfix_str(labels[future])
                 bar.update()
             results = {bases[f]: f.result() for f in bases}
-            for future in sorted(done_runs, key=lambda f: MASS_MODELS.index(runs[f][1])):
-                results[runs[future][0]].add(future.result())
+            # each trajectory's runs in mass-model order, whatever order they finished in
+            for run_future in sorted(runs, key=lambda f: MASS_MODELS.index(runs[f][1])):
+                results[runs[run_future][0]].add(run_future.result())
         finally:
             if executor is None:
                 pool.shutdown(cancel_futures=True)
@@ -318,7 +321,8 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
             "agreement": r.agreement,
             "replay_end_error_m": {mm: r.replays[mm].end_error for mm in MASS_MODELS},
             "replay_max_error_m": {mm: r.replays[mm].max_error for mm in MASS_MODELS},
-            "replay_constraint_violation_m": {mm: float(r.replays[mm].constraint_violation.max()) for mm in MASS_MODELS},
+            "replay_constraint_violation_m": {
+                mm: float(r.replays[mm].constraint_violation.max()) for mm in MASS_MODELS},
             "peak_torque_Nm": {mm: r.peak[mm].tolist() for mm in MASS_MODELS},
             "rms_torque_Nm": {mm: r.rms[mm].tolist() for mm in MASS_MODELS},
             "linearized_growth_rate_1_s": {mm: r.stability[mm].linearized_rate for mm in MASS_MODELS},
@@ -353,46 +357,3 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
     if elapsed_s is not None:
         out["meta"]["elapsed_s"] = elapsed_s
     return out
-
-
-# ---------------------------------------------------------------------------- files
-def write_outputs(results: dict[int, TrajectoryResult], out: str | Path, *, started: float | None = None,
-                  executor: Executor | None = None) -> Path:
-    """Write the plots, ``report.md`` and ``summary.json`` into ``out``; returns the report path.
-
-    Args:
-        started: ``time.perf_counter()`` at the start of the run; ``meta.elapsed_s`` of the summary
-            is then the wall time up to the last file.
-        executor: draws the per-trajectory figures in parallel (default: in this process).
-    """
-    from .validation_report import report_markdown, write_plots
-
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    plots = write_plots(results, out, executor=executor)
-    report = out / "report.md"
-    report.write_text(report_markdown(results, plots), encoding="utf-8")
-    elapsed = None if started is None else time.perf_counter() - started
-    (out / "summary.json").write_text(json.dumps(summary(results, elapsed), indent=2) + "\n", encoding="utf-8")
-    return report
-
-
-def validate(out: str | Path, trajectories=THESIS_TRAJECTORIES, progress: bool = True,
-             workers: int | None = None) -> dict:
-    """Run the validation and write its outputs; returns the summary dictionary (as written).
-
-    Args:
-        workers: worker processes shared by the computation and the figures (default one per core,
-            at most one per trajectory; 1 runs everything in this process).
-    """
-    started = time.perf_counter()
-    numbers = list(trajectories)
-    workers = default_workers(len(numbers)) if workers is None else workers
-    pool = process_pool(workers) if workers > 1 else None
-    try:
-        results = run_validation(numbers, progress=progress, workers=workers, executor=pool)
-        report = write_outputs(results, out, started=started, executor=pool)
-    finally:
-        if pool is not None:
-            pool.shutdown()
-    return json.loads((report.parent / "summary.json").read_text(encoding="utf-8"))
