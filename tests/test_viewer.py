@@ -655,10 +655,10 @@ def test_cli_ctrl_c_stops_the_viewer_and_its_server():
 @pytest.mark.skipif(not hasattr(signal, "SIGTERM") or os.name != "posix", reason="POSIX signals")
 def test_a_stop_request_waits_for_the_deferred_block_then_interrupts():
     """A Ctrl-C during the viewer's imports must not break them half-way: it is honoured after."""
-    from delta_pin.commands.view import _StopRequest
+    from delta_pin.commands.view import StopRequest
 
     before = signal.getsignal(signal.SIGINT)
-    stop = _StopRequest()
+    stop = StopRequest()
     steps = []
     with pytest.raises(KeyboardInterrupt), stop.installed():
         with stop.deferred():
@@ -668,7 +668,7 @@ def test_a_stop_request_waits_for_the_deferred_block_then_interrupts():
         steps.append("after the block")
     assert steps == ["block finished"] and stop.requested
     assert signal.getsignal(signal.SIGINT) is before
-    with pytest.raises(KeyboardInterrupt), _StopRequest().installed():  # outside a deferred block: immediate
+    with pytest.raises(KeyboardInterrupt), StopRequest().installed():  # outside a deferred block: immediate
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(1.0)
         steps.append("not reached")

@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     return _live(viewer, model, position, motion, fps, args)
 
 
-class _StopRequest:
+class StopRequest:
     """SIGINT/SIGTERM handler: raises KeyboardInterrupt, except inside :meth:`deferred` blocks.
 
     A KeyboardInterrupt landing in the middle of an import can leave a third-party library half
@@ -138,7 +138,7 @@ class _StopRequest:
             raise KeyboardInterrupt
 
     @contextlib.contextmanager
-    def installed(self) -> Iterator[_StopRequest]:
+    def installed(self) -> Iterator[StopRequest]:
         if threading.current_thread() is not threading.main_thread():  # only the main thread gets signals
             yield self
             return
@@ -155,7 +155,7 @@ class _StopRequest:
 def _live(viewer: ModuleType, model: DeltaModel, position: list[float] | None, motion: Motion | None, fps: float,
           args: argparse.Namespace) -> int:
     """Serve the scene until Ctrl-C (or once, with --no-wait); the server is stopped on every way out."""
-    stop = _StopRequest()
+    stop = StopRequest()
     try:
         with stop.installed():
             with stop.deferred():  # the drawing imports (≈ 1 s) run to completion before a server starts
