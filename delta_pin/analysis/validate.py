@@ -32,6 +32,7 @@ import sys
 from collections.abc import Iterable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -200,7 +201,7 @@ def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bo
         from ..sim import mujoco_engine
 
         tau = torques(params, traj.joints, "pinocchio", mass_model) if tau is None else tau
-        schedule = mujoco_engine.step_schedule(traj) if schedule is None else schedule
+        schedule = _mujoco_schedule(number, params) if schedule is None else schedule
         run.mujoco_inverse = mujoco_engine.inverse_agreement(params, traj, mass_model, tau)
         run.mujoco_replay = mujoco_engine.replay(params, traj, mass_model, schedule=schedule)
         fitted["mujoco"] = fitted_growth_rate(run.mujoco_replay.t, run.mujoco_replay.error)
@@ -210,6 +211,19 @@ def trajectory_run(number: int, mass_model: str, params: DeltaParams, mujoco: bo
             run.mujoco_pd = mujoco_engine.replay(params, traj, mass_model, schedule=schedule,
                                                  feed=run.mujoco_replay.feed_torque, pd=mujoco_engine.DEFAULT_PD_GAINS)
     return run
+
+
+@lru_cache(maxsize=1)
+def _mujoco_schedule(number: int, params: DeltaParams) -> StepSchedule:
+    """The MuJoCo step schedule of thesis trajectory ``number``, kept for the next run in this process.
+
+    The three mass models' runs of a trajectory are separate tasks (so that the slow ones spread over
+    the workers) but share this schedule; a worker that gets two of them builds it once. The schedule
+    is immutable (frozen, its arrays only read), and a worker process runs one task at a time.
+    """
+    from ..sim.mujoco_engine import step_schedule
+
+    return step_schedule(builtin_trajectory(number, params, dt=DEFAULT_DT))
 
 
 def _stored_torques(n: int) -> np.ndarray:
