@@ -14,8 +14,15 @@ field also accepts. A :class:`Schema` of the class turns what a user writes into
   non-UTF-8 file and malformed TOML each give a one-line error naming the file.
 
 Every error is an :class:`~delta_pin.errors.InvalidParametersError` whose message names the file,
-or the key and the value, and whose ``name``/``value`` attributes carry them. Range checks (a length
-> 0, a ratio in [0, 1]) stay with each class: they are its physics, not its spelling.
+or the key and the value, and whose ``name``/``value`` attributes carry them.
+
+* :meth:`Schema.check_values`: every numeric field is finite and within its **physical range**,
+  declared with the field (``param(..., low=0, high=100, low_open=True)``: a length in (0, 100] m),
+  checked before any maths. Messages speak the unit the user wrote: a value given as
+  ``theta1_max_deg = 200`` is reported as "theta1_max_deg must lie in [-180°, 180°], got 200°", one
+  given in SI in SI, both with six significant digits (:meth:`Schema.quantity`). Checks that relate
+  fields (a minimum below its maximum, the loops able to close) stay with each class: they are its
+  physics, not its spelling, and use :meth:`Schema.label` and :meth:`Schema.quantity` for the same words.
 
 DESIGN
 ------
@@ -80,6 +87,8 @@ class Spec:
         group: the group it belongs to (e.g. ``"geometry"``), or None.
         text: a string instead of a number.
         size: a tuple of ``size`` numbers instead of one number, or None.
+        low, high: the physical range of the value (of each value of a tuple) in SI, None for no limit
+            on that side; low_open, high_open: whether that end is excluded.
     """
 
     unit: str
@@ -88,18 +97,55 @@ class Spec:
     group: str | None = None
     text: bool = False
     size: int | None = None
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+
+    def contains(self, value: float) -> bool:
+        """Whether a finite SI value lies in the range."""
+        if self.low is not None and not (value > self.low if self.low_open else value >= self.low):
+            return False
+        return self.high is None or (value < self.high if self.high_open else value <= self.high)
+
+    def range_text(self, suffix: Suffix | None = None) -> str:
+        """The range in words, in the unit of ``suffix`` (SI without): ``(0, 100] m``, ``[-180°, 180°]``,
+        ``≥ 0 kg``; ``""`` without limits."""
+        unit = suffix.unit if suffix is not None else self.unit
+        scale = suffix.scale if suffix is not None else 1.0
+
+        def number(v: float) -> str:
+            return format_number(v / scale) + ("°" if unit == "°" else "")
+
+        tail = "" if unit in ("°", "1", "") else f" {unit}"
+        if self.low is not None and self.high is not None:
+            return (f"{'(' if self.low_open else '['}{number(self.low)}, {number(self.high)}"
+                    f"{')' if self.high_open else ']'}{tail}")
+        if self.low is not None:
+            return f"{'>' if self.low_open else '≥'} {number(self.low)}{tail}"
+        if self.high is not None:
+            return f"{'<' if self.high_open else '≤'} {number(self.high)}{tail}"
+        return ""
+
+
+def format_number(value: float) -> str:
+    """A number for a message or a table: six significant digits, ``-`` for minus, never ``-0``."""
+    text = f"{value + 0.0:.6g}"
+    return "0" if text in ("-0", "0") else text
 
 
 def param(unit: str, doc: str, default: Any = dataclasses.MISSING, *, suffix: Suffix | None = None,
-          group: str | None = None, text: bool = False, size: int | None = None) -> Any:
+          group: str | None = None, text: bool = False, size: int | None = None, low: float | None = None,
+          high: float | None = None, low_open: bool = False, high_open: bool = False) -> Any:
     """A dataclass field with its :class:`Spec` (no ``default``: a required field).
 
-    A tuple default fixes ``size``; a string default makes the field ``text``.
+    A tuple default fixes ``size``; a string default makes the field ``text``. ``low``/``high``
+    (SI, ends included unless ``low_open``/``high_open``) are its physical range.
     """
     if isinstance(default, tuple):
         size = len(default)
     text = text or isinstance(default, str)
-    metadata = {"spec": Spec(unit, doc, suffix, group, text, size)}
+    metadata = {"spec": Spec(unit, doc, suffix, group, text, size, low, high, low_open, high_open)}
     if default is dataclasses.MISSING:
         return dataclasses.field(metadata=metadata)
     return dataclasses.field(default=default, metadata=metadata)
@@ -161,6 +207,56 @@ class Schema:
                 raise InvalidParametersError(f"{self.noun} {name} given twice (as {name} and {other})", name, value)
             out[name] = self._value(name, specs[name], value, scale)
         return out
+
+    def written(self, values: Mapping[str, object]) -> dict[str, Suffix]:
+        """Field name → the unit suffix it was written with, for the keys of ``values`` that used one
+        (``{"theta1_max": DEG}`` for ``theta1_max_deg = 80``): what messages speak in."""
+        out: dict[str, Suffix] = {}
+        for key in values:
+            if isinstance(key, str) and key not in self.specs:
+                base, _, tail = key.rpartition("_")
+                spec = self.specs.get(base)
+                if spec is not None and spec.suffix is not None and spec.suffix.text == tail:
+                    out[base] = spec.suffix
+        return out
+
+    def label(self, name: str, written: Mapping[str, Suffix] | None = None) -> str:
+        """The field as the user wrote it: ``theta1_max_deg`` if given in degrees, else ``theta1_max``."""
+        suffix = (written or {}).get(name)
+        return f"{self.subject}{name}_{suffix.text}" if suffix is not None else f"{self.subject}{name}"
+
+    def quantity(self, name: str, value: float, written: Mapping[str, Suffix] | None = None,
+                 suffix: Suffix | None = None) -> str:
+        """An SI value of field ``name`` in the unit it was written in (or ``suffix``'s): ``200°``,
+        ``1e+300 m``, ``0.5`` (dimensionless), six significant digits."""
+        unit_of = suffix if suffix is not None else (written or {}).get(name)
+        if unit_of is not None:
+            return format_number(value / unit_of.scale) + ("°" if unit_of.unit == "°" else f" {unit_of.unit}")
+        unit = self.specs[name].unit
+        return format_number(value) + ("" if unit in ("1", "") else f" {unit}")
+
+    def check_values(self, values: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> None:
+        """Every numeric field of ``values`` (SI) a finite number within its range (:class:`Spec`).
+
+        Raises:
+            InvalidParametersError: naming the field and its value as written, and the range in
+                the same unit ("L1 must lie in (0, 100] m, got 1e+300 m").
+        """
+        for name, spec in self.specs.items():
+            if spec.text or name not in values:
+                continue
+            value = values[name]
+            items = value if isinstance(value, tuple) else (value,)
+            for v in items:
+                if isinstance(v, bool) or not isinstance(v, (int, float)):
+                    raise InvalidParametersError(f"{self.label(name, written)} must be a number, got {v!r}", name, v)
+                if not math.isfinite(v):
+                    raise InvalidParametersError(f"{self.label(name, written)} must be finite, got {v}", name, v)
+                if not spec.contains(v):
+                    verb = "lie in" if spec.low is not None and spec.high is not None else "be"
+                    limits = spec.range_text((written or {}).get(name))
+                    raise InvalidParametersError(f"{self.label(name, written)} must {verb} {limits}, got "
+                                                 f"{self.quantity(name, v, written)}", name, v)
 
     def _resolve(self, key: object, value: object) -> tuple[str, float]:
         """(field name, scale to SI) of a key."""

@@ -22,7 +22,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ._config import DEG, Schema, param
+from ._config import DEG, Schema, Suffix, param
 from .errors import InvalidParametersError
 
 _DEG = DEG.scale
@@ -30,6 +30,10 @@ _DEG = DEG.scale
 #: The groups of :class:`DeltaParams`' fields, in the order the docs list them.
 GEOMETRY, INERTIA, ENVIRONMENT, WORKSPACE_LIMITS = "geometry", "inertia", "environment", "workspace_limits"
 GROUPS = (GEOMETRY, INERTIA, ENVIRONMENT, WORKSPACE_LIMITS)
+
+_MIN_LINK, _MAX_LENGTH, _MAX_BOX = 1e-4, 100.0, 1000.0  # [m]
+_MAX_MASS, _MAX_INERTIA = 1e4, 1e4  # [kg], [kg·m²]
+_TURN = 2.0 * math.pi  # [rad]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,52 +61,73 @@ class DeltaParams:
 
     # Declaration order is the order of the constructor's arguments, of as_dict() and of the
     # "known:" list in messages; the groups (not this order) are what the docs follow.
-    L1: float = param("m", "arm length, shaft axis to elbow", 0.620, group=GEOMETRY)
-    L2: float = param("m", "forearm length, elbow to platform joint", 0.880, group=GEOMETRY)
-    RA: float = param("m", "base radius, centre to motor shaft", 0.210, group=GEOMETRY)
-    RB: float = param("m", "platform radius, centre to platform joint", 0.050, group=GEOMETRY)
-    m1: float = param("kg", "mass of one arm", 2.213, group=INERTIA)
-    m2: float = param("kg", "mass of one forearm rod (a forearm is a pair of rods)", 0.6575, group=INERTIA)
-    mp: float = param("kg", "mass of the moving platform", 0.510, group=INERTIA)
-    payload: float = param("kg", "payload carried at the platform centre", 0.0, group=INERTIA)
-    m_elbow: float = param("kg", "point mass at each elbow (joint hardware)", 0.0, group=INERTIA)
-    I_motor: float = param("kg·m²", "rotor inertia of each motor about its shaft", 0.0, group=INERTIA)
-    r_mass: float = param("1", "lumped model: fraction of the forearm mass put at the elbow", 0.5, group=INERTIA)
-    g: float = param("m/s²", "gravitational acceleration (along −z)", 9.81, group=ENVIRONMENT)
+    # Physical ranges (checked before any maths, so that no overflow or degenerate geometry reaches
+    # the kinematics, the xacro or the solvers): lengths 0.1 mm … 100 m (a millimetre-scale delta to
+    # a crane), masses ≤ 1e4 kg, g ≤ 1000 m/s² (100 g), angles within one turn, the box within 1 km.
+    L1: float = param("m", "arm length, shaft axis to elbow", 0.620, group=GEOMETRY, low=_MIN_LINK, high=_MAX_LENGTH)
+    L2: float = param("m", "forearm length, elbow to platform joint", 0.880, group=GEOMETRY, low=_MIN_LINK,
+                      high=_MAX_LENGTH)
+    RA: float = param("m", "base radius, centre to motor shaft", 0.210, group=GEOMETRY, low=0.0, high=_MAX_LENGTH)
+    RB: float = param("m", "platform radius, centre to platform joint", 0.050, group=GEOMETRY, low=0.0,
+                      high=_MAX_LENGTH)
+    m1: float = param("kg", "mass of one arm", 2.213, group=INERTIA, low=0.0, high=_MAX_MASS)
+    m2: float = param("kg", "mass of one forearm rod (a forearm is a pair of rods)", 0.6575, group=INERTIA, low=0.0,
+                      high=_MAX_MASS)
+    mp: float = param("kg", "mass of the moving platform", 0.510, group=INERTIA, low=0.0, high=_MAX_MASS)
+    payload: float = param("kg", "payload carried at the platform centre", 0.0, group=INERTIA, low=0.0,
+                           high=_MAX_MASS)
+    m_elbow: float = param("kg", "point mass at each elbow (joint hardware)", 0.0, group=INERTIA, low=0.0,
+                           high=_MAX_MASS)
+    I_motor: float = param("kg·m²", "rotor inertia of each motor about its shaft", 0.0, group=INERTIA, low=0.0,
+                           high=_MAX_INERTIA)
+    r_mass: float = param("1", "lumped model: fraction of the forearm mass put at the elbow", 0.5, group=INERTIA,
+                          low=0.0, high=1.0)
+    g: float = param("m/s²", "gravitational acceleration (along −z)", 9.81, group=ENVIRONMENT, low=0.0, high=1000.0)
     motor_azimuths: tuple[float, float, float] = param(
         "rad", "azimuth of motors 1, 2, 3 about +z from +x", (150.0 * _DEG, 270.0 * _DEG, 30.0 * _DEG),
-        suffix=DEG, group=GEOMETRY)
+        suffix=DEG, group=GEOMETRY, low=-_TURN, high=_TURN)
     theta1_min: float = param("rad", "lowest motor angle of the workspace grid", -90.0 * _DEG, suffix=DEG,
-                              group=WORKSPACE_LIMITS)
+                              group=WORKSPACE_LIMITS, low=-math.pi, high=math.pi)
     theta1_max: float = param("rad", "highest motor angle of the workspace grid", 90.0 * _DEG, suffix=DEG,
-                              group=WORKSPACE_LIMITS)
+                              group=WORKSPACE_LIMITS, low=-math.pi, high=math.pi)
     theta1_step: float = param("rad", "motor-angle step of the workspace grid", 5.0 * _DEG, suffix=DEG,
-                               group=WORKSPACE_LIMITS)
+                               group=WORKSPACE_LIMITS, low=0.0, high=_TURN, low_open=True)
     theta2_min: float = param("rad", "passive elbow angle θ2, lower limit (exclusive)", 5.0 * _DEG, suffix=DEG,
-                              group=WORKSPACE_LIMITS)
+                              group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
     theta2_max: float = param("rad", "passive elbow angle θ2, upper limit (exclusive)", 175.0 * _DEG, suffix=DEG,
-                              group=WORKSPACE_LIMITS)
+                              group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
     theta3_min: float = param("rad", "passive forearm angle θ3, lower limit (exclusive)", 45.0 * _DEG, suffix=DEG,
-                              group=WORKSPACE_LIMITS)
+                              group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
     theta3_max: float = param("rad", "passive forearm angle θ3, upper limit (exclusive)", 135.0 * _DEG, suffix=DEG,
-                              group=WORKSPACE_LIMITS)
-    det_jx_min: float = param("1", "singularity threshold: |det J_x| must exceed it", 0.6, group=WORKSPACE_LIMITS)
+                              group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
+    # |det J_x| ≤ 1 for unit rows (Hadamard), |det J_θ| ≤ L1³
+    det_jx_min: float = param("1", "singularity threshold: |det J_x| must exceed it", 0.6, group=WORKSPACE_LIMITS,
+                              low=0.0, high=1.0)
     det_jtheta_min: float = param("m³", "singularity threshold: |det J_θ| must exceed it", 4e-3,
-                                  group=WORKSPACE_LIMITS)
-    x_min: float = param("m", "workspace box, lower x (exclusive)", -0.40, group=WORKSPACE_LIMITS)
-    x_max: float = param("m", "workspace box, upper x (exclusive)", 0.40, group=WORKSPACE_LIMITS)
-    y_min: float = param("m", "workspace box, lower y (exclusive)", -0.40, group=WORKSPACE_LIMITS)
-    y_max: float = param("m", "workspace box, upper y (exclusive)", 0.40, group=WORKSPACE_LIMITS)
-    z_min: float = param("m", "workspace box, lower z (exclusive)", -0.75, group=WORKSPACE_LIMITS)
-    z_max: float = param("m", "workspace box, upper z (exclusive)", -0.30, group=WORKSPACE_LIMITS)
+                                  group=WORKSPACE_LIMITS, low=0.0, high=_MAX_LENGTH**3)
+    x_min: float = param("m", "workspace box, lower x (exclusive)", -0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+                         high=_MAX_BOX)
+    x_max: float = param("m", "workspace box, upper x (exclusive)", 0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+                         high=_MAX_BOX)
+    y_min: float = param("m", "workspace box, lower y (exclusive)", -0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+                         high=_MAX_BOX)
+    y_max: float = param("m", "workspace box, upper y (exclusive)", 0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+                         high=_MAX_BOX)
+    z_min: float = param("m", "workspace box, lower z (exclusive)", -0.75, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+                         high=_MAX_BOX)
+    z_max: float = param("m", "workspace box, upper z (exclusive)", -0.30, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+                         high=_MAX_BOX)
 
     def __post_init__(self) -> None:
-        _validate(self)
+        _validate(vars(self))
 
     # -- construction ------------------------------------------------------------------
     def replace(self, **overrides: Any) -> DeltaParams:
-        """A copy with some fields changed (validated). ``<angle>_deg`` keys are accepted."""
-        return dataclasses.replace(self, **SCHEMA.normalise(overrides))
+        """A copy with some fields changed (validated). ``<angle>_deg`` keys are accepted; the errors
+        speak the unit each value was written in."""
+        values = SCHEMA.normalise(overrides)
+        _validate({**vars(self), **values}, SCHEMA.written(overrides))
+        return dataclasses.replace(self, **values)
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], base: DeltaParams | None = None) -> DeltaParams:
@@ -198,33 +223,14 @@ SCHEMA = Schema(DeltaParams, subject="", noun="parameter", table="robot", file_l
 """How :class:`DeltaParams` is written in files and overrides (:mod:`delta_pin._config`)."""
 
 
-def _validate(p: DeltaParams) -> None:
-    for name in SCHEMA.specs:
-        value = getattr(p, name)
-        if name == "motor_azimuths" and not (isinstance(value, tuple) and len(value) == 3):
-            raise InvalidParametersError(f"motor_azimuths must be a tuple of three angles in rad, got {value!r}",
-                                         name, value)
-        values = value if isinstance(value, tuple) else (value,)
-        for v in values:
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InvalidParametersError(f"{name} must be a number, got {v!r}", name, v)
-            if not math.isfinite(v):
-                raise InvalidParametersError(f"{name} must be finite, got {v}", name, v)
-    for name in ("L1", "L2"):
-        if getattr(p, name) <= 0.0:
-            raise InvalidParametersError(f"{name} must be > 0 m, got {getattr(p, name)}", name, getattr(p, name))
-    for name in ("RA", "RB"):
-        if getattr(p, name) < 0.0:
-            raise InvalidParametersError(f"{name} must be ≥ 0 m, got {getattr(p, name)}", name, getattr(p, name))
-    for name in ("m1", "m2", "mp", "payload", "m_elbow", "I_motor", "g", "det_jx_min", "det_jtheta_min"):
-        if getattr(p, name) < 0.0:
-            unit = SCHEMA.specs[name].unit
-            raise InvalidParametersError(
-                f"{name} must be ≥ 0 {unit}, got {getattr(p, name)}", name, getattr(p, name)
-            )
-    if not 0.0 <= p.r_mass <= 1.0:
-        raise InvalidParametersError(f"r_mass must lie in [0, 1], got {p.r_mass}", "r_mass", p.r_mass)
-    az = [a % (2.0 * math.pi) for a in p.motor_azimuths]
+def _validate(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> None:
+    """Check field values (SI) before any maths; messages in the units of ``written`` (:meth:`Schema.written`)."""
+    label, quantity = SCHEMA.label, SCHEMA.quantity
+    if not (isinstance(p["motor_azimuths"], tuple) and len(p["motor_azimuths"]) == 3):
+        raise InvalidParametersError(f"motor_azimuths must be a tuple of three angles in rad, got "
+                                     f"{p['motor_azimuths']!r}", "motor_azimuths", p["motor_azimuths"])
+    SCHEMA.check_values(p, written)
+    az = [a % (2.0 * math.pi) for a in p["motor_azimuths"]]
     for i in range(3):
         for j in range(i + 1, 3):
             gap = abs(az[i] - az[j])
@@ -233,22 +239,22 @@ def _validate(p: DeltaParams) -> None:
                     f"motor azimuths {i + 1} and {j + 1} coincide ({math.degrees(az[i]):.3f}° and "
                     f"{math.degrees(az[j]):.3f}°); the platform would be unconstrained",
                     "motor_azimuths",
-                    p.motor_azimuths,
+                    p["motor_azimuths"],
                 )
     for lo, hi in (("theta1_min", "theta1_max"), ("theta2_min", "theta2_max"), ("theta3_min", "theta3_max"),
                    ("x_min", "x_max"), ("y_min", "y_max"), ("z_min", "z_max")):
-        if not getattr(p, lo) < getattr(p, hi):
+        if not p[lo] < p[hi]:
+            # both in one unit: the one either was written in
+            unit = (written or {}).get(lo) or (written or {}).get(hi)
             raise InvalidParametersError(
-                f"{lo} ({getattr(p, lo)}) must be smaller than {hi} ({getattr(p, hi)})", lo, getattr(p, lo)
-            )
-    if p.theta1_step <= 0.0:
-        raise InvalidParametersError(f"theta1_step must be > 0 rad, got {p.theta1_step}", "theta1_step", p.theta1_step)
+                f"{label(lo, written)} ({quantity(lo, p[lo], written, unit)}) must be smaller than "
+                f"{label(hi, written)} ({quantity(hi, p[hi], written, unit)})", lo, p[lo])
     # The loops close somewhere on the central axis iff |RA − RB| ≤ L1 + L2 (the arm can
     # swing its elbow to any distance in [RA − L1, RA + L1] from the axis).
-    gap = abs(p.RA - p.RB)
-    if gap > p.L1 + p.L2:
+    gap = abs(p["RA"] - p["RB"])
+    if gap > p["L1"] + p["L2"]:
         raise InvalidParametersError(
-            f"the loops cannot close: |RA − RB| = {gap:.6g} m exceeds L1 + L2 = {p.L1 + p.L2:.6g} m",
+            f"the loops cannot close: |RA − RB| = {gap:.6g} m exceeds L1 + L2 = {p['L1'] + p['L2']:.6g} m",
             None,
             gap,
         )

@@ -75,12 +75,12 @@ def test_urdf_params_file(tmp_path, capsys):
 @pytest.mark.parametrize(
     "argv, fragments",
     [
-        (["urdf", "--set", "L1=-1"], ["L1 must be > 0 m, got -1.0"]),
+        (["urdf", "--set", "L1=-1"], ["L1 must lie in [0.0001, 100] m, got -1 m"]),
         (["urdf", "--set", "colour=3"], ["unknown parameter 'colour'"]),
         (["urdf", "--set", "L1"], ["NAME=VALUE"]),
         (["urdf", "--set", "L1=abc"], ["must be a number"]),
         (["urdf", "--mass-model", "foo"], ["invalid choice: 'foo'"]),
-        (["urdf", "--params", "missing.toml"], ["not found"]),
+        (["urdf", "--params", "missing.toml"], ["--params missing.toml: no such file"]),
         (["nonsense"], ["invalid choice"]),
         ([], ["required"]),
     ],

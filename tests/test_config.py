@@ -176,4 +176,4 @@ def test_the_cli_reports_a_directory_in_one_line(tmp_path, capsys):
     code = main(["urdf", "--params", str(tmp_path)])
     err = capsys.readouterr().err
     assert code == 2
-    assert err.strip().splitlines() == [f"delta-pin: error: parameter file {tmp_path} is a directory, not a file"]
+    assert err.strip().splitlines() == [f"delta-pin: error: --params {tmp_path}: is a directory, not a file"]

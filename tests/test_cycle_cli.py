@@ -73,7 +73,7 @@ def test_table_plot_and_options(tmp_path, capsys):
     (["--cycle-time", "1"], "--cycle-time applies only to --objective energy"),
     (["--objective", "energy", "--cycle-time", "-1"], "--cycle-time must be a finite number > 0"),
     (["--motor", "missing.toml"], "motor file not found"),
-    (["--set", "L1=-1"], "L1 must be > 0 m"),
+    (["--set", "L1=-1"], "L1 must lie in [0.0001, 100] m"),
     (["--payload", "-1"], "--payload must be a finite number ≥ 0"),
 ])
 def test_bad_input(tmp_path, capsys, extra, fragment):

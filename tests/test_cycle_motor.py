@@ -40,11 +40,11 @@ def test_from_toml_table_and_rpm(tmp_path):
 
 
 @pytest.mark.parametrize("values, message", [
-    ({**BASE, "peak_torque": -1.0}, "motor peak_torque must be > 0 N·m, got -1.0"),
-    ({**BASE, "continuous_torque": 7.0}, r"continuous_torque \(7.0 N·m\) must not exceed peak_torque"),
-    ({**BASE, "gear_ratio": 0.0}, "motor gear_ratio must be > 0"),
-    ({**BASE, "rotor_inertia": -1e-4}, "rotor_inertia must be ≥ 0"),
-    ({**BASE, "no_load_speed": float("inf")}, "must be a finite number"),
+    ({**BASE, "peak_torque": -1.0}, r"motor peak_torque must lie in \(0, 1e\+06\] N·m, got -1 N·m"),
+    ({**BASE, "continuous_torque": 7.0}, r"continuous_torque \(7 N·m\) must not exceed peak_torque \(6 N·m\)"),
+    ({**BASE, "gear_ratio": 0.0}, r"motor gear_ratio must lie in \[0.001, 10000\], got 0"),
+    ({**BASE, "rotor_inertia": -1e-4}, r"rotor_inertia must lie in \[0, 10\] kg·m²"),
+    ({**BASE, "no_load_speed": float("inf")}, "motor no_load_speed must be finite, got inf"),
     ({**BASE, "colour": 1}, "unknown motor parameter 'colour'"),
     ({**BASE, "peak_torque_rpm": 1.0}, "peak_torque is not a speed"),
     ({**BASE, "peak_torque": "strong"}, "must be a number"),

@@ -414,10 +414,10 @@ def test_cli_mjcf(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, fragment", [
-    (["mjcf", "--set", "L1=-1"], "L1 must be > 0 m, got -1.0"),
+    (["mjcf", "--set", "L1=-1"], "L1 must lie in [0.0001, 100] m, got -1 m"),
     (["mjcf", "--set", "colour=3"], "unknown parameter 'colour'"),
     (["mjcf", "--mass-model", "foo"], "invalid choice: 'foo'"),
-    (["mjcf", "--params", "missing.toml"], "not found"),
+    (["mjcf", "--params", "missing.toml"], "no such file"),
     (["mjcf", "--timestep", "0"], "timestep must be > 0 s"),
     (["mjcf", "--timestep", "x"], "invalid float value"),
     (["mjcf", "--set", "mp=0"], "massless"),

@@ -50,18 +50,18 @@ def test_assignments():
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        ({"L1": -1.0}, "L1 must be > 0 m, got -1.0"),
-        ({"L2": 0.0}, "L2 must be > 0 m"),
-        ({"RA": -0.1}, "RA must be ≥ 0 m"),
-        ({"m1": -2.0}, "m1 must be ≥ 0 kg, got -2.0"),
-        ({"payload": -0.1}, "payload must be ≥ 0 kg"),
+        ({"L1": -1.0}, r"L1 must lie in \[0.0001, 100\] m, got -1 m"),
+        ({"L2": 0.0}, r"L2 must lie in \[0.0001, 100\] m, got 0 m"),
+        ({"RA": -0.1}, r"RA must lie in \[0, 100\] m"),
+        ({"m1": -2.0}, r"m1 must lie in \[0, 10000\] kg, got -2 kg"),
+        ({"payload": -0.1}, r"payload must lie in \[0, 10000\] kg"),
         ({"r_mass": 1.5}, r"r_mass must lie in \[0, 1\], got 1.5"),
         ({"L1": float("nan")}, "L1 must be finite"),
         ({"g": float("inf")}, "g must be finite"),
         ({"RA": 3.0, "RB": 0.0}, "the loops cannot close: .* exceeds L1 \\+ L2 = 1.5 m"),
         ({"motor_azimuths": (0.0, 0.0, 2.0)}, "motor azimuths 1 and 2 coincide"),
         ({"theta2_min": 2.0, "theta2_max": 1.0}, "theta2_min .* must be smaller than theta2_max"),
-        ({"theta1_step": 0.0}, "theta1_step must be > 0"),
+        ({"theta1_step": 0.0}, r"theta1_step must lie in \(0, 6.28319\] rad, got 0 rad"),
         ({"wheels": 4}, "unknown parameter 'wheels'"),
         ({"L1": "long"}, "L1 must be a number, got 'long'"),
         ({"L1_deg": 3.0}, "L1 is not an angle"),
@@ -71,6 +71,47 @@ def test_assignments():
 def test_invalid(overrides, message):
     with pytest.raises(InvalidParametersError, match=message):
         DeltaParams().replace(**overrides)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    # the overflow: every parameter has a physical range, checked before any maths
+    ({"L1": 1e300}, r"L1 must lie in \[0.0001, 100\] m, got 1e\+300 m"),
+    ({"L2": 1e-300}, r"L2 must lie in \[0.0001, 100\] m, got 1e-300 m"),
+    ({"mp": 1e5}, r"mp must lie in \[0, 10000\] kg, got 100000 kg"),
+    ({"I_motor": 1e300}, r"I_motor must lie in \[0, 10000\] kg·m², got 1e\+300 kg·m²"),
+    ({"g": 1e4}, r"g must lie in \[0, 1000\] m/s², got 10000 m/s²"),
+    ({"x_max": 1e9}, r"x_max must lie in \[-1000, 1000\] m"),
+    ({"det_jtheta_min": 1e7}, r"det_jtheta_min must lie in \[0, 1e\+06\] m³"),
+    # a dimensionless limit has no unit after it (not "≥ 0 1")
+    ({"det_jx_min": -1.0}, r"^det_jx_min must lie in \[0, 1\], got -1$"),
+    # in the unit the user wrote, with six significant digits (not 0.17453292519943295 rad)
+    ({"theta1_min_deg": 10, "theta1_max_deg": 5}, r"^theta1_min_deg \(10°\) must be smaller than theta1_max_deg \(5°\)$"),
+    ({"theta1_min_deg": 100}, r"^theta1_min_deg \(100°\) must be smaller than theta1_max \(90°\)$"),
+    ({"theta1_max": 0.1, "theta1_min": 0.2}, r"^theta1_min \(0.2 rad\) must be smaller than theta1_max \(0.1 rad\)$"),
+    ({"theta1_max_deg": 200}, r"^theta1_max_deg must lie in \[-180°, 180°\], got 200°$"),
+    ({"motor_azimuths_deg": (0, 120, 1000)}, r"^motor_azimuths_deg must lie in \[-360°, 360°\], got 1000°$"),
+    ({"theta1_step_deg": -1}, r"^theta1_step_deg must lie in \(0°, 360°\], got -1°$"),
+])
+def test_physical_ranges_in_the_unit_written(overrides, message):
+    with pytest.raises(InvalidParametersError, match=message):
+        DeltaParams().replace(**overrides)
+
+
+def test_every_numeric_field_has_a_physical_range_containing_its_default():
+    from delta_pin.params import SCHEMA
+
+    defaults = DeltaParams()
+    for name, spec in SCHEMA.specs.items():
+        assert spec.low is not None and spec.high is not None, name
+        values = getattr(defaults, name)
+        for v in values if isinstance(values, tuple) else (values,):
+            assert spec.contains(v), name
+        # the ends are what the message says: just outside each is refused, just inside accepted
+        for end, step in ((spec.low, -1.0), (spec.high, 1.0)):
+            outside = end + step * max(1e-9, 1e-9 * abs(end))
+            inside = end - step * max(1e-9, 1e-9 * abs(end))
+            assert not spec.contains(outside), name
+            assert spec.contains(inside), name
 
 
 def test_error_carries_the_value():

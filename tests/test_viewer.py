@@ -710,7 +710,7 @@ def test_cli_writes_html_for_a_line_and_a_pose(tmp_path, capsys):
           "--html", "x.html"], ["vmax must be > 0 m/s, got -1.0"]),
         (["--trajectory", "3", "--html", "x.html", "--no-wait"], ["--no-wait and --open are for the live viewer"]),
         (["--position", "0", "0"], ["expected 3 arguments"]),
-        (["--set", "L2=-1", "--html", "x.html"], ["L2 must be > 0 m"]),
+        (["--set", "L2=-1", "--html", "x.html"], ["L2 must lie in [0.0001, 100] m"]),
     ],
 )
 def test_cli_bad_input_is_one_line_exit_2(argv, fragments, tmp_path, capsys, monkeypatch):

@@ -5,7 +5,9 @@ codes; the subcommands import their shared parts from here, never from :mod:`del
 the dependency runs one way (``cli`` → ``commands``).
 
 Each subcommand module has ``register(subparsers)`` and imports the heavy library parts inside
-its handler, so ``--help`` stays fast.
+its handler, so ``--help`` stays fast. The promise every subcommand keeps (exit 2 and one line for a
+bad input, no partial output file, a resource budget, progress) and the parts that keep it are in
+:mod:`delta_pin.commands._io`, re-exported here.
 """
 
 from __future__ import annotations
@@ -18,6 +20,28 @@ from typing import TYPE_CHECKING, TypeAlias
 
 from ..description import MASS_MODELS
 from ..params import DeltaParams
+from ._io import (
+    DEFAULT_MAX_MEMORY_GB,
+    DEFAULT_MAX_SAMPLES,
+    FORMATS,
+    PROGRESS_DELAY_S,
+    Budget,
+    OutputFile,
+    Outputs,
+    UsageError,
+    add_budget_options,
+    check_count,
+    check_range,
+    fixed,
+    input_file,
+    json_text,
+    no_negative_zero,
+    output_dir,
+    output_file,
+    progress_bar,
+    progress_callback,
+    write_csv,
+)
 
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
     from ..trajectory import Trajectory
@@ -28,9 +52,38 @@ Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 LINE_OPTIONS = ("start", "end", "vmax", "amax")
 """The options of a straight-line trajectory (``--start X Y Z --end X Y Z --vmax V --amax A``)."""
 
-
-class UsageError(Exception):
-    """A command-line usage problem (reported in one line, exit 2)."""
+__all__ = [
+    "DEFAULT_MAX_MEMORY_GB",
+    "DEFAULT_MAX_SAMPLES",
+    "FORMATS",
+    "LINE_OPTIONS",
+    "PROGRESS_DELAY_S",
+    "Budget",
+    "OutputFile",
+    "Outputs",
+    "Subparsers",
+    "UsageError",
+    "add_budget_options",
+    "add_robot_options",
+    "add_trajectory_options",
+    "check_count",
+    "check_range",
+    "fixed",
+    "given_line_options",
+    "input_file",
+    "json_text",
+    "missing_line_options",
+    "no_negative_zero",
+    "output_dir",
+    "output_file",
+    "progress_bar",
+    "progress_callback",
+    "robot_params",
+    "trajectory_from_args",
+    "write_csv",
+    "write_output",
+    "write_text",
+]
 
 
 def add_robot_options(parser: argparse.ArgumentParser, mass_model: bool = True) -> None:
@@ -98,21 +151,31 @@ def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: f
 
 
 def robot_params(args: argparse.Namespace) -> DeltaParams:
-    """The parameters an invocation asks for: defaults, then ``--params``, then ``--set``."""
-    params = DeltaParams.from_toml(args.params) if args.params else DeltaParams()
+    """The parameters an invocation asks for: defaults, then ``--params`` (checked by :func:`input_file`),
+    then ``--set``."""
+    path = input_file(args.params, "--params")
+    params = DeltaParams.from_toml(path) if path is not None else DeltaParams()
     return params.with_assignments(args.assignments)
 
 
-def write_text(text: str, output: Path | None) -> None:
-    """Write ``text`` to ``output``, or to stdout without one."""
+def write_text(text: str, output: Path | None, kind: str = "urdf", option: str = "-o/--output") -> None:
+    """Write ``text`` to ``output`` (all or nothing, an extension of ``kind``), or to stdout without one."""
     if output is None:
         sys.stdout.write(text)
         return
-    write_output(output, lambda path: path.write_text(text, encoding="utf-8"))
+    outputs = Outputs()
+    spec = outputs.add(output, option, kind)
+    assert spec is not None
+    with outputs:
+        outputs.write(spec, lambda path: path.write_text(text, encoding="utf-8"))
 
 
 def write_output(path: Path, writer: Callable[[Path], object], *, prog: str | None = None) -> None:
-    """Run ``writer(path)``; an ``OSError`` (no such directory, no permission, …) becomes one line.
+    """Run ``writer`` on a temporary file next to ``path`` and rename it into place on success.
+
+    A one-file :class:`Outputs` (any extension). Commands with several files, or with computing still
+    to do, declare them on an :class:`Outputs` first instead, so that nothing is computed for an
+    output that cannot be written and a failure leaves none of them.
 
     Args:
         writer: writes the file, e.g. ``lambda p: np.savetxt(p, table)`` or a figure's save.
@@ -122,8 +185,13 @@ def write_output(path: Path, writer: Callable[[Path], object], *, prog: str | No
     Raises:
         UsageError: ``cannot write PATH: REASON``.
     """
+    outputs = Outputs()
     try:
-        writer(path)
-    except OSError as exc:
-        prefix = f"{prog}: error: " if prog else ""
-        raise UsageError(f"{prefix}cannot write {path}: {exc.strerror}") from None
+        spec = outputs.add(Path(path), "output", "any")
+        assert spec is not None
+        with outputs:
+            outputs.write(spec, writer)
+    except UsageError as exc:
+        if prog:
+            raise UsageError(f"{prog}: error: {exc}") from None
+        raise

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._config import RPM, Schema, param
+from .._config import RPM, Schema, Suffix, param
 from ..errors import InvalidParametersError
 from ..params import DeltaParams
 
@@ -46,30 +46,37 @@ class MotorParams:
     (``delta_pin/data/motors/example.toml``).
     """
 
-    peak_torque: float = param("N·m", "peak (stall) torque of the motor")
-    continuous_torque: float = param("N·m", "continuous (rated) torque of the motor")
-    no_load_speed: float = param("rad/s", "motor speed at which the envelope reaches zero torque", suffix=RPM)
-    motor_constant: float = param("N·m/√W", "motor constant k_m = k_t/√R (copper losses (τ/k_m)² W)")
-    gear_ratio: float = param("1", "gear ratio G = motor speed / arm speed", 1.0)
-    rotor_inertia: float = param("kg·m²", "rotor (+ gearbox input) inertia about the motor shaft", 0.0)
+    # Physical ranges, checked before any maths: up to a 1e6 N·m servo, 1e5 rad/s (about 1e6 rpm) at
+    # the motor, a 1e4:1 gearbox (below 1: a speed-up).
+    peak_torque: float = param("N·m", "peak (stall) torque of the motor", low=0.0, low_open=True, high=1e6)
+    continuous_torque: float = param("N·m", "continuous (rated) torque of the motor", low=0.0, low_open=True,
+                                     high=1e6)
+    no_load_speed: float = param("rad/s", "motor speed at which the envelope reaches zero torque", suffix=RPM,
+                                 low=0.0, low_open=True, high=1e5)
+    motor_constant: float = param("N·m/√W", "motor constant k_m = k_t/√R (copper losses (τ/k_m)² W)", low=0.0,
+                                  low_open=True, high=1e3)
+    gear_ratio: float = param("1", "gear ratio G = motor speed / arm speed", 1.0, low=1e-3, high=1e4)
+    rotor_inertia: float = param("kg·m²", "rotor (+ gearbox input) inertia about the motor shaft", 0.0, low=0.0,
+                                 high=10.0)
     name: str = param("", "a label for reports", "motor")
 
     def __post_init__(self) -> None:
-        _validate(self)
+        _validate(vars(self))
 
     # -- construction ------------------------------------------------------------------
     def replace(self, **overrides: Any) -> MotorParams:
-        """A copy with some fields changed (validated). ``<speed>_rpm`` keys are accepted."""
-        return dataclasses.replace(self, **SCHEMA.normalise(overrides))
+        """A copy with some fields changed (validated). ``<speed>_rpm`` keys are accepted; the errors
+        speak the unit each value was written in."""
+        return MotorParams.from_dict(overrides, self)
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], base: MotorParams | None = None) -> MotorParams:
         """Motor parameters from a mapping of field names to values (on top of ``base``, if given)."""
         normalised = SCHEMA.normalise(values)
-        if base is not None:
-            return dataclasses.replace(base, **normalised)
-        SCHEMA.check_complete(normalised)
-        return cls(**normalised)
+        if base is None:
+            SCHEMA.check_complete(normalised)
+        _validate({**(vars(base) if base is not None else {}), **normalised}, SCHEMA.written(values))
+        return cls(**normalised) if base is None else dataclasses.replace(base, **normalised)
 
     @classmethod
     def from_toml(cls, path: str | Path, base: MotorParams | None = None) -> MotorParams:
@@ -130,25 +137,16 @@ SCHEMA = Schema(MotorParams, subject="motor ", noun="motor parameter", table="mo
 """How :class:`MotorParams` is written in files and overrides (:mod:`delta_pin._config`)."""
 
 
-def _validate(m: MotorParams) -> None:
-    for name, spec in SCHEMA.specs.items():
-        if spec.text:
-            continue
-        v = getattr(m, name)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise InvalidParametersError(f"motor {name} must be a finite number, got {v!r}", name, v)
-    for name in ("peak_torque", "continuous_torque", "no_load_speed", "gear_ratio", "motor_constant"):
-        if getattr(m, name) <= 0.0:
-            unit = SCHEMA.specs[name].unit
-            raise InvalidParametersError(f"motor {name} must be > 0 {unit}, got {getattr(m, name)}", name,
-                                         getattr(m, name))
-    if m.rotor_inertia < 0.0:
-        raise InvalidParametersError(f"motor rotor_inertia must be ≥ 0 kg·m², got {m.rotor_inertia}",
-                                     "rotor_inertia", m.rotor_inertia)
-    if m.continuous_torque > m.peak_torque:
+def _validate(m: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> None:
+    """Check field values (SI) before any maths; messages in the units of ``written``."""
+    if not isinstance(m.get("name", ""), str):
+        raise InvalidParametersError(f"motor name must be a string, got {m['name']!r}", "name", m["name"])
+    SCHEMA.check_values(m, written)
+    if m["continuous_torque"] > m["peak_torque"]:
         raise InvalidParametersError(
-            f"motor continuous_torque ({m.continuous_torque} N·m) must not exceed peak_torque ({m.peak_torque} N·m)",
-            "continuous_torque", m.continuous_torque)
+            f"motor continuous_torque ({SCHEMA.quantity('continuous_torque', m['continuous_torque'])}) must not "
+            f"exceed peak_torque ({SCHEMA.quantity('peak_torque', m['peak_torque'])})",
+            "continuous_torque", m["continuous_torque"])
 
 
 # ---------------------------------------------------------------------------- metrics

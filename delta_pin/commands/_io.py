@@ -1,0 +1,485 @@
+"""The command line's promise, and the parts every subcommand uses to keep it.
+
+**The promise.** A bad input gives exit code 2 and one line on stderr naming the value and the
+limit, never a traceback, and leaves no output file behind (not even a partial one); a good one
+writes every file it was asked for, or none. Every subcommand keeps it with these parts, in this
+order:
+
+1. **Options** are checked first, their limits stated (:func:`check_range`, :func:`check_count`).
+2. **Input files** (:func:`input_file`): missing, a directory, not a regular file (a FIFO would
+   block), unreadable → one line naming the option and the path.
+3. **Output files** are declared on an :class:`Outputs` before anything is computed
+   (:meth:`Outputs.add`): the extension must name the format the command writes (:data:`FORMATS`),
+   the target may not be a directory or a special file, two options may not name one file. Entering
+   the ``with outputs:`` block reserves a temporary file next to each target (proving that the
+   directory exists and is writable); :meth:`Outputs.write` fills it, and leaving the block renames
+   them all into place, or, on any exception (a package error, Ctrl-C), removes them. An output
+   directory (``validate --out``) is checked by :func:`output_dir`.
+4. **Resources** are estimated before anything large is allocated and checked against the
+   :class:`Budget` of ``--max-samples N`` (default :data:`DEFAULT_MAX_SAMPLES`) and
+   ``--max-memory-gb G`` (default :data:`DEFAULT_MAX_MEMORY_GB`); above it the command refuses,
+   naming the estimate and the option that raises the budget.
+5. **Progress** of anything that may run longer than a second: :func:`progress_bar`, a tqdm bar
+   on stderr that appears only on a terminal and only after :data:`PROGRESS_DELAY_S`.
+
+Numbers written for people or programs never show ``-0`` (:func:`no_negative_zero`,
+:func:`json_text`, :func:`fixed`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import os
+import stat
+import sys
+import tempfile
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+
+class UsageError(Exception):
+    """A command-line usage problem (reported in one line, exit 2)."""
+
+
+# ---------------------------------------------------------------------------- option values
+def check_range(option: str, value: float | None, low: float | None = None, high: float | None = None, *,
+                unit: str = "", low_open: bool = True, high_open: bool = False) -> float | None:
+    """``value`` (None: the option was not given) if finite and within its limits, else :class:`UsageError`.
+
+    The limits are stated in the message: ``--fps must lie in (0, 1000] frames/s, got 1e+06``.
+
+    Args:
+        low, high: the limits (None: no limit on that side); low_open/high_open: exclusive ends.
+        unit: the option's unit, for the message.
+    """
+    if value is None:
+        return None
+    inside = math.isfinite(value)
+    if inside and low is not None:
+        inside = value > low if low_open else value >= low
+    if inside and high is not None:
+        inside = value < high if high_open else value <= high
+    if inside:
+        return value
+    suffix = f" {unit}" if unit else ""
+    if low is not None and high is not None:
+        limit = f"lie in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}{suffix}"
+    elif low is not None:
+        limit = f"be {'>' if low_open else '≥'} {low:g}{suffix}"
+    elif high is not None:
+        limit = f"be {'<' if high_open else '≤'} {high:g}{suffix}"
+    else:
+        limit = "be finite"
+    raise UsageError(f"{option} must {limit}, got {value:.6g}")
+
+
+def check_count(option: str, value: int | None, low: int = 1, high: int | None = None) -> int | None:
+    """An integer option within ``[low, high]`` (None: not given), else :class:`UsageError` naming the limits."""
+    if value is None:
+        return None
+    if value < low or (high is not None and value > high):
+        limit = f"between {low} and {high}" if high is not None else f"at least {low}"
+        raise UsageError(f"{option} must be {limit}, got {value}")
+    return value
+
+
+# ---------------------------------------------------------------------------- input files
+def input_file(path: Path | None, option: str) -> Path | None:
+    """``path`` if it names a readable regular file (None: the option was not given).
+
+    Raises:
+        UsageError: ``--params DIR: is a directory, not a file`` and the like, before anything runs.
+    """
+    if path is None:
+        return None
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise UsageError(f"{option} {path}: no such file") from None
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: cannot read it: {exc.strerror}") from None
+    if stat.S_ISDIR(info.st_mode):
+        raise UsageError(f"{option} {path}: is a directory, not a file")
+    if not stat.S_ISREG(info.st_mode):  # a FIFO or a device would block or never end
+        raise UsageError(f"{option} {path}: is not a regular file")
+    try:
+        with path.open("rb"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: cannot read it: {exc.strerror}") from None
+    return path
+
+
+# ---------------------------------------------------------------------------- output files
+FORMATS: Mapping[str, tuple[str, ...]] = {
+    "csv": ("csv",),
+    "npz": ("npz",),
+    "figure": ("png", "svg", "pdf"),
+    "json": ("json",),
+    "html": ("html", "htm"),
+    "urdf": ("urdf", "xml"),
+    "mjcf": ("xml", "mjcf"),
+    "markdown": ("md",),
+    "any": (),
+}
+"""Output kind → the file extensions (lower case, no dot) that name it; the first is the usual one
+(``"any"``: the caller chose the format, any name goes). A figure is written in the format its
+extension names."""
+
+
+@dataclass(frozen=True)
+class OutputFile:
+    """A checked output target.
+
+    Attributes:
+        path: the file as given; option: the option that named it (for messages); kind: a key of
+            :data:`FORMATS`.
+    """
+
+    path: Path
+    option: str
+    kind: str
+
+    @property
+    def format(self) -> str:
+        """The format its extension names, e.g. ``"png"``."""
+        return self.path.suffix.lower().lstrip(".")
+
+    @property
+    def target(self) -> Path:
+        """The file a rename replaces: the path itself, or where it points if it is a symbolic link."""
+        return self.path.resolve() if self.path.is_symlink() else self.path
+
+
+def output_file(path: Path, option: str, kind: str) -> OutputFile:
+    """Check an output path before anything is computed (its directory is proven writable on reservation).
+
+    Raises:
+        UsageError: an extension that does not name the kind's format, an existing directory or
+            special file at the path, a parent that is missing or not a directory.
+    """
+    if kind not in FORMATS:
+        raise ValueError(f"unknown output kind {kind!r}")  # a programming error, not a user input
+    spec = OutputFile(Path(path), option, kind)
+    allowed = FORMATS[kind]
+    wanted = f" ending in .{allowed[0]}" if allowed else ""
+    if str(path).endswith(("/", os.sep)) or spec.path.name in ("", ".", ".."):
+        raise UsageError(f"{option} {path}: names a directory; give a file name{wanted}")
+    if allowed and spec.format not in allowed:
+        names = " or ".join(f".{e}" for e in allowed)
+        got = f"'.{spec.format}'" if spec.format else "no extension"
+        raise UsageError(f"{option} {path}: a {kind} file needs the extension {names}, got {got}")
+    target = spec.target
+    try:
+        info = target.stat()
+    except FileNotFoundError:
+        info = None
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: cannot write it: {exc.strerror}") from None
+    if info is not None:
+        if stat.S_ISDIR(info.st_mode):
+            raise UsageError(f"{option} {path}: is a directory; give a file name{wanted}")
+        if not stat.S_ISREG(info.st_mode):
+            raise UsageError(f"{option} {path}: exists and is not a regular file")
+    parent = target.parent
+    if not parent.exists():
+        raise UsageError(f"{option} {path}: no such directory {parent}")
+    if not parent.is_dir():
+        raise UsageError(f"{option} {path}: {parent} is not a directory")
+    return spec
+
+
+def output_dir(path: Path, option: str) -> Path:
+    """Check an output directory (it may not exist yet): creatable or writable, before anything runs.
+
+    Raises:
+        UsageError: the path is a file, or its nearest existing ancestor is not a writable directory.
+    """
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise UsageError(f"{option} {path}: exists and is not a directory")
+    existing = path
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise UsageError(f"{option} {path}: {existing} is not a directory")
+    try:  # os.access says yes to root even on a read-only file system: try it
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: cannot write in {existing}: {exc.strerror}") from None
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+class Outputs:
+    """The output files of one command, written all or nothing.
+
+    Declare every file before computing (:meth:`add`), compute and write inside ``with outputs:``::
+
+        outputs = Outputs()
+        csv = outputs.add(args.output, "-o/--output", "csv")
+        plot = outputs.add(args.plot, "--plot", "figure")      # None when not asked for
+        with outputs:                                         # reserves a temporary file per target
+            table = compute()
+            outputs.write(csv, lambda path: write_csv(path, COLUMNS, table))
+            if plot:
+                outputs.write(plot, lambda path: draw(path))
+        # here every file is in place; after an exception, none is
+
+    Each temporary file sits in its target's directory (``.NAME.XXXX.tmp.EXT``, keeping the
+    extension, so a figure's format follows it), so the final rename is atomic; it gets the
+    permissions a new file would get (the umask's). A file declared but not written is not created.
+    """
+
+    def __init__(self) -> None:
+        self._files: list[OutputFile] = []
+        self._temps: dict[OutputFile, Path] = {}
+        self._written: set[OutputFile] = set()
+        self._open = False
+
+    def add(self, path: Path | None, option: str, kind: str) -> OutputFile | None:
+        """Declare an output (None when the option was not given); checked at once (:func:`output_file`).
+
+        Raises:
+            UsageError: as :func:`output_file`, or two options naming the same file.
+        """
+        if path is None:
+            return None
+        if self._open:
+            raise RuntimeError("declare every output before entering the block")  # a programming error
+        spec = output_file(path, option, kind)
+        for other in self._files:
+            if os.path.abspath(other.target) == os.path.abspath(spec.target):
+                raise UsageError(f"{option} and {other.option} name the same file {path}")
+        self._files.append(spec)
+        return spec
+
+    @property
+    def files(self) -> tuple[OutputFile, ...]:
+        return tuple(self._files)
+
+    def __enter__(self) -> Outputs:
+        self._open = True
+        try:
+            for spec in self._files:
+                target = spec.target
+                try:
+                    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}",
+                                                dir=target.parent)
+                except OSError as exc:
+                    raise UsageError(f"{spec.option} {spec.path}: cannot write in {target.parent}: "
+                                     f"{exc.strerror}") from None
+                os.close(fd)
+                self._temps[spec] = Path(name)
+        except BaseException:
+            self._discard()
+            raise
+        return self
+
+    def write(self, spec: OutputFile, writer: Callable[[Path], object]) -> None:
+        """Run ``writer(path)`` on the reserved temporary file of ``spec`` (renamed into place on success).
+
+        Raises:
+            UsageError: ``cannot write PATH: REASON`` for an ``OSError`` of the writer (disk full, …).
+        """
+        if spec not in self._temps:
+            raise RuntimeError(f"{spec.path} was not declared or the block was not entered")
+        try:
+            writer(self._temps[spec])
+        except OSError as exc:
+            raise UsageError(f"cannot write {spec.path}: {exc.strerror or exc}") from None
+        self._written.add(spec)
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self._open = False
+        if kind is not None:
+            self._discard()
+            return
+        mode = 0o666 & ~_umask()
+        try:
+            for spec, temp in list(self._temps.items()):
+                if spec not in self._written:
+                    continue
+                os.chmod(temp, mode)
+                os.replace(temp, spec.target)
+                del self._temps[spec]
+        except OSError as exc:
+            self._discard()
+            raise UsageError(f"cannot write {spec.path}: {exc.strerror or exc}") from None
+        self._discard()
+
+    def _discard(self) -> None:
+        for temp in self._temps.values():
+            with contextlib.suppress(FileNotFoundError):
+                temp.unlink()
+        self._temps.clear()
+        self._written.clear()
+
+
+# ---------------------------------------------------------------------------- writers
+def no_negative_zero(values: np.ndarray) -> np.ndarray:
+    """``values`` with every −0.0 turned into 0.0 (x + 0.0 does exactly that, and nothing else)."""
+    return np.asarray(values, dtype=float) + 0.0
+
+
+def fixed(value: float, spec: str) -> str:
+    """``format(value, spec)`` without a minus sign on a result that shows only zeros (``-0.000``)."""
+    text = format(value, spec)
+    if text.lstrip().startswith("-") and not any(c in "123456789" for c in text.split("e")[0]):
+        text = text.replace("-", " " if text.startswith(" ") else "", 1)
+    return text
+
+
+def _clean(obj: Any) -> Any:
+    if isinstance(obj, float):
+        if not math.isfinite(obj):
+            raise UsageError(f"internal error: a non-finite value {obj} in the output")  # never written silently
+        return obj + 0.0
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    return obj
+
+
+def json_text(data: Any, *, indent: int | None = None) -> str:
+    """``data`` as JSON text ending in a newline: no −0, no NaN or infinity (JSON has none)."""
+    return json.dumps(_clean(data), indent=indent) + "\n"
+
+
+def write_csv(path: Path, columns: Sequence[str], table: np.ndarray, *,
+              progress: Callable[[int], None] | None = None, chunk: int = 20_000) -> None:
+    """A CSV with a header row and ``table`` (N, len(columns)) at full precision (``%.17g``), no −0.
+
+    Raises:
+        UsageError: a non-finite value (never written silently).
+    """
+    table = np.asarray(table, dtype=float)
+    if table.ndim != 2 or table.shape[1] != len(columns):
+        raise ValueError(f"table of shape {table.shape} for {len(columns)} columns")  # a programming error
+    if not np.all(np.isfinite(table)):
+        raise UsageError("internal error: non-finite values in the result")
+    with open(path, "w", encoding="utf-8", newline="\n") as file:
+        file.write(",".join(columns) + "\n")
+        for start in range(0, len(table), chunk):
+            np.savetxt(file, no_negative_zero(table[start:start + chunk]), delimiter=",", fmt="%.17g")
+            if progress is not None:
+                progress(min(start + chunk, len(table)))
+
+
+# ---------------------------------------------------------------------------- resource budget
+DEFAULT_MAX_SAMPLES = 10_000_000
+"""Default ``--max-samples``: what a command may evaluate (trajectory samples, grid points, cells, …)."""
+
+DEFAULT_MAX_MEMORY_GB = 4.0
+"""Default ``--max-memory-gb``: the memory a command's arrays may take, by its estimate [GB = 1e9 bytes]."""
+
+
+def _budget_count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number ≥ 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number ≥ 1, got {value}")
+    return value
+
+
+def _budget_gb(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of GB > 0, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"must be a finite number of GB > 0, got {text!r}")
+    return value
+
+
+def add_budget_options(parser: argparse.ArgumentParser) -> None:
+    """``--max-samples N`` and ``--max-memory-gb G``: the budget :meth:`Budget.from_args` reads."""
+    group = parser.add_argument_group("resource budget (checked against an estimate before computing)")
+    group.add_argument("--max-samples", type=_budget_count, default=DEFAULT_MAX_SAMPLES, metavar="N",
+                       help=f"refuse to evaluate more samples than this (default {DEFAULT_MAX_SAMPLES:,})")
+    group.add_argument("--max-memory-gb", type=_budget_gb, default=DEFAULT_MAX_MEMORY_GB, metavar="G",
+                       help=f"refuse to need more memory than this, in GB (default {DEFAULT_MAX_MEMORY_GB:g})")
+
+
+@dataclass(frozen=True)
+class Budget:
+    """What a command may spend: samples evaluated and memory [bytes] of its arrays."""
+
+    max_samples: int = DEFAULT_MAX_SAMPLES
+    max_memory_gb: float = DEFAULT_MAX_MEMORY_GB
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> Budget:
+        return cls(args.max_samples, args.max_memory_gb)
+
+    def check(self, what: str, *, samples: float = 0.0, memory_bytes: float = 0.0, advice: str = "") -> None:
+        """Refuse unless the estimate fits the budget.
+
+        Args:
+            what: what is estimated, e.g. ``"the trajectory (dt = 1e-07 s)"``.
+            samples, memory_bytes: the estimate (may be huge or infinite: it is never allocated).
+            advice: what else would bring it down, e.g. ``"a larger --dt"``.
+
+        Raises:
+            UsageError: naming the estimate, the budget and the option that raises it.
+        """
+        other = f", or {advice}" if advice else ""
+        if not samples <= self.max_samples:  # NaN and inf refuse too
+            raise UsageError(f"{what} needs about {samples:.3g} samples, more than the budget of "
+                             f"{self.max_samples:,} (raise it with --max-samples N{other})")
+        gb = memory_bytes / 1e9
+        if not gb <= self.max_memory_gb:
+            raise UsageError(f"{what} needs about {gb:.3g} GB of memory, more than the budget of "
+                             f"{self.max_memory_gb:g} GB (raise it with --max-memory-gb G{other})")
+
+
+# ---------------------------------------------------------------------------- progress
+PROGRESS_DELAY_S = 1.0
+"""A progress bar appears only once its task has run this long [s] (shorter tasks draw nothing)."""
+
+
+@contextlib.contextmanager
+def progress_bar(desc: str, total: float, unit: str = "it") -> Iterator[Callable[[float], None]]:
+    """``update(done)``: a tqdm bar on stderr for a task of ``total`` units, closed on exit.
+
+    Only on a terminal (a pipe, a log file, the tests get nothing) and only after
+    :data:`PROGRESS_DELAY_S` seconds; ``done`` is the units finished so far (never decreasing).
+    """
+    if not sys.stderr.isatty():
+        yield lambda done: None
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit=unit, unit_scale=True, file=sys.stderr, leave=False,
+               delay=PROGRESS_DELAY_S, dynamic_ncols=True)
+
+    def update(done: float) -> None:
+        bar.update(done - bar.n)
+
+    try:
+        yield update
+    finally:
+        bar.close()
+
+
+def progress_callback(update: Callable[[float], None], offset: float = 0.0) -> Callable[[int, int], None]:
+    """A library ``progress(done, total)`` callback feeding ``update(offset + done)``."""
+    return lambda done, total: update(offset + done)
