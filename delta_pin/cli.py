@@ -6,14 +6,25 @@ parser from them and is the entry point: package errors (:class:`~delta_pin.erro
 and all its subclasses: invalid input, unreachable or singular configurations, infeasible requests,
 unconverged solvers, missing optional dependencies) and bad arguments become one line on stderr and
 exit code 2, never a traceback.
+
+The library's numerics run with NumPy's floating-point warnings turned into errors (division by
+zero, overflow, an invalid operation; underflow stays quiet), in this thread by ``np.errstate`` and
+in the library's worker threads by a warnings filter on ``RuntimeWarning`` raised from delta_pin's
+code: a value that would otherwise have become a NaN or an infinity in an output, with a warning on
+stderr, stops the command instead. No such case is known (the fuzz test of ``tests/test_cli_fuzz.py`` looks for them); if one
+happens it is reported like a package error, in one line that says it is a numerical failure.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from typing import NoReturn
 
+import numpy as np
+
+from . import __version__
 from .commands import UsageError, cycle, mjcf, torques, urdf, validate, view, workspace
 from .errors import DeltaPinError
 
@@ -31,6 +42,7 @@ SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle)
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="Model-driven kinematics and dynamics of rotary delta robots.")
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     for module in SUBCOMMANDS:
@@ -38,17 +50,25 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(message: str) -> str:
+    message = " ".join(message.split())
+    return message if message.startswith(PROG) else f"{PROG}: error: {message}"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-        return args.func(args)
+        with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings():
+            warnings.filterwarnings("error", category=RuntimeWarning, module=r"delta_pin(\.|$)")
+            return int(args.func(args))
     except (UsageError, DeltaPinError) as exc:
-        message = " ".join(str(exc).split())
-        if not message.startswith(PROG):
-            message = f"{PROG}: error: {message}"
-        print(message, file=sys.stderr)
+        print(_one_line(str(exc)), file=sys.stderr)
+        return 2
+    except (FloatingPointError, RuntimeWarning) as exc:  # the safety net of the module doc
+        print(_one_line(f"numerical failure ({exc}): the input is outside what the models can compute"),
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)

@@ -34,6 +34,7 @@ right, its end from the left: what an integrator needs at the ends of its steps)
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
@@ -42,7 +43,7 @@ from typing import Literal, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import InvalidParametersError
+from .errors import InvalidParametersError, as_real
 from .kinematics import JointMotion
 from .params import DeltaParams
 
@@ -97,6 +98,46 @@ def check_side(side: str) -> Side:
     if side not in SIDES:
         raise InvalidParametersError(f"side must be 'right' or 'left', got {side!r}", "side", side)
     return "left" if side == "left" else "right"
+
+
+# ---------------------------------------------------------------------------- uniform sampling
+def check_step(dt: float, duration: float, what: str = "motion") -> float:
+    """``dt`` [s] as a float if it is a usable uniform step for a motion of ``duration`` [s]: finite,
+    > 0 and at most the duration (the one rule of every uniformly sampled output: a line's torques,
+    a cycle's CSV).
+
+    Raises:
+        InvalidParametersError: naming dt and the limit.
+    """
+    dt = as_real(dt, "dt", "s")
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise InvalidParametersError(f"time step dt must be > 0 s, got {dt}", "dt", dt)
+    if dt > duration:
+        raise InvalidParametersError(f"time step dt = {dt:.6g} s exceeds the {what} duration {duration:.6g} s",
+                                     "dt", dt)
+    return dt
+
+
+def uniform_count(duration: float, dt: float, include: int = 0) -> float:
+    """How many samples :func:`uniform_times` gives, at most, without making them (a float: it may be
+    astronomically large for an absurd step; nothing is allocated). ``include``: the extra times."""
+    return math.floor(duration / dt + 1e-9) + 1.0 + include if duration / dt < 1e18 else duration / dt
+
+
+def uniform_times(duration: float, dt: float, include: ArrayLike = (), what: str = "motion") -> np.ndarray:
+    """Times 0, dt, 2·dt, … [s] (the step exact; the last step, up to ``duration``, shorter), plus the
+    duration and the ``include`` times (switches, segment starts) [s], sorted. Of two times closer
+    than a rounding error (1e-12·max(1, duration)) the earlier is kept.
+
+    Raises:
+        InvalidParametersError: as :func:`check_step`.
+    """
+    dt = check_step(dt, duration, what)
+    n = math.floor(duration / dt + 1e-9)
+    t = np.concatenate([np.arange(n + 1) * dt, np.asarray(include, dtype=float).ravel(), [duration]])
+    t = np.unique(np.clip(t, 0.0, duration))
+    keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(1.0, duration)])
+    return t[keep]
 
 
 def check_motion(motion: object) -> Motion:

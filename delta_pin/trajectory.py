@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 
 from .errors import InvalidParametersError, as_count, as_float_array, as_real, check_point, format_point
 from .kinematics import JointMotion, joint_motion
-from .motion import Segment, check_side
+from .motion import Segment, check_side, check_step, uniform_count, uniform_times
 from .params import DeltaParams
 from .reference import thesis_trajectory
 
@@ -125,24 +125,31 @@ class LSPBProfile:
 
 # ---------------------------------------------------------------------------- sampling grids
 def uniform_grid(profile: LSPBProfile, dt: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
-    """Times at a uniform step ``dt`` [s] with the switch times and both ends always included.
+    """Times at a uniform step ``dt`` [s] with the switch times and both ends always included
+    (:func:`~delta_pin.motion.uniform_times`, the rule every uniformly sampled output follows).
 
     Returns:
         t (N,) [s] and the phase (N,) of each sample.
     """
-    dt = as_real(dt, "dt", "s")
-    if not (math.isfinite(dt) and dt > 0.0):
-        raise InvalidParametersError(f"time step dt must be > 0 s, got {dt}", "dt", dt)
-    if dt > profile.duration:
-        raise InvalidParametersError(
-            f"time step dt = {dt} s exceeds the trajectory duration {profile.duration:.6g} s", "dt", dt)
-    n = math.floor(profile.duration / dt + 1e-9)
-    t = np.concatenate([np.arange(n + 1) * dt, profile.switch_times])
-    t = np.unique(np.clip(t, 0.0, profile.duration))
-    # merge samples closer than a rounding error to a switch time into the switch itself
-    keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(1.0, profile.duration)])
-    t = t[keep]
+    t = uniform_times(profile.duration, dt, profile.switch_times, "trajectory")
     return t, profile.phase(t)
+
+
+def grid_size(profile: LSPBProfile, dt: float | None = 1e-3, grid: str = "uniform", pas1: int = 50,
+              pas2: int = 150) -> float:
+    """How many samples :func:`uniform_grid` (or, with ``grid="thesis"``, :func:`thesis_grid`) gives for
+    ``profile``, without making them (a float: an absurd step gives an astronomical count, never an
+    allocation). Checks ``dt`` as the grid does.
+
+    Raises:
+        InvalidParametersError: a bad dt (:func:`~delta_pin.motion.check_step`) or grid.
+    """
+    if grid == "thesis":
+        return float(2 * pas1 + pas2 + 1)
+    if grid != "uniform":
+        raise InvalidParametersError(f"unknown grid {grid!r}; expected 'uniform' or 'thesis'", "grid", grid)
+    step = check_step(1e-3 if dt is None else dt, profile.duration, "trajectory")
+    return uniform_count(profile.duration, step, include=len(profile.switch_times))
 
 
 def thesis_grid(profile: LSPBProfile, pas1: int = 50, pas2: int = 150) -> tuple[np.ndarray, np.ndarray]:

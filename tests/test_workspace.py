@@ -494,11 +494,11 @@ def test_cli_writes_npz_and_png(tmp_path, capsys):
     [
         (["--step-deg", "7"],
          "theta1 range 180° (theta1_min -90° to theta1_max 90°) is not a whole number of 7° steps"),
-        (["--step-deg", "0"], "--step-deg must be a finite angle > 0°, got 0.0"),
-        (["--step-deg", "-5"], "--step-deg must be a finite angle > 0°, got -5.0"),
+        (["--step-deg", "0"], "--step-deg must lie in (0°, 360°], got 0°"),
+        (["--step-deg", "-5"], "--step-deg must lie in (0°, 360°], got -5°"),
         (["--set", "theta1_min_deg=30", "--set", "theta1_max_deg=30"], "theta1_min"),
-        (["--set", "theta1_step_deg=-1"], "theta1_step must be > 0"),
-        (["--cell-m", "0"], "cell_m must be a finite length > 0 m"),
+        (["--set", "theta1_step_deg=-1"], "theta1_step_deg must lie in (0°, 360°], got -1°"),
+        (["--cell-m", "0"], "--cell-m must lie in (0, 10] m, got 0 m"),
         (["--step-deg", "abc"], "invalid float value"),
     ],
 )
@@ -577,14 +577,15 @@ class _Terminal(io.StringIO):
         return True
 
 
-def test_cli_draws_a_bar_on_a_terminal_for_large_grids_only(monkeypatch, capsys):
-    """The bar is the command's: on a terminal and from PROGRESS_MIN_POINTS grid points on."""
-    from delta_pin.commands import workspace as command
+def test_cli_draws_a_bar_on_a_terminal_for_long_runs_only(monkeypatch, capsys):
+    """The bar is the command's: on a terminal, and only once the run has taken PROGRESS_DELAY_S; it counts
+    every stage (grid, volume, cylinder, box) up to the estimate's total."""
+    from delta_pin.commands import _io
 
-    for threshold, drawn in ((19**3, True), (19**3 + 1, False)):  # the 10° grid has 19³ points
-        monkeypatch.setattr(command, "PROGRESS_MIN_POINTS", threshold)
+    for delay, drawn in ((0.0, True), (3600.0, False)):
+        monkeypatch.setattr(_io, "PROGRESS_DELAY_S", delay)
         terminal = _Terminal()
         monkeypatch.setattr(sys, "stderr", terminal)
         assert main(["workspace", "--json", "--step-deg", "10"]) == 0
-        assert ("workspace grid" in terminal.getvalue()) is drawn
+        assert ("workspace" in terminal.getvalue()) is drawn
         assert json.loads(capsys.readouterr().out)["grid_points"] == 19**3

@@ -88,6 +88,22 @@ DEFAULT_CELL_M = 0.02
 Progress = Callable[[int, int], None]
 """A progress callback: ``progress(done, total)`` with the points evaluated so far and their total."""
 
+StageProgress = Callable[[str, int, int], None]
+"""A progress callback over every stage: ``on_stage(stage, done, total)``, ``stage`` one of :data:`STAGES`."""
+
+STAGES = ("grid", "volume", "cylinder", "box")
+"""The stages of :func:`analyze_workspace`, in order."""
+
+#: Memory per grid combination kept by the result [bytes]: position and angles (6 float64), the flags
+#: (1 byte), twice over while the chunks are joined; measured 664 MB peak for the 1° grid's 5.9 M.
+GRID_BYTES_PER_POINT = 100
+#: Memory of one chunk's evaluation per worker [bytes]: :data:`~delta_pin.limits.CHUNK` points through FK,
+#: passive angles and Jacobians (measured: about 40 MB; doubled for margin).
+CHUNK_BYTES = 80e6
+#: Memory of one ray sample of the solids' search [bytes]: its membership flag (1 byte) and its march
+#: position when bisected (float64).
+RAY_BYTES_PER_SAMPLE = 9
+
 _DEG = 180.0 / math.pi
 _T = TypeVar("_T")
 
@@ -247,9 +263,60 @@ def _finite_or_none(values: dict) -> dict:
     return {k: (float(v) if math.isfinite(v) else None) for k, v in values.items()}
 
 
+# ---------------------------------------------------------------------------- cost
+@dataclass(frozen=True)
+class WorkspaceCost:
+    """What :func:`analyze_workspace` will evaluate and hold, estimated without allocating anything.
+
+    Attributes:
+        grid_points: n³ motor-angle combinations (a float: an absurd step gives an astronomical count).
+        cells: Cartesian cells of the volume estimate.
+        ray_samples: membership tests of the cylinder and box searches (72 rays per z level, marched
+            every cell_m, then bisected).
+        memory_bytes: the peak memory of the arrays [bytes] with ``workers`` threads.
+    """
+
+    grid_points: float
+    cells: float
+    ray_samples: float
+    memory_bytes: float
+
+    @property
+    def samples(self) -> float:
+        """Every point evaluated: grid points, cells and ray samples."""
+        return self.grid_points + self.cells + self.ray_samples
+
+    def stage_totals(self) -> dict[str, float]:
+        """Stage (:data:`STAGES`) → the points it evaluates (the solids' share split evenly)."""
+        return {"grid": self.grid_points, "volume": self.cells, "cylinder": self.ray_samples / 2.0,
+                "box": self.ray_samples / 2.0}
+
+
+def workspace_cost(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, workers: int | None = None) -> WorkspaceCost:
+    """The points :func:`analyze_workspace` evaluates and the memory it needs, from the limits alone.
+
+    Raises:
+        InvalidParametersError: ``cell_m`` not a finite length in (0, 1000] m.
+    """
+    _check_cell(cell_m)
+    span = params.theta1_max - params.theta1_min
+    n = round(span / params.theta1_step) + 1.0
+    grid = n**3
+    counts = [max(1.0, math.ceil((hi - lo) / cell_m - 1e-9)) for lo, hi in _domain(params)]
+    cells = math.prod(counts)
+    levels = counts[2]
+    march = math.floor((_section_reach(params) * math.sqrt(2.0) + 2.0 * cell_m) / cell_m) + 1.0  # box rays reach √2 further
+    ray_samples = 2.0 * levels * _RAYS * (march + 7.0)
+    threads = _cores() if workers is None else max(1, int(workers))
+    memory = (grid * GRID_BYTES_PER_POINT + threads * CHUNK_BYTES
+              + levels * _RAYS * march * RAY_BYTES_PER_SAMPLE)
+    return WorkspaceCost(float(grid), float(cells), float(ray_samples), float(memory))
+
+
 # ---------------------------------------------------------------------------- the analysis
 def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, workers: int | None = None,
-                      executor: Executor | None = None, progress: Progress | None = None) -> WorkspaceResult:
+                      executor: Executor | None = None, progress: Progress | None = None,
+                      on_stage: StageProgress | None = None) -> WorkspaceResult:
     """Run the discretization method and the usable-volume estimates.
 
     Args:
@@ -260,6 +327,8 @@ def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, wo
         executor: run the chunks on this executor instead (not shut down here); excludes ``workers``.
         progress: ``progress(done, total)`` as the grid's points are evaluated (see the module doc);
             the volume and solids that follow are not counted.
+        on_stage: ``on_stage(stage, done, total)`` as every stage's points are evaluated (:data:`STAGES`;
+            the cylinder's and box's totals grow as their searches refine), for a bar over the whole run.
 
     Raises:
         InvalidParametersError: the step does not divide the θ1 range, ``cell_m`` ≤ 0, or a bad
@@ -267,10 +336,20 @@ def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, wo
     """
     grid = motor_angle_grid(params)
     _check_cell(cell_m)
+    progress, on_stage = _check_progress(progress), _check_progress(on_stage)
+
+    def stage(name: str) -> Progress | None:
+        if on_stage is None:
+            return progress if name == "grid" else None
+        if name == "grid" and progress is not None:
+            return lambda done, total: (progress(done, total), on_stage(name, done, total))[-1]
+        return lambda done, total: on_stage(name, done, total)
+
     with _chunk_runner(workers, executor) as pool:
-        points, theta, violations = _evaluate_grid(params, grid, pool, _check_progress(progress))
-        volume = _estimate_volume(params, cell_m, pool)
-        cylinder, box = _largest_cylinder(params, cell_m, pool), _largest_box(params, cell_m, pool)
+        points, theta, violations = _evaluate_grid(params, grid, pool, stage("grid"))
+        volume = _estimate_volume(params, cell_m, pool, stage("volume"))
+        cylinder = _largest_cylinder(params, cell_m, pool, stage("cylinder"))
+        box = _largest_box(params, cell_m, pool, stage("box"))
     for array in (grid, points, theta, violations):
         array.flags.writeable = False  # the result is frozen, its arrays too
     return WorkspaceResult(
@@ -350,10 +429,11 @@ def estimate_volume(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, *, work
         return _estimate_volume(params, cell_m, pool)
 
 
-def _estimate_volume(params: DeltaParams, cell_m: float, pool: Executor | None) -> float:
+def _estimate_volume(params: DeltaParams, cell_m: float, pool: Executor | None,
+                     progress: Progress | None = None) -> float:
     axes, sides = zip(*(_cells(lo, hi, cell_m) for lo, hi in _domain(params)), strict=True)
     shape = tuple(len(a) for a in axes)
-    counts = _map_chunks(partial(_count_effective_cells, params, axes), _bounds(math.prod(shape)), pool)
+    counts = _map_chunks(partial(_count_effective_cells, params, axes), _bounds(math.prod(shape)), pool, progress)
     return sum(counts) * math.prod(sides)
 
 
@@ -380,9 +460,14 @@ def _cells(lo: float, hi: float, cell_m: float) -> tuple[np.ndarray, float]:
     return lo + side * (np.arange(n) + 0.5), side
 
 
+MAX_CELL_M = 1000.0
+"""The largest ``cell_m`` [m]: a cell larger than any workspace the parameters allow."""
+
+
 def _check_cell(cell_m: float) -> None:
-    if not (math.isfinite(as_real(cell_m, "cell_m", "m")) and cell_m > 0.0):  # as_real: a number, else an error
-        raise InvalidParametersError(f"cell_m must be a finite length > 0 m, got {cell_m}", "cell_m", cell_m)
+    if not (math.isfinite(as_real(cell_m, "cell_m", "m")) and 0.0 < cell_m <= MAX_CELL_M):  # as_real: else an error
+        raise InvalidParametersError(f"cell_m must be a length in (0, {MAX_CELL_M:g}] m, got {cell_m:.6g}", "cell_m",
+                                     cell_m)
 
 
 # ---------------------------------------------------------------------------- cylinder and box
@@ -404,10 +489,11 @@ def largest_cylinder(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, *, wor
         return _largest_cylinder(params, cell_m, pool)
 
 
-def _largest_cylinder(params: DeltaParams, cell_m: float, pool: Executor | None) -> UsableCylinder:
+def _largest_cylinder(params: DeltaParams, cell_m: float, pool: Executor | None,
+                      progress: Progress | None = None) -> UsableCylinder:
     angle = np.arange(_RAYS) * (2.0 * np.pi / _RAYS)
     rays = np.column_stack([np.cos(angle), np.sin(angle)])  # to the unit circle
-    radius, z0, z1 = _largest_prism(params, cell_m, rays, lambda r: np.pi * r**2, _disc, pool)
+    radius, z0, z1 = _largest_prism(params, cell_m, rays, lambda r: np.pi * r**2, _disc, pool, progress)
     if radius == 0.0:
         return UsableCylinder(0.0, 0.0, math.nan, math.nan)
     return UsableCylinder(2.0 * radius, z1 - z0, z0, z1)
@@ -426,11 +512,12 @@ def largest_box(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, *, workers:
         return _largest_box(params, cell_m, pool)
 
 
-def _largest_box(params: DeltaParams, cell_m: float, pool: Executor | None) -> UsableBox:
+def _largest_box(params: DeltaParams, cell_m: float, pool: Executor | None,
+                 progress: Progress | None = None) -> UsableBox:
     angle = np.arange(_RAYS) * (2.0 * np.pi / _RAYS)
     rays = np.column_stack([np.cos(angle), np.sin(angle)])
     rays /= np.max(np.abs(rays), axis=1, keepdims=True)
-    half, z0, z1 = _largest_prism(params, cell_m, rays, lambda a: 4.0 * a**2, _square, pool)
+    half, z0, z1 = _largest_prism(params, cell_m, rays, lambda a: 4.0 * a**2, _square, pool, progress)
     if half == 0.0:
         return UsableBox(0.0, 0.0, math.nan, math.nan)
     return UsableBox(2.0 * half, z1 - z0, z0, z1)
@@ -438,7 +525,7 @@ def _largest_box(params: DeltaParams, cell_m: float, pool: Executor | None) -> U
 
 def _largest_prism(params: DeltaParams, cell_m: float, rays: np.ndarray, area: Callable[[Any], Any],
                    section: Callable[[float, float], tuple[np.ndarray, np.ndarray]],
-                   pool: Executor | None) -> tuple[float, float, float]:
+                   pool: Executor | None, progress: Progress | None = None) -> tuple[float, float, float]:
     """Largest-volume vertical prism of the section shape that ``rays`` and ``section`` describe.
 
     1. the inscribed size (radius or half-width) of every level's section;
@@ -453,7 +540,7 @@ def _largest_prism(params: DeltaParams, cell_m: float, rays: np.ndarray, area: C
     _check_cell(cell_m)
     z_lo, z_hi = _domain(params)[2]
     z, _ = _cells(z_lo, z_hi, cell_m)
-    size = _inscribed_sizes(params, z, rays, cell_m, pool)
+    size = _inscribed_sizes(params, z, rays, cell_m, pool, progress)
     best_volume, i, j = 0.0, 0, 0
     for start in range(len(z)):
         running = np.minimum.accumulate(size[start:])  # the section every level in z[start..] allows
@@ -499,7 +586,7 @@ def _bisect_end(good: Callable[[float], bool], inside: float, outside: float, to
 
 
 def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_m: float,
-                     pool: Executor | None) -> np.ndarray:
+                     pool: Executor | None, progress: Progress | None = None) -> np.ndarray:
     """For each z level (L,), the largest s with every point t·d, 0 ≤ t ≤ s, inside along every ray d [m].
 
     Each ray is marched outwards in steps of ``cell_m`` to its first outside sample, then that
@@ -508,14 +595,19 @@ def _inscribed_sizes(params: DeltaParams, z: np.ndarray, rays: np.ndarray, cell_
     """
     reach = _section_reach(params) / np.min(np.linalg.norm(rays, axis=1))  # beyond it: outside the domain
     t = np.arange(0.0, reach + 2.0 * cell_m, cell_m)  # t[0] = 0: the axis itself
-    inside = _rayeffective_mask(params, z, rays, t, pool)  # (L, K, M)
+    march = len(z) * len(rays) * len(t)
+    total = march + 7 * len(z) * len(rays)
+    inside = _rayeffective_mask(params, z, rays, t, pool,
+                                None if progress is None else lambda done, _: progress(done, total))  # (L, K, M)
     first_out = np.where(np.all(inside, axis=2), len(t) - 1, np.argmin(inside, axis=2))
     axis_out = first_out == 0
     lo, hi = t[np.maximum(first_out - 1, 0)], t[first_out]
-    for _ in range(7):  # cell_m / 2⁷ < cell_m / 100
+    for rounds in range(7):  # cell_m / 2⁷ < cell_m / 100
         mid = 0.5 * (lo + hi)
         ok = _rayeffective_mask(params, z, rays, mid[..., None], pool)[..., 0]
         lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+        if progress is not None:
+            progress(march + (rounds + 1) * len(z) * len(rays), total)
     return np.where(np.any(axis_out, axis=1), 0.0, np.min(lo, axis=1))
 
 
@@ -526,14 +618,23 @@ def _section_reach(params: DeltaParams) -> float:
 
 
 def _rayeffective_mask(params: DeltaParams, z: np.ndarray, rays: np.ndarray, t: np.ndarray,
-                       pool: Executor | None) -> np.ndarray:
-    """Membership of the points (t·d, z) for levels z (L,), rays d (K, 2) and t (M,) or (L, K, M)."""
-    t = np.broadcast_to(t, (len(z), len(rays), t.shape[-1]))
-    xy = t[..., None] * rays[None, :, None, :]
-    zz = np.broadcast_to(z[:, None, None, None], (*t.shape, 1))
-    pts = np.concatenate([xy, zz], axis=-1).reshape(-1, 3)
-    parts = _map_chunks(partial(effective_mask, params), _bounds(len(pts)), pool, rows=pts)
-    return np.concatenate(parts).reshape(t.shape)
+                       pool: Executor | None, progress: Progress | None = None) -> np.ndarray:
+    """Membership of the points (t·d, z) for levels z (L,), rays d (K, 2) and t (M,) or (L, K, M).
+
+    The points are made chunk by chunk from their flat index (:func:`_ray_chunk`): the (L, K, M)
+    flags are the only array of the full size.
+    """
+    shape = (len(z), len(rays), t.shape[-1])
+    parts = _map_chunks(partial(_ray_chunk, params, z, rays, t, shape), _bounds(math.prod(shape)), pool, progress)
+    return np.concatenate(parts).reshape(shape) if parts else np.zeros(shape, dtype=bool)
+
+
+def _ray_chunk(params: DeltaParams, z: np.ndarray, rays: np.ndarray, t: np.ndarray, shape: tuple[int, int, int],
+               start: int, stop: int) -> np.ndarray:
+    """Membership of the ray points start … stop − 1 (flat index over ``shape``, t fastest)."""
+    i, j, k = np.unravel_index(np.arange(start, stop), shape)
+    tt = t[k] if t.ndim == 1 else t[i, j, k]
+    return effective_mask(params, np.column_stack([tt * rays[j, 0], tt * rays[j, 1], z[i]]))
 
 
 def _disc(radius: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeAlias
 
@@ -44,7 +45,9 @@ from ._io import (
 )
 
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
-    from ..trajectory import Trajectory
+    import numpy as np
+
+    from ..trajectory import LSPBProfile, Trajectory
 
 Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 """What ``register(subparsers)`` of each subcommand module adds its parser to."""
@@ -57,6 +60,7 @@ __all__ = [
     "DEFAULT_MAX_SAMPLES",
     "FORMATS",
     "LINE_OPTIONS",
+    "LineRequest",
     "PROGRESS_DELAY_S",
     "Budget",
     "OutputFile",
@@ -72,6 +76,7 @@ __all__ = [
     "given_line_options",
     "input_file",
     "json_text",
+    "line_from_args",
     "missing_line_options",
     "no_negative_zero",
     "output_dir",
@@ -124,6 +129,52 @@ def missing_line_options(args: argparse.Namespace) -> list[str]:
     return [f"--{name}" for name in LINE_OPTIONS if getattr(args, name) is None]
 
 
+@dataclass(frozen=True)
+class LineRequest:
+    """The straight line an invocation asks for, before any sample is made.
+
+    Attributes:
+        start, end: (3,) [m]; profile: its LSPB time law; pas1, pas2: its thesis grid (50, 150 for a
+        line of one's own); label: ``"thesis trajectory 3"`` or ``"line (…) → (…) m"``.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    profile: LSPBProfile
+    pas1: int
+    pas2: int
+    label: str
+
+
+def line_from_args(args: argparse.Namespace) -> LineRequest | None:
+    """The line of ``--trajectory N`` or ``--start --end --vmax --amax`` (see :func:`add_trajectory_options`),
+    checked but not sampled (None if optional and absent): what an estimate needs before the samples.
+
+    Raises:
+        UsageError: both a built-in trajectory and line options, an incomplete line, or none when required.
+        InvalidParametersError: an unknown trajectory, bad end points, speed or acceleration.
+    """
+    from ..reference import thesis_trajectory
+    from ..trajectory import builtin_profile, line_profile
+
+    line = given_line_options(args)
+    if args.trajectory is not None:
+        if line:
+            raise UsageError("give either --trajectory N or --start/--end/--vmax/--amax, not both")
+        start, end, profile = builtin_profile(args.trajectory)
+        spec = thesis_trajectory(args.trajectory)
+        return LineRequest(start, end, profile, spec.pas1, spec.pas2, f"thesis trajectory {args.trajectory}")
+    if len(line) == len(LINE_OPTIONS):
+        start, end, profile = line_profile(args.start, args.end, args.vmax, args.amax)
+        shown = [", ".join(f"{v:g}" for v in point) for point in (start, end)]
+        return LineRequest(start, end, profile, 50, 150, f"line ({shown[0]}) → ({shown[1]}) m")
+    if line:
+        raise UsageError(f"a line trajectory also needs {' '.join(missing_line_options(args))}")
+    if args.trajectory_required:
+        raise UsageError("give --trajectory N or --start X Y Z --end X Y Z --vmax V --amax A")
+    return None
+
+
 def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: float | None = 1e-3,
                          grid: str = "uniform") -> Trajectory | None:
     """The trajectory an invocation asks for (see :func:`add_trajectory_options`), or None if optional and absent.
@@ -134,20 +185,18 @@ def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: f
     Raises:
         UsageError: both a built-in trajectory and line options, an incomplete line, or none when required.
     """
-    from ..trajectory import builtin_trajectory, line_trajectory
+    from ..trajectory import sample_line, thesis_grid, uniform_grid
 
-    line = given_line_options(args)
-    if args.trajectory is not None:
-        if line:
-            raise UsageError("give either --trajectory N or --start/--end/--vmax/--amax, not both")
-        return builtin_trajectory(args.trajectory, params, dt=dt, grid=grid)
-    if len(line) == len(LINE_OPTIONS):
-        return line_trajectory(params, args.start, args.end, args.vmax, args.amax, dt=dt, grid=grid)
-    if line:
-        raise UsageError(f"a line trajectory also needs {' '.join(missing_line_options(args))}")
-    if args.trajectory_required:
-        raise UsageError("give --trajectory N or --start X Y Z --end X Y Z --vmax V --amax A")
-    return None
+    request = line_from_args(args)
+    if request is None:
+        return None
+    if grid == "thesis":
+        t, phase = thesis_grid(request.profile, request.pas1, request.pas2)
+    elif grid == "uniform":
+        t, phase = uniform_grid(request.profile, 1e-3 if dt is None else dt)
+    else:
+        raise UsageError(f"unknown grid {grid!r}")
+    return sample_line(params, request.start, request.end, request.profile, t, phase)
 
 
 def robot_params(args: argparse.Namespace) -> DeltaParams:

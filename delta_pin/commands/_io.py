@@ -69,16 +69,21 @@ def check_range(option: str, value: float | None, low: float | None = None, high
         inside = value < high if high_open else value <= high
     if inside:
         return value
-    suffix = f" {unit}" if unit else ""
+    degrees = unit == "°"
+    suffix = f" {unit}" if unit and not degrees else ""
+
+    def number(v: float) -> str:
+        return f"{v:g}°" if degrees else f"{v:g}"
+
     if low is not None and high is not None:
-        limit = f"lie in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}{suffix}"
+        limit = f"lie in {'(' if low_open else '['}{number(low)}, {number(high)}{')' if high_open else ']'}{suffix}"
     elif low is not None:
-        limit = f"be {'>' if low_open else '≥'} {low:g}{suffix}"
+        limit = f"be {'>' if low_open else '≥'} {number(low)}{suffix}"
     elif high is not None:
-        limit = f"be {'<' if high_open else '≤'} {high:g}{suffix}"
+        limit = f"be {'<' if high_open else '≤'} {number(high)}{suffix}"
     else:
         limit = "be finite"
-    raise UsageError(f"{option} must {limit}, got {value:.6g}")
+    raise UsageError(f"{option} must {limit}, got {value:.6g}{'°' if degrees else suffix}")
 
 
 def check_count(option: str, value: int | None, low: int = 1, high: int | None = None) -> int | None:
@@ -134,6 +139,11 @@ FORMATS: Mapping[str, tuple[str, ...]] = {
 (``"any"``: the caller chose the format, any name goes). A figure is written in the format its
 extension names."""
 
+KIND_NAMES: Mapping[str, str] = {"csv": "a CSV table", "npz": "an NPZ archive", "figure": "a figure",
+                                 "json": "a JSON document", "html": "an HTML page", "urdf": "a URDF",
+                                 "mjcf": "an MJCF model", "markdown": "a Markdown report", "any": "a file"}
+"""How messages name what an output kind is."""
+
 
 @dataclass(frozen=True)
 class OutputFile:
@@ -174,9 +184,10 @@ def output_file(path: Path, option: str, kind: str) -> OutputFile:
     if str(path).endswith(("/", os.sep)) or spec.path.name in ("", ".", ".."):
         raise UsageError(f"{option} {path}: names a directory; give a file name{wanted}")
     if allowed and spec.format not in allowed:
-        names = " or ".join(f".{e}" for e in allowed)
+        names = ", ".join(f".{e}" for e in allowed[:-1]) + (" or " if len(allowed) > 1 else "") + f".{allowed[-1]}"
         got = f"'.{spec.format}'" if spec.format else "no extension"
-        raise UsageError(f"{option} {path}: a {kind} file needs the extension {names}, got {got}")
+        raise UsageError(f"{option} {path}: writes {KIND_NAMES[kind]}, so it needs the extension {names} "
+                         f"(got {got})")
     target = spec.target
     try:
         info = target.stat()

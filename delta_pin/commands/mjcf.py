@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
-from . import Subparsers, add_robot_options, robot_params, write_text
+from . import Outputs, Subparsers, add_robot_options, check_range, robot_params
+
+TIMESTEP_RANGE = (1e-7, 0.1)
+"""Accepted ``--timestep`` [s]: from far below any useful step to one that no closure survives."""
 
 
 def register(subparsers: Subparsers) -> None:
@@ -17,8 +21,10 @@ def register(subparsers: Subparsers) -> None:
                     "installation; load it with mujoco.MjModel.from_xml_path.")
     add_robot_options(p)
     p.add_argument("--timestep", type=float, default=None, metavar="S",
-                   help="MuJoCo time step [s] (default 1e-4); the equalities' solref time constant is twice it")
-    p.add_argument("-o", "--output", type=Path, metavar="FILE", help="output file (default: stdout)")
+                   help=f"MuJoCo time step [s] in [{TIMESTEP_RANGE[0]:g}, {TIMESTEP_RANGE[1]:g}] (default 1e-4); "
+                        "the equalities' solref time constant is twice it")
+    p.add_argument("-o", "--output", type=Path, metavar="FILE.xml",
+                   help="output file, .xml or .mjcf (default: stdout)")
     p.set_defaults(func=run)
 
 
@@ -26,5 +32,13 @@ def run(args: argparse.Namespace) -> int:
     from ..export.mjcf import DEFAULT_TIMESTEP, mjcf_text
 
     timestep = DEFAULT_TIMESTEP if args.timestep is None else args.timestep
-    write_text(mjcf_text(robot_params(args), args.mass_model, timestep=timestep), args.output)
+    check_range("--timestep", timestep, *TIMESTEP_RANGE, unit="s", low_open=False)
+    outputs = Outputs()
+    output = outputs.add(args.output, "-o/--output", "mjcf")
+    text = mjcf_text(robot_params(args), args.mass_model, timestep=timestep)
+    if output is None:
+        sys.stdout.write(text)
+        return 0
+    with outputs:
+        outputs.write(output, lambda path: path.write_text(text, encoding="utf-8"))
     return 0

@@ -3,12 +3,59 @@
 from __future__ import annotations
 
 import argparse
+import math
+import sys
 from pathlib import Path
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import Subparsers, UsageError, add_robot_options, add_trajectory_options, robot_params, trajectory_from_args
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    UsageError,
+    add_budget_options,
+    add_robot_options,
+    add_trajectory_options,
+    fixed,
+    line_from_args,
+    progress_bar,
+    robot_params,
+    write_csv,
+)
+
+if TYPE_CHECKING:
+    from ..params import DeltaParams
+
+POSITION_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "motor1_rad", "motor2_rad", "motor3_rad")
+"""The CSV's first columns: time [s], platform position [m], motor (arm) angles θ of legs 1–3 [rad]."""
+
+CHUNK = 20_000
+"""Samples evaluated at a time: the progress bar's step, and a bound on the temporaries."""
+
+BYTES_PER_SAMPLE = 200
+"""Memory of one sample [bytes]: its row of the table (7 + 3 per method float64 columns, at most
+16 × 8 = 128 B), its time and phase (16 B), and the CSV writer's copy of its chunk (measured in
+total: 110–170 B). A test runs the command and compares its peak memory with this estimate."""
+
+PLOT_BYTES_PER_SAMPLE = 1000
+"""What ``--plot`` adds per sample [bytes]: matplotlib's copies of every line (measured: about 700 B)."""
+
+CHUNK_BYTES = 100e6
+"""Memory of the evaluation of one chunk [bytes] (joint motion, three methods' temporaries; measured:
+about 40 MB for 20 000 samples), and the model."""
+
+
+def columns(methods: list[str]) -> list[str]:
+    """The CSV header: :data:`POSITION_COLUMNS`, then ``<method>_tau<k>_Nm`` for each method and motor."""
+    return [*POSITION_COLUMNS, *(f"{m}_tau{k}_Nm" for m in methods for k in (1, 2, 3))]
+
+
+def memory_estimate(samples: float, plot: bool) -> float:
+    """The command's memory [bytes] beyond the interpreter's, for ``samples`` samples (with a figure or not)."""
+    return samples * (BYTES_PER_SAMPLE + (PLOT_BYTES_PER_SAMPLE if plot else 0)) + CHUNK_BYTES
 
 
 def register(subparsers: Subparsers) -> None:
@@ -17,16 +64,22 @@ def register(subparsers: Subparsers) -> None:
         description="Motor torques [N·m] along a straight line with a trapezoidal (LSPB) speed profile, by "
                     "Pinocchio's closed-loop inverse dynamics and/or the thesis's Methods A (lagrange) and B "
                     "(virtual_work). --mass-model applies to the pinocchio method; Methods A and B are the "
-                    "thesis's lumped model by construction.")
+                    "thesis's lumped model by construction. Prints one line: samples, peak torque per motor, "
+                    "the file written; warns on stderr when the line leaves the workspace limits.")
     add_trajectory_options(p)
     p.add_argument("--methods", default="pinocchio,lagrange,virtual_work", metavar="M[,M...]",
                    help="comma-separated methods among pinocchio, lagrange, virtual_work (default: all)")
     add_robot_options(p)
     sampling = p.add_mutually_exclusive_group()
-    sampling.add_argument("--dt", type=float, default=1e-3, metavar="S", help="uniform time step [s] (default 0.001)")
+    sampling.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                          help="uniform time step [s], at most the duration (default 0.001)")
     sampling.add_argument("--thesis-grid", action="store_true", help="the thesis's 251-sample grid")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv", help="CSV output")
-    p.add_argument("--plot", type=Path, metavar="OUT.png", help="also plot the torques per motor")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="also plot the torques per motor (.png, .svg or .pdf)")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse a line that leaves the workspace limits (default: warn and write it)")
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
@@ -41,29 +94,129 @@ def parse_methods(text: str) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from ..dynamics.dispatch import torques
-    from ..viz.plots import torque_figure
+    from ..trajectory import grid_size, sample_line, thesis_grid, uniform_grid
 
     methods = parse_methods(args.methods)
+    budget = Budget.from_args(args)
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    plot = outputs.add(args.plot, "--plot", "figure")
+    assert csv is not None  # -o is required
     params = robot_params(args)
-    traj = trajectory_from_args(args, params, dt=None if args.thesis_grid else args.dt,
-                                grid="thesis" if args.thesis_grid else "uniform")
-    assert traj is not None  # the options are required: trajectory_from_args raised instead
-    results = {m: torques(params, traj.joints, m, args.mass_model if m == "pinocchio" else "lumped")
-               for m in methods}
-    columns = [traj.t[:, None], traj.p, traj.theta, *results.values()]
-    table = np.hstack(columns)
-    if not np.all(np.isfinite(table)):
-        raise UsageError("internal error: non-finite values in the result")  # never written silently
-    header = ["t", "x", "y", "z", "theta1", "theta2", "theta3"] + [f"{m}_tau{k}" for m in methods for k in (1, 2, 3)]
-    try:
-        np.savetxt(args.output, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
-    except OSError as exc:
-        raise UsageError(f"cannot write {args.output}: {exc.strerror}") from None
-    if args.plot:
-        labels = {"pinocchio": f"Pinocchio ({args.mass_model})", "lagrange": "Method A (Lagrange)",
-                  "virtual_work": "Method B (virtual work)"}
-        styles: dict[str, dict[str, Any]] = {labels["lagrange"]: {"linestyle": "--"},
-                                             labels["virtual_work"]: {"linestyle": ":", "linewidth": 2}}
-        torque_figure(traj.t, {labels[m]: tau for m, tau in results.items()}, args.plot,
-                      title="Motor torques along the trajectory", styles=styles)
+    line = line_from_args(args)
+    assert line is not None  # the options are required: line_from_args raised instead
+    grid = "thesis" if args.thesis_grid else "uniform"
+    samples = grid_size(line.profile, args.dt, grid, line.pas1, line.pas2)
+    budget.check(f"the {line.label} at dt = {args.dt:g} s" if grid == "uniform" else f"the {line.label}",
+                 samples=samples, memory_bytes=memory_estimate(samples, plot is not None), advice="a larger --dt")
+    if grid == "thesis":
+        t, phase = thesis_grid(line.profile, line.pas1, line.pas2)
+    else:
+        t, phase = uniform_grid(line.profile, args.dt)
+    header = columns(methods)
+    table = np.empty((len(t), len(header)))
+    watch = LimitWatch(params)
+    with outputs:
+        with progress_bar("torques", len(t), "sample") as update:
+            for a in range(0, len(t), CHUNK):
+                b = min(a + CHUNK, len(t))
+                traj = sample_line(params, line.start, line.end, line.profile, t[a:b], phase[a:b])
+                table[a:b, 0], table[a:b, 1:4], table[a:b, 4:7] = traj.t, traj.p, traj.theta
+                for k, m in enumerate(methods):
+                    table[a:b, 7 + 3 * k:10 + 3 * k] = torques(params, traj.joints, m,
+                                                               args.mass_model if m == "pinocchio" else "lumped")
+                watch.update(traj.t, traj.p, traj.theta)
+                update(b)
+        report = watch.report()
+        if report and args.strict:
+            raise UsageError(f"the {line.label} leaves the workspace limits: {report}")
+        if report:
+            print(f"delta-pin torques: warning: the {line.label} leaves the workspace limits: {report} "
+                  "(--strict refuses such a line)", file=sys.stderr)
+        with progress_bar(f"writing {csv.path}", len(t), "row") as update:
+            outputs.write(csv, lambda path: write_csv(path, header, table, progress=update))
+        if plot is not None:
+            outputs.write(plot, lambda path: _plot(path, table, methods, args.mass_model))
+    peak = np.abs(table[:, 7:10]).max(axis=0)
+    written = csv.path if plot is None else f"{csv.path} and {plot.path}"
+    print(f"{len(t)} samples, t = 0 … {fixed(float(t[-1]), '.6g')} s; peak |τ| per motor "
+          f"{' / '.join(fixed(v, '.2f') for v in peak)} N·m ({methods[0]}); wrote {written}")
     return 0
+
+
+def _plot(path: Path, table: np.ndarray, methods: list[str], mass_model: str) -> None:
+    from ..viz.plots import torque_figure
+
+    labels = {"pinocchio": f"Pinocchio ({mass_model})", "lagrange": "Method A (Lagrange)",
+              "virtual_work": "Method B (virtual work)"}
+    styles: dict[str, dict[str, Any]] = {labels["lagrange"]: {"linestyle": "--"},
+                                         labels["virtual_work"]: {"linestyle": ":", "linewidth": 2}}
+    series = {labels[m]: table[:, 7 + 3 * k:10 + 3 * k] for k, m in enumerate(methods)}
+    torque_figure(table[:, 0], series, path, title="Motor torques along the trajectory", styles=styles)
+
+
+class LimitWatch:
+    """The workspace limits a sampled motion leaves, accumulated chunk by chunk (for the warning).
+
+    Checks the motor angles against [theta1_min, theta1_max] and the five constraints of
+    :mod:`delta_pin.limits` (θ2, θ3, |det J_x|, |det J_θ|, the box), keeping for each the first time
+    it is left and the farthest value beyond its limit. A value on a limit has not left it (the
+    thesis's trajectories end on the box's floor, z = z_min).
+    """
+
+    def __init__(self, params: DeltaParams) -> None:
+        self.params = params
+        self.found: dict[str, tuple[float, float, str]] = {}  # key → (farthest excess, first time, its text)
+
+    def _note(self, key: str, bad: np.ndarray, excess: np.ndarray, t: np.ndarray,
+              text: Callable[[int], str]) -> None:
+        """Record the samples ``bad`` (beyond the limit by ``excess``); ``text(i)`` describes sample i."""
+        index = np.flatnonzero(bad)
+        if index.size == 0:
+            return
+        worst = int(index[np.argmax(excess[index])])
+        previous = self.found.get(key)
+        if previous is None:
+            self.found[key] = (float(excess[worst]), float(t[index[0]]), text(worst))
+        elif excess[worst] > previous[0]:
+            self.found[key] = (float(excess[worst]), previous[1], text(worst))
+
+    def _angles(self, key: str, values: np.ndarray, lo: float, hi: float, t: np.ndarray, what: str) -> None:
+        for k in range(3):
+            v = values[:, k]
+            for side, bad, excess, limit in (("min", v < lo, lo - v, lo), ("max", v > hi, v - hi, hi)):
+                self._note(f"{key}{k}{side}", bad, excess, t,
+                           lambda i, k=k, v=v, side=side, limit=limit:
+                           f"{what.format(k + 1)} reaches {math.degrees(v[i]):.1f}° ({key}_{side} "
+                           f"{math.degrees(limit):.4g}°)")
+
+    def update(self, t: np.ndarray, p: np.ndarray, theta: np.ndarray) -> None:
+        """Check samples at times t (N,) [s] with platform positions p and motor angles theta (N, 3) [m, rad]."""
+        from ..kinematics import passive_angles
+        from ..limits import jacobian_determinants
+
+        prm = self.params
+        self._angles("theta1", theta, prm.theta1_min, prm.theta1_max, t, "motor {}")
+        theta2, theta3 = passive_angles(prm, p, theta)
+        self._angles("theta2", theta2, prm.theta2_min, prm.theta2_max, t, "leg {}'s θ2")
+        self._angles("theta3", theta3, prm.theta3_min, prm.theta3_max, t, "leg {}'s θ3")
+        det_jx, det_jtheta = jacobian_determinants(prm, p, theta, theta2, theta3)
+        for field, name, det, limit, unit in (("det_jx_min", "det J_x", det_jx, prm.det_jx_min, ""),
+                                              ("det_jtheta_min", "det J_θ", det_jtheta, prm.det_jtheta_min, " m³")):
+            size = np.abs(det)
+            self._note(field, ~(size >= limit), limit - size, t,  # NaN counts as beyond
+                       lambda i, size=size, name=name, field=field, limit=limit, unit=unit:
+                       f"|{name}| falls to {size[i]:.3g}{unit} ({field} {limit:g}{unit})")
+        for k, axis in enumerate("xyz"):
+            v = p[:, k]
+            for side in ("min", "max"):
+                limit = getattr(prm, f"{axis}_{side}")
+                excess = limit - v if side == "min" else v - limit
+                self._note(f"{axis}{side}", excess > 0.0, excess, t,
+                           lambda i, v=v, axis=axis, side=side, limit=limit:
+                           f"the platform reaches {axis} = {v[i]:.4g} m ({axis}_{side} {limit:g} m)")
+
+    def report(self) -> str:
+        """One phrase per limit left, in the order first left ("" if none)."""
+        items = sorted(self.found.values(), key=lambda item: item[1])
+        return "; ".join(f"{text} from t = {first:.4g} s" for _, first, text in items)

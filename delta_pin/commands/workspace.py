@@ -3,18 +3,32 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    add_budget_options,
+    add_robot_options,
+    check_range,
+    fixed,
+    json_text,
+    progress_bar,
+    robot_params,
+)
 
-PROGRESS_MIN_POINTS = 500_000
-"""Grid points from which the command draws a progress bar (about a second of work: below it a bar is noise)."""
+if TYPE_CHECKING:
+    from ..analysis.workspace import WorkspaceResult
+
+STEP_RANGE_DEG = (0.0, 360.0)
+"""``--step-deg`` lies in (0, 360] (a grid finer than the budget allows is refused by the estimate)."""
+
+CELL_RANGE_M = (0.0, 10.0)
+"""``--cell-m`` lies in (0, 10] m."""
 
 
 def register(subparsers: Subparsers) -> None:
@@ -22,85 +36,98 @@ def register(subparsers: Subparsers) -> None:
         "workspace", help="analyse the workspace on a motor-angle grid",
         description="Forward kinematics of every motor-angle combination of the grid (theta1_min … "
                     "theta1_max by the step), the passive-angle, singularity and box constraints counted "
-                    "separately, the effective workspace's volume and its largest centred cylinder and box.")
+                    "separately, the effective workspace's volume and its largest centred cylinder and box "
+                    "(estimated on Cartesian cells, independently of the grid).")
     add_robot_options(p, mass_model=False)
     p.add_argument("--step-deg", type=float, metavar="D",
-                   help="grid step in degrees (default: the parameters' theta1_step, 5°)")
+                   help="grid step in degrees, in (0, 360] (default: the parameters' theta1_step, 5°)")
     p.add_argument("--cell-m", type=float, metavar="M", default=None,
-                   help="Cartesian resolution of the volume, cylinder and box estimates in metres (default 0.02)")
+                   help="Cartesian resolution of the volume, cylinder and box estimates in metres, in (0, 10] "
+                        "(default 0.02)")
     p.add_argument("-o", "--output", type=Path, metavar="OUT.npz",
                    help="write the reachable points, their motor angles and constraint flags to an .npz file")
-    p.add_argument("--plot", type=Path, metavar="OUT.png", help="write the four-panel figure to a PNG file")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="write the four-panel figure (.png, .svg or .pdf)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..analysis.workspace import DEFAULT_CELL_M, analyze_workspace
+    from ..analysis.workspace import DEFAULT_CELL_M, analyze_workspace, workspace_cost
 
+    check_range("--step-deg", args.step_deg, *STEP_RANGE_DEG, unit="°")
+    cell_m = DEFAULT_CELL_M if args.cell_m is None else check_range("--cell-m", args.cell_m, *CELL_RANGE_M, unit="m")
+    assert cell_m is not None
+    budget = Budget.from_args(args)
+    outputs = Outputs()
+    npz = outputs.add(args.output, "-o/--output", "npz")
+    plot = outputs.add(args.plot, "--plot", "figure")
     params = robot_params(args)
     if args.step_deg is not None:
-        if not (math.isfinite(args.step_deg) and args.step_deg > 0.0):
-            raise UsageError(f"delta-pin workspace: error: --step-deg must be a finite angle > 0°, got {args.step_deg}")
         params = params.replace(theta1_step_deg=args.step_deg)
-    with grid_progress_bar() as progress:
-        result = analyze_workspace(params, cell_m=DEFAULT_CELL_M if args.cell_m is None else args.cell_m,
-                                   progress=progress)
-    if args.output is not None:
-        write_output(args.output, result.save_npz, prog="delta-pin workspace")
-    if args.plot is not None:
-        from ..viz.workspace_plots import plot_workspace
+    cost = workspace_cost(params, cell_m)
+    step = f"{math.degrees(params.theta1_step):.6g}°"
+    budget.check(f"the workspace analysis ({cost.grid_points:.3g} grid points at {step}, {cost.cells:.3g} cells of "
+                 f"{cell_m:g} m)", samples=cost.samples, memory_bytes=cost.memory_bytes,
+                 advice="a larger --step-deg or --cell-m")
+    totals = cost.stage_totals()
+    offsets = dict(zip(totals, [sum(list(totals.values())[:k]) for k in range(len(totals))], strict=True))
+    with outputs:
+        with progress_bar("workspace", cost.samples, "pt") as update:
+            result = analyze_workspace(params, cell_m=cell_m,
+                                       on_stage=lambda stage, done, total: update(offsets[stage] + min(
+                                           done, totals[stage])))
+        if npz is not None:
+            outputs.write(npz, result.save_npz)
+        if plot is not None:
+            from ..viz.workspace_plots import plot_workspace
 
-        write_output(args.plot, lambda path: plot_workspace(result, path), prog="delta-pin workspace")
+            outputs.write(plot, lambda path: plot_workspace(result, path))
     summary = result.summary()
-    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
+    summary["notes"] = notes(result)
+    sys.stdout.write(json_text(summary) if args.json else _table(summary))
+    for note in summary["notes"]:
+        if not args.json:
+            print(f"note: {note}")
     return 0
 
 
-@contextmanager
-def grid_progress_bar() -> Iterator[Callable[[int, int], None]]:
-    """A ``progress(done, total)`` callback drawing a tqdm bar on stderr, closed on exit.
+def notes(result: WorkspaceResult) -> list[str]:
+    """Why the grid's counts and the Cartesian volume of one run seem to disagree, when they do.
 
-    The bar appears only on a terminal and only for grids of at least :data:`PROGRESS_MIN_POINTS`
-    points; off a terminal (a pipe, a log file, the tests) nothing is written.
+    The counts are of motor-angle grid points, the volume, cylinder and box of Cartesian cells: two
+    samplings of one set, which only a too coarse grid or too large cells make contradict each other.
     """
-    bar: Any = None
-
-    def progress(done: int, total: int) -> None:
-        nonlocal bar
-        if bar is None:
-            if not (sys.stderr.isatty() and total >= PROGRESS_MIN_POINTS):
-                bar = False  # decided once, at the first call
-                return
-            from tqdm import tqdm
-
-            bar = tqdm(total=total, desc="workspace grid", unit="pt", unit_scale=True, file=sys.stderr, leave=False)
-        if bar:
-            bar.update(done - bar.n)
-
-    try:
-        yield progress
-    finally:
-        if bar:
-            bar.close()
+    out = []
+    step = f"{math.degrees(result.params.theta1_step):.6g}°"
+    if result.effective == 0 and result.volume_m3 > 0.0:
+        out.append(f"no grid point is effective, yet the Cartesian estimate finds {result.volume_m3:.4g} m³: the "
+                   f"{step} grid ({len(result.grid_rad)} angles per motor) is too coarse to sample the workspace; "
+                   "use a smaller --step-deg")
+    if result.effective > 0 and result.volume_m3 == 0.0:
+        out.append(f"{result.effective} grid points are effective, yet no cell of {result.cell_m:g} m has its "
+                   "centre in the workspace: use a smaller --cell-m")
+    return out
 
 
 def _table(s: dict[str, Any]) -> str:
     """The summary as aligned text lines."""
     def length(v: float | None) -> str:
-        return "—" if v is None else f"{v:.4f} m"
+        return "—" if v is None else f"{fixed(v, '.4f')} m"
 
     cyl, box = s["cylinder"], s["box"]
     rows = [
         ("grid points", f"{s['grid_points']:>9}  (step {math.degrees(s['theta1_step_rad']):.6g}°)"),
-        ("reachable", f"{s['reachable']:>9}"),
+        ("reachable", f"{s['reachable']:>9}  grid points whose loops close"),
         *((f"removed by {name}", f"{count:>9}") for name, count in s["removed"].items()),
-        ("effective", f"{s['effective']:>9}"),
-        ("volume", f"{s['volume_m3']:>9.4f} m³  (cells of {s['cell_m']} m)"),
+        ("", "           (each constraint counted over all reachable points: they overlap)"),
+        ("effective", f"{s['effective']:>9}  grid points satisfying every constraint"),
+        ("volume", f"{fixed(s['volume_m3'], '>9.4f')} m³  (cells of {s['cell_m']} m, independent of the grid)"),
         ("cylinder", f"diameter {length(cyl['diameter_m'])}, height {length(cyl['height_m'])}, "
                      f"z from {length(cyl['z_min_m'])} to {length(cyl['z_max_m'])}"),
         ("box (square)", f"width {length(box['width_m'])}, height {length(box['height_m'])}, "
                          f"z from {length(box['z_min_m'])} to {length(box['z_max_m'])}"),
     ]
-    lines = [f"{label:<22}{value}" for label, value in rows]
+    lines = [f"{label:<22}{value}".rstrip() for label, value in rows]
     return "\n".join(lines) + "\n"

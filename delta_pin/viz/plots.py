@@ -25,9 +25,38 @@ def _pyplot() -> ModuleType:
     return plt
 
 
+COINCIDE_RTOL = 1e-6
+"""Two curves closer than this fraction of the panel's peak |τ| are drawn on top of each other: the
+legend says so, so that a curve hidden under another is not taken for missing."""
+
+
+def coincidences(t: np.ndarray | dict[str, np.ndarray], series: dict[str, np.ndarray],
+                 rtol: float = COINCIDE_RTOL) -> dict[str, tuple[str, float]]:
+    """Label → (the earlier label it coincides with, max |Δτ| [N·m]) for series on the same times
+    that an earlier one covers to ``rtol`` of the peak |τ| of both."""
+    out: dict[str, tuple[str, float]] = {}
+    labels = list(series)
+    for j, label in enumerate(labels):
+        for earlier in labels[:j]:
+            a, b = np.asarray(series[earlier]), np.asarray(series[label])
+            ta = t[earlier] if isinstance(t, dict) else t
+            tb = t[label] if isinstance(t, dict) else t
+            if a.shape != b.shape or np.shape(ta) != np.shape(tb) or not np.array_equal(ta, tb):
+                continue
+            gap = float(np.max(np.abs(a - b), initial=0.0))
+            if gap <= rtol * max(float(np.max(np.abs(a), initial=0.0)), float(np.max(np.abs(b), initial=0.0))):
+                out[label] = (earlier, gap)
+                break
+    return out
+
+
 def torque_figure(t: np.ndarray | dict[str, np.ndarray], series: dict[str, np.ndarray], path: str | Path,
                   title: str = "", styles: dict[str, dict[str, Any]] | None = None) -> Path:
-    """Motor torques over time, one panel per motor, every series overlaid; saved as PNG.
+    """Motor torques over time, one panel per motor, every series overlaid; saved in the format the
+    path's extension names (PNG, SVG, PDF).
+
+    A series that coincides with an earlier one (:func:`coincidences`) is labelled so in the legend
+    ("Method A (= Pinocchio: max |Δτ| 3e-14 N·m)"): it is drawn, but under the other.
 
     Args:
         t: (N,) times [s], or a dict of per-series times when the series have different grids.
@@ -36,11 +65,13 @@ def torque_figure(t: np.ndarray | dict[str, np.ndarray], series: dict[str, np.nd
     """
     plt = _pyplot()
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    same = coincidences(t, series)
     for label, tau in series.items():
         tt = t[label] if isinstance(t, dict) else t
         style = {"linewidth": 1.4} | (styles or {}).get(label, {})
+        shown = label if label not in same else f"{label} (= {same[label][0]}: max |Δτ| {same[label][1]:.1g} N·m)"
         for k, ax in enumerate(axes):
-            ax.plot(tt, tau[:, k], label=label, **style)
+            ax.plot(tt, tau[:, k], label=shown, **style)
     for k, ax in enumerate(axes):
         ax.set_ylabel(f"τ{k + 1} [N·m]")
         ax.set_title(f"motor {k + 1}", fontsize=10, loc="left")

@@ -3,6 +3,10 @@
 (a) reachable points within the passive-angle limits, coloured by z;
 (b) of those, the points |det J_x| ≤ det_jx_min removes (green) among the rest (blue);
 (c) the same for |det J_θ| ≤ det_jtheta_min;
+
+The counts of (b) and (c) are *sequential* (among the points within the angle limits), while the
+summary's ``removed`` counts are *independent* (over all reachable points, overlapping): each
+legend gives both, so that the figure and the table of one run never contradict each other.
 (d) the XZ view: points within the angle limits (grey) and the effective workspace (red), with
     the largest usable cylinder and box outlined.
 
@@ -58,7 +62,8 @@ def plot_workspace(result: WorkspaceResult, path: str | Path, *, dpi: int = 110)
         ax.scatter(*_thin(p[angles_ok & ~removed]).T, color="tab:blue", s=1.5, alpha=0.4, linewidths=0,
                    label="within the angle limits")
         ax.scatter(*_thin(p[removed]).T, color="tab:green", s=2.0, linewidths=0,
-                   label=f"removed: {label} ({np.count_nonzero(removed)})")
+                   label=f"removed: {label}: {np.count_nonzero(removed)} of these\n"
+                         f"({result.removed[name]} of all reachable points, the table's count)")
         ax.legend(loc="upper left", fontsize=8, markerscale=5)
         jacobian = "x" if name == "det_jx" else "θ"
         _label_3d(ax, f"({'bc'[index]}) singularities J_{jacobian} ≈ 0 against the angle limits")
@@ -97,12 +102,21 @@ def _label_3d(ax: Axes3D, title: str) -> None:
 
 
 def _outline(ax: Axes, result: WorkspaceResult) -> None:
-    """The usable cylinder and box as rectangles in the XZ plane (y = 0)."""
+    """The usable cylinder and box as rectangles in the XZ plane (y = 0); one rectangle, labelled as both,
+    where they coincide (the box clipped by the workspace box to the cylinder's section)."""
+    outlines = []
     for solid, half, style, name in ((result.cylinder, result.cylinder.radius_m, "-", "cylinder"),
                                      (result.box, 0.5 * result.box.width_m, "--", "box")):
         if solid.height_m <= 0.0:
             continue
+        rect = (half, solid.z_min_m, solid.z_max_m)
+        same = [o for o in outlines if np.allclose(o[0], rect, rtol=0.0, atol=1e-9)]
+        if same:
+            same[0][2].append(name)
+            continue
+        outlines.append((rect, style, [name]))
+    for (half, z0, z1), style, names in outlines:
         xs = [-half, half, half, -half, -half]
-        zs = [solid.z_min_m, solid.z_min_m, solid.z_max_m, solid.z_max_m, solid.z_min_m]
-        ax.plot(xs, zs, style, color="black", linewidth=1.0,
-                label=f"largest {name}: {2 * half:.3f} m × {solid.height_m:.3f} m")
+        zs = [z0, z0, z1, z1, z0]
+        label = " = ".join(f"largest {n}" for n in names)
+        ax.plot(xs, zs, style, color="black", linewidth=1.0, label=f"{label}: {2 * half:.3f} m × {z1 - z0:.3f} m")
