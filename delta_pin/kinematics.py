@@ -275,6 +275,11 @@ def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.nd
         closes: (N, 3) bool, True where leg i's loop closes at sample n.
     """
     u, w = leg_axes(params)
+    # A point farther from the base than every joint can reach (|P − A| ≤ L1 + L2) closes no loop: left
+    # out before any squaring, so that a huge coordinate (1e300 m) cannot overflow; NaN counts as far.
+    far = ~(np.max(np.abs(p), axis=1, initial=0.0) <= 2.0 * (params.RA + params.RB + params.L1 + params.L2))
+    if np.any(far):
+        p = np.where(far[:, None], 0.0, p)
     # Leg-local coordinates of P_i − A_i: c along u, y along w, z vertical.
     c = p @ u.T + (params.RB - params.RA)  # (N, 3)
     y = p @ w.T
@@ -289,6 +294,9 @@ def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.nd
     # Of θ = φ0 ± δ the elbow-out solution has the larger cos θ (elbow farther from the axis);
     # cos(φ0 + δ) − cos(φ0 − δ) = −2 sin φ0 sin δ with sin δ ≥ 0 and sign(sin φ0) = sign(b).
     theta = np.where(b <= 0.0, phi0 + delta, phi0 - delta)
+    if np.any(far):
+        closes &= ~far[:, None]
+        theta = np.where(far[:, None], np.nan, theta)
     return _wrap(theta), closes
 
 

@@ -703,7 +703,7 @@ def test_cli_writes_html_for_a_line_and_a_pose(tmp_path, capsys):
         (["--position", "0", "0", "-0.1", "--html", "x.html"], ["out of reach of leg", "(0, 0, -0.1)"]),
         (["--position", "0", "0", "-0.1"], ["out of reach of leg"]),
         (["--trajectory", "9", "--html", "x.html"], ["trajectory 9", "available: 1, 2, 3"]),
-        (["--trajectory", "3", "--fps", "0", "--html", "x.html"], ["frame rate must be > 0", "got 0.0"]),
+        (["--trajectory", "3", "--fps", "0", "--html", "x.html"], ["--fps must lie in (0, 1000] frames/s", "got 0"]),
         (["--start", "0", "0", "-0.6", "--end", "0", "0", "-0.6", "--vmax", "1", "--amax", "2", "--html", "x.html"],
          ["zero-length path"]),
         (["--start", "0", "0", "-0.6", "--end", "0.1", "0", "-0.6", "--vmax", "-1", "--amax", "2",
@@ -726,7 +726,7 @@ def test_cli_bad_input_is_one_line_exit_2(argv, fragments, tmp_path, capsys, mon
 
 def test_cli_unwritable_html_is_a_usage_error(tmp_path, capsys):
     code, _, err = run(["view", "--html", str(tmp_path / "missing" / "x.html")], capsys)
-    assert code == 2 and err.count("\n") == 1 and "cannot write" in err
+    assert code == 2 and err.count("\n") == 1 and "no such directory" in err
 
 
 def test_importing_the_package_does_not_import_meshcat():

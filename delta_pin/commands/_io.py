@@ -183,11 +183,6 @@ def output_file(path: Path, option: str, kind: str) -> OutputFile:
     wanted = f" ending in .{allowed[0]}" if allowed else ""
     if str(path).endswith(("/", os.sep)) or spec.path.name in ("", ".", ".."):
         raise UsageError(f"{option} {path}: names a directory; give a file name{wanted}")
-    if allowed and spec.format not in allowed:
-        names = ", ".join(f".{e}" for e in allowed[:-1]) + (" or " if len(allowed) > 1 else "") + f".{allowed[-1]}"
-        got = f"'.{spec.format}'" if spec.format else "no extension"
-        raise UsageError(f"{option} {path}: writes {KIND_NAMES[kind]}, so it needs the extension {names} "
-                         f"(got {got})")
     target = spec.target
     try:
         info = target.stat()
@@ -200,6 +195,11 @@ def output_file(path: Path, option: str, kind: str) -> OutputFile:
             raise UsageError(f"{option} {path}: is a directory; give a file name{wanted}")
         if not stat.S_ISREG(info.st_mode):
             raise UsageError(f"{option} {path}: exists and is not a regular file")
+    if allowed and spec.format not in allowed:
+        names = ", ".join(f".{e}" for e in allowed[:-1]) + (" or " if len(allowed) > 1 else "") + f".{allowed[-1]}"
+        got = f"'.{spec.format}'" if spec.format else "no extension"
+        raise UsageError(f"{option} {path}: writes {KIND_NAMES[kind]}, so it needs the extension {names} "
+                         f"(got {got})")
     parent = target.parent
     if not parent.exists():
         raise UsageError(f"{option} {path}: no such directory {parent}")

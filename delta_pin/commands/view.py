@@ -15,14 +15,20 @@ from typing import TYPE_CHECKING
 
 from . import (
     LINE_OPTIONS,
+    Budget,
+    Outputs,
     Subparsers,
     UsageError,
+    add_budget_options,
     add_robot_options,
     add_trajectory_options,
+    check_range,
     given_line_options,
+    line_from_args,
     missing_line_options,
+    progress_bar,
+    progress_callback,
     robot_params,
-    trajectory_from_args,
 )
 
 if TYPE_CHECKING:  # the library parts are imported in the handler, so --help stays fast
@@ -30,6 +36,19 @@ if TYPE_CHECKING:  # the library parts are imported in the handler, so --help st
     from ..motion import Motion
 
 _REPEAT_PAUSE = 1.0  # s the live viewer holds the end pose before playing the motion again
+
+FPS_RANGE = (0.0, 1000.0)
+"""``--fps`` lies in (0, 1000] frames/s: beyond any display's refresh rate is no animation."""
+
+HTML_BYTES_PER_FRAME = 20_000
+"""Memory of one frame of an HTML animation [bytes]: meshcat's keyframes of every drawn link and their
+encoding in the page (measured: 16.6 KB; the page itself holds 2.5 KB of it)."""
+
+LIVE_BYTES_PER_FRAME = 1_000
+"""Memory of one frame played live [bytes]: its joint positions and platform point."""
+
+BASE_BYTES = 100e6
+"""Memory of the scene and the drawing modules [bytes]."""
 
 
 def register(subparsers: Subparsers) -> None:
@@ -50,14 +69,15 @@ def register(subparsers: Subparsers) -> None:
     show.add_argument("--frames", action="store_true",
                       help="draw the link frames as triads (x red, y green, z blue), like RViz's tf view")
     show.add_argument("--fps", type=float, metavar="FPS",
-                      help="animation frame rate [1/s] (default: 30)")
+                      help=f"animation frame rate [1/s], in (0, {FPS_RANGE[1]:g}] (default: 30)")
     show.add_argument("--html", type=Path, metavar="OUT.html",
-                      help="write a self-contained HTML file instead of starting a live viewer")
+                      help="write a self-contained HTML file (.html) instead of starting a live viewer")
     show.add_argument("--no-wait", action="store_true",
                       help="live viewer: play the motion once (or just draw the pose), then stop the server "
                            "and exit")
     show.add_argument("--open", action="store_true", help="live viewer: open its URL in the web browser")
     add_robot_options(p, mass_model=False)
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
@@ -84,27 +104,40 @@ def _mode(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from ..model import DeltaModel
+    from ..trajectory import sample_line
     from ..viz import viewer
 
     mode = _mode(args)
     fps = viewer.DEFAULT_FPS if args.fps is None else args.fps
-    viewer.check_fps(fps)
+    check_range("--fps", fps, *FPS_RANGE, unit="frames/s")
+    budget = Budget.from_args(args)
+    outputs = Outputs()
+    html = outputs.add(args.html, "--html", "html")
     params = robot_params(args)
     model = DeltaModel(params)
     position = None
-    motion = trajectory_from_args(args, params)  # _mode has checked the options: no error of its own here
-    if motion is None:
+    motion = None
+    frames = 1.0
+    line = line_from_args(args)  # _mode has checked the options: no error of its own here
+    if line is not None:
+        # the line itself, sampled only where the viewer needs it (its frames), not on a grid of its own
+        motion = sample_line(params, line.start, line.end, line.profile, line.profile.distinct_switch_times)
+        frames = viewer.frame_count(motion.duration, fps) + len(motion.segments)
+        per_frame = HTML_BYTES_PER_FRAME if html is not None else LIVE_BYTES_PER_FRAME
+        budget.check(f"the animation of the {line.label} ({motion.duration:.4g} s at {fps:g} frames/s)",
+                     samples=frames, memory_bytes=frames * per_frame + BASE_BYTES, advice="a smaller --fps")
+        viewer.animation_samples(model, motion, fps)  # an unreachable frame fails before a file or server
+    else:
         position = args.position if args.position is not None else [
             0.5 * (params.x_min + params.x_max), 0.5 * (params.y_min + params.y_max),
             0.5 * (params.z_min + params.z_max)]
         viewer.configurations(model, position)  # an unreachable pose fails before a server starts
 
-    if args.html is not None:
-        try:
-            viewer.write_html(args.html, model, position=position, motion=motion, frames=args.frames,
-                              fps=fps, title=f"delta_pin: {_describe(args, mode)}")
-        except OSError as exc:
-            raise UsageError(f"cannot write {args.html}: {exc.strerror}") from None
+    if html is not None:
+        with outputs, progress_bar("recording", frames, "frame") as update:
+            outputs.write(html, lambda path: viewer.write_html(
+                path, model, position=position, motion=motion, frames=args.frames, fps=fps,
+                title=f"delta_pin: {_describe(args, mode)}", progress=progress_callback(update)))
         return 0
     return _live(viewer, model, position, motion, fps, args)
 

@@ -121,6 +121,13 @@ def configurations(model: DeltaModel, p: ArrayLike) -> np.ndarray:
     return q
 
 
+def frame_count(duration: float, fps: float = DEFAULT_FPS) -> float:
+    """How many frames :func:`frame_times` gives, without making them (a float: it may be huge)."""
+    check_fps(fps)
+    count = duration * fps
+    return (max(1, math.ceil(count - 1e-9)) + 1.0) if count < 1e18 else count
+
+
 def frame_times(duration: float, fps: float = DEFAULT_FPS) -> np.ndarray:
     """Uniform frame times over [0, duration] [s], both ends included, step ≤ 1/fps (up to rounding).
 
@@ -240,7 +247,7 @@ class DeltaScene:
 
     # -------------------------------------------------------------- motion
     def record(self, motion: Motion, fps: float = DEFAULT_FPS, *, play: bool = True,
-               repetitions: int = 1) -> Recording:
+               repetitions: int = 1, progress: Callable[[int, int], None] | None = None) -> Recording:
         """Record ``motion`` as a meshcat animation (with play controls) resampled at ``fps`` [1/s]
         (:func:`animation_samples`).
 
@@ -250,6 +257,7 @@ class DeltaScene:
         Args:
             play: start playing as soon as a browser loads the scene.
             repetitions: how many times it plays when started.
+            progress: ``progress(done, total)`` with the frames recorded so far (every 100 frames).
         """
         from meshcat.animation import Animation
 
@@ -259,11 +267,13 @@ class DeltaScene:
         animation = Animation(default_framerate=fps)
         live = self._viz.viewer
         try:
-            for t, qk in zip(samples.t, q, strict=True):
+            for k, (t, qk) in enumerate(zip(samples.t, q, strict=True)):
                 # Pinocchio's display() writes set_transform to self.viewer: aim it at one keyframe.
                 # The keyframe index is t·fps, fractional where needed, so playback is real time.
                 self._viz.viewer = animation.at_frame(live, float(t * fps))
                 self._viz.display(qk)
+                if progress is not None and (k % 100 == 99 or k == len(q) - 1):
+                    progress(k + 1, len(q))
         finally:
             self._viz.viewer = live
         self.show(q[0])
@@ -487,12 +497,14 @@ def _escape(text: str) -> str:
 
 def write_html(path: str | os.PathLike[str], model: DeltaModel, *, position: ArrayLike | None = None,
                motion: Motion | None = None, trajectory: Motion | None = None, frames: bool = False,
-               fps: float = DEFAULT_FPS, play: bool = True, title: str = "delta_pin") -> Recording | None:
+               fps: float = DEFAULT_FPS, play: bool = True, title: str = "delta_pin",
+               progress: Callable[[int, int], None] | None = None) -> Recording | None:
     """Write a self-contained HTML file: the robot at ``position`` [m], or animating ``motion``.
 
     With a motion (a line, a cycle, …; ``trajectory`` is the same argument under its older name) the
     file holds a meshcat animation (play/pause/reset, time scrubber, speed) resampled at ``fps``
-    [1/s] and the platform's path; the page starts playing if ``play``.
+    [1/s] and the platform's path; the page starts playing if ``play``. ``progress(done, total)``
+    follows the frames recorded (:meth:`DeltaScene.record`).
 
     Returns:
         The :class:`Recording` of the animation (None for a static pose).
@@ -511,7 +523,7 @@ def write_html(path: str | os.PathLike[str], model: DeltaModel, *, position: Arr
     scene = DeltaScene(model, viewer, frames=frames)
     recording = None
     if motion is not None:
-        recording = scene.record(motion, fps, play=play)
+        recording = scene.record(motion, fps, play=play, progress=progress)
     else:
         scene.show_position(position)
     Path(path).write_text(scene_html(viewer, title), encoding="utf-8")
