@@ -71,10 +71,10 @@ def test_table_plot_and_options(tmp_path, capsys):
     (["--objective", "slow"], "--objective must be time, energy or kappa=K"),
     (["--objective", "energy", "--cycle-time", "0.1"], "shorter than the minimum"),
     (["--cycle-time", "1"], "--cycle-time applies only to --objective energy"),
-    (["--objective", "energy", "--cycle-time", "-1"], "--cycle-time must be a finite number > 0"),
-    (["--motor", "missing.toml"], "motor file not found"),
+    (["--objective", "energy", "--cycle-time", "-1"], "--cycle-time must lie in (0, 10000] s, got -1 s"),
+    (["--motor", "missing.toml"], "--motor missing.toml: no such file"),
     (["--set", "L1=-1"], "L1 must lie in [0.0001, 100] m"),
-    (["--payload", "-1"], "--payload must be a finite number ≥ 0"),
+    (["--payload", "-1"], "--payload must lie in [0, 10000] kg, got -1 kg"),
 ])
 def test_bad_input(tmp_path, capsys, extra, fragment):
     argv = list(BENCH)
@@ -97,10 +97,11 @@ def test_unwritable_outputs_are_one_line(tmp_path, capsys):
     missing = tmp_path / "no" / "cycle.csv"
     code, _, err = run([*BENCH, "--points", "100", "-o", str(missing)], capsys)
     assert code == 2
-    assert err.strip().splitlines() == [f"delta-pin: error: cannot write {missing}: No such file or directory"]
-    # the one helper behind every subcommand's files (cycle, workspace, urdf, mjcf)
-    with pytest.raises(UsageError, match=r"^delta-pin workspace: error: cannot write .*: Is a directory$"):
+    assert err.strip().splitlines() == [f"delta-pin: error: -o/--output {missing}: no such directory {missing.parent}"]
+    # the one-file helper left for code that writes a single file of its own format
+    with pytest.raises(UsageError, match=r"^delta-pin workspace: error: output .*: is a directory; give a file name$"):
         write_output(tmp_path, lambda p: p.write_text("x"), prog="delta-pin workspace")
     written = tmp_path / "ok.txt"
     write_output(written, lambda p: p.write_text("fine"))
     assert written.read_text() == "fine"
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["ok.txt"]  # no temporary file left behind

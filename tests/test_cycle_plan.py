@@ -127,7 +127,7 @@ def test_weak_motor_names_the_first_point():
     (dict(pick=[0.0, 0.0]), r"pick must be a point \(x, y, z\) in m, got shape \(2,\)"),
     (dict(height=0.0), "lift height must be > 0 m, got 0.0"),
     (dict(height=True), "height must be a number, got True"),
-    (dict(fillet_width=0.2), r"fillet width must lie in \(0, 0.1525\] m"),
+    (dict(fillet_width=0.2), r"fillet width must lie in \[0.001, 0.1525\] m"),
     (dict(fillet_width=0.05, path_kind="corner"), "fillet_width applies only to the ph path, not 'corner'"),
     (dict(max_speed=0.0), "max_speed must be > 0 m/s, got 0.0"),
     (dict(max_accel=-1.0), "max_accel must be > 0 m/s², got -1.0"),

@@ -85,7 +85,8 @@ def test_invalid(overrides, message):
     # a dimensionless limit has no unit after it (not "≥ 0 1")
     ({"det_jx_min": -1.0}, r"^det_jx_min must lie in \[0, 1\], got -1$"),
     # in the unit the user wrote, with six significant digits (not 0.17453292519943295 rad)
-    ({"theta1_min_deg": 10, "theta1_max_deg": 5}, r"^theta1_min_deg \(10°\) must be smaller than theta1_max_deg \(5°\)$"),
+    ({"theta1_min_deg": 10, "theta1_max_deg": 5},
+     r"^theta1_min_deg \(10°\) must be smaller than theta1_max_deg \(5°\)$"),
     ({"theta1_min_deg": 100}, r"^theta1_min_deg \(100°\) must be smaller than theta1_max \(90°\)$"),
     ({"theta1_max": 0.1, "theta1_min": 0.2}, r"^theta1_min \(0.2 rad\) must be smaller than theta1_max \(0.1 rad\)$"),
     ({"theta1_max_deg": 200}, r"^theta1_max_deg must lie in \[-180°, 180°\], got 200°$"),

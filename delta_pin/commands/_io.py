@@ -467,30 +467,52 @@ PROGRESS_DELAY_S = 1.0
 """A progress bar appears only once its task has run this long [s] (shorter tasks draw nothing)."""
 
 
-@contextlib.contextmanager
-def progress_bar(desc: str, total: float, unit: str = "it") -> Iterator[Callable[[float], None]]:
-    """``update(done)``: a tqdm bar on stderr for a task of ``total`` units, closed on exit.
+Update = Callable[..., None]
+"""``update(done, total=None)``: the units finished so far (never decreasing), and the total if it changed."""
 
-    Only on a terminal (a pipe, a log file, the tests get nothing) and only after
-    :data:`PROGRESS_DELAY_S` seconds; ``done`` is the units finished so far (never decreasing).
+
+@contextlib.contextmanager
+def progress_bar(desc: str, total: float | None, unit: str = "it") -> Iterator[Update]:
+    """``update(done, total=None)``: a tqdm bar on stderr for a task of ``total`` units (None: unknown),
+    closed on exit.
+
+    Only on a terminal (a pipe, a log file, the tests get nothing) and only once the task has run
+    :data:`PROGRESS_DELAY_S`; a ticker thread redraws it every half second, so that a long step with
+    no update still shows its elapsed time.
     """
     if not sys.stderr.isatty():
-        yield lambda done: None
+        yield lambda done, total=None: None
         return
+    import threading
+
     from tqdm import tqdm
 
     bar = tqdm(total=total, desc=desc, unit=unit, unit_scale=True, file=sys.stderr, leave=False,
                delay=PROGRESS_DELAY_S, dynamic_ncols=True)
+    lock = threading.Lock()
+    stop = threading.Event()
 
-    def update(done: float) -> None:
-        bar.update(done - bar.n)
+    def update(done: float, total: float | None = None) -> None:
+        with lock:
+            if total is not None and total != bar.total:
+                bar.total = total
+            bar.update(max(0.0, done - bar.n))
 
+    def tick() -> None:
+        while not stop.wait(0.5):
+            with lock:
+                bar.update(0)
+
+    ticker = threading.Thread(target=tick, name="progress", daemon=True)
+    ticker.start()
     try:
         yield update
     finally:
+        stop.set()
+        ticker.join()
         bar.close()
 
 
-def progress_callback(update: Callable[[float], None], offset: float = 0.0) -> Callable[[int, int], None]:
+def progress_callback(update: Update, offset: float = 0.0) -> Callable[[int, int], None]:
     """A library ``progress(done, total)`` callback feeding ``update(offset + done)``."""
     return lambda done, total: update(offset + done)

@@ -3,22 +3,53 @@
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    UsageError,
+    add_budget_options,
+    add_robot_options,
+    check_count,
+    check_range,
+    fixed,
+    input_file,
+    json_text,
+    progress_bar,
+    robot_params,
+    write_csv,
+)
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.plan import Cycle
 
-CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3",
-               "theta1_dot", "theta2_dot", "theta3_dot", "theta1_ddot", "theta2_ddot", "theta3_ddot",
-               "tau1", "tau2", "tau3")
-"""Columns of the CSV (SI: s, m, m/s, m/s², rad, rad/s, rad/s², N·m at the arms)."""
+CSV_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2",
+               "motor1_rad", "motor2_rad", "motor3_rad", "motor1_rad_s", "motor2_rad_s", "motor3_rad_s",
+               "motor1_rad_s2", "motor2_rad_s2", "motor3_rad_s2", "tau1_Nm", "tau2_Nm", "tau3_Nm")
+"""Columns of the CSV, the unit in each name: time [s]; platform position [m], velocity [m/s] and
+acceleration [m/s²]; motor (arm) angle θ of legs 1–3 [rad], its rate [rad/s] and acceleration
+[rad/s²]; motor torques at the arms [N·m]."""
+
+POINTS_RANGE = (20, 10_000_000)
+"""``--points`` per leg: at least 20 (a grid that resolves a fillet); the budget bounds it further."""
+
+PLAN_SAMPLES_PER_POINT = 60
+"""Kinematic and inverse-dynamics samples the minimum-time timing evaluates per grid point of a leg
+(coefficients, graded grid, margin check; measured 18–61, most on small grids)."""
+
+PLAN_BYTES_PER_POINT = 5_000
+"""Memory per grid point of a leg [bytes] (the timing's coefficients and per-step lists; measured 3.2 KB)."""
+
+SAMPLE_BYTES = 1_500
+"""Memory per sample of the CSV [bytes]: its 22 columns, the joint motion and torques it is computed from."""
+
+BASE_BYTES = 100e6
+"""Memory of the model and solver set-up [bytes]."""
 
 
 def register(subparsers: Subparsers) -> None:
@@ -45,13 +76,17 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--max-speed", type=float, metavar="M/S", help="optional platform speed cap [m/s]")
     p.add_argument("--max-accel", type=float, metavar="M/S2", help="optional platform acceleration cap [m/s²]")
     p.add_argument("--points", type=int, default=1000, metavar="N",
-                   help="grid points per leg of the minimum-time timing (default 1000)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step of the CSV [s] (default 0.001)")
+                   help=f"grid points per leg of the minimum-time timing, at least {POINTS_RANGE[0]} (default 1000)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                   help="time step of the CSV [s], at most the cycle time (default 0.001; the last step of the "
+                        "cycle is shorter, every leg's start is a sample too)")
     add_robot_options(p)
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv", help="CSV of the timed cycle")
+    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv", help="CSV of the timed cycle (optional)")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
-                   help="figure: path, torque–speed plane, torques, and the Pareto front (energy/kappa objectives)")
+                   help="figure (.png, .svg or .pdf): path, torque–speed plane, torques, and the Pareto front "
+                        "(energy/kappa objectives)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
@@ -72,64 +107,78 @@ def parse_objective(text: str) -> tuple[str, float | None]:
     raise UsageError(f"--objective must be time, energy or kappa=K, got {text!r}")
 
 
-def _check(name: str, value: float | None, positive: bool = True) -> None:
-    """Raise :class:`UsageError` if an option was given (not None) but is not finite and > 0 (≥ 0 if not
-    ``positive``)."""
-    if value is not None and not (math.isfinite(value) and (value > 0.0 if positive else value >= 0.0)):
-        raise UsageError(f"{name} must be a finite number {'> 0' if positive else '≥ 0'}, got {value}")
-
-
 def run(args: argparse.Namespace) -> int:
     from ..cycle.motor import MotorParams
-    from ..cycle.plan import CycleTask, SolverOptions, pareto_front, plan_cycle
+    from ..cycle.plan import DEFAULT_ENERGY_POINTS, DEFAULT_KAPPAS, CycleTask, SolverOptions, pareto_front, plan_cycle
 
     objective, kappa = parse_objective(args.objective)
     if args.cycle_time is not None and objective != "energy":
         raise UsageError("--cycle-time applies only to --objective energy")
-    for name, value in (("--cycle-time", args.cycle_time), ("--max-speed", args.max_speed),
-                        ("--max-accel", args.max_accel), ("--dt", args.dt)):
-        _check(name, value)
-    _check("--payload", args.payload, positive=False)
-    if args.points < 20:
-        raise UsageError(f"--points must be at least 20, got {args.points}")
+    check_range("--cycle-time", args.cycle_time, 0.0, 1e4, unit="s")
+    check_range("--max-speed", args.max_speed, 0.0, 1e3, unit="m/s")
+    check_range("--max-accel", args.max_accel, 0.0, 1e5, unit="m/s²")
+    check_range("--dt", args.dt, 0.0, None, unit="s")
+    check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
+    check_count("--points", args.points, *POINTS_RANGE)
+    budget = Budget.from_args(args)
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    plot = outputs.add(args.plot, "--plot", "figure")
+    motor_file = input_file(args.motor, "--motor")
     params = robot_params(args)
-    motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
+    motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
     task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
                      max_speed=args.max_speed, max_accel=args.max_accel)
     options = SolverOptions(n_points=args.points, mass_model=args.mass_model)
-    cycle = plan_cycle(params, motor, task, objective=objective, kappa=kappa, cycle_time=args.cycle_time,
-                       options=options)
-    _write_csv(cycle, args.output, args.dt)
-    if args.plot is not None:
-        from ..cycle.path import corner_path
-        from ..viz.cycle_plots import cycle_figure
+    legs = len(task.legs)
+    front_solves = legs * len(DEFAULT_KAPPAS) if plot is not None and objective != "time" else 0
+    points = legs * args.points + (legs * DEFAULT_ENERGY_POINTS if objective != "time" else 0)
+    points += front_solves * DEFAULT_ENERGY_POINTS + (legs * args.points if front_solves else 0)
+    budget.check(f"planning the cycle ({legs} legs of {args.points} points)",
+                 samples=points * PLAN_SAMPLES_PER_POINT, memory_bytes=points * PLAN_BYTES_PER_POINT + BASE_BYTES,
+                 advice="fewer --points")
+    with outputs, progress_bar("planning", None, "solve") as update:
+        cycle = plan_cycle(params, motor, task, objective=objective, kappa=kappa, cycle_time=args.cycle_time,
+                           options=options, progress=update)
+        if csv is not None:
+            _write_csv(outputs, csv, cycle, args.dt, budget, update)
+        if plot is not None:
+            from ..cycle.path import corner_path
+            from ..viz.cycle_plots import cycle_figure
 
-        front = pareto_front(params, motor, task, options=options) if objective != "time" else None
-        corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
-        write_output(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
-    summary = cycle.summary()
+            planned = len(cycle.legs) * (1 if objective == "time" else 2)  # the solves of plan_cycle
+            front = None
+            if objective != "time":
+                front = pareto_front(params, motor, task, options=options,
+                                     progress=lambda k, total: update(planned + k, planned + total))
+            corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
+            outputs.write(plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
+        summary = cycle.summary()
     summary["payload_kg"] = args.payload
-    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
+    sys.stdout.write(json_text(summary) if args.json else _table(summary))
     return 0
 
 
-def _write_csv(cycle: Cycle, path: Path, dt: float) -> None:
+def _write_csv(outputs: Outputs, csv: Any, cycle: Cycle, dt: float, budget: Budget, update: Any) -> None:
     import numpy as np
 
-    data = cycle.sample(dt)
+    from ..motion import check_step, uniform_count
+
+    step = check_step(dt, cycle.cycle_time, "cycle")  # one rule with torques: dt at most the duration
+    samples = uniform_count(cycle.cycle_time, step, include=len(cycle.legs))
+    budget.check(f"the cycle's CSV ({cycle.cycle_time:.4g} s at dt = {step:g} s)", samples=samples,
+                 memory_bytes=samples * SAMPLE_BYTES + BASE_BYTES, advice="a larger --dt")
+    data = cycle.sample(step)
     table = np.hstack([data["t"][:, None], data["p"], data["v"], data["a"], data["theta"], data["theta_dot"],
                        data["theta_ddot"], data["tau"]])
-    if not np.all(np.isfinite(table)):
-        raise UsageError("internal error: non-finite values in the result")  # never written silently
-    write_output(path, lambda p: np.savetxt(p, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
-                                            fmt="%.17g"))
+    outputs.write(csv, lambda path: write_csv(path, CSV_COLUMNS, table))
 
 
 def _table(s: dict[str, Any]) -> str:
     """The human-readable summary of :meth:`Cycle.summary` ``s``, one quantity a line."""
 
     def triple(values: Iterable[float], fmt: str) -> str:
-        return "  ".join(format(v, fmt) for v in values)
+        return "  ".join(fixed(v, fmt) for v in values)
 
     rows = [
         ("cycle time", f"{s['cycle_time_s']:.4f} s  ({s['picks_per_min']:.1f} picks/min)"),
@@ -139,6 +188,6 @@ def _table(s: dict[str, Any]) -> str:
         ("RMS / continuous", triple(s["rms_ratio"], "8.3f")),
         ("peak speed", triple(s["peak_speed_rad_s"], "8.3f") + "  rad/s"),
         ("envelope margin", triple(s["envelope_margin"], "8.5f")),
-        ("copper losses", f"{s['energy_J']:.3f} J per cycle"),
+        ("copper losses", f"{fixed(s['energy_J'], '.3f')} J per cycle"),
     ]
     return "\n".join(f"{label:<18}{value}" for label, value in rows) + "\n"

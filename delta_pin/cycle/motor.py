@@ -20,7 +20,6 @@ Parameters load from TOML like :class:`~delta_pin.params.DeltaParams` (``name = 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources

@@ -64,6 +64,16 @@ _EM45 = _E45.conjugate()
 #: Default number of arc-length samples per metre for the workspace check (1 mm spacing).
 WORKSPACE_SAMPLES_PER_M = 1000.0
 
+#: The smallest lift height, horizontal distance and fillet width [m]. Below a millimetre a fillet's
+#: curvature (about 1/height) outgrows what a timing grid resolves, and at 1e-9 m the arc-length
+#: inversion divides by a parametric speed that rounds to zero: a degenerate path, not a lift.
+MIN_FEATURE_M = 1e-3
+
+#: The largest lift height and |coordinate| of pick and place [m]: the robot's lengths are at most
+#: 100 m (:class:`~delta_pin.params.DeltaParams`), so farther points are unreachable anyway, and the
+#: workspace check's 1 mm samples of the path stay below a million.
+MAX_EXTENT_M = 100.0
+
 
 # ---------------------------------------------------------------------------- one PH quintic
 @dataclass(frozen=True)
@@ -349,14 +359,18 @@ def _plane(pick: npt.ArrayLike, place: npt.ArrayLike
     and horizontal unit direction (towards place)."""
     pick = check_point(pick, "pick")
     place = check_point(place, "place")
+    for name, point in (("pick", pick), ("place", place)):
+        if not np.all(np.abs(point) <= MAX_EXTENT_M):
+            raise InvalidParametersError(f"{name} must lie within ±{MAX_EXTENT_M:g} m in x, y and z, got "
+                                         f"{format_point(point)} m", name, point)
     if np.array_equal(pick, place):
         raise InvalidParametersError(f"pick and place coincide at {format_point(pick)} m", "place", place)
     dxy = place[:2] - pick[:2]
     distance = float(np.hypot(*dxy))
-    if distance < 1e-6:
+    if distance < MIN_FEATURE_M:
         raise InvalidParametersError(
             f"pick {format_point(pick)} m and place {format_point(place)} m are {distance:.3g} m apart "
-            "horizontally; a pick-and-place path needs them at least 1e-06 m apart", "place", place)
+            f"horizontally; a pick-and-place path needs them at least {MIN_FEATURE_M:g} m apart", "place", place)
     return pick, place, distance, (float(pick[0]), float(pick[1])), (float(dxy[0] / distance), float(dxy[1] / distance))
 
 
@@ -364,6 +378,9 @@ def _height(height: float) -> float:
     height = as_real(height, "height", "m")
     if not (math.isfinite(height) and height > 0.0):
         raise InvalidParametersError(f"lift height must be > 0 m, got {height}", "height", height)
+    if not (MIN_FEATURE_M <= height <= MAX_EXTENT_M):
+        raise InvalidParametersError(f"lift height must lie in [{MIN_FEATURE_M:g}, {MAX_EXTENT_M:g}] m (below a "
+                                     f"millimetre the path degenerates), got {height:.6g} m", "height", height)
     return height
 
 
@@ -373,22 +390,23 @@ def pick_place_path(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0
 
     Args:
         pick, place: (3,) points [m]; they must differ in their horizontal position.
-        height: lift above the higher of the two points [m], > 0.
-        fillet_width: horizontal span of each fillet [m], at most (and by default) half the horizontal
-            distance.
+        height: lift above the higher of the two points [m], in [:data:`MIN_FEATURE_M`, :data:`MAX_EXTENT_M`].
+        fillet_width: horizontal span of each fillet [m], at least :data:`MIN_FEATURE_M` and at most (and
+            by default) half the horizontal distance.
 
     Raises:
-        InvalidParametersError: equal points, same horizontal position, height ≤ 0, a bad fillet width.
+        InvalidParametersError: equal points, points less than :data:`MIN_FEATURE_M` apart horizontally
+            or beyond :data:`MAX_EXTENT_M`, a degenerate or absurd height, a bad fillet width.
     """
     pick, place, distance, origin, direction = _plane(pick, place)
     height = _height(height)
     z_top = max(pick[2], place[2]) + height
     rise = height
     width = 0.5 * distance if fillet_width is None else as_real(fillet_width, "fillet_width", "m")
-    if not (math.isfinite(width) and 0.0 < width <= 0.5 * distance * (1.0 + 1e-12)):
+    if not (math.isfinite(width) and min(MIN_FEATURE_M, 0.5 * distance) <= width <= 0.5 * distance * (1.0 + 1e-12)):
         raise InvalidParametersError(
-            f"fillet width must lie in (0, {0.5 * distance:.6g}] m (half the horizontal distance), got {width}",
-            "fillet_width", width)
+            f"fillet width must lie in [{min(MIN_FEATURE_M, 0.5 * distance):.6g}, {0.5 * distance:.6g}] m (half the "
+            f"horizontal distance), got {width}", "fillet_width", width)
     width = min(width, 0.5 * distance)
     pieces = []
     z = complex(0.0, pick[2])

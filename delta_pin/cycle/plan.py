@@ -50,7 +50,7 @@ from ..errors import (
     format_point,
 )
 from ..kinematics import JointMotion, joint_motion
-from ..motion import Segment, assemble, check_side
+from ..motion import Segment, assemble, check_side, uniform_times
 from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
@@ -250,27 +250,33 @@ class Cycle:
         return motor_metrics(self.motor, q["w"], q["theta_dot"], q["tau"])
 
     def sample(self, dt: float = 1e-3) -> dict:
-        """The cycle on a uniform time grid (plus every leg's start and end), SI arrays.
+        """The cycle on a uniform time grid, SI arrays: times 0, dt, 2·dt, … (the step exact, the last one
+        up to the cycle time shorter) plus every leg's start and the end
+        (:func:`~delta_pin.motion.uniform_times`, the rule of every uniformly sampled output).
 
         Keys: ``t`` (M,), ``p``, ``v``, ``a`` (M, 3) platform; ``theta``, ``theta_dot``,
         ``theta_ddot``, ``tau`` (M, 3) motors. A leg's end (rest) is included once, as the next
-        leg's start, except for the cycle's last instant.
+        leg's start (with the next leg's robot), except for the cycle's last instant.
+
+        Raises:
+            InvalidParametersError: dt not finite, ≤ 0 or longer than the cycle.
         """
-        if not (math.isfinite(as_real(dt, "dt", "s")) and dt > 0.0):
-            raise InvalidParametersError(f"sample step dt must be > 0 s, got {dt}", "dt", dt)
+        starts = self.starts
+        t = uniform_times(self.cycle_time, dt, starts, "cycle")
+        leg_of = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.legs) - 1)
         out: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot",
                                                           "tau")}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
-            n = max(1, math.ceil(leg.duration / dt - 1e-9))
-            local = np.linspace(0.0, leg.duration, n + 1)
-            if k < len(self.legs) - 1:
-                local = local[:-1]
+        for k, (leg, t0) in enumerate(zip(self.legs, starts, strict=True)):
+            local = np.clip(t[leg_of == k] - t0, 0.0, leg.duration)
+            if local.size == 0:
+                continue
             motion = leg.motion(local)
             tau = torques(leg.params, motion, "pinocchio", self.mass_model)
             for key, value in (("t", t0 + local), ("p", motion.p), ("v", motion.v), ("a", motion.a),
                                ("theta", motion.theta), ("theta_dot", motion.theta_dot),
                                ("theta_ddot", motion.theta_ddot), ("tau", tau)):
                 out[key].append(value)
+        out["t"] = [t]  # the grid's own times (t0 + local reproduces them only up to rounding)
         return {k: np.concatenate(v) for k, v in out.items()}
 
     def summary(self) -> dict:
@@ -491,7 +497,27 @@ def _check_type(name: str, value: object, kind: type) -> None:
                                      name, value)
 
 
-def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: SolverOptions) -> _Setup:
+class _Counter:
+    """Leg solves done and expected, reported to a ``progress(done, total)`` callback (or to nothing)."""
+
+    def __init__(self, progress: Callable[[int, int], None] | None, total: int) -> None:
+        if progress is not None and not callable(progress):
+            raise InvalidParametersError(f"progress must be a callable progress(done, total) or None, got "
+                                         f"{progress!r}", "progress", progress)
+        self.progress, self.done, self.total = progress, 0, total
+
+    def step(self, count: int = 1) -> None:
+        self.done += count
+        self.total = max(self.total, self.done)
+        if self.progress is not None:
+            self.progress(self.done, self.total)
+
+    def expect(self, count: int) -> None:
+        self.total += count
+
+
+def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: SolverOptions,
+           counter: _Counter | None = None) -> _Setup:
     """Check the task against the robot and motor (workspace, holding torque) and time every leg fastest."""
     _check_type("task", task, CycleTask)
     _check_type("options", options, SolverOptions)
@@ -508,12 +534,15 @@ def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: So
         prm = loaded if is_loaded else robot
         legs.append((name, leg_path, prm, task.payload if is_loaded else 0.0,
                      time_optimal(prm, leg_path, limits, options.n_points, mass_model=options.mass_model)))
+        if counter is not None:
+            counter.step()
     return _Setup(task, options, limits, tuple(legs))
 
 
 def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, objective: str = "time",
                kappa: float | None = None, cycle_time: float | None = None,
-               options: SolverOptions = SolverOptions()) -> Cycle:
+               options: SolverOptions = SolverOptions(),
+               progress: Callable[[int, int], None] | None = None) -> Cycle:
     """Plan the cycle pick → place → pick of ``task`` and time it by ``objective``.
 
     Args:
@@ -522,6 +551,8 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         objective: ``"time"``, ``"energy"`` (with ``cycle_time`` S [s]: minimum energy in S) or
             ``"kappa"`` (with ``kappa`` ∈ [0, 1]).
         options: how to compute it (grid sizes, planning margin, mass model).
+        progress: ``progress(done, total)`` after every leg's timing solve (the total grows by the
+            legs at each step of the fixed-cycle-time search, whose length is not known in advance).
 
     Raises:
         InvalidParametersError: bad input (κ outside [0, 1], …; the task's and options' own checks run
@@ -547,8 +578,11 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
                                          cycle_time)
         if not (math.isfinite(as_real(cycle_time, "cycle_time", "s")) and cycle_time > 0.0):
             raise InvalidParametersError(f"cycle time must be > 0 s, got {cycle_time}", "cycle_time", cycle_time)
-    setup = _setup(params, motor, task, options)
-    if objective == "time" or (objective == "kappa" and kappa == 1.0):
+    legs = len(task.legs) if isinstance(task, CycleTask) else 0
+    fastest = objective == "time" or (objective == "kappa" and kappa == 1.0)
+    counter = _Counter(progress, legs * (1 if fastest else 2))
+    setup = _setup(params, motor, task, options, counter)
+    if fastest:
         return setup.cycle(motor, setup.minimum_time_laws(), objective, 1.0 if objective == "kappa" else None)
     if cycle_time is not None and cycle_time < setup.minimum_time * (1.0 - 1e-9):
         raise InfeasibleError(
@@ -557,8 +591,12 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
     dyns = setup.energy_dynamics()
     if cycle_time is None:
         k = 0.0 if kappa is None else kappa
-        return setup.cycle(motor, [kappa_timing(d, setup.limits, k).law for d in dyns], objective, k)
-    laws, weight = fixed_time(dyns, setup.limits, cycle_time)
+        laws = []
+        for d in dyns:
+            laws.append(kappa_timing(d, setup.limits, k).law)
+            counter.step()
+        return setup.cycle(motor, laws, objective, k)
+    laws, weight = fixed_time(dyns, setup.limits, cycle_time, counter=counter)
     return setup.cycle(motor, laws, objective, None, weight)
 
 
@@ -576,19 +614,22 @@ class ParetoPoint:
 
 
 def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
-                 kappas: Iterable[float] = DEFAULT_KAPPAS, options: SolverOptions = SolverOptions()
-                 ) -> list[ParetoPoint]:
+                 kappas: Iterable[float] = DEFAULT_KAPPAS, options: SolverOptions = SolverOptions(),
+                 progress: Callable[[int, int], None] | None = None) -> list[ParetoPoint]:
     """Cycle time and copper losses of the J_κ-optimal cycles of ``task`` for each κ (κ = 1: minimum time).
 
     Each κ < 1 is warm-started from the previous solution; the energies are those of
-    :attr:`Cycle.metrics` (resampled, independent inverse dynamics).
+    :attr:`Cycle.metrics` (resampled, independent inverse dynamics). ``progress(done, total)`` follows
+    the leg solves (minimum time, then one per leg and κ < 1).
     """
     values = as_float_array(kappas, "kappas")
     if values.ndim != 1 or values.size == 0:
         raise InvalidParametersError(f"kappas must be a non-empty sequence of κ values in [0, 1], got {kappas!r}",
                                      "kappas", kappas)
     kappas = [check_kappa(k) for k in values]
-    setup = _setup(params, motor, task, options)
+    legs = len(task.legs) if isinstance(task, CycleTask) else 0
+    counter = _Counter(progress, legs * (1 + sum(1 for k in kappas if k != 1.0)))
+    setup = _setup(params, motor, task, options, counter)
     dyns: list[PathDynamics] | None = None
     starts: list[np.ndarray | None] = []
     points = []
@@ -599,7 +640,10 @@ def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
             if dyns is None:
                 dyns = setup.energy_dynamics()
                 starts = [None] * len(dyns)
-            results = [kappa_timing(d, setup.limits, k, start=x0) for d, x0 in zip(dyns, starts, strict=True)]
+            results = []
+            for d, x0 in zip(dyns, starts, strict=True):
+                results.append(kappa_timing(d, setup.limits, k, start=x0))
+                counter.step()
             starts = [r.law.x for r in results]
             cycle = setup.cycle(motor, [r.law for r in results], "kappa", k)
         points.append(ParetoPoint(k, cycle.cycle_time, cycle.metrics.energy_J))
@@ -613,7 +657,7 @@ def _energy_grid(path: PlanarPath, law: TimeLaw, n: int) -> np.ndarray:
 
 
 def fixed_time(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, *,
-               rtol: float = 1e-6) -> tuple[list[TimeLaw], float]:
+               rtol: float = 1e-6, counter: _Counter | None = None) -> tuple[list[TimeLaw], float]:
     """Minimum copper losses with the legs' durations adding up to ``cycle_time`` [s].
 
     Minimizes ``Σ_legs (w·T + ∫u² dt)`` with one weight w for all legs (the Lagrange multiplier of
@@ -631,7 +675,13 @@ def fixed_time(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, 
     starts: list[np.ndarray | None] = [None] * len(dyns)  # each leg's last solution warm-starts its next solve
 
     def total(w: float) -> tuple[float, list[TimeLaw]]:
-        res = [weighted_timing(d, limits, w, 1.0, start=x0) for d, x0 in zip(dyns, starts, strict=True)]
+        if counter is not None and counter.done >= counter.total:
+            counter.expect(len(dyns))  # one more step of the search: its length is not known in advance
+        res = []
+        for d, x0 in zip(dyns, starts, strict=True):
+            res.append(weighted_timing(d, limits, w, 1.0, start=x0))
+            if counter is not None:
+                counter.step()
         for k, r in enumerate(res):
             starts[k] = r.law.x
         return sum(r.duration for r in res) - cycle_time, [r.law for r in res]

@@ -438,7 +438,8 @@ def with_margin_check(dyn: PathDynamics, limits: Limits, solve: Callable[[np.nda
         if bad.size == 0:
             break
         if rounds >= MAX_MARGIN_ROUNDS or np.any(margins[bad] + bump >= 0.5):
-            raise_unconverged(dyn, rounds, float(np.max(bump) - 0.5 * limits.margin) / 2.0)
+            raise_unconverged(dyn, rounds, float(np.max(bump) - 0.5 * limits.margin) / 2.0,
+                              binding_constraint(dyn, law, limits, bad))
         margins[bad] += bump
         margins[bad + 1] += bump
     return result, margins, rounds
@@ -452,17 +453,34 @@ def margin_bumps(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> tuple[np.nd
     return bad, 2.0 * over[bad] + 0.5 * limits.margin
 
 
-def raise_unconverged(dyn: PathDynamics, rounds: int = MAX_MARGIN_ROUNDS, excess: float | None = None) -> None:
+def raise_unconverged(dyn: PathDynamics, rounds: int = MAX_MARGIN_ROUNDS, excess: float | None = None,
+                      binding: str = "torque") -> None:
     """Raise the :class:`ConvergenceError` of a margin check that did not settle.
 
     Args:
-        rounds: the solves run; excess: the largest checked torque's excess over 1 − δ/2 of the
-            envelope in the last round [1] (its residual).
+        rounds: the solves run; excess: the largest checked usage's excess over 1 − δ/2 of its limit
+            in the last round [1] (its residual).
+        binding: which limit the worst checked sample exceeded (:func:`binding_constraint`): the motors'
+            envelope (``"torque"``), or a platform cap (``"max_accel"``, ``"max_speed"``), named in the message.
     """
+    caps = {"max_accel": "the platform acceleration cap max_accel",
+            "max_speed": "the platform speed cap max_speed"}
+    if binding in caps:
+        why = (f"{caps[binding]} is what binds between them: the motion along the curved path varies too fast "
+               "for it; raise the cap, or use more points")
+    else:
+        why = "the torque varies too fast between them; use more points"
     raise ConvergenceError(
         f"the envelope check between grid points did not settle in {MAX_MARGIN_ROUNDS} rounds on a grid of "
-        f"{len(dyn.s)} points (the torque varies too fast between them); use more points",
-        "envelope margin check", rounds, excess)
+        f"{len(dyn.s)} points ({why})", "envelope margin check", rounds, excess)
+
+
+def binding_constraint(dyn: PathDynamics, law: TimeLaw, limits: Limits, bad: np.ndarray) -> str:
+    """Which limit the checked samples of the intervals ``bad`` exceed most: ``"torque"`` (the envelope),
+    ``"max_accel"`` or ``"max_speed"`` (the caps)."""
+    usages = midpoint_usages(dyn, law, limits)
+    worst = {name: float(np.max(use[bad], initial=-np.inf)) for name, use in usages.items()}
+    return max(worst, key=lambda name: worst[name])
 
 
 def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarray:
@@ -472,6 +490,12 @@ def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarra
     The torques come from inverse dynamics of the actual motion (not from a, b, c) — Method A for the
     lumped model, else the planning method — against the unmargined envelope.
     """
+    return np.max(np.stack(list(midpoint_usages(dyn, law, limits).values())), axis=0)
+
+
+def midpoint_usages(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> dict[str, np.ndarray]:
+    """The usages of :func:`midpoint_usage` by limit: ``"torque"`` (the envelope, every motor),
+    ``"max_accel"`` and ``"max_speed"`` (the caps that are set), each (N − 1,) [1]."""
     n = len(law.s) - 1
     frac = CHECK_FRACTIONS
     idx = np.repeat(np.arange(n), frac.size)
@@ -488,13 +512,12 @@ def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarra
     avail = limits.available(theta_dot)
     with np.errstate(divide="ignore", invalid="ignore"):
         use = np.where(avail > 0.0, np.abs(tau) / np.where(avail > 0.0, avail, 1.0), np.inf)
-    use = use.max(axis=1)
+    out = {"torque": use.max(axis=1)}
     if limits.max_accel is not None:
-        acc = np.linalg.norm(a, axis=1)
-        use = np.maximum(use, acc / limits.max_accel)
+        out["max_accel"] = np.linalg.norm(a, axis=1) / limits.max_accel
     if limits.max_speed is not None:
-        use = np.maximum(use, sd / limits.max_speed)
-    return use.reshape(n, frac.size).max(axis=1)
+        out["max_speed"] = sd / limits.max_speed
+    return {name: u.reshape(n, frac.size).max(axis=1) for name, u in out.items()}
 
 
 def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins: npt.ArrayLike | None = None,
