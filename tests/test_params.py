@@ -156,7 +156,7 @@ def _readme_rows() -> list[list[str]]:
 
     text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
     section = text.split("## The robot model", 1)[1].split("\n## ", 1)[0]
-    table = section.split("\n| field | unit |", 1)[1].split("\n\n", 1)[0]
+    table = section.split("\n| field | unit |", 1)[1].split("<!-- params:end -->", 1)[0]
     rows = [line for line in ("| field | unit |" + table).splitlines() if line.startswith("| ")]
     return [[cell.strip().replace("\\|", "|") for cell in re.split(r"(?<!\\)\|", row)[1:-1]] for row in rows]
 
@@ -165,11 +165,11 @@ def test_the_readme_table_is_the_field_metadata():
     from delta_pin.params import SCHEMA
 
     rows = _readme_rows()
-    assert rows[0] == ["field", "unit", "default", "meaning"]
+    assert rows[0] == ["field", "unit", "default", "range", "meaning"]
     defaults = DeltaParams()
     listed: dict[str, list[str]] = {}
     group = None
-    for field, unit, default, meaning in rows[1:]:
+    for field, unit, default, limits, meaning in rows[1:]:
         if field.startswith("**"):  # a group's heading row names its method
             group = field.split("`params.", 1)[1].split("()", 1)[0]
             listed[group] = []
@@ -178,6 +178,7 @@ def test_the_readme_table_is_the_field_metadata():
         listed[group].append(name)
         spec = SCHEMA.specs[name]
         assert (unit, meaning) == (spec.unit, spec.doc), name
+        assert limits.replace("−", "-") == spec.range_text(spec.suffix), name
         value = getattr(defaults, name)
         values = value if isinstance(value, tuple) else (value,)
         si, _, degrees = default.partition(" (")
@@ -190,3 +191,39 @@ def test_the_readme_table_is_the_field_metadata():
         else:
             assert spec.suffix is None, f"{name} takes {name}_{spec.suffix.text}: show it in the table"
     assert {g: tuple(names) for g, names in listed.items()} == DeltaParams.groups()
+
+
+# ---------------------------------------------------------------------------- the generated documentation
+def _params_doc():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "scripts" / "params_doc.py"
+    spec = importlib.util.spec_from_file_location("params_doc", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_readme_table_and_the_example_robot_file_are_fresh():
+    """Both come from one generator over the field metadata: rerun it and compare."""
+    doc = _params_doc()
+    assert doc.current_block(doc.README.read_text(encoding="utf-8")) == doc.render_table(), \
+        "run python scripts/params_doc.py"
+    assert doc.TOML.read_text(encoding="utf-8") == doc.render_toml(), "run python scripts/params_doc.py"
+
+
+def test_the_example_robot_file_is_the_thesis_robot_exactly():
+    """Every field is in it, once, and it loads back to DeltaParams() bit for bit (angles in degrees)."""
+    from importlib import resources
+
+    from delta_pin._config import parse_toml
+
+    path = resources.files("delta_pin").joinpath("data/robots/thesis.toml")
+    text = path.read_text(encoding="utf-8")
+    keys = parse_toml(text, "thesis.toml", "params")["robot"]
+    assert {k.removesuffix("_deg") for k in keys} == set(DeltaParams.field_names())
+    assert DeltaParams.from_toml(str(path)) == DeltaParams()
+    for line in text.splitlines():  # every parameter line documents its unit and range
+        if "=" in line and not line.startswith("#"):
+            assert "  # [" in line and "; range " in line, line

@@ -230,10 +230,12 @@ def output_dir(path: Path, option: str) -> Path:
     return path
 
 
-def _umask() -> int:
+def new_file_mode() -> int:
+    """The permissions a newly created file gets here (0o666 less the umask): what a renamed
+    temporary file (created 0o600) is given."""
     mask = os.umask(0)
     os.umask(mask)
-    return mask
+    return 0o666 & ~mask
 
 
 class Outputs:
@@ -321,7 +323,7 @@ class Outputs:
         if kind is not None:
             self._discard()
             return
-        mode = 0o666 & ~_umask()
+        mode = new_file_mode()
         try:
             for spec, temp in list(self._temps.items()):
                 if spec not in self._written:

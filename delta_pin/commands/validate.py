@@ -3,9 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
+import tempfile
+import time
 from pathlib import Path
 
-from . import Subparsers, UsageError
+from . import Budget, Subparsers, UsageError, add_budget_options, check_count, new_file_mode, output_dir
+
+REPLAY_STEP_S = 1e-4
+"""The replays' time step [s] (both engines), for the estimate."""
+
+RUNS_PER_MASS_MODEL = 3
+"""Replays per trajectory and mass model the estimate counts: Pinocchio, MuJoCo, and a MuJoCo PD run."""
+
+PROCESS_BYTES = 500e6
+"""Memory of one validation process [bytes]: Pinocchio, MuJoCo and matplotlib loaded, one trajectory's runs."""
 
 
 def parse_trajectories(text: str) -> list[int]:
@@ -16,10 +29,13 @@ def parse_trajectories(text: str) -> list[int]:
     for part in text.split(","):
         part = part.strip()
         try:
-            if "-" in part:
+            if "-" in part[1:]:
                 lo, hi = (int(x) for x in part.split("-", 1))
                 if lo > hi:
                     raise ValueError
+                bounds = [n for n in (lo, hi) if n not in THESIS_TRAJECTORIES]
+                if bounds:  # before making the range: 1-1000000000000 is no list to build
+                    raise UsageError(f"--trajectories: no thesis trajectory {bounds[0]}; available: 1-8")
                 numbers.update(range(lo, hi + 1))
             else:
                 numbers.add(int(part))
@@ -37,26 +53,57 @@ def register(subparsers: Subparsers) -> None:
         description="Check the thesis robot's dynamics every way: the three inverse-dynamics methods against "
                     "each other, a forward-dynamics replay per mass model, the mass-model study, the thesis's "
                     "stored torques, the ADAMS curves, MuJoCo as a second engine and the open-loop stability of "
-                    "each run. Writes DIR/report.md, DIR/summary.json and PNG plots.")
+                    "each run. Writes DIR/report.md, DIR/summary.json and PNG plots, all of them or none.")
     p.add_argument("--out", type=Path, default=Path("validation"), metavar="DIR",
                    help="output directory (default: ./validation)")
     p.add_argument("--trajectories", default="1-8", metavar="LIST", help="thesis trajectories, e.g. 1-8 or 1,5")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="worker processes (default: one per core, at most one per trajectory; 1: no workers)")
+                   help="worker processes, at most one per task (default: one per core, at most one per "
+                        "trajectory; 1: no workers)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..viz.validation import validate
+    started = time.perf_counter()
+    from ..analysis.validate import default_workers
+    from ..description import MASS_MODELS
+    from ..reference import thesis_trajectory
 
     numbers = parse_trajectories(args.trajectories)
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be ≥ 1, got {args.workers}")
+    tasks = len(numbers) * (1 + len(MASS_MODELS))  # each trajectory's torques, and a run per mass model
+    check_count("--workers", args.workers, 1, tasks)
+    out = output_dir(args.out, "--out")
+    workers = default_workers(len(numbers)) if args.workers is None else args.workers
+    steps = sum(thesis_trajectory(n).duration for n in numbers) / REPLAY_STEP_S
+    Budget.from_args(args).check(
+        f"the validation of {len(numbers)} trajector{'y' if len(numbers) == 1 else 'ies'} with {workers} "
+        f"worker process{'' if workers == 1 else 'es'}",
+        samples=steps * len(MASS_MODELS) * RUNS_PER_MASS_MODEL, memory_bytes=(workers + 1) * PROCESS_BYTES,
+        advice="fewer --trajectories or --workers")
+    from ..viz.validation import validate
+
+    existing = out
+    while not existing.exists():
+        existing = existing.parent
+    scratch = Path(tempfile.mkdtemp(prefix=f".{out.name or 'validation'}.", suffix=".tmp", dir=existing))
     try:
-        args.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot create {args.out}: {exc.strerror}") from None
-    summary = validate(args.out, numbers, progress=not args.quiet, workers=args.workers)
-    print(f"wrote {args.out / 'report.md'} ({summary['meta']['elapsed_s']:.1f} s)")
+        validate(scratch, numbers, progress=not args.quiet, workers=args.workers)
+        _move_into(scratch, out)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    print(f"wrote {out / 'report.md'} ({time.perf_counter() - started:.1f} s)")
     return 0
+
+
+def _move_into(scratch: Path, out: Path) -> None:
+    """Move every file of ``scratch`` into ``out`` (made if missing), replacing files of the same name."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        mode = new_file_mode()
+        for item in sorted(scratch.iterdir()):
+            os.chmod(item, mode)
+            os.replace(item, out / item.name)
+    except OSError as exc:
+        raise UsageError(f"cannot write {out}: {exc.strerror or exc}") from None

@@ -1,0 +1,144 @@
+"""Generate the robot-parameter documentation from ``DeltaParams``'s field metadata: ``python scripts/params_doc.py [--check]``.
+
+One source, two outputs, both committed:
+
+* ``delta_pin/data/robots/thesis.toml``: an example robot file with every parameter at its default
+  (the thesis robot), its unit, meaning and allowed range in a comment, angles in degrees
+  (``NAME_deg``); it loads back to exactly ``DeltaParams()``;
+* the parameter table of README.md's "The robot model", between ``<!-- params:begin -->`` and
+  ``<!-- params:end -->``.
+
+``--check`` only compares (exit 1 if either is stale); a test does that.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # the checkout this script belongs to
+
+from delta_pin._config import Spec  # noqa: E402 - after the path set-up above
+from delta_pin.params import SCHEMA, DeltaParams  # noqa: E402
+
+README = ROOT / "README.md"
+TOML = ROOT / "delta_pin" / "data" / "robots" / "thesis.toml"
+BEGIN, END = "<!-- params:begin -->", "<!-- params:end -->"
+GROUP_TITLES = {"geometry": "geometry", "inertia": "masses and inertia", "environment": "environment",
+                "workspace_limits": "workspace limits"}
+
+
+def _minus(text: str) -> str:
+    """Typeset a minus sign as the README does (−)."""
+    return text.replace("-", "−")
+
+
+def _number(value: float) -> str:
+    return f"{value + 0.0:.6g}"
+
+
+def _values(spec: Spec, value: float | tuple[float, ...]) -> tuple[float, ...]:
+    return value if isinstance(value, tuple) else (value,)
+
+
+def _range(spec: Spec) -> str:
+    """The allowed range as the README shows it: in degrees for an angle, else in SI."""
+    return _minus(spec.range_text(spec.suffix))
+
+
+def _default(spec: Spec, value: float | tuple[float, ...]) -> str:
+    si = ", ".join(_number(v) for v in _values(spec, value))
+    if spec.suffix is None:
+        return _minus(si)
+    degrees = ", ".join(f"{_number(v / spec.suffix.scale)}°" for v in _values(spec, value))
+    return _minus(f"{si} ({degrees})")
+
+
+def render_table() -> str:
+    """The README block: the parameter table, one row per field, grouped, every cell from the metadata."""
+    defaults = DeltaParams()
+    lines = [BEGIN, "| field | unit | default | range | meaning |", "|---|---|---|---|---|"]
+    for group, names in DeltaParams.groups().items():
+        lines.append(f"| **{GROUP_TITLES[group]} — `params.{group}()`** | | | | |")
+        for name in names:
+            spec = SCHEMA.specs[name]
+            lines.append(f"| `{name}` | {spec.unit} | {_default(spec, getattr(defaults, name))} | {_range(spec)} "
+                         f"| {spec.doc.replace('|', chr(92) + '|')} |")
+    lines.append(END)
+    return "\n".join(lines)
+
+
+def _toml_value(spec: Spec, value: float | tuple[float, ...]) -> tuple[str, str]:
+    """(key suffix, TOML value) of a default: in degrees where the field takes them and they convert back
+    to the very same float, else in SI (repr: the shortest text that reads back exactly)."""
+    values = _values(spec, value)
+    if spec.suffix is not None:
+        degrees = tuple(round(v / spec.suffix.scale, 9) for v in values)
+        if all(d * spec.suffix.scale == v for d, v in zip(degrees, values, strict=True)):
+            values, key = degrees, f"_{spec.suffix.text}"
+        else:
+            key = ""
+    else:
+        key = ""
+    text = [repr(float(v)) for v in values]
+    return key, (f"[{', '.join(text)}]" if isinstance(value, tuple) else text[0])
+
+
+def render_toml() -> str:
+    """The example robot file: every field at its default, with unit, meaning and range."""
+    defaults = DeltaParams()
+    lines = [
+        "# delta_pin robot parameters: the thesis robot, every field of DeltaParams at its default.",
+        "#",
+        "# Generated from DeltaParams's field metadata by `python scripts/params_doc.py`; a test checks that",
+        "# it is fresh and that it loads back to exactly DeltaParams(). Copy it and change what differs:",
+        "#   delta-pin urdf --params my_robot.toml    DeltaParams.from_toml(\"my_robot.toml\")",
+        "# Values are SI; the angles are given in degrees here (NAME_deg; NAME alone takes radians).",
+        "# Each comment: [unit] meaning; the allowed range (checked before any computation).",
+        "",
+        "[robot]",
+    ]
+    for group, names in DeltaParams.groups().items():
+        lines += ["", f"# {GROUP_TITLES[group]}: params.{group}()"]
+        for name in names:
+            spec = SCHEMA.specs[name]
+            suffix, value = _toml_value(spec, getattr(defaults, name))
+            unit = spec.suffix.unit if suffix else spec.unit
+            lines.append(f"{name}{suffix} = {value}  # [{unit}] {spec.doc}; range {spec.range_text(spec.suffix if suffix else None)}")
+    return "\n".join(lines) + "\n"
+
+
+def replace_block(text: str, block: str) -> str:
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"README.md has no {BEGIN} … {END} block")
+    head, rest = text.split(BEGIN, 1)
+    return head + block + rest.split(END, 1)[1]
+
+
+def current_block(text: str) -> str:
+    return BEGIN + text.split(BEGIN, 1)[1].split(END, 1)[0] + END
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--check", action="store_true", help="only compare; exit 1 if an output is stale")
+    args = parser.parse_args(argv)
+    readme, table, toml = README.read_text(encoding="utf-8"), render_table(), render_toml()
+    if args.check:
+        stale = [name for name, fresh in (("README.md's parameter table", current_block(readme) == table),
+                                          (str(TOML.relative_to(ROOT)), TOML.exists() and
+                                           TOML.read_text(encoding="utf-8") == toml)) if not fresh]
+        for name in stale:
+            print(f"{name} is stale; run python scripts/params_doc.py", file=sys.stderr)
+        return 1 if stale else 0
+    README.write_text(replace_block(readme, table), encoding="utf-8")
+    TOML.parent.mkdir(parents=True, exist_ok=True)
+    TOML.write_text(toml, encoding="utf-8")
+    print(f"wrote README.md's parameter table and {TOML.relative_to(ROOT)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
