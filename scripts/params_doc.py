@@ -1,4 +1,4 @@
-"""Generate the robot-parameter documentation from ``DeltaParams``'s field metadata: ``python scripts/params_doc.py [--check]``.
+"""The robot-parameter documentation from ``DeltaParams``'s metadata: ``python scripts/params_doc.py [--check]``.
 
 One source, two outputs, both committed:
 
@@ -105,8 +105,9 @@ def render_toml() -> str:
         for name in names:
             spec = SCHEMA.specs[name]
             suffix, value = _toml_value(spec, getattr(defaults, name))
-            unit = spec.suffix.unit if suffix else spec.unit
-            lines.append(f"{name}{suffix} = {value}  # [{unit}] {spec.doc}; range {spec.range_text(spec.suffix if suffix else None)}")
+            written = spec.suffix if suffix else None
+            unit, limits = (written.unit if written else spec.unit), spec.range_text(written)
+            lines.append(f"{name}{suffix} = {value}  # [{unit}] {spec.doc}; range {limits}")
     return "\n".join(lines) + "\n"
 
 

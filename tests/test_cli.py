@@ -117,8 +117,8 @@ def test_torques_builtin_trajectory(tmp_path, capsys):
     code, _, err = run(["torques", "--trajectory", "3", "-o", str(out), "--plot", str(plot)], capsys)
     assert code == 0, err
     header, table = read_csv(out)
-    assert header[:7] == ["t", "x", "y", "z", "theta1", "theta2", "theta3"]
-    assert header[7:] == [f"{m}_tau{k}" for m in ("pinocchio", "lagrange", "virtual_work") for k in (1, 2, 3)]
+    assert header[:7] == ["t_s", "x_m", "y_m", "z_m", "motor1_rad", "motor2_rad", "motor3_rad"]
+    assert header[7:] == [f"{m}_tau{k}_Nm" for m in ("pinocchio", "lagrange", "virtual_work") for k in (1, 2, 3)]
     assert np.all(np.isfinite(table))
     assert table[0, 0] == 0.0 and table[-1, 0] == pytest.approx(0.41742346141747666, rel=1e-15)
     np.testing.assert_allclose(table[:, 10:13], table[:, 7:10], atol=1e-9 * np.abs(table[:, 7:10]).max())
@@ -132,7 +132,7 @@ def test_torques_line_and_options(tmp_path, capsys):
                         "--thesis-grid", "-o", str(out)], capsys)
     assert code == 0, err
     header, table = read_csv(out)
-    assert header[7:] == ["pinocchio_tau1", "pinocchio_tau2", "pinocchio_tau3"] and table.shape == (251, 10)
+    assert header[7:] == ["pinocchio_tau1_Nm", "pinocchio_tau2_Nm", "pinocchio_tau3_Nm"] and table.shape == (251, 10)
 
 
 @pytest.mark.parametrize(

@@ -418,7 +418,7 @@ def test_cli_mjcf(tmp_path, capsys):
     (["mjcf", "--set", "colour=3"], "unknown parameter 'colour'"),
     (["mjcf", "--mass-model", "foo"], "invalid choice: 'foo'"),
     (["mjcf", "--params", "missing.toml"], "no such file"),
-    (["mjcf", "--timestep", "0"], "timestep must be > 0 s"),
+    (["mjcf", "--timestep", "0"], "--timestep must lie in [1e-07, 0.1] s, got 0 s"),
     (["mjcf", "--timestep", "x"], "invalid float value"),
     (["mjcf", "--set", "mp=0"], "massless"),
 ])

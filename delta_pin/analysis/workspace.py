@@ -336,7 +336,10 @@ def analyze_workspace(params: DeltaParams, *, cell_m: float = DEFAULT_CELL_M, wo
     """
     grid = motor_angle_grid(params)
     _check_cell(cell_m)
-    progress, on_stage = _check_progress(progress), _check_progress(on_stage)
+    progress = _check_progress(progress)
+    if on_stage is not None and not callable(on_stage):
+        raise InvalidParametersError(f"on_stage must be a callable on_stage(stage, done, total) or None, got "
+                                     f"{on_stage!r}", "on_stage", on_stage)
 
     def stage(name: str) -> Progress | None:
         if on_stage is None:

@@ -186,7 +186,7 @@ def output_file(path: Path, option: str, kind: str) -> OutputFile:
     target = spec.target
     try:
         info = target.stat()
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # the parent's checks below say which
         info = None
     except OSError as exc:
         raise UsageError(f"{option} {path}: cannot write it: {exc.strerror}") from None

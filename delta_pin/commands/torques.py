@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -168,27 +167,27 @@ class LimitWatch:
         self.params = params
         self.found: dict[str, tuple[float, float, str]] = {}  # key → (farthest excess, first time, its text)
 
-    def _note(self, key: str, bad: np.ndarray, excess: np.ndarray, t: np.ndarray,
-              text: Callable[[int], str]) -> None:
-        """Record the samples ``bad`` (beyond the limit by ``excess``); ``text(i)`` describes sample i."""
+    def _note(self, key: str, bad: np.ndarray, excess: np.ndarray, t: np.ndarray, shown: np.ndarray,
+              template: str) -> None:
+        """Record the samples ``bad`` (beyond the limit by ``excess``); the worst is described by
+        ``template.format(shown[i])``."""
         index = np.flatnonzero(bad)
         if index.size == 0:
             return
         worst = int(index[np.argmax(excess[index])])
         previous = self.found.get(key)
+        text = template.format(float(shown[worst]))
         if previous is None:
-            self.found[key] = (float(excess[worst]), float(t[index[0]]), text(worst))
+            self.found[key] = (float(excess[worst]), float(t[index[0]]), text)
         elif excess[worst] > previous[0]:
-            self.found[key] = (float(excess[worst]), previous[1], text(worst))
+            self.found[key] = (float(excess[worst]), previous[1], text)
 
     def _angles(self, key: str, values: np.ndarray, lo: float, hi: float, t: np.ndarray, what: str) -> None:
         for k in range(3):
             v = values[:, k]
             for side, bad, excess, limit in (("min", v < lo, lo - v, lo), ("max", v > hi, v - hi, hi)):
-                self._note(f"{key}{k}{side}", bad, excess, t,
-                           lambda i, k=k, v=v, side=side, limit=limit:
-                           f"{what.format(k + 1)} reaches {math.degrees(v[i]):.1f}° ({key}_{side} "
-                           f"{math.degrees(limit):.4g}°)")
+                self._note(f"{key}{k}{side}", bad, excess, t, np.degrees(v),
+                           f"{what.format(k + 1)} reaches {{:.1f}}° ({key}_{side} {math.degrees(limit):.4g}°)")
 
     def update(self, t: np.ndarray, p: np.ndarray, theta: np.ndarray) -> None:
         """Check samples at times t (N,) [s] with platform positions p and motor angles theta (N, 3) [m, rad]."""
@@ -204,17 +203,15 @@ class LimitWatch:
         for field, name, det, limit, unit in (("det_jx_min", "det J_x", det_jx, prm.det_jx_min, ""),
                                               ("det_jtheta_min", "det J_θ", det_jtheta, prm.det_jtheta_min, " m³")):
             size = np.abs(det)
-            self._note(field, ~(size >= limit), limit - size, t,  # NaN counts as beyond
-                       lambda i, size=size, name=name, field=field, limit=limit, unit=unit:
-                       f"|{name}| falls to {size[i]:.3g}{unit} ({field} {limit:g}{unit})")
+            self._note(field, ~(size >= limit), limit - size, t, size,  # NaN counts as beyond
+                       f"|{name}| falls to {{:.3g}}{unit} ({field} {limit:g}{unit})")
         for k, axis in enumerate("xyz"):
             v = p[:, k]
             for side in ("min", "max"):
                 limit = getattr(prm, f"{axis}_{side}")
                 excess = limit - v if side == "min" else v - limit
-                self._note(f"{axis}{side}", excess > 0.0, excess, t,
-                           lambda i, v=v, axis=axis, side=side, limit=limit:
-                           f"the platform reaches {axis} = {v[i]:.4g} m ({axis}_{side} {limit:g} m)")
+                self._note(f"{axis}{side}", excess > 0.0, excess, t, v,
+                           f"the platform reaches {axis} = {{:.4g}} m ({axis}_{side} {limit:g} m)")
 
     def report(self) -> str:
         """One phrase per limit left, in the order first left ("" if none)."""

@@ -99,7 +99,17 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
             f_ext: npt.ArrayLike | None = None, solver: str = "structured", *, num_threads: int = 1) -> np.ndarray:
     """Motor torques τ [N·m], (N, 3), for a joint motion (e.g. ``trajectory.joints``).
 
+    What changes the torques besides the motion: in ``params``, the masses ``m1`` (arm), ``m2`` (one
+    forearm rod), ``mp`` (platform) and the **payload** at the platform centre, ``m_elbow`` (each
+    elbow), ``I_motor`` (rotor inertia about each shaft), ``r_mass`` (the lumped model's forearm split)
+    and ``g``, with the geometry (``L1``, ``L2``, ``RA``, ``RB``, ``motor_azimuths``); the
+    ``mass_model`` (how those masses are laid out, :data:`~delta_pin.description.MASS_MODELS`); and an
+    external platform force ``f_ext``. To carry a payload, pass ``params.replace(payload=kg)``.
+
     Args:
+        method: ``"pinocchio"`` (any mass model), ``"lagrange"`` (Method A) or ``"virtual_work"`` (Method
+            B; both the lumped model).
+        mass_model: for ``method="pinocchio"``: ``"lumped"``, ``"distributed"`` or ``"adams"``.
         f_ext: external force on the platform [N], (3,) or (N, 3).
         solver: for ``method="pinocchio"``, one of :data:`SOLVERS`.
         num_threads: for ``method="pinocchio"``, threads of its batched ``rnea`` (default 1: callers

@@ -104,7 +104,7 @@ def _label_3d(ax: Axes3D, title: str) -> None:
 def _outline(ax: Axes, result: WorkspaceResult) -> None:
     """The usable cylinder and box as rectangles in the XZ plane (y = 0); one rectangle, labelled as both,
     where they coincide (the box clipped by the workspace box to the cylinder's section)."""
-    outlines = []
+    outlines: list[tuple[tuple[float, float, float], str, list[str]]] = []
     for solid, half, style, name in ((result.cylinder, result.cylinder.radius_m, "-", "cylinder"),
                                      (result.box, 0.5 * result.box.width_m, "--", "box")):
         if solid.height_m <= 0.0:

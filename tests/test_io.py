@@ -1,0 +1,250 @@
+"""The command line's shared parts (``delta_pin.commands._io``): paths, all-or-nothing outputs, budget, progress.
+
+Every later subcommand keeps the promise with these, so they are tested on their own: a failure at
+any point inside ``with outputs:`` leaves no file (not the targets, not the temporary files), a
+success leaves exactly the targets with a new file's permissions, and the checks before computing
+name the option, the value and the limit.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import stat
+import sys
+
+import numpy as np
+import pytest
+
+from delta_pin.commands import _io
+from delta_pin.commands._io import (
+    Budget,
+    Outputs,
+    UsageError,
+    check_count,
+    check_range,
+    fixed,
+    input_file,
+    json_text,
+    new_file_mode,
+    output_dir,
+    output_file,
+    progress_bar,
+    write_csv,
+)
+
+AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+UNWRITABLE_DIR = "/sys" if AS_ROOT else None  # root ignores permission bits; sysfs refuses new files even to root
+
+
+def names(directory) -> list[str]:
+    return sorted(p.name for p in directory.iterdir())
+
+
+# ---------------------------------------------------------------------------- option values
+@pytest.mark.parametrize("call, message", [
+    (lambda: check_range("--fps", 1e6, 0.0, 1000.0, unit="frames/s"),
+     "--fps must lie in (0, 1000] frames/s, got 1e+06 frames/s"),
+    (lambda: check_range("--dt", -1.0, 0.0, unit="s"), "--dt must be > 0 s, got -1 s"),
+    (lambda: check_range("--dt", float("nan"), 0.0, unit="s"), "--dt must be > 0 s, got nan s"),
+    (lambda: check_range("--step-deg", 400.0, 0.0, 360.0, unit="°"), "--step-deg must lie in (0°, 360°], got 400°"),
+    (lambda: check_range("--payload", -1.0, 0.0, 1e4, unit="kg", low_open=False),
+     "--payload must lie in [0, 10000] kg, got -1 kg"),
+    (lambda: check_count("--points", 5, 20, 100), "--points must be between 20 and 100, got 5"),
+    (lambda: check_count("--workers", 0), "--workers must be at least 1, got 0"),
+])
+def test_option_checks_state_the_limit(call, message):
+    with pytest.raises(UsageError) as info:
+        call()
+    assert str(info.value) == message
+
+
+def test_option_checks_pass_values_inside_and_absent_options():
+    assert check_range("--fps", 1000.0, 0.0, 1000.0) == 1000.0  # the closed end is inside
+    assert check_range("--fps", None, 0.0, 1000.0) is None
+    assert check_count("--points", 20, 20) == 20
+    with pytest.raises(UsageError):
+        check_range("--fps", 0.0, 0.0, 1000.0)  # the open end is outside
+
+
+# ---------------------------------------------------------------------------- input files
+def test_input_file_refuses_missing_directories_special_and_unreadable_files(tmp_path, monkeypatch):
+    good = tmp_path / "robot.toml"
+    good.write_text("L1 = 0.5\n")
+    assert input_file(good, "--params") == good and input_file(None, "--params") is None
+    fifo = tmp_path / "fifo.toml"
+    os.mkfifo(fifo)  # opening it would block until a writer comes: refused without opening
+    for path, message in ((tmp_path / "missing.toml", "no such file"), (tmp_path, "is a directory, not a file"),
+                          (fifo, "is not a regular file")):
+        with pytest.raises(UsageError, match=f"^--params {path}: {message}$"):
+            input_file(path, "--params")
+    # unreadable: root reads anything, so the refusal of open() is simulated
+    real_open = type(good).open
+
+    def refuse(self, *args, **kwargs):
+        if self == good:
+            raise PermissionError(13, "Permission denied")
+        return real_open(self, *args, **kwargs)
+
+    monkeypatch.setattr(type(good), "open", refuse)
+    with pytest.raises(UsageError, match=f"^--params {good}: cannot read it: Permission denied$"):
+        input_file(good, "--params")
+
+
+# ---------------------------------------------------------------------------- output files
+@pytest.mark.parametrize("name, kind, message", [
+    ("p.xyz", "figure", "writes a figure, so it needs the extension .png, .svg or .pdf (got '.xyz')"),
+    ("d", "figure", "writes a figure, so it needs the extension .png, .svg or .pdf (got no extension)"),
+    ("w.csv", "npz", "writes an NPZ archive, so it needs the extension .npz (got '.csv')"),
+    ("t.npz", "csv", "writes a CSV table, so it needs the extension .csv (got '.npz')"),
+    ("v.htm1", "html", "writes an HTML page, so it needs the extension .html or .htm (got '.htm1')"),
+])
+def test_an_extension_must_name_the_format(tmp_path, name, kind, message):
+    with pytest.raises(UsageError) as info:
+        output_file(tmp_path / name, "-o", kind)
+    assert str(info.value) == f"-o {tmp_path / name}: {message}"
+
+
+def test_output_paths_checked_before_computing(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "file.csv").write_text("x")
+    for path, message in ((tmp_path / "sub", "is a directory; give a file name ending in .csv"),
+                          (tmp_path / "missing" / "t.csv", f"no such directory {tmp_path / 'missing'}"),
+                          (tmp_path / "file.csv" / "t.csv", f"{tmp_path / 'file.csv'} is not a directory")):
+        with pytest.raises(UsageError, match=f"^-o {path}: {message}$"):
+            output_file(path, "-o", "csv")
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)  # a special file: a rename would replace the node itself
+    with pytest.raises(UsageError, match=f"^-o {fifo}: exists and is not a regular file$"):
+        output_file(fifo, "-o", "csv")
+    outputs = Outputs()
+    outputs.add(tmp_path / "a.csv", "-o", "csv")
+    with pytest.raises(UsageError, match="^--plot and -o name the same file"):
+        outputs.add(tmp_path / "a.csv", "--plot", "csv")
+
+
+@pytest.mark.skipif(UNWRITABLE_DIR is None and sys.platform != "linux", reason="needs an unwritable directory")
+def test_an_unwritable_directory_is_refused_before_computing(tmp_path):
+    if UNWRITABLE_DIR is not None:
+        directory = type(tmp_path)(UNWRITABLE_DIR)
+    else:
+        directory = tmp_path / "read-only"
+        directory.mkdir()
+        directory.chmod(0o500)
+    outputs = Outputs()
+    spec = outputs.add(directory / "t.csv", "-o", "csv")
+    computed = []
+    with pytest.raises(UsageError, match=f"^-o {directory / 't.csv'}: cannot write in {directory}: "), outputs:
+        computed.append(True)  # never reached: entering the block reserves the file first
+    assert spec is not None and not computed
+    with pytest.raises(UsageError, match=f"^--out {directory / 'run'}: cannot write in {directory}: "):
+        output_dir(directory / "run", "--out")
+
+
+def test_all_or_nothing(tmp_path):
+    """A failure anywhere inside the block leaves nothing; a success leaves exactly the targets."""
+    for failure in (RuntimeError("boom"), KeyboardInterrupt()):
+        outputs = Outputs()
+        a = outputs.add(tmp_path / "a.csv", "-o", "csv")
+        b = outputs.add(tmp_path / "b.png", "--plot", "figure")
+        with pytest.raises(type(failure)), outputs:
+            outputs.write(a, lambda p: p.write_text("table"))
+            assert len(names(tmp_path)) == 2  # two reserved temporary files, no target yet
+            raise failure
+        assert names(tmp_path) == [] and a is not None and b is not None
+    # an OSError of a writer (a full disk, say) is one line naming the target, and leaves nothing either
+    outputs = Outputs()
+    a = outputs.add(tmp_path / "a.csv", "-o", "csv")
+
+    def full(path):
+        raise OSError(28, "No space left on device")
+
+    with pytest.raises(UsageError, match=f"^cannot write {tmp_path / 'a.csv'}: No space left on device$"), outputs:
+        outputs.write(a, full)
+    assert names(tmp_path) == []
+    # success: the targets, with a new file's permissions, and an old file replaced only now
+    (tmp_path / "a.csv").write_text("old")
+    outputs = Outputs()
+    a = outputs.add(tmp_path / "a.csv", "-o", "csv")
+    b = outputs.add(tmp_path / "b.png", "--plot", "figure")
+    unused = outputs.add(tmp_path / "c.json", "--json-out", "json")
+    with outputs:
+        outputs.write(a, lambda p: p.write_text("new"))
+        assert (tmp_path / "a.csv").read_text() == "old"
+        outputs.write(b, lambda p: p.write_bytes(b"png"))
+    assert names(tmp_path) == ["a.csv", "b.png"] and unused is not None  # declared but unwritten: not created
+    assert (tmp_path / "a.csv").read_text() == "new"
+    for name in ("a.csv", "b.png"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == new_file_mode()
+
+
+def test_a_symbolic_link_is_written_through(tmp_path):
+    real = tmp_path / "real.csv"
+    real.write_text("old")
+    link = tmp_path / "link.csv"
+    link.symlink_to(real)
+    outputs = Outputs()
+    spec = outputs.add(link, "-o", "csv")
+    with outputs:
+        outputs.write(spec, lambda p: p.write_text("new"))
+    assert link.is_symlink() and real.read_text() == "new"
+
+
+def test_the_temporary_file_keeps_the_extension(tmp_path):
+    """A figure is saved in the format its name's extension names: the temporary name keeps it."""
+    outputs = Outputs()
+    spec = outputs.add(tmp_path / "f.svg", "--plot", "figure")
+    seen = []
+    with outputs:
+        outputs.write(spec, lambda p: (seen.append(p), p.write_text("<svg/>")))
+    assert seen[0].suffix == ".svg" and seen[0].parent == tmp_path and seen[0].name.startswith(".f.svg.")
+
+
+# ---------------------------------------------------------------------------- numbers written
+def test_no_negative_zero_anywhere(tmp_path):
+    path = tmp_path / "t.csv"
+    write_csv(path, ["a", "b"], np.array([[-0.0, 1.0], [0.0, -2.5]]))
+    assert path.read_text() == "a,b\n0,1\n0,-2.5\n"
+    assert json_text({"x": -0.0, "y": [-0.0, -1.0]}) == '{"x": 0.0, "y": [0.0, -1.0]}\n'
+    assert fixed(-0.0, ".3f") == "0.000" and fixed(-1e-9, "8.2f") == "    0.00" and fixed(-0.5, ".1f") == "-0.5"
+    with pytest.raises(UsageError, match="non-finite"):
+        json_text({"x": float("nan")})
+    with pytest.raises(UsageError, match="non-finite"):
+        write_csv(path, ["a"], np.array([[np.inf]]))
+
+
+# ---------------------------------------------------------------------------- budget
+def test_the_budget_names_the_estimate_and_the_option():
+    budget = Budget(1000, 0.5)
+    budget.check("x", samples=1000, memory_bytes=0.5e9)  # at the budget: allowed
+    with pytest.raises(UsageError, match=r"^x needs about 1e\+15 samples, more than the budget of 1,000 "
+                                         r"\(raise it with --max-samples N, or a larger --dt\)$"):
+        budget.check("x", samples=1e15, advice="a larger --dt")
+    with pytest.raises(UsageError, match=r"^x needs about 2 GB of memory, more than the budget of 0.5 GB "
+                                         r"\(raise it with --max-memory-gb G\)$"):
+        budget.check("x", samples=1, memory_bytes=2e9)
+    for absurd in (float("inf"), float("nan")):
+        with pytest.raises(UsageError):
+            budget.check("x", samples=absurd)
+
+
+# ---------------------------------------------------------------------------- progress
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_only_on_a_terminal_and_only_after_the_delay(monkeypatch):
+    monkeypatch.setattr(sys, "stderr", io.StringIO())  # not a terminal: nothing, whatever the delay
+    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)
+    with progress_bar("task", 10) as update:
+        update(10)
+    assert sys.stderr.getvalue() == ""
+    for delay, drawn in ((0.0, True), (3600.0, False)):
+        monkeypatch.setattr(_io, "PROGRESS_DELAY_S", delay)
+        terminal = _Terminal()
+        monkeypatch.setattr(sys, "stderr", terminal)
+        with progress_bar("task", None, "solve") as update:  # an unknown total, set later
+            update(3, 10)
+            update(10)
+        assert ("task" in terminal.getvalue()) is drawn
