@@ -1,0 +1,379 @@
+"""A fuzz test of the command line's promise, over every subcommand in ``delta_pin.cli.SUBCOMMANDS``.
+
+Hypothesis builds argument vectors from each subcommand's own parser (so a subcommand added later is
+covered without a change here): every option it declares, with valid and hostile values — numbers
+from 1e-300 to 1e300, NaN, ±inf, zero and negative counts, malformed text, paths that are missing,
+directories, FIFOs, malformed TOML, unwritable or of the wrong extension — on top of a random subset
+of options, and for the known subcommands also mutations of a valid invocation. Each vector runs
+in-process in a scratch directory, and the contract is asserted:
+
+* the exit code is 0 or 2 (``--help``/``--version`` exit 0 too);
+* on 2, exactly one line on stderr, starting ``delta-pin``; no file created, changed or removed;
+* never a traceback (an exception escaping ``main`` fails the test), never the numerical-failure
+  safety net of :mod:`delta_pin.cli` (a NumPy error reached it: a bug to fix at its source);
+* on 0, no temporary file left behind and the fixtures untouched;
+* never longer than the time budget (:data:`TIME_BUDGET_S` per run, enforced by SIGALRM).
+
+So that a valid run stays short, every run gets a resource budget of at most 20 000 samples and 0.5 GB
+(``--max-samples``/``--max-memory-gb``, for the subcommands that take them; hostile values of those
+two are drawn too), and ``view`` always writes ``--html`` (the live viewer plays until Ctrl-C by
+design). ``validate``'s smallest run needs more than 20 000 samples, so it is fuzzed up to its refusal.
+
+Examples per subcommand: 25 in CI; run it long with ``DELTA_PIN_FUZZ_EXAMPLES``, e.g.
+``DELTA_PIN_FUZZ_EXAMPLES=1500 python -m pytest tests/test_cli_fuzz.py`` (7 subcommands: 10 500
+examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import os
+import re
+import signal
+import tempfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from delta_pin import DeltaParams
+from delta_pin.cli import SUBCOMMANDS, build_parser, main
+
+EXAMPLES = int(os.environ.get("DELTA_PIN_FUZZ_EXAMPLES", "25"))
+TIME_BUDGET_S = float(os.environ.get("DELTA_PIN_FUZZ_TIME_BUDGET_S", "30"))
+MAX_SAMPLES = 20_000  # a valid run within it takes a few seconds at most
+AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+
+
+def subcommands() -> dict[str, argparse.ArgumentParser]:
+    parser = build_parser()
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return dict(action.choices)
+
+
+PARSERS = subcommands()
+assert len(PARSERS) == len(SUBCOMMANDS)
+
+
+# ---------------------------------------------------------------------------- values
+FLOATS_HOSTILE = ["nan", "NaN", "inf", "-inf", "1e300", "-1e300", "1e-300", "-1e-300", "1e400", "0", "-0", "-1",
+                  "abc", "", "1,5", "0x10", "1e", "--", "5e-324"]
+NUMBER = st.one_of(
+    st.sampled_from(FLOATS_HOSTILE),
+    st.floats(-1e300, 1e300, allow_nan=False).map(repr),
+    st.floats(-2.0, 2.0, allow_nan=False).map(lambda v: f"{v:.4g}"),
+    st.floats(1e-6, 1e3).map(lambda v: f"{v:.3g}"),
+    st.integers(-10, 1000).map(str),
+)
+COUNT = st.one_of(st.sampled_from(["-1", "0", "1", "2", "3", "8", "9", "19", "20", "5000000", "1" * 30, "1.5", "abc",
+                                   "", "1e3"]),
+                  st.integers(-5, 200).map(str))
+TEXT = st.text(st.characters(codec="utf-8", exclude_characters="\x00"), max_size=12)
+
+FIXTURES = {  # name → content (None: a directory, "FIFO": a named pipe); no output kind accepts these names
+    "robot.toml": "L1 = 0.6\ntheta1_step_deg = 30\n",
+    "motor.toml": "peak_torque = 8\ncontinuous_torque = 3\nno_load_speed_rpm = 4000\nmotor_constant = 0.4\n"
+                  "gear_ratio = 30\n",
+    "bad.toml": "L1 = [\n",
+    "huge.toml": "L1 = 1e300\n",
+    "binary.toml": "\udcff",
+    "notes.txt": "hello\n",
+    "DIR": None,
+    "fifo": "FIFO",
+}
+OUTPUT_NAMES = ["out.csv", "out.png", "out.svg", "out.pdf", "out.npz", "out.html", "out.xml", "out.urdf",
+                "out.mjcf", "out.json", "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
+                "missing/x.csv", "notes.txt/x.png", "fifo", "/nonexistent/x.png", "robot.toml", ".", ""]
+PATH = st.one_of(st.sampled_from([*FIXTURES, *OUTPUT_NAMES, *(["/sys/x.csv", "/sys/out.png"] if AS_ROOT else [])]),
+                 st.text(st.sampled_from("abcxyz019._-"), min_size=1, max_size=10).filter(lambda s: ".." not in s))
+
+FIELDS = [*DeltaParams.field_names(), "theta1_step_deg", "theta1_min_deg", "motor_azimuths_deg", "colour"]
+ASSIGNMENT = st.one_of(
+    st.builds(lambda name, value: f"{name}={value}", st.sampled_from(FIELDS), NUMBER),
+    st.builds(lambda a, b, c: f"motor_azimuths_deg={a},{b},{c}", NUMBER, NUMBER, NUMBER),
+    st.sampled_from(["L1", "=1", "L1==1", "L1=", "=", ""]),
+    TEXT,
+)
+SEMANTIC = {  # options whose text has a grammar of its own: valid and broken forms of it
+    "assignments": ASSIGNMENT,
+    "objective": st.sampled_from(["time", "energy", "kappa=0.5", "kappa=1", "kappa=0", "kappa=2", "kappa=nan",
+                                  "kappa=", "kappa", "slow", ""]),
+    "methods": st.sampled_from(["pinocchio", "lagrange", "virtual_work", "pinocchio,lagrange", "euler", ",", "",
+                                "lagrange,lagrange"]),
+    "trajectories": st.sampled_from(["1", "8", "1-8", "1,5", "0", "9", "-1", "1-1000000000000", "5-1", "a-b", ",",
+                                     "", "1-", "-"]),
+    "max_samples": st.one_of(st.sampled_from(["0", "-1", "1e3", "nan", "abc", ""]),
+                             st.integers(1, MAX_SAMPLES).map(str)),
+    "max_memory_gb": st.one_of(st.sampled_from(["0", "-1", "nan", "inf", "-inf", "abc", ""]),
+                               st.floats(1e-3, 0.5).map(lambda v: f"{v:.3g}")),
+}
+
+
+GENTLE = {  # plausible values of the known options: mutations of a valid run that often stay valid
+    "float": st.one_of(st.floats(1e-3, 2.0).map(lambda v: f"{v:.3g}"), st.sampled_from(["0.5", "1", "2", "10", "30"])),
+    "int": st.integers(1, 60).map(str),
+    "path": st.sampled_from(["out.csv", "out.png", "out.svg", "out.npz", "out.html", "out.xml", "out.urdf",
+                             "robot.toml", "motor.toml", "DIR/inner.png", "val"]),
+}
+
+
+def value_strategy(action: argparse.Action, gentle: bool = False) -> st.SearchStrategy[str]:
+    if gentle and action.dest not in ("assignments", "max_samples", "max_memory_gb"):
+        if action.choices:
+            return st.sampled_from([str(c) for c in action.choices])
+        kind = {float: "float", int: "int", Path: "path"}.get(action.type)  # type: ignore[arg-type]
+        if kind is not None:
+            return GENTLE[kind]
+    if action.dest in SEMANTIC:
+        return SEMANTIC[action.dest]
+    if action.choices:
+        return st.one_of(st.sampled_from([str(c) for c in action.choices]), TEXT)
+    if action.type is float:
+        return NUMBER
+    if action.type is int:
+        return COUNT
+    if action.type is Path:
+        return PATH
+    return st.one_of(NUMBER, TEXT)
+
+
+def tokens_for(action: argparse.Action, gentle: bool = False) -> st.SearchStrategy[list[str]]:
+    """The tokens of one occurrence of an option: the flag and its values (sometimes the wrong number)."""
+    flag = st.sampled_from(action.option_strings)
+    if action.nargs == 0:
+        return flag.map(lambda f: [f])
+    count = action.nargs if isinstance(action.nargs, int) else 1
+    wrong = st.just(count) if gentle else st.sampled_from([count, count, count, count, count - 1, count + 1])
+    values = wrong.flatmap(lambda n: st.lists(value_strategy(action, gentle), min_size=max(0, n), max_size=max(0, n)))
+
+    def join(flag: str, values: list[str], attached: bool) -> list[str]:
+        # "--vmax=-inf": how a value that starts with "-" reaches the option instead of reading as a flag
+        if attached and len(values) == 1 and flag.startswith("--"):
+            return [f"{flag}={values[0]}"]
+        return [flag, *values]
+
+    return st.builds(join, flag, values, st.booleans())
+
+
+def options(parser: argparse.ArgumentParser) -> list[argparse.Action]:
+    return [a for a in parser._actions if a.option_strings and not isinstance(a, argparse._HelpAction)]
+
+
+@st.composite
+def generic_argv(draw: st.DrawFn, name: str) -> list[str]:
+    """Every required option, a random subset of the others, in random order, sometimes a stray token."""
+    actions = options(PARSERS[name])
+    chosen = [a for a in actions if a.required or draw(st.booleans())]
+    parts = [draw(tokens_for(a)) for a in draw(st.permutations(chosen))]
+    if draw(st.integers(0, 9)) == 0:
+        parts.insert(draw(st.integers(0, len(parts))), [draw(st.sampled_from(["junk", "-x", "--", "--help", "-"]))])
+    return [name, *(t for part in parts for t in part)]
+
+
+VALID = {  # a valid invocation of each known subcommand within the fuzz's budget, to mutate
+    "urdf": ["urdf", "-o", "out.urdf", "--mass-model", "adams"],
+    "mjcf": ["mjcf", "--timestep", "2e-4", "-o", "out.xml"],
+    "torques": ["torques", "--trajectory", "1", "--methods", "lagrange", "-o", "out.csv"],
+    "workspace": ["workspace", "--step-deg", "30", "--cell-m", "0.1", "--json", "-o", "out.npz"],
+    "view": ["view", "--trajectory", "3", "--fps", "10", "--html", "out.html"],
+    "validate": ["validate", "--out", "val", "--trajectories", "1", "--quiet"],
+    "cycle": ["cycle", "--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6", "--points", "40",
+              "--json", "-o", "out.csv"],
+}
+
+
+@st.composite
+def mutated_argv(draw: st.DrawFn, name: str, gentle: bool = False) -> list[str]:
+    """A valid invocation with one option replaced by a drawn occurrence, or one added (``gentle``: a
+    plausible value, so that many stay valid and run)."""
+    argv = list(VALID[name])
+    actions = options(PARSERS[name])
+    action = draw(st.sampled_from(actions))
+    occurrence = draw(tokens_for(action, gentle))
+    present = [i for i, token in enumerate(argv) if token in action.option_strings]
+    if present and draw(st.booleans()):
+        start = present[0]
+        count = action.nargs if isinstance(action.nargs, int) else (0 if action.nargs == 0 else 1)
+        argv[start:start + 1 + count] = occurrence
+    else:
+        argv += occurrence
+    return argv
+
+
+def argv_strategy(name: str) -> st.SearchStrategy[list[str]]:
+    base = (st.one_of(generic_argv(name), mutated_argv(name), mutated_argv(name, gentle=True))
+            if name in VALID else generic_argv(name))
+    dests = {a.dest for a in options(PARSERS[name])}
+
+    def finish(argv: list[str], samples: str, memory: str) -> list[str]:
+        if "html" in dests and "--html" not in argv:  # never the live viewer: it serves until Ctrl-C
+            argv = [*argv, "--html", "out.html"]
+        if "max_samples" in dests:  # last, so they win over any drawn earlier
+            argv = [*argv, "--max-samples", samples, "--max-memory-gb", memory]
+        return argv
+
+    samples = st.one_of(st.just(str(MAX_SAMPLES)), st.integers(1, MAX_SAMPLES).map(str))
+    memory = st.one_of(st.just("0.5"), st.floats(1e-3, 0.5).map(str))
+    return st.builds(finish, base, samples, memory)
+
+
+# ---------------------------------------------------------------------------- the sandbox
+class OverBudget(BaseException):  # noqa: N818 - not an Exception: nothing in the command may catch it
+    """A run took longer than the time budget."""
+
+
+@dataclass
+class Outcome:
+    code: int
+    out: str
+    err: str
+
+
+class Sandbox:
+    """A scratch working directory with the fixtures, and the checks of the promise around one run."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        for name, content in FIXTURES.items():
+            path = root / name
+            if content is None:
+                path.mkdir()
+            elif content == "FIFO":
+                os.mkfifo(path)
+            else:
+                path.write_bytes(content.encode("utf-8", "surrogateescape"))
+        self.fixtures = self.snapshot()
+
+    def snapshot(self) -> dict[str, tuple[bool, int, int]]:
+        """Relative path → (a directory, size, modification time); a directory's own size and time change
+        with its entries, which the entries themselves already show."""
+        out = {}
+        for path in self.root.rglob("*"):
+            info = path.lstat()
+            is_dir = path.is_dir() and not path.is_symlink()
+            out[str(path.relative_to(self.root))] = (is_dir, 0 if is_dir else info.st_size,
+                                                     0 if is_dir else info.st_mtime_ns)
+        return out
+
+    def clean(self) -> None:
+        for rel in sorted(set(self.snapshot()) - set(self.fixtures), key=len, reverse=True):
+            path = self.root / rel
+            if path.is_dir() and not path.is_symlink():
+                for child in sorted(path.rglob("*"), key=lambda p: len(str(p)), reverse=True):
+                    child.rmdir() if child.is_dir() else child.unlink()
+                path.rmdir()
+            elif path.exists() or path.is_symlink():
+                path.unlink()
+
+    def run(self, argv: list[str]) -> Outcome:
+        out, err = io.StringIO(), io.StringIO()
+
+        def over(signum: int, frame: object) -> None:
+            raise OverBudget(f"{argv} ran longer than {TIME_BUDGET_S} s")
+
+        previous = signal.signal(signal.SIGALRM, over)
+        signal.setitimer(signal.ITIMER_REAL, TIME_BUDGET_S)
+        try:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                try:
+                    code = main(argv)
+                except SystemExit as exc:  # --help, --version
+                    code = int(exc.code or 0)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+            signal.signal(signal.SIGALRM, previous)
+        return Outcome(code, out.getvalue(), err.getvalue())
+
+    def check(self, argv: list[str]) -> Outcome:
+        try:
+            result = self.run(argv)
+            after = self.snapshot()
+            assert result.code in (0, 2), f"{argv}: exit {result.code}\n{result.err}"
+            assert "Traceback" not in result.err, f"{argv}: {result.err}"
+            assert "numerical failure" not in result.err, f"{argv}: the safety net fired: {result.err}"
+            changed = {k for k in self.fixtures if after.get(k) != self.fixtures[k]}
+            assert not changed, f"{argv} changed or removed {changed}"
+            created = set(after) - set(self.fixtures)
+            if result.code == 2:
+                lines = result.err.strip().splitlines()
+                assert len(lines) == 1 and lines[0].startswith("delta-pin"), f"{argv}: {result.err!r}"
+                assert not created, f"{argv} failed but left {created}"
+            else:
+                leftovers = [c for c in created if re.search(r"(^|/)\..*\.tmp", c)]
+                assert not leftovers, f"{argv} left temporary files {leftovers}"
+            return result
+        finally:
+            self.clean()
+
+
+@contextlib.contextmanager
+def sandbox() -> Iterator[Sandbox]:
+    previous = Path.cwd()
+    with tempfile.TemporaryDirectory(prefix="delta-pin-fuzz-") as tmp:
+        root = Path(tmp)
+        os.chdir(root)
+        try:
+            yield Sandbox(root)
+        finally:
+            os.chdir(previous)
+
+
+# ---------------------------------------------------------------------------- the tests
+@pytest.mark.parametrize("name", sorted(PARSERS))
+def test_the_promise_holds_for_hostile_argument_vectors(name):
+    with sandbox() as box:
+
+        @settings(max_examples=EXAMPLES, deadline=None, database=None, derandomize=False,
+                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
+                                         HealthCheck.filter_too_much])
+        @given(argv=argv_strategy(name))
+        def check(argv: list[str]) -> None:
+            box.check(argv)
+
+        check()
+
+
+@pytest.mark.parametrize("name", sorted(VALID))
+def test_the_valid_invocations_are_valid(name):
+    """The mutation bases really are valid (else the fuzz would mostly test one error), and within the budget."""
+    with sandbox() as box:
+        dests = {a.dest for a in options(PARSERS[name])}
+        budget = ["--max-samples", str(MAX_SAMPLES), "--max-memory-gb", "0.5"] if "max_samples" in dests else []
+        result = box.check([*VALID[name], *budget])
+        if name == "validate":  # its smallest run is more than the fuzz's budget: refused, in one line
+            assert result.code == 2 and "more than the budget of 20,000" in result.err
+        else:
+            assert result.code == 0, result.err
+
+
+def test_the_sandbox_catches_a_broken_promise(monkeypatch):
+    """The checks can fail: a file left by a failed run, two lines, another exit code, an overlong run."""
+    import time
+
+    from delta_pin.commands import urdf
+
+    with sandbox() as box:
+        def leaves_a_file(self: Sandbox, argv: list[str]) -> Outcome:
+            (self.root / "partial.csv").write_text("half")
+            return Outcome(2, "", "delta-pin: error: x\n")
+
+        for run, message in ((leaves_a_file, "failed but left"),
+                             (lambda self, argv: Outcome(2, "", "delta-pin: a\ndelta-pin: b\n"), "'delta-pin: a"),
+                             (lambda self, argv: Outcome(1, "", ""), "exit 1"),
+                             (lambda self, argv: Outcome(0, "", "Traceback (most recent call last)"), "Traceback")):
+            with monkeypatch.context() as patch:
+                patch.setattr(Sandbox, "run", run)
+                with pytest.raises(AssertionError, match=re.escape(message)):
+                    box.check(["urdf"])
+        assert box.snapshot() == box.fixtures  # the failed checks cleaned up after themselves
+        monkeypatch.setitem(globals(), "TIME_BUDGET_S", 0.2)
+        monkeypatch.setattr(urdf, "run", lambda args: time.sleep(5.0) or 0)
+        started = time.perf_counter()
+        with pytest.raises(OverBudget):
+            box.check(["urdf"])
+        assert time.perf_counter() - started < 2.0
