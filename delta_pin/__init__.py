@@ -7,9 +7,15 @@ trajectories → dynamics → results. Everything is in SI units (m, s, rad, kg,
 from .analysis.workspace import (
     UsableBox,
     UsableCylinder,
+    WorkspaceCost,
     WorkspaceResult,
     analyze_workspace,
+    estimate_volume,
+    evaluate_grid,
+    largest_box,
+    largest_cylinder,
     motor_angle_grid,
+    workspace_cost,
 )
 from .cycle import (
     Cycle,
@@ -22,9 +28,10 @@ from .cycle import (
     pick_place_path,
     plan_cycle,
 )
+from .cycle.timing import time_optimal
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
-from .dynamics.dispatch import METHODS, torques
+from .dynamics.dispatch import METHODS, motion_torques, torques
 from .errors import (
     ConvergenceError,
     DeltaPinError,
@@ -51,7 +58,11 @@ from .model import DeltaModel
 from .motion import Motion
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
+from .sim.controllers import FeedForward, PDController
+from .sim.mujoco_engine import inverse_agreement
+from .sim.mujoco_loop import simulate
 from .sim.replay import Replay, replay
+from .sim.stability import fitted_growth_rate
 from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
 from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
@@ -68,6 +79,7 @@ __all__ = [
     "DeltaParams",
     "DeltaPinError",
     "DeltaScene",
+    "FeedForward",
     "InfeasibleError",
     "InvalidParametersError",
     "JointMotion",
@@ -76,6 +88,7 @@ __all__ = [
     "MissingDependencyError",
     "Motion",
     "MotorParams",
+    "PDController",
     "PlanarPath",
     "Replay",
     "SingularConfigurationError",
@@ -85,6 +98,7 @@ __all__ = [
     "UsableBox",
     "UsableCylinder",
     "ViewerServerError",
+    "WorkspaceCost",
     "WorkspaceResult",
     "actuated_joints",
     "analyze_workspace",
@@ -92,15 +106,22 @@ __all__ = [
     "closure_pairs",
     "corner_path",
     "elbow_positions",
+    "estimate_volume",
+    "evaluate_grid",
+    "fitted_growth_rate",
     "forward_kinematics",
     "in_effective_workspace",
+    "inverse_agreement",
     "inverse_dynamics",
     "inverse_kinematics",
     "jacobians",
     "joint_motion",
+    "largest_box",
+    "largest_cylinder",
     "leg_axes",
     "line_trajectory",
     "mjcf_text",
+    "motion_torques",
     "motor_angle_grid",
     "motor_velocity",
     "pareto_front",
@@ -109,10 +130,13 @@ __all__ = [
     "plan_cycle",
     "replay",
     "sample_line",
+    "simulate",
     "thesis_adams",
     "thesis_ros",
     "thesis_trajectory",
+    "time_optimal",
     "torques",
     "urdf_text",
+    "workspace_cost",
     "write_html",
 ]

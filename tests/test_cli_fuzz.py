@@ -223,7 +223,7 @@ def argv_strategy(name: str) -> st.SearchStrategy[list[str]]:
 
 
 # ---------------------------------------------------------------------------- the sandbox
-class OverBudget(BaseException):  # noqa: N818 - not an Exception: nothing in the command may catch it
+class OverBudget(BaseException):  # not an Exception: nothing in the command may catch it
     """A run took longer than the time budget."""
 
 

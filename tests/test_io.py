@@ -119,7 +119,7 @@ def test_output_paths_checked_before_computing(tmp_path):
         output_file(fifo, "-o", "csv")
     outputs = Outputs()
     outputs.add(tmp_path / "a.csv", "-o", "csv")
-    with pytest.raises(UsageError, match="^--plot and -o name the same file"):
+    with pytest.raises(UsageError, match=r"^--plot and -o name the same file"):
         outputs.add(tmp_path / "a.csv", "--plot", "csv")
 
 
