@@ -46,6 +46,8 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--max-accel", type=float, metavar="M/S2", help="optional platform acceleration cap [m/s²]")
     p.add_argument("--points", type=int, default=1000, metavar="N",
                    help="grid points per leg of the minimum-time timing (default 1000)")
+    p.add_argument("--energy-points", type=int, default=None, metavar="N",
+                   help="grid points per leg of the energy and kappa timings (default 300)")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step of the CSV [s] (default 0.001)")
     add_robot_options(p)
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv", help="CSV of the timed cycle")
@@ -92,11 +94,14 @@ def run(args: argparse.Namespace) -> int:
     _check("--payload", args.payload, positive=False)
     if args.points < 20:
         raise UsageError(f"--points must be at least 20, got {args.points}")
+    if args.energy_points is not None and args.energy_points < 20:
+        raise UsageError(f"--energy-points must be at least 20, got {args.energy_points}")
     params = robot_params(args)
     motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
     task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
                      max_speed=args.max_speed, max_accel=args.max_accel)
-    options = SolverOptions(n_points=args.points, mass_model=args.mass_model)
+    options = SolverOptions(n_points=args.points, mass_model=args.mass_model,
+                            **({} if args.energy_points is None else {"n_energy": args.energy_points}))
     cycle = plan_cycle(params, motor, task, objective=objective, kappa=kappa, cycle_time=args.cycle_time,
                        options=options)
     _write_csv(cycle, args.output, args.dt)

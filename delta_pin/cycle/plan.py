@@ -136,6 +136,8 @@ class Cycle:
         kappa: κ of a ``"kappa"`` objective (1 for time, 0 for pure energy), else None.
         weight: the weight on time of a fixed-cycle-time energy plan, else None.
         mass_model: the inverse-dynamics mass model.
+        minimum_time: the minimum cycle time of this task, robot and motor [s] (every objective's plan
+            times the legs fastest first), or None where unknown.
     """
 
     legs: tuple[Leg, ...]
@@ -146,6 +148,7 @@ class Cycle:
     kappa: float | None = None
     weight: float | None = None
     mass_model: str = "lumped"
+    minimum_time: float | None = None
 
     @property
     def cycle_time(self) -> float:
@@ -481,7 +484,7 @@ class _Setup:
               weight: float | None = None) -> Cycle:
         legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws, strict=True))
         return Cycle(legs, motor, self.limits, self.task.path_kind, objective, kappa, weight,
-                     mass_model=self.options.mass_model)
+                     mass_model=self.options.mass_model, minimum_time=self.minimum_time)
 
 
 def _check_type(name: str, value: object, kind: type) -> None:
@@ -641,14 +644,33 @@ def fixed_time(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, 
         return laws0, 0.0
     to_w: Callable[[float], float]
     if f0 > 0.0:  # faster than the minimum-energy cycle: w > 0, search in φ = log w
-        lo, hi = math.log(1e-6), math.log(1e6)
+        # Bracket by decades from w = 1 (w weighs seconds against the normalized effort ∫u² dt [s], so its
+        # natural scale is 1): a huge w makes each solve a near-minimum-time one, the barrier's slowest,
+        # so the search never starts at the extreme ends of (1e-6, 1e6) unless the root lies there.
         to_w = math.exp
+        lo_end, hi_end, decade = math.log(1e-6), math.log(1e6), math.log(10.0)
+        phi = 0.0
+        f_phi = total(to_w(phi))[0]
+        if f_phi > 0.0:  # still too slow: raise w
+            lo, f_lo = phi, f_phi
+            while f_phi > 0.0 and phi < hi_end - 1e-9:
+                lo, f_lo = phi, f_phi
+                phi = min(phi + decade, hi_end)
+                f_phi = total(to_w(phi))[0]
+            hi, f_hi = phi, f_phi
+        else:  # fast enough already: lower w
+            hi, f_hi = phi, f_phi
+            while f_phi <= 0.0 and phi > lo_end + 1e-9:
+                hi, f_hi = phi, f_phi
+                phi = max(phi - decade, lo_end)
+                f_phi = total(to_w(phi))[0]
+            lo, f_lo = (phi, f_phi) if f_phi > 0.0 else (lo_end, f0)
     else:  # slower: w ∈ (−B, 0) with B the cheapest holding effort rate; φ ∈ (0, 1) → w = −B·φ
         rate = min(float(np.min((d.c**2 / np.asarray(limits.torque) ** 2).sum(axis=1) / 3.0)) for d in dyns)
-        lo, hi = 1e-6, 1.0 - 1e-6
+        lo, hi = 0.0, 1.0 - 1e-6
         to_w = lambda phi: -rate * phi  # noqa: E731
-    f_lo = total(to_w(lo))[0] if f0 > 0.0 else f0
-    f_hi = total(to_w(hi))[0]
+        f_lo = f0
+        f_hi = total(to_w(hi))[0]
     if f0 > 0.0 and f_hi > 0.0:
         raise ConvergenceError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach",
                                "fixed-cycle-time weight search", 0, f_hi, "s")
@@ -656,8 +678,6 @@ def fixed_time(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, 
         raise ConvergenceError(
             f"cycle time {cycle_time:.6g} s is too long: even lingering costs less effort than the time weight allows",
             "fixed-cycle-time weight search", 0, f_hi, "s")
-    if f0 < 0.0:
-        lo = 0.0
     side = 0
     for _ in range(60):  # Illinois (modified regula falsi) on φ
         phi = hi - f_hi * (hi - lo) / (f_hi - f_lo)

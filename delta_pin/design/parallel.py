@@ -1,0 +1,145 @@
+"""Evaluating batches of designs: in this process, or on Dask distributed (the optional extra ``design``).
+
+An evaluator maps :func:`~delta_pin.design.evaluate.evaluate_design` over a batch and returns the
+results in the batch's order, so the study's history does not depend on which worker finished first.
+
+* :class:`InlineEvaluator`: one after the other, here.
+* :class:`DaskEvaluator`: on a Dask cluster — by default a ``LocalCluster`` of ``workers`` processes
+  with one thread each (the numerics release no GIL worth sharing; processes scale), started and
+  closed by the evaluator, without a dashboard (no port left open); or, with ``scheduler``, an
+  existing cluster's scheduler address (``tcp://host:8786``), so a study outgrows one machine without
+  changing code. The problem is sent to every worker once (``scatter``), then only the designs move.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Callable, Sequence
+from types import ModuleType, TracebackType
+from typing import Any, Protocol
+
+from ..errors import InvalidParametersError, MissingDependencyError
+from .evaluate import DesignProblem, DesignResult, evaluate_design
+
+INSTALL = 'pip install "delta_pin[design]"'
+"""What installs the optional extra (Optuna and Dask distributed)."""
+CONNECT_TIMEOUT_S = 10.0
+"""How long to wait for an existing scheduler before giving up [s]."""
+
+
+def require(module: str) -> ModuleType:
+    """Import an optional dependency of the design extra, or raise :class:`MissingDependencyError` naming it.
+
+    Args:
+        module: ``"optuna"`` or ``"distributed"``.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"the design study needs {module} ({exc.msg}); install it with: {INSTALL}", module, INSTALL) from None
+
+
+class Evaluator(Protocol):
+    """Evaluates batches of designs for a study; ``workers`` is how many run at once."""
+
+    workers: int
+
+    def map(self, problem: DesignProblem, designs: Sequence[dict[str, float]]) -> list[DesignResult]:
+        """The results of ``designs`` (each name → SI value), in order."""
+        ...
+
+
+class InlineEvaluator:
+    """Evaluates each design in turn, in the calling process."""
+
+    workers = 1
+
+    def map(self, problem: DesignProblem, designs: Sequence[dict[str, float]]) -> list[DesignResult]:
+        return [evaluate_design(problem, d) for d in designs]
+
+    def __enter__(self) -> InlineEvaluator:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+        return None
+
+    def close(self) -> None:
+        return None
+
+
+class DaskEvaluator:
+    """Evaluates batches on Dask distributed; a context manager (or call :meth:`close`).
+
+    Args:
+        workers: processes of the LocalCluster it starts (≥ 1; ignored with ``scheduler``).
+        scheduler: the address of an existing scheduler; None starts a LocalCluster.
+        timeout: seconds to wait for that scheduler [s].
+
+    Raises:
+        MissingDependencyError: Dask distributed is not installed.
+        InvalidParametersError: workers < 1, or the scheduler does not answer within ``timeout`` (the
+            address in the message).
+    """
+
+    def __init__(self, workers: int = 2, scheduler: str | None = None, timeout: float = CONNECT_TIMEOUT_S) -> None:
+        distributed = require("distributed")
+        self._cluster: Any = None
+        self.address = scheduler
+        if scheduler is None:
+            if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+                raise InvalidParametersError(f"workers must be an integer ≥ 1, got {workers!r}", "workers", workers)
+            # the workers inherit the environment: one BLAS thread each, so N processes use N cores
+            env = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+            self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                                     dashboard_address=None, silence_logs=40,
+                                                     env=env)
+            self._client = distributed.Client(self._cluster, set_as_default=False)
+        else:
+            try:
+                self._client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise InvalidParametersError(
+                    f"cannot reach the Dask scheduler at {scheduler} within {timeout:g} s ({type(exc).__name__})",
+                    "scheduler", scheduler) from None
+            except ValueError as exc:
+                raise InvalidParametersError(f"bad Dask scheduler address {scheduler!r}: {exc}", "scheduler",
+                                             scheduler) from None
+        info = self._client.scheduler_info()
+        self.workers = max(1, len(info.get("workers", {})))
+        self._problem: tuple[DesignProblem, Any] | None = None
+
+    def map(self, problem: DesignProblem, designs: Sequence[dict[str, float]]) -> list[DesignResult]:
+        if self._problem is None or self._problem[0] != problem:
+            self._problem = (problem, self._client.scatter(problem, broadcast=True))
+        futures = self._client.map(evaluate_design, [self._problem[1]] * len(designs), list(designs), pure=False)
+        results: list[DesignResult] = self._client.gather(futures)
+        return results
+
+    def close(self) -> None:
+        """Close the client, and the LocalCluster it started (its worker processes end)."""
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def __enter__(self) -> DaskEvaluator:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+        self.close()
+
+
+def make_evaluator(workers: int = 1, scheduler: str | None = None) -> InlineEvaluator | DaskEvaluator:
+    """The evaluator of the command's ``--workers N`` / ``--scheduler ADDRESS``: N = 1 without a scheduler
+    runs in-process, anything else on Dask."""
+    if scheduler is None and workers == 1:
+        return InlineEvaluator()
+    return DaskEvaluator(workers, scheduler)
+
+
+def cpu_count() -> int:
+    """Cores available to this process."""
+    affinity: Callable[[int], set[int]] | None = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity is not None else (os.cpu_count() or 1)

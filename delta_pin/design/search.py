@@ -1,0 +1,262 @@
+"""The design study: Optuna's samplers, ask-and-tell in batches, evaluations on an evaluator, resumable storage.
+
+* ``objective="energy"`` (energy per cycle [J]) or ``"time"`` (minimum cycle time [s]): TPE, seeded;
+  ``"pareto"`` (both): NSGA-II, seeded. Both samplers get the constraints (workspace shortfall [m],
+  rate shortfall [s]; ≤ 0 holds) through ``constraints_func``, so infeasible designs rank behind
+  feasible ones by how far they miss. Their objective values are a penalty, :data:`PENALTY` ×
+  (1 + the summed violation), large and finite (Optuna's samplers need numbers).
+* **Batches**: ``batch`` trials are asked, evaluated together by the evaluator (in order), then told in
+  trial order. The sampler sees the same history whatever evaluates the batch, so for the same seed
+  and batch size one worker and many give the same trials (a test checks it).
+* **Storage**: any Optuna storage URL (default: an SQLite file); the study's settings (objective,
+  variables and bounds, cylinder, task) are stored with it, and a run on a study made for other
+  settings is refused. Running again resumes: ``trials`` more are added. The sampler's seed is
+  ``seed`` + the number of trials already stored, so a resumed study does not repeat its first
+  random designs. Trials left ``RUNNING`` by a killed run are marked failed and their designs
+  evaluated first, so no finished trial is lost and no started one is skipped.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import InvalidParametersError
+from .evaluate import DesignProblem, DesignResult
+from .parallel import Evaluator, require
+
+OBJECTIVES = ("energy", "time", "pareto")
+PENALTY = 1e9
+"""Objective value of an infeasible trial, × (1 + its summed constraint violation)."""
+DEFAULT_BATCH = 4
+"""Trials asked and evaluated together."""
+STARTUP_TRIALS = 10
+"""TPE's random trials before it models the history."""
+ROW_ATTR, CONSTRAINTS_ATTR, SETTINGS_ATTR = "row", "constraints", "delta_pin_settings"
+
+Progress = Callable[[int, int], None]
+"""``progress(done, total)``: trials evaluated in this run so far, of those asked for."""
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One finished trial: its number in the study, its design and its metrics (a :meth:`DesignResult.row`)."""
+
+    number: int
+    row: dict[str, Any]
+
+    @property
+    def feasible(self) -> bool:
+        return bool(self.row["feasible"])
+
+    def value(self, objective: str) -> float:
+        """The objective [J or s] of a feasible trial (inf for an infeasible one)."""
+        if not self.feasible:
+            return math.inf
+        return float(self.row["energy_J"] if objective == "energy" else self.row["cycle_time_s"])
+
+
+@dataclass(frozen=True)
+class StudyOutcome:
+    """What a run of the study leaves: every finished trial of the study (this run's and earlier ones).
+
+    Attributes:
+        objective: ``energy``, ``time`` or ``pareto``; variables: the varied names.
+        trials: every COMPLETE trial in trial order; evaluated: how many this run evaluated.
+        seconds: wall time of this run's evaluations [s].
+    """
+
+    objective: str
+    variables: tuple[str, ...]
+    trials: tuple[Trial, ...]
+    evaluated: int
+    seconds: float
+    study_name: str = ""
+    storage: str = ""
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def feasible(self) -> list[Trial]:
+        return [t for t in self.trials if t.feasible]
+
+    @property
+    def designs_per_s(self) -> float:
+        """This run's evaluations per second of wall time [1/s] (0 if it evaluated none)."""
+        return self.evaluated / self.seconds if self.seconds > 0.0 else 0.0
+
+    @property
+    def best(self) -> Trial | None:
+        """The feasible trial of least energy (``energy``, ``pareto``) or least cycle time (``time``); ties: the
+        earliest. None without a feasible trial."""
+        key = "time" if self.objective == "time" else "energy"
+        feasible = self.feasible
+        return min(feasible, key=lambda t: (t.value(key), t.number)) if feasible else None
+
+    @property
+    def closest(self) -> Trial | None:
+        """The infeasible trial that misses least (least summed violation), or None."""
+        bad = [t for t in self.trials if not t.feasible]
+        return min(bad, key=lambda t: (_violation(t.row), t.number)) if bad else None
+
+    def front(self) -> list[Trial]:
+        """The feasible trials no other feasible trial beats in both energy and minimum cycle time, by time."""
+        pts = [(t.value("energy"), t.value("time"), t) for t in self.feasible]
+        out = [t for e, c, t in pts
+               if not any((e2 <= e and c2 <= c) and (e2 < e or c2 < c) for e2, c2, _ in pts)]
+        return sorted(out, key=lambda t: (t.value("time"), t.number))
+
+
+def _violation(row: dict[str, Any]) -> float:
+    return max(0.0, float(row["workspace_shortfall_m"])) + max(0.0, float(row["rate_shortfall_s"]))
+
+
+def settings_of(problem: DesignProblem, objective: str) -> dict[str, Any]:
+    """What a study is for (JSON values): a resumed run must match it."""
+    return {"objective": objective,
+            "bounds": {b.name: [b.low, b.high] for b in problem.space.bounds},
+            "mass_scaling": problem.space.mass_scaling, "cylinder_m": [problem.diameter, problem.height],
+            "payload_kg": problem.payload, "picks_per_min": problem.picks_per_min,
+            "min_dexterity": problem.min_dexterity, "params": problem.params.as_dict(),
+            "motor": problem.motor.as_dict(),
+            "options": {"n_points": problem.options.n_points, "n_energy": problem.options.n_energy,
+                        "margin": problem.options.margin, "mass_model": problem.options.mass_model}}
+
+
+def _constraints(trial: Any) -> Sequence[float]:
+    return tuple(trial.user_attrs.get(CONSTRAINTS_ATTR, (0.0, 0.0)))
+
+
+def _values(result: DesignResult, objective: str) -> list[float]:
+    if not result.feasible:
+        penalty = PENALTY * (1.0 + _violation(result.row()))
+        return [penalty, penalty] if objective == "pareto" else [penalty]
+    assert result.energy_J is not None and result.cycle_time_s is not None
+    if objective == "pareto":
+        return [result.energy_J, result.cycle_time_s]
+    return [result.energy_J if objective == "energy" else result.cycle_time_s]
+
+
+def _json_row(row: dict[str, Any]) -> dict[str, Any]:
+    """The row with plain JSON values (Optuna stores user attributes as JSON)."""
+    return json.loads(json.dumps(row))
+
+
+def open_study(problem: DesignProblem, objective: str, storage: str, study_name: str, seed: int,
+               batch: int) -> Any:
+    """Create or load the study ``study_name`` in ``storage`` with its seeded sampler.
+
+    Raises:
+        MissingDependencyError: Optuna is not installed.
+        InvalidParametersError: an unknown objective, a storage URL Optuna rejects, a stored study made
+            for other settings.
+    """
+    optuna = require("optuna")
+    if objective not in OBJECTIVES:
+        raise InvalidParametersError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
+                                     "objective", objective)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)  # constraints_func, multivariate
+    try:
+        store = optuna.storages.RDBStorage(storage) if "://" in storage else None
+    except Exception as exc:  # Optuna and SQLAlchemy raise many kinds for a bad URL: all mean "rejected"
+        raise InvalidParametersError(f"storage URL {storage!r} rejected: {' '.join(str(exc).split())[:200]}",
+                                     "storage", storage) from None
+    if store is None:
+        raise InvalidParametersError(f"storage URL {storage!r} rejected: expected e.g. sqlite:///design.db",
+                                     "storage", storage)
+    directions = ["minimize", "minimize"] if objective == "pareto" else ["minimize"]
+    existing = [s for s in store.get_all_studies() if s.study_name == study_name]
+    done = 0
+    if existing:
+        stored = existing[0].user_attrs.get(SETTINGS_ATTR)
+        wanted = settings_of(problem, objective)
+        if stored is not None and stored != _json_row(wanted):
+            diff = sorted(k for k in wanted if _json_row(wanted).get(k) != stored.get(k))
+            raise InvalidParametersError(
+                f"study {study_name!r} in {storage} was made for other settings ({', '.join(diff)} differ); "
+                "give another --study name or storage", "study", study_name)
+        done = len(store.get_all_trials(store.get_study_id_from_name(study_name), deepcopy=False))
+    if objective == "pareto":
+        sampler = optuna.samplers.NSGAIISampler(seed=seed + done, population_size=max(4, 2 * batch),
+                                                constraints_func=_constraints)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=seed + done, n_startup_trials=STARTUP_TRIALS, multivariate=True,
+                                             constraints_func=_constraints)
+    study = optuna.create_study(storage=store, study_name=study_name, directions=directions, sampler=sampler,
+                                load_if_exists=True)
+    if not existing:
+        study.set_user_attr(SETTINGS_ATTR, _json_row(settings_of(problem, objective)))
+    return study
+
+
+def _recover(study: Any, storage: str) -> list[dict[str, float]]:
+    """Mark trials a killed run left RUNNING as failed; their designs, to be evaluated first."""
+    optuna = require("optuna")
+    state = optuna.trial.TrialState
+    store = optuna.storages.RDBStorage(storage)
+    study_id = store.get_study_id_from_name(study.study_name)
+    redo = []
+    for t in study.get_trials(deepcopy=False, states=(state.RUNNING,)):
+        store.set_trial_state_values(store.get_trial_id_from_study_id_trial_number(study_id, t.number), state.FAIL)
+        if t.params:
+            redo.append(dict(t.params))
+    return redo
+
+
+def run_study(problem: DesignProblem, objective: str, trials: int, evaluator: Evaluator, *, storage: str,
+              study_name: str = "design", seed: int = 0, batch: int = DEFAULT_BATCH,
+              progress: Progress | None = None) -> StudyOutcome:
+    """Add ``trials`` evaluated trials to the study (creating it if needed) and return all its trials.
+
+    Args:
+        problem: what stays fixed; objective: ``energy``, ``time`` or ``pareto``.
+        trials: trials to add (≥ 1); evaluator: evaluates each batch (:mod:`delta_pin.design.parallel`).
+        storage: an Optuna storage URL (``sqlite:///design.db``, ``postgresql://…``); study_name: its name.
+        seed: the sampler's seed; batch: trials per batch (≥ 1).
+        progress: ``progress(done, trials)`` after each batch.
+
+    Raises:
+        InvalidParametersError: trials or batch < 1, and what :func:`open_study` raises.
+        MissingDependencyError: Optuna is not installed.
+    """
+    for name, value in (("trials", trials), ("batch", batch)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise InvalidParametersError(f"{name} must be an integer ≥ 1, got {value!r}", name, value)
+    optuna = require("optuna")
+    study = open_study(problem, objective, storage, study_name, seed, batch)
+    for params in _recover(study, storage):
+        study.enqueue_trial(params, skip_if_exists=False)
+    distributions = {b.name: optuna.distributions.FloatDistribution(b.low, b.high) for b in problem.space.bounds}
+    done, seconds = 0, 0.0
+    if progress is not None:
+        progress(0, trials)
+    while done < trials:
+        asked = [study.ask(distributions) for _ in range(min(batch, trials - done))]
+        designs = [{n: float(t.params[n]) for n in problem.space.names} for t in asked]
+        start = time.perf_counter()
+        results = evaluator.map(problem, designs)
+        seconds += time.perf_counter() - start
+        for trial, result in zip(asked, results, strict=True):
+            row = _json_row(result.row())
+            trial.set_user_attr(ROW_ATTR, row)
+            trial.set_user_attr(CONSTRAINTS_ATTR, list(result.constraints))
+            study.tell(trial, _values(result, objective))
+        done += len(asked)
+        if progress is not None:
+            progress(done, trials)
+    return outcome(study, objective, problem.space.names, done, seconds, storage)
+
+
+def outcome(study: Any, objective: str, variables: tuple[str, ...], evaluated: int = 0, seconds: float = 0.0,
+            storage: str = "") -> StudyOutcome:
+    """The :class:`StudyOutcome` of a study as stored (COMPLETE trials with their rows)."""
+    optuna = require("optuna")
+    complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+    rows = tuple(Trial(t.number, dict(t.user_attrs[ROW_ATTR])) for t in complete if ROW_ATTR in t.user_attrs)
+    return StudyOutcome(objective, variables, rows, evaluated, seconds, study.study_name, storage,
+                        dict(study.user_attrs.get(SETTINGS_ATTR, {})))
