@@ -92,8 +92,8 @@ class DaskEvaluator:
                 raise InvalidParametersError(f"workers must be an integer ≥ 1, got {workers!r}", "workers", workers)
             # the workers inherit the environment: one BLAS thread each, so N processes use N cores
             env = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
-            self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                                     dashboard_address=None, silence_logs=40,
+            self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                     host="127.0.0.1", dashboard_address=None, silence_logs=40,
                                                      env=env)
             self._client = distributed.Client(self._cluster, set_as_default=False)
         else:

@@ -1,0 +1,270 @@
+"""``delta-pin design``: dimensional optimization — an Optuna study of designs evaluated on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
+
+if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..cycle.motor import MotorParams
+    from ..design.evaluate import DesignProblem, DesignResult
+    from ..design.search import StudyOutcome
+    from ..params import DeltaParams
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "design", help="search the delta's dimensions (and gear ratio) for the lowest energy per pick",
+        description="Dimensional optimization: vary L1, L2, RA and the motor's gear ratio within bounds; a "
+                    "design is feasible when a vertical cylinder (Ø D × H, placement free) lies in its usable "
+                    "workspace (reach, passive angles, dexterity floor) and the standard pick-and-place cycle "
+                    "(25/305/25 mm, PH path, the payload from pick to place) at the cylinder's mid-height makes "
+                    "the rate within the motor envelope. Optuna (TPE; NSGA-II for pareto) asks designs in "
+                    "batches, evaluated in parallel on Dask; the study lives in an Optuna storage and resumes. "
+                    "SI units.")
+    p.add_argument("--cylinder", type=float, nargs=2, metavar=("D", "H"), default=(0.80, 0.30),
+                   help="required workspace: diameter and height of the vertical cylinder [m] (default 0.8 0.3)")
+    p.add_argument("--payload", type=float, default=1.0, metavar="KG",
+                   help="picked object [kg], carried from pick to place (default 1)")
+    p.add_argument("--picks-per-min", type=float, default=150.0, metavar="R",
+                   help="required rate; the energy is that of the minimum-energy cycle at it (default 150)")
+    p.add_argument("--motor", type=Path, metavar="FILE.toml", help="motor parameters (default: the example motor)")
+    p.add_argument("--vary", default="L1,L2,RA,gear_ratio", metavar="NAMES",
+                   help="comma list of design variables among L1, L2, RA, gear_ratio (default: all four)")
+    p.add_argument("--bounds", action="append", default=[], metavar="NAME=LO:HI",
+                   help="bounds of a design variable, SI (repeatable; defaults L1 0.3:0.9, L2 0.6:1.4, RA 0.1:0.35, "
+                        "gear_ratio 10:60)")
+    p.add_argument("--mass-scaling", choices=("thesis", "fixed"), default="thesis",
+                   help="thesis: arms and rods keep the thesis robot's mass per length (default); fixed: as given")
+    p.add_argument("--min-dexterity", type=float, default=0.2, metavar="X",
+                   help="floor of the inverse condition number of J = J_x⁻¹·J_θ in the cylinder (default 0.2)")
+    p.add_argument("--objective", choices=("energy", "time", "pareto"), default="energy",
+                   help="energy per cycle (default), minimum cycle time, or both (NSGA-II)")
+    p.add_argument("--trials", type=int, default=100, metavar="N", help="trials to add to the study (default 100)")
+    p.add_argument("--batch", type=int, default=4, metavar="N",
+                   help="trials asked and evaluated together (default 4); the same seed and batch give the same "
+                        "trials with any number of workers")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="the sampler's seed (default 0)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1, metavar="N",
+                       help="processes of a local Dask cluster (default 1: in this process)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--storage", metavar="URL",
+                   help="Optuna storage URL (default: sqlite:///design.db next to -o, else in the current directory)")
+    p.add_argument("--study", default="design", metavar="NAME", help="study name in the storage (default design)")
+    p.add_argument("--points", type=int, default=None, metavar="N",
+                   help="grid points per leg of the minimum-time timing (default 120)")
+    p.add_argument("--energy-points", type=int, default=None, metavar="N",
+                   help="grid points per leg of the energy timing (default 60)")
+    add_robot_options(p)
+    p.add_argument("-o", "--output", type=Path, metavar="designs.csv", help="CSV: one row per trial of the study")
+    p.add_argument("--best", type=Path, metavar="best.toml",
+                   help="the best design as a parameter file (and its motor in best_motor.toml, same stem)")
+    p.add_argument("--plot", type=Path, metavar="FILE.png", help="figure: trials, history, Pareto front")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    p.set_defaults(func=run)
+
+
+def motor_path(best: Path) -> Path:
+    """Where ``--best best.toml`` puts the motor: ``best_motor.toml`` beside it."""
+    return best.with_name(f"{best.stem}_motor.toml")
+
+
+def default_storage(output: Path | None) -> str:
+    """``sqlite:///DIR/design.db`` with DIR the output's directory (or the current one)."""
+    folder = output.parent if output is not None else Path(".")
+    return f"sqlite:///{folder / 'design.db'}"
+
+
+def _problem(args: argparse.Namespace) -> DesignProblem:
+    from ..cycle.motor import MotorParams
+    from ..cycle.plan import SolverOptions
+    from ..design.evaluate import DESIGN_OPTIONS, DesignProblem
+    from ..design.space import DesignSpace, parse_bounds
+
+    if args.trials < 1:
+        raise UsageError(f"--trials must be at least 1, got {args.trials}")
+    if args.batch < 1:
+        raise UsageError(f"--batch must be at least 1, got {args.batch}")
+    if args.scheduler is None and args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    for name in ("points", "energy_points"):
+        value = getattr(args, name)
+        if value is not None and value < 20:
+            raise UsageError(f"--{name.replace('_', '-')} must be at least 20, got {value}")
+    for name, value in (("--cylinder D", args.cylinder[0]), ("--cylinder H", args.cylinder[1]),
+                        ("--picks-per-min", args.picks_per_min), ("--min-dexterity", args.min_dexterity)):
+        if not (math.isfinite(value) and value > 0.0):
+            raise UsageError(f"{name} must be a finite number > 0, got {value}")
+    if not (math.isfinite(args.payload) and args.payload >= 0.0):
+        raise UsageError(f"--payload must be a finite number ≥ 0, got {args.payload}")
+    vary = [v for v in (s.strip() for s in args.vary.split(",")) if v]
+    space = DesignSpace.create(vary, parse_bounds(args.bounds), args.mass_scaling)
+    options = SolverOptions(n_points=args.points or DESIGN_OPTIONS.n_points,
+                            n_energy=args.energy_points or DESIGN_OPTIONS.n_energy, mass_model=args.mass_model)
+    motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
+    return DesignProblem(robot_params(args), motor, space, diameter=args.cylinder[0], height=args.cylinder[1],
+                         payload=args.payload, picks_per_min=args.picks_per_min, min_dexterity=args.min_dexterity,
+                         options=options)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..design.evaluate import evaluate_design
+    from ..design.parallel import make_evaluator, require
+    from ..design.search import run_study
+
+    problem = _problem(args)
+    require("optuna")  # before any work: say what to install
+    if args.scheduler is not None or args.workers > 1:
+        require("distributed")
+    storage = args.storage or default_storage(args.output)
+    baseline = evaluate_design(problem)
+    with make_evaluator(args.workers, args.scheduler) as evaluator, trial_progress_bar() as progress:
+        result = run_study(problem, args.objective, args.trials, evaluator, storage=storage, study_name=args.study,
+                           seed=args.seed, batch=args.batch, progress=progress)
+    best = result.best
+    chosen = evaluate_design(problem, {n: best.row[n] for n in problem.space.names}) if best is not None else None
+    # every file is written only once everything is known: an error above leaves none behind
+    if args.output is not None:
+        write_output(args.output, lambda path: _write_csv(result, path))
+    if args.plot is not None:
+        from ..viz.design_plots import design_figure
+
+        write_output(args.plot, lambda path: design_figure(
+            result, path, baseline=baseline.summary(problem.diameter, problem.height),
+            title=f"{args.study}: Ø {problem.diameter:g} × {problem.height:g} m, {problem.payload:g} kg, "
+                  f"{problem.picks_per_min:g} picks/min"))
+    if chosen is not None and args.best is not None:
+        write_output(args.best, lambda path: path.write_text(robot_toml(chosen.params, chosen), encoding="utf-8"))
+        write_output(motor_path(args.best),
+                     lambda path: path.write_text(motor_toml(chosen.motor), encoding="utf-8"))
+    summary = _summary(problem, result, chosen, baseline, storage, args.study)
+    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
+    if chosen is None:
+        closest = result.closest
+        what = "" if closest is None else (
+            f": the closest, trial {closest.number} ({_values(closest.row, problem.space.names)}), "
+            f"is short by {max(0.0, closest.row['workspace_shortfall_m']):.4g} m of cylinder and "
+            f"{max(0.0, closest.row['rate_shortfall_s']):.4g} s of cycle time ({closest.row['reason']})")
+        print(f"delta-pin design: no design in the bounds holds the Ø {problem.diameter:g} × {problem.height:g} m "
+              f"cylinder at {problem.picks_per_min:g} picks/min after {len(result.trials)} trials{what}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _values(row: dict[str, Any], names: tuple[str, ...]) -> str:
+    return ", ".join(f"{n} = {row[n]:.4g}" for n in names)
+
+
+def _summary(problem: DesignProblem, result: StudyOutcome, chosen: DesignResult | None, baseline: DesignResult,
+             storage: str, study: str) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "objective": result.objective,
+        "best": None if chosen is None else chosen.summary(problem.diameter, problem.height),
+        "baseline": baseline.summary(problem.diameter, problem.height),
+        "trials": len(result.trials),
+        "feasible_trials": len(result.feasible),
+        "evaluated": result.evaluated,
+        "designs_per_s": result.designs_per_s,
+        "study": study,
+        "storage": storage,
+    }
+    if chosen is not None and result.best is not None:
+        out["best"]["trial"] = result.best.number
+    if result.objective == "pareto":
+        out["front"] = [{**{n: t.row[n] for n in result.variables}, "trial": t.number, "energy_J": t.row["energy_J"],
+                         "cycle_time_s": t.row["cycle_time_s"]} for t in result.front()]
+    return out
+
+
+def _table(s: dict[str, Any]) -> str:
+    lines = [f"study {s['study']} ({s['objective']}): {s['trials']} trials, {s['feasible_trials']} feasible; "
+             f"{s['evaluated']} evaluated now at {s['designs_per_s']:.3g} designs/s"]
+    for label in ("baseline", "best"):
+        d = s[label]
+        if d is None:
+            lines.append(f"{label:<9} none feasible")
+            continue
+        names = [k for k in ("L1", "L2", "RA", "gear_ratio") if k in d]
+        head = ", ".join(f"{k} {d[k]:.4g}" for k in names)
+        if d["feasible"]:
+            cyl = d["cylinder"]
+            lines.append(f"{label:<9} {head}: {d['energy_J']:.3f} J per cycle, minimum cycle {d['cycle_time_s']:.4f} s "
+                         f"({d['picks_per_min']:.1f} picks/min), dexterity ≥ {d['min_dexterity']:.3f}, moving mass "
+                         f"{d['moving_mass_kg']:.3f} kg, cylinder z {cyl['z_bottom_m']:.4f} … {cyl['z_top_m']:.4f} m")
+        else:
+            lines.append(f"{label:<9} {head}: infeasible — {d['reason']}")
+    front = s.get("front", [])
+    lines += [f"front     trial {p['trial']}: {p['cycle_time_s']:.4f} s, {p['energy_J']:.3f} J" for p in front]
+    return "\n".join(lines) + "\n"
+
+
+def _write_csv(result: StudyOutcome, path: Path) -> None:
+    rows = [{"trial": t.number, **t.row} for t in result.trials]
+    columns = ["trial", *result.variables] + [k for k in (rows[0] if rows else {}) if k not in ("trial",
+                                                                                                  *result.variables)]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.DictWriter(fh, fieldnames=columns)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in columns})
+
+
+def _toml_value(value: object) -> str:
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string (JSON's escapes are TOML's)
+    if isinstance(value, tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    assert isinstance(value, (int, float)), value  # the parameter classes hold numbers, tuples and strings only
+    return repr(float(value))
+
+
+def robot_toml(params: DeltaParams, result: DesignResult) -> str:
+    """``best.toml``: every robot parameter (SI, masses already scaled; the box lifted to the cylinder and
+    the determinant thresholds off, as the design was evaluated) in a ``[robot]`` table."""
+    head = ["# delta-pin design: the best design, a parameter file for --params (SI units).",
+            f"# Design variables: {_values(result.values, tuple(result.values))}; its motor: best_motor.toml.",
+            f"# Energy {result.energy_J:.6g} J per cycle at the rate, minimum cycle time {result.cycle_time_s:.6g} s.",
+            "# The workspace box is the required cylinder's bounding box (+1 cm) and det_jx_min = det_jtheta_min = 0:",
+            "# the design's dexterity floor replaces the thesis's determinant thresholds.",
+            "[robot]"]
+    body = [f"{name} = {_toml_value(value)}" for name, value in params.as_dict().items()]
+    return "\n".join(head + body) + "\n"
+
+
+def motor_toml(motor: MotorParams) -> str:
+    """``best_motor.toml``: the design's motor in a ``[motor]`` table (for ``delta-pin cycle --motor``)."""
+    body = [f"{name} = {_toml_value(value)}" for name, value in motor.as_dict().items()]
+    return "# delta-pin design: the best design's motor (SI, motor side).\n[motor]\n" + "\n".join(body) + "\n"
+
+
+@contextmanager
+def trial_progress_bar() -> Iterator[Callable[[int, int], None] | None]:
+    """A ``progress(done, total)`` callback drawing a tqdm bar of trials on stderr (only on a terminal)."""
+    if not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar: Any = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, desc="design trials", unit="trial", file=sys.stderr, leave=False)
+        bar.update(done - bar.n)
+
+    try:
+        yield progress
+    finally:
+        if bar is not None:
+            bar.close()
