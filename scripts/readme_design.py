@@ -1,0 +1,142 @@
+"""The README's "Design" block: the default study's result, baseline vs best.
+
+``python scripts/readme_design.py --run [--trials N] [--workers N]`` runs the default study (``delta-pin
+design``'s defaults: all four variables, Ø 0.80 × 0.30 m cylinder, 1 kg, 150 picks/min, energy
+objective, seed 0, batches of 4) on a local Dask cluster, and stores its outcome in
+``docs/design/default_study.json`` (the best design, the study's trials, feasible trials, wall time and
+designs per second) and its figure in ``docs/design/default_study.png``. Without ``--run`` it re-evaluates
+the stored best design and the baseline (the thesis robot) and rewrites the block of README.md between
+``<!-- design:begin -->`` and ``<!-- design:end -->``; ``--check`` only compares (exit 1 if stale), as a
+test does.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # the checkout this script belongs to
+README = ROOT / "README.md"
+RESULT = ROOT / "docs" / "design" / "default_study.json"
+FIGURE = ROOT / "docs" / "design" / "default_study.png"
+BEGIN, END = "<!-- design:begin -->", "<!-- design:end -->"
+TRIALS, SEED, BATCH = 200, 0, 4
+
+
+def run_study(trials: int, workers: int) -> None:
+    """Run the default study and store its outcome and figure."""
+    from delta_pin.design import DesignProblem, evaluate_design
+    from delta_pin.design.parallel import DaskEvaluator
+    from delta_pin.design.search import run_study as study
+    from delta_pin.viz.design_plots import design_figure
+
+    problem = DesignProblem()
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory() as tmp, DaskEvaluator(workers) as evaluator:
+        result = study(problem, "energy", trials, evaluator, storage=f"sqlite:///{Path(tmp) / 'design.db'}",
+                       seed=SEED, batch=BATCH, progress=lambda done, total: print(f"{done}/{total}", file=sys.stderr))
+    elapsed = time.perf_counter() - start
+    best = result.best
+    if best is None:
+        raise SystemExit("the default study found no feasible design")
+    baseline = evaluate_design(problem)
+    RESULT.parent.mkdir(parents=True, exist_ok=True)
+    design_figure(result, FIGURE, baseline=baseline.summary(problem.diameter, problem.height),
+                  title=f"default study: {len(result.trials)} trials, Ø 0.80 × 0.30 m, 1 kg, 150 picks/min")
+    RESULT.write_text(json.dumps({
+        "best": {n: best.row[n] for n in result.variables}, "best_trial": best.number, "trials": len(result.trials),
+        "feasible_trials": len(result.feasible), "workers": workers, "batch": BATCH, "seed": SEED,
+        "wall_time_s": elapsed, "designs_per_s": result.designs_per_s}, indent=2) + "\n", encoding="utf-8")
+
+
+def _pct(new: float, old: float) -> str:
+    return f"{100.0 * (new / old - 1.0):+.1f} %"
+
+
+def render() -> str:
+    """The README block, every number from a fresh evaluation of the stored best design and the baseline."""
+    from delta_pin.design import DesignProblem, evaluate_design
+
+    stored = json.loads(RESULT.read_text(encoding="utf-8"))
+    problem = DesignProblem()
+    base = evaluate_design(problem)
+    best = evaluate_design(problem, stored["best"])
+    assert base.energy_J is not None and best.energy_J is not None
+    assert base.cycle_time_s is not None and best.cycle_time_s is not None
+
+    def row(label: str, fmt: str, a: float, b: float, change: bool = True) -> str:
+        return f"| {label} | {format(a, fmt)} | {format(b, fmt)} | {_pct(b, a) if change else ''} |"
+
+    g0, g1 = base.values["gear_ratio"], best.values["gear_ratio"]
+    lines = [
+        BEGIN,
+        "| | baseline (thesis robot) | best design | change |",
+        "|---|---|---|---|",
+        row("L1 [m]", ".4f", base.values["L1"], best.values["L1"]),
+        row("L2 [m]", ".4f", base.values["L2"], best.values["L2"]),
+        row("RA [m]", ".4f", base.values["RA"], best.values["RA"]),
+        row("gear ratio", ".2f", g0, g1),
+        row("**energy per cycle at 150 picks/min [J]**", ".2f", base.energy_J, best.energy_J),
+        row("minimum cycle time [s]", ".4f", base.cycle_time_s, best.cycle_time_s),
+        row("RMS torque / continuous rating (worst motor)", ".3f", base.rms_torque_ratio or 0.0,
+            best.rms_torque_ratio or 0.0),
+        row("peak torque / peak rating (worst motor)", ".3f", base.peak_torque_ratio or 0.0,
+            best.peak_torque_ratio or 0.0),
+        row("worst dexterity in the cylinder", ".3f", base.min_dexterity or 0.0, best.min_dexterity or 0.0),
+        row("moving mass [kg]", ".3f", base.moving_mass_kg, best.moving_mass_kg),
+        f"| cylinder placement z [m] | {base.z_bottom_m:.4f} … {base.z_top_m:.4f} | "
+        f"{best.z_bottom_m:.4f} … {best.z_top_m:.4f} | |",
+        "",
+        f"The default study: {stored['trials']} trials ({stored['feasible_trials']} feasible), seed {stored['seed']}, "
+        f"batches of {stored['batch']} on {stored['workers']} Dask workers, {stored['wall_time_s']:.0f} s "
+        f"({stored['designs_per_s']:.2f} designs/s); the best is trial {stored['best_trial']}. Same cylinder "
+        "(Ø 0.80 × 0.30 m), payload (1 kg), rate (150 picks/min) and motor (the example motor, its gear ratio "
+        "varied) for both.",
+        "Generated by `python scripts/readme_design.py` (the study: `--run`); a test re-evaluates both designs "
+        "and compares.",
+        END,
+    ]
+    return "\n".join(lines)
+
+
+def replace_block(text: str, block: str) -> str:
+    if BEGIN not in text or END not in text:
+        raise SystemExit(f"README.md has no {BEGIN} … {END} block")
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    return head + block + tail
+
+
+def current_block(text: str) -> str:
+    _, rest = text.split(BEGIN, 1)
+    return BEGIN + rest.split(END, 1)[0] + END
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", action="store_true", help="run the default study first (minutes)")
+    parser.add_argument("--trials", type=int, default=TRIALS)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--check", action="store_true", help="only compare; exit 1 if README.md is stale")
+    args = parser.parse_args(argv)
+    if args.run:
+        run_study(args.trials, args.workers)
+    text = README.read_text(encoding="utf-8")
+    block = render()
+    if args.check:
+        if current_block(text) != block:
+            print("README.md's design block is stale; run python scripts/readme_design.py", file=sys.stderr)
+            return 1
+        return 0
+    README.write_text(replace_block(text, block), encoding="utf-8")
+    print(block)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,102 @@
+"""Design variables and one design's evaluation: masses, bounds, the thesis baseline, the metrics' physics.
+
+Tolerances: the evaluation and ``plan_cycle`` run the same code on the same inputs, so their numbers
+agree to rounding (1e-12 relative); the moving mass is a sum of five terms (1e-12).
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from delta_pin import CycleTask, DeltaParams, InvalidParametersError, MotorParams, plan_cycle
+from delta_pin.design import DESIGN_OPTIONS, DesignProblem, DesignSpace, design_params, evaluate_design, parse_bounds
+from delta_pin.design.space import ARM_MASS_PER_LENGTH, ROD_MASS_PER_LENGTH, Bound
+
+THESIS = DeltaParams()
+
+
+def test_masses_follow_the_lengths_at_the_thesis_mass_per_length():
+    assert ARM_MASS_PER_LENGTH == pytest.approx(3.569, abs=5e-4)
+    assert ROD_MASS_PER_LENGTH == pytest.approx(0.747, abs=5e-4)
+    space = DesignSpace.create()
+    robot, motor = space.apply(THESIS, MotorParams.example(), {"L1": 0.5, "L2": 1.0, "RA": 0.15, "gear_ratio": 20})
+    assert (robot.L1, robot.L2, robot.RA, motor.gear_ratio) == (0.5, 1.0, 0.15, 20.0)
+    assert robot.m1 == pytest.approx(0.5 * 2.213 / 0.62) and robot.m2 == pytest.approx(1.0 * 0.6575 / 0.88)
+    assert robot.mp == THESIS.mp
+    fixed, _ = DesignSpace.create(mass_scaling="fixed").apply(THESIS, MotorParams.example(), {"L1": 0.5})
+    assert (fixed.m1, fixed.m2) == (THESIS.m1, THESIS.m2)
+    # at the thesis lengths the scaled masses are the thesis's: the baseline is a design of the space
+    same, _ = space.apply(THESIS, MotorParams.example(), space.baseline_values(THESIS, MotorParams.example()))
+    assert same.m1 == pytest.approx(THESIS.m1, rel=1e-15) and same.m2 == pytest.approx(THESIS.m2, rel=1e-15)
+
+
+@pytest.mark.parametrize(("make", "match"), [
+    (lambda: Bound("L1", 0.5, 0.5), "LO .* must be smaller than HI"),
+    (lambda: Bound("L2", 0.9, 0.6), "must be smaller than HI"),
+    (lambda: Bound("RA", -0.1, 0.2), "LO must be > 0"),
+    (lambda: Bound("gear_ratio", 0.0, 10.0), "LO must be > 0"),
+    (lambda: Bound("L3", 0.1, 0.2), "unknown design variable 'L3'"),
+    (lambda: DesignSpace.create(["L1", "RB"]), "unknown design variable 'RB'"),
+    (lambda: DesignSpace.create(["L1"], {"L2": (0.5, 1.0)}), "not varied"),
+    (lambda: DesignSpace.create([]), "at least one"),
+    (lambda: parse_bounds(["L1=0.3-0.9"]), "NAME=LO:HI"),
+    (lambda: parse_bounds(["L1=a:0.9"]), "must be numbers"),
+    (lambda: DesignSpace.create().check({"L1": 2.0, "L2": 1.0, "RA": 0.2, "gear_ratio": 30}), "outside its bounds"),
+    (lambda: DesignProblem(diameter=0.0), "diameter must be > 0"),
+    (lambda: DesignProblem(min_dexterity=1.5), "min_dexterity"),
+])
+def test_bad_design_inputs_are_invalid_parameters(make, match):
+    with pytest.raises(InvalidParametersError, match=match):
+        make()
+
+
+def test_the_thesis_robot_is_feasible_and_its_numbers_are_the_planner_s():
+    """Baseline: feasible for Ø 0.80 × 0.30 m; the energy and minimum time are plan_cycle's on the design's
+    parameters at the cylinder's mid-height (an independent call)."""
+    problem = DesignProblem()
+    result = evaluate_design(problem)
+    assert result.feasible and result.constraint is None and result.reason == ""
+    assert result.values == {"L1": 0.62, "L2": 0.88, "RA": 0.21, "gear_ratio": 30.0}
+    assert result.moving_mass_kg == pytest.approx(3 * THESIS.m1 + 6 * THESIS.m2 + THESIS.mp, rel=1e-12)
+    assert result.min_dexterity >= 0.2 and result.z_top_m - result.z_bottom_m == pytest.approx(0.3)
+    z = 0.5 * (result.z_bottom_m + result.z_top_m)
+    prm = design_params(THESIS, 0.8, result.z_bottom_m, result.z_top_m)
+    task = CycleTask((-0.1525, 0.0, z), (0.1525, 0.0, z), 0.025, payload=1.0)
+    fast = plan_cycle(prm, MotorParams.example(), task, options=DESIGN_OPTIONS)
+    slow = plan_cycle(prm, MotorParams.example(), task, objective="energy", cycle_time=0.4, options=DESIGN_OPTIONS)
+    assert result.cycle_time_s == pytest.approx(fast.cycle_time, rel=1e-12)
+    assert result.energy_J == pytest.approx(slow.metrics.energy_J, rel=1e-12)
+    assert slow.cycle_time == pytest.approx(0.4, rel=1e-6)
+    # the energy-timed cycle is slower than the fastest and costs less than it
+    assert result.energy_J < fast.metrics.energy_J and result.cycle_time_s < 0.4
+    assert 0 < result.peak_torque_ratio <= 1.0 + 1e-3  # inside the envelope
+    assert result.rms_torque_ratio == pytest.approx(float(np.max(slow.metrics.rms_ratio)), rel=1e-12)
+    assert result.rate_shortfall_s == pytest.approx(result.cycle_time_s - 0.4)
+    # pure and picklable: a result and a problem survive a round trip; a second evaluation is identical
+    again = pickle.loads(pickle.dumps(evaluate_design(pickle.loads(pickle.dumps(problem)))))
+    assert again.row() == result.row()
+
+
+def test_infeasible_designs_say_why():
+    problem = DesignProblem(picks_per_min=400.0)  # 0.15 s: faster than the motor envelope allows
+    rate = evaluate_design(problem)
+    assert not rate.feasible and rate.constraint == "rate" and rate.rate_shortfall_s > 0
+    assert rate.cycle_time_s == pytest.approx(rate.rate_shortfall_s + 0.15)
+    tiny = DesignProblem(space=DesignSpace.create(["L1", "L2"], {"L1": (0.1, 0.9), "L2": (0.2, 1.4)}))
+    small = evaluate_design(tiny, {"L1": 0.2, "L2": 0.4})
+    assert not small.feasible and small.constraint.startswith("workspace:") and small.workspace_shortfall_m > 0
+    assert small.energy_J is None and "workspace" in small.reason
+    weak = evaluate_design(DesignProblem(motor=MotorParams.example().replace(peak_torque=0.3, continuous_torque=0.1)))
+    assert not weak.feasible and weak.constraint == "holding" and "too weak" in weak.reason
+
+
+def test_a_higher_rate_costs_more_energy():
+    """Copper losses of the minimum-energy cycle fall as the cycle time grows (towards the unconstrained
+    minimum): 120 picks/min cheaper than 150."""
+    fast = evaluate_design(DesignProblem(picks_per_min=150.0))
+    slow = evaluate_design(DesignProblem(picks_per_min=120.0))
+    assert slow.feasible and slow.energy_J < fast.energy_J
+    assert slow.cycle_time_s == pytest.approx(fast.cycle_time_s, rel=1e-12)  # the minimum time does not care

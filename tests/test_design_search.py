@@ -1,0 +1,141 @@
+"""The study: determinism across workers, resuming, recovery after a kill, the optional dependencies.
+
+Small instances: one or two variables, a handful of trials, coarse planner grids (40/30 points) — the
+behaviour under test (sampling, storage, parallel evaluation) does not depend on the grids.
+"""
+
+from __future__ import annotations
+
+import builtins
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from delta_pin import InvalidParametersError, MissingDependencyError, SolverOptions
+from delta_pin.design import DesignProblem, DesignSpace
+from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator, require
+from delta_pin.design.search import open_study, run_study
+
+ROOT = Path(__file__).resolve().parent.parent
+FAST = SolverOptions(n_points=40, n_energy=30)
+
+
+def problem(vary=("L1", "L2")) -> DesignProblem:
+    return DesignProblem(space=DesignSpace.create(list(vary)), options=FAST)
+
+
+def designs(outcome):
+    return [(t.number, tuple(round(t.row[n], 15) for n in outcome.variables), t.row["energy_J"])
+            for t in outcome.trials]
+
+
+def test_two_dask_workers_give_the_trials_of_one(tmp_path):
+    """Same seed and batch size: the same designs, in the same order, with the same metrics."""
+    pr = problem()
+    one = run_study(pr, "energy", 6, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'a.db'}", seed=3, batch=3)
+    with DaskEvaluator(2) as evaluator:
+        assert evaluator.workers == 2
+        two = run_study(pr, "energy", 6, evaluator, storage=f"sqlite:///{tmp_path / 'b.db'}", seed=3, batch=3)
+    assert designs(one) == designs(two) and len(one.trials) == 6
+    assert one.best is not None and one.best.row == two.best.row
+
+
+def test_a_second_run_continues_the_study(tmp_path):
+    pr, url = problem(["L1"]), f"sqlite:///{tmp_path / 's.db'}"
+    first = run_study(pr, "time", 3, InlineEvaluator(), storage=url, seed=0, batch=3)
+    second = run_study(pr, "time", 2, InlineEvaluator(), storage=url, seed=0, batch=2)
+    assert len(first.trials) == 3 and len(second.trials) == 5 and second.evaluated == 2
+    assert designs(second)[:3] == designs(first)  # earlier trials are kept as they were
+    new = {d[1] for d in designs(second)[3:]}
+    assert not new & {d[1] for d in designs(first)}  # the resumed sampler does not repeat its first designs
+    # the best of a time study is the fastest feasible trial
+    assert second.best.value("time") == min(t.value("time") for t in second.feasible)
+    # a study made for other settings is refused rather than mixed
+    with pytest.raises(InvalidParametersError, match="other settings"):
+        run_study(pr, "energy", 1, InlineEvaluator(), storage=url)
+
+
+def test_trials_left_running_are_evaluated_again(tmp_path):
+    """A trial asked but never told (its run was killed) is marked failed and its design evaluated first."""
+    pr, url = problem(["L1"]), f"sqlite:///{tmp_path / 'k.db'}"
+    run_study(pr, "energy", 2, InlineEvaluator(), storage=url, batch=2)
+    study = open_study(pr, "energy", url, "design", 0, 2)
+    import optuna
+
+    stale = study.ask({"L1": optuna.distributions.FloatDistribution(0.3, 0.9)})
+    after = run_study(pr, "energy", 2, InlineEvaluator(), storage=url, batch=2)
+    assert len(after.trials) == 4
+    assert after.trials[2].row["L1"] == stale.params["L1"]  # re-done first
+    states = [t.state for t in study.get_trials(deepcopy=False)]
+    assert states.count(optuna.trial.TrialState.FAIL) == 1
+
+
+def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
+    """The command killed (SIGKILL) mid-study: every trial it finished is in the storage, the next run adds
+    its own."""
+    url = f"sqlite:///{tmp_path / 'kill.db'}"
+    argv = [sys.executable, "-m", "delta_pin", "design", "--vary", "L1", "--trials", "40", "--batch", "1",
+            "--points", "40", "--energy-points", "30", "--storage", url, "--json"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    import optuna
+
+    def finished() -> int:
+        try:
+            s = optuna.load_study(study_name="design", storage=url)
+        except Exception:  # not created yet
+            return 0
+        return len(s.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
+
+    deadline = time.monotonic() + 120
+    while finished() < 3 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = finished()
+    assert done >= 3
+    after = run_study(problem(["L1"]), "energy", 2, InlineEvaluator(), storage=url, batch=2)
+    assert len(after.trials) == done + 2
+
+
+def test_missing_optional_dependencies_name_the_install_command(monkeypatch):
+    real = builtins.__import__
+
+    def fake(name, *args, **kwargs):
+        if name.split(".")[0] in ("optuna", "distributed"):
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", fake)
+    for module in ("optuna", "distributed"):
+        monkeypatch.delitem(sys.modules, module, raising=False)
+        with pytest.raises(MissingDependencyError, match=r'pip install "delta_pin\[design\]"') as info:
+            require(module)
+        assert info.value.package == module
+
+
+def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
+    with pytest.raises(InvalidParametersError, match="storage URL 'nosuchdb://x' rejected"):
+        run_study(problem(), "energy", 1, InlineEvaluator(), storage="nosuchdb://x")
+    with pytest.raises(InvalidParametersError, match="rejected"):
+        run_study(problem(), "energy", 1, InlineEvaluator(), storage="design.db")
+    start = time.monotonic()
+    with pytest.raises(InvalidParametersError, match=r"tcp://127\.0\.0\.1:9 within 2 s"):
+        DaskEvaluator(scheduler="tcp://127.0.0.1:9", timeout=2.0)
+    assert time.monotonic() - start < 30
+    with pytest.raises(InvalidParametersError, match="trials must be an integer ≥ 1"):
+        run_study(problem(), "energy", 0, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'x.db'}")
+
+
+def test_pareto_study_keeps_a_front(tmp_path):
+    out = run_study(problem(), "pareto", 8, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
+    front = out.front()
+    assert front, "some trial is feasible"
+    for t in front:  # no feasible trial beats a front member in both objectives
+        assert not any(o.value("energy") < t.value("energy") and o.value("time") < t.value("time")
+                       for o in out.feasible)
