@@ -23,6 +23,7 @@ from .cycle import (
     plan_cycle,
 )
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
+from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics.dispatch import METHODS, torques
 from .errors import (
@@ -68,6 +69,9 @@ __all__ = [
     "DeltaParams",
     "DeltaPinError",
     "DeltaScene",
+    "DesignProblem",
+    "DesignResult",
+    "DesignSpace",
     "InfeasibleError",
     "InvalidParametersError",
     "JointMotion",
@@ -92,6 +96,7 @@ __all__ = [
     "closure_pairs",
     "corner_path",
     "elbow_positions",
+    "evaluate_design",
     "forward_kinematics",
     "in_effective_workspace",
     "inverse_dynamics",

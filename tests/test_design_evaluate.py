@@ -19,8 +19,8 @@ THESIS = DeltaParams()
 
 
 def test_masses_follow_the_lengths_at_the_thesis_mass_per_length():
-    assert ARM_MASS_PER_LENGTH == pytest.approx(3.569, abs=5e-4)
-    assert ROD_MASS_PER_LENGTH == pytest.approx(0.747, abs=5e-4)
+    assert pytest.approx(3.569, abs=5e-4) == ARM_MASS_PER_LENGTH
+    assert pytest.approx(0.747, abs=5e-4) == ROD_MASS_PER_LENGTH
     space = DesignSpace.create()
     robot, motor = space.apply(THESIS, MotorParams.example(), {"L1": 0.5, "L2": 1.0, "RA": 0.15, "gear_ratio": 20})
     assert (robot.L1, robot.L2, robot.RA, motor.gear_ratio) == (0.5, 1.0, 0.15, 20.0)
