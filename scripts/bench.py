@@ -22,6 +22,11 @@ run, so the table prints them side by side.
 * ``cycle_leg_1000_s``: minimum-time timing of the default pick-and-place cycle's path (25/305/25 mm,
   example motor) on a 1,000-point grid: graded grid, coefficients, passes, margin check.
 * ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
+* ``design_eval_s``: one :func:`~delta_pin.design.evaluate_design` of the thesis robot (default problem);
+  its split ``design_workspace_s`` (the cylinder's placement and certificate), ``design_time_optimal_s``
+  (the minimum-time plan), ``design_energy_timing_s`` (the energy plan less the minimum-time one it starts
+  from); ``design_per_s_1`` / ``design_per_s_2``: designs per second in-process and on a 2-process Dask
+  LocalCluster (8 designs, warmed up), measured in the same run.
 * ``mujoco_rollout_steps_per_s`` / ``mujoco_loop_steps_per_s``: MuJoCo RK4 steps per second of the
   open-loop replay of thesis trajectory 1 (distributed model, 1e-4 s), stepped by ``mujoco.rollout``
   (the library's path) and by a plain Python ``mj_step`` loop with the same controls (the path it
@@ -155,6 +160,41 @@ def cycle_run(repeats: int) -> dict[str, float]:
             "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats)}
 
 
+def design_run(repeats: int) -> dict[str, float]:
+    """One design evaluation (the thesis robot, the default problem) and its split, and designs per second on
+    one worker (in-process) and on a 2-process Dask LocalCluster, on the same 8 designs in the same run."""
+    from delta_pin.cycle import plan_cycle
+    from delta_pin.design import DesignProblem, design_params, evaluate_design
+    from delta_pin.design.evaluate import check_cylinder
+    from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator
+
+    problem = DesignProblem()
+    result = evaluate_design(problem)
+    prm = design_params(result.params, problem.diameter, result.z_bottom_m, result.z_top_m)
+    task = problem.task(0.5 * (result.z_bottom_m + result.z_top_m))
+    out = {
+        "design_eval_s": median_time(lambda: evaluate_design(problem), repeats),
+        "design_workspace_s": median_time(lambda: check_cylinder(problem, problem.params), repeats),
+        "design_time_optimal_s": median_time(lambda: plan_cycle(prm, problem.motor, task, options=problem.options),
+                                             repeats),
+    }
+    energy = median_time(lambda: plan_cycle(prm, problem.motor, task, objective="energy",
+                                            cycle_time=problem.cycle_time, options=problem.options).metrics,
+                         repeats)
+    # the energy plan times the legs fastest first: the difference is the energy timing
+    out["design_energy_timing_s"] = energy - out["design_time_optimal_s"]
+    designs = [{"L1": 0.35 + 0.05 * k, "L2": 0.9, "RA": 0.2, "gear_ratio": 30.0} for k in range(8)]
+    start = time.perf_counter()
+    InlineEvaluator().map(problem, designs)
+    out["design_per_s_1"] = len(designs) / (time.perf_counter() - start)
+    with DaskEvaluator(2) as evaluator:
+        evaluator.map(problem, designs[:2])  # warm the workers (imports, scatter)
+        start = time.perf_counter()
+        evaluator.map(problem, designs)
+        out["design_per_s_2"] = len(designs) / (time.perf_counter() - start)
+    return out
+
+
 def measure(repeats: int) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -189,6 +229,7 @@ def measure(repeats: int) -> dict[str, float]:
     out["workspace_1deg_s"], out["workspace_1deg_full_s"] = one["grid_s"], one["full_s"]
     out["workspace_1deg_peak_mb"] = one["peak_mb"]
     out.update(cycle_run(repeats))
+    out.update(design_run(repeats))
     out.update(mujoco_run(repeats))
     return out
 
@@ -256,6 +297,11 @@ def table(r: dict[str, float]) -> str:
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
         ("cycle: minimum time, one leg, 1000 points", f"{r['cycle_leg_1000_s']:.3f} s", "target < 0.5"),
         ("cycle: default cycle planned (two legs)", f"{r['cycle_plan_s']:.3f} s", ""),
+        ("design: one evaluation (thesis robot)", f"{r['design_eval_s']:.3f} s",
+         f"target ≤ 0.3; workspace {r['design_workspace_s']:.3f} s, time-optimal {r['design_time_optimal_s']:.3f} s, "
+         f"energy {r['design_energy_timing_s']:.3f} s"),
+        ("design: designs per second, 1 / 2 workers", f"{r['design_per_s_1']:.2f} / {r['design_per_s_2']:.2f}",
+         f"{r['design_per_s_2'] / r['design_per_s_1']:.2f}× with 2 workers (target ≥ 1.6×)"),
         ("MuJoCo replay, mujoco.rollout", f"{r['mujoco_rollout_steps_per_s']:.0f} steps/s",
          f"{r['mujoco_rollout_steps_per_s'] / r['mujoco_loop_steps_per_s']:.2f}× the Python loop (target ≥ 5×)"),
         ("MuJoCo replay, Python mj_step loop", f"{r['mujoco_loop_steps_per_s']:.0f} steps/s", ""),
