@@ -187,6 +187,15 @@ def with_(base: dict, **extra) -> dict:
 # (name, callable of the bad value, bad values, expected class, message fragments: one must appear, or None)
 IPE, UE = InvalidParametersError, UnreachableError
 GROUPS = [
+    # the design study (issue: dimensional optimization)
+    ("DesignSpace bounds", lambda x: delta_pin.DesignSpace.create(["L1"], {"L1": x}),
+     {"LO = HI": (0.5, 0.5), "LO < 0": (-1.0, 1.0), "LO > HI": (0.9, 0.3), "NaN": (float("nan"), 1.0)}, IPE,
+     ("L1",)),
+    ("DesignProblem diameter", lambda x: delta_pin.DesignProblem(diameter=x),
+     {"zero": 0.0, "negative": -1.0, "NaN": float("nan"), "text": "1"}, IPE, ("diameter",)),
+    ("evaluate_design values", lambda x: delta_pin.evaluate_design(delta_pin.DesignProblem(), x),
+     {"out of bounds": {"L1": 5.0, "L2": 0.9, "RA": 0.2, "gear_ratio": 30.0}, "missing": {"L1": 0.5},
+      "unknown": {"L9": 0.5}}, IPE, ("",)),
     # -- kinematics: malformed arrays are invalid input; a NaN or inf has no configuration (UnreachableError)
     ("inverse_kinematics p", lambda x: inverse_kinematics(THESIS, x), NOT_POINTS, IPE, ("platform position",)),
     ("inverse_kinematics p", lambda x: inverse_kinematics(THESIS, x), NON_FINITE_POINTS, UE, ("non-finite",)),
@@ -427,7 +436,7 @@ def test_the_table_covers_every_public_callable():
     not_fuzzed = {
         "MASS_MODELS", "METHODS", "__version__",  # constants
         "ClosedLoopForces", "Cycle", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
-        "UsableCylinder", "WorkspaceResult",  # results the library builds
+        "UsableCylinder", "WorkspaceResult", "DesignResult",  # results the library builds
         "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",
         "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
         "actuated_joints", "closure_pairs",  # read the library's own URDF text
