@@ -30,6 +30,7 @@ from .cycle import (
 )
 from .cycle.timing import time_optimal
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
+from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics.dispatch import METHODS, motion_torques, torques
 from .errors import (
@@ -80,6 +81,9 @@ __all__ = [
     "DeltaPinError",
     "DeltaScene",
     "FeedForward",
+    "DesignProblem",
+    "DesignResult",
+    "DesignSpace",
     "InfeasibleError",
     "InvalidParametersError",
     "JointMotion",
@@ -109,6 +113,7 @@ __all__ = [
     "estimate_volume",
     "evaluate_grid",
     "fitted_growth_rate",
+    "evaluate_design",
     "forward_kinematics",
     "in_effective_workspace",
     "inverse_agreement",

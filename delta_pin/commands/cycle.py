@@ -77,6 +77,9 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--max-accel", type=float, metavar="M/S2", help="optional platform acceleration cap [m/s²]")
     p.add_argument("--points", type=int, default=1000, metavar="N",
                    help=f"grid points per leg of the minimum-time timing, at least {POINTS_RANGE[0]} (default 1000)")
+    p.add_argument("--energy-points", type=int, default=None, metavar="N",
+                   help=f"grid points per leg of the energy and kappa timings, at least {POINTS_RANGE[0]} "
+                        "(default 300)")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S",
                    help="time step of the CSV [s], at most the cycle time (default 0.001; the last step of the "
                         "cycle is shorter, every leg's start is a sample too)")
@@ -120,6 +123,8 @@ def run(args: argparse.Namespace) -> int:
     check_range("--dt", args.dt, 0.0, None, unit="s")
     check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
     check_count("--points", args.points, *POINTS_RANGE)
+    if args.energy_points is not None:
+        check_count("--energy-points", args.energy_points, *POINTS_RANGE)
     budget = Budget.from_args(args)
     outputs = Outputs()
     csv = outputs.add(args.output, "-o/--output", "csv")
@@ -129,11 +134,12 @@ def run(args: argparse.Namespace) -> int:
     motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
     task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
                      max_speed=args.max_speed, max_accel=args.max_accel)
-    options = SolverOptions(n_points=args.points, mass_model=args.mass_model)
+    energy_points = DEFAULT_ENERGY_POINTS if args.energy_points is None else args.energy_points
+    options = SolverOptions(n_points=args.points, n_energy=energy_points, mass_model=args.mass_model)
     legs = len(task.legs)
     front_solves = legs * len(DEFAULT_KAPPAS) if plot is not None and objective != "time" else 0
-    points = legs * args.points + (legs * DEFAULT_ENERGY_POINTS if objective != "time" else 0)
-    points += front_solves * DEFAULT_ENERGY_POINTS + (legs * args.points if front_solves else 0)
+    points = legs * args.points + (legs * energy_points if objective != "time" else 0)
+    points += front_solves * energy_points + (legs * args.points if front_solves else 0)
     budget.check(f"planning the cycle ({legs} legs of {args.points} points)",
                  samples=points * PLAN_SAMPLES_PER_POINT, memory_bytes=points * PLAN_BYTES_PER_POINT + BASE_BYTES,
                  advice="fewer --points")
