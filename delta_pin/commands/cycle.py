@@ -13,7 +13,9 @@ from typing import TYPE_CHECKING, Any
 from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
-    from ..cycle.plan import Cycle
+    from ..cycle.motor import MotorParams
+    from ..cycle.plan import Cycle, CycleTask, SolverOptions
+    from ..params import DeltaParams
 
 CSV_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3",
                "theta1_dot", "theta2_dot", "theta3_dot", "theta1_ddot", "theta2_ddot", "theta3_ddot",
@@ -28,8 +30,20 @@ def register(subparsers: Subparsers) -> None:
                     "down), timed for minimum time, minimum copper losses (optionally in a fixed cycle time) or "
                     "the seed's cost J = ∫(κ + (1 − κ)u²) dt, within the motors' torque–speed envelope. "
                     "SI units: m, s, kg. The payload rides from pick to place; the platform returns empty.")
-    p.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True, help="pick point [m]")
-    p.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True, help="place point [m]")
+    add_cycle_options(p)
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step of the CSV [s] (default 0.001)")
+    add_robot_options(p)
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv", help="CSV of the timed cycle")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="figure: path, torque–speed plane, torques, and the Pareto front (energy/kappa objectives)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    p.set_defaults(func=run)
+
+
+def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, required: bool = True) -> None:
+    """The options of a cycle (``--pick`` … ``--points``), shared with ``delta-pin record --cycle``."""
+    p.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="pick point [m]")
+    p.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="place point [m]")
     p.add_argument("--height", type=float, default=0.025, metavar="H",
                    help="lift above the higher of the two points [m] (default 0.025)")
     p.add_argument("--path", choices=("ph", "corner"), default="ph",
@@ -46,13 +60,6 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--max-accel", type=float, metavar="M/S2", help="optional platform acceleration cap [m/s²]")
     p.add_argument("--points", type=int, default=1000, metavar="N",
                    help="grid points per leg of the minimum-time timing (default 1000)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step of the CSV [s] (default 0.001)")
-    add_robot_options(p)
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv", help="CSV of the timed cycle")
-    p.add_argument("--plot", type=Path, metavar="OUT.png",
-                   help="figure: path, torque–speed plane, torques, and the Pareto front (energy/kappa objectives)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
-    p.set_defaults(func=run)
 
 
 def parse_objective(text: str) -> tuple[str, float | None]:
@@ -80,8 +87,29 @@ def _check(name: str, value: float | None, positive: bool = True) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..cycle.plan import pareto_front
+
+    cycle, (params, motor, task, options, objective) = plan_from_args(args)
+    _write_csv(cycle, args.output, args.dt)
+    if args.plot is not None:
+        from ..cycle.path import corner_path
+        from ..viz.cycle_plots import cycle_figure
+
+        front = pareto_front(params, motor, task, options=options) if objective != "time" else None
+        corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
+        write_output(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
+    summary = cycle.summary()
+    summary["payload_kg"] = args.payload
+    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
+    return 0
+
+
+def plan_from_args(args: argparse.Namespace) -> tuple[Cycle, tuple[DeltaParams, MotorParams, CycleTask,
+                                                                    SolverOptions, str]]:
+    """The cycle the options of :func:`add_cycle_options` (and ``--dt``, the robot options) ask for, and what
+    it was planned from: (params, motor, task, options, objective)."""
     from ..cycle.motor import MotorParams
-    from ..cycle.plan import CycleTask, SolverOptions, pareto_front, plan_cycle
+    from ..cycle.plan import CycleTask, SolverOptions, plan_cycle
 
     objective, kappa = parse_objective(args.objective)
     if args.cycle_time is not None and objective != "energy":
@@ -99,18 +127,7 @@ def run(args: argparse.Namespace) -> int:
     options = SolverOptions(n_points=args.points, mass_model=args.mass_model)
     cycle = plan_cycle(params, motor, task, objective=objective, kappa=kappa, cycle_time=args.cycle_time,
                        options=options)
-    _write_csv(cycle, args.output, args.dt)
-    if args.plot is not None:
-        from ..cycle.path import corner_path
-        from ..viz.cycle_plots import cycle_figure
-
-        front = pareto_front(params, motor, task, options=options) if objective != "time" else None
-        corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
-        write_output(args.plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
-    summary = cycle.summary()
-    summary["payload_kg"] = args.payload
-    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
-    return 0
+    return cycle, (params, motor, task, options, objective)
 
 
 def _write_csv(cycle: Cycle, path: Path, dt: float) -> None:

@@ -1,0 +1,109 @@
+"""``delta-pin record``: a ROS 2 recording (rosbag2: MCAP or SQLite 3) of a trajectory or a pick-and-place cycle."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from . import (
+    Subparsers,
+    UsageError,
+    add_robot_options,
+    add_trajectory_options,
+    given_line_options,
+    robot_params,
+    trajectory_from_args,
+    write_output,
+)
+from .cycle import add_cycle_options, plan_from_args
+
+if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..export.recording import RobotStates
+    from ..params import DeltaParams
+
+FORMAT_CHOICES = ("mcap", "sqlite3")
+
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "record", help="write a ROS 2 recording (MCAP or SQLite 3) for Foxglove, RViz and ros2 bag play",
+        description="Record a motion as rosbag2: /joint_states (every joint of the URDF, passive ones included; "
+                    "efforts = the motor torques of delta-pin torques, 0 where no motor acts), /tf, /tf_static, "
+                    "/robot_description and the platform path (/platform_path, a LINE_STRIP marker), one sample "
+                    "every --dt. OUT.mcap or OUT.db3 is one file (Foxglove opens an .mcap directly); any other "
+                    "name is a new bag directory. SI units; time stamps start at --start-time.")
+    what = p.add_argument_group("what to record (one of them)")
+    add_trajectory_options(p, required=False, group=what)
+    what.add_argument("--cycle", action="store_true",
+                      help="a pick-and-place cycle, planned from the options below as delta-pin cycle does")
+    add_cycle_options(p.add_argument_group("cycle (with --cycle; as in delta-pin cycle)"), required=False)
+    add_robot_options(p)
+    out = p.add_argument_group("output")
+    out.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.mcap",
+                     help="the recording: OUT.mcap, OUT.db3, or a bag directory (must not exist)")
+    out.add_argument("--format", choices=FORMAT_CHOICES, default=None,
+                     help="storage format (default: from the suffix, .db3 → sqlite3, else mcap)")
+    out.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time between samples [s] (default 0.001)")
+    out.add_argument("--start-time", type=float, default=0.0, metavar="S",
+                     help="time stamp of the first sample [s] (default 0; play with --clock and use_sim_time)")
+    p.set_defaults(func=run)
+
+
+def _mode(args: argparse.Namespace) -> str:
+    """``"trajectory"`` (a built-in or a line) or ``"cycle"``, after checking the options fit together."""
+    line = given_line_options(args)
+    trajectory = args.trajectory is not None or bool(line)
+    cycle_given = [f"--{name.replace('_', '-')}" for name in ("pick", "place", "cycle_time", "motor", "max_speed",
+                                                              "max_accel") if getattr(args, name) is not None]
+    if args.cycle and trajectory:
+        raise UsageError("delta-pin record: give either --trajectory N (or a line) or --cycle, not both")
+    if args.cycle:
+        missing = [f"--{name}" for name in ("pick", "place") if getattr(args, name) is None]
+        if missing:
+            raise UsageError(f"delta-pin record: --cycle needs {' and '.join(missing)}")
+        return "cycle"
+    if cycle_given:
+        raise UsageError(f"delta-pin record: {', '.join(cycle_given)} {'needs' if len(cycle_given) == 1 else 'need'} "
+                         "--cycle")
+    if not trajectory:
+        raise UsageError("delta-pin record: give --trajectory N, --start X Y Z --end X Y Z --vmax V --amax A, or "
+                         "--cycle --pick X Y Z --place X Y Z")
+    return "trajectory"
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..export.recording import storage_of, write_recording
+
+    mode = _mode(args)
+    for name, value, low in (("--dt", args.dt, 0.0), ("--start-time", args.start_time, None)):
+        if not (math.isfinite(value) and (value > 0.0 if low is not None else value >= 0.0)):
+            raise UsageError(f"delta-pin record: {name} must be a finite number {'> 0' if low is not None else '≥ 0'}"
+                             f", got {value}")
+    storage_of(args.output, args.format)  # a format that contradicts the suffix fails before any computing
+    params, states = _cycle_states(args) if mode == "cycle" else _trajectory_states(args)
+    write_output(args.output, lambda path: write_recording(path, states, params, args.mass_model,
+                                                           storage=args.format, start_time=args.start_time))
+    return 0
+
+
+def _trajectory_states(args: argparse.Namespace) -> tuple[DeltaParams, RobotStates]:
+    """A thesis trajectory or a line, and its torques as ``delta-pin torques`` computes them (same grid)."""
+    from ..dynamics.dispatch import torques
+    from ..export.recording import RobotStates
+
+    params = robot_params(args)
+    traj = trajectory_from_args(args, params, dt=args.dt)
+    assert traj is not None  # _mode saw a trajectory or a line; trajectory_from_args raised if incomplete
+    tau = torques(params, traj.joints, "pinocchio", args.mass_model)
+    return params, RobotStates.from_joint_motion(traj.t, traj.joints, tau)
+
+
+def _cycle_states(args: argparse.Namespace) -> tuple[DeltaParams, RobotStates]:
+    """A planned cycle on the grid of ``delta-pin cycle``'s CSV (every --dt, plus its legs' ends), with its torques."""
+    from ..export.recording import states_from_motion
+
+    cycle, (params, *_) = plan_from_args(args)
+    data = cycle.sample(args.dt)
+    return params, states_from_motion(cycle, data["t"], data["tau"])

@@ -1,0 +1,33 @@
+"""``delta-pin ros-package``: write a ROS 2 description package (ament_cmake) of the robot."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from . import Subparsers, add_robot_options, robot_params, write_output
+
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "ros-package", help="write a ROS 2 description package: URDF, launch file, RViz configuration",
+        description="Write an ament_cmake package into OUTDIR: package.xml (format 3), CMakeLists.txt (installs "
+                    "urdf/, launch/, rviz/), urdf/NAME.urdf (the same bytes as delta-pin urdf with the same "
+                    "options), launch/display.launch.py (robot_state_publisher + rviz2, or bag:=OUT.mcap to play "
+                    "a delta-pin record recording node-free) and rviz/display.rviz. Build it with colcon build.")
+    p.add_argument("outdir", type=Path, metavar="OUTDIR", help="the package directory (new, or empty)")
+    p.add_argument("--name", default="delta_description", metavar="NAME",
+                   help="package name (REP 144: lower case, digits, underscores; default delta_description)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a non-empty OUTDIR (the package's files are replaced, others left alone)")
+    add_robot_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..export.ros2 import package_files, write_package
+
+    params = robot_params(args)
+    package_files(params, args.mass_model, args.name)  # a bad name fails before anything is touched
+    write_output(args.outdir, lambda path: write_package(path, params, args.mass_model, args.name, force=args.force))
+    return 0
