@@ -35,7 +35,8 @@ _REPEAT_PAUSE = 1.0  # s the live viewer holds the end pose before playing the m
 def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "view", help="show the robot in meshcat: a live viewer, or a self-contained HTML animation",
-        description="Show the robot (base, arms, forearm centre lines, platform) in meshcat, at a pose or "
+        description="Show the robot as built (base, motors, arms, each forearm's two rods with ball joints, platform) "
+                    "in meshcat, at a pose or "
                     "moving along a straight-line trajectory whose path is drawn. Without --html it starts a "
                     "viewer on 127.0.0.1 only, prints its URL and plays the motion in real time, repeating "
                     "until Ctrl-C. With --html it writes one HTML file that needs no network: the scene and "
@@ -49,6 +50,10 @@ def register(subparsers: Subparsers) -> None:
     show = p.add_argument_group("display")
     show.add_argument("--frames", action="store_true",
                       help="draw the link frames as triads (x red, y green, z blue), like RViz's tf view")
+    show.add_argument("--workspace", action="store_true",
+                      help="overlay the largest usable box and cylinder of the effective workspace (translucent)")
+    show.add_argument("--torque-colors", action="store_true",
+                      help="colour each arm by its motor's torque (blue −, grey 0, red +; a pose: holding torque)")
     show.add_argument("--fps", type=float, metavar="FPS",
                       help="animation frame rate [1/s] (default: 30)")
     show.add_argument("--html", type=Path, metavar="OUT.html",
@@ -102,7 +107,8 @@ def run(args: argparse.Namespace) -> int:
     if args.html is not None:
         try:
             viewer.write_html(args.html, model, position=position, motion=motion, frames=args.frames,
-                              fps=fps, title=f"delta_pin: {_describe(args, mode)}")
+                              fps=fps, title=f"delta_pin: {_describe(args, mode)}", workspace=args.workspace,
+                              torque_colors=args.torque_colors)
         except OSError as exc:
             raise UsageError(f"cannot write {args.html}: {exc.strerror}") from None
         return 0
@@ -165,7 +171,8 @@ def _live(viewer: ModuleType, model: DeltaModel, position: list[float] | None, m
                 print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
                       file=sys.stderr, flush=True)
                 with stop.deferred():  # so does the scene set-up
-                    scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames)
+                    scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames,
+                                              workspace=args.workspace, torque_colors=args.torque_colors)
                 if args.open:
                     import webbrowser
 
@@ -174,6 +181,9 @@ def _live(viewer: ModuleType, model: DeltaModel, position: list[float] | None, m
                     scene.show_position(position)
                 else:
                     scene.play(motion, fps)
+                for entry in scene.legend:  # a live page has no legend: say what the colours mean here
+                    if entry.label != "platform path":
+                        print(f"delta-pin view: {entry.label}", file=sys.stderr, flush=True)
                 while not args.no_wait:  # until Ctrl-C: hold the pose, or replay the motion after a pause
                     if motion is None:
                         time.sleep(3600.0)
