@@ -35,6 +35,8 @@ from .errors import (
     UnreachableError,
 )
 from .export.mjcf import mjcf_text
+from .export.recording import RobotStates, states_from_motion, write_recording
+from .export.ros2 import write_package
 from .kinematics import (
     JointMotion,
     elbow_positions,
@@ -78,6 +80,7 @@ __all__ = [
     "MotorParams",
     "PlanarPath",
     "Replay",
+    "RobotStates",
     "SingularConfigurationError",
     "SolverOptions",
     "Trajectory",
@@ -109,10 +112,13 @@ __all__ = [
     "plan_cycle",
     "replay",
     "sample_line",
+    "states_from_motion",
     "thesis_adams",
     "thesis_ros",
     "thesis_trajectory",
     "torques",
     "urdf_text",
     "write_html",
+    "write_package",
+    "write_recording",
 ]

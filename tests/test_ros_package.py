@@ -181,7 +181,8 @@ def test_rviz_config_has_the_base_frame_robot_model_and_tf(package):
     manager = config["Visualization Manager"]
     assert manager["Global Options"]["Fixed Frame"] == "base_link"
     displays = {d["Class"]: d for d in manager["Displays"]}
-    assert {"rviz_default_plugins/RobotModel", "rviz_default_plugins/TF", "rviz_default_plugins/Marker"} <= set(displays)
+    wanted = {"rviz_default_plugins/RobotModel", "rviz_default_plugins/TF", "rviz_default_plugins/Marker"}
+    assert wanted <= set(displays)
     robot = displays["rviz_default_plugins/RobotModel"]
     assert robot["Description Source"] == "Topic"
     # the recording's one-off topics are transient local: RViz must ask for that durability to get them

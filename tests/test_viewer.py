@@ -35,26 +35,34 @@ from delta_pin import (
 )
 from delta_pin.cli import main
 from delta_pin.trajectory import builtin_trajectory, line_trajectory
+from delta_pin.viz.mechanism import MechanismStyle, rod_ends, tube_mesh
 from delta_pin.viz.viewer import (
     FLOOR_NODE,
+    MECHANISM_NODE,
     PATH_NODE,
     ROOT_NODE,
+    WORKSPACE_NODE,
     DeltaScene,
     MeshcatServer,
     animation_samples,
+    color_track_name,
     configurations,
     displayed_frames,
     floor_grid,
     frame_times,
+    nice_ceiling,
     offline_visualizer,
+    robot_extent,
     scene_html,
     stage,
+    torque_rgb,
     view_point,
     write_html,
 )
 
 ROOT = Path(__file__).resolve().parent.parent
 VISUALS = f"/meshcat/{ROOT_NODE}/visuals"
+PARTS = f"/meshcat/{ROOT_NODE}/{MECHANISM_NODE}"
 FPS = 30.0
 
 
@@ -283,14 +291,126 @@ def test_exported_animation_keeps_every_loop_closed(model, t3, t3_page):
             assert np.linalg.norm(end - want[k, leg]) <= 1e-9
 
 
+def test_the_forearms_are_two_parallel_rods_whose_ball_joints_meet_the_platform(model, t3_page):
+    """The drawn parallelogram: in every keyframe each forearm's two rods run parallel to the centre line
+    P_i − E_i, rod_spacing apart along the motor shaft w_i, from ball joints at E_i ± s/2·w_i to ball joints
+    at the platform P_i ± s/2·w_i (1e-9 m: the closed-form kinematics close to ~1e-15 m; meshcat stores
+    positions as floats of msgpack, doubles)."""
+    path, recording = t3_page
+    tracks = animation_tracks(html_commands(path.read_text(encoding="utf-8")))
+    style = MechanismStyle.for_robot(model.params)
+    _, w = leg_axes(model.params)
+    theta = recording.q[:, model.leg_q[:, 0]]
+    elbows = elbow_positions(model.params, theta)  # (F, leg, 3)
+    joints = sockets(model, recording.p)
+    for leg in range(3):
+        for side in "ab":
+            sign = -1.0 if side == "a" else 1.0
+            elbow_ball = tracks[f"{PARTS}/ball{leg + 1}{side}_elbow"]["position"][1]
+            platform_ball = tracks[f"{PARTS}/ball{leg + 1}{side}_platform"]["position"][1]
+            assert np.abs(elbow_ball - (elbows[:, leg] + sign * 0.5 * style.rod_spacing * w[leg])).max() <= 1e-9
+            assert np.abs(platform_ball - (joints[:, leg] + sign * 0.5 * style.rod_spacing * w[leg])).max() <= 1e-9
+            rod = tracks[f"{PARTS}/rod{leg + 1}{side}"]
+            centre, quats = rod["position"][1], rod["quaternion"][1]
+            for k in range(len(recording.t)):
+                axis = rotation_from_js_quaternion(quats[k])[:, 1]  # a meshcat cylinder runs along its local y
+                ends = sorted((centre[k] + f * 0.5 * model.params.L2 * axis for f in (-1.0, 1.0)),
+                              key=lambda e: np.linalg.norm(e - elbow_ball[k]))
+                assert np.linalg.norm(ends[0] - elbow_ball[k]) <= 1e-9
+                assert np.linalg.norm(ends[1] - platform_ball[k]) <= 1e-9
+        a = tracks[f"{PARTS}/rod{leg + 1}a"]["position"][1]
+        b = tracks[f"{PARTS}/rod{leg + 1}b"]["position"][1]
+        np.testing.assert_allclose(b - a, np.broadcast_to(style.rod_spacing * w[leg], a.shape), rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(rod_ends(model.params, theta, recording.p, style)[:, 0, 1, 1],
+                                  joints[:, 0] + 0.5 * style.rod_spacing * w[0])
+
+
+def test_tube_vertices_ring_the_path_at_its_radius():
+    rng = np.random.default_rng(3)
+    points = np.cumsum(rng.normal(size=(40, 3)) * 0.05, axis=0)
+    points = np.vstack([points[:5], points[4:5], points[5:]])  # a repeated point is merged, not a NaN ring
+    vertices, faces = tube_mesh(points, 0.01, sides=8)
+    distinct = np.vstack([points[:5], points[6:]])
+    rings = vertices.reshape(len(distinct), 8, 3)
+    np.testing.assert_allclose(np.linalg.norm(rings - distinct[:, None], axis=2), 0.01, rtol=1e-12)
+    tangent = np.diff(distinct, axis=0)
+    # each ring lies across the path: ⟂ the bisector of its two segments (the ends: their one segment)
+    assert np.all(np.isfinite(vertices)) and faces.max() == len(vertices) - 1
+    centred = rings[0] - distinct[0]
+    np.testing.assert_allclose(centred @ (tangent[0] / np.linalg.norm(tangent[0])), 0.0, atol=1e-14)
+    assert tube_mesh(np.zeros((3, 3)), 0.01)[0].shape == (0, 3)  # a resting platform: no tube
+
+
+def test_torque_colours_animate_the_arms_with_the_motion_torques(model, tmp_path):
+    """--torque-colors: each arm's colour keyframes are its motor's torque (Pinocchio, the model's mass
+    model, at the frame times) on the diverging scale whose round end the legend states."""
+    from delta_pin.dynamics.dispatch import motion_torques
+
+    t1 = builtin_trajectory(1, model.params)
+    path = tmp_path / "torques.html"
+    recording = write_html(path, model, motion=t1, fps=FPS, play=False, torque_colors=True)
+    html = path.read_text(encoding="utf-8")
+    commands = html_commands(html)
+    np.testing.assert_array_equal(recording.tau, motion_torques(t1, recording.t))
+    scale = nice_ceiling(np.abs(recording.tau).max())
+    assert scale >= np.abs(recording.tau).max() and scale in (100.0, 200.0)
+    assert f"−{scale:g} … 0 … +{scale:g} N·m" in html
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    objects = {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
+    for leg in (1, 2, 3):
+        mesh_uuid = objects[f"{PARTS}/arm{leg}"]["object"]["uuid"]
+        (entry,) = [e for e in anim["animations"] if e["path"] == f"{PARTS}/arm{leg}"]
+        (track,) = [t for t in entry["clip"]["tracks"] if t["name"] == color_track_name(mesh_uuid)]
+        assert track["type"] == "color"
+        colors = np.array([k["value"] for k in track["keys"]])
+        np.testing.assert_allclose(colors, torque_rgb(recording.tau[:, leg - 1], scale), rtol=0, atol=1e-12)
+    # the colours do change along the motion: trajectory 1 swings the torques through tens of N·m
+    assert np.ptp(torque_rgb(recording.tau, scale), axis=0).max() > 0.2
+
+
+def test_workspace_overlay_draws_the_usable_box_and_cylinder_only_when_asked(model, tmp_path):
+    from delta_pin.analysis.workspace import largest_box, largest_cylinder
+
+    with_overlay, without = tmp_path / "ws.html", tmp_path / "plain.html"
+    write_html(with_overlay, model, position=[0.0, 0.0, -0.6], workspace=True)
+    write_html(without, model, position=[0.0, 0.0, -0.6])
+    on = {c["path"]: c for c in html_commands(with_overlay.read_text(encoding="utf-8")) if c["type"] == "set_object"}
+    off = {c["path"] for c in html_commands(without.read_text(encoding="utf-8"))}
+    assert not any(p.startswith(f"/meshcat/{WORKSPACE_NODE}") for p in off)
+    box, cylinder = largest_box(model.params), largest_cylinder(model.params)
+    geometry = on[f"/meshcat/{WORKSPACE_NODE}/box"]["object"]["geometries"][0]
+    dims = [geometry["width"], geometry["height"], geometry["depth"]]
+    assert dims == pytest.approx([box.width_m, box.width_m, box.height_m])
+    material = on[f"/meshcat/{WORKSPACE_NODE}/cylinder"]["object"]["materials"][0]
+    assert material["transparent"] and 0.0 < material["opacity"] < 0.5
+    html = with_overlay.read_text(encoding="utf-8")
+    assert f"usable cylinder ⌀ {cylinder.diameter_m:.3f}" in html and "usable box" in html
+    assert '<div id="delta-legend">' not in without.read_text(encoding="utf-8")  # a plain pose: no legend
+
+
+def test_the_camera_frames_everything_shown(model):
+    """Every point of the robot's extent projects inside the view, and the extreme one reaches the fill
+    fraction: the camera is as close as it can be (perspective projection with meshcat's 75° field of view)."""
+    from delta_pin.viz.viewer import VIEW_FILL
+
+    q = configurations(model, [[0.3, -0.2, -0.7], [-0.3, 0.3, -0.35]])
+    extent = robot_extent(model, q)
+    view = view_point(model.params, extent)
+    px = project(model.params, extent, view)
+    half = np.array(WINDOW) / 2.0
+    reach = np.abs(px - half) / half
+    assert reach.max() == pytest.approx(VIEW_FILL, abs=1e-9)
+    assert np.all(reach <= VIEW_FILL + 1e-9)
+
+
 def test_exported_page_draws_path_start_pose_and_hidden_frames(model, t3, t3_page):
     path, recording = t3_page
     commands = html_commands(path.read_text(encoding="utf-8"))
     assert commands[-1]["type"] == "set_animation"  # after the objects it animates
     assert commands[-1]["options"] == {"play": False, "repetitions": 1}
     objects = {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
-    line = objects[f"/meshcat/{PATH_NODE}/line"]
-    assert line["object"]["type"] == "Line"
+    tube = objects[f"/meshcat/{PATH_NODE}/tube"]
+    assert tube["object"]["type"] == "Mesh"  # a tube: WebGL ignores line widths
     assert f"/meshcat/{FLOOR_NODE}" in objects
     transforms = static_transforms(commands)
     # the pose shown before playing is the first frame, closed as well
@@ -299,6 +419,11 @@ def test_exported_page_draws_path_start_pose_and_hidden_frames(model, t3, t3_pag
     assert np.abs(tips - sockets(model, recording.p[:1])[0]).max() <= 1e-9
     props = [(c["path"], c["property"], c["value"]) for c in commands if c["type"] == "set_property"]
     assert (f"/meshcat/{ROOT_NODE}/frames", "visible", False) in props
+    # the URDF's centre lines, arms, elbow and tip balls are replaced by the mechanism; base and platform stay
+    for leg in (1, 2, 3):
+        for link in ("arm", "forearm", "elbow", "loop_a", "mount"):
+            assert (f"{VISUALS}/leg{leg}_{link}_0", "visible", False) in props
+    assert not any(p[0] in (f"{VISUALS}/base_link_0", f"{VISUALS}/platform_0") for p in props)
     assert ("/Grid", "visible", False) in props
     assert not any(p.startswith(f"/meshcat/{ROOT_NODE}/frames/") for p in objects)
 
@@ -385,6 +510,7 @@ def test_remote_reference_pattern_catches_remote_assets():
 # ---------------------------------------------------------------------------- Chromium
 WINDOW = (800, 600)
 MESHCAT_FOV_DEG = 75.0  # meshcat 0.3's default PerspectiveCamera (vertical field of view)
+assert WINDOW[0] / WINDOW[1] == pytest.approx(4.0 / 3.0)  # the aspect the viewer frames for (VIEW_ASPECT)
 
 
 def chromium() -> str:
@@ -416,9 +542,10 @@ def screenshot(exe: str, page: Path, out: Path) -> np.ndarray:
     return pixels
 
 
-def project(params, points: np.ndarray) -> np.ndarray:
-    """Pixel (column, row) of robot-frame points (N, 3) [m] in the default view of :func:`stage`."""
-    centre, eye = view_point(params)
+def project(params, points: np.ndarray, view: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Pixel (column, row) of robot-frame points (N, 3) [m] seen from ``view`` (centre, eye offset: what
+    :func:`view_point` returns; default: the default view) in a WINDOW-sized page."""
+    centre, eye = view_point(params) if view is None else view
     forward = -eye / np.linalg.norm(eye)
     right = np.cross(forward, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
@@ -433,13 +560,15 @@ def project(params, points: np.ndarray) -> np.ndarray:
 
 
 def robot_points(model: DeltaModel, p: np.ndarray) -> np.ndarray:
-    """Points on the arms and forearms (at 30, 50, 70 % of each) and the platform centre, (19, 3) [m]."""
+    """Points on the arms and on both rods of every forearm (at 30, 50, 70 % of each) and the platform
+    centre, (28, 3) [m]."""
     theta = configurations(model, p)[0, model.leg_q[:, 0]]
     shafts = model.params.RA * leg_axes(model.params)[0]
     elbows = elbow_positions(model.params, theta)
-    joints = sockets(model, np.atleast_2d(p))[0]
+    ends = rod_ends(model.params, theta[None], np.atleast_2d(p), MechanismStyle.for_robot(model.params))[0]
     pts = [np.asarray(p, dtype=float)]
-    for a, b in ((shafts, elbows), (elbows, joints)):
+    segments = [(shafts, elbows)] + [(ends[:, s, 0], ends[:, s, 1]) for s in (0, 1)]
+    for a, b in segments:
         for f in (0.3, 0.5, 0.7):
             pts.extend(a + f * (b - a))
     return np.array(pts)
@@ -465,7 +594,8 @@ def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
     started = time.monotonic()
     empty_page = tmp_path / "empty.html"
     viewer = offline_visualizer()
-    stage(viewer, model.params)
+    view = view_point(model.params, robot_extent(model, t3_page[1].q))  # framed on the whole motion
+    stage(viewer, model.params, robot_extent(model, t3_page[1].q))
     empty_page.write_text(scene_html(viewer), encoding="utf-8")
     played_page = tmp_path / "played.html"
     write_html(played_page, model, trajectory=t3, fps=FPS, play=True)
@@ -477,17 +607,75 @@ def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
 
     for pixels, pose in ((first, t3.start), (played, t3.end)):  # a played animation rests at its end
         diff = np.abs(pixels - empty).max(axis=2) > 0.1
-        points = project(model.params, robot_points(model, pose))
+        points = project(model.params, robot_points(model, pose), view)
         assert np.all((points >= 0) & (points < WINDOW)), "the robot must be in view"
         hits = drawn_at(diff, points)
         assert hits.all(), f"robot missing at {points[~hits]} (changed {diff.mean():.4f} of the pixels)"
-        assert 0.005 < diff.mean() < 0.25, diff.mean()
+        assert 0.03 < diff.mean() < 0.5, diff.mean()  # framed on the robot: a good share of the page
     moved = np.abs(played - first).max(axis=2) > 0.1
     assert moved.mean() > 0.002, "playing must move the robot"
     print(f"changed pixels: first {np.mean(np.abs(first - empty).max(axis=2) > 0.1):.4f}, "
           f"played {np.mean(np.abs(played - empty).max(axis=2) > 0.1):.4f}, moved {moved.mean():.4f}; "
           f"Chromium {elapsed:.1f} s")
     assert elapsed < 60.0
+
+
+def render_pair(exe: str, model: DeltaModel, position: list[float], tmp_path: Path, name: str,
+                **options) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """Screenshots of the robot at ``position`` (no legend) and of the same stage without it, and the view."""
+    viewer = offline_visualizer()
+    scene = DeltaScene(model, viewer, **options)
+    scene.show_position(position)
+    page = tmp_path / f"{name}.html"
+    page.write_text(scene_html(viewer), encoding="utf-8")  # no legend: only the scene's own pixels
+    empty = offline_visualizer()
+    q = configurations(model, position)
+    stage(empty, model.params, robot_extent(model, q))
+    empty_page = tmp_path / f"{name}_empty.html"
+    empty_page.write_text(scene_html(empty), encoding="utf-8")
+    return (screenshot(exe, page, tmp_path / f"{name}.png"), screenshot(exe, empty_page, tmp_path / f"{name}_e.png"),
+            scene.view)
+
+
+def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(model, tmp_path):
+    """A pose in headless Chromium. Criteria (pixels differing from the empty stage by > 0.1 in some
+    channel): within 2 px of the projected midpoint of each of the six rods (the rods are ≥ 8 px apart
+    there, so each is seen on its own), and on ≥ 15 % of the page (the issue's share)."""
+    exe = chromium()
+    position = [0.1, 0.0, -0.6]
+    shot, empty, view = render_pair(exe, model, position, tmp_path, "pose")
+    diff = np.abs(shot - empty).max(axis=2) > 0.1
+    theta = configurations(model, position)[0, model.leg_q[:, 0]]
+    ends = rod_ends(model.params, theta[None], np.array([position]), MechanismStyle.for_robot(model.params))[0]
+    middles = project(model.params, 0.5 * (ends[:, :, 0] + ends[:, :, 1]).reshape(-1, 3), view).reshape(3, 2, 2)
+    assert np.all(np.linalg.norm(middles[:, 0] - middles[:, 1], axis=1) >= 8.0), middles
+    hits = drawn_at(diff, middles.reshape(-1, 2), radius=2)
+    assert hits.all(), f"rods missing at {middles.reshape(-1, 2)[~hits]}"
+    print(f"robot covers {diff.mean():.3f} of the page")
+    assert diff.mean() >= 0.15, diff.mean()
+
+
+def test_chromium_workspace_overlay_changes_pixels_only_when_enabled(model, tmp_path):
+    """Two renders without the overlay are the same picture; with it, pixels change, and only where the
+    usable box and cylinder project (their corners' bounding rectangle, 3 px margin)."""
+    from delta_pin.analysis.workspace import largest_box
+
+    exe = chromium()
+    position = [0.0, 0.0, -0.6]
+    plain, _, view = render_pair(exe, model, position, tmp_path, "plain")
+    again, _, _ = render_pair(exe, model, position, tmp_path, "again")
+    overlay, _, view_ws = render_pair(exe, model, position, tmp_path, "overlay", workspace=True)
+    assert np.array_equal(plain, again)  # rendering is deterministic: a difference below is the overlay
+    np.testing.assert_array_equal(view_ws[1], view[1])  # the overlay does not move the camera
+    changed = np.abs(overlay - plain).max(axis=2) > 0.02
+    assert changed.mean() > 0.01, changed.mean()
+    box = largest_box(model.params)
+    half = 0.5 * box.width_m
+    corners = np.array([[x, y, z] for x in (-half, half) for y in (-half, half) for z in (box.z_min_m, box.z_max_m)])
+    px = project(model.params, corners, view)
+    rows, cols = np.nonzero(changed)
+    assert cols.min() >= px[:, 0].min() - 3 and cols.max() <= px[:, 0].max() + 3
+    assert rows.min() >= px[:, 1].min() - 3 and rows.max() <= px[:, 1].max() + 3
 
 
 # ---------------------------------------------------------------------------- live server
@@ -691,6 +879,26 @@ def test_cli_writes_html_for_a_line_and_a_pose(tmp_path, capsys):
     assert code == 0 and not any(c["type"] == "set_animation" for c in commands)
     platform = static_transforms(commands)[f"{VISUALS}/platform_0"][:3, 3]
     assert np.allclose(platform, [0.0, 0.0, -0.525])  # default: the workspace box centre
+
+
+def test_cli_workspace_and_torque_colours(tmp_path, capsys):
+    page = tmp_path / "t1.html"
+    code, out, err = run(["view", "--trajectory", "1", "--workspace", "--torque-colors", "--html", str(page)], capsys)
+    assert (code, out, err) == (0, "", "")
+    html = page.read_text(encoding="utf-8")
+    commands = html_commands(html)
+    assert any(c["type"] == "set_object" and c["path"] == f"/meshcat/{WORKSPACE_NODE}/box" for c in commands)
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    colour_tracks = [t for e in anim["animations"] for t in e["clip"]["tracks"] if t["type"] == "color"]
+    assert len(colour_tracks) == 3  # one per arm
+    for words in ("usable box", "usable cylinder", "arm colour: motor torque", "platform path"):
+        assert words in html
+    plain = tmp_path / "plain.html"
+    assert run(["view", "--trajectory", "1", "--html", str(plain)], capsys)[0] == 0
+    plain_commands = html_commands(plain.read_text(encoding="utf-8"))
+    assert not any(c["path"].startswith(f"/meshcat/{WORKSPACE_NODE}") for c in plain_commands)
+    (anim,) = [c for c in plain_commands if c["type"] == "set_animation"]
+    assert not any(t["type"] == "color" for e in anim["animations"] for t in e["clip"]["tracks"])
 
 
 @pytest.mark.parametrize(

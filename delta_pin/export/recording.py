@@ -49,10 +49,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..description import actuated_joints, check_mass_model, urdf_text
+from ..description import actuated_joints, check_mass_model
 from ..errors import InvalidParametersError, MissingDependencyError, as_float_array, as_real
 from ..kinematics import JointMotion
-from ..model import LEG_JOINTS, PLATFORM_JOINTS, DeltaModel
+from ..model import LEG_JOINTS, DeltaModel
 from ..motion import Motion, check_motion
 from ..params import DeltaParams
 from .tf_tree import joint_transforms, quaternions_xyzw, urdf_joints
@@ -85,6 +85,8 @@ BAG_VERSION = 9
 BASE_FRAME = "base_link"
 PATH_WIDTH = 0.005
 """Line width of the path marker [m] (RViz draws LINE_STRIP widths, unlike WebGL lines)."""
+MARKER_LINE_STRIP, MARKER_ADD = 4, 0
+"""visualization_msgs/msg/Marker constants: type LINE_STRIP, action ADD."""
 _PATH_RGBA = (0.84, 0.15, 0.16, 1.0)  # the viewer's path red
 _INSTALL = 'pip install "delta_pin[ros]"'
 
@@ -365,7 +367,7 @@ def _path_marker(ts: Typestore, stamp: Any, points: np.ndarray) -> bytes:
     point, pose = types["geometry_msgs/msg/Point"], types["geometry_msgs/msg/Pose"]
     marker = marker_type(
         header=types["std_msgs/msg/Header"](stamp=stamp, frame_id=BASE_FRAME), ns="delta_pin", id=0,
-        type=marker_type.LINE_STRIP, action=marker_type.ADD,
+        type=MARKER_LINE_STRIP, action=MARKER_ADD,
         pose=pose(position=point(x=0.0, y=0.0, z=0.0),
                   orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)),
         scale=types["geometry_msgs/msg/Vector3"](x=PATH_WIDTH, y=0.0, z=0.0),

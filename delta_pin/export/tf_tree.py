@@ -80,8 +80,8 @@ def urdf_joints(urdf: str) -> tuple[UrdfJoint, ...]:
             raise InvalidParametersError("a URDF joint needs a name, a type, a parent link and a child link",
                                          "urdf", ET.tostring(element, encoding="unicode")[:200])
         if kind not in SUPPORTED_TYPES:
-            raise InvalidParametersError(f"URDF joint {name} has type {kind!r}; supported: {', '.join(SUPPORTED_TYPES)}",
-                                         "urdf", kind)
+            raise InvalidParametersError(
+                f"URDF joint {name} has type {kind!r}; supported: {', '.join(SUPPORTED_TYPES)}", "urdf", kind)
         origin = element.find("origin")
         xyz = _floats(None if origin is None else origin.get("xyz"), (0.0, 0.0, 0.0), f"joint {name} origin xyz")
         rpy = _floats(None if origin is None else origin.get("rpy"), (0.0, 0.0, 0.0), f"joint {name} origin rpy")

@@ -504,7 +504,7 @@ def color_track_name(mesh_uuid: str) -> str:
 def _child_track_type() -> type:
     from meshcat.animation import AnimationTrack
 
-    class ChildTrack(AnimationTrack):  # type: ignore[misc]  # meshcat has no type stubs
+    class ChildTrack(AnimationTrack):
         """A keyframe track named as given: meshcat's own prefixes a ".", which three.js would read as part
         of the node's name."""
 
@@ -516,7 +516,7 @@ def _child_track_type() -> type:
     return ChildTrack
 
 
-def _ChildTrack(name: str, jstype: str, frames: list[float], values: list[Any]) -> Any:  # noqa: N802
+def _ChildTrack(name: str, jstype: str, frames: list[float], values: list[Any]) -> Any:
     return _child_track_type()(name, jstype, frames, values)
 
 
@@ -550,7 +550,7 @@ def nice_ceiling(x: float) -> float:
 
 
 def _rgb_int(rgb: np.ndarray) -> int:
-    r, g, b = (int(round(255 * float(c))) for c in rgb)
+    r, g, b = (round(255 * float(c)) for c in rgb)
     return (r << 16) | (g << 8) | b
 
 
@@ -591,10 +591,11 @@ def robot_extent(model: DeltaModel, q: np.ndarray, style: MechanismStyle | None 
     rim = (params.RA + _BASE_MARGIN) * np.column_stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)])
     ends = rod_ends(params, theta, p, style).reshape(-1, 3)
     u, w = leg_axes(params)
-    motors = (params.RA * u)[:, None] - np.array([0.0, style.arm_width + style.motor_length])[None, :, None] * w[:, None]
+    reach = np.array([0.0, style.arm_width + style.motor_length])  # the housings' ends along −w
+    motors = (params.RA * u)[:, None] - reach[None, :, None] * w[:, None]
     platform = (p[:, None] + (params.RB + 0.02) * rim[None, ::3] / (params.RA + _BASE_MARGIN)).reshape(-1, 3)
     arm_pad = max(0.5 * math.hypot(style.arm_width, style.arm_depth), style.ball_radius)
-    groups = ((np.vstack([rim, rim + [0.0, 0.0, 0.02]]), 0.0), (motors.reshape(-1, 3), style.motor_radius),
+    groups = ((np.vstack([rim, rim + np.array([0.0, 0.0, 0.02])]), 0.0), (motors.reshape(-1, 3), style.motor_radius),
               (ends, arm_pad), (platform, style.ball_radius))  # points and the parts' thickness around them
     cube = np.vstack([np.eye(3), -np.eye(3)])
     return np.vstack([(pts[:, None] + pad * cube[None]).reshape(-1, 3) for pts, pad in groups])
