@@ -155,6 +155,22 @@ def cycle_run(repeats: int) -> dict[str, float]:
             "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats)}
 
 
+def record_run(repeats: int) -> dict[str, float]:
+    """Median time [s] of writing thesis trajectory 8 (4021 samples, 1 ms) as an MCAP recording, and its rate."""
+    import tempfile
+    from pathlib import Path
+
+    from delta_pin.export.recording import RobotStates, write_recording
+
+    params = DeltaParams()
+    traj = builtin_trajectory(8, params, dt=1e-3)
+    states = RobotStates.from_joint_motion(traj.t, traj.joints, torques(params, traj.joints, "pinocchio"))
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(scratch) / "t8.mcap"
+        seconds = median_time(lambda: write_recording(out, states, params), repeats)
+    return {"record_t8_s": seconds, "record_samples_per_s": len(traj) / seconds}
+
+
 def measure(repeats: int) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -189,6 +205,7 @@ def measure(repeats: int) -> dict[str, float]:
     out["workspace_1deg_s"], out["workspace_1deg_full_s"] = one["grid_s"], one["full_s"]
     out["workspace_1deg_peak_mb"] = one["peak_mb"]
     out.update(cycle_run(repeats))
+    out.update(record_run(repeats))
     out.update(mujoco_run(repeats))
     return out
 
@@ -256,6 +273,8 @@ def table(r: dict[str, float]) -> str:
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
         ("cycle: minimum time, one leg, 1000 points", f"{r['cycle_leg_1000_s']:.3f} s", "target < 0.5"),
         ("cycle: default cycle planned (two legs)", f"{r['cycle_plan_s']:.3f} s", ""),
+        ("record: thesis trajectory 8 → MCAP (4021 samples)", f"{r['record_t8_s']:.3f} s",
+         f"{r['record_samples_per_s']:.0f} samples/s (JointState + TF each)"),
         ("MuJoCo replay, mujoco.rollout", f"{r['mujoco_rollout_steps_per_s']:.0f} steps/s",
          f"{r['mujoco_rollout_steps_per_s'] / r['mujoco_loop_steps_per_s']:.2f}× the Python loop (target ≥ 5×)"),
         ("MuJoCo replay, Python mj_step loop", f"{r['mujoco_loop_steps_per_s']:.0f} steps/s", ""),

@@ -424,3 +424,16 @@ def test_rpy_and_quaternions_agree_with_pinocchio(rpy):
     back = pin.Quaternion(w, x, y, z).toRotationMatrix()
     np.testing.assert_allclose(back, rotation, rtol=0, atol=1e-14)
     assert w >= 0.0 and abs(np.linalg.norm([x, y, z, w]) - 1.0) <= 1e-15
+
+
+def test_readme_ros_example_runs(tmp_path, monkeypatch):
+    """The Python example of "ROS 2 and Foxglove" runs as printed and writes a recording of trajectory 3."""
+    import re
+
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    section = text.split("## ROS 2 and Foxglove", 1)[1].split("\n## ", 1)[0]
+    code = re.search(r"```python\n(.+?)\n```", section, re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {})
+    read = read_mcap(tmp_path / "t3.mcap")
+    assert len(read["messages"][TOPIC_JOINT_STATES]) == len(builtin_trajectory(3))

@@ -353,7 +353,7 @@ def test_torque_colours_animate_the_arms_with_the_motion_torques(model, tmp_path
     commands = html_commands(html)
     np.testing.assert_array_equal(recording.tau, motion_torques(t1, recording.t))
     scale = nice_ceiling(np.abs(recording.tau).max())
-    assert scale >= np.abs(recording.tau).max() and scale in (100.0, 200.0)
+    assert np.abs(recording.tau).max() <= scale <= 1.25 * np.abs(recording.tau).max()
     assert f"−{scale:g} … 0 … +{scale:g} N·m" in html
     (anim,) = [c for c in commands if c["type"] == "set_animation"]
     objects = {c["path"]: c["object"] for c in commands if c["type"] == "set_object"}
@@ -943,3 +943,11 @@ def test_importing_the_package_does_not_import_meshcat():
                           cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert done.stdout.strip() == "False", done.stderr
 
+
+
+def test_nice_ceiling_is_round_and_close():
+    for x in (0.013, 0.9, 1.0, 1.01, 7.3, 90.8, 214.8, 999.0, 1e6 + 1):
+        c = nice_ceiling(x)
+        mantissa = c / 10.0 ** math.floor(math.log10(c) + 1e-12)
+        assert x <= c <= 1.25 * x and round(mantissa, 9) in (1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0), (x, c)
+    assert nice_ceiling(0.0) == nice_ceiling(float("nan")) == 1.0

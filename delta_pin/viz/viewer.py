@@ -539,11 +539,12 @@ def torque_rgb(tau: ArrayLike, scale: float) -> np.ndarray:
 
 
 def nice_ceiling(x: float) -> float:
-    """The smallest 1, 2 or 5 × 10ᵏ ≥ x (x > 0); 1 for x ≤ 0: a colour scale's round end."""
+    """The smallest round number ≥ x (x > 0): 1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 × 10ᵏ, at most 25 % above
+    x; 1 for x ≤ 0 or not finite. A colour scale's end."""
     if not (math.isfinite(x) and x > 0.0):
         return 1.0
     exponent = math.floor(math.log10(x))
-    for step in (1.0, 2.0, 5.0, 10.0):
+    for step in (1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0):
         if step * 10.0**exponent >= x * (1.0 - 1e-12):
             return step * 10.0**exponent
     return 10.0 ** (exponent + 1)  # pragma: no cover - the loop ends at 10
