@@ -36,7 +36,8 @@ def render(page: Path, out: Path, window: tuple[int, int] = WINDOW) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "delta.png", help="the PNG (default docs/delta.png)")
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "delta.png",
+                        help="the PNG (default docs/delta.png)")
     args = parser.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from delta_pin import CycleTask, DeltaModel, MotorParams, plan_cycle, write_html
