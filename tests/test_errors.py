@@ -90,6 +90,8 @@ from delta_pin.cycle.plan import CycleTask, SolverOptions
 from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
 from delta_pin.errors import as_count, as_float_array, as_real, check_batch
 from delta_pin.sim import mujoco_engine, stability
+from delta_pin.export.recording import RobotStates, states_from_motion, write_recording
+from delta_pin.export.ros2 import write_package
 from delta_pin.viz import viewer
 
 MOTOR = MotorParams.example()
@@ -152,6 +154,16 @@ def generalized():
     m = model()
     q, v, a = m.to_generalized(motion())
     return m, q, v, a
+
+
+def states_arrays() -> dict:
+    j = trajectory().joints
+    return {"t": trajectory().t, "p": j.p, "v": j.v, "q": j.q, "qd": j.qd, "tau": np.zeros((len(j), 3))}
+
+
+@cache
+def states() -> RobotStates:
+    return RobotStates(**states_arrays())
 
 
 def id_call(**overrides):
@@ -382,6 +394,21 @@ GROUPS = [
      ("timeout",)),
     ("scene_html viewer", lambda x: viewer.scene_html(x), {"live-like": types.SimpleNamespace(window=object())},
      IPE, ("offline_visualizer",)),
+    # -- ROS 2 export (fails before a file or directory is written)
+    ("RobotStates tau", lambda x: RobotStates(**{**states_arrays(), "tau": x}),
+     NOT_POINTS | {"nan": np.full((len(trajectory()), 3), math.nan)}, IPE, ("tau",)),
+    ("states_from_motion t", lambda x: states_from_motion(trajectory(), x, np.zeros((2, 3))),
+     {"str": "abc", "None": None, "dict": {"t": 1.0}, "nan": [math.nan, 0.1], "late": [0.0, 1e3],
+      "decreasing": [0.2, 0.1], "bools": [True, False]}, IPE, ("t must", "sample times")),
+    ("write_recording storage", lambda x: write_recording(scratch() / "x", states(), storage=x),
+     {k: v for k, v in NOT_NAMES.items() if k != "None"}, IPE, ("format",)),
+    ("write_recording start_time", lambda x: write_recording(scratch() / "x.mcap", states(), start_time=x),
+     NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("start_time",)),
+    ("write_package name", lambda x: write_package(scratch() / "pkg", name=x),
+     {k: v for k, v in NOT_NAMES.items() if k != "unknown"} | {"upper case": "Delta", "dash": "delta-x"}, IPE,
+     ("package name",)),
+    ("write_package mass_model", lambda x: write_package(scratch() / "pkg", mass_model=x), NOT_NAMES, IPE,
+     ("mass model",)),
 ]
 MUJOCO_ROWS = [
     # MujocoDelta needs MuJoCo before it checks the mass model: without it the call is a MissingDependencyError.

@@ -211,7 +211,7 @@ def storage_of(path: str | os.PathLike[str], storage: str | None = None) -> tupl
     """
     suffix = Path(path).suffix.lower()
     implied = SUFFIXES.get(suffix)
-    if storage is not None and storage not in FORMATS:
+    if storage is not None and (not isinstance(storage, str) or storage not in FORMATS):
         raise InvalidParametersError(f"unknown recording format {storage!r}; expected one of {', '.join(FORMATS)}",
                                      "storage", storage)
     if storage is not None and implied is not None and storage != implied:
