@@ -43,6 +43,8 @@ from .errors import (
     UnreachableError,
 )
 from .export.mjcf import mjcf_text
+from .export.recording import RobotStates, states_from_motion, write_recording
+from .export.ros2 import write_package
 from .kinematics import (
     JointMotion,
     elbow_positions,
@@ -95,6 +97,7 @@ __all__ = [
     "PDController",
     "PlanarPath",
     "Replay",
+    "RobotStates",
     "SingularConfigurationError",
     "SolverOptions",
     "Trajectory",
@@ -136,6 +139,7 @@ __all__ = [
     "replay",
     "sample_line",
     "simulate",
+    "states_from_motion",
     "thesis_adams",
     "thesis_ros",
     "thesis_trajectory",
@@ -144,4 +148,6 @@ __all__ = [
     "urdf_text",
     "workspace_cost",
     "write_html",
+    "write_package",
+    "write_recording",
 ]

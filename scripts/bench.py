@@ -193,6 +193,20 @@ def design_run(repeats: int) -> dict[str, float]:
         evaluator.map(problem, designs)
         out["design_per_s_2"] = len(designs) / (time.perf_counter() - start)
     return out
+def record_run(repeats: int) -> dict[str, float]:
+    """Median time [s] of writing thesis trajectory 8 (4021 samples, 1 ms) as an MCAP recording, and its rate."""
+    import tempfile
+    from pathlib import Path
+
+    from delta_pin.export.recording import RobotStates, write_recording
+
+    params = DeltaParams()
+    traj = builtin_trajectory(8, params, dt=1e-3)
+    states = RobotStates.from_joint_motion(traj.t, traj.joints, torques(params, traj.joints, "pinocchio"))
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(scratch) / "t8.mcap"
+        seconds = median_time(lambda: write_recording(out, states, params), repeats)
+    return {"record_t8_s": seconds, "record_samples_per_s": len(traj) / seconds}
 
 
 def measure(repeats: int) -> dict[str, float]:
@@ -230,6 +244,7 @@ def measure(repeats: int) -> dict[str, float]:
     out["workspace_1deg_peak_mb"] = one["peak_mb"]
     out.update(cycle_run(repeats))
     out.update(design_run(repeats))
+    out.update(record_run(repeats))
     out.update(mujoco_run(repeats))
     return out
 
@@ -302,6 +317,8 @@ def table(r: dict[str, float]) -> str:
          f"energy {r['design_energy_timing_s']:.3f} s"),
         ("design: designs per second, 1 / 2 workers", f"{r['design_per_s_1']:.2f} / {r['design_per_s_2']:.2f}",
          f"{r['design_per_s_2'] / r['design_per_s_1']:.2f}× with 2 workers (target ≥ 1.6×)"),
+        ("record: thesis trajectory 8 → MCAP (4021 samples)", f"{r['record_t8_s']:.3f} s",
+         f"{r['record_samples_per_s']:.0f} samples/s (JointState + TF each)"),
         ("MuJoCo replay, mujoco.rollout", f"{r['mujoco_rollout_steps_per_s']:.0f} steps/s",
          f"{r['mujoco_rollout_steps_per_s'] / r['mujoco_loop_steps_per_s']:.2f}× the Python loop (target ≥ 5×)"),
         ("MuJoCo replay, Python mj_step loop", f"{r['mujoco_loop_steps_per_s']:.0f} steps/s", ""),

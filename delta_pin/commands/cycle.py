@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -26,7 +27,9 @@ from . import (
 )
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
-    from ..cycle.plan import Cycle
+    from ..cycle.motor import MotorParams
+    from ..cycle.plan import Cycle, CycleTask, SolverOptions
+    from ..params import DeltaParams
 
 CSV_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2",
                "motor1_rad", "motor2_rad", "motor3_rad", "motor1_rad_s", "motor2_rad_s", "motor3_rad_s",
@@ -59,8 +62,26 @@ def register(subparsers: Subparsers) -> None:
                     "down), timed for minimum time, minimum copper losses (optionally in a fixed cycle time) or "
                     "the seed's cost J = ∫(κ + (1 − κ)u²) dt, within the motors' torque–speed envelope. "
                     "SI units: m, s, kg. The payload rides from pick to place; the platform returns empty.")
-    p.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True, help="pick point [m]")
-    p.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"), required=True, help="place point [m]")
+    add_cycle_options(p)
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
+                   help="time step of the CSV [s], at most the cycle time (default 0.001; the last step of the "
+                        "cycle is shorter, every leg's start is a sample too)")
+    add_robot_options(p)
+    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv", help="CSV of the timed cycle (optional)")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="figure (.png, .svg or .pdf): path, torque–speed plane, torques, and the Pareto front "
+                        "(energy/kappa objectives)")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    add_budget_options(p)
+    p.set_defaults(func=run)
+
+
+
+def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, required: bool = True) -> None:
+    """The options of a cycle (``--pick`` … ``--energy-points``), shared with ``delta-pin record --cycle`` and
+    ``delta-pin control --cycle``."""
+    p.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="pick point [m]")
+    p.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="place point [m]")
     p.add_argument("--height", type=float, default=0.025, metavar="H",
                    help="lift above the higher of the two points [m] (default 0.025)")
     p.add_argument("--path", choices=("ph", "corner"), default="ph",
@@ -80,17 +101,6 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--energy-points", type=int, default=None, metavar="N",
                    help=f"grid points per leg of the energy and kappa timings, at least {POINTS_RANGE[0]} "
                         "(default 300)")
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
-                   help="time step of the CSV [s], at most the cycle time (default 0.001; the last step of the "
-                        "cycle is shorter, every leg's start is a sample too)")
-    add_robot_options(p)
-    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv", help="CSV of the timed cycle (optional)")
-    p.add_argument("--plot", type=Path, metavar="OUT.png",
-                   help="figure (.png, .svg or .pdf): path, torque–speed plane, torques, and the Pareto front "
-                        "(energy/kappa objectives)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
-    add_budget_options(p)
-    p.set_defaults(func=run)
 
 
 def parse_objective(text: str) -> tuple[str, float | None]:
@@ -111,8 +121,62 @@ def parse_objective(text: str) -> tuple[str, float | None]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..cycle.plan import pareto_front
+
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    plot = outputs.add(args.plot, "--plot", "figure")
+    check_range("--dt", args.dt, 0.0, None, unit="s")
+    inputs = cycle_inputs(args)
+    budget = Budget.from_args(args)
+    check_planning_budget(budget, inputs, pareto=plot is not None and inputs.objective != "time")
+    with outputs, progress_bar("planning", None, "solve") as update:
+        cycle = inputs.plan(progress=update)
+        if csv is not None:
+            _write_csv(outputs, csv, cycle, args.dt, budget, update)
+        if plot is not None:
+            from ..cycle.path import corner_path
+            from ..viz.cycle_plots import cycle_figure
+
+            planned = len(cycle.legs) * (1 if inputs.objective == "time" else 2)  # the solves of plan_cycle
+            front = None
+            if inputs.objective != "time":
+                front = pareto_front(inputs.params, inputs.motor, inputs.task, options=inputs.options,
+                                     progress=lambda k, total: update(planned + k, planned + total))
+            task = inputs.task
+            corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
+            outputs.write(plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
+        summary = cycle.summary()
+    summary["payload_kg"] = args.payload
+    sys.stdout.write(json_text(summary) if args.json else _table(summary))
+    return 0
+
+
+@dataclass(frozen=True)
+class CycleInputs:
+    """What the options of :func:`add_cycle_options` and the robot options ask for, checked."""
+
+    params: DeltaParams
+    motor: MotorParams
+    task: CycleTask
+    options: SolverOptions
+    objective: str
+    kappa: float | None
+    cycle_time: float | None
+
+    def plan(self, progress: Callable[[int, int], None] | None = None) -> Cycle:
+        """The planned cycle (:func:`delta_pin.cycle.plan_cycle`)."""
+        from ..cycle.plan import plan_cycle
+
+        return plan_cycle(self.params, self.motor, self.task, objective=self.objective, kappa=self.kappa,
+                          cycle_time=self.cycle_time, options=self.options, progress=progress)
+
+
+def cycle_inputs(args: argparse.Namespace) -> CycleInputs:
+    """Check the options of :func:`add_cycle_options` (and the robot options) and build what they ask for;
+    nothing is planned yet. Raises :class:`UsageError` or a package error, naming the value and the limit."""
     from ..cycle.motor import MotorParams
-    from ..cycle.plan import DEFAULT_ENERGY_POINTS, DEFAULT_KAPPAS, CycleTask, SolverOptions, pareto_front, plan_cycle
+    from ..cycle.plan import DEFAULT_ENERGY_POINTS, CycleTask, SolverOptions
 
     objective, kappa = parse_objective(args.objective)
     if args.cycle_time is not None and objective != "energy":
@@ -120,15 +184,10 @@ def run(args: argparse.Namespace) -> int:
     check_range("--cycle-time", args.cycle_time, 0.0, 1e4, unit="s")
     check_range("--max-speed", args.max_speed, 0.0, 1e3, unit="m/s")
     check_range("--max-accel", args.max_accel, 0.0, 1e5, unit="m/s²")
-    check_range("--dt", args.dt, 0.0, None, unit="s")
     check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
     check_count("--points", args.points, *POINTS_RANGE)
     if args.energy_points is not None:
         check_count("--energy-points", args.energy_points, *POINTS_RANGE)
-    budget = Budget.from_args(args)
-    outputs = Outputs()
-    csv = outputs.add(args.output, "-o/--output", "csv")
-    plot = outputs.add(args.plot, "--plot", "figure")
     motor_file = input_file(args.motor, "--motor")
     params = robot_params(args)
     motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
@@ -136,33 +195,29 @@ def run(args: argparse.Namespace) -> int:
                      max_speed=args.max_speed, max_accel=args.max_accel)
     energy_points = DEFAULT_ENERGY_POINTS if args.energy_points is None else args.energy_points
     options = SolverOptions(n_points=args.points, n_energy=energy_points, mass_model=args.mass_model)
-    legs = len(task.legs)
-    front_solves = legs * len(DEFAULT_KAPPAS) if plot is not None and objective != "time" else 0
-    points = legs * args.points + (legs * energy_points if objective != "time" else 0)
-    points += front_solves * energy_points + (legs * args.points if front_solves else 0)
-    budget.check(f"planning the cycle ({legs} legs of {args.points} points)",
+    return CycleInputs(params, motor, task, options, objective, kappa, args.cycle_time)
+
+
+def check_planning_budget(budget: Budget, inputs: CycleInputs, pareto: bool = False) -> None:
+    """Refuse a plan above ``budget`` before any solve (``pareto``: the Pareto front of the figure too)."""
+    from ..cycle.plan import DEFAULT_KAPPAS
+
+    legs, n, n_energy = len(inputs.task.legs), inputs.options.n_points, inputs.options.n_energy
+    front_solves = legs * len(DEFAULT_KAPPAS) if pareto else 0
+    points = legs * n + (legs * n_energy if inputs.objective != "time" else 0)
+    points += front_solves * n_energy + (legs * n if front_solves else 0)
+    budget.check(f"planning the cycle ({legs} legs of {n} points)",
                  samples=points * PLAN_SAMPLES_PER_POINT, memory_bytes=points * PLAN_BYTES_PER_POINT + BASE_BYTES,
                  advice="fewer --points")
-    with outputs, progress_bar("planning", None, "solve") as update:
-        cycle = plan_cycle(params, motor, task, objective=objective, kappa=kappa, cycle_time=args.cycle_time,
-                           options=options, progress=update)
-        if csv is not None:
-            _write_csv(outputs, csv, cycle, args.dt, budget, update)
-        if plot is not None:
-            from ..cycle.path import corner_path
-            from ..viz.cycle_plots import cycle_figure
 
-            planned = len(cycle.legs) * (1 if objective == "time" else 2)  # the solves of plan_cycle
-            front = None
-            if objective != "time":
-                front = pareto_front(params, motor, task, options=options,
-                                     progress=lambda k, total: update(planned + k, planned + total))
-            corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
-            outputs.write(plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
-        summary = cycle.summary()
-    summary["payload_kg"] = args.payload
-    sys.stdout.write(json_text(summary) if args.json else _table(summary))
-    return 0
+
+def plan_from_args(args: argparse.Namespace, budget: Budget | None = None,
+                   progress: Callable[[int, int], None] | None = None) -> tuple[Cycle, CycleInputs]:
+    """The cycle the options of :func:`add_cycle_options` ask for, planned within ``budget`` (default: the
+    default budget), and the checked inputs it was planned from."""
+    inputs = cycle_inputs(args)
+    check_planning_budget(budget if budget is not None else Budget(), inputs)
+    return inputs.plan(progress=progress), inputs
 
 
 def _write_csv(outputs: Outputs, csv: Any, cycle: Cycle, dt: float, budget: Budget, update: Any) -> None:
