@@ -12,8 +12,10 @@ loop (:func:`delta_pin.sim.mujoco_loop.simulate`) lives once, for every controll
   every step in advance and the loop hands the whole sequence to ``mujoco.rollout`` (no Python
   between steps); otherwise it returns None and the loop steps in Python.
 
-Measurements are the motor angles and rates at the tick (:class:`MotorState`), exact here; sampled
-encoders, estimated rates, delays and computed-torque control belong to later implementations.
+Measurements are the motor angles and rates at the tick (:class:`MotorState`): exact in
+:func:`~delta_pin.sim.mujoco_loop.simulate`; the sampled loop of :mod:`delta_pin.sim.sampled_loop`
+passes encoder angles alone (``theta_dot`` None) to the controllers of :mod:`delta_pin.sim.servo`,
+which estimate the rates themselves.
 
 Implementations: :class:`FeedForward` (the step-mean torques of a motion, known in advance) and
 :class:`PDController` (a PD loop on the motor angles around a feed-forward, its reference sampled at
@@ -53,11 +55,12 @@ class MotorState:
     """What a controller measures at a tick.
 
     Attributes:
-        theta: (3,) motor angles [rad]; theta_dot: (3,) motor rates [rad/s].
+        theta: (3,) motor angles [rad]; theta_dot: (3,) motor rates [rad/s], or None where only the
+            angles are measured (encoders).
     """
 
     theta: np.ndarray
-    theta_dot: np.ndarray
+    theta_dot: np.ndarray | None = None
 
 
 @runtime_checkable
@@ -162,6 +165,9 @@ class PDController:
         self.feed_forward.reset(state)
 
     def step(self, t: float, measured: MotorState) -> np.ndarray:
+        if measured.theta_dot is None:
+            raise InvalidParametersError("PDController needs measured motor rates (theta_dot); with encoder angles "
+                                         "alone use the controllers of delta_pin.sim.servo", "theta_dot", None)
         kp, kd = self.gains
         k = int(self.reference.index(t))
         fb = kp * (self.reference.values[k] - measured.theta) + kd * (self.rate_reference.values[k]
