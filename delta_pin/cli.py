@@ -14,7 +14,7 @@ import argparse
 import sys
 from typing import NoReturn
 
-from .commands import UsageError, cycle, mjcf, torques, urdf, validate, view, workspace
+from .commands import UsageError, control, cycle, mjcf, torques, urdf, validate, view, workspace
 from .errors import DeltaPinError
 
 PROG = "delta-pin"
@@ -25,7 +25,7 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle)
+SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, control)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 

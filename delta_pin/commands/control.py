@@ -1,0 +1,220 @@
+"""``delta-pin control``: closed-loop control on the MuJoCo plant (PD, gravity, feed-forward, computed torque)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager, suppress
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..description import MASS_MODELS
+from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
+
+if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..motion import Motion
+    from ..sim.sampled_loop import ControlRun
+
+CONTROLLER_CHOICES = ("pd", "pd-gravity", "pd-feedforward", "computed-torque", "all")
+"""``--controller``: one of :data:`delta_pin.sim.servo.CONTROLLERS` or all four (the same list; kept here so that
+``--help`` does not import the simulation)."""
+DEFAULT_PICK = (-0.1525, 0.0, -0.6)
+DEFAULT_PLACE = (0.1525, 0.0, -0.6)
+"""``--cycle``'s default pick and place [m]: the benchmark cycle (25 mm up, 305 mm across, 25 mm down)."""
+
+COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3", "tau_cmd1", "tau_cmd2",
+           "tau_cmd3", "tau1", "tau2", "tau3")
+"""A controller's CSV columns: MuJoCo's platform, its velocity and acceleration at the tick, the encoder angles,
+the commanded and applied torques (prefixed ``<controller>_`` when several controllers run)."""
+SHARED = ("t", "x_ref", "y_ref", "z_ref", "theta_ref1", "theta_ref2", "theta_ref3")
+"""The columns all controllers share: the tick time and the reference."""
+
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "control", help="closed-loop motion control on the MuJoCo plant: PD, gravity, feed-forward, computed torque",
+        description="Track a thesis trajectory or a planned pick-and-place cycle in closed loop: the controller runs "
+                    "at "
+                    "--rate on encoder angles (--encoder-bits per motor turn, through the motor's gear ratio), its "
+                    "torque held over each tick (optionally one tick late) and clipped by the motor's torque–speed "
+                    "envelope; MuJoCo integrates the plant at its own fine step, which may differ from the "
+                    "controller's model (--plant-mass-model, --payload-error, --friction). SI units.")
+    what = p.add_argument_group("reference (one of)")
+    what.add_argument("--trajectory", type=int, metavar="N", help="one of the thesis's trajectories 1–8")
+    what.add_argument("--cycle", action="store_true", help="a pick-and-place cycle (minimum time, then slowed to "
+                                                           "--rate-fraction of its speed)")
+    cyc = p.add_argument_group("cycle (with --cycle)")
+    cyc.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                     help="pick point [m] (default -0.1525 0 -0.6)")
+    cyc.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                     help="place point [m] (default 0.1525 0 -0.6)")
+    cyc.add_argument("--height", type=float, metavar="H", help="lift above the higher point [m] (default 0.025)")
+    cyc.add_argument("--path", choices=("ph", "corner"), help="ph (default) or corner")
+    cyc.add_argument("--payload", type=float, metavar="KG", help="the picked object's mass [kg] (default 0)")
+    cyc.add_argument("--rate-fraction", type=float, metavar="F",
+                     help="play the minimum-time cycle at this fraction of its speed, in (0, 1] (default 0.9: "
+                          "the envelope keeps a margin for the feedback)")
+    loop = p.add_argument_group("controller and loop")
+    loop.add_argument("--controller", choices=CONTROLLER_CHOICES, required=True,
+                      help="pd, pd-gravity, pd-feedforward, computed-torque, or all four on the same plant")
+    loop.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="controller rate [Hz] (default 1000)")
+    loop.add_argument("--bandwidth", type=float, default=20.0, metavar="HZ",
+                      help="closed-loop bandwidth [Hz] the gains are set for (default 20)")
+    loop.add_argument("--damping", type=float, default=1.0, metavar="ZETA", help="damping ratio of the gains "
+                                                                                 "(default 1)")
+    loop.add_argument("--delay", action="store_true", help="a one-tick computation delay")
+    loop.add_argument("--encoder-bits", type=int, default=20, metavar="B",
+                      help="encoder counts per motor turn, 2^B (default 20)")
+    loop.add_argument("--motor", type=Path, metavar="FILE.toml",
+                      help="motor parameters (envelope, gear ratio, rotor inertia; default: the example motor)")
+    loop.add_argument("--timestep", type=float, default=1e-4, metavar="S",
+                      help="the plant's longest MuJoCo step [s] (default 1e-4)")
+    loop.add_argument("--hold", type=float, default=0.25, metavar="S",
+                      help="keep running this long after the reference ends [s] (default 0.25)")
+    plant = p.add_argument_group("plant (model mismatch, in the plant only)")
+    plant.add_argument("--plant-mass-model", choices=MASS_MODELS,
+                       help="the plant's mass model (default: the controller's, --mass-model)")
+    plant.add_argument("--payload-error", type=float, default=0.0, metavar="KG",
+                       help="extra payload in the plant [kg] (default 0)")
+    plant.add_argument("--friction", type=float, nargs=2, default=(0.0, 0.0), metavar=("VISCOUS", "COULOMB"),
+                       help="motor friction in the plant at each arm: N·m·s/rad and N·m (default 0 0)")
+    add_robot_options(p)
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv",
+                   help="CSV, one row per controller tick")
+    p.add_argument("--plot", type=Path, metavar="OUT.png", help="figure: the controllers' errors and torques overlaid")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    p.set_defaults(func=run)
+
+
+CYCLE_OPTIONS = ("pick", "place", "height", "path", "payload", "rate_fraction")
+
+
+def reference_motion(args: argparse.Namespace) -> tuple[Motion, str, Any]:
+    """The reference an invocation asks for, a label for it, and the motor (:class:`MotorParams`).
+
+    Raises:
+        UsageError: neither or both of --trajectory and --cycle, cycle options without --cycle.
+    """
+    from ..cycle.motor import MotorParams
+
+    if (args.trajectory is None) == (not args.cycle):
+        raise UsageError("give one of --trajectory N or --cycle")
+    given = [f"--{name.replace('_', '-')}" for name in CYCLE_OPTIONS if getattr(args, name) is not None]
+    if args.trajectory is not None and given:
+        raise UsageError(f"{given[0]} applies only to --cycle")
+    params = robot_params(args)
+    motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
+    if args.trajectory is not None:
+        from ..trajectory import builtin_trajectory
+
+        return builtin_trajectory(args.trajectory, motor.apply_to(params)), f"trajectory {args.trajectory}", motor
+    return planned_cycle(args, params, motor)
+
+
+def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Motion, str, Any]:
+    """The minimum-time cycle of the cycle options, slowed to the rate fraction."""
+    from ..cycle.plan import CycleTask, SolverOptions, plan_cycle
+    from ..sim.time_scaled import TimeScaled
+
+    fraction = 0.9 if args.rate_fraction is None else args.rate_fraction
+    task = CycleTask(DEFAULT_PICK if args.pick is None else args.pick,
+                     DEFAULT_PLACE if args.place is None else args.place,
+                     0.025 if args.height is None else args.height,
+                     payload=0.0 if args.payload is None else args.payload,
+                     path_kind="ph" if args.path is None else args.path)
+    # check the fraction before the planning's second or so
+    TimeScaled.check_fraction(fraction)
+    cycle = plan_cycle(params, motor, task, options=SolverOptions(mass_model=args.mass_model))
+    return TimeScaled(cycle, fraction), f"cycle at {fraction:g} of minimum time ({cycle.cycle_time:.4f} s)", motor
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..sim.motion_control import ControlOptions, run_control
+    from ..sim.sampled_loop import PlantSpec
+
+    plant = PlantSpec(args.plant_mass_model, args.payload_error, *args.friction)
+    options = ControlOptions(rate_hz=args.rate, bandwidth_hz=args.bandwidth, damping=args.damping,
+                             delay_ticks=1 if args.delay else 0, encoder_bits=args.encoder_bits,
+                             mass_model=args.mass_model, plant=plant, timestep=args.timestep, hold=args.hold)
+    motion, label, motor = reference_motion(args)
+    with progress_bar(4 if args.controller == "all" else 1) as progress:
+        runs = run_control(motion, args.controller, motor, options, progress=progress)
+    write_csv(runs, args.output)
+    if args.plot is not None:
+        from ..viz.control_plots import control_figure
+
+        try:
+            write_output(args.plot, lambda path: control_figure(runs, path, title=f"Closed loop on {label}"))
+        except UsageError:
+            with suppress(OSError):  # no partial output: the CSV goes with the failed figure
+                args.output.unlink()
+            raise
+    summary = {"reference": label, "rate_hz": options.rate_hz, "bandwidth_hz": options.bandwidth_hz,
+               "damping": options.damping, "delay_ticks": options.delay_ticks, "plant_step_s": options.plant_step,
+               "plant": {"mass_model": plant.mass_model or options.mass_model, "payload_error_kg": plant.payload_error,
+                         "friction_viscous_Nms_rad": plant.viscous, "friction_coulomb_Nm": plant.coulomb},
+               "controllers": {name: r.summary() for name, r in runs.items()}}
+    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
+    return 0
+
+
+@contextmanager
+def progress_bar(total: int) -> Iterator[Callable[[str], None] | None]:
+    """A callback ``progress(name)`` after each controller's run, drawing a tqdm bar on stderr on a terminal only."""
+    if total < 2 or not sys.stderr.isatty():
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc="control", unit="controller", file=sys.stderr, leave=False)
+
+    def progress(name: str) -> None:
+        bar.set_postfix_str(name)
+        bar.update()
+
+    try:
+        yield progress
+    finally:
+        bar.close()
+
+
+def write_csv(runs: dict[str, ControlRun], path: Path) -> None:
+    """One row per controller tick: the shared columns, then each controller's (prefixed when several)."""
+    import numpy as np
+
+    first = next(iter(runs.values()))
+    ticks = first.tau.shape[0]
+    blocks = [first.t[:ticks, None], first.p_ref[:ticks], first.theta_ref[:ticks]]
+    header = list(SHARED)
+    for name, r in runs.items():
+        prefix = f"{name}_" if len(runs) > 1 else ""
+        if r.a is None:
+            raise UsageError("internal error: the run logged no acceleration")
+        blocks += [r.p[:ticks], r.v, r.a, r.theta_measured, r.tau_cmd, r.tau]
+        header += [prefix + c for c in COLUMNS]
+    table = np.hstack(blocks)
+    if not np.all(np.isfinite(table)):
+        raise UsageError("internal error: non-finite values in the result")  # never written silently
+    write_output(path, lambda p: np.savetxt(p, table, delimiter=",", header=",".join(header), comments="",
+                                            fmt="%.17g"))
+
+
+def _table(s: dict[str, Any]) -> str:
+    """The comparison table: one row per controller."""
+    def triple(values: list[float]) -> str:
+        return " / ".join(f"{v:.1f}" for v in values)
+
+    lines = [f"{s['reference']}, {s['rate_hz']:g} Hz, bandwidth {s['bandwidth_hz']:g} Hz, ζ = {s['damping']:g}"
+             f"{', one-tick delay' if s['delay_ticks'] else ''}; plant {s['plant']['mass_model']}, payload error "
+             f"{s['plant']['payload_error_kg']:g} kg, friction {s['plant']['friction_viscous_Nms_rad']:g} N·m·s/rad + "
+             f"{s['plant']['friction_coulomb_Nm']:g} N·m, step {s['plant_step_s']:g} s",
+             f"{'controller':<16} {'max error':>10} {'RMS error':>10} {'final':>10} {'settling':>9} "
+             f"{'peak torque [N·m]':>22} {'RMS torque [N·m]':>22} {'saturated':>9} {'step':>8}"]
+    for name, r in s["controllers"].items():
+        settle = "—" if r["settling_time_s"] is None else f"{r['settling_time_s']:.3f} s"
+        lines.append(f"{name:<16} {r['max_error_m']:>8.3g} m {r['rms_error_m']:>8.3g} m {r['final_error_m']:>8.3g} m "
+                     f"{settle:>9} {triple(r['peak_torque_Nm']):>22} {triple(r['rms_torque_Nm']):>22} "
+                     f"{100 * r['saturated_fraction']:>8.1f}% {r['step_time_us']:>5.1f} µs")
+    return "\n".join(lines) + "\n"
