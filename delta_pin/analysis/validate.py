@@ -16,7 +16,10 @@ trajectory and its torques once and handing them to every section:
    against the linearized dynamics at the end state. Where the plant amplifies departures by more
    than :data:`EXPONENTIAL_AMPLIFICATION` over the run, the open-loop end error measures the
    plant's instability, not the torques; those runs are replayed with a PD loop around the same
-   feed-forward torques instead.
+   feed-forward torques instead;
+8. closed-loop control (:mod:`delta_pin.analysis.control_validation`, with MuJoCo): four controllers
+   on trajectories 1 and 5 (where selected) and the default cycle, nominal and with model mismatch,
+   as tasks of their own in the same pool (:class:`ValidationResults` carries them).
 
 :func:`run_validation` computes (trajectories in parallel worker processes), :func:`summary` is
 ``summary.json``, :func:`delta_pin.analysis.report.report_markdown` the report; the figures and the
@@ -46,6 +49,7 @@ from ..sim.replay import Replay, replay
 from ..sim.stability import fitted_growth_rate, linearize_at_rest
 from ..trajectory import Trajectory, builtin_trajectory
 from .adams import SWITCH_MARGIN, AdamsComparison, adams_run, adams_series, compare_series, compare_to_adams
+from .control_validation import ControlCase, ControlSection, control_case, control_tasks
 
 if TYPE_CHECKING:  # the MuJoCo engine is imported where it runs: it is optional
     from ..sim.mujoco_engine import MujocoReplay
@@ -271,32 +275,46 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=context)
 
 
+class ValidationResults(dict[int, TrajectoryResult]):
+    """trajectory number → its :class:`TrajectoryResult` (a dict), and the closed-loop control section.
+
+    Attributes:
+        control: the :class:`~delta_pin.analysis.control_validation.ControlSection`, or None when it did not run.
+    """
+
+    control: ControlSection | None = None
+
+
 def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: DeltaParams | None = None,
                    progress: bool = True, mujoco: bool | None = None, *, workers: int | None = None,
-                   executor: Executor | None = None) -> dict[int, TrajectoryResult]:
+                   executor: Executor | None = None, control: bool | None = None) -> ValidationResults:
     """Run the whole validation on the thesis robot (or ``params``) for the given trajectories.
 
-    In parallel, each trajectory's torques and each (trajectory, mass model) run are separate tasks,
-    the longest runs first, so that no single slow trajectory holds up the end.
+    In parallel, each trajectory's torques, each (trajectory, mass model) run and each control case are
+    separate tasks, the longest runs first, so that no single slow trajectory holds up the end.
 
     Args:
         mujoco: run the MuJoCo section (default: if MuJoCo is installed).
         workers: worker processes (default :func:`default_workers`; 1 runs in this process).
         executor: an executor to run the tasks on instead (``workers`` is then ignored).
+        control: run the closed-loop control section (default: with MuJoCo; it needs it).
 
     Returns:
-        trajectory number → its :class:`TrajectoryResult`, in the order given.
+        trajectory number → its :class:`TrajectoryResult`, in the order given, with ``control`` set.
     """
     from tqdm import tqdm
 
     params = DeltaParams() if params is None else params
     mujoco = mujoco_version() is not None if mujoco is None else mujoco
+    control = mujoco if control is None else control and mujoco
     numbers = list(trajectories)
     order = sorted(numbers, key=lambda n: -thesis_trajectory(n).duration)
+    cases = control_tasks(numbers) if control else []
     workers = default_workers(len(numbers)) if workers is None else workers
     serial = executor is None and workers <= 1
-    bar = tqdm(total=len(numbers) * (1 if serial else 1 + len(MASS_MODELS)), desc="validate", file=sys.stderr,
-               unit="trajectory" if serial else "task", disable=not (progress and sys.stderr.isatty()))
+    bar = tqdm(total=len(numbers) * (1 if serial else 1 + len(MASS_MODELS)) + len(cases), desc="validate",
+               file=sys.stderr, unit="trajectory" if serial else "task", disable=not (progress and sys.stderr.isatty()))
+    section = ControlSection()
     with bar:
         if serial:
             results = {}
@@ -304,15 +322,23 @@ def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: De
                 bar.set_postfix_str(f"trajectory {n}")
                 results[n] = validate_trajectory(n, params, mujoco)
                 bar.update()
-            return {n: results[n] for n in numbers}
+            for case in cases:
+                bar.set_postfix_str(f"control: {case[0]}")
+                section.add(control_case(case[0], case[1], params, case[2]))
+                bar.update()
+            return _ordered(results, numbers, section if control else None)
         pool = process_pool(workers) if executor is None else executor
         try:
             runs = {pool.submit(trajectory_run, n, mm, params, mujoco): (n, mm) for n in order for mm in MASS_MODELS}
+            # the control cases after the longest replays and before the short ones, so that they fill the middle
+            controls = {pool.submit(control_case, ref, mismatch, params, step): (ref, mismatch)
+                        for ref, mismatch, step in cases}
             bases = {pool.submit(trajectory_torques, n, params): n for n in order}
-            # keyed by futures of both kinds: as_completed hands them back as Future[object]
+            # keyed by futures of every kind: as_completed hands them back as Future[object]
             labels: dict[object, str] = {**{f: f"trajectory {n}: {mm} replays" for f, (n, mm) in runs.items()},
+                                         **{f: f"control: {ref}" for f, (ref, _) in controls.items()},
                                          **{f: f"trajectory {n}: torques" for f, n in bases.items()}}
-            pending: list[Future[Run] | Future[TrajectoryResult]] = [*runs, *bases]
+            pending: list[Future[Run] | Future[TrajectoryResult] | Future[ControlCase]] = [*runs, *controls, *bases]
             for future in as_completed(pending):
                 bar.set_postfix_str(labels[future])
                 bar.update()
@@ -320,10 +346,19 @@ def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: De
             # each trajectory's runs in mass-model order, whatever order they finished in
             for run_future in sorted(runs, key=lambda f: MASS_MODELS.index(runs[f][1])):
                 results[runs[run_future][0]].add(run_future.result())
+            for control_future in controls:
+                section.add(control_future.result())
         finally:
             if executor is None:
                 pool.shutdown(cancel_futures=True)
-    return {n: results[n] for n in numbers}
+    return _ordered(results, numbers, section if control else None)
+
+
+def _ordered(results: dict[int, TrajectoryResult], numbers: list[int],
+             section: ControlSection | None) -> ValidationResults:
+    out = ValidationResults((n, results[n]) for n in numbers)
+    out.control = section
+    return out
 
 
 # ---------------------------------------------------------------------------- summary.json
@@ -370,4 +405,7 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
         out["meta"]["mujoco_timestep_s"] = next(iter(mj[0].values())).timestep
     if elapsed_s is not None:
         out["meta"]["elapsed_s"] = elapsed_s
+    control = results.control if isinstance(results, ValidationResults) else None
+    if control is not None:
+        out["control"] = control.summary()
     return out

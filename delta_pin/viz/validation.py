@@ -16,8 +16,16 @@ from typing import TypedDict
 import numpy as np
 
 from ..analysis.adams import AdamsComparison
+from ..analysis.control_validation import CYCLE, ControlSection
 from ..analysis.report import report_markdown
-from ..analysis.validate import TrajectoryResult, default_workers, process_pool, run_validation, summary
+from ..analysis.validate import (
+    TrajectoryResult,
+    ValidationResults,
+    default_workers,
+    process_pool,
+    run_validation,
+    summary,
+)
 from ..description import MASS_MODELS
 from ..reference import THESIS_TRAJECTORIES
 
@@ -92,6 +100,9 @@ def write_plots(results: dict[int, TrajectoryResult], out: Path, *,
     if unstable:
         growth_figure({n: results[n] for n in unstable}, out / "open_loop_growth.png")
         shared["Open-loop growth against the linearized rate"] = ["open_loop_growth.png"]
+    control = results.control if isinstance(results, ValidationResults) else None
+    if control is not None and control.cases:
+        shared["Closed-loop control"] = control_figures(control, out)
     if executor is not None:
         per = [f.result() for f in futures]
     for fig_files in per:
@@ -99,6 +110,22 @@ def write_plots(results: dict[int, TrajectoryResult], out: Path, *,
             files[title] += names
     files.update(shared)
     return {k: v for k, v in files.items() if v}
+
+
+def control_figures(control: ControlSection, out: Path) -> list[str]:
+    """The control section's figures: every case's errors, and the cycle with the mismatch (torques, clipping)."""
+    from .control_plots import control_error_grid, control_figure
+
+    cases = [(f"{c.label}, {'mismatched plant' if c.mismatch else 'nominal plant'}", c.traces)
+             for c in control.ordered()]
+    control_error_grid(cases, out / "control_errors.png")
+    files = ["control_errors.png"]
+    cycle = control.case(CYCLE, True)
+    if cycle is not None:
+        control_figure(cycle.traces, out / "control_cycle.png",
+                       title=f"Closed loop, {cycle.label}, mismatched plant: errors and applied torques")
+        files.append("control_cycle.png")
+    return files
 
 
 # ---------------------------------------------------------------------------- files
