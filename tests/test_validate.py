@@ -20,7 +20,7 @@ def validation(tmp_path_factory):
 
 def test_summary_keys_and_bounds(validation):
     _, summary = validation
-    assert set(summary) == {"1", "8", "meta"}
+    assert set(summary) == {"1", "8", "meta", "control"}
     for n in ("1", "8"):
         entry = summary[n]
         peak = max(max(v) for v in entry["peak_torque_Nm"].values())
@@ -105,6 +105,8 @@ def test_validation_without_mujoco_says_so(monkeypatch):
     assert not any(key.startswith("mujoco") for key in entry)
     assert set(entry["open_loop_growth_rate_1_s"]) == {"pinocchio"}
     assert "not requested" in report_markdown(results, {})
+    assert "control" not in summary(results) and results.control is None
+    assert "## 8. Closed-loop control" in report_markdown(results, {}) and "Not run" in report_markdown(results, {})
     monkeypatch.setattr(report_module, "mujoco_version", lambda: None)  # as if it were not installed
     report = report_markdown(results, {})
     assert "MuJoCo is not installed" in report and "pip install .[mujoco]" in report
@@ -126,3 +128,31 @@ def test_exponential_runs_are_replayed_with_a_pd_loop(monkeypatch):
     assert "0 of 0 runs without exponential growth" in report and "replayed with a PD loop" in report
     rel = entry["mujoco_pd_max_torque_Nm"]["lumped"] / max(entry["peak_torque_Nm"]["lumped"])
     assert f"{rel:.1e} |" in report  # the table's last column, from the run
+
+
+def test_closed_loop_control_section(validation):
+    """Section 8 on the run's trajectory 1 and the default cycle (8 is not one of its references): the issue's
+    bounds, the saturation of pd on the cycle, and the accuracy of the section's plant step against 1e-4 s,
+    measured in the run: within 1 % on each controller's maximum error and 2e-5 m at any tick (the coarse RK4
+    step and MuJoCo's dry-friction constraint at 1e-3 s; observed 0.03 % and 7e-6 m)."""
+    out, summary = validation
+    control = summary["control"]
+    assert set(control["cases"]) == {"trajectory_1", "cycle"}
+    assert control["plant_step_s"] == 1e-3 and control["fine_plant_step_s"] == 1e-4
+    nominal, mismatch = control["cases"]["trajectory_1"]["nominal"], control["cases"]["trajectory_1"]["mismatch"]
+    assert set(nominal) == {"pd", "pd-gravity", "pd-feedforward", "computed-torque"}
+    best = max(nominal["computed-torque"]["max_error_m"], nominal["pd-feedforward"]["max_error_m"])
+    assert best <= 5e-5 and nominal["pd"]["max_error_m"] >= 10 * best
+    assert mismatch["computed-torque"]["max_error_m"] <= 5e-4
+    cycle = control["cases"]["cycle"]["mismatch"]
+    assert cycle["pd"]["saturated_fraction"] > 0.05 and cycle["computed-torque"]["saturated_fraction"] == 0.0
+    for name, acc in control["step_accuracy"].items():
+        assert acc["max_error_rel"] <= 0.01 and acc["error_change_m"] <= 2e-5, name
+        assert acc["fine_max_error_m"] == pytest.approx(mismatch[name]["max_error_m"], rel=0.01)
+    report = (out / "report.md").read_text()
+    section = report.split("## 8. Closed-loop control", 1)[1].split("## Plots", 1)[0]
+    rel = max(a["max_error_rel"] for a in control["step_accuracy"].values())
+    assert f"{100 * rel:.2f} %" in section and f"{nominal['pd']['max_error_m']:.2e}" in section
+    assert "**Closed-loop control**" in report.split("## 1.", 1)[0]
+    for name in ("control_errors.png", "control_cycle.png"):
+        assert (out / name).stat().st_size > 20_000 and f"]({name})" in report

@@ -185,9 +185,10 @@ class ControlRun:
         v: (K, 3) the plant's platform velocity at each tick [m/s]; a: (K, 3) its acceleration with the
             tick's torque applied [m/s²] (None if not logged).
         theta_ref: (K + 1, 3) reference motor angles; theta: (K + 1, 3) the plant's; theta_measured: (K, 3)
-            the encoder angles [rad].
+            the encoder angles [rad]; theta_dot: (K, 3) the plant's motor rates at the ticks [rad/s].
         tau_cmd: (K, 3) the commanded torques held from each tick (after the delay) [N·m]; tau: (K, 3)
-            the applied ones (clipped by the envelope); saturated: (K, 3) where clipped.
+            the applied ones (clipped by the envelope); available: (K, 3) the envelope at the tick's motor
+            speed [N·m]; saturated: (K, 3) where clipped.
         step_time_s: (K,) the controller's compute time per tick [s] (its ``step`` call, wall clock).
         rate_hz, steps_per_tick, timestep (the plant's step h [s]), delay_ticks.
     """
@@ -202,9 +203,11 @@ class ControlRun:
     a: np.ndarray | None
     theta_ref: np.ndarray
     theta: np.ndarray
+    theta_dot: np.ndarray
     theta_measured: np.ndarray
     tau_cmd: np.ndarray
     tau: np.ndarray
+    available: np.ndarray
     saturated: np.ndarray
     step_time_s: np.ndarray
     rate_hz: float
@@ -306,7 +309,8 @@ def run_loop(name: str, reference: TickReference, controller: Controller, plants
                 d.ctrl[:] = tau
             else:
                 d.ctrl[act] = tau
-            log.append(([qpos[i] for i in pq], th, [qvel[i] for i in pv], reading, cmd, tau, avail))
+            log.append(([qpos[i] for i in pq], th, [qvel[i] for i in pv], reading, cmd, tau, avail,
+                        [qvel[i] for i in motor_v]))
             if log_acceleration:
                 mj.mj_forward(m, d)
                 qacc = d.qacc.tolist()
@@ -317,7 +321,7 @@ def run_loop(name: str, reference: TickReference, controller: Controller, plants
         qpos = plant.data.qpos.tolist()
     end = ([qpos[i] for i in pq], [qpos[i] for i in motor_q])
     p, theta = (np.array([row[j] for row in log] + [end[j]]) for j in (0, 1))
-    v, measured, cmd_log, applied, avail_log = (np.array([row[j] for row in log]) for j in (2, 3, 4, 5, 6))
+    v, measured, cmd_log, applied, avail_log, rates = (np.array([row[j] for row in log]) for j in (2, 3, 4, 5, 6, 7))
     finite = np.all(np.isfinite(p), axis=1) & np.all(np.isfinite(theta), axis=1)
     if warnings or not np.all(finite) or len(log) < ticks:
         if not np.all(finite):
@@ -328,6 +332,7 @@ def run_loop(name: str, reference: TickReference, controller: Controller, plants
     saturated = np.abs(cmd_log) > avail_log
     return ControlRun(controller=name, reference=reference, t=reference.t, duration=reference.duration,
                       p_ref=reference.p, p=p, v=v, a=np.array(accel) if log_acceleration else None,
-                      theta_ref=reference.theta, theta=theta, theta_measured=measured, tau_cmd=cmd_log, tau=applied,
+                      theta_ref=reference.theta, theta=theta, theta_dot=rates, theta_measured=measured, tau_cmd=cmd_log,
+                      tau=applied, available=avail_log,
                       saturated=saturated, step_time_s=np.array(step_time), rate_hz=1.0 / period,
                       steps_per_tick=steps_per_tick, timestep=period / steps_per_tick, delay_ticks=delay)

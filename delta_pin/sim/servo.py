@@ -18,8 +18,9 @@ with e = θ_ref − θ (θ the encoder angles) at the tick.
 PD loops get K_p = M̂·ω², K_d = 2ζω·M̂ per motor, M̂ the joint-space inertia reflected to the motors
 (the diagonal of M(θ) in motor coordinates, for the controller's robot and mass model);
 computed-torque gets K_p = ω², K_d = 2ζω on the acceleration (its inverse dynamics supplies M(θ)).
-M̂ is the **smallest** diagonal entry over the workspace box (:func:`reflected_inertia`, a grid of its
-interior): at any pose motor i's loop then has the natural frequency ω·√(M̂_i/M_ii(θ)) ≤ ω and the
+M̂ is the **smallest** diagonal entry over the workspace box (:func:`reflected_inertia`, a lattice that
+includes its faces; 0.69 kg·m² for the thesis robot with the example motor, against 1.90 at the box's
+lower corners): at any pose motor i's loop then has the natural frequency ω·√(M̂_i/M_ii(θ)) ≤ ω and the
 damping ζ·√(M̂_i/M_ii(θ)) ≤ ζ, so the requested bandwidth bounds the loop's everywhere and the
 sampled-loop stability limit checked for it (:func:`check_sampled_stability`) holds at every pose;
 the price is a lower bandwidth where the arms are heavier (the range is reported).
@@ -58,12 +59,13 @@ CONTROLLERS = ("pd", "pd-gravity", "pd-feedforward", "computed-torque")
 """The controllers of :func:`make_controller`, from the baseline to computed torque."""
 
 DEFAULT_BANDWIDTH_HZ = 20.0
-"""Closed-loop bandwidth [Hz] of the controllers by default: the sampled loop is stable at it from 250 Hz
-to 4 kHz without delay (spectral radius ≤ 0.82 of the nominal loop, :func:`sampled_spectral_radius`)."""
+"""Closed-loop bandwidth [Hz] of the controllers by default: the nominal sampled loop is stable at it from
+250 Hz to 4 kHz without delay, at most 1/1.39 of the limit (27.9 Hz at 250 Hz, :func:`stable_bandwidth`), and
+at 1 kHz with the one-tick delay (limit 51 Hz); at 250 Hz with the delay the limit is 12.8 Hz."""
 DEFAULT_DAMPING = 1.0
 """Damping ratio ζ [1] by default: critically damped, no overshoot of the nominal error dynamics."""
-WORKSPACE_GRID = 5
-"""Points per axis of the workspace-box grid over which M̂ is minimized (interior points, :func:`reflected_inertia`)."""
+WORKSPACE_GRID = 9
+"""Points per axis of the workspace-box lattice M̂ is minimized over (faces included, :func:`reflected_inertia`)."""
 
 
 def check_controller(name: object) -> str:
@@ -106,9 +108,18 @@ def motor_inertia(params: DeltaParams, mass_model: str, p: np.ndarray) -> np.nda
 
 
 def reflected_inertia(params: DeltaParams, mass_model: str = "lumped", grid: int = WORKSPACE_GRID) -> InertiaRange:
-    """The range of M(θ)'s diagonal over interior points of the workspace box (``x_min`` … ``z_max``) that lie in
-    the effective workspace: a ``grid``³ lattice inset by half a cell from each face."""
-    frac = (np.arange(grid) + 0.5) / grid
+    """The range of M(θ)'s diagonal over the workspace box (``x_min`` … ``z_max``): a ``grid``³ lattice that
+    includes the box's faces (1e-9 of the span inside, the box is open), the points of the effective workspace.
+
+    The diagonal is smallest on the box's top face and largest at its lower corners (for the thesis robot
+    with the example motor, 0.69 … 1.90 kg·m²); on the default 9³ lattice the minimum is within 0.3 % of the
+    minimum over 20,000 random points of the box (a test checks it).
+
+    Raises:
+        InvalidParametersError: no lattice point in the effective workspace.
+    """
+    frac = np.linspace(0.0, 1.0, grid)
+    frac[0], frac[-1] = 1e-9, 1.0 - 1e-9
     axes = [lo + frac * (hi - lo) for lo, hi in ((params.x_min, params.x_max), (params.y_min, params.y_max),
                                                  (params.z_min, params.z_max))]
     points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
