@@ -26,6 +26,16 @@ run, so the table prints them side by side.
   open-loop replay of thesis trajectory 1 (distributed model, 1e-4 s), stepped by ``mujoco.rollout``
   (the library's path) and by a plain Python ``mj_step`` loop with the same controls (the path it
   replaced); ``mujoco_mj_step_us`` is the C cost of one step alone, the floor of either.
+* ``control_step_us``: computed-torque's compute per tick (its ``step``, median over a closed-loop run of
+  thesis trajectory 1 at 1 kHz on the nominal plant), and its split, each timed alone on the run's
+  logged encoder states: ``control_step_filter_us`` (the reference lookup and the differenced-error rate),
+  ``control_step_kinematics_us`` (FK and the closure-consistent joint state), ``control_step_rnea_us``
+  (the one ``pin.rnea``), ``control_step_solve_us`` (the virtual-work projection to motor torques);
+  ``control_vectorized_id_us`` is the same inverse dynamics of one state through the library's
+  vectorized path (FK, joint_motion, the structured solver), the alternative a tick would otherwise take.
+  ``control_step_pd_us``, ``control_step_pd_gravity_us``, ``control_step_pd_feedforward_us``: the other
+  controllers' medians in the same run. ``control_tick_us``: wall time per tick of the whole loop at the
+  default plant step (10 MuJoCo steps per tick), ``control_tick_coarse_us`` at the validation's 1e-3 s.
 """
 
 from __future__ import annotations
@@ -190,6 +200,7 @@ def measure(repeats: int) -> dict[str, float]:
     out["workspace_1deg_peak_mb"] = one["peak_mb"]
     out.update(cycle_run(repeats))
     out.update(mujoco_run(repeats))
+    out.update(control_run(repeats))
     return out
 
 
@@ -234,6 +245,67 @@ def mujoco_run(repeats: int) -> dict[str, float]:
             "mujoco_loop_steps_per_s": sched.steps / t_loop, "mujoco_mj_step_us": t_step / sched.steps * 1e6}
 
 
+def control_run(repeats: int) -> dict[str, float]:
+    """The controllers' compute per tick in closed-loop runs, and computed-torque's split (see the docstring)."""
+    from delta_pin import MotorParams, forward_kinematics, jacobians, joint_motion
+    from delta_pin.sim.motion_control import ControlOptions, run_control
+
+    motor = MotorParams.example()
+    robot = motor.apply_to(DeltaParams())
+    traj = builtin_trajectory(1, robot)
+    out: dict[str, float] = {}
+    ticks = []
+    for _ in range(max(1, repeats // 2)):
+        start = time.perf_counter()
+        runs = run_control(traj, "all", motor)
+        ticks.append((time.perf_counter() - start) / (4 * len(runs["pd"].tau)))
+    keys = (("computed-torque", "control_step_us"), ("pd", "control_step_pd_us"),
+            ("pd-gravity", "control_step_pd_gravity_us"), ("pd-feedforward", "control_step_pd_feedforward_us"))
+    for name, key in keys:
+        out[key] = runs[name].summary()["step_time_us"]
+    start = time.perf_counter()
+    coarse = run_control(traj, "all", motor, ControlOptions(timestep=1e-3, log_acceleration=False))
+    out["control_tick_us"] = statistics.median(ticks) * 1e6
+    out["control_tick_coarse_us"] = (time.perf_counter() - start) / (4 * len(coarse["pd"].tau)) * 1e6
+    # the split, on the run's own measured states: each part timed over every tick, repeated
+    from delta_pin.dynamics import delta_model
+    from delta_pin.sim.servo import ErrorRate
+    from delta_pin.sim.tick_dynamics import TickDynamics
+
+    run = runs["computed-torque"]
+    theta = run.theta_measured.tolist()
+    ref, rate_ref = run.theta_ref.tolist(), run.reference.theta_dot.tolist()
+    acc = run.reference.theta_ddot.tolist()
+    tick = TickDynamics(delta_model(robot, "lumped"))
+    rate = ErrorRate(run.reference.period)
+    n = len(theta)
+    est = [rate.update(ref[k], rate_ref[k], theta[k])[2] for k in range(n)]
+
+    def filter_part():
+        for k in range(n):
+            rate.update(ref[k], rate_ref[k], theta[k])
+
+    def kinematics_part():
+        for k in range(n):
+            tick.state(theta[k], est[k], acc[k])
+
+    tick.state(theta[0], est[0], acc[0])
+    b = tick.rnea()
+    out["control_step_filter_us"] = median_time(filter_part, repeats) / n * 1e6
+    out["control_step_kinematics_us"] = median_time(kinematics_part, repeats) / n * 1e6
+    out["control_step_rnea_us"] = median_time(lambda: [tick.rnea() for _ in range(n)], repeats) / n * 1e6
+    out["control_step_solve_us"] = median_time(lambda: [tick.project(b) for _ in range(n)], repeats) / n * 1e6
+    def vectorized_one():
+        th = np.array(theta[100])
+        p = forward_kinematics(robot, th)
+        j_x, j_theta = jacobians(robot, p, th)
+        v = np.linalg.solve(j_x, j_theta * np.array(est[100]))
+        return torques(robot, joint_motion(robot, p[None], v[None], np.zeros((1, 3))), "pinocchio")
+
+    out["control_vectorized_id_us"] = median_time(lambda: [vectorized_one() for _ in range(50)], repeats) / 50 * 1e6
+    out["control_ticks"] = n
+    return out
+
 
 def table(r: dict[str, float]) -> str:
     rows = [
@@ -261,6 +333,19 @@ def table(r: dict[str, float]) -> str:
         ("MuJoCo replay, Python mj_step loop", f"{r['mujoco_loop_steps_per_s']:.0f} steps/s", ""),
         ("MuJoCo mj_step alone (C floor)", f"{r['mujoco_mj_step_us']:.1f} µs/step",
          f"at most {1e6 / r['mujoco_mj_step_us'] / r['mujoco_loop_steps_per_s']:.2f}× the loop by leaving Python"),
+        ("control: computed-torque step (median)", f"{r['control_step_us']:.1f} µs/tick",
+         f"target ≤ 30; {r['control_step_us'] / r['rnea_us']:.1f}× a bare pin.rnea call"),
+        ("  split: filter (reference, error rate)", f"{r['control_step_filter_us']:.1f} µs/tick", ""),
+        ("  split: kinematics (FK, joint state)", f"{r['control_step_kinematics_us']:.1f} µs/tick", ""),
+        ("  split: rnea", f"{r['control_step_rnea_us']:.1f} µs/tick", ""),
+        ("  split: solve (projection to motors)", f"{r['control_step_solve_us']:.1f} µs/tick", ""),
+        ("control: the same ID, vectorized path", f"{r['control_vectorized_id_us']:.0f} µs/state",
+         f"{r['control_vectorized_id_us'] / r['control_step_us']:.0f}× the tick's float path"),
+        ("control: pd / pd-gravity / pd-feedforward step",
+         f"{r['control_step_pd_us']:.1f} / {r['control_step_pd_gravity_us']:.1f} / "
+         f"{r['control_step_pd_feedforward_us']:.1f} µs", ""),
+        ("control: loop per tick, 1e-4 s plant step", f"{r['control_tick_us']:.0f} µs/tick",
+         f"10 mj_steps + a controller; {r['control_tick_coarse_us']:.0f} µs at the validation's 1e-3 s"),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]

@@ -297,8 +297,9 @@ def run_loop(name: str, reference: TickReference, controller: Controller, plants
             qpos, qvel = d.qpos.tolist(), d.qvel.tolist()
             th = [qpos[i] for i in motor_q]
             reading = [floor(x / count) * count for x in th]
+            state = MotorState(theta=np.array(reading))
             t0 = clock()
-            out = controller.step(k * period, MotorState(theta=np.array(reading)))
+            out = controller.step(k * period, state)
             step_time.append(clock() - t0)
             cmd = [float(x) for x in (out if pending is None else pending)]
             if delay:

@@ -148,7 +148,10 @@ class TickDynamics:
             sx, sy, sz = px - rho * cu, py - rho * su, pz + L1 * s1
             s_u = sx * cu + sy * su
             legs.append((sx, sy, sz, s_u, c1, s1, -L1 * (s_u * s1 + sz * c1), -L1 * (s_u * c1 - sz * s1)))
-        (ax_, ay_, az_, *_), (bx, by, bz, *_), (cx, cy, cz, *_) = legs
+        leg_a, leg_b, leg_c = legs
+        ax_, ay_, az_ = leg_a[0], leg_a[1], leg_a[2]
+        bx, by, bz = leg_b[0], leg_b[1], leg_b[2]
+        cx, cy, cz = leg_c[0], leg_c[1], leg_c[2]
         # the rows s_i: A⁻¹ has the columns (s_j × s_k)/det
         r0x, r0y, r0z = by * cz - bz * cy, bz * cx - bx * cz, bx * cy - by * cx
         r1x, r1y, r1z = cy * az_ - cz * ay_, cz * ax_ - cx * az_, cx * ay_ - cy * ax_
@@ -157,14 +160,15 @@ class TickDynamics:
         if not abs(det) > DET_JX_TOL * L2**3:
             raise SingularConfigurationError(f"J_x is singular at motor angles {format_point(theta)} rad (det J_x = "
                                              f"{det / L2**3:.3g}, |det J_x| ≤ {DET_JX_TOL:.3g})", None, det / L2**3)
-        h0, h1, h2 = legs[0][6] * theta_dot[0], legs[1][6] * theta_dot[1], legs[2][6] * theta_dot[2]
+        ha, hb, hc = leg_a[6], leg_b[6], leg_c[6]
+        h0, h1, h2 = ha * theta_dot[0], hb * theta_dot[1], hc * theta_dot[2]
         vx = (h0 * r0x + h1 * r1x + h2 * r2x) / det
         vy = (h0 * r0y + h1 * r1y + h2 * r2y) / det
         vz = (h0 * r0z + h1 * r1z + h2 * r2z) / det
         # ṡ = v − E′·θ̇; the closures' second derivative s·a = h·θ̈ + k·θ̇² − |ṡ|²
         sdot, rhs = [], []
-        for (cu, su), (*_, c1, s1, h, k), td, tdd in zip(self._axes, legs, theta_dot, theta_ddot,
-                                                               strict=True):
+        for (cu, su), (_, _, _, _, c1, s1, h, k), td, tdd in zip(self._axes, legs, theta_dot, theta_ddot,
+                                                                   strict=True):
             e1u = L1 * s1 * td  # −E′·θ̇ along u and z: L1·θ̇·(sθ, cθ)
             dx, dy, dz = vx + e1u * cu, vy + e1u * su, vz + L1 * c1 * td
             sdot.append((dx, dy, dz))
@@ -177,33 +181,33 @@ class TickDynamics:
         vs: list[float] = []
         as_: list[float] = []
         cols = []
-        for i, ((cu, su), (sx, sy, sz, s_u, c1, s1, _, _), (dx, dy, dz)) in enumerate(
-                zip(self._axes, legs, sdot, strict=True)):
+        inv_l2 = 1.0 / L2
+        for i, ((cu, su), (sx, sy, sz, s_u, c1, s1, _, _), (dx, dy, dz), th, td, tdd) in enumerate(
+                zip(self._axes, legs, sdot, theta, theta_dot, theta_ddot, strict=True)):
             s_w = sy * cu - sx * su
             inv = 1.0 / sqrt(s_u * s_u + s_w * s_w + sz * sz)
-            fu, sb, fd = s_u * inv, s_w * inv, -sz * inv  # the unit forearm vector; sin β = f·w
+            fu, sb, fd = s_u * inv, s_w * inv, -sz * inv  # the unit forearm vector (leg frame u, w, −z); sin β = f·w
             cb = sqrt(fu * fu + fd * fd)  # cos β ≥ 0
             if not cb > _COS_BETA_TOL:
                 raise SingularConfigurationError(f"leg {i + 1}'s forearm lies along its shaft at motor angles "
                                                  f"{format_point(theta)} rad (cos β = {cb:.3g})", None, cb)
-            cp, sp = fu / cb, fd / cb  # ψ = atan2(f·d, f·u)
+            inv_cb = 1.0 / cb
+            cp, sp = fu * inv_cb, fd * inv_cb  # ψ = atan2(f·d, f·u)
             # leg frame: ṡ = L2·(ψ̇·cβ·g′(ψ) + β̇·(−sβ·g(ψ) + cβ·w)), g = (cψ, 0, −sψ), g′ = (−sψ, 0, −cψ)
-            l2cb = L2 * cb
-            psid = -((dx * cu + dy * su) * sp + dz * cp) / l2cb
-            bd = (dy * cu - dx * su) / l2cb
-            # s̈ = a − Ë, Ë = E″·θ̇² + E′·θ̈ (leg frame E′ = L1·(−sθ, 0, −cθ), E″ = L1·(−cθ, 0, sθ))
-            th, td, tdd = theta[i], theta_dot[i], theta_ddot[i]
+            inv_l2cb = inv_cb * inv_l2
+            psid = -((dx * cu + dy * su) * sp + dz * cp) * inv_l2cb
+            bd = (dy * cu - dx * su) * inv_l2cb
+            # s̈ = a − Ë, Ë = E″·θ̇² + E′·θ̈ (leg frame E′ = L1·(−sθ, 0, −cθ), E″ = L1·(−cθ, 0, sθ)), and
+            # R = s̈/L2 − drift with drift = −cβ·g·(ψ̇² + β̇²) − 2sβ·ψ̇β̇·g′ − sβ·β̇²·w (cβ·g = (f_u, 0, −f_d))
             td2 = td * td
-            # R = s̈/L2 − drift, drift = −cβ·g·(ψ̇² + β̇²) − 2sβ·ψ̇β̇·g′ − sβ·β̇²·w
             w2, pb2 = psid * psid + bd * bd, 2.0 * sb * psid * bd
-            ru = (ax * cu + ay * su + L1 * (c1 * td2 + s1 * tdd)) / L2 + cb * cp * w2 - pb2 * sp
-            rw = (ay * cu - ax * su) / L2 + sb * bd * bd
-            rz = (az - L1 * (s1 * td2 - c1 * tdd)) / L2 - cb * sp * w2 - pb2 * cp
-            psi = atan2(fd, fu)
-            qs += (th, psi - th, atan2(sb, cb))
+            ru = (ax * cu + ay * su + L1 * (c1 * td2 + s1 * tdd)) * inv_l2 + fu * w2 - pb2 * sp
+            rw = (ay * cu - ax * su) * inv_l2 + sb * bd * bd
+            rz = (az - L1 * (s1 * td2 - c1 * tdd)) * inv_l2 - fd * w2 - pb2 * cp
+            qs += (th, atan2(fd, fu) - th, atan2(sb, cb))
             vs += (td, psid - td, bd)
-            as_ += (tdd, -(ru * sp + rz * cp) / cb - tdd, rw / cb)
-            cols.append((cu, su, c1, s1, l2cb, cp, sp))
+            as_ += (tdd, -(ru * sp + rz * cp) * inv_cb - tdd, rw * inv_cb)
+            cols.append((cu, su, c1, s1, L2 * cb, cp, sp))
         qs += (px, py, pz)
         vs += (vx, vy, vz)
         as_ += (ax, ay, az)
@@ -215,8 +219,8 @@ class TickDynamics:
         self.q, self.v, self.a = q, v, a
         self._legs = cols
         # the platform velocity per unit motor rate, J_k = h_k·(k-th column of J_x⁻¹ scaled): for :meth:`project`
-        self._jac = [(legs[k][6] * rx / det, legs[k][6] * ry / det, legs[k][6] * rz / det)
-                     for k, (rx, ry, rz) in enumerate(((r0x, r0y, r0z), (r1x, r1y, r1z), (r2x, r2y, r2z)))]
+        ha, hb, hc = ha / det, hb / det, hc / det
+        self._jac = [(ha * r0x, ha * r0y, ha * r0z), (hb * r1x, hb * r1y, hb * r1z), (hc * r2x, hc * r2y, hc * r2z)]
 
     # ------------------------------------------------------------------ the torques
     def project(self, b: np.ndarray) -> list[float]:
