@@ -51,7 +51,10 @@ from .model import DeltaModel
 from .motion import Motion
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
+from .sim.motion_control import ControlOptions, run_control
 from .sim.replay import Replay, replay
+from .sim.sampled_loop import ControlRun, PlantSpec
+from .sim.time_scaled import TimeScaled
 from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
 from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
@@ -61,6 +64,8 @@ __all__ = [
     "MASS_MODELS",
     "METHODS",
     "ClosedLoopForces",
+    "ControlOptions",
+    "ControlRun",
     "ConvergenceError",
     "Cycle",
     "CycleTask",
@@ -77,9 +82,11 @@ __all__ = [
     "Motion",
     "MotorParams",
     "PlanarPath",
+    "PlantSpec",
     "Replay",
     "SingularConfigurationError",
     "SolverOptions",
+    "TimeScaled",
     "Trajectory",
     "UnreachableError",
     "UsableBox",
@@ -108,6 +115,7 @@ __all__ = [
     "pick_place_path",
     "plan_cycle",
     "replay",
+    "run_control",
     "sample_line",
     "thesis_adams",
     "thesis_ros",

@@ -127,7 +127,9 @@ def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Mo
     # check the fraction before the planning's second or so
     TimeScaled.check_fraction(fraction)
     cycle = plan_cycle(params, motor, task, options=SolverOptions(mass_model=args.mass_model))
-    return TimeScaled(cycle, fraction), f"cycle at {fraction:g} of minimum time ({cycle.cycle_time:.4f} s)", motor
+    slowed = TimeScaled(cycle, fraction)
+    return slowed, (f"cycle at {fraction:g} of its minimum-time speed ({slowed.duration:.4f} s; minimum "
+                    f"{cycle.cycle_time:.4f} s)"), motor
 
 
 def run(args: argparse.Namespace) -> int:

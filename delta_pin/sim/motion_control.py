@@ -45,7 +45,7 @@ class ControlOptions:
     """How the loop runs (SI; rates in Hz).
 
     Attributes:
-        rate_hz: controller rate; bandwidth_hz, damping: the gains' (:func:`~delta_pin.sim.servo.servo_gains`);
+        rate_hz: controller rate; bandwidth_hz, damping: the gains' (:class:`~delta_pin.sim.servo.ServoGains`);
         delay_ticks: 0, or 1 for a one-tick computation delay; encoder_bits: counts per motor turn 2^bits;
         mass_model: the controller's model; plant: what the plant is (:class:`PlantSpec`);
         timestep: the plant's longest MuJoCo step [s] (each tick is cut into equal steps no longer);

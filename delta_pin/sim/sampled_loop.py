@@ -265,6 +265,9 @@ def run_loop(name: str, reference: TickReference, controller: Controller, plants
     for eng in engines:
         eng.mujoco.mj_resetData(eng.model, eng.data)
     period, ticks = reference.period, reference.ticks
+    if controller.period is not None and abs(controller.period - period) > 1e-9 * period:
+        raise InvalidParametersError(f"the controller ticks every {controller.period:g} s, the reference every "
+                                     f"{period:g} s", "period", controller.period)
     segment = reference.segment.tolist()
     delay = int(getattr(controller, "delay_ticks", 0))
     peak, speed = float(motor.joint_peak_torque), float(motor.joint_no_load_speed)

@@ -14,7 +14,7 @@ to hold until the next tick (:func:`make_controller`):
 
 with e = θ_ref − θ (θ the encoder angles) at the tick.
 
-**Gains** from a closed-loop bandwidth f [Hz] and damping ζ (:func:`servo_gains`): with ω = 2πf, the
+**Gains** from a closed-loop bandwidth f [Hz] and damping ζ (:class:`ServoGains`): with ω = 2πf, the
 PD loops get K_p = M̂·ω², K_d = 2ζω·M̂ per motor, M̂ the joint-space inertia reflected to the motors
 (the diagonal of M(θ) in motor coordinates, for the controller's robot and mass model);
 computed-torque gets K_p = ω², K_d = 2ζω on the acceleration (its inverse dynamics supplies M(θ)).
@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.dispatch import delta_model, torques
-from ..errors import InvalidParametersError, as_real
+from ..errors import InvalidParametersError
 from ..kinematics import jacobians, joint_motion
 from ..limits import in_effective_workspace
 from ..params import DeltaParams
@@ -223,27 +223,6 @@ class ServoGains:
         """The PD loops' natural frequency over the workspace [Hz]: f·√(M̂/max M_ii) … f."""
         return self.bandwidth_hz * float(np.min(np.sqrt(self.inertia.minimum / self.inertia.maximum))), \
             self.bandwidth_hz
-
-
-def servo_gains(params: DeltaParams, mass_model: str, bandwidth_hz: float = DEFAULT_BANDWIDTH_HZ,
-                damping: float = DEFAULT_DAMPING, rate_hz: float = 1000.0, delay_ticks: int = 0) -> ServoGains:
-    """Gains for the robot ``params`` (the controller's model) at a bandwidth [Hz], damping [1] and rate [Hz].
-
-    Raises:
-        InvalidParametersError: a rate, bandwidth or damping that is not finite and > 0, a delay other
-            than 0 or 1 tick, or gains the sampled loop cannot be stable with (:func:`check_sampled_stability`).
-    """
-    for name, value, unit in (("rate", rate_hz, "Hz"), ("bandwidth", bandwidth_hz, "Hz"), ("damping", damping, "")):
-        x = as_real(value, name, unit)
-        if not (math.isfinite(x) and x > 0.0):
-            raise InvalidParametersError(f"{name} must be a finite number > 0{' ' + unit if unit else ''}, got {value}",
-                                         name, value)
-    if delay_ticks not in (0, 1) or isinstance(delay_ticks, bool):
-        raise InvalidParametersError(f"the computation delay must be 0 or 1 tick, got {delay_ticks!r}", "delay",
-                                     delay_ticks)
-    radius = check_sampled_stability(float(bandwidth_hz), float(damping), float(rate_hz), delay_ticks)
-    return ServoGains(float(bandwidth_hz), float(damping), float(rate_hz), int(delay_ticks),
-                      reflected_inertia(params, mass_model), radius)
 
 
 # ---------------------------------------------------------------------------- the velocity estimate
