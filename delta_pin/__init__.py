@@ -62,10 +62,13 @@ from .motion import Motion
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
 from .sim.controllers import FeedForward, PDController
+from .sim.motion_control import ControlOptions, run_control
 from .sim.mujoco_engine import inverse_agreement
 from .sim.mujoco_loop import simulate
 from .sim.replay import Replay, replay
+from .sim.sampled_loop import ControlRun, PlantSpec
 from .sim.stability import fitted_growth_rate
+from .sim.time_scaled import TimeScaled
 from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
 from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
@@ -75,6 +78,8 @@ __all__ = [
     "MASS_MODELS",
     "METHODS",
     "ClosedLoopForces",
+    "ControlOptions",
+    "ControlRun",
     "ConvergenceError",
     "Cycle",
     "CycleTask",
@@ -96,10 +101,12 @@ __all__ = [
     "MotorParams",
     "PDController",
     "PlanarPath",
+    "PlantSpec",
     "Replay",
     "RobotStates",
     "SingularConfigurationError",
     "SolverOptions",
+    "TimeScaled",
     "Trajectory",
     "UnreachableError",
     "UsableBox",
@@ -137,6 +144,7 @@ __all__ = [
     "pick_place_path",
     "plan_cycle",
     "replay",
+    "run_control",
     "sample_line",
     "simulate",
     "states_from_motion",

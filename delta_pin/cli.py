@@ -26,7 +26,20 @@ from typing import NoReturn
 import numpy as np
 
 from . import __version__
-from .commands import UsageError, cycle, design, mjcf, record, ros_package, torques, urdf, validate, view, workspace
+from .commands import (
+    UsageError,
+    control,
+    cycle,
+    design,
+    mjcf,
+    record,
+    ros_package,
+    torques,
+    urdf,
+    validate,
+    view,
+    workspace,
+)
 from .errors import DeltaPinError
 
 PROG = "delta-pin"
@@ -37,7 +50,7 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, design, ros_package, record)
+SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, control, design, ros_package, record)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 
