@@ -43,7 +43,7 @@ from typing import Literal, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import InvalidParametersError, as_real
+from .errors import InvalidParametersError, as_float_array, as_real
 from .kinematics import JointMotion
 from .params import DeltaParams
 
@@ -95,7 +95,7 @@ class Motion(Protocol):
 
 def check_side(side: str) -> Side:
     """``side`` if it is one of :data:`SIDES`, else :class:`InvalidParametersError`."""
-    if side not in SIDES:
+    if not isinstance(side, str) or side not in SIDES:
         raise InvalidParametersError(f"side must be 'right' or 'left', got {side!r}", "side", side)
     return "left" if side == "left" else "right"
 
@@ -247,8 +247,14 @@ class MotionSamples:
 
 
 def sample(motion: Motion, t: ArrayLike, side: str = "right") -> MotionSamples:
-    """``motion`` at times t (N,) [s] on ``side`` at a switch, with each sample's stretch and segment."""
-    t = np.atleast_1d(np.asarray(t, dtype=float))
+    """``motion`` at times t (N,) [s] on ``side`` at a switch, with each sample's stretch and segment.
+
+    Raises:
+        InvalidParametersError: t not a (N,) array of numbers (a scalar is one sample).
+    """
+    t = np.atleast_1d(as_float_array(t, "t"))
+    if t.ndim != 1:
+        raise InvalidParametersError(f"t must be a 1-D array of times (N,) [s], got shape {t.shape}", "t", t.shape)
     switches = motion.switch_times
     stretch = stretch_of(switches, t, side)
     return MotionSamples(t=t, joints=motion.evaluate(t, side), stretch=stretch,

@@ -17,10 +17,11 @@ in-process in a scratch directory, and the contract is asserted:
 So that a valid run stays short, every run gets a resource budget of at most 20 000 samples and 0.5 GB
 (``--max-samples``/``--max-memory-gb``, for the subcommands that take them; hostile values of those
 two are drawn too), and ``view`` always writes ``--html`` (the live viewer plays until Ctrl-C by
-design). ``validate``'s smallest run needs more than 20 000 samples, so it is fuzzed up to its refusal.
+design). ``validate``'s and ``design``'s smallest runs need more than 20 000 samples, so they are
+fuzzed up to their refusal.
 
 Examples per subcommand: 25 in CI; run it long with ``DELTA_PIN_FUZZ_EXAMPLES``, e.g.
-``DELTA_PIN_FUZZ_EXAMPLES=1500 python -m pytest tests/test_cli_fuzz.py`` (7 subcommands: 10 500
+``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/test_cli_fuzz.py`` (11 subcommands: 11 000
 examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
 """
 
@@ -87,7 +88,8 @@ FIXTURES = {  # name → content (None: a directory, "FIFO": a named pipe); no o
     "fifo": "FIFO",
 }
 OUTPUT_NAMES = ["out.csv", "out.png", "out.svg", "out.pdf", "out.npz", "out.html", "out.xml", "out.urdf",
-                "out.mjcf", "out.json", "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
+                "out.mjcf", "out.json", "out.mcap", "out.db3", "out.toml", "bag",
+                "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
                 "missing/x.csv", "notes.txt/x.png", "fifo", "/nonexistent/x.png", "robot.toml", ".", ""]
 PATH = st.one_of(st.sampled_from([*FIXTURES, *OUTPUT_NAMES, *(["/sys/x.csv", "/sys/out.png"] if AS_ROOT else [])]),
                  st.text(st.sampled_from("abcxyz019._-"), min_size=1, max_size=10).filter(lambda s: ".." not in s))
@@ -118,7 +120,7 @@ GENTLE = {  # plausible values of the known options: mutations of a valid run th
     "float": st.one_of(st.floats(1e-3, 2.0).map(lambda v: f"{v:.3g}"), st.sampled_from(["0.5", "1", "2", "10", "30"])),
     "int": st.integers(1, 60).map(str),
     "path": st.sampled_from(["out.csv", "out.png", "out.svg", "out.npz", "out.html", "out.xml", "out.urdf",
-                             "robot.toml", "motor.toml", "DIR/inner.png", "val"]),
+                             "out.mcap", "out.db3", "out.toml", "robot.toml", "motor.toml", "DIR/inner.png", "val"]),
 }
 
 
@@ -184,7 +186,14 @@ VALID = {  # a valid invocation of each known subcommand within the fuzz's budge
     "validate": ["validate", "--out", "val", "--trajectories", "1", "--quiet"],
     "cycle": ["cycle", "--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6", "--points", "40",
               "--json", "-o", "out.csv"],
+    "control": ["control", "--trajectory", "1", "--controller", "pd", "--timestep", "1e-3", "--hold", "0.02",
+                "--json", "-o", "out.csv"],
+    "design": ["design", "--trials", "1", "--json", "-o", "out.csv"],
+    "ros-package": ["ros-package", "pkg"],
+    "record": ["record", "--trajectory", "3", "--dt", "0.01", "-o", "out.mcap"],
 }
+REFUSED_BY_THE_BUDGET = {"validate", "design"}
+"""Valid invocations whose smallest run needs more than the fuzz's budget: fuzzed up to their refusal."""
 
 
 @st.composite
@@ -345,7 +354,7 @@ def test_the_valid_invocations_are_valid(name):
         dests = {a.dest for a in options(PARSERS[name])}
         budget = ["--max-samples", str(MAX_SAMPLES), "--max-memory-gb", "0.5"] if "max_samples" in dests else []
         result = box.check([*VALID[name], *budget])
-        if name == "validate":  # its smallest run is more than the fuzz's budget: refused, in one line
+        if name in REFUSED_BY_THE_BUDGET:  # its smallest run is more than the fuzz's budget: refused, in one line
             assert result.code == 2 and "more than the budget of 20,000" in result.err
         else:
             assert result.code == 0, result.err

@@ -99,13 +99,14 @@ def test_control_command_csv_json_and_plot(tmp_path, capsys):
                 "saturated_fraction", "step_time_us"} <= set(r)
         assert len(r["peak_torque_Nm"]) == 3 and r["step_time_us"] > 0
     header = out.read_text().splitlines()[0].split(",")
-    assert header[:7] == ["t", "x_ref", "y_ref", "z_ref", "theta_ref1", "theta_ref2", "theta_ref3"]
-    assert "computed-torque_ax" in header and "pd_tau_cmd3" in header and len(header) == 7 + 4 * 18
+    assert header[:7] == ["t_s", "x_ref_m", "y_ref_m", "z_ref_m", "motor_ref1_rad", "motor_ref2_rad",
+                          "motor_ref3_rad"]
+    assert "computed-torque_ax_m_s2" in header and "pd_tau_cmd3_Nm" in header and len(header) == 7 + 4 * 18
     data = np.loadtxt(out, delimiter=",", skiprows=1)
     col = {name: k for k, name in enumerate(header)}
-    err = np.hypot(np.hypot(data[:, col["computed-torque_x"]] - data[:, col["x_ref"]],
-                            data[:, col["computed-torque_y"]] - data[:, col["y_ref"]]),
-                   data[:, col["computed-torque_z"]] - data[:, col["z_ref"]])
+    err = np.hypot(np.hypot(data[:, col["computed-torque_x_m"]] - data[:, col["x_ref_m"]],
+                            data[:, col["computed-torque_y_m"]] - data[:, col["y_ref_m"]]),
+                   data[:, col["computed-torque_z_m"]] - data[:, col["z_ref_m"]])
     # the JSON's maximum also sees the run's last state, which has no row (no torque follows it)
     assert err.max() <= summary["controllers"]["computed-torque"]["max_error_m"] * (1 + 1e-12)
     assert np.allclose(np.diff(data[:, 0]), 1e-3)
@@ -118,24 +119,24 @@ def test_control_command_table_for_one_controller(tmp_path, capsys):
                  "--hold", "0.05"]) == 0
     text = capsys.readouterr().out
     assert "trajectory 5" in text and text.splitlines()[2].startswith("pd ")
-    assert out.read_text().splitlines()[0].split(",")[7:10] == ["x", "y", "z"]
+    assert out.read_text().splitlines()[0].split(",")[7:10] == ["x_m", "y_m", "z_m"]
 
 
 @pytest.mark.parametrize("args, fragment", [
-    (["--trajectory", "1", "--rate", "0"], "rate must be a finite number > 0"),
-    (["--trajectory", "1", "--rate", "-100"], "rate must be a finite number > 0"),
+    (["--trajectory", "1", "--rate", "0"], "--rate must lie in (0, 1e+06] Hz, got 0 Hz"),
+    (["--trajectory", "1", "--rate", "-100"], "--rate must lie in (0, 1e+06] Hz, got -100 Hz"),
     (["--trajectory", "1", "--bandwidth", "600"], "below half the controller rate"),
     (["--trajectory", "1", "--bandwidth", "40", "--rate", "250"], "largest stable bandwidth"),
-    (["--trajectory", "1", "--friction", "-0.5", "2"], "viscous friction must be a finite number ≥ 0"),
-    (["--trajectory", "1", "--friction", "0.5", "-2"], "coulomb friction must be a finite number ≥ 0"),
+    (["--trajectory", "1", "--friction", "-0.5", "2"], "--friction VISCOUS must lie in [0, 1e+06] N·m·s/rad"),
+    (["--trajectory", "1", "--friction", "0.5", "-2"], "--friction COULOMB must lie in [0, 1e+06] N·m"),
     (["--trajectory", "1", "--controller", "pid"], "invalid choice: 'pid'"),
     (["--cycle", "--payload", "100"], "too weak to hold"),
-    (["--cycle", "--rate-fraction", "1.5"], "rate fraction must lie in (0, 1]"),
+    (["--cycle", "--rate-fraction", "1.5"], "--rate-fraction must lie in (0, 1], got 1.5"),
     (["--trajectory", "9"], "trajectory"),
     (["--trajectory", "1", "--payload", "1"], "--payload applies only to --cycle"),
     ([], "give one of --trajectory N or --cycle"),
     (["--trajectory", "1", "--cycle"], "give one of --trajectory N or --cycle"),
-    (["--trajectory", "1", "--encoder-bits", "0"], "encoder bits"),
+    (["--trajectory", "1", "--encoder-bits", "0"], "--encoder-bits"),
     (["--trajectory", "1", "--payload-error", "-1"], "negative"),
 ])
 def test_control_command_bad_input(tmp_path, capsys, args, fragment):
@@ -154,4 +155,4 @@ def test_control_command_leaves_no_csv_when_the_plot_cannot_be_written(tmp_path,
     out = tmp_path / "t.csv"
     assert main(["control", "--trajectory", "1", "--controller", "pd", "-o", str(out), "--plot",
                  str(tmp_path / "missing" / "t.png"), "--timestep", "1e-3", "--hold", "0.02"]) == 2
-    assert "cannot write" in capsys.readouterr().err and not out.exists()
+    assert "no such directory" in capsys.readouterr().err and not out.exists()  # refused before computing

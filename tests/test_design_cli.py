@@ -136,10 +136,12 @@ def test_an_unreachable_scheduler_is_named(capsys, tmp_path, monkeypatch):
 
 
 def test_a_cylinder_no_design_holds_exits_1_with_the_closest_shortfall(capsys, tmp_path):
+    """A valid study whose answer is no: exit 1 (not a bad input), the trials' CSV written, no best.toml."""
     code, out, err = run(capsys, "design", "--vary", "L1", "--trials", "2", "--batch", "2", *FAST,
                          "--cylinder", "3.0", "0.3", "--storage", f"sqlite:///{tmp_path / 'n.db'}", "--json",
-                         "--best", str(tmp_path / "best.toml"))
+                         "--best", str(tmp_path / "best.toml"), "-o", str(tmp_path / "d.csv"))
     assert code == 1 and json.loads(out)["best"] is None and not (tmp_path / "best.toml").exists()
+    assert len((tmp_path / "d.csv").read_text().splitlines()) == 3  # header + the two trials
     assert "no design in the bounds holds the Ø 3 × 0.3 m cylinder" in err and "is short by" in err
     short = float(err.split("is short by ")[1].split(" m")[0])
     assert math.isfinite(short) and short > 0.3  # no layer holds a 3 m disc: the shortfall exceeds H

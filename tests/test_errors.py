@@ -418,11 +418,92 @@ GROUPS = [
      ("package name",)),
     ("write_package mass_model", lambda x: write_package(scratch() / "pkg", mass_model=x), NOT_NAMES, IPE,
      ("mass model",)),
+    # -- closed-loop control (issue: motion control); the options fail before any plant is built
+    ("ControlOptions rate_hz", lambda x: delta_pin.ControlOptions(rate_hz=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("rate",)),
+    ("ControlOptions bandwidth_hz", lambda x: delta_pin.ControlOptions(bandwidth_hz=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "above half the rate": 600.0}, IPE, ("bandwidth",)),
+    ("ControlOptions damping", lambda x: delta_pin.ControlOptions(damping=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("damping",)),
+    ("ControlOptions delay_ticks", lambda x: delta_pin.ControlOptions(delay_ticks=x),
+     with_(NOT_COUNTS, two=2), IPE, ("delay",)),
+    ("ControlOptions encoder_bits", lambda x: delta_pin.ControlOptions(encoder_bits=x),
+     with_(NOT_COUNTS, zero=0, hundred=100), IPE, ("encoder bits",)),
+    ("ControlOptions mass_model", lambda x: delta_pin.ControlOptions(mass_model=x), NOT_NAMES, IPE, ("mass model",)),
+    ("ControlOptions plant", lambda x: delta_pin.ControlOptions(plant=x), {"str": "adams", "None": None, "dict": {}},
+     IPE, ("plant",)),
+    ("ControlOptions timestep", lambda x: delta_pin.ControlOptions(timestep=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("timestep",)),
+    ("ControlOptions hold", lambda x: delta_pin.ControlOptions(hold=x),
+     NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("hold",)),
+    ("PlantSpec mass_model", lambda x: delta_pin.PlantSpec(mass_model=x),
+     {k: v for k, v in NOT_NAMES.items() if k != "None"}, IPE, ("mass model",)),
+    ("PlantSpec payload_error", lambda x: delta_pin.PlantSpec(payload_error=x), NOT_NUMBERS | NON_FINITE, IPE,
+     ("payload error",)),
+    ("PlantSpec viscous", lambda x: delta_pin.PlantSpec(viscous=x), NOT_NUMBERS | NON_FINITE | {"negative": -1.0},
+     IPE, ("viscous",)),
+    ("PlantSpec coulomb", lambda x: delta_pin.PlantSpec(coulomb=x), NOT_NUMBERS | NON_FINITE | {"negative": -1.0},
+     IPE, ("coulomb",)),
+    ("TimeScaled fraction", lambda x: delta_pin.TimeScaled(trajectory(), x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "above 1": 1.5}, IPE, ("fraction",)),
+    ("TimeScaled motion", lambda x: delta_pin.TimeScaled(x, 0.5), {"str": "abc", "None": None, "int": 3}, IPE,
+     ("motion",)),
+    ("run_control controllers", lambda x: delta_pin.run_control(trajectory(), x, MOTOR),
+     {"unknown": "pid", "None": None, "int": 3, "empty": [], "unknown inside": ["pd", "pid"]}, IPE, ("controller",)),
+    ("run_control options", lambda x: delta_pin.run_control(trajectory(), "pd", MOTOR, x),
+     {"str": "abc", "int": 3, "dict": {}}, IPE, ("options",)),
+    ("run_control motion", lambda x: delta_pin.run_control(x, "pd", MOTOR), {"str": "abc", "None": None}, IPE,
+     ("motion",)),
+    ("FeedForward times", lambda x: delta_pin.FeedForward(x, np.zeros((3, 3))),
+     {"str": "abc", "None": None, "too few": [0.0, 1.0], "2-D": [[0.0]], "nan": [0.0, math.nan, 1.0],
+      "decreasing": [0.2, 0.1, 0.3]}, IPE, ("feed-forward",)),
+    ("FeedForward torque", lambda x: delta_pin.FeedForward([0.0, 0.1, 0.2], x),
+     {"str": "abc", "None": None, "(2, 3)": np.zeros((2, 3)), "nan": np.full((3, 3), math.nan)}, IPE,
+     ("feed-forward",)),
+    ("PDController gains", lambda x: delta_pin.PDController(delta_pin.FeedForward([0.0, 0.1], np.zeros((2, 3))),
+                                                            [0.0, 0.1], np.zeros((2, 3)), np.zeros((2, 3)), x),
+     {"str": "abc", "one": (1.0,), "nan": (math.nan, 1.0), "negative": (-1.0, 1.0), "None": None}, IPE,
+     ("pd", "gains")),
+    ("PDController feed_forward", lambda x: delta_pin.PDController(x, [0.0, 0.1], np.zeros((2, 3)), np.zeros((2, 3))),
+     {"str": "abc", "None": None, "array": np.zeros((2, 3))}, IPE, ("feed_forward",)),
+    ("PDController theta_ref", lambda x: delta_pin.PDController(delta_pin.FeedForward([0.0, 0.1], np.zeros((2, 3))),
+                                                                [0.0, 0.1], x, np.zeros((2, 3))),
+     {"str": "abc", "(3, 3)": np.zeros((3, 3)), "None": None}, IPE, ("reference",)),
+    ("motion_torques t", lambda x: delta_pin.motion_torques(trajectory(), x),
+     {"str": "abc", "None": None, "nan": [math.nan], "before": [-1.0], "2-D": [[0.0, 0.1]], "after": [1e3],
+      "dict": {}}, IPE, ("t", "time")),
+    ("motion_torques method", lambda x: delta_pin.motion_torques(trajectory(), [0.0], x), NOT_NAMES, IPE,
+     ("method",)),
+    ("motion_torques side", lambda x: delta_pin.motion_torques(trajectory(), [0.0], side=x), NOT_NAMES, IPE,
+     ("side",)),
+    # -- workspace helpers (bad-input issue: importable from delta_pin)
+    ("workspace_cost cell_m", lambda x: delta_pin.workspace_cost(THESIS, x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0},
+     IPE, ("cell_m",)),
+    ("workspace_cost workers", lambda x: delta_pin.workspace_cost(THESIS, 0.1, x),
+     {"str": "abc", "zero": 0, "negative": -1, "fraction": 1.5, "bool": True}, IPE, ("workers",)),
+    ("estimate_volume cell_m", lambda x: delta_pin.estimate_volume(THESIS, x), NOT_NUMBERS | NON_FINITE, IPE,
+     ("cell_m",)),
+    ("evaluate_grid workers", lambda x: delta_pin.evaluate_grid(THESIS.replace(theta1_step_deg=30.0), workers=x),
+     {"str": "abc", "zero": 0, "negative": -1, "fraction": 1.5}, IPE, ("workers",)),
+    ("evaluate_grid progress", lambda x: delta_pin.evaluate_grid(THESIS.replace(theta1_step_deg=30.0), workers=1,
+                                                                 progress=x), {"str": "abc", "int": 3}, IPE,
+     ("progress",)),
+    ("largest_box cell_m", lambda x: delta_pin.largest_box(THESIS, x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE,
+     ("cell_m",)),
+    ("largest_cylinder cell_m", lambda x: delta_pin.largest_cylinder(THESIS, x), NOT_NUMBERS | NON_FINITE, IPE,
+     ("cell_m",)),
 ]
 MUJOCO_ROWS = [
     # MujocoDelta needs MuJoCo before it checks the mass model: without it the call is a MissingDependencyError.
     ("mujoco inverse_torques mass_model", lambda x: mujoco_engine.inverse_torques(THESIS, motion(), x), NOT_NAMES,
      IPE, ("mass model",)),
+    ("inverse_agreement mass_model", lambda x: delta_pin.inverse_agreement(THESIS, trajectory(), x), NOT_NAMES, IPE,
+     ("mass model",)),
+    ("inverse_agreement reference", lambda x: delta_pin.inverse_agreement(THESIS, trajectory(), "lumped", x),
+     {"str": "abc", "(2, 3)": np.zeros((2, 3)), "nan": np.full((len(trajectory()), 3), math.nan)}, IPE,
+     ("reference",)),
+    ("inverse_agreement trajectory", lambda x: delta_pin.inverse_agreement(THESIS, x, "lumped"),
+     {"str": "abc", "None": None}, IPE, ("trajectory",)),
 ]
 
 
@@ -463,11 +544,13 @@ def test_the_table_covers_every_public_callable():
     not_fuzzed = {
         "MASS_MODELS", "METHODS", "__version__",  # constants
         "ClosedLoopForces", "Cycle", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
-        "UsableCylinder", "WorkspaceResult", "DesignResult",  # results the library builds
+        "UsableCylinder", "WorkspaceResult", "DesignResult", "ControlRun",
+        "WorkspaceCost",  # results the library builds
         "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",
         "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
         "actuated_joints", "closure_pairs",  # read the library's own URDF text
         "leg_axes",  # takes only the (validated) parameters
+        "simulate",  # takes only package objects (plants, a step schedule, a controller), each validated when built
         "Motion",  # a protocol: nothing to call
     }
     names = " ".join(name for name, *_ in GROUPS + MUJOCO_ROWS)

@@ -200,7 +200,7 @@ def test_every_joint_state_closes_the_loops_in_pinocchio(t3):
 def test_efforts_are_the_torques_of_delta_pin_torques(t3, t3_files):
     csv = np.loadtxt(t3_files["csv"], delimiter=",", skiprows=1)
     header = t3_files["csv"].read_text(encoding="utf-8").splitlines()[0].split(",")
-    expected = csv[:, [header.index(f"pinocchio_tau{k}") for k in (1, 2, 3)]]
+    expected = csv[:, [header.index(f"pinocchio_tau{k}_Nm") for k in (1, 2, 3)]]
     messages = t3["messages"][TOPIC_JOINT_STATES]
     names = list(messages[0].name)
     motors = [names.index(f"leg{i}_motor") for i in (1, 2, 3)]
@@ -210,8 +210,8 @@ def test_efforts_are_the_torques_of_delta_pin_torques(t3, t3_files):
     others = [k for k in range(len(names)) if k not in motors]
     assert np.all(effort[:, others] == 0.0)  # no actuator acts on a passive joint or a platform slide
     positions = np.array([m.position for m in messages])
-    motor_angles = csv[:, [header.index(f"theta{k}") for k in (1, 2, 3)]]
-    platform = csv[:, [header.index(a) for a in "xyz"]]
+    motor_angles = csv[:, [header.index(f"motor{k}_rad") for k in (1, 2, 3)]]
+    platform = csv[:, [header.index(f"{a}_m") for a in "xyz"]]
     np.testing.assert_array_equal(positions[:, motors], motor_angles)
     np.testing.assert_array_equal(positions[:, [names.index(f"platform_{a}") for a in "xyz"]], platform)
 
@@ -289,7 +289,7 @@ def test_a_cycle_recording_has_the_cycle_commands_torques(tmp_path):
     names = list(messages[0].name)
     motors = [names.index(f"leg{i}_motor") for i in (1, 2, 3)]
     effort = np.array([m.effort for m in messages])[:, motors]
-    np.testing.assert_array_equal(effort, csv[:, [header.index(f"tau{k}") for k in (1, 2, 3)]])
+    np.testing.assert_array_equal(effort, csv[:, [header.index(f"tau{k}_Nm") for k in (1, 2, 3)]])
     np.testing.assert_array_equal(np.array(bag["log_times"][TOPIC_JOINT_STATES]),
                                   np.rint(csv[:, 0] * 1e9).astype(np.int64))
     positions = np.array([m.position for m in messages])
@@ -399,8 +399,8 @@ def test_without_rosbags_the_error_says_what_to_install(tmp_path, monkeypatch, c
     (["--cycle", "--trajectory", "3", "--pick", "0", "0", "-0.6", "--place", "0.1", "0", "-0.6"], "not both"),
     ([], "give --trajectory N"),
     (["--trajectory", "3", "--dt", "0"], "--dt must be"),
-    (["--trajectory", "3", "--start-time", "-2"], "--start-time must be"),
-    (["--trajectory", "3", "-o", "{d}/missing/x.mcap"], "cannot write"),
+    (["--trajectory", "3", "--start-time", "-2"], "--start-time must lie in [0"),
+    (["--trajectory", "3", "-o", "{d}/missing/x.mcap"], "no such directory"),
 ])
 def test_cli_errors_are_one_line_and_leave_no_file(tmp_path, capsys, argv, words):
     argv = [a.format(d=tmp_path) for a in argv]

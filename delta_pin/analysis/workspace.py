@@ -307,7 +307,8 @@ def workspace_cost(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, workers:
     levels = counts[2]
     march = math.floor((_section_reach(params) + 2.0 * cell_m) / cell_m) + 1.0  # as _inscribed_sizes marches
     ray_samples = 2.0 * levels * _RAYS * (march + 7.0)
-    threads = _cores() if workers is None else max(1, int(workers))
+    _check_workers(workers)
+    threads = _cores() if workers is None else int(workers)
     memory = (grid * GRID_BYTES_PER_POINT + threads * CHUNK_BYTES
               + levels * _RAYS * march * RAY_BYTES_PER_SAMPLE)
     return WorkspaceCost(float(grid), float(cells), float(ray_samples), float(memory))
@@ -726,9 +727,7 @@ def _chunk_runner(workers: int | None, executor: Executor | None) -> Iterator[Ex
                                          "executor", executor)
         yield executor
         return
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
-                                or workers < 1):
-        raise InvalidParametersError(f"workers must be an integer ≥ 1, got {workers!r}", "workers", workers)
+    _check_workers(workers)
     threads = _cores() if workers is None else int(workers)
     if threads == 1:
         yield None
@@ -749,3 +748,10 @@ def _cores() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return os.cpu_count() or 1
+
+
+def _check_workers(workers: object) -> None:
+    """Raise :class:`InvalidParametersError` unless ``workers`` is None or an integer ≥ 1."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, (int, np.integer))
+                                or workers < 1):
+        raise InvalidParametersError(f"workers must be an integer ≥ 1, got {workers!r}", "workers", workers)

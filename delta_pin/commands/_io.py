@@ -133,6 +133,8 @@ FORMATS: Mapping[str, tuple[str, ...]] = {
     "urdf": ("urdf", "xml"),
     "mjcf": ("xml", "mjcf"),
     "markdown": ("md",),
+    "toml": ("toml",),
+    "recording": ("mcap", "db3"),
     "any": (),
 }
 """Output kind → the file extensions (lower case, no dot) that name it; the first is the usual one
@@ -141,7 +143,8 @@ extension names."""
 
 KIND_NAMES: Mapping[str, str] = {"csv": "a CSV table", "npz": "an NPZ archive", "figure": "a figure",
                                  "json": "a JSON document", "html": "an HTML page", "urdf": "a URDF",
-                                 "mjcf": "an MJCF model", "markdown": "a Markdown report", "any": "a file"}
+                                 "mjcf": "an MJCF model", "markdown": "a Markdown report", "toml": "a TOML file",
+                                 "recording": "a rosbag2 recording", "any": "a file"}
 """How messages name what an output kind is."""
 
 

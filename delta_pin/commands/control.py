@@ -3,15 +3,26 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..description import MASS_MODELS
-from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    UsageError,
+    add_budget_options,
+    add_robot_options,
+    check_count,
+    check_range,
+    input_file,
+    json_text,
+    progress_bar,
+    robot_params,
+    write_csv,
+)
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..motion import Motion
@@ -24,12 +35,19 @@ DEFAULT_PICK = (-0.1525, 0.0, -0.6)
 DEFAULT_PLACE = (0.1525, 0.0, -0.6)
 """``--cycle``'s default pick and place [m]: the benchmark cycle (25 mm up, 305 mm across, 25 mm down)."""
 
-COLUMNS = ("x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3", "tau_cmd1", "tau_cmd2",
-           "tau_cmd3", "tau1", "tau2", "tau3")
-"""A controller's CSV columns: MuJoCo's platform, its velocity and acceleration at the tick, the encoder angles,
-the commanded and applied torques (prefixed ``<controller>_`` when several controllers run)."""
-SHARED = ("t", "x_ref", "y_ref", "z_ref", "theta_ref1", "theta_ref2", "theta_ref3")
-"""The columns all controllers share: the tick time and the reference."""
+COLUMNS = ("x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2", "motor1_rad",
+           "motor2_rad", "motor3_rad", "tau_cmd1_Nm", "tau_cmd2_Nm", "tau_cmd3_Nm", "tau1_Nm", "tau2_Nm", "tau3_Nm")
+"""A controller's CSV columns, the unit in each name: MuJoCo's platform [m], its velocity [m/s] and acceleration
+[m/s²] at the tick, the encoder (motor) angles [rad], the commanded and applied torques at the arms [N·m]
+(prefixed ``<controller>_`` when several controllers run)."""
+SHARED = ("t_s", "x_ref_m", "y_ref_m", "z_ref_m", "motor_ref1_rad", "motor_ref2_rad", "motor_ref3_rad")
+"""The columns all controllers share: the tick time [s] and the reference (platform [m], motor angles [rad])."""
+
+TICK_BYTES = 2_000
+"""Memory per controller tick and controller [bytes]: the logged columns and the loop's per-tick state."""
+
+BASE_BYTES = 200e6
+"""Memory of the models (Pinocchio and MuJoCo) and their set-up [bytes]."""
 
 
 def register(subparsers: Subparsers) -> None:
@@ -81,10 +99,12 @@ def register(subparsers: Subparsers) -> None:
     plant.add_argument("--friction", type=float, nargs=2, default=(0.0, 0.0), metavar=("VISCOUS", "COULOMB"),
                        help="motor friction in the plant at each arm: N·m·s/rad and N·m (default 0 0)")
     add_robot_options(p)
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv",
-                   help="CSV, one row per controller tick")
-    p.add_argument("--plot", type=Path, metavar="OUT.png", help="figure: the controllers' errors and torques overlaid")
+    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv",
+                   help="CSV, one row per controller tick (optional)")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="figure (.png, .svg or .pdf): the controllers' errors and torques overlaid")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
@@ -104,8 +124,14 @@ def reference_motion(args: argparse.Namespace) -> tuple[Motion, str, Any]:
     given = [f"--{name.replace('_', '-')}" for name in CYCLE_OPTIONS if getattr(args, name) is not None]
     if args.trajectory is not None and given:
         raise UsageError(f"{given[0]} applies only to --cycle")
+    check_range("--pick", None if args.pick is None else max(map(abs, args.pick)), None, 100.0, unit="m")
+    check_range("--place", None if args.place is None else max(map(abs, args.place)), None, 100.0, unit="m")
+    check_range("--height", args.height, 0.0, 100.0, unit="m")
+    check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
+    check_range("--rate-fraction", args.rate_fraction, 0.0, 1.0)
+    motor_file = input_file(args.motor, "--motor")
     params = robot_params(args)
-    motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
+    motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
     if args.trajectory is not None:
         from ..trajectory import builtin_trajectory
 
@@ -136,53 +162,53 @@ def run(args: argparse.Namespace) -> int:
     from ..sim.motion_control import ControlOptions, run_control
     from ..sim.sampled_loop import PlantSpec
 
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    plot = outputs.add(args.plot, "--plot", "figure")
+    check_range("--rate", args.rate, 0.0, 1e6, unit="Hz")
+    check_range("--bandwidth", args.bandwidth, 0.0, 1e6, unit="Hz")
+    check_range("--damping", args.damping, 0.0, 100.0)
+    check_count("--encoder-bits", args.encoder_bits, 1, 48)
+    check_range("--timestep", args.timestep, 0.0, 1.0, unit="s")
+    check_range("--hold", args.hold, 0.0, 1e4, unit="s", low_open=False)
+    check_range("--payload-error", args.payload_error, -1e4, 1e4, unit="kg", low_open=False)
+    check_range("--friction VISCOUS", args.friction[0], 0.0, 1e6, unit="N·m·s/rad", low_open=False)
+    check_range("--friction COULOMB", args.friction[1], 0.0, 1e6, unit="N·m", low_open=False)
+    budget = Budget.from_args(args)
     plant = PlantSpec(args.plant_mass_model, args.payload_error, *args.friction)
     options = ControlOptions(rate_hz=args.rate, bandwidth_hz=args.bandwidth, damping=args.damping,
                              delay_ticks=1 if args.delay else 0, encoder_bits=args.encoder_bits,
                              mass_model=args.mass_model, plant=plant, timestep=args.timestep, hold=args.hold)
     motion, label, motor = reference_motion(args)
-    with progress_bar(4 if args.controller == "all" else 1) as progress:
-        runs = run_control(motion, args.controller, motor, options, progress=progress)
-    write_csv(runs, args.output)
-    if args.plot is not None:
-        from ..viz.control_plots import control_figure
+    count = 4 if args.controller == "all" else 1
+    ticks = (motion.duration + options.hold) / options.period + 2
+    budget.check(f"{count} closed-loop run{'s' if count > 1 else ''} of {ticks:.4g} ticks at "
+                 f"{options.steps_per_tick} plant steps each", samples=count * ticks * options.steps_per_tick,
+                 memory_bytes=count * ticks * TICK_BYTES + BASE_BYTES, advice="a larger --timestep or a lower --rate")
+    with outputs, progress_bar("control", count, "controller") as update:
+        done: list[str] = []
 
-        try:
-            write_output(args.plot, lambda path: control_figure(runs, path, title=f"Closed loop on {label}"))
-        except UsageError:
-            with suppress(OSError):  # no partial output: the CSV goes with the failed figure
-                args.output.unlink()
-            raise
+        def progress(name: str) -> None:
+            done.append(name)
+            update(len(done))
+
+        runs = run_control(motion, args.controller, motor, options, progress=progress)
+        if csv is not None:
+            outputs.write(csv, lambda path: write_table(runs, path))
+        if plot is not None:
+            from ..viz.control_plots import control_figure
+
+            outputs.write(plot, lambda path: control_figure(runs, path, title=f"Closed loop on {label}"))
     summary = {"reference": label, "rate_hz": options.rate_hz, "bandwidth_hz": options.bandwidth_hz,
                "damping": options.damping, "delay_ticks": options.delay_ticks, "plant_step_s": options.plant_step,
                "plant": {"mass_model": plant.mass_model or options.mass_model, "payload_error_kg": plant.payload_error,
                          "friction_viscous_Nms_rad": plant.viscous, "friction_coulomb_Nm": plant.coulomb},
                "controllers": {name: r.summary() for name, r in runs.items()}}
-    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
+    sys.stdout.write(json_text(summary) if args.json else _table(summary))
     return 0
 
 
-@contextmanager
-def progress_bar(total: int) -> Iterator[Callable[[str], None] | None]:
-    """A callback ``progress(name)`` after each controller's run, drawing a tqdm bar on stderr on a terminal only."""
-    if total < 2 or not sys.stderr.isatty():
-        yield None
-        return
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, desc="control", unit="controller", file=sys.stderr, leave=False)
-
-    def progress(name: str) -> None:
-        bar.set_postfix_str(name)
-        bar.update()
-
-    try:
-        yield progress
-    finally:
-        bar.close()
-
-
-def write_csv(runs: dict[str, ControlRun], path: Path) -> None:
+def write_table(runs: dict[str, ControlRun], path: Path) -> None:
     """One row per controller tick: the shared columns, then each controller's (prefixed when several)."""
     import numpy as np
 
@@ -196,11 +222,7 @@ def write_csv(runs: dict[str, ControlRun], path: Path) -> None:
             raise UsageError("internal error: the run logged no acceleration")
         blocks += [r.p[:ticks], r.v, r.a, r.theta_measured, r.tau_cmd, r.tau]
         header += [prefix + c for c in COLUMNS]
-    table = np.hstack(blocks)
-    if not np.all(np.isfinite(table)):
-        raise UsageError("internal error: non-finite values in the result")  # never written silently
-    write_output(path, lambda p: np.savetxt(p, table, delimiter=",", header=",".join(header), comments="",
-                                            fmt="%.17g"))
+    write_csv(path, header, np.hstack(blocks))
 
 
 def _table(s: dict[str, Any]) -> str:

@@ -5,20 +5,37 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import Subparsers, UsageError, add_robot_options, robot_params, write_output
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    add_budget_options,
+    add_robot_options,
+    check_count,
+    check_range,
+    input_file,
+    json_text,
+    robot_params,
+)
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.motor import MotorParams
     from ..design.evaluate import DesignProblem, DesignResult
     from ..design.search import StudyOutcome
     from ..params import DeltaParams
+
+POINT_BYTES = 3_000
+"""Memory per sampled workspace point of one evaluation [bytes]: its IK, Jacobians and their SVD."""
+
+BASE_BYTES = 200e6
+"""Memory of the models, the study and the evaluator's set-up [bytes]."""
+
 
 def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
@@ -70,6 +87,7 @@ def register(subparsers: Subparsers) -> None:
                    help="the best design as a parameter file (and its motor in best_motor.toml, same stem)")
     p.add_argument("--plot", type=Path, metavar="FILE.png", help="figure: trials, history, Pareto front")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
@@ -90,30 +108,39 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
     from ..design.evaluate import DESIGN_OPTIONS, DesignProblem
     from ..design.space import DesignSpace, parse_bounds
 
-    if args.trials < 1:
-        raise UsageError(f"--trials must be at least 1, got {args.trials}")
-    if args.batch < 1:
-        raise UsageError(f"--batch must be at least 1, got {args.batch}")
-    if args.scheduler is None and args.workers < 1:
-        raise UsageError(f"--workers must be at least 1, got {args.workers}")
-    for name in ("points", "energy_points"):
-        value = getattr(args, name)
-        if value is not None and value < 20:
-            raise UsageError(f"--{name.replace('_', '-')} must be at least 20, got {value}")
-    for name, value in (("--cylinder D", args.cylinder[0]), ("--cylinder H", args.cylinder[1]),
-                        ("--picks-per-min", args.picks_per_min), ("--min-dexterity", args.min_dexterity)):
-        if not (math.isfinite(value) and value > 0.0):
-            raise UsageError(f"{name} must be a finite number > 0, got {value}")
-    if not (math.isfinite(args.payload) and args.payload >= 0.0):
-        raise UsageError(f"--payload must be a finite number ≥ 0, got {args.payload}")
+    check_count("--trials", args.trials, 1, 1_000_000)
+    check_count("--batch", args.batch, 1, 10_000)
+    if args.scheduler is None:
+        check_count("--workers", args.workers, 1, 1024)
+    check_count("--points", args.points, 20, 1_000_000)
+    check_count("--energy-points", args.energy_points, 20, 1_000_000)
+    check_range("--cylinder D", args.cylinder[0], 0.0, 100.0, unit="m")
+    check_range("--cylinder H", args.cylinder[1], 0.0, 100.0, unit="m")
+    check_range("--picks-per-min", args.picks_per_min, 0.0, 1e5, unit="picks/min")
+    check_range("--min-dexterity", args.min_dexterity, 0.0, 1.0)
+    check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
     vary = [v for v in (s.strip() for s in args.vary.split(",")) if v]
     space = DesignSpace.create(vary, parse_bounds(args.bounds), args.mass_scaling)
     options = SolverOptions(n_points=args.points or DESIGN_OPTIONS.n_points,
                             n_energy=args.energy_points or DESIGN_OPTIONS.n_energy, mass_model=args.mass_model)
-    motor = MotorParams.from_toml(args.motor) if args.motor else MotorParams.example()
+    motor_file = input_file(args.motor, "--motor")
+    motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
     return DesignProblem(robot_params(args), motor, space, diameter=args.cylinder[0], height=args.cylinder[1],
                          payload=args.payload, picks_per_min=args.picks_per_min, min_dexterity=args.min_dexterity,
                          options=options)
+
+
+def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
+    """(samples, memory [bytes]) of one design evaluation, estimated before any: the placed cylinder's
+    certificate and about as many points again for the placement search, and the cycle's timing grids."""
+    from ..design.cylinder import certificate_samples
+    from ..design.evaluate import sector_of
+    from .cycle import PLAN_SAMPLES_PER_POINT
+
+    points = 2.0 * len(certificate_samples(problem.diameter, -problem.height, 0.0, sector_of(problem.params)))
+    legs = 2  # pick → place and back
+    plan = legs * (problem.options.n_points + problem.options.n_energy) * PLAN_SAMPLES_PER_POINT
+    return points + plan, points * POINT_BYTES + BASE_BYTES
 
 
 def run(args: argparse.Namespace) -> int:
@@ -121,34 +148,41 @@ def run(args: argparse.Namespace) -> int:
     from ..design.parallel import make_evaluator, require
     from ..design.search import run_study
 
+    outputs = Outputs()
+    csv_file = outputs.add(args.output, "-o/--output", "csv")
+    plot = outputs.add(args.plot, "--plot", "figure")
+    best_file = outputs.add(args.best, "--best", "toml")
+    motor_file = outputs.add(motor_path(args.best), "--best (its motor)", "toml") if args.best is not None else None
     problem = _problem(args)
+    samples, memory = evaluation_cost(problem)
+    Budget.from_args(args).check(f"one design evaluation (a Ø {problem.diameter:g} × {problem.height:g} m cylinder)",
+                                 samples=samples, memory_bytes=memory, advice="a smaller --cylinder or fewer --points")
     require("optuna")  # before any work: say what to install
     if args.scheduler is not None or args.workers > 1:
         require("distributed")
     storage = args.storage or default_storage(args.output)
-    baseline = evaluate_design(problem)
-    with make_evaluator(args.workers, args.scheduler) as evaluator, trial_progress_bar() as progress:
-        result = run_study(problem, args.objective, args.trials, evaluator, storage=storage, study_name=args.study,
-                           seed=args.seed, batch=args.batch, progress=progress)
-    best = result.best
-    chosen = evaluate_design(problem, {n: best.row[n] for n in problem.space.names}) if best is not None else None
-    # every file is written only once everything is known: an error above leaves none behind
-    if args.output is not None:
-        write_output(args.output, lambda path: _write_csv(result, path))
-    if args.plot is not None:
-        from ..viz.design_plots import design_figure
+    with outputs:
+        baseline = evaluate_design(problem)
+        with make_evaluator(args.workers, args.scheduler) as evaluator, trial_progress_bar() as progress:
+            result = run_study(problem, args.objective, args.trials, evaluator, storage=storage,
+                               study_name=args.study, seed=args.seed, batch=args.batch, progress=progress)
+        best = result.best
+        chosen = evaluate_design(problem, {n: best.row[n] for n in problem.space.names}) if best is not None else None
+        if csv_file is not None:
+            outputs.write(csv_file, lambda path: _write_csv(result, path))
+        if plot is not None:
+            from ..viz.design_plots import design_figure
 
-        write_output(args.plot, lambda path: design_figure(
-            result, path, baseline=baseline.summary(problem.diameter, problem.height),
-            title=f"{args.study}: Ø {problem.diameter:g} × {problem.height:g} m, {problem.payload:g} kg, "
-                  f"{problem.picks_per_min:g} picks/min"))
-    if chosen is not None and args.best is not None:
-        write_output(args.best, lambda path: path.write_text(robot_toml(chosen.params, chosen), encoding="utf-8"))
-        write_output(motor_path(args.best),
-                     lambda path: path.write_text(motor_toml(chosen.motor), encoding="utf-8"))
+            outputs.write(plot, lambda path: design_figure(
+                result, path, baseline=baseline.summary(problem.diameter, problem.height),
+                title=f"{args.study}: Ø {problem.diameter:g} × {problem.height:g} m, {problem.payload:g} kg, "
+                      f"{problem.picks_per_min:g} picks/min"))
+        if chosen is not None and best_file is not None and motor_file is not None:
+            outputs.write(best_file, lambda path: path.write_text(robot_toml(chosen.params, chosen), encoding="utf-8"))
+            outputs.write(motor_file, lambda path: path.write_text(motor_toml(chosen.motor), encoding="utf-8"))
     summary = _summary(problem, result, chosen, baseline, storage, args.study)
-    sys.stdout.write(json.dumps(summary) + "\n" if args.json else _table(summary))
-    if chosen is None:
+    sys.stdout.write(json_text(summary) if args.json else _table(summary))
+    if chosen is None:  # a valid study whose answer is no: exit 1 (not a bad input), the trials written
         closest = result.closest
         what = "" if closest is None else (
             f": the closest, trial {closest.number} ({_values(closest.row, problem.space.names)}), "

@@ -3,27 +3,37 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from . import (
+    Budget,
+    Outputs,
     Subparsers,
     UsageError,
+    add_budget_options,
     add_robot_options,
     add_trajectory_options,
+    check_range,
     given_line_options,
+    line_from_args,
+    output_dir,
+    progress_bar,
     robot_params,
-    trajectory_from_args,
-    write_output,
 )
-from .cycle import add_cycle_options, plan_from_args
+from .cycle import add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..export.recording import RobotStates
     from ..params import DeltaParams
 
 FORMAT_CHOICES = ("mcap", "sqlite3")
+
+SAMPLE_BYTES = 4_000
+"""Memory per recorded sample [bytes]: every joint's state, the TF transforms and the serialized messages."""
+
+BASE_BYTES = 100e6
+"""Memory of the model and writer set-up [bytes]."""
 
 
 def register(subparsers: Subparsers) -> None:
@@ -48,6 +58,7 @@ def register(subparsers: Subparsers) -> None:
     out.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time between samples [s] (default 0.001)")
     out.add_argument("--start-time", type=float, default=0.0, metavar="S",
                      help="time stamp of the first sample [s] (default 0; play with --clock and use_sim_time)")
+    add_budget_options(p)
     p.set_defaults(func=run)
 
 
@@ -77,33 +88,65 @@ def run(args: argparse.Namespace) -> int:
     from ..export.recording import storage_of, write_recording
 
     mode = _mode(args)
-    for name, value, low in (("--dt", args.dt, 0.0), ("--start-time", args.start_time, None)):
-        if not (math.isfinite(value) and (value > 0.0 if low is not None else value >= 0.0)):
-            raise UsageError(f"delta-pin record: {name} must be a finite number {'> 0' if low is not None else '≥ 0'}"
-                             f", got {value}")
-    storage_of(args.output, args.format)  # a format that contradicts the suffix fails before any computing
-    params, states = _cycle_states(args) if mode == "cycle" else _trajectory_states(args)
-    write_output(args.output, lambda path: write_recording(path, states, params, args.mass_model,
-                                                           storage=args.format, start_time=args.start_time))
+    check_range("--dt", args.dt, 0.0, None, unit="s")
+    check_range("--start-time", args.start_time, 0.0, 1e9, unit="s", low_open=False)
+    # a format that contradicts the suffix fails before any computing
+    storage, single_file = storage_of(args.output, args.format)
+    outputs = Outputs()
+    if single_file:
+        outputs.add(args.output, "-o/--output", "recording")
+    else:
+        if args.output.exists() or args.output.is_symlink():
+            raise UsageError(f"-o/--output {args.output}: exists; a bag directory must be new (or name OUT.mcap or "
+                             "OUT.db3 for one file)")
+        output_dir(args.output, "-o/--output")
+    budget = Budget.from_args(args)
+    params, states = _cycle_states(args, budget) if mode == "cycle" else _trajectory_states(args, budget)
+    with outputs, progress_bar("recording", None, "sample"):
+        def write(path: Path) -> None:
+            write_recording(path, states, params, args.mass_model, storage=storage, start_time=args.start_time)
+
+        if single_file:
+            outputs.write(outputs.files[0], write)
+        else:  # a new directory: write_recording fills a scratch directory and moves it into place
+            try:
+                write(args.output)
+            except OSError as exc:
+                raise UsageError(f"cannot write {args.output}: {exc.strerror or exc}") from None
     return 0
 
 
-def _trajectory_states(args: argparse.Namespace) -> tuple[DeltaParams, RobotStates]:
+def _check_samples(budget: Budget, what: str, samples: float) -> None:
+    budget.check(what, samples=samples, memory_bytes=samples * SAMPLE_BYTES + BASE_BYTES, advice="a larger --dt")
+
+
+def _trajectory_states(args: argparse.Namespace, budget: Budget) -> tuple[DeltaParams, RobotStates]:
     """A thesis trajectory or a line, and its torques as ``delta-pin torques`` computes them (same grid)."""
     from ..dynamics.dispatch import torques
     from ..export.recording import RobotStates
+    from ..trajectory import grid_size, sample_line, uniform_grid
 
     params = robot_params(args)
-    traj = trajectory_from_args(args, params, dt=args.dt)
-    assert traj is not None  # _mode saw a trajectory or a line; trajectory_from_args raised if incomplete
+    line = line_from_args(args)
+    assert line is not None  # _mode saw a trajectory or a line; line_from_args raised if incomplete
+    _check_samples(budget, f"the {line.label} at dt = {args.dt:g} s", grid_size(line.profile, args.dt))
+    t, phase = uniform_grid(line.profile, args.dt)
+    traj = sample_line(params, line.start, line.end, line.profile, t, phase)
     tau = torques(params, traj.joints, "pinocchio", args.mass_model)
     return params, RobotStates.from_joint_motion(traj.t, traj.joints, tau)
 
 
-def _cycle_states(args: argparse.Namespace) -> tuple[DeltaParams, RobotStates]:
+def _cycle_states(args: argparse.Namespace, budget: Budget) -> tuple[DeltaParams, RobotStates]:
     """A planned cycle on the grid of ``delta-pin cycle``'s CSV (every --dt, plus its legs' ends), with its torques."""
     from ..export.recording import states_from_motion
+    from ..motion import check_step, uniform_count
 
-    cycle, (params, *_) = plan_from_args(args)
-    data = cycle.sample(args.dt)
-    return params, states_from_motion(cycle, data["t"], data["tau"])
+    inputs = cycle_inputs(args)
+    check_planning_budget(budget, inputs)
+    with progress_bar("planning", None, "solve") as update:
+        cycle = inputs.plan(progress=update)
+    step = check_step(args.dt, cycle.cycle_time, "cycle")
+    _check_samples(budget, f"the cycle's recording ({cycle.cycle_time:.4g} s at dt = {step:g} s)",
+                   uniform_count(cycle.cycle_time, step, include=len(cycle.legs)))
+    data = cycle.sample(step)
+    return inputs.params, states_from_motion(cycle, data["t"], data["tau"])

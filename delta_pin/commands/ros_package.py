@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from . import Subparsers, add_robot_options, robot_params, write_output
+from . import Subparsers, UsageError, add_robot_options, output_dir, robot_params
 
 
 def register(subparsers: Subparsers) -> None:
@@ -27,7 +27,11 @@ def register(subparsers: Subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..export.ros2 import package_files, write_package
 
+    outdir = output_dir(args.outdir, "OUTDIR")
     params = robot_params(args)
     package_files(params, args.mass_model, args.name)  # a bad name fails before anything is touched
-    write_output(args.outdir, lambda path: write_package(path, params, args.mass_model, args.name, force=args.force))
+    try:  # write_package fills a scratch directory beside OUTDIR and moves it into place: all or nothing
+        write_package(outdir, params, args.mass_model, args.name, force=args.force)
+    except OSError as exc:
+        raise UsageError(f"cannot write {outdir}: {exc.strerror or exc}") from None
     return 0

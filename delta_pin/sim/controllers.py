@@ -91,13 +91,15 @@ class _Table:
     """Values (S, 3) held from each of the times (S,) [s] (strictly increasing) until the next."""
 
     def __init__(self, times: ArrayLike, values: ArrayLike, name: str):
-        self.times = np.asarray(times, dtype=float)
-        self.values = np.asarray(values, dtype=float)
+        self.times = as_float_array(times, f"{name} times")
+        self.values = as_float_array(values, name)
         if self.times.ndim != 1 or self.values.shape != (self.times.size, 3):
             raise InvalidParametersError(f"{name} needs times (S,) and values (S, 3), got {self.times.shape} and "
                                          f"{self.values.shape}", name, self.values.shape)
         if self.times.size == 0 or np.any(np.diff(self.times) <= 0.0) or not np.all(np.isfinite(self.times)):
             raise InvalidParametersError(f"{name} needs finite, strictly increasing times", name, self.times)
+        if not np.all(np.isfinite(self.values)):
+            raise InvalidParametersError(f"{name} needs finite values, got NaN or inf", name, self.values)
 
     def index(self, t: ArrayLike) -> np.ndarray:
         """Index of the entry in force at each time t [s] (the last entry whose time is ≤ t)."""
@@ -151,6 +153,9 @@ class PDController:
     def __init__(self, feed_forward: FeedForward, times: ArrayLike, theta_ref: ArrayLike, theta_dot_ref: ArrayLike,
                  gains: tuple[float, float] = DEFAULT_PD_GAINS):
         self.gains = check_gains(gains)
+        if not isinstance(feed_forward, FeedForward):
+            raise InvalidParametersError(f"feed_forward must be a FeedForward, got {type(feed_forward).__name__}",
+                                         "feed_forward", feed_forward)
         self.feed_forward = feed_forward
         self.reference = _Table(times, theta_ref, "PD reference angles")
         self.rate_reference = _Table(times, theta_dot_ref, "PD reference rates")

@@ -137,6 +137,9 @@ def run_control(motion: Motion, controllers: str | Sequence[str], motor: MotorMo
     if not isinstance(options, ControlOptions):
         raise InvalidParametersError(f"options must be ControlOptions, got {type(options).__name__}", "options",
                                      options)
+    if not isinstance(controllers, (str, list, tuple)):
+        raise InvalidParametersError(f"controllers must be a name, 'all' or a sequence of names, got "
+                                     f"{type(controllers).__name__}", "controllers", controllers)
     names = list(CONTROLLERS) if controllers == "all" else [controllers] if isinstance(controllers, str) \
         else list(controllers)
     names = [check_controller(n) for n in names]

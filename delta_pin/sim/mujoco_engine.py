@@ -317,10 +317,18 @@ def inverse_agreement(params: DeltaParams, trajectory: Trajectory, mass_model: s
         ``rel`` = max |τ_MuJoCo − τ_Pinocchio| / max |τ_Pinocchio|, ``max_Nm``, ``peak_Nm``, and the
         largest equality violation [m] and J_eq·q̇ [m/s] at the closed-form states.
     """
+    if not isinstance(trajectory, Trajectory):
+        raise InvalidParametersError(f"trajectory must be a Trajectory, got {type(trajectory).__name__}",
+                                     "trajectory", trajectory)
     if reference is None:
         from ..dynamics.dispatch import torques
 
         reference = torques(params, trajectory.joints, "pinocchio", mass_model)
+    reference = as_float_array(reference, "reference")
+    if reference.shape != (len(trajectory), 3) or not np.all(np.isfinite(reference)):
+        raise InvalidParametersError(f"reference must be finite torques ({len(trajectory)}, 3) [N·m], got shape "
+                                     f"{reference.shape}{'' if np.all(np.isfinite(reference)) else ' with NaN/inf'}",
+                                     "reference", reference.shape)
     inv = inverse_torques(params, trajectory.joints, mass_model, engine=engine)
     diff = float(np.max(np.abs(inv.tau - reference)))
     peak = float(np.max(np.abs(reference)))
