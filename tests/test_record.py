@@ -302,6 +302,61 @@ def test_a_cycle_recording_has_the_cycle_commands_torques(tmp_path):
     assert max(np.abs(model.constraint_residual(qk)).max() for qk in q[::25]) <= CLOSURE_BOUND
 
 
+def test_a_closed_loop_recording_is_the_plant_of_delta_pin_control(tmp_path):
+    """``record --control`` records what ``delta-pin control`` logs for the same options: one sample per tick,
+    the plant's platform (MuJoCo's, the loops closed about it in closed form), the applied torques as efforts.
+
+    The platform and the efforts are the same run's numbers (CSV %.17g and CDR float64: exact). The motor
+    angles are the closed-form IK of MuJoCo's platform, so they differ from the encoder's reading of MuJoCo's
+    own motor joints by one count (2.0e-7 rad at 20 bits and 30:1) plus the soft closures' stretch: bound
+    1e-6 rad (measured 2.0e-7 at the default 1e-4 s step), far below the tracking error (≈ 3e-4 rad).
+    """
+    loop = ["--trajectory", "1", "--timestep", "1e-3", "--hold", "0.05", "--plant-mass-model", "adams",
+            "--payload-error", "0.5", "--friction", "0.5", "2"]
+    assert main(["record", *loop, "--control", "computed-torque", "-o", str(tmp_path / "r.mcap")]) == 0
+    assert main(["control", *loop, "--controller", "computed-torque", "-o", str(tmp_path / "c.csv")]) == 0
+    header = (tmp_path / "c.csv").read_text(encoding="utf-8").splitlines()[0].split(",")
+    csv = np.loadtxt(tmp_path / "c.csv", delimiter=",", skiprows=1)
+    bag = read_mcap(tmp_path / "r.mcap")
+    messages = bag["messages"][TOPIC_JOINT_STATES]
+    assert len(messages) == len(csv) > 400  # one per controller tick: 1 kHz over the trajectory and the hold
+    np.testing.assert_array_equal(np.array(bag["log_times"][TOPIC_JOINT_STATES]), np.rint(csv[:, 0] * 1e9))
+    names = list(messages[0].name)
+    positions = np.array([m.position for m in messages])
+    effort = np.array([m.effort for m in messages])
+    np.testing.assert_array_equal(effort[:, [names.index(f"leg{i}_motor") for i in (1, 2, 3)]],
+                                  csv[:, [header.index(f"tau{k}_Nm") for k in (1, 2, 3)]])
+    np.testing.assert_array_equal(positions[:, [names.index(f"platform_{a}") for a in "xyz"]],
+                                  csv[:, [header.index(f"{a}_m") for a in "xyz"]])
+    motors = positions[:, [names.index(f"leg{i}_motor") for i in (1, 2, 3)]]
+    encoder = csv[:, [header.index(f"motor{k}_rad") for k in (1, 2, 3)]]
+    assert np.abs(motors - encoder).max() <= 1e-6
+    # the plant is not the reference: the recording shows the tracking error (≥ 10 µm somewhere)
+    reference = csv[:, [header.index(f"{a}_ref_m") for a in "xyz"]]
+    assert np.linalg.norm(positions[:, [names.index(f"platform_{a}") for a in "xyz"]] - reference, axis=1).max() > 1e-5
+    model = DeltaModel()
+    q = np.zeros((len(messages), model.nq))
+    q[:, [model.model.idx_qs[model.model.getJointId(n)] for n in names]] = positions
+    assert max(np.abs(model.constraint_residual(qk)).max() for qk in q[::25]) <= CLOSURE_BOUND
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["--trajectory", "1", "--rate", "500"], "--rate applies only with --control"),
+    (["--trajectory", "1", "--control", "pd", "--dt", "0.01"], "--dt does not apply with --control"),
+    (["--trajectory", "1", "--control", "pid"], "invalid choice: 'pid'"),
+    (["--trajectory", "1", "--control", "pd", "--rate-fraction", "0.5"], "--rate-fraction applies only"),
+    (["--trajectory", "1", "--control", "pd", "--bandwidth", "600"], "below half the controller rate"),
+    (["--trajectory", "1", "--control", "pd", "--friction", "-1", "0"], "--friction VISCOUS must lie in [0"),
+    (["--trajectory", "1", "--control", "pd", "--timestep", "1e-9"], "the budget"),
+])
+def test_closed_loop_recording_bad_input(tmp_path, capsys, argv, words):
+    out = tmp_path / "x.mcap"
+    assert main(["record", *argv, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1, err
+    assert not out.exists()
+
+
 # ---------------------------------------------------------------------------- the library API
 def test_states_round_trip_through_generalized_coordinates():
     params = DeltaParams()

@@ -26,6 +26,7 @@ from . import (
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..motion import Motion
+    from ..sim.motion_control import ControlOptions
     from ..sim.sampled_loop import ControlRun
 
 CONTROLLER_CHOICES = ("pd", "pd-gravity", "pd-feedforward", "computed-torque", "all")
@@ -77,6 +78,23 @@ def register(subparsers: Subparsers) -> None:
     loop = p.add_argument_group("controller and loop")
     loop.add_argument("--controller", choices=CONTROLLER_CHOICES, required=True,
                       help="pd, pd-gravity, pd-feedforward, computed-torque, or all four on the same plant")
+    add_loop_options(p, loop)
+    loop.add_argument("--motor", type=Path, metavar="FILE.toml",
+                      help="motor parameters (envelope, gear ratio, rotor inertia; default: the example motor)")
+    add_robot_options(p)
+    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv",
+                   help="CSV, one row per controller tick (optional)")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="figure (.png, .svg or .pdf): the controllers' errors and torques overlaid")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    add_budget_options(p)
+    p.set_defaults(func=run)
+
+
+def add_loop_options(p: argparse.ArgumentParser, loop: argparse._ArgumentGroup | None = None) -> None:
+    """The closed loop's and the plant's options (``--rate`` … ``--friction``), shared with ``delta-pin record
+    --control``; ``loop``: the group for the loop's (default: a new one)."""
+    loop = loop if loop is not None else p.add_argument_group("closed loop (with --control)")
     loop.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="controller rate [Hz] (default 1000)")
     loop.add_argument("--bandwidth", type=float, default=20.0, metavar="HZ",
                       help="closed-loop bandwidth [Hz] the gains are set for (default 20)")
@@ -85,8 +103,6 @@ def register(subparsers: Subparsers) -> None:
     loop.add_argument("--delay", action="store_true", help="a one-tick computation delay")
     loop.add_argument("--encoder-bits", type=int, default=20, metavar="B",
                       help="encoder counts per motor turn, 2^B (default 20)")
-    loop.add_argument("--motor", type=Path, metavar="FILE.toml",
-                      help="motor parameters (envelope, gear ratio, rotor inertia; default: the example motor)")
     loop.add_argument("--timestep", type=float, default=1e-4, metavar="S",
                       help="the plant's longest MuJoCo step [s] (default 1e-4)")
     loop.add_argument("--hold", type=float, default=0.25, metavar="S",
@@ -98,14 +114,35 @@ def register(subparsers: Subparsers) -> None:
                        help="extra payload in the plant [kg] (default 0)")
     plant.add_argument("--friction", type=float, nargs=2, default=(0.0, 0.0), metavar=("VISCOUS", "COULOMB"),
                        help="motor friction in the plant at each arm: N·m·s/rad and N·m (default 0 0)")
-    add_robot_options(p)
-    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv",
-                   help="CSV, one row per controller tick (optional)")
-    p.add_argument("--plot", type=Path, metavar="OUT.png",
-                   help="figure (.png, .svg or .pdf): the controllers' errors and torques overlaid")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
-    add_budget_options(p)
-    p.set_defaults(func=run)
+
+
+def control_options(args: argparse.Namespace) -> ControlOptions:
+    """The :class:`~delta_pin.sim.motion_control.ControlOptions` of :func:`add_loop_options`, each option's range
+    checked (and the gains' stability by the options themselves)."""
+    from ..sim.motion_control import ControlOptions
+    from ..sim.sampled_loop import PlantSpec
+
+    check_range("--rate", args.rate, 0.0, 1e6, unit="Hz")
+    check_range("--bandwidth", args.bandwidth, 0.0, 1e6, unit="Hz")
+    check_range("--damping", args.damping, 0.0, 100.0)
+    check_count("--encoder-bits", args.encoder_bits, 1, 48)
+    check_range("--timestep", args.timestep, 0.0, 1.0, unit="s")
+    check_range("--hold", args.hold, 0.0, 1e4, unit="s", low_open=False)
+    check_range("--payload-error", args.payload_error, -1e4, 1e4, unit="kg", low_open=False)
+    check_range("--friction VISCOUS", args.friction[0], 0.0, 1e6, unit="N·m·s/rad", low_open=False)
+    check_range("--friction COULOMB", args.friction[1], 0.0, 1e6, unit="N·m", low_open=False)
+    plant = PlantSpec(args.plant_mass_model, args.payload_error, *args.friction)
+    return ControlOptions(rate_hz=args.rate, bandwidth_hz=args.bandwidth, damping=args.damping,
+                          delay_ticks=1 if args.delay else 0, encoder_bits=args.encoder_bits,
+                          mass_model=args.mass_model, plant=plant, timestep=args.timestep, hold=args.hold)
+
+
+def check_control_budget(budget: Budget, motion: Motion, options: ControlOptions, count: int = 1) -> None:
+    """Refuse ``count`` closed-loop runs of ``motion`` above ``budget``, before any plant is built."""
+    ticks = (motion.duration + options.hold) / options.period + 2
+    budget.check(f"{count} closed-loop run{'s' if count > 1 else ''} of {ticks:.4g} ticks at "
+                 f"{options.steps_per_tick} plant steps each", samples=count * ticks * options.steps_per_tick,
+                 memory_bytes=count * ticks * TICK_BYTES + BASE_BYTES, advice="a larger --timestep or a lower --rate")
 
 
 CYCLE_OPTIONS = ("pick", "place", "height", "path", "payload", "rate_fraction")
@@ -159,32 +196,16 @@ def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Mo
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..sim.motion_control import ControlOptions, run_control
-    from ..sim.sampled_loop import PlantSpec
+    from ..sim.motion_control import run_control
 
     outputs = Outputs()
     csv = outputs.add(args.output, "-o/--output", "csv")
     plot = outputs.add(args.plot, "--plot", "figure")
-    check_range("--rate", args.rate, 0.0, 1e6, unit="Hz")
-    check_range("--bandwidth", args.bandwidth, 0.0, 1e6, unit="Hz")
-    check_range("--damping", args.damping, 0.0, 100.0)
-    check_count("--encoder-bits", args.encoder_bits, 1, 48)
-    check_range("--timestep", args.timestep, 0.0, 1.0, unit="s")
-    check_range("--hold", args.hold, 0.0, 1e4, unit="s", low_open=False)
-    check_range("--payload-error", args.payload_error, -1e4, 1e4, unit="kg", low_open=False)
-    check_range("--friction VISCOUS", args.friction[0], 0.0, 1e6, unit="N·m·s/rad", low_open=False)
-    check_range("--friction COULOMB", args.friction[1], 0.0, 1e6, unit="N·m", low_open=False)
-    budget = Budget.from_args(args)
-    plant = PlantSpec(args.plant_mass_model, args.payload_error, *args.friction)
-    options = ControlOptions(rate_hz=args.rate, bandwidth_hz=args.bandwidth, damping=args.damping,
-                             delay_ticks=1 if args.delay else 0, encoder_bits=args.encoder_bits,
-                             mass_model=args.mass_model, plant=plant, timestep=args.timestep, hold=args.hold)
+    options = control_options(args)
+    plant = options.plant
     motion, label, motor = reference_motion(args)
     count = 4 if args.controller == "all" else 1
-    ticks = (motion.duration + options.hold) / options.period + 2
-    budget.check(f"{count} closed-loop run{'s' if count > 1 else ''} of {ticks:.4g} ticks at "
-                 f"{options.steps_per_tick} plant steps each", samples=count * ticks * options.steps_per_tick,
-                 memory_bytes=count * ticks * TICK_BYTES + BASE_BYTES, advice="a larger --timestep or a lower --rate")
+    check_control_budget(Budget.from_args(args), motion, options, count)
     with outputs, progress_bar("control", count, "controller") as update:
         done: list[str] = []
 

@@ -16,11 +16,13 @@ from . import (
     add_trajectory_options,
     check_range,
     given_line_options,
+    input_file,
     line_from_args,
     output_dir,
     progress_bar,
     robot_params,
 )
+from .control import add_loop_options, check_control_budget, control_options
 from .cycle import add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
@@ -28,6 +30,13 @@ if TYPE_CHECKING:  # the library is imported inside the handler, so that --help 
     from ..params import DeltaParams
 
 FORMAT_CHOICES = ("mcap", "sqlite3")
+
+CONTROLLERS = ("pd", "pd-gravity", "pd-feedforward", "computed-torque")
+"""``--control``: one of :data:`delta_pin.sim.servo.CONTROLLERS` (the same list; kept here so that ``--help`` does
+not import the simulation)."""
+
+DEFAULT_DT = 1e-3
+"""The time between samples without --control [s]."""
 
 SAMPLE_BYTES = 4_000
 """Memory per recorded sample [bytes]: every joint's state, the TF transforms and the serialized messages."""
@@ -42,20 +51,31 @@ def register(subparsers: Subparsers) -> None:
         description="Record a motion as rosbag2: /joint_states (every joint of the URDF, passive ones included; "
                     "efforts = the motor torques of delta-pin torques, 0 where no motor acts), /tf, /tf_static, "
                     "/robot_description and the platform path (/platform_path, a LINE_STRIP marker), one sample "
-                    "every --dt. OUT.mcap or OUT.db3 is one file (Foxglove opens an .mcap directly); any other "
+                    "every --dt. With --control CONTROLLER the motion recorded is the MuJoCo plant's tracking it "
+                    "in closed loop (as delta-pin control runs it), one sample per controller tick, efforts = the "
+                    "applied torques. OUT.mcap or OUT.db3 is one file (Foxglove opens an .mcap directly); any other "
                     "name is a new bag directory. SI units; time stamps start at --start-time.")
     what = p.add_argument_group("what to record (one of them)")
     add_trajectory_options(p, required=False, group=what)
     what.add_argument("--cycle", action="store_true",
                       help="a pick-and-place cycle, planned from the options below as delta-pin cycle does")
     add_cycle_options(p.add_argument_group("cycle (with --cycle; as in delta-pin cycle)"), required=False)
+    loop = p.add_argument_group("closed loop (with --control; as in delta-pin control)")
+    loop.add_argument("--control", choices=CONTROLLERS, metavar="CONTROLLER",
+                      help=f"record the plant tracking the motion in closed loop with this controller "
+                           f"({', '.join(CONTROLLERS)})")
+    loop.add_argument("--rate-fraction", type=float, metavar="F",
+                      help="with --cycle: play the minimum-time cycle at this fraction of its speed, in (0, 1] "
+                           "(default 0.9, as delta-pin control)")
+    add_loop_options(p, loop)
     add_robot_options(p)
     out = p.add_argument_group("output")
     out.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.mcap",
                      help="the recording: OUT.mcap, OUT.db3, or a bag directory (must not exist)")
     out.add_argument("--format", choices=FORMAT_CHOICES, default=None,
                      help="storage format (default: from the suffix, .db3 → sqlite3, else mcap)")
-    out.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time between samples [s] (default 0.001)")
+    out.add_argument("--dt", type=float, default=None, metavar="S",
+                     help="time between samples [s] (default 0.001; with --control the controller's ticks)")
     out.add_argument("--start-time", type=float, default=0.0, metavar="S",
                      help="time stamp of the first sample [s] (default 0; play with --clock and use_sim_time)")
     add_budget_options(p)
@@ -66,8 +86,8 @@ def _mode(args: argparse.Namespace) -> str:
     """``"trajectory"`` (a built-in or a line) or ``"cycle"``, after checking the options fit together."""
     line = given_line_options(args)
     trajectory = args.trajectory is not None or bool(line)
-    cycle_given = [f"--{name.replace('_', '-')}" for name in ("pick", "place", "cycle_time", "motor", "max_speed",
-                                                              "max_accel") if getattr(args, name) is not None]
+    cycle_only = ("pick", "place", "cycle_time", "max_speed", "max_accel") + (() if args.control else ("motor",))
+    cycle_given = [f"--{name.replace('_', '-')}" for name in cycle_only if getattr(args, name) is not None]
     if args.cycle and trajectory:
         raise UsageError("delta-pin record: give either --trajectory N (or a line) or --cycle, not both")
     if args.cycle:
@@ -88,7 +108,17 @@ def run(args: argparse.Namespace) -> int:
     from ..export.recording import storage_of, write_recording
 
     mode = _mode(args)
-    check_range("--dt", args.dt, 0.0, None, unit="s")
+    if args.control is not None and args.dt is not None:
+        raise UsageError("--dt does not apply with --control: the recording has one sample per controller tick "
+                         "(set --rate)")
+    if args.control is None:
+        given = [flag for flag, value, default in _loop_options(args) if value != default]
+        if given:
+            raise UsageError(f"{given[0]} applies only with --control")
+    if args.rate_fraction is not None and not (args.control and mode == "cycle"):
+        raise UsageError("--rate-fraction applies only with --control and --cycle")
+    dt = DEFAULT_DT if args.dt is None else args.dt
+    check_range("--dt", dt, 0.0, None, unit="s")
     check_range("--start-time", args.start_time, 0.0, 1e9, unit="s", low_open=False)
     # a format that contradicts the suffix fails before any computing
     storage, single_file = storage_of(args.output, args.format)
@@ -101,7 +131,12 @@ def run(args: argparse.Namespace) -> int:
                              "OUT.db3 for one file)")
         output_dir(args.output, "-o/--output")
     budget = Budget.from_args(args)
-    params, states = _cycle_states(args, budget) if mode == "cycle" else _trajectory_states(args, budget)
+    if args.control is not None:
+        params, states = _control_states(args, mode, budget)
+    elif mode == "cycle":
+        params, states = _cycle_states(args, dt, budget)
+    else:
+        params, states = _trajectory_states(args, dt, budget)
     with outputs, progress_bar("recording", None, "sample"):
         def write(path: Path) -> None:
             write_recording(path, states, params, args.mass_model, storage=storage, start_time=args.start_time)
@@ -116,11 +151,20 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _loop_options(args: argparse.Namespace) -> list[tuple[str, object, object]]:
+    """(flag, value, default) of the closed loop's options: any changed without --control is refused."""
+    return [("--rate", args.rate, 1000.0), ("--bandwidth", args.bandwidth, 20.0), ("--damping", args.damping, 1.0),
+            ("--delay", args.delay, False), ("--encoder-bits", args.encoder_bits, 20),
+            ("--timestep", args.timestep, 1e-4), ("--hold", args.hold, 0.25),
+            ("--plant-mass-model", args.plant_mass_model, None), ("--payload-error", args.payload_error, 0.0),
+            ("--friction", tuple(args.friction), (0.0, 0.0))]
+
+
 def _check_samples(budget: Budget, what: str, samples: float) -> None:
     budget.check(what, samples=samples, memory_bytes=samples * SAMPLE_BYTES + BASE_BYTES, advice="a larger --dt")
 
 
-def _trajectory_states(args: argparse.Namespace, budget: Budget) -> tuple[DeltaParams, RobotStates]:
+def _trajectory_states(args: argparse.Namespace, dt: float, budget: Budget) -> tuple[DeltaParams, RobotStates]:
     """A thesis trajectory or a line, and its torques as ``delta-pin torques`` computes them (same grid)."""
     from ..dynamics.dispatch import torques
     from ..export.recording import RobotStates
@@ -129,14 +173,14 @@ def _trajectory_states(args: argparse.Namespace, budget: Budget) -> tuple[DeltaP
     params = robot_params(args)
     line = line_from_args(args)
     assert line is not None  # _mode saw a trajectory or a line; line_from_args raised if incomplete
-    _check_samples(budget, f"the {line.label} at dt = {args.dt:g} s", grid_size(line.profile, args.dt))
-    t, phase = uniform_grid(line.profile, args.dt)
+    _check_samples(budget, f"the {line.label} at dt = {dt:g} s", grid_size(line.profile, dt))
+    t, phase = uniform_grid(line.profile, dt)
     traj = sample_line(params, line.start, line.end, line.profile, t, phase)
     tau = torques(params, traj.joints, "pinocchio", args.mass_model)
     return params, RobotStates.from_joint_motion(traj.t, traj.joints, tau)
 
 
-def _cycle_states(args: argparse.Namespace, budget: Budget) -> tuple[DeltaParams, RobotStates]:
+def _cycle_states(args: argparse.Namespace, dt: float, budget: Budget) -> tuple[DeltaParams, RobotStates]:
     """A planned cycle on the grid of ``delta-pin cycle``'s CSV (every --dt, plus its legs' ends), with its torques."""
     from ..export.recording import states_from_motion
     from ..motion import check_step, uniform_count
@@ -145,8 +189,48 @@ def _cycle_states(args: argparse.Namespace, budget: Budget) -> tuple[DeltaParams
     check_planning_budget(budget, inputs)
     with progress_bar("planning", None, "solve") as update:
         cycle = inputs.plan(progress=update)
-    step = check_step(args.dt, cycle.cycle_time, "cycle")
+    step = check_step(dt, cycle.cycle_time, "cycle")
     _check_samples(budget, f"the cycle's recording ({cycle.cycle_time:.4g} s at dt = {step:g} s)",
                    uniform_count(cycle.cycle_time, step, include=len(cycle.legs)))
     data = cycle.sample(step)
     return inputs.params, states_from_motion(cycle, data["t"], data["tau"])
+
+
+def _control_states(args: argparse.Namespace, mode: str, budget: Budget) -> tuple[DeltaParams, RobotStates]:
+    """The plant of a closed-loop run at the controller's ticks: the joints closed in closed form about MuJoCo's
+    platform position, velocity and acceleration at each tick, the efforts the applied (clipped) torques."""
+    from ..cycle.motor import MotorParams
+    from ..export.recording import RobotStates
+    from ..kinematics import joint_motion
+    from ..motion import Motion
+    from ..sim.motion_control import run_control
+    from ..sim.time_scaled import TimeScaled
+    from ..trajectory import grid_size, sample_line, uniform_grid
+
+    options = control_options(args)
+    motion: Motion
+    if mode == "cycle":
+        inputs = cycle_inputs(args)
+        check_planning_budget(budget, inputs)
+        fraction = 0.9 if args.rate_fraction is None else args.rate_fraction
+        TimeScaled.check_fraction(fraction)
+        with progress_bar("planning", None, "solve") as update:
+            motion = TimeScaled(inputs.plan(progress=update), fraction)
+        params, motor = inputs.params, inputs.motor
+    else:
+        motor_file = input_file(args.motor, "--motor")
+        motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
+        params = robot_params(args)
+        line = line_from_args(args)
+        assert line is not None  # _mode saw a trajectory or a line
+        _check_samples(budget, f"the {line.label} at dt = {DEFAULT_DT:g} s", grid_size(line.profile, DEFAULT_DT))
+        t, phase = uniform_grid(line.profile, DEFAULT_DT)
+        motion = sample_line(motor.apply_to(params), line.start, line.end, line.profile, t, phase)
+    check_control_budget(budget, motion, options)
+    with progress_bar("control", None, "run"):
+        run = run_control(motion, args.control, motor, options)[args.control]
+    ticks = run.tau.shape[0]
+    if run.a is None:
+        raise UsageError("internal error: the run logged no acceleration")
+    joints = joint_motion(params, run.p[:ticks], run.v, run.a)
+    return params, RobotStates.from_joint_motion(run.t[:ticks], joints, run.tau)
