@@ -7,9 +7,15 @@ trajectories → dynamics → results. Everything is in SI units (m, s, rad, kg,
 from .analysis.workspace import (
     UsableBox,
     UsableCylinder,
+    WorkspaceCost,
     WorkspaceResult,
     analyze_workspace,
+    estimate_volume,
+    evaluate_grid,
+    largest_box,
+    largest_cylinder,
     motor_angle_grid,
+    workspace_cost,
 )
 from .cycle import (
     Cycle,
@@ -22,9 +28,11 @@ from .cycle import (
     pick_place_path,
     plan_cycle,
 )
+from .cycle.timing import time_optimal
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
+from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
-from .dynamics.dispatch import METHODS, torques
+from .dynamics.dispatch import METHODS, motion_torques, torques
 from .errors import (
     ConvergenceError,
     DeltaPinError,
@@ -35,6 +43,8 @@ from .errors import (
     UnreachableError,
 )
 from .export.mjcf import mjcf_text
+from .export.recording import RobotStates, states_from_motion, write_recording
+from .export.ros2 import write_package
 from .kinematics import (
     JointMotion,
     elbow_positions,
@@ -51,7 +61,14 @@ from .model import DeltaModel
 from .motion import Motion
 from .params import DeltaParams
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
+from .sim.controllers import FeedForward, PDController
+from .sim.motion_control import ControlOptions, run_control
+from .sim.mujoco_engine import inverse_agreement
+from .sim.mujoco_loop import simulate
 from .sim.replay import Replay, replay
+from .sim.sampled_loop import ControlRun, PlantSpec
+from .sim.stability import fitted_growth_rate
+from .sim.time_scaled import TimeScaled
 from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
 from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
@@ -61,6 +78,8 @@ __all__ = [
     "MASS_MODELS",
     "METHODS",
     "ClosedLoopForces",
+    "ControlOptions",
+    "ControlRun",
     "ConvergenceError",
     "Cycle",
     "CycleTask",
@@ -68,6 +87,10 @@ __all__ = [
     "DeltaParams",
     "DeltaPinError",
     "DeltaScene",
+    "DesignProblem",
+    "DesignResult",
+    "DesignSpace",
+    "FeedForward",
     "InfeasibleError",
     "InvalidParametersError",
     "JointMotion",
@@ -76,15 +99,20 @@ __all__ = [
     "MissingDependencyError",
     "Motion",
     "MotorParams",
+    "PDController",
     "PlanarPath",
+    "PlantSpec",
     "Replay",
+    "RobotStates",
     "SingularConfigurationError",
     "SolverOptions",
+    "TimeScaled",
     "Trajectory",
     "UnreachableError",
     "UsableBox",
     "UsableCylinder",
     "ViewerServerError",
+    "WorkspaceCost",
     "WorkspaceResult",
     "actuated_joints",
     "analyze_workspace",
@@ -92,15 +120,23 @@ __all__ = [
     "closure_pairs",
     "corner_path",
     "elbow_positions",
+    "estimate_volume",
+    "evaluate_design",
+    "evaluate_grid",
+    "fitted_growth_rate",
     "forward_kinematics",
     "in_effective_workspace",
+    "inverse_agreement",
     "inverse_dynamics",
     "inverse_kinematics",
     "jacobians",
     "joint_motion",
+    "largest_box",
+    "largest_cylinder",
     "leg_axes",
     "line_trajectory",
     "mjcf_text",
+    "motion_torques",
     "motor_angle_grid",
     "motor_velocity",
     "pareto_front",
@@ -108,11 +144,18 @@ __all__ = [
     "pick_place_path",
     "plan_cycle",
     "replay",
+    "run_control",
     "sample_line",
+    "simulate",
+    "states_from_motion",
     "thesis_adams",
     "thesis_ros",
     "thesis_trajectory",
+    "time_optimal",
     "torques",
     "urdf_text",
+    "workspace_cost",
     "write_html",
+    "write_package",
+    "write_recording",
 ]

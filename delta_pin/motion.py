@@ -34,6 +34,7 @@ right, its end from the left: what an integrator needs at the ends of its steps)
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
@@ -42,7 +43,7 @@ from typing import Literal, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import InvalidParametersError
+from .errors import InvalidParametersError, as_float_array, as_real
 from .kinematics import JointMotion
 from .params import DeltaParams
 
@@ -94,9 +95,49 @@ class Motion(Protocol):
 
 def check_side(side: str) -> Side:
     """``side`` if it is one of :data:`SIDES`, else :class:`InvalidParametersError`."""
-    if side not in SIDES:
+    if not isinstance(side, str) or side not in SIDES:
         raise InvalidParametersError(f"side must be 'right' or 'left', got {side!r}", "side", side)
     return "left" if side == "left" else "right"
+
+
+# ---------------------------------------------------------------------------- uniform sampling
+def check_step(dt: float, duration: float, what: str = "motion") -> float:
+    """``dt`` [s] as a float if it is a usable uniform step for a motion of ``duration`` [s]: finite,
+    > 0 and at most the duration (the one rule of every uniformly sampled output: a line's torques,
+    a cycle's CSV).
+
+    Raises:
+        InvalidParametersError: naming dt and the limit.
+    """
+    dt = as_real(dt, "dt", "s")
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise InvalidParametersError(f"time step dt must be > 0 s, got {dt}", "dt", dt)
+    if dt > duration:
+        raise InvalidParametersError(f"time step dt = {dt:.6g} s exceeds the {what} duration {duration:.6g} s",
+                                     "dt", dt)
+    return dt
+
+
+def uniform_count(duration: float, dt: float, include: int = 0) -> float:
+    """How many samples :func:`uniform_times` gives, at most, without making them (a float: it may be
+    astronomically large for an absurd step; nothing is allocated). ``include``: the extra times."""
+    return math.floor(duration / dt + 1e-9) + 1.0 + include if duration / dt < 1e18 else duration / dt
+
+
+def uniform_times(duration: float, dt: float, include: ArrayLike = (), what: str = "motion") -> np.ndarray:
+    """Times 0, dt, 2·dt, … [s] (the step exact; the last step, up to ``duration``, shorter), plus the
+    duration and the ``include`` times (switches, segment starts) [s], sorted. Of two times closer
+    than a rounding error (1e-12·max(1, duration)) the earlier is kept.
+
+    Raises:
+        InvalidParametersError: as :func:`check_step`.
+    """
+    dt = check_step(dt, duration, what)
+    n = math.floor(duration / dt + 1e-9)
+    t = np.concatenate([np.arange(n + 1) * dt, np.asarray(include, dtype=float).ravel(), [duration]])
+    t = np.unique(np.clip(t, 0.0, duration))
+    keep = np.concatenate([[True], np.diff(t) > 1e-12 * max(1.0, duration)])
+    return t[keep]
 
 
 def check_motion(motion: object) -> Motion:
@@ -206,8 +247,14 @@ class MotionSamples:
 
 
 def sample(motion: Motion, t: ArrayLike, side: str = "right") -> MotionSamples:
-    """``motion`` at times t (N,) [s] on ``side`` at a switch, with each sample's stretch and segment."""
-    t = np.atleast_1d(np.asarray(t, dtype=float))
+    """``motion`` at times t (N,) [s] on ``side`` at a switch, with each sample's stretch and segment.
+
+    Raises:
+        InvalidParametersError: t not a (N,) array of numbers (a scalar is one sample).
+    """
+    t = np.atleast_1d(as_float_array(t, "t"))
+    if t.ndim != 1:
+        raise InvalidParametersError(f"t must be a 1-D array of times (N,) [s], got shape {t.shape}", "t", t.shape)
     switches = motion.switch_times
     stretch = stretch_of(switches, t, side)
     return MotionSamples(t=t, joints=motion.evaluate(t, side), stretch=stretch,

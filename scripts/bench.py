@@ -22,10 +22,25 @@ run, so the table prints them side by side.
 * ``cycle_leg_1000_s``: minimum-time timing of the default pick-and-place cycle's path (25/305/25 mm,
   example motor) on a 1,000-point grid: graded grid, coefficients, passes, margin check.
 * ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
+* ``design_eval_s``: one :func:`~delta_pin.design.evaluate_design` of the thesis robot (default problem);
+  its split ``design_workspace_s`` (the cylinder's placement and certificate), ``design_time_optimal_s``
+  (the minimum-time plan), ``design_energy_timing_s`` (the energy plan less the minimum-time one it starts
+  from); ``design_per_s_1`` / ``design_per_s_2``: designs per second in-process and on a 2-process Dask
+  LocalCluster (8 designs, warmed up), measured in the same run.
 * ``mujoco_rollout_steps_per_s`` / ``mujoco_loop_steps_per_s``: MuJoCo RK4 steps per second of the
   open-loop replay of thesis trajectory 1 (distributed model, 1e-4 s), stepped by ``mujoco.rollout``
   (the library's path) and by a plain Python ``mj_step`` loop with the same controls (the path it
   replaced); ``mujoco_mj_step_us`` is the C cost of one step alone, the floor of either.
+* ``control_step_us``: computed-torque's compute per tick (its ``step``, median over a closed-loop run of
+  thesis trajectory 1 at 1 kHz on the nominal plant), and its split, each timed alone on the run's
+  logged encoder states: ``control_step_filter_us`` (the reference lookup and the differenced-error rate),
+  ``control_step_kinematics_us`` (FK and the closure-consistent joint state), ``control_step_rnea_us``
+  (the one ``pin.rnea``), ``control_step_solve_us`` (the virtual-work projection to motor torques);
+  ``control_vectorized_id_us`` is the same inverse dynamics of one state through the library's
+  vectorized path (FK, joint_motion, the structured solver), the alternative a tick would otherwise take.
+  ``control_step_pd_us``, ``control_step_pd_gravity_us``, ``control_step_pd_feedforward_us``: the other
+  controllers' medians in the same run. ``control_tick_us``: wall time per tick of the whole loop at the
+  default plant step (10 MuJoCo steps per tick), ``control_tick_coarse_us`` at the validation's 1e-3 s.
 """
 
 from __future__ import annotations
@@ -155,6 +170,55 @@ def cycle_run(repeats: int) -> dict[str, float]:
             "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats)}
 
 
+def design_run(repeats: int) -> dict[str, float]:
+    """One design evaluation (the thesis robot, the default problem) and its split, and designs per second on
+    one worker (in-process) and on a 2-process Dask LocalCluster, on the same 8 designs in the same run."""
+    from delta_pin.cycle import plan_cycle
+    from delta_pin.design import DesignProblem, design_params, evaluate_design
+    from delta_pin.design.evaluate import check_cylinder
+    from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator
+
+    problem = DesignProblem()
+    result = evaluate_design(problem)
+    prm = design_params(result.params, problem.diameter, result.z_bottom_m, result.z_top_m)
+    task = problem.task(0.5 * (result.z_bottom_m + result.z_top_m))
+    out = {
+        "design_eval_s": median_time(lambda: evaluate_design(problem), repeats),
+        "design_workspace_s": median_time(lambda: check_cylinder(problem, problem.params), repeats),
+        "design_time_optimal_s": median_time(lambda: plan_cycle(prm, problem.motor, task, options=problem.options),
+                                             repeats),
+    }
+    energy = median_time(lambda: plan_cycle(prm, problem.motor, task, objective="energy",
+                                            cycle_time=problem.cycle_time, options=problem.options).metrics,
+                         repeats)
+    # the energy plan times the legs fastest first: the difference is the energy timing
+    out["design_energy_timing_s"] = energy - out["design_time_optimal_s"]
+    designs = [{"L1": 0.35 + 0.05 * k, "L2": 0.9, "RA": 0.2, "gear_ratio": 30.0} for k in range(8)]
+    start = time.perf_counter()
+    InlineEvaluator().map(problem, designs)
+    out["design_per_s_1"] = len(designs) / (time.perf_counter() - start)
+    with DaskEvaluator(2) as evaluator:
+        evaluator.map(problem, designs[:2])  # warm the workers (imports, scatter)
+        start = time.perf_counter()
+        evaluator.map(problem, designs)
+        out["design_per_s_2"] = len(designs) / (time.perf_counter() - start)
+    return out
+def record_run(repeats: int) -> dict[str, float]:
+    """Median time [s] of writing thesis trajectory 8 (4021 samples, 1 ms) as an MCAP recording, and its rate."""
+    import tempfile
+    from pathlib import Path
+
+    from delta_pin.export.recording import RobotStates, write_recording
+
+    params = DeltaParams()
+    traj = builtin_trajectory(8, params, dt=1e-3)
+    states = RobotStates.from_joint_motion(traj.t, traj.joints, torques(params, traj.joints, "pinocchio"))
+    with tempfile.TemporaryDirectory() as scratch:
+        out = Path(scratch) / "t8.mcap"
+        seconds = median_time(lambda: write_recording(out, states, params), repeats)
+    return {"record_t8_s": seconds, "record_samples_per_s": len(traj) / seconds}
+
+
 def measure(repeats: int) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -189,7 +253,10 @@ def measure(repeats: int) -> dict[str, float]:
     out["workspace_1deg_s"], out["workspace_1deg_full_s"] = one["grid_s"], one["full_s"]
     out["workspace_1deg_peak_mb"] = one["peak_mb"]
     out.update(cycle_run(repeats))
+    out.update(design_run(repeats))
+    out.update(record_run(repeats))
     out.update(mujoco_run(repeats))
+    out.update(control_run(repeats))
     return out
 
 
@@ -234,6 +301,67 @@ def mujoco_run(repeats: int) -> dict[str, float]:
             "mujoco_loop_steps_per_s": sched.steps / t_loop, "mujoco_mj_step_us": t_step / sched.steps * 1e6}
 
 
+def control_run(repeats: int) -> dict[str, float]:
+    """The controllers' compute per tick in closed-loop runs, and computed-torque's split (see the docstring)."""
+    from delta_pin import MotorParams, forward_kinematics, jacobians, joint_motion
+    from delta_pin.sim.motion_control import ControlOptions, run_control
+
+    motor = MotorParams.example()
+    robot = motor.apply_to(DeltaParams())
+    traj = builtin_trajectory(1, robot)
+    out: dict[str, float] = {}
+    ticks = []
+    for _ in range(max(1, repeats // 2)):
+        start = time.perf_counter()
+        runs = run_control(traj, "all", motor)
+        ticks.append((time.perf_counter() - start) / (4 * len(runs["pd"].tau)))
+    keys = (("computed-torque", "control_step_us"), ("pd", "control_step_pd_us"),
+            ("pd-gravity", "control_step_pd_gravity_us"), ("pd-feedforward", "control_step_pd_feedforward_us"))
+    for name, key in keys:
+        out[key] = runs[name].summary()["step_time_us"]
+    start = time.perf_counter()
+    coarse = run_control(traj, "all", motor, ControlOptions(timestep=1e-3, log_acceleration=False))
+    out["control_tick_us"] = statistics.median(ticks) * 1e6
+    out["control_tick_coarse_us"] = (time.perf_counter() - start) / (4 * len(coarse["pd"].tau)) * 1e6
+    # the split, on the run's own measured states: each part timed over every tick, repeated
+    from delta_pin.dynamics import delta_model
+    from delta_pin.sim.servo import ErrorRate
+    from delta_pin.sim.tick_dynamics import TickDynamics
+
+    run = runs["computed-torque"]
+    theta = run.theta_measured.tolist()
+    ref, rate_ref = run.theta_ref.tolist(), run.reference.theta_dot.tolist()
+    acc = run.reference.theta_ddot.tolist()
+    tick = TickDynamics(delta_model(robot, "lumped"))
+    rate = ErrorRate(run.reference.period)
+    n = len(theta)
+    est = [rate.update(ref[k], rate_ref[k], theta[k])[2] for k in range(n)]
+
+    def filter_part():
+        for k in range(n):
+            rate.update(ref[k], rate_ref[k], theta[k])
+
+    def kinematics_part():
+        for k in range(n):
+            tick.state(theta[k], est[k], acc[k])
+
+    tick.state(theta[0], est[0], acc[0])
+    b = tick.rnea()
+    out["control_step_filter_us"] = median_time(filter_part, repeats) / n * 1e6
+    out["control_step_kinematics_us"] = median_time(kinematics_part, repeats) / n * 1e6
+    out["control_step_rnea_us"] = median_time(lambda: [tick.rnea() for _ in range(n)], repeats) / n * 1e6
+    out["control_step_solve_us"] = median_time(lambda: [tick.project(b) for _ in range(n)], repeats) / n * 1e6
+    def vectorized_one():
+        th = np.array(theta[100])
+        p = forward_kinematics(robot, th)
+        j_x, j_theta = jacobians(robot, p, th)
+        v = np.linalg.solve(j_x, j_theta * np.array(est[100]))
+        return torques(robot, joint_motion(robot, p[None], v[None], np.zeros((1, 3))), "pinocchio")
+
+    out["control_vectorized_id_us"] = median_time(lambda: [vectorized_one() for _ in range(50)], repeats) / 50 * 1e6
+    out["control_ticks"] = n
+    return out
+
 
 def table(r: dict[str, float]) -> str:
     rows = [
@@ -256,11 +384,31 @@ def table(r: dict[str, float]) -> str:
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
         ("cycle: minimum time, one leg, 1000 points", f"{r['cycle_leg_1000_s']:.3f} s", "target < 0.5"),
         ("cycle: default cycle planned (two legs)", f"{r['cycle_plan_s']:.3f} s", ""),
+        ("design: one evaluation (thesis robot)", f"{r['design_eval_s']:.3f} s",
+         f"target ≤ 0.3; workspace {r['design_workspace_s']:.3f} s, time-optimal {r['design_time_optimal_s']:.3f} s, "
+         f"energy {r['design_energy_timing_s']:.3f} s"),
+        ("design: designs per second, 1 / 2 workers", f"{r['design_per_s_1']:.2f} / {r['design_per_s_2']:.2f}",
+         f"{r['design_per_s_2'] / r['design_per_s_1']:.2f}× with 2 workers (target ≥ 1.6×)"),
+        ("record: thesis trajectory 8 → MCAP (4021 samples)", f"{r['record_t8_s']:.3f} s",
+         f"{r['record_samples_per_s']:.0f} samples/s (JointState + TF each)"),
         ("MuJoCo replay, mujoco.rollout", f"{r['mujoco_rollout_steps_per_s']:.0f} steps/s",
          f"{r['mujoco_rollout_steps_per_s'] / r['mujoco_loop_steps_per_s']:.2f}× the Python loop (target ≥ 5×)"),
         ("MuJoCo replay, Python mj_step loop", f"{r['mujoco_loop_steps_per_s']:.0f} steps/s", ""),
         ("MuJoCo mj_step alone (C floor)", f"{r['mujoco_mj_step_us']:.1f} µs/step",
          f"at most {1e6 / r['mujoco_mj_step_us'] / r['mujoco_loop_steps_per_s']:.2f}× the loop by leaving Python"),
+        ("control: computed-torque step (median)", f"{r['control_step_us']:.1f} µs/tick",
+         f"target ≤ 30; {r['control_step_us'] / r['rnea_us']:.1f}× a bare pin.rnea call"),
+        ("  split: filter (reference, error rate)", f"{r['control_step_filter_us']:.1f} µs/tick", ""),
+        ("  split: kinematics (FK, joint state)", f"{r['control_step_kinematics_us']:.1f} µs/tick", ""),
+        ("  split: rnea", f"{r['control_step_rnea_us']:.1f} µs/tick", ""),
+        ("  split: solve (projection to motors)", f"{r['control_step_solve_us']:.1f} µs/tick", ""),
+        ("control: the same ID, vectorized path", f"{r['control_vectorized_id_us']:.0f} µs/state",
+         f"{r['control_vectorized_id_us'] / r['control_step_us']:.0f}× the tick's float path"),
+        ("control: pd / pd-gravity / pd-feedforward step",
+         f"{r['control_step_pd_us']:.1f} / {r['control_step_pd_gravity_us']:.1f} / "
+         f"{r['control_step_pd_feedforward_us']:.1f} µs", ""),
+        ("control: loop per tick, 1e-4 s plant step", f"{r['control_tick_us']:.0f} µs/tick",
+         f"10 mj_steps + a controller; {r['control_tick_coarse_us']:.0f} µs at the validation's 1e-3 s"),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]

@@ -89,6 +89,8 @@ from delta_pin.cycle.motor import MotorParams
 from delta_pin.cycle.plan import CycleTask, SolverOptions
 from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
 from delta_pin.errors import as_count, as_float_array, as_real, check_batch
+from delta_pin.export.recording import RobotStates, states_from_motion, write_recording
+from delta_pin.export.ros2 import write_package
 from delta_pin.sim import mujoco_engine, stability
 from delta_pin.viz import viewer
 
@@ -154,6 +156,16 @@ def generalized():
     return m, q, v, a
 
 
+def states_arrays() -> dict:
+    j = trajectory().joints
+    return {"t": trajectory().t, "p": j.p, "v": j.v, "q": j.q, "qd": j.qd, "tau": np.zeros((len(j), 3))}
+
+
+@cache
+def states() -> RobotStates:
+    return RobotStates(**states_arrays())
+
+
 def id_call(**overrides):
     """``inverse_dynamics`` of the thesis robot's closed loops with one of q, v, a replaced."""
     m, q, v, a = generalized()
@@ -187,6 +199,15 @@ def with_(base: dict, **extra) -> dict:
 # (name, callable of the bad value, bad values, expected class, message fragments: one must appear, or None)
 IPE, UE = InvalidParametersError, UnreachableError
 GROUPS = [
+    # the design study (issue: dimensional optimization)
+    ("DesignSpace bounds", lambda x: delta_pin.DesignSpace.create(["L1"], {"L1": x}),
+     {"LO = HI": (0.5, 0.5), "LO < 0": (-1.0, 1.0), "LO > HI": (0.9, 0.3), "NaN": (float("nan"), 1.0)}, IPE,
+     ("L1",)),
+    ("DesignProblem diameter", lambda x: delta_pin.DesignProblem(diameter=x),
+     {"zero": 0.0, "negative": -1.0, "NaN": float("nan"), "text": "1"}, IPE, ("diameter",)),
+    ("evaluate_design values", lambda x: delta_pin.evaluate_design(delta_pin.DesignProblem(), x),
+     {"out of bounds": {"L1": 5.0, "L2": 0.9, "RA": 0.2, "gear_ratio": 30.0}, "missing": {"L1": 0.5},
+      "unknown": {"L9": 0.5}}, IPE, ("",)),
     # -- kinematics: malformed arrays are invalid input; a NaN or inf has no configuration (UnreachableError)
     ("inverse_kinematics p", lambda x: inverse_kinematics(THESIS, x), NOT_POINTS, IPE, ("platform position",)),
     ("inverse_kinematics p", lambda x: inverse_kinematics(THESIS, x), NON_FINITE_POINTS, UE, ("non-finite",)),
@@ -382,11 +403,107 @@ GROUPS = [
      ("timeout",)),
     ("scene_html viewer", lambda x: viewer.scene_html(x), {"live-like": types.SimpleNamespace(window=object())},
      IPE, ("offline_visualizer",)),
+    # -- ROS 2 export (fails before a file or directory is written)
+    ("RobotStates tau", lambda x: RobotStates(**{**states_arrays(), "tau": x}),
+     NOT_POINTS | {"nan": np.full((len(trajectory()), 3), math.nan)}, IPE, ("tau",)),
+    ("states_from_motion t", lambda x: states_from_motion(trajectory(), x, np.zeros((2, 3))),
+     {"str": "abc", "None": None, "dict": {"t": 1.0}, "nan": [math.nan, 0.1], "late": [0.0, 1e3],
+      "decreasing": [0.2, 0.1], "bools": [True, False]}, IPE, ("t must", "sample times")),
+    ("write_recording storage", lambda x: write_recording(scratch() / "x", states(), storage=x),
+     {k: v for k, v in NOT_NAMES.items() if k != "None"}, IPE, ("format",)),
+    ("write_recording start_time", lambda x: write_recording(scratch() / "x.mcap", states(), start_time=x),
+     NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("start_time",)),
+    ("write_package name", lambda x: write_package(scratch() / "pkg", name=x),
+     {k: v for k, v in NOT_NAMES.items() if k != "unknown"} | {"upper case": "Delta", "dash": "delta-x"}, IPE,
+     ("package name",)),
+    ("write_package mass_model", lambda x: write_package(scratch() / "pkg", mass_model=x), NOT_NAMES, IPE,
+     ("mass model",)),
+    # -- closed-loop control (issue: motion control); the options fail before any plant is built
+    ("ControlOptions rate_hz", lambda x: delta_pin.ControlOptions(rate_hz=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("rate",)),
+    ("ControlOptions bandwidth_hz", lambda x: delta_pin.ControlOptions(bandwidth_hz=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "above half the rate": 600.0}, IPE, ("bandwidth",)),
+    ("ControlOptions damping", lambda x: delta_pin.ControlOptions(damping=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("damping",)),
+    ("ControlOptions delay_ticks", lambda x: delta_pin.ControlOptions(delay_ticks=x),
+     with_(NOT_COUNTS, two=2), IPE, ("delay",)),
+    ("ControlOptions encoder_bits", lambda x: delta_pin.ControlOptions(encoder_bits=x),
+     with_(NOT_COUNTS, zero=0, hundred=100), IPE, ("encoder bits",)),
+    ("ControlOptions mass_model", lambda x: delta_pin.ControlOptions(mass_model=x), NOT_NAMES, IPE, ("mass model",)),
+    ("ControlOptions plant", lambda x: delta_pin.ControlOptions(plant=x), {"str": "adams", "None": None, "dict": {}},
+     IPE, ("plant",)),
+    ("ControlOptions timestep", lambda x: delta_pin.ControlOptions(timestep=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("timestep",)),
+    ("ControlOptions hold", lambda x: delta_pin.ControlOptions(hold=x),
+     NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("hold",)),
+    ("PlantSpec mass_model", lambda x: delta_pin.PlantSpec(mass_model=x),
+     {k: v for k, v in NOT_NAMES.items() if k != "None"}, IPE, ("mass model",)),
+    ("PlantSpec payload_error", lambda x: delta_pin.PlantSpec(payload_error=x), NOT_NUMBERS | NON_FINITE, IPE,
+     ("payload error",)),
+    ("PlantSpec viscous", lambda x: delta_pin.PlantSpec(viscous=x), NOT_NUMBERS | NON_FINITE | {"negative": -1.0},
+     IPE, ("viscous",)),
+    ("PlantSpec coulomb", lambda x: delta_pin.PlantSpec(coulomb=x), NOT_NUMBERS | NON_FINITE | {"negative": -1.0},
+     IPE, ("coulomb",)),
+    ("TimeScaled fraction", lambda x: delta_pin.TimeScaled(trajectory(), x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0, "above 1": 1.5}, IPE, ("fraction",)),
+    ("TimeScaled motion", lambda x: delta_pin.TimeScaled(x, 0.5), {"str": "abc", "None": None, "int": 3}, IPE,
+     ("motion",)),
+    ("run_control controllers", lambda x: delta_pin.run_control(trajectory(), x, MOTOR),
+     {"unknown": "pid", "None": None, "int": 3, "empty": [], "unknown inside": ["pd", "pid"]}, IPE, ("controller",)),
+    ("run_control options", lambda x: delta_pin.run_control(trajectory(), "pd", MOTOR, x),
+     {"str": "abc", "int": 3, "dict": {}}, IPE, ("options",)),
+    ("run_control motion", lambda x: delta_pin.run_control(x, "pd", MOTOR), {"str": "abc", "None": None}, IPE,
+     ("motion",)),
+    ("FeedForward times", lambda x: delta_pin.FeedForward(x, np.zeros((3, 3))),
+     {"str": "abc", "None": None, "too few": [0.0, 1.0], "2-D": [[0.0]], "nan": [0.0, math.nan, 1.0],
+      "decreasing": [0.2, 0.1, 0.3]}, IPE, ("feed-forward",)),
+    ("FeedForward torque", lambda x: delta_pin.FeedForward([0.0, 0.1, 0.2], x),
+     {"str": "abc", "None": None, "(2, 3)": np.zeros((2, 3)), "nan": np.full((3, 3), math.nan)}, IPE,
+     ("feed-forward",)),
+    ("PDController gains", lambda x: delta_pin.PDController(delta_pin.FeedForward([0.0, 0.1], np.zeros((2, 3))),
+                                                            [0.0, 0.1], np.zeros((2, 3)), np.zeros((2, 3)), x),
+     {"str": "abc", "one": (1.0,), "nan": (math.nan, 1.0), "negative": (-1.0, 1.0), "None": None}, IPE,
+     ("pd", "gains")),
+    ("PDController feed_forward", lambda x: delta_pin.PDController(x, [0.0, 0.1], np.zeros((2, 3)), np.zeros((2, 3))),
+     {"str": "abc", "None": None, "array": np.zeros((2, 3))}, IPE, ("feed_forward",)),
+    ("PDController theta_ref", lambda x: delta_pin.PDController(delta_pin.FeedForward([0.0, 0.1], np.zeros((2, 3))),
+                                                                [0.0, 0.1], x, np.zeros((2, 3))),
+     {"str": "abc", "(3, 3)": np.zeros((3, 3)), "None": None}, IPE, ("reference",)),
+    ("motion_torques t", lambda x: delta_pin.motion_torques(trajectory(), x),
+     {"str": "abc", "None": None, "nan": [math.nan], "before": [-1.0], "2-D": [[0.0, 0.1]], "after": [1e3],
+      "dict": {}}, IPE, ("t", "time")),
+    ("motion_torques method", lambda x: delta_pin.motion_torques(trajectory(), [0.0], x), NOT_NAMES, IPE,
+     ("method",)),
+    ("motion_torques side", lambda x: delta_pin.motion_torques(trajectory(), [0.0], side=x), NOT_NAMES, IPE,
+     ("side",)),
+    # -- workspace helpers (bad-input issue: importable from delta_pin)
+    ("workspace_cost cell_m", lambda x: delta_pin.workspace_cost(THESIS, x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0},
+     IPE, ("cell_m",)),
+    ("workspace_cost workers", lambda x: delta_pin.workspace_cost(THESIS, 0.1, x),
+     {"str": "abc", "zero": 0, "negative": -1, "fraction": 1.5, "bool": True}, IPE, ("workers",)),
+    ("estimate_volume cell_m", lambda x: delta_pin.estimate_volume(THESIS, x), NOT_NUMBERS | NON_FINITE, IPE,
+     ("cell_m",)),
+    ("evaluate_grid workers", lambda x: delta_pin.evaluate_grid(THESIS.replace(theta1_step_deg=30.0), workers=x),
+     {"str": "abc", "zero": 0, "negative": -1, "fraction": 1.5}, IPE, ("workers",)),
+    ("evaluate_grid progress", lambda x: delta_pin.evaluate_grid(THESIS.replace(theta1_step_deg=30.0), workers=1,
+                                                                 progress=x), {"str": "abc", "int": 3}, IPE,
+     ("progress",)),
+    ("largest_box cell_m", lambda x: delta_pin.largest_box(THESIS, x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE,
+     ("cell_m",)),
+    ("largest_cylinder cell_m", lambda x: delta_pin.largest_cylinder(THESIS, x), NOT_NUMBERS | NON_FINITE, IPE,
+     ("cell_m",)),
 ]
 MUJOCO_ROWS = [
     # MujocoDelta needs MuJoCo before it checks the mass model: without it the call is a MissingDependencyError.
     ("mujoco inverse_torques mass_model", lambda x: mujoco_engine.inverse_torques(THESIS, motion(), x), NOT_NAMES,
      IPE, ("mass model",)),
+    ("inverse_agreement mass_model", lambda x: delta_pin.inverse_agreement(THESIS, trajectory(), x), NOT_NAMES, IPE,
+     ("mass model",)),
+    ("inverse_agreement reference", lambda x: delta_pin.inverse_agreement(THESIS, trajectory(), "lumped", x),
+     {"str": "abc", "(2, 3)": np.zeros((2, 3)), "nan": np.full((len(trajectory()), 3), math.nan)}, IPE,
+     ("reference",)),
+    ("inverse_agreement trajectory", lambda x: delta_pin.inverse_agreement(THESIS, x, "lumped"),
+     {"str": "abc", "None": None}, IPE, ("trajectory",)),
 ]
 
 
@@ -427,11 +544,13 @@ def test_the_table_covers_every_public_callable():
     not_fuzzed = {
         "MASS_MODELS", "METHODS", "__version__",  # constants
         "ClosedLoopForces", "Cycle", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
-        "UsableCylinder", "WorkspaceResult",  # results the library builds
+        "UsableCylinder", "WorkspaceResult", "DesignResult", "ControlRun",
+        "WorkspaceCost",  # results the library builds
         "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",
         "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
         "actuated_joints", "closure_pairs",  # read the library's own URDF text
         "leg_axes",  # takes only the (validated) parameters
+        "simulate",  # takes only package objects (plants, a step schedule, a controller), each validated when built
         "Motion",  # a protocol: nothing to call
     }
     names = " ".join(name for name, *_ in GROUPS + MUJOCO_ROWS)

@@ -5,7 +5,9 @@ codes; the subcommands import their shared parts from here, never from :mod:`del
 the dependency runs one way (``cli`` → ``commands``).
 
 Each subcommand module has ``register(subparsers)`` and imports the heavy library parts inside
-its handler, so ``--help`` stays fast.
+its handler, so ``--help`` stays fast. The promise every subcommand keeps (exit 2 and one line for a
+bad input, no partial output file, a resource budget, progress) and the parts that keep it are in
+:mod:`delta_pin.commands._io`, re-exported here.
 """
 
 from __future__ import annotations
@@ -13,14 +15,40 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, TypeAlias
 
 from ..description import MASS_MODELS
 from ..params import DeltaParams
+from ._io import (
+    DEFAULT_MAX_MEMORY_GB,
+    DEFAULT_MAX_SAMPLES,
+    FORMATS,
+    PROGRESS_DELAY_S,
+    Budget,
+    OutputFile,
+    Outputs,
+    UsageError,
+    add_budget_options,
+    check_count,
+    check_range,
+    fixed,
+    input_file,
+    json_text,
+    new_file_mode,
+    no_negative_zero,
+    output_dir,
+    output_file,
+    progress_bar,
+    progress_callback,
+    write_csv,
+)
 
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
-    from ..trajectory import Trajectory
+    import numpy as np
+
+    from ..trajectory import LSPBProfile, Trajectory
 
 Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 """What ``register(subparsers)`` of each subcommand module adds its parser to."""
@@ -28,9 +56,41 @@ Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 LINE_OPTIONS = ("start", "end", "vmax", "amax")
 """The options of a straight-line trajectory (``--start X Y Z --end X Y Z --vmax V --amax A``)."""
 
-
-class UsageError(Exception):
-    """A command-line usage problem (reported in one line, exit 2)."""
+__all__ = [
+    "DEFAULT_MAX_MEMORY_GB",
+    "DEFAULT_MAX_SAMPLES",
+    "FORMATS",
+    "LINE_OPTIONS",
+    "PROGRESS_DELAY_S",
+    "Budget",
+    "LineRequest",
+    "OutputFile",
+    "Outputs",
+    "Subparsers",
+    "UsageError",
+    "add_budget_options",
+    "add_robot_options",
+    "add_trajectory_options",
+    "check_count",
+    "check_range",
+    "fixed",
+    "given_line_options",
+    "input_file",
+    "json_text",
+    "line_from_args",
+    "missing_line_options",
+    "new_file_mode",
+    "no_negative_zero",
+    "output_dir",
+    "output_file",
+    "progress_bar",
+    "progress_callback",
+    "robot_params",
+    "trajectory_from_args",
+    "write_csv",
+    "write_output",
+    "write_text",
+]
 
 
 def add_robot_options(parser: argparse.ArgumentParser, mass_model: bool = True) -> None:
@@ -71,6 +131,52 @@ def missing_line_options(args: argparse.Namespace) -> list[str]:
     return [f"--{name}" for name in LINE_OPTIONS if getattr(args, name) is None]
 
 
+@dataclass(frozen=True)
+class LineRequest:
+    """The straight line an invocation asks for, before any sample is made.
+
+    Attributes:
+        start, end: (3,) [m]; profile: its LSPB time law; pas1, pas2: its thesis grid (50, 150 for a
+        line of one's own); label: ``"thesis trajectory 3"`` or ``"line (…) → (…) m"``.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    profile: LSPBProfile
+    pas1: int
+    pas2: int
+    label: str
+
+
+def line_from_args(args: argparse.Namespace) -> LineRequest | None:
+    """The line of ``--trajectory N`` or ``--start --end --vmax --amax`` (see :func:`add_trajectory_options`),
+    checked but not sampled (None if optional and absent): what an estimate needs before the samples.
+
+    Raises:
+        UsageError: both a built-in trajectory and line options, an incomplete line, or none when required.
+        InvalidParametersError: an unknown trajectory, bad end points, speed or acceleration.
+    """
+    from ..reference import thesis_trajectory
+    from ..trajectory import builtin_profile, line_profile
+
+    line = given_line_options(args)
+    if args.trajectory is not None:
+        if line:
+            raise UsageError("give either --trajectory N or --start/--end/--vmax/--amax, not both")
+        start, end, profile = builtin_profile(args.trajectory)
+        spec = thesis_trajectory(args.trajectory)
+        return LineRequest(start, end, profile, spec.pas1, spec.pas2, f"thesis trajectory {args.trajectory}")
+    if len(line) == len(LINE_OPTIONS):
+        start, end, profile = line_profile(args.start, args.end, args.vmax, args.amax)
+        shown = [", ".join(f"{v:g}" for v in point) for point in (start, end)]
+        return LineRequest(start, end, profile, 50, 150, f"line ({shown[0]}) → ({shown[1]}) m")
+    if line:
+        raise UsageError(f"a line trajectory also needs {' '.join(missing_line_options(args))}")
+    if args.trajectory_required:
+        raise UsageError("give --trajectory N or --start X Y Z --end X Y Z --vmax V --amax A")
+    return None
+
+
 def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: float | None = 1e-3,
                          grid: str = "uniform") -> Trajectory | None:
     """The trajectory an invocation asks for (see :func:`add_trajectory_options`), or None if optional and absent.
@@ -81,38 +187,46 @@ def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: f
     Raises:
         UsageError: both a built-in trajectory and line options, an incomplete line, or none when required.
     """
-    from ..trajectory import builtin_trajectory, line_trajectory
+    from ..trajectory import sample_line, thesis_grid, uniform_grid
 
-    line = given_line_options(args)
-    if args.trajectory is not None:
-        if line:
-            raise UsageError("give either --trajectory N or --start/--end/--vmax/--amax, not both")
-        return builtin_trajectory(args.trajectory, params, dt=dt, grid=grid)
-    if len(line) == len(LINE_OPTIONS):
-        return line_trajectory(params, args.start, args.end, args.vmax, args.amax, dt=dt, grid=grid)
-    if line:
-        raise UsageError(f"a line trajectory also needs {' '.join(missing_line_options(args))}")
-    if args.trajectory_required:
-        raise UsageError("give --trajectory N or --start X Y Z --end X Y Z --vmax V --amax A")
-    return None
+    request = line_from_args(args)
+    if request is None:
+        return None
+    if grid == "thesis":
+        t, phase = thesis_grid(request.profile, request.pas1, request.pas2)
+    elif grid == "uniform":
+        t, phase = uniform_grid(request.profile, 1e-3 if dt is None else dt)
+    else:
+        raise UsageError(f"unknown grid {grid!r}")
+    return sample_line(params, request.start, request.end, request.profile, t, phase)
 
 
 def robot_params(args: argparse.Namespace) -> DeltaParams:
-    """The parameters an invocation asks for: defaults, then ``--params``, then ``--set``."""
-    params = DeltaParams.from_toml(args.params) if args.params else DeltaParams()
+    """The parameters an invocation asks for: defaults, then ``--params`` (checked by :func:`input_file`),
+    then ``--set``."""
+    path = input_file(args.params, "--params")
+    params = DeltaParams.from_toml(path) if path is not None else DeltaParams()
     return params.with_assignments(args.assignments)
 
 
-def write_text(text: str, output: Path | None) -> None:
-    """Write ``text`` to ``output``, or to stdout without one."""
+def write_text(text: str, output: Path | None, kind: str = "urdf", option: str = "-o/--output") -> None:
+    """Write ``text`` to ``output`` (all or nothing, an extension of ``kind``), or to stdout without one."""
     if output is None:
         sys.stdout.write(text)
         return
-    write_output(output, lambda path: path.write_text(text, encoding="utf-8"))
+    outputs = Outputs()
+    spec = outputs.add(output, option, kind)
+    assert spec is not None
+    with outputs:
+        outputs.write(spec, lambda path: path.write_text(text, encoding="utf-8"))
 
 
 def write_output(path: Path, writer: Callable[[Path], object], *, prog: str | None = None) -> None:
-    """Run ``writer(path)``; an ``OSError`` (no such directory, no permission, …) becomes one line.
+    """Run ``writer`` on a temporary file next to ``path`` and rename it into place on success.
+
+    A one-file :class:`Outputs` (any extension). Commands with several files, or with computing still
+    to do, declare them on an :class:`Outputs` first instead, so that nothing is computed for an
+    output that cannot be written and a failure leaves none of them.
 
     Args:
         writer: writes the file, e.g. ``lambda p: np.savetxt(p, table)`` or a figure's save.
@@ -122,8 +236,13 @@ def write_output(path: Path, writer: Callable[[Path], object], *, prog: str | No
     Raises:
         UsageError: ``cannot write PATH: REASON``.
     """
+    outputs = Outputs()
     try:
-        writer(path)
-    except OSError as exc:
-        prefix = f"{prog}: error: " if prog else ""
-        raise UsageError(f"{prefix}cannot write {path}: {exc.strerror}") from None
+        spec = outputs.add(Path(path), "output", "any")
+        assert spec is not None
+        with outputs:
+            outputs.write(spec, writer)
+    except UsageError as exc:
+        if prog:
+            raise UsageError(f"{prog}: error: {exc}") from None
+        raise

@@ -12,8 +12,10 @@ loop (:func:`delta_pin.sim.mujoco_loop.simulate`) lives once, for every controll
   every step in advance and the loop hands the whole sequence to ``mujoco.rollout`` (no Python
   between steps); otherwise it returns None and the loop steps in Python.
 
-Measurements are the motor angles and rates at the tick (:class:`MotorState`), exact here; sampled
-encoders, estimated rates, delays and computed-torque control belong to later implementations.
+Measurements are the motor angles and rates at the tick (:class:`MotorState`): exact in
+:func:`~delta_pin.sim.mujoco_loop.simulate`; the sampled loop of :mod:`delta_pin.sim.sampled_loop`
+passes encoder angles alone (``theta_dot`` None) to the controllers of :mod:`delta_pin.sim.servo`,
+which estimate the rates themselves.
 
 Implementations: :class:`FeedForward` (the step-mean torques of a motion, known in advance) and
 :class:`PDController` (a PD loop on the motor angles around a feed-forward, its reference sampled at
@@ -53,11 +55,12 @@ class MotorState:
     """What a controller measures at a tick.
 
     Attributes:
-        theta: (3,) motor angles [rad]; theta_dot: (3,) motor rates [rad/s].
+        theta: (3,) motor angles [rad]; theta_dot: (3,) motor rates [rad/s], or None where only the
+            angles are measured (encoders).
     """
 
     theta: np.ndarray
-    theta_dot: np.ndarray
+    theta_dot: np.ndarray | None = None
 
 
 @runtime_checkable
@@ -88,13 +91,15 @@ class _Table:
     """Values (S, 3) held from each of the times (S,) [s] (strictly increasing) until the next."""
 
     def __init__(self, times: ArrayLike, values: ArrayLike, name: str):
-        self.times = np.asarray(times, dtype=float)
-        self.values = np.asarray(values, dtype=float)
+        self.times = as_float_array(times, f"{name} times")
+        self.values = as_float_array(values, name)
         if self.times.ndim != 1 or self.values.shape != (self.times.size, 3):
             raise InvalidParametersError(f"{name} needs times (S,) and values (S, 3), got {self.times.shape} and "
                                          f"{self.values.shape}", name, self.values.shape)
         if self.times.size == 0 or np.any(np.diff(self.times) <= 0.0) or not np.all(np.isfinite(self.times)):
             raise InvalidParametersError(f"{name} needs finite, strictly increasing times", name, self.times)
+        if not np.all(np.isfinite(self.values)):
+            raise InvalidParametersError(f"{name} needs finite values, got NaN or inf", name, self.values)
 
     def index(self, t: ArrayLike) -> np.ndarray:
         """Index of the entry in force at each time t [s] (the last entry whose time is ≤ t)."""
@@ -148,6 +153,9 @@ class PDController:
     def __init__(self, feed_forward: FeedForward, times: ArrayLike, theta_ref: ArrayLike, theta_dot_ref: ArrayLike,
                  gains: tuple[float, float] = DEFAULT_PD_GAINS):
         self.gains = check_gains(gains)
+        if not isinstance(feed_forward, FeedForward):
+            raise InvalidParametersError(f"feed_forward must be a FeedForward, got {type(feed_forward).__name__}",
+                                         "feed_forward", feed_forward)
         self.feed_forward = feed_forward
         self.reference = _Table(times, theta_ref, "PD reference angles")
         self.rate_reference = _Table(times, theta_dot_ref, "PD reference rates")
@@ -162,6 +170,9 @@ class PDController:
         self.feed_forward.reset(state)
 
     def step(self, t: float, measured: MotorState) -> np.ndarray:
+        if measured.theta_dot is None:
+            raise InvalidParametersError("PDController needs measured motor rates (theta_dot); with encoder angles "
+                                         "alone use the controllers of delta_pin.sim.servo", "theta_dot", None)
         kp, kd = self.gains
         k = int(self.reference.index(t))
         fb = kp * (self.reference.values[k] - measured.theta) + kd * (self.rate_reference.values[k]

@@ -1,0 +1,265 @@
+"""``delta-pin control``: closed-loop control on the MuJoCo plant (PD, gravity, feed-forward, computed torque)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..description import MASS_MODELS
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    UsageError,
+    add_budget_options,
+    add_robot_options,
+    check_count,
+    check_range,
+    input_file,
+    json_text,
+    progress_bar,
+    robot_params,
+    write_csv,
+)
+
+if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..motion import Motion
+    from ..sim.motion_control import ControlOptions
+    from ..sim.sampled_loop import ControlRun
+
+CONTROLLER_CHOICES = ("pd", "pd-gravity", "pd-feedforward", "computed-torque", "all")
+"""``--controller``: one of :data:`delta_pin.sim.servo.CONTROLLERS` or all four (the same list; kept here so that
+``--help`` does not import the simulation)."""
+DEFAULT_PICK = (-0.1525, 0.0, -0.6)
+DEFAULT_PLACE = (0.1525, 0.0, -0.6)
+"""``--cycle``'s default pick and place [m]: the benchmark cycle (25 mm up, 305 mm across, 25 mm down)."""
+
+COLUMNS = ("x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2", "motor1_rad",
+           "motor2_rad", "motor3_rad", "tau_cmd1_Nm", "tau_cmd2_Nm", "tau_cmd3_Nm", "tau1_Nm", "tau2_Nm", "tau3_Nm")
+"""A controller's CSV columns, the unit in each name: MuJoCo's platform [m], its velocity [m/s] and acceleration
+[m/s²] at the tick, the encoder (motor) angles [rad], the commanded and applied torques at the arms [N·m]
+(prefixed ``<controller>_`` when several controllers run)."""
+SHARED = ("t_s", "x_ref_m", "y_ref_m", "z_ref_m", "motor_ref1_rad", "motor_ref2_rad", "motor_ref3_rad")
+"""The columns all controllers share: the tick time [s] and the reference (platform [m], motor angles [rad])."""
+
+TICK_BYTES = 2_000
+"""Memory per controller tick and controller [bytes]: the logged columns and the loop's per-tick state."""
+
+BASE_BYTES = 200e6
+"""Memory of the models (Pinocchio and MuJoCo) and their set-up [bytes]."""
+
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "control", help="closed-loop motion control on the MuJoCo plant: PD, gravity, feed-forward, computed torque",
+        description="Track a thesis trajectory or a planned pick-and-place cycle in closed loop: the controller runs "
+                    "at "
+                    "--rate on encoder angles (--encoder-bits per motor turn, through the motor's gear ratio), its "
+                    "torque held over each tick (optionally one tick late) and clipped by the motor's torque–speed "
+                    "envelope; MuJoCo integrates the plant at its own fine step, which may differ from the "
+                    "controller's model (--plant-mass-model, --payload-error, --friction). SI units.")
+    what = p.add_argument_group("reference (one of)")
+    what.add_argument("--trajectory", type=int, metavar="N", help="one of the thesis's trajectories 1–8")
+    what.add_argument("--cycle", action="store_true", help="a pick-and-place cycle (minimum time, then slowed to "
+                                                           "--rate-fraction of its speed)")
+    cyc = p.add_argument_group("cycle (with --cycle)")
+    cyc.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                     help="pick point [m] (default -0.1525 0 -0.6)")
+    cyc.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                     help="place point [m] (default 0.1525 0 -0.6)")
+    cyc.add_argument("--height", type=float, metavar="H", help="lift above the higher point [m] (default 0.025)")
+    cyc.add_argument("--path", choices=("ph", "corner"), help="ph (default) or corner")
+    cyc.add_argument("--payload", type=float, metavar="KG", help="the picked object's mass [kg] (default 0)")
+    cyc.add_argument("--rate-fraction", type=float, metavar="F",
+                     help="play the minimum-time cycle at this fraction of its speed, in (0, 1] (default 0.9: "
+                          "the envelope keeps a margin for the feedback)")
+    loop = p.add_argument_group("controller and loop")
+    loop.add_argument("--controller", choices=CONTROLLER_CHOICES, required=True,
+                      help="pd, pd-gravity, pd-feedforward, computed-torque, or all four on the same plant")
+    add_loop_options(p, loop)
+    loop.add_argument("--motor", type=Path, metavar="FILE.toml",
+                      help="motor parameters (envelope, gear ratio, rotor inertia; default: the example motor)")
+    add_robot_options(p)
+    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv",
+                   help="CSV, one row per controller tick (optional)")
+    p.add_argument("--plot", type=Path, metavar="OUT.png",
+                   help="figure (.png, .svg or .pdf): the controllers' errors and torques overlaid")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
+    add_budget_options(p)
+    p.set_defaults(func=run)
+
+
+def add_loop_options(p: argparse.ArgumentParser, loop: argparse._ArgumentGroup | None = None) -> None:
+    """The closed loop's and the plant's options (``--rate`` … ``--friction``), shared with ``delta-pin record
+    --control``; ``loop``: the group for the loop's (default: a new one)."""
+    loop = loop if loop is not None else p.add_argument_group("closed loop (with --control)")
+    loop.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="controller rate [Hz] (default 1000)")
+    loop.add_argument("--bandwidth", type=float, default=20.0, metavar="HZ",
+                      help="closed-loop bandwidth [Hz] the gains are set for (default 20)")
+    loop.add_argument("--damping", type=float, default=1.0, metavar="ZETA", help="damping ratio of the gains "
+                                                                                 "(default 1)")
+    loop.add_argument("--delay", action="store_true", help="a one-tick computation delay")
+    loop.add_argument("--encoder-bits", type=int, default=20, metavar="B",
+                      help="encoder counts per motor turn, 2^B (default 20)")
+    loop.add_argument("--timestep", type=float, default=1e-4, metavar="S",
+                      help="the plant's longest MuJoCo step [s] (default 1e-4)")
+    loop.add_argument("--hold", type=float, default=0.25, metavar="S",
+                      help="keep running this long after the reference ends [s] (default 0.25)")
+    plant = p.add_argument_group("plant (model mismatch, in the plant only)")
+    plant.add_argument("--plant-mass-model", choices=MASS_MODELS,
+                       help="the plant's mass model (default: the controller's, --mass-model)")
+    plant.add_argument("--payload-error", type=float, default=0.0, metavar="KG",
+                       help="extra payload in the plant [kg] (default 0)")
+    plant.add_argument("--friction", type=float, nargs=2, default=(0.0, 0.0), metavar=("VISCOUS", "COULOMB"),
+                       help="motor friction in the plant at each arm: N·m·s/rad and N·m (default 0 0)")
+
+
+def control_options(args: argparse.Namespace) -> ControlOptions:
+    """The :class:`~delta_pin.sim.motion_control.ControlOptions` of :func:`add_loop_options`, each option's range
+    checked (and the gains' stability by the options themselves)."""
+    from ..sim.motion_control import ControlOptions
+    from ..sim.sampled_loop import PlantSpec
+
+    check_range("--rate", args.rate, 0.0, 1e6, unit="Hz")
+    check_range("--bandwidth", args.bandwidth, 0.0, 1e6, unit="Hz")
+    check_range("--damping", args.damping, 0.0, 100.0)
+    check_count("--encoder-bits", args.encoder_bits, 1, 48)
+    check_range("--timestep", args.timestep, 0.0, 1.0, unit="s")
+    check_range("--hold", args.hold, 0.0, 1e4, unit="s", low_open=False)
+    check_range("--payload-error", args.payload_error, -1e4, 1e4, unit="kg", low_open=False)
+    check_range("--friction VISCOUS", args.friction[0], 0.0, 1e6, unit="N·m·s/rad", low_open=False)
+    check_range("--friction COULOMB", args.friction[1], 0.0, 1e6, unit="N·m", low_open=False)
+    plant = PlantSpec(args.plant_mass_model, args.payload_error, *args.friction)
+    return ControlOptions(rate_hz=args.rate, bandwidth_hz=args.bandwidth, damping=args.damping,
+                          delay_ticks=1 if args.delay else 0, encoder_bits=args.encoder_bits,
+                          mass_model=args.mass_model, plant=plant, timestep=args.timestep, hold=args.hold)
+
+
+def check_control_budget(budget: Budget, motion: Motion, options: ControlOptions, count: int = 1) -> None:
+    """Refuse ``count`` closed-loop runs of ``motion`` above ``budget``, before any plant is built."""
+    ticks = (motion.duration + options.hold) / options.period + 2
+    budget.check(f"{count} closed-loop run{'s' if count > 1 else ''} of {ticks:.4g} ticks at "
+                 f"{options.steps_per_tick} plant steps each", samples=count * ticks * options.steps_per_tick,
+                 memory_bytes=count * ticks * TICK_BYTES + BASE_BYTES, advice="a larger --timestep or a lower --rate")
+
+
+CYCLE_OPTIONS = ("pick", "place", "height", "path", "payload", "rate_fraction")
+
+
+def reference_motion(args: argparse.Namespace) -> tuple[Motion, str, Any]:
+    """The reference an invocation asks for, a label for it, and the motor (:class:`MotorParams`).
+
+    Raises:
+        UsageError: neither or both of --trajectory and --cycle, cycle options without --cycle.
+    """
+    from ..cycle.motor import MotorParams
+
+    if (args.trajectory is None) == (not args.cycle):
+        raise UsageError("give one of --trajectory N or --cycle")
+    given = [f"--{name.replace('_', '-')}" for name in CYCLE_OPTIONS if getattr(args, name) is not None]
+    if args.trajectory is not None and given:
+        raise UsageError(f"{given[0]} applies only to --cycle")
+    check_range("--pick", None if args.pick is None else max(map(abs, args.pick)), None, 100.0, unit="m")
+    check_range("--place", None if args.place is None else max(map(abs, args.place)), None, 100.0, unit="m")
+    check_range("--height", args.height, 0.0, 100.0, unit="m")
+    check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
+    check_range("--rate-fraction", args.rate_fraction, 0.0, 1.0)
+    motor_file = input_file(args.motor, "--motor")
+    params = robot_params(args)
+    motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
+    if args.trajectory is not None:
+        from ..trajectory import builtin_trajectory
+
+        return builtin_trajectory(args.trajectory, motor.apply_to(params)), f"trajectory {args.trajectory}", motor
+    return planned_cycle(args, params, motor)
+
+
+def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Motion, str, Any]:
+    """The minimum-time cycle of the cycle options, slowed to the rate fraction."""
+    from ..cycle.plan import CycleTask, SolverOptions, plan_cycle
+    from ..sim.time_scaled import TimeScaled
+
+    fraction = 0.9 if args.rate_fraction is None else args.rate_fraction
+    task = CycleTask(DEFAULT_PICK if args.pick is None else args.pick,
+                     DEFAULT_PLACE if args.place is None else args.place,
+                     0.025 if args.height is None else args.height,
+                     payload=0.0 if args.payload is None else args.payload,
+                     path_kind="ph" if args.path is None else args.path)
+    # check the fraction before the planning's second or so
+    TimeScaled.check_fraction(fraction)
+    cycle = plan_cycle(params, motor, task, options=SolverOptions(mass_model=args.mass_model))
+    slowed = TimeScaled(cycle, fraction)
+    return slowed, (f"cycle at {fraction:g} of its minimum-time speed ({slowed.duration:.4f} s; minimum "
+                    f"{cycle.cycle_time:.4f} s)"), motor
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..sim.motion_control import run_control
+
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    plot = outputs.add(args.plot, "--plot", "figure")
+    options = control_options(args)
+    plant = options.plant
+    motion, label, motor = reference_motion(args)
+    count = 4 if args.controller == "all" else 1
+    check_control_budget(Budget.from_args(args), motion, options, count)
+    with outputs, progress_bar("control", count, "controller") as update:
+        done: list[str] = []
+
+        def progress(name: str) -> None:
+            done.append(name)
+            update(len(done))
+
+        runs = run_control(motion, args.controller, motor, options, progress=progress)
+        if csv is not None:
+            outputs.write(csv, lambda path: write_table(runs, path))
+        if plot is not None:
+            from ..viz.control_plots import control_figure
+
+            outputs.write(plot, lambda path: control_figure(runs, path, title=f"Closed loop on {label}"))
+    summary = {"reference": label, "rate_hz": options.rate_hz, "bandwidth_hz": options.bandwidth_hz,
+               "damping": options.damping, "delay_ticks": options.delay_ticks, "plant_step_s": options.plant_step,
+               "plant": {"mass_model": plant.mass_model or options.mass_model, "payload_error_kg": plant.payload_error,
+                         "friction_viscous_Nms_rad": plant.viscous, "friction_coulomb_Nm": plant.coulomb},
+               "controllers": {name: r.summary() for name, r in runs.items()}}
+    sys.stdout.write(json_text(summary) if args.json else _table(summary))
+    return 0
+
+
+def write_table(runs: dict[str, ControlRun], path: Path) -> None:
+    """One row per controller tick: the shared columns, then each controller's (prefixed when several)."""
+    import numpy as np
+
+    first = next(iter(runs.values()))
+    ticks = first.tau.shape[0]
+    blocks = [first.t[:ticks, None], first.p_ref[:ticks], first.theta_ref[:ticks]]
+    header = list(SHARED)
+    for name, r in runs.items():
+        prefix = f"{name}_" if len(runs) > 1 else ""
+        if r.a is None:
+            raise UsageError("internal error: the run logged no acceleration")
+        blocks += [r.p[:ticks], r.v, r.a, r.theta_measured, r.tau_cmd, r.tau]
+        header += [prefix + c for c in COLUMNS]
+    write_csv(path, header, np.hstack(blocks))
+
+
+def _table(s: dict[str, Any]) -> str:
+    """The comparison table: one row per controller."""
+    def triple(values: list[float]) -> str:
+        return " / ".join(f"{v:.1f}" for v in values)
+
+    lines = [f"{s['reference']}, {s['rate_hz']:g} Hz, bandwidth {s['bandwidth_hz']:g} Hz, ζ = {s['damping']:g}"
+             f"{', one-tick delay' if s['delay_ticks'] else ''}; plant {s['plant']['mass_model']}, payload error "
+             f"{s['plant']['payload_error_kg']:g} kg, friction {s['plant']['friction_viscous_Nms_rad']:g} N·m·s/rad + "
+             f"{s['plant']['friction_coulomb_Nm']:g} N·m, step {s['plant_step_s']:g} s",
+             f"{'controller':<16} {'max error':>10} {'RMS error':>10} {'final':>10} {'settling':>9} "
+             f"{'peak torque [N·m]':>22} {'RMS torque [N·m]':>22} {'saturated':>9} {'step':>8}"]
+    for name, r in s["controllers"].items():
+        settle = "—" if r["settling_time_s"] is None else f"{r['settling_time_s']:.3f} s"
+        lines.append(f"{name:<16} {r['max_error_m']:>8.3g} m {r['rms_error_m']:>8.3g} m {r['final_error_m']:>8.3g} m "
+                     f"{settle:>9} {triple(r['peak_torque_Nm']):>22} {triple(r['rms_torque_Nm']):>22} "
+                     f"{100 * r['saturated_fraction']:>8.1f}% {r['step_time_us']:>5.1f} µs")
+    return "\n".join(lines) + "\n"
