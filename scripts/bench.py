@@ -55,6 +55,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from tqdm import tqdm
 
 from delta_pin import DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
 from delta_pin.dynamics import delta_model, lagrange, pinocchio_forces, torques, virtual_work
@@ -248,15 +249,23 @@ def measure(repeats: int) -> dict[str, float]:
     }
     sub = builtin_trajectory(5, params, dt=spec.profile.duration / 1999)
     out["generic_id_us"] = median_time(lambda: pinocchio_forces(model, sub.joints), repeats) / len(sub) * 1e6
-    five, one = workspace_run(5.0, repeats), workspace_run(1.0, max(1, repeats // 2))
-    out["workspace_5deg_s"], out["workspace_5deg_full_s"] = five["grid_s"], five["full_s"]
-    out["workspace_1deg_s"], out["workspace_1deg_full_s"] = one["grid_s"], one["full_s"]
-    out["workspace_1deg_peak_mb"] = one["peak_mb"]
-    out.update(cycle_run(repeats))
-    out.update(design_run(repeats))
-    out.update(record_run(repeats))
-    out.update(mujoco_run(repeats))
-    out.update(control_run(repeats))
+
+    def workspace() -> dict[str, float]:
+        five, one = workspace_run(5.0, repeats), workspace_run(1.0, max(1, repeats // 2))
+        return {"workspace_5deg_s": five["grid_s"], "workspace_5deg_full_s": five["full_s"],
+                "workspace_1deg_s": one["grid_s"], "workspace_1deg_full_s": one["full_s"],
+                "workspace_1deg_peak_mb": one["peak_mb"]}
+
+    groups = [("workspace", workspace), ("cycle", lambda: cycle_run(repeats)), ("design", lambda: design_run(repeats)),
+              ("record", lambda: record_run(repeats)), ("mujoco", lambda: mujoco_run(repeats)),
+              ("control", lambda: control_run(repeats))]
+    # a run takes minutes: a progress bar on stderr (only on a terminal), one step per group
+    with tqdm(total=len(groups), desc="bench", unit="group", file=sys.stderr, disable=not sys.stderr.isatty(),
+              leave=False) as bar:
+        for name, run in groups:
+            bar.set_postfix_str(name)
+            out.update(run())
+            bar.update()
     return out
 
 

@@ -174,6 +174,11 @@ LINE = ["--start", "-0.3", "0", "-0.45", "--end", "0.3", "0", "-0.45"]
      ["GB of memory, more than the budget of 4 GB", "--max-memory-gb G"]),
     (["workspace", "--cell-m", "1e-4"], ["2.88e+11 cells", "needs about 2.92e+11 samples"]),
     (["workspace", "--step-deg", "0.3"], ["2.17e+08 grid points", "a larger --step-deg"]),
+    # found by the long fuzz run: estimates that overflowed, and one that allocated what it estimated
+    (["workspace", "--step-deg", "30", "--cell-m", "3e-201"], ["more than 1e+308 cells", "needs more than 1e+308"]),
+    (["workspace", "--step-deg", "3e-201"], ["more than 1e+308 grid points"]),
+    (["design", "--trials", "1", "--cylinder", "30", "30"], ["one design evaluation (a Ø 30 × 30 m cylinder)",
+                                                               "needs about 1.89e+09 samples"]),
 ])
 def test_4_what_ran_away_is_refused_naming_the_estimate_and_the_option(argv, fragments, cwd, capsys):
     started = time.perf_counter()
@@ -351,6 +356,37 @@ def test_10_legends_say_when_curves_coincide(cwd, capsys, monkeypatch):
     svg = (cwd / "t.svg").read_text(encoding="utf-8")
     assert "Method A (Lagrange) (= Pinocchio (lumped): max |Δτ|" in svg
     assert "Method B (virtual work) (= Pinocchio (lumped): max |Δτ|" in svg
+
+
+def test_10_validate_reports_its_wall_time_and_draws_no_bar_off_a_terminal(cwd, capsys, monkeypatch):
+    """The printed time is the command's wall time (set-up included), and without a terminal no bar is drawn
+    even without --quiet (the validation is replaced by a 0.3 s stand-in that honours ``progress``, and the
+    set-up's trajectory look-up made 0.2 s slower)."""
+    from delta_pin.viz import validation
+
+    seen = {}
+
+    def stand_in(out, numbers, progress=True, workers=None):
+        from tqdm import tqdm
+
+        seen["progress"] = progress
+        with tqdm(total=1, file=sys.stderr, disable=not (progress and sys.stderr.isatty())) as bar:
+            time.sleep(0.3)
+            bar.update()
+        (out / "report.md").write_text("stand-in\n", encoding="utf-8")
+
+    monkeypatch.setattr(validation, "validate", stand_in)
+    import delta_pin.reference
+
+    slow = delta_pin.reference.thesis_trajectory
+    monkeypatch.setattr(delta_pin.reference, "thesis_trajectory", lambda n: time.sleep(0.2) or slow(n))  # set-up
+    started = time.perf_counter()
+    assert main(["validate", "--out", "v", "--trajectories", "1"]) == 0
+    wall = time.perf_counter() - started
+    out, err = capsys.readouterr()
+    reported = float(re.search(r"\(([0-9.]+) s\)", out).group(1))
+    assert seen["progress"] and err == ""  # progress asked for, but stderr is no terminal here
+    assert 0.5 <= reported <= wall + 0.05  # the wall time: the 0.2 s of set-up and the 0.3 s run
 
 
 def test_every_subcommand_has_a_test_here():

@@ -28,6 +28,7 @@ from delta_pin import inverse_kinematics, jacobians
 from delta_pin.design.cylinder import (
     DEXTERITY,
     OK,
+    certificate_count,
     certificate_samples,
     dexterity,
     disc_samples,
@@ -100,6 +101,14 @@ def test_rings_and_discs_keep_their_spacing():
     assert gaps.max() <= 0.005 and np.allclose(np.hypot(*pts.T), 0.4)
     disc = disc_samples(0.4, 0.005, 2 * np.pi)
     assert np.hypot(*disc.T).max() == pytest.approx(0.4) and len(disc) < 2 * math.pi * 0.4**2 / 0.005**2
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.01, 1.5), st.floats(0.0, 0.6), st.sampled_from([2 * np.pi / 3, np.pi, 2 * np.pi]))
+def test_the_certificate_is_counted_exactly_without_making_it(diameter, height, sector):
+    """The resource estimate of ``delta-pin design`` counts the certificate's samples without allocating them."""
+    assert certificate_count(diameter, height, sector) == len(certificate_samples(diameter, -0.9, -0.9 + height,
+                                                                                  sector))
 
 
 def _synthetic(bump: np.ndarray | None, z0: float, z1: float):

@@ -300,12 +300,14 @@ def workspace_cost(params: DeltaParams, cell_m: float = DEFAULT_CELL_M, workers:
     """
     _check_cell(cell_m)
     span = params.theta1_max - params.theta1_min
-    n = round(span / params.theta1_step) + 1.0
-    grid = n**3
-    counts = [max(1.0, math.ceil((hi - lo) / cell_m - 1e-9)) for lo, hi in _domain(params)]
-    cells = math.prod(counts)
+    # in floats throughout: an absurd step or cell gives an astronomical (or infinite) estimate, never an
+    # OverflowError, and the budget refuses it
+    n = float(np.rint(span / params.theta1_step)) + 1.0
+    grid = n * n * n
+    counts = [max(1.0, float(np.ceil((hi - lo) / cell_m - 1e-9))) for lo, hi in _domain(params)]
+    cells = counts[0] * counts[1] * counts[2]
     levels = counts[2]
-    march = math.floor((_section_reach(params) + 2.0 * cell_m) / cell_m) + 1.0  # as _inscribed_sizes marches
+    march = float(np.floor((_section_reach(params) + 2.0 * cell_m) / cell_m)) + 1.0  # as _inscribed_sizes marches
     ray_samples = 2.0 * levels * _RAYS * (march + 7.0)
     _check_workers(workers)
     threads = _cores() if workers is None else int(workers)

@@ -459,12 +459,17 @@ class Budget:
         """
         other = f", or {advice}" if advice else ""
         if not samples <= self.max_samples:  # NaN and inf refuse too
-            raise UsageError(f"{what} needs about {samples:.3g} samples, more than the budget of "
+            raise UsageError(f"{what} needs {_about(samples)} samples, more than the budget of "
                              f"{self.max_samples:,} (raise it with --max-samples N{other})")
         gb = memory_bytes / 1e9
         if not gb <= self.max_memory_gb:
-            raise UsageError(f"{what} needs about {gb:.3g} GB of memory, more than the budget of "
+            raise UsageError(f"{what} needs {_about(gb)} GB of memory, more than the budget of "
                              f"{self.max_memory_gb:g} GB (raise it with --max-memory-gb G{other})")
+
+
+def _about(value: float) -> str:
+    """``about 1.2e+09``, or ``more than 1e+308`` for an estimate too large for a float."""
+    return f"about {value:.3g}" if math.isfinite(value) else "more than 1e+308"
 
 
 # ---------------------------------------------------------------------------- progress

@@ -133,11 +133,11 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
 def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
     """(samples, memory [bytes]) of one design evaluation, estimated before any: the placed cylinder's
     certificate and about as many points again for the placement search, and the cycle's timing grids."""
-    from ..design.cylinder import certificate_samples
+    from ..design.cylinder import certificate_count
     from ..design.evaluate import sector_of
     from .cycle import PLAN_SAMPLES_PER_POINT
 
-    points = 2.0 * len(certificate_samples(problem.diameter, -problem.height, 0.0, sector_of(problem.params)))
+    points = 2.0 * certificate_count(problem.diameter, problem.height, sector_of(problem.params))
     legs = 2  # pick → place and back
     plan = legs * (problem.options.n_points + problem.options.n_energy) * PLAN_SAMPLES_PER_POINT
     return points + plan, points * POINT_BYTES + BASE_BYTES

@@ -68,8 +68,11 @@ def run(args: argparse.Namespace) -> int:
         params = params.replace(theta1_step_deg=args.step_deg)
     cost = workspace_cost(params, cell_m)
     step = f"{math.degrees(params.theta1_step):.6g}°"
-    budget.check(f"the workspace analysis ({cost.grid_points:.3g} grid points at {step}, {cost.cells:.3g} cells of "
-                 f"{cell_m:g} m)", samples=cost.samples, memory_bytes=cost.memory_bytes,
+    def count(x: float) -> str:
+        return f"{x:.3g}" if math.isfinite(x) else "more than 1e+308"
+
+    budget.check(f"the workspace analysis ({count(cost.grid_points)} grid points at {step}, {count(cost.cells)} "
+                 f"cells of {cell_m:g} m)", samples=cost.samples, memory_bytes=cost.memory_bytes,
                  advice="a larger --step-deg or --cell-m")
     totals = cost.stage_totals()
     offsets = dict(zip(totals, [sum(list(totals.values())[:k]) for k in range(len(totals))], strict=True))

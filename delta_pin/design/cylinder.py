@@ -200,6 +200,32 @@ def certificate_samples(diameter: float, z_bottom: float, z_top: float, sector: 
     return np.concatenate([lateral, caps, inside])
 
 
+def _ring_count(radius: float, spacing: float, sector: float) -> int:
+    """How many points :func:`ring` gives, without making them."""
+    if radius <= 0.0:
+        return 1
+    m = max(1, math.ceil(sector * radius / spacing))
+    return m if sector >= 2.0 * np.pi - 1e-12 else m + 1
+
+
+def _disc_count(radius: float, spacing: float, sector: float) -> int:
+    """How many points :func:`disc_samples` gives, without making them."""
+    n = max(1, math.ceil(radius / spacing))
+    return 1 + sum(_ring_count(radius * k / n + 0.5 * radius / n, spacing, sector) for k in range(1, n + 1))
+
+
+def certificate_count(diameter: float, height: float, sector: float) -> int:
+    """How many samples :func:`certificate_samples` gives for a cylinder of ``diameter`` × ``height`` [m],
+    counted without making them (a resource estimate before any allocation)."""
+    radius = 0.5 * diameter
+
+    def levels(spacing: float) -> int:
+        return max(1, math.ceil(height / spacing - 1e-9)) + 1
+
+    return (_ring_count(radius, SURFACE_M, sector) * levels(LAYER_M) + 2 * _disc_count(radius, SURFACE_M, sector)
+            + _disc_count(radius, INSIDE_M, sector) * levels(INSIDE_M))
+
+
 # ---------------------------------------------------------------------------- placement
 @dataclass(frozen=True)
 class Placement:
