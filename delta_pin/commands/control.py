@@ -91,28 +91,36 @@ def register(subparsers: Subparsers) -> None:
     p.set_defaults(func=run)
 
 
+LOOP_DEFAULTS: dict[str, object] = {"rate": 1000.0, "bandwidth": 20.0, "damping": 1.0, "delay": False,
+                                    "encoder_bits": 20, "timestep": 1e-4, "hold": 0.25, "plant_mass_model": None,
+                                    "payload_error": 0.0, "friction": (0.0, 0.0)}
+"""The defaults of :func:`add_loop_options` by destination (``record`` refuses a changed one without ``--control``)."""
+
+
 def add_loop_options(p: argparse.ArgumentParser, loop: argparse._ArgumentGroup | None = None) -> None:
-    """The closed loop's and the plant's options (``--rate`` … ``--friction``), shared with ``delta-pin record
-    --control``; ``loop``: the group for the loop's (default: a new one)."""
+    """The closed loop's and the plant's options (``--rate`` … ``--friction``, defaults :data:`LOOP_DEFAULTS`),
+    shared with ``delta-pin record --control``; ``loop``: the group for the loop's (default: a new one)."""
+    d = LOOP_DEFAULTS
     loop = loop if loop is not None else p.add_argument_group("closed loop (with --control)")
-    loop.add_argument("--rate", type=float, default=1000.0, metavar="HZ", help="controller rate [Hz] (default 1000)")
-    loop.add_argument("--bandwidth", type=float, default=20.0, metavar="HZ",
-                      help="closed-loop bandwidth [Hz] the gains are set for (default 20)")
-    loop.add_argument("--damping", type=float, default=1.0, metavar="ZETA", help="damping ratio of the gains "
-                                                                                 "(default 1)")
+    loop.add_argument("--rate", type=float, default=d["rate"], metavar="HZ",
+                      help=f"controller rate [Hz] (default {d['rate']:g})")
+    loop.add_argument("--bandwidth", type=float, default=d["bandwidth"], metavar="HZ",
+                      help=f"closed-loop bandwidth [Hz] the gains are set for (default {d['bandwidth']:g})")
+    loop.add_argument("--damping", type=float, default=d["damping"], metavar="ZETA",
+                      help=f"damping ratio of the gains (default {d['damping']:g})")
     loop.add_argument("--delay", action="store_true", help="a one-tick computation delay")
-    loop.add_argument("--encoder-bits", type=int, default=20, metavar="B",
-                      help="encoder counts per motor turn, 2^B (default 20)")
-    loop.add_argument("--timestep", type=float, default=1e-4, metavar="S",
-                      help="the plant's longest MuJoCo step [s] (default 1e-4)")
-    loop.add_argument("--hold", type=float, default=0.25, metavar="S",
-                      help="keep running this long after the reference ends [s] (default 0.25)")
+    loop.add_argument("--encoder-bits", type=int, default=d["encoder_bits"], metavar="B",
+                      help=f"encoder counts per motor turn, 2^B (default {d['encoder_bits']})")
+    loop.add_argument("--timestep", type=float, default=d["timestep"], metavar="S",
+                      help=f"the plant's longest MuJoCo step [s] (default {d['timestep']:g})")
+    loop.add_argument("--hold", type=float, default=d["hold"], metavar="S",
+                      help=f"keep running this long after the reference ends [s] (default {d['hold']:g})")
     plant = p.add_argument_group("plant (model mismatch, in the plant only)")
     plant.add_argument("--plant-mass-model", choices=MASS_MODELS,
                        help="the plant's mass model (default: the controller's, --mass-model)")
-    plant.add_argument("--payload-error", type=float, default=0.0, metavar="KG",
+    plant.add_argument("--payload-error", type=float, default=d["payload_error"], metavar="KG",
                        help="extra payload in the plant [kg] (default 0)")
-    plant.add_argument("--friction", type=float, nargs=2, default=(0.0, 0.0), metavar=("VISCOUS", "COULOMB"),
+    plant.add_argument("--friction", type=float, nargs=2, default=d["friction"], metavar=("VISCOUS", "COULOMB"),
                        help="motor friction in the plant at each arm: N·m·s/rad and N·m (default 0 0)")
 
 

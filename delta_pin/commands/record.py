@@ -22,7 +22,7 @@ from . import (
     progress_bar,
     robot_params,
 )
-from .control import add_loop_options, check_control_budget, control_options
+from .control import LOOP_DEFAULTS, add_loop_options, check_control_budget, control_options
 from .cycle import add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
@@ -112,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--dt does not apply with --control: the recording has one sample per controller tick "
                          "(set --rate)")
     if args.control is None:
-        given = [flag for flag, value, default in _loop_options(args) if value != default]
+        given = _changed_loop_options(args)
         if given:
             raise UsageError(f"{given[0]} applies only with --control")
     if args.rate_fraction is not None and not (args.control and mode == "cycle"):
@@ -151,13 +151,14 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _loop_options(args: argparse.Namespace) -> list[tuple[str, object, object]]:
-    """(flag, value, default) of the closed loop's options: any changed without --control is refused."""
-    return [("--rate", args.rate, 1000.0), ("--bandwidth", args.bandwidth, 20.0), ("--damping", args.damping, 1.0),
-            ("--delay", args.delay, False), ("--encoder-bits", args.encoder_bits, 20),
-            ("--timestep", args.timestep, 1e-4), ("--hold", args.hold, 0.25),
-            ("--plant-mass-model", args.plant_mass_model, None), ("--payload-error", args.payload_error, 0.0),
-            ("--friction", tuple(args.friction), (0.0, 0.0))]
+def _changed_loop_options(args: argparse.Namespace) -> list[str]:
+    """The loop and plant options given a value other than their default (they need --control)."""
+    changed = []
+    for dest, default in LOOP_DEFAULTS.items():
+        value = getattr(args, dest)
+        if (tuple(value) if isinstance(value, list) else value) != default:  # nargs=2 parses to a list
+            changed.append(f"--{dest.replace('_', '-')}")
+    return changed
 
 
 def _check_samples(budget: Budget, what: str, samples: float) -> None:
