@@ -87,6 +87,10 @@ class Spec:
         group: the group it belongs to (e.g. ``"geometry"``), or None.
         text: a string instead of a number.
         size: a tuple of ``size`` numbers instead of one number, or None.
+        columns: a table instead of one number: any number of rows of ``columns`` numbers each (e.g. a
+            catalogue's torque–speed points), or None. A suffix converts the first column only (a speed
+            column in rpm); the range check is the class's (it knows what the columns mean). ``None``
+            is its "not given" value.
         low, high: the physical range of the value (of each value of a tuple) in SI, None for no limit
             on that side; low_open, high_open: whether that end is excluded.
     """
@@ -101,6 +105,7 @@ class Spec:
     high: float | None = None
     low_open: bool = False
     high_open: bool = False
+    columns: int | None = None
 
     def contains(self, value: float) -> bool:
         """Whether a finite SI value lies in the range."""
@@ -136,16 +141,18 @@ def format_number(value: float) -> str:
 
 def param(unit: str, doc: str, default: Any = dataclasses.MISSING, *, suffix: Suffix | None = None,
           group: str | None = None, text: bool = False, size: int | None = None, low: float | None = None,
-          high: float | None = None, low_open: bool = False, high_open: bool = False) -> Any:
+          high: float | None = None, low_open: bool = False, high_open: bool = False,
+          columns: int | None = None) -> Any:
     """A dataclass field with its :class:`Spec` (no ``default``: a required field).
 
     A tuple default fixes ``size``; a string default makes the field ``text``. ``low``/``high``
-    (SI, ends included unless ``low_open``/``high_open``) are its physical range.
+    (SI, ends included unless ``low_open``/``high_open``) are its physical range. ``columns``: a table
+    of rows of that many numbers (:class:`Spec`).
     """
     if isinstance(default, tuple):
         size = len(default)
     text = text or isinstance(default, str)
-    metadata = {"spec": Spec(unit, doc, suffix, group, text, size, low, high, low_open, high_open)}
+    metadata = {"spec": Spec(unit, doc, suffix, group, text, size, low, high, low_open, high_open, columns)}
     if default is dataclasses.MISSING:
         return dataclasses.field(metadata=metadata)
     return dataclasses.field(default=default, metadata=metadata)
@@ -243,7 +250,7 @@ class Schema:
                 the same unit ("L1 must lie in (0, 100] m, got 1e+300 m").
         """
         for name, spec in self.specs.items():
-            if spec.text or name not in values:
+            if spec.text or spec.columns is not None or name not in values:
                 continue
             value = values[name]
             items = value if isinstance(value, tuple) else (value,)
@@ -257,6 +264,11 @@ class Schema:
                     limits = spec.range_text((written or {}).get(name))
                     raise InvalidParametersError(f"{self.label(name, written)} must {verb} {limits}, got "
                                                  f"{self.quantity(name, v, written)}", name, v)
+
+    def coerce(self, name: str, value: object) -> Any:
+        """An SI value of field ``name`` in its stored form (a table as tuples of floats), type-checked as
+        :meth:`normalise` checks it: for values given to the class directly, not through a file."""
+        return self._value(name, self.specs[name], value, 1.0)
 
     def _resolve(self, key: object, value: object) -> tuple[str, float]:
         """(field name, scale to SI) of a key."""
@@ -279,12 +291,29 @@ class Schema:
             if not isinstance(value, str):
                 raise InvalidParametersError(f"{self.subject}{name} must be a string, got {value!r}", name, value)
             return value
+        if spec.columns is not None:
+            return None if value is None else self._table(name, spec.columns, value, scale)
         if spec.size is not None:
             if isinstance(value, (str, bytes)) or not isinstance(value, Sized) or len(value) != spec.size:
                 count = _COUNTS.get(spec.size, str(spec.size))
                 raise InvalidParametersError(f"{self.subject}{name} needs {count} values, got {value!r}", name, value)
             return tuple(self._number(name, v) * scale for v in cast("Iterable[object]", value))
         return self._number(name, value) * scale
+
+    def _table(self, name: str, columns: int, value: object, scale: float) -> tuple[tuple[float, ...], ...]:
+        """A table as a tuple of rows of ``columns`` floats, the first column times ``scale`` (its suffix)."""
+        count = _COUNTS.get(columns, str(columns))
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sized) or len(value) == 0:
+            raise InvalidParametersError(f"{self.subject}{name} must be a list of rows of {count} numbers, got "
+                                         f"{value!r}", name, value)
+        rows = []
+        for row in cast("Iterable[object]", value):
+            if isinstance(row, (str, bytes, Mapping)) or not isinstance(row, Sized) or len(row) != columns:
+                raise InvalidParametersError(f"{self.subject}{name}: every row needs {count} numbers, got {row!r}",
+                                             name, row)
+            numbers = [self._number(name, v) for v in cast("Iterable[object]", row)]
+            rows.append((numbers[0] * scale, *numbers[1:]))
+        return tuple(rows)
 
     def _number(self, name: str, value: object) -> float:
         # bool is an int subclass, but True is no length; numpy floats are floats.

@@ -251,4 +251,14 @@ def _table(s: dict[str, Any]) -> str:
         ("envelope margin", triple(s["envelope_margin"], "8.5f")),
         ("copper losses", f"{fixed(s['energy_J'], '.3f')} J per cycle"),
     ]
+    if "step_loss" in s:
+        loss = s["step_loss"]
+        rows.append(("step-loss risk", triple((100.0 * f for f in loss["time_fraction"]), "7.1f")
+                     + f"  % of the cycle above {loss['safety_factor']:g} × pull-out (worst "
+                     + " / ".join(f"{r:.2f}" for r in loss["worst_ratio"]) + "×)"))
+        for k, intervals in enumerate(loss["intervals_s"]):
+            if intervals:
+                shown = ", ".join(f"{a:.4f}–{b:.4f}" for a, b in intervals[:4])
+                more = f" and {len(intervals) - 4} more" if len(intervals) > 4 else ""
+                rows.append((f"  motor {k + 1}", f"{shown} s{more}"))
     return "\n".join(f"{label:<18}{value}" for label, value in rows) + "\n"

@@ -91,6 +91,16 @@ class BarrierProblem:
         self.k2 = dyn.kappa**2
         scale = 1.0 - margins  # the margins apply to the caps too
         self.v2 = None if limits.max_speed is None else (limits.max_speed * scale[1:-1]) ** 2
+        self.pieces: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        if limits.shape is not None:
+            # a catalogue envelope: on its piece m the room is T·A_m − T·B_m·|θ′|/Ω·√x (the line's form with
+            # that piece's numbers, picked by the current speed), and the motors' highest speed caps x
+            speed = np.asarray(limits.speed, dtype=float)
+            self.pieces = limits.pieces
+            self.T0, self.xi_per_q = torque, np.abs(dyn.dtheta) / speed[None, :]
+            with np.errstate(divide="ignore"):
+                cap = np.minimum(((scale[:, None] * speed[None, :] / np.abs(dyn.dtheta)) ** 2).min(axis=1), 1e30)
+            self.v2 = cap[1:-1] if self.v2 is None else np.minimum(self.v2, cap[1:-1])
         self.a2 = None if limits.max_accel is None else (limits.max_accel * scale) ** 2
         self.w_time, self.w_energy = w_time, w_energy
         self.n = len(dyn.s)
@@ -99,6 +109,15 @@ class BarrierProblem:
                   + 2 * (self.n - 1) * (self.a2 is not None))
 
     # -- pieces ----------------------------------------------------------------------------
+    def _envelope(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(T, γ) (N, 3) of the envelope's room T − γ·√x at grid speeds q = √x (N,): the line's constants, or
+        the catalogue piece each motor's speed lies on."""
+        if self.pieces is None:
+            return self.T, self.g
+        xi, a_m, b_m = self.pieces
+        m = np.clip(np.searchsorted(xi, self.xi_per_q * q[:, None], side="left") - 1, 0, a_m.size - 1)
+        return self.T0 * a_m[m], self.T0 * b_m[m] * self.xi_per_q
+
     def _torques(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         u = np.diff(x) * self.e
         tl = self.a[:-1] * u[:, None] + self.b[:-1] * x[:-1, None] + self.c[:-1]
@@ -109,8 +128,9 @@ class BarrierProblem:
         """All inequality values g ≤ 0 stacked (feasibility test), plus −x for the interior points."""
         q = np.sqrt(np.maximum(x, 0.0))
         u, tl, tr = self._torques(x)
-        gl = self.g[:-1] * q[:-1, None] - self.T[:-1]
-        gr = self.g[1:] * q[1:, None] - self.T[1:]
+        top, gam = self._envelope(q)
+        gl = gam[:-1] * q[:-1, None] - top[:-1]
+        gr = gam[1:] * q[1:, None] - top[1:]
         parts = [tl + gl, -tl + gl, tr + gr, -tr + gr, -x[1:-1, None]]
         if self.v2 is not None:
             parts.append((x[1:-1] - self.v2)[:, None])
@@ -173,8 +193,9 @@ class BarrierProblem:
 
         # barrier of the envelope at both ends: g = ±τ + γ·q − T
         inv_t = 1.0 / t
-        for tau, dtau, gam, tt, qq, end, mask in ((tl, dtl, self.g[:-1], self.T[:-1], ql, 0, ml),
-                                                  (tr, dtr, self.g[1:], self.T[1:], qr, 1, mr)):
+        top, slope = self._envelope(q)
+        for tau, dtau, gam, tt, qq, end, mask in ((tl, dtl, slope[:-1], top[:-1], ql, 0, ml),
+                                                  (tr, dtr, slope[1:], top[1:], qr, 1, mr)):
             dq = np.zeros((n - 1, 2, 3))
             dq[:, end, :] = (gam / (2.0 * qq[:, None])) * mask[:, None]
             ddq = -(gam / (4.0 * qq[:, None] ** 3)) * mask[:, None]  # (n−1, 3) on the (end, end) entry

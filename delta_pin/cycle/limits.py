@@ -5,6 +5,13 @@ Per motor k, with a relative planning margin δ (per grid point, see :mod:`delta
     |τ_k| ≤ (1 − δ)·T_k·(1 − |θ̇_k|/Ω_k),   T_k = G·τ_peak,  Ω_k = ω_nl/G,
 
 and optionally a platform speed cap |v| ≤ v_cap and acceleration cap |a| ≤ a_cap.
+
+A catalogue curve replaces the line by its **shape** f, normalized: (ξ, φ) points from (0, 1) to
+(1, φ_end), piecewise linear and non-increasing, with ``|τ_k| ≤ (1 − δ)·T_k·f(|θ̇_k|/Ω_k)`` and the
+motor's highest speed a hard limit ``|θ̇_k| ≤ (1 − δ)·Ω_k`` (the margin shrinks it too, so that the
+margin check can push a speed that bulges between grid points back under it). On piece m,
+f(ξ) = A_m − B_m·ξ: the constraint has the line's form with that piece's T_k·A_m and slope, which
+is how the solvers use it (:mod:`delta_pin.cycle.timing`, :mod:`delta_pin.cycle.energy`).
 """
 
 from __future__ import annotations
@@ -33,6 +40,8 @@ class Limits:
         margin: relative planning margin δ on the envelope [1].
         max_speed: platform speed cap [m/s] or None.
         max_accel: platform acceleration cap [m/s²] or None.
+        shape: the envelope's normalized shape (ξ, φ) points (module doc), or None for the line; with a
+            shape, ``speed`` is each motor's highest arm speed (finite).
     """
 
     torque: tuple[float, float, float]
@@ -40,6 +49,7 @@ class Limits:
     margin: float = DEFAULT_MARGIN
     max_speed: float | None = None
     max_accel: float | None = None
+    shape: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         torque, speed = _three(self.torque), _three(self.speed)
@@ -56,17 +66,65 @@ class Limits:
             v = getattr(self, name)
             if v is not None and not (math.isfinite(as_real(v, name, unit)) and v > 0.0):
                 raise InvalidParametersError(f"{name} must be > 0 {unit}, got {v}", name, v)
+        if self.shape is not None:
+            object.__setattr__(self, "shape", _check_shape(self.shape))
+            if not all(math.isfinite(w) for w in speed):
+                raise InvalidParametersError(f"a shaped envelope needs finite highest speeds, got {self.speed}",
+                                             "speed", self.speed)
 
     @classmethod
     def from_motor(cls, motor: MotorParams, *, margin: float = DEFAULT_MARGIN, max_speed: float | None = None,
                    max_accel: float | None = None) -> Limits:
-        """The motor's linear torque–speed envelope at the arm, on all three motors."""
-        return cls((motor.joint_peak_torque,) * 3, (motor.joint_no_load_speed,) * 3, margin, max_speed, max_accel)
+        """The motor's torque–speed envelope at the arm (the line, or its catalogue curve), on all three motors."""
+        return cls((motor.joint_peak_torque,) * 3, (motor.joint_no_load_speed,) * 3, margin, max_speed, max_accel,
+                   motor.envelope_shape)
+
+    @property
+    def pieces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The shape's pieces f(ξ) = A_m − B_m·ξ on [ξ_m, ξ_{m+1}]: (ξ (M + 1,), A (M,), B (M,)); the line's one
+        piece without a shape."""
+        pts = np.array(self.shape if self.shape is not None else ((0.0, 1.0), (1.0, 0.0)), dtype=float)
+        xi, phi = pts[:, 0], pts[:, 1]
+        slope = -np.diff(phi) / np.diff(xi)
+        return xi, phi[:-1] + slope * xi[:-1], slope
 
     def available(self, theta_dot: npt.ArrayLike) -> np.ndarray:
-        """Unmargined envelope T_k·max(0, 1 − |θ̇_k|/Ω_k) [N·m], (…, 3)."""
+        """Unmargined envelope T_k·max(0, 1 − |θ̇_k|/Ω_k) [N·m], (…, 3); with a shape, T_k·f(|θ̇_k|/Ω_k) (0 beyond
+        the highest speed)."""
         t, w = np.asarray(self.torque), np.asarray(self.speed)
-        return t * np.maximum(0.0, 1.0 - np.abs(np.asarray(theta_dot, dtype=float)) / w)
+        if self.shape is None:
+            return t * np.maximum(0.0, 1.0 - np.abs(np.asarray(theta_dot, dtype=float)) / w)
+        xi = np.abs(np.asarray(theta_dot, dtype=float)) / w
+        pts = np.array(self.shape)
+        return t * np.interp(xi, pts[:, 0], pts[:, 1], right=0.0)
+
+    def available_within(self, theta_dot: npt.ArrayLike) -> np.ndarray:
+        """As :meth:`available`, but the shape's last torque held beyond the highest speed (which the speed usage
+        of the margin check covers instead: a small overshoot is then a speed excess, not an infinite torque one)."""
+        if self.shape is None:
+            return self.available(theta_dot)
+        t, w = np.asarray(self.torque), np.asarray(self.speed)
+        pts = np.array(self.shape)
+        return t * np.interp(np.abs(np.asarray(theta_dot, dtype=float)) / w, pts[:, 0], pts[:, 1])
+
+
+def _check_shape(shape: object) -> tuple[tuple[float, float], ...]:
+    """A normalized envelope shape as float pairs, or InvalidParametersError: from (0, 1) to ξ = 1, ξ increasing,
+    φ in [0, 1] and not increasing."""
+    try:
+        pts = as_float_array(shape, "shape")
+    except InvalidParametersError:
+        pts = np.zeros((0,))
+    ok = pts.ndim == 2 and pts.shape[0] >= 2 and pts.shape[1] == 2
+    if ok:
+        xi, phi = pts[:, 0], pts[:, 1]
+        ok = bool(xi[0] == 0.0 and abs(xi[-1] - 1.0) <= 1e-12 and phi[0] == 1.0 and np.all(np.diff(xi) > 0.0)
+                  and np.all(phi >= 0.0) and np.all(np.diff(phi) <= 1e-9))
+    if not ok:
+        raise InvalidParametersError(
+            "an envelope shape must be (speed fraction, torque fraction) points from (0, 1) to speed fraction 1, "
+            f"speeds increasing, torques in [0, 1] not increasing; got {shape!r}", "shape", shape)
+    return tuple((float(a), float(b)) for a, b in pts)
 
 
 def _three(values: object) -> tuple[float, ...] | None:

@@ -2,11 +2,19 @@
 
 Model (all three motors identical), motor side → joint side through the gear ratio G:
 
-* **envelope**: a linear torque–speed line from the peak torque at standstill to zero at the
-  no-load speed. At the joint: ``|τ| ≤ τ_avail(θ̇) = G·τ_peak·(1 − G·|θ̇|/ω_nl)`` (zero beyond
-  the joint no-load speed ω_nl/G). It is symmetric in the sign of θ̇ and of τ (four quadrants,
-  braking included);
-* **continuous rating**: the RMS torque over a cycle must stay below ``G·τ_cont`` (thermal limit);
+* **envelope**: by default a linear torque–speed line from the peak torque at standstill to zero at
+  the no-load speed. At the joint: ``|τ| ≤ τ_avail(θ̇) = G·τ_peak·(1 − G·|θ̇|/ω_nl)`` (zero beyond
+  the joint no-load speed ω_nl/G). Or a **catalogue curve** ``torque_speed``: (motor speed, peak
+  torque) points from 0 to the motor's maximum speed, piecewise linear between them, non-increasing,
+  zero beyond the last point (the motor does not run faster: a hard speed limit where the last
+  torque is not 0). Either is symmetric in the sign of θ̇ and of τ (four quadrants, braking included);
+* **continuous rating**: the RMS torque over a cycle must stay below ``G·τ_cont`` (thermal limit); with
+  a ``continuous_torque_speed`` curve, below that curve at the RMS arm speed (the cycle's operating
+  point (ω_rms, τ_rms) inside the continuous-duty zone, the usual sizing rule; the RMS speed rather
+  than the mean one, since the curve falls with speed: the conservative side);
+* **kind**: ``"servo"`` or ``"stepper"``. A stepper's ``torque_speed`` is its pull-out curve; it loses
+  steps silently when the load exceeds it, so a cycle reports where the required torque exceeds
+  ``pull_out_safety`` (default 0.5) times that curve (:func:`step_loss`);
 * **rotor inertia**: ``J_rotor`` (rotor plus gearbox input, motor side) is reflected to the arm
   as ``G²·J_rotor`` and added to the robot's ``I_motor`` for the dynamics (:meth:`MotorParams.apply_to`);
 * **copper losses**: a motor's Joule heating is ``(τ_motor/k_m)²`` [W] with the motor constant
@@ -20,6 +28,8 @@ Parameters load from TOML like :class:`~delta_pin.params.DeltaParams` (``name = 
 from __future__ import annotations
 
 import dataclasses
+import itertools
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
@@ -29,12 +39,25 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._config import RPM, Schema, Suffix, param
+from .._config import RPM, Schema, Suffix, format_number, param
 from ..errors import InvalidParametersError
 from ..params import DeltaParams
 
 #: The packaged example motor, relative to the package.
 EXAMPLE_FILE = "data/motors/example.toml"
+
+#: The packaged illustrative catalogue motors (:meth:`MotorParams.packaged`), relative to the package.
+PACKAGED = {"example": EXAMPLE_FILE, "servo": "data/motors/servo_curve.toml",
+            "stepper": "data/motors/stepper.toml"}
+
+KINDS = ("servo", "stepper")
+"""Motor kinds: a stepper's torque_speed is its pull-out curve (step loss is reported, :func:`step_loss`)."""
+
+#: A curve point's torque may exceed the one before it by this much, relative (catalogue rounding).
+CURVE_RTOL = 1e-9
+
+#: A curve of this type: rows (motor speed [rad/s], torque [N·m]).
+Curve = tuple[tuple[float, float], ...]
 
 
 @dataclass(frozen=True)
@@ -50,7 +73,8 @@ class MotorParams:
     peak_torque: float = param("N·m", "peak (stall) torque of the motor", low=0.0, low_open=True, high=1e6)
     continuous_torque: float = param("N·m", "continuous (rated) torque of the motor", low=0.0, low_open=True,
                                      high=1e6)
-    no_load_speed: float = param("rad/s", "motor speed at which the envelope reaches zero torque", suffix=RPM,
+    no_load_speed: float = param("rad/s", "motor speed at which the envelope reaches zero torque (with a "
+                                 "torque_speed curve: its highest speed)", suffix=RPM,
                                  low=0.0, low_open=True, high=1e5)
     motor_constant: float = param("N·m/√W", "motor constant k_m = k_t/√R (copper losses (τ/k_m)² W)", low=0.0,
                                   low_open=True, high=1e3)
@@ -58,8 +82,19 @@ class MotorParams:
     rotor_inertia: float = param("kg·m²", "rotor (+ gearbox input) inertia about the motor shaft", 0.0, low=0.0,
                                  high=10.0)
     name: str = param("", "a label for reports", "motor")
+    torque_speed: tuple[tuple[float, float], ...] | None = param(
+        "rad/s, N·m", "catalogue peak-torque curve: (motor speed, torque) points from 0 to the maximum speed, "
+        "piecewise linear (None: the straight line)", None, suffix=RPM, columns=2)
+    continuous_torque_speed: tuple[tuple[float, float], ...] | None = param(
+        "rad/s, N·m", "catalogue continuous-torque curve, likewise (None: continuous_torque at every speed)", None,
+        suffix=RPM, columns=2)
+    kind: str = param("", "servo or stepper (a stepper's torque_speed is its pull-out curve)", "servo")
+    pull_out_safety: float = param("1", "a stepper's usable fraction of its pull-out curve (step-loss report)", 0.5,
+                                   low=0.0, low_open=True, high=1.0)
 
     def __post_init__(self) -> None:
+        for name in ("torque_speed", "continuous_torque_speed"):  # any rows of two numbers → tuples (SI)
+            object.__setattr__(self, name, SCHEMA.coerce(name, getattr(self, name)))
         _validate(vars(self))
 
     # -- construction ------------------------------------------------------------------
@@ -71,7 +106,7 @@ class MotorParams:
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], base: MotorParams | None = None) -> MotorParams:
         """Motor parameters from a mapping of field names to values (on top of ``base``, if given)."""
-        normalised = SCHEMA.normalise(values)
+        normalised = _from_curves(SCHEMA.normalise(values), base)
         if base is None:
             SCHEMA.check_complete(normalised)
         _validate({**(vars(base) if base is not None else {}), **normalised}, SCHEMA.written(values))
@@ -85,8 +120,17 @@ class MotorParams:
     @classmethod
     def example(cls) -> MotorParams:
         """The documented example motor, read from the packaged ``data/motors/example.toml``."""
-        text = resources.files("delta_pin").joinpath(EXAMPLE_FILE).read_text(encoding="utf-8")
-        return cls.from_dict(SCHEMA.loads(text, f"delta_pin/{EXAMPLE_FILE}"))
+        return cls.packaged("example")
+
+    @classmethod
+    def packaged(cls, which: str) -> MotorParams:
+        """A packaged illustrative motor: ``"example"`` (the straight line), ``"servo"`` (a catalogue curve,
+        flat to the rated speed, then falling) or ``"stepper"`` (a hybrid stepper's pull-out curve)."""
+        if not isinstance(which, str) or which not in PACKAGED:
+            raise InvalidParametersError(f"unknown packaged motor {which!r}; known: {', '.join(PACKAGED)}",
+                                         "motor", which)
+        text = resources.files("delta_pin").joinpath(PACKAGED[which]).read_text(encoding="utf-8")
+        return cls.from_dict(SCHEMA.loads(text, f"delta_pin/{PACKAGED[which]}"))
 
     # -- joint side --------------------------------------------------------------------
     @property
@@ -114,10 +158,48 @@ class MotorParams:
         """(τ_peak/k_m)² [W]: one motor's Joule heating at peak torque (the energy normalization)."""
         return (self.peak_torque / self.motor_constant) ** 2
 
+    @property
+    def envelope_shape(self) -> Curve | None:
+        """The catalogue curve normalized, (speed/ω_max, torque/τ_peak) points from (0, 1) to (1, ·), or None
+        for the straight line (:class:`~delta_pin.cycle.limits.Limits` scales it per motor)."""
+        if self.torque_speed is None:
+            return None
+        w_end, t_0 = self.torque_speed[-1][0], self.torque_speed[0][1]
+        return tuple((w / w_end, t / t_0) for w, t in self.torque_speed)
+
+    @property
+    def joint_torque_speed(self) -> np.ndarray:
+        """The envelope at the arm as (M, 2) points (arm speed [rad/s], torque [N·m]), 0 to the highest arm
+        speed: the catalogue curve, or the straight line's two ends."""
+        curve = self.torque_speed if self.torque_speed is not None else \
+            ((0.0, self.peak_torque), (self.no_load_speed, 0.0))
+        return np.array(curve, dtype=float) * np.array([1.0 / self.gear_ratio, self.gear_ratio])
+
+    @property
+    def joint_continuous_torque_speed(self) -> np.ndarray:
+        """The continuous rating at the arm as (M, 2) points (arm speed [rad/s], torque [N·m]); without a
+        curve, G·τ_cont from 0 to the highest arm speed."""
+        curve = self.continuous_torque_speed if self.continuous_torque_speed is not None else \
+            ((0.0, self.continuous_torque), (self.no_load_speed, self.continuous_torque))
+        return np.array(curve, dtype=float) * np.array([1.0 / self.gear_ratio, self.gear_ratio])
+
     def available_torque(self, theta_dot: npt.ArrayLike) -> np.ndarray:
-        """τ_avail(θ̇) = G·τ_peak·max(0, 1 − |θ̇|/(ω_nl/G)) [N·m] at the arm, for arm speeds θ̇ [rad/s]."""
+        """τ_avail(θ̇) [N·m] at the arm for arm speeds θ̇ [rad/s] (any shape): G·τ_peak·max(0, 1 − |θ̇|/(ω_nl/G))
+        on the straight line, else the catalogue curve interpolated (0 beyond its highest speed)."""
         w = np.abs(np.asarray(theta_dot, dtype=float))
-        return self.joint_peak_torque * np.maximum(0.0, 1.0 - w / self.joint_no_load_speed)
+        if self.torque_speed is None:
+            return self.joint_peak_torque * np.maximum(0.0, 1.0 - w / self.joint_no_load_speed)
+        curve = self.joint_torque_speed
+        return np.interp(w, curve[:, 0], curve[:, 1], right=0.0)
+
+    def continuous_torque_at(self, theta_dot: npt.ArrayLike) -> np.ndarray:
+        """The continuous rating [N·m] at the arm for arm speeds θ̇ [rad/s]: G·τ_cont, or the continuous curve
+        interpolated (0 beyond its highest speed)."""
+        w = np.abs(np.asarray(theta_dot, dtype=float))
+        if self.continuous_torque_speed is None:
+            return np.full(w.shape, self.joint_continuous_torque)
+        curve = self.joint_continuous_torque_speed
+        return np.interp(w, curve[:, 0], curve[:, 1], right=0.0)
 
     def copper_power(self, tau_joint: npt.ArrayLike) -> np.ndarray:
         """Joule heating (τ_joint/(G·k_m))² [W] of each motor for arm torques τ [N·m] (same shape)."""
@@ -136,16 +218,111 @@ SCHEMA = Schema(MotorParams, subject="motor ", noun="motor parameter", table="mo
 """How :class:`MotorParams` is written in files and overrides (:mod:`delta_pin._config`)."""
 
 
+def _from_curves(values: dict[str, Any], base: MotorParams | None) -> dict[str, Any]:
+    """The ratings a curve gives, where not written: peak_torque and no_load_speed from ``torque_speed``
+    (its first torque, its last speed), continuous_torque from ``continuous_torque_speed`` (its first
+    torque). A curve that replaces a base's curve brings its own ratings."""
+    out = dict(values)
+    for curve, fills in (("torque_speed", (("peak_torque", 0, 1), ("no_load_speed", -1, 0))),
+                         ("continuous_torque_speed", (("continuous_torque", 0, 1),))):
+        rows = out.get(curve)
+        if rows is None:
+            continue
+        for name, row, col in fills:
+            if name not in out:
+                out[name] = rows[row][col]
+    return out
+
+
+def _check_curve(name: str, rows: Curve, written: Mapping[str, Suffix] | None) -> None:
+    """A catalogue curve: ≥ 2 rows, speeds from 0 strictly increasing to ≤ 1e5 rad/s, torques finite, ≥ 0,
+    > 0 at standstill, ≤ 1e6 N·m and not increasing with speed."""
+    rpm = (written or {}).get(name) is RPM
+    label = f"motor {name}_rpm" if rpm else f"motor {name}"
+
+    def speed(w: float) -> str:
+        return f"{format_number(w / RPM.scale)} rpm" if rpm else f"{format_number(w)} rad/s"
+
+    if len(rows) < 2:
+        raise InvalidParametersError(f"{label} needs at least two (speed, torque) points, got {len(rows)}", name,
+                                     rows)
+    for w, t in rows:
+        if not (math.isfinite(w) and math.isfinite(t)):
+            raise InvalidParametersError(f"{label} values must be finite, got ({w}, {t})", name, (w, t))
+        if not (0.0 <= w <= 1e5):
+            raise InvalidParametersError(f"{label} speeds must lie in [0, {speed(1e5)}], got {speed(w)}", name, w)
+        if not (0.0 <= t <= 1e6):
+            raise InvalidParametersError(f"{label} torques must lie in [0, 1e+06] N·m, got {format_number(t)} N·m",
+                                         name, t)
+    if rows[0][0] != 0.0:
+        raise InvalidParametersError(f"{label} must start at speed 0, got {speed(rows[0][0])}", name, rows[0][0])
+    if not rows[0][1] > 0.0:
+        raise InvalidParametersError(f"{label} needs a torque > 0 N·m at standstill, got {format_number(rows[0][1])} "
+                                     "N·m", name, rows[0][1])
+    for (w0, t0), (w1, t1) in itertools.pairwise(rows):
+        if not w1 > w0:
+            raise InvalidParametersError(f"{label} speeds must increase, got {speed(w1)} after {speed(w0)}", name, w1)
+        if t1 > t0 * (1.0 + CURVE_RTOL):
+            raise InvalidParametersError(
+                f"{label} torques must not increase with speed, got {format_number(t1)} N·m at {speed(w1)} after "
+                f"{format_number(t0)} N·m at {speed(w0)}", name, t1)
+
+
 def _validate(m: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> None:
     """Check field values (SI) before any maths; messages in the units of ``written``."""
-    if not isinstance(m.get("name", ""), str):
-        raise InvalidParametersError(f"motor name must be a string, got {m['name']!r}", "name", m["name"])
+    for name in ("name", "kind"):
+        if not isinstance(m.get(name, ""), str):
+            raise InvalidParametersError(f"motor {name} must be a string, got {m[name]!r}", name, m[name])
+    if m.get("kind", "servo") not in KINDS:
+        raise InvalidParametersError(f"motor kind must be one of {', '.join(KINDS)}, got {m['kind']!r}", "kind",
+                                     m["kind"])
+    curves = {}
+    for name in ("torque_speed", "continuous_torque_speed"):  # first: the ratings may come from them
+        rows = m.get(name)
+        if rows is not None:
+            _check_curve(name, rows, written)
+            curves[name] = np.array(rows, dtype=float)
     SCHEMA.check_values(m, written)
+    for name, rating, row, col in (("torque_speed", "peak_torque", 0, 1), ("torque_speed", "no_load_speed", -1, 0),
+                                   ("continuous_torque_speed", "continuous_torque", 0, 1)):
+        if name in curves and abs(m[rating] - curves[name][row, col]) > CURVE_RTOL * abs(m[rating]):
+            where = "first torque" if col == 1 else "last speed"
+            raise InvalidParametersError(
+                f"{SCHEMA.label(rating, written)} ({SCHEMA.quantity(rating, m[rating], written)}) must equal the "
+                f"{where} of {name} "
+                f"({SCHEMA.quantity(rating, float(curves[name][row, col]), written)}), or be left out", rating,
+                m[rating])
+    if "continuous_torque_speed" in curves:
+        _check_below(m, curves)
     if m["continuous_torque"] > m["peak_torque"]:
         raise InvalidParametersError(
             f"motor continuous_torque ({SCHEMA.quantity('continuous_torque', m['continuous_torque'])}) must not "
             f"exceed peak_torque ({SCHEMA.quantity('peak_torque', m['peak_torque'])})",
             "continuous_torque", m["continuous_torque"])
+
+
+def _check_below(m: Mapping[str, Any], curves: Mapping[str, np.ndarray]) -> None:
+    """The continuous curve at or below the peak envelope (both piecewise linear: checked at every
+    breakpoint of either) and ending no faster than it."""
+    cont = curves["continuous_torque_speed"]
+    peak = curves.get("torque_speed")
+    if peak is None:
+        peak = np.array([[0.0, m["peak_torque"]], [m["no_load_speed"], 0.0]])
+    if cont[-1, 0] > peak[-1, 0] * (1.0 + CURVE_RTOL):
+        raise InvalidParametersError(
+            f"motor continuous_torque_speed reaches {format_number(cont[-1, 0] / RPM.scale)} rpm, beyond the peak "
+            f"envelope's highest speed {format_number(peak[-1, 0] / RPM.scale)} rpm", "continuous_torque_speed",
+            float(cont[-1, 0]))
+    w = np.union1d(cont[:, 0], peak[:, 0])
+    w = w[w <= cont[-1, 0]]
+    over = np.interp(w, cont[:, 0], cont[:, 1]) - np.interp(w, peak[:, 0], peak[:, 1])
+    if np.any(over > CURVE_RTOL * m["peak_torque"]):
+        i = int(np.argmax(over))
+        raise InvalidParametersError(
+            f"motor continuous_torque_speed ({format_number(float(np.interp(w[i], cont[:, 0], cont[:, 1])))} N·m at "
+            f"{format_number(w[i] / RPM.scale)} rpm) must not exceed the peak envelope there "
+            f"({format_number(float(np.interp(w[i], peak[:, 0], peak[:, 1])))} N·m)", "continuous_torque_speed",
+            float(w[i]))
 
 
 # ---------------------------------------------------------------------------- metrics
@@ -157,7 +334,8 @@ class MotorMetrics:
         duration_s: the trajectory's duration [s].
         peak_torque_Nm: max |τ| (3,) [N·m].
         rms_torque_Nm: √(∫τ² dt / duration) (3,) [N·m].
-        rms_ratio: RMS torque / continuous rating G·τ_cont (3,) [1]; above 1 the motor overheats.
+        rms_ratio: RMS torque / continuous rating (3,) [1]; above 1 the motor overheats. The rating is
+            G·τ_cont, or the continuous curve at the motor's RMS arm speed √(∫θ̇² dt / duration).
         peak_speed_rad_s: max |θ̇| (3,) [rad/s].
         envelope_margin: 1 − max_t |τ|/τ_avail(θ̇) (3,) [1]; negative where the envelope is exceeded.
         energy_J: copper losses of the three motors Σ_k ∫ (τ_k/(G·k_m))² dt [J].
@@ -201,12 +379,69 @@ def motor_metrics(motor: MotorParams, weights: np.ndarray, theta_dot: np.ndarray
     mean_sq = weights @ tau**2 / duration
     rms = np.sqrt(mean_sq)
     usage = envelope_usage(motor, theta_dot, tau)
+    if motor.continuous_torque_speed is None:
+        rating: np.ndarray | float = motor.joint_continuous_torque
+    else:
+        rating = motor.continuous_torque_at(np.sqrt(weights @ np.asarray(theta_dot, dtype=float) ** 2 / duration))
+    with np.errstate(divide="ignore"):
+        ratio = rms / rating  # inf: an RMS speed beyond the continuous curve's end (no continuous duty there)
     return MotorMetrics(
         duration_s=duration,
         peak_torque_Nm=np.abs(tau).max(axis=0),
         rms_torque_Nm=rms,
-        rms_ratio=rms / motor.joint_continuous_torque,
+        rms_ratio=ratio,
         peak_speed_rad_s=np.abs(theta_dot).max(axis=0),
         envelope_margin=1.0 - usage.max(axis=0),
         energy_J=float(weights @ motor.copper_power(tau).sum(axis=1)),
     )
+
+
+@dataclass(frozen=True)
+class StepLoss:
+    """Where a stepper would lose steps: its required torque above ``safety`` times its pull-out curve.
+
+    Attributes:
+        safety: the usable fraction of the pull-out curve [1] (:attr:`MotorParams.pull_out_safety`).
+        worst_ratio: max_t |τ_k|/(safety·τ_pull-out(θ̇_k)) (3,) [1]; above 1 steps may be lost.
+        time_fraction: the share of the duration with that ratio above 1 (3,) [1].
+        intervals_s: per motor, the [start, end] times [s] of the stretches above it (sample resolution).
+    """
+
+    safety: float
+    worst_ratio: np.ndarray
+    time_fraction: np.ndarray
+    intervals_s: tuple[tuple[tuple[float, float], ...], ...]
+
+    @property
+    def at_risk(self) -> bool:
+        """Whether any motor exceeds the derated curve anywhere."""
+        return bool(np.any(self.worst_ratio > 1.0))
+
+    def as_dict(self) -> dict:
+        return {"safety_factor": self.safety, "worst_ratio": self.worst_ratio.tolist(),
+                "time_fraction": self.time_fraction.tolist(),
+                "intervals_s": [[list(iv) for iv in motor] for motor in self.intervals_s]}
+
+
+def step_loss(motor: MotorParams, t: npt.ArrayLike, weights: npt.ArrayLike, theta_dot: npt.ArrayLike,
+              tau: npt.ArrayLike) -> StepLoss:
+    """Where ``motor``'s required torque exceeds ``motor.pull_out_safety`` times its envelope (a stepper's
+    pull-out curve), from samples of a trajectory.
+
+    Args:
+        t: (M,) sample times [s], non-decreasing; weights: (M,) quadrature weights [s] (Σ = duration).
+        theta_dot: (M, 3) arm speeds [rad/s]; tau: (M, 3) arm torques [N·m].
+    """
+    t = np.asarray(t, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    safe = motor.pull_out_safety * motor.available_torque(theta_dot)
+    size = np.abs(np.asarray(tau, dtype=float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(safe > 0.0, size / np.where(safe > 0.0, safe, 1.0), np.where(size > 0.0, np.inf, 0.0))
+    over = ratio > 1.0
+    intervals = []
+    for k in range(over.shape[1]):
+        edges = np.diff(np.concatenate([[0], over[:, k].astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+        intervals.append(tuple((float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)))
+    return StepLoss(motor.pull_out_safety, ratio.max(axis=0), (w @ over) / w.sum(), tuple(intervals))

@@ -55,7 +55,7 @@ from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
 from .limits import DEFAULT_MARGIN, Limits
-from .motor import MotorMetrics, MotorParams, motor_metrics
+from .motor import MotorMetrics, MotorParams, StepLoss, motor_metrics, step_loss
 from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
 from .timelaw import TimeLaw
 from .timing import MinimumTime, graded_grid, time_optimal
@@ -252,6 +252,15 @@ class Cycle:
         q = self.quadrature
         return motor_metrics(self.motor, q["w"], q["theta_dot"], q["tau"])
 
+    @cached_property
+    def step_loss(self) -> StepLoss | None:
+        """For a stepper (``motor.kind == "stepper"``), where its required torque exceeds ``pull_out_safety``
+        times its pull-out curve (:func:`~delta_pin.cycle.motor.step_loss`); None for a servo."""
+        if self.motor.kind != "stepper":
+            return None
+        q = self.quadrature
+        return step_loss(self.motor, q["t"], q["w"], q["theta_dot"], q["tau"])
+
     def sample(self, dt: float = 1e-3) -> dict:
         """The cycle on a uniform time grid, SI arrays: times 0, dt, 2·dt, … (the step exact, the last one
         up to the cycle time shorter) plus every leg's start and the end
@@ -301,6 +310,7 @@ class Cycle:
             "legs": [{"name": leg.name, "duration_s": leg.duration, "load_kg": leg.load_kg,
                       "length_m": leg.path.length, "grid_points": len(leg.law.s)} for leg in self.legs],
             "motor": self.motor.name,
+            **({"step_loss": self.step_loss.as_dict()} if self.step_loss is not None else {}),
         }
 
 

@@ -54,6 +54,7 @@ Accuracy safeguards
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -150,17 +151,10 @@ class _Steps:
         Each torque constraint ±(a(p·r² + q) + b·r² + c) + γ·r ≤ T is a quadratic in r = √v;
         the acceleration cap (p·v + q)² + κ²v² ≤ a_cap² a quadratic in v.
         """
-        if self.acc is not None:
-            qa, qb, qc = p * p + self.k2[j], 2.0 * p * q, q * q - self.acc[j] ** 2
-            disc = qb * qb - 4.0 * qa * qc
-            if disc < 0.0:
-                return None
-            sq = math.sqrt(disc)
-            v_lo, v_hi = max(v_lo, (-qb - sq) / (2.0 * qa)), min(v_hi, (-qb + sq) / (2.0 * qa))
-        if v_hi < v_lo:
-            if v_hi < v_lo - 1e-12 * max(1.0, v_lo):
-                return None
-            v_lo = v_hi  # a rounding-level overlap: keep the upper bound (it is a hard one, e.g. β)
+        window = self._cap_window(j, p, q, v_lo, v_hi)
+        if window is None:
+            return None
+        v_lo, v_hi = window
         aj, bj, cj, gj, tj, tol = self.a[j], self.b[j], self.c[j], self.g[j], self.T[j], self.tol
         quads = []
         for k in range(3):
@@ -182,6 +176,21 @@ class _Steps:
             if r < r_lo * (1.0 - 1e-15) - 1e-300:
                 return None
         return None
+
+    def _cap_window(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> tuple[float, float] | None:
+        """[v_lo, v_hi] narrowed by the acceleration cap (a quadratic in v), or None if empty."""
+        if self.acc is not None:
+            qa, qb, qc = p * p + self.k2[j], 2.0 * p * q, q * q - self.acc[j] ** 2
+            disc = qb * qb - 4.0 * qa * qc
+            if disc < 0.0:
+                return None
+            sq = math.sqrt(disc)
+            v_lo, v_hi = max(v_lo, (-qb - sq) / (2.0 * qa)), min(v_hi, (-qb + sq) / (2.0 * qa))
+        if v_hi < v_lo:
+            if v_hi < v_lo - 1e-12 * max(1.0, v_lo):
+                return None
+            v_lo = v_hi  # a rounding-level overlap: keep the upper bound (it is a hard one, e.g. β)
+        return v_lo, v_hi
 
     # -- the two steps ---------------------------------------------------------------------
     def forward(self, i: int, x: float, y_max: float) -> tuple[float, float, float] | None:
@@ -297,6 +306,98 @@ def _root_below(qa: float, qb: float, qc: float, r: float) -> float:
     return hi if qa > 0.0 else lo
 
 
+class _ShapedSteps(_Steps):
+    """:class:`_Steps` for a catalogue envelope (:attr:`Limits.shape`): on piece m of the shape the room of
+    motor k at point j is ``T_jk·A_m − γ_jkm·r`` (r = ṡ, γ_jkm = T_jk·B_m·|θ′_jk|/Ω_k) for r in that piece's
+    speed range, and r ≤ (1 − δ_j)·Ω_k/|θ′_jk| (the highest speed). Each torque constraint is then a
+    continuous piecewise quadratic in r; the walk of :meth:`free_end` steps down through its pieces.
+    """
+
+    def __init__(self, dyn: PathDynamics, limits: Limits, margins: np.ndarray, mvc: np.ndarray, linear: bool):
+        super().__init__(dyn, limits, margins, mvc, linear)
+        xi, a_m, b_m = limits.pieces
+        self.xi, self.A, self.B = xi.tolist(), a_m.tolist(), b_m.tolist()
+        speed = np.asarray(limits.speed, dtype=float)
+        w = np.abs(dyn.dtheta)  # (N, 3)
+        # r per unit ξ for each motor at each point (inf where the motor does not move along the path)
+        with np.errstate(divide="ignore"):
+            self.r_of_xi = (speed[None, :] / w).tolist()
+            r_max = ((1.0 - margins)[:, None] * speed[None, :] / w).min(axis=1)
+        self.x_max = (r_max**2).tolist()
+        self.slope = (np.asarray(self.T) * w / speed[None, :]).tolist()  # T_jk·|θ′_jk|/Ω_k: γ per unit B
+
+    def _piece(self, j: int, k: int, r: float) -> int:
+        """The shape's piece holding speed r of motor k at point j (the lower one on a breakpoint)."""
+        scale = self.r_of_xi[j][k]
+        if not math.isfinite(scale):
+            return 0
+        m = bisect.bisect_left(self.xi, r / scale) - 1
+        return min(max(m, 0), len(self.A) - 1)
+
+    def u_range(self, j: int, x: float) -> tuple[float, float] | None:
+        if x > self.x_max[j] * (1.0 + 1e-12):
+            return None
+        r = math.sqrt(x)
+        lo, hi = -math.inf, math.inf
+        aj, bj, cj, tj = self.a[j], self.b[j], self.c[j], self.T[j]
+        for k in range(3):
+            m = self._piece(j, k, r)
+            room = tj[k] * self.A[m] - self.slope[j][k] * self.B[m] * r
+            if room < -self.tol[k]:
+                return None
+            num = bj[k] * x + cj[k]
+            ak = aj[k]
+            if abs(ak) <= 1e-12 * tj[k]:
+                if abs(num) > room + self.tol[k]:
+                    return None
+                continue
+            u1, u2 = (-room - num) / ak, (room - num) / ak
+            if u1 > u2:
+                u1, u2 = u2, u1
+            lo, hi = max(lo, u1), min(hi, u2)
+        if self.acc is not None:
+            room = self.acc[j] ** 2 - self.k2[j] * x * x
+            if room < 0.0:
+                return None
+            lim = math.sqrt(room)
+            lo, hi = max(lo, -lim), min(hi, lim)
+        return (lo, hi) if lo <= hi + 1e-12 * max(1.0, abs(hi)) else None
+
+    def free_end(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> float | None:
+        window = self._cap_window(j, p, q, v_lo, min(v_hi, self.x_max[j]))
+        if window is None:
+            return None
+        v_lo, v_hi = window
+        aj, bj, cj, tj, tol = self.a[j], self.b[j], self.c[j], self.T[j], self.tol
+        alphas = [aj[k] * p + bj[k] for k in range(3)]
+        betas = [aj[k] * q + cj[k] for k in range(3)]
+        r_lo, r = math.sqrt(max(v_lo, 0.0)), math.sqrt(max(v_hi, 0.0))
+        # The walk of _Steps.free_end, piece by piece: a violated constraint moves r to its largest root
+        # below r within the current piece, or, if it has none there, to just below the piece's start (the
+        # constraint is continuous, so it is violated there too and the next round continues in the piece
+        # below). Each move skips only values that violate one constraint.
+        for _ in range(32 + 8 * len(self.A)):
+            for k in range(3):
+                m = self._piece(j, k, r)
+                gam, top = self.slope[j][k] * self.B[m], tj[k] * self.A[m]
+                start = self.xi[m] * self.r_of_xi[j][k] if m > 0 else 0.0
+                moved = False
+                for sign in (1.0, -1.0):
+                    qa, qc = sign * alphas[k], sign * betas[k] - top
+                    if (qa * r + gam) * r + qc > tol[k]:
+                        root = _root_below(qa, gam, qc, r)
+                        r = root if root >= start else (start * (1.0 - 1e-15) if m > 0 else -1.0)
+                        moved = True
+                        break
+                if moved:
+                    break
+            else:
+                return min(r * r, v_hi)
+            if r < r_lo * (1.0 - 1e-15) - 1e-300:
+                return None
+        return None
+
+
 # ---------------------------------------------------------------------------- the passes
 @dataclass(frozen=True)
 class MinimumTime:
@@ -343,7 +444,7 @@ def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, l
         InfeasibleError: no admissible motion (the envelope cannot brake or move the platform).
     """
     mvc = max_velocity_curve(dyn, limits, margins)
-    steps = _Steps(dyn, limits, margins, mvc, linear)
+    steps = (_Steps if limits.shape is None else _ShapedSteps)(dyn, limits, margins, mvc, linear)
     n = steps.n
     beta = [0.0] * n
     for i in range(n - 2, -1, -1):
@@ -464,7 +565,8 @@ def raise_unconverged(dyn: PathDynamics, rounds: int = MAX_MARGIN_ROUNDS, excess
             envelope (``"torque"``), or a platform cap (``"max_accel"``, ``"max_speed"``), named in the message.
     """
     caps = {"max_accel": "the platform acceleration cap max_accel",
-            "max_speed": "the platform speed cap max_speed"}
+            "max_speed": "the platform speed cap max_speed",
+            "motor_speed": "the motors' highest speed"}
     if binding in caps:
         why = (f"{caps[binding]} is what binds between them: the motion along the curved path varies too fast "
                "for it; raise the cap, or use more points")
@@ -495,7 +597,8 @@ def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarra
 
 def midpoint_usages(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> dict[str, np.ndarray]:
     """The usages of :func:`midpoint_usage` by limit: ``"torque"`` (the envelope, every motor),
-    ``"max_accel"`` and ``"max_speed"`` (the caps that are set), each (N − 1,) [1]."""
+    ``"max_accel"`` and ``"max_speed"`` (the caps that are set), ``"motor_speed"`` (|θ̇_k|/Ω_k, a shaped
+    envelope's highest speed), each (N − 1,) [1]."""
     n = len(law.s) - 1
     frac = CHECK_FRACTIONS
     idx = np.repeat(np.arange(n), frac.size)
@@ -509,10 +612,12 @@ def midpoint_usages(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> dict[str
     else:
         motion = joint_motion(dyn.params, p, v, a)
         tau, theta_dot = torques(dyn.params, motion, dyn.method, dyn.mass_model), motion.theta_dot
-    avail = limits.available(theta_dot)
+    avail = limits.available_within(theta_dot)
     with np.errstate(divide="ignore", invalid="ignore"):
         use = np.where(avail > 0.0, np.abs(tau) / np.where(avail > 0.0, avail, 1.0), np.inf)
     out = {"torque": use.max(axis=1)}
+    if limits.shape is not None:
+        out["motor_speed"] = (np.abs(theta_dot) / np.asarray(limits.speed)).max(axis=1)
     if limits.max_accel is not None:
         out["max_accel"] = np.linalg.norm(a, axis=1) / limits.max_accel
     if limits.max_speed is not None:
@@ -533,9 +638,18 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins: npt.ArrayLike
     torque = (1.0 - margins)[:, None] * np.asarray(limits.torque)[None, :]
     gamma = torque * np.abs(dyn.dtheta) / np.asarray(limits.speed)[None, :]
 
+    if limits.shape is not None:
+        shape = np.array(limits.shape)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xi_per_r = np.abs(dyn.dtheta) / np.asarray(limits.speed)[None, :]  # ξ = |θ′|·r/Ω
+
     def feasible(x: np.ndarray) -> np.ndarray:
         r = np.sqrt(x)[:, None]
-        room = torque - gamma * r
+        if limits.shape is None:
+            room = torque - gamma * r
+        else:
+            xi = xi_per_r * r
+            room = np.where(xi <= (1.0 - margins)[:, None], torque * np.interp(xi, shape[:, 0], shape[:, 1]), -1.0)
         num = dyn.b * x[:, None] + dyn.c
         with np.errstate(divide="ignore", invalid="ignore"):
             u1, u2 = (-room - num) / dyn.a, (room - num) / dyn.a
@@ -550,6 +664,8 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins: npt.ArrayLike
 
     with np.errstate(divide="ignore"):
         bound = np.min(np.asarray(limits.speed) / np.maximum(np.abs(dyn.dtheta), 1e-300), axis=1) ** 2
+    if limits.shape is not None:
+        bound = bound * (1.0 - margins) ** 2  # the highest speed, margined
     hi = np.minimum(bound, 1e6)
     if limits.max_speed is not None:
         hi = np.minimum(hi, (limits.max_speed * (1.0 - margins)) ** 2)

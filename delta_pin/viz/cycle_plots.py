@@ -35,9 +35,21 @@ _STYLES = ({"linewidth": 2.2}, {"linewidth": 1.1}, {"linewidth": 1.1, "linestyle
 
 
 def envelope_polygon(motor: MotorParams) -> tuple[np.ndarray, np.ndarray]:
-    """The four-quadrant envelope |τ| ≤ T(1 − |θ̇|/Ω) at the arm as a closed polygon (θ̇ [rad/s], τ [N·m])."""
-    t, w = motor.joint_peak_torque, motor.joint_no_load_speed
-    return np.array([w, 0.0, -w, 0.0, w]), np.array([0.0, t, 0.0, -t, 0.0])
+    """The four-quadrant envelope at the arm as a closed polygon (θ̇ [rad/s], τ [N·m]): the line
+    |τ| ≤ T(1 − |θ̇|/Ω), or the catalogue curve mirrored into the four quadrants."""
+    if motor.torque_speed is None:
+        t, w = motor.joint_peak_torque, motor.joint_no_load_speed
+        return np.array([w, 0.0, -w, 0.0, w]), np.array([0.0, t, 0.0, -t, 0.0])
+    return _mirrored(motor.joint_torque_speed)
+
+
+def _mirrored(curve: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A (speed, torque) curve from speed 0 (M, 2) mirrored into a closed four-quadrant polygon."""
+    w, t = curve[:, 0], curve[:, 1]
+    end = np.array([w[-1]]), np.array([0.0])
+    xs = np.concatenate([end[0], w[::-1], -w[1:], -end[0], -w[::-1], w[1:], end[0]])
+    ys = np.concatenate([end[1], t[::-1], t[1:], end[1], -t[::-1], -t[1:], end[1]])
+    return xs, ys
 
 
 def draw_torque_speed(ax: Axes, motor: MotorParams, theta_dot: np.ndarray, tau: np.ndarray,
@@ -49,10 +61,20 @@ def draw_torque_speed(ax: Axes, motor: MotorParams, theta_dot: np.ndarray, tau: 
     """
     w, t = envelope_polygon(motor)
     ax.fill(w, t, color="0.92", zorder=0)
-    ax.plot(w, t, color="k", linewidth=1.2, label="envelope (peak → no-load)")
-    cont = motor.joint_continuous_torque
-    ax.axhline(cont, color="0.4", linestyle="--", linewidth=1.0, label=f"continuous rating ±{cont:.4g} N·m")
-    ax.axhline(-cont, color="0.4", linestyle="--", linewidth=1.0)
+    ax.plot(w, t, color="k", linewidth=1.2,
+            label="envelope (peak → no-load)" if motor.torque_speed is None else
+            ("pull-out curve" if motor.kind == "stepper" else "envelope (catalogue curve)"))
+    if motor.continuous_torque_speed is None:
+        cont = motor.joint_continuous_torque
+        ax.axhline(cont, color="0.4", linestyle="--", linewidth=1.0, label=f"continuous rating ±{cont:.4g} N·m")
+        ax.axhline(-cont, color="0.4", linestyle="--", linewidth=1.0)
+    else:
+        cw, ct = _mirrored(motor.joint_continuous_torque_speed)
+        ax.plot(cw, ct, color="0.4", linestyle="--", linewidth=1.0, label="continuous rating (curve)")
+    if motor.kind == "stepper":
+        sw, st = _mirrored(motor.joint_torque_speed * np.array([1.0, motor.pull_out_safety]))
+        ax.plot(sw, st, color="tab:red", linestyle="-.", linewidth=1.0,
+                label=f"{motor.pull_out_safety:g} × pull-out: steps may be lost beyond")
     for k in range(3):
         ax.plot(theta_dot[:, k], tau[:, k], color=_COLOURS[k], label=f"motor {k + 1}", **_STYLES[k])
         if rms is not None:
@@ -122,6 +144,13 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
         ax.plot(q["t"], -avail[:, k], color=_COLOURS[k], linewidth=0.6, linestyle=":")
     for t0 in cycle.starts[1:]:
         ax.axvline(t0, color="0.6", linewidth=0.8)
+    loss = cycle.step_loss
+    if loss is not None:
+        for k, intervals in enumerate(loss.intervals_s):
+            for a, b in intervals:
+                ax.axvspan(a, b, ymin=k / 3.0, ymax=(k + 1) / 3.0, color=_COLOURS[k], alpha=0.12, linewidth=0)
+        ax.plot([], [], color="0.5", alpha=0.3, linewidth=6,
+                label=f"above {loss.safety:g} × pull-out (band per motor)")
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("arm torque τ [N·m] (dotted: ±envelope at the current speed)")
     ax.set_title(f"torques over the cycle ({cycle.cycle_time:.4g} s, {cycle.picks_per_min:.4g} picks/min)",
