@@ -96,6 +96,11 @@ def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, requ
                    help="mass of the picked object [kg], carried from pick to place (default 0)")
     p.add_argument("--max-speed", type=float, metavar="M/S", help="optional platform speed cap [m/s]")
     p.add_argument("--max-accel", type=float, metavar="M/S2", help="optional platform acceleration cap [m/s²]")
+    p.add_argument("--max-grip-force", type=float, metavar="N",
+                   help="gripper holding force [N]: on the legs that carry the payload, payload·|a − g| stays below it "
+                        "(minimum-time objective; needs --payload)")
+    p.add_argument("--max-payload-accel", type=float, metavar="M/S2",
+                   help="platform acceleration cap [m/s²] on the legs that carry the payload (minimum-time objective)")
     p.add_argument("--points", type=int, default=1000, metavar="N",
                    help=f"grid points per leg of the minimum-time timing, at least {POINTS_RANGE[0]} (default 1000)")
     p.add_argument("--energy-points", type=int, default=None, metavar="N",
@@ -185,6 +190,13 @@ def cycle_inputs(args: argparse.Namespace) -> CycleInputs:
     check_range("--max-speed", args.max_speed, 0.0, 1e3, unit="m/s")
     check_range("--max-accel", args.max_accel, 0.0, 1e5, unit="m/s²")
     check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
+    check_range("--max-grip-force", args.max_grip_force, 0.0, 1e6, unit="N")
+    check_range("--max-payload-accel", args.max_payload_accel, 0.0, 1e5, unit="m/s²")
+    for flag, value in (("--max-grip-force", args.max_grip_force), ("--max-payload-accel", args.max_payload_accel)):
+        if value is not None and objective != "time":
+            raise UsageError(f"{flag} applies only to --objective time")
+    if args.max_grip_force is not None and args.payload == 0.0:
+        raise UsageError("--max-grip-force needs a --payload > 0 kg (the product it holds)")
     check_count("--points", args.points, *POINTS_RANGE)
     if args.energy_points is not None:
         check_count("--energy-points", args.energy_points, *POINTS_RANGE)
@@ -192,7 +204,8 @@ def cycle_inputs(args: argparse.Namespace) -> CycleInputs:
     params = robot_params(args)
     motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
     task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
-                     max_speed=args.max_speed, max_accel=args.max_accel)
+                     max_speed=args.max_speed, max_accel=args.max_accel, max_grip_force=args.max_grip_force,
+                     max_payload_accel=args.max_payload_accel)
     energy_points = DEFAULT_ENERGY_POINTS if args.energy_points is None else args.energy_points
     options = SolverOptions(n_points=args.points, n_energy=energy_points, mass_model=args.mass_model)
     return CycleInputs(params, motor, task, options, objective, kappa, args.cycle_time)
@@ -251,6 +264,9 @@ def _table(s: dict[str, Any]) -> str:
         ("envelope margin", triple(s["envelope_margin"], "8.5f")),
         ("copper losses", f"{fixed(s['energy_J'], '.3f')} J per cycle"),
     ]
+    if s.get("max_grip_force_N") is not None:
+        rows.append(("grip force", f"peak {s['peak_grip_force_N']:.2f} N  (limit {s['max_grip_force_N']:.4g} N, "
+                                   "loaded legs)"))
     if "step_loss" in s:
         loss = s["step_loss"]
         rows.append(("step-loss risk", triple((100.0 * f for f in loss["time_fraction"]), "7.1f")

@@ -4,7 +4,15 @@ Per motor k, with a relative planning margin δ (per grid point, see :mod:`delta
 
     |τ_k| ≤ (1 − δ)·T_k·(1 − |θ̇_k|/Ω_k),   T_k = G·τ_peak,  Ω_k = ω_nl/G,
 
-and optionally a platform speed cap |v| ≤ v_cap and acceleration cap |a| ≤ a_cap.
+and optionally a platform speed cap |v| ≤ v_cap and acceleration cap |a| ≤ a_cap, and a **grip**
+limit |a − g| ≤ A_grip (g = (0, 0, −g₀): the force F = m·|a − g| that holds a product of mass m, its
+inertial load plus its weight, at most the gripper's F_max = m·A_grip). Along an arc-length path
+(unit tangent p′ ⟂ p″, |p″| = κ), with u = s̈ and x = ṡ²:
+
+    |p′·u + p″·x + g₀·ẑ|² = u² + κ²x² + 2g₀·(p′_z·u + p″_z·x) + g₀² ≤ A_grip²,
+
+a second-order path constraint like the acceleration cap: a quadratic in u for a given x, and in
+x where u is affine in x, so the minimum-time steps solve it exactly as they solve the cap.
 
 A catalogue curve replaces the line by its **shape** f, normalized: (ξ, φ) points from (0, 1) to
 (1, φ_end), piecewise linear and non-increasing, with ``|τ_k| ≤ (1 − δ)·T_k·f(|θ̇_k|/Ω_k)`` and the
@@ -42,6 +50,8 @@ class Limits:
         max_accel: platform acceleration cap [m/s²] or None.
         shape: the envelope's normalized shape (ξ, φ) points (module doc), or None for the line; with a
             shape, ``speed`` is each motor's highest arm speed (finite).
+        grip_accel: the grip limit A_grip on |a − g| [m/s²] (F_max over the carried mass), or None.
+        gravity: g₀ [m/s²] of the grip limit (along −z).
     """
 
     torque: tuple[float, float, float]
@@ -50,6 +60,8 @@ class Limits:
     max_speed: float | None = None
     max_accel: float | None = None
     shape: tuple[tuple[float, float], ...] | None = None
+    grip_accel: float | None = None
+    gravity: float = 9.81
 
     def __post_init__(self) -> None:
         torque, speed = _three(self.torque), _three(self.speed)
@@ -62,10 +74,13 @@ class Limits:
         margin = as_real(self.margin, "margin")
         if not (0.0 <= margin < 0.5):
             raise InvalidParametersError(f"margin must lie in [0, 0.5), got {self.margin}", "margin", self.margin)
-        for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²")):
+        for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²"), ("grip_accel", "m/s²")):
             v = getattr(self, name)
             if v is not None and not (math.isfinite(as_real(v, name, unit)) and v > 0.0):
                 raise InvalidParametersError(f"{name} must be > 0 {unit}, got {v}", name, v)
+        gravity = as_real(self.gravity, "gravity", "m/s²")
+        if not (math.isfinite(gravity) and gravity >= 0.0):
+            raise InvalidParametersError(f"gravity must be ≥ 0 m/s², got {self.gravity}", "gravity", self.gravity)
         if self.shape is not None:
             object.__setattr__(self, "shape", _check_shape(self.shape))
             if not all(math.isfinite(w) for w in speed):

@@ -28,6 +28,7 @@ payload on the loaded legs only), so it can be replayed, simulated and shown lik
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from collections.abc import Callable, Iterable, Sequence
@@ -138,6 +139,7 @@ class Cycle:
         mass_model: the inverse-dynamics mass model.
         minimum_time: the minimum cycle time of this task, robot and motor [s] (every objective's plan
             times the legs fastest first), or None where unknown.
+        max_grip_force, max_payload_accel: the task's limits on the loaded legs [N, m/s²], or None.
     """
 
     legs: tuple[Leg, ...]
@@ -149,6 +151,8 @@ class Cycle:
     weight: float | None = None
     mass_model: str = "lumped"
     minimum_time: float | None = None
+    max_grip_force: float | None = None
+    max_payload_accel: float | None = None
 
     @property
     def cycle_time(self) -> float:
@@ -253,6 +257,21 @@ class Cycle:
         return motor_metrics(self.motor, q["w"], q["theta_dot"], q["tau"])
 
     @cached_property
+    def grip_force(self) -> np.ndarray:
+        """The force holding the product, payload·|a − g| [N], at the quadrature samples of every leg
+        (:attr:`quadrature`, (M,)): 0 on the legs that carry none."""
+        parts = []
+        for leg in self.legs:
+            _, s, sd, sdd, _ = leg.law.sample(METRIC_SAMPLES)
+            if leg.load_kg == 0.0:
+                parts.append(np.zeros(len(s)))
+                continue
+            _, dp, ddp = leg.path.evaluate(s)
+            a = dp * sdd[:, None] + ddp * (sd**2)[:, None]
+            parts.append(leg.load_kg * np.linalg.norm(a + np.array([0.0, 0.0, leg.params.g]), axis=1))
+        return np.concatenate(parts)
+
+    @cached_property
     def step_loss(self) -> StepLoss | None:
         """For a stepper (``motor.kind == "stepper"``), where its required torque exceeds ``pull_out_safety``
         times its pull-out curve (:func:`~delta_pin.cycle.motor.step_loss`); None for a servo."""
@@ -311,6 +330,9 @@ class Cycle:
                       "length_m": leg.path.length, "grid_points": len(leg.law.s)} for leg in self.legs],
             "motor": self.motor.name,
             **({"step_loss": self.step_loss.as_dict()} if self.step_loss is not None else {}),
+            "max_grip_force_N": self.max_grip_force,
+            "max_payload_accel_m_s2": self.max_payload_accel,
+            "peak_grip_force_N": float(self.grip_force.max()),
         }
 
 
@@ -338,6 +360,9 @@ class CycleTask:
         fillet_width: horizontal span of each fillet of the ``"ph"`` path [m], at most half the
             horizontal distance; None: that largest one.
         max_speed: platform speed cap [m/s] > 0, or None; max_accel: acceleration cap [m/s²] > 0, or None.
+        max_grip_force: the gripper's holding force [N] > 0, or None: on the legs that carry the payload,
+            payload·|a − g| ≤ it (the product's inertial load plus its weight; suction cups, fragile products).
+        max_payload_accel: platform acceleration cap [m/s²] > 0 on the legs that carry the payload, or None.
 
     Raises:
         InvalidParametersError: a point not a finite (3,) point, pick = place or the same horizontal
@@ -353,6 +378,8 @@ class CycleTask:
     fillet_width: float | None = None
     max_speed: float | None = None
     max_accel: float | None = None
+    max_grip_force: float | None = None
+    max_payload_accel: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("pick", "place"):
@@ -362,7 +389,8 @@ class CycleTask:
             raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
         object.__setattr__(self, "payload", payload)
         object.__setattr__(self, "height", _real("height", self.height))
-        for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²"), ("fillet_width", "m")):
+        for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²"), ("fillet_width", "m"),
+                           ("max_grip_force", "N"), ("max_payload_accel", "m/s²")):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -374,6 +402,10 @@ class CycleTask:
             # the corner path has no fillets: a width would be silently ignored
             raise InvalidParametersError(f"fillet_width applies only to the ph path, not {self.path_kind!r}",
                                          "fillet_width", self.fillet_width)
+        if self.max_grip_force is not None and payload == 0.0:
+            # a massless product needs no grip: the limit would be silently void
+            raise InvalidParametersError(f"max_grip_force ({self.max_grip_force:g} N) needs a payload > 0 kg",
+                                         "max_grip_force", self.max_grip_force)
         _ = self._route  # building the paths runs their checks (points, height, path kind, fillet width)
 
     @cached_property
@@ -500,7 +532,8 @@ class _Setup:
               weight: float | None = None) -> Cycle:
         legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws, strict=True))
         return Cycle(legs, motor, self.limits, self.task.path_kind, objective, kappa, weight,
-                     mass_model=self.options.mass_model, minimum_time=self.minimum_time)
+                     mass_model=self.options.mass_model, minimum_time=self.minimum_time,
+                     max_grip_force=self.task.max_grip_force, max_payload_accel=self.task.max_payload_accel)
 
 
 def _check_type(name: str, value: object, kind: type) -> None:
@@ -542,14 +575,49 @@ def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: So
     for what, p, prm in ((f" with a {task.payload:g} kg payload" if task.payload else "", out, loaded),
                          ("", out.reversed(), robot)):
         check_holding(prm, p, limits, options.mass_model, what)
+    carrying = loaded_limits(limits, task, params.g)
     legs = []
     for name, leg_path, is_loaded in task.legs:
         prm = loaded if is_loaded else robot
         legs.append((name, leg_path, prm, task.payload if is_loaded else 0.0,
-                     time_optimal(prm, leg_path, limits, options.n_points, mass_model=options.mass_model)))
+                     time_optimal(prm, leg_path, carrying if is_loaded else limits, options.n_points,
+                                  mass_model=options.mass_model)))
         if counter is not None:
             counter.step()
     return _Setup(task, options, limits, tuple(legs))
+
+
+def loaded_limits(limits: Limits, task: CycleTask, gravity: float) -> Limits:
+    """The limits of the legs that carry the payload: the acceleration cap lowered to ``max_payload_accel`` and
+    the grip limit |a − g| ≤ max_grip_force/payload (gravity g₀ [m/s²] along −z).
+
+    Raises:
+        InfeasibleError: a grip force that cannot even hold the product's weight (with the planning margin).
+    """
+    if task.max_grip_force is None and task.max_payload_accel is None:
+        return limits
+    accel = limits.max_accel
+    if task.max_payload_accel is not None:
+        accel = task.max_payload_accel if accel is None else min(accel, task.max_payload_accel)
+    grip = None
+    if task.max_grip_force is not None:
+        grip = task.max_grip_force / task.payload
+        weight = task.payload * gravity
+        if grip * (1.0 - limits.margin) <= gravity:
+            raise InfeasibleError(
+                f"max_grip_force {task.max_grip_force:.6g} N cannot hold the {task.payload:g} kg product still: its "
+                f"weight is {weight:.6g} N (with the planning margin {limits.margin:g}, more than "
+                f"{weight / (1.0 - limits.margin):.6g} N is needed)", "grip force", task.max_grip_force,
+                weight / (1.0 - limits.margin), "N")
+    return dataclasses.replace(limits, max_accel=accel, grip_accel=grip, gravity=gravity)
+
+
+def _check_second_order(task: CycleTask, objective: str) -> None:
+    """The gripper limits are folded into the minimum-time solver only: refuse them with other objectives."""
+    for name, value in (("max_grip_force", task.max_grip_force), ("max_payload_accel", task.max_payload_accel)):
+        if value is not None and objective != "time":
+            raise InvalidParametersError(f"{name} applies to the minimum-time objective only, not {objective!r}",
+                                         name, value)
 
 
 def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, objective: str = "time",
@@ -592,6 +660,8 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         if not (math.isfinite(as_real(cycle_time, "cycle_time", "s")) and cycle_time > 0.0):
             raise InvalidParametersError(f"cycle time must be > 0 s, got {cycle_time}", "cycle_time", cycle_time)
     legs = len(task.legs) if isinstance(task, CycleTask) else 0
+    if isinstance(task, CycleTask):
+        _check_second_order(task, objective)
     fastest = objective == "time" or (objective == "kappa" and kappa == 1.0)
     counter = _Counter(progress, legs * (1 if fastest else 2))
     setup = _setup(params, motor, task, options, counter)
@@ -641,6 +711,8 @@ def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
                                      "kappas", kappas)
     kappas = [check_kappa(k) for k in values]
     legs = len(task.legs) if isinstance(task, CycleTask) else 0
+    if isinstance(task, CycleTask):
+        _check_second_order(task, "pareto front")
     counter = _Counter(progress, legs * (1 + sum(1 for k in kappas if k != 1.0)))
     setup = _setup(params, motor, task, options, counter)
     dyns: list[PathDynamics] | None = None

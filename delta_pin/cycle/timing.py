@@ -117,6 +117,20 @@ class _Steps:
         self.acc = None if limits.max_accel is None else [limits.max_accel * f for f in scale]
         self.k2 = (dyn.kappa**2).tolist()
         self.mvc = mvc.tolist()
+        # the grip limit |p′u + p″x + g₀ẑ| ≤ A (limits module doc): g₀·p′_z, g₀·p″_z and g₀² − A² per point
+        self.grip = None if limits.grip_accel is None else (
+            (limits.gravity * dyn.dp[:, 2]).tolist(), (limits.gravity * dyn.ddp[:, 2]).tolist(),
+            [limits.gravity**2 - (limits.grip_accel * f) ** 2 for f in scale])
+
+    def _grip_u(self, j: int, x: float, lo: float, hi: float) -> tuple[float, float] | None:
+        """[lo, hi] narrowed to the s̈ the grip limit admits at point j with ṡ² = x, or None if empty."""
+        assert self.grip is not None
+        gt, gn, g0 = self.grip[0][j], self.grip[1][j], self.grip[2][j]
+        disc = gt * gt - (self.k2[j] * x * x + 2.0 * gn * x + g0)
+        if disc < 0.0:
+            return None
+        lim = math.sqrt(disc)
+        return max(lo, -gt - lim), min(hi, -gt + lim)
 
     def u_range(self, j: int, x: float) -> tuple[float, float] | None:
         """Admissible s̈ interval at point j with ṡ² = x, or None."""
@@ -143,6 +157,11 @@ class _Steps:
                 return None
             lim = math.sqrt(room)
             lo, hi = max(lo, -lim), min(hi, lim)
+        if self.grip is not None:
+            window = self._grip_u(j, x, lo, hi)
+            if window is None:
+                return None
+            lo, hi = window
         return (lo, hi) if lo <= hi + 1e-12 * max(1.0, abs(hi)) else None
 
     def free_end(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> float | None:
@@ -181,6 +200,15 @@ class _Steps:
         """[v_lo, v_hi] narrowed by the acceleration cap (a quadratic in v), or None if empty."""
         if self.acc is not None:
             qa, qb, qc = p * p + self.k2[j], 2.0 * p * q, q * q - self.acc[j] ** 2
+            disc = qb * qb - 4.0 * qa * qc
+            if disc < 0.0:
+                return None
+            sq = math.sqrt(disc)
+            v_lo, v_hi = max(v_lo, (-qb - sq) / (2.0 * qa)), min(v_hi, (-qb + sq) / (2.0 * qa))
+        if self.grip is not None:
+            # (p·v + q)² + κ²v² + 2·(g₀p′_z·(p·v + q) + g₀p″_z·v) + g₀² − A² ≤ 0, a quadratic in v (qa > 0)
+            gt, gn, g0 = self.grip[0][j], self.grip[1][j], self.grip[2][j]
+            qa, qb, qc = p * p + self.k2[j], 2.0 * (p * q + gt * p + gn), q * q + 2.0 * gt * q + g0
             disc = qb * qb - 4.0 * qa * qc
             if disc < 0.0:
                 return None
@@ -361,6 +389,11 @@ class _ShapedSteps(_Steps):
                 return None
             lim = math.sqrt(room)
             lo, hi = max(lo, -lim), min(hi, lim)
+        if self.grip is not None:
+            window = self._grip_u(j, x, lo, hi)
+            if window is None:
+                return None
+            lo, hi = window
         return (lo, hi) if lo <= hi + 1e-12 * max(1.0, abs(hi)) else None
 
     def free_end(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> float | None:
@@ -566,7 +599,8 @@ def raise_unconverged(dyn: PathDynamics, rounds: int = MAX_MARGIN_ROUNDS, excess
     """
     caps = {"max_accel": "the platform acceleration cap max_accel",
             "max_speed": "the platform speed cap max_speed",
-            "motor_speed": "the motors' highest speed"}
+            "motor_speed": "the motors' highest speed",
+            "grip": "the grip-force limit"}
     if binding in caps:
         why = (f"{caps[binding]} is what binds between them: the motion along the curved path varies too fast "
                "for it; raise the cap, or use more points")
@@ -598,7 +632,7 @@ def midpoint_usage(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> np.ndarra
 def midpoint_usages(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> dict[str, np.ndarray]:
     """The usages of :func:`midpoint_usage` by limit: ``"torque"`` (the envelope, every motor),
     ``"max_accel"`` and ``"max_speed"`` (the caps that are set), ``"motor_speed"`` (|θ̇_k|/Ω_k, a shaped
-    envelope's highest speed), each (N − 1,) [1]."""
+    envelope's highest speed), ``"grip"`` (|a − g|/A_grip, the grip limit), each (N − 1,) [1]."""
     n = len(law.s) - 1
     frac = CHECK_FRACTIONS
     idx = np.repeat(np.arange(n), frac.size)
@@ -622,6 +656,8 @@ def midpoint_usages(dyn: PathDynamics, law: TimeLaw, limits: Limits) -> dict[str
         out["max_accel"] = np.linalg.norm(a, axis=1) / limits.max_accel
     if limits.max_speed is not None:
         out["max_speed"] = sd / limits.max_speed
+    if limits.grip_accel is not None:
+        out["grip"] = np.linalg.norm(a + np.array([0.0, 0.0, limits.gravity]), axis=1) / limits.grip_accel
     return {name: u.reshape(n, frac.size).max(axis=1) for name, u in out.items()}
 
 
@@ -660,6 +696,13 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins: npt.ArrayLike
             room_a = (limits.max_accel * (1.0 - margins)) ** 2 - dyn.kappa**2 * x**2
             cap = np.sqrt(np.maximum(room_a, 0.0))
             ok &= (room_a >= 0.0) & (np.maximum(lo, -cap) <= np.minimum(hi, cap))
+            lo, hi = np.maximum(lo, -cap), np.minimum(hi, cap)
+        if limits.grip_accel is not None:
+            gt, gn = limits.gravity * dyn.dp[:, 2], limits.gravity * dyn.ddp[:, 2]
+            disc = gt**2 - (dyn.kappa**2 * x**2 + 2.0 * gn * x + limits.gravity**2
+                            - (limits.grip_accel * (1.0 - margins)) ** 2)
+            lim = np.sqrt(np.maximum(disc, 0.0))
+            ok &= (disc >= 0.0) & (np.maximum(lo, -gt - lim) <= np.minimum(hi, -gt + lim))
         return ok
 
     with np.errstate(divide="ignore"):
