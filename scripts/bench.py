@@ -22,6 +22,8 @@ run, so the table prints them side by side.
 * ``cycle_leg_1000_s``: minimum-time timing of the default pick-and-place cycle's path (25/305/25 mm,
   example motor) on a 1,000-point grid: graded grid, coefficients, passes, margin check.
 * ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
+* ``cycle_plan_curve_s``: the same with the illustrative catalogue-curve servo (the piecewise envelope's
+  steps); ``cycle_plan_grip_s``: with 1 kg and ``max_grip_force`` 60 N (the grip limit's steps).
 * ``design_eval_s``: one :func:`~delta_pin.design.evaluate_design` of the thesis robot (default problem);
   its split ``design_workspace_s`` (the cylinder's placement and certificate), ``design_time_optimal_s``
   (the minimum-time plan), ``design_energy_timing_s`` (the energy plan less the minimum-time one it starts
@@ -167,8 +169,12 @@ def cycle_run(repeats: int) -> dict[str, float]:
     robot = motor.apply_to(DeltaParams())
     task = CycleTask([-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6], 0.025)
     limits = Limits.from_motor(motor)
+    servo = MotorParams.packaged("servo")
+    gripped = CycleTask(task.pick, task.place, 0.025, payload=1.0, max_grip_force=60.0)
     return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, task.path, limits, 1000), repeats),
-            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats)}
+            "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats),
+            "cycle_plan_curve_s": median_time(lambda: plan_cycle(DeltaParams(), servo, task), repeats),
+            "cycle_plan_grip_s": median_time(lambda: plan_cycle(DeltaParams(), motor, gripped), repeats)}
 
 
 def design_run(repeats: int) -> dict[str, float]:
@@ -393,6 +399,10 @@ def table(r: dict[str, float]) -> str:
         ("workspace, 1° grid peak memory", f"{r['workspace_1deg_peak_mb']:.0f} MB", "target < 2000"),
         ("cycle: minimum time, one leg, 1000 points", f"{r['cycle_leg_1000_s']:.3f} s", "target < 0.5"),
         ("cycle: default cycle planned (two legs)", f"{r['cycle_plan_s']:.3f} s", ""),
+        ("cycle: with the catalogue-curve servo", f"{r['cycle_plan_curve_s']:.3f} s",
+         f"{r['cycle_plan_curve_s'] / r['cycle_plan_s']:.2f}× the straight line"),
+        ("cycle: 1 kg with a 60 N grip limit", f"{r['cycle_plan_grip_s']:.3f} s",
+         f"{r['cycle_plan_grip_s'] / r['cycle_plan_s']:.2f}× the unlimited plan"),
         ("design: one evaluation (thesis robot)", f"{r['design_eval_s']:.3f} s",
          f"target ≤ 0.3; workspace {r['design_workspace_s']:.3f} s, time-optimal {r['design_time_optimal_s']:.3f} s, "
          f"energy {r['design_energy_timing_s']:.3f} s"),

@@ -194,3 +194,8 @@ def test_limits_refuse_bad_shapes():
             Limits((1.0, 1.0, 1.0), (1.0, 1.0, 1.0), shape=shape)
     with pytest.raises(InvalidParametersError, match="finite highest speeds"):
         Limits((1.0, 1.0, 1.0), shape=((0.0, 1.0), (1.0, 0.5)))
+
+
+def test_as_dict_round_trips_with_and_without_curves():
+    for m in (MotorParams.example(), MotorParams.packaged("servo"), MotorParams.packaged("stepper")):
+        assert MotorParams.from_dict(m.as_dict()) == m

@@ -210,7 +210,9 @@ class MotorParams:
         return params.replace(I_motor=params.I_motor + self.reflected_inertia)
 
     def as_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        """Field name → value (SI); the curves only when given (None has no TOML form, and the default
+        is None: ``MotorParams.from_dict(m.as_dict()) == m``)."""
+        return {k: v for k, v in dataclasses.asdict(self).items() if v is not None}
 
 
 SCHEMA = Schema(MotorParams, subject="motor ", noun="motor parameter", table="motor", file_label="motor file",
