@@ -199,3 +199,21 @@ def test_limits_refuse_bad_shapes():
 def test_as_dict_round_trips_with_and_without_curves():
     for m in (MotorParams.example(), MotorParams.packaged("servo"), MotorParams.packaged("stepper")):
         assert MotorParams.from_dict(m.as_dict()) == m
+
+
+def test_the_closed_loop_clips_at_the_catalogue_curve():
+    """delta-pin control with a catalogue motor: the applied torque is the command clipped to its curve at the
+    plant's speed (the curve interpolated in floats by the loop, by numpy here: the same to rounding)."""
+    pytest.importorskip("mujoco")
+    from delta_pin.sim.motion_control import ControlOptions, run_control
+    from delta_pin.sim.time_scaled import TimeScaled
+
+    servo = MotorParams.packaged("servo")
+    cycle = TimeScaled(plan_cycle(ROBOT, servo, TASK, options=OPT), 0.9)
+    run = run_control(cycle, "pd", servo, ControlOptions(timestep=1e-3, hold=0.05))["pd"]
+    avail = servo.available_torque(run.theta_dot)
+    np.testing.assert_allclose(run.available, avail, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(run.tau, np.clip(run.tau_cmd, -run.available, run.available), rtol=0, atol=0)
+    assert run.saturated.any()
+    # somewhere on the flat part above the straight line's envelope: the curve, not the line, was used
+    assert np.any(run.available > MotorParams.example().available_torque(run.theta_dot) * 1.05)

@@ -17,8 +17,9 @@
   the resolution at the arm is 2π/(2^bits·G).
 * **Actuators.** The commanded torque is held over the tick (zero-order hold), optionally one tick
   later (``delay_ticks``: the computation delay), and clipped by the motor's torque–speed envelope at
-  the plant's motor speed at the tick, |τ| ≤ G·τ_peak·max(0, 1 − G·|θ̇|/ω_nl) (the cycle's motor
-  model, :meth:`~delta_pin.cycle.motor.MotorParams.available_torque`).
+  the plant's motor speed at the tick, |τ| ≤ G·τ_peak·max(0, 1 − G·|θ̇|/ω_nl), or the motor's
+  catalogue curve where it has one (the cycle's motor model,
+  :meth:`~delta_pin.cycle.motor.MotorParams.available_torque`).
 * **Log** (:class:`ControlRun`): per tick the reference and MuJoCo's platform position, the plant's
   platform velocity and acceleration at the tick (the acceleration with the tick's torque applied,
   from ``mj_forward``, which leaves the stepping unchanged bit for bit), the reference and encoder
@@ -27,9 +28,10 @@
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -68,6 +70,24 @@ class MotorModel(Protocol):
     def joint_no_load_speed(self) -> float:
         """ω_nl/G [rad/s]: the arm speed at which the envelope reaches zero."""
         ...
+
+
+def _curve_envelope(motor: MotorModel) -> Callable[[float], float] | None:
+    """The motor's catalogue envelope at the arm as a float function of |θ̇| [rad/s] → τ [N·m] (piecewise
+    linear, 0 beyond its highest speed: ``MotorParams.available_torque``), or None for the straight line."""
+    if getattr(motor, "torque_speed", None) is None:
+        return None
+    # not part of MotorModel: only a motor with a catalogue curve (MotorParams) has it
+    points = np.asarray(getattr(motor, "joint_torque_speed"), dtype=float)  # noqa: B009
+    ws, ts = points[:, 0].tolist(), points[:, 1].tolist()
+
+    def envelope(w: float) -> float:
+        if w > ws[-1]:
+            return 0.0
+        k = min(max(bisect.bisect_right(ws, w) - 1, 0), len(ws) - 2)
+        return ts[k] + (ts[k + 1] - ts[k]) * (w - ws[k]) / (ws[k + 1] - ws[k])
+
+    return envelope
 
 
 @dataclass(frozen=True)
@@ -271,6 +291,7 @@ def run_loop(name: str, reference: TickReference, controller: Controller, plants
     segment = reference.segment.tolist()
     delay = int(getattr(controller, "delay_ticks", 0))
     peak, speed = float(motor.joint_peak_torque), float(motor.joint_no_load_speed)
+    curve = _curve_envelope(motor)
     plant = engines[segment[0]]
     mj = plant.mujoco
     start = reference.motion.evaluate([0.0])
@@ -307,7 +328,8 @@ def run_loop(name: str, reference: TickReference, controller: Controller, plants
             cmd = [float(x) for x in (out if pending is None else pending)]
             if delay:
                 pending = out
-            avail = [peak * max(0.0, 1.0 - abs(qvel[i]) / speed) for i in motor_v]
+            avail = ([peak * max(0.0, 1.0 - abs(qvel[i]) / speed) for i in motor_v] if curve is None
+                     else [curve(abs(qvel[i])) for i in motor_v])
             tau = [min(max(c, -lim), lim) for c, lim in zip(cmd, avail, strict=True)]
             if act_slice:
                 d.ctrl[:] = tau
