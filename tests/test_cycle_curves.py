@@ -217,3 +217,12 @@ def test_the_closed_loop_clips_at_the_catalogue_curve():
     assert run.saturated.any()
     # somewhere on the flat part above the straight line's envelope: the curve, not the line, was used
     assert np.any(run.available > MotorParams.example().available_torque(run.theta_dot) * 1.05)
+
+
+def test_the_figure_draws_the_curves_and_the_step_loss(tmp_path, stepper_cycle):
+    from delta_pin.viz.cycle_plots import cycle_figure, envelope_polygon
+
+    w, t = envelope_polygon(stepper_cycle.motor)
+    curve = stepper_cycle.motor.joint_torque_speed
+    assert w.max() == curve[-1, 0] and t.max() == curve[0, 1] and (w[0], t[0]) == (w[-1], t[-1])  # closed
+    assert cycle_figure(stepper_cycle, tmp_path / "stepper.png").stat().st_size > 10_000

@@ -92,3 +92,14 @@ def test_cli_flags_and_json(capsys):
     assert "applies only to --objective time" in capsys.readouterr().err
     assert main([*argv[:-1], "--max-grip-force", "5"]) == 2  # below the 9.81 N weight
     assert "cannot hold the 1 kg product" in capsys.readouterr().err
+
+
+def test_the_figure_draws_the_grip_force(tmp_path):
+    pytest.importorskip("matplotlib")
+    from delta_pin.viz.cycle_plots import cycle_figure
+
+    cycle = plan_cycle(ROBOT, MOTOR, CycleTask(PICK, PLACE, payload=1.0, max_grip_force=60.0),
+                       options=SolverOptions(n_points=200))
+    out = cycle_figure(cycle, tmp_path / "grip.png")
+    assert out.stat().st_size > 10_000
+    assert cycle.grip_force.shape == cycle.quadrature["t"].shape  # the force is drawn against these times

@@ -169,6 +169,15 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
         ax.set_ylabel("platform speed ṡ [m/s]")
         ax.set_title("platform speed along the path", fontsize=10, loc="left")
         ax.grid(True, alpha=0.3)
+        if cycle.max_grip_force is not None:
+            grip = ax.twinx()  # the force holding the product on the loaded legs, against the gripper's limit
+            grip.plot(q["t"], cycle.grip_force, color="tab:red", linewidth=1.0, label="grip force m·|a − g|")
+            grip.axhline(cycle.max_grip_force, color="tab:red", linestyle="--", linewidth=0.8,
+                         label=f"limit {cycle.max_grip_force:.4g} N")
+            grip.set_ylabel("grip force [N]", color="tab:red")
+            grip.set_ylim(0.0, 1.15 * cycle.max_grip_force)
+            grip.legend(fontsize=8, loc="upper right")
+            ax.set_title("platform speed and grip force", fontsize=10, loc="left")
     fig.suptitle(f"Pick-and-place cycle — {cycle.objective} objective, motor: {cycle.motor.name}", fontsize=11)
     fig.tight_layout()
     path = Path(path)
