@@ -6,8 +6,6 @@ import argparse
 import csv
 import json
 import sys
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -21,6 +19,7 @@ from . import (
     check_range,
     input_file,
     json_text,
+    progress_bar,
     robot_params,
 )
 
@@ -163,7 +162,8 @@ def run(args: argparse.Namespace) -> int:
     storage = args.storage or default_storage(args.output)
     with outputs:
         baseline = evaluate_design(problem)
-        with make_evaluator(args.workers, args.scheduler) as evaluator, trial_progress_bar() as progress:
+        with make_evaluator(args.workers, args.scheduler) as evaluator, \
+                progress_bar("design trials", args.trials, "trial") as progress:
             result = run_study(problem, args.objective, args.trials, evaluator, storage=storage,
                                study_name=args.study, seed=args.seed, batch=args.batch, progress=progress)
         best = result.best
@@ -279,26 +279,3 @@ def motor_toml(motor: MotorParams) -> str:
     """``best_motor.toml``: the design's motor in a ``[motor]`` table (for ``delta-pin cycle --motor``)."""
     body = [f"{name} = {_toml_value(value)}" for name, value in motor.as_dict().items()]
     return "# delta-pin design: the best design's motor (SI, motor side).\n[motor]\n" + "\n".join(body) + "\n"
-
-
-@contextmanager
-def trial_progress_bar() -> Iterator[Callable[[int, int], None] | None]:
-    """A ``progress(done, total)`` callback drawing a tqdm bar of trials on stderr (only on a terminal)."""
-    if not sys.stderr.isatty():
-        yield None
-        return
-    from tqdm import tqdm
-
-    bar: Any = None
-
-    def progress(done: int, total: int) -> None:
-        nonlocal bar
-        if bar is None:
-            bar = tqdm(total=total, desc="design trials", unit="trial", file=sys.stderr, leave=False)
-        bar.update(done - bar.n)
-
-    try:
-        yield progress
-    finally:
-        if bar is not None:
-            bar.close()
