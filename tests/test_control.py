@@ -138,6 +138,7 @@ def test_control_command_table_for_one_controller(tmp_path, capsys):
     (["--trajectory", "1", "--cycle"], "give one of --trajectory N or --cycle"),
     (["--trajectory", "1", "--encoder-bits", "0"], "--encoder-bits"),
     (["--trajectory", "1", "--payload-error", "-1"], "negative"),
+    (["--trajectory", "1", "--timestep", "5e-324"], "plant steps per controller tick"),
 ])
 def test_control_command_bad_input(tmp_path, capsys, args, fragment):
     """Exit 2, one line on stderr naming the problem, no file left behind."""

@@ -40,6 +40,10 @@ DEFAULT_HOLD_S = 0.25
 """How long [s] the run goes on after the motion ends, holding its end point: settling (about 6/(ζω) at 20 Hz)."""
 
 
+MAX_STEPS_PER_TICK = 1_000_000
+"""The most plant steps per controller tick :class:`ControlOptions` accepts (a finer plant step is no plant)."""
+
+
 @dataclass(frozen=True)
 class ControlOptions:
     """How the loop runs (SI; rates in Hz).
@@ -75,6 +79,12 @@ class ControlOptions:
             if not (math.isfinite(value) and value > 0.0):
                 raise InvalidParametersError(f"{name.removesuffix('_hz')} must be a finite number > 0"
                                              f"{' ' + unit if unit else ''}, got {value}", name, value)
+        steps = self.period / float(self.timestep)  # may be inf for a denormal step: compared, never ceil'ed
+        if not steps <= MAX_STEPS_PER_TICK:
+            raise InvalidParametersError(
+                f"timestep {float(self.timestep):g} s gives more than {MAX_STEPS_PER_TICK:,} plant steps per "
+                f"controller tick ({self.period:g} s); use a timestep ≥ {self.period / MAX_STEPS_PER_TICK:g} s",
+                "timestep", self.timestep)
         hold = as_real(self.hold, "hold", "s")
         if not (math.isfinite(hold) and hold >= 0.0):
             raise InvalidParametersError(f"hold must be a finite time ≥ 0 s, got {hold}", "hold", hold)
