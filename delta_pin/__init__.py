@@ -22,11 +22,13 @@ from .cycle import (
     CycleTask,
     MotorParams,
     PlanarPath,
+    PulseSchedule,
     SolverOptions,
     corner_path,
     pareto_front,
     pick_place_path,
     plan_cycle,
+    pulse_schedule,
 )
 from .cycle.timing import time_optimal
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
@@ -102,6 +104,7 @@ __all__ = [
     "PDController",
     "PlanarPath",
     "PlantSpec",
+    "PulseSchedule",
     "Replay",
     "RobotStates",
     "SingularConfigurationError",
@@ -143,6 +146,7 @@ __all__ = [
     "passive_angles",
     "pick_place_path",
     "plan_cycle",
+    "pulse_schedule",
     "replay",
     "run_control",
     "sample_line",

@@ -34,6 +34,7 @@ from .commands import (
     mjcf,
     record,
     ros_package,
+    steps,
     torques,
     urdf,
     validate,
@@ -50,7 +51,7 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message}")
 
 
-SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, control, design, ros_package, record)
+SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 

@@ -71,6 +71,7 @@ from delta_pin import (
     passive_angles,
     pick_place_path,
     plan_cycle,
+    pulse_schedule,
     replay,
     sample_line,
     thesis_adams,
@@ -383,6 +384,16 @@ GROUPS = [
     ("TimeLaw.at t", lambda x: cycle().legs[0].law.at(x),
      {"str": "abc", "None": None, "nan": [math.nan], "2-D": [[0.0, 0.1]], "outside": [-1.0]}, IPE, ("t",)),
     ("TimeLaw.at side", lambda x: cycle().legs[0].law.at([0.0], x), NOT_NAMES, IPE, ("side",)),
+    ("pulse_schedule steps_per_rev", lambda x: pulse_schedule(cycle(), x),
+     with_(NOT_COUNTS, zero=0, negative=-200, huge=10**7), IPE, ("steps_per_rev",)),
+    ("pulse_schedule microsteps", lambda x: pulse_schedule(cycle(), 200, x),
+     with_(NOT_COUNTS, zero=0, three=3, twelve=12, above_256=512), IPE, ("microsteps",)),
+    ("pulse_schedule gear_ratio", lambda x: pulse_schedule(cycle(), gear_ratio=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -10.0}, IPE, ("gear_ratio",)),
+    ("pulse_schedule max_pulse_rate_hz", lambda x: pulse_schedule(cycle(), max_pulse_rate_hz=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1e3}, IPE, ("max_pulse_rate_hz",)),
+    ("pulse_schedule rate above the limit", lambda x: pulse_schedule(cycle(), 200, 256, max_pulse_rate_hz=x),
+     {"1 kHz": 1e3, "200 kHz": 200e3}, InfeasibleError, ("kHz",)),
     # -- forward simulation and stability
     ("replay max_step", lambda x: replay(THESIS, trajectory(), max_step=x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0},
      IPE, ("max_step",)),
@@ -559,7 +570,7 @@ def test_the_table_covers_every_public_callable():
     taking user values (see the module docstring)."""
     not_fuzzed = {
         "MASS_MODELS", "METHODS", "__version__",  # constants
-        "ClosedLoopForces", "Cycle", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
+        "ClosedLoopForces", "Cycle", "PulseSchedule", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
         "UsableCylinder", "WorkspaceResult", "DesignResult", "ControlRun",
         "WorkspaceCost",  # results the library builds
         "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",

@@ -9,6 +9,7 @@
 * :mod:`.energy` — the time–energy trade-off J_κ = ∫(κ + (1 − κ)u²) dt (tridiagonal barrier method);
 * :mod:`.plan` — the cycle pick → place → pick, objectives, Pareto front, metrics;
 * :mod:`.lspb` — the thesis-style LSPB timing of the corner path (the baseline);
+* :mod:`.steps` — STEP/DIR pulse schedules of a timed motion for stepper drives;
 * :mod:`.plots` — torque–speed plane, Pareto front and cycle figures.
 """
 
@@ -18,6 +19,7 @@ from .limits import Limits
 from .motor import MotorMetrics, MotorParams, motor_metrics
 from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
 from .plan import Cycle, CycleTask, Leg, ParetoPoint, SolverOptions, pareto_front, plan_cycle
+from .steps import PulseSchedule, pulse_schedule
 from .timelaw import TimeLaw
 from .timing import MinimumTime, minimum_time, time_optimal
 
@@ -33,6 +35,7 @@ __all__ = [
     "ParetoPoint",
     "PathDynamics",
     "PlanarPath",
+    "PulseSchedule",
     "SolverOptions",
     "TimeLaw",
     "check_in_workspace",
@@ -44,6 +47,7 @@ __all__ = [
     "path_dynamics",
     "pick_place_path",
     "plan_cycle",
+    "pulse_schedule",
     "time_optimal",
     "weighted_timing",
 ]
