@@ -174,7 +174,21 @@ def cycle_run(repeats: int) -> dict[str, float]:
     return {"cycle_leg_1000_s": median_time(lambda: time_optimal(robot, task.path, limits, 1000), repeats),
             "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats),
             "cycle_plan_curve_s": median_time(lambda: plan_cycle(DeltaParams(), servo, task), repeats),
-            "cycle_plan_grip_s": median_time(lambda: plan_cycle(DeltaParams(), motor, gripped), repeats)}
+            "cycle_plan_grip_s": median_time(lambda: plan_cycle(DeltaParams(), motor, gripped), repeats),
+            **steps_run(task, repeats)}
+
+
+def steps_run(task, repeats: int) -> dict[str, float]:
+    """Median time [s] of the STEP/DIR schedule of the default cycle with the stepper (200 × 16), pulses per
+    second, and the plan it is generated from in the same run."""
+    from delta_pin.cycle import MotorParams, plan_cycle, pulse_schedule
+
+    stepper = MotorParams.packaged("stepper")
+    cycle = plan_cycle(DeltaParams(), stepper, task)
+    pulses = int(pulse_schedule(cycle).pulse_counts.sum())
+    seconds = median_time(lambda: pulse_schedule(cycle), repeats)
+    return {"steps_schedule_s": seconds, "steps_pulses": pulses, "steps_pulses_per_s": pulses / seconds,
+            "steps_plan_s": median_time(lambda: plan_cycle(DeltaParams(), stepper, task), repeats)}
 
 
 def design_run(repeats: int) -> dict[str, float]:
@@ -403,6 +417,9 @@ def table(r: dict[str, float]) -> str:
          f"{r['cycle_plan_curve_s'] / r['cycle_plan_s']:.2f}× the straight line"),
         ("cycle: 1 kg with a 60 N grip limit", f"{r['cycle_plan_grip_s']:.3f} s",
          f"{r['cycle_plan_grip_s'] / r['cycle_plan_s']:.2f}× the unlimited plan"),
+        ("steps: stepper cycle's STEP/DIR schedule, 200 × 16", f"{r['steps_schedule_s']:.3f} s",
+         f"{r['steps_pulses']:.0f} pulses, {r['steps_pulses_per_s']:.0f} pulses/s; "
+         f"{r['steps_schedule_s'] / r['steps_plan_s']:.2f}× its plan"),
         ("design: one evaluation (thesis robot)", f"{r['design_eval_s']:.3f} s",
          f"target ≤ 0.3; workspace {r['design_workspace_s']:.3f} s, time-optimal {r['design_time_optimal_s']:.3f} s, "
          f"energy {r['design_energy_timing_s']:.3f} s"),

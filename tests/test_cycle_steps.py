@@ -245,3 +245,26 @@ def test_cli_bad_input(tmp_path, capsys, extra, fragment):
     code, _, err = run([*BASE, *extra, "-o", str(out)], capsys)
     assert code == 2 and fragment in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+def test_readme_numbers(capsys):
+    """The README's "Stepper drives" figures are those of the default cycle (1000 points) with the stepper."""
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    default = ["steps", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--json"]
+    code, stdout, err = run(default, capsys)
+    assert code == 0, err
+    s = json.loads(stdout)
+    counts = " / ".join(str(n) for n in s["pulse_counts"])
+    rates = " / ".join(f"{r / 1e3:.2f}" for r in s["peak_pulse_rate_hz"])
+    assert f"({s['cycle_time_s']:.4f} s) the three motors get {counts} pulses" in readme
+    assert f"at up to {rates} kHz" in readme
+    for micro, shown in (("256", "485 kHz"), ("128", "242.5 kHz")):
+        code, _, err = run([*default, "--microsteps", micro], capsys)
+        assert code == 2 and f"rate of {shown}" in err and shown in readme
+    code, stdout, err = run([*default, "--microsteps", "64"], capsys)
+    assert code == 0 and f"64: {max(json.loads(stdout)['peak_pulse_rate_hz']) / 1e3:.0f} kHz)" in readme
+    code, stdout, err = run([*default, "--objective", "energy", "--cycle-time", "0.8", "--strict"], capsys)
+    assert code == 0, err
+    assert f"worst motor uses\n{max(json.loads(stdout)['step_loss']['worst_ratio']):.2f} of it" in readme
