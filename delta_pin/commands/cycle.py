@@ -77,9 +77,11 @@ def register(subparsers: Subparsers) -> None:
 
 
 
-def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, required: bool = True) -> None:
-    """The options of a cycle (``--pick`` … ``--energy-points``), shared with ``delta-pin record --cycle`` and
-    ``delta-pin control --cycle``."""
+def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, required: bool = True,
+                      default_motor: str = "the illustrative example motor") -> None:
+    """The options of a cycle (``--pick`` … ``--energy-points``), shared with ``delta-pin record --cycle``,
+    ``delta-pin control --cycle`` and ``delta-pin steps``; ``default_motor`` names the motor used without
+    ``--motor`` in its help (:func:`cycle_inputs` takes the same choice)."""
     p.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="pick point [m]")
     p.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="place point [m]")
     p.add_argument("--height", type=float, default=0.025, metavar="H",
@@ -91,7 +93,7 @@ def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, requ
     p.add_argument("--cycle-time", type=float, metavar="S",
                    help="with --objective energy: the fixed cycle time [s] to minimize the copper losses in")
     p.add_argument("--motor", type=Path, metavar="FILE.toml",
-                   help="motor parameters in TOML (default: the illustrative example motor)")
+                   help=f"motor parameters in TOML (default: {default_motor})")
     p.add_argument("--payload", type=float, default=0.0, metavar="KG",
                    help="mass of the picked object [kg], carried from pick to place (default 0)")
     p.add_argument("--max-speed", type=float, metavar="M/S", help="optional platform speed cap [m/s]")
@@ -177,9 +179,11 @@ class CycleInputs:
                           cycle_time=self.cycle_time, options=self.options, progress=progress)
 
 
-def cycle_inputs(args: argparse.Namespace) -> CycleInputs:
+def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> CycleInputs:
     """Check the options of :func:`add_cycle_options` (and the robot options) and build what they ask for;
-    nothing is planned yet. Raises :class:`UsageError` or a package error, naming the value and the limit."""
+    nothing is planned yet; without ``--motor`` the packaged ``default_motor``
+    (:meth:`~delta_pin.cycle.motor.MotorParams.packaged`). Raises :class:`UsageError` or a package error,
+    naming the value and the limit."""
     from ..cycle.motor import MotorParams
     from ..cycle.plan import DEFAULT_ENERGY_POINTS, CycleTask, SolverOptions
 
@@ -202,7 +206,7 @@ def cycle_inputs(args: argparse.Namespace) -> CycleInputs:
         check_count("--energy-points", args.energy_points, *POINTS_RANGE)
     motor_file = input_file(args.motor, "--motor")
     params = robot_params(args)
-    motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
+    motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.packaged(default_motor)
     task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
                      max_speed=args.max_speed, max_accel=args.max_accel, max_grip_force=args.max_grip_force,
                      max_payload_accel=args.max_payload_accel)

@@ -59,10 +59,7 @@ def register(subparsers: Subparsers) -> None:
                     "and writes every microstep pulse of each motor, exact on the cycle's time law: pulse k is "
                     "where G·(θ(t) − θ(0))·counts/rad crosses the next half count. Checks the peak pulse rate "
                     "against the drive's limit and reports where the stepper would lose steps.")
-    add_cycle_options(p)
-    for action in p._actions:  # the shared --motor help names the cycle's default; this command's is the stepper
-        if action.dest == "motor":
-            action.help = "motor parameters in TOML (default: the packaged illustrative stepper, stepper.toml)"
+    add_cycle_options(p, default_motor="the packaged illustrative stepper, stepper.toml")
     p.add_argument("--steps-per-rev", type=int, default=DEFAULT_STEPS_PER_REV, metavar="N",
                    help=f"full steps per motor revolution, 1 to {MAX_STEPS_PER_REV} (default {DEFAULT_STEPS_PER_REV}: "
                         "1.8° steps)")
@@ -86,7 +83,6 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cycle.motor import MotorParams
     from ..cycle.steps import (
         MAX_MICROSTEPS,
         MAX_STEPS_PER_REV,
@@ -104,11 +100,9 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"--microsteps must be a power of two from 1 to {MAX_MICROSTEPS}, got {args.microsteps}")
     check_range("--max-pulse-rate", args.max_pulse_rate, 0.0, 1e9, unit="Hz")
     check_range("--pull-out-safety", args.pull_out_safety, 0.0, 1.0)
-    inputs = cycle_inputs(args)
-    motor = inputs.motor if args.motor is not None else MotorParams.packaged("stepper")
+    inputs = cycle_inputs(args, default_motor="stepper")
     if args.pull_out_safety is not None:
-        motor = motor.replace(pull_out_safety=args.pull_out_safety)
-    inputs = dataclasses.replace(inputs, motor=motor)
+        inputs = dataclasses.replace(inputs, motor=inputs.motor.replace(pull_out_safety=args.pull_out_safety))
     budget = Budget.from_args(args)
     check_planning_budget(budget, inputs)
     with outputs:
@@ -126,8 +120,8 @@ def run(args: argparse.Namespace) -> int:
                 f"step margin of motor {k + 1}", float(loss.worst_ratio[k]), 1.0, "")
         pulses = float(estimate.pulses.sum())
         budget.check(f"the pulse schedule ({args.steps_per_rev} steps/rev × {args.microsteps} microsteps, "
-                     f"gear {motor.gear_ratio:g})", samples=pulses, memory_bytes=pulses * PULSE_BYTES + BASE_BYTES,
-                     advice="fewer --microsteps")
+                     f"gear {inputs.motor.gear_ratio:g})", samples=pulses,
+                     memory_bytes=pulses * PULSE_BYTES + BASE_BYTES, advice="fewer --microsteps")
         with progress_bar("pulses", pulses, "pulse") as update:
             schedule = pulse_schedule(cycle, args.steps_per_rev, args.microsteps,
                                       max_pulse_rate_hz=args.max_pulse_rate, progress=progress_callback(update))
