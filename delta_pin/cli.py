@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from collections.abc import Sequence
 from typing import NoReturn
 
 import numpy as np
@@ -49,6 +50,16 @@ PROG = "delta-pin"
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, not argparse's usage block
         raise UsageError(f"{self.prog}: {message}")
+
+    def parse_known_args(  # type: ignore[override]  # typeshed overloads it on the namespace's type
+            self, args: Sequence[str] | None = None,
+            namespace: argparse.Namespace | None = None) -> tuple[argparse.Namespace, list[str]]:
+        # argparse drops an attached "--" ("--timestep=--") as if it ended the options and hands the action an
+        # empty list instead of a value, past the option's type: refuse it here, before any option sees it
+        for token in sys.argv[1:] if args is None else args:
+            if token.startswith("--") and token.endswith("=--"):
+                self.error(f"argument {token[:-3]}: '--' is not a value")
+        return super().parse_known_args(args, namespace)
 
 
 SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record)
