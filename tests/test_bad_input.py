@@ -389,7 +389,8 @@ def test_10_validate_reports_its_wall_time_and_draws_no_bar_off_a_terminal(cwd, 
     assert 0.5 <= reported <= wall + 0.05  # the wall time: the 0.2 s of set-up and the 0.3 s run
 
 
-@pytest.mark.parametrize("argv", [["mjcf", "--timestep=--"], ["torques", "--trajectory", "1", "--dt=--", "-o", "t.csv"]])
+@pytest.mark.parametrize("argv", [["mjcf", "--timestep=--"],
+                                  ["torques", "--trajectory", "1", "--dt=--", "-o", "t.csv"]])
 def test_an_attached_double_dash_is_not_a_value(argv, cwd, capsys):
     """argparse hands ``--opt=--`` to the option as an empty list, past its type (found by the long fuzz run)."""
     refused(argv, cwd, capsys, "'--' is not a value")
