@@ -135,10 +135,16 @@ class _Steps:
     def u_range(self, j: int, x: float) -> tuple[float, float] | None:
         """Admissible s̈ interval at point j with ṡ² = x, or None."""
         r = math.sqrt(x)
+        gj, tj = self.g[j], self.T[j]
+        return self._within(j, x, [tj[k] - gj[k] * r for k in range(3)])
+
+    def _within(self, j: int, x: float, rooms: list[float]) -> tuple[float, float] | None:
+        """The s̈ interval at point j with ṡ² = x where each motor's torque stays within its ``rooms[k]``
+        (the envelope left at this speed) and the acceleration and grip caps hold, or None."""
         lo, hi = -math.inf, math.inf
-        aj, bj, cj, gj, tj = self.a[j], self.b[j], self.c[j], self.g[j], self.T[j]
+        aj, bj, cj, tj = self.a[j], self.b[j], self.c[j], self.T[j]
         for k in range(3):
-            room = tj[k] - gj[k] * r
+            room = rooms[k]
             if room < -self.tol[k]:
                 return None
             num = bj[k] * x + cj[k]
@@ -366,35 +372,12 @@ class _ShapedSteps(_Steps):
         if x > self.x_max[j] * (1.0 + 1e-12):
             return None
         r = math.sqrt(x)
-        lo, hi = -math.inf, math.inf
-        aj, bj, cj, tj = self.a[j], self.b[j], self.c[j], self.T[j]
+        tj, sj = self.T[j], self.slope[j]
+        rooms = []
         for k in range(3):
             m = self._piece(j, k, r)
-            room = tj[k] * self.A[m] - self.slope[j][k] * self.B[m] * r
-            if room < -self.tol[k]:
-                return None
-            num = bj[k] * x + cj[k]
-            ak = aj[k]
-            if abs(ak) <= 1e-12 * tj[k]:
-                if abs(num) > room + self.tol[k]:
-                    return None
-                continue
-            u1, u2 = (-room - num) / ak, (room - num) / ak
-            if u1 > u2:
-                u1, u2 = u2, u1
-            lo, hi = max(lo, u1), min(hi, u2)
-        if self.acc is not None:
-            room = self.acc[j] ** 2 - self.k2[j] * x * x
-            if room < 0.0:
-                return None
-            lim = math.sqrt(room)
-            lo, hi = max(lo, -lim), min(hi, lim)
-        if self.grip is not None:
-            window = self._grip_u(j, x, lo, hi)
-            if window is None:
-                return None
-            lo, hi = window
-        return (lo, hi) if lo <= hi + 1e-12 * max(1.0, abs(hi)) else None
+            rooms.append(tj[k] * self.A[m] - sj[k] * self.B[m] * r)
+        return self._within(j, x, rooms)
 
     def free_end(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> float | None:
         window = self._cap_window(j, p, q, v_lo, min(v_hi, self.x_max[j]))
