@@ -19,6 +19,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout this script belongs to
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/, also when a test loads this file
+from readme_block import ReadmeBlock  # noqa: E402 - after the path it needs
 
 from delta_pin._config import Spec  # noqa: E402 - after the path set-up above
 from delta_pin.params import SCHEMA, DeltaParams  # noqa: E402
@@ -26,6 +28,8 @@ from delta_pin.params import SCHEMA, DeltaParams  # noqa: E402
 README = ROOT / "README.md"
 TOML = ROOT / "delta_pin" / "data" / "robots" / "thesis.toml"
 BEGIN, END = "<!-- params:begin -->", "<!-- params:end -->"
+BLOCK = ReadmeBlock(BEGIN, END)
+current_block, replace_block = BLOCK.current, BLOCK.replace
 GROUP_TITLES = {"geometry": "geometry", "inertia": "masses and inertia", "environment": "environment",
                 "workspace_limits": "workspace limits"}
 
@@ -109,17 +113,6 @@ def render_toml() -> str:
             unit, limits = (written.unit if written else spec.unit), spec.range_text(written)
             lines.append(f"{name}{suffix} = {value}  # [{unit}] {spec.doc}; range {limits}")
     return "\n".join(lines) + "\n"
-
-
-def replace_block(text: str, block: str) -> str:
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"README.md has no {BEGIN} … {END} block")
-    head, rest = text.split(BEGIN, 1)
-    return head + block + rest.split(END, 1)[1]
-
-
-def current_block(text: str) -> str:
-    return BEGIN + text.split(BEGIN, 1)[1].split(END, 1)[0] + END
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,8 +18,13 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout this script belongs to, for the library call
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/, also when a test loads this file
+from readme_block import ReadmeBlock  # noqa: E402 - after the path it needs
+
 README = ROOT / "README.md"
 BEGIN, END = "<!-- cycle:begin -->", "<!-- cycle:end -->"
+BLOCK = ReadmeBlock(BEGIN, END)
+current_block, replace_block = BLOCK.current, BLOCK.replace
 PICK, PLACE = ("-0.1525", "0", "-0.6"), ("0.1525", "0", "-0.6")
 COMMAND = f"delta-pin cycle --pick {' '.join(PICK)} --place {' '.join(PLACE)}"
 
@@ -81,19 +86,6 @@ def render() -> str:
         END,
     ]
     return "\n".join(lines)
-
-
-def replace_block(text: str, block: str) -> str:
-    if BEGIN not in text or END not in text:
-        raise SystemExit(f"README.md has no {BEGIN} … {END} block")
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    return head + block + tail
-
-
-def current_block(text: str) -> str:
-    _, rest = text.split(BEGIN, 1)
-    return BEGIN + rest.split(END, 1)[0] + END
 
 
 def main(argv=None) -> int:
