@@ -35,6 +35,7 @@ from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
 from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics.dispatch import METHODS, motion_torques, torques
+from .dynamics.friction import friction_torques
 from .errors import (
     ConvergenceError,
     DeltaPinError,
@@ -61,7 +62,7 @@ from .kinematics import (
 from .limits import in_effective_workspace
 from .model import DeltaModel
 from .motion import Motion
-from .params import DeltaParams
+from .params import DeltaParams, LegGeometry
 from .reference import thesis_adams, thesis_ros, thesis_trajectory
 from .sim.controllers import FeedForward, PDController
 from .sim.motion_control import ControlOptions, run_control
@@ -97,6 +98,7 @@ __all__ = [
     "InvalidParametersError",
     "JointMotion",
     "LSPBProfile",
+    "LegGeometry",
     "MeshcatServer",
     "MissingDependencyError",
     "Motion",
@@ -128,6 +130,7 @@ __all__ = [
     "evaluate_grid",
     "fitted_growth_rate",
     "forward_kinematics",
+    "friction_torques",
     "in_effective_workspace",
     "inverse_agreement",
     "inverse_dynamics",

@@ -51,7 +51,7 @@ Side = Literal["right", "left"]
 SIDES: tuple[Side, Side] = ("right", "left")
 """``"right"``: at a switch, the stretch that starts there; ``"left"``: the one that ends there."""
 
-GEOMETRY = ("L1", "L2", "RA", "RB", "motor_azimuths")
+GEOMETRY = ("L1", "L2", "RA", "RB", "motor_azimuths", "dL1", "dL2", "dRA", "dRB")
 """The parameters the kinematics depend on: every segment of a motion shares them."""
 
 

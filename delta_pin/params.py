@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ._config import DEG, Schema, Suffix, param
-from .errors import InvalidParametersError
+import numpy as np
+
+from ._config import DEG, Schema, Suffix, format_number, param, parse_toml, read_toml
+from .errors import InvalidParametersError, as_float_array
 
 _DEG = DEG.scale
 
@@ -34,6 +36,32 @@ GROUPS = (GEOMETRY, INERTIA, ENVIRONMENT, WORKSPACE_LIMITS)
 _MIN_LINK, _MAX_LENGTH, _MAX_BOX = 1e-4, 100.0, 1000.0  # [m]
 _MAX_MASS, _MAX_INERTIA = 1e4, 1e4  # [kg], [kg·m²]
 _TURN = 2.0 * math.pi  # [rad]
+_MAX_VISCOUS, _MAX_COULOMB = 1e4, 1e6  # [N·m·s/rad], [N·m]
+_ZEROS = (0.0, 0.0, 0.0)
+
+#: The per-leg lengths, each stored as its deviation from the nominal scalar field (``dL1`` for ``L1``).
+LEG_LENGTHS = ("L1", "L2", "RA", "RB")
+#: The names :meth:`DeltaParams.leg_array` takes.
+LEG_FIELDS = (*LEG_LENGTHS, "azimuth", "encoder_offset")
+
+
+@dataclasses.dataclass(frozen=True)
+class LegGeometry:
+    """The geometry of one leg [m, rad]: what :attr:`DeltaParams.legs` returns per leg.
+
+    Attributes:
+        L1: arm length, shaft axis to elbow [m]; L2: forearm length, elbow to platform joint [m].
+        RA: base radius of its motor shaft [m]; RB: platform radius of its platform joint [m].
+        azimuth: φ_i [rad] about +z from +x, the direction u_i of both its motor and its platform joint.
+        encoder_offset: [rad], the arm angle is θ = θ_encoder + encoder_offset.
+    """
+
+    L1: float
+    L2: float
+    RA: float
+    RB: float
+    azimuth: float
+    encoder_offset: float = 0.0
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,9 +145,34 @@ class DeltaParams:
                          high=_MAX_BOX)
     z_max: float = param("m", "workspace box, upper z (exclusive)", -0.30, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
+    # Per-leg geometry as deviations from the nominal scalars, so that the thesis robot and every
+    # scalar override (``--set L1=0.5``) stay symmetric; the [legs] table writes absolute values.
+    dL1: tuple[float, float, float] = param("m", "per-leg arm lengths: leg i's is L1 + dL1[i]", _ZEROS, group=GEOMETRY,
+                                            low=-_MAX_LENGTH, high=_MAX_LENGTH)
+    dL2: tuple[float, float, float] = param("m", "per-leg forearm lengths: leg i's is L2 + dL2[i]", _ZEROS,
+                                            group=GEOMETRY, low=-_MAX_LENGTH, high=_MAX_LENGTH)
+    dRA: tuple[float, float, float] = param("m", "per-leg base radii: leg i's is RA + dRA[i]", _ZEROS, group=GEOMETRY,
+                                            low=-_MAX_LENGTH, high=_MAX_LENGTH)
+    dRB: tuple[float, float, float] = param("m", "per-leg platform radii: leg i's is RB + dRB[i]", _ZEROS,
+                                            group=GEOMETRY, low=-_MAX_LENGTH, high=_MAX_LENGTH)
+    encoder_offsets: tuple[float, float, float] = param(
+        "rad", "encoder offsets of motors 1, 2, 3: arm angle θ = θ_encoder + offset", _ZEROS, suffix=DEG,
+        group=GEOMETRY, low=-math.pi, high=math.pi)
+    viscous_friction: tuple[float, float, float] = param(
+        "N·m·s/rad", "viscous friction of motors 1, 2, 3 at the arm (τ_f = b·θ̇ + c·sign θ̇)", _ZEROS, group=INERTIA,
+        low=0.0, high=_MAX_VISCOUS)
+    coulomb_friction: tuple[float, float, float] = param(
+        "N·m", "Coulomb friction of motors 1, 2, 3 at the arm (τ_f = b·θ̇ + c·sign θ̇)", _ZEROS, group=INERTIA,
+        low=0.0, high=_MAX_COULOMB)
 
     def __post_init__(self) -> None:
         _validate(vars(self))
+        # Store each deviation as (X + d) − X: then the leg value X + d reads back from a [legs] table
+        # (absolute values) to the very same deviation, bit for bit (exact by Sterbenz's lemma, which
+        # _validate's factor-2 rule guarantees).
+        for name in LEG_LENGTHS:
+            nominal, dev = getattr(self, name), getattr(self, "d" + name)
+            object.__setattr__(self, "d" + name, tuple((nominal + d) - nominal for d in dev))
 
     # -- construction ------------------------------------------------------------------
     def replace(self, **overrides: Any) -> DeltaParams:
@@ -131,13 +184,47 @@ class DeltaParams:
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], base: DeltaParams | None = None) -> DeltaParams:
-        """Parameters from a mapping of field names to values, on top of ``base`` (defaults)."""
-        return (base or cls()).replace(**values)
+        """Parameters from a mapping of field names to values, on top of ``base`` (defaults).
+
+        A ``"legs"`` entry (a mapping: the TOML ``[legs]`` table, see :func:`legs_overrides`) gives
+        per-leg values; a ``"robot"`` mapping beside it holds the scalar fields.
+        """
+        values = dict(values)
+        legs = values.pop("legs", None)
+        if set(values) == {"robot"} and isinstance(values["robot"], Mapping):
+            values = dict(values["robot"])
+        params = (base or cls()).replace(**values)
+        if legs is None:
+            return params
+        return params.replace(**legs_overrides(params, legs, values))
 
     @classmethod
     def from_toml(cls, path: str | Path, base: DeltaParams | None = None) -> DeltaParams:
-        """Parameters from a TOML file of ``name = value`` lines (a ``[robot]`` table is also accepted)."""
-        return cls.from_dict(SCHEMA.load(path), base)
+        """Parameters from a TOML file of ``name = value`` lines (a ``[robot]`` table is also accepted),
+        with an optional ``[legs]`` table of per-leg values (:func:`legs_overrides`)."""
+        return cls.from_dict(read_toml(path, SCHEMA.file_label, SCHEMA.file_key), base)
+
+    @classmethod
+    def from_toml_text(cls, text: str, source: str = "<text>", base: DeltaParams | None = None) -> DeltaParams:
+        """As :meth:`from_toml`, from TOML text (``source`` names it in messages)."""
+        return cls.from_dict(parse_toml(text, source, SCHEMA.file_key), base)
+
+    def to_toml(self) -> str:
+        """A parameter file of every field (SI, floats by ``repr``) that :meth:`from_toml` reads back to an
+        equal object, bit for bit: a ``[robot]`` table, and for an asymmetric robot a ``[legs]`` table of the
+        absolute per-leg lengths and the encoder offsets instead of ``dL1`` … ``encoder_offsets``."""
+        per_leg = {"d" + name for name in LEG_LENGTHS} | {"encoder_offsets"}
+        lines = ["# delta_pin robot parameters (SI units), written by DeltaParams.to_toml()", "[robot]"]
+        for name in SCHEMA.specs:
+            if name in per_leg and not self.is_symmetric:
+                continue
+            lines.append(f"{name} = {_toml_number(getattr(self, name))}")
+        if not self.is_symmetric:
+            lines += ["", "# per-leg values of legs 1, 2, 3 (leg i = motor i)", "[legs]"]
+            for name in LEG_LENGTHS:
+                lines.append(f"{name} = {_toml_number(tuple(self.leg_array(name).tolist()))}")
+            lines.append(f"encoder_offset = {_toml_number(self.encoder_offsets)}")
+        return "\n".join(lines) + "\n"
 
     def with_assignments(self, assignments: list[str] | tuple[str, ...]) -> DeltaParams:
         """Apply ``NAME=VALUE`` strings (the CLI's ``--set``); VALUE is a number or a comma list."""
@@ -155,6 +242,62 @@ class DeltaParams:
                 ) from None
             values[name] = parts[0] if len(parts) == 1 else tuple(parts)
         return self.replace(**values)
+
+    # -- per-leg values --------------------------------------------------------------------
+    @property
+    def legs(self) -> tuple[LegGeometry, LegGeometry, LegGeometry]:
+        """The three legs' geometry (leg i = motor i + 1) [m, rad]."""
+        arrays = [self.leg_array(name).tolist() for name in LEG_FIELDS]
+        return tuple(LegGeometry(*(float(a[i]) for a in arrays)) for i in range(3))  # type: ignore[return-value]
+
+    def leg_array(self, name: str) -> np.ndarray:
+        """Per-leg values of ``name`` (one of :data:`LEG_FIELDS`), shape (3,) [m or rad].
+
+        ``L1``…``RB`` are nominal + deviation, so for a symmetric robot exactly the scalar field.
+        """
+        if name in LEG_LENGTHS:
+            nominal = getattr(self, name)
+            return np.array([nominal + d for d in getattr(self, "d" + name)])
+        if name == "azimuth":
+            return np.array(self.motor_azimuths, dtype=float)
+        if name == "encoder_offset":
+            return np.array(self.encoder_offsets, dtype=float)
+        raise InvalidParametersError(f"unknown per-leg value {name!r}; known: {', '.join(LEG_FIELDS)}", "name", name)
+
+    @property
+    def is_symmetric(self) -> bool:
+        """True iff every leg has the scalar ``L1``, ``L2``, ``RA``, ``RB`` and every encoder offset is 0
+        (the azimuths are per leg in any case)."""
+        return all(d == 0.0 for name in ("dL1", "dL2", "dRA", "dRB", "encoder_offsets") for d in getattr(self, name))
+
+    def with_legs(self, legs: Sequence[LegGeometry]) -> DeltaParams:
+        """A validated copy with these three legs (the nominal scalars unchanged; azimuths and encoder
+        offsets taken from the legs).
+
+        Raises:
+            InvalidParametersError: not three :class:`LegGeometry`, or a leg out of range or unable to close.
+        """
+        if isinstance(legs, (str, bytes)) or not isinstance(legs, Sequence) or len(legs) != 3 or not all(
+                isinstance(leg, LegGeometry) for leg in legs):
+            raise InvalidParametersError(f"legs must be a sequence of three LegGeometry, got {legs!r}", "legs", legs)
+        overrides: dict[str, Any] = {}
+        for name in LEG_LENGTHS:
+            nominal = getattr(self, name)
+            overrides["d" + name] = tuple(_leg_number(name, getattr(leg, name), i) - nominal
+                                          for i, leg in enumerate(legs))
+        overrides["motor_azimuths"] = tuple(_leg_number("azimuth", leg.azimuth, i) for i, leg in enumerate(legs))
+        overrides["encoder_offsets"] = tuple(_leg_number("encoder_offset", leg.encoder_offset, i)
+                                             for i, leg in enumerate(legs))
+        return self.replace(**overrides)
+
+    def arm_angles(self, theta_encoder: Any) -> np.ndarray:
+        """Arm angles θ = θ_encoder + offset [rad], (..., 3) → (..., 3): the encoders' reading to what the
+        library takes."""
+        return _motor_array(theta_encoder, "theta_encoder") + np.asarray(self.encoder_offsets)
+
+    def encoder_angles(self, theta_arm: Any) -> np.ndarray:
+        """Encoder angles θ_encoder = θ − offset [rad], (..., 3) → (..., 3): the inverse of :meth:`arm_angles`."""
+        return _motor_array(theta_arm, "theta_arm") - np.asarray(self.encoder_offsets)
 
     # -- derived quantities --------------------------------------------------------------
     @property
@@ -179,6 +322,19 @@ class DeltaParams:
     def lumped_arm_gravity_moment(self) -> float:
         """Lumped model: gravity moment amplitude of an arm, g·L1·(m1/2 + m_elbow + 2r·m2) [N·m]."""
         return self.g * self.L1 * (self.m1 / 2.0 + self.lumped_elbow_mass)
+
+    @property
+    def lumped_arm_inertias(self) -> np.ndarray:
+        """:attr:`lumped_arm_inertia` of each leg with its own L1, (3,) [kg·m²] (the same formula, so a
+        symmetric robot gets the scalar bit for bit)."""
+        elbow = self.lumped_elbow_mass
+        return np.array([self.I_motor + l1**2 * (self.m1 / 3.0 + elbow) for l1 in self.leg_array("L1").tolist()])
+
+    @property
+    def lumped_arm_gravity_moments(self) -> np.ndarray:
+        """:attr:`lumped_arm_gravity_moment` of each leg with its own L1, (3,) [N·m]."""
+        elbow = self.lumped_elbow_mass
+        return np.array([self.g * l1 * (self.m1 / 2.0 + elbow) for l1 in self.leg_array("L1").tolist()])
 
     @property
     def total_mass(self) -> float:
@@ -258,3 +414,97 @@ def _validate(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None)
             None,
             gap,
         )
+    _validate_legs(p)
+
+
+def _validate_legs(p: Mapping[str, Any]) -> None:
+    """Each leg's values within the scalar field's range, within a factor 2 of the nominal, and able to close."""
+    values: dict[str, list[float]] = {}
+    for name in LEG_LENGTHS:
+        spec, nominal = SCHEMA.specs[name], p[name]
+        values[name] = [nominal + d for d in p["d" + name]]
+        for i, v in enumerate(values[name]):
+            if not (math.isfinite(v) and spec.contains(v)):
+                raise InvalidParametersError(
+                    f"leg {i + 1}'s {name} (nominal {format_number(nominal)} m + d{name}[{i}] "
+                    f"{format_number(p['d' + name][i])} m = {format_number(v)} m) must lie in {spec.range_text()}",
+                    "d" + name, p["d" + name])
+            # Deviations are stored as X + d − X; that is exact (and the [legs] table reads back bit for bit)
+            # when the leg value lies within a factor 2 of the nominal (Sterbenz's lemma).
+            if nominal != 0.0 and not (0.5 * nominal <= v <= 2.0 * nominal):
+                raise InvalidParametersError(
+                    f"leg {i + 1}'s {name} = {format_number(v)} m is more than a factor 2 from the nominal {name} = "
+                    f"{format_number(nominal)} m; set the nominal {name} nearer the legs' values", "d" + name,
+                    p["d" + name])
+    for i in range(3):
+        l1, l2, ra, rb = (values[name][i] for name in LEG_LENGTHS)
+        if abs(ra - rb) > l1 + l2:
+            raise InvalidParametersError(
+                f"leg {i + 1}'s loop cannot close: |RA − RB| = {format_number(abs(ra - rb))} m exceeds L1 + L2 = "
+                f"{format_number(l1 + l2)} m", "legs", i + 1)
+
+
+def _toml_number(value: float | tuple[float, ...]) -> str:
+    """A TOML value that reads back to the same float(s): ``repr`` is the shortest such text."""
+    if isinstance(value, tuple):
+        return "[" + ", ".join(repr(float(v)) for v in value) + "]"
+    return repr(float(value))
+
+
+def _leg_number(name: str, value: object, leg: int) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InvalidParametersError(f"leg {leg + 1}'s {name} must be a finite number, got {value!r}", name, value)
+    return float(value)
+
+
+def _motor_array(x: Any, name: str) -> np.ndarray:
+    arr = as_float_array(x, name)
+    if arr.ndim == 0 or arr.shape[-1] != 3:
+        raise InvalidParametersError(f"{name} must have shape (..., 3), got {arr.shape}", name, x)
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParametersError(f"{name} must be finite, got {arr!r}", name, x)
+    return arr
+
+
+#: The keys of a ``[legs]`` table → the field they set (angles also as ``<key>_deg``).
+LEGS_KEYS = {"L1": "dL1", "L2": "dL2", "RA": "dRA", "RB": "dRB", "azimuth": "motor_azimuths",
+             "encoder_offset": "encoder_offsets"}
+
+
+def legs_overrides(params: DeltaParams, table: object, scalars: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The field overrides a ``[legs]`` table gives on top of ``params`` (whose scalars it keeps).
+
+    The table: ``L1``, ``L2``, ``RA``, ``RB`` (lists of three [m], leg i = motor i), ``azimuth`` or
+    ``azimuth_deg`` (lists of three, [rad] or [°]; the same as ``motor_azimuths``), ``encoder_offset`` or
+    ``encoder_offset_deg``. Omitted keys keep the scalar fields (the legs equal to the nominal).
+
+    Raises:
+        InvalidParametersError: not a table, an unknown key (listing the known ones), a value not a list of
+            three finite numbers, or a key also given by its field in the main table (``scalars``).
+    """
+    if not isinstance(table, Mapping):
+        raise InvalidParametersError(f"[legs] must be a table of per-leg lists, got {table!r}", "legs", table)
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        base, scale = key, 1.0
+        if isinstance(key, str) and key.endswith("_deg") and key[:-4] in ("azimuth", "encoder_offset"):
+            base, scale = key[:-4], DEG.scale
+        if base not in LEGS_KEYS:
+            raise InvalidParametersError(f"unknown [legs] key {key!r}; known: L1, L2, RA, RB, azimuth, azimuth_deg, "
+                                         f"encoder_offset, encoder_offset_deg", "legs", key)
+        field = LEGS_KEYS[base]
+        if field in out:
+            raise InvalidParametersError(f"[legs] {base} given twice (as {base} and {base}_deg)", "legs", key)
+        given = [k for k in (scalars or {}) if isinstance(k, str) and k.removesuffix("_deg") == field]
+        if given:
+            raise InvalidParametersError(f"[legs] {key} and {given[0]} both set {field}; give one", "legs", key)
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence) or len(value) != 3:
+            raise InvalidParametersError(f"[legs] {key} needs a list of three values (legs 1, 2, 3), got {value!r}",
+                                         "legs", value)
+        numbers = [_leg_number(f"[legs] {key}", v, i) * scale for i, v in enumerate(value)]
+        if base in LEG_LENGTHS:
+            nominal = getattr(params, base)
+            out[field] = tuple(v - nominal for v in numbers)
+        else:
+            out[field] = tuple(numbers)
+    return out

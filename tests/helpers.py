@@ -38,3 +38,27 @@ def well_conditioned(params: DeltaParams, theta: np.ndarray) -> bool:
 
 
 motor_angles = st.tuples(*[st.floats(-np.radians(60), np.radians(85))] * 3).map(np.array)
+
+
+def asymmetric_robot() -> DeltaParams:
+    """The shipped illustrative asymmetric robot (``data/robots/asymmetric_example.toml``): legs ±5 mm,
+    azimuths ±1°, encoder offsets ~0.5°, non-zero friction."""
+    from importlib import resources
+
+    return DeltaParams.from_toml(str(resources.files("delta_pin").joinpath("data/robots/asymmetric_example.toml")))
+
+
+@st.composite
+def asymmetric_geometries(draw) -> DeltaParams:
+    """Random asymmetric robots: a random symmetric geometry (:func:`geometries`) with every leg's L1, L2,
+    RA, RB off by up to ±2 % of L1 (±12 mm on the thesis robot; at most ±40 % of the nominal, within the
+    factor 2 DeltaParams requires), azimuths off by up to ±2°, encoder offsets up to ±1°."""
+    base = draw(geometries())
+    dev = st.floats(-0.02, 0.02)
+    values = {}
+    for name in ("L1", "L2", "RA", "RB"):
+        cap = 0.4 * getattr(base, name)
+        values[f"d{name}"] = tuple(float(np.clip(draw(dev) * base.L1, -cap, cap)) for _ in range(3))
+    values["motor_azimuths"] = tuple(a + np.radians(draw(st.floats(-2.0, 2.0))) for a in base.motor_azimuths)
+    values["encoder_offsets"] = tuple(np.radians(draw(st.floats(-1.0, 1.0))) for _ in range(3))
+    return base.replace(**values)

@@ -10,5 +10,6 @@ Imports only the core modules (parameters, errors, description, kinematics, mode
 """
 
 from .dispatch import METHODS, SOLVERS, check_method, delta_model, pinocchio_forces, torques
+from .friction import friction_torques
 
-__all__ = ["METHODS", "SOLVERS", "check_method", "delta_model", "pinocchio_forces", "torques"]
+__all__ = ["METHODS", "SOLVERS", "check_method", "delta_model", "friction_torques", "pinocchio_forces", "torques"]

@@ -1,0 +1,114 @@
+"""Per-leg geometry, encoder offsets and motor friction in ``DeltaParams`` (issue 17, item 1).
+
+Parameters: the per-leg values are stored as deviations from the nominal scalars; the tests check
+that a ``[legs]`` table, :meth:`DeltaParams.with_legs` and :meth:`DeltaParams.to_toml` all give back
+the very same object (bit for bit: exact equality, no tolerance), and that a symmetric robot is
+unchanged by every route.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from helpers import THESIS, asymmetric_geometries, asymmetric_robot
+from hypothesis import given, settings
+
+from delta_pin import DeltaParams, InvalidParametersError, LegGeometry
+
+
+# ---------------------------------------------------------------------------- parameters
+def test_the_thesis_robot_is_symmetric_and_its_legs_are_the_scalar_fields():
+    assert THESIS.is_symmetric
+    for i, leg in enumerate(THESIS.legs):
+        assert (leg.L1, leg.L2, leg.RA, leg.RB) == (THESIS.L1, THESIS.L2, THESIS.RA, THESIS.RB)
+        assert leg.azimuth == THESIS.motor_azimuths[i] and leg.encoder_offset == 0.0
+    for name in ("L1", "L2", "RA", "RB"):
+        assert THESIS.leg_array(name).tolist() == [getattr(THESIS, name)] * 3
+    # a scalar override keeps the robot symmetric (the legs follow the nominal)
+    assert THESIS.replace(L1=0.5).is_symmetric and THESIS.replace(L1=0.5).legs[2].L1 == 0.5
+
+
+def test_the_example_file_is_the_documented_asymmetric_robot():
+    p = asymmetric_robot()
+    assert not p.is_symmetric
+    assert p.leg_array("L1").tolist() == [0.625, 0.615, 0.6235]  # exact: read back from absolute values
+    assert p.leg_array("RB").tolist() == [0.046, 0.055, 0.052]
+    assert np.degrees(p.leg_array("azimuth")) == pytest.approx([151.0, 269.0, 30.6], abs=1e-12)
+    assert np.degrees(p.leg_array("encoder_offset")) == pytest.approx([0.5, -0.4, 0.3], abs=1e-12)
+    assert p.viscous_friction == (0.5, 0.4, 0.6) and p.coulomb_friction == (1.5, 2.0, 1.0)
+    assert (p.L1, p.L2, p.RA, p.RB) == (THESIS.L1, THESIS.L2, THESIS.RA, THESIS.RB)  # the nominals
+
+
+@settings(max_examples=60, deadline=None)
+@given(asymmetric_geometries())
+def test_to_toml_and_with_legs_round_trip_bit_for_bit(p):
+    assert DeltaParams.from_toml_text(p.to_toml()) == p
+    assert THESIS.replace(L1=p.L1, L2=p.L2, RA=p.RA, RB=p.RB).with_legs(p.legs) == p
+    back = DeltaParams.from_toml_text(p.to_toml())
+    assert back.legs == p.legs and repr(back) == repr(p)
+
+
+def test_to_toml_writes_legs_only_for_an_asymmetric_robot(tmp_path):
+    assert "[legs]" not in THESIS.to_toml()
+    assert DeltaParams.from_toml_text(THESIS.to_toml()) == THESIS
+    text = asymmetric_robot().to_toml()
+    assert "[legs]" in text and "dL1" not in text
+    f = tmp_path / "robot.toml"
+    f.write_text(text)
+    assert DeltaParams.from_toml(f) == asymmetric_robot()
+
+
+def test_legs_table_keys_left_out_take_the_scalar_fields(tmp_path):
+    f = tmp_path / "r.toml"
+    f.write_text("L1 = 0.5\n[legs]\nL2 = [0.9, 0.88, 0.87]\nencoder_offset_deg = [1, 0, 0]\n")
+    p = DeltaParams.from_toml(f)
+    assert p.leg_array("L1").tolist() == [0.5] * 3 and p.leg_array("L2").tolist() == [0.9, 0.88, 0.87]
+    assert p.leg_array("RA").tolist() == [THESIS.RA] * 3 and p.motor_azimuths == THESIS.motor_azimuths
+    assert p.encoder_offsets == (math.radians(1), 0.0, 0.0)
+    f.write_text("[robot]\nL1 = 0.5\n[legs]\nazimuth_deg = [90, 210, 330]\n")
+    assert DeltaParams.from_toml(f).motor_azimuths == THESIS.replace(motor_azimuths_deg=(90, 210, 330)).motor_azimuths
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("[legs]\nL1 = [0.62, 0.62]\n", "three values"),
+    ("[legs]\nRB = [0.05, nan, 0.05]\n", "finite"),
+    ("[legs]\nL1 = [0.62, 0.62, 0.62]\nfoo = 1\n", "unknown [legs] key 'foo'"),
+    ("motor_azimuths_deg = [150, 270, 30]\n[legs]\nazimuth_deg = [150, 270, 31]\n", "both set motor_azimuths"),
+    ("[legs]\nazimuth_deg = [150, 270, 150]\n", "coincide"),
+    ("[legs]\nRA = [0.21, 2.0, 0.21]\nL1 = [0.62, 0.62, 0.4]\n", "factor 2"),
+    ("L1 = 0.1\nL2 = 0.1\nRA = 0.6\nRB = 0.42\n[legs]\nRB = [0.42, 0.42, 0.25]\n", "leg 3's loop cannot close"),
+    ("[legs]\nL2 = [0.88, 0.88, -0.1]\n", "leg 3's L2"),
+])
+def test_bad_legs_tables_are_refused_naming_the_value(tmp_path, text, fragment):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(InvalidParametersError, match=None) as info:
+        DeltaParams.from_toml(f)
+    assert fragment in str(info.value)
+
+
+def test_with_legs_validates_each_leg():
+    legs = list(THESIS.legs)
+    legs[1] = LegGeometry(0.62, 0.88, 0.21, 0.05, legs[1].azimuth, encoder_offset=4.0)
+    with pytest.raises(InvalidParametersError, match="encoder_offsets"):
+        THESIS.with_legs(legs)
+    legs[1] = LegGeometry(0.62, 0.88, 0.21, 0.05, legs[0].azimuth)
+    with pytest.raises(InvalidParametersError, match="coincide"):
+        THESIS.with_legs(legs)
+
+
+@settings(max_examples=40, deadline=None)
+@given(asymmetric_geometries())
+def test_encoder_and_arm_angles_are_inverse(p):
+    enc = np.array([[0.1, -0.2, 0.3], [1.0, 0.5, -0.7]])
+    arm = p.arm_angles(enc)
+    # one rounding of |θ| ≤ 1 rad each way: half an ulp of 1 (1.1e-16), twice
+    assert np.max(np.abs(arm - enc - np.array(p.encoder_offsets))) <= 2.3e-16
+    assert np.max(np.abs(p.encoder_angles(arm) - enc)) <= 2.3e-16
+
+
+def test_an_unknown_leg_array_name_lists_the_known():
+    with pytest.raises(InvalidParametersError, match="known: L1, L2, RA, RB, azimuth, encoder_offset"):
+        THESIS.leg_array("L3")
