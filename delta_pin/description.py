@@ -52,6 +52,10 @@ def xacro_arguments(params: DeltaParams, mass_model: str = "lumped") -> dict[str
     args = {name: repr(float(getattr(params, name))) for name in names}
     for i, phi in enumerate(params.motor_azimuths, start=1):
         args[f"phi{i}"] = repr(float(phi))
+    if not params.is_symmetric:  # per-leg lengths; a symmetric robot's legs default to the scalars
+        for name in ("L1", "L2", "RA", "RB"):
+            for i, value in enumerate(params.leg_array(name).tolist(), start=1):
+                args[f"{name}_{i}"] = repr(float(value))
     args["adams_sphere_radius"] = repr(ADAMS_SPHERE_RADIUS)
     args["mass_model"] = mass_model
     return args

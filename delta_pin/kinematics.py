@@ -6,7 +6,10 @@ Conventions (the project's, see the README):
 * Leg i has the outward unit vector ``u_i = (cos φ_i, sin φ_i, 0)``, the shaft direction
   ``w_i = ẑ × u_i`` and the downward vector ``d = −ẑ``. Its arm turns about ``w_i``; the arm
   direction is ``g(θ1) = cos θ1·u_i + sin θ1·d``, so ``θ1 > 0`` moves the arm tip down.
-* Elbow ``E_i = RA·u_i + L1·g(θ1i)``; platform joint ``P_i = p + RB·u_i``; closure ``|P_i − E_i| = L2``.
+* Elbow ``E_i = RA_i·u_i + L1_i·g(θ1i)``; platform joint ``P_i = p + RB_i·u_i``; closure ``|P_i − E_i| = L2_i``.
+  Every length is leg i's own (``DeltaParams.leg_array``; the scalar field for a symmetric robot, where
+  every result is bit for bit what the scalar formulas give: elementwise products with a (3,) array of
+  equal values round like those with the scalar).
 * Passive angles (Tsai's convention, as the thesis's Method A uses them): the forearm unit
   vector is ``f_i = sin θ3i·g(θ1i + θ2i) + cos θ3i·w_i``: θ3 is the forearm's angle to the
   shaft direction, θ2 the signed angle from the arm to the forearm's projection on the arm plane.
@@ -83,6 +86,22 @@ COLLINEAR_TOL = 1e-12
 
 
 # ---------------------------------------------------------------------------- frames
+def leg_lengths(params: DeltaParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per-leg L1, L2, RA, RB [m], each (3,) (leg order): what every formula here uses."""
+    return (params.leg_array("L1"), params.leg_array("L2"), params.leg_array("RA"), params.leg_array("RB"))
+
+
+def _leg_floats(params: DeltaParams) -> list[tuple[float, float, float, float]]:
+    """(L1, L2, RA, RB) of each leg as Python floats, for the scalar expressions that must round as before."""
+    return [(leg.L1, leg.L2, leg.RA, leg.RB) for leg in params.legs]
+
+
+def _lengths_text(values: np.ndarray) -> str:
+    """One length [m] if the legs share it, else the three."""
+    items = [f"{v:.6g}" for v in values.tolist()]
+    return items[0] if len(set(items)) == 1 else "/".join(items)
+
+
 def leg_axes(params: DeltaParams) -> tuple[np.ndarray, np.ndarray]:
     """Outward vectors ``u`` and shaft directions ``w`` of the three legs, each (3, 3) [row = leg]."""
     phi = np.asarray(params.motor_azimuths, dtype=float)
@@ -149,9 +168,10 @@ def elbow_positions(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
     """Elbow centres ``E_i`` [m] for motor angles ``theta`` [rad]: (N, 3) → (N, 3, 3)."""
     theta, single = _batch(theta, "theta")
     u, _ = leg_axes(params)
-    radial = params.RA + params.L1 * np.cos(theta)  # (N, 3)
+    l1, _, ra, _ = leg_lengths(params)
+    radial = ra + l1 * np.cos(theta)  # (N, 3)
     e = radial[:, :, None] * u[None, :, :]
-    e[:, :, 2] -= params.L1 * np.sin(theta)
+    e[:, :, 2] -= l1 * np.sin(theta)
     return _out(e, single)
 
 
@@ -192,9 +212,10 @@ def closure_terms(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> Clos
     computed without their intermediate broadcasts.
     """
     u, _ = leg_axes(params)
+    l1, _, ra, rb = leg_lengths(params)
     g_u, g_z, gp_u, gp_z = arm_plane_components(theta)
-    lg_u, lg_z, lgp_u, lgp_z = (params.L1 * x for x in (g_u, g_z, gp_u, gp_z))
-    radial = params.RB - params.RA - lg_u  # s along u_i: RB − (RA + L1 cos θ)
+    lg_u, lg_z, lgp_u, lgp_z = (l1 * x for x in (g_u, g_z, gp_u, gp_z))
+    radial = rb - ra - lg_u  # s along u_i: RB − (RA + L1 cos θ)
     return ClosureTerms(
         s=(p[:, :1] + radial * u[:, 0], p[:, 1:2] + radial * u[:, 1], p[:, 2:3] - lg_z),
         e1=(lgp_u * u[:, 0], lgp_u * u[:, 1], lgp_z),  # E' = L1·g′(θ)
@@ -255,7 +276,7 @@ def inverse_kinematics(params: DeltaParams, p: ArrayLike, *, times: ArrayLike | 
         when = "" if times is None else f" at t = {float(np.asarray(times)[i]):.6g} s"
         raise UnreachableError(
             f"platform position {format_point(p[i])} m{when} is out of reach of leg {leg + 1}: "
-            f"the forearm (L2 = {params.L2} m) cannot span the gap to the elbow circle",
+            f"the forearm (L2 = {params.legs[leg].L2} m) cannot span the gap to the elbow circle",
             p[i], int(leg) + 1, int(i), None if times is None else float(np.asarray(times)[i]),
         )
     return _out(theta, single)
@@ -275,18 +296,21 @@ def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.nd
         closes: (N, 3) bool, True where leg i's loop closes at sample n.
     """
     u, w = leg_axes(params)
+    legs = _leg_floats(params)
+    l1, _, ra, rb = leg_lengths(params)
     # A point farther from the base than every joint can reach (|P − A| ≤ L1 + L2) closes no loop: left
     # out before any squaring, so that a huge coordinate (1e300 m) cannot overflow; NaN counts as far.
-    far = ~(np.max(np.abs(p), axis=1, initial=0.0) <= 2.0 * (params.RA + params.RB + params.L1 + params.L2))
+    reach = max(ra_ + rb_ + l1_ + l2_ for l1_, l2_, ra_, rb_ in legs)
+    far = ~(np.max(np.abs(p), axis=1, initial=0.0) <= 2.0 * reach)
     if np.any(far):
         p = np.where(far[:, None], 0.0, p)
     # Leg-local coordinates of P_i − A_i: c along u, y along w, z vertical.
-    c = p @ u.T + (params.RB - params.RA)  # (N, 3)
+    c = p @ u.T + (rb - ra)  # (N, 3)
     y = p @ w.T
     z = p[:, 2:3]
-    a = -2.0 * params.L1 * c
-    b = 2.0 * params.L1 * np.broadcast_to(z, c.shape)
-    rhs = params.L2**2 - params.L1**2 - c**2 - y**2 - z**2
+    a = -2.0 * l1 * c
+    b = 2.0 * l1 * np.broadcast_to(z, c.shape)
+    rhs = np.array([l2_**2 - l1_**2 for l1_, l2_, _, _ in legs]) - c**2 - y**2 - z**2
     disc = a**2 + b**2 - rhs**2
     closes = disc >= 0.0
     phi0 = np.arctan2(b, a)
@@ -314,7 +338,7 @@ def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
         SingularConfigurationError: the sphere centres are collinear.
     """
     theta, single = _batch(theta, "motor angles")
-    p, _, apart, spread, limit = _trilaterate(sphere_centres(params, theta), params.L2)
+    p, _, apart, spread, limit = _trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
     check_nonsingular(spread, limit, lambda k, _, value: (
         f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; forward kinematics "
         f"is singular (the third centre is {value:.3g} m from the line of the others, limit {limit:.3g} m)"))
@@ -322,7 +346,7 @@ def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
         k = int(np.argmax(apart))
         raise UnreachableError(
             f"motor angles {format_point(theta[k])} rad cannot close the loops: the forearm spheres "
-            f"(radius {params.L2} m) do not meet",
+            f"(radius {_lengths_text(params.leg_array('L2'))} m) do not meet",
             theta[k], None, k,
         )
     return _out(p, single)
@@ -338,12 +362,12 @@ def forward_kinematics_masked(params: DeltaParams, theta: np.ndarray) -> tuple[n
         p: (N, 3) platform positions [m], NaN where the loops cannot close.
         closes: (N,) bool, True where the three spheres meet (and their centres are not collinear).
     """
-    p, collinear, apart, _, _ = _trilaterate(sphere_centres(params, theta), params.L2)
+    p, collinear, apart, _, _ = _trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
     return p, ~(collinear | apart)
 
 
 def sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
-    """Centres ``C_i = E_i − RB·u_i`` [m] of the spheres (radius L2) the platform centre lies on.
+    """Centres ``C_i = E_i − RB_i·u_i`` [m] of the spheres (radius L2_i) the platform centre lies on.
 
     Args:
         theta: (N, 3) motor angles [rad].
@@ -352,7 +376,7 @@ def sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
         (N, 3, 3) centres [m] (sample, leg, xyz).
     """
     u, _ = leg_axes(params)
-    return elbow_positions(params, theta) - params.RB * u[None]
+    return elbow_positions(params, theta) - (params.leg_array("RB")[:, None] * u)[None]
 
 
 class _Trilateration(NamedTuple):
@@ -360,11 +384,19 @@ class _Trilateration(NamedTuple):
     collinear: np.ndarray  # (N,) bool: the centres are on a line (singular_mask(spread, limit))
     apart: np.ndarray  # (N,) bool: the spheres do not meet
     spread: np.ndarray  # (N,) [m] the third centre's distance from the line of the first two (0 if those coincide)
-    limit: float  # [m] COLLINEAR_TOL × the spheres' radius (L2)
+    limit: float  # [m] COLLINEAR_TOL × the spheres' largest radius (L2)
 
 
-def _trilaterate(centres: np.ndarray, radius: float) -> _Trilateration:
-    """Lower intersection of three spheres of equal ``radius`` about ``centres`` (N, 3, 3)."""
+def _trilaterate(centres: np.ndarray, radii: np.ndarray) -> _Trilateration:
+    """Lower intersection of three spheres of radii ``radii`` (3,) [m] about ``centres`` (N, 3, 3).
+
+    In the frame of the centres (C1 at the origin, C2 on x at distance d, C3 in the xy plane at (i, j)):
+    x = (d² + r1² − r2²)/(2d), y = (r1² − r3² + i² + j² − 2ix)/(2j), z = ±√(r1² − x² − y²), exact for any
+    radii; with equal radii (a symmetric robot) x = d/2 and the r² terms drop, the formulas as before.
+    """
+    r1, r2, r3 = (float(r) for r in radii)
+    radius = max(r1, r2, r3)
+    equal = r1 == r2 == r3
     c1, c2, c3 = centres[:, 0], centres[:, 1], centres[:, 2]
     d12 = c2 - c1
     d = np.linalg.norm(d12, axis=1)
@@ -378,9 +410,13 @@ def _trilaterate(centres: np.ndarray, radius: float) -> _Trilateration:
     collinear = singular_mask(spread, limit)
     ey = ey_raw / np.where(collinear, 1.0, j)[:, None]
     ez = np.cross(ex, ey)
-    x = d / 2.0  # equal radii
-    y = (i**2 + j**2 - 2.0 * i * x) / (2.0 * np.where(collinear, 1.0, j))
-    h2 = radius**2 - x**2 - y**2
+    if equal:
+        x = d / 2.0
+        y = (i**2 + j**2 - 2.0 * i * x) / (2.0 * np.where(collinear, 1.0, j))
+    else:
+        x = (d**2 + (r1**2 - r2**2)) / (2.0 * np.where(d > 0.0, d, 1.0))
+        y = ((r1**2 - r3**2) + i**2 + j**2 - 2.0 * i * x) / (2.0 * np.where(collinear, 1.0, j))
+    h2 = r1**2 - x**2 - y**2
     apart = ~collinear & (h2 < 0.0)
     h = np.sqrt(np.where(collinear | apart, np.nan, h2))
     side = np.where(ez[:, 2] > 0.0, -1.0, 1.0)  # the intersection with the lower z
@@ -388,7 +424,7 @@ def _trilaterate(centres: np.ndarray, radius: float) -> _Trilateration:
     # One Newton step on |p − C_i|² = r² recovers the digits the algebra above loses.
     solved = np.flatnonzero(~(collinear | apart))
     diff = p[solved, None, :] - centres[solved]
-    resid = np.einsum("nij,nij->ni", diff, diff) - radius**2
+    resid = np.einsum("nij,nij->ni", diff, diff) - (radius**2 if equal else np.array([r1**2, r2**2, r3**2]))
     step, det = solve_rows(2.0 * diff, resid)
     # Not a singularity check (nothing is rejected): near det = 0 the step is unreliable, so it is skipped.
     ok = np.abs(det) > 1e-9 * radius**3
@@ -407,7 +443,7 @@ def forearm_vectors(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> np.n
     p, single = _batch(p, "platform position")
     theta, _ = _batch(theta, "motor angles", len(p))
     u, _ = leg_axes(params)
-    return _out(p[:, None, :] + params.RB * u[None] - elbow_positions(params, theta), single)
+    return _out(p[:, None, :] + (params.leg_array("RB")[:, None] * u)[None] - elbow_positions(params, theta), single)
 
 
 def forearm_directions(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> np.ndarray:
@@ -439,13 +475,13 @@ def jacobians(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> tuple[np.n
 
     Returns:
         J_x: (N, 3, 3) [1], row i the unit forearm vector f_i (the thesis's rows in the global frame).
-        J_theta: (N, 3) [m], the diagonal ``L1·sin θ2i·sin θ3i``.
+        J_theta: (N, 3) [m], the diagonal ``L1_i·sin θ2i·sin θ3i``.
     """
     p, single = _batch(p, "platform position")
     theta, _ = _batch(theta, "motor angles", len(p))
     theta2, theta3 = passive_angles(params, p, theta)
     f = forearm_directions(params, p, theta)
-    j_theta = params.L1 * np.sin(theta2) * np.sin(theta3)
+    j_theta = params.leg_array("L1") * np.sin(theta2) * np.sin(theta3)
     return _out(f, single), _out(j_theta, single)
 
 
@@ -457,21 +493,24 @@ def motor_velocity(params: DeltaParams, p: ArrayLike, theta: ArrayLike, v: Array
     return _out(np.einsum("nij,nj->ni", j_x, v) / j_theta, single)
 
 
-def check_j_theta(params: DeltaParams, j_theta: np.ndarray, name: str = "J_θ", per_metre: float = 1.0) -> None:
+def check_j_theta(params: DeltaParams, j_theta: np.ndarray, name: str = "J_θ",
+                  per_metre: float | np.ndarray = 1.0) -> None:
     """Raise :class:`SingularConfigurationError` where a J_θ diagonal entry is singular (``J_THETA_TOL``).
 
     Args:
         j_theta: (N, 3) values proportional to J_θ's diagonal, ``per_metre`` × J_θ [m] (Methods A and
-            B check s_i·E'_i = L2·J_θ,i directly: ``per_metre = L2``).
+            B check s_i·E'_i = L2_i·J_θ,i directly: ``per_metre`` = the legs' L2, (3,)).
         name: the matrix named in the message.
     """
-    limit = J_THETA_TOL * params.L1
+    limit = J_THETA_TOL * params.leg_array("L1")  # per leg (3,)
+    scale = np.broadcast_to(np.asarray(per_metre, dtype=float), (3,))
 
     def message(k: int, leg: int | None, value: float) -> str:
+        i = leg or 0
         where = "" if leg is None else f"leg {leg + 1}: "
-        return f"{name} is singular at sample {k} ({where}|J_θ| = {abs(value) / per_metre:.3g} m ≤ {limit:.3g} m)"
+        return f"{name} is singular at sample {k} ({where}|J_θ| = {abs(value) / scale[i]:.3g} m ≤ {limit[i]:.3g} m)"
 
-    check_nonsingular(j_theta, limit * per_metre, message)
+    check_nonsingular(j_theta, limit * scale, message)
 
 
 def check_det_jx(det_jx: np.ndarray, subject: str = "J_x is singular", per_unit: float = 1.0) -> None:
@@ -547,6 +586,7 @@ def joint_motion(params: DeltaParams, p: ArrayLike, v: ArrayLike | None = None, 
     beta = 0.5 * np.pi - theta3
     psi = theta1 + theta2
     _, w = leg_axes(params)
+    l1, l2 = params.leg_array("L1")[:, None], params.leg_array("L2")[:, None]  # (leg, 1) against (N, leg, xyz)
     cb, sb = np.cos(beta)[..., None], np.sin(beta)[..., None]
     g_theta1, gp_theta1 = arm_plane_vectors(params, theta1)  # (N, leg, xyz)
     g_psi, gp_psi = arm_plane_vectors(params, psi)
@@ -554,17 +594,17 @@ def joint_motion(params: DeltaParams, p: ArrayLike, v: ArrayLike | None = None, 
     # Tip position relative to the shaft in reduced coordinates r = (θ1, ψ, β); columns ∂P/∂r.
     # Columns of the leg's Jacobian ∂P/∂r, each (N, leg, xyz). The 3 × 3 systems are solved by Cramer's
     # rule: the rows of the inverse are (c_j × c_k)/det, several times cheaper than a batched LU.
-    c0, c1, c2 = params.L1 * gp_theta1, params.L2 * cb * gp_psi, params.L2 * (-sb * g_psi + cb * w[None])
+    c0, c1, c2 = l1 * gp_theta1, l2 * cb * gp_psi, l2 * (-sb * g_psi + cb * w[None])
     inv_rows = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-2)  # (N, leg, r, xyz)·det
     det = np.einsum("nlx,nlx->nl", c0, inv_rows[..., 0, :])
-    limit = DET_JLEG_TOL * params.L1 * params.L2**2
+    limit = np.array([DET_JLEG_TOL * l1_ * l2_**2 for l1_, l2_, _, _ in _leg_floats(params)])
     check_nonsingular(det, limit, lambda k, leg, value: (
         f"leg {(leg or 0) + 1} is at a serial singularity at platform position {format_point(p[k])} m "
-        f"(|det J_leg| = {abs(value):.3g} m³ ≤ {limit:.3g} m³)"))
+        f"(|det J_leg| = {abs(value):.3g} m³ ≤ {limit[leg or 0]:.3g} m³)"))
     rd = np.einsum("nlrx,nx->nlr", inv_rows, v) / det[..., None]
     t1d, psid, bd = rd[..., 0, None], rd[..., 1, None], rd[..., 2, None]
-    drift = (-params.L1 * t1d**2 * g_theta1
-             + params.L2 * (-cb * g_psi * psid**2 - 2.0 * sb * gp_psi * psid * bd - f * bd**2))
+    drift = (-l1 * t1d**2 * g_theta1
+             + l2 * (-cb * g_psi * psid**2 - 2.0 * sb * gp_psi * psid * bd - f * bd**2))
     rdd = np.einsum("nlrx,nlx->nlr", inv_rows, a[:, None, :] - drift) / det[..., None]
     q = np.stack([theta1, theta2, beta], axis=-1)
     qd = np.stack([rd[..., 0], rd[..., 1] - rd[..., 0], rd[..., 2]], axis=-1)
@@ -584,15 +624,16 @@ def forearm_tips(params: DeltaParams, q: np.ndarray) -> np.ndarray:
     u, w = leg_axes(params)
     theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
     g_theta1, g_psi = arm_plane_vectors(params, theta1)[0], arm_plane_vectors(params, psi)[0]
-    return (params.RA * u + params.L1 * g_theta1
-            + params.L2 * (np.cos(beta)[..., None] * g_psi + np.sin(beta)[..., None] * w))
+    l1, l2, ra, _ = (x[:, None] for x in leg_lengths(params))
+    return (ra * u + l1 * g_theta1
+            + l2 * (np.cos(beta)[..., None] * g_psi + np.sin(beta)[..., None] * w))
 
 
 def closure_gaps(params: DeltaParams, q: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Forearm tip minus platform socket ``P_tip,i − (p + RB·u_i)`` [m], (N, leg, xyz).
+    """Forearm tip minus platform socket ``P_tip,i − (p + RB_i·u_i)`` [m], (N, leg, xyz).
 
     Args:
         q: (N, 3, 3) leg joint angles [rad] (sample, leg, joint); p: (N, 3) platform positions [m].
     """
     u, _ = leg_axes(params)
-    return forearm_tips(params, q) - (np.asarray(p, dtype=float)[:, None, :] + params.RB * u)
+    return forearm_tips(params, q) - (np.asarray(p, dtype=float)[:, None, :] + params.leg_array("RB")[:, None] * u)

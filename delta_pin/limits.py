@@ -72,7 +72,7 @@ def jacobian_determinants(
     """
     f = forearm_directions(params, p, theta)
     det_jx = np.einsum("ij,ij->i", f[:, 0], np.cross(f[:, 1], f[:, 2]))
-    det_jtheta = np.prod(params.L1 * np.sin(theta2) * np.sin(theta3), axis=1)
+    det_jtheta = np.prod(params.leg_array("L1") * np.sin(theta2) * np.sin(theta3), axis=1)
     return det_jx, det_jtheta
 
 

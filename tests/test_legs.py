@@ -12,10 +12,23 @@ import math
 
 import numpy as np
 import pytest
-from helpers import THESIS, asymmetric_geometries, asymmetric_robot
-from hypothesis import given, settings
+from helpers import THESIS, asymmetric_geometries, asymmetric_robot, motor_angles, well_conditioned
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
-from delta_pin import DeltaParams, InvalidParametersError, LegGeometry
+from delta_pin import (
+    DeltaModel,
+    DeltaParams,
+    InvalidParametersError,
+    LegGeometry,
+    forward_kinematics,
+    inverse_kinematics,
+    jacobians,
+    joint_motion,
+    motor_velocity,
+    urdf_text,
+)
+from delta_pin.kinematics import closure_gaps, forearm_vectors
 
 
 # ---------------------------------------------------------------------------- parameters
@@ -112,3 +125,67 @@ def test_encoder_and_arm_angles_are_inverse(p):
 def test_an_unknown_leg_array_name_lists_the_known():
     with pytest.raises(InvalidParametersError, match="known: L1, L2, RA, RB, azimuth, encoder_offset"):
         THESIS.leg_array("L3")
+
+
+# ---------------------------------------------------------------------------- kinematics
+@st.composite
+def asymmetric_states(draw):
+    """An asymmetric robot and motor angles where its FK exists and is well conditioned."""
+    p = draw(asymmetric_geometries())
+    theta = draw(motor_angles)
+    assume(well_conditioned(p, theta))
+    return p, theta
+
+
+@settings(max_examples=80, deadline=None)
+@given(asymmetric_states())
+def test_fk_of_ik_and_ik_of_fk_round_trip_on_asymmetric_robots(state):
+    """Three different forearm radii: the trilateration is exact (and Newton-polished), so both round trips
+    hold to 1e-12 (relative to L1 for positions; well-conditioned states, see helpers.well_conditioned)."""
+    p, theta = state
+    x = forward_kinematics(p, theta)
+    assert np.max(np.abs(inverse_kinematics(p, x) - theta)) <= 1e-12
+    assert np.max(np.abs(forward_kinematics(p, inverse_kinematics(p, x)) - x)) <= 1e-12 * p.L1
+    # the loops close with each leg's own lengths: |P_i − E_i| = L2_i
+    s = np.linalg.norm(forearm_vectors(p, x, theta), axis=-1)
+    assert np.max(np.abs(s - p.leg_array("L2"))) <= 1e-12 * p.L1
+
+
+@settings(max_examples=30, deadline=None)
+@given(asymmetric_states(), st.tuples(*[st.floats(-1.0, 1.0)] * 3), st.tuples(*[st.floats(-10.0, 10.0)] * 3))
+def test_jacobians_and_joint_motion_match_finite_differences(state, v, acc):
+    """The motor rates (J_θ⁻¹·J_x·v), every leg joint's rate and acceleration (joint_motion) and the closure
+    gaps against central differences of the closed-form IK along the motion p(t) = p + v t + a t²/2.
+
+    h = 1e-5 s: truncation ~h²·(third derivative) ≲ 1e-9, rounding ~1e-16/h² ≈ 1e-6 for the second
+    difference; the bounds 1e-7 (rates) and 1e-4 (accelerations, relative to their scale) leave a margin.
+    """
+    p, theta = state
+    v, acc = np.array(v), np.array(acc)
+    x = forward_kinematics(p, theta)
+    h = 1e-5
+    path = x + np.outer([-h, 0.0, h], v) + 0.5 * np.outer([h * h, 0.0, h * h], acc)
+    motions = joint_motion(p, path)
+    qd_fd = (motions.q[2] - motions.q[0]) / (2 * h)
+    qdd_fd = (motions.q[2] - 2 * motions.q[1] + motions.q[0]) / h**2
+    jm = joint_motion(p, x[None], v[None], acc[None])
+    assert np.max(np.abs(jm.qd[0] - qd_fd)) <= 1e-7
+    assert np.max(np.abs(jm.qdd[0] - qdd_fd)) <= 1e-4 * (1.0 + np.max(np.abs(jm.qdd[0])))
+    assert np.max(np.abs(motor_velocity(p, x, theta, v) - qd_fd[:, 0])) <= 1e-7
+    j_x, j_theta = jacobians(p, x, theta)
+    assert np.max(np.abs(j_x @ v - j_theta * jm.theta_dot[0])) <= 1e-12 * (1.0 + np.max(np.abs(v)))
+    assert np.max(np.abs(closure_gaps(p, motions.q, path))) <= 1e-12 * p.L1
+
+
+def test_the_asymmetric_urdf_closes_its_loops_in_pinocchio():
+    """Pinocchio's forward kinematics of the rendered URDF (every mass model) at the closed-form joint angles
+    puts each forearm tip on its socket (the brief's bound, 1e-9 m; observed ~1e-16)."""
+    p = asymmetric_robot()
+    motion = joint_motion(p, [[0.0, 0.0, -0.6], [0.2, -0.15, -0.75], [-0.25, 0.1, -0.45]])
+    for mass_model in ("lumped", "distributed", "adams"):
+        model = DeltaModel(p, mass_model)
+        q, _, _ = model.to_generalized(motion)
+        for qk in q:
+            assert np.max(np.abs(model.constraint_residual(qk))) <= 1e-9
+    # and it differs from the nominal robot's: the legs' lengths are in it
+    assert urdf_text(p) != urdf_text(THESIS.replace(motor_azimuths=p.motor_azimuths))

@@ -41,8 +41,8 @@ def _motor_rates(params: DeltaParams, legs: ClosureTerms, v: np.ndarray,
     """
     (sx, sy, sz), (e1x, e1y, e1z), (e2x, e2y, e2z) = legs.s, legs.e1, legs.e2
     vx, vy, vz = v[:, :1], v[:, 1:2], v[:, 2:3]
-    s_e1 = sx * e1x + sy * e1y + sz * e1z  # L2·J_θ
-    check_j_theta(params, s_e1, per_metre=params.L2)
+    s_e1 = sx * e1x + sy * e1y + sz * e1z  # L2_i·J_θ,i
+    check_j_theta(params, s_e1, per_metre=params.leg_array("L2"))
     theta_dot = (sx * vx + sy * vy + sz * vz) / s_e1
     rx, ry, rz = vx - e1x * theta_dot, vy - e1y * theta_dot, vz - e1z * theta_dot  # ṡ_i
     td2 = theta_dot * theta_dot
@@ -81,11 +81,17 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
     cy = sz[:, j] * sx[:, k] - sx[:, j] * sz[:, k]
     cz = sx[:, j] * sy[:, k] - sy[:, j] * sx[:, k]
     det = sx[:, :1] * cx[:, :1] + sy[:, :1] * cy[:, :1] + sz[:, :1] * cz[:, :1]  # det[s_0 s_1 s_2] = L2³ det J_x
-    check_det_jx(det[:, 0], per_unit=params.L2**3)
+    check_det_jx(det[:, 0], per_unit=_l2_cubed(params))
     lam = (cx * force[:, :1] + cy * force[:, 1:2] + cz * force[:, 2:3]) / (2.0 * det)
-    tau = (params.lumped_arm_inertia * theta_ddot - params.lumped_arm_gravity_moment * legs.cos
+    tau = (params.lumped_arm_inertias * theta_ddot - params.lumped_arm_gravity_moments * legs.cos
            + 2.0 * lam * s_e1)
     return (tau, lam) if return_multipliers else tau
+
+
+def _l2_cubed(params: DeltaParams) -> float:
+    """L2_1·L2_2·L2_3 [m³], the scale of det[s_0 s_1 s_2] = (Π L2_i)·det J_x (L2³ for a symmetric robot)."""
+    l2 = params.leg_array("L2").tolist()
+    return params.L2**3 if params.is_symmetric else l2[0] * l2[1] * l2[2]
 
 
 def torques_reference(params: DeltaParams, p: Iterable[Sequence[float]], v: Iterable[Sequence[float]],
@@ -96,27 +102,29 @@ def torques_reference(params: DeltaParams, p: Iterable[Sequence[float]], v: Iter
     relative) and the benchmark's stand-in for a straightforward scalar implementation such as
     the thesis's. Args are sequences of (x, y, z) [m, m/s, m/s²]; returns one [τ1, τ2, τ3] per sample.
     """
-    m_p, i_b, g_arm = params.lumped_platform_mass, params.lumped_arm_inertia, params.lumped_arm_gravity_moment
+    m_p = params.lumped_platform_mass
+    i_bs, g_arms = params.lumped_arm_inertias.tolist(), params.lumped_arm_gravity_moments.tolist()
     out = []
     for (px, py, pz), (vx, vy, vz), (ax, ay, az) in zip(p, v, a, strict=True):
         legs = []
-        for phi in params.motor_azimuths:
-            c, s = math.cos(phi), math.sin(phi)
+        for leg in params.legs:
+            l1, l2, ra, rb = leg.L1, leg.L2, leg.RA, leg.RB
+            c, s = math.cos(leg.azimuth), math.sin(leg.azimuth)
             # inverse kinematics of this leg (elbow out)
-            xl = px * c + py * s + params.RB - params.RA
+            xl = px * c + py * s + rb - ra
             yl = -px * s + py * c
-            aa, bb = -2.0 * params.L1 * xl, 2.0 * params.L1 * pz
-            cc = params.L2**2 - params.L1**2 - xl**2 - yl**2 - pz**2
+            aa, bb = -2.0 * l1 * xl, 2.0 * l1 * pz
+            cc = l2**2 - l1**2 - xl**2 - yl**2 - pz**2
             disc = aa * aa + bb * bb - cc * cc
             if disc < 0.0:
                 raise UnreachableError(f"unreachable platform position ({px}, {py}, {pz})", np.array([px, py, pz]))
             phi0, delta = math.atan2(bb, aa), math.atan2(math.sqrt(disc), cc)
             th = phi0 + delta if bb <= 0.0 else phi0 - delta
             ct, st = math.cos(th), math.sin(th)
-            radial = params.RA + params.L1 * ct
-            sv = (px + params.RB * c - radial * c, py + params.RB * s - radial * s, pz + params.L1 * st)
-            e1 = (-params.L1 * st * c, -params.L1 * st * s, -params.L1 * ct)
-            e2 = (-params.L1 * ct * c, -params.L1 * ct * s, params.L1 * st)
+            radial = ra + l1 * ct
+            sv = (px + rb * c - radial * c, py + rb * s - radial * s, pz + l1 * st)
+            e1 = (-l1 * st * c, -l1 * st * s, -l1 * ct)
+            e2 = (-l1 * ct * c, -l1 * ct * s, l1 * st)
             legs.append((th, sv, e1, e2))
         rows, rhs_tau = [], []
         for th, sv, e1, e2 in legs:
@@ -136,7 +144,7 @@ def torques_reference(params: DeltaParams, p: Iterable[Sequence[float]], v: Iter
             mod = [[f[i] if k == j else cols[i][k] for k in range(3)] for i in range(3)]
             lam.append(_det3(mod) / det)
         out.append([i_b * thdd - g_arm * math.cos(th) + 2.0 * lam_i * se1
-                    for (th, thdd, se1), lam_i in zip(rhs_tau, lam, strict=True)])
+                    for (th, thdd, se1), lam_i, i_b, g_arm in zip(rhs_tau, lam, i_bs, g_arms, strict=True)])
     return out
 
 

@@ -36,15 +36,16 @@ def _leg_columns(model: DeltaModel, q: np.ndarray) -> tuple[np.ndarray, ...]:
     (sample, leg): ``t1u, t1z`` (θ1 column), ``pu, pz`` (θ2 column), ``bu, bw, bz`` (β column).
     """
     params = model.params
+    l1, l2 = params.leg_array("L1"), params.leg_array("L2")
     theta1, psi, beta = q[..., 0], q[..., 0] + q[..., 1], q[..., 2]
     g_u, g_z, gp_u, gp_z = arm_plane_components(psi)
-    l2_cb, l2_sb = params.L2 * np.cos(beta), params.L2 * np.sin(beta)
+    l2_cb, l2_sb = l2 * np.cos(beta), l2 * np.sin(beta)
     # ∂/∂θ2 = L2 cos β·g′(ψ) and ∂/∂β = L2(−sin β·g(ψ) + cos β·w); ψ = θ1 + θ2 moves with the motor
     # too, hence θ1's column L1·g′(θ1) + ∂/∂θ2.
     pu, pz = l2_cb * gp_u, l2_cb * gp_z
     bu, bw, bz = -l2_sb * g_u, l2_cb, -l2_sb * g_z
     _, _, arm_u, arm_z = arm_plane_components(theta1)
-    t1u, t1z = pu + params.L1 * arm_u, pz + params.L1 * arm_z
+    t1u, t1z = pu + l1 * arm_u, pz + l1 * arm_z
     return t1u, t1z, pu, pz, bu, bw, bz
 
 
@@ -97,10 +98,10 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext: ArrayLike | None = Non
     # leg frame gives the world frame's values).
     g11, g12, g22 = pu * pu + pz * pz, pu * bu + pz * bz, bu * bu + bw * bw + bz * bz
     det = g11 * g22 - g12 * g12
-    limit = PASSIVE_GRAM_TOL * model.params.L2**4
+    limit = np.array([PASSIVE_GRAM_TOL * leg.L2**4 for leg in model.params.legs])
     check_nonsingular(det, limit, lambda k, leg, value: (
         f"leg {(leg or 0) + 1}'s passive joints are singular at sample {k} (the determinant of their Gram matrix "
-        f"is {value:.3g} m⁴ ≤ {limit:.3g} m⁴)"))
+        f"is {value:.3g} m⁴ ≤ {limit[leg or 0]:.3g} m⁴)"))
     # minimum-norm particular solution λ⁰_i = Aᵀ(AAᵀ)⁻¹·b_i[1:], the 2 × 2 inverse by its adjugate
     r1, r2 = b_leg[..., 1], b_leg[..., 2]
     x1, x2 = (g22 * r1 - g12 * r2) / det, (g11 * r2 - g12 * r1) / det

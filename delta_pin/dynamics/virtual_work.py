@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 
 from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
 from ..params import DeltaParams
+from .lagrange import _l2_cubed
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -37,11 +38,11 @@ def _jacobian_and_rate(params: DeltaParams, v: np.ndarray,
     """J, θ̇, J̇ (as :func:`jacobian_and_rate`) and the forearm vectors s (N, 3, 3), d = s_i·E'_i (N, 3)."""
     s, e1, e2 = legs.vectors()
     d = np.einsum("nij,nij->ni", s, e1)  # −s_i·b_i, the diagonal of −J2: L2·J_θ
-    check_j_theta(params, d, "J2", per_metre=params.L2)
+    check_j_theta(params, d, "J2", per_metre=params.leg_array("L2"))
     # S⁻¹ = J1 from cross products: its columns are (s_j × s_k)/det S
     cols = np.stack([np.cross(s[:, 1], s[:, 2]), np.cross(s[:, 2], s[:, 0]), np.cross(s[:, 0], s[:, 1])], axis=2)
     det_s = np.einsum("ij,ij->i", s[:, 0], cols[:, :, 0])  # L2³ det J_x
-    check_det_jx(det_s, "J1 (the forearm matrix) is singular", per_unit=params.L2**3)
+    check_det_jx(det_s, "J1 (the forearm matrix) is singular", per_unit=_l2_cubed(params))
     s_inv = cols / det_s[:, None, None]
     jac = s_inv * d[:, None, :]  # S⁻¹·diag(d)
     theta_dot = np.einsum("nij,nj->ni", s, v) / d  # J⁻¹ = diag(d)⁻¹·S
@@ -68,10 +69,10 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike,
     theta_ddot = np.einsum("nij,nj->ni", s, a - np.einsum("nij,nj->ni", jac_dot, theta_dot)) / d
     m = params.lumped_platform_mass
     jac_t = np.swapaxes(jac, 1, 2)
-    mass = params.lumped_arm_inertia * np.eye(3) + m * jac_t @ jac
+    mass = np.diag(params.lumped_arm_inertias) + m * jac_t @ jac
     coriolis = m * jac_t @ jac_dot
     load = np.broadcast_to(-m * params.g * _Z, p.shape)
     if f_ext is not None:
         load = load + np.broadcast_to(np.asarray(f_ext, dtype=float), p.shape)
-    gravity = -np.einsum("nij,nj->ni", jac_t, load) - params.lumped_arm_gravity_moment * np.cos(theta)
+    gravity = -np.einsum("nij,nj->ni", jac_t, load) - params.lumped_arm_gravity_moments * np.cos(theta)
     return np.einsum("nij,nj->ni", mass, theta_ddot) + np.einsum("nij,nj->ni", coriolis, theta_dot) + gravity

@@ -57,6 +57,21 @@
   <xacro:arg name="z_min" default="-0.75"/>
   <xacro:arg name="z_max" default="-0.3"/>
   <xacro:arg name="adams_sphere_radius" default="0.05"/>
+  <!-- Per-leg geometry: L1_<i>, L2_<i>, RA_<i>, RB_<i> (i = 1, 2, 3) give leg i its own arm, forearm,
+       base radius and platform radius; each defaults to the scalar argument (L1 …), so a symmetric
+       robot needs only those. phi<i> is leg i's azimuth (its motor's and its platform joint's). -->
+  <xacro:arg name="L1_1" default="$(arg L1)"/>
+  <xacro:arg name="L1_2" default="$(arg L1)"/>
+  <xacro:arg name="L1_3" default="$(arg L1)"/>
+  <xacro:arg name="L2_1" default="$(arg L2)"/>
+  <xacro:arg name="L2_2" default="$(arg L2)"/>
+  <xacro:arg name="L2_3" default="$(arg L2)"/>
+  <xacro:arg name="RA_1" default="$(arg RA)"/>
+  <xacro:arg name="RA_2" default="$(arg RA)"/>
+  <xacro:arg name="RA_3" default="$(arg RA)"/>
+  <xacro:arg name="RB_1" default="$(arg RB)"/>
+  <xacro:arg name="RB_2" default="$(arg RB)"/>
+  <xacro:arg name="RB_3" default="$(arg RB)"/>
 
   <xacro:property name="mass_model" value="$(arg mass_model)"/>
   <xacro:property name="L1" value="${$(arg L1)}"/>
@@ -128,43 +143,43 @@
     </link>
   </xacro:macro>
 
-  <!-- Per mass model: what the arm, the elbow, the forearm and the platform carry. -->
-  <xacro:macro name="arm_inertial_lumped" params="">
-    <xacro:rod_mass mass="${m1}" length="${L1}" extra_iyy="${I_motor}"/>
+  <!-- Per mass model: what the arm, the elbow, the forearm and the platform carry (l1, l2, rb: the leg's). -->
+  <xacro:macro name="arm_inertial_lumped" params="l1">
+    <xacro:rod_mass mass="${m1}" length="${l1}" extra_iyy="${I_motor}"/>
   </xacro:macro>
-  <xacro:macro name="arm_inertial_distributed" params="">
-    <xacro:rod_mass mass="${m1}" length="${L1}" extra_iyy="${I_motor}"/>
+  <xacro:macro name="arm_inertial_distributed" params="l1">
+    <xacro:rod_mass mass="${m1}" length="${l1}" extra_iyy="${I_motor}"/>
   </xacro:macro>
-  <xacro:macro name="arm_inertial_adams" params="">
+  <xacro:macro name="arm_inertial_adams" params="l1">
     <inertial>
-      <origin xyz="${L1 / 2} 0 0" rpy="0 0 0"/>
+      <origin xyz="${l1 / 2} 0 0" rpy="0 0 0"/>
       <mass value="${m1}"/>
       <inertia ixx="${0.4 * m1 * sphere_r**2}" ixy="0" ixz="0"
                iyy="${0.4 * m1 * sphere_r**2 + I_motor}" iyz="0" izz="${0.4 * m1 * sphere_r**2}"/>
     </inertial>
   </xacro:macro>
 
-  <xacro:macro name="elbow_masses_lumped" params="i">
-    <xacro:mass_link name="leg${i}_elbow_mass" parent="leg${i}_arm" x="${L1}">
+  <xacro:macro name="elbow_masses_lumped" params="i l1">
+    <xacro:mass_link name="leg${i}_elbow_mass" parent="leg${i}_arm" x="${l1}">
       <xacro:point_mass mass="${m_elbow + 2 * r_mass * m2}"/>
     </xacro:mass_link>
   </xacro:macro>
-  <xacro:macro name="elbow_masses_distributed" params="i">
-    <xacro:mass_link name="leg${i}_elbow_mass" parent="leg${i}_arm" x="${L1}">
+  <xacro:macro name="elbow_masses_distributed" params="i l1">
+    <xacro:mass_link name="leg${i}_elbow_mass" parent="leg${i}_arm" x="${l1}">
       <xacro:point_mass mass="${m_elbow}"/>
     </xacro:mass_link>
   </xacro:macro>
-  <xacro:macro name="elbow_masses_adams" params="i">
-    <xacro:mass_link name="leg${i}_elbow_mass" parent="leg${i}_arm" x="${L1}">
+  <xacro:macro name="elbow_masses_adams" params="i l1">
+    <xacro:mass_link name="leg${i}_elbow_mass" parent="leg${i}_arm" x="${l1}">
       <xacro:sphere_mass mass="${m_elbow + m2}"/>
     </xacro:mass_link>
   </xacro:macro>
 
-  <xacro:macro name="forearm_inertial_lumped" params=""/>
-  <xacro:macro name="forearm_inertial_distributed" params="">
-    <xacro:rod_mass mass="${2 * m2}" length="${L2}"/>
+  <xacro:macro name="forearm_inertial_lumped" params="l2"/>
+  <xacro:macro name="forearm_inertial_distributed" params="l2">
+    <xacro:rod_mass mass="${2 * m2}" length="${l2}"/>
   </xacro:macro>
-  <xacro:macro name="forearm_inertial_adams" params=""/>
+  <xacro:macro name="forearm_inertial_adams" params="l2"/>
 
   <xacro:macro name="platform_masses_lumped" params="">
     <xacro:mass_link name="platform_mass" parent="platform">
@@ -184,15 +199,15 @@
     <xacro:mass_link name="platform_mass" parent="platform">
       <xacro:point_mass mass="${payload}"/>
     </xacro:mass_link>
-    <xacro:platform_joint_sphere i="1" phi="${$(arg phi1)}"/>
-    <xacro:platform_joint_sphere i="2" phi="${$(arg phi2)}"/>
-    <xacro:platform_joint_sphere i="3" phi="${$(arg phi3)}"/>
+    <xacro:platform_joint_sphere i="1" phi="${$(arg phi1)}" rb="${$(arg RB_1)}"/>
+    <xacro:platform_joint_sphere i="2" phi="${$(arg phi2)}" rb="${$(arg RB_2)}"/>
+    <xacro:platform_joint_sphere i="3" phi="${$(arg phi3)}" rb="${$(arg RB_3)}"/>
   </xacro:macro>
-  <xacro:macro name="platform_joint_sphere" params="i phi">
+  <xacro:macro name="platform_joint_sphere" params="i phi rb">
     <joint name="leg${i}_platform_mass_fix" type="fixed">
       <parent link="platform"/>
       <child link="leg${i}_platform_mass"/>
-      <origin xyz="${RB * cos(phi)} ${RB * sin(phi)} 0" rpy="0 0 0"/>
+      <origin xyz="${rb * cos(phi)} ${rb * sin(phi)} 0" rpy="0 0 0"/>
     </joint>
     <link name="leg${i}_platform_mass">
       <xacro:sphere_mass mass="${mp / 3 + m2}"/>
@@ -236,11 +251,11 @@
   <xacro:call macro="platform_masses_${mass_model}"/>
 
   <!-- ===================================================================== legs -->
-  <xacro:macro name="leg" params="i phi">
+  <xacro:macro name="leg" params="i phi l1 l2 ra rb">
     <joint name="leg${i}_mount" type="fixed">
       <parent link="base_link"/>
       <child link="leg${i}_mount"/>
-      <origin xyz="${RA * cos(phi)} ${RA * sin(phi)} 0" rpy="0 0 ${phi}"/>
+      <origin xyz="${ra * cos(phi)} ${ra * sin(phi)} 0" rpy="0 0 ${phi}"/>
     </joint>
     <link name="leg${i}_mount">
       <visual>
@@ -258,19 +273,19 @@
       <limit lower="${$(arg theta1_min)}" upper="${$(arg theta1_max)}" effort="${effort}" velocity="${speed}"/>
     </joint>
     <link name="leg${i}_arm">
-      <xacro:call macro="arm_inertial_${mass_model}"/>
+      <xacro:call macro="arm_inertial_${mass_model}" l1="${l1}"/>
       <visual>
-        <origin xyz="${L1 / 2} 0 0" rpy="0 ${pi / 2} 0"/>
-        <geometry><cylinder radius="0.02" length="${L1}"/></geometry>
+        <origin xyz="${l1 / 2} 0 0" rpy="0 ${pi / 2} 0"/>
+        <geometry><cylinder radius="0.02" length="${l1}"/></geometry>
         <material name="arm_orange"/>
       </visual>
     </link>
-    <xacro:call macro="elbow_masses_${mass_model}" i="${i}"/>
+    <xacro:call macro="elbow_masses_${mass_model}" i="${i}" l1="${l1}"/>
 
     <joint name="leg${i}_elbow_a" type="revolute">
       <parent link="leg${i}_arm"/>
       <child link="leg${i}_elbow"/>
-      <origin xyz="${L1} 0 0" rpy="0 0 0"/>
+      <origin xyz="${l1} 0 0" rpy="0 0 0"/>
       <axis xyz="0 1 0"/>
       <limit lower="${$(arg theta2_min)}" upper="${$(arg theta2_max)}" effort="${effort}" velocity="${speed}"/>
     </joint>
@@ -292,10 +307,10 @@
              effort="${effort}" velocity="${speed}"/>
     </joint>
     <link name="leg${i}_forearm">
-      <xacro:call macro="forearm_inertial_${mass_model}"/>
+      <xacro:call macro="forearm_inertial_${mass_model}" l2="${l2}"/>
       <visual>
-        <origin xyz="${L2 / 2} 0 0" rpy="0 ${pi / 2} 0"/>
-        <geometry><cylinder radius="0.012" length="${L2}"/></geometry>
+        <origin xyz="${l2 / 2} 0 0" rpy="0 ${pi / 2} 0"/>
+        <geometry><cylinder radius="0.012" length="${l2}"/></geometry>
         <material name="forearm_steel"/>
       </visual>
     </link>
@@ -303,7 +318,7 @@
     <joint name="leg${i}_tip" type="fixed">
       <parent link="leg${i}_forearm"/>
       <child link="leg${i}_loop_a"/>
-      <origin xyz="${L2} 0 0" rpy="0 0 0"/>
+      <origin xyz="${l2} 0 0" rpy="0 0 0"/>
     </joint>
     <link name="leg${i}_loop_a">
       <visual>
@@ -316,7 +331,7 @@
     <joint name="leg${i}_socket" type="fixed">
       <parent link="platform"/>
       <child link="leg${i}_loop_b"/>
-      <origin xyz="${RB * cos(phi)} ${RB * sin(phi)} 0" rpy="0 0 0"/>
+      <origin xyz="${rb * cos(phi)} ${rb * sin(phi)} 0" rpy="0 0 0"/>
     </joint>
     <link name="leg${i}_loop_b"/>
 
@@ -331,7 +346,7 @@
     </transmission>
   </xacro:macro>
 
-  <xacro:leg i="1" phi="${$(arg phi1)}"/>
-  <xacro:leg i="2" phi="${$(arg phi2)}"/>
-  <xacro:leg i="3" phi="${$(arg phi3)}"/>
+  <xacro:leg i="1" phi="${$(arg phi1)}" l1="${$(arg L1_1)}" l2="${$(arg L2_1)}" ra="${$(arg RA_1)}" rb="${$(arg RB_1)}"/>
+  <xacro:leg i="2" phi="${$(arg phi2)}" l1="${$(arg L1_2)}" l2="${$(arg L2_2)}" ra="${$(arg RA_2)}" rb="${$(arg RB_2)}"/>
+  <xacro:leg i="3" phi="${$(arg phi3)}" l1="${$(arg L1_3)}" l2="${$(arg L2_3)}" ra="${$(arg RA_3)}" rb="${$(arg RB_3)}"/>
 </robot>
