@@ -8,6 +8,7 @@ unchanged by every route.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -17,15 +18,20 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from delta_pin import (
+    METHODS,
     DeltaModel,
     DeltaParams,
     InvalidParametersError,
     LegGeometry,
     forward_kinematics,
+    friction_torques,
     inverse_kinematics,
     jacobians,
     joint_motion,
+    line_trajectory,
     motor_velocity,
+    replay,
+    torques,
     urdf_text,
 )
 from delta_pin.kinematics import closure_gaps, forearm_vectors
@@ -189,3 +195,104 @@ def test_the_asymmetric_urdf_closes_its_loops_in_pinocchio():
             assert np.max(np.abs(model.constraint_residual(qk))) <= 1e-9
     # and it differs from the nominal robot's: the legs' lengths are in it
     assert urdf_text(p) != urdf_text(THESIS.replace(motor_azimuths=p.motor_azimuths))
+
+
+# ---------------------------------------------------------------------------- dynamics with friction
+@pytest.fixture(scope="module")
+def asym_line():
+    p = asymmetric_robot()
+    return p, line_trajectory(p, [-0.2, 0.1, -0.55], [0.25, -0.1, -0.75], 2.0, 20.0, dt=2e-3)
+
+
+def test_friction_torques_are_viscous_plus_coulomb_with_sign_zero_at_rest():
+    p = asymmetric_robot()
+    rate = np.array([[1.5, 0.0, -2.0]])
+    assert friction_torques(p, rate).tolist() == [[0.5 * 1.5 + 1.5, 0.0, 0.6 * -2.0 - 1.0]]
+    assert friction_torques(THESIS, rate).tolist() == [[0.0, 0.0, 0.0]]
+
+
+def test_every_method_agrees_on_the_asymmetric_robot_with_friction(asym_line):
+    """Pinocchio (structured and generic), Methods A and B and MuJoCo's rigid inverse on a robot with legs
+    ±5 mm, azimuths ±1°, encoder offsets and friction: ≤ 1e-9 of the peak torque (the brief's bound;
+    observed ≤ 5e-15), and each method's friction is b·θ̇ + c·sign θ̇ at its own rates."""
+    p, tr = asym_line
+    j = tr.joints
+    reference = torques(p, j)
+    peak = np.max(np.abs(reference))
+    for tau in (torques(p, j, solver="generic"), torques(p, j, "lagrange"), torques(p, j, "virtual_work")):
+        assert np.max(np.abs(tau - reference)) <= 1e-9 * peak
+    frictionless = p.replace(viscous_friction=(0, 0, 0), coulomb_friction=(0, 0, 0))
+    for method in METHODS:
+        added = torques(p, j, method) - torques(frictionless, j, method)
+        assert np.max(np.abs(added - friction_torques(p, j.theta_dot))) <= 1e-9 * peak
+    pytest.importorskip("mujoco")
+    from delta_pin.sim import mujoco_engine
+
+    for mass_model in ("lumped", "distributed", "adams"):
+        pin_tau = torques(p, j, "pinocchio", mass_model)
+        mj_tau = mujoco_engine.inverse_torques(p, j, mass_model).tau
+        assert np.max(np.abs(mj_tau - pin_tau)) <= 1e-9 * np.max(np.abs(pin_tau)), mass_model
+
+
+def test_power_balance_with_friction(asym_line):
+    """Motor power Σ τ_i·θ̇_i = d/dt(kinetic + potential energy) + friction dissipation Σ (b θ̇² + c|θ̇|), the
+    energy from Pinocchio's own energy functions of the distributed model along the closed-loop motion, its
+    rate by central differences (h = 1e-5 s inside a phase: truncation ~h²·E‴ and rounding ~1e-16·E/h, both
+    ≲ 1e-8 of the peak power; bound 1e-6)."""
+    import pinocchio as pin
+
+    p, tr = asym_line
+    model = DeltaModel(p, "distributed")
+    switches = tr.switch_times
+    t = np.concatenate([np.linspace(a + 0.01, b - 0.01, 7) for a, b in itertools.pairwise(switches)])
+    h = 1e-5
+
+    def energy(times):
+        q, v, _ = model.to_generalized(tr.evaluate(times))
+        m, d = model.model, model.data
+        return np.array([pin.computeKineticEnergy(m, d, qk, vk) + pin.computePotentialEnergy(m, d, qk)
+                         for qk, vk in zip(q, v, strict=True)])
+
+    rate = (energy(t + h) - energy(t - h)) / (2 * h)
+    j = tr.evaluate(t)
+    motor_power = np.sum(torques(p, j, "pinocchio", "distributed") * j.theta_dot, axis=1)
+    dissipation = np.sum(friction_torques(p, j.theta_dot) * j.theta_dot, axis=1)
+    assert np.all(dissipation > 0.0)  # the arms move in every phase sampled: friction takes power
+    assert np.max(np.abs(motor_power - rate - dissipation)) <= 1e-6 * np.max(np.abs(motor_power))
+
+
+def test_replays_with_friction_follow_the_plan(asym_line):
+    """The torques with friction drive the frictional plants to the plan: Pinocchio's replay (friction at the
+    plant's rates in every RK4 stage) to 1e-9 m (observed 9e-12 m), MuJoCo's with viscous friction (joint
+    damping) to 1e-7 m (observed 4e-9 m). MuJoCo's Coulomb friction is its soft dry-friction constraint, not
+    c·sign θ̇ exactly: the README states the 1.8e-5 m it leaves; bound 1e-4 m. Without the friction in the
+    torques the plan is missed by millimetres."""
+    p, tr = asym_line
+    assert replay(p, tr, "distributed").end_error <= 1e-9
+    frictionless_feed = p.replace(viscous_friction=(0, 0, 0), coulomb_friction=(0, 0, 0))
+    assert replay(p, tr, "distributed", torque_params=frictionless_feed).end_error >= 1e-3
+    pytest.importorskip("mujoco")
+    from delta_pin.sim import mujoco_engine
+
+    viscous = p.replace(coulomb_friction=(0, 0, 0))
+    line = line_trajectory(viscous, tr.start, tr.end, 2.0, 20.0, dt=2e-3)
+    assert mujoco_engine.replay(viscous, line, "distributed").end_error <= 1e-7
+    assert mujoco_engine.replay(p, tr, "distributed").end_error <= 1e-4
+
+
+def test_the_asymmetric_mjcf_sites_sit_on_the_closures():
+    """MuJoCo's model of the asymmetric robot at the IK configuration: every leg<i>_loop_a site on its
+    leg<i>_loop_b partner within 1e-9 m (the brief's bound), and the motor joints carry the friction."""
+    pytest.importorskip("mujoco")
+    from delta_pin.sim.mujoco_engine import MujocoDelta
+
+    p = asymmetric_robot()
+    motion = joint_motion(p, [[0.0, 0.0, -0.6], [0.2, -0.15, -0.75]])
+    for mass_model in ("lumped", "distributed", "adams"):
+        eng = MujocoDelta(p, mass_model)
+        q, _, _ = eng.to_generalized(motion)
+        for qk in q:
+            eng.set_state(qk)
+            assert np.max(np.abs(eng.equality_residual())) <= 1e-9
+        assert eng.model.dof_damping[eng.actuated_v].tolist() == list(p.viscous_friction)
+        assert eng.model.dof_frictionloss[eng.actuated_v].tolist() == list(p.coulomb_friction)

@@ -451,8 +451,9 @@ def _count_effective_cells(params: DeltaParams, axes: tuple[np.ndarray, ...], st
 
 def _domain(params: DeltaParams) -> list[tuple[float, float]]:
     """Cartesian bounds [m] that contain the effective workspace: the box within the reach."""
-    r_xy = abs(params.RA - params.RB) + params.L1 + params.L2
-    r_z = params.L1 + params.L2
+    legs = params.legs  # the farthest any leg reaches
+    r_xy = max(abs(leg.RA - leg.RB) + leg.L1 + leg.L2 for leg in legs)
+    r_z = max(leg.L1 + leg.L2 for leg in legs)
     bounds = [(max(params.x_min, -r_xy), min(params.x_max, r_xy)),
               (max(params.y_min, -r_xy), min(params.y_max, r_xy)),
               (max(params.z_min, -r_z), min(params.z_max, r_z))]

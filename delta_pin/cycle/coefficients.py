@@ -94,6 +94,12 @@ def path_dynamics(params: DeltaParams, path: PlanarPath, grid: int | np.ndarray 
                                          "grid", s)
         s = s.copy()
         s[-1] = path.length
+    if any(params.viscous_friction) or any(params.coulomb_friction):
+        # τ = a·s̈ + b·ṡ² + c holds for the rigid mechanism only: friction adds b_f·θ̇ + c_f·sign θ̇
+        raise InvalidParametersError(
+            f"the cycle planner's path dynamics τ = a·s̈ + b·ṡ² + c has no motor-friction term; plan with "
+            f"viscous_friction = coulomb_friction = 0 (got {params.viscous_friction} N·m·s/rad, "
+            f"{params.coulomb_friction} N·m)", "viscous_friction", params.viscous_friction)
     p, dp, ddp = path.evaluate(s)
     zero = np.zeros_like(p)
     rest = joint_motion(params, p, zero, zero)

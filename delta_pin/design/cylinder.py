@@ -126,9 +126,10 @@ def usable(params: DeltaParams, min_dexterity: float, points: np.ndarray) -> tup
     u, w = leg_axes(params)
     cos_t, sin_t = np.cos(th), np.sin(th)
     # elbows E_i = (RA + L1 cos θ)·u_i − L1 sin θ·ẑ, forearms s_i = p + RB·u_i − E_i (the kinematics' conventions)
-    radial = params.RB - params.RA - params.L1 * cos_t  # (N, 3): the forearm's u_i component less p's
+    l1 = params.leg_array("L1")
+    radial = params.leg_array("RB") - params.leg_array("RA") - l1 * cos_t  # (N, 3): the forearm's u_i part less p's
     s = q[:, None, :] + radial[:, :, None] * u[None]
-    s[:, :, 2] += params.L1 * sin_t
+    s[:, :, 2] += l1 * sin_t
     # FK's (lower) sphere intersection: p below the plane of the sphere centres p − s_i
     c = q[:, None, :] - s
     normal = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
@@ -143,17 +144,19 @@ def usable(params: DeltaParams, min_dexterity: float, points: np.ndarray) -> tup
     theta2 = np.angle(np.exp(1j * (np.arctan2(fd, fu) - th)))  # wrapped to (−π, π]
     ok2 = np.all((theta2 > params.theta2_min) & (theta2 < params.theta2_max), axis=1)
     ok3 = np.all((theta3 > params.theta3_min) & (theta3 < params.theta3_max), axis=1)
-    d = _inverse_condition(f, params.L1 * np.sin(theta2) * np.sin(theta3))
+    d = _inverse_condition(f, l1 * np.sin(theta2) * np.sin(theta3))
     dex[idx] = d
     codes[idx] = np.where(~ok2, THETA2, np.where(~ok3, THETA3, np.where(d >= min_dexterity, OK, DEXTERITY)))
     return codes, dex
 
 
 def sector_of(params: DeltaParams) -> float:
-    """2π/3 when the motors sit 120° apart (the usable set is then invariant under a third of a turn), else 2π."""
+    """2π/3 when the motors sit 120° apart and the legs are equal (the usable set is then invariant under a
+    third of a turn), else 2π."""
     az = np.sort(np.mod(np.asarray(params.motor_azimuths), 2.0 * np.pi))
     gaps = np.diff(np.concatenate([az, [az[0] + 2.0 * np.pi]]))
-    return 2.0 * np.pi / 3.0 if np.allclose(gaps, 2.0 * np.pi / 3.0, rtol=0.0, atol=1e-12) else 2.0 * np.pi
+    symmetric = params.is_symmetric and np.allclose(gaps, 2.0 * np.pi / 3.0, rtol=0.0, atol=1e-12)
+    return 2.0 * np.pi / 3.0 if symmetric else 2.0 * np.pi
 
 
 # ---------------------------------------------------------------------------- samples

@@ -28,6 +28,7 @@ from ..motion import Motion, MotionSamples, per_segment, sample, take
 from ..params import DeltaParams
 from . import lagrange, leg_solver, virtual_work
 from .closed_loop import ClosedLoopForces, inverse_dynamics
+from .friction import friction_torques, has_friction
 
 METHODS = ("pinocchio", "lagrange", "virtual_work")
 """Names of the inverse-dynamics methods."""
@@ -104,7 +105,10 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
     elbow), ``I_motor`` (rotor inertia about each shaft), ``r_mass`` (the lumped model's forearm split)
     and ``g``, with the geometry (``L1``, ``L2``, ``RA``, ``RB``, ``motor_azimuths``); the
     ``mass_model`` (how those masses are laid out, :data:`~delta_pin.description.MASS_MODELS`); and an
-    external platform force ``f_ext``. To carry a payload, pass ``params.replace(payload=kg)``.
+    external platform force ``f_ext``. To carry a payload, pass ``params.replace(payload=kg)``. Every
+    method adds the motor friction b·θ̇ + c·sign θ̇ (``viscous_friction``, ``coulomb_friction``), Methods
+    A and B at their own motor rates; the closed-loop solvers below (``leg_solver.forces``,
+    ``inverse_dynamics``) are the rigid mechanism's torques, without it.
 
     Args:
         method: ``"pinocchio"`` (any mass model), ``"lagrange"`` (Method A) or ``"virtual_work"`` (Method
@@ -130,8 +134,10 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
                                          "solver", solver)
         model = delta_model(params, mass_model)
         if solver == "structured":
-            return leg_solver.forces(model, motion, f_ext, num_threads=num_threads)[0]
-        return pinocchio_forces(model, motion, f_ext, num_threads=num_threads).tau
+            tau = leg_solver.forces(model, motion, f_ext, num_threads=num_threads)[0]
+        else:
+            tau = pinocchio_forces(model, motion, f_ext, num_threads=num_threads).tau
+        return tau + friction_torques(params, motion.theta_dot) if has_friction(params) else tau
     if mass_model != "lumped":
         raise InvalidParametersError(
             f"method {method} models only the lumped mass model, not {mass_model!r}", "mass_model", mass_model)

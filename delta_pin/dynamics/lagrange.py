@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 from ..errors import UnreachableError
 from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
 from ..params import DeltaParams
+from .friction import friction_torques, has_friction
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -59,7 +60,8 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
             return_multipliers: Literal[True]) -> tuple[np.ndarray, np.ndarray]: ...
 def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext: ArrayLike | None = None, *,
             return_multipliers: bool = False) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-    """Actuator torques τ [N·m], (N, 3), of the lumped model for platform motion p, v, a (N, 3).
+    """Actuator torques τ [N·m], (N, 3), of the lumped model for platform motion p, v, a (N, 3), with the
+    motor friction at Method A's own motor rates.
 
     Args:
         f_ext: external force on the platform [N], (3,) or (N, 3) (default none).
@@ -70,7 +72,7 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
     """
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
     legs = closure_terms(params, p, inverse_kinematics(params, p))
-    _, theta_ddot, s_e1 = _motor_rates(params, legs, v, a)
+    theta_dot, theta_ddot, s_e1 = _motor_rates(params, legs, v, a)
     force = params.lumped_platform_mass * (a + params.g * _Z)
     if f_ext is not None:
         force = force - np.broadcast_to(np.asarray(f_ext, dtype=float), force.shape)
@@ -85,6 +87,8 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
     lam = (cx * force[:, :1] + cy * force[:, 1:2] + cz * force[:, 2:3]) / (2.0 * det)
     tau = (params.lumped_arm_inertias * theta_ddot - params.lumped_arm_gravity_moments * legs.cos
            + 2.0 * lam * s_e1)
+    if has_friction(params):
+        tau = tau + friction_torques(params, theta_dot)
     return (tau, lam) if return_multipliers else tau
 
 

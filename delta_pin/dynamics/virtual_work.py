@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 
 from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
 from ..params import DeltaParams
+from .friction import friction_torques, has_friction
 from .lagrange import _l2_cubed
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -54,7 +55,8 @@ def _jacobian_and_rate(params: DeltaParams, v: np.ndarray,
 
 def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike,
             f_ext: ArrayLike | None = None) -> np.ndarray:
-    """Actuator torques τ [N·m], (N, 3), of the lumped model for platform motion p, v, a (N, 3).
+    """Actuator torques τ [N·m], (N, 3), of the lumped model for platform motion p, v, a (N, 3), with the
+    motor friction at Method B's own motor rates (θ̇ = J⁻¹v).
 
     Args:
         f_ext: external force on the platform [N], (3,) or (N, 3) (default none).
@@ -75,4 +77,5 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike,
     if f_ext is not None:
         load = load + np.broadcast_to(np.asarray(f_ext, dtype=float), p.shape)
     gravity = -np.einsum("nij,nj->ni", jac_t, load) - params.lumped_arm_gravity_moments * np.cos(theta)
-    return np.einsum("nij,nj->ni", mass, theta_ddot) + np.einsum("nij,nj->ni", coriolis, theta_dot) + gravity
+    tau = np.einsum("nij,nj->ni", mass, theta_ddot) + np.einsum("nij,nj->ni", coriolis, theta_dot) + gravity
+    return tau + friction_torques(params, theta_dot) if has_friction(params) else tau

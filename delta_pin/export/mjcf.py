@@ -133,15 +133,17 @@ class MassPlacement:
     moved_to_forearm: tuple[tuple[float, str], ...]
 
 
-def body_inertials(params: DeltaParams, mass_model: str = "lumped") -> MassPlacement:
-    """Mass properties of the arm, forearm and platform bodies of the MJCF (see the module docstring).
+def body_inertials(params: DeltaParams, mass_model: str = "lumped", leg: int = 0) -> MassPlacement:
+    """Mass properties of leg ``leg``'s (0, 1, 2) arm and forearm bodies and of the platform body of the MJCF
+    (see the module docstring), with that leg's own L1, L2 and each platform joint at its own RB_i·u_i.
 
     Frames: the arm's and the forearm's x along the link from its joint, the platform's world-aligned
     at its centre. The rotor inertia is not included (it is the motor joint's armature).
     """
     check_mass_model(mass_model)
     p = params
-    l1, l2 = p.L1, p.L2
+    geometry = p.legs[leg]
+    l1, l2 = geometry.L1, geometry.L2
     elbow, tip = np.array([l1, 0.0, 0.0]), np.array([l2, 0.0, 0.0])
     u = np.stack([np.cos(p.motor_azimuths), np.sin(p.motor_azimuths), np.zeros(3)], axis=1)
     if mass_model == "lumped":
@@ -164,7 +166,7 @@ def body_inertials(params: DeltaParams, mass_model: str = "lumped") -> MassPlace
                        BodyInertial.rotor(elbow_sphere)])
         forearm = combine([BodyInertial.point(p.m2), BodyInertial.point(p.m2, tip)])
         joint_sphere = 0.4 * (p.mp / 3.0 + p.m2) * r**2 * np.eye(3)
-        platform = combine([BodyInertial.point(p.mp / 3.0, joint) for joint in p.RB * u]
+        platform = combine([BodyInertial.point(p.mp / 3.0, joint) for joint in p.leg_array("RB")[:, None] * u]
                            + [BodyInertial.rotor(3.0 * joint_sphere), BodyInertial.point(p.payload)])
         moved = ((p.m2, "elbow"), (p.m2, "tip"))
     return MassPlacement(arm=arm, forearm=forearm, platform=platform, moved_to_forearm=moved)
@@ -233,7 +235,7 @@ def mjcf_text(params: DeltaParams | None = None, mass_model: str = "lumped", *,
         "  <worldbody>",
         *_platform_body(params, bodies),
         *(line for i, phi in zip(LEGS, params.motor_azimuths, strict=True)
-          for line in _leg_bodies(params, bodies, i, phi)),
+          for line in _leg_bodies(params, body_inertials(params, mass_model, i - 1), i, phi, timestep)),
         "  </worldbody>",
         *_actuators_and_closures(timestep),
         *_home_keyframe_lines(params),
@@ -279,34 +281,47 @@ def _platform_body(p: DeltaParams, bodies: MassPlacement) -> list[str]:
         "      " + _inertial(bodies.platform, "platform", "platform"),
         f'      <geom name="platform" type="cylinder" size="{_num(p.RB + 0.02)} 0.01" rgba="0.15 0.4 0.8 1"/>',
     ]
-    for i, phi in zip(LEGS, p.motor_azimuths, strict=True):
-        socket = (p.RB * math.cos(phi), p.RB * math.sin(phi), 0.0)
+    for i, phi, rb in zip(LEGS, p.motor_azimuths, p.leg_array("RB").tolist(), strict=True):
+        socket = (rb * math.cos(phi), rb * math.sin(phi), 0.0)
         lines.append(f'      <site name="leg{i}_loop_b" pos="{_vec(socket)}"/>')
     lines.append("    </body>")
     return lines
 
 
-def _leg_bodies(p: DeltaParams, bodies: MassPlacement, i: int, phi: float) -> list[str]:
-    """Leg i at azimuth φ [rad]: the arm on its motor hinge, the forearm on the two elbow hinges, the tip site."""
+def _motor_friction(p: DeltaParams, i: int, timestep: float) -> str:
+    """Motor i's friction attributes (none without friction): ``damping`` b [N·m·s/rad] and ``frictionloss``
+    c [N·m], MuJoCo's dry-friction constraint, as stiff as the closures (``solreffriction``/``solimpfriction``)."""
+    b, c = p.viscous_friction[i - 1], p.coulomb_friction[i - 1]
+    out = f' damping="{_num(b)}"' if b else ""
+    if c:
+        out += (f' frictionloss="{_num(c)}" solreffriction="{_num(SOLREF_TIMESTEPS * timestep)} 1" '
+                f'solimpfriction="{_vec(SOLIMP)}"')
+    return out
+
+
+def _leg_bodies(p: DeltaParams, bodies: MassPlacement, i: int, phi: float, timestep: float) -> list[str]:
+    """Leg i at azimuth φ [rad] with its own lengths: the arm on its motor hinge, the forearm on the two elbow
+    hinges, the tip site."""
     beta_lo, beta_hi = 0.5 * math.pi - p.theta3_max, 0.5 * math.pi - p.theta3_min
     quat = (math.cos(phi / 2.0), 0.0, 0.0, math.sin(phi / 2.0))
+    leg = p.legs[i - 1]
     return [
-        f'    <body name="leg{i}_arm" pos="{_vec((p.RA * math.cos(phi), p.RA * math.sin(phi), 0.0))}" '
+        f'    <body name="leg{i}_arm" pos="{_vec((leg.RA * math.cos(phi), leg.RA * math.sin(phi), 0.0))}" '
         f'quat="{_vec(quat)}">',
         f'      <joint name="leg{i}_motor" type="hinge" axis="0 1 0" armature="{_num(p.I_motor)}" '
-        f'range="{_num(p.theta1_min)} {_num(p.theta1_max)}" limited="false"/>',
+        f'range="{_num(p.theta1_min)} {_num(p.theta1_max)}" limited="false"{_motor_friction(p, i, timestep)}/>',
         "      " + _inertial(bodies.arm, f"leg{i}_arm", "arm"),
-        f'      <geom name="leg{i}_arm" type="capsule" size="0.02" fromto="0 0 0 {_num(p.L1)} 0 0" '
+        f'      <geom name="leg{i}_arm" type="capsule" size="0.02" fromto="0 0 0 {_num(leg.L1)} 0 0" '
         'rgba="0.93 0.46 0.1 1"/>',
-        f'      <body name="leg{i}_forearm" pos="{_num(p.L1)} 0 0">',
+        f'      <body name="leg{i}_forearm" pos="{_num(leg.L1)} 0 0">',
         f'        <joint name="leg{i}_elbow_a" type="hinge" axis="0 1 0" '
         f'range="{_num(p.theta2_min)} {_num(p.theta2_max)}" limited="false"/>',
         f'        <joint name="leg{i}_elbow_b" type="hinge" axis="0 0 1" range="{_num(beta_lo)} {_num(beta_hi)}" '
         'limited="false"/>',
         "        " + _inertial(bodies.forearm, f"leg{i}_forearm", "forearm"),
-        f'        <geom name="leg{i}_forearm" type="capsule" size="0.012" fromto="0 0 0 {_num(p.L2)} 0 0" '
+        f'        <geom name="leg{i}_forearm" type="capsule" size="0.012" fromto="0 0 0 {_num(leg.L2)} 0 0" '
         'rgba="0.75 0.78 0.82 1"/>',
-        f'        <site name="leg{i}_loop_a" pos="{_num(p.L2)} 0 0"/>',
+        f'        <site name="leg{i}_loop_a" pos="{_num(leg.L2)} 0 0"/>',
         "      </body>",
         "    </body>",
     ]

@@ -277,7 +277,10 @@ def inverse_torques(params: DeltaParams, motion: JointMotion, mass_model: str = 
     jac = np.empty((n, 9, eng.nv))
     sites = np.concatenate([eng.site_a, eng.site_b])
     xpos = np.empty((n, 6, 3))
-    with eng.disabled("EQUALITY", "CONTACT"):
+    # MuJoCo's inverse gives the viscous friction (joint damping, a passive force) itself; its dry friction
+    # is a soft constraint whose inverse, like the closures', infers the force from an acceleration residual
+    # (zero at a consistent state), so it is disabled here and c·sign θ̇ added in closed form below.
+    with eng.disabled("EQUALITY", "CONTACT", "FRICTIONLOSS"):
         for k in range(n):
             d.qpos[:], d.qvel[:], d.qacc[:] = q[k], v[k], a[k]
             mj.mj_inverse(m, d)  # positions, com, Jacobian prerequisites and qfrc_inverse
@@ -287,9 +290,11 @@ def inverse_torques(params: DeltaParams, motion: JointMotion, mass_model: str = 
     viol = np.max(np.abs(xpos[:, :3] - xpos[:, 3:]), axis=(1, 2))
     vel = np.max(np.abs(np.einsum("nij,nj->ni", jac, v)), axis=1)
     forces = solve_actuation(jac, qfrc, eng.actuated_v)
+    coulomb = np.asarray(eng.params.coulomb_friction)
+    tau = forces.tau + coulomb * np.sign(v[:, eng.actuated_v]) if np.any(coulomb) else forces.tau
     # solve_actuation's λ multiplies J_eqᵀ on the left-hand side, i.e. it is the force the closure
     # applies to the forearm tip (and −λ to the platform), in world axes.
-    return MujocoInverse(tau=forces.tau, constraint_forces=forces.constraint_forces, qfrc_inverse=qfrc,
+    return MujocoInverse(tau=tau, constraint_forces=forces.constraint_forces, qfrc_inverse=qfrc,
                          equality_violation=viol, equality_velocity=vel)
 
 

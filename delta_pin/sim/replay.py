@@ -32,6 +32,7 @@ import pinocchio as pin
 
 from ..description import check_mass_model
 from ..dynamics import leg_solver
+from ..dynamics.friction import friction_torques, has_friction
 from ..errors import DeltaPinError, InvalidParametersError, as_float_array, as_real
 from ..kinematics import JointMotion, closure_gaps
 from ..model import DeltaModel
@@ -195,7 +196,9 @@ def _feed_torques(plants: list[_Plant], stages: MotionSamples, armature: float) 
     """Motor torques (N, 3) [N·m] at the stages for each segment's feed model with ``armature`` on the
     passive joints of every model, and max |τ(with armature) − τ(without)| [N·m]."""
     def forces(model: DeltaModel, joints: JointMotion) -> np.ndarray:
-        return np.asarray(leg_solver.forces(model, joints)[0])
+        tau = np.asarray(leg_solver.forces(model, joints)[0])
+        # the motors also overcome their friction (the plant's own, applied at its state in _integrate)
+        return tau + friction_torques(model.params, joints.theta_dot) if has_friction(model.params) else tau
 
     plain = _per_segment(stages, lambda k, joints: forces(plants[k].feed, joints))
     for model in {id(m): m for p in plants for m in (p.model, p.feed)}.values():
@@ -240,8 +243,14 @@ def _integrate(stretch_plant: list[_Plant], grid: list[tuple[int, np.ndarray]], 
     for plant, (_, ends) in zip(stretch_plant, grid, strict=True):
         dm = plant.model
 
-        def accel(q: np.ndarray, v: np.ndarray, k: int, dm: DeltaModel = dm) -> np.ndarray:
-            return pin.constraintDynamics(dm.model, dm.data, q, v, generalized[k], dm.constraint_models,
+        friction = has_friction(dm.params)
+
+        def accel(q: np.ndarray, v: np.ndarray, k: int, dm: DeltaModel = dm, friction: bool = friction) -> np.ndarray:
+            force = generalized[k]
+            if friction:  # the motors' friction at the plant's own rates, in every RK4 stage
+                force = force.copy()
+                force[dm.actuated_v] -= friction_torques(dm.params, v[dm.actuated_v])
+            return pin.constraintDynamics(dm.model, dm.data, q, v, force, dm.constraint_models,
                                           dm.constraint_datas, prox)
 
         for k in range(ends.size - 1):

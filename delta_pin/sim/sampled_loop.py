@@ -185,8 +185,9 @@ def plant_models(robots: Sequence[DeltaParams], spec: PlantSpec, controller_mass
         if hasattr(mj.mjtDisableBit, "mjDSBL_AUTORESET"):  # a diverging run must fail, not restart from qpos0
             m.opt.disableflags |= int(mj.mjtDisableBit.mjDSBL_AUTORESET)
         dofs = eng.actuated_v
-        m.dof_damping[dofs] = spec.viscous
-        m.dof_frictionloss[dofs] = spec.coulomb
+        # the robot's own motor friction (which the controller's model knows) plus the spec's mismatch
+        m.dof_damping[dofs] = np.asarray(plant_robot.viscous_friction) + spec.viscous
+        m.dof_frictionloss[dofs] = np.asarray(plant_robot.coulomb_friction) + spec.coulomb
         m.dof_solref[dofs] = (SOLREF_TIMESTEPS * timestep, 1.0)
         m.dof_solimp[dofs] = SOLIMP
         built[plant_robot] = eng

@@ -35,7 +35,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..errors import SingularConfigurationError, UnreachableError, format_point
+from ..errors import InvalidParametersError, SingularConfigurationError, UnreachableError, format_point
 from ..kinematics import COLLINEAR_TOL, DET_JX_TOL
 from ..model import DeltaModel
 
@@ -57,6 +57,13 @@ class TickDynamics:
 
     def __init__(self, model: DeltaModel):
         prm = model.params
+        if not prm.is_symmetric or any(prm.viscous_friction) or any(prm.coulomb_friction):
+            # this fast path is written for equal legs and the rigid mechanism (see its module docstring)
+            raise InvalidParametersError(
+                "the per-tick inverse dynamics (computed-torque, pd-gravity) supports only symmetric robots "
+                "without motor friction; got per-leg lengths or encoder offsets "
+                f"(symmetric: {prm.is_symmetric}) or friction {prm.viscous_friction} N·m·s/rad, "
+                f"{prm.coulomb_friction} N·m", "params", None)
         self.model = model
         self._pin_model = model.model
         self._data = model.model.createData()

@@ -71,7 +71,8 @@ def leg_points(params: DeltaParams, theta: np.ndarray, p: np.ndarray) -> tuple[n
     """Shafts S (3, 3), elbows E (F, 3, 3) and platform joints P (F, 3, 3) [m] for motor angles theta (F, 3)
     [rad] and platform positions p (F, 3) [m]; axis 1 is the leg."""
     u, _ = leg_axes(params)
-    return params.RA * u, elbow_positions(params, theta), p[:, None, :] + params.RB * u[None]
+    ra, rb = params.leg_array("RA")[:, None], params.leg_array("RB")[:, None]
+    return ra * u, elbow_positions(params, theta), p[:, None, :] + (rb * u)[None]
 
 
 def rod_ends(params: DeltaParams, theta: np.ndarray, p: np.ndarray, style: MechanismStyle) -> np.ndarray:
@@ -117,7 +118,7 @@ def static_part_poses(params: DeltaParams, style: MechanismStyle) -> dict[str, n
     out = {}
     for k, leg in enumerate(LEGS):
         rotation = np.stack([u[k], w[k], np.cross(u[k], w[k])], axis=1)
-        shaft = params.RA * u[k]
+        shaft = params.legs[k].RA * u[k]
         side = shaft - (0.5 * style.arm_width + 0.5 * style.motor_length) * w[k]
         out[f"motor{leg}"] = _poses(rotation, side[None])[0]
         out[f"hub{leg}"] = _poses(rotation, shaft[None])[0]

@@ -603,7 +603,7 @@ def robot_extent(model: DeltaModel, q: np.ndarray, style: MechanismStyle | None 
     ends = rod_ends(params, theta, p, style).reshape(-1, 3)
     u, w = leg_axes(params)
     reach = np.array([0.0, style.arm_width + style.motor_length])  # the housings' ends along −w
-    motors = (params.RA * u)[:, None] - reach[None, :, None] * w[:, None]
+    motors = (params.leg_array("RA")[:, None] * u)[:, None] - reach[None, :, None] * w[:, None]
     platform = (p[:, None] + (params.RB + 0.02) * rim[None, ::3] / (params.RA + _BASE_MARGIN)).reshape(-1, 3)
     arm_pad = max(0.5 * math.hypot(style.arm_width, style.arm_depth), style.ball_radius)
     groups = ((np.vstack([rim, rim + np.array([0.0, 0.0, 0.02])]), 0.0), (motors.reshape(-1, 3), style.motor_radius),
