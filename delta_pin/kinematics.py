@@ -96,6 +96,13 @@ def _leg_floats(params: DeltaParams) -> list[tuple[float, float, float, float]]:
     return [(leg.L1, leg.L2, leg.RA, leg.RB) for leg in params.legs]
 
 
+def forearm_length_product(params: DeltaParams) -> float:
+    """L2_1·L2_2·L2_3 [m³]: det[s_1 s_2 s_3] = (Π L2_i)·det J_x for the forearm vectors s_i (L2³ for a symmetric
+    robot), the scale of Methods A and B's det J_x check."""
+    l2 = params.leg_array("L2").tolist()
+    return params.L2**3 if params.is_symmetric else l2[0] * l2[1] * l2[2]
+
+
 def _lengths_text(values: np.ndarray) -> str:
     """One length [m] if the legs share it, else the three."""
     items = [f"{v:.6g}" for v in values.tolist()]

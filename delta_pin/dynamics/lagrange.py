@@ -25,7 +25,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import UnreachableError
-from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
+from ..kinematics import (
+    ClosureTerms,
+    check_det_jx,
+    check_j_theta,
+    closure_terms,
+    forearm_length_product,
+    inverse_kinematics,
+)
 from ..params import DeltaParams
 from .friction import friction_torques, has_friction
 
@@ -83,19 +90,13 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
     cy = sz[:, j] * sx[:, k] - sx[:, j] * sz[:, k]
     cz = sx[:, j] * sy[:, k] - sy[:, j] * sx[:, k]
     det = sx[:, :1] * cx[:, :1] + sy[:, :1] * cy[:, :1] + sz[:, :1] * cz[:, :1]  # det[s_0 s_1 s_2] = L2³ det J_x
-    check_det_jx(det[:, 0], per_unit=_l2_cubed(params))
+    check_det_jx(det[:, 0], per_unit=forearm_length_product(params))
     lam = (cx * force[:, :1] + cy * force[:, 1:2] + cz * force[:, 2:3]) / (2.0 * det)
     tau = (params.lumped_arm_inertias * theta_ddot - params.lumped_arm_gravity_moments * legs.cos
            + 2.0 * lam * s_e1)
     if has_friction(params):
         tau = tau + friction_torques(params, theta_dot)
     return (tau, lam) if return_multipliers else tau
-
-
-def _l2_cubed(params: DeltaParams) -> float:
-    """L2_1·L2_2·L2_3 [m³], the scale of det[s_0 s_1 s_2] = (Π L2_i)·det J_x (L2³ for a symmetric robot)."""
-    l2 = params.leg_array("L2").tolist()
-    return params.L2**3 if params.is_symmetric else l2[0] * l2[1] * l2[2]
 
 
 def torques_reference(params: DeltaParams, p: Iterable[Sequence[float]], v: Iterable[Sequence[float]],

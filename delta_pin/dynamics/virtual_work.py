@@ -18,10 +18,16 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..kinematics import ClosureTerms, check_det_jx, check_j_theta, closure_terms, inverse_kinematics
+from ..kinematics import (
+    ClosureTerms,
+    check_det_jx,
+    check_j_theta,
+    closure_terms,
+    forearm_length_product,
+    inverse_kinematics,
+)
 from ..params import DeltaParams
 from .friction import friction_torques, has_friction
-from .lagrange import _l2_cubed
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -43,7 +49,7 @@ def _jacobian_and_rate(params: DeltaParams, v: np.ndarray,
     # S⁻¹ = J1 from cross products: its columns are (s_j × s_k)/det S
     cols = np.stack([np.cross(s[:, 1], s[:, 2]), np.cross(s[:, 2], s[:, 0]), np.cross(s[:, 0], s[:, 1])], axis=2)
     det_s = np.einsum("ij,ij->i", s[:, 0], cols[:, :, 0])  # L2³ det J_x
-    check_det_jx(det_s, "J1 (the forearm matrix) is singular", per_unit=_l2_cubed(params))
+    check_det_jx(det_s, "J1 (the forearm matrix) is singular", per_unit=forearm_length_product(params))
     s_inv = cols / det_s[:, None, None]
     jac = s_inv * d[:, None, :]  # S⁻¹·diag(d)
     theta_dot = np.einsum("nij,nj->ni", s, v) / d  # J⁻¹ = diag(d)⁻¹·S
