@@ -1,0 +1,268 @@
+"""Kinematic calibration: the per-leg parameters that make the model's positions match measured ones.
+
+Nonlinear least squares (SciPy's ``least_squares``, trust-region reflective, with the analytic
+Jacobian of :func:`~delta_pin.calibrate.model.identification_jacobian`) over the identifiable
+parameters (:mod:`delta_pin.calibrate.identifiability`; the others stay at nominal), on the residuals
+r = (p_model(θ_enc; π) − p_measured)/σ of every pose and coordinate.
+
+* **σ**: the file's ``sigma_m`` per pose, or, without it, one common σ. With the linear loss it does
+  not change the fit; a robust loss needs its scale, so without ``sigma_m`` a first linear fit
+  estimates σ robustly (1.4826 × the median absolute residual component) and the robust fit uses it.
+* **Robust losses** (``soft_l1``, ``huber``, ``cauchy``, ``arctan``: SciPy's) with ``f_scale`` in
+  units of σ: residuals beyond about f_scale·σ weigh less.
+* **Outliers**: poses whose position error after the fit exceeds ``outlier_k``·σ (σ per coordinate, so
+  for a clean pose the error's norm is σ·χ₃: 4σ is exceeded by 0.1 % of clean poses).
+* **Standard errors** from the Jacobian and the residual: cov = s²·(JᵀJ)⁻¹ with
+  s² = Σr²/(m − n) (the reduced χ², m equations, n free parameters), on the poses that are not
+  outliers when the loss is robust (on all with the linear loss).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConvergenceError, InvalidParametersError, UnreachableError, as_real, format_point
+from ..params import DeltaParams
+from .identifiability import RANK_RTOL, Identifiability, analyse
+from .legs import column_scales, parameter_vector, with_parameter_vector
+from .measurements import Measurements
+from .model import N_PARAMS, identification_jacobian, parameter_names, platform_positions
+from .plan import scaled_jacobian, workspace_poses
+
+LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
+"""SciPy's losses ``least_squares`` accepts."""
+STRUCTURE_POSES = 200
+"""Random workspace poses on which the structural identifiability (what any rich set can see) is found."""
+MAD_TO_SIGMA = 1.4826
+"""σ of a normal distribution per unit of its median absolute deviation."""
+SIGMA_FLOOR = 1e-12
+"""The smallest σ estimated from residuals [m] (1 pm): noise-free data leave rounding residuals of ~1e-16 m."""
+TOLERANCE = 1e-15
+"""``least_squares``' ftol, xtol and gtol: converged to rounding (a noise-free fit must recover the
+parameters to ≤ 1e-9, and does to ~1e-13)."""
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """The result of :func:`calibrate`.
+
+    Attributes:
+        nominal, calibrated: the robots before and after (``calibrated`` = nominal with the fitted legs).
+        names: the 18 parameter names; nominal_vector, estimate: (18,) [m, rad].
+        standard_errors: (18,) [m, rad]; 0 for a fixed parameter (see ``identifiability.free``).
+        identifiability: at the data's poses (rank, free parameters, the fixed ones in words).
+        residual_before, residual_after: (N, 3) model − measured position at every pose [m].
+        outliers: indices of the poses whose error after the fit exceeds ``outlier_k``·σ.
+        sigma: (N,) the σ used per pose [m]; sigma_given: whether the file gave it.
+        chi2_reduced: Σr²/(m − n) on the poses the standard errors used; loss, f_scale, outlier_k: the options.
+        iterations: function evaluations of the final fit.
+    """
+
+    nominal: DeltaParams
+    calibrated: DeltaParams
+    names: tuple[str, ...]
+    nominal_vector: np.ndarray
+    estimate: np.ndarray
+    standard_errors: np.ndarray
+    identifiability: Identifiability
+    residual_before: np.ndarray
+    residual_after: np.ndarray
+    outliers: np.ndarray
+    sigma: np.ndarray
+    sigma_given: bool
+    chi2_reduced: float
+    loss: str
+    f_scale: float
+    outlier_k: float
+    iterations: int
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def free(self) -> np.ndarray:
+        """(18,) bool: the fitted parameters."""
+        return self.identifiability.free
+
+    def summary(self) -> dict[str, object]:
+        """JSON-ready figures: errors before and after [m], the parameters, what was fixed, the outliers."""
+        before, after = (np.linalg.norm(r, axis=1) for r in (self.residual_before, self.residual_after))
+        parameters = {name: {"nominal": float(self.nominal_vector[k]), "estimate": float(self.estimate[k]),
+                             "change": float(self.estimate[k] - self.nominal_vector[k]),
+                             "standard_error": float(self.standard_errors[k]) if self.free[k] else None,
+                             "fixed": not bool(self.free[k])}
+                      for k, name in enumerate(self.names)}
+        return {
+            "poses": len(before),
+            "rms_error_before_m": float(np.sqrt(np.mean(before**2))), "max_error_before_m": float(before.max()),
+            "rms_error_after_m": float(np.sqrt(np.mean(after**2))), "max_error_after_m": float(after.max()),
+            "sigma_m": float(np.median(self.sigma)), "sigma_given": self.sigma_given,
+            "chi2_reduced": self.chi2_reduced, "loss": self.loss, "f_scale": self.f_scale,
+            "identifiable": int(np.sum(self.free)), "fixed": list(self.identifiability.fixed),
+            "unidentifiable_directions": list(self.identifiability.directions),
+            "condition_number": self.identifiability.condition,
+            "singular_values": [float(s) for s in self.identifiability.singular_values],
+            "outlier_k": self.outlier_k,
+            "outliers": [{"pose": int(k), "error_m": float(after[k])} for k in self.outliers],
+            "parameters": parameters, "iterations": self.iterations, "notes": list(self.notes),
+        }
+
+
+def structural_identifiability(params: DeltaParams, poses: int = STRUCTURE_POSES, seed: int = 0) -> Identifiability:
+    """What any rich pose set can identify for ``params``: the identifiability on random workspace poses."""
+    _, theta = workspace_poses(params, poses, np.random.default_rng(seed))
+    return analyse(scaled_jacobian(params, theta).reshape(-1, N_PARAMS))
+
+
+def minimum_poses(identifiable: int) -> int:
+    """Poses needed for ``identifiable`` parameters: 3 equations each and one more equation than
+    parameters, so that the residual leaves a σ for the standard errors."""
+    return -(-(identifiable + 1) // 3)
+
+
+def calibrate(nominal: DeltaParams, data: Measurements, *, loss: str = "linear", f_scale: float = 3.0,
+              outlier_k: float = 4.0) -> Calibration:
+    """Fit the identifiable per-leg parameters of ``nominal`` to measured positions.
+
+    Args:
+        nominal: the robot the fit starts from (its legs, or the symmetric values).
+        data: encoder angles and measured positions (and optionally σ) of N poses.
+        loss: one of :data:`LOSSES`; f_scale: the robust loss's scale in units of σ (> 0);
+        outlier_k: a pose is an outlier when its error exceeds this × σ (> 0).
+
+    Raises:
+        InvalidParametersError: an unknown loss, a non-positive f_scale or outlier_k, fewer poses than the
+            identifiable parameters need (the message says how many), or poses that leave an identifiable
+            parameter unseen (naming it).
+        UnreachableError: a pose's encoder angles do not close the nominal robot's loops.
+        ConvergenceError: the fit did not converge or ended at parameters that are not a robot.
+    """
+    from scipy.optimize import least_squares
+
+    if loss not in LOSSES:
+        raise InvalidParametersError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}", "loss", loss)
+    f_scale, outlier_k = as_real(f_scale, "f_scale"), as_real(outlier_k, "outlier_k")
+    for name, value in (("f_scale", f_scale), ("outlier_k", outlier_k)):
+        if not (np.isfinite(value) and value > 0.0):
+            raise InvalidParametersError(f"{name} must be a finite number > 0, got {value:g}", name, value)
+    if not isinstance(data, Measurements):
+        raise InvalidParametersError(f"data must be Measurements, got {type(data).__name__}", "data", data)
+    structure = structural_identifiability(nominal)
+    needed = minimum_poses(structure.rank)
+    if len(data) < needed:
+        raise InvalidParametersError(
+            f"{len(data)} pose{'s' if len(data) != 1 else ''} cannot calibrate the {structure.rank} identifiable "
+            f"parameters: at least {needed} poses are needed (3 equations each, one more equation than parameters "
+            "for the standard errors)", "poses", len(data))
+    pi0, scales = parameter_vector(nominal), column_scales(nominal)
+    theta, measured = data.theta, data.position
+    p0, closes = platform_positions(pi0, theta)
+    if not np.all(closes):
+        k = int(np.argmax(~closes))
+        raise UnreachableError(f"pose {k}: encoder angles {format_point(theta[k])} rad do not close the nominal "
+                               "robot's loops (are they encoder angles in rad, of this robot?)", theta[k], None, k)
+    sigma_given = data.sigma is not None
+    sigma = data.sigma if data.sigma is not None else np.ones(len(data))
+    free = structure.free
+    seen = analyse((identification_jacobian(pi0, theta, p0) * scales / sigma[:, None, None]).reshape(-1, N_PARAMS))
+    lost = _unseen(seen, free)
+    if lost:
+        raise InvalidParametersError(
+            f"the {len(data)} poses cannot separate {', '.join(lost)} (the poses are too alike: their Jacobian has "
+            f"rank {seen.rank} of the {structure.rank} identifiable parameters); measure poses spread over the "
+            "workspace, e.g. from delta-pin calibrate --plan N", "poses", len(data))
+
+    def run(sig: np.ndarray, fit_loss: str, start: np.ndarray) -> tuple[np.ndarray, int]:
+        def residual(x: np.ndarray) -> np.ndarray:
+            p, ok = platform_positions(_full(pi0, free, x * scales[free]), theta)
+            if not np.all(ok):
+                raise ConvergenceError("the calibration left the robots whose loops close at the measured angles",
+                                       "least_squares", 0)
+            return ((p - measured) / sig[:, None]).ravel()
+
+        def jacobian(x: np.ndarray) -> np.ndarray:
+            jac = identification_jacobian(_full(pi0, free, x * scales[free]), theta)[:, :, free]
+            return (jac * scales[free] / sig[:, None, None]).reshape(-1, int(np.sum(free)))
+
+        out = least_squares(residual, start, jac=jacobian, method="trf", loss=fit_loss, f_scale=f_scale,
+                            ftol=TOLERANCE, xtol=TOLERANCE, gtol=TOLERANCE, x_scale=1.0, max_nfev=200)
+        if out.status <= 0:
+            raise ConvergenceError(f"the calibration's least squares stopped: {out.message}", "least_squares",
+                                   int(out.nfev), float(out.optimality))
+        return np.asarray(out.x), int(out.nfev)
+
+    x0 = pi0[free] / scales[free]
+    notes = []
+    x, nfev = run(sigma, "linear", x0)
+    if not sigma_given:  # one common σ, robust to outliers: what the robust loss and the outlier test scale by
+        r = platform_positions(_full(pi0, free, x * scales[free]), theta)[0] - measured
+        sigma = np.full(len(data), max(MAD_TO_SIGMA * float(np.median(np.abs(r))), SIGMA_FLOOR))
+        notes.append(f"σ estimated from the linear fit's residuals (1.4826 × their median absolute value): "
+                     f"{sigma[0]:.3g} m")
+    if loss != "linear":
+        x, nfev = run(sigma, loss, x)
+    estimate_pi = _full(pi0, free, x * scales[free])
+    p_after, _ = platform_positions(estimate_pi, theta)
+    residual_after = p_after - measured
+    errors = np.linalg.norm(residual_after, axis=1)
+    outliers = np.flatnonzero(errors > outlier_k * sigma)
+    used = np.ones(len(data), dtype=bool)
+    if loss != "linear":
+        used[outliers] = False
+        if minimum_poses(int(np.sum(free))) > int(np.sum(used)):
+            used[:] = True
+            notes.append("too few poses are left without the outliers: standard errors from all poses")
+    se, chi2 = _standard_errors(estimate_pi, theta[used], residual_after[used], sigma[used], free, scales)
+    try:
+        calibrated = with_parameter_vector(nominal, estimate_pi)
+    except InvalidParametersError as exc:
+        raise ConvergenceError(f"the calibration ended at parameters that are not a robot: {exc}",
+                               "least_squares", nfev) from None
+    jac_after = identification_jacobian(estimate_pi, theta) * scales / sigma[:, None, None]
+    ident = analyse(jac_after.reshape(-1, N_PARAMS))
+    ident = Identifiability(ident.singular_values, ident.rank, free, structure.directions, seen.condition)
+    return Calibration(nominal, calibrated, parameter_names(), pi0, estimate_pi, se, ident, p0 - measured,
+                       residual_after, outliers, sigma, sigma_given, chi2, loss, f_scale, outlier_k, nfev,
+                       tuple(notes))
+
+
+def _full(pi0: np.ndarray, free: np.ndarray, values: np.ndarray) -> np.ndarray:
+    out = pi0.copy()
+    out[free] = values
+    return out
+
+
+def _unseen(seen: Identifiability, free: np.ndarray) -> list[str]:
+    """The structurally free parameters whose columns the data's Jacobian cannot separate."""
+    if seen.rank >= int(np.sum(free)) and np.all(seen.free == free):
+        return []
+    names = parameter_names()
+    lost = [names[k] for k in np.flatnonzero(free & ~seen.free)]
+    return lost or [f"{int(np.sum(free)) - seen.rank} combination(s) of the free parameters"]
+
+
+def _standard_errors(pi: np.ndarray, theta: np.ndarray, residual: np.ndarray, sigma: np.ndarray, free: np.ndarray,
+                     scales: np.ndarray) -> tuple[np.ndarray, float]:
+    """(18,) standard errors [m, rad] (0 where fixed) and the reduced χ² of the weighted residuals."""
+    n = int(np.sum(free))
+    jac = (identification_jacobian(pi, theta)[:, :, free] * scales[free] / sigma[:, None, None]).reshape(-1, n)
+    r = (residual / sigma[:, None]).ravel()
+    dof = len(r) - n
+    chi2 = float(np.sum(r**2) / dof)
+    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    if not s[-1] > RANK_RTOL * s[0]:
+        raise ConvergenceError("the Jacobian at the calibrated parameters is rank-deficient", "standard errors", 0)
+    cov = (vt.T / s**2) @ vt * chi2
+    se = np.zeros(N_PARAMS)
+    se[free] = np.sqrt(np.diag(cov)) * scales[free]
+    return se, chi2
+
+
+def position_errors(model: DeltaParams, truth_positions: np.ndarray, theta_enc: np.ndarray) -> np.ndarray:
+    """|p_model(θ_enc) − p_true| [m] (N,) of a robot's per-leg model at encoder angles (N, 3)."""
+    p, ok = platform_positions(parameter_vector(model), np.asarray(theta_enc, dtype=float))
+    if not np.all(ok):
+        k = int(np.argmax(~ok))
+        raise UnreachableError(f"pose {k}: the model's loops do not close at {format_point(theta_enc[k])} rad",
+                               theta_enc[k], None, k)
+    return np.asarray(np.linalg.norm(p - truth_positions, axis=1))
