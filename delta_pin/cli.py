@@ -29,9 +29,12 @@ import numpy as np
 from . import __version__
 from .commands import (
     UsageError,
+    calibrate,
     control,
     cycle,
     design,
+    fk,
+    ik,
     mjcf,
     record,
     ros_package,
@@ -62,7 +65,8 @@ class _Parser(argparse.ArgumentParser):
         return super().parse_known_args(args, namespace)
 
 
-SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record)
+SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record,
+               ik, fk, calibrate)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 

@@ -46,7 +46,7 @@ parameters to ≤ 1e-9, and does to ~1e-13)."""
 
 @dataclass(frozen=True)
 class Calibration:
-    """The result of :func:`calibrate`.
+    """The result of :func:`calibrate_kinematics`.
 
     Attributes:
         nominal, calibrated: the robots before and after (``calibrated`` = nominal with the fitted legs).
@@ -120,7 +120,7 @@ def minimum_poses(identifiable: int) -> int:
     return -(-(identifiable + 1) // 3)
 
 
-def calibrate(nominal: DeltaParams, data: Measurements, *, loss: str = "linear", f_scale: float = 3.0,
+def calibrate_kinematics(nominal: DeltaParams, data: Measurements, *, loss: str = "linear", f_scale: float = 3.0,
               outlier_k: float = 4.0) -> Calibration:
     """Fit the identifiable per-leg parameters of ``nominal`` to measured positions.
 

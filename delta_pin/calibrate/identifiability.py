@@ -74,6 +74,10 @@ def preference_order() -> list[int]:
 def analyse(jacobian: np.ndarray) -> Identifiability:
     """The identifiability of a scaled, weighted identification Jacobian (M, 18) (M = 3N rows)."""
     jacobian = np.asarray(jacobian, dtype=float)
+    if jacobian.shape[0] > jacobian.shape[1]:
+        # J = QR with orthonormal Q: R has J's singular values, column norms and every column's part
+        # orthogonal to others, so everything below runs on 18 rows instead of 3N
+        jacobian = np.linalg.qr(jacobian, mode="r")
     sv = np.linalg.svd(jacobian, compute_uv=False)
     top = float(sv[0]) if sv.size else 0.0
     rank = int(np.sum(sv > RANK_RTOL * top)) if top > 0.0 else 0
@@ -100,7 +104,8 @@ def analyse(jacobian: np.ndarray) -> Identifiability:
         if not terms:
             directions.append(f"{names[k]}: no effect on the platform at these poses")
             continue
-        combination = " ".join(f"{'−' if c < 0 else '+'} {abs(c):.3g}·{n}" for c, n in terms).lstrip("+ ")
+        combination = " ".join(f"{'−' if c < 0 else '+'}{'' if j == 0 else ' '}{abs(c):.4g}·{n}"
+                               for j, (c, n) in enumerate(terms)).removeprefix("+")
         text = f"{names[k]}: moves the platform exactly as {combination} does"
         leg, field = int(names[k][3]), names[k].split(".")[1]
         if field == "RB" and len(terms) == 1 and terms[0][1] == f"leg{leg}.RA" and abs(terms[0][0] + 1.0) < 1e-6:

@@ -1,6 +1,6 @@
 """Measurement tables: CSV files of named columns, read into checked float arrays, written back.
 
-A measurements file for :func:`~delta_pin.calibrate.fit.calibrate` has a header row and the columns
+A measurements file for :func:`~delta_pin.calibrate.fit.calibrate_kinematics` has a header row and the columns
 ``theta1,theta2,theta3`` (the **encoder** angles [rad] the drives report) and ``x,y,z`` (the platform
 centre measured in the base frame [m], e.g. by a laser tracker or a camera), in any order, optionally
 ``sigma_m`` (the measurement's standard deviation per coordinate [m], > 0); other columns are ignored.

@@ -142,7 +142,7 @@ def plan_poses(params: DeltaParams, count: int, *, candidates: int = DEFAULT_CAN
 
 def _gains(b: np.ndarray, a_inv: np.ndarray) -> np.ndarray:
     """log det(I₃ + B_k A⁻¹ B_kᵀ) for every candidate block B_k (K, 3, n)."""
-    m = np.einsum("kin,nm,kjm->kij", b, a_inv, b) + np.eye(3)
+    m = (b @ a_inv) @ b.transpose(0, 2, 1) + np.eye(3)  # batched matmuls: far faster than one einsum
     sign, logdet = np.linalg.slogdet(m)
     return np.where(sign > 0.0, logdet, -np.inf)
 

@@ -1,0 +1,38 @@
+"""Kinematic calibration: fit each leg's geometry and encoder offset to measured platform positions.
+
+* :mod:`~delta_pin.calibrate.model`: encoder angles and 18 per-leg parameters → platform position (closed
+  form), and the identification Jacobian ∂p/∂π by the implicit function theorem;
+* :mod:`~delta_pin.calibrate.legs`: between :class:`~delta_pin.params.DeltaParams` and π, the columns' scales;
+* :mod:`~delta_pin.calibrate.identifiability`: which parameters the data can separate (SVD), and in words
+  which they cannot;
+* :mod:`~delta_pin.calibrate.fit`: the least-squares fit (robust losses, outliers, standard errors);
+* :mod:`~delta_pin.calibrate.plan`: measurement poses that maximize the O1 observability index;
+* :mod:`~delta_pin.calibrate.residual`: a learned (scikit-learn) residual of the encoder angles;
+* :mod:`~delta_pin.calibrate.measurements`: the CSV files; :mod:`~delta_pin.calibrate.synthetic`: synthetic
+  robots and measurements (with an arm deflection) for tests, studies and examples.
+
+Imports: the core, :mod:`delta_pin.dynamics` (the holding torques of the synthetic deflection), SciPy, and
+scikit-learn only to fit a residual.
+"""
+
+from .fit import Calibration, calibrate_kinematics, position_errors, structural_identifiability
+from .identifiability import Identifiability
+from .measurements import Measurements, read_measurements, write_measurements
+from .plan import PosePlan, plan_poses
+from .residual import ResidualModel, fit_residual, load_residual
+
+__all__ = [
+    "Calibration",
+    "Identifiability",
+    "Measurements",
+    "PosePlan",
+    "ResidualModel",
+    "calibrate_kinematics",
+    "fit_residual",
+    "load_residual",
+    "plan_poses",
+    "position_errors",
+    "read_measurements",
+    "structural_identifiability",
+    "write_measurements",
+]

@@ -1,0 +1,180 @@
+"""``delta-pin calibrate``: fit the per-leg geometry to measured positions, or plan the poses to measure."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    UsageError,
+    add_budget_options,
+    add_robot_options,
+    check_count,
+    check_range,
+    input_file,
+    json_text,
+    new_file_mode,
+    output_dir,
+    robot_params,
+)
+from ._points import check_rows
+
+LOSS_CHOICES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
+PLAN_CANDIDATES = (10, 100_000)
+"""``--candidates`` lies in this range."""
+BYTES_PER_CANDIDATE = 3000
+"""Memory per plan candidate [bytes]: its Jacobian block (3 × 18 floats), the info matrix (15 × 15) and the
+exchange's temporaries."""
+
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "calibrate", help="kinematic calibration from measured positions, or plan the poses to measure",
+        description="Fit each leg's L1, L2, RA, RB, azimuth and encoder offset to measured platform positions "
+                    "(a CSV with theta1,theta2,theta3 — encoder angles [rad] — and x,y,z — the platform centre in "
+                    "the base frame [m] — and optionally sigma_m [m]) by nonlinear least squares; parameters the "
+                    "data cannot separate are fixed at nominal and named. Writes the calibrated robot as a "
+                    "parameter file every command accepts. With --plan N: propose N poses to measure instead.")
+    p.add_argument("measurements", nargs="?", type=Path, metavar="MEASUREMENTS.csv",
+                   help="the measured poses (not with --plan)")
+    p.add_argument("-o", "--output", type=Path, metavar="OUT",
+                   help="the calibrated parameter file (.toml); with --plan the poses (.csv)")
+    p.add_argument("--plan", type=int, metavar="N",
+                   help="propose N measurement poses inside the workspace maximizing the O1 observability index")
+    p.add_argument("--candidates", type=int, metavar="M",
+                   help=f"--plan: random workspace poses to choose from, in [{PLAN_CANDIDATES[0]}, "
+                        f"{PLAN_CANDIDATES[1]}] (default 2000)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="random seed of the plan and the residual fit")
+    p.add_argument("--loss", choices=LOSS_CHOICES, default="linear",
+                   help="least-squares loss (SciPy's; default linear, the others are robust to outliers)")
+    p.add_argument("--f-scale", type=float, metavar="K", default=3.0,
+                   help="robust losses: residuals beyond about K·σ weigh less (default 3)")
+    p.add_argument("--outlier-k", type=float, metavar="K", default=4.0,
+                   help="list the poses whose error after the fit exceeds K·σ (default 4)")
+    p.add_argument("--residual", choices=("mlp", "gp"),
+                   help="also fit a learned residual (scikit-learn) of the encoder angles, saved beside the TOML "
+                        "as NAME.residual.npz (apply it with delta-pin fk --residual)")
+    p.add_argument("--report", type=Path, metavar="DIR",
+                   help="write figures (residuals, parameters, singular values) and summary.md/json into DIR")
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    add_robot_options(p, mass_model=False)
+    add_budget_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.plan is not None:
+        return _plan(args)
+    if args.measurements is None:
+        raise UsageError("give MEASUREMENTS.csv to calibrate, or --plan N to propose poses")
+    if args.candidates is not None:
+        raise UsageError("--candidates belongs to --plan")
+    check_range("--f-scale", args.f_scale, 0.0, 1e6)
+    check_range("--outlier-k", args.outlier_k, 0.0, 1e6)
+    check_count("--seed", args.seed, 0, 2**32 - 1)
+    if args.output is None:
+        raise UsageError("calibrate needs -o CALIBRATED.toml")
+    input_file(args.measurements, "MEASUREMENTS.csv")
+    outputs = Outputs()
+    toml = outputs.add(args.output, "-o/--output", "toml")
+    assert toml is not None
+    from ..calibrate.residual import residual_path
+
+    npz = outputs.add(residual_path(args.output), "--residual", "npz") if args.residual else None
+    report = output_dir(args.report, "--report") if args.report is not None else None
+    nominal = robot_params(args)
+    check_rows(args, args.measurements)
+    from ..calibrate.fit import calibrate_kinematics
+    from ..calibrate.measurements import read_measurements
+
+    data = read_measurements(args.measurements)
+    cal = calibrate_kinematics(nominal, data, loss=args.loss, f_scale=args.f_scale, outlier_k=args.outlier_k)
+    model = None
+    if args.residual:
+        from ..calibrate.residual import fit_residual
+
+        model = fit_residual(args.residual, data.theta, -cal.residual_after, cal.calibrated, seed=args.seed)
+    scratch = None
+    try:
+        if report is not None:
+            from ..viz.calibration_plots import write_report
+
+            existing = report
+            while not existing.exists():
+                existing = existing.parent
+            scratch = Path(tempfile.mkdtemp(prefix=f".{report.name or 'report'}.", suffix=".tmp", dir=existing))
+            write_report(cal, scratch)
+        with outputs:
+            outputs.write(toml, lambda path: path.write_text(cal.calibrated.to_toml(), encoding="utf-8"))
+            if npz is not None and model is not None:
+                outputs.write(npz, model.save)
+            if scratch is not None and report is not None:
+                _move_into(scratch, report)
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+    summary = cal.summary()
+    summary["output"] = str(args.output)
+    summary["residual_model"] = None if npz is None else str(npz.path)
+    if args.json:
+        sys.stdout.write(json_text(summary))
+    else:
+        print(f"{summary['poses']} poses: RMS error {summary['rms_error_before_m'] * 1e3:.4f} mm nominal → "
+              f"{summary['rms_error_after_m'] * 1e6:.2f} µm calibrated; {summary['identifiable']} parameters "
+              f"identified, fixed at nominal: {', '.join(cal.identifiability.fixed) or 'none'}; "
+              f"{len(cal.outliers)} outlier(s); wrote {args.output}"
+              + (f" and {npz.path}" if npz is not None else ""))
+    return 0
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from ..calibrate.plan import DEFAULT_CANDIDATES, MAX_POSES, plan_poses
+
+    if args.measurements is not None:
+        raise UsageError("give either MEASUREMENTS.csv or --plan N, not both")
+    for option in ("residual", "report"):
+        if getattr(args, option) is not None:
+            raise UsageError(f"--{option} belongs to a calibration, not to --plan")
+    candidates = DEFAULT_CANDIDATES if args.candidates is None else args.candidates
+    check_count("--candidates", candidates, *PLAN_CANDIDATES)
+    check_count("--plan", args.plan, 1, min(MAX_POSES, candidates))
+    check_count("--seed", args.seed, 0, 2**32 - 1)
+    if args.output is None:
+        raise UsageError("--plan needs -o POSES.csv")
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    assert csv is not None
+    params = robot_params(args)
+    Budget.from_args(args).check(f"the plan's {candidates} candidate poses", samples=candidates,
+                                 memory_bytes=candidates * BYTES_PER_CANDIDATE, advice="fewer --candidates")
+    from ..calibrate.measurements import Measurements, write_measurements
+
+    plan = plan_poses(params, args.plan, candidates=candidates, seed=args.seed)
+    with outputs:
+        outputs.write(csv, lambda path: write_measurements(path, Measurements(plan.theta, plan.positions)))
+    summary = plan.summary() | {"output": str(args.output)}
+    if args.json:
+        sys.stdout.write(json_text(summary))
+    else:
+        print(f"{args.plan} poses planned from {candidates} candidates: O1 {plan.o1:.4g}, {plan.gain:.3g}× the median "
+              f"of random sets of {args.plan} ({plan.o1_random:.4g}); wrote {args.output}")
+    return 0
+
+
+def _move_into(scratch: Path, out: Path) -> None:
+    """Move every file of ``scratch`` into ``out`` (made if missing), replacing files of the same name."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        mode = new_file_mode()
+        for item in sorted(scratch.iterdir()):
+            os.chmod(item, mode)
+            os.replace(item, out / item.name)
+    except OSError as exc:
+        raise UsageError(f"cannot write {out}: {exc.strerror or exc}") from None

@@ -1,0 +1,78 @@
+"""``delta-pin fk``: platform positions for encoder angles (forward kinematics), optionally corrected."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from . import Outputs, Subparsers, add_robot_options, fixed, input_file, json_text, robot_params
+from ._points import add_point_options, check_rows, point_or_file
+
+NAMES = ("T1", "T2", "T3")
+COLUMNS = ("theta1", "theta2", "theta3")
+OUTPUT_COLUMNS = ("theta1", "theta2", "theta3", "x", "y", "z", "reachable")
+
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "fk", help="platform positions for encoder angles (forward kinematics)",
+        description="Forward kinematics of the robot, per-leg geometry and encoder offsets included: the platform "
+                    "centre [m] (base frame) for the encoder angles T1 T2 T3 [rad] (θ = θ_encoder + offset). One "
+                    "point (exit 2 when the loops cannot close), or a CSV of many (a reachable column; the "
+                    "position of an unreachable row is left empty).")
+    add_point_options(p, NAMES, "rad", COLUMNS)
+    p.add_argument("--residual", type=Path, metavar="FILE.npz",
+                   help="add a learned residual correction (delta-pin calibrate --residual; give the calibrated "
+                        "--params it was saved with)")
+    add_robot_options(p, mass_model=False)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..calibrate.measurements import read_table, write_table
+    from ..calibrate.residual import load_residual
+    from ..kinematics import forward_kinematics, forward_kinematics_masked
+
+    point = point_or_file(args, NAMES)
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    residual_file = input_file(args.residual, "--residual")
+    params = robot_params(args)
+    residual = None
+    if residual_file is not None:
+        residual = load_residual(residual_file)
+        residual.check_robot(params)
+    if point is not None:
+        p = forward_kinematics(params, params.arm_angles(point))
+        correction = np.zeros(3) if residual is None else residual.predict(point)
+        p = p + correction
+        if args.json:
+            sys.stdout.write(json_text({"encoder_angles_rad": point.tolist(), "position_m": p.tolist(),
+                                        "residual_correction_m": correction.tolist() if residual else None,
+                                        "reachable": True}))
+        else:
+            print("platform position [m]: " + "  ".join(fixed(v, ".12f") for v in p))
+        return 0
+    check_rows(args, args.input)
+    table = read_table(args.input, COLUMNS, what="--input")
+    theta = np.stack([table[c] for c in COLUMNS], axis=1)
+    p, reachable = forward_kinematics_masked(params, params.arm_angles(theta))
+    p = np.where(reachable[:, None], p, 0.0)
+    if residual is not None:
+        p = p + np.where(reachable[:, None], residual.predict(theta), 0.0)
+    assert csv is not None
+    with outputs:
+        outputs.write(csv, lambda path: write_table(path, OUTPUT_COLUMNS,
+                                                    np.hstack([theta, p, reachable[:, None].astype(float)]),
+                                                    reachable, blank=("x", "y", "z")))
+    summary = {"points": len(theta), "reachable": int(reachable.sum()),
+               "unreachable_rows": (np.flatnonzero(~reachable) + 1).tolist(), "output": str(args.output),
+               "residual": None if residual_file is None else str(residual_file)}
+    if args.json:
+        sys.stdout.write(json_text(summary))
+    else:
+        print(f"{len(theta)} points, {int(reachable.sum())} reachable; wrote {args.output}")
+    return 0

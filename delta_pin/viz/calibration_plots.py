@@ -1,0 +1,127 @@
+"""Figures of a kinematic calibration (matplotlib, Agg), and its report directory.
+
+* ``residuals.png``: every pose's position error before and after, the outliers marked;
+* ``parameters.png``: each parameter's change from nominal with ±1 and ±3 standard errors (and, for a
+  synthetic robot, the truth's identifiable value);
+* ``singular_values.png``: the scaled identification Jacobian's singular values, the lost directions;
+* ``summary.md`` and ``summary.json``: the numbers of :meth:`~delta_pin.calibrate.fit.Calibration.summary`.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..calibrate.fit import Calibration
+from ..calibrate.identifiability import RANK_RTOL
+from ..calibrate.model import LENGTH_FIELDS
+
+REPORT_FILES = ("residuals.png", "parameters.png", "singular_values.png", "summary.md", "summary.json")
+"""What :func:`write_report` writes into its directory."""
+
+
+def _agg() -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
+def plot_residuals(cal: Calibration, path: str | Path) -> None:
+    """Per-pose position error [µm] before and after the calibration, outliers marked."""
+    _agg()
+    import matplotlib.pyplot as plt
+
+    before, after = (np.linalg.norm(r, axis=1) * 1e6 for r in (cal.residual_before, cal.residual_after))
+    fig, ax = plt.subplots(figsize=(9, 4))
+    poses = np.arange(len(before))
+    ax.semilogy(poses, before, "o-", ms=3, label=f"nominal (RMS {np.sqrt(np.mean(before**2)):.1f} µm)")
+    ax.semilogy(poses, after, "s-", ms=3, label=f"calibrated (RMS {np.sqrt(np.mean(after**2)):.1f} µm)")
+    if len(cal.outliers):
+        ax.semilogy(cal.outliers, after[cal.outliers], "rx", ms=10, mew=2,
+                    label=f"outliers (> {cal.outlier_k:g}σ)")
+    ax.axhline(float(np.median(cal.sigma)) * 1e6, color="grey", ls=":", label="σ per coordinate")
+    ax.set_xlabel("pose")
+    ax.set_ylabel("|p_model − p_measured| [µm]")
+    ax.set_title("position error at the measured poses")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+    plt.close(fig)
+
+
+def plot_parameters(cal: Calibration, path: str | Path, truth: np.ndarray | None = None) -> None:
+    """Each free parameter's change from nominal [mm or mdeg] with ±1σ and ±3σ bars (σ: its standard error)."""
+    _agg()
+    import matplotlib.pyplot as plt
+
+    free = np.flatnonzero(cal.free)
+    unit = np.array([1e3 if name.split(".")[1] in LENGTH_FIELDS else 180e3 / np.pi for name in cal.names])
+    change = (cal.estimate - cal.nominal_vector) * unit
+    se = cal.standard_errors * unit
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    x = np.arange(len(free))
+    ax.errorbar(x, change[free], yerr=3 * se[free], fmt="none", ecolor="lightsteelblue", elinewidth=6, label="±3 SE")
+    ax.errorbar(x, change[free], yerr=se[free], fmt="o", color="tab:blue", capsize=3, label="estimate ±1 SE")
+    if truth is not None:
+        ax.plot(x, ((truth - cal.nominal_vector) * unit)[free], "r_", ms=14, mew=2, label="truth (identifiable)")
+    ax.axhline(0.0, color="grey", lw=0.8)
+    ax.set_xticks(x, [cal.names[k] for k in free], rotation=60, ha="right", fontsize=8)
+    ax.set_ylabel("change from nominal [mm | millidegree]")
+    ax.set_title(f"identified parameters ({', '.join(cal.identifiability.fixed) or 'none'} fixed at nominal)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+    plt.close(fig)
+
+
+def plot_singular_values(cal: Calibration, path: str | Path) -> None:
+    """The singular values of the scaled, weighted identification Jacobian (log scale) and the rank threshold."""
+    _agg()
+    import matplotlib.pyplot as plt
+
+    sv = np.maximum(cal.identifiability.singular_values, 1e-300)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    k = np.arange(1, len(sv) + 1)
+    ax.semilogy(k, sv, "o-")
+    ax.axhline(RANK_RTOL * sv[0], color="r", ls="--", label=f"rank threshold ({RANK_RTOL:g} × largest)")
+    ax.set_xlabel("index")
+    ax.set_ylabel("singular value (scaled, per σ)")
+    ax.set_title(f"identifiability: rank {cal.identifiability.rank} of {len(sv)}")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+    plt.close(fig)
+
+
+def summary_markdown(cal: Calibration) -> str:
+    """The report's text: errors before and after, parameters with standard errors, fixed ones, outliers."""
+    before, after = (np.linalg.norm(r, axis=1) for r in (cal.residual_before, cal.residual_after))
+    lines = ["# Kinematic calibration", "",
+             f"{len(before)} poses; loss {cal.loss}; σ {float(np.median(cal.sigma)) * 1e6:.3g} µm per coordinate "
+             f"({'given' if cal.sigma_given else 'estimated'}); reduced χ² {cal.chi2_reduced:.3g}.", "",
+             "| | RMS error | max error |", "|---|---|---|",
+             f"| nominal | {np.sqrt(np.mean(before**2)) * 1e3:.4f} mm | {before.max() * 1e3:.4f} mm |",
+             f"| calibrated | {np.sqrt(np.mean(after**2)) * 1e6:.2f} µm | {after.max() * 1e6:.2f} µm |", "",
+             "| parameter | nominal | estimate | change | standard error |", "|---|---|---|---|---|"]
+    for k, name in enumerate(cal.names):
+        scale, unit = (1e3, "mm") if name.split(".")[1] in LENGTH_FIELDS else (180.0 / np.pi, "°")
+        se = f"{cal.standard_errors[k] * scale:.3g} {unit}" if cal.free[k] else "fixed"
+        lines.append(f"| {name} | {cal.nominal_vector[k] * scale:.6f} {unit} | {cal.estimate[k] * scale:.6f} {unit} | "
+                     f"{(cal.estimate[k] - cal.nominal_vector[k]) * scale:+.4f} {unit} | {se} |")
+    lines += ["", "Fixed at nominal (not identifiable):", ""]
+    lines += [f"- {d}" for d in cal.identifiability.directions] or ["- none"]
+    shown = ", ".join(f"pose {k} ({after[k] * 1e6:.1f} µm)" for k in cal.outliers) or "none"
+    lines += ["", f"Outliers (error > {cal.outlier_k:g}σ): {shown}", ""]
+    return "\n".join(lines)
+
+
+def write_report(cal: Calibration, directory: str | Path, truth: np.ndarray | None = None) -> None:
+    """Write :data:`REPORT_FILES` into an existing ``directory``."""
+    directory = Path(directory)
+    plot_residuals(cal, directory / "residuals.png")
+    plot_parameters(cal, directory / "parameters.png", truth)
+    plot_singular_values(cal, directory / "singular_values.png")
+    (directory / "summary.md").write_text(summary_markdown(cal), encoding="utf-8")
+    (directory / "summary.json").write_text(json.dumps(cal.summary(), indent=1) + "\n", encoding="utf-8")
