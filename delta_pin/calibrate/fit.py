@@ -12,9 +12,11 @@ r = (p_model(θ_enc; π) − p_measured)/σ of every pose and coordinate.
   units of σ: residuals beyond about f_scale·σ weigh less.
 * **Outliers**: poses whose position error after the fit exceeds ``outlier_k``·σ (σ per coordinate, so
   for a clean pose the error's norm is σ·χ₃: 4σ is exceeded by 0.1 % of clean poses).
+* With a robust loss the poses it finds beyond ``outlier_k``·σ are then left out and the others fitted
+  again with the linear loss (from the robust estimate): soft_l1 and huber still let a gross outlier
+  pull, by its linear growth, and a planned pose set gives every pose leverage.
 * **Standard errors** from the Jacobian and the residual: cov = s²·(JᵀJ)⁻¹ with
-  s² = Σr²/(m − n) (the reduced χ², m equations, n free parameters), on the poses that are not
-  outliers when the loss is robust (on all with the linear loss).
+  s² = Σr²/(m − n) (the reduced χ², m equations, n free parameters), on the poses of the final fit.
 """
 
 from __future__ import annotations
@@ -172,16 +174,19 @@ def calibrate_kinematics(nominal: DeltaParams, data: Measurements, *, loss: str 
             f"rank {seen.rank} of the {structure.rank} identifiable parameters); measure poses spread over the "
             "workspace, e.g. from delta-pin calibrate --plan N", "poses", len(data))
 
-    def run(sig: np.ndarray, fit_loss: str, start: np.ndarray) -> tuple[np.ndarray, int]:
+    def run(sig: np.ndarray, fit_loss: str, start: np.ndarray, poses: np.ndarray | None = None
+            ) -> tuple[np.ndarray, int]:
+        th, meas = (theta, measured) if poses is None else (theta[poses], measured[poses])
+
         def residual(x: np.ndarray) -> np.ndarray:
-            p, ok = platform_positions(_full(pi0, free, x * scales[free]), theta)
+            p, ok = platform_positions(_full(pi0, free, x * scales[free]), th)
             if not np.all(ok):
                 raise ConvergenceError("the calibration left the robots whose loops close at the measured angles",
                                        "least_squares", 0)
-            return ((p - measured) / sig[:, None]).ravel()
+            return ((p - meas) / sig[:, None]).ravel()
 
         def jacobian(x: np.ndarray) -> np.ndarray:
-            jac = identification_jacobian(_full(pi0, free, x * scales[free]), theta)[:, :, free]
+            jac = identification_jacobian(_full(pi0, free, x * scales[free]), th)[:, :, free]
             return (jac * scales[free] / sig[:, None, None]).reshape(-1, int(np.sum(free)))
 
         out = least_squares(residual, start, jac=jacobian, method="trf", loss=fit_loss, f_scale=f_scale,
@@ -199,19 +204,23 @@ def calibrate_kinematics(nominal: DeltaParams, data: Measurements, *, loss: str 
         sigma = np.full(len(data), max(MAD_TO_SIGMA * float(np.median(np.abs(r))), SIGMA_FLOOR))
         notes.append(f"σ estimated from the linear fit's residuals (1.4826 × their median absolute value): "
                      f"{sigma[0]:.3g} m")
+    used = np.ones(len(data), dtype=bool)
     if loss != "linear":
         x, nfev = run(sigma, loss, x)
+        r = platform_positions(_full(pi0, free, x * scales[free]), theta)[0] - measured
+        used = ~(np.linalg.norm(r, axis=1) > outlier_k * sigma)
+        if minimum_poses(int(np.sum(free))) > int(np.sum(used)):
+            used[:] = True
+            notes.append("too few poses are left without the outliers: the estimate is the robust fit's")
+        elif not np.all(used):
+            # a robust loss still lets an outlier pull (soft_l1 grows linearly): the final estimate is the linear
+            # fit of the other poses, started from the robust one
+            x, nfev = run(sigma[used], "linear", x, used)
     estimate_pi = _full(pi0, free, x * scales[free])
     p_after, _ = platform_positions(estimate_pi, theta)
     residual_after = p_after - measured
     errors = np.linalg.norm(residual_after, axis=1)
     outliers = np.flatnonzero(errors > outlier_k * sigma)
-    used = np.ones(len(data), dtype=bool)
-    if loss != "linear":
-        used[outliers] = False
-        if minimum_poses(int(np.sum(free))) > int(np.sum(used)):
-            used[:] = True
-            notes.append("too few poses are left without the outliers: standard errors from all poses")
     se, chi2 = _standard_errors(estimate_pi, theta[used], residual_after[used], sigma[used], free, scales)
     try:
         calibrated = with_parameter_vector(nominal, estimate_pi)
