@@ -191,6 +191,9 @@ VALID = {  # a valid invocation of each known subcommand within the fuzz's budge
     "design": ["design", "--trials", "1", "--json", "-o", "out.csv"],
     "ros-package": ["ros-package", "pkg"],
     "record": ["record", "--trajectory", "3", "--dt", "0.01", "-o", "out.mcap"],
+    "ik": ["ik", "0.1", "0", "-0.6", "--json"],
+    "fk": ["fk", "0.2", "0.3", "0.4", "--json"],
+    "calibrate": ["calibrate", "--plan", "8", "--candidates", "200", "-o", "out.csv", "--json"],
 }
 REFUSED_BY_THE_BUDGET = {"validate", "design"}
 """Valid invocations whose smallest run needs more than the fuzz's budget: fuzzed up to their refusal."""

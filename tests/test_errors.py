@@ -556,6 +556,43 @@ MUJOCO_ROWS = [
      {"str": "abc", "None": None}, IPE, ("trajectory",)),
 ]
 
+# -- kinematic calibration (issue 17): measurements, the fit, the plan, the learned residual
+_THETA8 = np.array([[0.1 * k, 0.2, 0.05 * k] for k in range(8)])
+_MEAS8 = delta_pin.Measurements(_THETA8, forward_kinematics(THESIS, _THETA8))
+CALIBRATION_ROWS = [
+    ("Measurements theta", lambda x: delta_pin.Measurements(x, np.zeros((2, 3))), NOT_POINTS | NON_FINITE_POINTS,
+     IPE, ("encoder angles",)),
+    ("Measurements position", lambda x: delta_pin.Measurements(_THETA8, x),
+     {"(2, 3)": np.zeros((2, 3)), "nan": np.full((8, 3), math.nan), "str": "abc"}, IPE, ("positions",)),
+    ("Measurements sigma", lambda x: delta_pin.Measurements(_THETA8, _MEAS8.position, x),
+     {"zero": np.zeros(8), "negative": -np.ones(8), "nan": np.full(8, math.nan), "short": np.ones(3), "str": "abc"},
+     IPE, ("sigma",)),
+    ("read_measurements path", delta_pin.read_measurements, {"missing": "/nonexistent/m.csv", "dir": "/"}, IPE,
+     ("measurements",)),
+    ("calibrate_kinematics loss", lambda x: delta_pin.calibrate_kinematics(THESIS, _MEAS8, loss=x), NOT_NAMES, IPE,
+     ("loss",)),
+    ("calibrate_kinematics f_scale", lambda x: delta_pin.calibrate_kinematics(THESIS, _MEAS8, f_scale=x),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("f_scale",)),
+    ("calibrate_kinematics outlier_k", lambda x: delta_pin.calibrate_kinematics(THESIS, _MEAS8, outlier_k=x),
+     NOT_NUMBERS | NON_FINITE | {"negative": -1.0}, IPE, ("outlier_k",)),
+    ("calibrate_kinematics data", lambda x: delta_pin.calibrate_kinematics(THESIS, x),
+     {"array": np.zeros((8, 6)), "None": None, "too few": _MEAS8.subset(np.arange(5))}, IPE, ("data", "poses")),
+    ("plan_poses count", lambda x: delta_pin.plan_poses(THESIS, x, candidates=50),
+     with_(NOT_COUNTS, zero=0, four=4, above_candidates=51), IPE, ("count",)),
+    ("plan_poses candidates", lambda x: delta_pin.plan_poses(THESIS, 10, candidates=x), with_(NOT_COUNTS, zero=0),
+     IPE, ("candidates", "count")),
+    ("fit_residual kind", lambda x: delta_pin.fit_residual(x, _THETA8, np.zeros((8, 3)), THESIS), NOT_NAMES, IPE,
+     ("kind",)),
+    ("fit_residual residual", lambda x: delta_pin.fit_residual("gp", _THETA8, x, THESIS),
+     {"(2, 3)": np.zeros((2, 3)), "nan": np.full((8, 3), math.nan), "str": "abc", "None": None}, IPE,
+     ("residuals",)),
+    ("load_residual path", delta_pin.load_residual, {"missing": "/nonexistent/r.npz", "not npz": __file__}, IPE,
+     ("residual",)),
+]
+GROUPS += CALIBRATION_ROWS
+"""Dataclasses the calibration returns (read, not called with user values): :class:`PosePlan`, :class:`Calibration`,
+:class:`ResidualModel` (built by :func:`fit_residual` and :func:`load_residual`, both fuzzed here)."""
+
 
 def _cases(groups):
     for name, fn, values, expected, fragments in groups:
@@ -602,6 +639,7 @@ def test_the_table_covers_every_public_callable():
         "leg_axes",  # takes only the (validated) parameters
         "simulate",  # takes only package objects (plants, a step schedule, a controller), each validated when built
         "Motion",  # a protocol: nothing to call
+        "Calibration", "PosePlan", "ResidualModel",  # calibration results the library builds
     }
     names = " ".join(name for name, *_ in GROUPS + MUJOCO_ROWS)
     missing = [n for n in delta_pin.__all__ if n not in not_fuzzed and n not in names]

@@ -25,13 +25,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConvergenceError, InvalidParametersError, UnreachableError, as_real, format_point
+from ..errors import (
+    ConvergenceError,
+    InvalidParametersError,
+    MissingDependencyError,
+    UnreachableError,
+    as_real,
+    format_point,
+)
 from ..params import DeltaParams
 from .identifiability import RANK_RTOL, Identifiability, analyse
 from .legs import column_scales, parameter_vector, with_parameter_vector
 from .measurements import Measurements
 from .model import N_PARAMS, identification_jacobian, parameter_names, platform_positions
 from .plan import scaled_jacobian, workspace_poses
+from .residual import INSTALL
 
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 """SciPy's losses ``least_squares`` accepts."""
@@ -138,10 +146,13 @@ def calibrate_kinematics(nominal: DeltaParams, data: Measurements, *, loss: str 
             parameter unseen (naming it).
         UnreachableError: a pose's encoder angles do not close the nominal robot's loops.
         ConvergenceError: the fit did not converge or ended at parameters that are not a robot.
+        MissingDependencyError: SciPy is not installed (the ``calibration`` extra).
     """
-    from scipy.optimize import least_squares
-
-    if loss not in LOSSES:
+    try:
+        from scipy.optimize import least_squares
+    except ImportError:
+        raise MissingDependencyError(f"the calibration needs SciPy: {INSTALL}", "scipy", INSTALL) from None
+    if not isinstance(loss, str) or loss not in LOSSES:
         raise InvalidParametersError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}", "loss", loss)
     f_scale, outlier_k = as_real(f_scale, "f_scale"), as_real(outlier_k, "outlier_k")
     for name, value in (("f_scale", f_scale), ("outlier_k", outlier_k)):
@@ -258,7 +269,7 @@ def _standard_errors(pi: np.ndarray, theta: np.ndarray, residual: np.ndarray, si
     r = (residual / sigma[:, None]).ravel()
     dof = len(r) - n
     chi2 = float(np.sum(r**2) / dof)
-    u, s, vt = np.linalg.svd(jac, full_matrices=False)
+    _, s, vt = np.linalg.svd(jac, full_matrices=False)
     if not s[-1] > RANK_RTOL * s[0]:
         raise ConvergenceError("the Jacobian at the calibrated parameters is rank-deficient", "standard errors", 0)
     cov = (vt.T / s**2) @ vt * chi2

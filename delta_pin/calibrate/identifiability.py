@@ -77,7 +77,7 @@ def analyse(jacobian: np.ndarray) -> Identifiability:
     if jacobian.shape[0] > jacobian.shape[1]:
         # J = QR with orthonormal Q: R has J's singular values, column norms and every column's part
         # orthogonal to others, so everything below runs on 18 rows instead of 3N
-        jacobian = np.linalg.qr(jacobian, mode="r")
+        jacobian = np.asarray(np.linalg.qr(jacobian, mode="r"))
     sv = np.linalg.svd(jacobian, compute_uv=False)
     top = float(sv[0]) if sv.size else 0.0
     rank = int(np.sum(sv > RANK_RTOL * top)) if top > 0.0 else 0
@@ -89,13 +89,13 @@ def analyse(jacobian: np.ndarray) -> Identifiability:
         rest = column - basis @ (basis.T @ column)
         rest -= basis @ (basis.T @ rest)  # twice: Gram–Schmidt keeps its orthogonality to rounding
         if norm > 0.0 and np.linalg.norm(rest) > RANK_RTOL * norm and basis.shape[1] < rank:
-            basis = np.hstack([basis, (rest / np.linalg.norm(rest))[:, None]])
+            basis = np.hstack([basis, (rest / float(np.linalg.norm(rest)))[:, None]])
             free[k] = True
     names = parameter_names()
     directions = []
     if np.any(free):
         coef, *_ = np.linalg.lstsq(jacobian[:, free], jacobian[:, ~free], rcond=None)
-    for j, k in enumerate(np.flatnonzero(~free)):
+    for j, k in enumerate(int(i) for i in np.flatnonzero(~free)):
         if not np.any(free):
             directions.append(f"{names[k]}: the poses see no parameter at all")
             continue
@@ -104,8 +104,8 @@ def analyse(jacobian: np.ndarray) -> Identifiability:
         if not terms:
             directions.append(f"{names[k]}: no effect on the platform at these poses")
             continue
-        combination = " ".join(f"{'−' if c < 0 else '+'}{'' if j == 0 else ' '}{abs(c):.4g}·{n}"
-                               for j, (c, n) in enumerate(terms)).removeprefix("+")
+        combination = " ".join(f"{'−' if c < 0 else '+'}{'' if m == 0 else ' '}{abs(c):.4g}·{n}"
+                               for m, (c, n) in enumerate(terms)).removeprefix("+")
         text = f"{names[k]}: moves the platform exactly as {combination} does"
         leg, field = int(names[k][3]), names[k].split(".")[1]
         if field == "RB" and len(terms) == 1 and terms[0][1] == f"leg{leg}.RA" and abs(terms[0][0] + 1.0) < 1e-6:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InvalidParametersError, check_batch
+from ..errors import InvalidParametersError, as_float_array, check_batch
 
 ANGLE_COLUMNS = ("theta1", "theta2", "theta3")
 """Encoder angles [rad] of motors 1–3."""
@@ -46,8 +46,11 @@ class Measurements:
         object.__setattr__(self, "theta", theta)
         object.__setattr__(self, "position", position)
         if self.sigma is not None:
-            sigma = np.asarray(check_batch(np.reshape(np.asarray(self.sigma, dtype=float), (-1, 1)), SIGMA_COLUMN,
-                                           width=1, samples=len(theta))[0][:, 0])
+            raw = as_float_array(self.sigma, SIGMA_COLUMN)
+            if raw.shape != (len(theta),):
+                raise InvalidParametersError(f"{SIGMA_COLUMN} must have shape ({len(theta)},), one σ per pose, got "
+                                             f"{raw.shape}", SIGMA_COLUMN, raw)
+            sigma = np.asarray(check_batch(raw[:, None], SIGMA_COLUMN, width=1)[0][:, 0])
             if not np.all(sigma > 0.0):
                 k = int(np.argmax(~(sigma > 0.0)))
                 raise InvalidParametersError(f"{SIGMA_COLUMN} must be > 0 m, got {sigma[k]:g} at pose {k}",

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import contextlib
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -92,9 +92,11 @@ class ResidualModel:
 
     def save(self, path: str | Path) -> None:
         """Write the model as ``.npz`` (see the module's doc); ``path`` is used as given."""
+        arrays = {"format": np.array(FORMAT), "version": np.array(VERSION), "kind": np.array(self.kind),
+                  "robot": np.array(self.robot), **self.arrays}
+        savez: Callable[..., None] = np.savez  # numpy's stub reads **arrays as its allow_pickle flag
         with open(path, "wb") as file:
-            np.savez(file, format=np.array(FORMAT), version=np.array(VERSION), kind=np.array(self.kind),
-                     robot=np.array(self.robot), **self.arrays)
+            savez(file, **arrays)
 
 
 def load_residual(path: str | Path) -> ResidualModel:
@@ -160,7 +162,7 @@ def fit_residual(kind: str, theta_enc: object, residual: object, robot: DeltaPar
         InvalidParametersError: an unknown kind, malformed arrays, fewer than 5 poses.
         MissingDependencyError: scikit-learn is not installed.
     """
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise InvalidParametersError(f"residual kind must be one of {', '.join(KINDS)}, got {kind!r}", "kind", kind)
     x_raw, _ = check_batch(theta_enc, "encoder angles")
     y_raw, _ = check_batch(residual, "residuals", samples=len(x_raw))

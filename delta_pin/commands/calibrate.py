@@ -9,6 +9,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 from . import (
     Budget,
     Outputs,
@@ -126,8 +128,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         sys.stdout.write(json_text(summary))
     else:
-        print(f"{summary['poses']} poses: RMS error {summary['rms_error_before_m'] * 1e3:.4f} mm nominal → "
-              f"{summary['rms_error_after_m'] * 1e6:.2f} µm calibrated; {summary['identifiable']} parameters "
+        before, after = (float(np.sqrt(np.mean(np.sum(r**2, axis=1)))) for r in (cal.residual_before,
+                                                                                cal.residual_after))
+        print(f"{len(data)} poses: RMS error {before * 1e3:.4f} mm nominal → "
+              f"{after * 1e6:.2f} µm calibrated; {int(cal.free.sum())} parameters "
               f"identified, fixed at nominal: {', '.join(cal.identifiability.fixed) or 'none'}; "
               f"{len(cal.outliers)} outlier(s); wrote {args.output}"
               + (f" and {npz.path}" if npz is not None else ""))
