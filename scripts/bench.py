@@ -240,6 +240,33 @@ def record_run(repeats: int) -> dict[str, float]:
     return {"record_t8_s": seconds, "record_samples_per_s": len(traj) / seconds}
 
 
+def calibration_run(repeats: int) -> dict[str, float]:
+    """Median times [s] of the calibration: a 40-pose plan, a 40-pose fit, and the identification Jacobian of 500
+    poses analytically (implicit function theorem) against central differences (36 FK calls)."""
+    from delta_pin.calibrate import calibrate_kinematics, plan_poses
+    from delta_pin.calibrate.legs import parameter_vector
+    from delta_pin.calibrate.model import identification_jacobian, platform_positions
+    from delta_pin.calibrate.plan import workspace_poses
+    from delta_pin.calibrate.synthetic import measure as measure_robot
+    from delta_pin.calibrate.synthetic import perturbed_robot
+
+    params = DeltaParams()
+    plan = plan_poses(params, 40)
+    rng = np.random.default_rng(0)
+    data, _ = measure_robot(perturbed_robot(params, rng), plan.theta, rng)
+    pi, theta = parameter_vector(params), workspace_poses(params, 500, rng)[1]
+
+    def differences() -> np.ndarray:
+        steps = 1e-6 * np.eye(len(pi))
+        return np.stack([(platform_positions(pi + e, theta)[0] - platform_positions(pi - e, theta)[0]) / 2e-6
+                         for e in steps], axis=-1)
+
+    return {"calibration_plan_40_s": median_time(lambda: plan_poses(params, 40), repeats),
+            "calibration_fit_40_s": median_time(lambda: calibrate_kinematics(params, data), repeats),
+            "calibration_jacobian_500_us": median_time(lambda: identification_jacobian(pi, theta), repeats) * 1e6,
+            "calibration_fd_jacobian_500_us": median_time(differences, repeats) * 1e6}
+
+
 def measure(repeats: int) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -278,7 +305,7 @@ def measure(repeats: int) -> dict[str, float]:
 
     groups = [("workspace", workspace), ("cycle", lambda: cycle_run(repeats)), ("design", lambda: design_run(repeats)),
               ("record", lambda: record_run(repeats)), ("mujoco", lambda: mujoco_run(repeats)),
-              ("control", lambda: control_run(repeats))]
+              ("control", lambda: control_run(repeats)), ("calibration", lambda: calibration_run(repeats))]
     # a run takes minutes: a progress bar on stderr (only on a terminal), one step per group
     with tqdm(total=len(groups), desc="bench", unit="group", file=sys.stderr, disable=not sys.stderr.isatty(),
               leave=False) as bar:
@@ -445,6 +472,11 @@ def table(r: dict[str, float]) -> str:
          f"{r['control_step_pd_feedforward_us']:.1f} µs", ""),
         ("control: loop per tick, 1e-4 s plant step", f"{r['control_tick_us']:.0f} µs/tick",
          f"10 mj_steps + a controller; {r['control_tick_coarse_us']:.0f} µs at the validation's 1e-3 s"),
+        ("calibration: plan of 40 poses (2000 candidates)", f"{r['calibration_plan_40_s']:.3f} s", ""),
+        ("calibration: fit of 40 poses", f"{r['calibration_fit_40_s']:.3f} s", "with its structural identifiability"),
+        ("calibration: identification Jacobian, 500 poses", f"{r['calibration_jacobian_500_us']:.0f} µs",
+         f"{r['calibration_fd_jacobian_500_us'] / r['calibration_jacobian_500_us']:.1f}× faster than central "
+         "differences"),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]

@@ -52,25 +52,37 @@ def plot_residuals(cal: Calibration, path: str | Path) -> None:
 
 
 def plot_parameters(cal: Calibration, path: str | Path, truth: np.ndarray | None = None) -> None:
-    """Each free parameter's change from nominal [mm or mdeg] with ±1σ and ±3σ bars (σ: its standard error)."""
+    """Each free parameter's change from nominal with ±3 standard errors: lengths [mm] and angles [millidegree] in
+    panels of their own; with the truth (a synthetic robot, in the identified parameterization) a third panel of
+    (estimate − truth)/standard error, which a correct fit keeps within ±3."""
     _agg()
     import matplotlib.pyplot as plt
 
     free = np.flatnonzero(cal.free)
-    unit = np.array([1e3 if name.split(".")[1] in LENGTH_FIELDS else 180e3 / np.pi for name in cal.names])
-    change = (cal.estimate - cal.nominal_vector) * unit
-    se = cal.standard_errors * unit
-    fig, ax = plt.subplots(figsize=(10, 4.5))
-    x = np.arange(len(free))
-    ax.errorbar(x, change[free], yerr=3 * se[free], fmt="none", ecolor="lightsteelblue", elinewidth=6, label="±3 SE")
-    ax.errorbar(x, change[free], yerr=se[free], fmt="o", color="tab:blue", capsize=3, label="estimate ±1 SE")
+    is_length = np.array([cal.names[k].split(".")[1] in LENGTH_FIELDS for k in free])
+    panels = [("lengths: change from nominal [mm]", free[is_length], 1e3),
+              ("angles: change from nominal [millidegree]", free[~is_length], 180e3 / np.pi)]
+    fig, axes = plt.subplots(1, 3 if truth is not None else 2, figsize=(14 if truth is not None else 10, 4.5))
+    for ax, (title, index, unit) in zip(axes, panels, strict=False):
+        x = np.arange(len(index))
+        change = (cal.estimate - cal.nominal_vector)[index] * unit
+        ax.errorbar(x, change, yerr=3 * cal.standard_errors[index] * unit, fmt="o", capsize=4,
+                    label="estimate ± 3 SE")
+        if truth is not None:
+            ax.plot(x, (truth - cal.nominal_vector)[index] * unit, "r_", ms=14, mew=2, label="truth")
+        ax.axhline(0.0, color="grey", lw=0.8)
+        ax.set_xticks(x, [cal.names[k] for k in index], rotation=60, ha="right", fontsize=8)
+        ax.set_title(title, fontsize=10)
+        ax.legend(fontsize=8)
     if truth is not None:
-        ax.plot(x, ((truth - cal.nominal_vector) * unit)[free], "r_", ms=14, mew=2, label="truth (identifiable)")
-    ax.axhline(0.0, color="grey", lw=0.8)
-    ax.set_xticks(x, [cal.names[k] for k in free], rotation=60, ha="right", fontsize=8)
-    ax.set_ylabel("change from nominal [mm | millidegree]")
-    ax.set_title(f"identified parameters ({', '.join(cal.identifiability.fixed) or 'none'} fixed at nominal)")
-    ax.legend(fontsize=8)
+        ax = axes[2]
+        z = (cal.estimate - truth)[free] / cal.standard_errors[free]
+        ax.bar(np.arange(len(free)), z)
+        for level in (-3.0, 3.0):
+            ax.axhline(level, color="r", ls="--")
+        ax.set_xticks(np.arange(len(free)), [cal.names[k] for k in free], rotation=60, ha="right", fontsize=7)
+        ax.set_title("(estimate − truth) / standard error", fontsize=10)
+    fig.suptitle(f"identified parameters ({', '.join(cal.identifiability.fixed) or 'none'} fixed at nominal)")
     fig.tight_layout()
     fig.savefig(path, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
     plt.close(fig)
