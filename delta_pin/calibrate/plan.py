@@ -25,7 +25,9 @@ from .legs import column_scales, parameter_vector
 from .model import N_PARAMS, identification_jacobian
 
 DEFAULT_CANDIDATES = 2000
-"""Candidate poses drawn by default: O1 of the plan changes by well under 1 % beyond it (measured, README)."""
+"""Candidate poses drawn by default. More candidates raise O1 further (for 40 poses on the thesis robot: 90 from 2000,
+159 from 8000, i.e. the geometric mean of the 15 singular values 1.35 → 1.40) at a proportional cost (0.5 s → 4.7 s):
+the default favours a quick plan; ``--candidates`` buys more."""
 MAX_POSES = 1000
 """The largest plan (a tracker session measures tens to a few hundred poses)."""
 EXCHANGE_PASSES = 4
