@@ -32,6 +32,7 @@ from .commands import (
     control,
     cycle,
     design,
+    identify,
     mjcf,
     record,
     ros_package,
@@ -62,7 +63,8 @@ class _Parser(argparse.ArgumentParser):
         return super().parse_known_args(args, namespace)
 
 
-SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record)
+SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record,
+               identify)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 

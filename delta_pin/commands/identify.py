@@ -1,0 +1,178 @@
+"""``delta-pin identify``: masses and motor friction from a measured motion and its torques, or an excitation."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import (
+    Budget,
+    Outputs,
+    Subparsers,
+    UsageError,
+    add_budget_options,
+    add_robot_options,
+    check_count,
+    check_range,
+    fixed,
+    input_file,
+    json_text,
+    progress_bar,
+    progress_callback,
+    robot_params,
+    write_csv,
+)
+
+BYTES_PER_SAMPLE = 3000
+"""Memory of one data sample [bytes]: its CSV row parsed (13 floats, and Python's list of the row's strings,
+about 1 kB), its joint motion (33 floats), its rows of the identification regressor (27 floats) and the
+least-squares copies (×3): about 2 kB, rounded up."""
+
+CHUNK_BYTES = 60e6
+"""The regressor's chunk (2000 samples × 15 × 100 floats ≈ 24 MB, twice) and the models."""
+
+EXCITE_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "theta1", "theta2", "theta3",
+                  "dtheta1", "dtheta2", "dtheta3", "ddtheta1", "ddtheta2", "ddtheta3", "tau1", "tau2", "tau3")
+"""The excitation CSV: both identification layouts at once (the motor angles as encoder angles), and the
+nominal model's torques with its friction, so that it is itself an identification file."""
+
+
+def register(subparsers: Subparsers) -> None:
+    p = subparsers.add_parser(
+        "identify", help="identify masses and motor friction from measured torques",
+        description="Dynamic identification: fits the arm, forearm-rod and platform masses (m1, m2, mp) of "
+                    "--mass-model and each motor's viscous and Coulomb friction to the motor torques of DATA.csv "
+                    "by weighted least squares with physical bounds, and writes them as a parameter file that "
+                    "every command accepts. DATA columns: t, x, y, z, vx, vy, vz, ax, ay, az, tau1, tau2, tau3 "
+                    "(SI), or t, theta1..3 [rad, encoder] (with dtheta1..3 and ddtheta1..3, else differentiated), "
+                    "tau1..3. With --excite, writes an excitation trajectory instead (Fourier series in the motor "
+                    "angles, optimized for the regressor's condition number).")
+    p.add_argument("data", nargs="?", type=Path, metavar="DATA.csv", help="the measured motion and torques")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar="IDENTIFIED.toml",
+                   help="the identified parameter file (.toml); with --excite the excitation (.csv)")
+    p.add_argument("--no-friction", action="store_true", help="keep the robot's friction instead of identifying it")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    ex = p.add_argument_group("excitation (--excite)")
+    ex.add_argument("--excite", action="store_true", help="write an optimized excitation trajectory to -o (.csv)")
+    ex.add_argument("--period", type=float, default=2.0, metavar="S", help="base period [s] (default 2)")
+    ex.add_argument("--harmonics", type=int, default=4, metavar="K", help="harmonics, 2–10 (default 4)")
+    ex.add_argument("--cycles", type=int, default=1, metavar="N", help="periods written (default 1)")
+    ex.add_argument("--iterations", type=int, default=300, metavar="N",
+                    help="optimizer evaluations, 0–100000 (default 300)")
+    ex.add_argument("--seed", type=int, default=0, metavar="S", help="the random start (default 0)")
+    ex.add_argument("--motor", type=Path, metavar="FILE.toml", help="motor parameters (default: the example motor)")
+    ex.add_argument("--dt", type=float, default=1e-3, metavar="S", help="sample step of the CSV [s] (default 0.001)")
+    add_robot_options(p)
+    add_budget_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    budget = Budget.from_args(args)
+    if args.excite:
+        return _excite(args, budget)
+    if args.data is None:
+        raise UsageError("give DATA.csv to identify from, or --excite to write an excitation trajectory")
+    data_path = input_file(args.data, "DATA")
+    assert data_path is not None
+    outputs = Outputs()
+    toml = outputs.add(args.output, "-o/--output", "toml")
+    assert toml is not None
+    params = robot_params(args)
+    with data_path.open("rb") as handle:
+        rows = sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 20), b""))
+    budget.check(f"DATA {data_path} ({rows} lines)", samples=rows,
+                 memory_bytes=rows * BYTES_PER_SAMPLE + CHUNK_BYTES, advice="fewer samples in DATA")
+    from ..errors import InvalidParametersError
+    from ..identify import identify, load_data, min_samples
+
+    friction = not args.no_friction
+    try:
+        data = load_data(data_path, params, min_samples=min_samples(friction))
+    except UnicodeDecodeError:
+        raise InvalidParametersError(f"DATA {data_path} is not a UTF-8 text (CSV) file", "data", str(data_path)) \
+            from None
+    with outputs:
+        result = identify(params, data.joints, data.tau, args.mass_model, friction=friction)
+        text = _file_text(result, data_path, data.layout, data.differentiated)
+        outputs.write(toml, lambda path: path.write_text(text, encoding="utf-8"))
+    summary = {**result.summary(), "layout": data.layout, "differentiated": data.differentiated or None,
+               "output": str(toml.path)}
+    if args.json:
+        print(json_text(summary, indent=2))
+        return 0
+    values = ", ".join(f"{n} = {fixed(float(v), '.4g')} ± {fixed(float(s), '.2g')}"
+                       for n, v, s in zip(result.names, result.values, result.se, strict=True))
+    print(f"{result.samples} samples ({data.layout} layout), mass model {result.mass_model}: {values}; "
+          f"condition number {fixed(result.condition_number, '.3g')}; residual RMS "
+          f"{' / '.join(fixed(float(v), '.3g') for v in result.rms)} N·m; wrote {toml.path}")
+    return 0
+
+
+def _file_text(result: object, data: Path, layout: str, differentiated: str) -> str:
+    from ..identify import FIXED_BY_CHOICE, Identification
+
+    assert isinstance(result, Identification)
+    header = [f"# identified by delta-pin identify from {data.name} ({result.samples} samples, {layout} layout"
+              f"{', ' + differentiated + ' differentiated' if differentiated else ''}) for --mass-model "
+              f"{result.mass_model}",
+              f"# identified: {', '.join(result.names)}; fixed by choice: {', '.join(FIXED_BY_CHOICE)}"
+              + ("" if result.friction else ", viscous_friction, coulomb_friction"),
+              f"# condition number {result.condition_number:.4g}; residual RMS per motor "
+              f"{', '.join(f'{v:.4g}' for v in result.rms)} N·m"]
+    return "\n".join(header) + "\n" + result.params.to_toml()
+
+
+def _excite(args: argparse.Namespace, budget: Budget) -> int:
+    if args.data is not None:
+        raise UsageError("--excite writes an excitation trajectory; it takes no DATA.csv")
+    check_range("--period", args.period, 1e-3, 1e3, unit="s", low_open=False)
+    check_count("--harmonics", args.harmonics, 2, 10)
+    check_count("--cycles", args.cycles, 1, 1000)
+    check_count("--iterations", args.iterations, 0, 100_000)
+    check_count("--seed", args.seed, 0, 2**32 - 1)
+    check_range("--dt", args.dt, 0.0, args.period * args.cycles, unit="s")
+    motor_path = input_file(args.motor, "--motor")
+    outputs = Outputs()
+    csv = outputs.add(args.output, "-o/--output", "csv")
+    assert csv is not None
+    params = robot_params(args)
+    from ..cycle.motor import MotorParams
+    from ..motion import uniform_count, uniform_times
+
+    motor = MotorParams.from_toml(motor_path) if motor_path is not None else MotorParams.example()
+    duration = args.period * args.cycles
+    samples = uniform_count(duration, args.dt)
+    budget.check(f"the excitation of {duration:g} s at dt = {args.dt:g} s", samples=samples,
+                 memory_bytes=samples * BYTES_PER_SAMPLE + CHUNK_BYTES, advice="a larger --dt")
+    from ..identify import model_torques, optimize_excitation
+
+    with progress_bar("excitation", args.iterations, "evaluation") as update:
+        result = optimize_excitation(params, args.mass_model, motor=motor, period=args.period,
+                                     harmonics=args.harmonics, cycles=args.cycles, iterations=args.iterations,
+                                     seed=args.seed, progress=progress_callback(update))
+    exc = result.excitation
+    t = uniform_times(duration, args.dt)
+    theta, theta_dot, theta_ddot = exc.motor_states(t)
+    joints = exc.evaluate(t)
+    tau = model_torques(params, args.mass_model, joints)
+    table = np.column_stack([t, joints.p, joints.v, joints.a, params.encoder_angles(theta), theta_dot, theta_ddot,
+                             tau])
+    with outputs:
+        outputs.write(csv, lambda path: write_csv(path, list(EXCITE_COLUMNS), table))
+    summary = {"condition_number": result.condition_number, "start_condition_number": result.start_condition_number,
+               "evaluations": result.evaluations, "samples": len(t), "duration_s": duration,
+               "harmonics": exc.harmonics, "peak_speed_rad_s": result.peak_speed.tolist(),
+               "peak_envelope_fraction": result.peak_torque_fraction,
+               "workspace_z_m": [float(joints.p[:, 2].min()), float(joints.p[:, 2].max())], "output": str(csv.path)}
+    if args.json:
+        print(json_text(summary, indent=2))
+        return 0
+    print(f"excitation of {fixed(duration, '.4g')} s ({exc.harmonics} harmonics, {len(t)} samples): condition number "
+          f"{fixed(result.condition_number, '.3g')} (start {fixed(result.start_condition_number, '.3g')}); peak speed "
+          f"{' / '.join(fixed(float(v), '.3g') for v in result.peak_speed)} rad/s; "
+          f"{fixed(100 * result.peak_torque_fraction, '.3g')} % of the envelope; wrote {csv.path}")
+    return 0 if math.isfinite(result.condition_number) else 2

@@ -1,0 +1,58 @@
+"""Dynamic identification of a delta: masses and motor friction from measured motions and torques.
+
+* :mod:`~delta_pin.identify.regressor` — the closed-loop torque regressor Y_c(q, v, a) (Pinocchio's
+  ``computeJointTorqueRegressor`` projected onto the motors) and the friction columns;
+* :mod:`~delta_pin.identify.base` — base parameters by QR with column pivoting, in words;
+* :mod:`~delta_pin.identify.estimate` — the mass model's family, weighted least squares with
+  physical bounds, condition number, standard errors, the identified :class:`~delta_pin.params.DeltaParams`;
+* :mod:`~delta_pin.identify.states` — joint motions from motor states;
+* :mod:`~delta_pin.identify.data` — the identification CSV layouts;
+* :mod:`~delta_pin.identify.excitation` — Fourier excitation trajectories (a Motion) optimized for the
+  regressor's condition number inside the workspace and the motor envelope.
+
+Imports the core, :mod:`delta_pin.dynamics` and :mod:`delta_pin.cycle` (the motor envelope).
+"""
+
+from .base import BaseParameters, base_parameters
+from .data import TorqueData, load_data
+from .estimate import (
+    FIXED_BY_CHOICE,
+    FREE,
+    Identification,
+    MassFamily,
+    delta_base_parameters,
+    identification_regressor,
+    identify,
+    mass_family,
+    min_samples,
+    model_torques,
+)
+from .excitation import ExcitationResult, FourierExcitation, optimize_excitation
+from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor, standard_parameters
+from .states import motion_from_motors
+
+__all__ = [
+    "FIXED_BY_CHOICE",
+    "FREE",
+    "FRICTION",
+    "STANDARD",
+    "BaseParameters",
+    "ExcitationResult",
+    "FourierExcitation",
+    "Identification",
+    "MassFamily",
+    "TorqueData",
+    "base_parameters",
+    "closed_loop_regressor",
+    "delta_base_parameters",
+    "friction_regressor",
+    "identification_regressor",
+    "identify",
+    "load_data",
+    "mass_family",
+    "min_samples",
+    "model_torques",
+    "motion_from_motors",
+    "optimize_excitation",
+    "standard_parameters",
+]

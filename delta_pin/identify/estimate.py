@@ -1,0 +1,331 @@
+"""Dynamic identification: masses and friction of a delta from measured motions and motor torques.
+
+**What is identified.** The torques are linear in the standard parameters (:mod:`.regressor`); a
+parameter file, though, describes the masses through a mass model (``lumped``, ``distributed``,
+``adams``: :mod:`delta_pin.description`), so the identified model is that mass model's family with
+the fields :data:`FREE` (``m1`` the arm, ``m2`` one forearm rod, ``mp`` the platform) free and every
+other field **fixed by choice** at the given robot's value: the geometry, ``g``, ``payload``,
+``m_elbow``, ``I_motor`` and ``r_mass``. For every mass model the standard parameters are affine in
+the free fields, π(ξ) = π₀ + D·ξ (D from the Pinocchio models of unit masses), so
+``τ = Y_c·D·ξ + Y_c·π₀ + Y_f·φ``: linear least squares in ξ and the friction φ. Three free masses
+are exactly what the lumped and ADAMS layouts' torques can tell apart — each has three inertial
+base parameters (the platform-side mass, each arm's inertia about its shaft and its first moment
+along the arm, the same for the three legs), and the map from (m1, m2, mp) to them is invertible
+(for ``r_mass`` > 0) — so the written file reproduces the identified parameters exactly: its
+regressor times its standard parameters is Y·θ̂ (tested). Other splits are equally exact (say a
+lighter forearm and a heavier platform); the one written keeps the fixed fields.
+
+**Estimation.** Weighted least squares in two steps (Gautier's): an ordinary fit gives each motor's
+residual RMS σ_i, then the rows of motor i are weighted by 1/σ_i and refitted. Physical consistency
+enters as bounds (SciPy's ``lsq_linear``, bounded-variable least squares): masses ≥ 0 and friction
+≥ 0; a bound that is active is reported. The columns are scaled to unit norm first; the condition
+number reported is that of the weighted, scaled regressor, and the standard errors are
+``sqrt(diag(σ_w²·(AᵀA)⁻¹))`` of the weighted problem (unconstrained; at an active bound they
+overstate what the bound leaves).
+
+**Base parameters.** :func:`delta_base_parameters` finds the full set of the delta's base parameters
+(all 100 standard parameters, per leg, :mod:`.base`) on generic states; the identified model's values of
+those the free fields move are reported with words, so that they can be set next to another model's
+(the ADAMS model's known values).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+import scipy.optimize
+
+from ..description import check_mass_model
+from ..dynamics import delta_model
+from ..errors import InvalidParametersError, check_batch
+from ..kinematics import JointMotion, joint_motion
+from ..limits import effective_mask
+from ..motion import take
+from ..params import DeltaParams
+from .base import RANK_TOL, BaseParameters, base_parameters, column_rank
+from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor, standard_parameters
+
+FREE = ("m1", "m2", "mp")
+"""The mass fields identified; every other field of the robot is fixed by choice."""
+
+FIXED_BY_CHOICE = ("L1", "L2", "RA", "RB", "motor_azimuths", "dL1", "dL2", "dRA", "dRB", "encoder_offsets", "g",
+                   "payload", "m_elbow", "I_motor", "r_mass")
+"""The fields kept at the given robot's values (the geometry, gravity and the layout's other masses)."""
+
+UNITS = {"m1": "kg", "m2": "kg", "mp": "kg", **{f"viscous{i}": "N·m·s/rad" for i in (1, 2, 3)},
+         **{f"coulomb{i}": "N·m" for i in (1, 2, 3)}}
+
+MEANING = {"m1": "mass of one arm", "m2": "mass of one forearm rod", "mp": "mass of the platform",
+           **{f"viscous{i}": f"viscous friction of motor {i}" for i in (1, 2, 3)},
+           **{f"coulomb{i}": f"Coulomb friction of motor {i}" for i in (1, 2, 3)}}
+
+CHUNK = 2000
+"""Samples whose full regressor is held at a time (about 30 MB)."""
+
+GENERIC_SAMPLES = 200
+"""Random states (position in the workspace box, velocity ±1 m/s, acceleration ±20 m/s² per axis) on
+which the delta's base parameters are found: 600 rows for 100 columns, rank 37 for the thesis robot."""
+
+
+def friction_values(params: DeltaParams) -> np.ndarray:
+    """φ = (viscous 1–3 [N·m·s/rad], Coulomb 1–3 [N·m]) of a robot, (6,)."""
+    return np.concatenate([np.asarray(params.viscous_friction, dtype=float),
+                           np.asarray(params.coulomb_friction, dtype=float)])
+
+
+@dataclass(frozen=True)
+class MassFamily:
+    """The standard parameters of a mass model with the :data:`FREE` masses ξ: π(ξ) = pi0 + D·ξ.
+
+    Attributes:
+        params: the robot (its fixed fields); mass_model: the layout.
+        pi0: (100,) the standard parameters with ξ = 0; D: (100, 3) their change per kg of each free mass.
+    """
+
+    params: DeltaParams
+    mass_model: str
+    pi0: np.ndarray
+    D: np.ndarray
+
+    def standard(self, xi: np.ndarray) -> np.ndarray:
+        """π(ξ) (100,) for free masses ξ (3,) [kg]."""
+        return self.pi0 + self.D @ np.asarray(xi, dtype=float)
+
+
+def mass_family(params: DeltaParams, mass_model: str = "lumped") -> MassFamily:
+    """The affine family π(ξ) of ``mass_model`` around ``params`` (exact: each mass model's inertias are
+    linear in the masses, and Pinocchio merges fixed links by adding them)."""
+    check_mass_model(mass_model)
+    zero = params.replace(**dict.fromkeys(FREE, 0.0))
+    pi0 = standard_parameters(delta_model(zero, mass_model))
+    cols = [standard_parameters(delta_model(zero.replace(**{name: 1.0}), mass_model)) - pi0 for name in FREE]
+    return MassFamily(params=params, mass_model=mass_model, pi0=pi0, D=np.column_stack(cols))
+
+
+@lru_cache(maxsize=8)
+def delta_base_parameters(params: DeltaParams) -> BaseParameters:
+    """The delta's base parameters (all 100 standard ones, per leg) for the geometry of ``params``.
+
+    Found on :data:`GENERIC_SAMPLES` random states (seeded: the same every call) inside the workspace box.
+    """
+    rng = np.random.default_rng(20210)
+    lo = np.array([params.x_min, params.y_min, params.z_min])
+    hi = np.array([params.x_max, params.y_max, params.z_max])
+    points = lo + (hi - lo) * rng.uniform(0.05, 0.95, size=(8 * GENERIC_SAMPLES, 3))
+    points = points[effective_mask(params, points)][:GENERIC_SAMPLES]
+    n = len(points)
+    if n < 20:  # a workspace box far from the reachable space: fall back to FK of random motor angles
+        from ..kinematics import forward_kinematics
+        points = np.atleast_2d(forward_kinematics(params, rng.uniform(-0.3, 0.6, size=(GENERIC_SAMPLES, 3))))
+        n = len(points)
+    jm = joint_motion(params, points, rng.uniform(-1.0, 1.0, (n, 3)), rng.uniform(-20.0, 20.0, (n, 3)))
+    w = closed_loop_regressor(delta_model(params, "lumped"), jm).reshape(3 * n, len(STANDARD))
+    return base_parameters(w, STANDARD)
+
+
+def identification_regressor(family: MassFamily, joints: JointMotion, friction: bool = True
+                             ) -> tuple[np.ndarray, np.ndarray]:
+    """Φ (N, 3, k) and the fixed part τ₀ (N, 3) [N·m] with τ = Φ·θ + τ₀, θ = (ξ, φ) (k = 9) or ξ (k = 3).
+
+    Without ``friction`` the robot's own friction is part of τ₀.
+    """
+    model = delta_model(family.params, "lumped")  # the regressor depends on the geometry only
+    n = len(joints)
+    phi = np.empty((n, 3, len(FREE)))
+    offset = np.empty((n, 3))
+    for start in range(0, n, CHUNK):  # Y_c is (N, 3, 100) and its open-chain part (N, 12, 100): in chunks
+        idx = np.arange(start, min(start + CHUNK, n))
+        yc = closed_loop_regressor(model, take(joints, idx))
+        phi[idx], offset[idx] = yc @ family.D, yc @ family.pi0
+    yf = friction_regressor(joints.theta_dot)
+    if friction:
+        return np.concatenate([phi, yf], axis=2), offset
+    return phi, offset + yf @ friction_values(family.params)
+
+
+def model_torques(params: DeltaParams, mass_model: str, joints: JointMotion) -> np.ndarray:
+    """The motor torques [N·m] (N, 3) of ``params`` with ``mass_model``, friction included, through the regressor:
+    ``Y_c·π(params) + Y_f·φ(params)`` (equal to the inverse dynamics plus the friction torques)."""
+    family = mass_family(params, mass_model)
+    phi, offset = identification_regressor(family, joints, False)
+    return phi @ np.array([getattr(params, name) for name in FREE]) + offset
+
+
+@dataclass(frozen=True)
+class Identification:
+    """The result of :func:`identify`.
+
+    Attributes:
+        params: the identified robot (the free masses and, if identified, the friction replaced).
+        mass_model: the layout identified.
+        names: the identified parameters (:data:`FREE`, then the friction names if identified).
+        values, se: their estimates and standard errors (k,) [kg; N·m·s/rad; N·m].
+        at_bound: (k,) bool, the estimates held at a physical bound (0).
+        condition_number: of the weighted regressor with unit-norm columns.
+        sigma: (3,) residual RMS per motor of the first (ordinary) fit, the weights' σ [N·m].
+        rms: (3,) residual RMS per motor of the final fit [N·m]; samples: N.
+        base: the delta's base parameters; base_rows: the ones the free masses move;
+        base_values: their values in the identified model (``base.values(π(ξ̂))[base_rows]``).
+    """
+
+    params: DeltaParams
+    mass_model: str
+    names: tuple[str, ...]
+    values: np.ndarray
+    se: np.ndarray
+    at_bound: np.ndarray
+    condition_number: float
+    sigma: np.ndarray
+    rms: np.ndarray
+    samples: int
+    base: BaseParameters
+    base_rows: np.ndarray
+    base_values: np.ndarray
+    family: MassFamily = field(repr=False)
+
+    @property
+    def friction(self) -> bool:
+        return len(self.names) > len(FREE)
+
+    def predict(self, joints: JointMotion) -> np.ndarray:
+        """Motor torques [N·m] (N, 3) of the identified model for a joint motion (through the regressor)."""
+        phi, offset = identification_regressor(self.family, joints, self.friction)
+        return phi @ self.values + offset
+
+    def summary(self) -> dict:
+        """JSON-ready figures: parameters with units and standard errors, fixed fields, fit quality, base parameters."""
+        fixed = {name: getattr(self.params, name) for name in FIXED_BY_CHOICE}
+        if not self.friction:
+            fixed["viscous_friction"], fixed["coulomb_friction"] = (self.params.viscous_friction,
+                                                                    self.params.coulomb_friction)
+        return {
+            "mass_model": self.mass_model, "samples": self.samples,
+            "parameters": {n: {"value": float(v), "se": float(s), "unit": UNITS[n], "meaning": MEANING[n],
+                               "at_bound": bool(b)}
+                           for n, v, s, b in zip(self.names, self.values, self.se, self.at_bound, strict=True)},
+            "fixed_by_choice": fixed,
+            "condition_number": float(self.condition_number),
+            "residual_rms_Nm": self.rms.tolist(), "first_fit_rms_Nm": self.sigma.tolist(),
+            "base_parameters": [{"name": self.base.labels[j], "unit": self.base.unit(j),
+                                 "description": self.base.description(j), "value": float(v)}
+                                for j, v in zip(self.base_rows, self.base_values, strict=True)],
+        }
+
+
+KINDS = {"platform.m": "the platform-side mass", "Iyy": "the arms' inertia about their shafts",
+         "mcx": "the arms' first moment along the arm (their gravity moment)",
+         "mcz": "the arms' first moment across the arm"}
+"""Short words for the base parameters a singular regressor cannot see (by their leader's kind)."""
+
+
+def _kind(label: str) -> str:
+    if label in KINDS:
+        return KINDS[label]
+    part = label.split(".")[-1]
+    return KINDS[part] if label.startswith("arm") and part in KINDS else f"the base parameter led by {label}"
+
+
+def _unseen(a: np.ndarray, names: tuple[str, ...], family: MassFamily, scale: np.ndarray) -> str:
+    """Words for the directions of θ that the (column-scaled) regressor ``a`` cannot see: the parameters
+    involved and the base parameters of the delta that those directions would change."""
+    _, s, vt = np.linalg.svd(a, full_matrices=False)
+    null = vt[s <= RANK_TOL * s[0]] if s[0] > 0 else vt
+    base = delta_base_parameters(family.params)
+    involved: list[str] = []
+    kinds: list[str] = []
+    for z in null:
+        involved += [names[k] for k in np.flatnonzero(np.abs(z) > 0.2 * np.abs(z).max())]
+        delta = z / np.where(scale > 0, scale, 1.0)
+        moved = base.values(family.D @ delta[:len(FREE)])
+        if np.abs(moved).max() > 0:
+            kinds += [_kind(base.labels[j]) for j in np.flatnonzero(np.abs(moved) > 0.2 * np.abs(moved).max())]
+    friction = [n for n in involved if n in FRICTION]
+    text = ", ".join(n for n in dict.fromkeys(involved) if n not in FRICTION)
+    if kinds:
+        text += f" apart ({len(null) - len(set(friction))} combination(s) of {', '.join(dict.fromkeys(kinds))})"
+    if friction:
+        text += ("; " if text else "") + f"friction {', '.join(sorted(set(friction)))} (a motor that does not move)"
+    return text
+
+
+def min_samples(friction: bool = True) -> int:
+    """Samples an identification needs at least: one per identified parameter (3 masses, 6 friction), so that
+    the 3 rows per sample leave twice as many residuals as parameters for the standard errors."""
+    return len(FREE) + (len(FRICTION) if friction else 0)
+
+
+def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_model: str = "lumped", *,
+             friction: bool = True) -> Identification:
+    """Identify the free masses (and friction) of ``mass_model`` from a joint motion and measured torques.
+
+    Args:
+        params: the nominal robot (geometry, g and the fixed masses are taken from it).
+        joints: N samples of the robot's motion (closure-consistent, e.g. from
+            :func:`~delta_pin.kinematics.joint_motion` or :func:`~delta_pin.identify.states.motion_from_motors`).
+        tau: (N, 3) measured motor torques [N·m].
+        friction: identify the six friction coefficients (else the robot's own are kept).
+
+    Raises:
+        InvalidParametersError: tau not a finite (N, 3) array, fewer samples than :func:`min_samples`, or a
+            regressor that cannot see every parameter (naming the parameters and what they would change).
+    """
+    check_mass_model(mass_model)
+    tau = check_batch(tau, "measured torques", samples=len(joints))[0]
+    need = min_samples(friction)
+    if len(joints) < need:
+        raise InvalidParametersError(
+            f"identification needs at least {need} samples (one per identified parameter: {', '.join(FREE)}"
+            f"{' and 6 friction coefficients' if friction else ''}), got {len(joints)}", "samples", len(joints))
+    family = mass_family(params, mass_model)
+    phi, offset = identification_regressor(family, joints, friction)
+    names = FREE + (FRICTION if friction else ())
+    k = len(names)
+    a = phi.reshape(-1, k)
+    y = (tau - offset).reshape(-1)
+    scale = np.linalg.norm(a, axis=0)
+    live = np.where(scale > 0.0, scale, 1.0)
+    rank, _ = column_rank(a)
+    if rank < k or np.any(scale == 0.0):
+        raise InvalidParametersError(
+            f"the data ({len(joints)} samples) cannot identify every parameter, the regressor has rank {rank} of {k}: "
+            f"it cannot see {_unseen(a / live, names, family, scale)}; record a motion that accelerates and moves "
+            "every motor both ways (delta-pin identify --excite writes one)", "data", len(joints))
+    lower = np.zeros(k)
+
+    def solve(rows: np.ndarray, target: np.ndarray) -> np.ndarray:
+        sol = scipy.optimize.lsq_linear(rows / live, target, bounds=(lower * live, np.full(k, np.inf)),
+                                        method="bvls", tol=1e-12)
+        return np.asarray(sol.x) / live
+
+    first = solve(a, y)
+    dof = max(a.shape[0] - k, 1)
+    resid = (y - a @ first).reshape(-1, 3)
+    sigma = np.sqrt(np.sum(resid**2, axis=0) / (dof / 3.0))
+    weight = 1.0 / np.maximum(sigma, 1e-9 * max(float(sigma.max()), 1e-300))
+    w_rows = np.tile(weight, len(joints))
+    aw, yw = a * w_rows[:, None], y * w_rows
+    values = solve(aw, yw)
+    rw = yw - aw @ values
+    s2 = float(rw @ rw) / dof
+    scaled = aw / np.linalg.norm(aw, axis=0)
+    cond = float(np.linalg.cond(scaled))
+    cov = np.linalg.pinv(aw.T @ aw) * s2
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    at_bound = values <= 1e-12 * live.max() / live
+    values = np.where(at_bound, 0.0, values)
+    rms = np.sqrt(np.mean(((y - a @ values).reshape(-1, 3)) ** 2, axis=0))
+    xi = values[:len(FREE)]
+    update: dict[str, object] = {name: float(v) for name, v in zip(FREE, xi, strict=True)}
+    if friction:
+        update["viscous_friction"] = tuple(float(v) for v in values[3:6])
+        update["coulomb_friction"] = tuple(float(v) for v in values[6:9])
+    identified = params.replace(**update)
+    base = delta_base_parameters(params)
+    moved = np.abs(base.combination @ family.D).max(axis=1)
+    rows = np.flatnonzero(moved > 1e-12 * moved.max())
+    base_values = base.values(family.standard(xi))[rows]
+    return Identification(params=identified, mass_model=mass_model, names=names, values=values, se=se,
+                          at_bound=at_bound, condition_number=cond, sigma=sigma, rms=rms, samples=len(joints),
+                          base=base, base_rows=rows, base_values=base_values, family=family)
