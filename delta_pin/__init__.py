@@ -48,6 +48,7 @@ from .errors import (
 from .export.mjcf import mjcf_text
 from .export.recording import RobotStates, states_from_motion, write_recording
 from .export.ros2 import write_package
+from .identify import ExcitationResult, FourierExcitation, Identification, identify, optimize_excitation
 from .kinematics import (
     JointMotion,
     elbow_positions,
@@ -93,7 +94,10 @@ __all__ = [
     "DesignProblem",
     "DesignResult",
     "DesignSpace",
+    "ExcitationResult",
     "FeedForward",
+    "FourierExcitation",
+    "Identification",
     "InfeasibleError",
     "InvalidParametersError",
     "JointMotion",
@@ -131,6 +135,7 @@ __all__ = [
     "fitted_growth_rate",
     "forward_kinematics",
     "friction_torques",
+    "identify",
     "in_effective_workspace",
     "inverse_agreement",
     "inverse_dynamics",
@@ -145,6 +150,7 @@ __all__ = [
     "motion_torques",
     "motor_angle_grid",
     "motor_velocity",
+    "optimize_excitation",
     "pareto_front",
     "passive_angles",
     "pick_place_path",

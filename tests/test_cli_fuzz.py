@@ -87,6 +87,22 @@ FIXTURES = {  # name → content (None: a directory, "FIFO": a named pipe); no o
     "DIR": None,
     "fifo": "FIFO",
 }
+
+
+def _identification_data() -> str:
+    """A small identification file (thesis trajectory 1 every 10 ms and its torques) for ``identify``."""
+    import numpy as np
+
+    from delta_pin.dynamics import torques
+    from delta_pin.trajectory import builtin_trajectory
+
+    traj = builtin_trajectory(1, dt=0.01)
+    table = np.column_stack([traj.t, traj.p, traj.v, traj.a, torques(traj.params, traj.joints)])
+    return "t,x,y,z,vx,vy,vz,ax,ay,az,tau1,tau2,tau3\n" + "".join(
+        ",".join(repr(float(v)) for v in row) + "\n" for row in table)
+
+
+FIXTURES["data.csv"] = _identification_data()  # identify's DATA
 OUTPUT_NAMES = ["out.csv", "out.png", "out.svg", "out.pdf", "out.npz", "out.html", "out.xml", "out.urdf",
                 "out.mjcf", "out.json", "out.mcap", "out.db3", "out.toml", "bag",
                 "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
@@ -191,6 +207,7 @@ VALID = {  # a valid invocation of each known subcommand within the fuzz's budge
     "design": ["design", "--trials", "1", "--json", "-o", "out.csv"],
     "ros-package": ["ros-package", "pkg"],
     "record": ["record", "--trajectory", "3", "--dt", "0.01", "-o", "out.mcap"],
+    "identify": ["identify", "data.csv", "-o", "out.toml", "--json"],
 }
 REFUSED_BY_THE_BUDGET = {"validate", "design"}
 """Valid invocations whose smallest run needs more than the fuzz's budget: fuzzed up to their refusal."""

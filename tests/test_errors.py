@@ -151,6 +151,12 @@ def scratch() -> Path:
     return _SCRATCH[-1]
 
 
+@cache
+def excitation():
+    return delta_pin.FourierExcitation.from_free(THESIS, 1.0, delta_pin.inverse_kinematics(THESIS, P0),
+                                                 np.full((3, 2), 0.05))
+
+
 def generalized():
     m = model()
     q, v, a = m.to_generalized(motion())
@@ -542,6 +548,20 @@ GROUPS = [
      ("cell_m",)),
     ("largest_cylinder cell_m", lambda x: delta_pin.largest_cylinder(THESIS, x), NOT_NUMBERS | NON_FINITE, IPE,
      ("cell_m",)),
+    # dynamic identification (issue 17)
+    ("identify tau", lambda x: delta_pin.identify(THESIS, motion(), x), NOT_POINTS | NON_FINITE_POINTS, IPE,
+     ("measured torques",)),
+    ("identify mass_model", lambda x: delta_pin.identify(THESIS, motion(), np.zeros((len(motion()), 3)), x),
+     NOT_NAMES, IPE, ("mass model",)),
+    ("identify min_speed", lambda x: delta_pin.identify(THESIS, motion(), np.zeros((len(motion()), 3)),
+                                                       min_speed=x), NOT_NUMBERS | NON_FINITE | {"negative": -1.0},
+     IPE, ("min_speed",)),
+    ("optimize_excitation period", lambda x: delta_pin.optimize_excitation(THESIS, period=x, iterations=0),
+     NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("period",)),
+    ("optimize_excitation harmonics", lambda x: delta_pin.optimize_excitation(THESIS, harmonics=x, iterations=0),
+     NOT_COUNTS | {"one": 1}, IPE, ("harmonics",)),
+    ("FourierExcitation evaluate t", lambda x: excitation().evaluate(x),
+     {"str": "abc", "None": None, "nan": [math.nan], "(2, 2)": np.zeros((2, 2)), "beyond": [1e3]}, IPE, ("t",)),
 ]
 MUJOCO_ROWS = [
     # MujocoDelta needs MuJoCo before it checks the mass model: without it the call is a MissingDependencyError.
@@ -595,7 +615,7 @@ def test_the_table_covers_every_public_callable():
         "MASS_MODELS", "METHODS", "__version__",  # constants
         "ClosedLoopForces", "Cycle", "PulseSchedule", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
         "UsableCylinder", "WorkspaceResult", "DesignResult", "ControlRun",
-        "WorkspaceCost",  # results the library builds
+        "WorkspaceCost", "ExcitationResult", "Identification",  # results the library builds
         "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",
         "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
         "actuated_joints", "closure_pairs",  # read the library's own URDF text

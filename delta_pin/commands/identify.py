@@ -54,6 +54,9 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("-o", "--output", type=Path, required=True, metavar="IDENTIFIED.toml",
                    help="the identified parameter file (.toml); with --excite the excitation (.csv)")
     p.add_argument("--no-friction", action="store_true", help="keep the robot's friction instead of identifying it")
+    p.add_argument("--min-speed", type=float, default=0.05, metavar="RAD_S",
+                   help="leave out samples where a motor turns slower [rad/s]: Coulomb friction is indeterminate "
+                        "near rest (default 0.05)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     ex = p.add_argument_group("excitation (--excite)")
     ex.add_argument("--excite", action="store_true", help="write an optimized excitation trajectory to -o (.csv)")
@@ -76,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         return _excite(args, budget)
     if args.data is None:
         raise UsageError("give DATA.csv to identify from, or --excite to write an excitation trajectory")
+    check_range("--min-speed", args.min_speed, 0.0, 1e3, unit="rad/s", low_open=False)
     data_path = input_file(args.data, "DATA")
     assert data_path is not None
     outputs = Outputs()
@@ -96,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
         raise InvalidParametersError(f"DATA {data_path} is not a UTF-8 text (CSV) file", "data", str(data_path)) \
             from None
     with outputs:
-        result = identify(params, data.joints, data.tau, args.mass_model, friction=friction)
+        result = identify(params, data.joints, data.tau, args.mass_model, friction=friction,
+                          min_speed=args.min_speed)
         text = _file_text(result, data_path, data.layout, data.differentiated)
         outputs.write(toml, lambda path: path.write_text(text, encoding="utf-8"))
     summary = {**result.summary(), "layout": data.layout, "differentiated": data.differentiated or None,

@@ -31,6 +31,7 @@ those the free fields move are reported with words, so that they can be set next
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import lru_cache
 
@@ -39,7 +40,7 @@ import scipy.optimize
 
 from ..description import check_mass_model
 from ..dynamics import delta_model
-from ..errors import InvalidParametersError, check_batch
+from ..errors import InvalidParametersError, as_real, check_batch
 from ..kinematics import JointMotion, joint_motion
 from ..limits import effective_mask
 from ..motion import take
@@ -256,8 +257,15 @@ def min_samples(friction: bool = True) -> int:
     return len(FREE) + (len(FRICTION) if friction else 0)
 
 
+MIN_SPEED = 0.05
+"""Default of ``min_speed`` [rad/s]: samples with a motor slower than this are left out of the fit. Near rest
+Coulomb friction is indeterminate (stiction holds any torque within ±c, where the model says c·sign 0 = 0):
+on the MuJoCo plant with 2 N·m of Coulomb friction, keeping them biases the friction and leaves 0.58 N·m of
+residual on a motor that reverses often; 0.05 rad/s drops about a quarter of an excitation's samples."""
+
+
 def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_model: str = "lumped", *,
-             friction: bool = True) -> Identification:
+             friction: bool = True, min_speed: float = MIN_SPEED) -> Identification:
     """Identify the free masses (and friction) of ``mass_model`` from a joint motion and measured torques.
 
     Args:
@@ -266,6 +274,7 @@ def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_mod
             :func:`~delta_pin.kinematics.joint_motion` or :func:`~delta_pin.identify.states.motion_from_motors`).
         tau: (N, 3) measured motor torques [N·m].
         friction: identify the six friction coefficients (else the robot's own are kept).
+        min_speed: samples where some motor turns slower [rad/s] are left out (see :data:`MIN_SPEED`).
 
     Raises:
         InvalidParametersError: tau not a finite (N, 3) array, fewer samples than :func:`min_samples`, or a
@@ -273,11 +282,23 @@ def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_mod
     """
     check_mass_model(mass_model)
     tau = check_batch(tau, "measured torques", samples=len(joints))[0]
+    min_speed = as_real(min_speed, "min_speed", "rad/s")
+    if not (math.isfinite(min_speed) and min_speed >= 0.0):
+        raise InvalidParametersError(f"min_speed must be a finite speed ≥ 0 rad/s, got {min_speed}", "min_speed",
+                                     min_speed)
     need = min_samples(friction)
     if len(joints) < need:
         raise InvalidParametersError(
             f"identification needs at least {need} samples (one per identified parameter: {', '.join(FREE)}"
             f"{' and 6 friction coefficients' if friction else ''}), got {len(joints)}", "samples", len(joints))
+    moving = np.all(np.abs(joints.theta_dot) >= min_speed, axis=1)
+    if np.count_nonzero(moving) < need:
+        raise InvalidParametersError(
+            f"only {np.count_nonzero(moving)} of the {len(joints)} samples have every motor turning at "
+            f"{min_speed:g} rad/s or faster (below it Coulomb friction is indeterminate) and identification needs "
+            f"at least {need}: a motion that stands still cannot show the arms' inertia or any friction; record "
+            "one that moves every motor (delta-pin identify --excite writes one)", "samples", len(joints))
+    joints, tau = take(joints, np.flatnonzero(moving)), tau[moving]
     family = mass_family(params, mass_model)
     phi, offset = identification_regressor(family, joints, friction)
     names = FREE + (FRICTION if friction else ())

@@ -32,7 +32,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike
 
 from ..cycle.motor import MotorParams
-from ..errors import DeltaPinError, InfeasibleError, InvalidParametersError, as_count, as_real
+from ..errors import DeltaPinError, InfeasibleError, InvalidParametersError, as_count, as_float_array, as_real
 from ..kinematics import JointMotion, inverse_kinematics
 from ..limits import effective_mask
 from ..motion import Segment, check_side
@@ -105,7 +105,9 @@ class FourierExcitation:
     def evaluate(self, t: ArrayLike, side: str = "right") -> JointMotion:
         """The joint motion at times t (N,) ⊂ [0, duration] [s] (smooth: ``side`` changes nothing)."""
         check_side(side)
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        t = np.atleast_1d(as_float_array(t, "t"))
+        if t.ndim != 1 or not np.all(np.isfinite(t)):
+            raise InvalidParametersError(f"t must be a 1-D array of finite times [s], got shape {t.shape}", "t", t)
         if t.size and (t.min() < 0.0 or t.max() > self.duration * (1 + 1e-12)):
             raise InvalidParametersError(f"times must lie in [0, {self.duration:g}] s, got {t.min():g} … {t.max():g}",
                                          "t", t)

@@ -1,0 +1,133 @@
+"""``delta-pin identify``: the excitation, the identification, the file every command accepts, bad inputs."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from conftest import THESIS
+
+from delta_pin import DeltaParams
+from delta_pin.cli import main
+from delta_pin.dynamics import torques
+from delta_pin.identify import model_torques
+from delta_pin.kinematics import joint_motion
+
+PLATFORM = "t,x,y,z,vx,vy,vz,ax,ay,az,tau1,tau2,tau3"
+
+
+def run(argv, capsys):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def read_csv(path):
+    with open(path, newline="") as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+@pytest.fixture(scope="module")
+def excitation(tmp_path_factory):
+    path = tmp_path_factory.mktemp("excite") / "excite.csv"
+    assert main(["identify", "--excite", "--iterations", "0", "--dt", "0.004", "-o", str(path)]) == 0
+    return path
+
+
+def test_identify_an_excitation_and_use_the_file_in_torques_and_cycle(excitation, tmp_path, capsys):
+    """The excitation's own CSV (the nominal model's torques) identifies the nominal masses back, and
+    IDENTIFIED.toml drives ``torques`` (whose torques equal the identified model's) and ``cycle``."""
+    out = tmp_path / "identified.toml"
+    code, text, err = run(["identify", excitation, "-o", out, "--json"], capsys)
+    assert code == 0, err
+    summary = json.loads(text)
+    values = {k: v["value"] for k, v in summary["parameters"].items()}
+    assert values["m1"] == pytest.approx(THESIS.m1, rel=1e-9) and values["mp"] == pytest.approx(THESIS.mp, rel=1e-9)
+    assert summary["condition_number"] > 1 and "arm 1's inertia about its shaft" in json.dumps(summary)
+    identified = DeltaParams.from_toml(out)
+    csv_out = tmp_path / "t1.csv"
+    code, _, err = run(["torques", "--trajectory", "1", "--methods", "pinocchio", "--dt", "0.01", "--params", out,
+                        "-o", csv_out], capsys)
+    assert code == 0, err
+    header, table = read_csv(csv_out)
+    joints = joint_motion(identified, table[:, 1:4], *_line_rates(identified, table[:, 0]))
+    expected = model_torques(identified, "lumped", joints)
+    assert np.abs(table[:, 7:10] - expected).max() <= 1e-9 * np.abs(expected).max()
+    code, _, err = run(["cycle", "--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6", "--points", "40",
+                        "--params", out, "-o", tmp_path / "c.csv"], capsys)
+    assert code == 0, err
+
+
+def _line_rates(params, t):
+    from delta_pin.trajectory import builtin_trajectory
+
+    traj = builtin_trajectory(1, params, dt=0.01)
+    assert np.allclose(traj.t, t)
+    return traj.v, traj.a
+
+
+def test_the_motor_layout_differentiated_identifies_too(excitation, tmp_path, capsys):
+    """The motor-angle columns alone (rates and accelerations differentiated, second-order central differences
+    at a 4 ms step): the three base parameters within 1 % (the differences' error is ~(ω·dt)²/6 of the
+    accelerations; the split of the platform-side mass between mp and the forearms is less certain)."""
+    header, table = read_csv(excitation)
+    keep = [header.index(c) for c in ("t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3")]
+    data = tmp_path / "motors.csv"
+    np.savetxt(data, table[:, keep], delimiter=",", header="t,theta1,theta2,theta3,tau1,tau2,tau3", comments="")
+    out = tmp_path / "m.toml"
+    code, text, err = run(["identify", data, "-o", out, "--json"], capsys)
+    assert code == 0, err
+    summary = json.loads(text)
+    assert summary["layout"] == "motors" and summary["differentiated"] == "rates and accelerations"
+    base = {b["name"]: b["value"] for b in summary["base_parameters"]}
+    assert base["platform.m"] == pytest.approx(THESIS.lumped_platform_mass, rel=1e-2)
+    assert base["arm1.Iyy"] == pytest.approx(THESIS.lumped_arm_inertia, rel=1e-2)
+    assert base["arm2.mcx"] == pytest.approx(THESIS.lumped_arm_gravity_moment / THESIS.g, rel=1e-2)
+
+
+def _write(path, header, rows):
+    path.write_text(header + "\n" + "\n".join(",".join(repr(float(v)) for v in row) for row in rows) + "\n")
+
+
+def _static_rows(n):
+    joints = joint_motion(THESIS, np.tile([0.05, 0.02, -0.6], (n, 1)))
+    tau = torques(THESIS, joints)
+    return np.column_stack([np.arange(n) * 1e-3, joints.p, joints.v, joints.a, tau])
+
+
+@pytest.mark.parametrize("case, rows, extra, fragment", [
+    ("static pose", _static_rows(30), ["--min-speed", "0"], "cannot see"),
+    ("static pose at rest", _static_rows(30), [], "at least 9"),
+    ("too few samples", _static_rows(5), [], "at least 9"),
+])
+def test_unexciting_or_short_data_exit_2_in_one_line(tmp_path, capsys, case, rows, extra, fragment):
+    data = tmp_path / "data.csv"
+    _write(data, PLATFORM, rows)
+    out = tmp_path / "id.toml"
+    code, _, err = run(["identify", data, "-o", out, *extra], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and fragment in err, err
+    assert not out.exists()
+
+
+def test_non_finite_missing_columns_and_bad_files_exit_2(tmp_path, capsys):
+    rows = _static_rows(12)
+    cases = {
+        "nan.csv": (PLATFORM, [*rows[:3], [*rows[3][:5], float("nan"), *rows[3][6:]], *rows[4:]], "not finite"),
+        "cols.csv": ("t,x,y,z,tau1,tau2,tau3", rows[:, [0, 1, 2, 3, 10, 11, 12]], "lacks columns"),
+    }
+    for name, (header, body, fragment) in cases.items():
+        data = tmp_path / name
+        _write(data, header, body)
+        code, _, err = run(["identify", data, "-o", tmp_path / "x.toml"], capsys)
+        assert code == 2 and len(err.strip().splitlines()) == 1 and fragment in err, err
+    (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00garbage")
+    code, _, err = run(["identify", tmp_path / "bin.csv", "-o", tmp_path / "x.toml"], capsys)
+    assert code == 2 and "UTF-8" in err
+    code, _, err = run(["identify", "-o", tmp_path / "x.toml"], capsys)
+    assert code == 2 and "--excite" in err
+    code, _, err = run(["identify", tmp_path / "nan.csv", "-o", tmp_path / "x.csv"], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.toml").exists() and not (tmp_path / "x.csv").exists()
