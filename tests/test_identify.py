@@ -8,10 +8,10 @@ Tolerances and their reasons:
 | base parameters reproduce W·π | 1e-10 of its peak | β from a least-squares solve of exact columns (observed 1e-13) |
 | noise-free identification | 1e-9 relative | exact data of a representable model: rounding only (observed 1e-14) |
 | written file's regressor = Φ·θ̂ + τ₀ | 1e-12 of the peak | the same numbers through TOML (repr floats) and Pinocchio |
-| MuJoCo plant, held out | 2 × the 0.2 N·m noise RMS per motor | the issue's bound; MuJoCo's soft closures add ~0.03 N·m |
+| MuJoCo plant, held out | 2 × the 0.2 N·m noise RMS per motor | the issue's bound; MuJoCo's soft closures: ~0.03 N·m |
 | MuJoCo plant's friction | 0.1 N·m·s/rad, 0.2 N·m | MuJoCo's dry friction is a soft constraint (observed 0.06, 0.02) |
 | ADAMS, held out | pooled RMS ≤ the best hand-built model's | the issue's criterion |
-| motor-state kinematics | 1e-9 m/s², rad/s² | Cramer solves of 3 × 3 systems, well conditioned here (observed 4e-14) |
+| motor-state kinematics | 1e-9 (SI) | 3 × 3 solves, well conditioned here (observed 4e-14) |
 """
 
 from __future__ import annotations

@@ -52,7 +52,7 @@ def test_identify_an_excitation_and_use_the_file_in_torques_and_cycle(excitation
     code, _, err = run(["torques", "--trajectory", "1", "--methods", "pinocchio", "--dt", "0.01", "--params", out,
                         "-o", csv_out], capsys)
     assert code == 0, err
-    header, table = read_csv(csv_out)
+    _, table = read_csv(csv_out)
     joints = joint_motion(identified, table[:, 1:4], *_line_rates(identified, table[:, 0]))
     expected = model_torques(identified, "lumped", joints)
     assert np.abs(table[:, 7:10] - expected).max() <= 1e-9 * np.abs(expected).max()
