@@ -240,6 +240,28 @@ def record_run(repeats: int) -> dict[str, float]:
     return {"record_t8_s": seconds, "record_samples_per_s": len(traj) / seconds}
 
 
+def identify_run(repeats: int) -> dict[str, float]:
+    """Identification: the closed-loop regressor per sample (a Python loop of computeJointTorqueRegressor,
+    projected), against the structured inverse dynamics per sample in the same run, and one identification
+    of thesis trajectories 1–4 at 1 ms (the models cached, as in a command's second call)."""
+    from delta_pin.identify import closed_loop_regressor, identify
+    from delta_pin.kinematics import JointMotion
+
+    params = DeltaParams()
+    model = delta_model(params, "lumped")
+    joints = builtin_trajectory(1, params, dt=1e-3).joints
+    n = len(joints)
+    parts = [builtin_trajectory(k, params, dt=1e-3).joints for k in (1, 2, 3, 4)]
+    data = JointMotion(*[np.concatenate([getattr(j, f) for j in parts]) for f in ("p", "v", "a", "q", "qd", "qdd")])
+    tau = torques(params, data, "pinocchio")
+    identify(params, data, tau)  # builds and caches the models and the base parameters
+    regressor_us = median_time(lambda: closed_loop_regressor(model, joints), repeats) / n * 1e6
+    id_us = median_time(lambda: torques(params, joints, "pinocchio"), repeats) / n * 1e6
+    return {"identify_regressor_us": regressor_us, "identify_regressor_vs_id": regressor_us / id_us,
+            "identify_fit_s": median_time(lambda: identify(params, data, tau), repeats),
+            "identify_fit_samples": float(len(data))}
+
+
 def measure(repeats: int) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -278,7 +300,7 @@ def measure(repeats: int) -> dict[str, float]:
 
     groups = [("workspace", workspace), ("cycle", lambda: cycle_run(repeats)), ("design", lambda: design_run(repeats)),
               ("record", lambda: record_run(repeats)), ("mujoco", lambda: mujoco_run(repeats)),
-              ("control", lambda: control_run(repeats))]
+              ("control", lambda: control_run(repeats)), ("identify", lambda: identify_run(repeats))]
     # a run takes minutes: a progress bar on stderr (only on a terminal), one step per group
     with tqdm(total=len(groups), desc="bench", unit="group", file=sys.stderr, disable=not sys.stderr.isatty(),
               leave=False) as bar:
@@ -445,6 +467,10 @@ def table(r: dict[str, float]) -> str:
          f"{r['control_step_pd_feedforward_us']:.1f} µs", ""),
         ("control: loop per tick, 1e-4 s plant step", f"{r['control_tick_us']:.0f} µs/tick",
          f"10 mj_steps + a controller; {r['control_tick_coarse_us']:.0f} µs at the validation's 1e-3 s"),
+        ("identify: closed-loop regressor", f"{r['identify_regressor_us']:.1f} µs/sample",
+         f"{r['identify_regressor_vs_id']:.1f}× the structured inverse dynamics"),
+        ("identify: one fit, thesis trajectories 1–4", f"{r['identify_fit_s']:.3f} s",
+         f"{r['identify_fit_samples']:.0f} samples, 9 parameters"),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]

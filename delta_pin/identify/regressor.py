@@ -75,12 +75,12 @@ def _columns(model: DeltaModel) -> np.ndarray:
 def open_chain_regressor(model: DeltaModel, joints: JointMotion) -> np.ndarray:
     """Y with ``rnea(q, v, a) = Y·π`` for every sample, (N, nv, 100) [:data:`STANDARD` columns]."""
     q, v, a = model.to_generalized(joints)
-    cols = _columns(model)
-    out = np.empty((len(joints), model.model.nv, cols.size))
+    nv = model.model.nv
+    full = np.empty((len(joints), nv, 10 * (model.model.njoints - 1)))
     data = model.data
     for k in range(len(joints)):  # Pinocchio has no batched regressor; one C++ call per sample
-        out[k] = pin.computeJointTorqueRegressor(model.model, data, q[k], v[k], a[k])[:, cols]
-    return out
+        full[k] = pin.computeJointTorqueRegressor(model.model, data, q[k], v[k], a[k])
+    return full[:, :, _columns(model)]
 
 
 def velocity_map(model: DeltaModel, joints: JointMotion) -> tuple[np.ndarray, np.ndarray]:
@@ -107,10 +107,9 @@ def project(model: DeltaModel, joints: JointMotion, open_chain: np.ndarray) -> n
         SingularConfigurationError: see :func:`~delta_pin.kinematics.joint_motion` (a serial singularity).
     """
     big_q, m = velocity_map(model, joints)
-    cart = np.einsum("nvj,nv...->nj...", big_q, open_chain)  # Qᵀb: the force on the platform [N]
-    shape = cart.shape
-    flat = cart.reshape(shape[0], 3, -1)
-    return np.linalg.solve(np.transpose(m, (0, 2, 1)), flat).reshape(shape)
+    n, nv = open_chain.shape[:2]
+    cart = np.transpose(big_q, (0, 2, 1)) @ open_chain.reshape(n, nv, -1)  # Qᵀb: the force on the platform [N]
+    return np.linalg.solve(np.transpose(m, (0, 2, 1)), cart).reshape((n, 3, *open_chain.shape[2:]))
 
 
 def closed_loop_regressor(model: DeltaModel, joints: JointMotion) -> np.ndarray:
