@@ -286,6 +286,17 @@ class Sandbox:
                                                      0 if is_dir else info.st_mtime_ns)
         return out
 
+    def replaced(self, argv: list[str], changed: set[str]) -> set[str]:
+        """The changed fixtures ``argv`` names as ``-o``/``--output``; they are restored, content and time."""
+        named = {argv[i + 1] for i, token in enumerate(argv[:-1]) if token in ("-o", "--output")}
+        named |= {token.split("=", 1)[1] for token in argv if token.startswith("--output=")}
+        restored = {k for k in changed if k in named and isinstance(FIXTURES.get(k), str) and k != "fifo"}
+        for rel in restored:
+            path = self.root / rel
+            path.write_bytes(str(FIXTURES[rel]).encode("utf-8", "surrogateescape"))
+            os.utime(path, ns=(self.fixtures[rel][2], self.fixtures[rel][2]))
+        return restored
+
     def clean(self) -> None:
         for rel in sorted(set(self.snapshot()) - set(self.fixtures), key=len, reverse=True):
             path = self.root / rel
@@ -323,6 +334,8 @@ class Sandbox:
             assert "Traceback" not in result.err, f"{argv}: {result.err}"
             assert "numerical failure" not in result.err, f"{argv}: the safety net fired: {result.err}"
             changed = {k for k in self.fixtures if after.get(k) != self.fixtures[k]}
+            if result.code == 0:  # a successful run may replace a fixture it was told to write (-o robot.toml)
+                changed -= self.replaced(argv, changed)
             assert not changed, f"{argv} changed or removed {changed}"
             created = set(after) - set(self.fixtures)
             if result.code == 2:
