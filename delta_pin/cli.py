@@ -34,6 +34,7 @@ from .commands import (
     cycle,
     design,
     fk,
+    identify,
     ik,
     mjcf,
     record,
@@ -66,7 +67,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record,
-               ik, fk, calibrate)
+               ik, fk, calibrate, identify)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 

@@ -87,6 +87,22 @@ FIXTURES = {  # name → content (None: a directory, "FIFO": a named pipe); no o
     "DIR": None,
     "fifo": "FIFO",
 }
+
+
+def _identification_data() -> str:
+    """A small identification file (thesis trajectory 1 every 10 ms and its torques) for ``identify``."""
+    import numpy as np
+
+    from delta_pin.dynamics import torques
+    from delta_pin.trajectory import builtin_trajectory
+
+    traj = builtin_trajectory(1, dt=0.01)
+    table = np.column_stack([traj.t, traj.p, traj.v, traj.a, torques(traj.params, traj.joints)])
+    return "t,x,y,z,vx,vy,vz,ax,ay,az,tau1,tau2,tau3\n" + "".join(
+        ",".join(repr(float(v)) for v in row) + "\n" for row in table)
+
+
+FIXTURES["data.csv"] = _identification_data()  # identify's DATA
 OUTPUT_NAMES = ["out.csv", "out.png", "out.svg", "out.pdf", "out.npz", "out.html", "out.xml", "out.urdf",
                 "out.mjcf", "out.json", "out.mcap", "out.db3", "out.toml", "bag",
                 "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
@@ -194,6 +210,7 @@ VALID = {  # a valid invocation of each known subcommand within the fuzz's budge
     "ik": ["ik", "0.1", "0", "-0.6", "--json"],
     "fk": ["fk", "0.2", "0.3", "0.4", "--json"],
     "calibrate": ["calibrate", "--plan", "8", "--candidates", "200", "-o", "out.csv", "--json"],
+    "identify": ["identify", "data.csv", "-o", "out.toml", "--json"],
 }
 REFUSED_BY_THE_BUDGET = {"validate", "design"}
 """Valid invocations whose smallest run needs more than the fuzz's budget: fuzzed up to their refusal."""
@@ -272,6 +289,17 @@ class Sandbox:
                                                      0 if is_dir else info.st_mtime_ns)
         return out
 
+    def replaced(self, argv: list[str], changed: set[str]) -> set[str]:
+        """The changed fixtures ``argv`` names as ``-o``/``--output``; they are restored, content and time."""
+        named = {argv[i + 1] for i, token in enumerate(argv[:-1]) if token in ("-o", "--output")}
+        named |= {token.split("=", 1)[1] for token in argv if token.startswith("--output=")}
+        restored = {k for k in changed if k in named and isinstance(FIXTURES.get(k), str) and k != "fifo"}
+        for rel in restored:
+            path = self.root / rel
+            path.write_bytes(str(FIXTURES[rel]).encode("utf-8", "surrogateescape"))
+            os.utime(path, ns=(self.fixtures[rel][2], self.fixtures[rel][2]))
+        return restored
+
     def clean(self) -> None:
         for rel in sorted(set(self.snapshot()) - set(self.fixtures), key=len, reverse=True):
             path = self.root / rel
@@ -309,6 +337,8 @@ class Sandbox:
             assert "Traceback" not in result.err, f"{argv}: {result.err}"
             assert "numerical failure" not in result.err, f"{argv}: the safety net fired: {result.err}"
             changed = {k for k in self.fixtures if after.get(k) != self.fixtures[k]}
+            if result.code == 0:  # a successful run may replace a fixture it was told to write (-o robot.toml)
+                changed -= self.replaced(argv, changed)
             assert not changed, f"{argv} changed or removed {changed}"
             created = set(after) - set(self.fixtures)
             if result.code == 2:

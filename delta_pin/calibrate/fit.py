@@ -24,11 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import least_squares
 
 from ..errors import (
     ConvergenceError,
     InvalidParametersError,
-    MissingDependencyError,
     UnreachableError,
     as_real,
     format_point,
@@ -39,7 +39,6 @@ from .legs import column_scales, parameter_vector, with_parameter_vector
 from .measurements import Measurements
 from .model import N_PARAMS, identification_jacobian, parameter_names, platform_positions
 from .plan import scaled_jacobian, workspace_poses
-from .residual import INSTALL
 
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 """SciPy's losses ``least_squares`` accepts."""
@@ -146,12 +145,7 @@ def calibrate_kinematics(nominal: DeltaParams, data: Measurements, *, loss: str 
             parameter unseen (naming it).
         UnreachableError: a pose's encoder angles do not close the nominal robot's loops.
         ConvergenceError: the fit did not converge or ended at parameters that are not a robot.
-        MissingDependencyError: SciPy is not installed (the ``calibration`` extra).
     """
-    try:
-        from scipy.optimize import least_squares
-    except ImportError:
-        raise MissingDependencyError(f"the calibration needs SciPy: {INSTALL}", "scipy", INSTALL) from None
     if not isinstance(loss, str) or loss not in LOSSES:
         raise InvalidParametersError(f"loss must be one of {', '.join(LOSSES)}, got {loss!r}", "loss", loss)
     f_scale, outlier_k = as_real(f_scale, "f_scale"), as_real(outlier_k, "outlier_k")
