@@ -30,6 +30,8 @@ from .cycle import (
     plan_cycle,
     pulse_schedule,
 )
+from .cycle.jerk import jerk_limited_time
+from .cycle.jerklaw import JerkLaw
 from .cycle.timing import time_optimal
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
@@ -95,6 +97,7 @@ __all__ = [
     "FeedForward",
     "InfeasibleError",
     "InvalidParametersError",
+    "JerkLaw",
     "JointMotion",
     "LSPBProfile",
     "MeshcatServer",
@@ -133,6 +136,7 @@ __all__ = [
     "inverse_dynamics",
     "inverse_kinematics",
     "jacobians",
+    "jerk_limited_time",
     "joint_motion",
     "largest_box",
     "largest_cylinder",

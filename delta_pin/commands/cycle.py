@@ -48,6 +48,14 @@ PLAN_SAMPLES_PER_POINT = 60
 PLAN_BYTES_PER_POINT = 5_000
 """Memory per grid point of a leg [bytes] (the timing's coefficients and per-step lists; measured 3.2 KB)."""
 
+RATE_SAMPLES_PER_POINT = 400
+"""Kinematic and inverse-dynamics samples the rate-limited solve adds per grid point of a leg (the derivatives
+along s, and per margin round the check's 13 instants × 3 of every interval; up to about 8 rounds)."""
+
+RATE_BYTES_PER_POINT = 60_000
+"""Memory of the rate-limited solve per grid point of one leg [bytes] (CasADi's expressions and IPOPT's sparse
+factorization; measured about 30 KB)."""
+
 SAMPLE_BYTES = 1_500
 """Memory per sample of the CSV [bytes]: its 22 columns, the joint motion and torques it is computed from."""
 
@@ -103,6 +111,10 @@ def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, requ
                         "(minimum-time objective; needs --payload)")
     p.add_argument("--max-payload-accel", type=float, metavar="M/S2",
                    help="platform acceleration cap [m/s²] on the legs that carry the payload (minimum-time objective)")
+    p.add_argument("--max-jerk", type=float, metavar="M/S3",
+                   help="platform jerk limit |d³p/dt³| [m/s³] (minimum-time objective; needs the timing extra: CasADi)")
+    p.add_argument("--max-torque-rate", type=float, metavar="NM/S",
+                   help="limit on each motor's |dτ/dt| at the arm [N·m/s] (minimum-time objective; the timing extra)")
     p.add_argument("--points", type=int, default=1000, metavar="N",
                    help=f"grid points per leg of the minimum-time timing, at least {POINTS_RANGE[0]} (default 1000)")
     p.add_argument("--energy-points", type=int, default=None, metavar="N",
@@ -196,7 +208,10 @@ def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> Cy
     check_range("--payload", args.payload, 0.0, 1e4, unit="kg", low_open=False)
     check_range("--max-grip-force", args.max_grip_force, 0.0, 1e6, unit="N")
     check_range("--max-payload-accel", args.max_payload_accel, 0.0, 1e5, unit="m/s²")
-    for flag, value in (("--max-grip-force", args.max_grip_force), ("--max-payload-accel", args.max_payload_accel)):
+    check_range("--max-jerk", args.max_jerk, 0.0, 1e9, unit="m/s³")
+    check_range("--max-torque-rate", args.max_torque_rate, 0.0, 1e9, unit="N·m/s")
+    for flag, value in (("--max-grip-force", args.max_grip_force), ("--max-payload-accel", args.max_payload_accel),
+                        ("--max-jerk", args.max_jerk), ("--max-torque-rate", args.max_torque_rate)):
         if value is not None and objective != "time":
             raise UsageError(f"{flag} applies only to --objective time")
     if args.max_grip_force is not None and args.payload == 0.0:
@@ -209,7 +224,8 @@ def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> Cy
     motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.packaged(default_motor)
     task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
                      max_speed=args.max_speed, max_accel=args.max_accel, max_grip_force=args.max_grip_force,
-                     max_payload_accel=args.max_payload_accel)
+                     max_payload_accel=args.max_payload_accel, max_jerk=args.max_jerk,
+                     max_torque_rate=args.max_torque_rate)
     energy_points = DEFAULT_ENERGY_POINTS if args.energy_points is None else args.energy_points
     options = SolverOptions(n_points=args.points, n_energy=energy_points, mass_model=args.mass_model)
     return CycleInputs(params, motor, task, options, objective, kappa, args.cycle_time)
@@ -223,8 +239,10 @@ def check_planning_budget(budget: Budget, inputs: CycleInputs, pareto: bool = Fa
     front_solves = legs * len(DEFAULT_KAPPAS) if pareto else 0
     points = legs * n + (legs * n_energy if inputs.objective != "time" else 0)
     points += front_solves * n_energy + (legs * n if front_solves else 0)
+    rated = inputs.task.max_jerk is not None or inputs.task.max_torque_rate is not None
     budget.check(f"planning the cycle ({legs} legs of {n} points)",
-                 samples=points * PLAN_SAMPLES_PER_POINT, memory_bytes=points * PLAN_BYTES_PER_POINT + BASE_BYTES,
+                 samples=points * PLAN_SAMPLES_PER_POINT + (legs * n * RATE_SAMPLES_PER_POINT if rated else 0),
+                 memory_bytes=points * PLAN_BYTES_PER_POINT + BASE_BYTES + (n * RATE_BYTES_PER_POINT if rated else 0),
                  advice="fewer --points")
 
 

@@ -6,6 +6,8 @@
 * :mod:`.limits` — the envelope at the arms and platform caps;
 * :mod:`.timelaw` — time laws on an arc-length grid;
 * :mod:`.timing` — minimum-time timing (exact forward/backward phase-plane passes);
+* :mod:`.jerk`, :mod:`.jerklaw` — jerk- and torque-rate-limited minimum time (collocation, CasADi + IPOPT)
+  and its law (s̈ piecewise linear in time);
 * :mod:`.energy` — the time–energy trade-off J_κ = ∫(κ + (1 − κ)u²) dt (tridiagonal barrier method);
 * :mod:`.plan` — the cycle pick → place → pick, objectives, Pareto front, metrics;
 * :mod:`.lspb` — the thesis-style LSPB timing of the corner path (the baseline);
@@ -15,6 +17,8 @@
 
 from .coefficients import PathDynamics, path_dynamics
 from .energy import kappa_timing, weighted_timing
+from .jerk import JerkLimited, jerk_limited_time
+from .jerklaw import JerkLaw
 from .limits import Limits
 from .motor import MotorMetrics, MotorParams, motor_metrics
 from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
@@ -26,6 +30,8 @@ from .timing import MinimumTime, minimum_time, time_optimal
 __all__ = [
     "Cycle",
     "CycleTask",
+    "JerkLaw",
+    "JerkLimited",
     "Leg",
     "Limits",
     "MinimumTime",
@@ -40,6 +46,7 @@ __all__ = [
     "TimeLaw",
     "check_in_workspace",
     "corner_path",
+    "jerk_limited_time",
     "kappa_timing",
     "minimum_time",
     "motor_metrics",

@@ -55,6 +55,8 @@ from ..motion import Segment, assemble, check_side, uniform_times
 from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
+from .jerk import check_rate_limit, jerk_limited_time, rate_report
+from .jerklaw import JerkLaw
 from .limits import DEFAULT_MARGIN, Limits
 from .motor import MotorMetrics, MotorParams, StepLoss, motor_metrics, step_loss
 from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
@@ -86,7 +88,7 @@ class Leg:
     path: PlanarPath
     params: DeltaParams
     load_kg: float
-    law: TimeLaw
+    law: TimeLaw | JerkLaw
 
     @property
     def duration(self) -> float:
@@ -140,6 +142,8 @@ class Cycle:
         minimum_time: the minimum cycle time of this task, robot and motor [s] (every objective's plan
             times the legs fastest first), or None where unknown.
         max_grip_force, max_payload_accel: the task's limits on the loaded legs [N, m/s²], or None.
+        max_jerk, max_torque_rate: the task's rate limits [m/s³, N·m/s], or None; bang_bang: with a rate
+            limit, the minimum-time cycle without it (the jerk-limited plan's warm start), else None.
     """
 
     legs: tuple[Leg, ...]
@@ -153,6 +157,9 @@ class Cycle:
     minimum_time: float | None = None
     max_grip_force: float | None = None
     max_payload_accel: float | None = None
+    max_jerk: float | None = None
+    max_torque_rate: float | None = None
+    bang_bang: Cycle | None = None
 
     @property
     def cycle_time(self) -> float:
@@ -333,7 +340,16 @@ class Cycle:
             "max_grip_force_N": self.max_grip_force,
             "max_payload_accel_m_s2": self.max_payload_accel,
             "peak_grip_force_N": float(self.grip_force.max()),
+            **self.rate_summary(),
         }
+
+    def rate_summary(self) -> dict:
+        """The rate keys of :meth:`summary`: the achieved ``max_jerk_m_s3`` and ``max_torque_rate_Nm_s`` (3) with
+        the jumps at the switches (:func:`~delta_pin.cycle.jerk.rate_report`), the limits asked for
+        (``limit_max_jerk_m_s3``, ``limit_max_torque_rate_Nm_s``) and, with one, the bang-bang cycle time."""
+        return {**rate_report(self.legs, self.mass_model), "limit_max_jerk_m_s3": self.max_jerk,
+                "limit_max_torque_rate_Nm_s": self.max_torque_rate,
+                "bang_bang_cycle_time_s": None if self.bang_bang is None else self.bang_bang.cycle_time}
 
 
 # ---------------------------------------------------------------------------- planning
@@ -363,6 +379,8 @@ class CycleTask:
         max_grip_force: the gripper's holding force [N] > 0, or None: on the legs that carry the payload,
             payload·|a − g| ≤ it (the product's inertial load plus its weight; suction cups, fragile products).
         max_payload_accel: platform acceleration cap [m/s²] > 0 on the legs that carry the payload, or None.
+        max_jerk: platform jerk limit |d³p/dt³| ≤ J [m/s³] > 0 on every leg, or None; max_torque_rate: limit on
+            each motor's |dτ/dt| at the arm [N·m/s] > 0, or None (minimum time, :mod:`delta_pin.cycle.jerk`).
 
     Raises:
         InvalidParametersError: a point not a finite (3,) point, pick = place or the same horizontal
@@ -380,8 +398,13 @@ class CycleTask:
     max_accel: float | None = None
     max_grip_force: float | None = None
     max_payload_accel: float | None = None
+    max_jerk: float | None = None
+    max_torque_rate: float | None = None
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "max_jerk", check_rate_limit("max_jerk", self.max_jerk, "m/s³"))
+        object.__setattr__(self, "max_torque_rate", check_rate_limit("max_torque_rate", self.max_torque_rate,
+                                                                     "N·m/s"))
         for name in ("pick", "place"):
             object.__setattr__(self, name, tuple(float(v) for v in check_point(getattr(self, name), name)))
         payload = _real("payload", self.payload)
@@ -528,7 +551,7 @@ class _Setup:
         return [path_dynamics(prm, p, _energy_grid(p, res.law, n), mass_model=mass_model)
                 for _, p, prm, _, res in self.legs]
 
-    def cycle(self, motor: MotorParams, laws: Sequence[TimeLaw], objective: str, kappa: float | None = None,
+    def cycle(self, motor: MotorParams, laws: Sequence[TimeLaw | JerkLaw], objective: str, kappa: float | None = None,
               weight: float | None = None) -> Cycle:
         legs = tuple(Leg(n, p, prm, load, law) for (n, p, prm, load, _), law in zip(self.legs, laws, strict=True))
         return Cycle(legs, motor, self.limits, self.task.path_kind, objective, kappa, weight,
@@ -614,7 +637,8 @@ def loaded_limits(limits: Limits, task: CycleTask, gravity: float) -> Limits:
 
 def _check_second_order(task: CycleTask, objective: str) -> None:
     """The gripper limits are folded into the minimum-time solver only: refuse them with other objectives."""
-    for name, value in (("max_grip_force", task.max_grip_force), ("max_payload_accel", task.max_payload_accel)):
+    for name, value in (("max_grip_force", task.max_grip_force), ("max_payload_accel", task.max_payload_accel),
+                        ("max_jerk", task.max_jerk), ("max_torque_rate", task.max_torque_rate)):
         if value is not None and objective != "time":
             raise InvalidParametersError(f"{name} applies to the minimum-time objective only, not {objective!r}",
                                          name, value)
@@ -666,7 +690,17 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
     counter = _Counter(progress, legs * (1 if fastest else 2))
     setup = _setup(params, motor, task, options, counter)
     if fastest:
-        return setup.cycle(motor, setup.minimum_time_laws(), objective, 1.0 if objective == "kappa" else None)
+        cycle = setup.cycle(motor, setup.minimum_time_laws(), objective, 1.0 if objective == "kappa" else None)
+        if task.max_jerk is None and task.max_torque_rate is None:
+            return cycle
+        counter.expect(len(setup.legs))
+        rated = []
+        for *_, res in setup.legs:
+            rated.append(jerk_limited_time(res, max_jerk=task.max_jerk, max_torque_rate=task.max_torque_rate).law)
+            counter.step()
+        return dataclasses.replace(cycle, legs=tuple(dataclasses.replace(leg, law=law)
+                                                     for leg, law in zip(cycle.legs, rated, strict=True)),
+                                   max_jerk=task.max_jerk, max_torque_rate=task.max_torque_rate, bang_bang=cycle)
     if cycle_time is not None and cycle_time < setup.minimum_time * (1.0 - 1e-9):
         raise InfeasibleError(
             f"cycle time {cycle_time:.6g} s is shorter than the minimum {setup.minimum_time:.6g} s of this cycle "

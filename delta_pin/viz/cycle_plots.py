@@ -114,7 +114,12 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
         corner: optional corner :class:`~delta_pin.cycle.path.PlanarPath` drawn for comparison.
     """
     plt = _pyplot()
-    fig, axes = plt.subplots(2, 2, figsize=(12, 9))
+    rated = cycle.bang_bang is not None  # a rate-limited plan: a third row against its bang-bang plan
+    fig, axes = plt.subplots(3 if rated else 2, 2, figsize=(12, 13.5 if rated else 9))
+    if rated:
+        from .rate_plots import draw_rates
+
+        draw_rates(axes[2, 0], axes[2, 1], cycle)
     q = cycle.quadrature
     leg0 = cycle.legs[0].path
     e, o = np.asarray(leg0.direction), np.asarray(leg0.origin)

@@ -1,0 +1,553 @@
+"""Jerk- and torque-rate-limited minimum time along a fixed path: direct collocation solved by IPOPT.
+
+The problem
+-----------
+The minimum-time problem of :mod:`delta_pin.cycle.timing` (the torque–speed envelope, the platform
+caps, the grip limit) plus, at every instant,
+
+    |d³p/dt³| = |p‴·ṡ³ + 3p″·ṡ·s̈ + p′·s⃛| ≤ J                           (platform jerk, the norm)
+    |dτ_k/dt| = |a′_k·ṡ·s̈ + a_k·s⃛ + b′_k·ṡ³ + 2b_k·ṡ·s̈ + c′_k·ṡ| ≤ R      (each motor, at the arm)
+
+(τ = a·s̈ + b·ṡ² + c, :mod:`delta_pin.cycle.coefficients`; primes are d/ds). These are third-order
+path constraints: s⃛ enters, so the phase plane (ṡ², s̈) no longer holds the state and the exact
+forward/backward passes do not apply. Third-order extensions of the passes exist but are fragile
+(the admissible s̈ at a point depends on the whole past); instead the problem is transcribed on the
+bang-bang solution's grid and solved as one sparse nonlinear program with CasADi and IPOPT (optional
+extra ``timing``: ``pip install "delta_pin[timing]"``).
+
+Transcription
+-------------
+On the grid s_0 … s_{N−1} the law is a :class:`~delta_pin.cycle.jerklaw.JerkLaw`: constant s⃛ on each
+interval (s̈ linear in time), ṡ and s̈ continuous, rest with s̈ = 0 at both ends. The variables are ṡ_i
+and s̈_i at the inner grid points and the interval durations Δt_i; the knot equations
+``h_i = ṡ_iΔt_i + Δt_i²(2s̈_i + s̈_{i+1})/6`` and ``ṡ_{i+1} = ṡ_i + Δt_i(s̈_i + s̈_{i+1})/2`` hold exactly
+for that law, and the cost is ΣΔt_i. Every constraint is imposed at every grid point, the third-order
+ones with the jerk of the interval on each side. The envelope |τ_k| ≤ T_k·f(|θ′_k|ṡ/Ω_k) is smooth
+in ṡ for the line and for a concave catalogue curve (the minimum of its pieces' lines, one smooth
+constraint per piece); a non-concave curve (a stepper's 1/speed fall) enters as CasADi's piecewise
+linear function. p‴ and a′, b′, c′ are central differences along s of p″ and of the inverse-dynamics
+coefficients (step :data:`FD_STEP`).
+
+Between grid points the constraints are not imposed; as in :func:`~delta_pin.cycle.timing.minimum_time`
+the result is checked at :data:`CHECK_FRACTIONS` of every interval — torques by inverse dynamics, the
+jerk and torque rate as time differences of the resampled platform acceleration and torques
+(independent of the formulas above) — and where a sample uses more than 1 − δ/2 of a limit both ends
+of its interval get a larger margin and the program is solved again from the last solution.
+
+Warm start: the bang-bang law (:func:`~delta_pin.cycle.timing.time_optimal`, solved anyway: its time
+is the lower bound reported next to the jerk-limited one), its knot accelerations averaged across the
+jumps and slowed down uniformly when a limit's own lower bound on the time (:func:`time_floor`)
+exceeds it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from types import ModuleType
+from typing import Any, Protocol
+
+import numpy as np
+
+from ..dynamics import lagrange
+from ..dynamics.dispatch import torques
+from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, MissingDependencyError, as_real
+from ..kinematics import inverse_kinematics, joint_motion, motor_velocity
+from ..params import DeltaParams
+from .coefficients import PathDynamics
+from .jerklaw import JerkLaw
+from .limits import Limits
+from .path import PlanarPath
+from .timelaw import TimeLaw
+from .timing import MinimumTime
+
+#: The command that installs the solver.
+INSTALL = 'pip install "delta_pin[timing]"'
+
+#: Step of the central differences along s for p‴ and a′, b′, c′ [m]: their truncation error is
+#: O(FD_STEP²·|f‴|) ≈ 1e-12 relative, their rounding error ε·|f|/FD_STEP ≈ 1e-10 relative.
+FD_STEP = 1e-6
+
+#: Instants of every interval (fractions of its duration, both ends included) where the result is
+#: checked: twelve, more than the ten per interval of the resampling a test applies.
+CHECK_FRACTIONS = np.linspace(0.0, 1.0, 13)
+
+#: Time step of the differences in time that measure the resampled jerk and torque rate, relative to
+#: the interval's duration (second order; truncation ≈ 1e-6·|f‴|·Δt², rounding ≈ 1e-16·|f|/(1e-3·Δt)).
+RATE_FD_FRACTION = 1e-3
+
+#: Jumps at the grid points below which :func:`rate_report` calls the rates bounded [m/s², N·m].
+JUMP_TOL_M_S2, JUMP_TOL_NM = 1e-6, 1e-6
+
+#: Most solves of the margin check.
+MAX_ROUNDS = 8
+
+#: Longest leg a rate limit may ask for [s]: a limit whose own lower bound on a leg's time exceeds it
+#: is refused as too tight to finish (:func:`time_floor`).
+MAX_LEG_TIME = 60.0
+
+#: IPOPT's settings: tolerances on the scaled problem (constraints are relative to their limits).
+IPOPT_OPTIONS: dict[str, Any] = {"tol": 1e-9, "constr_viol_tol": 1e-10, "acceptable_tol": 1e-7,
+                                 "max_iter": 3000, "print_level": 0, "sb": "yes", "mu_strategy": "monotone"}
+# monotone μ: from the slowed-down feasible start it took 105 + 61 iterations on a 200-point leg where the
+# adaptive strategy took 185 + 23 and twice the time (measured)
+
+
+def require_casadi() -> ModuleType:
+    """CasADi, or :class:`MissingDependencyError` with the pip command."""
+    try:
+        import casadi
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"jerk- and torque-rate-limited timing needs CasADi ({exc.msg}); install it with: {INSTALL}",
+            "casadi", INSTALL) from None
+    return casadi
+
+
+def check_rate_limit(name: str, value: float | None, unit: str) -> float | None:
+    """A rate limit as a float > 0 (finite), or None; else InvalidParametersError naming it."""
+    if value is None:
+        return None
+    if isinstance(value, bool):
+        raise InvalidParametersError(f"{name} must be a number, got {value!r}", name, value)
+    v = as_real(value, name, unit)
+    if not (math.isfinite(v) and v > 0.0):
+        raise InvalidParametersError(f"{name} must be finite and > 0 {unit}, got {v}", name, v)
+    return v
+
+
+# ---------------------------------------------------------------------------- path data
+def _coefficients(params: DeltaParams, path: PlanarPath, s: np.ndarray, mass_model: str, method: str
+                  ) -> tuple[np.ndarray, ...]:
+    """p, p′, p″ (N, 3) and a, b, c (N, 3) of ``path`` at arc lengths s (N,) [m] (as :func:`path_dynamics`)."""
+    p, dp, ddp = path.evaluate(s)
+    zero = np.zeros_like(p)
+    c = torques(params, joint_motion(params, p, zero, zero), method, mass_model)
+    a = torques(params, joint_motion(params, p, zero, dp), method, mass_model) - c
+    b = torques(params, joint_motion(params, p, dp, ddp), method, mass_model) - c
+    return p, dp, ddp, a, b, c
+
+
+@dataclass(frozen=True)
+class RateData:
+    """The derivatives along s the third-order constraints need, at the grid of ``dyn`` (N, 3) each:
+    p‴ [1/m²], a′ [N·s²/m], b′ [N·s²/m²·m⁻¹·m], c′ [N·m/m]."""
+
+    dddp: np.ndarray
+    da: np.ndarray
+    db: np.ndarray
+    dc: np.ndarray
+
+
+def rate_data(dyn: PathDynamics) -> RateData:
+    """Central differences (:data:`FD_STEP`; one-sided at the path's ends) of p″, a, b, c along s."""
+    length = dyn.path.length
+    hi = np.minimum(dyn.s + FD_STEP, length)
+    lo = np.maximum(dyn.s - FD_STEP, 0.0)
+    span = (hi - lo)[:, None]
+    _, _, ddp_hi, a_hi, b_hi, c_hi = _coefficients(dyn.params, dyn.path, hi, dyn.mass_model, dyn.method)
+    _, _, ddp_lo, a_lo, b_lo, c_lo = _coefficients(dyn.params, dyn.path, lo, dyn.mass_model, dyn.method)
+    return RateData((ddp_hi - ddp_lo) / span, (a_hi - a_lo) / span, (b_hi - b_lo) / span, (c_hi - c_lo) / span)
+
+
+def time_floor(dyn: PathDynamics, max_jerk: float | None, max_torque_rate: float | None) -> float:
+    """A lower bound on the leg's time [s] from the rate limits alone.
+
+    The torque must change from the holding torque at the start to that at the end:
+    T ≥ max_k |c_k(L) − c_k(0)|/R. A rest-to-rest move of length L along a line with |s⃛| ≤ J needs
+    (32·L/J)^(1/3) (bang-bang jerk); on a curved path s⃛ is not the jerk's only part, so this one is
+    an estimate (used to refuse absurd limits and to slow the warm start, not as a bound in a result).
+    """
+    floor = 0.0
+    if max_torque_rate is not None:
+        floor = max(floor, float(np.max(np.abs(dyn.c[-1] - dyn.c[0]))) / max_torque_rate)
+    if max_jerk is not None:
+        floor = max(floor, (32.0 * dyn.path.length / max_jerk) ** (1.0 / 3.0))
+    return floor
+
+
+# ---------------------------------------------------------------------------- the program
+@dataclass(frozen=True)
+class _Program:
+    """One leg's data, in plain arrays (N points)."""
+
+    dyn: PathDynamics
+    rates: RateData
+    limits: Limits
+    max_jerk: float | None
+    max_torque_rate: float | None
+
+
+def _envelope_rooms(ca: ModuleType, prog: _Program, v: Any, scale: np.ndarray) -> list[tuple[int, Any]]:
+    """Per motor k the envelope at speed v, T_k·(1 − δ)·f(ξ) as expressions: a list of (k, room) (several per
+    motor for a concave curve, each piece's line)."""
+    lim = prog.limits
+    _, amp, slope = lim.pieces
+    concave = bool(np.all(np.diff(slope) >= -1e-12))
+    out: list[tuple[int, Any]] = []
+    for k in range(3):
+        torque = lim.torque[k] * scale
+        speed = lim.speed[k]
+        xi = (np.abs(prog.dyn.dtheta[:, k]) / speed if math.isfinite(speed) else np.zeros(len(scale))) * v
+        if concave:
+            out.extend((k, torque * (amp[m] - slope[m] * xi)) for m in range(len(amp)))
+        else:
+            pts = np.array(lim.shape) if lim.shape is not None else np.array([[0.0, 1.0], [1.0, 0.0]])
+            f = ca.vertcat(*[ca.pw_lin(xi[i], ca.DM(pts[:, 0]), ca.DM(pts[:, 1])) for i in range(len(scale))])
+            out.append((k, torque * f))
+    return out
+
+
+def _solve(prog: _Program, margins: np.ndarray, start: JerkLaw, ipopt: dict[str, Any]) -> tuple[JerkLaw, str]:
+    """One IPOPT solve from ``start``; returns the law and IPOPT's return status."""
+    ca = require_casadi()
+    dyn, lim, rates = prog.dyn, prog.limits, prog.rates
+    n_pts = len(dyn.s)
+    n = n_pts - 1
+    h = np.diff(dyn.s)
+    v_ref = max(float(start.v.max()), 1e-6)
+    a_ref = max(float(np.abs(start.acc).max()), 1e-6)
+    d_ref = start.durations.copy()
+    w = ca.SX.sym("w", n_pts - 2)
+    al = ca.SX.sym("al", n_pts - 2)
+    d = ca.SX.sym("d", n)
+    zero = ca.SX(1, 1)
+    v = ca.vertcat(zero, v_ref * w, zero)
+    acc = ca.vertcat(zero, a_ref * al, zero)
+    dt = d_ref * d
+    g_eq = ca.vertcat((v[:-1] * dt + dt**2 * (2.0 * acc[:-1] + acc[1:]) / 6.0 - h) / h,
+                      (v[:-1] + dt * (acc[:-1] + acc[1:]) / 2.0 - v[1:]) / v_ref)
+    ineq: list[Any] = []  # each ≤ 0, scaled by its limit
+    scale = 1.0 - margins
+    v2 = v**2
+    for k, room in _envelope_rooms(ca, prog, v, scale):
+        tau = dyn.a[:, k] * acc + dyn.b[:, k] * v2 + dyn.c[:, k]
+        ineq += [(tau - room) / lim.torque[k], (-tau - room) / lim.torque[k]]
+    if lim.shape is not None:
+        for k in range(3):
+            ineq.append(np.abs(dyn.dtheta[:, k]) * v / lim.speed[k] - scale)
+    if lim.max_speed is not None:
+        ineq.append(v / lim.max_speed - scale)
+    if lim.max_accel is not None:
+        ineq.append((acc**2 + dyn.kappa**2 * v2**2) / lim.max_accel**2 - scale**2)
+    if lim.grip_accel is not None:
+        gz = dyn.dp[:, 2] * acc + dyn.ddp[:, 2] * v2 + lim.gravity
+        gx = dyn.dp[:, 0] * acc + dyn.ddp[:, 0] * v2
+        gy = dyn.dp[:, 1] * acc + dyn.ddp[:, 1] * v2
+        ineq.append((gx**2 + gy**2 + gz**2) / lim.grip_accel**2 - scale**2)
+    jerk = (acc[1:] - acc[:-1]) / dt  # s⃛ on each interval
+    for sl, js in ((slice(0, n), jerk), (slice(1, n_pts), jerk)):  # each interval's jerk at both of its ends
+        vv, aa = v[sl], acc[sl]
+        if prog.max_jerk is not None:
+            comps = [rates.dddp[sl, c] * vv**3 + 3.0 * dyn.ddp[sl, c] * vv * aa + dyn.dp[sl, c] * js
+                     for c in range(3)]
+            ineq.append((comps[0]**2 + comps[1]**2 + comps[2]**2) / prog.max_jerk**2 - scale[sl]**2)
+        if prog.max_torque_rate is not None:
+            for k in range(3):
+                rate = (rates.da[sl, k] * vv * aa + dyn.a[sl, k] * js + rates.db[sl, k] * vv**3
+                        + 2.0 * dyn.b[sl, k] * vv * aa + rates.dc[sl, k] * vv)
+                ineq += [rate / prog.max_torque_rate - scale[sl], -rate / prog.max_torque_rate - scale[sl]]
+    g_in = ca.vertcat(*ineq)
+    z = ca.vertcat(w, al, d)
+    cost = ca.sum1(dt) / float(np.sum(d_ref))
+    solver = ca.nlpsol("jerk_timing", "ipopt", {"x": z, "f": cost, "g": ca.vertcat(g_eq, g_in)},
+                       {"ipopt": ipopt, "print_time": False})
+    z0 = np.concatenate([start.v[1:-1] / v_ref, start.acc[1:-1] / a_ref, np.ones(n)])
+    lbx = np.concatenate([np.zeros(n_pts - 2), np.full(n_pts - 2, -np.inf), np.full(n, 1e-6)])
+    n_eq, n_in = int(g_eq.shape[0]), int(g_in.shape[0])
+    res = solver(x0=z0, lbx=lbx, ubx=np.inf, lbg=np.concatenate([np.zeros(n_eq), np.full(n_in, -np.inf)]),
+                 ubg=np.zeros(n_eq + n_in))
+    status = str(solver.stats()["return_status"])
+    zs = np.asarray(res["x"]).ravel()
+    law_v = np.concatenate([[0.0], v_ref * zs[: n_pts - 2], [0.0]])
+    law_a = np.concatenate([[0.0], a_ref * zs[n_pts - 2: 2 * (n_pts - 2)], [0.0]])
+    durations = d_ref * zs[2 * (n_pts - 2):]
+    if not (np.all(np.isfinite(zs)) and np.all(durations > 0.0)):
+        raise ConvergenceError(f"IPOPT returned no usable timing (status {status})", "IPOPT", 0)
+    return JerkLaw(dyn.s, law_v, law_a, durations), status
+
+
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+"""IPOPT's return statuses accepted as converged."""
+
+
+# ---------------------------------------------------------------------------- the check
+class _LawLike(Protocol):
+    """What the check needs of a time law (a :class:`TimeLaw` or a :class:`JerkLaw`)."""
+
+    @property
+    def s(self) -> np.ndarray: ...
+
+    @property
+    def dt(self) -> np.ndarray: ...
+
+    def local(self, i: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+def _stencil(law: _LawLike, fractions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Sample instants of every interval and a three-point stencil inside it: interval (M,), times (M, 3)
+    [s] and the difference weights (M, 3) [1/s] of d/dt at the middle column's instant."""
+    n = len(law.s) - 1
+    idx = np.repeat(np.arange(n), fractions.size)
+    dt = law.dt[idx]
+    tau = (np.tile(fractions, n)) * dt
+    eps = RATE_FD_FRACTION * dt
+    # central inside, one-sided (second order) at the ends: the stencil never leaves the interval
+    start = tau < eps
+    end = tau > dt - eps
+    offsets = np.where(start[:, None], np.array([0.0, 1.0, 2.0]), np.where(end[:, None], np.array([-2.0, -1.0, 0.0]),
+                                                                           np.array([-1.0, 0.0, 1.0])))
+    coef = np.where(start[:, None], np.array([-1.5, 2.0, -0.5]), np.where(end[:, None], np.array([0.5, -2.0, 1.5]),
+                                                                          np.array([-0.5, 0.0, 0.5])))
+    times = np.clip(tau[:, None] + offsets * eps[:, None], 0.0, dt[:, None])
+    at = np.where(start, 0, np.where(end, 2, 1))
+    return idx, times, coef / eps[:, None], at
+
+
+def resampled_rates(params: DeltaParams, path: PlanarPath, law: _LawLike, mass_model: str = "lumped",
+                    fractions: np.ndarray = CHECK_FRACTIONS) -> dict[str, np.ndarray]:
+    """The motion of ``law`` along ``path`` resampled at ``fractions`` of every interval's duration, with
+    its jerk and torque rate measured by differences in time within the interval (smooth there).
+
+    Returns:
+        ``interval`` (M,), ``t_local`` (M,) [s], ``theta_dot`` (M, 3) [rad/s], ``tau`` (M, 3) [N·m],
+        ``a`` (M, 3) [m/s²], ``jerk`` (M,) [m/s³] (|d³p/dt³|), ``torque_rate`` (M, 3) [N·m/s].
+    """
+    idx, times, coef, at = _stencil(law, np.asarray(fractions, dtype=float))
+    m = len(idx)
+    s, sd, sdd = law.local(np.repeat(idx, 3), times.ravel())
+    p, dp, ddp = path.evaluate(s)
+    vel = dp * sd[:, None]
+    acc = dp * sdd[:, None] + ddp * (sd**2)[:, None]
+    if mass_model == "lumped":  # Method A is the lumped model exactly (1e-15) and faster
+        tau = lagrange.torques(params, p, vel, acc)
+        theta_dot = motor_velocity(params, p, inverse_kinematics(params, p), vel)
+    else:
+        motion = joint_motion(params, p, vel, acc)
+        tau, theta_dot = torques(params, motion, "pinocchio", mass_model), motion.theta_dot
+    acc3, tau3, td3 = acc.reshape(m, 3, 3), tau.reshape(m, 3, 3), theta_dot.reshape(m, 3, 3)
+    rows = np.arange(m)
+    jerk = np.einsum("mj,mjc->mc", coef, acc3)
+    rate = np.einsum("mj,mjk->mk", coef, tau3)
+    return {"interval": idx, "t_local": times[rows, at], "theta_dot": td3[rows, at], "tau": tau3[rows, at],
+            "a": acc3[rows, at], "jerk": np.linalg.norm(jerk, axis=1), "torque_rate": rate}
+
+
+def usages(prog: _Program, law: JerkLaw) -> dict[str, np.ndarray]:
+    """Per interval (N − 1,) the largest use [1] of each limit at :data:`CHECK_FRACTIONS`: ``"torque"`` (the
+    full envelope), ``"jerk"``, ``"torque_rate"``, and the caps that are set (``"max_speed"``, ``"max_accel"``,
+    ``"grip"``, ``"motor_speed"``)."""
+    dyn, lim = prog.dyn, prog.limits
+    r = resampled_rates(dyn.params, dyn.path, law, dyn.mass_model)
+    avail = lim.available_within(r["theta_dot"])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        use = np.where(avail > 0.0, np.abs(r["tau"]) / np.where(avail > 0.0, avail, 1.0), np.inf)
+    out = {"torque": use.max(axis=1)}
+    if lim.shape is not None:
+        out["motor_speed"] = (np.abs(r["theta_dot"]) / np.asarray(lim.speed)).max(axis=1)
+    if lim.max_accel is not None:
+        out["max_accel"] = np.linalg.norm(r["a"], axis=1) / lim.max_accel
+    if lim.max_speed is not None:
+        out["max_speed"] = law.local(r["interval"], r["t_local"])[1] / lim.max_speed
+    if lim.grip_accel is not None:
+        out["grip"] = np.linalg.norm(r["a"] + np.array([0.0, 0.0, lim.gravity]), axis=1) / lim.grip_accel
+    if prog.max_jerk is not None:
+        out["jerk"] = r["jerk"] / prog.max_jerk
+    if prog.max_torque_rate is not None:
+        out["torque_rate"] = np.abs(r["torque_rate"]).max(axis=1) / prog.max_torque_rate
+    n = len(law.s) - 1
+    return {k: np.maximum.reduceat(u, np.arange(0, len(u), CHECK_FRACTIONS.size))[:n] for k, u in out.items()}
+
+
+# ---------------------------------------------------------------------------- one leg
+@dataclass(frozen=True)
+class JerkLimited:
+    """A jerk- or torque-rate-limited law and its by-products.
+
+    Attributes:
+        law: the law; bang_bang: the minimum-time (unlimited-rate) solution it started from.
+        margins: (N,) the relative margins finally used at the grid points; rounds: solves run.
+        status: IPOPT's return status of the last solve.
+    """
+
+    law: JerkLaw
+    bang_bang: MinimumTime
+    margins: np.ndarray
+    rounds: int
+    status: str
+
+    @property
+    def duration(self) -> float:
+        return self.law.duration
+
+
+def warm_start(law: TimeLaw, slow_down: float = 1.0) -> JerkLaw:
+    """A :class:`JerkLaw` on ``law``'s grid near it: its speeds, its accelerations averaged across each
+    jump (zero at both ends), its durations; played ``slow_down`` (≥ 1) times slower."""
+    acc = np.zeros(len(law.s))
+    acc[1:-1] = 0.5 * (law.omega[:-1] + law.alpha[1:])
+    r = max(1.0, slow_down)
+    return JerkLaw(law.s, law.sd / r, acc / r**2, law.dt * r)
+
+
+def knot_usage(prog: _Program, law: JerkLaw) -> float:
+    """The largest use [1] of the rate limits at the grid points by ``law``, from the program's own formulas
+    (each interval's jerk at both of its ends)."""
+    dyn, rates = prog.dyn, prog.rates
+    jerk = law.jerk
+    use = 0.0
+    for sl in (slice(0, -1), slice(1, None)):
+        v, a = law.v[sl, None], law.acc[sl, None]
+        js = jerk[:, None]
+        if prog.max_jerk is not None:
+            jp = rates.dddp[sl] * v**3 + 3.0 * dyn.ddp[sl] * v * a + dyn.dp[sl] * js
+            use = max(use, float(np.linalg.norm(jp, axis=1).max()) / prog.max_jerk)
+        if prog.max_torque_rate is not None:
+            rate = rates.da[sl] * v * a + dyn.a[sl] * js + rates.db[sl] * v**3 + 2.0 * dyn.b[sl] * v * a \
+                + rates.dc[sl] * v
+            use = max(use, float(np.abs(rate).max()) / prog.max_torque_rate)
+    return use
+
+
+def feasible_start(prog: _Program, law: TimeLaw, floor: float) -> JerkLaw:
+    """The warm start: ``law`` (:func:`warm_start`) slowed down uniformly until it meets the rate limits at the
+    grid points. Every third derivative scales as r⁻³ under a slow-down by r and the gravity part of a
+    torque rate as r⁻¹, so a large enough r always does; a start inside the limits spares IPOPT a long
+    restoration from the bang-bang law's huge jerks at its switches."""
+    lo = max(1.0, floor / law.duration)
+    if knot_usage(prog, warm_start(law, lo)) <= 0.9:
+        return warm_start(law, lo)
+    hi = 2.0 * lo
+    while knot_usage(prog, warm_start(law, hi)) > 0.9 and hi < 1e6:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(30):
+        mid = math.sqrt(lo * hi)
+        if knot_usage(prog, warm_start(law, mid)) > 0.9:
+            lo = mid
+        else:
+            hi = mid
+    return warm_start(law, hi)
+
+
+def jerk_limited_time(bang_bang: MinimumTime, *, max_jerk: float | None = None,
+                      max_torque_rate: float | None = None, ipopt: dict[str, Any] | None = None) -> JerkLimited:
+    """The fastest law along ``bang_bang``'s path and grid within its limits and the rate limits.
+
+    Args:
+        bang_bang: the minimum-time solution (:func:`~delta_pin.cycle.timing.time_optimal`): the grid, the
+            coefficients, the limits and the warm start.
+        max_jerk: platform jerk limit J [m/s³] (the norm of d³p/dt³), or None.
+        max_torque_rate: limit R on each |dτ_k/dt| at the arm [N·m/s], or None.
+        ipopt: IPOPT options overriding :data:`IPOPT_OPTIONS`.
+
+    Raises:
+        InvalidParametersError: a limit not finite and > 0, or neither given.
+        InfeasibleError: a limit too tight to finish a leg within :data:`MAX_LEG_TIME`, or IPOPT finds the
+            program infeasible (naming the rate limits).
+        ConvergenceError: IPOPT stops without converging (its status in the message) or the margin check
+            does not settle.
+        MissingDependencyError: CasADi is not installed.
+    """
+    max_jerk = check_rate_limit("max_jerk", max_jerk, "m/s³")
+    max_torque_rate = check_rate_limit("max_torque_rate", max_torque_rate, "N·m/s")
+    if max_jerk is None and max_torque_rate is None:
+        raise InvalidParametersError("a rate-limited timing needs max_jerk or max_torque_rate", "max_jerk", None)
+    require_casadi()
+    dyn = bang_bang.dyn
+    named = " and ".join(f"{name} {value:g} {unit}" for name, value, unit in
+                         (("max_jerk", max_jerk, "m/s³"), ("max_torque_rate", max_torque_rate, "N·m/s"))
+                         if value is not None)
+    floor = time_floor(dyn, max_jerk, max_torque_rate)
+    if floor > MAX_LEG_TIME:
+        which = "max_torque_rate" if max_torque_rate is not None and \
+            float(np.max(np.abs(dyn.c[-1] - dyn.c[0]))) / max_torque_rate > MAX_LEG_TIME else "max_jerk"
+        limit = max_torque_rate if which == "max_torque_rate" else max_jerk
+        raise InfeasibleError(
+            f"{which} {limit:g} {'N·m/s' if which == 'max_torque_rate' else 'm/s³'} is too tight to finish: a leg "
+            f"of {dyn.path.length:.4g} m would need at least about {floor:.4g} s, more than {MAX_LEG_TIME:g} s",
+            which, limit, None, "N·m/s" if which == "max_torque_rate" else "m/s³")
+    options = {**IPOPT_OPTIONS, **(ipopt or {})}
+    prog = _Program(dyn, rate_data(dyn), bang_bang.limits, max_jerk, max_torque_rate)
+    margins = bang_bang.margins.copy()
+    law = feasible_start(prog, bang_bang.law, floor)
+    status = ""
+    for rounds in range(1, MAX_ROUNDS + 1):
+        law, status = _solve(prog, margins, law, options)
+        if status not in SUCCESS:
+            if "Infeasible" in status:
+                raise InfeasibleError(f"no timing along the path meets {named} with the torque envelope (IPOPT: "
+                                      f"{status})", named, None, None)
+            raise ConvergenceError(f"IPOPT did not converge on the rate-limited timing: {status}", "IPOPT", rounds)
+        use = usages(prog, law)
+        over = np.max(np.stack(list(use.values())), axis=0) - (1.0 - 0.5 * prog.limits.margin)
+        bad = np.flatnonzero(over > 0.0)
+        if bad.size == 0:
+            return JerkLimited(law, bang_bang, margins, rounds, status)
+        bump = 2.0 * over[bad] + 0.5 * prog.limits.margin
+        if np.any(margins[bad] + bump >= 0.5):
+            break
+        margins[bad] += bump
+        margins[bad + 1] += bump
+    worst = max(use, key=lambda name: float(np.max(use[name])))
+    raise ConvergenceError(
+        f"the check between grid points of the rate-limited timing did not settle in {rounds} solves on "
+        f"{len(dyn.s)} points ({worst} varies too fast between them; use more points)", "rate-limit margin check",
+        rounds, float(np.max(over)))
+
+
+# ---------------------------------------------------------------------------- reports
+class _LegLike(Protocol):
+    """What :func:`rate_report` needs of a leg."""
+
+    @property
+    def path(self) -> PlanarPath: ...
+
+    @property
+    def params(self) -> DeltaParams: ...
+
+    @property
+    def law(self) -> TimeLaw | JerkLaw: ...
+
+
+def rate_report(legs: Sequence[_LegLike], mass_model: str = "lumped",
+                progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
+    """The jerk and torque-rate figures of a cycle's legs, for ``--json``.
+
+    ``max_jerk_m_s3`` and ``max_torque_rate_Nm_s`` (3) are the largest values **within the grid intervals**
+    (the smooth pieces; :data:`CHECK_FRACTIONS` of each, by differences in time). At a grid point a
+    :class:`TimeLaw` lets s̈ jump, and so the platform acceleration and the torques: there the jerk and torque
+    rate are unbounded. ``accel_jump_m_s2`` and ``torque_jump_Nm`` (3) give the largest jumps at the grid points
+    (≈ 0 for a :class:`JerkLaw`), and ``rates_bounded`` whether they vanish (then the maxima hold everywhere).
+    """
+    jerk, rate = 0.0, np.zeros(3)
+    a_jump, t_jump = 0.0, np.zeros(3)
+    for leg in legs:
+        r = resampled_rates(leg.params, leg.path, leg.law, mass_model)
+        jerk = max(jerk, float(r["jerk"].max()))
+        rate = np.maximum(rate, np.abs(r["torque_rate"]).max(axis=0))
+        law = leg.law
+        n = len(law.s) - 1
+        if n < 2:
+            continue
+        inner = np.arange(1, n)
+        left = law.local(inner - 1, law.dt[inner - 1])
+        right = law.local(inner, np.zeros(n - 1))
+        jumps = []
+        for s, sd, sdd in (left, right):
+            p, dp, ddp = leg.path.evaluate(s)
+            vel, acc = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
+            jumps.append((acc, lagrange.torques(leg.params, p, vel, acc) if mass_model == "lumped" else
+                          torques(leg.params, joint_motion(leg.params, p, vel, acc), "pinocchio", mass_model)))
+        a_jump = max(a_jump, float(np.linalg.norm(jumps[1][0] - jumps[0][0], axis=1).max()))
+        t_jump = np.maximum(t_jump, np.abs(jumps[1][1] - jumps[0][1]).max(axis=0))
+    # a JerkLaw's knots differ only by the optimizer's residual (≈ 1e-12 m/s², 1e-10 N·m): far below these
+    bounded = a_jump <= JUMP_TOL_M_S2 and bool(np.all(t_jump <= JUMP_TOL_NM))
+    out: dict[str, Any] = {"max_jerk_m_s3": jerk, "max_torque_rate_Nm_s": rate.tolist(),
+                           "accel_jump_m_s2": a_jump, "torque_jump_Nm": t_jump.tolist(), "rates_bounded": bounded}
+    if not bounded:
+        out["rates_note"] = (f"bang-bang timing: the platform acceleration jumps by up to {a_jump:.4g} m/s² and the "
+                             f"torques by up to {float(t_jump.max()):.4g} N·m at its switches, where jerk and torque "
+                             "rate are unbounded; max_jerk_m_s3 and max_torque_rate_Nm_s are the maxima between "
+                             "the switches (the smooth pieces)")
+    return out
