@@ -24,6 +24,8 @@ run, so the table prints them side by side.
 * ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
 * ``cycle_plan_curve_s``: the same with the illustrative catalogue-curve servo (the piecewise envelope's
   steps); ``cycle_plan_grip_s``: with 1 kg and ``max_grip_force`` 60 N (the grip limit's steps).
+* ``cycle_plan_jerk_s``: the default cycle with ``max_jerk`` 5000 m/s³ (the bang-bang plan, then one IPOPT
+  collocation per leg and margin round; median of at most 3); ``cycle_plan_jerk_ratio``: over ``cycle_plan_s``.
 * ``design_eval_s``: one :func:`~delta_pin.design.evaluate_design` of the thesis robot (default problem);
   its split ``design_workspace_s`` (the cylinder's placement and certificate), ``design_time_optimal_s``
   (the minimum-time plan), ``design_energy_timing_s`` (the energy plan less the minimum-time one it starts
@@ -59,7 +61,7 @@ import numpy as np
 import pinocchio as pin
 from tqdm import tqdm
 
-from delta_pin import DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
+from delta_pin import CycleTask, DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
 from delta_pin.dynamics import delta_model, lagrange, pinocchio_forces, torques, virtual_work
 
 SAMPLES = 10_000
@@ -175,7 +177,18 @@ def cycle_run(repeats: int) -> dict[str, float]:
             "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats),
             "cycle_plan_curve_s": median_time(lambda: plan_cycle(DeltaParams(), servo, task), repeats),
             "cycle_plan_grip_s": median_time(lambda: plan_cycle(DeltaParams(), motor, gripped), repeats),
-            **steps_run(task, repeats)}
+            **steps_run(task, repeats), **jerk_run(task, repeats)}
+
+
+def jerk_run(task: CycleTask, repeats: int) -> dict[str, float]:
+    """The default cycle planned with a jerk limit, against the bang-bang plan in the same run [s]."""
+    from delta_pin.cycle import MotorParams, plan_cycle
+
+    motor = MotorParams.example()
+    limited = CycleTask(task.pick, task.place, task.height, max_jerk=5000.0)
+    bang = median_time(lambda: plan_cycle(DeltaParams(), motor, task), min(repeats, 3))
+    jerk = median_time(lambda: plan_cycle(DeltaParams(), motor, limited), min(repeats, 3))
+    return {"cycle_plan_jerk_s": jerk, "cycle_plan_jerk_ratio": jerk / bang}
 
 
 def steps_run(task, repeats: int) -> dict[str, float]:
@@ -417,6 +430,8 @@ def table(r: dict[str, float]) -> str:
          f"{r['cycle_plan_curve_s'] / r['cycle_plan_s']:.2f}× the straight line"),
         ("cycle: 1 kg with a 60 N grip limit", f"{r['cycle_plan_grip_s']:.3f} s",
          f"{r['cycle_plan_grip_s'] / r['cycle_plan_s']:.2f}× the unlimited plan"),
+        ("cycle: jerk-limited, 5000 m/s³ (IPOPT)", f"{r['cycle_plan_jerk_s']:.3f} s",
+         f"{r['cycle_plan_jerk_ratio']:.1f}× the bang-bang plan"),
         ("steps: stepper cycle's STEP/DIR schedule, 200 × 16", f"{r['steps_schedule_s']:.3f} s",
          f"{r['steps_pulses']:.0f} pulses, {r['steps_pulses_per_s']:.0f} pulses/s; "
          f"{r['steps_schedule_s'] / r['steps_plan_s']:.2f}× its plan"),

@@ -49,6 +49,7 @@ from delta_pin import (
     DeltaScene,
     InfeasibleError,
     InvalidParametersError,
+    JerkLaw,
     LSPBProfile,
     MeshcatServer,
     MissingDependencyError,
@@ -62,6 +63,7 @@ from delta_pin import (
     inverse_dynamics,
     inverse_kinematics,
     jacobians,
+    jerk_limited_time,
     joint_motion,
     line_trajectory,
     mjcf_text,
@@ -126,6 +128,12 @@ def trajectory():
 @cache
 def ph_path():
     return pick_place_path(PICK, PLACE)
+
+
+@cache
+def bang_bang():
+    """A minimum-time leg on a coarse grid (the rate-limited rows check inputs before any solve)."""
+    return time_optimal(ROBOT, ph_path(), LIMITS, 60)
 
 
 @cache
@@ -350,6 +358,19 @@ GROUPS = [
      {"50 N": 50.0}, IPE, ("payload",)),
     ("CycleTask max_payload_accel", lambda x: CycleTask(PICK, PLACE, payload=1.0, max_payload_accel=x),
      NOT_NUMBERS_OPTIONAL | {"inf": math.inf, "zero": 0.0}, IPE, ("max_payload_accel",)),
+    ("CycleTask max_jerk", lambda x: CycleTask(PICK, PLACE, max_jerk=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("max_jerk",)),
+    ("CycleTask max_torque_rate", lambda x: CycleTask(PICK, PLACE, max_torque_rate=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("max_torque_rate",)),
+    ("jerk_limited_time max_jerk", lambda x: jerk_limited_time(bang_bang(), max_jerk=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("max_jerk",)),
+    ("jerk_limited_time max_torque_rate", lambda x: jerk_limited_time(bang_bang(), max_torque_rate=x),
+     NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0}, IPE, ("max_torque_rate",)),
+    ("JerkLaw durations", lambda x: JerkLaw([0.0, 0.1, 0.2], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], x),
+     {"negative": [0.1, -0.1], "zero": [0.1, 0.0], "nan": [0.1, math.nan], "(3,)": [0.1, 0.1, 0.1]}, IPE,
+     ("law",)),
+    ("jerk_limited_time too tight", lambda x: jerk_limited_time(bang_bang(), max_jerk=x),
+     {"1e-6 m/s³": 1e-6}, InfeasibleError, ("max_jerk", "too tight to finish")),
     ("plan_cycle max_grip_force below the weight", lambda x: plan_cycle(
         THESIS, MOTOR, CycleTask(PICK, PLACE, payload=1.0, max_grip_force=x), options=OPT200),
      {"5 N": 5.0, "the weight": 9.81}, InfeasibleError, ("grip force", "9.81")),

@@ -12,7 +12,7 @@ caps, the grip limit) plus, at every instant,
 path constraints: s⃛ enters, so the phase plane (ṡ², s̈) no longer holds the state and the exact
 forward/backward passes do not apply. Third-order extensions of the passes exist but are fragile
 (the admissible s̈ at a point depends on the whole past); instead the problem is transcribed on the
-bang-bang solution's grid and solved as one sparse nonlinear program with CasADi and IPOPT (optional
+bang-bang solution's grid (refined, below) and solved as one sparse nonlinear program with CasADi and IPOPT (optional
 extra ``timing``: ``pip install "delta_pin[timing]"``).
 
 Transcription
@@ -34,10 +34,13 @@ jerk and torque rate as time differences of the resampled platform acceleration 
 (independent of the formulas above) — and where a sample uses more than 1 − δ/2 of a limit both ends
 of its interval get a larger margin and the program is solved again from the last solution.
 
-Warm start: the bang-bang law (:func:`~delta_pin.cycle.timing.time_optimal`, solved anyway: its time
-is the lower bound reported next to the jerk-limited one), its knot accelerations averaged across the
-jumps and slowed down uniformly when a limit's own lower bound on the time (:func:`time_floor`)
-exceeds it.
+Grid and warm start: the bang-bang law (:func:`~delta_pin.cycle.timing.time_optimal`, solved anyway: its
+time is the lower bound reported next to the jerk-limited one). A continuous s̈ must ramp where the
+bang-bang s̈ jumps (from rest, at its switches, into rest), and a ramp over one interval costs O(Δt):
+those intervals are cut into :data:`REFINE_SPLITS` of equal time (:func:`refined_start`; on the default
+leg with 120 points and a loose limit the gap to the bang-bang time falls from 4.8 % to 0.5 %). The
+start takes the bang-bang speeds there, its accelerations averaged across the jumps, slowed down
+uniformly until it meets the rate limits at the grid points (:func:`feasible_start`).
 """
 
 from __future__ import annotations
@@ -55,7 +58,7 @@ from ..dynamics.dispatch import torques
 from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, MissingDependencyError, as_real
 from ..kinematics import inverse_kinematics, joint_motion, motor_velocity
 from ..params import DeltaParams
-from .coefficients import PathDynamics
+from .coefficients import PathDynamics, path_dynamics
 from .jerklaw import JerkLaw
 from .limits import Limits
 from .path import PlanarPath
@@ -79,6 +82,11 @@ RATE_FD_FRACTION = 1e-3
 
 #: Jumps at the grid points below which :func:`rate_report` calls the rates bounded [m/s², N·m].
 JUMP_TOL_M_S2, JUMP_TOL_NM = 1e-6, 1e-6
+
+#: Grid refinement of :func:`refined_start`: intervals cut, how many at each end, the jump that cuts its
+#: neighbours (relative to the largest |s̈|). Measured on the default cycle's leg (120 points, a loose
+#: limit): without it the ramps from and into rest alone cost 4.7 % of the bang-bang time.
+REFINE_SPLITS, REFINE_ENDS, REFINE_JUMP = 8, 4, 0.05
 
 #: Most solves of the margin check.
 MAX_ROUNDS = 8
@@ -382,13 +390,41 @@ class JerkLimited:
         return self.law.duration
 
 
-def warm_start(law: TimeLaw, slow_down: float = 1.0) -> JerkLaw:
-    """A :class:`JerkLaw` on ``law``'s grid near it: its speeds, its accelerations averaged across each
-    jump (zero at both ends), its durations; played ``slow_down`` (≥ 1) times slower."""
-    acc = np.zeros(len(law.s))
-    acc[1:-1] = 0.5 * (law.omega[:-1] + law.alpha[1:])
-    r = max(1.0, slow_down)
-    return JerkLaw(law.s, law.sd / r, acc / r**2, law.dt * r)
+def refined_start(law: TimeLaw, splits: int = REFINE_SPLITS, ends: int = REFINE_ENDS,
+                  jump: float = REFINE_JUMP) -> JerkLaw:
+    """A :class:`JerkLaw` near the bang-bang ``law`` on its grid refined where s̈ cannot follow it.
+
+    A continuous s̈ must ramp where the bang-bang s̈ jumps: from rest (s̈ = 0 before the start), at its
+    switches and into rest. Over one interval such a ramp costs O(Δt) of time, so the ``ends`` intervals at
+    each end and every interval next to a jump above ``jump`` of the largest |s̈| are cut into ``splits``
+    intervals of equal time. The start has the law's speeds at the new points, its accelerations averaged
+    across each jump (zero at both ends) and its durations.
+    """
+    n = len(law.s) - 1
+    steps = np.ones(n, dtype=int)
+    steps[:ends] = steps[n - ends:] = splits
+    jumps = np.abs(law.alpha[1:] - law.omega[:-1]) > jump * max(float(np.abs(law.alpha).max()), 1e-300)
+    steps[1:][jumps] = splits
+    steps[:-1][jumps] = splits
+    t0 = law.t
+    times = np.concatenate([t0[i] + law.dt[i] * np.arange(k) / k for i, k in enumerate(steps)] + [[law.duration]])
+    left = law.at(times, "left")
+    right = law.at(times, "right")
+    s = right[0]
+    s[0], s[-1] = 0.0, law.s[-1]
+    acc = 0.5 * (left[2] + right[2])
+    acc[0] = acc[-1] = 0.0
+    keep = np.concatenate([[True], np.diff(s) > 0.0])  # a sub-interval of zero length (rounding at rest)
+    keep[-1] = True
+    s, times, v, acc = s[keep], times[keep], right[1][keep], acc[keep]
+    v[0] = v[-1] = 0.0
+    return JerkLaw(s, v, acc, np.diff(times))
+
+
+def slowed(law: JerkLaw, r: float) -> JerkLaw:
+    """``law`` played r (≥ 1) times slower: speeds /r, accelerations /r², durations ·r."""
+    r = max(1.0, r)
+    return JerkLaw(law.s, law.v / r, law.acc / r**2, law.durations * r)
 
 
 def knot_usage(prog: _Program, law: JerkLaw) -> float:
@@ -410,24 +446,24 @@ def knot_usage(prog: _Program, law: JerkLaw) -> float:
     return use
 
 
-def feasible_start(prog: _Program, law: TimeLaw, floor: float) -> JerkLaw:
-    """The warm start: ``law`` (:func:`warm_start`) slowed down uniformly until it meets the rate limits at the
-    grid points. Every third derivative scales as r⁻³ under a slow-down by r and the gravity part of a
+def feasible_start(prog: _Program, law: JerkLaw, floor: float) -> JerkLaw:
+    """The warm start: ``law`` (:func:`refined_start`) slowed down uniformly until it meets the rate limits at
+    the grid points. Every third derivative scales as r⁻³ under a slow-down by r and the gravity part of a
     torque rate as r⁻¹, so a large enough r always does; a start inside the limits spares IPOPT a long
     restoration from the bang-bang law's huge jerks at its switches."""
     lo = max(1.0, floor / law.duration)
-    if knot_usage(prog, warm_start(law, lo)) <= 0.9:
-        return warm_start(law, lo)
+    if knot_usage(prog, slowed(law, lo)) <= 0.9:
+        return slowed(law, lo)
     hi = 2.0 * lo
-    while knot_usage(prog, warm_start(law, hi)) > 0.9 and hi < 1e6:
+    while knot_usage(prog, slowed(law, hi)) > 0.9 and hi < 1e6:
         lo, hi = hi, 2.0 * hi
     for _ in range(30):
         mid = math.sqrt(lo * hi)
-        if knot_usage(prog, warm_start(law, mid)) > 0.9:
+        if knot_usage(prog, slowed(law, mid)) > 0.9:
             lo = mid
         else:
             hi = mid
-    return warm_start(law, hi)
+    return slowed(law, hi)
 
 
 def jerk_limited_time(bang_bang: MinimumTime, *, max_jerk: float | None = None,
@@ -454,7 +490,9 @@ def jerk_limited_time(bang_bang: MinimumTime, *, max_jerk: float | None = None,
     if max_jerk is None and max_torque_rate is None:
         raise InvalidParametersError("a rate-limited timing needs max_jerk or max_torque_rate", "max_jerk", None)
     require_casadi()
-    dyn = bang_bang.dyn
+    start = refined_start(bang_bang.law)
+    base = bang_bang.dyn
+    dyn = path_dynamics(base.params, base.path, start.s, mass_model=base.mass_model, method=base.method)
     named = " and ".join(f"{name} {value:g} {unit}" for name, value, unit in
                          (("max_jerk", max_jerk, "m/s³"), ("max_torque_rate", max_torque_rate, "N·m/s"))
                          if value is not None)
@@ -469,11 +507,13 @@ def jerk_limited_time(bang_bang: MinimumTime, *, max_jerk: float | None = None,
             which, limit, None, "N·m/s" if which == "max_torque_rate" else "m/s³")
     options = {**IPOPT_OPTIONS, **(ipopt or {})}
     prog = _Program(dyn, rate_data(dyn), bang_bang.limits, max_jerk, max_torque_rate)
-    margins = bang_bang.margins.copy()
-    law = feasible_start(prog, bang_bang.law, floor)
+    margins = np.interp(dyn.s, base.s, bang_bang.margins)
+    first = feasible_start(prog, start, floor)
     status = ""
     for rounds in range(1, MAX_ROUNDS + 1):
-        law, status = _solve(prog, margins, law, options)
+        # every round from the feasible start: the last solution rides the limits that the raised margins
+        # now cut, and IPOPT started there wandered off (3000 iterations on a 440-point leg, measured)
+        law, status = _solve(prog, margins, first, options)
         if status not in SUCCESS:
             if "Infeasible" in status:
                 raise InfeasibleError(f"no timing along the path meets {named} with the torque envelope (IPOPT: "
@@ -518,29 +558,38 @@ def rate_report(legs: Sequence[_LegLike], mass_model: str = "lumped",
     (the smooth pieces; :data:`CHECK_FRACTIONS` of each, by differences in time). At a grid point a
     :class:`TimeLaw` lets s̈ jump, and so the platform acceleration and the torques: there the jerk and torque
     rate are unbounded. ``accel_jump_m_s2`` and ``torque_jump_Nm`` (3) give the largest jumps at the grid points
-    (≈ 0 for a :class:`JerkLaw`), and ``rates_bounded`` whether they vanish (then the maxima hold everywhere).
+    and where one leg meets the next (≈ 0 for a :class:`JerkLaw`), and ``rates_bounded`` whether they vanish (then
+    the maxima hold everywhere).
     """
     jerk, rate = 0.0, np.zeros(3)
     a_jump, t_jump = 0.0, np.zeros(3)
-    for leg in legs:
+
+    def state(leg: _LegLike, params: DeltaParams, i: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Platform accelerations and torques (M, 3) of ``leg``'s law at (interval, local time), moved by ``params``."""
+        s, sd, sdd = leg.law.local(i, tau)
+        p, dp, ddp = leg.path.evaluate(s)
+        vel, acc = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
+        tau_ = lagrange.torques(params, p, vel, acc) if mass_model == "lumped" else \
+            torques(params, joint_motion(params, p, vel, acc), "pinocchio", mass_model)
+        return acc, tau_
+
+    for k, leg in enumerate(legs):
         r = resampled_rates(leg.params, leg.path, leg.law, mass_model)
         jerk = max(jerk, float(r["jerk"].max()))
         rate = np.maximum(rate, np.abs(r["torque_rate"]).max(axis=0))
         law = leg.law
         n = len(law.s) - 1
-        if n < 2:
-            continue
         inner = np.arange(1, n)
-        left = law.local(inner - 1, law.dt[inner - 1])
-        right = law.local(inner, np.zeros(n - 1))
-        jumps = []
-        for s, sd, sdd in (left, right):
-            p, dp, ddp = leg.path.evaluate(s)
-            vel, acc = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
-            jumps.append((acc, lagrange.torques(leg.params, p, vel, acc) if mass_model == "lumped" else
-                          torques(leg.params, joint_motion(leg.params, p, vel, acc), "pinocchio", mass_model)))
-        a_jump = max(a_jump, float(np.linalg.norm(jumps[1][0] - jumps[0][0], axis=1).max()))
-        t_jump = np.maximum(t_jump, np.abs(jumps[1][1] - jumps[0][1]).max(axis=0))
+        (a0, t0), (a1, t1) = state(leg, leg.params, inner - 1, law.dt[inner - 1]), \
+            state(leg, leg.params, inner, np.zeros(n - 1))
+        # where this leg meets the next (the cycle repeats: the last meets the first), both at rest, with one
+        # robot on both sides: the jump of the motion, not the load change of a pick or a place
+        nxt = legs[(k + 1) % len(legs)]
+        a2, t2 = state(leg, leg.params, np.array([n - 1]), law.dt[-1:])
+        a3, t3 = state(nxt, leg.params, np.array([0]), np.zeros(1))
+        a_left, a_right = np.vstack([a0, a2]), np.vstack([a1, a3])
+        a_jump = max(a_jump, float(np.linalg.norm(a_right - a_left, axis=1).max()))
+        t_jump = np.maximum(t_jump, np.abs(np.vstack([t1, t3]) - np.vstack([t0, t2])).max(axis=0))
     # a JerkLaw's knots differ only by the optimizer's residual (≈ 1e-12 m/s², 1e-10 N·m): far below these
     bounded = a_jump <= JUMP_TOL_M_S2 and bool(np.all(t_jump <= JUMP_TOL_NM))
     out: dict[str, Any] = {"max_jerk_m_s3": jerk, "max_torque_rate_Nm_s": rate.tolist(),
