@@ -36,8 +36,10 @@ def row(label: str, s: dict, bang: float) -> str:
     rate = " / ".join(f"{v:.0f}" for v in s["max_torque_rate_Nm_s"])
     jerk = f"{s['max_jerk_m_s3']:.0f}" + ("" if s["rates_bounded"] else " (unbounded at its switches)")
     peak = " / ".join(f"{v:.1f}" for v in s["peak_torque_Nm"])
+    # a rate-limited plan's jumps are rounding residues (1e-14 … 1e-9 m/s²): shown as what they are, not digits
+    jump = "< 1e-6" if s["rates_bounded"] else f"{s['accel_jump_m_s2']:.3g}"
     return (f"| {label} | {s['cycle_time_s']:.4f} s | {100.0 * (s['cycle_time_s'] / bang - 1.0):+.1f} % | {jerk} "
-            f"| {rate} | {s['accel_jump_m_s2']:.3g} | {peak} |")
+            f"| {rate} | {jump} | {peak} |")
 
 
 def render(runs: tuple = RUNS) -> str:

@@ -585,11 +585,13 @@ def rate_report(legs: Sequence[_LegLike], mass_model: str = "lumped",
         # where this leg meets the next (the cycle repeats: the last meets the first), both at rest, with one
         # robot on both sides: the jump of the motion, not the load change of a pick or a place
         nxt = legs[(k + 1) % len(legs)]
-        a2, t2 = state(leg, leg.params, np.array([n - 1]), law.dt[-1:])
-        a3, t3 = state(nxt, leg.params, np.array([0]), np.zeros(1))
-        a_left, a_right = np.vstack([a0, a2]), np.vstack([a1, a3])
-        a_jump = max(a_jump, float(np.linalg.norm(a_right - a_left, axis=1).max()))
-        t_jump = np.maximum(t_jump, np.abs(np.vstack([t1, t3]) - np.vstack([t0, t2])).max(axis=0))
+        if np.linalg.norm(nxt.path.start - leg.path.end) <= 1e-9:  # legs that are not a closed cycle do not meet
+            a2, t2 = state(leg, leg.params, np.array([n - 1]), law.dt[-1:])
+            a3, t3 = state(nxt, leg.params, np.array([0]), np.zeros(1))
+            a0, a1, t0, t1 = np.vstack([a0, a2]), np.vstack([a1, a3]), np.vstack([t0, t2]), np.vstack([t1, t3])
+        if len(a0):
+            a_jump = max(a_jump, float(np.linalg.norm(a1 - a0, axis=1).max()))
+            t_jump = np.maximum(t_jump, np.abs(t1 - t0).max(axis=0))
     # a JerkLaw's knots differ only by the optimizer's residual (≈ 1e-12 m/s², 1e-10 N·m): far below these
     bounded = a_jump <= JUMP_TOL_M_S2 and bool(np.all(t_jump <= JUMP_TOL_NM))
     out: dict[str, Any] = {"max_jerk_m_s3": jerk, "max_torque_rate_Nm_s": rate.tolist(),
