@@ -41,6 +41,8 @@ from .cycle import (
     plan_cycle,
     pulse_schedule,
 )
+from .cycle.jerk import jerk_limited_time
+from .cycle.jerklaw import JerkLaw
 from .cycle.timing import time_optimal
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
@@ -112,6 +114,7 @@ __all__ = [
     "Identification",
     "InfeasibleError",
     "InvalidParametersError",
+    "JerkLaw",
     "JointMotion",
     "LSPBProfile",
     "LegGeometry",
@@ -158,6 +161,7 @@ __all__ = [
     "inverse_dynamics",
     "inverse_kinematics",
     "jacobians",
+    "jerk_limited_time",
     "joint_motion",
     "largest_box",
     "largest_cylinder",
