@@ -25,8 +25,10 @@ from . import (
     robot_params,
     write_csv,
 )
+from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, add_sweep_option, conveyor_task, run_conveyor
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..cycle.conveyor import ConveyorTask
     from ..cycle.motor import MotorParams
     from ..cycle.plan import Cycle, CycleTask, SolverOptions
     from ..params import DeltaParams
@@ -63,6 +65,7 @@ def register(subparsers: Subparsers) -> None:
                     "the seed's cost J = ∫(κ + (1 − κ)u²) dt, within the motors' torque–speed envelope. "
                     "SI units: m, s, kg. The payload rides from pick to place; the platform returns empty.")
     add_cycle_options(p)
+    add_sweep_option(p)
     p.add_argument("--dt", type=float, default=1e-3, metavar="S",
                    help="time step of the CSV [s], at most the cycle time (default 0.001; the last step of the "
                         "cycle is shorter, every leg's start is a sample too)")
@@ -108,6 +111,7 @@ def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, requ
     p.add_argument("--energy-points", type=int, default=None, metavar="N",
                    help=f"grid points per leg of the energy and kappa timings, at least {POINTS_RANGE[0]} "
                         "(default 300)")
+    add_conveyor_options(p)
 
 
 def parse_objective(text: str) -> tuple[str, float | None]:
@@ -136,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
     check_range("--dt", args.dt, 0.0, None, unit="s")
     inputs = cycle_inputs(args)
     budget = Budget.from_args(args)
+    if inputs.conveyor is not None:
+        return run_conveyor(args, inputs, outputs, csv, plot, budget)
     check_planning_budget(budget, inputs, pareto=plot is not None and inputs.objective != "time")
     with outputs, progress_bar("planning", None, "solve") as update:
         cycle = inputs.plan(progress=update)
@@ -170,11 +176,17 @@ class CycleInputs:
     objective: str
     kappa: float | None
     cycle_time: float | None
+    conveyor: ConveyorTask | None = None
 
     def plan(self, progress: Callable[[int, int], None] | None = None) -> Cycle:
-        """The planned cycle (:func:`delta_pin.cycle.plan_cycle`)."""
+        """The planned cycle (:func:`delta_pin.cycle.plan_cycle`, or with a belt the conveyor cycle of
+        :func:`delta_pin.cycle.conveyor.plan_conveyor`)."""
         from ..cycle.plan import plan_cycle
 
+        if self.conveyor is not None:
+            from ..cycle.conveyor import plan_conveyor
+
+            return plan_conveyor(self.params, self.motor, self.conveyor, options=self.options, progress=progress).cycle
         return plan_cycle(self.params, self.motor, self.task, objective=self.objective, kappa=self.kappa,
                           cycle_time=self.cycle_time, options=self.options, progress=progress)
 
@@ -212,7 +224,8 @@ def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> Cy
                      max_payload_accel=args.max_payload_accel)
     energy_points = DEFAULT_ENERGY_POINTS if args.energy_points is None else args.energy_points
     options = SolverOptions(n_points=args.points, n_energy=energy_points, mass_model=args.mass_model)
-    return CycleInputs(params, motor, task, options, objective, kappa, args.cycle_time)
+    return CycleInputs(params, motor, task, options, objective, kappa, args.cycle_time,
+                       conveyor_task(args, task, objective))
 
 
 def check_planning_budget(budget: Budget, inputs: CycleInputs, pareto: bool = False) -> None:
@@ -222,6 +235,7 @@ def check_planning_budget(budget: Budget, inputs: CycleInputs, pareto: bool = Fa
     legs, n, n_energy = len(inputs.task.legs), inputs.options.n_points, inputs.options.n_energy
     front_solves = legs * len(DEFAULT_KAPPAS) if pareto else 0
     points = legs * n + (legs * n_energy if inputs.objective != "time" else 0)
+    points *= 1 if inputs.conveyor is None else SOLVES_PER_PLAN  # the intercept's solves
     points += front_solves * n_energy + (legs * n if front_solves else 0)
     budget.check(f"planning the cycle ({legs} legs of {n} points)",
                  samples=points * PLAN_SAMPLES_PER_POINT, memory_bytes=points * PLAN_BYTES_PER_POINT + BASE_BYTES,

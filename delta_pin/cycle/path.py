@@ -225,18 +225,27 @@ class PlanarPath:
     """A path of PH-quintic pieces in the vertical plane through ``origin`` along ``direction``.
 
     The plane point ``h + i·z`` is the global point ``(origin_x + h·e_x, origin_y + h·e_y, z)``.
+    A path joined from paths in different vertical planes (:func:`join_paths`, the conveyor's legs)
+    gives each piece its own plane in ``planes``; they meet where the tangent is vertical, the one
+    direction all vertical planes share.
 
     Attributes:
         pieces: the PH quintics, each starting where the previous one ends.
         origin: (2,) xy of the point h = 0 [m].
         direction: (2,) horizontal unit vector e (xy).
         name: "ph" or "corner" (for reports).
+        planes: per piece its own (origin, direction), or empty: every piece in (origin, direction).
     """
 
     pieces: tuple[PHQuintic, ...]
     origin: tuple[float, float]
     direction: tuple[float, float]
     name: str = "ph"
+    planes: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
+
+    def plane(self, k: int) -> tuple[tuple[float, float], tuple[float, float]]:
+        """(origin, direction) of piece k's vertical plane."""
+        return self.planes[k] if self.planes else (self.origin, self.direction)
 
     @property
     def breaks(self) -> np.ndarray:
@@ -249,17 +258,18 @@ class PlanarPath:
 
     @property
     def start(self) -> np.ndarray:
-        return self._embed(np.array([self.pieces[0].start]))[0]
+        return self._embed(np.array([self.pieces[0].start]), True, 0)[0]
 
     @property
     def end(self) -> np.ndarray:
-        return self._embed(np.array([self.pieces[-1].end]))[0]
+        return self._embed(np.array([self.pieces[-1].end]), True, len(self.pieces) - 1)[0]
 
-    def _embed(self, z: np.ndarray, translate: bool = True) -> np.ndarray:
-        e = np.asarray(self.direction)
+    def _embed(self, z: np.ndarray, translate: bool = True, k: int = 0) -> np.ndarray:
+        origin, direction = self.plane(k)
+        e = np.asarray(direction)
         out = np.empty((*z.shape, 3))
-        out[..., 0] = z.real * e[0] + (self.origin[0] if translate else 0.0)
-        out[..., 1] = z.real * e[1] + (self.origin[1] if translate else 0.0)
+        out[..., 0] = z.real * e[0] + (origin[0] if translate else 0.0)
+        out[..., 1] = z.real * e[1] + (origin[1] if translate else 0.0)
         out[..., 2] = z.imag
         return out
 
@@ -284,17 +294,16 @@ class PlanarPath:
         """
         s = np.atleast_1d(np.asarray(s, dtype=float))
         idx, t = self.locate(s)
-        z = np.empty(s.shape, dtype=complex)
-        tangent = np.empty(s.shape, dtype=complex)
-        kappa = np.empty(s.shape)
+        p, dp, ddp = (np.empty((*s.shape, 3)) for _ in range(3))
         for k, piece in enumerate(self.pieces):
             m = idx == k
             if np.any(m):
-                z[m] = piece.point(t[m])
                 w = piece.preimage(t[m])
-                tangent[m] = w * w / np.abs(w) ** 2
-                kappa[m] = piece.curvature(t[m])
-        return self._embed(z), self._embed(tangent, False), self._embed(1j * kappa * tangent, False)
+                tangent = w * w / np.abs(w) ** 2
+                p[m] = self._embed(piece.point(t[m]), True, k)
+                dp[m] = self._embed(tangent, False, k)
+                ddp[m] = self._embed(1j * piece.curvature(t[m]) * tangent, False, k)
+        return p, dp, ddp
 
     def curvature(self, s: npt.ArrayLike) -> np.ndarray:
         """Signed curvature κ(s) [1/m] in the (h, z) plane, (N,)."""
@@ -326,30 +335,53 @@ class PlanarPath:
     def reversed(self) -> PlanarPath:
         """The same geometry from end to start (the return leg of a cycle)."""
         return PlanarPath(tuple(pc.reversed() for pc in reversed(self.pieces)), self.origin, self.direction,
-                          self.name)
+                          self.name, self.planes[::-1])
 
     def legs(self) -> list[PlanarPath]:
         """Sub-paths between tangent discontinuities: a timing must come to rest at each corner.
 
         A smooth (G1) path is one leg; the corner path has three.
         """
-        groups, current = [], [self.pieces[0]]
-        for prev, nxt in zip(self.pieces[:-1], self.pieces[1:], strict=True):
-            t_out, t_in = prev.hodograph(1.0), nxt.hodograph(0.0)
-            cross = (np.conj(t_out) * t_in).imag / (abs(t_out) * abs(t_in))
-            dot = (np.conj(t_out) * t_in).real
-            if abs(cross) > 1e-9 or dot <= 0.0:
+        groups, current = [], [0]
+        for k in range(1, len(self.pieces)):
+            t_out = self._embed(np.array([self.pieces[k - 1].hodograph(1.0)]), False, k - 1)[0]
+            t_in = self._embed(np.array([self.pieces[k].hodograph(0.0)]), False, k)[0]
+            cross = np.linalg.norm(np.cross(t_out, t_in)) / (np.linalg.norm(t_out) * np.linalg.norm(t_in))
+            if cross > 1e-9 or float(t_out @ t_in) <= 0.0:
                 groups.append(current)
                 current = []
-            current.append(nxt)
+            current.append(k)
         groups.append(current)
-        return [PlanarPath(tuple(g), self.origin, self.direction, self.name) for g in groups]
+        return [PlanarPath(tuple(self.pieces[k] for k in g), self.origin, self.direction, self.name,
+                           tuple(self.planes[k] for k in g) if self.planes else ()) for g in groups]
 
     def sample(self, spacing: float = 1.0 / WORKSPACE_SAMPLES_PER_M) -> tuple[np.ndarray, np.ndarray]:
         """Arc lengths at about ``spacing`` [m] (every joint included) and their points, (M,), (M, 3)."""
         n = max(2, math.ceil(self.length / spacing) + 1)
         s = np.unique(np.concatenate([np.linspace(0.0, self.length, n), self.breaks]))
         return s, self.evaluate(s)[0]
+
+
+def join_paths(paths: Sequence[PlanarPath], name: str = "ph") -> PlanarPath:
+    """One path through ``paths`` in order, each piece keeping its own vertical plane.
+
+    Raises:
+        InvalidParametersError: a path that does not start where the previous one ends (1e-12 m), or a
+            tangent that turns at a joint (the joined path must be G1: it is timed as one leg).
+    """
+    pieces, planes = [], []
+    for k, path in enumerate(paths):
+        if k and np.linalg.norm(path.start - paths[k - 1].end) > 1e-12 * max(1.0, path.length):
+            raise InvalidParametersError(f"path {k} starts at {format_point(path.start)} m, not where path {k - 1} "
+                                         f"ends ({format_point(paths[k - 1].end)} m)", "paths", k)
+        pieces += list(path.pieces)
+        planes += [path.plane(j) for j in range(len(path.pieces))]
+    if not pieces:
+        raise InvalidParametersError("join_paths needs at least one path", "paths", paths)
+    joined = PlanarPath(tuple(pieces), planes[0][0], planes[0][1], name, tuple(planes))
+    if len(joined.legs()) != 1:
+        raise InvalidParametersError("the joined path's tangent turns at a joint: it must be G1", "paths", paths)
+    return joined
 
 
 # ---------------------------------------------------------------------------- constructors

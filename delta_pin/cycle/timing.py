@@ -442,8 +442,8 @@ class MinimumTime:
         return self.law.duration
 
 
-def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool
-                       ) -> tuple[TimeLaw, np.ndarray, np.ndarray]:
+def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, linear: bool,
+                       ends: tuple[float, float] = (0.0, 0.0)) -> tuple[TimeLaw, np.ndarray, np.ndarray]:
     """The backward and forward passes on ``dyn``'s grid with these margins (one solve, no margin check).
 
     Args:
@@ -451,18 +451,30 @@ def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, l
         margins: (N,) relative envelope margins δ at the grid points [1].
         linear: s̈ linear in s within an interval (``scheme="linear"``), else constant (the law of
             :meth:`TimeLaw.constant`, which :mod:`delta_pin.cycle.energy` starts from).
+        ends: the path speeds ṡ at the start and the end [m/s] (rest to rest by default; a moving end, e.g.
+            a conveyor pick, fixes β_{N−1} = ṡ_end² and x_0 = ṡ_start²).
 
     Returns:
         (law, β, mvc): the bang-bang time law, the controllable bound β on ṡ² (N,) [m²/s²] and the
         maximum-velocity curve (N,) [m²/s²].
 
     Raises:
-        InfeasibleError: no admissible motion (the envelope cannot brake or move the platform).
+        InfeasibleError: no admissible motion (the envelope cannot brake or move the platform), or a
+            moving end the envelope cannot start from or reach.
     """
     mvc = max_velocity_curve(dyn, limits, margins)
     steps = (_Steps if limits.shape is None else _ShapedSteps)(dyn, limits, margins, mvc, linear)
     n = steps.n
+    x_start, x_end = ends[0] ** 2, ends[1] ** 2
+    for k, x_k, what in ((0, x_start, "start"), (n - 1, x_end, "end")):
+        if x_k > steps.mvc[k] * (1.0 + 1e-9) or x_k > steps.x_cap[k]:
+            raise InfeasibleError(
+                f"the path speed {math.sqrt(x_k):.6g} m/s at the {what} of the path ({format_point(dyn.p[k])} m) is "
+                f"above the {math.sqrt(min(steps.mvc[k], steps.x_cap[k])):.6g} m/s the envelope and caps admit there",
+                f"path speed at the {what}", math.sqrt(x_k), math.sqrt(min(steps.mvc[k], steps.x_cap[k])), "m/s",
+                dyn.p[k])
     beta = [0.0] * n
+    beta[-1] = x_end
     for i in range(n - 2, -1, -1):
         xb = steps.backward(i, beta[i + 1])
         if xb is None or xb < steps.mvc[i] * (1.0 - 1e-9):
@@ -474,7 +486,13 @@ def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, l
                 f"no admissible motion through {format_point(dyn.p[i])} m (grid point {i}): the envelope "
                 "cannot brake the platform there", "admissible motion", point=dyn.p[i])
         beta[i] = xb
+    if x_start > beta[0] * (1.0 + 1e-9):
+        raise InfeasibleError(
+            f"the path cannot be started at {ends[0]:.6g} m/s: from {format_point(dyn.p[0])} m the envelope brakes "
+            f"in time for the rest of the path from at most {math.sqrt(beta[0]):.6g} m/s", "path speed at the start",
+            ends[0], math.sqrt(beta[0]), "m/s", dyn.p[0])
     x = [0.0] * n
+    x[0] = min(x_start, beta[0])
     alpha, omega = [0.0] * (n - 1), [0.0] * (n - 1)
     i = 0
     while i < n - 1:
@@ -493,7 +511,12 @@ def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, l
             continue
         x[i + 1], alpha[i], omega[i] = step
         i += 1
-    x[-1] = 0.0
+    if x[-1] < x_end * (1.0 - 1e-9):
+        raise InfeasibleError(
+            f"the path is too short to reach {ends[1]:.6g} m/s at its end {format_point(dyn.p[-1])} m: the envelope "
+            f"accelerates the platform to {math.sqrt(x[-1]):.6g} m/s only", "path speed at the end", ends[1],
+            math.sqrt(x[-1]), "m/s", dyn.p[-1])
+    x[-1] = x_end
     return TimeLaw(dyn.s, np.array(x), np.array(alpha), np.array(omega)), np.array(beta), mvc
 
 
@@ -509,12 +532,14 @@ def _largest_with_step(steps: _Steps, i: int, lo: float, hi: float, y_max: float
     return lo
 
 
-def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", check: bool = True) -> MinimumTime:
+def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", check: bool = True,
+                 ends: tuple[float, float] = (0.0, 0.0)) -> MinimumTime:
     """The fastest s(t) from rest to rest along ``dyn.path`` within ``limits`` on ``dyn``'s grid.
 
     Args:
         scheme: ``"linear"`` or ``"constant"`` s̈ within an interval (see the module doc).
         check: run the mid-interval margin check (re-solving with raised margins where needed).
+        ends: path speeds ṡ [m/s] at the start and end (default rest to rest; :func:`phase_plane_passes`).
 
     Raises:
         InvalidParametersError: an unknown scheme.
@@ -528,11 +553,22 @@ def minimum_time(dyn: PathDynamics, limits: Limits, *, scheme: str = "linear", c
     check_static(dyn, limits)
 
     def solve(margins: np.ndarray) -> tuple[TimeLaw, tuple[TimeLaw, np.ndarray, np.ndarray]]:
-        law, beta, mvc = phase_plane_passes(dyn, limits, margins, scheme == "linear")
+        law, beta, mvc = phase_plane_passes(dyn, limits, margins, scheme == "linear", _check_ends(ends))
         return law, (law, beta, mvc)
 
     (law, beta, mvc), margins, rounds = with_margin_check(dyn, limits, solve, check)
     return MinimumTime(law, dyn, limits, beta, mvc, margins, rounds)
+
+
+def _check_ends(ends: tuple[float, float]) -> tuple[float, float]:
+    """The boundary path speeds (ṡ_start, ṡ_end) [m/s] checked: two finite numbers ≥ 0."""
+    try:
+        start, end = (float(v) for v in ends)
+    except (TypeError, ValueError):
+        raise InvalidParametersError(f"ends must be two path speeds ≥ 0 m/s, got {ends!r}", "ends", ends) from None
+    if not (math.isfinite(start) and math.isfinite(end) and start >= 0.0 and end >= 0.0):
+        raise InvalidParametersError(f"ends must be two finite path speeds ≥ 0 m/s, got {ends!r}", "ends", ends)
+    return start, end
 
 
 def with_margin_check(dyn: PathDynamics, limits: Limits, solve: Callable[[np.ndarray], tuple[TimeLaw, Result]],
@@ -732,7 +768,7 @@ def graded_grid(path: PlanarPath, n_points: int, weights: tuple[float, float, fl
 
 def timing_grid(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
                 weights: tuple[float, float, float] = DEFAULT_GRID_WEIGHTS, mass_model: str = "lumped",
-                method: str = "pinocchio") -> np.ndarray:
+                method: str = "pinocchio", ends: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """Arc lengths [m] of an ``n_points`` grid graded by arc length, turning and time (:func:`graded_grid`).
 
     The time comes from a coarse minimum-time solve (n_points/4 points, at least 60) on a grid
@@ -745,20 +781,22 @@ def timing_grid(params: DeltaParams, path: PlanarPath, limits: Limits, n_points:
                                      "weights", weights)
     coarse_grid = graded_grid(path, max(60, n_points // 4), (0.5, 0.5, 0.0))
     coarse = path_dynamics(params, path, coarse_grid, mass_model=mass_model, method=method)
-    law = minimum_time(coarse, limits, check=False).law
+    law = minimum_time(coarse, limits, check=False, ends=ends).law
     return graded_grid(path, n_points, weights, law)
 
 
 def time_optimal(params: DeltaParams, path: PlanarPath, limits: Limits, n_points: int = DEFAULT_POINTS, *,
                  graded: bool = True, scheme: str = "linear", mass_model: str = "lumped",
-                 method: str = "pinocchio") -> MinimumTime:
+                 method: str = "pinocchio", ends: tuple[float, float] = (0.0, 0.0)) -> MinimumTime:
     """Minimum time along ``path``: grid (graded by a coarse solve, or uniform), coefficients, passes.
 
     Args:
         params: the robot as it moves (payload and reflected rotor inertia included).
+        ends: path speeds ṡ [m/s] at the start and the end (default rest to rest).
     """
     n_points = as_count(n_points, "n_points", 3)
-    grid = timing_grid(params, path, limits, n_points, mass_model=mass_model, method=method) if graded \
+    ends = _check_ends(ends)
+    grid = timing_grid(params, path, limits, n_points, mass_model=mass_model, method=method, ends=ends) if graded \
         else n_points
     dyn = path_dynamics(params, path, grid, mass_model=mass_model, method=method)
-    return minimum_time(dyn, limits, scheme=scheme)
+    return minimum_time(dyn, limits, scheme=scheme, ends=ends)
