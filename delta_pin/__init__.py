@@ -30,6 +30,7 @@ from .cycle import (
     plan_cycle,
     pulse_schedule,
 )
+from .cycle.conveyor import ConveyorPlan, ConveyorTask, belt_speed_sweep, max_belt_speed, plan_conveyor
 from .cycle.timing import time_optimal
 from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
 from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
@@ -83,6 +84,8 @@ __all__ = [
     "ControlOptions",
     "ControlRun",
     "ConvergenceError",
+    "ConveyorPlan",
+    "ConveyorTask",
     "Cycle",
     "CycleTask",
     "DeltaModel",
@@ -119,6 +122,7 @@ __all__ = [
     "WorkspaceResult",
     "actuated_joints",
     "analyze_workspace",
+    "belt_speed_sweep",
     "builtin_trajectory",
     "closure_pairs",
     "corner_path",
@@ -138,6 +142,7 @@ __all__ = [
     "largest_cylinder",
     "leg_axes",
     "line_trajectory",
+    "max_belt_speed",
     "mjcf_text",
     "motion_torques",
     "motor_angle_grid",
@@ -145,6 +150,7 @@ __all__ = [
     "pareto_front",
     "passive_angles",
     "pick_place_path",
+    "plan_conveyor",
     "plan_cycle",
     "pulse_schedule",
     "replay",

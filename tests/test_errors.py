@@ -43,6 +43,7 @@ from hypothesis.extra import numpy as hnp
 import delta_pin
 from delta_pin import (
     ConvergenceError,
+    ConveyorTask,
     DeltaModel,
     DeltaParams,
     DeltaPinError,
@@ -54,6 +55,7 @@ from delta_pin import (
     MissingDependencyError,
     UnreachableError,
     analyze_workspace,
+    belt_speed_sweep,
     builtin_trajectory,
     corner_path,
     elbow_positions,
@@ -64,12 +66,14 @@ from delta_pin import (
     jacobians,
     joint_motion,
     line_trajectory,
+    max_belt_speed,
     mjcf_text,
     motor_angle_grid,
     motor_velocity,
     pareto_front,
     passive_angles,
     pick_place_path,
+    plan_conveyor,
     plan_cycle,
     pulse_schedule,
     replay,
@@ -394,6 +398,32 @@ GROUPS = [
      NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1e3}, IPE, ("max_pulse_rate_hz",)),
     ("pulse_schedule rate above the limit", lambda x: pulse_schedule(cycle(), 200, 256, max_pulse_rate_hz=x),
      {"1 kHz": 1e3, "200 kHz": 200e3}, InfeasibleError, ("kHz",)),
+    # -- conveyor tracking
+    ("ConveyorTask belt_speed", lambda x: ConveyorTask(TASK, x), NOT_NUMBERS | NON_FINITE | {"negative": -0.5,
+                                                                                            "absurd": 1e3},
+     IPE, ("belt_speed",)),
+    ("ConveyorTask grip_time", lambda x: ConveyorTask(TASK, 0.5, x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0,
+                                                                                                "negative": -0.1},
+     IPE, ("grip_time",)),
+    ("ConveyorTask belt_y0", lambda x: ConveyorTask(TASK, 0.5, belt_y0=x), NOT_NUMBERS_OPTIONAL | NON_FINITE, IPE,
+     ("belt_y0",)),
+    ("ConveyorTask place_belt_speed", lambda x: ConveyorTask(TASK, 0.5, place_belt_speed=x),
+     NOT_NUMBERS | NON_FINITE | {"negative": -0.5}, IPE, ("place_belt_speed",)),
+    ("ConveyorTask task", lambda x: ConveyorTask(x, 0.5), {"None": None, "str": "abc", "tuple": (PICK, PLACE)}, IPE,
+     ("task",)),
+    ("plan_conveyor task", lambda x: plan_conveyor(THESIS, MOTOR, x), {"a CycleTask": TASK, "None": None}, IPE,
+     ("ConveyorTask",)),
+    ("plan_conveyor belt speed without an intercept",
+     lambda x: plan_conveyor(THESIS, MOTOR, ConveyorTask(TASK, x), options=OPT200), {"3 m/s": 3.0}, InfeasibleError,
+     ("belt speed 3 m/s", "highest belt speed")),
+    ("plan_conveyor belt_y0 upstream", lambda x: plan_conveyor(THESIS, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=x),
+                                                               options=OPT200), {"-0.39 m": -0.39}, IPE, ("belt_y0",)),
+    ("max_belt_speed belt_y0 unreachable", lambda x: max_belt_speed(THESIS, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=x),
+                                                                    OPT200), {"1 m": 1.0}, UnreachableError,
+     ("belt line",)),
+    ("belt_speed_sweep speeds", lambda x: belt_speed_sweep(THESIS, MOTOR, ConveyorTask(TASK, 0.0), x, options=OPT200),
+     {"one": [0.5], "None": None, "str": "abc", "nan": [0.0, math.nan], "negative": [-1.0, 0.5], "2-D": [[0.0, 1.0]],
+      "scalar": 0.5}, IPE, ("speeds",)),
     # -- forward simulation and stability
     ("replay max_step", lambda x: replay(THESIS, trajectory(), max_step=x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0},
      IPE, ("max_step",)),
@@ -573,7 +603,7 @@ def test_the_table_covers_every_public_callable():
         "MASS_MODELS", "METHODS", "__version__",  # constants
         "ClosedLoopForces", "Cycle", "PulseSchedule", "JointMotion", "PlanarPath", "Replay", "Trajectory", "UsableBox",
         "UsableCylinder", "WorkspaceResult", "DesignResult", "ControlRun",
-        "WorkspaceCost",  # results the library builds
+        "WorkspaceCost", "ConveyorPlan",  # results the library builds
         "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",
         "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
         "actuated_joints", "closure_pairs",  # read the library's own URDF text

@@ -59,7 +59,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, UnreachableError, format_point
+from ..errors import (
+    ConvergenceError,
+    InfeasibleError,
+    InvalidParametersError,
+    UnreachableError,
+    as_float_array,
+    format_point,
+)
 from ..kinematics import joint_motion
 from ..limits import in_effective_workspace
 from ..params import DeltaParams
@@ -601,9 +608,11 @@ def belt_speed_sweep(params: DeltaParams, motor: MotorParams, task: ConveyorTask
     A speed without an intercept (the window is missed, or the envelope cannot track the belt) is a row without a
     plan; any other error is raised.
     """
-    values = [float(_number("speeds", v, "m/s", high=MAX_BELT_SPEED) or 0.0) for v in speeds]
-    if len(values) < 2:
-        raise InvalidParametersError(f"a belt speed sweep needs at least 2 speeds, got {len(values)}", "speeds", speeds)
+    array = as_float_array(speeds, "speeds")
+    if array.ndim != 1 or array.size < 2:
+        raise InvalidParametersError(f"speeds must be a sequence of at least 2 belt speeds [m/s], got {speeds!r}",
+                                     "speeds", speeds)
+    values = [float(_number("speeds", float(v), "m/s", high=MAX_BELT_SPEED) or 0.0) for v in array]
     reach = belt_reach(params, task)
     top = max_belt_speed(params, motor, task, options, reach)
     rows = []
