@@ -24,6 +24,9 @@ run, so the table prints them side by side.
 * ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
 * ``cycle_plan_curve_s``: the same with the illustrative catalogue-curve servo (the piecewise envelope's
   steps); ``cycle_plan_grip_s``: with 1 kg and ``max_grip_force`` 60 N (the grip limit's steps).
+* ``cycle_plan_conveyor_s``: the default cycle with 1 kg picked off a belt at 0.5 m/s (the intercept's
+  return-leg solves, the other legs); ``cycle_plan_conveyor_static_s`` the static plan of the same task in the
+  same run; ``cycle_conveyor_solves`` the minimum-time leg solves it took.
 * ``design_eval_s``: one :func:`~delta_pin.design.evaluate_design` of the thesis robot (default problem);
   its split ``design_workspace_s`` (the cylinder's placement and certificate), ``design_time_optimal_s``
   (the minimum-time plan), ``design_energy_timing_s`` (the energy plan less the minimum-time one it starts
@@ -175,7 +178,23 @@ def cycle_run(repeats: int) -> dict[str, float]:
             "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats),
             "cycle_plan_curve_s": median_time(lambda: plan_cycle(DeltaParams(), servo, task), repeats),
             "cycle_plan_grip_s": median_time(lambda: plan_cycle(DeltaParams(), motor, gripped), repeats),
-            **steps_run(task, repeats)}
+            **steps_run(task, repeats), **conveyor_run(task, repeats)}
+
+
+def conveyor_run(task, repeats: int) -> dict[str, float]:
+    """Median time [s] of the default cycle with 1 kg picked off a belt at 0.5 m/s (intercept and legs), its
+    minimum-time solves, and the static plan of the same task in the same run (at most 3 repeats: a plan takes
+    seconds)."""
+    from delta_pin.cycle import CycleTask, MotorParams, plan_cycle
+    from delta_pin.cycle.conveyor import ConveyorTask, plan_conveyor
+
+    motor, loaded = MotorParams.example(), CycleTask(task.pick, task.place, 0.025, payload=1.0)
+    belt = ConveyorTask(loaded, 0.5)
+    n = min(repeats, 3)
+    plan = plan_conveyor(DeltaParams(), motor, belt)
+    return {"cycle_plan_conveyor_s": median_time(lambda: plan_conveyor(DeltaParams(), motor, belt), n),
+            "cycle_plan_conveyor_static_s": median_time(lambda: plan_cycle(DeltaParams(), motor, loaded), n),
+            "cycle_conveyor_solves": float(plan.intercept.iterations + 1)}
 
 
 def steps_run(task, repeats: int) -> dict[str, float]:
@@ -417,6 +436,9 @@ def table(r: dict[str, float]) -> str:
          f"{r['cycle_plan_curve_s'] / r['cycle_plan_s']:.2f}× the straight line"),
         ("cycle: 1 kg with a 60 N grip limit", f"{r['cycle_plan_grip_s']:.3f} s",
          f"{r['cycle_plan_grip_s'] / r['cycle_plan_s']:.2f}× the unlimited plan"),
+        ("cycle: 1 kg off a belt at 0.5 m/s (intercept + legs)", f"{r['cycle_plan_conveyor_s']:.3f} s",
+         f"{r['cycle_plan_conveyor_s'] / r['cycle_plan_conveyor_static_s']:.2f}× the static plan; "
+         f"{r['cycle_conveyor_solves']:.0f} leg solves"),
         ("steps: stepper cycle's STEP/DIR schedule, 200 × 16", f"{r['steps_schedule_s']:.3f} s",
          f"{r['steps_pulses']:.0f} pulses, {r['steps_pulses_per_s']:.0f} pulses/s; "
          f"{r['steps_schedule_s'] / r['steps_plan_s']:.2f}× its plan"),

@@ -8,8 +8,8 @@
 | velocity continuous at the pick, the grip's end | 1e-9 m/s | both legs' laws end/start at ṡ = U exactly |
 | moving-end minimum time vs closed form | 1e-6 rel. at 800 points, O(h²) | an acceleration cap on a line: exact |
 |   |   | but for the interval holding the switch (measured 2.6e-7; 6.8e-6 at 200 points) |
-| joined path: p′ by central differences | 1e-6 | step 1e-5 m: O(h²) truncation (measured 4.4e-7) |
-| joined path: p″ by central differences | 5e-4 1/m | O(h²) truncation, away from the joints (measured 1.4e-4 of |p″| ≤ 117 1/m) |
+| joined path: p′ by central differences | 1e-6 | step 5e-6 m: O(h²) truncation (measured 2.6e-7) |
+| joined path: p″ by central differences | 5e-4 1/m | O(h²), off the joints (measured 1.4e-4; p″ up to 117 1/m) |
 | Pinocchio vs Method A torques | 1e-9 of the peak | independent formulations that agree to ~1e-15 (README) |
 | picks/min = 60 / cycle time | 1e-12 relative | the same numbers written twice |
 """
@@ -38,7 +38,7 @@ from delta_pin import (
     torques,
 )
 from delta_pin.cli import main
-from delta_pin.cycle.conveyor import belt_reach, leg_path, pick_window
+from delta_pin.cycle.conveyor import belt_reach, belt_speed_limit, leg_path, pick_window
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.path import PlanarPath, ph_line
 from delta_pin.cycle.timing import time_optimal
@@ -47,17 +47,23 @@ from delta_pin.limits import in_effective_workspace
 ROBOT, MOTOR = DeltaParams(), MotorParams.example()
 PICK, PLACE = (-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)
 TASK = CycleTask(PICK, PLACE, payload=1.0)
-OPT = SolverOptions(n_points=200)
+OPT = SolverOptions(n_points=150)
+
+
+Y0 = 0.15  # a product that starts 15 cm downstream: the pick window, not the envelope, bounds the belt speed
 
 
 @pytest.fixture(scope="module")
 def top() -> float:
-    return max_belt_speed(ROBOT, MOTOR, ConveyorTask(TASK, 0.5), OPT)
+    limit = belt_speed_limit(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT)
+    assert limit.bound == "window"
+    assert limit.speed == pytest.approx(max_belt_speed(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT))
+    return limit.speed
 
 
 @pytest.fixture(scope="module")
 def at_top(top):
-    return plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, top), options=OPT)
+    return plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, top, belt_y0=Y0), options=OPT)
 
 
 def test_belt_speed_zero_is_the_static_cycle():
@@ -69,7 +75,7 @@ def test_belt_speed_zero_is_the_static_cycle():
 
 def test_at_the_highest_belt_speed_the_pick_is_inside_and_the_platform_moves_with_the_product(top, at_top):
     plan, u = at_top, top
-    assert 0.5 < u < 5.0  # a plausible belt speed for this robot (measured 1.45 m/s)
+    assert 0.3 < u < 1.5  # the window's 0.24 m over T + T_ret ≈ 0.3 s (measured 0.78 m/s)
     assert plan.window[0] <= plan.pick_y <= plan.window[1] + 1e-10
     assert plan.pick_y > plan.window[1] - 1e-6  # at the highest speed the intercept is at the window's end
     # the Motion on a dense grid of the grip stretch, independently of the planner's own quantities
@@ -91,11 +97,11 @@ def test_at_the_highest_belt_speed_the_pick_is_inside_and_the_platform_moves_wit
 
 def test_just_above_the_highest_belt_speed_there_is_no_intercept(top):
     with pytest.raises(InfeasibleError) as err:
-        plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, 1.02 * top), options=OPT)
+        plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, 1.02 * top, belt_y0=Y0), options=OPT)
     assert err.value.quantity == "belt speed"
     assert err.value.required == pytest.approx(1.02 * top)
     assert err.value.available == pytest.approx(top, rel=1e-6)
-    assert f"{top:.4f}" in str(err.value)
+    assert f"{top:.4f}" in str(err.value) and "out of the pick window" in str(err.value)
 
 
 def test_torques_of_the_moving_cycle_agree_between_pinocchio_and_method_a(at_top):
@@ -131,7 +137,7 @@ def test_the_joined_leg_is_g2_and_its_derivatives_are_right():
     p, dp, _ = path.evaluate([path.length])
     np.testing.assert_allclose(dp[0], [0.0, 1.0, 0.0], atol=1e-12)  # it meets the belt along +y
     np.testing.assert_allclose(p[0], [PICK[0], 0.1, PICK[2]], atol=1e-12)
-    h = 1e-5
+    h = 5e-6
     s = np.linspace(2 * h, path.length - 2 * h, 400)
     s = s[np.min(np.abs(s[:, None] - path.breaks[None, 1:-1]), axis=1) > 2 * h]  # the curvature's rate jumps there
     _, d1, d2 = path.evaluate(s)
@@ -148,7 +154,9 @@ def test_pick_window_and_a_moving_place(top):
     task = ConveyorTask(TASK, 0.5, grip_time=0.08, place_belt_speed=0.3)
     reach = belt_reach(ROBOT, task)
     assert reach == pytest.approx((ROBOT.y_min, ROBOT.y_max), abs=1e-9)  # the box bounds this belt line
-    assert pick_window(reach, task) == pytest.approx((reach[0] + 0.025, reach[1] - 0.025 - 0.04))
+    w = 0.5 * 0.025  # TRACK_SPAN × the lift
+    assert task.span == pytest.approx(w)
+    assert pick_window(reach, task) == pytest.approx((reach[0] + w, reach[1] - w - 0.04))
     plan = plan_conveyor(ROBOT, MOTOR, task, options=OPT)
     assert [leg.name for leg in plan.cycle.legs] == ["grip", "pick→place", "release", "place→pick"]
     t0 = plan.cycle.starts[2]
@@ -174,19 +182,22 @@ def test_bad_conveyor_tasks():
         plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=-0.39), options=OPT)
 
 
-def test_cli_sweep_figures_and_numbers(tmp_path, capsys, top):
+def test_cli_sweep_figures_and_numbers(tmp_path, capsys):
     figure, table = tmp_path / "sweep.png", tmp_path / "sweep.csv"
-    argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--payload", "1", "--points", "200",
-            "--belt-speed-sweep", "0:2:5", "--plot", str(figure), "-o", str(table), "--json"]
+    argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--payload", "1", "--points", "150",
+            "--belt-speed-sweep", "0:1.5:4", "--plot", str(figure), "-o", str(table), "--json"]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     import matplotlib.image
 
     image = matplotlib.image.imread(figure)
     assert image.shape[0] > 200 and image.shape[1] > 200 and image[..., :3].std() > 0.05  # drawn, not blank
-    assert out["max_belt_speed_m_s"] == pytest.approx(top, rel=1e-9)
+    # from y₀ = 0 the window leaves room for ~1.45 m/s, but the motors cannot brake the loaded platform off more
+    # than ~1.17 m/s through the 12.5 mm rise after the grip: the envelope bounds the belt speed here
+    top = out["max_belt_speed_m_s"]
+    assert out["max_belt_speed_bound"] == "envelope" and 1.0 < top < 1.45
     rows = out["rows"]
-    assert [r["belt_speed_m_s"] for r in rows] == pytest.approx([0.0, 0.5, 1.0, 1.5, 2.0])
+    assert [r["belt_speed_m_s"] for r in rows] == pytest.approx([0.0, 0.5, 1.0, 1.5])
     for r in rows:
         assert r["feasible"] == (r["belt_speed_m_s"] <= top)
         if r["feasible"]:
@@ -194,21 +205,21 @@ def test_cli_sweep_figures_and_numbers(tmp_path, capsys, top):
             assert r["pick_window_m"][0] <= r["pick_y_m"] <= r["pick_window_m"][1]
     assert rows[0]["cycle_time_s"] == pytest.approx(plan_cycle(ROBOT, MOTOR, TASK, options=OPT).cycle_time, abs=1e-9)
     lines = table.read_text().splitlines()
-    assert lines[0].split(",")[:2] == ["belt_speed_m_s", "feasible"] and len(lines) == 6
+    assert lines[0].split(",")[:2] == ["belt_speed_m_s", "feasible"] and len(lines) == 5
     assert lines[-1].split(",")[1] == "0" and lines[-1].split(",")[5] == ""  # no intercept: empty, not zero
 
 
 def test_cli_one_plan_json_and_figure(tmp_path, capsys):
     figure = tmp_path / "one.png"
-    argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--points", "120", "--belt-speed", "0.4",
-            "--grip-time", "0.06", "--plot", str(figure), "--json"]
+    argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--points", "60", "--belt-speed", "0.4",
+            "--belt-y0", "0.15", "--grip-time", "0.06", "--plot", str(figure), "--json"]
     assert main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     c = out["conveyor"]
     assert c["belt_speed_m_s"] == 0.4 and c["grip_time_s"] == 0.06
     assert c["picks_per_min"] == pytest.approx(60.0 / out["cycle_time_s"], rel=1e-12)
     assert c["pick_window_m"][0] <= c["pick_y_m"] <= c["pick_window_m"][1]
-    assert c["max_belt_speed_m_s"] > 0.4
+    assert c["max_belt_speed_m_s"] > 0.4 and c["max_belt_speed_bound"] == "window"
     assert out["legs"][0]["name"] == "grip" and out["legs"][0]["duration_s"] == pytest.approx(0.06)
     assert figure.stat().st_size > 10_000
 
@@ -217,7 +228,7 @@ def test_cli_one_plan_json_and_figure(tmp_path, capsys):
     (["--belt-speed", "-1"], "--belt-speed must lie in [0, 20] m/s"),
     (["--belt-speed", "inf"], "--belt-speed must lie in [0, 20] m/s"),
     (["--belt-speed", "0.5", "--grip-time", "0"], "--grip-time must lie in (0, 1000] s"),
-    (["--belt-speed", "1.8"], "the highest belt speed with an intercept is"),
+    (["--belt-speed", "1.8", "--belt-y0", "0.15"], "belt speed 1.8 m/s: the motors cannot b"),
     (["--belt-speed-sweep", "1:0.5:4"], "LO < HI"),
     (["--belt-speed-sweep", "0:1:1"], "--belt-speed-sweep N must be"),
     (["--belt-speed-sweep", "0:x:3"], "LO:HI:N"),
@@ -226,7 +237,7 @@ def test_cli_one_plan_json_and_figure(tmp_path, capsys):
 ])
 def test_cli_refuses_bad_conveyor_input(tmp_path, capsys, extra, fragment):
     out = tmp_path / "out.csv"
-    argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--points", "100", *extra, "-o", str(out)]
+    argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--points", "60", *extra, "-o", str(out)]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("delta-pin") and fragment in err

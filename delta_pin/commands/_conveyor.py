@@ -29,6 +29,9 @@ SWEEP_COLUMNS = ("belt_speed_m_s", "feasible", "pick_y_m", "window_lo_m", "windo
 MAX_SWEEP = 200
 """Most speeds of a sweep."""
 
+BOUNDS = {"window": "pick window", "envelope": "envelope: the platform cannot reach the belt speed"}
+"""What bounds the highest belt speed, in words."""
+
 
 def add_conveyor_options(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """``--belt-speed``, ``--belt-y0``, ``--grip-time``, ``--place-belt-speed``."""
@@ -95,7 +98,7 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
                  budget: Budget) -> int:
     """``delta-pin cycle`` with a belt: one plan (its cycle's CSV, a figure, the summary with the conveyor's), or
     with ``--belt-speed-sweep`` the sweep (its table as CSV and JSON, its figure)."""
-    from ..cycle.conveyor import belt_speed_sweep, max_belt_speed, plan_conveyor
+    from ..cycle.conveyor import BeltSpeedLimit, belt_speed_limit, belt_speed_sweep, plan_conveyor
     from .cycle import PLAN_BYTES_PER_POINT, PLAN_SAMPLES_PER_POINT, _table, _write_csv
 
     task = inputs.conveyor
@@ -121,8 +124,8 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
         return 0
     with outputs, progress_bar("planning", None, "solve") as update:
         plan = plan_conveyor(inputs.params, inputs.motor, task, options=inputs.options, progress=update)
-        top = max_belt_speed(inputs.params, inputs.motor, task, inputs.options, plan.reach) \
-            if plan.reach[1] - task.span > task.y0 else 0.0
+        top = belt_speed_limit(inputs.params, inputs.motor, task, inputs.options, plan.reach) \
+            if plan.reach[1] - task.span > task.y0 else BeltSpeedLimit(0.0, "window")
         if csv is not None:
             _write_csv(outputs, csv, plan.cycle, args.dt, budget, update)
         if plot is not None:
@@ -143,7 +146,7 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
                      f"{c['intercept_residual_m']:.2g} m)"),
             ("pick window", f"[{c['pick_window_m'][0]:.4f}, {c['pick_window_m'][1]:.4f}] m (belt line reachable "
                             f"[{c['belt_reach_m'][0]:.4f}, {c['belt_reach_m'][1]:.4f}] m)"),
-            ("max belt speed", f"{top:.4f} m/s"),
+            ("max belt speed", f"{top.speed:.4f} m/s (bound by the {BOUNDS[top.bound]})"),
         )) + "\n")
     return 0
 
@@ -172,6 +175,7 @@ def _sweep_table(sweep: BeltSweep) -> str:
         else:
             lines.append(f"{r.belt_speed:8.4f} m/s  {r.pick_y:9.5f}  {window:>19}  {r.cycle_time:8.4f} s  "
                          f"{r.picks_per_min:9.2f}")
-    lines.append(f"highest belt speed {sweep.max_belt_speed:.4f} m/s (belt line reachable "
+    lines.append(f"highest belt speed {sweep.max_belt_speed:.4f} m/s, bound by the {BOUNDS[sweep.bound]} "
+                 f"(belt line reachable "
                  f"[{sweep.reach[0]:.4f}, {sweep.reach[1]:.4f}] m)")
     return "\n".join(lines) + "\n"

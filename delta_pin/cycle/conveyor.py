@@ -18,9 +18,10 @@ plane shares, :func:`~delta_pin.cycle.path.join_paths`):
       → grip line (U·T along +y) → rise fillet in the belt's plane → (up, vertical) → …
 
 The descent fillet is the PH fillet of the static path mirrored in z (vertical down to horizontal +y,
-zero curvature at both ends, so every joint stays G2), spanning the lift ``height`` h vertically and
-:data:`TRACK_SPAN` × h along the belt; the rise fillet is its mirror image. The part between the belts'
-fillets (or the static ends) is the static PH path of the same lift. A belt at rest is a static end, as
+zero curvature at both ends, so every joint stays G2), dropping :data:`TRACK_RISE` × h (h the lift
+``height``) over :data:`TRACK_SPAN` × h along the belt; the rise fillet is its mirror image. The part between
+the belts' fillets (or the static ends) is the static PH path lifting the rest of h, so the travel height is
+the static cycle's, max(z_pick, z_place) + h. A belt at rest is a static end, as
 in the static cycle, with no dwell (the static cycle has none): with both belts at rest the plan *is* the
 static cycle of :func:`~delta_pin.cycle.plan.plan_cycle` (a test checks the cycle time to 1e-9 s).
 
@@ -77,8 +78,15 @@ from .plan import Cycle, CycleTask, Leg, SolverOptions, check_holding, loaded_li
 from .timelaw import TimeLaw
 from .timing import time_optimal
 
-#: Span of a tracking fillet along the belt, per unit of lift height [1] (1: as long as it is high).
-TRACK_SPAN = 1.0
+#: Span of a tracking fillet along the belt, per unit of lift height [1]. Measured on the default cycle with
+#: 1 kg at 0.5 m/s (300 points): 0.4117 s at 0.5, 0.4292 s at 1, 0.4567 s at 2 (with TRACK_RISE 0.5): a short
+#: fillet turns late, so the platform comes down almost vertically and then meets the belt.
+TRACK_SPAN = 0.5
+
+#: Rise of a tracking fillet, per unit of lift height [1]; the path between the fillets lifts the rest, so the
+#: travel height is the static path's (a fillet rising the whole lift would need another lift above it: 1.11× the
+#: cycle time).
+TRACK_RISE = 0.5
 
 #: Default grip time T [s]: how long the platform moves with the product.
 DEFAULT_GRIP_TIME = 0.05
@@ -209,20 +217,25 @@ def belt_line(point: np.ndarray, length: float) -> PlanarPath:
 
 
 def leg_path(start: np.ndarray, start_moving: bool, end: np.ndarray, end_moving: bool, height: float,
-             span: float, fillet_width: float | None = None, *, reverse_middle: bool = False) -> PlanarPath:
+             span: float, fillet_width: float | None = None, *, reverse_middle: bool = False,
+             rise: float | None = None) -> PlanarPath:
     """A leg from ``start`` to ``end`` (3,) [m]: rising off a belt at a moving start, descending onto one at a
-    moving end, the static PH path of lift ``height`` [m] between (built from its far end and reversed when
-    ``reverse_middle``, which is how the static cycle's return leg is built)."""
+    moving end (tracking fillets of ``rise`` [m], default :data:`TRACK_RISE` × ``height``, over ``span`` [m]
+    along the belt), and between them the static PH path lifting the rest of ``height`` [m], so that the travel
+    height stays the static path's (built from its far end and reversed when ``reverse_middle``, which is how
+    the static cycle's return leg is built)."""
+    rise = TRACK_RISE * height if rise is None else rise
     parts: list[PlanarPath] = []
     a, b = start, end
     if start_moving:
-        parts.append(ascent(start, height, span))
+        parts.append(ascent(start, rise, span))
         a = parts[-1].end
-    tail = descent(end, height, span) if end_moving else None
+    tail = descent(end, rise, span) if end_moving else None
     if tail is not None:
         b = tail.start
-    parts.append(pick_place_path(b, a, height, fillet_width=fillet_width).reversed() if reverse_middle
-                 else pick_place_path(a, b, height, fillet_width=fillet_width))
+    lift = height - rise if start_moving or end_moving else height
+    parts.append(pick_place_path(b, a, lift, fillet_width=fillet_width).reversed() if reverse_middle
+                 else pick_place_path(a, b, lift, fillet_width=fillet_width))
     if tail is not None:
         parts.append(tail)
     return join_paths(parts)
@@ -298,6 +311,21 @@ def _return_path(task: ConveyorTask, pick_y: float) -> PlanarPath:
                     ctask.fillet_width, reverse_middle=True)
 
 
+def _out_path(task: ConveyorTask, pick_y: float) -> PlanarPath:
+    ctask, u, u2 = task.task, task.belt_speed, task.place_belt_speed
+    start = task.pick_point(pick_y) + np.array([0.0, task.grip_length(), 0.0])
+    return leg_path(start, u > 0.0, np.asarray(ctask.place), u2 > 0.0, ctask.height, task.span, ctask.fillet_width)
+
+
+def _out_law(params: DeltaParams, robots: _Robots, task: ConveyorTask, pick_y: float,
+             options: SolverOptions) -> tuple[PlanarPath, TimeLaw]:
+    path = _out_path(task, pick_y)
+    check_in_workspace(params, path)
+    res = time_optimal(robots.loaded, path, robots.carrying, options.n_points, mass_model=options.mass_model,
+                       ends=(task.belt_speed, task.place_belt_speed))
+    return path, res.law
+
+
 def _return_time(params: DeltaParams, robots: _Robots, task: ConveyorTask, pick_y: float,
                  options: SolverOptions) -> tuple[float, PlanarPath, TimeLaw]:
     path = _return_path(task, pick_y)
@@ -339,17 +367,22 @@ class Intercept:
 
 
 def _no_intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask, options: SolverOptions,
-                  window: tuple[float, float], why: str) -> InfeasibleError:
-    top = max_belt_speed(params, motor, task, options)
+                  window: tuple[float, float], why: str, explain: bool = True,
+                  envelope: float | None = None) -> InfeasibleError:
+    """The error of a belt speed without an intercept; ``explain``: with the highest belt speed (a search), else
+    with ``envelope``, the speed the envelope allows where it failed [m/s] (None: the window was missed)."""
+    top = max_belt_speed(params, motor, task, options) if explain else envelope
+    limit = f"; the highest belt speed with an intercept is {top:.4f} m/s" if explain and top is not None else ""
     return InfeasibleError(
-        f"belt speed {task.belt_speed:g} m/s: {why} (pick window [{window[0]:.4f}, {window[1]:.4f}] m at this speed); "
-        f"the highest belt speed with an intercept is {top:.4f} m/s", "belt speed", task.belt_speed, top, "m/s",
-        task.pick_point(window[1]))
+        f"belt speed {task.belt_speed:g} m/s: {why} (pick window [{window[0]:.4f}, {window[1]:.4f}] m at this speed)"
+        f"{limit}", "belt speed", task.belt_speed, top, "m/s", task.pick_point(window[1]))
 
 
 def intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
-              options: SolverOptions = DEFAULT_OPTIONS, reach: tuple[float, float] | None = None) -> Intercept:
-    """Solve g(y) = y − y₀ − U·T_ret(y) = 0 for the pick's y (module doc), by a secant iteration.
+              options: SolverOptions = DEFAULT_OPTIONS, reach: tuple[float, float] | None = None, *,
+              explain: bool = True) -> Intercept:
+    """Solve g(y) = y − y₀ − U·T_ret(y) = 0 for the pick's y (module doc), by a secant iteration (``explain``:
+    a failure names the highest belt speed, found by :func:`belt_speed_limit`).
 
     Raises:
         InvalidParametersError: y₀ outside the pick window (upstream of it the robot would wait).
@@ -360,7 +393,8 @@ def intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
     y0, u = task.y0, task.belt_speed
     robots = _robots(params, motor, task.task, options)
     if window[1] < y0:
-        raise _no_intercept(params, motor, task, options, window, f"the pick window ends before y₀ = {y0:g} m")
+        raise _no_intercept(params, motor, task, options, window, f"the pick window ends before y₀ = {y0:g} m",
+                            explain)
     if y0 < window[0]:
         raise InvalidParametersError(
             f"belt_y0 {y0:g} m lies upstream of the pick window [{window[0]:.4f}, {window[1]:.4f}] m: start the "
@@ -380,7 +414,8 @@ def intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
                 # the envelope cannot bring the platform to the belt's speed there: no intercept at this speed
                 raise _no_intercept(params, motor, task, options, window,
                                     f"the motors cannot bring the platform to the belt's speed at y = {y:.4f} m "
-                                    f"({exc.quantity}: {exc.available:.4g} m/s at most)") from None
+                                    f"({exc.quantity}: {exc.available:.4g} m/s at most)", explain,
+                                    exc.available) from None
         return y - y0 - u * cache[y]
 
     a, ga = y0, g(y0)
@@ -388,7 +423,7 @@ def intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
     gb = g(b)
     if b >= window[1] and gb < -INTERCEPT_TOL_M:
         raise _no_intercept(params, motor, task, options, window, "the belt carries the product out of the pick window "
-                            "before the robot can reach it")
+                            "before the robot can reach it", explain)
     for _ in range(MAX_ITERATIONS):
         if abs(gb) <= INTERCEPT_TOL_M:
             return Intercept(b, cache[b], gb, len(cache))
@@ -398,19 +433,34 @@ def intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
         gb = g(b)
         if b >= window[1] and gb < -INTERCEPT_TOL_M:
             raise _no_intercept(params, motor, task, options, window, "the belt carries the product out of the pick "
-                                "window before the robot can reach it")
+                                "window before the robot can reach it", explain)
     raise ConvergenceError(f"the conveyor intercept did not converge in {MAX_ITERATIONS} solves "
                            f"(|g| = {abs(gb):.3g} m)", "conveyor intercept", MAX_ITERATIONS, abs(gb), "m")
 
 
-def max_belt_speed(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
-                   options: SolverOptions = DEFAULT_OPTIONS, reach: tuple[float, float] | None = None) -> float:
-    """The highest pick belt speed [m/s] at which the robot intercepts the product inside the pick window: the U
-    with g = 0 at the window's end, U = (y_b − w − y₀)/(T + T_ret(y_b − w − U·T)) (module doc), by fixed-point
-    iteration to 1e-9 m/s. A speed the envelope cannot track at the window's end counts as missed.
+@dataclass(frozen=True)
+class BeltSpeedLimit:
+    """The highest pick belt speed [m/s] with an intercept, and what bounds it: ``"window"`` (beyond it the belt
+    carries the product out of the pick window before the robot reaches it) or ``"envelope"`` (beyond it the motors
+    cannot bring the platform to the belt's speed by the end of the descent)."""
+
+    speed: float
+    bound: str
+
+
+def belt_speed_limit(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
+                     options: SolverOptions = DEFAULT_OPTIONS, reach: tuple[float, float] | None = None
+                     ) -> BeltSpeedLimit:
+    """The highest pick belt speed with an intercept inside the pick window (module doc): the U with g = 0 at the
+    window's end, U = (y_b − w − y₀)/(T + T_ret(y_b − w − U·T)), by fixed-point iteration to 1e-9 m/s; where the
+    motors cannot meet the belt at a probed speed (the return leg cannot reach it by the pick, or the loaded leg
+    cannot brake from it after the grip), the speed they allow there, which the solver gives exactly for that
+    geometry. The result is confirmed by a whole plan at it (stepping down where the envelope allows less at the
+    intercept than at the window's end).
 
     Raises:
         InfeasibleError: the window holds no moving pick at all (y₀ too close to its end).
+        ConvergenceError: the search did not settle in :data:`MAX_ITERATIONS` solves.
     """
     reach = belt_reach(params, task) if reach is None else reach
     room = reach[1] - task.span - task.y0
@@ -420,36 +470,75 @@ def max_belt_speed(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
                               "belt speed", None, 0.0, "m/s")
     robots = _robots(params, motor, task.task, options)
 
-    def update(u: float) -> float | None:
-        """The fixed-point map U ↦ room/(T + T_ret(y_hi(U))), or None where the envelope cannot track U there.
-        g at the window's end is (T + T_ret)·(map(U) − U): U has an intercept iff map(U) ≥ U."""
-        probe = task.with_speed(u)
+    def probe(u: float) -> tuple[str, float]:
+        """("window", map(U)) with the fixed-point map U ↦ room/(T + T_ret(y_hi(U))) — g at the window's end is
+        (T + T_ret)·(map(U) − U), so U has an intercept iff map(U) ≥ U — or ("envelope", the highest speed the
+        motors allow there) where they cannot meet the belt at U: the return leg's reachable end speed or the
+        loaded leg's largest start speed, exact for that geometry."""
+        trial = task.with_speed(u)
+        end = reach[1] - task.span - trial.grip_length()
         try:
-            t_ret = _return_time(params, robots, probe, reach[1] - task.span - probe.grip_length(), options)[0]
-        except (InfeasibleError, UnreachableError):
-            return None
-        return room / (task.grip_time + t_ret)
+            t_ret = _return_time(params, robots, trial, end, options)[0]
+            _out_law(params, robots, trial, end, options)  # the loaded platform must get off the belt's speed too
+        except InfeasibleError as exc:
+            if not exc.quantity.startswith("path speed") or exc.available is None:
+                raise
+            return "envelope", float(exc.available)
+        return "window", room / (task.grip_time + t_ret)
 
-    good, bad = 0.0, math.inf
+    def confirmed(limit: BeltSpeedLimit) -> BeltSpeedLimit:
+        """The limit checked by a whole plan at it: where the envelope allows less at the intercept than at the
+        window's end (the probes' geometry), step down to what it allows there."""
+        speed, bound = limit.speed, limit.bound
+        for k in range(8):
+            exc = _failure(params, motor, task.with_speed(speed), options)
+            if exc is None:
+                return BeltSpeedLimit(speed, bound)
+            # the probes' geometry differs from the plan's by the intercept: step below what failed, by a growing
+            # fraction (1e-7, 1e-6, …) or to what the envelope allows there, whichever is lower
+            lower = exc.available if exc.available is not None and exc.available < speed else speed
+            speed, bound = min(lower, speed * (1.0 - 1e-7 * 10.0**k)) - 1e-9, "envelope" if exc.available else bound
+        raise ConvergenceError("the highest belt speed could not be confirmed by a plan", "highest belt speed", 8,
+                               None, "m/s")
+
+    bound = "window"
     u = room / (task.grip_time + _return_time(params, robots, task.with_speed(0.0), task.y0, options)[0])
     for _ in range(MAX_ITERATIONS):
-        new = update(u)
-        if new is None:
-            bad = u
-            u = 0.5 * (good + bad)
+        kind, value = probe(u)
+        if kind == "envelope":
+            u, bound = value * (1.0 - 1e-9) - 1e-12, "envelope"  # what the motors allow, just below
             continue
-        if new >= u:
-            good = max(good, u)
-        if abs(new - u) <= 1e-9:
-            # converged, usually from above (the map rises slowly with U): step just below and confirm it
-            candidate = min(u, new) - 1e-9
-            check = update(candidate)
-            if check is not None and check >= candidate:
-                return candidate
-            bad = min(bad, u)
-        u = new if new < bad else 0.5 * (good + bad)
+        if value >= u and (bound == "envelope" or value - u <= 1e-9):
+            # an intercept at u: the envelope's speed (the window would allow more), or the window's fixed point
+            return confirmed(BeltSpeedLimit(u if bound == "envelope" else min(u, value) - 1e-9, bound))
+        if value < u and u - value <= 1e-9:
+            return confirmed(BeltSpeedLimit(value - 1e-9, "window"))
+        u, bound = value, "window"  # the fixed-point step
     raise ConvergenceError(f"the highest belt speed search did not converge in {MAX_ITERATIONS} solves",
                            "highest belt speed", MAX_ITERATIONS, None, "m/s")
+
+
+def _failure(params: DeltaParams, motor: MotorParams, task: ConveyorTask, options: SolverOptions
+             ) -> InfeasibleError | None:
+    """None if ``task`` has a plan, else its no-intercept error (any other error is raised)."""
+    try:
+        _plan(params, motor, task, options, None, False)
+    except InfeasibleError as exc:
+        if exc.quantity != "belt speed":
+            raise
+        return exc
+    return None
+
+
+def max_belt_speed(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
+                   options: SolverOptions = DEFAULT_OPTIONS, reach: tuple[float, float] | None = None) -> float:
+    """The highest pick belt speed [m/s] at which the robot intercepts the product inside the pick window
+    (:func:`belt_speed_limit`, which also says what bounds it).
+
+    Raises:
+        InfeasibleError: the window holds no moving pick at all (y₀ too close to its end).
+    """
+    return belt_speed_limit(params, motor, task, options, reach).speed
 
 
 # ---------------------------------------------------------------------------- the plan
@@ -487,8 +576,8 @@ class ConveyorPlan:
         p[:, 1] += self.task.belt_speed * (self.intercept.return_time + t)
         return p
 
-    def summary(self, max_speed: float | None = None) -> dict:
-        """The conveyor part of ``delta-pin cycle --json`` (SI)."""
+    def summary(self, limit: BeltSpeedLimit | None = None) -> dict:
+        """The conveyor part of ``delta-pin cycle --json`` (SI), with the highest belt speed when given."""
         return {
             "belt_speed_m_s": self.task.belt_speed,
             "place_belt_speed_m_s": self.task.place_belt_speed,
@@ -503,13 +592,28 @@ class ConveyorPlan:
             "intercept_solves": self.intercept.iterations,
             "cycle_time_s": self.cycle.cycle_time,
             "picks_per_min": self.cycle.picks_per_min,
-            "max_belt_speed_m_s": max_speed,
+            "max_belt_speed_m_s": None if limit is None else limit.speed,
+            "max_belt_speed_bound": None if limit is None else limit.bound,
         }
 
 
 def plan_conveyor(params: DeltaParams, motor: MotorParams, task: ConveyorTask, *,
                   options: SolverOptions = DEFAULT_OPTIONS,
                   progress: Callable[[int, int], None] | None = None) -> ConveyorPlan:
+    """The minimum-time conveyor cycle of ``task``: intercept, then every leg timed with its boundary speeds.
+
+    Raises:
+        InvalidParametersError: a bad task (its own checks), y₀ outside the pick window.
+        UnreachableError: a path, or the belt line at y₀, outside the effective workspace.
+        InfeasibleError: no intercept inside the pick window (naming the highest belt speed), a motor too
+            weak to hold or to track, a belt speed the envelope cannot reach at a pick or place.
+        ConvergenceError: a timing or the intercept did not converge.
+    """
+    return _plan(params, motor, task, options, progress, True)
+
+
+def _plan(params: DeltaParams, motor: MotorParams, task: ConveyorTask, options: SolverOptions,
+          progress: Callable[[int, int], None] | None, explain: bool) -> ConveyorPlan:
     """The minimum-time conveyor cycle of ``task``: intercept, then every leg timed with its boundary speeds.
 
     Raises:
@@ -530,23 +634,27 @@ def plan_conveyor(params: DeltaParams, motor: MotorParams, task: ConveyorTask, *
         cycle = plan_cycle(params, motor, dataclasses.replace(ctask, pick=tuple(task.pick_point(task.y0))),
                            options=options, progress=progress)
         return ConveyorPlan(cycle, task, Intercept(task.y0, float(cycle.legs[-1].duration), 0.0, 0), reach, window)
-    hit = intercept(params, motor, task, options, reach)
+    hit = intercept(params, motor, task, options, reach, explain=explain)
     if progress is not None:
         progress(hit.iterations, hit.iterations + 2)
     robots = _robots(params, motor, ctask, options)
     u, u2, mm = task.belt_speed, task.place_belt_speed, options.mass_model
     pick = task.pick_point(hit.pick_y)
     place = np.asarray(ctask.place)
-    grip_end = pick + np.array([0.0, task.grip_length(), 0.0])
-    out_path = leg_path(grip_end if u > 0.0 else pick, u > 0.0, place, u2 > 0.0, ctask.height, task.span,
-                        ctask.fillet_width)
-    check_in_workspace(params, out_path)
     _, back_path, back_law = _return_time(params, robots, task, hit.pick_y, options)
-    for what, p, prm in ((f" with a {ctask.payload:g} kg payload" if ctask.payload else "", out_path, robots.loaded),
+    out = _out_path(task, hit.pick_y)
+    for what, p, prm in ((f" with a {ctask.payload:g} kg payload" if ctask.payload else "", out, robots.loaded),
                          ("", back_path, robots.empty)):
         check_holding(prm, p, robots.limits, mm, what)
-    out_law = time_optimal(robots.loaded, out_path, robots.carrying, options.n_points, mass_model=mm,
-                           ends=(u, u2)).law
+    try:
+        out_path, out_law = _out_law(params, robots, task, hit.pick_y, options)
+    except InfeasibleError as exc:
+        if not (u > 0.0 and exc.quantity == "path speed at the start"):
+            raise
+        raise _no_intercept(params, motor, task, options, window,
+                            f"the motors cannot brake the loaded platform off the belt's speed after the grip at "
+                            f"y = {hit.pick_y + task.grip_length():.4f} m ({exc.available:.4g} m/s at most)", explain,
+                            exc.available) from None
     legs: list[Leg] = []
     if u > 0.0:
         grip = belt_line(pick, task.grip_length())
@@ -589,15 +697,17 @@ class SweepRow:
 
 @dataclass(frozen=True)
 class BeltSweep:
-    """Picks/min and the pick window against the belt speed, with the highest belt speed [m/s] and the reach [m]."""
+    """Picks/min and the pick window against the belt speed, with the highest belt speed [m/s], what bounds it
+    (:class:`BeltSpeedLimit`) and the reach [m]."""
 
     rows: tuple[SweepRow, ...]
     max_belt_speed: float
     reach: tuple[float, float]
+    bound: str = "window"
 
     def as_dict(self) -> dict:
-        return {"max_belt_speed_m_s": self.max_belt_speed, "belt_reach_m": list(self.reach),
-                "rows": [r.as_dict() for r in self.rows]}
+        return {"max_belt_speed_m_s": self.max_belt_speed, "max_belt_speed_bound": self.bound,
+                "belt_reach_m": list(self.reach), "rows": [r.as_dict() for r in self.rows]}
 
 
 def belt_speed_sweep(params: DeltaParams, motor: MotorParams, task: ConveyorTask, speeds: Sequence[float], *,
@@ -614,7 +724,8 @@ def belt_speed_sweep(params: DeltaParams, motor: MotorParams, task: ConveyorTask
                                      "speeds", speeds)
     values = [float(_number("speeds", float(v), "m/s", high=MAX_BELT_SPEED) or 0.0) for v in array]
     reach = belt_reach(params, task)
-    top = max_belt_speed(params, motor, task, options, reach)
+    limit = belt_speed_limit(params, motor, task, options, reach)
+    top = limit.speed
     rows = []
     for k, u in enumerate(values):
         probe = task.with_speed(u)
@@ -629,4 +740,4 @@ def belt_speed_sweep(params: DeltaParams, motor: MotorParams, task: ConveyorTask
                 rows.append(SweepRow(u, window, None, None, None, str(exc)))
         if progress is not None:
             progress(k + 1, len(values))
-    return BeltSweep(tuple(rows), top, reach)
+    return BeltSweep(tuple(rows), top, reach, limit.bound)

@@ -96,7 +96,7 @@ def sweep_figure(sweep: BeltSweep, path: str | Path) -> Path:
     if np.any(~ok):
         ax.plot(u[~ok], np.zeros(int((~ok).sum())), "x", color="tab:red", label="no intercept")
     ax.axvline(sweep.max_belt_speed, color="tab:red", linestyle="--",
-               label=f"highest belt speed {sweep.max_belt_speed:.3f} m/s")
+               label=f"highest belt speed {sweep.max_belt_speed:.3f} m/s ({sweep.bound})")
     ax.set_xlabel("belt speed U [m/s]")
     ax.set_ylabel("picks/min")
     ax.set_title("throughput", fontsize=10, loc="left")
@@ -112,7 +112,9 @@ def sweep_figure(sweep: BeltSweep, path: str | Path) -> Path:
     pick = np.array([r.pick_y if r.pick_y is not None else np.nan for r in sweep.rows])
     ax.plot(u[ok], pick[ok], "o-", color="tab:blue", label="intercept: pick y")
     ax.axhline(sweep.reach[1], color="0.4", linestyle=":", label="end of the reachable belt line")
-    ax.axvline(sweep.max_belt_speed, color="tab:red", linestyle="--", label="window missed beyond")
+    missed = ("window missed beyond" if sweep.bound == "window"
+              else "beyond: the platform cannot reach the belt speed")
+    ax.axvline(sweep.max_belt_speed, color="tab:red", linestyle="--", label=missed)
     ax.set_xlabel("belt speed U [m/s]")
     ax.set_ylabel("y along the belt [m]")
     ax.set_title("pick window and pick point", fontsize=10, loc="left")
