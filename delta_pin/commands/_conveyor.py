@@ -29,7 +29,7 @@ SWEEP_COLUMNS = ("belt_speed_m_s", "feasible", "pick_y_m", "window_lo_m", "windo
 MAX_SWEEP = 200
 """Most speeds of a sweep."""
 
-BOUNDS = {"window": "pick window", "envelope": "envelope: the platform cannot reach the belt speed"}
+BOUNDS = {"window": "pick window", "envelope": "envelope: the motors cannot match a faster belt"}
 """What bounds the highest belt speed, in words."""
 
 

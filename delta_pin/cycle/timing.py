@@ -33,6 +33,10 @@ extreme is an admissible root or bound, found exactly (:class:`_Steps`).
   x_{i+1} = β_{i+1}) gives it unless a slightly larger x_i still has a forward step (near the
   maximum-velocity curve a lower x_{i+1} can admit a larger x_i); then the threshold of "a
   forward step exists" is bisected;
+* **moving ends** (``ends``, a conveyor pick or place): β_{N−1} = ṡ_end² instead of 0 and x_0 = ṡ_start²; a
+  start above β_0 (the platform cannot brake in time for the rest of the path) or a forward pass that ends
+  below ṡ_end² (the path is too short to reach it) is an :class:`~delta_pin.errors.InfeasibleError` whose
+  ``available`` is the speed the envelope allows there;
 * **forward pass**: x_0 = 0 and each x_{i+1} the largest admissible value ≤ β_{i+1}: maximal
   acceleration until the braking bound is met, then along it — the bang-bang law. Where a speed
   below β_i has no admissible step (the controllable speeds are not an interval there — rare, on

@@ -113,7 +113,7 @@ def sweep_figure(sweep: BeltSweep, path: str | Path) -> Path:
     ax.plot(u[ok], pick[ok], "o-", color="tab:blue", label="intercept: pick y")
     ax.axhline(sweep.reach[1], color="0.4", linestyle=":", label="end of the reachable belt line")
     missed = ("window missed beyond" if sweep.bound == "window"
-              else "beyond: the platform cannot reach the belt speed")
+              else "beyond: the motors cannot match the belt")
     ax.axvline(sweep.max_belt_speed, color="tab:red", linestyle="--", label=missed)
     ax.set_xlabel("belt speed U [m/s]")
     ax.set_ylabel("y along the belt [m]")
