@@ -173,6 +173,7 @@ def test_pick_window_and_a_moving_place(top):
 def test_bad_conveyor_tasks():
     for kwargs, name in (({"belt_speed": -0.1}, "belt_speed"), ({"belt_speed": math.nan}, "belt_speed"),
                          ({"belt_speed": 0.5, "grip_time": 0.0}, "grip_time"),
+                         ({"belt_speed": 0.5, "grip_time": 1e-6}, "at least 0.001 s"),
                          ({"belt_speed": 0.5, "place_belt_speed": math.inf}, "place_belt_speed")):
         with pytest.raises(InvalidParametersError, match=name):
             ConveyorTask(TASK, **kwargs)
@@ -227,7 +228,7 @@ def test_cli_one_plan_json_and_figure(tmp_path, capsys):
 @pytest.mark.parametrize(("extra", "fragment"), [
     (["--belt-speed", "-1"], "--belt-speed must lie in [0, 20] m/s"),
     (["--belt-speed", "inf"], "--belt-speed must lie in [0, 20] m/s"),
-    (["--belt-speed", "0.5", "--grip-time", "0"], "--grip-time must lie in (0, 1000] s"),
+    (["--belt-speed", "0.5", "--grip-time", "0"], "--grip-time must lie in [0.001, 1000] s"),
     (["--belt-speed", "1.8", "--belt-y0", "0.15"], "belt speed 1.8 m/s: the motors cannot b"),
     (["--belt-speed-sweep", "1:0.5:4"], "LO < HI"),
     (["--belt-speed-sweep", "0:1:1"], "--belt-speed-sweep N must be"),

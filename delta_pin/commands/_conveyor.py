@@ -74,7 +74,7 @@ def parse_sweep(text: str) -> list[float]:
 
 def conveyor_task(args: argparse.Namespace, task: CycleTask, objective: str) -> ConveyorTask | None:
     """The conveyor task the options ask for, or None without a belt option."""
-    from ..cycle.conveyor import DEFAULT_GRIP_TIME, MAX_BELT_SPEED, ConveyorTask
+    from ..cycle.conveyor import DEFAULT_GRIP_TIME, MAX_BELT_SPEED, MIN_GRIP_TIME, ConveyorTask
 
     sweep = getattr(args, "belt_speed_sweep", None)
     if args.belt_speed is None and args.place_belt_speed is None and sweep is None:
@@ -86,7 +86,7 @@ def conveyor_task(args: argparse.Namespace, task: CycleTask, objective: str) -> 
         raise UsageError("--belt-speed-sweep replaces --belt-speed: give one of them")
     check_range("--belt-speed", args.belt_speed, 0.0, MAX_BELT_SPEED, unit="m/s", low_open=False)
     check_range("--place-belt-speed", args.place_belt_speed, 0.0, MAX_BELT_SPEED, unit="m/s", low_open=False)
-    check_range("--grip-time", args.grip_time, 0.0, 1e3, unit="s")
+    check_range("--grip-time", args.grip_time, MIN_GRIP_TIME, 1e3, unit="s", low_open=False)
     check_range("--belt-y0", args.belt_y0, -100.0, 100.0, unit="m", low_open=False)
     if objective != "time":
         raise UsageError("the conveyor options apply only to --objective time")

@@ -91,6 +91,9 @@ TRACK_RISE = 0.5
 #: Default grip time T [s]: how long the platform moves with the product.
 DEFAULT_GRIP_TIME = 0.05
 
+#: Shortest grip time accepted [s].
+MIN_GRIP_TIME = 1e-3
+
 #: Highest belt speed accepted [m/s] (a delta's platform does not reach 20 m/s; beyond, a typo).
 MAX_BELT_SPEED = 20.0
 
@@ -154,7 +157,12 @@ class ConveyorTask:
         object.__setattr__(self, "belt_speed", _number("belt_speed", self.belt_speed, "m/s", high=MAX_BELT_SPEED))
         object.__setattr__(self, "place_belt_speed", _number("place_belt_speed", self.place_belt_speed, "m/s",
                                                              high=MAX_BELT_SPEED))
-        object.__setattr__(self, "grip_time", _number("grip_time", self.grip_time, "s", positive=True, high=1e3))
+        grip = _number("grip_time", self.grip_time, "s", positive=True, high=1e3)
+        if grip is not None and grip < MIN_GRIP_TIME:
+            raise InvalidParametersError(f"grip_time must be at least {MIN_GRIP_TIME:g} s (a gripper acts in "
+                                         f"milliseconds; shorter, the grip line degenerates), got {grip:g} s",
+                                         "grip_time", grip)
+        object.__setattr__(self, "grip_time", grip)
         object.__setattr__(self, "belt_y0", _number("belt_y0", self.belt_y0, "m", optional=True, high=100.0))
         if self.moving and self.task.path_kind != "ph":
             raise InvalidParametersError(
