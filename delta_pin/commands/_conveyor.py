@@ -6,13 +6,14 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from ._io import Budget, Outputs, UsageError, check_count, check_range, json_text, progress_bar
 
 if TYPE_CHECKING:
     from ..cycle.conveyor import BeltSweep, ConveyorTask
-    from ..cycle.plan import CycleTask
+    from ..cycle.plan import Cycle, CycleTask
     from .cycle import CycleInputs
 
 SOLVES_PER_PLAN = 12
@@ -95,11 +96,13 @@ def conveyor_task(args: argparse.Namespace, task: CycleTask, objective: str) -> 
 
 
 def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs, csv: Any, plot: Any,
-                 budget: Budget) -> int:
+                 budget: Budget, table: Callable[[dict[str, Any]], str],
+                 write_cycle_csv: Callable[[Outputs, Any, Cycle, float, Budget, Any], None]) -> int:
     """``delta-pin cycle`` with a belt: one plan (its cycle's CSV, a figure, the summary with the conveyor's), or
-    with ``--belt-speed-sweep`` the sweep (its table as CSV and JSON, its figure)."""
+    with ``--belt-speed-sweep`` the sweep (its table as CSV and JSON, its figure). ``table`` and ``write_cycle_csv``
+    are ``cycle``'s own summary table and CSV writer, so that a conveyor cycle's outputs are a cycle's."""
     from ..cycle.conveyor import BeltSpeedLimit, belt_speed_limit, belt_speed_sweep, plan_conveyor
-    from .cycle import PLAN_BYTES_PER_POINT, PLAN_SAMPLES_PER_POINT, _table, _write_csv
+    from .cycle import PLAN_BYTES_PER_POINT, PLAN_SAMPLES_PER_POINT
 
     task = inputs.conveyor
     assert task is not None
@@ -127,7 +130,7 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
         top = belt_speed_limit(inputs.params, inputs.motor, task, inputs.options, plan.reach) \
             if plan.reach[1] - task.span > task.y0 else BeltSpeedLimit(0.0, "window")
         if csv is not None:
-            _write_csv(outputs, csv, plan.cycle, args.dt, budget, update)
+            write_cycle_csv(outputs, csv, plan.cycle, args.dt, budget, update)
         if plot is not None:
             from ..viz.conveyor_plots import conveyor_figure
 
@@ -139,7 +142,7 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
         sys.stdout.write(json_text(summary))
     else:
         c = summary["conveyor"]
-        sys.stdout.write(_table(summary) + "\n".join(f"{label:<18}{value}" for label, value in (
+        sys.stdout.write(table(summary) + "\n".join(f"{label:<18}{value}" for label, value in (
             ("belt", f"{c['belt_speed_m_s']:g} m/s along +y, product at y₀ = {c['belt_y0_m']:g} m when the robot "
                      f"leaves the place; grip {c['grip_time_s']:g} s"),
             ("pick", f"y = {c['pick_y_m']:.5f} m (return leg {c['return_time_s']:.4f} s, intercept residual "

@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     inputs = cycle_inputs(args)
     budget = Budget.from_args(args)
     if inputs.conveyor is not None:
-        return run_conveyor(args, inputs, outputs, csv, plot, budget)
+        return run_conveyor(args, inputs, outputs, csv, plot, budget, _table, _write_csv)
     check_planning_budget(budget, inputs, pareto=plot is not None and inputs.objective != "time")
     with outputs, progress_bar("planning", None, "solve") as update:
         cycle = inputs.plan(progress=update)

@@ -3,14 +3,26 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .cycle_plots import _COLOURS, _pyplot
-
 if TYPE_CHECKING:
     from ..cycle.conveyor import BeltSweep, ConveyorPlan
+
+
+_COLOURS = ("tab:blue", "tab:orange", "tab:green")  # motors 1–3, as in the cycle figure
+
+
+def _pyplot() -> ModuleType:
+    """``matplotlib.pyplot`` on the Agg backend (selected before pyplot is first imported)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def conveyor_figure(plan: ConveyorPlan, path: str | Path) -> Path:
