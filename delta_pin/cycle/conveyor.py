@@ -56,7 +56,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -366,12 +366,14 @@ def _check_grip(robot: DeltaParams, path: PlanarPath, speed: float, limits: Limi
 @dataclass(frozen=True)
 class Intercept:
     """Where the robot meets the product: the pick's y [m], the return leg's duration [s], the residual
-    g = y_k − y₀ − U·T_ret [m] and the solves it took."""
+    g = y_k − y₀ − U·T_ret [m] and the solves it took; ``leg``: the return leg's path and time law at the pick
+    (None where not kept)."""
 
     pick_y: float
     return_time: float
     residual: float
     iterations: int
+    leg: tuple[PlanarPath, TimeLaw] | None = field(default=None, repr=False, compare=False)
 
 
 def _no_intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask, options: SolverOptions,
@@ -408,14 +410,16 @@ def intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
             f"belt_y0 {y0:g} m lies upstream of the pick window [{window[0]:.4f}, {window[1]:.4f}] m: start the "
             "product inside it", "belt_y0", y0)
     if u == 0.0:
-        t, _, _ = _return_time(params, robots, task, y0, options)
-        return Intercept(y0, t, 0.0, 1)
+        t, path, law = _return_time(params, robots, task, y0, options)
+        return Intercept(y0, t, 0.0, 1, (path, law))
     cache: dict[float, float] = {}
+    legs: dict[float, tuple[PlanarPath, TimeLaw]] = {}
 
     def g(y: float) -> float:
         if y not in cache:
             try:
-                cache[y] = _return_time(params, robots, task, y, options)[0]
+                t_ret, path, law = _return_time(params, robots, task, y, options)
+                cache[y], legs[y] = t_ret, (path, law)
             except InfeasibleError as exc:
                 if not exc.quantity.startswith("path speed"):
                     raise
@@ -434,7 +438,7 @@ def intercept(params: DeltaParams, motor: MotorParams, task: ConveyorTask,
                             "before the robot can reach it", explain)
     for _ in range(MAX_ITERATIONS):
         if abs(gb) <= INTERCEPT_TOL_M:
-            return Intercept(b, cache[b], gb, len(cache))
+            return Intercept(b, cache[b], gb, len(cache), legs[b])
         step = gb * (b - a) / (gb - ga) if gb != ga else gb
         a, ga = b, gb
         b = min(max(b - step, y0), window[1])
@@ -649,7 +653,10 @@ def _plan(params: DeltaParams, motor: MotorParams, task: ConveyorTask, options: 
     u, u2, mm = task.belt_speed, task.place_belt_speed, options.mass_model
     pick = task.pick_point(hit.pick_y)
     place = np.asarray(ctask.place)
-    _, back_path, back_law = _return_time(params, robots, task, hit.pick_y, options)
+    if hit.leg is not None:
+        back_path, back_law = hit.leg
+    else:
+        _, back_path, back_law = _return_time(params, robots, task, hit.pick_y, options)
     out = _out_path(task, hit.pick_y)
     for what, p, prm in ((f" with a {ctask.payload:g} kg payload" if ctask.payload else "", out, robots.loaded),
                          ("", back_path, robots.empty)):
