@@ -41,6 +41,7 @@ from .cycle import (
     plan_cycle,
     pulse_schedule,
 )
+from .cycle.conveyor import ConveyorPlan, ConveyorTask, belt_speed_sweep, max_belt_speed, plan_conveyor
 from .cycle.jerk import jerk_limited_time
 from .cycle.jerklaw import JerkLaw
 from .cycle.timing import time_optimal
@@ -99,6 +100,8 @@ __all__ = [
     "ControlOptions",
     "ControlRun",
     "ConvergenceError",
+    "ConveyorPlan",
+    "ConveyorTask",
     "Cycle",
     "CycleTask",
     "DeltaModel",
@@ -143,6 +146,7 @@ __all__ = [
     "WorkspaceResult",
     "actuated_joints",
     "analyze_workspace",
+    "belt_speed_sweep",
     "builtin_trajectory",
     "calibrate_kinematics",
     "closure_pairs",
@@ -168,6 +172,7 @@ __all__ = [
     "leg_axes",
     "line_trajectory",
     "load_residual",
+    "max_belt_speed",
     "mjcf_text",
     "motion_torques",
     "motor_angle_grid",
@@ -176,6 +181,7 @@ __all__ = [
     "pareto_front",
     "passive_angles",
     "pick_place_path",
+    "plan_conveyor",
     "plan_cycle",
     "plan_poses",
     "pulse_schedule",
