@@ -179,6 +179,10 @@ def test_bad_conveyor_tasks():
             ConveyorTask(TASK, **kwargs)
     with pytest.raises(InvalidParametersError, match="corner"):
         ConveyorTask(CycleTask(PICK, PLACE, path_kind="corner"), 0.5)
+    for limit in ({"max_jerk": 5000.0}, {"max_torque_rate": 5000.0}):  # timed bang-bang: refused, not dropped
+        with pytest.raises(InvalidParametersError, match=f"{next(iter(limit))} cannot be combined with a moving belt"):
+            ConveyorTask(CycleTask(PICK, PLACE, **limit), 0.5)
+        assert not ConveyorTask(CycleTask(PICK, PLACE, **limit), 0.0).moving  # a belt at rest: the static plan
     with pytest.raises(InvalidParametersError, match="upstream"):
         plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=-0.39), options=OPT)
 
@@ -235,6 +239,7 @@ def test_cli_one_plan_json_and_figure(tmp_path, capsys):
     (["--belt-speed-sweep", "0:x:3"], "LO:HI:N"),
     (["--grip-time", "0.1"], "applies only with --belt-speed"),
     (["--belt-speed", "0.5", "--objective", "energy"], "--objective time"),
+    (["--belt-speed", "0.5", "--max-jerk", "5000"], "max_jerk cannot be combined with a moving belt"),
 ])
 def test_cli_refuses_bad_conveyor_input(tmp_path, capsys, extra, fragment):
     out = tmp_path / "out.csv"

@@ -168,6 +168,15 @@ class ConveyorTask:
             raise InvalidParametersError(
                 f"a moving belt needs the ph path: the {self.task.path_kind!r} path stops at its corners",
                 "path_kind", self.task.path_kind)
+        if self.moving:
+            # the moving-end legs are timed by the phase-plane solver (ends=…); the jerk-limited collocation
+            # starts and ends at rest, so a rate limit here would be silently dropped
+            for name in ("max_jerk", "max_torque_rate"):
+                if getattr(self.task, name) is not None:
+                    raise InvalidParametersError(
+                        f"{name} cannot be combined with a moving belt: conveyor legs are timed bang-bang (the "
+                        f"rate-limited timing runs rest to rest); got {name} = {getattr(self.task, name):g}",
+                        name, getattr(self.task, name))
 
     @property
     def moving(self) -> bool:
