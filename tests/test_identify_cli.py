@@ -131,3 +131,66 @@ def test_non_finite_missing_columns_and_bad_files_exit_2(tmp_path, capsys):
     code, _, err = run(["identify", tmp_path / "nan.csv", "-o", tmp_path / "x.csv"], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "x.toml").exists() and not (tmp_path / "x.csv").exists()
+
+
+NOISE_NM = 0.2
+"""Torque noise added to the excitation's model torques [N·m]: residuals a report can show."""
+
+
+@pytest.fixture(scope="module")
+def noisy(excitation, tmp_path_factory):
+    header, table = read_csv(excitation)
+    table[:, -3:] += np.random.default_rng(0).normal(0.0, NOISE_NM, (len(table), 3))
+    path = tmp_path_factory.mktemp("noisy") / "noisy.csv"
+    np.savetxt(path, table, delimiter=",", header=",".join(header), comments="")
+    return path
+
+
+def test_report_writes_figures_and_the_json_summary(noisy, tmp_path, capsys):
+    """``--report DIR``: every file, PNGs that decode to a real image, ``summary.json`` equal to ``--json``'s
+    object, and the figures' residuals (measured − the identified model over the samples the fit used) of the RMS
+    the fit reports (to 1e-9: the same numbers by another route, the model's prediction of the data)."""
+    import matplotlib.image
+
+    from delta_pin.identify import identify, load_data, moving_mask
+    from delta_pin.viz.identify_plots import REPORT_FILES, fitted_torques
+
+    rep = tmp_path / "rep" / "sub"  # a missing parent is made
+    code, out, err = run(["identify", noisy, "-o", tmp_path / "id.toml", "--report", rep, "--json"], capsys)
+    assert code == 0, err
+    summary = json.loads(out)
+    assert sorted(p.name for p in rep.iterdir()) == sorted(REPORT_FILES)
+    assert json.loads((rep / "summary.json").read_text(encoding="utf-8")) == summary
+    assert summary["report"] == str(rep)
+    for name in REPORT_FILES:
+        if name.endswith(".png"):
+            image = matplotlib.image.imread(rep / name)
+            assert image.shape[0] > 300 and image.shape[1] > 600 and np.ptp(image[..., :3]) > 0.5, name
+    md = (rep / "summary.md").read_text(encoding="utf-8")
+    assert f"{summary['parameters']['m1']['value']:.6g}" in md and f"{summary['condition_number']:.4g}" in md
+    data = load_data(noisy, THESIS)
+    result = identify(THESIS, data.joints, data.tau)
+    measured, predicted = fitted_torques(result, data.joints, data.tau, moving_mask(data.joints))
+    rms = np.sqrt(np.nanmean((measured - predicted) ** 2, axis=0))
+    assert np.count_nonzero(np.isfinite(measured[:, 0])) == summary["samples"]
+    assert rms == pytest.approx(summary["residual_rms_Nm"], rel=1e-9)
+    assert rms == pytest.approx([NOISE_NM] * 3, rel=0.15)  # 400-odd samples of σ = 0.2: RMS within ±15 %
+
+
+def test_report_bad_directories_exit_2_and_write_nothing(noisy, tmp_path, capsys):
+    """An existing file as DIR, a DIR below a file, ``--report`` with ``--excite``, and bad DATA with a good DIR:
+    exit 2 in one line, neither the parameter file nor the report written, the file left as it was."""
+    afile = tmp_path / "afile"
+    afile.write_text("keep", encoding="utf-8")
+    bad = tmp_path / "bad.csv"
+    _write(bad, PLATFORM, _static_rows(5))
+    out = tmp_path / "id.toml"
+    cases = [([noisy, "--report", afile], "not a directory"),
+             ([noisy, "--report", afile / "rep"], "not a directory"),
+             (["--excite", "--iterations", "0", "--report", tmp_path / "rep"], "--report"),
+             ([bad, "--report", tmp_path / "rep"], "at least 9")]
+    for extra, fragment in cases:
+        code, _, err = run(["identify", *extra, "-o", out if extra[0] != "--excite" else tmp_path / "e.csv"], capsys)
+        assert code == 2 and len(err.strip().splitlines()) == 1 and fragment in err, (extra, err)
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "bad.csv"], extra
+    assert afile.read_text(encoding="utf-8") == "keep"

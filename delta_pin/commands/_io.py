@@ -33,6 +33,7 @@ import contextlib
 import json
 import math
 import os
+import shutil
 import stat
 import sys
 import tempfile
@@ -239,6 +240,41 @@ def new_file_mode() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return 0o666 & ~mask
+
+
+@contextlib.contextmanager
+def staged_dir(path: Path | None) -> Iterator[Path | None]:
+    """A scratch directory in which a report for the output directory ``path`` (checked by :func:`output_dir`) is
+    drawn, on the same file system (beside its nearest existing ancestor) so that :func:`move_into` renames;
+    removed on leaving, whatever happened. ``None`` for no report.
+
+    The report is drawn here before the command's ``with outputs:`` block and moved in inside it, after its
+    other files are written: a failure while drawing leaves nothing, as for every other output.
+    """
+    if path is None:
+        yield None
+        return
+    existing = Path(path)
+    while not existing.exists():
+        existing = existing.parent
+    scratch = Path(tempfile.mkdtemp(prefix=f".{Path(path).name or 'report'}.", suffix=".tmp", dir=existing))
+    try:
+        yield scratch
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def move_into(scratch: Path, out: Path) -> None:
+    """Move every file of ``scratch`` into ``out`` (made if missing), replacing files of the same name, with the
+    permissions a new file gets."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        mode = new_file_mode()
+        for item in sorted(scratch.iterdir()):
+            os.chmod(item, mode)
+            os.replace(item, out / item.name)
+    except OSError as exc:
+        raise UsageError(f"cannot write {out}: {exc.strerror or exc}") from None
 
 
 class Outputs:

@@ -3,10 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -22,10 +19,10 @@ from . import (
     check_range,
     input_file,
     json_text,
-    new_file_mode,
     output_dir,
     robot_params,
 )
+from ._io import move_into, staged_dir
 from ._points import check_rows
 
 LOSS_CHOICES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
@@ -103,25 +100,17 @@ def run(args: argparse.Namespace) -> int:
         from ..calibrate.residual import fit_residual
 
         model = fit_residual(args.residual, data.theta, -cal.residual_after, cal.calibrated, seed=args.seed)
-    scratch = None
-    try:
-        if report is not None:
+    with staged_dir(report) as scratch:
+        if scratch is not None:
             from ..viz.calibration_plots import write_report
 
-            existing = report
-            while not existing.exists():
-                existing = existing.parent
-            scratch = Path(tempfile.mkdtemp(prefix=f".{report.name or 'report'}.", suffix=".tmp", dir=existing))
             write_report(cal, scratch)
         with outputs:
             outputs.write(toml, lambda path: path.write_text(cal.calibrated.to_toml(), encoding="utf-8"))
             if npz is not None and model is not None:
                 outputs.write(npz, model.save)
             if scratch is not None and report is not None:
-                _move_into(scratch, report)
-    finally:
-        if scratch is not None:
-            shutil.rmtree(scratch, ignore_errors=True)
+                move_into(scratch, report)
     summary = cal.summary()
     summary["output"] = str(args.output)
     summary["residual_model"] = None if npz is None else str(npz.path)
@@ -170,15 +159,3 @@ def _plan(args: argparse.Namespace) -> int:
         print(f"{args.plan} poses planned from {candidates} candidates: O1 {plan.o1:.4g}, {plan.gain:.3g}× the median "
               f"of random sets of {args.plan} ({plan.o1_random:.4g}); wrote {args.output}")
     return 0
-
-
-def _move_into(scratch: Path, out: Path) -> None:
-    """Move every file of ``scratch`` into ``out`` (made if missing), replacing files of the same name."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        mode = new_file_mode()
-        for item in sorted(scratch.iterdir()):
-            os.chmod(item, mode)
-            os.replace(item, out / item.name)
-    except OSError as exc:
-        raise UsageError(f"cannot write {out}: {exc.strerror or exc}") from None

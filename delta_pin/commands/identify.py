@@ -20,11 +20,13 @@ from . import (
     fixed,
     input_file,
     json_text,
+    output_dir,
     progress_bar,
     progress_callback,
     robot_params,
     write_csv,
 )
+from ._io import move_into, staged_dir
 
 BYTES_PER_SAMPLE = 3000
 """Memory of one data sample [bytes]: its CSV row parsed (13 floats, and Python's list of the row's strings,
@@ -58,6 +60,9 @@ def register(subparsers: Subparsers) -> None:
                    help="leave out samples where a motor turns slower [rad/s]: Coulomb friction is indeterminate "
                         "near rest (default 0.05)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--report", type=Path, metavar="DIR",
+                   help="write figures (measured vs identified torques, residuals, parameters with ±3 standard "
+                        "errors) and summary.md/json into DIR")
     ex = p.add_argument_group("excitation (--excite)")
     ex.add_argument("--excite", action="store_true", help="write an optimized excitation trajectory to -o (.csv)")
     ex.add_argument("--period", type=float, default=2.0, metavar="S", help="base period [s] (default 2)")
@@ -85,13 +90,14 @@ def run(args: argparse.Namespace) -> int:
     outputs = Outputs()
     toml = outputs.add(args.output, "-o/--output", "toml")
     assert toml is not None
+    report = output_dir(args.report, "--report") if args.report is not None else None
     params = robot_params(args)
     with data_path.open("rb") as handle:
         rows = sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 20), b""))
     budget.check(f"DATA {data_path} ({rows} lines)", samples=rows,
                  memory_bytes=rows * BYTES_PER_SAMPLE + CHUNK_BYTES, advice="fewer samples in DATA")
     from ..errors import InvalidParametersError
-    from ..identify import identify, load_data, min_samples
+    from ..identify import identify, load_data, min_samples, moving_mask
 
     friction = not args.no_friction
     try:
@@ -99,13 +105,19 @@ def run(args: argparse.Namespace) -> int:
     except UnicodeDecodeError:
         raise InvalidParametersError(f"DATA {data_path} is not a UTF-8 text (CSV) file", "data", str(data_path)) \
             from None
-    with outputs:
+    with staged_dir(report) as scratch, outputs:
         result = identify(params, data.joints, data.tau, args.mass_model, friction=friction,
                           min_speed=args.min_speed)
+        summary = {**result.summary(), "layout": data.layout, "differentiated": data.differentiated or None,
+                   "output": str(toml.path), "report": None if report is None else str(report)}
         text = _file_text(result, data_path, data.layout, data.differentiated)
         outputs.write(toml, lambda path: path.write_text(text, encoding="utf-8"))
-    summary = {**result.summary(), "layout": data.layout, "differentiated": data.differentiated or None,
-               "output": str(toml.path)}
+        if scratch is not None and report is not None:
+            from ..viz.identify_plots import write_report
+
+            write_report(result, data.t, data.joints, data.tau, moving_mask(data.joints, args.min_speed),
+                         json_text(summary, indent=2), scratch, given=params)
+            move_into(scratch, report)  # last: everything else is written
     if args.json:
         print(json_text(summary, indent=2))
         return 0
@@ -113,7 +125,8 @@ def run(args: argparse.Namespace) -> int:
                        for n, v, s in zip(result.names, result.values, result.se, strict=True))
     print(f"{result.samples} samples ({data.layout} layout), mass model {result.mass_model}: {values}; "
           f"condition number {fixed(result.condition_number, '.3g')}; residual RMS "
-          f"{' / '.join(fixed(float(v), '.3g') for v in result.rms)} N·m; wrote {toml.path}")
+          f"{' / '.join(fixed(float(v), '.3g') for v in result.rms)} N·m; wrote {toml.path}"
+          + ("" if report is None else f" and the report in {report}"))
     return 0
 
 
@@ -134,6 +147,8 @@ def _file_text(result: object, data: Path, layout: str, differentiated: str) -> 
 def _excite(args: argparse.Namespace, budget: Budget) -> int:
     if args.data is not None:
         raise UsageError("--excite writes an excitation trajectory; it takes no DATA.csv")
+    if args.report is not None:
+        raise UsageError("--report belongs to an identification, not to --excite")
     check_range("--period", args.period, 1e-3, 1e3, unit="s", low_open=False)
     check_count("--harmonics", args.harmonics, 2, 10)
     check_count("--cycles", args.cycles, 1, 1000)

@@ -26,6 +26,7 @@ from .estimate import (
     mass_family,
     min_samples,
     model_torques,
+    moving_mask,
 )
 from .excitation import ExcitationResult, FourierExcitation, optimize_excitation
 from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor, standard_parameters
@@ -53,6 +54,7 @@ __all__ = [
     "min_samples",
     "model_torques",
     "motion_from_motors",
+    "moving_mask",
     "optimize_excitation",
     "standard_parameters",
 ]

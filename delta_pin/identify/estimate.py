@@ -264,6 +264,12 @@ on the MuJoCo plant with 2 N·m of Coulomb friction, keeping them biases the fri
 residual on a motor that reverses often; 0.05 rad/s drops about a quarter of an excitation's samples."""
 
 
+def moving_mask(joints: JointMotion, min_speed: float = MIN_SPEED) -> np.ndarray:
+    """(N,) bool: the samples :func:`identify` fits, those where every motor turns at ``min_speed`` [rad/s] or
+    faster (see :data:`MIN_SPEED`)."""
+    return np.all(np.abs(joints.theta_dot) >= min_speed, axis=1)
+
+
 def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_model: str = "lumped", *,
              friction: bool = True, min_speed: float = MIN_SPEED) -> Identification:
     """Identify the free masses (and friction) of ``mass_model`` from a joint motion and measured torques.
@@ -291,7 +297,7 @@ def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_mod
         raise InvalidParametersError(
             f"identification needs at least {need} samples (one per identified parameter: {', '.join(FREE)}"
             f"{' and 6 friction coefficients' if friction else ''}), got {len(joints)}", "samples", len(joints))
-    moving = np.all(np.abs(joints.theta_dot) >= min_speed, axis=1)
+    moving = moving_mask(joints, min_speed)
     if np.count_nonzero(moving) < need:
         raise InvalidParametersError(
             f"only {np.count_nonzero(moving)} of the {len(joints)} samples have every motor turning at "
