@@ -6,7 +6,9 @@ plan), with ``--max-jerk`` at three values and with one ``--max-torque-rate``, o
 (1000 points per leg; each rate-limited run is one IPOPT solve per leg and margin round), and
 rewrites the block of README.md between ``<!-- jerk:begin -->`` and ``<!-- jerk:end -->``. ``--check``
 only compares (exit 1 if the README is stale); a test re-runs one row instead (the whole table takes
-minutes).
+minutes). ``--figure PATH`` draws the README's figure instead (``docs/cycle/jerk.png``): the default cycle's
+torques and platform jerk over time, bang-bang against ``--max-jerk 5000`` (the rate row of ``delta-pin cycle
+--plot``, :func:`delta_pin.viz.rate_plots.draw_rates`), planned by the library as the command plans it.
 """
 
 from __future__ import annotations
@@ -62,10 +64,45 @@ def render(runs: tuple = RUNS) -> str:
     return "\n".join(lines)
 
 
+FIGURE_JERK = 5000.0
+"""The figure's jerk limit [m/s³]: the table's middle row."""
+
+
+def draw_figure(path: Path, max_jerk: float = FIGURE_JERK) -> None:
+    """The default cycle (1000 points per leg, thesis robot, example motor, 0 kg) timed bang-bang and with
+    ``max_jerk`` [m/s³]: its torques [N·m] and platform jerk [m/s³] over time, one panel each."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from delta_pin import DeltaParams
+    from delta_pin.cycle.motor import MotorParams
+    from delta_pin.cycle.plan import CycleTask, plan_cycle
+    from delta_pin.viz.rate_plots import draw_rates
+    from readme_cycle import PICK, PLACE
+
+    task = CycleTask(tuple(map(float, PICK)), tuple(map(float, PLACE)), 0.025, max_jerk=max_jerk)
+    cycle = plan_cycle(DeltaParams(), MotorParams.example(), task)
+    fig, (ax_tau, ax_jerk) = plt.subplots(2, 1, figsize=(10, 7.5), sharex=True)
+    draw_rates(ax_tau, ax_jerk, cycle)
+    fig.suptitle(f"default cycle, bang-bang vs --max-jerk {max_jerk:g} m/s³ (thesis robot, example motor, 0 kg)",
+                 fontsize=11)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--check", action="store_true", help="only compare; exit 1 if README.md is stale")
+    parser.add_argument("--figure", type=Path, metavar="PATH",
+                        help="draw the bang-bang vs --max-jerk 5000 figure to PATH instead of the table")
     args = parser.parse_args()
+    if args.figure is not None:
+        draw_figure(args.figure)
+        return 0
     text = README.read_text(encoding="utf-8")
     block = render()
     if args.check:

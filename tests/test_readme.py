@@ -25,3 +25,18 @@ def test_two_setup_commands():
 def test_ci_runs_exactly_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
     assert readme_commands()[1] in ci
+
+
+def test_every_readme_figure_is_committed_and_small():
+    """Each image the README shows exists under docs/ as a real PNG of at most 300 kB (the size a reader's page
+    and the repository carry well), and the figures of the sections that promise them are there."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    images = re.findall(r"!\[[^\]]*\]\(([^)\s]+)\)", text)
+    for required in ("docs/identify/adams.png", "docs/identify/adams_rms.png", "docs/calibration/heldout.png",
+                     "docs/calibration/parameters.png", "docs/calibration/deflection.png", "docs/cycle/jerk.png"):
+        assert required in images, required
+    for image in images:
+        path = ROOT / image
+        assert path.is_file(), image
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", image
+        assert 5_000 < path.stat().st_size <= 300_000, (image, path.stat().st_size)
