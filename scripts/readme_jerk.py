@@ -19,7 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/, also when a test loads this file
 from readme_block import ReadmeBlock
-from readme_cycle import COMMAND, run_cycle
+from readme_cycle import COMMAND, PICK, PLACE, run_cycle
 
 ROOT = Path(__file__).resolve().parent.parent
 README = ROOT / "README.md"
@@ -80,9 +80,9 @@ def draw_figure(path: Path, max_jerk: float = FIGURE_JERK) -> None:
     from delta_pin.cycle.motor import MotorParams
     from delta_pin.cycle.plan import CycleTask, plan_cycle
     from delta_pin.viz.rate_plots import draw_rates
-    from readme_cycle import PICK, PLACE
 
-    task = CycleTask(tuple(map(float, PICK)), tuple(map(float, PLACE)), 0.025, max_jerk=max_jerk)
+    pick, place = ((float(a), float(b), float(c)) for a, b, c in (PICK, PLACE))
+    task = CycleTask(pick, place, 0.025, max_jerk=max_jerk)
     cycle = plan_cycle(DeltaParams(), MotorParams.example(), task)
     fig, (ax_tau, ax_jerk) = plt.subplots(2, 1, figsize=(10, 7.5), sharex=True)
     draw_rates(ax_tau, ax_jerk, cycle)
