@@ -8,6 +8,16 @@ Inverse dynamics is affine in the accelerations and quadratic in the velocities 
 three batched inverse-dynamics calls on a grid — the structured Pinocchio solver by default, or
 Method A (``method="lagrange"``) — and the motor speeds are θ̇ = θ′(s)·ṡ with θ′ the motor rates
 of the unit-speed motion.
+
+**Motor friction** (``viscous_friction`` b_f, ``coulomb_friction`` c_f) is not part of a, b, c: they are
+the rigid mechanism's (computed on the robot without friction, :func:`rigid_params`). Moving forward
+along the path (ṡ ≥ 0), θ̇ = θ′·ṡ, so the friction torque f = b_f·θ̇ + c_f·sign θ̇ is
+
+    f = φ(s)·ṡ + χ(s)   (ṡ > 0),   f = 0   (ṡ = 0),   φ = b_f·θ′,  χ = c_f·sign θ′,
+
+(:attr:`PathDynamics.viscous`, :attr:`PathDynamics.coulomb`) and the motors' torque is
+τ = a·s̈ + b·ṡ² + c + f. The timing solvers fold f into each motor's torque window at its speed: the
+mechanism's torque must lie in [lo(θ̇) − f, hi(θ̇) − f] (:mod:`delta_pin.cycle.timing`).
 """
 
 from __future__ import annotations
@@ -18,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..dynamics.dispatch import torques
+from ..dynamics.friction import has_friction
 from ..errors import InvalidParametersError, as_count, as_float_array
 from ..kinematics import joint_motion
 from ..params import DeltaParams
@@ -33,10 +44,11 @@ class PathDynamics:
 
     Attributes:
         path: the path.
-        params: the robot (with reflected rotor inertia, payload) the coefficients belong to.
+        params: the robot (with reflected rotor inertia, payload, motor friction) the coefficients belong to.
         s: (N,) uniform grid [m], s_0 = 0, s_{N−1} = length.
         p, dp, ddp: (N, 3) p(s) [m], p′(s) [1], p″(s) [1/m].
-        a: (N, 3) [N·m·s²/m], b: (N, 3) [N·m·s²/m²], c: (N, 3) [N·m] — τ = a·s̈ + b·ṡ² + c.
+        a: (N, 3) [N·m·s²/m], b: (N, 3) [N·m·s²/m²], c: (N, 3) [N·m] — τ = a·s̈ + b·ṡ² + c of the rigid
+            mechanism (the friction f adds to it: :meth:`friction`).
         dtheta: (N, 3) θ′(s) [rad/m] — motor speeds θ̇ = θ′·ṡ.
         kappa: (N,) |p″| [1/m].
         mass_model, method: the inverse dynamics used.
@@ -62,13 +74,42 @@ class PathDynamics:
         return np.diff(self.s)
 
     def torque(self, sdd: npt.ArrayLike, x: npt.ArrayLike) -> np.ndarray:
-        """τ = a·s̈ + b·ṡ² + c (N, 3) [N·m] for per-point s̈ [m/s²] and ṡ² [m²/s²], each (N,) or scalar."""
+        """τ = a·s̈ + b·ṡ² + c (+ the friction f, moving forward: ṡ = √x) (N, 3) [N·m] for per-point s̈ [m/s²] and
+        ṡ² [m²/s²], each (N,) or scalar."""
         sdd = np.broadcast_to(np.asarray(sdd, dtype=float), self.s.shape)[:, None]
-        x = np.broadcast_to(np.asarray(x, dtype=float), self.s.shape)[:, None]
-        return self.a * sdd + self.b * x + self.c
+        xs = np.broadcast_to(np.asarray(x, dtype=float), self.s.shape)
+        tau = self.a * sdd + self.b * xs[:, None] + self.c
+        return tau + self.friction(xs) if self.has_friction else tau
+
+    @property
+    def has_friction(self) -> bool:
+        """Whether the motors of :attr:`params` have friction (the timing then folds it into the windows)."""
+        return has_friction(self.params)
+
+    @property
+    def viscous(self) -> np.ndarray:
+        """φ = b_f·θ′ (N, 3) [N·m·s/m]: the viscous friction torque per unit path speed ṡ."""
+        return np.asarray(self.params.viscous_friction) * self.dtheta
+
+    @property
+    def coulomb(self) -> np.ndarray:
+        """χ = c_f·sign θ′ (N, 3) [N·m]: the Coulomb friction torque while the platform moves forward (ṡ > 0)."""
+        return np.asarray(self.params.coulomb_friction) * np.sign(self.dtheta)
+
+    def friction(self, x: npt.ArrayLike) -> np.ndarray:
+        """The friction torque f = φ·ṡ + χ·sign ṡ (N, 3) [N·m] at per-point ṡ² = x ≥ 0 (ṡ = √x ≥ 0, forward)."""
+        r = np.sqrt(np.broadcast_to(np.asarray(x, dtype=float), self.s.shape))[:, None]
+        return self.viscous * r + self.coulomb * np.sign(r)
 
     def __len__(self) -> int:
         return len(self.s)
+
+
+def rigid_params(params: DeltaParams) -> DeltaParams:
+    """``params`` without motor friction (the same object when it has none, so caches and results are unchanged)."""
+    if not has_friction(params):
+        return params
+    return params.replace(viscous_friction=(0.0, 0.0, 0.0), coulomb_friction=(0.0, 0.0, 0.0))
 
 
 def path_dynamics(params: DeltaParams, path: PlanarPath, grid: int | np.ndarray = DEFAULT_POINTS, *,
@@ -94,20 +135,16 @@ def path_dynamics(params: DeltaParams, path: PlanarPath, grid: int | np.ndarray 
                                          "grid", s)
         s = s.copy()
         s[-1] = path.length
-    if any(params.viscous_friction) or any(params.coulomb_friction):
-        # τ = a·s̈ + b·ṡ² + c holds for the rigid mechanism only: friction adds b_f·θ̇ + c_f·sign θ̇
-        raise InvalidParametersError(
-            f"the cycle planner's path dynamics τ = a·s̈ + b·ṡ² + c has no motor-friction term; plan with "
-            f"viscous_friction = coulomb_friction = 0 (got {params.viscous_friction} N·m·s/rad, "
-            f"{params.coulomb_friction} N·m)", "viscous_friction", params.viscous_friction)
+    # a, b, c of the rigid mechanism: friction (b_f·θ̇ + c_f·sign θ̇) is not quadratic in ṡ (module doc)
+    rigid = rigid_params(params)
     p, dp, ddp = path.evaluate(s)
     zero = np.zeros_like(p)
-    rest = joint_motion(params, p, zero, zero)
-    accel = joint_motion(params, p, zero, dp)
-    moving = joint_motion(params, p, dp, ddp)
-    c = torques(params, rest, method, mass_model)
-    a = torques(params, accel, method, mass_model) - c
-    b = torques(params, moving, method, mass_model) - c
+    rest = joint_motion(rigid, p, zero, zero)
+    accel = joint_motion(rigid, p, zero, dp)
+    moving = joint_motion(rigid, p, dp, ddp)
+    c = torques(rigid, rest, method, mass_model)
+    a = torques(rigid, accel, method, mass_model) - c
+    b = torques(rigid, moving, method, mass_model) - c
     return PathDynamics(path=path, params=params, s=s, p=p, dp=dp, ddp=ddp, a=a, b=b, c=c,
                         dtheta=moving.theta_dot, kappa=np.linalg.norm(ddp, axis=1), mass_model=mass_model,
                         method=method)

@@ -23,6 +23,11 @@ The time and energy terms are convex (∫u² dt is a sum of squares of affine fu
 the concave √x_i + √x_{i+1}); the envelope's speed term makes the constraints slightly non-convex,
 so an indefinite Hessian is damped (Levenberg) until the factorization is positive definite.
 It starts from the minimum-time law slowed down (strictly inside the envelope).
+
+With motor friction the torques at the grid points are τ = a·u + b·x + c + φ·√x + χ (χ at the rest ends too,
+the instant after rest; :mod:`delta_pin.cycle.coefficients`), so friction's heat-producing torque is in the
+copper losses and in the envelope, and the rest instants' frictionless torques (a·u + c at x = 0) are
+constrained as well (12 rows). φ·√x is not affine in x: its curvature −φ/(4x^{3/2}) enters the Hessian.
 """
 
 from __future__ import annotations
@@ -104,9 +109,15 @@ class BarrierProblem:
         self.a2 = None if limits.max_accel is None else (limits.max_accel * scale) ** 2
         self.w_time, self.w_energy = w_time, w_energy
         self.n = len(dyn.s)
+        # motor friction f = φ·√x + χ while moving (coefficients module doc): in the torques at every grid point,
+        # the fixed rest ends included (the instant after rest), plus the rest instants' own frictionless torques
+        self.friction = dyn.has_friction
+        if self.friction:
+            self.phi, self.c_rest = dyn.viscous, dyn.c
+            self.c = dyn.c + dyn.coulomb
         # number of inequality constraints (for the duality gap m/t)
         self.m = (12 * (self.n - 1) + (self.n - 2) * (1 + (self.v2 is not None))
-                  + 2 * (self.n - 1) * (self.a2 is not None))
+                  + 2 * (self.n - 1) * (self.a2 is not None) + 12 * self.friction)
 
     # -- pieces ----------------------------------------------------------------------------
     def _envelope(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -122,7 +133,17 @@ class BarrierProblem:
         u = np.diff(x) * self.e
         tl = self.a[:-1] * u[:, None] + self.b[:-1] * x[:-1, None] + self.c[:-1]
         tr = self.a[1:] * u[:, None] + self.b[1:] * x[1:, None] + self.c[1:]
+        if self.friction:  # the viscous part φ·√x (the Coulomb part is in c)
+            q = np.sqrt(np.maximum(x, 0.0))[:, None]
+            tl, tr = tl + self.phi[:-1] * q[:-1], tr + self.phi[1:] * q[1:]
         return u, tl, tr
+
+    def _rest_torques(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The frictionless torques (3,) at the two rest ends (x_0 = x_{N−1} = 0), at the first and last
+        interval's s̈: the rest instants themselves, before the motors turn (with friction only)."""
+        e = self.e
+        return (self.a[0] * (x[1] - x[0]) * e[0] + self.c_rest[0],
+                self.a[-1] * (x[-1] - x[-2]) * e[-1] + self.c_rest[-1])
 
     def constraints(self, x: np.ndarray) -> np.ndarray:
         """All inequality values g ≤ 0 stacked (feasibility test), plus −x for the interior points."""
@@ -137,6 +158,9 @@ class BarrierProblem:
         if self.a2 is not None:
             parts.append((u**2 + self.k2[:-1] * x[:-1] ** 2 - self.a2[:-1])[:, None])
             parts.append((u**2 + self.k2[1:] * x[1:] ** 2 - self.a2[1:])[:, None])
+        if self.friction:
+            first, last = self._rest_torques(x)
+            parts += [first - self.T[0], -first - self.T[0], last - self.T[-1], -last - self.T[-1]]
         return np.concatenate([p.ravel() for p in parts])
 
     def cost(self, x: np.ndarray) -> tuple[float, float]:
@@ -182,10 +206,19 @@ class BarrierProblem:
         u, tl, tr = self._torques(x)
         dtl = np.stack([-self.a[:-1] * e[:, None] + self.b[:-1], self.a[:-1] * e[:, None]], axis=1)  # (n−1, 2, 3)
         dtr = np.stack([-self.a[1:] * e[:, None], self.a[1:] * e[:, None] + self.b[1:]], axis=1)
+        if self.friction:
+            # φ·√x: d/dx = φ/(2√x), d²/dx² = −φ/(4√x³) at each interval's own free end (the fixed ends have none)
+            dtl[:, 0, :] += self.phi[:-1] / (2.0 * ql[:, None]) * ml[:, None]
+            dtr[:, 1, :] += self.phi[1:] / (2.0 * qr[:, None]) * mr[:, None]
+            ddtl = -self.phi[:-1] / (4.0 * ql[:, None] ** 3) * ml[:, None]
+            ddtr = -self.phi[1:] / (4.0 * qr[:, None] ** 3) * mr[:, None]
         w = self.inv_t2
         mean_sq = 0.5 * ((tl**2 * w).sum(axis=1) + (tr**2 * w).sum(axis=1))
         d_m = (np.einsum("nk,npk->np", tl * w, dtl) + np.einsum("nk,npk->np", tr * w, dtr))
         h_m = (np.einsum("npk,nqk->npq", dtl * w, dtl) + np.einsum("npk,nqk->npq", dtr * w, dtr))
+        if self.friction:  # the torques are no longer affine in x: their curvature enters M's Hessian
+            h_m[:, 0, 0] += (tl * w * ddtl).sum(axis=1)
+            h_m[:, 1, 1] += (tr * w * ddtr).sum(axis=1)
         grad += self.w_time * d_d + self.w_energy * (mean_sq[:, None] * d_d + dur[:, None] * d_m)
         hess += self.w_time * h_d + self.w_energy * (
             mean_sq[:, None, None] * h_d + d_d[:, :, None] * d_m[:, None, :] + d_m[:, :, None] * d_d[:, None, :]
@@ -205,7 +238,18 @@ class BarrierProblem:
                 r = 1.0 / -g
                 grad += inv_t * np.einsum("nk,npk->np", r, dg)
                 hess += inv_t * np.einsum("nk,npk,nqk->npq", r**2, dg, dg)
-                hess[:, end, end] += inv_t * (r * ddq).sum(axis=1)
+                curvature = ddq + sign * (ddtl if end == 0 else ddtr) if self.friction else ddq
+                hess[:, end, end] += inv_t * (r * curvature).sum(axis=1)
+        if self.friction:  # the rest instants' frictionless torques, linear in the first and last interval's x
+            first, last = self._rest_torques(x)
+            for row, tau, slope_x, tt in ((0, first, self.a[0] * e[0], self.T[0]),
+                                          (n - 2, last, self.a[-1] * e[-1], self.T[-1])):
+                dg_pair = np.stack([-slope_x, slope_x])  # (2, 3): d/dx of the interval's two ends
+                for sign in (1.0, -1.0):
+                    r = 1.0 / -(sign * tau - tt)
+                    dg = sign * dg_pair
+                    grad[row] += inv_t * (dg * r).sum(axis=1)
+                    hess[row] += inv_t * np.einsum("k,pk,qk->pq", r**2, dg, dg)
         if self.a2 is not None:
             for end, kk, xx, cap in ((0, self.k2[:-1], x[:-1], self.a2[:-1]), (1, self.k2[1:], x[1:], self.a2[1:])):
                 g = u**2 + kk * xx**2 - cap

@@ -8,7 +8,10 @@ caps, the grip limit) plus, at every instant,
     |d³p/dt³| = |p‴·ṡ³ + 3p″·ṡ·s̈ + p′·s⃛| ≤ J                           (platform jerk, the norm)
     |dτ_k/dt| = |a′_k·ṡ·s̈ + a_k·s⃛ + b′_k·ṡ³ + 2b_k·ṡ·s̈ + c′_k·ṡ| ≤ R      (each motor, at the arm)
 
-(τ = a·s̈ + b·ṡ² + c, :mod:`delta_pin.cycle.coefficients`; primes are d/ds). These are third-order
+(τ = a·s̈ + b·ṡ² + c, :mod:`delta_pin.cycle.coefficients`; primes are d/ds). With motor friction the
+envelope rows take τ + φ·ṡ + χ and the torque rate gains the viscous part's φ′·ṡ² + φ·s̈; the Coulomb part χ
+is constant while a motor keeps its direction and steps by 2c_f where it reverses, which no timing can ramp:
+the limit and the reported rates are those of the torque less that step. These are third-order
 path constraints: s⃛ enters, so the phase plane (ṡ², s̈) no longer holds the state and the exact
 forward/backward passes do not apply. Third-order extensions of the passes exist but are fragile
 (the admissible s̈ at a point depends on the whole past); instead the problem is transcribed on the
@@ -55,10 +58,11 @@ import numpy as np
 
 from ..dynamics import lagrange
 from ..dynamics.dispatch import torques
+from ..dynamics.friction import has_friction
 from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, MissingDependencyError, as_real
 from ..kinematics import inverse_kinematics, joint_motion, motor_velocity
 from ..params import DeltaParams
-from .coefficients import PathDynamics, path_dynamics
+from .coefficients import PathDynamics, path_dynamics, rigid_params
 from .jerklaw import JerkLaw
 from .limits import Limits
 from .path import PlanarPath
@@ -128,24 +132,29 @@ def check_rate_limit(name: str, value: float | None, unit: str) -> float | None:
 # ---------------------------------------------------------------------------- path data
 def _coefficients(params: DeltaParams, path: PlanarPath, s: np.ndarray, mass_model: str, method: str
                   ) -> tuple[np.ndarray, ...]:
-    """p, p′, p″ (N, 3) and a, b, c (N, 3) of ``path`` at arc lengths s (N,) [m] (as :func:`path_dynamics`)."""
+    """p, p′, p″ (N, 3), a, b, c (N, 3) of the rigid mechanism and θ′ (N, 3) of ``path`` at arc lengths s (N,) [m]
+    (as :func:`path_dynamics`)."""
+    rigid = rigid_params(params)
     p, dp, ddp = path.evaluate(s)
     zero = np.zeros_like(p)
-    c = torques(params, joint_motion(params, p, zero, zero), method, mass_model)
-    a = torques(params, joint_motion(params, p, zero, dp), method, mass_model) - c
-    b = torques(params, joint_motion(params, p, dp, ddp), method, mass_model) - c
-    return p, dp, ddp, a, b, c
+    moving = joint_motion(rigid, p, dp, ddp)
+    c = torques(rigid, joint_motion(rigid, p, zero, zero), method, mass_model)
+    a = torques(rigid, joint_motion(rigid, p, zero, dp), method, mass_model) - c
+    b = torques(rigid, moving, method, mass_model) - c
+    return p, dp, ddp, a, b, c, moving.theta_dot
 
 
 @dataclass(frozen=True)
 class RateData:
     """The derivatives along s the third-order constraints need, at the grid of ``dyn`` (N, 3) each:
-    p‴ [1/m²], a′ [N·s²/m], b′ [N·s²/m²·m⁻¹·m], c′ [N·m/m]."""
+    p‴ [1/m²], a′ [N·s²/m], b′ [N·s²/m²·m⁻¹·m], c′ [N·m/m]; with motor friction φ′ = b_f·θ″ [N·m·s/m²], the
+    viscous friction's (the torque rate gains d(φ·ṡ)/dt = φ′·ṡ² + φ·s̈), else None."""
 
     dddp: np.ndarray
     da: np.ndarray
     db: np.ndarray
     dc: np.ndarray
+    dphi: np.ndarray | None = None
 
 
 def rate_data(dyn: PathDynamics) -> RateData:
@@ -154,9 +163,18 @@ def rate_data(dyn: PathDynamics) -> RateData:
     hi = np.minimum(dyn.s + FD_STEP, length)
     lo = np.maximum(dyn.s - FD_STEP, 0.0)
     span = (hi - lo)[:, None]
-    _, _, ddp_hi, a_hi, b_hi, c_hi = _coefficients(dyn.params, dyn.path, hi, dyn.mass_model, dyn.method)
-    _, _, ddp_lo, a_lo, b_lo, c_lo = _coefficients(dyn.params, dyn.path, lo, dyn.mass_model, dyn.method)
-    return RateData((ddp_hi - ddp_lo) / span, (a_hi - a_lo) / span, (b_hi - b_lo) / span, (c_hi - c_lo) / span)
+    _, _, ddp_hi, a_hi, b_hi, c_hi, th_hi = _coefficients(dyn.params, dyn.path, hi, dyn.mass_model, dyn.method)
+    _, _, ddp_lo, a_lo, b_lo, c_lo, th_lo = _coefficients(dyn.params, dyn.path, lo, dyn.mass_model, dyn.method)
+    dphi = np.asarray(dyn.params.viscous_friction) * (th_hi - th_lo) / span if dyn.has_friction else None
+    return RateData((ddp_hi - ddp_lo) / span, (a_hi - a_lo) / span, (b_hi - b_lo) / span, (c_hi - c_lo) / span,
+                    dphi)
+
+
+def _friction_rate(dyn: PathDynamics, rates: RateData, sl: slice, v: np.ndarray, acc: np.ndarray) -> np.ndarray:
+    """d(φ·ṡ)/dt = φ′·ṡ² + φ·s̈ [N·m/s] (M, 3) of the viscous friction at the points ``sl``, for speeds v and
+    accelerations acc (M, 1). The Coulomb part χ has no rate (module doc)."""
+    assert rates.dphi is not None
+    return np.asarray(rates.dphi[sl] * v**2 + dyn.viscous[sl] * acc)
 
 
 def time_floor(dyn: PathDynamics, max_jerk: float | None, max_torque_rate: float | None) -> float:
@@ -229,8 +247,13 @@ def _solve(prog: _Program, margins: np.ndarray, start: JerkLaw, ipopt: dict[str,
     ineq: list[Any] = []  # each ≤ 0, scaled by its limit
     scale = 1.0 - margins
     v2 = v**2
+    friction = dyn.has_friction
+    if friction:  # f = φ·ṡ + χ while moving (coefficients module doc); at the rest ends the instant after rest
+        phi, chi = dyn.viscous, dyn.coulomb
     for k, room in _envelope_rooms(ca, prog, v, scale):
         tau = dyn.a[:, k] * acc + dyn.b[:, k] * v2 + dyn.c[:, k]
+        if friction:
+            tau = tau + phi[:, k] * v + chi[:, k]
         ineq += [(tau - room) / lim.torque[k], (-tau - room) / lim.torque[k]]
     if lim.shape is not None:
         for k in range(3):
@@ -255,6 +278,9 @@ def _solve(prog: _Program, margins: np.ndarray, start: JerkLaw, ipopt: dict[str,
             for k in range(3):
                 rate = (rates.da[sl, k] * vv * aa + dyn.a[sl, k] * js + rates.db[sl, k] * vv**3
                         + 2.0 * dyn.b[sl, k] * vv * aa + rates.dc[sl, k] * vv)
+                if friction:
+                    assert rates.dphi is not None
+                    rate = rate + rates.dphi[sl, k] * vv**2 + dyn.viscous[sl, k] * aa
                 ineq += [rate / prog.max_torque_rate - scale[sl], -rate / prog.max_torque_rate - scale[sl]]
     g_in = ca.vertcat(*ineq)
     z = ca.vertcat(w, al, d)
@@ -337,7 +363,12 @@ def resampled_rates(params: DeltaParams, path: PlanarPath, law: _LawLike, mass_m
     acc3, tau3, td3 = acc.reshape(m, 3, 3), tau.reshape(m, 3, 3), theta_dot.reshape(m, 3, 3)
     rows = np.arange(m)
     jerk = np.einsum("mj,mjc->mc", coef, acc3)
-    rate = np.einsum("mj,mjk->mk", coef, tau3)
+    if has_friction(params):
+        # the torque rate of all but the Coulomb step c_f·sign θ̇ (a jump where a motor reverses, not a rate)
+        smooth = tau3 - np.asarray(params.coulomb_friction) * np.sign(td3)
+        rate = np.einsum("mj,mjk->mk", coef, smooth)
+    else:
+        rate = np.einsum("mj,mjk->mk", coef, tau3)
     return {"interval": idx, "t_local": times[rows, at], "theta_dot": td3[rows, at], "tau": tau3[rows, at],
             "a": acc3[rows, at], "jerk": np.linalg.norm(jerk, axis=1), "torque_rate": rate}
 
@@ -442,6 +473,8 @@ def knot_usage(prog: _Program, law: JerkLaw) -> float:
         if prog.max_torque_rate is not None:
             rate = rates.da[sl] * v * a + dyn.a[sl] * js + rates.db[sl] * v**3 + 2.0 * dyn.b[sl] * v * a \
                 + rates.dc[sl] * v
+            if dyn.has_friction:
+                rate = rate + _friction_rate(dyn, rates, sl, v, a)
             use = max(use, float(np.abs(rate).max()) / prog.max_torque_rate)
     return use
 

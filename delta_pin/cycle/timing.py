@@ -11,6 +11,12 @@ Find the fastest s(t) from rest to rest such that at every instant, for each mot
 the admissible region non-linear, so each step below is solved exactly in closed form rather
 than by linear programming.
 
+**Motor friction** f = φ(s)·ṡ + χ(s) while moving (0 at rest; :mod:`delta_pin.cycle.coefficients`) is
+folded into each motor's window at its speed: the rigid mechanism's torque a·s̈ + b·ṡ² + c must lie in
+[−room − f, room − f], room = T_k·(1 − |θ′_k|·ṡ/Ω_k). Moving, χ adds to c and φ·ṡ to the room's speed term
+(γ ± φ on the two sides), so every constraint keeps its form (a quadratic in r = ṡ) and is solved as
+exactly. At a rest point both the rest instant (f = 0) and the instant after it (f = χ) must fit.
+
 Discretization
 --------------
 On the grid s_0 … s_{N−1} the law of :class:`~delta_pin.cycle.timelaw.TimeLaw` is used:
@@ -98,8 +104,8 @@ Result = TypeVar("Result")
 class _Steps:
     """Exact per-step solves on plain Python floats (the sequential passes' inner loop).
 
-    Point j's constraints: for each motor k, ``|a u + b x + c| ≤ T_jk − γ_jk·√x`` (T, γ margined
-    at point j), and the caps.
+    Point j's constraints: for each motor k, ``|a u + b x + c + f| ≤ T_jk − γ_jk·√x`` (T, γ margined
+    at point j; f the motor friction, φ_jk·√x + χ_jk moving and 0 at rest: the module doc), and the caps.
     """
 
     def __init__(self, dyn: PathDynamics, limits: Limits, margins: np.ndarray, mvc: np.ndarray, linear: bool):
@@ -121,6 +127,13 @@ class _Steps:
         self.grip = None if limits.grip_accel is None else (
             (limits.gravity * dyn.dp[:, 2]).tolist(), (limits.gravity * dyn.ddp[:, 2]).tolist(),
             [limits.gravity**2 - (limits.grip_accel * f) ** 2 for f in scale])
+        # motor friction f = φ·ṡ + χ while moving, 0 at rest (coefficients module doc): the torque a·u + b·x + c + f
+        # must stay in each window, so moving, c becomes c + χ and the room's speed term γ·r gains ±φ·r
+        self.friction = dyn.has_friction
+        if self.friction:
+            self.phi = dyn.viscous.tolist()
+            self.c_rest = self.c
+            self.c = (dyn.c + dyn.coulomb).tolist()
 
     def _grip_u(self, j: int, x: float, lo: float, hi: float) -> tuple[float, float] | None:
         """[lo, hi] narrowed to the s̈ the grip limit admits at point j with ṡ² = x, or None if empty."""
@@ -143,20 +156,26 @@ class _Steps:
         (the envelope left at this speed) and the acceleration and grip caps hold, or None."""
         lo, hi = -math.inf, math.inf
         aj, bj, cj, tj = self.a[j], self.b[j], self.c[j], self.T[j]
+        if self.friction:
+            # the mechanism's torque within [−room − f, room − f]; at rest (x = 0) both the rest instant (f = 0)
+            # and the instant after it (f = χ: the motor has started to turn) must fit
+            r = math.sqrt(x)
+            nums = [[bj[k] * x + cj[k] + self.phi[j][k] * r] + ([self.c_rest[j][k]] if x == 0.0 else [])
+                    for k in range(3)]
         for k in range(3):
             room = rooms[k]
             if room < -self.tol[k]:
                 return None
-            num = bj[k] * x + cj[k]
             ak = aj[k]
-            if abs(ak) <= 1e-12 * tj[k]:
-                if abs(num) > room + self.tol[k]:
-                    return None
-                continue
-            u1, u2 = (-room - num) / ak, (room - num) / ak
-            if u1 > u2:
-                u1, u2 = u2, u1
-            lo, hi = max(lo, u1), min(hi, u2)
+            for num in (nums[k] if self.friction else (bj[k] * x + cj[k],)):
+                if abs(ak) <= 1e-12 * tj[k]:
+                    if abs(num) > room + self.tol[k]:
+                        return None
+                    continue
+                u1, u2 = (-room - num) / ak, (room - num) / ak
+                if u1 > u2:
+                    u1, u2 = u2, u1
+                lo, hi = max(lo, u1), min(hi, u2)
         if self.acc is not None:
             room = self.acc[j] ** 2 - self.k2[j] * x * x
             if room < 0.0:
@@ -182,11 +201,16 @@ class _Steps:
         v_lo, v_hi = window
         aj, bj, cj, gj, tj, tol = self.a[j], self.b[j], self.c[j], self.g[j], self.T[j], self.tol
         quads = []
+        phi = self.phi[j] if self.friction else (0.0, 0.0, 0.0)
         for k in range(3):
             alpha = aj[k] * p + bj[k]
             beta = aj[k] * q + cj[k]
-            quads.append((alpha, gj[k], beta - tj[k], tol[k]))
-            quads.append((-alpha, gj[k], -beta - tj[k], tol[k]))
+            if self.friction:  # ±(α r² + β + φ r) + γ r ≤ T: the viscous term shifts the linear coefficient
+                quads.append((alpha, gj[k] + phi[k], beta - tj[k], tol[k]))
+                quads.append((-alpha, gj[k] - phi[k], -beta - tj[k], tol[k]))
+            else:
+                quads.append((alpha, gj[k], beta - tj[k], tol[k]))
+                quads.append((-alpha, gj[k], -beta - tj[k], tol[k]))
         r_lo, r = math.sqrt(max(v_lo, 0.0)), math.sqrt(max(v_hi, 0.0))
         # Walk down from the top: while some constraint is violated at r, move r to that
         # constraint's largest root below it. Every constraint holds at the returned r, and no
@@ -197,10 +221,18 @@ class _Steps:
                     r = _root_below(qa, qb, qc, r)
                     break
             else:
+                if self.friction and r == 0.0 and not self._rest_fits(j, q):
+                    return None
                 return min(r * r, v_hi)  # r_hi² may round above v_hi
             if r < r_lo * (1.0 - 1e-15) - 1e-300:
                 return None
         return None
+
+    def _rest_fits(self, j: int, u: float) -> bool:
+        """Whether s̈ = u at rest at point j keeps every motor's frictionless torque a·u + c within its standstill
+        envelope (at rest the friction vanishes: the instant before the motor turns)."""
+        aj, cj, tj, tol = self.a[j], self.c_rest[j], self.T[j], self.tol
+        return all(abs(aj[k] * u + cj[k]) <= tj[k] + tol[k] for k in range(3))
 
     def _cap_window(self, j: int, p: float, q: float, v_lo: float, v_hi: float) -> tuple[float, float] | None:
         """[v_lo, v_hi] narrowed by the acceleration cap (a quadratic in v), or None if empty."""
@@ -387,6 +419,7 @@ class _ShapedSteps(_Steps):
         aj, bj, cj, tj, tol = self.a[j], self.b[j], self.c[j], self.T[j], self.tol
         alphas = [aj[k] * p + bj[k] for k in range(3)]
         betas = [aj[k] * q + cj[k] for k in range(3)]
+        phi = self.phi[j] if self.friction else (0.0, 0.0, 0.0)  # the viscous term, as in _Steps.free_end
         r_lo, r = math.sqrt(max(v_lo, 0.0)), math.sqrt(max(v_hi, 0.0))
         # The walk of _Steps.free_end, piece by piece: a violated constraint moves r to its largest root
         # below r within the current piece, or, if it has none there, to just below the piece's start (the
@@ -400,14 +433,17 @@ class _ShapedSteps(_Steps):
                 moved = False
                 for sign in (1.0, -1.0):
                     qa, qc = sign * alphas[k], sign * betas[k] - top
-                    if (qa * r + gam) * r + qc > tol[k]:
-                        root = _root_below(qa, gam, qc, r)
+                    qb = gam + sign * phi[k] if self.friction else gam
+                    if (qa * r + qb) * r + qc > tol[k]:
+                        root = _root_below(qa, qb, qc, r)
                         r = root if root >= start else (start * (1.0 - 1e-15) if m > 0 else -1.0)
                         moved = True
                         break
                 if moved:
                     break
             else:
+                if self.friction and r == 0.0 and not self._rest_fits(j, q):
+                    return None
                 return min(r * r, v_hi)
             if r < r_lo * (1.0 - 1e-15) - 1e-300:
                 return None
@@ -662,6 +698,8 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins: npt.ArrayLike
         with np.errstate(divide="ignore", invalid="ignore"):
             xi_per_r = np.abs(dyn.dtheta) / np.asarray(limits.speed)[None, :]  # ξ = |θ′|·r/Ω
 
+    friction = dyn.has_friction
+
     def feasible(x: np.ndarray) -> np.ndarray:
         r = np.sqrt(x)[:, None]
         if limits.shape is None:
@@ -670,6 +708,8 @@ def max_velocity_curve(dyn: PathDynamics, limits: Limits, margins: npt.ArrayLike
             xi = xi_per_r * r
             room = np.where(xi <= (1.0 - margins)[:, None], torque * np.interp(xi, shape[:, 0], shape[:, 1]), -1.0)
         num = dyn.b * x[:, None] + dyn.c
+        if friction:  # moving: the friction φ·ṡ + χ shifts the window (the _Steps doc)
+            num = num + dyn.viscous * r + dyn.coulomb
         with np.errstate(divide="ignore", invalid="ignore"):
             u1, u2 = (-room - num) / dyn.a, (room - num) / dyn.a
         lo = np.minimum(u1, u2).max(axis=1)
