@@ -52,6 +52,29 @@ def test_computed_torque_with_a_mismatched_plant():
     assert all(_bounded(r) for r in runs.values())
 
 
+def test_computed_torque_with_a_robot_with_friction_and_asymmetric_legs():
+    """A robot whose model has motor friction (0.5 N·m·s/rad, 2 N·m) and per-leg geometry (the shipped example's
+    legs, azimuths and offsets): the plant carries it (MuJoCo's damping and dry friction), computed-torque
+    compensates it at the measured rate and tracks trajectory 1 as well as on the frictionless symmetric robot
+    (within 10 %; observed 4.71e-6 m with friction against 4.72e-6 m without), far better than the same loop
+    whose model leaves the plant's friction out (observed 1.46e-4 m)."""
+    from helpers import asymmetric_robot
+
+    friction = dict(viscous_friction=(0.5,) * 3, coulomb_friction=(2.0,) * 3)
+    robot = MOTOR.apply_to(THESIS.replace(**friction))
+    with_friction = run_control(builtin_trajectory(1, robot), "computed-torque", MOTOR)["computed-torque"]
+    without = run_control(builtin_trajectory(1, ROBOT), "computed-torque", MOTOR)["computed-torque"]
+    unmodelled = run_control(builtin_trajectory(1, ROBOT), "computed-torque", MOTOR,
+                             ControlOptions(plant=PlantSpec(viscous=0.5, coulomb=2.0)))["computed-torque"]
+    err = with_friction.summary()["max_error_m"]
+    assert err <= 1.1 * without.summary()["max_error_m"] and err <= 5e-5
+    assert unmodelled.summary()["max_error_m"] >= 10 * err
+    legs = asymmetric_robot()  # its own friction, legs ±5 mm, azimuths ±1°, encoder offsets
+    runs = run_control(builtin_trajectory(1, MOTOR.apply_to(legs)), ["computed-torque", "pd-gravity"], MOTOR)
+    assert runs["computed-torque"].summary()["max_error_m"] <= 5e-5
+    assert all(_bounded(r) for r in (with_friction, *runs.values()))
+
+
 @pytest.mark.parametrize("number", range(1, 9))
 def test_every_controller_stays_stable_on_every_trajectory(number):
     """With the mismatched plant, at the default gains; the plant at 1e-3 s steps, which changes the errors by

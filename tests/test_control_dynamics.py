@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 import pytest
-from helpers import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, asymmetric_geometries, asymmetric_robot, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -79,6 +79,46 @@ def test_tick_dynamics_equals_the_structured_solver(mass_model, theta, theta_dot
     angle_gap = (tick.q - q[0] + np.pi) % (2 * np.pi) - np.pi  # the angles may differ by whole turns
     assert np.max(np.abs(angle_gap)) <= 1e-12
     assert np.allclose(tick.v, v[0], atol=1e-12, rtol=0) and np.allclose(tick.a, a[0], atol=1e-10, rtol=1e-12)
+
+
+@pytest.mark.parametrize("mass_model", ["lumped", "distributed", "adams"])
+@settings(max_examples=25, deadline=None)
+@given(params=asymmetric_geometries(), theta=motor_angles, theta_dot=rates, theta_ddot=accelerations,
+       friction=st.tuples(st.floats(0.0, 2.0), st.floats(0.0, 5.0)))
+def test_tick_dynamics_of_asymmetric_robots_with_friction_equals_the_dynamics(mass_model, params, theta, theta_dot,
+                                                                             theta_ddot, friction):
+    """Per-leg lengths, azimuths and encoder offsets (the tick takes arm angles, like the library) and motor
+    friction b·θ̇ + c·sign θ̇ at the given rates: τ equals :func:`delta_pin.torques` of the same motion to 1e-12 of
+    the peak (the brief asks 1e-9; the same equations leg by leg, observed ~1e-14)."""
+    params = params.replace(viscous_friction=(friction[0], 0.5 * friction[0], 0.0),
+                            coulomb_friction=(friction[1], 0.0, 0.7 * friction[1]))
+    assume(well_conditioned(params, theta))
+    # sign θ̇ of a motor at rest is 0 here and that of the reference's recomputed ~1e-17 rad/s: a Coulomb step apart
+    assume(np.all(np.abs(theta_dot) >= 1e-6))
+    motion = _platform_motion(params, theta, theta_dot, theta_ddot)
+    tick = TickDynamics(delta_model(params, mass_model))
+    tau = np.array(tick.torque(list(theta), list(theta_dot), list(theta_ddot)))
+    reference = torques(params, motion, "pinocchio", mass_model)[0]
+    assert np.max(np.abs(tau - reference)) <= 1e-12 * max(1.0, np.max(np.abs(reference)))
+    assert np.allclose(tick.p, motion.p[0], atol=1e-12, rtol=0)
+    # at rest the friction vanishes: the holding torque is the rigid mechanism's
+    rest = np.array(tick.gravity(list(theta)))
+    rigid = params.replace(viscous_friction=(0, 0, 0), coulomb_friction=(0, 0, 0))
+    assert np.allclose(rest, TickDynamics(delta_model(rigid, mass_model)).gravity(list(theta)), atol=1e-12, rtol=0)
+
+
+def test_tick_dynamics_of_the_asymmetric_example_robot_on_a_trajectory():
+    """The shipped asymmetric robot (±5 mm, ±1°, offsets, friction) along thesis trajectory 1: every sample's
+    tick torque equals the structured solver's with friction to 1e-12 of the peak."""
+    robot = asymmetric_robot()
+    traj = builtin_trajectory(1, robot, dt=0.01)
+    reference = torques(robot, traj.joints, "pinocchio", "distributed")
+    tick = TickDynamics(delta_model(robot, "distributed"))
+    j = traj.joints
+    tau = np.array([tick.torque(list(j.theta[k]), list(j.theta_dot[k]), list(j.theta_ddot[k])) for k in range(len(j))])
+    assert np.max(np.abs(tau - reference)) <= 1e-12 * np.max(np.abs(reference))
+    assert np.max(np.abs(reference - torques(robot.replace(viscous_friction=(0, 0, 0), coulomb_friction=(0, 0, 0)),
+                                             j, "pinocchio", "distributed"))) > 1.0  # the friction is in it
 
 
 @settings(max_examples=25, deadline=None)

@@ -21,6 +21,14 @@ one sample in Python floats (no numpy call but the arrays for Pinocchio) and one
    projected out by virtual work, τ = Tᵀ·b with T the closed-form joint rates per unit motor rate
    (:meth:`TickDynamics.project`), a fifth of the operations.
 
+**Per-leg geometry and friction.** Every step is written leg by leg, so each leg has its own L1_i, L2_i,
+RA_i − RB_i and azimuth (the three spheres' radii then differ, which only adds (L2_1² − L2_j²)/2 to the
+planes of step 1). The tick takes arm angles, like the rest of the library: the encoder offsets are the
+caller's conversion (the loop's encoders read the arm, :mod:`delta_pin.sim.sampled_loop`). Motor friction
+b·θ̇ + c·sign θ̇ is added at the rates the caller gives — for computed torque the *measured* rate estimate, as a
+real drive's law would: from rest the estimate is zero and the Coulomb part is not compensated until the
+motor has been seen to move (sign 0 = 0), and at rest (:meth:`TickDynamics.gravity`) it adds nothing.
+
 Tests check it against the vectorized path (:func:`~delta_pin.dynamics.leg_solver.forces`) to 1e-12
 of the peak torque on random states, geometries and mass models. The singularity tests are the
 package's (:mod:`delta_pin.kinematics`'s tolerances): collinear sphere centres, spheres that do not
@@ -35,7 +43,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InvalidParametersError, SingularConfigurationError, UnreachableError, format_point
+from ..errors import SingularConfigurationError, UnreachableError, format_point
 from ..kinematics import COLLINEAR_TOL, DET_JX_TOL
 from ..model import DeltaModel
 
@@ -44,7 +52,8 @@ _COS_BETA_TOL = 1e-12
 
 
 class TickDynamics:
-    """τ = ID(θ, θ̇, θ̈) of one motor state for a :class:`~delta_pin.model.DeltaModel`, in plain floats.
+    """τ = ID(θ, θ̇, θ̈) (+ the motors' friction at θ̇) of one motor state for a :class:`~delta_pin.model.DeltaModel`,
+    in plain floats.
 
     Not thread-safe: one object per controller (it keeps the arrays it hands to Pinocchio and the
     Pinocchio ``Data`` of the thread that made it).
@@ -57,19 +66,19 @@ class TickDynamics:
 
     def __init__(self, model: DeltaModel):
         prm = model.params
-        if not prm.is_symmetric or any(prm.viscous_friction) or any(prm.coulomb_friction):
-            # this fast path is written for equal legs and the rigid mechanism (see its module docstring)
-            raise InvalidParametersError(
-                "the per-tick inverse dynamics (computed-torque, pd-gravity) supports only symmetric robots "
-                "without motor friction; got per-leg lengths or encoder offsets "
-                f"(symmetric: {prm.is_symmetric}) or friction {prm.viscous_friction} N·m·s/rad, "
-                f"{prm.coulomb_friction} N·m", "params", None)
         self.model = model
         self._pin_model = model.model
         self._data = model.model.createData()
         self.L1, self.L2, self.RA, self.RB = float(prm.L1), float(prm.L2), float(prm.RA), float(prm.RB)
+        # each leg's own L1_i, L2_i and RA_i − RB_i (the scalars for a symmetric robot: the same floats)
+        l1, l2, ra, rb = (prm.leg_array(name).tolist() for name in ("L1", "L2", "RA", "RB"))
+        self._l1, self._l2 = [float(v) for v in l1], [float(v) for v in l2]
+        self._rho0 = [float(a) - float(b) for a, b in zip(ra, rb, strict=True)]
         # u_i = (cos φ_i, sin φ_i, 0), w_i = (−sin φ_i, cos φ_i, 0)
         self._axes = [(math.cos(float(phi)), math.sin(float(phi))) for phi in prm.motor_azimuths]
+        # motor friction b·θ̇ + c·sign θ̇ at the rates the controller gives (its measured estimate), or None
+        self._friction = (list(map(float, prm.viscous_friction)), list(map(float, prm.coulomb_friction))) \
+            if any(prm.viscous_friction) or any(prm.coulomb_friction) else None
         # the order :meth:`state` writes (legs' motor, elbow_a, elbow_b, then the platform's x, y, z) in
         # Pinocchio's configuration vector: the URDF's order today, a permutation otherwise
         natural = [int(i) for i in model.leg_q.ravel()] + [int(i) for i in model.platform_q]
@@ -86,13 +95,19 @@ class TickDynamics:
 
     # ------------------------------------------------------------------ the whole tick
     def torque(self, theta: list[float], theta_dot: list[float], theta_ddot: list[float]) -> list[float]:
-        """Motor torques τ (3,) [N·m] for motor angles θ [rad], rates θ̇ [rad/s], accelerations θ̈ [rad/s²].
+        """Motor torques τ (3,) [N·m] for motor angles θ [rad], rates θ̇ [rad/s], accelerations θ̈ [rad/s²], with the
+        motors' friction b·θ̇ + c·sign θ̇ at these rates.
 
         Raises:
             UnreachableError, SingularConfigurationError: see the module docstring.
         """
         self.state(theta, theta_dot, theta_ddot)
-        return self.project(self.rnea())
+        tau = self.project(self.rnea())
+        if self._friction is None:
+            return tau
+        visc, coul = self._friction
+        return [t + b * w + (c if w > 0.0 else -c if w < 0.0 else 0.0)
+                for t, b, c, w in zip(tau, visc, coul, theta_dot, strict=True)]
 
     def gravity(self, theta: list[float]) -> list[float]:
         """The holding torques τ_g(θ) (3,) [N·m] at rest: ID(θ, 0, 0)."""
@@ -106,11 +121,11 @@ class TickDynamics:
     # ------------------------------------------------------------------ kinematics
     def forward(self, theta: list[float]) -> tuple[float, float, float]:
         """The platform centre (x, y, z) [m] of motor angles θ [rad] (the three-sphere intersection below)."""
-        L1, L2, rho0 = self.L1, self.L2, self.RA - self.RB
+        L2 = self.L2
         c = []
-        for (cu, su), th in zip(self._axes, theta, strict=True):
-            rho = rho0 + L1 * math.cos(th)
-            c.append((rho * cu, rho * su, -L1 * math.sin(th)))
+        for (cu, su), l1, rho0, th in zip(self._axes, self._l1, self._rho0, theta, strict=True):
+            rho = rho0 + l1 * math.cos(th)
+            c.append((rho * cu, rho * su, -l1 * math.sin(th)))
         (x1, y1, z1), (x2, y2, z2), (x3, y3, z3) = c
         ax, ay, az = x2 - x1, y2 - y1, z2 - z1  # d12
         bx, by, bz = x3 - x1, y3 - y1, z3 - z1  # d13
@@ -125,31 +140,34 @@ class TickDynamics:
                 f"is singular (the third centre is {spread:.3g} m from the line of the others, limit "
                 f"{COLLINEAR_TOL * L2:.3g} m)", None, spread)
         r1 = x1 * x1 + y1 * y1 + z1 * z1
-        k2 = 0.5 * (x2 * x2 + y2 * y2 + z2 * z2 - r1)  # p·d12 = k2 (the second sphere minus the first)
-        k3 = 0.5 * (x3 * x3 + y3 * y3 + z3 * z3 - r1)  # p·d13 = k3
+        # the radii's squares differ for unequal forearms (exactly 0.0 for equal ones)
+        l2a, l2b, l2c = self._l2
+        k2 = 0.5 * (x2 * x2 + y2 * y2 + z2 * z2 - r1 + (l2a * l2a - l2b * l2b))  # p·d12 = k2 (sphere 2 − sphere 1)
+        k3 = 0.5 * (x3 * x3 + y3 * y3 + z3 * z3 - r1 + (l2a * l2a - l2c * l2c))  # p·d13 = k3
         # p0 = (k2·(d13 × n) + k3·(n × d12))/|n|²: on both planes and ⊥ n
         px = (k2 * (by * nz - bz * ny) + k3 * (ny * az - nz * ay)) / nn
         py = (k2 * (bz * nx - bx * nz) + k3 * (nz * ax - nx * az)) / nn
         pz = (k2 * (bx * ny - by * nx) + k3 * (nx * ay - ny * ax)) / nn
         qx, qy, qz = px - x1, py - y1, pz - z1
         qn = qx * nx + qy * ny + qz * nz
-        disc = qn * qn - nn * (qx * qx + qy * qy + qz * qz - L2 * L2)
+        disc = qn * qn - nn * (qx * qx + qy * qy + qz * qz - l2a * l2a)
         if disc < 0.0:
+            radii = f"{L2}" if l2a == l2b == l2c else ", ".join(f"{r:.6g}" for r in self._l2)
             raise UnreachableError(f"motor angles {format_point(theta)} rad cannot close the loops: the forearm "
-                                   f"spheres (radius {L2} m) do not meet", np.asarray(theta, dtype=float))
+                                   f"spheres (radius {radii} m) do not meet", np.asarray(theta, dtype=float))
         root = math.sqrt(disc)
         t = (-qn - root) / nn if nz > 0.0 else (-qn + root) / nn  # the lower intersection
         return px + t * nx, py + t * ny, pz + t * nz
 
     def state(self, theta: list[float], theta_dot: list[float], theta_ddot: list[float]) -> None:
         """Fill :attr:`q`, :attr:`v`, :attr:`a` (the open chains' closure-consistent state) for a motor state."""
-        L1, L2, rho0 = self.L1, self.L2, self.RA - self.RB
         cos, sin, atan2, sqrt = math.cos, math.sin, math.atan2, math.sqrt
+        l1s, l2s = self._l1, self._l2
         px, py, pz = self.forward(theta)
         self.p = (px, py, pz)
         # per leg, world axes: s = p − C (C = E − RB·u); h = s·E′ and k = s·E″ (E′ = L1·g′(θ1), E″ = −L1·g(θ1))
         legs = []
-        for (cu, su), th in zip(self._axes, theta, strict=True):
+        for (cu, su), L1, rho0, th in zip(self._axes, l1s, self._rho0, theta, strict=True):
             c1, s1 = cos(th), sin(th)
             rho = rho0 + L1 * c1
             sx, sy, sz = px - rho * cu, py - rho * su, pz + L1 * s1
@@ -164,9 +182,11 @@ class TickDynamics:
         r1x, r1y, r1z = cy * az_ - cz * ay_, cz * ax_ - cx * az_, cx * ay_ - cy * ax_
         r2x, r2y, r2z = ay_ * bz - az_ * by, az_ * bx - ax_ * bz, ax_ * by - ay_ * bx
         det = ax_ * r0x + ay_ * r0y + az_ * r0z
-        if not abs(det) > DET_JX_TOL * L2**3:
+        l2_cubed = l2s[0] * l2s[1] * l2s[2]  # the rows s_i have lengths L2_i: det J_x = det/(L2_1·L2_2·L2_3)
+        if not abs(det) > DET_JX_TOL * l2_cubed:
             raise SingularConfigurationError(f"J_x is singular at motor angles {format_point(theta)} rad (det J_x = "
-                                             f"{det / L2**3:.3g}, |det J_x| ≤ {DET_JX_TOL:.3g})", None, det / L2**3)
+                                             f"{det / l2_cubed:.3g}, |det J_x| ≤ {DET_JX_TOL:.3g})", None,
+                                             det / l2_cubed)
         ha, hb, hc = leg_a[6], leg_b[6], leg_c[6]
         h0, h1, h2 = ha * theta_dot[0], hb * theta_dot[1], hc * theta_dot[2]
         vx = (h0 * r0x + h1 * r1x + h2 * r2x) / det
@@ -174,8 +194,8 @@ class TickDynamics:
         vz = (h0 * r0z + h1 * r1z + h2 * r2z) / det
         # ṡ = v − E′·θ̇; the closures' second derivative s·a = h·θ̈ + k·θ̇² − |ṡ|²
         sdot, rhs = [], []
-        for (cu, su), (_, _, _, _, c1, s1, h, k), td, tdd in zip(self._axes, legs, theta_dot, theta_ddot,
-                                                                   strict=True):
+        for (cu, su), L1, (_, _, _, _, c1, s1, h, k), td, tdd in zip(self._axes, l1s, legs, theta_dot, theta_ddot,
+                                                                       strict=True):
             e1u = L1 * s1 * td  # −E′·θ̇ along u and z: L1·θ̇·(sθ, cθ)
             dx, dy, dz = vx + e1u * cu, vy + e1u * su, vz + L1 * c1 * td
             sdot.append((dx, dy, dz))
@@ -188,9 +208,9 @@ class TickDynamics:
         vs: list[float] = []
         as_: list[float] = []
         cols = []
-        inv_l2 = 1.0 / L2
-        for i, ((cu, su), (sx, sy, sz, s_u, c1, s1, _, _), (dx, dy, dz), th, td, tdd) in enumerate(
-                zip(self._axes, legs, sdot, theta, theta_dot, theta_ddot, strict=True)):
+        for i, ((cu, su), L1, L2, (sx, sy, sz, s_u, c1, s1, _, _), (dx, dy, dz), th, td, tdd) in enumerate(
+                zip(self._axes, l1s, l2s, legs, sdot, theta, theta_dot, theta_ddot, strict=True)):
+            inv_l2 = 1.0 / L2
             s_w = sy * cu - sx * su
             inv = 1.0 / sqrt(s_u * s_u + s_w * s_w + sz * sz)
             fu, sb, fd = s_u * inv, s_w * inv, -sz * inv  # the unit forearm vector (leg frame u, w, −z); sin β = f·w
@@ -247,10 +267,9 @@ class TickDynamics:
         operations: the closure forces are not needed here.
         """
         bl = b.tolist()
-        L1 = self.L1
         gx, gy, gz = bl[self._platform[0]], bl[self._platform[1]], bl[self._platform[2]]
         own = []
-        for (cu, su, c1, s1, l2cb, cp, sp), (j2, j3) in zip(self._legs, self._elbows, strict=True):
+        for (cu, su, c1, s1, l2cb, cp, sp), (j2, j3), L1 in zip(self._legs, self._elbows, self._l1, strict=True):
             ba = bl[j2] / l2cb
             g_u, g_w, g_z = -sp * ba, bl[j3] / l2cb, -cp * ba
             gx += g_u * cu - g_w * su
