@@ -99,6 +99,7 @@ from delta_pin.viz import viewer
 
 MOTOR = MotorParams.example()
 ROBOT = MOTOR.apply_to(THESIS)
+FRICTIONAL = ROBOT.replace(viscous_friction=(0.5, 0.5, 0.5), coulomb_friction=(2.0, 2.0, 2.0))
 LIMITS = Limits.from_motor(MOTOR)
 PICK, PLACE = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]
 P0 = [0.0, 0.0, -0.6]
@@ -365,6 +366,9 @@ GROUPS = [
            strs=["0", "0.1", "0.2"]), IPE, ("grid",)),
     ("time_optimal n_points", lambda x: time_optimal(ROBOT, ph_path(), LIMITS, x), with_(NOT_COUNTS, two=2), IPE,
      ("n_points",)),
+    ("PathDynamics.friction x", lambda x: path_dynamics(FRICTIONAL, ph_path(), 5).friction(x),
+     {"str": "abc", "None": None, "nan": math.nan, "negative": -1.0, "(4,)": [1.0] * 4, "inf": [math.inf] * 5,
+      "ragged": [[1.0], [1.0, 2.0]]}, IPE, ("x",)),
     ("CycleTask pick", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(x, PLACE), options=OPT200),
      NOT_SINGLE_POINTS | NON_FINITE_POINTS, IPE, ("pick",)),
     ("CycleTask height", lambda x: plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, x), options=OPT200),
@@ -901,3 +905,11 @@ def test_cli_missing_meshcat_exits_2_in_one_line(tmp_path, monkeypatch, capsys):
     code, _, err = run(["view", "--html", str(out)], capsys)
     assert_one_line_exit_2(code, err, "meshcat", "pip install")
     assert not out.exists()
+
+
+def test_friction_too_strong_to_move_is_infeasible_and_names_the_friction():
+    """Coulomb friction above the motors' standstill torque: no admissible motion, an InfeasibleError naming the
+    friction and the envelope (not a convergence failure)."""
+    strong = ROBOT.replace(coulomb_friction=(300.0, 300.0, 300.0))  # > 215 N·m at standstill
+    with pytest.raises(InfeasibleError, match=r"with the motors' friction \(0, 0, 0 N·m·s/rad, 300, 300, 300 N·m\)"):
+        minimum_time(path_dynamics(strong, ph_path(), 100), LIMITS)

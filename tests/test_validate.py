@@ -156,3 +156,55 @@ def test_closed_loop_control_section(validation):
     assert "**Closed-loop control**" in report.split("## 1.", 1)[0]
     for name in ("control_errors.png", "control_cycle.png"):
         assert (out / name).stat().st_size > 20_000 and f"]({name})" in report
+
+
+def test_validate_an_identified_robot(tmp_path, capsys):
+    """``delta-pin validate --params IDENTIFIED.toml``: the robot identified on ADAMS trajectories 1–4, 6, 7 (masses
+    and friction, as ``identify`` writes it) validated on held-out trajectory 5. The report names it, the stored
+    torques stay the thesis robot's (reproduced to 1e-12 N·m), and its ADAMS RMS is what the identified model
+    predicts against ADAMS, computed here independently (``delta_pin.analysis.adams`` and the identification's own
+    prediction; 1e-9 relative: the same torques by two routes, observed ~1e-15)."""
+    import numpy as np
+
+    from delta_pin import DeltaParams
+    from delta_pin.analysis.adams import adams_run, compare_series
+    from delta_pin.identify import identify
+    from delta_pin.kinematics import JointMotion
+    from delta_pin.motion import take
+
+    thesis = DeltaParams()
+    runs = {n: adams_run(thesis, n) for n in (1, 2, 3, 4, 6, 7)}
+    parts = [take(r.motion, np.flatnonzero(r.smooth)) for r in runs.values()]
+    joints = JointMotion(*[np.concatenate([getattr(m, f) for m in parts]) for f in ("p", "v", "a", "q", "qd", "qdd")])
+    fit = identify(thesis, joints, np.concatenate([r.tau[r.smooth] for r in runs.values()]), "lumped")
+    assert any(fit.params.viscous_friction) or any(fit.params.coulomb_friction)
+    robot = tmp_path / "IDENTIFIED.toml"
+    robot.write_text(fit.params.to_toml(), encoding="utf-8")
+    out = tmp_path / "validation"
+    code = main(["validate", "--params", str(robot), "--trajectories", "5", "--workers", "1", "--out", str(out),
+                 "--quiet"])
+    assert code == 0, capsys.readouterr().err
+    summary = json.loads((out / "summary.json").read_text())
+    report = (out / "report.md").read_text()
+    assert f"Robot: `{robot}`" in report.splitlines()[2] and "reproduced and corrected with the thesis robot" in report
+    assert summary["meta"]["robot"] == f"`{robot}`"
+    assert DeltaParams.from_toml_text(summary["meta"]["robot_toml"]) == fit.params
+    held = adams_run(fit.params, 5)
+    expected = compare_series(held.t, held.smooth, held.tau, fit.predict(held.motion)).rms
+    got = np.array(summary["5"]["adams_rms_Nm"]["lumped"])
+    assert np.max(np.abs(got - expected)) <= 1e-9 * np.max(expected)
+    thesis_rms = np.array(summary["5"]["adams_rms_Nm"]["thesis_stored"])
+    assert summary["5"]["thesis_stored"]["reproduction_Nm"] <= 1e-12
+    assert np.max(np.abs(got - thesis_rms)) > 1e-3  # the identified robot's numbers, not the thesis robot's
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--params", "missing.toml"], "--params"),
+    (["--set", "L1=-1"], "L1"),
+    (["--set", "nonsense=1"], "nonsense"),
+])
+def test_validate_refuses_a_bad_robot_in_one_line(tmp_path, capsys, argv, fragment):
+    out = tmp_path / "v"
+    assert main(["validate", "--out", str(out), "--trajectories", "5", "--quiet", *argv]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and len(err.strip().splitlines()) == 1 and not out.exists()

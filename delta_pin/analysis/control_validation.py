@@ -4,7 +4,8 @@ Each (reference, plant) pair is one task (:func:`control_case`) for the validati
 four controllers of :mod:`delta_pin.sim.servo` on the same MuJoCo plant at 1 kHz, 20 Hz bandwidth,
 ζ = 1, 20-bit encoders, with the example motor's envelope:
 
-* **nominal**: the plant is the controller's model (lumped, the motion's payload, no friction);
+* **nominal**: the plant is the controller's model (lumped, the motion's payload, the robot's own friction: none on the
+  thesis robot);
 * **mismatch** (:data:`MISMATCH`): plant ``adams``, +0.5 kg payload, friction 0.5 N·m·s/rad and 2 N·m.
 
 The references: thesis trajectories 1 (fast) and 5 (slow) where the run includes them, and the

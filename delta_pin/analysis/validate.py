@@ -21,6 +21,11 @@ trajectory and its torques once and handing them to every section:
    on trajectories 1 and 5 (where selected) and the default cycle, nominal and with model mismatch,
    as tasks of their own in the same pool (:class:`ValidationResults` carries them).
 
+Every section runs on the robot given (``params``: the thesis robot by default, or e.g. an identified
+one), except section 2 and its ADAMS row, whose reference is the thesis robot itself: the thesis's stored
+Method A torques were computed for its own robot, so they are reproduced (and corrected) with
+:data:`THESIS_ROBOT` whatever the robot validated.
+
 :func:`run_validation` computes (trajectories in parallel worker processes), :func:`summary` is
 ``summary.json``, :func:`delta_pin.analysis.report.report_markdown` the report; the figures and the
 files are written by :mod:`delta_pin.viz.validation` (``delta-pin validate``).
@@ -67,6 +72,10 @@ exact forward dynamics by ~1e-9 m (the fast runs end there); amplified 1e3-fold 
 5e-6 m target, so beyond it the open-loop end error measures the plant, not the torques."""
 DEFAULT_DT = 1e-3
 """Uniform time step [s] of the trajectories of the study."""
+THESIS_ROBOT = DeltaParams()
+"""The robot of the thesis's stored torques (section 2), whatever robot the run validates."""
+THESIS_ROBOT_LABEL = "the thesis robot"
+"""How the report names the default robot."""
 
 
 @dataclass(frozen=True)
@@ -179,9 +188,10 @@ def trajectory_torques(number: int, params: DeltaParams) -> TrajectoryResult:
     if number in ADAMS_TRAJECTORIES:
         run = adams_run(params, number)
         result.adams = {mm: compare_to_adams(params, number, mm, run=run) for mm in MASS_MODELS}
-        thesis_grid = builtin_trajectory(number, params, dt=None, grid="thesis")
-        result.adams.update(_stored_against_adams(params, number, thesis_grid))
-        result.stored = _stored_checks(params, number, thesis_grid)
+        # the stored torques are the thesis robot's: reproduced and corrected with it, whatever robot is validated
+        thesis_grid = builtin_trajectory(number, THESIS_ROBOT, dt=None, grid="thesis")
+        result.adams.update(_stored_against_adams(THESIS_ROBOT, number, thesis_grid))
+        result.stored = _stored_checks(THESIS_ROBOT, number, thesis_grid)
     return result
 
 
@@ -276,18 +286,23 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
 
 
 class ValidationResults(dict[int, TrajectoryResult]):
-    """trajectory number → its :class:`TrajectoryResult` (a dict), and the closed-loop control section.
+    """trajectory number → its :class:`TrajectoryResult` (a dict), the closed-loop control section and the robot.
 
     Attributes:
         control: the :class:`~delta_pin.analysis.control_validation.ControlSection`, or None when it did not run.
+        robot: how the report names the robot validated (:data:`THESIS_ROBOT_LABEL`, or e.g. its file).
+        params: that robot.
     """
 
     control: ControlSection | None = None
+    robot: str = THESIS_ROBOT_LABEL
+    params: DeltaParams = THESIS_ROBOT
 
 
 def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: DeltaParams | None = None,
                    progress: bool = True, mujoco: bool | None = None, *, workers: int | None = None,
-                   executor: Executor | None = None, control: bool | None = None) -> ValidationResults:
+                   executor: Executor | None = None, control: bool | None = None,
+                   robot: str | None = None) -> ValidationResults:
     """Run the whole validation on the thesis robot (or ``params``) for the given trajectories.
 
     In parallel, each trajectory's torques, each (trajectory, mass model) run and each control case are
@@ -298,6 +313,8 @@ def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: De
         workers: worker processes (default :func:`default_workers`; 1 runs in this process).
         executor: an executor to run the tasks on instead (``workers`` is then ignored).
         control: run the closed-loop control section (default: with MuJoCo; it needs it).
+        robot: how the report names the robot (default :data:`THESIS_ROBOT_LABEL` for the thesis robot, else
+            "a robot of its own").
 
     Returns:
         trajectory number → its :class:`TrajectoryResult`, in the order given, with ``control`` set.
@@ -305,6 +322,8 @@ def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: De
     from tqdm import tqdm
 
     params = DeltaParams() if params is None else params
+    if robot is None:
+        robot = THESIS_ROBOT_LABEL if params == THESIS_ROBOT else "a robot of its own"
     mujoco = mujoco_version() is not None if mujoco is None else mujoco
     control = mujoco if control is None else control and mujoco
     numbers = list(trajectories)
@@ -326,7 +345,7 @@ def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: De
                 bar.set_postfix_str(f"control: {case[0]}")
                 section.add(control_case(case[0], case[1], params, case[2]))
                 bar.update()
-            return _ordered(results, numbers, section if control else None)
+            return _ordered(results, numbers, section if control else None, robot, params)
         pool = process_pool(workers) if executor is None else executor
         try:
             runs = {pool.submit(trajectory_run, n, mm, params, mujoco): (n, mm) for n in order for mm in MASS_MODELS}
@@ -351,13 +370,13 @@ def run_validation(trajectories: Iterable[int] = THESIS_TRAJECTORIES, params: De
         finally:
             if executor is None:
                 pool.shutdown(cancel_futures=True)
-    return _ordered(results, numbers, section if control else None)
+    return _ordered(results, numbers, section if control else None, robot, params)
 
 
-def _ordered(results: dict[int, TrajectoryResult], numbers: list[int],
-             section: ControlSection | None) -> ValidationResults:
+def _ordered(results: dict[int, TrajectoryResult], numbers: list[int], section: ControlSection | None,
+             robot: str, params: DeltaParams) -> ValidationResults:
     out = ValidationResults((n, results[n]) for n in numbers)
-    out.control = section
+    out.control, out.robot, out.params = section, robot, params
     return out
 
 
@@ -405,6 +424,10 @@ def summary(results: dict[int, TrajectoryResult], elapsed_s: float | None = None
         out["meta"]["mujoco_timestep_s"] = next(iter(mj[0].values())).timestep
     if elapsed_s is not None:
         out["meta"]["elapsed_s"] = elapsed_s
+    if isinstance(results, ValidationResults):
+        out["meta"]["robot"] = results.robot
+        if results.params != THESIS_ROBOT:  # the robot validated in full, as a parameter file
+            out["meta"]["robot_toml"] = results.params.to_toml()
     control = results.control if isinstance(results, ValidationResults) else None
     if control is not None:
         out["control"] = control.summary()

@@ -1,4 +1,5 @@
-"""``delta-pin validate``: the validation run on the built-in thesis robot (the README's main job)."""
+"""``delta-pin validate``: the validation run on the built-in thesis robot (the README's main job), or on a robot
+of one's own (``--params``, ``--set``)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,17 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import Budget, Subparsers, UsageError, add_budget_options, check_count, new_file_mode, output_dir
+from . import (
+    Budget,
+    Subparsers,
+    UsageError,
+    add_budget_options,
+    add_robot_options,
+    check_count,
+    new_file_mode,
+    output_dir,
+    robot_params,
+)
 
 REPLAY_STEP_S = 1e-4
 """The replays' time step [s] (both engines), for the estimate."""
@@ -49,11 +60,12 @@ def parse_trajectories(text: str) -> list[int]:
 
 def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
-        "validate", help="validation run on the thesis robot: report, plots and summary.json",
-        description="Check the thesis robot's dynamics every way: the three inverse-dynamics methods against "
-                    "each other, a forward-dynamics replay per mass model, the mass-model study, the thesis's "
-                    "stored torques, the ADAMS curves, MuJoCo as a second engine and the open-loop stability of "
-                    "each run. Writes DIR/report.md, DIR/summary.json and PNG plots, all of them or none.")
+        "validate", help="validation run on the thesis robot (or --params): report, plots and summary.json",
+        description="Check the thesis robot's (or --params's robot's) dynamics every way: the three inverse-dynamics "
+                    "methods against each other, a forward-dynamics replay per mass model, the mass-model study, the "
+                    "thesis's stored torques (always on the thesis robot, whose they are), the ADAMS curves, MuJoCo as "
+                    "a second engine, the open-loop stability of each run and closed-loop control. Writes "
+                    "DIR/report.md, DIR/summary.json and PNG plots, all of them or none.")
     p.add_argument("--out", type=Path, default=Path("validation"), metavar="DIR",
                    help="output directory (default: ./validation)")
     p.add_argument("--trajectories", default="1-8", metavar="LIST", help="thesis trajectories, e.g. 1-8 or 1,5")
@@ -61,8 +73,17 @@ def register(subparsers: Subparsers) -> None:
                    help="worker processes, at most one per task (default: one per core, at most one per "
                         "trajectory; 1: no workers)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    add_robot_options(p, mass_model=False)  # every mass model is validated
     add_budget_options(p)
     p.set_defaults(func=run)
+
+
+def robot_label(args: argparse.Namespace) -> str | None:
+    """How the report names the robot of ``--params``/``--set`` (None: the thesis robot, the default's own name)."""
+    if args.params is None and not args.assignments:
+        return None
+    base = f"`{args.params}`" if args.params is not None else "the thesis robot"
+    return base + (f" with {', '.join(args.assignments)}" if args.assignments else "")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,12 +95,20 @@ def run(args: argparse.Namespace) -> int:
     numbers = parse_trajectories(args.trajectories)
     tasks = len(numbers) * (1 + len(MASS_MODELS))  # each trajectory's torques, and a run per mass model
     check_count("--workers", args.workers, 1, tasks)
+    params = robot_params(args)
+    label = robot_label(args)
     out = output_dir(args.out, "--out")
     workers = default_workers(len(numbers)) if args.workers is None else args.workers
+    if label is not None:
+        from ..trajectory import builtin_trajectory
+
+        for n in numbers:  # in this process, before any worker: a trajectory the robot cannot follow is one line
+            builtin_trajectory(n, params, dt=0.01)
+    # the replays' steps: the trajectories' durations, which are platform motions (the same for every robot)
     steps = sum(thesis_trajectory(n).duration for n in numbers) / REPLAY_STEP_S
     Budget.from_args(args).check(
-        f"the validation of {len(numbers)} trajector{'y' if len(numbers) == 1 else 'ies'} with {workers} "
-        f"worker process{'' if workers == 1 else 'es'}",
+        f"the validation of {len(numbers)} trajector{'y' if len(numbers) == 1 else 'ies'} "
+        f"{'' if label is None else f'on {label} '}with {workers} worker process{'' if workers == 1 else 'es'}",
         samples=steps * len(MASS_MODELS) * RUNS_PER_MASS_MODEL, memory_bytes=(workers + 1) * PROCESS_BYTES,
         advice="fewer --trajectories or --workers")
     from ..viz.validation import validate
@@ -89,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
         existing = existing.parent
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name or 'validation'}.", suffix=".tmp", dir=existing))
     try:
-        validate(scratch, numbers, progress=not args.quiet, workers=args.workers)
+        validate(scratch, numbers, progress=not args.quiet, workers=args.workers, params=params, robot=label)
         _move_into(scratch, out)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)

@@ -97,8 +97,16 @@ class PathDynamics:
         return np.asarray(self.params.coulomb_friction) * np.sign(self.dtheta)
 
     def friction(self, x: npt.ArrayLike) -> np.ndarray:
-        """The friction torque f = φ·ṡ + χ·sign ṡ (N, 3) [N·m] at per-point ṡ² = x ≥ 0 (ṡ = √x ≥ 0, forward)."""
-        r = np.sqrt(np.broadcast_to(np.asarray(x, dtype=float), self.s.shape))[:, None]
+        """The friction torque f = φ·ṡ + χ·sign ṡ (N, 3) [N·m] at per-point ṡ² = x ≥ 0 (ṡ = √x ≥ 0, forward).
+
+        Raises:
+            InvalidParametersError: x not a finite scalar or (N,) array of values ≥ 0.
+        """
+        xs = as_float_array(x, "x")
+        if xs.shape not in ((), self.s.shape) or not np.all(np.isfinite(xs)) or np.any(xs < 0.0):
+            raise InvalidParametersError(f"x (ṡ² [m²/s²]) must be a finite scalar or ({len(self.s)},) array ≥ 0, "
+                                         f"got shape {xs.shape}", "x", x)
+        r = np.sqrt(np.broadcast_to(xs, self.s.shape))[:, None]
         return self.viscous * r + self.coulomb * np.sign(r)
 
     def __len__(self) -> int:

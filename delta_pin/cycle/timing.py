@@ -506,9 +506,14 @@ def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, l
             if x_cap is not None and (xb is None or x_cap > xb):
                 xb = x_cap
         if xb is None:
+            prm = dyn.params
+            friction = "" if not dyn.has_friction else (
+                f" with the motors' friction ({', '.join(f'{v:g}' for v in prm.viscous_friction)} N·m·s/rad, "
+                f"{', '.join(f'{v:g}' for v in prm.coulomb_friction)} N·m) against "
+                f"{', '.join(f'{v:g}' for v in limits.torque)} N·m at standstill")
             raise InfeasibleError(
                 f"no admissible motion through {format_point(dyn.p[i])} m (grid point {i}): the envelope "
-                "cannot brake the platform there", "admissible motion", point=dyn.p[i])
+                f"cannot brake the platform there{friction}", "admissible motion", point=dyn.p[i])
         beta[i] = xb
     x = [0.0] * n
     alpha, omega = [0.0] * (n - 1), [0.0] * (n - 1)

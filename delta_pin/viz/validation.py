@@ -27,6 +27,7 @@ from ..analysis.validate import (
     summary,
 )
 from ..description import MASS_MODELS
+from ..params import DeltaParams
 from ..reference import THESIS_TRAJECTORIES
 
 
@@ -149,19 +150,21 @@ def write_outputs(results: dict[int, TrajectoryResult], out: str | Path, *, star
 
 
 def validate(out: str | Path, trajectories: Iterable[int] = THESIS_TRAJECTORIES, progress: bool = True,
-             workers: int | None = None) -> dict:
+             workers: int | None = None, *, params: DeltaParams | None = None, robot: str | None = None) -> dict:
     """Run the validation and write its outputs; returns the summary dictionary (as written).
 
     Args:
         workers: worker processes shared by the computation and the figures (default one per core,
             at most one per trajectory; 1 runs everything in this process).
+        params: the robot to validate (default the thesis robot); robot: how the report names it (default
+            as :func:`~delta_pin.analysis.validate.run_validation`).
     """
     started = time.perf_counter()
     numbers = list(trajectories)
     workers = default_workers(len(numbers)) if workers is None else workers
     pool = process_pool(workers) if workers > 1 else None
     try:
-        results = run_validation(numbers, progress=progress, workers=workers, executor=pool)
+        results = run_validation(numbers, params, progress=progress, workers=workers, executor=pool, robot=robot)
         report = write_outputs(results, out, started=started, executor=pool)
     finally:
         if pool is not None:
