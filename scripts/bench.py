@@ -23,7 +23,9 @@ run, so the table prints them side by side.
   example motor) on a 1,000-point grid: graded grid, coefficients, passes, margin check.
 * ``cycle_plan_s``: the whole default cycle (both legs at 1,000 points, workspace and holding checks).
 * ``cycle_plan_curve_s``: the same with the illustrative catalogue-curve servo (the piecewise envelope's
-  steps); ``cycle_plan_grip_s``: with 1 kg and ``max_grip_force`` 60 N (the grip limit's steps).
+  steps); ``cycle_plan_grip_s``: with 1 kg and ``max_grip_force`` 60 N (the grip limit's steps);
+  ``cycle_plan_friction_s``: the thesis robot with motor friction 0.5 N·m·s/rad and 2 N·m (the friction's
+  windows in the passes, its margin rounds).
 * ``cycle_plan_jerk_s``: the default cycle with ``max_jerk`` 5000 m/s³ (the bang-bang plan, then one IPOPT
   collocation per leg and margin round; median of at most 3); ``cycle_plan_jerk_ratio``: over ``cycle_plan_s``.
 * ``design_eval_s``: one :func:`~delta_pin.design.evaluate_design` of the thesis robot (default problem);
@@ -177,7 +179,12 @@ def cycle_run(repeats: int) -> dict[str, float]:
             "cycle_plan_s": median_time(lambda: plan_cycle(DeltaParams(), motor, task), repeats),
             "cycle_plan_curve_s": median_time(lambda: plan_cycle(DeltaParams(), servo, task), repeats),
             "cycle_plan_grip_s": median_time(lambda: plan_cycle(DeltaParams(), motor, gripped), repeats),
+            "cycle_plan_friction_s": median_time(lambda: plan_cycle(FRICTION_ROBOT, motor, task), repeats),
             **steps_run(task, repeats), **jerk_run(task, repeats)}
+
+
+FRICTION_ROBOT = DeltaParams(viscous_friction=(0.5, 0.5, 0.5), coulomb_friction=(2.0, 2.0, 2.0))
+"""The thesis robot with 0.5 N·m·s/rad and 2 N·m per motor (``cycle_plan_friction_s``)."""
 
 
 def jerk_run(task: CycleTask, repeats: int) -> dict[str, float]:
@@ -480,6 +487,8 @@ def table(r: dict[str, float]) -> str:
          f"{r['cycle_plan_curve_s'] / r['cycle_plan_s']:.2f}× the straight line"),
         ("cycle: 1 kg with a 60 N grip limit", f"{r['cycle_plan_grip_s']:.3f} s",
          f"{r['cycle_plan_grip_s'] / r['cycle_plan_s']:.2f}× the unlimited plan"),
+        ("cycle: with motor friction 0.5 N·m·s/rad, 2 N·m", f"{r['cycle_plan_friction_s']:.3f} s",
+         f"{r['cycle_plan_friction_s'] / r['cycle_plan_s']:.2f}× the frictionless plan"),
         ("cycle: jerk-limited, 5000 m/s³ (IPOPT)", f"{r['cycle_plan_jerk_s']:.3f} s",
          f"{r['cycle_plan_jerk_ratio']:.1f}× the bang-bang plan"),
         ("steps: stepper cycle's STEP/DIR schedule, 200 × 16", f"{r['steps_schedule_s']:.3f} s",
