@@ -43,6 +43,8 @@ from delta_pin.sim.time_scaled import TimeScaled
 
 LOADED = THESIS.replace(payload=0.3, m_elbow=0.05, I_motor=0.02, r_mass=0.3)
 rates = st.tuples(*[st.floats(-4.0, 4.0)] * 3).map(np.array)
+moving_rates = st.tuples(*[st.floats(0.01, 4.0).flatmap(lambda v: st.sampled_from([-v, v]))] * 3).map(np.array)
+"""Rates of motors that all turn (|θ̇| ≥ 0.01 rad/s): the sign of Coulomb friction is then unambiguous."""
 accelerations = st.tuples(*[st.floats(-80.0, 80.0)] * 3).map(np.array)
 
 
@@ -83,7 +85,7 @@ def test_tick_dynamics_equals_the_structured_solver(mass_model, theta, theta_dot
 
 @pytest.mark.parametrize("mass_model", ["lumped", "distributed", "adams"])
 @settings(max_examples=25, deadline=None)
-@given(params=asymmetric_geometries(), theta=motor_angles, theta_dot=rates, theta_ddot=accelerations,
+@given(params=asymmetric_geometries(), theta=motor_angles, theta_dot=moving_rates, theta_ddot=accelerations,
        friction=st.tuples(st.floats(0.0, 2.0), st.floats(0.0, 5.0)))
 def test_tick_dynamics_of_asymmetric_robots_with_friction_equals_the_dynamics(mass_model, params, theta, theta_dot,
                                                                              theta_ddot, friction):
@@ -93,8 +95,6 @@ def test_tick_dynamics_of_asymmetric_robots_with_friction_equals_the_dynamics(ma
     params = params.replace(viscous_friction=(friction[0], 0.5 * friction[0], 0.0),
                             coulomb_friction=(friction[1], 0.0, 0.7 * friction[1]))
     assume(well_conditioned(params, theta))
-    # sign θ̇ of a motor at rest is 0 here and that of the reference's recomputed ~1e-17 rad/s: a Coulomb step apart
-    assume(np.all(np.abs(theta_dot) >= 1e-6))
     motion = _platform_motion(params, theta, theta_dot, theta_ddot)
     tick = TickDynamics(delta_model(params, mass_model))
     tau = np.array(tick.torque(list(theta), list(theta_dot), list(theta_ddot)))

@@ -118,7 +118,10 @@ def run(args: argparse.Namespace) -> int:
         existing = existing.parent
     scratch = Path(tempfile.mkdtemp(prefix=f".{out.name or 'validation'}.", suffix=".tmp", dir=existing))
     try:
-        validate(scratch, numbers, progress=not args.quiet, workers=args.workers, params=params, robot=label)
+        if label is None:  # the default run: the thesis robot, the call as it always was
+            validate(scratch, numbers, progress=not args.quiet, workers=args.workers)
+        else:
+            validate(scratch, numbers, progress=not args.quiet, workers=args.workers, params=params, robot=label)
         _move_into(scratch, out)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
