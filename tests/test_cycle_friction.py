@@ -10,7 +10,7 @@ into each motor's torque window at its speed θ̇ = θ′·ṡ (:mod:`delta_pin.
 | the friction part of the reported torques vs b_f·θ̇ + c_f·sign θ̇ | 1e-9 of peak |τ| | the same, minus the frictionless robot's torques |
 | 10× finer resampling vs the full envelope (minimum time, κ, energy) | excess ≤ 1e-6 of T | the envelope tests' bound (planning margin 1e-4 + the mid-interval check) |
 | cycle time over friction (0 … 2 N·m·s/rad, 0 … 8 N·m) | strictly increasing | friction takes torque from the envelope in every moving instant |
-| mechanical energy ∫τ·θ̇ dt vs ΔPE + ∫f·θ̇ dt, per leg | 1e-6 of ∫|τ·θ̇| dt | Simpson per interval (5 points); the |θ̇| kink where a motor reverses is O(h³) locally; observed ~1e-8 |
+| mechanical energy ∫τ·θ̇ dt vs ΔPE + ∫f·θ̇ dt, per leg | 1e-6 of ∫|τ·θ̇| dt | Simpson per interval (5 points); the |θ̇| kink where a motor reverses is O(h³) locally; observed ≤ 3e-11 on the default cycle |
 | resampled copper losses vs the optimizer's own estimate (κ = 0.3) | 1 % | as without friction: Simpson vs the trapezoid at the grid points |
 """  # noqa: E501 - Markdown table rows cannot wrap
 
@@ -132,9 +132,12 @@ def test_the_cycle_time_grows_with_friction():
     assert np.all(np.diff(times) > 0.0), times
 
 
-def test_energy_balance_with_friction(cycle):
+def test_energy_balance_with_friction():
     """Per leg (rest to rest): the motors' mechanical work ∫τ·θ̇ dt = ΔPE + ∫f·θ̇ dt, the friction dissipation
-    ∫(b_f·θ̇² + c_f·|θ̇|) dt > 0; the potential energy from Pinocchio's own function (the lumped model)."""
+    ∫(b_f·θ̇² + c_f·|θ̇|) dt > 0; the potential energy from Pinocchio's own function (the lumped model). Pick and
+    place at different heights and off the symmetry plane, so that ΔPE ≠ 0 (the payload rides one way)."""
+    task = CycleTask((-0.1, 0.05, -0.55), (0.15, -0.05, -0.65), payload=1.0)
+    cycle = plan_cycle(FRICTION, MOTOR, task, options=FAST)
     q = cycle.quadrature
     for k, leg in enumerate(cycle.legs):
         idx = q["leg"] == k
@@ -146,7 +149,7 @@ def test_energy_balance_with_friction(cycle):
         qs = model.to_generalized(ends)[0]
         potential = [pin.computePotentialEnergy(model.model, model.data, qk) for qk in qs]
         scale = float(np.sum(w * np.abs(np.sum(tau * rate, axis=1))))
-        assert dissipation > 0.01 * scale
+        assert dissipation > 0.01 * scale and abs(potential[1] - potential[0]) > 0.01 * scale
         assert abs(work - (potential[1] - potential[0]) - dissipation) <= 1e-6 * scale, leg.name
 
 
