@@ -194,3 +194,25 @@ def test_report_bad_directories_exit_2_and_write_nothing(noisy, tmp_path, capsys
         assert code == 2 and len(err.strip().splitlines()) == 1 and fragment in err, (extra, err)
         assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "bad.csv"], extra
     assert afile.read_text(encoding="utf-8") == "keep"
+
+
+def test_columns_outside_the_layouts_are_ignored_even_when_not_numbers(excitation, tmp_path, capsys):
+    """A log with a text column beside the layout's (an operator's note): only the layout's columns are read, so
+    the identification equals the one on the file without it (bit for bit: the same numbers reach the fit)."""
+    header, table = read_csv(excitation)
+    noted = tmp_path / "noted.csv"
+    with open(noted, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow([*header, "note"])
+        writer.writerows([*map(repr, row), "ok" if k % 2 else "check"] for k, row in enumerate(table.tolist()))
+    plain = tmp_path / "plain.csv"
+    with open(plain, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(header)
+        writer.writerows([*map(repr, row)] for row in table.tolist())
+    results = []
+    for data in (plain, noted):
+        code, text, err = run(["identify", data, "-o", tmp_path / f"{data.stem}.toml", "--json"], capsys)
+        assert code == 0, err
+        results.append({k: v["value"] for k, v in json.loads(text)["parameters"].items()})
+    assert results[0] == results[1]

@@ -115,8 +115,8 @@ def read_table(path: str | Path, required: Sequence[str], optional: Sequence[str
                 raise InvalidParametersError(f"{what} {path}: row {r + 1}, column {name}: not a number "
                                              f"({cell!r})", name, cell) from None
             if not math.isfinite(value):
-                raise InvalidParametersError(f"{what} {path}: row {r + 1}, column {name}: must be finite, got "
-                                             f"{cell}", name, value)
+                raise InvalidParametersError(f"{what} {path}: row {r + 1}, column {name}: not finite ({cell}); every "
+                                             "value must be finite", name, value)
             out[name][r] = value
     return out
 

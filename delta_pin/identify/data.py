@@ -21,13 +21,12 @@ platform one is used.
 
 from __future__ import annotations
 
-import csv
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..calibrate.measurements import read_table
 from ..errors import InvalidParametersError
 from ..kinematics import JointMotion, joint_motion
 from ..params import DeltaParams
@@ -70,39 +69,13 @@ def _spellings(name: str) -> tuple[str, ...]:
     return (name, name + _SUFFIX.get(name, ""), *_ALIASES.get(name, ()))
 
 
-def read_table(path: Path, label: str = "DATA") -> tuple[list[str], np.ndarray]:
-    """Header and values (rows, columns) of a CSV file, every value finite.
-
-    Raises:
-        InvalidParametersError: no header, a row of another length, a value that is not a finite number
-            (naming the row and column).
-    """
-    with open(path, newline="", encoding="utf-8") as handle:
-        rows = list(csv.reader(handle))
-    rows = [r for r in rows if r and any(c.strip() for c in r)]
-    if not rows:
-        raise InvalidParametersError(f"{label} {path} is empty: it needs a header row and samples", "data", str(path))
-    header = [c.strip() for c in rows[0]]
-    values = np.empty((len(rows) - 1, len(header)))
-    for i, row in enumerate(rows[1:], start=2):
-        if len(row) != len(header):
-            raise InvalidParametersError(f"{label} {path} line {i} has {len(row)} values where the header has "
-                                         f"{len(header)}", "data", i)
-        for j, cell in enumerate(row):
-            try:
-                x = float(cell)
-            except ValueError:
-                raise InvalidParametersError(f"{label} {path} line {i}, column {header[j]}: {cell.strip()!r} is not a "
-                                             "number", "data", cell) from None
-            if not math.isfinite(x):
-                raise InvalidParametersError(f"{label} {path} line {i}, column {header[j]}: {cell.strip()} is not "
-                                             "finite", "data", cell)
-            values[i - 2, j] = x
-    return header, values
+def _find(columns: dict[str, np.ndarray], names: tuple[str, ...]) -> list[np.ndarray | None]:
+    """Each of ``names``' column under the first of its spellings the file has, or None."""
+    return [next((columns[s] for s in _spellings(name) if s in columns), None) for name in names]
 
 
-def _find(header: list[str], names: tuple[str, ...]) -> list[int | None]:
-    return [next((header.index(s) for s in _spellings(name) if s in header), None) for name in names]
+def _stack(found: list[np.ndarray | None]) -> np.ndarray:
+    return np.stack([c for c in found if c is not None], axis=-1)
 
 
 def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, label: str = "DATA") -> TorqueData:
@@ -114,24 +87,28 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
         UnreachableError, SingularConfigurationError: a sample the kinematics cannot place.
     """
     path = Path(path)
-    header, values = read_table(path, label)
-    plat = _find(header, PLATFORM_COLUMNS)
-    mot = _find(header, MOTOR_COLUMNS)
+    # only the columns of the two layouts are read (and must be finite numbers): other columns are ignored
+    known = dict.fromkeys(s for name in (*PLATFORM_COLUMNS, *MOTOR_COLUMNS, *RATE_COLUMNS, *ACCEL_COLUMNS)
+                          for s in _spellings(name))
+    columns = read_table(path, (), tuple(known), what=label)
+    plat = _find(columns, PLATFORM_COLUMNS)
+    mot = _find(columns, MOTOR_COLUMNS)
     if all(k is not None for k in plat):
-        layout, idx = "platform", plat
+        layout, found = "platform", plat
     elif all(k is not None for k in mot):
-        layout, idx = "motors", mot
+        layout, found = "motors", mot
     else:
         missing_p = [n for n, k in zip(PLATFORM_COLUMNS, plat, strict=True) if k is None]
         missing_m = [n for n, k in zip(MOTOR_COLUMNS, mot, strict=True) if k is None]
         raise InvalidParametersError(
             f"{label} {path} lacks columns: the platform layout needs {', '.join(missing_p)}, the motor layout "
-            f"{', '.join(missing_m)} (header: {', '.join(header) or 'empty'})", "data", header)
-    n = len(values)
+            f"{', '.join(missing_m)} (columns of either found: {', '.join(columns) or 'none'})", "data",
+            list(columns))
+    cols = _stack(found)
+    n = len(cols)
     if n < min_samples:
         raise InvalidParametersError(f"{label} {path} has {n} samples; the identification needs at least "
                                      f"{min_samples} (one per identified parameter)", "samples", n)
-    cols = values[:, [int(k) for k in idx if k is not None]]
     t = cols[:, 0]
     if n > 1 and not np.all(np.diff(t) > 0.0):
         k = int(np.argmax(~(np.diff(t) > 0.0)))
@@ -142,11 +119,11 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
         jm = joint_motion(params, cols[:, 1:4], cols[:, 4:7], cols[:, 7:10], times=t)
         return TorqueData(t=t, joints=jm, tau=tau, layout=layout)
     theta = np.asarray(params.arm_angles(cols[:, 1:4]))
-    rates = _find(header, RATE_COLUMNS)
-    accels = _find(header, ACCEL_COLUMNS)
+    rates = _find(columns, RATE_COLUMNS)
+    accels = _find(columns, ACCEL_COLUMNS)
     differentiated = ""
     if all(k is not None for k in rates):
-        theta_dot = values[:, [int(k) for k in rates if k is not None]]
+        theta_dot = _stack(rates)
     else:
         if n < 3:
             raise InvalidParametersError(f"{label} {path} has {n} samples: differentiating the motor angles needs at "
@@ -154,7 +131,7 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
         theta_dot = np.gradient(theta, t, axis=0, edge_order=2)
         differentiated = "rates and accelerations"
     if all(k is not None for k in accels):
-        theta_ddot = values[:, [int(k) for k in accels if k is not None]]
+        theta_ddot = _stack(accels)
     else:
         if n < 3:
             raise InvalidParametersError(f"{label} {path} has {n} samples: differentiating the motor rates needs at "
