@@ -4,9 +4,6 @@ of one's own (``--params``, ``--set``)."""
 from __future__ import annotations
 
 import argparse
-import os
-import shutil
-import tempfile
 import time
 from pathlib import Path
 
@@ -17,10 +14,10 @@ from . import (
     add_budget_options,
     add_robot_options,
     check_count,
-    new_file_mode,
     output_dir,
     robot_params,
 )
+from ._io import move_into, staged_dir
 
 REPLAY_STEP_S = 1e-4
 """The replays' time step [s] (both engines), for the estimate."""
@@ -113,29 +110,13 @@ def run(args: argparse.Namespace) -> int:
         advice="fewer --trajectories or --workers")
     from ..viz.validation import validate
 
-    existing = out
-    while not existing.exists():
-        existing = existing.parent
-    scratch = Path(tempfile.mkdtemp(prefix=f".{out.name or 'validation'}.", suffix=".tmp", dir=existing))
-    try:
+    with staged_dir(out) as scratch:
+        assert scratch is not None  # a directory was asked for
         if label is None:  # the default run: the thesis robot, the call as it always was
             validate(scratch, numbers, progress=not args.quiet, workers=args.workers)
         else:
             validate(scratch, numbers, progress=not args.quiet, workers=args.workers, params=params, robot=label)
-        _move_into(scratch, out)
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+        move_into(scratch, out)
     print(f"wrote {out / 'report.md'} ({time.perf_counter() - started:.1f} s)")
     return 0
 
-
-def _move_into(scratch: Path, out: Path) -> None:
-    """Move every file of ``scratch`` into ``out`` (made if missing), replacing files of the same name."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        mode = new_file_mode()
-        for item in sorted(scratch.iterdir()):
-            os.chmod(item, mode)
-            os.replace(item, out / item.name)
-    except OSError as exc:
-        raise UsageError(f"cannot write {out}: {exc.strerror or exc}") from None
