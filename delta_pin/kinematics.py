@@ -345,7 +345,7 @@ def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
         SingularConfigurationError: the sphere centres are collinear.
     """
     theta, single = _batch(theta, "motor angles")
-    p, _, apart, spread, limit = _trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
+    p, _, apart, spread, limit = trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
     check_nonsingular(spread, limit, lambda k, _, value: (
         f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; forward kinematics "
         f"is singular (the third centre is {value:.3g} m from the line of the others, limit {limit:.3g} m)"))
@@ -369,7 +369,7 @@ def forward_kinematics_masked(params: DeltaParams, theta: np.ndarray) -> tuple[n
         p: (N, 3) platform positions [m], NaN where the loops cannot close.
         closes: (N,) bool, True where the three spheres meet (and their centres are not collinear).
     """
-    p, collinear, apart, _, _ = _trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
+    p, collinear, apart, _, _ = trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
     return p, ~(collinear | apart)
 
 
@@ -386,7 +386,9 @@ def sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
     return elbow_positions(params, theta) - (params.leg_array("RB")[:, None] * u)[None]
 
 
-class _Trilateration(NamedTuple):
+class Trilateration(NamedTuple):
+    """The lower intersection of three spheres (:func:`trilaterate`)."""
+
     p: np.ndarray  # (N, 3) [m], NaN rows where there is no solution
     collinear: np.ndarray  # (N,) bool: the centres are on a line (singular_mask(spread, limit))
     apart: np.ndarray  # (N,) bool: the spheres do not meet
@@ -394,7 +396,7 @@ class _Trilateration(NamedTuple):
     limit: float  # [m] COLLINEAR_TOL × the spheres' largest radius (L2)
 
 
-def _trilaterate(centres: np.ndarray, radii: np.ndarray) -> _Trilateration:
+def trilaterate(centres: np.ndarray, radii: np.ndarray) -> Trilateration:
     """Lower intersection of three spheres of radii ``radii`` (3,) [m] about ``centres`` (N, 3, 3).
 
     In the frame of the centres (C1 at the origin, C2 on x at distance d, C3 in the xy plane at (i, j)):
@@ -436,7 +438,7 @@ def _trilaterate(centres: np.ndarray, radii: np.ndarray) -> _Trilateration:
     # Not a singularity check (nothing is rejected): near det = 0 the step is unreliable, so it is skipped.
     ok = np.abs(det) > 1e-9 * radius**3
     p[solved[ok]] -= step[ok]
-    return _Trilateration(p, collinear, apart, spread, limit)
+    return Trilateration(p, collinear, apart, spread, limit)
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:

@@ -17,8 +17,9 @@ u_i = (cos φ_i, sin φ_i, 0) and ϑ_i = θ_enc,i + offset_i the platform centre
     |p − C_i|² = L2_i²,   C_i = (RA_i − RB_i + L1_i cos ϑ_i)·u_i − L1_i sin ϑ_i·ẑ,
 
 (the closure |P_i − E_i| = L2_i with P_i = p + RB_i·u_i, E_i = (RA_i + L1_i cos ϑ_i)·u_i − L1_i sin ϑ_i·ẑ).
-:func:`platform_positions` solves them in closed form (trilateration with unequal radii, then Newton
-on the closures); :func:`identification_jacobian` is ∂p/∂π by the implicit function theorem on the
+:func:`platform_positions` solves them with the library's FK solver
+(:func:`delta_pin.kinematics.trilaterate`: closed form with unequal radii, then Newton on the closures);
+:func:`identification_jacobian` is ∂p/∂π by the implicit function theorem on the
 closure equations F(p, π) = 0: ∂p/∂π = −(∂F/∂p)⁻¹·∂F/∂π, with ∂F_i/∂p = 2(p − C_i)ᵀ.
 
 Everything is vectorized over N poses for one parameter vector; nothing here needs a
@@ -31,19 +32,14 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..kinematics import trilaterate
+
 LEG_FIELDS = ("L1", "L2", "RA", "RB", "azimuth", "encoder_offset")
 """The six parameters of one leg, in the order of the parameter vector."""
 LENGTH_FIELDS = ("L1", "L2", "RA", "RB")
 """The fields in metres (the others are angles in rad)."""
 N_PARAMS = 3 * len(LEG_FIELDS)
 """Length of the parameter vector π."""
-
-COLLINEAR_REL = 1e-12
-"""The sphere centres count as collinear when the third is within this × L2 of the others' line
-(the same relative tolerance as :data:`delta_pin.kinematics.COLLINEAR_TOL`)."""
-NEWTON_STEPS = 2
-"""Newton steps on the closures after the closed form: each squares the relative error (≈1e-8 → 1e-16)."""
-
 
 def parameter_names() -> tuple[str, ...]:
     """``leg1.L1``, ``leg1.L2``, … ``leg3.encoder_offset``: the names of π's entries."""
@@ -103,43 +99,8 @@ def platform_positions(pi: np.ndarray, theta_enc: np.ndarray) -> tuple[np.ndarra
         closes: (N,) bool, True where the spheres meet and their centres are not collinear.
     """
     c = closure(pi, theta_enc)
-    return _trilaterate(c.centres, c.radii)
-
-
-def _trilaterate(centres: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Lower intersection of three spheres with radii (3,) about centres (N, 3, 3)."""
-    c1, c2, c3 = centres[:, 0], centres[:, 1], centres[:, 2]
-    r1, r2, r3 = radii
-    d12, d13 = c2 - c1, c3 - c1
-    d = np.linalg.norm(d12, axis=1)
-    ex = d12 / np.where(d > 0.0, d, 1.0)[:, None]
-    i = np.einsum("ij,ij->i", ex, d13)
-    ey_raw = d13 - i[:, None] * ex
-    j = np.linalg.norm(ey_raw, axis=1)
-    collinear = ~(j > COLLINEAR_REL * float(np.max(radii))) | ~(d > COLLINEAR_REL * float(np.max(radii)))
-    j_safe = np.where(collinear, 1.0, j)
-    d_safe = np.where(collinear, 1.0, d)
-    ey = ey_raw / j_safe[:, None]
-    ez = np.cross(ex, ey)
-    x = (r1**2 - r2**2 + d_safe**2) / (2.0 * d_safe)
-    y = (r1**2 - r3**2 + i**2 + j_safe**2) / (2.0 * j_safe) - i / j_safe * x
-    h2 = r1**2 - x**2 - y**2
-    apart = ~collinear & ~(h2 >= 0.0)
-    bad = collinear | apart
-    h = np.sqrt(np.where(bad, 0.0, h2))
-    side = np.where(ez[:, 2] > 0.0, -1.0, 1.0)  # the intersection below the plane of the centres
-    p = c1 + x[:, None] * ex + y[:, None] * ey + (side * h)[:, None] * ez
-    # Newton on |p − C_i|² = L2_i² recovers the digits the closed form loses near tangency.
-    ok = np.flatnonzero(~bad)
-    for _ in range(NEWTON_STEPS):
-        s = p[ok, None, :] - centres[ok]
-        resid = np.einsum("nij,nij->ni", s, s) - radii**2
-        a = 2.0 * s
-        det = np.linalg.det(a)
-        good = np.abs(det) > 1e-9 * float(np.max(radii)) ** 3  # a step near det = 0 is unreliable: skipped
-        p[ok[good]] -= np.linalg.solve(a[good], resid[good][..., None])[..., 0]
-    p[bad] = np.nan
-    return p, ~bad
+    solution = trilaterate(c.centres, c.radii)
+    return solution.p, ~(solution.collinear | solution.apart)
 
 
 def identification_jacobian(pi: np.ndarray, theta_enc: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
@@ -155,7 +116,7 @@ def identification_jacobian(pi: np.ndarray, theta_enc: np.ndarray, p: np.ndarray
     """
     c = closure(pi, theta_enc)
     if p is None:
-        p, _ = _trilaterate(c.centres, c.radii)
+        p = trilaterate(c.centres, c.radii).p
     f = unpack(pi)
     n = len(p)
     s = p[:, None, :] - c.centres  # (N, leg, xyz)
