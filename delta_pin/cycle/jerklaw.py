@@ -23,11 +23,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import InvalidParametersError, as_count, as_float_array
+from ..errors import InvalidParametersError
+from .timelaw import GridLaw
 
 
 @dataclass(frozen=True)
-class JerkLaw:
+class JerkLaw(GridLaw):
     """A timing from rest to rest with continuous ṡ and s̈ on a grid (N points, N − 1 intervals), SI.
 
     Attributes:
@@ -98,40 +99,6 @@ class JerkLaw:
     def local_jerk(self, i: npt.ArrayLike) -> np.ndarray:
         """s⃛ [m/s³] on intervals i (constant within each)."""
         return self.jerk[np.asarray(i)]
-
-    def at(self, t: npt.ArrayLike, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """s [m], ṡ [m/s], s̈ [m/s²] at times t ∈ [0, duration] [s], each (M,); ``side`` as
-        :meth:`TimeLaw.at <delta_pin.cycle.timelaw.TimeLaw.at>` (s̈ is continuous, so it only picks the
-        interval whose jerk applies)."""
-        times = np.atleast_1d(as_float_array(t, "t"))
-        if times.ndim != 1:
-            raise InvalidParametersError(f"t must be a time or a 1-D array of times [s], got shape {times.shape}",
-                                         "t", t)
-        grid_t = self._t
-        if not np.all((times >= -1e-12 * grid_t[-1]) & (times <= grid_t[-1] * (1.0 + 1e-12))):  # NaN fails too
-            raise InvalidParametersError(f"times outside [0, {grid_t[-1]:.6g}] s", "t", times)
-        if not isinstance(side, str) or side not in ("left", "right"):
-            raise InvalidParametersError(f"side must be 'left' or 'right', got {side!r}", "side", side)
-        i = np.clip(np.searchsorted(grid_t, times, side="left" if side == "left" else "right") - 1, 0, len(self.s) - 2)
-        return self.local(i, np.clip(times - grid_t[i], 0.0, self.durations[i]))
-
-    def sample(self, per_interval: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Samples at ``per_interval`` (odd, ≥ 3) equally spaced times in every interval, both ends included,
-        with Simpson weights [s] (as :meth:`TimeLaw.sample <delta_pin.cycle.timelaw.TimeLaw.sample>`):
-        t, s, ṡ, s̈, weights, each (M,)."""
-        k = as_count(per_interval, "per_interval", None)
-        if k < 3 or k % 2 == 0:
-            raise InvalidParametersError(f"per_interval must be odd and ≥ 3, got {per_interval}", "per_interval",
-                                         per_interval)
-        frac = np.linspace(0.0, 1.0, k)
-        n = len(self.s) - 1
-        i = np.repeat(np.arange(n), k)
-        tau = (frac[None, :] * self.durations[:, None]).ravel()
-        s, sd, sdd = self.local(i, tau)
-        simpson = np.ones(k)
-        simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
-        weights = (self.durations[:, None] * simpson[None, :] / (3.0 * (k - 1))).ravel()
-        return self._t[i] + tau, s, sd, sdd, weights
 
     def reversed(self) -> JerkLaw:
         """The time-reversed law on the reversed path (s̃ = L − s): the same motion played backwards."""

@@ -18,6 +18,7 @@ at both ends (it removes the 1/√σ singularity of an interval that starts or e
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,8 +34,71 @@ _MAP = 3.0 * _V**2 - 2.0 * _V**3
 _DMAP = 6.0 * _V * (1.0 - _V)
 
 
+class GridLaw(ABC):
+    """A time law on an arc-length grid, evaluated through its intervals: what :class:`TimeLaw` and
+    :class:`~delta_pin.cycle.jerklaw.JerkLaw` share. A subclass gives the grid ``s`` (N,) [m], the grid
+    times ``t`` (N,) and interval durations ``dt`` (N − 1,) [s], and :meth:`local`; times are mapped to
+    intervals, and intervals sampled, here."""
+
+    s: np.ndarray
+
+    @property
+    @abstractmethod
+    def t(self) -> np.ndarray:
+        """Times of the grid points [s], (N,)."""
+
+    @property
+    @abstractmethod
+    def dt(self) -> np.ndarray:
+        """Interval durations [s], (N − 1,)."""
+
+    @abstractmethod
+    def local(self, i: npt.ArrayLike, tau: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s [m], ṡ [m/s], s̈ [m/s²] at local times τ ∈ [0, dt_i] [s] of intervals i (arrays of one shape)."""
+
+    def at(self, t: npt.ArrayLike, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """s [m], ṡ [m/s], s̈ [m/s²] at times t ∈ [0, duration] [s], each (M,).
+
+        At a grid point s̈ may jump: ``side="right"`` takes the interval that starts there (the last
+        point takes the last interval), ``side="left"`` the one that ends there (t = 0 the first).
+        """
+        times = np.atleast_1d(as_float_array(t, "t"))
+        if times.ndim != 1:
+            raise InvalidParametersError(f"t must be a time or a 1-D array of times [s], got shape {times.shape}",
+                                         "t", t)
+        grid_t = self.t
+        if not np.all((times >= -1e-12 * grid_t[-1]) & (times <= grid_t[-1] * (1.0 + 1e-12))):  # NaN fails too
+            raise InvalidParametersError(f"times outside [0, {grid_t[-1]:.6g}] s", "t", times)
+        if not isinstance(side, str) or side not in ("left", "right"):
+            raise InvalidParametersError(f"side must be 'left' or 'right', got {side!r}", "side", side)
+        i = np.clip(np.searchsorted(grid_t, times, side="left" if side == "left" else "right") - 1, 0, len(self.s) - 2)
+        return self.local(i, np.clip(times - grid_t[i], 0.0, self.dt[i]))
+
+    def sample(self, per_interval: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Samples at ``per_interval`` (odd, ≥ 3) equally spaced times in every interval, both ends included.
+
+        Every grid point appears twice (end of one interval, start of the next), so a jump of s̈
+        there is resolved. Returns t, s, ṡ, s̈ (M,) and Simpson weights (M,) [s] per interval,
+        whose sum is the duration: ``weights @ f`` integrates f over time with each interval's
+        smooth pieces integrated separately.
+        """
+        k = as_count(per_interval, "per_interval", None)
+        if k < 3 or k % 2 == 0:
+            raise InvalidParametersError(f"per_interval must be odd and ≥ 3, got {per_interval}", "per_interval",
+                                         per_interval)
+        frac = np.linspace(0.0, 1.0, k)
+        n = len(self.s) - 1
+        i = np.repeat(np.arange(n), k)
+        tau = (frac[None, :] * self.dt[:, None]).ravel()
+        s, sd, sdd = self.local(i, tau)
+        simpson = np.ones(k)
+        simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
+        weights = (self.dt[:, None] * simpson[None, :] / (3.0 * (k - 1))).ravel()
+        return self.t[i] + tau, s, sd, sdd, weights
+
+
 @dataclass(frozen=True)
-class TimeLaw:
+class TimeLaw(GridLaw):
     """A timing from rest to rest on a grid (N points, N − 1 intervals), SI.
 
     Attributes:
@@ -105,46 +169,6 @@ class TimeLaw:
         sigma = np.clip(q0 * big_s + alpha * big_k, 0.0, h)
         sd = np.maximum(q0 * (1.0 + c * big_k) + alpha * big_s, 0.0)
         return self.s[i] + sigma, sd, alpha + c * sigma
-
-    def at(self, t: npt.ArrayLike, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """s [m], ṡ [m/s], s̈ [m/s²] at times t ∈ [0, duration] [s], each (M,).
-
-        At a grid point s̈ may jump: ``side="right"`` takes the interval that starts there (the last
-        point takes the last interval), ``side="left"`` the one that ends there (t = 0 the first).
-        """
-        times = np.atleast_1d(as_float_array(t, "t"))
-        if times.ndim != 1:
-            raise InvalidParametersError(f"t must be a time or a 1-D array of times [s], got shape {times.shape}",
-                                         "t", t)
-        grid_t = self.t
-        if not np.all((times >= -1e-12 * grid_t[-1]) & (times <= grid_t[-1] * (1.0 + 1e-12))):  # NaN fails too
-            raise InvalidParametersError(f"times outside [0, {grid_t[-1]:.6g}] s", "t", times)
-        if not isinstance(side, str) or side not in ("left", "right"):
-            raise InvalidParametersError(f"side must be 'left' or 'right', got {side!r}", "side", side)
-        i = np.clip(np.searchsorted(grid_t, times, side="left" if side == "left" else "right") - 1, 0, len(self.s) - 2)
-        return self.local(i, np.clip(times - grid_t[i], 0.0, self._dt[i]))
-
-    def sample(self, per_interval: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Samples at ``per_interval`` (odd, ≥ 3) equally spaced times in every interval, both ends included.
-
-        Every grid point appears twice (end of one interval, start of the next), so a jump of s̈
-        there is resolved. Returns t, s, ṡ, s̈ (M,) and Simpson weights (M,) [s] per interval,
-        whose sum is the duration: ``weights @ f`` integrates f over time with each interval's
-        smooth pieces integrated separately.
-        """
-        k = as_count(per_interval, "per_interval", None)
-        if k < 3 or k % 2 == 0:
-            raise InvalidParametersError(f"per_interval must be odd and ≥ 3, got {per_interval}", "per_interval",
-                                         per_interval)
-        frac = np.linspace(0.0, 1.0, k)
-        n = len(self.s) - 1
-        i = np.repeat(np.arange(n), k)
-        tau = (frac[None, :] * self._dt[:, None]).ravel()
-        s, sd, sdd = self.local(i, tau)
-        simpson = np.ones(k)
-        simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
-        weights = (self._dt[:, None] * simpson[None, :] / (3.0 * (k - 1))).ravel()
-        return self.t[i] + tau, s, sd, sdd, weights
 
     def reversed(self) -> TimeLaw:
         """The time-reversed law on the reversed path (s̃ = L − s): the same motion played backwards."""
