@@ -11,7 +11,7 @@ The library's numerics run with NumPy's floating-point warnings turned into erro
 zero, overflow, an invalid operation; underflow stays quiet), in this thread by ``np.errstate`` and
 in the library's worker threads by a warnings filter on ``RuntimeWarning`` raised from delta_pin's
 code: a value that would otherwise have become a NaN or an infinity in an output, with a warning on
-stderr, stops the command instead. No such case is known (the fuzz test ``tests/test_cli_fuzz.py``
+stderr, stops the command instead. No such case is known (the fuzz test ``tests/commands/test_cli_fuzz.py``
 looks for them); if one happens it is reported like a package error, in one line that says it is a
 numerical failure.
 """

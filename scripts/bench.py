@@ -64,6 +64,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
+import yardstick  # scripts/yardstick.py (scripts/ is on the path when this file runs)
 from tqdm import tqdm
 
 from delta_pin import CycleTask, DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
@@ -349,8 +350,7 @@ def measure(repeats: int) -> dict[str, float]:
         "method_b_us": median_time(lambda: virtual_work.torques(params, traj.p, traj.v, traj.a), repeats) / n * 1e6,
         "scalar_a_us": median_time(lambda: lagrange.torques_reference(params, p_list[short], v_list[short],
                                                                       a_list[short]), repeats) / 2000 * 1e6,
-        "rnea_us": median_time(lambda: [pin.rnea(model.model, model.data, q[k], v[k], a[k]) for k in range(n)],
-                               repeats) / n * 1e6,
+        "rnea_us": yardstick.rnea_us(SAMPLES, repeats),  # the same figure .ci/run and the tests' header print
         "rnea_parallel_us": median_time(lambda: pin.rneaInParallel(1, pool, q_cols, v_cols, a_cols),
                                         repeats) / n * 1e6,
         "model_pool_us": median_time(lambda: pin.ModelPool(model.model, 1), 5 * repeats) * 1e6,

@@ -5,12 +5,15 @@ Imported by the test modules (``from helpers import …``); ``conftest.py`` keep
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from hypothesis import strategies as st
 
 from delta_pin import DeltaParams, forward_kinematics, passive_angles
 
 THESIS = DeltaParams()
+REPO_ROOT = Path(__file__).resolve().parent.parent  # the repository: README.md, scripts/, docs/
 
 
 @st.composite

@@ -147,3 +147,47 @@ def test_the_repository_xacro_is_a_link_to_the_packaged_one():
     assert link.is_symlink(), "xacro/delta.urdf.xacro must be a symlink to delta_pin/xacro/delta.urdf.xacro"
     assert not os.path.isabs(os.readlink(link)), "a relative link, so it holds in every clone"
     assert link.resolve() == source.resolve()
+
+
+# Test modules that hold a promise of several modules rather than one module's tests, with what they hold.
+# Every other test module is named for the module it tests (the list only shrinks: a stale entry fails too).
+CROSS_CUTTING = {
+    "tests/test_layout.py": "the package's layout rules",
+    "tests/test_readme.py": "the README's set-up commands and figures",
+    "tests/test_readme_commands.py": "the README's commands, run as written",
+    "tests/test_legs.py": "per-leg geometry, offsets and friction through every subpackage",
+    "tests/commands/test_bad_input.py": "the command line's promise, one test per reported case",
+    "tests/commands/test_cli_fuzz.py": "the command line's promise on drawn argument vectors",
+    "tests/cycle/test_friction.py": "motor friction through every timing of the planner",
+    "tests/cycle/test_grip.py": "the gripper-force limit through the planner and the command",
+    "tests/cycle/test_motor_curves.py": "catalogue torque–speed curves through every timing",
+    "tests/cycle/test_readme.py": "the README's default-cycle block",
+    "tests/design/test_readme.py": "the README's design block",
+    "tests/design/test_bruteforce.py": "the stored optimizer-vs-grid study (scripts/design_bruteforce.py)",
+    "tests/dynamics/test_methods.py": "Methods A and B against Pinocchio, energy, the thesis and ADAMS",
+    "tests/dynamics/test_threads.py": "the inverse dynamics from several threads",
+    "tests/sim/test_mujoco.py": "MuJoCo as a second engine: the MJCF export and the engine",
+    "tests/calibrate/test_calibration.py": "kinematic calibration: model, Jacobian, fit, plan, residual",
+    "tests/identify/test_identification.py": "dynamic identification: regressor, base parameters, fit, studies",
+}
+
+
+def test_the_tests_mirror_the_package():
+    """``tests/<sub>/test_<module>.py`` tests ``delta_pin/<sub>/<module>.py`` (or ``_<module>.py``), and
+    ``tests/test_<module>.py`` a module of the flat core: a reader finds a module's tests by its path."""
+    tests = ROOT / "tests"
+    files = sorted(tests.rglob("test_*.py"))
+    assert len(files) > 40
+    strays = []
+    for path in files:
+        rel = path.relative_to(ROOT).as_posix()
+        where = path.parent.relative_to(tests)
+        package = PACKAGE.joinpath(*where.parts)
+        assert (package / "__init__.py").is_file() or not where.parts, f"{rel}: tests/{where} names no subpackage"
+        module = path.stem.removeprefix("test_")
+        named = (package / f"{module}.py").is_file() or (package / f"_{module}.py").is_file()
+        if not named and rel not in CROSS_CUTTING:
+            strays.append(rel)
+    assert not strays, f"name these for the module they test, or list them in CROSS_CUTTING: {strays}"
+    gone = sorted(set(CROSS_CUTTING) - {p.relative_to(ROOT).as_posix() for p in files})
+    assert not gone, f"remove these from CROSS_CUTTING, they no longer exist: {gone}"

@@ -161,6 +161,7 @@ def _readme_rows() -> list[list[str]]:
     return [[cell.strip().replace("\\|", "|") for cell in re.split(r"(?<!\\)\|", row)[1:-1]] for row in rows]
 
 
+@pytest.mark.readme
 def test_the_readme_table_is_the_field_metadata():
     from delta_pin.params import SCHEMA
 
@@ -205,6 +206,7 @@ def _params_doc():
     return module
 
 
+@pytest.mark.readme
 def test_the_readme_table_and_the_example_robot_file_are_fresh():
     """Both come from one generator over the field metadata: rerun it and compare."""
     doc = _params_doc()

@@ -9,12 +9,12 @@ Skipped, and why:
   ``tests/test_readme.py`` checks that CI's test command is the README's;
 * lines of other tools (``cd``, ``colcon``, ``ros2``): ROS 2 is not installable from PyPI, so the
   ROS tests read the package and the recordings with independent readers instead
-  (``tests/test_ros_package.py``, ``tests/test_record.py``);
+  (``tests/export/test_ros2.py``, ``tests/export/test_recording.py``);
 * the live viewer's lines in a Python block (``MeshcatServer``): it serves a browser until stopped;
-  ``tests/test_viewer.py`` runs it on the loopback with a fake clock.
+  ``tests/viz/test_viewer.py`` runs it on the loopback with a fake clock.
 
 Inline commands of the prose are covered where the README states a result: the cycle table
-(``tests/test_cycle_readme.py``), the design study (``tests/test_design_readme.py``); the inline
+(``tests/cycle/test_readme.py``), the design study (``tests/design/test_readme.py``); the inline
 cycle command that once failed without ``-o`` runs here too.
 """
 
@@ -27,6 +27,8 @@ from pathlib import Path
 import pytest
 
 from delta_pin.cli import main
+
+pytestmark = pytest.mark.readme
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")

@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import umsgpack
+from helpers import REPO_ROOT
 
 from delta_pin import (
     CycleTask,
@@ -60,7 +61,7 @@ from delta_pin.viz.viewer import (
     write_html,
 )
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO_ROOT
 VISUALS = f"/meshcat/{ROOT_NODE}/visuals"
 PARTS = f"/meshcat/{ROOT_NODE}/{MECHANISM_NODE}"
 FPS = 30.0
@@ -583,6 +584,8 @@ def drawn_at(diff: np.ndarray, pixels: np.ndarray, radius: int = 4) -> np.ndarra
     return np.array(hits)
 
 
+@pytest.mark.browser
+@pytest.mark.xdist_group("browser")
 def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
     """Thesis trajectory 3 in a real headless Chromium: the robot is drawn, first and after playing.
 
@@ -637,6 +640,8 @@ def render_pair(exe: str, model: DeltaModel, position: list[float], tmp_path: Pa
             scene.view)
 
 
+@pytest.mark.browser
+@pytest.mark.xdist_group("browser")
 def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(model, tmp_path):
     """A pose in headless Chromium. Criteria (pixels differing from the empty stage by > 0.1 in some
     channel): within 2 px of the projected midpoint of each of the six rods (the rods are ≥ 8 px apart
@@ -655,6 +660,8 @@ def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(
     assert diff.mean() >= 0.15, diff.mean()
 
 
+@pytest.mark.browser
+@pytest.mark.xdist_group("browser")
 def test_chromium_workspace_overlay_changes_pixels_only_when_enabled(model, tmp_path):
     """Two renders without the overlay are the same picture; with it, pixels change, and only where the
     usable box and cylinder project (their corners' bounding rectangle, 3 px margin)."""

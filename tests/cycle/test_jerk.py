@@ -22,6 +22,7 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import REPO_ROOT
 
 from delta_pin import (
     ConvergenceError,
@@ -189,13 +190,13 @@ def test_cli_json_keys_plot_and_refusals(capsys, tmp_path):
     assert "applies only to --objective time" in capsys.readouterr().err
 
 
+@pytest.mark.readme
 def test_readme_jerk_table_rows_are_current():
     """The README's jerk table is the command's output: the bang-bang row and the ``--max-jerk 5000`` row re-run
     (the whole table takes minutes: ``python scripts/readme_jerk.py``)."""
     import importlib.util
-    from pathlib import Path
 
-    root = Path(__file__).resolve().parent.parent
+    root = REPO_ROOT
     spec = importlib.util.spec_from_file_location("readme_jerk", root / "scripts" / "readme_jerk.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import REPO_ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
@@ -481,11 +482,12 @@ def test_rpy_and_quaternions_agree_with_pinocchio(rpy):
     assert w >= 0.0 and abs(np.linalg.norm([x, y, z, w]) - 1.0) <= 1e-15
 
 
+@pytest.mark.readme
 def test_readme_ros_example_runs(tmp_path, monkeypatch):
     """The Python example of "ROS 2 and Foxglove" runs as printed and writes a recording of trajectory 3."""
     import re
 
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    text = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
     section = text.split("## ROS 2 and Foxglove", 1)[1].split("\n## ", 1)[0]
     code = re.search(r"```python\n(.+?)\n```", section, re.S).group(1)
     monkeypatch.chdir(tmp_path)

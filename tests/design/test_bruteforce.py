@@ -11,13 +11,13 @@ energies must match to 1e-12 relative, a margin for nothing but a change of BLAS
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import pytest
+from helpers import REPO_ROOT
 
 from delta_pin.design import DesignProblem, DesignSpace, evaluate_design
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO_ROOT
 STORED = json.loads((ROOT / "docs" / "design" / "bruteforce.json").read_text(encoding="utf-8"))
 
 

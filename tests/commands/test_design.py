@@ -10,16 +10,16 @@ from __future__ import annotations
 import csv
 import json
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import REPO_ROOT
 
 from delta_pin import DeltaParams, MotorParams, inverse_kinematics, jacobians
 from delta_pin.cli import main
 from delta_pin.design import DESIGN_OPTIONS
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO_ROOT
 FAST = ["--points", "40", "--energy-points", "30"]
 
 

@@ -12,16 +12,16 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
+from helpers import REPO_ROOT
 
 from delta_pin import InvalidParametersError, MissingDependencyError, SolverOptions
 from delta_pin.design import DesignProblem, DesignSpace
 from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator, require
 from delta_pin.design.search import open_study, run_study
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = REPO_ROOT
 FAST = SolverOptions(n_points=40, n_energy=30)
 
 

@@ -21,7 +21,7 @@ design). ``validate``'s and ``design``'s smallest runs need more than 20 000 sam
 fuzzed up to their refusal.
 
 Examples per subcommand: 25 in CI; run it long with ``DELTA_PIN_FUZZ_EXAMPLES``, e.g.
-``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/test_cli_fuzz.py`` (12 subcommands: 12 000
+``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/commands/test_cli_fuzz.py`` (12 subcommands: 12 000
 examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
 """
 
@@ -44,6 +44,8 @@ from hypothesis import strategies as st
 
 from delta_pin import DeltaParams
 from delta_pin.cli import SUBCOMMANDS, build_parser, main
+
+pytestmark = pytest.mark.fuzz
 
 EXAMPLES = int(os.environ.get("DELTA_PIN_FUZZ_EXAMPLES", "25"))
 TIME_BUDGET_S = float(os.environ.get("DELTA_PIN_FUZZ_TIME_BUDGET_S", "30"))

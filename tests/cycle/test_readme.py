@@ -1,9 +1,13 @@
 """The README's default-cycle figures are the command's output, not typed in: re-run and compare."""
 
 import importlib.util
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+import pytest
+from helpers import REPO_ROOT
+
+pytestmark = pytest.mark.readme
+
+ROOT = REPO_ROOT
 
 
 def load_script():

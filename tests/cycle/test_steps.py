@@ -25,7 +25,7 @@ import re
 
 import numpy as np
 import pytest
-from helpers import THESIS
+from helpers import REPO_ROOT, THESIS
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -247,11 +247,11 @@ def test_cli_bad_input(tmp_path, capsys, extra, fragment):
     assert not out.exists() and not list(tmp_path.iterdir())
 
 
+@pytest.mark.readme
 def test_readme_numbers(capsys):
     """The README's "Stepper drives" figures are those of the default cycle (1000 points) with the stepper."""
-    from pathlib import Path
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    readme = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
     default = ["steps", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--json"]
     code, stdout, err = run(default, capsys)
     assert code == 0, err

@@ -1,9 +1,13 @@
 """The README's "Design" block is the stored default study's best design and the baseline, re-evaluated."""
 
 import importlib.util
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+import pytest
+from helpers import REPO_ROOT
+
+pytestmark = pytest.mark.readme
+
+ROOT = REPO_ROOT
 
 
 def test_readme_design_block_is_fresh():
