@@ -669,10 +669,15 @@ GROUPS += CALIBRATION_ROWS
 :class:`ResidualModel` (built by :func:`fit_residual` and :func:`load_residual`, both fuzzed here)."""
 
 
+SLOW_ROWS = {"plan_conveyor belt speed without an intercept"}
+"""Rows that take seconds (the refusal is found by planning): the slow tier."""
+
+
 def _cases(groups):
     for name, fn, values, expected, fragments in groups:
+        marks = [pytest.mark.slow] if name in SLOW_ROWS else []
         for label, value in values.items():
-            yield pytest.param(fn, value, expected, fragments, id=f"{name}-{label}")
+            yield pytest.param(fn, value, expected, fragments, id=f"{name}-{label}", marks=marks)
 
 
 def _normalized(text: str) -> str:

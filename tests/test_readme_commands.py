@@ -67,6 +67,7 @@ def test_the_readme_has_command_blocks():
 
 
 @pytest.mark.parametrize("line, body", BASH, ids=[f"README:{line}" for line, _ in BASH])
+@pytest.mark.slow
 def test_every_bash_block_runs_as_written(line, body, scratch, capsys):
     for argv in commands(body):
         argv = [str(Path(word).expanduser()) if word.startswith("~") else word for word in argv]
@@ -75,6 +76,7 @@ def test_every_bash_block_runs_as_written(line, body, scratch, capsys):
 
 
 @pytest.mark.parametrize("line, body", PYTHON, ids=[f"README:{line}" for line, _ in PYTHON])
+@pytest.mark.slow
 def test_every_python_block_runs_as_written(line, body, scratch):
     code = LIVE_VIEWER.sub("", body)
     exec(compile(code, f"README.md:{line}", "exec"), {"__name__": "__readme__"})

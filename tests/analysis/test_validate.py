@@ -18,6 +18,8 @@ def validation(tmp_path_factory):
     return out, json.loads((out / "summary.json").read_text())
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("validation-run")
 def test_summary_keys_and_bounds(validation):
     _, summary = validation
     assert set(summary) == {"1", "8", "meta", "control"}
@@ -47,6 +49,8 @@ def test_summary_keys_and_bounds(validation):
     assert max(summary["8"]["adams_rms_Nm"]["adams"]) <= 0.5 and max(summary["8"]["adams_rms_Nm"]["lumped"]) <= 0.5
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("validation-run")
 def test_trajectory_8_is_decided(validation):
     """Trajectory 1 is judged open loop (≤ 5e-6 m); trajectory 8 grows exponentially, so it is judged
     closed loop: the PD replay ends ≤ 5e-6 m with a loop adding ≤ 1e-3 of the peak torque, and its
@@ -66,6 +70,8 @@ def test_trajectory_8_is_decided(validation):
             assert slow["open_loop_growth_rate_1_s"][engine][mm] == pytest.approx(rate, rel=0.25)
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("validation-run")
 def test_report_opens_with_a_summary_of_the_run(validation):
     out, summary = validation
     report = (out / "report.md").read_text()
@@ -112,6 +118,7 @@ def test_validation_without_mujoco_says_so(monkeypatch):
     assert "MuJoCo is not installed" in report and "pip install .[mujoco]" in report
 
 
+@pytest.mark.slow
 def test_exponential_runs_are_replayed_with_a_pd_loop(monkeypatch):
     """A run the plant amplifies beyond the threshold (here: trajectory 1, with the threshold lowered to 1)
     gets a PD replay per mass model, whose idle loop and small end error the summary and the report state."""
@@ -130,6 +137,8 @@ def test_exponential_runs_are_replayed_with_a_pd_loop(monkeypatch):
     assert f"{rel:.1e} |" in report  # the table's last column, from the run
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("validation-run")
 def test_closed_loop_control_section(validation):
     """Section 8 on the run's trajectory 1 and the default cycle (8 is not one of its references): the issue's
     bounds, the saturation of pd on the cycle, and the accuracy of the section's plant step against 1e-4 s,
@@ -158,6 +167,7 @@ def test_closed_loop_control_section(validation):
         assert (out / name).stat().st_size > 20_000 and f"]({name})" in report
 
 
+@pytest.mark.slow
 def test_validate_an_identified_robot(tmp_path, capsys):
     """``delta-pin validate --params IDENTIFIED.toml``: the robot identified on ADAMS trajectories 1–4, 6, 7 (masses
     and friction, as ``identify`` writes it) validated on held-out trajectory 5. The report names it, the stored

@@ -216,6 +216,7 @@ def test_default_counts_are_stable(thesis_result):
                                      "box": 41472}
 
 
+@pytest.mark.slow
 def test_counts_match_the_plain_loop(thesis_result, thesis_reference):
     ref = thesis_reference
     assert thesis_result.reachable == len(ref)
@@ -300,6 +301,7 @@ def test_step_must_divide_the_range(overrides):
 
 
 # ---------------------------------------------------------------------------- IK membership, volume
+@pytest.mark.slow
 def test_membership_agrees_with_the_grid(open_result):
     """Effective grid points pass the IK test, and the IK angles are the grid's own (elbow-out)."""
     from delta_pin import inverse_kinematics
@@ -365,6 +367,7 @@ def box_samples(half, z0, z1, spacing):
 
 
 @pytest.mark.parametrize("which", ["thesis", "open"])
+@pytest.mark.slow
 def test_cylinder_and_box_lie_inside(which, thesis_result, open_result):
     result = thesis_result if which == "thesis" else open_result
     c, b = result.cylinder, result.box
@@ -388,6 +391,7 @@ def test_thesis_solids_fill_the_box(thesis_result):
         assert -0.75 < solid.z_min_m <= -0.75 + per_side and -0.30 - per_side <= solid.z_max_m < -0.30
 
 
+@pytest.mark.slow
 def test_open_box_solids_are_maximal(open_result):
     """Largest by volume ⇒ neither a wider section nor a longer z range still fits (by 3 cells)."""
     c, b = open_result.cylinder, open_result.box
@@ -461,6 +465,7 @@ def test_cli_json(capsys, thesis_result):
     assert data["cylinder"]["diameter_m"] == thesis_result.cylinder.diameter_m
 
 
+@pytest.mark.slow
 def test_cli_step_params_and_set(tmp_path, capsys):
     code, out, _ = run(["workspace", "--json", "--step-deg", "10", "--set", "L2=0.7"], capsys)
     data = json.loads(out)
@@ -477,6 +482,7 @@ def test_cli_table(capsys):
     assert code == 0 and "effective" in out and "removed by det_jtheta" in out and "cylinder" in out
 
 
+@pytest.mark.slow
 def test_cli_writes_npz_and_png(tmp_path, capsys):
     npz, png = tmp_path / "ws.npz", tmp_path / "ws.png"
     code, _, err = run(["workspace", "--step-deg", "10", "-o", str(npz), "--plot", str(png)], capsys)
@@ -518,6 +524,7 @@ def _same_result(a, b):
     assert a.summary() == b.summary()
 
 
+@pytest.mark.slow
 def test_workers_and_executors_give_the_same_workspace(thesis_result):
     """Inline, two threads, a caller's thread pool and the default pool: one result, bit for bit.
 
@@ -531,6 +538,7 @@ def test_workers_and_executors_give_the_same_workspace(thesis_result):
         assert pool.submit(int, "7").result() == 7  # the caller's pool is used, not shut down
 
 
+@pytest.mark.slow
 def test_a_process_pool_evaluates_the_grid_like_threads():
     """The chunk functions pickle: a process pool (fresh interpreters) gives the threads' numbers."""
     params = THESIS.replace(theta1_step_deg=4)  # 46³ ≈ 97 000 combinations: three chunks
@@ -577,6 +585,7 @@ class _Terminal(io.StringIO):
         return True
 
 
+@pytest.mark.slow
 def test_cli_draws_a_bar_on_a_terminal_for_long_runs_only(monkeypatch, capsys):
     """The bar is the command's: on a terminal, and only once the run has taken PROGRESS_DELAY_S; it counts
     every stage (grid, volume, cylinder, box) up to the estimate's total."""

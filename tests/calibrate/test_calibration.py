@@ -217,6 +217,7 @@ def deflection_example():
 
 
 @pytest.mark.parametrize("kind", ["gp", "mlp"])
+@pytest.mark.slow
 def test_the_residual_model_at_least_halves_what_geometry_leaves_on_held_out_poses(kind, tmp_path):
     data, cal, exact = deflection_example()
     model = fit_residual(kind, data.theta, -cal.residual_after, cal.calibrated)

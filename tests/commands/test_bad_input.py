@@ -134,6 +134,7 @@ def test_2_a_failure_after_the_data_is_written_leaves_nothing(cwd, capsys, monke
 
 
 @pytest.mark.parametrize("fmt, magic", [("png", b"\x89PNG"), ("svg", b"<?xml"), ("pdf", b"%PDF")])
+@pytest.mark.slow
 def test_2_a_figure_is_written_in_the_format_its_extension_names(fmt, magic, cwd, capsys):
     ran(["workspace", "--step-deg", "30", "--plot", f"w.{fmt}"], capsys)
     assert (cwd / f"w.{fmt}").read_bytes().startswith(magic)
@@ -210,6 +211,7 @@ class _Terminal(io.StringIO):
     (["cycle", *PICK_PLACE, "--points", "100", "--objective", "energy", "--plot", "c.png"], "planning"),
     (["view", "--trajectory", "1", "--fps", "200", "--html", "v.html"], "recording"),
 ])
+@pytest.mark.slow
 def test_4_long_runs_show_progress_on_a_terminal(argv, label, cwd, capsys, monkeypatch):
     monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)  # as if each step took longer than the delay
     terminal = _Terminal()
@@ -248,6 +250,7 @@ def test_6_messages_in_the_unit_written_with_sensible_digits(cwd, capsys):
     assert "0.1745" not in line
 
 
+@pytest.mark.slow
 def test_6_an_unsettled_check_names_the_binding_cap(cwd, capsys):
     line = refused(["cycle", *PICK_PLACE, "--max-accel", "1e-6", "-o", "c.csv"], cwd, capsys,
                    "the platform acceleration cap max_accel is what binds")
@@ -271,6 +274,7 @@ def test_8_a_grid_too_coarse_for_the_volume_says_why(cwd, capsys):
     assert "each constraint counted over all reachable points: they overlap" in out
 
 
+@pytest.mark.slow
 def test_8_the_plot_gives_the_table_s_counts(cwd, capsys, monkeypatch):
     """The panels count removals among the points within the angle limits (sequential), the table over all
     reachable points (independent): each legend says both, and the table's numbers are those of the JSON."""

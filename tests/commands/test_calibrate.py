@@ -76,6 +76,7 @@ def test_ik_and_fk_are_inverse_on_the_command_line_and_in_files(tmp_path, capsys
     assert np.abs(back[:, 3:6] - [[0.1, 0, -0.6], [-0.2, 0.1, -0.5]]).max() < 1e-12
 
 
+@pytest.mark.slow
 def test_calibrate_writes_a_parameter_file_every_command_accepts(synthetic, tmp_path, capsys):
     root, truth = synthetic
     cal = tmp_path / "CAL.toml"

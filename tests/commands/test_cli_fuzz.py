@@ -369,6 +369,7 @@ def sandbox() -> Iterator[Sandbox]:
 
 # ---------------------------------------------------------------------------- the tests
 @pytest.mark.parametrize("name", sorted(PARSERS))
+@pytest.mark.slow
 def test_the_promise_holds_for_hostile_argument_vectors(name):
     with sandbox() as box:
 

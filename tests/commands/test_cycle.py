@@ -41,6 +41,7 @@ def test_json_and_csv(tmp_path, capsys):
     assert np.abs(table[:, 19:22]).max() == pytest.approx(max(summary["peak_torque_Nm"]), rel=2e-2)
 
 
+@pytest.mark.slow
 def test_table_plot_and_options(tmp_path, capsys):
     motor = tmp_path / "motor.toml"
     motor.write_text("peak_torque = 8\ncontinuous_torque = 3\nno_load_speed_rpm = 4000\nmotor_constant = 0.4\n"

@@ -44,6 +44,7 @@ def study(tmp_path_factory):
     return tmp, json.loads(buf.getvalue())
 
 
+@pytest.mark.slow
 def test_the_command_writes_its_files(study):
     tmp, summary = study
     assert summary["trials"] == 2 and summary["feasible_trials"] >= 1 and summary["designs_per_s"] > 0
@@ -62,6 +63,7 @@ def test_the_command_writes_its_files(study):
     assert MotorParams.from_toml(tmp / "best_motor.toml") == MotorParams.example()
 
 
+@pytest.mark.slow
 def test_cycle_reproduces_the_best_design_s_time_and_energy(study, capsys, tmp_path):
     tmp, summary = study
     best = summary["best"]
@@ -76,6 +78,7 @@ def test_cycle_reproduces_the_best_design_s_time_and_energy(study, capsys, tmp_p
     assert code == 0 and json.loads(out)["energy_J"] == pytest.approx(best["energy_J"], rel=1e-6)
 
 
+@pytest.mark.slow
 def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(study, capsys):
     """``delta-pin workspace --params best.toml --step-deg 1``: every grid configuration inside the placed
     cylinder satisfies every constraint and the dexterity floor (recomputed here by an SVD), and the grid
@@ -125,6 +128,7 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, match):
     assert not out_csv.exists()
 
 
+@pytest.mark.slow
 def test_an_unreachable_scheduler_is_named(capsys, tmp_path, monkeypatch):
     import delta_pin.design.parallel as parallel
 
@@ -135,6 +139,7 @@ def test_an_unreachable_scheduler_is_named(capsys, tmp_path, monkeypatch):
     assert code == 2 and "tcp://127.0.0.1:9" in err and err.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_a_cylinder_no_design_holds_exits_1_with_the_closest_shortfall(capsys, tmp_path):
     """A valid study whose answer is no: exit 1 (not a bad input), the trials' CSV written, no best.toml."""
     code, out, err = run(capsys, "design", "--vary", "L1", "--trials", "2", "--batch", "2", *FAST,

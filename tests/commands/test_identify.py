@@ -146,6 +146,7 @@ def noisy(excitation, tmp_path_factory):
     return path
 
 
+@pytest.mark.slow
 def test_report_writes_figures_and_the_json_summary(noisy, tmp_path, capsys):
     """``--report DIR``: every file, PNGs that decode to a real image, ``summary.json`` equal to ``--json``'s
     object, and the figures' residuals (measured − the identified model over the samples the fit used) of the RMS

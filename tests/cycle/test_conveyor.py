@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 import pytest
+from helpers import REPO_ROOT
 
 from delta_pin import (
     ConveyorTask,
@@ -53,12 +54,39 @@ OPT = SolverOptions(n_points=150)
 Y0 = 0.15  # a product that starts 15 cm downstream: the pick window, not the envelope, bounds the belt speed
 
 
+STORED = json.loads((REPO_ROOT / "docs" / "conveyor" / "highest.json").read_text(encoding="utf-8"))
+"""The highest belt speeds found by ``python scripts/conveyor_highest.py --write docs/conveyor/highest.json``
+(root searches of several minimum-time solves each): the tests plan at the stored speed and just above it."""
+
+
 @pytest.fixture(scope="module")
 def top() -> float:
+    """The highest belt speed from y₀ = 0.15 m on the 150-point grid [m/s] (stored; re-found by
+    :func:`test_the_stored_highest_belt_speed_is_found_again`)."""
+    row = STORED["tests_y0_0.15"]
+    assert (row["y0_m"], row["n_points"], row["bound"]) == (Y0, OPT.n_points, "window")
+    return row["speed_m_s"]
+
+
+@pytest.mark.slow
+def test_the_stored_highest_belt_speed_is_found_again(top):
+    """The search, by both routes (the limit with its bound, and ``max_belt_speed``), gives the stored speed
+    (1e-9 relative: the fixed point is iterated to 1e-9 m/s, the same solves in the same order)."""
     limit = belt_speed_limit(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT)
     assert limit.bound == "window"
-    assert limit.speed == pytest.approx(max_belt_speed(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT))
-    return limit.speed
+    assert limit.speed == pytest.approx(top, rel=1e-9)
+    assert max_belt_speed(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT) == pytest.approx(top, rel=1e-9)
+
+
+@pytest.mark.readme
+def test_the_readme_s_highest_belt_speeds_are_the_stored_ones():
+    """The README's "Conveyor tracking" quotes the stored 1000-point speeds and their bounds."""
+    text = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
+    first, second = STORED["readme_y0_0"], STORED["readme_y0_0.15"]
+    assert (first["bound"], second["bound"]) == ("envelope", "window")
+    assert (f"From y₀ = 0 the highest belt speed is {first['speed_m_s']:.4f} m/s, bound by the envelope"
+            in " ".join(text.split()))
+    assert f"from y₀ = 0.15 m it is {second['speed_m_s']:.4f} m/s, bound by the window" in " ".join(text.split())
 
 
 @pytest.fixture(scope="module")
@@ -73,6 +101,7 @@ def test_belt_speed_zero_is_the_static_cycle():
     assert [leg.name for leg in plan.cycle.legs] == ["pick→place", "place→pick"]
 
 
+@pytest.mark.slow
 def test_at_the_highest_belt_speed_the_pick_is_inside_and_the_platform_moves_with_the_product(top, at_top):
     plan, u = at_top, top
     assert 0.3 < u < 1.5  # the window's 0.24 m over T + T_ret ≈ 0.3 s (measured 0.78 m/s)
@@ -95,6 +124,7 @@ def test_at_the_highest_belt_speed_the_pick_is_inside_and_the_platform_moves_wit
     assert np.max(np.abs(grip_end[0] - grip_end[1])) <= 1e-9
 
 
+@pytest.mark.slow
 def test_just_above_the_highest_belt_speed_there_is_no_intercept(top):
     with pytest.raises(InfeasibleError) as err:
         plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, 1.02 * top, belt_y0=Y0), options=OPT)
@@ -150,6 +180,7 @@ def test_the_joined_leg_is_g2_and_its_derivatives_are_right():
         assert np.max(np.abs(left - right)) <= 1e-6
 
 
+@pytest.mark.slow
 def test_pick_window_and_a_moving_place(top):
     task = ConveyorTask(TASK, 0.5, grip_time=0.08, place_belt_speed=0.3)
     reach = belt_reach(ROBOT, task)
@@ -187,6 +218,7 @@ def test_bad_conveyor_tasks():
         plan_conveyor(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=-0.39), options=OPT)
 
 
+@pytest.mark.slow
 def test_cli_sweep_figures_and_numbers(tmp_path, capsys):
     figure, table = tmp_path / "sweep.png", tmp_path / "sweep.csv"
     argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--payload", "1", "--points", "150",
@@ -214,6 +246,7 @@ def test_cli_sweep_figures_and_numbers(tmp_path, capsys):
     assert lines[-1].split(",")[1] == "0" and lines[-1].split(",")[5] == ""  # no intercept: empty, not zero
 
 
+@pytest.mark.slow
 def test_cli_one_plan_json_and_figure(tmp_path, capsys):
     figure = tmp_path / "one.png"
     argv = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--points", "60", "--belt-speed", "0.4",

@@ -112,6 +112,7 @@ def test_minimum_time_with_friction_stays_inside_the_envelope(cycle):
 
 
 @pytest.mark.parametrize("objective, kwargs", [("kappa", {"kappa": 0.5}), ("energy", {"cycle_time": 0.6})])
+@pytest.mark.slow
 def test_energy_objectives_with_friction_stay_inside_the_envelope(objective, kwargs):
     _assert_inside_envelope(plan_cycle(FRICTION, MOTOR, TASK, objective=objective, options=FAST, **kwargs))
 
@@ -257,6 +258,7 @@ def _rate_resampled(robot, path, law):
             MOTOR.available_torque(m.theta_dot))
 
 
+@pytest.mark.slow
 def test_rate_limited_timing_with_friction_holds_every_limit_resampled_10x():
     """The jerk- and torque-rate-limited collocation with friction (its envelope rows and the viscous part of the
     torque rate, φ′·ṡ² + φ·s̈): resampled 10×, jerk, torque rate and the envelope with friction within 1e-3 of

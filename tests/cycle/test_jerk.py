@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 import sys
 
 import numpy as np
@@ -95,6 +96,8 @@ def resampled(path, law):
 
 
 @pytest.mark.parametrize("j", JERKS)
+@pytest.mark.slow
+@pytest.mark.xdist_group("jerk-solves")
 def test_jerk_limit_and_envelope_hold_when_resampled_10x(leg, solved, j):
     path, _ = leg
     jerk, _, tau, avail = resampled(path, solved["jerk", j].law)
@@ -104,6 +107,8 @@ def test_jerk_limit_and_envelope_hold_when_resampled_10x(leg, solved, j):
 
 
 @pytest.mark.parametrize("r", RATES)
+@pytest.mark.slow
+@pytest.mark.xdist_group("jerk-solves")
 def test_torque_rate_limit_and_envelope_hold_when_resampled_10x(leg, solved, r):
     path, _ = leg
     _, rate, tau, avail = resampled(path, solved["rate", r].law)
@@ -112,6 +117,8 @@ def test_torque_rate_limit_and_envelope_hold_when_resampled_10x(leg, solved, r):
     assert np.all(np.abs(tau) <= avail * (1 + TOL))
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("jerk-solves")
 def test_a_tighter_limit_never_gives_a_shorter_time_and_a_loose_one_is_bang_bang(leg, solved):
     _, bang = leg
     times = [solved["jerk", j].duration for j in (*JERKS, LOOSE)]
@@ -122,6 +129,8 @@ def test_a_tighter_limit_never_gives_a_shorter_time_and_a_loose_one_is_bang_bang
     assert rated[0] >= rated[1] * (1 - 1e-6) and rated[1] >= bang.duration * (1 - 0.01)
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("jerk-solves")
 def test_the_law_is_continuous_and_starts_and_ends_at_rest(solved):
     law = solved["jerk", JERKS[0]].law
     assert law.residual() <= 1e-8
@@ -132,6 +141,8 @@ def test_the_law_is_continuous_and_starts_and_ends_at_rest(solved):
         assert np.allclose(a, b, rtol=1e-8, atol=1e-8 * np.abs(b).max())
 
 
+@pytest.mark.slow
+@pytest.mark.xdist_group("jerk-solves")
 def test_rate_report_tells_bang_bang_jumps_from_bounded_rates(leg, solved):
     path, bang = leg
 
@@ -165,6 +176,7 @@ def test_bad_limits_are_package_errors(leg, monkeypatch):
         jerk_limited_time(bang, max_jerk=JERKS[0])
 
 
+@pytest.mark.slow
 def test_cli_json_keys_plot_and_refusals(capsys, tmp_path):
     base = ["cycle", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--points", "60", "--json"]
     assert main(base) == 0
@@ -190,19 +202,53 @@ def test_cli_json_keys_plot_and_refusals(capsys, tmp_path):
     assert "applies only to --objective time" in capsys.readouterr().err
 
 
-@pytest.mark.readme
-def test_readme_jerk_table_rows_are_current():
-    """The README's jerk table is the command's output: the bang-bang row and the ``--max-jerk 5000`` row re-run
-    (the whole table takes minutes: ``python scripts/readme_jerk.py``)."""
+def load_readme_jerk():
+    """``scripts/readme_jerk.py`` as a module, and the README's stored jerk table's rows (cells of each line)."""
     import importlib.util
 
-    root = REPO_ROOT
-    spec = importlib.util.spec_from_file_location("readme_jerk", root / "scripts" / "readme_jerk.py")
+    spec = importlib.util.spec_from_file_location("readme_jerk", REPO_ROOT / "scripts" / "readme_jerk.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    block = script.BLOCK.current((root / "README.md").read_text(encoding="utf-8"))
-    runs = tuple(run for run in script.RUNS if run[0] in ("bang-bang (no rate limit)", "`--max-jerk 5000`"))
+    block = script.BLOCK.current((REPO_ROOT / "README.md").read_text(encoding="utf-8"))
+    return script, block
+
+
+def stored_jerk_rows() -> dict[str, list[str]]:
+    _, block = load_readme_jerk()
+    rows = [line for line in block.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    return {cells[0]: cells[1:] for cells in ([c.strip() for c in line.strip("|").split("|")] for line in rows)}
+
+
+@pytest.mark.readme
+def test_readme_jerk_table_rows_keep_their_limits():
+    """The stored table (``python scripts/readme_jerk.py``, a study of minutes) meets what each row claims: a jerk
+    limit J holds (≤ J, display rounded to 1 m/s³) and binds (≥ 0.95 J: the limit is what times the cycle), the
+    torque-rate limit R holds on every motor (≤ R + 1, rounded) and binds on one, tighter is slower, the
+    percentages are the times' ratio (to the display's 0.1 %), and only the bang-bang row jumps."""
+    rows = stored_jerk_rows()
+    seconds = {label: float(cells[0].removesuffix(" s")) for label, cells in rows.items()}
+    bang = seconds["bang-bang (no rate limit)"]
+    for label, cells in rows.items():
+        assert float(cells[1].removesuffix(" %")) == pytest.approx(100.0 * (seconds[label] / bang - 1.0), abs=0.051)
+        bounded = label != "bang-bang (no rate limit)"
+        assert (cells[4] == "< 1e-6") == bounded, label
+        if match := re.fullmatch(r"`--max-jerk (\d+)`", label):
+            limit = float(match.group(1))
+            assert 0.95 * limit <= float(cells[2]) <= limit + 1.0, (label, cells[2])
+        if match := re.fullmatch(r"`--max-torque-rate (\d+)`", label):
+            limit, rates = float(match.group(1)), [float(v) for v in cells[3].split(" / ")]
+            assert max(rates) <= limit + 1.0 and max(rates) >= 0.95 * limit, (label, rates)
+    jerks = sorted((float(re.search(r"\d+", label).group()), seconds[label]) for label in rows if "max-jerk" in label)
+    assert len(jerks) >= 3 and all(t0 > t1 for (_, t0), (_, t1) in itertools.pairwise(jerks))
+    assert all(t > bang for label, t in seconds.items() if label != "bang-bang (no rate limit)")
+
+
+@pytest.mark.readme
+@pytest.mark.slow
+def test_readme_jerk_table_bang_bang_row_is_current():
+    """The stored table's bang-bang row is today's command output (one plan; the rate-limited rows are re-run by
+    ``python scripts/readme_jerk.py --check``)."""
+    script, block = load_readme_jerk()
+    runs = tuple(run for run in script.RUNS if run[0] == "bang-bang (no rate limit)")
     fresh = [line for line in script.render(runs).splitlines() if line.startswith("| ") and "---" not in line][1:]
-    assert len(fresh) == 2
-    for line in fresh:
-        assert line in block.splitlines(), "run python scripts/readme_jerk.py"
+    assert len(fresh) == 1 and fresh[0] in block.splitlines(), "run python scripts/readme_jerk.py"

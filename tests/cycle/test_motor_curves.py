@@ -96,6 +96,7 @@ def test_packaged_catalogue_motors_are_marked_illustrative():
         MotorParams.packaged("x")
 
 
+@pytest.mark.slow
 def test_the_line_written_as_a_curve_times_the_cycle_the_same():
     line = MotorParams.example()
     t, w = line.peak_torque, line.no_load_speed
@@ -130,6 +131,7 @@ def test_the_catalogue_servo_beats_the_straight_line_of_the_same_peak(servo_cycl
     assert curve.metrics.envelope_margin.min() >= 0.0
 
 
+@pytest.mark.slow
 def test_energy_objectives_respect_the_curve(stepper_cycle):
     motor = stepper_cycle.motor
     balanced = plan_cycle(ROBOT, motor, TASK, objective="kappa", kappa=0.5, options=OPT)

@@ -36,6 +36,7 @@ def default_cycle():
     return plan_cycle(THESIS, MOTOR, TASK)
 
 
+@pytest.mark.slow
 def test_default_cycle(default_cycle):
     c = default_cycle
     out, back = c.legs
@@ -52,6 +53,7 @@ def test_default_cycle(default_cycle):
     assert loaded.legs[1].duration == pytest.approx(back.duration, rel=1e-9)  # the return leg is empty
 
 
+@pytest.mark.slow
 def test_minimum_time_beats_the_corner_path(default_cycle):
     limits = Limits.from_motor(MOTOR, margin=0.0)  # the full envelope: the baseline's best chance
     lspb = corner_lspb_cycle(MOTOR.apply_to(THESIS), limits, PICK, PLACE)
@@ -62,6 +64,7 @@ def test_minimum_time_beats_the_corner_path(default_cycle):
     assert default_cycle.cycle_time < corner.cycle_time < lspb_time
 
 
+@pytest.mark.slow
 def test_pareto_front_and_fixed_cycle_time():
     front = pareto_front(THESIS, MOTOR, TASK, kappas=(1.0, 0.5, 0.2, 0.05, 0.0), options=FAST)
     times = [p.cycle_time_s for p in front]

@@ -17,12 +17,14 @@ def load_script():
     return module
 
 
+@pytest.mark.slow
 def test_readme_cycle_block_is_fresh():
     script = load_script()
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     assert script.current_block(text) == script.render(), "run python scripts/readme_cycle.py"
 
 
+@pytest.mark.slow
 def test_readme_library_example_runs_and_matches_the_table(capsys):
     """The Python example of "Pick-and-place cycles" runs as printed, and what it prints is the
     table's ph / 1 kg cycle time (both come from the same plan)."""

@@ -91,6 +91,7 @@ def assert_exact(motion, schedule: PulseSchedule, dense: int) -> None:
         assert_counts_match(motion, schedule, mid[mid > 0.0])
 
 
+@pytest.mark.slow
 def test_pulses_follow_the_angle(cycle, schedule):
     assert_exact(cycle, schedule, 200_001)
     assert np.all(np.diff(schedule.t) >= 0.0)
@@ -147,6 +148,7 @@ def test_too_fast_is_refused(cycle):
 
 @settings(max_examples=12, deadline=None)
 @given(steps=st.integers(1, 400), micro_log2=st.integers(0, 5), gear=st.floats(0.5, 20.0))
+@pytest.mark.slow
 def test_any_drive(cycle, steps, micro_log2, gear):
     schedule = pulse_schedule(cycle, steps, 2**micro_log2, gear_ratio=gear)
     assert schedule.counts_per_rad == pytest.approx(steps * 2**micro_log2 / (2 * math.pi), rel=1e-15)
@@ -191,6 +193,7 @@ def run(argv, capsys):
     return code, out, err
 
 
+@pytest.mark.slow
 def test_cli_csv_and_json(tmp_path, capsys, cycle):
     out = tmp_path / "pulses.csv"
     code, stdout, err = run([*BASE, "-o", str(out), "--json"], capsys)
@@ -211,6 +214,7 @@ def test_cli_csv_and_json(tmp_path, capsys, cycle):
     np.testing.assert_allclose(summary["peak_pulse_rate_hz"], schedule.peak_pulse_rate_hz, rtol=1e-15)
 
 
+@pytest.mark.slow
 def test_cli_table_safety_and_strict(tmp_path, capsys):
     code, stdout, err = run([*BASE, "--pull-out-safety", "0.4"], capsys)
     assert code == 0, err
@@ -248,6 +252,7 @@ def test_cli_bad_input(tmp_path, capsys, extra, fragment):
 
 
 @pytest.mark.readme
+@pytest.mark.slow
 def test_readme_numbers(capsys):
     """The README's "Stepper drives" figures are those of the default cycle (1000 points) with the stepper."""
 

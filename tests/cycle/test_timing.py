@@ -149,6 +149,7 @@ def toppra_time(params, path, grid, torque_limit):
     return float(np.sum(2.0 * np.diff(grid) / (sd[:-1] + sd[1:])))
 
 
+@pytest.mark.slow
 def test_toppra_agrees_with_constant_torque_limits():
     limit = MOTOR.joint_peak_torque
     constant = Limits((limit,) * 3, margin=0.0)
@@ -213,6 +214,7 @@ def _platform(path, s, sd, sdd):
     return p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
 
 
+@pytest.mark.slow
 def test_higher_lift_or_heavier_payload_is_never_faster():
     times = [time_optimal(ROBOT, pick_place_path(PICK, PLACE, h), LIMITS, 400).duration
              for h in (0.01, 0.025, 0.05, 0.1)]
@@ -228,6 +230,7 @@ def test_weak_motor_names_the_point():
         minimum_time(dyn, weak)
 
 
+@pytest.mark.slow
 def test_random_cycles_stay_inside_the_envelope():
     """Random pick/place points in the workspace, lifts, payloads and caps (a fixed seed): every
     leg's fine-resampled torques stay inside the full envelope and the caps."""

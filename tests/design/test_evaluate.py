@@ -53,6 +53,7 @@ def test_bad_design_inputs_are_invalid_parameters(make, match):
         make()
 
 
+@pytest.mark.slow
 def test_the_thesis_robot_is_feasible_and_its_numbers_are_the_planner_s():
     """Baseline: feasible for Ø 0.80 × 0.30 m; the energy and minimum time are plan_cycle's on the design's
     parameters at the cylinder's mid-height (an independent call)."""
@@ -93,6 +94,7 @@ def test_infeasible_designs_say_why():
     assert not weak.feasible and weak.constraint == "holding" and "too weak" in weak.reason
 
 
+@pytest.mark.slow
 def test_a_higher_rate_costs_more_energy():
     """Copper losses of the minimum-energy cycle fall as the cycle time grows (towards the unconstrained
     minimum): 120 picks/min cheaper than 150."""

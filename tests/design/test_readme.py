@@ -10,6 +10,7 @@ pytestmark = pytest.mark.readme
 ROOT = REPO_ROOT
 
 
+@pytest.mark.slow
 def test_readme_design_block_is_fresh():
     spec = importlib.util.spec_from_file_location("readme_design", ROOT / "scripts" / "readme_design.py")
     module = importlib.util.module_from_spec(spec)

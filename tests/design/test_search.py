@@ -34,6 +34,7 @@ def designs(outcome):
             for t in outcome.trials]
 
 
+@pytest.mark.slow
 def test_two_dask_workers_give_the_trials_of_one(tmp_path):
     """Same seed and batch size: the same designs, in the same order, with the same metrics."""
     pr = problem()
@@ -45,6 +46,7 @@ def test_two_dask_workers_give_the_trials_of_one(tmp_path):
     assert one.best is not None and one.best.row == two.best.row
 
 
+@pytest.mark.slow
 def test_a_second_run_continues_the_study(tmp_path):
     pr, url = problem(["L1"]), f"sqlite:///{tmp_path / 's.db'}"
     first = run_study(pr, "time", 3, InlineEvaluator(), storage=url, seed=0, batch=3)
@@ -60,6 +62,7 @@ def test_a_second_run_continues_the_study(tmp_path):
         run_study(pr, "energy", 1, InlineEvaluator(), storage=url)
 
 
+@pytest.mark.slow
 def test_trials_left_running_are_evaluated_again(tmp_path):
     """A trial asked but never told (its run was killed) is marked failed and its design evaluated first."""
     pr, url = problem(["L1"]), f"sqlite:///{tmp_path / 'k.db'}"
@@ -75,6 +78,7 @@ def test_trials_left_running_are_evaluated_again(tmp_path):
     assert states.count(optuna.trial.TrialState.FAIL) == 1
 
 
+@pytest.mark.slow
 def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
     """The command killed (SIGKILL) mid-study: every trial it finished is in the storage, the next run adds
     its own."""
@@ -119,6 +123,7 @@ def test_missing_optional_dependencies_name_the_install_command(monkeypatch):
         assert info.value.package == module
 
 
+@pytest.mark.slow
 def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
     with pytest.raises(InvalidParametersError, match="storage URL 'nosuchdb://x' rejected"):
         run_study(problem(), "energy", 1, InlineEvaluator(), storage="nosuchdb://x")
@@ -132,6 +137,7 @@ def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
         run_study(problem(), "energy", 0, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'x.db'}")
 
 
+@pytest.mark.slow
 def test_pareto_study_keeps_a_front(tmp_path):
     out = run_study(problem(), "pareto", 8, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
     front = out.front()

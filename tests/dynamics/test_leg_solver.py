@@ -52,6 +52,7 @@ def test_structured_equals_generic(mass_model, n):
 
 @settings(max_examples=25, deadline=None)
 @given(params=geometries(), theta=motor_angles)
+@pytest.mark.slow
 def test_leg_jacobians_equal_pinocchios_constraint_jacobian(params, theta):
     assume(well_conditioned(params, theta))
     model = DeltaModel(params, "distributed")

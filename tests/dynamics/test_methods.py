@@ -49,6 +49,7 @@ def test_three_methods_agree_on_thesis_trajectories(n):
 @settings(max_examples=40, deadline=None)
 @given(params=geometries(), theta=motor_angles, payload=st.floats(0.0, 3.0), m_elbow=st.floats(0.0, 0.5),
        i_motor=st.floats(0.0, 0.05), r_mass=st.floats(0.0, 1.0), seed=st.integers(0, 2**16))
+@pytest.mark.slow
 def test_three_methods_agree_on_random_states(params, theta, payload, m_elbow, i_motor, r_mass, seed):
     assume(well_conditioned(params, theta))
     params = params.replace(payload=payload, m_elbow=m_elbow, I_motor=i_motor, r_mass=r_mass)

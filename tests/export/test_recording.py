@@ -278,6 +278,7 @@ def test_both_formats_hold_the_same_messages(t3_files):
 
 
 # ---------------------------------------------------------------------------- a cycle
+@pytest.mark.slow
 def test_a_cycle_recording_has_the_cycle_commands_torques(tmp_path):
     """``record --cycle`` with the options of ``delta-pin cycle`` records the cycle CSV's samples and torques."""
     options = ["--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6", "--payload", "1", "--points", "300"]

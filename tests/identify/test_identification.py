@@ -8,7 +8,8 @@ Tolerances and their reasons:
 | base parameters reproduce W·π | 1e-10 of its peak | β from a least-squares solve of exact columns (observed 1e-13) |
 | noise-free identification | 1e-9 relative | exact data of a representable model: rounding only (observed 1e-14) |
 | written file's regressor = Φ·θ̂ + τ₀ | 1e-12 of the peak | the same numbers through TOML (repr floats) and Pinocchio |
-| MuJoCo plant, held out | 2 × the 0.2 N·m noise RMS per motor | the issue's bound; MuJoCo's soft closures: ~0.03 N·m |
+| MuJoCo plant, held out (stored study) | 2 × the 0.2 N·m noise RMS per motor | the issue's bound; soft closures |
+| MuJoCo study re-run | 1e-6 relative | deterministic plant and seeds: BLAS threading only |
 | MuJoCo plant's friction | 0.1 N·m·s/rad, 0.2 N·m | MuJoCo's dry friction is a soft constraint (observed 0.06, 0.02) |
 | ADAMS, held out | pooled RMS ≤ the best hand-built model's | the issue's criterion |
 | motor-state kinematics | 1e-9 (SI) | 3 × 3 solves, well conditioned here (observed 4e-14) |
@@ -19,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from conftest import THESIS
+from helpers import REPO_ROOT
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -222,31 +224,50 @@ def test_an_excitation_starts_and_ends_at_rest_inside_the_limits():
 
 
 # ---------------------------------------------------------------------------- the issue's studies
-def test_identification_on_the_mujoco_plant_predicts_held_out_torques():
-    """The MuJoCo plant (ADAMS layout, viscous 0.5 N·m·s/rad and Coulomb 2 N·m on every motor) tracks an
-    excitation under computed torque; its applied torques plus 0.2 N·m of noise identify the lumped model,
-    which predicts the plant's noisy torques on thesis trajectories 1 and 5 within 2 × 0.2 N·m RMS."""
+STUDY = REPO_ROOT / "docs" / "identify" / "mujoco.json"
+
+
+def load_mujoco_study():
+    """``scripts/identify_mujoco.py`` as a module (the study's code, re-run here on one trajectory)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("identify_mujoco", REPO_ROOT / "scripts" / "identify_mujoco.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    return script
+
+
+def test_the_stored_mujoco_plant_study_meets_its_bounds():
+    """The MuJoCo plant study (``python scripts/identify_mujoco.py --write docs/identify/mujoco.json``: the ADAMS
+    layout with viscous 0.5 N·m·s/rad and Coulomb 2 N·m on every motor under computed torque, its torques plus
+    0.2 N·m noise identify the lumped model): every held-out thesis trajectory predicted within 2 × the noise RMS
+    per motor, and the friction back within 0.1 N·m·s/rad and 0.2 N·m (MuJoCo's dry friction is a soft constraint
+    whose force builds up after each reversal, which the model's c·sign θ̇ is not)."""
+    import json
+
+    stored = json.loads(STUDY.read_text(encoding="utf-8"))
+    assert sorted(stored["held_out_rms_Nm"], key=int) == [str(n) for n in range(1, 9)]
+    for n, rms in stored["held_out_rms_Nm"].items():
+        assert len(rms) == 3 and all(stored["noise_Nm"] * 0.9 <= v <= 2 * stored["noise_Nm"] for v in rms), (n, rms)
+    assert np.allclose(stored["viscous"], stored["plant_viscous"], atol=0.1)
+    assert np.allclose(stored["coulomb"], stored["plant_coulomb"], atol=0.2)
+
+
+@pytest.mark.slow
+def test_the_mujoco_plant_study_re_runs_to_its_stored_numbers():
+    """A small real instance of the study: the identification from the plant's excitation run and held-out
+    trajectory 5, by the study's own code, give the stored numbers (each run's noise has its own seed; 1e-6
+    relative leaves room for nothing but a change of BLAS threading in the least squares)."""
     pytest.importorskip("mujoco")
-    from delta_pin import ControlOptions, MotorParams, PlantSpec, run_control
+    import json
 
-    motor = MotorParams.example()
-    robot = motor.apply_to(THESIS)
-    options = ControlOptions(plant=PlantSpec(mass_model="adams", viscous=0.5, coulomb=2.0), hold=0.0)
-    rng = np.random.default_rng(7)
-
-    def plant_run(motion):
-        run = run_control(motion, "computed-torque", motor, options)["computed-torque"]
-        return joint_motion(robot, run.p[:-1], run.v, run.a), run.tau + rng.normal(0.0, 0.2, run.tau.shape)
-
-    exc = optimize_excitation(robot, motor=motor, iterations=0, seed=3).excitation
-    res = identify(robot, *plant_run(exc), "lumped")
-    # the plant's friction comes back within 20 % / 10 %: MuJoCo's dry friction is a soft constraint (its force
-    # builds up over the constraint's time constant after each reversal), which the model's c·sign θ̇ is not
-    assert np.allclose(res.values[3:6], 0.5, atol=0.1) and np.allclose(res.values[6:9], 2.0, atol=0.2), res.values
-    for n in (1, 5):
-        joints, measured = plant_run(builtin_trajectory(n, robot))
-        rms = np.sqrt(np.mean((res.predict(joints) - measured) ** 2, axis=0))
-        assert np.all(rms <= 2 * 0.2), (n, rms)
+    stored = json.loads(STUDY.read_text(encoding="utf-8"))
+    script = load_mujoco_study()
+    fit = script.identified()
+    values = np.asarray(fit.values)
+    assert values[3:6] == pytest.approx(stored["viscous"], rel=1e-6)
+    assert values[6:9] == pytest.approx(stored["coulomb"], rel=1e-6)
+    assert script.held_out_rms(fit, 5) == pytest.approx(stored["held_out_rms_Nm"]["5"], rel=1e-6)
 
 
 def test_identification_on_the_adams_runs_beats_the_hand_built_models():

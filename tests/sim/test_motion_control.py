@@ -35,6 +35,7 @@ def _bounded(run) -> bool:
     return bool(np.all(np.isfinite(run.error)) and run.error[run.t >= run.t[-1] - 0.1].max() <= moving)
 
 
+@pytest.mark.slow
 def test_tracking_with_the_controllers_model():
     runs = run_control(builtin_trajectory(1, ROBOT), "all", MOTOR)
     err = {name: r.summary()["max_error_m"] for name, r in runs.items()}
@@ -52,6 +53,7 @@ def test_computed_torque_with_a_mismatched_plant():
     assert all(_bounded(r) for r in runs.values())
 
 
+@pytest.mark.slow
 def test_computed_torque_with_a_robot_with_friction_and_asymmetric_legs():
     """A robot whose model has motor friction (0.5 N·m·s/rad, 2 N·m) and per-leg geometry (the shipped example's
     legs, azimuths and offsets): the plant carries it (MuJoCo's damping and dry friction), computed-torque
@@ -76,6 +78,7 @@ def test_computed_torque_with_a_robot_with_friction_and_asymmetric_legs():
 
 
 @pytest.mark.parametrize("number", range(1, 9))
+@pytest.mark.slow
 def test_every_controller_stays_stable_on_every_trajectory(number):
     """With the mismatched plant, at the default gains; the plant at 1e-3 s steps, which changes the errors by
     under 0.1 % (the validation measures it against 1e-4 s) and leaves the question, growth, unchanged."""
@@ -87,6 +90,7 @@ def test_every_controller_stays_stable_on_every_trajectory(number):
 
 
 @pytest.mark.parametrize("rate", [250.0, 500.0, 2000.0, 4000.0])
+@pytest.mark.slow
 def test_every_controller_stays_stable_from_250_hz_to_4_khz(rate):
     runs = run_control(builtin_trajectory(1, ROBOT), "all", MOTOR,
                        ControlOptions(rate_hz=rate, plant=MISMATCH, log_acceleration=False))

@@ -297,6 +297,7 @@ def test_open_loop_replay_fast(fast, mass_model):
     np.testing.assert_allclose(rp.theta, rp.theta_ref, rtol=0, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_open_loop_replay_slow(slow):
     traj, sched = slow
     rp = replay(THESIS, traj, "distributed", schedule=sched)
@@ -304,6 +305,7 @@ def test_open_loop_replay_slow(slow):
 
 
 @pytest.mark.parametrize("case", ["fast", "slow"])
+@pytest.mark.slow
 def test_pd_loop_is_idle_with_correct_torques_and_carries_a_payload_mistake(request, case):
     """Correct torques: the PD adds ≤ 1e-2 N·m. Torques for a 10 g heavier payload: the PD torque
     is the torque error. Detection criterion: a PD contribution above 1e-2 N·m, and the PD torque

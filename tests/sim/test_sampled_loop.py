@@ -164,6 +164,7 @@ def test_friction_acts_in_the_plant_only():
     assert turning.mean() > 0.5
 
 
+@pytest.mark.slow
 def test_a_cycle_drops_its_payload_at_the_first_tick_after_the_place_instant():
     """Both the plant and the controller's model switch robots at the tick at or after the place instant: the
     applied torques are the inverse dynamics of the logged motion for the robot of each tick's segment."""

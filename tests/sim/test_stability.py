@@ -88,6 +88,7 @@ def test_linearization_rejects_bad_options():
         linearize_at_rest(THESIS, "lumped", [0.0, 0.0, -0.6], armature=-1.0)
 
 
+@pytest.mark.slow
 def test_trajectory_8_grows_at_the_rate_of_the_linearized_plant():
     """The open-loop error of trajectory 8 grows exponentially in both engines, at the rate the linearized
     dynamics at its end state predicts: the drift is the plant's instability, not a torque error."""

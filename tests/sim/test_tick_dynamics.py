@@ -87,6 +87,7 @@ def test_tick_dynamics_equals_the_structured_solver(mass_model, theta, theta_dot
 @settings(max_examples=25, deadline=None)
 @given(params=asymmetric_geometries(), theta=motor_angles, theta_dot=moving_rates, theta_ddot=accelerations,
        friction=st.tuples(st.floats(0.0, 2.0), st.floats(0.0, 5.0)))
+@pytest.mark.slow
 def test_tick_dynamics_of_asymmetric_robots_with_friction_equals_the_dynamics(mass_model, params, theta, theta_dot,
                                                                              theta_ddot, friction):
     """Per-leg lengths, azimuths and encoder offsets (the tick takes arm angles, like the library) and motor

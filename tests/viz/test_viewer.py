@@ -586,6 +586,7 @@ def drawn_at(diff: np.ndarray, pixels: np.ndarray, radius: int = 4) -> np.ndarra
 
 @pytest.mark.browser
 @pytest.mark.xdist_group("browser")
+@pytest.mark.slow
 def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
     """Thesis trajectory 3 in a real headless Chromium: the robot is drawn, first and after playing.
 
@@ -642,6 +643,7 @@ def render_pair(exe: str, model: DeltaModel, position: list[float], tmp_path: Pa
 
 @pytest.mark.browser
 @pytest.mark.xdist_group("browser")
+@pytest.mark.slow
 def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(model, tmp_path):
     """A pose in headless Chromium. Criteria (pixels differing from the empty stage by > 0.1 in some
     channel): within 2 px of the projected midpoint of each of the six rods (the rods are ≥ 8 px apart
@@ -662,6 +664,7 @@ def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(
 
 @pytest.mark.browser
 @pytest.mark.xdist_group("browser")
+@pytest.mark.slow
 def test_chromium_workspace_overlay_changes_pixels_only_when_enabled(model, tmp_path):
     """Two renders without the overlay are the same picture; with it, pixels change, and only where the
     usable box and cylinder project (their corners' bounding rectangle, 3 px margin)."""
@@ -700,6 +703,7 @@ def test_live_server_listens_on_loopback_only_and_stops(server):
     server.close()  # idempotent
 
 
+@pytest.mark.slow
 def test_live_scene_plays_in_real_time_and_the_server_keeps_it_closed(model, server):
     trajectory = line_trajectory(model.params, [0.2, 0.0, -0.55], [-0.2, 0.1, -0.65], 1.0, 10.0)
     scene = DeltaScene(model, server.visualizer(), frames=True)
@@ -719,6 +723,7 @@ def test_live_scene_plays_in_real_time_and_the_server_keeps_it_closed(model, ser
     assert np.abs(tips - sockets(model, trajectory.end[None])[0]).max() <= 1e-9
 
 
+@pytest.mark.slow
 def test_a_server_that_stops_answering_raises_instead_of_hanging(model):
     srv = MeshcatServer(reply_timeout=0.5)
     try:
@@ -753,6 +758,7 @@ def test_fake_clock_playback_waits_for_each_frame(model):
 
 
 @linux_only
+@pytest.mark.slow
 def test_server_exits_when_its_parent_dies(tmp_path):
     """Killing the process that started the server (no chance to clean up) still stops the server."""
     script = ("import sys; sys.path.insert(0, sys.argv[1]); from delta_pin.viz.viewer import MeshcatServer; "
@@ -775,6 +781,7 @@ def test_server_exits_when_its_parent_dies(tmp_path):
 
 
 @linux_only
+@pytest.mark.slow
 def test_an_unclosed_server_stops_when_its_process_exits(tmp_path):
     """No exit hook: a process that ends normally without closing its server leaves no server behind
     (the server sees its parent gone within its 1 s watch period)."""
@@ -798,6 +805,7 @@ def run(argv, capsys):
 
 
 @linux_only
+@pytest.mark.slow
 def test_cli_live_no_wait_starts_and_stops_its_server(capsys):
     code, out, err = run(["view", "--trajectory", "3", "--frames", "--no-wait"], capsys)
     assert code == 0 and "Traceback" not in err
@@ -807,6 +815,7 @@ def test_cli_live_no_wait_starts_and_stops_its_server(capsys):
 
 
 @linux_only
+@pytest.mark.slow
 def test_cli_live_pose_no_wait(capsys):
     code, out, _ = run(["view", "--position", "0.1", "0", "-0.6", "--no-wait"], capsys)
     assert code == 0 and out.startswith("http://127.0.0.1:")
@@ -814,6 +823,7 @@ def test_cli_live_pose_no_wait(capsys):
 
 
 @linux_only
+@pytest.mark.slow
 def test_cli_ctrl_c_stops_the_viewer_and_its_server():
     """The live viewer repeats until Ctrl-C; SIGINT exits cleanly, with no traceback and no server left."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
