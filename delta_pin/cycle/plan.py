@@ -512,6 +512,24 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
         InfeasibleError: naming the first point along the path, the motor, the torque needed.
     """
     s, p = path.sample()
+    check_holding_at(params, p, limits, mass_model, what, lambda i: f"arc length {s[i]:.4g} m along the path")
+
+
+def check_holding_at(params: DeltaParams, positions: ArrayLike, limits: Limits, mass_model: str, what: str = "",
+                     where: Callable[[int], str] | None = None) -> None:
+    """Raise unless every motor can hold the platform at rest at every one of ``positions`` (N, 3) [m].
+
+    The static torque (gravity only: at rest friction can only help) by Pinocchio with ``mass_model``, against
+    the margined envelope at standstill (1 − ``limits.margin``)·T_k.
+
+    Args:
+        what: inserted after "the platform" (e.g. " with a 2 kg payload");
+        where: point index → where that point is, in words (shown in parentheses after it).
+
+    Raises:
+        InfeasibleError: naming the first point that fails, the motor, the torque needed and the envelope's.
+    """
+    p = np.asarray(positions, dtype=float).reshape(-1, 3)
     zero = np.zeros_like(p)
     c = torques(params, joint_motion(params, p, zero, zero), "pinocchio", mass_model)
     limit = (1.0 - limits.margin) * np.asarray(limits.torque)
@@ -519,11 +537,11 @@ def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_mo
     if np.any(over):
         i = int(np.argmax(over.any(axis=1)))
         k = int(np.argmax(over[i]))
+        place = f" ({where(i)})" if where is not None else ""
         raise InfeasibleError(
-            f"motor {k + 1} is too weak to hold the platform{what} against gravity at {format_point(p[i])} m "
-            f"(arc length {s[i]:.4g} m along the path): it needs {abs(c[i, k]):.4g} N·m at the arm, the "
-            f"envelope gives {limits.torque[k]:.4g} N·m at standstill", f"holding torque of motor {k + 1}",
-            abs(c[i, k]), limits.torque[k], "N·m", p[i])
+            f"motor {k + 1} is too weak to hold the platform{what} against gravity at {format_point(p[i])} m{place}: "
+            f"it needs {abs(c[i, k]):.4g} N·m at the arm, the envelope gives {limits.torque[k]:.4g} N·m at "
+            f"standstill", f"holding torque of motor {k + 1}", abs(c[i, k]), limits.torque[k], "N·m", p[i])
 
 
 @dataclass(frozen=True)

@@ -124,6 +124,32 @@ def motion_gains(reference: TickReference, options: ControlOptions) -> ServoGain
     return ServoGains(options.bandwidth_hz, options.damping, options.rate_hz, options.delay_ticks, inertia, radius)
 
 
+def check_plant_holding(reference: TickReference, motor: MotorModel, options: ControlOptions) -> None:
+    """Refuse a motor that cannot hold the plant at rest at some tick of the reference (before any plant is built).
+
+    The cycle's own check (:func:`~delta_pin.cycle.plan.check_holding_at`): the static torque of each segment's
+    plant robot (its payload error and mass model) at every reference position of that segment, against the
+    envelope at standstill G·τ_peak with no planning margin, since the loop clips at the envelope itself: a motor
+    below it can only saturate (a run of 100 % clipped ticks) and drop the platform, not track it.
+
+    Raises:
+        InfeasibleError: naming the motor, the first point and its tick time, the torque needed and the limit.
+    """
+    from ..cycle.limits import Limits
+    from ..cycle.plan import check_holding_at
+
+    limits = Limits((float(motor.joint_peak_torque),) * 3, margin=0.0)
+    mass_model = options.plant.mass_model or options.mass_model
+    for index, robot in enumerate(reference.robots):
+        ticks = np.flatnonzero(reference.segment == index)
+        if ticks.size == 0:
+            continue
+        plant = options.plant.robot(robot)
+        what = f" with a {plant.payload:g} kg payload" if plant.payload else ""
+        check_holding_at(plant, reference.p[ticks], limits, mass_model, what,
+                         lambda i, t=reference.t[ticks]: f"t = {t[i]:.4g} s of the reference")
+
+
 def run_control(motion: Motion, controllers: str | Sequence[str], motor: MotorModel,
                 options: ControlOptions | None = None, *,
                 progress: Callable[[str], None] | None = None) -> dict[str, ControlRun]:
@@ -141,7 +167,9 @@ def run_control(motion: Motion, controllers: str | Sequence[str], motor: MotorMo
 
     Raises:
         InvalidParametersError: an unknown controller or bad options; MissingDependencyError: no MuJoCo;
-        DeltaPinError: a loop that diverges; the kinematics' errors if the robot is driven out of reach.
+        InfeasibleError: a motor too weak to hold the plant at rest somewhere on the reference
+        (:func:`check_plant_holding`); DeltaPinError: a loop that diverges; the kinematics' errors if the robot is
+        driven out of reach.
     """
     options = ControlOptions() if options is None else options
     if not isinstance(options, ControlOptions):
@@ -157,6 +185,7 @@ def run_control(motion: Motion, controllers: str | Sequence[str], motor: MotorMo
         raise InvalidParametersError("no controller given", "controllers", controllers)
     motion = check_motion(motion)
     reference = tick_reference(motion, options.period, options.hold)
+    check_plant_holding(reference, motor, options)
     gains = motion_gains(reference, options)
     encoder = Encoder(options.encoder_bits, float(motor.gear_ratio))
     plants = plant_models(reference.robots, options.plant, options.mass_model, options.plant_step)

@@ -10,6 +10,9 @@ Tolerances and why (the bounds are the issue's, the observed values those of thi
   trajectory 1 (observed 1.6e-4 m: what the 20 Hz loop leaves of the unmodelled ~15 N·m).
 * stability: the error over the last 0.1 s of each run below its maximum while the reference moves
   (no growth; a loop past its limit grows there, see test_control_loop), every state finite.
+* holding: a motor 0.1 % below / above the largest static torque of the reference's ticks is refused /
+  accepted (the torque computed here by Method B, the check's by Pinocchio: they agree to ~1e-12, far inside
+  0.1 %); the message's torque to its 4 printed digits (5e-4 relative).
 """
 
 import json
@@ -18,9 +21,10 @@ import numpy as np
 import pytest
 from helpers import THESIS
 
-from delta_pin import MotorParams, builtin_trajectory
+from delta_pin import MotorParams, builtin_trajectory, joint_motion, torques
 from delta_pin.cli import main
-from delta_pin.sim.motion_control import ControlOptions, run_control
+from delta_pin.errors import InfeasibleError
+from delta_pin.sim.motion_control import ControlOptions, check_plant_holding, run_control
 from delta_pin.sim.sampled_loop import PlantSpec
 from delta_pin.sim.servo import CONTROLLERS
 
@@ -108,6 +112,58 @@ def test_pd_saturates_on_the_cycle_where_computed_torque_does_not():
     assert sat["pd"] > 0.05 and sat["pd-gravity"] > 0.05
     assert all(_bounded(r) for r in runs.values())
     assert runs["computed-torque"].summary()["max_error_m"] <= 5e-4
+
+
+# ---------------------------------------------------------------------------- a motor that cannot hold the robot
+def _holding_need(robot, reference) -> np.ndarray:
+    """The static torques (ticks, 3) [N·m] at the reference's positions, by Method B (virtual work)."""
+    zero = np.zeros_like(reference.p)
+    return np.abs(torques(robot, joint_motion(robot, reference.p, zero, zero), "virtual_work"))
+
+
+def _motor_giving(arm_torque: float) -> MotorParams:
+    """The example motor with its peak torque set so that G·τ_peak = ``arm_torque`` [N·m]."""
+    return MOTOR.replace(peak_torque=arm_torque / MOTOR.gear_ratio, continuous_torque=arm_torque / MOTOR.gear_ratio / 3)
+
+
+def test_a_motor_too_weak_to_hold_the_platform_is_refused_before_the_loop():
+    """Before the fix this ran: 0.67 m error, 100 % of the ticks clipped, no error. The cycle's holding check is
+    applied to every tick of the reference, with the plant's payload; the threshold is the largest static
+    torque, not a rule of thumb."""
+    from delta_pin.sim.tick_reference import tick_reference
+
+    options = ControlOptions()
+    motion = builtin_trajectory(1, ROBOT)
+    reference = tick_reference(motion, options.period, options.hold)
+    need = _holding_need(ROBOT, reference)
+    worst = float(need.max())
+    assert 10.0 < worst < MOTOR.joint_peak_torque  # the example motor holds it with a margin
+    check_plant_holding(reference, _motor_giving(1.001 * worst), options)  # just strong enough: accepted
+    with pytest.raises(InfeasibleError, match="too weak to hold the platform against gravity") as info:
+        check_plant_holding(reference, _motor_giving(0.999 * worst), options)
+    assert info.value.available == pytest.approx(0.999 * worst, rel=1e-12)
+    weak = _motor_giving(15.0)
+    with pytest.raises(InfeasibleError, match=r"motor 1 .* \(t = 0 s of the reference\): it needs 16\.7\d N·m at "
+                                              r"the arm, the envelope gives 15 N·m at standstill") as info:
+        run_control(motion, "all", weak)
+    first = np.argmax((need >= 15.0).any(axis=1))
+    assert first == 0 and info.value.required == pytest.approx(need[first, 0], rel=1e-9)
+    # the plant, not only the model: a payload error the motor cannot carry is refused, naming the payload
+    heavy = ControlOptions(plant=PlantSpec(payload_error=2.0))
+    with pytest.raises(InfeasibleError, match="with a 2 kg payload"):
+        check_plant_holding(reference, _motor_giving(1.001 * worst), heavy)
+
+
+def test_control_command_refuses_a_motor_too_weak_to_hold_the_platform(tmp_path, capsys):
+    motor = tmp_path / "weak.toml"
+    motor.write_text("peak_torque = 0.5\ncontinuous_torque = 0.3\nno_load_speed_rpm = 5000\nmotor_constant = 0.35\n"
+                     "gear_ratio = 30\nrotor_inertia = 1.3e-4\n", encoding="utf-8")
+    out = tmp_path / "t.csv"
+    assert main(["control", "--trajectory", "1", "--controller", "all", "--motor", str(motor), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "motor 1 is too weak to hold the platform" in err[0], err
+    assert "it needs 16.77 N·m at the arm, the envelope gives 15 N·m at standstill" in err[0]
+    assert not out.exists()
 
 
 # ---------------------------------------------------------------------------- the command
