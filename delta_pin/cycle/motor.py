@@ -30,7 +30,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -182,6 +182,21 @@ class MotorParams:
         curve = self.continuous_torque_speed if self.continuous_torque_speed is not None else \
             ((0.0, self.continuous_torque), (self.no_load_speed, self.continuous_torque))
         return np.array(curve, dtype=float) * np.array([1.0 / self.gear_ratio, self.gear_ratio])
+
+    def check_holding(self, params: DeltaParams, positions: npt.ArrayLike, mass_model: str, what: str = "",
+                      where: Callable[[int], str] | None = None, margin: float = 0.0) -> None:
+        """Raise unless three of these motors hold ``params`` at rest at every one of ``positions`` (N, 3) [m]:
+        the cycle's holding check (:func:`~delta_pin.cycle.plan.check_holding_at`) against the envelope at
+        standstill G·τ_peak, less ``margin`` (a fraction; the planner's:
+        :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`).
+
+        Raises:
+            InfeasibleError: naming the first point that fails, the motor, the torque needed and the limit.
+        """
+        from .limits import Limits
+        from .plan import check_holding_at
+
+        check_holding_at(params, positions, Limits.from_motor(self, margin=margin), mass_model, what, where)
 
     def available_torque(self, theta_dot: npt.ArrayLike) -> np.ndarray:
         """τ_avail(θ̇) [N·m] at the arm for arm speeds θ̇ [rad/s] (any shape): G·τ_peak·max(0, 1 − |θ̇|/(ω_nl/G))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from ..description import check_mass_model
 from ..errors import InvalidParametersError, as_real
 from ..export.mjcf import DEFAULT_TIMESTEP
 from ..motion import Motion, check_motion
+from ..params import DeltaParams
 from .sampled_loop import ENCODER_BITS, ControlRun, Encoder, MotorModel, PlantSpec, plant_models, run_loop
 from .servo import (
     CONTROLLERS,
@@ -124,33 +126,43 @@ def motion_gains(reference: TickReference, options: ControlOptions) -> ServoGain
     return ServoGains(options.bandwidth_hz, options.damping, options.rate_hz, options.delay_ticks, inertia, radius)
 
 
-def check_plant_holding(reference: TickReference, motor: MotorModel, options: ControlOptions) -> None:
+class HoldingMotor(MotorModel, Protocol):
+    """A motor model that can say whether it holds a robot at rest (:meth:`~delta_pin.cycle.motor.MotorParams.
+    check_holding`: the cycle's holding check)."""
+
+    def check_holding(self, params: DeltaParams, positions: np.ndarray, mass_model: str, what: str = "",
+                      where: Callable[[int], str] | None = None, margin: float = 0.0) -> None:
+        """Raise :class:`~delta_pin.errors.InfeasibleError` unless the motors hold ``params`` at ``positions``."""
+        ...
+
+
+def check_plant_holding(reference: TickReference, motor: HoldingMotor, options: ControlOptions) -> None:
     """Refuse a motor that cannot hold the plant at rest at some tick of the reference (before any plant is built).
 
-    The cycle's own check (:func:`~delta_pin.cycle.plan.check_holding_at`): the static torque of each segment's
-    plant robot (its payload error and mass model) at every reference position of that segment, against the
-    envelope at standstill G·τ_peak with no planning margin, since the loop clips at the envelope itself: a motor
-    below it can only saturate (a run of 100 % clipped ticks) and drop the platform, not track it.
+    The cycle's own check (``motor.check_holding``, i.e. :func:`~delta_pin.cycle.plan.check_holding_at`): the
+    static torque of each segment's plant robot (its payload error and mass model) at every reference position of
+    that segment, against the envelope at standstill G·τ_peak with no planning margin, since the loop clips at the
+    envelope itself: a motor below it can only saturate (every tick clipped) and drop the platform, not track it.
 
     Raises:
         InfeasibleError: naming the motor, the first point and its tick time, the torque needed and the limit.
     """
-    from ..cycle.limits import Limits
-    from ..cycle.plan import check_holding_at
-
-    limits = Limits((float(motor.joint_peak_torque),) * 3, margin=0.0)
     mass_model = options.plant.mass_model or options.mass_model
     for index, robot in enumerate(reference.robots):
         ticks = np.flatnonzero(reference.segment == index)
         if ticks.size == 0:
             continue
         plant = options.plant.robot(robot)
-        what = f" with a {plant.payload:g} kg payload" if plant.payload else ""
-        check_holding_at(plant, reference.p[ticks], limits, mass_model, what,
-                         lambda i, t=reference.t[ticks]: f"t = {t[i]:.4g} s of the reference")
+        times = reference.t[ticks]
+
+        def when(i: int, t: np.ndarray = times) -> str:
+            return f"t = {t[i]:.4g} s of the reference"
+
+        motor.check_holding(plant, reference.p[ticks], mass_model,
+                            f" with a {plant.payload:g} kg payload" if plant.payload else "", when)
 
 
-def run_control(motion: Motion, controllers: str | Sequence[str], motor: MotorModel,
+def run_control(motion: Motion, controllers: str | Sequence[str], motor: HoldingMotor,
                 options: ControlOptions | None = None, *,
                 progress: Callable[[str], None] | None = None) -> dict[str, ControlRun]:
     """Run each controller on ``motion`` in closed loop on the MuJoCo plant, from its initial state.
