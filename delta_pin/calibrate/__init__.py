@@ -6,9 +6,12 @@
 * :mod:`~delta_pin.calibrate.identifiability`: which parameters the data can separate (SVD), and in words
   which they cannot;
 * :mod:`~delta_pin.calibrate.fit`: the least-squares fit (robust losses, outliers, standard errors);
+* :mod:`~delta_pin.calibrate.accuracy`: how accurate the fit is away from its poses (leave-one-out, the expected
+  model error over the workspace) and its warnings (implausible changes, a noise estimate not to be believed);
 * :mod:`~delta_pin.calibrate.plan`: measurement poses that maximize the O1 observability index;
 * :mod:`~delta_pin.calibrate.residual`: a learned (scikit-learn) residual of the encoder angles;
-* :mod:`~delta_pin.calibrate.measurements`: the CSV files; :mod:`~delta_pin.calibrate.synthetic`: synthetic
+* :mod:`~delta_pin.calibrate.measurements`: the CSV files, copied rows and repeated poses;
+  :mod:`~delta_pin.calibrate.synthetic`: synthetic
   robots and measurements (with an arm deflection) for tests, studies and examples.
 
 Imports: the core, :mod:`delta_pin.dynamics` (the holding torques of the synthetic deflection), SciPy, and

@@ -3,8 +3,14 @@
 A measurements file for :func:`~delta_pin.calibrate.fit.calibrate_kinematics` has a header row and the columns
 ``theta1,theta2,theta3`` (the **encoder** angles [rad] the drives report) and ``x,y,z`` (the platform
 centre measured in the base frame [m], e.g. by a laser tracker or a camera), in any order, optionally
-``sigma_m`` (the measurement's standard deviation per coordinate [m], > 0); other columns are ignored.
+``sigma_m`` (the measurement's standard deviation per coordinate [m], > 0); other columns are ignored. A column
+that is read may appear only once in the header (which of two ``x`` columns is meant cannot be guessed).
 The same reader serves ``delta-pin ik --input`` (``x,y,z``) and ``fk --input`` (``theta1..3``).
+
+**Rows and poses.** A pose is a distinct triple of encoder angles. :func:`distinct_rows` drops the rows that are
+exact copies of an earlier row (the same angles, position and σ to the last bit: a copied line, not another
+measurement); :func:`pose_index` groups the rows that remain by their encoder angles, so that repeated
+measurements of one pose (the same angles, other positions) count as one pose, measured several times.
 """
 
 from __future__ import annotations
@@ -92,6 +98,12 @@ def read_table(path: str | Path, required: Sequence[str], optional: Sequence[str
         raise InvalidParametersError(f"{what} {path}: empty; it needs a header row with {', '.join(required)}",
                                      "path", str(path))
     header = [cell.strip() for cell in rows[0]]
+    twice = [name for name in (*required, *optional) if header.count(name) > 1]
+    if twice:
+        columns = [k + 1 for k, name in enumerate(header) if name == twice[0]]
+        raise InvalidParametersError(f"{what} {path}: column {twice[0]} appears {len(columns)} times in the header "
+                                     f"(columns {', '.join(map(str, columns))}); each column must be named once",
+                                     twice[0], header)
     missing = [name for name in required if name not in header]
     if missing:
         raise InvalidParametersError(f"{what} {path}: missing column{'s' if len(missing) > 1 else ''} "
@@ -119,6 +131,30 @@ def read_table(path: str | Path, required: Sequence[str], optional: Sequence[str
                                              "value must be finite", name, value)
             out[name][r] = value
     return out
+
+
+def distinct_rows(data: Measurements) -> tuple[Measurements, np.ndarray, np.ndarray]:
+    """``data`` without the rows that are exact copies of an earlier row.
+
+    A copy has the same encoder angles, position and σ (when given) to the bit; the first occurrence is kept.
+
+    Returns:
+        the kept rows, their indices (R,) in ``data``, and for every row of ``data`` (N,) the index of the first
+        row it equals (itself when it is no copy).
+    """
+    columns = [data.theta, data.position] + ([data.sigma[:, None]] if data.sigma is not None else [])
+    _, first, inverse = np.unique(np.hstack(columns), axis=0, return_index=True, return_inverse=True)
+    kept = np.sort(first)
+    return (data if len(kept) == len(data) else data.subset(kept)), kept, first[np.asarray(inverse).reshape(-1)]
+
+
+def pose_index(theta: np.ndarray) -> np.ndarray:
+    """The pose of every row (N,) of encoder angles (N, 3): rows with equal angles (to the bit) share one; poses are
+    numbered 0, 1, … in the order they first appear."""
+    _, first, inverse = np.unique(np.asarray(theta, dtype=float), axis=0, return_index=True, return_inverse=True)
+    order = np.empty(len(first), dtype=int)
+    order[np.argsort(first)] = np.arange(len(first))
+    return order[np.asarray(inverse).reshape(-1)]
 
 
 def read_measurements(path: str | Path) -> Measurements:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from . import (
     Budget,
@@ -24,6 +24,9 @@ from . import (
 )
 from ._io import move_into, staged_dir
 from ._points import check_rows
+
+if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
+    from ..calibrate.fit import Calibration
 
 LOSS_CHOICES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 PLAN_CANDIDATES = (10, 100_000)
@@ -57,6 +60,12 @@ def register(subparsers: Subparsers) -> None:
                    help="robust losses: residuals beyond about K·σ weigh less (default 3)")
     p.add_argument("--outlier-k", type=float, metavar="K", default=4.0,
                    help="list the poses whose error after the fit exceeds K·σ (default 4)")
+    p.add_argument("--max-change", type=float, nargs=2, default=(5.0, 5.0), metavar=("PERCENT", "DEGREES"),
+                   help="warn when a length moves by more than PERCENT of its leg's L1 or an angle by more than "
+                        "DEGREES from nominal (default 5 5)")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse (exit 2, nothing written) a calibration with warnings: implausible changes, a noise "
+                        "estimate not to be believed, copied rows, no better predictions than nominal")
     p.add_argument("--residual", choices=("mlp", "gp"),
                    help="also fit a learned residual (scikit-learn) of the encoder angles, saved beside the TOML "
                         "as NAME.residual.npz (apply it with delta-pin fk --residual)")
@@ -77,6 +86,8 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--candidates belongs to --plan")
     check_range("--f-scale", args.f_scale, 0.0, 1e6)
     check_range("--outlier-k", args.outlier_k, 0.0, 1e6)
+    check_range("--max-change PERCENT", args.max_change[0], 0.0, 100.0)
+    check_range("--max-change DEGREES", args.max_change[1], 0.0, 180.0, unit="°")
     check_count("--seed", args.seed, 0, 2**32 - 1)
     if args.output is None:
         raise UsageError("calibrate needs -o CALIBRATED.toml")
@@ -94,12 +105,14 @@ def run(args: argparse.Namespace) -> int:
     from ..calibrate.measurements import read_measurements
 
     data = read_measurements(args.measurements)
-    cal = calibrate_kinematics(nominal, data, loss=args.loss, f_scale=args.f_scale, outlier_k=args.outlier_k)
+    cal = calibrate_kinematics(nominal, data, loss=args.loss, f_scale=args.f_scale, outlier_k=args.outlier_k,
+                               max_length_change=args.max_change[0] / 100.0,
+                               max_angle_change=math.radians(args.max_change[1]), strict=args.strict)
     model = None
     if args.residual:
         from ..calibrate.residual import fit_residual
 
-        model = fit_residual(args.residual, data.theta, -cal.residual_after, cal.calibrated, seed=args.seed)
+        model = fit_residual(args.residual, cal.data.theta, -cal.residual_after, cal.calibrated, seed=args.seed)
     with staged_dir(report) as scratch:
         if scratch is not None:
             from ..viz.calibration_plots import write_report
@@ -114,17 +127,41 @@ def run(args: argparse.Namespace) -> int:
     summary = cal.summary()
     summary["output"] = str(args.output)
     summary["residual_model"] = None if npz is None else str(npz.path)
+    for warning in cal.warnings:
+        print(f"delta-pin calibrate: warning: {warning} (--strict refuses such a calibration)", file=sys.stderr)
     if args.json:
         sys.stdout.write(json_text(summary))
     else:
-        before, after = (float(np.sqrt(np.mean(np.sum(r**2, axis=1)))) for r in (cal.residual_before,
-                                                                                cal.residual_after))
-        print(f"{len(data)} poses: RMS error {before * 1e3:.4f} mm nominal → "
-              f"{after * 1e6:.2f} µm calibrated; {int(cal.free.sum())} parameters "
-              f"identified, fixed at nominal: {', '.join(cal.identifiability.fixed) or 'none'}; "
-              f"{len(cal.outliers)} outlier(s); wrote {args.output}"
-              + (f" and {npz.path}" if npz is not None else ""))
+        sys.stdout.write(summary_text(cal, [str(args.output)] + ([str(npz.path)] if npz is not None else [])))
     return 0
+
+
+def length(value: float | None) -> str:
+    """A length [m] for the text output: mm from 1 mm up, else µm; ``—`` for None."""
+    if value is None:
+        return "—"
+    return f"{value * 1e3:.4g} mm" if value >= 1e-3 else f"{value * 1e6:.4g} µm"
+
+
+def summary_text(cal: Calibration, written: list[str]) -> str:
+    """The text output: what was counted and fitted, then the RMS position errors labelled by what they measure."""
+    e = cal.errors()
+    n = int(cal.free.sum())
+    counted = f"{cal.poses} poses" + (f" in {len(cal.pose)} rows" if len(cal.pose) != cal.poses else "") + (
+        f" ({cal.input_rows - len(cal.pose)} copied rows dropped)" if cal.input_rows != len(cal.pose) else "")
+    rows = [("nominal, at the measured poses", e["rms_error_before_m"], ""),
+            ("calibrated, in-sample", e["rms_error_in_sample_m"], "  at the poses it was fitted to: not a test"),
+            ("calibrated, leave-one-out", e["rms_error_leave_one_out_m"],
+             "  each pose predicted by the fit without it, against its measurement"),
+            ("calibrated, expected model error", e["rms_error_expected_m"],
+             "  over the workspace, against the true robot, from the standard errors")]
+    width = max(len(label) for label, _, _ in rows) + 1
+    lines = [f"{counted}: {3 * len(cal.pose)} equations, {n} parameters identified (fixed at nominal: "
+             f"{', '.join(cal.identifiability.fixed) or 'none'}), {cal.dof} residual degrees of freedom",
+             "RMS position error:"]
+    lines += [f"  {label + ':':<{width}} {length(value):>10}{note}" for label, value, note in rows]
+    lines.append(f"{len(cal.outliers)} outlier(s); {len(cal.warnings)} warning(s); wrote {' and '.join(written)}")
+    return "\n".join(lines) + "\n"
 
 
 def _plan(args: argparse.Namespace) -> int:

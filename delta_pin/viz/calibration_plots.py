@@ -1,6 +1,7 @@
 """Figures of a kinematic calibration (matplotlib, Agg), and its report directory.
 
-* ``residuals.png``: every pose's position error before and after, the outliers marked;
+* ``residuals.png``: every pose's position error before, after (in-sample) and predicted without it
+  (leave-one-out), the outliers marked;
 * ``parameters.png``: each parameter's change from nominal with ±1 and ±3 standard errors (and, for a
   synthetic robot, the truth's identifiable value);
 * ``singular_values.png``: the scaled identification Jacobian's singular values, the lost directions;
@@ -29,7 +30,8 @@ def _agg() -> None:
 
 
 def plot_residuals(cal: Calibration, path: str | Path) -> None:
-    """Per-pose position error [µm] before and after the calibration, outliers marked."""
+    """Per-pose position error [µm] before and after the calibration (in-sample) and left out (leave-one-out),
+    outliers marked."""
     _agg()
     import matplotlib.pyplot as plt
 
@@ -37,7 +39,10 @@ def plot_residuals(cal: Calibration, path: str | Path) -> None:
     fig, ax = plt.subplots(figsize=(9, 4))
     poses = np.arange(len(before))
     ax.semilogy(poses, before, "o-", ms=3, label=f"nominal (RMS {np.sqrt(np.mean(before**2)):.1f} µm)")
-    ax.semilogy(poses, after, "s-", ms=3, label=f"calibrated (RMS {np.sqrt(np.mean(after**2)):.1f} µm)")
+    ax.semilogy(poses, after, "s-", ms=3, label=f"calibrated, in-sample (RMS {np.sqrt(np.mean(after**2)):.1f} µm)")
+    if cal.residual_loo is not None:
+        loo = np.linalg.norm(cal.residual_loo, axis=1) * 1e6
+        ax.semilogy(poses, loo, "^-", ms=3, label=f"calibrated, leave-one-out (RMS {np.sqrt(np.mean(loo**2)):.1f} µm)")
     if len(cal.outliers):
         ax.semilogy(cal.outliers, after[cal.outliers], "rx", ms=10, mew=2,
                     label=f"outliers (> {cal.outlier_k:g}σ)")
@@ -108,15 +113,30 @@ def plot_singular_values(cal: Calibration, path: str | Path) -> None:
 
 
 def summary_markdown(cal: Calibration) -> str:
-    """The report's text: errors before and after, parameters with standard errors, fixed ones, outliers."""
-    before, after = (np.linalg.norm(r, axis=1) for r in (cal.residual_before, cal.residual_after))
+    """The report's text: the labelled errors, parameters with standard errors, fixed ones, outliers, warnings."""
+    e = cal.errors()
+
+    def shown(value: float | None) -> str:
+        if value is None:
+            return "—"
+        return f"{value * 1e3:.4f} mm" if value >= 1e-3 else f"{value * 1e6:.2f} µm"
+
+    copies = cal.input_rows - len(cal.pose)
+    given = "given" if cal.sigma_given else "estimated"
+    sigma = f"σ {float(np.median(cal.sigma)) * 1e6:.3g} µm per coordinate ({given})"
     lines = ["# Kinematic calibration", "",
-             f"{len(before)} poses; loss {cal.loss}; σ {float(np.median(cal.sigma)) * 1e6:.3g} µm per coordinate "
-             f"({'given' if cal.sigma_given else 'estimated'}); reduced χ² {cal.chi2_reduced:.3g}.", "",
-             "| | RMS error | max error |", "|---|---|---|",
-             f"| nominal | {np.sqrt(np.mean(before**2)) * 1e3:.4f} mm | {before.max() * 1e3:.4f} mm |",
-             f"| calibrated | {np.sqrt(np.mean(after**2)) * 1e6:.2f} µm | {after.max() * 1e6:.2f} µm |", "",
-             "| parameter | nominal | estimate | change | standard error |", "|---|---|---|---|---|"]
+             f"{cal.poses} poses in {len(cal.pose)} rows"
+             + (f" ({copies} exact copies of other rows dropped: a copy is not another measurement)" if copies else "")
+             + f"; {cal.dof} residual degrees of freedom; loss {cal.loss}; {sigma}; reduced χ² {cal.chi2_reduced:.3g}.",
+             "", "| position error | RMS | max |", "|---|---|---|"]
+    for label, key in (("nominal, at the measured poses", "before"),
+                       ("calibrated, in-sample (the poses it was fitted to: not a test)", "in_sample"),
+                       ("calibrated, leave-one-out (each pose predicted without it, against its measurement)",
+                        "leave_one_out")):
+        lines.append(f"| {label} | {shown(e[f'rms_error_{key}_m'])} | {shown(e[f'max_error_{key}_m'])} |")
+    lines += [f"| calibrated, expected model error over the workspace (against the true robot, from the standard "
+              f"errors) | {shown(e['rms_error_expected_m'])} | |", "",
+              "| parameter | nominal | estimate | change | standard error |", "|---|---|---|---|---|"]
     for k, name in enumerate(cal.names):
         scale, unit = (1e3, "mm") if name.split(".")[1] in LENGTH_FIELDS else (180.0 / np.pi, "°")
         se = f"{cal.standard_errors[k] * scale:.3g} {unit}" if cal.free[k] else "fixed"
@@ -124,8 +144,11 @@ def summary_markdown(cal: Calibration) -> str:
                      f"{(cal.estimate[k] - cal.nominal_vector[k]) * scale:+.4f} {unit} | {se} |")
     lines += ["", "Fixed at nominal (not identifiable):", ""]
     lines += [f"- {d}" for d in cal.identifiability.directions] or ["- none"]
-    shown = ", ".join(f"pose {k} ({after[k] * 1e6:.1f} µm)" for k in cal.outliers) or "none"
-    lines += ["", f"Outliers (error > {cal.outlier_k:g}σ): {shown}", ""]
+    after = np.linalg.norm(cal.residual_after, axis=1)
+    outliers = ", ".join(f"pose {cal.rows[k]} ({after[k] * 1e6:.1f} µm)" for k in cal.outliers) or "none"
+    lines += ["", f"Outliers (error > {cal.outlier_k:g}σ): {outliers}", "", "Warnings:", ""]
+    lines += [f"- {w}" for w in cal.warnings] or ["- none"]
+    lines.append("")
     return "\n".join(lines)
 
 

@@ -180,6 +180,10 @@ def test_a_robust_loss_ignores_gross_outliers_and_lists_them():
     assert rms["linear"] > 3 * NOISE  # the outliers pull the linear fit off
     assert rms["robust"] <= 3 * NOISE, rms
     assert list(robust.outliers) == list(bad)
+    # left out of the final fit, the outliers' residuals are already predictions; the figure is the others'
+    assert np.array_equal(robust.residual_loo[bad], robust.residual_after[bad]) and robust.fitted.sum() == 37
+    assert robust.errors()["rms_error_leave_one_out_m"] < 3 * np.sqrt(3) * NOISE < linear.errors()[
+        "rms_error_leave_one_out_m"]
 
 
 def test_too_few_or_too_alike_poses_are_refused_saying_what_is_needed():
@@ -187,8 +191,14 @@ def test_too_few_or_too_alike_poses_are_refused_saying_what_is_needed():
     data, _ = measure(NOMINAL, plan40().theta[:5], rng, noise=NOISE)
     with pytest.raises(InvalidParametersError, match="at least 6 poses"):
         calibrate_kinematics(NOMINAL, data)
-    same = Measurements(np.repeat(plan40().theta[:1], 10, axis=0), np.repeat(data.position[:1], 10, axis=0))
-    with pytest.raises(InvalidParametersError, match="cannot separate leg1"):
+    # ten poses that move motor 1 only: legs 2 and 3 keep their elbows, whose azimuth and offset then trade
+    theta = np.column_stack([np.linspace(-0.2, 0.8, 10), np.full(10, 0.3), np.full(10, 0.4)])
+    alike = Measurements(theta, platform_positions(parameter_vector(NOMINAL), theta)[0])
+    with pytest.raises(InvalidParametersError, match=r"the 10 distinct poses cannot separate leg2\.azimuth"):
+        calibrate_kinematics(NOMINAL, alike)
+    # one pose measured ten times is one pose
+    same = Measurements(np.repeat(plan40().theta[:1], 10, axis=0), data.position[:1] + rng.normal(0, NOISE, (10, 3)))
+    with pytest.raises(InvalidParametersError, match=r"1 distinct pose \(10 rows\) cannot .* at least 6 poses"):
         calibrate_kinematics(NOMINAL, same)
 
 

@@ -84,7 +84,13 @@ def test_calibrate_writes_a_parameter_file_every_command_accepts(synthetic, tmp_
     assert code == 0, err
     summary = json.loads(out)
     assert summary["fixed"] == ["leg1.RB", "leg2.RB", "leg3.RB"] and summary["identifiable"] == 15
-    assert summary["rms_error_before_m"] > 1e-3 and summary["rms_error_after_m"] < 2e-4
+    assert summary["rms_error_before_m"] > 1e-3 and summary["rms_error_in_sample_m"] < 2e-4
+    # the deflection is no geometry: leave-one-out (which sees it) is above the expected model error (which cannot)
+    assert summary["rms_error_leave_one_out_m"] > summary["rms_error_in_sample_m"] > summary["rms_error_expected_m"]
+    assert summary["poses"] == summary["rows"] == 40 and summary["residual_dof"] == 105 and summary["warnings"] == []
+    text = (tmp_path / "rep" / "summary.md").read_text(encoding="utf-8")
+    assert "| calibrated, in-sample (the poses it was fitted to: not a test) |" in text
+    assert "| calibrated, leave-one-out (each pose predicted without it, against its measurement) |" in text
     assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == sorted(
         ["residuals.png", "parameters.png", "singular_values.png", "summary.md", "summary.json"])
     assert (tmp_path / "CAL.residual.npz").is_file()
@@ -134,7 +140,9 @@ def test_the_plan_command_reports_o1_against_random_poses(tmp_path, capsys):
     ("theta1,theta2,theta3,x,y,z\n", "no data rows"),
     ("", "empty"),
     ("theta1,theta2,theta3,x,y,z,sigma_m\n" + "0.1,0.2,0.3,0,0,-0.6,0\n" * 8, "sigma_m must be > 0"),
-    ("theta1,theta2,theta3,x,y,z\n" + "0.1,0.2,0.3,0,0,-0.6\n" * 8, "cannot separate"),
+    ("theta1,theta2,theta3,x,y,z\n" + "0.1,0.2,0.3,0,0,-0.6\n" * 8, "1 distinct pose (8 rows) cannot calibrate"),
+    ("theta1,theta2,theta3,x,y,z\n" + "".join(f"{0.1 * k},0.2,0.3,0,0,-0.6\n" for k in range(8)), "cannot separate"),
+    ("theta1,theta2,theta3,x,y,z,x\n0.1,0.2,0.3,0,0,-0.6,0\n", "column x appears 2 times in the header (columns 4, 7)"),
 ])
 def test_bad_measurements_exit_2_in_one_line_and_write_nothing(tmp_path, capsys, content, fragment):
     bad = tmp_path / "m.csv"
@@ -154,9 +162,72 @@ def test_bad_measurements_exit_2_in_one_line_and_write_nothing(tmp_path, capsys,
     (["calibrate", "-o", "c.toml"], "--plan"),
     (["calibrate", "--plan", "2", "-o", "p.csv"], "pose count"),
     (["calibrate", "--plan", "10", "-o", "p.toml"], "extension"),
+    (["calibrate", "m.csv", "-o", "c.toml", "--max-change", "0", "5"], "--max-change PERCENT must lie in (0, 100]"),
+    (["calibrate", "m.csv", "-o", "c.toml", "--max-change", "5", "200"], "--max-change DEGREES must lie in (0°, 180°]"),
 ])
 def test_bad_points_and_options_exit_2_in_one_line(tmp_path, capsys, monkeypatch, argv, fragment):
     monkeypatch.chdir(tmp_path)
     line = one_error_line(*run(argv, capsys)[::2])
     assert fragment in line, line
     assert list(tmp_path.iterdir()) == []
+
+
+def test_calibrate_labels_its_errors_and_warns_with_the_minimum_6_poses(tmp_path, capsys):
+    """The issue's case, printed "6.66 mm → 6.66 µm" before: now the in-sample figure is labelled as such, beside
+    leave-one-out and the expected model error, and the 3 residual degrees of freedom are a warning (stderr);
+    --strict refuses and writes nothing."""
+    from delta_pin.calibrate import plan_poses
+
+    rng = np.random.default_rng(0)
+    truth = perturbed_robot(NOMINAL, rng)
+    data, _ = measure(truth, plan_poses(NOMINAL, 6).theta, rng, noise=2e-5)
+    write_measurements(tmp_path / "m6.csv", data)
+    code, out, err = run(["calibrate", tmp_path / "m6.csv", "-o", tmp_path / "c.toml"], capsys)
+    assert code == 0
+    lines = out.splitlines()
+    assert lines[0].startswith("6 poses: 18 equations, 15 parameters identified") and "3 residual degrees" in lines[0]
+    labels = [line.split(":")[0].strip() for line in lines[2:6]]
+    assert labels == ["nominal, at the measured poses", "calibrated, in-sample", "calibrated, leave-one-out",
+                      "calibrated, expected model error"]
+    assert "not a test" in lines[3]
+    warnings = err.strip().splitlines()
+    assert len(warnings) == 1 and warnings[0].startswith("delta-pin calibrate: warning: only 3 residual degrees")
+    code, out, err = run(["calibrate", tmp_path / "m6.csv", "-o", tmp_path / "d.toml", "--strict"], capsys)
+    line = one_error_line(code, err)
+    assert "calibration refused (strict): only 3 residual degrees of freedom" in line
+    assert not (tmp_path / "d.toml").exists()
+
+
+def test_calibrate_warns_of_5_cm_noise_and_counts_copied_rows_once(tmp_path, capsys):
+    from delta_pin.calibrate import plan_poses
+
+    theta = plan_poses(NOMINAL, 40).theta
+    rng = np.random.default_rng(0)
+    truth = perturbed_robot(NOMINAL, rng)
+    noisy, _ = measure(truth, theta, rng, noise=5e-2)
+    write_measurements(tmp_path / "noisy.csv", noisy)
+    code, out, err = run(["calibrate", tmp_path / "noisy.csv", "-o", tmp_path / "n.toml", "--json"], capsys)
+    summary = json.loads(out)
+    assert code == 0 and summary["warnings"] and len(err.strip().splitlines()) == len(summary["warnings"])
+    assert summary["warnings"][0].startswith("implausible change from nominal: leg1.L2")
+    assert "the data do not determine" in err and "no better than the nominal model" in err
+    code, _, err = run(["calibrate", tmp_path / "noisy.csv", "-o", tmp_path / "s.toml", "--strict"], capsys)
+    assert "calibration refused (strict): implausible change from nominal" in one_error_line(code, err)
+    assert not (tmp_path / "s.toml").exists()
+    clean, _ = measure(truth, theta, rng, noise=2e-5)
+    write_measurements(tmp_path / "twice.csv", Measurements(np.vstack([clean.theta] * 2),
+                                                             np.vstack([clean.position] * 2)))
+    write_measurements(tmp_path / "once.csv", clean)
+    summaries = {}
+    for name in ("once", "twice"):
+        code, out, err = run(["calibrate", tmp_path / f"{name}.csv", "-o", tmp_path / f"{name}.toml", "--json"],
+                             capsys)
+        assert code == 0
+        summaries[name] = json.loads(out)
+    assert summaries["twice"]["copies_dropped"] == 40 and summaries["twice"]["poses"] == 40
+    assert summaries["twice"]["warnings"] == ["40 of the 80 rows are exact copies of earlier rows (the first: data "
+                                              "row 41 repeats row 1) and count once: a copied row is not another "
+                                              "measurement"]
+    for key in ("rms_error_in_sample_m", "rms_error_leave_one_out_m", "rms_error_expected_m", "sigma_m"):
+        assert summaries["twice"][key] == pytest.approx(summaries["once"][key], rel=1e-12), key
+    assert (tmp_path / "once.toml").read_text() == (tmp_path / "twice.toml").read_text()
