@@ -56,6 +56,9 @@ def xacro_arguments(params: DeltaParams, mass_model: str = "lumped") -> dict[str
         for name in ("L1", "L2", "RA", "RB"):
             for i, value in enumerate(params.leg_array(name).tolist(), start=1):
                 args[f"{name}_{i}"] = repr(float(value))
+    if any(params.dI_motor):  # per-motor rotor inertias; equal ones default to the scalar
+        for i, value in enumerate(params.motor_inertias.tolist(), start=1):
+            args[f"I_motor_{i}"] = repr(float(value))
     args["adams_sphere_radius"] = repr(ADAMS_SPHERE_RADIUS)
     args["mass_model"] = mass_model
     return args

@@ -77,8 +77,8 @@ class DeltaParams:
 
     * :meth:`geometry` [m, rad]: ``L1``, ``L2``, ``RA``, ``RB``, ``motor_azimuths`` — what the
       kinematics needs;
-    * :meth:`inertia` [kg, kg·m², 1]: ``m1``, ``m2``, ``mp``, ``payload``, ``m_elbow``, ``I_motor``,
-      ``r_mass`` — what the dynamics adds to the geometry;
+    * :meth:`inertia` [kg, kg·m², 1]: ``m1``, ``m2``, ``mp``, ``payload``, ``m_elbow``, ``I_motor`` (and its
+      per-motor ``dI_motor``), ``r_mass``, the friction — what the dynamics adds to the geometry;
     * :meth:`environment` [m/s²]: ``g`` — not a property of the robot but of where it works;
     * :meth:`workspace_limits` [rad, 1, m³, m]: ``theta1_min``, ``theta1_max``, ``theta1_step`` (the
       motor-angle grid), ``theta2_min`` … ``theta3_max`` (passive angles), ``det_jx_min``,
@@ -164,6 +164,11 @@ class DeltaParams:
     coulomb_friction: tuple[float, float, float] = param(
         "N·m", "Coulomb friction of motors 1, 2, 3 at the arm (τ_f = b·θ̇ + c·sign θ̇)", _ZEROS, group=INERTIA,
         low=0.0, high=_MAX_COULOMB)
+    # Per-motor rotor inertia as deviations from the nominal I_motor, like the per-leg lengths: a motor file's
+    # reflected inertia (MotorParams.apply_to) adds to I_motor, hence to every motor alike.
+    dI_motor: tuple[float, float, float] = param(
+        "kg·m²", "per-motor rotor inertias: motor i's is I_motor + dI_motor[i] (each ≥ 0)", _ZEROS, group=INERTIA,
+        low=-_MAX_INERTIA, high=_MAX_INERTIA)
 
     def __post_init__(self) -> None:
         _validate(vars(self))
@@ -311,12 +316,26 @@ class DeltaParams:
         return self.m_elbow + 2.0 * self.r_mass * self.m2
 
     @property
+    def motor_inertias(self) -> np.ndarray:
+        """Each motor's rotor inertia about its shaft, I_motor + dI_motor[i], (3,) [kg·m²]."""
+        return np.array([self.I_motor + d for d in self.dI_motor])
+
+    @property
     def lumped_arm_inertia(self) -> float:
-        """Lumped model: arm, elbow mass and rotor inertia about the shaft [kg·m²].
+        """Lumped model: arm, elbow mass and rotor inertia about the shaft [kg·m²], with the nominal L1.
 
         I_m + L1²(m1/3 + m_elbow + 2r·m2).
+
+        Raises:
+            InvalidParametersError: the motors' rotor inertias differ (``dI_motor``): use :attr:`lumped_arm_inertias`.
         """
-        return self.I_motor + self.L1**2 * (self.m1 / 3.0 + self.lumped_elbow_mass)
+        rotors = self.motor_inertias
+        if not np.all(rotors == rotors[0]):
+            raise InvalidParametersError(
+                f"the motors' rotor inertias differ (I_motor + dI_motor = "
+                f"{', '.join(format_number(float(v)) for v in rotors)} kg·m²), so there is no single arm inertia: "
+                "use lumped_arm_inertias (per leg)", "dI_motor", self.dI_motor)
+        return float(rotors[0]) + self.L1**2 * (self.m1 / 3.0 + self.lumped_elbow_mass)
 
     @property
     def lumped_arm_gravity_moment(self) -> float:
@@ -325,10 +344,11 @@ class DeltaParams:
 
     @property
     def lumped_arm_inertias(self) -> np.ndarray:
-        """:attr:`lumped_arm_inertia` of each leg with its own L1, (3,) [kg·m²] (the same formula, so a
-        symmetric robot gets the scalar bit for bit)."""
+        """:attr:`lumped_arm_inertia` of each leg with its own L1 and its motor's rotor inertia, (3,) [kg·m²] (the
+        same formula, so a symmetric robot gets the scalar bit for bit)."""
         elbow = self.lumped_elbow_mass
-        return np.array([self.I_motor + l1**2 * (self.m1 / 3.0 + elbow) for l1 in self.leg_array("L1").tolist()])
+        legs = zip(self.motor_inertias.tolist(), self.leg_array("L1").tolist(), strict=True)
+        return np.array([rotor + l1**2 * (self.m1 / 3.0 + elbow) for rotor, l1 in legs])
 
     @property
     def lumped_arm_gravity_moments(self) -> np.ndarray:
@@ -347,7 +367,7 @@ class DeltaParams:
         return SCHEMA.group_values(self, GEOMETRY)
 
     def inertia(self) -> dict[str, Any]:
-        """The masses [kg], ``I_motor`` [kg·m²] and ``r_mass`` [1]: name → value."""
+        """The masses [kg], ``I_motor`` and ``dI_motor`` [kg·m²], ``r_mass`` [1] and the friction: name → value."""
         return SCHEMA.group_values(self, INERTIA)
 
     def environment(self) -> dict[str, Any]:
@@ -415,6 +435,19 @@ def _validate(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None)
             gap,
         )
     _validate_legs(p)
+    _validate_rotors(p)
+
+
+def _validate_rotors(p: Mapping[str, Any]) -> None:
+    """Each motor's rotor inertia I_motor + dI_motor[i] within I_motor's range."""
+    spec = SCHEMA.specs["I_motor"]
+    for i, d in enumerate(p["dI_motor"]):
+        v = p["I_motor"] + d
+        if not (math.isfinite(v) and spec.contains(v)):
+            raise InvalidParametersError(
+                f"motor {i + 1}'s rotor inertia (I_motor {format_number(p['I_motor'])} kg·m² + dI_motor[{i}] "
+                f"{format_number(d)} kg·m² = {format_number(v)} kg·m²) must lie in {spec.range_text()}", "dI_motor",
+                p["dI_motor"])
 
 
 def _validate_legs(p: Mapping[str, Any]) -> None:

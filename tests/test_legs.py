@@ -1,4 +1,5 @@
-"""Per-leg geometry, encoder offsets and motor friction in ``DeltaParams`` (issue 17, item 1).
+"""Per-leg geometry, encoder offsets, motor friction and rotor inertias in ``DeltaParams`` (issue 17, item 1;
+issue 25, item 4: the per-motor rotor inertia ``dI_motor``).
 
 Parameters: the per-leg values are stored as deviations from the nominal scalars; the tests check
 that a ``[legs]`` table, :meth:`DeltaParams.with_legs` and :meth:`DeltaParams.to_toml` all give back
@@ -296,3 +297,55 @@ def test_the_asymmetric_mjcf_sites_sit_on_the_closures():
             assert np.max(np.abs(eng.equality_residual())) <= 1e-9
         assert eng.model.dof_damping[eng.actuated_v].tolist() == list(p.viscous_friction)
         assert eng.model.dof_frictionloss[eng.actuated_v].tolist() == list(p.coulomb_friction)
+
+
+# ---------------------------------------------------------------------------- per-motor rotor inertia
+ROTORS = (0.02, -0.03, 0.045)
+"""dI_motor of the rotor tests [kg·m²]: around I_motor = 0.117 (the example motor's, reflected), every one different."""
+
+
+def test_per_motor_rotor_inertias_round_trip_and_add_to_each_arm():
+    """dI_motor through TOML (bit for bit) and ``--set``; each motor's rotor is I_motor + dI_motor[i], a motor file's
+    reflected inertia adds to every one; the lumped arm inertia per leg carries its own, and the scalar refuses."""
+    from delta_pin import MotorParams
+
+    p = asymmetric_robot().replace(I_motor=0.117, dI_motor=ROTORS)
+    assert DeltaParams.from_toml_text(p.to_toml()) == p
+    assert THESIS.with_assignments(["dI_motor=0.02,-0.03,0.045", "I_motor=0.117"]).dI_motor == ROTORS
+    with pytest.raises(InvalidParametersError, match=r"motor 2's rotor inertia .* = -0.03 kg·m²"):
+        THESIS.with_assignments(["dI_motor=0.02,-0.03,0.045"])  # I_motor 0: motor 2's would be negative
+    assert p.motor_inertias.tolist() == [0.117 + d for d in ROTORS]
+    motor = MotorParams.example()
+    assert motor.apply_to(p).motor_inertias == pytest.approx(p.motor_inertias + motor.reflected_inertia, rel=1e-15)
+    elbow = p.lumped_elbow_mass
+    assert p.lumped_arm_inertias.tolist() == [r + l1**2 * (p.m1 / 3 + elbow)
+                                              for r, l1 in zip(p.motor_inertias, p.leg_array("L1"), strict=True)]
+    with pytest.raises(InvalidParametersError, match=r"rotor inertias differ.*lumped_arm_inertias"):
+        _ = p.lumped_arm_inertia
+    assert THESIS.replace(dI_motor=(0.1, 0.1, 0.1)).lumped_arm_inertia == pytest.approx(
+        THESIS.replace(I_motor=0.1).lumped_arm_inertia, rel=1e-15)
+
+
+def test_every_method_honours_each_motors_rotor(asym_line):
+    """A rotor about a fixed shaft adds I_i·θ̈_i to motor i's torque and nothing else: Pinocchio (structured and
+    generic, the URDF's per-motor inertia), Methods A and B (their per-leg arm inertia) and MuJoCo's rigid inverse
+    (the MJCF's per-motor armature) each add exactly that to the rotorless robot's torques, to 1e-9 of the peak
+    (the methods' agreement bound above; observed ≤ 1e-14)."""
+    p, tr = asym_line
+    j = tr.joints
+    rotors = p.replace(I_motor=0.117, dI_motor=ROTORS)
+    added = rotors.motor_inertias * j.theta_ddot
+    peak = np.max(np.abs(torques(rotors, j)))
+    for method, kwargs in [(m, {}) for m in METHODS] + [("pinocchio", {"solver": "generic"})]:
+        got = torques(rotors, j, method, **kwargs) - torques(p, j, method, **kwargs)
+        assert np.max(np.abs(got - added)) <= 1e-9 * peak, method
+    pytest.importorskip("mujoco")
+    from delta_pin.sim import mujoco_engine
+    from delta_pin.sim.mujoco_engine import MujocoDelta
+
+    for mass_model in ("lumped", "distributed", "adams"):
+        got = mujoco_engine.inverse_torques(rotors, j, mass_model).tau - mujoco_engine.inverse_torques(p, j,
+                                                                                                     mass_model).tau
+        assert np.max(np.abs(got - added)) <= 1e-9 * peak, mass_model
+        eng = MujocoDelta(rotors, mass_model)
+        assert eng.model.dof_armature[eng.actuated_v].tolist() == rotors.motor_inertias.tolist()

@@ -66,6 +66,10 @@ def test_assignments():
         ({"L1": "long"}, "L1 must be a number, got 'long'"),
         ({"L1_deg": 3.0}, "L1 is not an angle"),
         ({"motor_azimuths": (1.0, 2.0)}, "motor_azimuths needs three values"),
+        ({"I_motor": 0.1, "dI_motor": (0.0, -0.15, 0.0)},
+         r"motor 2's rotor inertia \(I_motor 0.1 kg·m² \+ dI_motor\[1\] -0.15 kg·m² = -0.05 kg·m²\) must lie in "
+         r"\[0, 10000\] kg·m²"),
+        ({"dI_motor": (0.0, 0.0, float("nan"))}, "dI_motor must be finite"),
     ],
 )
 def test_invalid(overrides, message):

@@ -1,10 +1,13 @@
-"""``delta-pin identify``: masses and motor friction from a measured motion and its torques, or an excitation."""
+"""``delta-pin identify``: masses, rotor inertias and motor friction from a measured motion and its torques, or an
+excitation."""
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,18 +47,26 @@ nominal model's torques with its friction, so that it is itself an identificatio
 
 def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
-        "identify", help="identify masses and motor friction from measured torques",
-        description="Dynamic identification: fits the arm, forearm-rod and platform masses (m1, m2, mp) of "
-                    "--mass-model and each motor's viscous and Coulomb friction to the motor torques of DATA.csv "
-                    "by weighted least squares with physical bounds, and writes them as a parameter file that "
-                    "every command accepts. DATA columns: t, x, y, z, vx, vy, vz, ax, ay, az, tau1, tau2, tau3 "
+        "identify", help="identify masses, rotor inertias and motor friction from measured torques",
+        description="Dynamic identification: fits the arm and platform masses (m1, mp) of --mass-model, each "
+                    "motor's rotor inertia about its shaft (I_motor + dI_motor; with --no-rotor the forearm-rod "
+                    "mass m2 instead) and each motor's viscous and Coulomb friction to the motor torques of "
+                    "DATA.csv by weighted least squares with physical bounds, and writes them as a parameter file "
+                    "that every command accepts. DATA columns: t, x, y, z, vx, vy, vz, ax, ay, az, tau1, tau2, tau3 "
                     "(SI), or t, theta1..3 [rad, encoder] (with dtheta1..3 and ddtheta1..3, else differentiated), "
-                    "tau1..3. With --excite, writes an excitation trajectory instead (Fourier series in the motor "
-                    "angles, optimized for the regressor's condition number).")
+                    "tau1..3; a delta-pin control log as written, its controllers' runs pooled (or --controller). "
+                    "With --excite, writes an excitation trajectory instead (Fourier series in the motor angles, "
+                    "optimized for the regressor's condition number).")
     p.add_argument("data", nargs="?", type=Path, metavar="DATA.csv", help="the measured motion and torques")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="IDENTIFIED.toml",
                    help="the identified parameter file (.toml); with --excite the excitation (.csv)")
     p.add_argument("--no-friction", action="store_true", help="keep the robot's friction instead of identifying it")
+    p.add_argument("--no-rotor", action="store_true",
+                   help="keep the robot's rotor inertias (I_motor, dI_motor) and identify m2 instead (the rotor and "
+                        "the three masses cannot all be told apart)")
+    p.add_argument("--controller", metavar="NAME",
+                   help="of a delta-pin control --controller all log, the controller whose run to use (default: "
+                        "every run, pooled)")
     p.add_argument("--min-speed", type=float, default=0.05, metavar="RAD_S",
                    help="leave out samples where a motor turns slower [rad/s]: Coulomb friction is indeterminate "
                         "near rest (default 0.05)")
@@ -71,7 +82,10 @@ def register(subparsers: Subparsers) -> None:
     ex.add_argument("--iterations", type=int, default=300, metavar="N",
                     help="optimizer evaluations, 0–100000 (default 300)")
     ex.add_argument("--seed", type=int, default=0, metavar="S", help="the random start (default 0)")
-    ex.add_argument("--motor", type=Path, metavar="FILE.toml", help="motor parameters (default: the example motor)")
+    p.add_argument("--motor", type=Path, metavar="FILE.toml",
+                   help="the motor whose reflected rotor inertia (gear_ratio² · rotor_inertia) commands given "
+                        "--motor add: the rotor inertias written are what exceeds it (at least 0). With --excite: "
+                        "its envelope (default: the example motor)")
     ex.add_argument("--dt", type=float, default=1e-3, metavar="S", help="sample step of the CSV [s] (default 0.001)")
     add_robot_options(p)
     add_budget_options(p)
@@ -87,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
     check_range("--min-speed", args.min_speed, 0.0, 1e3, unit="rad/s", low_open=False)
     data_path = input_file(args.data, "DATA")
     assert data_path is not None
+    motor_path = input_file(args.motor, "--motor")
     outputs = Outputs()
     toml = outputs.add(args.output, "-o/--output", "toml")
     assert toml is not None
@@ -96,52 +111,86 @@ def run(args: argparse.Namespace) -> int:
         rows = sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 20), b""))
     budget.check(f"DATA {data_path} ({rows} lines)", samples=rows,
                  memory_bytes=rows * BYTES_PER_SAMPLE + CHUNK_BYTES, advice="fewer samples in DATA")
+    from ..cycle.motor import MotorParams
     from ..errors import InvalidParametersError
     from ..identify import identify, load_data, min_samples, moving_mask
 
-    friction = not args.no_friction
+    motor = MotorParams.from_toml(motor_path) if motor_path is not None else None
+    robot = params if motor is None else motor.apply_to(params)  # the robot the data see: the motor's rotor too
+    friction, rotor = not args.no_friction, not args.no_rotor
     try:
-        data = load_data(data_path, params, min_samples=min_samples(friction))
+        data = load_data(data_path, robot, min_samples=min_samples(friction, rotor), controller=args.controller)
     except UnicodeDecodeError:
         raise InvalidParametersError(f"DATA {data_path} is not a UTF-8 text (CSV) file", "data", str(data_path)) \
             from None
     with staged_dir(report) as scratch, outputs:
-        result = identify(params, data.joints, data.tau, args.mass_model, friction=friction,
-                          min_speed=args.min_speed)
+        result = identify(robot, data.joints, data.tau, args.mass_model, friction=friction, rotor=rotor,
+                          rotor_min=0.0 if motor is None else motor.reflected_inertia, min_speed=args.min_speed)
+        written = _written(result.params, params, motor, rotor)
         summary = {**result.summary(), "layout": data.layout, "differentiated": data.differentiated or None,
+                   "runs": list(data.runs) or None,
+                   "motor_reflected_inertia_kgm2": None if motor is None else motor.reflected_inertia,
+                   "written_motor_inertias_kgm2": written.motor_inertias.tolist(),
                    "output": str(toml.path), "report": None if report is None else str(report)}
-        text = _file_text(result, data_path, data.layout, data.differentiated)
+        text = _file_text(result, written, data_path, data, motor)
         outputs.write(toml, lambda path: path.write_text(text, encoding="utf-8"))
         if scratch is not None and report is not None:
             from ..viz.identify_plots import write_report
 
             write_report(result, data.t, data.joints, data.tau, moving_mask(data.joints, args.min_speed),
-                         json_text(summary, indent=2), scratch, given=params)
+                         json_text(summary, indent=2), scratch, given=robot)
             move_into(scratch, report)  # last: everything else is written
+    if rotor and all(b for n, b in zip(result.names, result.at_bound, strict=True) if n.startswith("rotor")):
+        print(f"delta-pin identify: note: every rotor inertia is at its bound "
+              f"{fixed(0.0 if motor is None else motor.reflected_inertia, '.4g')} kg·m²: the data show no rotor "
+              f"beyond it, or the {args.mass_model} layout's arm is heavier about its shaft than the robot's (then "
+              "the residual is large, and --no-rotor, which keeps the rotor and identifies m2, fits better)",
+              file=sys.stderr)
     if args.json:
         print(json_text(summary, indent=2))
         return 0
     values = ", ".join(f"{n} = {fixed(float(v), '.4g')} ± {fixed(float(s), '.2g')}"
                        for n, v, s in zip(result.names, result.values, result.se, strict=True))
-    print(f"{result.samples} samples ({data.layout} layout), mass model {result.mass_model}: {values}; "
+    runs = f"; runs {', '.join(data.runs)} pooled" if len(data.runs) > 1 else ""
+    print(f"{result.samples} samples ({data.layout} layout{runs}), mass model {result.mass_model}: {values}; "
           f"condition number {fixed(result.condition_number, '.3g')}; residual RMS "
           f"{' / '.join(fixed(float(v), '.3g') for v in result.rms)} N·m; wrote {toml.path}"
           + ("" if report is None else f" and the report in {report}"))
     return 0
 
 
-def _file_text(result: object, data: Path, layout: str, differentiated: str) -> str:
-    from ..identify import FIXED_BY_CHOICE, Identification
+def _written(identified: Any, given: Any, motor: Any, rotor: bool) -> Any:
+    """The robot the file holds: the identified one, less the motor file's reflected inertia (which commands given
+    that --motor add back); without the rotor identified, the given robot's own rotor inertias."""
+    from ..identify import ROTORS
+    from ..identify.family import field_overrides
+
+    if motor is None:
+        return identified
+    if not rotor:
+        return identified.replace(I_motor=given.I_motor, dI_motor=given.dI_motor)
+    beyond = np.maximum(identified.motor_inertias - motor.reflected_inertia, 0.0)  # ≥ 0: the fit's bound
+    return identified.replace(**field_overrides(ROTORS, beyond))
+
+
+def _file_text(result: Any, written: Any, data_path: Path, data: Any, motor: Any) -> str:
+    from ..identify import Identification
 
     assert isinstance(result, Identification)
-    header = [f"# identified by delta-pin identify from {data.name} ({result.samples} samples, {layout} layout"
-              f"{', ' + differentiated + ' differentiated' if differentiated else ''}) for --mass-model "
-              f"{result.mass_model}",
-              f"# identified: {', '.join(result.names)}; fixed by choice: {', '.join(FIXED_BY_CHOICE)}"
-              + ("" if result.friction else ", viscous_friction, coulomb_friction"),
+    runs = f", runs {', '.join(data.runs)} pooled" if len(data.runs) > 1 else \
+        (f", run {data.runs[0]}" if data.runs else "")
+    header = [f"# identified by delta-pin identify from {data_path.name} ({result.samples} samples, {data.layout} "
+              f"layout{', ' + data.differentiated + ' differentiated' if data.differentiated else ''}{runs}) for "
+              f"--mass-model {result.mass_model}",
+              f"# identified: {', '.join(result.names)}; fixed by choice: {', '.join(result.fixed)}",
               f"# condition number {result.condition_number:.4g}; residual RMS per motor "
               f"{', '.join(f'{v:.4g}' for v in result.rms)} N·m"]
-    return "\n".join(header) + "\n" + result.params.to_toml()
+    if result.rotor:
+        header.append("# the rotor inertias (I_motor + dI_motor) are each motor's whole inertia about its shaft "
+                      "beyond the arm's layout" + ("" if motor is None else
+                                                   f", less the --motor file's reflected {motor.reflected_inertia:.6g}"
+                                                   " kg·m² (commands given that --motor add it back)"))
+    return "\n".join(header) + "\n" + written.to_toml()
 
 
 def _excite(args: argparse.Namespace, budget: Budget) -> int:
@@ -149,6 +198,8 @@ def _excite(args: argparse.Namespace, budget: Budget) -> int:
         raise UsageError("--excite writes an excitation trajectory; it takes no DATA.csv")
     if args.report is not None:
         raise UsageError("--report belongs to an identification, not to --excite")
+    if args.controller is not None:
+        raise UsageError("--controller picks a run of DATA; --excite takes no DATA")
     check_range("--period", args.period, 1e-3, 1e3, unit="s", low_open=False)
     check_count("--harmonics", args.harmonics, 2, 10)
     check_count("--cycles", args.cycles, 1, 1000)
@@ -173,7 +224,7 @@ def _excite(args: argparse.Namespace, budget: Budget) -> int:
     with progress_bar("excitation", args.iterations, "evaluation") as update:
         result = optimize_excitation(params, args.mass_model, motor=motor, period=args.period,
                                      harmonics=args.harmonics, cycles=args.cycles, iterations=args.iterations,
-                                     seed=args.seed, progress=progress_callback(update))
+                                     seed=args.seed, rotor=not args.no_rotor, progress=progress_callback(update))
     exc = result.excitation
     t = uniform_times(duration, args.dt)
     theta, theta_dot, theta_ddot = exc.motor_states(t)

@@ -102,8 +102,8 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
 
     What changes the torques besides the motion: in ``params``, the masses ``m1`` (arm), ``m2`` (one
     forearm rod), ``mp`` (platform) and the **payload** at the platform centre, ``m_elbow`` (each
-    elbow), ``I_motor`` (rotor inertia about each shaft), ``r_mass`` (the lumped model's forearm split)
-    and ``g``, with the geometry (``L1``, ``L2``, ``RA``, ``RB``, ``motor_azimuths``); the
+    elbow), ``I_motor`` + ``dI_motor`` (each motor's rotor inertia about its shaft), ``r_mass`` (the
+    lumped model's forearm split) and ``g``, with the geometry (``L1``, ``L2``, ``RA``, ``RB``, ``motor_azimuths``); the
     ``mass_model`` (how those masses are laid out, :data:`~delta_pin.description.MASS_MODELS`); and an
     external platform force ``f_ext``. To carry a payload, pass ``params.replace(payload=kg)``. Every
     method adds the motor friction b·θ̇ + c·sign θ̇ (``viscous_friction``, ``coulomb_friction``), Methods

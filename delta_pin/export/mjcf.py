@@ -15,9 +15,9 @@ Structure (joint and site names are the URDF's, so code can address both models 
 
 MuJoCo applies several joints of one body in order, each about an axis of the frame the previous
 ones have turned, so a body with two hinges is exactly the URDF's chain through a massless link.
-The rotor inertia ``I_motor`` is the motor joint's ``armature``: the arm turns about a fixed axis, so
-adding I_motor to its inertia about the shaft (what the URDF does) and to the joint's diagonal of
-the mass matrix (what armature does) are the same thing.
+The rotor inertia of motor i, ``I_motor + dI_motor[i]``, is its motor joint's ``armature``: the arm turns
+about a fixed axis, so adding it to the arm's inertia about the shaft (what the URDF does) and to the
+joint's diagonal of the mass matrix (what armature does) are the same thing.
 
 **Masses.** MuJoCo rejects a moving body whose mass or any principal moment of inertia is below
 ``mjMINVAL`` (1e-15); the URDF's ``lumped`` and ``adams`` forearms are massless, and several URDF
@@ -308,7 +308,7 @@ def _leg_bodies(p: DeltaParams, bodies: MassPlacement, i: int, phi: float, times
     return [
         f'    <body name="leg{i}_arm" pos="{_vec((leg.RA * math.cos(phi), leg.RA * math.sin(phi), 0.0))}" '
         f'quat="{_vec(quat)}">',
-        f'      <joint name="leg{i}_motor" type="hinge" axis="0 1 0" armature="{_num(p.I_motor)}" '
+        f'      <joint name="leg{i}_motor" type="hinge" axis="0 1 0" armature="{_num(float(p.motor_inertias[i - 1]))}" '
         f'range="{_num(p.theta1_min)} {_num(p.theta1_max)}" limited="false"{_motor_friction(p, i, timestep)}/>',
         "      " + _inertial(bodies.arm, f"leg{i}_arm", "arm"),
         f'      <geom name="leg{i}_arm" type="capsule" size="0.02" fromto="0 0 0 {_num(leg.L1)} 0 0" '

@@ -17,10 +17,16 @@ Every name is also accepted with its unit suffix (``t_s``, ``x_m``, ``vx_m_s``, 
 ``theta1_rad``, ``dtheta1_rad_s``, ``ddtheta1_rad_s2``, ``tau1_Nm``) and the motor angles as
 ``motor1_rad`` etc. (the names ``torques`` and ``cycle`` write). When both layouts are present the
 platform one is used.
+
+A ``delta-pin control --controller all`` log has one run per controller, each run's columns prefixed with
+its name (``pd_x_m``, ``computed-torque_tau1_Nm``; ``t_s`` shared): every complete run is read and the runs
+pooled, or one chosen by name (:func:`load_data`'s ``controller``).
 """
 
 from __future__ import annotations
 
+import csv
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -52,7 +58,8 @@ class TorqueData:
 
     Attributes:
         t: (N,) [s]; joints: the joint motion; tau: (N, 3) [N·m]; layout: ``"platform"`` or ``"motors"``;
-        differentiated: what was differentiated (``""``, ``"rates and accelerations"`` or ``"accelerations"``).
+        differentiated: what was differentiated (``""``, ``"rates and accelerations"`` or ``"accelerations"``);
+        runs: the controllers whose runs were pooled (a control log's), or ``()`` for a file of one run.
     """
 
     t: np.ndarray
@@ -60,6 +67,7 @@ class TorqueData:
     tau: np.ndarray
     layout: str
     differentiated: str = ""
+    runs: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return int(self.t.size)
@@ -78,37 +86,118 @@ def _stack(found: list[np.ndarray | None]) -> np.ndarray:
     return np.stack([c for c in found if c is not None], axis=-1)
 
 
-def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, label: str = "DATA") -> TorqueData:
+def _header(path: Path, label: str) -> list[str]:
+    """The first non-empty row of a CSV file, its cells stripped ([] for an empty file: the reader says so)."""
+    try:
+        with path.open(encoding="utf-8", newline="") as file:
+            for row in csv.reader(file):
+                if any(cell.strip() for cell in row):
+                    return [cell.strip() for cell in row]
+    except UnicodeDecodeError as exc:
+        raise InvalidParametersError(f"{label} {path}: not a UTF-8 text file ({exc.reason})", "path", str(path)) \
+            from None
+    except (OSError, csv.Error):
+        pass  # read_table names the problem
+    return []
+
+
+def runs_of(header: list[str]) -> list[str]:
+    """The column prefixes of a header whose ``tau1`` column they prefix, in file order: ``""`` for a file of one
+    run, the controllers' ``"<name>_"`` for a ``delta-pin control --controller all`` log."""
+    out: dict[str, None] = {}
+    for name in header:
+        for spelling in _spellings("tau1"):
+            if name.endswith(spelling):
+                out[name[:-len(spelling)]] = None
+    return list(out)
+
+
+def _layout(columns: dict[str, np.ndarray], prefix: str) -> tuple[str, list[np.ndarray | None]] | None:
+    """The layout of the run with this column prefix and its columns (t also unprefixed), or None if incomplete."""
+    def column(name: str) -> np.ndarray | None:
+        for p in (prefix, "") if name == "t" else (prefix,):  # the time is shared by a log's runs
+            for s in _spellings(name):
+                if p + s in columns:
+                    return columns[p + s]
+        return None
+
+    def find(names: tuple[str, ...]) -> list[np.ndarray | None]:
+        return [column(n) for n in names]
+
+    for layout, names in (("platform", PLATFORM_COLUMNS), ("motors", MOTOR_COLUMNS)):
+        found = find(names)
+        if all(c is not None for c in found):
+            return layout, found + find(RATE_COLUMNS) + find(ACCEL_COLUMNS)
+    return None
+
+
+def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, label: str = "DATA",
+              controller: str | None = None) -> TorqueData:
     """Read an identification file (see the module docstring) for the robot ``params``.
 
+    A ``delta-pin control --controller all`` log holds one run per controller, its columns prefixed
+    ``<controller>_`` (the time ``t_s`` shared): ``controller`` picks one, else every complete run is read and
+    they are pooled (one plant, several motions), each run's times shifted to follow the previous run's end, so
+    that ``t`` increases. A file whose unprefixed columns form a layout is one run (prefixed columns ignored).
+
     Raises:
-        InvalidParametersError: missing columns (naming them and both layouts), non-finite values, times not
-            strictly increasing, fewer than ``min_samples`` rows (naming how many are needed).
+        InvalidParametersError: missing columns (naming them and both layouts), an unknown ``controller`` (naming
+            the file's), non-finite values, times not strictly increasing, fewer than ``min_samples`` rows.
         UnreachableError, SingularConfigurationError: a sample the kinematics cannot place.
     """
     path = Path(path)
-    # only the columns of the two layouts are read (and must be finite numbers): other columns are ignored
-    known = dict.fromkeys(s for name in (*PLATFORM_COLUMNS, *MOTOR_COLUMNS, *RATE_COLUMNS, *ACCEL_COLUMNS)
+    prefixes = runs_of(_header(path, label))
+    # only the columns of the layouts are read (and must be finite numbers): other columns are ignored
+    known = dict.fromkeys(p + s for p in dict.fromkeys(["", *prefixes])
+                          for name in (*PLATFORM_COLUMNS, *MOTOR_COLUMNS, *RATE_COLUMNS, *ACCEL_COLUMNS)
                           for s in _spellings(name))
     columns = read_table(path, (), tuple(known), what=label)
-    plat = _find(columns, PLATFORM_COLUMNS)
-    mot = _find(columns, MOTOR_COLUMNS)
-    if all(k is not None for k in plat):
-        layout, found = "platform", plat
-    elif all(k is not None for k in mot):
-        layout, found = "motors", mot
+    complete = {p: found for p in prefixes if (found := _layout(columns, p)) is not None}
+    named = [p[:-1] for p in complete if p]
+    if controller is not None:
+        if controller + "_" not in complete:
+            raise InvalidParametersError(
+                f"{label} {path} has no complete columns of controller {controller!r} (" +
+                (f"its controllers: {', '.join(named)})" if named else "it is not a log of several controllers)"),
+                "controller", controller)
+        chosen = [controller + "_"]
     else:
-        missing_p = [n for n, k in zip(PLATFORM_COLUMNS, plat, strict=True) if k is None]
-        missing_m = [n for n, k in zip(MOTOR_COLUMNS, mot, strict=True) if k is None]
+        chosen = [""] if "" in complete else list(complete)
+    if not chosen:
+        plat = [n for n in PLATFORM_COLUMNS if not any(s in columns for s in _spellings(n))]
+        mot = [n for n in MOTOR_COLUMNS if not any(s in columns for s in _spellings(n))]
         raise InvalidParametersError(
-            f"{label} {path} lacks columns: the platform layout needs {', '.join(missing_p)}, the motor layout "
-            f"{', '.join(missing_m)} (columns of either found: {', '.join(columns) or 'none'})", "data",
-            list(columns))
-    cols = _stack(found)
-    n = len(cols)
+            f"{label} {path} lacks columns: the platform layout needs {', '.join(plat)}, the motor layout "
+            f"{', '.join(mot)} (columns of either found: {', '.join(columns) or 'none'})", "data", list(columns))
+    layouts = {complete[p][0] for p in chosen}
+    if len(layouts) > 1:
+        raise InvalidParametersError(f"{label} {path}: its runs have different layouts (platform and motors); choose "
+                                     "one with --controller", "data", named)
+    n = sum(len(found[0]) for p in chosen if (found := complete[p][1])[0] is not None)
     if n < min_samples:
         raise InvalidParametersError(f"{label} {path} has {n} samples; the identification needs at least "
                                      f"{min_samples} (one per identified parameter)", "samples", n)
+    runs = [dataclasses.replace(_run(path, label, params, *complete[p]), runs=(p[:-1],) if p else ())
+            for p in chosen]
+    if len(runs) == 1:
+        return runs[0]
+    times = [runs[0].t]
+    for run in runs[1:]:  # each run after the previous one's end, by its own first step
+        step = run.t[1] - run.t[0] if len(run) > 1 else 1.0
+        times.append(run.t - run.t[0] + times[-1][-1] + step)
+    joints = JointMotion(**{f.name: np.concatenate([getattr(r.joints, f.name) for r in runs])
+                            for f in dataclasses.fields(JointMotion)})
+    return TorqueData(t=np.concatenate(times), joints=joints, tau=np.concatenate([r.tau for r in runs]),
+                      layout=runs[0].layout, differentiated=runs[0].differentiated,
+                      runs=tuple(p[:-1] for p in chosen))
+
+
+def _run(path: Path, label: str, params: DeltaParams, layout: str, found: list[np.ndarray | None]) -> TorqueData:
+    """One run's data: its layout's columns (then the rates' and accelerations', each found or None)."""
+    main = found[:len(PLATFORM_COLUMNS if layout == "platform" else MOTOR_COLUMNS)]
+    rates, accels = found[len(main):len(main) + 3], found[len(main) + 3:]
+    cols = _stack(main)
+    n = len(cols)
     t = cols[:, 0]
     if n > 1 and not np.all(np.diff(t) > 0.0):
         k = int(np.argmax(~(np.diff(t) > 0.0)))
@@ -119,8 +208,6 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
         jm = joint_motion(params, cols[:, 1:4], cols[:, 4:7], cols[:, 7:10], times=t)
         return TorqueData(t=t, joints=jm, tau=tau, layout=layout)
     theta = np.asarray(params.arm_angles(cols[:, 1:4]))
-    rates = _find(columns, RATE_COLUMNS)
-    accels = _find(columns, ACCEL_COLUMNS)
     differentiated = ""
     if all(k is not None for k in rates):
         theta_dot = _stack(rates)

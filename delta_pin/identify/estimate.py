@@ -1,27 +1,21 @@
-"""Dynamic identification: masses and friction of a delta from measured motions and motor torques.
+"""Dynamic identification: masses, rotor inertias and friction of a delta from measured motions and motor torques.
 
-**What is identified.** The torques are linear in the standard parameters (:mod:`.regressor`); a
-parameter file, though, describes the masses through a mass model (``lumped``, ``distributed``,
-``adams``: :mod:`delta_pin.description`), so the identified model is that mass model's family with
-the fields :data:`FREE` (``m1`` the arm, ``m2`` one forearm rod, ``mp`` the platform) free and every
-other field **fixed by choice** at the given robot's value: the geometry, ``g``, ``payload``,
-``m_elbow``, ``I_motor`` and ``r_mass``. For every mass model the standard parameters are affine in
-the free fields, π(ξ) = π₀ + D·ξ (D from the Pinocchio models of unit masses), so
-``τ = Y_c·D·ξ + Y_c·π₀ + Y_f·φ``: linear least squares in ξ and the friction φ. Three free masses
-are exactly what the lumped and ADAMS layouts' torques can tell apart — each has three inertial
-base parameters (the platform-side mass, each arm's inertia about its shaft and its first moment
-along the arm, the same for the three legs), and the map from (m1, m2, mp) to them is invertible
-(for ``r_mass`` > 0) — so the written file reproduces the identified parameters exactly: its
-regressor times its standard parameters is Y·θ̂ (tested). Other splits are equally exact (say a
-lighter forearm and a heavier platform); the one written keeps the fixed fields.
+**What is identified.** The torques are linear in the standard parameters (:mod:`.regressor`); the
+identified model is a mass model's family π(ξ) = π₀ + D·ξ with the free fields ξ of :mod:`.family`
+(by default ``m1``, ``mp`` and each motor's rotor inertia; with ``rotor=False`` ``m1``, ``m2``, ``mp``), so
+``τ = Y_c·D·ξ + Y_c·π₀ + Y_f·φ``: linear least squares in ξ and the friction φ. Either set of free fields
+maps one to one onto the base parameters it moves, so the written file reproduces the identified
+parameters exactly: its regressor times its standard parameters is Y·θ̂ (tested). Other splits are
+equally exact (say a lighter forearm and a heavier platform); the one written keeps the fixed fields.
 
 **Estimation.** Weighted least squares in two steps (Gautier's): an ordinary fit gives each motor's
 residual RMS σ_i, then the rows of motor i are weighted by 1/σ_i and refitted. Physical consistency
-enters as bounds (SciPy's ``lsq_linear``, bounded-variable least squares): masses ≥ 0 and friction
-≥ 0; a bound that is active is reported. The columns are scaled to unit norm first; the condition
-number reported is that of the weighted, scaled regressor, and the standard errors are
-``sqrt(diag(σ_w²·(AᵀA)⁻¹))`` of the weighted problem (unconstrained; at an active bound they
-overstate what the bound leaves).
+enters as bounds (SciPy's ``lsq_linear``, bounded-variable least squares): masses ≥ 0, rotor inertias ≥
+``rotor_min`` (0, or a motor file's reflected inertia) and friction ≥ 0; a bound that is active is
+reported. The columns are scaled to unit norm first; the condition number reported is that of the
+weighted, scaled regressor, and the standard errors are ``sqrt(diag(σ_w²·(AᵀA)⁻¹))`` of the weighted
+problem (unconstrained; at an active bound they overstate what the bound leaves; they take the residual
+for white noise, so a systematic model error, correlated over many samples, is understated by them).
 
 **Base parameters.** :func:`delta_base_parameters` finds the full set of the delta's base parameters
 (all 100 standard parameters, per leg, :mod:`.base`) on generic states; the identified model's values of
@@ -46,21 +40,8 @@ from ..limits import effective_mask
 from ..motion import take
 from ..params import DeltaParams
 from .base import RANK_TOL, BaseParameters, base_parameters, column_rank
-from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor, standard_parameters
-
-FREE = ("m1", "m2", "mp")
-"""The mass fields identified; every other field of the robot is fixed by choice."""
-
-FIXED_BY_CHOICE = ("L1", "L2", "RA", "RB", "motor_azimuths", "dL1", "dL2", "dRA", "dRB", "encoder_offsets", "g",
-                   "payload", "m_elbow", "I_motor", "r_mass")
-"""The fields kept at the given robot's values (the geometry, gravity and the layout's other masses)."""
-
-UNITS = {"m1": "kg", "m2": "kg", "mp": "kg", **{f"viscous{i}": "N·m·s/rad" for i in (1, 2, 3)},
-         **{f"coulomb{i}": "N·m" for i in (1, 2, 3)}}
-
-MEANING = {"m1": "mass of one arm", "m2": "mass of one forearm rod", "mp": "mass of the platform",
-           **{f"viscous{i}": f"viscous friction of motor {i}" for i in (1, 2, 3)},
-           **{f"coulomb{i}": f"Coulomb friction of motor {i}" for i in (1, 2, 3)}}
+from .family import MEANING, UNITS, MassFamily, field_overrides, fixed_fields, free_fields, mass_family
+from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor
 
 CHUNK = 2000
 """Samples whose full regressor is held at a time (about 30 MB)."""
@@ -74,35 +55,6 @@ def friction_values(params: DeltaParams) -> np.ndarray:
     """φ = (viscous 1–3 [N·m·s/rad], Coulomb 1–3 [N·m]) of a robot, (6,)."""
     return np.concatenate([np.asarray(params.viscous_friction, dtype=float),
                            np.asarray(params.coulomb_friction, dtype=float)])
-
-
-@dataclass(frozen=True)
-class MassFamily:
-    """The standard parameters of a mass model with the :data:`FREE` masses ξ: π(ξ) = pi0 + D·ξ.
-
-    Attributes:
-        params: the robot (its fixed fields); mass_model: the layout.
-        pi0: (100,) the standard parameters with ξ = 0; D: (100, 3) their change per kg of each free mass.
-    """
-
-    params: DeltaParams
-    mass_model: str
-    pi0: np.ndarray
-    D: np.ndarray
-
-    def standard(self, xi: np.ndarray) -> np.ndarray:
-        """π(ξ) (100,) for free masses ξ (3,) [kg]."""
-        return self.pi0 + self.D @ np.asarray(xi, dtype=float)
-
-
-def mass_family(params: DeltaParams, mass_model: str = "lumped") -> MassFamily:
-    """The affine family π(ξ) of ``mass_model`` around ``params`` (exact: each mass model's inertias are
-    linear in the masses, and Pinocchio merges fixed links by adding them)."""
-    check_mass_model(mass_model)
-    zero = params.replace(**dict.fromkeys(FREE, 0.0))
-    pi0 = standard_parameters(delta_model(zero, mass_model))
-    cols = [standard_parameters(delta_model(zero.replace(**{name: 1.0}), mass_model)) - pi0 for name in FREE]
-    return MassFamily(params=params, mass_model=mass_model, pi0=pi0, D=np.column_stack(cols))
 
 
 @lru_cache(maxsize=8)
@@ -128,13 +80,14 @@ def delta_base_parameters(params: DeltaParams) -> BaseParameters:
 
 def identification_regressor(family: MassFamily, joints: JointMotion, friction: bool = True
                              ) -> tuple[np.ndarray, np.ndarray]:
-    """Φ (N, 3, k) and the fixed part τ₀ (N, 3) [N·m] with τ = Φ·θ + τ₀, θ = (ξ, φ) (k = 9) or ξ (k = 3).
+    """Φ (N, 3, k) and the fixed part τ₀ (N, 3) [N·m] with τ = Φ·θ + τ₀, θ = (ξ, φ) or ξ (the family's free
+    fields ξ, then the six friction coefficients φ).
 
     Without ``friction`` the robot's own friction is part of τ₀.
     """
     model = delta_model(family.params, "lumped")  # the regressor depends on the geometry only
     n = len(joints)
-    phi = np.empty((n, 3, len(FREE)))
+    phi = np.empty((n, 3, len(family.names)))
     offset = np.empty((n, 3))
     for start in range(0, n, CHUNK):  # Y_c is (N, 3, 100) and its open-chain part (N, 12, 100): in chunks
         idx = np.arange(start, min(start + CHUNK, n))
@@ -151,7 +104,7 @@ def model_torques(params: DeltaParams, mass_model: str, joints: JointMotion) -> 
     ``Y_c·π(params) + Y_f·φ(params)`` (equal to the inverse dynamics plus the friction torques)."""
     family = mass_family(params, mass_model)
     phi, offset = identification_regressor(family, joints, False)
-    return phi @ np.array([getattr(params, name) for name in FREE]) + offset
+    return phi @ family.given + offset
 
 
 @dataclass(frozen=True)
@@ -159,15 +112,16 @@ class Identification:
     """The result of :func:`identify`.
 
     Attributes:
-        params: the identified robot (the free masses and, if identified, the friction replaced).
+        params: the identified robot (the free fields and, if identified, the friction replaced).
         mass_model: the layout identified.
-        names: the identified parameters (:data:`FREE`, then the friction names if identified).
-        values, se: their estimates and standard errors (k,) [kg; N·m·s/rad; N·m].
-        at_bound: (k,) bool, the estimates held at a physical bound (0).
+        names: the identified parameters (the family's free fields, :data:`~.family.FREE` or
+            :data:`~.family.FREE_NO_ROTOR`, then the friction names if identified).
+        values, se: their estimates and standard errors (k,) [kg; kg·m²; N·m·s/rad; N·m].
+        at_bound: (k,) bool, the estimates held at a physical bound (0, or ``rotor_min`` for a rotor).
         condition_number: of the weighted regressor with unit-norm columns.
         sigma: (3,) residual RMS per motor of the first (ordinary) fit, the weights' σ [N·m].
         rms: (3,) residual RMS per motor of the final fit [N·m]; samples: N.
-        base: the delta's base parameters; base_rows: the ones the free masses move;
+        base: the delta's base parameters; base_rows: the ones the free fields move;
         base_values: their values in the identified model (``base.values(π(ξ̂))[base_rows]``).
     """
 
@@ -188,7 +142,18 @@ class Identification:
 
     @property
     def friction(self) -> bool:
-        return len(self.names) > len(FREE)
+        """Whether the friction was identified."""
+        return len(self.names) > len(self.family.names)
+
+    @property
+    def rotor(self) -> bool:
+        """Whether the rotor inertias were identified."""
+        return "rotor1" in self.names
+
+    @property
+    def fixed(self) -> tuple[str, ...]:
+        """The fields kept at the given robot's values (:func:`~.family.fixed_fields`)."""
+        return fixed_fields(self.rotor, self.friction)
 
     def predict(self, joints: JointMotion) -> np.ndarray:
         """Motor torques [N·m] (N, 3) of the identified model for a joint motion (through the regressor)."""
@@ -197,10 +162,7 @@ class Identification:
 
     def summary(self) -> dict:
         """JSON-ready figures: parameters with units and standard errors, fixed fields, fit quality, base parameters."""
-        fixed = {name: getattr(self.params, name) for name in FIXED_BY_CHOICE}
-        if not self.friction:
-            fixed["viscous_friction"], fixed["coulomb_friction"] = (self.params.viscous_friction,
-                                                                    self.params.coulomb_friction)
+        fixed = {name: getattr(self.params, name) for name in self.fixed}
         return {
             "mass_model": self.mass_model, "samples": self.samples,
             "parameters": {n: {"value": float(v), "se": float(s), "unit": UNITS[n], "meaning": MEANING[n],
@@ -239,7 +201,7 @@ def _unseen(a: np.ndarray, names: tuple[str, ...], family: MassFamily, scale: np
     for z in null:
         involved += [names[k] for k in np.flatnonzero(np.abs(z) > 0.2 * np.abs(z).max())]
         delta = z / np.where(scale > 0, scale, 1.0)
-        moved = base.values(family.D @ delta[:len(FREE)])
+        moved = base.values(family.D @ delta[:len(family.names)])
         if np.abs(moved).max() > 0:
             kinds += [_kind(base.labels[j]) for j in np.flatnonzero(np.abs(moved) > 0.2 * np.abs(moved).max())]
     friction = [n for n in involved if n in FRICTION]
@@ -251,10 +213,11 @@ def _unseen(a: np.ndarray, names: tuple[str, ...], family: MassFamily, scale: np
     return text
 
 
-def min_samples(friction: bool = True) -> int:
-    """Samples an identification needs at least: one per identified parameter (3 masses, 6 friction), so that
-    the 3 rows per sample leave twice as many residuals as parameters for the standard errors."""
-    return len(FREE) + (len(FRICTION) if friction else 0)
+def min_samples(friction: bool = True, rotor: bool = True) -> int:
+    """Samples an identification needs at least: one per identified parameter (5 inertial with the rotors or 3
+    masses without, 6 friction), so that the 3 rows per sample leave twice as many residuals as parameters for
+    the standard errors."""
+    return len(free_fields(rotor)) + (len(FRICTION) if friction else 0)
 
 
 MIN_SPEED = 0.05
@@ -271,15 +234,20 @@ def moving_mask(joints: JointMotion, min_speed: float = MIN_SPEED) -> np.ndarray
 
 
 def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_model: str = "lumped", *,
-             friction: bool = True, min_speed: float = MIN_SPEED) -> Identification:
-    """Identify the free masses (and friction) of ``mass_model`` from a joint motion and measured torques.
+             friction: bool = True, rotor: bool = True, rotor_min: float = 0.0,
+             min_speed: float = MIN_SPEED) -> Identification:
+    """Identify the free fields (:mod:`.family`) and the friction of ``mass_model`` from a joint motion and torques.
 
     Args:
-        params: the nominal robot (geometry, g and the fixed masses are taken from it).
+        params: the nominal robot (geometry, g and the fixed fields are taken from it).
         joints: N samples of the robot's motion (closure-consistent, e.g. from
             :func:`~delta_pin.kinematics.joint_motion` or :func:`~delta_pin.identify.states.motion_from_motors`).
         tau: (N, 3) measured motor torques [N·m].
         friction: identify the six friction coefficients (else the robot's own are kept).
+        rotor: identify each motor's rotor inertia with ``m1`` and ``mp`` (``m2`` fixed); else ``m1``, ``m2``, ``mp``
+            with the robot's rotor inertias.
+        rotor_min: the rotor inertias' lower bound [kg·m²] (a motor file's reflected inertia, when the file
+            written is to hold only what exceeds it).
         min_speed: samples where some motor turns slower [rad/s] are left out (see :data:`MIN_SPEED`).
 
     Raises:
@@ -292,10 +260,15 @@ def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_mod
     if not (math.isfinite(min_speed) and min_speed >= 0.0):
         raise InvalidParametersError(f"min_speed must be a finite speed ≥ 0 rad/s, got {min_speed}", "min_speed",
                                      min_speed)
-    need = min_samples(friction)
+    rotor_min = as_real(rotor_min, "rotor_min", "kg·m²")
+    if not (math.isfinite(rotor_min) and rotor_min >= 0.0):
+        raise InvalidParametersError(f"rotor_min must be a finite inertia ≥ 0 kg·m², got {rotor_min}", "rotor_min",
+                                     rotor_min)
+    free = free_fields(rotor)
+    need = min_samples(friction, rotor)
     if len(joints) < need:
         raise InvalidParametersError(
-            f"identification needs at least {need} samples (one per identified parameter: {', '.join(FREE)}"
+            f"identification needs at least {need} samples (one per identified parameter: {', '.join(free)}"
             f"{' and 6 friction coefficients' if friction else ''}), got {len(joints)}", "samples", len(joints))
     moving = moving_mask(joints, min_speed)
     if np.count_nonzero(moving) < need:
@@ -305,9 +278,9 @@ def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_mod
             f"at least {need}: a motion that stands still cannot show the arms' inertia or any friction; record "
             "one that moves every motor (delta-pin identify --excite writes one)", "samples", len(joints))
     joints, tau = take(joints, np.flatnonzero(moving)), tau[moving]
-    family = mass_family(params, mass_model)
+    family = mass_family(params, mass_model, rotor)
     phi, offset = identification_regressor(family, joints, friction)
-    names = FREE + (FRICTION if friction else ())
+    names = free + (FRICTION if friction else ())
     k = len(names)
     a = phi.reshape(-1, k)
     y = (tau - offset).reshape(-1)
@@ -319,7 +292,7 @@ def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_mod
             f"the data ({len(joints)} samples) cannot identify every parameter, the regressor has rank {rank} of {k}: "
             f"it cannot see {_unseen(a / live, names, family, scale)}; record a motion that accelerates and moves "
             "every motor both ways (delta-pin identify --excite writes one)", "data", len(joints))
-    lower = np.zeros(k)
+    lower = np.array([rotor_min if n.startswith("rotor") else 0.0 for n in names])
 
     def solve(rows: np.ndarray, target: np.ndarray) -> np.ndarray:
         sol = scipy.optimize.lsq_linear(rows / live, target, bounds=(lower * live, np.full(k, np.inf)),
@@ -340,14 +313,14 @@ def identify(params: DeltaParams, joints: JointMotion, tau: np.ndarray, mass_mod
     cond = float(np.linalg.cond(scaled))
     cov = np.linalg.pinv(aw.T @ aw) * s2
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    at_bound = values <= 1e-12 * live.max() / live
-    values = np.where(at_bound, 0.0, values)
+    at_bound = values <= lower + 1e-12 * live.max() / live
+    values = np.where(at_bound, lower, values)
     rms = np.sqrt(np.mean(((y - a @ values).reshape(-1, 3)) ** 2, axis=0))
-    xi = values[:len(FREE)]
-    update: dict[str, object] = {name: float(v) for name, v in zip(FREE, xi, strict=True)}
+    xi = values[:len(free)]
+    update = field_overrides(free, xi)
     if friction:
-        update["viscous_friction"] = tuple(float(v) for v in values[3:6])
-        update["coulomb_friction"] = tuple(float(v) for v in values[6:9])
+        update["viscous_friction"] = tuple(float(v) for v in values[len(free):len(free) + 3])
+        update["coulomb_friction"] = tuple(float(v) for v in values[len(free) + 3:])
     identified = params.replace(**update)
     base = delta_base_parameters(params)
     moved = np.abs(base.combination @ family.D).max(axis=1)

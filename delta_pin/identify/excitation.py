@@ -37,7 +37,8 @@ from ..kinematics import JointMotion, inverse_kinematics
 from ..limits import effective_mask
 from ..motion import Segment, check_side
 from ..params import DeltaParams
-from .estimate import identification_regressor, mass_family, model_torques
+from .estimate import identification_regressor, model_torques
+from .family import mass_family
 from .states import motion_from_motors
 
 
@@ -140,7 +141,7 @@ def _violation(params: DeltaParams, joints: JointMotion | None, tau: np.ndarray 
 def optimize_excitation(params: DeltaParams, mass_model: str = "lumped", *, motor: MotorParams | None = None,
                         period: float = 2.0, harmonics: int = 4, cycles: int = 1, samples: int = 100,
                         iterations: int = 300, seed: int = 0, center: ArrayLike | None = None,
-                        speed_fraction: float = 0.5, torque_fraction: float = 0.8,
+                        speed_fraction: float = 0.5, torque_fraction: float = 0.8, rotor: bool = True,
                         progress: Callable[[int, int], None] | None = None) -> ExcitationResult:
     """The excitation of smallest regressor condition number found (see the module docstring).
 
@@ -150,6 +151,7 @@ def optimize_excitation(params: DeltaParams, mass_model: str = "lumped", *, moto
             condition number and the constraints; iterations: Nelder–Mead's budget; seed: the random start.
         center: the platform position [m] the motion starts and ends at (default the workspace box's centre).
         speed_fraction, torque_fraction: of the motor's highest arm speed and of its envelope.
+        rotor: the regressor of an identification with the rotor inertias (:func:`~.family.free_fields`).
         progress: called with (evaluations done, iterations).
 
     Raises:
@@ -168,7 +170,7 @@ def optimize_excitation(params: DeltaParams, mass_model: str = "lumped", *, moto
         center = [(params.x_min + params.x_max) / 2, (params.y_min + params.y_max) / 2,
                   (params.z_min + params.z_max) / 2]
     theta0 = np.asarray(inverse_kinematics(params, center), dtype=float)
-    family = mass_family(params, mass_model)
+    family = mass_family(params, mass_model, rotor)
     t = np.linspace(0.0, period, samples, endpoint=False)
     speed_limit = speed_fraction * motor.joint_no_load_speed
     n_free = 3 * 2 * (harmonics - 1)
@@ -182,7 +184,8 @@ def optimize_excitation(params: DeltaParams, mass_model: str = "lumped", *, moto
         except DeltaPinError:
             return math.inf, 1.0, None, None
         viol = _violation(params, joints, tau, speed_limit, motor, torque_fraction)
-        phi = identification_regressor(family, joints, True)[0].reshape(-1, 9)
+        phi = identification_regressor(family, joints, True)[0]
+        phi = phi.reshape(-1, phi.shape[-1])
         norms = np.linalg.norm(phi, axis=0)
         cond = float(np.linalg.cond(phi / norms)) if np.all(norms > 0) else math.inf
         return cond, viol, joints, tau

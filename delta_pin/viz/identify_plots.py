@@ -3,7 +3,8 @@
 * ``torques.png``: each motor's measured torque against the identified model's prediction over the samples
   used by the fit (the others, where a motor turns slower than ``min_speed``, are gaps);
 * ``residuals.png``: measured − predicted per motor over time and as a histogram, with the RMS;
-* ``parameters.png``: the identified masses and friction with ±3 standard errors, beside the given robot's values;
+* ``parameters.png``: the identified masses, rotor inertias and friction with ±3 standard errors, beside the given
+  robot's values;
 * ``summary.md`` and ``summary.json``: the numbers of ``delta-pin identify --json`` (the same object).
 """
 
@@ -16,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..identify import Identification
-from ..identify.estimate import UNITS
+from ..identify.family import ROTORS, UNITS
 from ..kinematics import JointMotion
 from ..motion import take
 from ..params import DeltaParams
@@ -101,15 +102,16 @@ def plot_residuals(t: np.ndarray, measured: np.ndarray, predicted: np.ndarray, p
 
 
 def plot_parameters(result: Identification, path: str | Path, given: DeltaParams | None = None) -> None:
-    """The identified parameters with ±3 standard errors, one panel per unit (masses [kg], viscous friction
-    [N·m·s/rad], Coulomb friction [N·m]); the ``given`` robot's values (the nominal of ``--params``) beside them."""
+    """The identified parameters with ±3 standard errors, one panel per unit (masses [kg], rotor inertias [kg·m²],
+    viscous friction [N·m·s/rad], Coulomb friction [N·m]); the ``given`` robot's values (the nominal of ``--params``)
+    beside them."""
     _agg()
     import matplotlib.pyplot as plt
 
     groups = [(unit, [k for k, n in enumerate(result.names) if UNITS[n] == unit])
-              for unit in ("kg", "N·m·s/rad", "N·m")]
+              for unit in ("kg", "kg·m²", "N·m·s/rad", "N·m")]
     groups = [(unit, index) for unit, index in groups if index]
-    titles = {"kg": "masses", "N·m·s/rad": "viscous friction", "N·m": "Coulomb friction"}
+    titles = {"kg": "masses", "kg·m²": "rotor inertias", "N·m·s/rad": "viscous friction", "N·m": "Coulomb friction"}
     fig, axes = plt.subplots(1, len(groups), figsize=(4 * len(groups) + 1, 4), squeeze=False)
     for ax, (unit, index) in zip(axes[0], groups, strict=True):
         x = np.arange(len(index))
@@ -145,6 +147,8 @@ def _given_values(params: DeltaParams, names: list[str]) -> np.ndarray:
             out.append(params.viscous_friction[int(name[-1]) - 1])
         elif name.startswith("coulomb"):
             out.append(params.coulomb_friction[int(name[-1]) - 1])
+        elif name in ROTORS:
+            out.append(params.motor_inertias[ROTORS.index(name)])
         else:
             out.append(getattr(params, name))
     return np.asarray(out, dtype=float)

@@ -72,6 +72,10 @@
   <xacro:arg name="RB_1" default="$(arg RB)"/>
   <xacro:arg name="RB_2" default="$(arg RB)"/>
   <xacro:arg name="RB_3" default="$(arg RB)"/>
+  <!-- Per-motor rotor inertia: I_motor_<i> is motor i's about its shaft, defaulting to I_motor. -->
+  <xacro:arg name="I_motor_1" default="$(arg I_motor)"/>
+  <xacro:arg name="I_motor_2" default="$(arg I_motor)"/>
+  <xacro:arg name="I_motor_3" default="$(arg I_motor)"/>
 
   <xacro:property name="mass_model" value="$(arg mass_model)"/>
   <xacro:property name="L1" value="${$(arg L1)}"/>
@@ -83,7 +87,6 @@
   <xacro:property name="mp" value="${$(arg mp)}"/>
   <xacro:property name="payload" value="${$(arg payload)}"/>
   <xacro:property name="m_elbow" value="${$(arg m_elbow)}"/>
-  <xacro:property name="I_motor" value="${$(arg I_motor)}"/>
   <xacro:property name="r_mass" value="${$(arg r_mass)}"/>
   <xacro:property name="sphere_r" value="${$(arg adams_sphere_radius)}"/>
 
@@ -143,19 +146,20 @@
     </link>
   </xacro:macro>
 
-  <!-- Per mass model: what the arm, the elbow, the forearm and the platform carry (l1, l2, rb: the leg's). -->
-  <xacro:macro name="arm_inertial_lumped" params="l1">
-    <xacro:rod_mass mass="${m1}" length="${l1}" extra_iyy="${I_motor}"/>
+  <!-- Per mass model: what the arm, the elbow, the forearm and the platform carry (l1, l2, rb: the leg's;
+       i_motor: its motor's rotor inertia). -->
+  <xacro:macro name="arm_inertial_lumped" params="l1 i_motor">
+    <xacro:rod_mass mass="${m1}" length="${l1}" extra_iyy="${i_motor}"/>
   </xacro:macro>
-  <xacro:macro name="arm_inertial_distributed" params="l1">
-    <xacro:rod_mass mass="${m1}" length="${l1}" extra_iyy="${I_motor}"/>
+  <xacro:macro name="arm_inertial_distributed" params="l1 i_motor">
+    <xacro:rod_mass mass="${m1}" length="${l1}" extra_iyy="${i_motor}"/>
   </xacro:macro>
-  <xacro:macro name="arm_inertial_adams" params="l1">
+  <xacro:macro name="arm_inertial_adams" params="l1 i_motor">
     <inertial>
       <origin xyz="${l1 / 2} 0 0" rpy="0 0 0"/>
       <mass value="${m1}"/>
       <inertia ixx="${0.4 * m1 * sphere_r**2}" ixy="0" ixz="0"
-               iyy="${0.4 * m1 * sphere_r**2 + I_motor}" iyz="0" izz="${0.4 * m1 * sphere_r**2}"/>
+               iyy="${0.4 * m1 * sphere_r**2 + i_motor}" iyz="0" izz="${0.4 * m1 * sphere_r**2}"/>
     </inertial>
   </xacro:macro>
 
@@ -251,7 +255,7 @@
   <xacro:call macro="platform_masses_${mass_model}"/>
 
   <!-- ===================================================================== legs -->
-  <xacro:macro name="leg" params="i phi l1 l2 ra rb">
+  <xacro:macro name="leg" params="i phi l1 l2 ra rb i_motor">
     <joint name="leg${i}_mount" type="fixed">
       <parent link="base_link"/>
       <child link="leg${i}_mount"/>
@@ -273,7 +277,7 @@
       <limit lower="${$(arg theta1_min)}" upper="${$(arg theta1_max)}" effort="${effort}" velocity="${speed}"/>
     </joint>
     <link name="leg${i}_arm">
-      <xacro:call macro="arm_inertial_${mass_model}" l1="${l1}"/>
+      <xacro:call macro="arm_inertial_${mass_model}" l1="${l1}" i_motor="${i_motor}"/>
       <visual>
         <origin xyz="${l1 / 2} 0 0" rpy="0 ${pi / 2} 0"/>
         <geometry><cylinder radius="0.02" length="${l1}"/></geometry>
@@ -346,7 +350,10 @@
     </transmission>
   </xacro:macro>
 
-  <xacro:leg i="1" phi="${$(arg phi1)}" l1="${$(arg L1_1)}" l2="${$(arg L2_1)}" ra="${$(arg RA_1)}" rb="${$(arg RB_1)}"/>
-  <xacro:leg i="2" phi="${$(arg phi2)}" l1="${$(arg L1_2)}" l2="${$(arg L2_2)}" ra="${$(arg RA_2)}" rb="${$(arg RB_2)}"/>
-  <xacro:leg i="3" phi="${$(arg phi3)}" l1="${$(arg L1_3)}" l2="${$(arg L2_3)}" ra="${$(arg RA_3)}" rb="${$(arg RB_3)}"/>
+  <xacro:leg i="1" phi="${$(arg phi1)}" l1="${$(arg L1_1)}" l2="${$(arg L2_1)}" ra="${$(arg RA_1)}" rb="${$(arg RB_1)}"
+             i_motor="${$(arg I_motor_1)}"/>
+  <xacro:leg i="2" phi="${$(arg phi2)}" l1="${$(arg L1_2)}" l2="${$(arg L2_2)}" ra="${$(arg RA_2)}" rb="${$(arg RB_2)}"
+             i_motor="${$(arg I_motor_2)}"/>
+  <xacro:leg i="3" phi="${$(arg phi3)}" l1="${$(arg L1_3)}" l2="${$(arg L2_3)}" ra="${$(arg RA_3)}" rb="${$(arg RB_3)}"
+             i_motor="${$(arg I_motor_3)}"/>
 </robot>

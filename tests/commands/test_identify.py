@@ -100,8 +100,11 @@ def _static_rows(n):
 
 @pytest.mark.parametrize("case, rows, extra, fragment", [
     ("static pose", _static_rows(30), ["--min-speed", "0"], "cannot see"),
-    ("static pose at rest", _static_rows(30), [], "at least 9"),
-    ("too few samples", _static_rows(5), [], "at least 9"),
+    ("static pose at rest", _static_rows(30), [], "at least 11"),
+    ("too few samples", _static_rows(5), [], "at least 11"),
+    ("too few samples, the rotor kept", _static_rows(5), ["--no-rotor"], "at least 9"),
+    ("too few samples, the rotor and the friction kept", _static_rows(2), ["--no-rotor", "--no-friction"],
+     "at least 3"),
 ])
 def test_unexciting_or_short_data_exit_2_in_one_line(tmp_path, capsys, case, rows, extra, fragment):
     data = tmp_path / "data.csv"
@@ -188,7 +191,7 @@ def test_report_bad_directories_exit_2_and_write_nothing(noisy, tmp_path, capsys
     cases = [([noisy, "--report", afile], "not a directory"),
              ([noisy, "--report", afile / "rep"], "not a directory"),
              (["--excite", "--iterations", "0", "--report", tmp_path / "rep"], "--report"),
-             ([bad, "--report", tmp_path / "rep"], "at least 9")]
+             ([bad, "--report", tmp_path / "rep"], "at least 11")]
     for extra, fragment in cases:
         code, _, err = run(["identify", *extra, "-o", out if extra[0] != "--excite" else tmp_path / "e.csv"], capsys)
         assert code == 2 and len(err.strip().splitlines()) == 1 and fragment in err, (extra, err)
@@ -216,3 +219,61 @@ def test_columns_outside_the_layouts_are_ignored_even_when_not_numbers(excitatio
         assert code == 0, err
         results.append({k: v["value"] for k, v in json.loads(text)["parameters"].items()})
     assert results[0] == results[1]
+
+
+@pytest.mark.slow
+def test_a_control_all_log_identifies_the_plant_rotor_and_no_friction(tmp_path, capsys):
+    """``delta-pin control --controller all -o LOG`` on the frictionless lumped plant with the example motor (rotor
+    0.117 kg·m² at each arm), identified as written: the four controllers' runs pooled, each rotor within 1 % of
+    the motor's and m1, mp within 0.5 % of the plant's (its soft closures leave 0.004–0.006 N·m of systematic
+    residual), the friction below 0.05 N·m (it was 1.7–2.0 N·m with the rotor fixed at 0). With 0.2 N·m of noise
+    on the torques (a drive's current-based estimate) the friction is 0 within 3 standard errors and so are the
+    masses and the rotors. ``--controller`` picks one run, an unknown one is refused naming the file's, and
+    ``--motor`` writes the rotor beyond the motor's (≈ 0 here)."""
+    pytest.importorskip("mujoco")
+    from delta_pin import MotorParams
+
+    log = tmp_path / "log.csv"
+    code, _, err = run(["control", "--trajectory", "1", "--controller", "all", "-o", log], capsys)
+    assert code == 0, err
+    rotor = MotorParams.example().reflected_inertia
+
+    def identify_json(data, *extra):
+        code, text, err = run(["identify", data, "-o", tmp_path / "id.toml", "--json", *extra], capsys)
+        assert code == 0, err
+        return json.loads(text)
+
+    summary = identify_json(log)
+    assert summary["runs"] == ["pd", "pd-gravity", "pd-feedforward", "computed-torque"]
+    value = {k: v["value"] for k, v in summary["parameters"].items()}
+    assert [value[f"rotor{i}"] for i in (1, 2, 3)] == pytest.approx([rotor] * 3, rel=0.01)
+    assert value["m1"] == pytest.approx(THESIS.m1, rel=5e-3) and value["mp"] == pytest.approx(THESIS.mp, rel=5e-3)
+    assert max(value[f"coulomb{i}"] for i in (1, 2, 3)) <= 0.05
+    assert max(value[f"viscous{i}"] for i in (1, 2, 3)) <= 0.01
+    assert DeltaParams.from_toml(tmp_path / "id.toml").motor_inertias == pytest.approx([rotor] * 3, rel=0.01)
+
+    header, table = read_csv(log)
+    torque = [k for k, name in enumerate(header) if name.endswith(("tau1_Nm", "tau2_Nm", "tau3_Nm"))]
+    assert len(torque) == 12
+    table[:, torque] += np.random.default_rng(3).normal(0.0, NOISE_NM, (len(table), len(torque)))
+    noisy = tmp_path / "noisy.csv"
+    np.savetxt(noisy, table, delimiter=",", header=",".join(header), comments="")
+    params = identify_json(noisy)["parameters"]
+    truth = {"m1": THESIS.m1, "mp": THESIS.mp, **{f"rotor{i}": rotor for i in (1, 2, 3)},
+             **{f"{kind}{i}": 0.0 for kind in ("viscous", "coulomb") for i in (1, 2, 3)}}
+    for name, expected in truth.items():
+        assert abs(params[name]["value"] - expected) <= 3 * params[name]["se"], (name, params[name])
+
+    one = identify_json(log, "--controller", "pd-gravity")
+    assert one["runs"] == ["pd-gravity"] and one["samples"] < summary["samples"]
+    code, _, err = run(["identify", log, "-o", tmp_path / "x.toml", "--controller", "pid"], capsys)
+    assert code == 2 and "'pid'" in err and "pd-feedforward" in err and len(err.strip().splitlines()) == 1
+    beyond = identify_json(log, "--motor", _example_motor())
+    assert beyond["motor_reflected_inertia_kgm2"] == pytest.approx(rotor, rel=1e-15)
+    assert np.all(np.abs(beyond["written_motor_inertias_kgm2"]) <= 0.01 * rotor)
+
+
+def _example_motor():
+    from importlib import resources
+
+    return str(resources.files("delta_pin").joinpath("data/motors/example.toml"))

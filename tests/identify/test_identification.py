@@ -7,6 +7,9 @@ Tolerances and their reasons:
 | Y_c·π against the inverse dynamics | 1e-12 of the peak | the same rnea, projected two ways (observed 5e-16) |
 | base parameters reproduce W·π | 1e-10 of its peak | β from a least-squares solve of exact columns (observed 1e-13) |
 | noise-free identification | 1e-9 relative | exact data of a representable model: rounding only (observed 1e-14) |
+| rotors, friction: held out vs the truth | σ/4 (σ = 0.2 N·m) | 11 parameters, 1244 samples (observed ≤ 0.14σ) |
+| rotors, friction: held out vs the data | σ ± 15 % | RMS of ≥ 250 samples spreads 1/√500 = 4.5 % |
+| identified rotors, friction vs the truth | 3 standard errors | white noise, a model of the data's layout |
 | written file's regressor = Φ·θ̂ + τ₀ | 1e-12 of the peak | the same numbers through TOML (repr floats) and Pinocchio |
 | MuJoCo plant, held out | 2 × the 0.2 N·m noise RMS per motor | the issue's bound; MuJoCo's soft closures: ~0.03 N·m |
 | MuJoCo plant's friction | 0.1 N·m·s/rad, 0.2 N·m | MuJoCo's dry friction is a soft constraint (observed 0.06, 0.02) |
@@ -26,6 +29,7 @@ from delta_pin import DeltaParams, InvalidParametersError
 from delta_pin.dynamics import delta_model, friction_torques, torques
 from delta_pin.identify import (
     FREE,
+    FREE_NO_ROTOR,
     FourierExcitation,
     base_parameters,
     closed_loop_regressor,
@@ -135,46 +139,73 @@ def test_base_parameters_of_a_random_rank_deficient_matrix():
 
 
 # ---------------------------------------------------------------------------- identification
+@pytest.mark.slow
 def test_the_mass_family_is_the_models_standard_parameters():
+    """π(ξ) of the robot's own free fields is its model's standard parameters, with the rotor (per motor: a robot
+    whose three rotors differ) and without; a rotor moves only its own arm's inertia about the shaft."""
+    robot = LOADED.replace(dI_motor=(0.01, -0.015, 0.03))
+    expected = {m: standard_parameters(delta_model(robot, m)) for m in MASS_MODELS}
     for mass_model in MASS_MODELS:
-        family = mass_family(LOADED, mass_model)
-        xi = np.array([getattr(LOADED, n) for n in FREE])
-        expected = standard_parameters(delta_model(LOADED, mass_model))
-        assert np.abs(family.standard(xi) - expected).max() <= 1e-14 * np.abs(expected).max()
+        for rotor, names in ((True, FREE), (False, FREE_NO_ROTOR)):
+            family = mass_family(robot, mass_model, rotor)
+            assert family.names == names
+            assert np.abs(family.standard(family.given) - expected[mass_model]).max() \
+                <= 1e-14 * np.abs(expected[mass_model]).max()
+        family = mass_family(robot, mass_model)
+        column = family.D[:, FREE.index("rotor2")]
+        assert column[STANDARD.index("arm2.Iyy")] == pytest.approx(1.0, abs=1e-12)
+        assert np.abs(np.delete(column, STANDARD.index("arm2.Iyy"))).max() <= 1e-12
+
+
+ROTOR_TRUTH = THESIS.replace(I_motor=0.117, dI_motor=(0.0, 0.02, -0.015), viscous_friction=(0.5, 0.6, 0.4),
+                             coulomb_friction=(2.0, 1.5, 1.8))
+"""A robot with geared motors of three different rotors (the example motor's 0.117 kg·m² at the arm, ±0.02) and
+friction."""
 
 
 @pytest.fixture(scope="module")
 def exact_data():
-    """ADAMS-layout torques with friction on four thesis trajectories, no noise."""
-    truth = THESIS.replace(viscous_friction=(0.5, 0.6, 0.4), coulomb_friction=(2.0, 1.5, 1.8))
+    """ADAMS-layout torques with the rotors and friction of :data:`ROTOR_TRUTH` on four thesis trajectories, no
+    noise."""
+    truth = ROTOR_TRUTH
     joints = concat([builtin_trajectory(n, THESIS, dt=4e-3).joints for n in (1, 2, 3, 6)])
     tau = torques(truth.replace(viscous_friction=(0, 0, 0), coulomb_friction=(0, 0, 0)), joints,
                   mass_model="adams") + friction_torques(truth, joints.theta_dot)
     return truth, joints, tau
 
 
-def test_noise_free_identification_recovers_the_layout_and_the_friction(exact_data):
-    """Identified with the ADAMS layout: its masses and the friction come back; with the lumped one (a
-    different layout with the same three base parameters) the torques still come back exactly."""
+@pytest.mark.slow
+def test_noise_free_identification_recovers_the_layout_the_rotors_and_the_friction(exact_data):
+    """Identified with the ADAMS layout from a robot whose rotor is unknown (I_motor = 0): the masses, each motor's
+    rotor and the friction come back; with the rotor known (``rotor=False``) the three masses do; with the lumped
+    layout (the same base parameters) the torques still come back exactly."""
     truth, joints, tau = exact_data
     res = identify(THESIS, joints, tau, "adams", min_speed=0.0)
+    expected = [truth.m1, truth.mp, *truth.motor_inertias, *truth.viscous_friction, *truth.coulomb_friction]
+    assert res.names[:5] == FREE and np.allclose(res.values, expected, rtol=1e-9, atol=0)
+    assert np.allclose(res.params.motor_inertias, truth.motor_inertias, rtol=1e-9, atol=0)
+    known = identify(truth.replace(m1=1.0, m2=1.0, mp=1.0), joints, tau, "adams", rotor=False, min_speed=0.0)
     expected = [truth.m1, truth.m2, truth.mp, *truth.viscous_friction, *truth.coulomb_friction]
-    assert np.allclose(res.values, expected, rtol=1e-9, atol=0)
+    assert known.names[:3] == FREE_NO_ROTOR and np.allclose(known.values, expected, rtol=1e-9, atol=0)
     lumped = identify(THESIS, joints, tau, "lumped", min_speed=0.0)
     assert np.abs(lumped.predict(joints) - tau).max() <= 1e-9 * np.abs(tau).max()
     # the base parameters of the two identified models agree: the platform-side mass, each arm's shaft inertia
-    # and first moment (the ADAMS model's known values: 2.4825 kg, 0.468 kg·m²)
-    assert np.allclose(lumped.base_values, res.base_values[:len(lumped.base_values)], rtol=1e-9)
+    # (the ADAMS model's 0.468 kg·m² and the motor's rotor) and first moment
+    assert np.allclose(lumped.base_values, res.base_values, rtol=1e-9)
     labels = [res.base.labels[j] for j in res.base_rows]
     assert res.base_values[labels.index("platform.m")] == pytest.approx(truth.mp + 3 * truth.m2, rel=1e-12)
-    assert res.base_values[labels.index("arm1.Iyy")] == pytest.approx(0.468, abs=5e-4)
+    for i in (1, 2, 3):
+        assert res.base_values[labels.index(f"arm{i}.Iyy")] == pytest.approx(0.468 + truth.motor_inertias[i - 1],
+                                                                             abs=5e-4)
 
 
 def test_the_written_file_reproduces_the_identified_parameters(exact_data, tmp_path):
-    """IDENTIFIED.toml read back: its regressor times its standard parameters (and friction) is Φ·θ̂ + τ₀."""
+    """IDENTIFIED.toml read back: its regressor times its standard parameters (and friction) is Φ·θ̂ + τ₀, its
+    three rotors (through dI_motor and the URDF's per-motor inertia) included."""
     _, joints, tau = exact_data
     rng = np.random.default_rng(5)
     res = identify(THESIS, joints, tau + rng.normal(0, 0.2, tau.shape), "lumped")
+    assert len(set(res.params.motor_inertias.tolist())) == 3
     path = tmp_path / "identified.toml"
     path.write_text(res.params.to_toml())
     written = DeltaParams.from_toml(path)
@@ -196,10 +227,12 @@ def test_a_static_pose_cannot_be_identified_and_the_message_says_what_it_misses(
     with pytest.raises(InvalidParametersError, match="inertia about their shafts") as info:
         identify(THESIS, joints, tau, min_speed=0.0)
     assert "viscous1" in str(info.value) and "rank" in str(info.value)
-    with pytest.raises(InvalidParametersError, match="at least 9"):
+    with pytest.raises(InvalidParametersError, match="at least 11"):
         identify(THESIS, joints, tau)  # by default the samples at rest are left out: none remain
-    with pytest.raises(InvalidParametersError, match="at least 9 samples"):
+    with pytest.raises(InvalidParametersError, match="at least 11 samples"):
         identify(THESIS, take(joints, np.arange(4)), tau[:4], min_speed=0.0)
+    with pytest.raises(InvalidParametersError, match="at least 9 samples"):
+        identify(THESIS, take(joints, np.arange(4)), tau[:4], rotor=False, min_speed=0.0)
 
 
 # ---------------------------------------------------------------------------- excitation
@@ -242,7 +275,14 @@ def test_identification_on_the_mujoco_plant_predicts_held_out_torques():
     res = identify(robot, *plant_run(exc), "lumped")
     # the plant's friction comes back within 20 % / 10 %: MuJoCo's dry friction is a soft constraint (its force
     # builds up over the constraint's time constant after each reversal), which the model's c·sign θ̇ is not
-    assert np.allclose(res.values[3:6], 0.5, atol=0.1) and np.allclose(res.values[6:9], 2.0, atol=0.2), res.values
+    value = dict(zip(res.names, res.values, strict=True))
+    assert np.allclose([value[f"viscous{i}"] for i in (1, 2, 3)], 0.5, atol=0.1), value
+    assert np.allclose([value[f"coulomb{i}"] for i in (1, 2, 3)], 2.0, atol=0.2), value
+    # each arm's inertia about its shaft: the ADAMS arm's 0.468 kg·m² and the motor's reflected rotor, within 2 %
+    labels = [res.base.labels[j] for j in res.base_rows]
+    for i in (1, 2, 3):
+        assert res.base_values[labels.index(f"arm{i}.Iyy")] == pytest.approx(0.468 + motor.reflected_inertia,
+                                                                             rel=0.02)
     for n in (1, 5):
         joints, measured = plant_run(builtin_trajectory(n, robot))
         rms = np.sqrt(np.mean((res.predict(joints) - measured) ** 2, axis=0))
@@ -250,8 +290,9 @@ def test_identification_on_the_mujoco_plant_predicts_held_out_torques():
 
 
 def test_identification_on_the_adams_runs_beats_the_hand_built_models():
-    """Identified on ADAMS trajectories 1–4, 6, 7 (smooth region), the lumped model predicts held-out 5 and 8
-    with a pooled RMS no larger than the best hand-built mass model's (numbers in the README)."""
+    """Identified on ADAMS trajectories 1–4, 6, 7 (smooth region; the rotor fixed at ADAMS's 0), the lumped model
+    predicts held-out 5 and 8 with a pooled RMS no larger than the best hand-built mass model's (numbers in the
+    README)."""
     from delta_pin.analysis.adams import adams_run
 
     runs = {n: adams_run(THESIS, n) for n in range(1, 9)}
@@ -260,8 +301,43 @@ def test_identification_on_the_adams_runs_beats_the_hand_built_models():
         return (concat([take(runs[n].motion, np.flatnonzero(runs[n].smooth)) for n in ns]),
                 np.concatenate([runs[n].tau[runs[n].smooth] for n in ns]))
 
-    res = identify(THESIS, *smooth([1, 2, 3, 4, 6, 7]), "lumped")
+    res = identify(THESIS, *smooth([1, 2, 3, 4, 6, 7]), "lumped", rotor=False)  # ADAMS has no rotor: 0, known
     joints, adams = smooth([5, 8])
     pooled = float(np.sqrt(np.mean((res.predict(joints) - adams) ** 2)))
     hand = {m: float(np.sqrt(np.mean((torques(THESIS, joints, mass_model=m) - adams) ** 2))) for m in MASS_MODELS}
     assert pooled <= min(hand.values()), (pooled, hand)
+
+
+@pytest.mark.slow
+def test_identification_with_rotors_and_friction_predicts_held_out_torques_to_the_noise(tmp_path):
+    """A robot with three different geared-motor rotors and friction (:data:`ROTOR_TRUTH`), its torques from the
+    closed-loop inverse dynamics (the structured solver, not the regressor) of the ADAMS layout plus 0.2 N·m of
+    noise on thesis trajectories 1, 2, 3, 6, identified from the nominal robot (rotor unknown: I_motor = 0) with
+    the lumped layout: the file written and read back predicts held-out trajectories 4, 5, 7, 8 through
+    ``torques`` to within a quarter of the noise of the truth, so the noisy data within the noise; with the ADAMS
+    layout the rotors and the friction come back within 3 standard errors. With the rotor fixed at the nominal 0
+    (``rotor=False``, the only choice before) the held-out error is 2–5 × the noise."""
+    sigma = 0.2
+    rng = np.random.default_rng(11)
+    train = concat([builtin_trajectory(n, THESIS, dt=4e-3).joints for n in (1, 2, 3, 6)])
+    noisy = torques(ROTOR_TRUTH, train, mass_model="adams") + rng.normal(0.0, sigma, (len(train), 3))
+    res = identify(THESIS, train, noisy, "lumped")
+    path = tmp_path / "identified.toml"
+    path.write_text(res.params.to_toml())
+    written = DeltaParams.from_toml(path)
+    fixed = identify(THESIS, train, noisy, "lumped", rotor=False)
+    worst_fixed = 0.0
+    for n in (4, 5, 7, 8):
+        joints = builtin_trajectory(n, THESIS, dt=4e-3).joints
+        truth = torques(ROTOR_TRUTH, joints, mass_model="adams")
+        measured = truth + rng.normal(0.0, sigma, truth.shape)
+        predicted = torques(written, joints, mass_model="lumped")
+        against_truth = np.sqrt(np.mean((predicted - truth) ** 2, axis=0))
+        against_data = np.sqrt(np.mean((predicted - measured) ** 2, axis=0))
+        assert np.all(against_truth <= 0.25 * sigma), (n, against_truth)
+        assert np.all(np.abs(against_data / sigma - 1.0) <= 0.15), (n, against_data)
+        worst_fixed = max(worst_fixed, float(np.sqrt(np.mean((fixed.predict(joints) - truth) ** 2, axis=0)).max()))
+    assert worst_fixed >= 2 * sigma, worst_fixed
+    adams = identify(THESIS, train, noisy, "adams")
+    expected = np.array([*ROTOR_TRUTH.motor_inertias, *ROTOR_TRUTH.viscous_friction, *ROTOR_TRUTH.coulomb_friction])
+    assert np.all(np.abs(adams.values[2:] - expected) <= 3 * adams.se[2:]), (adams.values[2:], adams.se[2:])
