@@ -549,7 +549,7 @@ def table(r: dict[str, float]) -> str:
         ("identify: closed-loop regressor", f"{r['identify_regressor_us']:.1f} µs/sample",
          f"{r['identify_regressor_vs_id']:.1f}× the structured inverse dynamics"),
         ("identify: one fit, thesis trajectories 1–4", f"{r['identify_fit_s']:.3f} s",
-         f"{r['identify_fit_samples']:.0f} samples, 9 parameters"),
+         f"{r['identify_fit_samples']:.0f} samples, 11 parameters (the rotors free)"),
     ]
     width = max(len(a) for a, _, _ in rows)
     lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]

@@ -1,10 +1,12 @@
 """The identification study on the thesis's ADAMS runs (the README's "Dynamic identification" numbers).
 
-Identifies the lumped and the ADAMS layouts' free masses and the motor friction on ADAMS trajectories
-1–4, 6, 7 (smooth region: 10 ADAMS samples excluded around each acceleration switch), predicts the
-held-out trajectories 5 and 8, and cross-validates (each of the six training trajectories left out in
+Identifies the lumped and the ADAMS layouts' masses m1, m2, mp and the motor friction on ADAMS trajectories
+1–4, 6, 7 (smooth region: 10 ADAMS samples excluded around each acceleration switch), the rotor inertia
+fixed at ADAMS's 0 (``rotor=False``, ``delta-pin identify --no-rotor``: the ADAMS model has no rotor), predicts
+the held-out trajectories 5 and 8, and cross-validates (each of the six training trajectories left out in
 turn); prints the held-out RMS per motor next to the hand-built mass models' and the identified base
-parameters next to the ADAMS model's known values (the ``adams`` layout of the thesis robot).
+parameters next to the ADAMS model's known values (the ``adams`` layout of the thesis robot). Last, what the
+default identification (each motor's rotor free, m2 fixed) gives on the same data, per layout.
 
     python scripts/identify_adams.py [--figures docs/identify]
 
@@ -121,7 +123,7 @@ def main() -> None:
         return np.sqrt(np.mean((pred - ref) ** 2, axis=0))
 
     joints, tau = smooth(TRAIN)
-    fits = {m: identify(robot, joints, tau, m) for m in ("lumped", "adams")}
+    fits = {m: identify(robot, joints, tau, m, rotor=False) for m in ("lumped", "adams")}
     bars: dict[str, dict[str, float]] = {}
 
     def pooled(pred: np.ndarray, ref: np.ndarray) -> float:
@@ -142,7 +144,7 @@ def main() -> None:
     print("cross-validation (lumped): each training trajectory left out, pooled RMS [N·m]")
     for n in TRAIN:
         rest = tuple(k for k in TRAIN if k != n)
-        fit = identify(robot, *smooth(rest), "lumped")
+        fit = identify(robot, *smooth(rest), "lumped", rotor=False)
         hj, ht = smooth((n,))
         bars[f"{n} (CV)"] = {"identified": pooled(fit.predict(hj), ht),
                              **{m: pooled(torques(robot, hj, mass_model=m), ht) for m in MASS_MODELS}}
@@ -161,6 +163,14 @@ def main() -> None:
               f"{known[lead]:.4f} {fit.base.unit(lead)}")
     print("adams layout's masses identified:", dict(zip(fits["adams"].names[:3], fits["adams"].values[:3].round(4),
                                                        strict=True)))
+    print("with each motor's rotor free (the default; m2 fixed at 0.6575 kg): held out 5 / 8, pooled RMS [N·m]")
+    for m in ("lumped", "adams"):
+        free = identify(robot, joints, tau, m)
+        held = [pooled(free.predict(smooth((n,))[0]), smooth((n,))[1]) for n in HELD_OUT]
+        rotors = " / ".join(f"{v:.4f}" for n, v in zip(free.names, free.values, strict=True) if n.startswith("rotor"))
+        print(f"  {m:7s} {' / '.join(f'{v:.3f}' for v in held)}; rotors {rotors} kg·m²"
+              f"{' (at the bound 0)' if all(free.at_bound[2:5]) else ''}; m1 {free.values[0]:.4f}, "
+              f"mp {free.values[1]:.4f} kg")
     if args.figures is not None:
         args.figures.mkdir(parents=True, exist_ok=True)
         draw_held_out(runs, fits["lumped"], robot, args.figures / "adams.png")

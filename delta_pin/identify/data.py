@@ -173,7 +173,7 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
     if len(layouts) > 1:
         raise InvalidParametersError(f"{label} {path}: its runs have different layouts (platform and motors); choose "
                                      "one with --controller", "data", named)
-    n = sum(len(found[0]) for p in chosen if (found := complete[p][1])[0] is not None)
+    n = len(chosen) * len(next(iter(columns.values())))  # every column has the file's rows
     if n < min_samples:
         raise InvalidParametersError(f"{label} {path} has {n} samples; the identification needs at least "
                                      f"{min_samples} (one per identified parameter)", "samples", n)

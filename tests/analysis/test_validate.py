@@ -176,7 +176,8 @@ def test_validate_an_identified_robot(tmp_path, capsys):
     runs = {n: adams_run(thesis, n) for n in (1, 2, 3, 4, 6, 7)}
     parts = [take(r.motion, np.flatnonzero(r.smooth)) for r in runs.values()]
     joints = JointMotion(*[np.concatenate([getattr(m, f) for m in parts]) for f in ("p", "v", "a", "q", "qd", "qdd")])
-    fit = identify(thesis, joints, np.concatenate([r.tau[r.smooth] for r in runs.values()]), "lumped")
+    fit = identify(thesis, joints, np.concatenate([r.tau[r.smooth] for r in runs.values()]), "lumped",
+                   rotor=False)  # ADAMS has no rotor: the README's study
     assert any(fit.params.viscous_friction) or any(fit.params.coulomb_friction)
     robot = tmp_path / "IDENTIFIED.toml"
     robot.write_text(fit.params.to_toml(), encoding="utf-8")
