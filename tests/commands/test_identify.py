@@ -277,3 +277,30 @@ def _example_motor():
     from importlib import resources
 
     return str(resources.files("delta_pin").joinpath("data/motors/example.toml"))
+
+
+@pytest.mark.slow
+def test_a_motor_file_s_rotor_is_counted_once(tmp_path, capsys):
+    """An excitation of the robot with the example motor's rotor (``--set I_motor=0.117``, its exact torques):
+    identified without ``--motor`` the file holds the whole rotor; with ``--motor`` the example motor only what
+    exceeds the motor's (0), so ``cycle``/``control`` adding the motor count it once; with ``--no-rotor --motor``
+    the fit uses the motor's rotor (the masses come back exactly) and the file keeps the given robot's 0."""
+    from delta_pin import MotorParams
+
+    motor = _example_motor()
+    rotor = MotorParams.example().reflected_inertia
+    excite = tmp_path / "excite.csv"
+    code, _, err = run(["identify", "--excite", "--iterations", "0", "--dt", "0.004", "--set", f"I_motor={rotor!r}",
+                        "-o", excite], capsys)
+    assert code == 0, err
+    cases = {"whole": ([], [rotor] * 3), "beyond": (["--motor", motor], [0.0] * 3),
+             "kept": (["--no-rotor", "--motor", motor], [0.0] * 3)}
+    for name, (extra, written) in cases.items():
+        out = tmp_path / f"{name}.toml"
+        code, text, err = run(["identify", excite, "-o", out, "--json", *extra], capsys)
+        assert code == 0, err
+        values = {k: v["value"] for k, v in json.loads(text)["parameters"].items()}
+        assert values["m1"] == pytest.approx(THESIS.m1, rel=1e-9) and values["mp"] == pytest.approx(THESIS.mp,
+                                                                                                    rel=1e-9)
+        assert DeltaParams.from_toml(out).motor_inertias == pytest.approx(written, rel=1e-9, abs=1e-12), name
+    assert values["m2"] == pytest.approx(THESIS.m2, rel=1e-9)
