@@ -206,7 +206,7 @@ class MotorParams:
         return (np.asarray(tau_joint, dtype=float) / (self.gear_ratio * self.motor_constant)) ** 2
 
     def apply_to(self, params: DeltaParams) -> DeltaParams:
-        """The robot with the reflected rotor inertia added to ``I_motor``."""
+        """The robot with the reflected rotor inertia added to ``I_motor``, so to every motor's (``dI_motor`` kept)."""
         return params.replace(I_motor=params.I_motor + self.reflected_inertia)
 
     def as_dict(self) -> dict:
