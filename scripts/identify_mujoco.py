@@ -66,12 +66,27 @@ def held_out_rms(fit, n: int) -> list[float]:
     return np.sqrt(np.mean((fit.predict(joints) - measured) ** 2, axis=0)).tolist()
 
 
+ADAMS_ARM_SHAFT_INERTIA = 0.468  # the ADAMS arm's inertia about its shaft [kg·m²] (the plant's layout)
+
+
+def identified_values(fit) -> dict:
+    """The friction per motor (viscous [N·m·s/rad], Coulomb [N·m]) and each arm's inertia about its shaft, rotor
+    included [kg·m²] (the base parameter ``arm{i}.Iyy``), of an identification."""
+    value = dict(zip(fit.names, fit.values, strict=True))
+    labels = [fit.base.labels[j] for j in fit.base_rows]
+    return {"viscous": [float(value[f"viscous{i}"]) for i in (1, 2, 3)],
+            "coulomb": [float(value[f"coulomb{i}"]) for i in (1, 2, 3)],
+            "arm_shaft_inertia_kg_m2": [float(fit.base_values[labels.index(f"arm{i}.Iyy")]) for i in (1, 2, 3)]}
+
+
 def study(trajectories: tuple[int, ...] = TRAJECTORIES) -> dict:
-    """The identified friction (viscous, Coulomb per motor) and the held-out RMS per trajectory."""
+    """The identified friction and arms' shaft inertia (per motor) and the held-out RMS per trajectory."""
+    from delta_pin import MotorParams
+
     fit = identified()
-    values = np.asarray(fit.values)
     out = {"noise_Nm": NOISE_NM, "plant_viscous": VISCOUS, "plant_coulomb": COULOMB,
-           "viscous": values[3:6].tolist(), "coulomb": values[6:9].tolist(), "held_out_rms_Nm": {}}
+           "plant_arm_shaft_inertia_kg_m2": ADAMS_ARM_SHAFT_INERTIA + MotorParams.example().reflected_inertia,
+           **identified_values(fit), "held_out_rms_Nm": {}}
     for n in tqdm(trajectories, desc="held-out trajectories", file=sys.stderr, disable=not sys.stderr.isatty()):
         out["held_out_rms_Nm"][str(n)] = held_out_rms(fit, n)
     return out
@@ -83,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     result = study()
     print(f"friction: viscous {np.round(result['viscous'], 3)} (plant {VISCOUS}), "
-          f"Coulomb {np.round(result['coulomb'], 3)} (plant {COULOMB})")
+          f"Coulomb {np.round(result['coulomb'], 3)} (plant {COULOMB}); arms' shaft inertia "
+          f"{np.round(result['arm_shaft_inertia_kg_m2'], 4)} kg·m² (plant {result['plant_arm_shaft_inertia_kg_m2']:.4f})")
     for n, rms in result["held_out_rms_Nm"].items():
         print(f"trajectory {n}: held-out RMS {' / '.join(f'{v:.3f}' for v in rms)} N·m (noise {NOISE_NM})")
     if args.write is not None:
