@@ -99,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
     result = study()
     print(f"friction: viscous {np.round(result['viscous'], 3)} (plant {VISCOUS}), "
           f"Coulomb {np.round(result['coulomb'], 3)} (plant {COULOMB}); arms' shaft inertia "
-          f"{np.round(result['arm_shaft_inertia_kg_m2'], 4)} kg·m² (plant {result['plant_arm_shaft_inertia_kg_m2']:.4f})")
+          f"{np.round(result['arm_shaft_inertia_kg_m2'], 4)} kg·m² "
+          f"(plant {result['plant_arm_shaft_inertia_kg_m2']:.4f})")
     for n, rms in result["held_out_rms_Nm"].items():
         print(f"trajectory {n}: held-out RMS {' / '.join(f'{v:.3f}' for v in rms)} N·m (noise {NOISE_NM})")
     if args.write is not None:
