@@ -17,10 +17,12 @@ back unchanged, and a field is declared once (a nested class would repeat it, or
 from __future__ import annotations
 
 import dataclasses
+import functools
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -82,9 +84,15 @@ class DeltaParams:
     * :meth:`environment` [m/s²]: ``g`` — not a property of the robot but of where it works;
     * :meth:`workspace_limits` [rad, 1, m³, m]: ``theta1_min``, ``theta1_max``, ``theta1_step`` (the
       motor-angle grid), ``theta2_min`` … ``theta3_max`` (passive angles), ``det_jx_min``,
-      ``det_jtheta_min`` (singularities), ``x_min`` … ``z_max`` (the box).
+      ``det_jtheta_min``, ``dexterity_min`` (singularity margins), ``x_min`` … ``z_max`` (the box).
 
     The names stay flat (``params.L1``, ``L1 = 0.5`` in TOML, ``--set L1=0.5``); the groups are views.
+
+    The limits of :data:`ROBOT_LIMITS` belong to the robot: one not given (``None``, the default) takes
+    the robot's own value, :func:`robot_limits` — the thesis's on the thesis robot (its L1, L2, RA, RB),
+    derived from the geometry on any other. :meth:`replace` keeps that link: a limit at the robot's
+    value follows a change of geometry, one given otherwise stays. After construction every field
+    holds a number.
     """
 
     # Declaration order is the order of the constructor's arguments, of as_dict() and of the
@@ -128,22 +136,26 @@ class DeltaParams:
                               group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
     theta3_max: float = param("rad", "passive forearm angle θ3, upper limit (exclusive)", 135.0 * _DEG, suffix=DEG,
                               group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
-    # |det J_x| ≤ 1 for unit rows (Hadamard), |det J_θ| ≤ L1³
-    det_jx_min: float = param("1", "singularity threshold: |det J_x| must exceed it", 0.6, group=WORKSPACE_LIMITS,
-                              low=0.0, high=1.0)
-    det_jtheta_min: float = param("m³", "singularity threshold: |det J_θ| must exceed it", 4e-3,
+    # The limits that belong to the robot (ROBOT_LIMITS): None, their default, means "not given" and is resolved
+    # in __post_init__ to the thesis's value on the thesis robot and to one derived from the geometry on any
+    # other (robot_limits). |det J_x| ≤ 1 for unit rows (Hadamard), |det J_θ| ≤ L1³, σ_min/σ_max ≤ 1.
+    det_jx_min: float = param("1", "singularity margin: |det J_x| (unit forearm rows) must exceed it", None,
+                              group=WORKSPACE_LIMITS, low=0.0, high=1.0)
+    det_jtheta_min: float = param("m³", "singularity margin: |det J_θ| = Π L1 sin θ2 sin θ3 must exceed it", None,
                                   group=WORKSPACE_LIMITS, low=0.0, high=_MAX_LENGTH**3)
-    x_min: float = param("m", "workspace box, lower x (exclusive)", -0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    dexterity_min: float = param("1", "singularity margin: σ_min/σ_max of J = J_x⁻¹·J_θ must exceed it", None,
+                                 group=WORKSPACE_LIMITS, low=0.0, high=1.0)
+    x_min: float = param("m", "workspace box, lower x (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    x_max: float = param("m", "workspace box, upper x (exclusive)", 0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    x_max: float = param("m", "workspace box, upper x (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    y_min: float = param("m", "workspace box, lower y (exclusive)", -0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    y_min: float = param("m", "workspace box, lower y (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    y_max: float = param("m", "workspace box, upper y (exclusive)", 0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    y_max: float = param("m", "workspace box, upper y (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    z_min: float = param("m", "workspace box, lower z (exclusive)", -0.75, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    z_min: float = param("m", "workspace box, lower z (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    z_max: float = param("m", "workspace box, upper z (exclusive)", -0.30, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    z_max: float = param("m", "workspace box, upper z (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
     # Per-leg geometry as deviations from the nominal scalars, so that the thesis robot and every
     # scalar override (``--set L1=0.5``) stay symmetric; the [legs] table writes absolute values.
@@ -166,7 +178,10 @@ class DeltaParams:
         low=0.0, high=_MAX_COULOMB)
 
     def __post_init__(self) -> None:
-        _validate(vars(self))
+        values = _resolve_limits(vars(self))
+        for name in ROBOT_LIMITS:
+            object.__setattr__(self, name, values[name])
+        _validate(values)
         # Store each deviation as (X + d) − X: then the leg value X + d reads back from a [legs] table
         # (absolute values) to the very same deviation, bit for bit (exact by Sterbenz's lemma, which
         # _validate's factor-2 rule guarantees).
@@ -177,10 +192,21 @@ class DeltaParams:
     # -- construction ------------------------------------------------------------------
     def replace(self, **overrides: Any) -> DeltaParams:
         """A copy with some fields changed (validated). ``<angle>_deg`` keys are accepted; the errors
-        speak the unit each value was written in."""
-        values = SCHEMA.normalise(overrides)
-        _validate({**vars(self), **values}, SCHEMA.written(overrides))
-        return dataclasses.replace(self, **values)
+        speak the unit each value was written in.
+
+        A limit of :data:`ROBOT_LIMITS` that holds this robot's own value (:meth:`default_limits`) and is
+        not overridden follows the new geometry (it is re-derived); one overridden with ``None`` takes the
+        new robot's value; every other value is kept.
+        """
+        unset = {name: None for name in ROBOT_LIMITS if name in overrides and overrides[name] is None}
+        values = SCHEMA.normalise({k: v for k, v in overrides.items() if k not in unset})
+        own = self.default_limits()
+        follow = {name: None for name in ROBOT_LIMITS
+                  if name not in values and name not in unset and getattr(self, name) == own[name]}
+        written = SCHEMA.written(overrides)
+        _validate(_resolve_limits({**vars(self), **follow, **unset, **values}, written), written)
+        resolve: dict[str, Any] = {**follow, **unset}  # None: the new robot's own value (__post_init__)
+        return dataclasses.replace(self, **resolve, **values)
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], base: DeltaParams | None = None) -> DeltaParams:
@@ -299,6 +325,24 @@ class DeltaParams:
         """Encoder angles θ_encoder = θ − offset [rad], (..., 3) → (..., 3): the inverse of :meth:`arm_angles`."""
         return _motor_array(theta_arm, "theta_arm") - np.asarray(self.encoder_offsets)
 
+    # -- the limits that belong to the robot -----------------------------------------------
+    @property
+    def is_thesis_geometry(self) -> bool:
+        """True iff the nominal ``L1``, ``L2``, ``RA``, ``RB`` are the thesis robot's (0.62, 0.88, 0.21, 0.05 m):
+        then the thesis's workspace limits are this robot's own (per-leg deviations and encoder offsets, a
+        calibration of that robot, and the motor azimuths do not make it another robot)."""
+        return _is_thesis_geometry(vars(self))
+
+    def default_limits(self) -> dict[str, float]:
+        """This robot's own value of each limit of :data:`ROBOT_LIMITS` (:func:`robot_limits`): name → SI value."""
+        return robot_limits(vars(self))
+
+    def limit_sources(self) -> dict[str, str]:
+        """Each limit of :data:`ROBOT_LIMITS` → where its value comes from: ``"thesis"`` (the thesis robot's own),
+        ``"derived"`` (derived from this geometry) or ``"given"`` (a value other than the robot's own)."""
+        own, kind = self.default_limits(), ("thesis" if self.is_thesis_geometry else "derived")
+        return {name: kind if getattr(self, name) == own[name] else "given" for name in ROBOT_LIMITS}
+
     # -- derived quantities --------------------------------------------------------------
     @property
     def lumped_platform_mass(self) -> float:
@@ -355,7 +399,8 @@ class DeltaParams:
         return SCHEMA.group_values(self, ENVIRONMENT)
 
     def workspace_limits(self) -> dict[str, Any]:
-        """The workspace grid and limits (angles [rad], det J_x [1], det J_θ [m³], box [m]): name → value."""
+        """The workspace grid and limits (angles [rad], det J_x [1], det J_θ [m³], dexterity [1], box [m]):
+        name → value."""
         return SCHEMA.group_values(self, WORKSPACE_LIMITS)
 
     @staticmethod
@@ -377,6 +422,111 @@ class DeltaParams:
 SCHEMA = Schema(DeltaParams, subject="", noun="parameter", table="robot", file_label="parameter file",
                 file_key="params")
 """How :class:`DeltaParams` is written in files and overrides (:mod:`delta_pin._config`)."""
+
+
+# ---------------------------------------------------------------------------- the limits that belong to the robot
+#: The workspace limits whose value depends on the robot: when not given, the thesis's on the thesis robot
+#: (:data:`THESIS_LIMITS`), derived from the geometry on any other (:func:`robot_limits`). The motor-angle
+#: grid and the passive-angle limits are angles, the same for every robot: plain defaults.
+ROBOT_LIMITS = ("det_jx_min", "det_jtheta_min", "dexterity_min", "x_min", "x_max", "y_min", "y_max", "z_min", "z_max")
+
+#: The thesis's limits for its robot: its determinant thresholds (det J_θ's in m³, so for that size only)
+#: and its box; it used no dexterity margin.
+THESIS_LIMITS = {"det_jx_min": 0.6, "det_jtheta_min": 4e-3, "dexterity_min": 0.0, "x_min": -0.40, "x_max": 0.40,
+                 "y_min": -0.40, "y_max": 0.40, "z_min": -0.75, "z_max": -0.30}
+
+#: The thesis robot's nominal lengths [m]: the geometry defaults.
+THESIS_LENGTHS = {f.name: float(cast("float", f.default)) for f in dataclasses.fields(DeltaParams)
+                  if f.name in LEG_LENGTHS}
+
+DEXTERITY_MIN = 0.2
+"""The scale-free singularity margin of a robot given by its geometry: σ_min/σ_max of J = J_x⁻¹·J_θ > 0.2,
+the floor ``delta-pin design`` uses (:class:`~delta_pin.design.DesignProblem`): for unit motor speeds the
+platform speed varies at most 5 : 1 with the direction, and so (by duality) does the force the motors exert."""
+
+BOX_MARGIN = 1e-6
+"""Relative margin of a derived box beyond the bounds it is derived from [1] (of the robot's reach): the bounds
+are suprema the open limits never attain, and rounding must not put an admitted point outside."""
+
+
+def _is_thesis_geometry(p: Mapping[str, Any]) -> bool:
+    return all(p[name] == value for name, value in THESIS_LENGTHS.items())
+
+
+def robot_limits(p: Mapping[str, Any]) -> dict[str, float]:
+    """The robot's own value of each limit of :data:`ROBOT_LIMITS` [SI], from field values ``p`` (name → SI).
+
+    * The thesis robot (nominal L1, L2, RA, RB the thesis's): :data:`THESIS_LIMITS`.
+    * Any other robot, from its geometry and its θ3 limits: no determinant thresholds (0), the dexterity
+      margin :data:`DEXTERITY_MIN` (scale-free: it replaces them), and the box the limits already imply, so
+      that it removes nothing the others admit: z from the lowest reach −max(L1 + L2) up to the base plane
+      z = 0; x and y within the bounding box of the polygon |p·w_i| = L2_i·|cos θ3_i| < L2_i·c (the forearm
+      meets the shaft direction w_i at θ3_i; c from theta3_min, theta3_max), cut to the horizontal reach
+      max(|RA − RB| + L1 + L2). Each bound widened by :data:`BOX_MARGIN` of the reach.
+
+    The geometry must already be valid in range (the caller checks it first).
+    """
+    if _is_thesis_geometry(p):
+        return dict(THESIS_LIMITS)
+    return dict(_derived_limits(*(p[name] for name in _LIMIT_INPUTS)))
+
+
+@functools.lru_cache(maxsize=256)
+def _derived_limits(*inputs: Any) -> tuple[tuple[str, float], ...]:
+    """:func:`robot_limits` of a robot that is not the thesis's, from the values of :data:`_LIMIT_INPUTS`
+    (cached: a robot is re-derived on every :meth:`DeltaParams.replace`)."""
+    p = dict(zip(_LIMIT_INPUTS, inputs, strict=True))
+    legs = [[p[name] + d for d in p["d" + name]] for name in LEG_LENGTHS]
+    l1, l2, ra, rb = (np.array(v, dtype=float) for v in legs)
+    reach_z = float(np.max(l1 + l2))
+    reach_xy = float(np.max(np.abs(ra - rb) + l1 + l2))
+    margin = BOX_MARGIN * reach_xy
+    # θ3 ∈ (lo, hi) ⊂ [0, π] ⇒ p·w_i = L2_i cos θ3_i ∈ (L2_i cos hi, L2_i cos lo): a slab per leg; with the
+    # reach square, half-planes n·q ≤ c whose polygon's corners are the feasible crossings of their edges
+    az = np.asarray(p["motor_azimuths"], dtype=float)
+    w = np.column_stack([-np.sin(az), np.cos(az)])
+    normals = np.vstack([w, -w, np.eye(2), -np.eye(2)])
+    bounds = np.concatenate([l2 * math.cos(p["theta3_min"]), -l2 * math.cos(p["theta3_max"]), np.full(4, reach_xy)])
+    a, b = _PAIRS
+    det = normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]
+    crossing = np.abs(det) > 1e-9  # the two edges are not parallel
+    a, b, det = a[crossing], b[crossing], det[crossing]
+    q = np.column_stack([bounds[a] * normals[b, 1] - bounds[b] * normals[a, 1],
+                         normals[a, 0] * bounds[b] - normals[b, 0] * bounds[a]]) / det[:, None]  # Cramer's rule
+    feasible = np.all(q @ normals.T <= bounds + 1e-9 * reach_xy, axis=1)
+    if np.any(feasible):
+        xy = q[feasible]
+        x0, y0 = np.min(xy, axis=0) - margin
+        x1, y1 = np.max(xy, axis=0) + margin
+    else:  # the θ3 limits admit no point: the reach alone (the workspace is empty anyway)
+        x0 = y0 = -reach_xy - margin
+        x1 = y1 = reach_xy + margin
+    if not (x0 < x1 and y0 < y1):  # a degenerate polygon (a segment): the reach
+        x0, x1, y0, y1 = -reach_xy - margin, reach_xy + margin, -reach_xy - margin, reach_xy + margin
+    return (("det_jx_min", 0.0), ("det_jtheta_min", 0.0), ("dexterity_min", DEXTERITY_MIN),
+            ("x_min", float(x0)), ("x_max", float(x1)), ("y_min", float(y0)), ("y_max", float(y1)),
+            ("z_min", -reach_z * (1.0 + BOX_MARGIN)), ("z_max", 0.0))
+
+
+_PAIRS = tuple(np.array(ab) for ab in zip(*itertools.combinations(range(10), 2), strict=True))
+"""Every pair of the ten edges of the derived box's polygon (3 legs × 2 θ3 limits, 4 sides of the reach)."""
+
+#: The fields :func:`robot_limits` reads: checked in range before a limit is derived from them.
+_LIMIT_INPUTS = (*LEG_LENGTHS, *("d" + name for name in LEG_LENGTHS), "motor_azimuths", "theta3_min", "theta3_max")
+
+
+def _resolve_limits(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> dict[str, Any]:
+    """``p`` with every limit of :data:`ROBOT_LIMITS` that is ``None`` replaced by the robot's own value."""
+    out = dict(p)
+    azimuths = out["motor_azimuths"]
+    if all(out[name] is not None for name in ROBOT_LIMITS) or not (isinstance(azimuths, tuple) and len(azimuths) == 3):
+        return out  # nothing to derive, or a malformed geometry that _validate names
+    SCHEMA.check_values({name: out[name] for name in _LIMIT_INPUTS}, written)  # what the derivation needs
+    own = robot_limits(out)
+    for name in ROBOT_LIMITS:
+        if out[name] is None:
+            out[name] = own[name]
+    return out
 
 
 def _validate(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> None:

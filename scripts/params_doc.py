@@ -4,7 +4,8 @@ One source, two outputs, both committed:
 
 * ``delta_pin/data/robots/thesis.toml``: an example robot file with every parameter at its default
   (the thesis robot), its unit, meaning and allowed range in a comment, angles in degrees
-  (``NAME_deg``); it loads back to exactly ``DeltaParams()``;
+  (``NAME_deg``); the limits that belong to the robot (``ROBOT_LIMITS``) are commented out, so that a
+  copy with other lengths derives its own; it loads back to exactly ``DeltaParams()``;
 * the parameter table of README.md's "The robot model", between ``<!-- params:begin -->`` and
   ``<!-- params:end -->``.
 
@@ -23,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/, also when 
 from readme_block import ReadmeBlock  # noqa: E402 - after the path it needs
 
 from delta_pin._config import Spec  # noqa: E402 - after the path set-up above
-from delta_pin.params import SCHEMA, DeltaParams  # noqa: E402
+from delta_pin.params import DEXTERITY_MIN, ROBOT_LIMITS, SCHEMA, DeltaParams  # noqa: E402
 
 README = ROOT / "README.md"
 TOML = ROOT / "delta_pin" / "data" / "robots" / "thesis.toml"
@@ -60,15 +61,26 @@ def _default(spec: Spec, value: float | tuple[float, ...]) -> str:
     return _minus(f"{si} ({degrees})")
 
 
+#: What a limit of ROBOT_LIMITS defaults to on a robot that is not the thesis's (README "Workspace").
+DERIVED = {"det_jx_min": "0", "det_jtheta_min": "0", "dexterity_min": _number(DEXTERITY_MIN),
+           **dict.fromkeys(("x_min", "x_max", "y_min", "y_max"), "θ3-implied"),
+           "z_min": "−(L1 + L2)", "z_max": "0"}
+
+
 def render_table() -> str:
-    """The README block: the parameter table, one row per field, grouped, every cell from the metadata."""
+    """The README block: the parameter table, one row per field, grouped, every cell from the metadata.
+
+    A limit of ``ROBOT_LIMITS`` shows the thesis robot's value, then what another geometry derives."""
     defaults = DeltaParams()
     lines = [BEGIN, "| field | unit | default | range | meaning |", "|---|---|---|---|---|"]
     for group, names in DeltaParams.groups().items():
         lines.append(f"| **{GROUP_TITLES[group]} — `params.{group}()`** | | | | |")
         for name in names:
             spec = SCHEMA.specs[name]
-            lines.append(f"| `{name}` | {spec.unit} | {_default(spec, getattr(defaults, name))} | {_range(spec)} "
+            default = _default(spec, getattr(defaults, name))
+            if name in ROBOT_LIMITS:
+                default += f" thesis; else {DERIVED[name]}"
+            lines.append(f"| `{name}` | {spec.unit} | {default} | {_range(spec)} "
                          f"| {spec.doc.replace('|', chr(92) + '|')} |")
     lines.append(END)
     return "\n".join(lines)
@@ -106,12 +118,17 @@ def render_toml() -> str:
     ]
     for group, names in DeltaParams.groups().items():
         lines += ["", f"# {GROUP_TITLES[group]}: params.{group}()"]
+        if group == "workspace_limits":
+            lines += ["# The limits below that start with '# ' belong to the robot: left out, each takes the robot's",
+                      "# own value, the thesis's shown here on the thesis robot, derived from the geometry on any",
+                      "# other (README \"Workspace\"). Remove the '# ' to impose a value on every geometry."]
         for name in names:
             spec = SCHEMA.specs[name]
             suffix, value = _toml_value(spec, getattr(defaults, name))
             written = spec.suffix if suffix else None
             unit, limits = (written.unit if written else spec.unit), spec.range_text(written)
-            lines.append(f"{name}{suffix} = {value}  # [{unit}] {spec.doc}; range {limits}")
+            line = f"{name}{suffix} = {value}  # [{unit}] {spec.doc}; range {limits}"
+            lines.append(f"# {line}" if name in ROBOT_LIMITS else line)
     return "\n".join(lines) + "\n"
 
 

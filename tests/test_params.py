@@ -3,9 +3,14 @@
 import dataclasses
 import math
 
+import numpy as np
 import pytest
+from helpers import THESIS, geometries
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from delta_pin import DeltaParams, InvalidParametersError
+from delta_pin.params import DEXTERITY_MIN, ROBOT_LIMITS, THESIS_LIMITS
 
 
 def test_defaults_are_the_thesis_robot():
@@ -182,6 +187,9 @@ def test_the_readme_table_is_the_field_metadata():
         assert limits.replace("−", "-") == spec.range_text(spec.suffix), name
         value = getattr(defaults, name)
         values = value if isinstance(value, tuple) else (value,)
+        if name in ROBOT_LIMITS:  # the thesis robot's value, then what another geometry derives
+            default, _, derived = default.partition(" thesis; else ")
+            assert derived, name
         si, _, degrees = default.partition(" (")
         shown = [float(v.replace("−", "-")) for v in si.split(", ")]
         assert shown == pytest.approx(values, rel=5e-6, abs=1e-12), name  # printed to 6 significant digits
@@ -224,8 +232,93 @@ def test_the_example_robot_file_is_the_thesis_robot_exactly():
     path = resources.files("delta_pin").joinpath("data/robots/thesis.toml")
     text = path.read_text(encoding="utf-8")
     keys = parse_toml(text, "thesis.toml", "params")["robot"]
-    assert {k.removesuffix("_deg") for k in keys} == set(DeltaParams.field_names())
+    # the limits that belong to the robot are there, commented out: a copy with other lengths derives its own
+    assert {k.removesuffix("_deg") for k in keys} == set(DeltaParams.field_names()) - set(ROBOT_LIMITS)
+    commented = {line[2:].split(" = ", 1)[0] for line in text.splitlines() if line.startswith("# ") and " = " in line}
+    assert commented == set(ROBOT_LIMITS)
     assert DeltaParams.from_toml(str(path)) == DeltaParams()
-    for line in text.splitlines():  # every parameter line documents its unit and range
+    uncommented = "\n".join(line[2:] if line[2:].split(" = ", 1)[0] in ROBOT_LIMITS else line
+                             for line in text.splitlines())
+    assert DeltaParams.from_toml_text(uncommented) == DeltaParams()  # the values shown are the thesis's
+    for line in uncommented.splitlines():  # every parameter line documents its unit and range
         if "=" in line and not line.startswith("#"):
             assert "  # [" in line and "; range " in line, line
+
+
+# ---------------------------------------------------------------------------- the limits that belong to the robot
+IRB360 = {"L1": 0.524, "L2": 1.244, "RA": 0.1637, "RB": 0.0439}  # the issue's IRB 360-1/1600-sized geometry
+
+
+def test_the_thesis_robot_has_the_thesis_s_limits_exactly():
+    """Its own values, also when calibrated (per-leg deviations, encoder offsets) or turned (azimuths)."""
+    assert {name: getattr(THESIS, name) for name in ROBOT_LIMITS} == THESIS_LIMITS
+    assert THESIS_LIMITS["det_jx_min"] == 0.6 and THESIS_LIMITS["det_jtheta_min"] == 4e-3  # the thesis's numbers
+    assert set(THESIS.limit_sources().values()) == {"thesis"} and THESIS.is_thesis_geometry
+    for same_robot in (THESIS.replace(dL1=(0.002, -0.001, 0.0), encoder_offsets_deg=(0.5, -0.2, 0.1)),
+                       THESIS.replace(motor_azimuths_deg=(160, 280, 40)), THESIS.replace(m1=3.0, payload=1.0)):
+        assert same_robot.is_thesis_geometry
+        assert same_robot.workspace_limits() == THESIS.workspace_limits()
+
+
+def test_a_robot_given_by_its_geometry_derives_its_limits(tmp_path):
+    """Other lengths on the command line or in a file of lengths and masses: the same derived limits."""
+    by_set = THESIS.with_assignments([f"{k}={v}" for k, v in IRB360.items()])
+    robot = tmp_path / "irb.toml"
+    robot.write_text("".join(f"{k} = {v}\n" for k, v in IRB360.items()) + "m1 = 1.2\nmp = 0.8\n")
+    by_file = DeltaParams.from_toml(robot)
+    for p in (by_set, by_file):
+        assert not p.is_thesis_geometry and set(p.limit_sources().values()) == {"derived"}
+        assert (p.det_jx_min, p.det_jtheta_min, p.dexterity_min) == (0.0, 0.0, DEXTERITY_MIN)
+        assert p.workspace_limits() == by_set.workspace_limits()
+        # z: from the lowest reach to the base plane; x: |p·w| < L2 cos 45° for the motor at 270° (w = +x);
+        # each widened by BOX_MARGIN = 1e-6 of the horizontal reach (1.89 m here)
+        assert p.z_max == 0.0 and p.z_min == pytest.approx(-(0.524 + 1.244), abs=2e-6)
+        assert p.x_max == pytest.approx(1.244 * math.cos(math.radians(45)), abs=2e-6)
+        assert p.x_min == pytest.approx(-p.x_max, abs=1e-12)
+    assert DeltaParams(**IRB360) == by_set  # the constructor resolves the same way
+
+
+def test_given_limits_win_and_the_others_follow_the_geometry():
+    p = THESIS.replace(**IRB360, det_jx_min=0.6, x_max=0.5)
+    assert (p.det_jx_min, p.x_max) == (0.6, 0.5)
+    assert {n for n, kind in p.limit_sources().items() if kind == "given"} == {"det_jx_min", "x_max"}
+    q = p.replace(L2=1.3)  # a given value stays; a value at the robot's own follows the new geometry
+    assert (q.det_jx_min, q.x_max) == (0.6, 0.5) and q.z_min == pytest.approx(-(0.524 + 1.3), rel=2e-6)
+    assert q.replace(x_max=None).x_max == q.default_limits()["x_max"]  # None: back to the robot's own
+    # back to the thesis's lengths, the limits that followed are the thesis's again
+    back = THESIS.replace(L1=0.5).replace(L1=THESIS.L1)
+    assert back == THESIS and back.workspace_limits() == THESIS.workspace_limits()
+    assert THESIS.replace(x_min=-0.4, L1=0.5).x_min == -0.4  # given with the geometry in one call: given
+
+
+def test_a_written_robot_reads_back_with_its_limits():
+    p = THESIS.replace(**IRB360, z_max=-0.2)
+    assert DeltaParams.from_toml_text(p.to_toml()) == p
+    assert DeltaParams.from_toml_text(p.to_toml()).limit_sources() == p.limit_sources()
+
+
+@settings(max_examples=40, deadline=None)
+@given(geometries(), st.floats(20.0, 60.0), st.floats(100.0, 160.0), st.integers(0, 2**31 - 1))
+def test_the_derived_box_removes_nothing_the_theta3_limits_admit(params, lo_deg, hi_deg, seed):
+    """Every reachable point below the base with θ3 inside the limits lies inside the derived box, and the box's
+    x, y bounds are those of the polygon |p·w_i| limits cut out (brute force on a 2D lattice, 1 % of L2)."""
+    from delta_pin.kinematics import forward_kinematics_masked, leg_axes
+
+    p = params.replace(theta3_min_deg=lo_deg, theta3_max_deg=hi_deg)
+    rng = np.random.default_rng(seed)
+    pts, closes = forward_kinematics_masked(p, rng.uniform(-np.pi / 2, np.pi / 2, size=(4000, 3)))
+    pts = pts[closes]
+    _, w = leg_axes(p)
+    s = pts @ w.T  # p·w_i = L2 cos θ3_i (the forearm meets the shaft direction at θ3)
+    admitted = np.all((s > p.L2 * math.cos(p.theta3_max)) & (s < p.L2 * math.cos(p.theta3_min)), axis=1)
+    admitted &= pts[:, 2] < 0.0
+    q = pts[admitted]
+    assert np.all((q[:, 0] > p.x_min) & (q[:, 0] < p.x_max) & (q[:, 1] > p.y_min) & (q[:, 1] < p.y_max))
+    assert np.all((q[:, 2] > p.z_min) & (q[:, 2] < p.z_max))
+    step = 0.01 * p.L2
+    g = np.arange(-2 * p.L2, 2 * p.L2, step)
+    xy = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+    proj = xy @ w[:, :2].T
+    inside = xy[np.all((proj > p.L2 * math.cos(p.theta3_max)) & (proj < p.L2 * math.cos(p.theta3_min)), axis=1)]
+    assert inside.min(axis=0) == pytest.approx([p.x_min, p.y_min], abs=2 * step)
+    assert inside.max(axis=0) == pytest.approx([p.x_max, p.y_max], abs=2 * step)

@@ -9,9 +9,11 @@ The discretization method (the seed's objective 3)
 2. **Forward kinematics** of each combination. A combination is *reachable* when the three
    forearm spheres meet (the loops close); FK takes the lower of the two intersections, as
    :func:`~delta_pin.kinematics.forward_kinematics` does.
-3. **Constraints**, each evaluated on every reachable point (limits from ``params``): the five of
-   :mod:`delta_pin.limits` (``theta2``, ``theta3``, ``det_jx``, ``det_jtheta``, ``box``; its table
-   gives each one's test and unit).
+3. **Constraints**, each evaluated on every reachable point (limits from ``params``): the six of
+   :mod:`delta_pin.limits` (``theta2``, ``theta3``, ``det_jx``, ``det_jtheta``, ``box``, ``dexterity``;
+   its table gives each one's test and unit, and what the singularity margins mean). Which values
+   apply is the parameters' rule: the thesis's on the thesis robot, derived from the geometry on
+   any other (:func:`~delta_pin.limits.limits_rule`).
 
 **Counting semantics.** ``grid_points`` = n³; ``reachable`` = grid combinations whose FK
 exists; ``removed[c]`` = how many *reachable* points violate constraint ``c``. The constraints

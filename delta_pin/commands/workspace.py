@@ -23,6 +23,7 @@ from . import (
 
 if TYPE_CHECKING:
     from ..analysis.workspace import WorkspaceResult
+    from ..params import DeltaParams
 
 STEP_RANGE_DEG = (0.0, 360.0)
 """``--step-deg`` lies in (0, 360] (a grid finer than the budget allows is refused by the estimate)."""
@@ -87,7 +88,11 @@ def run(args: argparse.Namespace) -> int:
             from ..viz.workspace_plots import plot_workspace
 
             outputs.write(plot, lambda path: plot_workspace(result, path))
+    from ..limits import limits_rule
+
     summary = result.summary()
+    summary["limits"] = {"rule": limits_rule(params), "thesis_geometry": params.is_thesis_geometry,
+                         "sources": params.limit_sources()}
     summary["notes"] = notes(result)
     sys.stdout.write(json_text(summary) if args.json else _table(summary))
     for note in summary["notes"]:
@@ -111,7 +116,61 @@ def notes(result: WorkspaceResult) -> list[str]:
     if result.effective > 0 and result.volume_m3 == 0.0:
         out.append(f"{result.effective} grid points are effective, yet no cell of {result.cell_m:g} m has its "
                    "centre in the workspace: use a smaller --cell-m")
-    return out
+    return out + emptiness_notes(result)
+
+
+NEARLY_EMPTY = 0.01
+"""An effective workspace under this fraction of the reachable grid points, or a usable cylinder under this
+fraction of the effective volume, is reported as nearly empty, with the constraint to blame."""
+
+
+def emptiness_notes(result: WorkspaceResult) -> list[str]:
+    """An empty or nearly empty effective workspace or cylinder (:data:`NEARLY_EMPTY`), never silent: the
+    constraint that removes the most reachable grid points, its limits, where they come from and how to change
+    them. Nothing when neither is nearly empty (or nothing is reachable on the grid)."""
+    from ..limits import most_removing
+
+    r = result
+    worst = most_removing(r.violations)
+    if worst is None or r.reachable == 0:
+        return []
+    if r.effective < NEARLY_EMPTY * r.reachable:
+        what = ("the effective workspace is empty" if r.effective == 0 else
+                f"the effective workspace is nearly empty ({r.effective} of {r.reachable} reachable grid points)")
+    elif r.volume_m3 > 0.0 and r.cylinder.volume_m3 < NEARLY_EMPTY * r.volume_m3:
+        what = ("no usable cylinder fits in the effective workspace" if r.cylinder.volume_m3 == 0.0 else
+                f"the usable cylinder is only {r.cylinder.volume_m3 / r.volume_m3:.2%} of the effective volume")
+    else:
+        return []
+    name, removed, alone = worst
+    return [f"{what}: {name} removes the most reachable grid points ({removed} of {r.reachable}, {alone} of them "
+            f"by it alone); {_limit_text(r.params, name)}"]
+
+
+def _limit_text(params: DeltaParams, constraint: str) -> str:
+    """A constraint's limits, where their values come from, and the option that changes them."""
+    from ..limits import LIMIT_FIELDS
+    from ..params import ROBOT_LIMITS, SCHEMA
+
+    fields = LIMIT_FIELDS[constraint]
+    values = []
+    for name in fields:
+        suffix = SCHEMA.specs[name].suffix
+        value = getattr(params, name)
+        values.append(f"{name}_{suffix.text} = {value / suffix.scale:.6g}" if suffix is not None
+                      else f"{name} = {value:.6g}")
+    sources = {params.limit_sources()[n] for n in fields if n in ROBOT_LIMITS}
+    if "given" in sources:
+        origin, tail = "given in the parameters", " (leave it out for this robot's own value)"
+    elif "thesis" in sources:
+        origin, tail = "the thesis robot's own", ""
+    elif "derived" in sources:
+        origin, tail = "derived from the robot's geometry", ""
+    else:
+        origin, tail = "the same for every robot", ""
+    example = fields[0] + ("_deg" if SCHEMA.specs[fields[0]].suffix is not None else "")
+    return (f"its limit{'s' if len(fields) > 1 else ''} {', '.join(values)}, {origin}, "
+            f"change{'' if len(fields) > 1 else 's'} with --set {example}=VALUE or in the --params file{tail}")
 
 
 def _table(s: dict[str, Any]) -> str:
@@ -133,4 +192,5 @@ def _table(s: dict[str, Any]) -> str:
                          f"z from {length(box['z_min_m'])} to {length(box['z_max_m'])}"),
     ]
     lines = [f"{label:<22}{value}".rstrip() for label, value in rows]
+    lines.append(f"{'limits':<22}{s['limits']['rule']}")
     return "\n".join(lines) + "\n"

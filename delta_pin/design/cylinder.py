@@ -5,8 +5,9 @@ Usable points
 A platform position is *usable* (:func:`usable`) when its elbow-out inverse kinematics exists with
 every motor angle in [theta1_min, theta1_max] on the lower assembly branch (what
 :func:`delta_pin.limits.in_effective_workspace` calls reachable), the passive angles θ2, θ3 lie
-strictly inside the thesis's limits, and the **dexterity** — the inverse condition number
-σ_min/σ_max of J = J_x⁻¹·J_θ (θ̇ → v, both sides in metres: a homogeneous matrix) — is at least
+strictly inside the robot's limits, and the **dexterity** — the inverse condition number
+σ_min/σ_max of J = J_x⁻¹·J_θ (θ̇ → v, both sides in metres: a homogeneous matrix;
+:func:`delta_pin.limits.inverse_condition`, the workspace's ``dexterity`` constraint) — is at least
 the floor. The floor replaces the thesis's determinant thresholds; the box is not used (the
 cylinder is the requirement). Each point gets the code of the first test it fails (:data:`CODES`).
 
@@ -45,7 +46,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import format_point
-from ..kinematics import inverse_kinematics_masked, jacobians, leg_axes
+from ..kinematics import inverse_kinematics_masked, leg_axes
+from ..limits import dexterity as dexterity  # the core's measure, re-exported as design's
+from ..limits import inverse_condition
 from ..params import DeltaParams
 
 LAYER_M = 0.005
@@ -70,44 +73,6 @@ Predicate = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 # ---------------------------------------------------------------------------- usable points
-def dexterity(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """σ_min/σ_max of J = J_x⁻¹·J_θ (N,) [1] at closed configurations (p (N, 3) [m], θ (N, 3) [rad]).
-
-    From :func:`~delta_pin.kinematics.jacobians`; see :func:`_inverse_condition` for the arithmetic.
-    """
-    if len(p) == 0:
-        return np.zeros(0)
-    j_x, j_theta = jacobians(params, p, theta)
-    return _inverse_condition(j_x, j_theta)
-
-
-def _inverse_condition(f: np.ndarray, j_theta: np.ndarray) -> np.ndarray:
-    """σ_min/σ_max of J_x⁻¹·diag(J_θ) from the unit forearm rows f (N, 3, 3) and J_θ (N, 3) [m]; 0 where singular.
-
-    J⁻¹ = diag(1/J_θ)·J_x has the rows f_i/J_θ,i and cond(J) = cond(J⁻¹), so no inverse is formed: the
-    squared singular values are the eigenvalues of the 3 × 3 Gram matrix G = J⁻¹·J⁻ᵀ, in closed form
-    (the trigonometric solution of its characteristic cubic, batched; a test compares it with an SVD).
-    """
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        rows = f / j_theta[:, :, None]
-        g = np.einsum("nik,njk->nij", rows, rows)
-        a00, a11, a22 = g[:, 0, 0], g[:, 1, 1], g[:, 2, 2]
-        a01, a02, a12 = g[:, 0, 1], g[:, 0, 2], g[:, 1, 2]
-        q = (a00 + a11 + a22) / 3.0
-        p1 = a01**2 + a02**2 + a12**2
-        p2 = (a00 - q) ** 2 + (a11 - q) ** 2 + (a22 - q) ** 2 + 2.0 * p1
-        pp = np.sqrt(p2 / 6.0)
-        inv = np.where(pp > 0.0, 1.0 / pp, 0.0)
-        b00, b11, b22 = (a00 - q) * inv, (a11 - q) * inv, (a22 - q) * inv
-        b01, b02, b12 = a01 * inv, a02 * inv, a12 * inv
-        det = b00 * (b11 * b22 - b12**2) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02)
-        phi = np.arccos(np.clip(0.5 * det, -1.0, 1.0)) / 3.0
-        top = q + 2.0 * pp * np.cos(phi)
-        low = q + 2.0 * pp * np.cos(phi + 2.0 * np.pi / 3.0)
-        ratio = np.sqrt(np.clip(low, 0.0, None) / top)
-    return np.where(np.isfinite(ratio), np.clip(ratio, 0.0, 1.0), 0.0)
-
-
 def usable(params: DeltaParams, min_dexterity: float, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Which points are usable and why not: codes (N,) uint8 (:data:`CODES`, 0 usable) and the dexterity (N,)
     [1] (0 where the point is not reachable).
@@ -144,7 +109,7 @@ def usable(params: DeltaParams, min_dexterity: float, points: np.ndarray) -> tup
     theta2 = np.angle(np.exp(1j * (np.arctan2(fd, fu) - th)))  # wrapped to (−π, π]
     ok2 = np.all((theta2 > params.theta2_min) & (theta2 < params.theta2_max), axis=1)
     ok3 = np.all((theta3 > params.theta3_min) & (theta3 < params.theta3_max), axis=1)
-    d = _inverse_condition(f, l1 * np.sin(theta2) * np.sin(theta3))
+    d = inverse_condition(f, l1 * np.sin(theta2) * np.sin(theta3))
     dex[idx] = d
     codes[idx] = np.where(~ok2, THETA2, np.where(~ok3, THETA3, np.where(d >= min_dexterity, OK, DEXTERITY)))
     return codes, dex

@@ -12,8 +12,9 @@ Steps of an evaluation:
 2. the cylinder's placement (:func:`~delta_pin.design.cylinder.place_cylinder` with the usable-point
    test: reachable, passive angles, dexterity floor); infeasible → stop, with the shortfall;
 3. the robot's workspace limits set to the design's: the box lifted to the cylinder (its bounding
-   box plus :data:`BOX_MARGIN_M`) and the determinant thresholds off (the dexterity floor replaces
-   them) — the parameters :func:`design_params` returns and ``best.toml`` holds;
+   box plus :data:`BOX_MARGIN_M`), the determinant thresholds off and the dexterity floor as
+   ``dexterity_min`` (it replaces them) — the parameters :func:`design_params` returns and ``best.toml``
+   holds;
 4. the standard pick-and-place cycle (pick and place 305 mm apart along x through the axis at the
    cylinder's mid-height, 25 mm lift, PH path, the payload from pick to place) planned by
    :func:`~delta_pin.cycle.plan.plan_cycle` for minimum copper losses in the cycle time of the rate
@@ -43,7 +44,7 @@ from ..errors import (
     SingularConfigurationError,
     UnreachableError,
 )
-from ..params import DeltaParams
+from ..params import DEXTERITY_MIN, DeltaParams
 from .cylinder import Placement, place_cylinder, sector_of, usable
 from .space import VARIABLES, DesignSpace
 
@@ -72,7 +73,9 @@ class DesignProblem:
         diameter, height: the required cylinder [m] (default Ø 0.80 × 0.30).
         payload: the picked object's mass [kg] (default 1).
         picks_per_min: the required rate [1/min] (default 150: a 0.4 s cycle).
-        min_dexterity: the dexterity floor σ_min/σ_max of J in the cylinder [1] (default 0.2).
+        min_dexterity: the dexterity floor σ_min/σ_max of J in the cylinder [1] (default
+            :data:`~delta_pin.params.DEXTERITY_MIN`, 0.2: the workspace's own margin for a robot given by its
+            geometry).
         options: the planner's grids and mass model (:data:`DESIGN_OPTIONS`).
 
     Raises:
@@ -86,7 +89,7 @@ class DesignProblem:
     height: float = 0.30
     payload: float = 1.0
     picks_per_min: float = 150.0
-    min_dexterity: float = 0.2
+    min_dexterity: float = DEXTERITY_MIN
     options: SolverOptions = DESIGN_OPTIONS
 
     def __post_init__(self) -> None:
@@ -196,12 +199,14 @@ class DesignResult:
                 "feasible": self.feasible, "constraint": self.constraint or "", "reason": self.reason}
 
 
-def design_params(params: DeltaParams, diameter: float, z_bottom: float, z_top: float) -> DeltaParams:
-    """``params`` with the design's workspace limits: the box the cylinder's bounding box plus
-    :data:`BOX_MARGIN_M`, the determinant thresholds 0 (the dexterity floor replaces them)."""
+def design_params(params: DeltaParams, diameter: float, z_bottom: float, z_top: float,
+                  min_dexterity: float = 0.0) -> DeltaParams:
+    """``params`` with the design's workspace limits, all given: the box the cylinder's bounding box plus
+    :data:`BOX_MARGIN_M`, the determinant thresholds 0 and the dexterity floor ``min_dexterity`` [1] (the
+    floor replaces them)."""
     r = 0.5 * diameter + BOX_MARGIN_M
     return params.replace(x_min=-r, x_max=r, y_min=-r, y_max=r, z_min=z_bottom - BOX_MARGIN_M,
-                          z_max=z_top + BOX_MARGIN_M, det_jx_min=0.0, det_jtheta_min=0.0)
+                          z_max=z_top + BOX_MARGIN_M, det_jx_min=0.0, det_jtheta_min=0.0, dexterity_min=min_dexterity)
 
 
 def check_cylinder(problem: DesignProblem, params: DeltaParams) -> Placement:
@@ -235,7 +240,7 @@ def evaluate_design(problem: DesignProblem, values: Mapping[str, float] | None =
                             rate_shortfall_s=UNKNOWN_RATE_SHORTFALL_S, seconds={"workspace": t1 - t0, "cycle": 0.0},
                             params=robot, **common)
     assert placement.z_bottom is not None and placement.z_top is not None and placement.z_mid is not None
-    prm = design_params(robot, problem.diameter, placement.z_bottom, placement.z_top)
+    prm = design_params(robot, problem.diameter, placement.z_bottom, placement.z_top, problem.min_dexterity)
     where = {"min_dexterity": placement.min_dexterity, "z_bottom_m": placement.z_bottom,
              "z_top_m": placement.z_top, "workspace_shortfall_m": 0.0, "params": prm, **common}
     required = problem.cycle_time

@@ -2,7 +2,8 @@
 
 (a) reachable points within the passive-angle limits, coloured by z;
 (b) of those, the points |det J_x| ≤ det_jx_min removes (green) among the rest (blue);
-(c) the same for |det J_θ| ≤ det_jtheta_min;
+(c) the same for |det J_θ| ≤ det_jtheta_min, and (orange) σ_min/σ_max ≤ dexterity_min where that margin is
+    in force (a robot given by its geometry, :data:`~delta_pin.params.ROBOT_LIMITS`);
 
 The counts of (b) and (c) are *sequential* (among the points within the angle limits), while the
 summary's ``removed`` counts are *independent* (over all reachable points, overlapping): each
@@ -54,19 +55,26 @@ def plot_workspace(result: WorkspaceResult, path: str | Path, *, dpi: int = 110)
     fig.colorbar(cloud, ax=ax, shrink=0.6, pad=0.12, label="z [m]")
     _label_3d(ax, f"(a) reachable within the θ2, θ3 limits ({np.count_nonzero(angles_ok)} points)")
 
-    for index, (name, label) in enumerate(
-        [("det_jx", f"|det J_x| ≤ {params.det_jx_min:g}"), ("det_jtheta", f"|det J_θ| ≤ {params.det_jtheta_min:g} m³")]
-    ):
+    labels = {"det_jx": f"|det J_x| ≤ {params.det_jx_min:g}", "det_jtheta": f"|det J_θ| ≤ {params.det_jtheta_min:g} m³",
+              "dexterity": f"σ_min/σ_max ≤ {params.dexterity_min:g}"}
+    # (c) adds the dexterity margin where it is in force (a robot given by its geometry): it is 0 at both kinds
+    # of singularity
+    shown_dexterity = params.dexterity_min > 0.0 or result.removed["dexterity"] > 0
+    panels = [("b", "singularities J_x ≈ 0", ["det_jx"]),
+              ("c", "singularities J_θ ≈ 0" + (" and the dexterity margin" if shown_dexterity else ""),
+               ["det_jtheta", *(["dexterity"] if shown_dexterity else [])])]
+    for index, (letter, title, names) in enumerate(panels):
         ax = fig.add_subplot(2, 2, 2 + index, projection="3d")
-        removed = angles_ok & result.violates(name)
-        ax.scatter(*_thin(p[angles_ok & ~removed]).T, color="tab:blue", s=1.5, alpha=0.4, linewidths=0,
+        removed = {name: angles_ok & result.violates(name) for name in names}
+        kept = angles_ok & ~np.logical_or.reduce(list(removed.values()))
+        ax.scatter(*_thin(p[kept]).T, color="tab:blue", s=1.5, alpha=0.4, linewidths=0,
                    label="within the angle limits")
-        ax.scatter(*_thin(p[removed]).T, color="tab:green", s=2.0, linewidths=0,
-                   label=f"removed: {label}: {np.count_nonzero(removed)} of these\n"
-                         f"({result.removed[name]} of all reachable points, the table's count)")
+        for name, colour in zip(names, ("tab:green", "tab:orange"), strict=False):
+            ax.scatter(*_thin(p[removed[name]]).T, color=colour, s=2.0, linewidths=0,
+                       label=f"removed: {labels[name]}: {np.count_nonzero(removed[name])} of these\n"
+                             f"({result.removed[name]} of all reachable points, the table's count)")
         ax.legend(loc="upper left", fontsize=8, markerscale=5)
-        jacobian = "x" if name == "det_jx" else "θ"
-        _label_3d(ax, f"({'bc'[index]}) singularities J_{jacobian} ≈ 0 against the angle limits")
+        _label_3d(ax, f"({letter}) {title} against the angle limits")
 
     xz = fig.add_subplot(2, 2, 4)
     within, effective = _thin(p[angles_ok]), _thin(result.effective_points_m)

@@ -14,6 +14,7 @@ Tolerances:
 | positions, FK vs reference | 1e-12 m | two closed forms in double precision on well-separated spheres |
 | joint vs Cartesian volume | 1 % | change of variables ∫|det J_θ / det J_x| dθ, 5° grid; box-boundary error ≈ 0.05 % |
 | similarity scaling | 1e-9 relative | the same decisions on a scaled robot, up to rounding in the scaled lengths |
+| dexterity vs SVD reference | decisions exact | closed form and SVD agree to ~1e-11, no grid value that near 0.2 |
 | cylinder / box optimum | cell/100 + cell/20 per side, 5° rays | the search's bisection tolerance and safety margins |
 """
 
@@ -33,10 +34,14 @@ from helpers import THESIS
 from delta_pin import InvalidParametersError
 from delta_pin.analysis.workspace import analyze_workspace, estimate_volume, evaluate_grid, motor_angle_grid
 from delta_pin.cli import main
-from delta_pin.limits import CHUNK, CONSTRAINTS, in_effective_workspace
+from delta_pin.limits import CHUNK, CONSTRAINT_BITS, CONSTRAINTS, in_effective_workspace
 
 # The thesis box opened wide, so that the angle and singularity limits shape the workspace.
 OPEN_BOX = THESIS.replace(x_min=-1.0, x_max=1.0, y_min=-1.0, y_max=1.0, z_min=-1.5, z_max=0.0)
+# The thesis's singularity thresholds, to give with another geometry (in the same replace, so they are given).
+THESIS_MARGINS = {"det_jx_min": 0.6, "det_jtheta_min": 4e-3, "dexterity_min": 0.0}
+# The issue's IRB 360-1/1600-sized geometry (Williams's published dimensions), limits derived from it.
+IRB360 = THESIS.replace(L1=0.524, L2=1.244, RA=0.1637, RB=0.0439)
 
 
 # ---------------------------------------------------------------------------- plain reference
@@ -113,6 +118,10 @@ def reference_violations(params, angles, p):
         passive.append((theta2, theta3))
         forearms.append(f)
     bad = set()
+    j = np.linalg.solve(np.array(forearms), np.diag([params.L1 * math.sin(a) * math.sin(b) for a, b in passive]))
+    sv = np.linalg.svd(j, compute_uv=False)
+    if not sv[2] / sv[0] > params.dexterity_min:
+        bad.add("dexterity")
     if not all(params.theta2_min < a < params.theta2_max for a, _ in passive):
         bad.add("theta2")
     if not all(params.theta3_min < b < params.theta3_max for _, b in passive):
@@ -179,7 +188,14 @@ def reference_membership(params, points):
     ok &= np.all((theta2 > params.theta2_min) & (theta2 < params.theta2_max), axis=1)
     ok &= np.all((theta3 > params.theta3_min) & (theta3 < params.theta3_max), axis=1)
     ok &= np.abs(np.linalg.det(fs)) > params.det_jx_min
-    ok &= np.abs(np.prod(params.L1 * np.sin(theta2) * np.sin(theta3), axis=1)) > params.det_jtheta_min
+    j_theta = params.L1 * np.sin(theta2) * np.sin(theta3)
+    ok &= np.abs(np.prod(j_theta, axis=1)) > params.det_jtheta_min
+    ok &= np.abs(np.linalg.det(fs)) * np.abs(np.prod(j_theta, axis=1)) > 0.0  # σ_min/σ_max > 0: J invertible
+    if params.dexterity_min > 0.0:  # the SVD only where a floor is set (it is the slow part)
+        with np.errstate(all="ignore"):
+            sv = np.zeros((len(p), 3))
+            sv[ok] = np.linalg.svd(np.linalg.solve(fs[ok], j_theta[ok][:, :, None] * np.eye(3)), compute_uv=False)
+        ok &= sv[:, 2] > params.dexterity_min * sv[:, 0]
     ok &= ((p[:, 0] > params.x_min) & (p[:, 0] < params.x_max) & (p[:, 1] > params.y_min)
            & (p[:, 1] < params.y_max) & (p[:, 2] > params.z_min) & (p[:, 2] < params.z_max))
     return ok
@@ -194,6 +210,11 @@ def thesis_result():
 @pytest.fixture(scope="module")
 def open_result():
     return analyze_workspace(OPEN_BOX)
+
+
+@pytest.fixture(scope="module")
+def irb_result():
+    return analyze_workspace(IRB360, cell_m=0.04)
 
 
 @pytest.fixture(scope="module")
@@ -213,7 +234,15 @@ def test_default_counts_are_stable(thesis_result):
     assert thesis_result.summary()["grid_points"] == 37**3
     assert (thesis_result.reachable, thesis_result.effective) == (50653, 9181)
     assert thesis_result.removed == {"theta2": 11465, "theta3": 3384, "det_jx": 6426, "det_jtheta": 15220,
-                                     "box": 41472}
+                                     "box": 41472, "dexterity": 0}
+
+
+def test_the_thesis_robot_s_other_counts_are_unchanged():
+    """The 3° grid (42365 effective) and the thesis robot calibrated or turned: its own limits, its own counts."""
+    _, _, flags = evaluate_grid(THESIS.replace(theta1_step_deg=3))
+    assert (len(flags), np.count_nonzero(flags == 0)) == (61**3, 42365)
+    _, _, flags = evaluate_grid(THESIS.replace(m1=3.0, payload=2.0))  # masses are not the workspace's
+    assert np.count_nonzero(flags == 0) == 9181
 
 
 def test_counts_match_the_plain_loop(thesis_result, thesis_reference):
@@ -236,14 +265,14 @@ def test_every_point_rechecked_from_its_own_angles(thesis_result, thesis_referen
 def test_thresholds_are_far_from_every_grid_value(thesis_result):
     """Why exact counts are meaningful: no grid value sits within rounding of a limit."""
     from delta_pin.kinematics import passive_angles
-    from delta_pin.limits import jacobian_determinants
+    from delta_pin.limits import dexterity, jacobian_determinants
 
     r, prm = thesis_result, THESIS
     t2, t3 = passive_angles(prm, r.points_m, r.theta_rad)
     djx, djt = jacobian_determinants(prm, r.points_m, r.theta_rad, t2, t3)
     gaps = [np.abs(t2 - prm.theta2_min), np.abs(t2 - prm.theta2_max), np.abs(t3 - prm.theta3_min),
             np.abs(t3 - prm.theta3_max), np.abs(np.abs(djx) - prm.det_jx_min),
-            np.abs(np.abs(djt) - prm.det_jtheta_min)]
+            np.abs(np.abs(djt) - prm.det_jtheta_min), dexterity(prm, r.points_m, r.theta_rad) - prm.dexterity_min]
     for axis, (lo, hi) in enumerate([(prm.x_min, prm.x_max), (prm.y_min, prm.y_max), (prm.z_min, prm.z_max)]):
         gaps += [np.abs(r.points_m[:, axis] - lo), np.abs(r.points_m[:, axis] - hi)]
     assert min(float(g.min()) for g in gaps) > 1e-6
@@ -268,7 +297,7 @@ def test_unreachable_combinations_on_a_sub_grid():
     assert 0 < len(ref) < 15**3
     assert len(points) == len(ref)
     assert np.count_nonzero(flags == 0) == sum(not bad for _, bad in ref.values())
-    for name, bit in zip(CONSTRAINTS, range(5), strict=True):
+    for name, bit in zip(CONSTRAINTS, range(6), strict=True):
         assert np.count_nonzero(flags & (1 << bit)) == sum(name in bad for _, bad in ref.values())
 
 
@@ -317,6 +346,27 @@ def test_membership_matches_the_reference_on_random_points():
     assert 0.1 < inside.mean() < 0.9  # both outcomes are exercised
     assert np.array_equal(inside, reference_membership(OPEN_BOX, pts))
     assert in_effective_workspace(THESIS, [0.0, 0.0, -0.5]) is True
+
+
+def test_membership_matches_the_reference_on_a_robot_given_by_its_geometry():
+    """The IRB 360-sized robot's derived limits (dexterity margin, θ3-implied box) against the SVD reference."""
+    rng = np.random.default_rng(11)
+    p = IRB360
+    pts = rng.uniform([p.x_min, p.y_min, p.z_min], [p.x_max, p.y_max, p.z_max], size=(20000, 3))
+    inside = in_effective_workspace(p, pts)
+    assert 0.1 < inside.mean() < 0.9
+    assert np.array_equal(inside, reference_membership(p, pts))
+
+
+def test_the_dexterity_counts_match_the_plain_loop():
+    """The IRB 360-sized robot on a 15° grid: every constraint, dexterity by an SVD, recounted point by point."""
+    params = IRB360.replace(theta1_step_deg=15)
+    ref = reference_recount(params)
+    points, _, flags = evaluate_grid(params)
+    assert len(points) == len(ref)
+    counted = [{name for name in CONSTRAINTS if f & CONSTRAINT_BITS[name]} for f in flags]
+    assert counted == [bad for _, bad in ref.values()]
+    assert 0 < sum("dexterity" in bad for _, bad in ref.values()) < len(ref)
 
 
 def test_volume_by_change_of_variables(thesis_result, open_result):
@@ -407,7 +457,7 @@ def test_open_box_solids_are_maximal(open_result):
 def test_longer_forearm_reaches_lower():
     lows = []
     for l2 in (0.80, 0.88, 1.00):
-        points, _, flags = evaluate_grid(OPEN_BOX.replace(L2=l2, theta1_step_deg=10))
+        points, _, flags = evaluate_grid(OPEN_BOX.replace(L2=l2, theta1_step_deg=10, **THESIS_MARGINS))
         lows.append((points[:, 2].min(), points[flags == 0, 2].min()))
     reach, effective = zip(*lows, strict=True)
     assert reach[0] > reach[1] > reach[2] and effective[0] > effective[1] > effective[2]
@@ -420,12 +470,30 @@ def test_similar_robot_has_a_similar_workspace(thesis_result):
     k = 1.7
     lengths = ("L1", "L2", "RA", "RB", "x_min", "x_max", "y_min", "y_max", "z_min", "z_max")
     scaled_params = THESIS.replace(**{n: getattr(THESIS, n) * k for n in lengths},
-                                   det_jtheta_min=THESIS.det_jtheta_min * k**3)
+                                   **{**THESIS_MARGINS, "det_jtheta_min": THESIS.det_jtheta_min * k**3})
     scaled = analyze_workspace(scaled_params, cell_m=thesis_result.cell_m * k)
     assert scaled.removed == thesis_result.removed and scaled.effective == thesis_result.effective
     np.testing.assert_allclose(scaled.points_m, k * thesis_result.points_m, rtol=0, atol=1e-12 * k)
     assert scaled.volume_m3 == pytest.approx(k**3 * thesis_result.volume_m3, rel=1e-9)
     assert scaled.cylinder.diameter_m == pytest.approx(k * thesis_result.cylinder.diameter_m, rel=1e-9)
+
+
+@pytest.mark.parametrize("k", [0.19, 1.7])  # the IRB 360 at a 10 cm arm and at a 0.9 m arm
+def test_derived_limits_are_the_same_physical_margin_at_every_size(k, irb_result):
+    """Nothing given: a similar robot k times the size gets the same decisions (scale-free margins, a box that
+    scales with the robot): the same counts, points ×k, volume ×k³, cylinder ×k (cells ×k)."""
+    scaled = analyze_workspace(IRB360.replace(**{n: getattr(IRB360, n) * k for n in ("L1", "L2", "RA", "RB")}),
+                               cell_m=irb_result.cell_m * k)
+    assert set(scaled.params.limit_sources().values()) == {"derived"}
+    assert scaled.removed == irb_result.removed and scaled.effective == irb_result.effective
+    np.testing.assert_allclose(scaled.points_m, k * irb_result.points_m, rtol=0, atol=1e-12 * k)
+    assert scaled.volume_m3 == pytest.approx(k**3 * irb_result.volume_m3, rel=1e-9)
+    assert scaled.cylinder.diameter_m == pytest.approx(k * irb_result.cylinder.diameter_m, rel=1e-9)
+    # the thesis's det J_θ threshold, 4e-3 m³, is no such margin: the same robot at another size keeps another set
+    _, _, fixed = evaluate_grid(scaled.params.replace(det_jtheta_min=4e-3))
+    _, _, base = evaluate_grid(IRB360.replace(det_jtheta_min=4e-3))
+    bit = CONSTRAINT_BITS["det_jtheta"]
+    assert np.count_nonzero(fixed & bit) != np.count_nonzero(base & bit)
 
 
 def test_rotated_motors_rotate_the_workspace(thesis_result):
@@ -455,7 +523,7 @@ def test_cli_json(capsys, thesis_result):
     data = json.loads(out)
     for key in ("grid_points", "reachable", "removed", "effective", "volume_m3", "cylinder"):
         assert key in data
-    assert set(data["removed"]) == {"theta2", "theta3", "det_jx", "det_jtheta", "box"}
+    assert set(data["removed"]) == {"theta2", "theta3", "det_jx", "det_jtheta", "box", "dexterity"}
     assert set(data["cylinder"]) >= {"diameter_m", "height_m", "z_min_m", "z_max_m"}
     assert data["removed"] == thesis_result.removed and data["effective"] == thesis_result.effective
     assert data["cylinder"]["diameter_m"] == thesis_result.cylinder.diameter_m
@@ -487,6 +555,61 @@ def test_cli_writes_npz_and_png(tmp_path, capsys):
         assert points.shape == data["theta_rad"].shape == (19**3, 3)
         assert int(data["effective"]) == np.count_nonzero(flags == 0)
         assert list(data["constraints"]) == list(CONSTRAINTS)
+
+
+IRB_SET = ["--set", "L1=0.524", "--set", "L2=1.244", "--set", "RA=0.1637", "--set", "RB=0.0439"]
+THESIS_LIMITS_SET = [f"{k}={v}" for k, v in {"det_jx_min": 0.6, "det_jtheta_min": 0.004, "x_min": -0.4, "x_max": 0.4,
+                                             "y_min": -0.4, "y_max": 0.4, "z_min": -0.75, "z_max": -0.3}.items()]
+
+
+def test_cli_states_the_rule_that_chose_the_limits(capsys):
+    """The thesis robot: its own limits, its counts; other lengths: derived limits, a workspace, no note."""
+    code, out, _ = run(["workspace", "--step-deg", "10", "--cell-m", "0.05"], capsys)
+    assert code == 0 and "limits                the thesis robot's own (L1, L2, RA, RB are the thesis's): " \
+                          "|det J_x| > 0.6, |det J_θ| > 0.004 m³" in out and "note:" not in out
+    code, out, _ = run(["workspace", "--step-deg", "10", "--cell-m", "0.05", "--json", *IRB_SET], capsys)
+    data = json.loads(out)
+    assert code == 0 and data["notes"] == [] and data["effective"] > 0.3 * data["reachable"]
+    assert data["limits"]["rule"].startswith("derived from this robot's geometry (L1, L2, RA, RB are not the "
+                                             "thesis's): |det J_x| > 0, |det J_θ| > 0 m³, σ_min/σ_max > 0.2")
+    assert set(data["limits"]["sources"].values()) == {"derived"} and data["limits"]["thesis_geometry"] is False
+
+
+def test_cli_never_leaves_an_empty_workspace_unexplained(capsys):
+    """The issue's case: the thesis's limits imposed on the IRB 360-sized robot remove every point; the note
+    names det_jx (it removes the most) and the option; given a looser det_jx_min, the box empties the cylinder."""
+    argv = ["workspace", "--step-deg", "10", "--cell-m", "0.05", *IRB_SET,
+            *itertools.chain.from_iterable(("--set", a) for a in THESIS_LIMITS_SET)]
+    code, out, _ = run(argv, capsys)
+    assert code == 0 and re.search(r"effective +0 ", out)
+    note = ("note: the effective workspace is empty: det_jx removes the most reachable grid points (6859 of 6859, "
+            "192 of them by it alone); its limit det_jx_min = 0.6, given in the parameters, changes with --set "
+            "det_jx_min=VALUE or in the --params file (leave it out for this robot's own value)")
+    assert note in out, out
+    assert "except det_jx_min, det_jtheta_min, x_min, x_max, y_min, y_max, z_min, z_max (given)" in out
+    code, out, _ = run([*argv, "--json"], capsys)
+    assert ["note: " + n for n in json.loads(out)["notes"]] == [note]
+    code, out, _ = run([*argv, "--set", "det_jx_min=0.3", "--json"], capsys)
+    data = json.loads(out)
+    assert data["effective"] > 0.01 * data["reachable"] and data["cylinder"]["diameter_m"] == 0.0
+    assert data["notes"] == ["no usable cylinder fits in the effective workspace: box removes the most reachable "
+                             "grid points (6234 of 6859, 3400 of them by it alone); its limits x_min = -0.4, x_max = "
+                             "0.4, y_min = -0.4, y_max = 0.4, z_min = -0.75, z_max = -0.3, given in the parameters, "
+                             "change with --set x_min=VALUE or in the --params file (leave it out for this robot's own "
+                             "value)"]
+
+
+def test_cli_names_a_nearly_empty_workspace(capsys):
+    code, out, _ = run(["workspace", "--step-deg", "10", "--cell-m", "0.05", "--set", "dexterity_min=0.8", "--json"],
+                       capsys)
+    data = json.loads(out)
+    assert code == 0 and 0 < data["effective"] < 0.01 * data["reachable"]
+    removed = data["removed"]["dexterity"]
+    assert data["notes"] == [f"the effective workspace is nearly empty ({data['effective']} of 6859 reachable grid "
+                             f"points): dexterity removes the most reachable grid points ({removed}"
+                             f" of 6859, 1104 of them by it alone); its limit dexterity_min = 0.8, given in the "
+                             "parameters, changes with --set dexterity_min=VALUE or in the --params file (leave it out "
+                             "for this robot's own value)"]
 
 
 @pytest.mark.parametrize(
