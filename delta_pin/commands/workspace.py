@@ -132,8 +132,8 @@ def emptiness_notes(result: WorkspaceResult) -> list[str]:
 
     r = result
     worst = most_removing(r.violations)
-    if worst is None or r.reachable == 0:
-        return []
+    if worst is None or r.reachable == 0 or (r.effective == 0 and r.volume_m3 > 0.0):
+        return []  # nothing removed, nothing reachable, or a grid too coarse to see the workspace (notes says so)
     if r.effective < NEARLY_EMPTY * r.reachable:
         what = ("the effective workspace is empty" if r.effective == 0 else
                 f"the effective workspace is nearly empty ({r.effective} of {r.reachable} reachable grid points)")

@@ -277,7 +277,9 @@ def test_8_the_plot_gives_the_table_s_counts(cwd, capsys, monkeypatch):
     import matplotlib
 
     monkeypatch.setitem(matplotlib.rcParams, "svg.fonttype", "none")  # text stays text in the SVG
-    out, _ = ran(["workspace", "--set", "L1=0.5", "--json", "--plot", "w.svg"], capsys)
+    # another L1 derives its own limits (README "Workspace"): the thesis's thresholds given, for the counts
+    out, _ = ran(["workspace", "--set", "L1=0.5", "--set", "det_jx_min=0.6", "--set", "det_jtheta_min=0.004", "--json",
+                  "--plot", "w.svg"], capsys)
     removed = json.loads(out)["removed"]
     svg = (cwd / "w.svg").read_text(encoding="utf-8")
     for name in ("det_jx", "det_jtheta"):
