@@ -5,12 +5,14 @@ Imported by the test modules (``from helpers import …``); ``conftest.py`` keep
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from hypothesis import strategies as st
 
-from delta_pin import DeltaParams, forward_kinematics, passive_angles
+from delta_pin import CycleTask, DeltaParams, MotorParams, forward_kinematics, passive_angles
 
 THESIS = DeltaParams()
 REPO_ROOT = Path(__file__).resolve().parent.parent  # the repository: README.md, scripts/, docs/
@@ -65,3 +67,89 @@ def asymmetric_geometries(draw) -> DeltaParams:
     values["motor_azimuths"] = tuple(a + np.radians(draw(st.floats(-2.0, 2.0))) for a in base.motor_azimuths)
     values["encoder_offsets"] = tuple(np.radians(draw(st.floats(-1.0, 1.0))) for _ in range(3))
     return base.replace(**values)
+
+
+# ---------------------------------------------------------------------------- held-out robots
+@dataclass(frozen=True)
+class HeldOutRobot:
+    """A rotary delta that is not the thesis's, given by its geometry and masses only: every workspace limit
+    of ``DeltaParams.ROBOT_LIMITS`` is derived from it (README "Workspace"). Masses are plausible guesses for
+    its size, not data of any product.
+
+    Attributes:
+        name: a label (also the pytest id); params: the robot; payload: the product it picks [kg];
+        source: where the geometry comes from.
+    """
+
+    name: str
+    params: DeltaParams
+    payload: float
+    source: str
+
+    @property
+    def size(self) -> float:
+        """L1 + L2 [m]: the length every tolerance and grid of these tests scales with."""
+        return self.params.L1 + self.params.L2
+
+    @property
+    def cell_m(self) -> float:
+        """Cartesian resolution for its volume and cylinder [m]: size/60 (2.5 cm on the thesis robot's 1.5 m)."""
+        return self.size / 60.0
+
+    def axis_interval(self) -> tuple[float, float]:
+        """The z range [m] of the effective workspace on the robot's axis (400 samples over the box's z)."""
+        from delta_pin.limits import effective_mask
+
+        p = self.params
+        z = np.linspace(p.z_min, p.z_max, 400)
+        inside = effective_mask(p, np.column_stack([np.zeros_like(z), np.zeros_like(z), z]))
+        return float(z[inside].min()), float(z[inside].max())
+
+    def task(self) -> CycleTask:
+        """A pick-and-place cycle scaled to the robot: 0.2·size across x through the axis at the middle of the
+        axis's effective range, lift 0.02·size (the thesis's standard cycle, 305 mm and 25 mm on 1.5 m), the
+        payload from pick to place."""
+        z0, z1 = self.axis_interval()
+        half, z = 0.1 * self.size, 0.5 * (z0 + z1)
+        return CycleTask(pick=(-half, 0.0, z), place=(half, 0.0, z), height=0.02 * self.size, payload=self.payload)
+
+
+HELD_OUT_ROBOTS = (
+    HeldOutRobot("irb360", THESIS.replace(L1=0.524, L2=1.244, RA=0.1637, RB=0.0439, m1=1.6, m2=0.25, mp=0.5), 1.0,
+                 "ABB IRB 360-1/1600-sized (Williams's published dimensions); carbon-fibre arms"),
+    HeldOutRobot("desktop", THESIS.replace(L1=0.10, L2=0.24, RA=0.06, RB=0.025, m1=0.05, m2=0.01, mp=0.05), 0.05,
+                 "a 10 cm desktop delta, printed arms and rods"),
+    HeldOutRobot("large", THESIS.replace(L1=1.0, L2=2.0, RA=0.35, RB=0.10, m1=8.0, m2=1.5, mp=4.0), 10.0,
+                 "a 1 m-arm palletizing delta, aluminium arms"),
+    HeldOutRobot("short_forearm", THESIS.replace(L1=0.5, L2=0.4, RA=0.2, RB=0.05, m1=1.5, m2=0.3, mp=0.5), 0.5,
+                 "L2 < L1 (the issue's near-singular geometry of item 3)"),
+)
+"""Four robots that are not the thesis's: IRB 360-sized, desktop (L1 0.1 m), large (L1 1 m), L2 < L1."""
+
+#: The example motor's arm-side no-load speed on the thesis robot's L1 (17.45 rad/s on 0.62 m) [rad/s, m].
+_EXAMPLE_ARM_SPEED, _EXAMPLE_L1 = 17.45, 0.62
+
+
+def sized_motor(robot: HeldOutRobot, headroom: float = 8.0, gear_ratio: float = 30.0) -> MotorParams:
+    """An illustrative servo + gearbox sized for ``robot`` (not a product), derived from its holding torque.
+
+    * peak torque at the arm: ``headroom`` × the largest torque holding the platform and the payload at rest at
+      the task's pick, place and lift apex (the example motor gives the thesis robot about 10×); continuous:
+      a third of it, as the example's;
+    * no-load arm speed: the example's 17.45 rad/s scaled by √(0.62 m / L1) (Froude similarity: under the same
+      gravity a robot k times larger moves k^½ times slower);
+    * reflected rotor inertia 0.2 × the lumped arm inertia (the example's 0.117 on 0.536 kg·m²); motor constant
+      the example's 0.35 N·m/√W scaled by (τ_peak/7.16 N·m)^¾, the rough catalogue trend.
+    """
+    from delta_pin import joint_motion, torques
+
+    p, task = robot.params, robot.task()
+    top = np.add(task.pick, [0.0, 0.0, task.height])
+    points = np.array([task.pick, task.place, top])
+    hold = float(np.max(np.abs(torques(p.replace(payload=p.payload + robot.payload), joint_motion(p, points),
+                                       "pinocchio", "lumped"))))
+    peak = headroom * hold / gear_ratio
+    speed = _EXAMPLE_ARM_SPEED * math.sqrt(_EXAMPLE_L1 / p.L1) * gear_ratio
+    return MotorParams(peak_torque=peak, continuous_torque=peak / 3.0, no_load_speed=speed,
+                       motor_constant=0.35 * (peak / 7.16) ** 0.75, gear_ratio=gear_ratio,
+                       rotor_inertia=0.2 * p.lumped_arm_inertia / gear_ratio**2, name=f"sized for {robot.name}")

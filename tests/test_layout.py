@@ -169,6 +169,7 @@ CROSS_CUTTING = {
     "tests/sim/test_mujoco.py": "MuJoCo as a second engine: the MJCF export and the engine",
     "tests/calibrate/test_calibration.py": "kinematic calibration: model, Jacobian, fit, plan, residual",
     "tests/identify/test_identification.py": "dynamic identification: regressor, base parameters, fit, studies",
+    "tests/test_held_out_robots.py": "four robots that are not the thesis's: workspace, kinematics, cycle, URDF, MJCF",
 }
 
 
