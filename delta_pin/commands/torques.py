@@ -157,8 +157,8 @@ def _plot(path: Path, table: np.ndarray, methods: list[str], mass_model: str) ->
 class LimitWatch:
     """The workspace limits a sampled motion leaves, accumulated chunk by chunk (for the warning).
 
-    Checks the motor angles against [theta1_min, theta1_max] and the five constraints of
-    :mod:`delta_pin.limits` (θ2, θ3, |det J_x|, |det J_θ|, the box), keeping for each the first time
+    Checks the motor angles against [theta1_min, theta1_max] and the six constraints of
+    :mod:`delta_pin.limits` (θ2, θ3, |det J_x|, |det J_θ|, σ_min/σ_max, the box), keeping for each the first time
     it is left and the farthest value beyond its limit. A value on a limit has not left it (the
     thesis's trajectories end on the box's floor, z = z_min).
     """
@@ -192,16 +192,17 @@ class LimitWatch:
     def update(self, t: np.ndarray, p: np.ndarray, theta: np.ndarray) -> None:
         """Check samples at times t (N,) [s] with platform positions p and motor angles theta (N, 3) [m, rad]."""
         from ..kinematics import passive_angles
-        from ..limits import jacobian_determinants
+        from ..limits import singularity_margins
 
         prm = self.params
         self._angles("theta1", theta, prm.theta1_min, prm.theta1_max, t, "motor {}")
         theta2, theta3 = passive_angles(prm, p, theta)
         self._angles("theta2", theta2, prm.theta2_min, prm.theta2_max, t, "leg {}'s θ2")
         self._angles("theta3", theta3, prm.theta3_min, prm.theta3_max, t, "leg {}'s θ3")
-        det_jx, det_jtheta = jacobian_determinants(prm, p, theta, theta2, theta3)
+        det_jx, det_jtheta, dex = singularity_margins(prm, p, theta, theta2, theta3)
         for field, name, det, limit, unit in (("det_jx_min", "det J_x", det_jx, prm.det_jx_min, ""),
-                                              ("det_jtheta_min", "det J_θ", det_jtheta, prm.det_jtheta_min, " m³")):
+                                              ("det_jtheta_min", "det J_θ", det_jtheta, prm.det_jtheta_min, " m³"),
+                                              ("dexterity_min", "σ_min/σ_max", dex, prm.dexterity_min, "")):
             size = np.abs(det)
             self._note(field, ~(size >= limit), limit - size, t, size,  # NaN counts as beyond
                        f"|{name}| falls to {{:.3g}}{unit} ({field} {limit:g}{unit})")

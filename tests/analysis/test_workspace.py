@@ -29,10 +29,16 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
 import pytest
-from helpers import THESIS
+from helpers import REPO_ROOT, THESIS
 
 from delta_pin import InvalidParametersError
-from delta_pin.analysis.workspace import analyze_workspace, estimate_volume, evaluate_grid, motor_angle_grid
+from delta_pin.analysis.workspace import (
+    analyze_workspace,
+    estimate_volume,
+    evaluate_grid,
+    largest_cylinder,
+    motor_angle_grid,
+)
 from delta_pin.cli import main
 from delta_pin.limits import CHUNK, CONSTRAINT_BITS, CONSTRAINTS, in_effective_workspace
 
@@ -494,6 +500,46 @@ def test_derived_limits_are_the_same_physical_margin_at_every_size(k, irb_result
     _, _, base = evaluate_grid(IRB360.replace(det_jtheta_min=4e-3))
     bit = CONSTRAINT_BITS["det_jtheta"]
     assert np.count_nonzero(fixed & bit) != np.count_nonzero(base & bit)
+
+
+@pytest.mark.slow
+@pytest.mark.readme
+def test_the_readme_s_irb360_figures():
+    """README "Workspace": the IRB 360-sized robot with its derived limits, at the default 2 cm cells."""
+    r = analyze_workspace(IRB360)
+    assert (r.reachable, r.effective) == (50653, 29187)
+    assert r.removed == {"theta2": 1147, "theta3": 15006, "det_jx": 0, "det_jtheta": 0, "box": 7158,
+                         "dexterity": 12034}
+    c = r.cylinder
+    figures = [f"{r.volume_m3:.3f} m³", f"⌀ {c.diameter_m:.3f} m × {c.height_m:.3f} m",
+               f"z from\n−{-c.z_min_m:.3f} to −{-c.z_max_m:.3f} m"]
+    assert figures == ["2.161 m³", "⌀ 1.605 m × 0.510 m", "z from\n−1.243 to −0.732 m"]
+    readme = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
+    section = " ".join(readme.split("## Workspace", 1)[1].split("\n## ", 1)[0].split())
+    for text in [*figures, "29187 of the 50653", "50210", "1147", "15006", "12034", "7158", "3.452 m³"]:
+        assert " ".join(text.split()) in section, text
+    reach = IRB360.replace(theta2_min=0.0, theta2_max=math.pi, theta3_min=0.0, theta3_max=math.pi,
+                           dexterity_min=0.0)
+    _, _, flags = evaluate_grid(reach)
+    assert np.count_nonzero(flags == 0) == 50210
+    assert f"{estimate_volume(reach):.3f}" == "3.452"
+    rc = largest_cylinder(reach)
+    assert f"⌀ {rc.diameter_m:.3f} m × {rc.height_m:.3f} m" == "⌀ 1.730 m × 0.562 m"
+    from delta_pin.commands.workspace import emptiness_notes
+
+    given = IRB360.replace(det_jx_min=0.6, det_jtheta_min=4e-3, x_min=-0.4, x_max=0.4, y_min=-0.4, y_max=0.4,
+                           z_min=-0.75, z_max=-0.3)
+    (note,) = emptiness_notes(analyze_workspace(given))
+    quoted = ("det_jx removes the most reachable grid points (50653 of 50653, 1576 of them by it alone); its limit "
+              "det_jx_min = 0.6, given in the parameters, changes with --set det_jx_min=VALUE")
+    assert quoted in note and quoted in section
+
+
+def test_a_derived_box_removes_nothing_the_theta3_limits_keep(irb_result):
+    """The IRB 360-sized robot's box (derived) removes grid points (those across the θ3 polygon), but each of
+    them violates θ3 too: the box names the region, the joint limits shape it."""
+    box, theta3 = irb_result.violates("box"), irb_result.violates("theta3")
+    assert np.count_nonzero(box) > 0 and not np.any(box & ~theta3)
 
 
 def test_rotated_motors_rotate_the_workspace(thesis_result):
