@@ -29,7 +29,7 @@ platform velocity, both sides in metres):
   robot is isotropic. It is scale-free: similar robots of any size have the same dexterity at
   corresponding points, so one floor means one physical margin from a desktop delta to a palletizer.
 
-Which limits apply is the parameters' rule (:data:`~delta_pin.params.ROBOT_LIMITS`): the thesis's
+Which limits apply is the parameters' rule (:data:`~delta_pin.derived_limits.ROBOT_LIMITS`): the thesis's
 determinant thresholds and box on the thesis robot, derived from the geometry on any other
 (:func:`limits_rule` states it in words). :data:`LIMIT_FIELDS` names the fields of each constraint.
 
@@ -231,7 +231,7 @@ def _in_angle_range(theta: np.ndarray, lo: float, hi: float) -> np.ndarray:
 def limits_rule(params: DeltaParams) -> str:
     """Which limits apply to ``params`` and why, in one sentence (what ``delta-pin workspace`` prints).
 
-    The rule (:data:`~delta_pin.params.ROBOT_LIMITS`): a limit not given is the robot's own — the thesis's
+    The rule (:data:`~delta_pin.derived_limits.ROBOT_LIMITS`): a limit not given is the robot's own — the thesis's
     on the thesis robot (nominal L1, L2, RA, RB the thesis's), derived from the geometry on any other; a
     value given otherwise is named as given.
     """

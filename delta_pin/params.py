@@ -17,8 +17,6 @@ back unchanged, and a field is declared once (a nested class would repeat it, or
 from __future__ import annotations
 
 import dataclasses
-import functools
-import itertools
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -27,6 +25,7 @@ from typing import Any, cast
 import numpy as np
 
 from ._config import DEG, Schema, Suffix, format_number, param, parse_toml, read_toml
+from .derived_limits import LIMIT_INPUTS, ROBOT_LIMITS, THESIS_LIMITS, derived_limits
 from .errors import InvalidParametersError, as_float_array
 
 _DEG = DEG.scale
@@ -425,28 +424,9 @@ SCHEMA = Schema(DeltaParams, subject="", noun="parameter", table="robot", file_l
 
 
 # ---------------------------------------------------------------------------- the limits that belong to the robot
-#: The workspace limits whose value depends on the robot: when not given, the thesis's on the thesis robot
-#: (:data:`THESIS_LIMITS`), derived from the geometry on any other (:func:`robot_limits`). The motor-angle
-#: grid and the passive-angle limits are angles, the same for every robot: plain defaults.
-ROBOT_LIMITS = ("det_jx_min", "det_jtheta_min", "dexterity_min", "x_min", "x_max", "y_min", "y_max", "z_min", "z_max")
-
-#: The thesis's limits for its robot: its determinant thresholds (det J_θ's in m³, so for that size only)
-#: and its box; it used no dexterity margin.
-THESIS_LIMITS = {"det_jx_min": 0.6, "det_jtheta_min": 4e-3, "dexterity_min": 0.0, "x_min": -0.40, "x_max": 0.40,
-                 "y_min": -0.40, "y_max": 0.40, "z_min": -0.75, "z_max": -0.30}
-
 #: The thesis robot's nominal lengths [m]: the geometry defaults.
 THESIS_LENGTHS = {f.name: float(cast("float", f.default)) for f in dataclasses.fields(DeltaParams)
                   if f.name in LEG_LENGTHS}
-
-DEXTERITY_MIN = 0.2
-"""The scale-free singularity margin of a robot given by its geometry: σ_min/σ_max of J = J_x⁻¹·J_θ > 0.2,
-the floor ``delta-pin design`` uses (:class:`~delta_pin.design.DesignProblem`): for unit motor speeds the
-platform speed varies at most 5 : 1 with the direction, and so (by duality) does the force the motors exert."""
-
-BOX_MARGIN = 1e-6
-"""Relative margin of a derived box beyond the bounds it is derived from [1] (of the robot's reach): the bounds
-are suprema the open limits never attain, and rounding must not put an admitted point outside."""
 
 
 def _is_thesis_geometry(p: Mapping[str, Any]) -> bool:
@@ -454,65 +434,11 @@ def _is_thesis_geometry(p: Mapping[str, Any]) -> bool:
 
 
 def robot_limits(p: Mapping[str, Any]) -> dict[str, float]:
-    """The robot's own value of each limit of :data:`ROBOT_LIMITS` [SI], from field values ``p`` (name → SI).
-
-    * The thesis robot (nominal L1, L2, RA, RB the thesis's): :data:`THESIS_LIMITS`.
-    * Any other robot, from its geometry and its θ3 limits: no determinant thresholds (0), the dexterity
-      margin :data:`DEXTERITY_MIN` (scale-free: it replaces them), and the box the limits already imply, so
-      that it removes nothing the others admit: z from the lowest reach −max(L1 + L2) up to the base plane
-      z = 0; x and y within the bounding box of the polygon |p·w_i| = L2_i·|cos θ3_i| < L2_i·c (the forearm
-      meets the shaft direction w_i at θ3_i; c from theta3_min, theta3_max), cut to the horizontal reach
-      max(|RA − RB| + L1 + L2). Each bound widened by :data:`BOX_MARGIN` of the reach.
-
-    The geometry must already be valid in range (the caller checks it first).
-    """
-    if _is_thesis_geometry(p):
-        return dict(THESIS_LIMITS)
-    return dict(_derived_limits(*(p[name] for name in _LIMIT_INPUTS)))
-
-
-@functools.lru_cache(maxsize=256)
-def _derived_limits(*inputs: Any) -> tuple[tuple[str, float], ...]:
-    """:func:`robot_limits` of a robot that is not the thesis's, from the values of :data:`_LIMIT_INPUTS`
-    (cached: a robot is re-derived on every :meth:`DeltaParams.replace`)."""
-    p = dict(zip(_LIMIT_INPUTS, inputs, strict=True))
-    legs = [[p[name] + d for d in p["d" + name]] for name in LEG_LENGTHS]
-    l1, l2, ra, rb = (np.array(v, dtype=float) for v in legs)
-    reach_z = float(np.max(l1 + l2))
-    reach_xy = float(np.max(np.abs(ra - rb) + l1 + l2))
-    margin = BOX_MARGIN * reach_xy
-    # θ3 ∈ (lo, hi) ⊂ [0, π] ⇒ p·w_i = L2_i cos θ3_i ∈ (L2_i cos hi, L2_i cos lo): a slab per leg; with the
-    # reach square, half-planes n·q ≤ c whose polygon's corners are the feasible crossings of their edges
-    az = np.asarray(p["motor_azimuths"], dtype=float)
-    w = np.column_stack([-np.sin(az), np.cos(az)])
-    normals = np.vstack([w, -w, np.eye(2), -np.eye(2)])
-    bounds = np.concatenate([l2 * math.cos(p["theta3_min"]), -l2 * math.cos(p["theta3_max"]), np.full(4, reach_xy)])
-    a, b = _PAIRS
-    det = normals[a, 0] * normals[b, 1] - normals[a, 1] * normals[b, 0]
-    crossing = np.abs(det) > 1e-9  # the two edges are not parallel
-    a, b, det = a[crossing], b[crossing], det[crossing]
-    q = np.column_stack([bounds[a] * normals[b, 1] - bounds[b] * normals[a, 1],
-                         normals[a, 0] * bounds[b] - normals[b, 0] * bounds[a]]) / det[:, None]  # Cramer's rule
-    feasible = np.all(q @ normals.T <= bounds + 1e-9 * reach_xy, axis=1)
-    if np.any(feasible):
-        xy = q[feasible]
-        x0, y0 = np.min(xy, axis=0) - margin
-        x1, y1 = np.max(xy, axis=0) + margin
-    else:  # the θ3 limits admit no point: the reach alone (the workspace is empty anyway)
-        x0 = y0 = -reach_xy - margin
-        x1 = y1 = reach_xy + margin
-    if not (x0 < x1 and y0 < y1):  # a degenerate polygon (a segment): the reach
-        x0, x1, y0, y1 = -reach_xy - margin, reach_xy + margin, -reach_xy - margin, reach_xy + margin
-    return (("det_jx_min", 0.0), ("det_jtheta_min", 0.0), ("dexterity_min", DEXTERITY_MIN),
-            ("x_min", float(x0)), ("x_max", float(x1)), ("y_min", float(y0)), ("y_max", float(y1)),
-            ("z_min", -reach_z * (1.0 + BOX_MARGIN)), ("z_max", 0.0))
-
-
-_PAIRS = tuple(np.array(ab) for ab in zip(*itertools.combinations(range(10), 2), strict=True))
-"""Every pair of the ten edges of the derived box's polygon (3 legs × 2 θ3 limits, 4 sides of the reach)."""
-
-#: The fields :func:`robot_limits` reads: checked in range before a limit is derived from them.
-_LIMIT_INPUTS = (*LEG_LENGTHS, *("d" + name for name in LEG_LENGTHS), "motor_azimuths", "theta3_min", "theta3_max")
+    """The robot's own value of each limit of :data:`~delta_pin.derived_limits.ROBOT_LIMITS` [SI], from field
+    values ``p`` (name → SI): :data:`~delta_pin.derived_limits.THESIS_LIMITS` on the thesis robot (nominal L1,
+    L2, RA, RB the thesis's), :func:`~delta_pin.derived_limits.derived_limits` on any other. The geometry must
+    already be valid in range (the caller checks it first)."""
+    return dict(THESIS_LIMITS) if _is_thesis_geometry(p) else derived_limits(p)
 
 
 def _resolve_limits(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> dict[str, Any]:
@@ -521,7 +447,7 @@ def _resolve_limits(p: Mapping[str, Any], written: Mapping[str, Suffix] | None =
     azimuths = out["motor_azimuths"]
     if all(out[name] is not None for name in ROBOT_LIMITS) or not (isinstance(azimuths, tuple) and len(azimuths) == 3):
         return out  # nothing to derive, or a malformed geometry that _validate names
-    SCHEMA.check_values({name: out[name] for name in _LIMIT_INPUTS}, written)  # what the derivation needs
+    SCHEMA.check_values({name: out[name] for name in LIMIT_INPUTS}, written)  # what the derivation needs
     own = robot_limits(out)
     for name in ROBOT_LIMITS:
         if out[name] is None:

@@ -24,7 +24,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/, also when 
 from readme_block import ReadmeBlock  # noqa: E402 - after the path it needs
 
 from delta_pin._config import Spec  # noqa: E402 - after the path set-up above
-from delta_pin.params import DEXTERITY_MIN, ROBOT_LIMITS, SCHEMA, DeltaParams  # noqa: E402
+from delta_pin.derived_limits import DEXTERITY_MIN, ROBOT_LIMITS  # noqa: E402
+from delta_pin.params import SCHEMA, DeltaParams  # noqa: E402
 
 README = ROOT / "README.md"
 TOML = ROOT / "delta_pin" / "data" / "robots" / "thesis.toml"

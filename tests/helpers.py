@@ -1,4 +1,4 @@
-"""Shared test helpers: the thesis robot, hypothesis strategies and a conditioning filter.
+"""Shared test helpers: the thesis robot, hypothesis strategies, a conditioning filter, held-out robots.
 
 Imported by the test modules (``from helpers import …``); ``conftest.py`` keeps only fixtures.
 """
@@ -73,8 +73,8 @@ def asymmetric_geometries(draw) -> DeltaParams:
 @dataclass(frozen=True)
 class HeldOutRobot:
     """A rotary delta that is not the thesis's, given by its geometry and masses only: every workspace limit
-    of ``DeltaParams.ROBOT_LIMITS`` is derived from it (README "Workspace"). Masses are plausible guesses for
-    its size, not data of any product.
+    of ``delta_pin.derived_limits.ROBOT_LIMITS`` is derived from it (README "Workspace"). Masses are plausible
+    guesses for its size, not data of any product.
 
     Attributes:
         name: a label (also the pytest id); params: the robot; payload: the product it picks [kg];

@@ -3,14 +3,11 @@
 import dataclasses
 import math
 
-import numpy as np
 import pytest
-from helpers import THESIS, geometries
-from hypothesis import given, settings
-from hypothesis import strategies as st
+from helpers import THESIS
 
 from delta_pin import DeltaParams, InvalidParametersError
-from delta_pin.params import DEXTERITY_MIN, ROBOT_LIMITS, THESIS_LIMITS
+from delta_pin.derived_limits import DEXTERITY_MIN, ROBOT_LIMITS, THESIS_LIMITS
 
 
 def test_defaults_are_the_thesis_robot():
@@ -295,30 +292,3 @@ def test_a_written_robot_reads_back_with_its_limits():
     p = THESIS.replace(**IRB360, z_max=-0.2)
     assert DeltaParams.from_toml_text(p.to_toml()) == p
     assert DeltaParams.from_toml_text(p.to_toml()).limit_sources() == p.limit_sources()
-
-
-@settings(max_examples=40, deadline=None)
-@given(geometries(), st.floats(20.0, 60.0), st.floats(100.0, 160.0), st.integers(0, 2**31 - 1))
-def test_the_derived_box_removes_nothing_the_theta3_limits_admit(params, lo_deg, hi_deg, seed):
-    """Every reachable point below the base with θ3 inside the limits lies inside the derived box, and the box's
-    x, y bounds are those of the polygon |p·w_i| limits cut out (brute force on a 2D lattice, 1 % of L2)."""
-    from delta_pin.kinematics import forward_kinematics_masked, leg_axes
-
-    p = params.replace(theta3_min_deg=lo_deg, theta3_max_deg=hi_deg)
-    rng = np.random.default_rng(seed)
-    pts, closes = forward_kinematics_masked(p, rng.uniform(-np.pi / 2, np.pi / 2, size=(4000, 3)))
-    pts = pts[closes]
-    _, w = leg_axes(p)
-    s = pts @ w.T  # p·w_i = L2 cos θ3_i (the forearm meets the shaft direction at θ3)
-    admitted = np.all((s > p.L2 * math.cos(p.theta3_max)) & (s < p.L2 * math.cos(p.theta3_min)), axis=1)
-    admitted &= pts[:, 2] < 0.0
-    q = pts[admitted]
-    assert np.all((q[:, 0] > p.x_min) & (q[:, 0] < p.x_max) & (q[:, 1] > p.y_min) & (q[:, 1] < p.y_max))
-    assert np.all((q[:, 2] > p.z_min) & (q[:, 2] < p.z_max))
-    step = 0.01 * p.L2
-    g = np.arange(-2 * p.L2, 2 * p.L2, step)
-    xy = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
-    proj = xy @ w[:, :2].T
-    inside = xy[np.all((proj > p.L2 * math.cos(p.theta3_max)) & (proj < p.L2 * math.cos(p.theta3_min)), axis=1)]
-    assert inside.min(axis=0) == pytest.approx([p.x_min, p.y_min], abs=2 * step)
-    assert inside.max(axis=0) == pytest.approx([p.x_max, p.y_max], abs=2 * step)

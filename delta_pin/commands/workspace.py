@@ -149,8 +149,9 @@ def emptiness_notes(result: WorkspaceResult) -> list[str]:
 
 def _limit_text(params: DeltaParams, constraint: str) -> str:
     """A constraint's limits, where their values come from, and the option that changes them."""
+    from ..derived_limits import ROBOT_LIMITS
     from ..limits import LIMIT_FIELDS
-    from ..params import ROBOT_LIMITS, SCHEMA
+    from ..params import SCHEMA
 
     fields = LIMIT_FIELDS[constraint]
     values = []

@@ -37,6 +37,7 @@ from typing import Any
 
 from ..cycle.motor import MotorParams
 from ..cycle.plan import CycleTask, SolverOptions, plan_cycle
+from ..derived_limits import DEXTERITY_MIN
 from ..errors import (
     ConvergenceError,
     InfeasibleError,
@@ -44,7 +45,7 @@ from ..errors import (
     SingularConfigurationError,
     UnreachableError,
 )
-from ..params import DEXTERITY_MIN, DeltaParams
+from ..params import DeltaParams
 from .cylinder import Placement, place_cylinder, sector_of, usable
 from .space import VARIABLES, DesignSpace
 
@@ -74,7 +75,7 @@ class DesignProblem:
         payload: the picked object's mass [kg] (default 1).
         picks_per_min: the required rate [1/min] (default 150: a 0.4 s cycle).
         min_dexterity: the dexterity floor σ_min/σ_max of J in the cylinder [1] (default
-            :data:`~delta_pin.params.DEXTERITY_MIN`, 0.2: the workspace's own margin for a robot given by its
+            :data:`~delta_pin.derived_limits.DEXTERITY_MIN`, 0.2: the workspace's own margin for a robot given by its
             geometry).
         options: the planner's grids and mass model (:data:`DESIGN_OPTIONS`).
 

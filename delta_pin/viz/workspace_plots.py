@@ -3,7 +3,7 @@
 (a) reachable points within the passive-angle limits, coloured by z;
 (b) of those, the points |det J_x| ≤ det_jx_min removes (green) among the rest (blue);
 (c) the same for |det J_θ| ≤ det_jtheta_min, and (orange) σ_min/σ_max ≤ dexterity_min where that margin is
-    in force (a robot given by its geometry, :data:`~delta_pin.params.ROBOT_LIMITS`);
+    in force (a robot given by its geometry, :data:`~delta_pin.derived_limits.ROBOT_LIMITS`);
 
 The counts of (b) and (c) are *sequential* (among the points within the angle limits), while the
 summary's ``removed`` counts are *independent* (over all reachable points, overlapping): each
