@@ -20,11 +20,12 @@ import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from ._config import DEG, Schema, Suffix, format_number, param, parse_toml, read_toml
+from .derived_limits import LIMIT_INPUTS, ROBOT_LIMITS, THESIS_LIMITS, derived_limits
 from .errors import InvalidParametersError, as_float_array
 
 _DEG = DEG.scale
@@ -82,9 +83,15 @@ class DeltaParams:
     * :meth:`environment` [m/s²]: ``g`` — not a property of the robot but of where it works;
     * :meth:`workspace_limits` [rad, 1, m³, m]: ``theta1_min``, ``theta1_max``, ``theta1_step`` (the
       motor-angle grid), ``theta2_min`` … ``theta3_max`` (passive angles), ``det_jx_min``,
-      ``det_jtheta_min`` (singularities), ``x_min`` … ``z_max`` (the box).
+      ``det_jtheta_min``, ``dexterity_min`` (singularity margins), ``x_min`` … ``z_max`` (the box).
 
     The names stay flat (``params.L1``, ``L1 = 0.5`` in TOML, ``--set L1=0.5``); the groups are views.
+
+    The limits of :data:`ROBOT_LIMITS` belong to the robot: one not given (``None``, the default) takes
+    the robot's own value, :func:`robot_limits` — the thesis's on the thesis robot (its L1, L2, RA, RB),
+    derived from the geometry on any other. :meth:`replace` keeps that link: a limit at the robot's
+    value follows a change of geometry, one given otherwise stays. After construction every field
+    holds a number.
     """
 
     # Declaration order is the order of the constructor's arguments, of as_dict() and of the
@@ -128,22 +135,26 @@ class DeltaParams:
                               group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
     theta3_max: float = param("rad", "passive forearm angle θ3, upper limit (exclusive)", 135.0 * _DEG, suffix=DEG,
                               group=WORKSPACE_LIMITS, low=0.0, high=math.pi)
-    # |det J_x| ≤ 1 for unit rows (Hadamard), |det J_θ| ≤ L1³
-    det_jx_min: float = param("1", "singularity threshold: |det J_x| must exceed it", 0.6, group=WORKSPACE_LIMITS,
-                              low=0.0, high=1.0)
-    det_jtheta_min: float = param("m³", "singularity threshold: |det J_θ| must exceed it", 4e-3,
+    # The limits that belong to the robot (ROBOT_LIMITS): None, their default, means "not given" and is resolved
+    # in __post_init__ to the thesis's value on the thesis robot and to one derived from the geometry on any
+    # other (robot_limits). |det J_x| ≤ 1 for unit rows (Hadamard), |det J_θ| ≤ L1³, σ_min/σ_max ≤ 1.
+    det_jx_min: float = param("1", "singularity margin: |det J_x| (unit forearm rows) must exceed it", None,
+                              group=WORKSPACE_LIMITS, low=0.0, high=1.0)
+    det_jtheta_min: float = param("m³", "singularity margin: |det J_θ| = Π L1 sin θ2 sin θ3 must exceed it", None,
                                   group=WORKSPACE_LIMITS, low=0.0, high=_MAX_LENGTH**3)
-    x_min: float = param("m", "workspace box, lower x (exclusive)", -0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    dexterity_min: float = param("1", "singularity margin: σ_min/σ_max of J = J_x⁻¹·J_θ must exceed it", None,
+                                 group=WORKSPACE_LIMITS, low=0.0, high=1.0)
+    x_min: float = param("m", "workspace box, lower x (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    x_max: float = param("m", "workspace box, upper x (exclusive)", 0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    x_max: float = param("m", "workspace box, upper x (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    y_min: float = param("m", "workspace box, lower y (exclusive)", -0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    y_min: float = param("m", "workspace box, lower y (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    y_max: float = param("m", "workspace box, upper y (exclusive)", 0.40, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    y_max: float = param("m", "workspace box, upper y (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    z_min: float = param("m", "workspace box, lower z (exclusive)", -0.75, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    z_min: float = param("m", "workspace box, lower z (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
-    z_max: float = param("m", "workspace box, upper z (exclusive)", -0.30, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
+    z_max: float = param("m", "workspace box, upper z (exclusive)", None, group=WORKSPACE_LIMITS, low=-_MAX_BOX,
                          high=_MAX_BOX)
     # Per-leg geometry as deviations from the nominal scalars, so that the thesis robot and every
     # scalar override (``--set L1=0.5``) stay symmetric; the [legs] table writes absolute values.
@@ -171,7 +182,10 @@ class DeltaParams:
         low=-_MAX_INERTIA, high=_MAX_INERTIA)
 
     def __post_init__(self) -> None:
-        _validate(vars(self))
+        values = _resolve_limits(vars(self))
+        for name in ROBOT_LIMITS:
+            object.__setattr__(self, name, values[name])
+        _validate(values)
         # Store each deviation as (X + d) − X: then the leg value X + d reads back from a [legs] table
         # (absolute values) to the very same deviation, bit for bit (exact by Sterbenz's lemma, which
         # _validate's factor-2 rule guarantees).
@@ -182,10 +196,21 @@ class DeltaParams:
     # -- construction ------------------------------------------------------------------
     def replace(self, **overrides: Any) -> DeltaParams:
         """A copy with some fields changed (validated). ``<angle>_deg`` keys are accepted; the errors
-        speak the unit each value was written in."""
-        values = SCHEMA.normalise(overrides)
-        _validate({**vars(self), **values}, SCHEMA.written(overrides))
-        return dataclasses.replace(self, **values)
+        speak the unit each value was written in.
+
+        A limit of :data:`ROBOT_LIMITS` that holds this robot's own value (:meth:`default_limits`) and is
+        not overridden follows the new geometry (it is re-derived); one overridden with ``None`` takes the
+        new robot's value; every other value is kept.
+        """
+        unset = {name: None for name in ROBOT_LIMITS if name in overrides and overrides[name] is None}
+        values = SCHEMA.normalise({k: v for k, v in overrides.items() if k not in unset})
+        own = self.default_limits()
+        follow = {name: None for name in ROBOT_LIMITS
+                  if name not in values and name not in unset and getattr(self, name) == own[name]}
+        written = SCHEMA.written(overrides)
+        _validate(_resolve_limits({**vars(self), **follow, **unset, **values}, written), written)
+        resolve: dict[str, Any] = {**follow, **unset}  # None: the new robot's own value (__post_init__)
+        return dataclasses.replace(self, **resolve, **values)
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], base: DeltaParams | None = None) -> DeltaParams:
@@ -304,6 +329,24 @@ class DeltaParams:
         """Encoder angles θ_encoder = θ − offset [rad], (..., 3) → (..., 3): the inverse of :meth:`arm_angles`."""
         return _motor_array(theta_arm, "theta_arm") - np.asarray(self.encoder_offsets)
 
+    # -- the limits that belong to the robot -----------------------------------------------
+    @property
+    def is_thesis_geometry(self) -> bool:
+        """True iff the nominal ``L1``, ``L2``, ``RA``, ``RB`` are the thesis robot's (0.62, 0.88, 0.21, 0.05 m):
+        then the thesis's workspace limits are this robot's own (per-leg deviations and encoder offsets, a
+        calibration of that robot, and the motor azimuths do not make it another robot)."""
+        return _is_thesis_geometry(vars(self))
+
+    def default_limits(self) -> dict[str, float]:
+        """This robot's own value of each limit of :data:`ROBOT_LIMITS` (:func:`robot_limits`): name → SI value."""
+        return robot_limits(vars(self))
+
+    def limit_sources(self) -> dict[str, str]:
+        """Each limit of :data:`ROBOT_LIMITS` → where its value comes from: ``"thesis"`` (the thesis robot's own),
+        ``"derived"`` (derived from this geometry) or ``"given"`` (a value other than the robot's own)."""
+        own, kind = self.default_limits(), ("thesis" if self.is_thesis_geometry else "derived")
+        return {name: kind if getattr(self, name) == own[name] else "given" for name in ROBOT_LIMITS}
+
     # -- derived quantities --------------------------------------------------------------
     @property
     def lumped_platform_mass(self) -> float:
@@ -375,7 +418,8 @@ class DeltaParams:
         return SCHEMA.group_values(self, ENVIRONMENT)
 
     def workspace_limits(self) -> dict[str, Any]:
-        """The workspace grid and limits (angles [rad], det J_x [1], det J_θ [m³], box [m]): name → value."""
+        """The workspace grid and limits (angles [rad], det J_x [1], det J_θ [m³], dexterity [1], box [m]):
+        name → value."""
         return SCHEMA.group_values(self, WORKSPACE_LIMITS)
 
     @staticmethod
@@ -397,6 +441,38 @@ class DeltaParams:
 SCHEMA = Schema(DeltaParams, subject="", noun="parameter", table="robot", file_label="parameter file",
                 file_key="params")
 """How :class:`DeltaParams` is written in files and overrides (:mod:`delta_pin._config`)."""
+
+
+# ---------------------------------------------------------------------------- the limits that belong to the robot
+#: The thesis robot's nominal lengths [m]: the geometry defaults.
+THESIS_LENGTHS = {f.name: float(cast("float", f.default)) for f in dataclasses.fields(DeltaParams)
+                  if f.name in LEG_LENGTHS}
+
+
+def _is_thesis_geometry(p: Mapping[str, Any]) -> bool:
+    return all(p[name] == value for name, value in THESIS_LENGTHS.items())
+
+
+def robot_limits(p: Mapping[str, Any]) -> dict[str, float]:
+    """The robot's own value of each limit of :data:`~delta_pin.derived_limits.ROBOT_LIMITS` [SI], from field
+    values ``p`` (name → SI): :data:`~delta_pin.derived_limits.THESIS_LIMITS` on the thesis robot (nominal L1,
+    L2, RA, RB the thesis's), :func:`~delta_pin.derived_limits.derived_limits` on any other. The geometry must
+    already be valid in range (the caller checks it first)."""
+    return dict(THESIS_LIMITS) if _is_thesis_geometry(p) else derived_limits(p)
+
+
+def _resolve_limits(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> dict[str, Any]:
+    """``p`` with every limit of :data:`ROBOT_LIMITS` that is ``None`` replaced by the robot's own value."""
+    out = dict(p)
+    azimuths = out["motor_azimuths"]
+    if all(out[name] is not None for name in ROBOT_LIMITS) or not (isinstance(azimuths, tuple) and len(azimuths) == 3):
+        return out  # nothing to derive, or a malformed geometry that _validate names
+    SCHEMA.check_values({name: out[name] for name in LIMIT_INPUTS}, written)  # what the derivation needs
+    own = robot_limits(out)
+    for name in ROBOT_LIMITS:
+        if out[name] is None:
+            out[name] = own[name]
+    return out
 
 
 def _validate(p: Mapping[str, Any], written: Mapping[str, Suffix] | None = None) -> None:
