@@ -51,6 +51,7 @@ from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
 from .dynamics.dispatch import METHODS, motion_torques, torques
 from .dynamics.friction import friction_torques
 from .errors import (
+    AssemblyBranchError,
     ConvergenceError,
     DeltaPinError,
     InfeasibleError,
@@ -95,6 +96,7 @@ __version__ = "0.1.0"
 __all__ = [
     "MASS_MODELS",
     "METHODS",
+    "AssemblyBranchError",
     "Calibration",
     "ClosedLoopForces",
     "ControlOptions",

@@ -10,6 +10,7 @@ What went wrong decides the class, so that a design study can tell "this call is
 ==============================  ==============================================================
 :class:`InvalidParametersError` the input is malformed or outside its domain (fix the call)
 :class:`UnreachableError`       a position or motor-angle triple outside the robot's reach
+:class:`AssemblyBranchError`    an unreachable position: on the assembly branch FK does not return
 :class:`SingularConfigurationError`  a Jacobian or a linear system is singular there
 :class:`InfeasibleError`        a valid request the robot cannot carry out (fix the design)
 :class:`ConvergenceError`       an iterative solver stopped without converging
@@ -74,6 +75,28 @@ class UnreachableError(DeltaPinError, ValueError):
         self.leg = leg
         self.index = index
         self.time = time
+
+
+class AssemblyBranchError(UnreachableError):
+    """A platform position on the assembly branch forward kinematics does not return.
+
+    For given motor angles the platform centre is one of two mirror points (the intersections of
+    the three forearm spheres); forward kinematics returns the lower one, and inverse kinematics
+    refuses a point on the other (upper) branch, whose motor angles forward kinematics would map to
+    its mirror. An :class:`UnreachableError`: the robot as this package models it cannot put the
+    platform there.
+
+    Attributes (besides :class:`UnreachableError`'s, with ``leg`` ``None``):
+        height: the point's signed distance [m] from the plane of the three sphere centres (> 0: above
+            it, on the upper branch; the lower branch has height < 0).
+        mirror: (3,) the point [m] forward kinematics returns for the same motor angles.
+    """
+
+    def __init__(self, message: str, point: np.ndarray, index: int | None, time: float | None, height: float,
+                 mirror: np.ndarray) -> None:
+        super().__init__(message, point, None, index, time)
+        self.height = float(height)
+        self.mirror = np.asarray(mirror, dtype=float)
 
 
 class SingularConfigurationError(DeltaPinError, ArithmeticError):
@@ -300,3 +323,22 @@ def check_nonsingular(values: ArrayLike, tolerance: ArrayLike, message: Callable
     where = tuple(int(i) for i in np.argwhere(bad)[0])
     value = float(np.asarray(values if measure is None else measure)[where])
     raise SingularConfigurationError(message(where[0], where[1] if len(where) > 1 else None, value), where[0], value)
+
+
+def check_conditioned(inverse_condition: ArrayLike, limit: float,
+                      message: Callable[[int, int | None, float], str]) -> None:
+    """Raise :class:`SingularConfigurationError` where a condition number reaches ``limit``.
+
+    The conditioning form of :func:`check_nonsingular`: it tests the reciprocal ``1/κ`` (in [0, 1],
+    0 when singular, so that no division is needed and a NaN counts as singular) against ``1/limit``,
+    and reports κ itself (``inf`` for an exactly singular matrix) as the error's ``value`` and to
+    ``message(sample, leg, κ)``.
+
+    Args:
+        inverse_condition: (N,) or (N, L) reciprocal condition numbers 1/κ.
+        limit: the largest accepted κ (κ ≥ limit is refused), e.g. ``kinematics.COND_MAX``.
+    """
+    rcond = np.asarray(inverse_condition, dtype=float)
+    with np.errstate(divide="ignore"):
+        cond = 1.0 / rcond
+    check_nonsingular(rcond, 1.0 / limit, message, measure=cond)

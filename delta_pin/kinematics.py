@@ -20,38 +20,23 @@ Conventions (the project's, see the README):
 Shapes: a single point is ``(3,)``, a batch ``(N, 3)``; per-leg quantities are ``(N, 3)``
 with the leg axis last, or ``(N, 3, 3)`` (sample, leg, xyz) for vectors.
 
-Singularity tolerances
-----------------------
-Every singularity check of the package runs one test, :func:`delta_pin.errors.check_nonsingular`
-(``|value| ≤ tolerance``, NaN included), with one tolerance per quantity, relative to the
-quantity's natural scale so that it means the same on any robot size:
+Assembly branch: for given motor angles the platform centre is one of the two intersections of the
+three forearm spheres (centres C_i = E_i − RB_i·u_i, radii L2_i), mirror images in the plane of the
+centres. :func:`forward_kinematics` returns the lower one (the working branch, below that plane);
+:func:`inverse_kinematics` returns the elbow-out motor angles and refuses a point that forward
+kinematics would not give back for them: one on the upper branch (:class:`~delta_pin.errors.AssemblyBranchError`,
+with its height above the plane and the mirror point) or one at the parallel singularity where the
+branches meet. So every point inverse kinematics accepts comes back through forward kinematics (to
+≤ κ(J_x)·ε·L2: below 1e-9 m for L2 ≤ 4 m; a property test checks it on random geometries).
 
-====================  ==========================  ============  =====  ====================================
-constant              quantity                    scale         rel.   checked by
-====================  ==========================  ============  =====  ====================================
-``J_THETA_TOL``       J_θ,i = L1 sin θ2 sin θ3    L1 [m]        1e-12  :func:`motor_velocity`; Methods A, B
-                      (= s_i·E'_i / L2)                                (their s_i·E'_i, against it × L2)
-``DET_JX_TOL``        det J_x (rows: the unit     1             1e-12  the structured solver; Methods A, B
-                      forearm vectors f_i)                             (det[s_i] = L2³ det J_x)
-``DET_JLEG_TOL``      det J_leg, the columns      L1·L2² [m³]   1e-9   :func:`joint_motion`
-                      ∂P_tip/∂(θ1, ψ, β)
-``PASSIVE_GRAM_TOL``  Gram determinant of a       L2⁴ [m⁴]      1e-12  the structured solver
-                      leg's passive columns
-``COLLINEAR_TOL``     the third sphere centre's   L2 [m], the   1e-12  :func:`forward_kinematics`
-                      distance from the line of   spheres'
-                      the first two               radius
-====================  ==========================  ============  =====  ====================================
-
-Why these values: each check is meant to catch configurations that are singular to working
-precision, where the solution is no longer determined (a division by a rounding residue), not
-near-singular ones; keeping clear of those is the workspace limits' job (``det_jx_min``,
-``det_jtheta_min``, the passive-angle limits). A relative 1e-12 is about 4500 ulps of the scale:
-below it the quantity is rounding noise. ``DET_JLEG_TOL`` is looser, 1e-9, because
-:func:`joint_motion` solves with det J_leg twice (the rates, then the accelerations from a drift
-quadratic in the rates), each solve amplifying rounding by about scale/det: at 1e-9 the rates
-already carry relative errors of order 1e9·ε ≈ 2e-7, and the accelerations more. The generic
-solver (:mod:`delta_pin.dynamics.closed_loop`) serves any model, so its limits are its own
-parameters (``rank_tol``, and ``cond_max``, which it checks by the same test).
+Singularity tests: condition numbers, not determinants (:mod:`delta_pin.conditioning` has the table
+and the measurements). A linear system with condition number κ is solved to a relative error of about
+κ·ε, whatever the robot's size; the package refuses κ ≥ ``COND_MAX`` = 1e6 (it accepts losing 6 of
+the 16 digits, so every answer keeps ≥ 9) for J_x, and κ ≥ ``SERIAL_COND_MAX`` = 1e3 (the same 6
+digits: the error there is κ²·ε, the motor angles of inverse kinematics already carrying κ·ε) for
+J_θ and the legs' Jacobians near a serial singularity. Two guards remain that are not conditioning
+tests but keep a division defined: ``COLLINEAR_TOL`` (forward kinematics' frame needs the sphere
+centres off a line) and ``DET_JX_TOL`` (the simulation's per-tick guard, :mod:`delta_pin.sim.tick_dynamics`).
 """
 
 from __future__ import annotations
@@ -62,25 +47,30 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .conditioning import (
+    COND_MAX,
+    SERIAL_COND_MAX,
+    AssemblyBranch,
+    check_j_theta,
+    forearm_assembly,
+    inverse_condition,
+    solve_rows,
+)
 from .errors import (
+    AssemblyBranchError,
     InvalidParametersError,
+    SingularConfigurationError,
     UnreachableError,
     as_float_array,
     check_batch,
-    check_nonsingular,
+    check_conditioned,
     format_point,
     singular_mask,
 )
 from .params import DeltaParams
 
-J_THETA_TOL = 1e-12
-"""|J_θ,i| ≤ J_THETA_TOL·L1 is singular (see the module's table)."""
 DET_JX_TOL = 1e-12
-"""|det J_x| ≤ DET_JX_TOL is singular (J_x's rows are unit vectors: no scale)."""
-DET_JLEG_TOL = 1e-9
-"""|det J_leg| ≤ DET_JLEG_TOL·L1·L2² is a serial singularity of the leg."""
-PASSIVE_GRAM_TOL = 1e-12
-"""A leg's passive columns are singular when the determinant of their Gram matrix is ≤ PASSIVE_GRAM_TOL·L2⁴."""
+"""|det J_x| ≤ DET_JX_TOL: the simulation's per-tick division guard (the library's test is κ(J_x) ≥ COND_MAX)."""
 COLLINEAR_TOL = 1e-12
 """The three sphere centres are collinear when the third is within COLLINEAR_TOL·L2 of the others' line."""
 
@@ -94,13 +84,6 @@ def leg_lengths(params: DeltaParams) -> tuple[np.ndarray, np.ndarray, np.ndarray
 def _leg_floats(params: DeltaParams) -> list[tuple[float, float, float, float]]:
     """(L1, L2, RA, RB) of each leg as Python floats, for the scalar expressions that must round as before."""
     return [(leg.L1, leg.L2, leg.RA, leg.RB) for leg in params.legs]
-
-
-def forearm_length_product(params: DeltaParams) -> float:
-    """L2_1·L2_2·L2_3 [m³]: det[s_1 s_2 s_3] = (Π L2_i)·det J_x for the forearm vectors s_i (L2³ for a symmetric
-    robot), the scale of Methods A and B's det J_x check."""
-    l2 = params.leg_array("L2").tolist()
-    return params.L2**3 if params.is_symmetric else l2[0] * l2[1] * l2[2]
 
 
 def _lengths_text(values: np.ndarray) -> str:
@@ -182,111 +165,84 @@ def elbow_positions(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
     return _out(e, single)
 
 
-Components = tuple[np.ndarray, np.ndarray, np.ndarray]
-"""A stack of leg vectors as its x, y, z components, each (N, 3) (sample, leg)."""
-
-
-@dataclass(frozen=True)
-class ClosureTerms:
-    """The closure algebra of Methods A and B: s_i = P_i − E_i, E'_i = ∂E_i/∂θ_i and E''_i, N samples.
-
-    Attributes:
-        s: forearm vectors [m] (length L2 on a closed loop), as x, y, z components, each (N, 3).
-        e1, e2: first and second derivatives of the elbow E_i with respect to θ_i [m/rad, m/rad²],
-            the same way (E_i = RA·u_i + L1·g(θ_i), so E' = L1·g′ and E'' = −L1·g).
-        cos: cos θ_i (N, 3), which the gravity moments need.
-
-    Component arrays, not (N, 3, 3) stacks: Method A is all dot products of leg vectors, and
-    elementwise products of (N, 3) arrays are its fastest form in numpy; :meth:`vectors` stacks
-    them for Method B's matrix algebra. One cos/sin of θ for all of it (a hot path).
-    """
-
-    s: Components
-    e1: Components
-    e2: Components
-    cos: np.ndarray
-
-    def vectors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """s, E', E'' as (N, 3, 3) stacks (sample, leg, xyz)."""
-        s, e1, e2 = (np.stack(x, axis=-1) for x in (self.s, self.e1, self.e2))
-        return s, e1, e2
-
-
-def closure_terms(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> ClosureTerms:
-    """:class:`ClosureTerms` at platform positions p (N, 3) [m] and motor angles θ (N, 3) [rad].
-
-    Equal to :func:`forearm_vectors` and to the derivatives of :func:`elbow_positions` (tested),
-    computed without their intermediate broadcasts.
-    """
-    u, _ = leg_axes(params)
-    l1, _, ra, rb = leg_lengths(params)
-    g_u, g_z, gp_u, gp_z = arm_plane_components(theta)
-    lg_u, lg_z, lgp_u, lgp_z = (l1 * x for x in (g_u, g_z, gp_u, gp_z))
-    radial = rb - ra - lg_u  # s along u_i: RB − (RA + L1 cos θ)
-    return ClosureTerms(
-        s=(p[:, :1] + radial * u[:, 0], p[:, 1:2] + radial * u[:, 1], p[:, 2:3] - lg_z),
-        e1=(lgp_u * u[:, 0], lgp_u * u[:, 1], lgp_z),  # E' = L1·g′(θ)
-        e2=(-lg_u * u[:, 0], -lg_u * u[:, 1], -lg_z),  # E'' = −L1·g(θ)
-        cos=g_u,
-    )
-
-
-def solve_columns(c: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Solve ``[c_0 c_1 c_2]·x = rhs`` for stacks of 3 × 3 systems given by their columns, (N, 3, 3) × (N, 3).
-
-    Cramer's rule with cross products (rows of the inverse are c_j × c_k / det): several times
-    faster than a batched LU for 3 × 3, and exact to rounding for the well-conditioned systems here.
-
-    Returns:
-        x (N, 3) and det (N,).
-    """
-    r0, r1, r2 = np.cross(c[:, 1], c[:, 2]), np.cross(c[:, 2], c[:, 0]), np.cross(c[:, 0], c[:, 1])
-    det = np.einsum("ij,ij->i", c[:, 0], r0)
-    x = np.stack([np.einsum("ij,ij->i", r, rhs) for r in (r0, r1, r2)], axis=1) / det[:, None]
-    return x, det
-
-
-def solve_rows(rows: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Solve ``A·x = rhs`` for stacks of 3 × 3 matrices given by their rows a_i, (N, 3, 3) × (N, 3).
-
-    The columns of A⁻¹ are (a_j × a_k)/det A, so x = Σ_i rhs_i·(a_j × a_k)/det A.
-
-    Returns:
-        x (N, 3) and det (N,); rows of x with det = 0 are not finite.
-    """
-    c0, c1, c2 = np.cross(rows[:, 1], rows[:, 2]), np.cross(rows[:, 2], rows[:, 0]), np.cross(rows[:, 0], rows[:, 1])
-    det = np.einsum("ij,ij->i", rows[:, 0], c0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = (rhs[:, :1] * c0 + rhs[:, 1:2] * c1 + rhs[:, 2:3] * c2) / det[:, None]
-    return x, det
-
-
 # ---------------------------------------------------------------------------- IK / FK
 def inverse_kinematics(params: DeltaParams, p: ArrayLike, *, times: ArrayLike | None = None) -> np.ndarray:
-    """Motor angles θ [rad] (elbow-out branch) for platform positions ``p`` [m].
+    """Motor angles θ [rad] (elbow-out) for platform positions ``p`` [m] that forward kinematics returns.
 
     Args:
         p: (3,) or (N, 3) platform centre positions [m].
         times: optional (N,) sample times [s], only used to name the offending time in errors.
 
     Returns:
-        (3,) or (N, 3) motor angles in (−π, π].
+        (3,) or (N, 3) motor angles in (−π, π]; :func:`forward_kinematics` of them gives ``p`` back.
 
-    Raises:
-        UnreachableError: naming the first unreachable point and its leg.
+    Raises (naming the first refused sample):
+        UnreachableError: a leg cannot close its loop at the point (naming the leg).
+        AssemblyBranchError: the point is on the upper assembly branch (above the plane of the sphere
+            centres of its motor angles): forward kinematics would return its mirror image.
+        SingularConfigurationError: the point is at the parallel singularity where the two branches
+            meet, κ(J_x) ≥ ``COND_MAX`` (see the module docstring).
     """
     p, single = _batch(p, "platform position")
     times = _sample_times(times, len(p))
     theta, closes = inverse_kinematics_masked(params, p)
-    if not np.all(closes):
-        i, leg = np.argwhere(~closes)[0]
-        when = "" if times is None else f" at t = {float(np.asarray(times)[i]):.6g} s"
-        raise UnreachableError(
-            f"platform position {format_point(p[i])} m{when} is out of reach of leg {leg + 1}: "
-            f"the forearm (L2 = {params.legs[leg].L2} m) cannot span the gap to the elbow circle",
-            p[i], int(leg) + 1, int(i), None if times is None else float(np.asarray(times)[i]),
-        )
+    refused = inverse_kinematics_refusals(params, p, theta, closes)
+    bad = refused.unreachable | refused.singular | refused.upper
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        t_i = None if times is None else float(times[i])
+        when = f" at t = {t_i:.6g} s" if t_i is not None else f" (sample {i})" if len(p) > 1 else ""
+        where = f"platform position {format_point(p[i])} m{when}"
+        if refused.unreachable[i]:
+            leg = int(np.argmax(~closes[i]))
+            raise UnreachableError(
+                f"{where} is out of reach of leg {leg + 1}: the forearm (L2 = {params.legs[leg].L2} m) cannot span "
+                "the gap to the elbow circle", p[i], leg + 1, i, t_i)
+        branch = refused.branch
+        if refused.singular[i]:
+            raise SingularConfigurationError(
+                f"{where} is at a parallel singularity, where the two assembly branches meet: the forearm "
+                f"directions are nearly coplanar (condition number κ(J_x) = {branch.condition[i]:.3g} ≥ "
+                f"{COND_MAX:.3g}, the limit)", i, float(branch.condition[i]))
+        raise AssemblyBranchError(
+            f"{where} is on the upper assembly branch: {branch.height[i]:.6g} m above the plane of the sphere "
+            f"centres of its motor angles (the working, lower branch is below it, height < 0), so forward "
+            f"kinematics returns its mirror {format_point(branch.mirror[i])} m", p[i], i, t_i,
+            float(branch.height[i]), branch.mirror[i])
     return _out(theta, single)
+
+
+def assembly_branch(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> AssemblyBranch:
+    """The assembly branch of platform positions p (N, 3) [m] with motor angles θ (N, 3) [rad] on closed loops.
+
+    ``height`` < 0: the lower branch, which :func:`forward_kinematics` returns; for ``height`` > 0 it
+    returns ``mirror``. det J_x ∝ height, so the branches meet where J_x is singular;
+    ``inverse_condition`` = 1/κ_F(J_x) says how near (see :func:`delta_pin.conditioning.forearm_assembly`).
+    """
+    p, _ = _batch(p, "platform position")
+    theta, _ = _batch(theta, "motor angles", len(p))
+    return forearm_assembly(params.leg_array("L2"), p, p[:, None, :] - sphere_centres(params, theta))
+
+
+class Refusals(NamedTuple):
+    """Why :func:`inverse_kinematics` refuses positions (:func:`inverse_kinematics_refusals`), each (N,) bool."""
+
+    unreachable: np.ndarray  # a leg cannot close its loop
+    singular: np.ndarray  # closes, but at the parallel singularity between the branches (κ(J_x) ≥ COND_MAX)
+    upper: np.ndarray  # closes, regular, on the upper assembly branch
+    branch: AssemblyBranch  # of every sample (meaningless where unreachable)
+
+
+def inverse_kinematics_refusals(params: DeltaParams, p: np.ndarray, theta: np.ndarray,
+                                closes: np.ndarray) -> Refusals:
+    """The positions :func:`inverse_kinematics` refuses, from :func:`inverse_kinematics_masked`'s result on p (N, 3)."""
+    unreachable = ~np.all(closes, axis=1)
+    keep = ~unreachable[:, None]
+    p_ok = np.where(keep, p, 0.0)  # the unreachable rows (NaN angles, maybe huge positions) stay out of the algebra
+    branch = forearm_assembly(params.leg_array("L2"), p_ok,
+                              p_ok[:, None, :] - sphere_centres(params, np.where(keep, theta, 0.0)))
+    singular = ~unreachable & singular_mask(branch.inverse_condition, 1.0 / COND_MAX)
+    return Refusals(unreachable, singular, ~unreachable & ~singular & ~(branch.height < 0.0), branch)
 
 
 def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -338,24 +294,37 @@ def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
         theta: (3,) or (N, 3) motor angles [rad].
 
     Returns:
-        (3,) or (N, 3) platform positions [m].
+        (3,) or (N, 3) platform positions [m], the lower assembly branch (see the module docstring).
 
-    Raises:
+    Raises (naming the first refused sample):
         UnreachableError: the three spheres do not meet (the loops cannot close).
-        SingularConfigurationError: the sphere centres are collinear.
+        SingularConfigurationError: the sphere centres are collinear, or the position is at a parallel
+            singularity, κ(J_x) ≥ ``COND_MAX`` (rounding would cost more than 6 of its 16 digits).
     """
     theta, single = _batch(theta, "motor angles")
-    p, _, apart, spread, limit = trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
-    check_nonsingular(spread, limit, lambda k, _, value: (
-        f"motor angles {format_point(theta[k])} rad put the three sphere centres on a line; forward kinematics "
-        f"is singular (the third centre is {value:.3g} m from the line of the others, limit {limit:.3g} m)"))
-    if np.any(apart):
-        k = int(np.argmax(apart))
-        raise UnreachableError(
-            f"motor angles {format_point(theta[k])} rad cannot close the loops: the forearm spheres "
-            f"(radius {_lengths_text(params.leg_array('L2'))} m) do not meet",
-            theta[k], None, k,
-        )
+    centres = sphere_centres(params, theta)
+    p, collinear, apart, spread, limit = trilaterate(centres, params.leg_array("L2"))
+    solved = ~(collinear | apart)
+    rcond = np.zeros(len(p))
+    rcond[solved] = forearm_assembly(params.leg_array("L2"), p[solved],
+                                     p[solved, None, :] - centres[solved]).inverse_condition
+    ill = solved & singular_mask(rcond, 1.0 / COND_MAX)
+    bad = collinear | apart | ill
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        angles = f"motor angles {format_point(theta[k])} rad"
+        if collinear[k]:
+            raise SingularConfigurationError(
+                f"{angles} put the three sphere centres on a line; forward kinematics is singular (the third centre "
+                f"is {spread[k]:.3g} m from the line of the others, limit {limit:.3g} m)", k, float(spread[k]))
+        if apart[k]:
+            raise UnreachableError(f"{angles} cannot close the loops: the forearm spheres (radius "
+                                   f"{_lengths_text(params.leg_array('L2'))} m) do not meet", theta[k], None, k)
+        kappa = 1.0 / rcond[k]
+        raise SingularConfigurationError(
+            f"{angles} are at a parallel singularity: the forearm directions are nearly coplanar (condition number "
+            f"κ(J_x) = {kappa:.3g} ≥ {COND_MAX:.3g}, the limit), so the platform position is not determined to "
+            "working precision", k, float(kappa))
     return _out(p, single)
 
 
@@ -495,43 +464,15 @@ def jacobians(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> tuple[np.n
 
 
 def motor_velocity(params: DeltaParams, p: ArrayLike, theta: ArrayLike, v: ArrayLike) -> np.ndarray:
-    """Motor rates θ̇ = J_θ⁻¹·J_x·v [rad/s] for platform velocity v [m/s], (N, 3)."""
+    """Motor rates θ̇ = J_θ⁻¹·J_x·v [rad/s] for platform velocity v [m/s], (N, 3).
+
+    Raises:
+        SingularConfigurationError: a leg near a serial singularity, κ_θ = L1/|J_θ| ≥ ``SERIAL_COND_MAX``.
+    """
     v, single = _batch(v, "platform velocity")
     j_x, j_theta = jacobians(params, _batch(p, "platform position", len(v))[0], theta)
     check_j_theta(params, j_theta)
     return _out(np.einsum("nij,nj->ni", j_x, v) / j_theta, single)
-
-
-def check_j_theta(params: DeltaParams, j_theta: np.ndarray, name: str = "J_θ",
-                  per_metre: float | np.ndarray = 1.0) -> None:
-    """Raise :class:`SingularConfigurationError` where a J_θ diagonal entry is singular (``J_THETA_TOL``).
-
-    Args:
-        j_theta: (N, 3) values proportional to J_θ's diagonal, ``per_metre`` × J_θ [m] (Methods A and
-            B check s_i·E'_i = L2_i·J_θ,i directly: ``per_metre`` = the legs' L2, (3,)).
-        name: the matrix named in the message.
-    """
-    limit = J_THETA_TOL * params.leg_array("L1")  # per leg (3,)
-    scale = np.broadcast_to(np.asarray(per_metre, dtype=float), (3,))
-
-    def message(k: int, leg: int | None, value: float) -> str:
-        i = leg or 0
-        where = "" if leg is None else f"leg {leg + 1}: "
-        return f"{name} is singular at sample {k} ({where}|J_θ| = {abs(value) / scale[i]:.3g} m ≤ {limit[i]:.3g} m)"
-
-    check_nonsingular(j_theta, limit * scale, message)
-
-
-def check_det_jx(det_jx: np.ndarray, subject: str = "J_x is singular", per_unit: float = 1.0) -> None:
-    """Raise :class:`SingularConfigurationError` where det J_x (N,) is singular (``DET_JX_TOL``).
-
-    Args:
-        det_jx: (N,) values proportional to det J_x, ``per_unit`` × det J_x (Methods A and B check
-            det[s_i] = L2³·det J_x: ``per_unit = L2³``).
-        subject: the message's opening (the structured solver's: "the forearm directions are coplanar").
-    """
-    check_nonsingular(det_jx, DET_JX_TOL * per_unit, lambda k, _, value: (
-        f"{subject} at sample {k} (det J_x = {value / per_unit:.3g}, |det J_x| ≤ {DET_JX_TOL:.3g})"))
 
 
 # ---------------------------------------------------------------------------- full joint motion
@@ -583,8 +524,9 @@ def joint_motion(params: DeltaParams, p: ArrayLike, v: ArrayLike | None = None, 
         times: optional (N,) sample times [s] for error messages.
 
     Raises:
-        UnreachableError: a point is out of reach.
-        SingularConfigurationError: a leg is at a serial singularity (its 3×3 Jacobian is singular).
+        UnreachableError: a point is out of reach, or on the upper assembly branch (:func:`inverse_kinematics`).
+        SingularConfigurationError: a point at a parallel singularity (:func:`inverse_kinematics`), or a leg
+            at a serial singularity: its 3 × 3 Jacobian J_leg has κ_F ≥ ``SERIAL_COND_MAX``.
     """
     p, _ = _batch(p, "platform position")
     # v and a must have p's samples: a single (3,) v or a is not broadcast over a batch of p
@@ -606,10 +548,11 @@ def joint_motion(params: DeltaParams, p: ArrayLike, v: ArrayLike | None = None, 
     c0, c1, c2 = l1 * gp_theta1, l2 * cb * gp_psi, l2 * (-sb * g_psi + cb * w[None])
     inv_rows = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=-2)  # (N, leg, r, xyz)·det
     det = np.einsum("nlx,nlx->nl", c0, inv_rows[..., 0, :])
-    limit = np.array([DET_JLEG_TOL * l1_ * l2_**2 for l1_, l2_, _, _ in _leg_floats(params)])
-    check_nonsingular(det, limit, lambda k, leg, value: (
-        f"leg {(leg or 0) + 1} is at a serial singularity at platform position {format_point(p[k])} m "
-        f"(|det J_leg| = {abs(value):.3g} m³ ≤ {limit[leg or 0]:.3g} m³)"))
+    rcond = inverse_condition(det, sum(np.einsum("nlx,nlx->nl", c, c) for c in (c0, c1, c2)),
+                              np.einsum("nlrx,nlrx->nl", inv_rows, inv_rows))
+    check_conditioned(rcond, SERIAL_COND_MAX, lambda k, leg, kappa: (
+        f"leg {(leg or 0) + 1} is at a serial singularity at platform position {format_point(p[k])} m (sample {k}: "
+        f"condition number κ(J_leg) = {kappa:.3g} ≥ {SERIAL_COND_MAX:.3g}, the limit)"))
     rd = np.einsum("nlrx,nx->nlr", inv_rows, v) / det[..., None]
     t1d, psid, bd = rd[..., 0, None], rd[..., 1, None], rd[..., 2, None]
     drift = (-l1 * t1d**2 * g_theta1

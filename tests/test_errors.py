@@ -709,7 +709,8 @@ def test_the_table_covers_every_public_callable():
         "UsableCylinder", "WorkspaceResult", "DesignResult", "ControlRun",
         "WorkspaceCost", "ExcitationResult", "Identification", "ConveyorPlan",  # results the library builds
         "DeltaPinError", "InvalidParametersError", "UnreachableError", "SingularConfigurationError",
-        "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",  # the errors
+        "InfeasibleError", "ConvergenceError", "MissingDependencyError", "ViewerServerError",
+        "AssemblyBranchError",  # the errors
         "actuated_joints", "closure_pairs",  # read the library's own URDF text
         "leg_axes",  # takes only the (validated) parameters
         "simulate",  # takes only package objects (plants, a step schedule, a controller), each validated when built

@@ -11,12 +11,11 @@ Tolerances:
 | finite differences | see each test | O(h²) truncation plus O(ε/h²) rounding |
 """
 
-import re
-
 import numpy as np
 import pytest
-from helpers import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, asymmetric_geometries, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from delta_pin import (
     SingularConfigurationError,
@@ -31,15 +30,14 @@ from delta_pin import (
     passive_angles,
     thesis_ros,
 )
-from delta_pin.errors import check_nonsingular, singular_mask
+from delta_pin.conditioning import COND_MAX, SERIAL_COND_MAX
+from delta_pin.errors import AssemblyBranchError, check_nonsingular, singular_mask
 from delta_pin.kinematics import (
-    DET_JX_TOL,
-    J_THETA_TOL,
     arm_plane_vectors,
-    check_det_jx,
-    check_j_theta,
-    closure_terms,
-    forearm_vectors,
+    assembly_branch,
+    forward_kinematics_masked,
+    inverse_kinematics_masked,
+    inverse_kinematics_refusals,
 )
 
 WORKED = [
@@ -230,29 +228,6 @@ def test_arm_plane_direction_and_its_derivative(params, theta):
     np.testing.assert_allclose(gp, g_fd, atol=1e-9)
 
 
-@settings(max_examples=30, deadline=None)
-@given(params=geometries(), theta=motor_angles)
-def test_closure_terms_are_the_forearm_vectors_and_elbow_derivatives(params, theta):
-    """Methods A and B's s = P − E, E′ and E″ against their definitions (E″ by a second difference,
-    h = 1e-4 rad: truncation O(h²·L1) ≈ 1e-8·L1, rounding O(ε·L1/h²) ≈ 2e-8·L1)."""
-    assume(well_conditioned(params, theta))
-    p = forward_kinematics(params, theta)[None]
-    terms = closure_terms(params, p, theta[None])
-    s, e1, e2 = terms.vectors()
-    np.testing.assert_allclose(s, forearm_vectors(params, p, theta[None]), atol=1e-15 * params.L2)
-    np.testing.assert_allclose(np.linalg.norm(s, axis=-1), params.L2, rtol=1e-13)  # a closed loop
-    for k, component in enumerate(terms.s):  # the component arrays are the stacks' columns
-        assert np.array_equal(component, s[..., k])
-    np.testing.assert_array_equal(terms.cos, np.cos(theta[None]))
-    # E_i depends on θ_i only: perturb all three angles at once and read each leg's own column.
-    h1, h2 = 1e-6, 1e-4
-    e_fd = (elbow_positions(params, theta[None] + h1) - elbow_positions(params, theta[None] - h1)) / (2 * h1)
-    np.testing.assert_allclose(e1, e_fd, atol=1e-9 * params.L1)
-    e_dd = (elbow_positions(params, theta[None] + h2) - 2 * elbow_positions(params, theta[None])
-            + elbow_positions(params, theta[None] - h2)) / h2**2
-    np.testing.assert_allclose(e2, e_dd, atol=1e-7 * params.L1)
-
-
 # ---------------------------------------------------------------------------- the singularity test
 def test_singular_mask_counts_nan_and_the_limit_itself_as_singular():
     values = np.array([1.0, -1e-13, 1e-12, 1.0000001e-12, np.nan, -np.inf])
@@ -274,25 +249,6 @@ def test_check_nonsingular_names_the_first_sample_and_leg():
     assert info.value.value == 1e12
 
 
-def test_j_theta_and_det_jx_checks_use_their_documented_tolerances():
-    """J_θ is singular at |J_θ| ≤ J_THETA_TOL·L1 [m] whichever multiple of it a method holds; det J_x at DET_JX_TOL."""
-    params = THESIS
-    limit = J_THETA_TOL * params.L1
-    j_theta = np.full((2, 3), 0.3)
-    j_theta[1, 2] = limit * (1 + 1e-9)  # just nonsingular
-    check_j_theta(params, j_theta)
-    check_j_theta(params, params.L2 * j_theta, per_metre=params.L2)  # Methods A and B hold s·E′ = L2·J_θ
-    j_theta[1, 2] = -limit
-    with pytest.raises(SingularConfigurationError, match=re.escape(f"J2 is singular at sample 1 (leg 3: |J_θ| = "
-                                                                   f"{limit:.3g} m ≤ {limit:.3g} m)")):
-        check_j_theta(params, params.L2 * j_theta, "J2", per_metre=params.L2)
-    det = np.array([0.7, DET_JX_TOL * (1 + 1e-9)])
-    check_det_jx(det)
-    with pytest.raises(SingularConfigurationError, match=re.escape("J_x is singular at sample 1 (det J_x = 1e-12, "
-                                                                   "|det J_x| ≤ 1e-12)")):
-        check_det_jx(params.L2**3 * np.array([0.7, DET_JX_TOL]), per_unit=params.L2**3)
-
-
 def test_a_stretched_leg_has_a_singular_j_theta():
     """Leg 2's forearm continuing its arm (θ2 = 0): J_θ,2 = L1 sin θ2 sin θ3 is rounding noise, and
     :func:`motor_velocity` refuses that leg rather than dividing by it (the other legs' angles are
@@ -303,6 +259,144 @@ def test_a_stretched_leg_has_a_singular_j_theta():
     g, _ = arm_plane_vectors(params, theta[None])
     p = (params.RA - params.RB) * u[1] + (params.L1 + params.L2) * g[0, 1]  # leg 2's socket on its arm's line
     j_theta = jacobians(params, p, theta)[1]
-    assert abs(j_theta[1]) <= J_THETA_TOL * params.L1 < 1e-3 * np.abs(j_theta[[0, 2]]).min()
-    with pytest.raises(SingularConfigurationError, match=r"J_θ is singular at sample 0 \(leg 2: \|J_θ\| = .* m ≤ "):
+    assert abs(j_theta[1]) <= 1e-12 * params.L1 < 1e-3 * np.abs(j_theta[[0, 2]]).min()
+    with pytest.raises(SingularConfigurationError, match=r"J_θ is nearly singular at sample 0 \(leg 2: a serial "
+                                                         r"singularity.*κ_θ = L1/\|J_θ\| = .* ≥ 1e\+03, the limit"):
         motor_velocity(params, p, theta, [0.1, 0.0, 0.0])
+
+
+# ---------------------------------------------------------------------------- the assembly branch
+def test_ik_refuses_a_point_of_the_upper_branch():
+    """(0, 0, 0.3) m, above the base: its elbow-out angles (12.53°) close every loop, but the point lies above
+    the plane of their sphere centres, and forward kinematics of them is its mirror, z = −0.569 m."""
+    with pytest.raises(AssemblyBranchError, match=r"^platform position \(0, 0, 0\.3\) m is on the upper assembly "
+                                                  r"branch: 0\.434547 m above the plane of the sphere centres.*"
+                                                  r"returns its mirror \(.*, -0\.569093\) m$") as info:
+        inverse_kinematics(THESIS, [0.0, 0.0, 0.3])
+    err = info.value
+    assert isinstance(err, UnreachableError) and err.index == 0 and err.leg is None
+    assert err.height == pytest.approx(0.434547, abs=1e-6)
+    theta, _ = inverse_kinematics_masked(THESIS, np.array([[0.0, 0.0, 0.3]]))
+    np.testing.assert_allclose(np.degrees(theta[0]), 12.533526, atol=1e-6)
+    np.testing.assert_allclose(forward_kinematics(THESIS, theta[0]), err.mirror, atol=1e-12)
+    np.testing.assert_allclose(err.mirror, [0.0, 0.0, 0.3 - 2.0 * err.height], atol=1e-12)  # a horizontal plane here
+    with pytest.raises(AssemblyBranchError, match=r"\(0, 0, 0\.3\) m \(sample 1\) is on the upper") as info:
+        inverse_kinematics(THESIS, [[0.0, 0.0, -0.6], [0.0, 0.0, 0.3], [0.0, 0.0, -3.0]])  # the first refused row
+    assert info.value.index == 1
+
+
+def both_branches(params, theta):
+    """The two sphere intersections of motor angles θ (N, 3) whose loops close: FK's (lower) and its mirror."""
+    p, closes = forward_kinematics_masked(params, theta)
+    return p[closes], assembly_branch(params, p[closes], theta[closes]).mirror
+
+
+@settings(max_examples=200, deadline=None)
+@given(params=st.one_of(geometries(), asymmetric_geometries()), seed=st.integers(0, 2**32 - 1))
+def test_every_point_ik_accepts_comes_back_through_fk(params, seed):
+    """Over the whole reachable set, both assembly branches and z > 0 included, 400 points per robot: the two
+    sphere intersections (FK's point and its mirror) of 100 motor-angle triples uniform in (−π, π]³, and 200
+    points uniform in the box of the robot's reach. Every point inverse kinematics accepts comes back through
+    forward kinematics to 1e-9 m (bound κ_F(J_x)·ε·L2 ≤ 1e6 × 2.2e-16 × 2.5 m = 5.6e-10 m on these robots); each
+    point refused for its branch is one whose forward kinematics is the mirror the refusal names."""
+    rng = np.random.default_rng(seed)
+    lower, upper = both_branches(params, rng.uniform(-np.pi, np.pi, (100, 3)))
+    reach = max(leg.RA + leg.L1 + leg.L2 for leg in params.legs)
+    box = rng.uniform(-1.0, 1.0, (200, 3)) * [reach, reach, params.L1 + params.L2]
+    p = np.vstack([lower, upper, box])
+    theta, closes = inverse_kinematics_masked(params, p)
+    refused = inverse_kinematics_refusals(params, p, theta, closes)
+    accepted = ~(refused.unreachable | refused.singular | refused.upper)
+    np.testing.assert_array_equal(inverse_kinematics(params, p[accepted]), theta[accepted])  # the raising form agrees
+    assert np.max(np.abs(forward_kinematics(params, theta[accepted]) - p[accepted]), initial=0.0) <= 1e-9
+    up = refused.upper
+    assert np.all(refused.branch.height[up] > 0.0)
+    fk_up, _ = forward_kinematics_masked(params, theta[up])
+    assert np.max(np.abs(fk_up - refused.branch.mirror[up]), initial=0.0) <= 1e-9
+    assert np.all(np.linalg.norm(fk_up - p[up], axis=1) >= 1.9 * refused.branch.height[up])  # another point
+
+
+def test_the_branch_is_not_the_sign_of_z():
+    """On the thesis robot with its arms raised the platform works above the base plane (z > 0) on the
+    lower branch: accepted, and returned by FK; and points below the base can be on the upper branch:
+    refused. (Both sphere intersections of 20,000 motor-angle triples uniform in (−π, π]³.)"""
+    rng = np.random.default_rng(3)
+    p = np.vstack(both_branches(THESIS, rng.uniform(-np.pi, np.pi, (20000, 3))))
+    theta, closes = inverse_kinematics_masked(THESIS, p)
+    refused = inverse_kinematics_refusals(THESIS, p, theta, closes)
+    high = ~(refused.unreachable | refused.singular | refused.upper) & (p[:, 2] > 0.0)
+    assert np.count_nonzero(high) > 100 and np.count_nonzero(refused.upper & (p[:, 2] < 0.0)) > 100
+    np.testing.assert_allclose(forward_kinematics(THESIS, inverse_kinematics(THESIS, p[high])), p[high], atol=1e-9)
+
+
+def test_the_branch_boundary_is_refused_as_a_parallel_singularity():
+    """Nearer the plane of the sphere centres than κ_F(J_x) = 1e6 allows, FK could not return the point
+    (the branches meet there): IK refuses it as singular, naming κ and the limit."""
+    params = THESIS.replace(L1=0.5, L2=0.4, RA=0.2, RB=0.05)  # forearms horizontal at θ = 60°
+    for dz, kappa in ((1e-6, None), (1e-9, 1e6)):
+        p = [0.0, 0.0, -0.5 * np.sin(np.pi / 3) - dz]
+        if kappa is None:
+            np.testing.assert_allclose(forward_kinematics(params, inverse_kinematics(params, p)), p, atol=1e-9)
+            continue
+        with pytest.raises(SingularConfigurationError, match=r"at a parallel singularity, where the two assembly "
+                                                             r"branches meet.* ≥ 1e\+06, the limit") as info:
+            inverse_kinematics(params, p)
+        assert info.value.value >= COND_MAX
+
+
+def stretched_points(params, gaps, directions=24, seed=5):
+    """Platform positions a distance ``gaps`` (m) inside the reach boundary (where a leg stretches or folds:
+    J_θ,i → 0), along random downward directions from (0, 0, −0.8 m), bisecting the masked IK to 1e-17 m; those
+    inverse kinematics accepts (a boundary point may be on the upper branch of its elbow-out angles)."""
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(directions, 3))
+    d[:, 2] = -np.abs(d[:, 2])  # downwards and sideways: the working (lower) branch's outer shell
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    lo, hi = np.zeros(directions), np.full(directions, 4.0)
+    for _ in range(70):
+        mid = 0.5 * (lo + hi)
+        inside = np.all(inverse_kinematics_masked(params, [0.0, 0.0, -0.8] + mid[:, None] * d)[1], axis=1)
+        lo, hi = np.where(inside, mid, lo), np.where(inside, hi, mid)
+    p = np.concatenate([[0.0, 0.0, -0.8] + (lo - g)[:, None] * d for g in gaps])
+    refused = inverse_kinematics_refusals(params, p, *inverse_kinematics_masked(params, p))
+    return p[~(refused.unreachable | refused.singular | refused.upper)]  # those inverse kinematics serves
+
+
+def rates_reference(params, p, v):
+    """Motor rates at p (N, 3) [m] for v (N, 3) [m/s], IK included, in numpy's long double (3 more digits)."""
+    ld = np.longdouble
+    l1, l2, ra, rb = (ld(x) for x in (params.L1, params.L2, params.RA, params.RB))
+    phi = np.asarray(params.motor_azimuths, dtype=ld)
+    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3, ld)], axis=1)
+    w = np.stack([-np.sin(phi), np.cos(phi), np.zeros(3, ld)], axis=1)
+    p, v = np.asarray(p, dtype=ld), np.asarray(v, dtype=ld)
+    c, y, z = p @ u.T + (rb - ra), p @ w.T, p[:, 2:3]
+    a, b, rhs = -2 * l1 * c, 2 * l1 * z, l2**2 - l1**2 - c**2 - y**2 - z**2
+    phi0, delta = np.arctan2(b, a), np.arctan2(np.sqrt(a * a + b * b - rhs * rhs), rhs)
+    th = np.where(b <= 0, phi0 + delta, phi0 - delta)
+    s = p[:, None, :] + rb * u - (ra + l1 * np.cos(th))[..., None] * u
+    s[..., 2] += l1 * np.sin(th)
+    e1 = (-l1 * np.sin(th))[..., None] * u
+    e1[..., 2] = -l1 * np.cos(th)
+    return np.einsum("nij,nj->ni", s, v) / np.einsum("nij,nij->ni", s, e1)
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).eps > 1e-18, reason="needs numpy's extended-precision long double (x86)")
+def test_motor_rates_keep_nine_digits_up_to_the_serial_limit():
+    """The serial limit's reason, measured on the thesis robot near its reach boundary: the motor rates err by
+    about 2.5·κ_θ²·ε against an extended-precision reference (IK's angles carry κ_θ·ε, and J_θ divides by
+    them again), so κ_θ ≤ SERIAL_COND_MAX = 1e3 keeps them within 1e-9; nearer the boundary (κ_θ from 1e3
+    to 5e6, rates up to 1e7 rad/s, digits lost 6 to 13) motor_velocity refuses."""
+    near = stretched_points(THESIS, [1e-2, 1e-4, 1e-6])  # κ_θ ≈ 5 to 1e3
+    v = np.random.default_rng(6).normal(size=near.shape)
+    theta = inverse_kinematics(THESIS, near)
+    kappa = 1.0 / np.min(np.abs(jacobians(THESIS, near, theta)[1]) / THESIS.L1, axis=1)
+    ok = kappa < SERIAL_COND_MAX
+    assert np.count_nonzero(ok) >= 30 and np.max(kappa[ok]) > 300  # up to near the limit
+    rates = motor_velocity(THESIS, near[ok], theta[ok], v[ok])
+    reference = rates_reference(THESIS, near[ok], v[ok])
+    assert np.max(np.abs((rates - reference) / reference)) <= 1e-9
+    far = stretched_points(THESIS, [1e-8, 1e-10, 1e-14])  # κ_θ ≈ 5e3 to 5e6
+    for p in far:
+        with pytest.raises(SingularConfigurationError, match=r"J_θ is nearly singular at sample 0 .* ≥ 1e\+03"):
+            motor_velocity(THESIS, p[None], inverse_kinematics(THESIS, p), [[0.3, -0.2, 0.5]])

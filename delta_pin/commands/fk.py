@@ -20,9 +20,10 @@ def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
         "fk", help="platform positions for encoder angles (forward kinematics)",
         description="Forward kinematics of the robot, per-leg geometry and encoder offsets included: the platform "
-                    "centre [m] (base frame) for the encoder angles T1 T2 T3 [rad] (θ = θ_encoder + offset). One "
-                    "point (exit 2 when the loops cannot close), or a CSV of many (a reachable column; the "
-                    "position of an unreachable row is left empty).")
+                    "centre [m] (base frame) for the encoder angles T1 T2 T3 [rad] (θ = θ_encoder + offset), on the "
+                    "lower assembly branch (the one ik serves). One point (exit 2 when the loops cannot close or the "
+                    "angles are at a parallel singularity, where the position is not determined to working "
+                    "precision), or a CSV of many (a reachable column, 0 for those; their position is left empty).")
     add_point_options(p, NAMES, "rad", COLUMNS)
     p.add_argument("--residual", type=Path, metavar="FILE.npz",
                    help="add a learned residual correction (delta-pin calibrate --residual; give the calibrated "
@@ -34,7 +35,9 @@ def register(subparsers: Subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..calibrate.measurements import read_table, write_table
     from ..calibrate.residual import load_residual
-    from ..kinematics import forward_kinematics, forward_kinematics_masked
+    from ..conditioning import COND_MAX
+    from ..errors import singular_mask
+    from ..kinematics import assembly_branch, forward_kinematics, forward_kinematics_masked
 
     point = point_or_file(args, NAMES)
     outputs = Outputs()
@@ -59,7 +62,13 @@ def run(args: argparse.Namespace) -> int:
     check_rows(args, args.input)
     table = read_table(args.input, COLUMNS, what="--input")
     theta = np.stack([table[c] for c in COLUMNS], axis=1)
-    p, reachable = forward_kinematics_masked(params, params.arm_angles(theta))
+    arm = params.arm_angles(theta)
+    p, closes = forward_kinematics_masked(params, arm)
+    p = np.where(closes[:, None], p, 0.0)
+    # what the one-point form exits 2 for besides open loops: κ(J_x) ≥ COND_MAX
+    singular = closes & singular_mask(assembly_branch(params, p, np.where(closes[:, None], arm, 0.0)).inverse_condition,
+                                      1.0 / COND_MAX)
+    reachable = closes & ~singular
     p = np.where(reachable[:, None], p, 0.0)
     if residual is not None:
         p = p + np.where(reachable[:, None], residual.predict(theta), 0.0)
@@ -68,11 +77,13 @@ def run(args: argparse.Namespace) -> int:
         outputs.write(csv, lambda path: write_table(path, OUTPUT_COLUMNS,
                                                     np.hstack([theta, p, reachable[:, None].astype(float)]),
                                                     reachable, blank=("x", "y", "z")))
+    singular_rows = (np.flatnonzero(singular) + 1).tolist()
     summary = {"points": len(theta), "reachable": int(reachable.sum()),
-               "unreachable_rows": (np.flatnonzero(~reachable) + 1).tolist(), "output": str(args.output),
-               "residual": None if residual_file is None else str(residual_file)}
+               "unreachable_rows": (np.flatnonzero(~closes) + 1).tolist(), "singular_rows": singular_rows,
+               "output": str(args.output), "residual": None if residual_file is None else str(residual_file)}
     if args.json:
         sys.stdout.write(json_text(summary))
     else:
-        print(f"{len(theta)} points, {int(reachable.sum())} reachable; wrote {args.output}")
+        refused = f", {len(singular_rows)} at a parallel singularity" if singular_rows else ""
+        print(f"{len(theta)} points, {int(reachable.sum())} reachable{refused}; wrote {args.output}")
     return 0

@@ -28,7 +28,8 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidParametersError, SingularConfigurationError, as_float_array, check_nonsingular
+from ..conditioning import COND_MAX
+from ..errors import InvalidParametersError, SingularConfigurationError, as_float_array, check_conditioned
 
 ExternalForces: TypeAlias = "Callable[[int], pin.StdVec_Force] | pin.StdVec_Force"
 """External forces for :func:`open_chain_forces`: ``k -> StdVec_Force`` per sample, or one for all samples."""
@@ -185,15 +186,19 @@ def _samples(x: object, name: str, width: int, width_name: str) -> np.ndarray:
 
 
 def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v: ArrayLike, *, rank_tol: float = 1e-10,
-                    cond_max: float = 1e10) -> ClosedLoopForces:
+                    cond_max: float = COND_MAX) -> ClosedLoopForces:
     """Solve ``Sᵀτ + J_cᵀλ = b`` for τ and λ at every sample (batched linear algebra).
 
     Args:
         jc: (N, m, nv) constraint Jacobians; b: (N, nv) generalized forces.
         actuated_v: distinct velocity indices 0 ≤ i < nv of the actuated joints (see
             :func:`actuated_indices`).
-        rank_tol: singular values of J_c below ``rank_tol·σ_max`` count as zero.
-        cond_max: largest acceptable condition number of ``Nᵀ·Sᵀ``.
+        rank_tol: singular values of J_c below ``rank_tol·σ_max`` count as zero: redundant constraint
+            rows leave singular values of a few ε·σ_max, far below it, and a genuine one below it is
+            refused anyway, by ``cond_max``.
+        cond_max: largest acceptable condition number, of ``Nᵀ·Sᵀ`` and of J_c on its nonzero singular
+            values (σ_max/σ_r): the solve loses about log10 κ digits, and the default, the package's
+            ``COND_MAX`` = 1e6, keeps at least 9 (see :mod:`delta_pin.conditioning`).
 
     Raises:
         InvalidParametersError: malformed ``actuated_v``, or ``jc``/``b`` of mismatched shapes or
@@ -230,6 +235,10 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v: ArrayLike, *, ran
             f"constraint Jacobian rank changes from {full} to {rank[k]} at sample {k}: the mechanism "
             "passes a constraint singularity", k, float(rank[k]))
     r = int(full)
+    if r:  # the nonzero singular values: a ratio near cond_max is a constraint singularity to working precision
+        check_conditioned(sigma[:, r - 1] / scale[:, 0], cond_max, lambda k, _, kappa: (
+            f"the constraint Jacobian is nearly rank-deficient at sample {k}: the mechanism is at a constraint "
+            f"singularity (condition number of its {r} nonzero singular values {kappa:.3g} ≥ {cond_max:.3g})"))
     mobility = nv - r
     if na > mobility:
         raise SingularConfigurationError(
@@ -245,13 +254,13 @@ def solve_actuation(jc: np.ndarray, b: np.ndarray, actuated_v: ArrayLike, *, ran
     a_mat = null[:, :, actuated_v]  # Nᵀ·Sᵀ
     if na:
         sv = np.linalg.svd(a_mat, compute_uv=False)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            cond = np.where(sv[:, -1] > 0.0, sv[:, 0] / sv[:, -1], np.inf)
         # The package's singularity test on the reciprocal condition number (0 when singular); the
         # error names the first singular sample, not the worst, with its condition number.
-        check_nonsingular(1.0 / cond, 1.0 / cond_max, lambda k, _, value: (
+        with np.errstate(divide="ignore", invalid="ignore"):
+            rcond = np.where(sv[:, 0] > 0.0, sv[:, -1] / sv[:, 0], 0.0)
+        check_conditioned(rcond, cond_max, lambda k, _, value: (
             f"actuation singularity at sample {k}: the actuated joints cannot move the mechanism "
-            f"(condition number {value:.3g} exceeds {cond_max:.3g})"), measure=cond)
+            f"(condition number {value:.3g} exceeds {cond_max:.3g})"))
     tau = np.linalg.solve(a_mat, np.einsum("nij,nj->ni", null, b)[..., None])[..., 0] if na else np.zeros((n, 0))
     rest = b.copy()
     rest[:, actuated_v] -= tau

@@ -24,16 +24,11 @@ from typing import Literal, overload
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..conditioning import check_j_theta, check_jx_conditioning, jx_inverse_condition
 from ..errors import UnreachableError
-from ..kinematics import (
-    ClosureTerms,
-    check_det_jx,
-    check_j_theta,
-    closure_terms,
-    forearm_length_product,
-    inverse_kinematics,
-)
+from ..kinematics import inverse_kinematics
 from ..params import DeltaParams
+from .closure import ClosureTerms, closure_terms
 from .friction import friction_torques, has_friction
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -75,7 +70,8 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
         return_multipliers: also return the Lagrange multipliers λ (N, 3) [N/m].
 
     Raises:
-        SingularConfigurationError: J_θ or J_x is singular (see :mod:`delta_pin.kinematics`'s tolerances).
+        SingularConfigurationError: J_θ or J_x is too ill-conditioned, κ beyond the limits of
+            :mod:`delta_pin.conditioning` (also when inverse kinematics refuses p: see there).
     """
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
     legs = closure_terms(params, p, inverse_kinematics(params, p))
@@ -90,7 +86,8 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike, f_ext
     cy = sz[:, j] * sx[:, k] - sx[:, j] * sz[:, k]
     cz = sx[:, j] * sy[:, k] - sy[:, j] * sx[:, k]
     det = sx[:, :1] * cx[:, :1] + sy[:, :1] * cy[:, :1] + sz[:, :1] * cz[:, :1]  # det[s_0 s_1 s_2] = L2³ det J_x
-    check_det_jx(det[:, 0], per_unit=forearm_length_product(params))
+    check_jx_conditioning(jx_inverse_condition(params.leg_array("L2"), det[:, 0], sx * sx + sy * sy + sz * sz,
+                                               cx * cx + cy * cy + cz * cz))
     lam = (cx * force[:, :1] + cy * force[:, 1:2] + cz * force[:, 2:3]) / (2.0 * det)
     tau = (params.lumped_arm_inertias * theta_ddot - params.lumped_arm_gravity_moments * legs.cos
            + 2.0 * lam * s_e1)

@@ -22,8 +22,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import check_nonsingular
-from ..kinematics import PASSIVE_GRAM_TOL, JointMotion, arm_plane_components, check_det_jx, leg_axes, solve_columns
+from ..conditioning import COND_MAX, check_jx_conditioning, inverse_condition, solve_columns
+from ..errors import check_conditioned
+from ..kinematics import JointMotion, arm_plane_components, leg_axes
 from ..model import DeltaModel
 from .closed_loop import batched_rnea
 
@@ -84,8 +85,8 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext: ArrayLike | None = Non
         num_threads: threads of the batched ``rnea`` (default 1: the callers parallelize).
 
     Raises:
-        SingularConfigurationError: a leg's passive joints or the forearm directions are degenerate
-            (``PASSIVE_GRAM_TOL``, ``DET_JX_TOL`` of :mod:`delta_pin.kinematics`).
+        SingularConfigurationError: a leg's passive joints or the forearm directions are nearly degenerate
+            (κ ≥ ``COND_MAX`` of :mod:`delta_pin.conditioning`).
     """
     q, v, a = model.to_generalized(motion)
     b = delta_rnea(model, q, v, a, num_threads=num_threads)
@@ -98,10 +99,10 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext: ArrayLike | None = Non
     # leg frame gives the world frame's values).
     g11, g12, g22 = pu * pu + pz * pz, pu * bu + pz * bz, bu * bu + bw * bw + bz * bz
     det = g11 * g22 - g12 * g12
-    limit = np.array([PASSIVE_GRAM_TOL * leg.L2**4 for leg in model.params.legs])
-    check_nonsingular(det, limit, lambda k, leg, value: (
-        f"leg {(leg or 0) + 1}'s passive joints are singular at sample {k} (the determinant of their Gram matrix "
-        f"is {value:.3g} m⁴ ≤ {limit[leg or 0]:.3g} m⁴)"))
+    gram_sq = g11 * g11 + 2.0 * g12 * g12 + g22 * g22  # ‖G‖_F² = ‖adj G‖_F² for a 2 × 2
+    check_conditioned(inverse_condition(det, gram_sq, gram_sq), COND_MAX, lambda k, leg, kappa: (
+        f"leg {(leg or 0) + 1}'s passive joints are nearly singular at sample {k} (the forearm nearly along the "
+        f"shaft: condition number of their Gram matrix κ = {kappa:.3g} ≥ {COND_MAX:.3g}, the limit)"))
     # minimum-norm particular solution λ⁰_i = Aᵀ(AAᵀ)⁻¹·b_i[1:], the 2 × 2 inverse by its adjugate
     r1, r2 = b_leg[..., 1], b_leg[..., 2]
     x1, x2 = (g22 * r1 - g12 * r2) / det, (g11 * r2 - g12 * r1) / det
@@ -112,9 +113,8 @@ def forces(model: DeltaModel, motion: JointMotion, f_ext: ArrayLike | None = Non
     nu, nw, nz = nu / norm, nw / norm, nz / norm
     normal = _to_world(model, nu, nw, nz)
     rhs = -b_plat - _to_world(model, lam0_u, lam0_w, lam0_z).sum(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):  # det_f = 0 is reported just below
-        mu, det_f = solve_columns(normal, rhs)
-    check_det_jx(det_f, "the forearm directions are coplanar")  # the normals are the unit forearm vectors
+    mu, _, rcond = solve_columns(normal, rhs)
+    check_jx_conditioning(rcond, "the forearm directions are nearly coplanar")  # the normals: the unit forearm vectors
     lam_u, lam_w, lam_z = lam0_u + mu * nu, lam0_w + mu * nw, lam0_z + mu * nz
     tau = b_leg[..., 0] - (t1u * lam_u + t1z * lam_z)  # the motor column has no w component
     return tau, _to_world(model, lam_u, lam_w, lam_z)

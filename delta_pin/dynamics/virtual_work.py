@@ -18,15 +18,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..kinematics import (
-    ClosureTerms,
-    check_det_jx,
-    check_j_theta,
-    closure_terms,
-    forearm_length_product,
-    inverse_kinematics,
-)
+from ..conditioning import check_j_theta, check_jx_conditioning, jx_inverse_condition
+from ..kinematics import inverse_kinematics
 from ..params import DeltaParams
+from .closure import ClosureTerms, closure_terms
 from .friction import friction_torques, has_friction
 
 _Z = np.array([0.0, 0.0, 1.0])
@@ -49,7 +44,9 @@ def _jacobian_and_rate(params: DeltaParams, v: np.ndarray,
     # S⁻¹ = J1 from cross products: its columns are (s_j × s_k)/det S
     cols = np.stack([np.cross(s[:, 1], s[:, 2]), np.cross(s[:, 2], s[:, 0]), np.cross(s[:, 0], s[:, 1])], axis=2)
     det_s = np.einsum("ij,ij->i", s[:, 0], cols[:, :, 0])  # L2³ det J_x
-    check_det_jx(det_s, "J1 (the forearm matrix) is singular", per_unit=forearm_length_product(params))
+    check_jx_conditioning(jx_inverse_condition(params.leg_array("L2"), det_s, np.einsum("nij,nij->ni", s, s),
+                                               np.einsum("nji,nji->ni", cols, cols)),
+                          "J1 (the forearm matrix) is nearly singular")
     s_inv = cols / det_s[:, None, None]
     jac = s_inv * d[:, None, :]  # S⁻¹·diag(d)
     theta_dot = np.einsum("nij,nj->ni", s, v) / d  # J⁻¹ = diag(d)⁻¹·S
@@ -68,7 +65,8 @@ def torques(params: DeltaParams, p: ArrayLike, v: ArrayLike, a: ArrayLike,
         f_ext: external force on the platform [N], (3,) or (N, 3) (default none).
 
     Raises:
-        SingularConfigurationError: J2 (J_θ) or J1 (J_x) is singular (see :mod:`delta_pin.kinematics`'s tolerances).
+        SingularConfigurationError: J2 (J_θ) or J1 (J_x) is too ill-conditioned, κ beyond the limits of
+            :mod:`delta_pin.conditioning` (also when inverse kinematics refuses p: see there).
     """
     p, v, a = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (p, v, a))
     theta = inverse_kinematics(params, p)

@@ -62,6 +62,7 @@ def test_ik_and_fk_are_inverse_on_the_command_line_and_in_files(tmp_path, capsys
     points.write_text("x,y,z\n0.1,0,-0.6\n0,0,-3\n-0.2,0.1,-0.5\n", encoding="utf-8")
     code, out, _ = run(["ik", "--input", points, "-o", tmp_path / "a.csv", "--json"], capsys)
     assert code == 0 and json.loads(out) == {"points": 3, "reachable": 2, "unreachable_rows": [2],
+                                             "upper_branch_rows": [], "singular_rows": [],
                                              "output": str(tmp_path / "a.csv")}
     rows = (tmp_path / "a.csv").read_text().splitlines()
     assert rows[0] == "x,y,z,theta1,theta2,theta3,reachable"

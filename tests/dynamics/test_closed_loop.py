@@ -434,7 +434,7 @@ def nearly_locked(deltas) -> np.ndarray:
 
 
 def test_a_batch_singular_everywhere_names_its_first_sample():
-    deltas = [1e-11, 1e-12, 1e-13]  # all beyond cond_max = 1e10, the worst last
+    deltas = [1e-11, 1e-12, 1e-13]  # all beyond cond_max = 1e6 (the package's COND_MAX), the worst last
     with pytest.raises(SingularConfigurationError, match="actuation singularity at sample 0:") as err:
         solve_actuation(nearly_locked(deltas), np.ones((3, 3)), [0, 1])
     assert err.value.index == 0 and err.value.value == pytest.approx(1e11, rel=1e-3)
@@ -442,6 +442,25 @@ def test_a_batch_singular_everywhere_names_its_first_sample():
         solve_actuation(nearly_locked([1.0, 1e-12, 1e-13]), np.ones((3, 3)), [0, 1])
     out = solve_actuation(nearly_locked([1.0, 0.5, 1e-3]), np.ones((3, 3)), [0, 1])  # within cond_max: solved
     assert np.all(np.isfinite(out.tau))
+    with pytest.raises(SingularConfigurationError, match=r"condition number 1e\+07 exceeds 1e\+06"):
+        solve_actuation(nearly_locked([1e-7]), np.ones((1, 3)), [0, 1])  # κ ≈ 1/δ: beyond the default
+    solve_actuation(nearly_locked([1e-7]), np.ones((1, 3)), [0, 1], cond_max=1e8)  # a caller's own limit
+
+
+def test_a_nearly_rank_deficient_constraint_jacobian_is_refused():
+    """Singular values of J_c between rank_tol·σ_max (rounding: a redundant row) and σ_max/cond_max: the rank
+    is full, but the null space it gives is not determined to working precision; refused, naming κ."""
+    def jc(eps):  # two constraint rows on three joints, the second nearly a copy of the first
+        return np.array([[[1.0, 0.0, 0.0], [1.0, eps, 0.0]]])
+
+    out = solve_actuation(jc(1e-3), np.ones((1, 3)), [2])  # κ ≈ 2e3: solved
+    assert out.mobility == 1 and np.all(np.isfinite(out.tau))
+    with pytest.raises(SingularConfigurationError, match=r"nearly rank-deficient at sample 0: .*constraint "
+                                                         r"singularity \(condition number of its 2 nonzero singular "
+                                                         r"values 2e\+08 ≥ 1e\+06\)") as info:
+        solve_actuation(jc(1e-8), np.ones((1, 3)), [2])
+    assert info.value.value == pytest.approx(2e8, rel=1e-3)
+    assert solve_actuation(jc(1e-12), np.ones((1, 3)), [1, 2]).mobility == 2  # below rank_tol: a redundant row
 
 
 def test_a_constraint_rank_drop_names_the_first_dropped_sample():

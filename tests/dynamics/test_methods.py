@@ -6,6 +6,7 @@
 | power balance | 1e-6 relative | central difference with h = 1e-6 s: O(h²) truncation, O(ε·E/h) ≈ 1e-8 rounding |
 | stored Method A | 1e-12 N·m | issue requirement; observed ≤ 9e-13 (the slow trajectories add p0 ≈ 0.5 to a) |
 | ADAMS RMS | 1.5 / 3.7 N·m (1–4), 0.5 N·m (5–8) | issue bounds (ADAMS is another model: point masses, its own solver) |
+| near a parallel singularity | 1e-9 relative | the conditioning limit's promise: κ_F(J_x) ≤ 1e6, error ≲ κ·ε ≈ 2e-10 |
 """
 
 import math
@@ -19,16 +20,20 @@ from hypothesis import strategies as st
 
 from delta_pin import (
     InvalidParametersError,
+    JointMotion,
     SingularConfigurationError,
     forward_kinematics,
+    inverse_kinematics,
     jacobians,
     joint_motion,
+    passive_angles,
     thesis_ros,
 )
 from delta_pin.analysis.adams import compare_to_adams
 from delta_pin.description import MASS_MODELS
-from delta_pin.dynamics import delta_model, torques
+from delta_pin.dynamics import delta_model, lagrange, torques, virtual_work
 from delta_pin.dynamics.lagrange import torques as method_a
+from delta_pin.kinematics import forward_kinematics_masked
 from delta_pin.trajectory import builtin_trajectory, sample_line
 
 METHODS_AB = ("lagrange", "virtual_work")
@@ -179,27 +184,126 @@ def test_method_b_jacobian_and_its_rate(params, theta):
     np.testing.assert_allclose(jac_dot[0], (jp[0] - jm[0]) / (2 * h), atol=1e-6 * params.L1)
 
 
-def test_every_route_refuses_coplanar_forearms():
+def by_hand(params, p, theta) -> JointMotion:
+    """A resting JointMotion at p (N, 3) with motor angles θ (N, 3), built without :func:`joint_motion`'s
+    checks (as a simulation's state would come): the torque routes' own checks are what is tested."""
+    t2, t3 = passive_angles(params, p, theta)
+    zero = np.zeros((len(p), 3))
+    return JointMotion(p=p, v=zero, a=zero, q=np.stack([theta, t2, 0.5 * np.pi - t3], axis=-1),
+                       qd=np.zeros((len(p), 3, 3)), qdd=np.zeros((len(p), 3, 3)))
+
+
+ROUTES = {
+    ("pinocchio", "structured"): r"the forearm directions are nearly coplanar at sample 1: a parallel singularity "
+                                 r"\(condition number κ\(J_x\) = .* ≥ 1e\+06, the limit",
+    ("pinocchio", "generic"): r"actuation singularity at sample 1: .*condition number .* exceeds 1e\+06",
+    ("lagrange", "structured"): r"J_x is nearly singular at sample 1: a parallel singularity \(condition number",
+    ("virtual_work", "structured"): r"J1 \(the forearm matrix\) is nearly singular at sample 1: a parallel",
+}
+
+
+def test_every_route_refuses_coplanar_forearms(monkeypatch):
     """A parallel (type-2) singularity inside the workspace: every torque route raises, naming the sample.
 
     On a robot with L1 = 1 m, L2 = 0.5 m, RA − RB = 0.2 m and all arms at θ = arccos 0.3, the platform
     at (0, 0, −sin θ) has its three forearms horizontal (f_i = −u_i): det J_x = 0 exactly, while each
-    leg alone is regular (J_θ ≈ 0.95 m). No force along z can be balanced there.
+    leg alone is regular (J_θ ≈ 0.95 m). No force along z can be balanced there. Methods A and B meet it
+    in their inverse kinematics first (which refuses the point: forward kinematics cannot return it);
+    given the angles past it, their own checks refuse it too.
     """
     params = THESIS.replace(L1=1.0, L2=0.5, RA=0.3, RB=0.1)
     theta = math.acos(0.3)
     singular = [0.0, 0.0, -math.sin(theta)]
-    motion = joint_motion(params, [[0.0, 0.0, -math.sin(theta) - 0.05], singular])  # regular, then singular
-    assert abs(np.linalg.det(jacobians(params, singular, motion.theta[1])[0])) <= 1e-15
-    expected = {
-        ("pinocchio", "structured"): r"forearm directions are coplanar at sample 1 \(det J_x = .*, \|det J_x\| ≤ 1e-12",
-        ("pinocchio", "generic"): r"actuation singularity at sample 1: .*condition number .* exceeds 1e\+10",
-        ("lagrange", "structured"): r"J_x is singular at sample 1 \(det J_x = ",
-        ("virtual_work", "structured"): r"J1 \(the forearm matrix\) is singular at sample 1 \(det J_x = ",
-    }
-    regular = joint_motion(params, motion.p[:1])
-    for (method, solver), message in expected.items():
+    p = np.array([[0.0, 0.0, -math.sin(theta) - 0.05], singular])  # regular, then singular
+    assert abs(np.linalg.det(jacobians(params, singular, [theta] * 3)[0])) <= 1e-15
+    through_ik = (r"\(sample 1\) is at a parallel singularity, where the two assembly branches meet.*"
+                  r"κ\(J_x\) = .* ≥ 1e\+06")
+    with pytest.raises(SingularConfigurationError, match=through_ik):
+        joint_motion(params, p)
+    angles = np.vstack([inverse_kinematics(params, p[:1]), [theta] * 3])
+    motion = by_hand(params, p, angles)
+    regular = joint_motion(params, p[:1])
+    for method, solver in ROUTES:
+        assert np.all(np.isfinite(torques(params, regular, method, solver=solver)))  # 5 cm above: solved
+    for method in METHODS_AB:
+        with pytest.raises(SingularConfigurationError, match=through_ik):
+            torques(params, motion, method)
+    for module in (lagrange, virtual_work):  # past the inverse kinematics: the methods' own checks
+        monkeypatch.setattr(module, "inverse_kinematics", lambda _params, _p: angles)
+    for (method, solver), message in ROUTES.items():
         with pytest.raises(SingularConfigurationError, match=message) as info:
             torques(params, motion, method, solver=solver)
         assert info.value.index == 1
-        assert np.all(np.isfinite(torques(params, regular, method, solver=solver)))  # 5 cm above: solved
+
+
+ISSUE_ROBOT = THESIS.replace(L1=0.5, L2=0.4, RA=0.2, RB=0.05)
+"""θ = 60° on all three arms puts its forearms horizontal: RA + L1 cos 60° − RB = L2 (a parallel singularity)."""
+
+
+def test_the_forearms_horizontal_case_is_refused_with_its_condition_number():
+    """The issue's case: θ = 60° + 1 ulp on all arms of the L1 0.5, L2 0.4, RA 0.2, RB 0.05 m robot. Forward
+    kinematics lands 7e-9 m off the exact point, det J_x = −4.6e-8 is far above an absolute 1e-12, and all
+    three routes gave −1.97e8 N·m; κ_F(J_x) = 5.6e7 ≥ 1e6 refuses it everywhere, naming the number."""
+    theta = np.full(3, np.nextafter(np.pi / 3, 2.0))
+    kappa = r"κ\(J_x\) = 5\.6e\+07 ≥ 1e\+06, the limit"
+    with pytest.raises(SingularConfigurationError, match=r"^motor angles \(1\.0472, 1\.0472, 1\.0472\) rad are at a "
+                                                         r"parallel singularity.*" + kappa) as info:
+        forward_kinematics(ISSUE_ROBOT, theta)
+    assert info.value.index == 0 and info.value.value == pytest.approx(5.596e7, rel=1e-3)
+    p = forward_kinematics_masked(ISSUE_ROBOT, theta[None])[0]
+    assert abs(p[0, 2] + 0.5 * math.sin(math.pi / 3)) == pytest.approx(7.1e-9, rel=0.05)  # the 7e-9 m
+    assert np.linalg.det(jacobians(ISSUE_ROBOT, p[0], theta)[0]) == pytest.approx(-4.64e-8, rel=1e-2)
+    for call in (lambda: inverse_kinematics(ISSUE_ROBOT, p), lambda: joint_motion(ISSUE_ROBOT, p),
+                 *(lambda m=m: torques(ISSUE_ROBOT, by_hand(ISSUE_ROBOT, p, theta[None]), m) for m in METHODS_AB)):
+        with pytest.raises(SingularConfigurationError, match=r"is at a parallel singularity, where the two assembly "
+                                                             r"branches meet.*" + kappa):
+            call()
+    motion = by_hand(ISSUE_ROBOT, p, theta[None])
+    with pytest.raises(SingularConfigurationError, match=r"forearm directions are nearly coplanar at sample 0.*"
+                                                         r"κ\(J_x\) = 5\.6e\+07 ≥ 1e\+06"):
+        torques(ISSUE_ROBOT, motion, "pinocchio")
+    with pytest.raises(SingularConfigurationError, match=r"actuation singularity at sample 0: .*condition number "
+                                                         r"3\.98e\+07 exceeds 1e\+06"):  # the 2-norm κ of NᵀSᵀ
+        torques(ISSUE_ROBOT, motion, "pinocchio", solver="generic")
+
+
+def holding_torques_reference(params, p, theta):
+    """The lumped model's static torques at p (3,) [m], θ (3,) [rad] in numpy's long double (64-bit mantissa on
+    x86: 3 digits beyond double), Cramer's rule: τ_i = −G_i cos θ_i + 2λ_i·s_i·E′_i with Σ 2λ_i s_i = m·g·ẑ."""
+    ld = np.longdouble
+    l1, ra, rb = (ld(x) for x in (params.L1, params.RA, params.RB))
+    phi = np.asarray(params.motor_azimuths, dtype=ld)
+    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3, ld)], axis=1)
+    th, pp = np.asarray(theta, dtype=ld), np.asarray(p, dtype=ld)
+    e = (ra + l1 * np.cos(th))[:, None] * u
+    e[:, 2] -= l1 * np.sin(th)
+    s = pp[None] + rb * u - e
+    e1 = (-l1 * np.sin(th))[:, None] * u
+    e1[:, 2] = -l1 * np.cos(th)
+    cols = 2 * s.T
+    det = np.dot(cols[:, 0], np.cross(cols[:, 1], cols[:, 2]))
+    force = np.array([0, 0, ld(params.lumped_platform_mass) * ld(params.g)], dtype=ld)
+    lam = np.array([np.dot(force, np.cross(cols[:, (j + 1) % 3], cols[:, (j + 2) % 3])) for j in range(3)]) / det
+    return (-np.asarray(params.lumped_arm_gravity_moments, dtype=ld) * np.cos(th)
+            + 2 * lam * np.einsum("ij,ij->i", s, e1))
+
+
+@pytest.mark.skipif(np.finfo(np.longdouble).eps > 1e-18, reason="needs numpy's extended-precision long double (x86)")
+def test_torques_keep_nine_digits_up_to_the_parallel_limit():
+    """The limit's reason, measured: at θ = 60° + δ on the issue's robot (κ_F(J_x) from 3 at δ = 0.1 rad to
+    6.8e5 at 1e-12 rad, growing as δ^-1/2) every route's holding torques agree with an extended-precision
+    reference to ≤ κ·ε (observed ≤ 1.6 κε): within 1e-9 relative wherever the package answers; from
+    δ = 1e-13 (κ = 2.2e6) it refuses."""
+    worst = 0.0
+    for k in range(1, 13):
+        theta = np.full(3, np.pi / 3 + 10.0**-k)
+        p = forward_kinematics(ISSUE_ROBOT, theta)
+        reference = holding_torques_reference(ISSUE_ROBOT, p, theta)
+        motion = joint_motion(ISSUE_ROBOT, p[None])
+        for method in ("pinocchio", *METHODS_AB):
+            error = np.max(np.abs((torques(ISSUE_ROBOT, motion, method)[0] - reference) / reference))
+            worst = max(worst, float(error))
+    assert worst <= 1e-9
+    for k in (13, 14, 15):
+        with pytest.raises(SingularConfigurationError, match="parallel singularity"):
+            forward_kinematics(ISSUE_ROBOT, np.full(3, np.pi / 3 + 10.0**-k))
