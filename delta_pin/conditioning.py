@@ -62,6 +62,9 @@ from numpy.typing import ArrayLike
 from .errors import check_conditioned
 from .params import DeltaParams
 
+Components = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""A stack of leg vectors as its x, y, z components, each (N, 3) (sample, leg)."""
+
 COND_MAX = 1e6
 """Largest accepted condition number of a linear system: κ·ε ≤ 2.2e-10, at least 9 significant digits kept."""
 SERIAL_COND_MAX = 1e3
@@ -178,8 +181,8 @@ class AssemblyBranch(NamedTuple):
             return 1.0 / self.inverse_condition
 
 
-def forearm_assembly(l2: np.ndarray, p: np.ndarray, s: np.ndarray) -> AssemblyBranch:
-    """The assembly branch and κ_F(J_x) of platform positions p (N, 3) [m] with forearm vectors s (N, 3, 3) [m].
+def forearm_assembly(l2: np.ndarray, p: np.ndarray, s: Components) -> AssemblyBranch:
+    """The assembly branch and κ_F(J_x) of platform positions p (N, 3) [m] with forearm vectors s [m].
 
     The sphere centres are C_i = p − s_i; with n = (C_2 − C_1) × (C_3 − C_1) = Σ_i s_j × s_k (i, j, k
     cyclic), det S = s_1·(s_2 × s_3) = (p − C_1)·n: the branch is its sign, J_x's conditioning its size.
@@ -187,11 +190,17 @@ def forearm_assembly(l2: np.ndarray, p: np.ndarray, s: np.ndarray) -> AssemblyBr
 
     Args:
         l2: (3,) forearm lengths [m] (the rows of J_x are s_i/L2_i).
+        s: the forearm vectors s_i = p − C_i as x, y, z components, each (N, 3) (sample, leg): component
+            arithmetic, the fastest form of these 3 × 3 algebra in numpy (inverse kinematics runs it).
     """
-    c = np.stack([np.cross(s[:, 1], s[:, 2]), np.cross(s[:, 2], s[:, 0]), np.cross(s[:, 0], s[:, 1])], axis=1)
-    det = np.einsum("nj,nj->n", s[:, 0], c[:, 0])
-    rcond = jx_inverse_condition(l2, det, np.einsum("nij,nij->ni", s, s), np.einsum("nij,nij->ni", c, c))
-    n = c.sum(axis=1)
+    sx, sy, sz = s
+    j, k = [1, 2, 0], [2, 0, 1]  # column i: the cofactor vector c_i = s_j × s_k
+    cx = sy[:, j] * sz[:, k] - sz[:, j] * sy[:, k]
+    cy = sz[:, j] * sx[:, k] - sx[:, j] * sz[:, k]
+    cz = sx[:, j] * sy[:, k] - sy[:, j] * sx[:, k]
+    det = sx[:, 0] * cx[:, 0] + sy[:, 0] * cy[:, 0] + sz[:, 0] * cz[:, 0]
+    rcond = jx_inverse_condition(l2, det, sx * sx + sy * sy + sz * sz, cx * cx + cy * cy + cz * cz)
+    n = np.stack([cx.sum(axis=1), cy.sum(axis=1), cz.sum(axis=1)], axis=1)
     nn = np.einsum("nj,nj->n", n, n)
     with np.errstate(divide="ignore", invalid="ignore"):
         offset = det / nn  # (p − C_1)·n/|n|²

@@ -51,6 +51,7 @@ from .conditioning import (
     COND_MAX,
     SERIAL_COND_MAX,
     AssemblyBranch,
+    Components,
     check_j_theta,
     forearm_assembly,
     inverse_condition,
@@ -221,7 +222,16 @@ def assembly_branch(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> Asse
     """
     p, _ = _batch(p, "platform position")
     theta, _ = _batch(theta, "motor angles", len(p))
-    return forearm_assembly(params.leg_array("L2"), p, p[:, None, :] - sphere_centres(params, theta))
+    return forearm_assembly(params.leg_array("L2"), p, forearm_components(params, p, theta))
+
+
+def forearm_components(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> Components:
+    """The forearm vectors s_i = P_i − E_i [m] (:func:`forearm_vectors`) as x, y, z components, each (N, 3)
+    (sample, leg), for (N, 3) p [m] and θ [rad]: without the (N, 3, 3) broadcasts (inverse kinematics runs it)."""
+    u, _ = leg_axes(params)
+    l1, _, ra, rb = leg_lengths(params)
+    radial = rb - ra - l1 * np.cos(theta)  # along u_i: RB − (RA + L1 cos θ)
+    return p[:, :1] + radial * u[:, 0], p[:, 1:2] + radial * u[:, 1], p[:, 2:3] + l1 * np.sin(theta)
 
 
 class Refusals(NamedTuple):
@@ -240,7 +250,7 @@ def inverse_kinematics_refusals(params: DeltaParams, p: np.ndarray, theta: np.nd
     keep = ~unreachable[:, None]
     p_ok = np.where(keep, p, 0.0)  # the unreachable rows (NaN angles, maybe huge positions) stay out of the algebra
     branch = forearm_assembly(params.leg_array("L2"), p_ok,
-                              p_ok[:, None, :] - sphere_centres(params, np.where(keep, theta, 0.0)))
+                              forearm_components(params, p_ok, np.where(keep, theta, 0.0)))
     singular = ~unreachable & singular_mask(branch.inverse_condition, 1.0 / COND_MAX)
     return Refusals(unreachable, singular, ~unreachable & ~singular & ~(branch.height < 0.0), branch)
 
@@ -248,8 +258,8 @@ def inverse_kinematics_refusals(params: DeltaParams, p: np.ndarray, theta: np.nd
 def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Elbow-out IK of a batch that flags unreachable legs instead of raising (the one IK implementation).
 
-    :func:`inverse_kinematics` is this plus the error; callers that expect unreachable points
-    (workspace membership, error messages) use the mask directly.
+    :func:`inverse_kinematics` is this plus :func:`inverse_kinematics_refusals` and the errors; callers that
+    expect unreachable points (workspace membership, error messages) use the mask directly.
 
     Args:
         p: (N, 3) platform centre positions [m] (a batch: a single point is ``p[None]``).
@@ -302,12 +312,11 @@ def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
             singularity, κ(J_x) ≥ ``COND_MAX`` (rounding would cost more than 6 of its 16 digits).
     """
     theta, single = _batch(theta, "motor angles")
-    centres = sphere_centres(params, theta)
-    p, collinear, apart, spread, limit = trilaterate(centres, params.leg_array("L2"))
+    p, collinear, apart, spread, limit = trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
     solved = ~(collinear | apart)
     rcond = np.zeros(len(p))
     rcond[solved] = forearm_assembly(params.leg_array("L2"), p[solved],
-                                     p[solved, None, :] - centres[solved]).inverse_condition
+                                     forearm_components(params, p[solved], theta[solved])).inverse_condition
     ill = solved & singular_mask(rcond, 1.0 / COND_MAX)
     bad = collinear | apart | ill
     if np.any(bad):

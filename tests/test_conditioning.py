@@ -25,7 +25,7 @@ from delta_pin.conditioning import (
     solve_columns,
 )
 from delta_pin.errors import check_conditioned
-from delta_pin.kinematics import assembly_branch, forearm_vectors, jacobians, sphere_centres
+from delta_pin.kinematics import assembly_branch, forearm_components, forearm_vectors, jacobians, sphere_centres
 
 
 def test_the_limits_are_six_digits():
@@ -86,7 +86,10 @@ def test_the_assembly_geometry(params, theta):
     assume(well_conditioned(params, theta))
     p = forward_kinematics(params, theta)[None]
     s = forearm_vectors(params, p, theta[None])
-    branch = forearm_assembly(params.leg_array("L2"), p, s)
+    components = forearm_components(params, p, theta[None])
+    for k in range(3):  # the component form of the forearm vectors
+        np.testing.assert_allclose(components[k], s[..., k], atol=1e-15 * params.L2)
+    branch = forearm_assembly(params.leg_array("L2"), p, components)
     j_x = jacobians(params, p, theta[None])[0]
     np.testing.assert_allclose(branch.condition, np.linalg.cond(j_x, "fro"), rtol=1e-12)
     radii = np.linalg.norm(branch.mirror[:, None, :] - sphere_centres(params, theta[None]), axis=-1)

@@ -4,7 +4,10 @@
 * :mod:`~delta_pin.dynamics.closed_loop` — generic actuated inverse dynamics of any Pinocchio model
   with rigid constraints;
 * :mod:`~delta_pin.dynamics.leg_solver` — the same for the delta by its per-leg structure (fast);
-* :mod:`~delta_pin.dynamics.lagrange` — the thesis's Method A; :mod:`~delta_pin.dynamics.virtual_work` — Method B.
+* :mod:`~delta_pin.dynamics.lagrange` — the thesis's Method A; :mod:`~delta_pin.dynamics.virtual_work` — Method B;
+  :mod:`~delta_pin.dynamics.closure` — the closure terms both build on.
+
+Every route refuses a configuration too ill-conditioned to solve to 9 digits (:mod:`delta_pin.conditioning`).
 
 Imports only the core modules (parameters, errors, description, kinematics, model, trajectory).
 """

@@ -10,11 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..conditioning import Components
 from ..kinematics import arm_plane_components, leg_axes, leg_lengths
 from ..params import DeltaParams
-
-Components = tuple[np.ndarray, np.ndarray, np.ndarray]
-"""A stack of leg vectors as its x, y, z components, each (N, 3) (sample, leg)."""
 
 
 @dataclass(frozen=True)
