@@ -18,16 +18,17 @@ not (at det J_x = −4.6e-8, far above a threshold of 1e-12, κ(J_x) is 4e7 and 
 
 ``COND_MAX`` = 1e6: a result may lose 6 of its 16 significant digits, so every torque, rate and
 position the package returns keeps at least 9 (relative error ≤ 1e6·ε ≈ 2.2e-10): within the 1e-9
-its round-trip and cross-method tests ask of every answer. Measured at the forearms-horizontal
-(parallel) singularity of an L1 0.5, L2 0.4, RA 0.2, RB 0.05 m robot, against an extended-precision
-reference: Methods A, B and Pinocchio's torques err by (0.3–1.6)·κ(J_x)·ε, forward kinematics by
-≤ κ(J_x)·ε·L2, for κ from 1 to 4e7.
+its round-trip and cross-method tests ask of every answer. Measured near the forearms-horizontal
+(parallel) singularity of an L1 0.5, L2 0.4, RA 0.2, RB 0.05 m robot, against numpy's extended
+precision (θ = 60° + δ, δ from 0.1 to 1e-15 rad, 2-norm κ(J_x) from 1.4 to 1.5e7): Methods A, B and
+Pinocchio's torques err by (0.3–1.6)·κ·ε, forward kinematics by ≤ κ·ε·L2; and inverse kinematics
+followed by forward kinematics, without the limit, errs by 2.9e-9 m at κ = 4e7 (6.6e-11 m at 4e5).
 
 ``SERIAL_COND_MAX`` = √COND_MAX = 1e3, the same 6 digits where the matrix is built from inverse
 kinematics near a serial singularity (an arm and its forearm aligned, or a forearm along its shaft):
 there inverse kinematics solves a quadratic whose two roots merge, so the motor angles already carry
-an error κ·ε, and the rates that divide by the matrix err by κ²·ε (measured on the thesis robot: the
-motor rates err by 2–2.5·κ_θ²·ε for κ_θ from 5 to 5e6).
+an error κ·ε, and the rates that divide by the matrix err by κ²·ε (measured on the thesis robot, 24
+directions to its reach boundary: the motor rates err by ≤ 2.5·κ_θ²·ε for κ_θ from 5 to 5e6).
 
 =========================  ==========================================  ===============  ================================
 matrix                     condition number                            limit            checked by
@@ -37,8 +38,8 @@ vectors f_i)                                                                    
                                                                                         solver (its platform system)
 J_θ,i = L1 sin θ2 sin θ3   κ_θ,i = L1/|J_θ,i| = L1·L2/|s_i·E′_i|       ``SERIAL_…``     :func:`~delta_pin.kinematics.
                            = 1/|sin θ2 sin θ3| (the dot product's)                      motor_velocity`, Methods A and B
-J_leg = ∂P_tip/∂(θ1, ψ, β) κ_F(J_leg)                                  ``SERIAL_…``     :func:`~delta_pin.kinematics.
-                                                                                        joint_motion`
+J_leg = ∂P_tip/∂(θ1, ψ, β) κ_F(J_leg): det J_leg = L1·L2²·sin θ2·sin²θ3,  ``SERIAL_…``     :func:`~delta_pin.kinematics.
+                           so near the singularity κ_F ≈ 2.7–5.2·κ_θ                    joint_motion`
 a leg's passive Gram       κ_F(G) (≈ κ(A)² of its passive columns A)   ``COND_MAX``     the structured solver
 matrix G = AᵀA
 NᵀSᵀ; J_c                  σ_max/σ_min (2-norm, its SVD); of J_c's     ``cond_max`` =   the generic solver
