@@ -123,6 +123,8 @@ def torques(params: DeltaParams, motion: JointMotion, method: str = "pinocchio",
         InvalidParametersError: unknown method or mass model, Method A/B with a mass model
             other than ``lumped`` (they are the thesis's lumped model by construction), or an
             ``f_ext`` that is not a finite (3,), (1, 3) or (N, 3) force.
+        SingularConfigurationError: a sample too near a singularity to solve to 9 digits, naming the
+            first, its condition number and the limit (:mod:`delta_pin.conditioning`), in every method.
     """
     check_method(method)
     check_mass_model(mass_model)
