@@ -27,6 +27,7 @@ import numpy as np
 from ._config import DEG, Schema, Suffix, format_number, param, parse_toml, read_toml
 from .derived_limits import LIMIT_INPUTS, ROBOT_LIMITS, THESIS_LIMITS, derived_limits
 from .errors import InvalidParametersError, as_float_array
+from .legs_table import LEG_LENGTHS, leg_number, legs_overrides
 
 _DEG = DEG.scale
 
@@ -40,8 +41,6 @@ _TURN = 2.0 * math.pi  # [rad]
 _MAX_VISCOUS, _MAX_COULOMB = 1e4, 1e6  # [N·m·s/rad], [N·m]
 _ZEROS = (0.0, 0.0, 0.0)
 
-#: The per-leg lengths, each stored as its deviation from the nominal scalar field (``dL1`` for ``L1``).
-LEG_LENGTHS = ("L1", "L2", "RA", "RB")
 #: The names :meth:`DeltaParams.leg_array` takes.
 LEG_FIELDS = (*LEG_LENGTHS, "azimuth", "encoder_offset")
 
@@ -313,10 +312,10 @@ class DeltaParams:
         overrides: dict[str, Any] = {}
         for name in LEG_LENGTHS:
             nominal = getattr(self, name)
-            overrides["d" + name] = tuple(_leg_number(name, getattr(leg, name), i) - nominal
+            overrides["d" + name] = tuple(leg_number(name, getattr(leg, name), i) - nominal
                                           for i, leg in enumerate(legs))
-        overrides["motor_azimuths"] = tuple(_leg_number("azimuth", leg.azimuth, i) for i, leg in enumerate(legs))
-        overrides["encoder_offsets"] = tuple(_leg_number("encoder_offset", leg.encoder_offset, i)
+        overrides["motor_azimuths"] = tuple(leg_number("azimuth", leg.azimuth, i) for i, leg in enumerate(legs))
+        overrides["encoder_offsets"] = tuple(leg_number("encoder_offset", leg.encoder_offset, i)
                                              for i, leg in enumerate(legs))
         return self.replace(**overrides)
 
@@ -560,12 +559,6 @@ def _toml_number(value: float | tuple[float, ...]) -> str:
     return repr(float(value))
 
 
-def _leg_number(name: str, value: object, leg: int) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise InvalidParametersError(f"leg {leg + 1}'s {name} must be a finite number, got {value!r}", name, value)
-    return float(value)
-
-
 def _motor_array(x: Any, name: str) -> np.ndarray:
     arr = as_float_array(x, name)
     if arr.ndim == 0 or arr.shape[-1] != 3:
@@ -573,47 +566,3 @@ def _motor_array(x: Any, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise InvalidParametersError(f"{name} must be finite, got {arr!r}", name, x)
     return arr
-
-
-#: The keys of a ``[legs]`` table → the field they set (angles also as ``<key>_deg``).
-LEGS_KEYS = {"L1": "dL1", "L2": "dL2", "RA": "dRA", "RB": "dRB", "azimuth": "motor_azimuths",
-             "encoder_offset": "encoder_offsets"}
-
-
-def legs_overrides(params: DeltaParams, table: object, scalars: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The field overrides a ``[legs]`` table gives on top of ``params`` (whose scalars it keeps).
-
-    The table: ``L1``, ``L2``, ``RA``, ``RB`` (lists of three [m], leg i = motor i), ``azimuth`` or
-    ``azimuth_deg`` (lists of three, [rad] or [°]; the same as ``motor_azimuths``), ``encoder_offset`` or
-    ``encoder_offset_deg``. Omitted keys keep the scalar fields (the legs equal to the nominal).
-
-    Raises:
-        InvalidParametersError: not a table, an unknown key (listing the known ones), a value not a list of
-            three finite numbers, or a key also given by its field in the main table (``scalars``).
-    """
-    if not isinstance(table, Mapping):
-        raise InvalidParametersError(f"[legs] must be a table of per-leg lists, got {table!r}", "legs", table)
-    out: dict[str, Any] = {}
-    for key, value in table.items():
-        base, scale = key, 1.0
-        if isinstance(key, str) and key.endswith("_deg") and key[:-4] in ("azimuth", "encoder_offset"):
-            base, scale = key[:-4], DEG.scale
-        if base not in LEGS_KEYS:
-            raise InvalidParametersError(f"unknown [legs] key {key!r}; known: L1, L2, RA, RB, azimuth, azimuth_deg, "
-                                         f"encoder_offset, encoder_offset_deg", "legs", key)
-        field = LEGS_KEYS[base]
-        if field in out:
-            raise InvalidParametersError(f"[legs] {base} given twice (as {base} and {base}_deg)", "legs", key)
-        given = [k for k in (scalars or {}) if isinstance(k, str) and k.removesuffix("_deg") == field]
-        if given:
-            raise InvalidParametersError(f"[legs] {key} and {given[0]} both set {field}; give one", "legs", key)
-        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, Sequence) or len(value) != 3:
-            raise InvalidParametersError(f"[legs] {key} needs a list of three values (legs 1, 2, 3), got {value!r}",
-                                         "legs", value)
-        numbers = [_leg_number(f"[legs] {key}", v, i) * scale for i, v in enumerate(value)]
-        if base in LEG_LENGTHS:
-            nominal = getattr(params, base)
-            out[field] = tuple(v - nominal for v in numbers)
-        else:
-            out[field] = tuple(numbers)
-    return out
