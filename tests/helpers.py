@@ -153,3 +153,10 @@ def sized_motor(robot: HeldOutRobot, headroom: float = 8.0, gear_ratio: float = 
     return MotorParams(peak_torque=peak, continuous_torque=peak / 3.0, no_load_speed=speed,
                        motor_constant=0.35 * (peak / 7.16) ** 0.75, gear_ratio=gear_ratio,
                        rotor_inertia=0.2 * p.lumped_arm_inertia / gear_ratio**2, name=f"sized for {robot.name}")
+
+
+def fk_jacobian_differences(params: DeltaParams, theta: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """∂p/∂θ (3, 3) [m/rad] of forward kinematics by central differences with step ``h`` [rad]: an independent
+    Jacobian (truncation O(h²) ≈ 1e-12 relative, rounding O(ε/h) ≈ 1e-10 relative at the default step)."""
+    return np.column_stack([(forward_kinematics(params, theta + h * e) - forward_kinematics(params, theta - h * e))
+                            / (2 * h) for e in np.eye(3)])

@@ -13,7 +13,7 @@ Tolerances:
 
 import numpy as np
 import pytest
-from helpers import THESIS, asymmetric_geometries, geometries, motor_angles, well_conditioned
+from helpers import THESIS, asymmetric_geometries, fk_jacobian_differences, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -163,10 +163,7 @@ def test_jacobians_against_fk_differences(params, theta):
     """J_x·v = J_θ·θ̇ with v from central differences of FK (h = 1e-6 rad: error ~1e-10)."""
     assume(well_conditioned(params, theta))
     p = forward_kinematics(params, theta)
-    h = 1e-6
-    j_fd = np.column_stack([(forward_kinematics(params, theta + h * e) - forward_kinematics(params, theta - h * e))
-                            / (2 * h)
-                            for e in np.eye(3)])
+    j_fd = fk_jacobian_differences(params, theta, h=1e-6)
     j_x, j_theta = jacobians(params, p, theta)
     np.testing.assert_allclose(j_x @ j_fd, np.diag(j_theta), atol=1e-8 * params.L1)
     thetadot = motor_velocity(params, p, theta, j_fd @ np.array([0.3, -0.2, 0.5]))

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import THESIS, geometries, motor_angles, well_conditioned
+from helpers import THESIS, fk_jacobian_differences, geometries, motor_angles, well_conditioned
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -172,8 +172,7 @@ def test_method_b_jacobian_and_its_rate(params, theta):
     assume(well_conditioned(params, theta))
     p = forward_kinematics(params, theta)
     h = 1e-6
-    j_fd = np.column_stack([(forward_kinematics(params, theta + h * e) - forward_kinematics(params, theta - h * e))
-                            / (2 * h) for e in np.eye(3)])
+    j_fd = fk_jacobian_differences(params, theta, h)
     theta_dot = np.array([0.4, -0.3, 0.2])
     jac, td, jac_dot = jacobian_and_rate(params, p, j_fd @ theta_dot, theta)
     np.testing.assert_allclose(jac[0], j_fd, atol=1e-8 * params.L1)
