@@ -46,6 +46,7 @@ from .commands import (
     view,
     workspace,
 )
+from .commands._conveyor import join_sweep_values
 from .errors import DeltaPinError
 
 PROG = "delta-pin"
@@ -90,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_sweep_values(sys.argv[1:] if argv is None else list(argv)))
         with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings():
             warnings.filterwarnings("error", category=RuntimeWarning, module=r"delta_pin(\.|$)")
             return int(args.func(args))

@@ -95,8 +95,8 @@ def read_table(path: str | Path, required: Sequence[str], optional: Sequence[str
         raise InvalidParametersError(f"{what} {path}: cannot read it ({exc})", "path", str(path)) from None
     rows = [row for row in rows if any(cell.strip() for cell in row)]
     if not rows:
-        raise InvalidParametersError(f"{what} {path}: empty; it needs a header row with {', '.join(required)}",
-                                     "path", str(path))
+        needs = f"a header row with {', '.join(required)}" if required else "a header row naming its columns"
+        raise InvalidParametersError(f"{what} {path}: empty; it needs {needs} and rows of numbers", "path", str(path))
     header = [cell.strip() for cell in rows[0]]
     twice = [name for name in (*required, *optional) if header.count(name) > 1]
     if twice:

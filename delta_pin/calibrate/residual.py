@@ -109,7 +109,9 @@ def load_residual(path: str | Path) -> ResidualModel:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: np.asarray(data[k]) for k in data.files}
     except (OSError, ValueError, EOFError) as exc:
-        raise InvalidParametersError(f"{path}: not a residual model file (.npz): {exc}", "residual", str(path)) \
+        # numpy's own text for pickled data advises loading it unsafely: never pass that on
+        reason = "not an archive of arrays (pickled data are never loaded)" if "pickle" in str(exc) else str(exc)
+        raise InvalidParametersError(f"{path}: not a residual model file (.npz): {reason}", "residual", str(path)) \
             from None
     if str(arrays.get("format", "")) != FORMAT:
         raise InvalidParametersError(f"{path}: not a delta_pin residual model (format {FORMAT!r} expected)",

@@ -46,10 +46,29 @@ def add_conveyor_options(p: argparse.ArgumentParser | argparse._ArgumentGroup) -
                    help="place on a second belt along +y at U2 [m/s] through the place point (default 0: static)")
 
 
+SWEEP_OPTION = "--belt-speed-sweep"
+
+
 def add_sweep_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--belt-speed-sweep", metavar="LO:HI:N",
+    p.add_argument(SWEEP_OPTION, metavar="LO:HI:N",
                    help="plan N belt speeds from LO to HI [m/s]: -o writes the table (CSV), --plot picks/min and the "
                         "pick window against the belt speed, with the highest belt speed")
+
+
+def join_sweep_values(argv: list[str]) -> list[str]:
+    """``argv`` with ``--belt-speed-sweep -1:1:3`` written as ``--belt-speed-sweep=-1:1:3``.
+
+    argparse reads a value that starts with ``-`` and is not a plain negative number as the next option, so a
+    sweep from a negative LO would be refused as "expected one argument" instead of by its range, which names
+    the value and the limit.
+    """
+    out: list[str] = []
+    for word in argv:
+        if out and out[-1] == SWEEP_OPTION and word.startswith("-") and ":" in word:
+            out[-1] = f"{SWEEP_OPTION}={word}"
+        else:
+            out.append(word)
+    return out
 
 
 def parse_sweep(text: str) -> list[float]:

@@ -62,8 +62,9 @@ def point_or_file(args: argparse.Namespace, names: tuple[str, str, str]) -> np.n
     return np.array(args.point, dtype=float)
 
 
-def check_rows(args: argparse.Namespace, path: Path) -> None:
-    """Refuse a file whose rows (estimated from its size) exceed the budget, before reading it."""
+def check_rows(args: argparse.Namespace, path: Path, label: str = "--input") -> None:
+    """Refuse a file whose rows (estimated from its size) exceed the budget, before reading it; ``label`` is how
+    the command line names the file (its option, or its positional argument's name)."""
     rows = path.stat().st_size / CSV_BYTES_PER_ROW
-    Budget.from_args(args).check(f"--input {path} (up to {rows:.3g} rows by its size)", samples=rows,
+    Budget.from_args(args).check(f"{label} {path} (up to {rows:.3g} rows by its size)", samples=rows,
                                  memory_bytes=rows * BYTES_PER_ROW)

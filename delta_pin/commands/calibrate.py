@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     npz = outputs.add(residual_path(args.output), "--residual", "npz") if args.residual else None
     report = output_dir(args.report, "--report") if args.report is not None else None
     nominal = robot_params(args)
-    check_rows(args, args.measurements)
+    check_rows(args, args.measurements, "MEASUREMENTS")
     from ..calibrate.fit import calibrate_kinematics
     from ..calibrate.measurements import read_measurements
 

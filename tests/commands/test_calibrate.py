@@ -233,3 +233,13 @@ def test_calibrate_warns_of_5_cm_noise_and_counts_copied_rows_once(tmp_path, cap
     for key in ("rms_error_in_sample_m", "rms_error_leave_one_out_m", "rms_error_expected_m", "sigma_m"):
         assert summaries["twice"][key] == pytest.approx(summaries["once"][key], rel=1e-12), key
     assert (tmp_path / "once.toml").read_text() == (tmp_path / "twice.toml").read_text()
+
+
+def test_the_sample_budget_names_the_measurements_argument(tmp_path, capsys):
+    """``calibrate`` reads its measurements from a positional MEASUREMENTS.csv, not from ``--input`` (the option of
+    ik and fk that share the row budget): the refusal names the argument the user gave."""
+    table = tmp_path / "poses.csv"
+    table.write_text("theta1,theta2,theta3,x,y,z\n")
+    assert main(["calibrate", str(table), "--max-samples", "1", "-o", str(tmp_path / "o.toml")]) == 2
+    err = capsys.readouterr().err
+    assert f"MEASUREMENTS {table} (up to" in err and "--input" not in err and err.count("\n") == 1

@@ -41,3 +41,14 @@ def test_a_file_marks_singular_rows(tmp_path, capsys):
     assert rows[2].split(",")[3:] == ["", "", "", "0"]
     code, out, _ = run(["fk", "--input", angles, "-o", tmp_path / "p.csv", *ISSUE_ROBOT], capsys)
     assert out.strip() == f"3 points, 1 reachable, 1 at a parallel singularity; wrote {tmp_path / 'p.csv'}"
+
+
+def test_a_residual_file_that_is_no_archive_is_refused_without_unsafe_advice(tmp_path, capsys):
+    """numpy's own message for a file it takes for pickled data advises loading it unsafely; the one line says what
+    the file is not, and that pickled data are never loaded (the reader uses ``allow_pickle=False``)."""
+    bad = tmp_path / "model.npz"
+    bad.write_text("not an archive\n")
+    code, out, err = run(["fk", "0.1", "0.1", "0.1", "--residual", bad], capsys)
+    assert code == 2 and out == "" and err.count("\n") == 1
+    assert "not a residual model file (.npz): not an archive of arrays (pickled data are never loaded)" in err
+    assert "allow_pickle" not in err and "unsafe" not in err and "pickle.load" not in err

@@ -305,3 +305,14 @@ def test_a_motor_file_s_rotor_is_counted_once(tmp_path, capsys):
                                                                                                     rel=1e-9)
         assert DeltaParams.from_toml(out).motor_inertias == pytest.approx(written, rel=1e-9, abs=1e-12), name
     assert values["m2"] == pytest.approx(THESIS.m2, rel=1e-9)
+
+
+def test_an_empty_data_file_is_refused_in_a_whole_sentence(tmp_path, capsys):
+    """Both layouts are told apart by their header, so an empty file cannot be told which columns it misses: the
+    line says what it needs, not "a header row with" and nothing after it."""
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    assert main(["identify", str(empty), "-o", str(tmp_path / "x.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.strip().endswith("empty; it needs a header row naming its columns and rows of numbers"), err
+    assert not (tmp_path / "x.toml").exists()

@@ -270,6 +270,9 @@ def test_cli_one_plan_json_and_figure(tmp_path, capsys):
     (["--belt-speed-sweep", "1:0.5:4"], "LO < HI"),
     (["--belt-speed-sweep", "0:1:1"], "--belt-speed-sweep N must be"),
     (["--belt-speed-sweep", "0:x:3"], "LO:HI:N"),
+    # a negative LO, as one word or two: refused by its range, not by argparse as a missing value
+    (["--belt-speed-sweep", "-1:1:3"], "--belt-speed-sweep LO must lie in [0, 20] m/s, got -1 m/s"),
+    (["--belt-speed-sweep=-1:1:3"], "--belt-speed-sweep LO must lie in [0, 20] m/s, got -1 m/s"),
     (["--grip-time", "0.1"], "applies only with --belt-speed"),
     (["--belt-speed", "0.5", "--objective", "energy"], "--objective time"),
     (["--belt-speed", "0.5", "--max-jerk", "5000"], "max_jerk cannot be combined with a moving belt"),
