@@ -148,6 +148,8 @@ def run(args: argparse.Namespace) -> int:
                 write(args.output)
             except OSError as exc:
                 raise UsageError(f"cannot write {args.output}: {exc.strerror or exc}") from None
+    span = float(states.t[-1] - states.t[0]) if len(states.t) else 0.0
+    print(f"wrote {args.output}: a rosbag2 recording ({storage}) of {len(states.t)} samples over {span:.4g} s")
     return 0
 
 

@@ -29,9 +29,11 @@ def run(args: argparse.Namespace) -> int:
 
     outdir = output_dir(args.outdir, "OUTDIR")
     params = robot_params(args)
-    package_files(params, args.mass_model, args.name)  # a bad name fails before anything is touched
+    files = package_files(params, args.mass_model, args.name)  # a bad name fails before anything is touched
     try:  # write_package fills a scratch directory beside OUTDIR and moves it into place: all or nothing
         write_package(outdir, params, args.mass_model, args.name, force=args.force)
     except OSError as exc:
         raise UsageError(f"cannot write {outdir}: {exc.strerror or exc}") from None
+    print(f"wrote {outdir}: the ROS 2 package {args.name}, {len(files)} files ({', '.join(sorted(files))}); "
+          "build it with colcon build")
     return 0

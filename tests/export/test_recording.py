@@ -495,3 +495,13 @@ def test_readme_ros_example_runs(tmp_path, monkeypatch):
     exec(compile(code, "README.md", "exec"), {})
     read = read_mcap(tmp_path / "t3.mcap")
     assert len(read["messages"][TOPIC_JOINT_STATES]) == len(builtin_trajectory(3))
+
+
+def test_a_written_recording_is_said_in_one_line(tmp_path, capsys):
+    """Success prints one line: the file, its storage and the samples and time span it holds (read back)."""
+    out = tmp_path / "r.mcap"
+    assert main(["record", "--trajectory", "3", "--dt", "0.01", "-o", str(out)]) == 0
+    stdout, err = capsys.readouterr()
+    messages = read_mcap(out)["messages"][TOPIC_JOINT_STATES]
+    assert err == "" and stdout.count("\n") == 1
+    assert stdout.startswith(f"wrote {out}: a rosbag2 recording (mcap) of {len(messages)} samples over ")

@@ -241,3 +241,13 @@ def test_an_empty_outdir_is_used_and_bad_outdirs_fail_in_one_line(tmp_path, caps
         assert code == 2 and stdout == "" and err.count("\n") == 1 and words in err, err
     assert not (tmp_path / "new").exists() and not (tmp_path / "new2").exists()
     assert afile.read_text(encoding="utf-8") == "x"
+
+
+def test_a_written_package_is_said_in_one_line(tmp_path, capsys):
+    """Success prints one line naming the directory and every file written (those on disk), and how to build it."""
+    out = tmp_path / "pkg"
+    assert main(["ros-package", str(out)]) == 0
+    stdout, err = capsys.readouterr()
+    assert err == "" and stdout.count("\n") == 1 and stdout.startswith(f"wrote {out}: the ROS 2 package ")
+    written = sorted(str(p.relative_to(out)) for p in out.rglob("*") if p.is_file())
+    assert f"{len(written)} files ({', '.join(written)})" in stdout
