@@ -160,3 +160,24 @@ def fk_jacobian_differences(params: DeltaParams, theta: np.ndarray, h: float = 1
     Jacobian (truncation O(h²) ≈ 1e-12 relative, rounding O(ε/h) ≈ 1e-10 relative at the default step)."""
     return np.column_stack([(forward_kinematics(params, theta + h * e) - forward_kinematics(params, theta - h * e))
                             / (2 * h) for e in np.eye(3)])
+
+
+def assert_barrier_derivatives(problem, x: np.ndarray, weight: float) -> np.ndarray:
+    """A barrier problem's gradient and tridiagonal Hessian (diagonal and first off-diagonal) at ``x`` against
+    central differences of its value and gradient (step 1e-6·x_j) at the interior points: 1e-6 relative, the
+    O(h²) truncation and O(ε/h) rounding of that step. Returns the differenced Hessian's interior block."""
+    n = len(x)
+    grad, diag, off = problem.derivatives(x, weight)
+    hess, fd = np.zeros((n, n)), np.zeros(n)
+    for j in range(1, n - 1):
+        h = 1e-6 * x[j]
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        hess[:, j] = (problem.derivatives(xp, weight)[0] - problem.derivatives(xm, weight)[0]) / (2 * h)
+        fd[j] = (problem.value(xp, weight) - problem.value(xm, weight)) / (2 * h)
+    assert np.max(np.abs(fd - grad)[1:-1]) <= 1e-6 * np.max(np.abs(grad))
+    inner = hess[1:-1, 1:-1]
+    np.testing.assert_allclose(np.diag(inner), diag[1:-1], rtol=1e-6)
+    np.testing.assert_allclose(np.diag(inner, 1), off[1:-1], rtol=1e-6, atol=1e-9 * np.abs(off).max())
+    return inner

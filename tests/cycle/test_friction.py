@@ -21,7 +21,7 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import THESIS
+from helpers import THESIS, assert_barrier_derivatives
 
 from delta_pin import DeltaModel, DeltaParams, friction_torques, joint_motion, torques
 from delta_pin.cli import main
@@ -209,20 +209,7 @@ def test_barrier_derivatives_with_friction_against_finite_differences():
     problem = BarrierProblem(dyn, limits, margins, 0.7, 0.3)
     assert problem.m == BarrierProblem(path_dynamics(rigid_params(strong), dyn.path, 14), limits, margins,
                                        0.7, 0.3).m + 12  # the two rest instants' rows
-    grad, diag, off = problem.derivatives(x, 50.0)
-    hess = np.zeros((14, 14))
-    fd = np.zeros(14)
-    for j in range(1, 13):
-        h = 1e-6 * x[j]
-        xp, xm = x.copy(), x.copy()
-        xp[j] += h
-        xm[j] -= h
-        hess[:, j] = (problem.derivatives(xp, 50.0)[0] - problem.derivatives(xm, 50.0)[0]) / (2 * h)
-        fd[j] = (problem.value(xp, 50.0) - problem.value(xm, 50.0)) / (2 * h)
-    assert np.max(np.abs(fd - grad)[1:-1]) <= 1e-6 * np.max(np.abs(grad))
-    inner = hess[1:-1, 1:-1]
-    np.testing.assert_allclose(np.diag(inner), diag[1:-1], rtol=1e-6)
-    np.testing.assert_allclose(np.diag(inner, 1), off[1:-1], rtol=1e-6, atol=1e-9 * np.abs(off).max())
+    assert_barrier_derivatives(problem, x, 50.0)
     # and its torques are those with friction (each interval's left end, at the interval's s̈; the moving points)
     u, tl, _ = problem._torques(x)
     direct = dyn.torque(np.append(u, 0.0), x)[:-1]

@@ -15,7 +15,7 @@
 
 import numpy as np
 import pytest
-from helpers import THESIS
+from helpers import THESIS, assert_barrier_derivatives
 from scipy.integrate import quad, solve_ivp
 
 from delta_pin import InfeasibleError, joint_motion, torques
@@ -176,20 +176,7 @@ def test_barrier_derivatives_against_finite_differences():
     margins = np.full(14, limits.margin)
     x = feasible_start(dyn, limits, margins)
     problem = BarrierProblem(dyn, limits, margins, 0.7, 0.3)
-    grad, diag, off = problem.derivatives(x, 50.0)
-    hess = np.zeros((14, 14))
-    fd = np.zeros(14)
-    for j in range(1, 13):
-        h = 1e-6 * x[j]
-        xp, xm = x.copy(), x.copy()
-        xp[j] += h
-        xm[j] -= h
-        hess[:, j] = (problem.derivatives(xp, 50.0)[0] - problem.derivatives(xm, 50.0)[0]) / (2 * h)
-        fd[j] = (problem.value(xp, 50.0) - problem.value(xm, 50.0)) / (2 * h)
-    assert np.max(np.abs(fd - grad)[1:-1]) <= 1e-6 * np.max(np.abs(grad))
-    inner = hess[1:-1, 1:-1]
-    np.testing.assert_allclose(np.diag(inner), diag[1:-1], rtol=1e-6)
-    np.testing.assert_allclose(np.diag(inner, 1), off[1:-1], rtol=1e-6, atol=1e-9 * np.abs(off).max())
+    inner = assert_barrier_derivatives(problem, x, 50.0)
     assert np.abs(np.triu(inner, 2)).max() == 0.0  # tridiagonal
 
 
