@@ -181,3 +181,35 @@ def assert_barrier_derivatives(problem, x: np.ndarray, weight: float) -> np.ndar
     np.testing.assert_allclose(np.diag(inner), diag[1:-1], rtol=1e-6)
     np.testing.assert_allclose(np.diag(inner, 1), off[1:-1], rtol=1e-6, atol=1e-9 * np.abs(off).max())
     return inner
+
+
+def resampled_law(robot: DeltaParams, motor, path, law) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A timed path resampled at ten instants of every interval of ``law``, each instant's stencil inside its
+    interval (the law is smooth there): the jerk norm (M,) [m/s³] and the rate (M, 3) [N·m/s] of the torques less
+    their Coulomb step c_f·sign θ̇ (no timing can ramp that step) by fourth-order central differences in time
+    (step 1e-4·Δt), the torques (M, 3) [N·m, Pinocchio, lumped] and the motor's available torques (M, 3) [N·m]."""
+    from delta_pin.dynamics import torques
+    from delta_pin.kinematics import joint_motion
+
+    n = len(law.s) - 1
+    idx = np.repeat(np.arange(n), 10)
+    dt = law.dt[idx]
+    tau0 = (np.tile(np.arange(10), n) + 0.5) / 10 * dt
+    eps = 1e-4 * dt
+
+    def motion(tau):
+        s, sd, sdd = law.local(idx, tau)
+        p, dp, ddp = path.evaluate(s)
+        return joint_motion(robot, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
+
+    def smooth_torque(tau):
+        m = motion(tau)
+        return torques(robot, m, "pinocchio", "lumped") - np.asarray(robot.coulomb_friction) * np.sign(m.theta_dot)
+
+    def derivative(f):
+        e = eps[:, None]
+        return (f(tau0 - 2 * eps) - 8 * f(tau0 - eps) + 8 * f(tau0 + eps) - f(tau0 + 2 * eps)) / (12 * e)
+
+    m = motion(tau0)
+    return (np.linalg.norm(derivative(lambda t: motion(t).a), axis=1), derivative(smooth_torque),
+            torques(robot, m, "pinocchio", "lumped"), motor.available_torque(m.theta_dot))

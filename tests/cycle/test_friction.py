@@ -21,7 +21,7 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
-from helpers import THESIS, assert_barrier_derivatives
+from helpers import THESIS, assert_barrier_derivatives, resampled_law
 
 from delta_pin import DeltaModel, DeltaParams, friction_torques, joint_motion, torques
 from delta_pin.cli import main
@@ -217,34 +217,6 @@ def test_barrier_derivatives_with_friction_against_finite_differences():
     assert np.max(np.abs(tl[1:] - (direct - dyn.friction(x)[:-1])[1:])) > 1.0
 
 
-def _rate_resampled(robot, path, law):
-    """Jerk norm (M,), the rate (M, 3) of the torques less their Coulomb step c_f·sign θ̇, the torques with friction
-    (M, 3) and the envelope (M, 3) at ten instants of every interval (fourth-order differences in time, step
-    1e-4·Δt, inside the interval; as in ``test_cycle_jerk``)."""
-    n = len(law.s) - 1
-    idx = np.repeat(np.arange(n), 10)
-    dt = law.dt[idx]
-    tau0 = (np.tile(np.arange(10), n) + 0.5) / 10 * dt
-    eps = 1e-4 * dt
-
-    def motion(tau):
-        s, sd, sdd = law.local(idx, tau)
-        p, dp, ddp = path.evaluate(s)
-        return joint_motion(robot, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
-
-    def smooth_torque(tau):
-        m = motion(tau)
-        return torques(robot, m, "pinocchio") - np.asarray(robot.coulomb_friction) * np.sign(m.theta_dot)
-
-    def diff(f):
-        e = eps[:, None]
-        return (f(tau0 - 2 * eps) - 8 * f(tau0 - eps) + 8 * f(tau0 + eps) - f(tau0 + 2 * eps)) / (12 * e)
-
-    m = motion(tau0)
-    return (np.linalg.norm(diff(lambda t: motion(t).a), axis=1), diff(smooth_torque), torques(robot, m, "pinocchio"),
-            MOTOR.available_torque(m.theta_dot))
-
-
 @pytest.mark.slow
 def test_rate_limited_timing_with_friction_holds_every_limit_resampled_10x():
     """The jerk- and torque-rate-limited collocation with friction (its envelope rows and the viscous part of the
@@ -259,7 +231,7 @@ def test_rate_limited_timing_with_friction_holds_every_limit_resampled_10x():
     bang = time_optimal(robot, path, Limits.from_motor(MOTOR), 120)
     for kwargs in ({"max_torque_rate": 10000.0}, {"max_jerk": 8000.0}):
         law = jerk_limited_time(bang, **kwargs).law
-        jerk, rate, tau, avail = _rate_resampled(robot, path, law)
+        jerk, rate, tau, avail = resampled_law(robot, MOTOR, path, law)
         assert np.all(np.abs(tau) <= avail * (1 + 1e-3))
         if "max_jerk" in kwargs:
             assert 0.95 * 8000.0 <= jerk.max() <= 8000.0 * (1 + 1e-3)

@@ -23,7 +23,7 @@ import sys
 
 import numpy as np
 import pytest
-from helpers import REPO_ROOT
+from helpers import REPO_ROOT, resampled_law
 
 from delta_pin import (
     ConvergenceError,
@@ -34,8 +34,6 @@ from delta_pin import (
     MissingDependencyError,
     MotorParams,
     jerk_limited_time,
-    joint_motion,
-    torques,
 )
 from delta_pin.cli import main
 from delta_pin.cycle.jerk import rate_report
@@ -68,39 +66,12 @@ def solved(leg):
     return out
 
 
-def _derivative(f, t, eps):
-    """Fourth-order central difference of f(t) (M, …) at times t (M,) with steps eps (M,)."""
-    e = eps.reshape((-1,) + (1,) * (np.ndim(f(t)) - 1))
-    return (f(t - 2 * eps) - 8 * f(t - eps) + 8 * f(t + eps) - f(t + 2 * eps)) / (12 * e)
-
-
-def resampled(path, law):
-    """Jerk norm (M,) [m/s³], torque rates (M, 3) [N·m/s], torques (M, 3) and available torques (M, 3) [N·m]
-    at ten instants of every interval, each instant's stencil inside its interval (the law is smooth there)."""
-    n = len(law.s) - 1
-    idx = np.repeat(np.arange(n), 10)
-    dt = law.dt[idx]
-    tau0 = (np.tile(np.arange(10), n) + 0.5) / 10 * dt
-    eps = 1e-4 * dt
-
-    def motion(tau):
-        s, sd, sdd = law.local(idx, tau)
-        p, dp, ddp = path.evaluate(s)
-        return joint_motion(ROBOT, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
-
-    jerk = _derivative(lambda tau: motion(tau).a, tau0, eps)
-    rate = _derivative(lambda tau: torques(ROBOT, motion(tau), "pinocchio", "lumped"), tau0, eps)
-    m = motion(tau0)
-    return (np.linalg.norm(jerk, axis=1), rate, torques(ROBOT, m, "pinocchio", "lumped"),
-            MOTOR.available_torque(m.theta_dot))
-
-
 @pytest.mark.parametrize("j", JERKS)
 @pytest.mark.slow
 @pytest.mark.xdist_group("jerk-solves")
 def test_jerk_limit_and_envelope_hold_when_resampled_10x(leg, solved, j):
     path, _ = leg
-    jerk, _, tau, avail = resampled(path, solved["jerk", j].law)
+    jerk, _, tau, avail = resampled_law(ROBOT, MOTOR, path, solved["jerk", j].law)
     assert jerk.max() <= j * (1 + TOL)
     assert jerk.max() >= j * 0.95  # the limit is what binds (else the test could not fail)
     assert np.all(np.abs(tau) <= avail * (1 + TOL))
@@ -111,7 +82,7 @@ def test_jerk_limit_and_envelope_hold_when_resampled_10x(leg, solved, j):
 @pytest.mark.xdist_group("jerk-solves")
 def test_torque_rate_limit_and_envelope_hold_when_resampled_10x(leg, solved, r):
     path, _ = leg
-    _, rate, tau, avail = resampled(path, solved["rate", r].law)
+    _, rate, tau, avail = resampled_law(ROBOT, MOTOR, path, solved["rate", r].law)
     assert np.abs(rate).max() <= r * (1 + TOL)
     assert np.abs(rate).max() >= r * 0.95
     assert np.all(np.abs(tau) <= avail * (1 + TOL))
