@@ -2,96 +2,188 @@
 
 Data flows one way: parameters → description (xacro → URDF) → Pinocchio model → kinematics →
 trajectories → dynamics → results. Everything is in SI units (m, s, rad, kg, N·m).
+
+The public names below are imported on first use (PEP 562), so ``import delta_pin`` and the command
+line start at once, without Pinocchio, SciPy or any subpackage; ``from delta_pin import X`` imports
+just the module that defines ``X``.
 """
 
-from .analysis.workspace import (
-    UsableBox,
-    UsableCylinder,
-    WorkspaceCost,
-    WorkspaceResult,
-    analyze_workspace,
-    estimate_volume,
-    evaluate_grid,
-    largest_box,
-    largest_cylinder,
-    motor_angle_grid,
-    workspace_cost,
-)
-from .calibrate import (
-    Calibration,
-    Measurements,
-    PosePlan,
-    ResidualModel,
-    calibrate_kinematics,
-    fit_residual,
-    load_residual,
-    plan_poses,
-    read_measurements,
-)
-from .cycle import (
-    Cycle,
-    CycleTask,
-    MotorParams,
-    PlanarPath,
-    PulseSchedule,
-    SolverOptions,
-    corner_path,
-    pareto_front,
-    pick_place_path,
-    plan_cycle,
-    pulse_schedule,
-)
-from .cycle.conveyor import ConveyorPlan, ConveyorTask, belt_speed_sweep, max_belt_speed, plan_conveyor
-from .cycle.jerk import jerk_limited_time
-from .cycle.jerklaw import JerkLaw
-from .cycle.timing import time_optimal
-from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
-from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
-from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
-from .dynamics.dispatch import METHODS, motion_torques, torques
-from .dynamics.friction import friction_torques
-from .errors import (
-    AssemblyBranchError,
-    ConvergenceError,
-    DeltaPinError,
-    InfeasibleError,
-    InvalidParametersError,
-    MissingDependencyError,
-    SingularConfigurationError,
-    UnreachableError,
-)
-from .export.mjcf import mjcf_text
-from .export.recording import RobotStates, states_from_motion, write_recording
-from .export.ros2 import write_package
-from .identify import ExcitationResult, FourierExcitation, Identification, identify, optimize_excitation
-from .kinematics import (
-    JointMotion,
-    elbow_positions,
-    forward_kinematics,
-    inverse_kinematics,
-    jacobians,
-    joint_motion,
-    leg_axes,
-    motor_velocity,
-    passive_angles,
-)
-from .limits import in_effective_workspace
-from .model import DeltaModel
-from .motion import Motion
-from .params import DeltaParams, LegGeometry
-from .reference import thesis_adams, thesis_ros, thesis_trajectory
-from .sim.controllers import FeedForward, PDController
-from .sim.motion_control import ControlOptions, run_control
-from .sim.mujoco_engine import inverse_agreement
-from .sim.mujoco_loop import simulate
-from .sim.replay import Replay, replay
-from .sim.sampled_loop import ControlRun, PlantSpec
-from .sim.stability import fitted_growth_rate
-from .sim.time_scaled import TimeScaled
-from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
-from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says where each name lives
+    from .analysis.workspace import (
+        UsableBox,
+        UsableCylinder,
+        WorkspaceCost,
+        WorkspaceResult,
+        analyze_workspace,
+        estimate_volume,
+        evaluate_grid,
+        largest_box,
+        largest_cylinder,
+        motor_angle_grid,
+        workspace_cost,
+    )
+    from .calibrate import (
+        Calibration,
+        Measurements,
+        PosePlan,
+        ResidualModel,
+        calibrate_kinematics,
+        fit_residual,
+        load_residual,
+        plan_poses,
+        read_measurements,
+    )
+    from .cycle import (
+        Cycle,
+        CycleTask,
+        MotorParams,
+        PlanarPath,
+        PulseSchedule,
+        SolverOptions,
+        corner_path,
+        pareto_front,
+        pick_place_path,
+        plan_cycle,
+        pulse_schedule,
+    )
+    from .cycle.conveyor import ConveyorPlan, ConveyorTask, belt_speed_sweep, max_belt_speed, plan_conveyor
+    from .cycle.jerk import jerk_limited_time
+    from .cycle.jerklaw import JerkLaw
+    from .cycle.timing import time_optimal
+    from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
+    from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
+    from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
+    from .dynamics.dispatch import METHODS, motion_torques, torques
+    from .dynamics.friction import friction_torques
+    from .errors import (
+        AssemblyBranchError,
+        ConvergenceError,
+        DeltaPinError,
+        InfeasibleError,
+        InvalidParametersError,
+        MissingDependencyError,
+        SingularConfigurationError,
+        UnreachableError,
+    )
+    from .export.mjcf import mjcf_text
+    from .export.recording import RobotStates, states_from_motion, write_recording
+    from .export.ros2 import write_package
+    from .identify import ExcitationResult, FourierExcitation, Identification, identify, optimize_excitation
+    from .kinematics import (
+        JointMotion,
+        elbow_positions,
+        forward_kinematics,
+        inverse_kinematics,
+        jacobians,
+        joint_motion,
+        leg_axes,
+        motor_velocity,
+        passive_angles,
+    )
+    from .limits import in_effective_workspace
+    from .model import DeltaModel
+    from .motion import Motion
+    from .params import DeltaParams, LegGeometry
+    from .reference import thesis_adams, thesis_ros, thesis_trajectory
+    from .sim.controllers import FeedForward, PDController
+    from .sim.motion_control import ControlOptions, run_control
+    from .sim.mujoco_engine import inverse_agreement
+    from .sim.mujoco_loop import simulate
+    from .sim.replay import Replay, replay
+    from .sim.sampled_loop import ControlRun, PlantSpec
+    from .sim.stability import fitted_growth_rate
+    from .sim.time_scaled import TimeScaled
+    from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
+    from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
 
 __version__ = "0.1.0"
+
+_EXPORTS: dict[str, tuple[str, ...]] = {
+    "analysis.workspace": (
+        "UsableBox", "UsableCylinder", "WorkspaceCost", "WorkspaceResult", "analyze_workspace", "estimate_volume",
+        "evaluate_grid", "largest_box", "largest_cylinder", "motor_angle_grid", "workspace_cost",
+    ),
+    "calibrate": (
+        "Calibration", "Measurements", "PosePlan", "ResidualModel", "calibrate_kinematics", "fit_residual",
+        "load_residual", "plan_poses", "read_measurements",
+    ),
+    "cycle": (
+        "Cycle", "CycleTask", "MotorParams", "PlanarPath", "PulseSchedule", "SolverOptions", "corner_path",
+        "pareto_front", "pick_place_path", "plan_cycle", "pulse_schedule",
+    ),
+    "cycle.conveyor": ("ConveyorPlan", "ConveyorTask", "belt_speed_sweep", "max_belt_speed", "plan_conveyor"),
+    "cycle.jerk": ("jerk_limited_time",),
+    "cycle.jerklaw": ("JerkLaw",),
+    "cycle.timing": ("time_optimal",),
+    "description": ("MASS_MODELS", "actuated_joints", "closure_pairs", "urdf_text"),
+    "design": ("DesignProblem", "DesignResult", "DesignSpace", "evaluate_design"),
+    "dynamics.closed_loop": ("ClosedLoopForces", "inverse_dynamics"),
+    "dynamics.dispatch": ("METHODS", "motion_torques", "torques"),
+    "dynamics.friction": ("friction_torques",),
+    "errors": (
+        "AssemblyBranchError", "ConvergenceError", "DeltaPinError", "InfeasibleError", "InvalidParametersError",
+        "MissingDependencyError", "SingularConfigurationError", "UnreachableError",
+    ),
+    "export.mjcf": ("mjcf_text",),
+    "export.recording": ("RobotStates", "states_from_motion", "write_recording"),
+    "export.ros2": ("write_package",),
+    "identify": ("ExcitationResult", "FourierExcitation", "Identification", "identify", "optimize_excitation"),
+    "kinematics": (
+        "JointMotion", "elbow_positions", "forward_kinematics", "inverse_kinematics", "jacobians", "joint_motion",
+        "leg_axes", "motor_velocity", "passive_angles",
+    ),
+    "limits": ("in_effective_workspace",),
+    "model": ("DeltaModel",),
+    "motion": ("Motion",),
+    "params": ("DeltaParams", "LegGeometry"),
+    "reference": ("thesis_adams", "thesis_ros", "thesis_trajectory"),
+    "sim.controllers": ("FeedForward", "PDController"),
+    "sim.motion_control": ("ControlOptions", "run_control"),
+    "sim.mujoco_engine": ("inverse_agreement",),
+    "sim.mujoco_loop": ("simulate",),
+    "sim.replay": ("Replay", "replay"),
+    "sim.sampled_loop": ("ControlRun", "PlantSpec"),
+    "sim.stability": ("fitted_growth_rate",),
+    "sim.time_scaled": ("TimeScaled",),
+    "trajectory": ("LSPBProfile", "Trajectory", "builtin_trajectory", "line_trajectory", "sample_line"),
+    "viz.viewer": ("DeltaScene", "MeshcatServer", "ViewerServerError", "write_html"),
+}
+"""Each public name by the module (relative to the package) that defines it."""
+
+_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+
+
+def __getattr__(name: str) -> Any:
+    module = _HOME.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value  # later lookups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_HOME))
+
+
+class _Package(types.ModuleType):
+    """The package's module type: importing a subpackage whose name is also a public function
+    (``delta_pin.identify``) must not rebind that name to the subpackage, as the import system would."""
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if isinstance(value, types.ModuleType) and name in _HOME:
+            return  # the subpackage delta_pin.<name> was imported; the public name stays what _EXPORTS says
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 __all__ = [
     "MASS_MODELS",

@@ -1,8 +1,8 @@
 """The ``delta-pin`` command line: a thin edge over the library.
 
-Each subcommand (a module of :mod:`delta_pin.commands`, which also holds the parts they share)
-parses its arguments, calls the library and prints or writes the result. This module builds the
-parser from them and is the entry point: package errors (:class:`~delta_pin.errors.DeltaPinError`
+Each subcommand (a module of :mod:`delta_pin.commands`, which also holds the parts they share and the
+parser, :mod:`delta_pin.commands.parser`) parses its arguments, calls the library and prints or writes
+the result. This module is the entry point: package errors (:class:`~delta_pin.errors.DeltaPinError`
 and all its subclasses: invalid input, unreachable or singular configurations, infeasible requests,
 unconverged solvers, missing optional dependencies) and bad arguments become one line on stderr and
 exit code 2, never a traceback.
@@ -14,72 +14,21 @@ code: a value that would otherwise have become a NaN or an infinity in an output
 stderr, stops the command instead. No such case is known (the fuzz test ``tests/commands/test_cli_fuzz.py``
 looks for them); if one happens it is reported like a package error, in one line that says it is a
 numerical failure.
+
+Ctrl-C (SIGINT) and SIGTERM, at any moment, end the run with one line (``delta-pin: interrupted``,
+``delta-pin: terminated``) and exit code 130 or 143, after every temporary file is removed: the process
+entry :func:`run` installs :mod:`delta_pin.interrupts` before anything heavy is imported, which is why
+this module imports only the standard library at its top.
 """
 
 from __future__ import annotations
 
-import argparse
 import sys
-import warnings
-from collections.abc import Sequence
 from typing import NoReturn
 
-import numpy as np
-
-from . import __version__
-from .commands import (
-    UsageError,
-    calibrate,
-    control,
-    cycle,
-    design,
-    fk,
-    identify,
-    ik,
-    mjcf,
-    record,
-    ros_package,
-    steps,
-    torques,
-    urdf,
-    validate,
-    view,
-    workspace,
-)
-from .commands._conveyor import join_sweep_values
-from .errors import DeltaPinError
+from . import interrupts
 
 PROG = "delta-pin"
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # one line, not argparse's usage block
-        raise UsageError(f"{self.prog}: {message}")
-
-    def parse_known_args(  # type: ignore[override]  # typeshed overloads it on the namespace's type
-            self, args: Sequence[str] | None = None,
-            namespace: argparse.Namespace | None = None) -> tuple[argparse.Namespace, list[str]]:
-        # argparse drops an attached "--" ("--timestep=--") as if it ended the options and hands the action an
-        # empty list instead of a value, past the option's type: refuse it here, before any option sees it
-        for token in sys.argv[1:] if args is None else args:
-            if token.startswith("--") and token.endswith("=--"):
-                self.error(f"argument {token[:-3]}: '--' is not a value")
-        return super().parse_known_args(args, namespace)
-
-
-SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record,
-               ik, fk, calibrate, identify)
-"""One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog=PROG, description="Model-driven kinematics and dynamics of rotary delta robots.")
-    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    sub.required = True
-    for module in SUBCOMMANDS:
-        module.register(sub)
-    return parser
 
 
 def _one_line(message: str) -> str:
@@ -87,11 +36,18 @@ def _one_line(message: str) -> str:
     return message if message.startswith(PROG) else f"{PROG}: error: {message}"
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
-    parser = build_parser()
+def _dispatch(argv: list[str] | None) -> int:
+    import warnings
+
+    import numpy as np
+
+    from .commands import UsageError
+    from .commands._conveyor import join_sweep_values
+    from .commands.parser import build_parser
+    from .errors import DeltaPinError
+
     try:
-        args = parser.parse_args(join_sweep_values(sys.argv[1:] if argv is None else list(argv)))
+        args = build_parser().parse_args(join_sweep_values(sys.argv[1:] if argv is None else list(argv)))
         with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings():
             warnings.filterwarnings("error", category=RuntimeWarning, module=r"delta_pin(\.|$)")
             return int(args.func(args))
@@ -99,13 +55,44 @@ def main(argv: list[str] | None = None) -> int:
         print(_one_line(str(exc)), file=sys.stderr)
         return 2
     except (FloatingPointError, RuntimeWarning) as exc:  # the safety net of the module doc
+        if interrupts.received() is not None:
+            raise  # a signal that a library turned into this exception: reported as the signal
         print(_one_line(f"numerical failure ({exc}): the input is outside what the models can compute"),
               file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return 130
+
+
+def _interrupted(exc: BaseException) -> int:
+    """The exit code of a run ended by ``exc`` if it stands for a signal (saying so in one line); else
+    ``exc`` is raised again."""
+    signum = interrupts.signal_of(exc)
+    if signum is None:
+        raise exc
+    print(f"{PROG}: {interrupts.WORDS[signum]}", file=sys.stderr)
+    return 128 + signum
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default: ``sys.argv[1:]``); return the exit code."""
+    try:
+        return _dispatch(argv)
+    except BaseException as exc:  # anything else is raised again by _interrupted
+        return _interrupted(exc)
+
+
+def run() -> NoReturn:
+    """The process entry (the ``delta-pin`` script, ``python -m delta_pin``): :func:`main` with SIGINT and
+    SIGTERM handled from the first instant this package runs until the process ends."""
+    interrupts.install()
+    try:
+        code = main()
+        sys.stdout.flush()  # before the shutdown, where a signal exits at once
+        interrupts.exit_at_once_on_signal(PROG)
+    except BaseException as exc:  # a signal between the statements above
+        code = _interrupted(exc)
+        interrupts.exit_at_once_on_signal(PROG)
+    sys.exit(code)
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()

@@ -8,7 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from delta_pin.cli import build_parser, main
+from delta_pin.cli import main
+from delta_pin.commands.parser import build_parser
 
 
 def run(argv, capsys):

@@ -175,7 +175,8 @@ CROSS_CUTTING = {
 
 def test_the_tests_mirror_the_package():
     """``tests/<sub>/test_<module>.py`` tests ``delta_pin/<sub>/<module>.py`` (or ``_<module>.py``), and
-    ``tests/test_<module>.py`` a module of the flat core: a reader finds a module's tests by its path."""
+    ``tests/test_<module>.py`` a module of the flat core (``test_init.py`` its ``__init__.py``): a reader finds
+    a module's tests by its path."""
     tests = ROOT / "tests"
     files = sorted(tests.rglob("test_*.py"))
     assert len(files) > 40
@@ -186,7 +187,8 @@ def test_the_tests_mirror_the_package():
         package = PACKAGE.joinpath(*where.parts)
         assert (package / "__init__.py").is_file() or not where.parts, f"{rel}: tests/{where} names no subpackage"
         module = path.stem.removeprefix("test_")
-        named = (package / f"{module}.py").is_file() or (package / f"_{module}.py").is_file()
+        named = ((package / f"{module}.py").is_file() or (package / f"_{module}.py").is_file()
+                 or (module == "init" and (package / "__init__.py").is_file()))  # test_init.py: the package's own
         if not named and rel not in CROSS_CUTTING:
             strays.append(rel)
     assert not strays, f"name these for the module they test, or list them in CROSS_CUTTING: {strays}"

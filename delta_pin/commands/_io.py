@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from .. import interrupts
+
 
 class UsageError(Exception):
     """A command-line usage problem (reported in one line, exit 2)."""
@@ -257,22 +259,25 @@ def staged_dir(path: Path | None) -> Iterator[Path | None]:
     existing = Path(path)
     while not existing.exists():
         existing = existing.parent
-    scratch = Path(tempfile.mkdtemp(prefix=f".{Path(path).name or 'report'}.", suffix=".tmp", dir=existing))
+    with interrupts.deferred():  # made and recorded, or not made
+        scratch = Path(tempfile.mkdtemp(prefix=f".{Path(path).name or 'report'}.", suffix=".tmp", dir=existing))
     try:
         yield scratch
     finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+        with interrupts.deferred():  # a signal must not leave half of it
+            shutil.rmtree(scratch, ignore_errors=True)
 
 
 def move_into(scratch: Path, out: Path) -> None:
     """Move every file of ``scratch`` into ``out`` (made if missing), replacing files of the same name, with the
     permissions a new file gets."""
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        mode = new_file_mode()
-        for item in sorted(scratch.iterdir()):
-            os.chmod(item, mode)
-            os.replace(item, out / item.name)
+        with interrupts.deferred():  # every file moves, or (on an error) the files moved so far stay
+            out.mkdir(parents=True, exist_ok=True)
+            mode = new_file_mode()
+            for item in sorted(scratch.iterdir()):
+                os.chmod(item, mode)
+                os.replace(item, out / item.name)
     except OSError as exc:
         raise UsageError(f"cannot write {out}: {exc.strerror or exc}") from None
 
@@ -327,20 +332,24 @@ class Outputs:
     def __enter__(self) -> Outputs:
         self._open = True
         try:
-            for spec in self._files:
-                target = spec.target
-                try:
-                    fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}",
-                                                dir=target.parent)
-                except OSError as exc:
-                    raise UsageError(f"{spec.option} {spec.path}: cannot write in {target.parent}: "
-                                     f"{exc.strerror}") from None
-                os.close(fd)
-                self._temps[spec] = Path(name)
+            with interrupts.deferred():  # each temporary file is recorded the moment it exists
+                self._reserve()
         except BaseException:
             self._discard()
             raise
         return self
+
+    def _reserve(self) -> None:
+        for spec in self._files:
+            target = spec.target
+            try:
+                fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=f".tmp{target.suffix}",
+                                            dir=target.parent)
+            except OSError as exc:
+                raise UsageError(f"{spec.option} {spec.path}: cannot write in {target.parent}: "
+                                 f"{exc.strerror}") from None
+            os.close(fd)
+            self._temps[spec] = Path(name)
 
     def write(self, spec: OutputFile, writer: Callable[[Path], object]) -> None:
         """Run ``writer(path)`` on the reserved temporary file of ``spec`` (renamed into place on success).
@@ -359,7 +368,11 @@ class Outputs:
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
                  tb: TracebackType | None) -> None:
         self._open = False
-        if kind is not None:
+        with interrupts.deferred():  # every file renamed into place and the rest removed, then a signal
+            self._finish(commit=kind is None)
+
+    def _finish(self, commit: bool) -> None:
+        if not commit:
             self._discard()
             return
         mode = new_file_mode()
@@ -376,11 +389,12 @@ class Outputs:
         self._discard()
 
     def _discard(self) -> None:
-        for temp in self._temps.values():
-            with contextlib.suppress(FileNotFoundError):
-                temp.unlink()
-        self._temps.clear()
-        self._written.clear()
+        with interrupts.deferred():
+            for temp in self._temps.values():
+                with contextlib.suppress(FileNotFoundError):
+                    temp.unlink()
+            self._temps.clear()
+            self._written.clear()
 
 
 # ---------------------------------------------------------------------------- writers

@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
-import signal
 import sys
-import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
-from types import FrameType, ModuleType
+from types import ModuleType
 from typing import TYPE_CHECKING
 
+from .. import interrupts
 from . import (
     LINE_OPTIONS,
     Budget,
@@ -148,62 +145,22 @@ def run(args: argparse.Namespace) -> int:
     return _live(viewer, model, position, motion, fps, args)
 
 
-class StopRequest:
-    """SIGINT/SIGTERM handler: raises KeyboardInterrupt, except inside :meth:`deferred` blocks.
-
-    A KeyboardInterrupt landing in the middle of an import can leave a third-party library half
-    imported and broken (trimesh, imported by pinocchio.visualize, then fails with a TypeError;
-    pinocchio.visualize itself swallows it in a bare ``except:``). So the scene set-up, which does
-    those imports, runs with the request held, and the request is honoured right after it.
-    """
-
-    def __init__(self) -> None:
-        self.requested = False
-        self._defer = False
-
-    def __call__(self, signum: int, frame: FrameType | None) -> None:
-        self.requested = True
-        if not self._defer:
-            raise KeyboardInterrupt
-
-    @contextlib.contextmanager
-    def deferred(self) -> Iterator[None]:
-        self._defer = True
-        try:
-            yield
-        finally:
-            self._defer = False
-        if self.requested:
-            raise KeyboardInterrupt
-
-    @contextlib.contextmanager
-    def installed(self) -> Iterator[StopRequest]:
-        if threading.current_thread() is not threading.main_thread():  # only the main thread gets signals
-            yield self
-            return
-        previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-        for s in previous:
-            signal.signal(s, self)
-        try:
-            yield self
-        finally:
-            for s, handler in previous.items():
-                signal.signal(s, handler)
-
-
 def _live(viewer: ModuleType, model: DeltaModel, position: list[float] | None, motion: Motion | None, fps: float,
           args: argparse.Namespace) -> int:
-    """Serve the scene until Ctrl-C (or once, with --no-wait); the server is stopped on every way out."""
-    stop = StopRequest()
+    """Serve the scene until Ctrl-C or SIGTERM (or once, with --no-wait); the server is stopped on every way out.
+
+    Run inside another program (a test), the signals are handled as the command line's entry handles them
+    (:mod:`delta_pin.interrupts`): the drawing imports (≈ 1 s) and the scene set-up run to their end, then the
+    signal stops the viewer.
+    """
     try:
-        with stop.installed():
-            with stop.deferred():  # the drawing imports (≈ 1 s) run to completion before a server starts
-                viewer.import_drawing_modules()
+        with interrupts.installed():
+            viewer.import_drawing_modules()  # imports run deferred: a signal cannot leave a library half imported
             with viewer.MeshcatServer() as server:
                 print(server.url, flush=True)
                 print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
                       file=sys.stderr, flush=True)
-                with stop.deferred():  # so does the scene set-up
+                with interrupts.deferred():  # the scene is set up whole or not at all
                     scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames,
                                               workspace=args.workspace, torque_colors=args.torque_colors)
                 if args.open:

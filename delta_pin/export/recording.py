@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import interrupts
 from ..description import actuated_joints, check_mass_model
 from ..errors import InvalidParametersError, MissingDependencyError, as_float_array, as_real
 from ..kinematics import JointMotion
@@ -259,7 +260,8 @@ def write_recording(path: str | os.PathLike[str], states: RobotStates, params: D
     model = delta_model(params, mass_model)
     messages = _messages(rosbags.typestore, model, states, stamps)
     parent = target.parent if str(target.parent) else Path(".")
-    scratch = Path(tempfile.mkdtemp(prefix=".delta-pin-record-", dir=parent))
+    with interrupts.deferred():  # made and recorded, or not made: a signal cannot leave it behind
+        scratch = Path(tempfile.mkdtemp(prefix=".delta-pin-record-", dir=parent))
     try:
         bag = scratch / (target.stem if single_file else target.name)
         counts = _write_bag(rosbags, bag, fmt, messages)
@@ -269,7 +271,8 @@ def write_recording(path: str | os.PathLike[str], states: RobotStates, params: D
         else:
             os.replace(bag, target)
     finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+        with interrupts.deferred():
+            shutil.rmtree(scratch, ignore_errors=True)
     return RecordingInfo(path=target, storage=fmt, counts=counts, joint_names=tuple(messages.joint_names),
                          start_ns=int(stamps[0]), end_ns=int(stamps[-1]))
 

@@ -21,6 +21,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+from .. import interrupts
 from ..description import check_mass_model, urdf_text
 from ..errors import InvalidParametersError
 from ..params import DeltaParams
@@ -92,21 +93,24 @@ def write_package(outdir: str | os.PathLike[str], params: DeltaParams | None = N
                                      "pass --force to write the package into it", "outdir", str(target))
     parent = target.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
-    scratch = Path(tempfile.mkdtemp(prefix=".delta-pin-package-", dir=parent))
+    with interrupts.deferred():  # made and recorded, or not made: a signal cannot leave it behind
+        scratch = Path(tempfile.mkdtemp(prefix=".delta-pin-package-", dir=parent))
     try:
         package = scratch / "package"  # made by mkdir, so it gets the umask's mode (mkdtemp's is 0700)
         for relative, text in files.items():
             path = package / relative
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text, encoding="utf-8")
-        if not target.exists():
-            os.replace(package, target)
-        else:
-            for relative in files:
-                (target / relative).parent.mkdir(parents=True, exist_ok=True)
-                os.replace(package / relative, target / relative)
+        with interrupts.deferred():  # the whole package moves in, or none of it
+            if not target.exists():
+                os.replace(package, target)
+            else:
+                for relative in files:
+                    (target / relative).parent.mkdir(parents=True, exist_ok=True)
+                    os.replace(package / relative, target / relative)
     finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+        with interrupts.deferred():
+            shutil.rmtree(scratch, ignore_errors=True)
     return [target / relative for relative in files]
 
 

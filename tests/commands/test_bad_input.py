@@ -17,8 +17,9 @@ import time
 import numpy as np
 import pytest
 
-from delta_pin.cli import SUBCOMMANDS, main
+from delta_pin.cli import main
 from delta_pin.commands import _io
+from delta_pin.commands.parser import SUBCOMMANDS
 
 PICK_PLACE = ["--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6"]
 AS_ROOT = hasattr(__import__("os"), "geteuid") and __import__("os").geteuid() == 0

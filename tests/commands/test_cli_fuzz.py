@@ -1,4 +1,4 @@
-"""A fuzz test of the command line's promise, over every subcommand in ``delta_pin.cli.SUBCOMMANDS``.
+"""A fuzz test of the command line's promise, over every subcommand in ``delta_pin.commands.parser.SUBCOMMANDS``.
 
 Hypothesis builds argument vectors from each subcommand's own parser (so a subcommand added later is
 covered without a change here): every option it declares, with valid and hostile values — numbers
@@ -43,7 +43,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from delta_pin import DeltaParams
-from delta_pin.cli import SUBCOMMANDS, build_parser, main
+from delta_pin.cli import main
+from delta_pin.commands.parser import SUBCOMMANDS, build_parser
 
 pytestmark = pytest.mark.fuzz
 

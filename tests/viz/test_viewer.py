@@ -859,28 +859,6 @@ def test_cli_ctrl_c_stops_the_viewer_and_its_server():
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGTERM") or os.name != "posix", reason="POSIX signals")
-def test_a_stop_request_waits_for_the_deferred_block_then_interrupts():
-    """A Ctrl-C during the viewer's imports must not break them half-way: it is honoured after."""
-    from delta_pin.commands.view import StopRequest
-
-    before = signal.getsignal(signal.SIGINT)
-    stop = StopRequest()
-    steps = []
-    with pytest.raises(KeyboardInterrupt), stop.installed():
-        with stop.deferred():
-            os.kill(os.getpid(), signal.SIGINT)
-            time.sleep(0.05)  # the handler runs in here and must not raise
-            steps.append("block finished")
-        steps.append("after the block")
-    assert steps == ["block finished"] and stop.requested
-    assert signal.getsignal(signal.SIGINT) is before
-    with pytest.raises(KeyboardInterrupt), StopRequest().installed():  # outside a deferred block: immediate
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(1.0)
-        steps.append("not reached")
-    assert steps == ["block finished"]
-
-
 def test_cli_writes_html_for_a_line_and_a_pose(tmp_path, capsys):
     line = tmp_path / "line.html"
     code, out, err = run(["view", "--start", "0.2", "0", "-0.5", "--end", "-0.2", "0.1", "-0.7", "--vmax", "1",

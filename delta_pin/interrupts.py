@@ -1,0 +1,183 @@
+"""How a run ends on SIGINT (Ctrl-C) and SIGTERM (``kill``, ``timeout``, a job scheduler).
+
+Python turns SIGINT into a :class:`KeyboardInterrupt` raised in the main thread, and lets SIGTERM kill
+the process at once, leaving its temporary files behind. :func:`installed` makes both raise in the
+main thread, SIGTERM as :class:`Terminated` (a :class:`KeyboardInterrupt`), so the same unwinding runs
+for either: every ``with``/``finally`` on the way out removes what it made (the output files'
+temporaries, a scratch directory, a Dask cluster), and a library that marks its work on Ctrl-C (an
+Optuna trial marked failed) does so on a kill too.
+
+Only the first signal raises; later ones, while that unwinding runs, are recorded and ignored, so a
+second Ctrl-C cannot cut a cleanup in half. A few steps must not be cut at all (renaming finished
+outputs into place, removing temporaries): they run inside :func:`deferred`, and a signal that
+arrives there raises right after the block. Every import runs deferred too: an exception raised in
+the middle of a module's execution leaves that library half imported (trimesh then fails with a
+``TypeError``), and one that crosses an extension module's initialisation (Boost.Python's, which
+runs Python code through ``PyRun_String``) makes CPython kill the process with SIGINT at its very end
+whatever the program did with the exception (exit −2 instead of 130). The module imports nothing but
+the standard library, so the command line installs it before it imports anything heavy.
+"""
+
+from __future__ import annotations
+
+import builtins
+import contextlib
+import os
+import signal
+import threading
+from collections.abc import Callable, Iterator
+from types import FrameType
+from typing import Any
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+"""The signals handled; exit code 128 + the signal's number (130, 143), as a shell reports a kill."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread like Ctrl-C's :class:`KeyboardInterrupt`."""
+
+
+class _State:
+    """The one process-wide record of the signals (a module-level singleton: signals are process-wide)."""
+
+    def __init__(self) -> None:
+        self.received: int | None = None  # the first signal, the one being acted on
+        self.pending: int | None = None  # a signal that arrived inside a deferred block
+        self.depth = 0  # nesting of the main thread's deferred blocks (signals are handled in that thread only)
+        self.import_: Callable[..., Any] | None = None  # the import function the deferring one wraps
+
+
+_STATE = _State()
+
+
+def exception_for(signum: int) -> KeyboardInterrupt:
+    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def _handle(signum: int, frame: FrameType | None) -> None:
+    if _STATE.received is not None:
+        return  # the first signal's unwinding is running: let it finish
+    if _STATE.depth:
+        _STATE.pending = _STATE.pending or signum
+        return
+    _STATE.received = signum
+    raise exception_for(signum)
+
+
+def _in_main_thread() -> bool:
+    return threading.get_ident() == threading.main_thread().ident
+
+
+def _leave() -> None:
+    """End one deferred block of the main thread; at the outermost one, raise a signal that came meanwhile."""
+    _STATE.depth -= 1
+    if not _STATE.depth and _STATE.pending is not None and _STATE.received is None:
+        signum, _STATE.pending = _STATE.pending, None
+        _STATE.received = signum
+        raise exception_for(signum)
+
+
+def _deferring_import(name: str, globals: Any = None, locals: Any = None,  # __import__'s names
+                      fromlist: Any = (), level: int = 0) -> Any:
+    original = _STATE.import_
+    assert original is not None  # installed before this function is
+    if not _in_main_thread():
+        return original(name, globals, locals, fromlist, level)
+    _STATE.depth += 1
+    try:
+        return original(name, globals, locals, fromlist, level)
+    finally:
+        _leave()
+
+
+def received() -> int | None:
+    """The signal that interrupted this run (its number), or None."""
+    return _STATE.received
+
+
+def signal_of(exc: BaseException) -> int | None:
+    """The signal an exception stands for: the one received (even when a library re-raised it as another
+    exception, as CasADi does inside a solve), SIGTERM for :class:`Terminated`, SIGINT for another
+    :class:`KeyboardInterrupt`; None for any other exception."""
+    if _STATE.received is not None:
+        return _STATE.received
+    if isinstance(exc, Terminated):
+        return signal.SIGTERM
+    if isinstance(exc, KeyboardInterrupt):
+        return signal.SIGINT
+    return None
+
+
+def install() -> None:
+    """Handle SIGINT and SIGTERM as the module says for the rest of the process (the command line's entry),
+    imports deferred included; in the main thread only (elsewhere a no-op: signals reach only that thread)."""
+    if not _in_main_thread():
+        return
+    for s in SIGNALS:
+        signal.signal(s, _handle)
+    if _STATE.import_ is None:
+        _STATE.import_ = builtins.__import__
+        builtins.__import__ = _deferring_import
+
+
+def _uninstall_import() -> None:
+    if _STATE.import_ is not None:
+        builtins.__import__ = _STATE.import_
+        _STATE.import_ = None
+
+
+@contextlib.contextmanager
+def installed() -> Iterator[None]:
+    """:func:`install` while the block runs; the previous handlers, import function and state come back
+    after it (for a command run inside another program, a test or the live viewer's loop)."""
+    if not _in_main_thread():
+        yield
+        return
+    previous = {s: signal.getsignal(s) for s in SIGNALS}
+    saved = (_STATE.received, _STATE.pending, _STATE.depth)
+    ours = _STATE.import_ is None
+    _STATE.received, _STATE.pending, _STATE.depth = None, None, 0
+    install()
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if ours:
+            _uninstall_import()
+        _STATE.received, _STATE.pending, _STATE.depth = saved
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Hold a signal that arrives while the block runs; raise it (as :func:`installed` would have) when the
+    outermost deferred block ends. Outside the main thread a no-op (no signal is raised there); without
+    :func:`install`, Python's own handlers apply unchanged."""
+    if not _in_main_thread():
+        yield
+        return
+    _STATE.depth += 1
+    try:
+        yield
+    finally:
+        _leave()
+
+
+WORDS: dict[int, str] = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
+"""What the one line on stderr says for each signal (``delta-pin: interrupted``)."""
+
+
+def exit_at_once_on_signal(prog: str) -> None:
+    """From now on, a signal ends the process at once with 128 + its number (the first signal's, if one
+    came before), saying ``PROG: interrupted`` (or ``terminated``) unless that was said already: for the
+    interpreter's shutdown, after every output is in place, when nothing is left to clean and raising
+    could only print a traceback from the shutdown's threads."""
+
+    def _exit(signum: int, frame: FrameType | None) -> None:
+        if _STATE.received is None:
+            os.write(2, f"{prog}: {WORDS[signum]}\n".encode())
+        os._exit(128 + (_STATE.received or signum))
+
+    if threading.current_thread() is threading.main_thread():
+        for s in SIGNALS:
+            signal.signal(s, _exit)
