@@ -12,7 +12,16 @@ in-process in a scratch directory, and the contract is asserted:
 * never a traceback (an exception escaping ``main`` fails the test), never the numerical-failure
   safety net of :mod:`delta_pin.cli` (a NumPy error reached it: a bug to fix at its source);
 * on 0, no temporary file left behind and the fixtures untouched;
-* never longer than the time budget (:data:`TIME_BUDGET_S` per run, enforced by SIGALRM).
+* never longer than the time budget (:data:`TIME_BUDGET_S` per run, enforced by SIGALRM);
+* a SIGINT or SIGTERM sent at a drawn instant of the run (one run in five, with the signal handling of the
+  command line's entry, :mod:`delta_pin.interrupts`) ends it with 130 or 143 and exactly the one line
+  ``delta-pin: interrupted``/``terminated``, no temporary file and no fixture changed — or the run ended
+  before the signal, and its exit code is checked as above.
+
+Besides the values above, the draws cover the classes of the second bad-input round: parallelism
+options far above the machine's CPU count, data files with a UTF-8 byte-order mark, CRLF line ends, a
+duplicated column or a value of 1e300, and outputs that are one of the run's inputs (the same path,
+another spelling of it, a symbolic or a hard link).
 
 So that a valid run stays short, every run gets a resource budget of at most 20 000 samples and 0.5 GB
 (``--max-samples``/``--max-memory-gb``, for the subcommands that take them; hostile values of those
@@ -21,8 +30,8 @@ design). ``validate``'s and ``design``'s smallest runs need more than 20 000 sam
 fuzzed up to their refusal.
 
 Examples per subcommand: 25 in CI; run it long with ``DELTA_PIN_FUZZ_EXAMPLES``, e.g.
-``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/commands/test_cli_fuzz.py`` (12 subcommands: 12 000
-examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
+``DELTA_PIN_FUZZ_EXAMPLES=700 python -m pytest tests/commands/test_cli_fuzz.py -n auto`` (16 subcommands and
+the in = out test: 11 900 examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
 """
 
 from __future__ import annotations
@@ -34,6 +43,8 @@ import os
 import re
 import signal
 import tempfile
+import threading
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,7 +53,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from delta_pin import DeltaParams
+from delta_pin import DeltaParams, interrupts
 from delta_pin.cli import main
 from delta_pin.commands.parser import SUBCOMMANDS, build_parser
 
@@ -106,11 +117,33 @@ def _identification_data() -> str:
 
 
 FIXTURES["data.csv"] = _identification_data()  # identify's DATA
+FIXTURES["data_bom.csv"] = "\ufeff" + FIXTURES["data.csv"].replace("\n", "\r\n")  # Excel's "CSV UTF-8"
+FIXTURES["data_dup.csv"] = FIXTURES["data.csv"].replace("tau1,tau2", "tau1,tau1", 1)  # a duplicated column
+
+
+def _with_value(text: str, row: int, column: int, value: str) -> str:
+    """``text`` (a CSV) with the cell of 1-based data row ``row`` and 0-based ``column`` replaced by ``value``."""
+    lines = text.splitlines(keepends=True)
+    cells = lines[row].rstrip("\n").split(",")
+    cells[column] = value
+    lines[row] = ",".join(cells) + "\n"
+    return "".join(lines)
+
+
+FIXTURES["data_huge.csv"] = _with_value(FIXTURES["data.csv"], 3, 10, "1e300")  # a torque of 1e300 N·m
+FIXTURES["points.csv"] = "x,y,z\n0.1,0,-0.6\n0,0.05,-0.55\n"  # ik --input
+FIXTURES["points_bom.csv"] = "\ufeffx,y,z\r\n0.1,0,-0.6\r\n"
+FIXTURES["angles.csv"] = "theta1,theta2,theta3\n0.2,0.3,0.4\n1e300,0,0\n"  # fk --input, one absurd row
+FIXTURES["angles_dup.csv"] = "theta1,theta1,theta3\n0.2,0.3,0.4\n"
+LINKS = {"points_link.csv": "points.csv", "DIR/points.csv": "../points.csv"}
+"""Symbolic links made in the sandbox (name → target), to be spotted as the same file as their target."""
+HARD_LINKS = {"points_hard.csv": "points.csv"}
 OUTPUT_NAMES = ["out.csv", "out.png", "out.svg", "out.pdf", "out.npz", "out.html", "out.xml", "out.urdf",
                 "out.mjcf", "out.json", "out.mcap", "out.db3", "out.toml", "bag",
                 "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
                 "missing/x.csv", "notes.txt/x.png", "fifo", "/nonexistent/x.png", "robot.toml", ".", ""]
-PATH = st.one_of(st.sampled_from([*FIXTURES, *OUTPUT_NAMES, *(["/sys/x.csv", "/sys/out.png"] if AS_ROOT else [])]),
+PATH = st.one_of(st.sampled_from([*FIXTURES, *LINKS, *HARD_LINKS, *OUTPUT_NAMES,
+                                  *(["/sys/x.csv", "/sys/out.png"] if AS_ROOT else [])]),
                  st.text(st.sampled_from("abcxyz019._-"), min_size=1, max_size=10).filter(lambda s: ".." not in s))
 
 FIELDS = [*DeltaParams.field_names(), "theta1_step_deg", "theta1_min_deg", "motor_azimuths_deg", "colour"]
@@ -120,7 +153,10 @@ ASSIGNMENT = st.one_of(
     st.sampled_from(["L1", "=1", "L1==1", "L1=", "=", ""]),
     TEXT,
 )
+CPUS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 SEMANTIC = {  # options whose text has a grammar of its own: valid and broken forms of it
+    "workers": st.sampled_from(["1", "2", str(CPUS), str(CPUS + 1), str(2 * CPUS), "64", "1000", "1024", "1025",
+                                "0", "-1", "1e3", ""]),
     "assignments": ASSIGNMENT,
     "objective": st.sampled_from(["time", "energy", "kappa=0.5", "kappa=1", "kappa=0", "kappa=2", "kappa=nan",
                                   "kappa=", "kappa", "slow", ""]),
@@ -279,6 +315,10 @@ class Sandbox:
                 os.mkfifo(path)
             else:
                 path.write_bytes(content.encode("utf-8", "surrogateescape"))
+        for name, target in LINKS.items():
+            (root / name).symlink_to(target)
+        for name, target in HARD_LINKS.items():
+            os.link(root / target, root / name)
         self.fixtures = self.snapshot()
 
     def snapshot(self) -> dict[str, tuple[bool, int, int]]:
@@ -292,11 +332,27 @@ class Sandbox:
                                                      0 if is_dir else info.st_mtime_ns)
         return out
 
-    def replaced(self, argv: list[str], changed: set[str]) -> set[str]:
-        """The changed fixtures ``argv`` names as ``-o``/``--output``; they are restored, content and time."""
+    def same_files(self, argv: list[str]) -> dict[str, set[str]]:
+        """Each fixture → the tokens of ``argv`` that name it (the same file: any spelling, a link to it)."""
+        def key(token: str) -> tuple[int, int] | None:
+            try:
+                info = (self.root / token).stat()
+            except (OSError, ValueError):
+                return None
+            return (info.st_dev, info.st_ino)
+
+        keys = {k: key(k) for k in [*self.fixtures]}
+        tokens = [t.split("=", 1)[-1] for t in argv]
+        return {k: {t for t in tokens if t and key(t) == keys[k]} for k in keys if keys[k] is not None}
+
+    def replaced(self, argv: list[str], changed: set[str], named_before: dict[str, set[str]]) -> set[str]:
+        """The changed fixtures ``argv`` names as ``-o``/``--output`` and as nothing else (no input of the run
+        is the same file); they are restored, content and time."""
         named = {argv[i + 1] for i, token in enumerate(argv[:-1]) if token in ("-o", "--output")}
         named |= {token.split("=", 1)[1] for token in argv if token.startswith("--output=")}
-        restored = {k for k in changed if k in named and isinstance(FIXTURES.get(k), str) and k != "fifo"}
+        tokens = [t.split("=", 1)[-1] for t in argv]
+        alone = {k for k in named if tokens.count(k) == 1 and named_before.get(k, {k}) == {k}}
+        restored = {k for k in changed if k in alone and isinstance(FIXTURES.get(k), str) and k != "fifo"}
         for rel in restored:
             path = self.root / rel
             path.write_bytes(str(FIXTURES[rel]).encode("utf-8", "surrogateescape"))
@@ -313,7 +369,9 @@ class Sandbox:
             elif path.exists() or path.is_symlink():
                 path.unlink()
 
-    def run(self, argv: list[str]) -> Outcome:
+    def run(self, argv: list[str], interrupt: tuple[int, float] | None = None) -> Outcome:
+        """Run ``argv`` in this process (as the entry runs it: signals handled), sending ``interrupt`` —
+        (signal, after how many seconds) — unless the run ended before."""
         out, err = io.StringIO(), io.StringIO()
 
         def over(signum: int, frame: object) -> None:
@@ -321,27 +379,39 @@ class Sandbox:
 
         previous = signal.signal(signal.SIGALRM, over)
         signal.setitimer(signal.ITIMER_REAL, TIME_BUDGET_S)
+        codes: list[int] = []
         try:
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), interrupts.installed():
+                sender = Interrupter(*interrupt) if interrupt else None
                 try:
-                    code = main(argv)
-                except SystemExit as exc:  # --help, --version
-                    code = int(exc.code or 0)
+                    try:
+                        codes.append(main(argv))
+                    except SystemExit as exc:  # --help, --version
+                        codes.append(int(exc.code or 0))
+                    finally:
+                        if sender is not None:
+                            sender.disarm()
+                    time.sleep(0.001)  # a signal sent just before the disarming is handled here
+                except KeyboardInterrupt:
+                    if not codes:  # it escaped main: a broken promise
+                        raise
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0.0)
             signal.signal(signal.SIGALRM, previous)
-        return Outcome(code, out.getvalue(), err.getvalue())
+        return Outcome(codes[0], out.getvalue(), err.getvalue())
 
-    def check(self, argv: list[str]) -> Outcome:
+    def check(self, argv: list[str], interrupt: tuple[int, float] | None = None) -> Outcome:
         try:
-            result = self.run(argv)
+            named_before = self.same_files(argv)
+            result = self.run(argv, interrupt)
             after = self.snapshot()
-            assert result.code in (0, 2), f"{argv}: exit {result.code}\n{result.err}"
+            stopped = interrupt is not None and result.code == 128 + interrupt[0]
+            assert result.code in (0, 2) or stopped, f"{argv}: exit {result.code}\n{result.err}"
             assert "Traceback" not in result.err, f"{argv}: {result.err}"
             assert "numerical failure" not in result.err, f"{argv}: the safety net fired: {result.err}"
             changed = {k for k in self.fixtures if after.get(k) != self.fixtures[k]}
-            if result.code == 0:  # a successful run may replace a fixture it was told to write (-o robot.toml)
-                changed -= self.replaced(argv, changed)
+            if result.code != 2:  # a run that wrote may replace a fixture it was told to write (-o robot.toml)
+                changed -= self.replaced(argv, changed, named_before)
             assert not changed, f"{argv} changed or removed {changed}"
             created = set(after) - set(self.fixtures)
             if result.code == 2:
@@ -351,9 +421,33 @@ class Sandbox:
             else:
                 leftovers = [c for c in created if re.search(r"(^|/)\..*\.tmp", c)]
                 assert not leftovers, f"{argv} left temporary files {leftovers}"
+            if stopped:  # its warnings may come before; the last line says it was stopped, and nothing after it
+                word = "terminated" if interrupt[0] == signal.SIGTERM else "interrupted"
+                assert result.err.endswith(f"delta-pin: {word}\n"), f"{argv}: {result.err!r}"
             return result
         finally:
             self.clean()
+
+
+class Interrupter:
+    """Sends ``signum`` to this process after ``delay_s`` seconds (from a timer thread), unless disarmed first."""
+
+    def __init__(self, signum: int, delay_s: float) -> None:
+        self.signum = signum
+        self._lock = threading.Lock()
+        self._armed = True
+        self._timer = threading.Timer(delay_s, self._fire)
+        self._timer.start()
+
+    def _fire(self) -> None:
+        with self._lock:
+            if self._armed:
+                os.kill(os.getpid(), self.signum)
+
+    def disarm(self) -> None:
+        with self._lock:
+            self._armed = False
+        self._timer.cancel()
 
 
 @contextlib.contextmanager
@@ -369,6 +463,11 @@ def sandbox() -> Iterator[Sandbox]:
 
 
 # ---------------------------------------------------------------------------- the tests
+INTERRUPT = st.one_of(st.none(), st.none(), st.none(), st.none(),
+                      st.tuples(st.sampled_from([signal.SIGINT, signal.SIGTERM]), st.floats(0.0, 1.5)))
+"""One run in five gets a SIGINT or SIGTERM within its first 1.5 s (most valid runs take about that long)."""
+
+
 @pytest.mark.parametrize("name", sorted(PARSERS))
 @pytest.mark.slow
 def test_the_promise_holds_for_hostile_argument_vectors(name):
@@ -377,9 +476,44 @@ def test_the_promise_holds_for_hostile_argument_vectors(name):
         @settings(max_examples=EXAMPLES, deadline=None, database=None, derandomize=False,
                   suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                          HealthCheck.filter_too_much])
-        @given(argv=argv_strategy(name))
-        def check(argv: list[str]) -> None:
-            box.check(argv)
+        @given(argv=argv_strategy(name), interrupt=INTERRUPT)
+        def check(argv: list[str], interrupt: tuple[int, float] | None) -> None:
+            box.check(argv, interrupt)
+
+        check()
+
+
+SAME_FILE = {  # a valid run that reads a file, with the place of its output: each spelling of that file goes there
+    "ik": (["ik", "--input", "points.csv", "-o", "{}"], "points.csv"),
+    "fk": (["fk", "--input", "angles.csv", "-o", "{}"], "angles.csv"),
+    "identify": (["identify", "data.csv", "-o", "{}", "--json"], "data.csv"),
+    "urdf": (["urdf", "--params", "robot.toml", "-o", "{}"], "robot.toml"),
+    "mjcf": (["mjcf", "--params", "robot.toml", "-o", "{}"], "robot.toml"),
+    "cycle": (["cycle", "--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6", "--points", "40",
+               "--motor", "motor.toml", "-o", "{}"], "motor.toml"),
+}
+
+
+def spellings(name: str) -> list[str]:
+    """Other names of the file ``name`` in the sandbox: itself, two more spellings, the links made to it."""
+    links = [link for link, target in {**LINKS, **HARD_LINKS}.items() if Path(target).name == name]
+    return [name, f"./{name}", f"DIR/../{name}", *links]
+
+
+@pytest.mark.slow
+def test_an_output_that_is_one_of_the_inputs_is_refused():
+    with sandbox() as box:
+
+        @settings(max_examples=EXAMPLES, deadline=None, database=None, derandomize=False,
+                  suppress_health_check=[HealthCheck.too_slow])
+        @given(case=st.sampled_from(sorted(SAME_FILE)).flatmap(
+            lambda name: st.tuples(st.just(name), st.sampled_from(spellings(SAME_FILE[name][1])))))
+        def check(case: tuple[str, str]) -> None:
+            name, spelling = case
+            template, _ = SAME_FILE[name]
+            argv = [token.format(spelling) for token in template]
+            result = box.check(argv)
+            assert result.code == 2, f"{argv}: exit {result.code}, its input {spelling} overwritten"
 
         check()
 
@@ -397,6 +531,14 @@ def test_the_valid_invocations_are_valid(name):
             assert result.code == 0, result.err
 
 
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_run_keeps_the_promise(signum):
+    """The drawn signals are really sent and handled: a run stopped in its work exits 128 + the signal."""
+    with sandbox() as box:
+        result = box.check(["torques", "--trajectory", "1", "-o", "out.csv", "--plot", "out.png"], (signum, 0.3))
+        assert result.code == 128 + signum
+
+
 def test_the_sandbox_catches_a_broken_promise(monkeypatch):
     """The checks can fail: a file left by a failed run, two lines, another exit code, an overlong run."""
     import time
@@ -404,18 +546,36 @@ def test_the_sandbox_catches_a_broken_promise(monkeypatch):
     from delta_pin.commands import urdf
 
     with sandbox() as box:
-        def leaves_a_file(self: Sandbox, argv: list[str]) -> Outcome:
+        def leaves_a_file(self: Sandbox, argv: list[str], interrupt: object = None) -> Outcome:
             (self.root / "partial.csv").write_text("half")
             return Outcome(2, "", "delta-pin: error: x\n")
 
         for run, message in ((leaves_a_file, "failed but left"),
-                             (lambda self, argv: Outcome(2, "", "delta-pin: a\ndelta-pin: b\n"), "'delta-pin: a"),
-                             (lambda self, argv: Outcome(1, "", ""), "exit 1"),
-                             (lambda self, argv: Outcome(0, "", "Traceback (most recent call last)"), "Traceback")):
+                             (lambda self, argv, i=None: Outcome(2, "", "delta-pin: a\ndelta-pin: b\n"),
+                              "'delta-pin: a"),
+                             (lambda self, argv, i=None: Outcome(1, "", ""), "exit 1"),
+                             (lambda self, argv, i=None: Outcome(0, "", "Traceback (most recent call last)"),
+                              "Traceback"),
+                             (lambda self, argv, i=None: Outcome(130, "", "delta-pin: terminated\n"), "exit 130")):
             with monkeypatch.context() as patch:
                 patch.setattr(Sandbox, "run", run)
                 with pytest.raises(AssertionError, match=re.escape(message)):
                     box.check(["urdf"])
+        with monkeypatch.context() as patch:  # the wrong word for the signal
+            patch.setattr(Sandbox, "run", lambda self, argv, i=None: Outcome(143, "", "delta-pin: interrupted\n"))
+            with pytest.raises(AssertionError, match="interrupted"):
+                box.check(["urdf"], (signal.SIGTERM, 0.0))
+
+        def overwrites_its_input(self: Sandbox, argv: list[str], interrupt: object = None) -> Outcome:
+            (self.root / "new.csv").write_text("x,y,z\n")
+            os.replace(self.root / "new.csv", self.root / "points.csv")  # as every output is written
+            return Outcome(0, "", "")
+
+        with monkeypatch.context() as patch:  # an output that is an input is not excused as "told to write it"
+            patch.setattr(Sandbox, "run", overwrites_its_input)
+            with pytest.raises(AssertionError, match="changed or removed"):
+                box.check(["ik", "--input", "points.csv", "-o", "points.csv"])
+            box.check(["ik", "0", "0", "-0.6", "-o", "points.csv"])  # named by -o alone: excused
         assert box.snapshot() == box.fixtures  # the failed checks cleaned up after themselves
         monkeypatch.setitem(globals(), "TIME_BUDGET_S", 0.2)
         monkeypatch.setattr(urdf, "run", lambda args: time.sleep(5.0) or 0)
