@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -166,12 +166,14 @@ def read_measurements(path: str | Path) -> Measurements:
 
 
 def write_table(path: str | Path, columns: Sequence[str], values: np.ndarray,
-                valid: np.ndarray | None = None, blank: Sequence[str] = ()) -> None:
+                valid: np.ndarray | None = None, blank: Sequence[str] = (),
+                progress: Callable[[int], object] | None = None) -> None:
     """A CSV with a header row and ``values`` (N, len(columns)) at full precision (``%.17g``), no −0.
 
     Args:
         valid: (N,) bool; in the rows where it is False the ``blank`` columns are left empty (an
             unreachable point's angles are not numbers, and are not written as any).
+        progress: ``progress(rows written)`` every 20 000 rows and at the end.
 
     Raises:
         InvalidParametersError: a non-finite value in a cell that is written (never written silently).
@@ -186,8 +188,10 @@ def write_table(path: str | Path, columns: Sequence[str], values: np.ndarray,
         raise InvalidParametersError("internal error: a non-finite value in a table to be written", None, None)
     with open(path, "w", encoding="utf-8", newline="\n") as file:
         file.write(",".join(columns) + "\n")
-        for row, keep in zip(values, shown, strict=True):
+        for done, (row, keep) in enumerate(zip(values, shown, strict=True), 1):
             file.write(",".join(f"{v:.17g}" if k else "" for v, k in zip(row, keep, strict=True)) + "\n")
+            if progress is not None and (done % 20_000 == 0 or done == len(values)):
+                progress(done)
 
 
 def write_measurements(path: str | Path, data: Measurements) -> None:

@@ -18,6 +18,8 @@ from ._io import Budget, UsageError, add_budget_options, input_file
 CSV_BYTES_PER_ROW = 12
 """The fewest bytes a CSV row of three numbers can take ("0,0,0\\n" is 6; typical rows take 30–60): the
 row estimate from a file's size, before it is read, errs on the safe side."""
+CHUNK = 20_000
+"""Rows ik and fk compute at a time: the progress bar's step, and a bound on the temporaries."""
 BYTES_PER_ROW = 400
 """Memory per row while reading and computing [bytes]: Python's cells (3 strings, ~50 B each), the lists,
 the float arrays of the inputs, outputs and masks, and the CSV's text."""

@@ -4,12 +4,37 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import Outputs, Subparsers, add_robot_options, fixed, input_file, json_text, robot_params
-from ._points import add_point_options, check_rows, point_or_file
+from . import (
+    Outputs,
+    Subparsers,
+    UsageError,
+    add_robot_options,
+    fixed,
+    input_file,
+    json_text,
+    progress_bar,
+    robot_params,
+)
+from ._limits import (
+    ONE_TURN,
+    LimitWatch,
+    add_strict_option,
+    check_turn,
+    from_row,
+    nowhere,
+    rows_subject,
+    warn_or_refuse,
+)
+from ._points import CHUNK, add_point_options, check_rows, point_or_file
+
+if TYPE_CHECKING:
+    from ..params import DeltaParams
 
 NAMES = ("T1", "T2", "T3")
 COLUMNS = ("theta1", "theta2", "theta3")
@@ -23,11 +48,14 @@ def register(subparsers: Subparsers) -> None:
                     "centre [m] (base frame) for the encoder angles T1 T2 T3 [rad] (θ = θ_encoder + offset), on the "
                     "lower assembly branch (the one ik serves). One point (exit 2 when the loops cannot close or the "
                     "angles are at a parallel singularity, where the position is not determined to working "
-                    "precision), or a CSV of many (a reachable column, 0 for those; their position is left empty).")
+                    "precision), or a CSV of many (a reachable column, 0 for those; their position is left empty). "
+                    "An angle beyond one turn (±2π rad) is refused; angles that leave the workspace limits are "
+                    "computed with a warning on stderr (--strict refuses them).")
     add_point_options(p, NAMES, "rad", COLUMNS)
     p.add_argument("--residual", type=Path, metavar="FILE.npz",
                    help="add a learned residual correction (delta-pin calibrate --residual; give the calibrated "
                         "--params it was saved with)")
+    add_strict_option(p, "angles (or a file with rows)")
     add_robot_options(p, mass_model=False)
     p.set_defaults(func=run)
 
@@ -35,11 +63,12 @@ def register(subparsers: Subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..calibrate.measurements import read_table, write_table
     from ..calibrate.residual import load_residual
-    from ..conditioning import COND_MAX
-    from ..errors import singular_mask
-    from ..kinematics import assembly_branch, forward_kinematics, forward_kinematics_masked
+    from ..kinematics import forward_kinematics
 
     point = point_or_file(args, NAMES)
+    if point is not None:
+        for name, value in zip(NAMES, point, strict=True):
+            check_turn(name, float(value))
     outputs = Outputs()
     csv = outputs.add(args.output, "-o/--output", "csv")
     residual_file = input_file(args.residual, "--residual")
@@ -49,7 +78,12 @@ def run(args: argparse.Namespace) -> int:
         residual = load_residual(residual_file)
         residual.check_robot(params)
     if point is not None:
-        p = forward_kinematics(params, params.arm_angles(point))
+        arm = params.arm_angles(point)
+        p = forward_kinematics(params, arm)
+        watch = LimitWatch(params, nowhere)
+        watch.update(np.zeros(1), p, arm)
+        shown = ", ".join(f"{v:g}" for v in point)
+        warn_or_refuse("delta-pin fk", f"the pose of the angles ({shown}) rad", watch, args.strict, "such angles")
         correction = np.zeros(3) if residual is None else residual.predict(point)
         p = p + correction
         if args.json:
@@ -60,23 +94,27 @@ def run(args: argparse.Namespace) -> int:
             print("platform position [m]: " + "  ".join(fixed(v, ".12f") for v in p))
         return 0
     check_rows(args, args.input)
-    table = read_table(args.input, COLUMNS, what="--input")
+    with progress_bar(f"reading {args.input}", None, "row"):
+        table = read_table(args.input, COLUMNS, what="--input")
     theta = np.stack([table[c] for c in COLUMNS], axis=1)
-    arm = params.arm_angles(theta)
-    p, closes = forward_kinematics_masked(params, arm)
-    p = np.where(closes[:, None], p, 0.0)
-    # what the one-point form exits 2 for besides open loops: κ(J_x) ≥ COND_MAX
-    singular = closes & singular_mask(assembly_branch(params, p, np.where(closes[:, None], arm, 0.0)).inverse_condition,
-                                      1.0 / COND_MAX)
+    beyond = np.argwhere(~(np.abs(theta) <= ONE_TURN))
+    if len(beyond):
+        row, col = (int(v) for v in beyond[0])
+        raise UsageError(f"--input {args.input}: row {row + 1}, column {COLUMNS[col]}: {theta[row, col]:.6g} rad is "
+                         "beyond one turn, [-6.28319, 6.28319] rad (no arm turns further; the angles are in radians)")
+    watch = LimitWatch(params, from_row)
+    with progress_bar("fk", len(theta), "point") as update:
+        p, closes, singular = solve_rows(params, theta, watch, progress=update)
     reachable = closes & ~singular
-    p = np.where(reachable[:, None], p, 0.0)
+    subject, verb = rows_subject(watch, len(theta), f"--input {args.input}")
+    warn_or_refuse("delta-pin fk", subject, watch, args.strict, "such rows", verb)
     if residual is not None:
         p = p + np.where(reachable[:, None], residual.predict(theta), 0.0)
     assert csv is not None
-    with outputs:
+    with outputs, progress_bar(f"writing {csv.path}", len(theta), "row") as update:
         outputs.write(csv, lambda path: write_table(path, OUTPUT_COLUMNS,
                                                     np.hstack([theta, p, reachable[:, None].astype(float)]),
-                                                    reachable, blank=("x", "y", "z")))
+                                                    reachable, blank=("x", "y", "z"), progress=update))
     singular_rows = (np.flatnonzero(singular) + 1).tolist()
     summary = {"points": len(theta), "reachable": int(reachable.sum()),
                "unreachable_rows": (np.flatnonzero(~closes) + 1).tolist(), "singular_rows": singular_rows,
@@ -87,3 +125,40 @@ def run(args: argparse.Namespace) -> int:
         refused = f", {len(singular_rows)} at a parallel singularity" if singular_rows else ""
         print(f"{len(theta)} points, {int(reachable.sum())} reachable{refused}; wrote {args.output}")
     return 0
+
+
+def solve_rows(params: DeltaParams, theta: np.ndarray, watch: LimitWatch | None = None, *, chunk: int = CHUNK,
+               progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forward kinematics of encoder angles theta (N, 3) [rad], :data:`CHUNK` rows at a time.
+
+    Every step is row by row, so the numbers are those of one call on all rows, bit for bit (a test checks it).
+
+    Args:
+        watch: checks the closed, non-singular rows against the workspace limits (rows counted from 1).
+        progress: ``progress(rows done)`` after each chunk.
+
+    Returns:
+        p (N, 3) [m], 0 where a row is refused; closes (N,): the loops close; singular (N,): they close at a
+        parallel singularity (κ(J_x) ≥ COND_MAX), what the one-point form exits 2 for besides open loops.
+    """
+    from ..conditioning import COND_MAX
+    from ..errors import singular_mask
+    from ..kinematics import assembly_branch, forward_kinematics_masked
+
+    n = len(theta)
+    p, closes, singular = np.zeros((n, 3)), np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+    for a in range(0, n, chunk):
+        b = min(a + chunk, n)
+        arm = params.arm_angles(theta[a:b])
+        pc, cc = forward_kinematics_masked(params, arm)
+        pc = np.where(cc[:, None], pc, 0.0)
+        sc = cc & singular_mask(assembly_branch(params, pc, np.where(cc[:, None], arm, 0.0)).inverse_condition,
+                                1.0 / COND_MAX)
+        ok = cc & ~sc
+        p[a:b] = np.where(ok[:, None], pc, 0.0)
+        closes[a:b], singular[a:b] = cc, sc
+        if watch is not None:
+            watch.update(np.arange(a, b)[ok] + 1.0, pc[ok], arm[ok])
+        if progress is not None:
+            progress(b)
+    return p, closes, singular

@@ -4,11 +4,18 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import Outputs, Subparsers, add_robot_options, fixed, json_text, robot_params
-from ._points import add_point_options, check_rows, point_or_file
+from . import Outputs, Subparsers, add_robot_options, fixed, json_text, progress_bar, robot_params
+from ._limits import LimitWatch, add_strict_option, from_row, nowhere, rows_subject, warn_or_refuse
+from ._points import CHUNK, add_point_options, check_rows, point_or_file
+
+if TYPE_CHECKING:
+    from ..params import DeltaParams
 
 NAMES = ("X", "Y", "Z")
 COLUMNS = ("x", "y", "z")
@@ -23,15 +30,17 @@ def register(subparsers: Subparsers) -> None:
                     "X Y Z [m] (base frame), for the points forward kinematics (fk) gives back: the lower assembly "
                     "branch, away from the parallel singularity where the branches meet. One point (exit 2 when it is "
                     "out of reach, on the upper branch or at that singularity), or a CSV of many (a reachable column, "
-                    "0 for each of those; the angles of such a row are left empty).")
+                    "0 for each of those; the angles of such a row are left empty). Points that leave the workspace "
+                    "limits are answered with a warning on stderr (--strict refuses them).")
     add_point_options(p, NAMES, "m", COLUMNS)
+    add_strict_option(p, "a point (or a file with rows)")
     add_robot_options(p, mass_model=False)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import read_table
-    from ..kinematics import inverse_kinematics, inverse_kinematics_masked, inverse_kinematics_refusals
+    from ..calibrate.measurements import read_table, write_table
+    from ..kinematics import inverse_kinematics
 
     point = point_or_file(args, NAMES)
     outputs = Outputs()
@@ -39,6 +48,10 @@ def run(args: argparse.Namespace) -> int:
     params = robot_params(args)
     if point is not None:
         arm = inverse_kinematics(params, point)
+        watch = LimitWatch(params, nowhere)
+        watch.update(np.zeros(1), point, arm)
+        shown = ", ".join(f"{v:g}" for v in point)
+        warn_or_refuse("delta-pin ik", f"the point ({shown}) m", watch, args.strict, "such a point")
         encoder = params.encoder_angles(arm)
         if args.json:
             sys.stdout.write(json_text({"position_m": point.tolist(), "encoder_angles_rad": encoder.tolist(),
@@ -48,19 +61,20 @@ def run(args: argparse.Namespace) -> int:
                   + "   (" + ", ".join(f"{fixed(float(np.degrees(v)), '.6f')}°" for v in encoder) + ")")
         return 0
     check_rows(args, args.input)
-    table = read_table(args.input, COLUMNS, what="--input")
+    with progress_bar(f"reading {args.input}", None, "row"):
+        table = read_table(args.input, COLUMNS, what="--input")
     p = np.stack([table[c] for c in COLUMNS], axis=1)
-    arm, closes = inverse_kinematics_masked(params, p)
-    refused = inverse_kinematics_refusals(params, p, arm, closes)  # what the one-point form exits 2 for
+    watch = LimitWatch(params, from_row)
+    with progress_bar("ik", len(p), "point") as update:
+        encoder, refused = solve_rows(params, p, watch, progress=update)
     reachable = ~(refused.unreachable | refused.upper | refused.singular)
-    encoder = np.where(reachable[:, None], params.encoder_angles(np.where(reachable[:, None], arm, 0.0)), 0.0)
+    subject, verb = rows_subject(watch, len(p), f"--input {args.input}")
+    warn_or_refuse("delta-pin ik", subject, watch, args.strict, "such rows", verb)
     assert csv is not None
-    from ..calibrate.measurements import write_table
-
-    with outputs:
+    with outputs, progress_bar(f"writing {csv.path}", len(p), "row") as update:
         outputs.write(csv, lambda path: write_table(path, OUTPUT_COLUMNS,
                                                     np.hstack([p, encoder, reachable[:, None].astype(float)]),
-                                                    reachable, blank=("theta1", "theta2", "theta3")))
+                                                    reachable, blank=("theta1", "theta2", "theta3"), progress=update))
     rows = {key: (np.flatnonzero(mask) + 1).tolist() for key, mask in (
         ("unreachable_rows", refused.unreachable), ("upper_branch_rows", refused.upper),
         ("singular_rows", refused.singular))}
@@ -73,3 +87,46 @@ def run(args: argparse.Namespace) -> int:
             if rows[key])
         print(f"{len(p)} points, {int(reachable.sum())} reachable{refusals}; wrote {args.output}")
     return 0
+
+
+@dataclass(frozen=True)
+class RowRefusals:
+    """The rows the one-point form exits 2 for, each (N,) bool: a leg cannot close, the upper assembly branch, the
+    parallel singularity."""
+
+    unreachable: np.ndarray
+    upper: np.ndarray
+    singular: np.ndarray
+
+
+def solve_rows(params: DeltaParams, p: np.ndarray, watch: LimitWatch | None = None, *, chunk: int = CHUNK,
+               progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, RowRefusals]:
+    """Inverse kinematics of platform positions p (N, 3) [m], :data:`CHUNK` rows at a time.
+
+    Every step is row by row, so the numbers are those of one call on all rows, bit for bit (a test checks it).
+
+    Args:
+        watch: checks the rows answered against the workspace limits (rows counted from 1).
+        progress: ``progress(rows done)`` after each chunk.
+
+    Returns:
+        The encoder angles (N, 3) [rad], 0 in a refused row, and the refusals.
+    """
+    from ..kinematics import inverse_kinematics_masked, inverse_kinematics_refusals
+
+    n = len(p)
+    encoder = np.zeros((n, 3))
+    masks = {name: np.zeros(n, dtype=bool) for name in ("unreachable", "upper", "singular")}
+    for a in range(0, n, chunk):
+        b = min(a + chunk, n)
+        arm, closes = inverse_kinematics_masked(params, p[a:b])
+        refused = inverse_kinematics_refusals(params, p[a:b], arm, closes)
+        ok = ~(refused.unreachable | refused.upper | refused.singular)
+        encoder[a:b] = np.where(ok[:, None], params.encoder_angles(np.where(ok[:, None], arm, 0.0)), 0.0)
+        for name, mask in masks.items():
+            mask[a:b] = getattr(refused, name)
+        if watch is not None:
+            watch.update(np.arange(a, b)[ok] + 1.0, p[a:b][ok], arm[ok])
+        if progress is not None:
+            progress(b)
+    return encoder, RowRefusals(**masks)

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import math
-import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -24,9 +22,7 @@ from . import (
     robot_params,
     write_csv,
 )
-
-if TYPE_CHECKING:
-    from ..params import DeltaParams
+from ._limits import LimitWatch, add_strict_option, warn_or_refuse
 
 POSITION_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "motor1_rad", "motor2_rad", "motor3_rad")
 """The CSV's first columns: time [s], platform position [m], motor (arm) angles θ of legs 1–3 [rad]."""
@@ -76,8 +72,7 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.csv", help="CSV output")
     p.add_argument("--plot", type=Path, metavar="OUT.png",
                    help="also plot the torques per motor (.png, .svg or .pdf)")
-    p.add_argument("--strict", action="store_true",
-                   help="refuse a line that leaves the workspace limits (default: warn and write it)")
+    add_strict_option(p, "a line")
     add_budget_options(p)
     p.set_defaults(func=run)
 
@@ -126,12 +121,7 @@ def run(args: argparse.Namespace) -> int:
                                                                args.mass_model if m == "pinocchio" else "lumped")
                 watch.update(traj.t, traj.p, traj.theta)
                 update(b)
-        report = watch.report()
-        if report and args.strict:
-            raise UsageError(f"the {line.label} leaves the workspace limits: {report}")
-        if report:
-            print(f"delta-pin torques: warning: the {line.label} leaves the workspace limits: {report} "
-                  "(--strict refuses such a line)", file=sys.stderr)
+        warn_or_refuse("delta-pin torques", f"the {line.label}", watch, args.strict, "such a line")
         with progress_bar(f"writing {csv.path}", len(t), "row") as update:
             outputs.write(csv, lambda path: write_csv(path, header, table, progress=update))
         if plot is not None:
@@ -152,69 +142,3 @@ def _plot(path: Path, table: np.ndarray, methods: list[str], mass_model: str) ->
                                          labels["virtual_work"]: {"linestyle": ":", "linewidth": 2}}
     series = {labels[m]: table[:, 7 + 3 * k:10 + 3 * k] for k, m in enumerate(methods)}
     torque_figure(table[:, 0], series, path, title="Motor torques along the trajectory", styles=styles)
-
-
-class LimitWatch:
-    """The workspace limits a sampled motion leaves, accumulated chunk by chunk (for the warning).
-
-    Checks the motor angles against [theta1_min, theta1_max] and the six constraints of
-    :mod:`delta_pin.limits` (θ2, θ3, |det J_x|, |det J_θ|, σ_min/σ_max, the box), keeping for each the first time
-    it is left and the farthest value beyond its limit. A value on a limit has not left it (the
-    thesis's trajectories end on the box's floor, z = z_min).
-    """
-
-    def __init__(self, params: DeltaParams) -> None:
-        self.params = params
-        self.found: dict[str, tuple[float, float, str]] = {}  # key → (farthest excess, first time, its text)
-
-    def _note(self, key: str, bad: np.ndarray, excess: np.ndarray, t: np.ndarray, shown: np.ndarray,
-              template: str) -> None:
-        """Record the samples ``bad`` (beyond the limit by ``excess``); the worst is described by
-        ``template.format(shown[i])``."""
-        index = np.flatnonzero(bad)
-        if index.size == 0:
-            return
-        worst = int(index[np.argmax(excess[index])])
-        previous = self.found.get(key)
-        text = template.format(float(shown[worst]))
-        if previous is None:
-            self.found[key] = (float(excess[worst]), float(t[index[0]]), text)
-        elif excess[worst] > previous[0]:
-            self.found[key] = (float(excess[worst]), previous[1], text)
-
-    def _angles(self, key: str, values: np.ndarray, lo: float, hi: float, t: np.ndarray, what: str) -> None:
-        for k in range(3):
-            v = values[:, k]
-            for side, bad, excess, limit in (("min", v < lo, lo - v, lo), ("max", v > hi, v - hi, hi)):
-                self._note(f"{key}{k}{side}", bad, excess, t, np.degrees(v),
-                           f"{what.format(k + 1)} reaches {{:.1f}}° ({key}_{side} {math.degrees(limit):.4g}°)")
-
-    def update(self, t: np.ndarray, p: np.ndarray, theta: np.ndarray) -> None:
-        """Check samples at times t (N,) [s] with platform positions p and motor angles theta (N, 3) [m, rad]."""
-        from ..kinematics import passive_angles
-        from ..limits import singularity_margins
-
-        prm = self.params
-        self._angles("theta1", theta, prm.theta1_min, prm.theta1_max, t, "motor {}")
-        theta2, theta3 = passive_angles(prm, p, theta)
-        self._angles("theta2", theta2, prm.theta2_min, prm.theta2_max, t, "leg {}'s θ2")
-        self._angles("theta3", theta3, prm.theta3_min, prm.theta3_max, t, "leg {}'s θ3")
-        det_jx, det_jtheta, dex = singularity_margins(prm, p, theta, theta2, theta3)
-        for field, name, det, limit, unit in (("det_jx_min", "det J_x", det_jx, prm.det_jx_min, ""),
-                                              ("det_jtheta_min", "det J_θ", det_jtheta, prm.det_jtheta_min, " m³"),
-                                              ("dexterity_min", "σ_min/σ_max", dex, prm.dexterity_min, "")):
-            size = np.abs(det)
-            self._note(field, ~(size >= limit), limit - size, t, size,  # NaN counts as beyond
-                       f"|{name}| falls to {{:.3g}}{unit} ({field} {limit:g}{unit})")
-        for k, axis in enumerate("xyz"):
-            v = p[:, k]
-            for side in ("min", "max"):
-                limit = getattr(prm, f"{axis}_{side}")
-                excess = limit - v if side == "min" else v - limit
-                self._note(f"{axis}{side}", excess > 0.0, excess, t, v,
-                           f"the platform reaches {axis} = {{:.4g}} m ({axis}_{side} {limit:g} m)")
-
-    def report(self) -> str:
-        """One phrase per limit left, in the order first left ("" if none)."""
-        items = sorted(self.found.values(), key=lambda item: item[1])
-        return "; ".join(f"{text} from t = {first:.4g} s" for _, first, text in items)

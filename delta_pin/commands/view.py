@@ -30,6 +30,7 @@ from . import (
     progress_callback,
     robot_params,
 )
+from ._limits import LimitWatch, add_strict_option, nowhere, warn_or_refuse
 
 if TYPE_CHECKING:  # the library parts are imported in the handler, so --help stays fast
     from ..model import DeltaModel
@@ -81,6 +82,7 @@ def register(subparsers: Subparsers) -> None:
                       help="live viewer: play the motion once (or just draw the pose), then stop the server "
                            "and exit")
     show.add_argument("--open", action="store_true", help="live viewer: open its URL in the web browser")
+    add_strict_option(show, "a pose or a line")
     add_robot_options(p, mass_model=False)
     add_budget_options(p)
     p.set_defaults(func=run)
@@ -108,6 +110,8 @@ def _mode(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..model import DeltaModel
     from ..trajectory import sample_line
     from ..viz import viewer
@@ -131,12 +135,21 @@ def run(args: argparse.Namespace) -> int:
         per_frame = HTML_BYTES_PER_FRAME if html is not None else LIVE_BYTES_PER_FRAME
         budget.check(f"the animation of the {line.label} ({motion.duration:.4g} s at {fps:g} frames/s)",
                      samples=frames, memory_bytes=frames * per_frame + BASE_BYTES, advice="a smaller --fps")
-        viewer.animation_samples(model, motion, fps)  # an unreachable frame fails before a file or server
+        samples = viewer.animation_samples(model, motion, fps)  # an unreachable frame fails before a file or server
+        watch = LimitWatch(params)
+        watch.update(samples.t, samples.p, samples.theta)
+        warn_or_refuse("delta-pin view", f"the {line.label}", watch, args.strict, "such a line")
     else:
         position = args.position if args.position is not None else [
             0.5 * (params.x_min + params.x_max), 0.5 * (params.y_min + params.y_max),
             0.5 * (params.z_min + params.z_max)]
         viewer.configurations(model, position)  # an unreachable pose fails before a server starts
+        from ..kinematics import inverse_kinematics
+
+        watch = LimitWatch(params, nowhere)
+        watch.update(np.zeros(1), np.asarray(position, dtype=float), inverse_kinematics(params, position))
+        shown = ", ".join(f"{v:g}" for v in position)
+        warn_or_refuse("delta-pin view", f"the pose ({shown}) m", watch, args.strict, "such a pose")
 
     if html is not None:
         with outputs, progress_bar("recording", frames, "frame") as update:
