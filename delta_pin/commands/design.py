@@ -161,7 +161,8 @@ def run(args: argparse.Namespace) -> int:
         require("distributed")
     storage = args.storage or default_storage(args.output)
     with outputs:
-        baseline = evaluate_design(problem)
+        with progress_bar("baseline design", None, "design"):
+            baseline = evaluate_design(problem)
         with make_evaluator(args.workers, args.scheduler) as evaluator, \
                 progress_bar("design trials", args.trials, "trial") as progress:
             result = run_study(problem, args.objective, args.trials, evaluator, storage=storage,

@@ -66,6 +66,7 @@ from .coefficients import PathDynamics, path_dynamics, rigid_params
 from .jerklaw import JerkLaw
 from .limits import Limits
 from .path import PlanarPath
+from .solver_progress import IterationWatch
 from .timelaw import TimeLaw
 from .timing import MinimumTime
 
@@ -225,8 +226,10 @@ def _envelope_rooms(ca: ModuleType, prog: _Program, v: Any, scale: np.ndarray) -
     return out
 
 
-def _solve(prog: _Program, margins: np.ndarray, start: JerkLaw, ipopt: dict[str, Any]) -> tuple[JerkLaw, str]:
-    """One IPOPT solve from ``start``; returns the law and IPOPT's return status."""
+def _solve(prog: _Program, margins: np.ndarray, start: JerkLaw, ipopt: dict[str, Any],
+           on_iteration: Callable[[], object] | None = None) -> tuple[JerkLaw, str]:
+    """One IPOPT solve from ``start`` (``on_iteration()`` after each iteration); returns the law and IPOPT's
+    return status."""
     ca = require_casadi()
     dyn, lim, rates = prog.dyn, prog.limits, prog.rates
     n_pts = len(dyn.s)
@@ -285,13 +288,17 @@ def _solve(prog: _Program, margins: np.ndarray, start: JerkLaw, ipopt: dict[str,
     g_in = ca.vertcat(*ineq)
     z = ca.vertcat(w, al, d)
     cost = ca.sum1(dt) / float(np.sum(d_ref))
+    n_eq, n_in = int(g_eq.shape[0]), int(g_in.shape[0])
+    watch = None if on_iteration is None else IterationWatch(ca, int(z.shape[0]), n_eq + n_in, on_iteration)
     solver = ca.nlpsol("jerk_timing", "ipopt", {"x": z, "f": cost, "g": ca.vertcat(g_eq, g_in)},
-                       {"ipopt": ipopt, "print_time": False})
+                       {"ipopt": ipopt, "print_time": False,
+                        **({} if watch is None else {"iteration_callback": watch.callback})})
     z0 = np.concatenate([start.v[1:-1] / v_ref, start.acc[1:-1] / a_ref, np.ones(n)])
     lbx = np.concatenate([np.zeros(n_pts - 2), np.full(n_pts - 2, -np.inf), np.full(n, 1e-6)])
-    n_eq, n_in = int(g_eq.shape[0]), int(g_in.shape[0])
     res = solver(x0=z0, lbx=lbx, ubx=np.inf, lbg=np.concatenate([np.zeros(n_eq), np.full(n_in, -np.inf)]),
                  ubg=np.zeros(n_eq + n_in))
+    if watch is not None:
+        watch.reraise()  # Ctrl-C during the solve stopped IPOPT: it is raised here, not taken for a result
     status = str(solver.stats()["return_status"])
     zs = np.asarray(res["x"]).ravel()
     law_v = np.concatenate([[0.0], v_ref * zs[: n_pts - 2], [0.0]])
@@ -500,7 +507,8 @@ def feasible_start(prog: _Program, law: JerkLaw, floor: float) -> JerkLaw:
 
 
 def jerk_limited_time(bang_bang: MinimumTime, *, max_jerk: float | None = None,
-                      max_torque_rate: float | None = None, ipopt: dict[str, Any] | None = None) -> JerkLimited:
+                      max_torque_rate: float | None = None, ipopt: dict[str, Any] | None = None,
+                      on_iteration: Callable[[int], object] | None = None) -> JerkLimited:
     """The fastest law along ``bang_bang``'s path and grid within its limits and the rate limits.
 
     Args:
@@ -509,6 +517,8 @@ def jerk_limited_time(bang_bang: MinimumTime, *, max_jerk: float | None = None,
         max_jerk: platform jerk limit J [m/s³] (the norm of d³p/dt³), or None.
         max_torque_rate: limit R on each |dτ_k/dt| at the arm [N·m/s], or None.
         ipopt: IPOPT options overriding :data:`IPOPT_OPTIONS`.
+        on_iteration: ``on_iteration(k)`` after each IPOPT iteration, k the iterations so far over all the
+            margin check's solves (what a progress display shows: a solve takes seconds to minutes).
 
     Raises:
         InvalidParametersError: a limit not finite and > 0, or neither given.
@@ -543,10 +553,18 @@ def jerk_limited_time(bang_bang: MinimumTime, *, max_jerk: float | None = None,
     margins = np.interp(dyn.s, base.s, bang_bang.margins)
     first = feasible_start(prog, start, floor)
     status = ""
+    iterations = 0
+
+    def count() -> None:
+        nonlocal iterations
+        iterations += 1
+        if on_iteration is not None:
+            on_iteration(iterations)
+
     for rounds in range(1, MAX_ROUNDS + 1):
         # every round from the feasible start: the last solution rides the limits that the raised margins
         # now cut, and IPOPT started there wandered off (3000 iterations on a 440-point leg, measured)
-        law, status = _solve(prog, margins, first, options)
+        law, status = _solve(prog, margins, first, options, None if on_iteration is None else count)
         if status not in SUCCESS:
             if "Infeasible" in status:
                 raise InfeasibleError(f"no timing along the path meets {named} with the torque envelope (IPOPT: "

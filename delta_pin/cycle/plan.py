@@ -29,6 +29,7 @@ payload on the loaded legs only), so it can be replayed, simulated and shown lik
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 from collections.abc import Callable, Iterable, Sequence
@@ -665,7 +666,8 @@ def _check_second_order(task: CycleTask, objective: str) -> None:
 def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, objective: str = "time",
                kappa: float | None = None, cycle_time: float | None = None,
                options: SolverOptions = SolverOptions(),
-               progress: Callable[[int, int], None] | None = None) -> Cycle:
+               progress: Callable[[int, int], None] | None = None,
+               on_iteration: Callable[[int], object] | None = None) -> Cycle:
     """Plan the cycle pick → place → pick of ``task`` and time it by ``objective``.
 
     Args:
@@ -676,6 +678,9 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         options: how to compute it (grid sizes, planning margin, mass model).
         progress: ``progress(done, total)`` after every leg's timing solve (the total grows by the
             legs at each step of the fixed-cycle-time search, whose length is not known in advance).
+        on_iteration: with a rate limit, ``on_iteration(k)`` after each IPOPT iteration of the rate-limited
+            timing, k counted over its legs (:func:`~delta_pin.cycle.jerk.jerk_limited_time`; a leg takes
+            seconds to minutes).
 
     Raises:
         InvalidParametersError: bad input (κ outside [0, 1], …; the task's and options' own checks run
@@ -712,9 +717,20 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         if task.max_jerk is None and task.max_torque_rate is None:
             return cycle
         counter.expect(len(setup.legs))
+        counter.step(0)  # the new total, before the rate-limited solves' seconds to minutes
         rated = []
+        iterations = 0  # of IPOPT, over the legs
+
+        def tick(k: int, before: int) -> None:
+            nonlocal iterations
+            iterations = before + k
+            if on_iteration is not None:
+                on_iteration(iterations)
+
         for *_, res in setup.legs:
-            rated.append(jerk_limited_time(res, max_jerk=task.max_jerk, max_torque_rate=task.max_torque_rate).law)
+            rated.append(jerk_limited_time(res, max_jerk=task.max_jerk, max_torque_rate=task.max_torque_rate,
+                                           on_iteration=None if on_iteration is None else
+                                           functools.partial(tick, before=iterations)).law)
             counter.step()
         return dataclasses.replace(cycle, legs=tuple(dataclasses.replace(leg, law=law)
                                                      for leg, law in zip(cycle.legs, rated, strict=True)),
