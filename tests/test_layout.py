@@ -158,6 +158,8 @@ CROSS_CUTTING = {
     "tests/test_legs.py": "per-leg geometry, offsets and friction through every subpackage",
     "tests/commands/test_bad_input.py": "the command line's promise, one test per reported case",
     "tests/commands/test_cli_fuzz.py": "the command line's promise on drawn argument vectors",
+    "tests/commands/test_commands_agree.py": "one rule per concern across the commands (#26 item 7)",
+    "tests/commands/test_progress.py": "progress on a terminal across the commands (#26 item 8)",
     "tests/cycle/test_friction.py": "motor friction through every timing of the planner",
     "tests/cycle/test_grip.py": "the gripper-force limit through the planner and the command",
     "tests/cycle/test_motor_curves.py": "catalogue torque–speed curves through every timing",

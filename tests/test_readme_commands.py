@@ -7,7 +7,8 @@ Skipped, and why:
 
 * the two set-up commands at the top (they install the package): CI runs them itself, and
   ``tests/test_readme.py`` checks that CI's test command is the README's;
-* lines of other tools (``cd``, ``colcon``, ``ros2``): ROS 2 is not installable from PyPI, so the
+* lines of other tools (``cd``, ``colcon``, ``ros2``), except ``mkdir -p DIR``, which makes the directory a
+  later command writes in (every output's directory must exist): ROS 2 is not installable from PyPI, so the
   ROS tests read the package and the recordings with independent readers instead
   (``tests/export/test_ros2.py``, ``tests/export/test_recording.py``);
 * the live viewer's lines in a Python block (``MeshcatServer``): it serves a browser until stopped;
@@ -43,12 +44,15 @@ LIVE_VIEWER = re.compile(r"^with MeshcatServer\(\).*?(?=^\S|\Z)", flags=re.S | r
 
 
 def commands(body: str) -> list[list[str]]:
-    """The ``delta-pin`` invocations of a bash block, comments stripped, continuation lines joined."""
+    """The ``delta-pin`` invocations of a bash block, comments stripped, continuation lines joined, and its
+    ``mkdir -p`` lines (whole, ``["mkdir", "-p", DIR, ...]``)."""
     out = []
     for line in body.replace("\\\n", " ").splitlines():
         words = shlex.split(line, comments=True)
         if words[:1] == ["delta-pin"]:
             out.append(words[1:])
+        elif words[:2] == ["mkdir", "-p"]:
+            out.append(words)
     return out
 
 
@@ -71,6 +75,10 @@ def test_the_readme_has_command_blocks():
 def test_every_bash_block_runs_as_written(line, body, scratch, capsys):
     for argv in commands(body):
         argv = [str(Path(word).expanduser()) if word.startswith("~") else word for word in argv]
+        if argv[:2] == ["mkdir", "-p"]:
+            for directory in argv[2:]:
+                Path(directory).mkdir(parents=True, exist_ok=True)
+            continue
         code = main(argv)
         assert code == 0, (f"README line {line}: delta-pin {' '.join(argv)}", capsys.readouterr().err)
 

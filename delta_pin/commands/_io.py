@@ -14,7 +14,8 @@ order:
    the ``with outputs:`` block reserves a temporary file next to each target (proving that the
    directory exists and is writable); :meth:`Outputs.write` fills it, and leaving the block renames
    them all into place, or, on any exception (a package error, Ctrl-C), removes them. An output
-   directory (``validate --out``) is checked by :func:`output_dir`.
+   directory (``validate --out``) is checked by :func:`output_dir`: new in an existing directory, empty, or
+   with ``--force`` one holding other files.
 4. **Resources** are estimated before anything large is allocated and checked against the
    :class:`Budget` of ``--max-samples N`` (default :data:`DEFAULT_MAX_SAMPLES`) and
    ``--max-memory-gb G`` (default :data:`DEFAULT_MAX_MEMORY_GB`); above it the command refuses,
@@ -212,20 +213,32 @@ def output_file(path: Path, option: str, kind: str) -> OutputFile:
     return spec
 
 
-def output_dir(path: Path, option: str) -> Path:
-    """Check an output directory (it may not exist yet): creatable or writable, before anything runs.
+def output_dir(path: Path, option: str, *, force: bool = False) -> Path:
+    """Check an output directory before anything runs: new (in an existing directory, as every output file),
+    empty, or with ``force`` one holding other files (the command's replace those of the same name).
 
     Raises:
-        UsageError: the path is a file, or its nearest existing ancestor is not a writable directory.
+        UsageError: the path is a file, its parent is missing or not a directory, it holds files and ``force``
+            was not given, or the directory it would be written in is not writable.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UsageError(f"{option} {path}: exists and is not a directory")
-    existing = path
-    while not existing.exists():
-        existing = existing.parent
+    if path.is_dir():
+        try:
+            entries = sorted(p.name for p in path.iterdir())
+        except OSError as exc:
+            raise UsageError(f"{option} {path}: cannot read it: {exc.strerror}") from None
+        if entries and not force:
+            shown = ", ".join(entries[:3]) + (", …" if len(entries) > 3 else "")
+            count = f"{len(entries)} entr{'y' if len(entries) == 1 else 'ies'}"
+            raise UsageError(f"{option} {path}: exists and is not empty ({count}: {shown}); pass "
+                             "--force to write into it (its files of the same name are replaced, the others left "
+                             "alone)")
+    existing = path if path.is_dir() else path.parent
     if not existing.is_dir():
-        raise UsageError(f"{option} {path}: {existing} is not a directory")
+        raise UsageError(f"{option} {path}: " + (f"{existing} is not a directory" if existing.exists() else
+                                                 f"no such directory {existing}"))
     try:  # os.access says yes to root even on a read-only file system: try it
         with tempfile.TemporaryFile(dir=existing):
             pass

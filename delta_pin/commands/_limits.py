@@ -8,8 +8,8 @@ is first left, and ``--strict`` refuses instead (exit 2, nothing written)::
     delta-pin fk: warning: the point leaves the workspace limits: motor 1 reaches 97.4° (theta1_max 90°)
     (--strict refuses such a point)
 
-Commands that plan a motion inside the workspace (``cycle``, ``steps``, ``control --cycle``,
-``record --cycle``, ``design``) refuse a path that leaves it: their planner needs it inside.
+Commands that plan a cycle inside the workspace (``cycle``, ``steps``, ``control --cycle``, ``record --cycle``)
+refuse a path that leaves it: their planner needs it inside.
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ from . import (
     input_file,
     json_text,
     output_dir,
+    progress_bar,
     robot_params,
 )
 from ._io import move_into, staged_dir
@@ -70,7 +71,10 @@ def register(subparsers: Subparsers) -> None:
                    help="also fit a learned residual (scikit-learn) of the encoder angles, saved beside the TOML "
                         "as NAME.residual.npz (apply it with delta-pin fk --residual)")
     p.add_argument("--report", type=Path, metavar="DIR",
-                   help="write figures (residuals, parameters, singular values) and summary.md/json into DIR")
+                   help="write figures (residuals, parameters, singular values) and summary.md/json into DIR (new, "
+                        "empty, or with --force)")
+    p.add_argument("--force", action="store_true",
+                   help="write the report into a non-empty DIR (its files of the same name are replaced)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     add_robot_options(p, mass_model=False)
     add_budget_options(p)
@@ -78,6 +82,8 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.force and args.report is None:
+        raise UsageError("--force applies to --report DIR (a file output is replaced, as every -o is)")
     if args.plan is not None:
         return _plan(args)
     if args.measurements is None:
@@ -98,26 +104,30 @@ def run(args: argparse.Namespace) -> int:
     from ..calibrate.residual import residual_path
 
     npz = outputs.add(residual_path(args.output), "--residual", "npz") if args.residual else None
-    report = output_dir(args.report, "--report") if args.report is not None else None
+    report = output_dir(args.report, "--report", force=args.force) if args.report is not None else None
     nominal = robot_params(args)
     check_rows(args, args.measurements, "MEASUREMENTS")
     from ..calibrate.fit import calibrate_kinematics
     from ..calibrate.measurements import read_measurements
 
     data = read_measurements(args.measurements)
-    cal = calibrate_kinematics(nominal, data, loss=args.loss, f_scale=args.f_scale, outlier_k=args.outlier_k,
-                               max_length_change=args.max_change[0] / 100.0,
-                               max_angle_change=math.radians(args.max_change[1]), strict=args.strict)
+    # no count to show: a bar of the elapsed time (the fit and its leave-one-out refits take seconds)
+    with progress_bar("calibrating", None, "step"):
+        cal = calibrate_kinematics(nominal, data, loss=args.loss, f_scale=args.f_scale, outlier_k=args.outlier_k,
+                                   max_length_change=args.max_change[0] / 100.0,
+                                   max_angle_change=math.radians(args.max_change[1]), strict=args.strict)
     model = None
     if args.residual:
         from ..calibrate.residual import fit_residual
 
-        model = fit_residual(args.residual, cal.data.theta, -cal.residual_after, cal.calibrated, seed=args.seed)
+        with progress_bar(f"fitting the {args.residual} residual", None, "step"):
+            model = fit_residual(args.residual, cal.data.theta, -cal.residual_after, cal.calibrated, seed=args.seed)
     with staged_dir(report) as scratch:
         if scratch is not None:
             from ..viz.calibration_plots import write_report
 
-            write_report(cal, scratch)
+            with progress_bar("drawing the report", None, "figure"):
+                write_report(cal, scratch)
         with outputs:
             outputs.write(toml, lambda path: path.write_text(cal.calibrated.to_toml(), encoding="utf-8"))
             if npz is not None and model is not None:
@@ -186,7 +196,8 @@ def _plan(args: argparse.Namespace) -> int:
                                  memory_bytes=candidates * BYTES_PER_CANDIDATE, advice="fewer --candidates")
     from ..calibrate.measurements import Measurements, write_measurements
 
-    plan = plan_poses(params, args.plan, candidates=candidates, seed=args.seed)
+    with progress_bar("planning poses", None, "pose"):
+        plan = plan_poses(params, args.plan, candidates=candidates, seed=args.seed)
     with outputs:
         outputs.write(csv, lambda path: write_measurements(path, Measurements(plan.theta, plan.positions)))
     summary = plan.summary() | {"output": str(args.output)}

@@ -23,6 +23,7 @@ from . import (
     robot_params,
     write_csv,
 )
+from .cycle import DEFAULT_HEIGHT, DEFAULT_PICK, DEFAULT_PLACE, DEFAULT_RATE_FRACTION
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..motion import Motion
@@ -32,9 +33,6 @@ if TYPE_CHECKING:  # the library is imported inside the handler, so that --help 
 CONTROLLER_CHOICES = ("pd", "pd-gravity", "pd-feedforward", "computed-torque", "all")
 """``--controller``: one of :data:`delta_pin.sim.servo.CONTROLLERS` or all four (the same list; kept here so that
 ``--help`` does not import the simulation)."""
-DEFAULT_PICK = (-0.1525, 0.0, -0.6)
-DEFAULT_PLACE = (0.1525, 0.0, -0.6)
-"""``--cycle``'s default pick and place [m]: the benchmark cycle (25 mm up, 305 mm across, 25 mm down)."""
 
 COLUMNS = ("x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2", "motor1_rad",
            "motor2_rad", "motor3_rad", "tau_cmd1_Nm", "tau_cmd2_Nm", "tau_cmd3_Nm", "tau1_Nm", "tau2_Nm", "tau3_Nm")
@@ -66,15 +64,16 @@ def register(subparsers: Subparsers) -> None:
                                                            "--rate-fraction of its speed)")
     cyc = p.add_argument_group("cycle (with --cycle)")
     cyc.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"),
-                     help="pick point [m] (default -0.1525 0 -0.6)")
+                     help=f"pick point [m] (default {' '.join(f'{v:g}' for v in DEFAULT_PICK)}, as delta-pin cycle)")
     cyc.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"),
-                     help="place point [m] (default 0.1525 0 -0.6)")
-    cyc.add_argument("--height", type=float, metavar="H", help="lift above the higher point [m] (default 0.025)")
+                     help=f"place point [m] (default {' '.join(f'{v:g}' for v in DEFAULT_PLACE)}, as delta-pin cycle)")
+    cyc.add_argument("--height", type=float, metavar="H",
+                     help=f"lift above the higher point [m] (default {DEFAULT_HEIGHT:g})")
     cyc.add_argument("--path", choices=("ph", "corner"), help="ph (default) or corner")
     cyc.add_argument("--payload", type=float, metavar="KG", help="the picked object's mass [kg] (default 0)")
     cyc.add_argument("--rate-fraction", type=float, metavar="F",
-                     help="play the minimum-time cycle at this fraction of its speed, in (0, 1] (default 0.9: "
-                          "the envelope keeps a margin for the feedback)")
+                     help="play the minimum-time cycle at this fraction of its speed, in (0, 1] (default "
+                          f"{DEFAULT_RATE_FRACTION:g}: the envelope keeps a margin for the feedback)")
     loop = p.add_argument_group("controller and loop")
     loop.add_argument("--controller", choices=CONTROLLER_CHOICES, required=True,
                       help="pd, pd-gravity, pd-feedforward, computed-torque, or all four on the same plant")
@@ -189,15 +188,16 @@ def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Mo
     from ..cycle.plan import CycleTask, SolverOptions, plan_cycle
     from ..sim.time_scaled import TimeScaled
 
-    fraction = 0.9 if args.rate_fraction is None else args.rate_fraction
+    fraction = DEFAULT_RATE_FRACTION if args.rate_fraction is None else args.rate_fraction
     task = CycleTask(DEFAULT_PICK if args.pick is None else args.pick,
                      DEFAULT_PLACE if args.place is None else args.place,
-                     0.025 if args.height is None else args.height,
+                     DEFAULT_HEIGHT if args.height is None else args.height,
                      payload=0.0 if args.payload is None else args.payload,
                      path_kind="ph" if args.path is None else args.path)
     # check the fraction before the planning's second or so
     TimeScaled.check_fraction(fraction)
-    cycle = plan_cycle(params, motor, task, options=SolverOptions(mass_model=args.mass_model))
+    with progress_bar("planning", None, "solve") as update:
+        cycle = plan_cycle(params, motor, task, options=SolverOptions(mass_model=args.mass_model), progress=update)
     slowed = TimeScaled(cycle, fraction)
     return slowed, (f"cycle at {fraction:g} of its minimum-time speed ({slowed.duration:.4f} s; minimum "
                     f"{cycle.cycle_time:.4f} s)"), motor

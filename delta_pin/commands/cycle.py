@@ -26,6 +26,7 @@ from . import (
     write_csv,
 )
 from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, add_sweep_option, conveyor_task, run_conveyor
+from ._io import Update
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.conveyor import ConveyorTask
@@ -64,6 +65,17 @@ SAMPLE_BYTES = 1_500
 BASE_BYTES = 100e6
 """Memory of the model and solver set-up [bytes]."""
 
+DEFAULT_PICK = (-0.1525, 0.0, -0.6)
+DEFAULT_PLACE = (0.1525, 0.0, -0.6)
+DEFAULT_HEIGHT = 0.025
+"""A cycle's pick and place [m] and lift [m] without ``--pick``, ``--place``, ``--height``, in every command that
+plans one (``cycle``, ``steps``, ``record --cycle``, ``control --cycle``): the benchmark cycle, 25 mm up, 305 mm
+across, 25 mm down, in the middle of the thesis robot's workspace."""
+
+DEFAULT_RATE_FRACTION = 0.9
+"""``--rate-fraction`` of ``control --cycle`` and ``record --cycle --control``: the share of its minimum-time speed a
+cycle is played at in closed loop (the envelope keeps a margin for the feedback)."""
+
 
 def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
@@ -88,15 +100,19 @@ def register(subparsers: Subparsers) -> None:
 
 
 
-def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup, required: bool = True,
+def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup,
                       default_motor: str = "the illustrative example motor") -> None:
-    """The options of a cycle (``--pick`` … ``--energy-points``), shared with ``delta-pin record --cycle``,
-    ``delta-pin control --cycle`` and ``delta-pin steps``; ``default_motor`` names the motor used without
-    ``--motor`` in its help (:func:`cycle_inputs` takes the same choice)."""
-    p.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="pick point [m]")
-    p.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"), required=required, help="place point [m]")
-    p.add_argument("--height", type=float, default=0.025, metavar="H",
-                   help="lift above the higher of the two points [m] (default 0.025)")
+    """The options of a cycle (``--pick`` … ``--energy-points``), shared with ``delta-pin record --cycle`` and
+    ``delta-pin steps``; ``default_motor`` names the motor used without ``--motor`` in its help
+    (:func:`cycle_inputs` takes the same choice). ``--pick`` and ``--place`` parse to None when not given (so that
+    ``record`` can tell them given without ``--cycle``); :func:`cycle_inputs` puts in :data:`DEFAULT_PICK` and
+    :data:`DEFAULT_PLACE`, as ``control --cycle`` does."""
+    p.add_argument("--pick", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   help=f"pick point [m] (default {' '.join(f'{v:g}' for v in DEFAULT_PICK)})")
+    p.add_argument("--place", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   help=f"place point [m] (default {' '.join(f'{v:g}' for v in DEFAULT_PLACE)})")
+    p.add_argument("--height", type=float, default=DEFAULT_HEIGHT, metavar="H",
+                   help=f"lift above the higher of the two points [m] (default {DEFAULT_HEIGHT:g})")
     p.add_argument("--path", choices=("ph", "corner"), default="ph",
                    help="ph: G2 path of PH quintics (default); corner: straight up, across, down, stopping at corners")
     p.add_argument("--objective", default="time", metavar="time|energy|kappa=K",
@@ -156,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
         return run_conveyor(args, inputs, outputs, csv, plot, budget, _table, _write_csv)
     check_planning_budget(budget, inputs, pareto=plot is not None and inputs.objective != "time")
     with outputs, progress_bar("planning", None, "solve") as update:
-        cycle = inputs.plan(progress=update)
+        cycle = inputs.plan(update=update)
         if csv is not None:
             _write_csv(outputs, csv, cycle, args.dt, budget, update)
         if plot is not None:
@@ -190,17 +206,24 @@ class CycleInputs:
     cycle_time: float | None
     conveyor: ConveyorTask | None = None
 
-    def plan(self, progress: Callable[[int, int], None] | None = None) -> Cycle:
+    def plan(self, progress: Callable[[int, int], None] | None = None, update: Update | None = None) -> Cycle:
         """The planned cycle (:func:`delta_pin.cycle.plan_cycle`, or with a belt the conveyor cycle of
-        :func:`delta_pin.cycle.conveyor.plan_conveyor`)."""
+        :func:`delta_pin.cycle.conveyor.plan_conveyor`); ``update``: a progress bar's (:func:`progress_bar`), which
+        then shows the legs' solves and, with a rate limit, the IPOPT iterations of its timing."""
         from ..cycle.plan import plan_cycle
 
+        if update is not None:
+            progress = progress or update
+
+            def on_iteration(k: int) -> None:
+                update(None, note=f"IPOPT iteration {k}")
         if self.conveyor is not None:
             from ..cycle.conveyor import plan_conveyor
 
             return plan_conveyor(self.params, self.motor, self.conveyor, options=self.options, progress=progress).cycle
         return plan_cycle(self.params, self.motor, self.task, objective=self.objective, kappa=self.kappa,
-                          cycle_time=self.cycle_time, options=self.options, progress=progress)
+                          cycle_time=self.cycle_time, options=self.options, progress=progress,
+                          on_iteration=on_iteration if update is not None else None)
 
 
 def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> CycleInputs:
@@ -234,7 +257,9 @@ def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> Cy
     motor_file = input_file(args.motor, "--motor")
     params = robot_params(args)
     motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.packaged(default_motor)
-    task = CycleTask(args.pick, args.place, args.height, payload=args.payload, path_kind=args.path,
+    task = CycleTask(DEFAULT_PICK if args.pick is None else args.pick,
+                     DEFAULT_PLACE if args.place is None else args.place, args.height, payload=args.payload,
+                     path_kind=args.path,
                      max_speed=args.max_speed, max_accel=args.max_accel, max_grip_force=args.max_grip_force,
                      max_payload_accel=args.max_payload_accel, max_jerk=args.max_jerk,
                      max_torque_rate=args.max_torque_rate)

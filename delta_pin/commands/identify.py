@@ -73,7 +73,9 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--report", type=Path, metavar="DIR",
                    help="write figures (measured vs identified torques, residuals, parameters with ±3 standard "
-                        "errors) and summary.md/json into DIR")
+                        "errors) and summary.md/json into DIR (new, empty, or with --force)")
+    p.add_argument("--force", action="store_true",
+                   help="write the report into a non-empty DIR (its files of the same name are replaced)")
     ex = p.add_argument_group("excitation (--excite)")
     ex.add_argument("--excite", action="store_true", help="write an optimized excitation trajectory to -o (.csv)")
     ex.add_argument("--period", type=float, default=2.0, metavar="S", help="base period [s] (default 2)")
@@ -94,6 +96,8 @@ def register(subparsers: Subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     budget = Budget.from_args(args)
+    if args.force and args.report is None:
+        raise UsageError("--force applies to --report DIR (a file output is replaced, as every -o is)")
     if args.excite:
         return _excite(args, budget)
     if args.data is None:
@@ -105,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
     outputs = Outputs()
     toml = outputs.add(args.output, "-o/--output", "toml")
     assert toml is not None
-    report = output_dir(args.report, "--report") if args.report is not None else None
+    report = output_dir(args.report, "--report", force=args.force) if args.report is not None else None
     params = robot_params(args)
     with data_path.open("rb") as handle:
         rows = sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 20), b""))
@@ -119,13 +123,15 @@ def run(args: argparse.Namespace) -> int:
     robot = params if motor is None else motor.apply_to(params)  # the robot the data see: the motor's rotor too
     friction, rotor = not args.no_friction, not args.no_rotor
     try:
-        data = load_data(data_path, robot, min_samples=min_samples(friction, rotor), controller=args.controller)
+        with progress_bar(f"reading {data_path}", None, "row"):
+            data = load_data(data_path, robot, min_samples=min_samples(friction, rotor), controller=args.controller)
     except UnicodeDecodeError:
         raise InvalidParametersError(f"DATA {data_path} is not a UTF-8 text (CSV) file", "data", str(data_path)) \
             from None
     with staged_dir(report) as scratch, outputs:
-        result = identify(robot, data.joints, data.tau, args.mass_model, friction=friction, rotor=rotor,
-                          rotor_min=0.0 if motor is None else motor.reflected_inertia, min_speed=args.min_speed)
+        with progress_bar("identifying", None, "step"):  # no count to show: the elapsed time
+            result = identify(robot, data.joints, data.tau, args.mass_model, friction=friction, rotor=rotor,
+                              rotor_min=0.0 if motor is None else motor.reflected_inertia, min_speed=args.min_speed)
         written = _written(result.params, params, motor, rotor)
         summary = {**result.summary(), "layout": data.layout, "differentiated": data.differentiated or None,
                    "runs": list(data.runs) or None,
@@ -137,8 +143,9 @@ def run(args: argparse.Namespace) -> int:
         if scratch is not None and report is not None:
             from ..viz.identify_plots import write_report
 
-            write_report(result, data.t, data.joints, data.tau, moving_mask(data.joints, args.min_speed),
-                         json_text(summary, indent=2), scratch, given=robot)
+            with progress_bar("drawing the report", None, "figure"):
+                write_report(result, data.t, data.joints, data.tau, moving_mask(data.joints, args.min_speed),
+                             json_text(summary, indent=2), scratch, given=robot)
             move_into(scratch, report)  # last: everything else is written
     if rotor and all(b for n, b in zip(result.names, result.at_bound, strict=True) if n.startswith("rotor")):
         print(f"delta-pin identify: note: every rotor inertia is at its bound "

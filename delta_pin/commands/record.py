@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import os
+import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -22,12 +24,15 @@ from . import (
     progress_bar,
     robot_params,
 )
+from ._io import move_into, staged_dir
+from ._limits import LimitWatch, add_strict_option, warn_or_refuse
 from .control import LOOP_DEFAULTS, add_loop_options, check_control_budget, control_options
-from .cycle import add_cycle_options, check_planning_budget, cycle_inputs
+from .cycle import DEFAULT_RATE_FRACTION, add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..export.recording import RobotStates
     from ..params import DeltaParams
+    from ..trajectory import Trajectory
 
 FORMAT_CHOICES = ("mcap", "sqlite3")
 
@@ -59,19 +64,24 @@ def register(subparsers: Subparsers) -> None:
     add_trajectory_options(p, required=False, group=what)
     what.add_argument("--cycle", action="store_true",
                       help="a pick-and-place cycle, planned from the options below as delta-pin cycle does")
-    add_cycle_options(p.add_argument_group("cycle (with --cycle; as in delta-pin cycle)"), required=False)
+    add_cycle_options(p.add_argument_group("cycle (with --cycle; as in delta-pin cycle)"))
     loop = p.add_argument_group("closed loop (with --control; as in delta-pin control)")
     loop.add_argument("--control", choices=CONTROLLERS, metavar="CONTROLLER",
                       help=f"record the plant tracking the motion in closed loop with this controller "
                            f"({', '.join(CONTROLLERS)})")
     loop.add_argument("--rate-fraction", type=float, metavar="F",
                       help="with --cycle: play the minimum-time cycle at this fraction of its speed, in (0, 1] "
-                           "(default 0.9, as delta-pin control)")
+                           f"(default {DEFAULT_RATE_FRACTION:g}, as delta-pin control)")
     add_loop_options(p, loop)
     add_robot_options(p)
     out = p.add_argument_group("output")
     out.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.mcap",
-                     help="the recording: OUT.mcap, OUT.db3, or a bag directory (must not exist)")
+                     help="the recording: OUT.mcap or OUT.db3 (one file, replaced if it exists), or BAGDIR, a name "
+                          "without an extension (a bag directory: new, empty, or with --force)")
+    add_strict_option(out, "a line")
+    out.add_argument("--force", action="store_true",
+                     help="write a bag directory into a non-empty BAGDIR (its files of the same name are replaced, "
+                          "the others left alone)")
     out.add_argument("--format", choices=FORMAT_CHOICES, default=None,
                      help="storage format (default: from the suffix, .db3 → sqlite3, else mcap)")
     out.add_argument("--dt", type=float, default=None, metavar="S",
@@ -91,16 +101,13 @@ def _mode(args: argparse.Namespace) -> str:
     if args.cycle and trajectory:
         raise UsageError("delta-pin record: give either --trajectory N (or a line) or --cycle, not both")
     if args.cycle:
-        missing = [f"--{name}" for name in ("pick", "place") if getattr(args, name) is None]
-        if missing:
-            raise UsageError(f"delta-pin record: --cycle needs {' and '.join(missing)}")
         return "cycle"
     if cycle_given:
         raise UsageError(f"delta-pin record: {', '.join(cycle_given)} {'needs' if len(cycle_given) == 1 else 'need'} "
                          "--cycle")
     if not trajectory:
         raise UsageError("delta-pin record: give --trajectory N, --start X Y Z --end X Y Z --vmax V --amax A, or "
-                         "--cycle --pick X Y Z --place X Y Z")
+                         "--cycle [--pick X Y Z --place X Y Z]")
     return "trajectory"
 
 
@@ -125,11 +132,13 @@ def run(args: argparse.Namespace) -> int:
     outputs = Outputs()
     if single_file:
         outputs.add(args.output, "-o/--output", "recording")
+        if args.force:
+            raise UsageError("--force applies to a bag directory; a file (.mcap, .db3) is replaced as every -o is")
     else:
-        if args.output.exists() or args.output.is_symlink():
-            raise UsageError(f"-o/--output {args.output}: exists; a bag directory must be new (or name OUT.mcap or "
-                             "OUT.db3 for one file)")
-        output_dir(args.output, "-o/--output")
+        if args.output.suffix:  # the format follows the extension: .txt names no recording
+            raise UsageError(f"-o/--output {args.output}: writes a rosbag2 recording, so it needs the extension "
+                             f".mcap or .db3, or none for a bag directory (got '{args.output.suffix}')")
+        output_dir(args.output, "-o/--output", force=args.force)
     budget = Budget.from_args(args)
     if args.control is not None:
         params, states = _control_states(args, mode, budget)
@@ -137,15 +146,28 @@ def run(args: argparse.Namespace) -> int:
         params, states = _cycle_states(args, dt, budget)
     else:
         params, states = _trajectory_states(args, dt, budget)
-    with outputs, progress_bar("recording", None, "sample"):
+    with outputs, progress_bar("recording", None, "sample"), staged_dir(
+            args.output if not single_file and args.output.exists() else None) as scratch:
         def write(path: Path) -> None:
             write_recording(path, states, params, args.mass_model, storage=storage, start_time=args.start_time)
 
+        def write_named(path: Path) -> None:
+            # the storage file's metadata names its own file: written under the output's name, not the temporary
+            # one (which would make each run's bytes differ and name a file that is gone), then moved onto it
+            with tempfile.TemporaryDirectory(prefix=".delta-pin-record-", dir=path.parent) as folder:
+                named = Path(folder) / args.output.name
+                write(named)
+                os.replace(named, path)
+
         if single_file:
-            outputs.write(outputs.files[0], write)
-        else:  # a new directory: write_recording fills a scratch directory and moves it into place
+            outputs.write(outputs.files[0], write_named)
+        else:  # write_recording fills a scratch directory and moves it into place (into an existing one: its files)
             try:
-                write(args.output)
+                if scratch is None:
+                    write(args.output)
+                else:
+                    write(scratch / args.output.name)
+                    move_into(scratch / args.output.name, args.output)
             except OSError as exc:
                 raise UsageError(f"cannot write {args.output}: {exc.strerror or exc}") from None
     span = float(states.t[-1] - states.t[0]) if len(states.t) else 0.0
@@ -161,6 +183,14 @@ def _changed_loop_options(args: argparse.Namespace) -> list[str]:
         if (tuple(value) if isinstance(value, list) else value) != default:  # nargs=2 parses to a list
             changed.append(f"--{dest.replace('_', '-')}")
     return changed
+
+
+def _check_limits(args: argparse.Namespace, label: str, params: DeltaParams, traj: Trajectory) -> None:
+    """The warning of a line that leaves the workspace limits, as ``delta-pin torques`` gives it (``--strict``
+    refuses it)."""
+    watch = LimitWatch(params)
+    watch.update(traj.t, traj.p, traj.theta)
+    warn_or_refuse("delta-pin record", f"the {label}", watch, args.strict, "such a line")
 
 
 def _check_samples(budget: Budget, what: str, samples: float) -> None:
@@ -179,6 +209,7 @@ def _trajectory_states(args: argparse.Namespace, dt: float, budget: Budget) -> t
     _check_samples(budget, f"the {line.label} at dt = {dt:g} s", grid_size(line.profile, dt))
     t, phase = uniform_grid(line.profile, dt)
     traj = sample_line(params, line.start, line.end, line.profile, t, phase)
+    _check_limits(args, line.label, params, traj)
     tau = torques(params, traj.joints, "pinocchio", args.mass_model)
     return params, RobotStates.from_joint_motion(traj.t, traj.joints, tau)
 
@@ -191,7 +222,7 @@ def _cycle_states(args: argparse.Namespace, dt: float, budget: Budget) -> tuple[
     inputs = cycle_inputs(args)
     check_planning_budget(budget, inputs)
     with progress_bar("planning", None, "solve") as update:
-        cycle = inputs.plan(progress=update)
+        cycle = inputs.plan(update=update)
     step = check_step(dt, cycle.cycle_time, "cycle")
     _check_samples(budget, f"the cycle's recording ({cycle.cycle_time:.4g} s at dt = {step:g} s)",
                    uniform_count(cycle.cycle_time, step, include=len(cycle.legs)))
@@ -215,10 +246,10 @@ def _control_states(args: argparse.Namespace, mode: str, budget: Budget) -> tupl
     if mode == "cycle":
         inputs = cycle_inputs(args)
         check_planning_budget(budget, inputs)
-        fraction = 0.9 if args.rate_fraction is None else args.rate_fraction
+        fraction = DEFAULT_RATE_FRACTION if args.rate_fraction is None else args.rate_fraction
         TimeScaled.check_fraction(fraction)
         with progress_bar("planning", None, "solve") as update:
-            motion = TimeScaled(inputs.plan(progress=update), fraction)
+            motion = TimeScaled(inputs.plan(update=update), fraction)
         params, motor = inputs.params, inputs.motor
     else:
         motor_file = input_file(args.motor, "--motor")
@@ -228,7 +259,9 @@ def _control_states(args: argparse.Namespace, mode: str, budget: Budget) -> tupl
         assert line is not None  # _mode saw a trajectory or a line
         _check_samples(budget, f"the {line.label} at dt = {DEFAULT_DT:g} s", grid_size(line.profile, DEFAULT_DT))
         t, phase = uniform_grid(line.profile, DEFAULT_DT)
-        motion = sample_line(motor.apply_to(params), line.start, line.end, line.profile, t, phase)
+        line_motion = sample_line(motor.apply_to(params), line.start, line.end, line.profile, t, phase)
+        _check_limits(args, line.label, params, line_motion)
+        motion = line_motion
     check_control_budget(budget, motion, options)
     with progress_bar("control", None, "run"):
         run = run_control(motion, args.control, motor, options)[args.control]

@@ -15,7 +15,8 @@ def register(subparsers: Subparsers) -> None:
                     "urdf/, launch/, rviz/), urdf/NAME.urdf (the same bytes as delta-pin urdf with the same "
                     "options), launch/display.launch.py (robot_state_publisher + rviz2, or bag:=OUT.mcap to play "
                     "a delta-pin record recording node-free) and rviz/display.rviz. Build it with colcon build.")
-    p.add_argument("outdir", type=Path, metavar="OUTDIR", help="the package directory (new, or empty)")
+    p.add_argument("outdir", type=Path, metavar="OUTDIR",
+                   help="the package directory: new (in an existing directory), empty, or with --force")
     p.add_argument("--name", default="delta_description", metavar="NAME",
                    help="package name (REP 144: lower case, digits, underscores; default delta_description)")
     p.add_argument("--force", action="store_true",
@@ -27,7 +28,7 @@ def register(subparsers: Subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..export.ros2 import package_files, write_package
 
-    outdir = output_dir(args.outdir, "OUTDIR")
+    outdir = output_dir(args.outdir, "OUTDIR", force=args.force)
     params = robot_params(args)
     files = package_files(params, args.mass_model, args.name)  # a bad name fails before anything is touched
     try:  # write_package fills a scratch directory beside OUTDIR and moves it into place: all or nothing

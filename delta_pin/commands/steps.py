@@ -107,7 +107,7 @@ def run(args: argparse.Namespace) -> int:
     check_planning_budget(budget, inputs)
     with outputs:
         with progress_bar("planning", None, "solve") as update:
-            cycle = inputs.plan(progress=update)
+            cycle = inputs.plan(update=update)
         estimate = estimate_pulses(cycle, args.steps_per_rev, args.microsteps)
         check_pulse_rate(estimate.peak_rate_hz, args.max_pulse_rate, "instantaneous, at its peak speed")
         loss = cycle.step_loss

@@ -64,7 +64,10 @@ def register(subparsers: Subparsers) -> None:
                     "a second engine, the open-loop stability of each run and closed-loop control. Writes "
                     "DIR/report.md, DIR/summary.json and PNG plots, all of them or none.")
     p.add_argument("--out", type=Path, default=Path("validation"), metavar="DIR",
-                   help="output directory (default: ./validation)")
+                   help="output directory: new (in an existing directory), empty, or with --force (default: "
+                        "./validation)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a non-empty DIR (its files of the same name are replaced, the others left alone)")
     p.add_argument("--trajectories", default="1-8", metavar="LIST", help="thesis trajectories, e.g. 1-8 or 1,5")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes, at most one per task (default: one per core, at most one per "
@@ -94,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     check_count("--workers", args.workers, 1, tasks)
     params = robot_params(args)
     label = robot_label(args)
-    out = output_dir(args.out, "--out")
+    out = output_dir(args.out, "--out", force=args.force)
     workers = default_workers(len(numbers)) if args.workers is None else args.workers
     if label is not None:
         from ..trajectory import builtin_trajectory

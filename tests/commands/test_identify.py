@@ -159,7 +159,7 @@ def test_report_writes_figures_and_the_json_summary(noisy, tmp_path, capsys):
     from delta_pin.identify import identify, load_data, moving_mask
     from delta_pin.viz.identify_plots import REPORT_FILES, fitted_torques
 
-    rep = tmp_path / "rep" / "sub"  # a missing parent is made
+    rep = tmp_path / "rep"  # new, in an existing directory (a missing parent is refused, as for every output)
     code, out, err = run(["identify", noisy, "-o", tmp_path / "id.toml", "--report", rep, "--json"], capsys)
     assert code == 0, err
     summary = json.loads(out)
@@ -191,6 +191,7 @@ def test_report_bad_directories_exit_2_and_write_nothing(noisy, tmp_path, capsys
     out = tmp_path / "id.toml"
     cases = [([noisy, "--report", afile], "not a directory"),
              ([noisy, "--report", afile / "rep"], "not a directory"),
+             ([noisy, "--report", tmp_path / "missing" / "rep"], f"no such directory {tmp_path / 'missing'}"),
              (["--excite", "--iterations", "0", "--report", tmp_path / "rep"], "--report"),
              ([bad, "--report", tmp_path / "rep"], "at least 11")]
     for extra, fragment in cases:

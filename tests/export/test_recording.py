@@ -452,7 +452,7 @@ def test_without_rosbags_the_error_says_what_to_install(tmp_path, monkeypatch, c
     (["--trajectory", "3", "--format", "mcap", "-o", "{d}/x.db3"], "does not match"),
     (["--trajectory", "9"], "trajectory"),
     (["--pick", "0", "0", "-0.6"], "--pick needs --cycle"),
-    (["--cycle", "--pick", "0", "0", "-0.6"], "--cycle needs --place"),
+    (["--trajectory", "3", "-o", "{d}/r13.txt"], "needs the extension .mcap or .db3, or none for a bag directory"),
     (["--cycle", "--trajectory", "3", "--pick", "0", "0", "-0.6", "--place", "0.1", "0", "-0.6"], "not both"),
     ([], "give --trajectory N"),
     (["--trajectory", "3", "--dt", "0"], "--dt must be"),

@@ -38,6 +38,7 @@ def run(argv: list[str], capsys) -> tuple[int, str, str]:
 def package(tmp_path_factory) -> Path:
     """The package of the thesis robot with the distributed mass model and one parameter changed, via the CLI."""
     out = tmp_path_factory.mktemp("ws") / "src" / DEFAULT_NAME
+    out.parent.mkdir()  # a colcon workspace's src: an output's directory must exist
     assert main(["ros-package", str(out), "--mass-model", "distributed", "--set", "L1=0.6"]) == 0
     return out
 
