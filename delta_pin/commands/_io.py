@@ -14,7 +14,8 @@ order:
    the ``with outputs:`` block reserves a temporary file next to each target (proving that the
    directory exists and is writable); :meth:`Outputs.write` fills it, and leaving the block renames
    them all into place, or, on any exception (a package error, Ctrl-C), removes them. An output
-   directory (``validate --out``) is checked by :func:`output_dir`.
+   directory (``validate --out``) is checked by :func:`output_dir`: new in an existing directory, empty, or
+   with ``--force`` one holding other files.
 4. **Resources** are estimated before anything large is allocated and checked against the
    :class:`Budget` of ``--max-samples N`` (default :data:`DEFAULT_MAX_SAMPLES`) and
    ``--max-memory-gb G`` (default :data:`DEFAULT_MAX_MEMORY_GB`); above it the command refuses,
@@ -214,20 +215,32 @@ def output_file(path: Path, option: str, kind: str) -> OutputFile:
     return spec
 
 
-def output_dir(path: Path, option: str) -> Path:
-    """Check an output directory (it may not exist yet): creatable or writable, before anything runs.
+def output_dir(path: Path, option: str, *, force: bool = False) -> Path:
+    """Check an output directory before anything runs: new (in an existing directory, as every output file),
+    empty, or with ``force`` one holding other files (the command's replace those of the same name).
 
     Raises:
-        UsageError: the path is a file, or its nearest existing ancestor is not a writable directory.
+        UsageError: the path is a file, its parent is missing or not a directory, it holds files and ``force``
+            was not given, or the directory it would be written in is not writable.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise UsageError(f"{option} {path}: exists and is not a directory")
-    existing = path
-    while not existing.exists():
-        existing = existing.parent
+    if path.is_dir():
+        try:
+            entries = sorted(p.name for p in path.iterdir())
+        except OSError as exc:
+            raise UsageError(f"{option} {path}: cannot read it: {exc.strerror}") from None
+        if entries and not force:
+            shown = ", ".join(entries[:3]) + (", …" if len(entries) > 3 else "")
+            count = f"{len(entries)} entr{'y' if len(entries) == 1 else 'ies'}"
+            raise UsageError(f"{option} {path}: exists and is not empty ({count}: {shown}); pass "
+                             "--force to write into it (its files of the same name are replaced, the others left "
+                             "alone)")
+    existing = path if path.is_dir() else path.parent
     if not existing.is_dir():
-        raise UsageError(f"{option} {path}: {existing} is not a directory")
+        raise UsageError(f"{option} {path}: " + (f"{existing} is not a directory" if existing.exists() else
+                                                 f"no such directory {existing}"))
     try:  # os.access says yes to root even on a read-only file system: try it
         with tempfile.TemporaryFile(dir=existing):
             pass
@@ -528,40 +541,62 @@ PROGRESS_DELAY_S = 1.0
 
 
 Update = Callable[..., None]
-"""``update(done, total=None)``: the units finished so far (never decreasing), and the total if it changed."""
+"""``update(done, total=None, note=None)``: the units finished so far (never decreasing; None: unchanged), the
+total if it changed, and a note shown after the bar (what the current unit is doing, e.g. a solver's iteration)."""
 
 
 @contextlib.contextmanager
 def progress_bar(desc: str, total: float | None, unit: str = "it") -> Iterator[Update]:
-    """``update(done, total=None)``: a tqdm bar on stderr for a task of ``total`` units (None: unknown),
-    closed on exit.
+    """``update(done, total=None, note=None)`` (:data:`Update`): a tqdm bar on stderr for a task of ``total``
+    units (None: unknown), closed on exit.
 
     Only on a terminal (a pipe, a log file, the tests get nothing) and only once the task has run
     :data:`PROGRESS_DELAY_S`; a ticker thread redraws it every half second, so that a long step with
     no update still shows its elapsed time.
     """
     if not sys.stderr.isatty():
-        yield lambda done, total=None: None
+        yield lambda done, total=None, note=None: None
         return
     import threading
+    import time
 
     from tqdm import tqdm
 
+    try:  # a terminal that reports no size (a pseudo-terminal nobody sized) would get a bar of no rows: nothing
+        size = os.get_terminal_size(sys.stderr.fileno())
+        sized = size.columns > 0 and size.lines > 0
+    except (OSError, ValueError, AttributeError):  # no file descriptor (the tests' stand-ins)
+        sized = False
     bar = tqdm(total=total, desc=desc, unit=unit, unit_scale=True, file=sys.stderr, leave=False,
-               delay=PROGRESS_DELAY_S, dynamic_ncols=True)
+               delay=PROGRESS_DELAY_S, dynamic_ncols=sized, ncols=None if sized else 80, nrows=None if sized else 24)
     lock = threading.Lock()
     stop = threading.Event()
+    drawn = [0.0]  # when redraw last drew
 
-    def update(done: float, total: float | None = None) -> None:
+    def redraw() -> None:
+        # tqdm's update(0) draws nothing once its first updates have raised its miniters: draw here, after the
+        # delay and at most every 0.1 s
+        now = time.time()
+        if now - bar.start_t >= PROGRESS_DELAY_S and now - drawn[0] >= 0.1:
+            bar.refresh()
+            drawn[0] = now
+
+    def update(done: float | None, total: float | None = None, note: str | None = None) -> None:
         with lock:
             if total is not None and total != bar.total:
                 bar.total = total
-            bar.update(max(0.0, done - bar.n))
+            if note is not None:
+                bar.set_postfix_str(note, refresh=False)
+            step = 0.0 if done is None else max(0.0, done - bar.n)
+            if step > 0.0:
+                bar.update(step)
+            else:
+                redraw()
 
     def tick() -> None:
         while not stop.wait(0.5):
             with lock:
-                bar.update(0)
+                redraw()
 
     ticker = threading.Thread(target=tick, name="progress", daemon=True)
     ticker.start()
