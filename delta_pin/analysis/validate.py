@@ -273,8 +273,10 @@ def _stored_against_adams(params: DeltaParams, n: int, traj: Trajectory) -> dict
 
 # ---------------------------------------------------------------------------- all trajectories
 def default_workers(count: int) -> int:
-    """Worker processes for ``count`` trajectories: one per core, at most one per trajectory."""
-    return max(1, min(count, os.cpu_count() or 1))
+    """Worker processes for ``count`` trajectories: one per CPU this process may use, at most one per trajectory."""
+    affinity = getattr(os, "sched_getaffinity", None)  # a container or taskset may allow fewer than the machine has
+    cpus = len(affinity(0)) if affinity is not None else (os.cpu_count() or 1)
+    return max(1, min(count, cpus))
 
 
 def process_pool(workers: int) -> ProcessPoolExecutor:

@@ -44,6 +44,7 @@ from ._io import (
     progress_callback,
     write_csv,
 )
+from ._parallel import available_cpus, check_workers
 
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
     import numpy as np
@@ -71,8 +72,10 @@ __all__ = [
     "add_budget_options",
     "add_robot_options",
     "add_trajectory_options",
+    "available_cpus",
     "check_count",
     "check_range",
+    "check_workers",
     "fixed",
     "given_line_options",
     "input_file",

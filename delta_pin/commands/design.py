@@ -17,6 +17,7 @@ from . import (
     add_robot_options,
     check_count,
     check_range,
+    check_workers,
     input_file,
     json_text,
     progress_bar,
@@ -71,7 +72,8 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="S", help="the sampler's seed (default 0)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=1, metavar="N",
-                       help="processes of a local Dask cluster (default 1: in this process)")
+                       help="processes of a local Dask cluster, at most one per CPU of this process (default 1: "
+                            "in this process)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--storage", metavar="URL",
                    help="Optuna storage URL (default: sqlite:///design.db next to -o, else in the current directory)")
@@ -110,7 +112,7 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
     check_count("--trials", args.trials, 1, 1_000_000)
     check_count("--batch", args.batch, 1, 10_000)
     if args.scheduler is None:
-        check_count("--workers", args.workers, 1, 1024)
+        check_workers("--workers", args.workers, cluster="--scheduler")
     check_count("--points", args.points, 20, 1_000_000)
     check_count("--energy-points", args.energy_points, 20, 1_000_000)
     check_range("--cylinder D", args.cylinder[0], 0.0, 100.0, unit="m")

@@ -13,7 +13,7 @@ from . import (
     UsageError,
     add_budget_options,
     add_robot_options,
-    check_count,
+    check_workers,
     output_dir,
     robot_params,
 )
@@ -67,8 +67,8 @@ def register(subparsers: Subparsers) -> None:
                    help="output directory (default: ./validation)")
     p.add_argument("--trajectories", default="1-8", metavar="LIST", help="thesis trajectories, e.g. 1-8 or 1,5")
     p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="worker processes, at most one per task (default: one per core, at most one per "
-                        "trajectory; 1: no workers)")
+                   help="worker processes, at most one per task and one per CPU of this process (default: one "
+                        "per CPU, at most one per trajectory; 1: no workers)")
     p.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     add_robot_options(p, mass_model=False)  # every mass model is validated
     add_budget_options(p)
@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
 
     numbers = parse_trajectories(args.trajectories)
     tasks = len(numbers) * (1 + len(MASS_MODELS))  # each trajectory's torques, and a run per mass model
-    check_count("--workers", args.workers, 1, tasks)
+    check_workers("--workers", args.workers, tasks=tasks)
     params = robot_params(args)
     label = robot_label(args)
     out = output_dir(args.out, "--out")

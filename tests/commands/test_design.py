@@ -116,7 +116,7 @@ def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(stud
     (["--vary", "L1,L9"], "unknown design variable 'L9'"),
     (["--bounds", "RB=0.1:0.2"], "unknown design variable 'RB'"),
     (["--trials", "0"], "--trials must be between 1 and 1000000, got 0"),
-    (["--workers", "0"], "--workers must be between 1 and 1024, got 0"),
+    (["--workers", "0"], "--workers must be at least 1, got 0"),
     (["--cylinder", "0", "0.3"], "--cylinder D must lie in \\(0, 100\\] m"),
     (["--storage", "nosuchdb://x"], "storage URL 'nosuchdb://x' rejected"),
 ])
