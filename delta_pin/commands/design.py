@@ -69,7 +69,7 @@ def register(subparsers: Subparsers) -> None:
     p.add_argument("--batch", type=int, default=4, metavar="N",
                    help="trials asked and evaluated together (default 4); the same seed and batch give the same "
                         "trials with any number of workers")
-    p.add_argument("--seed", type=int, default=0, metavar="S", help="the sampler's seed (default 0)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="the sampler's seed, 0 … 2³² − 1 (default 0)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=1, metavar="N",
                        help="processes of a local Dask cluster, at most one per CPU of this process (default 1: "
@@ -107,10 +107,12 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
     from ..cycle.motor import MotorParams
     from ..cycle.plan import SolverOptions
     from ..design.evaluate import DESIGN_OPTIONS, DesignProblem
+    from ..design.search import SEED_MAX
     from ..design.space import DesignSpace, parse_bounds
 
     check_count("--trials", args.trials, 1, 1_000_000)
     check_count("--batch", args.batch, 1, 10_000)
+    check_count("--seed", args.seed, 0, SEED_MAX)
     if args.scheduler is None:
         check_workers("--workers", args.workers, cluster="--scheduler")
     check_count("--points", args.points, 20, 1_000_000)
@@ -147,7 +149,7 @@ def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
 def run(args: argparse.Namespace) -> int:
     from ..design.evaluate import evaluate_design
     from ..design.parallel import make_evaluator, require
-    from ..design.search import run_study
+    from ..design.search import check_storage, run_study
 
     outputs = Outputs()
     csv_file = outputs.add(args.output, "-o/--output", "csv")
@@ -162,6 +164,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None or args.workers > 1:
         require("distributed")
     storage = args.storage or default_storage(args.output)
+    check_storage(problem, args.objective, storage, args.study, args.seed)  # before any work, creating nothing
     with outputs:
         baseline = evaluate_design(problem)
         with make_evaluator(args.workers, args.scheduler) as evaluator, \
@@ -180,21 +183,34 @@ def run(args: argparse.Namespace) -> int:
                 title=f"{args.study}: Ø {problem.diameter:g} × {problem.height:g} m, {problem.payload:g} kg, "
                       f"{problem.picks_per_min:g} picks/min"))
         if chosen is not None and best_file is not None and motor_file is not None:
-            outputs.write(best_file, lambda path: path.write_text(robot_toml(chosen.params, chosen), encoding="utf-8"))
+            outputs.write(best_file, lambda path: path.write_text(
+                robot_toml(chosen.params, chosen, motor_file.path.name), encoding="utf-8"))
             outputs.write(motor_file, lambda path: path.write_text(motor_toml(chosen.motor), encoding="utf-8"))
     summary = _summary(problem, result, chosen, baseline, storage, args.study)
     sys.stdout.write(json_text(summary) if args.json else _table(summary))
     if chosen is None:  # a valid study whose answer is no: exit 1 (not a bad input), the trials written
         closest = result.closest
         what = "" if closest is None else (
-            f": the closest, trial {closest.number} ({_values(closest.row, problem.space.names)}), "
-            f"is short by {max(0.0, closest.row['workspace_shortfall_m']):.4g} m of cylinder and "
-            f"{max(0.0, closest.row['rate_shortfall_s']):.4g} s of cycle time ({closest.row['reason']})")
+            f": the closest, trial {closest.number} ({_values(closest.row, problem.space.names)}), fails on "
+            f"{infeasibility(closest.row)}")
         print(f"delta-pin design: no design in the bounds holds the Ø {problem.diameter:g} × {problem.height:g} m "
               f"cylinder at {problem.picks_per_min:g} picks/min after {len(result.trials)} trials{what}",
               file=sys.stderr)
         return 1
     return 0
+
+
+def infeasibility(row: dict[str, Any]) -> str:
+    """What made a trial infeasible, from its row: the binding cause (the workspace and which of its constraints,
+    the cycle rate, the holding torque, the torque envelope, the planner) and its reason with the number and the
+    limit, e.g. ``the cycle rate: the minimum cycle time 0.45 s exceeds the rate's 0.4 s (150 picks/min)``."""
+    from ..design.evaluate import CAUSES
+
+    kind, _, detail = str(row["constraint"]).partition(":")
+    cause = CAUSES.get(kind, kind) + (f" ({detail} constraint)" if detail else "")
+    reason = str(row["reason"])
+    prefix = f"{CAUSES.get(kind, kind)}: "
+    return f"the {cause}: {reason[len(prefix):] if reason.startswith(prefix) else reason}"
 
 
 def _values(row: dict[str, Any], names: tuple[str, ...]) -> str:
@@ -264,20 +280,32 @@ def _toml_value(value: object) -> str:
     return repr(float(value))
 
 
-def robot_toml(params: DeltaParams, result: DesignResult) -> str:
+def robot_toml(params: DeltaParams, result: DesignResult, motor_file: str = "best_motor.toml") -> str:
     """``best.toml``: every robot parameter (SI, masses already scaled; the box lifted to the cylinder and
-    the determinant thresholds off, as the design was evaluated) in a ``[robot]`` table."""
+    the determinant thresholds off, as the design was evaluated) in a ``[robot]`` table, under comments
+    made from those values (``motor_file``: the name of the motor's file beside it)."""
+    from ..design.evaluate import BOX_MARGIN_M
+
     head = ["# delta-pin design: the best design, a parameter file for --params (SI units).",
-            f"# Design variables: {_values(result.values, tuple(result.values))}; its motor: best_motor.toml.",
+            f"# Design variables: {_values(result.values, tuple(result.values))}; its motor: {motor_file}.",
             f"# Energy {result.energy_J:.6g} J per cycle at the rate, minimum cycle time {result.cycle_time_s:.6g} s.",
-            "# The workspace box is the required cylinder's bounding box (+1 cm) and det_jx_min = det_jtheta_min = 0:",
-            "# the design's dexterity floor replaces the thesis's determinant thresholds.",
+            f"# The workspace box is the required cylinder's bounding box (+{BOX_MARGIN_M * 100:g} cm: x, y within "
+            f"±{params.x_max:.6g} m, z {params.z_min:.6g} … {params.z_max:.6g} m), det_jx_min = {params.det_jx_min:g} "
+            f"and det_jtheta_min = {params.det_jtheta_min:g}:",
+            f"# the design's dexterity floor, dexterity_min = {params.dexterity_min:g}, replaces the determinant "
+            "thresholds.",
             "[robot]"]
     body = [f"{name} = {_toml_value(value)}" for name, value in params.as_dict().items()]
     return "\n".join(head + body) + "\n"
 
 
 def motor_toml(motor: MotorParams) -> str:
-    """``best_motor.toml``: the design's motor in a ``[motor]`` table (for ``delta-pin cycle --motor``)."""
+    """``best_motor.toml``: the design's motor in a ``[motor]`` table (for ``delta-pin cycle --motor``), under a
+    comment made from its values (its name too, when the design changed its gear ratio:
+    :func:`~delta_pin.design.space.motor_label`)."""
+    head = ["# delta-pin design: the best design's motor (SI, motor side).",
+            f"# At the arm (× {motor.gear_ratio:.6g}): peak {motor.joint_peak_torque:.4g} N·m, continuous "
+            f"{motor.joint_continuous_torque:.4g} N·m, no-load speed {motor.joint_no_load_speed:.4g} rad/s.",
+            "[motor]"]
     body = [f"{name} = {_toml_value(value)}" for name, value in motor.as_dict().items()]
-    return "# delta-pin design: the best design's motor (SI, motor side).\n[motor]\n" + "\n".join(body) + "\n"
+    return "\n".join(head + body) + "\n"

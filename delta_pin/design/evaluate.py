@@ -29,6 +29,7 @@ payload, without the picked object).
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Mapping
@@ -59,6 +60,9 @@ DESIGN_OPTIONS = SolverOptions(n_points=120, n_energy=60)
 """The planner's grids for designs: coarser than the cycle command's defaults (1000, 300), for speed;
 minimum cycle time and energy come out within about 0.4 % of the fine grids' on the thesis robot
 (a bias common to all designs). ``delta-pin cycle --points 120 --energy-points 60`` reproduces them."""
+CAUSES = {"workspace": "workspace", "rate": "cycle rate", "holding": "holding torque", "envelope": "torque envelope",
+          "planner": "planner"}
+"""What each kind of :attr:`DesignResult.constraint` (before any ``:``) names; a reason starts with it."""
 UNKNOWN_RATE_SHORTFALL_S = 1.0
 """The rate constraint's value when the cycle could not be planned at all [s] (ranks such designs last)."""
 
@@ -107,6 +111,22 @@ class DesignProblem:
                            ("options", SolverOptions)):
             if not isinstance(getattr(self, name), kind):
                 raise InvalidParametersError(f"{name} must be a {kind.__name__}", name, getattr(self, name))
+        self._check_corners()
+
+    def _check_corners(self) -> None:
+        """Every design in the bounds must be a robot and motor the parameter classes accept, or a study could
+        stop half-way. Their checks are ranges and linear inequalities in the variables (``|RA − RB| ≤ L1 +
+        L2``, the legs within a factor 2 of the nominal), which hold on the whole box iff they hold at its
+        corners: those are tried."""
+        names = self.space.names
+        for corner in itertools.product(*((b.low, b.high) for b in self.space.bounds)):
+            values = dict(zip(names, corner, strict=True))
+            try:
+                self.robot(values)
+            except InvalidParametersError as exc:
+                at = ", ".join(f"{n} = {v:g}" for n, v in values.items())
+                raise InvalidParametersError(f"the bounds hold designs the robot model refuses: at {at}, {exc}",
+                                             exc.name, exc.value) from None
 
     @property
     def cycle_time(self) -> float:
@@ -141,7 +161,9 @@ class DesignResult:
         values: the design variables (name → SI value).
         feasible: the cylinder fits and the cycle makes the rate within the motor envelope.
         constraint: what made it infeasible — ``workspace:<reach|theta2|theta3|dexterity>``, ``rate``,
-            ``holding`` or ``planner`` — or None; reason: one sentence ("" when feasible).
+            ``holding`` (a motor too weak to hold the load still), ``envelope`` (no motion along the path
+            inside the torque envelope) or ``planner`` — or None; reason: one sentence starting with what
+            :data:`CAUSES` calls it, with the number and its limit ("" when feasible).
         energy_J: copper losses per cycle at the rate [J]; cycle_time_s: the minimum cycle time [s].
         peak_torque_ratio, rms_torque_ratio: of the energy-timed cycle, worst motor, over G·τ_peak and
             G·τ_cont [1].
@@ -235,7 +257,7 @@ def evaluate_design(problem: DesignProblem, values: Mapping[str, float] | None =
                               "moving_mass_kg": robot.total_mass, "motor": motor}
     if not placement.feasible:
         return DesignResult(feasible=False, constraint=f"workspace:{placement.constraint or 'reach'}",
-                            reason=f"workspace: {placement.reason}", energy_J=None, cycle_time_s=None,
+                            reason=f"{CAUSES['workspace']}: {placement.reason}", energy_J=None, cycle_time_s=None,
                             peak_torque_ratio=None, rms_torque_ratio=None, min_dexterity=None, z_bottom_m=None,
                             z_top_m=None, workspace_shortfall_m=placement.shortfall_m,
                             rate_shortfall_s=UNKNOWN_RATE_SHORTFALL_S, seconds={"workspace": t1 - t0, "cycle": 0.0},
@@ -253,16 +275,18 @@ def evaluate_design(problem: DesignProblem, values: Mapping[str, float] | None =
         if exc.quantity == "cycle time" and exc.available is not None:
             fastest = float(exc.available)
             return DesignResult(feasible=False, constraint="rate",
-                                reason=f"rate: the minimum cycle time {fastest:.4g} s exceeds the rate's "
+                                reason=f"{CAUSES['rate']}: the minimum cycle time {fastest:.4g} s exceeds the rate's "
                                        f"{required:.4g} s ({problem.picks_per_min:g} picks/min)",
                                 energy_J=None, cycle_time_s=fastest, peak_torque_ratio=None, rms_torque_ratio=None,
                                 rate_shortfall_s=fastest - required, seconds=seconds, **where)
-        return DesignResult(feasible=False, constraint="holding", reason=f"holding: {' '.join(str(exc).split())}",
+        kind = "holding" if exc.quantity.startswith("holding torque") else "envelope"
+        return DesignResult(feasible=False, constraint=kind, reason=f"{CAUSES[kind]}: {' '.join(str(exc).split())}",
                             energy_J=None, cycle_time_s=None, peak_torque_ratio=None, rms_torque_ratio=None,
                             rate_shortfall_s=UNKNOWN_RATE_SHORTFALL_S, seconds=seconds, **where)
     except (ConvergenceError, UnreachableError, SingularConfigurationError) as exc:
         seconds = {"workspace": t1 - t0, "cycle": time.perf_counter() - t1}
-        return DesignResult(feasible=False, constraint="planner", reason=f"planner: {' '.join(str(exc).split())}",
+        return DesignResult(feasible=False, constraint="planner",
+                            reason=f"{CAUSES['planner']}: {' '.join(str(exc).split())}",
                             energy_J=None, cycle_time_s=None, peak_torque_ratio=None, rms_torque_ratio=None,
                             rate_shortfall_s=UNKNOWN_RATE_SHORTFALL_S, seconds=seconds, **where)
     metrics = cycle.metrics

@@ -9,14 +9,23 @@ results in the batch's order, so the study's history does not depend on which wo
   closed by the evaluator, without a dashboard (no port left open); or, with ``scheduler``, an
   existing cluster's scheduler address (``tcp://host:8786``), so a study outgrows one machine without
   changing code. The problem is sent to every worker once (``scatter``), then only the designs move.
+
+**Interrupts.** Ctrl-C (SIGINT, to the whole process group from a terminal) or SIGTERM at any moment
+leaves no process and no semaphore behind: the LocalCluster starts and closes with both signals held
+back (:func:`deferred_signals`; delivered as soon as it is up, or closed), and its threads and worker
+processes are started with both blocked, so only this process reacts — by closing the cluster, whose
+workers then stop cleanly instead of dying mid-start with a traceback each.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
-import os
-from collections.abc import Callable, Sequence
-from types import ModuleType, TracebackType
+import signal
+import threading
+from collections.abc import Iterator, Sequence
+from multiprocessing import resource_tracker
+from types import FrameType, ModuleType, TracebackType
 from typing import Any, Protocol
 
 from ..errors import InvalidParametersError, MissingDependencyError
@@ -26,6 +35,8 @@ INSTALL = 'pip install "delta_pin[design]"'
 """What installs the optional extra (Optuna and Dask distributed)."""
 CONNECT_TIMEOUT_S = 10.0
 """How long to wait for an existing scheduler before giving up [s]."""
+INTERRUPTS = (signal.SIGINT, signal.SIGTERM)
+"""The signals that stop a run: held back while a cluster starts or closes."""
 
 
 def require(module: str) -> ModuleType:
@@ -39,6 +50,38 @@ def require(module: str) -> ModuleType:
     except ImportError as exc:
         raise MissingDependencyError(
             f"the design study needs {module} ({exc.msg}); install it with: {INSTALL}", module, INSTALL) from None
+
+
+@contextlib.contextmanager
+def deferred_signals(*, block: bool = False) -> Iterator[None]:
+    """SIGINT and SIGTERM held back while the block runs, then delivered to the handlers there were.
+
+    A signal arriving inside is noted instead of handled (so no ``KeyboardInterrupt`` tears a cluster's
+    start or close in half) and raised again on leaving, once. With ``block``, the calling thread also
+    blocks both signals while inside, so the threads it starts there — and the processes those start,
+    which inherit the mask — never receive them. Outside the main thread (where Python runs no signal
+    handler) the block just runs.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        caught.append(signum)
+
+    previous = {s: signal.signal(s, note) for s in INTERRUPTS}
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, INTERRUPTS) if block and hasattr(signal, "pthread_sigmask") \
+        else None
+    try:
+        yield
+    finally:
+        if mask is not None:  # a signal pending meanwhile arrives now, still at `note`
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        for signum in dict.fromkeys(caught):
+            signal.raise_signal(signum)
 
 
 class Evaluator(Protocol):
@@ -86,16 +129,16 @@ class DaskEvaluator:
     def __init__(self, workers: int = 2, scheduler: str | None = None, timeout: float = CONNECT_TIMEOUT_S) -> None:
         distributed = require("distributed")
         self._cluster: Any = None
+        self._client: Any = None
         self.address = scheduler
         if scheduler is None:
             if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
                 raise InvalidParametersError(f"workers must be an integer ≥ 1, got {workers!r}", "workers", workers)
-            # the workers inherit the environment: one BLAS thread each, so N processes use N cores
-            env = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
-            self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                                     host="127.0.0.1", dashboard_address=None, silence_logs=40,
-                                                     env=env)
-            self._client = distributed.Client(self._cluster, set_as_default=False)
+            try:
+                self._start(distributed, workers)
+            except BaseException:  # an interrupt delivered on leaving the start: the cluster is up, close it
+                self.close()
+                raise
         else:
             try:
                 self._client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
@@ -110,6 +153,19 @@ class DaskEvaluator:
         self.workers = max(1, len(info.get("workers", {})))
         self._problem: tuple[DesignProblem, Any] | None = None
 
+    def _start(self, distributed: ModuleType, workers: int) -> None:
+        """The LocalCluster and its client, started with the interrupts held back and blocked (module doc)."""
+        # the workers inherit the environment: one BLAS thread each, so N processes use N cores
+        env = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+        # multiprocessing's resource tracker, started on first need, unblocks both signals in the thread that
+        # starts it (it blocks them around its spawn, then unblocks rather than restores): start it here, first
+        resource_tracker.ensure_running()
+        with deferred_signals(block=True):
+            self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                                     host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                                                     env=env)
+            self._client = distributed.Client(self._cluster, set_as_default=False)
+
     def map(self, problem: DesignProblem, designs: Sequence[dict[str, float]]) -> list[DesignResult]:
         if self._problem is None or self._problem[0] != problem:
             self._problem = (problem, self._client.scatter(problem, broadcast=True))
@@ -118,11 +174,15 @@ class DaskEvaluator:
         return results
 
     def close(self) -> None:
-        """Close the client, and the LocalCluster it started (its worker processes end)."""
-        self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
-            self._cluster = None
+        """Close the client, and the LocalCluster it started (its worker processes end and are joined), with
+        the interrupts held back: a second Ctrl-C does not leave the workers half-closed."""
+        with deferred_signals():
+            if self._client is not None:
+                self._client.close()
+                self._client = None
+            if self._cluster is not None:
+                self._cluster.close()
+                self._cluster = None
 
     def __enter__(self) -> DaskEvaluator:
         return self
@@ -137,9 +197,3 @@ def make_evaluator(workers: int = 1, scheduler: str | None = None) -> InlineEval
     if scheduler is None and workers == 1:
         return InlineEvaluator()
     return DaskEvaluator(workers, scheduler)
-
-
-def cpu_count() -> int:
-    """Cores available to this process."""
-    affinity: Callable[[int], set[int]] | None = getattr(os, "sched_getaffinity", None)
-    return len(affinity(0)) if affinity is not None else (os.cpu_count() or 1)

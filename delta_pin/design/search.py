@@ -14,21 +14,30 @@
   ``seed`` + the number of trials already stored, so a resumed study does not repeat its first
   random designs. Trials left ``RUNNING`` by a killed run are marked failed and their designs
   evaluated first, so no finished trial is lost and no started one is skipped.
+* **A run that stops** (an error, Ctrl-C, SIGTERM made a ``KeyboardInterrupt``) settles the storage
+  before the exception goes on, with the interrupts held back: the trials it left running are marked
+  failed and queued again (the next run evaluates them first), and if no trial of the study has
+  finished, a study it created is deleted — and a SQLite file it created removed — so a run that
+  fails before its first trial leaves no storage (nor a study that would refuse the next run's
+  settings). :func:`check_storage` finds a bad URL, a missing directory or a study made for other
+  settings before anything is computed or created.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..errors import InvalidParametersError
 from .evaluate import DesignProblem, DesignResult
-from .parallel import Evaluator, require
+from .parallel import Evaluator, deferred_signals, require
 
 OBJECTIVES = ("energy", "time", "pareto")
 PENALTY = 1e9
@@ -38,6 +47,8 @@ DEFAULT_BATCH = 4
 STARTUP_TRIALS = 10
 """TPE's random trials before it models the history."""
 ROW_ATTR, CONSTRAINTS_ATTR, SETTINGS_ATTR = "row", "constraints", "delta_pin_settings"
+SEED_MAX = 2**32 - 1
+"""The largest seed the samplers take (NumPy's generators: 0 … 2³² − 1)."""
 
 Progress = Callable[[int, int], None]
 """``progress(done, total)``: trials evaluated in this run so far, of those asked for."""
@@ -146,59 +157,144 @@ def _json_row(row: dict[str, Any]) -> dict[str, Any]:
     return json.loads(json.dumps(row))
 
 
+def check_seed(seed: object) -> int:
+    """``seed`` if it is an integer the samplers take (0 … :data:`SEED_MAX`), else :class:`InvalidParametersError`."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= SEED_MAX:
+        raise InvalidParametersError(f"seed must be an integer in [0, {SEED_MAX}] (NumPy's seeds), got {seed!r}",
+                                     "seed", seed)
+    return seed
+
+
+def sqlite_file(storage: str) -> Path | None:
+    """The database file of a ``sqlite:///PATH`` storage URL (relative to the current directory, as SQLite
+    opens it); None for another kind of storage, an in-memory database or a URL that does not parse."""
+    try:
+        from sqlalchemy.engine import make_url  # Optuna's own dependency
+
+        url = make_url(storage)
+    except Exception:  # SQLAlchemy raises several kinds for a malformed URL; open_study names it
+        return None
+    if url.get_backend_name() != "sqlite" or url.database in (None, "", ":memory:"):
+        return None
+    return Path(url.database)
+
+
+def _storage(storage: str) -> Any:
+    """Optuna's RDB storage of a URL, or :class:`InvalidParametersError` saying why it is rejected."""
+    optuna = require("optuna")
+    if "://" not in storage:
+        raise InvalidParametersError(f"storage URL {storage!r} rejected: expected e.g. sqlite:///design.db",
+                                     "storage", storage)
+    try:
+        return optuna.storages.RDBStorage(storage)
+    except Exception as exc:  # Optuna and SQLAlchemy raise many kinds for a bad URL: all mean "rejected"
+        raise InvalidParametersError(f"storage URL {storage!r} rejected: {' '.join(str(exc).split())[:200]}",
+                                     "storage", storage) from None
+
+
+def _check_settings(store: Any, problem: DesignProblem, objective: str, storage: str, study_name: str) -> bool:
+    """Whether ``study_name`` exists in ``store``; :class:`InvalidParametersError` if it was made for other
+    settings, saying how to start a new study instead."""
+    existing = [s for s in store.get_all_studies() if s.study_name == study_name]
+    if not existing:
+        return False
+    stored = existing[0].user_attrs.get(SETTINGS_ATTR)
+    wanted = _json_row(settings_of(problem, objective))
+    if stored is not None and stored != wanted:
+        diff = sorted(k for k in wanted if wanted.get(k) != stored.get(k))
+        raise InvalidParametersError(
+            f"study {study_name!r} in {storage} was made for other settings ({', '.join(diff)} differ); to start a "
+            "new study, give it another name (--study NAME) or another storage (--storage URL)", "study", study_name)
+    return True
+
+
+def _check_objective(objective: str) -> None:
+    if objective not in OBJECTIVES:
+        raise InvalidParametersError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
+                                     "objective", objective)
+
+
+def check_storage(problem: DesignProblem, objective: str, storage: str, study_name: str = "design",
+                  seed: int = 0) -> None:
+    """What :func:`run_study` would refuse about its study, found before anything is computed and without
+    creating anything: the objective, the seed, a SQLite file's directory, and — when the storage already
+    exists — its URL and the settings of a study of that name.
+
+    Raises:
+        MissingDependencyError: Optuna is not installed.
+        InvalidParametersError: as :func:`open_study`, or a SQLite file in a directory that does not exist.
+    """
+    require("optuna")
+    _check_objective(objective)
+    check_seed(seed)
+    if "://" not in storage:
+        _storage(storage)  # raises, naming the URL
+    try:
+        from sqlalchemy.engine import make_url  # Optuna's own dependency
+
+        dialect: Any = make_url(storage).get_dialect()  # the URL and its database kind; no connection
+        (getattr(dialect, "import_dbapi", None) or dialect.dbapi)()  # its driver (SQLAlchemy 2; 1.4: dbapi)
+    except Exception as exc:  # SQLAlchemy raises several kinds for a malformed URL or an unknown kind
+        raise InvalidParametersError(f"storage URL {storage!r} rejected: {' '.join(str(exc).split())[:200]}",
+                                     "storage", storage) from None
+    file = sqlite_file(storage)
+    if file is None:
+        return  # a server's database: opening it may create its tables, so it is opened by the run only
+    if not file.exists():
+        folder = file.parent
+        if not folder.is_dir():
+            raise InvalidParametersError(f"storage URL {storage!r}: no such directory {folder}", "storage", storage)
+        return
+    with deferred_signals():  # reading only, but an interrupt inside SQLAlchemy gets logged with a traceback
+        store = _storage(storage)
+        try:
+            _check_settings(store, problem, objective, storage, study_name)
+        finally:
+            store.engine.dispose()
+
+
+def _open(problem: DesignProblem, objective: str, storage: str, study_name: str, seed: int,
+          batch: int) -> tuple[Any, Any, bool]:
+    """:func:`open_study`'s study, its storage object, and whether this call created the study."""
+    optuna = require("optuna")
+    _check_objective(objective)
+    check_seed(seed)
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)  # constraints_func, multivariate
+    store = _storage(storage)
+    directions = ["minimize", "minimize"] if objective == "pareto" else ["minimize"]
+    existed = _check_settings(store, problem, objective, storage, study_name)
+    done = len(store.get_all_trials(store.get_study_id_from_name(study_name), deepcopy=False)) if existed else 0
+    sampler_seed = (seed + done) % (SEED_MAX + 1)  # a resumed study's draws start elsewhere, within the range
+    if objective == "pareto":
+        sampler = optuna.samplers.NSGAIISampler(seed=sampler_seed, population_size=max(4, 2 * batch),
+                                                constraints_func=_constraints)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=sampler_seed, n_startup_trials=STARTUP_TRIALS, multivariate=True,
+                                             constraints_func=_constraints)
+    study = optuna.create_study(storage=store, study_name=study_name, directions=directions, sampler=sampler,
+                                load_if_exists=True)
+    if not existed:
+        study.set_user_attr(SETTINGS_ATTR, _json_row(settings_of(problem, objective)))
+    return study, store, not existed
+
+
 def open_study(problem: DesignProblem, objective: str, storage: str, study_name: str, seed: int,
                batch: int) -> Any:
     """Create or load the study ``study_name`` in ``storage`` with its seeded sampler.
 
     Raises:
         MissingDependencyError: Optuna is not installed.
-        InvalidParametersError: an unknown objective, a storage URL Optuna rejects, a stored study made
-            for other settings.
+        InvalidParametersError: an unknown objective, a seed outside 0 … :data:`SEED_MAX`, a storage URL
+            Optuna rejects, a stored study made for other settings.
     """
-    optuna = require("optuna")
-    if objective not in OBJECTIVES:
-        raise InvalidParametersError(f"unknown objective {objective!r}; expected one of {', '.join(OBJECTIVES)}",
-                                     "objective", objective)
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)  # constraints_func, multivariate
-    try:
-        store = optuna.storages.RDBStorage(storage) if "://" in storage else None
-    except Exception as exc:  # Optuna and SQLAlchemy raise many kinds for a bad URL: all mean "rejected"
-        raise InvalidParametersError(f"storage URL {storage!r} rejected: {' '.join(str(exc).split())[:200]}",
-                                     "storage", storage) from None
-    if store is None:
-        raise InvalidParametersError(f"storage URL {storage!r} rejected: expected e.g. sqlite:///design.db",
-                                     "storage", storage)
-    directions = ["minimize", "minimize"] if objective == "pareto" else ["minimize"]
-    existing = [s for s in store.get_all_studies() if s.study_name == study_name]
-    done = 0
-    if existing:
-        stored = existing[0].user_attrs.get(SETTINGS_ATTR)
-        wanted = settings_of(problem, objective)
-        if stored is not None and stored != _json_row(wanted):
-            diff = sorted(k for k in wanted if _json_row(wanted).get(k) != stored.get(k))
-            raise InvalidParametersError(
-                f"study {study_name!r} in {storage} was made for other settings ({', '.join(diff)} differ); "
-                "give another --study name or storage", "study", study_name)
-        done = len(store.get_all_trials(store.get_study_id_from_name(study_name), deepcopy=False))
-    if objective == "pareto":
-        sampler = optuna.samplers.NSGAIISampler(seed=seed + done, population_size=max(4, 2 * batch),
-                                                constraints_func=_constraints)
-    else:
-        sampler = optuna.samplers.TPESampler(seed=seed + done, n_startup_trials=STARTUP_TRIALS, multivariate=True,
-                                             constraints_func=_constraints)
-    study = optuna.create_study(storage=store, study_name=study_name, directions=directions, sampler=sampler,
-                                load_if_exists=True)
-    if not existing:
-        study.set_user_attr(SETTINGS_ATTR, _json_row(settings_of(problem, objective)))
-    return study
+    return _open(problem, objective, storage, study_name, seed, batch)[0]
 
 
-def _recover(study: Any, storage: str) -> list[dict[str, float]]:
+def _recover(study: Any, store: Any) -> list[dict[str, float]]:
     """Mark trials a killed run left RUNNING as failed; their designs, to be evaluated first."""
     optuna = require("optuna")
     state = optuna.trial.TrialState
-    store = optuna.storages.RDBStorage(storage)
     study_id = store.get_study_id_from_name(study.study_name)
     redo = []
     for t in study.get_trials(deepcopy=False, states=(state.RUNNING,)):
@@ -228,28 +324,87 @@ def run_study(problem: DesignProblem, objective: str, trials: int, evaluator: Ev
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise InvalidParametersError(f"{name} must be an integer ≥ 1, got {value!r}", name, value)
     optuna = require("optuna")
-    study = open_study(problem, objective, storage, study_name, seed, batch)
-    for params in _recover(study, storage):
-        study.enqueue_trial(params, skip_if_exists=False)
-    distributions = {b.name: optuna.distributions.FloatDistribution(b.low, b.high) for b in problem.space.bounds}
-    done, seconds = 0, 0.0
-    if progress is not None:
-        progress(0, trials)
-    while done < trials:
-        asked = [study.ask(distributions) for _ in range(min(batch, trials - done))]
-        designs = [{n: float(t.params[n]) for n in problem.space.names} for t in asked]
-        start = time.perf_counter()
-        results = evaluator.map(problem, designs)
-        seconds += time.perf_counter() - start
-        for trial, result in zip(asked, results, strict=True):
-            row = _json_row(result.row())
-            trial.set_user_attr(ROW_ATTR, row)
-            trial.set_user_attr(CONSTRAINTS_ATTR, list(result.constraints))
-            study.tell(trial, _values(result, objective))
-        done += len(asked)
+    file = sqlite_file(storage)
+    fresh = file is not None and not file.exists()  # this run creates the file: it may remove it again
+    study, store, created, first = None, None, False, 0
+    # the storage is written with the interrupts held back, so that one stops the run between transactions,
+    # never inside one (SQLAlchemy would log the torn cursor); the evaluations are what an interrupt stops
+    try:
+        with deferred_signals():
+            study, store, created = _open(problem, objective, storage, study_name, seed, batch)
+            first = len(study.get_trials(deepcopy=False))  # the trials this run makes are numbered from here
+            for params in _recover(study, store):
+                study.enqueue_trial(params, skip_if_exists=False)
+        distributions = {b.name: optuna.distributions.FloatDistribution(b.low, b.high) for b in problem.space.bounds}
+        done, seconds = 0, 0.0
         if progress is not None:
-            progress(done, trials)
-    return outcome(study, objective, problem.space.names, done, seconds, storage)
+            progress(0, trials)
+        while done < trials:
+            with deferred_signals():
+                asked = [study.ask(distributions) for _ in range(min(batch, trials - done))]
+            designs = [{n: float(t.params[n]) for n in problem.space.names} for t in asked]
+            start = time.perf_counter()
+            results = evaluator.map(problem, designs)
+            seconds += time.perf_counter() - start
+            with deferred_signals():
+                for trial, result in zip(asked, results, strict=True):
+                    row = _json_row(result.row())
+                    trial.set_user_attr(ROW_ATTR, row)
+                    trial.set_user_attr(CONSTRAINTS_ATTR, list(result.constraints))
+                    study.tell(trial, _values(result, objective))
+            done += len(asked)
+            if progress is not None:
+                progress(done, trials)
+        with deferred_signals():
+            return outcome(study, objective, problem.space.names, done, seconds, storage)
+    except BaseException:
+        with deferred_signals():
+            _settle(store, storage, study_name, first, created, file if fresh else None)
+        raise
+
+
+def _settle(store: Any, storage: str, study_name: str, first: int, created: bool, fresh_file: Path | None) -> None:
+    """After a run stopped: its trials still running → failed and queued again (their designs come first
+    next time); no finished trial in the study → the study deleted if this run created it, or the SQLite
+    file removed if this run created that.
+
+    Works on a new connection (the run's may have been interrupted mid-transaction) and never raises: the
+    exception that stopped the run is the one to report, and what this could not settle, the next run's
+    recovery does (:func:`_recover`). A study it cannot read counts as finished: nothing that might hold a
+    result is deleted.
+    """
+    optuna = require("optuna")
+    state = optuna.trial.TrialState
+    if store is not None:
+        with contextlib.suppress(Exception):
+            store.engine.dispose()
+    if fresh_file is not None and not fresh_file.exists():
+        return  # stopped before the storage was made
+    finished = True
+    with contextlib.suppress(Exception):
+        again = optuna.storages.RDBStorage(storage)
+        try:
+            study = optuna.load_study(study_name=study_name, storage=again)
+        except KeyError:  # stopped before the study was made
+            finished = False
+        else:
+            trials = study.get_trials(deepcopy=False)
+            finished = any(t.state == state.COMPLETE for t in trials)
+            for t in trials:
+                if t.number >= first and t.state == state.RUNNING:
+                    study.tell(t.number, state=state.FAIL)
+                    if t.params:
+                        study.enqueue_trial(dict(t.params), skip_if_exists=False)
+        finally:
+            again.engine.dispose()  # no connection left open on a file about to go
+    if finished:
+        return
+    with contextlib.suppress(Exception):
+        if fresh_file is not None:
+            for path in (fresh_file, *(fresh_file.with_name(fresh_file.name + x) for x in ("-journal", "-wal"))):
+                path.unlink(missing_ok=True)
+        elif created:
+            optuna.delete_study(study_name=study_name, storage=storage)
 
 
 def outcome(study: Any, objective: str, variables: tuple[str, ...], evaluated: int = 0, seconds: float = 0.0,

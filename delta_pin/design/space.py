@@ -23,8 +23,11 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
+from .._config import Spec
+from ..cycle.motor import SCHEMA as MOTOR_SCHEMA
 from ..cycle.motor import MotorParams
 from ..errors import InvalidParametersError
+from ..params import SCHEMA as ROBOT_SCHEMA
 from ..params import DeltaParams
 
 VARIABLES = ("L1", "L2", "RA", "gear_ratio")
@@ -42,13 +45,23 @@ ROD_MASS_PER_LENGTH = _THESIS.m2 / _THESIS.L2
 """m2/L2 of the thesis robot [kg/m] per forearm rod (0.747)."""
 
 
+def physical_range(name: str) -> tuple[str, Spec]:
+    """What a design variable sets and that field's physical range, as the parameter classes check it:
+    ``("the robot's L1", Spec)`` for the lengths, ``("the motor's gear_ratio", Spec)`` for the gear ratio."""
+    if name == "gear_ratio":
+        return "the motor's gear_ratio", MOTOR_SCHEMA.specs[name]
+    return f"the robot's {name}", ROBOT_SCHEMA.specs[name]
+
+
 @dataclass(frozen=True)
 class Bound:
     """One design variable's closed interval [low, high] (SI).
 
     Raises:
-        InvalidParametersError: an unknown variable, bounds not finite, low ≥ high, or low ≤ 0 (every
-            variable is a length or a gear ratio: only positive values have a physical sense).
+        InvalidParametersError: an unknown variable, bounds not finite, low ≥ high, low ≤ 0 (every
+            variable is a length or a gear ratio: only positive values have a physical sense), or an end
+            outside the physical range the robot's or the motor's parameters allow (:func:`physical_range`),
+            so that no trial of a study can be refused half-way.
     """
 
     name: str
@@ -74,9 +87,18 @@ class Bound:
             what = "a length" if unit == "m" else "a gear ratio"
             raise InvalidParametersError(
                 f"bounds of {self.name}: LO must be > 0 ({what}), got {self.low:g} {unit}", self.name, self.low)
+        owner, spec = physical_range(self.name)
+        for end, value in (("LO", self.low), ("HI", self.high)):
+            if not spec.contains(value):
+                raise InvalidParametersError(f"bounds of {self.name}: {end} = {value:g}{_unit(unit)} lies outside "
+                                             f"the physical range of {owner}, {spec.range_text()}", self.name, value)
 
     def contains(self, value: float) -> bool:
         return self.low <= value <= self.high
+
+
+def _unit(unit: str) -> str:
+    return "" if unit == "1" else f" {unit}"
 
 
 @dataclass(frozen=True)
@@ -175,8 +197,20 @@ class DesignSpace:
                 robot["m1"] = ARM_MASS_PER_LENGTH * robot["L1"]
             if "L2" in robot:
                 robot["m2"] = ROD_MASS_PER_LENGTH * robot["L2"]
-        new_motor = motor.replace(gear_ratio=float(values["gear_ratio"])) if "gear_ratio" in values else motor
+        new_motor = motor
+        if "gear_ratio" in values and float(values["gear_ratio"]) != motor.gear_ratio:
+            changed = motor.replace(gear_ratio=float(values["gear_ratio"]))
+            # the baseline's label may name its gearbox ("… + 30:1 gearbox"): the design's says what it is
+            new_motor = changed.replace(name=motor_label(changed))
         return params.replace(**robot), new_motor
+
+
+def motor_label(motor: MotorParams) -> str:
+    """A motor's ``name`` made from its values: ``design: servo, 7.16 N·m peak, 2.39 N·m continuous, 5000 rpm,
+    54.59:1 gearbox`` (motor side, four significant digits)."""
+    rpm = motor.no_load_speed * 60.0 / (2.0 * math.pi)
+    return (f"design: {motor.kind}, {motor.peak_torque:.4g} N·m peak, {motor.continuous_torque:.4g} N·m continuous, "
+            f"{rpm:.4g} rpm, {motor.gear_ratio:.4g}:1 gearbox")
 
 
 def parse_bounds(items: Sequence[str]) -> dict[str, tuple[float, float]]:

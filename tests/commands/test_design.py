@@ -7,9 +7,15 @@ practice bit for bit). The workspace's 1° grid check uses the same floor as the
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
-import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pytest
@@ -119,13 +125,34 @@ def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(stud
     (["--workers", "0"], "--workers must be at least 1, got 0"),
     (["--cylinder", "0", "0.3"], "--cylinder D must lie in \\(0, 100\\] m"),
     (["--storage", "nosuchdb://x"], "storage URL 'nosuchdb://x' rejected"),
+    # issue 26, item 3: the seed and each bound against its variable's physical range, before any work
+    (["--seed", "-1"], "--seed must be between 0 and 4294967295, got -1"),
+    (["--seed", "4294967296"], "--seed must be between 0 and 4294967295, got 4294967296"),
+    (["--bounds", "gear_ratio=10:20000"],
+     r"bounds of gear_ratio: HI = 20000 lies outside the physical range of the motor's gear_ratio, \[0\.001, 10000\]"),
+    (["--bounds", "gear_ratio=1:1e300"], r"HI = 1e\+300 lies outside .* gear_ratio, \[0\.001, 10000\]"),
+    (["--bounds", "L1=0.3:200"], r"HI = 200 m lies outside the physical range of the robot's L1, \[0\.0001, 100\] m"),
+    (["--bounds", "L2=0.6:inf"], "the high bound of L2 must be a finite number, got inf"),
+    (["--bounds", "L2=nan:1"], "the low bound of L2 must be a finite number, got nan"),
+    (["--vary", "RA", "--bounds", "RA=0.1:50"],
+     r"the bounds hold designs the robot model refuses: at RA = 50, the loops cannot close: \|RA − RB\| = 49\.95 m "
+     r"exceeds L1 \+ L2 = 1\.5 m"),
+    (["--storage", "sqlite:///nodir/x.db"], "storage URL 'sqlite:///nodir/x.db': no such directory nodir"),
 ])
-def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, argv, match):
-    out_csv = tmp_path / "d.csv"
-    code, _, err = run(capsys, "design", "--trials", "1", *FAST, "-o", str(out_csv), *argv)
+def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch, argv, match):
+    """Refused before any design is evaluated (the evaluation is replaced by a failure), with nothing left in
+    the folder: no output, no storage."""
+    import delta_pin.design.evaluate as evaluate
+
+    def no_evaluation(*args, **kwargs):
+        raise AssertionError("a design was evaluated before the options were checked")
+
+    monkeypatch.setattr(evaluate, "evaluate_design", no_evaluation)
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, "design", "--trials", "1", *FAST, "-o", "d.csv", *argv)
     assert code == 2 and err.count("\n") == 1 and "Traceback" not in err
     assert __import__("re").search(match, err), err
-    assert not out_csv.exists()
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow
@@ -139,14 +166,188 @@ def test_an_unreachable_scheduler_is_named(capsys, tmp_path, monkeypatch):
     assert code == 2 and "tcp://127.0.0.1:9" in err and err.count("\n") == 1
 
 
+WEAK_MOTOR = "[motor]\npeak_torque = 0.3\ncontinuous_torque = 0.1\nno_load_speed_rpm = 5000\nmotor_constant = 0.35\n"
+
+
 @pytest.mark.slow
-def test_a_cylinder_no_design_holds_exits_1_with_the_closest_shortfall(capsys, tmp_path):
-    """A valid study whose answer is no: exit 1 (not a bad input), the trials' CSV written, no best.toml."""
-    code, out, err = run(capsys, "design", "--vary", "L1", "--trials", "2", "--batch", "2", *FAST,
-                         "--cylinder", "3.0", "0.3", "--storage", f"sqlite:///{tmp_path / 'n.db'}", "--json",
+@pytest.mark.parametrize(("argv", "cause"), [
+    (["--cylinder", "3.0", "0.3"],
+     r"fails on the workspace \((reach|theta2|theta3|dexterity) constraint\): no height holds a Ø 3 m disc \(the "
+     r"widest usable disc is about Ø [0-9.]+ m, at z = -?[0-9.]+ m\)"),
+    (["--picks-per-min", "400", "--bounds", "L1=0.55:0.7"],
+     r"fails on the cycle rate: the minimum cycle time (?P<time>[0-9.]+) s exceeds the rate's 0\.15 s "
+     r"\(400 picks/min\)"),
+    (["--motor", "weak.toml"],
+     r"fails on the holding torque: motor [123] is too weak to hold the platform with .* it needs [0-9.]+ N·m at the "
+     r"arm, the envelope gives [0-9.]+ N·m at standstill"),
+], ids=["workspace", "rate", "holding"])
+def test_no_feasible_design_exits_1_naming_the_binding_cause(capsys, tmp_path, argv, cause):
+    """A valid study whose answer is no: exit 1 (not a bad input), the trials' CSV written, no best.toml, and one
+    line saying what made the closest trial infeasible, with its number and limit (issue 26, item 3: not always
+    "short by … s of cycle time")."""
+    (tmp_path / "weak.toml").write_text(WEAK_MOTOR, encoding="utf-8")
+    argv = [a.replace("weak.toml", str(tmp_path / "weak.toml")) for a in argv]
+    code, out, err = run(capsys, "design", "--vary", "L1", "--trials", "2", "--batch", "2", *FAST, *argv,
+                         "--storage", f"sqlite:///{tmp_path / 'n.db'}", "--json",
                          "--best", str(tmp_path / "best.toml"), "-o", str(tmp_path / "d.csv"))
     assert code == 1 and json.loads(out)["best"] is None and not (tmp_path / "best.toml").exists()
-    assert len((tmp_path / "d.csv").read_text().splitlines()) == 3  # header + the two trials
-    assert "no design in the bounds holds the Ø 3 × 0.3 m cylinder" in err and "is short by" in err
-    short = float(err.split("is short by ")[1].split(" m")[0])
-    assert math.isfinite(short) and short > 0.3  # no layer holds a 3 m disc: the shortfall exceeds H
+    with open(tmp_path / "d.csv", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 2 and err.count("\n") == 1
+    assert "delta-pin design: no design in the bounds holds the Ø" in err
+    found = __import__("re").search(cause, err)
+    assert found, err
+    if "time" in found.groupdict():  # the number is the closest trial's own
+        closest = min(rows, key=lambda r: float(r["rate_shortfall_s"]))
+        assert float(found["time"]) == pytest.approx(float(closest["cycle_time_s"]), rel=1e-3)  # printed to 4 digits
+
+
+def test_the_design_s_motor_is_labelled_by_its_values(tmp_path):
+    """Issue 26, item 3: a varied gear ratio gives the motor a label made of its values (not the example's "30:1
+    gearbox"), and best_motor.toml's comment is made of them too; the file reads back to the same motor."""
+    from delta_pin.commands.design import motor_toml
+    from delta_pin.design import DesignSpace
+
+    example = MotorParams.example()
+    assert "30:1 gearbox" in example.name
+    _, motor = DesignSpace.create(["gear_ratio"]).apply(DeltaParams(), example, {"gear_ratio": 54.59})
+    assert motor.name == "design: servo, 7.16 N·m peak, 2.39 N·m continuous, 5000 rpm, 54.59:1 gearbox"
+    text = motor_toml(motor)
+    assert "30:1" not in text and "# At the arm (× 54.59): peak 390.9 N·m, continuous 130.5 N·m" in text
+    (tmp_path / "m.toml").write_text(text, encoding="utf-8")
+    assert MotorParams.from_toml(tmp_path / "m.toml") == motor
+    # an unchanged gear ratio keeps the motor as given, label and all
+    _, same = DesignSpace.create(["gear_ratio"]).apply(DeltaParams(), example, {"gear_ratio": 30.0})
+    assert same == example
+
+
+@pytest.mark.slow
+def test_best_toml_s_comments_are_its_values(study):
+    """best.toml names the motor file beside it and states its box and thresholds as the file holds them."""
+    tmp, _ = study
+    text = (tmp / "best.toml").read_text(encoding="utf-8")
+    params = DeltaParams.from_toml(tmp / "best.toml")
+    assert "its motor: best_motor.toml." in text
+    assert (f"(+1 cm: x, y within ±{params.x_max:.6g} m, z {params.z_min:.6g} … {params.z_max:.6g} m), det_jx_min = "
+            f"{params.det_jx_min:g} and det_jtheta_min = {params.det_jtheta_min:g}:") in text
+    assert f"dexterity_min = {params.dexterity_min:g}, replaces" in text and params.dexterity_min == 0.2
+
+
+@pytest.mark.slow
+def test_a_varied_gear_ratio_s_best_motor_file_says_its_ratio(capsys, tmp_path):
+    """The issue's case as written: ``--best`` of a study varying the gear ratio; best_motor.toml's label gives the
+    file's own ratio, and another --best name gets its own motor file, named in best.toml."""
+    code, _, err = run(capsys, "design", "--vary", "gear_ratio", "--trials", "2", "--batch", "2", *FAST,
+                       "--storage", f"sqlite:///{tmp_path / 'g.db'}", "--best", str(tmp_path / "mine.toml"))
+    assert code == 0, err
+    motor = MotorParams.from_toml(tmp_path / "mine_motor.toml")
+    assert motor.gear_ratio != 30.0  # a trial's ratio, not the baseline's
+    assert motor.name.endswith(f", {motor.gear_ratio:.4g}:1 gearbox") and "30:1" not in motor.name
+    assert "its motor: mine_motor.toml." in (tmp_path / "mine.toml").read_text(encoding="utf-8")
+
+
+# ---------------------------------------------------------------------------- issue 26: interrupted studies
+def session_processes(session: int) -> list[str]:
+    """The live processes of a session (Linux's /proc), as ``PID: command``: what a run started and left behind."""
+    alive = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as fh:
+                stat = fh.read()
+        except OSError:  # ended meanwhile
+            continue
+        state, _ppid, _group, sid = stat[stat.rindex(")") + 2:].split()[:4]
+        if int(sid) == session and state != "Z":
+            with contextlib.suppress(OSError), open(f"/proc/{entry}/cmdline", "rb") as fh:
+                alive.append(f"{entry}: {fh.read().replace(bytes(1), b' ').decode(errors='replace')[:120]}")
+    return alive
+
+
+def children(pid: int) -> list[int]:
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as fh:
+                    stat = fh.read()
+            except OSError:
+                continue
+            if int(stat[stat.rindex(")") + 2:].split()[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def trial_states(db) -> list[str]:
+    """The states of the study's trials, read without creating the file or waiting for the writer's lock."""
+    if not db.exists():
+        return []
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=0.1)) as con:
+            return [row[0] for row in con.execute("SELECT state FROM trials ORDER BY number")]
+    except sqlite3.Error:  # tables not made yet, or locked by the run: ask again
+        return []
+
+
+INSTANTS = {
+    # the LocalCluster's start: this process has its first child (multiprocessing's resource tracker, started
+    # just before the cluster), no storage yet
+    "cluster start": lambda proc, db: bool(children(proc.pid)),
+    # the first batch: the study exists, no trial has finished
+    "first trial": lambda proc, db: db.exists(),
+    # a later batch: a trial has finished
+    "later": lambda proc, db: "COMPLETE" in trial_states(db),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
+@pytest.mark.parametrize(("instant", "to_group"), [("cluster start", True), ("first trial", True), ("later", True),
+                                                   ("later", False)],
+                         ids=["cluster-start", "first-trial", "later", "later-parent-only"])
+def test_an_interrupted_study_stops_cleanly_and_resumes(tmp_path, capsys, instant, to_group):
+    """Issue 26, item 2: SIGINT (to the process group, as Ctrl-C at a terminal sends it, or to the command only) at
+    several instants of a run on two Dask workers: exit 130 and one line, no traceback and no leaked-semaphore
+    warning, no process of the run left, no output or temporary file; a storage only once a trial has finished,
+    then with no trial left running, and a second run resumes it."""
+    db = tmp_path / "s.db"
+    argv = ["design", "--vary", "L1", "--trials", "6", "--batch", "2", "--workers", "2", *FAST, "--storage",
+            f"sqlite:///{db}", "-o", "designs.csv", "--best", "best.toml"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-m", "delta_pin", *argv], cwd=tmp_path, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 180
+        while not INSTANTS[instant](proc, db):
+            assert proc.poll() is None, f"the run ended before the instant: {proc.communicate()}"
+            assert time.monotonic() < deadline, "the instant never came"
+            time.sleep(0.02)
+        if to_group:
+            os.killpg(proc.pid, signal.SIGINT)
+        else:
+            proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)  # stderr's end: every process holding it has ended
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert err.count("\n") == 1 and err.startswith("delta-pin:") and "interrupt" in err and "Traceback" not in err, err
+    grace = time.monotonic() + 5  # a process that has closed stderr may still be tearing down
+    while session_processes(proc.pid) and time.monotonic() < grace:
+        time.sleep(0.05)
+    assert session_processes(proc.pid) == []
+    left = sorted(p.name for p in tmp_path.iterdir())
+    states = trial_states(db)
+    if instant == "later":
+        assert left == ["s.db"]  # no designs.csv, best.toml or temporary file
+        assert "COMPLETE" in states and "RUNNING" not in states, states
+        done = states.count("COMPLETE")
+        code = main([*argv[:-4], "--workers", "1", "--trials", "2"])
+        capsys.readouterr()
+        assert code == 0
+        after = trial_states(db)
+        assert after.count("COMPLETE") == done + 2 and {"RUNNING", "WAITING"}.isdisjoint(after), after
+    else:
+        assert left == [], left  # no trial finished: no storage either

@@ -13,7 +13,7 @@ import pytest
 
 from delta_pin import CycleTask, DeltaParams, InvalidParametersError, MotorParams, plan_cycle
 from delta_pin.design import DESIGN_OPTIONS, DesignProblem, DesignSpace, design_params, evaluate_design, parse_bounds
-from delta_pin.design.space import ARM_MASS_PER_LENGTH, ROD_MASS_PER_LENGTH, Bound
+from delta_pin.design.space import ARM_MASS_PER_LENGTH, ROD_MASS_PER_LENGTH, Bound, physical_range
 
 THESIS = DeltaParams()
 
@@ -47,10 +47,36 @@ def test_masses_follow_the_lengths_at_the_thesis_mass_per_length():
     (lambda: DesignSpace.create().check({"L1": 2.0, "L2": 1.0, "RA": 0.2, "gear_ratio": 30}), "outside its bounds"),
     (lambda: DesignProblem(diameter=0.0), "diameter must be > 0"),
     (lambda: DesignProblem(min_dexterity=1.5), "min_dexterity"),
+    # issue 26, item 3: the physical range of what a variable sets, and designs in the box the robot refuses
+    (lambda: Bound("gear_ratio", 10.0, 20000.0),
+     r"HI = 20000 lies outside the physical range of the motor's gear_ratio, \[0\.001, 10000\]"),
+    (lambda: Bound("L2", 0.5, 1e300), r"HI = 1e\+300 m lies outside the physical range of the robot's L2"),
+    (lambda: DesignProblem(space=DesignSpace.create(["RA"], {"RA": (0.1, 50.0)})),
+     "the bounds hold designs the robot model refuses: at RA = 50, the loops cannot close"),
+    (lambda: DesignProblem(params=THESIS.replace(dL1=(0.35, 0.0, 0.0)), space=DesignSpace.create(["L1"])),
+     "at L1 = 0.3, leg 1's L1 = 0.65 m is more than a factor 2 from the nominal L1 = 0.3 m"),
 ])
 def test_bad_design_inputs_are_invalid_parameters(make, match):
     with pytest.raises(InvalidParametersError, match=match):
         make()
+
+
+@pytest.mark.parametrize("name", ["L1", "L2", "RA", "gear_ratio"])
+def test_the_bounds_range_is_the_one_the_parameter_classes_enforce(name):
+    """Not a second copy of the numbers: the ends of :func:`physical_range` are accepted by the robot or motor,
+    and just beyond the upper end refused."""
+    _, spec = physical_range(name)
+
+    def make(value):
+        if name == "gear_ratio":
+            return MotorParams.example().replace(gear_ratio=value)
+        return THESIS.replace(**{name: value}, RB=0.0, L1=50.0, L2=50.0) if name == "RA" else THESIS.replace(
+            **{name: value})
+
+    make(spec.high)
+    with pytest.raises(InvalidParametersError):
+        make(spec.high * (1 + 1e-9))
+    Bound(name, max(spec.low, 1e-3), spec.high)  # the whole range is a valid bound
 
 
 @pytest.mark.slow
@@ -86,12 +112,17 @@ def test_infeasible_designs_say_why():
     rate = evaluate_design(problem)
     assert not rate.feasible and rate.constraint == "rate" and rate.rate_shortfall_s > 0
     assert rate.cycle_time_s == pytest.approx(rate.rate_shortfall_s + 0.15)
+    assert rate.reason == (f"cycle rate: the minimum cycle time {rate.cycle_time_s:.4g} s exceeds the rate's 0.15 s "
+                           "(400 picks/min)")
     tiny = DesignProblem(space=DesignSpace.create(["L1", "L2"], {"L1": (0.1, 0.9), "L2": (0.2, 1.4)}))
     small = evaluate_design(tiny, {"L1": 0.2, "L2": 0.4})
     assert not small.feasible and small.constraint.startswith("workspace:") and small.workspace_shortfall_m > 0
-    assert small.energy_J is None and "workspace" in small.reason
+    assert small.energy_J is None and small.reason.startswith("workspace: ")
+    assert f"limited by the {small.constraint.split(':')[1]} constraint at" in small.reason
     weak = evaluate_design(DesignProblem(motor=MotorParams.example().replace(peak_torque=0.3, continuous_torque=0.1)))
-    assert not weak.feasible and weak.constraint == "holding" and "too weak" in weak.reason
+    assert not weak.feasible and weak.constraint == "holding" and weak.reason.startswith("holding torque: motor ")
+    # the limit in the reason is the weak motor's envelope at the arm: 30 × 0.3 N·m
+    assert "too weak" in weak.reason and "the envelope gives 9 N·m at standstill" in weak.reason
 
 
 @pytest.mark.slow

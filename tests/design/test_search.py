@@ -19,7 +19,7 @@ from helpers import REPO_ROOT
 from delta_pin import InvalidParametersError, MissingDependencyError, SolverOptions
 from delta_pin.design import DesignProblem, DesignSpace
 from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator, require
-from delta_pin.design.search import open_study, run_study
+from delta_pin.design.search import SEED_MAX, check_storage, open_study, run_study
 
 ROOT = REPO_ROOT
 FAST = SolverOptions(n_points=40, n_energy=30)
@@ -145,3 +145,103 @@ def test_pareto_study_keeps_a_front(tmp_path):
     for t in front:  # no feasible trial beats a front member in both objectives
         assert not any(o.value("energy") < t.value("energy") and o.value("time") < t.value("time")
                        for o in out.feasible)
+
+
+class Interrupting:
+    """Evaluates ``good`` batches in this process, then raises what Ctrl-C (or SIGTERM, made one) raises."""
+
+    workers = 1
+
+    def __init__(self, good: int, error: BaseException | None = None) -> None:
+        self.good, self.error = good, error or KeyboardInterrupt()
+
+    def map(self, pr, designs):
+        if self.good == 0:
+            raise self.error
+        self.good -= 1
+        return InlineEvaluator().map(pr, designs)
+
+
+def states(url, name="design"):
+    import optuna
+
+    study = optuna.load_study(study_name=name, storage=url)
+    return [t.state.name for t in study.get_trials(deepcopy=False)], study
+
+
+@pytest.mark.parametrize("error", [KeyboardInterrupt(), InvalidParametersError("a design the model refuses")],
+                         ids=["interrupt", "error"])
+def test_a_run_stopped_before_its_first_trial_leaves_no_storage(tmp_path, error):
+    """Issue 26, item 3: no trial finished → the SQLite file this run created is gone, so the next run in that
+    folder, with other settings, is not refused."""
+    url = f"sqlite:///{tmp_path / 'a.db'}"
+    with pytest.raises(type(error)):
+        run_study(problem(["L1"]), "energy", 2, Interrupting(0, error), storage=url, batch=2)
+    assert list(tmp_path.iterdir()) == []
+    check_storage(problem(["L2"]), "time", url)  # other settings: accepted
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_a_run_stopped_before_its_first_trial_deletes_only_its_own_study(tmp_path):
+    """A storage that held another study before: the file and that study stay, the new study goes."""
+    url = f"sqlite:///{tmp_path / 'b.db'}"
+    run_study(problem(["L1"]), "energy", 1, InlineEvaluator(), storage=url, study_name="other", batch=1)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(problem(["L2"]), "energy", 2, Interrupting(0), storage=url, batch=2)
+    import optuna
+
+    assert [s.study_name for s in optuna.get_all_study_summaries(url)] == ["other"]
+    assert states(url, "other")[0] == ["COMPLETE"]
+
+
+@pytest.mark.slow
+def test_an_interrupted_study_leaves_no_running_trial_and_resumes(tmp_path):
+    """Interrupted in its second batch: the first batch's trials are kept, the second's are failed and queued
+    again (none left RUNNING), and the next run evaluates their designs first."""
+    pr, url = problem(["L1"]), f"sqlite:///{tmp_path / 'c.db'}"
+    with pytest.raises(KeyboardInterrupt):
+        run_study(pr, "energy", 4, Interrupting(1), storage=url, batch=2)
+    left, study = states(url)
+    assert left == ["COMPLETE", "COMPLETE", "FAIL", "FAIL", "WAITING", "WAITING"]
+    failed = [t.params for t in study.get_trials(deepcopy=False) if t.state.name == "FAIL"]
+    after = run_study(pr, "energy", 2, InlineEvaluator(), storage=url, batch=2)
+    assert [t.row["L1"] for t in after.trials[2:]] == [p["L1"] for p in failed]
+    assert states(url)[0] == ["COMPLETE", "COMPLETE", "FAIL", "FAIL", "COMPLETE", "COMPLETE"]
+
+
+def test_seeds_outside_numpy_s_range_are_refused_before_any_storage(tmp_path):
+    url = f"sqlite:///{tmp_path / 'd.db'}"
+    for seed in (-1, SEED_MAX + 1, 1.5, True):
+        with pytest.raises(InvalidParametersError, match=r"seed must be an integer in \[0, 4294967295\]"):
+            run_study(problem(["L1"]), "energy", 1, Interrupting(0), storage=url, seed=seed)
+        with pytest.raises(InvalidParametersError, match="seed must be"):
+            check_storage(problem(["L1"]), "energy", url, seed=seed)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_the_largest_seed_resumes(tmp_path):
+    """The resumed sampler's seed (seed + trials stored) wraps within NumPy's range instead of failing."""
+    pr, url = problem(["L1"]), f"sqlite:///{tmp_path / 'e.db'}"
+    run_study(pr, "energy", 1, InlineEvaluator(), storage=url, seed=SEED_MAX, batch=1)
+    assert len(run_study(pr, "energy", 1, InlineEvaluator(), storage=url, seed=SEED_MAX, batch=1).trials) == 2
+
+
+def test_check_storage_creates_nothing_and_names_what_is_wrong(tmp_path):
+    url = f"sqlite:///{tmp_path / 'f.db'}"
+    check_storage(problem(), "energy", url)
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(InvalidParametersError, match=r"no such directory .*nodir"):
+        check_storage(problem(), "energy", f"sqlite:///{tmp_path / 'nodir' / 'x.db'}")
+    with pytest.raises(InvalidParametersError, match="rejected"):
+        check_storage(problem(), "energy", "design.db")
+    with pytest.raises(InvalidParametersError, match="unknown objective"):
+        check_storage(problem(), "speed", url)
+    open_study(problem(["L1"]), "energy", url, "design", 0, 2)  # a study (no trial needed) for one setting
+    check_storage(problem(["L1"]), "energy", url)  # the same settings resume
+    with pytest.raises(InvalidParametersError) as info:
+        check_storage(problem(["L2"]), "energy", url)
+    message = str(info.value)
+    assert "was made for other settings (bounds differ)" in message
+    assert "to start a new study, give it another name (--study NAME) or another storage (--storage URL)" in message
