@@ -13,6 +13,7 @@ from . import (
     Budget,
     Outputs,
     Subparsers,
+    UsageError,
     add_budget_options,
     add_robot_options,
     check_count,
@@ -113,6 +114,8 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
     check_count("--trials", args.trials, 1, 1_000_000)
     check_count("--batch", args.batch, 1, 10_000)
     check_count("--seed", args.seed, 0, SEED_MAX)
+    if not args.study.strip():
+        raise UsageError(f"--study needs a name, got {args.study!r}")
     if args.scheduler is None:
         check_workers("--workers", args.workers, cluster="--scheduler")
     check_count("--points", args.points, 20, 1_000_000)

@@ -28,6 +28,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import tempfile
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -240,10 +241,19 @@ def check_storage(problem: DesignProblem, objective: str, storage: str, study_na
     file = sqlite_file(storage)
     if file is None:
         return  # a server's database: opening it may create its tables, so it is opened by the run only
+    if file.is_dir():
+        raise InvalidParametersError(f"storage URL {storage!r}: {file} is a directory, not a database file", "storage",
+                                     storage)
     if not file.exists():
         folder = file.parent
         if not folder.is_dir():
             raise InvalidParametersError(f"storage URL {storage!r}: no such directory {folder}", "storage", storage)
+        try:  # os.access says yes to root even on a read-only file system: try it
+            with tempfile.TemporaryFile(dir=folder):
+                pass
+        except OSError as exc:
+            raise InvalidParametersError(f"storage URL {storage!r}: cannot write in {folder}: {exc.strerror}",
+                                         "storage", storage) from None
         return
     with deferred_signals():  # reading only, but an interrupt inside SQLAlchemy gets logged with a traceback
         store = _storage(storage)

@@ -23,6 +23,7 @@ from helpers import REPO_ROOT
 
 from delta_pin import DeltaParams, MotorParams, inverse_kinematics, jacobians
 from delta_pin.cli import main
+from delta_pin.commands import available_cpus
 from delta_pin.design import DESIGN_OPTIONS
 
 ROOT = REPO_ROOT
@@ -138,6 +139,8 @@ def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(stud
      r"the bounds hold designs the robot model refuses: at RA = 50, the loops cannot close: \|RA − RB\| = 49\.95 m "
      r"exceeds L1 \+ L2 = 1\.5 m"),
     (["--storage", "sqlite:///nodir/x.db"], "storage URL 'sqlite:///nodir/x.db': no such directory nodir"),
+    (["--storage", "sqlite:///."], r"storage URL 'sqlite:///\.': \. is a directory, not a database file"),
+    (["--study="], "--study needs a name, got ''"),
 ])
 def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch, argv, match):
     """Refused before any design is evaluated (the evaluation is replaced by a failure), with nothing left in
@@ -303,6 +306,7 @@ INSTANTS = {
 
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
+@pytest.mark.skipif(available_cpus() < 2, reason="two Dask workers need two CPUs (--workers is capped by them)")
 @pytest.mark.parametrize(("instant", "to_group"), [("cluster start", True), ("first trial", True), ("later", True),
                                                    ("later", False)],
                          ids=["cluster-start", "first-trial", "later", "later-parent-only"])
