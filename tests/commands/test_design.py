@@ -297,8 +297,10 @@ INSTANTS = {
     # the LocalCluster's start: this process has its first child (multiprocessing's resource tracker, started
     # just before the cluster), no storage yet
     "cluster start": lambda proc, db: bool(children(proc.pid)),
-    # the first batch: the study exists, no trial has finished
-    "first trial": lambda proc, db: db.exists(),
+    # the storage's file appears: the study is being made
+    "storage made": lambda proc, db: db.exists(),
+    # the first batch is being evaluated: a trial is running, none has finished
+    "first trial": lambda proc, db: "RUNNING" in trial_states(db),
     # a later batch: a trial has finished
     "later": lambda proc, db: "COMPLETE" in trial_states(db),
 }
@@ -307,14 +309,15 @@ INSTANTS = {
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
 @pytest.mark.skipif(available_cpus() < 2, reason="two Dask workers need two CPUs (--workers is capped by them)")
-@pytest.mark.parametrize(("instant", "to_group"), [("cluster start", True), ("first trial", True), ("later", True),
-                                                   ("later", False)],
-                         ids=["cluster-start", "first-trial", "later", "later-parent-only"])
+@pytest.mark.parametrize(("instant", "to_group"), [("cluster start", True), ("storage made", True),
+                                                   ("first trial", True), ("later", True), ("later", False)],
+                         ids=["cluster-start", "storage-made", "first-trial", "later", "later-parent-only"])
 def test_an_interrupted_study_stops_cleanly_and_resumes(tmp_path, capsys, instant, to_group):
     """Issue 26, item 2: SIGINT (to the process group, as Ctrl-C at a terminal sends it, or to the command only) at
-    several instants of a run on two Dask workers: exit 130 and one line, no traceback and no leaked-semaphore
-    warning, no process of the run left, no output or temporary file; a storage only once a trial has finished,
-    then with no trial left running, and a second run resumes it."""
+    several instants of a run on two Dask workers (the import's instants are the entry point's, tested with it):
+    exit 130 and one line, no traceback and no leaked-semaphore warning, no process of the run left, no output or
+    temporary file; a storage only once a trial has finished, then with no trial left running, and a second run
+    resumes it."""
     db = tmp_path / "s.db"
     argv = ["design", "--vary", "L1", "--trials", "6", "--batch", "2", "--workers", "2", *FAST, "--storage",
             f"sqlite:///{db}", "-o", "designs.csv", "--best", "best.toml"]
