@@ -68,13 +68,19 @@ def _in_main_thread() -> bool:
     return threading.get_ident() == threading.main_thread().ident
 
 
-def _leave() -> None:
-    """End one deferred block of the main thread; at the outermost one, raise a signal that came meanwhile."""
-    _STATE.depth -= 1
-    if not _STATE.depth and _STATE.pending is not None and _STATE.received is None:
+def _deliver_pending() -> None:
+    """Raise a signal that came during the main thread's deferred blocks, now that the outermost one ended."""
+    if _STATE.pending is not None and _STATE.received is None:
         signum, _STATE.pending = _STATE.pending, None
         _STATE.received = signum
         raise exception_for(signum)
+
+
+def _leave() -> None:
+    """End one deferred block of the main thread; at the outermost one, raise a signal that came meanwhile."""
+    _STATE.depth -= 1
+    if not _STATE.depth:
+        _deliver_pending()
 
 
 def _deferring_import(name: str, globals: Any = None, locals: Any = None,  # __import__'s names
@@ -149,18 +155,62 @@ def installed() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def deferred() -> Iterator[None]:
-    """Hold a signal that arrives while the block runs; raise it (as :func:`installed` would have) when the
-    outermost deferred block ends. Outside the main thread a no-op (no signal is raised there); without
-    :func:`install`, Python's own handlers apply unchanged."""
+def deferred(*, block: bool = False) -> Iterator[None]:
+    """Hold a signal that arrives while the block runs, then act on it as if it came right after the block.
+
+    With :func:`install`'s handling, the outermost deferred block raises it on leaving. Without (the library
+    used by another program), the block notes SIGINT and SIGTERM itself and, on leaving, raises each noted
+    signal again to the handlers there were (Python's own: a ``KeyboardInterrupt``, the end of the process).
+    With ``block``, the calling thread also blocks both signals while inside, so the threads it starts there
+    — and the processes those start, which inherit the mask — never receive them (a Dask cluster's).
+    Outside the main thread (where Python runs no signal handler) the block just runs.
+    """
     if not _in_main_thread():
         yield
         return
-    _STATE.depth += 1
+    if signal.getsignal(signal.SIGINT) is _handle:
+        _STATE.depth += 1
+        try:
+            with _blocked(block):
+                yield
+        finally:
+            _leave()
+        return
+    caught: list[int] = []
+    try:
+        with _noted(caught), _blocked(block):  # unblocked before the noting ends: a signal the mask held is noted
+            yield
+    finally:
+        for signum in dict.fromkeys(caught):
+            signal.raise_signal(signum)
+
+
+@contextlib.contextmanager
+def _blocked(block: bool) -> Iterator[None]:
+    """SIGINT and SIGTERM blocked for the calling thread (and what it starts) while the block runs, if ``block``."""
+    if not block or not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, SIGNALS)
     try:
         yield
     finally:
-        _leave()
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
+@contextlib.contextmanager
+def _noted(caught: list[int]) -> Iterator[None]:
+    """SIGINT and SIGTERM appended to ``caught`` instead of handled while the block runs; the handlers restored."""
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        caught.append(signum)
+
+    previous = {s: signal.signal(s, note) for s in SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
 
 
 WORDS: dict[int, str] = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}

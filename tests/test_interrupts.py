@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from helpers import REPO_ROOT, THESIS
 
-from delta_pin import interrupts
+from delta_pin import interrupts, inverse_kinematics
 from delta_pin.commands._io import Outputs, staged_dir
 
 WORDS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
@@ -125,15 +125,16 @@ ROWS = 200_000
 
 @pytest.fixture(scope="module")
 def tables(tmp_path_factory) -> Path:
-    """The ``ik`` and ``fk`` inputs, written once: points of the thesis robot's box, angles of its motor range."""
+    """The ``ik`` and ``fk`` inputs, written once: points of the thesis robot's box, the angles of points inside it."""
     folder = tmp_path_factory.mktemp("tables")
     rng = np.random.default_rng(0)
     lo = np.array([THESIS.x_min, THESIS.y_min, THESIS.z_min])
     hi = np.array([THESIS.x_max, THESIS.y_max, THESIS.z_max])
     np.savetxt(folder / "points.csv", lo + (hi - lo) * rng.random((ROWS, 3)), delimiter=",", header="x,y,z",
                comments="", fmt="%.6f")
-    np.savetxt(folder / "angles.csv", rng.uniform(-0.5, 1.2, (ROWS, 3)), delimiter=",",
-               header="theta1,theta2,theta3", comments="", fmt="%.6f")
+    inner = lo + (hi - lo) * (0.25 + 0.5 * rng.random((ROWS, 3)))  # well inside: fk has no limit to warn of
+    np.savetxt(folder / "angles.csv", inverse_kinematics(THESIS, inner), delimiter=",",
+               header="theta1,theta2,theta3", comments="", fmt="%.9f")
     return folder
 
 

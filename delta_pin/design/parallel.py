@@ -12,22 +12,20 @@ results in the batch's order, so the study's history does not depend on which wo
 
 **Interrupts.** Ctrl-C (SIGINT, to the whole process group from a terminal) or SIGTERM at any moment
 leaves no process and no semaphore behind: the LocalCluster starts and closes with both signals held
-back (:func:`deferred_signals`; delivered as soon as it is up, or closed), and its threads and worker
+back (:func:`delta_pin.interrupts.deferred`; delivered as soon as it is up, or closed), and its threads and worker
 processes are started with both blocked, so only this process reacts — by closing the cluster, whose
 workers then stop cleanly instead of dying mid-start with a traceback each.
 """
 
 from __future__ import annotations
 
-import contextlib
 import importlib
-import signal
-import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from multiprocessing import resource_tracker
-from types import FrameType, ModuleType, TracebackType
+from types import ModuleType, TracebackType
 from typing import Any, Protocol
 
+from .. import interrupts
 from ..errors import InvalidParametersError, MissingDependencyError
 from .evaluate import DesignProblem, DesignResult, evaluate_design
 
@@ -35,8 +33,6 @@ INSTALL = 'pip install "delta_pin[design]"'
 """What installs the optional extra (Optuna and Dask distributed)."""
 CONNECT_TIMEOUT_S = 10.0
 """How long to wait for an existing scheduler before giving up [s]."""
-INTERRUPTS = (signal.SIGINT, signal.SIGTERM)
-"""The signals that stop a run: held back while a cluster starts or closes."""
 
 
 def require(module: str) -> ModuleType:
@@ -50,38 +46,6 @@ def require(module: str) -> ModuleType:
     except ImportError as exc:
         raise MissingDependencyError(
             f"the design study needs {module} ({exc.msg}); install it with: {INSTALL}", module, INSTALL) from None
-
-
-@contextlib.contextmanager
-def deferred_signals(*, block: bool = False) -> Iterator[None]:
-    """SIGINT and SIGTERM held back while the block runs, then delivered to the handlers there were.
-
-    A signal arriving inside is noted instead of handled (so no ``KeyboardInterrupt`` tears a cluster's
-    start or close in half) and raised again on leaving, once. With ``block``, the calling thread also
-    blocks both signals while inside, so the threads it starts there — and the processes those start,
-    which inherit the mask — never receive them. Outside the main thread (where Python runs no signal
-    handler) the block just runs.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-
-    def note(signum: int, frame: FrameType | None) -> None:
-        caught.append(signum)
-
-    previous = {s: signal.signal(s, note) for s in INTERRUPTS}
-    mask = signal.pthread_sigmask(signal.SIG_BLOCK, INTERRUPTS) if block and hasattr(signal, "pthread_sigmask") \
-        else None
-    try:
-        yield
-    finally:
-        if mask is not None:  # a signal pending meanwhile arrives now, still at `note`
-            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
-        for s, handler in previous.items():
-            signal.signal(s, signal.SIG_DFL if handler is None else handler)
-        for signum in dict.fromkeys(caught):
-            signal.raise_signal(signum)
 
 
 class Evaluator(Protocol):
@@ -160,9 +124,12 @@ class DaskEvaluator:
         # multiprocessing's resource tracker, started on first need, unblocks both signals in the thread that
         # starts it (it blocks them around its spawn, then unblocks rather than restores): start it here, first
         resource_tracker.ensure_running()
-        with deferred_signals(block=True):
+        with interrupts.deferred(block=True):
+            # without a dashboard the scheduler still serves its health routes over HTTP, by default on port
+            # 8787, and a second study on the machine then warns in four lines that the port is taken
             self._cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                                      host="127.0.0.1", dashboard_address=None, silence_logs=40,
+                                                     scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                                      env=env)
             self._client = distributed.Client(self._cluster, set_as_default=False)
 
@@ -176,7 +143,7 @@ class DaskEvaluator:
     def close(self) -> None:
         """Close the client, and the LocalCluster it started (its worker processes end and are joined), with
         the interrupts held back: a second Ctrl-C does not leave the workers half-closed."""
-        with deferred_signals():
+        with interrupts.deferred():
             if self._client is not None:
                 self._client.close()
                 self._client = None

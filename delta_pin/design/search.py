@@ -36,9 +36,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .. import interrupts
 from ..errors import InvalidParametersError
 from .evaluate import DesignProblem, DesignResult
-from .parallel import Evaluator, deferred_signals, require
+from .parallel import Evaluator, require
 
 OBJECTIVES = ("energy", "time", "pareto")
 PENALTY = 1e9
@@ -255,7 +256,7 @@ def check_storage(problem: DesignProblem, objective: str, storage: str, study_na
             raise InvalidParametersError(f"storage URL {storage!r}: cannot write in {folder}: {exc.strerror}",
                                          "storage", storage) from None
         return
-    with deferred_signals():  # reading only, but an interrupt inside SQLAlchemy gets logged with a traceback
+    with interrupts.deferred():  # reading only, but an interrupt inside SQLAlchemy gets logged with a traceback
         store = _storage(storage)
         try:
             _check_settings(store, problem, objective, storage, study_name)
@@ -340,7 +341,7 @@ def run_study(problem: DesignProblem, objective: str, trials: int, evaluator: Ev
     # the storage is written with the interrupts held back, so that one stops the run between transactions,
     # never inside one (SQLAlchemy would log the torn cursor); the evaluations are what an interrupt stops
     try:
-        with deferred_signals():
+        with interrupts.deferred():
             study, store, created = _open(problem, objective, storage, study_name, seed, batch)
             first = len(study.get_trials(deepcopy=False))  # the trials this run makes are numbered from here
             for params in _recover(study, store):
@@ -350,13 +351,13 @@ def run_study(problem: DesignProblem, objective: str, trials: int, evaluator: Ev
         if progress is not None:
             progress(0, trials)
         while done < trials:
-            with deferred_signals():
+            with interrupts.deferred():
                 asked = [study.ask(distributions) for _ in range(min(batch, trials - done))]
             designs = [{n: float(t.params[n]) for n in problem.space.names} for t in asked]
             start = time.perf_counter()
             results = evaluator.map(problem, designs)
             seconds += time.perf_counter() - start
-            with deferred_signals():
+            with interrupts.deferred():
                 for trial, result in zip(asked, results, strict=True):
                     row = _json_row(result.row())
                     trial.set_user_attr(ROW_ATTR, row)
@@ -365,10 +366,10 @@ def run_study(problem: DesignProblem, objective: str, trials: int, evaluator: Ev
             done += len(asked)
             if progress is not None:
                 progress(done, trials)
-        with deferred_signals():
+        with interrupts.deferred():
             return outcome(study, objective, problem.space.names, done, seconds, storage)
     except BaseException:
-        with deferred_signals():
+        with interrupts.deferred():
             _settle(store, storage, study_name, first, created, file if fresh else None)
         raise
 
