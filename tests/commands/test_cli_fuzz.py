@@ -533,9 +533,10 @@ def test_the_valid_invocations_are_valid(name):
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_an_interrupted_run_keeps_the_promise(signum):
-    """The drawn signals are really sent and handled: a run stopped in its work exits 128 + the signal."""
+    """The drawn signals are really sent and handled: a run stopped in its work (the jerk-limited cycle's IPOPT
+    solve, seconds long) exits 128 + the signal."""
     with sandbox() as box:
-        result = box.check(["torques", "--trajectory", "1", "-o", "out.csv", "--plot", "out.png"], (signum, 0.3))
+        result = box.check(["cycle", "--max-jerk", "5000", "-o", "out.csv", "--plot", "out.png"], (signum, 0.3))
         assert result.code == 128 + signum
 
 
