@@ -47,6 +47,7 @@ from .commands import (
     workspace,
 )
 from .commands._conveyor import join_sweep_values
+from .commands._in_out import invocation
 from .errors import DeltaPinError
 
 PROG = "delta-pin"
@@ -92,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(join_sweep_values(sys.argv[1:] if argv is None else list(argv)))
-        with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings():
+        with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings(), invocation():
             warnings.filterwarnings("error", category=RuntimeWarning, module=r"delta_pin(\.|$)")
             return int(args.func(args))
     except (UsageError, DeltaPinError) as exc:

@@ -10,7 +10,8 @@ order:
    block), unreadable → one line naming the option and the path.
 3. **Output files** are declared on an :class:`Outputs` before anything is computed
    (:meth:`Outputs.add`): the extension must name the format the command writes (:data:`FORMATS`),
-   the target may not be a directory or a special file, two options may not name one file. Entering
+   the target may not be a directory or a special file, two options may not name one file, and no
+   output may be one of the inputs, by any name or link (:mod:`~delta_pin.commands._in_out`). Entering
    the ``with outputs:`` block reserves a temporary file next to each target (proving that the
    directory exists and is writable); :meth:`Outputs.write` fills it, and leaving the block renames
    them all into place, or, on any exception (a package error, Ctrl-C), removes them. An output
@@ -45,9 +46,19 @@ from typing import Any
 
 import numpy as np
 
+from ._in_out import SameFileError, claim_dir, claim_input, claim_output
+
 
 class UsageError(Exception):
     """A command-line usage problem (reported in one line, exit 2)."""
+
+
+def _claim(claim: Callable[..., None], *args: Any) -> None:
+    """``claim(*args)`` (:mod:`~delta_pin.commands._in_out`), its refusal as a :class:`UsageError`."""
+    try:
+        claim(*args)
+    except SameFileError as exc:
+        raise UsageError(str(exc)) from None
 
 
 # ---------------------------------------------------------------------------- option values
@@ -99,10 +110,11 @@ def check_count(option: str, value: int | None, low: int = 1, high: int | None =
 
 # ---------------------------------------------------------------------------- input files
 def input_file(path: Path | None, option: str) -> Path | None:
-    """``path`` if it names a readable regular file (None: the option was not given).
+    """``path`` if it names a readable regular file (None: the option was not given), claimed as an input.
 
     Raises:
-        UsageError: ``--params DIR: is a directory, not a file`` and the like, before anything runs.
+        UsageError: ``--params DIR: is a directory, not a file`` and the like, before anything runs; an output
+            declared so far is that file.
     """
     if path is None:
         return None
@@ -121,6 +133,7 @@ def input_file(path: Path | None, option: str) -> Path | None:
             pass
     except OSError as exc:
         raise UsageError(f"{option} {path}: cannot read it: {exc.strerror}") from None
+    _claim(claim_input, path, option)
     return path
 
 
@@ -212,11 +225,16 @@ def output_file(path: Path, option: str, kind: str) -> OutputFile:
     return spec
 
 
-def output_dir(path: Path, option: str) -> Path:
+def output_dir(path: Path, option: str, writes: Sequence[str] = ("**/*",)) -> Path:
     """Check an output directory (it may not exist yet): creatable or writable, before anything runs.
 
+    Args:
+        writes: glob patterns (relative to it) of the files the run writes there (default: any), which may not be
+            inputs.
+
     Raises:
-        UsageError: the path is a file, or its nearest existing ancestor is not a writable directory.
+        UsageError: the path is a file, or its nearest existing ancestor is not a writable directory; a file it
+            would overwrite is an input.
     """
     path = Path(path)
     if path.exists() and not path.is_dir():
@@ -231,6 +249,7 @@ def output_dir(path: Path, option: str) -> Path:
             pass
     except OSError as exc:
         raise UsageError(f"{option} {path}: cannot write in {existing}: {exc.strerror}") from None
+    _claim(claim_dir, path, option, writes)
     return path
 
 
@@ -307,7 +326,7 @@ class Outputs:
         """Declare an output (None when the option was not given); checked at once (:func:`output_file`).
 
         Raises:
-            UsageError: as :func:`output_file`, or two options naming the same file.
+            UsageError: as :func:`output_file`, two options naming the same file, or one of the inputs.
         """
         if path is None:
             return None
@@ -317,6 +336,7 @@ class Outputs:
         for other in self._files:
             if os.path.abspath(other.target) == os.path.abspath(spec.target):
                 raise UsageError(f"{option} and {other.option} name the same file {path}")
+        _claim(claim_output, spec.target, spec.path, option)
         self._files.append(spec)
         return spec
 

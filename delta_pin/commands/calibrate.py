@@ -98,7 +98,11 @@ def run(args: argparse.Namespace) -> int:
     from ..calibrate.residual import residual_path
 
     npz = outputs.add(residual_path(args.output), "--residual", "npz") if args.residual else None
-    report = output_dir(args.report, "--report") if args.report is not None else None
+    report = None
+    if args.report is not None:
+        from ..viz.calibration_plots import REPORT_FILES
+
+        report = output_dir(args.report, "--report", REPORT_FILES)
     nominal = robot_params(args)
     check_rows(args, args.measurements, "MEASUREMENTS")
     from ..calibrate.fit import calibrate_kinematics

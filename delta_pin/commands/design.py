@@ -13,6 +13,7 @@ from . import (
     Budget,
     Outputs,
     Subparsers,
+    UsageError,
     add_budget_options,
     add_robot_options,
     check_count,
@@ -95,6 +96,17 @@ def motor_path(best: Path) -> Path:
     return best.with_name(f"{best.stem}_motor.toml")
 
 
+def claim_storage(storage: str) -> None:
+    """Refuse an output that is the study's SQLite file (``sqlite:///PATH``), which the study reads and writes."""
+    from ._in_out import SameFileError, claim_input
+
+    if storage.startswith("sqlite:///"):
+        try:
+            claim_input(Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
+        except SameFileError as exc:
+            raise UsageError(str(exc)) from None
+
+
 def default_storage(output: Path | None) -> str:
     """``sqlite:///DIR/design.db`` with DIR the output's directory (or the current one)."""
     folder = output.parent if output is not None else Path(".")
@@ -160,6 +172,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None or args.workers > 1:
         require("distributed")
     storage = args.storage or default_storage(args.output)
+    claim_storage(storage)
     with outputs:
         baseline = evaluate_design(problem)
         with make_evaluator(args.workers, args.scheduler) as evaluator, \

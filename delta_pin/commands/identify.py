@@ -105,7 +105,11 @@ def run(args: argparse.Namespace) -> int:
     outputs = Outputs()
     toml = outputs.add(args.output, "-o/--output", "toml")
     assert toml is not None
-    report = output_dir(args.report, "--report") if args.report is not None else None
+    report = None
+    if args.report is not None:
+        from ..viz.identify_plots import REPORT_FILES
+
+        report = output_dir(args.report, "--report", REPORT_FILES)
     params = robot_params(args)
     with data_path.open("rb") as handle:
         rows = sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 20), b""))

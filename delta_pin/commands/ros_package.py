@@ -25,9 +25,11 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..export.ros2 import package_files, write_package
+    from ..export.ros2 import LAUNCH_FILE, RVIZ_FILE, check_package_name, package_files, urdf_file, write_package
 
-    outdir = output_dir(args.outdir, "OUTDIR")
+    # the files it writes, which may not be inputs (--force replaces them)
+    writes = ("package.xml", "CMakeLists.txt", urdf_file(check_package_name(args.name)), LAUNCH_FILE, RVIZ_FILE)
+    outdir = output_dir(args.outdir, "OUTDIR", writes)
     params = robot_params(args)
     files = package_files(params, args.mass_model, args.name)  # a bad name fails before anything is touched
     try:  # write_package fills a scratch directory beside OUTDIR and moves it into place: all or nothing

@@ -25,6 +25,10 @@ REPLAY_STEP_S = 1e-4
 RUNS_PER_MASS_MODEL = 3
 """Replays per trajectory and mass model the estimate counts: Pinocchio, MuJoCo, and a MuJoCo PD run."""
 
+WRITES = ("report.md", "summary.json", "*.png")
+"""What a validation run writes into ``--out`` (:mod:`delta_pin.viz.validation`), as glob patterns: no input may be
+one of them."""
+
 PROCESS_BYTES = 500e6
 """Memory of one validation process [bytes]: Pinocchio, MuJoCo and matplotlib loaded, one trajectory's runs."""
 
@@ -94,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     check_count("--workers", args.workers, 1, tasks)
     params = robot_params(args)
     label = robot_label(args)
-    out = output_dir(args.out, "--out")
+    out = output_dir(args.out, "--out", WRITES)
     workers = default_workers(len(numbers)) if args.workers is None else args.workers
     if label is not None:
         from ..trajectory import builtin_trajectory

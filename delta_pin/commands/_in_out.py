@@ -1,0 +1,134 @@
+"""Files in and out: no output of a command may be one of its inputs.
+
+``ik --input F.csv -o F.csv`` would replace the points with the results; ``calibrate M.csv --params R.toml -o
+R.toml`` the nominal robot with the calibrated one; ``design --motor M.toml --best B.toml`` the motor with
+``B_motor.toml`` when M is that file. Such a run is refused before any work, in one line naming both options:
+``-o/--output F.csv is the --input file; write elsewhere``.
+
+"The same file" is decided by the file system when both exist (:func:`os.path.samefile`: the device and the
+inode), so another spelling (``./F.csv``, ``dir/../F.csv``), a symbolic link and a hard link to the input are
+all caught; otherwise by the resolved paths (a study's storage and an output that are both still to be made).
+An output directory (``validate --out``, ``--report``, ``ros-package OUTDIR``) clashes with an input when one of
+the files the run writes into it already exists and is that input.
+
+Each command line run is one :func:`invocation` (entered by :func:`delta_pin.cli.main`): from there on
+:func:`~delta_pin.commands._io.input_file` claims every file read, :class:`~delta_pin.commands._io.Outputs` and
+:func:`~delta_pin.commands._io.output_dir` every file or directory written, and each claim is compared with the
+claims of the other kind made so far, so the order in which a command checks its options does not matter.
+Outside an invocation (the library's own use of these helpers) nothing is claimed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator, Sequence
+from contextvars import ContextVar
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+class SameFileError(Exception):
+    """An output that is one of the inputs (the caller raises it as its usage error)."""
+
+
+@dataclass
+class _Claims:
+    """What one invocation reads and writes, each with the option that named it (for messages)."""
+
+    inputs: list[tuple[Path, str]] = field(default_factory=list)
+    outputs: list[tuple[Path, Path, str]] = field(default_factory=list)
+    """(the file a rename replaces, the path as given, the option)."""
+    dirs: list[tuple[Path, tuple[str, ...], str]] = field(default_factory=list)
+    """(the directory, the glob patterns of the files the run writes in it, the option)."""
+
+
+_CLAIMS: ContextVar[_Claims | None] = ContextVar("delta_pin_claims", default=None)
+
+
+@contextlib.contextmanager
+def invocation() -> Iterator[None]:
+    """One command's run: the files claimed inside are compared with each other (see the module's doc)."""
+    token = _CLAIMS.set(_Claims())
+    try:
+        yield
+    finally:
+        _CLAIMS.reset(token)
+
+
+def same_file(a: Path, b: Path) -> bool:
+    """Whether ``a`` and ``b`` are one file: by device and inode when both exist, else by resolved path."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one is missing (or unreadable): only the same name can be the same file
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def _shown(given: Path, other: Path) -> str:
+    """`` OTHER`` when ``other`` is spelled otherwise than ``given`` (a link, another path), else nothing."""
+    return "" if os.path.normpath(given) == os.path.normpath(other) else f" {other}"
+
+
+def _overwritten(directory: Path, patterns: Sequence[str]) -> list[Path]:
+    """The existing files of ``directory`` that a run writing ``patterns`` into it would replace."""
+    if not directory.is_dir():
+        return []
+    return sorted({path for pattern in patterns for path in directory.glob(pattern) if not path.is_dir()})
+
+
+def _check_input(claims: _Claims, path: Path, option: str) -> None:
+    for target, given, out_option in claims.outputs:
+        if same_file(path, target):
+            raise SameFileError(f"{out_option} {given} is the {option} file{_shown(given, path)}; write elsewhere")
+    for directory, patterns, out_option in claims.dirs:
+        for written in _overwritten(directory, patterns):
+            if same_file(path, written):
+                alias = "" if os.path.normpath(written) == os.path.normpath(path) else f" (as {written})"
+                raise SameFileError(f"{out_option} {directory} would overwrite the {option} file {path}{alias}; "
+                                    "write elsewhere")
+
+
+def claim_input(path: Path, option: str) -> None:
+    """Record a file the command reads (it need not exist yet: a study's storage); refuse it if an output claimed
+    so far is that file or would overwrite it.
+
+    Raises:
+        SameFileError: ``-o/--output F.csv is the --input file; write elsewhere``.
+    """
+    claims = _CLAIMS.get()
+    if claims is None:
+        return
+    _check_input(claims, Path(path), option)
+    claims.inputs.append((Path(path), option))
+
+
+def claim_output(target: Path, given: Path, option: str) -> None:
+    """Record an output file (``target``: the file its rename replaces, ``given``: as the command line names it);
+    refuse it if it is one of the inputs claimed so far.
+
+    Raises:
+        SameFileError: as :func:`claim_input`.
+    """
+    claims = _CLAIMS.get()
+    if claims is None:
+        return
+    probe = _Claims(outputs=[(Path(target), Path(given), option)])
+    for path, in_option in claims.inputs:
+        _check_input(probe, path, in_option)
+    claims.outputs.append((Path(target), Path(given), option))
+
+
+def claim_dir(directory: Path, option: str, writes: Sequence[str] = ("**/*",)) -> None:
+    """Record an output directory and the glob patterns (relative to it) of the files the run writes there
+    (default: any file in it); refuse it if one of those files exists and is one of the inputs claimed so far.
+
+    Raises:
+        SameFileError: ``--report R would overwrite the --params file R/summary.json; write elsewhere``.
+    """
+    claims = _CLAIMS.get()
+    if claims is None:
+        return
+    probe = _Claims(dirs=[(Path(directory), tuple(writes), option)])
+    for path, in_option in claims.inputs:
+        _check_input(probe, path, in_option)
+    claims.dirs.append((Path(directory), tuple(writes), option))
