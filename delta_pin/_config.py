@@ -375,7 +375,7 @@ def read_toml(path: str | Path, label: str, key: str) -> dict[str, Any]:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")  # a byte-order mark (as some editors write it) is no TOML
     except FileNotFoundError:
         raise InvalidParametersError(f"{label} not found: {path}", key, str(path)) from None
     except UnicodeDecodeError as exc:

@@ -154,6 +154,29 @@ def test_file_errors_name_the_file(tmp_path):
     assert str(e).startswith(f"motor file {latin} is not UTF-8 text (byte 9: ")
 
 
+@pytest.mark.parametrize("load, text", [
+    (DeltaParams.from_toml, "L1 = 0.55\nencoder_offsets_deg = [1.0, -2.0, 0.5]\n"),
+    (MotorParams.from_toml, (Path(__file__).resolve().parent.parent / "delta_pin" / "data" / "motors" / "example.toml")
+     .read_text(encoding="utf-8")),  # comments, a table, rpm
+])
+def test_a_byte_order_mark_and_crlf_line_ends_read_as_the_plain_file(tmp_path, load, text):
+    """As a Windows editor saves UTF-8 (issue 26, item 5: accepted wherever a CSV or TOML is read)."""
+    plain, bom = tmp_path / "plain.toml", tmp_path / "bom.toml"
+    plain.write_text(text, encoding="utf-8")
+    bom.write_bytes(b"\xef\xbb\xbf" + text.replace("\n", "\r\n").encode("utf-8"))
+    assert load(bom) == load(plain)
+
+
+def test_a_byte_order_mark_is_accepted_on_the_command_line(tmp_path, capsys):
+    (tmp_path / "plain.toml").write_text("L1 = 0.55\n", encoding="utf-8")
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbfL1 = 0.55\r\n")
+    urdfs = []
+    for name in ("plain", "bom"):
+        assert main(["urdf", "--params", str(tmp_path / f"{name}.toml")]) == 0
+        urdfs.append(capsys.readouterr().out)
+    assert urdfs[0] == urdfs[1] and "0.55" in urdfs[0]
+
+
 def test_an_unreadable_file(tmp_path, monkeypatch):
     f = tmp_path / "locked.toml"
     f.write_text("L1 = 0.5\n")

@@ -7,6 +7,13 @@ centre measured in the base frame [m], e.g. by a laser tracker or a camera), in 
 that is read may appear only once in the header (which of two ``x`` columns is meant cannot be guessed).
 The same reader serves ``delta-pin ik --input`` (``x,y,z``) and ``fk --input`` (``theta1..3``).
 
+**What a file may hold.** UTF-8 text, with or without a byte-order mark (as spreadsheet programs write it), lines
+ending in LF or CRLF, blank lines ignored. Every value read must be a finite number within its column's physical
+range (:class:`ColumnRange`, :func:`column_ranges`): an encoder angle within one turn either way, a position
+within twice the robot's reach, a σ above 0 and within the reach. Messages name a value by its **data row**
+(1-based, the header not counted: the numbering of ``ik``'s and ``fk``'s ``unreachable_rows``) and its line in
+the file (the header's is 1), the column, the value and the range.
+
 **Rows and poses.** A pose is a distinct triple of encoder angles. :func:`distinct_rows` drops the rows that are
 exact copies of an earlier row (the same angles, position and σ to the last bit: a copied line, not another
 measurement); :func:`pose_index` groups the rows that remain by their encoder angles, so that repeated
@@ -24,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidParametersError, as_float_array, check_batch
+from ..params import DeltaParams
 
 ANGLE_COLUMNS = ("theta1", "theta2", "theta3")
 """Encoder angles [rad] of motors 1–3."""
@@ -31,6 +39,75 @@ POSITION_COLUMNS = ("x", "y", "z")
 """Platform centre in the base frame [m]."""
 SIGMA_COLUMN = "sigma_m"
 """Optional: standard deviation of each measured coordinate [m]."""
+
+REACH_FACTOR = 2.0
+"""Positions read from a file lie within this many times the robot's reach (:func:`reach`) of the base centre in
+each coordinate: a measured robot may be somewhat larger than its nominal parameters, a value beyond twice its
+reach is no position of it (a length in mm instead of m, a wrong column)."""
+
+
+@dataclass(frozen=True)
+class ColumnRange:
+    """The physical range of a table's column: ``low ≤ value ≤ high`` (``low < value`` with ``low_open``).
+
+    Attributes:
+        unit: the column's unit, for messages; why: where the range comes from, in words ("one turn either way").
+    """
+
+    low: float
+    high: float
+    unit: str
+    why: str
+    low_open: bool = False
+
+    def outside(self, values: np.ndarray) -> np.ndarray:
+        """(N,) bool: the values outside the range (NaN and infinities included)."""
+        values = np.asarray(values, dtype=float)
+        above = values > self.low if self.low_open else values >= self.low
+        return ~(above & (values <= self.high))
+
+    def text(self) -> str:
+        """``[-6.28319, 6.28319] rad (one turn either way)``."""
+        return f"{'(' if self.low_open else '['}{self.low:g}, {self.high:g}] {self.unit} ({self.why})"
+
+
+ANGLE_RANGE = ColumnRange(-2.0 * math.pi, 2.0 * math.pi, "rad", "one turn either way; are they in rad?")
+"""An encoder angle [rad]: an arm's angle lies within half a turn of horizontal and its encoder offset within
+another half (the parameters' range), so an encoder angle beyond one turn is no angle of the robot's."""
+
+
+def reach(params: DeltaParams) -> float:
+    """The farthest the platform centre can be from the base centre [m]: ``max(|RA − RB| + L1 + L2)`` over the
+    legs (a leg's chain stretched straight)."""
+    return float(np.max(np.abs(params.leg_array("RA") - params.leg_array("RB")) + params.leg_array("L1")
+                        + params.leg_array("L2")))
+
+
+def column_ranges(params: DeltaParams) -> dict[str, ColumnRange]:
+    """The physical ranges of the measurement columns for the robot ``params``: angles within one turn, positions
+    within :data:`REACH_FACTOR` times its :func:`reach` in each coordinate, σ in (0, reach]."""
+    r = reach(params)
+    position = ColumnRange(-REACH_FACTOR * r, REACH_FACTOR * r, "m",
+                           f"twice the robot's reach of {r:.4g} m; are they in m?")
+    sigma = ColumnRange(0.0, r, "m", f"above 0 and within the robot's reach of {r:.4g} m", low_open=True)
+    return {**dict.fromkeys(ANGLE_COLUMNS, ANGLE_RANGE), **dict.fromkeys(POSITION_COLUMNS, position),
+            SIGMA_COLUMN: sigma}
+
+
+class Table(dict[str, np.ndarray]):
+    """The columns of a CSV file (name → (N,) float array), and where each data row is in the file.
+
+    Attributes:
+        lines: (N,) the line of the file each data row ends on (the header's is 1); label: how messages name the
+            file (``"measurements m.csv"``).
+    """
+
+    lines: np.ndarray
+    label: str
+
+    def row(self, k: int) -> str:
+        """How messages name data row ``k`` (0-based): ``data row 3 (line 4)``."""
+        return f"data row {k + 1} (line {int(self.lines[k])})"
 
 
 @dataclass(frozen=True)
@@ -73,27 +150,35 @@ class Measurements:
 
 
 def read_table(path: str | Path, required: Sequence[str], optional: Sequence[str] = (), *,
-               what: str = "table") -> dict[str, np.ndarray]:
-    """Columns of a CSV file with a header row, as float arrays (N,), every value finite.
+               what: str = "table", ranges: dict[str, ColumnRange] | None = None) -> Table:
+    """Columns of a CSV file with a header row (see the module's doc), as float arrays (N,), every value finite.
 
     Args:
         required: columns that must be present; optional: columns read when present.
         what: how messages name the file (``"measurements"``).
+        ranges: the physical range of each column that has one (e.g. :func:`column_ranges`).
 
     Raises:
-        InvalidParametersError: an unreadable or empty file, a missing column (naming it and the header),
-            a row of another length, a value that is not a number or not finite (naming its row and column).
+        InvalidParametersError: an unreadable or empty file, a missing column (naming it and the header), a column
+            named twice, a row of another length, a value that is not a number, not finite or outside its column's
+            range (naming its data row, line, column, value and the range).
     """
     path = Path(path)
+    rows: list[list[str]] = []
+    lines: list[int] = []
     try:
-        with path.open(encoding="utf-8", newline="") as file:
-            rows = list(csv.reader(file))
+        # utf-8-sig: a byte-order mark is no part of the first column's name; newline="": csv reads CRLF itself
+        with path.open(encoding="utf-8-sig", newline="") as file:
+            reader = csv.reader(file)
+            for row in reader:
+                if any(cell.strip() for cell in row):  # blank lines are ignored
+                    rows.append(row)
+                    lines.append(reader.line_num)
     except UnicodeDecodeError as exc:
         raise InvalidParametersError(f"{what} {path}: not a UTF-8 text file ({exc.reason})", "path", str(path)) \
             from None
     except (OSError, csv.Error) as exc:
         raise InvalidParametersError(f"{what} {path}: cannot read it ({exc})", "path", str(path)) from None
-    rows = [row for row in rows if any(cell.strip() for cell in row)]
     if not rows:
         needs = f"a header row with {', '.join(required)}" if required else "a header row naming its columns"
         raise InvalidParametersError(f"{what} {path}: empty; it needs {needs} and rows of numbers", "path", str(path))
@@ -114,22 +199,30 @@ def read_table(path: str | Path, required: Sequence[str], optional: Sequence[str
     body = rows[1:]
     if not body:
         raise InvalidParametersError(f"{what} {path}: no data rows below the header", "path", str(path))
-    out = {name: np.empty(len(body)) for name in wanted}
+    out = Table({name: np.empty(len(body)) for name in wanted})
+    out.lines, out.label = np.array(lines[1:], dtype=int), f"{what} {path}"
     for r, row in enumerate(body):
         if len(row) != len(header):
-            raise InvalidParametersError(f"{what} {path}: row {r + 1} has {len(row)} cells, the header "
+            raise InvalidParametersError(f"{out.label}: {out.row(r)} has {len(row)} cells, the header "
                                          f"{len(header)}", "row", r + 1)
         for name in wanted:
             cell = row[index[name]].strip()
             try:
-                value = float(cell)
+                out[name][r] = float(cell)
             except ValueError:
-                raise InvalidParametersError(f"{what} {path}: row {r + 1}, column {name}: not a number "
+                raise InvalidParametersError(f"{out.label}: {out.row(r)}, column {name}: not a number "
                                              f"({cell!r})", name, cell) from None
-            if not math.isfinite(value):
-                raise InvalidParametersError(f"{what} {path}: row {r + 1}, column {name}: not finite ({cell}); every "
-                                             "value must be finite", name, value)
-            out[name][r] = value
+    for name in wanted:  # after parsing, vectorized: a million rows are checked in milliseconds
+        limits = (ranges or {}).get(name)
+        bad = ~np.isfinite(out[name]) if limits is None else limits.outside(out[name])
+        if bad.any():
+            r = int(np.argmax(bad))
+            value = float(out[name][r])
+            must = " and ".join((["be finite"] if not math.isfinite(value) else [])
+                                + ([f"lie in {limits.text()}"] if limits is not None else []))
+            unit = "" if limits is None else f" {limits.unit}"
+            raise InvalidParametersError(f"{out.label}: {out.row(r)}, column {name} must {must}, got {value:.6g}{unit}",
+                                         name, value)
     return out
 
 
@@ -157,9 +250,11 @@ def pose_index(theta: np.ndarray) -> np.ndarray:
     return order[np.asarray(inverse).reshape(-1)]
 
 
-def read_measurements(path: str | Path) -> Measurements:
-    """A measurements file (see the module's doc) as :class:`Measurements`."""
-    table = read_table(path, (*ANGLE_COLUMNS, *POSITION_COLUMNS), (SIGMA_COLUMN,), what="measurements")
+def read_measurements(path: str | Path, params: DeltaParams | None = None) -> Measurements:
+    """A measurements file (see the module's doc) as :class:`Measurements`, its values within the
+    :func:`column_ranges` of the robot ``params`` (default: the thesis robot, :class:`DeltaParams`)."""
+    table = read_table(path, (*ANGLE_COLUMNS, *POSITION_COLUMNS), (SIGMA_COLUMN,), what="measurements",
+                       ranges=column_ranges(DeltaParams() if params is None else params))
     theta = np.stack([table[c] for c in ANGLE_COLUMNS], axis=1)
     position = np.stack([table[c] for c in POSITION_COLUMNS], axis=1)
     return Measurements(theta, position, table.get(SIGMA_COLUMN))

@@ -108,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     from ..calibrate.fit import calibrate_kinematics
     from ..calibrate.measurements import read_measurements
 
-    data = read_measurements(args.measurements)
+    data = read_measurements(args.measurements, nominal)
     cal = calibrate_kinematics(nominal, data, loss=args.loss, f_scale=args.f_scale, outlier_k=args.outlier_k,
                                max_length_change=args.max_change[0] / 100.0,
                                max_angle_change=math.radians(args.max_change[1]), strict=args.strict)

@@ -33,7 +33,7 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import read_table, write_table
+    from ..calibrate.measurements import column_ranges, read_table, write_table
     from ..calibrate.residual import load_residual
     from ..conditioning import COND_MAX
     from ..errors import singular_mask
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
             print("platform position [m]: " + "  ".join(fixed(v, ".12f") for v in p))
         return 0
     check_rows(args, args.input)
-    table = read_table(args.input, COLUMNS, what="--input")
+    table = read_table(args.input, COLUMNS, what="--input", ranges=column_ranges(params))
     theta = np.stack([table[c] for c in COLUMNS], axis=1)
     arm = params.arm_angles(theta)
     p, closes = forward_kinematics_masked(params, arm)

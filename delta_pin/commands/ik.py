@@ -30,7 +30,7 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import read_table
+    from ..calibrate.measurements import column_ranges, read_table
     from ..kinematics import inverse_kinematics, inverse_kinematics_masked, inverse_kinematics_refusals
 
     point = point_or_file(args, NAMES)
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
                   + "   (" + ", ".join(f"{fixed(float(np.degrees(v)), '.6f')}°" for v in encoder) + ")")
         return 0
     check_rows(args, args.input)
-    table = read_table(args.input, COLUMNS, what="--input")
+    table = read_table(args.input, COLUMNS, what="--input", ranges=column_ranges(params))
     p = np.stack([table[c] for c in COLUMNS], axis=1)
     arm, closes = inverse_kinematics_masked(params, p)
     refused = inverse_kinematics_refusals(params, p, arm, closes)  # what the one-point form exits 2 for

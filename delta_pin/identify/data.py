@@ -21,6 +21,11 @@ platform one is used.
 A ``delta-pin control --controller all`` log has one run per controller, each run's columns prefixed with
 its name (``pd_x_m``, ``computed-torque_tau1_Nm``; ``t_s`` shared): every complete run is read and the runs
 pooled, or one chosen by name (:func:`load_data`'s ``controller``).
+
+The file is read as :func:`~delta_pin.calibrate.measurements.read_table` reads a table (a byte-order mark, CRLF
+lines and blank lines accepted, a column named twice refused), every value read within its column's physical
+range (:func:`data_ranges`: the positions and angles as a measurements file's, generous bounds on the rest);
+differentiated rates and accelerations are held to the same ranges.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..calibrate.measurements import read_table
+from ..calibrate.measurements import ANGLE_RANGE, ColumnRange, Table, column_ranges, read_table
 from ..errors import InvalidParametersError
 from ..kinematics import JointMotion, joint_motion
 from ..params import DeltaParams
@@ -47,6 +52,14 @@ _SUFFIX = {"t": "_s", "x": "_m", "y": "_m", "z": "_m", "vx": "_m_s", "vy": "_m_s
            "ay": "_m_s2", "az": "_m_s2", **{f"tau{i}": "_Nm" for i in (1, 2, 3)},
            **{f"theta{i}": "_rad" for i in (1, 2, 3)}, **{f"dtheta{i}": "_rad_s" for i in (1, 2, 3)},
            **{f"ddtheta{i}": "_rad_s2" for i in (1, 2, 3)}}
+TIME_RANGE = ColumnRange(-1e10, 1e10, "s", "about 300 years either way: any clock, UNIX time included")
+VELOCITY_RANGE = ColumnRange(-1e3, 1e3, "m/s", "faster than sound: no robot's platform")
+ACCEL_RANGE = ColumnRange(-1e5, 1e5, "m/s²", "10 000 g: no robot's platform")
+RATE_RANGE = ColumnRange(-1e4, 1e4, "rad/s", "95 000 rpm at the arm: no motor's")
+ANGULAR_ACCEL_RANGE = ColumnRange(-1e7, 1e7, "rad/s²", "10⁴ rad/s within a millisecond: no motor's")
+TORQUE_RANGE = ColumnRange(-1e6, 1e6, "N·m", "the parameters' bound on a friction torque: no robot motor's")
+"""The generous physical ranges of the identification columns that the robot does not bound."""
+
 _ALIASES = {**{f"theta{i}": (f"motor{i}_rad",) for i in (1, 2, 3)},
             **{f"dtheta{i}": (f"motor{i}_rad_s",) for i in (1, 2, 3)},
             **{f"ddtheta{i}": (f"motor{i}_rad_s2",) for i in (1, 2, 3)}}
@@ -73,6 +86,18 @@ class TorqueData:
         return int(self.t.size)
 
 
+def data_ranges(params: DeltaParams) -> dict[str, ColumnRange]:
+    """The physical range of each identification column (its plain name, e.g. ``vx``) for the robot ``params``:
+    the positions and the motor angles as :func:`~delta_pin.calibrate.measurements.column_ranges`, the rest the
+    generous bounds :data:`TIME_RANGE` … :data:`TORQUE_RANGE`."""
+    measured = column_ranges(params)
+    kinds = {"t": TIME_RANGE, **{c: measured[c] for c in ("x", "y", "z")},
+             **dict.fromkeys(("vx", "vy", "vz"), VELOCITY_RANGE), **dict.fromkeys(("ax", "ay", "az"), ACCEL_RANGE),
+             **dict.fromkeys(RATE_COLUMNS, RATE_RANGE), **dict.fromkeys(ACCEL_COLUMNS, ANGULAR_ACCEL_RANGE),
+             **dict.fromkeys(("tau1", "tau2", "tau3"), TORQUE_RANGE)}
+    return {**kinds, **dict.fromkeys(("theta1", "theta2", "theta3"), ANGLE_RANGE)}
+
+
 def _spellings(name: str) -> tuple[str, ...]:
     return (name, name + _SUFFIX.get(name, ""), *_ALIASES.get(name, ()))
 
@@ -89,7 +114,7 @@ def _stack(found: list[np.ndarray | None]) -> np.ndarray:
 def _header(path: Path, label: str) -> list[str]:
     """The first non-empty row of a CSV file, its cells stripped ([] for an empty file: the reader says so)."""
     try:
-        with path.open(encoding="utf-8", newline="") as file:
+        with path.open(encoding="utf-8-sig", newline="") as file:  # as read_table reads it
             for row in csv.reader(file):
                 if any(cell.strip() for cell in row):
                     return [cell.strip() for cell in row]
@@ -148,10 +173,10 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
     path = Path(path)
     prefixes = runs_of(_header(path, label))
     # only the columns of the layouts are read (and must be finite numbers): other columns are ignored
-    known = dict.fromkeys(p + s for p in dict.fromkeys(["", *prefixes])
-                          for name in (*PLATFORM_COLUMNS, *MOTOR_COLUMNS, *RATE_COLUMNS, *ACCEL_COLUMNS)
-                          for s in _spellings(name))
-    columns = read_table(path, (), tuple(known), what=label)
+    ranges = data_ranges(params)
+    known = {p + s: ranges[name] for p in dict.fromkeys(["", *prefixes])
+             for name in (*PLATFORM_COLUMNS, *MOTOR_COLUMNS, *RATE_COLUMNS, *ACCEL_COLUMNS) for s in _spellings(name)}
+    columns = read_table(path, (), tuple(known), what=label, ranges=known)
     complete = {p: found for p in prefixes if (found := _layout(columns, p)) is not None}
     named = [p[:-1] for p in complete if p]
     if controller is not None:
@@ -177,8 +202,7 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
     if n < min_samples:
         raise InvalidParametersError(f"{label} {path} has {n} samples; the identification needs at least "
                                      f"{min_samples} (one per identified parameter)", "samples", n)
-    runs = [dataclasses.replace(_run(path, label, params, *complete[p]), runs=(p[:-1],) if p else ())
-            for p in chosen]
+    runs = [dataclasses.replace(_run(columns, params, *complete[p]), runs=(p[:-1],) if p else ()) for p in chosen]
     if len(runs) == 1:
         return runs[0]
     times = [runs[0].t]
@@ -192,8 +216,24 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
                       runs=tuple(p[:-1] for p in chosen))
 
 
-def _run(path: Path, label: str, params: DeltaParams, layout: str, found: list[np.ndarray | None]) -> TorqueData:
+def _derivative(table: Table, values: np.ndarray, t: np.ndarray, of: str, limits: ColumnRange) -> np.ndarray:
+    """d values / dt (N, 3) by second-order central differences, within ``limits`` (else refused, naming the row):
+    angles within range can still give rates beyond any motor when the times are steps of nanoseconds."""
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):  # an overflow is refused just below
+        rate = np.gradient(values, t, axis=0, edge_order=2)
+    bad = limits.outside(rate).any(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        worst = float(rate[k][limits.outside(rate[k])][0])
+        raise InvalidParametersError(f"{table.label}: {table.row(k)}: the {of} differentiated in time reach "
+                                     f"{worst:.6g} {limits.unit}, outside {limits.text()}; are the times in s?",
+                                     of, worst)
+    return np.asarray(rate)
+
+
+def _run(table: Table, params: DeltaParams, layout: str, found: list[np.ndarray | None]) -> TorqueData:
     """One run's data: its layout's columns (then the rates' and accelerations', each found or None)."""
+    label = table.label
     main = found[:len(PLATFORM_COLUMNS if layout == "platform" else MOTOR_COLUMNS)]
     rates, accels = found[len(main):len(main) + 3], found[len(main) + 3:]
     cols = _stack(main)
@@ -201,7 +241,7 @@ def _run(path: Path, label: str, params: DeltaParams, layout: str, found: list[n
     t = cols[:, 0]
     if n > 1 and not np.all(np.diff(t) > 0.0):
         k = int(np.argmax(~(np.diff(t) > 0.0)))
-        raise InvalidParametersError(f"{label} {path}: the times must increase strictly, but line {k + 3} has "
+        raise InvalidParametersError(f"{label}: the times must increase strictly, but {table.row(k + 1)} has "
                                      f"t = {t[k + 1]:g} s after {t[k]:g} s", "t", float(t[k + 1]))
     tau = cols[:, -3:]
     if layout == "platform":
@@ -213,17 +253,17 @@ def _run(path: Path, label: str, params: DeltaParams, layout: str, found: list[n
         theta_dot = _stack(rates)
     else:
         if n < 3:
-            raise InvalidParametersError(f"{label} {path} has {n} samples: differentiating the motor angles needs at "
+            raise InvalidParametersError(f"{label} has {n} samples: differentiating the motor angles needs at "
                                          "least 3 (or give dtheta1..3 and ddtheta1..3)", "samples", n)
-        theta_dot = np.gradient(theta, t, axis=0, edge_order=2)
+        theta_dot = _derivative(table, theta, t, "motor rates", RATE_RANGE)
         differentiated = "rates and accelerations"
     if all(k is not None for k in accels):
         theta_ddot = _stack(accels)
     else:
         if n < 3:
-            raise InvalidParametersError(f"{label} {path} has {n} samples: differentiating the motor rates needs at "
+            raise InvalidParametersError(f"{label} has {n} samples: differentiating the motor rates needs at "
                                          "least 3 (or give ddtheta1..3)", "samples", n)
-        theta_ddot = np.gradient(theta_dot, t, axis=0, edge_order=2)
+        theta_ddot = _derivative(table, theta_dot, t, "motor accelerations", ANGULAR_ACCEL_RANGE)
         differentiated = differentiated or "accelerations"
     jm = motion_from_motors(params, theta, theta_dot, theta_ddot)
     return TorqueData(t=t, joints=jm, tau=tau, layout=layout, differentiated=differentiated)

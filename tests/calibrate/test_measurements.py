@@ -1,16 +1,28 @@
 """Measurement tables (``delta_pin.calibrate.measurements``): a column named twice is refused, copied rows and
-repeated poses are found exactly (bit for bit), whatever the order of the rows."""
+repeated poses are found exactly (bit for bit), whatever the order of the rows; a spreadsheet's file (byte-order
+mark, CRLF) reads as the plain one; every value lies in its column's physical range, and that range is physical
+(no closed configuration of a robot lies beyond its reach)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import asymmetric_geometries
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from delta_pin import DeltaParams
 from delta_pin.calibrate import Measurements, read_measurements, write_measurements
-from delta_pin.calibrate.measurements import distinct_rows, pose_index, read_table
+from delta_pin.calibrate.measurements import (
+    ANGLE_RANGE,
+    column_ranges,
+    distinct_rows,
+    pose_index,
+    reach,
+    read_table,
+)
 from delta_pin.errors import InvalidParametersError
+from delta_pin.kinematics import forward_kinematics_masked
 
 
 @pytest.mark.parametrize("header, column, where", [
@@ -69,3 +81,59 @@ def test_write_and_read_round_trip_keeps_every_bit(tmp_path):
     back = read_measurements(tmp_path / "m.csv")
     assert np.array_equal(back.theta, data.theta) and np.array_equal(back.position, data.position)
     assert np.array_equal(back.sigma, data.sigma)
+
+
+def test_a_byte_order_mark_crlf_and_blank_lines_read_as_the_plain_file(tmp_path):
+    """Data rows are numbered 1, 2, … below the header, blank lines skipped; ``lines`` keeps each row's line."""
+    plain, excel = tmp_path / "plain.csv", tmp_path / "excel.csv"
+    plain.write_text("x,y,z\n1,2,3\n4,5,6\n", encoding="utf-8")
+    excel.write_bytes(b"\xef\xbb\xbfx,y,z\r\n1,2,3\r\n\r\n4,5,6\r\n")
+    a, b = read_table(plain, ("x", "y", "z")), read_table(excel, ("x", "y", "z"))
+    assert all(np.array_equal(a[c], b[c]) for c in "xyz") and set(b) == {"x", "y", "z"}
+    assert a.lines.tolist() == [2, 3] and b.lines.tolist() == [2, 4]
+    assert b.row(1) == "data row 2 (line 4)"
+
+
+def test_without_a_range_a_value_must_still_be_finite(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("x,y,z\n1,2,3\n1,-inf,3\n", encoding="utf-8")
+    message = r"t\.csv: data row 2 \(line 3\), column y must be finite, got -inf$"
+    with pytest.raises(InvalidParametersError, match=message):
+        read_table(path, ("x", "y", "z"))
+
+
+def test_a_ranges_ends_are_inside_and_the_next_float_beyond_is_not(tmp_path):
+    path = tmp_path / "a.csv"
+    turn = 2 * np.pi
+    columns, ranges = ("theta1", "theta2", "theta3"), {"theta2": ANGLE_RANGE}
+    for value in (turn, -turn):
+        path.write_text(f"theta1,theta2,theta3\n0,{value!r},0\n", encoding="utf-8")
+        assert read_table(path, columns, ranges=ranges)["theta2"][0] == value
+    for value in (np.nextafter(turn, 7.0), np.nextafter(-turn, -7.0)):
+        path.write_text(f"theta1,theta2,theta3\n0,{float(value)!r},0\n", encoding="utf-8")
+        with pytest.raises(InvalidParametersError, match=r"column theta2 must lie in \[-6\.28319, 6\.28319\] rad"):
+            read_table(path, columns, ranges=ranges)
+
+
+@settings(max_examples=20, deadline=None)
+@given(asymmetric_geometries(), st.integers(0, 2**31))
+def test_no_closed_configuration_lies_beyond_the_robots_reach(params, seed):
+    """The position range is physical: forward kinematics of random motor angles (over a whole turn) on random
+    asymmetric robots never puts the platform centre farther than :func:`reach` from the base centre (1e-12 m:
+    rounding of the loop closure); a measured position beyond twice that is no position of the robot."""
+    theta = np.random.default_rng(seed).uniform(-np.pi, np.pi, (2000, 3))
+    p, closes = forward_kinematics_masked(params, theta)
+    assert closes.any()
+    assert np.linalg.norm(p[closes], axis=1).max() <= reach(params) + 1e-12
+    position = column_ranges(params)["x"]
+    assert position.high == 2 * reach(params) and position.low == -position.high
+
+
+def test_read_measurements_holds_positions_to_the_given_robots_reach(tmp_path):
+    path = tmp_path / "m.csv"
+    path.write_text("theta1,theta2,theta3,x,y,z\n0.1,0.2,0.3,0,0,-2.5\n", encoding="utf-8")
+    read_measurements(path)  # the thesis robot: within 3.32 m
+    small = DeltaParams(L1=0.3, L2=0.5, RA=0.1, RB=0.04)  # reach 0.86 m
+    with pytest.raises(InvalidParametersError, match=r"column z must lie in \[-1\.72, 1\.72\] m \(twice the robot's "
+                                                     r"reach of 0\.86 m; are they in m\?\), got -2\.5 m$"):
+        read_measurements(path, small)

@@ -141,7 +141,8 @@ def test_the_plan_command_reports_o1_against_random_poses(tmp_path, capsys):
     ("theta1,theta2,theta3,x,y,z\n0.1,abc,0.3,0,0,-0.6\n", "not a number"),
     ("theta1,theta2,theta3,x,y,z\n", "no data rows"),
     ("", "empty"),
-    ("theta1,theta2,theta3,x,y,z,sigma_m\n" + "0.1,0.2,0.3,0,0,-0.6,0\n" * 8, "sigma_m must be > 0"),
+    ("theta1,theta2,theta3,x,y,z,sigma_m\n" + "0.1,0.2,0.3,0,0,-0.6,0\n" * 8,
+     "data row 1 (line 2), column sigma_m must lie in (0, "),
     ("theta1,theta2,theta3,x,y,z\n" + "0.1,0.2,0.3,0,0,-0.6\n" * 8, "1 distinct pose (8 rows) cannot calibrate"),
     ("theta1,theta2,theta3,x,y,z\n" + "".join(f"{0.1 * k},0.2,0.3,0,0,-0.6\n" for k in range(8)), "cannot separate"),
     ("theta1,theta2,theta3,x,y,z,x\n0.1,0.2,0.3,0,0,-0.6,0\n", "column x appears 2 times in the header (columns 4, 7)"),
@@ -243,3 +244,114 @@ def test_the_sample_budget_names_the_measurements_argument(tmp_path, capsys):
     assert main(["calibrate", str(table), "--max-samples", "1", "-o", str(tmp_path / "o.toml")]) == 2
     err = capsys.readouterr().err
     assert f"MEASUREMENTS {table} (up to" in err and "--input" not in err and err.count("\n") == 1
+
+
+# ---------------------------------------------------------------------------- data files (#26, item 5)
+def excel(text: str) -> bytes:
+    """``text`` as a spreadsheet program saves "CSV UTF-8": a byte-order mark, CRLF line ends."""
+    return ("\ufeff" + text.replace("\n", "\r\n")).encode("utf-8")
+
+
+def files(directory) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(directory.iterdir()) if p.is_file()}
+
+
+def refused_file(argv, directory, capsys) -> str:
+    """Run ``argv``; exit 2, one line, every file of ``directory`` as it was and none added."""
+    before = files(directory)
+    line = one_error_line(*run(argv, capsys)[::2])
+    assert files(directory) == before
+    return line
+
+
+@pytest.mark.parametrize("argv, text", [
+    (["ik", "--input", "FILE", "-o", "out.csv"], "x,y,z\n0.1,0,-0.6\n\n-0.2,0.1,-0.5\n"),
+    (["fk", "--input", "FILE", "-o", "out.csv"], "theta1,theta2,theta3\n0.1,0.2,0.3\n\n0.3,0.2,0.1\n"),
+])
+def test_a_spreadsheets_utf8_csv_reads_as_the_plain_one(tmp_path, capsys, argv, text):
+    """The issue's case: the byte-order mark was read into the first column's name ("missing column x"); with CRLF
+    line ends and a blank line too, the output is byte for byte the plain file's."""
+    outputs = {}
+    for name, content in (("plain.csv", text.encode("utf-8")), ("excel.csv", excel(text))):
+        (tmp_path / name).write_bytes(content)
+        out = tmp_path / f"out-{name}"
+        code, _, err = run([str(tmp_path / name) if a == "FILE" else out if a == "out.csv" else a for a in argv],
+                           capsys)
+        assert code == 0, err
+        outputs[name] = out.read_bytes()
+    assert outputs["excel.csv"] == outputs["plain.csv"]
+
+
+def test_calibrate_reads_a_spreadsheets_utf8_csv_as_the_plain_one(synthetic, tmp_path, capsys):
+    root, _ = synthetic
+    (tmp_path / "excel.csv").write_bytes(excel((root / "meas.csv").read_text(encoding="utf-8")))
+    for source, out in ((root / "meas.csv", tmp_path / "plain.toml"), (tmp_path / "excel.csv", tmp_path / "x.toml")):
+        code, _, err = run(["calibrate", source, "-o", out], capsys)
+        assert code == 0, err
+    assert (tmp_path / "x.toml").read_text() == (tmp_path / "plain.toml").read_text()
+
+
+THESIS_POSITION = "[-3.32, 3.32] m (twice the robot's reach of 1.66 m"  # reach |0.21 − 0.05| + 0.62 + 0.88 m
+ANGLE = "[-6.28319, 6.28319] rad (one turn either way"
+SIGMA = "(0, 1.66] m (above 0 and within the robot's reach of 1.66 m"
+POSES_TEXT = "theta1,theta2,theta3,x,y,z,sigma_m\n" + "".join(
+    f"{0.1 * k},{0.2 - 0.05 * k},{0.05 * k},{0.01 * k},{-0.02 * k},-0.6,1e-5\n" for k in range(8))
+
+
+@pytest.mark.parametrize("value, shown", [("1e300", "1e+300"), ("nan", "nan"), ("inf", "inf"), ("-inf", "-inf")])
+@pytest.mark.parametrize("argv, header, column, limit", [
+    (["ik", "--input", "FILE", "-o", "out.csv"], "x,y,z", "z", THESIS_POSITION),
+    (["fk", "--input", "FILE", "-o", "out.csv"], "theta1,theta2,theta3", "theta2", ANGLE),
+    (["calibrate", "FILE", "-o", "out.toml"], None, "theta3", ANGLE),
+    (["calibrate", "FILE", "-o", "out.toml"], None, "x", THESIS_POSITION),
+    (["calibrate", "FILE", "-o", "out.toml"], None, "sigma_m", SIGMA),
+])
+def test_a_value_outside_its_columns_physical_range_names_the_row_column_value_and_limit(
+        tmp_path, capsys, monkeypatch, argv, header, column, limit, value, shown):
+    """The issue's case: 1e300 gave "numerical failure (overflow encountered in dot)"; now data row 3 (the header
+    not counted; line 4 of the file) is named with its column, the value and the range, and nothing is written."""
+    monkeypatch.chdir(tmp_path)
+    if header is None:
+        lines = POSES_TEXT.splitlines()
+    else:
+        lines = [header, *(",".join(["0.1", "0.05", "-0.6"] if header == "x,y,z" else ["0.1", "0.2", "0.3"])
+                           for _ in range(4))]
+    names = lines[0].split(",")
+    cells = lines[3].split(",")
+    cells[names.index(column)] = value
+    lines[3] = ",".join(cells)
+    (tmp_path / "data.csv").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    line = refused_file(["data.csv" if a == "FILE" else a for a in argv], tmp_path, capsys)
+    finite = "" if value == "1e300" else "be finite and "
+    assert f"data.csv: data row 3 (line 4), column {column} must {finite}lie in {limit}" in line, line
+    assert line.endswith(f"got {shown} {'rad' if 'rad' in limit else 'm'}"), line
+
+
+def test_the_position_range_follows_the_robot(tmp_path, capsys, monkeypatch):
+    """A smaller robot (L1 0.3, L2 0.5, RA 0.1, RB 0.04 m: reach 0.86 m) admits positions within 1.72 m, the
+    thesis robot within 3.32 m: 2 m is refused on the one and an unreachable row of the other."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "p.csv").write_text("x,y,z\n0.05,0,-0.5\n2,0,-0.5\n", encoding="utf-8")
+    small = ["--set", "L1=0.3", "--set", "L2=0.5", "--set", "RA=0.1", "--set", "RB=0.04"]
+    line = refused_file(["ik", "--input", "p.csv", "-o", "o.csv", *small], tmp_path, capsys)
+    assert "data row 2 (line 3), column x must lie in [-1.72, 1.72] m (twice the robot's reach of 0.86 m" in line
+    code, out, err = run(["ik", "--input", "p.csv", "-o", "o.csv", "--json"], capsys)
+    assert code == 0 and json.loads(out)["unreachable_rows"] == [2], err
+
+
+@pytest.mark.parametrize("argv, header", [
+    (["ik", "--input", "FILE", "-o", "out.csv"], "x,y,z,x"),
+    (["fk", "--input", "FILE", "-o", "out.csv"], "theta1,theta2,theta3,theta2"),
+    (["calibrate", "FILE", "-o", "out.toml"], "theta1,theta2,theta3,x,y,z,y"),
+])
+def test_a_column_named_twice_is_refused_naming_it_with_a_byte_order_mark_too(tmp_path, capsys, monkeypatch, argv,
+                                                                              header):
+    monkeypatch.chdir(tmp_path)
+    twice = header.rsplit(",", 1)[1]
+    columns = [k + 1 for k, name in enumerate(header.split(",")) if name == twice]
+    text = header + "\n" + ",".join(["0.1"] * (header.count(",") + 1)) + "\n"
+    for data in (text.encode("utf-8"), excel(text)):
+        (tmp_path / "data.csv").write_bytes(data)
+        line = refused_file(["data.csv" if a == "FILE" else a for a in argv], tmp_path, capsys)
+        assert (f"column {twice} appears 2 times in the header (columns {columns[0]}, {columns[1]}); each column "
+                "must be named once") in line, line

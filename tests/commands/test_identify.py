@@ -118,7 +118,8 @@ def test_unexciting_or_short_data_exit_2_in_one_line(tmp_path, capsys, case, row
 def test_non_finite_missing_columns_and_bad_files_exit_2(tmp_path, capsys):
     rows = _static_rows(12)
     cases = {
-        "nan.csv": (PLATFORM, [*rows[:3], [*rows[3][:5], float("nan"), *rows[3][6:]], *rows[4:]], "not finite"),
+        "nan.csv": (PLATFORM, [*rows[:3], [*rows[3][:5], float("nan"), *rows[3][6:]], *rows[4:]],
+                    "data row 4 (line 5), column vy must be finite and lie in [-1000, 1000] m/s"),
         "cols.csv": ("t,x,y,z,tau1,tau2,tau3", rows[:, [0, 1, 2, 3, 10, 11, 12]], "lacks columns"),
     }
     for name, (header, body, fragment) in cases.items():
@@ -316,3 +317,93 @@ def test_an_empty_data_file_is_refused_in_a_whole_sentence(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.strip().endswith("empty; it needs a header row naming its columns and rows of numbers"), err
     assert not (tmp_path / "x.toml").exists()
+
+
+# ---------------------------------------------------------------------------- data files (#26, item 5)
+def _cells(excitation):
+    """The excitation's header and rows as text cells, to edit one."""
+    with open(excitation, newline="", encoding="utf-8") as handle:
+        rows = list(csv.reader(handle))
+    return rows[0], rows[1:]
+
+
+def _save(path, header, rows, *, bom=False, crlf=False):
+    text = "\r\n" if crlf else "\n"
+    path.write_bytes(("\ufeff" if bom else "").encode() + (text.join(",".join(r) for r in [header, *rows]) + text)
+                     .encode("utf-8"))
+
+
+def _refused(argv, directory, capsys):
+    before = {p.name: p.read_bytes() for p in directory.iterdir() if p.is_file()}
+    code, _, err = run(argv, capsys)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert {p.name: p.read_bytes() for p in directory.iterdir() if p.is_file()} == before
+    return lines[0]
+
+
+def test_a_spreadsheets_utf8_csv_identifies_as_the_plain_one(excitation, tmp_path, capsys):
+    """The issue's case (the byte-order mark read into the first column's name, "t" missing): with CRLF line ends
+    too, the file written is the plain file's, byte for byte."""
+    header, rows = _cells(excitation)
+    for folder, bom in (("plain", False), ("excel", True)):
+        (tmp_path / folder).mkdir()
+        _save(tmp_path / folder / "data.csv", header, rows, bom=bom, crlf=bom)
+        code, _, err = run(["identify", tmp_path / folder / "data.csv", "-o", tmp_path / folder / "id.toml"], capsys)
+        assert code == 0, err
+    assert (tmp_path / "excel" / "id.toml").read_bytes() == (tmp_path / "plain" / "id.toml").read_bytes()
+
+
+LIMITS = {  # a column of each kind → its range as the message states it
+    "t": "[-1e+10, 1e+10] s", "x": "[-3.32, 3.32] m (twice the robot's reach of 1.66 m",
+    "vy": "[-1000, 1000] m/s", "az": "[-100000, 100000] m/s²", "theta1": "[-6.28319, 6.28319] rad",
+    "dtheta2": "[-10000, 10000] rad/s", "ddtheta3": "[-1e+07, 1e+07] rad/s²", "tau1": "[-1e+06, 1e+06] N·m"}
+
+
+@pytest.mark.parametrize("value, shown", [("1e300", "1e+300"), ("-1e300", "-1e+300"), ("nan", "nan"), ("inf", "inf")])
+@pytest.mark.parametrize("column", sorted(LIMITS))
+def test_a_value_outside_its_columns_physical_range_names_the_row_column_value_and_limit(
+        excitation, tmp_path, capsys, column, value, shown):
+    """The issue's case: 1e300 gave "numerical failure (overflow encountered in dot)"; now data row 3 (the header
+    not counted: line 4) is named with its column, the value and the range; nothing is written."""
+    header, rows = _cells(excitation)
+    rows[2][header.index(column)] = value
+    _save(tmp_path / "data.csv", header, rows)
+    line = _refused(["identify", tmp_path / "data.csv", "-o", tmp_path / "id.toml"], tmp_path, capsys)
+    finite = "" if "e300" in value else "be finite and "
+    assert f"data.csv: data row 3 (line 4), column {column} must {finite}lie in {LIMITS[column]}" in line, line
+    assert f"got {shown} {LIMITS[column].split('] ')[1].split(' ')[0]}" in line, line
+
+
+def test_a_control_logs_spellings_have_the_same_ranges(excitation, tmp_path, capsys):
+    header, rows = _cells(excitation)
+    spelled = {"t": "t_s", "x": "x_m", "vx": "vx_m_s", "tau1": "tau1_Nm"}
+    rows[0][header.index("vx")] = "2e3"
+    _save(tmp_path / "log.csv", [spelled.get(name, name) for name in header], rows)
+    line = _refused(["identify", tmp_path / "log.csv", "-o", tmp_path / "id.toml"], tmp_path, capsys)
+    assert "data row 1 (line 2), column vx_m_s must lie in [-1000, 1000] m/s" in line and "got 2000 m/s" in line
+
+
+def test_a_column_named_twice_is_refused_naming_it(excitation, tmp_path, capsys):
+    header, rows = _cells(excitation)
+    k = header.index("tau2")
+    _save(tmp_path / "data.csv", [*header, "tau2"], [[*row, row[k]] for row in rows], bom=True)
+    line = _refused(["identify", tmp_path / "data.csv", "-o", tmp_path / "id.toml"], tmp_path, capsys)
+    assert f"column tau2 appears 2 times in the header (columns {k + 1}, {len(header) + 1})" in line, line
+
+
+def test_times_must_increase_and_rates_differentiated_from_them_lie_in_range(excitation, tmp_path, capsys):
+    """A time that repeats is named by its data row; times in ns read as s (the motor layout, differentiated) give
+    rates beyond any motor's, refused before they overflow the regressor."""
+    header, rows = _cells(excitation)
+    rows[4][0] = rows[3][0]
+    _save(tmp_path / "data.csv", header, rows)
+    line = _refused(["identify", tmp_path / "data.csv", "-o", tmp_path / "id.toml"], tmp_path, capsys)
+    assert f"the times must increase strictly, but data row 5 (line 6) has t = {float(rows[3][0]):g} s after" in line
+    header, rows = _cells(excitation)
+    keep = [header.index(c) for c in ("t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3")]
+    motors = [[repr(float(row[0]) * 1e-9), *(row[k] for k in keep[1:])] for row in rows]
+    _save(tmp_path / "ns.csv", [header[k] for k in keep], motors)
+    line = _refused(["identify", tmp_path / "ns.csv", "-o", tmp_path / "id.toml"], tmp_path, capsys)
+    assert "the motor rates differentiated in time reach" in line and "outside [-10000, 10000] rad/s" in line, line
+    assert line.endswith("are the times in s?"), line
