@@ -118,6 +118,26 @@ def claim_output(target: Path, given: Path, option: str) -> None:
     claims.outputs.append((Path(target), Path(given), option))
 
 
+def claim_read_write(path: Path, option: str) -> None:
+    """Record a file the command both reads and writes (a study's storage, which need not exist yet): refused if
+    it is an output or an input claimed so far, and later claims of either kind are compared with it.
+
+    Raises:
+        SameFileError: ``-o/--output F.csv is the --storage file; write elsewhere``, ``--storage F.toml is the
+            --params file; write elsewhere``.
+    """
+    claims = _CLAIMS.get()
+    if claims is None:
+        return
+    path = Path(path)
+    _check_input(claims, path, option)
+    probe = _Claims(outputs=[(path, path, option)])
+    for other, in_option in claims.inputs:
+        _check_input(probe, other, in_option)
+    claims.inputs.append((path, option))
+    claims.outputs.append((path, path, option))
+
+
 def claim_dir(directory: Path, option: str, writes: Sequence[str] = ("**/*",)) -> None:
     """Record an output directory and the glob patterns (relative to it) of the files the run writes there
     (default: any file in it); refuse it if one of those files exists and is one of the inputs claimed so far.

@@ -97,12 +97,13 @@ def motor_path(best: Path) -> Path:
 
 
 def claim_storage(storage: str) -> None:
-    """Refuse an output that is the study's SQLite file (``sqlite:///PATH``), which the study reads and writes."""
-    from ._in_out import SameFileError, claim_input
+    """Refuse an output or an input that is the study's SQLite file (``sqlite:///PATH``), which the study reads
+    and writes."""
+    from ._in_out import SameFileError, claim_read_write
 
     if storage.startswith("sqlite:///"):
         try:
-            claim_input(Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
+            claim_read_write(Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
         except SameFileError as exc:
             raise UsageError(str(exc)) from None
 

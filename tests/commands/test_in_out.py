@@ -16,7 +16,15 @@ from pathlib import Path
 import pytest
 
 from delta_pin.cli import main
-from delta_pin.commands._in_out import SameFileError, claim_dir, claim_input, claim_output, invocation, same_file
+from delta_pin.commands._in_out import (
+    SameFileError,
+    claim_dir,
+    claim_input,
+    claim_output,
+    claim_read_write,
+    invocation,
+    same_file,
+)
 
 PICK_PLACE = ["--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6"]
 ROBOT = "L1 = 0.62\n"  # a valid parameter file: the refusal must not depend on the input being unreadable
@@ -54,6 +62,8 @@ FILE_CASES = {
                                         "--motor", "--best (its motor)"),
     "design -o / --storage": (["design", "--storage", "sqlite:///IN", "-o", "OUT"], "F.csv", "", "--storage",
                               "-o/--output"),
+    "design --storage / --params": (["design", "--params", "IN", "--storage", "sqlite:///OUT"], "F.toml", "",
+                                    "--params", "--storage"),
     "record -o / --params": (["record", "--trajectory", "1", "--params", "IN", "-o", "OUT"], "F.mcap", ROBOT,
                              "--params", "-o/--output"),
     "ik -o / --input": (["ik", "--input", "IN", "-o", "OUT"], "F.csv", POINTS, "--input", "-o/--output"),
@@ -131,14 +141,14 @@ def test_an_output_that_is_an_input_is_refused_under_any_name(case, spelling, tm
     scene(tmp_path, name, content)
     suffix = "".join(Path(name).suffixes)
     out_stem, in_stem = SPELLINGS[spelling]
-    if "OUT" in argv:
+    if any("OUT" in word for word in argv):
         output, given = out_stem + suffix, in_stem + suffix
     else:  # an output named after another (--best's motor, --residual's archive): the input takes the names
         output = name
         given = {"the same path": name, "another spelling": f"sub/../{name}", "a symbolic link to the input": "L",
                  "a hard link to the input": "H", "the input given through a link": "L"}[spelling]
         given += suffix if len(given) == 1 else ""
-    argv = [word.replace("IN", given) if "IN" in word else output if word == "OUT" else word for word in argv]
+    argv = [word.replace("IN", given).replace("OUT", output) for word in argv]
     line = refused(argv, tmp_path, capsys)
     assert f"error: {out_option} {Path(output)} is the {in_option} file" in line, line
     assert line.endswith("; write elsewhere"), line
@@ -229,3 +239,19 @@ def test_a_directory_clashes_only_through_the_files_it_writes(tmp_path):
         claim_input(out / "robot.toml", "--params")
         with pytest.raises(SameFileError, match="would overwrite the --params file"):
             claim_dir(out, "--out")
+
+
+def test_a_file_read_and_written_clashes_with_inputs_and_outputs_not_with_itself(tmp_path):
+    db = tmp_path / "study.db"  # not made yet: compared by its resolved path
+    with invocation():
+        claim_input(tmp_path / "robot.toml", "--params")
+        claim_output(tmp_path / "designs.csv", tmp_path / "designs.csv", "-o")
+        claim_read_write(db, "--storage")  # neither clashes, nor does it with itself
+        with pytest.raises(SameFileError, match="is the --storage file"):
+            claim_output(db, db, "--best")
+        with pytest.raises(SameFileError, match=r"--storage .* is the --motor file"):
+            claim_input(tmp_path / "sub" / ".." / "study.db", "--motor")
+    with invocation():
+        claim_input(db, "--params")
+        with pytest.raises(SameFileError, match=r"--storage .* is the --params file"):
+            claim_read_write(db, "--storage")
