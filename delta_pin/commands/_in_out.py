@@ -9,7 +9,8 @@ R.toml`` the nominal robot with the calibrated one; ``design --motor M.toml --be
 inode), so another spelling (``./F.csv``, ``dir/../F.csv``), a symbolic link and a hard link to the input are
 all caught; otherwise by the resolved paths (a study's storage and an output that are both still to be made).
 An output directory (``validate --out``, ``--report``, ``ros-package OUTDIR``) clashes with an input when one of
-the files the run writes into it already exists and is that input.
+the files the run writes into it already exists and is that input, and with an output file of the same run that
+is the directory itself or one of the files written into it (``identify D.csv -o R.toml --report R.toml``).
 
 Each command line run is one :func:`invocation` (entered by :func:`delta_pin.cli.main`): from there on
 :func:`~delta_pin.commands._io.input_file` claims every file read, :class:`~delta_pin.commands._io.Outputs` and
@@ -21,6 +22,7 @@ Outside an invocation (the library's own use of these helpers) nothing is claime
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import os
 from collections.abc import Iterator, Sequence
 from contextvars import ContextVar
@@ -88,6 +90,27 @@ def _check_input(claims: _Claims, path: Path, option: str) -> None:
                                     "write elsewhere")
 
 
+def _writes_into(target: Path, directory: Path, patterns: Sequence[str]) -> bool:
+    """Whether a file at ``target`` is ``directory`` itself or a file a run writing ``patterns`` there makes (the
+    paths compared resolved: either may not exist yet)."""
+    file, folder = os.path.realpath(target), os.path.realpath(directory)
+    if file == folder:
+        return True
+    relative = os.path.relpath(file, folder)
+    return not relative.startswith(os.pardir) and any(
+        fnmatch.fnmatch(relative, pattern) or fnmatch.fnmatch(relative, pattern.removeprefix("**/"))
+        for pattern in patterns)
+
+
+def _check_output(claims: _Claims, target: Path, given: Path, option: str) -> None:
+    """An output file against the output directories claimed so far."""
+    for directory, patterns, dir_option in claims.dirs:
+        if _writes_into(target, directory, patterns):
+            if os.path.realpath(target) == os.path.realpath(directory):
+                raise SameFileError(f"{option} {given} is the {dir_option} directory; give them different names")
+            raise SameFileError(f"{option} {given} is a file {dir_option} {directory} writes; write elsewhere")
+
+
 def claim_input(path: Path, option: str) -> None:
     """Record a file the command reads (it need not exist yet: a study's storage); refuse it if an output claimed
     so far is that file or would overwrite it.
@@ -104,7 +127,7 @@ def claim_input(path: Path, option: str) -> None:
 
 def claim_output(target: Path, given: Path, option: str) -> None:
     """Record an output file (``target``: the file its rename replaces, ``given``: as the command line names it);
-    refuse it if it is one of the inputs claimed so far.
+    refuse it if it is one of the inputs claimed so far, or an output directory's or one of its files.
 
     Raises:
         SameFileError: as :func:`claim_input`.
@@ -115,6 +138,7 @@ def claim_output(target: Path, given: Path, option: str) -> None:
     probe = _Claims(outputs=[(Path(target), Path(given), option)])
     for path, in_option in claims.inputs:
         _check_input(probe, path, in_option)
+    _check_output(claims, Path(target), Path(given), option)
     claims.outputs.append((Path(target), Path(given), option))
 
 
@@ -134,16 +158,19 @@ def claim_read_write(path: Path, option: str) -> None:
     probe = _Claims(outputs=[(path, path, option)])
     for other, in_option in claims.inputs:
         _check_input(probe, other, in_option)
+    _check_output(claims, path, path, option)
     claims.inputs.append((path, option))
     claims.outputs.append((path, path, option))
 
 
 def claim_dir(directory: Path, option: str, writes: Sequence[str] = ("**/*",)) -> None:
     """Record an output directory and the glob patterns (relative to it) of the files the run writes there
-    (default: any file in it); refuse it if one of those files exists and is one of the inputs claimed so far.
+    (default: any file in it); refuse it if one of those files exists and is one of the inputs claimed so far, or
+    if an output file claimed so far is the directory or one of those files.
 
     Raises:
-        SameFileError: ``--report R would overwrite the --params file R/summary.json; write elsewhere``.
+        SameFileError: ``--report R would overwrite the --params file R/summary.json; write elsewhere``,
+            ``-o/--output R.toml is the --report directory; give them different names``.
     """
     claims = _CLAIMS.get()
     if claims is None:
@@ -151,4 +178,6 @@ def claim_dir(directory: Path, option: str, writes: Sequence[str] = ("**/*",)) -
     probe = _Claims(dirs=[(Path(directory), tuple(writes), option)])
     for path, in_option in claims.inputs:
         _check_input(probe, path, in_option)
+    for target, given, out_option in claims.outputs:
+        _check_output(probe, target, given, out_option)
     claims.dirs.append((Path(directory), tuple(writes), option))

@@ -188,6 +188,19 @@ def test_an_output_directory_that_would_overwrite_an_input_is_refused(case, how,
     assert f"error: {dir_option} DIR would overwrite the {in_option} file {given}" in line, line
 
 
+@pytest.mark.parametrize("argv", [
+    ["calibrate", "m.csv", "-o", "R.toml", "--report", "R.toml"],
+    ["identify", "d.csv", "-o", "R.toml", "--report", "./R.toml"],
+])
+def test_an_output_file_that_is_the_report_directory_is_refused(argv, tmp_path, monkeypatch, capsys):
+    """Found by the fuzz test: the report was moved into R.toml/, then the parameter file's rename onto that
+    directory failed, leaving the report behind."""
+    monkeypatch.chdir(tmp_path)
+    scene(tmp_path, "robot.toml", ROBOT)
+    line = refused(argv, tmp_path, capsys)
+    assert line.endswith("-o/--output R.toml is the --report directory; give them different names"), line
+
+
 def test_an_output_beside_its_input_is_written(tmp_path, monkeypatch, capsys):
     # the control: the same command with another output name runs, so the refusals above are the check's
     monkeypatch.chdir(tmp_path)
@@ -255,3 +268,15 @@ def test_a_file_read_and_written_clashes_with_inputs_and_outputs_not_with_itself
         claim_input(db, "--params")
         with pytest.raises(SameFileError, match=r"--storage .* is the --params file"):
             claim_read_write(db, "--storage")
+
+
+def test_an_output_file_inside_an_output_directory_clashes_only_with_the_files_it_writes(tmp_path):
+    with invocation():
+        claim_dir(tmp_path / "rep", "--report", ("*.png", "summary.md"))
+        claim_output(tmp_path / "rep" / "notes.csv", Path("rep/notes.csv"), "-o")  # not written by the report
+        with pytest.raises(SameFileError, match=r"^--plot rep/a\.png is a file --report .* writes; write elsewhere$"):
+            claim_output(tmp_path / "rep" / "a.png", Path("rep/a.png"), "--plot")
+    with invocation():
+        claim_output(tmp_path / "out", Path("out"), "-o")
+        with pytest.raises(SameFileError, match=r"^-o out is the --out directory; give them different names$"):
+            claim_dir(tmp_path / "sub" / ".." / "out", "--out")
