@@ -3,15 +3,19 @@
 Hypothesis builds argument vectors from each subcommand's own parser (so a subcommand added later is
 covered without a change here): every option it declares, with valid and hostile values — numbers
 from 1e-300 to 1e300, NaN, ±inf, zero and negative counts, malformed text, paths that are missing,
-directories, FIFOs, malformed TOML, unwritable or of the wrong extension — on top of a random subset
-of options, and for the known subcommands also mutations of a valid invocation. Each vector runs
+directories, FIFOs, malformed TOML, unwritable or of the wrong extension, tables with a byte-order mark
+and CRLF, a column named twice or a value of 1e300, a TOML file with a byte-order mark, and symbolic and
+hard links and other spellings of the fixtures — on top of a random subset of options, and for the known
+subcommands also mutations of a valid invocation and, for those that read tables or parameter files, an
+input and an output drawn from the same fixtures (often one file under two names). Each vector runs
 in-process in a scratch directory, and the contract is asserted:
 
 * the exit code is 0 or 2 (``--help``/``--version`` exit 0 too);
 * on 2, exactly one line on stderr, starting ``delta-pin``; no file created, changed or removed;
 * never a traceback (an exception escaping ``main`` fails the test), never the numerical-failure
   safety net of :mod:`delta_pin.cli` (a NumPy error reached it: a bug to fix at its source);
-* on 0, no temporary file left behind and the fixtures untouched;
+* on 0, no temporary file left behind and the fixtures untouched, except one named as the output (or the target
+  of a symbolic link named so) that is not also named, by any of its names, as an input;
 * never longer than the time budget (:data:`TIME_BUDGET_S` per run, enforced by SIGALRM).
 
 So that a valid run stays short, every run gets a resource budget of at most 20 000 samples and 0.5 GB
@@ -105,11 +109,26 @@ def _identification_data() -> str:
 
 
 FIXTURES["data.csv"] = _identification_data()  # identify's DATA
+FIXTURES.update({  # data files as a spreadsheet saves them, and broken ones (issue 26, item 5)
+    "points.csv": "x,y,z\n0.1,0,-0.6\n-0.1,0.05,-0.55\n",
+    "angles.csv": "theta1,theta2,theta3\n0.1,0.2,0.3\n0.3,0.2,0.1\n",
+    "excel.csv": "\ufeffx,y,z\r\n0.1,0,-0.6\r\n\r\n-0.1,0.05,-0.55\r\n",
+    "twice.csv": "x,y,z,x\n0.1,0,-0.6,1\n",
+    "huge.csv": "theta1,theta2,theta3,x,y,z\n1e300,0.2,0.3,0,0,-0.6\n",
+    "bom.toml": "\ufeffL1 = 0.6\r\ntheta1_step_deg = 30\r\n",
+})
+LINKS = {"link.csv": ("points.csv", False), "hard.csv": ("points.csv", True), "link.toml": ("robot.toml", False),
+         "hard.toml": ("robot.toml", True)}
+"""Links among the fixtures, name → (the fixture, a hard link): an output through one of them is an input by
+another name (issue 26, item 4)."""
+SPELLINGS = ["./points.csv", "DIR/../robot.toml", "./data.csv"]
+"""Other spellings of fixtures."""
 OUTPUT_NAMES = ["out.csv", "out.png", "out.svg", "out.pdf", "out.npz", "out.html", "out.xml", "out.urdf",
                 "out.mjcf", "out.json", "out.mcap", "out.db3", "out.toml", "bag",
                 "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
                 "missing/x.csv", "notes.txt/x.png", "fifo", "/nonexistent/x.png", "robot.toml", ".", ""]
-PATH = st.one_of(st.sampled_from([*FIXTURES, *OUTPUT_NAMES, *(["/sys/x.csv", "/sys/out.png"] if AS_ROOT else [])]),
+PATH = st.one_of(st.sampled_from([*FIXTURES, *LINKS, *SPELLINGS, *OUTPUT_NAMES,
+                                  *(["/sys/x.csv", "/sys/out.png"] if AS_ROOT else [])]),
                  st.text(st.sampled_from("abcxyz019._-"), min_size=1, max_size=10).filter(lambda s: ".." not in s))
 
 FIELDS = [*DeltaParams.field_names(), "theta1_step_deg", "theta1_min_deg", "motor_azimuths_deg", "colour"]
@@ -236,9 +255,31 @@ def mutated_argv(draw: st.DrawFn, name: str, gentle: bool = False) -> list[str]:
     return argv
 
 
+IN_OUT = {  # an input option and an output option of commands that read tables or parameter files
+    "ik": ["ik", "--input", "IN", "-o", "OUT"], "fk": ["fk", "--input", "IN", "-o", "OUT"],
+    "calibrate": ["calibrate", "IN", "-o", "OUT"], "identify": ["identify", "IN", "-o", "OUT"],
+    "urdf": ["urdf", "--params", "IN", "-o", "OUT"],
+    "torques": ["torques", "--trajectory", "1", "--methods", "lagrange", "--params", "IN", "-o", "OUT"],
+}
+IN_OUT_NAMES = ["points.csv", "angles.csv", "excel.csv", "twice.csv", "huge.csv", "data.csv", "robot.toml",
+                "bom.toml", *LINKS, *SPELLINGS, "out.csv", "out.toml", "out.xml"]
+
+
+def in_out_argv(name: str) -> st.SearchStrategy[list[str]]:
+    """``IN_OUT[name]`` with its input and output drawn from the fixtures, their links and spellings (often one
+    file under two names: the run must be refused, the file untouched)."""
+    def fill(given: str, output: str) -> list[str]:
+        return [given if word == "IN" else output if word == "OUT" else word for word in IN_OUT[name]]
+
+    names = st.sampled_from(IN_OUT_NAMES)
+    return st.builds(fill, names, names)
+
+
 def argv_strategy(name: str) -> st.SearchStrategy[list[str]]:
     base = (st.one_of(generic_argv(name), mutated_argv(name), mutated_argv(name, gentle=True))
             if name in VALID else generic_argv(name))
+    if name in IN_OUT:
+        base = st.one_of(base, in_out_argv(name))
     dests = {a.dest for a in options(PARSERS[name])}
 
     def finish(argv: list[str], samples: str, memory: str) -> list[str]:
@@ -278,7 +319,22 @@ class Sandbox:
                 os.mkfifo(path)
             else:
                 path.write_bytes(content.encode("utf-8", "surrogateescape"))
+        for name in LINKS:
+            self.link(name)
         self.fixtures = self.snapshot()
+
+    def link(self, name: str) -> None:
+        """Make the link fixture ``name`` (again: a restored symbolic link gets its first time back)."""
+        target, hard = LINKS[name]
+        path = self.root / name
+        if path.is_symlink() or path.exists():
+            path.unlink()
+        if hard:
+            os.link(self.root / target, path)
+        else:
+            os.symlink(target, path)
+            if hasattr(self, "fixtures"):
+                os.utime(path, ns=(self.fixtures[name][2],) * 2, follow_symlinks=False)
 
     def snapshot(self) -> dict[str, tuple[bool, int, int]]:
         """Relative path → (a directory, size, modification time); a directory's own size and time change
@@ -292,14 +348,32 @@ class Sandbox:
         return out
 
     def replaced(self, argv: list[str], changed: set[str]) -> set[str]:
-        """The changed fixtures ``argv`` names as ``-o``/``--output``; they are restored, content and time."""
-        named = {argv[i + 1] for i, token in enumerate(argv[:-1]) if token in ("-o", "--output")}
-        named |= {token.split("=", 1)[1] for token in argv if token.startswith("--output=")}
-        restored = {k for k in changed if k in named and isinstance(FIXTURES.get(k), str) and k != "fifo"}
+        """The changed fixtures ``argv`` names as ``-o``/``--output`` (writing through a symbolic link replaces its
+        target), unless it also names them, by any name, as an input; they are restored, content and time."""
+        places = {i + 1 for i, token in enumerate(argv[:-1]) if token in ("-o", "--output")}
+        named = {os.path.normpath(argv[i]) for i in places}
+        named |= {os.path.normpath(token.split("=", 1)[1]) for token in argv if token.startswith("--output=")}
+        named |= {LINKS[n][0] for n in named if n in LINKS and not LINKS[n][1]}
+        given = {os.path.normpath(token.split("=", 1)[1] if token.startswith("--") and "=" in token else token)
+                 for i, token in enumerate(argv) if i not in places and i}
+
+        def same(name: str) -> set[str]:  # a fixture and its links
+            root = LINKS[name][0] if name in LINKS else name
+            return {root, *(n for n, (target, _) in LINKS.items() if target == root)}
+
+        inputs = {alias for name in given for alias in same(name)}
+        restored = {k for k in changed if k in named and k not in inputs and k != "fifo"
+                    and (isinstance(FIXTURES.get(k), str) or k in LINKS)}
         for rel in restored:
+            if rel in LINKS:
+                self.link(rel)
+                continue
             path = self.root / rel
             path.write_bytes(str(FIXTURES[rel]).encode("utf-8", "surrogateescape"))
             os.utime(path, ns=(self.fixtures[rel][2], self.fixtures[rel][2]))
+            for name, (target, hard) in LINKS.items():  # the rename gave the file a new inode: link it again
+                if hard and target == rel:
+                    self.link(name)
         return restored
 
     def clean(self) -> None:
@@ -422,3 +496,20 @@ def test_the_sandbox_catches_a_broken_promise(monkeypatch):
         with pytest.raises(OverBudget):
             box.check(["urdf"])
         assert time.perf_counter() - started < 2.0
+
+
+def test_the_sandbox_catches_an_output_that_is_an_input(monkeypatch):
+    """A run that replaces its input (by another name: a hard link) breaks the promise even with exit 0; writing
+    through a symbolic link that no input names is a legitimate output, restored for the next example."""
+    def replaces_points(self: Sandbox, argv: list[str]) -> Outcome:
+        (self.root / "new.csv").write_text("x,y,z\n9,9,9\n")
+        os.replace(self.root / "new.csv", self.root / "points.csv")  # as Outputs does: a new inode
+        return Outcome(0, "", "")
+
+    with sandbox() as box:
+        monkeypatch.setattr(Sandbox, "run", replaces_points)
+        with pytest.raises(AssertionError, match=re.escape("changed or removed {'points.csv'}")):
+            box.check(["ik", "--input", "hard.csv", "-o", "points.csv"])
+        box.check(["ik", "--input", "angles.csv", "-o", "link.csv"])
+        assert box.snapshot() == box.fixtures
+        assert os.path.samefile(box.root / "hard.csv", box.root / "points.csv")  # linked again
