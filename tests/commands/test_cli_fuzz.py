@@ -355,7 +355,7 @@ class Sandbox:
         named |= {os.path.normpath(token.split("=", 1)[1]) for token in argv if token.startswith("--output=")}
         named |= {LINKS[n][0] for n in named if n in LINKS and not LINKS[n][1]}
         given = {os.path.normpath(token.split("=", 1)[1] if token.startswith("--") and "=" in token else token)
-                 for i, token in enumerate(argv) if i not in places and i}
+                 for i, token in enumerate(argv) if i not in places and i and not token.startswith("--output=")}
 
         def same(name: str) -> set[str]:  # a fixture and its links
             root = LINKS[name][0] if name in LINKS else name
