@@ -43,12 +43,13 @@ def _dispatch(argv: list[str] | None) -> int:
 
     from .commands import UsageError
     from .commands._conveyor import join_sweep_values
+    from .commands._in_out import invocation
     from .commands.parser import build_parser
     from .errors import DeltaPinError
 
     try:
         args = build_parser().parse_args(join_sweep_values(sys.argv[1:] if argv is None else list(argv)))
-        with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings():
+        with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings(), invocation():
             warnings.filterwarnings("error", category=RuntimeWarning, module=r"delta_pin(\.|$)")
             return int(args.func(args))
     except (UsageError, DeltaPinError) as exc:

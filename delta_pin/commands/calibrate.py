@@ -104,13 +104,17 @@ def run(args: argparse.Namespace) -> int:
     from ..calibrate.residual import residual_path
 
     npz = outputs.add(residual_path(args.output), "--residual", "npz") if args.residual else None
-    report = output_dir(args.report, "--report", force=args.force) if args.report is not None else None
+    report = None
+    if args.report is not None:
+        from ..viz.calibration_plots import REPORT_FILES
+
+        report = output_dir(args.report, "--report", force=args.force, writes=REPORT_FILES)
     nominal = robot_params(args)
     check_rows(args, args.measurements, "MEASUREMENTS")
     from ..calibrate.fit import calibrate_kinematics
     from ..calibrate.measurements import read_measurements
 
-    data = read_measurements(args.measurements)
+    data = read_measurements(args.measurements, nominal)
     # no count to show: a bar of the elapsed time (the fit and its leave-one-out refits take seconds)
     with progress_bar("calibrating", None, "step"):
         cal = calibrate_kinematics(nominal, data, loss=args.loss, f_scale=args.f_scale, outlier_k=args.outlier_k,

@@ -98,6 +98,18 @@ def motor_path(best: Path) -> Path:
     return best.with_name(f"{best.stem}_motor.toml")
 
 
+def claim_storage(storage: str) -> None:
+    """Refuse an output or an input that is the study's SQLite file (``sqlite:///PATH``), which the study reads
+    and writes."""
+    from ._in_out import SameFileError, claim_read_write
+
+    if storage.startswith("sqlite:///"):
+        try:
+            claim_read_write(Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
+        except SameFileError as exc:
+            raise UsageError(str(exc)) from None
+
+
 def default_storage(output: Path | None) -> str:
     """``sqlite:///DIR/design.db`` with DIR the output's directory (or the current one)."""
     folder = output.parent if output is not None else Path(".")
@@ -167,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
     if args.scheduler is not None or args.workers > 1:
         require("distributed")
     storage = args.storage or default_storage(args.output)
+    claim_storage(storage)
     check_storage(problem, args.objective, storage, args.study, args.seed)  # before any work, creating nothing
     with outputs:
         with progress_bar("baseline design", None, "design"):

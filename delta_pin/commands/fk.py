@@ -61,7 +61,7 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import read_table, write_table
+    from ..calibrate.measurements import column_ranges, read_table, write_table
     from ..calibrate.residual import load_residual
     from ..kinematics import forward_kinematics
 
@@ -95,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     check_rows(args, args.input)
     with progress_bar(f"reading {args.input}", None, "row"):
-        table = read_table(args.input, COLUMNS, what="--input")
+        table = read_table(args.input, COLUMNS, what="--input", ranges=column_ranges(params))
     theta = np.stack([table[c] for c in COLUMNS], axis=1)
     beyond = np.argwhere(~(np.abs(theta) <= ONE_TURN))
     if len(beyond):

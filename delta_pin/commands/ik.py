@@ -39,7 +39,7 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import read_table, write_table
+    from ..calibrate.measurements import column_ranges, read_table, write_table
     from ..kinematics import inverse_kinematics
 
     point = point_or_file(args, NAMES)
@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     check_rows(args, args.input)
     with progress_bar(f"reading {args.input}", None, "row"):
-        table = read_table(args.input, COLUMNS, what="--input")
+        table = read_table(args.input, COLUMNS, what="--input", ranges=column_ranges(params))
     p = np.stack([table[c] for c in COLUMNS], axis=1)
     watch = LimitWatch(params, from_row)
     with progress_bar("ik", len(p), "point") as update:

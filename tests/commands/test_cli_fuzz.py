@@ -3,25 +3,27 @@
 Hypothesis builds argument vectors from each subcommand's own parser (so a subcommand added later is
 covered without a change here): every option it declares, with valid and hostile values — numbers
 from 1e-300 to 1e300, NaN, ±inf, zero and negative counts, malformed text, paths that are missing,
-directories, FIFOs, malformed TOML, unwritable or of the wrong extension — on top of a random subset
-of options, and for the known subcommands also mutations of a valid invocation. Each vector runs
+directories, FIFOs, malformed TOML, unwritable or of the wrong extension, tables with a byte-order mark
+and CRLF, a column named twice or a value of 1e300, a TOML file with a byte-order mark, and symbolic and
+hard links and other spellings of the fixtures — on top of a random subset of options, and for the known
+subcommands also mutations of a valid invocation and, for those that read tables or parameter files, an
+input and an output drawn from the same fixtures (often one file under two names). Each vector runs
 in-process in a scratch directory, and the contract is asserted:
 
 * the exit code is 0 or 2 (``--help``/``--version`` exit 0 too);
 * on 2, exactly one line on stderr, starting ``delta-pin``; no file created, changed or removed;
 * never a traceback (an exception escaping ``main`` fails the test), never the numerical-failure
   safety net of :mod:`delta_pin.cli` (a NumPy error reached it: a bug to fix at its source);
-* on 0, no temporary file left behind and the fixtures untouched;
+* on 0, no temporary file left behind and the fixtures untouched, except one named as the output (or the target
+  of a symbolic link named so) that is not also named, by any of its names, as an input;
 * never longer than the time budget (:data:`TIME_BUDGET_S` per run, enforced by SIGALRM);
 * a SIGINT or SIGTERM sent at a drawn instant of the run (one run in five, with the signal handling of the
-  command line's entry, :mod:`delta_pin.interrupts`) ends it with 130 or 143 and exactly the one line
-  ``delta-pin: interrupted``/``terminated``, no temporary file and no fixture changed — or the run ended
-  before the signal, and its exit code is checked as above.
+  command line's entry, :mod:`delta_pin.interrupts`) ends it with 130 or 143 and the one line
+  ``delta-pin: interrupted``/``terminated`` last on stderr, no temporary file and no fixture changed — or
+  the run ended before the signal, and its exit code is checked as above.
 
-Besides the values above, the draws cover the classes of the second bad-input round: parallelism
-options far above the machine's CPU count, data files with a UTF-8 byte-order mark, CRLF line ends, a
-duplicated column or a value of 1e300, and outputs that are one of the run's inputs (the same path,
-another spelling of it, a symbolic or a hard link).
+Parallelism options are drawn far above the machine's CPU count too (``--workers 1000``), and
+:func:`test_an_output_that_is_one_of_the_inputs_is_refused` draws each spelling of an input as the output.
 
 So that a valid run stays short, every run gets a resource budget of at most 20 000 samples and 0.5 GB
 (``--max-samples``/``--max-memory-gb``, for the subcommands that take them; hostile values of those
@@ -30,8 +32,8 @@ design). ``validate``'s and ``design``'s smallest runs need more than 20 000 sam
 fuzzed up to their refusal.
 
 Examples per subcommand: 25 in CI; run it long with ``DELTA_PIN_FUZZ_EXAMPLES``, e.g.
-``DELTA_PIN_FUZZ_EXAMPLES=700 python -m pytest tests/commands/test_cli_fuzz.py -n auto`` (16 subcommands and
-the in = out test: 11 900 examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
+``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/commands/test_cli_fuzz.py`` (12 subcommands: 12 000
+examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
 """
 
 from __future__ import annotations
@@ -117,32 +119,25 @@ def _identification_data() -> str:
 
 
 FIXTURES["data.csv"] = _identification_data()  # identify's DATA
-FIXTURES["data_bom.csv"] = "\ufeff" + FIXTURES["data.csv"].replace("\n", "\r\n")  # Excel's "CSV UTF-8"
-FIXTURES["data_dup.csv"] = FIXTURES["data.csv"].replace("tau1,tau2", "tau1,tau1", 1)  # a duplicated column
-
-
-def _with_value(text: str, row: int, column: int, value: str) -> str:
-    """``text`` (a CSV) with the cell of 1-based data row ``row`` and 0-based ``column`` replaced by ``value``."""
-    lines = text.splitlines(keepends=True)
-    cells = lines[row].rstrip("\n").split(",")
-    cells[column] = value
-    lines[row] = ",".join(cells) + "\n"
-    return "".join(lines)
-
-
-FIXTURES["data_huge.csv"] = _with_value(FIXTURES["data.csv"], 3, 10, "1e300")  # a torque of 1e300 N·m
-FIXTURES["points.csv"] = "x,y,z\n0.1,0,-0.6\n0,0.05,-0.55\n"  # ik --input
-FIXTURES["points_bom.csv"] = "\ufeffx,y,z\r\n0.1,0,-0.6\r\n"
-FIXTURES["angles.csv"] = "theta1,theta2,theta3\n0.2,0.3,0.4\n1e300,0,0\n"  # fk --input, one absurd row
-FIXTURES["angles_dup.csv"] = "theta1,theta1,theta3\n0.2,0.3,0.4\n"
-LINKS = {"points_link.csv": "points.csv", "DIR/points.csv": "../points.csv"}
-"""Symbolic links made in the sandbox (name → target), to be spotted as the same file as their target."""
-HARD_LINKS = {"points_hard.csv": "points.csv"}
+FIXTURES.update({  # data files as a spreadsheet saves them, and broken ones (issue 26, item 5)
+    "points.csv": "x,y,z\n0.1,0,-0.6\n-0.1,0.05,-0.55\n",
+    "angles.csv": "theta1,theta2,theta3\n0.1,0.2,0.3\n0.3,0.2,0.1\n",
+    "excel.csv": "\ufeffx,y,z\r\n0.1,0,-0.6\r\n\r\n-0.1,0.05,-0.55\r\n",
+    "twice.csv": "x,y,z,x\n0.1,0,-0.6,1\n",
+    "huge.csv": "theta1,theta2,theta3,x,y,z\n1e300,0.2,0.3,0,0,-0.6\n",
+    "bom.toml": "\ufeffL1 = 0.6\r\ntheta1_step_deg = 30\r\n",
+})
+LINKS = {"link.csv": ("points.csv", False), "hard.csv": ("points.csv", True), "link.toml": ("robot.toml", False),
+         "hard.toml": ("robot.toml", True)}
+"""Links among the fixtures, name → (the fixture, a hard link): an output through one of them is an input by
+another name (issue 26, item 4)."""
+SPELLINGS = ["./points.csv", "DIR/../robot.toml", "./data.csv"]
+"""Other spellings of fixtures."""
 OUTPUT_NAMES = ["out.csv", "out.png", "out.svg", "out.pdf", "out.npz", "out.html", "out.xml", "out.urdf",
                 "out.mjcf", "out.json", "out.mcap", "out.db3", "out.toml", "bag",
                 "p.xyz", "noext", "DIR", "DIR/", "DIR/inner.csv", "DIR/inner.png",
                 "missing/x.csv", "notes.txt/x.png", "fifo", "/nonexistent/x.png", "robot.toml", ".", ""]
-PATH = st.one_of(st.sampled_from([*FIXTURES, *LINKS, *HARD_LINKS, *OUTPUT_NAMES,
+PATH = st.one_of(st.sampled_from([*FIXTURES, *LINKS, *SPELLINGS, *OUTPUT_NAMES,
                                   *(["/sys/x.csv", "/sys/out.png"] if AS_ROOT else [])]),
                  st.text(st.sampled_from("abcxyz019._-"), min_size=1, max_size=10).filter(lambda s: ".." not in s))
 
@@ -273,9 +268,31 @@ def mutated_argv(draw: st.DrawFn, name: str, gentle: bool = False) -> list[str]:
     return argv
 
 
+IN_OUT = {  # an input option and an output option of commands that read tables or parameter files
+    "ik": ["ik", "--input", "IN", "-o", "OUT"], "fk": ["fk", "--input", "IN", "-o", "OUT"],
+    "calibrate": ["calibrate", "IN", "-o", "OUT"], "identify": ["identify", "IN", "-o", "OUT"],
+    "urdf": ["urdf", "--params", "IN", "-o", "OUT"],
+    "torques": ["torques", "--trajectory", "1", "--methods", "lagrange", "--params", "IN", "-o", "OUT"],
+}
+IN_OUT_NAMES = ["points.csv", "angles.csv", "excel.csv", "twice.csv", "huge.csv", "data.csv", "robot.toml",
+                "bom.toml", *LINKS, *SPELLINGS, "out.csv", "out.toml", "out.xml"]
+
+
+def in_out_argv(name: str) -> st.SearchStrategy[list[str]]:
+    """``IN_OUT[name]`` with its input and output drawn from the fixtures, their links and spellings (often one
+    file under two names: the run must be refused, the file untouched)."""
+    def fill(given: str, output: str) -> list[str]:
+        return [given if word == "IN" else output if word == "OUT" else word for word in IN_OUT[name]]
+
+    names = st.sampled_from(IN_OUT_NAMES)
+    return st.builds(fill, names, names)
+
+
 def argv_strategy(name: str) -> st.SearchStrategy[list[str]]:
     base = (st.one_of(generic_argv(name), mutated_argv(name), mutated_argv(name, gentle=True))
             if name in VALID else generic_argv(name))
+    if name in IN_OUT:
+        base = st.one_of(base, in_out_argv(name))
     dests = {a.dest for a in options(PARSERS[name])}
 
     def finish(argv: list[str], samples: str, memory: str) -> list[str]:
@@ -315,11 +332,22 @@ class Sandbox:
                 os.mkfifo(path)
             else:
                 path.write_bytes(content.encode("utf-8", "surrogateescape"))
-        for name, target in LINKS.items():
-            (root / name).symlink_to(target)
-        for name, target in HARD_LINKS.items():
-            os.link(root / target, root / name)
+        for name in LINKS:
+            self.link(name)
         self.fixtures = self.snapshot()
+
+    def link(self, name: str) -> None:
+        """Make the link fixture ``name`` (again: a restored symbolic link gets its first time back)."""
+        target, hard = LINKS[name]
+        path = self.root / name
+        if path.is_symlink() or path.exists():
+            path.unlink()
+        if hard:
+            os.link(self.root / target, path)
+        else:
+            os.symlink(target, path)
+            if hasattr(self, "fixtures"):
+                os.utime(path, ns=(self.fixtures[name][2],) * 2, follow_symlinks=False)
 
     def snapshot(self) -> dict[str, tuple[bool, int, int]]:
         """Relative path → (a directory, size, modification time); a directory's own size and time change
@@ -332,31 +360,33 @@ class Sandbox:
                                                      0 if is_dir else info.st_mtime_ns)
         return out
 
-    def same_files(self, argv: list[str]) -> dict[str, set[str]]:
-        """Each fixture → the tokens of ``argv`` that name it (the same file: any spelling, a link to it)."""
-        def key(token: str) -> tuple[int, int] | None:
-            try:
-                info = (self.root / token).stat()
-            except (OSError, ValueError):
-                return None
-            return (info.st_dev, info.st_ino)
+    def replaced(self, argv: list[str], changed: set[str]) -> set[str]:
+        """The changed fixtures ``argv`` names as ``-o``/``--output`` (writing through a symbolic link replaces its
+        target), unless it also names them, by any name, as an input; they are restored, content and time."""
+        places = {i + 1 for i, token in enumerate(argv[:-1]) if token in ("-o", "--output")}
+        named = {os.path.normpath(argv[i]) for i in places}
+        named |= {os.path.normpath(token.split("=", 1)[1]) for token in argv if token.startswith("--output=")}
+        named |= {LINKS[n][0] for n in named if n in LINKS and not LINKS[n][1]}
+        given = {os.path.normpath(token.split("=", 1)[1] if token.startswith("--") and "=" in token else token)
+                 for i, token in enumerate(argv) if i not in places and i and not token.startswith("--output=")}
 
-        keys = {k: key(k) for k in [*self.fixtures]}
-        tokens = [t.split("=", 1)[-1] for t in argv]
-        return {k: {t for t in tokens if t and key(t) == keys[k]} for k in keys if keys[k] is not None}
+        def same(name: str) -> set[str]:  # a fixture and its links
+            root = LINKS[name][0] if name in LINKS else name
+            return {root, *(n for n, (target, _) in LINKS.items() if target == root)}
 
-    def replaced(self, argv: list[str], changed: set[str], named_before: dict[str, set[str]]) -> set[str]:
-        """The changed fixtures ``argv`` names as ``-o``/``--output`` and as nothing else (no input of the run
-        is the same file); they are restored, content and time."""
-        named = {argv[i + 1] for i, token in enumerate(argv[:-1]) if token in ("-o", "--output")}
-        named |= {token.split("=", 1)[1] for token in argv if token.startswith("--output=")}
-        tokens = [t.split("=", 1)[-1] for t in argv]
-        alone = {k for k in named if tokens.count(k) == 1 and named_before.get(k, {k}) == {k}}
-        restored = {k for k in changed if k in alone and isinstance(FIXTURES.get(k), str) and k != "fifo"}
+        inputs = {alias for name in given for alias in same(name)}
+        restored = {k for k in changed if k in named and k not in inputs and k != "fifo"
+                    and (isinstance(FIXTURES.get(k), str) or k in LINKS)}
         for rel in restored:
+            if rel in LINKS:
+                self.link(rel)
+                continue
             path = self.root / rel
             path.write_bytes(str(FIXTURES[rel]).encode("utf-8", "surrogateescape"))
             os.utime(path, ns=(self.fixtures[rel][2], self.fixtures[rel][2]))
+            for name, (target, hard) in LINKS.items():  # the rename gave the file a new inode: link it again
+                if hard and target == rel:
+                    self.link(name)
         return restored
 
     def clean(self) -> None:
@@ -402,7 +432,6 @@ class Sandbox:
 
     def check(self, argv: list[str], interrupt: tuple[int, float] | None = None) -> Outcome:
         try:
-            named_before = self.same_files(argv)
             result = self.run(argv, interrupt)
             after = self.snapshot()
             stopped = interrupt is not None and result.code == 128 + interrupt[0]
@@ -411,7 +440,7 @@ class Sandbox:
             assert "numerical failure" not in result.err, f"{argv}: the safety net fired: {result.err}"
             changed = {k for k in self.fixtures if after.get(k) != self.fixtures[k]}
             if result.code != 2:  # a run that wrote may replace a fixture it was told to write (-o robot.toml)
-                changed -= self.replaced(argv, changed, named_before)
+                changed -= self.replaced(argv, changed)
             assert not changed, f"{argv} changed or removed {changed}"
             created = set(after) - set(self.fixtures)
             if result.code == 2:
@@ -489,15 +518,13 @@ SAME_FILE = {  # a valid run that reads a file, with the place of its output: ea
     "identify": (["identify", "data.csv", "-o", "{}", "--json"], "data.csv"),
     "urdf": (["urdf", "--params", "robot.toml", "-o", "{}"], "robot.toml"),
     "mjcf": (["mjcf", "--params", "robot.toml", "-o", "{}"], "robot.toml"),
-    "cycle": (["cycle", "--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6", "--points", "40",
-               "--motor", "motor.toml", "-o", "{}"], "motor.toml"),
+    "cycle": (["cycle", "--points", "40", "--motor", "motor.toml", "-o", "{}"], "motor.toml"),
 }
 
 
 def spellings(name: str) -> list[str]:
     """Other names of the file ``name`` in the sandbox: itself, two more spellings, the links made to it."""
-    links = [link for link, target in {**LINKS, **HARD_LINKS}.items() if Path(target).name == name]
-    return [name, f"./{name}", f"DIR/../{name}", *links]
+    return [name, f"./{name}", f"DIR/../{name}", *(link for link, (target, _) in LINKS.items() if target == name)]
 
 
 @pytest.mark.slow
@@ -518,6 +545,15 @@ def test_an_output_that_is_one_of_the_inputs_is_refused():
         check()
 
 
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_an_interrupted_run_keeps_the_promise(signum):
+    """The drawn signals are really sent and handled: a run stopped in its work (the jerk-limited cycle's IPOPT
+    solve, seconds long) exits 128 + the signal."""
+    with sandbox() as box:
+        result = box.check(["cycle", "--max-jerk", "5000", "-o", "out.csv", "--plot", "out.png"], (signum, 0.3))
+        assert result.code == 128 + signum
+
+
 @pytest.mark.parametrize("name", sorted(VALID))
 def test_the_valid_invocations_are_valid(name):
     """The mutation bases really are valid (else the fuzz would mostly test one error), and within the budget."""
@@ -531,19 +567,8 @@ def test_the_valid_invocations_are_valid(name):
             assert result.code == 0, result.err
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_an_interrupted_run_keeps_the_promise(signum):
-    """The drawn signals are really sent and handled: a run stopped in its work (the jerk-limited cycle's IPOPT
-    solve, seconds long) exits 128 + the signal."""
-    with sandbox() as box:
-        result = box.check(["cycle", "--max-jerk", "5000", "-o", "out.csv", "--plot", "out.png"], (signum, 0.3))
-        assert result.code == 128 + signum
-
-
 def test_the_sandbox_catches_a_broken_promise(monkeypatch):
     """The checks can fail: a file left by a failed run, two lines, another exit code, an overlong run."""
-    import time
-
     from delta_pin.commands import urdf
 
     with sandbox() as box:
@@ -566,17 +591,6 @@ def test_the_sandbox_catches_a_broken_promise(monkeypatch):
             patch.setattr(Sandbox, "run", lambda self, argv, i=None: Outcome(143, "", "delta-pin: interrupted\n"))
             with pytest.raises(AssertionError, match="interrupted"):
                 box.check(["urdf"], (signal.SIGTERM, 0.0))
-
-        def overwrites_its_input(self: Sandbox, argv: list[str], interrupt: object = None) -> Outcome:
-            (self.root / "new.csv").write_text("x,y,z\n")
-            os.replace(self.root / "new.csv", self.root / "points.csv")  # as every output is written
-            return Outcome(0, "", "")
-
-        with monkeypatch.context() as patch:  # an output that is an input is not excused as "told to write it"
-            patch.setattr(Sandbox, "run", overwrites_its_input)
-            with pytest.raises(AssertionError, match="changed or removed"):
-                box.check(["ik", "--input", "points.csv", "-o", "points.csv"])
-            box.check(["ik", "0", "0", "-0.6", "-o", "points.csv"])  # named by -o alone: excused
         assert box.snapshot() == box.fixtures  # the failed checks cleaned up after themselves
         monkeypatch.setitem(globals(), "TIME_BUDGET_S", 0.2)
         monkeypatch.setattr(urdf, "run", lambda args: time.sleep(5.0) or 0)
@@ -584,3 +598,20 @@ def test_the_sandbox_catches_a_broken_promise(monkeypatch):
         with pytest.raises(OverBudget):
             box.check(["urdf"])
         assert time.perf_counter() - started < 2.0
+
+
+def test_the_sandbox_catches_an_output_that_is_an_input(monkeypatch):
+    """A run that replaces its input (by another name: a hard link) breaks the promise even with exit 0; writing
+    through a symbolic link that no input names is a legitimate output, restored for the next example."""
+    def replaces_points(self: Sandbox, argv: list[str], interrupt: object = None) -> Outcome:
+        (self.root / "new.csv").write_text("x,y,z\n9,9,9\n")
+        os.replace(self.root / "new.csv", self.root / "points.csv")  # as Outputs does: a new inode
+        return Outcome(0, "", "")
+
+    with sandbox() as box:
+        monkeypatch.setattr(Sandbox, "run", replaces_points)
+        with pytest.raises(AssertionError, match=re.escape("changed or removed {'points.csv'}")):
+            box.check(["ik", "--input", "hard.csv", "-o", "points.csv"])
+        box.check(["ik", "--input", "angles.csv", "-o", "link.csv"])
+        assert box.snapshot() == box.fixtures
+        assert os.path.samefile(box.root / "hard.csv", box.root / "points.csv")  # linked again

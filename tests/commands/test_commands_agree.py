@@ -14,8 +14,9 @@ import re
 import numpy as np
 import pytest
 
-from delta_pin.cli import build_parser, main
+from delta_pin.cli import main
 from delta_pin.commands.cycle import DEFAULT_HEIGHT, DEFAULT_PICK, DEFAULT_PLACE, DEFAULT_RATE_FRACTION
+from delta_pin.commands.parser import build_parser
 
 PICK_PLACE = ["--pick", *map(str, DEFAULT_PICK), "--place", *map(str, DEFAULT_PLACE)]
 LINE_OUT = ["--start", "-0.8", "0", "-0.6", "--end", "0.8", "0", "-0.6", "--vmax", "1", "--amax", "10"]
