@@ -25,7 +25,6 @@ from ._io import (
     DEFAULT_MAX_MEMORY_GB,
     DEFAULT_MAX_SAMPLES,
     FORMATS,
-    PROGRESS_DELAY_S,
     Budget,
     OutputFile,
     Outputs,
@@ -40,11 +39,10 @@ from ._io import (
     no_negative_zero,
     output_dir,
     output_file,
-    progress_bar,
-    progress_callback,
     write_csv,
 )
 from ._parallel import available_cpus, check_workers
+from ._progress import PROGRESS_DELAY_S, progress_bar, progress_callback
 
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
     import numpy as np

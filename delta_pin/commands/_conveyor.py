@@ -9,7 +9,8 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from ._io import Budget, Outputs, UsageError, check_count, check_range, json_text, progress_bar
+from ._io import Budget, Outputs, UsageError, check_count, check_range, json_text
+from ._progress import progress_bar
 
 if TYPE_CHECKING:
     from ..cycle.conveyor import BeltSweep, ConveyorTask

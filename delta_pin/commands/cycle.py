@@ -26,7 +26,7 @@ from . import (
     write_csv,
 )
 from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, add_sweep_option, conveyor_task, run_conveyor
-from ._io import Update
+from ._progress import Update
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.conveyor import ConveyorTask

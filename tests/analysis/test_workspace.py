@@ -758,10 +758,10 @@ class _Terminal(io.StringIO):
 def test_cli_draws_a_bar_on_a_terminal_for_long_runs_only(monkeypatch, capsys):
     """The bar is the command's: on a terminal, and only once the run has taken PROGRESS_DELAY_S; it counts
     every stage (grid, volume, cylinder, box) up to the estimate's total."""
-    from delta_pin.commands import _io
+    from delta_pin.commands import _progress
 
     for delay, drawn in ((0.0, True), (3600.0, False)):
-        monkeypatch.setattr(_io, "PROGRESS_DELAY_S", delay)
+        monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", delay)
         terminal = _Terminal()
         monkeypatch.setattr(sys, "stderr", terminal)
         assert main(["workspace", "--json", "--step-deg", "10"]) == 0

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from delta_pin.cli import main
-from delta_pin.commands import _io
+from delta_pin.commands import _io, _progress
 from delta_pin.commands.parser import SUBCOMMANDS
 
 PICK_PLACE = ["--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6"]
@@ -214,7 +214,7 @@ class _Terminal(io.StringIO):
 ])
 @pytest.mark.slow
 def test_4_long_runs_show_progress_on_a_terminal(argv, label, cwd, capsys, monkeypatch):
-    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)  # as if each step took longer than the delay
+    monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", 0.0)  # as if each step took longer than the delay
     terminal = _Terminal()
     monkeypatch.setattr(sys, "stderr", terminal)
     assert main(argv) == 0

@@ -8,7 +8,6 @@ name the option, the value and the limit.
 
 from __future__ import annotations
 
-import io
 import os
 import stat
 import sys
@@ -16,7 +15,6 @@ import sys
 import numpy as np
 import pytest
 
-from delta_pin.commands import _io
 from delta_pin.commands._io import (
     Budget,
     Outputs,
@@ -29,7 +27,6 @@ from delta_pin.commands._io import (
     new_file_mode,
     output_dir,
     output_file,
-    progress_bar,
     write_csv,
 )
 
@@ -226,25 +223,3 @@ def test_the_budget_names_the_estimate_and_the_option():
     for absurd in (float("inf"), float("nan")):
         with pytest.raises(UsageError):
             budget.check("x", samples=absurd)
-
-
-# ---------------------------------------------------------------------------- progress
-class _Terminal(io.StringIO):
-    def isatty(self) -> bool:
-        return True
-
-
-def test_progress_only_on_a_terminal_and_only_after_the_delay(monkeypatch):
-    monkeypatch.setattr(sys, "stderr", io.StringIO())  # not a terminal: nothing, whatever the delay
-    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)
-    with progress_bar("task", 10) as update:
-        update(10)
-    assert sys.stderr.getvalue() == ""
-    for delay, drawn in ((0.0, True), (3600.0, False)):
-        monkeypatch.setattr(_io, "PROGRESS_DELAY_S", delay)
-        terminal = _Terminal()
-        monkeypatch.setattr(sys, "stderr", terminal)
-        with progress_bar("task", None, "solve") as update:  # an unknown total, set later
-            update(3, 10)
-            update(10)
-        assert ("task" in terminal.getvalue()) is drawn

@@ -24,7 +24,7 @@ import pytest
 from helpers import HELD_OUT_ROBOTS, asymmetric_robot
 
 from delta_pin.cli import main
-from delta_pin.commands import _io
+from delta_pin.commands import _progress
 from delta_pin.params import DeltaParams
 
 
@@ -64,7 +64,7 @@ def cwd(tmp_path, monkeypatch):
     rng = np.random.default_rng(7)  # inside the workspace limits (no warning), but for the rows out of reach
     points = np.column_stack([rng.uniform(-0.15, 0.15, 50_000), rng.uniform(-0.15, 0.15, 50_000),
                               rng.uniform(-0.7, -0.45, 50_000)])
-    points[::997] = (0.0, 0.0, -5.0)  # out of reach: empty cells
+    points[::997] = (0.0, 0.0, -2.0)  # out of reach (not beyond twice the reach, refused as no position): empty cells
     np.savetxt(tmp_path / "points.csv", points, delimiter=",", header="x,y,z", comments="", fmt="%.9f")
     angles = rng.uniform(-0.1, 0.4, (50_000, 3))
     np.savetxt(tmp_path / "angles.csv", angles, delimiter=",", header="theta1,theta2,theta3", comments="", fmt="%.9f")
@@ -85,7 +85,7 @@ def test_a_file_of_points_shows_its_stages_on_a_terminal_and_nothing_off_it(comm
     quiet_out, quiet_err = capsys.readouterr()
     quiet_csv = (cwd / "out.csv").read_bytes()
     assert quiet_err == ""
-    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)  # as if each stage took longer than the delay
+    monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", 0.0)  # as if each stage took longer than the delay
     terminal = PseudoTerminal(monkeypatch)
     assert main(argv) == 0
     shown = terminal.text()
@@ -96,10 +96,10 @@ def test_a_file_of_points_shows_its_stages_on_a_terminal_and_nothing_off_it(comm
 
 def test_a_bar_draws_on_a_terminal_that_reports_no_size(monkeypatch):
     """The issue's terminal: tqdm takes its size for zero rows and draws nothing unless given one."""
-    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)
+    monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", 0.0)
     terminal = PseudoTerminal(monkeypatch)
     assert sys.stderr.isatty() and os.get_terminal_size(sys.stderr.fileno()).lines == 0
-    with _io.progress_bar("task", 10, "step") as update:
+    with _progress.progress_bar("task", 10, "step") as update:
         threading.Event().wait(0.15)  # tqdm draws at most every 0.1 s
         update(4)
     assert "task:  40%" in terminal.text()
@@ -108,9 +108,9 @@ def test_a_bar_draws_on_a_terminal_that_reports_no_size(monkeypatch):
 def test_a_note_and_the_ticker_redraw_after_the_first_updates(monkeypatch):
     """tqdm stops drawing ``update(0)`` once its first updates have raised ``miniters``: a note (the solver's
     iteration) and the ticker redraw anyway, so a long solve between two updates still moves."""
-    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)
+    monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", 0.0)
     terminal = PseudoTerminal(monkeypatch)
-    with _io.progress_bar("planning", 4, "solve") as update:
+    with _progress.progress_bar("planning", 4, "solve") as update:
         for k in range(1, 3):
             update(k)
         for k in range(1, 4):
@@ -122,8 +122,8 @@ def test_a_note_and_the_ticker_redraw_after_the_first_updates(monkeypatch):
 
 def test_off_a_terminal_a_bar_says_nothing(monkeypatch):
     monkeypatch.setattr(sys, "stderr", io.StringIO())
-    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)
-    with _io.progress_bar("task", 3) as update:
+    monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", 0.0)
+    with _progress.progress_bar("task", 3) as update:
         update(1, note="x")
         update(None, 3, note="y")
     assert sys.stderr.getvalue() == ""
@@ -232,10 +232,31 @@ def test_ctrl_c_during_the_rate_limited_timing_stops_ipopt_at_once(leg):
 def test_the_jerk_limited_cycle_shows_its_iterations_on_a_terminal(tmp_path, monkeypatch, capsys):
     """As written: "the jerk-limited cycle ~33 s with no progress"; here on a small grid."""
     pytest.importorskip("casadi")
-    monkeypatch.setattr(_io, "PROGRESS_DELAY_S", 0.0)
+    monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", 0.0)
     argv = ["cycle", "--max-jerk", "8000", "--points", "60", "-o", str(tmp_path / "c.csv")]
     terminal = PseudoTerminal(monkeypatch)
     assert main(argv) == 0
     shown = terminal.text()
     assert "planning: " in shown and "IPOPT iteration 1" in shown and "4.00/4.00" in shown
     assert capsys.readouterr().out.startswith("cycle time ")
+
+
+class _StringTerminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_only_on_a_terminal_and_only_after_the_delay(monkeypatch):
+    monkeypatch.setattr(sys, "stderr", io.StringIO())  # not a terminal: nothing, whatever the delay
+    monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", 0.0)
+    with _progress.progress_bar("task", 10) as update:
+        update(10)
+    assert sys.stderr.getvalue() == ""
+    for delay, drawn in ((0.0, True), (3600.0, False)):
+        monkeypatch.setattr(_progress, "PROGRESS_DELAY_S", delay)
+        terminal = _StringTerminal()
+        monkeypatch.setattr(sys, "stderr", terminal)
+        with _progress.progress_bar("task", None, "solve") as update:  # an unknown total, set later
+            update(3, 10)
+            update(10)
+        assert ("task" in terminal.getvalue()) is drawn
