@@ -415,6 +415,8 @@ class Sandbox:
                 sender = Interrupter(*interrupt) if interrupt else None
                 try:
                     try:
+                        if sender is not None:
+                            sender.arm()  # at least 10 ms before the signal: main has started by then
                         codes.append(main(argv))
                     except SystemExit as exc:  # --help, --version
                         codes.append(int(exc.code or 0))
@@ -459,16 +461,24 @@ class Sandbox:
 
 
 class Interrupter:
-    """Sends ``signum`` to this process after ``delay_s`` seconds (from a timer thread), unless disarmed first."""
+    """Sends ``signum`` to this process ``delay_s`` seconds after :meth:`arm` (from a timer thread started before,
+    so that starting it is not part of the run), unless disarmed first."""
 
     def __init__(self, signum: int, delay_s: float) -> None:
         self.signum = signum
+        self.delay_s = delay_s
         self._lock = threading.Lock()
         self._armed = True
-        self._timer = threading.Timer(delay_s, self._fire)
-        self._timer.start()
+        self._go = threading.Event()
+        self._thread = threading.Thread(target=self._fire, daemon=True)
+        self._thread.start()
+
+    def arm(self) -> None:
+        self._go.set()
 
     def _fire(self) -> None:
+        self._go.wait()
+        time.sleep(self.delay_s)
         with self._lock:
             if self._armed:
                 os.kill(os.getpid(), self.signum)
@@ -476,7 +486,7 @@ class Interrupter:
     def disarm(self) -> None:
         with self._lock:
             self._armed = False
-        self._timer.cancel()
+        self._go.set()
 
 
 @contextlib.contextmanager
@@ -493,8 +503,9 @@ def sandbox() -> Iterator[Sandbox]:
 
 # ---------------------------------------------------------------------------- the tests
 INTERRUPT = st.one_of(st.none(), st.none(), st.none(), st.none(),
-                      st.tuples(st.sampled_from([signal.SIGINT, signal.SIGTERM]), st.floats(0.0, 1.5)))
-"""One run in five gets a SIGINT or SIGTERM within its first 1.5 s (most valid runs take about that long)."""
+                      st.tuples(st.sampled_from([signal.SIGINT, signal.SIGTERM]), st.floats(0.01, 1.5)))
+"""One run in five gets a SIGINT or SIGTERM within its first 1.5 s (most valid runs take about that long), not
+before 10 ms: the signal is for the run, not for the few instructions of the sandbox before it."""
 
 
 @pytest.mark.parametrize("name", sorted(PARSERS))
@@ -590,7 +601,7 @@ def test_the_sandbox_catches_a_broken_promise(monkeypatch):
         with monkeypatch.context() as patch:  # the wrong word for the signal
             patch.setattr(Sandbox, "run", lambda self, argv, i=None: Outcome(143, "", "delta-pin: interrupted\n"))
             with pytest.raises(AssertionError, match="interrupted"):
-                box.check(["urdf"], (signal.SIGTERM, 0.0))
+                box.check(["urdf"], (signal.SIGTERM, 0.01))
         assert box.snapshot() == box.fixtures  # the failed checks cleaned up after themselves
         monkeypatch.setitem(globals(), "TIME_BUDGET_S", 0.2)
         monkeypatch.setattr(urdf, "run", lambda args: time.sleep(5.0) or 0)
