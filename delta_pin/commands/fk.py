@@ -13,7 +13,6 @@ import numpy as np
 from . import (
     Outputs,
     Subparsers,
-    UsageError,
     add_robot_options,
     fixed,
     input_file,
@@ -22,7 +21,6 @@ from . import (
     robot_params,
 )
 from ._limits import (
-    ONE_TURN,
     LimitWatch,
     add_strict_option,
     check_turn,
@@ -97,11 +95,6 @@ def run(args: argparse.Namespace) -> int:
     with progress_bar(f"reading {args.input}", None, "row"):
         table = read_table(args.input, COLUMNS, what="--input", ranges=column_ranges(params))
     theta = np.stack([table[c] for c in COLUMNS], axis=1)
-    beyond = np.argwhere(~(np.abs(theta) <= ONE_TURN))
-    if len(beyond):
-        row, col = (int(v) for v in beyond[0])
-        raise UsageError(f"--input {args.input}: row {row + 1}, column {COLUMNS[col]}: {theta[row, col]:.6g} rad is "
-                         "beyond one turn, [-6.28319, 6.28319] rad (no arm turns further; the angles are in radians)")
     watch = LimitWatch(params, from_row)
     with progress_bar("fk", len(theta), "point") as update:
         p, closes, singular = solve_rows(params, theta, watch, progress=update)

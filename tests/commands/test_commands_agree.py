@@ -337,7 +337,8 @@ def test_d_the_issue_angles_beyond_one_turn_are_refused(angles, cwd, capsys):
 def test_d_a_file_with_an_angle_beyond_one_turn_is_refused_naming_row_and_column(cwd, capsys):
     (cwd / "in.csv").write_text("theta1,theta2,theta3\n0,0,0\n0,100,0\n", encoding="utf-8")
     refused(["fk", "--input", "in.csv", "-o", "o.csv"], cwd, capsys,
-            "--input in.csv: row 2, column theta2: 100 rad is beyond one turn, [-6.28319, 6.28319] rad")
+            "--input in.csv: data row 2 (line 3), column theta2 must lie in [-6.28319, 6.28319] rad (one turn either "
+            "way; are they in rad?), got 100 rad")
 
 
 def test_d_a_file_s_warning_counts_its_rows_and_names_the_first(cwd, capsys):

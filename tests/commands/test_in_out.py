@@ -155,14 +155,14 @@ def test_an_output_that_is_an_input_is_refused_under_any_name(case, spelling, tm
 
 
 DIR_CASES = {  # (argv with DIR, the file the run writes in DIR, the input's option)
-    "validate --out": (["validate", "--trajectories", "1", "--out", "DIR", "--params", "IN"], "summary.json",
+    "validate --out": (["validate", "--trajectories", "1", "--out", "DIR", "--force", "--params", "IN"], "summary.json",
                        "--params", "--out"),
     "ros-package OUTDIR": (["ros-package", "DIR", "--force", "--params", "IN"], "urdf/delta_description.urdf",
                            "--params", "OUTDIR"),
-    "calibrate --report": (["calibrate", "m.csv", "-o", "c.toml", "--report", "DIR", "--params", "IN"], "summary.md",
-                           "--params", "--report"),
-    "identify --report": (["identify", "d.csv", "-o", "i.toml", "--report", "DIR", "--params", "IN"], "parameters.png",
-                          "--params", "--report"),
+    "calibrate --report": (["calibrate", "m.csv", "-o", "c.toml", "--report", "DIR", "--force", "--params", "IN"],
+                           "summary.md", "--params", "--report"),
+    "identify --report": (["identify", "d.csv", "-o", "i.toml", "--report", "DIR", "--force", "--params", "IN"],
+                          "parameters.png", "--params", "--report"),
 }
 
 
