@@ -1,4 +1,5 @@
-"""Shared test helpers: the thesis robot, hypothesis strategies, a conditioning filter, held-out robots.
+"""Shared test helpers: the thesis robot, hypothesis strategies, a conditioning filter, held-out robots, the
+command line's promise for a bad input (:func:`refused`).
 
 Imported by the test modules (``from helpers import …``); ``conftest.py`` keeps only fixtures.
 """
@@ -213,3 +214,38 @@ def resampled_law(robot: DeltaParams, motor, path, law) -> tuple[np.ndarray, np.
     m = motion(tau0)
     return (np.linalg.norm(derivative(lambda t: motion(t).a), axis=1), derivative(smooth_torque),
             torques(robot, m, "pinocchio", "lumped"), motor.available_torque(m.theta_dot))
+
+
+# ---------------------------------------------------------------------------- the command line's promise
+def tree(directory: Path) -> dict[str, bytes | None]:
+    """Every entry below ``directory``: a file's relative path → its bytes, a directory's → None."""
+    return {str(p.relative_to(directory)): None if p.is_dir() else p.read_bytes() for p in directory.rglob("*")}
+
+
+def refused(argv: list[str], cwd: Path, capsys, *fragments: str, state=tree) -> str:
+    """Run ``argv`` in-process; assert the promise for a bad input (exit 2, one line on stderr holding each of
+    ``fragments``, no traceback, nothing below ``cwd`` made, changed or removed: ``state(cwd)`` the same before
+    and after) and return the line."""
+    from delta_pin.cli import main
+
+    before = state(cwd)
+    code = main(argv)
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert code == 2, (argv, out, err)
+    assert len(lines) == 1 and "Traceback" not in err, err
+    after = state(cwd)
+    assert after == before, f"{argv} changed {sorted(set(after) ^ set(before)) or 'a file'}"
+    for fragment in fragments:
+        assert fragment in lines[0], lines[0]
+    return lines[0]
+
+
+def ran(argv: list[str], capsys) -> tuple[str, str]:
+    """Run ``argv`` in-process, assert it succeeded, and return its stdout and stderr."""
+    from delta_pin.cli import main
+
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    return out, err

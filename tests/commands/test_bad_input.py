@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 import pytest
+from helpers import ran, refused
 
 from delta_pin.cli import main
 from delta_pin.commands import _io, _progress
@@ -35,27 +36,6 @@ def cwd(tmp_path, monkeypatch):
 
 def files(directory) -> set[str]:
     return {str(p.relative_to(directory)) for p in directory.rglob("*")}
-
-
-def refused(argv, cwd, capsys, *fragments) -> str:
-    """Run ``argv``; assert the promise for a bad input and return the one line."""
-    before = files(cwd)
-    code = main(argv)
-    out, err = capsys.readouterr()
-    lines = err.strip().splitlines()
-    assert code == 2, (argv, out, err)
-    assert len(lines) == 1 and "Traceback" not in err, err
-    assert files(cwd) == before, f"{argv} left {files(cwd) - before}"
-    for fragment in fragments:
-        assert fragment in lines[0], lines[0]
-    return lines[0]
-
-
-def ran(argv, capsys) -> tuple[str, str]:
-    code = main(argv)
-    out, err = capsys.readouterr()
-    assert code == 0, err
-    return out, err
 
 
 # ---------------------------------------------------------------------------- 1. paths

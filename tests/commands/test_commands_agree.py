@@ -13,6 +13,7 @@ import re
 
 import numpy as np
 import pytest
+from helpers import ran, refused
 
 from delta_pin.cli import main
 from delta_pin.commands.cycle import DEFAULT_HEIGHT, DEFAULT_PICK, DEFAULT_PLACE, DEFAULT_RATE_FRACTION
@@ -28,32 +29,6 @@ LINE_IN = ["--start", "-0.1", "0", "-0.6", "--end", "0.1", "0", "-0.6", "--vmax"
 def cwd(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     return tmp_path
-
-
-def files(directory) -> dict[str, bytes]:
-    return {str(p.relative_to(directory)): p.read_bytes() for p in directory.rglob("*") if p.is_file()}
-
-
-def refused(argv, cwd, capsys, *fragments) -> str:
-    """Run ``argv``; assert exit 2, one line on stderr, no traceback, every file as before; return the line."""
-    before = files(cwd)
-    dirs = {p for p in cwd.rglob("*") if p.is_dir()}
-    code = main(argv)
-    out, err = capsys.readouterr()
-    lines = err.strip().splitlines()
-    assert code == 2, (argv, out, err)
-    assert len(lines) == 1 and "Traceback" not in err, err
-    assert files(cwd) == before and {p for p in cwd.rglob("*") if p.is_dir()} == dirs, f"{argv} changed files"
-    for fragment in fragments:
-        assert fragment in lines[0], lines[0]
-    return lines[0]
-
-
-def ran(argv, capsys) -> tuple[str, str]:
-    code = main(argv)
-    out, err = capsys.readouterr()
-    assert code == 0, err
-    return out, err
 
 
 # ---------------------------------------------------------------------------- (a) defaults

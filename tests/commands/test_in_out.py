@@ -14,6 +14,7 @@ import re
 from pathlib import Path
 
 import pytest
+from helpers import refused as promise_refused
 
 from delta_pin.cli import main
 from delta_pin.commands._in_out import (
@@ -123,14 +124,7 @@ def snapshot(directory: Path) -> dict[str, tuple]:
 
 
 def refused(argv, directory, capsys) -> str:
-    before = snapshot(directory)
-    code = main(argv)
-    out, err = capsys.readouterr()
-    lines = err.strip().splitlines()
-    assert code == 2, (argv, out, err)
-    assert len(lines) == 1 and "Traceback" not in err, err
-    assert snapshot(directory) == before, f"{argv} changed the files"
-    return lines[0]
+    return promise_refused(argv, directory, capsys, state=snapshot)  # inodes and link counts too
 
 
 @pytest.mark.parametrize("spelling", sorted(SPELLINGS))
