@@ -10,7 +10,9 @@ Optuna trial marked failed) does so on a kill too.
 Only the first signal raises; later ones, while that unwinding runs, are recorded and ignored, so a
 second Ctrl-C cannot cut a cleanup in half. A few steps must not be cut at all (renaming finished
 outputs into place, removing temporaries): they run inside :func:`deferred`, and a signal that
-arrives there raises right after the block. Every import runs deferred too: an exception raised in
+arrives there raises right after the block. One raised in a finalizer or a garbage-collector callback,
+where Python prints it and goes on, is sent again to land in the program's own flow. Every import runs
+deferred too: an exception raised in
 the middle of a module's execution leaves that library half imported (trimesh then fails with a
 ``TypeError``), and one that crosses an extension module's initialisation (Boost.Python's, which
 runs Python code through ``PyRun_String``) makes CPython kill the process with SIGINT at its very end
@@ -24,6 +26,7 @@ import builtins
 import contextlib
 import os
 import signal
+import sys
 import threading
 from collections.abc import Callable, Iterator
 from types import FrameType
@@ -45,6 +48,8 @@ class _State:
         self.pending: int | None = None  # a signal that arrived inside a deferred block
         self.depth = 0  # nesting of the main thread's deferred blocks (signals are handled in that thread only)
         self.import_: Callable[..., Any] | None = None  # the import function the deferring one wraps
+        self.unraisablehook: Callable[[Any], None] | None = None  # the hook _unraisable stands in front of
+        self.resend: threading.Timer | None = None  # _unraisable's sending of a signal again
 
 
 _STATE = _State()
@@ -124,12 +129,39 @@ def install() -> None:
     if _STATE.import_ is None:
         _STATE.import_ = builtins.__import__
         builtins.__import__ = _deferring_import
+    if sys.unraisablehook is not _unraisable:
+        _STATE.unraisablehook = sys.unraisablehook
+        sys.unraisablehook = _unraisable
 
 
-def _uninstall_import() -> None:
+def _unraisable(unraisable: Any) -> None:
+    """``sys.unraisablehook``: a signal's exception raised inside a finalizer or a garbage-collector callback
+    cannot leave it (Python prints it as a traceback and goes on, the signal lost); send the signal again,
+    from a timer thread, so that it lands in the program's own flow once the finalizer has returned."""
+    signum = _STATE.received
+    if signum is not None and isinstance(unraisable.exc_value, KeyboardInterrupt):
+        _STATE.received = None
+        _STATE.resend = threading.Timer(0.001, os.kill, (os.getpid(), signum))
+        _STATE.resend.start()
+        return
+    (_STATE.unraisablehook or sys.__unraisablehook__)(unraisable)
+
+
+def _uninstall() -> None:
+    """Undo :func:`install`'s import function and hook; a signal :func:`_unraisable` is sending again arrives
+    first, while the handler is still this module's (and, the state restored after, is forgotten)."""
+    if _STATE.resend is not None:
+        _STATE.resend.join()
+        _STATE.resend = None
+        _STATE.received = _STATE.received or signal.SIGINT  # so that _handle, still installed, lets it pass
+        for _ in range(3):  # a few bytecodes: Python runs a pending signal's handler between them
+            pass
     if _STATE.import_ is not None:
         builtins.__import__ = _STATE.import_
         _STATE.import_ = None
+    if _STATE.unraisablehook is not None:
+        sys.unraisablehook = _STATE.unraisablehook
+        _STATE.unraisablehook = None
 
 
 @contextlib.contextmanager
@@ -147,10 +179,10 @@ def installed() -> Iterator[None]:
     try:
         yield
     finally:
+        if ours:
+            _uninstall()
         for s, handler in previous.items():
             signal.signal(s, handler)
-        if ours:
-            _uninstall_import()
         _STATE.received, _STATE.pending, _STATE.depth = saved
 
 

@@ -59,6 +59,23 @@ def test_a_deferred_block_runs_to_its_end_then_raises():
     assert steps == ["inner", "after the signal"]
 
 
+def test_a_signal_inside_a_finalizer_lands_after_it(capsys):
+    # Python prints an exception raised in __del__ (or a gc callback) and goes on: the signal would be lost
+    class Finalized:
+        def __del__(self) -> None:
+            send(signal.SIGTERM)
+
+    steps = []
+    with interrupts.installed(), pytest.raises(interrupts.Terminated):
+        thing = Finalized()
+        del thing  # the handler raises inside __del__
+        steps.append("after the finalizer")
+        time.sleep(1.0)  # sent again from a timer: raised here
+        steps.append("not reached")
+    assert steps == ["after the finalizer"]
+    assert capsys.readouterr().err == ""  # no "Exception ignored in …" traceback
+
+
 def test_signal_of_without_a_signal():
     assert interrupts.signal_of(ValueError()) is None
     assert interrupts.signal_of(KeyboardInterrupt()) == signal.SIGINT
