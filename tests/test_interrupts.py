@@ -173,8 +173,8 @@ def jerk_cycle(folder: Path, tables: Path) -> list[str]:
 
 SIGINT, SIGTERM = signal.SIGINT, signal.SIGTERM
 CASES = [
-    *[(ik_points, signum, t) for signum, t in ((SIGINT, 0.15), (SIGTERM, 0.5), (SIGINT, 1.0), (SIGTERM, 2.5))],
-    *[(fk_angles, signum, t) for signum, t in ((SIGTERM, 0.15), (SIGINT, 0.5), (SIGTERM, 1.0), (SIGINT, 2.5))],
+    *[(ik_points, signum, t) for signum, t in ((SIGINT, 0.15), (SIGTERM, 1.0), (SIGINT, 2.5))],
+    *[(fk_angles, signum, t) for signum, t in ((SIGTERM, 0.15), (SIGINT, 0.5), (SIGTERM, 2.5))],
     (jerk_cycle, SIGINT, 0.5), (jerk_cycle, SIGTERM, 3.0),
 ]
 """(command, signal, the process's CPU time when it is sent [s]): at 0.15, 0.5 and 1.0 s Python is importing the

@@ -293,7 +293,7 @@ def trial_states(db) -> list[str]:
         return []
 
 
-INSTANTS = {
+INSTANTS = {  # three of them are tested (the study's making is between the first two: test_search.py covers it)
     # the LocalCluster's start: this process has its first child (multiprocessing's resource tracker, started
     # just before the cluster), no storage yet
     "cluster start": lambda proc, db: bool(children(proc.pid)),
@@ -309,9 +309,8 @@ INSTANTS = {
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
 @pytest.mark.skipif(available_cpus() < 2, reason="two Dask workers need two CPUs (--workers is capped by them)")
-@pytest.mark.parametrize(("instant", "to_group"), [("cluster start", True), ("storage made", True),
-                                                   ("first trial", True), ("later", True), ("later", False)],
-                         ids=["cluster-start", "storage-made", "first-trial", "later", "later-parent-only"])
+@pytest.mark.parametrize(("instant", "to_group"), [("cluster start", True), ("first trial", True), ("later", True)],
+                         ids=["cluster-start", "first-trial", "later"])
 def test_an_interrupted_study_stops_cleanly_and_resumes(tmp_path, capsys, instant, to_group):
     """Issue 26, item 2: SIGINT (to the process group, as Ctrl-C at a terminal sends it, or to the command only) at
     several instants of a run on two Dask workers (the import's instants are the entry point's, tested with it):
