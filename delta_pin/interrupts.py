@@ -53,6 +53,7 @@ class _State:
 
 
 _STATE = _State()
+_PYTHON_IMPORT = builtins.__import__
 
 
 def exception_for(signum: int) -> KeyboardInterrupt:
@@ -90,8 +91,7 @@ def _leave() -> None:
 
 def _deferring_import(name: str, globals: Any = None, locals: Any = None,  # __import__'s names
                       fromlist: Any = (), level: int = 0) -> Any:
-    original = _STATE.import_
-    assert original is not None  # installed before this function is
+    original = _STATE.import_ or _PYTHON_IMPORT  # uninstalled meanwhile (another thread was already calling us)
     if not _in_main_thread():
         return original(name, globals, locals, fromlist, level)
     _STATE.depth += 1
