@@ -111,6 +111,12 @@ def _check_output(claims: _Claims, target: Path, given: Path, option: str) -> No
             raise SameFileError(f"{option} {given} is a file {dir_option} {directory} writes; write elsewhere")
 
 
+def _check_inputs(probe: _Claims, claims: _Claims) -> None:
+    """Each input claimed so far against the new outputs of ``probe``."""
+    for path, option in claims.inputs:
+        _check_input(probe, path, option)
+
+
 def claim_input(path: Path, option: str) -> None:
     """Record a file the command reads (it need not exist yet: a study's storage); refuse it if an output claimed
     so far is that file or would overwrite it.
@@ -135,9 +141,7 @@ def claim_output(target: Path, given: Path, option: str) -> None:
     claims = _CLAIMS.get()
     if claims is None:
         return
-    probe = _Claims(outputs=[(Path(target), Path(given), option)])
-    for path, in_option in claims.inputs:
-        _check_input(probe, path, in_option)
+    _check_inputs(_Claims(outputs=[(Path(target), Path(given), option)]), claims)
     _check_output(claims, Path(target), Path(given), option)
     claims.outputs.append((Path(target), Path(given), option))
 
@@ -155,12 +159,8 @@ def claim_read_write(path: Path, option: str) -> None:
         return
     path = Path(path)
     _check_input(claims, path, option)
-    probe = _Claims(outputs=[(path, path, option)])
-    for other, in_option in claims.inputs:
-        _check_input(probe, other, in_option)
-    _check_output(claims, path, path, option)
+    claim_output(path, path, option)
     claims.inputs.append((path, option))
-    claims.outputs.append((path, path, option))
 
 
 def claim_dir(directory: Path, option: str, writes: Sequence[str] = ("**/*",)) -> None:
@@ -176,8 +176,7 @@ def claim_dir(directory: Path, option: str, writes: Sequence[str] = ("**/*",)) -
     if claims is None:
         return
     probe = _Claims(dirs=[(Path(directory), tuple(writes), option)])
-    for path, in_option in claims.inputs:
-        _check_input(probe, path, in_option)
+    _check_inputs(probe, claims)
     for target, given, out_option in claims.outputs:
         _check_output(probe, target, given, out_option)
     claims.dirs.append((Path(directory), tuple(writes), option))
