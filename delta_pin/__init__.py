@@ -87,21 +87,21 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
         motor_velocity,
         passive_angles,
     )
-    from .limits import in_effective_workspace
-    from .model import DeltaModel
     from .motion import Motion
     from .params import DeltaParams, LegGeometry
+    from .pinocchio_model import DeltaModel
     from .reference import thesis_adams, thesis_ros, thesis_trajectory
+    from .sim.control_run import ControlOptions, run_control
     from .sim.controllers import FeedForward, PDController
-    from .sim.motion_control import ControlOptions, run_control
     from .sim.mujoco_engine import inverse_agreement
     from .sim.mujoco_loop import simulate
     from .sim.replay import Replay, replay
     from .sim.sampled_loop import ControlRun, PlantSpec
     from .sim.stability import fitted_growth_rate
     from .sim.time_scaled import TimeScaled
-    from .trajectory import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
+    from .straight_line import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
     from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
+    from .workspace_limits import in_effective_workspace
 
 __version__ = "0.1.0"
 
@@ -139,20 +139,20 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "JointMotion", "elbow_positions", "forward_kinematics", "inverse_kinematics", "jacobians", "joint_motion",
         "leg_axes", "motor_velocity", "passive_angles",
     ),
-    "limits": ("in_effective_workspace",),
-    "model": ("DeltaModel",),
+    "workspace_limits": ("in_effective_workspace",),
+    "pinocchio_model": ("DeltaModel",),
     "motion": ("Motion",),
     "params": ("DeltaParams", "LegGeometry"),
     "reference": ("thesis_adams", "thesis_ros", "thesis_trajectory"),
     "sim.controllers": ("FeedForward", "PDController"),
-    "sim.motion_control": ("ControlOptions", "run_control"),
+    "sim.control_run": ("ControlOptions", "run_control"),
     "sim.mujoco_engine": ("inverse_agreement",),
     "sim.mujoco_loop": ("simulate",),
     "sim.replay": ("Replay", "replay"),
     "sim.sampled_loop": ("ControlRun", "PlantSpec"),
     "sim.stability": ("fitted_growth_rate",),
     "sim.time_scaled": ("TimeScaled",),
-    "trajectory": ("LSPBProfile", "Trajectory", "builtin_trajectory", "line_trajectory", "sample_line"),
+    "straight_line": ("LSPBProfile", "Trajectory", "builtin_trajectory", "line_trajectory", "sample_line"),
     "viz.viewer": ("DeltaScene", "MeshcatServer", "ViewerServerError", "write_html"),
 }
 """Each public name by the module (relative to the package) that defines it."""

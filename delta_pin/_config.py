@@ -1,6 +1,6 @@
 """Parameter files and overrides: the one helper behind every frozen parameter class.
 
-A parameter class (:class:`~delta_pin.params.DeltaParams`, :class:`~delta_pin.cycle.motor.MotorParams`,
+A parameter class (:class:`~delta_pin.params.DeltaParams`, :class:`~delta_pin.motor.MotorParams`,
 and the coming design-bound and calibration files) is a frozen dataclass in SI units whose fields
 are declared with :func:`param`: unit, meaning, an optional group and the unit-suffixed form the
 field also accepts. A :class:`Schema` of the class turns what a user writes into SI field values:

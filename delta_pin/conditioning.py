@@ -50,7 +50,7 @@ NᵀSᵀ; J_c                  σ_max/σ_min (2-norm, its SVD); of J_c's     ``c
 the adjugate the Cramer solvers here form anyway (no SVD in the hot paths) and within a factor n of
 the 2-norm one (κ₂ ≤ κ_F ≤ n·κ₂). These are numerical limits: a configuration that passes them is
 solved to 9 digits, however large its torques. Keeping clear of singularities physically (torques,
-stiffness, accuracy) is the workspace limits' job (:mod:`delta_pin.limits`).
+stiffness, accuracy) is the workspace limits' job (:mod:`delta_pin.workspace_limits`).
 """
 
 from __future__ import annotations

@@ -284,9 +284,9 @@ def calibration_run(repeats: int) -> dict[str, float]:
     """Median times [s] of the calibration: a 40-pose plan, a 40-pose fit, and the identification Jacobian of 500
     poses analytically (implicit function theorem) against central differences (36 FK calls)."""
     from delta_pin.calibrate import calibrate_kinematics, plan_poses
+    from delta_pin.calibrate.kinematic_model import identification_jacobian, platform_positions
     from delta_pin.calibrate.legs import parameter_vector
-    from delta_pin.calibrate.model import identification_jacobian, platform_positions
-    from delta_pin.calibrate.plan import workspace_poses
+    from delta_pin.calibrate.pose_plan import workspace_poses
     from delta_pin.calibrate.synthetic import measure as measure_robot
     from delta_pin.calibrate.synthetic import perturbed_robot
 
@@ -422,7 +422,7 @@ def mujoco_run(repeats: int) -> dict[str, float]:
 def control_run(repeats: int) -> dict[str, float]:
     """The controllers' compute per tick in closed-loop runs, and computed-torque's split (see the docstring)."""
     from delta_pin import MotorParams, forward_kinematics, jacobians, joint_motion
-    from delta_pin.sim.motion_control import ControlOptions, run_control
+    from delta_pin.sim.control_run import ControlOptions, run_control
 
     motor = MotorParams.example()
     robot = motor.apply_to(DeltaParams())

@@ -24,9 +24,9 @@ import numpy as np
 
 from delta_pin import DeltaParams, calibrate_kinematics, fit_residual, plan_poses
 from delta_pin.calibrate import position_errors
+from delta_pin.calibrate.kinematic_model import field_index, platform_positions
 from delta_pin.calibrate.legs import parameter_vector
-from delta_pin.calibrate.model import field_index, platform_positions
-from delta_pin.calibrate.plan import workspace_poses
+from delta_pin.calibrate.pose_plan import workspace_poses
 from delta_pin.calibrate.synthetic import measure, perturbed_robot
 
 NOISE = 2e-5

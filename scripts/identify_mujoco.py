@@ -60,7 +60,7 @@ def identified():
 
 def held_out_rms(fit, n: int) -> list[float]:
     """RMS per motor [N·m] of the identified model's torques against the plant's noisy ones on trajectory ``n``."""
-    from delta_pin.trajectory import builtin_trajectory
+    from delta_pin.straight_line import builtin_trajectory
 
     joints, measured = plant_run(builtin_trajectory(n, plant_robot()), seed=n)
     return np.sqrt(np.mean((fit.predict(joints) - measured) ** 2, axis=0)).tolist()

@@ -45,7 +45,7 @@ def lspb_corner_time(payload: float) -> float:
     from delta_pin import DeltaParams
     from delta_pin.cycle.limits import Limits
     from delta_pin.cycle.lspb import corner_lspb_cycle
-    from delta_pin.cycle.motor import MotorParams
+    from delta_pin.motor import MotorParams
 
     motor = MotorParams.example()
     segments = corner_lspb_cycle(motor.apply_to(DeltaParams()), Limits.from_motor(motor, margin=0.0),

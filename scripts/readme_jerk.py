@@ -79,8 +79,8 @@ def draw_figure(path: Path, max_jerk: float = FIGURE_JERK) -> None:
     import matplotlib.pyplot as plt
 
     from delta_pin import DeltaParams
-    from delta_pin.cycle.motor import MotorParams
-    from delta_pin.cycle.plan import CycleTask, plan_cycle
+    from delta_pin.cycle.planner import CycleTask, plan_cycle
+    from delta_pin.motor import MotorParams
     from delta_pin.viz.rate_plots import draw_rates
 
     pick, place = ((float(a), float(b), float(c)) for a, b, c in (PICK, PLACE))

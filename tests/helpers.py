@@ -99,7 +99,7 @@ class HeldOutRobot:
 
     def axis_interval(self) -> tuple[float, float]:
         """The z range [m] of the effective workspace on the robot's axis (400 samples over the box's z)."""
-        from delta_pin.limits import effective_mask
+        from delta_pin.workspace_limits import effective_mask
 
         p = self.params
         z = np.linspace(p.z_min, p.z_max, 400)

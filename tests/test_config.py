@@ -20,7 +20,7 @@ import pytest
 from delta_pin import DeltaParams, InvalidParametersError
 from delta_pin._config import DEG, RPM, Schema, Suffix, param, parse_toml, read_toml
 from delta_pin.cli import main
-from delta_pin.cycle.motor import MotorParams
+from delta_pin.motor import MotorParams
 
 MM = Suffix("mm", "mm", 1e-3, "a length")
 

@@ -48,7 +48,7 @@ def test_theta3_limits_nothing_can_meet_leave_the_reach_as_the_box():
     from helpers import THESIS
 
     from delta_pin.analysis.workspace import evaluate_grid
-    from delta_pin.limits import CONSTRAINT_BITS
+    from delta_pin.workspace_limits import CONSTRAINT_BITS
 
     p = THESIS.replace(L1=0.5, theta3_min_deg=100, theta1_step_deg=15)
     reach = max(abs(leg.RA - leg.RB) + leg.L1 + leg.L2 for leg in p.legs)

@@ -92,12 +92,12 @@ from delta_pin.cycle import timing
 from delta_pin.cycle.coefficients import path_dynamics
 from delta_pin.cycle.energy import check_kappa
 from delta_pin.cycle.limits import Limits
-from delta_pin.cycle.motor import MotorParams
-from delta_pin.cycle.plan import CycleTask, SolverOptions
+from delta_pin.cycle.planner import CycleTask, SolverOptions
 from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
 from delta_pin.errors import as_count, as_float_array, as_real, check_batch
 from delta_pin.export.recording import RobotStates, states_from_motion, write_recording
 from delta_pin.export.ros2 import write_package
+from delta_pin.motor import MotorParams
 from delta_pin.sim import mujoco_engine, stability
 from delta_pin.viz import viewer
 

@@ -43,7 +43,7 @@ from delta_pin.analysis.workspace import estimate_volume, evaluate_grid, largest
 from delta_pin.derived_limits import DEXTERITY_MIN, ROBOT_LIMITS
 from delta_pin.description import total_mass
 from delta_pin.export.mjcf import mjcf_text
-from delta_pin.model import DeltaModel
+from delta_pin.pinocchio_model import DeltaModel
 from delta_pin.sim.mujoco_engine import MujocoDelta
 
 ROBOTS = {robot.name: robot for robot in HELD_OUT_ROBOTS}

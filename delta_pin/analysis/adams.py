@@ -15,7 +15,7 @@ from ..dynamics.dispatch import torques
 from ..kinematics import JointMotion
 from ..params import DeltaParams
 from ..reference import thesis_adams
-from ..trajectory import builtin_profile, sample_line
+from ..straight_line import builtin_profile, sample_line
 
 SWITCH_MARGIN = 10
 """ADAMS samples excluded on each side of an acceleration switch."""

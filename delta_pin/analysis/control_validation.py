@@ -83,8 +83,8 @@ class ControlCase:
 @lru_cache(maxsize=1)
 def default_cycle(params: DeltaParams) -> Motion:
     """The default cycle at :data:`CYCLE_RATE_FRACTION` of its minimum-time speed (kept for the process's next task)."""
-    from ..cycle.motor import MotorParams
-    from ..cycle.plan import CycleTask, plan_cycle
+    from ..cycle.planner import CycleTask, plan_cycle
+    from ..motor import MotorParams
     from ..sim.time_scaled import TimeScaled
 
     cycle = plan_cycle(params, MotorParams.example(), CycleTask(CYCLE_PICK, CYCLE_PLACE))
@@ -94,8 +94,8 @@ def default_cycle(params: DeltaParams) -> Motion:
 def reference_motion(reference: str, params: DeltaParams) -> tuple[Motion, str]:
     """The motion of ``reference`` (a thesis trajectory number or :data:`CYCLE`) and its label; the robot carries
     the example motor's reflected rotor inertia."""
-    from ..cycle.motor import MotorParams
-    from ..trajectory import builtin_trajectory
+    from ..motor import MotorParams
+    from ..straight_line import builtin_trajectory
 
     if reference == CYCLE:
         return default_cycle(params), "default cycle"
@@ -105,8 +105,8 @@ def reference_motion(reference: str, params: DeltaParams) -> tuple[Motion, str]:
 def control_case(reference: str, mismatch: bool, params: DeltaParams | None = None,
                  timestep: float = CONTROL_TIMESTEP) -> ControlCase:
     """All four controllers on ``reference`` (``"1"``, ``"5"``, ``"cycle"``), the nominal or the mismatched plant."""
-    from ..cycle.motor import MotorParams
-    from ..sim.motion_control import ControlOptions, run_control
+    from ..motor import MotorParams
+    from ..sim.control_run import ControlOptions, run_control
 
     params = DeltaParams() if params is None else params
     motion, label = reference_motion(reference, params)
@@ -170,7 +170,7 @@ class ControlSection:
     def summary(self) -> dict:
         """``summary.json``'s ``control``: per reference, plant and controller the run's figures; the setting and the
         plant step's accuracy."""
-        from ..sim.motion_control import DEFAULT_HOLD_S, DEFAULT_RATE_HZ
+        from ..sim.control_run import DEFAULT_HOLD_S, DEFAULT_RATE_HZ
         from ..sim.sampled_loop import ENCODER_BITS
         from ..sim.servo import DEFAULT_BANDWIDTH_HZ, DEFAULT_DAMPING
 

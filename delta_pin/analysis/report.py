@@ -403,7 +403,7 @@ def _control_section(control: ControlSection | None) -> list[str]:
     if control is None or not control.cases:
         return [*lines, "Not run: it needs MuJoCo (`pip install .[mujoco]`) and is skipped with "
                         "`run_validation(..., control=False)`."]
-    from ..sim.motion_control import DEFAULT_HOLD_S, DEFAULT_RATE_HZ
+    from ..sim.control_run import DEFAULT_HOLD_S, DEFAULT_RATE_HZ
     from ..sim.sampled_loop import ENCODER_BITS, SETTLING_BAND
     from ..sim.servo import DEFAULT_BANDWIDTH_HZ, DEFAULT_DAMPING
 

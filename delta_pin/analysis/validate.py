@@ -52,7 +52,7 @@ from ..params import DeltaParams
 from ..reference import ADAMS_TRAJECTORIES, THESIS_TRAJECTORIES, thesis_ros, thesis_trajectory
 from ..sim.replay import Replay, replay
 from ..sim.stability import fitted_growth_rate, linearize_at_rest
-from ..trajectory import Trajectory, builtin_trajectory
+from ..straight_line import Trajectory, builtin_trajectory
 from .adams import SWITCH_MARGIN, AdamsComparison, adams_run, adams_series, compare_series, compare_to_adams
 from .control_validation import ControlCase, ControlSection, control_case, control_tasks
 

@@ -10,10 +10,10 @@ The discretization method (the seed's objective 3)
    forearm spheres meet (the loops close); FK takes the lower of the two intersections, as
    :func:`~delta_pin.kinematics.forward_kinematics` does.
 3. **Constraints**, each evaluated on every reachable point (limits from ``params``): the six of
-   :mod:`delta_pin.limits` (``theta2``, ``theta3``, ``det_jx``, ``det_jtheta``, ``box``, ``dexterity``;
+   :mod:`delta_pin.workspace_limits` (``theta2``, ``theta3``, ``det_jx``, ``det_jtheta``, ``box``, ``dexterity``;
    its table gives each one's test and unit, and what the singularity margins mean). Which values
    apply is the parameters' rule: the thesis's on the thesis robot, derived from the geometry on
-   any other (:func:`~delta_pin.limits.limits_rule`).
+   any other (:func:`~delta_pin.workspace_limits.limits_rule`).
 
 **Counting semantics.** ``grid_points`` = n³; ``reachable`` = grid combinations whose FK
 exists; ``removed[c]`` = how many *reachable* points violate constraint ``c``. The constraints
@@ -47,7 +47,7 @@ a second.
 
 Parallelism and progress
 ------------------------
-Every stage evaluates its points in chunks of :data:`~delta_pin.limits.CHUNK`. NumPy releases the
+Every stage evaluates its points in chunks of :data:`~delta_pin.workspace_limits.CHUNK`. NumPy releases the
 GIL in its array loops, so by default the chunks run on a thread pool with one thread per core,
 made for the call. Inside a worker process that already has its share of the cores (a Dask
 worker, a process pool) that oversubscribes: pass ``workers=1`` (inline, no pool), another
@@ -75,14 +75,14 @@ import numpy as np
 
 from ..errors import InvalidParametersError, as_real
 from ..kinematics import forward_kinematics_masked
-from ..limits import (
+from ..params import DeltaParams
+from ..workspace_limits import (
     CHUNK,
     CONSTRAINT_BITS,
     CONSTRAINTS,
     constraint_violations,
     effective_mask,
 )
-from ..params import DeltaParams
 
 #: Default Cartesian resolution of the volume, cylinder and box estimates [m].
 DEFAULT_CELL_M = 0.02
@@ -99,7 +99,7 @@ STAGES = ("grid", "volume", "cylinder", "box")
 #: Memory per grid combination kept by the result [bytes]: position and angles (6 float64), the flags
 #: (1 byte), twice over while the chunks are joined; measured 664 MB peak for the 1° grid's 5.9 M.
 GRID_BYTES_PER_POINT = 100
-#: Memory of one chunk's evaluation per worker [bytes]: :data:`~delta_pin.limits.CHUNK` points through FK,
+#: Memory of one chunk's evaluation per worker [bytes]: :data:`~delta_pin.workspace_limits.CHUNK` points through FK,
 #: passive angles and Jacobians (measured: about 40 MB; doubled for margin).
 CHUNK_BYTES = 80e6
 #: Memory of one ray sample of the solids' search [bytes]: its membership flag (1 byte) and its march
@@ -683,7 +683,7 @@ def _at_levels(section: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- chunked map, executors, progress
 def _bounds(n_items: int) -> list[tuple[int, int]]:
-    """``(start, stop)`` of each chunk of ``range(n_items)``, :data:`~delta_pin.limits.CHUNK` items each."""
+    """``(start, stop)`` of each chunk of ``range(n_items)``, :data:`~delta_pin.workspace_limits.CHUNK` items each."""
     return [(a, min(a + CHUNK, n_items)) for a in range(0, n_items, CHUNK)]
 
 

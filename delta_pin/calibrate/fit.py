@@ -1,7 +1,7 @@
 """Kinematic calibration: the per-leg parameters that make the model's positions match measured ones.
 
 Nonlinear least squares (SciPy's ``least_squares``, trust-region reflective, with the analytic
-Jacobian of :func:`~delta_pin.calibrate.model.identification_jacobian`) over the identifiable
+Jacobian of :func:`~delta_pin.calibrate.kinematic_model.identification_jacobian`) over the identifiable
 parameters (:mod:`delta_pin.calibrate.identifiability`; the others stay at nominal), on the residuals
 r = (p_model(θ_enc; π) − p_measured)/σ of every pose and coordinate.
 
@@ -51,10 +51,10 @@ from .accuracy import (
     prediction_warnings,
 )
 from .identifiability import RANK_RTOL, Identifiability, analyse
+from .kinematic_model import LENGTH_FIELDS, N_PARAMS, identification_jacobian, parameter_names, platform_positions
 from .legs import column_scales, parameter_vector, with_parameter_vector
 from .measurements import Measurements, distinct_rows, pose_index
-from .model import LENGTH_FIELDS, N_PARAMS, identification_jacobian, parameter_names, platform_positions
-from .plan import scaled_jacobian, workspace_poses
+from .pose_plan import scaled_jacobian, workspace_poses
 
 LOSSES = ("linear", "soft_l1", "huber", "cauchy", "arctan")
 """SciPy's losses ``least_squares`` accepts."""

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import LEG_FIELDS, field_index, parameter_names
+from .kinematic_model import LEG_FIELDS, field_index, parameter_names
 
 RANK_RTOL = 1e-8
 """A column adds to the rank when its part orthogonal to the free columns exceeds this × its norm;

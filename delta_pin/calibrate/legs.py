@@ -1,7 +1,7 @@
 """Between :class:`~delta_pin.params.DeltaParams` and the calibration's parameter vector π (18,).
 
 π holds each leg's ``L1, L2, RA, RB`` [m], ``azimuth`` and ``encoder_offset`` [rad] (the
-:class:`~delta_pin.params.LegGeometry` fields, in :data:`~delta_pin.calibrate.model.LEG_FIELDS` order);
+:class:`~delta_pin.params.LegGeometry` fields, in :data:`~delta_pin.calibrate.kinematic_model.LEG_FIELDS` order);
 a symmetric robot gives every leg the scalar fields, its motor azimuth and offset 0.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..params import DeltaParams, LegGeometry
-from .model import LEG_FIELDS, LENGTH_FIELDS, N_PARAMS, unpack
+from .kinematic_model import LEG_FIELDS, LENGTH_FIELDS, N_PARAMS, unpack
 
 
 def parameter_vector(params: DeltaParams) -> np.ndarray:

@@ -17,8 +17,8 @@ import numpy as np
 
 from ..errors import as_real
 from ..params import DeltaParams, LegGeometry
+from .kinematic_model import platform_positions
 from .measurements import Measurements
-from .model import platform_positions
 
 DEG = np.pi / 180.0
 

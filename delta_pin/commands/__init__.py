@@ -47,7 +47,7 @@ from ._progress import PROGRESS_DELAY_S, progress_bar, progress_callback
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
     import numpy as np
 
-    from ..trajectory import LSPBProfile, Trajectory
+    from ..straight_line import LSPBProfile, Trajectory
 
 Subparsers: TypeAlias = "argparse._SubParsersAction[argparse.ArgumentParser]"
 """What ``register(subparsers)`` of each subcommand module adds its parser to."""
@@ -158,7 +158,7 @@ def line_from_args(args: argparse.Namespace) -> LineRequest | None:
         InvalidParametersError: an unknown trajectory, bad end points, speed or acceleration.
     """
     from ..reference import thesis_trajectory
-    from ..trajectory import builtin_profile, line_profile
+    from ..straight_line import builtin_profile, line_profile
 
     line = given_line_options(args)
     if args.trajectory is not None:
@@ -188,7 +188,7 @@ def trajectory_from_args(args: argparse.Namespace, params: DeltaParams, *, dt: f
     Raises:
         UsageError: both a built-in trajectory and line options, an incomplete line, or none when required.
     """
-    from ..trajectory import sample_line, thesis_grid, uniform_grid
+    from ..straight_line import sample_line, thesis_grid, uniform_grid
 
     request = line_from_args(args)
     if request is None:

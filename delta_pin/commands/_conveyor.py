@@ -14,7 +14,7 @@ from ._progress import progress_bar
 
 if TYPE_CHECKING:
     from ..cycle.conveyor import BeltSweep, ConveyorTask
-    from ..cycle.plan import Cycle, CycleTask
+    from ..cycle.planner import Cycle, CycleTask
     from .cycle import CycleInputs
 
 SOLVES_PER_PLAN = 12

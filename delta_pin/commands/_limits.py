@@ -51,7 +51,7 @@ class LimitWatch:
     """The workspace limits samples leave, accumulated chunk by chunk (for the warning).
 
     Checks the motor angles against [theta1_min, theta1_max] and the six constraints of
-    :mod:`delta_pin.limits` (θ2, θ3, |det J_x|, |det J_θ|, σ_min/σ_max, the box), keeping for each the first
+    :mod:`delta_pin.workspace_limits` (θ2, θ3, |det J_x|, |det J_θ|, σ_min/σ_max, the box), keeping for each the first
     place it is left and the farthest value beyond its limit. A value on a limit has not left it (the
     thesis's trajectories end on the box's floor, z = z_min).
 
@@ -96,7 +96,7 @@ class LimitWatch:
         """Check samples at places t (N,) (times [s] or row numbers) with platform positions p and motor (arm)
         angles theta (N, 3) [m, rad] of closed configurations."""
         from ..kinematics import passive_angles
-        from ..limits import singularity_margins
+        from ..workspace_limits import singularity_margins
 
         t, p, theta = np.atleast_1d(t), np.atleast_2d(p), np.atleast_2d(theta)
         if len(t) == 0:

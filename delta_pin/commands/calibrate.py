@@ -179,7 +179,7 @@ def summary_text(cal: Calibration, written: list[str]) -> str:
 
 
 def _plan(args: argparse.Namespace) -> int:
-    from ..calibrate.plan import DEFAULT_CANDIDATES, MAX_POSES, plan_poses
+    from ..calibrate.pose_plan import DEFAULT_CANDIDATES, MAX_POSES, plan_poses
 
     if args.measurements is not None:
         raise UsageError("give either MEASUREMENTS.csv or --plan N, not both")

@@ -27,7 +27,7 @@ from .cycle import DEFAULT_HEIGHT, DEFAULT_PICK, DEFAULT_PLACE, DEFAULT_RATE_FRA
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..motion import Motion
-    from ..sim.motion_control import ControlOptions
+    from ..sim.control_run import ControlOptions
     from ..sim.sampled_loop import ControlRun
 
 CONTROLLER_CHOICES = ("pd", "pd-gravity", "pd-feedforward", "computed-torque", "all")
@@ -124,9 +124,9 @@ def add_loop_options(p: argparse.ArgumentParser, loop: argparse._ArgumentGroup |
 
 
 def control_options(args: argparse.Namespace) -> ControlOptions:
-    """The :class:`~delta_pin.sim.motion_control.ControlOptions` of :func:`add_loop_options`, each option's range
+    """The :class:`~delta_pin.sim.control_run.ControlOptions` of :func:`add_loop_options`, each option's range
     checked (and the gains' stability by the options themselves)."""
-    from ..sim.motion_control import ControlOptions
+    from ..sim.control_run import ControlOptions
     from ..sim.sampled_loop import PlantSpec
 
     check_range("--rate", args.rate, 0.0, 1e6, unit="Hz")
@@ -161,7 +161,7 @@ def reference_motion(args: argparse.Namespace) -> tuple[Motion, str, Any]:
     Raises:
         UsageError: neither or both of --trajectory and --cycle, cycle options without --cycle.
     """
-    from ..cycle.motor import MotorParams
+    from ..motor import MotorParams
 
     if (args.trajectory is None) == (not args.cycle):
         raise UsageError("give one of --trajectory N or --cycle")
@@ -177,7 +177,7 @@ def reference_motion(args: argparse.Namespace) -> tuple[Motion, str, Any]:
     params = robot_params(args)
     motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
     if args.trajectory is not None:
-        from ..trajectory import builtin_trajectory
+        from ..straight_line import builtin_trajectory
 
         return builtin_trajectory(args.trajectory, motor.apply_to(params)), f"trajectory {args.trajectory}", motor
     return planned_cycle(args, params, motor)
@@ -185,7 +185,7 @@ def reference_motion(args: argparse.Namespace) -> tuple[Motion, str, Any]:
 
 def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Motion, str, Any]:
     """The minimum-time cycle of the cycle options, slowed to the rate fraction."""
-    from ..cycle.plan import CycleTask, SolverOptions, plan_cycle
+    from ..cycle.planner import CycleTask, SolverOptions, plan_cycle
     from ..sim.time_scaled import TimeScaled
 
     fraction = DEFAULT_RATE_FRACTION if args.rate_fraction is None else args.rate_fraction
@@ -204,7 +204,7 @@ def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Mo
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..sim.motion_control import run_control
+    from ..sim.control_run import run_control
 
     outputs = Outputs()
     csv = outputs.add(args.output, "-o/--output", "csv")

@@ -30,8 +30,8 @@ from ._progress import Update
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.conveyor import ConveyorTask
-    from ..cycle.motor import MotorParams
-    from ..cycle.plan import Cycle, CycleTask, SolverOptions
+    from ..cycle.planner import Cycle, CycleTask, SolverOptions
+    from ..motor import MotorParams
     from ..params import DeltaParams
 
 CSV_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2",
@@ -160,7 +160,7 @@ def parse_objective(text: str) -> tuple[str, float | None]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cycle.plan import pareto_front
+    from ..cycle.planner import pareto_front
 
     outputs = Outputs()
     csv = outputs.add(args.output, "-o/--output", "csv")
@@ -210,7 +210,7 @@ class CycleInputs:
         """The planned cycle (:func:`delta_pin.cycle.plan_cycle`, or with a belt the conveyor cycle of
         :func:`delta_pin.cycle.conveyor.plan_conveyor`); ``update``: a progress bar's (:func:`progress_bar`), which
         then shows the legs' solves and, with a rate limit, the IPOPT iterations of its timing."""
-        from ..cycle.plan import plan_cycle
+        from ..cycle.planner import plan_cycle
 
         if update is not None:
             progress = progress or update
@@ -229,10 +229,10 @@ class CycleInputs:
 def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> CycleInputs:
     """Check the options of :func:`add_cycle_options` (and the robot options) and build what they ask for;
     nothing is planned yet; without ``--motor`` the packaged ``default_motor``
-    (:meth:`~delta_pin.cycle.motor.MotorParams.packaged`). Raises :class:`UsageError` or a package error,
+    (:meth:`~delta_pin.motor.MotorParams.packaged`). Raises :class:`UsageError` or a package error,
     naming the value and the limit."""
-    from ..cycle.motor import MotorParams
-    from ..cycle.plan import DEFAULT_ENERGY_POINTS, CycleTask, SolverOptions
+    from ..cycle.planner import DEFAULT_ENERGY_POINTS, CycleTask, SolverOptions
+    from ..motor import MotorParams
 
     objective, kappa = parse_objective(args.objective)
     if args.cycle_time is not None and objective != "energy":
@@ -271,7 +271,7 @@ def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> Cy
 
 def check_planning_budget(budget: Budget, inputs: CycleInputs, pareto: bool = False) -> None:
     """Refuse a plan above ``budget`` before any solve (``pareto``: the Pareto front of the figure too)."""
-    from ..cycle.plan import DEFAULT_KAPPAS
+    from ..cycle.planner import DEFAULT_KAPPAS
 
     legs, n, n_energy = len(inputs.task.legs), inputs.options.n_points, inputs.options.n_energy
     front_solves = legs * len(DEFAULT_KAPPAS) if pareto else 0

@@ -26,9 +26,9 @@ from . import (
 )
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
-    from ..cycle.motor import MotorParams
     from ..design.evaluate import DesignProblem, DesignResult
     from ..design.search import StudyOutcome
+    from ..motor import MotorParams
     from ..params import DeltaParams
 
 POINT_BYTES = 3_000
@@ -117,11 +117,11 @@ def default_storage(output: Path | None) -> str:
 
 
 def _problem(args: argparse.Namespace) -> DesignProblem:
-    from ..cycle.motor import MotorParams
-    from ..cycle.plan import SolverOptions
+    from ..cycle.planner import SolverOptions
     from ..design.evaluate import DESIGN_OPTIONS, DesignProblem
     from ..design.search import SEED_MAX
     from ..design.space import DesignSpace, parse_bounds
+    from ..motor import MotorParams
 
     check_count("--trials", args.trials, 1, 1_000_000)
     check_count("--batch", args.batch, 1, 10_000)

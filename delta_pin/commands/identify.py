@@ -119,9 +119,9 @@ def run(args: argparse.Namespace) -> int:
         rows = sum(chunk.count(b"\n") for chunk in iter(lambda: handle.read(1 << 20), b""))
     budget.check(f"DATA {data_path} ({rows} lines)", samples=rows,
                  memory_bytes=rows * BYTES_PER_SAMPLE + CHUNK_BYTES, advice="fewer samples in DATA")
-    from ..cycle.motor import MotorParams
     from ..errors import InvalidParametersError
     from ..identify import identify, load_data, min_samples, moving_mask
+    from ..motor import MotorParams
 
     motor = MotorParams.from_toml(motor_path) if motor_path is not None else None
     robot = params if motor is None else motor.apply_to(params)  # the robot the data see: the motor's rotor too
@@ -222,8 +222,8 @@ def _excite(args: argparse.Namespace, budget: Budget) -> int:
     csv = outputs.add(args.output, "-o/--output", "csv")
     assert csv is not None
     params = robot_params(args)
-    from ..cycle.motor import MotorParams
     from ..motion import uniform_count, uniform_times
+    from ..motor import MotorParams
 
     motor = MotorParams.from_toml(motor_path) if motor_path is not None else MotorParams.example()
     duration = args.period * args.cycles

@@ -32,7 +32,7 @@ from .cycle import DEFAULT_RATE_FRACTION, add_cycle_options, check_planning_budg
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..export.recording import RobotStates
     from ..params import DeltaParams
-    from ..trajectory import Trajectory
+    from ..straight_line import Trajectory
 
 FORMAT_CHOICES = ("mcap", "sqlite3")
 
@@ -201,7 +201,7 @@ def _trajectory_states(args: argparse.Namespace, dt: float, budget: Budget) -> t
     """A thesis trajectory or a line, and its torques as ``delta-pin torques`` computes them (same grid)."""
     from ..dynamics.dispatch import torques
     from ..export.recording import RobotStates
-    from ..trajectory import grid_size, sample_line, uniform_grid
+    from ..straight_line import grid_size, sample_line, uniform_grid
 
     params = robot_params(args)
     line = line_from_args(args)
@@ -233,13 +233,13 @@ def _cycle_states(args: argparse.Namespace, dt: float, budget: Budget) -> tuple[
 def _control_states(args: argparse.Namespace, mode: str, budget: Budget) -> tuple[DeltaParams, RobotStates]:
     """The plant of a closed-loop run at the controller's ticks: the joints closed in closed form about MuJoCo's
     platform position, velocity and acceleration at each tick, the efforts the applied (clipped) torques."""
-    from ..cycle.motor import MotorParams
     from ..export.recording import RobotStates
     from ..kinematics import joint_motion
     from ..motion import Motion
-    from ..sim.motion_control import run_control
+    from ..motor import MotorParams
+    from ..sim.control_run import run_control
     from ..sim.time_scaled import TimeScaled
-    from ..trajectory import grid_size, sample_line, uniform_grid
+    from ..straight_line import grid_size, sample_line, uniform_grid
 
     options = control_options(args)
     motion: Motion

@@ -88,7 +88,7 @@ def parse_methods(text: str) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from ..dynamics.dispatch import torques
-    from ..trajectory import grid_size, sample_line, thesis_grid, uniform_grid
+    from ..straight_line import grid_size, sample_line, thesis_grid, uniform_grid
 
     methods = parse_methods(args.methods)
     budget = Budget.from_args(args)

@@ -104,7 +104,7 @@ def run(args: argparse.Namespace) -> int:
     out = output_dir(args.out, "--out", force=args.force, writes=WRITES)
     workers = default_workers(len(numbers)) if args.workers is None else args.workers
     if label is not None:
-        from ..trajectory import builtin_trajectory
+        from ..straight_line import builtin_trajectory
 
         for n in numbers:  # in this process, before any worker: a trajectory the robot cannot follow is one line
             builtin_trajectory(n, params, dt=0.01)

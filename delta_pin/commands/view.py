@@ -30,8 +30,8 @@ from . import (
 from ._limits import LimitWatch, add_strict_option, nowhere, warn_or_refuse
 
 if TYPE_CHECKING:  # the library parts are imported in the handler, so --help stays fast
-    from ..model import DeltaModel
     from ..motion import Motion
+    from ..pinocchio_model import DeltaModel
 
 _REPEAT_PAUSE = 1.0  # s the live viewer holds the end pose before playing the motion again
 
@@ -109,8 +109,8 @@ def _mode(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..model import DeltaModel
-    from ..trajectory import sample_line
+    from ..pinocchio_model import DeltaModel
+    from ..straight_line import sample_line
     from ..viz import viewer
 
     mode = _mode(args)

@@ -88,7 +88,7 @@ def run(args: argparse.Namespace) -> int:
             from ..viz.workspace_plots import plot_workspace
 
             outputs.write(plot, lambda path: plot_workspace(result, path))
-    from ..limits import limits_rule
+    from ..workspace_limits import limits_rule
 
     summary = result.summary()
     summary["limits"] = {"rule": limits_rule(params), "thesis_geometry": params.is_thesis_geometry,
@@ -128,7 +128,7 @@ def emptiness_notes(result: WorkspaceResult) -> list[str]:
     """An empty or nearly empty effective workspace or cylinder (:data:`NEARLY_EMPTY`), never silent: the
     constraint that removes the most reachable grid points, its limits, where they come from and how to change
     them. Nothing when neither is nearly empty (or nothing is reachable on the grid)."""
-    from ..limits import most_removing
+    from ..workspace_limits import most_removing
 
     r = result
     worst = most_removing(r.violations)
@@ -150,8 +150,8 @@ def emptiness_notes(result: WorkspaceResult) -> list[str]:
 def _limit_text(params: DeltaParams, constraint: str) -> str:
     """A constraint's limits, where their values come from, and the option that changes them."""
     from ..derived_limits import ROBOT_LIMITS
-    from ..limits import LIMIT_FIELDS
     from ..params import SCHEMA
+    from ..workspace_limits import LIMIT_FIELDS
 
     fields = LIMIT_FIELDS[constraint]
     values = []

@@ -15,14 +15,15 @@
 * :mod:`.plots` — torque–speed plane, Pareto front and cycle figures.
 """
 
+from ..motor import MotorParams
 from .coefficients import PathDynamics, path_dynamics
 from .energy import kappa_timing, weighted_timing
 from .jerk import JerkLimited, jerk_limited_time
 from .jerklaw import JerkLaw
 from .limits import Limits
-from .motor import MotorMetrics, MotorParams, motor_metrics
 from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
-from .plan import Cycle, CycleTask, Leg, ParetoPoint, SolverOptions, pareto_front, plan_cycle
+from .planner import Cycle, CycleTask, Leg, ParetoPoint, SolverOptions, pareto_front, plan_cycle
+from .sizing import MotorMetrics, motor_metrics
 from .steps import PulseSchedule, pulse_schedule
 from .timelaw import TimeLaw
 from .timing import MinimumTime, minimum_time, time_optimal

@@ -23,12 +23,12 @@ zero curvature at both ends, so every joint stays G2), dropping :data:`TRACK_RIS
 the belts' fillets (or the static ends) is the static PH path lifting the rest of h, so the travel height is
 the static cycle's, max(z_pick, z_place) + h. A belt at rest is a static end, as
 in the static cycle, with no dwell (the static cycle has none): with both belts at rest the plan *is* the
-static cycle of :func:`~delta_pin.cycle.plan.plan_cycle` (a test checks the cycle time to 1e-9 s).
+static cycle of :func:`~delta_pin.cycle.planner.plan_cycle` (a test checks the cycle time to 1e-9 s).
 
 Each leg is timed by the phase-plane minimum-time solver with its boundary path speeds (ṡ = U at a
 moving end, 0 at a static one; :func:`~delta_pin.cycle.timing.time_optimal`'s ``ends``). The cycle starts
 at the pick instant: legs ``grip`` (loaded), ``pick→place`` (loaded), ``release`` (loaded, a moving place
-only), ``place→pick`` (empty); it is a :class:`~delta_pin.cycle.plan.Cycle` like the static one.
+only), ``place→pick`` (empty); it is a :class:`~delta_pin.cycle.planner.Cycle` like the static one.
 
 The intercept
 -------------
@@ -69,12 +69,12 @@ from ..errors import (
     format_point,
 )
 from ..kinematics import joint_motion
-from ..limits import in_effective_workspace
+from ..motor import MotorParams
 from ..params import DeltaParams
+from ..workspace_limits import in_effective_workspace
 from .limits import Limits
-from .motor import MotorParams
 from .path import PHQuintic, PlanarPath, check_in_workspace, join_paths, ph_fillet, ph_line, pick_place_path
-from .plan import Cycle, CycleTask, Leg, SolverOptions, check_holding, loaded_limits, plan_cycle
+from .planner import Cycle, CycleTask, Leg, SolverOptions, check_holding_along, loaded_limits, plan_cycle
 from .timelaw import TimeLaw
 from .timing import time_optimal
 
@@ -103,7 +103,7 @@ INTERCEPT_TOL_M = 1e-10
 #: Most iterations of the intercept and highest-speed searches.
 MAX_ITERATIONS = 40
 
-#: The solver options when none are given (the defaults of :class:`~delta_pin.cycle.plan.SolverOptions`).
+#: The solver options when none are given (the defaults of :class:`~delta_pin.cycle.planner.SolverOptions`).
 DEFAULT_OPTIONS = SolverOptions()
 
 #: Sampling of the belt line to find its reachable interval [m] (then bisected to 1e-10 m).
@@ -568,7 +568,7 @@ class ConveyorPlan:
     """A planned conveyor cycle and its intercept.
 
     Attributes:
-        cycle: the :class:`~delta_pin.cycle.plan.Cycle` (a Motion), starting at the pick instant.
+        cycle: the :class:`~delta_pin.cycle.planner.Cycle` (a Motion), starting at the pick instant.
         task: the conveyor task; intercept: where and when the robot meets the product.
         reach: the reachable belt line [y_a, y_b] [m]; window: the pick window at this speed [m].
     """
@@ -669,7 +669,7 @@ def _plan(params: DeltaParams, motor: MotorParams, task: ConveyorTask, options: 
     out = _out_path(task, hit.pick_y)
     for what, p, prm in ((f" with a {ctask.payload:g} kg payload" if ctask.payload else "", out, robots.loaded),
                          ("", back_path, robots.empty)):
-        check_holding(prm, p, robots.limits, mm, what)
+        check_holding_along(prm, p, robots.limits, mm, what)
     try:
         out_path, out_law = _out_law(params, robots, task, hit.pick_y, options)
     except InfeasibleError as exc:

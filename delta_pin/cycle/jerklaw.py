@@ -12,7 +12,7 @@ only its rate at the grid points). The knots satisfy
 ``h_i = ṡ_i·Δt_i + Δt_i²·(2s̈_i + s̈_{i+1})/6`` and ``ṡ_{i+1} = ṡ_i + Δt_i·(s̈_i + s̈_{i+1})/2``; a law
 from an optimizer meets them to its tolerance, and :meth:`JerkLaw.local` clips s to the interval so
 that a residual of that size never leaves it. It offers the members of a time law that a
-:class:`~delta_pin.cycle.plan.Cycle` and its consumers use (``s``, ``x``, ``sd``, ``dt``, ``t``,
+:class:`~delta_pin.cycle.planner.Cycle` and its consumers use (``s``, ``x``, ``sd``, ``dt``, ``t``,
 ``duration``, ``local``, ``at``, ``sample``, ``reversed``), plus :meth:`JerkLaw.local_jerk`.
 """
 

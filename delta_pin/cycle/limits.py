@@ -31,8 +31,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InfeasibleError, InvalidParametersError, as_float_array, as_real, format_point
+from ..motor import MotorParams
 from .coefficients import PathDynamics
-from .motor import MotorParams
 
 #: Relative planning margin δ on the envelope at the grid points (see :mod:`delta_pin.cycle.timing`).
 DEFAULT_MARGIN = 1e-4

@@ -18,9 +18,9 @@ import numpy.typing as npt
 from ..dynamics.dispatch import torques
 from ..errors import InfeasibleError
 from ..params import DeltaParams
-from ..trajectory import LSPBProfile, line_trajectory
+from ..straight_line import LSPBProfile, line_trajectory
 from .limits import Limits
-from .plan import cycle_legs
+from .planner import cycle_legs
 
 #: Samples per LSPB segment for the envelope check.
 SAMPLES = 300

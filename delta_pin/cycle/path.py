@@ -476,12 +476,12 @@ def corner_path(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025
 def check_in_workspace(params: DeltaParams, path: PlanarPath, spacing: float = 1.0 / WORKSPACE_SAMPLES_PER_M) -> None:
     """Raise if any point of the path (sampled every ``spacing`` m) leaves the effective workspace.
 
-    Uses :func:`delta_pin.limits.in_effective_workspace` (the Workspace issue's constraints).
+    Uses :func:`delta_pin.workspace_limits.in_effective_workspace` (the Workspace issue's constraints).
 
     Raises:
         UnreachableError: naming the first point along the path that leaves it, its arc length and why.
     """
-    from ..limits import in_effective_workspace
+    from ..workspace_limits import in_effective_workspace
 
     s, points = path.sample(spacing)
     inside = in_effective_workspace(params, points)
@@ -496,7 +496,7 @@ def check_in_workspace(params: DeltaParams, path: PlanarPath, spacing: float = 1
 def _why_outside(params: DeltaParams, point: np.ndarray) -> str:
     """Which workspace constraint a point violates, in words (for the error message)."""
     from ..kinematics import inverse_kinematics_masked
-    from ..limits import CONSTRAINTS, constraint_violations
+    from ..workspace_limits import CONSTRAINTS, constraint_violations
 
     theta, closes = inverse_kinematics_masked(params, point[None])
     if not np.all(closes):

@@ -4,10 +4,10 @@ Usable points
 -------------
 A platform position is *usable* (:func:`usable`) when its elbow-out inverse kinematics exists with
 every motor angle in [theta1_min, theta1_max] on the lower assembly branch (what
-:func:`delta_pin.limits.in_effective_workspace` calls reachable), the passive angles θ2, θ3 lie
+:func:`delta_pin.workspace_limits.in_effective_workspace` calls reachable), the passive angles θ2, θ3 lie
 strictly inside the robot's limits, and the **dexterity** — the inverse condition number
 σ_min/σ_max of J = J_x⁻¹·J_θ (θ̇ → v, both sides in metres: a homogeneous matrix;
-:func:`delta_pin.limits.inverse_condition`, the workspace's ``dexterity`` constraint) — is at least
+:func:`delta_pin.workspace_limits.inverse_condition`, the workspace's ``dexterity`` constraint) — is at least
 the floor. The floor replaces the thesis's determinant thresholds; the box is not used (the
 cylinder is the requirement). Each point gets the code of the first test it fails (:data:`CODES`).
 
@@ -47,9 +47,9 @@ import numpy as np
 
 from ..errors import format_point
 from ..kinematics import inverse_kinematics_masked, leg_axes
-from ..limits import dexterity as dexterity  # the core's measure, re-exported as design's
-from ..limits import inverse_condition
 from ..params import DeltaParams
+from ..workspace_limits import dexterity as dexterity  # the core's measure, re-exported as design's
+from ..workspace_limits import inverse_condition
 
 LAYER_M = 0.005
 """Spacing of the profile's layers and of the certificate's lateral layers [m]."""

@@ -17,7 +17,7 @@ Steps of an evaluation:
    holds;
 4. the standard pick-and-place cycle (pick and place 305 mm apart along x through the axis at the
    cylinder's mid-height, 25 mm lift, PH path, the payload from pick to place) planned by
-   :func:`~delta_pin.cycle.plan.plan_cycle` for minimum copper losses in the cycle time of the rate
+   :func:`~delta_pin.cycle.planner.plan_cycle` for minimum copper losses in the cycle time of the rate
    (default 150 picks/min: 0.4 s); the plan also gives the minimum cycle time. Slower than the rate
    (or a motor too weak to hold the load) → infeasible, with the minimum time.
 
@@ -36,8 +36,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..cycle.motor import MotorParams
-from ..cycle.plan import CycleTask, SolverOptions, plan_cycle
+from ..cycle.planner import CycleTask, SolverOptions, plan_cycle
 from ..derived_limits import DEXTERITY_MIN
 from ..errors import (
     ConvergenceError,
@@ -46,6 +45,7 @@ from ..errors import (
     SingularConfigurationError,
     UnreachableError,
 )
+from ..motor import MotorParams
 from ..params import DeltaParams
 from .cylinder import Placement, place_cylinder, sector_of, usable
 from .space import VARIABLES, DesignSpace

@@ -24,9 +24,9 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from .._config import Spec
-from ..cycle.motor import SCHEMA as MOTOR_SCHEMA
-from ..cycle.motor import MotorParams
 from ..errors import InvalidParametersError
+from ..motor import SCHEMA as MOTOR_SCHEMA
+from ..motor import MotorParams
 from ..params import SCHEMA as ROBOT_SCHEMA
 from ..params import DeltaParams
 

@@ -5,7 +5,9 @@
   with rigid constraints;
 * :mod:`~delta_pin.dynamics.leg_solver` — the same for the delta by its per-leg structure (fast);
 * :mod:`~delta_pin.dynamics.lagrange` — the thesis's Method A; :mod:`~delta_pin.dynamics.virtual_work` — Method B;
-  :mod:`~delta_pin.dynamics.closure` — the closure terms both build on.
+  :mod:`~delta_pin.dynamics.closure` — the closure terms both build on;
+* :mod:`~delta_pin.dynamics.holding` — whether the motors hold the platform at rest (gravity against the
+  envelope at standstill), for the planner and the closed-loop runs alike.
 
 Every route refuses a configuration too ill-conditioned to solve to 9 digits (:mod:`delta_pin.conditioning`).
 

@@ -23,9 +23,9 @@ import pinocchio as pin
 from ..description import check_mass_model
 from ..errors import InvalidParametersError, check_batch
 from ..kinematics import JointMotion
-from ..model import DeltaModel
 from ..motion import Motion, MotionSamples, per_segment, sample, take
 from ..params import DeltaParams
+from ..pinocchio_model import DeltaModel
 from . import lagrange, leg_solver, virtual_work
 from .closed_loop import ClosedLoopForces, inverse_dynamics
 from .friction import friction_torques, has_friction

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike
 from ..conditioning import COND_MAX, check_jx_conditioning, inverse_condition, solve_columns
 from ..errors import check_conditioned
 from ..kinematics import JointMotion, arm_plane_components, leg_axes
-from ..model import DeltaModel
+from ..pinocchio_model import DeltaModel
 from .closed_loop import batched_rnea
 
 

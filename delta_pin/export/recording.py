@@ -53,9 +53,9 @@ from .. import interrupts
 from ..description import actuated_joints, check_mass_model
 from ..errors import InvalidParametersError, MissingDependencyError, as_float_array, as_real
 from ..kinematics import JointMotion
-from ..model import LEG_JOINTS, DeltaModel
 from ..motion import Motion, check_motion
 from ..params import DeltaParams
+from ..pinocchio_model import LEG_JOINTS, DeltaModel
 from .tf_tree import joint_transforms, quaternions_xyzw, urdf_joints
 
 if TYPE_CHECKING:  # rosbags is optional: imported where it is used
@@ -99,7 +99,7 @@ class RobotStates:
     Attributes:
         t: (N,) times [s], finite, ≥ 0 and strictly increasing.
         p: (N, 3) platform positions [m]; v: (N, 3) platform velocities [m/s].
-        q: (N, 3, 3) leg joint positions (leg, joint as :data:`~delta_pin.model.LEG_JOINTS`: motor,
+        q: (N, 3, 3) leg joint positions (leg, joint as :data:`~delta_pin.pinocchio_model.LEG_JOINTS`: motor,
             elbow_a, elbow_b) [rad]; qd: (N, 3, 3) their rates [rad/s].
         tau: (N, 3) motor torques applied [N·m], motor order.
     """

@@ -36,9 +36,9 @@ from ..description import check_mass_model
 from ..dynamics import delta_model
 from ..errors import InvalidParametersError, as_real, check_batch
 from ..kinematics import JointMotion, joint_motion
-from ..limits import effective_mask
 from ..motion import take
 from ..params import DeltaParams
+from ..workspace_limits import effective_mask
 from .base import RANK_TOL, BaseParameters, base_parameters, column_rank
 from .family import MEANING, UNITS, MassFamily, field_overrides, fixed_fields, free_fields, mass_family
 from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor

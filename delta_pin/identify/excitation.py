@@ -14,7 +14,7 @@ ending at rest at θ0: the last harmonic's coefficients are set so that θ̇(0) 
 :func:`optimize_excitation` chooses the free coefficients for the smallest condition number of the
 identification regressor (:func:`~delta_pin.identify.estimate.identification_regressor`, unit-norm
 columns) over one period, by Nelder–Mead from a seeded random start, subject to: every sample in the
-effective workspace (:func:`~delta_pin.limits.effective_mask`: the box, the joint and singularity
+effective workspace (:func:`~delta_pin.workspace_limits.effective_mask`: the box, the joint and singularity
 limits), the motor speeds below ``speed_fraction`` of the motor's highest arm speed, and the nominal
 model's torques (with friction) within ``torque_fraction`` of the motor's envelope at that speed. An
 infeasible candidate costs 1e6 × (1 + its violation), so the search stays inside. The start is a
@@ -31,12 +31,12 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import ArrayLike
 
-from ..cycle.motor import MotorParams
 from ..errors import DeltaPinError, InfeasibleError, InvalidParametersError, as_count, as_float_array, as_real
 from ..kinematics import JointMotion, inverse_kinematics
-from ..limits import effective_mask
 from ..motion import Segment, check_side
+from ..motor import MotorParams
 from ..params import DeltaParams
+from ..workspace_limits import effective_mask
 from .estimate import identification_regressor, model_torques
 from .family import mass_family
 from .states import motion_from_motors

@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..kinematics import JointMotion, joint_motion
-from ..model import DeltaModel
+from ..pinocchio_model import DeltaModel
 
 DYNAMIC = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
 """Pinocchio's ten dynamic parameters of a body, in its order (inertia about the joint frame origin)."""

@@ -61,7 +61,7 @@ from ..export.mjcf import DEFAULT_TIMESTEP, LEG_JOINTS, LEGS, PLATFORM_JOINTS, m
 from ..kinematics import JointMotion, closure_gaps
 from ..motion import Motion, check_motion, segment_robots
 from ..params import DeltaParams
-from ..trajectory import Trajectory
+from ..straight_line import Trajectory
 from .controllers import DEFAULT_PD_GAINS, Controller, FeedForward, PDController, check_gains
 from .mujoco_loop import GAUSS_NODES, StepSchedule, simulate, step_schedule
 from .replay import Tracking
@@ -393,7 +393,7 @@ def replay(params: DeltaParams | None, motion: Motion, mass_model: str = "distri
     Args:
         params: the robot (checked to be every segment's), or None to take each segment's robot
             from the motion (the MJCF of each segment and its torques).
-        motion: the planned motion (a :class:`~delta_pin.trajectory.Trajectory`, a cycle, …).
+        motion: the planned motion (a :class:`~delta_pin.straight_line.Trajectory`, a cycle, …).
         mass_model: ``lumped``, ``distributed`` or ``adams`` (the same for the MJCF and the torques).
         timestep: longest RK4 step [s] (steps are aligned with the motion's switch times).
         pd: optional (Kp, Kd) of a PD loop on the motor angles around the reference, sampled at each

@@ -35,7 +35,6 @@ from ..dynamics import leg_solver
 from ..dynamics.friction import friction_torques, has_friction
 from ..errors import DeltaPinError, InvalidParametersError, as_float_array, as_real
 from ..kinematics import JointMotion, closure_gaps
-from ..model import DeltaModel
 from ..motion import (
     Motion,
     MotionSamples,
@@ -47,6 +46,7 @@ from ..motion import (
     take,
 )
 from ..params import DeltaParams
+from ..pinocchio_model import DeltaModel
 
 DEFAULT_ARMATURE = 1e-6
 """Rotor-like inertia [kg·m²] added to every passive joint to regularize massless bodies."""
@@ -121,7 +121,7 @@ def replay(params: DeltaParams | None, motion: Motion, mass_model: str = "distri
     Args:
         params: the robot (checked to be every segment's), or None to take each segment's robot from
             the motion (a cycle's robot changes at the place instant).
-        motion: the planned motion (a :class:`~delta_pin.trajectory.Trajectory`, a cycle, …).
+        motion: the planned motion (a :class:`~delta_pin.straight_line.Trajectory`, a cycle, …).
         mass_model: ``lumped``, ``distributed`` or ``adams``.
         max_step: longest RK4 step [s]; steps are aligned to the motion's switch times.
         armature: passive-joint armature [kg·m²]; default: :data:`DEFAULT_ARMATURE` if the open-chain

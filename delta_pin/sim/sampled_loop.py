@@ -19,7 +19,7 @@
   later (``delay_ticks``: the computation delay), and clipped by the motor's torque–speed envelope at
   the plant's motor speed at the tick, |τ| ≤ G·τ_peak·max(0, 1 − G·|θ̇|/ω_nl), or the motor's
   catalogue curve where it has one (the cycle's motor model,
-  :meth:`~delta_pin.cycle.motor.MotorParams.available_torque`).
+  :meth:`~delta_pin.motor.MotorParams.available_torque`).
 * **Log** (:class:`ControlRun`): per tick the reference and MuJoCo's platform position, the plant's
   platform velocity and acceleration at the tick (the acceleration with the tick's torque applied,
   from ``mj_forward``, which leaves the stepping unchanged bit for bit), the reference and encoder
@@ -33,7 +33,6 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol
 
 import numpy as np
 
@@ -41,6 +40,7 @@ from ..description import check_mass_model
 from ..errors import DeltaPinError, InvalidParametersError, as_real
 from ..export.mjcf import SOLIMP, SOLREF_TIMESTEPS
 from ..motion import take
+from ..motor import MotorParams
 from ..params import DeltaParams
 from .controllers import Controller, MotorState
 from .mujoco_engine import MujocoDelta, captured_warnings
@@ -53,32 +53,12 @@ SETTLING_BAND = 1e-5
 """The platform error band [m] of the settling time (10 µm)."""
 
 
-class MotorModel(Protocol):
-    """What the loop needs of a motor (:class:`~delta_pin.cycle.motor.MotorParams` has it): at the arm."""
-
-    @property
-    def gear_ratio(self) -> float:
-        """G = motor speed / arm speed [1]."""
-        ...
-
-    @property
-    def joint_peak_torque(self) -> float:
-        """G·τ_peak [N·m]: the envelope at standstill."""
-        ...
-
-    @property
-    def joint_no_load_speed(self) -> float:
-        """ω_nl/G [rad/s]: the arm speed at which the envelope reaches zero."""
-        ...
-
-
-def _curve_envelope(motor: MotorModel) -> Callable[[float], float] | None:
+def _curve_envelope(motor: MotorParams) -> Callable[[float], float] | None:
     """The motor's catalogue envelope at the arm as a float function of |θ̇| [rad/s] → τ [N·m] (piecewise
     linear, 0 beyond its highest speed: ``MotorParams.available_torque``), or None for the straight line."""
-    if getattr(motor, "torque_speed", None) is None:
+    if motor.torque_speed is None:
         return None
-    # not part of MotorModel: only a motor with a catalogue curve (MotorParams) has it
-    points = np.asarray(getattr(motor, "joint_torque_speed"), dtype=float)  # noqa: B009
+    points = np.asarray(motor.joint_torque_speed, dtype=float)
     ws, ts = points[:, 0].tolist(), points[:, 1].tolist()
 
     def envelope(w: float) -> float:
@@ -266,7 +246,7 @@ class ControlRun:
 
 
 def run_loop(name: str, reference: TickReference, controller: Controller, plants: Sequence[MujocoDelta],
-             encoder: Encoder, motor: MotorModel, *, steps_per_tick: int, log_acceleration: bool = True) -> ControlRun:
+             encoder: Encoder, motor: MotorParams, *, steps_per_tick: int, log_acceleration: bool = True) -> ControlRun:
     """Run ``controller`` on ``plants`` (one per segment of the reference's motion) through the reference's ticks.
 
     Args:

@@ -49,8 +49,8 @@ import numpy as np
 from ..dynamics.dispatch import delta_model, torques
 from ..errors import InvalidParametersError
 from ..kinematics import jacobians, joint_motion
-from ..limits import in_effective_workspace
 from ..params import DeltaParams
+from ..workspace_limits import in_effective_workspace
 from .controllers import MotorState
 from .tick_dynamics import TickDynamics
 from .tick_reference import TickReference

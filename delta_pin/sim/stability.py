@@ -24,8 +24,8 @@ from ..description import check_mass_model
 from ..dynamics import leg_solver
 from ..errors import InvalidParametersError, as_float_array, as_real, check_point
 from ..kinematics import forward_kinematics, jacobians, joint_motion
-from ..model import DeltaModel
 from ..params import DeltaParams
+from ..pinocchio_model import DeltaModel
 
 FD_STEP = 1e-6
 """Central-difference step [rad, rad/s]: truncation ~h² of a smooth map, rounding ~1e-16/h."""

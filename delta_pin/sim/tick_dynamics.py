@@ -45,15 +45,15 @@ import pinocchio as pin
 
 from ..errors import SingularConfigurationError, UnreachableError, format_point
 from ..kinematics import COLLINEAR_TOL, DET_JX_TOL
-from ..model import DeltaModel
+from ..pinocchio_model import DeltaModel
 
 _COS_BETA_TOL = 1e-12
 """|cos β| ≤ this is a forearm along its shaft: its passive rates are undetermined (far outside any workspace)."""
 
 
 class TickDynamics:
-    """τ = ID(θ, θ̇, θ̈) (+ the motors' friction at θ̇) of one motor state for a :class:`~delta_pin.model.DeltaModel`,
-    in plain floats.
+    """τ = ID(θ, θ̇, θ̈) (+ the motors' friction at θ̇) of one motor state for a
+    :class:`~delta_pin.pinocchio_model.DeltaModel`, in plain floats.
 
     Not thread-safe: one object per controller (it keeps the arrays it hands to Pinocchio and the
     Pinocchio ``Data`` of the thread that made it).

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..calibrate.fit import Calibration
 from ..calibrate.identifiability import RANK_RTOL
-from ..calibrate.model import LENGTH_FIELDS
+from ..calibrate.kinematic_model import LENGTH_FIELDS
 
 REPORT_FILES = ("residuals.png", "parameters.png", "singular_values.png", "summary.md", "summary.json")
 """What :func:`write_report` writes into its directory."""

@@ -9,13 +9,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..cycle.motor import MotorParams
+from ..motor import MotorParams
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from ..cycle.path import PlanarPath
-    from ..cycle.plan import Cycle, ParetoPoint
+    from ..cycle.planner import Cycle, ParetoPoint
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 
@@ -109,8 +109,8 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
     front (when ``pareto`` points are given) or the platform speed over time. Saved as PNG.
 
     Args:
-        cycle: a :class:`~delta_pin.cycle.plan.Cycle`.
-        pareto: optional list of :class:`~delta_pin.cycle.plan.ParetoPoint`.
+        cycle: a :class:`~delta_pin.cycle.planner.Cycle`.
+        pareto: optional list of :class:`~delta_pin.cycle.planner.ParetoPoint`.
         corner: optional corner :class:`~delta_pin.cycle.path.PlanarPath` drawn for comparison.
     """
     plt = _pyplot()

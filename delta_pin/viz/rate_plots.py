@@ -11,7 +11,7 @@ from ..cycle.jerk import resampled_rates
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from ..cycle.plan import Cycle
+    from ..cycle.planner import Cycle
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 

@@ -17,7 +17,7 @@ Two back-ends share the scene code (:class:`DeltaScene` drives any ``meshcat.Vis
   robot in real time.
 
 Anything that is a :class:`~delta_pin.motion.Motion` can be shown: a line
-(:class:`~delta_pin.trajectory.Trajectory`), a pick-and-place :class:`~delta_pin.cycle.plan.Cycle`, …
+(:class:`~delta_pin.straight_line.Trajectory`), a pick-and-place :class:`~delta_pin.cycle.planner.Cycle`, …
 It is evaluated at the frame times and at its segment boundaries (a cycle's place instant), so the
 animation passes through the pose where the payload is released.
 
@@ -53,9 +53,9 @@ from numpy.typing import ArrayLike
 from ..errors import DeltaPinError, InvalidParametersError, MissingDependencyError, as_real, check_point
 from ..export.tf_tree import quaternions_xyzw
 from ..kinematics import joint_motion, leg_axes
-from ..model import DeltaModel
 from ..motion import GEOMETRY, Motion, MotionSamples, check_motion, same_geometry, sample, segment_starts
 from ..params import DeltaParams
+from ..pinocchio_model import DeltaModel
 from .mechanism import LEGS, SIDES, MechanismStyle, part_poses, rod_ends, static_part_poses, tube_mesh
 
 if TYPE_CHECKING:  # imported where they are used: meshcat and zmq are slow to import

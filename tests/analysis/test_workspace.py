@@ -40,7 +40,7 @@ from delta_pin.analysis.workspace import (
     motor_angle_grid,
 )
 from delta_pin.cli import main
-from delta_pin.limits import CHUNK, CONSTRAINT_BITS, CONSTRAINTS, in_effective_workspace
+from delta_pin.workspace_limits import CHUNK, CONSTRAINT_BITS, CONSTRAINTS, in_effective_workspace
 
 # The thesis box opened wide, so that the angle and singularity limits shape the workspace.
 OPEN_BOX = THESIS.replace(x_min=-1.0, x_max=1.0, y_min=-1.0, y_max=1.0, z_min=-1.5, z_max=0.0)
@@ -272,7 +272,7 @@ def test_every_point_rechecked_from_its_own_angles(thesis_result, thesis_referen
 def test_thresholds_are_far_from_every_grid_value(thesis_result):
     """Why exact counts are meaningful: no grid value sits within rounding of a limit."""
     from delta_pin.kinematics import passive_angles
-    from delta_pin.limits import dexterity, jacobian_determinants
+    from delta_pin.workspace_limits import dexterity, jacobian_determinants
 
     r, prm = thesis_result, THESIS
     t2, t3 = passive_angles(prm, r.points_m, r.theta_rad)
@@ -380,7 +380,7 @@ def test_the_dexterity_counts_match_the_plain_loop():
 def test_volume_by_change_of_variables(thesis_result, open_result):
     """∫ dV = ∫ |det ∂p/∂θ| dθ with ∂p/∂θ = J_x⁻¹ J_θ, summed over the effective grid points."""
     from delta_pin.kinematics import passive_angles
-    from delta_pin.limits import jacobian_determinants
+    from delta_pin.workspace_limits import jacobian_determinants
 
     for result in (thesis_result, open_result):
         p, th, prm = result.effective_points_m, result.effective_theta_rad, result.params

@@ -34,9 +34,9 @@ import pytest
 from delta_pin import DeltaParams
 from delta_pin.calibrate import Measurements, calibrate_kinematics, plan_poses, position_errors
 from delta_pin.calibrate.accuracy import MAX_ANGLE_CHANGE, MAX_LENGTH_CHANGE, MIN_DOF
+from delta_pin.calibrate.kinematic_model import field_index, platform_positions
 from delta_pin.calibrate.legs import parameter_vector
-from delta_pin.calibrate.model import field_index, platform_positions
-from delta_pin.calibrate.plan import workspace_poses
+from delta_pin.calibrate.pose_plan import workspace_poses
 from delta_pin.calibrate.synthetic import measure, perturbed_robot
 from delta_pin.errors import InvalidParametersError
 

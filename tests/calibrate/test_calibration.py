@@ -38,9 +38,9 @@ from delta_pin.calibrate import (
     position_errors,
     structural_identifiability,
 )
+from delta_pin.calibrate.kinematic_model import field_index, identification_jacobian, platform_positions
 from delta_pin.calibrate.legs import column_scales, parameter_vector
-from delta_pin.calibrate.model import field_index, identification_jacobian, platform_positions
-from delta_pin.calibrate.plan import o1_index, scaled_jacobian, workspace_poses
+from delta_pin.calibrate.pose_plan import o1_index, scaled_jacobian, workspace_poses
 from delta_pin.calibrate.synthetic import measure, perturbed_robot
 from delta_pin.errors import InvalidParametersError
 

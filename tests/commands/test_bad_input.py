@@ -174,7 +174,7 @@ def test_4_a_fine_step_within_the_budget_is_legitimate(cwd, capsys):
     refused(["torques", "--trajectory", "1", "--dt", "1e-7", "-o", "t.csv", "--max-samples", "1000000"], cwd,
             capsys, "needs about 3.94e+06 samples, more than the budget of 1,000,000")
     from delta_pin.commands.torques import memory_estimate
-    from delta_pin.trajectory import builtin_profile, grid_size
+    from delta_pin.straight_line import builtin_profile, grid_size
 
     samples = grid_size(builtin_profile(1)[2], 1e-7)
     assert samples == pytest.approx(3.94e6, rel=1e-3) and samples <= _io.DEFAULT_MAX_SAMPLES

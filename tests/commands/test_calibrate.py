@@ -15,9 +15,9 @@ import pytest
 
 from delta_pin import DeltaParams
 from delta_pin.calibrate import Measurements, write_measurements
+from delta_pin.calibrate.kinematic_model import platform_positions
 from delta_pin.calibrate.legs import parameter_vector
-from delta_pin.calibrate.model import platform_positions
-from delta_pin.calibrate.plan import workspace_poses
+from delta_pin.calibrate.pose_plan import workspace_poses
 from delta_pin.calibrate.synthetic import measure, perturbed_robot
 from delta_pin.cli import main
 

@@ -110,7 +110,7 @@ def _identification_data() -> str:
     import numpy as np
 
     from delta_pin.dynamics import torques
-    from delta_pin.trajectory import builtin_trajectory
+    from delta_pin.straight_line import builtin_trajectory
 
     traj = builtin_trajectory(1, dt=0.01)
     table = np.column_stack([traj.t, traj.p, traj.v, traj.a, torques(traj.params, traj.joints)])

@@ -36,7 +36,7 @@ def _task_of(argv, monkeypatch):
     """The pick, place and height a command plans its cycle with, without planning it."""
     args = build_parser().parse_args(argv)
     if args.command == "control":  # control --cycle plans at once: catch the task it hands the planner
-        import delta_pin.cycle.plan as plan
+        import delta_pin.cycle.planner as plan
 
         seen = {}
 

@@ -62,7 +62,7 @@ def test_identify_an_excitation_and_use_the_file_in_torques_and_cycle(excitation
 
 
 def _line_rates(params, t):
-    from delta_pin.trajectory import builtin_trajectory
+    from delta_pin.straight_line import builtin_trajectory
 
     traj = builtin_trajectory(1, params, dt=0.01)
     assert np.allclose(traj.t, t)

@@ -43,7 +43,7 @@ from delta_pin.cycle.conveyor import belt_reach, belt_speed_limit, leg_path, pic
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.path import PlanarPath, ph_line
 from delta_pin.cycle.timing import time_optimal
-from delta_pin.limits import in_effective_workspace
+from delta_pin.workspace_limits import in_effective_workspace
 
 ROBOT, MOTOR = DeltaParams(), MotorParams.example()
 PICK, PLACE = (-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)

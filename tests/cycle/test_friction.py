@@ -27,10 +27,10 @@ from delta_pin import DeltaModel, DeltaParams, friction_torques, joint_motion, t
 from delta_pin.cli import main
 from delta_pin.cycle.coefficients import path_dynamics, rigid_params
 from delta_pin.cycle.energy import kappa_timing
-from delta_pin.cycle.motor import MotorParams
 from delta_pin.cycle.path import pick_place_path
-from delta_pin.cycle.plan import CycleTask, SolverOptions, plan_cycle
+from delta_pin.cycle.planner import CycleTask, SolverOptions, plan_cycle
 from delta_pin.cycle.timing import time_optimal
+from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
 PICK, PLACE = (-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)

@@ -18,7 +18,8 @@ import pytest
 
 from delta_pin import CycleTask, DeltaParams, InvalidParametersError, SolverOptions, plan_cycle
 from delta_pin.cycle.limits import Limits
-from delta_pin.cycle.motor import MotorParams, motor_metrics, step_loss
+from delta_pin.cycle.sizing import motor_metrics, step_loss
+from delta_pin.motor import MotorParams
 
 RPM = 2.0 * math.pi / 60.0
 ROBOT = DeltaParams()
@@ -207,7 +208,7 @@ def test_the_closed_loop_clips_at_the_catalogue_curve():
     """delta-pin control with a catalogue motor: the applied torque is the command clipped to its curve at the
     plant's speed (the curve interpolated in floats by the loop, by numpy here: the same to rounding)."""
     pytest.importorskip("mujoco")
-    from delta_pin.sim.motion_control import ControlOptions, run_control
+    from delta_pin.sim.control_run import ControlOptions, run_control
     from delta_pin.sim.time_scaled import TimeScaled
 
     servo = MotorParams.packaged("servo")

@@ -37,7 +37,7 @@ from delta_pin.design.cylinder import (
     sector_of,
     usable,
 )
-from delta_pin.limits import in_effective_workspace
+from delta_pin.workspace_limits import in_effective_workspace
 
 D, H = 0.80, 0.30
 

@@ -34,7 +34,7 @@ from delta_pin.description import MASS_MODELS
 from delta_pin.dynamics import delta_model, lagrange, torques, virtual_work
 from delta_pin.dynamics.lagrange import torques as method_a
 from delta_pin.kinematics import forward_kinematics_masked
-from delta_pin.trajectory import builtin_trajectory, sample_line
+from delta_pin.straight_line import builtin_trajectory, sample_line
 
 METHODS_AB = ("lagrange", "virtual_work")
 

@@ -4,7 +4,7 @@ Every public route to motor torques is covered: ``dynamics.torques`` with ``meth
 and both solvers (structured and generic, with and without an external platform force), Method A
 (``lagrange``) and Method B (``virtual_work``). The models come from the shared cache
 (:func:`delta_pin.dynamics.delta_model`), so threads asking for the same robot get the same
-:class:`~delta_pin.model.DeltaModel`; its Pinocchio ``Data`` must be each thread's own.
+:class:`~delta_pin.pinocchio_model.DeltaModel`; its Pinocchio ``Data`` must be each thread's own.
 
 | check | tolerance | reason |
 |---|---|---|
@@ -26,7 +26,7 @@ from helpers import THESIS
 
 from delta_pin.dynamics import delta_model, torques
 from delta_pin.dynamics.closed_loop import inverse_dynamics
-from delta_pin.trajectory import builtin_trajectory
+from delta_pin.straight_line import builtin_trajectory
 
 PARAMS = THESIS.replace(payload=0.3, m_elbow=0.05, I_motor=0.004)
 DT = 4e-3  # s: a few hundred samples per trajectory keeps the generic solver's share of the run short

@@ -50,7 +50,7 @@ from delta_pin.export.recording import (
     write_recording,
 )
 from delta_pin.export.tf_tree import quaternions_xyzw, rpy_matrix
-from delta_pin.trajectory import builtin_trajectory
+from delta_pin.straight_line import builtin_trajectory
 
 DT = 1e-3
 CLOSURE_BOUND = 1e-9  # m: the bound

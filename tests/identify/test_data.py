@@ -16,7 +16,7 @@ from delta_pin.commands.control import COLUMNS, SHARED
 from delta_pin.dynamics import torques
 from delta_pin.identify import load_data
 from delta_pin.motion import take
-from delta_pin.trajectory import builtin_trajectory
+from delta_pin.straight_line import builtin_trajectory
 
 
 def write_log(path, runs):

@@ -47,9 +47,9 @@ from delta_pin.identify import (
 )
 from delta_pin.identify.regressor import STANDARD
 from delta_pin.kinematics import JointMotion, joint_motion
-from delta_pin.limits import effective_mask
 from delta_pin.motion import take
-from delta_pin.trajectory import builtin_trajectory
+from delta_pin.straight_line import builtin_trajectory
+from delta_pin.workspace_limits import effective_mask
 
 MASS_MODELS = ("lumped", "distributed", "adams")
 LOADED = THESIS.replace(payload=0.3, I_motor=0.02, m_elbow=0.1, r_mass=0.4)

@@ -21,7 +21,7 @@ from delta_pin.dynamics.virtual_work import jacobian_and_rate
 from delta_pin.dynamics.virtual_work import torques as method_b
 from delta_pin.sim.replay import DEFAULT_ARMATURE, replay
 from delta_pin.sim.stability import fitted_growth_rate, linearize_at_rest
-from delta_pin.trajectory import builtin_trajectory
+from delta_pin.straight_line import builtin_trajectory
 
 
 def _method_b_rest_eigenvalues(params, point, h=1e-6):

@@ -35,11 +35,11 @@ from delta_pin import (
 )
 from delta_pin.dynamics import delta_model, virtual_work
 from delta_pin.dynamics.dispatch import motion_torques
-from delta_pin.limits import in_effective_workspace
 from delta_pin.motion import check_motion
 from delta_pin.sim.servo import motor_inertia, reflected_inertia
 from delta_pin.sim.tick_dynamics import TickDynamics
 from delta_pin.sim.time_scaled import TimeScaled
+from delta_pin.workspace_limits import in_effective_workspace
 
 LOADED = THESIS.replace(payload=0.3, m_elbow=0.05, I_motor=0.02, r_mass=0.3)
 rates = st.tuples(*[st.floats(-4.0, 4.0)] * 3).map(np.array)

@@ -36,7 +36,7 @@ from delta_pin import (
     plan_cycle,
 )
 from delta_pin.cli import main
-from delta_pin.trajectory import builtin_trajectory, line_trajectory
+from delta_pin.straight_line import builtin_trajectory, line_trajectory
 from delta_pin.viz.mechanism import MechanismStyle, rod_ends, tube_mesh
 from delta_pin.viz.viewer import (
     FLOOR_NODE,

@@ -1,4 +1,4 @@
-"""Motor (servo + gearbox) parameters, the torque–speed envelope and per-trajectory sizing metrics.
+"""Motor (servo + gearbox) parameters and the torque–speed envelope, in the core beside the robot's.
 
 Model (all three motors identical), motor side → joint side through the gear ratio G:
 
@@ -14,7 +14,7 @@ Model (all three motors identical), motor side → joint side through the gear r
   than the mean one, since the curve falls with speed: the conservative side);
 * **kind**: ``"servo"`` or ``"stepper"``. A stepper's ``torque_speed`` is its pull-out curve; it loses
   steps silently when the load exceeds it, so a cycle reports where the required torque exceeds
-  ``pull_out_safety`` (default 0.5) times that curve (:func:`step_loss`);
+  ``pull_out_safety`` (default 0.5) times that curve (:func:`~delta_pin.cycle.sizing.step_loss`);
 * **rotor inertia**: ``J_rotor`` (rotor plus gearbox input, motor side) is reflected to the arm
   as ``G²·J_rotor`` and added to the robot's ``I_motor`` for the dynamics (:meth:`MotorParams.apply_to`);
 * **copper losses**: a motor's Joule heating is ``(τ_motor/k_m)²`` [W] with the motor constant
@@ -30,7 +30,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -39,9 +39,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from .._config import RPM, Schema, Suffix, format_number, param
-from ..errors import InvalidParametersError
-from ..params import DeltaParams
+from ._config import RPM, Schema, Suffix, format_number, param
+from .errors import InvalidParametersError
+from .params import DeltaParams
 
 #: The packaged example motor, relative to the package.
 EXAMPLE_FILE = "data/motors/example.toml"
@@ -182,21 +182,6 @@ class MotorParams:
         curve = self.continuous_torque_speed if self.continuous_torque_speed is not None else \
             ((0.0, self.continuous_torque), (self.no_load_speed, self.continuous_torque))
         return np.array(curve, dtype=float) * np.array([1.0 / self.gear_ratio, self.gear_ratio])
-
-    def check_holding(self, params: DeltaParams, positions: npt.ArrayLike, mass_model: str, what: str = "",
-                      where: Callable[[int], str] | None = None, margin: float = 0.0) -> None:
-        """Raise unless three of these motors hold ``params`` at rest at every one of ``positions`` (N, 3) [m]:
-        the cycle's holding check (:func:`~delta_pin.cycle.plan.check_holding_at`) against the envelope at
-        standstill G·τ_peak, less ``margin`` (a fraction; the planner's:
-        :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`).
-
-        Raises:
-            InfeasibleError: naming the first point that fails, the motor, the torque needed and the limit.
-        """
-        from .limits import Limits
-        from .plan import check_holding_at
-
-        check_holding_at(params, positions, Limits.from_motor(self, margin=margin), mass_model, what, where)
 
     def available_torque(self, theta_dot: npt.ArrayLike) -> np.ndarray:
         """τ_avail(θ̇) [N·m] at the arm for arm speeds θ̇ [rad/s] (any shape): G·τ_peak·max(0, 1 − |θ̇|/(ω_nl/G))
@@ -340,125 +325,3 @@ def _check_below(m: Mapping[str, Any], curves: Mapping[str, np.ndarray]) -> None
             f"{format_number(w[i] / RPM.scale)} rpm) must not exceed the peak envelope there "
             f"({format_number(float(np.interp(w[i], peak[:, 0], peak[:, 1])))} N·m)", "continuous_torque_speed",
             float(w[i]))
-
-
-# ---------------------------------------------------------------------------- metrics
-@dataclass(frozen=True)
-class MotorMetrics:
-    """Sizing figures of one trajectory, per motor (arm side, SI).
-
-    Attributes:
-        duration_s: the trajectory's duration [s].
-        peak_torque_Nm: max |τ| (3,) [N·m].
-        rms_torque_Nm: √(∫τ² dt / duration) (3,) [N·m].
-        rms_ratio: RMS torque / continuous rating (3,) [1]; above 1 the motor overheats. The rating is
-            G·τ_cont, or the continuous curve at the motor's RMS arm speed √(∫θ̇² dt / duration).
-        peak_speed_rad_s: max |θ̇| (3,) [rad/s].
-        envelope_margin: 1 − max_t |τ|/τ_avail(θ̇) (3,) [1]; negative where the envelope is exceeded.
-        energy_J: copper losses of the three motors Σ_k ∫ (τ_k/(G·k_m))² dt [J].
-    """
-
-    duration_s: float
-    peak_torque_Nm: np.ndarray
-    rms_torque_Nm: np.ndarray
-    rms_ratio: np.ndarray
-    peak_speed_rad_s: np.ndarray
-    envelope_margin: np.ndarray
-    energy_J: float
-
-    def as_dict(self) -> dict:
-        return {"duration_s": self.duration_s, "peak_torque_Nm": self.peak_torque_Nm.tolist(),
-                "rms_torque_Nm": self.rms_torque_Nm.tolist(), "rms_ratio": self.rms_ratio.tolist(),
-                "peak_speed_rad_s": self.peak_speed_rad_s.tolist(),
-                "envelope_margin": self.envelope_margin.tolist(), "energy_J": self.energy_J}
-
-
-def envelope_usage(motor: MotorParams, theta_dot: npt.ArrayLike, tau: npt.ArrayLike) -> np.ndarray:
-    """|τ|/τ_avail(θ̇) [1] for arm speeds θ̇ [rad/s] and torques τ [N·m] (same shape as τ): ≤ 1 inside the
-    envelope (inf where τ_avail = 0 and τ ≠ 0)."""
-    avail = motor.available_torque(theta_dot)
-    size = np.abs(np.asarray(tau, dtype=float))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(avail > 0.0, size / np.where(avail > 0.0, avail, 1.0), np.where(size > 0.0, np.inf, 0.0))
-
-
-def motor_metrics(motor: MotorParams, weights: np.ndarray, theta_dot: np.ndarray, tau: np.ndarray) -> MotorMetrics:
-    """Sizing figures from samples of a trajectory and their quadrature weights.
-
-    Args:
-        weights: (M,) quadrature weights [s] with Σ weights = duration (e.g. Simpson per interval,
-            so that torque jumps between intervals are integrated exactly).
-        theta_dot: (M, 3) arm speeds [rad/s]; tau: (M, 3) arm torques [N·m].
-    """
-    weights = np.asarray(weights, dtype=float)
-    duration = float(weights.sum())
-    tau = np.asarray(tau, dtype=float)
-    mean_sq = weights @ tau**2 / duration
-    rms = np.sqrt(mean_sq)
-    usage = envelope_usage(motor, theta_dot, tau)
-    if motor.continuous_torque_speed is None:
-        rating: np.ndarray | float = motor.joint_continuous_torque
-    else:
-        rating = motor.continuous_torque_at(np.sqrt(weights @ np.asarray(theta_dot, dtype=float) ** 2 / duration))
-    with np.errstate(divide="ignore"):
-        ratio = rms / rating  # inf: an RMS speed beyond the continuous curve's end (no continuous duty there)
-    return MotorMetrics(
-        duration_s=duration,
-        peak_torque_Nm=np.abs(tau).max(axis=0),
-        rms_torque_Nm=rms,
-        rms_ratio=ratio,
-        peak_speed_rad_s=np.abs(theta_dot).max(axis=0),
-        envelope_margin=1.0 - usage.max(axis=0),
-        energy_J=float(weights @ motor.copper_power(tau).sum(axis=1)),
-    )
-
-
-@dataclass(frozen=True)
-class StepLoss:
-    """Where a stepper would lose steps: its required torque above ``safety`` times its pull-out curve.
-
-    Attributes:
-        safety: the usable fraction of the pull-out curve [1] (:attr:`MotorParams.pull_out_safety`).
-        worst_ratio: max_t |τ_k|/(safety·τ_pull-out(θ̇_k)) (3,) [1]; above 1 steps may be lost.
-        time_fraction: the share of the duration with that ratio above 1 (3,) [1].
-        intervals_s: per motor, the [start, end] times [s] of the stretches above it (sample resolution).
-    """
-
-    safety: float
-    worst_ratio: np.ndarray
-    time_fraction: np.ndarray
-    intervals_s: tuple[tuple[tuple[float, float], ...], ...]
-
-    @property
-    def at_risk(self) -> bool:
-        """Whether any motor exceeds the derated curve anywhere."""
-        return bool(np.any(self.worst_ratio > 1.0))
-
-    def as_dict(self) -> dict:
-        return {"safety_factor": self.safety, "worst_ratio": self.worst_ratio.tolist(),
-                "time_fraction": self.time_fraction.tolist(),
-                "intervals_s": [[list(iv) for iv in motor] for motor in self.intervals_s]}
-
-
-def step_loss(motor: MotorParams, t: npt.ArrayLike, weights: npt.ArrayLike, theta_dot: npt.ArrayLike,
-              tau: npt.ArrayLike) -> StepLoss:
-    """Where ``motor``'s required torque exceeds ``motor.pull_out_safety`` times its envelope (a stepper's
-    pull-out curve), from samples of a trajectory.
-
-    Args:
-        t: (M,) sample times [s], non-decreasing; weights: (M,) quadrature weights [s] (Σ = duration).
-        theta_dot: (M, 3) arm speeds [rad/s]; tau: (M, 3) arm torques [N·m].
-    """
-    t = np.asarray(t, dtype=float)
-    w = np.asarray(weights, dtype=float)
-    safe = motor.pull_out_safety * motor.available_torque(theta_dot)
-    size = np.abs(np.asarray(tau, dtype=float))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = np.where(safe > 0.0, size / np.where(safe > 0.0, safe, 1.0), np.where(size > 0.0, np.inf, 0.0))
-    over = ratio > 1.0
-    intervals = []
-    for k in range(over.shape[1]):
-        edges = np.diff(np.concatenate([[0], over[:, k].astype(np.int8), [0]]))
-        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
-        intervals.append(tuple((float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)))
-    return StepLoss(motor.pull_out_safety, ratio.max(axis=0), (w @ over) / w.sum(), tuple(intervals))

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from delta_pin import InvalidParametersError, UnreachableError, thesis_ros, thesis_trajectory
-from delta_pin.trajectory import (
+from delta_pin.straight_line import (
     ACCELERATE,
     CRUISE,
     DECELERATE,

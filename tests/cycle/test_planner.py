@@ -22,8 +22,8 @@ from helpers import THESIS
 from delta_pin import InfeasibleError, InvalidParametersError, UnreachableError
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.lspb import corner_lspb_cycle
-from delta_pin.cycle.motor import MotorParams
-from delta_pin.cycle.plan import CycleTask, SolverOptions, pareto_front, plan_cycle
+from delta_pin.cycle.planner import CycleTask, SolverOptions, pareto_front, plan_cycle
+from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
 PICK, PLACE = [-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6]

@@ -24,7 +24,7 @@ from helpers import THESIS
 from delta_pin import MotorParams, builtin_trajectory, joint_motion, torques
 from delta_pin.cli import main
 from delta_pin.errors import InfeasibleError
-from delta_pin.sim.motion_control import ControlOptions, check_plant_holding, run_control
+from delta_pin.sim.control_run import ControlOptions, check_plant_holding, run_control
 from delta_pin.sim.sampled_loop import PlantSpec
 from delta_pin.sim.servo import CONTROLLERS
 
@@ -106,7 +106,7 @@ def test_every_controller_stays_stable_from_250_hz_to_4_khz(rate):
 def test_pd_saturates_on_the_cycle_where_computed_torque_does_not():
     """The default cycle at 0.9 of its minimum-time speed: the envelope leaves computed-torque and pd-feedforward
     their margin, while pd's and pd-gravity's millimetre errors times their gains ask for more than the motor gives."""
-    from delta_pin.cycle.plan import CycleTask, plan_cycle
+    from delta_pin.cycle.planner import CycleTask, plan_cycle
     from delta_pin.sim.time_scaled import TimeScaled
 
     cycle = TimeScaled(plan_cycle(THESIS, MOTOR, CycleTask((-0.1525, 0, -0.6), (0.1525, 0, -0.6))), 0.9)

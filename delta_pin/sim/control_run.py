@@ -13,16 +13,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
 from ..description import check_mass_model
+from ..dynamics.holding import check_holding
 from ..errors import InvalidParametersError, as_real
 from ..export.mjcf import DEFAULT_TIMESTEP
 from ..motion import Motion, check_motion
-from ..params import DeltaParams
-from .sampled_loop import ENCODER_BITS, ControlRun, Encoder, MotorModel, PlantSpec, plant_models, run_loop
+from ..motor import MotorParams
+from .sampled_loop import ENCODER_BITS, ControlRun, Encoder, PlantSpec, plant_models, run_loop
 from .servo import (
     CONTROLLERS,
     DEFAULT_BANDWIDTH_HZ,
@@ -126,20 +126,10 @@ def motion_gains(reference: TickReference, options: ControlOptions) -> ServoGain
     return ServoGains(options.bandwidth_hz, options.damping, options.rate_hz, options.delay_ticks, inertia, radius)
 
 
-class HoldingMotor(MotorModel, Protocol):
-    """A motor model that can say whether it holds a robot at rest (:meth:`~delta_pin.cycle.motor.MotorParams.
-    check_holding`: the cycle's holding check)."""
-
-    def check_holding(self, params: DeltaParams, positions: np.ndarray, mass_model: str, what: str = "",
-                      where: Callable[[int], str] | None = None, margin: float = 0.0) -> None:
-        """Raise :class:`~delta_pin.errors.InfeasibleError` unless the motors hold ``params`` at ``positions``."""
-        ...
-
-
-def check_plant_holding(reference: TickReference, motor: HoldingMotor, options: ControlOptions) -> None:
+def check_plant_holding(reference: TickReference, motor: MotorParams, options: ControlOptions) -> None:
     """Refuse a motor that cannot hold the plant at rest at some tick of the reference (before any plant is built).
 
-    The cycle's own check (``motor.check_holding``, i.e. :func:`~delta_pin.cycle.plan.check_holding_at`): the
+    The cycle's own check (:func:`~delta_pin.dynamics.holding.check_holding`): the
     static torque of each segment's plant robot (its payload error and mass model) at every reference position of
     that segment, against the envelope at standstill G·τ_peak with no planning margin, since the loop clips at the
     envelope itself: a motor below it can only saturate (every tick clipped) and drop the platform, not track it.
@@ -158,11 +148,11 @@ def check_plant_holding(reference: TickReference, motor: HoldingMotor, options: 
         def when(i: int, t: np.ndarray = times) -> str:
             return f"t = {t[i]:.4g} s of the reference"
 
-        motor.check_holding(plant, reference.p[ticks], mass_model,
-                            f" with a {plant.payload:g} kg payload" if plant.payload else "", when)
+        check_holding(plant, reference.p[ticks], motor.joint_peak_torque, mass_model,
+                      what=f" with a {plant.payload:g} kg payload" if plant.payload else "", where=when)
 
 
-def run_control(motion: Motion, controllers: str | Sequence[str], motor: HoldingMotor,
+def run_control(motion: Motion, controllers: str | Sequence[str], motor: MotorParams,
                 options: ControlOptions | None = None, *,
                 progress: Callable[[str], None] | None = None) -> dict[str, ControlRun]:
     """Run each controller on ``motion`` in closed loop on the MuJoCo plant, from its initial state.
@@ -170,7 +160,7 @@ def run_control(motion: Motion, controllers: str | Sequence[str], motor: Holding
     Args:
         motion: the reference (its segments' robots are the controller's model; see the module docstring).
         controllers: one name of :data:`~delta_pin.sim.servo.CONTROLLERS`, ``"all"``, or a sequence of names.
-        motor: the motors' envelope and gear ratio (a :class:`~delta_pin.cycle.motor.MotorParams`).
+        motor: the motors' envelope and gear ratio (a :class:`~delta_pin.motor.MotorParams`).
         options: how the loop runs (default :class:`ControlOptions`).
         progress: called with each controller's name when its run is done.
 

@@ -8,7 +8,7 @@ played backwards in time is admissible on the reversed path, so with equal loads
 takes exactly as long as the outward one (a test checks it).
 
 A plan takes the robot (:class:`~delta_pin.params.DeltaParams`), its motors
-(:class:`~delta_pin.cycle.motor.MotorParams`), a :class:`CycleTask` — *what* to do: pick, place,
+(:class:`~delta_pin.motor.MotorParams`), a :class:`CycleTask` — *what* to do: pick, place,
 lift, payload, path kind, platform caps — and :class:`SolverOptions` — *how* to compute it: grid
 sizes, the envelope's planning margin, the mass model. Both are frozen and validated when made, so a
 task can be planned with several objectives or motors (:func:`plan_cycle`, :func:`pareto_front`).
@@ -42,6 +42,7 @@ from numpy.typing import ArrayLike
 
 from ..description import check_mass_model
 from ..dynamics.dispatch import torques
+from ..dynamics.holding import check_holding
 from ..errors import (
     ConvergenceError,
     InfeasibleError,
@@ -49,18 +50,18 @@ from ..errors import (
     as_float_array,
     as_real,
     check_point,
-    format_point,
 )
 from ..kinematics import JointMotion, joint_motion
 from ..motion import Segment, assemble, check_side, uniform_times
+from ..motor import MotorParams
 from ..params import DeltaParams
 from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
 from .energy import check_kappa, kappa_timing, weighted_timing
 from .jerk import check_rate_limit, jerk_limited_time, rate_report
 from .jerklaw import JerkLaw
 from .limits import DEFAULT_MARGIN, Limits
-from .motor import MotorMetrics, MotorParams, StepLoss, motor_metrics, step_loss
 from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
+from .sizing import MotorMetrics, StepLoss, motor_metrics, step_loss
 from .timelaw import TimeLaw
 from .timing import MinimumTime, graded_grid, time_optimal
 
@@ -282,7 +283,7 @@ class Cycle:
     @cached_property
     def step_loss(self) -> StepLoss | None:
         """For a stepper (``motor.kind == "stepper"``), where its required torque exceeds ``pull_out_safety``
-        times its pull-out curve (:func:`~delta_pin.cycle.motor.step_loss`); None for a servo."""
+        times its pull-out curve (:func:`~delta_pin.cycle.sizing.step_loss`); None for a servo."""
         if self.motor.kind != "stepper":
             return None
         q = self.quadrature
@@ -506,43 +507,15 @@ def cycle_legs(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025,
     return legs, out
 
 
-def check_holding(params: DeltaParams, path: PlanarPath, limits: Limits, mass_model: str, what: str) -> None:
+def check_holding_along(params: DeltaParams, path: PlanarPath, limits: Limits, mass_model: str, what: str) -> None:
     """Raise unless every motor can hold the platform at every point of ``path`` (1 mm sampling).
 
     Raises:
         InfeasibleError: naming the first point along the path, the motor, the torque needed.
     """
     s, p = path.sample()
-    check_holding_at(params, p, limits, mass_model, what, lambda i: f"arc length {s[i]:.4g} m along the path")
-
-
-def check_holding_at(params: DeltaParams, positions: ArrayLike, limits: Limits, mass_model: str, what: str = "",
-                     where: Callable[[int], str] | None = None) -> None:
-    """Raise unless every motor can hold the platform at rest at every one of ``positions`` (N, 3) [m].
-
-    The static torque (gravity only: at rest friction can only help) by Pinocchio with ``mass_model``, against
-    the margined envelope at standstill (1 − ``limits.margin``)·T_k.
-
-    Args:
-        what: inserted after "the platform" (e.g. " with a 2 kg payload");
-        where: point index → where that point is, in words (shown in parentheses after it).
-
-    Raises:
-        InfeasibleError: naming the first point that fails, the motor, the torque needed and the envelope's.
-    """
-    p = np.asarray(positions, dtype=float).reshape(-1, 3)
-    zero = np.zeros_like(p)
-    c = torques(params, joint_motion(params, p, zero, zero), "pinocchio", mass_model)
-    limit = (1.0 - limits.margin) * np.asarray(limits.torque)
-    over = np.abs(c) >= limit
-    if np.any(over):
-        i = int(np.argmax(over.any(axis=1)))
-        k = int(np.argmax(over[i]))
-        place = f" ({where(i)})" if where is not None else ""
-        raise InfeasibleError(
-            f"motor {k + 1} is too weak to hold the platform{what} against gravity at {format_point(p[i])} m{place}: "
-            f"it needs {abs(c[i, k]):.4g} N·m at the arm, the envelope gives {limits.torque[k]:.4g} N·m at "
-            f"standstill", f"holding torque of motor {k + 1}", abs(c[i, k]), limits.torque[k], "N·m", p[i])
+    check_holding(params, p, limits.torque, mass_model, margin=limits.margin, what=what,
+                  where=lambda i: f"arc length {s[i]:.4g} m along the path")
 
 
 @dataclass(frozen=True)
@@ -616,7 +589,7 @@ def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: So
     loaded = robot.replace(payload=robot.payload + task.payload)
     for what, p, prm in ((f" with a {task.payload:g} kg payload" if task.payload else "", out, loaded),
                          ("", out.reversed(), robot)):
-        check_holding(prm, p, limits, options.mass_model, what)
+        check_holding_along(prm, p, limits, options.mass_model, what)
     carrying = loaded_limits(limits, task, params.g)
     legs = []
     for name, leg_path, is_loaded in task.legs:

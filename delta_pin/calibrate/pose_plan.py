@@ -4,7 +4,7 @@ The O1 index of a pose set (Borm and Menq's observability index, in its product 
 the singular values of the scaled identification Jacobian over the identifiable parameters, i.e.
 √det(JᵀJ): the D-optimality criterion, which the parameters' confidence ellipsoid's volume is inversely
 proportional to. :func:`plan_poses` draws candidate poses inside the effective workspace (box, joint
-and singularity limits: :func:`~delta_pin.limits.effective_mask`), picks N greedily (each addition the
+and singularity limits: :func:`~delta_pin.workspace_limits.effective_mask`), picks N greedily (each addition the
 candidate that raises det(JᵀJ) most, by the determinant lemma det(A + BᵀB) = det A·det(I + B A⁻¹ Bᵀ),
 for all candidates at once) and then exchanges poses (Fedorov's exchange: remove one, add the best)
 while the determinant grows.
@@ -18,11 +18,11 @@ import numpy as np
 
 from ..errors import InfeasibleError, InvalidParametersError, as_count
 from ..kinematics import inverse_kinematics
-from ..limits import effective_mask
 from ..params import DeltaParams
+from ..workspace_limits import effective_mask
 from .identifiability import Identifiability, analyse
+from .kinematic_model import N_PARAMS, identification_jacobian
 from .legs import column_scales, parameter_vector
-from .model import N_PARAMS, identification_jacobian
 
 DEFAULT_CANDIDATES = 2000
 """Candidate poses drawn by default. More candidates raise O1 further (for 40 poses on the thesis robot: 90 from 2000,
@@ -42,7 +42,7 @@ same first pose; it is removed before O1 is reported)."""
 def workspace_poses(params: DeltaParams, count: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """``count`` random platform positions inside the effective workspace and their encoder angles.
 
-    Uniform in the workspace box, kept where :func:`~delta_pin.limits.effective_mask` holds.
+    Uniform in the workspace box, kept where :func:`~delta_pin.workspace_limits.effective_mask` holds.
 
     Returns:
         positions (count, 3) [m] and encoder angles (count, 3) [rad] (the nominal robot's IK).
