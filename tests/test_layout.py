@@ -196,3 +196,76 @@ def test_the_tests_mirror_the_package():
     assert not strays, f"name these for the module they test, or list them in CROSS_CUTTING: {strays}"
     gone = sorted(set(CROSS_CUTTING) - {p.relative_to(ROOT).as_posix() for p in files})
     assert not gone, f"remove these from CROSS_CUTTING, they no longer exist: {gone}"
+
+
+MAX_LINES = 600
+"""The longest a library module may be: past it, a module holds more than one concept (the issue's rule)."""
+
+
+def package_imports(path: Path, modules: set[str]) -> set[str]:
+    """The package modules ``path`` imports anywhere in it (functions and ``TYPE_CHECKING`` blocks too):
+    ``from M import N`` names ``M.N`` where that is a module, else ``M``."""
+    found = set()
+    for _, module, name in imported_modules(path):
+        target = f"{module}.{name}" if name is not None and f"{module}.{name}" in modules else module
+        if target in modules:
+            found.add(target)
+    return found
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module, or of one that imports itself (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    cycles: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1 or v in graph[v]:
+                cycles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return cycles
+
+
+def test_the_cycle_finder_finds_a_cycle():
+    # else the next test would pass on anything
+    assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert import_cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycle_anywhere_in_the_package():
+    """No module imports itself through others, counting imports inside functions: a circle makes the modules one
+    room that cannot be read, tested or moved apart, and a late import only hides it. The package's ``__init__``
+    is left out: it is the lazy public namespace, naming every module only for type checkers, and every import of a
+    module runs it first anyway (``from .. import __version__`` is no circle)."""
+    files = [f for f in library_files() if f != PACKAGE / "__init__.py"]
+    modules = {module_name(f) for f in files}
+    graph = {module_name(f): package_imports(f, modules) for f in files}
+    assert not import_cycles(graph), f"break these import cycles: {import_cycles(graph)}"
+
+
+def test_no_module_is_longer_than_the_limit():
+    long = {str(f.relative_to(ROOT)): n for f in library_files()
+            if (n := len(f.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
+    assert not long, f"split these modules (at most {MAX_LINES} lines each): {long}"
