@@ -100,7 +100,9 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
     from .sim.stability import fitted_growth_rate
     from .sim.time_scaled import TimeScaled
     from .straight_line import LSPBProfile, Trajectory, builtin_trajectory, line_trajectory, sample_line
-    from .viz.viewer import DeltaScene, MeshcatServer, ViewerServerError, write_html
+    from .viz.html_export import write_html
+    from .viz.meshcat_server import MeshcatServer, ViewerServerError
+    from .viz.scene import DeltaScene
     from .workspace_limits import in_effective_workspace
 
 __version__ = "0.1.0"
@@ -153,7 +155,9 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "sim.stability": ("fitted_growth_rate",),
     "sim.time_scaled": ("TimeScaled",),
     "straight_line": ("LSPBProfile", "Trajectory", "builtin_trajectory", "line_trajectory", "sample_line"),
-    "viz.viewer": ("DeltaScene", "MeshcatServer", "ViewerServerError", "write_html"),
+    "viz.html_export": ("write_html",),
+    "viz.meshcat_server": ("MeshcatServer", "ViewerServerError"),
+    "viz.scene": ("DeltaScene",),
 }
 """Each public name by the module (relative to the package) that defines it."""
 

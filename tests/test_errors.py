@@ -99,7 +99,7 @@ from delta_pin.export.recording import RobotStates, states_from_motion, write_re
 from delta_pin.export.ros2 import write_package
 from delta_pin.motor import MotorParams
 from delta_pin.sim import mujoco_engine, stability
-from delta_pin.viz import viewer
+from delta_pin.viz import html_export
 
 MOTOR = MotorParams.example()
 ROBOT = MOTOR.apply_to(THESIS)
@@ -506,12 +506,12 @@ GROUPS = [
      | NON_FINITE_POINTS, IPE, ("position",)),
     ("write_html fps", lambda x: write_html(scratch() / "x.html", model(), trajectory=trajectory(), fps=x),
      NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE, ("fps", "frame rate")),
-    ("DeltaScene axis_length", lambda x: DeltaScene(model(), viewer.offline_visualizer(), frames=True,
+    ("DeltaScene axis_length", lambda x: DeltaScene(model(), html_export.offline_visualizer(), frames=True,
                                                     axis_length=x),
      NOT_NUMBERS_OPTIONAL | {"nan": math.nan, "zero": 0.0}, IPE, ("axis_length",)),
     ("MeshcatServer timeout", lambda x: MeshcatServer(timeout=x), NOT_NUMBERS | NON_FINITE | {"zero": 0.0}, IPE,
      ("timeout",)),
-    ("scene_html viewer", lambda x: viewer.scene_html(x), {"live-like": types.SimpleNamespace(window=object())},
+    ("scene_html viewer", lambda x: html_export.scene_html(x), {"live-like": types.SimpleNamespace(window=object())},
      IPE, ("offline_visualizer",)),
     # -- ROS 2 export (fails before a file or directory is written)
     ("RobotStates tau", lambda x: RobotStates(**{**states_arrays(), "tau": x}),
@@ -885,7 +885,7 @@ def test_an_old_mujoco_is_a_missing_dependency_naming_its_version(monkeypatch):
 def test_missing_meshcat_is_a_missing_dependency(monkeypatch):
     monkeypatch.setitem(sys.modules, "meshcat", None)
     with pytest.raises(MissingDependencyError) as info:
-        viewer.offline_visualizer()
+        html_export.offline_visualizer()
     assert info.value.package == "meshcat" and info.value.install in str(info.value)
 
 

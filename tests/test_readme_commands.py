@@ -12,7 +12,7 @@ Skipped, and why:
   ROS tests read the package and the recordings with independent readers instead
   (``tests/export/test_ros2.py``, ``tests/export/test_recording.py``);
 * the live viewer's lines in a Python block (``MeshcatServer``): it serves a browser until stopped;
-  ``tests/viz/test_viewer.py`` runs it on the loopback with a fake clock.
+  ``tests/viz/test_meshcat_server.py`` runs it on the loopback, ``tests/viz/test_scene.py`` with a fake clock.
 
 Inline commands of the prose are covered where the README states a result: the cycle table
 (``tests/cycle/test_readme.py``), the design study (``tests/design/test_readme.py``); the inline

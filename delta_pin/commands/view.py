@@ -6,7 +6,6 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 from .. import interrupts
@@ -111,10 +110,11 @@ def run(args: argparse.Namespace) -> int:
 
     from ..pinocchio_model import DeltaModel
     from ..straight_line import sample_line
-    from ..viz import viewer
+    from ..viz.frame_sampling import DEFAULT_FPS, animation_samples, configurations, frame_count
+    from ..viz.html_export import write_html
 
     mode = _mode(args)
-    fps = viewer.DEFAULT_FPS if args.fps is None else args.fps
+    fps = DEFAULT_FPS if args.fps is None else args.fps
     check_range("--fps", fps, *FPS_RANGE, unit="frames/s")
     budget = Budget.from_args(args)
     outputs = Outputs()
@@ -128,11 +128,11 @@ def run(args: argparse.Namespace) -> int:
     if line is not None:
         # the line itself, sampled only where the viewer needs it (its frames), not on a grid of its own
         motion = sample_line(params, line.start, line.end, line.profile, line.profile.distinct_switch_times)
-        frames = viewer.frame_count(motion.duration, fps) + len(motion.segments)
+        frames = frame_count(motion.duration, fps) + len(motion.segments)
         per_frame = HTML_BYTES_PER_FRAME if html is not None else LIVE_BYTES_PER_FRAME
         budget.check(f"the animation of the {line.label} ({motion.duration:.4g} s at {fps:g} frames/s)",
                      samples=frames, memory_bytes=frames * per_frame + BASE_BYTES, advice="a smaller --fps")
-        samples = viewer.animation_samples(model, motion, fps)  # an unreachable frame fails before a file or server
+        samples = animation_samples(model, motion, fps)  # an unreachable frame fails before a file or server
         watch = LimitWatch(params)
         watch.update(samples.t, samples.p, samples.theta)
         warn_or_refuse("delta-pin view", f"the {line.label}", watch, args.strict, "such a line")
@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
         position = args.position if args.position is not None else [
             0.5 * (params.x_min + params.x_max), 0.5 * (params.y_min + params.y_max),
             0.5 * (params.z_min + params.z_max)]
-        viewer.configurations(model, position)  # an unreachable pose fails before a server starts
+        configurations(model, position)  # an unreachable pose fails before a server starts
         from ..kinematics import inverse_kinematics
 
         watch = LimitWatch(params, nowhere)
@@ -150,15 +150,15 @@ def run(args: argparse.Namespace) -> int:
 
     if html is not None:
         with outputs, progress_bar("recording", frames, "frame") as update:
-            outputs.write(html, lambda path: viewer.write_html(
+            outputs.write(html, lambda path: write_html(
                 path, model, position=position, motion=motion, frames=args.frames, fps=fps, workspace=args.workspace,
                 torque_colors=args.torque_colors,
                 title=f"delta_pin: {_describe(args, mode)}", progress=progress_callback(update)))
         return 0
-    return _live(viewer, model, position, motion, fps, args)
+    return _live(model, position, motion, fps, args)
 
 
-def _live(viewer: ModuleType, model: DeltaModel, position: list[float] | None, motion: Motion | None, fps: float,
+def _live(model: DeltaModel, position: list[float] | None, motion: Motion | None, fps: float,
           args: argparse.Namespace) -> int:
     """Serve the scene until Ctrl-C or SIGTERM (or once, with --no-wait); the server is stopped on every way out.
 
@@ -166,16 +166,20 @@ def _live(viewer: ModuleType, model: DeltaModel, position: list[float] | None, m
     (:mod:`delta_pin.interrupts`): the drawing imports (≈ 1 s) and the scene set-up run to their end, then the
     signal stops the viewer.
     """
+    from ..viz.meshcat_import import import_drawing_modules
+    from ..viz.meshcat_server import MeshcatServer
+    from ..viz.scene import DeltaScene
+
     try:
         with interrupts.installed():
-            viewer.import_drawing_modules()  # imports run deferred: a signal cannot leave a library half imported
-            with viewer.MeshcatServer() as server:
+            import_drawing_modules()  # imports run deferred: a signal cannot leave a library half imported
+            with MeshcatServer() as server:
                 print(server.url, flush=True)
                 print("delta-pin view: open the URL above in a browser" + ("" if args.no_wait else "; Ctrl-C stops"),
                       file=sys.stderr, flush=True)
                 with interrupts.deferred():  # the scene is set up whole or not at all
-                    scene = viewer.DeltaScene(model, server.visualizer(), frames=args.frames,
-                                              workspace=args.workspace, torque_colors=args.torque_colors)
+                    scene = DeltaScene(model, server.visualizer(), frames=args.frames,
+                                       workspace=args.workspace, torque_colors=args.torque_colors)
                 if args.open:
                     import webbrowser
 

@@ -9,7 +9,7 @@ Sᵢ = RA·uᵢ, the elbow Eᵢ(θᵢ) and the platform joint Pᵢ = p + RB·u�
 
 :func:`part_poses` gives every part's pose for F frames at once, in the robot frame and in meshcat's
 geometry conventions: a ``Box`` centred on its origin, a ``Cylinder`` along its local y axis and centred,
-a ``Sphere`` centred. Units: m, rad. No meshcat here: :mod:`delta_pin.viz.viewer` draws the parts.
+a ``Sphere`` centred. Units: m, rad. No meshcat here: :mod:`delta_pin.viz.scene` draws the parts.
 """
 
 from __future__ import annotations

@@ -1,25 +1,16 @@
-"""meshcat viewing of the delta: the robot, its frames and the platform's path, live or as one HTML file.
+"""A delta robot in a meshcat visualizer (:class:`DeltaScene`): the robot, its frames and the platform's path,
+a pose or a motion.
 
 The robot is drawn by Pinocchio's :class:`~pinocchio.visualize.MeshcatVisualizer` from the primitive
-visuals of the generated URDF (cylinders and spheres: base, motors, arms, elbows, forearm centre
-lines, tips, platform). Every configuration it is given comes from the closed-form kinematics
-(:func:`~delta_pin.kinematics.joint_motion` → :meth:`DeltaModel.to_generalized`), so each forearm tip
-coincides with its platform socket in every frame: the open chains look closed.
+visuals of the generated URDF (its base and platform), with the parts the URDF only models drawn as built
+(:mod:`delta_pin.viz.mechanism`). Every configuration it is given comes from the closed-form kinematics
+(:mod:`delta_pin.viz.frame_sampling`), so each forearm tip coincides with its platform socket in every
+frame: the open chains look closed.
 
-Two back-ends share the scene code (:class:`DeltaScene` drives any ``meshcat.Visualizer``):
-
-* **offline** (:func:`offline_visualizer`, :func:`scene_html`, :func:`write_html`): the visualizer's
-  window records the commands into a scene tree, as the meshcat server would, and the tree becomes
-  one self-contained HTML file — meshcat's JavaScript inline, the commands as base64 msgpack, the
-  motion as a meshcat animation with its play controls. No server, no network.
-* **live** (:class:`MeshcatServer`, a context manager): a meshcat server subprocess whose
-  HTTP/websocket and ZeroMQ sockets listen on 127.0.0.1 only; :meth:`DeltaScene.play` steps the
-  robot in real time.
-
-Anything that is a :class:`~delta_pin.motion.Motion` can be shown: a line
-(:class:`~delta_pin.straight_line.Trajectory`), a pick-and-place :class:`~delta_pin.cycle.planner.Cycle`, …
-It is evaluated at the frame times and at its segment boundaries (a cycle's place instant), so the
-animation passes through the pose where the payload is released.
+One scene drives any ``meshcat.Visualizer``: offline, recorded into one self-contained HTML file
+(:mod:`delta_pin.viz.html_export`), or live, served on the loopback (:mod:`delta_pin.viz.meshcat_server`),
+where :meth:`DeltaScene.play` steps the robot in real time. The camera and the floor are the stage's
+(:mod:`delta_pin.viz.staging`); what the colours mean, the legend's (:mod:`delta_pin.viz.legend`).
 
 Units: SI (m, s); frame rates in frames per second [1/s]. meshcat's heavy imports (meshcat,
 ``pinocchio.visualize``, tornado) happen inside the functions that need them, so importing
@@ -28,70 +19,44 @@ Units: SI (m, s); frame rates in frames per second [1/s]. meshcat's heavy import
 
 from __future__ import annotations
 
-import base64
-import contextlib
-import io
 import math
-import os
-import queue
-import subprocess
-import sys
-import tempfile
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from importlib import resources
-from pathlib import Path
-from types import ModuleType
-from typing import IO, TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..errors import DeltaPinError, InvalidParametersError, MissingDependencyError, as_real, check_point
+from ..errors import InvalidParametersError, as_real, check_point
 from ..export.tf_tree import quaternions_xyzw
-from ..kinematics import joint_motion, leg_axes
-from ..motion import GEOMETRY, Motion, MotionSamples, check_motion, same_geometry, sample, segment_starts
-from ..params import DeltaParams
+from ..kinematics import joint_motion
+from ..motion import Motion, MotionSamples, segment_starts
 from ..pinocchio_model import DeltaModel
-from .mechanism import LEGS, SIDES, MechanismStyle, part_poses, rod_ends, static_part_poses, tube_mesh
+from .frame_sampling import DEFAULT_FPS, animation_samples, configurations
+from .legend import LegendEntry, css_color, legend_html, nice_ceiling, rgb_int, torque_rgb
+from .mechanism import LEGS, SIDES, MechanismStyle, part_poses, static_part_poses, tube_mesh
+from .meshcat_import import import_meshcat
+from .staging import aim, robot_extent, stage, view_point
 
-if TYPE_CHECKING:  # imported where they are used: meshcat and zmq are slow to import
+if TYPE_CHECKING:  # imported where it is used: meshcat is slow to import
     import meshcat
-    import zmq
 
 ROOT_NODE = "delta"
 """meshcat path (under ``/meshcat``) of the robot; visuals under ``delta/visuals/<geometry name>``."""
 PATH_NODE = "path"
 """meshcat path (under ``/meshcat``) of the platform's path line."""
-DEFAULT_FPS = 30.0
-"""Default animation frame rate [1/s]."""
-LOOPBACK = "127.0.0.1"
-"""The only address the live server listens on."""
-
-FLOOR_NODE = "floor"
-"""meshcat path (under ``/meshcat``) of the floor grid."""
 MECHANISM_NODE = "mechanism"
 """meshcat path (under ``/meshcat/delta``) of the drawn mechanism's parts (:mod:`delta_pin.viz.mechanism`)."""
 WORKSPACE_NODE = "workspace"
 """meshcat path (under ``/meshcat``) of the workspace overlay (``box``, ``cylinder``)."""
 KEPT_URDF_VISUALS = ("base_link", "platform")
 """Links whose URDF visuals stay visible; the mechanism replaces the others' (arm, centre line, …)."""
-MESHCAT_FOV_DEG = 75.0
-"""meshcat 0.3's default camera: vertical field of view [°]."""
-VIEW_ASPECT = 4.0 / 3.0
-"""Width / height of the view the camera is framed for (a page of another shape: see :func:`view_point`)."""
-VIEW_FILL = 0.95
-"""Fraction of the view's half-width and half-height the framed robot may reach."""
 
-_VIEW_DIRECTION = np.array([0.5, -1.0, 1.3])  # front, right, well above: all legs, the platform, the base
-_BASE_MARGIN = 0.04  # m: the URDF's base disc reaches RA + 0.04
 _PATH_SAMPLES = 401  # times the path's tube is sampled at (plus the segment boundaries)
 _OVERLAY_OPACITY = 0.22
 _PATH_COLOR = 0xD62728  # red: stands out against the grey/orange robot and the blue background
-_FLOOR_COLOR = 0xA0A8B4  # light grey lines, quieter than the robot
 _ARM_COLOR = 0xED7519  # the URDF's arm_orange
 _ROD_COLOR = 0xBFC7D1  # the URDF's forearm_steel
 _JOINT_COLOR = 0x262626  # the URDF's joint_dark
@@ -99,94 +64,8 @@ _MOTOR_COLOR = 0x3C4046  # dark grey housings
 _PLATFORM_COLOR = 0x2666CC  # the URDF's platform_blue
 _BOX_COLOR = 0x2CA02C  # green
 _CYLINDER_COLOR = 0x9467BD  # purple
-_SERVER_START_TIMEOUT = 30.0  # s; a cold start imports pinocchio, tornado and zmq
-_SERVER_REPLY_TIMEOUT = 20.0  # s; a stuck server must raise, not hang the client forever
 
 
-class ViewerServerError(DeltaPinError, RuntimeError):
-    """The live meshcat server could not be started or stopped answering."""
-
-
-def _meshcat() -> ModuleType:
-    """Import meshcat, without the DeprecationWarning its server module raises on import (pyzmq ≥ 17)."""
-    import warnings
-
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", "zmq.eventloop.ioloop is deprecated", DeprecationWarning)
-        try:
-            import meshcat
-            import meshcat.servers.zmqserver
-        except ImportError as err:  # a dependency, but an installation can still lack it (or zmq, tornado)
-            install = "pip install 'meshcat>=0.3.2,<0.4'"
-            raise MissingDependencyError(f"the viewer needs meshcat, which failed to import ({err}): {install}",
-                                         "meshcat", install) from err
-    return meshcat
-
-
-def import_drawing_modules() -> None:
-    """Import meshcat and ``pinocchio.visualize`` now (≈ 1 s: Pinocchio loads all its back-ends).
-
-    They are otherwise imported on first use; a caller can do it at a moment of its choosing, e.g.
-    where an interrupt would not leave a half-imported library behind.
-    """
-    _meshcat()
-    import pinocchio.visualize  # noqa: F401
-
-
-# ---------------------------------------------------------------------------- configurations
-def configurations(model: DeltaModel, p: ArrayLike) -> np.ndarray:
-    """Generalized configurations q (N, nq) of ``model`` for platform positions ``p`` (N, 3) or (3,) [m].
-
-    From the closed-form kinematics, so the three closures hold to rounding in every row.
-
-    Raises:
-        UnreachableError: a position is out of reach (naming it and the leg).
-    """
-    q, _, _ = model.to_generalized(joint_motion(model.params, p))  # it checks p's shape and type
-    return q
-
-
-def frame_count(duration: float, fps: float = DEFAULT_FPS) -> float:
-    """How many frames :func:`frame_times` gives, without making them (a float: it may be huge)."""
-    check_fps(fps)
-    count = duration * fps
-    return (max(1, math.ceil(count - 1e-9)) + 1.0) if count < 1e18 else count
-
-
-def frame_times(duration: float, fps: float = DEFAULT_FPS) -> np.ndarray:
-    """Uniform frame times over [0, duration] [s], both ends included, step ≤ 1/fps (up to rounding).
-
-    The step is ``duration / ceil(duration·fps)``, so the last frame is exactly the end of the motion.
-    """
-    check_fps(fps)
-    count = max(1, math.ceil(duration * fps - 1e-9))  # 1e-9: T·fps an integer up to rounding
-    return np.linspace(0.0, duration, count + 1)
-
-
-def animation_samples(model: DeltaModel, motion: Motion, fps: float = DEFAULT_FPS) -> MotionSamples:
-    """``motion`` evaluated at the frame times :func:`frame_times` and at its segment boundaries (its own
-    time law, exactly).
-
-    Raises:
-        InvalidParametersError: a malformed motion, a bad fps, or a motion of a robot with another
-            geometry than ``model``'s (its forearms would not reach the drawn platform).
-    """
-    motion = check_motion(motion)
-    robot = motion.segments[0].params
-    if not same_geometry(robot, model.params):
-        raise InvalidParametersError(
-            f"the motion's robot differs from the model's in its geometry ({', '.join(GEOMETRY)})", "motion", robot)
-    t = np.union1d(frame_times(motion.duration, fps), segment_starts(motion))
-    return sample(motion, t)
-
-
-def check_fps(fps: float) -> None:
-    """Raise :class:`InvalidParametersError` unless ``fps`` [1/s] is finite and > 0."""
-    if not (math.isfinite(as_real(fps, "fps", "frames/s")) and fps > 0.0):
-        raise InvalidParametersError(f"frame rate must be > 0 frames/s, got {fps}", "fps", fps)
-
-
-# ---------------------------------------------------------------------------- the scene
 @dataclass(frozen=True)
 class Recording:
     """An animation recorded into a scene.
@@ -204,14 +83,6 @@ class Recording:
     tau: np.ndarray | None = None
 
 
-@dataclass(frozen=True)
-class LegendEntry:
-    """One line of the page's legend: a colour swatch (``#rrggbb``, or a CSS gradient) and its label."""
-
-    swatch: str
-    label: str
-
-
 class DeltaScene:
     """A delta robot in a meshcat visualizer: the mechanism as built, over the URDF's visuals.
 
@@ -223,8 +94,9 @@ class DeltaScene:
 
     Args:
         model: the robot.
-        viewer: a ``meshcat.Visualizer`` (live, from :meth:`MeshcatServer.visualizer`, or
-            :func:`offline_visualizer`).
+        viewer: a ``meshcat.Visualizer`` (live, from
+            :meth:`~delta_pin.viz.meshcat_server.MeshcatServer.visualizer`, or
+            :func:`~delta_pin.viz.html_export.offline_visualizer`).
         frames: draw the link frames as RGB triads (x red, y green, z blue; the thesis's tf view).
         axis_length: triad length [m] (default 1/15 of L1 + L2).
         workspace: overlay the largest usable box and cylinder of the effective workspace
@@ -234,9 +106,10 @@ class DeltaScene:
             from the model's mass model), frame by frame.
         style: sizes of the drawn parts (default :meth:`MechanismStyle.for_robot`).
 
-    The scene aims the camera at the robot (re-aimed at what is shown: :func:`view_point`) and
-    replaces meshcat's grid, which would cut through the base, by a floor under the workspace
-    (:func:`stage`). :attr:`legend` lists what the colours mean (:func:`scene_html` draws it).
+    The scene aims the camera at the robot (re-aimed at what is shown:
+    :func:`~delta_pin.viz.staging.view_point`) and replaces meshcat's grid, which would cut through the
+    base, by a floor under the workspace (:func:`~delta_pin.viz.staging.stage`). :attr:`legend` lists what
+    the colours mean (:func:`~delta_pin.viz.html_export.scene_html` draws it).
     """
 
     def __init__(self, model: DeltaModel, viewer: meshcat.Visualizer, *, frames: bool = False,
@@ -246,7 +119,7 @@ class DeltaScene:
                                             and axis_length > 0.0):
             raise InvalidParametersError(f"axis_length must be a length > 0 m, got {axis_length}", "axis_length",
                                          axis_length)
-        _meshcat()
+        import_meshcat()
         from pinocchio.visualize import MeshcatVisualizer  # heavy import, only when drawing
 
         self.model = model
@@ -325,7 +198,7 @@ class DeltaScene:
             self._part(name).set_transform(pose[0])
         if tau is not None and self.torque_scale is not None:
             for leg, color in zip(LEGS, torque_rgb(tau, self.torque_scale), strict=True):
-                self._set_arm(leg, _rgb_int(color))
+                self._set_arm(leg, rgb_int(color))
                 self._part(f"arm{leg}").set_transform(self.part_poses(q)[f"arm{leg}"][0])
 
     # -------------------------------------------------------------- poses
@@ -379,7 +252,7 @@ class DeltaScene:
             node[name].set_object(mg.Sphere(0.01 * size), mg.MeshLambertMaterial(color=_PATH_COLOR))
             node[name].set_transform(tf.translation_matrix(point))
         if not any(e.label == "platform path" for e in self.legend):
-            self.legend.insert(0, LegendEntry(_css(_PATH_COLOR), "platform path"))
+            self.legend.insert(0, LegendEntry(css_color(_PATH_COLOR), "platform path"))
 
     def show_workspace(self) -> None:
         """Overlay the largest usable box and cylinder of the effective workspace, translucent, with their
@@ -395,8 +268,8 @@ class DeltaScene:
         if box.width_m > 0.0:
             node["box"].set_object(mg.Box([box.width_m, box.width_m, box.height_m]), _translucent(_BOX_COLOR))
             node["box"].set_transform(tf.translation_matrix([0.0, 0.0, 0.5 * (box.z_min_m + box.z_max_m)]))
-            self.legend.append(LegendEntry(_css(_BOX_COLOR), f"usable box {box.width_m:.3f} × {box.width_m:.3f} × "
-                                                            f"{box.height_m:.3f} m"))
+            self.legend.append(LegendEntry(css_color(_BOX_COLOR), f"usable box {box.width_m:.3f} × "
+                                                                 f"{box.width_m:.3f} × {box.height_m:.3f} m"))
         else:
             self.legend.append(LegendEntry("transparent", "no usable box"))
         if cylinder.diameter_m > 0.0:
@@ -404,14 +277,15 @@ class DeltaScene:
                                         _translucent(_CYLINDER_COLOR))
             centre = tf.translation_matrix([0.0, 0.0, 0.5 * (cylinder.z_min_m + cylinder.z_max_m)])
             node["cylinder"].set_transform(centre @ tf.rotation_matrix(0.5 * math.pi, [1.0, 0.0, 0.0]))
-            self.legend.append(LegendEntry(_css(_CYLINDER_COLOR), f"usable cylinder ⌀ {cylinder.diameter_m:.3f} × "
-                                                                 f"{cylinder.height_m:.3f} m"))
+            self.legend.append(LegendEntry(css_color(_CYLINDER_COLOR), f"usable cylinder ⌀ "
+                                                                      f"{cylinder.diameter_m:.3f} × "
+                                                                      f"{cylinder.height_m:.3f} m"))
         else:
             self.legend.append(LegendEntry("transparent", "no usable cylinder"))
 
     def _torque_legend(self, peak: float, what: str) -> None:
         self.torque_scale = nice_ceiling(peak)
-        stops = ", ".join(f"{_css(_rgb_int(c))} {100 * f:.0f}%" for f, c in
+        stops = ", ".join(f"{css_color(rgb_int(c))} {100 * f:.0f}%" for f, c in
                           zip(np.linspace(0, 1, 9), torque_rgb(np.linspace(-1, 1, 9) * self.torque_scale,
                                                                self.torque_scale), strict=True))
         self.legend.append(LegendEntry(f"linear-gradient(to right, {stops})",
@@ -530,45 +404,6 @@ def _ChildTrack(name: str, jstype: str, frames: list[float], values: list[Any]) 
     return _child_track_type()(name, jstype, frames, values)
 
 
-def legend_html(entries: list[LegendEntry]) -> str:
-    """An HTML fragment listing ``entries`` (a swatch and a label each), for :func:`scene_html`."""
-    if not entries:
-        return ""
-    rows = "".join(f'<div class="row"><span class="swatch" style="background: {_escape(e.swatch)}"></span>'
-                   f"{_escape(e.label)}</div>" for e in entries)
-    return f'<div id="delta-legend">{rows}</div>'
-
-
-def torque_rgb(tau: ArrayLike, scale: float) -> np.ndarray:
-    """Colours (…, 3) in [0, 1] of torques tau [N·m] on a diverging scale from −scale (blue) through 0 (light
-    grey) to +scale (red): matplotlib's ``coolwarm``; beyond ±scale the end colours."""
-    import matplotlib
-
-    values = np.clip(0.5 + 0.5 * np.asarray(tau, dtype=float) / scale, 0.0, 1.0)
-    return np.asarray(matplotlib.colormaps["coolwarm"](values))[..., :3]
-
-
-def nice_ceiling(x: float) -> float:
-    """The smallest round number ≥ x (x > 0): 1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6 or 8 × 10ᵏ, at most 25 % above
-    x; 1 for x ≤ 0 or not finite. A colour scale's end."""
-    if not (math.isfinite(x) and x > 0.0):
-        return 1.0
-    exponent = math.floor(math.log10(x))
-    for step in (1.0, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0):
-        if step * 10.0**exponent >= x * (1.0 - 1e-12):
-            return step * 10.0**exponent
-    return 10.0 ** (exponent + 1)  # pragma: no cover - the loop ends at 10
-
-
-def _rgb_int(rgb: np.ndarray) -> int:
-    r, g, b = (round(255 * float(c)) for c in rgb)
-    return (r << 16) | (g << 8) | b
-
-
-def _css(color: int) -> str:
-    return f"#{color:06x}"
-
-
 def _translucent(color: int) -> Any:
     import meshcat.geometry as mg
 
@@ -589,467 +424,3 @@ def displayed_frames(model: DeltaModel) -> list[int]:
             continue
         ids.append(fid)
     return ids
-
-
-def robot_extent(model: DeltaModel, q: np.ndarray, style: MechanismStyle | None = None) -> np.ndarray:
-    """Points (M, 3) [m] the view must hold to show the robot in every configuration of q (F, nq): the base's
-    rim, the motor housings' ends, and every frame's elbows, rod ends and platform rim."""
-    params = model.params
-    style = MechanismStyle.for_robot(params) if style is None else style
-    q = np.atleast_2d(q)
-    theta, p = q[:, model.leg_q[:, 0]], q[:, model.platform_q]
-    angle = np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False)
-    rim = (params.RA + _BASE_MARGIN) * np.column_stack([np.cos(angle), np.sin(angle), np.zeros_like(angle)])
-    ends = rod_ends(params, theta, p, style).reshape(-1, 3)
-    u, w = leg_axes(params)
-    reach = np.array([0.0, style.arm_width + style.motor_length])  # the housings' ends along −w
-    motors = (params.leg_array("RA")[:, None] * u)[:, None] - reach[None, :, None] * w[:, None]
-    platform = (p[:, None] + (params.RB + 0.02) * rim[None, ::3] / (params.RA + _BASE_MARGIN)).reshape(-1, 3)
-    arm_pad = max(0.5 * math.hypot(style.arm_width, style.arm_depth), style.ball_radius)
-    groups = ((np.vstack([rim, rim + np.array([0.0, 0.0, 0.02])]), 0.0), (motors.reshape(-1, 3), style.motor_radius),
-              (ends, arm_pad), (platform, style.ball_radius))  # points and the parts' thickness around them
-    cube = np.vstack([np.eye(3), -np.eye(3)])
-    return np.vstack([(pts[:, None] + pad * cube[None]).reshape(-1, 3) for pts, pad in groups])
-
-
-def view_point(params: DeltaParams, points: ArrayLike | None = None,
-               aspect: float = VIEW_ASPECT) -> tuple[np.ndarray, np.ndarray]:
-    """Where the camera looks from: the middle of what it shows (3,) [m, robot frame] and the eye's offset
-    from it (3,) [m, world axes].
-
-    The eye is in front, to the right and above (direction (0.5, −1, 1.3)), at the smallest distance at
-    which every one of ``points`` (M, 3) [m] projects within :data:`VIEW_FILL` of the half-width and
-    half-height of a meshcat view of ``aspect`` (width / height; meshcat's vertical field of view is 75°):
-    for a point at depth D − s along the view and offsets r, u across it, D ≥ s + |r|/tan_h and
-    D ≥ s + |u|/tan_v. A wider page is framed by its height, a narrower one crops the sides. Without
-    points, the robot at the centre of its workspace box.
-    """
-    pts = default_extent(params) if points is None else np.asarray(points, dtype=float).reshape(-1, 3)
-    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
-    toward_eye = _VIEW_DIRECTION / np.linalg.norm(_VIEW_DIRECTION)
-    right = np.cross(-toward_eye, [0.0, 0.0, 1.0])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, -toward_eye)
-    rel = pts - centre
-    tan_v = math.tan(math.radians(MESHCAT_FOV_DEG) / 2.0) * VIEW_FILL
-    tan_h = tan_v * aspect
-    depth = rel @ toward_eye
-    distance = float(np.max(np.concatenate([depth + np.abs(rel @ right) / tan_h, depth + np.abs(rel @ up) / tan_v])))
-    return centre, distance * toward_eye
-
-
-def default_extent(params: DeltaParams) -> np.ndarray:
-    """:func:`robot_extent` of the robot with its platform at the centre of the workspace box."""
-    from ..dynamics.dispatch import delta_model
-
-    model = delta_model(params)
-    centre = [0.5 * (params.x_min + params.x_max), 0.5 * (params.y_min + params.y_max),
-              0.5 * (params.z_min + params.z_max)]
-    return robot_extent(model, configurations(model, centre))
-
-
-def aim(viewer: meshcat.Visualizer, centre: np.ndarray, eye: np.ndarray) -> None:
-    """Look at ``centre`` [m, robot frame] from ``centre + eye`` (see :func:`stage` for how)."""
-    import meshcat.transformations as tf
-
-    shift = tf.translation_matrix(-np.asarray(centre, dtype=float))
-    viewer["/meshcat"].set_transform(shift)
-    viewer["/Axes"].set_transform(shift)
-    # meshcat's camera sits in a frame turned +90° about x (three.js is y-up): world (x, y, z) is
-    # (x, z, −y) there.
-    viewer["/Cameras/default/rotated/<object>"].set_property("position", [eye[0], eye[2], -eye[1]])
-
-
-def stage(viewer: meshcat.Visualizer, params: DeltaParams, points: ArrayLike | None = None) -> None:
-    """Camera on the robot (:func:`view_point` of ``points``), and a floor grid under the workspace instead of
-    meshcat's 20 m grid.
-
-    meshcat 0.3's orbit controls always aim at the world origin, so instead of aiming the camera at
-    the middle of the view the scene content (``/meshcat`` and meshcat's world axes) is shifted so
-    that the middle *is* the origin. Drawn transforms under ``/meshcat`` stay in the robot's frame.
-    """
-    import meshcat.geometry as mg
-
-    size = params.L1 + params.L2
-    aim(viewer, *view_point(params, points))
-    # meshcat's grid lies in z = 0, through the base: hide it, draw a floor just below the workspace; its
-    # world axes would stick out of the base's centre: hidden too
-    viewer["/Grid"].set_property("visible", False)
-    viewer["/Axes"].set_property("visible", False)
-    viewer[FLOOR_NODE].set_object(mg.LineSegments(
-        mg.PointsGeometry(floor_grid(params.RA + params.L1 + 0.1 * size, size / 15.0,
-                                     params.z_min - 0.1 * size).astype(np.float32).T),
-        mg.LineBasicMaterial(color=_FLOOR_COLOR)))
-
-
-def floor_grid(half_width: float, spacing: float, z: float) -> np.ndarray:
-    """End points (2·L, 3) [m] of the L segments of a square grid centred on the z axis at height z.
-
-    Lines every ``spacing`` [m], covering at least [−half_width, half_width]² [m].
-    """
-    n = math.ceil(half_width / spacing - 1e-9)
-    ticks = spacing * np.arange(-n, n + 1)
-    edge = np.full_like(ticks, n * spacing)
-    along_x = np.stack([np.stack([-edge, ticks], 1), np.stack([edge, ticks], 1)], 1)  # (lines, 2 ends, xy)
-    along_y = along_x[..., ::-1]
-    xy = np.concatenate([along_x, along_y]).reshape(-1, 2)
-    return np.column_stack([xy, np.full(len(xy), z)])
-
-
-# ---------------------------------------------------------------------------- offline scenes → HTML
-class _Command(Protocol):
-    """A meshcat command (``meshcat.commands.SetObject``, ``SetTransform``, …): its message as a dict."""
-
-    def lower(self) -> dict[str, Any]: ...
-
-
-class _SceneRecorder:
-    """Stands in for meshcat's ``ViewerWindow`` without a server: keeps the scene tree the server keeps.
-
-    Each node holds its last object, its properties since that object, its last transform and its
-    animation, as msgpack bytes, exactly what the server would replay to a browser.
-    """
-
-    def __init__(self) -> None:
-        _meshcat()
-        from meshcat.servers.tree import SceneTree
-
-        self.tree = SceneTree()
-
-    def send(self, command: _Command) -> None:
-        import umsgpack
-        from meshcat.servers.tree import SceneTree, find_node
-
-        data = command.lower()
-        kind = data["type"]
-        path = [part for part in data["path"].split("/") if part]
-        packed = umsgpack.packb(data)
-        node = find_node(self.tree, path)
-        if kind == "set_object":
-            node.object = packed
-            node.properties = []
-        elif kind == "set_transform":
-            node.transform = packed
-        elif kind == "set_property":
-            node.properties.append(packed)
-        elif kind == "set_animation":
-            node.animation = packed
-        elif kind == "delete":
-            if path:
-                find_node(self.tree, path[:-1]).pop(path[-1], None)
-            else:
-                self.tree = SceneTree()
-        else:  # pragma: no cover - meshcat's command set is closed
-            raise ValueError(f"unsupported meshcat command {kind!r}")
-
-    def commands(self) -> list[bytes]:
-        """The scene as msgpack commands: objects, properties and transforms first, animations last.
-
-        Animations go last so the browser binds them to nodes that already hold their objects.
-        """
-        from meshcat.servers.tree import walk
-
-        nodes = list(walk(self.tree))
-        scene = []
-        for node in nodes:
-            if node.object is not None:
-                scene.append(node.object)
-            scene.extend(node.properties)
-            if node.transform is not None:
-                scene.append(node.transform)
-        return scene + [node.animation for node in nodes if node.animation is not None]
-
-
-def offline_visualizer() -> meshcat.Visualizer:
-    """A ``meshcat.Visualizer`` that needs no server: it records the scene for :func:`scene_html`."""
-    return _meshcat().Visualizer(window=_SceneRecorder())
-
-
-_HTML = """<!DOCTYPE html>
-<html lang="en">
-<head>
-<meta charset="utf-8">
-<title>{title}</title>
-<style>
-html, body {{ margin: 0; height: 100%; overflow: hidden; }}
-#meshcat-pane {{ width: 100vw; height: 100vh; }}
-#delta-legend {{ position: absolute; left: 10px; bottom: 10px; padding: 6px 9px; border-radius: 4px;
-  background: rgba(255, 255, 255, 0.85); font: 13px/1.45 sans-serif; color: #222; pointer-events: none; }}
-#delta-legend .swatch {{ display: inline-block; width: 36px; height: 10px; margin-right: 7px;
-  border: 1px solid #888; vertical-align: middle; }}
-</style>
-</head>
-<body>
-<div id="meshcat-pane"></div>
-{legend}
-<script>
-{viewer_js}
-</script>
-<script>
-(function () {{
-  // The scene: meshcat commands as base64 msgpack, decoded synchronously so they apply in order.
-  var commands = [
-{commands}
-  ];
-  var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-  commands.forEach(function (text) {{
-    var raw = atob(text);
-    var bytes = new Uint8Array(raw.length);
-    for (var i = 0; i < raw.length; i++) {{ bytes[i] = raw.charCodeAt(i); }}
-    viewer.handle_command_bytearray(bytes);
-  }});
-  window.viewer = viewer;
-}})();
-</script>
-</body>
-</html>
-"""
-
-
-def viewer_javascript() -> str:
-    """meshcat's bundled browser viewer (three.js included), as shipped in the meshcat package."""
-    js = resources.files("meshcat").joinpath("viewer").joinpath("dist").joinpath("main.min.js").read_text("utf-8")
-    # Inline in <script>: a literal "</script" would end the element early ("<\\/" is the same JS text).
-    return js.replace("</script", "<\\/script")
-
-
-def scene_html(viewer: meshcat.Visualizer, title: str = "delta_pin", legend: str = "") -> str:
-    """One self-contained HTML page (no network needed) showing an :func:`offline_visualizer`'s scene, with
-    ``legend`` (an HTML fragment, e.g. :meth:`DeltaScene.legend_html`) over its lower left corner."""
-    window = viewer.window
-    if not isinstance(window, _SceneRecorder):
-        raise InvalidParametersError("scene_html needs an offline_visualizer(); a live one has static_html()",
-                                     "viewer", viewer)
-    lines = ",\n".join(f'    "{base64.b64encode(c).decode("ascii")}"' for c in window.commands())
-    return _HTML.format(title=_escape(title), viewer_js=viewer_javascript(), commands=lines, legend=legend)
-
-
-def _escape(text: str) -> str:
-    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-
-
-def write_html(path: str | os.PathLike[str], model: DeltaModel, *, position: ArrayLike | None = None,
-               motion: Motion | None = None, trajectory: Motion | None = None, frames: bool = False,
-               fps: float = DEFAULT_FPS, play: bool = True, title: str = "delta_pin", workspace: bool = False,
-               torque_colors: bool = False, progress: Callable[[int, int], None] | None = None) -> Recording | None:
-    """Write a self-contained HTML file: the robot at ``position`` [m], or animating ``motion``.
-
-    With a motion (a line, a cycle, …; ``trajectory`` is the same argument under its older name) the
-    file holds a meshcat animation (play/pause/reset, time scrubber, speed) resampled at ``fps``
-    [1/s] and the platform's path; the page starts playing if ``play``. ``workspace`` and
-    ``torque_colors`` add the overlays of :class:`DeltaScene`; the page's legend says what the colours are.
-    ``progress(done, total)`` follows the frames recorded (:meth:`DeltaScene.record`).
-
-    Returns:
-        The :class:`Recording` of the animation (None for a static pose).
-
-    Raises:
-        InvalidParametersError: not exactly one of position and motion, or a bad fps.
-        UnreachableError: the position is out of reach.
-    """
-    if motion is not None and trajectory is not None:
-        raise InvalidParametersError("write_html needs exactly one of position and motion (motion and trajectory "
-                                     "are one argument)", "trajectory", None)
-    motion = trajectory if motion is None else motion
-    if (position is None) == (motion is None):
-        raise InvalidParametersError("write_html needs exactly one of position and motion", None, None)
-    viewer = offline_visualizer()
-    scene = DeltaScene(model, viewer, frames=frames, workspace=workspace, torque_colors=torque_colors)
-    recording = None
-    if motion is not None:
-        recording = scene.record(motion, fps, play=play, progress=progress)
-    else:
-        scene.show_position(position)
-    Path(path).write_text(scene_html(viewer, title, scene.legend_html()), encoding="utf-8")
-    return recording
-
-
-# ---------------------------------------------------------------------------- live server
-class MeshcatServer:
-    """A meshcat server subprocess listening on 127.0.0.1 only: a context manager (or stop it with :meth:`close`).
-
-    meshcat's own launcher binds ZeroMQ to 127.0.0.1 but its tornado web server to every interface;
-    this one runs meshcat's bridge with the web server bound to the loopback address too. No exit
-    hook is registered: a server that is never closed still stops within about a second of this
-    process ending, however it ends (the subprocess watches its parent, see ``_serve``), so it
-    cannot be orphaned.
-
-    Use as a context manager::
-
-        with MeshcatServer() as server:
-            scene = DeltaScene(model, server.visualizer())
-            print(server.url)
-
-    Args:
-        timeout: how long to wait for the server to start [s].
-        reply_timeout: how long a client waits for each reply before raising [s].
-
-    Attributes:
-        url: the viewer's address (``http://127.0.0.1:<port>/static/``).
-        zmq_url: the command socket (``tcp://127.0.0.1:<port>``).
-        process: the ``subprocess.Popen`` of the server.
-    """
-
-    def __init__(self, timeout: float = _SERVER_START_TIMEOUT, reply_timeout: float = _SERVER_REPLY_TIMEOUT):
-        for name, value in (("timeout", timeout), ("reply_timeout", reply_timeout)):
-            if not (math.isfinite(as_real(value, name, "s")) and value > 0.0):  # before a server is started
-                raise InvalidParametersError(f"{name} must be a finite time > 0 s, got {value}", name, value)
-        self.reply_timeout = reply_timeout
-        self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 - open for the server's lifetime, closed by close()
-        self._context: zmq.Context[zmq.Socket[bytes]] | None = None  # the clients', made by the first visualizer()
-        env = dict(os.environ)
-        # the child must import this very delta_pin (a source checkout as well as an install)
-        package_root = str(Path(__file__).resolve().parent.parent)
-        env["PYTHONPATH"] = os.pathsep.join([package_root, *filter(None, [env.get("PYTHONPATH")])])
-        code = "import sys; from delta_pin.viz.viewer import _serve; _serve(int(sys.argv[1]))"
-        self.process = subprocess.Popen(
-            [sys.executable, "-u", "-c", code, str(os.getpid())],
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr, env=env,
-            # own session: a Ctrl-C in the terminal reaches only us, and we stop the server in order
-            start_new_session=True,
-        )
-        try:
-            self.zmq_url, self.url = self._read_urls(timeout)
-        except BaseException:
-            self.close()
-            raise
-
-    def _read_urls(self, timeout: float) -> tuple[str, str]:
-        lines: queue.Queue[str | None] = queue.Queue()
-
-        def pump(stream: IO[bytes]) -> None:  # a thread, so the wait has a timeout on every platform
-            for raw in stream:
-                lines.put(raw.decode("utf-8", "replace").strip())
-            lines.put(None)
-
-        self._pump = threading.Thread(target=pump, args=(self.process.stdout,), daemon=True)
-        self._pump.start()
-        found: dict[str, str] = {}
-        deadline = time.monotonic() + timeout
-        while len(found) < 2:
-            try:
-                line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
-            except queue.Empty:
-                raise ViewerServerError(f"the meshcat server did not start within {timeout:g} s") from None
-            if line is None:
-                raise ViewerServerError(f"the meshcat server exited at start-up: {self._stderr_tail()}")
-            key, sep, value = line.partition("=")
-            if sep and key in ("zmq_url", "web_url"):
-                found[key] = value
-        return found["zmq_url"], found["web_url"]
-
-    def _stderr_tail(self, size: int = 400) -> str:
-        with contextlib.suppress(OSError, ValueError):
-            self._stderr.seek(0)
-            text = self._stderr.read().decode("utf-8", "replace").strip()
-            return " ".join(text[-size:].split()) or "no error output"
-        return "no error output"
-
-    @property
-    def pid(self) -> int:
-        return self.process.pid
-
-    @property
-    def running(self) -> bool:
-        return self.process.poll() is None
-
-    def visualizer(self) -> meshcat.Visualizer:
-        """A ``meshcat.Visualizer`` connected to this server (quiet: meshcat's URL banner is dropped).
-
-        Its ZeroMQ sockets belong to this server's own context, with reply timeouts and no linger,
-        so :meth:`close` can close them whatever state an interruption left them in.
-        """
-        import zmq
-
-        meshcat = _meshcat()
-        from meshcat.visualizer import ViewerWindow
-
-        if not self.running:
-            raise ViewerServerError(f"the meshcat server has exited (code {self.process.returncode})")
-        if self._context is None:
-            self._context = zmq.Context()
-            for option, value in ((zmq.RCVTIMEO, round(1000 * self.reply_timeout)),
-                                  (zmq.SNDTIMEO, round(1000 * self.reply_timeout)), (zmq.LINGER, 0)):
-                self._context.setsockopt(option, value)  # the default of every socket made from it
-        window_type = type("_ServerWindow", (ViewerWindow,), {"context": self._context})
-        try:
-            with contextlib.redirect_stdout(io.StringIO()):
-                window = window_type(zmq_url=self.zmq_url, start_server=False, server_args=[])
-        except zmq.error.Again:
-            raise ViewerServerError(f"the meshcat server did not answer within {self.reply_timeout:g} s") from None
-        window.send = _answered(window.send, self)
-        return meshcat.Visualizer(window=window)
-
-    def close(self, timeout: float = 5.0) -> None:
-        """Stop the server (terminate, then kill after ``timeout`` s) and release its resources. Idempotent."""
-        if self._context is not None:
-            with contextlib.suppress(Exception):
-                self._context.destroy(linger=0)  # closes every client socket, then terminates
-            self._context = None
-        proc = self.process
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(timeout)
-            except (subprocess.TimeoutExpired, KeyboardInterrupt):
-                proc.kill()  # a second Ctrl-C while stopping still must not leave it running
-                proc.wait()
-        pump = getattr(self, "_pump", None)
-        if pump is not None:
-            pump.join(timeout)  # the pipe is at EOF now; let the reader finish before closing it
-        if proc.stdout is not None:
-            with contextlib.suppress(Exception):
-                proc.stdout.close()
-        with contextlib.suppress(Exception):
-            self._stderr.close()
-
-    def __enter__(self) -> MeshcatServer:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-
-def _answered(send: Callable[[_Command], bytes], server: MeshcatServer) -> Callable[[_Command], bytes]:
-    """Wrap a meshcat window's ``send`` (it returns the server's reply) so a server that stops answering
-    raises ViewerServerError."""
-    import zmq
-
-    def guarded(command: _Command) -> bytes:
-        try:
-            return send(command)
-        except zmq.error.Again:
-            raise ViewerServerError(
-                f"the meshcat server did not answer within {server.reply_timeout:g} s"
-                + ("" if server.running else f" (it exited with code {server.process.returncode})")) from None
-
-    return guarded
-
-
-def _serve(parent_pid: int) -> None:  # pragma: no cover - runs in the server subprocess
-    """Entry point of the server subprocess: meshcat's bridge with every socket on 127.0.0.1."""
-    import signal
-
-    import tornado.ioloop
-    import tornado.web
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
-
-    class LoopbackBridge(ZMQWebSocketBridge):
-        def make_app(self) -> tornado.web.Application:
-            app = super().make_app()
-            listen = app.listen
-            # meshcat calls app.listen(port): tornado would then listen on every interface
-            app.listen = lambda port, **kwargs: listen(port, address=self.host, **kwargs)
-            return app
-
-    bridge = LoopbackBridge(host=LOOPBACK)
-    print(f"zmq_url={bridge.zmq_url}", flush=True)
-    print(f"web_url={bridge.web_url}", flush=True)
-
-    def orphaned() -> None:  # the parent died without stopping us: stop too
-        if os.getppid() != parent_pid:
-            tornado.ioloop.IOLoop.current().stop()
-
-    tornado.ioloop.PeriodicCallback(orphaned, 1000).start()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # stopped by the parent (SIGTERM), not by a stray Ctrl-C
-    bridge.run()
