@@ -4,6 +4,7 @@ answering raises, and no server is left behind however its parent ends (also fro
 from __future__ import annotations
 
 import base64
+import contextlib
 import os
 import re
 import signal
@@ -22,6 +23,7 @@ from viewer_helpers import FPS, VISUALS, run, sockets, static_transforms
 
 from delta_pin import ViewerServerError
 from delta_pin.straight_line import line_trajectory
+from delta_pin.viz.meshcat_import import import_drawing_modules
 from delta_pin.viz.meshcat_server import MeshcatServer
 from delta_pin.viz.scene import DeltaScene
 
@@ -151,19 +153,38 @@ def test_live_scene_plays_in_real_time_and_the_server_keeps_it_closed(model, ser
 
 @pytest.mark.slow
 def test_a_server_that_stops_answering_raises_instead_of_hanging(model):
+    """A client of a server that died waits its reply timeout (0.5 s here), then raises, saying the server exited.
+
+    Only that wait is timed, and nothing waits on a fixed wall-clock time that a loaded machine can overrun:
+    the drawing modules are imported before the clock starts (≈ 1 s, several on a busy machine), and the
+    healthy server's first answer is awaited until a generous deadline (a busy machine may not schedule
+    the fresh server within 0.5 s).
+    """
+    import_drawing_modules()
     srv = MeshcatServer(reply_timeout=0.5)
     try:
-        viewer = srv.visualizer()
+        viewer = connected_visualizer(srv, within=60.0)
         os.kill(srv.pid, signal.SIGKILL)
-        srv.process.wait(5)
+        srv.process.wait(60)  # returns as soon as the killed server is reaped
         started = time.monotonic()
         with pytest.raises(ViewerServerError, match=r"did not answer within 0.5 s \(it exited"):
             DeltaScene(model, viewer)
+        # 0.5 s and the scene's set-up (≈ 0.1 s); a client without the reply timeout would wait forever
         assert time.monotonic() - started < 5.0
         with pytest.raises(ViewerServerError, match="has exited"):
             srv.visualizer()
     finally:
         srv.close()
+
+
+def connected_visualizer(server: MeshcatServer, within: float):
+    """``server.visualizer()``, asked again while the running server's first answer is later than its reply
+    timeout, for up to ``within`` s."""
+    deadline = time.monotonic() + within
+    while server.running and time.monotonic() < deadline:
+        with contextlib.suppress(ViewerServerError):
+            return server.visualizer()
+    return server.visualizer()  # the last try: its error says what went wrong
 
 
 @linux_only
