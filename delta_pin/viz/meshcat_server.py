@@ -74,8 +74,9 @@ class MeshcatServer:
         self._stderr = tempfile.TemporaryFile()  # noqa: SIM115 - open for the server's lifetime, closed by close()
         self._context: zmq.Context[zmq.Socket[bytes]] | None = None  # the clients', made by the first visualizer()
         env = dict(os.environ)
-        # the child must import this very delta_pin (a source checkout as well as an install)
-        package_root = str(Path(__file__).resolve().parent.parent)
+        # the child must import this very delta_pin (a source checkout as well as an install): the directory
+        # that holds the package (this file is delta_pin/viz/meshcat_server.py)
+        package_root = str(Path(__file__).resolve().parents[2])
         env["PYTHONPATH"] = os.pathsep.join([package_root, *filter(None, [env.get("PYTHONPATH")])])
         code = "import sys; from delta_pin.viz.meshcat_server import _serve; _serve(int(sys.argv[1]))"
         self.process = subprocess.Popen(

@@ -21,6 +21,7 @@ import umsgpack
 from helpers import REPO_ROOT
 from viewer_helpers import FPS, VISUALS, run, sockets, static_transforms
 
+import delta_pin
 from delta_pin import ViewerServerError
 from delta_pin.straight_line import line_trajectory
 from delta_pin.viz.meshcat_import import import_drawing_modules
@@ -129,6 +130,15 @@ def test_live_server_listens_on_loopback_only_and_stops(server):
     assert not server.running and wait_gone(pid, 5.0)
     assert not port_open(server.url)
     server.close()  # idempotent
+
+
+@linux_only
+def test_the_server_runs_this_very_delta_pin(server):
+    """The child's PYTHONPATH starts with the directory that holds this delta_pin package, so a source
+    checkout's server runs that checkout's code, not an installed copy's."""
+    environ = Path(f"/proc/{server.pid}/environ").read_bytes().split(b"\0")
+    (path,) = [entry.split(b"=", 1)[1].decode() for entry in environ if entry.startswith(b"PYTHONPATH=")]
+    assert Path(path.split(os.pathsep)[0]) == Path(delta_pin.__file__).resolve().parents[1]
 
 
 @pytest.mark.slow
