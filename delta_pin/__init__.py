@@ -53,10 +53,12 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
         plan_cycle,
         pulse_schedule,
     )
-    from .cycle.conveyor import ConveyorPlan, ConveyorTask, belt_speed_sweep, max_belt_speed, plan_conveyor
-    from .cycle.jerk import jerk_limited_time
+    from .cycle.conveyor.plan import ConveyorPlan, max_belt_speed, plan_conveyor
+    from .cycle.conveyor.sweep import belt_speed_sweep
+    from .cycle.conveyor.task import ConveyorTask
     from .cycle.jerklaw import JerkLaw
-    from .cycle.timing import time_optimal
+    from .cycle.timing.jerk import jerk_limited_time
+    from .cycle.timing.phase_plane import time_optimal
     from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
     from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
     from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
@@ -118,10 +120,12 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "Cycle", "CycleTask", "MotorParams", "PlanarPath", "PulseSchedule", "SolverOptions", "corner_path",
         "pareto_front", "pick_place_path", "plan_cycle", "pulse_schedule",
     ),
-    "cycle.conveyor": ("ConveyorPlan", "ConveyorTask", "belt_speed_sweep", "max_belt_speed", "plan_conveyor"),
-    "cycle.jerk": ("jerk_limited_time",),
+    "cycle.conveyor.plan": ("ConveyorPlan", "max_belt_speed", "plan_conveyor"),
+    "cycle.conveyor.sweep": ("belt_speed_sweep",),
+    "cycle.conveyor.task": ("ConveyorTask",),
     "cycle.jerklaw": ("JerkLaw",),
-    "cycle.timing": ("time_optimal",),
+    "cycle.timing.jerk": ("jerk_limited_time",),
+    "cycle.timing.phase_plane": ("time_optimal",),
     "description": ("MASS_MODELS", "actuated_joints", "closure_pairs", "urdf_text"),
     "design": ("DesignProblem", "DesignResult", "DesignSpace", "evaluate_design"),
     "dynamics.closed_loop": ("ClosedLoopForces", "inverse_dynamics"),

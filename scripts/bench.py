@@ -171,7 +171,7 @@ def workspace_run(step_deg: float, repeats: int) -> dict[str, float]:
 def cycle_run(repeats: int) -> dict[str, float]:
     """Median times [s] of the default cycle's minimum-time timing (one leg) and of the whole plan."""
     from delta_pin.cycle import CycleTask, MotorParams, plan_cycle, time_optimal
-    from delta_pin.cycle.limits import Limits
+    from delta_pin.cycle.timing.constraints import Limits
 
     motor = MotorParams.example()
     robot = motor.apply_to(DeltaParams())
@@ -207,7 +207,8 @@ def conveyor_run(task, repeats: int) -> dict[str, float]:
     minimum-time solves, and the static plan of the same task in the same run (at most 3 repeats: a plan takes
     seconds)."""
     from delta_pin.cycle import CycleTask, MotorParams, plan_cycle
-    from delta_pin.cycle.conveyor import ConveyorTask, plan_conveyor
+    from delta_pin.cycle.conveyor.plan import plan_conveyor
+    from delta_pin.cycle.conveyor.task import ConveyorTask
 
     motor, loaded = MotorParams.example(), CycleTask(task.pick, task.place, 0.025, payload=1.0)
     belt = ConveyorTask(loaded, 0.5)

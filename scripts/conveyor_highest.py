@@ -30,7 +30,7 @@ CASES = (("readme_y0_0", 0.0, 1000), ("readme_y0_0.15", 0.15, 1000), ("tests_y0_
 def highest(y0: float, n_points: int) -> dict:
     """The highest belt speed [m/s] from ``y0`` [m] on ``n_points`` per leg and what bounds it."""
     from delta_pin import ConveyorTask, CycleTask, DeltaParams, MotorParams, SolverOptions
-    from delta_pin.cycle.conveyor import belt_speed_limit
+    from delta_pin.cycle.conveyor.plan import belt_speed_limit
 
     task = ConveyorTask(CycleTask(PICK, PLACE, payload=PAYLOAD_KG), 0.5, belt_y0=y0)
     limit = belt_speed_limit(DeltaParams(), MotorParams.example(), task, SolverOptions(n_points=n_points))

@@ -43,8 +43,8 @@ def run_cycle(*extra: str) -> dict:
 def lspb_corner_time(payload: float) -> float:
     """Cycle time [s] of the corner path with each segment's fastest feasible LSPB profile."""
     from delta_pin import DeltaParams
-    from delta_pin.cycle.limits import Limits
-    from delta_pin.cycle.lspb import corner_lspb_cycle
+    from delta_pin.cycle.timing.constraints import Limits
+    from delta_pin.cycle.timing.lspb import corner_lspb_cycle
     from delta_pin.motor import MotorParams
 
     motor = MotorParams.example()

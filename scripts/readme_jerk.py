@@ -79,7 +79,8 @@ def draw_figure(path: Path, max_jerk: float = FIGURE_JERK) -> None:
     import matplotlib.pyplot as plt
 
     from delta_pin import DeltaParams
-    from delta_pin.cycle.planner import CycleTask, plan_cycle
+    from delta_pin.cycle.planner import plan_cycle
+    from delta_pin.cycle.task import CycleTask
     from delta_pin.motor import MotorParams
     from delta_pin.viz.rate_plots import draw_rates
 

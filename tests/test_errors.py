@@ -88,12 +88,13 @@ from delta_pin import (
     write_html,
 )
 from delta_pin.cli import main
-from delta_pin.cycle import timing
 from delta_pin.cycle.coefficients import path_dynamics
-from delta_pin.cycle.energy import check_kappa
-from delta_pin.cycle.limits import Limits
-from delta_pin.cycle.planner import CycleTask, SolverOptions
-from delta_pin.cycle.timing import midpoint_usage, minimum_time, time_optimal
+from delta_pin.cycle.task import CycleTask, SolverOptions
+from delta_pin.cycle.timing import margin_check
+from delta_pin.cycle.timing.constraints import Limits
+from delta_pin.cycle.timing.energy import check_kappa
+from delta_pin.cycle.timing.margin_check import midpoint_usage
+from delta_pin.cycle.timing.phase_plane import minimum_time, time_optimal
 from delta_pin.errors import as_count, as_float_array, as_real, check_batch
 from delta_pin.export.recording import RobotStates, states_from_motion, write_recording
 from delta_pin.export.ros2 import write_package
@@ -139,6 +140,12 @@ def ph_path():
 def bang_bang():
     """A minimum-time leg on a coarse grid (the rate-limited rows check inputs before any solve)."""
     return time_optimal(ROBOT, ph_path(), LIMITS, 60)
+
+
+def rated(**rate_limits):
+    """The rate-limited timing of :func:`bang_bang`'s leg (its grid, limits and warm start)."""
+    leg = bang_bang()
+    return jerk_limited_time(leg.dyn, leg.limits, bang_bang=leg, **rate_limits)
 
 
 @cache
@@ -398,14 +405,14 @@ GROUPS = [
      NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("max_jerk",)),
     ("CycleTask max_torque_rate", lambda x: CycleTask(PICK, PLACE, max_torque_rate=x),
      NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("max_torque_rate",)),
-    ("jerk_limited_time max_jerk", lambda x: jerk_limited_time(bang_bang(), max_jerk=x),
+    ("jerk_limited_time max_jerk", lambda x: rated(max_jerk=x),
      NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0, "negative": -1.0}, IPE, ("max_jerk",)),
-    ("jerk_limited_time max_torque_rate", lambda x: jerk_limited_time(bang_bang(), max_torque_rate=x),
+    ("jerk_limited_time max_torque_rate", lambda x: rated(max_torque_rate=x),
      NOT_NUMBERS_OPTIONAL | NON_FINITE | {"zero": 0.0}, IPE, ("max_torque_rate",)),
     ("JerkLaw durations", lambda x: JerkLaw([0.0, 0.1, 0.2], [0.0, 1.0, 0.0], [0.0, 0.0, 0.0], x),
      {"negative": [0.1, -0.1], "zero": [0.1, 0.0], "nan": [0.1, math.nan], "(3,)": [0.1, 0.1, 0.1]}, IPE,
      ("law",)),
-    ("jerk_limited_time too tight", lambda x: jerk_limited_time(bang_bang(), max_jerk=x),
+    ("jerk_limited_time too tight", lambda x: rated(max_jerk=x),
      {"1e-6 m/s³": 1e-6}, InfeasibleError, ("max_jerk", "too tight to finish")),
     ("plan_cycle max_grip_force below the weight", lambda x: plan_cycle(
         THESIS, MOTOR, CycleTask(PICK, PLACE, payload=1.0, max_grip_force=x), options=OPT200),
@@ -855,7 +862,7 @@ def test_an_unsettled_margin_check_is_a_convergence_error_with_its_excess(monkey
     first = minimum_time(dyn, LIMITS, check=False)
     excess = float(np.max(midpoint_usage(dyn, first.law, LIMITS))) - (1.0 - 0.5 * LIMITS.margin)
     assert excess > 0.0
-    monkeypatch.setattr(timing, "MAX_MARGIN_ROUNDS", 1)
+    monkeypatch.setattr(margin_check, "MAX_MARGIN_ROUNDS", 1)
     with pytest.raises(ConvergenceError, match="did not settle in 1 rounds") as info:
         minimum_time(dyn, LIMITS)
     err = info.value

@@ -41,7 +41,8 @@ from delta_pin import (
     line_trajectory,
     torques,
 )
-from delta_pin.cycle.planner import CycleTask, plan_cycle
+from delta_pin.cycle.planner import plan_cycle
+from delta_pin.cycle.task import CycleTask
 from delta_pin.dynamics.dispatch import motion_torques
 from delta_pin.kinematics import JointMotion
 from delta_pin.motion import Segment, check_motion, sample, sample_within

@@ -83,7 +83,8 @@ class ControlCase:
 @lru_cache(maxsize=1)
 def default_cycle(params: DeltaParams) -> Motion:
     """The default cycle at :data:`CYCLE_RATE_FRACTION` of its minimum-time speed (kept for the process's next task)."""
-    from ..cycle.planner import CycleTask, plan_cycle
+    from ..cycle.planner import plan_cycle
+    from ..cycle.task import CycleTask
     from ..motor import MotorParams
     from ..sim.time_scaled import TimeScaled
 

@@ -13,8 +13,10 @@ from ._io import Budget, Outputs, UsageError, check_count, check_range, json_tex
 from ._progress import progress_bar
 
 if TYPE_CHECKING:
-    from ..cycle.conveyor import BeltSweep, ConveyorTask
-    from ..cycle.planner import Cycle, CycleTask
+    from ..cycle.conveyor.sweep import BeltSweep
+    from ..cycle.conveyor.task import ConveyorTask
+    from ..cycle.solution import Cycle
+    from ..cycle.task import CycleTask
     from .cycle import CycleInputs
 
 SOLVES_PER_PLAN = 12
@@ -74,7 +76,7 @@ def join_sweep_values(argv: list[str]) -> list[str]:
 
 def parse_sweep(text: str) -> list[float]:
     """``LO:HI:N`` → N speeds from LO to HI [m/s], or UsageError naming the value and the limit."""
-    from ..cycle.conveyor import MAX_BELT_SPEED
+    from ..cycle.conveyor.task import MAX_BELT_SPEED
 
     parts = text.split(":")
     if len(parts) != 3:
@@ -95,7 +97,7 @@ def parse_sweep(text: str) -> list[float]:
 
 def conveyor_task(args: argparse.Namespace, task: CycleTask, objective: str) -> ConveyorTask | None:
     """The conveyor task the options ask for, or None without a belt option."""
-    from ..cycle.conveyor import DEFAULT_GRIP_TIME, MAX_BELT_SPEED, MIN_GRIP_TIME, ConveyorTask
+    from ..cycle.conveyor.task import DEFAULT_GRIP_TIME, MAX_BELT_SPEED, MIN_GRIP_TIME, ConveyorTask
 
     sweep = getattr(args, "belt_speed_sweep", None)
     if args.belt_speed is None and args.place_belt_speed is None and sweep is None:
@@ -121,7 +123,8 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
     """``delta-pin cycle`` with a belt: one plan (its cycle's CSV, a figure, the summary with the conveyor's), or
     with ``--belt-speed-sweep`` the sweep (its table as CSV and JSON, its figure). ``table`` and ``write_cycle_csv``
     are ``cycle``'s own summary table and CSV writer, so that a conveyor cycle's outputs are a cycle's."""
-    from ..cycle.conveyor import BeltSpeedLimit, belt_speed_limit, belt_speed_sweep, plan_conveyor
+    from ..cycle.conveyor.plan import BeltSpeedLimit, belt_speed_limit, plan_conveyor
+    from ..cycle.conveyor.sweep import belt_speed_sweep
     from .cycle import PLAN_BYTES_PER_POINT, PLAN_SAMPLES_PER_POINT
 
     task = inputs.conveyor

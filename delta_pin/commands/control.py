@@ -185,7 +185,8 @@ def reference_motion(args: argparse.Namespace) -> tuple[Motion, str, Any]:
 
 def planned_cycle(args: argparse.Namespace, params: Any, motor: Any) -> tuple[Motion, str, Any]:
     """The minimum-time cycle of the cycle options, slowed to the rate fraction."""
-    from ..cycle.planner import CycleTask, SolverOptions, plan_cycle
+    from ..cycle.planner import plan_cycle
+    from ..cycle.task import CycleTask, SolverOptions
     from ..sim.time_scaled import TimeScaled
 
     fraction = DEFAULT_RATE_FRACTION if args.rate_fraction is None else args.rate_fraction

@@ -29,8 +29,9 @@ from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, add_sweep_option, 
 from ._progress import Update
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
-    from ..cycle.conveyor import ConveyorTask
-    from ..cycle.planner import Cycle, CycleTask, SolverOptions
+    from ..cycle.conveyor.task import ConveyorTask
+    from ..cycle.solution import Cycle
+    from ..cycle.task import CycleTask, SolverOptions
     from ..motor import MotorParams
     from ..params import DeltaParams
 
@@ -144,7 +145,7 @@ def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup,
 
 def parse_objective(text: str) -> tuple[str, float | None]:
     """``time`` | ``energy`` | ``kappa=K`` → (objective, κ)."""
-    from ..cycle.energy import check_kappa
+    from ..cycle.timing.energy import check_kappa
 
     text = text.strip()
     if text in ("time", "energy"):
@@ -218,7 +219,7 @@ class CycleInputs:
             def on_iteration(k: int) -> None:
                 update(None, note=f"IPOPT iteration {k}")
         if self.conveyor is not None:
-            from ..cycle.conveyor import plan_conveyor
+            from ..cycle.conveyor.plan import plan_conveyor
 
             return plan_conveyor(self.params, self.motor, self.conveyor, options=self.options, progress=progress).cycle
         return plan_cycle(self.params, self.motor, self.task, objective=self.objective, kappa=self.kappa,
@@ -231,7 +232,7 @@ def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> Cy
     nothing is planned yet; without ``--motor`` the packaged ``default_motor``
     (:meth:`~delta_pin.motor.MotorParams.packaged`). Raises :class:`UsageError` or a package error,
     naming the value and the limit."""
-    from ..cycle.planner import DEFAULT_ENERGY_POINTS, CycleTask, SolverOptions
+    from ..cycle.task import DEFAULT_ENERGY_POINTS, CycleTask, SolverOptions
     from ..motor import MotorParams
 
     objective, kappa = parse_objective(args.objective)

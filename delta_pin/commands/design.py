@@ -117,7 +117,7 @@ def default_storage(output: Path | None) -> str:
 
 
 def _problem(args: argparse.Namespace) -> DesignProblem:
-    from ..cycle.planner import SolverOptions
+    from ..cycle.task import SolverOptions
     from ..design.evaluate import DESIGN_OPTIONS, DesignProblem
     from ..design.search import SEED_MAX
     from ..design.space import DesignSpace, parse_bounds

@@ -32,8 +32,8 @@ from . import (
 from .cycle import add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:
-    from ..cycle.planner import Cycle
     from ..cycle.sizing import StepLoss
+    from ..cycle.solution import Cycle
     from ..cycle.steps import PulseSchedule
 
 CSV_COLUMNS = ("t_s", "motor", "direction")

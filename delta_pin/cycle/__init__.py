@@ -1,32 +1,35 @@
 """Pick-and-place cycles and motor sizing.
 
-* :mod:`.path` — PH-quintic pick-and-place paths (G2, vertical ends) and the thesis-style corner path;
-* :mod:`.motor` — motor parameters (TOML), the torque–speed envelope, sizing metrics;
-* :mod:`.coefficients` — τ = a(s)·s̈ + b(s)·ṡ² + c(s) along a path from the inverse dynamics;
-* :mod:`.limits` — the envelope at the arms and platform caps;
-* :mod:`.timelaw` — time laws on an arc-length grid;
-* :mod:`.timing` — minimum-time timing (exact forward/backward phase-plane passes);
-* :mod:`.jerk`, :mod:`.jerklaw` — jerk- and torque-rate-limited minimum time (collocation, CasADi + IPOPT)
-  and its law (s̈ piecewise linear in time);
-* :mod:`.energy` — the time–energy trade-off J_κ = ∫(κ + (1 − κ)u²) dt (tridiagonal barrier method);
-* :mod:`.plan` — the cycle pick → place → pick, objectives, Pareto front, metrics;
-* :mod:`.lspb` — the thesis-style LSPB timing of the corner path (the baseline);
-* :mod:`.steps` — STEP/DIR pulse schedules of a timed motion for stepper drives;
-* :mod:`.plots` — torque–speed plane, Pareto front and cycle figures.
+* :mod:`.path` — PH-quintic pick-and-place paths (G2, vertical ends), the thesis-style corner path, a cycle's legs;
+* :mod:`.coefficients` — τ = a(s)·s̈ + b(s)·ṡ² + c(s) along a path from the inverse dynamics (and the friction);
+* :mod:`.timelaw`, :mod:`.jerklaw` — the time laws on an arc-length grid (s̈ piecewise linear in s, or in
+  time: continuous s̈), each a :class:`~delta_pin.time_law.PathTimeLaw`;
+* :mod:`.timing` — the timings of a leg behind one signature (minimum time, energy, jerk and torque rate,
+  the LSPB baseline, moving ends) and their constraints;
+* :mod:`.task` — what a cycle is (:class:`CycleTask`) and how it is computed (:class:`SolverOptions`);
+* :mod:`.solution` — the planned :class:`Cycle` (a Motion) and its legs, metrics, grip force, step loss;
+* :mod:`.planner` — planning the cycle pick → place → pick by objective, the Pareto front;
+* :mod:`.conveyor` — conveyor tracking: task and geometry, intercept, plan and highest belt speed, sweep;
+* :mod:`.sizing` — the motor metrics of a cycle (peak/RMS torque, envelope margin, copper losses, step loss);
+* :mod:`.steps` — STEP/DIR pulse schedules of a timed motion for stepper drives.
+
+The motor parameters are :class:`~delta_pin.motor.MotorParams` (the core); the figures are in :mod:`delta_pin.viz`.
 """
 
 from ..motor import MotorParams
 from .coefficients import PathDynamics, path_dynamics
-from .energy import kappa_timing, weighted_timing
-from .jerk import JerkLimited, jerk_limited_time
 from .jerklaw import JerkLaw
-from .limits import Limits
 from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
-from .planner import Cycle, CycleTask, Leg, ParetoPoint, SolverOptions, pareto_front, plan_cycle
+from .planner import ParetoPoint, pareto_front, plan_cycle
 from .sizing import MotorMetrics, motor_metrics
+from .solution import Cycle, Leg
 from .steps import PulseSchedule, pulse_schedule
+from .task import CycleTask, SolverOptions
 from .timelaw import TimeLaw
-from .timing import MinimumTime, minimum_time, time_optimal
+from .timing.constraints import Limits
+from .timing.energy import kappa_timing, weighted_timing
+from .timing.jerk import JerkLimited, jerk_limited_time
+from .timing.phase_plane import MinimumTime, minimum_time, time_optimal
 
 __all__ = [
     "Cycle",

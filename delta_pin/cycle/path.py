@@ -509,3 +509,31 @@ def _why_outside(params: DeltaParams, point: np.ndarray) -> str:
     if names:
         return "violates the " + ", ".join(names) + " limit" + ("s" if len(names) > 1 else "")
     return "outside the motor-angle range or on the upper assembly branch"
+
+PATHS = ("ph", "corner")
+"""The path kinds of a cycle: smooth PH quintics, or the thesis-style corner path."""
+
+
+def cycle_legs(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025, path: str = "ph",
+               fillet_width: float | None = None) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
+    """The legs (name, path, loaded) of a cycle, and the pick → place path.
+
+    Args:
+        pick, place: (3,) points [m]; height: lift [m]; path: ``"ph"`` or ``"corner"``;
+        fillet_width: of the ``"ph"`` path [m] (None: the largest).
+
+    Raises:
+        InvalidParametersError: bad points, height, path kind.
+    """
+    if not isinstance(path, str) or path not in PATHS:
+        raise InvalidParametersError(f"unknown path {path!r}; expected one of {', '.join(PATHS)}", "path", path)
+    out = pick_place_path(pick, place, height, fillet_width=fillet_width) if path == "ph" \
+        else corner_path(pick, place, height)
+    back = out.reversed()
+    legs: list[tuple[str, PlanarPath, bool]] = []
+    for name, p, loaded in (("pick→place", out, True), ("place→pick", back, False)):
+        pieces = p.legs()
+        for k, piece in enumerate(pieces):
+            label = name if len(pieces) == 1 else f"{name} {k + 1}/{len(pieces)}"
+            legs.append((label, piece, loaded))
+    return legs, out

@@ -31,480 +31,28 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import numbers
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
-import numpy.typing as npt
-from numpy.typing import ArrayLike
 
-from ..description import check_mass_model
-from ..dynamics.dispatch import torques
 from ..dynamics.holding import check_holding
-from ..errors import (
-    ConvergenceError,
-    InfeasibleError,
-    InvalidParametersError,
-    as_float_array,
-    as_real,
-    check_point,
-)
-from ..kinematics import JointMotion, joint_motion
-from ..motion import Segment, assemble, check_side, uniform_times
+from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_float_array, as_real
 from ..motor import MotorParams
 from ..params import DeltaParams
-from .coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
-from .energy import check_kappa, kappa_timing, weighted_timing
-from .jerk import check_rate_limit, jerk_limited_time, rate_report
+from .coefficients import PathDynamics, path_dynamics
 from .jerklaw import JerkLaw
-from .limits import DEFAULT_MARGIN, Limits
-from .path import PlanarPath, check_in_workspace, corner_path, pick_place_path
-from .sizing import MotorMetrics, StepLoss, motor_metrics, step_loss
+from .path import PlanarPath, check_in_workspace
+from .solution import Cycle, Leg
+from .task import DEFAULT_OPTIONS, CycleTask, SolverOptions
 from .timelaw import TimeLaw
-from .timing import MinimumTime, graded_grid, time_optimal
+from .timing.constraints import Limits
+from .timing.energy import check_kappa, kappa_timing, weighted_timing
+from .timing.grid import graded_grid
+from .timing.jerk import jerk_limited_time
+from .timing.phase_plane import MinimumTime, time_optimal
 
-PATHS = ("ph", "corner")
 OBJECTIVES = ("time", "energy", "kappa")
-
-#: Grid points of the energy and κ optimizations (the barrier method's grid).
-DEFAULT_ENERGY_POINTS = 300
-
-#: Samples per grid interval for the metrics (Simpson, odd).
-METRIC_SAMPLES = 5
-
-
-@dataclass(frozen=True)
-class Leg:
-    """One rest-to-rest stretch of the cycle.
-
-    Attributes:
-        name: e.g. ``"pick→place"`` or ``"place→pick 2/3"``.
-        path: its path; params: the robot moving it (payload and reflected rotor inertia included).
-        load_kg: the picked object's mass carried on this leg [kg].
-        law: its time law.
-    """
-
-    name: str
-    path: PlanarPath
-    params: DeltaParams
-    load_kg: float
-    law: TimeLaw | JerkLaw
-
-    @property
-    def duration(self) -> float:
-        return self.law.duration
-
-    def motion(self, t: ArrayLike, side: str = "right") -> JointMotion:
-        """Platform and joint motion at local times t ∈ [0, duration] [s]."""
-        s, sd, sdd = self.law.at(t, side)
-        return _motion(self.params, self.path, s, sd, sdd)
-
-    def motion_in(self, interval: np.ndarray, tau: np.ndarray) -> JointMotion:
-        """Platform and joint motion at times τ (N,) [s] after the start of grid intervals ``interval`` (N,)
-        of its law (each τ within [0, dt_i]): the formula of that interval even at its ends."""
-        s, sd, sdd = self.law.local(interval, np.clip(tau, 0.0, self.law.dt[interval]))
-        return _motion(self.params, self.path, s, sd, sdd)
-
-    def joint_times(self) -> tuple[np.ndarray, np.ndarray]:
-        """Where the leg passes the joints of its path's pieces that are no grid point of its law: the
-        grid interval (J,) and the time τ (J,) [s] into it (the path's curvature, or its rate, may
-        change there). Bisection on the interval's closed-form s(τ), to the last bit."""
-        s = self.law.s
-        joints = self.path.breaks[1:-1]
-        i = np.clip(np.searchsorted(s, joints, side="right") - 1, 0, len(s) - 2)
-        inside = (joints > s[i]) & (joints < s[i + 1])
-        i, joints = i[inside], joints[inside]
-        lo, hi = np.zeros(joints.size), self.law.dt[i].copy()
-        for _ in range(80):  # s(τ) increases on the interval (ṡ > 0 inside a leg): halve until lo, hi meet
-            mid = 0.5 * (lo + hi)
-            below = self.law.local(i, mid)[0] < joints
-            lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-        return i, hi
-
-
-def _motion(params: DeltaParams, path: PlanarPath, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray) -> JointMotion:
-    """The joint motion of ``path`` at arc lengths s [m] with path speeds ṡ [m/s] and accelerations s̈ [m/s²], (N,)."""
-    p, dp, ddp = path.evaluate(s)
-    return joint_motion(params, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
-
-
-@dataclass(frozen=True)
-class Cycle:
-    """A planned cycle and what sizing needs from it.
-
-    Attributes:
-        legs: the legs in order (pick → place, then back).
-        motor: the motor; limits: the envelope and caps used.
-        path_kind: ``"ph"`` or ``"corner"``; objective: ``"time"``, ``"energy"`` or ``"kappa"``.
-        kappa: κ of a ``"kappa"`` objective (1 for time, 0 for pure energy), else None.
-        weight: the weight on time of a fixed-cycle-time energy plan, else None.
-        mass_model: the inverse-dynamics mass model.
-        minimum_time: the minimum cycle time of this task, robot and motor [s] (every objective's plan
-            times the legs fastest first), or None where unknown.
-        max_grip_force, max_payload_accel: the task's limits on the loaded legs [N, m/s²], or None.
-        max_jerk, max_torque_rate: the task's rate limits [m/s³, N·m/s], or None; bang_bang: with a rate
-            limit, the minimum-time cycle without it (the jerk-limited plan's warm start), else None.
-    """
-
-    legs: tuple[Leg, ...]
-    motor: MotorParams
-    limits: Limits
-    path_kind: str
-    objective: str
-    kappa: float | None = None
-    weight: float | None = None
-    mass_model: str = "lumped"
-    minimum_time: float | None = None
-    max_grip_force: float | None = None
-    max_payload_accel: float | None = None
-    max_jerk: float | None = None
-    max_torque_rate: float | None = None
-    bang_bang: Cycle | None = None
-
-    @property
-    def cycle_time(self) -> float:
-        """Duration of pick → place → pick [s]."""
-        return float(sum(leg.duration for leg in self.legs))
-
-    @property
-    def picks_per_min(self) -> float:
-        return 60.0 / self.cycle_time
-
-    @property
-    def starts(self) -> np.ndarray:
-        """Start time of each leg [s]."""
-        return np.concatenate([[0.0], np.cumsum([leg.duration for leg in self.legs])[:-1]])
-
-    # -------------------------------------------------------------- the Motion protocol
-    @property
-    def duration(self) -> float:
-        """The cycle time [s]."""
-        return self.cycle_time
-
-    @cached_property
-    def _grid(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The switch times (K + 1,) [s] in cycle time, and per stretch (K,) its leg, the index of the
-        leg's grid interval it lies in and that interval's start time [s]. A leg's end is the next
-        leg's start; the last is the cycle time."""
-        starts, leg, index, origin = [], [], [], []
-        for k, (law_leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
-            law = law_leg.law
-            n = len(law.s) - 1
-            grid = t0 + law.t[:-1]
-            inner, tau = law_leg.joint_times()
-            starts += [grid, grid[inner] + tau]
-            leg += [np.full(n + inner.size, k)]
-            index += [np.arange(n), inner]
-            origin += [grid, grid[inner]]
-        t, ij = np.concatenate(starts), np.concatenate(index)
-        order = np.argsort(t, kind="stable")
-        keep = np.concatenate([[True], np.diff(t[order]) > 0.0])  # a joint within rounding of a grid point
-        order = order[keep]
-        return (np.concatenate([t[order], [self.cycle_time]]), np.concatenate(leg)[order], ij[order],
-                np.concatenate(origin)[order])
-
-    @property
-    def switch_times(self) -> np.ndarray:
-        """Every grid point of every leg's time law [s] (s̈ may jump at each) and every joint of its path's
-        pieces (the curvature's rate may jump there), 0 first, the cycle time last."""
-        return self._grid[0]
-
-    @property
-    def segments(self) -> tuple[Segment, ...]:
-        """One per leg, with the leg's robot: the picked object's mass rides on the loaded legs only."""
-        starts = self.starts
-        ends = [*starts[1:], self.cycle_time]
-        return tuple(Segment(float(t0), float(t1), leg.params)
-                     for leg, t0, t1 in zip(self.legs, starts, ends, strict=True))
-
-    def evaluate(self, t: ArrayLike, side: str = "right") -> JointMotion:
-        """The cycle's joint motion at cycle times t (N,) [s]; on a grid point (a leg's start or end
-        included) the interval that starts there (``"right"``) or ends there (``"left"``).
-
-        Raises:
-            InvalidParametersError: a time outside [0, cycle time] or a bad side.
-        """
-        t = np.atleast_1d(np.asarray(t, dtype=float))
-        times, leg_of, index_of, origin = self._grid
-        slack = 1e-12 * self.cycle_time
-        if np.any(t < -slack) or np.any(t > times[-1] + slack) or not np.all(np.isfinite(t)):
-            bad = t[(t < -slack) | (t > times[-1] + slack) | ~np.isfinite(t)][0]
-            raise InvalidParametersError(f"time {bad} s lies outside the cycle [0, {self.cycle_time:.6g}] s", "t", bad)
-        j = np.clip(np.searchsorted(times, t, side=check_side(side)) - 1, 0, len(leg_of) - 1)
-        # τ from the interval's own start time in cycle time, so a t on a grid point is exactly τ = 0
-        # (or the interval's full length from the left), never a rounding away on the wrong side
-        tau = t - origin[j]
-        parts = []
-        for k in np.unique(leg_of[j]):
-            idx = np.flatnonzero(leg_of[j] == k)
-            parts.append((idx, self.legs[int(k)].motion_in(index_of[j[idx]], tau[idx])))
-        if len(parts) == 1:
-            return parts[0][1]
-        return assemble(len(t), parts) if parts else self.legs[0].motion_in(j, tau)  # none: an empty motion
-
-    @cached_property
-    def quadrature(self) -> dict:
-        """Samples of every leg (:data:`METRIC_SAMPLES` per grid interval, both ends) with Simpson
-        weights, their joint motion and torques from an independent inverse-dynamics run."""
-        parts: dict[str, list[np.ndarray]] = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
-        for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
-            t, s, sd, sdd, w = leg.law.sample(METRIC_SAMPLES)
-            motion = _motion(leg.params, leg.path, s, sd, sdd)
-            parts["t"].append(t0 + t)
-            parts["w"].append(w)
-            parts["theta_dot"].append(motion.theta_dot)
-            parts["tau"].append(torques(leg.params, motion, "pinocchio", self.mass_model))
-            parts["leg"].append(np.full(len(t), k))
-        return {key: np.concatenate(v) for key, v in parts.items()}
-
-    @cached_property
-    def metrics(self) -> MotorMetrics:
-        """Peak/RMS torque, peak speed, envelope margin per motor and copper losses over the cycle."""
-        q = self.quadrature
-        return motor_metrics(self.motor, q["w"], q["theta_dot"], q["tau"])
-
-    @cached_property
-    def grip_force(self) -> np.ndarray:
-        """The force holding the product, payload·|a − g| [N], at the quadrature samples of every leg
-        (:attr:`quadrature`, (M,)): 0 on the legs that carry none."""
-        parts = []
-        for leg in self.legs:
-            _, s, sd, sdd, _ = leg.law.sample(METRIC_SAMPLES)
-            if leg.load_kg == 0.0:
-                parts.append(np.zeros(len(s)))
-                continue
-            _, dp, ddp = leg.path.evaluate(s)
-            a = dp * sdd[:, None] + ddp * (sd**2)[:, None]
-            parts.append(leg.load_kg * np.linalg.norm(a + np.array([0.0, 0.0, leg.params.g]), axis=1))
-        return np.concatenate(parts)
-
-    @cached_property
-    def step_loss(self) -> StepLoss | None:
-        """For a stepper (``motor.kind == "stepper"``), where its required torque exceeds ``pull_out_safety``
-        times its pull-out curve (:func:`~delta_pin.cycle.sizing.step_loss`); None for a servo."""
-        if self.motor.kind != "stepper":
-            return None
-        q = self.quadrature
-        return step_loss(self.motor, q["t"], q["w"], q["theta_dot"], q["tau"])
-
-    def sample(self, dt: float = 1e-3) -> dict:
-        """The cycle on a uniform time grid, SI arrays: times 0, dt, 2·dt, … (the step exact, the last one
-        up to the cycle time shorter) plus every leg's start and the end
-        (:func:`~delta_pin.motion.uniform_times`, the rule of every uniformly sampled output).
-
-        Keys: ``t`` (M,), ``p``, ``v``, ``a`` (M, 3) platform; ``theta``, ``theta_dot``,
-        ``theta_ddot``, ``tau`` (M, 3) motors. A leg's end (rest) is included once, as the next
-        leg's start (with the next leg's robot), except for the cycle's last instant.
-
-        Raises:
-            InvalidParametersError: dt not finite, ≤ 0 or longer than the cycle.
-        """
-        starts = self.starts
-        t = uniform_times(self.cycle_time, dt, starts, "cycle")
-        leg_of = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.legs) - 1)
-        out: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot",
-                                                          "tau")}
-        for k, (leg, t0) in enumerate(zip(self.legs, starts, strict=True)):
-            local = np.clip(t[leg_of == k] - t0, 0.0, leg.duration)
-            if local.size == 0:
-                continue
-            motion = leg.motion(local)
-            tau = torques(leg.params, motion, "pinocchio", self.mass_model)
-            for key, value in (("t", t0 + local), ("p", motion.p), ("v", motion.v), ("a", motion.a),
-                               ("theta", motion.theta), ("theta_dot", motion.theta_dot),
-                               ("theta_ddot", motion.theta_ddot), ("tau", tau)):
-                out[key].append(value)
-        out["t"] = [t]  # the grid's own times (t0 + local reproduces them only up to rounding)
-        return {k: np.concatenate(v) for k, v in out.items()}
-
-    def summary(self) -> dict:
-        """The JSON summary of ``delta-pin cycle --json`` (SI; per-motor lists in motor order)."""
-        m = self.metrics
-        return {
-            "cycle_time_s": self.cycle_time,
-            "picks_per_min": self.picks_per_min,
-            "peak_torque_Nm": m.peak_torque_Nm.tolist(),
-            "rms_torque_Nm": m.rms_torque_Nm.tolist(),
-            "peak_speed_rad_s": m.peak_speed_rad_s.tolist(),
-            "envelope_margin": m.envelope_margin.tolist(),
-            "energy_J": m.energy_J,
-            "rms_ratio": m.rms_ratio.tolist(),
-            "continuous_torque_Nm": self.motor.joint_continuous_torque,
-            "path": self.path_kind,
-            "objective": self.objective,
-            "kappa": self.kappa,
-            "legs": [{"name": leg.name, "duration_s": leg.duration, "load_kg": leg.load_kg,
-                      "length_m": leg.path.length, "grid_points": len(leg.law.s)} for leg in self.legs],
-            "motor": self.motor.name,
-            **({"step_loss": self.step_loss.as_dict()} if self.step_loss is not None else {}),
-            "max_grip_force_N": self.max_grip_force,
-            "max_payload_accel_m_s2": self.max_payload_accel,
-            "peak_grip_force_N": float(self.grip_force.max()),
-            **self.rate_summary(),
-        }
-
-    def rate_summary(self) -> dict:
-        """The rate keys of :meth:`summary`: the achieved ``max_jerk_m_s3`` and ``max_torque_rate_Nm_s`` (3) with
-        the jumps at the switches (:func:`~delta_pin.cycle.jerk.rate_report`), the limits asked for
-        (``limit_max_jerk_m_s3``, ``limit_max_torque_rate_Nm_s``) and, with one, the bang-bang cycle time."""
-        return {**rate_report(self.legs, self.mass_model), "limit_max_jerk_m_s3": self.max_jerk,
-                "limit_max_torque_rate_Nm_s": self.max_torque_rate,
-                "bang_bang_cycle_time_s": None if self.bang_bang is None else self.bang_bang.cycle_time}
-
-
-# ---------------------------------------------------------------------------- planning
-def _real(name: str, value: object) -> float:
-    """``value`` as a float, or InvalidParametersError (a bool or a non-number is refused)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidParametersError(f"{name} must be a number, got {value!r}", name, value)
-    return float(value)
-
-
-@dataclass(frozen=True)
-class CycleTask:
-    """What the cycle is: pick → place → pick, the load and the platform's caps [SI].
-
-    Validated when made (the messages name the value and the limit); the paths are built then too,
-    so a bad lift or pair of points fails here, before any planning.
-
-    Attributes:
-        pick, place: (3,) points [m] (any array-like; stored as tuples of floats).
-        height: lift above the higher of the two points [m], > 0.
-        payload: the picked object's mass [kg], ≥ 0, carried from pick to place only (the robot's
-            own ``params.payload`` rides both ways).
-        path_kind: ``"ph"`` (smooth, G2) or ``"corner"`` (up, across, down; stops at the corners).
-        fillet_width: horizontal span of each fillet of the ``"ph"`` path [m], at most half the
-            horizontal distance; None: that largest one.
-        max_speed: platform speed cap [m/s] > 0, or None; max_accel: acceleration cap [m/s²] > 0, or None.
-        max_grip_force: the gripper's holding force [N] > 0, or None: on the legs that carry the payload,
-            payload·|a − g| ≤ it (the product's inertial load plus its weight; suction cups, fragile products).
-        max_payload_accel: platform acceleration cap [m/s²] > 0 on the legs that carry the payload, or None.
-        max_jerk: platform jerk limit |d³p/dt³| ≤ J [m/s³] > 0 on every leg, or None; max_torque_rate: limit on
-            each motor's |dτ/dt| at the arm [N·m/s] > 0, or None (minimum time, :mod:`delta_pin.cycle.jerk`).
-
-    Raises:
-        InvalidParametersError: a point not a finite (3,) point, pick = place or the same horizontal
-            position, height ≤ 0, a bad fillet width (or one for the corner path), payload < 0, an
-            unknown path kind, a cap ≤ 0.
-    """
-
-    pick: tuple[float, float, float]
-    place: tuple[float, float, float]
-    height: float = 0.025
-    payload: float = 0.0
-    path_kind: str = "ph"
-    fillet_width: float | None = None
-    max_speed: float | None = None
-    max_accel: float | None = None
-    max_grip_force: float | None = None
-    max_payload_accel: float | None = None
-    max_jerk: float | None = None
-    max_torque_rate: float | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "max_jerk", check_rate_limit("max_jerk", self.max_jerk, "m/s³"))
-        object.__setattr__(self, "max_torque_rate", check_rate_limit("max_torque_rate", self.max_torque_rate,
-                                                                     "N·m/s"))
-        for name in ("pick", "place"):
-            object.__setattr__(self, name, tuple(float(v) for v in check_point(getattr(self, name), name)))
-        payload = _real("payload", self.payload)
-        if not (math.isfinite(payload) and payload >= 0.0):
-            raise InvalidParametersError(f"payload must be ≥ 0 kg, got {payload}", "payload", payload)
-        object.__setattr__(self, "payload", payload)
-        object.__setattr__(self, "height", _real("height", self.height))
-        for name, unit in (("max_speed", "m/s"), ("max_accel", "m/s²"), ("fillet_width", "m"),
-                           ("max_grip_force", "N"), ("max_payload_accel", "m/s²")):
-            value = getattr(self, name)
-            if value is None:
-                continue
-            value = _real(name, value)
-            if name != "fillet_width" and not (math.isfinite(value) and value > 0.0):
-                raise InvalidParametersError(f"{name} must be > 0 {unit}, got {value}", name, value)
-            object.__setattr__(self, name, value)
-        if self.fillet_width is not None and self.path_kind != "ph":
-            # the corner path has no fillets: a width would be silently ignored
-            raise InvalidParametersError(f"fillet_width applies only to the ph path, not {self.path_kind!r}",
-                                         "fillet_width", self.fillet_width)
-        if self.max_grip_force is not None and payload == 0.0:
-            # a massless product needs no grip: the limit would be silently void
-            raise InvalidParametersError(f"max_grip_force ({self.max_grip_force:g} N) needs a payload > 0 kg",
-                                         "max_grip_force", self.max_grip_force)
-        _ = self._route  # building the paths runs their checks (points, height, path kind, fillet width)
-
-    @cached_property
-    def _route(self) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
-        return cycle_legs(self.pick, self.place, self.height, self.path_kind, self.fillet_width)
-
-    @property
-    def path(self) -> PlanarPath:
-        """The pick → place path (the return leg runs it backwards)."""
-        return self._route[1]
-
-    @property
-    def legs(self) -> tuple[tuple[str, PlanarPath, bool], ...]:
-        """Every rest-to-rest leg in order as (name, path, loaded): one each way on ``"ph"``, three on ``"corner"``."""
-        return tuple(self._route[0])
-
-
-@dataclass(frozen=True)
-class SolverOptions:
-    """How a cycle is planned: grid sizes, the envelope's planning margin, the mass model.
-
-    Attributes:
-        n_points: grid points of a minimum-time leg (≥ 3; :data:`~delta_pin.cycle.coefficients.DEFAULT_POINTS`).
-        n_energy: grid points of an energy or κ leg (≥ 3; :data:`DEFAULT_ENERGY_POINTS`).
-        margin: relative planning margin δ on the envelope [1], in [0, 0.5) (:mod:`delta_pin.cycle.limits`).
-        mass_model: the inverse dynamics' mass model (``"lumped"``, ``"distributed"``, ``"adams"``).
-
-    Raises:
-        InvalidParametersError: a grid size not an integer ≥ 3, a margin outside [0, 0.5), an unknown
-            mass model.
-    """
-
-    n_points: int = DEFAULT_POINTS
-    n_energy: int = DEFAULT_ENERGY_POINTS
-    margin: float = DEFAULT_MARGIN
-    mass_model: str = "lumped"
-
-    def __post_init__(self) -> None:
-        for name in ("n_points", "n_energy"):
-            n = getattr(self, name)
-            if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 3:
-                raise InvalidParametersError(
-                    f"{name} must be an integer ≥ 3 (a path grid needs at least 3 points), got {n!r}", name, n)
-            object.__setattr__(self, name, int(n))
-        margin = _real("margin", self.margin)
-        if not (0.0 <= margin < 0.5):
-            raise InvalidParametersError(f"margin must lie in [0, 0.5), got {margin}", "margin", margin)
-        object.__setattr__(self, "margin", margin)
-        check_mass_model(self.mass_model)
-
-
-def cycle_legs(pick: npt.ArrayLike, place: npt.ArrayLike, height: float = 0.025, path: str = "ph",
-               fillet_width: float | None = None) -> tuple[list[tuple[str, PlanarPath, bool]], PlanarPath]:
-    """The legs (name, path, loaded) of a cycle, and the pick → place path.
-
-    Args:
-        pick, place: (3,) points [m]; height: lift [m]; path: ``"ph"`` or ``"corner"``;
-        fillet_width: of the ``"ph"`` path [m] (None: the largest).
-
-    Raises:
-        InvalidParametersError: bad points, height, path kind.
-    """
-    if not isinstance(path, str) or path not in PATHS:
-        raise InvalidParametersError(f"unknown path {path!r}; expected one of {', '.join(PATHS)}", "path", path)
-    out = pick_place_path(pick, place, height, fillet_width=fillet_width) if path == "ph" \
-        else corner_path(pick, place, height)
-    back = out.reversed()
-    legs: list[tuple[str, PlanarPath, bool]] = []
-    for name, p, loaded in (("pick→place", out, True), ("place→pick", back, False)):
-        pieces = p.legs()
-        for k, piece in enumerate(pieces):
-            label = name if len(pieces) == 1 else f"{name} {k + 1}/{len(pieces)}"
-            legs.append((label, piece, loaded))
-    return legs, out
 
 
 def check_holding_along(params: DeltaParams, path: PlanarPath, limits: Limits, mass_model: str, what: str) -> None:
@@ -638,7 +186,7 @@ def _check_second_order(task: CycleTask, objective: str) -> None:
 
 def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, objective: str = "time",
                kappa: float | None = None, cycle_time: float | None = None,
-               options: SolverOptions = SolverOptions(),
+               options: SolverOptions = DEFAULT_OPTIONS,
                progress: Callable[[int, int], None] | None = None,
                on_iteration: Callable[[int], object] | None = None) -> Cycle:
     """Plan the cycle pick → place → pick of ``task`` and time it by ``objective``.
@@ -701,7 +249,8 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
                 on_iteration(iterations)
 
         for *_, res in setup.legs:
-            rated.append(jerk_limited_time(res, max_jerk=task.max_jerk, max_torque_rate=task.max_torque_rate,
+            rated.append(jerk_limited_time(res.dyn, res.limits, bang_bang=res, max_jerk=task.max_jerk,
+                                           max_torque_rate=task.max_torque_rate,
                                            on_iteration=None if on_iteration is None else
                                            functools.partial(tick, before=iterations)).law)
             counter.step()
@@ -738,7 +287,7 @@ class ParetoPoint:
 
 
 def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
-                 kappas: Iterable[float] = DEFAULT_KAPPAS, options: SolverOptions = SolverOptions(),
+                 kappas: Iterable[float] = DEFAULT_KAPPAS, options: SolverOptions = DEFAULT_OPTIONS,
                  progress: Callable[[int, int], None] | None = None) -> list[ParetoPoint]:
     """Cycle time and copper losses of the J_κ-optimal cycles of ``task`` for each κ (κ = 1: minimum time).
 

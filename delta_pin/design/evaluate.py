@@ -36,7 +36,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..cycle.planner import CycleTask, SolverOptions, plan_cycle
+from ..cycle.planner import plan_cycle
+from ..cycle.task import CycleTask, SolverOptions
 from ..derived_limits import DEXTERITY_MIN
 from ..errors import (
     ConvergenceError,

@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from ..cycle.conveyor import BeltSweep, ConveyorPlan
+    from ..cycle.conveyor.plan import ConveyorPlan
+    from ..cycle.conveyor.sweep import BeltSweep
 
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")  # motors 1–3, as in the cycle figure

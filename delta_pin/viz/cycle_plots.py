@@ -15,7 +15,8 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from ..cycle.path import PlanarPath
-    from ..cycle.planner import Cycle, ParetoPoint
+    from ..cycle.planner import ParetoPoint
+    from ..cycle.solution import Cycle
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 

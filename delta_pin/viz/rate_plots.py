@@ -6,12 +6,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..cycle.jerk import resampled_rates
+from ..cycle.timing.rates import resampled_rates
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from ..cycle.planner import Cycle
+    from ..cycle.solution import Cycle
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 

@@ -190,8 +190,8 @@ def test_the_command_s_file_is_the_same_for_any_chunk(cwd, capsys, monkeypatch):
 def leg():
     pytest.importorskip("casadi")
     from delta_pin import CycleTask, MotorParams
-    from delta_pin.cycle.limits import Limits
-    from delta_pin.cycle.timing import time_optimal
+    from delta_pin.cycle.timing.constraints import Limits
+    from delta_pin.cycle.timing.phase_plane import time_optimal
 
     motor = MotorParams.example()
     _, path, _ = CycleTask((-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)).legs[0]
@@ -203,8 +203,8 @@ def test_the_rate_limited_timing_reports_each_iteration_and_keeps_its_law(leg):
     from delta_pin import jerk_limited_time
 
     counts: list[int] = []
-    watched = jerk_limited_time(leg, max_jerk=8000.0, on_iteration=counts.append)
-    plain = jerk_limited_time(leg, max_jerk=8000.0)
+    watched = jerk_limited_time(leg.dyn, leg.limits, bang_bang=leg, max_jerk=8000.0, on_iteration=counts.append)
+    plain = jerk_limited_time(leg.dyn, leg.limits, bang_bang=leg, max_jerk=8000.0)
     assert counts == list(range(1, len(counts) + 1)) and len(counts) >= 5  # every iteration, over every round
     for name in ("s", "v", "acc", "durations"):
         assert getattr(watched.law, name).tobytes() == getattr(plain.law, name).tobytes()
@@ -224,7 +224,7 @@ def test_ctrl_c_during_the_rate_limited_timing_stops_ipopt_at_once(leg):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        jerk_limited_time(leg, max_jerk=8000.0, on_iteration=interrupt)
+        jerk_limited_time(leg.dyn, leg.limits, bang_bang=leg, max_jerk=8000.0, on_iteration=interrupt)
     assert counts == [1, 2, 3]
 
 

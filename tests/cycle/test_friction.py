@@ -26,10 +26,11 @@ from helpers import THESIS, assert_barrier_derivatives, resampled_law
 from delta_pin import DeltaModel, DeltaParams, friction_torques, joint_motion, torques
 from delta_pin.cli import main
 from delta_pin.cycle.coefficients import path_dynamics, rigid_params
-from delta_pin.cycle.energy import kappa_timing
 from delta_pin.cycle.path import pick_place_path
-from delta_pin.cycle.planner import CycleTask, SolverOptions, plan_cycle
-from delta_pin.cycle.timing import time_optimal
+from delta_pin.cycle.planner import plan_cycle
+from delta_pin.cycle.task import CycleTask, SolverOptions
+from delta_pin.cycle.timing.energy import kappa_timing
+from delta_pin.cycle.timing.phase_plane import time_optimal
 from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
@@ -124,7 +125,7 @@ def test_friction_on_a_catalogue_curve_stays_inside_the_envelope():
 
 def test_the_cycle_time_grows_with_friction():
     path = pick_place_path(PICK, PLACE, 0.025)
-    from delta_pin.cycle.limits import Limits
+    from delta_pin.cycle.timing.constraints import Limits
 
     limits = Limits.from_motor(MOTOR)
     times = [time_optimal(MOTOR.apply_to(THESIS.replace(viscous_friction=(b,) * 3, coulomb_friction=(c,) * 3)),
@@ -198,8 +199,8 @@ def test_barrier_derivatives_with_friction_against_finite_differences():
     """The energy objective's barrier problem with friction (φ·√x in the torques, the rest instants' rows):
     gradient and tridiagonal Hessian against central differences (step 1e-6·x: truncation ~1e-12, rounding
     ~1e-10 relative; bound 1e-6 as without friction)."""
-    from delta_pin.cycle.energy import BarrierProblem, feasible_start
-    from delta_pin.cycle.limits import Limits
+    from delta_pin.cycle.timing.constraints import Limits
+    from delta_pin.cycle.timing.energy import BarrierProblem, feasible_start
 
     limits = Limits.from_motor(MOTOR, max_speed=3.0, max_accel=80.0)
     strong = MOTOR.apply_to(THESIS.replace(viscous_friction=(3.0, 2.0, 4.0), coulomb_friction=(6.0, 4.0, 8.0)))
@@ -223,14 +224,14 @@ def test_rate_limited_timing_with_friction_holds_every_limit_resampled_10x():
     torque rate, φ′·ṡ² + φ·s̈): resampled 10×, jerk, torque rate and the envelope with friction within 1e-3 of
     their limits (``test_cycle_jerk``'s bound), and the rate limit binds."""
     pytest.importorskip("casadi")
-    from delta_pin.cycle.jerk import jerk_limited_time
-    from delta_pin.cycle.limits import Limits
+    from delta_pin.cycle.timing.constraints import Limits
+    from delta_pin.cycle.timing.jerk import jerk_limited_time
 
     robot = MOTOR.apply_to(THESIS.replace(viscous_friction=(4.0,) * 3, coulomb_friction=(2.0,) * 3))
     _name, path, _ = CycleTask(PICK, PLACE).legs[0]
     bang = time_optimal(robot, path, Limits.from_motor(MOTOR), 120)
     for kwargs in ({"max_torque_rate": 10000.0}, {"max_jerk": 8000.0}):
-        law = jerk_limited_time(bang, **kwargs).law
+        law = jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, **kwargs).law
         jerk, rate, tau, avail = resampled_law(robot, MOTOR, path, law)
         assert np.all(np.abs(tau) <= avail * (1 + 1e-3))
         if "max_jerk" in kwargs:

@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from delta_pin import CycleTask, DeltaParams, InvalidParametersError, SolverOptions, plan_cycle
-from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.sizing import motor_metrics, step_loss
+from delta_pin.cycle.timing.constraints import Limits
 from delta_pin.motor import MotorParams
 
 RPM = 2.0 * math.pi / 60.0

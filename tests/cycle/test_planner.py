@@ -20,9 +20,10 @@ import pytest
 from helpers import THESIS
 
 from delta_pin import InfeasibleError, InvalidParametersError, UnreachableError
-from delta_pin.cycle.limits import Limits
-from delta_pin.cycle.lspb import corner_lspb_cycle
-from delta_pin.cycle.planner import CycleTask, SolverOptions, pareto_front, plan_cycle
+from delta_pin.cycle.planner import pareto_front, plan_cycle
+from delta_pin.cycle.task import CycleTask, SolverOptions
+from delta_pin.cycle.timing.constraints import Limits
+from delta_pin.cycle.timing.lspb import corner_lspb_cycle
 from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
@@ -86,7 +87,7 @@ def test_pareto_front_and_fixed_cycle_time():
 
 def test_copper_losses_match_the_optimizer():
     from delta_pin.cycle.coefficients import path_dynamics
-    from delta_pin.cycle.energy import kappa_timing
+    from delta_pin.cycle.timing.energy import kappa_timing
 
     c = plan_cycle(THESIS, MOTOR, TASK, objective="kappa", kappa=0.3, options=FAST)
     leg = c.legs[0]

@@ -106,7 +106,8 @@ def test_every_controller_stays_stable_from_250_hz_to_4_khz(rate):
 def test_pd_saturates_on_the_cycle_where_computed_torque_does_not():
     """The default cycle at 0.9 of its minimum-time speed: the envelope leaves computed-torque and pd-feedforward
     their margin, while pd's and pd-gravity's millimetre errors times their gains ask for more than the motor gives."""
-    from delta_pin.cycle.planner import CycleTask, plan_cycle
+    from delta_pin.cycle.planner import plan_cycle
+    from delta_pin.cycle.task import CycleTask
     from delta_pin.sim.time_scaled import TimeScaled
 
     cycle = TimeScaled(plan_cycle(THESIS, MOTOR, CycleTask((-0.1525, 0, -0.6), (0.1525, 0, -0.6))), 0.9)

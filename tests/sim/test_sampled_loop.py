@@ -168,7 +168,8 @@ def test_friction_acts_in_the_plant_only():
 def test_a_cycle_drops_its_payload_at_the_first_tick_after_the_place_instant():
     """Both the plant and the controller's model switch robots at the tick at or after the place instant: the
     applied torques are the inverse dynamics of the logged motion for the robot of each tick's segment."""
-    from delta_pin.cycle.planner import CycleTask, plan_cycle
+    from delta_pin.cycle.planner import plan_cycle
+    from delta_pin.cycle.task import CycleTask
     from delta_pin.sim.time_scaled import TimeScaled
 
     cycle = TimeScaled(plan_cycle(THESIS, MOTOR, CycleTask((-0.1525, 0, -0.6), (0.1525, 0, -0.6), payload=1.0)), 0.9)
@@ -229,7 +230,8 @@ def test_the_delay_holds_each_command_one_tick_later():
 def test_the_envelope_clips_at_the_plant_speed():
     """On the cycle, pd asks for more than the motor gives: the applied torque is the command clipped to
     MotorParams.available_torque at the plant's motor speed at the tick, and only there."""
-    from delta_pin.cycle.planner import CycleTask, plan_cycle
+    from delta_pin.cycle.planner import plan_cycle
+    from delta_pin.cycle.task import CycleTask
     from delta_pin.sim.time_scaled import TimeScaled
 
     cycle = TimeScaled(plan_cycle(THESIS, MOTOR, CycleTask((-0.1525, 0, -0.6), (0.1525, 0, -0.6))), 0.9)

@@ -17,7 +17,7 @@ Unknowns are ṡ² at the interior grid points, x_1 … x_{N−2} (x_0 = x_{N−
 each interval (u_i = (x_{i+1} − x_i)/(2h_i), the law of :meth:`TimeLaw.constant`); interval i lasts
 2h_i/(√x_i + √x_{i+1}) and its ∫u² dt is that duration times the mean of u² at its two ends. The
 envelope (with the planning margins) and the caps are required at both ends of every interval,
-as in :mod:`delta_pin.cycle.timing`. Every term couples only x_i and x_{i+1}, so the Hessian is
+as in :mod:`delta_pin.cycle.timing.phase_plane`. Every term couples only x_i and x_{i+1}, so the Hessian is
 tridiagonal: a log-barrier interior-point method takes Newton steps by an O(N) LDLᵀ solve.
 The time and energy terms are convex (∫u² dt is a sum of squares of affine functions of x over
 the concave √x_i + √x_{i+1}); the envelope's speed term makes the constraints slightly non-convex,
@@ -37,11 +37,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_real
-from .coefficients import PathDynamics
-from .limits import Limits
-from .timelaw import TimeLaw
-from .timing import phase_plane_passes, with_margin_check
+from ...errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_real
+from ..coefficients import PathDynamics
+from ..timelaw import TimeLaw
+from .constraints import Limits
+from .margin_check import with_margin_check
+from .phase_plane import phase_plane_passes
+from .result import Timing
 
 #: Relative duality gap at which the barrier method stops.
 GAP_TOL = 1e-9
@@ -56,19 +58,16 @@ def check_kappa(kappa: float) -> float:
 
 
 @dataclass(frozen=True)
-class Weighted:
-    """A timing that minimizes ``w_time·T + w_energy·∫u² dt``.
+class Weighted(Timing):
+    """A timing (:class:`~delta_pin.cycle.timing.result.Timing`) that minimizes ``w_time·T + w_energy·∫u² dt``.
 
     Attributes:
         law: the time law (s̈ constant per interval).
-        duration: T [s]; effort: ∫u² dt [s] (copper losses E = 3·P_peak·effort).
-        margins: (N,) envelope margins used; newton_steps: total Newton steps.
+        effort: ∫u² dt [s] (copper losses E = 3·P_peak·effort); newton_steps: total Newton steps.
     """
 
     law: TimeLaw
-    duration: float
     effort: float
-    margins: np.ndarray
     newton_steps: int
 
 
@@ -375,7 +374,7 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
 
     Args:
         start: a strictly feasible x to start from (e.g. a neighbouring solution of a sweep).
-        check: run the mid-interval margin check of :func:`~delta_pin.cycle.timing.minimum_time`
+        check: run the mid-interval margin check of :func:`~delta_pin.cycle.timing.phase_plane.minimum_time`
             (re-solving with raised margins where the torque bulges between grid points).
     """
     steps_total = 0
@@ -391,9 +390,11 @@ def weighted_timing(dyn: PathDynamics, limits: Limits, w_time: float, w_energy: 
         law = TimeLaw.constant(dyn.s, x)
         return law, (law, x)
 
-    (law, x), margins, _ = with_margin_check(dyn, limits, solve, check)
-    duration, effort = BarrierProblem(dyn, limits, margins, w_time, w_energy).cost(x)
-    return Weighted(law, duration, effort, margins, steps_total)
+    (law, x), margins, rounds = with_margin_check(dyn, limits, solve, check)
+    # the barrier's own T equals law.duration (the same sums of 2h/(√x_i + √x_{i+1})): only the effort is kept
+    _, effort = BarrierProblem(dyn, limits, margins, w_time, w_energy).cost(x)
+    return Weighted(law=law, dyn=dyn, limits=limits, margins=margins, rounds=rounds, effort=effort,
+                    newton_steps=steps_total)
 
 
 def kappa_timing(dyn: PathDynamics, limits: Limits, kappa: float, *, start: np.ndarray | None = None,

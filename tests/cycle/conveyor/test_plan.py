@@ -39,10 +39,11 @@ from delta_pin import (
     torques,
 )
 from delta_pin.cli import main
-from delta_pin.cycle.conveyor import belt_reach, belt_speed_limit, leg_path, pick_window
-from delta_pin.cycle.limits import Limits
+from delta_pin.cycle.conveyor.geometry import belt_reach, leg_path, pick_window
+from delta_pin.cycle.conveyor.plan import belt_speed_limit
 from delta_pin.cycle.path import PlanarPath, ph_line
-from delta_pin.cycle.timing import time_optimal
+from delta_pin.cycle.timing.constraints import Limits
+from delta_pin.cycle.timing.phase_plane import time_optimal
 from delta_pin.workspace_limits import in_effective_workspace
 
 ROBOT, MOTOR = DeltaParams(), MotorParams.example()

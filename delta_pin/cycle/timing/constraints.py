@@ -1,6 +1,6 @@
 """The constraints of a timing: the motors' torque–speed envelope at the arms and platform caps.
 
-Per motor k, with a relative planning margin δ (per grid point, see :mod:`delta_pin.cycle.timing`):
+Per motor k, with a relative planning margin δ (per grid point, see :mod:`delta_pin.cycle.timing.margin_check`):
 
     |τ_k| ≤ (1 − δ)·T_k·(1 − |θ̇_k|/Ω_k),   T_k = G·τ_peak,  Ω_k = ω_nl/G,
 
@@ -19,7 +19,7 @@ A catalogue curve replaces the line by its **shape** f, normalized: (ξ, φ) poi
 motor's highest speed a hard limit ``|θ̇_k| ≤ (1 − δ)·Ω_k`` (the margin shrinks it too, so that the
 margin check can push a speed that bulges between grid points back under it). On piece m,
 f(ξ) = A_m − B_m·ξ: the constraint has the line's form with that piece's T_k·A_m and slope, which
-is how the solvers use it (:mod:`delta_pin.cycle.timing`, :mod:`delta_pin.cycle.energy`).
+is how the solvers use it (:mod:`delta_pin.cycle.timing.phase_plane`, :mod:`delta_pin.cycle.timing.energy`).
 """
 
 from __future__ import annotations
@@ -30,11 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import InfeasibleError, InvalidParametersError, as_float_array, as_real, format_point
-from ..motor import MotorParams
-from .coefficients import PathDynamics
+from ...errors import InfeasibleError, InvalidParametersError, as_float_array, as_real, format_point
+from ...motor import MotorParams
+from ..coefficients import PathDynamics
 
-#: Relative planning margin δ on the envelope at the grid points (see :mod:`delta_pin.cycle.timing`).
+#: Relative planning margin δ on the envelope at the grid points (see :mod:`delta_pin.cycle.timing.margin_check`).
 DEFAULT_MARGIN = 1e-4
 
 
@@ -168,3 +168,13 @@ def check_static(dyn: PathDynamics, limits: Limits, what: str = "") -> None:
             f"at standstill", f"holding torque of motor {k + 1}", abs(dyn.c[i, k]), limits.torque[k], "N·m", dyn.p[i])
 
 
+def check_rate_limit(name: str, value: float | None, unit: str) -> float | None:
+    """A rate limit as a float > 0 (finite), or None; else InvalidParametersError naming it."""
+    if value is None:
+        return None
+    if isinstance(value, bool):
+        raise InvalidParametersError(f"{name} must be a number, got {value!r}", name, value)
+    v = as_real(value, name, unit)
+    if not (math.isfinite(v) and v > 0.0):
+        raise InvalidParametersError(f"{name} must be finite and > 0 {unit}, got {v}", name, v)
+    return v

@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..dynamics.dispatch import torques
-from ..errors import InfeasibleError
-from ..params import DeltaParams
-from ..straight_line import LSPBProfile, line_trajectory
-from .limits import Limits
-from .planner import cycle_legs
+from ...dynamics.dispatch import torques
+from ...errors import InfeasibleError
+from ...params import DeltaParams
+from ...straight_line import LSPBProfile, line_trajectory
+from ..path import cycle_legs
+from .constraints import Limits
 
 #: Samples per LSPB segment for the envelope check.
 SAMPLES = 300

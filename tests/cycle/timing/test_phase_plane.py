@@ -20,11 +20,11 @@ from scipy.integrate import quad, solve_ivp
 
 from delta_pin import InfeasibleError, joint_motion, torques
 from delta_pin.cycle.coefficients import path_dynamics
-from delta_pin.cycle.energy import BarrierProblem, feasible_start, kappa_timing
-from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.path import pick_place_path
 from delta_pin.cycle.timelaw import TimeLaw
-from delta_pin.cycle.timing import minimum_time, time_optimal, timing_grid
+from delta_pin.cycle.timing.constraints import Limits
+from delta_pin.cycle.timing.energy import BarrierProblem, feasible_start, kappa_timing
+from delta_pin.cycle.timing.phase_plane import minimum_time, time_optimal, timing_grid
 from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
@@ -221,7 +221,8 @@ def test_weak_motor_names_the_point():
 def test_random_cycles_stay_inside_the_envelope():
     """Random pick/place points in the workspace, lifts, payloads and caps (a fixed seed): every
     leg's fine-resampled torques stay inside the full envelope and the caps."""
-    from delta_pin.cycle.planner import CycleTask, SolverOptions, plan_cycle
+    from delta_pin.cycle.planner import plan_cycle
+    from delta_pin.cycle.task import CycleTask, SolverOptions
 
     rng = np.random.default_rng(2024)
     for case in range(6):

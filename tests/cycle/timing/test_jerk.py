@@ -36,9 +36,9 @@ from delta_pin import (
     jerk_limited_time,
 )
 from delta_pin.cli import main
-from delta_pin.cycle.jerk import rate_report
-from delta_pin.cycle.limits import Limits
-from delta_pin.cycle.timing import time_optimal
+from delta_pin.cycle.timing.constraints import Limits
+from delta_pin.cycle.timing.phase_plane import time_optimal
+from delta_pin.cycle.timing.rates import rate_report
 
 pytest.importorskip("casadi")
 
@@ -61,8 +61,9 @@ def leg():
 @pytest.fixture(scope="module")
 def solved(leg):
     _, bang = leg
-    out = {("jerk", j): jerk_limited_time(bang, max_jerk=j) for j in (*JERKS, LOOSE)}
-    out.update({("rate", r): jerk_limited_time(bang, max_torque_rate=r) for r in RATES})
+    out = {("jerk", j): jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, max_jerk=j) for j in (*JERKS, LOOSE)}
+    out.update({("rate", r): jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, max_torque_rate=r)
+                for r in RATES})
     return out
 
 
@@ -133,18 +134,18 @@ def test_bad_limits_are_package_errors(leg, monkeypatch):
     _, bang = leg
     for bad in (-1.0, 0.0, float("nan"), float("inf")):
         with pytest.raises(InvalidParametersError, match="max_jerk"):
-            jerk_limited_time(bang, max_jerk=bad)
+            jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, max_jerk=bad)
         with pytest.raises(InvalidParametersError, match="max_torque_rate"):
             CycleTask(PICK, PLACE, max_torque_rate=bad)
     with pytest.raises(InvalidParametersError, match="needs max_jerk or max_torque_rate"):
-        jerk_limited_time(bang)
+        jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang)
     with pytest.raises(InfeasibleError, match="max_jerk 1e-06 m/s³ is too tight to finish"):
-        jerk_limited_time(bang, max_jerk=1e-6)
+        jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, max_jerk=1e-6)
     with pytest.raises(ConvergenceError, match="Maximum_Iterations_Exceeded"):
-        jerk_limited_time(bang, max_jerk=JERKS[0], ipopt={"max_iter": 2})
+        jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, max_jerk=JERKS[0], ipopt={"max_iter": 2})
     monkeypatch.setitem(sys.modules, "casadi", None)
     with pytest.raises(MissingDependencyError, match=r'pip install "delta_pin\[timing\]"'):
-        jerk_limited_time(bang, max_jerk=JERKS[0])
+        jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, max_jerk=JERKS[0])
 
 
 @pytest.mark.slow

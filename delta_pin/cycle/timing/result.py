@@ -1,0 +1,41 @@
+"""The result every timing backend returns: the law, the margins it was planned with, the margin check's rounds.
+
+Each backend (:mod:`~delta_pin.cycle.timing.phase_plane`, :mod:`~delta_pin.cycle.timing.energy`,
+:mod:`~delta_pin.cycle.timing.jerk`) takes the path's coefficients and the constraints,
+``backend(dyn, limits, *, …, check=True)``, and returns a :class:`Timing` — its own subclass adds the by-products
+of its method (the phase plane's controllable bound, the barrier's effort, IPOPT's status).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..coefficients import PathDynamics
+from ..jerklaw import JerkLaw
+from ..timelaw import TimeLaw
+from .constraints import Limits
+
+
+@dataclass(frozen=True)
+class Timing:
+    """A timing of one leg.
+
+    Attributes:
+        law: the time law on the grid of ``dyn``.
+        dyn: the coefficients it was planned on (its grid); limits: the constraints.
+        margins: (N,) the relative envelope margins finally used at the grid points [1].
+        rounds: solves run by the margin check (1 = the first plan passed).
+    """
+
+    law: TimeLaw | JerkLaw
+    dyn: PathDynamics
+    limits: Limits
+    margins: np.ndarray
+    rounds: int
+
+    @property
+    def duration(self) -> float:
+        """T [s] of the law."""
+        return self.law.duration
