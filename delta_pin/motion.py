@@ -210,12 +210,15 @@ class MotionSamples:
         t: (N,) times [s]; joints: the joint motion there.
         stretch: (N,) index of the stretch each sample was evaluated in.
         segment: (N,) index into the motion's ``segments``: the robot moving it at the sample.
+        tau: (N, 3) motor torques at the arms [N·m] where the sampler computed them (a cycle's
+            :meth:`~delta_pin.cycle.solution.Cycle.sample`, each segment's robot), else None.
     """
 
     t: np.ndarray
     joints: JointMotion
     stretch: np.ndarray
     segment: np.ndarray
+    tau: np.ndarray | None = None
 
     @property
     def p(self) -> np.ndarray:
@@ -241,6 +244,11 @@ class MotionSamples:
     def theta_dot(self) -> np.ndarray:
         """(N, 3) motor rates [rad/s]."""
         return self.joints.theta_dot
+
+    @property
+    def theta_ddot(self) -> np.ndarray:
+        """(N, 3) motor accelerations [rad/s²]."""
+        return self.joints.theta_ddot
 
     def __len__(self) -> int:
         return int(self.t.size)

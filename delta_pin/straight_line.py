@@ -17,6 +17,7 @@ thesis grid's rule). One segment: the same robot all along.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -28,6 +29,7 @@ from .kinematics import JointMotion, joint_motion
 from .motion import Segment, check_side, check_step, uniform_count, uniform_times
 from .params import DeltaParams
 from .reference import thesis_trajectory
+from .time_law import LawSamples, check_per_interval, simpson_weights
 
 ACCELERATE, CRUISE, DECELERATE = 0, 1, 2
 """Phase indices of an LSPB profile."""
@@ -35,7 +37,8 @@ ACCELERATE, CRUISE, DECELERATE = 0, 1, 2
 
 @dataclass(frozen=True)
 class LSPBProfile:
-    """Trapezoidal (or triangular) time law of the arc length s(t) ∈ [0, length].
+    """Trapezoidal (or triangular) time law of the arc length s(t) ∈ [0, length], from rest to rest; a
+    :class:`~delta_pin.time_law.PathTimeLaw` whose stretches are its phases.
 
     Attributes:
         length: path length L [m].
@@ -103,7 +106,7 @@ class LSPBProfile:
             return np.where(t <= tau, ACCELERATE, np.where(t <= t2, CRUISE, DECELERATE))
         return np.where(t < tau, ACCELERATE, np.where(t < t2, CRUISE, DECELERATE))
 
-    def evaluate(self, t: ArrayLike, phase: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def evaluate(self, t: ArrayLike, phase: ArrayLike | None = None) -> LawSamples:
         """Arc length s [m], speed ṡ [m/s] and acceleration s̈ [m/s²] at times t [s], each (N,).
 
         ``phase`` (N,) picks the formula for each sample (default :meth:`phase`); each formula is
@@ -120,7 +123,34 @@ class LSPBProfile:
                       L - 0.5 * a * rest**2)
         sd = np.select([ph == ACCELERATE, ph == CRUISE], [a * t, np.full_like(t, v)], a * rest)
         sdd = np.select([ph == ACCELERATE, ph == CRUISE], [np.full_like(t, a), np.zeros_like(t)], np.full_like(t, -a))
-        return s, sd, sdd
+        return LawSamples(t, s, sd, sdd)
+
+    # -------------------------------------------------------------- the PathTimeLaw protocol
+    @property
+    def start_speed(self) -> float:
+        """ṡ(0) = 0 [m/s]: a profile starts at rest."""
+        return 0.0
+
+    @property
+    def end_speed(self) -> float:
+        """ṡ(T) = 0 [m/s]: and ends at rest."""
+        return 0.0
+
+    def at(self, t: ArrayLike, side: str = "right") -> LawSamples:
+        """s, ṡ, s̈ at times t (N,) [s]; at a switch the phase that starts (``"right"``) or ends (``"left"``) there."""
+        times = np.atleast_1d(np.asarray(t, dtype=float))
+        return self.evaluate(times, self.phase(times, side))
+
+    def sample(self, per_interval: int = 5) -> LawSamples:
+        """``per_interval`` (odd, ≥ 3) equally spaced instants in every phase (:attr:`distinct_switch_times`), both
+        ends included, each in its own phase's formula, with Simpson weights [s] per phase."""
+        k = check_per_interval(per_interval)
+        switches = self.distinct_switch_times
+        lo, hi = switches[:-1], switches[1:]
+        t = (lo[:, None] + np.linspace(0.0, 1.0, k)[None, :] * (hi - lo)[:, None])
+        t[:, 0], t[:, -1] = lo, hi  # the ends exactly: a phase's end never rounds past the duration
+        phase = np.repeat(self.phase(0.5 * (lo + hi)), k)
+        return dataclasses.replace(self.evaluate(t.ravel(), phase), weights=simpson_weights(hi - lo, k))
 
 
 # ---------------------------------------------------------------------------- sampling grids
@@ -305,7 +335,8 @@ def _line_motion(params: DeltaParams, start: np.ndarray, end: np.ndarray, profil
                  phase: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, JointMotion]:
     """p, v, a (N, 3) and the joint motion of the line at times t (N,) [s] in the given phases (N,)."""
     direction = (end - start) / profile.length
-    s, sd, sdd = profile.evaluate(t, phase)
+    q = profile.evaluate(t, phase)
+    s, sd, sdd = q.s, q.sd, q.sdd
     p = start + s[:, None] * direction
     v = sd[:, None] * direction
     a = sdd[:, None] * direction

@@ -32,9 +32,10 @@ def test_profile_is_continuous_and_reaches_its_ends(length, vmax, amax):
                                                         else CRUISE if not prof.triangular else ACCELERATE]))
         right = prof.evaluate(np.array([ts]), np.array([CRUISE if ts == prof.blend_time and not prof.triangular
                                                          else DECELERATE]))
-        np.testing.assert_allclose(left[0], right[0], rtol=0, atol=1e-12 * max(1.0, length))  # s
-        np.testing.assert_allclose(left[1], right[1], rtol=0, atol=1e-12 * max(1.0, vmax))  # ṡ
-    s, sd, _ = prof.evaluate(np.array([0.0, prof.duration]))
+        np.testing.assert_allclose(left.s, right.s, rtol=0, atol=1e-12 * max(1.0, length))  # s
+        np.testing.assert_allclose(left.sd, right.sd, rtol=0, atol=1e-12 * max(1.0, vmax))  # ṡ
+    ends = prof.evaluate(np.array([0.0, prof.duration]))
+    s, sd = ends.s, ends.sd
     np.testing.assert_allclose(s, [0.0, length], atol=1e-12 * max(1.0, length))
     np.testing.assert_allclose(sd, [0.0, 0.0], atol=1e-12 * max(1.0, vmax))
     assert prof.peak_speed <= vmax * (1 + 1e-15)
@@ -43,7 +44,8 @@ def test_profile_is_continuous_and_reaches_its_ends(length, vmax, amax):
 def test_plateau_equals_vmax():
     prof = LSPBProfile(0.8, 2.0, 40.0)
     t, phase = uniform_grid(prof, 1e-3)
-    _, sd, sdd = prof.evaluate(t, phase)
+    q = prof.evaluate(t, phase)
+    sd, sdd = q.sd, q.sdd
     cruise = phase == CRUISE
     np.testing.assert_array_equal(sd[cruise], 2.0)
     np.testing.assert_array_equal(sdd[cruise], 0.0)
@@ -59,7 +61,8 @@ def test_triangular_profile():
     assert prof.peak_speed == pytest.approx(40.0 * tau, rel=1e-15)
     t, phase = uniform_grid(prof, 1e-4)
     assert not np.any(phase == CRUISE)
-    s, sd, _ = prof.evaluate(t, phase)
+    q = prof.evaluate(t, phase)
+    s, sd = q.s, q.sd
     assert sd.max() == pytest.approx(prof.peak_speed, rel=1e-12)
     assert s[-1] == pytest.approx(0.02, rel=1e-14)
 

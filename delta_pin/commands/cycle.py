@@ -305,8 +305,9 @@ def _write_csv(outputs: Outputs, csv: Any, cycle: Cycle, dt: float, budget: Budg
     budget.check(f"the cycle's CSV ({cycle.cycle_time:.4g} s at dt = {step:g} s)", samples=samples,
                  memory_bytes=samples * SAMPLE_BYTES + BASE_BYTES, advice="a larger --dt")
     data = cycle.sample(step)
-    table = np.hstack([data["t"][:, None], data["p"], data["v"], data["a"], data["theta"], data["theta_dot"],
-                       data["theta_ddot"], data["tau"]])
+    assert data.tau is not None  # a cycle's samples carry its torques
+    table = np.hstack([data.t[:, None], data.p, data.v, data.a, data.theta, data.theta_dot,
+                       data.theta_ddot, data.tau])
     outputs.write(csv, lambda path: write_csv(path, CSV_COLUMNS, table))
 
 

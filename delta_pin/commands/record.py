@@ -227,7 +227,8 @@ def _cycle_states(args: argparse.Namespace, dt: float, budget: Budget) -> tuple[
     _check_samples(budget, f"the cycle's recording ({cycle.cycle_time:.4g} s at dt = {step:g} s)",
                    uniform_count(cycle.cycle_time, step, include=len(cycle.legs)))
     data = cycle.sample(step)
-    return inputs.params, states_from_motion(cycle, data["t"], data["tau"])
+    assert data.tau is not None  # a cycle's samples carry its torques
+    return inputs.params, states_from_motion(cycle, data.t, data.tau)
 
 
 def _control_states(args: argparse.Namespace, mode: str, budget: Budget) -> tuple[DeltaParams, RobotStates]:

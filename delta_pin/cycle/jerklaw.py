@@ -11,9 +11,11 @@ with ṡ and s̈ continuous at every grid point (s̈ continuous: the platform ac
 only its rate at the grid points). The knots satisfy
 ``h_i = ṡ_i·Δt_i + Δt_i²·(2s̈_i + s̈_{i+1})/6`` and ``ṡ_{i+1} = ṡ_i + Δt_i·(s̈_i + s̈_{i+1})/2``; a law
 from an optimizer meets them to its tolerance, and :meth:`JerkLaw.local` clips s to the interval so
-that a residual of that size never leaves it. It offers the members of a time law that a
-:class:`~delta_pin.cycle.planner.Cycle` and its consumers use (``s``, ``x``, ``sd``, ``dt``, ``t``,
-``duration``, ``local``, ``at``, ``sample``, ``reversed``), plus :meth:`JerkLaw.local_jerk`.
+that a residual of that size never leaves it. Like :class:`~delta_pin.cycle.timelaw.TimeLaw` it is a
+:class:`~delta_pin.cycle.timelaw.GridLaw` (a :class:`~delta_pin.time_law.PathTimeLaw`: ``at`` and ``sample``
+give :class:`~delta_pin.time_law.LawSamples`) with the grid members a
+:class:`~delta_pin.cycle.solution.Cycle` uses (``s``, ``x``, ``sd``, ``dt``, ``t``, ``local``, ``reversed``),
+plus :meth:`JerkLaw.local_jerk`.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from .timelaw import GridLaw
 
 @dataclass(frozen=True)
 class JerkLaw(GridLaw):
-    """A timing from rest to rest with continuous ṡ and s̈ on a grid (N points, N − 1 intervals), SI.
+    """A timing with continuous ṡ and s̈ on a grid (N points, N − 1 intervals), SI.
 
     Attributes:
         s: (N,) grid [m]; v: (N,) ṡ at the grid points [m/s]; acc: (N,) s̈ there [m/s²];

@@ -355,11 +355,22 @@ class PlanarPath:
         return [PlanarPath(tuple(self.pieces[k] for k in g), self.origin, self.direction, self.name,
                            tuple(self.planes[k] for k in g) if self.planes else ()) for g in groups]
 
-    def sample(self, spacing: float = 1.0 / WORKSPACE_SAMPLES_PER_M) -> tuple[np.ndarray, np.ndarray]:
-        """Arc lengths at about ``spacing`` [m] (every joint included) and their points, (M,), (M, 3)."""
+    def sample(self, spacing: float = 1.0 / WORKSPACE_SAMPLES_PER_M) -> PathSamples:
+        """The path at arc lengths about ``spacing`` [m] apart (every joint included)."""
         n = max(2, math.ceil(self.length / spacing) + 1)
         s = np.unique(np.concatenate([np.linspace(0.0, self.length, n), self.breaks]))
-        return s, self.evaluate(s)[0]
+        return PathSamples(s, self.evaluate(s)[0])
+
+
+@dataclass(frozen=True)
+class PathSamples:
+    """A path at M arc lengths: s (M,) [m] and the points p (M, 3) [m] there."""
+
+    s: np.ndarray
+    p: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.s.size)
 
 
 def join_paths(paths: Sequence[PlanarPath], name: str = "ph") -> PlanarPath:
@@ -483,7 +494,8 @@ def check_in_workspace(params: DeltaParams, path: PlanarPath, spacing: float = 1
     """
     from ..workspace_limits import in_effective_workspace
 
-    s, points = path.sample(spacing)
+    samples = path.sample(spacing)
+    s, points = samples.s, samples.p
     inside = in_effective_workspace(params, points)
     if not np.all(inside):
         k = int(np.argmax(~inside))

@@ -61,8 +61,9 @@ def check_holding_along(params: DeltaParams, path: PlanarPath, limits: Limits, m
     Raises:
         InfeasibleError: naming the first point along the path, the motor, the torque needed.
     """
-    s, p = path.sample()
-    check_holding(params, p, limits.torque, mass_model, margin=limits.margin, what=what,
+    samples = path.sample()
+    s = samples.s
+    check_holding(params, samples.p, limits.torque, mass_model, margin=limits.margin, what=what,
                   where=lambda i: f"arc length {s[i]:.4g} m along the path")
 
 

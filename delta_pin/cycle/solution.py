@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 from ..dynamics.dispatch import torques
 from ..errors import InvalidParametersError
 from ..kinematics import JointMotion, joint_motion
-from ..motion import Segment, assemble, check_side, uniform_times
+from ..motion import MotionSamples, Segment, assemble, check_side, stretch_of, uniform_times
 from ..motor import MotorParams
 from ..params import DeltaParams
 from .jerklaw import JerkLaw
@@ -55,8 +55,8 @@ class Leg:
 
     def motion(self, t: ArrayLike, side: str = "right") -> JointMotion:
         """Platform and joint motion at local times t ∈ [0, duration] [s]."""
-        s, sd, sdd = self.law.at(t, side)
-        return _motion(self.params, self.path, s, sd, sdd)
+        q = self.law.at(t, side)
+        return _motion(self.params, self.path, q.s, q.sd, q.sdd)
 
     def motion_in(self, interval: np.ndarray, tau: np.ndarray) -> JointMotion:
         """Platform and joint motion at times τ (N,) [s] after the start of grid intervals ``interval`` (N,)
@@ -207,13 +207,14 @@ class Cycle:
         weights, their joint motion and torques from an independent inverse-dynamics run."""
         parts: dict[str, list[np.ndarray]] = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
         for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
-            t, s, sd, sdd, w = leg.law.sample(METRIC_SAMPLES)
-            motion = _motion(leg.params, leg.path, s, sd, sdd)
-            parts["t"].append(t0 + t)
-            parts["w"].append(w)
+            q = leg.law.sample(METRIC_SAMPLES)
+            assert q.weights is not None  # a law's sample() always gives them
+            motion = _motion(leg.params, leg.path, q.s, q.sd, q.sdd)
+            parts["t"].append(t0 + q.t)
+            parts["w"].append(q.weights)
             parts["theta_dot"].append(motion.theta_dot)
             parts["tau"].append(torques(leg.params, motion, "pinocchio", self.mass_model))
-            parts["leg"].append(np.full(len(t), k))
+            parts["leg"].append(np.full(len(q), k))
         return {key: np.concatenate(v) for key, v in parts.items()}
 
     @cached_property
@@ -228,12 +229,12 @@ class Cycle:
         (:attr:`quadrature`, (M,)): 0 on the legs that carry none."""
         parts = []
         for leg in self.legs:
-            _, s, sd, sdd, _ = leg.law.sample(METRIC_SAMPLES)
+            q = leg.law.sample(METRIC_SAMPLES)
             if leg.load_kg == 0.0:
-                parts.append(np.zeros(len(s)))
+                parts.append(np.zeros(len(q)))
                 continue
-            _, dp, ddp = leg.path.evaluate(s)
-            a = dp * sdd[:, None] + ddp * (sd**2)[:, None]
+            _, dp, ddp = leg.path.evaluate(q.s)
+            a = dp * q.sdd[:, None] + ddp * (q.sd**2)[:, None]
             parts.append(leg.load_kg * np.linalg.norm(a + np.array([0.0, 0.0, leg.params.g]), axis=1))
         return np.concatenate(parts)
 
@@ -246,14 +247,14 @@ class Cycle:
         q = self.quadrature
         return step_loss(self.motor, q["t"], q["w"], q["theta_dot"], q["tau"])
 
-    def sample(self, dt: float = 1e-3) -> dict:
-        """The cycle on a uniform time grid, SI arrays: times 0, dt, 2·dt, … (the step exact, the last one
-        up to the cycle time shorter) plus every leg's start and the end
-        (:func:`~delta_pin.motion.uniform_times`, the rule of every uniformly sampled output).
+    def sample(self, dt: float = 1e-3) -> MotionSamples:
+        """The cycle on a uniform time grid: times 0, dt, 2·dt, … (the step exact, the last one up to the
+        cycle time shorter) plus every leg's start and the end (:func:`~delta_pin.motion.uniform_times`, the
+        rule of every uniformly sampled output), as every motion's samples (:func:`~delta_pin.motion.sample`,
+        each sample's stretch from the right) with the motor torques ``tau`` (M, 3) [N·m] of each leg's robot.
 
-        Keys: ``t`` (M,), ``p``, ``v``, ``a`` (M, 3) platform; ``theta``, ``theta_dot``,
-        ``theta_ddot``, ``tau`` (M, 3) motors. A leg's end (rest) is included once, as the next
-        leg's start (with the next leg's robot), except for the cycle's last instant.
+        A leg's end (rest) is included once, as the next leg's start (with the next leg's robot; its
+        ``segment`` is the leg), except for the cycle's last instant.
 
         Raises:
             InvalidParametersError: dt not finite, ≤ 0 or longer than the cycle.
@@ -261,20 +262,17 @@ class Cycle:
         starts = self.starts
         t = uniform_times(self.cycle_time, dt, starts, "cycle")
         leg_of = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.legs) - 1)
-        out: dict[str, list[np.ndarray]] = {k: [] for k in ("t", "p", "v", "a", "theta", "theta_dot", "theta_ddot",
-                                                          "tau")}
+        parts, tau = [], np.empty((len(t), 3))
         for k, (leg, t0) in enumerate(zip(self.legs, starts, strict=True)):
-            local = np.clip(t[leg_of == k] - t0, 0.0, leg.duration)
-            if local.size == 0:
+            index = np.flatnonzero(leg_of == k)
+            if index.size == 0:
                 continue
-            motion = leg.motion(local)
-            tau = torques(leg.params, motion, "pinocchio", self.mass_model)
-            for key, value in (("t", t0 + local), ("p", motion.p), ("v", motion.v), ("a", motion.a),
-                               ("theta", motion.theta), ("theta_dot", motion.theta_dot),
-                               ("theta_ddot", motion.theta_ddot), ("tau", tau)):
-                out[key].append(value)
-        out["t"] = [t]  # the grid's own times (t0 + local reproduces them only up to rounding)
-        return {k: np.concatenate(v) for k, v in out.items()}
+            motion = leg.motion(np.clip(t[index] - t0, 0.0, leg.duration))
+            tau[index] = torques(leg.params, motion, "pinocchio", self.mass_model)
+            parts.append((index, motion))
+        # the grid's own times (t0 + local reproduces them only up to rounding)
+        return MotionSamples(t=t, joints=parts[0][1] if len(parts) == 1 else assemble(len(t), parts),
+                             stretch=stretch_of(self.switch_times, t, "right"), segment=leg_of, tau=tau)
 
     def summary(self) -> dict:
         """The JSON summary of ``delta-pin cycle --json`` (SI; per-motor lists in motor order)."""

@@ -24,7 +24,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from ..errors import InvalidParametersError, as_count, as_float_array
+from ..errors import InvalidParametersError, as_float_array
+from ..time_law import LawSamples, check_per_interval, simpson_weights
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(16)
 _V = 0.5 * (_GL_NODES + 1.0)  # nodes on [0, 1]
@@ -36,9 +37,10 @@ _DMAP = 6.0 * _V * (1.0 - _V)
 
 class GridLaw(ABC):
     """A time law on an arc-length grid, evaluated through its intervals: what :class:`TimeLaw` and
-    :class:`~delta_pin.cycle.jerklaw.JerkLaw` share. A subclass gives the grid ``s`` (N,) [m], the grid
-    times ``t`` (N,) and interval durations ``dt`` (N − 1,) [s], and :meth:`local`; times are mapped to
-    intervals, and intervals sampled, here."""
+    :class:`~delta_pin.cycle.jerklaw.JerkLaw` share, a :class:`~delta_pin.time_law.PathTimeLaw` whose
+    stretches are the grid intervals. A subclass gives the grid ``s`` (N,) [m], the grid times ``t`` (N,),
+    interval durations ``dt`` (N − 1,) [s], the grid speeds ``sd`` (N,) [m/s] and :meth:`local`; times are
+    mapped to intervals, and intervals sampled, here."""
 
     s: np.ndarray
 
@@ -52,11 +54,43 @@ class GridLaw(ABC):
     def dt(self) -> np.ndarray:
         """Interval durations [s], (N − 1,)."""
 
+    @property
+    @abstractmethod
+    def sd(self) -> np.ndarray:
+        """ṡ at the grid points [m/s], (N,)."""
+
+    @property
+    @abstractmethod
+    def duration(self) -> float:
+        """T [s]."""
+
     @abstractmethod
     def local(self, i: npt.ArrayLike, tau: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """s [m], ṡ [m/s], s̈ [m/s²] at local times τ ∈ [0, dt_i] [s] of intervals i (arrays of one shape)."""
+        """s [m], ṡ [m/s], s̈ [m/s²] at local times τ ∈ [0, dt_i] [s] of intervals i (arrays of one shape): the
+        grid laws' own evaluation, interval by interval (:meth:`at` and :meth:`sample` map times onto it)."""
 
-    def at(self, t: npt.ArrayLike, side: str = "right") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    # -- the PathTimeLaw protocol -----------------------------------------------------------
+    @property
+    def length(self) -> float:
+        """s at the last grid point [m]."""
+        return float(self.s[-1])
+
+    @property
+    def start_speed(self) -> float:
+        """ṡ at the first grid point [m/s] (0 from rest; a moving end's speed otherwise)."""
+        return float(self.sd[0])
+
+    @property
+    def end_speed(self) -> float:
+        """ṡ at the last grid point [m/s]."""
+        return float(self.sd[-1])
+
+    @property
+    def switch_times(self) -> np.ndarray:
+        """The grid times [s] (N,): the ends of the intervals, where s̈ (or its rate) may jump."""
+        return self.t
+
+    def at(self, t: npt.ArrayLike, side: str = "right") -> LawSamples:
         """s [m], ṡ [m/s], s̈ [m/s²] at times t ∈ [0, duration] [s], each (M,).
 
         At a grid point s̈ may jump: ``side="right"`` takes the interval that starts there (the last
@@ -72,34 +106,28 @@ class GridLaw(ABC):
         if not isinstance(side, str) or side not in ("left", "right"):
             raise InvalidParametersError(f"side must be 'left' or 'right', got {side!r}", "side", side)
         i = np.clip(np.searchsorted(grid_t, times, side="left" if side == "left" else "right") - 1, 0, len(self.s) - 2)
-        return self.local(i, np.clip(times - grid_t[i], 0.0, self.dt[i]))
+        s, sd, sdd = self.local(i, np.clip(times - grid_t[i], 0.0, self.dt[i]))
+        return LawSamples(times, s, sd, sdd)
 
-    def sample(self, per_interval: int = 5) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def sample(self, per_interval: int = 5) -> LawSamples:
         """Samples at ``per_interval`` (odd, ≥ 3) equally spaced times in every interval, both ends included.
 
         Every grid point appears twice (end of one interval, start of the next), so a jump of s̈
-        there is resolved. Returns t, s, ṡ, s̈ (M,) and Simpson weights (M,) [s] per interval,
-        whose sum is the duration: ``weights @ f`` integrates f over time with each interval's
-        smooth pieces integrated separately.
+        there is resolved. The weights (M,) [s] are Simpson's per interval, whose sum is the duration:
+        ``weights @ f`` integrates f over time with each interval's smooth pieces integrated separately.
         """
-        k = as_count(per_interval, "per_interval", None)
-        if k < 3 or k % 2 == 0:
-            raise InvalidParametersError(f"per_interval must be odd and ≥ 3, got {per_interval}", "per_interval",
-                                         per_interval)
+        k = check_per_interval(per_interval)
         frac = np.linspace(0.0, 1.0, k)
         n = len(self.s) - 1
         i = np.repeat(np.arange(n), k)
         tau = (frac[None, :] * self.dt[:, None]).ravel()
         s, sd, sdd = self.local(i, tau)
-        simpson = np.ones(k)
-        simpson[1:-1:2], simpson[2:-1:2] = 4.0, 2.0
-        weights = (self.dt[:, None] * simpson[None, :] / (3.0 * (k - 1))).ravel()
-        return self.t[i] + tau, s, sd, sdd, weights
+        return LawSamples(self.t[i] + tau, s, sd, sdd, simpson_weights(self.dt, k))
 
 
 @dataclass(frozen=True)
 class TimeLaw(GridLaw):
-    """A timing from rest to rest on a grid (N points, N − 1 intervals), SI.
+    """A timing on a grid (N points, N − 1 intervals), SI: from rest to rest, or with moving ends (x_0, x_{N−1} > 0).
 
     Attributes:
         s: (N,) grid [m]; x: (N,) ṡ² at the grid points [m²/s²].

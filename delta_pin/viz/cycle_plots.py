@@ -127,10 +127,10 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
 
     ax = axes[0, 0]
     for leg in cycle.legs[: len(cycle.legs) // 2]:
-        _, p = leg.path.sample(5e-4)
+        p = leg.path.sample(5e-4).p
         ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="tab:blue", linewidth=1.6)
     if corner is not None:
-        _, p = corner.sample(5e-4)
+        p = corner.sample(5e-4).p
         ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="0.5", linestyle="--", linewidth=1.0,
                 label="corner path")
         ax.legend(fontsize=8)

@@ -48,9 +48,9 @@ def cycle():
 def _resampled(leg, per_interval=11):
     """Torques (with friction) and arm speeds of a leg's law at ``per_interval`` instants of every grid interval,
     both ends included: ten sub-intervals each, 10× finer than the grid."""
-    _, s, sd, sdd, _ = leg.law.sample(per_interval)
-    p, dp, ddp = leg.path.evaluate(s)
-    motion = joint_motion(leg.params, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
+    q = leg.law.sample(per_interval)
+    p, dp, ddp = leg.path.evaluate(q.s)
+    motion = joint_motion(leg.params, p, dp * q.sd[:, None], dp * q.sdd[:, None] + ddp * (q.sd**2)[:, None])
     return torques(leg.params, motion, "pinocchio"), motion.theta_dot
 
 
@@ -83,24 +83,24 @@ def test_reported_torques_include_friction_and_equal_the_dynamics(cycle):
     """The CSV's samples and the metrics' quadrature are the cycle's joints' torques with friction, by Method A
     (independent of the planner's Pinocchio solver)."""
     sample = cycle.sample(1e-3)
-    joints = cycle.evaluate(sample["t"])
-    expected = np.empty_like(sample["tau"])
+    joints = cycle.evaluate(sample.t)
+    expected = np.empty_like(sample.tau)
     starts = [seg.start for seg in cycle.segments]
-    leg_of = np.clip(np.searchsorted(starts, sample["t"], side="right") - 1, 0, len(cycle.legs) - 1)
+    leg_of = np.clip(np.searchsorted(starts, sample.t, side="right") - 1, 0, len(cycle.legs) - 1)
     for k, seg in enumerate(cycle.segments):
         idx = leg_of == k
         expected[idx] = torques(seg.params, joint_motion(seg.params, joints.p[idx], joints.v[idx], joints.a[idx]),
                                 "lagrange")
     peak = np.max(np.abs(expected))
-    assert np.max(np.abs(sample["tau"] - expected)) <= 1e-9 * peak
+    assert np.max(np.abs(sample.tau - expected)) <= 1e-9 * peak
     # the friction part is b_f·θ̇ + c_f·sign θ̇, and it is there
     rigid = np.empty_like(expected)
     for k, seg in enumerate(cycle.segments):
         idx = leg_of == k
         prm = rigid_params(seg.params)
         rigid[idx] = torques(prm, joint_motion(prm, joints.p[idx], joints.v[idx], joints.a[idx]), "lagrange")
-    added = sample["tau"] - rigid
-    assert np.max(np.abs(added - friction_torques(FRICTION, sample["theta_dot"]))) <= 1e-9 * peak
+    added = sample.tau - rigid
+    assert np.max(np.abs(added - friction_torques(FRICTION, sample.theta_dot))) <= 1e-9 * peak
     assert np.max(np.abs(added)) > 2.0  # Coulomb 2 N·m plus the viscous part
     q = cycle.quadrature
     assert np.max(np.abs(cycle.metrics.peak_torque_Nm - np.max(np.abs(q["tau"]), axis=0))) == 0.0

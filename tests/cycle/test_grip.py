@@ -30,8 +30,8 @@ def free():
 def _loaded(cycle, dt=1e-5):
     """The cycle resampled every dt [s]: platform accelerations (M, 3) [m/s²] on the loaded leg."""
     data = cycle.sample(dt)
-    on = data["t"] < cycle.starts[1]
-    return data["a"][on]
+    on = data.t < cycle.starts[1]
+    return data.a[on]
 
 
 def test_grip_force_never_exceeds_the_limit_and_costs_time(free):
@@ -67,8 +67,8 @@ def test_payload_accel_cap_on_the_loaded_leg_only(free):
     assert cap * (1.0 - 1e-3) <= accel.max() <= cap * (1.0 + 1e-6)
     assert cycle.legs[1].duration == free.legs[1].duration
     data = cycle.sample(1e-4)
-    back = data["t"] > cycle.starts[1]
-    assert np.linalg.norm(data["a"][back], axis=1).max() > 3 * cap  # the empty return is not capped
+    back = data.t > cycle.starts[1]
+    assert np.linalg.norm(data.a[back], axis=1).max() > 3 * cap  # the empty return is not capped
 
 
 def test_a_loose_limit_changes_nothing(free):

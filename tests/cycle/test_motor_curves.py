@@ -115,8 +115,8 @@ def test_the_line_written_as_a_curve_times_the_cycle_the_same():
 def _usage(cycle, dt=2e-5):
     """|τ|/τ_avail(θ̇) of the cycle resampled every dt [s] with fresh inverse dynamics, (M, 3)."""
     data = cycle.sample(dt)
-    avail = cycle.motor.available_torque(data["theta_dot"])
-    return np.abs(data["tau"]) / avail, data
+    avail = cycle.motor.available_torque(data.theta_dot)
+    return np.abs(data.tau) / avail, data
 
 
 def test_the_catalogue_servo_beats_the_straight_line_of_the_same_peak(servo_cycles):
@@ -127,8 +127,8 @@ def test_the_catalogue_servo_beats_the_straight_line_of_the_same_peak(servo_cycl
     usage, data = _usage(curve)
     assert usage.max() <= 1.0 + 1e-6
     # and it uses what the line does not have: torque above the line's envelope at that speed
-    line_avail = line.motor.available_torque(data["theta_dot"])
-    assert np.max(np.abs(data["tau"]) - line_avail) > 0.2 * line.motor.joint_peak_torque
+    line_avail = line.motor.available_torque(data.theta_dot)
+    assert np.max(np.abs(data.tau) - line_avail) > 0.2 * line.motor.joint_peak_torque
     assert curve.metrics.envelope_margin.min() >= 0.0
 
 
@@ -150,7 +150,7 @@ def test_the_stepper_reports_where_it_would_lose_steps(stepper_cycle, servo_cycl
     assert servo_cycles[0].step_loss is None and "step_loss" not in servo_cycles[0].summary()
     # independently: the cycle resampled, against half the pull-out curve
     data = stepper_cycle.sample(2e-5)
-    over = np.abs(data["tau"]) > 0.5 * stepper_cycle.motor.available_torque(data["theta_dot"])
+    over = np.abs(data.tau) > 0.5 * stepper_cycle.motor.available_torque(data.theta_dot)
     np.testing.assert_allclose(loss.time_fraction, over.mean(axis=0), atol=0.02)
     # a minimum-time stepper plan runs on its full curve: twice the derated one (less the planning margin)
     np.testing.assert_allclose(loss.worst_ratio[[0, 2]], 2.0, rtol=1e-3)

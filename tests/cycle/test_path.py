@@ -163,7 +163,7 @@ def test_path_leaving_the_workspace_names_the_first_point():
     with pytest.raises(UnreachableError, match=r"leaves the effective workspace at \(0\.400") as info:
         check_in_workspace(THESIS, path)
     assert info.value.point[0] > 0.4 >= 0.3999  # the first sample past x_max
-    _, pts = path.sample()
+    pts = path.sample().p
     assert np.all(pts[: info.value.index, 0] < 0.4)
     with pytest.raises(UnreachableError, match=r"z ∈ \(-0.75, -0.3\)"):  # the lift rises above z_max
         check_in_workspace(THESIS, pick_place_path([0.0, 0.0, -0.31], [0.1, 0.0, -0.31], 0.02))

@@ -164,7 +164,7 @@ def test_task_values_are_frozen_floats_and_paths():
     (out_name, out, loaded), (back_name, back, empty) = task.legs
     assert (out_name, loaded, back_name, empty) == ("pick→place", True, "place→pick", False)
     assert out == task.path and back.length == pytest.approx(out.length, rel=1e-12)
-    _, p = out.sample()
+    p = out.sample().p
     assert p[:, 2].max() == pytest.approx(-0.6 + 0.03, abs=1e-12)
     corner = dataclasses.replace(task, path_kind="corner")
     assert [name for name, *_ in corner.legs] == [f"{d} {k}/3" for d in ("pick→place", "place→pick") for k in (1, 2, 3)]

@@ -352,13 +352,13 @@ def refined_start(law: TimeLaw, splits: int = REFINE_SPLITS, ends: int = REFINE_
     times = np.concatenate([t0[i] + law.dt[i] * np.arange(k) / k for i, k in enumerate(steps)] + [[law.duration]])
     left = law.at(times, "left")
     right = law.at(times, "right")
-    s = right[0]
+    s = right.s
     s[0], s[-1] = 0.0, law.s[-1]
-    acc = 0.5 * (left[2] + right[2])
+    acc = 0.5 * (left.sdd + right.sdd)
     acc[0] = acc[-1] = 0.0
     keep = np.concatenate([[True], np.diff(s) > 0.0])  # a sub-interval of zero length (rounding at rest)
     keep[-1] = True
-    s, times, v, acc = s[keep], times[keep], right[1][keep], acc[keep]
+    s, times, v, acc = s[keep], times[keep], right.sd[keep], acc[keep]
     v[0] = v[-1] = 0.0
     return JerkLaw(s, v, acc, np.diff(times))
 

@@ -31,15 +31,19 @@ class LSPBSegment:
     """The fastest feasible LSPB timing of one straight segment.
 
     Attributes:
-        start, end: (3,) [m]; vmax [m/s], amax [m/s²]; duration [s]; usage: max |τ|/τ_avail [1].
+        start, end: (3,) [m]; law: its profile (v_max, a_max, the duration; a
+            :class:`~delta_pin.time_law.PathTimeLaw`); usage: max |τ|/τ_avail [1].
     """
 
     start: np.ndarray
     end: np.ndarray
-    vmax: float
-    amax: float
-    duration: float
+    law: LSPBProfile
     usage: float
+
+    @property
+    def duration(self) -> float:
+        """T [s] of the profile."""
+        return self.law.duration
 
 
 def lspb_usage(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end: npt.ArrayLike, vmax: float,
@@ -112,8 +116,8 @@ def fastest_lspb(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end:
     # the best duration is finite (grid point k is, and only shorter ones replace it), so its a_max exists
     assert best_a is not None
     vmax = math.exp(best_v)
-    return LSPBSegment(start, end, vmax, best_a, best_t,
-                       lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
+    law = LSPBProfile(length, vmax, best_a)  # the profile whose duration best_t is
+    return LSPBSegment(start, end, law, lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
 
 
 def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick: npt.ArrayLike, place: npt.ArrayLike,
@@ -130,7 +134,7 @@ def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick: npt.ArrayLike, 
            for _, leg, is_loaded in legs if is_loaded]
     if payload == 0.0:
         # time reversal: the empty return segments take the outward ones' times (in reverse order)
-        back = [LSPBSegment(s.end, s.start, s.vmax, s.amax, s.duration, s.usage) for s in reversed(out)]
+        back = [LSPBSegment(s.end, s.start, s.law, s.usage) for s in reversed(out)]
     else:
         back = [fastest_lspb(params, limits, leg.start, leg.end, mass_model=mass_model)
                 for _, leg, is_loaded in legs if not is_loaded]

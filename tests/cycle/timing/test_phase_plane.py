@@ -38,9 +38,9 @@ def resample(params, path, law, per_interval=9, uniform=20001):
     """Torques, arm speeds, platform v and a by inverse dynamics of the resampled law: per interval
     (both ends) and on a uniform time grid."""
     out = []
-    per_interval_samples = law.sample(per_interval)[1:4]  # (s, ṡ, s̈)
     times = np.linspace(0.0, law.duration, uniform)
-    for s, sd, sdd in (per_interval_samples, law.at(times)):
+    for q in (law.sample(per_interval), law.at(times)):
+        s, sd, sdd = q.s, q.sd, q.sdd
         p, dp, ddp = path.evaluate(s)
         v, a = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
         motion = joint_motion(params, p, v, a)
@@ -186,9 +186,9 @@ def test_time_reversal_symmetry(fastest):
     back_path = PATH.reversed()
     back = fastest.law.reversed()
     t = np.linspace(0.0, fastest.duration, 401)[1:-1]
-    (s, sd, sdd), (sb, sdb, sddb) = fastest.law.at(t), back.at(fastest.duration - t, side="left")
-    fwd = joint_motion(ROBOT, *_platform(PATH, s, sd, sdd))
-    rev = joint_motion(ROBOT, *_platform(back_path, sb, sdb, sddb))
+    q, qb = fastest.law.at(t), back.at(fastest.duration - t, side="left")
+    fwd = joint_motion(ROBOT, *_platform(PATH, q.s, q.sd, q.sdd))
+    rev = joint_motion(ROBOT, *_platform(back_path, qb.s, qb.sd, qb.sdd))
     tau_f, tau_r = torques(ROBOT, fwd, "pinocchio"), torques(ROBOT, rev, "pinocchio")
     assert np.max(np.abs(tau_f - tau_r)) <= 1e-9 * np.max(np.abs(tau_f))
     np.testing.assert_allclose(rev.theta_dot, -fwd.theta_dot, atol=1e-9)
