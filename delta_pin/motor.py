@@ -161,7 +161,7 @@ class MotorParams:
     @property
     def envelope_shape(self) -> Curve | None:
         """The catalogue curve normalized, (speed/ω_max, torque/τ_peak) points from (0, 1) to (1, ·), or None
-        for the straight line (:class:`~delta_pin.cycle.limits.Limits` scales it per motor)."""
+        for the straight line (:class:`~delta_pin.cycle.timing.constraints.Limits` scales it per motor)."""
         if self.torque_speed is None:
             return None
         w_end, t_0 = self.torque_speed[-1][0], self.torque_speed[0][1]

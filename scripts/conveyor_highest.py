@@ -2,7 +2,7 @@
 
 The default cycle (pick (−0.1525, 0, −0.6) m, place (0.1525, 0, −0.6) m, 1 kg, thesis robot, example motor)
 picked off a belt along +y: the highest belt speed with an intercept in the pick window
-(:func:`delta_pin.cycle.conveyor.belt_speed_limit`, a root search of several minimum-time solves), what bounds
+(:func:`delta_pin.cycle.conveyor.plan.belt_speed_limit`, a root search of several minimum-time solves), what bounds
 it, for the product starting at y₀ = 0 and at y₀ = 0.15 m on the command's default grid (1000 points), and for
 y₀ = 0.15 m on the tests' 150-point grid.
 

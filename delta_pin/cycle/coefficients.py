@@ -17,7 +17,7 @@ along the path (ṡ ≥ 0), θ̇ = θ′·ṡ, so the friction torque f = b_f·�
 
 (:attr:`PathDynamics.viscous`, :attr:`PathDynamics.coulomb`) and the motors' torque is
 τ = a·s̈ + b·ṡ² + c + f. The timing solvers fold f into each motor's torque window at its speed: the
-mechanism's torque must lie in [lo(θ̇) − f, hi(θ̇) − f] (:mod:`delta_pin.cycle.timing`).
+mechanism's torque must lie in [lo(θ̇) − f, hi(θ̇) − f] (:mod:`delta_pin.cycle.timing.phase_plane`).
 """
 
 from __future__ import annotations

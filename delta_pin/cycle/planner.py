@@ -15,9 +15,9 @@ task can be planned with several objectives or motors (:func:`plan_cycle`, :func
 
 Objectives (:func:`plan_cycle`):
 
-* ``"time"``: minimum time per leg (:func:`~delta_pin.cycle.timing.time_optimal`);
+* ``"time"``: minimum time per leg (:func:`~delta_pin.cycle.timing.phase_plane.time_optimal`);
 * ``"kappa"``: the seed's J_κ = ∫(κ + (1 − κ)·u²) dt per leg with the same κ
-  (:mod:`delta_pin.cycle.energy`; κ = 1 is minimum time, κ = 0 minimum energy);
+  (:mod:`delta_pin.cycle.timing.energy`; κ = 1 is minimum time, κ = 0 minimum energy);
 * ``"energy"``: minimum copper losses — alone (κ = 0) or with a fixed cycle time S, found as the
   common weight w on time (``w·T + ∫u² dt`` per leg) whose legs add up to S.
 
@@ -201,7 +201,7 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         progress: ``progress(done, total)`` after every leg's timing solve (the total grows by the
             legs at each step of the fixed-cycle-time search, whose length is not known in advance).
         on_iteration: with a rate limit, ``on_iteration(k)`` after each IPOPT iteration of the rate-limited
-            timing, k counted over its legs (:func:`~delta_pin.cycle.jerk.jerk_limited_time`; a leg takes
+            timing, k counted over its legs (:func:`~delta_pin.cycle.timing.jerk.jerk_limited_time`; a leg takes
             seconds to minutes).
 
     Raises:

@@ -302,7 +302,7 @@ class Cycle:
 
     def rate_summary(self) -> dict:
         """The rate keys of :meth:`summary`: the achieved ``max_jerk_m_s3`` and ``max_torque_rate_Nm_s`` (3) with
-        the jumps at the switches (:func:`~delta_pin.cycle.jerk.rate_report`), the limits asked for
+        the jumps at the switches (:func:`~delta_pin.cycle.timing.rates.rate_report`), the limits asked for
         (``limit_max_jerk_m_s3``, ``limit_max_torque_rate_Nm_s``) and, with one, the bang-bang cycle time."""
         return {**rate_report(self.legs, self.mass_model), "limit_max_jerk_m_s3": self.max_jerk,
                 "limit_max_torque_rate_Nm_s": self.max_torque_rate,

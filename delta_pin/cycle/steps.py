@@ -273,7 +273,7 @@ def pulse_schedule(motion: Motion, steps_per_rev: int = 200, microsteps: int = 1
                    gear_ratio: float | None = None, max_pulse_rate_hz: float | None = None,
                    progress: Callable[[int, int], None] | None = None) -> PulseSchedule:
     """The STEP/DIR pulses of the three motors along ``motion`` (a :class:`~delta_pin.motion.Motion`, e.g. a
-    planned :class:`~delta_pin.cycle.planner.Cycle`), exact on its time law (module docstring).
+    planned :class:`~delta_pin.cycle.solution.Cycle`), exact on its time law (module docstring).
 
     Args:
         steps_per_rev: full steps per motor revolution (200 for a 1.8° motor).

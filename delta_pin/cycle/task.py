@@ -49,7 +49,7 @@ class CycleTask:
             payload·|a − g| ≤ it (the product's inertial load plus its weight; suction cups, fragile products).
         max_payload_accel: platform acceleration cap [m/s²] > 0 on the legs that carry the payload, or None.
         max_jerk: platform jerk limit |d³p/dt³| ≤ J [m/s³] > 0 on every leg, or None; max_torque_rate: limit on
-            each motor's |dτ/dt| at the arm [N·m/s] > 0, or None (minimum time, :mod:`delta_pin.cycle.jerk`).
+            each motor's |dτ/dt| at the arm [N·m/s] > 0, or None (minimum time, :mod:`delta_pin.cycle.timing.jerk`).
 
     Raises:
         InvalidParametersError: a point not a finite (3,) point, pick = place or the same horizontal
@@ -122,7 +122,7 @@ class SolverOptions:
     Attributes:
         n_points: grid points of a minimum-time leg (≥ 3; :data:`~delta_pin.cycle.coefficients.DEFAULT_POINTS`).
         n_energy: grid points of an energy or κ leg (≥ 3; :data:`DEFAULT_ENERGY_POINTS`).
-        margin: relative planning margin δ on the envelope [1], in [0, 0.5) (:mod:`delta_pin.cycle.limits`).
+        margin: relative planning margin δ on the envelope [1], in [0, 0.5) (:mod:`delta_pin.cycle.timing.constraints`).
         mass_model: the inverse dynamics' mass model (``"lumped"``, ``"distributed"``, ``"adams"``).
 
     Raises:

@@ -110,7 +110,7 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
     front (when ``pareto`` points are given) or the platform speed over time. Saved as PNG.
 
     Args:
-        cycle: a :class:`~delta_pin.cycle.planner.Cycle`.
+        cycle: a :class:`~delta_pin.cycle.solution.Cycle`.
         pareto: optional list of :class:`~delta_pin.cycle.planner.ParetoPoint`.
         corner: optional corner :class:`~delta_pin.cycle.path.PlanarPath` drawn for comparison.
     """

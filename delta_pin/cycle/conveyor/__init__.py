@@ -35,7 +35,7 @@ static cycle of :func:`~delta_pin.cycle.planner.plan_cycle` (a test checks the c
 Each leg is timed by the phase-plane minimum-time solver with its boundary path speeds (ṡ = U at a
 moving end, 0 at a static one; :func:`~delta_pin.cycle.timing.phase_plane.time_optimal`'s ``ends``). The cycle starts
 at the pick instant: legs ``grip`` (loaded), ``pick→place`` (loaded), ``release`` (loaded, a moving place
-only), ``place→pick`` (empty); it is a :class:`~delta_pin.cycle.planner.Cycle` like the static one.
+only), ``place→pick`` (empty); it is a :class:`~delta_pin.cycle.solution.Cycle` like the static one.
 
 The intercept
 -------------

@@ -132,7 +132,7 @@ class ConveyorPlan:
     """A planned conveyor cycle and its intercept.
 
     Attributes:
-        cycle: the :class:`~delta_pin.cycle.planner.Cycle` (a Motion), starting at the pick instant.
+        cycle: the :class:`~delta_pin.cycle.solution.Cycle` (a Motion), starting at the pick instant.
         task: the conveyor task; intercept: where and when the robot meets the product.
         reach: the reachable belt line [y_a, y_b] [m]; window: the pick window at this speed [m].
     """

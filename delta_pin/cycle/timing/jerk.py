@@ -2,7 +2,7 @@
 
 The problem
 -----------
-The minimum-time problem of :mod:`delta_pin.cycle.timing` (the torque–speed envelope, the platform
+The minimum-time problem of :mod:`delta_pin.cycle.timing.phase_plane` (the torque–speed envelope, the platform
 caps, the grip limit) plus, at every instant,
 
     |d³p/dt³| = |p‴·ṡ³ + 3p″·ṡ·s̈ + p′·s⃛| ≤ J                           (platform jerk, the norm)
@@ -31,13 +31,13 @@ constraint per piece); a non-concave curve (a stepper's 1/speed fall) enters as 
 linear function. p‴ and a′, b′, c′ are central differences along s of p″ and of the inverse-dynamics
 coefficients (step :data:`FD_STEP`).
 
-Between grid points the constraints are not imposed; as in :func:`~delta_pin.cycle.timing.minimum_time`
+Between grid points the constraints are not imposed; as in :func:`~delta_pin.cycle.timing.phase_plane.minimum_time`
 the result is checked at :data:`CHECK_FRACTIONS` of every interval — torques by inverse dynamics, the
 jerk and torque rate as time differences of the resampled platform acceleration and torques
 (independent of the formulas above) — and where a sample uses more than 1 − δ/2 of a limit both ends
 of its interval get a larger margin and the program is solved again from the last solution.
 
-Grid and warm start: the bang-bang law (:func:`~delta_pin.cycle.timing.time_optimal`, solved anyway: its
+Grid and warm start: the bang-bang law (:func:`~delta_pin.cycle.timing.phase_plane.time_optimal`, solved anyway: its
 time is the lower bound reported next to the jerk-limited one). A continuous s̈ must ramp where the
 bang-bang s̈ jumps (from rest, at its switches, into rest), and a ramp over one interval costs O(Δt):
 those intervals are cut into :data:`REFINE_SPLITS` of equal time (:func:`refined_start`; on the default

@@ -6,7 +6,7 @@ Find the fastest s(t) from rest to rest such that at every instant, for each mot
 
     |a_k(s)·s̈ + b_k(s)·ṡ² + c_k(s)| ≤ T_k·(1 − |θ′_k(s)|·ṡ/Ω_k)          (the torque–speed envelope)
 
-(:mod:`delta_pin.cycle.coefficients`, :mod:`delta_pin.cycle.limits`), and the optional caps
+(:mod:`delta_pin.cycle.coefficients`, :mod:`delta_pin.cycle.timing.constraints`), and the optional caps
 ṡ ≤ v_cap and s̈² + κ²ṡ⁴ ≤ a_cap². In the phase plane (x = ṡ², u = s̈) the ṡ = √x term makes
 the admissible region non-linear, so each step below is solved exactly in closed form rather
 than by linear programming.
@@ -55,7 +55,7 @@ Accuracy safeguards
   fillets turn within millimetres) and slow stretches (leaving and reaching rest, the dips of the
   maximum-velocity curve) get short intervals.
 * **Margin.** The envelope is planned with a relative margin δ (per grid point, default
-  :data:`~delta_pin.cycle.limits.DEFAULT_MARGIN`; it scales the caps too). After a solve, the
+  :data:`~delta_pin.cycle.timing.constraints.DEFAULT_MARGIN`; it scales the caps too). After a solve, the
   torques at seven instants inside every interval are computed by inverse dynamics; where one
   uses more than 1 − δ/2 of the full envelope the margins at that interval's ends are raised and
   the problem re-solved (two or three rounds typically; a :class:`~delta_pin.errors.ConvergenceError`
@@ -112,7 +112,7 @@ def phase_plane_passes(dyn: PathDynamics, limits: Limits, margins: np.ndarray, l
         dyn: the path's coefficients on its grid of N points; limits: the envelope and caps.
         margins: (N,) relative envelope margins δ at the grid points [1].
         linear: s̈ linear in s within an interval (``scheme="linear"``), else constant (the law of
-            :meth:`TimeLaw.constant`, which :mod:`delta_pin.cycle.energy` starts from).
+            :meth:`TimeLaw.constant`, which :mod:`delta_pin.cycle.timing.energy` starts from).
         ends: the path speeds ṡ at the start and the end [m/s] (rest to rest by default; a moving end, e.g.
             a conveyor pick, fixes β_{N−1} = ṡ_end² and x_0 = ṡ_start²).
 

@@ -1,4 +1,4 @@
-"""Jerk- and torque-rate-limited minimum time (:mod:`delta_pin.cycle.jerk`) on the default cycle's first leg.
+"""Jerk- and torque-rate-limited minimum time (:mod:`delta_pin.cycle.timing.jerk`) on the default cycle's first leg.
 
 Everything is checked on an independent resampling: ten instants per solver interval (the solver itself
 checks thirteen with Method A and second-order differences), the platform jerk and the torque rates as
