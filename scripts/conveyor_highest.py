@@ -2,7 +2,7 @@
 
 The default cycle (pick (−0.1525, 0, −0.6) m, place (0.1525, 0, −0.6) m, 1 kg, thesis robot, example motor)
 picked off a belt along +y: the highest belt speed with an intercept in the pick window
-(:func:`delta_pin.cycle.conveyor.belt_speed_limit`, a root search of several minimum-time solves), what bounds
+(:func:`delta_pin.cycle.conveyor.plan.belt_speed_limit`, a root search of several minimum-time solves), what bounds
 it, for the product starting at y₀ = 0 and at y₀ = 0.15 m on the command's default grid (1000 points), and for
 y₀ = 0.15 m on the tests' 150-point grid.
 
@@ -30,7 +30,7 @@ CASES = (("readme_y0_0", 0.0, 1000), ("readme_y0_0.15", 0.15, 1000), ("tests_y0_
 def highest(y0: float, n_points: int) -> dict:
     """The highest belt speed [m/s] from ``y0`` [m] on ``n_points`` per leg and what bounds it."""
     from delta_pin import ConveyorTask, CycleTask, DeltaParams, MotorParams, SolverOptions
-    from delta_pin.cycle.conveyor import belt_speed_limit
+    from delta_pin.cycle.conveyor.plan import belt_speed_limit
 
     task = ConveyorTask(CycleTask(PICK, PLACE, payload=PAYLOAD_KG), 0.5, belt_y0=y0)
     limit = belt_speed_limit(DeltaParams(), MotorParams.example(), task, SolverOptions(n_points=n_points))

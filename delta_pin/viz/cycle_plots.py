@@ -15,7 +15,8 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from ..cycle.path import PlanarPath
-    from ..cycle.planner import Cycle, ParetoPoint
+    from ..cycle.planner import ParetoPoint
+    from ..cycle.solution import Cycle
 
 _COLOURS = ("tab:blue", "tab:orange", "tab:green")
 
@@ -109,7 +110,7 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
     front (when ``pareto`` points are given) or the platform speed over time. Saved as PNG.
 
     Args:
-        cycle: a :class:`~delta_pin.cycle.planner.Cycle`.
+        cycle: a :class:`~delta_pin.cycle.solution.Cycle`.
         pareto: optional list of :class:`~delta_pin.cycle.planner.ParetoPoint`.
         corner: optional corner :class:`~delta_pin.cycle.path.PlanarPath` drawn for comparison.
     """
@@ -126,10 +127,10 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
 
     ax = axes[0, 0]
     for leg in cycle.legs[: len(cycle.legs) // 2]:
-        _, p = leg.path.sample(5e-4)
+        p = leg.path.sample(5e-4).p
         ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="tab:blue", linewidth=1.6)
     if corner is not None:
-        _, p = corner.sample(5e-4)
+        p = corner.sample(5e-4).p
         ax.plot(1e3 * ((p[:, :2] - o) @ e), 1e3 * p[:, 2], color="0.5", linestyle="--", linewidth=1.0,
                 label="corner path")
         ax.legend(fontsize=8)

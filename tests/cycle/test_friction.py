@@ -26,10 +26,11 @@ from helpers import THESIS, assert_barrier_derivatives, resampled_law
 from delta_pin import DeltaModel, DeltaParams, friction_torques, joint_motion, torques
 from delta_pin.cli import main
 from delta_pin.cycle.coefficients import path_dynamics, rigid_params
-from delta_pin.cycle.energy import kappa_timing
 from delta_pin.cycle.path import pick_place_path
-from delta_pin.cycle.planner import CycleTask, SolverOptions, plan_cycle
-from delta_pin.cycle.timing import time_optimal
+from delta_pin.cycle.planner import plan_cycle
+from delta_pin.cycle.task import CycleTask, SolverOptions
+from delta_pin.cycle.timing.energy import kappa_timing
+from delta_pin.cycle.timing.phase_plane import time_optimal
 from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
@@ -47,9 +48,9 @@ def cycle():
 def _resampled(leg, per_interval=11):
     """Torques (with friction) and arm speeds of a leg's law at ``per_interval`` instants of every grid interval,
     both ends included: ten sub-intervals each, 10× finer than the grid."""
-    _, s, sd, sdd, _ = leg.law.sample(per_interval)
-    p, dp, ddp = leg.path.evaluate(s)
-    motion = joint_motion(leg.params, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
+    q = leg.law.sample(per_interval)
+    p, dp, ddp = leg.path.evaluate(q.s)
+    motion = joint_motion(leg.params, p, dp * q.sd[:, None], dp * q.sdd[:, None] + ddp * (q.sd**2)[:, None])
     return torques(leg.params, motion, "pinocchio"), motion.theta_dot
 
 
@@ -82,24 +83,24 @@ def test_reported_torques_include_friction_and_equal_the_dynamics(cycle):
     """The CSV's samples and the metrics' quadrature are the cycle's joints' torques with friction, by Method A
     (independent of the planner's Pinocchio solver)."""
     sample = cycle.sample(1e-3)
-    joints = cycle.evaluate(sample["t"])
-    expected = np.empty_like(sample["tau"])
+    joints = cycle.evaluate(sample.t)
+    expected = np.empty_like(sample.tau)
     starts = [seg.start for seg in cycle.segments]
-    leg_of = np.clip(np.searchsorted(starts, sample["t"], side="right") - 1, 0, len(cycle.legs) - 1)
+    leg_of = np.clip(np.searchsorted(starts, sample.t, side="right") - 1, 0, len(cycle.legs) - 1)
     for k, seg in enumerate(cycle.segments):
         idx = leg_of == k
         expected[idx] = torques(seg.params, joint_motion(seg.params, joints.p[idx], joints.v[idx], joints.a[idx]),
                                 "lagrange")
     peak = np.max(np.abs(expected))
-    assert np.max(np.abs(sample["tau"] - expected)) <= 1e-9 * peak
+    assert np.max(np.abs(sample.tau - expected)) <= 1e-9 * peak
     # the friction part is b_f·θ̇ + c_f·sign θ̇, and it is there
     rigid = np.empty_like(expected)
     for k, seg in enumerate(cycle.segments):
         idx = leg_of == k
         prm = rigid_params(seg.params)
         rigid[idx] = torques(prm, joint_motion(prm, joints.p[idx], joints.v[idx], joints.a[idx]), "lagrange")
-    added = sample["tau"] - rigid
-    assert np.max(np.abs(added - friction_torques(FRICTION, sample["theta_dot"]))) <= 1e-9 * peak
+    added = sample.tau - rigid
+    assert np.max(np.abs(added - friction_torques(FRICTION, sample.theta_dot))) <= 1e-9 * peak
     assert np.max(np.abs(added)) > 2.0  # Coulomb 2 N·m plus the viscous part
     q = cycle.quadrature
     assert np.max(np.abs(cycle.metrics.peak_torque_Nm - np.max(np.abs(q["tau"]), axis=0))) == 0.0
@@ -124,7 +125,7 @@ def test_friction_on_a_catalogue_curve_stays_inside_the_envelope():
 
 def test_the_cycle_time_grows_with_friction():
     path = pick_place_path(PICK, PLACE, 0.025)
-    from delta_pin.cycle.limits import Limits
+    from delta_pin.cycle.timing.constraints import Limits
 
     limits = Limits.from_motor(MOTOR)
     times = [time_optimal(MOTOR.apply_to(THESIS.replace(viscous_friction=(b,) * 3, coulomb_friction=(c,) * 3)),
@@ -198,8 +199,8 @@ def test_barrier_derivatives_with_friction_against_finite_differences():
     """The energy objective's barrier problem with friction (φ·√x in the torques, the rest instants' rows):
     gradient and tridiagonal Hessian against central differences (step 1e-6·x: truncation ~1e-12, rounding
     ~1e-10 relative; bound 1e-6 as without friction)."""
-    from delta_pin.cycle.energy import BarrierProblem, feasible_start
-    from delta_pin.cycle.limits import Limits
+    from delta_pin.cycle.timing.constraints import Limits
+    from delta_pin.cycle.timing.energy import BarrierProblem, feasible_start
 
     limits = Limits.from_motor(MOTOR, max_speed=3.0, max_accel=80.0)
     strong = MOTOR.apply_to(THESIS.replace(viscous_friction=(3.0, 2.0, 4.0), coulomb_friction=(6.0, 4.0, 8.0)))
@@ -223,14 +224,14 @@ def test_rate_limited_timing_with_friction_holds_every_limit_resampled_10x():
     torque rate, φ′·ṡ² + φ·s̈): resampled 10×, jerk, torque rate and the envelope with friction within 1e-3 of
     their limits (``test_cycle_jerk``'s bound), and the rate limit binds."""
     pytest.importorskip("casadi")
-    from delta_pin.cycle.jerk import jerk_limited_time
-    from delta_pin.cycle.limits import Limits
+    from delta_pin.cycle.timing.constraints import Limits
+    from delta_pin.cycle.timing.jerk import jerk_limited_time
 
     robot = MOTOR.apply_to(THESIS.replace(viscous_friction=(4.0,) * 3, coulomb_friction=(2.0,) * 3))
     _name, path, _ = CycleTask(PICK, PLACE).legs[0]
     bang = time_optimal(robot, path, Limits.from_motor(MOTOR), 120)
     for kwargs in ({"max_torque_rate": 10000.0}, {"max_jerk": 8000.0}):
-        law = jerk_limited_time(bang, **kwargs).law
+        law = jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, **kwargs).law
         jerk, rate, tau, avail = resampled_law(robot, MOTOR, path, law)
         assert np.all(np.abs(tau) <= avail * (1 + 1e-3))
         if "max_jerk" in kwargs:

@@ -20,11 +20,11 @@ from scipy.integrate import quad, solve_ivp
 
 from delta_pin import InfeasibleError, joint_motion, torques
 from delta_pin.cycle.coefficients import path_dynamics
-from delta_pin.cycle.energy import BarrierProblem, feasible_start, kappa_timing
-from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.path import pick_place_path
 from delta_pin.cycle.timelaw import TimeLaw
-from delta_pin.cycle.timing import minimum_time, time_optimal, timing_grid
+from delta_pin.cycle.timing.constraints import Limits
+from delta_pin.cycle.timing.energy import BarrierProblem, feasible_start, kappa_timing
+from delta_pin.cycle.timing.phase_plane import minimum_time, time_optimal, timing_grid
 from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
@@ -38,9 +38,9 @@ def resample(params, path, law, per_interval=9, uniform=20001):
     """Torques, arm speeds, platform v and a by inverse dynamics of the resampled law: per interval
     (both ends) and on a uniform time grid."""
     out = []
-    per_interval_samples = law.sample(per_interval)[1:4]  # (s, ṡ, s̈)
     times = np.linspace(0.0, law.duration, uniform)
-    for s, sd, sdd in (per_interval_samples, law.at(times)):
+    for q in (law.sample(per_interval), law.at(times)):
+        s, sd, sdd = q.s, q.sd, q.sdd
         p, dp, ddp = path.evaluate(s)
         v, a = dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None]
         motion = joint_motion(params, p, v, a)
@@ -186,9 +186,9 @@ def test_time_reversal_symmetry(fastest):
     back_path = PATH.reversed()
     back = fastest.law.reversed()
     t = np.linspace(0.0, fastest.duration, 401)[1:-1]
-    (s, sd, sdd), (sb, sdb, sddb) = fastest.law.at(t), back.at(fastest.duration - t, side="left")
-    fwd = joint_motion(ROBOT, *_platform(PATH, s, sd, sdd))
-    rev = joint_motion(ROBOT, *_platform(back_path, sb, sdb, sddb))
+    q, qb = fastest.law.at(t), back.at(fastest.duration - t, side="left")
+    fwd = joint_motion(ROBOT, *_platform(PATH, q.s, q.sd, q.sdd))
+    rev = joint_motion(ROBOT, *_platform(back_path, qb.s, qb.sd, qb.sdd))
     tau_f, tau_r = torques(ROBOT, fwd, "pinocchio"), torques(ROBOT, rev, "pinocchio")
     assert np.max(np.abs(tau_f - tau_r)) <= 1e-9 * np.max(np.abs(tau_f))
     np.testing.assert_allclose(rev.theta_dot, -fwd.theta_dot, atol=1e-9)
@@ -221,7 +221,8 @@ def test_weak_motor_names_the_point():
 def test_random_cycles_stay_inside_the_envelope():
     """Random pick/place points in the workspace, lifts, payloads and caps (a fixed seed): every
     leg's fine-resampled torques stay inside the full envelope and the caps."""
-    from delta_pin.cycle.planner import CycleTask, SolverOptions, plan_cycle
+    from delta_pin.cycle.planner import plan_cycle
+    from delta_pin.cycle.task import CycleTask, SolverOptions
 
     rng = np.random.default_rng(2024)
     for case in range(6):
