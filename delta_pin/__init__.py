@@ -56,7 +56,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
     from .cycle.conveyor.plan import ConveyorPlan, max_belt_speed, plan_conveyor
     from .cycle.conveyor.sweep import belt_speed_sweep
     from .cycle.conveyor.task import ConveyorTask
-    from .cycle.jerklaw import JerkLaw
+    from .cycle.grid_laws import JerkLaw
     from .cycle.timing.jerk import jerk_limited_time
     from .cycle.timing.phase_plane import time_optimal
     from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
@@ -125,7 +125,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "cycle.conveyor.plan": ("ConveyorPlan", "max_belt_speed", "plan_conveyor"),
     "cycle.conveyor.sweep": ("belt_speed_sweep",),
     "cycle.conveyor.task": ("ConveyorTask",),
-    "cycle.jerklaw": ("JerkLaw",),
+    "cycle.grid_laws": ("JerkLaw",),
     "cycle.timing.jerk": ("jerk_limited_time",),
     "cycle.timing.phase_plane": ("time_optimal",),
     "description": ("MASS_MODELS", "actuated_joints", "closure_pairs", "urdf_text"),

@@ -2,8 +2,8 @@
 acceleration s̈, and the one type their samples come in.
 
 DESIGN. A straight line's trapezoidal profile (:class:`~delta_pin.straight_line.LSPBProfile`), a cycle
-leg's law on an arc-length grid (:class:`~delta_pin.cycle.timelaw.TimeLaw`, s̈ piecewise linear in s) and
-a jerk-limited one (:class:`~delta_pin.cycle.jerklaw.JerkLaw`, s̈ piecewise linear in time) all say the
+leg's law on an arc-length grid (:class:`~delta_pin.cycle.grid_laws.TimeLaw`, s̈ piecewise linear in s) and
+a jerk-limited one (:class:`~delta_pin.cycle.grid_laws.JerkLaw`, s̈ piecewise linear in time) all say the
 same thing: s(t) ∈ [0, length] over [0, duration], smooth between its switches (a grid point, a blend's
 end: s̈ may jump there, s and ṡ are continuous). A :class:`PathTimeLaw` is any of them.
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from delta_pin.cycle.timelaw import TimeLaw
+from delta_pin.cycle.grid_laws import TimeLaw
 from delta_pin.cycle.timing.moving_ends import constant_speed_law
 from delta_pin.errors import InvalidParametersError
 from delta_pin.straight_line import ACCELERATE, CRUISE, LSPBProfile

@@ -2,8 +2,8 @@
 
 * :mod:`.path` — PH-quintic pick-and-place paths (G2, vertical ends), the thesis-style corner path, a cycle's legs;
 * :mod:`.coefficients` — τ = a(s)·s̈ + b(s)·ṡ² + c(s) along a path from the inverse dynamics (and the friction);
-* :mod:`.timelaw`, :mod:`.jerklaw` — the time laws on an arc-length grid (s̈ piecewise linear in s, or in
-  time: continuous s̈), each a :class:`~delta_pin.time_law.PathTimeLaw`;
+* :mod:`.grid_laws` — the time laws on an arc-length grid (s̈ piecewise linear in s, or in time: continuous
+  s̈), each a :class:`~delta_pin.time_law.PathTimeLaw`;
 * :mod:`.timing` — the timings of a leg behind one signature (minimum time, energy, jerk and torque rate,
   the LSPB baseline, moving ends) and their constraints;
 * :mod:`.task` — what a cycle is (:class:`CycleTask`) and how it is computed (:class:`SolverOptions`);
@@ -18,14 +18,13 @@ The motor parameters are :class:`~delta_pin.motor.MotorParams` (the core); the f
 
 from ..motor import MotorParams
 from .coefficients import PathDynamics, path_dynamics
-from .jerklaw import JerkLaw
+from .grid_laws import JerkLaw, TimeLaw
 from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
 from .planner import ParetoPoint, pareto_front, plan_cycle
 from .sizing import MotorMetrics, motor_metrics
 from .solution import Cycle, Leg
 from .steps import PulseSchedule, pulse_schedule
 from .task import CycleTask, SolverOptions
-from .timelaw import TimeLaw
 from .timing.constraints import Limits
 from .timing.energy import kappa_timing, weighted_timing
 from .timing.jerk import JerkLimited, jerk_limited_time

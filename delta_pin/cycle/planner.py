@@ -41,11 +41,10 @@ from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, 
 from ..motor import MotorParams
 from ..params import DeltaParams
 from .coefficients import PathDynamics, path_dynamics
-from .jerklaw import JerkLaw
+from .grid_laws import JerkLaw, TimeLaw
 from .path import PlanarPath, check_in_workspace
 from .solution import Cycle, Leg
 from .task import DEFAULT_OPTIONS, CycleTask, SolverOptions
-from .timelaw import TimeLaw
 from .timing.constraints import Limits
 from .timing.energy import check_kappa, kappa_timing, weighted_timing
 from .timing.grid import graded_grid

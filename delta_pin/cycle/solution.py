@@ -21,10 +21,9 @@ from ..kinematics import JointMotion, joint_motion
 from ..motion import MotionSamples, Segment, assemble, check_side, stretch_of, uniform_times
 from ..motor import MotorParams
 from ..params import DeltaParams
-from .jerklaw import JerkLaw
+from .grid_laws import JerkLaw, TimeLaw
 from .path import PlanarPath
 from .sizing import MotorMetrics, StepLoss, motor_metrics, step_loss
-from .timelaw import TimeLaw
 from .timing.constraints import Limits
 from .timing.rates import rate_report
 

@@ -9,9 +9,9 @@ from dataclasses import dataclass, field
 from ...errors import ConvergenceError, InfeasibleError, InvalidParametersError
 from ...motor import MotorParams
 from ...params import DeltaParams
+from ..grid_laws import TimeLaw
 from ..path import PlanarPath
 from ..task import DEFAULT_OPTIONS, SolverOptions
-from ..timelaw import TimeLaw
 from .geometry import belt_reach, pick_window
 from .leg_timing import leg_robots, return_leg
 from .task import INTERCEPT_TOL_M, MAX_ITERATIONS, ConveyorTask

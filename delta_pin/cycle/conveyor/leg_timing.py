@@ -13,10 +13,10 @@ from ...errors import InfeasibleError, format_point
 from ...kinematics import joint_motion
 from ...motor import MotorParams
 from ...params import DeltaParams
+from ..grid_laws import TimeLaw
 from ..path import PlanarPath, check_in_workspace
 from ..planner import loaded_limits
 from ..task import CycleTask, SolverOptions
-from ..timelaw import TimeLaw
 from ..timing.constraints import Limits
 from ..timing.phase_plane import time_optimal
 from .geometry import outward_path, return_path

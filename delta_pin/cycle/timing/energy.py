@@ -39,7 +39,7 @@ import numpy as np
 
 from ...errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_real
 from ..coefficients import PathDynamics
-from ..timelaw import TimeLaw
+from ..grid_laws import TimeLaw
 from .constraints import Limits
 from .margin_check import with_margin_check
 from .phase_plane import phase_plane_passes

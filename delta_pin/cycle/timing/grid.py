@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import as_count
+from ..grid_laws import TimeLaw
 from ..path import PlanarPath
-from ..timelaw import TimeLaw
 
 
 def graded_grid(path: PlanarPath, n_points: int, weights: tuple[float, float, float], law: TimeLaw | None = None

@@ -20,7 +20,7 @@ extra ``timing``: ``pip install "delta_pin[timing]"``).
 
 Transcription
 -------------
-On the grid s_0 … s_{N−1} the law is a :class:`~delta_pin.cycle.jerklaw.JerkLaw`: constant s⃛ on each
+On the grid s_0 … s_{N−1} the law is a :class:`~delta_pin.cycle.grid_laws.JerkLaw`: constant s⃛ on each
 interval (s̈ linear in time), ṡ and s̈ continuous, rest with s̈ = 0 at both ends. The variables are ṡ_i
 and s̈_i at the inner grid points and the interval durations Δt_i; the knot equations
 ``h_i = ṡ_iΔt_i + Δt_i²(2s̈_i + s̈_{i+1})/6`` and ``ṡ_{i+1} = ṡ_i + Δt_i(s̈_i + s̈_{i+1})/2`` hold exactly
@@ -61,9 +61,8 @@ from ...errors import ConvergenceError, InfeasibleError, InvalidParametersError,
 from ...kinematics import joint_motion
 from ...params import DeltaParams
 from ..coefficients import PathDynamics, path_dynamics, rigid_params
-from ..jerklaw import JerkLaw
+from ..grid_laws import JerkLaw, TimeLaw
 from ..path import PlanarPath
-from ..timelaw import TimeLaw
 from .constraints import Limits, check_rate_limit
 from .phase_plane import MinimumTime, minimum_time
 from .rates import CHECK_FRACTIONS, resampled_rates

@@ -21,7 +21,7 @@ from ...dynamics.dispatch import torques
 from ...errors import ConvergenceError
 from ...kinematics import inverse_kinematics, joint_motion, motor_velocity
 from ..coefficients import PathDynamics
-from ..timelaw import TimeLaw
+from ..grid_laws import TimeLaw
 from .constraints import Limits
 
 #: Instants of every interval (fractions of its duration) where the margin check evaluates the

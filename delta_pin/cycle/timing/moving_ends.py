@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ...errors import InvalidParametersError
-from ..timelaw import TimeLaw
+from ..grid_laws import TimeLaw
 
 
 def check_ends(ends: tuple[float, float]) -> tuple[float, float]:

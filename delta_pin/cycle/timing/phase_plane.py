@@ -19,7 +19,7 @@ exactly. At a rest point both the rest instant (f = 0) and the instant after it 
 
 Discretization
 --------------
-On the grid s_0 … s_{N−1} the law of :class:`~delta_pin.cycle.timelaw.TimeLaw` is used:
+On the grid s_0 … s_{N−1} the law of :class:`~delta_pin.cycle.grid_laws.TimeLaw` is used:
 ``scheme="linear"`` (default) lets s̈ run linearly in s from α_i to ω_i within interval i, and
 requires (s_i, x_i, α_i) and (s_{i+1}, x_{i+1}, ω_i) to be admissible — both ends of every
 interval can then sit on the limit, and the torque between grid points deviates from it by
@@ -73,8 +73,8 @@ import numpy.typing as npt
 from ...errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_count, as_float_array, format_point
 from ...params import DeltaParams
 from ..coefficients import DEFAULT_POINTS, PathDynamics, path_dynamics
+from ..grid_laws import TimeLaw
 from ..path import PlanarPath
-from ..timelaw import TimeLaw
 from .constraints import Limits, check_static
 from .grid import graded_grid
 from .margin_check import with_margin_check

@@ -15,8 +15,8 @@ from ...dynamics.dispatch import torques
 from ...dynamics.friction import has_friction
 from ...kinematics import inverse_kinematics, joint_motion, motor_velocity
 from ...params import DeltaParams
+from ..grid_laws import GridLaw
 from ..path import PlanarPath
-from ..timelaw import GridLaw
 
 #: Instants of every interval (fractions of its duration, both ends included) where the result is
 #: checked: twelve, more than the ten per interval of the resampling a test applies.
@@ -105,9 +105,9 @@ def rate_report(legs: Sequence[_LegLike], mass_model: str = "lumped",
 
     ``max_jerk_m_s3`` and ``max_torque_rate_Nm_s`` (3) are the largest values **within the grid intervals**
     (the smooth pieces; :data:`CHECK_FRACTIONS` of each, by differences in time). At a grid point a
-    :class:`~delta_pin.cycle.timelaw.TimeLaw` lets s̈ jump, and so the platform acceleration and the torques:
+    :class:`~delta_pin.cycle.grid_laws.TimeLaw` lets s̈ jump, and so the platform acceleration and the torques:
     there the jerk and torque rate are unbounded. ``accel_jump_m_s2`` and ``torque_jump_Nm`` (3) give the largest
-    jumps at the grid points and where one leg meets the next (≈ 0 for a :class:`~delta_pin.cycle.jerklaw.JerkLaw`),
+    jumps at the grid points and where one leg meets the next (≈ 0 for a :class:`~delta_pin.cycle.grid_laws.JerkLaw`),
     and ``rates_bounded`` whether they vanish (then
     the maxima hold everywhere).
     """

@@ -13,8 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..coefficients import PathDynamics
-from ..jerklaw import JerkLaw
-from ..timelaw import TimeLaw
+from ..grid_laws import JerkLaw, TimeLaw
 from .constraints import Limits
 
 

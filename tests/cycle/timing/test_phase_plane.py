@@ -20,8 +20,8 @@ from scipy.integrate import quad, solve_ivp
 
 from delta_pin import InfeasibleError, joint_motion, torques
 from delta_pin.cycle.coefficients import path_dynamics
+from delta_pin.cycle.grid_laws import TimeLaw
 from delta_pin.cycle.path import pick_place_path
-from delta_pin.cycle.timelaw import TimeLaw
 from delta_pin.cycle.timing.constraints import Limits
 from delta_pin.cycle.timing.energy import BarrierProblem, feasible_start, kappa_timing
 from delta_pin.cycle.timing.phase_plane import minimum_time, time_optimal, timing_grid
