@@ -9,13 +9,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ._config import DEG
 from .errors import InvalidParametersError
-
-if TYPE_CHECKING:
-    from .params import DeltaParams
 
 #: The per-leg lengths, each stored as its deviation from the nominal scalar field (``dL1`` for ``L1``).
 LEG_LENGTHS = ("L1", "L2", "RA", "RB")
@@ -33,8 +30,12 @@ LEGS_KEYS = {"L1": "dL1", "L2": "dL2", "RA": "dRA", "RB": "dRB", "azimuth": "mot
              "encoder_offset": "encoder_offsets"}
 
 
-def legs_overrides(params: DeltaParams, table: object, scalars: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The field overrides a ``[legs]`` table gives on top of ``params`` (whose scalars it keeps).
+def legs_overrides(nominals: Mapping[str, float], table: object,
+                   scalars: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The field overrides a ``[legs]`` table gives on top of a robot whose scalars it keeps.
+
+    ``nominals``: the robot's nominal scalars, at least :data:`LEG_LENGTHS` (name → [m]; a robot's field
+    values, ``vars(params)``, will do): a leg's length is stored as its deviation from them.
 
     The table: ``L1``, ``L2``, ``RA``, ``RB`` (lists of three [m], leg i = motor i), ``azimuth`` or
     ``azimuth_deg`` (lists of three, [rad] or [°]; the same as ``motor_azimuths``), ``encoder_offset`` or
@@ -65,7 +66,7 @@ def legs_overrides(params: DeltaParams, table: object, scalars: Mapping[str, Any
                                          "legs", value)
         numbers = [leg_number(f"[legs] {key}", v, i) * scale for i, v in enumerate(value)]
         if base in LEG_LENGTHS:
-            nominal = getattr(params, base)
+            nominal = nominals[base]
             out[field] = tuple(v - nominal for v in numbers)
         else:
             out[field] = tuple(numbers)

@@ -225,7 +225,7 @@ class DeltaParams:
         params = (base or cls()).replace(**values)
         if legs is None:
             return params
-        return params.replace(**legs_overrides(params, legs, values))
+        return params.replace(**legs_overrides(vars(params), legs, values))
 
     @classmethod
     def from_toml(cls, path: str | Path, base: DeltaParams | None = None) -> DeltaParams:
