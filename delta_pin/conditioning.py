@@ -160,7 +160,7 @@ def check_j_theta(params: DeltaParams, j_theta: np.ndarray, name: str = "J_θ",
             B check s_i·E'_i = L2_i·J_θ,i directly: ``per_metre`` = the legs' L2, (3,)).
         name: the matrix named in the message.
     """
-    scale = params.leg_array("L1") * np.broadcast_to(np.asarray(per_metre, dtype=float), (3,))
+    scale = params.leg_arrays.L1 * np.broadcast_to(np.asarray(per_metre, dtype=float), (3,))
     check_conditioned(np.abs(j_theta) / scale, SERIAL_COND_MAX, lambda k, leg, kappa: (
         f"{name} is nearly singular at sample {k} (leg {(leg or 0) + 1}: a serial singularity, arm and forearm "
         f"nearly aligned or the forearm along the shaft; κ_θ = L1/|J_θ| = 1/|sin θ2 sin θ3| = {kappa:.3g} ≥ "

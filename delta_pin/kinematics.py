@@ -7,9 +7,9 @@ Conventions (the project's, see the README):
   ``w_i = ẑ × u_i`` and the downward vector ``d = −ẑ``. Its arm turns about ``w_i``; the arm
   direction is ``g(θ1) = cos θ1·u_i + sin θ1·d``, so ``θ1 > 0`` moves the arm tip down.
 * Elbow ``E_i = RA_i·u_i + L1_i·g(θ1i)``; platform joint ``P_i = p + RB_i·u_i``; closure ``|P_i − E_i| = L2_i``.
-  Every length is leg i's own (``DeltaParams.leg_array``; the scalar field for a symmetric robot, where
-  every result is bit for bit what the scalar formulas give: elementwise products with a (3,) array of
-  equal values round like those with the scalar).
+  Every length is leg i's own (``DeltaParams.leg_arrays``, the robot's per-leg arrays made once and read by
+  every function here; the scalar field for a symmetric robot, where every result is bit for bit what the
+  scalar formulas give: elementwise products with a (3,) array of equal values round like those with the scalar).
 * Passive angles (Tsai's convention, as the thesis's Method A uses them): the forearm unit
   vector is ``f_i = sin θ3i·g(θ1i + θ2i) + cos θ3i·w_i``: θ3 is the forearm's angle to the
   shaft direction, θ2 the signed angle from the arm to the forearm's projection on the arm plane.
@@ -78,13 +78,9 @@ COLLINEAR_TOL = 1e-12
 
 # ---------------------------------------------------------------------------- frames
 def leg_lengths(params: DeltaParams) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Per-leg L1, L2, RA, RB [m], each (3,) (leg order): what every formula here uses."""
-    return (params.leg_array("L1"), params.leg_array("L2"), params.leg_array("RA"), params.leg_array("RB"))
-
-
-def _leg_floats(params: DeltaParams) -> list[tuple[float, float, float, float]]:
-    """(L1, L2, RA, RB) of each leg as Python floats, for the scalar expressions that must round as before."""
-    return [(leg.L1, leg.L2, leg.RA, leg.RB) for leg in params.legs]
+    """Per-leg L1, L2, RA, RB [m], each (3,) (leg order, read-only: :attr:`DeltaParams.leg_arrays`)."""
+    legs = params.leg_arrays
+    return legs.L1, legs.L2, legs.RA, legs.RB
 
 
 def _lengths_text(values: np.ndarray) -> str:
@@ -94,11 +90,10 @@ def _lengths_text(values: np.ndarray) -> str:
 
 
 def leg_axes(params: DeltaParams) -> tuple[np.ndarray, np.ndarray]:
-    """Outward vectors ``u`` and shaft directions ``w`` of the three legs, each (3, 3) [row = leg]."""
-    phi = np.asarray(params.motor_azimuths, dtype=float)
-    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], axis=1)
-    w = np.stack([-np.sin(phi), np.cos(phi), np.zeros(3)], axis=1)
-    return u, w
+    """Outward vectors ``u`` and shaft directions ``w`` of the three legs, each (3, 3) [row = leg] (read-only:
+    :attr:`DeltaParams.leg_arrays`)."""
+    legs = params.leg_arrays
+    return legs.u, legs.w
 
 
 def arm_plane_components(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -116,7 +111,7 @@ def arm_plane_components(angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.
 
 def arm_plane_vectors(params: DeltaParams, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """g(angle) and g′(angle) of :func:`arm_plane_components` as world vectors [1]: (..., 3 legs) → 2 × (..., 3, 3)."""
-    u, _ = leg_axes(params)
+    u = params.leg_arrays.u
     g_u, g_z, gp_u, gp_z = arm_plane_components(angle)
     g, gp = g_u[..., None] * u, gp_u[..., None] * u  # u has no z component: the z column is g_z alone
     g[..., 2], gp[..., 2] = g_z, gp_z
@@ -158,11 +153,10 @@ def _out(x: np.ndarray, single: bool) -> np.ndarray:
 def elbow_positions(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
     """Elbow centres ``E_i`` [m] for motor angles ``theta`` [rad]: (N, 3) → (N, 3, 3)."""
     theta, single = _batch(theta, "theta")
-    u, _ = leg_axes(params)
-    l1, _, ra, _ = leg_lengths(params)
-    radial = ra + l1 * np.cos(theta)  # (N, 3)
-    e = radial[:, :, None] * u[None, :, :]
-    e[:, :, 2] -= l1 * np.sin(theta)
+    legs = params.leg_arrays
+    radial = legs.RA + legs.L1 * np.cos(theta)  # (N, 3)
+    e = radial[:, :, None] * legs.u[None, :, :]
+    e[:, :, 2] -= legs.L1 * np.sin(theta)
     return _out(e, single)
 
 
@@ -222,15 +216,15 @@ def assembly_branch(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> Asse
     """
     p, _ = _batch(p, "platform position")
     theta, _ = _batch(theta, "motor angles", len(p))
-    return forearm_assembly(params.leg_array("L2"), p, forearm_components(params, p, theta))
+    return forearm_assembly(params.leg_arrays.L2, p, forearm_components(params, p, theta))
 
 
 def forearm_components(params: DeltaParams, p: np.ndarray, theta: np.ndarray) -> Components:
     """The forearm vectors s_i = P_i − E_i [m] (:func:`forearm_vectors`) as x, y, z components, each (N, 3)
     (sample, leg), for (N, 3) p [m] and θ [rad]: without the (N, 3, 3) broadcasts (inverse kinematics runs it)."""
-    u, _ = leg_axes(params)
-    l1, _, ra, rb = leg_lengths(params)
-    radial = rb - ra - l1 * np.cos(theta)  # along u_i: RB − (RA + L1 cos θ)
+    legs = params.leg_arrays
+    u, l1 = legs.u, legs.L1
+    radial = legs.RB - legs.RA - l1 * np.cos(theta)  # along u_i: RB − (RA + L1 cos θ)
     return p[:, :1] + radial * u[:, 0], p[:, 1:2] + radial * u[:, 1], p[:, 2:3] + l1 * np.sin(theta)
 
 
@@ -249,7 +243,7 @@ def inverse_kinematics_refusals(params: DeltaParams, p: np.ndarray, theta: np.nd
     unreachable = ~np.all(closes, axis=1)
     keep = ~unreachable[:, None]
     p_ok = np.where(keep, p, 0.0)  # the unreachable rows (NaN angles, maybe huge positions) stay out of the algebra
-    branch = forearm_assembly(params.leg_array("L2"), p_ok,
+    branch = forearm_assembly(params.leg_arrays.L2, p_ok,
                               forearm_components(params, p_ok, np.where(keep, theta, 0.0)))
     singular = ~unreachable & singular_mask(branch.inverse_condition, 1.0 / COND_MAX)
     return Refusals(unreachable, singular, ~unreachable & ~singular & ~(branch.height < 0.0), branch)
@@ -268,9 +262,9 @@ def inverse_kinematics_masked(params: DeltaParams, p: np.ndarray) -> tuple[np.nd
         theta: (N, 3) motor angles [rad] in (−π, π], NaN where a leg cannot close.
         closes: (N, 3) bool, True where leg i's loop closes at sample n.
     """
-    u, w = leg_axes(params)
-    legs = _leg_floats(params)
-    l1, _, ra, rb = leg_lengths(params)
+    leg_arrays = params.leg_arrays
+    u, w, legs = leg_arrays.u, leg_arrays.w, leg_arrays.lengths
+    l1, ra, rb = leg_arrays.L1, leg_arrays.RA, leg_arrays.RB
     # A point farther from the base than every joint can reach (|P − A| ≤ L1 + L2) closes no loop: left
     # out before any squaring, so that a huge coordinate (1e300 m) cannot overflow; NaN counts as far.
     reach = max(ra_ + rb_ + l1_ + l2_ for l1_, l2_, ra_, rb_ in legs)
@@ -312,10 +306,11 @@ def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
             singularity, κ(J_x) ≥ ``COND_MAX`` (rounding would cost more than 6 of its 16 digits).
     """
     theta, single = _batch(theta, "motor angles")
-    p, collinear, apart, spread, limit = trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
+    l2 = params.leg_arrays.L2
+    p, collinear, apart, spread, limit = trilaterate(sphere_centres(params, theta), l2)
     solved = ~(collinear | apart)
     rcond = np.zeros(len(p))
-    rcond[solved] = forearm_assembly(params.leg_array("L2"), p[solved],
+    rcond[solved] = forearm_assembly(l2, p[solved],
                                      forearm_components(params, p[solved], theta[solved])).inverse_condition
     ill = solved & singular_mask(rcond, 1.0 / COND_MAX)
     bad = collinear | apart | ill
@@ -328,7 +323,7 @@ def forward_kinematics(params: DeltaParams, theta: ArrayLike) -> np.ndarray:
                 f"is {spread[k]:.3g} m from the line of the others, limit {limit:.3g} m)", k, float(spread[k]))
         if apart[k]:
             raise UnreachableError(f"{angles} cannot close the loops: the forearm spheres (radius "
-                                   f"{_lengths_text(params.leg_array('L2'))} m) do not meet", theta[k], None, k)
+                                   f"{_lengths_text(l2)} m) do not meet", theta[k], None, k)
         kappa = 1.0 / rcond[k]
         raise SingularConfigurationError(
             f"{angles} are at a parallel singularity: the forearm directions are nearly coplanar (condition number "
@@ -347,7 +342,7 @@ def forward_kinematics_masked(params: DeltaParams, theta: np.ndarray) -> tuple[n
         p: (N, 3) platform positions [m], NaN where the loops cannot close.
         closes: (N,) bool, True where the three spheres meet (and their centres are not collinear).
     """
-    p, collinear, apart, _, _ = trilaterate(sphere_centres(params, theta), params.leg_array("L2"))
+    p, collinear, apart, _, _ = trilaterate(sphere_centres(params, theta), params.leg_arrays.L2)
     return p, ~(collinear | apart)
 
 
@@ -360,8 +355,8 @@ def sphere_centres(params: DeltaParams, theta: np.ndarray) -> np.ndarray:
     Returns:
         (N, 3, 3) centres [m] (sample, leg, xyz).
     """
-    u, _ = leg_axes(params)
-    return elbow_positions(params, theta) - (params.leg_array("RB")[:, None] * u)[None]
+    legs = params.leg_arrays
+    return elbow_positions(params, theta) - (legs.RB[:, None] * legs.u)[None]
 
 
 class Trilateration(NamedTuple):
@@ -429,8 +424,8 @@ def forearm_vectors(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> np.n
     """Forearm vectors ``s_i = P_i − E_i`` [m] (length L2 on a closed loop): (N, 3) × (N, 3) → (N, 3, 3)."""
     p, single = _batch(p, "platform position")
     theta, _ = _batch(theta, "motor angles", len(p))
-    u, _ = leg_axes(params)
-    return _out(p[:, None, :] + (params.leg_array("RB")[:, None] * u)[None] - elbow_positions(params, theta), single)
+    legs = params.leg_arrays
+    return _out(p[:, None, :] + (legs.RB[:, None] * legs.u)[None] - elbow_positions(params, theta), single)
 
 
 def forearm_directions(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> np.ndarray:
@@ -468,7 +463,7 @@ def jacobians(params: DeltaParams, p: ArrayLike, theta: ArrayLike) -> tuple[np.n
     theta, _ = _batch(theta, "motor angles", len(p))
     theta2, theta3 = passive_angles(params, p, theta)
     f = forearm_directions(params, p, theta)
-    j_theta = params.leg_array("L1") * np.sin(theta2) * np.sin(theta3)
+    j_theta = params.leg_arrays.L1 * np.sin(theta2) * np.sin(theta3)
     return _out(f, single), _out(j_theta, single)
 
 
@@ -545,8 +540,8 @@ def joint_motion(params: DeltaParams, p: ArrayLike, v: ArrayLike | None = None, 
     theta2, theta3 = passive_angles(params, p, theta1)
     beta = 0.5 * np.pi - theta3
     psi = theta1 + theta2
-    _, w = leg_axes(params)
-    l1, l2 = params.leg_array("L1")[:, None], params.leg_array("L2")[:, None]  # (leg, 1) against (N, leg, xyz)
+    legs = params.leg_arrays
+    w, l1, l2 = legs.w, legs.L1[:, None], legs.L2[:, None]  # (leg, 1) against (N, leg, xyz)
     cb, sb = np.cos(beta)[..., None], np.sin(beta)[..., None]
     g_theta1, gp_theta1 = arm_plane_vectors(params, theta1)  # (N, leg, xyz)
     g_psi, gp_psi = arm_plane_vectors(params, psi)
@@ -596,5 +591,5 @@ def closure_gaps(params: DeltaParams, q: np.ndarray, p: np.ndarray) -> np.ndarra
     Args:
         q: (N, 3, 3) leg joint angles [rad] (sample, leg, joint); p: (N, 3) platform positions [m].
     """
-    u, _ = leg_axes(params)
-    return forearm_tips(params, q) - (np.asarray(p, dtype=float)[:, None, :] + params.leg_array("RB")[:, None] * u)
+    legs = params.leg_arrays
+    return forearm_tips(params, q) - (np.asarray(p, dtype=float)[:, None, :] + legs.RB[:, None] * legs.u)

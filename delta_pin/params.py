@@ -17,6 +17,7 @@ back unchanged, and a field is declared once (a nested class would repeat it, or
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -27,6 +28,7 @@ import numpy as np
 from ._config import DEG, Schema, Suffix, format_number, param, parse_toml, read_toml
 from .derived_limits import LIMIT_INPUTS, ROBOT_LIMITS, THESIS_LIMITS, derived_limits
 from .errors import InvalidParametersError, as_float_array
+from .leg_arrays import LegArrays
 from .legs_table import LEG_LENGTHS, leg_number, legs_overrides
 
 _DEG = DEG.scale
@@ -279,19 +281,29 @@ class DeltaParams:
         arrays = [self.leg_array(name).tolist() for name in LEG_FIELDS]
         return tuple(LegGeometry(*(float(a[i]) for a in arrays)) for i in range(3))  # type: ignore[return-value]
 
+    @functools.cached_property
+    def leg_arrays(self) -> LegArrays:
+        """The per-leg geometry as read-only arrays (:class:`~delta_pin.leg_arrays.LegArrays`), made on first use
+        and kept: the same object on every access. Not part of equality, hashing or pickling (a copy or an
+        unpickled robot makes its own; :meth:`replace` gives a new robot, hence a new view)."""
+        return LegArrays.from_fields(vars(self))
+
+    def __getstate__(self) -> dict[str, Any]:
+        # the fields only: the view is derived (and its read-only arrays need not travel to a worker)
+        state = dict(vars(self))
+        state.pop("leg_arrays", None)
+        return state
+
     def leg_array(self, name: str) -> np.ndarray:
-        """Per-leg values of ``name`` (one of :data:`LEG_FIELDS`), shape (3,) [m or rad].
+        """Per-leg values of ``name`` (one of :data:`LEG_FIELDS`), shape (3,) [m or rad]: a writable copy of
+        :attr:`leg_arrays`' array.
 
         ``L1``…``RB`` are nominal + deviation, so for a symmetric robot exactly the scalar field.
         """
-        if name in LEG_LENGTHS:
-            nominal = getattr(self, name)
-            return np.array([nominal + d for d in getattr(self, "d" + name)])
-        if name == "azimuth":
-            return np.array(self.motor_azimuths, dtype=float)
-        if name == "encoder_offset":
-            return np.array(self.encoder_offsets, dtype=float)
-        raise InvalidParametersError(f"unknown per-leg value {name!r}; known: {', '.join(LEG_FIELDS)}", "name", name)
+        if name not in LEG_FIELDS:
+            raise InvalidParametersError(f"unknown per-leg value {name!r}; known: {', '.join(LEG_FIELDS)}", "name",
+                                         name)
+        return np.array(getattr(self.leg_arrays, name))
 
     @property
     def is_symmetric(self) -> bool:

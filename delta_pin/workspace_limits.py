@@ -101,7 +101,7 @@ def jacobian_determinants(
     """
     f = forearm_directions(params, p, theta)
     det_jx = np.einsum("ij,ij->i", f[:, 0], np.cross(f[:, 1], f[:, 2]))
-    det_jtheta = np.prod(params.leg_array("L1") * np.sin(theta2) * np.sin(theta3), axis=1)
+    det_jtheta = np.prod(params.leg_arrays.L1 * np.sin(theta2) * np.sin(theta3), axis=1)
     return det_jx, det_jtheta
 
 
@@ -111,7 +111,7 @@ def singularity_margins(
     """det J_x [1], det J_θ [m³] and the dexterity σ_min/σ_max of J = J_x⁻¹·J_θ [1], each (N,), from one
     evaluation of the forearm directions (arguments as :func:`jacobian_determinants`)."""
     f = forearm_directions(params, p, theta)
-    j_theta = params.leg_array("L1") * np.sin(theta2) * np.sin(theta3)
+    j_theta = params.leg_arrays.L1 * np.sin(theta2) * np.sin(theta3)
     det_jx = np.einsum("ij,ij->i", f[:, 0], np.cross(f[:, 1], f[:, 2]))
     return det_jx, np.prod(j_theta, axis=1), inverse_condition(f, j_theta)
 
