@@ -16,16 +16,13 @@ import types
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says where each name lives
+    from .analysis.inscribed import UsableBox, UsableCylinder, largest_box, largest_cylinder
+    from .analysis.volume import estimate_volume
     from .analysis.workspace import (
-        UsableBox,
-        UsableCylinder,
         WorkspaceCost,
         WorkspaceResult,
         analyze_workspace,
-        estimate_volume,
         evaluate_grid,
-        largest_box,
-        largest_cylinder,
         motor_angle_grid,
         workspace_cost,
     )
@@ -106,9 +103,10 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
 __version__ = "0.1.0"
 
 _EXPORTS: dict[str, tuple[str, ...]] = {
+    "analysis.inscribed": ("UsableBox", "UsableCylinder", "largest_box", "largest_cylinder"),
+    "analysis.volume": ("estimate_volume",),
     "analysis.workspace": (
-        "UsableBox", "UsableCylinder", "WorkspaceCost", "WorkspaceResult", "analyze_workspace", "estimate_volume",
-        "evaluate_grid", "largest_box", "largest_cylinder", "motor_angle_grid", "workspace_cost",
+        "WorkspaceCost", "WorkspaceResult", "analyze_workspace", "evaluate_grid", "motor_angle_grid", "workspace_cost",
     ),
     "calibrate": (
         "Calibration", "Measurements", "PosePlan", "ResidualModel", "calibrate_kinematics", "fit_residual",

@@ -39,7 +39,9 @@ from delta_pin import (
     plan_cycle,
     urdf_text,
 )
-from delta_pin.analysis.workspace import estimate_volume, evaluate_grid, largest_cylinder
+from delta_pin.analysis.inscribed import largest_cylinder
+from delta_pin.analysis.volume import estimate_volume
+from delta_pin.analysis.workspace import evaluate_grid
 from delta_pin.derived_limits import DEXTERITY_MIN, ROBOT_LIMITS
 from delta_pin.description import total_mass
 from delta_pin.export.mjcf import mjcf_text

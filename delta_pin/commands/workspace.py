@@ -55,7 +55,8 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..analysis.workspace import DEFAULT_CELL_M, analyze_workspace, workspace_cost
+    from ..analysis.volume import DEFAULT_CELL_M
+    from ..analysis.workspace import analyze_workspace, workspace_cost
 
     check_range("--step-deg", args.step_deg, *STEP_RANGE_DEG, unit="°")
     cell_m = DEFAULT_CELL_M if args.cell_m is None else check_range("--cell-m", args.cell_m, *CELL_RANGE_M, unit="m")

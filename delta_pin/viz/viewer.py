@@ -387,7 +387,7 @@ class DeltaScene:
         import meshcat.geometry as mg
         import meshcat.transformations as tf
 
-        from ..analysis.workspace import largest_box, largest_cylinder
+        from ..analysis.inscribed import largest_box, largest_cylinder
 
         params = self.model.params
         node = self.viewer[WORKSPACE_NODE]

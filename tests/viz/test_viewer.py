@@ -371,7 +371,7 @@ def test_torque_colours_animate_the_arms_with_the_motion_torques(model, tmp_path
 
 
 def test_workspace_overlay_draws_the_usable_box_and_cylinder_only_when_asked(model, tmp_path):
-    from delta_pin.analysis.workspace import largest_box, largest_cylinder
+    from delta_pin.analysis.inscribed import largest_box, largest_cylinder
 
     with_overlay, without = tmp_path / "ws.html", tmp_path / "plain.html"
     write_html(with_overlay, model, position=[0.0, 0.0, -0.6], workspace=True)
@@ -669,7 +669,7 @@ def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(
 def test_chromium_workspace_overlay_changes_pixels_only_when_enabled(model, tmp_path):
     """Two renders without the overlay are the same picture; with it, pixels change, and only where the
     usable box and cylinder project (their corners' bounding rectangle, 3 px margin)."""
-    from delta_pin.analysis.workspace import largest_box
+    from delta_pin.analysis.inscribed import largest_box
 
     exe = chromium()
     position = [0.0, 0.0, -0.6]
