@@ -100,7 +100,7 @@ class DeltaScene:
         frames: draw the link frames as RGB triads (x red, y green, z blue; the thesis's tf view).
         axis_length: triad length [m] (default 1/15 of L1 + L2).
         workspace: overlay the largest usable box and cylinder of the effective workspace
-            (:func:`~delta_pin.analysis.workspace.largest_box`, :func:`~delta_pin.analysis.workspace.largest_cylinder`),
+            (:func:`~delta_pin.analysis.inscribed.largest_box`, :func:`~delta_pin.analysis.inscribed.largest_cylinder`),
             translucent.
         torque_colors: colour each arm by its motor's torque (a diverging scale, symmetric about 0 N·m,
             from the model's mass model), frame by frame.
@@ -260,7 +260,7 @@ class DeltaScene:
         import meshcat.geometry as mg
         import meshcat.transformations as tf
 
-        from ..analysis.workspace import largest_box, largest_cylinder
+        from ..analysis.inscribed import largest_box, largest_cylinder
 
         params = self.model.params
         node = self.viewer[WORKSPACE_NODE]

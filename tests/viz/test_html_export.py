@@ -201,7 +201,7 @@ def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(
 def test_chromium_workspace_overlay_changes_pixels_only_when_enabled(model, tmp_path):
     """Two renders without the overlay are the same picture; with it, pixels change, and only where the
     usable box and cylinder project (their corners' bounding rectangle, 3 px margin)."""
-    from delta_pin.analysis.workspace import largest_box
+    from delta_pin.analysis.inscribed import largest_box
 
     exe = chromium()
     position = [0.0, 0.0, -0.6]

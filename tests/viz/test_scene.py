@@ -130,7 +130,7 @@ def test_torque_colours_animate_the_arms_with_the_motion_torques(model, tmp_path
 
 
 def test_workspace_overlay_draws_the_usable_box_and_cylinder_only_when_asked(model, tmp_path):
-    from delta_pin.analysis.workspace import largest_box, largest_cylinder
+    from delta_pin.analysis.inscribed import largest_box, largest_cylinder
 
     with_overlay, without = tmp_path / "ws.html", tmp_path / "plain.html"
     write_html(with_overlay, model, position=[0.0, 0.0, -0.6], workspace=True)
