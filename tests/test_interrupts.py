@@ -22,7 +22,7 @@ import pytest
 from helpers import REPO_ROOT, THESIS
 
 from delta_pin import interrupts, inverse_kinematics
-from delta_pin.commands._io import Outputs, staged_dir
+from delta_pin.commands._outputs import Outputs, staged_dir
 
 WORDS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
 

@@ -6,8 +6,9 @@ the dependency runs one way (``cli`` → ``commands``).
 
 Each subcommand module has ``register(subparsers)`` and imports the heavy library parts inside
 its handler, so ``--help`` stays fast. The promise every subcommand keeps (exit 2 and one line for a
-bad input, no partial output file, a resource budget, progress) and the parts that keep it are in
-:mod:`delta_pin.commands._io`, re-exported here.
+bad input, no partial output file, a resource budget, progress) is stated in :mod:`delta_pin.commands._usage`;
+the parts that keep it are private modules named for what they hold (``_values``, ``_inputs``, ``_outputs``,
+``_writers``, ``_budget``, ``_progress``).
 """
 
 from __future__ import annotations
@@ -21,28 +22,9 @@ from typing import TYPE_CHECKING, TypeAlias
 
 from ..description import MASS_MODELS
 from ..params import DeltaParams
-from ._io import (
-    DEFAULT_MAX_MEMORY_GB,
-    DEFAULT_MAX_SAMPLES,
-    FORMATS,
-    Budget,
-    OutputFile,
-    Outputs,
-    UsageError,
-    add_budget_options,
-    check_count,
-    check_range,
-    fixed,
-    input_file,
-    json_text,
-    new_file_mode,
-    no_negative_zero,
-    output_dir,
-    output_file,
-    write_csv,
-)
-from ._parallel import available_cpus, check_workers
-from ._progress import PROGRESS_DELAY_S, progress_bar, progress_callback
+from ._inputs import input_file
+from ._outputs import Outputs
+from ._usage import UsageError
 
 if TYPE_CHECKING:  # the heavy library parts are imported where they are used
     import numpy as np
@@ -56,39 +38,16 @@ LINE_OPTIONS = ("start", "end", "vmax", "amax")
 """The options of a straight-line trajectory (``--start X Y Z --end X Y Z --vmax V --amax A``)."""
 
 __all__ = [
-    "DEFAULT_MAX_MEMORY_GB",
-    "DEFAULT_MAX_SAMPLES",
-    "FORMATS",
     "LINE_OPTIONS",
-    "PROGRESS_DELAY_S",
-    "Budget",
     "LineRequest",
-    "OutputFile",
-    "Outputs",
     "Subparsers",
-    "UsageError",
-    "add_budget_options",
     "add_robot_options",
     "add_trajectory_options",
-    "available_cpus",
-    "check_count",
-    "check_range",
-    "check_workers",
-    "fixed",
     "given_line_options",
-    "input_file",
-    "json_text",
     "line_from_args",
     "missing_line_options",
-    "new_file_mode",
-    "no_negative_zero",
-    "output_dir",
-    "output_file",
-    "progress_bar",
-    "progress_callback",
     "robot_params",
     "trajectory_from_args",
-    "write_csv",
     "write_output",
     "write_text",
 ]

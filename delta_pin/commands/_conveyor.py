@@ -9,8 +9,12 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from ._io import Budget, Outputs, UsageError, check_count, check_range, json_text
+from ._budget import Budget
+from ._outputs import Outputs
 from ._progress import progress_bar
+from ._usage import UsageError
+from ._values import check_count, check_range
+from ._writers import json_text
 
 if TYPE_CHECKING:
     from ..cycle.conveyor import BeltSweep, ConveyorTask

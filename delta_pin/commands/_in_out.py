@@ -13,9 +13,9 @@ the files the run writes into it already exists and is that input, and with an o
 is the directory itself or one of the files written into it (``identify D.csv -o R.toml --report R.toml``).
 
 Each command line run is one :func:`invocation` (entered by :func:`delta_pin.cli.main`): from there on
-:func:`~delta_pin.commands._io.input_file` claims every file read, :class:`~delta_pin.commands._io.Outputs` and
-:func:`~delta_pin.commands._io.output_dir` every file or directory written, and each claim is compared with the
-claims of the other kind made so far, so the order in which a command checks its options does not matter.
+:func:`~delta_pin.commands._inputs.input_file` claims every file read, :class:`~delta_pin.commands._outputs.Outputs`
+and :func:`~delta_pin.commands._outputs.output_dir` every file or directory written, and each claim is compared
+with the claims of the other kind made so far, so the order in which a command checks its options does not matter.
 Outside an invocation (the library's own use of these helpers) nothing is claimed.
 """
 

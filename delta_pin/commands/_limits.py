@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._io import UsageError
+from ._usage import UsageError
 
 if TYPE_CHECKING:
     from ..params import DeltaParams

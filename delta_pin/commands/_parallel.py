@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 import os
 
-from ._io import UsageError
+from ._usage import UsageError
 
 
 def available_cpus() -> int:

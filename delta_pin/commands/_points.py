@@ -13,7 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import Budget, UsageError, add_budget_options, input_file
+from ._budget import Budget, add_budget_options
+from ._inputs import input_file
+from ._usage import UsageError
 
 CSV_BYTES_PER_ROW = 12
 """The fewest bytes a CSV row of three numbers can take ("0,0,0\\n" is 6; typical rows take 30–60): the

@@ -1,8 +1,7 @@
 """Progress on stderr for the command line: a tqdm bar on a terminal, nothing elsewhere.
 
-Part of the promise of :mod:`delta_pin.commands._io` (re-exported from :mod:`delta_pin.commands`): anything that
-may run longer than a second shows progress when a person is watching, and nothing that a pipe or a log would
-have to filter.
+Part of the promise (:mod:`delta_pin.commands._usage`): anything that may run longer than a second shows
+progress when a person is watching, and nothing that a pipe or a log would have to filter.
 """
 
 from __future__ import annotations

@@ -8,23 +8,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_count,
-    check_range,
-    input_file,
-    json_text,
-    output_dir,
-    progress_bar,
-    robot_params,
-)
-from ._io import move_into, staged_dir
+from . import Subparsers, add_robot_options, robot_params
+from ._budget import Budget, add_budget_options
+from ._inputs import input_file
+from ._outputs import Outputs, move_into, output_dir, staged_dir
 from ._points import check_rows
+from ._progress import progress_bar
+from ._usage import UsageError
+from ._values import check_count, check_range
+from ._writers import json_text
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..calibrate.fit import Calibration

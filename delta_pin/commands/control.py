@@ -8,21 +8,14 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..description import MASS_MODELS
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_count,
-    check_range,
-    input_file,
-    json_text,
-    progress_bar,
-    robot_params,
-    write_csv,
-)
+from . import Subparsers, add_robot_options, robot_params
+from ._budget import Budget, add_budget_options
+from ._inputs import input_file
+from ._outputs import Outputs
+from ._progress import progress_bar
+from ._usage import UsageError
+from ._values import check_count, check_range
+from ._writers import json_text, write_csv
 from .cycle import DEFAULT_HEIGHT, DEFAULT_PICK, DEFAULT_PLACE, DEFAULT_RATE_FRACTION
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast

@@ -9,24 +9,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_count,
-    check_range,
-    fixed,
-    input_file,
-    json_text,
-    progress_bar,
-    robot_params,
-    write_csv,
-)
+from . import Subparsers, add_robot_options, robot_params
+from ._budget import Budget, add_budget_options
 from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, add_sweep_option, conveyor_task, run_conveyor
-from ._progress import Update
+from ._inputs import input_file
+from ._outputs import Outputs
+from ._progress import Update, progress_bar
+from ._usage import UsageError
+from ._values import check_count, check_range
+from ._writers import fixed, json_text, write_csv
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.conveyor import ConveyorTask

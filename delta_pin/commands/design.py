@@ -9,21 +9,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_count,
-    check_range,
-    check_workers,
-    input_file,
-    json_text,
-    progress_bar,
-    robot_params,
-)
+from . import Subparsers, add_robot_options, robot_params
+from ._budget import Budget, add_budget_options
+from ._inputs import input_file
+from ._outputs import Outputs
+from ._parallel import check_workers
+from ._progress import progress_bar
+from ._usage import UsageError, refuse_same_file
+from ._values import check_count, check_range
+from ._writers import json_text
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..design.evaluate import DesignProblem, DesignResult
@@ -101,13 +95,10 @@ def motor_path(best: Path) -> Path:
 def claim_storage(storage: str) -> None:
     """Refuse an output or an input that is the study's SQLite file (``sqlite:///PATH``), which the study reads
     and writes."""
-    from ._in_out import SameFileError, claim_read_write
+    from ._in_out import claim_read_write
 
     if storage.startswith("sqlite:///"):
-        try:
-            claim_read_write(Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
-        except SameFileError as exc:
-            raise UsageError(str(exc)) from None
+        refuse_same_file(claim_read_write, Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
 
 
 def default_storage(output: Path | None) -> str:

@@ -10,16 +10,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import (
-    Outputs,
-    Subparsers,
-    add_robot_options,
-    fixed,
-    input_file,
-    json_text,
-    progress_bar,
-    robot_params,
-)
+from . import Subparsers, add_robot_options, robot_params
+from ._inputs import input_file
 from ._limits import (
     LimitWatch,
     add_strict_option,
@@ -29,7 +21,10 @@ from ._limits import (
     rows_subject,
     warn_or_refuse,
 )
+from ._outputs import Outputs
 from ._points import CHUNK, add_point_options, check_rows, point_or_file
+from ._progress import progress_bar
+from ._writers import fixed, json_text
 
 if TYPE_CHECKING:
     from ..params import DeltaParams

@@ -11,25 +11,14 @@ from typing import Any
 
 import numpy as np
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_count,
-    check_range,
-    fixed,
-    input_file,
-    json_text,
-    output_dir,
-    progress_bar,
-    progress_callback,
-    robot_params,
-    write_csv,
-)
-from ._io import move_into, staged_dir
+from . import Subparsers, add_robot_options, robot_params
+from ._budget import Budget, add_budget_options
+from ._inputs import input_file
+from ._outputs import Outputs, move_into, output_dir, staged_dir
+from ._progress import progress_bar, progress_callback
+from ._usage import UsageError
+from ._values import check_count, check_range
+from ._writers import fixed, json_text, write_csv
 
 BYTES_PER_SAMPLE = 3000
 """Memory of one data sample [bytes]: its CSV row parsed (13 floats, and Python's list of the row's strings,

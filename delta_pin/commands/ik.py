@@ -10,9 +10,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import Outputs, Subparsers, add_robot_options, fixed, json_text, progress_bar, robot_params
+from . import Subparsers, add_robot_options, robot_params
 from ._limits import LimitWatch, add_strict_option, from_row, nowhere, rows_subject, warn_or_refuse
+from ._outputs import Outputs
 from ._points import CHUNK, add_point_options, check_rows, point_or_file
+from ._progress import progress_bar
+from ._writers import fixed, json_text
 
 if TYPE_CHECKING:
     from ..params import DeltaParams

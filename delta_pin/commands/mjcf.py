@@ -6,7 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import Outputs, Subparsers, add_robot_options, check_range, robot_params
+from . import Subparsers, add_robot_options, robot_params
+from ._outputs import Outputs
+from ._values import check_range
 
 TIMESTEP_RANGE = (1e-7, 0.1)
 """Accepted ``--timestep`` [s]: from far below any useful step to one that no closure survives."""

@@ -14,7 +14,6 @@ from typing import NoReturn
 
 from .. import __version__
 from . import (
-    UsageError,
     calibrate,
     control,
     cycle,
@@ -32,6 +31,7 @@ from . import (
     view,
     workspace,
 )
+from ._usage import UsageError
 
 PROG = "delta-pin"
 

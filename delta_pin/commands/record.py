@@ -8,24 +8,14 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    add_trajectory_options,
-    check_range,
-    given_line_options,
-    input_file,
-    line_from_args,
-    output_dir,
-    progress_bar,
-    robot_params,
-)
-from ._io import move_into, staged_dir
+from . import Subparsers, add_robot_options, add_trajectory_options, given_line_options, line_from_args, robot_params
+from ._budget import Budget, add_budget_options
+from ._inputs import input_file
 from ._limits import LimitWatch, add_strict_option, warn_or_refuse
+from ._outputs import Outputs, move_into, output_dir, staged_dir
+from ._progress import progress_bar
+from ._usage import UsageError
+from ._values import check_range
 from .control import LOOP_DEFAULTS, add_loop_options, check_control_budget, control_options
 from .cycle import DEFAULT_RATE_FRACTION, add_cycle_options, check_planning_budget, cycle_inputs
 

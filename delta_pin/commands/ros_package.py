@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from . import Subparsers, UsageError, add_robot_options, output_dir, robot_params
+from . import Subparsers, add_robot_options, robot_params
+from ._outputs import output_dir
+from ._usage import UsageError
 
 
 def register(subparsers: Subparsers) -> None:

@@ -14,21 +14,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_count,
-    check_range,
-    fixed,
-    json_text,
-    progress_bar,
-    progress_callback,
-    write_csv,
-)
+from . import Subparsers, add_robot_options
+from ._budget import Budget, add_budget_options
+from ._outputs import Outputs
+from ._progress import progress_bar, progress_callback
+from ._usage import UsageError
+from ._values import check_count, check_range
+from ._writers import fixed, json_text, write_csv
 from .cycle import add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:

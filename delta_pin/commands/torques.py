@@ -8,21 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    add_trajectory_options,
-    fixed,
-    line_from_args,
-    progress_bar,
-    robot_params,
-    write_csv,
-)
+from . import Subparsers, add_robot_options, add_trajectory_options, line_from_args, robot_params
+from ._budget import Budget, add_budget_options
 from ._limits import LimitWatch, add_strict_option, warn_or_refuse
+from ._outputs import Outputs
+from ._progress import progress_bar
+from ._usage import UsageError
+from ._writers import fixed, write_csv
 
 POSITION_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "motor1_rad", "motor2_rad", "motor3_rad")
 """The CSV's first columns: time [s], platform position [m], motor (arm) angles θ of legs 1–3 [rad]."""

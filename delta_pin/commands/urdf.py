@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import Outputs, Subparsers, add_robot_options, robot_params
+from . import Subparsers, add_robot_options, robot_params
+from ._outputs import Outputs
 
 
 def register(subparsers: Subparsers) -> None:

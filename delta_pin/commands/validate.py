@@ -7,17 +7,11 @@ import argparse
 import time
 from pathlib import Path
 
-from . import (
-    Budget,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_workers,
-    output_dir,
-    robot_params,
-)
-from ._io import move_into, staged_dir
+from . import Subparsers, add_robot_options, robot_params
+from ._budget import Budget, add_budget_options
+from ._outputs import move_into, output_dir, staged_dir
+from ._parallel import check_workers
+from ._usage import UsageError
 
 REPLAY_STEP_S = 1e-4
 """The replays' time step [s] (both engines), for the estimate."""

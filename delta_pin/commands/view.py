@@ -12,22 +12,20 @@ from typing import TYPE_CHECKING
 from .. import interrupts
 from . import (
     LINE_OPTIONS,
-    Budget,
-    Outputs,
     Subparsers,
-    UsageError,
-    add_budget_options,
     add_robot_options,
     add_trajectory_options,
-    check_range,
     given_line_options,
     line_from_args,
     missing_line_options,
-    progress_bar,
-    progress_callback,
     robot_params,
 )
+from ._budget import Budget, add_budget_options
 from ._limits import LimitWatch, add_strict_option, nowhere, warn_or_refuse
+from ._outputs import Outputs
+from ._progress import progress_bar, progress_callback
+from ._usage import UsageError
+from ._values import check_range
 
 if TYPE_CHECKING:  # the library parts are imported in the handler, so --help stays fast
     from ..motion import Motion

@@ -8,18 +8,12 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    add_budget_options,
-    add_robot_options,
-    check_range,
-    fixed,
-    json_text,
-    progress_bar,
-    robot_params,
-)
+from . import Subparsers, add_robot_options, robot_params
+from ._budget import Budget, add_budget_options
+from ._outputs import Outputs
+from ._progress import progress_bar
+from ._values import check_range
+from ._writers import fixed, json_text
 
 if TYPE_CHECKING:
     from ..analysis.workspace import WorkspaceResult

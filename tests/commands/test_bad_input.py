@@ -19,7 +19,7 @@ import pytest
 from helpers import ran, refused
 
 from delta_pin.cli import main
-from delta_pin.commands import _io, _progress
+from delta_pin.commands import _budget, _progress
 from delta_pin.commands.parser import SUBCOMMANDS
 
 PICK_PLACE = ["--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6"]
@@ -177,8 +177,8 @@ def test_4_a_fine_step_within_the_budget_is_legitimate(cwd, capsys):
     from delta_pin.straight_line import builtin_profile, grid_size
 
     samples = grid_size(builtin_profile(1)[2], 1e-7)
-    assert samples == pytest.approx(3.94e6, rel=1e-3) and samples <= _io.DEFAULT_MAX_SAMPLES
-    assert memory_estimate(samples, plot=False) <= _io.DEFAULT_MAX_MEMORY_GB * 1e9
+    assert samples == pytest.approx(3.94e6, rel=1e-3) and samples <= _budget.DEFAULT_MAX_SAMPLES
+    assert memory_estimate(samples, plot=False) <= _budget.DEFAULT_MAX_MEMORY_GB * 1e9
 
 
 class _Terminal(io.StringIO):

@@ -93,7 +93,8 @@ def test_bad_input(tmp_path, capsys, extra, fragment):
 
 
 def test_unwritable_outputs_are_one_line(tmp_path, capsys):
-    from delta_pin.commands import UsageError, write_output
+    from delta_pin.commands import write_output
+    from delta_pin.commands._usage import UsageError
 
     missing = tmp_path / "no" / "cycle.csv"
     code, _, err = run([*BENCH, "--points", "100", "-o", str(missing)], capsys)

@@ -23,7 +23,7 @@ from helpers import REPO_ROOT
 
 from delta_pin import DeltaParams, MotorParams, inverse_kinematics, jacobians
 from delta_pin.cli import main
-from delta_pin.commands import available_cpus
+from delta_pin.commands._parallel import available_cpus
 from delta_pin.design import DESIGN_OPTIONS
 
 ROOT = REPO_ROOT

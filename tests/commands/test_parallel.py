@@ -12,7 +12,9 @@ import os
 import pytest
 
 from delta_pin.cli import main
-from delta_pin.commands import UsageError, _parallel, available_cpus, check_workers
+from delta_pin.commands import _parallel
+from delta_pin.commands._parallel import available_cpus, check_workers
+from delta_pin.commands._usage import UsageError
 
 
 @pytest.fixture

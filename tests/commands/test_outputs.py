@@ -1,6 +1,6 @@
-"""The command line's shared parts (``delta_pin.commands._io``): paths, all-or-nothing outputs, budget, progress.
+"""Output files and directories (``delta_pin.commands._outputs``): checked before computing, written all or nothing.
 
-Every later subcommand keeps the promise with these, so they are tested on their own: a failure at
+Every subcommand keeps the promise with these, so they are tested on their own: a failure at
 any point inside ``with outputs:`` leaves no file (not the targets, not the temporary files), a
 success leaves exactly the targets with a new file's permissions, and the checks before computing
 name the option, the value and the limit.
@@ -12,23 +12,10 @@ import os
 import stat
 import sys
 
-import numpy as np
 import pytest
 
-from delta_pin.commands._io import (
-    Budget,
-    Outputs,
-    UsageError,
-    check_count,
-    check_range,
-    fixed,
-    input_file,
-    json_text,
-    new_file_mode,
-    output_dir,
-    output_file,
-    write_csv,
-)
+from delta_pin.commands._outputs import Outputs, new_file_mode, output_dir, output_file
+from delta_pin.commands._usage import UsageError
 
 AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 UNWRITABLE_DIR = "/sys" if AS_ROOT else None  # root ignores permission bits; sysfs refuses new files even to root
@@ -36,56 +23,6 @@ UNWRITABLE_DIR = "/sys" if AS_ROOT else None  # root ignores permission bits; sy
 
 def names(directory) -> list[str]:
     return sorted(p.name for p in directory.iterdir())
-
-
-# ---------------------------------------------------------------------------- option values
-@pytest.mark.parametrize("call, message", [
-    (lambda: check_range("--fps", 1e6, 0.0, 1000.0, unit="frames/s"),
-     "--fps must lie in (0, 1000] frames/s, got 1e+06 frames/s"),
-    (lambda: check_range("--dt", -1.0, 0.0, unit="s"), "--dt must be > 0 s, got -1 s"),
-    (lambda: check_range("--dt", float("nan"), 0.0, unit="s"), "--dt must be > 0 s, got nan s"),
-    (lambda: check_range("--step-deg", 400.0, 0.0, 360.0, unit="°"), "--step-deg must lie in (0°, 360°], got 400°"),
-    (lambda: check_range("--payload", -1.0, 0.0, 1e4, unit="kg", low_open=False),
-     "--payload must lie in [0, 10000] kg, got -1 kg"),
-    (lambda: check_count("--points", 5, 20, 100), "--points must be between 20 and 100, got 5"),
-    (lambda: check_count("--workers", 0), "--workers must be at least 1, got 0"),
-])
-def test_option_checks_state_the_limit(call, message):
-    with pytest.raises(UsageError) as info:
-        call()
-    assert str(info.value) == message
-
-
-def test_option_checks_pass_values_inside_and_absent_options():
-    assert check_range("--fps", 1000.0, 0.0, 1000.0) == 1000.0  # the closed end is inside
-    assert check_range("--fps", None, 0.0, 1000.0) is None
-    assert check_count("--points", 20, 20) == 20
-    with pytest.raises(UsageError):
-        check_range("--fps", 0.0, 0.0, 1000.0)  # the open end is outside
-
-
-# ---------------------------------------------------------------------------- input files
-def test_input_file_refuses_missing_directories_special_and_unreadable_files(tmp_path, monkeypatch):
-    good = tmp_path / "robot.toml"
-    good.write_text("L1 = 0.5\n")
-    assert input_file(good, "--params") == good and input_file(None, "--params") is None
-    fifo = tmp_path / "fifo.toml"
-    os.mkfifo(fifo)  # opening it would block until a writer comes: refused without opening
-    for path, message in ((tmp_path / "missing.toml", "no such file"), (tmp_path, "is a directory, not a file"),
-                          (fifo, "is not a regular file")):
-        with pytest.raises(UsageError, match=f"^--params {path}: {message}$"):
-            input_file(path, "--params")
-    # unreadable: root reads anything, so the refusal of open() is simulated
-    real_open = type(good).open
-
-    def refuse(self, *args, **kwargs):
-        if self == good:
-            raise PermissionError(13, "Permission denied")
-        return real_open(self, *args, **kwargs)
-
-    monkeypatch.setattr(type(good), "open", refuse)
-    with pytest.raises(UsageError, match=f"^--params {good}: cannot read it: Permission denied$"):
-        input_file(good, "--params")
 
 
 # ---------------------------------------------------------------------------- output files
@@ -195,31 +132,3 @@ def test_the_temporary_file_keeps_the_extension(tmp_path):
     with outputs:
         outputs.write(spec, lambda p: (seen.append(p), p.write_text("<svg/>")))
     assert seen[0].suffix == ".svg" and seen[0].parent == tmp_path and seen[0].name.startswith(".f.svg.")
-
-
-# ---------------------------------------------------------------------------- numbers written
-def test_no_negative_zero_anywhere(tmp_path):
-    path = tmp_path / "t.csv"
-    write_csv(path, ["a", "b"], np.array([[-0.0, 1.0], [0.0, -2.5]]))
-    assert path.read_text() == "a,b\n0,1\n0,-2.5\n"
-    assert json_text({"x": -0.0, "y": [-0.0, -1.0]}) == '{"x": 0.0, "y": [0.0, -1.0]}\n'
-    assert fixed(-0.0, ".3f") == "0.000" and fixed(-1e-9, "8.2f") == "    0.00" and fixed(-0.5, ".1f") == "-0.5"
-    with pytest.raises(UsageError, match="non-finite"):
-        json_text({"x": float("nan")})
-    with pytest.raises(UsageError, match="non-finite"):
-        write_csv(path, ["a"], np.array([[np.inf]]))
-
-
-# ---------------------------------------------------------------------------- budget
-def test_the_budget_names_the_estimate_and_the_option():
-    budget = Budget(1000, 0.5)
-    budget.check("x", samples=1000, memory_bytes=0.5e9)  # at the budget: allowed
-    with pytest.raises(UsageError, match=r"^x needs about 1e\+15 samples, more than the budget of 1,000 "
-                                         r"\(raise it with --max-samples N, or a larger --dt\)$"):
-        budget.check("x", samples=1e15, advice="a larger --dt")
-    with pytest.raises(UsageError, match=r"^x needs about 2 GB of memory, more than the budget of 0.5 GB "
-                                         r"\(raise it with --max-memory-gb G\)$"):
-        budget.check("x", samples=1, memory_bytes=2e9)
-    for absurd in (float("inf"), float("nan")):
-        with pytest.raises(UsageError):
-            budget.check("x", samples=absurd)
