@@ -41,9 +41,9 @@ def _dispatch(argv: list[str] | None) -> int:
 
     import numpy as np
 
-    from .commands import UsageError
     from .commands._conveyor import join_sweep_values
     from .commands._in_out import invocation
+    from .commands._usage import UsageError
     from .commands.parser import build_parser
     from .errors import DeltaPinError
 

@@ -70,7 +70,7 @@ def imports_module(path: Path, wanted: str) -> list[int]:
 
 
 def test_commands_never_import_the_cli():
-    files = sorted((PACKAGE / "commands").glob("*.py"))
+    files = sorted((PACKAGE / "commands").rglob("*.py"))
     assert len(files) > 1
     offenders = {str(f.relative_to(ROOT)): lines for f in files if (lines := imports_module(f, "delta_pin.cli"))}
     assert not offenders, f"move what these need from delta_pin/cli.py into delta_pin/commands/: {offenders}"

@@ -14,6 +14,7 @@ import contextlib
 import os
 import shutil
 import stat
+import sys
 import tempfile
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -312,3 +313,41 @@ class Outputs:
             self._temps.clear()
             self._written.clear()
 
+
+def write_text(text: str, output: Path | None, kind: str = "urdf", option: str = "-o/--output") -> None:
+    """Write ``text`` to ``output`` (all or nothing, an extension of ``kind``), or to stdout without one."""
+    if output is None:
+        sys.stdout.write(text)
+        return
+    outputs = Outputs()
+    spec = outputs.add(output, option, kind)
+    assert spec is not None
+    with outputs:
+        outputs.write(spec, lambda path: path.write_text(text, encoding="utf-8"))
+
+
+def write_output(path: Path, writer: Callable[[Path], object], *, prog: str | None = None) -> None:
+    """Run ``writer`` on a temporary file next to ``path`` and rename it into place on success.
+
+    A one-file :class:`Outputs` (any extension). Commands with several files, or with computing still
+    to do, declare them on an :class:`Outputs` first instead, so that nothing is computed for an
+    output that cannot be written and a failure leaves none of them.
+
+    Args:
+        writer: writes the file, e.g. ``lambda p: np.savetxt(p, table)`` or a figure's save.
+        prog: the message's prefix (``"delta-pin workspace"`` gives "delta-pin workspace: error: …");
+            without it the command line adds its own ("delta-pin: error: …").
+
+    Raises:
+        UsageError: ``cannot write PATH: REASON``.
+    """
+    outputs = Outputs()
+    try:
+        spec = outputs.add(Path(path), "output", "any")
+        assert spec is not None
+        with outputs:
+            outputs.write(spec, writer)
+    except UsageError as exc:
+        if prog:
+            raise UsageError(f"{prog}: error: {exc}") from None
+        raise

@@ -8,12 +8,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import Subparsers, add_robot_options, robot_params
 from ._budget import Budget, add_budget_options
 from ._inputs import input_file
 from ._outputs import Outputs, move_into, output_dir, staged_dir
 from ._points import check_rows
 from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._usage import UsageError
 from ._values import check_count, check_range
 from ._writers import json_text

@@ -9,12 +9,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import Subparsers, add_robot_options, robot_params
 from ._budget import Budget, add_budget_options
 from ._inputs import input_file
 from ._outputs import Outputs
 from ._parallel import check_workers
 from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._usage import UsageError, refuse_same_file
 from ._values import check_count, check_range
 from ._writers import json_text
@@ -144,7 +145,7 @@ def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
     certificate and about as many points again for the placement search, and the cycle's timing grids."""
     from ..design.cylinder import certificate_count
     from ..design.evaluate import sector_of
-    from .cycle import PLAN_SAMPLES_PER_POINT
+    from ._cycle_inputs import PLAN_SAMPLES_PER_POINT
 
     points = 2.0 * certificate_count(problem.diameter, problem.height, sector_of(problem.params))
     legs = 2  # pick → place and back

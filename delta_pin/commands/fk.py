@@ -10,7 +10,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import Subparsers, add_robot_options, robot_params
 from ._inputs import input_file
 from ._limits import (
     LimitWatch,
@@ -24,6 +23,8 @@ from ._limits import (
 from ._outputs import Outputs
 from ._points import CHUNK, add_point_options, check_rows, point_or_file
 from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._writers import fixed, json_text
 
 if TYPE_CHECKING:

@@ -11,11 +11,12 @@ from typing import Any
 
 import numpy as np
 
-from . import Subparsers, add_robot_options, robot_params
 from ._budget import Budget, add_budget_options
 from ._inputs import input_file
 from ._outputs import Outputs, move_into, output_dir, staged_dir
 from ._progress import progress_bar, progress_callback
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._usage import UsageError
 from ._values import check_count, check_range
 from ._writers import fixed, json_text, write_csv

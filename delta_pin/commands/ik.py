@@ -10,11 +10,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import Subparsers, add_robot_options, robot_params
 from ._limits import LimitWatch, add_strict_option, from_row, nowhere, rows_subject, warn_or_refuse
 from ._outputs import Outputs
 from ._points import CHUNK, add_point_options, check_rows, point_or_file
 from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._writers import fixed, json_text
 
 if TYPE_CHECKING:

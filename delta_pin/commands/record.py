@@ -8,16 +8,18 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from . import Subparsers, add_robot_options, add_trajectory_options, given_line_options, line_from_args, robot_params
 from ._budget import Budget, add_budget_options
+from ._control_loop import LOOP_DEFAULTS, add_loop_options, check_control_budget, control_options
+from ._cycle_inputs import DEFAULT_RATE_FRACTION, add_cycle_options, check_planning_budget, cycle_inputs
 from ._inputs import input_file
 from ._limits import LimitWatch, add_strict_option, warn_or_refuse
 from ._outputs import Outputs, move_into, output_dir, staged_dir
 from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
+from ._trajectory import add_trajectory_options, given_line_options, line_from_args
 from ._usage import UsageError
 from ._values import check_range
-from .control import LOOP_DEFAULTS, add_loop_options, check_control_budget, control_options
-from .cycle import DEFAULT_RATE_FRACTION, add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..export.recording import RobotStates

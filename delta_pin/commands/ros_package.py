@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from . import Subparsers, add_robot_options, robot_params
 from ._outputs import output_dir
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._usage import UsageError
 
 

@@ -3,7 +3,7 @@
 A subcommand of its own rather than ``cycle --steps OUT.csv``: it has its own drive options
 (``--steps-per-rev``, ``--microsteps``, ``--max-pulse-rate``, ``--pull-out-safety``, ``--strict``), its
 own refusals and its own summary, and it defaults to the packaged stepper motor, while the cycle options
-are shared through :func:`~delta_pin.commands.cycle.add_cycle_options`.
+are shared through :func:`~delta_pin.commands._cycle_inputs.add_cycle_options`.
 """
 
 from __future__ import annotations
@@ -14,14 +14,15 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import Subparsers, add_robot_options
 from ._budget import Budget, add_budget_options
+from ._cycle_inputs import add_cycle_options, check_planning_budget, cycle_inputs
 from ._outputs import Outputs
 from ._progress import progress_bar, progress_callback
+from ._robot import add_robot_options
+from ._subcommand import Subparsers
 from ._usage import UsageError
 from ._values import check_count, check_range
 from ._writers import fixed, json_text, write_csv
-from .cycle import add_cycle_options, check_planning_budget, cycle_inputs
 
 if TYPE_CHECKING:
     from ..cycle.planner import Cycle

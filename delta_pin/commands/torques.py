@@ -8,11 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from . import Subparsers, add_robot_options, add_trajectory_options, line_from_args, robot_params
 from ._budget import Budget, add_budget_options
 from ._limits import LimitWatch, add_strict_option, warn_or_refuse
 from ._outputs import Outputs
 from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
+from ._trajectory import add_trajectory_options, line_from_args
 from ._usage import UsageError
 from ._writers import fixed, write_csv
 

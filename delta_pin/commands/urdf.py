@@ -6,8 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import Subparsers, add_robot_options, robot_params
 from ._outputs import Outputs
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 
 
 def register(subparsers: Subparsers) -> None:

@@ -7,10 +7,11 @@ import argparse
 import time
 from pathlib import Path
 
-from . import Subparsers, add_robot_options, robot_params
 from ._budget import Budget, add_budget_options
 from ._outputs import move_into, output_dir, staged_dir
 from ._parallel import check_workers
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._usage import UsageError
 
 REPLAY_STEP_S = 1e-4

@@ -10,20 +10,13 @@ from types import ModuleType
 from typing import TYPE_CHECKING
 
 from .. import interrupts
-from . import (
-    LINE_OPTIONS,
-    Subparsers,
-    add_robot_options,
-    add_trajectory_options,
-    given_line_options,
-    line_from_args,
-    missing_line_options,
-    robot_params,
-)
 from ._budget import Budget, add_budget_options
 from ._limits import LimitWatch, add_strict_option, nowhere, warn_or_refuse
 from ._outputs import Outputs
 from ._progress import progress_bar, progress_callback
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
+from ._trajectory import LINE_OPTIONS, add_trajectory_options, given_line_options, line_from_args, missing_line_options
 from ._usage import UsageError
 from ._values import check_range
 

@@ -8,10 +8,11 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import Subparsers, add_robot_options, robot_params
 from ._budget import Budget, add_budget_options
 from ._outputs import Outputs
 from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
 from ._values import check_range
 from ._writers import fixed, json_text
 

@@ -16,7 +16,7 @@ import pytest
 from helpers import ran, refused
 
 from delta_pin.cli import main
-from delta_pin.commands.cycle import DEFAULT_HEIGHT, DEFAULT_PICK, DEFAULT_PLACE, DEFAULT_RATE_FRACTION
+from delta_pin.commands._cycle_inputs import DEFAULT_HEIGHT, DEFAULT_PICK, DEFAULT_PLACE, DEFAULT_RATE_FRACTION
 from delta_pin.commands.parser import build_parser
 
 PICK_PLACE = ["--pick", *map(str, DEFAULT_PICK), "--place", *map(str, DEFAULT_PLACE)]
@@ -52,7 +52,7 @@ def _task_of(argv, monkeypatch):
             args.func(args)
         task = seen["task"]
     else:
-        from delta_pin.commands.cycle import cycle_inputs
+        from delta_pin.commands._cycle_inputs import cycle_inputs
 
         task = cycle_inputs(args).task
     return tuple(task.pick), tuple(task.place), task.height

@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from delta_pin.commands._outputs import Outputs, new_file_mode, output_dir, output_file
+from delta_pin.commands._outputs import Outputs, new_file_mode, output_dir, output_file, write_output
 from delta_pin.commands._usage import UsageError
 
 AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
@@ -132,3 +132,13 @@ def test_the_temporary_file_keeps_the_extension(tmp_path):
     with outputs:
         outputs.write(spec, lambda p: (seen.append(p), p.write_text("<svg/>")))
     assert seen[0].suffix == ".svg" and seen[0].parent == tmp_path and seen[0].name.startswith(".f.svg.")
+
+
+def test_the_one_file_helper_is_all_or_nothing_too(tmp_path):
+    # the one-file helper left for code that writes a single file of its own format
+    with pytest.raises(UsageError, match=r"^delta-pin workspace: error: output .*: is a directory; give a file name$"):
+        write_output(tmp_path, lambda p: p.write_text("x"), prog="delta-pin workspace")
+    written = tmp_path / "ok.txt"
+    write_output(written, lambda p: p.write_text("fine"))
+    assert written.read_text() == "fine"
+    assert sorted(f.name for f in tmp_path.iterdir()) == ["ok.txt"]  # no temporary file left behind

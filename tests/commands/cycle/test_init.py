@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from delta_pin.cli import main
-from delta_pin.commands.cycle import CSV_COLUMNS
+from delta_pin.commands.cycle.csv_table import CSV_COLUMNS
 
 BENCH = ["cycle", "--pick", "-0.1525", "0", "-0.6", "--place", "0.1525", "0", "-0.6"]
 KEYS = ("cycle_time_s", "picks_per_min", "peak_torque_Nm", "rms_torque_Nm", "peak_speed_rad_s", "envelope_margin",
@@ -93,17 +93,7 @@ def test_bad_input(tmp_path, capsys, extra, fragment):
 
 
 def test_unwritable_outputs_are_one_line(tmp_path, capsys):
-    from delta_pin.commands import write_output
-    from delta_pin.commands._usage import UsageError
-
     missing = tmp_path / "no" / "cycle.csv"
     code, _, err = run([*BENCH, "--points", "100", "-o", str(missing)], capsys)
     assert code == 2
     assert err.strip().splitlines() == [f"delta-pin: error: -o/--output {missing}: no such directory {missing.parent}"]
-    # the one-file helper left for code that writes a single file of its own format
-    with pytest.raises(UsageError, match=r"^delta-pin workspace: error: output .*: is a directory; give a file name$"):
-        write_output(tmp_path, lambda p: p.write_text("x"), prog="delta-pin workspace")
-    written = tmp_path / "ok.txt"
-    write_output(written, lambda p: p.write_text("fine"))
-    assert written.read_text() == "fine"
-    assert sorted(f.name for f in tmp_path.iterdir()) == ["ok.txt"]  # no temporary file left behind

@@ -1,36 +1,28 @@
-"""``delta-pin cycle``: a timed pick-and-place cycle, motor sizing figures, CSV, plot and JSON."""
+"""The options and inputs of a pick-and-place cycle, shared by every command that plans one (``cycle``, ``steps``,
+``record --cycle``, ``control --cycle``): the options, their checks, what they ask for (:class:`CycleInputs`) and
+the planning's budget."""
 
 from __future__ import annotations
 
 import argparse
-import sys
-from collections.abc import Callable, Iterable
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
-from . import Subparsers, add_robot_options, robot_params
-from ._budget import Budget, add_budget_options
-from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, add_sweep_option, conveyor_task, run_conveyor
+from ._budget import Budget
+from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, conveyor_task
 from ._inputs import input_file
-from ._outputs import Outputs
-from ._progress import Update, progress_bar
+from ._progress import Update
+from ._robot import robot_params
 from ._usage import UsageError
 from ._values import check_count, check_range
-from ._writers import fixed, json_text, write_csv
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..cycle.conveyor import ConveyorTask
     from ..cycle.planner import Cycle, CycleTask, SolverOptions
     from ..motor import MotorParams
     from ..params import DeltaParams
-
-CSV_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "ax_m_s2", "ay_m_s2", "az_m_s2",
-               "motor1_rad", "motor2_rad", "motor3_rad", "motor1_rad_s", "motor2_rad_s", "motor3_rad_s",
-               "motor1_rad_s2", "motor2_rad_s2", "motor3_rad_s2", "tau1_Nm", "tau2_Nm", "tau3_Nm")
-"""Columns of the CSV, the unit in each name: time [s]; platform position [m], velocity [m/s] and
-acceleration [m/s²]; motor (arm) angle θ of legs 1–3 [rad], its rate [rad/s] and acceleration
-[rad/s²]; motor torques at the arms [N·m]."""
 
 POINTS_RANGE = (20, 10_000_000)
 """``--points`` per leg: at least 20 (a grid that resolves a fillet); the budget bounds it further."""
@@ -50,9 +42,6 @@ RATE_BYTES_PER_POINT = 60_000
 """Memory of the rate-limited solve per grid point of one leg [bytes] (CasADi's expressions and IPOPT's sparse
 factorization; measured about 30 KB)."""
 
-SAMPLE_BYTES = 1_500
-"""Memory per sample of the CSV [bytes]: its 22 columns, the joint motion and torques it is computed from."""
-
 BASE_BYTES = 100e6
 """Memory of the model and solver set-up [bytes]."""
 
@@ -68,33 +57,10 @@ DEFAULT_RATE_FRACTION = 0.9
 cycle is played at in closed loop (the envelope keeps a margin for the feedback)."""
 
 
-def register(subparsers: Subparsers) -> None:
-    p = subparsers.add_parser(
-        "cycle", help="time a pick-and-place cycle and size its motors",
-        description="Pick → place → pick along a smooth PH-quintic path (or the corner path: up, across, "
-                    "down), timed for minimum time, minimum copper losses (optionally in a fixed cycle time) or "
-                    "the seed's cost J = ∫(κ + (1 − κ)u²) dt, within the motors' torque–speed envelope. "
-                    "SI units: m, s, kg. The payload rides from pick to place; the platform returns empty.")
-    add_cycle_options(p)
-    add_sweep_option(p)
-    p.add_argument("--dt", type=float, default=1e-3, metavar="S",
-                   help="time step of the CSV [s], at most the cycle time (default 0.001; the last step of the "
-                        "cycle is shorter, every leg's start is a sample too)")
-    add_robot_options(p)
-    p.add_argument("-o", "--output", type=Path, metavar="OUT.csv", help="CSV of the timed cycle (optional)")
-    p.add_argument("--plot", type=Path, metavar="OUT.png",
-                   help="figure (.png, .svg or .pdf): path, torque–speed plane, torques, and the Pareto front "
-                        "(energy/kappa objectives)")
-    p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
-    add_budget_options(p)
-    p.set_defaults(func=run)
-
-
-
 def add_cycle_options(p: argparse.ArgumentParser | argparse._ArgumentGroup,
                       default_motor: str = "the illustrative example motor") -> None:
-    """The options of a cycle (``--pick`` … ``--energy-points``), shared with ``delta-pin record --cycle`` and
-    ``delta-pin steps``; ``default_motor`` names the motor used without ``--motor`` in its help
+    """The options of a cycle (``--pick`` … ``--energy-points``), shared by ``delta-pin cycle``, ``delta-pin record
+    --cycle`` and ``delta-pin steps``; ``default_motor`` names the motor used without ``--motor`` in its help
     (:func:`cycle_inputs` takes the same choice). ``--pick`` and ``--place`` parse to None when not given (so that
     ``record`` can tell them given without ``--cycle``); :func:`cycle_inputs` puts in :data:`DEFAULT_PICK` and
     :data:`DEFAULT_PLACE`, as ``control --cycle`` does."""
@@ -148,41 +114,6 @@ def parse_objective(text: str) -> tuple[str, float | None]:
             raise UsageError(f"--objective kappa=K needs a number K in [0, 1], got {value!r}") from None
         return "kappa", check_kappa(kappa)
     raise UsageError(f"--objective must be time, energy or kappa=K, got {text!r}")
-
-
-def run(args: argparse.Namespace) -> int:
-    from ..cycle.planner import pareto_front
-
-    outputs = Outputs()
-    csv = outputs.add(args.output, "-o/--output", "csv")
-    plot = outputs.add(args.plot, "--plot", "figure")
-    check_range("--dt", args.dt, 0.0, None, unit="s")
-    inputs = cycle_inputs(args)
-    budget = Budget.from_args(args)
-    if inputs.conveyor is not None:
-        return run_conveyor(args, inputs, outputs, csv, plot, budget, _table, _write_csv)
-    check_planning_budget(budget, inputs, pareto=plot is not None and inputs.objective != "time")
-    with outputs, progress_bar("planning", None, "solve") as update:
-        cycle = inputs.plan(update=update)
-        if csv is not None:
-            _write_csv(outputs, csv, cycle, args.dt, budget, update)
-        if plot is not None:
-            from ..cycle.path import corner_path
-            from ..viz.cycle_plots import cycle_figure
-
-            planned = len(cycle.legs) * (1 if inputs.objective == "time" else 2)  # the solves of plan_cycle
-            front = None
-            if inputs.objective != "time":
-                front = pareto_front(inputs.params, inputs.motor, inputs.task, options=inputs.options,
-                                     progress=lambda k, total: update(planned + k, planned + total))
-            task = inputs.task
-            corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
-            outputs.write(plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
-        summary = cycle.summary()
-    summary["payload_kg"] = args.payload
-    sys.stdout.write(json_text(summary) if args.json else _table(summary))
-    return 0
-
 
 @dataclass(frozen=True)
 class CycleInputs:
@@ -274,59 +205,3 @@ def check_planning_budget(budget: Budget, inputs: CycleInputs, pareto: bool = Fa
                  samples=points * PLAN_SAMPLES_PER_POINT + (legs * n * RATE_SAMPLES_PER_POINT if rated else 0),
                  memory_bytes=points * PLAN_BYTES_PER_POINT + BASE_BYTES + (n * RATE_BYTES_PER_POINT if rated else 0),
                  advice="fewer --points")
-
-
-def plan_from_args(args: argparse.Namespace, budget: Budget | None = None,
-                   progress: Callable[[int, int], None] | None = None) -> tuple[Cycle, CycleInputs]:
-    """The cycle the options of :func:`add_cycle_options` ask for, planned within ``budget`` (default: the
-    default budget), and the checked inputs it was planned from."""
-    inputs = cycle_inputs(args)
-    check_planning_budget(budget if budget is not None else Budget(), inputs)
-    return inputs.plan(progress=progress), inputs
-
-
-def _write_csv(outputs: Outputs, csv: Any, cycle: Cycle, dt: float, budget: Budget, update: Any) -> None:
-    import numpy as np
-
-    from ..motion import check_step, uniform_count
-
-    step = check_step(dt, cycle.cycle_time, "cycle")  # one rule with torques: dt at most the duration
-    samples = uniform_count(cycle.cycle_time, step, include=len(cycle.legs))
-    budget.check(f"the cycle's CSV ({cycle.cycle_time:.4g} s at dt = {step:g} s)", samples=samples,
-                 memory_bytes=samples * SAMPLE_BYTES + BASE_BYTES, advice="a larger --dt")
-    data = cycle.sample(step)
-    table = np.hstack([data["t"][:, None], data["p"], data["v"], data["a"], data["theta"], data["theta_dot"],
-                       data["theta_ddot"], data["tau"]])
-    outputs.write(csv, lambda path: write_csv(path, CSV_COLUMNS, table))
-
-
-def _table(s: dict[str, Any]) -> str:
-    """The human-readable summary of :meth:`Cycle.summary` ``s``, one quantity a line."""
-
-    def triple(values: Iterable[float], fmt: str) -> str:
-        return "  ".join(fixed(v, fmt) for v in values)
-
-    rows = [
-        ("cycle time", f"{s['cycle_time_s']:.4f} s  ({s['picks_per_min']:.1f} picks/min)"),
-        ("legs", ", ".join(f"{leg['name']} {leg['duration_s']:.4f} s" for leg in s["legs"])),
-        ("peak torque", triple(s["peak_torque_Nm"], "8.2f") + "  N·m"),
-        ("RMS torque", triple(s["rms_torque_Nm"], "8.2f") + f"  N·m  (continuous {s['continuous_torque_Nm']:.4g} N·m)"),
-        ("RMS / continuous", triple(s["rms_ratio"], "8.3f")),
-        ("peak speed", triple(s["peak_speed_rad_s"], "8.3f") + "  rad/s"),
-        ("envelope margin", triple(s["envelope_margin"], "8.5f")),
-        ("copper losses", f"{fixed(s['energy_J'], '.3f')} J per cycle"),
-    ]
-    if s.get("max_grip_force_N") is not None:
-        rows.append(("grip force", f"peak {s['peak_grip_force_N']:.2f} N  (limit {s['max_grip_force_N']:.4g} N, "
-                                   "loaded legs)"))
-    if "step_loss" in s:
-        loss = s["step_loss"]
-        rows.append(("step-loss risk", triple((100.0 * f for f in loss["time_fraction"]), "7.1f")
-                     + f"  % of the cycle above {loss['safety_factor']:g} × pull-out (worst "
-                     + " / ".join(f"{r:.2f}" for r in loss["worst_ratio"]) + "×)"))
-        for k, intervals in enumerate(loss["intervals_s"]):
-            if intervals:
-                shown = ", ".join(f"{a:.4f}–{b:.4f}" for a, b in intervals[:4])
-                more = f" and {len(intervals) - 4} more" if len(intervals) > 4 else ""
-                rows.append((f"  motor {k + 1}", f"{shown} s{more}"))
-    return "\n".join(f"{label:<18}{value}" for label, value in rows) + "\n"
