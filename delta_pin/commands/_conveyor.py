@@ -14,13 +14,6 @@ if TYPE_CHECKING:
     from ..cycle.conveyor import ConveyorTask
     from ..cycle.planner import CycleTask
 
-SOLVES_PER_PLAN = 12
-"""Minimum-time solves of one conveyor plan, for the budget: the intercept's secant steps (measured 4–6) and
-the legs, with room."""
-
-SOLVES_MAX_SPEED = 12
-"""Solves of the highest-belt-speed search, for the budget (measured 4–8)."""
-
 MAX_SWEEP = 200
 """Most speeds of a sweep."""
 

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ._budget import Budget
-from ._conveyor import SOLVES_PER_PLAN, add_conveyor_options, conveyor_task
+from ._conveyor import add_conveyor_options, conveyor_task
 from ._inputs import input_file
 from ._progress import Update
 from ._robot import robot_params
@@ -26,24 +26,6 @@ if TYPE_CHECKING:  # the library is imported inside the handler, so that --help 
 
 POINTS_RANGE = (20, 10_000_000)
 """``--points`` per leg: at least 20 (a grid that resolves a fillet); the budget bounds it further."""
-
-PLAN_SAMPLES_PER_POINT = 60
-"""Kinematic and inverse-dynamics samples the minimum-time timing evaluates per grid point of a leg
-(coefficients, graded grid, margin check; measured 18–61, most on small grids)."""
-
-PLAN_BYTES_PER_POINT = 5_000
-"""Memory per grid point of a leg [bytes] (the timing's coefficients and per-step lists; measured 3.2 KB)."""
-
-RATE_SAMPLES_PER_POINT = 400
-"""Kinematic and inverse-dynamics samples the rate-limited solve adds per grid point of a leg (the derivatives
-along s, and per margin round the check's 13 instants × 3 of every interval; up to about 8 rounds)."""
-
-RATE_BYTES_PER_POINT = 60_000
-"""Memory of the rate-limited solve per grid point of one leg [bytes] (CasADi's expressions and IPOPT's sparse
-factorization; measured about 30 KB)."""
-
-BASE_BYTES = 100e6
-"""Memory of the model and solver set-up [bytes]."""
 
 DEFAULT_PICK = (-0.1525, 0.0, -0.6)
 DEFAULT_PLACE = (0.1525, 0.0, -0.6)
@@ -193,6 +175,14 @@ def cycle_inputs(args: argparse.Namespace, default_motor: str = "example") -> Cy
 
 def check_planning_budget(budget: Budget, inputs: CycleInputs, pareto: bool = False) -> None:
     """Refuse a plan above ``budget`` before any solve (``pareto``: the Pareto front of the figure too)."""
+    from ..cycle.cost import (
+        BASE_BYTES,
+        PLAN_BYTES_PER_POINT,
+        PLAN_SAMPLES_PER_POINT,
+        RATE_BYTES_PER_POINT,
+        RATE_SAMPLES_PER_POINT,
+        SOLVES_PER_PLAN,
+    )
     from ..cycle.planner import DEFAULT_KAPPAS
 
     legs, n, n_energy = len(inputs.task.legs), inputs.options.n_points, inputs.options.n_energy

@@ -143,9 +143,9 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
 def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
     """(samples, memory [bytes]) of one design evaluation, estimated before any: the placed cylinder's
     certificate and about as many points again for the placement search, and the cycle's timing grids."""
+    from ..cycle.cost import PLAN_SAMPLES_PER_POINT
     from ..design.cylinder import certificate_count
     from ..design.evaluate import sector_of
-    from ._cycle_inputs import PLAN_SAMPLES_PER_POINT
 
     points = 2.0 * certificate_count(problem.diameter, problem.height, sector_of(problem.params))
     legs = 2  # pick → place and back

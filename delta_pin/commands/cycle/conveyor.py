@@ -9,8 +9,8 @@ import sys
 from typing import TYPE_CHECKING, Any
 
 from .._budget import Budget
-from .._conveyor import SOLVES_MAX_SPEED, SOLVES_PER_PLAN, parse_sweep
-from .._cycle_inputs import PLAN_BYTES_PER_POINT, PLAN_SAMPLES_PER_POINT, CycleInputs
+from .._conveyor import parse_sweep
+from .._cycle_inputs import CycleInputs
 from .._outputs import Outputs
 from .._progress import progress_bar
 from .._usage import UsageError
@@ -34,6 +34,13 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
     are ``cycle``'s own (:func:`.csv_table.write_cycle_csv`, :func:`.summary.summary_table`), so that a conveyor
     cycle's outputs are a cycle's."""
     from ...cycle.conveyor import BeltSpeedLimit, belt_speed_limit, belt_speed_sweep, plan_conveyor
+    from ...cycle.cost import (
+        BASE_BYTES,
+        PLAN_BYTES_PER_POINT,
+        PLAN_SAMPLES_PER_POINT,
+        SOLVES_MAX_SPEED,
+        SOLVES_PER_PLAN,
+    )
 
     task = inputs.conveyor
     assert task is not None
@@ -42,7 +49,7 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
     points = solves * inputs.options.n_points
     budget.check(f"planning the conveyor cycle ({solves} solves of {inputs.options.n_points} points)",
                  samples=points * PLAN_SAMPLES_PER_POINT,
-                 memory_bytes=inputs.options.n_points * 4 * PLAN_BYTES_PER_POINT + 100e6,
+                 memory_bytes=inputs.options.n_points * 4 * PLAN_BYTES_PER_POINT + BASE_BYTES,
                  advice="fewer --points or sweep speeds")
     if speeds is not None:
         with outputs, progress_bar("belt speeds", len(speeds), "speed") as update:

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from .._budget import Budget
-from .._cycle_inputs import BASE_BYTES
 from .._outputs import Outputs
 from .._writers import write_csv
 
@@ -28,6 +27,7 @@ def write_cycle_csv(outputs: Outputs, csv: Any, cycle: Cycle, dt: float, budget:
     (:data:`CSV_COLUMNS`), after checking the samples against ``budget``."""
     import numpy as np
 
+    from ...cycle.cost import BASE_BYTES
     from ...motion import check_step, uniform_count
 
     step = check_step(dt, cycle.cycle_time, "cycle")  # one rule with torques: dt at most the duration
