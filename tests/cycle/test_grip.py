@@ -15,6 +15,7 @@ import pytest
 
 from delta_pin import CycleTask, DeltaParams, InvalidParametersError, MotorParams, SolverOptions, plan_cycle
 from delta_pin.cli import main
+from delta_pin.commands.cycle.summary import cycle_summary
 
 ROBOT, MOTOR = DeltaParams(), MotorParams.example()
 PICK, PLACE = (-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)
@@ -45,7 +46,7 @@ def test_grip_force_never_exceeds_the_limit_and_costs_time(free):
     assert cycle.cycle_time > free.cycle_time * 1.05
     assert cycle.legs[1].duration == free.legs[1].duration
     assert cycle.legs[0].duration > free.legs[0].duration
-    summary = cycle.summary()
+    summary = cycle_summary(cycle)
     assert summary["max_grip_force_N"] == limit and summary["peak_grip_force_N"] <= limit * (1.0 + 1e-6)
     # the torques still within the envelope
     assert cycle.metrics.envelope_margin.min() >= 0.0

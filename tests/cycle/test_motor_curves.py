@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from delta_pin import CycleTask, DeltaParams, InvalidParametersError, SolverOptions, plan_cycle
+from delta_pin.commands.cycle.summary import cycle_summary
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.sizing import motor_metrics, step_loss
 from delta_pin.motor import MotorParams
@@ -147,7 +148,7 @@ def test_energy_objectives_respect_the_curve(stepper_cycle):
 def test_the_stepper_reports_where_it_would_lose_steps(stepper_cycle, servo_cycles):
     loss = stepper_cycle.step_loss
     assert loss is not None and loss.safety == 0.5 and loss.at_risk
-    assert servo_cycles[0].step_loss is None and "step_loss" not in servo_cycles[0].summary()
+    assert servo_cycles[0].step_loss is None and "step_loss" not in cycle_summary(servo_cycles[0])
     # independently: the cycle resampled, against half the pull-out curve
     data = stepper_cycle.sample(2e-5)
     over = np.abs(data["tau"]) > 0.5 * stepper_cycle.motor.available_torque(data["theta_dot"])
@@ -159,7 +160,7 @@ def test_the_stepper_reports_where_it_would_lose_steps(stepper_cycle, servo_cycl
         assert total == pytest.approx(loss.time_fraction[k] * stepper_cycle.cycle_time, abs=0.02 *
                                       stepper_cycle.cycle_time)
         assert all(0.0 <= a <= b <= stepper_cycle.cycle_time for a, b in intervals)
-    summary = stepper_cycle.summary()["step_loss"]
+    summary = cycle_summary(stepper_cycle)["step_loss"]
     assert summary["safety_factor"] == 0.5 and len(summary["intervals_s"]) == 3
 
 

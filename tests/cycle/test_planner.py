@@ -20,6 +20,7 @@ import pytest
 from helpers import THESIS
 
 from delta_pin import InfeasibleError, InvalidParametersError, UnreachableError
+from delta_pin.commands.cycle.summary import cycle_summary
 from delta_pin.cycle.limits import Limits
 from delta_pin.cycle.lspb import corner_lspb_cycle
 from delta_pin.cycle.planner import CycleTask, SolverOptions, pareto_front, plan_cycle
@@ -46,7 +47,7 @@ def test_default_cycle(default_cycle):
     m = c.metrics
     assert np.all(m.envelope_margin >= -1e-6) and np.min(m.envelope_margin) <= 1e-3  # on the limit
     assert np.all(m.peak_torque_Nm <= MOTOR.joint_peak_torque)
-    s = c.summary()
+    s = cycle_summary(c)
     assert s["cycle_time_s"] == c.cycle_time and len(s["rms_torque_Nm"]) == 3
     loaded = plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, payload=1.0))
     assert loaded.legs[0].duration > out.duration

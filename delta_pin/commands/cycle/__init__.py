@@ -22,7 +22,7 @@ from .._values import check_range
 from .._writers import json_text
 from .conveyor import run_conveyor
 from .csv_table import write_cycle_csv
-from .summary import summary_table
+from .summary import cycle_summary, summary_table
 
 
 def register(subparsers: Subparsers) -> None:
@@ -74,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
             task = inputs.task
             corner = corner_path(task.pick, task.place, task.height) if task.path_kind == "ph" else None
             outputs.write(plot, lambda path: cycle_figure(cycle, path, pareto=front, corner=corner))
-        summary = cycle.summary()
+        summary = cycle_summary(cycle)
     summary["payload_kg"] = args.payload
     sys.stdout.write(json_text(summary) if args.json else summary_table(summary))
     return 0

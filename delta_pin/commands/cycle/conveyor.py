@@ -16,7 +16,7 @@ from .._progress import progress_bar
 from .._usage import UsageError
 from .._writers import json_text
 from .csv_table import write_cycle_csv
-from .summary import summary_table
+from .summary import cycle_summary, summary_table
 
 if TYPE_CHECKING:
     from ...cycle.conveyor import BeltSweep
@@ -73,7 +73,7 @@ def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs
             from ...viz.conveyor_plots import conveyor_figure
 
             outputs.write(plot, lambda path: conveyor_figure(plan, path))
-        summary = plan.cycle.summary()
+        summary = cycle_summary(plan.cycle)
     summary["payload_kg"] = args.payload
     summary["conveyor"] = plan.summary(top)
     if args.json:
