@@ -22,7 +22,7 @@ A ``delta-pin control --controller all`` log has one run per controller, each ru
 its name (``pd_x_m``, ``computed-torque_tau1_Nm``; ``t_s`` shared): every complete run is read and the runs
 pooled, or one chosen by name (:func:`load_data`'s ``controller``).
 
-The file is read as :func:`~delta_pin.calibrate.measurements.read_table` reads a table (a byte-order mark, CRLF
+The file is read as :func:`~delta_pin.tables.read_table` reads a table (a byte-order mark, CRLF
 lines and blank lines accepted, a column named twice refused), every value read within its column's physical
 range (:func:`data_ranges`: the positions and angles as a measurements file's, generous bounds on the rest);
 differentiated rates and accelerations are held to the same ranges.
@@ -30,17 +30,17 @@ differentiated rates and accelerations are held to the same ranges.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..calibrate.measurements import ANGLE_RANGE, ColumnRange, Table, column_ranges, read_table
+from ..calibrate.measurements import ANGLE_RANGE, column_ranges
 from ..errors import InvalidParametersError
 from ..kinematics import JointMotion, joint_motion
 from ..params import DeltaParams
+from ..tables import ColumnRange, Table, read_header, read_table
 from .states import motion_from_motors
 
 PLATFORM_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "tau1", "tau2", "tau3")
@@ -111,21 +111,6 @@ def _stack(found: list[np.ndarray | None]) -> np.ndarray:
     return np.stack([c for c in found if c is not None], axis=-1)
 
 
-def _header(path: Path, label: str) -> list[str]:
-    """The first non-empty row of a CSV file, its cells stripped ([] for an empty file: the reader says so)."""
-    try:
-        with path.open(encoding="utf-8-sig", newline="") as file:  # as read_table reads it
-            for row in csv.reader(file):
-                if any(cell.strip() for cell in row):
-                    return [cell.strip() for cell in row]
-    except UnicodeDecodeError as exc:
-        raise InvalidParametersError(f"{label} {path}: not a UTF-8 text file ({exc.reason})", "path", str(path)) \
-            from None
-    except (OSError, csv.Error):
-        pass  # read_table names the problem
-    return []
-
-
 def runs_of(header: list[str]) -> list[str]:
     """The column prefixes of a header whose ``tau1`` column they prefix, in file order: ``""`` for a file of one
     run, the controllers' ``"<name>_"`` for a ``delta-pin control --controller all`` log."""
@@ -171,7 +156,7 @@ def load_data(path: str | Path, params: DeltaParams, *, min_samples: int = 1, la
         UnreachableError, SingularConfigurationError: a sample the kinematics cannot place.
     """
     path = Path(path)
-    prefixes = runs_of(_header(path, label))
+    prefixes = runs_of(read_header(path, label))
     # only the columns of the layouts are read (and must be finite numbers): other columns are ignored
     ranges = data_ranges(params)
     known = {p + s: ranges[name] for p in dict.fromkeys(["", *prefixes])

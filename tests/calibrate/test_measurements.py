@@ -1,7 +1,7 @@
-"""Measurement tables (``delta_pin.calibrate.measurements``): a column named twice is refused, copied rows and
-repeated poses are found exactly (bit for bit), whatever the order of the rows; a spreadsheet's file (byte-order
-mark, CRLF) reads as the plain one; every value lies in its column's physical range, and that range is physical
-(no closed configuration of a robot lies beyond its reach)."""
+"""Measurements files (``delta_pin.calibrate.measurements``): a column named twice is refused, copied rows and
+repeated poses are found exactly (bit for bit), whatever the order of the rows; every value lies in its column's
+physical range, and that range is physical (no closed configuration of a robot lies beyond its reach). The
+table reading itself is ``tests/test_tables.py``'s."""
 
 from __future__ import annotations
 
@@ -13,14 +13,7 @@ from hypothesis import strategies as st
 
 from delta_pin import DeltaParams
 from delta_pin.calibrate import Measurements, read_measurements, write_measurements
-from delta_pin.calibrate.measurements import (
-    ANGLE_RANGE,
-    column_ranges,
-    distinct_rows,
-    pose_index,
-    reach,
-    read_table,
-)
+from delta_pin.calibrate.measurements import column_ranges, distinct_rows, pose_index, reach
 from delta_pin.errors import InvalidParametersError
 from delta_pin.kinematics import forward_kinematics_masked
 
@@ -36,14 +29,6 @@ def test_a_column_that_is_read_may_be_named_only_once(tmp_path, header, column, 
     path.write_text(header + "\n" + ",".join(["0.1"] * cells) + "\n", encoding="utf-8")
     with pytest.raises(InvalidParametersError, match=f"column {column} appears 2 times in the header \\({where}\\)"):
         read_measurements(path)
-
-
-def test_a_column_that_is_not_read_may_repeat(tmp_path):
-    """Other columns are ignored, as the docs say: a repeated note column is no ambiguity."""
-    path = tmp_path / "t.csv"
-    path.write_text("x,note,y,z,note\n1,a,2,3,b\n", encoding="utf-8")
-    table = read_table(path, ("x", "y", "z"))
-    assert [float(table[c][0]) for c in "xyz"] == [1.0, 2.0, 3.0]
 
 
 @settings(max_examples=30, deadline=None)
@@ -81,38 +66,6 @@ def test_write_and_read_round_trip_keeps_every_bit(tmp_path):
     back = read_measurements(tmp_path / "m.csv")
     assert np.array_equal(back.theta, data.theta) and np.array_equal(back.position, data.position)
     assert np.array_equal(back.sigma, data.sigma)
-
-
-def test_a_byte_order_mark_crlf_and_blank_lines_read_as_the_plain_file(tmp_path):
-    """Data rows are numbered 1, 2, … below the header, blank lines skipped; ``lines`` keeps each row's line."""
-    plain, excel = tmp_path / "plain.csv", tmp_path / "excel.csv"
-    plain.write_text("x,y,z\n1,2,3\n4,5,6\n", encoding="utf-8")
-    excel.write_bytes(b"\xef\xbb\xbfx,y,z\r\n1,2,3\r\n\r\n4,5,6\r\n")
-    a, b = read_table(plain, ("x", "y", "z")), read_table(excel, ("x", "y", "z"))
-    assert all(np.array_equal(a[c], b[c]) for c in "xyz") and set(b) == {"x", "y", "z"}
-    assert a.lines.tolist() == [2, 3] and b.lines.tolist() == [2, 4]
-    assert b.row(1) == "data row 2 (line 4)"
-
-
-def test_without_a_range_a_value_must_still_be_finite(tmp_path):
-    path = tmp_path / "t.csv"
-    path.write_text("x,y,z\n1,2,3\n1,-inf,3\n", encoding="utf-8")
-    message = r"t\.csv: data row 2 \(line 3\), column y must be finite, got -inf$"
-    with pytest.raises(InvalidParametersError, match=message):
-        read_table(path, ("x", "y", "z"))
-
-
-def test_a_ranges_ends_are_inside_and_the_next_float_beyond_is_not(tmp_path):
-    path = tmp_path / "a.csv"
-    turn = 2 * np.pi
-    columns, ranges = ("theta1", "theta2", "theta3"), {"theta2": ANGLE_RANGE}
-    for value in (turn, -turn):
-        path.write_text(f"theta1,theta2,theta3\n0,{value!r},0\n", encoding="utf-8")
-        assert read_table(path, columns, ranges=ranges)["theta2"][0] == value
-    for value in (np.nextafter(turn, 7.0), np.nextafter(-turn, -7.0)):
-        path.write_text(f"theta1,theta2,theta3\n0,{float(value)!r},0\n", encoding="utf-8")
-        with pytest.raises(InvalidParametersError, match=r"column theta2 must lie in \[-6\.28319, 6\.28319\] rad"):
-            read_table(path, columns, ranges=ranges)
 
 
 @settings(max_examples=20, deadline=None)
