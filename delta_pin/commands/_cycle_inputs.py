@@ -97,6 +97,7 @@ def parse_objective(text: str) -> tuple[str, float | None]:
         return "kappa", check_kappa(kappa)
     raise UsageError(f"--objective must be time, energy or kappa=K, got {text!r}")
 
+
 @dataclass(frozen=True)
 class CycleInputs:
     """What the options of :func:`add_cycle_options` and the robot options ask for, checked."""

@@ -40,7 +40,6 @@ class UsageError(Exception):
     """A command-line usage problem (reported in one line, exit 2)."""
 
 
-
 def refuse_same_file(claim: Callable[..., None], *args: Any) -> None:
     """``claim(*args)`` (one of the claims of :mod:`~delta_pin.commands._in_out`), its refusal as a
     :class:`UsageError`."""

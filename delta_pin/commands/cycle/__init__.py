@@ -46,6 +46,7 @@ def register(subparsers: Subparsers) -> None:
     add_budget_options(p)
     p.set_defaults(func=run)
 
+
 def run(args: argparse.Namespace) -> int:
     from ...cycle.planner import pareto_front
 

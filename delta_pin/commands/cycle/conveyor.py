@@ -24,8 +24,10 @@ if TYPE_CHECKING:
 SWEEP_COLUMNS = ("belt_speed_m_s", "feasible", "pick_y_m", "window_lo_m", "window_hi_m", "cycle_time_s",
                  "picks_per_min")
 """Columns of the sweep's CSV; a speed without an intercept has feasible 0 and empty pick and cycle cells."""
+
 BOUNDS = {"window": "pick window", "envelope": "envelope: the motors cannot match a faster belt"}
 """What bounds the highest belt speed, in words."""
+
 
 def run_conveyor(args: argparse.Namespace, inputs: CycleInputs, outputs: Outputs, csv: Any, plot: Any,
                  budget: Budget) -> int:
