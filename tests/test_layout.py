@@ -10,7 +10,9 @@
 from __future__ import annotations
 
 import ast
+import importlib
 import os
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -70,7 +72,7 @@ def imports_module(path: Path, wanted: str) -> list[int]:
 
 
 def test_commands_never_import_the_cli():
-    files = sorted((PACKAGE / "commands").glob("*.py"))
+    files = sorted((PACKAGE / "commands").rglob("*.py"))
     assert len(files) > 1
     offenders = {str(f.relative_to(ROOT)): lines for f in files if (lines := imports_module(f, "delta_pin.cli"))}
     assert not offenders, f"move what these need from delta_pin/cli.py into delta_pin/commands/: {offenders}"
@@ -269,3 +271,42 @@ def test_no_module_is_longer_than_the_limit():
     long = {str(f.relative_to(ROOT)): n for f in library_files()
             if (n := len(f.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
     assert not long, f"split these modules (at most {MAX_LINES} lines each): {long}"
+
+
+REFERENCE = re.compile(r":(?:func|class|mod|meth|data|attr|exc):`~?(delta_pin(?:\.\w+)+)`|``?(delta_pin(?:\.\w+)+)``?")
+
+
+def resolves(dotted: str) -> bool:
+    """Whether ``delta_pin.a.b.C.d`` names something: the longest importable module prefix, then attributes
+    (a dataclass field or an annotated attribute of a class counts)."""
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj: object = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for name in parts[i:]:
+            if not hasattr(obj, name):  # a field without a class default is only an annotation
+                return isinstance(obj, type) and (name in getattr(obj, "__dataclass_fields__", {}) or any(
+                    name in vars(k).get("__annotations__", {}) for k in obj.__mro__))
+            obj = getattr(obj, name)
+        return True
+    return False
+
+
+def test_the_reference_check_finds_a_stale_name():
+    assert resolves("delta_pin.cycle.timing.phase_plane.time_optimal")
+    assert resolves("delta_pin.params.DeltaParams.L1")
+    assert not resolves("delta_pin.cycle.plan.plan_cycle")  # the module's name before #27
+    assert not resolves("delta_pin.kinematics.no_such_function")
+
+
+def test_every_reference_to_a_package_name_resolves():
+    """Every ``delta_pin.…`` name in a docstring, comment or the README names something that exists: a module moved
+    or renamed leaves no reader (nor the API reference) pointing at its old home."""
+    stale = {}
+    for path in [*library_files(), *sorted((ROOT / "scripts").glob("*.py")), ROOT / "README.md"]:
+        names = {a or b for a, b in REFERENCE.findall(path.read_text(encoding="utf-8"))}
+        if missing := sorted(n for n in names if not resolves(n)):
+            stale[str(path.relative_to(ROOT))] = missing
+    assert not stale, f"these references name nothing (moved or renamed?): {stale}"

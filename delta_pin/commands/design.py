@@ -9,21 +9,16 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    check_count,
-    check_range,
-    check_workers,
-    input_file,
-    json_text,
-    progress_bar,
-    robot_params,
-)
+from ._budget import Budget, add_budget_options
+from ._inputs import input_file
+from ._outputs import Outputs
+from ._parallel import check_workers
+from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
+from ._usage import UsageError, refuse_same_file
+from ._values import check_count, check_range
+from ._writers import json_text
 
 if TYPE_CHECKING:  # the library is imported inside the handler, so that --help stays fast
     from ..design.evaluate import DesignProblem, DesignResult
@@ -101,13 +96,10 @@ def motor_path(best: Path) -> Path:
 def claim_storage(storage: str) -> None:
     """Refuse an output or an input that is the study's SQLite file (``sqlite:///PATH``), which the study reads
     and writes."""
-    from ._in_out import SameFileError, claim_read_write
+    from ._in_out import claim_read_write
 
     if storage.startswith("sqlite:///"):
-        try:
-            claim_read_write(Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
-        except SameFileError as exc:
-            raise UsageError(str(exc)) from None
+        refuse_same_file(claim_read_write, Path(storage[len("sqlite:///"):].partition("?")[0]), "--storage")
 
 
 def default_storage(output: Path | None) -> str:
@@ -151,9 +143,9 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
 def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
     """(samples, memory [bytes]) of one design evaluation, estimated before any: the placed cylinder's
     certificate and about as many points again for the placement search, and the cycle's timing grids."""
+    from ..cycle.cost import PLAN_SAMPLES_PER_POINT
     from ..design.cylinder import certificate_count
     from ..design.evaluate import sector_of
-    from .cycle import PLAN_SAMPLES_PER_POINT
 
     points = 2.0 * certificate_count(problem.diameter, problem.height, sector_of(problem.params))
     legs = 2  # pick → place and back

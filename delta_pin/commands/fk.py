@@ -10,16 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from . import (
-    Outputs,
-    Subparsers,
-    add_robot_options,
-    fixed,
-    input_file,
-    json_text,
-    progress_bar,
-    robot_params,
-)
+from ._inputs import input_file
 from ._limits import (
     LimitWatch,
     add_strict_option,
@@ -29,7 +20,12 @@ from ._limits import (
     rows_subject,
     warn_or_refuse,
 )
+from ._outputs import Outputs
 from ._points import CHUNK, add_point_options, check_rows, point_or_file
+from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
+from ._writers import fixed, json_text
 
 if TYPE_CHECKING:
     from ..params import DeltaParams
@@ -59,9 +55,10 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import column_ranges, read_table, write_table
+    from ..calibrate.measurements import column_ranges
     from ..calibrate.residual import load_residual
     from ..kinematics import forward_kinematics
+    from ..tables import read_table, write_table
 
     point = point_or_file(args, NAMES)
     if point is not None:

@@ -6,7 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import Outputs, Subparsers, add_robot_options, check_range, robot_params
+from ._outputs import Outputs
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
+from ._values import check_range
 
 TIMESTEP_RANGE = (1e-7, 0.1)
 """Accepted ``--timestep`` [s]: from far below any useful step to one that no closure survives."""

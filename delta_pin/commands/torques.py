@@ -8,21 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from . import (
-    Budget,
-    Outputs,
-    Subparsers,
-    UsageError,
-    add_budget_options,
-    add_robot_options,
-    add_trajectory_options,
-    fixed,
-    line_from_args,
-    progress_bar,
-    robot_params,
-    write_csv,
-)
+from ._budget import Budget, add_budget_options
 from ._limits import LimitWatch, add_strict_option, warn_or_refuse
+from ._outputs import Outputs
+from ._progress import progress_bar
+from ._robot import add_robot_options, robot_params
+from ._subcommand import Subparsers
+from ._trajectory import add_trajectory_options, line_from_args
+from ._usage import UsageError
+from ._writers import fixed, write_csv
 
 POSITION_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "motor1_rad", "motor2_rad", "motor3_rad")
 """The CSV's first columns: time [s], platform position [m], motor (arm) angles θ of legs 1–3 [rad]."""

@@ -25,7 +25,6 @@ from .grid_laws import JerkLaw, TimeLaw
 from .path import PlanarPath
 from .sizing import MotorMetrics, StepLoss, motor_metrics, step_loss
 from .timing.constraints import Limits
-from .timing.rates import rate_report
 
 #: Samples per grid interval for the metrics (Simpson, odd).
 METRIC_SAMPLES = 5
@@ -272,37 +271,3 @@ class Cycle:
         # the grid's own times (t0 + local reproduces them only up to rounding)
         return MotionSamples(t=t, joints=parts[0][1] if len(parts) == 1 else assemble(len(t), parts),
                              stretch=stretch_of(self.switch_times, t, "right"), segment=leg_of, tau=tau)
-
-    def summary(self) -> dict:
-        """The JSON summary of ``delta-pin cycle --json`` (SI; per-motor lists in motor order)."""
-        m = self.metrics
-        return {
-            "cycle_time_s": self.cycle_time,
-            "picks_per_min": self.picks_per_min,
-            "peak_torque_Nm": m.peak_torque_Nm.tolist(),
-            "rms_torque_Nm": m.rms_torque_Nm.tolist(),
-            "peak_speed_rad_s": m.peak_speed_rad_s.tolist(),
-            "envelope_margin": m.envelope_margin.tolist(),
-            "energy_J": m.energy_J,
-            "rms_ratio": m.rms_ratio.tolist(),
-            "continuous_torque_Nm": self.motor.joint_continuous_torque,
-            "path": self.path_kind,
-            "objective": self.objective,
-            "kappa": self.kappa,
-            "legs": [{"name": leg.name, "duration_s": leg.duration, "load_kg": leg.load_kg,
-                      "length_m": leg.path.length, "grid_points": len(leg.law.s)} for leg in self.legs],
-            "motor": self.motor.name,
-            **({"step_loss": self.step_loss.as_dict()} if self.step_loss is not None else {}),
-            "max_grip_force_N": self.max_grip_force,
-            "max_payload_accel_m_s2": self.max_payload_accel,
-            "peak_grip_force_N": float(self.grip_force.max()),
-            **self.rate_summary(),
-        }
-
-    def rate_summary(self) -> dict:
-        """The rate keys of :meth:`summary`: the achieved ``max_jerk_m_s3`` and ``max_torque_rate_Nm_s`` (3) with
-        the jumps at the switches (:func:`~delta_pin.cycle.timing.rates.rate_report`), the limits asked for
-        (``limit_max_jerk_m_s3``, ``limit_max_torque_rate_Nm_s``) and, with one, the bang-bang cycle time."""
-        return {**rate_report(self.legs, self.mass_model), "limit_max_jerk_m_s3": self.max_jerk,
-                "limit_max_torque_rate_Nm_s": self.max_torque_rate,
-                "bang_bang_cycle_time_s": None if self.bang_bang is None else self.bang_bang.cycle_time}

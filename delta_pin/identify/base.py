@@ -31,7 +31,7 @@ from .regressor import unit_of
 RANK_TOL = 1e-8
 """Relative size below which a pivot (or a residual column) counts as zero: the regressor's entries are
 exact to ~1e-15 relative, so 1e-8 separates structural zeros (~1e-15) from weak directions (≥ 1e-4 on the
-generic states of :func:`~delta_pin.identify.estimate.generic_states`)."""
+generic states of :func:`~delta_pin.identify.estimate.delta_base_parameters`)."""
 
 COEFF_TOL = 1e-9
 """Coefficients of β smaller than this are rounding residue and set to 0."""
