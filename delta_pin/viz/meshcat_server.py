@@ -133,8 +133,9 @@ class MeshcatServer:
     def visualizer(self) -> meshcat.Visualizer:
         """A ``meshcat.Visualizer`` connected to this server (quiet: meshcat's URL banner is dropped).
 
-        Its ZeroMQ sockets belong to this server's own context, with reply timeouts and no linger,
-        so :meth:`close` can close them whatever state an interruption left them in.
+        Its ZeroMQ sockets belong to this server's own context, with reply timeouts, no linger and no
+        reconnection, so :meth:`close` can close them whatever state an interruption left them in, and a
+        server that exits is never replaced by another one that takes its port.
         """
         import zmq
 
@@ -145,8 +146,11 @@ class MeshcatServer:
             raise ViewerServerError(f"the meshcat server has exited (code {self.process.returncode})")
         if self._context is None:
             self._context = zmq.Context()
+            # no reconnection: meshcat's servers take the first free port from 6000 up, so a client of a server
+            # that died would silently reconnect to the next one started on its port (another program's viewer)
             for option, value in ((zmq.RCVTIMEO, round(1000 * self.reply_timeout)),
-                                  (zmq.SNDTIMEO, round(1000 * self.reply_timeout)), (zmq.LINGER, 0)):
+                                  (zmq.SNDTIMEO, round(1000 * self.reply_timeout)), (zmq.LINGER, 0),
+                                  (zmq.RECONNECT_IVL, -1)):
                 self._context.setsockopt(option, value)  # the default of every socket made from it
         window_type = type("_ServerWindow", (ViewerWindow,), {"context": self._context})
         try:

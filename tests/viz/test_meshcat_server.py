@@ -187,6 +187,29 @@ def test_a_server_that_stops_answering_raises_instead_of_hanging(model):
         srv.close()
 
 
+def test_a_client_of_a_dead_server_never_talks_to_the_next_one_on_its_port(model):
+    """meshcat's servers take the first free port from 6000 up, so the next server started (here, or by another
+    program) gets a dead one's port. ZeroMQ would reconnect the old client to it and draw into another viewer;
+    the client refuses to reconnect and raises instead. (A parallel test run makes this happen by itself.)"""
+    import_drawing_modules()
+    first = MeshcatServer(reply_timeout=0.5)
+    second = None
+    try:
+        viewer = connected_visualizer(first, within=60.0)
+        os.kill(first.pid, signal.SIGKILL)
+        first.process.wait(60)
+        second = MeshcatServer(reply_timeout=0.5)
+        if second.zmq_url != first.zmq_url:
+            pytest.skip(f"another program took {first.zmq_url} first; the case needs the port free")
+        connected_visualizer(second, within=60.0)  # the new server is up and answering on the old port
+        with pytest.raises(ViewerServerError, match=r"did not answer within 0.5 s \(it exited"):
+            DeltaScene(model, viewer)
+    finally:
+        first.close()
+        if second is not None:
+            second.close()
+
+
 def connected_visualizer(server: MeshcatServer, within: float):
     """``server.visualizer()``, asked again while the running server's first answer is later than its reply
     timeout, for up to ``within`` s."""
