@@ -22,7 +22,7 @@ from .grid_laws import JerkLaw, TimeLaw
 from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
 from .planner import ParetoPoint, pareto_front, plan_cycle
 from .sizing import MotorMetrics, motor_metrics
-from .solution import Cycle, Leg
+from .solution import Cycle, Leg, QuadratureSamples
 from .steps import PulseSchedule, pulse_schedule
 from .task import CycleTask, SolverOptions
 from .timing.constraints import Limits
@@ -45,6 +45,7 @@ __all__ = [
     "PathDynamics",
     "PlanarPath",
     "PulseSchedule",
+    "QuadratureSamples",
     "SolverOptions",
     "TimeLaw",
     "check_in_workspace",

@@ -86,6 +86,27 @@ def _motion(params: DeltaParams, path: PlanarPath, s: np.ndarray, sd: np.ndarray
 
 
 @dataclass(frozen=True)
+class QuadratureSamples:
+    """A cycle at the instants its metrics integrate over: every leg's law sampled per grid interval, both ends
+    (a grid point twice, so a jump of s̈ there is resolved), M samples in all.
+
+    Attributes:
+        t: (M,) cycle times [s]; weights: (M,) Simpson weights [s], each leg's intervals integrated on their own,
+            Σ = the cycle time; theta_dot: (M, 3) motor rates [rad/s]; tau: (M, 3) motor torques [N·m] (Pinocchio,
+            with each leg's robot); leg: (M,) the index of the leg each sample belongs to.
+    """
+
+    t: np.ndarray
+    weights: np.ndarray
+    theta_dot: np.ndarray
+    tau: np.ndarray
+    leg: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+
+@dataclass(frozen=True)
 class Cycle:
     """A planned cycle and what sizing needs from it.
 
@@ -200,26 +221,26 @@ class Cycle:
         return assemble(len(t), parts) if parts else self.legs[0].motion_in(j, tau)  # none: an empty motion
 
     @cached_property
-    def quadrature(self) -> dict:
+    def quadrature(self) -> QuadratureSamples:
         """Samples of every leg (:data:`METRIC_SAMPLES` per grid interval, both ends) with Simpson
         weights, their joint motion and torques from an independent inverse-dynamics run."""
-        parts: dict[str, list[np.ndarray]] = {"t": [], "w": [], "theta_dot": [], "tau": [], "leg": []}
+        parts: dict[str, list[np.ndarray]] = {"t": [], "weights": [], "theta_dot": [], "tau": [], "leg": []}
         for k, (leg, t0) in enumerate(zip(self.legs, self.starts, strict=True)):
             q = leg.law.sample(METRIC_SAMPLES)
             assert q.weights is not None  # a law's sample() always gives them
             motion = _motion(leg.params, leg.path, q.s, q.sd, q.sdd)
             parts["t"].append(t0 + q.t)
-            parts["w"].append(q.weights)
+            parts["weights"].append(q.weights)
             parts["theta_dot"].append(motion.theta_dot)
             parts["tau"].append(torques(leg.params, motion, "pinocchio", self.mass_model))
             parts["leg"].append(np.full(len(q), k))
-        return {key: np.concatenate(v) for key, v in parts.items()}
+        return QuadratureSamples(**{key: np.concatenate(v) for key, v in parts.items()})
 
     @cached_property
     def metrics(self) -> MotorMetrics:
         """Peak/RMS torque, peak speed, envelope margin per motor and copper losses over the cycle."""
         q = self.quadrature
-        return motor_metrics(self.motor, q["w"], q["theta_dot"], q["tau"])
+        return motor_metrics(self.motor, q.weights, q.theta_dot, q.tau)
 
     @cached_property
     def grip_force(self) -> np.ndarray:
@@ -243,7 +264,7 @@ class Cycle:
         if self.motor.kind != "stepper":
             return None
         q = self.quadrature
-        return step_loss(self.motor, q["t"], q["w"], q["theta_dot"], q["tau"])
+        return step_loss(self.motor, q.t, q.weights, q.theta_dot, q.tau)
 
     def sample(self, dt: float = 1e-3) -> MotionSamples:
         """The cycle on a uniform time grid: times 0, dt, 2·dt, … (the step exact, the last one up to the

@@ -63,7 +63,7 @@ def conveyor_figure(plan: ConveyorPlan, path: str | Path) -> Path:
     q = cycle.quadrature
     ax = axes[1, 0]
     for k in range(3):
-        ax.plot(q["t"], q["tau"][:, k], color=_COLOURS[k], label=f"τ{k + 1}")
+        ax.plot(q.t, q.tau[:, k], color=_COLOURS[k], label=f"τ{k + 1}")
     for t0 in cycle.starts[1:]:
         ax.axvline(t0, color="0.6", linewidth=0.8)
     ax.set_xlabel("time t [s] (0: the pick)")

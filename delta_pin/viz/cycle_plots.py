@@ -140,14 +140,14 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
     ax.grid(True, alpha=0.3)
 
     m = cycle.metrics
-    draw_torque_speed(axes[0, 1], cycle.motor, q["theta_dot"], q["tau"], m.rms_torque_Nm)
+    draw_torque_speed(axes[0, 1], cycle.motor, q.theta_dot, q.tau, m.rms_torque_Nm)
 
     ax = axes[1, 0]
-    avail = cycle.motor.available_torque(q["theta_dot"])
+    avail = cycle.motor.available_torque(q.theta_dot)
     for k in range(3):
-        ax.plot(q["t"], q["tau"][:, k], color=_COLOURS[k], label=f"τ{k + 1}", **_STYLES[k])
-        ax.plot(q["t"], avail[:, k], color=_COLOURS[k], linewidth=0.6, linestyle=":")
-        ax.plot(q["t"], -avail[:, k], color=_COLOURS[k], linewidth=0.6, linestyle=":")
+        ax.plot(q.t, q.tau[:, k], color=_COLOURS[k], label=f"τ{k + 1}", **_STYLES[k])
+        ax.plot(q.t, avail[:, k], color=_COLOURS[k], linewidth=0.6, linestyle=":")
+        ax.plot(q.t, -avail[:, k], color=_COLOURS[k], linewidth=0.6, linestyle=":")
     for t0 in cycle.starts[1:]:
         ax.axvline(t0, color="0.6", linewidth=0.8)
     loss = cycle.step_loss
@@ -177,7 +177,7 @@ def cycle_figure(cycle: Cycle, path: str | Path, pareto: Sequence[ParetoPoint] |
         ax.grid(True, alpha=0.3)
         if cycle.max_grip_force is not None:
             grip = ax.twinx()  # the force holding the product on the loaded legs, against the gripper's limit
-            grip.plot(q["t"], cycle.grip_force, color="tab:red", linewidth=1.0, label="grip force m·|a − g|")
+            grip.plot(q.t, cycle.grip_force, color="tab:red", linewidth=1.0, label="grip force m·|a − g|")
             grip.axhline(cycle.max_grip_force, color="tab:red", linestyle="--", linewidth=0.8,
                          label=f"limit {cycle.max_grip_force:.4g} N")
             grip.set_ylabel("grip force [N]", color="tab:red")

@@ -103,7 +103,7 @@ def test_reported_torques_include_friction_and_equal_the_dynamics(cycle):
     assert np.max(np.abs(added - friction_torques(FRICTION, sample.theta_dot))) <= 1e-9 * peak
     assert np.max(np.abs(added)) > 2.0  # Coulomb 2 N·m plus the viscous part
     q = cycle.quadrature
-    assert np.max(np.abs(cycle.metrics.peak_torque_Nm - np.max(np.abs(q["tau"]), axis=0))) == 0.0
+    assert np.max(np.abs(cycle.metrics.peak_torque_Nm - np.max(np.abs(q.tau), axis=0))) == 0.0
     frictionless = plan_cycle(THESIS, MOTOR, TASK, options=FAST)
     assert cycle.metrics.energy_J != frictionless.metrics.energy_J
 
@@ -142,8 +142,8 @@ def test_energy_balance_with_friction():
     cycle = plan_cycle(FRICTION, MOTOR, task, options=FAST)
     q = cycle.quadrature
     for k, leg in enumerate(cycle.legs):
-        idx = q["leg"] == k
-        w, rate, tau = q["w"][idx], q["theta_dot"][idx], q["tau"][idx]
+        idx = q.leg == k
+        w, rate, tau = q.weights[idx], q.theta_dot[idx], q.tau[idx]
         work = float(np.sum(w * np.sum(tau * rate, axis=1)))
         dissipation = float(np.sum(w * np.sum(friction_torques(leg.params, rate) * rate, axis=1)))
         model = DeltaModel(leg.params, "lumped")

@@ -103,4 +103,4 @@ def test_the_figure_draws_the_grip_force(tmp_path):
                        options=SolverOptions(n_points=200))
     out = cycle_figure(cycle, tmp_path / "grip.png")
     assert out.stat().st_size > 10_000
-    assert cycle.grip_force.shape == cycle.quadrature["t"].shape  # the force is drawn against these times
+    assert cycle.grip_force.shape == cycle.quadrature.t.shape  # the force is drawn against these times

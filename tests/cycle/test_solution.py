@@ -1,10 +1,11 @@
-"""A planned cycle's uniform samples: the samples every motion gives, with each leg's torques."""
+"""A planned cycle's samples: the uniform ones every motion gives, with each leg's torques, and its quadrature."""
 
 import numpy as np
 import pytest
 from helpers import THESIS
 
 from delta_pin.cycle.planner import plan_cycle
+from delta_pin.cycle.solution import QuadratureSamples
 from delta_pin.cycle.task import CycleTask, SolverOptions
 from delta_pin.dynamics.dispatch import torques
 from delta_pin.motion import MotionSamples, sample
@@ -34,3 +35,18 @@ def test_a_cycle_samples_like_every_motion_with_its_torques(cycle):
         on = data.segment == k
         motion = leg.motion(np.clip(data.t[on] - cycle.starts[k], 0.0, leg.duration))
         np.testing.assert_array_equal(data.tau[on], torques(leg.params, motion, "pinocchio", cycle.mass_model))
+
+
+def test_the_quadrature_integrates_each_leg_on_its_own(cycle):
+    """The metrics' samples: Σ weights is the cycle time (Simpson per interval, rounding only), the legs come in
+    order, and a leg's weights sum to its duration, so a torque jump between legs is never straddled."""
+    q = cycle.quadrature
+    assert isinstance(q, QuadratureSamples) and q.tau.shape == q.theta_dot.shape == (len(q), 3)
+    assert q.weights.sum() == pytest.approx(cycle.cycle_time, rel=1e-12)  # a sum of ~10³ positive terms
+    assert np.all(np.diff(q.leg) >= 0) and set(q.leg.tolist()) == set(range(len(cycle.legs)))
+    for k, leg in enumerate(cycle.legs):
+        on = q.leg == k
+        assert q.weights[on].sum() == pytest.approx(leg.duration, rel=1e-12)
+        assert q.t[on][0] == pytest.approx(cycle.starts[k], abs=1e-15) and np.all(np.diff(q.t[on]) >= 0)
+    # the metrics are these samples' figures
+    np.testing.assert_array_equal(cycle.metrics.peak_torque_Nm, np.abs(q.tau).max(axis=0))
