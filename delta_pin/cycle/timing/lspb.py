@@ -5,10 +5,17 @@ envelope is searched: for each cruise speed v_max of a geometric grid, the large
 acceleration a_max by bisection (torques by inverse dynamics on samples of the profile), then
 the (v_max, a_max) pair with the shortest duration. This gives the corner path its best LSPB
 chance — the baseline the minimum-time PH cycle must beat.
+
+Like every backend, :func:`fastest_lspb` takes the segment's coefficients and the constraints,
+``fastest_lspb(dyn, limits, *, …)``, and returns a :class:`~delta_pin.cycle.timing.result.Timing`
+(:class:`LSPBTiming`). Of ``dyn`` it uses the path (a straight line), the robot and the mass model: the
+profile is checked on samples of its own, not on the grid, since an LSPB profile's acceleration jumps at
+its blends wherever they fall. The margins are zero (the full envelope: the baseline's best chance).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -16,34 +23,42 @@ import numpy as np
 import numpy.typing as npt
 
 from ...dynamics.dispatch import torques
-from ...errors import InfeasibleError
+from ...errors import InfeasibleError, InvalidParametersError
 from ...params import DeltaParams
 from ...straight_line import LSPBProfile, line_trajectory
-from ..path import cycle_legs
+from ..coefficients import PathDynamics, path_dynamics
+from ..path import PlanarPath, cycle_legs
 from .constraints import Limits
+from .result import Timing
 
 #: Samples per LSPB segment for the envelope check.
 SAMPLES = 300
 
+#: Grid points of a segment's coefficients: the backends' shared input; the profile is checked on its own samples.
+DYN_POINTS = 3
+
 
 @dataclass(frozen=True)
-class LSPBSegment:
-    """The fastest feasible LSPB timing of one straight segment.
+class LSPBTiming(Timing):
+    """The fastest feasible LSPB timing of one straight segment (a :class:`~delta_pin.cycle.timing.result.Timing`).
 
     Attributes:
-        start, end: (3,) [m]; law: its profile (v_max, a_max, the duration; a
-            :class:`~delta_pin.time_law.PathTimeLaw`); usage: max |τ|/τ_avail [1].
+        law: its profile (v_max, a_max, the duration; a :class:`~delta_pin.time_law.PathTimeLaw`).
+        usage: max |τ|/τ_avail [1] on the profile's samples (≤ 1: inside the full envelope).
     """
 
-    start: np.ndarray
-    end: np.ndarray
     law: LSPBProfile
     usage: float
 
     @property
-    def duration(self) -> float:
-        """T [s] of the profile."""
-        return self.law.duration
+    def start(self) -> np.ndarray:
+        """(3,) the segment's start [m]."""
+        return self.dyn.path.start
+
+    @property
+    def end(self) -> np.ndarray:
+        """(3,) the segment's end [m]."""
+        return self.dyn.path.end
 
 
 def lspb_usage(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end: npt.ArrayLike, vmax: float,
@@ -59,17 +74,24 @@ def lspb_usage(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end: n
         return float(np.max(np.where(avail > 0.0, np.abs(tau) / np.where(avail > 0.0, avail, 1.0), np.inf)))
 
 
-def fastest_lspb(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end: npt.ArrayLike, *,
-                 mass_model: str = "lumped", speeds: int = 10, bisections: int = 16,
-                 refinements: int = 8) -> LSPBSegment:
-    """The (v_max, a_max) LSPB profile of shortest duration inside the envelope from ``start`` to ``end`` (3,) [m]
-    (see the module doc).
+def fastest_lspb(dyn: PathDynamics, limits: Limits, *, speeds: int = 10, bisections: int = 16,
+                 refinements: int = 8) -> LSPBTiming:
+    """The (v_max, a_max) LSPB profile of shortest duration inside the envelope along the straight path of ``dyn``,
+    for its robot and mass model (see the module doc).
 
     A geometric grid of ``speeds`` cruise speeds (0.1–10 m/s), each with its largest feasible a_max
     (``bisections`` halvings in log a over 1–2000 m/s²), then a golden-section refinement of
     log v_max around the best grid speed.
+
+    Raises:
+        InvalidParametersError: a path that is not one straight segment.
+        InfeasibleError: no profile of the segment stays inside the envelope.
     """
-    start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    if not all(piece.is_line() for piece in dyn.path.pieces):
+        raise InvalidParametersError(f"an LSPB profile times a straight segment; the {dyn.path.name} path "
+                                     f"has curved pieces", "path", dyn.path.name)
+    params, mass_model = dyn.params, dyn.mass_model
+    start, end = dyn.path.start, dyn.path.end
     length = float(np.linalg.norm(end - start))
 
     def largest_accel(vmax: float) -> float | None:
@@ -117,11 +139,12 @@ def fastest_lspb(params: DeltaParams, limits: Limits, start: npt.ArrayLike, end:
     assert best_a is not None
     vmax = math.exp(best_v)
     law = LSPBProfile(length, vmax, best_a)  # the profile whose duration best_t is
-    return LSPBSegment(start, end, law, lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
+    return LSPBTiming(law, dyn, limits, np.zeros(len(dyn.s)), 1,
+                      lspb_usage(params, limits, start, end, vmax, best_a, mass_model))
 
 
 def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick: npt.ArrayLike, place: npt.ArrayLike,
-                      height: float = 0.025, *, payload: float = 0.0, mass_model: str = "lumped") -> list[LSPBSegment]:
+                      height: float = 0.025, *, payload: float = 0.0, mass_model: str = "lumped") -> list[LSPBTiming]:
     """The six LSPB segments of the corner cycle (up, across, down with the payload; back empty).
 
     Args:
@@ -130,12 +153,16 @@ def corner_lspb_cycle(params: DeltaParams, limits: Limits, pick: npt.ArrayLike, 
     """
     legs, _ = cycle_legs(pick, place, height, "corner")
     loaded = params.replace(payload=params.payload + payload)
-    out = [fastest_lspb(loaded, limits, leg.start, leg.end, mass_model=mass_model)
-           for _, leg, is_loaded in legs if is_loaded]
+
+    def fastest(robot: DeltaParams, path: PlanarPath) -> LSPBTiming:
+        return fastest_lspb(path_dynamics(robot, path, DYN_POINTS, mass_model=mass_model), limits)
+
+    out = [fastest(loaded, leg) for _, leg, is_loaded in legs if is_loaded]
     if payload == 0.0:
         # time reversal: the empty return segments take the outward ones' times (in reverse order)
-        back = [LSPBSegment(s.end, s.start, s.law, s.usage) for s in reversed(out)]
+        returns = [leg for _, leg, is_loaded in legs if not is_loaded]
+        back = [dataclasses.replace(s, dyn=path_dynamics(params, leg, DYN_POINTS, mass_model=mass_model))
+                for s, leg in zip(reversed(out), returns, strict=True)]
     else:
-        back = [fastest_lspb(params, limits, leg.start, leg.end, mass_model=mass_model)
-                for _, leg, is_loaded in legs if not is_loaded]
+        back = [fastest(params, leg) for _, leg, is_loaded in legs if not is_loaded]
     return out + back
