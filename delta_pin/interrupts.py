@@ -28,12 +28,16 @@ import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator
 from types import FrameType
 from typing import Any
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 """The signals handled; exit code 128 + the signal's number (130, 143), as a shell reports a kill."""
+
+RESEND_DELAY_S = 0.001
+"""How long after a finalizer's hook has returned a signal raised inside it is sent again [s]."""
 
 
 class Terminated(KeyboardInterrupt):
@@ -49,7 +53,8 @@ class _State:
         self.depth = 0  # nesting of the main thread's deferred blocks (signals are handled in that thread only)
         self.import_: Callable[..., Any] | None = None  # the import function the deferring one wraps
         self.unraisablehook: Callable[[Any], None] | None = None  # the hook _unraisable stands in front of
-        self.resend: threading.Timer | None = None  # _unraisable's sending of a signal again
+        self.resend: threading.Thread | None = None  # _unraisable's sending of a signal again
+        self.hooking = False  # inside _unraisable: a signal raised there would be lost again
 
 
 _STATE = _State()
@@ -61,8 +66,8 @@ def exception_for(signum: int) -> KeyboardInterrupt:
 
 
 def _handle(signum: int, frame: FrameType | None) -> None:
-    if _STATE.received is not None:
-        return  # the first signal's unwinding is running: let it finish
+    if _STATE.received is not None or _STATE.hooking:
+        return  # the first signal's unwinding is running, or about to be sent again: let it finish
     if _STATE.depth:
         _STATE.pending = _STATE.pending or signum
         return
@@ -140,9 +145,21 @@ def _unraisable(unraisable: Any) -> None:
     from a timer thread, so that it lands in the program's own flow once the finalizer has returned."""
     signum = _STATE.received
     if signum is not None and isinstance(unraisable.exc_value, KeyboardInterrupt):
-        _STATE.received = None
-        _STATE.resend = threading.Timer(0.001, os.kill, (os.getpid(), signum))
-        _STATE.resend.start()
+        left = threading.Event()
+
+        def send_again() -> None:
+            left.wait()  # not while the main thread is still in this hook (starting the thread waits on it)
+            time.sleep(RESEND_DELAY_S)  # the hook's last bytecodes and the finalizer's return
+            os.kill(os.getpid(), signum)
+
+        _STATE.hooking = True
+        try:
+            _STATE.received = None
+            _STATE.resend = threading.Thread(target=send_again, name="delta_pin signal resend", daemon=True)
+            _STATE.resend.start()
+        finally:
+            _STATE.hooking = False
+            left.set()
         return
     (_STATE.unraisablehook or sys.__unraisablehook__)(unraisable)
 

@@ -14,6 +14,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -74,6 +75,32 @@ def test_a_signal_inside_a_finalizer_lands_after_it(capsys):
         steps.append("not reached")
     assert steps == ["after the finalizer"]
     assert capsys.readouterr().err == ""  # no "Exception ignored in …" traceback
+
+
+def test_a_signal_sent_again_never_lands_inside_the_hook(monkeypatch, capsys):
+    # On a loaded machine the main thread may stay in the hook well after the sending thread started (starting a
+    # thread waits for it to run): the signal sent again must wait until the hook has returned, or it is lost
+    # the same way ("Exception ignored in sys.unraisablehook"). Starting threads is slowed here to force that.
+    start = threading.Thread.start
+
+    def slow_start(self: threading.Thread) -> None:
+        start(self)
+        time.sleep(0.05)  # 50 × the delay before the signal is sent again
+
+    class Finalized:
+        def __del__(self) -> None:
+            send(signal.SIGTERM)
+
+    steps = []
+    with interrupts.installed(), pytest.raises(interrupts.Terminated):
+        monkeypatch.setattr(threading.Thread, "start", slow_start)
+        thing = Finalized()
+        del thing
+        steps.append("after the finalizer")
+        time.sleep(1.0)
+        steps.append("not reached")
+    assert steps == ["after the finalizer"]
+    assert capsys.readouterr().err == ""
 
 
 def test_signal_of_without_a_signal():
