@@ -199,15 +199,8 @@ def plan_conveyor(params: DeltaParams, motor: MotorParams, task: ConveyorTask, *
 
 def _plan(params: DeltaParams, motor: MotorParams, task: ConveyorTask, options: SolverOptions,
           progress: Callable[[int, int], None] | None, explain: bool) -> ConveyorPlan:
-    """The minimum-time conveyor cycle of ``task``: intercept, then every leg timed with its boundary speeds.
-
-    Raises:
-        InvalidParametersError: a bad task (its own checks), y₀ outside the pick window.
-        UnreachableError: a path, or the belt line at y₀, outside the effective workspace.
-        InfeasibleError: no intercept inside the pick window (naming the highest belt speed), a motor too
-            weak to hold or to track, a belt speed the envelope cannot reach at a pick or place.
-        ConvergenceError: a timing or the intercept did not converge.
-    """
+    """:func:`plan_conveyor`, raising as it does; ``explain``: name the highest belt speed when there is no
+    intercept (False inside the highest-speed search itself, which only needs to know that there is none)."""
     if not isinstance(task, ConveyorTask):
         raise InvalidParametersError(f"task must be a ConveyorTask, got {type(task).__name__}", "task", task)
     if not isinstance(options, SolverOptions):
