@@ -11,6 +11,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -188,26 +189,43 @@ def test_a_server_that_stops_answering_raises_instead_of_hanging(model):
 
 
 def test_a_client_of_a_dead_server_never_talks_to_the_next_one_on_its_port(model):
-    """meshcat's servers take the first free port from 6000 up, so the next server started (here, or by another
-    program) gets a dead one's port. ZeroMQ would reconnect the old client to it and draw into another viewer;
-    the client refuses to reconnect and raises instead. (A parallel test run makes this happen by itself.)"""
+    """meshcat's servers take the first free port from 6000 up, so the next server started (by this program or by
+    another) gets a dead one's port. ZeroMQ would reconnect the old client to it and draw into another viewer; the
+    client refuses to reconnect and raises instead. Here a stranger that answers every request binds the freed
+    port the moment the server is reaped (a parallel test run did the same with a whole server)."""
+    import zmq
+
     import_drawing_modules()
     first = MeshcatServer(reply_timeout=0.5)
-    second = None
+    context = zmq.Context()
+    stranger = context.socket(zmq.REP)
+    stranger.setsockopt(zmq.LINGER, 0)
+    stop = threading.Event()
+
+    def answer() -> None:
+        while not stop.is_set():
+            if stranger.poll(50):
+                stranger.recv_multipart()
+                stranger.send(b"ok")
+
+    answering = threading.Thread(target=answer, daemon=True)
     try:
         viewer = connected_visualizer(first, within=60.0)
         os.kill(first.pid, signal.SIGKILL)
         first.process.wait(60)
-        second = MeshcatServer(reply_timeout=0.5)
-        if second.zmq_url != first.zmq_url:
-            pytest.skip(f"another program took {first.zmq_url} first; the case needs the port free")
-        connected_visualizer(second, within=60.0)  # the new server is up and answering on the old port
+        try:
+            stranger.bind(first.zmq_url)
+        except zmq.ZMQError:
+            pytest.skip(f"another program took {first.zmq_url} within milliseconds; the case needs the port")
+        answering.start()
         with pytest.raises(ViewerServerError, match=r"did not answer within 0.5 s \(it exited"):
             DeltaScene(model, viewer)
     finally:
+        stop.set()
+        if answering.ident is not None:
+            answering.join(5)  # it polls in steps of 50 ms: done before its socket is closed
         first.close()
-        if second is not None:
-            second.close()
+        context.destroy(linger=0)
 
 
 def connected_visualizer(server: MeshcatServer, within: float):
