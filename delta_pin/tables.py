@@ -8,6 +8,11 @@ guessed). Every value read must be a finite number, and within its column's phys
 numbering of ``ik``'s and ``fk``'s ``unreachable_rows``) and its line in the file (the header's is 1), the column,
 the value and the range.
 
+**A robot's columns.** The position and encoder-angle columns (``x,y,z``, ``theta1..3``, ``sigma_m``) have
+physical ranges for a given robot (:func:`column_ranges`): an angle within :data:`ONE_TURN` either way (the
+commands' limit on a motor angle too), a position within twice the robot's :func:`reach`, a σ above 0 and
+within it.
+
 The readers of the package's files use it: measurements (:mod:`delta_pin.calibrate.measurements`), the point
 inputs of ``ik`` and ``fk``, and the identification data (:mod:`delta_pin.identify.data`).
 """
@@ -23,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InvalidParametersError
+from .params import DeltaParams
 
 
 @dataclass(frozen=True)
@@ -74,7 +80,7 @@ def read_table(path: str | Path, required: Sequence[str], optional: Sequence[str
         required: columns that must be present; optional: columns read when present.
         what: how messages name the file (``"measurements"``).
         ranges: the physical range of each column that has one (e.g.
-            :func:`~delta_pin.calibrate.measurements.column_ranges`).
+            :func:`~delta_pin.tables.column_ranges`).
 
     Raises:
         InvalidParametersError: an unreadable or empty file, a missing column (naming it and the header), a column
@@ -192,3 +198,43 @@ def write_table(path: str | Path, columns: Sequence[str], values: np.ndarray,
             file.write(",".join(f"{v:.17g}" if k else "" for v, k in zip(row, keep, strict=True)) + "\n")
             if progress is not None and (done % 20_000 == 0 or done == len(values)):
                 progress(done)
+
+
+# ---------------------------------------------------------------------------- a robot's columns
+ANGLE_COLUMNS = ("theta1", "theta2", "theta3")
+"""Encoder angles [rad] of motors 1–3."""
+POSITION_COLUMNS = ("x", "y", "z")
+"""Platform centre in the base frame [m]."""
+SIGMA_COLUMN = "sigma_m"
+"""Optional: standard deviation of each measured coordinate [m]."""
+
+REACH_FACTOR = 2.0
+"""Positions read from a file lie within this many times the robot's reach (:func:`reach`) of the base centre in
+each coordinate: a measured robot may be somewhat larger than its nominal parameters, a value beyond twice its
+reach is no position of it (a length in mm instead of m, a wrong column)."""
+
+ONE_TURN = 2.0 * math.pi
+"""The largest |motor angle| a file or a command may give [rad]: no arm of a rotary delta turns a whole turn (it
+would pass through the base and its rods), and an encoder's offset lies within half a turn (the parameters'
+range), so a larger angle is no pose; most often it is degrees typed as radians."""
+
+ANGLE_RANGE = ColumnRange(-ONE_TURN, ONE_TURN, "rad", "one turn either way; are they in rad?")
+"""An encoder angle's column [rad]: within :data:`ONE_TURN` either way."""
+
+
+def reach(params: DeltaParams) -> float:
+    """The farthest the platform centre can be from the base centre [m]: ``max(|RA − RB| + L1 + L2)`` over the
+    legs (a leg's chain stretched straight)."""
+    legs = params.leg_arrays
+    return float(np.max(np.abs(legs.RA - legs.RB) + legs.L1 + legs.L2))
+
+
+def column_ranges(params: DeltaParams) -> dict[str, ColumnRange]:
+    """The physical ranges of the measurement columns for the robot ``params``: angles within one turn, positions
+    within :data:`REACH_FACTOR` times its :func:`reach` in each coordinate, σ in (0, reach]."""
+    r = reach(params)
+    position = ColumnRange(-REACH_FACTOR * r, REACH_FACTOR * r, "m",
+                           f"twice the robot's reach of {r:.4g} m; are they in m?")
+    sigma = ColumnRange(0.0, r, "m", f"above 0 and within the robot's reach of {r:.4g} m", low_open=True)
+    return {**dict.fromkeys(ANGLE_COLUMNS, ANGLE_RANGE), **dict.fromkeys(POSITION_COLUMNS, position),
+            SIGMA_COLUMN: sigma}

@@ -6,9 +6,23 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import asymmetric_geometries
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from delta_pin.errors import InvalidParametersError
-from delta_pin.tables import ColumnRange, read_header, read_table, write_table
+from delta_pin.kinematics import forward_kinematics_masked
+from delta_pin.params import DeltaParams
+from delta_pin.tables import (
+    ANGLE_RANGE,
+    ONE_TURN,
+    ColumnRange,
+    column_ranges,
+    reach,
+    read_header,
+    read_table,
+    write_table,
+)
 
 
 def test_a_column_that_is_not_read_may_repeat(tmp_path):
@@ -75,3 +89,25 @@ def test_written_tables_read_back_to_the_bit_with_blank_cells_and_no_negative_ze
     assert np.array_equal(back["x"], values[:, 0] + 0.0) and np.array_equal(back["z"], values[:, 2])
     with pytest.raises(InvalidParametersError, match="non-finite"):
         write_table(path, ("x",), np.array([[np.inf]]))
+
+
+@settings(max_examples=20, deadline=None)
+@given(asymmetric_geometries(), st.integers(0, 2**31))
+def test_no_closed_configuration_lies_beyond_the_robots_reach(params, seed):
+    """The position range is physical: forward kinematics of random motor angles (over a whole turn) on random
+    asymmetric robots never puts the platform centre farther than :func:`reach` from the base centre (1e-12 m:
+    rounding of the loop closure); a measured position beyond twice that is no position of the robot."""
+    theta = np.random.default_rng(seed).uniform(-np.pi, np.pi, (2000, 3))
+    p, closes = forward_kinematics_masked(params, theta)
+    assert closes.any()
+    assert np.linalg.norm(p[closes], axis=1).max() <= reach(params) + 1e-12
+    position = column_ranges(params)["x"]
+    assert position.high == 2 * reach(params) and position.low == -position.high
+
+
+def test_one_turn_is_the_angle_column_and_the_commands_limit():
+    """One definition of "one turn" for the files' angle columns and the commands' motor angles."""
+    from delta_pin.commands._limits import ONE_TURN as COMMANDS_TURN
+
+    assert ANGLE_RANGE.low == -ONE_TURN and ANGLE_RANGE.high == ONE_TURN == 2 * np.pi and COMMANDS_TURN is ONE_TURN
+    assert all(column_ranges(DeltaParams())[f"theta{k}"] is ANGLE_RANGE for k in (1, 2, 3))

@@ -20,7 +20,6 @@ measurements of one pose (the same angles, other positions) count as one pose, m
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,41 +27,7 @@ import numpy as np
 
 from ..errors import InvalidParametersError, as_float_array, check_batch
 from ..params import DeltaParams
-from ..tables import ColumnRange, read_table, write_table
-
-ANGLE_COLUMNS = ("theta1", "theta2", "theta3")
-"""Encoder angles [rad] of motors 1–3."""
-POSITION_COLUMNS = ("x", "y", "z")
-"""Platform centre in the base frame [m]."""
-SIGMA_COLUMN = "sigma_m"
-"""Optional: standard deviation of each measured coordinate [m]."""
-
-REACH_FACTOR = 2.0
-"""Positions read from a file lie within this many times the robot's reach (:func:`reach`) of the base centre in
-each coordinate: a measured robot may be somewhat larger than its nominal parameters, a value beyond twice its
-reach is no position of it (a length in mm instead of m, a wrong column)."""
-
-ANGLE_RANGE = ColumnRange(-2.0 * math.pi, 2.0 * math.pi, "rad", "one turn either way; are they in rad?")
-"""An encoder angle [rad]: an arm's angle lies within half a turn of horizontal and its encoder offset within
-another half (the parameters' range), so an encoder angle beyond one turn is no angle of the robot's."""
-
-
-def reach(params: DeltaParams) -> float:
-    """The farthest the platform centre can be from the base centre [m]: ``max(|RA − RB| + L1 + L2)`` over the
-    legs (a leg's chain stretched straight)."""
-    return float(np.max(np.abs(params.leg_array("RA") - params.leg_array("RB")) + params.leg_array("L1")
-                        + params.leg_array("L2")))
-
-
-def column_ranges(params: DeltaParams) -> dict[str, ColumnRange]:
-    """The physical ranges of the measurement columns for the robot ``params``: angles within one turn, positions
-    within :data:`REACH_FACTOR` times its :func:`reach` in each coordinate, σ in (0, reach]."""
-    r = reach(params)
-    position = ColumnRange(-REACH_FACTOR * r, REACH_FACTOR * r, "m",
-                           f"twice the robot's reach of {r:.4g} m; are they in m?")
-    sigma = ColumnRange(0.0, r, "m", f"above 0 and within the robot's reach of {r:.4g} m", low_open=True)
-    return {**dict.fromkeys(ANGLE_COLUMNS, ANGLE_RANGE), **dict.fromkeys(POSITION_COLUMNS, position),
-            SIGMA_COLUMN: sigma}
+from ..tables import ANGLE_COLUMNS, POSITION_COLUMNS, SIGMA_COLUMN, column_ranges, read_table, write_table
 
 
 @dataclass(frozen=True)

@@ -22,14 +22,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..tables import ONE_TURN
 from ._usage import UsageError
 
 if TYPE_CHECKING:
     from ..params import DeltaParams
 
-ONE_TURN = 2.0 * math.pi
-"""The largest |motor angle| a command accepts [rad]: no arm of a rotary delta turns a whole turn (it would pass
-through the base and its rods), so a larger one is no pose; most often it is degrees typed as radians."""
 
 
 def from_time(t: float) -> str:

@@ -55,10 +55,9 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import column_ranges
     from ..calibrate.residual import load_residual
     from ..kinematics import forward_kinematics
-    from ..tables import read_table, write_table
+    from ..tables import column_ranges, read_table, write_table
 
     point = point_or_file(args, NAMES)
     if point is not None:

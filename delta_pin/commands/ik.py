@@ -43,9 +43,8 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..calibrate.measurements import column_ranges
     from ..kinematics import inverse_kinematics
-    from ..tables import read_table, write_table
+    from ..tables import column_ranges, read_table, write_table
 
     point = point_or_file(args, NAMES)
     outputs = Outputs()

@@ -36,11 +36,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..calibrate.measurements import ANGLE_RANGE, column_ranges
 from ..errors import InvalidParametersError
 from ..kinematics import JointMotion, joint_motion
 from ..params import DeltaParams
-from ..tables import ColumnRange, Table, read_header, read_table
+from ..tables import ANGLE_RANGE, ColumnRange, Table, column_ranges, read_header, read_table
 from .states import motion_from_motors
 
 PLATFORM_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az", "tau1", "tau2", "tau3")
@@ -88,7 +87,7 @@ class TorqueData:
 
 def data_ranges(params: DeltaParams) -> dict[str, ColumnRange]:
     """The physical range of each identification column (its plain name, e.g. ``vx``) for the robot ``params``:
-    the positions and the motor angles as :func:`~delta_pin.calibrate.measurements.column_ranges`, the rest the
+    the positions and the motor angles as :func:`~delta_pin.tables.column_ranges`, the rest the
     generous bounds :data:`TIME_RANGE` … :data:`TORQUE_RANGE`."""
     measured = column_ranges(params)
     kinds = {"t": TIME_RANGE, **{c: measured[c] for c in ("x", "y", "z")},

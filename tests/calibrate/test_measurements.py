@@ -7,15 +7,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import asymmetric_geometries
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from delta_pin import DeltaParams
 from delta_pin.calibrate import Measurements, read_measurements, write_measurements
-from delta_pin.calibrate.measurements import column_ranges, distinct_rows, pose_index, reach
+from delta_pin.calibrate.measurements import distinct_rows, pose_index
 from delta_pin.errors import InvalidParametersError
-from delta_pin.kinematics import forward_kinematics_masked
 
 
 @pytest.mark.parametrize("header, column, where", [
@@ -66,20 +64,6 @@ def test_write_and_read_round_trip_keeps_every_bit(tmp_path):
     back = read_measurements(tmp_path / "m.csv")
     assert np.array_equal(back.theta, data.theta) and np.array_equal(back.position, data.position)
     assert np.array_equal(back.sigma, data.sigma)
-
-
-@settings(max_examples=20, deadline=None)
-@given(asymmetric_geometries(), st.integers(0, 2**31))
-def test_no_closed_configuration_lies_beyond_the_robots_reach(params, seed):
-    """The position range is physical: forward kinematics of random motor angles (over a whole turn) on random
-    asymmetric robots never puts the platform centre farther than :func:`reach` from the base centre (1e-12 m:
-    rounding of the loop closure); a measured position beyond twice that is no position of the robot."""
-    theta = np.random.default_rng(seed).uniform(-np.pi, np.pi, (2000, 3))
-    p, closes = forward_kinematics_masked(params, theta)
-    assert closes.any()
-    assert np.linalg.norm(p[closes], axis=1).max() <= reach(params) + 1e-12
-    position = column_ranges(params)["x"]
-    assert position.high == 2 * reach(params) and position.low == -position.high
 
 
 def test_read_measurements_holds_positions_to_the_given_robots_reach(tmp_path):
