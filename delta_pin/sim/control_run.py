@@ -168,10 +168,11 @@ def run_control(motion: Motion, controllers: str | Sequence[str], motor: MotorPa
         controller name → its :class:`~delta_pin.sim.sampled_loop.ControlRun`, in the order given.
 
     Raises:
-        InvalidParametersError: an unknown controller or bad options; MissingDependencyError: no MuJoCo;
+        InvalidParametersError: an unknown controller or bad options;
+        MissingDependencyError: no MuJoCo;
         InfeasibleError: a motor too weak to hold the plant at rest somewhere on the reference
-        (:func:`check_plant_holding`); DeltaPinError: a loop that diverges; the kinematics' errors if the robot is
-        driven out of reach.
+            (:func:`check_plant_holding`);
+        DeltaPinError: a loop that diverges; the kinematics' errors if the robot is driven out of reach.
     """
     options = ControlOptions() if options is None else options
     if not isinstance(options, ControlOptions):

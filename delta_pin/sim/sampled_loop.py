@@ -191,7 +191,7 @@ class ControlRun:
             the applied ones (clipped by the envelope); available: (K, 3) the envelope at the tick's motor
             speed [N·m]; saturated: (K, 3) where clipped.
         step_time_s: (K,) the controller's compute time per tick [s] (its ``step`` call, wall clock).
-        rate_hz, steps_per_tick, timestep (the plant's step h [s]), delay_ticks.
+        rate_hz, steps_per_tick, delay_ticks; timestep: the plant's step h [s].
     """
 
     controller: str
