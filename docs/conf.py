@@ -23,7 +23,7 @@ from delta_pin import __version__  # noqa: E402  # after the path: the installed
 
 project = "delta_pin"
 author = "delta_pin contributors"
-copyright = "delta_pin contributors"  # noqa: A001  # Sphinx's name for it
+copyright = "delta_pin contributors"
 version = release = __version__
 
 extensions = [

@@ -174,6 +174,9 @@ CROSS_CUTTING = {
     "tests/calibrate/test_calibration.py": "kinematic calibration: model, Jacobian, fit, plan, residual",
     "tests/identify/test_identification.py": "dynamic identification: regressor, base parameters, fit, studies",
     "tests/test_held_out_robots.py": "four robots that are not the thesis's: workspace, kinematics, cycle, URDF, MJCF",
+    "tests/docs/test_cli_reference.py": "the command-line reference page covers the whole parser (docs/_ext)",
+    "tests/docs/test_api_reference.py": "the API reference documents every public name once (docs/_ext, docs/api)",
+    "tests/docs/test_site.py": "the built site in headless Chromium: figures drawn, the search answers",
 }
 
 
@@ -189,7 +192,8 @@ def test_the_tests_mirror_the_package():
         rel = path.relative_to(ROOT).as_posix()
         where = path.parent.relative_to(tests)
         package = PACKAGE.joinpath(*where.parts)
-        assert (package / "__init__.py").is_file() or not where.parts, f"{rel}: tests/{where} names no subpackage"
+        assert (package / "__init__.py").is_file() or not where.parts or rel in CROSS_CUTTING, \
+            f"{rel}: tests/{where} names no subpackage"
         module = path.stem.removeprefix("test_")
         named = ((package / f"{module}.py").is_file() or (package / f"_{module}.py").is_file()
                  or (module == "init" and (package / "__init__.py").is_file()))  # test_init.py: the package's own

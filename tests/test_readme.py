@@ -24,6 +24,10 @@ def test_two_setup_commands():
     # the static checks run before the tests: the import layering, ruff and mypy
     for check in ("lint-imports", "ruff check .", "mypy"):
         assert f"&& {check} &&" in commands[1]
+    # then the documentation build, warnings as errors, into the directory the site's browser tests open, and only
+    # then pytest (those tests need the built site)
+    assert "&& mypy && python -m sphinx -W --keep-going -b html docs docs/_build/html && python -m pytest " \
+        in commands[1]
 
 
 def test_ci_runs_exactly_the_readme_test_command():

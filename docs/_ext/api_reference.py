@@ -129,7 +129,8 @@ def subpackage_rst(subpackage: str) -> str:
         lines += [".. rubric:: Documented under delta_pin", "",
                   f"Also ``{subpackage}.<name>``, the same objects: {links}.", ""]
     if own:
-        lines += [f".. rubric:: Documented here ({len(own)})", "", entries_rst((f"{subpackage}.{n}" for n in own), subpackage)]
+        lines += [f".. rubric:: Documented here ({len(own)})", "",
+                  entries_rst((f"{subpackage}.{n}" for n in own), subpackage)]
     return "\n".join(lines)
 
 
@@ -177,7 +178,7 @@ def constant_docstring(app, what, name, obj, options, lines):  # type: ignore[no
             continue
         try:
             docs = ModuleAnalyzer.for_module(module_name).find_attr_docs()
-        except Exception:  # noqa: BLE001  # a module without source: no docstring from it
+        except Exception:  # a module without source (or unparsable): no docstring from it
             continue
         if (found := docs.get(("", attribute))) is not None:
             lines[:] = list(found)
@@ -365,7 +366,7 @@ def defined_below(scope: str, name: str) -> str | None:
 
 def _defined_below(scope: str, name: str) -> str | None:
     found = {}
-    for module_name, module in list(sys.modules.items()):
+    for module_name, module in sorted(sys.modules.items()):
         if (module_name == scope or module_name.startswith(scope + ".")) and name in vars(module):
             found.setdefault(id(vars(module)[name]), f"{module_name}.{name}")
     return next(iter(found.values())) if len(found) == 1 else None

@@ -175,7 +175,7 @@ def reference_rst(parser: argparse.ArgumentParser, level: int = 0) -> str:
     """The whole reference of ``parser`` as reStructuredText: the program, a table of its subcommands, then a
     section per subcommand (and per sub-subcommand, one level down), each labelled ``cli-<names joined by ->``."""
     with _fixed_width():
-        return _reference(parser, parser.prog, level)
+        return _reference(parser, parser.prog, level) + "\n.. program:: None\n"  # the page's later text: no program
 
 
 def _label(prog: str) -> str:
@@ -186,7 +186,8 @@ def _reference(parser: argparse.ArgumentParser, prog: str, level: int) -> str:
     parts = [program_rst(parser, prog)]
     subs = subcommands(parser)
     if subs:
-        rows = [".. list-table::", "   :header-rows: 1", "   :widths: 20 80", "", "   * - command", "     - what it does"]
+        rows = [".. list-table::", "   :header-rows: 1", "   :widths: 20 80", "",
+                "   * - command", "     - what it does"]
         for name, summary, _ in subs:
             rows += [f"   * - :ref:`{name} <{_label(f'{prog} {name}')}>`", f"     - {escape(summary or '')}"]
         parts.append("\n".join(rows) + "\n")
@@ -196,7 +197,7 @@ def _reference(parser: argparse.ArgumentParser, prog: str, level: int) -> str:
         if summary:
             section += [f"**{escape(summary)}**", ""]
         parts.append("\n".join(section) + "\n" + _reference(sub, title, level + 1))
-    return "\n".join(parts) + "\n.. program:: None\n"
+    return "\n".join(parts)
 
 
 def label(title: str) -> str:
