@@ -246,7 +246,7 @@ def figures_drawn(browser: Browser, url: str, shot: str) -> list[dict]:
 def tutorial_pages() -> list[Path]:
     """The gallery's pages that show a figure of their example."""
     pages = sorted((site() / "tutorials").glob("plot_*.html"))
-    return [p for p in pages if re.search(r'<img[^>]+class="sphx-glr-(?:single|multi)-img', p.read_text("utf-8"))]
+    return [p for p in pages if re.search(r'<img[^>]+class\s*=\s*"sphx-glr-(?:single|multi)-img', p.read_text("utf-8"))]
 
 
 def test_the_front_page_shows_its_figure(browser, served):
@@ -265,7 +265,8 @@ def test_a_tutorial_page_shows_its_figures(browser, served):
 RESULTS = """(() => {
   const status = document.querySelector('#search-results .search-summary');
   const items = [...document.querySelectorAll('#search-results ul.search li')];
-  return {done: !!status && /Search finished/.test(status.innerText),
+  // the summary line is empty until the search has finished (with results or without)
+  return {done: !!status && status.innerText.trim().length > 0, status: status ? status.innerText : '',
           items: items.map((li) => ({text: li.innerText, href: li.querySelector('a').href}))};
 })()"""
 
@@ -299,7 +300,7 @@ def test_the_search_finds_computed_torque(browser, served):
     _, png = browser.screenshot()
     save(png, "search.png")
     assert results["done"], "the search did not finish"
-    assert results["items"], "the search found nothing"
+    assert results["items"], f"the search found nothing: {results['status']}"
     hits = [item["href"] for item in results["items"]
             if says(item["text"]) or says(browser.evaluate(PAGE_TEXT % json.dumps(item["href"])))]
     assert hits, f"no result says {PHRASE!r}: {[item['text'][:80] for item in results['items'][:5]]}"
