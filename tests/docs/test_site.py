@@ -23,6 +23,7 @@ import json
 import os
 import re
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -87,6 +88,10 @@ def served() -> Iterator[str]:
         server.server_close()
 
 
+_PLACE_FDS = "import os, sys; os.dup2(int(sys.argv[1]), 3); os.dup2(int(sys.argv[2]), 4); " \
+             "os.close(int(sys.argv[1])); os.close(int(sys.argv[2])); os.execv(sys.argv[3], sys.argv[3:])"
+
+
 class Browser:
     """Headless Chromium driven over the DevTools protocol on a pipe (``--remote-debugging-pipe``: commands on the
     child's fd 3, answers on its fd 4, each a JSON message ended by a NUL byte); one page."""
@@ -94,23 +99,20 @@ class Browser:
     def __init__(self, exe: str, profile: str):
         to_child, self._to_chrome = os.pipe()
         self._from_chrome, from_child = os.pipe()
-        # the child's ends, moved out of the way of 3 and 4 before they are put there
+        # the child's ends, moved above 3 and 4, are put at 3 and 4 by a small Python that then becomes Chromium (no
+        # preexec_fn: the server's thread is running)
         high = [fcntl.fcntl(fd, fcntl.F_DUPFD, 10) for fd in (to_child, from_child)]
         for fd in (to_child, from_child):
             os.close(fd)
-
-        def place() -> None:
-            os.dup2(high[0], 3)
-            os.dup2(high[1], 4)
-
         cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--remote-debugging-pipe", "--no-first-run",
                "--disable-background-networking", "--disable-component-update", "--disable-sync",
                "--disable-extensions", "--disable-dev-shm-usage", "--hide-scrollbars", "--mute-audio",
                # any host but this machine fails to resolve: the site must carry its own assets
                "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
                f"--user-data-dir={profile}", "about:blank"]
-        self.process = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                        stderr=subprocess.DEVNULL, pass_fds=(3, 4), preexec_fn=place)
+        self.process = subprocess.Popen([sys.executable, "-c", _PLACE_FDS, *map(str, high), *cmd],
+                                        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL, pass_fds=tuple(high))
         for fd in high:
             os.close(fd)
         self._buffer = b""
