@@ -255,7 +255,8 @@ _SOURCE = re.compile(r"docstring of ([\w.]+)")
 
 
 def _documented(env) -> dict[int, str]:  # type: ignore[no-untyped-def]
-    """id(object) → the name it is documented under, for each class and function documented in the package."""
+    """id(object) → the name it is documented under, for each class, function and container constant documented in
+    the package."""
     cache = getattr(env, "_delta_pin_documented", None)
     if cache is None or cache[0] != len(env.domains["py"].objects):
         table: dict[int, str] = {}
@@ -266,7 +267,10 @@ def _documented(env) -> dict[int, str]:  # type: ignore[no-untyped-def]
                 obj = lookup(name)
             except LookupError:
                 continue
-            if inspect.isclass(obj) or inspect.isfunction(obj):
+            # a class, a function, or a constant that is a non-empty container (an int, a string or () may be one
+            # object under many unrelated names; a tuple bound by two modules is the one constant re-exported)
+            if inspect.isclass(obj) or inspect.isfunction(obj) \
+                    or (isinstance(obj, (tuple, list, dict, frozenset)) and len(obj) > 0):
                 table.setdefault(id(obj), name)
         cache = (len(env.domains["py"].objects), table)
         env._delta_pin_documented = cache
@@ -446,6 +450,16 @@ def undocumented_but_real(app, domain, node) -> bool | None:  # type: ignore[no-
     return True if _stdlib_or_third_party(node["reftarget"].lstrip("~.")) else None
 
 
+def report_unlinked(app, exception) -> None:  # type: ignore[no-untyped-def]
+    """``build-finished``: how many of the package's names the docstrings refer to are not public (shown as code,
+    unlinked), so that a name that should be public is seen."""
+    if exception is None and (names := getattr(app.env, "delta_pin_unlinked", None)):
+        from sphinx.util import logging
+
+        logging.getLogger(__name__).info("api_reference: %d non-public names referred to, shown unlinked: %s",
+                                         len(names), ", ".join(sorted(names)))
+
+
 def setup(app):  # type: ignore[no-untyped-def]  # Sphinx's entry point
     from docutils import nodes
     from sphinx.util.docutils import SphinxDirective
@@ -481,4 +495,5 @@ def setup(app):  # type: ignore[no-untyped-def]  # Sphinx's entry point
     app.connect("autodoc-skip-member", skip_described)
     app.connect("missing-reference", resolve_alias)
     app.connect("warn-missing-reference", undocumented_but_real)
+    app.connect("build-finished", report_unlinked)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
