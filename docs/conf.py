@@ -98,6 +98,7 @@ sphinx_gallery_conf = {
     "download_all_examples": False,
     "parallel": 2,  # the two cores the build is timed on; each example runs in its own worker
     "default_thumb_file": str(DOCS / "delta.png"),
+    "reference_url": {"delta_pin": None},  # names in the tutorials' code link to their API entries (this site's)
 }
 
 # ---------------------------------------------------------------------------------------------------- intersphinx
