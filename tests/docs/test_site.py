@@ -290,18 +290,18 @@ def test_the_search_finds_computed_torque(browser, served):
     """A result says "computed torque": in the summary the search shows, or (the summary is cut around the first
     term it finds, which may be "torque" alone) on the page the result links to."""
     browser.open(f"{served}/search.html?q=computed+torque")
-    deadline, finished = time.monotonic() + TIMEOUT_S, None
-    while True:
-        results = browser.evaluate(RESULTS)
-        now = time.monotonic()
-        finished = finished or (now if results["done"] else None)
-        if any(says(item["text"]) for item in results["items"]) or now > deadline \
-                or (finished is not None and now > finished + SUMMARIES_S):
-            break
+    deadline = time.monotonic() + TIMEOUT_S
+    results = browser.evaluate(RESULTS)
+    while not results["done"] and time.monotonic() < deadline:  # the search runs, then lists its results
         time.sleep(0.2)
+        results = browser.evaluate(RESULTS)
+    assert results["done"], "the search did not finish"
+    deadline = time.monotonic() + SUMMARIES_S
+    while not any(says(item["text"]) for item in results["items"]) and time.monotonic() < deadline:
+        time.sleep(0.2)  # the summaries arrive as their pages are fetched
+        results = browser.evaluate(RESULTS)
     _, png = browser.screenshot()
     save(png, "search.png")
-    assert results["done"], "the search did not finish"
     assert results["items"], f"the search found nothing: {results['status']}"
     hits = [item["href"] for item in results["items"]
             if says(item["text"]) or says(browser.evaluate(PAGE_TEXT % json.dumps(item["href"])))]
