@@ -56,7 +56,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
     from .cycle.grid_laws import JerkLaw
     from .cycle.timing.jerk import jerk_limited_time
     from .cycle.timing.phase_plane import time_optimal
-    from .description import MASS_MODELS, actuated_joints, closure_pairs, urdf_text
+    from .description import actuated_joints, closure_pairs, urdf_text
     from .design import DesignProblem, DesignResult, DesignSpace, evaluate_design
     from .dynamics.closed_loop import ClosedLoopForces, inverse_dynamics
     from .dynamics.dispatch import METHODS, motion_torques, torques
@@ -86,6 +86,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
         motor_velocity,
         passive_angles,
     )
+    from .mass_models import MASS_MODELS
     from .motion import Motion
     from .params import DeltaParams, LegGeometry
     from .pinocchio_model import DeltaModel
@@ -126,7 +127,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "cycle.grid_laws": ("JerkLaw",),
     "cycle.timing.jerk": ("jerk_limited_time",),
     "cycle.timing.phase_plane": ("time_optimal",),
-    "description": ("MASS_MODELS", "actuated_joints", "closure_pairs", "urdf_text"),
+    "description": ("actuated_joints", "closure_pairs", "urdf_text"),
     "design": ("DesignProblem", "DesignResult", "DesignSpace", "evaluate_design"),
     "dynamics.closed_loop": ("ClosedLoopForces", "inverse_dynamics"),
     "dynamics.dispatch": ("METHODS", "motion_torques", "torques"),
@@ -144,6 +145,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "leg_axes", "motor_velocity", "passive_angles",
     ),
     "workspace_limits": ("in_effective_workspace",),
+    "mass_models": ("MASS_MODELS",),
     "pinocchio_model": ("DeltaModel",),
     "motion": ("Motion",),
     "params": ("DeltaParams", "LegGeometry"),

@@ -24,9 +24,12 @@ this module imports only the standard library at its top.
 from __future__ import annotations
 
 import sys
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 from . import interrupts
+
+if TYPE_CHECKING:
+    import argparse
 
 PROG = "delta-pin"
 
@@ -37,18 +40,29 @@ def _one_line(message: str) -> str:
 
 
 def _dispatch(argv: list[str] | None) -> int:
+    from .commands._conveyor import join_sweep_values
+    from .commands._usage import UsageError
+    from .commands.parser import build_parser
+
+    try:  # the parser and its options import no NumPy nor the library: --help and a bad option answer at once
+        args = build_parser().parse_args(join_sweep_values(sys.argv[1:] if argv is None else list(argv)))
+    except UsageError as exc:
+        print(_one_line(str(exc)), file=sys.stderr)
+        return 2
+    return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the parsed command ``args`` under the numerics' rules of the module doc; its exit code."""
     import warnings
 
     import numpy as np
 
-    from .commands._conveyor import join_sweep_values
     from .commands._in_out import invocation
     from .commands._usage import UsageError
-    from .commands.parser import build_parser
     from .errors import DeltaPinError
 
     try:
-        args = build_parser().parse_args(join_sweep_values(sys.argv[1:] if argv is None else list(argv)))
         with np.errstate(divide="raise", over="raise", invalid="raise"), warnings.catch_warnings(), invocation():
             warnings.filterwarnings("error", category=RuntimeWarning, module=r"delta_pin(\.|$)")
             return int(args.func(args))

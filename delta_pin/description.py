@@ -17,10 +17,8 @@ from functools import lru_cache
 from importlib import resources
 
 from .errors import InvalidParametersError
+from .mass_models import MASS_MODELS
 from .params import DeltaParams
-
-MASS_MODELS = ("lumped", "distributed", "adams")
-"""The mass models the description knows (see the xacro's header)."""
 
 LOOP_SUFFIX_A = "_loop_a"
 LOOP_SUFFIX_B = "_loop_b"

@@ -18,11 +18,24 @@ Imports: the core, :mod:`delta_pin.dynamics` (the holding torques of the synthet
 scikit-learn only to fit a residual.
 """
 
-from .fit import Calibration, calibrate_kinematics, position_errors, structural_identifiability
-from .identifiability import Identifiability
-from .measurements import Measurements, read_measurements, write_measurements
-from .pose_plan import PosePlan, plan_poses
-from .residual import ResidualModel, fit_residual, load_residual
+from typing import TYPE_CHECKING
+
+from .._lazy import namespace
+
+if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, the table below says where each name lives
+    from .fit import Calibration, calibrate_kinematics, position_errors, structural_identifiability
+    from .identifiability import Identifiability
+    from .measurements import Measurements, read_measurements, write_measurements
+    from .pose_plan import PosePlan, plan_poses
+    from .residual import ResidualModel, fit_residual, load_residual
+
+__getattr__, __dir__ = namespace(__name__, {
+    ".fit": ("Calibration", "calibrate_kinematics", "position_errors", "structural_identifiability"),
+    ".identifiability": ("Identifiability",),
+    ".measurements": ("Measurements", "read_measurements", "write_measurements"),
+    ".pose_plan": ("PosePlan", "plan_poses"),
+    ".residual": ("ResidualModel", "fit_residual", "load_residual"),
+})
 
 __all__ = [
     "Calibration",

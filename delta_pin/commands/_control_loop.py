@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from typing import TYPE_CHECKING
 
-from ..description import MASS_MODELS
+from ..mass_models import MASS_MODELS
 from ._budget import Budget
 from ._values import check_count, check_range
 

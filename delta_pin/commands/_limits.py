@@ -20,12 +20,11 @@ import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-import numpy as np
-
-from ..tables import ONE_TURN
 from ._usage import UsageError
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # NumPy and the library are imported when a command runs, so that --help stays fast
+    import numpy as np
+
     from ..params import DeltaParams
 
 
@@ -61,6 +60,8 @@ class LimitWatch:
 
     def __init__(self, params: DeltaParams, at: Callable[[float], str] = from_time) -> None:
         self.params = params
+        import numpy as np
+
         self.at = at
         self.found: dict[str, tuple[float, float, str]] = {}  # key → (farthest excess, first place, its text)
         self.outside = 0
@@ -71,6 +72,8 @@ class LimitWatch:
               template: str) -> None:
         """Record the samples ``bad`` (beyond the limit by ``excess``); the worst is described by
         ``template.format(shown[i])``."""
+        import numpy as np
+
         self._mask |= bad
         index = np.flatnonzero(bad)
         if index.size == 0:
@@ -84,6 +87,8 @@ class LimitWatch:
             self.found[key] = (float(excess[worst]), previous[1], text)
 
     def _angles(self, key: str, values: np.ndarray, lo: float, hi: float, t: np.ndarray, what: str) -> None:
+        import numpy as np
+
         for k in range(3):
             v = values[:, k]
             for side, bad, excess, limit in (("min", v < lo, lo - v, lo), ("max", v > hi, v - hi, hi)):
@@ -93,6 +98,8 @@ class LimitWatch:
     def update(self, t: np.ndarray, p: np.ndarray, theta: np.ndarray) -> None:
         """Check samples at places t (N,) (times [s] or row numbers) with platform positions p and motor (arm)
         angles theta (N, 3) [m, rad] of closed configurations."""
+        import numpy as np
+
         from ..kinematics import passive_angles
         from ..workspace_limits import singularity_margins
 
@@ -156,7 +163,9 @@ def rows_subject(watch: LimitWatch, rows: int, option: str) -> tuple[str, str]:
 
 
 def check_turn(name: str, value: float) -> None:
-    """A motor angle ``name`` [rad] within one turn (:data:`ONE_TURN`), else :class:`UsageError`."""
+    """A motor angle ``name`` [rad] within one turn (:data:`~delta_pin.tables.ONE_TURN`), else :class:`UsageError`."""
+    from ..tables import ONE_TURN
+
     if not abs(value) <= ONE_TURN:
         raise UsageError(f"{name} must lie in [-6.28319, 6.28319] rad (one turn: no arm turns further; the angles "
                          f"are in radians), got {value:.6g} rad")

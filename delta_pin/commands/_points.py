@@ -10,12 +10,14 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from ._budget import Budget, add_budget_options
 from ._inputs import input_file
 from ._usage import UsageError
+
+if TYPE_CHECKING:  # NumPy and the library are imported when a command runs, so that --help stays fast
+    import numpy as np
 
 CSV_BYTES_PER_ROW = 12
 """The fewest bytes a CSV row of three numbers can take ("0,0,0\\n" is 6; typical rows take 30–60): the
@@ -48,6 +50,8 @@ def point_or_file(args: argparse.Namespace, names: tuple[str, str, str]) -> np.n
         UsageError: neither or both, a point of other than three numbers, a non-finite coordinate,
             ``-o`` without ``--input``.
     """
+    import numpy as np
+
     if args.input is not None:
         if args.point:
             raise UsageError(f"give either {' '.join(names)} or --input FILE.csv, not both")

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from ..description import MASS_MODELS
-from ..params import DeltaParams
+from ..mass_models import MASS_MODELS
 from ._inputs import input_file
+
+if TYPE_CHECKING:  # the library is imported when a command runs, so that --help stays fast
+    from ..params import DeltaParams
 
 
 def add_robot_options(parser: argparse.ArgumentParser, mass_model: bool = True) -> None:
@@ -26,6 +29,8 @@ def add_robot_options(parser: argparse.ArgumentParser, mass_model: bool = True) 
 def robot_params(args: argparse.Namespace) -> DeltaParams:
     """The parameters an invocation asks for: defaults, then ``--params`` (checked by :func:`input_file`),
     then ``--set``."""
+    from ..params import DeltaParams
+
     path = input_file(args.params, "--params")
     params = DeltaParams.from_toml(path) if path is not None else DeltaParams()
     return params.with_assignments(args.assignments)

@@ -6,15 +6,18 @@ import json
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from ._usage import UsageError
+
+if TYPE_CHECKING:  # NumPy and the library are imported when a command runs, so that --help stays fast
+    import numpy as np
 
 
 def no_negative_zero(values: np.ndarray) -> np.ndarray:
     """``values`` with every −0.0 turned into 0.0 (x + 0.0 does exactly that, and nothing else)."""
+    import numpy as np
+
     return np.asarray(values, dtype=float) + 0.0
 
 
@@ -50,6 +53,8 @@ def write_csv(path: Path, columns: Sequence[str], table: np.ndarray, *,
     Raises:
         UsageError: a non-finite value (never written silently).
     """
+    import numpy as np
+
     table = np.asarray(table, dtype=float)
     if table.ndim != 2 or table.shape[1] != len(columns):
         raise ValueError(f"table of shape {table.shape} for {len(columns)} columns")  # a programming error

@@ -8,8 +8,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from ._inputs import input_file
 from ._limits import (
     LimitWatch,
@@ -27,7 +25,9 @@ from ._robot import add_robot_options, robot_params
 from ._subcommand import Subparsers
 from ._writers import fixed, json_text
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # NumPy and the library are imported when a command runs, so that --help stays fast
+    import numpy as np
+
     from ..params import DeltaParams
 
 NAMES = ("T1", "T2", "T3")
@@ -55,6 +55,8 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..calibrate.residual import load_residual
     from ..kinematics import forward_kinematics
     from ..tables import column_ranges, read_table, write_table
@@ -130,6 +132,8 @@ def solve_rows(params: DeltaParams, theta: np.ndarray, watch: LimitWatch | None 
         p (N, 3) [m], 0 where a row is refused; closes (N,): the loops close; singular (N,): they close at a
         parallel singularity (κ(J_x) ≥ COND_MAX), what the one-point form exits 2 for besides open loops.
     """
+    import numpy as np
+
     from ..conditioning import COND_MAX
     from ..errors import singular_mask
     from ..kinematics import assembly_branch, forward_kinematics_masked

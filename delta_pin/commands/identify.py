@@ -9,8 +9,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ._budget import Budget, add_budget_options
 from ._inputs import input_file
 from ._outputs import Outputs, move_into, output_dir, staged_dir
@@ -163,6 +161,8 @@ def run(args: argparse.Namespace) -> int:
 def _written(identified: Any, given: Any, motor: Any, rotor: bool) -> Any:
     """The robot the file holds: the identified one, less the motor file's reflected inertia (which commands given
     that --motor add back); without the rotor identified, the given robot's own rotor inertias."""
+    import numpy as np
+
     from ..identify import ROTORS
     from ..identify.family import field_overrides
 
@@ -195,6 +195,8 @@ def _file_text(result: Any, written: Any, data_path: Path, data: Any, motor: Any
 
 
 def _excite(args: argparse.Namespace, budget: Budget) -> int:
+    import numpy as np
+
     if args.data is not None:
         raise UsageError("--excite writes an excitation trajectory; it takes no DATA.csv")
     if args.report is not None:

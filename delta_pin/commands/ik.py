@@ -8,8 +8,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from ._limits import LimitWatch, add_strict_option, from_row, nowhere, rows_subject, warn_or_refuse
 from ._outputs import Outputs
 from ._points import CHUNK, add_point_options, check_rows, point_or_file
@@ -18,7 +16,9 @@ from ._robot import add_robot_options, robot_params
 from ._subcommand import Subparsers
 from ._writers import fixed, json_text
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # NumPy and the library are imported when a command runs, so that --help stays fast
+    import numpy as np
+
     from ..params import DeltaParams
 
 NAMES = ("X", "Y", "Z")
@@ -43,6 +43,8 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..kinematics import inverse_kinematics
     from ..tables import column_ranges, read_table, write_table
 
@@ -116,6 +118,8 @@ def solve_rows(params: DeltaParams, p: np.ndarray, watch: LimitWatch | None = No
     Returns:
         The encoder angles (N, 3) [rad], 0 in a refused row, and the refusals.
     """
+    import numpy as np
+
     from ..kinematics import inverse_kinematics_masked, inverse_kinematics_refusals
 
     n = len(p)

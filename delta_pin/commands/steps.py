@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..cycle.drive_limits import DEFAULT_MAX_PULSE_RATE_HZ, MAX_MICROSTEPS, MAX_STEPS_PER_REV
 from ._budget import Budget, add_budget_options
 from ._cycle_inputs import add_cycle_options, check_planning_budget, cycle_inputs
 from ._outputs import Outputs
@@ -44,8 +45,6 @@ DEFAULT_MICROSTEPS = 16
 
 
 def register(subparsers: Subparsers) -> None:
-    from ..cycle.steps import DEFAULT_MAX_PULSE_RATE_HZ, MAX_MICROSTEPS, MAX_STEPS_PER_REV
-
     p = subparsers.add_parser(
         "steps", help="STEP/DIR pulse schedule of a pick-and-place cycle for stepper drives",
         description="Plans the cycle as delta-pin cycle does (default motor: the packaged illustrative stepper) "
@@ -76,13 +75,7 @@ def register(subparsers: Subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..cycle.steps import (
-        MAX_MICROSTEPS,
-        MAX_STEPS_PER_REV,
-        check_pulse_rate,
-        estimate_pulses,
-        pulse_schedule,
-    )
+    from ..cycle.steps import check_pulse_rate, estimate_pulses, pulse_schedule
     from ..errors import InfeasibleError
 
     outputs = Outputs()

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from ._budget import Budget, add_budget_options
 from ._limits import LimitWatch, add_strict_option, warn_or_refuse
@@ -17,6 +15,9 @@ from ._subcommand import Subparsers
 from ._trajectory import add_trajectory_options, line_from_args
 from ._usage import UsageError
 from ._writers import fixed, write_csv
+
+if TYPE_CHECKING:  # NumPy and the library are imported when a command runs, so that --help stays fast
+    import numpy as np
 
 POSITION_COLUMNS = ("t_s", "x_m", "y_m", "z_m", "motor1_rad", "motor2_rad", "motor3_rad")
 """The CSV's first columns: time [s], platform position [m], motor (arm) angles θ of legs 1–3 [rad]."""
@@ -81,6 +82,8 @@ def parse_methods(text: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from ..dynamics.dispatch import torques
     from ..straight_line import grid_size, sample_line, thesis_grid, uniform_grid
 

@@ -88,7 +88,7 @@ def robot_label(args: argparse.Namespace) -> str | None:
 def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     from ..analysis.validate import default_workers
-    from ..description import MASS_MODELS
+    from ..mass_models import MASS_MODELS
     from ..reference import thesis_trajectory
 
     numbers = parse_trajectories(args.trajectories)

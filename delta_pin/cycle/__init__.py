@@ -16,19 +16,40 @@
 The motor parameters are :class:`~delta_pin.motor.MotorParams` (the core); the figures are in :mod:`delta_pin.viz`.
 """
 
-from ..motor import MotorParams
-from .coefficients import PathDynamics, path_dynamics
-from .grid_laws import JerkLaw, TimeLaw
-from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
-from .planner import ParetoPoint, pareto_front, plan_cycle
-from .sizing import MotorMetrics, motor_metrics
-from .solution import Cycle, Leg, QuadratureSamples
-from .steps import PulseSchedule, pulse_schedule
-from .task import CycleTask, SolverOptions
-from .timing.constraints import Limits
-from .timing.energy import kappa_timing, weighted_timing
-from .timing.jerk import JerkLimited, jerk_limited_time
-from .timing.phase_plane import MinimumTime, minimum_time, time_optimal
+from typing import TYPE_CHECKING
+
+from .._lazy import namespace
+
+if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, the table below says where each name lives
+    from ..motor import MotorParams
+    from .coefficients import PathDynamics, path_dynamics
+    from .grid_laws import JerkLaw, TimeLaw
+    from .path import PHQuintic, PlanarPath, check_in_workspace, corner_path, pick_place_path
+    from .planner import ParetoPoint, pareto_front, plan_cycle
+    from .sizing import MotorMetrics, motor_metrics
+    from .solution import Cycle, Leg, QuadratureSamples
+    from .steps import PulseSchedule, pulse_schedule
+    from .task import CycleTask, SolverOptions
+    from .timing.constraints import Limits
+    from .timing.energy import kappa_timing, weighted_timing
+    from .timing.jerk import JerkLimited, jerk_limited_time
+    from .timing.phase_plane import MinimumTime, minimum_time, time_optimal
+
+__getattr__, __dir__ = namespace(__name__, {
+    "..motor": ("MotorParams",),
+    ".coefficients": ("PathDynamics", "path_dynamics"),
+    ".grid_laws": ("JerkLaw", "TimeLaw"),
+    ".path": ("PHQuintic", "PlanarPath", "check_in_workspace", "corner_path", "pick_place_path"),
+    ".planner": ("ParetoPoint", "pareto_front", "plan_cycle"),
+    ".sizing": ("MotorMetrics", "motor_metrics"),
+    ".solution": ("Cycle", "Leg", "QuadratureSamples"),
+    ".steps": ("PulseSchedule", "pulse_schedule"),
+    ".task": ("CycleTask", "SolverOptions"),
+    ".timing.constraints": ("Limits",),
+    ".timing.energy": ("kappa_timing", "weighted_timing"),
+    ".timing.jerk": ("JerkLimited", "jerk_limited_time"),
+    ".timing.phase_plane": ("MinimumTime", "minimum_time", "time_optimal"),
+})
 
 __all__ = [
     "Cycle",

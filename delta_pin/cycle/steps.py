@@ -36,16 +36,7 @@ import numpy.typing as npt
 
 from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_count, as_float_array, as_real
 from ..motion import Motion
-
-MAX_MICROSTEPS = 256
-"""The finest microstepping of common drives (1/256 step); ``microsteps`` is a power of two up to it."""
-
-MAX_STEPS_PER_REV = 100_000
-"""Upper limit of ``steps_per_rev`` (1.8° motors have 200, 0.9° ones 400; encoders emulated by a drive
-rarely exceed 10⁵ counts per revolution)."""
-
-DEFAULT_MAX_PULSE_RATE_HZ = 200e3
-"""A typical drive's STEP input limit [Hz] (opto-isolated inputs: 200–500 kHz)."""
+from .drive_limits import MAX_MICROSTEPS, MAX_STEPS_PER_REV
 
 NODES_PER_STRETCH = 4
 """Pieces per stretch between switch times in which θ̇'s sign is checked (see the module docstring)."""

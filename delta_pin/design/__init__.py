@@ -11,9 +11,20 @@ workspace.
   resumable storage (optional extra ``design``).
 """
 
-from .cylinder import Placement, dexterity, place_cylinder, usable
-from .evaluate import DESIGN_OPTIONS, DesignProblem, DesignResult, design_params, evaluate_design
-from .space import DEFAULT_BOUNDS, VARIABLES, Bound, DesignSpace, parse_bounds
+from typing import TYPE_CHECKING
+
+from .._lazy import namespace
+
+if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, the table below says where each name lives
+    from .cylinder import Placement, dexterity, place_cylinder, usable
+    from .evaluate import DESIGN_OPTIONS, DesignProblem, DesignResult, design_params, evaluate_design
+    from .space import DEFAULT_BOUNDS, VARIABLES, Bound, DesignSpace, parse_bounds
+
+__getattr__, __dir__ = namespace(__name__, {
+    ".cylinder": ("Placement", "dexterity", "place_cylinder", "usable"),
+    ".evaluate": ("DESIGN_OPTIONS", "DesignProblem", "DesignResult", "design_params", "evaluate_design"),
+    ".space": ("DEFAULT_BOUNDS", "VARIABLES", "Bound", "DesignSpace", "parse_bounds"),
+})
 
 __all__ = [
     "DEFAULT_BOUNDS",

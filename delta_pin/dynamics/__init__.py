@@ -14,7 +14,17 @@ Every route refuses a configuration too ill-conditioned to solve to 9 digits (:m
 Imports only the core modules (parameters, errors, description, kinematics, model, trajectory).
 """
 
-from .dispatch import METHODS, SOLVERS, check_method, delta_model, pinocchio_forces, torques
-from .friction import friction_torques
+from typing import TYPE_CHECKING
+
+from .._lazy import namespace
+
+if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, the table below says where each name lives
+    from .dispatch import METHODS, SOLVERS, check_method, delta_model, pinocchio_forces, torques
+    from .friction import friction_torques
+
+__getattr__, __dir__ = namespace(__name__, {
+    ".dispatch": ("METHODS", "SOLVERS", "check_method", "delta_model", "pinocchio_forces", "torques"),
+    ".friction": ("friction_torques",),
+})
 
 __all__ = ["METHODS", "SOLVERS", "check_method", "delta_model", "friction_torques", "pinocchio_forces", "torques"]

@@ -15,21 +15,39 @@
 Imports the core, :mod:`delta_pin.dynamics` and :mod:`delta_pin.cycle` (the motor envelope).
 """
 
-from .base import BaseParameters, base_parameters
-from .data import TorqueData, load_data
-from .estimate import (
-    Identification,
-    delta_base_parameters,
-    identification_regressor,
-    identify,
-    min_samples,
-    model_torques,
-    moving_mask,
-)
-from .excitation import ExcitationResult, FourierExcitation, optimize_excitation
-from .family import FREE, FREE_NO_ROTOR, ROTORS, MassFamily, fixed_fields, free_fields, mass_family
-from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor, standard_parameters
-from .states import motion_from_motors
+from typing import TYPE_CHECKING
+
+from .._lazy import namespace
+
+if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, the table below says where each name lives
+    from .base import BaseParameters, base_parameters
+    from .data import TorqueData, load_data
+    from .estimate import (
+        Identification,
+        delta_base_parameters,
+        identification_regressor,
+        identify,
+        min_samples,
+        model_torques,
+        moving_mask,
+    )
+    from .excitation import ExcitationResult, FourierExcitation, optimize_excitation
+    from .family import FREE, FREE_NO_ROTOR, ROTORS, MassFamily, fixed_fields, free_fields, mass_family
+    from .regressor import FRICTION, STANDARD, closed_loop_regressor, friction_regressor, standard_parameters
+    from .states import motion_from_motors
+
+__getattr__, __dir__ = namespace(__name__, {
+    ".base": ("BaseParameters", "base_parameters"),
+    ".data": ("TorqueData", "load_data"),
+    ".estimate": (
+        "Identification", "delta_base_parameters", "identification_regressor", "identify", "min_samples",
+        "model_torques", "moving_mask",
+    ),
+    ".excitation": ("ExcitationResult", "FourierExcitation", "optimize_excitation"),
+    ".family": ("FREE", "FREE_NO_ROTOR", "ROTORS", "MassFamily", "fixed_fields", "free_fields", "mass_family"),
+    ".regressor": ("FRICTION", "STANDARD", "closed_loop_regressor", "friction_regressor", "standard_parameters"),
+    ".states": ("motion_from_motors",),
+})
 
 __all__ = [
     "FREE",
