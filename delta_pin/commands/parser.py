@@ -15,6 +15,7 @@ from typing import NoReturn
 from .. import __version__
 from . import (
     calibrate,
+    completion,
     control,
     cycle,
     design,
@@ -36,13 +37,26 @@ from ._usage import UsageError
 PROG = "delta-pin"
 
 SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record,
-               ik, fk, calibrate, identify)
+               ik, fk, calibrate, identify, completion)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, not argparse's usage block
         raise UsageError(f"{self.prog}: {message}")
+
+    def parse_args(  # type: ignore[override]  # typeshed overloads it on the namespace's type
+            self, args: Sequence[str] | None = None,
+            namespace: argparse.Namespace | None = None) -> argparse.Namespace:
+        """The parsed arguments; or, for a subcommand whose result is the parser's own output as ``--help``'s is
+        (a ``parser_output(args) -> str`` default: ``completion``), that text on stdout and exit 0, once every
+        argument has been read and checked."""
+        parsed = super().parse_args(args, namespace)
+        output = getattr(parsed, "parser_output", None)
+        if output is not None:
+            sys.stdout.write(output(parsed))
+            self.exit(0)
+        return parsed
 
     def parse_known_args(  # type: ignore[override]  # typeshed overloads it on the namespace's type
             self, args: Sequence[str] | None = None,
@@ -62,4 +76,5 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     for module in SUBCOMMANDS:
         module.register(sub)
+    sub.choices[completion.NAME].set_defaults(command_line=parser)  # its script is the whole command line's
     return parser

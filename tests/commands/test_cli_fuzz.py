@@ -245,6 +245,7 @@ VALID = {  # a valid invocation of each known subcommand within the fuzz's budge
     "fk": ["fk", "0.2", "0.3", "0.4", "--json"],
     "calibrate": ["calibrate", "--plan", "8", "--candidates", "200", "-o", "out.csv", "--json"],
     "identify": ["identify", "data.csv", "-o", "out.toml", "--json"],
+    "completion": ["completion", "bash"],
 }
 REFUSED_BY_THE_BUDGET = {"validate", "design"}
 """Valid invocations whose smallest run needs more than the fuzz's budget: fuzzed up to their refusal."""
@@ -288,9 +289,20 @@ def in_out_argv(name: str) -> st.SearchStrategy[list[str]]:
     return st.builds(fill, names, names)
 
 
+@st.composite
+def positional_argv(draw: st.DrawFn, name: str) -> list[str]:
+    """The subcommand with a drawn value for each positional argument (for one without options to mutate)."""
+    positionals = [a for a in PARSERS[name]._actions if not a.option_strings]
+    return [name, *(draw(value_strategy(a)) for a in positionals)]
+
+
 def argv_strategy(name: str) -> st.SearchStrategy[list[str]]:
-    base = (st.one_of(generic_argv(name), mutated_argv(name), mutated_argv(name, gentle=True))
-            if name in VALID else generic_argv(name))
+    if name in VALID and options(PARSERS[name]):
+        base = st.one_of(generic_argv(name), mutated_argv(name), mutated_argv(name, gentle=True))
+    elif name in VALID:  # nothing but positionals to vary (completion SHELL)
+        base = st.one_of(generic_argv(name), positional_argv(name))
+    else:
+        base = generic_argv(name)
     if name in IN_OUT:
         base = st.one_of(base, in_out_argv(name))
     dests = {a.dest for a in options(PARSERS[name])}
