@@ -1,5 +1,7 @@
 """The delta-pin command line: outputs, --help, and one-line errors with exit code 2."""
 
+import json
+import os
 import shutil
 import subprocess
 import sys
@@ -7,6 +9,7 @@ import sys
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import REPO_ROOT
 
 from delta_pin.cli import main
 from delta_pin.commands.parser import build_parser
@@ -105,6 +108,68 @@ def test_console_script_installed():
     done = subprocess.run([*cmd, "urdf", "--set", "L1=-1"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
+
+
+# ---------------------------------------------------------------------------- answering at once
+HEAVY = ("numpy", "scipy", "pinocchio", "matplotlib", "mujoco", "casadi")
+"""What the parser's own answers must not import (each costs a tenth of a second to seconds at start-up)."""
+
+PROBE = """
+import atexit, json, sys
+report = sys.argv.pop()
+atexit.register(lambda: open(report, "w").write(json.dumps(sorted({m.split(".")[0] for m in sys.modules}))))
+sys.argv = ["delta-pin", *json.loads(sys.argv.pop())]
+from delta_pin.cli import run
+run()
+"""
+"""The process entry of the console script, run with the argument vector argv[1] (JSON); at exit it writes the
+top-level names of every module loaded to the file argv[2] (after the run's own output, not into it)."""
+
+ANSWERS = [["--help"], ["--version"], ["completion", "bash"], ["completion", "zsh"],
+           *([name, "--help"] for name in subcommands())]
+REFUSALS = [
+    (["--no-such-option"], "the following arguments are required: COMMAND"),
+    (["no-such-command"], "invalid choice: 'no-such-command'"),
+    (["urdf", "--no-such-option"], "unrecognized arguments: --no-such-option"),
+    (["urdf", "--mass-model", "heavy"], "invalid choice: 'heavy'"),
+    (["torques", "--trajectory", "1", "--dt", "abc", "-o", "t.csv"], "argument --dt: invalid float value: 'abc'"),
+    (["workspace", "--max-samples", "0"], "argument --max-samples: must be a whole number ≥ 1, got 0"),
+    (["cycle", "--max-memory-gb", "-1"], "argument --max-memory-gb: must be a finite number of GB > 0, got '-1'"),
+    (["steps", "--microsteps", "1.5"], "argument --microsteps: invalid int value: '1.5'"),
+    (["completion", "fish"], "invalid choice: 'fish'"),
+]
+
+
+def fresh_run(argv: list[str], tmp_path) -> tuple[int, str, str, set[str]]:
+    """``delta-pin argv`` in a fresh interpreter: exit code, stdout, stderr, the top-level modules it loaded."""
+    report = tmp_path / "modules.json"
+    done = subprocess.run([sys.executable, "-c", PROBE, json.dumps(argv), str(report)], capture_output=True,
+                          text=True, timeout=60, cwd=tmp_path, env={**os.environ, "PYTHONPATH": str(REPO_ROOT)})
+    return done.returncode, done.stdout, done.stderr, set(json.loads(report.read_text()))
+
+
+@pytest.mark.parametrize("argv", ANSWERS, ids=" ".join)
+def test_the_parsers_answers_import_nothing_heavy(argv, tmp_path):
+    """--help, every subcommand's --help, --version and the completion scripts come from the parser alone."""
+    code, out, err, loaded = fresh_run(argv, tmp_path)
+    assert code == 0 and out and err == "", err
+    assert sorted(loaded & set(HEAVY)) == []
+    assert "delta_pin" in loaded  # else the probe measured nothing
+
+
+@pytest.mark.parametrize("argv, fragment", REFUSALS, ids=[" ".join(argv) for argv, _ in REFUSALS])
+def test_a_bad_option_is_refused_without_importing_anything_heavy(argv, fragment, tmp_path):
+    code, out, err, loaded = fresh_run(argv, tmp_path)
+    assert code == 2 and out == ""
+    assert len(err.splitlines()) == 1 and err.startswith("delta-pin") and fragment in err, err
+    assert sorted(loaded & set(HEAVY)) == []
+
+
+def test_the_probe_sees_a_command_import_the_library(tmp_path):
+    # else the tests above would pass on a probe that reports nothing: a run computes, with NumPy
+    code, out, _, loaded = fresh_run(["ik", "0", "0", "-0.6"], tmp_path)
+    assert code == 0 and out.startswith("encoder angles")
+    assert "numpy" in loaded
 
 
 # ---------------------------------------------------------------------------- torques
