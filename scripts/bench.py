@@ -50,6 +50,10 @@ run, so the table prints them side by side.
   ``control_step_pd_us``, ``control_step_pd_gravity_us``, ``control_step_pd_feedforward_us``: the other
   controllers' medians in the same run. ``control_tick_us``: wall time per tick of the whole loop at the
   default plant step (10 MuJoCo steps per tick), ``control_tick_coarse_us`` at the validation's 1e-3 s.
+* ``startup_help_s`` / ``startup_import_s``: ``delta-pin --help`` and ``python -c "import delta_pin"`` as whole
+  fresh processes (:mod:`startup`: medians of at least 5, bytecode cached); with ``--startup-baseline DIR`` also
+  those of the checkout in DIR (``*_baseline_s``), e.g. a copy of another branch, to compare in one run.
+  ``--startup`` measures only these and ``rnea_us`` (seconds instead of minutes).
 """
 
 from __future__ import annotations
@@ -61,10 +65,12 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yardstick  # scripts/yardstick.py (scripts/ is on the path when this file runs)
+import startup  # scripts/startup.py and scripts/yardstick.py (scripts/ is on the path when this file runs)
+import yardstick
 from tqdm import tqdm
 
 from delta_pin import CycleTask, DeltaParams, SingularConfigurationError, builtin_trajectory, leg_axes
@@ -268,7 +274,6 @@ def design_run(repeats: int) -> dict[str, float]:
 def record_run(repeats: int) -> dict[str, float]:
     """Median time [s] of writing thesis trajectory 8 (4021 samples, 1 ms) as an MCAP recording, and its rate."""
     import tempfile
-    from pathlib import Path
 
     from delta_pin.export.recording import RobotStates, write_recording
 
@@ -330,7 +335,16 @@ def identify_run(repeats: int) -> dict[str, float]:
             "identify_fit_samples": float(len(data))}
 
 
-def measure(repeats: int) -> dict[str, float]:
+def startup_run(repeats: int, baseline: Path | None = None) -> dict[str, float]:
+    """The start-up times of :mod:`startup` [s], and with ``baseline`` those of that checkout (``*_baseline_s``)."""
+    out = startup.startup_times(repeats)
+    if baseline is not None:
+        before = startup.startup_times(repeats, baseline)
+        out |= {key.removesuffix("_s") + "_baseline_s": t for key, t in before.items()}
+    return out
+
+
+def measure(repeats: int, baseline: Path | None = None) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
     traj = builtin_trajectory(5, params, dt=spec.profile.duration / (SAMPLES - 1))
@@ -368,7 +382,7 @@ def measure(repeats: int) -> dict[str, float]:
     groups = [("workspace", workspace), ("cycle", lambda: cycle_run(repeats)), ("design", lambda: design_run(repeats)),
               ("record", lambda: record_run(repeats)), ("mujoco", lambda: mujoco_run(repeats)),
               ("control", lambda: control_run(repeats)), ("calibration", lambda: calibration_run(repeats)),
-              ("identify", lambda: identify_run(repeats))]
+              ("identify", lambda: identify_run(repeats)), ("startup", lambda: startup_run(repeats, baseline))]
     # a run takes minutes: a progress bar on stderr (only on a terminal), one step per group
     with tqdm(total=len(groups), desc="bench", unit="group", file=sys.stderr, disable=not sys.stderr.isatty(),
               leave=False) as bar:
@@ -552,9 +566,7 @@ def table(r: dict[str, float]) -> str:
         ("identify: one fit, thesis trajectories 1–4", f"{r['identify_fit_s']:.3f} s",
          f"{r['identify_fit_samples']:.0f} samples, 11 parameters (the rotors free)"),
     ]
-    width = max(len(a) for a, _, _ in rows)
-    lines = [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40)]
-    lines += [f"{a:<{width}}  {b:>18}  {c}" for a, b, c in rows]
+    lines = aligned([*rows, *startup_rows(r)])
     lines.append(f"(pinocchio ID / rnea loop floor: {r['pinocchio_id_us'] / r['rnea_us']:.1f}×, "
                  f"/ rneaInParallel floor: {r['pinocchio_id_us'] / r['rnea_parallel_us']:.1f}×; "
                  f"unbatched / batched: {r['pinocchio_id_reference_us'] / r['pinocchio_id_us']:.1f}×; "
@@ -562,17 +574,44 @@ def table(r: dict[str, float]) -> str:
     return "\n".join(lines)
 
 
+def startup_rows(r: dict[str, float]) -> list[tuple[str, str, str]]:
+    """The start-up rows: each time, and at the 2 µs yardstick (divided by ``rnea_us`` / 2) against its target."""
+    rows = []
+    for key, what, target in (("startup_help", "delta-pin --help", 0.25), ("startup_import", "import delta_pin", 0.3)):
+        for suffix, whose in (("_s", ""), ("_baseline_s", ", baseline checkout")):
+            if key + suffix in r:
+                scaled = r[key + suffix] / (r["rnea_us"] / yardstick.REFERENCE_US)
+                rows.append((f"start-up: {what} (whole process{whose})", f"{r[key + suffix]:.3f} s",
+                             f"{scaled:.3f} s at 2 µs (target ≤ {target})"))
+    return rows
+
+
+def aligned(rows: list[tuple[str, str, str]]) -> list[str]:
+    width = max(len(a) for a, _, _ in rows)
+    return [f"{'quantity':<{width}}  {'median':>18}  note", "-" * (width + 40),
+            *(f"{a:<{width}}  {b:>18}  {c}" for a, b, c in rows)]
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     parser.add_argument("--repeats", type=int, default=5, help="repeats per measurement (median)")
+    parser.add_argument("--startup", action="store_true", help="only the start-up times and rnea_us (seconds)")
+    parser.add_argument("--startup-baseline", type=Path, metavar="DIR",
+                        help="also time the start-up of the checkout in DIR (e.g. a copy of main), in the same run")
     parser.add_argument("--workspace-child", nargs=2, metavar=("STEP_DEG", "KIND"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.workspace_child is not None:
         step, kind = args.workspace_child
         workspace_child(float(step), kind == "full")
         return 0
-    result = measure(args.repeats)
+    if args.startup:
+        result = {"rnea_us": yardstick.rnea_us(SAMPLES, args.repeats), **startup_run(args.repeats,
+                                                                                      args.startup_baseline)}
+        rnea = [("bare pin.rnea call (the yardstick)", f"{result['rnea_us']:.2f} µs/sample", "targets: at 2 µs")]
+        print(json.dumps(result, indent=2) if args.json else "\n".join(aligned([*rnea, *startup_rows(result)])))
+        return 0
+    result = measure(args.repeats, args.startup_baseline)
     print(json.dumps(result, indent=2) if args.json else table(result))
     return 0
 
