@@ -29,7 +29,9 @@ closed-loop recording, ``mujoco``. Every number printed and drawn is computed wh
 import contextlib
 import io
 import tempfile
+from collections import Counter
 from pathlib import Path
+from xml.etree import ElementTree
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -85,8 +87,10 @@ for path in sorted(p for p in package.rglob("*") if p.is_file()):
 #     ros2 launch delta_description display.launch.py
 
 urdf = (package / "urdf" / "delta_description.urdf").read_text(encoding="utf-8")
+tree = ElementTree.fromstring(urdf)
+kinds = Counter(joint.get("type") for joint in tree.findall("joint"))
 print(f"URDF: {len(urdf)} characters, equal to urdf_text(robot): {urdf == dp.urdf_text(robot)}; "
-      f"{urdf.count('<transmission')} transmissions (the actuated joints)")
+      f"joints {dict(kinds)}; {len(tree.findall('transmission'))} transmissions (the actuated joints)")
 
 # %%
 # Record a pick-and-place cycle
