@@ -19,10 +19,9 @@ Every number printed and drawn below is computed when the page is built.
 # -------------------------------
 # A parameter file holds ``name = value`` lines in SI units (see the parameter table of the robot-model guide).
 # This robot is not the thesis's: shorter arms, longer forearms, a smaller base, a heavier platform (a vacuum
-# gripper) and point masses at the elbows. Its arm and rod
-# masses are the thesis robot's masses per length, 3.569 kg/m and 0.747 kg/m: the study's default mass
-# scaling (``--mass-scaling thesis``) gives every varied length those masses per length, so the baseline and
-# the designs are made of the same tubes.
+# gripper) and point masses at the elbows. Its arm and rod masses are the thesis robot's masses per length,
+# 3.569 kg/m and 0.747 kg/m: the study's default mass scaling (``--mass-scaling thesis``) gives every varied
+# length those masses per length, so the baseline and the designs are made of the same tubes.
 
 import contextlib
 import csv
@@ -79,8 +78,8 @@ def delta_pin(*args: object) -> str:
 # Eight trials, seeded, in two batches of four, evaluated in this process (``--workers 2`` would spread a batch over a
 # local Dask cluster). The study lives in an Optuna storage, here an SQLite file in a scratch directory: a second
 # run with the same ``--storage`` adds trials to it. Optuna's TPE sampler draws its first ten trials at random
-# (its start-up), so a study this small is a seeded random search; the stored default study below, with 48
-# trials, is where TPE models the history. The shell equivalent::
+# (its start-up), so a study this small is a seeded random search; the larger stored default study below is
+# where TPE models the history. The shell equivalent::
 #
 #     delta-pin design --params my_robot.toml --cylinder 0.6 0.25 --payload 0.5 --picks-per-min 120 \
 #         --trials 8 --seed 0 -o designs.csv --best best.toml --json
@@ -142,11 +141,11 @@ print(f"read back: L1 {designed.L1:.4f} m, m1 {designed.m1:.4f} kg (scaled), mp 
 # %%
 # The stored default study, beside it
 # -----------------------------------
-# The project's default study is the same search on the thesis robot (its default cylinder Ø 0.80 × 0.30 m,
-# 1 kg, 150 picks/min), 48 trials on two Dask workers: minutes, too long for this page. Its outcome is stored
-# in ``docs/design/default_study.json`` (made by ``python scripts/readme_design.py --run --trials 48``); the
-# stored best design and the thesis robot are evaluated again here with :func:`delta_pin.evaluate_design`,
-# the function every trial runs.
+# The project's default study is the same search on the thesis robot with ``delta-pin design``'s default
+# requirement (:class:`delta_pin.DesignProblem`'s defaults, printed below) and many more trials, on two Dask
+# workers: too long for this page. Its outcome is stored in ``docs/design/default_study.json`` (made by
+# ``python scripts/readme_design.py --run --trials N``); the stored best design and the thesis robot are
+# evaluated again here with :func:`delta_pin.evaluate_design`, the function every trial runs.
 
 
 def stored_study() -> dict:
@@ -164,6 +163,8 @@ stored = stored_study()
 print(f"stored: {stored['trials']} trials ({stored['feasible_trials']} feasible), seed {stored['seed']}, "
       f"{stored['wall_time_s']:.0f} s on {stored['workers']} workers; best trial {stored['best_trial']}")
 problem = dp.DesignProblem()  # the default study's problem: the thesis robot, the example motor
+print(f"requirement: cylinder Ø {problem.diameter:g} × {problem.height:g} m, {problem.payload:g} kg, "
+      f"{problem.picks_per_min:g} picks/min")
 thesis = dp.evaluate_design(problem)
 stored_best = dp.evaluate_design(problem, stored["best"])
 comparison(thesis.summary(problem.diameter, problem.height), stored_best.summary(problem.diameter, problem.height),
@@ -192,8 +193,8 @@ ax_trials.axhline(baseline["energy_J"], color="tab:red", ls="--", label="my robo
 ax_trials.set(xlabel="trial", ylabel="energy per cycle [J]", title="small study on my robot")
 ax_trials.legend(fontsize=8)
 
-cases = [("my robot", baseline["energy_J"]), ("its best\n(8 trials)", best["energy_J"]),
-         ("thesis robot", thesis.energy_J), ("stored best\n(48 trials)", stored_best.energy_J)]
+cases = [("my robot", baseline["energy_J"]), (f"its best\n({report['trials']} trials)", best["energy_J"]),
+         ("thesis robot", thesis.energy_J), (f"stored best\n({stored['trials']} trials)", stored_best.energy_J)]
 bars = ax_energy.bar([c[0] for c in cases], [c[1] for c in cases],
                      color=["tab:red", "tab:blue", "tab:orange", "tab:green"])
 ax_energy.bar_label(bars, fmt="%.1f J")
