@@ -75,14 +75,14 @@ def delta_pin(*args: object) -> str:
 # 305 mm across, 25 mm down) at the cylinder's mid-height, with the example motor (``--motor`` takes your own).
 # All four variables vary within their default bounds.
 #
-# Eight trials, seeded, in two batches of four, evaluated in this process (``--workers 2`` would spread a batch over a
+# Six trials, seeded, in two batches of three, evaluated in this process (``--workers 2`` would spread a batch over a
 # local Dask cluster). The study lives in an Optuna storage, here an SQLite file in a scratch directory: a second
 # run with the same ``--storage`` adds trials to it. Optuna's TPE sampler draws its first ten trials at random
 # (its start-up), so a study this small is a seeded random search; the larger stored default study below is
 # where TPE models the history. The shell equivalent::
 #
 #     delta-pin design --params my_robot.toml --cylinder 0.6 0.25 --payload 0.5 --picks-per-min 120 \
-#         --trials 8 --seed 0 -o designs.csv --best best.toml --json
+#         --trials 6 --batch 3 --seed 0 -o designs.csv --best best.toml --json
 #
 # ``--json`` prints one JSON object (the baseline, the best design, the counts); ``-o`` writes every trial as a
 # CSV row; ``--best`` writes the best design as a parameter file and its motor beside it.
@@ -90,7 +90,7 @@ def delta_pin(*args: object) -> str:
 designs_csv, best_toml = work / "designs.csv", work / "best.toml"
 report = json.loads(delta_pin(
     "design", "--params", robot_file, "--cylinder", 0.6, 0.25, "--payload", 0.5, "--picks-per-min", 120,
-    "--trials", 8, "--seed", 0, "-o", designs_csv, "--best", best_toml,
+    "--trials", 6, "--batch", 3, "--seed", 0, "-o", designs_csv, "--best", best_toml,
     "--storage", f"sqlite:///{work / 'design.db'}", "--json"))
 print(f"{report['trials']} trials, {report['feasible_trials']} feasible, "
       f"{report['designs_per_s']:.2f} designs/s; the best is trial {report['best']['trial']}")
@@ -222,7 +222,7 @@ for n in names:
     print(f"{n:>10s}: my robot's best {moves[0]:<4s}  stored best {moves[1]}")
 
 # %%
-# With eight random trials the best of your robot's study is a sample, not an optimum: run more trials (the
+# With six random trials the best of your robot's study is a sample, not an optimum: run more trials (the
 # storage resumes) or spread them over Dask workers before building it, and check the answer with a finer
 # cycle plan (``delta-pin cycle --params best.toml``).
 #
