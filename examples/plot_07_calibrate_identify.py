@@ -290,7 +290,7 @@ identified_toml = work / "identified.toml"
 identified_toml.write_text(result.params.to_toml(), encoding="utf-8")
 assert dp.DeltaParams.from_toml(str(identified_toml)) == result.params  # the file is the robot, bit for bit
 text = identified_toml.read_text(encoding="utf-8").splitlines()
-print("\n".join(line for line in text if line.split("=")[0].strip() in ("m1", "mp", "I_motor", "dI_motor",
+print("\n".join(row for row in text if row.split("=")[0].strip() in ("m1", "mp", "I_motor", "dI_motor",
                                                                            "viscous_friction", "coulomb_friction")))
 scratch.cleanup()
 
