@@ -174,6 +174,7 @@ CROSS_CUTTING = {
     "tests/calibrate/test_calibration.py": "kinematic calibration: model, Jacobian, fit, plan, residual",
     "tests/identify/test_identification.py": "dynamic identification: regressor, base parameters, fit, studies",
     "tests/test_held_out_robots.py": "four robots that are not the thesis's: workspace, kinematics, cycle, URDF, MJCF",
+    "tests/test_tutorials.py": "the tutorials (examples/plot_*.py): form, public API, references, quoted commands",
 }
 
 
