@@ -11,8 +11,8 @@ dynamics, and then does the same for a robot that is not the thesis's. Torques a
 τ > 0 drives the arm down.
 
 This is a small part of the validation run, ``delta-pin validate --out validation`` in a shell (all eight
-trajectories, every mass model, the stability and control sections; about half a minute on two cores),
-whose report the :doc:`../validation` page shows. MuJoCo is the optional extra ``mujoco``.
+trajectories, every mass model, the stability and control sections), whose report the :doc:`../validation`
+page shows. MuJoCo is the optional extra ``mujoco``.
 """
 
 # %%
@@ -60,7 +60,7 @@ for method in ("lagrange", "virtual_work"):
 # -----------
 # The URDF can carry three mass models (:data:`~delta_pin.MASS_MODELS`): ``lumped`` (the thesis's Methods
 # A and B), ``distributed`` (each forearm's two rods with their inertia) and ``adams`` (the point masses of
-# the thesis's ADAMS model). Only Pinocchio's route takes all three; they differ by a few N·m here.
+# the thesis's ADAMS model). Only Pinocchio's route takes all three; here is how much they differ.
 
 by_model = {mass_model: dp.torques(thesis, t1.joints, "pinocchio", mass_model) for mass_model in dp.MASS_MODELS}
 for mass_model, values in by_model.items():
@@ -102,14 +102,13 @@ fig.tight_layout()
 # MuJoCo is an independent engine (its own model compiler and algorithms). With its loop equalities
 # disabled, its inverse dynamics at the closed-form q, q̇, q̈ gives the open-chain forces; the closure
 # forces follow from its constraint Jacobians, and the motor torques from them
-# (:func:`~delta_pin.inverse_agreement`). They equal Pinocchio's to about 1e-14 of the peak for every mass
-# model.
+# (:func:`~delta_pin.inverse_agreement`). They equal Pinocchio's to rounding error for every mass model.
 
 for mass_model in dp.MASS_MODELS:
     agreement = dp.inverse_agreement(thesis, t1, mass_model)
     print(f"{mass_model:12s} max |τ_MuJoCo − τ_Pinocchio| = {agreement['max_Nm']:.1e} N·m "
           f"({agreement['rel']:.1e} of the peak {agreement['peak_Nm']:.2f} N·m)")
-    assert agreement["rel"] < 1e-12  # "about 1e-14" in the text; the validation's bound is 1e-9
+    assert agreement["rel"] < 1e-12  # rounding error, as the text says (the validation's bound is 1e-9)
 
 # %%
 # Forward dynamics: the torques move the robot along the motion

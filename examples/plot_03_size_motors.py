@@ -43,7 +43,7 @@ print(f"at the arm: peak {servo.joint_peak_torque:.1f} N·m, continuous {servo.j
 # -------------------------
 # A :class:`~delta_pin.CycleTask` says what to do; :func:`~delta_pin.plan_cycle` times it. In a shell this is
 # ``delta-pin cycle --pick -0.1525 0 -0.6 --place 0.1525 0 -0.6 --payload 1 --json``. Minimum time keeps the
-# outer motors 1 and 3 at their envelope nearly all the time (margin ≈ 0), so their RMS torque is about twice
+# outer motors 1 and 3 at their envelope nearly all the time (margin ≈ 0), so their RMS torque is far above
 # the continuous rating: this rate can run in bursts, not all day.
 
 task = dp.CycleTask(pick=(-0.1525, 0.0, -0.6), place=(0.1525, 0.0, -0.6), height=0.025, payload=1.0)
@@ -199,7 +199,7 @@ fig.tight_layout()
 # A stepper loses steps silently when its load exceeds its pull-out torque, so for a motor file with
 # ``kind = "stepper"`` the cycle reports where the required torque exceeds ``pull_out_safety`` (0.5 here)
 # times the pull-out curve (:attr:`Cycle.step_loss <delta_pin.Cycle.step_loss>`). The packaged illustrative
-# stepper (12 N·m, 10:1) at minimum time needs about twice that; planned for least losses in 0.8 s it fits.
+# stepper (12 N·m, 10:1) at minimum time needs far more than that; planned for least losses in 0.8 s it fits.
 # :func:`~delta_pin.pulse_schedule` then gives every STEP/DIR pulse of the three drives (200 steps per
 # revolution, 16 microsteps), with the peak pulse rate each drive's STEP input must take. In a shell:
 # ``delta-pin steps --objective energy --cycle-time 0.8 --strict -o pulses.csv --json``.
