@@ -194,7 +194,6 @@ ms = my_plan.summary()
 print(f"my robot: belt line reachable over [{ms['belt_reach_m'][0]:.4f}, {ms['belt_reach_m'][1]:.4f}] m, "
       f"intercept y = {ms['pick_y_m']:.4f} m, cycle {ms['cycle_time_s']:.4f} s ({ms['picks_per_min']:.1f} picks/min)")
 print("legs:", [f"{leg.duration:.4f} s" for leg in my_plan.cycle.legs])
-print(f"its highest pick-belt speed: {dp.max_belt_speed(mine, my_servo, two_belts, options=options):.4f} m/s")
 
 scratch.cleanup()
 
