@@ -335,15 +335,6 @@ def identify_run(repeats: int) -> dict[str, float]:
             "identify_fit_samples": float(len(data))}
 
 
-def startup_run(repeats: int, baseline: Path | None = None) -> dict[str, float]:
-    """The start-up times of :mod:`startup` [s], and with ``baseline`` those of that checkout (``*_baseline_s``)."""
-    out = startup.startup_times(repeats)
-    if baseline is not None:
-        before = startup.startup_times(repeats, baseline)
-        out |= {key.removesuffix("_s") + "_baseline_s": t for key, t in before.items()}
-    return out
-
-
 def measure(repeats: int, baseline: Path | None = None) -> dict[str, float]:
     params = DeltaParams()
     spec = builtin_trajectory(5, params, dt=1e-3)
@@ -382,7 +373,7 @@ def measure(repeats: int, baseline: Path | None = None) -> dict[str, float]:
     groups = [("workspace", workspace), ("cycle", lambda: cycle_run(repeats)), ("design", lambda: design_run(repeats)),
               ("record", lambda: record_run(repeats)), ("mujoco", lambda: mujoco_run(repeats)),
               ("control", lambda: control_run(repeats)), ("calibration", lambda: calibration_run(repeats)),
-              ("identify", lambda: identify_run(repeats)), ("startup", lambda: startup_run(repeats, baseline))]
+              ("identify", lambda: identify_run(repeats)), ("startup", lambda: startup.startup_run(repeats, baseline))]
     # a run takes minutes: a progress bar on stderr (only on a terminal), one step per group
     with tqdm(total=len(groups), desc="bench", unit="group", file=sys.stderr, disable=not sys.stderr.isatty(),
               leave=False) as bar:
@@ -566,24 +557,12 @@ def table(r: dict[str, float]) -> str:
         ("identify: one fit, thesis trajectories 1–4", f"{r['identify_fit_s']:.3f} s",
          f"{r['identify_fit_samples']:.0f} samples, 11 parameters (the rotors free)"),
     ]
-    lines = aligned([*rows, *startup_rows(r)])
+    lines = aligned([*rows, *startup.startup_rows(r)])
     lines.append(f"(pinocchio ID / rnea loop floor: {r['pinocchio_id_us'] / r['rnea_us']:.1f}×, "
                  f"/ rneaInParallel floor: {r['pinocchio_id_us'] / r['rnea_parallel_us']:.1f}×; "
                  f"unbatched / batched: {r['pinocchio_id_reference_us'] / r['pinocchio_id_us']:.1f}×; "
                  f"generic / structured: {r['generic_id_us'] / r['pinocchio_id_us']:.1f}×; {r['samples']} samples)")
     return "\n".join(lines)
-
-
-def startup_rows(r: dict[str, float]) -> list[tuple[str, str, str]]:
-    """The start-up rows: each time, and at the 2 µs yardstick (divided by ``rnea_us`` / 2) against its target."""
-    rows = []
-    for key, what, target in (("startup_help", "delta-pin --help", 0.25), ("startup_import", "import delta_pin", 0.3)):
-        for suffix, whose in (("_s", ""), ("_baseline_s", ", baseline checkout")):
-            if key + suffix in r:
-                scaled = r[key + suffix] / (r["rnea_us"] / yardstick.REFERENCE_US)
-                rows.append((f"start-up: {what} (whole process{whose})", f"{r[key + suffix]:.3f} s",
-                             f"{scaled:.3f} s at 2 µs (target ≤ {target})"))
-    return rows
 
 
 def aligned(rows: list[tuple[str, str, str]]) -> list[str]:
@@ -606,10 +585,10 @@ def main(argv=None) -> int:
         workspace_child(float(step), kind == "full")
         return 0
     if args.startup:
-        result = {"rnea_us": yardstick.rnea_us(SAMPLES, args.repeats), **startup_run(args.repeats,
+        result = {"rnea_us": yardstick.rnea_us(SAMPLES, args.repeats), **startup.startup_run(args.repeats,
                                                                                       args.startup_baseline)}
         rnea = [("bare pin.rnea call (the yardstick)", f"{result['rnea_us']:.2f} µs/sample", "targets: at 2 µs")]
-        print(json.dumps(result, indent=2) if args.json else "\n".join(aligned([*rnea, *startup_rows(result)])))
+        print(json.dumps(result, indent=2) if args.json else "\n".join(aligned([*rnea, *startup.startup_rows(result)])))
         return 0
     result = measure(args.repeats, args.startup_baseline)
     print(json.dumps(result, indent=2) if args.json else table(result))

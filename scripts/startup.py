@@ -19,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+from yardstick import REFERENCE_US  # scripts/ is on the path when a script runs
+
 ROOT = Path(__file__).resolve().parent.parent
 """This checkout: its ``delta_pin`` is the one measured by default."""
 
@@ -45,3 +47,24 @@ def startup_times(repeats: int = 5, checkout: Path = ROOT) -> dict[str, float]:
             times.append(time.perf_counter() - start)
         out[key] = statistics.median(times)
     return out
+
+
+def startup_run(repeats: int, baseline: Path | None = None) -> dict[str, float]:
+    """The start-up times of :mod:`startup` [s], and with ``baseline`` those of that checkout (``*_baseline_s``)."""
+    out = startup_times(repeats)
+    if baseline is not None:
+        before = startup_times(repeats, baseline)
+        out |= {key.removesuffix("_s") + "_baseline_s": t for key, t in before.items()}
+    return out
+
+
+def startup_rows(r: dict[str, float]) -> list[tuple[str, str, str]]:
+    """The start-up rows: each time, and at the 2 µs yardstick (divided by ``rnea_us`` / 2) against its target."""
+    rows = []
+    for key, what, target in (("startup_help", "delta-pin --help", 0.25), ("startup_import", "import delta_pin", 0.3)):
+        for suffix, whose in (("_s", ""), ("_baseline_s", ", baseline checkout")):
+            if key + suffix in r:
+                scaled = r[key + suffix] / (r["rnea_us"] / REFERENCE_US)
+                rows.append((f"start-up: {what} (whole process{whose})", f"{r[key + suffix]:.3f} s",
+                             f"{scaled:.3f} s at 2 µs (target ≤ {target})"))
+    return rows
