@@ -225,7 +225,8 @@ for n in names:
 # With six random trials the best of your robot's study is a sample, not an optimum: run more trials (the
 # storage resumes) or spread them over Dask workers before building it, and check the answer with a finer
 # cycle plan (``delta-pin cycle --params best.toml``).
-#
+
+# %%
 # Where next
 # ----------
 # - :doc:`../guide/design`: every option of the study, its constraints, storage, parallel runs and the brute-force

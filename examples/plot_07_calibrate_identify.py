@@ -284,7 +284,8 @@ fig.tight_layout()
 # ----------------------------------------
 # :meth:`delta_pin.DeltaParams.to_toml` writes every field, the ``[legs]`` table of the calibration included;
 # ``delta-pin identify DATA.csv --params calibrated.toml -o identified.toml`` writes the same from a log file.
-# Every command takes it: ``delta-pin torques --params identified.toml …``, ``delta-pin control --params …``.
+# Every command takes it, e.g. ``delta-pin torques --params identified.toml -o torques.csv`` or
+# ``delta-pin control --params identified.toml --controller computed-torque``.
 
 identified_toml = work / "identified.toml"
 identified_toml.write_text(result.params.to_toml(), encoding="utf-8")

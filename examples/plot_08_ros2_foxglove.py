@@ -95,9 +95,9 @@ print(f"URDF: {len(urdf)} characters, equal to urdf_text(robot): {urdf == dp.urd
 # %%
 # Record a pick-and-place cycle
 # -----------------------------
-# ``delta-pin record --cycle`` plans the same cycle as ``delta-pin cycle`` with the same options (here 0.5 kg
-# carried from pick to place, the example motor, minimum time) and writes one sample per millisecond. A second
-# recording is of a closed-loop run (``--control computed-torque``, as ``delta-pin control`` runs it on the
+# ``delta-pin record --cycle -o cycle.mcap`` plans the same cycle as ``delta-pin cycle`` with the same options
+# (here 0.5 kg carried from pick to place, the example motor, minimum time) and writes one sample per millisecond.
+# A second recording is of a closed-loop run (``--control computed-torque``, as ``delta-pin control`` runs it on the
 # MuJoCo plant, the cycle at 0.9 of its speed): the platform where MuJoCo put it at each controller tick, every
 # joint closed about it, and the applied torques as the efforts. The shell equivalent::
 #
@@ -209,7 +209,8 @@ scratch.cleanup()
 # From Python, :func:`delta_pin.write_recording` takes any time series of states (:class:`delta_pin.RobotStates`,
 # e.g. :func:`delta_pin.states_from_motion` of a planned motion and its torques), so a planned motion and a
 # simulation are recorded the same way.
-#
+
+# %%
 # Where next
 # ----------
 # - :doc:`../guide/ros2`: the package's files, the topics and their QoS, bag directories and SQLite 3, the
