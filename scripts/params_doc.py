@@ -6,7 +6,7 @@ One source, two outputs, both committed:
   (the thesis robot), its unit, meaning and allowed range in a comment, angles in degrees
   (``NAME_deg``); the limits that belong to the robot (``ROBOT_LIMITS``) are commented out, so that a
   copy with other lengths derives its own; it loads back to exactly ``DeltaParams()``;
-* the parameter table of README.md's "The robot model", between ``<!-- params:begin -->`` and
+* the parameter table of ``docs/concepts/parameters.md``, between ``<!-- params:begin -->`` and
   ``<!-- params:end -->``.
 
 ``--check`` only compares (exit 1 if either is stale); a test does that.
@@ -21,23 +21,22 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout this script belongs to
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/, also when a test loads this file
-from readme_block import ReadmeBlock  # noqa: E402 - after the path it needs
+from docs_block import DocsBlock  # noqa: E402 - after the path it needs
 
 from delta_pin._config import Spec  # noqa: E402 - after the path set-up above
 from delta_pin.derived_limits import DEXTERITY_MIN, ROBOT_LIMITS  # noqa: E402
 from delta_pin.params import SCHEMA, DeltaParams  # noqa: E402
 
-README = ROOT / "README.md"
+PAGE = ROOT / "docs" / "concepts" / "parameters.md"
 TOML = ROOT / "delta_pin" / "data" / "robots" / "thesis.toml"
 BEGIN, END = "<!-- params:begin -->", "<!-- params:end -->"
-BLOCK = ReadmeBlock(BEGIN, END)
-current_block, replace_block = BLOCK.current, BLOCK.replace
+BLOCK = DocsBlock(PAGE, BEGIN, END)
 GROUP_TITLES = {"geometry": "geometry", "inertia": "masses and inertia", "environment": "environment",
                 "workspace_limits": "workspace limits"}
 
 
 def _minus(text: str) -> str:
-    """Typeset a minus sign as the README does (−)."""
+    """Typeset a minus sign as the docs do (−)."""
     return text.replace("-", "−")
 
 
@@ -50,7 +49,7 @@ def _values(spec: Spec, value: float | tuple[float, ...]) -> tuple[float, ...]:
 
 
 def _range(spec: Spec) -> str:
-    """The allowed range as the README shows it: in degrees for an angle, else in SI."""
+    """The allowed range as the table shows it: in degrees for an angle, else in SI."""
     return _minus(spec.range_text(spec.suffix))
 
 
@@ -62,14 +61,14 @@ def _default(spec: Spec, value: float | tuple[float, ...]) -> str:
     return _minus(f"{si} ({degrees})")
 
 
-#: What a limit of ROBOT_LIMITS defaults to on a robot that is not the thesis's (README "Workspace").
+#: What a limit of ROBOT_LIMITS defaults to on a robot that is not the thesis's (docs/guide/workspace.md).
 DERIVED = {"det_jx_min": "0", "det_jtheta_min": "0", "dexterity_min": _number(DEXTERITY_MIN),
            **dict.fromkeys(("x_min", "x_max", "y_min", "y_max"), "θ3-implied"),
            "z_min": "−(L1 + L2)", "z_max": "0"}
 
 
 def render_table() -> str:
-    """The README block: the parameter table, one row per field, grouped, every cell from the metadata.
+    """The page's block: the parameter table, one row per field, grouped, every cell from the metadata.
 
     A limit of ``ROBOT_LIMITS`` shows the thesis robot's value, then what another geometry derives."""
     defaults = DeltaParams()
@@ -122,7 +121,7 @@ def render_toml() -> str:
         if group == "workspace_limits":
             lines += ["# The limits below that start with '# ' belong to the robot: left out, each takes the robot's",
                       "# own value, the thesis's shown here on the thesis robot, derived from the geometry on any",
-                      "# other (README \"Workspace\"). Remove the '# ' to impose a value on every geometry."]
+                      "# other (docs/guide/workspace.md). Remove the '# ' to impose a value on every geometry."]
         for name in names:
             spec = SCHEMA.specs[name]
             suffix, value = _toml_value(spec, getattr(defaults, name))
@@ -137,18 +136,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--check", action="store_true", help="only compare; exit 1 if an output is stale")
     args = parser.parse_args(argv)
-    readme, table, toml = README.read_text(encoding="utf-8"), render_table(), render_toml()
+    table, toml = render_table(), render_toml()
     if args.check:
-        stale = [name for name, fresh in (("README.md's parameter table", current_block(readme) == table),
+        stale = [name for name, fresh in ((f"{BLOCK.name}'s parameter table", BLOCK.is_fresh(table)),
                                           (str(TOML.relative_to(ROOT)), TOML.exists() and
                                            TOML.read_text(encoding="utf-8") == toml)) if not fresh]
         for name in stale:
             print(f"{name} is stale; run python scripts/params_doc.py", file=sys.stderr)
         return 1 if stale else 0
-    README.write_text(replace_block(readme, table), encoding="utf-8")
+    BLOCK.write(table)
     TOML.parent.mkdir(parents=True, exist_ok=True)
     TOML.write_text(toml, encoding="utf-8")
-    print(f"wrote README.md's parameter table and {TOML.relative_to(ROOT)}")
+    print(f"wrote {BLOCK.name}'s parameter table and {TOML.relative_to(ROOT)}")
     return 0
 
 

@@ -249,3 +249,20 @@ def ran(argv: list[str], capsys) -> tuple[str, str]:
     out, err = capsys.readouterr()
     assert code == 0, err
     return out, err
+
+
+DOCS = REPO_ROOT / "docs"
+#: What the documentation build generates under docs/ (the HTML, sphinx-gallery's tutorials): not pages of the
+#: repository, so no test reads them.
+GENERATED_DOCS = ("_build", "tutorials")
+
+
+def doc_pages() -> list[Path]:
+    """The README and every Markdown page of the documentation site (``docs/**/*.md``, generated ones left out)."""
+    pages = [p for p in sorted(DOCS.rglob("*.md")) if p.relative_to(DOCS).parts[0] not in GENERATED_DOCS]
+    return [REPO_ROOT / "README.md", *pages]
+
+
+def doc_page(path: str) -> str:
+    """The text of a documentation page, named from the repository root (``"docs/guide/cycles.md"``)."""
+    return (REPO_ROOT / path).read_text(encoding="utf-8")

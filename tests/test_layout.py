@@ -155,8 +155,9 @@ def test_the_repository_xacro_is_a_link_to_the_packaged_one():
 # Every other test module is named for the module it tests (the list only shrinks: a stale entry fails too).
 CROSS_CUTTING = {
     "tests/test_layout.py": "the package's layout rules",
-    "tests/test_readme.py": "the README's set-up commands and figures",
-    "tests/test_readme_commands.py": "the README's commands, run as written",
+    "tests/test_readme.py": "the README's set-up commands, length, links, figures and numbers",
+    "tests/test_readme_commands.py": "the README's and the docs pages' commands, run as written",
+    "tests/test_docs_pages.py": "the docs pages: titles, labels, links, the guide's index, the error tree",
     "tests/test_legs.py": "per-leg geometry, offsets and friction through every subpackage",
     "tests/commands/test_bad_input.py": "the command line's promise, one test per reported case",
     "tests/commands/test_cli_fuzz.py": "the command line's promise on drawn argument vectors",
@@ -165,8 +166,8 @@ CROSS_CUTTING = {
     "tests/cycle/test_friction.py": "motor friction through every timing of the planner",
     "tests/cycle/test_grip.py": "the gripper-force limit through the planner and the command",
     "tests/cycle/test_motor_curves.py": "catalogue torque–speed curves through every timing",
-    "tests/cycle/test_readme.py": "the README's default-cycle block",
-    "tests/design/test_readme.py": "the README's design block",
+    "tests/cycle/test_docs.py": "the default-cycle block of docs/guide/cycles.md",
+    "tests/design/test_docs.py": "the design block of docs/guide/design.md",
     "tests/design/test_bruteforce.py": "the stored optimizer-vs-grid study (scripts/design_bruteforce.py)",
     "tests/dynamics/test_methods.py": "Methods A and B against Pinocchio, energy, the thesis and ADAMS",
     "tests/dynamics/test_threads.py": "the inverse dynamics from several threads",
@@ -302,10 +303,12 @@ def test_the_reference_check_finds_a_stale_name():
 
 
 def test_every_reference_to_a_package_name_resolves():
-    """Every ``delta_pin.…`` name in a docstring, comment or the README names something that exists: a module moved
-    or renamed leaves no reader (nor the API reference) pointing at its old home."""
+    """Every ``delta_pin.…`` name in a docstring, comment, the README or a docs page names something that exists: a
+    module moved or renamed leaves no reader (nor the API reference) pointing at its old home."""
+    from helpers import doc_pages
+
     stale = {}
-    for path in [*library_files(), *sorted((ROOT / "scripts").glob("*.py")), ROOT / "README.md"]:
+    for path in [*library_files(), *sorted((ROOT / "scripts").glob("*.py")), *doc_pages()]:
         names = {a or b for a, b in REFERENCE.findall(path.read_text(encoding="utf-8"))}
         if missing := sorted(n for n in names if not resolves(n)):
             stale[str(path.relative_to(ROOT))] = missing

@@ -155,23 +155,23 @@ def test_the_groups_partition_the_fields():
     assert DeltaParams().replace(**p.geometry()).L1 == 0.5
 
 
-def _readme_rows() -> list[list[str]]:
-    """The parameter table of the README's "The robot model", as lists of cells (``\\|`` unescaped)."""
+def _table_rows() -> list[list[str]]:
+    """The parameter table of docs/concepts/parameters.md, as lists of cells (``\\|`` unescaped)."""
     import re
-    from pathlib import Path
 
-    text = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
-    section = text.split("## The robot model", 1)[1].split("\n## ", 1)[0]
-    table = section.split("\n| field | unit |", 1)[1].split("<!-- params:end -->", 1)[0]
+    from helpers import doc_page
+
+    text = doc_page("docs/concepts/parameters.md")
+    table = text.split("\n| field | unit |", 1)[1].split("<!-- params:end -->", 1)[0]
     rows = [line for line in ("| field | unit |" + table).splitlines() if line.startswith("| ")]
     return [[cell.strip().replace("\\|", "|") for cell in re.split(r"(?<!\\)\|", row)[1:-1]] for row in rows]
 
 
 @pytest.mark.readme
-def test_the_readme_table_is_the_field_metadata():
+def test_the_docs_table_is_the_field_metadata():
     from delta_pin.params import SCHEMA
 
-    rows = _readme_rows()
+    rows = _table_rows()
     assert rows[0] == ["field", "unit", "default", "range", "meaning"]
     defaults = DeltaParams()
     listed: dict[str, list[str]] = {}
@@ -216,11 +216,10 @@ def _params_doc():
 
 
 @pytest.mark.readme
-def test_the_readme_table_and_the_example_robot_file_are_fresh():
+def test_the_docs_table_and_the_example_robot_file_are_fresh():
     """Both come from one generator over the field metadata: rerun it and compare."""
     doc = _params_doc()
-    assert doc.current_block(doc.README.read_text(encoding="utf-8")) == doc.render_table(), \
-        "run python scripts/params_doc.py"
+    assert doc.BLOCK.current() == doc.render_table(), "run python scripts/params_doc.py"
     assert doc.TOML.read_text(encoding="utf-8") == doc.render_toml(), "run python scripts/params_doc.py"
 
 

@@ -245,8 +245,8 @@ def test_derived_limits_are_the_same_physical_margin_at_every_size(k, irb_result
 
 @pytest.mark.slow
 @pytest.mark.readme
-def test_the_readme_s_irb360_figures():
-    """README "Workspace": the IRB 360-sized robot with its derived limits, at the default 2 cm cells."""
+def test_the_docs_irb360_figures():
+    """docs/guide/workspace.md: the IRB 360-sized robot with its derived limits, at the default 2 cm cells."""
     r = analyze_workspace(IRB360)
     assert (r.reachable, r.effective) == (50653, 29187)
     assert r.removed == {"theta2": 1147, "theta3": 15006, "det_jx": 0, "det_jtheta": 0, "box": 7158,
@@ -255,8 +255,8 @@ def test_the_readme_s_irb360_figures():
     figures = [f"{r.volume_m3:.3f} m³", f"⌀ {c.diameter_m:.3f} m × {c.height_m:.3f} m",
                f"z from\n−{-c.z_min_m:.3f} to −{-c.z_max_m:.3f} m"]
     assert figures == ["2.161 m³", "⌀ 1.605 m × 0.510 m", "z from\n−1.243 to −0.732 m"]
-    readme = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
-    section = " ".join(readme.split("## Workspace", 1)[1].split("\n## ", 1)[0].split())
+    page = (REPO_ROOT / "docs" / "guide" / "workspace.md").read_text(encoding="utf-8")
+    section = " ".join(re.split(r"\n\([\w-]+\)=\n", page.split("(irb360)=", 1)[1], maxsplit=1)[0].split())
     for text in [*figures, "29187 of the 50653", "50210", "1147", "15006", "12034", "7158", "3.452 m³"]:
         assert " ".join(text.split()) in section, text
     reach = IRB360.replace(theta2_min=0.0, theta2_max=math.pi, theta3_min=0.0, theta3_max=math.pi,

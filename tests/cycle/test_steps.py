@@ -253,10 +253,11 @@ def test_cli_bad_input(tmp_path, capsys, extra, fragment):
 
 @pytest.mark.readme
 @pytest.mark.slow
-def test_readme_numbers(capsys):
-    """The README's "Stepper drives" figures are those of the default cycle (1000 points) with the stepper."""
+def test_the_docs_numbers(capsys):
+    """The "Stepper drives" figures of docs/guide/cycles.md are those of the default cycle (1000 points) with the
+    stepper."""
 
-    readme = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
+    readme = " ".join((REPO_ROOT / "docs" / "guide" / "cycles.md").read_text(encoding="utf-8").split())
     default = ["steps", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--json"]
     code, stdout, err = run(default, capsys)
     assert code == 0, err
@@ -272,4 +273,4 @@ def test_readme_numbers(capsys):
     assert code == 0 and f"64: {max(json.loads(stdout)['peak_pulse_rate_hz']) / 1e3:.0f} kHz)" in readme
     code, stdout, err = run([*default, "--objective", "energy", "--cycle-time", "0.8", "--strict"], capsys)
     assert code == 0, err
-    assert f"worst motor uses\n{max(json.loads(stdout)['step_loss']['worst_ratio']):.2f} of it" in readme
+    assert f"worst motor uses {max(json.loads(stdout)['step_loss']['worst_ratio']):.2f} of it" in readme

@@ -484,15 +484,14 @@ def test_rpy_and_quaternions_agree_with_pinocchio(rpy):
 
 
 @pytest.mark.readme
-def test_readme_ros_example_runs(tmp_path, monkeypatch):
-    """The Python example of "ROS 2 and Foxglove" runs as printed and writes a recording of trajectory 3."""
+def test_the_docs_ros_example_runs(tmp_path, monkeypatch):
+    """The Python example of docs/guide/ros2.md runs as printed and writes a recording of trajectory 3."""
     import re
 
-    text = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
-    section = text.split("## ROS 2 and Foxglove", 1)[1].split("\n## ", 1)[0]
-    code = re.search(r"```python\n(.+?)\n```", section, re.S).group(1)
+    text = (REPO_ROOT / "docs" / "guide" / "ros2.md").read_text(encoding="utf-8")
+    code = re.search(r"```python\n(.+?)\n```", text, re.S).group(1)
     monkeypatch.chdir(tmp_path)
-    exec(compile(code, "README.md", "exec"), {})
+    exec(compile(code, "docs/guide/ros2.md", "exec"), {})
     read = read_mcap(tmp_path / "t3.mcap")
     assert len(read["messages"][TOPIC_JOINT_STATES]) == len(builtin_trajectory(3))
 

@@ -80,9 +80,9 @@ def test_the_stored_highest_belt_speed_is_found_again(top):
 
 
 @pytest.mark.readme
-def test_the_readme_s_highest_belt_speeds_are_the_stored_ones():
-    """The README's "Conveyor tracking" quotes the stored 1000-point speeds and their bounds."""
-    text = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
+def test_the_docs_highest_belt_speeds_are_the_stored_ones():
+    """docs/guide/conveyor.md quotes the stored 1000-point speeds and their bounds."""
+    text = (REPO_ROOT / "docs" / "guide" / "conveyor.md").read_text(encoding="utf-8")
     first, second = STORED["readme_y0_0"], STORED["readme_y0_0.15"]
     assert (first["bound"], second["bound"]) == ("envelope", "window")
     assert (f"From y₀ = 0 the highest belt speed is {first['speed_m_s']:.4f} m/s, bound by the envelope"

@@ -174,26 +174,26 @@ def test_cli_json_keys_plot_and_refusals(capsys, tmp_path):
     assert "applies only to --objective time" in capsys.readouterr().err
 
 
-def load_readme_jerk():
-    """``scripts/readme_jerk.py`` as a module, and the README's stored jerk table's rows (cells of each line)."""
+def load_docs_jerk():
+    """``scripts/docs_jerk.py`` as a module, and the stored jerk table of docs/guide/cycles.md."""
     import importlib.util
 
-    spec = importlib.util.spec_from_file_location("readme_jerk", REPO_ROOT / "scripts" / "readme_jerk.py")
+    spec = importlib.util.spec_from_file_location("docs_jerk", REPO_ROOT / "scripts" / "docs_jerk.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    block = script.BLOCK.current((REPO_ROOT / "README.md").read_text(encoding="utf-8"))
+    block = script.BLOCK.current((REPO_ROOT / "docs" / "guide" / "cycles.md").read_text(encoding="utf-8"))
     return script, block
 
 
 def stored_jerk_rows() -> dict[str, list[str]]:
-    _, block = load_readme_jerk()
+    _, block = load_docs_jerk()
     rows = [line for line in block.splitlines() if line.startswith("| ") and "---" not in line][1:]
     return {cells[0]: cells[1:] for cells in ([c.strip() for c in line.strip("|").split("|")] for line in rows)}
 
 
 @pytest.mark.readme
-def test_readme_jerk_table_rows_keep_their_limits():
-    """The stored table (``python scripts/readme_jerk.py``, a study of minutes) meets what each row claims: a jerk
+def test_the_docs_jerk_table_rows_keep_their_limits():
+    """The stored table (``python scripts/docs_jerk.py``, a study of minutes) meets what each row claims: a jerk
     limit J holds (≤ J, display rounded to 1 m/s³) and binds (≥ 0.95 J: the limit is what times the cycle), the
     torque-rate limit R holds on every motor (≤ R + 1, rounded) and binds on one, tighter is slower, the
     percentages are the times' ratio (to the display's 0.1 %), and only the bang-bang row jumps."""
@@ -217,10 +217,10 @@ def test_readme_jerk_table_rows_keep_their_limits():
 
 @pytest.mark.readme
 @pytest.mark.slow
-def test_readme_jerk_table_bang_bang_row_is_current():
+def test_the_docs_jerk_table_bang_bang_row_is_current():
     """The stored table's bang-bang row is today's command output (one plan; the rate-limited rows are re-run by
-    ``python scripts/readme_jerk.py --check``)."""
-    script, block = load_readme_jerk()
+    ``python scripts/docs_jerk.py --check``)."""
+    script, block = load_docs_jerk()
     runs = tuple(run for run in script.RUNS if run[0] == "bang-bang (no rate limit)")
     fresh = [line for line in script.render(runs).splitlines() if line.startswith("| ") and "---" not in line][1:]
-    assert len(fresh) == 1 and fresh[0] in block.splitlines(), "run python scripts/readme_jerk.py"
+    assert len(fresh) == 1 and fresh[0] in block.splitlines(), "run python scripts/docs_jerk.py"
