@@ -31,7 +31,7 @@ DESIGN
   :class:`Suffix`), so ``<name>_<suffix>`` means one thing. A schema recognises only the suffixes
   its own fields use: ``L1_deg`` is "not an angle", while ``L1_rpm`` is an unknown robot parameter.
 * The field metadata is the one source of a parameter's unit and meaning: messages take the unit
-  from it and the README's parameter table is checked against it (``tests/test_params.py``).
+  from it and the docs' parameter table is checked against it (``tests/test_params.py``).
 """
 
 from __future__ import annotations

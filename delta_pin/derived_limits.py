@@ -5,7 +5,7 @@ robot's own value: :data:`THESIS_LIMITS` on the thesis robot (its nominal L1, L2
 :func:`derived_limits` on any other. The rest of the workspace limits (the motor-angle grid, the
 passive-angle limits) are angles, the same for every robot: plain field defaults.
 
-What is derived, and why (README "Workspace"):
+What is derived, and why (``docs/guide/workspace.md``):
 
 * no determinant thresholds (0): |det J_x| has no unit but its workable range depends on the
   proportions, and |det J_θ| is in m³, so neither is one margin for every robot;

@@ -1,6 +1,6 @@
 """Closed-form kinematics of the rotary delta, vectorized over samples.
 
-Conventions (the project's, see the README):
+Conventions (the project's, see ``docs/concepts/conventions.md``):
 
 * Global frame: origin at the centre of the base plane, z up; the platform works at z < 0.
 * Leg i has the outward unit vector ``u_i = (cos φ_i, sin φ_i, 0)``, the shaft direction

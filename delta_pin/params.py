@@ -75,7 +75,7 @@ class DeltaParams:
     azimuth, and ``theta > 0`` moves the arm tip down.
 
     The fields, by group (each group's values, name → SI value, from the method named after it;
-    the README's "The robot model" has the table of units, defaults and meanings):
+    ``docs/concepts/parameters.md`` has the table of units, defaults and meanings):
 
     * :meth:`geometry` [m, rad]: ``L1``, ``L2``, ``RA``, ``RB``, ``motor_azimuths`` — what the
       kinematics needs;

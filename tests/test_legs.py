@@ -266,7 +266,7 @@ def test_replays_with_friction_follow_the_plan(asym_line):
     """The torques with friction drive the frictional plants to the plan: Pinocchio's replay (friction at the
     plant's rates in every RK4 stage) to 1e-9 m (observed 9e-12 m), MuJoCo's with viscous friction (joint
     damping) to 1e-7 m (observed 4e-9 m). MuJoCo's Coulomb friction is its soft dry-friction constraint, not
-    c·sign θ̇ exactly: the README states the 1.8e-5 m it leaves; bound 1e-4 m. Without the friction in the
+    c·sign θ̇ exactly: the docs state the 1.8e-5 m it leaves; bound 1e-4 m. Without the friction in the
     torques the plan is missed by millimetres."""
     p, tr = asym_line
     assert replay(p, tr, "distributed").end_error <= 1e-9

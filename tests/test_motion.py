@@ -18,7 +18,7 @@ Tolerances and why:
 * Pinocchio replay of the cycle 1e-8 m: RK4 at 1 ms with steps aligned to the 2000 switch times;
   observed 2.2e-10 m (lumped). With one switch unaligned (the path's mid-leg joint, before it was a
   switch time) it was 1.1e-7 m, so the bound catches a single stage straddling a kink.
-* MuJoCo replay of the cycle 5e-7 m: the held command's O(dt²) departure at 1e-4 s (the README's
+* MuJoCo replay of the cycle 5e-7 m: the held command's O(dt²) departure at 1e-4 s (the docs'
   bound for the thesis trajectories, 6e-7 m); observed 3.6e-8 m. Closure violation 5e-9 m: the soft
   closures deflect with the load, under ~100 m/s² here (observed 1.7e-9 m).
 * replays with the torques of the wrong robot: > 1e-3 m (observed 5–7 cm): the payload's 1 kg is

@@ -1,6 +1,6 @@
 """Method A: inverse dynamics from Lagrange's equations with multipliers (the thesis's Method A).
 
-Lumped mass model (see the README): each arm a uniform rod with the elbow mass
+Lumped mass model (see ``docs/concepts/mass-models.md``): each arm a uniform rod with the elbow mass
 ``m_elbow + 2r·m2`` rigid at its tip (inertia ``I_b`` about the shaft, gravity moment amplitude
 ``G``), and the platform a point mass ``m = mp + payload + 6(1 − r)m2``; forearms massless.
 

@@ -262,7 +262,7 @@ def test_8_the_plot_gives_the_table_s_counts(cwd, capsys, monkeypatch):
     import matplotlib
 
     monkeypatch.setitem(matplotlib.rcParams, "svg.fonttype", "none")  # text stays text in the SVG
-    # another L1 derives its own limits (README "Workspace"): the thesis's thresholds given, for the counts
+    # another L1 derives its own limits (docs/guide/workspace.md): the thesis's thresholds given, for the counts
     out, _ = ran(["workspace", "--set", "L1=0.5", "--set", "det_jx_min=0.6", "--set", "det_jtheta_min=0.004", "--json",
                   "--plot", "w.svg"], capsys)
     removed = json.loads(out)["removed"]
@@ -299,7 +299,7 @@ def test_9_csv_columns_carry_their_units_and_no_negative_zero(cwd, capsys):
         text = (cwd / name).read_text()
         header = text.splitlines()[0].split(",")
         assert all(re.search(r"_(s|m|m_s|m_s2|rad|rad_s|rad_s2|Nm)$", column) for column in header), header
-        assert not any("theta" in column for column in header)  # θ1..3 are one leg's angles in the README
+        assert not any("theta" in column for column in header)  # θ1..3 are one leg's angles in the docs
         assert not re.search(r"(^|,)-0(,|$)", text, re.M)
 
 

@@ -1,7 +1,7 @@
 """Commands that agree (#26 item 7): one rule per concern across the commands, each rule over the commands it
 applies to, and each case of the issue as written.
 
-The rules are the README's ("Command line", "One rule per concern"): defaults, overwriting, formats from the
+The rules are the docs' (docs/guide/command-line.md, "One rule per concern"): defaults, overwriting, formats from the
 extension, limit warnings. Every command runs in-process in a scratch working directory whose files are compared
 before and after a refusal.
 """

@@ -238,7 +238,7 @@ def test_cli_writes_html_for_a_line_and_a_pose(tmp_path, capsys):
     commands = html_commands(pose.read_text(encoding="utf-8"))
     assert code == 0 and not any(c["type"] == "set_animation" for c in commands)
     platform = static_transforms(commands)[f"{VISUALS}/platform_0"][:3, 3]
-    robot = DeltaParams().replace(L1=0.6)  # another L1: its own box (README "Workspace"), z from −1.48 m to 0
+    robot = DeltaParams().replace(L1=0.6)  # another L1: its own box (docs/guide/workspace.md), z from −1.48 m to 0
     assert np.allclose(platform, [0.0, 0.0, 0.5 * (robot.z_min + robot.z_max)])  # default: the workspace box centre
 
 
