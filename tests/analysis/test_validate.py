@@ -219,3 +219,71 @@ def test_validate_refuses_a_bad_robot_in_one_line(tmp_path, capsys, argv, fragme
     assert main(["validate", "--out", str(out), "--trajectories", "5", "--quiet", *argv]) == 2
     err = capsys.readouterr().err
     assert fragment in err and len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+# ---------------------------------------------------------------------------- the table of docs/validation.md
+def _docs_validation():
+    """``scripts/docs_validation.py`` as a module, and the stored rows of its block (cells, by trajectory)."""
+    import importlib.util
+
+    from helpers import REPO_ROOT
+
+    spec = importlib.util.spec_from_file_location("docs_validation", REPO_ROOT / "scripts" / "docs_validation.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    lines = [line for line in script.BLOCK.current().splitlines() if line.startswith("| ") and "---" not in line]
+    rows = {cells[0]: cells[1:] for cells in ([c.strip() for c in line.strip("|").split("|")] for line in lines[1:])}
+    return script, lines, rows
+
+
+@pytest.mark.readme
+def test_the_docs_validation_table_keeps_its_bounds_and_the_page_quotes_it():
+    """The stored table (``python scripts/docs_validation.py``, a whole validation run) meets the bounds the run is
+    held to, and the page's summary ("At a glance") quotes its extremes, so no figure of the page is typed in."""
+    script, _, rows = _docs_validation()
+    assert list(rows) == [str(n) for n in range(1, 9)]
+    col = {name: i for i, name in enumerate(("agree", "reproduced", "correction", "adams", "lumped", "replay",
+                                             "mujoco_inverse", "mujoco_replay"))}
+
+    def values(key, ns):
+        return [float(v) for n in ns for v in rows[str(n)][col[key]].split(" / ")]
+
+    fast, slow, every = range(1, 5), range(5, 9), range(1, 9)
+    either_slow = values("adams", slow) + values("lumped", slow)
+    assert max(values("agree", every)) <= 1e-9 and max(values("reproduced", every)) <= 1e-12
+    assert max(values("adams", fast)) <= 1.5 and max(values("lumped", fast)) <= 3.7
+    assert max(either_slow) <= 0.5
+    assert max(values("mujoco_inverse", every)) <= 1e-9
+    pd = float(rows["8"][col["mujoco_replay"]].split(" with the PD loop")[0])
+    assert pd <= 5e-6 and max(values("mujoco_replay", range(1, 8))) <= 5e-6
+    page = " ".join(script.BLOCK.read().split())
+    corrections = " / ".join(f"{v:.2f}" for v in values("correction", fast))
+    quoted = [
+        f"at most {max(values('agree', every)):.0e} of the peak torque",
+        f"at most {max(values('reproduced', every)):.0e} N·m",
+        f"{corrections} N·m on trajectories 1–4, {min(values('correction', slow)):.2f}–"
+        f"{max(values('correction', slow)):.2f} N·m on 5–8",
+        f"at most {max(values('replay', fast)):.1e} m on trajectories 1–4, {max(values('replay', every)):.1e} m on all",
+        f"{min(values('adams', fast)):.2f}–{max(values('adams', fast)):.2f} N·m (ADAMS mass layout), "
+        f"{min(values('lumped', fast)):.2f}–{max(values('lumped', fast)):.2f} N·m (lumped)",
+        f"{min(either_slow):.2f}–{max(either_slow):.2f} N·m with either",
+        f"at most {max(values('mujoco_inverse', every)):.0e} of the peak",
+        f"at most {max(values('mujoco_replay', fast)):.1e} m on trajectories 1–4, "
+        f"{max(values('mujoco_replay', range(5, 8))):.1e} m on 5–7",
+        f"with a PD loop, end error | {pd:.1e} m",
+    ]
+    for text in quoted:
+        assert text in page, text
+
+
+@pytest.mark.slow
+@pytest.mark.readme
+@pytest.mark.xdist_group("validation-run")
+def test_the_docs_validation_rows_are_this_run_s(validation):
+    """The stored rows of trajectories 1 and 8 are those of today's run (the other six: ``python
+    scripts/docs_validation.py --check``, a whole run)."""
+    _, summary = validation
+    script, lines, _ = _docs_validation()
+    assert lines[0] == script.HEADER
+    for fresh in script.rows(summary):
+        assert fresh in lines, f"{fresh}: run python scripts/docs_validation.py"
