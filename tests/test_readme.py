@@ -82,5 +82,13 @@ def test_the_readme_says_nothing_the_docs_do_not():
     assert {"0.2905", "1e-12", "4.72e-6"} <= numbers  # the headline numbers are found
     missing = sorted(n for n in numbers if n not in docs)
     assert not missing, f"numbers of README.md that no docs page states: {missing}"
+    pages = "\n".join(page.read_text(encoding="utf-8") for page in doc_pages()[1:])
     for block in re.findall(r"```(?:bash|text)\n(.*?)```", readme, flags=re.S):
-        assert block in "\n".join(page.read_text(encoding="utf-8") for page in doc_pages()[1:]), block[:80]
+        assert block in pages, block[:80]
+    # the opening, what the package is (its description, feature list and the picture's caption), word for word
+    flat = " ".join(pages.split())
+    opening = readme.split("## Set-up: two commands", 1)[0]
+    paragraphs = [" ".join(p.split()) for p in re.split(r"\n\s*\n", opening) if p.strip() and p[0] not in "#!"]
+    assert len(paragraphs) >= 3
+    for paragraph in paragraphs:
+        assert paragraph in flat, paragraph[:80]
