@@ -41,8 +41,10 @@ extensions = [
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
-# _build: the output; the figure folders (docs/cycle, docs/design, ...) hold only the PNG/JSON files the pages show
-exclude_patterns = ["_build", "cycle", "design", "identify", "calibration", "conveyor"]
+# _build: the output; the figure folders (docs/cycle, docs/design, ...) hold only the PNG/JSON files the pages show;
+# sg_execution_times.rst: sphinx-gallery's site-wide copy of tutorials/sg_execution_times (a second "Computation
+# times" page in every search)
+exclude_patterns = ["_build", "cycle", "design", "identify", "calibration", "conveyor", "sg_execution_times.rst"]
 nitpicky = True
 
 # ---------------------------------------------------------------------------------------------------------- MyST
