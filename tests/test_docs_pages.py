@@ -97,3 +97,16 @@ def test_the_exception_tree_is_the_package_s():
                 yield from tree(sub, depth + 1)
 
     assert shown == dict(tree(errors.DeltaPinError, 1))
+
+
+def test_the_performance_page_shows_the_stored_bench_run():
+    """docs/performance.md's bench table is the rendering of the stored run (docs/performance/bench.json), not a
+    table typed in: a figure edited on the page, or a stored run without its page, fails here."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_bench", REPO_ROOT / "scripts" / "docs_bench.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    block = script.render()
+    assert "bare pin.rnea call (floor)" in block and "design: one evaluation" in block
+    assert script.BLOCK.is_fresh(block), "run python scripts/docs_bench.py"
