@@ -65,6 +65,9 @@ def test_every_link_leads_somewhere(page):
             continue
         path, _, label = link.partition("#")
         target = (page.parent / path).resolve() if path else page
+        if target.is_relative_to(DOCS / "tutorials"):  # the gallery the build makes of examples/: its sources
+            stem = target.relative_to(DOCS / "tutorials").with_suffix("").as_posix()
+            target = REPO_ROOT / "examples" / ("GALLERY_HEADER.rst" if stem == "index" else f"{stem}.py")
         assert target.is_file(), f"{name(page)}: {link}"
         if label:
             assert label in LABEL.findall(target.read_text(encoding="utf-8")), f"{name(page)}: {link}"

@@ -107,7 +107,12 @@ def test_no_closed_configuration_lies_beyond_the_robots_reach(params, seed):
 
 def test_one_turn_is_the_angle_column_and_the_commands_limit():
     """One definition of "one turn" for the files' angle columns and the commands' motor angles."""
-    from delta_pin.commands._limits import ONE_TURN as COMMANDS_TURN
+    from delta_pin.commands._limits import check_turn
+    from delta_pin.commands._usage import UsageError
 
-    assert ANGLE_RANGE.low == -ONE_TURN and ANGLE_RANGE.high == ONE_TURN == 2 * np.pi and COMMANDS_TURN is ONE_TURN
+    assert ANGLE_RANGE.low == -ONE_TURN and ANGLE_RANGE.high == ONE_TURN == 2 * np.pi
+    for sign in (-1.0, 1.0):  # the commands' limit is the same turn: its ends are in, a step past them is out
+        check_turn("theta1", sign * ONE_TURN)
+        with pytest.raises(UsageError, match="one turn"):
+            check_turn("theta1", sign * np.nextafter(ONE_TURN, np.inf))
     assert all(column_ranges(DeltaParams())[f"theta{k}"] is ANGLE_RANGE for k in (1, 2, 3))
