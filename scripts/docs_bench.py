@@ -68,14 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.run:
         run(args.repeats)
     block = render()
-    if args.check:
-        if not BLOCK.is_fresh(block):
-            print(f"{BLOCK.name}'s bench block is stale; run python scripts/docs_bench.py", file=sys.stderr)
-            return 1
-        return 0
-    BLOCK.write(block)
-    print(f"wrote {BLOCK.name}'s bench block from {RESULT.relative_to(ROOT)}")
-    return 0
+    code = BLOCK.update(block, args.check, "docs_bench.py")
+    if not args.check:
+        print(f"wrote {BLOCK.name}'s bench block from {RESULT.relative_to(ROOT)}")
+    return code
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ the stretch with a fresh rendering.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,3 +52,14 @@ class DocsBlock:
     def write(self, block: str) -> None:
         """Put ``block`` in the page in place of the stored one."""
         self.path.write_text(self.replace(self.read(), block), encoding="utf-8")
+
+    def update(self, block: str, check: bool, script: str) -> int:
+        """A script's last step, as its exit code: with ``check``, 0 if the page holds ``block`` and 1 (saying which
+        script refreshes it) if not; without, write ``block`` into the page and return 0."""
+        if check:
+            if not self.is_fresh(block):
+                print(f"{self.name}'s {self.begin} block is stale; run python scripts/{script}", file=sys.stderr)
+                return 1
+            return 0
+        self.write(block)
+        return 0

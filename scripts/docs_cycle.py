@@ -92,14 +92,10 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true", help=f"only compare; exit 1 if {BLOCK.name} is stale")
     args = parser.parse_args(argv)
     block = render()
-    if args.check:
-        if not BLOCK.is_fresh(block):
-            print(f"{BLOCK.name}'s cycle block is stale; run python scripts/docs_cycle.py", file=sys.stderr)
-            return 1
-        return 0
-    BLOCK.write(block)
-    print(block)
-    return 0
+    code = BLOCK.update(block, args.check, "docs_cycle.py")
+    if not args.check:
+        print(block)
+    return code
 
 
 if __name__ == "__main__":

@@ -118,14 +118,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.run:
         run_study(args.trials, args.workers)
     block = render()
-    if args.check:
-        if not BLOCK.is_fresh(block):
-            print(f"{BLOCK.name}'s design block is stale; run python scripts/docs_design.py", file=sys.stderr)
-            return 1
-        return 0
-    BLOCK.write(block)
-    print(block)
-    return 0
+    code = BLOCK.update(block, args.check, "docs_design.py")
+    if not args.check:
+        print(block)
+    return code
 
 
 if __name__ == "__main__":

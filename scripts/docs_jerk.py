@@ -106,13 +106,7 @@ def main() -> int:
         draw_figure(args.figure)
         return 0
     block = render()
-    if args.check:
-        if not BLOCK.is_fresh(block):
-            print(f"{BLOCK.name}'s jerk block is stale; run python scripts/docs_jerk.py", file=sys.stderr)
-            return 1
-        return 0
-    BLOCK.write(block)
-    return 0
+    return BLOCK.update(block, args.check, "docs_jerk.py")
 
 
 if __name__ == "__main__":

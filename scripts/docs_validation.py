@@ -82,14 +82,10 @@ def main(argv: list[str] | None = None) -> int:
     summary = (json.loads(args.summary.read_text(encoding="utf-8")) if args.summary is not None
                else run_validation())
     block = render(summary)
-    if args.check:
-        if not BLOCK.is_fresh(block):
-            print(f"{BLOCK.name}'s validation block is stale; run python scripts/docs_validation.py", file=sys.stderr)
-            return 1
-        return 0
-    BLOCK.write(block)
-    print(block)
-    return 0
+    code = BLOCK.update(block, args.check, "docs_validation.py")
+    if not args.check:
+        print(block)
+    return code
 
 
 if __name__ == "__main__":

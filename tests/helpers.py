@@ -266,3 +266,26 @@ def doc_pages() -> list[Path]:
 def doc_page(path: str) -> str:
     """The text of a documentation page, named from the repository root (``"docs/guide/cycles.md"``)."""
     return (REPO_ROOT / path).read_text(encoding="utf-8")
+
+
+def machine_tool(names: tuple[str, ...], install: str) -> str:
+    """The path of the first of ``names`` on PATH (a program the test command installs with apt, e.g. Chromium):
+    without it the calling test skips, saying how to install it (``install``), and on CI (``CI`` set) it fails, since
+    there the test command has installed it and a skip would pass a check that never ran."""
+    import os
+    import shutil
+
+    import pytest
+
+    for name in names:
+        if (exe := shutil.which(name)) is not None:
+            return exe
+    message = f"{names[0]} not found ({install})"
+    if os.environ.get("CI"):
+        pytest.fail(message)
+    pytest.skip(message)
+
+
+def chromium() -> str:
+    """Debian's headless-capable Chromium, for the tests that render HTML (see :func:`machine_tool`)."""
+    return machine_tool(("chromium", "chromium-browser"), "install Debian's chromium: apt-get install -y chromium")

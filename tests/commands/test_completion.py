@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers import REPO_ROOT
+from helpers import REPO_ROOT, machine_tool
 
 from delta_pin.cli import main
 from delta_pin.commands.completion import SHELLS, script
@@ -142,10 +142,7 @@ def test_the_pages_bash_lines_install_the_completion(tmp_path):
 def test_the_pages_zsh_lines_install_the_completion(tmp_path):
     """The page's install lines, then its ~/.zshrc lines: zsh's completion system maps delta-pin to the script.
     The test command installs zsh, so on CI a missing zsh fails here instead of skipping."""
-    if shutil.which("zsh") is None:
-        if os.environ.get("CI"):
-            pytest.fail("zsh not found on CI (the test command installs it: apt-get install -y chromium zsh)")
-        pytest.skip("no zsh on this machine (apt-get install -y zsh)")
+    machine_tool(("zsh",), "apt-get install -y zsh")
     for line in page_lines("zsh"):
         subprocess.run(["zsh", "-f", "-c", line], check=True, env=shell_env(tmp_path), cwd=tmp_path)
     section = PAGE.read_text(encoding="utf-8").split("## Zsh", 1)[1]

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import REPO_ROOT
+from helpers import REPO_ROOT, chromium
 
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("browser"), pytest.mark.slow]
 
@@ -55,18 +55,6 @@ def site() -> Path:
             pytest.fail(message)
         pytest.skip(message)
     return SITE
-
-
-def chromium() -> str:
-    import shutil
-
-    exe = shutil.which("chromium") or shutil.which("chromium-browser")
-    if exe is None:
-        message = "Chromium not found (install Debian's chromium: apt-get install -y chromium)"
-        if os.environ.get("CI"):
-            pytest.fail(message)
-        pytest.skip(message)
-    return exe
 
 
 class _Quiet(http.server.SimpleHTTPRequestHandler):

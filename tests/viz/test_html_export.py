@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import signal
 import subprocess
 import tempfile
@@ -14,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import chromium
 from viewer_helpers import FPS, VISUALS, WINDOW, animation_tracks, html_commands, project, run, static_transforms
 
 from delta_pin import DeltaModel, DeltaParams, InvalidParametersError, UnreachableError, elbow_positions, leg_axes
@@ -64,16 +64,6 @@ def test_remote_reference_pattern_catches_remote_assets():
 
 
 # ---------------------------------------------------------------------------- Chromium
-def chromium() -> str:
-    exe = shutil.which("chromium") or shutil.which("chromium-browser")
-    if exe is None:
-        message = "Chromium not found (install Debian's chromium: apt-get install -y chromium)"
-        if os.environ.get("CI"):
-            pytest.fail(message)
-        pytest.skip(message)
-    return exe
-
-
 def screenshot(exe: str, page: Path, out: Path) -> np.ndarray:
     """Render ``page`` in headless Chromium (software WebGL, no network) and return its RGB pixels."""
     with tempfile.TemporaryDirectory() as profile:
