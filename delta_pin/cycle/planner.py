@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.holding import check_holding
-from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_float_array, as_real
+from ..errors import InfeasibleError, InvalidParametersError, as_float_array, as_real
 from ..motor import MotorParams
 from ..params import DeltaParams
 from .coefficients import PathDynamics, path_dynamics
@@ -46,7 +46,8 @@ from .path import PlanarPath, check_in_workspace
 from .solution import Cycle, Leg
 from .task import DEFAULT_OPTIONS, CycleTask, SolverOptions
 from .timing.constraints import Limits
-from .timing.energy import check_kappa, kappa_timing, weighted_timing
+from .timing.energy import check_kappa, kappa_timing
+from .timing.fixed_time import fixed_time_timing
 from .timing.grid import graded_grid
 from .timing.jerk import jerk_limited_time
 from .timing.phase_plane import MinimumTime, time_optimal
@@ -269,7 +270,7 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
             laws.append(kappa_timing(d, setup.limits, k).law)
             counter.step()
         return setup.cycle(motor, laws, objective, k)
-    laws, weight = fixed_time(dyns, setup.limits, cycle_time, counter=counter)
+    laws, weight = fixed_time(dyns, setup.limits, cycle_time, fastest=setup.minimum_time_laws(), counter=counter)
     return setup.cycle(motor, laws, objective, None, weight)
 
 
@@ -332,89 +333,30 @@ def _energy_grid(path: PlanarPath, law: TimeLaw, n: int) -> np.ndarray:
 
 
 def fixed_time(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, *,
-               rtol: float = 1e-6, counter: _Counter | None = None) -> tuple[list[TimeLaw], float]:
+               fastest: Sequence[TimeLaw] | None = None, counter: _Counter | None = None
+               ) -> tuple[list[TimeLaw], float]:
     """Minimum copper losses with the legs' durations adding up to ``cycle_time`` [s].
 
-    Minimizes ``Σ_legs (w·T + ∫u² dt)`` with one weight w for all legs (the Lagrange multiplier of
-    the time constraint), found by a safeguarded secant search so that ΣT = S to ``rtol``.
-    w > 0 for cycles faster than the minimum-energy one, w < 0 (bounded below by the cheapest
-    holding effort) for slower ones.
+    Minimizes ``Σ_legs ∫u² dt`` subject to ``Σ_legs T = S`` in one barrier problem whose time weight w (the
+    multiplier of the constraint, one for all legs) is solved for with the legs' grid speeds
+    (:func:`~delta_pin.cycle.timing.fixed_time.fixed_time_timing`). w > 0 for cycles faster than the
+    minimum-energy one, w < 0 (bounded below by the cheapest holding effort) for slower ones.
+
+    Args:
+        fastest: the legs' minimum-time laws (any grid), the start; else solved on the energy grids.
 
     Returns:
         the legs' laws and w.
 
     Raises:
-        ConvergenceError: the search fails (e.g. S unreachably long); ``iterations`` counts its
-            secant steps (0: no weight brackets S), ``residual`` is ΣT − S [s] where it stopped.
+        ConvergenceError: S not reached (too close to the minimum, or too long: even lingering costs less than
+            the weight allows; ``residual`` ΣT − S [s]), or the margin check did not settle.
     """
-    starts: list[np.ndarray | None] = [None] * len(dyns)  # each leg's last solution warm-starts its next solve
+    def solved() -> None:  # one joint solve of all legs per margin-check round
+        if counter is not None:
+            if counter.done >= counter.total:
+                counter.expect(len(dyns))
+            counter.step(len(dyns))
 
-    def total(w: float) -> tuple[float, list[TimeLaw]]:
-        if counter is not None and counter.done >= counter.total:
-            counter.expect(len(dyns))  # one more step of the search: its length is not known in advance
-        res = []
-        for d, x0 in zip(dyns, starts, strict=True):
-            res.append(weighted_timing(d, limits, w, 1.0, start=x0))
-            if counter is not None:
-                counter.step()
-        for k, r in enumerate(res):
-            starts[k] = r.law.x
-        return sum(r.duration for r in res) - cycle_time, [r.law for r in res]
-
-    f0, laws0 = total(0.0)
-    if abs(f0) <= rtol * cycle_time:
-        return laws0, 0.0
-    to_w: Callable[[float], float]
-    if f0 > 0.0:  # faster than the minimum-energy cycle: w > 0, search in φ = log w
-        # Bracket by decades from w = 1 (w weighs seconds against the normalized effort ∫u² dt [s], so its
-        # natural scale is 1): a huge w makes each solve a near-minimum-time one, the barrier's slowest,
-        # so the search never starts at the extreme ends of (1e-6, 1e6) unless the root lies there.
-        to_w = math.exp
-        lo_end, hi_end, decade = math.log(1e-6), math.log(1e6), math.log(10.0)
-        phi = 0.0
-        f_phi = total(to_w(phi))[0]
-        if f_phi > 0.0:  # still too slow: raise w
-            lo, f_lo = phi, f_phi
-            while f_phi > 0.0 and phi < hi_end - 1e-9:
-                lo, f_lo = phi, f_phi
-                phi = min(phi + decade, hi_end)
-                f_phi = total(to_w(phi))[0]
-            hi, f_hi = phi, f_phi
-        else:  # fast enough already: lower w
-            hi, f_hi = phi, f_phi
-            while f_phi <= 0.0 and phi > lo_end + 1e-9:
-                hi, f_hi = phi, f_phi
-                phi = max(phi - decade, lo_end)
-                f_phi = total(to_w(phi))[0]
-            lo, f_lo = (phi, f_phi) if f_phi > 0.0 else (lo_end, f0)
-    else:  # slower: w ∈ (−B, 0) with B the cheapest holding effort rate; φ ∈ (0, 1) → w = −B·φ
-        rate = min(float(np.min((d.c**2 / np.asarray(limits.torque) ** 2).sum(axis=1) / 3.0)) for d in dyns)
-        lo, hi = 0.0, 1.0 - 1e-6
-        to_w = lambda phi: -rate * phi  # noqa: E731
-        f_lo = f0
-        f_hi = total(to_w(hi))[0]
-    if f0 > 0.0 and f_hi > 0.0:
-        raise ConvergenceError(f"cycle time {cycle_time:.6g} s is too close to the minimum to reach",
-                               "fixed-cycle-time weight search", 0, f_hi, "s")
-    if f0 < 0.0 and f_hi < 0.0:
-        raise ConvergenceError(
-            f"cycle time {cycle_time:.6g} s is too long: even lingering costs less effort than the time weight allows",
-            "fixed-cycle-time weight search", 0, f_hi, "s")
-    side = 0
-    for _ in range(60):  # Illinois (modified regula falsi) on φ
-        phi = hi - f_hi * (hi - lo) / (f_hi - f_lo)
-        f, laws = total(to_w(phi))
-        if abs(f) <= rtol * cycle_time:
-            return laws, to_w(phi)
-        if (f > 0.0) == (f_lo > 0.0):
-            lo, f_lo = phi, f
-            if side == -1:
-                f_hi *= 0.5
-            side = -1
-        else:
-            hi, f_hi = phi, f
-            if side == 1:
-                f_lo *= 0.5
-            side = 1
-    raise ConvergenceError(f"the fixed cycle time {cycle_time:.6g} s search did not converge",
-                           "fixed-cycle-time weight search", 60, f, "s")  # the 60 steps of the loop above
+    timings, weight = fixed_time_timing(dyns, limits, cycle_time, fastest=fastest, on_round=solved)
+    return [r.law for r in timings], weight

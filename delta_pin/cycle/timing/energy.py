@@ -170,6 +170,17 @@ class BarrierProblem:
         mean_sq = 0.5 * ((tl**2 * self.inv_t2).sum(axis=1) + (tr**2 * self.inv_t2).sum(axis=1))
         return float(dt.sum()), float((dt * mean_sq).sum())
 
+    def duration_gradient(self, x: np.ndarray) -> np.ndarray:
+        """∂T/∂x (N,) [s/(m²/s²)] at the grid speeds x (N,); zero at the fixed rest ends."""
+        q = np.sqrt(np.maximum(x, 0.0))
+        qs = np.where(q > 0.0, q, 1.0)
+        s2 = (q[:-1] + q[1:]) ** 2
+        grad = np.zeros(self.n)
+        grad[:-1] += -self.h / (s2 * qs[:-1])
+        grad[1:] += -self.h / (s2 * qs[1:])
+        grad[0] = grad[-1] = 0.0
+        return grad
+
     def value(self, x: np.ndarray, t: float) -> float:
         """F = J + Φ/t at x (N,) [m²/s²]; inf outside the strictly feasible set."""
         g = self.constraints(x)
@@ -280,7 +291,7 @@ class BarrierProblem:
         return g_full, diag, off
 
 
-def _ldl_solve(diag: list[float], off: list[float], rhs: list[float]) -> list[float] | None:
+def ldl_solve(diag: list[float], off: list[float], rhs: list[float]) -> list[float] | None:
     """Solve the symmetric tridiagonal system (diagonal (n,), off-diagonal (n − 1,)) for rhs (n,) by LDLᵀ;
     None unless positive definite."""
     n = len(diag)
@@ -319,7 +330,7 @@ def _barrier(problem: BarrierProblem, x0: np.ndarray, gap_tol: float = GAP_TOL,
             gi, di, oi = grad[1:-1], diag[1:-1], off[1:-1]
             damping = 0.0
             while True:
-                solution = _ldl_solve((di + damping * np.maximum(di, 1e-300)).tolist(), oi.tolist(), (-gi).tolist())
+                solution = ldl_solve((di + damping * np.maximum(di, 1e-300)).tolist(), oi.tolist(), (-gi).tolist())
                 if solution is not None:
                     break
                 damping = 1e-8 if damping == 0.0 else damping * 10.0
