@@ -53,7 +53,7 @@ run, so the table prints them side by side.
 * ``startup_help_s`` / ``startup_import_s``: ``delta-pin --help`` and ``python -c "import delta_pin"`` as whole
   fresh processes (:mod:`startup`: medians of at least 5, bytecode cached); with ``--startup-baseline DIR`` also
   those of the checkout in DIR (``*_baseline_s``), e.g. a copy of another branch, to compare in one run.
-  ``--startup`` measures only these and ``rnea_us`` (seconds instead of minutes).
+  ``--startup`` measures only these and ``rnea_us`` (seconds instead of minutes), ``--design`` the design rows.
 """
 
 from __future__ import annotations
@@ -239,8 +239,7 @@ def steps_run(task, repeats: int) -> dict[str, float]:
 
 
 def design_run(repeats: int) -> dict[str, float]:
-    """One design evaluation (the thesis robot, the default problem) and its split, and designs per second on
-    one worker (in-process) and on a 2-process Dask LocalCluster, on the same 8 designs in the same run."""
+    """One design evaluation (thesis robot, default problem), its split, designs/s inline and on 2 Dask workers."""
     from delta_pin.cycle import plan_cycle
     from delta_pin.design import DesignProblem, design_params, evaluate_design
     from delta_pin.design.evaluate import check_cylinder
@@ -249,18 +248,13 @@ def design_run(repeats: int) -> dict[str, float]:
     problem = DesignProblem()
     result = evaluate_design(problem)
     prm = design_params(result.params, problem.diameter, result.z_bottom_m, result.z_top_m)
-    task = problem.task(0.5 * (result.z_bottom_m + result.z_top_m))
-    out = {
-        "design_eval_s": median_time(lambda: evaluate_design(problem), repeats),
-        "design_workspace_s": median_time(lambda: check_cylinder(problem, problem.params), repeats),
-        "design_time_optimal_s": median_time(lambda: plan_cycle(prm, problem.motor, task, options=problem.options),
-                                             repeats),
-    }
-    energy = median_time(lambda: plan_cycle(prm, problem.motor, task, objective="energy",
-                                            cycle_time=problem.cycle_time, options=problem.options).metrics,
-                         repeats)
-    # the energy plan times the legs fastest first: the difference is the energy timing
-    out["design_energy_timing_s"] = energy - out["design_time_optimal_s"]
+    task, motor, options = problem.task(0.5 * (result.z_bottom_m + result.z_top_m)), problem.motor, problem.options
+    out = {"design_eval_s": median_time(lambda: evaluate_design(problem), repeats),
+           "design_workspace_s": median_time(lambda: check_cylinder(problem, problem.params), repeats),
+           "design_time_optimal_s": median_time(lambda: plan_cycle(prm, motor, task, options=options), repeats)}
+    out["design_energy_timing_s"] = median_time(lambda: plan_cycle(  # less the minimum-time plan it starts from
+        prm, motor, task, objective="energy", cycle_time=problem.cycle_time, options=options).metrics, repeats) - \
+        out["design_time_optimal_s"]
     designs = [{"L1": 0.35 + 0.05 * k, "L2": 0.9, "RA": 0.2, "gear_ratio": 30.0} for k in range(8)]
     start = time.perf_counter()
     InlineEvaluator().map(problem, designs)
@@ -487,6 +481,14 @@ def control_run(repeats: int) -> dict[str, float]:
     return out
 
 
+def design_rows(r: dict[str, float]) -> list[tuple[str, str, str]]:
+    return [("design: one evaluation (thesis robot)", f"{r['design_eval_s']:.3f} s", f"target ≤ 0.3; workspace "
+             f"{r['design_workspace_s']:.3f} s, time-optimal {r['design_time_optimal_s']:.3f} s, energy "
+             f"{r['design_energy_timing_s']:.3f} s"),
+            ("design: designs per second, 1 / 2 workers", f"{r['design_per_s_1']:.2f} / {r['design_per_s_2']:.2f}",
+             f"{r['design_per_s_2'] / r['design_per_s_1']:.2f}× with 2 workers (target ≥ 1.6×)")]
+
+
 def table(r: dict[str, float]) -> str:
     rows = [
         ("closed-loop Pinocchio ID (structured)", f"{r['pinocchio_id_us']:.2f} µs/sample",
@@ -522,11 +524,7 @@ def table(r: dict[str, float]) -> str:
         ("steps: stepper cycle's STEP/DIR schedule, 200 × 16", f"{r['steps_schedule_s']:.3f} s",
          f"{r['steps_pulses']:.0f} pulses, {r['steps_pulses_per_s']:.0f} pulses/s; "
          f"{r['steps_schedule_s'] / r['steps_plan_s']:.2f}× its plan"),
-        ("design: one evaluation (thesis robot)", f"{r['design_eval_s']:.3f} s",
-         f"target ≤ 0.3; workspace {r['design_workspace_s']:.3f} s, time-optimal {r['design_time_optimal_s']:.3f} s, "
-         f"energy {r['design_energy_timing_s']:.3f} s"),
-        ("design: designs per second, 1 / 2 workers", f"{r['design_per_s_1']:.2f} / {r['design_per_s_2']:.2f}",
-         f"{r['design_per_s_2'] / r['design_per_s_1']:.2f}× with 2 workers (target ≥ 1.6×)"),
+        *design_rows(r),
         ("record: thesis trajectory 8 → MCAP (4021 samples)", f"{r['record_t8_s']:.3f} s",
          f"{r['record_samples_per_s']:.0f} samples/s (JointState + TF each)"),
         ("MuJoCo replay, mujoco.rollout", f"{r['mujoco_rollout_steps_per_s']:.0f} steps/s",
@@ -576,6 +574,7 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     parser.add_argument("--repeats", type=int, default=5, help="repeats per measurement (median)")
     parser.add_argument("--startup", action="store_true", help="only the start-up times and rnea_us (seconds)")
+    parser.add_argument("--design", action="store_true", help="only the design rows and rnea_us (a minute)")
     parser.add_argument("--startup-baseline", type=Path, metavar="DIR",
                         help="also time the start-up of the checkout in DIR (e.g. a copy of main), in the same run")
     parser.add_argument("--workspace-child", nargs=2, metavar=("STEP_DEG", "KIND"), help=argparse.SUPPRESS)
@@ -584,11 +583,13 @@ def main(argv=None) -> int:
         step, kind = args.workspace_child
         workspace_child(float(step), kind == "full")
         return 0
-    if args.startup:
-        result = {"rnea_us": yardstick.rnea_us(SAMPLES, args.repeats), **startup.startup_run(args.repeats,
-                                                                                      args.startup_baseline)}
-        rnea = [("bare pin.rnea call (the yardstick)", f"{result['rnea_us']:.2f} µs/sample", "targets: at 2 µs")]
-        print(json.dumps(result, indent=2) if args.json else "\n".join(aligned([*rnea, *startup.startup_rows(result)])))
+    if args.startup or args.design:
+        part = design_run(args.repeats) if args.design else startup.startup_run(args.repeats, args.startup_baseline)
+        result = {"rnea_us": yardstick.rnea_us(SAMPLES, args.repeats), **part}
+        rows = design_rows(result) if args.design else startup.startup_rows(result)
+        rnea = [("bare pin.rnea call (the yardstick)", f"{result['rnea_us']:.2f} µs/sample", "targets: at 2 µs" if not
+                 args.design else f"design eval. at 2 µs: {2 * result['design_eval_s'] / result['rnea_us']:.3f}s")]
+        print(json.dumps(result, indent=2) if args.json else "\n".join(aligned([*rnea, *rows])))
         return 0
     result = measure(args.repeats, args.startup_baseline)
     print(json.dumps(result, indent=2) if args.json else table(result))

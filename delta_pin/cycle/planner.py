@@ -18,8 +18,9 @@ Objectives (:func:`plan_cycle`):
 * ``"time"``: minimum time per leg (:func:`~delta_pin.cycle.timing.phase_plane.time_optimal`);
 * ``"kappa"``: the seed's J_κ = ∫(κ + (1 − κ)·u²) dt per leg with the same κ
   (:mod:`delta_pin.cycle.timing.energy`; κ = 1 is minimum time, κ = 0 minimum energy);
-* ``"energy"``: minimum copper losses — alone (κ = 0) or with a fixed cycle time S, found as the
-  common weight w on time (``w·T + ∫u² dt`` per leg) whose legs add up to S.
+* ``"energy"``: minimum copper losses — alone (κ = 0) or with a fixed cycle time S: one barrier problem
+  with the constraint that the legs add up to S, its multiplier the common weight w on time
+  (``w·T + ∫u² dt`` per leg; :mod:`delta_pin.cycle.timing.fixed_time`).
 
 A :class:`Cycle` is a :class:`~delta_pin.motion.Motion`: its switch times are every grid point of
 every leg's time law (s̈ may jump at each), its segments are its legs with their robots (the
@@ -198,8 +199,8 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         objective: ``"time"``, ``"energy"`` (with ``cycle_time`` S [s]: minimum energy in S) or
             ``"kappa"`` (with ``kappa`` ∈ [0, 1]).
         options: how to compute it (grid sizes, planning margin, mass model).
-        progress: ``progress(done, total)`` after every leg's timing solve (the total grows by the
-            legs at each step of the fixed-cycle-time search, whose length is not known in advance).
+        progress: ``progress(done, total)`` after every leg's timing solve (with a fixed cycle time, after each
+            joint solve of the legs, counted as one per leg; the total grows when the margin check asks for another).
         on_iteration: with a rate limit, ``on_iteration(k)`` after each IPOPT iteration of the rate-limited
             timing, k counted over its legs (:func:`~delta_pin.cycle.timing.jerk.jerk_limited_time`; a leg takes
             seconds to minutes).

@@ -7,7 +7,7 @@ u² = Σ_k (τ_k/T_k)²/3 is the mean squared torque normalized by the envelope 
 E = Σ_k ∫ (τ_k/(G·k_m))² dt [J] of three identical motors over their loss at peak torque
 P_peak = (τ_peak/k_m)² [W] (:mod:`delta_pin.motor`). J_κ is in seconds; κ = 1 is minimum
 time, κ = 0 minimum energy. A fixed cycle time S with minimum energy is the same problem with a
-weight w on time, ``J = w·T + ∫u² dt``, w chosen so that T = S (:func:`~delta_pin.cycle.planner.fixed_time`; w < 0 for
+weight w on time, ``J = w·T + ∫u² dt``, w the multiplier of T = S (:mod:`~delta_pin.cycle.timing.fixed_time`; w < 0 for
 cycles slower than the minimum-energy one, whose copper losses rise again as the motors hold
 the arms up longer).
 

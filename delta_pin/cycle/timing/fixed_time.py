@@ -12,9 +12,14 @@ O(N) LDLᵀ solves per leg (the gradient and the duration's gradient) and one sc
 of w (the Schur complement of the bordered system). The steps are damped on the ℓ1 merit
 Σ(∫u² dt + Φ/t) + ρ·|ΣT − S| (ρ above |w|, so the Newton step descends it) and stay strictly feasible; the
 barrier parameter t grows tenfold until the duality gap is below
-:data:`~delta_pin.cycle.timing.energy.GAP_TOL` of the cost, as in the weighted solve. The mid-interval margin check
-runs on every leg after the solve; the legs whose margins it raised are re-solved jointly with the others,
-from the last solution where it is still strictly inside.
+:data:`~delta_pin.cycle.timing.energy.GAP_TOL` of the cost, as in the weighted solve.
+
+The mid-interval margin check runs on every leg after the solve. Where it raises margins, the margins are those
+it settles on at the solved w from the planning margin (each leg's own weighted solve at w,
+:func:`~delta_pin.cycle.timing.energy.weighted_timing`, which is what a search on w ends with); they move a little
+with w, so the joint solve is repeated with them until they stay put (within :data:`MARGIN_TOL`): the optimum is
+then that of the legs' weighted problems at its w, the search's. Without raised margins (the common case) it is
+one joint solve.
 
 w > 0 for cycles faster than the minimum-energy one and w < 0 for slower ones, bounded below by −B, B the
 cheapest holding effort rate (the cost of lingering). A solve whose w leaves (−B, W_MAX) did not reach S:
@@ -46,6 +51,9 @@ RTOL = 1e-6
 #: Largest change of a margin [1] between two joint solves at which the margins count as settled (they are
 #: ~1e-4; the energy moves by ~1e-3 of their change).
 MARGIN_TOL = 1e-10
+
+#: Growth of the barrier parameter t between the Newton rounds.
+T_GROWTH = 10.0
 
 #: Most Newton steps of one joint solve (over all barrier parameters).
 MAX_NEWTON = 400
@@ -173,7 +181,7 @@ def _solve_joint(problems: Sequence[BarrierProblem], xs: list[np.ndarray], cycle
         scale = max(abs(w) * cycle_time + effort, 1e-12)
         if m / t <= GAP_TOL * scale or steps > MAX_NEWTON:
             return xs, w, steps
-        t *= 10.0
+        t *= T_GROWTH
 
 
 def fixed_time_timing(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: float, *, check: bool = True,
