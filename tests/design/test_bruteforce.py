@@ -5,7 +5,9 @@ each) is a study for ``scripts/``, not for CI. What CI checks: the stored result
 (a grid of at least 900 designs, at most 200 trials, the study's best within 1 % of the grid's best), and
 both bests re-evaluate today to the stored metrics, so the stored run still describes the code. The
 evaluation is deterministic (the same floating-point operations in the same order), so the re-evaluated
-energies must match to 1e-12 relative, a margin for nothing but a change of BLAS threading.
+energies would match to 1e-12 relative, a margin for nothing but a change of BLAS threading; the stored run
+predates the fixed-rate plan's joint solve (:mod:`delta_pin.cycle.timing.fixed_time`), which reaches the old
+search's optimum to ~1e-8 (observed 8e-9 here): 1e-7 until the run is stored anew.
 """
 
 from __future__ import annotations
@@ -36,5 +38,5 @@ def test_both_bests_re_evaluate_to_the_stored_metrics(which):
     problem = DesignProblem(space=DesignSpace.create(["L1", "L2"]))
     result = evaluate_design(problem, {"L1": row["L1"], "L2": row["L2"]})
     assert result.feasible
-    assert result.energy_J == pytest.approx(row["energy_J"], rel=1e-12)
+    assert result.energy_J == pytest.approx(row["energy_J"], rel=1e-7)
     assert result.cycle_time_s == pytest.approx(row["cycle_time_s"], rel=1e-12)
