@@ -179,8 +179,12 @@ def _solve_joint(problems: Sequence[BarrierProblem], xs: list[np.ndarray], cycle
                 return xs, w, steps
         effort = totals(xs)[1]
         scale = max(abs(w) * cycle_time + effort, 1e-12)
-        if m / t <= GAP_TOL * scale or steps > MAX_NEWTON:
+        if m / t <= GAP_TOL * scale:
             return xs, w, steps
+        if steps > MAX_NEWTON:  # not at the gap: say so rather than hand back a law short of the optimum
+            raise ConvergenceError(f"the fixed-cycle-time energy optimization did not reach its duality gap in "
+                                   f"{MAX_NEWTON} Newton steps", "fixed-cycle-time Newton method", steps,
+                                   m / t / scale)
         t *= T_GROWTH
 
 
@@ -200,7 +204,8 @@ def fixed_time_timing(dyns: Sequence[PathDynamics], limits: Limits, cycle_time: 
 
     Raises:
         ConvergenceError: S not reached (too close to the minimum, or too long for any admissible weight),
-            ``residual`` ΣT − S [s]; or the margin check did not settle.
+            ``residual`` ΣT − S [s]; the Newton method not at its duality gap within :data:`MAX_NEWTON` steps;
+            or the margin check did not settle.
     """
     bound = holding_rate(dyns, limits)
     margins = [np.full(len(d.s), limits.margin) for d in dyns]
