@@ -19,7 +19,14 @@ Model (all three motors identical), motor side → joint side through the gear r
   as ``G²·J_rotor`` and added to the robot's ``I_motor`` for the dynamics (:meth:`MotorParams.apply_to`);
 * **copper losses**: a motor's Joule heating is ``(τ_motor/k_m)²`` [W] with the motor constant
   ``k_m = k_t/√R`` [N·m/√W] and ``τ_motor = τ_joint/G``; a trajectory's energy is
-  ``E = Σ_k ∫ (τ_k/(G·k_m))² dt`` [J]. The gearbox is taken as lossless and rigid.
+  ``E = Σ_k ∫ (τ_k/(G·k_m))² dt`` [J]. The gearbox is taken as lossless and rigid;
+* **thermal data** (optional, all or none, :data:`THERMAL_FIELDS`): the torque constant k_t [N·m/A], the
+  winding resistance R20 at 20 °C [Ω] (the equivalent resistance with copper losses I²·R at the torque
+  current I = τ_motor/k_t: for a three-phase motor with k_t per RMS line current, 1.5 × the line-to-line
+  value), rising with copper's :data:`COPPER_ALPHA`, the thermal resistance winding → ambient R_th [K/W],
+  the thermal time constant τ_th [s], the maximum winding and the ambient temperatures [°C, stored in °C:
+  the key names say so]. ``motor_constant`` must equal k_t/√R20 within :data:`KM_RTOL`
+  (:mod:`delta_pin.cycle.thermal` uses them).
 
 Parameters load from TOML like :class:`~delta_pin.params.DeltaParams` (``name = value`` lines, or a
 ``[motor]`` table); speeds may be given in rpm as ``<name>_rpm`` (the edge conversion).
@@ -56,6 +63,16 @@ KINDS = ("servo", "stepper")
 #: A curve point's torque may exceed the one before it by this much, relative (catalogue rounding).
 CURVE_RTOL = 1e-9
 
+#: Copper's temperature coefficient of resistance at 20 °C [1/K]: R(T) = R20·(1 + α·(T − 20 °C)).
+COPPER_ALPHA = 0.00393
+
+#: The optional thermal fields, given all together or not at all.
+THERMAL_FIELDS = ("torque_constant", "winding_resistance", "thermal_resistance", "thermal_time_constant",
+                  "max_winding_temp_c", "ambient_temp_c")
+
+#: motor_constant and k_t/√R20 may differ by this much, relative: catalogue figures rounded to 2–3 digits.
+KM_RTOL = 0.01
+
 #: A curve of this type: rows (motor speed [rad/s], torque [N·m]).
 Curve = tuple[tuple[float, float], ...]
 
@@ -91,6 +108,19 @@ class MotorParams:
     kind: str = param("", "servo or stepper (a stepper's torque_speed is its pull-out curve)", "servo")
     pull_out_safety: float = param("1", "a stepper's usable fraction of its pull-out curve (step-loss report)", 0.5,
                                    low=0.0, low_open=True, high=1.0)
+    # Thermal data (optional, all or none): a 1e3 N·m/A torque constant, 1e3 Ω, 1e3 K/W and a day's time
+    # constant bound any servo catalogue; temperatures within what an insulation class survives.
+    torque_constant: float | None = param("N·m/A", "torque constant k_t (thermal data)", None, low=0.0,
+                                          low_open=True, high=1e3)
+    winding_resistance: float | None = param("Ω", "winding resistance R20 at 20 °C, copper losses I²·R at "
+                                             "I = τ/k_t (thermal data)", None, low=0.0, low_open=True, high=1e3)
+    thermal_resistance: float | None = param("K/W", "thermal resistance winding → ambient R_th (thermal data)",
+                                             None, low=0.0, low_open=True, high=1e3)
+    thermal_time_constant: float | None = param("s", "thermal time constant τ_th = R_th·C of the winding "
+                                                "(thermal data)", None, low=0.0, low_open=True, high=1e5)
+    max_winding_temp_c: float | None = param("°C", "maximum winding temperature (thermal data)", None, low=-50.0,
+                                             high=300.0)
+    ambient_temp_c: float | None = param("°C", "ambient temperature (thermal data)", None, low=-50.0, high=100.0)
 
     def __post_init__(self) -> None:
         for name in ("torque_speed", "continuous_torque_speed"):  # any rows of two numbers → tuples (SI)
@@ -152,6 +182,22 @@ class MotorParams:
     def reflected_inertia(self) -> float:
         """G²·J_rotor [kg·m²], added to each arm's inertia about its shaft."""
         return self.gear_ratio**2 * self.rotor_inertia
+
+    @property
+    def has_thermal(self) -> bool:
+        """Whether the thermal data (:data:`THERMAL_FIELDS`) are given (all of them, or none is)."""
+        return self.torque_constant is not None
+
+    def winding_resistance_at(self, temp_c: npt.ArrayLike) -> np.ndarray:
+        """R(T) = R20·(1 + α·(T − 20 °C)) [Ω] at winding temperatures T [°C] (any shape).
+
+        Raises:
+            InvalidParametersError: the motor has no thermal data.
+        """
+        if self.winding_resistance is None:
+            raise InvalidParametersError(f"motor {self.name!r} has no thermal data ({', '.join(THERMAL_FIELDS)})",
+                                         "winding_resistance", None)
+        return self.winding_resistance * (1.0 + COPPER_ALPHA * (np.asarray(temp_c, dtype=float) - 20.0))
 
     @property
     def copper_loss_at_peak(self) -> float:
@@ -284,7 +330,8 @@ def _validate(m: Mapping[str, Any], written: Mapping[str, Suffix] | None = None)
         if rows is not None:
             _check_curve(name, rows, written)
             curves[name] = np.array(rows, dtype=float)
-    SCHEMA.check_values(m, written)
+    SCHEMA.check_values({k: v for k, v in m.items() if not (k in THERMAL_FIELDS and v is None)}, written)
+    _check_thermal(m)
     for name, rating, row, col in (("torque_speed", "peak_torque", 0, 1), ("torque_speed", "no_load_speed", -1, 0),
                                    ("continuous_torque_speed", "continuous_torque", 0, 1)):
         if name in curves and abs(m[rating] - curves[name][row, col]) > CURVE_RTOL * abs(m[rating]):
@@ -325,3 +372,25 @@ def _check_below(m: Mapping[str, Any], curves: Mapping[str, np.ndarray]) -> None
             f"{format_number(w[i] / RPM.scale)} rpm) must not exceed the peak envelope there "
             f"({format_number(float(np.interp(w[i], peak[:, 0], peak[:, 1])))} N·m)", "continuous_torque_speed",
             float(w[i]))
+
+
+def _check_thermal(m: Mapping[str, Any]) -> None:
+    """The thermal data all given or none; the winding hotter than the ambient; k_t/√R20 = motor_constant
+    within :data:`KM_RTOL` (one motor, not two that disagree on its copper losses)."""
+    given = [name for name in THERMAL_FIELDS if m.get(name) is not None]
+    if not given:
+        return
+    missing = [name for name in THERMAL_FIELDS if m.get(name) is None]
+    if missing:
+        raise InvalidParametersError(f"motor thermal data incomplete: given {', '.join(given)}; missing "
+                                     f"{', '.join(missing)} (give all six or none)", missing[0], None)
+    if not m["max_winding_temp_c"] > m["ambient_temp_c"]:
+        raise InvalidParametersError(
+            f"motor max_winding_temp_c ({format_number(m['max_winding_temp_c'])} °C) must exceed ambient_temp_c "
+            f"({format_number(m['ambient_temp_c'])} °C)", "max_winding_temp_c", m["max_winding_temp_c"])
+    k_m = m["torque_constant"] / math.sqrt(m["winding_resistance"])
+    if abs(k_m - m["motor_constant"]) > KM_RTOL * m["motor_constant"]:
+        raise InvalidParametersError(
+            f"motor motor_constant ({format_number(m['motor_constant'])} N·m/√W) must equal torque_constant/"
+            f"√winding_resistance ({format_number(m['torque_constant'])}/√{format_number(m['winding_resistance'])}"
+            f" = {format_number(k_m)} N·m/√W) within {KM_RTOL:.0%}", "motor_constant", m["motor_constant"])

@@ -3,6 +3,7 @@
 | check | tolerance | reason |
 |---|---|---|
 | rpm → rad/s, joint-side ratings | 1e-15 relative | exact arithmetic |
+| packaged files' k_t/√R20 vs motor_constant | 2e-3 relative | their figures rounded to 2–3 digits (the check refuses 1 %) |
 """
 
 import math
@@ -53,6 +54,58 @@ def test_from_toml_table_and_rpm(tmp_path):
 def test_invalid(values, message):
     with pytest.raises(InvalidParametersError, match=message):
         MotorParams.from_dict(values)
+
+
+THERMAL = dict(torque_constant=0.8, winding_resistance=4.0, thermal_resistance=1.2, thermal_time_constant=900.0,
+               max_winding_temp_c=130.0, ambient_temp_c=30.0)  # k_t/√R = 0.4 = BASE's motor_constant
+
+
+def test_packaged_motors_carry_consistent_thermal_data():
+    for which in ("example", "servo", "stepper"):
+        m = MotorParams.packaged(which)
+        assert m.has_thermal
+        # the files' own 1 % promise, and more: their rounded figures agree to 0.2 %
+        assert m.torque_constant / math.sqrt(m.winding_resistance) == pytest.approx(m.motor_constant, rel=2e-3)
+    m = MotorParams.from_dict({**BASE, **THERMAL})
+    assert m.winding_resistance_at(20.0) == 4.0
+    assert m.winding_resistance_at(120.0) == pytest.approx(4.0 * (1 + 0.00393 * 100), rel=1e-15)
+    assert MotorParams.from_dict(m.as_dict()) == m
+    assert not MotorParams.from_dict(BASE).has_thermal
+
+
+def test_thermal_data_from_toml(tmp_path):
+    f = tmp_path / "m.toml"
+    f.write_text("\n".join(f"{k} = {v}" for k, v in {**BASE, **THERMAL}.items()))
+    m = MotorParams.from_toml(f)
+    assert (m.max_winding_temp_c, m.ambient_temp_c, m.thermal_time_constant) == (130.0, 30.0, 900.0)
+
+
+@pytest.mark.parametrize("values, message", [
+    ({**BASE, "torque_constant": 0.8, "winding_resistance": 4.0},
+     "motor thermal data incomplete: given torque_constant, winding_resistance; missing thermal_resistance, "
+     "thermal_time_constant, max_winding_temp_c, ambient_temp_c"),
+    ({**BASE, **THERMAL, "winding_resistance": 4.2},
+     r"motor motor_constant \(0.4 N·m/√W\) must equal torque_constant/√winding_resistance \(0.8/√4.2 = 0.39036 "
+     r"N·m/√W\) within 1%"),
+    ({**BASE, **THERMAL, "ambient_temp_c": 130.0}, "ambient_temp_c must lie in"),
+    ({**BASE, **THERMAL, "ambient_temp_c": 60.0, "max_winding_temp_c": 60.0},
+     r"motor max_winding_temp_c \(60 °C\) must exceed ambient_temp_c \(60 °C\)"),
+    ({**BASE, **THERMAL, "thermal_resistance": 0.0}, r"motor thermal_resistance must lie in \(0, 1000\] K/W, got 0 K/W"),
+    ({**BASE, **THERMAL, "max_winding_temp_c": 400.0}, r"max_winding_temp_c must lie in \[-50, 300\] °C, got 400 °C"),
+])
+def test_thermal_refusals(values, message):
+    with pytest.raises(InvalidParametersError, match=message):
+        MotorParams.from_dict(values)
+
+
+def test_thermal_data_in_python_and_on_a_base():
+    with pytest.raises(InvalidParametersError, match="thermal data incomplete"):
+        MotorParams(**BASE, torque_constant=0.8)
+    with pytest.raises(InvalidParametersError, match="must equal torque_constant"):
+        MotorParams.example().replace(torque_constant=0.6)
+    assert MotorParams.example().replace(torque_constant=0.6, winding_resistance=0.6**2 / 0.35**2).has_thermal
+    with pytest.raises(InvalidParametersError, match="has no thermal data"):
+        MotorParams(**BASE).winding_resistance_at(20.0)
 
 
 def test_toml_errors(tmp_path):
