@@ -3,7 +3,7 @@
 | check | tolerance | reason |
 |---|---|---|
 | rpm → rad/s, joint-side ratings | 1e-15 relative | exact arithmetic |
-| packaged files' k_t/√R20 vs motor_constant | 2e-3 relative | their figures rounded to 2–3 digits (the check refuses 1 %) |
+| packaged files' k_t/√R20 vs motor_constant | 2e-3 relative | their figures rounded to 2–3 digits (1 % refused) |
 """
 
 import math
@@ -90,7 +90,8 @@ def test_thermal_data_from_toml(tmp_path):
     ({**BASE, **THERMAL, "ambient_temp_c": 130.0}, "ambient_temp_c must lie in"),
     ({**BASE, **THERMAL, "ambient_temp_c": 60.0, "max_winding_temp_c": 60.0},
      r"motor max_winding_temp_c \(60 °C\) must exceed ambient_temp_c \(60 °C\)"),
-    ({**BASE, **THERMAL, "thermal_resistance": 0.0}, r"motor thermal_resistance must lie in \(0, 1000\] K/W, got 0 K/W"),
+    ({**BASE, **THERMAL, "thermal_resistance": 0.0},
+     r"motor thermal_resistance must lie in \(0, 1000\] K/W, got 0 K/W"),
     ({**BASE, **THERMAL, "max_winding_temp_c": 400.0}, r"max_winding_temp_c must lie in \[-50, 300\] °C, got 400 °C"),
 ])
 def test_thermal_refusals(values, message):

@@ -2,7 +2,7 @@
 
 | check | tolerance | reason |
 |---|---|---|
-| periodic state vs a long RK4 simulation | 0.01 K (the issue's) | RK4 error (k·h)⁵/120 ~ 1e-16 K per piece; converged to 1e-7 K |
+| periodic state vs a long RK4 run | 0.01 K (the issue's) | RK4 error (k·h)⁵/120 ≪ 1e-12 K a piece; run to 1e-7 K |
 | constant current vs the textbook closed form | 1e-9 K | one exponential of the exact step, rounding only |
 | zero current | exact | θ stays 0 |
 | energy balance mean θ = R_th·mean P(T) | 1e-9 relative | both exact piece integrals, rounding only |
@@ -14,12 +14,12 @@ import math
 
 import numpy as np
 import pytest
+from helpers import HELD_OUT_ROBOTS, sized_motor
 
 from delta_pin import DeltaParams, InfeasibleError, InvalidParametersError
 from delta_pin.cycle import CycleTask, SolverOptions, plan_cycle
 from delta_pin.cycle.thermal import periodic_temperature, thermal_state
 from delta_pin.motor import COPPER_ALPHA, MotorParams
-from helpers import HELD_OUT_ROBOTS, sized_motor
 
 TASK = CycleTask(pick=(-0.1525, 0.0, -0.6), place=(0.1525, 0.0, -0.6), height=0.025)
 COARSE = SolverOptions(n_points=60)
@@ -33,14 +33,16 @@ def steady_constant(motor: MotorParams, torque_joint: float) -> float:
     """T = T_amb + P(T)·R_th with P(T) = p·(1 + α(T − 20)) solved for T [°C]: the textbook steady state."""
     p = (torque_joint / (motor.gear_ratio * motor.torque_constant)) ** 2 * motor.winding_resistance
     beta = 1.0 + COPPER_ALPHA * (motor.ambient_temp_c - 20.0)
-    return motor.ambient_temp_c + beta * p * motor.thermal_resistance / (1.0 - COPPER_ALPHA * p * motor.thermal_resistance)
+    r_th = motor.thermal_resistance
+    return motor.ambient_temp_c + beta * p * r_th / (1.0 - COPPER_ALPHA * p * r_th)
 
 
 def rk4_periods(motor: MotorParams, durations: np.ndarray, tau: np.ndarray, tol: float = 1e-7) -> np.ndarray:
     """The model C·dT/dt = P(T) − (T − T_amb)/R_th time-stepped by RK4 (one step per piece) from the ambient,
     period after period until the temperature at the period's start changes by < tol [K]; returns T [°C] at
     the pieces' boundaries over the last period, (N + 1, 3)."""
-    r20, r_th, c = motor.winding_resistance, motor.thermal_resistance, motor.thermal_time_constant / motor.thermal_resistance
+    r20, r_th = motor.winding_resistance, motor.thermal_resistance
+    c = motor.thermal_time_constant / r_th
     current2 = (tau / (motor.gear_ratio * motor.torque_constant)) ** 2
 
     def rate(temp, i2):
