@@ -115,15 +115,16 @@ def test_example_thermal_data_agree_with_its_continuous_rating():
 @pytest.mark.parametrize("robot", [r for r in HELD_OUT_ROBOTS if r.name == "large"], ids=lambda r: r.name)
 def test_a_robot_that_is_not_the_thesis_with_the_stepper_and_a_sized_motor(robot):
     """The energy balance of a periodic state (∮C·dT = 0: mean θ = R_th·mean P(T)) on another robot's cycle with
-    a sized motor given thermal data, and on the thesis robot with the stepper file."""
+    a sized motor given thermal data (an R_th that the minimum-time cycle does not run away on), and on the
+    thesis robot with the stepper file."""
     base = sized_motor(robot)
     k_t = 1.0
     motor = base.replace(torque_constant=k_t, winding_resistance=(k_t / base.motor_constant) ** 2,
-                         thermal_resistance=0.5, thermal_time_constant=600.0, max_winding_temp_c=155.0,
+                         thermal_resistance=0.2, thermal_time_constant=600.0, max_winding_temp_c=155.0,
                          ambient_temp_c=25.0)
     for params, m, task in ((robot.params, motor, robot.task()),
                             (DeltaParams(), MotorParams.packaged("stepper"), TASK)):
-        cycle = plan_cycle(params, m, task, objective="kappa", kappa=0.5, options=SolverOptions(n_energy=60))
+        cycle = plan_cycle(params, m, task, options=COARSE)
         state = thermal_state(cycle)
         assert state.model == "winding" and state.temp_c is not None and state.mean_temp_c is not None
         q = cycle.quadrature
