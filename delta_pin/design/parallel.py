@@ -9,6 +9,9 @@ results in the batch's order, so the study's history does not depend on which wo
   closed by the evaluator, without a dashboard (no port left open); or, with ``scheduler``, an
   existing cluster's scheduler address (``tcp://host:8786``), so a study outgrows one machine without
   changing code. The problem is sent to every worker once (``scatter``), then only the designs move.
+  Before any work the existing cluster's workers are asked which ``delta_pin`` they import: none within
+  ``timeout``, one without it or with another version is refused, naming the worker (without the check
+  the first batch would end in a traceback from the worker's unpickling, or mix two versions' numbers).
 
 **Interrupts.** Ctrl-C (SIGINT, to the whole process group from a terminal) or SIGTERM at any moment
 leaves no process and no semaphore behind: the LocalCluster starts and closes with both signals held
@@ -113,6 +116,11 @@ class DaskEvaluator:
             except ValueError as exc:
                 raise InvalidParametersError(f"bad Dask scheduler address {scheduler!r}: {exc}", "scheduler",
                                              scheduler) from None
+            try:
+                check_workers(self._client, scheduler, timeout)
+            except BaseException:
+                self.close()
+                raise
         info = self._client.scheduler_info()
         self.workers = max(1, len(info.get("workers", {})))
         self._problem: tuple[DesignProblem, Any] | None = None
@@ -156,6 +164,40 @@ class DaskEvaluator:
 
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
         self.close()
+
+
+# evaluated on each worker by the builtin eval: a probe defined in this package could not even be unpickled on a
+# worker that lacks it, which is the case the probe is for
+_PROBE = "__import__('delta_pin').__version__"
+
+
+def check_workers(client: Any, scheduler: str, timeout: float) -> None:
+    """Wait up to ``timeout`` [s] for a worker of ``scheduler``, then check that every registered worker imports
+    this version of ``delta_pin``.
+
+    Raises:
+        InvalidParametersError: no worker registered within ``timeout`` (the address in the message).
+        MissingDependencyError: a worker cannot import ``delta_pin``, or imports another version (the worker's
+            address and what it has in the message).
+    """
+    from .. import __version__
+
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        raise InvalidParametersError(f"the Dask scheduler at {scheduler} has no worker after {timeout:g} s; start "
+                                     f"one with: dask worker {scheduler}", "scheduler", scheduler) from None
+    found = client.run(eval, _PROBE, on_error="return")
+    install = "install the same delta_pin (with the design extra) on every worker"
+    for worker, version in sorted(found.items()):
+        if isinstance(version, BaseException):
+            raise MissingDependencyError(
+                f"the Dask worker {worker} cannot import delta_pin ({type(version).__name__}: {version}); {install}",
+                "delta_pin", install) from None
+        if version != __version__:
+            raise MissingDependencyError(
+                f"the Dask worker {worker} has delta_pin {version}, this process {__version__}; {install}",
+                "delta_pin", install, found_version=str(version))
 
 
 def make_evaluator(workers: int = 1, scheduler: str | None = None) -> InlineEvaluator | DaskEvaluator:

@@ -357,3 +357,140 @@ def test_an_interrupted_study_stops_cleanly_and_resumes(tmp_path, capsys, instan
         assert after.count("COMPLETE") == done + 2 and {"RUNNING", "WAITING"}.isdisjoint(after), after
     else:
         assert left == [], left  # no trial finished: no storage either
+
+
+# ---------------------------------------------------------------------------- a cluster started as a user would
+DASK = os.path.join(os.path.dirname(sys.executable), "dask")  # the entry point of this environment's distributed
+
+
+def port_open(address: str) -> bool:
+    """Whether something listens at ``tcp://host:port`` (or ``host:port``)."""
+    import socket
+
+    host, _, port = address.removeprefix("tcp://").rpartition(":")
+    with contextlib.closing(socket.socket()) as sock:
+        sock.settimeout(1.0)
+        return sock.connect_ex((host, int(port))) == 0
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """Starts ``dask scheduler`` and ``dask worker`` processes from the command line on 127.0.0.1, each in its own
+    session as from its own terminal; ``start(workers, preload=None)`` returns (address, a Client to it). At the end
+    each gets SIGINT (Ctrl-C in its terminal), workers first, and the fixture checks that every process of every
+    session ended without SIGKILL and that no port the cluster listened on is still open."""
+    distributed = pytest.importorskip("distributed")
+    procs: list[subprocess.Popen] = []
+    clients: list = []
+    ports: list[str] = []
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+
+    def spawn(*argv: str, log: str) -> subprocess.Popen:
+        with open(tmp_path / log, "w", encoding="utf-8") as out:
+            proc = subprocess.Popen([DASK, *argv], cwd=tmp_path, env=env, stdout=out, stderr=subprocess.STDOUT,
+                                    start_new_session=True)
+        procs.append(proc)
+        return proc
+
+    def start(workers: int, preload: str | None = None):
+        info = tmp_path / "scheduler.json"
+        # port 0: the scheduler picks a free one and writes it to the scheduler file; its HTTP routes (served
+        # even without the dashboard) likewise, instead of taking 8787
+        scheduler = spawn("scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                          "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(info), log="scheduler.log")
+        deadline = time.monotonic() + 60
+        while not info.exists() or not info.read_text(encoding="utf-8").strip().endswith("}"):
+            assert scheduler.poll() is None, (tmp_path / "scheduler.log").read_text(encoding="utf-8")
+            assert time.monotonic() < deadline, "the scheduler never wrote its file"
+            time.sleep(0.05)
+        written = json.loads(info.read_text(encoding="utf-8"))
+        address = written["address"]
+        ports.extend([address, *(f"127.0.0.1:{p}" for p in written["services"].values())])
+        for k in range(workers):
+            spawn("worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+                  *(["--preload", preload] if preload else []), log=f"worker{k}.log")
+        client = distributed.Client(address, timeout=30, set_as_default=False)
+        clients.append(client)
+        client.wait_for_workers(workers, timeout=60)
+        for worker, state in client.scheduler_info(n_workers=-1)["workers"].items():
+            ports.extend([worker, state["nanny"]])
+        return address, client
+
+    yield start
+    for client in clients:
+        client.close()
+    for proc in procs[::-1]:  # the workers, then the scheduler
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGINT)
+    killed = []
+    for proc in procs[::-1]:
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            killed.append(proc.args)
+    for proc in procs:  # whatever is left of each session, so that a failure leaves no orphan either
+        left = session_processes(proc.pid)
+        if left:
+            killed.append(left)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    assert killed == [], f"not ended by Ctrl-C: {killed}"
+    still = [p for p in ports if port_open(p)]
+    assert still == [], f"ports still open: {still}"
+
+
+def stored_trials(db):
+    """Each trial of the study in ``db``: number, parameters, objective values and attributes (the metrics)."""
+    import optuna
+
+    study = optuna.load_study(study_name="design", storage=f"sqlite:///{db}")
+    return [(t.number, t.state.name, t.params, t.values, t.user_attrs) for t in study.get_trials(deepcopy=False)]
+
+
+def executed(client) -> dict[str, int]:
+    """Design evaluations each worker of the cluster has run (its transition log, default 100 000 entries)."""
+    # a lambda is sent by value: a function of this module could not be unpickled on a worker
+    return client.run(lambda dask_worker: sum(1 for key, start, finish, *_ in dask_worker.state.log
+                                              if str(key).startswith("evaluate_design") and start == "executing"
+                                              and finish == "memory"))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
+def test_a_command_line_dask_cluster_runs_the_local_study(dask_cluster, tmp_path, capsys):
+    """Issue 29, item 5: ``dask scheduler`` and two ``dask worker`` processes, then ``design --scheduler``: the
+    trials of the in-process run with the same seed and batch, bit for bit (the same code on the same numbers; the
+    workers' one BLAS thread, like the LocalCluster's, keeps the summation order), evaluated on both workers."""
+    address, client = dask_cluster(2)
+    argv = ["design", "--vary", "L1,L2", "--trials", "4", "--batch", "2", "--seed", "7", *FAST]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    done = subprocess.run([sys.executable, "-m", "delta_pin", *argv, "--scheduler", address, "--storage",
+                           f"sqlite:///{tmp_path / 'cluster.db'}", "--json"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["trials"] == 4
+    counts = executed(client)
+    assert len(counts) == 2 and all(n >= 1 for n in counts.values()) and sum(counts.values()) == 4, counts
+    code, _, err = run(capsys, *argv, "--storage", f"sqlite:///{tmp_path / 'local.db'}")
+    assert code == 0, err
+    cluster, local = stored_trials(tmp_path / "cluster.db"), stored_trials(tmp_path / "local.db")
+    assert len(cluster) == 4 and all(t[1] == "COMPLETE" for t in cluster)
+    assert cluster == local
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
+def test_a_worker_without_delta_pin_is_named_before_any_work(dask_cluster, tmp_path, capsys):
+    """A worker started in an environment without delta_pin (here: its import blocked by a preload): one line
+    naming the worker and what to install, exit 2, no storage made, rather than a traceback from its unpickling."""
+    preload = tmp_path / "no_delta_pin.py"
+    preload.write_text('import sys\n\nsys.modules["delta_pin"] = None  # as if it were not installed\n',
+                       encoding="utf-8")
+    address, client = dask_cluster(1, preload=str(preload))
+    worker = next(iter(client.scheduler_info(n_workers=-1)["workers"]))
+    code, out, err = run(capsys, "design", "--trials", "1", *FAST, "--scheduler", address, "--storage",
+                         f"sqlite:///{tmp_path / 's.db'}")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"Dask worker {worker} cannot import delta_pin" in err and "every worker" in err, err
+    assert not (tmp_path / "s.db").exists()
