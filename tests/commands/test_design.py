@@ -330,7 +330,7 @@ def test_an_interrupted_study_stops_cleanly_and_resumes(tmp_path, capsys, instan
             assert time.monotonic() < deadline, "the instant never came"
             time.sleep(0.02)
         if to_group:
-            os.killpg(proc.pid, signal.SIGINT)
+            proc.terminate()
         else:
             proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=120)  # stderr's end: every process holding it has ended
@@ -377,8 +377,9 @@ def port_open(address: str) -> bool:
 def dask_cluster(tmp_path):
     """Starts ``dask scheduler`` and ``dask worker`` processes from the command line on 127.0.0.1, each in its own
     session as from its own terminal; ``start(workers, preload=None)`` returns (address, a Client to it). At the end
-    each gets SIGINT (Ctrl-C in its terminal), workers first, and the fixture checks that every process of every
-    session ended without SIGKILL and that no port the cluster listened on is still open."""
+    each command gets SIGTERM (as a service manager stops it; Ctrl-C to a worker's whole group makes its nanny wait
+    8 s and kill the worker process, distributed's own behaviour), workers first, and the fixture checks that every
+    process of every session ended without SIGKILL and that no port the cluster listened on is still open."""
     distributed = pytest.importorskip("distributed")
     procs: list[subprocess.Popen] = []
     clients: list = []
@@ -419,11 +420,12 @@ def dask_cluster(tmp_path):
     yield start
     for client in clients:
         client.close()
-    for proc in procs[::-1]:  # the workers, then the scheduler
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
     killed = []
+    # the workers, each to its end, then the scheduler: a worker told to stop by both at once races its own close
+    # and its nanny kills it after 8 s
     for proc in procs[::-1]:
+        if proc.poll() is None:
+            proc.terminate()
         try:
             proc.wait(timeout=30)
         except subprocess.TimeoutExpired:
@@ -435,7 +437,9 @@ def dask_cluster(tmp_path):
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
-    assert killed == [], f"not ended by Ctrl-C: {killed}"
+    assert killed == [], f"not ended by SIGTERM: {killed}"
+    for log in sorted(tmp_path.glob("worker*.log")):  # nor killed by its nanny
+        assert "killed by signal" not in log.read_text(encoding="utf-8"), log.name
     still = [p for p in ports if port_open(p)]
     assert still == [], f"ports still open: {still}"
 
@@ -463,7 +467,8 @@ def test_a_command_line_dask_cluster_runs_the_local_study(dask_cluster, tmp_path
     trials of the in-process run with the same seed and batch, bit for bit (the same code on the same numbers; the
     workers' one BLAS thread, like the LocalCluster's, keeps the summation order), evaluated on both workers."""
     address, client = dask_cluster(2)
-    argv = ["design", "--vary", "L1,L2", "--trials", "4", "--batch", "2", "--seed", "7", *FAST]
+    argv = ["design", "--vary", "L1,L2", "--trials", "4", "--batch", "2", "--seed", "7", "--cylinder", "0.4", "0.1",
+            *FAST]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     done = subprocess.run([sys.executable, "-m", "delta_pin", *argv, "--scheduler", address, "--storage",
                            f"sqlite:///{tmp_path / 'cluster.db'}", "--json"], cwd=tmp_path, env=env,
