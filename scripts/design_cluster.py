@@ -73,9 +73,9 @@ def stop_cluster(procs: list[subprocess.Popen]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     import distributed
+    import yardstick  # scripts/yardstick.py (scripts/ is on the path when this file runs)
     from tqdm import tqdm
 
-    import yardstick
     from delta_pin.design import DesignProblem
     from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator
     from delta_pin.design.search import run_study
@@ -128,5 +128,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.path.insert(0, str(Path(__file__).resolve().parent))  # yardstick.py beside this file
     sys.exit(main())

@@ -23,6 +23,7 @@ workers then stop cleanly instead of dying mid-start with a traceback each.
 from __future__ import annotations
 
 import importlib
+import sys
 from collections.abc import Sequence
 from multiprocessing import resource_tracker
 from types import ModuleType, TracebackType
@@ -180,8 +181,9 @@ def check_workers(client: Any, scheduler: str, timeout: float) -> None:
         MissingDependencyError: a worker cannot import ``delta_pin``, or imports another version (the worker's
             address and what it has in the message).
     """
-    from .. import __version__
-
+    # the package's version from the loaded package (always loaded before its submodules): importing it from here
+    # would make the design layer depend on everything the package's root imports
+    version_here = sys.modules[__name__.partition(".")[0]].__version__
     try:
         client.wait_for_workers(1, timeout=timeout)
     except TimeoutError:
@@ -194,9 +196,9 @@ def check_workers(client: Any, scheduler: str, timeout: float) -> None:
             raise MissingDependencyError(
                 f"the Dask worker {worker} cannot import delta_pin ({type(version).__name__}: {version}); {install}",
                 "delta_pin", install) from None
-        if version != __version__:
+        if version != version_here:
             raise MissingDependencyError(
-                f"the Dask worker {worker} has delta_pin {version}, this process {__version__}; {install}",
+                f"the Dask worker {worker} has delta_pin {version}, this process {version_here}; {install}",
                 "delta_pin", install, found_version=str(version))
 
 

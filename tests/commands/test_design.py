@@ -484,18 +484,28 @@ def test_a_command_line_dask_cluster_runs_the_local_study(dask_cluster, tmp_path
     assert cluster == local
 
 
+WRONG_ENVIRONMENTS = {  # a preload run in the worker before it serves: what the worker's environment lacks
+    "without delta_pin": ('import sys\n\nsys.modules["delta_pin"] = None  # as if it were not installed\n',
+                          "cannot import delta_pin"),
+    "another version": ('import sys\nimport types\n\nsys.modules["delta_pin"] = types.ModuleType("delta_pin")\n'
+                        'sys.modules["delta_pin"].__version__ = "0.0.1"\n', "has delta_pin 0.0.1, this process"),
+}
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the process table from /proc")
-def test_a_worker_without_delta_pin_is_named_before_any_work(dask_cluster, tmp_path, capsys):
-    """A worker started in an environment without delta_pin (here: its import blocked by a preload): one line
-    naming the worker and what to install, exit 2, no storage made, rather than a traceback from its unpickling."""
-    preload = tmp_path / "no_delta_pin.py"
-    preload.write_text('import sys\n\nsys.modules["delta_pin"] = None  # as if it were not installed\n',
-                       encoding="utf-8")
+@pytest.mark.parametrize("case", sorted(WRONG_ENVIRONMENTS))
+def test_a_worker_in_another_environment_is_named_before_any_work(dask_cluster, tmp_path, capsys, case):
+    """A worker started in an environment without delta_pin, or with another version (here made by a preload):
+    one line naming the worker and what to install, exit 2, no storage made, rather than a traceback from its
+    unpickling or numbers of two versions mixed."""
+    code_text, says = WRONG_ENVIRONMENTS[case]
+    preload = tmp_path / "environment.py"
+    preload.write_text(code_text, encoding="utf-8")
     address, client = dask_cluster(1, preload=str(preload))
     worker = next(iter(client.scheduler_info(n_workers=-1)["workers"]))
     code, out, err = run(capsys, "design", "--trials", "1", *FAST, "--scheduler", address, "--storage",
                          f"sqlite:///{tmp_path / 's.db'}")
     assert code == 2 and out == "" and err.count("\n") == 1 and "Traceback" not in err, err
-    assert f"Dask worker {worker} cannot import delta_pin" in err and "every worker" in err, err
+    assert f"Dask worker {worker} {says}" in err and "every worker" in err, err
     assert not (tmp_path / "s.db").exists()
