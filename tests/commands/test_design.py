@@ -330,7 +330,7 @@ def test_an_interrupted_study_stops_cleanly_and_resumes(tmp_path, capsys, instan
             assert time.monotonic() < deadline, "the instant never came"
             time.sleep(0.02)
         if to_group:
-            proc.terminate()
+            os.killpg(proc.pid, signal.SIGINT)
         else:
             proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=120)  # stderr's end: every process holding it has ended
