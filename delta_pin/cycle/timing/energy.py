@@ -291,6 +291,25 @@ class BarrierProblem:
         return g_full, diag, off
 
 
+def damped_ldl_solve(diag: np.ndarray, off: np.ndarray, rhs: np.ndarray) -> tuple[list[float], list[float]] | None:
+    """Solve the tridiagonal Newton system (diagonal (n,), off-diagonal (n − 1,)) for rhs (n,) with the least
+    diagonal damping δ of 0, 1e-8, 1e-7, …, 1e8 (diag·(1 + δ)) that makes it positive definite.
+
+    Returns:
+        the solution and the damped diagonal it was solved with (to solve it for another right-hand side), or
+        None if no damping up to 1e8 makes the system positive definite.
+    """
+    off_list, damping = off.tolist(), 0.0
+    while True:
+        damped = (diag + damping * np.maximum(diag, 1e-300)).tolist()
+        solution = ldl_solve(damped, off_list, rhs.tolist())
+        if solution is not None:
+            return solution, damped
+        damping = 1e-8 if damping == 0.0 else damping * 10.0
+        if damping > 1e8:
+            return None
+
+
 def ldl_solve(diag: list[float], off: list[float], rhs: list[float]) -> list[float] | None:
     """Solve the symmetric tridiagonal system (diagonal (n,), off-diagonal (n − 1,)) for rhs (n,) by LDLᵀ;
     None unless positive definite."""
@@ -328,16 +347,11 @@ def _barrier(problem: BarrierProblem, x0: np.ndarray, gap_tol: float = GAP_TOL,
         for _ in range(100):
             grad, diag, off = problem.derivatives(x, t)
             gi, di, oi = grad[1:-1], diag[1:-1], off[1:-1]
-            damping = 0.0
-            while True:
-                solution = ldl_solve((di + damping * np.maximum(di, 1e-300)).tolist(), oi.tolist(), (-gi).tolist())
-                if solution is not None:
-                    break
-                damping = 1e-8 if damping == 0.0 else damping * 10.0
-                if damping > 1e8:
-                    raise ConvergenceError("the energy optimization found no descent direction",
-                                           "barrier Newton method", steps, float(np.linalg.norm(gi)))
-            dx = np.asarray(solution)
+            found = damped_ldl_solve(di, oi, -gi)
+            if found is None:
+                raise ConvergenceError("the energy optimization found no descent direction",
+                                       "barrier Newton method", steps, float(np.linalg.norm(gi)))
+            dx = np.asarray(found[0])
             decrement = -float(gi @ dx)
             steps += 1
             if decrement <= 1e-12 * scale or steps > max_newton:

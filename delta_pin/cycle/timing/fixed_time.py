@@ -37,7 +37,7 @@ from ...errors import ConvergenceError, InfeasibleError
 from ..coefficients import PathDynamics
 from ..grid_laws import TimeLaw
 from .constraints import Limits
-from .energy import GAP_TOL, BarrierProblem, Weighted, ldl_solve, weighted_timing
+from .energy import GAP_TOL, BarrierProblem, Weighted, damped_ldl_solve, ldl_solve, weighted_timing
 from .margin_check import MAX_MARGIN_ROUNDS, margin_bumps
 from .phase_plane import phase_plane_passes
 
@@ -131,16 +131,11 @@ def _solve_joint(problems: Sequence[BarrierProblem], xs: list[np.ndarray], cycle
                 grad, diag, off = p.derivatives(x, t)
                 g_t = p.duration_gradient(x)[1:-1]
                 gi, di, oi = grad[1:-1], diag[1:-1], off[1:-1]
-                damping = 0.0
-                while True:
-                    dd = (di + damping * np.maximum(di, 1e-300)).tolist()
-                    a = ldl_solve(dd, oi.tolist(), gi.tolist())
-                    if a is not None:
-                        break
-                    damping = 1e-8 if damping == 0.0 else damping * 10.0
-                    if damping > 1e8:
-                        raise ConvergenceError("the fixed-cycle-time energy optimization found no descent direction",
-                                               "fixed-cycle-time Newton method", steps, float(np.linalg.norm(gi)))
+                found = damped_ldl_solve(di, oi, gi)
+                if found is None:
+                    raise ConvergenceError("the fixed-cycle-time energy optimization found no descent direction",
+                                           "fixed-cycle-time Newton method", steps, float(np.linalg.norm(gi)))
+                a, dd = found
                 b = ldl_solve(dd, oi.tolist(), g_t.tolist())
                 assert b is not None  # the same positive definite matrix
                 pieces.append((gi, np.asarray(dd), oi, g_t, np.asarray(a), np.asarray(b)))
