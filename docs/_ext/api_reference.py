@@ -369,11 +369,23 @@ def defined_below(scope: str, name: str) -> str | None:
 
 
 def _defined_below(scope: str, name: str) -> str | None:
-    found = {}
+    # A package's lazy ``__all__`` binds its names only once they are first read, so whether
+    # ``vars(package)`` holds one depends on what ran before; read them to make the answer not.
+    found: dict[int, list[str]] = {}
     for module_name, module in sorted(sys.modules.items()):
-        if (module_name == scope or module_name.startswith(scope + ".")) and name in vars(module):
-            found.setdefault(id(vars(module)[name]), f"{module_name}.{name}")
-    return next(iter(found.values())) if len(found) == 1 else None
+        if not (module_name == scope or module_name.startswith(scope + ".")):
+            continue
+        if name in vars(module):
+            obj = vars(module)[name]
+        elif name in getattr(module, "__all__", ()):
+            obj = getattr(module, name)
+        else:
+            continue
+        found.setdefault(id(obj), []).append(module_name)
+    if len(found) != 1:
+        return None
+    # the shortest path is the public one: the package that exports it, not the module defining it
+    return min(next(iter(found.values())), key=lambda m: (m.count("."), m)) + "." + name
 
 
 def _subpackage_page(env, dotted: str) -> str | None:  # type: ignore[no-untyped-def]
