@@ -11,6 +11,8 @@
 * :mod:`.planner` — planning the cycle pick → place → pick by objective, the Pareto front;
 * :mod:`.conveyor` — conveyor tracking: task and geometry, intercept, plan and highest belt speed, sweep;
 * :mod:`.sizing` — the motor metrics of a cycle (peak/RMS torque, envelope margin, copper losses, step loss);
+* :mod:`.thermal` — the windings' periodic steady state of a cycle repeated forever;
+* :mod:`.sustained` — the sustained pick rate under the thermal limits, and its payload sweep;
 * :mod:`.steps` — STEP/DIR pulse schedules of a timed motion for stepper drives.
 
 The motor parameters are :class:`~delta_pin.motor.MotorParams` (the core); the figures are in :mod:`delta_pin.viz`.
@@ -29,7 +31,9 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, the table bel
     from .sizing import MotorMetrics, motor_metrics
     from .solution import Cycle, Leg, QuadratureSamples
     from .steps import PulseSchedule, pulse_schedule
+    from .sustained import PayloadRow, SustainedRate, payload_sweep, sustained_rate
     from .task import CycleTask, SolverOptions
+    from .thermal import ThermalState, periodic_temperature, thermal_state
     from .timing.constraints import Limits
     from .timing.energy import kappa_timing, weighted_timing
     from .timing.jerk import JerkLimited, jerk_limited_time
@@ -44,7 +48,9 @@ __getattr__, __dir__ = namespace(__name__, {
     ".sizing": ("MotorMetrics", "motor_metrics"),
     ".solution": ("Cycle", "Leg", "QuadratureSamples"),
     ".steps": ("PulseSchedule", "pulse_schedule"),
+    ".sustained": ("PayloadRow", "SustainedRate", "payload_sweep", "sustained_rate"),
     ".task": ("CycleTask", "SolverOptions"),
+    ".thermal": ("ThermalState", "periodic_temperature", "thermal_state"),
     ".timing.constraints": ("Limits",),
     ".timing.energy": ("kappa_timing", "weighted_timing"),
     ".timing.jerk": ("JerkLimited", "jerk_limited_time"),
@@ -64,10 +70,13 @@ __all__ = [
     "PHQuintic",
     "ParetoPoint",
     "PathDynamics",
+    "PayloadRow",
     "PlanarPath",
     "PulseSchedule",
     "QuadratureSamples",
     "SolverOptions",
+    "SustainedRate",
+    "ThermalState",
     "TimeLaw",
     "check_in_workspace",
     "corner_path",
@@ -77,9 +86,13 @@ __all__ = [
     "motor_metrics",
     "pareto_front",
     "path_dynamics",
+    "payload_sweep",
+    "periodic_temperature",
     "pick_place_path",
     "plan_cycle",
     "pulse_schedule",
+    "sustained_rate",
+    "thermal_state",
     "time_optimal",
     "weighted_timing",
 ]

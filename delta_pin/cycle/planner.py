@@ -69,7 +69,7 @@ def check_holding_along(params: DeltaParams, path: PlanarPath, limits: Limits, m
 
 
 @dataclass(frozen=True)
-class _Setup:
+class Setup:
     """Limits and the minimum-time legs of a cycle: what every objective starts from.
 
     ``legs``: per leg (name, path, the robot moving it, load [kg], its minimum-time solution).
@@ -127,8 +127,8 @@ class _Counter:
         self.total += count
 
 
-def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: SolverOptions,
-           counter: _Counter | None = None) -> _Setup:
+def prepare(params: DeltaParams, motor: MotorParams, task: CycleTask, options: SolverOptions,
+           counter: _Counter | None = None) -> Setup:
     """Check the task against the robot and motor (workspace, holding torque) and time every leg fastest."""
     _check_type("task", task, CycleTask)
     _check_type("options", options, SolverOptions)
@@ -149,7 +149,7 @@ def _setup(params: DeltaParams, motor: MotorParams, task: CycleTask, options: So
                                   mass_model=options.mass_model)))
         if counter is not None:
             counter.step()
-    return _Setup(task, options, limits, tuple(legs))
+    return Setup(task, options, limits, tuple(legs))
 
 
 def loaded_limits(limits: Limits, task: CycleTask, gravity: float) -> Limits:
@@ -234,7 +234,7 @@ def plan_cycle(params: DeltaParams, motor: MotorParams, task: CycleTask, *, obje
         _check_second_order(task, objective)
     fastest = objective == "time" or (objective == "kappa" and kappa == 1.0)
     counter = _Counter(progress, legs * (1 if fastest else 2))
-    setup = _setup(params, motor, task, options, counter)
+    setup = prepare(params, motor, task, options, counter)
     if fastest:
         cycle = setup.cycle(motor, setup.minimum_time_laws(), objective, 1.0 if objective == "kappa" else None)
         if task.max_jerk is None and task.max_torque_rate is None:
@@ -306,7 +306,7 @@ def pareto_front(params: DeltaParams, motor: MotorParams, task: CycleTask, *,
     if isinstance(task, CycleTask):
         _check_second_order(task, "pareto front")
     counter = _Counter(progress, legs * (1 + sum(1 for k in kappas if k != 1.0)))
-    setup = _setup(params, motor, task, options, counter)
+    setup = prepare(params, motor, task, options, counter)
     dyns: list[PathDynamics] | None = None
     starts: list[np.ndarray | None] = []
     points = []

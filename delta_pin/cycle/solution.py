@@ -85,6 +85,12 @@ def _motion(params: DeltaParams, path: PlanarPath, s: np.ndarray, sd: np.ndarray
     return joint_motion(params, p, dp * sd[:, None], dp * sdd[:, None] + ddp * (sd**2)[:, None])
 
 
+def rest_motion(params: DeltaParams, path: PlanarPath, s: np.ndarray) -> JointMotion:
+    """The robot at rest at arc lengths ``s`` (N,) [m] of ``path``: zero joint rates and accelerations."""
+    zero = np.zeros_like(np.asarray(s, dtype=float))
+    return _motion(params, path, s, zero, zero)
+
+
 @dataclass(frozen=True)
 class QuadratureSamples:
     """A cycle at the instants its metrics integrate over: every leg's law sampled per grid interval, both ends

@@ -60,6 +60,7 @@ class ThermalState:
         t: (N + 1,) times [s] from 0 to the period, the pieces' boundaries; temp_c: (N + 1, 3) [°C] the winding
             temperature there over one period (first row = last row), or None (rms, and t empty).
         max_temp_c, ambient_temp_c: the motor's limit and ambient [°C], or None (rms).
+        monodromy: (3,) A = e^{−∫k dt} over one period [1], the period map θ ← A·θ + B's gain, or None (rms).
     """
 
     model: str
@@ -73,11 +74,20 @@ class ThermalState:
     temp_c: np.ndarray | None = None
     max_temp_c: float | None = None
     ambient_temp_c: float | None = None
+    monodromy: np.ndarray | None = None
 
     @property
     def within_limit(self) -> bool:
         """Whether every motor stays at or below its limit (usage ≤ 1)."""
         return bool(np.all(self.usage <= 1.0))
+
+    def warm_up(self, periods: int) -> np.ndarray:
+        """(periods + 1, 3) the winding temperature [°C] at the start of periods 0 … ``periods`` from a cold start
+        (the ambient): θ_n = θ*·(1 − Aⁿ), exactly, with θ* the periodic state's and A the :attr:`monodromy`."""
+        if self.monodromy is None or self.temp_c is None or self.ambient_temp_c is None:
+            raise InvalidParametersError("the warm-up needs the winding model (thermal data)", "model", self.model)
+        n = np.arange(periods + 1)[:, None]
+        return self.ambient_temp_c + (self.temp_c[0] - self.ambient_temp_c) * -np.expm1(n * np.log(self.monodromy))
 
     def as_dict(self) -> dict:
         """JSON-ready: lists for the per-motor arrays (the period's temperature curve left out)."""
@@ -113,15 +123,24 @@ def _affine_run(decay: np.ndarray, gain: np.ndarray) -> tuple[np.ndarray, np.nda
     Vectorized by cumulative sums of the exponents, in runs short enough for e^{±S} to stay finite."""
     n = decay.shape[0]
     a, b = np.ones((n + 1, 3)), np.zeros((n + 1, 3))
-    run = np.floor(np.cumsum(np.abs(decay).max(axis=1)) / _CHUNK_EXPONENT).astype(int)
+    size = np.abs(decay).max(axis=1)
+    run = np.floor(np.cumsum(size) / _CHUNK_EXPONENT).astype(int)
+    # a piece of exponent beyond the chunk (a long dwell) is a run of its own, stepped directly: e^{+S} of it
+    # would overflow
+    big = np.flatnonzero(size > _CHUNK_EXPONENT)
+    cuts = sorted({*(np.flatnonzero(np.diff(run)) + 1).tolist(), *big.tolist(), *(big + 1).tolist(), n})
     start = 0
-    for end in [*(np.flatnonzero(np.diff(run)) + 1), n]:
+    for end in cuts:
         if end <= start:
             continue
-        s = np.cumsum(decay[start:end], axis=0)  # ∫k over the run's pieces, ≤ 2·_CHUNK_EXPONENT in size
-        back = np.exp(-s)
-        a[start + 1:end + 1] = back * a[start]
-        b[start + 1:end + 1] = back * (b[start] + np.cumsum(gain[start:end] * np.exp(s), axis=0))
+        if end - start == 1 and size[start] > _CHUNK_EXPONENT:
+            back = np.exp(-decay[start])
+            a[end], b[end] = back * a[start], back * b[start] + gain[start]
+        else:
+            s = np.cumsum(decay[start:end], axis=0)  # ∫k over the run's pieces, ≤ 2·_CHUNK_EXPONENT in size
+            back = np.exp(-s)
+            a[start + 1:end + 1] = back * a[start]
+            b[start + 1:end + 1] = back * (b[start] + np.cumsum(gain[start:end] * np.exp(s), axis=0))
         start = end
     return a, b
 
@@ -180,7 +199,8 @@ def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.
     return ThermalState(model="winding", usage=usage, binding=_binding(usage), period_s=period,
                         peak_temp_c=peak, mean_temp_c=t_amb + mean, margin_K=motor.max_winding_temp_c - peak,
                         t=np.concatenate([[0.0], np.cumsum(h)]), temp_c=temp,
-                        max_temp_c=motor.max_winding_temp_c, ambient_temp_c=t_amb)
+                        max_temp_c=motor.max_winding_temp_c, ambient_temp_c=t_amb,
+                        monodromy=np.exp(-x.sum(axis=0)))
 
 
 def thermal_state(cycle: Cycle) -> ThermalState:

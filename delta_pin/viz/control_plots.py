@@ -4,23 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from types import ModuleType
 from typing import Protocol
 
 import numpy as np
 
+from .figure_style import pyplot as _pyplot
+
 ERROR_FLOOR = 1e-9
 """[m] The lowest error drawn on the log axis (an exact start is 0)."""
-
-
-def _pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (selected before pyplot is first imported)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 class Trace(Protocol):

@@ -3,27 +3,18 @@
 from __future__ import annotations
 
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from .figure_style import MOTOR_COLOURS as _COLOURS
+from .figure_style import pyplot as _pyplot
 
 if TYPE_CHECKING:
     from ..cycle.conveyor.plan import ConveyorPlan
     from ..cycle.conveyor.sweep import BeltSweep
 
 
-_COLOURS = ("tab:blue", "tab:orange", "tab:green")  # motors 1–3, as in the cycle figure
-
-
-def _pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (selected before pyplot is first imported)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def conveyor_figure(plan: ConveyorPlan, path: str | Path) -> Path:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..motor import MotorParams
+from .figure_style import MOTOR_COLOURS as _COLOURS
+from .figure_style import pyplot as _pyplot
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -18,17 +19,6 @@ if TYPE_CHECKING:
     from ..cycle.planner import ParetoPoint
     from ..cycle.solution import Cycle
 
-_COLOURS = ("tab:blue", "tab:orange", "tab:green")
-
-
-def _pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (selected before pyplot is first imported)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 # motors 1 and 3 mirror each other on a cycle symmetric about the y–z plane: distinct styles keep both visible

@@ -21,11 +21,11 @@ from ..identify.family import ROTORS, UNITS
 from ..kinematics import JointMotion
 from ..motion import take
 from ..params import DeltaParams
+from .figure_style import MOTOR_COLOURS as _COLOURS
 
 REPORT_FILES = ("torques.png", "residuals.png", "parameters.png", "summary.md", "summary.json")
 """What :func:`write_report` writes into its directory."""
 
-_COLOURS = ("tab:blue", "tab:orange", "tab:green")
 
 
 def _agg() -> None:

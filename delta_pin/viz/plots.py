@@ -4,25 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..sim.replay import Tracking
+from .figure_style import pyplot as _pyplot
 
 if TYPE_CHECKING:
     from ..analysis.validate import TrajectoryResult
-
-
-def _pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (selected before pyplot is first imported)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 COINCIDE_RTOL = 1e-6

@@ -7,13 +7,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..cycle.timing.rates import resampled_rates
+from .figure_style import MOTOR_COLOURS as _COLOURS
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
     from ..cycle.solution import Cycle
 
-_COLOURS = ("tab:blue", "tab:orange", "tab:green")
 
 #: Instants per grid interval drawn (both ends: an interval's end and the next one's start show a jump).
 _FRACTIONS = np.linspace(0.0, 1.0, 5)

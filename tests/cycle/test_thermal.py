@@ -19,7 +19,7 @@ from helpers import HELD_OUT_ROBOTS, sized_motor
 from delta_pin import DeltaParams, InfeasibleError, InvalidParametersError
 from delta_pin.cycle import CycleTask, SolverOptions, plan_cycle
 from delta_pin.cycle.thermal import periodic_temperature, thermal_state
-from delta_pin.motor import COPPER_ALPHA, MotorParams
+from delta_pin.motor import COPPER_ALPHA, THERMAL_FIELDS, MotorParams
 
 TASK = CycleTask(pick=(-0.1525, 0.0, -0.6), place=(0.1525, 0.0, -0.6), height=0.025)
 COARSE = SolverOptions(n_points=60)
@@ -179,3 +179,45 @@ def test_no_thermal_data_for_the_low_level_call():
     motor = MotorParams(peak_torque=6.0, continuous_torque=2.0, no_load_speed=300.0, motor_constant=0.4)
     with pytest.raises(InvalidParametersError, match="has no thermal data"):
         periodic_temperature(motor, [1.0], np.zeros((1, 3)))
+
+
+def test_warm_up_equals_a_simulation_from_the_ambient():
+    """From the ambient, the temperature at each period's start (θ*·(1 − Aⁿ), closed form) equals an RK4 run of
+    the model from the ambient, period by period; it tends to the periodic state. Tolerance 1e-6 K: RK4's error
+    per piece is (k·h)⁵/120 ≪ 1e-12 K with the fast winding's k·h < 1e-2."""
+    motor = MotorParams.example().replace(**FAST_WINDING)
+    cycle = plan_cycle(DeltaParams(), motor, TASK, options=COARSE)
+    q = cycle.quadrature
+    state = thermal_state(cycle)
+    r20, r_th = motor.winding_resistance, motor.thermal_resistance
+    c = motor.thermal_time_constant / r_th
+    current2 = (q.tau / (motor.gear_ratio * motor.torque_constant)) ** 2
+
+    def rate(temp, i2):
+        return (i2 * r20 * (1.0 + COPPER_ALPHA * (temp - 20.0)) - (temp - motor.ambient_temp_c) / r_th) / c
+
+    temp, starts = np.full(3, motor.ambient_temp_c), []
+    for _ in range(6):
+        starts.append(temp)
+        for h, i2 in zip(q.weights, current2, strict=True):
+            k1 = rate(temp, i2)
+            k2 = rate(temp + 0.5 * h * k1, i2)
+            k3 = rate(temp + 0.5 * h * k2, i2)
+            temp = temp + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + rate(temp + h * k3, i2))
+    np.testing.assert_allclose(state.warm_up(5), np.array(starts), atol=1e-6)
+    assert np.all(np.diff(state.warm_up(5), axis=0) > 0.0)  # warming, not there yet after 5 periods
+    np.testing.assert_allclose(state.warm_up(100_000)[-1], state.temp_c[0], atol=1e-9)
+    with pytest.raises(InvalidParametersError, match="warm-up"):
+        bare = MotorParams.from_dict({k: v for k, v in vars(motor).items() if k not in THERMAL_FIELDS})
+        thermal_state(plan_cycle(DeltaParams(), bare, TASK, options=COARSE)).warm_up(3)
+
+
+def test_a_piece_far_longer_than_the_time_constant():
+    """A piece of 1e9 s (e^{−k·h} underflows, e^{+k·h} would overflow) reaches the constant current's steady state."""
+    motor = MotorParams.example()
+    tau = np.full((1, 3), 0.5 * motor.joint_continuous_torque)
+    state = periodic_temperature(motor, [1e9], tau)
+    np.testing.assert_allclose(state.peak_temp_c, steady_constant(motor, 0.5 * motor.joint_continuous_torque),
+                               atol=1e-9)
+    mixed = periodic_temperature(motor, [1e9, 0.1, 0.2], np.vstack([tau, 2 * tau, tau]))
+    assert np.all(np.isfinite(mixed.temp_c)) and np.all(mixed.peak_temp_c >= state.peak_temp_c)

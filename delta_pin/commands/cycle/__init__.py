@@ -1,8 +1,8 @@
 """``delta-pin cycle``: a timed pick-and-place cycle, motor sizing figures, CSV, plot and JSON.
 
 The options it shares with the other commands that plan a cycle are in :mod:`delta_pin.commands._cycle_inputs`;
-here: the command (:func:`register`, :func:`run`), its CSV (:mod:`.csv_table`), its summary (:mod:`.summary`) and
-the belt-tracking variant (:mod:`.conveyor`).
+here: the command (:func:`register`, :func:`run`), its CSV (:mod:`.csv_table`), its summary (:mod:`.summary`),
+the belt-tracking variant (:mod:`.conveyor`) and the sustained rate (:mod:`.sustained`).
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from .._writers import json_text
 from .conveyor import run_conveyor
 from .csv_table import write_cycle_csv
 from .summary import cycle_summary, summary_table
+from .sustained import add_sustained_options, run_sustained, sustained_requested
 
 
 def register(subparsers: Subparsers) -> None:
@@ -34,6 +35,7 @@ def register(subparsers: Subparsers) -> None:
                     "SI units: m, s, kg. The payload rides from pick to place; the platform returns empty.")
     add_cycle_options(p)
     add_sweep_option(p)
+    add_sustained_options(p)
     p.add_argument("--dt", type=float, default=1e-3, metavar="S",
                    help="time step of the CSV [s], at most the cycle time (default 0.001; the last step of the "
                         "cycle is shorter, every leg's start is a sample too)")
@@ -56,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
     check_range("--dt", args.dt, 0.0, None, unit="s")
     inputs = cycle_inputs(args)
     budget = Budget.from_args(args)
+    if sustained_requested(args):
+        return run_sustained(args, inputs, outputs, csv, plot, budget)
     if inputs.conveyor is not None:
         return run_conveyor(args, inputs, outputs, csv, plot, budget)
     check_planning_budget(budget, inputs, pareto=plot is not None and inputs.objective != "time")
