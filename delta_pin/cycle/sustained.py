@@ -18,11 +18,12 @@ The search
 The energy objective minimizes the copper losses at 20 °C (∫I²R20 dt ∝ ∫τ² dt), so for a moving time T_move the
 fixed-rate energy plan is the coolest timing to first order (the resistance's temperature rise weighs the same
 losses a little differently over the period, well within the search's tolerance). The winding's peak temperature
-falls as S grows, so S is found by bracketing root search (Illinois regula falsi, a safeguarded bisection) on
-``max usage − 1`` between the peak-limited period (infeasible, else it is the answer and the envelope binds) and
-the period of the free minimum-energy timing (κ = 0; the least loss per cycle at any moving time). If even that is
-too hot, the robot has to wait: the search moves to a wait W [s] at the pick before its dwell (the empty robot at
-rest, holding), S = T₀ + 2·D + W; if holding alone overheats a motor there is no sustained rate at all.
+falls as S grows, so S is found by a bracketing root search (Illinois regula falsi on log usage against log S,
+a safeguarded bisection) on ``max usage = 1`` between the peak-limited period (infeasible, else it is the answer
+and the envelope binds) and the period of the free minimum-energy timing (κ = 0; the least loss per cycle at any
+moving time); a runaway end stands in its mean rise without the copper's α. If even that is too hot, the robot
+has to wait: the search moves to a wait W [s] at the pick before its dwell (the empty robot at rest, holding),
+S = T₀ + 2·D + W; if holding alone overheats a motor there is no sustained rate at all.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ import numpy as np
 
 from ..dynamics.dispatch import torques
 from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError
-from ..motor import MotorParams
+from ..motor import COPPER_ALPHA, MotorParams
 from ..params import DeltaParams
 from .planner import fixed_time, prepare
 from .sizing import motor_metrics
@@ -53,6 +54,10 @@ TEMPERATURE_TOL_K = 0.05
 #: Most evaluations of one search (each an energy plan of the legs); the bracket shrinks at least by half every
 #: few, so this is never reached on a continuous usage.
 MAX_EVALUATIONS = 60
+
+#: The exponent p of the first guess rise ∝ S^−p from the feasible end when the other one runs away [1]: the
+#: copper losses of a fixed path go as S⁻³ and spread over S (a guess only; the bracket is kept).
+SLOPE_GUESS = 4.0
 
 #: The limit that sets the sustained rate.
 BINDING_LIMITS = ("torque envelope", "winding temperature", "rms torque")
@@ -189,6 +194,20 @@ def _excess(state: ThermalState) -> float:
     return float(np.max(state.usage)) - 1.0
 
 
+def _linear_excess(cycle: Cycle, dwell_s: float, wait_s: float) -> float:
+    """max usage − 1 of the winding's mean rise without the resistance's temperature rise, R_th·β·mean P20 [1]:
+    a finite stand-in for a runaway period's excess (its true one is infinite), so the search can interpolate."""
+    motor = cycle.motor
+    assert motor.thermal_resistance is not None and motor.max_winding_temp_c is not None
+    assert motor.ambient_temp_c is not None and motor.torque_constant is not None
+    assert motor.winding_resistance is not None
+    weights, _, tau = period_samples(cycle, dwell_s, wait_s)
+    p20 = weights @ ((tau / (motor.gear_ratio * motor.torque_constant)) ** 2 * motor.winding_resistance)
+    beta = 1.0 + COPPER_ALPHA * (motor.ambient_temp_c - 20.0)
+    rise = motor.thermal_resistance * beta * p20 / weights.sum()
+    return float(np.max(rise)) / (motor.max_winding_temp_c - motor.ambient_temp_c) - 1.0
+
+
 def _usage_tol(motor: MotorParams) -> float:
     """:data:`TEMPERATURE_TOL_K` as a share of the limit (the winding's rise above ambient; 1 for the RMS rule)."""
     if motor.has_thermal:
@@ -198,9 +217,12 @@ def _usage_tol(motor: MotorParams) -> float:
 
 
 class _Search:
-    """Illinois regula falsi on g(x) = max usage − 1 over a bracket g(lo) > 0 ≥ g(hi), keeping the feasible end.
+    """Illinois regula falsi for max usage = 1 over a bracket usage(lo) > 1 ≥ usage(hi), keeping the feasible end.
 
-    ``evaluate(x)`` returns (g, value); :meth:`run` returns the feasible end x and its value."""
+    The steps interpolate log usage linearly in log x: a winding's rise above ambient goes about as a power of the
+    period (the losses of a fixed path ∝ S⁻³, spread over S), so the secant lands close to the root at once. A
+    runaway end (usage ∞) is bisected away. ``evaluate(x)`` returns (max usage − 1, value); :meth:`run` returns the
+    feasible end x and its value."""
 
     def __init__(self, evaluate: Callable[[float], tuple[float, object]], lo: float, g_lo: float, hi: float,
                  g_hi: float, value: object, tol: float) -> None:
@@ -209,29 +231,33 @@ class _Search:
 
     def run(self, evaluations: int) -> tuple[float, object]:
         side = 0
+        f_lo, f_hi = math.log1p(self.g_lo), math.log1p(self.g_hi)  # log usage: > 0 at lo, ≤ 0 at hi
         while self.hi - self.lo > PERIOD_RTOL * self.hi and self.g_hi < -self.tol:
             if evaluations >= MAX_EVALUATIONS:
                 raise ConvergenceError(f"the sustained-rate search did not settle in {MAX_EVALUATIONS} plans "
                                        f"(bracket {self.lo:.9g}–{self.hi:.9g} s)", "evaluations", evaluations,
                                        MAX_EVALUATIONS)
+            b = math.log(self.hi)
+            if self.lo > 0.0 and math.isfinite(f_lo):
+                x = math.exp(b - f_hi * (b - math.log(self.lo)) / (f_hi - f_lo))
+            elif side == 0:  # a runaway (or zero) end has no slope: guess the rise ∝ S^−SLOPE_GUESS from hi
+                x = math.exp(b + f_hi / SLOPE_GUESS)
+            else:
+                x = 0.5 * (self.lo + self.hi)  # and then bisect it away
+            # inside the bracket's middle 98 %: a flat usage would park regula falsi at one end
             width = self.hi - self.lo
-            if math.isfinite(self.g_lo):
-                x = self.hi - self.g_hi * width / (self.g_hi - self.g_lo)
-            else:  # a runaway end has no slope to follow: bisect
-                x = 0.5 * (self.lo + self.hi)
-            # inside the bracket's middle 98 %: a flat g would park regula falsi at one end
             x = min(max(x, self.lo + 0.01 * width), self.hi - 0.01 * width)
             g, value = self.evaluate(x)
             evaluations += 1
             if g > 0.0:
-                self.lo, self.g_lo = x, g
+                self.lo, self.g_lo, f_lo = x, g, math.log1p(g)
                 if side == -1:
-                    self.g_hi *= 0.5  # Illinois: the same end moved twice, so halve the other's weight
+                    f_hi *= 0.5  # Illinois: the same end moved twice, so halve the other's weight
                 side = -1
             else:
-                self.hi, self.g_hi, self.value = x, g, value
+                self.hi, self.g_hi, self.value, f_hi = x, g, value, math.log1p(g)
                 if side == 1:
-                    self.g_lo *= 0.5
+                    f_lo *= 0.5
                 side = 1
         return self.hi, self.value
 
@@ -282,8 +308,8 @@ def sustained_rate(params: DeltaParams, motor: MotorParams, task: CycleTask, *, 
     def state(cycle: Cycle, wait: float = 0.0) -> tuple[float, ThermalState | None]:
         try:
             s = period_thermal(cycle, dwell, wait)
-        except InfeasibleError:  # runaway: as far over the limit as it gets
-            return math.inf, None
+        except InfeasibleError:  # runaway: over the limit, by the rise without the copper's α (for the secant)
+            return max(_linear_excess(cycle, dwell, wait), 1.0), None
         return _excess(s), s
 
     g_peak, peak_state = state(peak)
