@@ -32,10 +32,14 @@ POINT_BYTES = 3_000
 BASE_BYTES = 200e6
 """Memory of the models, the study and the evaluator's set-up [bytes]."""
 
+SUSTAINED_PLANS = 8
+"""Energy plans of one design's sustained-rate search, budgeted (it usually takes five or six)."""
+
 
 def register(subparsers: Subparsers) -> None:
     p = subparsers.add_parser(
-        "design", help="search the delta's dimensions (and gear ratio) for the lowest energy per pick",
+        "design", help="search the delta's dimensions (and gear ratio) for the lowest energy per pick or the highest "
+                       "sustained rate",
         description="Dimensional optimization: vary L1, L2, RA and the motor's gear ratio within bounds; a "
                     "design is feasible when a vertical cylinder (Ø D × H, placement free) lies in its usable "
                     "workspace (reach, passive angles, dexterity floor) and the standard pick-and-place cycle "
@@ -59,8 +63,10 @@ def register(subparsers: Subparsers) -> None:
                    help="thesis: arms and rods keep the thesis robot's mass per length (default); fixed: as given")
     p.add_argument("--min-dexterity", type=float, default=0.2, metavar="X",
                    help="floor of the inverse condition number of J = J_x⁻¹·J_θ in the cylinder (default 0.2)")
-    p.add_argument("--objective", choices=("energy", "time", "pareto"), default="energy",
-                   help="energy per cycle (default), minimum cycle time, or both (NSGA-II)")
+    p.add_argument("--objective", choices=("energy", "time", "sustained", "pareto"), default="energy",
+                   help="energy per cycle at the rate (default), minimum cycle time, sustained cycle time (the highest "
+                        "rate the motors keep up indefinitely under their thermal limits), or pareto: energy per "
+                        "pick against the sustained rate (NSGA-II)")
     p.add_argument("--trials", type=int, default=100, metavar="N", help="trials to add to the study (default 100)")
     p.add_argument("--batch", type=int, default=4, metavar="N",
                    help="trials asked and evaluated together (default 4); the same seed and batch give the same "
@@ -111,7 +117,7 @@ def default_storage(output: Path | None) -> str:
 def _problem(args: argparse.Namespace) -> DesignProblem:
     from ..cycle.task import SolverOptions
     from ..design.evaluate import DESIGN_OPTIONS, DesignProblem
-    from ..design.search import SEED_MAX
+    from ..design.search import SEED_MAX, SUSTAINED_OBJECTIVES
     from ..design.space import DesignSpace, parse_bounds
     from ..motor import MotorParams
 
@@ -137,7 +143,7 @@ def _problem(args: argparse.Namespace) -> DesignProblem:
     motor = MotorParams.from_toml(motor_file) if motor_file is not None else MotorParams.example()
     return DesignProblem(robot_params(args), motor, space, diameter=args.cylinder[0], height=args.cylinder[1],
                          payload=args.payload, picks_per_min=args.picks_per_min, min_dexterity=args.min_dexterity,
-                         options=options)
+                         options=options, sustained=args.objective in SUSTAINED_OBJECTIVES)
 
 
 def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
@@ -149,7 +155,8 @@ def evaluation_cost(problem: DesignProblem) -> tuple[float, float]:
 
     points = 2.0 * certificate_count(problem.diameter, problem.height, sector_of(problem.params))
     legs = 2  # pick → place and back
-    plan = legs * (problem.options.n_points + problem.options.n_energy) * PLAN_SAMPLES_PER_POINT
+    plans = 1 + (SUSTAINED_PLANS if problem.sustained else 0)
+    plan = legs * (problem.options.n_points + plans * problem.options.n_energy) * PLAN_SAMPLES_PER_POINT
     return points + plan, points * POINT_BYTES + BASE_BYTES
 
 
@@ -196,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
                 robot_toml(chosen.params, chosen, motor_file.path.name), encoding="utf-8"))
             outputs.write(motor_file, lambda path: path.write_text(motor_toml(chosen.motor), encoding="utf-8"))
     summary = _summary(problem, result, chosen, baseline, storage, args.study)
-    sys.stdout.write(json_text(summary) if args.json else _table(summary))
+    sys.stdout.write(json_text(summary) if args.json else summary_table(summary))
     if chosen is None:  # a valid study whose answer is no: exit 1 (not a bad input), the trials written
         closest = result.closest
         what = "" if closest is None else (
@@ -241,13 +248,19 @@ def _summary(problem: DesignProblem, result: StudyOutcome, chosen: DesignResult 
     }
     if chosen is not None and result.best is not None:
         out["best"]["trial"] = result.best.number
+        # a bound the best design sits on stopped the search, not the physics: say so, so the user widens it
+        out["best"]["at_bound"] = problem.space.at_bound(chosen.values)
+        out["bounds"] = {b.name: [b.low, b.high] for b in problem.space.bounds}
     if result.objective == "pareto":
         out["front"] = [{**{n: t.row[n] for n in result.variables}, "trial": t.number, "energy_J": t.row["energy_J"],
-                         "cycle_time_s": t.row["cycle_time_s"]} for t in result.front()]
+                         "cycle_time_s": t.row["cycle_time_s"],
+                         "sustained_cycle_time_s": t.row["sustained_cycle_time_s"],
+                         "sustained_picks_per_min": t.row["sustained_picks_per_min"]} for t in result.front()]
     return out
 
 
-def _table(s: dict[str, Any]) -> str:
+def summary_table(s: dict[str, Any]) -> str:
+    """The table of a study's JSON summary: the baseline and the best design (and the bounds it sits on), the front."""
     lines = [f"study {s['study']} ({s['objective']}): {s['trials']} trials, {s['feasible_trials']} feasible; "
              f"{s['evaluated']} evaluated now at {s['designs_per_s']:.3g} designs/s"]
     for label in ("baseline", "best"):
@@ -259,13 +272,23 @@ def _table(s: dict[str, Any]) -> str:
         head = ", ".join(f"{k} {d[k]:.4g}" for k in names)
         if d["feasible"]:
             cyl = d["cylinder"]
+            sustained = "" if d.get("sustained_cycle_time_s") is None else (
+                f", sustained {d['sustained_cycle_time_s']:.4f} s ({d['sustained_picks_per_min']:.1f} picks/min, "
+                f"{d['sustained_binding']})")
             lines.append(f"{label:<9} {head}: {d['energy_J']:.3f} J per cycle, minimum cycle {d['cycle_time_s']:.4f} s "
-                         f"({d['picks_per_min']:.1f} picks/min), dexterity ≥ {d['min_dexterity']:.3f}, moving mass "
-                         f"{d['moving_mass_kg']:.3f} kg, cylinder z {cyl['z_bottom_m']:.4f} … {cyl['z_top_m']:.4f} m")
+                         f"({d['picks_per_min']:.1f} picks/min){sustained}, dexterity ≥ {d['min_dexterity']:.3f}, "
+                         f"moving mass {d['moving_mass_kg']:.3f} kg, cylinder z {cyl['z_bottom_m']:.4f} … "
+                         f"{cyl['z_top_m']:.4f} m")
         else:
             lines.append(f"{label:<9} {head}: infeasible — {d['reason']}")
+    best = s["best"]
+    if best is not None and best.get("at_bound"):
+        lines.append("at bound  " + "; ".join(
+            f"{name} {best[name]:.4g} at its {side} bound {s['bounds'][name][0 if side == 'lower' else 1]:g}"
+            for name, side in best["at_bound"].items()) + ": the optimum may lie beyond, widen --bounds")
     front = s.get("front", [])
-    lines += [f"front     trial {p['trial']}: {p['cycle_time_s']:.4f} s, {p['energy_J']:.3f} J" for p in front]
+    lines += [f"front     trial {p['trial']}: sustained {p['sustained_cycle_time_s']:.4f} s "
+              f"({p['sustained_picks_per_min']:.1f} picks/min), {p['energy_J']:.3f} J" for p in front]
     return "\n".join(lines) + "\n"
 
 

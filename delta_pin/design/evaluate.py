@@ -19,7 +19,10 @@ Steps of an evaluation:
    cylinder's mid-height, 25 mm lift, PH path, the payload from pick to place) planned by
    :func:`~delta_pin.cycle.planner.plan_cycle` for minimum copper losses in the cycle time of the rate
    (default 150 picks/min: 0.4 s); the plan also gives the minimum cycle time. Slower than the rate
-   (or a motor too weak to hold the load) → infeasible, with the minimum time.
+   (or a motor too weak to hold the load) → infeasible, with the minimum time;
+5. with :attr:`DesignProblem.sustained`, the same cycle's sustained rate under the motor's thermal limits
+   (:func:`~delta_pin.cycle.sustained.sustained_rate`, no dwell); a motor that overheats even holding the
+   platform → infeasible (``thermal``).
 
 Metrics: the minimum cycle time [s] and its rate, the energy per cycle [J] at the rate, the peak
 and RMS torque of the energy-timed cycle over the motor's ratings (worst motor) [1], the worst
@@ -37,6 +40,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from ..cycle.planner import plan_cycle
+from ..cycle.sustained import sustained_rate
 from ..cycle.task import CycleTask, SolverOptions
 from ..derived_limits import DEXTERITY_MIN
 from ..errors import (
@@ -62,7 +66,7 @@ DESIGN_OPTIONS = SolverOptions(n_points=120, n_energy=60)
 minimum cycle time and energy come out within about 0.4 % of the fine grids' on the thesis robot
 (a bias common to all designs). ``delta-pin cycle --points 120 --energy-points 60`` reproduces them."""
 CAUSES = {"workspace": "workspace", "rate": "cycle rate", "holding": "holding torque", "envelope": "torque envelope",
-          "planner": "planner"}
+          "thermal": "thermal limit", "planner": "planner"}
 """What each kind of :attr:`DesignResult.constraint` (before any ``:``) names; a reason starts with it."""
 UNKNOWN_RATE_SHORTFALL_S = 1.0
 """The rate constraint's value when the cycle could not be planned at all [s] (ranks such designs last)."""
@@ -83,6 +87,9 @@ class DesignProblem:
             :data:`~delta_pin.derived_limits.DEXTERITY_MIN`, 0.2: the workspace's own margin for a robot given by its
             geometry).
         options: the planner's grids and mass model (:data:`DESIGN_OPTIONS`).
+        sustained: also find each design's sustained rate (:func:`~delta_pin.cycle.sustained.sustained_rate`: the
+            shortest cycle its motors keep up indefinitely; about six energy plans more per design), as the
+            ``sustained`` and ``pareto`` objectives need.
 
     Raises:
         InvalidParametersError: a non-positive or non-finite size, rate or payload < 0, a floor outside (0, 1].
@@ -97,6 +104,7 @@ class DesignProblem:
     picks_per_min: float = 150.0
     min_dexterity: float = DEXTERITY_MIN
     options: SolverOptions = DESIGN_OPTIONS
+    sustained: bool = False
 
     def __post_init__(self) -> None:
         for name, unit in (("diameter", "m"), ("height", "m"), ("picks_per_min", "1/min")):
@@ -108,6 +116,9 @@ class DesignProblem:
         floor = _number("min_dexterity", self.min_dexterity)
         if not 0.0 < floor <= 1.0:
             raise InvalidParametersError(f"min_dexterity must lie in (0, 1], got {floor:g}", "min_dexterity", floor)
+        if not isinstance(self.sustained, bool):
+            raise InvalidParametersError(f"sustained must be True or False, got {self.sustained!r}", "sustained",
+                                         self.sustained)
         for name, kind in (("params", DeltaParams), ("motor", MotorParams), ("space", DesignSpace),
                            ("options", SolverOptions)):
             if not isinstance(getattr(self, name), kind):
@@ -174,6 +185,9 @@ class DesignResult:
             cylinder is short [m], the minimum cycle time less the rate's [s].
         seconds: wall time of the steps, ``workspace`` and ``cycle`` [s].
         params, motor: the design's robot (its workspace limits the design's, :func:`design_params`) and motor.
+        sustained: whether the sustained rate was asked for (:attr:`DesignProblem.sustained`);
+        sustained_cycle_time_s: the sustained period [s] (None: not asked, or the design infeasible before it);
+        sustained_binding: what binds it, e.g. ``"winding temperature, motor 3"``, or None.
     """
 
     values: dict[str, float]
@@ -193,11 +207,27 @@ class DesignResult:
     seconds: dict[str, float]
     params: DeltaParams
     motor: MotorParams
+    sustained: bool = False
+    sustained_cycle_time_s: float | None = None
+    sustained_binding: str | None = None
 
     @property
     def picks_per_min(self) -> float | None:
         """The rate of the minimum cycle time [1/min]."""
         return None if self.cycle_time_s is None else 60.0 / self.cycle_time_s
+
+    @property
+    def sustained_picks_per_min(self) -> float | None:
+        """The sustained rate [1/min], or None."""
+        return None if self.sustained_cycle_time_s is None else 60.0 / self.sustained_cycle_time_s
+
+    def _sustained_keys(self) -> dict[str, Any]:
+        """The sustained-rate keys of :meth:`summary` and :meth:`row`, when asked for (else none: an energy or
+        time study's files stay as they were)."""
+        if not self.sustained:
+            return {}
+        return {"sustained_cycle_time_s": self.sustained_cycle_time_s,
+                "sustained_picks_per_min": self.sustained_picks_per_min, "sustained_binding": self.sustained_binding}
 
     @property
     def constraints(self) -> tuple[float, float]:
@@ -209,7 +239,7 @@ class DesignResult:
         return {**self.values, "feasible": self.feasible, "constraint": self.constraint, "reason": self.reason,
                 "energy_J": self.energy_J, "cycle_time_s": self.cycle_time_s, "picks_per_min": self.picks_per_min,
                 "peak_torque_ratio": self.peak_torque_ratio, "rms_torque_ratio": self.rms_torque_ratio,
-                "min_dexterity": self.min_dexterity, "moving_mass_kg": self.moving_mass_kg,
+                "min_dexterity": self.min_dexterity, "moving_mass_kg": self.moving_mass_kg, **self._sustained_keys(),
                 "cylinder": {"diameter_m": diameter, "height_m": height, "z_bottom_m": self.z_bottom_m,
                              "z_top_m": self.z_top_m}}
 
@@ -220,7 +250,8 @@ class DesignResult:
                 "rms_torque_ratio": self.rms_torque_ratio, "min_dexterity": self.min_dexterity,
                 "moving_mass_kg": self.moving_mass_kg, "z_bottom_m": self.z_bottom_m, "z_top_m": self.z_top_m,
                 "workspace_shortfall_m": self.workspace_shortfall_m, "rate_shortfall_s": self.rate_shortfall_s,
-                "feasible": self.feasible, "constraint": self.constraint or "", "reason": self.reason}
+                **self._sustained_keys(), "feasible": self.feasible, "constraint": self.constraint or "",
+                "reason": self.reason}
 
 
 def design_params(params: DeltaParams, diameter: float, z_bottom: float, z_top: float,
@@ -255,7 +286,7 @@ def evaluate_design(problem: DesignProblem, values: Mapping[str, float] | None =
     placement = check_cylinder(problem, robot)
     t1 = time.perf_counter()
     common: dict[str, Any] = {"values": {n: vals[n] for n in VARIABLES if n in vals},
-                              "moving_mass_kg": robot.total_mass, "motor": motor}
+                              "moving_mass_kg": robot.total_mass, "motor": motor, "sustained": problem.sustained}
     if not placement.feasible:
         return DesignResult(feasible=False, constraint=f"workspace:{placement.constraint or 'reach'}",
                             reason=f"{CAUSES['workspace']}: {placement.reason}", energy_J=None, cycle_time_s=None,
@@ -292,9 +323,22 @@ def evaluate_design(problem: DesignProblem, values: Mapping[str, float] | None =
                             rate_shortfall_s=UNKNOWN_RATE_SHORTFALL_S, seconds=seconds, **where)
     metrics = cycle.metrics
     assert cycle.minimum_time is not None
+    sustained: dict[str, Any] = {}
+    if problem.sustained:
+        try:
+            rate = sustained_rate(prm, motor, problem.task(placement.z_mid), options=problem.options)
+        except (InfeasibleError, ConvergenceError) as exc:
+            kind = "thermal" if isinstance(exc, InfeasibleError) else "planner"
+            seconds = {"workspace": t1 - t0, "cycle": time.perf_counter() - t1}
+            return DesignResult(feasible=False, constraint=kind,
+                                reason=f"{CAUSES[kind]}: {' '.join(str(exc).split())}", energy_J=None,
+                                cycle_time_s=cycle.minimum_time, peak_torque_ratio=None, rms_torque_ratio=None,
+                                rate_shortfall_s=UNKNOWN_RATE_SHORTFALL_S, seconds=seconds, **where)
+        sustained = {"sustained_cycle_time_s": rate.cycle_time_s,
+                     "sustained_binding": f"{rate.binding_limit}, motor {rate.binding_motor}"}
     seconds = {"workspace": t1 - t0, "cycle": time.perf_counter() - t1}
     return DesignResult(feasible=True, constraint=None, reason="", energy_J=metrics.energy_J,
                         cycle_time_s=cycle.minimum_time,
                         peak_torque_ratio=float(metrics.peak_torque_Nm.max() / motor.joint_peak_torque),
                         rms_torque_ratio=float(metrics.rms_ratio.max()),
-                        rate_shortfall_s=cycle.minimum_time - required, seconds=seconds, **where)
+                        rate_shortfall_s=cycle.minimum_time - required, seconds=seconds, **where, **sustained)

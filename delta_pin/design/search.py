@@ -1,10 +1,13 @@
 """The design study: Optuna's samplers, ask-and-tell in batches, evaluations on an evaluator, resumable storage.
 
-* ``objective="energy"`` (energy per cycle [J]) or ``"time"`` (minimum cycle time [s]): TPE, seeded;
-  ``"pareto"`` (both): NSGA-II, seeded. Both samplers get the constraints (workspace shortfall [m],
-  rate shortfall [s]; ≤ 0 holds) through ``constraints_func``, so infeasible designs rank behind
-  feasible ones by how far they miss. Their objective values are a penalty, :data:`PENALTY` ×
-  (1 + the summed violation), large and finite (Optuna's samplers need numbers).
+* ``objective="energy"`` (energy per cycle [J]), ``"time"`` (minimum cycle time [s]) or ``"sustained"`` (the
+  sustained cycle time [s]: the highest rate kept up indefinitely, :func:`~delta_pin.cycle.sustained.sustained_rate`):
+  TPE, seeded; ``"pareto"`` (energy per pick at the rate and the sustained cycle time): NSGA-II, seeded. The two
+  objectives on the sustained rate evaluate it (:attr:`~delta_pin.design.evaluate.DesignProblem.sustained`).
+  Both samplers get the constraints (workspace shortfall [m], rate shortfall [s]; ≤ 0 holds) through
+  ``constraints_func``, so infeasible designs rank behind feasible ones by how far they miss. Their objective
+  values are a penalty, :data:`PENALTY` × (1 + the summed violation), large and finite (Optuna's samplers need
+  numbers).
 * **Batches**: ``batch`` trials are asked, evaluated together by the evaluator (in order), then told in
   trial order. The sampler sees the same history whatever evaluates the batch, so for the same seed
   and batch size one worker and many give the same trials (a test checks it).
@@ -26,6 +29,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import math
 import tempfile
@@ -41,7 +45,11 @@ from ..errors import InvalidParametersError
 from .evaluate import DesignProblem, DesignResult
 from .parallel import Evaluator, require
 
-OBJECTIVES = ("energy", "time", "pareto")
+OBJECTIVES = ("energy", "time", "sustained", "pareto")
+#: The objectives that need each design's sustained rate.
+SUSTAINED_OBJECTIVES = ("sustained", "pareto")
+#: The row key each single objective minimizes (``pareto``: energy, then the sustained cycle time).
+OBJECTIVE_KEYS = {"energy": "energy_J", "time": "cycle_time_s", "sustained": "sustained_cycle_time_s"}
 PENALTY = 1e9
 """Objective value of an infeasible trial, × (1 + its summed constraint violation)."""
 DEFAULT_BATCH = 4
@@ -68,10 +76,11 @@ class Trial:
         return bool(self.row["feasible"])
 
     def value(self, objective: str) -> float:
-        """The objective [J or s] of a feasible trial (inf for an infeasible one)."""
+        """The single objective (``energy``, ``time``, ``sustained``) [J or s] of a feasible trial (inf for an
+        infeasible one)."""
         if not self.feasible:
             return math.inf
-        return float(self.row["energy_J"] if objective == "energy" else self.row["cycle_time_s"])
+        return float(self.row[OBJECTIVE_KEYS[objective]])
 
 
 @dataclass(frozen=True)
@@ -79,7 +88,7 @@ class StudyOutcome:
     """What a run of the study leaves: every finished trial of the study (this run's and earlier ones).
 
     Attributes:
-        objective: ``energy``, ``time`` or ``pareto``; variables: the varied names.
+        objective: ``energy``, ``time``, ``sustained`` or ``pareto``; variables: the varied names.
         trials: every COMPLETE trial in trial order; evaluated: how many this run evaluated.
         seconds: wall time of this run's evaluations [s].
     """
@@ -104,9 +113,9 @@ class StudyOutcome:
 
     @property
     def best(self) -> Trial | None:
-        """The feasible trial of least energy (``energy``, ``pareto``) or least cycle time (``time``); ties: the
-        earliest. None without a feasible trial."""
-        key = "time" if self.objective == "time" else "energy"
+        """The feasible trial of least energy (``energy``, ``pareto``), least minimum cycle time (``time``) or least
+        sustained cycle time (``sustained``); ties: the earliest. None without a feasible trial."""
+        key = "energy" if self.objective == "pareto" else self.objective
         feasible = self.feasible
         return min(feasible, key=lambda t: (t.value(key), t.number)) if feasible else None
 
@@ -116,16 +125,30 @@ class StudyOutcome:
         bad = [t for t in self.trials if not t.feasible]
         return min(bad, key=lambda t: (_violation(t.row), t.number)) if bad else None
 
+    @property
+    def time_key(self) -> str:
+        """The time a Pareto front trades against energy: ``sustained`` when the trials have it, else ``time``
+        (the minimum cycle time)."""
+        return "sustained" if self.objective in SUSTAINED_OBJECTIVES else "time"
+
     def front(self) -> list[Trial]:
-        """The feasible trials no other feasible trial beats in both energy and minimum cycle time, by time."""
-        pts = [(t.value("energy"), t.value("time"), t) for t in self.feasible]
+        """The feasible trials no other feasible trial beats in both energy and :attr:`time_key`, by time."""
+        key = self.time_key
+        pts = [(t.value("energy"), t.value(key), t) for t in self.feasible]
         out = [t for e, c, t in pts
                if not any((e2 <= e and c2 <= c) and (e2 < e or c2 < c) for e2, c2, _ in pts)]
-        return sorted(out, key=lambda t: (t.value("time"), t.number))
+        return sorted(out, key=lambda t: (t.value(key), t.number))
 
 
 def _violation(row: dict[str, Any]) -> float:
     return max(0.0, float(row["workspace_shortfall_m"])) + max(0.0, float(row["rate_shortfall_s"]))
+
+
+def for_objective(problem: DesignProblem, objective: str) -> DesignProblem:
+    """``problem`` with :attr:`~delta_pin.design.evaluate.DesignProblem.sustained` set iff ``objective`` needs it."""
+    _check_objective(objective)
+    wanted = objective in SUSTAINED_OBJECTIVES
+    return problem if problem.sustained == wanted else dataclasses.replace(problem, sustained=wanted)
 
 
 def settings_of(problem: DesignProblem, objective: str) -> dict[str, Any]:
@@ -148,10 +171,10 @@ def _values(result: DesignResult, objective: str) -> list[float]:
     if not result.feasible:
         penalty = PENALTY * (1.0 + _violation(result.row()))
         return [penalty, penalty] if objective == "pareto" else [penalty]
-    assert result.energy_J is not None and result.cycle_time_s is not None
+    row = result.row()
     if objective == "pareto":
-        return [result.energy_J, result.cycle_time_s]
-    return [result.energy_J if objective == "energy" else result.cycle_time_s]
+        return [float(row["energy_J"]), float(row["sustained_cycle_time_s"])]
+    return [float(row[OBJECTIVE_KEYS[objective]])]
 
 
 def _json_row(row: dict[str, Any]) -> dict[str, Any]:
@@ -321,7 +344,8 @@ def run_study(problem: DesignProblem, objective: str, trials: int, evaluator: Ev
     """Add ``trials`` evaluated trials to the study (creating it if needed) and return all its trials.
 
     Args:
-        problem: what stays fixed; objective: ``energy``, ``time`` or ``pareto``.
+        problem: what stays fixed (its ``sustained`` set here for the objectives that need it); objective:
+            ``energy``, ``time``, ``sustained`` or ``pareto``.
         trials: trials to add (≥ 1); evaluator: evaluates each batch (:mod:`delta_pin.design.parallel`).
         storage: an Optuna storage URL (``sqlite:///design.db``, ``postgresql://…``); study_name: its name.
         seed: the sampler's seed; batch: trials per batch (≥ 1).
@@ -334,6 +358,7 @@ def run_study(problem: DesignProblem, objective: str, trials: int, evaluator: Ev
     for name, value in (("trials", trials), ("batch", batch)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise InvalidParametersError(f"{name} must be an integer ≥ 1, got {value!r}", name, value)
+    problem = for_objective(problem, objective)
     optuna = require("optuna")
     file = sqlite_file(storage)
     fresh = file is not None and not file.exists()  # this run creates the file: it may remove it again

@@ -38,6 +38,10 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 """Default bounds of each variable (SI): wide around the thesis robot (0.62, 0.88, 0.21, 30)."""
 MASS_SCALINGS = ("thesis", "fixed")
 
+#: A design variable within this share of its range from a bound is reported at that bound [1] (a sampler's
+#: designs near a bound seldom reach it exactly: 5 % of the range flags e.g. L1 0.3216 m in 0.30 … 0.90 m).
+AT_BOUND_SHARE = 0.05
+
 _THESIS = DeltaParams()
 ARM_MASS_PER_LENGTH = _THESIS.m1 / _THESIS.L1
 """m1/L1 of the thesis robot [kg/m] (3.569)."""
@@ -177,6 +181,19 @@ class DesignSpace:
                 raise InvalidParametersError(f"{b.name} = {v:g} {UNITS[b.name]} lies outside its bounds "
                                              f"[{b.low:g}, {b.high:g}]", b.name, v)
             out[b.name] = float(v)
+        return out
+
+    def at_bound(self, values: Mapping[str, float], share: float = AT_BOUND_SHARE) -> dict[str, str]:
+        """The varied variables of a design that lie within ``share`` of their range from a bound (default
+        :data:`AT_BOUND_SHARE`): name → ``"lower"`` or ``"upper"``, in the space's order. A best design there may
+        be better still beyond it: the bound, not the physics, stopped the search, so widen it."""
+        out = {}
+        for b in self.bounds:
+            v, width = float(values[b.name]), b.high - b.low
+            if v - b.low <= share * width:
+                out[b.name] = "lower"
+            elif b.high - v <= share * width:
+                out[b.name] = "upper"
         return out
 
     def baseline_values(self, params: DeltaParams, motor: MotorParams) -> dict[str, float]:

@@ -13,7 +13,8 @@ import numpy as np
 from ..design.search import StudyOutcome
 
 LABELS = {"L1": "L1 [m]", "L2": "L2 [m]", "RA": "RA [m]", "gear_ratio": "gear ratio G [1]",
-          "energy": "energy per cycle [J]", "time": "minimum cycle time [s]"}
+          "energy": "energy per cycle [J]", "time": "minimum cycle time [s]",
+          "sustained": "sustained cycle time [s]"}
 
 
 def design_figure(result: StudyOutcome, path: str | Path, *, grid: Sequence[dict[str, Any]] | None = None,
@@ -23,7 +24,7 @@ def design_figure(result: StudyOutcome, path: str | Path, *, grid: Sequence[dict
     Panels: every pair of design variables (up to three pairs) with the trials coloured by energy
     (feasible) or drawn as grey crosses (infeasible), the best marked; the objective of each feasible
     trial against its number with the running best; for ``pareto`` (or whenever both metrics exist)
-    energy against minimum cycle time with the front.
+    energy against the minimum cycle time (the sustained one, when the study has it) with the front.
 
     Args:
         grid: rows (:meth:`DesignResult.row`) of a brute-force grid over the first two variables: its
@@ -100,7 +101,7 @@ def _grid_background(ax: Any, grid: Sequence[dict[str, Any]], a: str, b: str, vm
 
 
 def _history(ax: Any, result: StudyOutcome) -> None:
-    key = "time" if result.objective == "time" else "energy"
+    key = "energy" if result.objective == "pareto" else result.objective
     pts = [(t.number, t.value(key)) for t in result.trials if t.feasible]
     if pts:
         num, val = np.array(pts).T
@@ -116,20 +117,22 @@ def _history(ax: Any, result: StudyOutcome) -> None:
 
 
 def _front(ax: Any, result: StudyOutcome, baseline: dict[str, Any] | None) -> None:
+    key = result.time_key  # the sustained cycle time when the study has it, else the minimum cycle time
+    column = "sustained_cycle_time_s" if key == "sustained" else "cycle_time_s"
     feasible = result.feasible
     if feasible:
-        ax.plot([t.value("time") for t in feasible], [t.value("energy") for t in feasible], ".", color="0.5", ms=5,
+        ax.plot([t.value(key) for t in feasible], [t.value("energy") for t in feasible], ".", color="0.5", ms=5,
                 label="feasible trial")
         front = result.front()
-        ax.plot([t.value("time") for t in front], [t.value("energy") for t in front], "o-", color="C3", ms=4,
+        ax.plot([t.value(key) for t in front], [t.value("energy") for t in front], "o-", color="C3", ms=4,
                 label="Pareto front")
-    if baseline is not None and baseline.get("feasible"):
-        ax.plot([baseline["cycle_time_s"]], [baseline["energy_J"]], "s", mfc="none", mec="m", ms=8, label="baseline")
+    if baseline is not None and baseline.get("feasible") and baseline.get(column) is not None:
+        ax.plot([baseline[column]], [baseline["energy_J"]], "s", mfc="none", mec="m", ms=8, label="baseline")
     rate = result.settings.get("picks_per_min")
     if rate:
         ax.axvline(60.0 / float(rate), color="k", ls=":", lw=1.0, label=f"rate ({float(rate):g} picks/min)")
-    ax.set_xlabel(LABELS["time"])
+    ax.set_xlabel(LABELS[key])
     ax.set_ylabel(LABELS["energy"])
-    ax.set_title("energy at the rate vs minimum cycle time")
+    ax.set_title("energy at the rate vs " + ("sustained" if key == "sustained" else "minimum") + " cycle time")
     if not math.isnan(ax.get_xlim()[0]):
         ax.legend(fontsize=7)

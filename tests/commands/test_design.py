@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from helpers import REPO_ROOT
 
-from delta_pin import DeltaParams, MotorParams, inverse_kinematics, jacobians
+from delta_pin import CycleTask, DeltaParams, MotorParams, SolverOptions, inverse_kinematics, jacobians
 from delta_pin.cli import main
 from delta_pin.commands._parallel import available_cpus
 from delta_pin.design import DESIGN_OPTIONS
@@ -509,3 +509,51 @@ def test_a_worker_in_another_environment_is_named_before_any_work(dask_cluster, 
     assert code == 2 and out == "" and err.count("\n") == 1 and "Traceback" not in err, err
     assert f"Dask worker {worker} {says}" in err and "every worker" in err, err
     assert not (tmp_path / "s.db").exists()
+
+
+@pytest.mark.slow
+def test_a_sustained_study_reports_the_sustained_rate_and_the_bounds_it_sits_on(tmp_path, capsys):
+    """``--objective sustained``: the best design's sustained rate is the library's for that design (the sustained
+    search re-run on its robot and motor), it is the study's fastest sustained trial, and a best design pressed
+    against a bound is flagged in the JSON and the table (bounds made narrow around the baseline so it must)."""
+    from delta_pin.commands.design import summary_table
+    from delta_pin.cycle.sustained import sustained_rate
+    from delta_pin.design import DesignProblem, DesignSpace, evaluate_design
+    from delta_pin.design.evaluate import ACROSS_M, LIFT_M
+    from delta_pin.design.search import for_objective
+
+    argv = ["design", "--objective", "sustained", "--vary", "L1", "--bounds", "L1=0.60:0.64", "--trials", "2",
+            "--batch", "2", "--storage", f"sqlite:///{tmp_path / 's.db'}", *FAST]
+    code, out, err = run(capsys, *argv, "--json")
+    assert code == 0, err
+    s = json.loads(out)
+    best = s["best"]
+    assert s["objective"] == "sustained" and best["sustained_cycle_time_s"] >= best["cycle_time_s"]
+    problem = for_objective(DesignProblem(space=DesignSpace.create(["L1"], {"L1": (0.60, 0.64)}),
+                                          options=SolverOptions(40, 30)), "sustained")
+    again = evaluate_design(problem, {"L1": best["L1"]})
+    half = 0.5 * ACROSS_M
+    z = 0.5 * (again.z_bottom_m + again.z_top_m)
+    task = CycleTask(pick=(-half, 0.0, z), place=(half, 0.0, z), height=LIFT_M, payload=problem.payload)
+    rate = sustained_rate(again.params, again.motor, task, options=problem.options)
+    assert best["sustained_cycle_time_s"] == again.sustained_cycle_time_s == rate.cycle_time_s
+    assert best["sustained_binding"] == f"{rate.binding_limit}, motor {rate.binding_motor}"
+    width = 0.04
+    side = "lower" if best["L1"] - 0.60 <= 0.05 * width else "upper" if 0.64 - best["L1"] <= 0.05 * width else None
+    assert best["at_bound"] == ({} if side is None else {"L1": side})
+    assert s["bounds"] == {"L1": [0.60, 0.64]}
+    table = summary_table(s)
+    assert f"sustained {best['sustained_cycle_time_s']:.4f} s ({best['sustained_picks_per_min']:.1f} picks/min, " \
+           f"{best['sustained_binding']})" in table
+    assert ("at bound" in table) == (side is not None)
+
+
+def test_at_bound_flags_what_lies_within_its_share_of_a_bound():
+    from delta_pin.design import DesignSpace
+    from delta_pin.design.space import AT_BOUND_SHARE
+
+    space = DesignSpace.create(["L1", "L2"], {"L1": (0.3, 0.9), "L2": (0.6, 1.4)})
+    near = AT_BOUND_SHARE * 0.6
+    assert space.at_bound({"L1": 0.3216, "L2": 1.0}) == {"L1": "lower"}  # the issue's default-study best
+    assert space.at_bound({"L1": 0.3 + 1.01 * near, "L2": 1.4 - 0.01}) == {"L2": "upper"}
+    assert space.at_bound({"L1": 0.6, "L2": 1.0}) == {}

@@ -139,12 +139,31 @@ def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
 
 @pytest.mark.slow
 def test_pareto_study_keeps_a_front(tmp_path):
-    out = run_study(problem(), "pareto", 8, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
+    """Energy per pick at the rate against the sustained cycle time: the study evaluates the sustained rate, and
+    its front is non-dominated."""
+    out = run_study(problem(), "pareto", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
     front = out.front()
     assert front, "some trial is feasible"
+    assert out.time_key == "sustained"
+    assert all(t.row["sustained_cycle_time_s"] >= t.row["cycle_time_s"] for t in out.feasible)
     for t in front:  # no feasible trial beats a front member in both objectives
-        assert not any(o.value("energy") < t.value("energy") and o.value("time") < t.value("time")
+        assert not any(o.value("energy") < t.value("energy") and o.value("sustained") < t.value("sustained")
                        for o in out.feasible)
+    # a front member lost from its place would be beaten: the front holds every non-dominated trial
+    dominated = [t for t in out.feasible if t not in front]
+    for t in dominated:
+        assert any(o.value("energy") <= t.value("energy") and o.value("sustained") <= t.value("sustained")
+                   for o in front)
+
+
+@pytest.mark.slow
+def test_a_sustained_study_finds_its_best_by_the_sustained_rate(tmp_path):
+    out = run_study(problem(), "sustained", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 's.db'}",
+                    batch=4)
+    best = out.best
+    assert best is not None
+    assert best.value("sustained") == min(t.row["sustained_cycle_time_s"] for t in out.feasible)
+    assert best.row["sustained_picks_per_min"] == pytest.approx(60.0 / best.value("sustained"), rel=1e-15)
 
 
 class Interrupting:
