@@ -76,7 +76,7 @@ class SustainedRate:
         peak_thermal: at the peak-limited rate, or None where the windings run away there.
         binding_limit: one of :data:`BINDING_LIMITS`: the envelope (the peak-limited rate is sustainable), the
             winding temperature (thermal data) or the RMS rule (none).
-        evaluations: energy plans the search made.
+        evaluations: the cycles the search evaluated (the peak-limited and the free minimum-energy one included).
     """
 
     cycle: Cycle
