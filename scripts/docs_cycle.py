@@ -1,6 +1,6 @@
 """Regenerate the default-cycle figures of the docs from the command: ``python scripts/docs_cycle.py [--check]``.
 
-Runs ``delta-pin cycle … --json`` (as ``python -m delta_pin``) on the benchmark cycle (25 mm up,
+Runs ``delta-pin cycle … --json`` (in-process, :func:`delta_pin.cli.main`) on the benchmark cycle (25 mm up,
 305 mm across, 25 mm down and back) of the thesis robot with the example motor, with 0 kg and 1 kg
 payloads, on the PH path and on the corner path, plus the thesis-style LSPB timing of the corner
 path (library call), and rewrites the block of ``docs/guide/cycles.md`` between ``<!-- cycle:begin -->`` and
@@ -10,8 +10,9 @@ path (library call), and rewrites the block of ``docs/guide/cycles.md`` between 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -29,14 +30,18 @@ COMMAND = f"delta-pin cycle --pick {' '.join(PICK)} --place {' '.join(PLACE)}"
 
 
 def run_cycle(*extra: str) -> dict:
-    """The JSON summary of one ``delta-pin cycle`` run (CSV to a scratch directory)."""
+    """The JSON summary of one ``delta-pin cycle`` run (CSV to a scratch directory), in this process: the
+    command's own entry (:func:`delta_pin.cli.main`), without an interpreter's start-up per run."""
+    from delta_pin.cli import main as delta_pin
+
     with tempfile.TemporaryDirectory() as tmp:
-        argv = [sys.executable, "-m", "delta_pin", "cycle", "--pick", *PICK, "--place", *PLACE, *extra,
-                "-o", str(Path(tmp) / "cycle.csv"), "--json"]
-        done = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, check=False)
-    if done.returncode != 0:
-        raise SystemExit(f"{' '.join(argv)} failed: {done.stderr.strip()}")
-    return json.loads(done.stdout)
+        argv = ["cycle", "--pick", *PICK, "--place", *PLACE, *extra, "-o", str(Path(tmp) / "cycle.csv"), "--json"]
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = delta_pin(argv)
+    if code != 0:
+        raise SystemExit(f"delta-pin {' '.join(argv)} failed: {err.getvalue().strip()}")
+    return json.loads(out.getvalue())
 
 
 def lspb_corner_time(payload: float) -> float:

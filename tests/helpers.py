@@ -289,3 +289,24 @@ def machine_tool(names: tuple[str, ...], install: str) -> str:
 def chromium() -> str:
     """Debian's headless-capable Chromium, for the tests that render HTML (see :func:`machine_tool`)."""
     return machine_tool(("chromium", "chromium-browser"), "install Debian's chromium: apt-get install -y chromium")
+
+
+def plan_each_cycle_once(monkeypatch) -> list[str]:
+    """Within the calling test, let :func:`delta_pin.cycle.planner.plan_cycle` plan each distinct cycle once: a
+    repeat of the same robot, motor, task, objective and options gets the first call's :class:`Cycle` (the planner
+    is deterministic, so the same object it would plan again), whoever asks (the commands import it from its module
+    at each run). For a test that runs one command several times to read what each prints; the progress callbacks
+    of a repeat are not called. Returns the keys planned, in order (a test can count them)."""
+    import delta_pin.cycle.planner as planner
+
+    plan, cycles, planned = planner.plan_cycle, {}, []
+
+    def once(params, motor, task, *, progress=None, on_iteration=None, **kwargs):
+        key = repr((params, motor, task, sorted(kwargs.items())))
+        if key not in cycles:
+            planned.append(key)
+            cycles[key] = plan(params, motor, task, progress=progress, on_iteration=on_iteration, **kwargs)
+        return cycles[key]
+
+    monkeypatch.setattr(planner, "plan_cycle", once)
+    return planned

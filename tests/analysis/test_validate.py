@@ -126,7 +126,9 @@ def test_exponential_runs_are_replayed_with_a_pd_loop(monkeypatch):
     from delta_pin.analysis.report import report_markdown
 
     monkeypatch.setattr(validate_module, "EXPONENTIAL_AMPLIFICATION", 1.0)
-    results = run_validation([1], progress=False, workers=1)
+    # without the closed-loop control section (half the run): nothing here reads it, and the module's run checks
+    # it (test_closed_loop_control_section)
+    results = run_validation([1], progress=False, workers=1, control=False)
     entry = summary(results)["1"]
     assert entry["exponential_growth"] and set(entry["mujoco_pd_end_error_m"]) == set(MASS_MODELS)
     for mm in MASS_MODELS:

@@ -25,7 +25,7 @@ import re
 
 import numpy as np
 import pytest
-from helpers import REPO_ROOT, THESIS
+from helpers import REPO_ROOT, THESIS, plan_each_cycle_once
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -253,10 +253,10 @@ def test_cli_bad_input(tmp_path, capsys, extra, fragment):
 
 @pytest.mark.readme
 @pytest.mark.slow
-def test_the_docs_numbers(capsys):
+def test_the_docs_numbers(capsys, monkeypatch):
     """The "Stepper drives" figures of docs/guide/cycles.md are those of the default cycle (1000 points) with the
     stepper."""
-
+    planned = plan_each_cycle_once(monkeypatch)  # the four runs of the default cycle plan it once
     readme = " ".join((REPO_ROOT / "docs" / "guide" / "cycles.md").read_text(encoding="utf-8").split())
     default = ["steps", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--json"]
     code, stdout, err = run(default, capsys)
@@ -274,3 +274,4 @@ def test_the_docs_numbers(capsys):
     code, stdout, err = run([*default, "--objective", "energy", "--cycle-time", "0.8", "--strict"], capsys)
     assert code == 0, err
     assert f"worst motor uses {max(json.loads(stdout)['step_loss']['worst_ratio']):.2f} of it" in readme
+    assert len(planned) == 2  # the default cycle and the energy-optimal one
