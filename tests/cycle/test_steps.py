@@ -41,6 +41,7 @@ from delta_pin import (
 )
 from delta_pin.cli import main
 from delta_pin.commands.steps import CSV_COLUMNS
+from delta_pin.cycle import steps as steps_module
 from delta_pin.cycle.steps import PulseSchedule, counts_per_rad, estimate_pulses
 
 PICK, PLACE = (-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)
@@ -146,11 +147,27 @@ def test_too_fast_is_refused(cycle):
     assert pulse_schedule(cycle, max_pulse_rate_hz=40e3).peak_pulse_rate_hz.max() < 40e3  # 30.3 kHz passes
 
 
+_REVERSALS: dict = {}
+_SEARCH = steps_module._reversals
+
+
+def _reversals_once(motion, nodes, theta_dot):
+    """The library's reversal search (``delta_pin.cycle.steps._reversals``) once per motion: its inputs, the motion's
+    nodes and rates, do not depend on the drive, so every drive drawn below gets the same times it would compute
+    (most of a schedule's time on this cycle); test_pulses_follow_the_angle checks the search itself."""
+    key = (id(motion), nodes.tobytes(), theta_dot.tobytes())
+    if key not in _REVERSALS:
+        _REVERSALS[key] = (motion, _SEARCH(motion, nodes, theta_dot))  # the motion kept: its id stays
+    return [times.copy() for times in _REVERSALS[key][1]]
+
+
 @settings(max_examples=12, deadline=None)
 @given(steps=st.integers(1, 400), micro_log2=st.integers(0, 5), gear=st.floats(0.5, 20.0))
 @pytest.mark.slow
 def test_any_drive(cycle, steps, micro_log2, gear):
-    schedule = pulse_schedule(cycle, steps, 2**micro_log2, gear_ratio=gear)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(steps_module, "_reversals", _reversals_once)
+        schedule = pulse_schedule(cycle, steps, 2**micro_log2, gear_ratio=gear)
     assert schedule.counts_per_rad == pytest.approx(steps * 2**micro_log2 / (2 * math.pi), rel=1e-15)
     assert_exact(cycle, schedule, 50_001)
     np.testing.assert_array_equal(schedule.net_counts, 0)
