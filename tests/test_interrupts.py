@@ -227,6 +227,7 @@ def wait_for_cpu(proc: subprocess.Popen, seconds: float) -> None:
 
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="the instants are read from Linux's /proc")
+@pytest.mark.xdist_group("interrupt-tables")  # one worker writes the 200 000-row tables they share
 @pytest.mark.parametrize(("command", "signum", "instant_s"), CASES,
                          ids=[f"{c.__name__}-{signal.Signals(s).name}-{t}s" for c, s, t in CASES])
 def test_a_signal_at_any_instant_ends_the_run_in_one_line(tmp_path, tables, command, signum, instant_s):

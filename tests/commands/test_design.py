@@ -52,6 +52,7 @@ def study(tmp_path_factory):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("design-study")  # one worker plans the study the four share
 def test_the_command_writes_its_files(study):
     tmp, summary = study
     assert summary["trials"] == 2 and summary["feasible_trials"] >= 1 and summary["designs_per_s"] > 0
@@ -71,6 +72,7 @@ def test_the_command_writes_its_files(study):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("design-study")  # one worker plans the study the four share
 def test_cycle_reproduces_the_best_design_s_time_and_energy(study, capsys, tmp_path):
     tmp, summary = study
     best = summary["best"]
@@ -86,6 +88,7 @@ def test_cycle_reproduces_the_best_design_s_time_and_energy(study, capsys, tmp_p
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("design-study")  # one worker plans the study the four share
 def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(study, capsys):
     """``delta-pin workspace --params best.toml --step-deg 1``: every grid configuration inside the placed
     cylinder satisfies every constraint and the dexterity floor (recomputed here by an SVD), and the grid
@@ -225,6 +228,7 @@ def test_the_design_s_motor_is_labelled_by_its_values(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("design-study")  # one worker plans the study the four share
 def test_best_toml_s_comments_are_its_values(study):
     """best.toml names the motor file beside it and states its box and thresholds as the file holds them."""
     tmp, _ = study

@@ -154,7 +154,7 @@ _SEARCH = steps_module._reversals
 def _reversals_once(motion, nodes, theta_dot):
     """The library's reversal search (``delta_pin.cycle.steps._reversals``) once per motion: its inputs, the motion's
     nodes and rates, do not depend on the drive, so every drive drawn below gets the same times it would compute
-    (most of a schedule's time on this cycle); test_pulses_follow_the_angle checks the search itself."""
+    (most of a schedule's time on this cycle); test_pulses_follow_the_angle runs the search itself."""
     key = (id(motion), nodes.tobytes(), theta_dot.tobytes())
     if key not in _REVERSALS:
         _REVERSALS[key] = (motion, _SEARCH(motion, nodes, theta_dot))  # the motion kept: its id stays

@@ -145,6 +145,7 @@ def t3(request, t3_files) -> dict:
 
 
 # ---------------------------------------------------------------------------- what a recording holds
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_topics_types_counts_and_qos(t3):
     traj = builtin_trajectory(3, DeltaParams(), dt=DT)
     assert t3["types"] == TOPIC_TYPES
@@ -156,6 +157,7 @@ def test_topics_types_counts_and_qos(t3):
         assert "reliability: reliable" in qos
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_time_stamps_follow_the_trajectory_grid(t3):
     traj = builtin_trajectory(3, DeltaParams(), dt=DT)
     for topic in (TOPIC_JOINT_STATES, TOPIC_TF):
@@ -169,11 +171,13 @@ def test_time_stamps_follow_the_trajectory_grid(t3):
         assert t3["log_times"][topic] == [0]
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_robot_description_is_the_urdf(t3):
     (description,) = t3["messages"][TOPIC_DESCRIPTION]
     assert description.data == urdf_text(DeltaParams(), "distributed")
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_every_joint_state_closes_the_loops_in_pinocchio(t3):
     """Positions of every message, re-fed to Pinocchio's forward kinematics of the recording's own URDF."""
     urdf = t3["messages"][TOPIC_DESCRIPTION][0].data
@@ -198,6 +202,7 @@ def test_every_joint_state_closes_the_loops_in_pinocchio(t3):
     assert np.linalg.norm(data.oMf[frames[1][0]].translation - data.oMf[frames[1][1]].translation) > 0.1
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_efforts_are_the_torques_of_delta_pin_torques(t3, t3_files):
     csv = np.loadtxt(t3_files["csv"], delimiter=",", skiprows=1)
     header = t3_files["csv"].read_text(encoding="utf-8").splitlines()[0].split(",")
@@ -217,6 +222,7 @@ def test_efforts_are_the_torques_of_delta_pin_torques(t3, t3_files):
     np.testing.assert_array_equal(positions[:, [names.index(f"platform_{a}") for a in "xyz"]], platform)
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_velocities_are_the_derivatives_of_the_positions(t3):
     """Central differences of the recorded positions against the recorded velocities, away from the LSPB
     switches (the acceleration jumps there). The difference error is dt²/6·|q⃛|: bound it by the recorded
@@ -234,6 +240,7 @@ def test_velocities_are_the_derivatives_of_the_positions(t3):
     assert np.abs(v).max() > 1.0  # the motion moves
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_tf_draws_the_robot_pinocchio_computes_and_closes_its_loops(t3):
     """/tf_static + /tf chained from base_link give every link where Pinocchio's FK puts it (the TF a
     robot_state_publisher would publish), and the forearm tips meet their sockets in TF too."""
@@ -260,6 +267,7 @@ def test_tf_draws_the_robot_pinocchio_computes_and_closes_its_loops(t3):
             assert gap <= CLOSURE_BOUND
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_path_marker_is_the_platform_path(t3):
     (marker,) = t3["messages"][TOPIC_PATH]
     assert marker.type == 4 and marker.action == 0 and marker.header.frame_id == "base_link"  # LINE_STRIP, ADD
@@ -269,6 +277,7 @@ def test_path_marker_is_the_platform_path(t3):
     np.testing.assert_array_equal(points, traj.p)
 
 
+@pytest.mark.xdist_group("recording-t3")  # one worker records trajectory 3 for them all
 def test_both_formats_hold_the_same_messages(t3_files):
     a, b = read_mcap(t3_files["mcap"]), read_sqlite3(t3_files["sqlite3"])
     for topic in TOPIC_TYPES:
