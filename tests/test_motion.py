@@ -122,6 +122,7 @@ def test_a_line_switches_its_acceleration_by_side():
 
 
 # ---------------------------------------------------------------------------- the cycle
+@pytest.mark.xdist_group("motion-payload-cycle")  # one worker plans the payload cycle they share
 def test_a_cycle_is_a_motion_switching_at_every_grid_point_and_path_joint(cycle, place_time):
     assert isinstance(cycle, Motion) and check_motion(cycle) is cycle
     switches = cycle.switch_times
@@ -144,6 +145,7 @@ def test_a_cycle_is_a_motion_switching_at_every_grid_point_and_path_joint(cycle,
         np.testing.assert_allclose(got.qdd[inside], leg.motion(t[inside] - t0).qdd, rtol=1e-9, atol=1e-9)
 
 
+@pytest.mark.xdist_group("motion-payload-cycle")  # one worker plans the payload cycle they share
 def test_a_cycle_carries_its_payload_from_pick_to_place_only(cycle, place_time):
     loaded, empty = cycle.segments
     assert (loaded.start, loaded.end, empty.end) == (0.0, place_time, cycle.duration)
@@ -157,6 +159,7 @@ def test_a_cycle_carries_its_payload_from_pick_to_place_only(cycle, place_time):
         cycle.evaluate([cycle.duration * 1.001])
 
 
+@pytest.mark.xdist_group("motion-payload-cycle")  # one worker plans the payload cycle they share
 def test_torques_change_at_the_place_instant_by_the_payloads_weight(cycle, place_time):
     """Just before the place instant the motors carry the 1 kg object, just after they do not. At rest
     (v = 0) with the vertical acceleration a_z of the braking, the object's force on the platform is
@@ -184,6 +187,7 @@ def test_torques_change_at_the_place_instant_by_the_payloads_weight(cycle, place
     assert np.max(np.abs(before - after)) > 1.0
 
 
+@pytest.mark.xdist_group("motion-payload-cycle")  # one worker plans the payload cycle they share
 def test_sample_within_takes_a_stretch_end_from_the_left(cycle, place_time):
     switches = cycle.switch_times
     k = int(np.flatnonzero(switches == place_time)[0])
@@ -196,6 +200,7 @@ def test_sample_within_takes_a_stretch_end_from_the_left(cycle, place_time):
 
 
 # ---------------------------------------------------------------------------- replays of the cycle
+@pytest.mark.xdist_group("motion-payload-cycle")  # one worker plans the payload cycle they share
 def test_pinocchio_replays_the_cycle_with_the_payload_dropped_at_place(cycle):
     """Open loop, the lumped model the cycle was planned with: ends 2.2e-10 m off (observed). Torques of
     either robot on both legs drive it centimetres off: the plant carries the payload on the loaded leg
@@ -211,6 +216,7 @@ def test_pinocchio_replays_the_cycle_with_the_payload_dropped_at_place(cycle):
         replay(loaded, cycle, cycle.mass_model)
 
 
+@pytest.mark.xdist_group("motion-payload-cycle")  # one worker plans the payload cycle they share
 def test_mujoco_replays_the_cycle_and_its_platform_mass_drops_at_place(cycle, place_time):
     """Open loop at 1e-4 s: ends 3.6e-8 m off (observed). The platform body of the plant weighs the
     payload more up to the place instant and not after; the feed torques of the empty robot on the

@@ -38,6 +38,7 @@ def default_cycle():
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("planner-default-cycle")  # one worker plans the default cycle they share
 def test_default_cycle(default_cycle):
     c = default_cycle
     out, back = c.legs
@@ -55,6 +56,7 @@ def test_default_cycle(default_cycle):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("planner-default-cycle")  # one worker plans the default cycle they share
 def test_minimum_time_beats_the_corner_path(default_cycle):
     limits = Limits.from_motor(MOTOR, margin=0.0)  # the full envelope: the baseline's best chance
     lspb = corner_lspb_cycle(MOTOR.apply_to(THESIS), limits, PICK, PLACE)
@@ -129,6 +131,7 @@ def test_plan_cycle_takes_only_the_objects():
         plan_cycle(THESIS, MOTOR, TASK, n_points=400)
 
 
+@pytest.mark.xdist_group("planner-default-cycle")  # one worker plans the default cycle they share
 def test_options_reach_the_timing_and_the_metrics(default_cycle):
     delta = 0.05
     wide = plan_cycle(THESIS, MOTOR, TASK, options=SolverOptions(n_points=400, margin=delta))

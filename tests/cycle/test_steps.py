@@ -93,6 +93,7 @@ def assert_exact(motion, schedule: PulseSchedule, dense: int) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_pulses_follow_the_angle(cycle, schedule):
     assert_exact(cycle, schedule, 200_001)
     assert np.all(np.diff(schedule.t) >= 0.0)
@@ -105,6 +106,7 @@ def test_pulses_follow_the_angle(cycle, schedule):
     assert flips.size == 3 and np.count_nonzero(inside) == 2
 
 
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_net_count_returns_to_zero(cycle, schedule):
     """The cycle ends at the pick: every motor is back at count 0, with as many pulses each way."""
     np.testing.assert_array_equal(schedule.net_counts, 0)
@@ -113,6 +115,7 @@ def test_net_count_returns_to_zero(cycle, schedule):
     assert np.all(schedule.pulse_counts % 2 == 0) and np.all(schedule.pulse_counts > 1000)
 
 
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_counts_and_rates_agree_with_the_motion(cycle, schedule):
     t = np.linspace(0.0, cycle.duration, 200_001)
     m = cycle.evaluate(t)
@@ -134,6 +137,7 @@ def test_counts_and_rates_agree_with_the_motion(cycle, schedule):
     np.testing.assert_allclose(estimate.pulses, variation, rtol=1e-3)
 
 
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_too_fast_is_refused(cycle):
     speed_rate = np.abs(cycle.evaluate(np.linspace(0.0, cycle.duration, 20_001)).theta_dot).max(axis=0)
     peak = speed_rate.max() * 10.0 * 200 * 256 / (2 * math.pi)  # 256 microsteps: ~485 kHz
@@ -164,6 +168,7 @@ def _reversals_once(motion, nodes, theta_dot):
 @settings(max_examples=12, deadline=None)
 @given(steps=st.integers(1, 400), micro_log2=st.integers(0, 5), gear=st.floats(0.5, 20.0))
 @pytest.mark.slow
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_any_drive(cycle, steps, micro_log2, gear):
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(steps_module, "_reversals", _reversals_once)
@@ -192,6 +197,7 @@ def test_a_line_is_a_motion_too():
     ({"gear_ratio": 0.0}, "gear_ratio"), ({"gear_ratio": math.nan}, "gear_ratio"), ({"gear_ratio": "x"}, "gear_ratio"),
     ({"max_pulse_rate_hz": math.inf}, "max_pulse_rate_hz"), ({"max_pulse_rate_hz": -1.0}, "max_pulse_rate_hz"),
 ])
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_bad_drive_inputs(cycle, kwargs, fragment):
     with pytest.raises(InvalidParametersError, match=fragment):
         pulse_schedule(cycle, **kwargs)
@@ -211,6 +217,7 @@ def run(argv, capsys):
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_cli_csv_and_json(tmp_path, capsys, cycle):
     out = tmp_path / "pulses.csv"
     code, stdout, err = run([*BASE, "-o", str(out), "--json"], capsys)
