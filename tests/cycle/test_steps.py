@@ -218,7 +218,7 @@ def run(argv, capsys):
 
 @pytest.mark.slow
 @pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
-def test_cli_csv_and_json(tmp_path, capsys, cycle):
+def test_cli_csv_and_json(tmp_path, capsys, schedule):
     out = tmp_path / "pulses.csv"
     code, stdout, err = run([*BASE, "-o", str(out), "--json"], capsys)
     assert code == 0, err
@@ -232,8 +232,7 @@ def test_cli_csv_and_json(tmp_path, capsys, cycle):
     assert len(table) == sum(summary["pulse_counts"])
     assert np.all(np.diff(table[:, 0]) >= 0.0) and set(np.unique(table[:, 1])) == {1.0, 2.0, 3.0}
     assert set(np.unique(table[:, 2])) == {-1.0, 1.0}
-    # the file is the library's schedule of the same plan, to the last digit written
-    schedule = pulse_schedule(cycle)
+    # the file is the library's schedule of the same plan (the module's), to the last digit written
     np.testing.assert_array_equal(table, schedule.table())
     np.testing.assert_allclose(summary["peak_pulse_rate_hz"], schedule.peak_pulse_rate_hz, rtol=1e-15)
 
