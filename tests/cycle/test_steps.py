@@ -25,7 +25,7 @@ import re
 
 import numpy as np
 import pytest
-from helpers import REPO_ROOT, THESIS
+from helpers import REPO_ROOT, THESIS, plan_each_cycle_once
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -41,6 +41,7 @@ from delta_pin import (
 )
 from delta_pin.cli import main
 from delta_pin.commands.steps import CSV_COLUMNS
+from delta_pin.cycle import steps as steps_module
 from delta_pin.cycle.steps import PulseSchedule, counts_per_rad, estimate_pulses
 
 PICK, PLACE = (-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)
@@ -92,6 +93,7 @@ def assert_exact(motion, schedule: PulseSchedule, dense: int) -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_pulses_follow_the_angle(cycle, schedule):
     assert_exact(cycle, schedule, 200_001)
     assert np.all(np.diff(schedule.t) >= 0.0)
@@ -104,6 +106,7 @@ def test_pulses_follow_the_angle(cycle, schedule):
     assert flips.size == 3 and np.count_nonzero(inside) == 2
 
 
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_net_count_returns_to_zero(cycle, schedule):
     """The cycle ends at the pick: every motor is back at count 0, with as many pulses each way."""
     np.testing.assert_array_equal(schedule.net_counts, 0)
@@ -112,6 +115,7 @@ def test_net_count_returns_to_zero(cycle, schedule):
     assert np.all(schedule.pulse_counts % 2 == 0) and np.all(schedule.pulse_counts > 1000)
 
 
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_counts_and_rates_agree_with_the_motion(cycle, schedule):
     t = np.linspace(0.0, cycle.duration, 200_001)
     m = cycle.evaluate(t)
@@ -133,6 +137,7 @@ def test_counts_and_rates_agree_with_the_motion(cycle, schedule):
     np.testing.assert_allclose(estimate.pulses, variation, rtol=1e-3)
 
 
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_too_fast_is_refused(cycle):
     speed_rate = np.abs(cycle.evaluate(np.linspace(0.0, cycle.duration, 20_001)).theta_dot).max(axis=0)
     peak = speed_rate.max() * 10.0 * 200 * 256 / (2 * math.pi)  # 256 microsteps: ~485 kHz
@@ -146,11 +151,28 @@ def test_too_fast_is_refused(cycle):
     assert pulse_schedule(cycle, max_pulse_rate_hz=40e3).peak_pulse_rate_hz.max() < 40e3  # 30.3 kHz passes
 
 
+_REVERSALS: dict = {}
+_SEARCH = steps_module._reversals
+
+
+def _reversals_once(motion, nodes, theta_dot):
+    """The library's reversal search (``delta_pin.cycle.steps._reversals``) once per motion: its inputs, the motion's
+    nodes and rates, do not depend on the drive, so every drive drawn below gets the same times it would compute
+    (most of a schedule's time on this cycle); test_pulses_follow_the_angle runs the search itself."""
+    key = (id(motion), nodes.tobytes(), theta_dot.tobytes())
+    if key not in _REVERSALS:
+        _REVERSALS[key] = (motion, _SEARCH(motion, nodes, theta_dot))  # the motion kept: its id stays
+    return [times.copy() for times in _REVERSALS[key][1]]
+
+
 @settings(max_examples=12, deadline=None)
 @given(steps=st.integers(1, 400), micro_log2=st.integers(0, 5), gear=st.floats(0.5, 20.0))
 @pytest.mark.slow
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_any_drive(cycle, steps, micro_log2, gear):
-    schedule = pulse_schedule(cycle, steps, 2**micro_log2, gear_ratio=gear)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(steps_module, "_reversals", _reversals_once)
+        schedule = pulse_schedule(cycle, steps, 2**micro_log2, gear_ratio=gear)
     assert schedule.counts_per_rad == pytest.approx(steps * 2**micro_log2 / (2 * math.pi), rel=1e-15)
     assert_exact(cycle, schedule, 50_001)
     np.testing.assert_array_equal(schedule.net_counts, 0)
@@ -175,6 +197,7 @@ def test_a_line_is_a_motion_too():
     ({"gear_ratio": 0.0}, "gear_ratio"), ({"gear_ratio": math.nan}, "gear_ratio"), ({"gear_ratio": "x"}, "gear_ratio"),
     ({"max_pulse_rate_hz": math.inf}, "max_pulse_rate_hz"), ({"max_pulse_rate_hz": -1.0}, "max_pulse_rate_hz"),
 ])
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
 def test_bad_drive_inputs(cycle, kwargs, fragment):
     with pytest.raises(InvalidParametersError, match=fragment):
         pulse_schedule(cycle, **kwargs)
@@ -194,7 +217,8 @@ def run(argv, capsys):
 
 
 @pytest.mark.slow
-def test_cli_csv_and_json(tmp_path, capsys, cycle):
+@pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
+def test_cli_csv_and_json(tmp_path, capsys, schedule):
     out = tmp_path / "pulses.csv"
     code, stdout, err = run([*BASE, "-o", str(out), "--json"], capsys)
     assert code == 0, err
@@ -208,8 +232,7 @@ def test_cli_csv_and_json(tmp_path, capsys, cycle):
     assert len(table) == sum(summary["pulse_counts"])
     assert np.all(np.diff(table[:, 0]) >= 0.0) and set(np.unique(table[:, 1])) == {1.0, 2.0, 3.0}
     assert set(np.unique(table[:, 2])) == {-1.0, 1.0}
-    # the file is the library's schedule of the same plan, to the last digit written
-    schedule = pulse_schedule(cycle)
+    # the file is the library's schedule of the same plan (the module's), to the last digit written
     np.testing.assert_array_equal(table, schedule.table())
     np.testing.assert_allclose(summary["peak_pulse_rate_hz"], schedule.peak_pulse_rate_hz, rtol=1e-15)
 
@@ -253,10 +276,10 @@ def test_cli_bad_input(tmp_path, capsys, extra, fragment):
 
 @pytest.mark.readme
 @pytest.mark.slow
-def test_the_docs_numbers(capsys):
+def test_the_docs_numbers(capsys, monkeypatch):
     """The "Stepper drives" figures of docs/guide/cycles.md are those of the default cycle (1000 points) with the
     stepper."""
-
+    planned = plan_each_cycle_once(monkeypatch)  # the four runs of the default cycle plan it once
     readme = " ".join((REPO_ROOT / "docs" / "guide" / "cycles.md").read_text(encoding="utf-8").split())
     default = ["steps", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--json"]
     code, stdout, err = run(default, capsys)
@@ -274,3 +297,4 @@ def test_the_docs_numbers(capsys):
     code, stdout, err = run([*default, "--objective", "energy", "--cycle-time", "0.8", "--strict"], capsys)
     assert code == 0, err
     assert f"worst motor uses {max(json.loads(stdout)['step_loss']['worst_ratio']):.2f} of it" in readme
+    assert len(planned) == 2  # the default cycle and the energy-optimal one
