@@ -9,6 +9,7 @@ durations.
 
 from __future__ import annotations
 
+import compileall
 import importlib.util
 import os
 
@@ -33,6 +34,14 @@ def any_model(request) -> DeltaModel:
 @pytest.fixture(scope="session")
 def lumped_model() -> DeltaModel:
     return DeltaModel(THESIS, "lumped")
+
+
+def pytest_configure(config) -> None:
+    # Where writing bytecode is off (PYTHONDONTWRITEBYTECODE), every interpreter the suite starts from the checkout
+    # (python -m delta_pin, scripts, Dask workers) would compile the package again: compile it once, in the
+    # controller before the workers start, as pip does for an installed package (reading bytecode stays allowed).
+    if not hasattr(config, "workerinput"):
+        compileall.compile_dir(REPO_ROOT / "delta_pin", quiet=1)
 
 
 def pytest_report_header(config) -> str | None:
