@@ -1,0 +1,225 @@
+"""The discrete-event simulation of a picking line: one clock, a heap of events.
+
+Events, each at its time (ties in the order they were made): a product is **known** (its camera frame's detections
+reach the robots, :mod:`delta_pin.line.camera`); a robot leaves its place for its **intercept** (the return leg
+place → pick, planned on the product's tracked position); the **pick** (the grip starts: it succeeds when the
+gripper is within the tolerance of the product, else it **fails** and the product is released at the grip's end to
+go on downstream); the **place** (the robot is back and idle); a **miss** (the product passed the last robot it could
+still meet); a **wake** of an idle robot when the next known product comes in its reach. After every event the idle
+robots choose (:mod:`.strategies`), each among the products it can leave for now, and leaves at once.
+
+A robot's cycle comes from its :class:`~delta_pin.line.durations.DurationTable`: leaving at t_L with the product
+tracked at y₀ of its frame, it meets it at y_k (the table's intercept) at t_L + T_ret(û, y_k) and is back at the place
+T_after(û, y_k) later; û is the measured lateral offset, clipped to the belt for the table (the gripper goes to û
+itself). The picks inside the pick window are the ones planned: the window is shrunk by the encoder's resolution at
+each end so a count's rounding cannot push a pick out of it.
+"""
+
+from __future__ import annotations
+
+import heapq
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InvalidParametersError
+from .camera import Detections, detect
+from .description import Line
+from .durations import DurationTable
+from .results import EVENTS, LineResult, PickRecord
+from .strategies import CHOOSERS
+from .stream import Products, product_stream
+
+_KNOWN, _LAUNCH, _PICK, _RELEASE, _PLACE, _MISS, _WAKE = range(7)
+
+
+@dataclass
+class _State:
+    """The simulation's mutable state (what the strategies read: :class:`~delta_pin.line.strategies.LineState`)."""
+
+    earliest: np.ndarray
+    latest: np.ndarray
+    owner: np.ndarray
+    free_at: list[float]
+    mean_cycle: list[float]
+    idle: list[bool]
+    cycle_now: Callable[[int, int, float], float]
+    pending: list[int] = field(default_factory=list)
+
+
+def simulate(line: Line, tables: Sequence[DurationTable], products: Products | None = None,
+             detections: Detections | None = None, strategy: str | None = None,
+             progress: Callable[[int, int], None] | None = None) -> LineResult:
+    """Run ``line`` with one duration table per robot (``tables``), on ``products`` (default: the line's seeded
+    stream) seen as ``detections`` (default: the line's camera, noise from the same seed), with ``strategy``
+    (default the line's).
+
+    Raises:
+        InvalidParametersError: not one table per robot, a table for another belt speed, an unknown strategy.
+    """
+    if len(tables) != len(line.robots):
+        raise InvalidParametersError(f"simulate needs one duration table per robot: {len(line.robots)} robots, "
+                                     f"{len(tables)} tables", "tables", len(tables))
+    u_belt = line.belt.speed
+    for t in tables:
+        if abs(t.speed - u_belt) > 1e-12:
+            raise InvalidParametersError(f"a duration table for {t.speed:g} m/s on a {u_belt:g} m/s belt", "tables",
+                                         t.speed)
+    strategy = line.simulation.strategy if strategy is None else strategy
+    if strategy not in CHOOSERS:
+        raise InvalidParametersError(f"strategy must be one of {', '.join(CHOOSERS)}, got {strategy!r}", "strategy",
+                                     strategy)
+    choose = CHOOSERS[strategy]
+    rng = np.random.default_rng(line.stream.seed)
+    if products is None:
+        products = product_stream(line.stream, line.belt.width, rng)
+    if detections is None:
+        detections = detect(line.camera, products, u_belt, rng)
+    started = _time.perf_counter()
+    n, m = len(products), len(line.robots)
+    cam, grip = line.camera, line.gripper
+    res = cam.encoder_resolution
+    s_rob = np.array([r.position for r in line.robots])
+    half = line.belt.width / 2
+    u_hat = np.clip(detections.lateral, -half, half)
+
+    # E and D of every product and robot, from the tracked (unrounded) position: y(t) = ŝ_f + U·(t − t_f) − s_k
+    earliest = np.empty((n, m))
+    latest = np.empty((n, m))
+    groups: dict[int, list[int]] = {}
+    for k, t in enumerate(tables):
+        groups.setdefault(id(t), []).append(k)
+    for ks in groups.values():
+        table = tables[ks[0]]
+        bounds = np.array([table.launch_range(float(u), res) for u in u_hat])
+        for k in ks:
+            base = detections.frame_time + (s_rob[k] - detections.position) / u_belt
+            earliest[:, k] = np.maximum(base + bounds[:, 0] / u_belt, detections.known_time)
+            latest[:, k] = base + bounds[:, 1] / u_belt
+    def cycle_now(k: int, p: int, now: float) -> float:
+        """The cycle [s] robot k would have leaving now for product p (its table at the tracked intercept)."""
+        y_pick, t_ret = tables[k].intercept(float(u_hat[p]), detections.tracked(p, now, u_belt, res) - s_rob[k])
+        return t_ret + tables[k].after_time(float(u_hat[p]), y_pick)
+
+    state = _State(earliest, latest, np.full(n, -1), [0.0] * m,
+                   [float(np.mean(t.ret + t.after)) for t in tables], [True] * m, cycle_now)
+    shares = np.array(line.shares)
+    credit = np.zeros(m)
+
+    status = np.zeros(n, dtype=np.int8)  # 0 unknown, 1 pending, 2 assigned, 3 picked, 4 missed
+    picked_by = np.full(n, -1)
+    attempts = np.zeros(n, dtype=int)
+    log: list[tuple[float, int, int, int, float]] = []
+    picks: list[PickRecord] = []
+    busy = np.zeros(m)
+    heap: list[tuple[float, int, int, int, int]] = []
+    seq = 0
+
+    def push(t: float, kind: int, product: int, robot: int = -1) -> None:
+        nonlocal seq
+        heapq.heappush(heap, (t, seq, kind, product, robot))
+        seq += 1
+
+    def where(p: int, t: float) -> float:
+        return float(u_belt * (t - products.arrival[p]))
+
+    def record(t: float, p: int, robot: int, event: str) -> None:
+        log.append((t, p, robot, EVENTS.index(event), where(p, t)))
+
+    for p in range(n):
+        record(float(products.arrival[p]), p, -1, "arrive")
+        push(float(detections.known_time[p]), _KNOWN, p)
+
+    def commit(k: int, p: int, now: float) -> None:
+        table = tables[k]
+        t_launch = now  # a robot leaves as soon as it takes a product (it takes only those in reach now)
+        y0 = detections.tracked(p, t_launch, u_belt, res) - s_rob[k]
+        y_pick, t_ret = table.intercept(float(u_hat[p]), y0)
+        t_pick = t_launch + t_ret
+        t_place = t_pick + table.after_time(float(u_hat[p]), y_pick)
+        status[p] = 2
+        state.idle[k] = False
+        state.free_at[k] = t_place
+        busy[k] += t_place - t_launch
+        attempts[p] += 1
+        true_y = where(p, t_pick) - s_rob[k]
+        error = float(np.hypot(detections.lateral[p] - products.lateral[p], y_pick - true_y))
+        picks.append(PickRecord(k, p, t_launch, t_pick, t_place, float(u_hat[p]), y_pick,
+                                float(products.lateral[p]), true_y, error, error <= grip.tolerance))
+        push(t_launch, _LAUNCH, p, k)
+        push(t_pick, _PICK, p, len(picks) - 1)
+        push(t_place, _PLACE, p, k)
+
+    wake = [np.inf] * m
+
+    def dispatch(now: float) -> None:
+        live = [p for p in state.pending if status[p] == 1 and np.max(latest[p]) >= now]
+        for k in range(m):
+            if not state.idle[k] or not live:
+                continue
+            candidates = [p for p in live if earliest[p, k] <= now <= latest[p, k]]
+            p = choose(state, k, now, candidates, live)
+            if p is not None:
+                commit(k, p, now)
+                live = [q for q in live if q != p]
+        state.pending = live
+        for k in range(m):  # an idle robot is woken when the next product comes in its reach
+            if state.idle[k]:
+                later = [earliest[p, k] for p in live if now < earliest[p, k] <= latest[p, k]]
+                if later and min(later) < wake[k]:
+                    wake[k] = min(later)
+                    push(wake[k], _WAKE, -1, k)
+
+    done = 0
+    while heap:
+        now, _, kind, p, who = heapq.heappop(heap)
+        if kind == _KNOWN:
+            record(now, p, -1, "detect")
+            status[p] = 1
+            credit += shares
+            owner = int(np.argmax(credit))
+            credit[owner] -= 1.0
+            state.owner[p] = owner
+            state.pending.append(p)
+            push(float(np.max(latest[p])), _MISS, p)
+            dispatch(now)
+        elif kind == _LAUNCH:
+            record(now, p, who, "intercept")
+        elif kind == _PICK:
+            rec = picks[who]
+            if rec.success:
+                status[p] = 3
+                picked_by[p] = rec.robot
+                record(now, p, rec.robot, "pick")
+            else:
+                record(now, p, rec.robot, "fail")
+                push(now + grip.grip_time, _RELEASE, p, rec.robot)
+        elif kind == _RELEASE:
+            status[p] = 1
+            earliest[p] = np.maximum(earliest[p], now)
+            state.pending.append(p)
+            push(max(now, float(np.max(latest[p]))), _MISS, p)
+            dispatch(now)
+        elif kind == _PLACE:
+            record(now, p, who, "place")
+            state.idle[who] = True
+            state.free_at[who] = now
+            done += 1
+            if progress is not None:
+                progress(done, n)
+            dispatch(now)
+        elif kind == _WAKE:
+            if wake[who] <= now:
+                wake[who] = np.inf
+            dispatch(now)
+        elif kind == _MISS and status[p] == 1:
+            status[p] = 4
+            record(now, p, -1, "miss")
+    elapsed = _time.perf_counter() - started
+    missed = status != 3
+    if np.any(status[missed] != 4):  # every product ends picked or counted missed
+        raise AssertionError("a product neither picked nor missed at the end of the simulation")
+    log.sort(key=lambda e: e[0])
+    return LineResult.make(line, strategy, tables, products, detections, picks, picked_by, log, busy, elapsed)
