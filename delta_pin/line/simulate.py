@@ -4,9 +4,10 @@ Events, each at its time (ties in the order they were made): a product is **know
 reach the robots, :mod:`delta_pin.line.camera`); a robot leaves its place for its **intercept** (the return leg
 place → pick, planned on the product's tracked position); the **pick** (the grip starts: it succeeds when the
 gripper is within the tolerance of the product, else it **fails** and the product is released at the grip's end to
-go on downstream); the **place** (the robot is back and idle); a **miss** (the product passed the last robot it could
-still meet); a **wake** of an idle robot when the next known product comes in its reach. After every event the idle
-robots choose (:mod:`.strategies`), each among the products it can leave for now, and leaves at once.
+go on downstream, to the other robots); the **place** (the robot is back and idle); a **miss** (the product passed
+the last robot it could still meet); a **wake** of an idle robot when the next known product comes in its reach.
+After every event the idle robots choose (:mod:`.strategies`), each among the products it can leave for now, and
+leaves at once. A robot whose pick failed does not try that product again (it would plan the same pick).
 
 A robot's cycle comes from its :class:`~delta_pin.line.durations.DurationTable`: leaving at t_L with the product
 tracked at y₀ of its frame, it meets it at y_k (the table's intercept) at t_L + T_ret(û, y_k) and is back at the place
@@ -199,6 +200,7 @@ def simulate(line: Line, tables: Sequence[DurationTable], products: Products | N
         elif kind == _RELEASE:
             status[p] = 1
             earliest[p] = np.maximum(earliest[p], now)
+            earliest[p, who] = np.inf  # the robot that failed does not try again: it would plan the same pick
             state.pending.append(p)
             push(max(now, float(np.max(latest[p]))), _MISS, p)
             dispatch(now)

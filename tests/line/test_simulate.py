@@ -1,0 +1,145 @@
+"""The simulation's promises (issue #30, item 5): conservation, one product per robot at a time, picks where the
+product is, no misses below capacity, throughput bounds, the one-robot closed form, failed picks against the normal
+distribution, and the look-ahead's advantage at high load."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from delta_pin.errors import InvalidParametersError
+from delta_pin.line.camera import failure_probability
+from delta_pin.line.description import STRATEGIES, Line, Station
+from delta_pin.line.durations import DurationTable
+from delta_pin.line.results import EVENTS, LineResult, one_robot_missed_fraction
+from delta_pin.line.simulate import simulate
+
+
+def _line(line: Line, **stream: Any) -> Line:
+    return line.replace(stream=dataclasses.replace(line.stream, **stream))
+
+
+def _check_conservation(res: LineResult) -> None:
+    ev = res.events
+    picks = ev[ev[:, 3] == EVENTS.index("pick")]
+    misses = ev[ev[:, 3] == EVENTS.index("miss")]
+    picked = picks[:, 1].astype(int)
+    assert len(np.unique(picked)) == len(picked)  # nobody picked twice
+    assert set(picked) | set(misses[:, 1].astype(int)) == set(range(res.products))
+    assert not set(picked) & set(misses[:, 1].astype(int))
+    assert res.picked + res.missed == res.products == len(res.picked_by)
+    assert np.array_equal(np.sort(np.flatnonzero(res.picked_by >= 0)), np.sort(picked))
+
+
+def _check_one_at_a_time(res: LineResult, robots: int) -> None:
+    for k in range(robots):
+        spans = sorted((a.launch, a.place) for a in res.attempts if a.robot == k)
+        for (_, end), (start, _) in itertools.pairwise(spans):
+            assert start >= end - 1e-12  # it leaves for the next only once back at its place
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_conservation_and_picks_where_the_product_is(small_line: Line, real_tables: tuple[DurationTable, ...],
+                                                     strategy: str) -> None:
+    line = _line(small_line, rate_per_min=420.0, count=250)
+    res = simulate(line, real_tables, strategy=strategy)
+    assert 0 < res.missed < res.products  # the check holds on a run with both outcomes
+    _check_conservation(res)
+    _check_one_at_a_time(res, 3)
+    arrival = np.cumsum(np.random.default_rng(line.stream.seed).exponential(60 / 420.0, 250))
+    for a in res.attempts:
+        # where the belt has carried the product, from its arrival alone, in the robot's frame
+        y = line.belt.speed * (a.pick - arrival[a.product]) - line.robots[a.robot].position
+        assert abs(a.gripper_y - y) <= 1e-6 and abs(a.gripper_u - a.product_u) <= 1e-6
+        lo, hi = real_tables[a.robot].window
+        assert lo - 1e-12 <= a.gripper_y <= hi + 1e-12  # inside the robot's pick window
+        assert a.success
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_regular_arrivals_below_capacity_miss_nothing(small_line: Line, real_tables: tuple[DurationTable, ...],
+                                                      strategy: str) -> None:
+    slowest = float(np.max(real_tables[0].ret + real_tables[0].after))
+    rate = 0.9 * 3 * 60.0 / slowest  # 90 % of what three robots pick at their slowest cycle
+    res = simulate(_line(small_line, rate_per_min=rate, arrivals="regular", count=200), real_tables,
+                   strategy=strategy)
+    assert res.missed == 0
+    broken = simulate(_line(small_line, rate_per_min=1.3 * 3 * 60.0 / real_tables[0].min_cycle, arrivals="regular",
+                            count=200), real_tables, strategy=strategy)
+    assert broken.missed > 0  # above what the line can do, some are missed
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_throughput_bounded_by_arrivals_and_capacity(small_line: Line, real_tables: tuple[DurationTable, ...],
+                                                     strategy: str) -> None:
+    for rate in (200.0, 900.0):
+        res = simulate(_line(small_line, rate_per_min=rate, count=200), real_tables, strategy=strategy)
+        capacity = sum(r.highest_rate_per_min for r in res.robots)
+        assert res.throughput_per_min <= min(res.arrival_rate_per_min, capacity) + 1e-9
+        assert all(0.0 <= r.utilization <= 1.0 for r in res.robots)
+        assert res.binding_robot == int(np.argmax([r.utilization for r in res.robots]))
+
+
+@pytest.mark.parametrize(("cycle", "gap", "window"), [(0.5, 0.3, 1.2), (0.63, 0.3, 0.1)])
+def test_one_robot_regular_arrivals_closed_form(cycle: float, gap: float, window: float) -> None:
+    n = 600
+    speed = 0.5
+    # a constant table whose launch window lasts `window` seconds: its pick window is speed·window long
+    table = DurationTable.constant(0.2, cycle - 0.2, speed, (0.0, speed * window))
+    line = Line(robots=(Station(position=1.0),))
+    line = _line(line, rate_per_min=60.0 / gap, arrivals="regular", count=n)
+    res = simulate(line, [table], strategy="first-come")
+    expected = one_robot_missed_fraction(cycle, window, gap)
+    # the run starts with an idle robot and ends with the products still in reach picked: at most one period's
+    # products (9 here) plus one differ from the long run
+    assert abs(res.missed_fraction - expected) <= 10 / n
+    assert expected > 0.3
+
+
+def test_failed_picks_match_the_normal_distribution() -> None:
+    n, sigma, tol = 2000, 0.003, 0.005
+    table = DurationTable.constant(0.2, 0.2, 0.5, (-0.3, 0.3))
+    line = Line(robots=(Station(position=1.0),))
+    exact = _line(line, rate_per_min=60.0, count=n, arrivals="regular")
+    res = simulate(exact.replace(camera=dataclasses.replace(exact.camera, latency=0.0)), [table])
+    assert res.failed == 0 and res.missed == 0  # σ = 0 and no latency: no pick fails
+    assert simulate(exact, [table]).failed == 0  # latency delays what is known, not where
+    noisy = exact.replace(camera=dataclasses.replace(exact.camera, noise=sigma),
+                          gripper=dataclasses.replace(exact.gripper, tolerance=tol))
+    res = simulate(noisy, [table])
+    p = failure_probability(tol, sigma)
+    attempts = len(res.attempts)
+    # one robot, one product per 1 s ≫ its 0.4 s cycle: every product is tried once (a failed one is past its
+    # reach by the time the robot is back); the failed fraction is binomial: within 4 σ of p
+    assert attempts == n
+    assert abs(res.failed / attempts - p) < 4 * math.sqrt(p * (1 - p) / attempts)
+    assert res.missed == res.failed
+
+
+@pytest.mark.slow
+def test_look_ahead_misses_fewest_at_high_load(small_line: Line, real_tables: tuple[DurationTable, ...]) -> None:
+    missed: dict[str, list[float]] = {s: [] for s in STRATEGIES}
+    for seed in (1, 2, 3):
+        line = _line(small_line, rate_per_min=520.0, count=400, seed=seed)
+        for s in STRATEGIES:
+            missed[s].append(simulate(line, real_tables, strategy=s).missed_fraction)
+    mean = {s: float(np.mean(v)) for s, v in missed.items()}
+    # measured on these seeds: look-ahead misses ~0.02 less than share and ~0.03 less than first-come, a spread
+    # (max − min over the seeds) of ~0.03 for each; the paired difference is what is held
+    diffs = [min(missed["first-come"][i], missed["share"][i]) - missed["look-ahead"][i] for i in range(3)]
+    assert mean["look-ahead"] < min(mean["first-come"], mean["share"])
+    assert all(d > 0 for d in diffs)
+
+
+def test_refusals(small_line: Line, real_tables: tuple[DurationTable, ...]) -> None:
+    with pytest.raises(InvalidParametersError, match="one duration table per robot: 3 robots, 1 tables"):
+        simulate(small_line, real_tables[:1])
+    with pytest.raises(InvalidParametersError, match="strategy must be one of"):
+        simulate(small_line, real_tables, strategy="random")
+    with pytest.raises(InvalidParametersError, match=r"a duration table for 0\.3 m/s on a 0\.5 m/s belt"):
+        simulate(small_line, [DurationTable.constant(0.2, 0.2, 0.3, (-0.3, 0.3))] * 3)
