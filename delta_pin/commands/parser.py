@@ -22,6 +22,7 @@ from . import (
     fk,
     identify,
     ik,
+    line,
     mjcf,
     record,
     ros_package,
@@ -36,8 +37,8 @@ from ._usage import UsageError
 
 PROG = "delta-pin"
 
-SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, ros_package, record,
-               ik, fk, calibrate, identify, completion)
+SUBCOMMANDS = (urdf, mjcf, torques, workspace, view, validate, cycle, steps, control, design, line, ros_package,
+               record, ik, fk, calibrate, identify, completion)
 """One module per subcommand, in ``--help`` order; each has ``register(subparsers)``."""
 
 
