@@ -270,10 +270,9 @@ def _text(s: dict[str, Any], sweeping: bool) -> str:
     ln = s["line"]
     lines = [f"line: {len(ln['robots_m'])} robots at {', '.join(f'{p:g}' for p in ln['robots_m'])} m on a "
              f"{ln['belt_speed_m_s']:g} m/s belt; {ln['products']} products ({ln['arrivals']}, seed {ln['seed']})"]
-    for t in s["duration_tables"]:
-        lines.append(f"duration table: pick window {t['window_m'][0]:.4f} … {t['window_m'][1]:.4f} m, cycle "
-                     f"{t['cycle_s'][0]:.4f} … {t['cycle_s'][1]:.4f} s, highest rate "
-                     f"{t['highest_rate_per_min']:.1f} picks/min")
+    lines += [f"duration table: pick window {t['window_m'][0]:.4f} … {t['window_m'][1]:.4f} m, cycle "
+              f"{t['cycle_s'][0]:.4f} … {t['cycle_s'][1]:.4f} s, highest rate {t['highest_rate_per_min']:.1f} picks/min"
+              for t in s["duration_tables"]]
     if sweeping:
         lines.append("rate [1/min]  robots  strategy     missed   failed  throughput [1/min]")
         lines += [f"{r['rate_per_min']:12.1f}  {r['robots']:6d}  {r['strategy']:<11}  {r['missed_fraction']:7.4f}  "

@@ -70,7 +70,8 @@ class LineResult:
             pick attempts; horizon_s: the run's length [s]; robots: one :class:`RobotSummary` each;
             attempts: every pick attempt, in the order they were planned; events: the log (M, 5) of (time [s],
             product, robot (−1: none), event code (:data:`EVENTS`), the product's position along the line [m]);
-            picked_by: the robot that picked each product (−1: missed), (N,); arrival_rate_per_min: over the run;
+            picked_by: the robot that picked each product (−1: missed), (N,); arrival, lateral: each product's
+            arrival [s] and lateral offset [m], (N,); arrival_rate_per_min: over the run;
             mean_wait_s: a picked product's mean wait from known to picked [s]; elapsed_s: the simulation's wall time.
     """
 
@@ -84,6 +85,8 @@ class LineResult:
     attempts: tuple[PickRecord, ...] = field(repr=False)
     events: np.ndarray = field(repr=False)
     picked_by: np.ndarray = field(repr=False)
+    arrival: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    lateral: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     arrival_rate_per_min: float = 0.0
     mean_wait_s: float = 0.0
     elapsed_s: float = 0.0
@@ -104,7 +107,8 @@ class LineResult:
         picked = int(np.sum(picked_by >= 0))
         waits = [p.pick - float(detections.known_time[p.product]) for p in picks if p.success]
         return cls(strategy, n, picked, n - picked, sum(not p.success for p in picks), horizon, tuple(robots),
-                   tuple(picks), events, np.asarray(picked_by), 60.0 * n / horizon,
+                   tuple(picks), events, np.asarray(picked_by), products.arrival, products.lateral,
+                   60.0 * n / horizon,
                    float(np.mean(waits)) if waits else 0.0, elapsed)
 
     @property

@@ -1,0 +1,82 @@
+"""The line's figures and its animation: files written; the animation drawn by a real headless Chromium with every
+robot and the products visible."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import chromium
+
+from delta_pin.line.description import Line
+from delta_pin.line.durations import DurationTable
+from delta_pin.line.results import LineResult
+from delta_pin.line.simulate import simulate
+from delta_pin.line.sweep import SweepPoint
+from delta_pin.viz.line_plots import gantt_figure, line_html, robot_platform, sweep_figure, tolerance_figure
+
+
+@pytest.fixture(scope="module")
+def run() -> tuple[Line, LineResult]:
+    line = Line()
+    line = line.replace(stream=dataclasses.replace(line.stream, count=40, rate_per_min=400.0))
+    table = DurationTable.constant(0.18, 0.25, 0.5, (-0.38, 0.36))
+    return line, simulate(line, [table] * 3)
+
+
+def test_figures_are_written(run: tuple[Line, LineResult], tmp_path: Path) -> None:
+    _, res = run
+    for name, draw in (("g.png", lambda p: gantt_figure(res, p)),
+                       ("s.svg", lambda p: sweep_figure([SweepPoint(r, 1, "share", 0.1 * r / 300, 0.0, r, (0.5,), 1.0)
+                                                         for r in (100.0, 200.0, 300.0)], p)),
+                       ("t.png", lambda p: tolerance_figure([(0.005, 0.002, 0.04), (0.005, 0.004, 0.45)], p))):
+        assert draw(tmp_path / name).stat().st_size > 5000
+
+
+def test_platform_follows_the_picks(run: tuple[Line, LineResult]) -> None:
+    line, res = run
+    a = next(x for x in res.attempts if x.robot == 0)
+    p = robot_platform(line, res, 0, np.array([a.launch - 1e-3 if a.launch > 1e-3 else 0.0, a.pick + 1e-9]))
+    # at the pick instant the platform is at the gripper's point on the belt (robot frame)
+    assert np.allclose(p[1], [line.belt.centre_x + a.gripper_u, a.gripper_y, line.belt.z], atol=1e-6)
+
+
+def _screenshot(page: Path, out: Path) -> np.ndarray:
+    """``page`` rendered by headless Chromium (software WebGL, no network), RGB in [0, 1]."""
+    import subprocess
+    import tempfile
+
+    import matplotlib.image
+
+    with tempfile.TemporaryDirectory() as profile:
+        done = subprocess.run([chromium(), "--headless", "--no-sandbox", "--use-gl=swiftshader",
+                               "--enable-unsafe-swiftshader", "--disable-gpu", "--no-first-run", "--disable-extensions",
+                               "--disable-dev-shm-usage", "--hide-scrollbars", "--host-resolver-rules=MAP * ~NOTFOUND",
+                               f"--user-data-dir={profile}", "--window-size=1000,700", "--virtual-time-budget=3000",
+                               f"--screenshot={out}", page.resolve().as_uri()], capture_output=True, text=True,
+                              timeout=300)  # swiftshader on a loaded machine
+    assert done.returncode == 0 and out.exists(), done.stderr[-2000:]
+    return matplotlib.image.imread(str(out))[..., :3]
+
+
+def _colours(pixels: np.ndarray) -> tuple[int, int]:
+    r, g, b = pixels[..., 0], pixels[..., 1], pixels[..., 2]
+    orange = (r > 0.6) & (g > 0.2) & (g < 0.6) & (b < 0.3)  # the arms (0xED7519, shaded)
+    green = (g > r + 0.15) & (g > b + 0.15)  # the picked products (0x2CA02C)
+    return int(orange.sum()), int(green.sum())
+
+
+@pytest.mark.browser
+@pytest.mark.xdist_group("browser")
+@pytest.mark.slow
+def test_chromium_draws_every_robot_and_the_products(run: tuple[Line, LineResult], tmp_path: Path) -> None:
+    """The animation in headless Chromium, against the same scene with its first robot only drawn: three robots
+    draw more than twice the arms' orange of one (each is seen, none hides the others), and the products' green
+    shows."""
+    line, res = run
+    three = _colours(_screenshot(line_html(line, res, tmp_path / "line.html", span=2.0), tmp_path / "line.png"))
+    one = _colours(_screenshot(line_html(line, res, tmp_path / "one.html", span=2.0, robots=[0]), tmp_path / "1.png"))
+    assert one[0] > 100 and three[0] > 2 * one[0]
+    assert three[1] > 20
