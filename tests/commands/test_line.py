@@ -1,0 +1,69 @@
+"""``delta-pin line``: a whole run's outputs, a sweep, and the refusals (one line on stderr, exit 2, nothing made)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from helpers import ran, refused
+
+SMALL = ("[stream]\ncount = 120\nrate_per_min = 400.0\n"
+         "[simulation]\nlateral_points = 2\nbelt_points = 3\nplanner_points = 60\n")
+
+
+@pytest.fixture
+def cwd(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    (tmp_path / "small.toml").write_text(SMALL, encoding="utf-8")
+    (tmp_path / "DIR").mkdir()
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+@pytest.mark.parametrize(("argv", "fragment"), [
+    (["line", "missing.toml"], "LINE missing.toml: no such file"),
+    (["line", "DIR"], "LINE DIR: is a directory, not a file"),
+    (["line", "small.toml", "--sweep", "arrival=1:2"], "--sweep arrival=1:2: expected arrival=LO:HI:N or robots=LO:HI"),
+    (["line", "small.toml", "--sweep", "arrival=300:100:3"], "HI 100 is below LO 300"),
+    (["line", "small.toml", "--sweep", "robots=1:4"], "--sweep robots HI"),
+    (["line", "small.toml", "--sweep", "robots=1:2", "--events", "e.csv"], "--events and --html show one run"),
+    (["line", "small.toml", "--strategy", "all", "--html", "l.html"], "--events and --html show one run"),
+    (["line", "small.toml", "--products", "0"], "--products"),
+    (["line", "small.toml", "--rate", "-5"], "--rate"),
+    (["line", "small.toml", "--workers", "1000"], "--workers 1000: at most"),
+    (["line", "small.toml", "--events", "e.txt"], "--events"),
+    (["line", "small.toml", "--products", "1000000", "--max-samples", "1000"], "needs about 3e+06 samples"),
+])
+def test_refusals(argv: list[str], fragment: str, cwd: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    refused(argv, cwd, capsys, fragment)
+
+
+def test_a_bad_line_file_is_one_line(cwd: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (cwd / "bad.toml").write_text("[belt]\nspeed = 9\n", encoding="utf-8")
+    refused(["line", "bad.toml"], cwd, capsys, "belt speed must lie in (0, 5] m/s, got 9 m/s")
+    (cwd / "robot.toml").write_text("[[robot]]\nposition = 1\nparams = \"nothere.toml\"\n", encoding="utf-8")
+    refused(["line", "robot.toml"], cwd, capsys, "robot 1 params", "no such file")
+
+
+@pytest.mark.slow
+def test_a_run_writes_its_outputs(cwd: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out, _ = ran(["line", "small.toml", "--json", "--events", "e.csv", "-o", "runs.csv", "--plot", "g.png"], capsys)
+    data = json.loads(out)
+    run = data["runs"][0]
+    assert run["products"] == 120 and run["picked"] + run["missed"] == 120 and run["strategy"] == "first-come"
+    assert len(run["robots"]) == 3 and 1 <= run["binding_robot"] <= 3
+    with open(cwd / "e.csv", encoding="utf-8") as file:
+        rows = list(csv.DictReader(file))
+    assert list(rows[0]) == ["time_s", "product", "robot", "event", "position_m"]
+    assert sum(r["event"] == "pick" for r in rows) == run["picked"]
+    assert sum(r["event"] == "miss" for r in rows) == run["missed"]
+    assert [float(r["time_s"]) for r in rows] == sorted(float(r["time_s"]) for r in rows)
+    assert (cwd / "g.png").stat().st_size > 5000
+    with open(cwd / "runs.csv", encoding="utf-8") as file:
+        table = list(csv.DictReader(file))
+    assert float(table[0]["missed_fraction"]) == run["missed_fraction"]
+    # a sweep: one row per (rate, robots, strategy), the table printed
+    out, _ = ran(["line", "small.toml", "--sweep", "arrival=200:400:2", "--sweep", "robots=2:3", "--strategy",
+                  "share"], capsys)
+    assert out.count("share") == 4
