@@ -86,6 +86,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
         motor_velocity,
         passive_angles,
     )
+    from .line import DurationTable, Line, LineResult, build_tables, line_sweep, simulate_line
     from .mass_models import MASS_MODELS
     from .motion import Motion
     from .params import DeltaParams, LegGeometry
@@ -144,6 +145,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "JointMotion", "elbow_positions", "forward_kinematics", "inverse_kinematics", "jacobians", "joint_motion",
         "leg_axes", "motor_velocity", "passive_angles",
     ),
+    "line": ("DurationTable", "Line", "LineResult", "build_tables", "line_sweep", "simulate_line"),
     "workspace_limits": ("in_effective_workspace",),
     "mass_models": ("MASS_MODELS",),
     "pinocchio_model": ("DeltaModel",),
@@ -213,6 +215,7 @@ __all__ = [
     "DesignProblem",
     "DesignResult",
     "DesignSpace",
+    "DurationTable",
     "ExcitationResult",
     "FeedForward",
     "FourierExcitation",
@@ -223,6 +226,8 @@ __all__ = [
     "JointMotion",
     "LSPBProfile",
     "LegGeometry",
+    "Line",
+    "LineResult",
     "Measurements",
     "MeshcatServer",
     "MissingDependencyError",
@@ -249,6 +254,7 @@ __all__ = [
     "actuated_joints",
     "analyze_workspace",
     "belt_speed_sweep",
+    "build_tables",
     "builtin_trajectory",
     "calibrate_kinematics",
     "closure_pairs",
@@ -272,6 +278,7 @@ __all__ = [
     "largest_box",
     "largest_cylinder",
     "leg_axes",
+    "line_sweep",
     "line_trajectory",
     "load_residual",
     "max_belt_speed",
@@ -292,6 +299,7 @@ __all__ = [
     "run_control",
     "sample_line",
     "simulate",
+    "simulate_line",
     "states_from_motion",
     "thesis_adams",
     "thesis_ros",

@@ -34,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from docs_block import ROOT, DocsBlock  # noqa: E402
 
 BLOCK = DocsBlock(ROOT / "docs" / "guide" / "line.md", "<!-- line:begin -->", "<!-- line:end -->")
+SCHEMA_BLOCK = DocsBlock(ROOT / "docs" / "guide" / "line.md", "<!-- line-schema:begin -->", "<!-- line-schema:end -->")
 STORED = ROOT / "docs" / "line" / "study.json"
 STRATEGIES = ("first-come", "share", "look-ahead")
 
@@ -45,7 +46,7 @@ def _bar(total: int, desc: str) -> tqdm:
 def study(out: Path, quick: bool) -> dict[str, Any]:
     from delta_pin.line.description import Line
     from delta_pin.line.durations import build_table, station_robot, table_error
-    from delta_pin.line.simulate import simulate
+    from delta_pin.line.simulate import simulate_line
     from delta_pin.line.sweep import line_sweep
     from delta_pin.viz.line_plots import gantt_figure, line_html, sweep_figure, tolerance_figure
 
@@ -79,7 +80,7 @@ def study(out: Path, quick: bool) -> dict[str, Any]:
 
     def missed(rate: float, strategy: str, n: int) -> float:
         sub = line.replace(stream=dataclasses.replace(line.stream, count=n, rate_per_min=rate))
-        return simulate(sub, tables, strategy=strategy).missed_fraction
+        return simulate_line(sub, tables, strategy=strategy).missed_fraction
 
     long_n = 1500 if quick else 6000
     highest = {}
@@ -95,7 +96,7 @@ def study(out: Path, quick: bool) -> dict[str, Any]:
 
     runs = {}
     for s in STRATEGIES:
-        res = simulate(line.with_rate(300.0), tables, strategy=s)
+        res = simulate_line(line.with_rate(300.0), tables, strategy=s)
         runs[s] = {"utilization": [r.utilization for r in res.robots], "picks": [r.picks for r in res.robots],
                    "missed_fraction": res.missed_fraction, "throughput_per_min": res.throughput_per_min,
                    "binding_robot": res.binding_robot + 1, "products_per_second": res.products_per_second,
@@ -111,7 +112,7 @@ def study(out: Path, quick: bool) -> dict[str, Any]:
         for seed in seeds:
             sub = line.replace(stream=dataclasses.replace(line.stream, rate_per_min=500.0, seed=seed))
             for s in STRATEGIES:
-                adv[s].append(simulate(sub, tables, strategy=s).missed_fraction)
+                adv[s].append(simulate_line(sub, tables, strategy=s).missed_fraction)
                 bar.update(1)
     gain = [min(adv["first-come"][i], adv["share"][i]) - adv["look-ahead"][i] for i in range(len(seeds))]
     result["look_ahead_at_500_per_min"] = {"seeds": list(seeds), "missed": adv, "gain_mean": float(np.mean(gain)),
@@ -126,7 +127,7 @@ def study(out: Path, quick: bool) -> dict[str, Any]:
                 sub = one.replace(camera=dataclasses.replace(one.camera, noise=sigma),
                                   gripper=dataclasses.replace(one.gripper, tolerance=tol),
                                   stream=dataclasses.replace(one.stream, count=count, rate_per_min=60.0))
-                res = simulate(sub, tables[:1])
+                res = simulate_line(sub, tables[:1])
                 rows.append((tol, sigma, res.failed / len(res.attempts)))
                 bar.update(1)
     tolerance_figure(rows, out / "tolerance.png")
@@ -179,6 +180,38 @@ def render(data: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def render_schema() -> str:
+    """The schema table of the line file, from the sections' field declarations (unit, default, range, meaning)."""
+    import dataclasses as dc
+
+    from delta_pin._config import format_number
+    from delta_pin.line.description import SECTIONS
+
+    lines = [SCHEMA_BLOCK.begin, "", "| section | key | unit | default | range | meaning |", "|---|---|---|---|---|---|"]
+    for section, schema in SECTIONS.items():
+        for f in dc.fields(schema.cls):
+            spec = schema.specs[f.name]
+            if f.default is not dc.MISSING:
+                d = f.default
+            elif f.default_factory is not dc.MISSING:
+                d = f.default_factory()
+            else:
+                d = "required"
+            if isinstance(d, tuple):
+                d = "[" + ", ".join(format_number(v) for v in d) + "]" if d else "[]"
+            elif isinstance(d, str) and d != "required":
+                d = f'"{d}"'
+            elif isinstance(d, (int, float)) and not isinstance(d, bool):
+                d = format_number(d)
+            elif d is None:
+                d = "none"
+            unit = "" if spec.unit in ("", "1") else spec.unit
+            name = f"[[{section}]]" if section == "robot" else f"[{section}]"
+            lines.append(f"| `{name}` | `{f.name}` | {unit} | `{d}` | {spec.range_text() if not spec.text else ''} | "
+                         f"{spec.doc.replace('|', '/')} |")
+    return "\n".join([*lines, "", SCHEMA_BLOCK.end])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path, nargs="?", help="directory for the figures, animation and screenshot")
@@ -188,8 +221,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true", help="with --docs: only compare (exit 1 if stale)")
     args = parser.parse_args(argv)
     if args.docs:
-        return BLOCK.update(render(json.loads(STORED.read_text(encoding="utf-8"))), args.check,
-                            "scripts/line_study.py --docs")
+        schema = SCHEMA_BLOCK.update(render_schema(), args.check, "scripts/line_study.py --docs")
+        return schema or BLOCK.update(render(json.loads(STORED.read_text(encoding="utf-8"))), args.check,
+                                      "scripts/line_study.py --docs")
     if args.out is None:
         parser.error("give OUT_DIR (or --docs)")
     args.out.mkdir(parents=True, exist_ok=True)

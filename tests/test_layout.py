@@ -168,6 +168,7 @@ CROSS_CUTTING = {
     "tests/cycle/test_motor_curves.py": "catalogue torque–speed curves through every timing",
     "tests/cycle/test_docs.py": "the default-cycle block of docs/guide/cycles.md",
     "tests/design/test_docs.py": "the design block of docs/guide/design.md",
+    "tests/line/test_docs.py": "the schema and study blocks of docs/guide/line.md (scripts/line_study.py)",
     "tests/design/test_bruteforce.py": "the stored optimizer-vs-grid study (scripts/design_bruteforce.py)",
     "tests/dynamics/test_methods.py": "Methods A and B against Pinocchio, energy, the thesis and ADAMS",
     "tests/dynamics/test_threads.py": "the inverse dynamics from several threads",

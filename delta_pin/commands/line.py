@@ -199,10 +199,10 @@ def _tables(line: Line) -> tuple[Any, ...]:
 
 
 def _simulate(line: Line, tables: Any, strategy: str) -> LineResult:
-    from ..line.simulate import simulate
+    from ..line.simulate import simulate_line
 
     with progress_bar(f"line ({strategy})", line.stream.count, "product") as update:
-        return simulate(line, tables, strategy=strategy, progress=progress_callback(update))
+        return simulate_line(line, tables, strategy=strategy, progress=progress_callback(update))
 
 
 def _sweep(line: Line, tables: Any, rates: list[float] | None, counts: list[int] | None, strategies: list[str],

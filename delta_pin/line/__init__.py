@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from .description import Belt, Camera, Gripper, Line, Simulation, Station, Stream
     from .durations import DurationTable, TableError, build_table, build_tables, table_error
     from .results import LineResult, PickRecord, RobotSummary, one_robot_missed_fraction
-    from .simulate import simulate
+    from .simulate import simulate_line
     from .stream import Products, product_stream
     from .sweep import SweepPoint, line_sweep
 
@@ -30,7 +30,7 @@ __getattr__, __dir__ = namespace(__name__, {
     ".description": ("Belt", "Camera", "Gripper", "Line", "Simulation", "Station", "Stream"),
     ".durations": ("DurationTable", "TableError", "build_table", "build_tables", "table_error"),
     ".results": ("LineResult", "PickRecord", "RobotSummary", "one_robot_missed_fraction"),
-    ".simulate": ("simulate",),
+    ".simulate": ("simulate_line",),
     ".stream": ("Products", "product_stream"),
     ".sweep": ("SweepPoint", "line_sweep"),
 })
@@ -58,6 +58,6 @@ __all__ = [
     "line_sweep",
     "one_robot_missed_fraction",
     "product_stream",
-    "simulate",
+    "simulate_line",
     "table_error",
 ]

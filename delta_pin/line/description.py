@@ -67,7 +67,7 @@ class Belt:
     speed: float = param("m/s", "belt speed along +y of every robot's frame", 0.5, low=0.0, low_open=True,
                          high=5.0)
     width: float = param("m", "belt width; products lie within ±width/2 of the centre line", 0.2, low=0.0,
-                         high=2.0)
+                         low_open=True, high=2.0)
     centre_x: float = param("m", "the belt's centre line x in each robot's frame", -0.1525, low=-5.0, high=5.0)
     z: float = param("m", "the belt's (the pick's) height z in each robot's frame", -0.6, low=-5.0, high=5.0)
 

@@ -50,7 +50,7 @@ class _State:
     pending: list[int] = field(default_factory=list)
 
 
-def simulate(line: Line, tables: Sequence[DurationTable], products: Products | None = None,
+def simulate_line(line: Line, tables: Sequence[DurationTable], products: Products | None = None,
              detections: Detections | None = None, strategy: str | None = None,
              progress: Callable[[int, int], None] | None = None) -> LineResult:
     """Run ``line`` with one duration table per robot (``tables``), on ``products`` (default: the line's seeded

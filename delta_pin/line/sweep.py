@@ -15,7 +15,7 @@ from typing import Any
 from ..design.parallel import DaskEvaluator
 from .description import STRATEGIES, Line
 from .durations import DurationTable
-from .simulate import simulate
+from .simulate import simulate_line
 
 
 @dataclass(frozen=True)
@@ -42,7 +42,7 @@ class SweepPoint:
 def run_point(line: Line, tables: Sequence[DurationTable], rate: float, robots: int, strategy: str) -> SweepPoint:
     """One sweep point (module doc)."""
     sub = line.with_robots(robots).with_rate(rate)
-    res = simulate(sub, tables[:robots], strategy=strategy)
+    res = simulate_line(sub, tables[:robots], strategy=strategy)
     return SweepPoint(rate, robots, strategy, res.missed_fraction, res.failed_fraction, res.throughput_per_min,
                       tuple(r.utilization for r in res.robots), res.products_per_second)
 

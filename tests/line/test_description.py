@@ -57,7 +57,7 @@ def test_bad_files_refused_naming_value_and_limit(tmp_path: Path, text: str, wor
 
 
 def test_direct_construction_is_checked() -> None:
-    with pytest.raises(InvalidParametersError, match=r"belt width must lie in \[0, 2\] m, got 3 m"):
+    with pytest.raises(InvalidParametersError, match=r"belt width must lie in \(0, 2\] m, got 3 m"):
         Belt(width=3.0)
     with pytest.raises(InvalidParametersError, match="place needs three values"):
         Station(position=1.0, place=(0.0, 0.0))  # type: ignore[arg-type]

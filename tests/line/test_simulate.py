@@ -17,7 +17,7 @@ from delta_pin.line.camera import failure_probability
 from delta_pin.line.description import STRATEGIES, Line, Station
 from delta_pin.line.durations import DurationTable
 from delta_pin.line.results import EVENTS, LineResult, one_robot_missed_fraction
-from delta_pin.line.simulate import simulate
+from delta_pin.line.simulate import simulate_line
 
 
 def _line(line: Line, **stream: Any) -> Line:
@@ -47,7 +47,7 @@ def _check_one_at_a_time(res: LineResult, robots: int) -> None:
 def test_conservation_and_picks_where_the_product_is(small_line: Line, real_tables: tuple[DurationTable, ...],
                                                      strategy: str) -> None:
     line = _line(small_line, rate_per_min=420.0, count=250)
-    res = simulate(line, real_tables, strategy=strategy)
+    res = simulate_line(line, real_tables, strategy=strategy)
     assert 0 < res.missed < res.products  # the check holds on a run with both outcomes
     _check_conservation(res)
     _check_one_at_a_time(res, 3)
@@ -66,10 +66,10 @@ def test_regular_arrivals_below_capacity_miss_nothing(small_line: Line, real_tab
                                                       strategy: str) -> None:
     slowest = float(np.max(real_tables[0].ret + real_tables[0].after))
     rate = 0.9 * 3 * 60.0 / slowest  # 90 % of what three robots pick at their slowest cycle
-    res = simulate(_line(small_line, rate_per_min=rate, arrivals="regular", count=200), real_tables,
+    res = simulate_line(_line(small_line, rate_per_min=rate, arrivals="regular", count=200), real_tables,
                    strategy=strategy)
     assert res.missed == 0
-    broken = simulate(_line(small_line, rate_per_min=1.3 * 3 * 60.0 / real_tables[0].min_cycle, arrivals="regular",
+    broken = simulate_line(_line(small_line, rate_per_min=1.3 * 3 * 60.0 / real_tables[0].min_cycle, arrivals="regular",
                             count=200), real_tables, strategy=strategy)
     assert broken.missed > 0  # above what the line can do, some are missed
 
@@ -78,7 +78,7 @@ def test_regular_arrivals_below_capacity_miss_nothing(small_line: Line, real_tab
 def test_throughput_bounded_by_arrivals_and_capacity(small_line: Line, real_tables: tuple[DurationTable, ...],
                                                      strategy: str) -> None:
     for rate in (200.0, 900.0):
-        res = simulate(_line(small_line, rate_per_min=rate, count=200), real_tables, strategy=strategy)
+        res = simulate_line(_line(small_line, rate_per_min=rate, count=200), real_tables, strategy=strategy)
         capacity = sum(r.highest_rate_per_min for r in res.robots)
         assert res.throughput_per_min <= min(res.arrival_rate_per_min, capacity) + 1e-9
         assert all(0.0 <= r.utilization <= 1.0 for r in res.robots)
@@ -93,7 +93,7 @@ def test_one_robot_regular_arrivals_closed_form(cycle: float, gap: float, window
     table = DurationTable.constant(0.2, cycle - 0.2, speed, (0.0, speed * window))
     line = Line(robots=(Station(position=1.0),))
     line = _line(line, rate_per_min=60.0 / gap, arrivals="regular", count=n)
-    res = simulate(line, [table], strategy="first-come")
+    res = simulate_line(line, [table], strategy="first-come")
     expected = one_robot_missed_fraction(cycle, window, gap)
     # the run starts with an idle robot and ends with the products still in reach picked: at most one period's
     # products (9 here) plus one differ from the long run
@@ -106,12 +106,12 @@ def test_failed_picks_match_the_normal_distribution() -> None:
     table = DurationTable.constant(0.2, 0.2, 0.5, (-0.3, 0.3))
     line = Line(robots=(Station(position=1.0),))
     exact = _line(line, rate_per_min=60.0, count=n, arrivals="regular")
-    res = simulate(exact.replace(camera=dataclasses.replace(exact.camera, latency=0.0)), [table])
+    res = simulate_line(exact.replace(camera=dataclasses.replace(exact.camera, latency=0.0)), [table])
     assert res.failed == 0 and res.missed == 0  # σ = 0 and no latency: no pick fails
-    assert simulate(exact, [table]).failed == 0  # latency delays what is known, not where
+    assert simulate_line(exact, [table]).failed == 0  # latency delays what is known, not where
     noisy = exact.replace(camera=dataclasses.replace(exact.camera, noise=sigma),
                           gripper=dataclasses.replace(exact.gripper, tolerance=tol))
-    res = simulate(noisy, [table])
+    res = simulate_line(noisy, [table])
     p = failure_probability(tol, sigma)
     attempts = len(res.attempts)
     # one robot, one product per 1 s ≫ its 0.4 s cycle: every product is tried once (a failed one is past its
@@ -127,7 +127,7 @@ def test_look_ahead_misses_fewest_at_high_load(small_line: Line, real_tables: tu
     for seed in (1, 2, 3):
         line = _line(small_line, rate_per_min=520.0, count=400, seed=seed)
         for s in STRATEGIES:
-            missed[s].append(simulate(line, real_tables, strategy=s).missed_fraction)
+            missed[s].append(simulate_line(line, real_tables, strategy=s).missed_fraction)
     mean = {s: float(np.mean(v)) for s, v in missed.items()}
     # measured on these seeds: look-ahead misses ~0.02 less than share and ~0.03 less than first-come, a spread
     # (max − min over the seeds) of ~0.03 for each; the paired difference is what is held
@@ -138,8 +138,8 @@ def test_look_ahead_misses_fewest_at_high_load(small_line: Line, real_tables: tu
 
 def test_refusals(small_line: Line, real_tables: tuple[DurationTable, ...]) -> None:
     with pytest.raises(InvalidParametersError, match="one duration table per robot: 3 robots, 1 tables"):
-        simulate(small_line, real_tables[:1])
+        simulate_line(small_line, real_tables[:1])
     with pytest.raises(InvalidParametersError, match="strategy must be one of"):
-        simulate(small_line, real_tables, strategy="random")
+        simulate_line(small_line, real_tables, strategy="random")
     with pytest.raises(InvalidParametersError, match=r"a duration table for 0\.3 m/s on a 0\.5 m/s belt"):
-        simulate(small_line, [DurationTable.constant(0.2, 0.2, 0.3, (-0.3, 0.3))] * 3)
+        simulate_line(small_line, [DurationTable.constant(0.2, 0.2, 0.3, (-0.3, 0.3))] * 3)

@@ -9,7 +9,7 @@ import pytest
 from delta_pin.errors import InvalidParametersError
 from delta_pin.line.description import Line
 from delta_pin.line.durations import DurationTable
-from delta_pin.line.simulate import simulate
+from delta_pin.line.simulate import simulate_line
 from delta_pin.line.sweep import line_sweep
 
 
@@ -20,7 +20,7 @@ def test_sweep_points_are_their_simulations(small_line: Line, real_tables: tuple
                         progress=lambda done, total: seen.append((done, total)))
     assert [(p.rate_per_min, p.robots) for p in points] == [(200.0, 1), (200.0, 3), (500.0, 1), (500.0, 3)]
     assert seen[-1] == (4, 4)
-    one = simulate(line.with_robots(1).with_rate(500.0), real_tables[:1], strategy="first-come")
+    one = simulate_line(line.with_robots(1).with_rate(500.0), real_tables[:1], strategy="first-come")
     assert points[2].missed_fraction == one.missed_fraction and len(points[2].utilization) == 1
     assert points[3].missed_fraction < points[2].missed_fraction  # three robots miss less than one
     with pytest.raises(InvalidParametersError, match=r"robot count must lie in \[1, 3\]"):

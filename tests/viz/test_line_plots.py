@@ -13,7 +13,7 @@ from helpers import chromium
 from delta_pin.line.description import Line
 from delta_pin.line.durations import DurationTable
 from delta_pin.line.results import LineResult
-from delta_pin.line.simulate import simulate
+from delta_pin.line.simulate import simulate_line
 from delta_pin.line.sweep import SweepPoint
 from delta_pin.viz.line_plots import gantt_figure, line_html, robot_platform, sweep_figure, tolerance_figure
 
@@ -23,7 +23,7 @@ def run() -> tuple[Line, LineResult]:
     line = Line()
     line = line.replace(stream=dataclasses.replace(line.stream, count=40, rate_per_min=400.0))
     table = DurationTable.constant(0.18, 0.25, 0.5, (-0.38, 0.36))
-    return line, simulate(line, [table] * 3)
+    return line, simulate_line(line, [table] * 3)
 
 
 def test_figures_are_written(run: tuple[Line, LineResult], tmp_path: Path) -> None:
