@@ -56,6 +56,8 @@ def test_conservation_and_picks_where_the_product_is(small_line: Line, real_tabl
         # where the belt has carried the product, from its arrival alone, in the robot's frame
         y = line.belt.speed * (a.pick - arrival[a.product]) - line.robots[a.robot].position
         assert abs(a.gripper_y - y) <= 1e-6 and abs(a.gripper_u - a.product_u) <= 1e-6
+        # …and the robot gets there by the leg planned to that very point: the return leg's table time at the pick
+        assert abs(a.pick - a.launch - real_tables[a.robot].return_time(a.gripper_u, a.gripper_y)) <= 1e-9
         lo, hi = real_tables[a.robot].window
         assert lo - 1e-12 <= a.gripper_y <= hi + 1e-12  # inside the robot's pick window
         assert a.success
