@@ -31,7 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from docs_block import ROOT, DocsBlock  # noqa: E402
+from docs_block import ROOT, DocsBlock
 
 BLOCK = DocsBlock(ROOT / "docs" / "guide" / "line.md", "<!-- line:begin -->", "<!-- line:end -->")
 SCHEMA_BLOCK = DocsBlock(ROOT / "docs" / "guide" / "line.md", "<!-- line-schema:begin -->", "<!-- line-schema:end -->")
@@ -164,7 +164,8 @@ def render(data: dict[str, Any]) -> str:
              f"{h['resolution_per_min']:.1f} products/min): "
              + ", ".join(f"{s} {h[s]:.1f}" for s in STRATEGIES) + " products/min.", "",
              "At 300 products/min:", "",
-             "| strategy | missed | throughput [1/min] | utilization robot 1, 2, 3 | binding robot | products/s simulated |",
+             "| strategy | missed | throughput [1/min] | utilization robot 1, 2, 3 | binding robot "
+             "| products/s simulated |",
              "|---|---|---|---|---|---|"]
     for s in STRATEGIES:
         r = data["at_300_per_min"][s]
@@ -187,7 +188,8 @@ def render_schema() -> str:
     from delta_pin._config import format_number
     from delta_pin.line.description import SECTIONS
 
-    lines = [SCHEMA_BLOCK.begin, "", "| section | key | unit | default | range | meaning |", "|---|---|---|---|---|---|"]
+    lines = [SCHEMA_BLOCK.begin, "", "| section | key | unit | default | range | meaning |",
+             "|---|---|---|---|---|---|"]
     for section, schema in SECTIONS.items():
         for f in dc.fields(schema.cls):
             spec = schema.specs[f.name]

@@ -147,11 +147,17 @@ def run(args: argparse.Namespace) -> int:
     runs = len(rates or [0]) * len(counts or [0]) * len(strategies)
     if runs > MAX_SWEEP_RUNS:
         raise UsageError(f"the sweep has {runs} runs, more than {MAX_SWEEP_RUNS}: fewer points or strategies")
-    n = line.stream.count
-    Budget.from_args(args).check(f"{runs} run(s) of {n} products on {len(line.robots)} robots",
-                                 samples=float(runs) * n * len(line.robots),
+    from ..cycle.cost import PLAN_SAMPLES_PER_POINT
+
+    n, sim = line.stream.count, line.simulation
+    plans = len({(r.params, r.motor, r.place, r.place_belt_speed) for r in line.robots}) * sim.lateral_points * \
+        sim.belt_points
+    # the duration tables' two legs per plan on the planner's grid, then every run's products at every robot
+    samples = plans * 2.0 * sim.planner_points * PLAN_SAMPLES_PER_POINT + float(runs) * n * len(line.robots)
+    Budget.from_args(args).check(f"the duration tables ({plans} plans) and {runs} run(s) of {n} products on "
+                                 f"{len(line.robots)} robots", samples=samples,
                                  memory_bytes=float(n) * (PRODUCT_BYTES + 16 * len(line.robots)),
-                                 advice="fewer --products")
+                                 advice="fewer --products or a coarser table")
     if sweeping and (args.scheduler is not None or args.workers > 1):
         from ..design.parallel import require
 

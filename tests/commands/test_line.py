@@ -33,7 +33,8 @@ def cwd(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (["line", "small.toml", "--rate", "-5"], "--rate"),
     (["line", "small.toml", "--workers", "1000"], "--workers 1000: at most"),
     (["line", "small.toml", "--events", "e.txt"], "--events"),
-    (["line", "small.toml", "--products", "1000000", "--max-samples", "1000"], "needs about 3e+06 samples"),
+    (["line", "small.toml", "--products", "1000000", "--max-samples", "1000"], "needs about 3.04e+06 samples"),
+    (["line", "--max-samples", "20000"], "the duration tables (45 plans)"),
 ])
 def test_refusals(argv: list[str], fragment: str, cwd: Path, capsys: pytest.CaptureFixture[str]) -> None:
     refused(argv, cwd, capsys, fragment)
