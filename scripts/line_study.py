@@ -136,15 +136,28 @@ def study(out: Path, quick: bool) -> dict[str, Any]:
     return result
 
 
+def screenshot_only(out: Path, stored: Path) -> int:
+    """Render OUT_DIR/line.html again (after a run whose screenshot timed out) and record it in the stored JSON."""
+    data = json.loads(stored.read_text(encoding="utf-8"))
+    data["screenshot"] = _screenshot(out / "line.html", out / "line.png")
+    stored.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    print(f"screenshot: {data['screenshot']}")
+    return 0 if data["screenshot"] else 1
+
+
 def _screenshot(page: Path, png: Path) -> str | None:
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     if exe is None:
         return None
     with tempfile.TemporaryDirectory() as profile:
-        subprocess.run([exe, "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-                        "--disable-gpu", "--no-first-run", "--hide-scrollbars", "--host-resolver-rules=MAP * ~NOTFOUND",
-                        f"--user-data-dir={profile}", "--window-size=1200,800", "--virtual-time-budget=8000",
-                        f"--screenshot={png}", page.resolve().as_uri()], capture_output=True, timeout=600, check=False)
+        try:  # software WebGL on a busy machine can take minutes: a missing screenshot is reported, not fatal
+            subprocess.run([exe, "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+                            "--disable-gpu", "--no-first-run", "--hide-scrollbars",
+                            "--host-resolver-rules=MAP * ~NOTFOUND", f"--user-data-dir={profile}",
+                            "--window-size=1200,800", "--virtual-time-budget=3000", f"--screenshot={png}",
+                            page.resolve().as_uri()], capture_output=True, timeout=900, check=False)
+        except subprocess.TimeoutExpired:
+            return None
     return png.name if png.exists() else None
 
 
@@ -221,6 +234,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="a small instance (fewer products and points)")
     parser.add_argument("--docs", action="store_true", help="write the block of docs/guide/line.md from the JSON")
     parser.add_argument("--check", action="store_true", help="with --docs: only compare (exit 1 if stale)")
+    parser.add_argument("--screenshot", action="store_true",
+                        help="only render OUT_DIR/line.html again into OUT_DIR/line.png (recorded in --write's JSON)")
     args = parser.parse_args(argv)
     if args.docs:
         schema = SCHEMA_BLOCK.update(render_schema(), args.check, "scripts/line_study.py --docs")
@@ -228,6 +243,8 @@ def main(argv: list[str] | None = None) -> int:
                                       "scripts/line_study.py --docs")
     if args.out is None:
         parser.error("give OUT_DIR (or --docs)")
+    if args.screenshot:
+        return screenshot_only(args.out, args.write or STORED)
     args.out.mkdir(parents=True, exist_ok=True)
     data = study(args.out, args.quick)
     text = json.dumps(data, indent=1) + "\n"
