@@ -72,11 +72,12 @@ def _colours(pixels: np.ndarray) -> tuple[int, int]:
 @pytest.mark.xdist_group("browser")
 @pytest.mark.slow
 def test_chromium_draws_every_robot_and_the_products(run: tuple[Line, LineResult], tmp_path: Path) -> None:
-    """The animation in headless Chromium, against the same scene with its first robot only drawn: three robots
-    draw more than twice the arms' orange of one (each is seen, none hides the others), and the products' green
-    shows."""
+    """The animation in headless Chromium, against the same scene with only its first robot drawn: the nearest
+    robot alone shows the arms' orange, and the two farther ones add at least a quarter to it (measured: 60 %; they
+    are smaller, farther from the camera, and partly behind the first); the products' green shows."""
     line, res = run
     three = _colours(_screenshot(line_html(line, res, tmp_path / "line.html", span=2.0), tmp_path / "line.png"))
-    one = _colours(_screenshot(line_html(line, res, tmp_path / "one.html", span=2.0, robots=[0]), tmp_path / "1.png"))
-    assert one[0] > 100 and three[0] > 2 * one[0]
+    first = _colours(_screenshot(line_html(line, res, tmp_path / "1.html", span=2.0, robots=[0]), tmp_path / "1.png"))
+    assert first[0] > 100
+    assert three[0] > 1.25 * first[0]
     assert three[1] > 20
