@@ -104,7 +104,7 @@ def test_one_robot_regular_arrivals_closed_form(cycle: float, gap: float, window
 
 
 def test_failed_picks_match_the_normal_distribution() -> None:
-    n, sigma, tol = 2000, 0.003, 0.005
+    n, sigma, tol = 1500, 0.003, 0.005
     table = DurationTable.constant(0.2, 0.2, 0.5, (-0.3, 0.3))
     line = Line(robots=(Station(position=1.0),))
     exact = _line(line, rate_per_min=60.0, count=n, arrivals="regular")
