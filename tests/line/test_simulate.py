@@ -131,8 +131,9 @@ def test_look_ahead_misses_fewest_at_high_load(small_line: Line, real_tables: tu
         for s in STRATEGIES:
             missed[s].append(simulate_line(line, real_tables, strategy=s).missed_fraction)
     mean = {s: float(np.mean(v)) for s, v in missed.items()}
-    # measured on these seeds: look-ahead misses ~0.02 less than share and ~0.03 less than first-come, a spread
-    # (max − min over the seeds) of ~0.03 for each; the paired difference is what is held
+    # measured on these seeds (missed 0.18, 0.22, 0.12 with look-ahead): 0.003 … 0.048 fewer than share and
+    # 0.05 … 0.07 fewer than first-come, while each strategy's spread over the seeds is 0.10 … 0.15: so the paired
+    # difference on the same stream is what is held, not the means' gap alone
     diffs = [min(missed["first-come"][i], missed["share"][i]) - missed["look-ahead"][i] for i in range(3)]
     assert mean["look-ahead"] < min(mean["first-come"], mean["share"])
     assert all(d > 0 for d in diffs)
