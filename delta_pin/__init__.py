@@ -91,6 +91,7 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
         motor_velocity,
         passive_angles,
     )
+    from .line import DurationTable, Line, LineResult, build_tables, line_sweep, simulate_line
     from .mass_models import MASS_MODELS
     from .motion import Motion
     from .params import DeltaParams, LegGeometry
@@ -150,6 +151,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "JointMotion", "elbow_positions", "forward_kinematics", "inverse_kinematics", "jacobians", "joint_motion",
         "leg_axes", "motor_velocity", "passive_angles",
     ),
+    "line": ("DurationTable", "Line", "LineResult", "build_tables", "line_sweep", "simulate_line"),
     "workspace_limits": ("in_effective_workspace",),
     "mass_models": ("MASS_MODELS",),
     "pinocchio_model": ("DeltaModel",),
@@ -219,6 +221,7 @@ __all__ = [
     "DesignProblem",
     "DesignResult",
     "DesignSpace",
+    "DurationTable",
     "ExcitationResult",
     "FeedForward",
     "FourierExcitation",
@@ -229,6 +232,8 @@ __all__ = [
     "JointMotion",
     "LSPBProfile",
     "LegGeometry",
+    "Line",
+    "LineResult",
     "Measurements",
     "MeshcatServer",
     "MissingDependencyError",
@@ -257,6 +262,7 @@ __all__ = [
     "actuated_joints",
     "analyze_workspace",
     "belt_speed_sweep",
+    "build_tables",
     "builtin_trajectory",
     "calibrate_kinematics",
     "closure_pairs",
@@ -280,6 +286,7 @@ __all__ = [
     "largest_box",
     "largest_cylinder",
     "leg_axes",
+    "line_sweep",
     "line_trajectory",
     "load_residual",
     "max_belt_speed",
@@ -301,6 +308,7 @@ __all__ = [
     "run_control",
     "sample_line",
     "simulate",
+    "simulate_line",
     "states_from_motion",
     "sustained_rate",
     "thermal_state",
