@@ -7,7 +7,9 @@ the stretch with a fresh rendering.
 
 from __future__ import annotations
 
+import argparse
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -63,3 +65,17 @@ class DocsBlock:
             return 0
         self.write(block)
         return 0
+
+
+def block_main(block: DocsBlock, render: Callable[[], str], doc: str | None, script: str,
+               argv: list[str] | None = None) -> int:
+    """The command line of a script that renders one block and nothing else: ``[--check]``; without it the fresh
+    block is written into the page and printed."""
+    parser = argparse.ArgumentParser(description=(doc or "").splitlines()[0])
+    parser.add_argument("--check", action="store_true", help=f"only compare; exit 1 if {block.name} is stale")
+    args = parser.parse_args(argv)
+    text = render()
+    code = block.update(text, args.check, script)
+    if not args.check:
+        print(text)
+    return code

@@ -9,7 +9,6 @@ path (library call), and rewrites the block of ``docs/guide/cycles.md`` between 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import io
 import json
@@ -20,7 +19,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the checkout this script belongs to, for the library call
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # scripts/, also when a test loads this file
-from docs_block import DocsBlock  # noqa: E402 - after the path it needs
+from docs_block import DocsBlock, block_main  # noqa: E402 - after the path it needs
 
 PAGE = ROOT / "docs" / "guide" / "cycles.md"
 BEGIN, END = "<!-- cycle:begin -->", "<!-- cycle:end -->"
@@ -93,14 +92,7 @@ def render() -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--check", action="store_true", help=f"only compare; exit 1 if {BLOCK.name} is stale")
-    args = parser.parse_args(argv)
-    block = render()
-    code = BLOCK.update(block, args.check, "docs_cycle.py")
-    if not args.check:
-        print(block)
-    return code
+    return block_main(BLOCK, render, __doc__, "docs_cycle.py", argv)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,7 @@ import argparse
 from typing import TYPE_CHECKING
 
 from ._usage import UsageError
-from ._values import check_count, check_range
+from ._values import check_range, parse_sweep_values
 
 if TYPE_CHECKING:
     from ..cycle.conveyor.task import ConveyorTask
@@ -59,21 +59,7 @@ def parse_sweep(text: str) -> list[float]:
     """``LO:HI:N`` → N speeds from LO to HI [m/s], or UsageError naming the value and the limit."""
     from ..cycle.conveyor.task import MAX_BELT_SPEED
 
-    parts = text.split(":")
-    if len(parts) != 3:
-        raise UsageError(f"--belt-speed-sweep must be LO:HI:N, got {text!r}")
-    try:
-        lo, hi = float(parts[0]), float(parts[1])
-        n = int(parts[2])
-    except ValueError:
-        raise UsageError(f"--belt-speed-sweep must be LO:HI:N with numbers LO, HI [m/s] and a count N, got "
-                         f"{text!r}") from None
-    check_range("--belt-speed-sweep LO", lo, 0.0, MAX_BELT_SPEED, unit="m/s", low_open=False)
-    check_range("--belt-speed-sweep HI", hi, 0.0, MAX_BELT_SPEED, unit="m/s", low_open=False)
-    if lo >= hi:
-        raise UsageError(f"--belt-speed-sweep needs LO < HI, got LO = {lo:g} m/s and HI = {hi:g} m/s")
-    check_count("--belt-speed-sweep N", n, 2, MAX_SWEEP)
-    return [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+    return parse_sweep_values(SWEEP_OPTION, text, "m/s", 0.0, MAX_BELT_SPEED, MAX_SWEEP)
 
 
 def conveyor_task(args: argparse.Namespace, task: CycleTask, objective: str) -> ConveyorTask | None:

@@ -52,3 +52,23 @@ def check_count(option: str, value: int | None, low: int = 1, high: int | None =
         raise UsageError(f"{option} must be {limit}, got {value}")
     return value
 
+
+
+def parse_sweep_values(option: str, text: str, unit: str, low: float, high: float, max_count: int) -> list[float]:
+    """``LO:HI:N`` → N evenly spaced values from LO to HI (each within [``low``, ``high``] in ``unit``, LO < HI,
+    2 ≤ N ≤ ``max_count``), or a UsageError naming the value and the limit."""
+    parts = text.split(":")
+    if len(parts) != 3:
+        raise UsageError(f"{option} must be LO:HI:N, got {text!r}")
+    try:
+        lo, hi = float(parts[0]), float(parts[1])
+        n = int(parts[2])
+    except ValueError:
+        raise UsageError(f"{option} must be LO:HI:N with numbers LO, HI [{unit}] and a count N, got "
+                         f"{text!r}") from None
+    check_range(f"{option} LO", lo, low, high, unit=unit, low_open=False)
+    check_range(f"{option} HI", hi, low, high, unit=unit, low_open=False)
+    if lo >= hi:
+        raise UsageError(f"{option} needs LO < HI, got LO = {lo:g} {unit} and HI = {hi:g} {unit}")
+    check_count(f"{option} N", n, 2, max_count)
+    return [lo + (hi - lo) * k / (n - 1) for k in range(n)]

@@ -13,7 +13,7 @@ from .._cycle_inputs import CycleInputs
 from .._outputs import Outputs
 from .._progress import progress_bar
 from .._usage import UsageError
-from .._values import check_count, check_range
+from .._values import check_range, parse_sweep_values
 from .._writers import json_text
 from .csv_table import write_cycle_csv
 from .summary import cycle_summary
@@ -54,20 +54,7 @@ def sustained_requested(args: argparse.Namespace) -> bool:
 
 def parse_payloads(text: str) -> list[float]:
     """``LO:HI:N`` → N payloads from LO to HI [kg], or UsageError naming the value and the limit."""
-    parts = text.split(":")
-    try:
-        if len(parts) != 3:
-            raise ValueError
-        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
-    except ValueError:
-        raise UsageError(f"--payload-sweep must be LO:HI:N with payloads LO, HI [kg] and a count N, got "
-                         f"{text!r}") from None
-    check_range("--payload-sweep LO", lo, 0.0, MAX_PAYLOAD, unit="kg", low_open=False)
-    check_range("--payload-sweep HI", hi, 0.0, MAX_PAYLOAD, unit="kg", low_open=False)
-    if lo >= hi:
-        raise UsageError(f"--payload-sweep needs LO < HI, got LO = {lo:g} kg and HI = {hi:g} kg")
-    check_count("--payload-sweep N", n, 2, MAX_PAYLOADS)
-    return [lo + (hi - lo) * k / (n - 1) for k in range(n)]
+    return parse_sweep_values("--payload-sweep", text, "kg", 0.0, MAX_PAYLOAD, MAX_PAYLOADS)
 
 
 def _check(args: argparse.Namespace, inputs: CycleInputs) -> tuple[float, list[float] | None]:
