@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.dispatch import torques
-from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError
+from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_float_array, as_real
 from ..motor import COPPER_ALPHA, MotorParams
 from ..params import DeltaParams
 from .planner import fixed_time, prepare
@@ -263,11 +263,8 @@ class _Search:
 
 
 def _check_seconds(name: str, value: object) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InvalidParametersError(f"{name} must be a number of seconds ≥ 0, got {value!r}", name, value) from None
-    if isinstance(value, bool) or not (math.isfinite(v) and v >= 0.0):
+    v = as_real(value, name, "s")
+    if not (math.isfinite(v) and v >= 0.0):
         raise InvalidParametersError(f"{name} must be ≥ 0 s, got {value!r}", name, value)
     return v
 
@@ -288,6 +285,8 @@ def sustained_rate(params: DeltaParams, motor: MotorParams, task: CycleTask, *, 
         ConvergenceError: the search did not settle.
     """
     dwell = _check_seconds("dwell", dwell)
+    if not isinstance(task, CycleTask):
+        raise InvalidParametersError(f"task must be a CycleTask, got {type(task).__name__} {task!r}", "task", task)
     for name in ("max_grip_force", "max_payload_accel", "max_jerk", "max_torque_rate"):
         if getattr(task, name, None) is not None:
             raise InvalidParametersError(f"{name} applies to the minimum-time objective only; the sustained rate "
@@ -385,7 +384,17 @@ def payload_sweep(params: DeltaParams, motor: MotorParams, task: CycleTask, payl
                   progress: Callable[[int, int], None] | None = None) -> list[PayloadRow]:
     """Peak-limited and sustained rates of ``task`` at each payload [kg] (its own payload replaced).
 
-    ``progress(done, total)`` after each payload."""
+    ``progress(done, total)`` after each payload.
+
+    Raises:
+        InvalidParametersError: payloads not a non-empty 1-D sequence of finite masses ≥ 0 kg, and what
+            :func:`sustained_rate` raises.
+    """
+    values = as_float_array(payloads, "payloads")
+    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)) or np.any(values < 0.0):
+        raise InvalidParametersError(f"payloads must be a non-empty sequence of masses ≥ 0 kg, got {payloads!r}",
+                                     "payloads", payloads)
+    payloads = values.tolist()
     rows = []
     for k, m in enumerate(payloads):
         rows.append(PayloadRow(float(m), sustained_rate(params, motor, dataclasses.replace(task, payload=float(m)),

@@ -209,8 +209,14 @@ def thermal_state(cycle: Cycle) -> ThermalState:
     sizing metrics (``cycle.metrics.rms_ratio``).
 
     Raises:
+        InvalidParametersError: not a :class:`~delta_pin.cycle.solution.Cycle`.
         InfeasibleError: thermal runaway (:func:`periodic_temperature`).
     """
+    from .solution import Cycle
+
+    if not isinstance(cycle, Cycle):
+        raise InvalidParametersError(f"thermal_state needs a planned Cycle, got {type(cycle).__name__}", "cycle",
+                                     cycle)
     if cycle.motor.has_thermal:
         q = cycle.quadrature
         return periodic_temperature(cycle.motor, q.weights, q.tau)

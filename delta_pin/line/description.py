@@ -293,6 +293,9 @@ class Line:
             InvalidParametersError: an unknown section or key (listing the known ones), a value of the wrong type or
                 out of range (naming it, the value and the range), the checks of :class:`Line`.
         """
+        if not isinstance(data, Mapping):
+            raise InvalidParametersError(f"a line must be a mapping of sections, got {type(data).__name__}", "line",
+                                         data)
         unknown = [k for k in data if k not in SECTIONS]
         if unknown:
             raise InvalidParametersError(f"unknown line section {unknown[0]!r}; known: {', '.join(SECTIONS)}",

@@ -28,7 +28,7 @@ from ..cycle.conveyor.geometry import belt_reach, pick_window
 from ..cycle.conveyor.leg_timing import leg_robots, outward_leg, return_leg
 from ..cycle.conveyor.task import ConveyorTask
 from ..cycle.task import CycleTask, SolverOptions
-from ..errors import ConvergenceError, InvalidParametersError
+from ..errors import ConvergenceError, InvalidParametersError, as_float_array
 from ..motor import MotorParams
 from ..params import DeltaParams
 from .description import Line, Station
@@ -60,7 +60,7 @@ class DurationTable:
 
     def __post_init__(self) -> None:
         for name in ("u", "y", "ret", "after"):
-            a = np.array(getattr(self, name), dtype=float)
+            a = np.array(as_float_array(getattr(self, name), name), dtype=float)
             a.setflags(write=False)
             object.__setattr__(self, name, a)
         if self.ret.shape != (len(self.u), len(self.y)) or self.after.shape != self.ret.shape:
@@ -207,7 +207,13 @@ def build_table(line: Line, station: Station, progress: Callable[[int, int], Non
 
 
 def build_tables(line: Line, progress: Callable[[int, int], None] | None = None) -> tuple[DurationTable, ...]:
-    """One table per robot of ``line``, planned once per distinct robot (files, place, place belt)."""
+    """One table per robot of ``line``, planned once per distinct robot (files, place, place belt).
+
+    Raises:
+        InvalidParametersError: ``line`` not a :class:`~delta_pin.line.description.Line`.
+    """
+    if not isinstance(line, Line):
+        raise InvalidParametersError(f"line must be a Line, got {type(line).__name__}", "line", line)
     keys = [(s.params, s.motor, s.place, s.place_belt_speed) for s in line.robots]
     distinct = list(dict.fromkeys(keys))
     per = line.simulation.lateral_points * line.simulation.belt_points

@@ -60,6 +60,11 @@ def simulate_line(line: Line, tables: Sequence[DurationTable], products: Product
     Raises:
         InvalidParametersError: not one table per robot, a table for another belt speed, an unknown strategy.
     """
+    if not isinstance(line, Line):
+        raise InvalidParametersError(f"line must be a Line, got {type(line).__name__}", "line", line)
+    if not isinstance(tables, Sequence) or not all(isinstance(t, DurationTable) for t in tables):
+        raise InvalidParametersError(f"tables must be a sequence of DurationTable (build_tables), got {tables!r}",
+                                     "tables", tables)
     if len(tables) != len(line.robots):
         raise InvalidParametersError(f"simulate needs one duration table per robot: {len(line.robots)} robots, "
                                      f"{len(tables)} tables", "tables", len(tables))

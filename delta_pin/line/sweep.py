@@ -12,6 +12,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from ..design.parallel import DaskEvaluator
 from .description import STRATEGIES, Line
 from .durations import DurationTable
@@ -71,10 +73,19 @@ def line_sweep(line: Line, tables: Sequence[DurationTable], rates: Sequence[floa
         MissingDependencyError: Dask distributed is needed and not installed.
         InvalidParametersError: a robot count outside 1 … the line's robots, a scheduler that does not answer.
     """
-    from ..errors import InvalidParametersError
+    from ..errors import InvalidParametersError, as_count, as_float_array
 
-    rates = [line.stream.rate_per_min] if rates is None else list(rates)
-    counts = [len(line.robots)] if robots is None else list(robots)
+    if not isinstance(line, Line):
+        raise InvalidParametersError(f"line must be a Line, got {type(line).__name__}", "line", line)
+    if rates is None:
+        rates = [line.stream.rate_per_min]
+    else:
+        given = as_float_array(rates, "rates")
+        if given.ndim != 1 or given.size == 0 or not np.all(np.isfinite(given)) or np.any(given <= 0.0):
+            raise InvalidParametersError(f"rates must be a non-empty sequence of arrival rates > 0 per minute, got "
+                                         f"{rates!r}", "rates", rates)
+        rates = given.tolist()
+    counts = [len(line.robots)] if robots is None else [as_count(n, "robots") for n in robots]
     for n in counts:
         if not 1 <= n <= len(line.robots):
             raise InvalidParametersError(f"a sweep's robot count must lie in [1, {len(line.robots)}] (the line's "
