@@ -36,14 +36,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..dynamics.dispatch import torques
-from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_float_array, as_real
+from ..errors import ConvergenceError, InfeasibleError, InvalidParametersError, as_float_array
 from ..motor import COPPER_ALPHA, MotorParams
 from ..params import DeltaParams
+from .conveyor.task import check_number
 from .planner import fixed_time, prepare
 from .sizing import motor_metrics
 from .solution import Cycle, Leg, rest_motion
 from .task import DEFAULT_OPTIONS, CycleTask, SolverOptions
-from .thermal import ThermalState, periodic_temperature
+from .thermal import ThermalState, periodic_temperature, winding_loss_20
 from .timing.energy import kappa_timing
 
 #: The search stops when the feasible and infeasible periods are this close, relative [1] ...
@@ -199,10 +200,9 @@ def _linear_excess(cycle: Cycle, dwell_s: float, wait_s: float) -> float:
     a finite stand-in for a runaway period's excess (its true one is infinite), so the search can interpolate."""
     motor = cycle.motor
     assert motor.thermal_resistance is not None and motor.max_winding_temp_c is not None
-    assert motor.ambient_temp_c is not None and motor.torque_constant is not None
-    assert motor.winding_resistance is not None
+    assert motor.ambient_temp_c is not None
     weights, _, tau = period_samples(cycle, dwell_s, wait_s)
-    p20 = weights @ ((tau / (motor.gear_ratio * motor.torque_constant)) ** 2 * motor.winding_resistance)
+    p20 = weights @ winding_loss_20(motor, tau)
     beta = 1.0 + COPPER_ALPHA * (motor.ambient_temp_c - 20.0)
     rise = motor.thermal_resistance * beta * p20 / weights.sum()
     return float(np.max(rise)) / (motor.max_winding_temp_c - motor.ambient_temp_c) - 1.0
@@ -262,13 +262,6 @@ class _Search:
         return self.hi, self.value
 
 
-def _check_seconds(name: str, value: object) -> float:
-    v = as_real(value, name, "s")
-    if not (math.isfinite(v) and v >= 0.0):
-        raise InvalidParametersError(f"{name} must be ≥ 0 s, got {value!r}", name, value)
-    return v
-
-
 def sustained_rate(params: DeltaParams, motor: MotorParams, task: CycleTask, *, dwell: float = 0.0,
                    options: SolverOptions = DEFAULT_OPTIONS,
                    progress: Callable[[int, int], None] | None = None) -> SustainedRate:
@@ -284,7 +277,9 @@ def sustained_rate(params: DeltaParams, motor: MotorParams, task: CycleTask, *, 
             (:func:`~delta_pin.cycle.planner.plan_cycle`).
         ConvergenceError: the search did not settle.
     """
-    dwell = _check_seconds("dwell", dwell)
+    checked = check_number("dwell", dwell, "s")
+    assert checked is not None  # not optional
+    dwell = checked
     if not isinstance(task, CycleTask):
         raise InvalidParametersError(f"task must be a CycleTask, got {type(task).__name__} {task!r}", "task", task)
     for name in ("max_grip_force", "max_payload_accel", "max_jerk", "max_torque_rate"):

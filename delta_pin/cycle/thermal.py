@@ -145,6 +145,12 @@ def _affine_run(decay: np.ndarray, gain: np.ndarray) -> tuple[np.ndarray, np.nda
     return a, b
 
 
+def winding_loss_20(motor: MotorParams, tau: np.ndarray) -> np.ndarray:
+    """I²·R20 [W] (same shape as ``tau``): the copper losses at 20 °C of arm torques τ [N·m], I = τ/(G·k_t)."""
+    assert motor.torque_constant is not None and motor.winding_resistance is not None  # thermal data
+    return (np.asarray(tau, dtype=float) / (motor.gear_ratio * motor.torque_constant)) ** 2 * motor.winding_resistance
+
+
 def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.ArrayLike) -> ThermalState:
     """The winding's periodic steady state for arm torques held piecewise constant and repeated forever.
 
@@ -173,7 +179,7 @@ def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.
     assert motor.max_winding_temp_c is not None and motor.ambient_temp_c is not None
     r_th, tau_th, t_amb = motor.thermal_resistance, motor.thermal_time_constant, motor.ambient_temp_c
     period = float(h.sum())
-    p = (torque / (motor.gear_ratio * motor.torque_constant)) ** 2 * motor.winding_resistance  # [W] at 20 °C
+    p = winding_loss_20(motor, torque)
     runaway = COPPER_ALPHA * r_th * (h @ p) / period
     if np.any(runaway >= 1.0):
         j = int(np.argmax(runaway))
