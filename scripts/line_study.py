@@ -63,7 +63,7 @@ def study(out: Path, quick: bool) -> dict[str, Any]:
     error = table_error(table, robot, count=4 if quick else 12, seed=0)
     result: dict[str, Any] = {
         "products": count,
-        "table": {"points": list(table.ret.shape), "planner_points": line.simulation.planner_points,
+        "table": {"points": list(table.ret.shape[1:]), "planner_points": line.simulation.planner_points,
                   "window_m": list(table.window), "cycle_s": [float((table.ret + table.after).min()),
                                                               float((table.ret + table.after).max())],
                   "highest_rate_per_min": 60.0 / table.min_cycle, "build_s": build_s,

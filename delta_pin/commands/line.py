@@ -150,8 +150,7 @@ def run(args: argparse.Namespace) -> int:
     from ..cycle.cost import PLAN_SAMPLES_PER_POINT
 
     n, sim = line.stream.count, line.simulation
-    plans = len({(r.params, r.motor, r.place, r.place_belt_speed) for r in line.robots}) * sim.lateral_points * \
-        sim.belt_points
+    plans = _plans(line)
     # the duration tables' two legs per plan on the planner's grid, then every run's products at every robot
     samples = plans * 2.0 * sim.planner_points * PLAN_SAMPLES_PER_POINT + float(runs) * n * len(line.robots)
     Budget.from_args(args).check(f"the duration tables ({plans} plans) and {runs} run(s) of {n} products on "
@@ -195,12 +194,18 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plans(line: Line) -> int:
+    """The plans of the line's duration tables: one per distinct robot, place point and grid point."""
+    from ..line.durations import table_key
+
+    distinct = {table_key(s): len(s.place_points) for s in line.robots}
+    return sum(distinct.values()) * line.simulation.lateral_points * line.simulation.belt_points
+
+
 def _tables(line: Line) -> tuple[Any, ...]:
     from ..line.durations import build_tables
 
-    distinct = len({(s.params, s.motor, s.place, s.place_belt_speed) for s in line.robots})
-    plans = distinct * line.simulation.lateral_points * line.simulation.belt_points
-    with progress_bar("duration tables", plans, "plan") as update:
+    with progress_bar("duration tables", _plans(line), "plan") as update:
         return build_tables(line, progress=progress_callback(update))
 
 
@@ -261,14 +266,17 @@ def write_events(result: LineResult, path: Path) -> None:
 
 
 def _describe(line: Line) -> dict[str, Any]:
-    return {"belt_speed_m_s": line.belt.speed, "robots_m": [r.position for r in line.robots],
+    return {"belt_speed_m_s": line.belt.speed, "belt_direction_rad": line.belt.direction,
+            "robots_m": [r.position for r in line.robots],
             "rate_per_min": line.stream.rate_per_min, "arrivals": line.stream.arrivals, "products": line.stream.count,
             "seed": line.stream.seed, "camera_noise_m": line.camera.noise, "tolerance_m": line.gripper.tolerance}
 
 
 def _table_summary(t: Any) -> dict[str, Any]:
-    return {"window_m": list(t.window), "lateral_m": [float(t.u[0]), float(t.u[-1])], "points": list(t.ret.shape),
-            "cycle_s": [float((t.ret + t.after).min()), float((t.ret + t.after).max())],
+    return {"window_m": list(t.window), "lateral_m": [float(t.u[0]), float(t.u[-1])],
+            "points": list(t.ret.shape[1:]), "places": t.places,
+            "cycle_s": [float((t.ret.min(axis=0) + t.after.min(axis=0)).min()),
+                        float((t.ret.max(axis=0) + t.after.max(axis=0)).max())],
             "highest_rate_per_min": 60.0 / t.min_cycle}
 
 

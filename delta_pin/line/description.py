@@ -2,11 +2,14 @@
 how the simulation runs, each a frozen dataclass in SI units checked when made, and the TOML file that holds them
 (one table per section, ``[[robot]]`` once per robot; the schema with units is in the user guide's line page).
 
-Coordinates: the belt runs along +y of every robot's frame (the conveyor convention of
-:mod:`delta_pin.cycle.conveyor`); along the line a point is its arc length s [m] from where the products are put
-on the belt (s = 0, where each product is at its arrival time). Robot k stands at s = ``position``: its frame's
-y is s − position. The belt's centre line is at x = ``belt.centre_x``, z = ``belt.z`` in every robot's frame and a
-product lies at a lateral offset u ∈ [−width/2, width/2] from it (robot x = centre_x + u).
+Coordinates: along the line a point is its arc length s [m] from where the products are put on the belt (s = 0,
+where each product is at its arrival time). Every robot has a **line frame**: its base centre the origin, y along
+the belt's travel, x across the belt (y turned by −90° about z), z up. Robot k stands at s = ``position``: its line
+frame's y is s − position. The belt runs at ``belt.direction`` (an azimuth about +z from +x) in every robot's own
+frame (a multiple of 90°), so the line frame is the robot's frame turned by direction − 90°; with the default 90°
+(the belt along +y, the conveyor convention of :mod:`delta_pin.cycle.conveyor`) the two are the same. The belt's
+centre line is at x = ``belt.centre_x``, z = ``belt.z`` in every line frame, a product lies at a lateral offset
+u ∈ [−width/2, width/2] from it (x = centre_x + u), and the place points are given in the line frame too.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .._config import Schema, param, read_toml
+from .._config import DEG, Schema, param, read_toml
 from ..errors import InvalidParametersError
 
 #: The assignment strategies (module doc of :mod:`delta_pin.line.strategies`).
@@ -36,6 +39,15 @@ MAX_PRODUCTS = 1_000_000
 
 #: Most robots on one line.
 MAX_ROBOTS = 50
+
+#: How a robot with several place points chooses the next one (:class:`Station`).
+PLACE_ORDERS = ("alternate", "nearest")
+
+#: The place point of a station that names none, in its line frame [m] (the conveyor task's default place).
+DEFAULT_PLACE = (0.1525, 0.0, -0.6)
+
+#: Most place points of one robot.
+MAX_PLACES = 20
 
 
 def _check(schema: Schema, obj: object) -> None:
@@ -62,17 +74,27 @@ def _integer(label: str, value: object, low: int, high: int) -> int:
 
 @dataclass(frozen=True)
 class Belt:
-    """The pick belt [SI]: its speed along +y, its width, its centre line in the robots' frames."""
+    """The pick belt [SI]: its speed, its width, its centre line in the line frames, its direction in the robots'
+    frames (module doc)."""
 
-    speed: float = param("m/s", "belt speed along +y of every robot's frame", 0.5, low=0.0, low_open=True,
+    speed: float = param("m/s", "belt speed (along +y of every line frame)", 0.5, low=0.0, low_open=True,
                          high=5.0)
     width: float = param("m", "belt width; products lie within ±width/2 of the centre line", 0.2, low=0.0,
                          low_open=True, high=2.0)
-    centre_x: float = param("m", "the belt's centre line x in each robot's frame", -0.1525, low=-5.0, high=5.0)
-    z: float = param("m", "the belt's (the pick's) height z in each robot's frame", -0.6, low=-5.0, high=5.0)
+    centre_x: float = param("m", "the belt's centre line x in each line frame", -0.1525, low=-5.0, high=5.0)
+    z: float = param("m", "the belt's (the pick's) height z in each line frame", -0.6, low=-5.0, high=5.0)
+    direction: float = param("rad", "azimuth of the belt's travel in every robot's own frame, about +z from +x, a "
+                             "multiple of 90° (90°: along +y, the line frame is the robot's)", math.pi / 2,
+                             suffix=DEG, low=-2.0 * math.pi, high=2.0 * math.pi)
 
     def __post_init__(self) -> None:
         _check(BELT, self)
+        quarters = self.direction / (math.pi / 2)
+        if abs(quarters - round(quarters)) * math.pi / 2 > 1e-9:
+            raise InvalidParametersError(
+                f"belt direction must be a multiple of 90° (every robot's workspace box is axis-aligned in its own "
+                f"frame, and a turned box is no box), got {math.degrees(self.direction):g}°", "direction",
+                self.direction)
 
 
 @dataclass(frozen=True)
@@ -153,14 +175,27 @@ class Gripper:
 class Station:
     """One robot along the belt: where it stands, where it places, its share, its robot and motor files.
 
-    ``params``/``motor``: paths of a robot and a motor file ("" : the thesis robot, the example motor), relative to
-    the line file when read from one. ``share``: its fraction of the products for the ``share`` strategy (None:
-    an equal share)."""
+    ``place`` (one point) or ``places`` (several, rows of three): where it puts the products, in its line frame
+    [m] (neither: :data:`DEFAULT_PLACE`); with several, ``place_order`` says which comes next: ``alternate`` (each
+    in turn, as trays are filled evenly) or ``nearest`` (the one the loaded leg reaches first from that pick). A
+    place belt (``place_belt_speed`` > 0) runs through every place point. ``params``/``motor``: paths of a robot
+    and a motor file ("" : the thesis robot, the example motor), relative to the line file when read from one.
+    ``share``: its fraction of the products for the ``share`` strategy (None: an equal share).
 
-    position: float = param("m", "the robot's position s along the line (its frame's y = 0)", low=0.0, high=1e3)
-    place: tuple[float, float, float] = param("m", "the place point in the robot's frame", (0.1525, 0.0, -0.6),
-                                              low=-5.0, high=5.0)
-    place_belt_speed: float = param("m/s", "speed of a place belt along +y through the place (0: a fixed tray)",
+    Raises:
+        InvalidParametersError: both ``place`` and ``places``; no place or more than :data:`MAX_PLACES`; a place
+            coordinate not finite or outside ±5 m; an unknown ``place_order``; the checks of every field.
+    """
+
+    position: float = param("m", "the robot's position s along the line (its line frame's y = 0)", low=0.0,
+                            high=1e3)
+    place: tuple[float, float, float] | None = param("m", "the place point in the robot's line frame (default "
+                                                     "[0.1525, 0, -0.6])", None, size=3, low=-5.0, high=5.0)
+    places: tuple[tuple[float, float, float], ...] | None = param(
+        "m", "several place points in the line frame, rows of three (instead of place)", None, columns=3)
+    place_order: str = param("", "with several places: alternate (in turn) or nearest (the shortest loaded leg)",
+                             "alternate")
+    place_belt_speed: float = param("m/s", "speed of a place belt along +y through the places (0: fixed trays)",
                                     0.0, low=0.0, high=5.0)
     share: float | None = param("1", "fraction of the products for the share strategy (default: equal)", None,
                                 low=0.0, low_open=True, high=1.0)
@@ -169,10 +204,34 @@ class Station:
 
     def __post_init__(self) -> None:
         place = self.place
-        if isinstance(place, (str, bytes)) or not hasattr(place, "__len__") or len(place) != 3:
-            raise InvalidParametersError(f"robot place needs three values [m], got {place!r}", "place", place)
-        object.__setattr__(self, "place", tuple(float(v) for v in place))
+        if place is not None:
+            if isinstance(place, (str, bytes)) or not hasattr(place, "__len__") or len(place) != 3:
+                raise InvalidParametersError(f"robot place needs three values [m], got {place!r}", "place", place)
+            object.__setattr__(self, "place", tuple(float(v) for v in place))
+        if self.places is not None:
+            if place is not None:
+                raise InvalidParametersError("a robot takes place (one point) or places (several), not both",
+                                             "places", self.places)
+            rows = STATION.coerce("places", self.places)
+            if not 1 <= len(rows) <= MAX_PLACES:
+                raise InvalidParametersError(f"robot places must hold 1 to {MAX_PLACES} points, got {len(rows)}",
+                                             "places", len(rows))
+            for row in rows:
+                if not all(math.isfinite(v) and abs(v) <= 5.0 for v in row):
+                    raise InvalidParametersError(f"robot places: every coordinate must be finite and within ±5 m, "
+                                                 f"got {list(row)}", "places", row)
+            object.__setattr__(self, "places", rows)
+        elif place is None:
+            object.__setattr__(self, "place", DEFAULT_PLACE)
+        _choice("robot place_order", self.place_order, PLACE_ORDERS)
         _check(STATION, self)
+
+    @property
+    def place_points(self) -> tuple[tuple[float, float, float], ...]:
+        """The robot's place points in its line frame [m], (P, 3) as tuples."""
+        if self.places is not None:
+            return tuple((r[0], r[1], r[2]) for r in self.places)
+        return (self.place,) if self.place is not None else (DEFAULT_PLACE,)
 
 
 @dataclass(frozen=True)

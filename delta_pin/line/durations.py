@@ -1,22 +1,26 @@
-"""Pick durations from the dynamics: a table per robot of the planned legs over the product's lateral offset and
-the pick's y, built once with the project's conveyor planner and interpolated, with its error against direct
-plans measured (:func:`table_error`).
+"""Pick durations from the dynamics: a table per robot of the planned legs over its place points, the product's
+lateral offset and the pick's y, built once with the project's conveyor planner and interpolated, with its error
+against direct plans measured (:func:`table_error`).
 
-For a pick at (x, y) of the robot's frame (x = centre_x + u for a lateral offset u) the table holds the return
-leg place → pick T_ret(u, y), arriving at the belt's speed (the empty robot), and what follows it until the robot is
-back at the place, T_after(u, y) = T (the grip) + T_out (the loaded leg pick → place) [+ T on a moving place belt,
-the release] — each leg timed by :func:`delta_pin.cycle.conveyor.leg_timing.return_leg` and ``outward_leg``, the
-minimum-time solves :func:`~delta_pin.cycle.conveyor.plan.plan_conveyor` uses. The y grid spans the robot's
-**pick window** common to the whole width (the tightest window over the lateral grid, from
-:func:`~delta_pin.cycle.conveyor.geometry.belt_reach` and ``pick_window``). Both are interpolated by bicubic
-splines (bilinear below four points an axis).
+Everything is planned in the robot's line frame (:func:`in_line_frame`: the robot turned so that the belt runs
+along +y). For a pick at (x, y) (x = centre_x + u for a lateral offset u) the table holds, for each place point b,
+the return leg place b → pick T_ret(b, u, y), arriving at the belt's speed (the empty robot), and what follows the
+pick until the robot is at place b, T_after(b, u, y) = T (the grip) + T_out (the loaded leg pick → place) [+ T on
+a moving place belt, the release] — each leg timed by :func:`delta_pin.cycle.conveyor.leg_timing.return_leg` and
+``outward_leg``, the minimum-time solves :func:`~delta_pin.cycle.conveyor.plan.plan_conveyor` uses. A cycle from
+place a to place b is T_ret(a, ·) + T_after(b, ·). The y grid spans the robot's **pick window** common to the whole
+width (the tightest window over the lateral grid, from :func:`~delta_pin.cycle.conveyor.geometry.belt_reach` and
+``pick_window``; it does not depend on the place). Both are interpolated by bicubic splines (bilinear below four
+points an axis).
 
-The intercept on the table: a robot leaving the place when the (tracked) product is at y₀ of its frame meets it at
-the root of y − y₀ − U·T_ret(u, y), found by fixed-point iteration (a contraction: U·|∂T_ret/∂y| ≪ 1) to 1e-12 m.
+The intercept on the table: a robot leaving place a when the (tracked) product is at y₀ of its frame meets it at
+the root of y − y₀ − U·T_ret(a, u, y), found by fixed-point iteration (a contraction: U·|∂T_ret/∂y| ≪ 1) to
+1e-12 m.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -42,11 +46,12 @@ MAX_STEPS = 60
 
 @dataclass(frozen=True, eq=False)
 class DurationTable:
-    """Planned durations of one robot over lateral offset u and pick y (module doc), SI.
+    """Planned durations of one robot over its place points, lateral offset u and pick y (module doc), SI.
 
     Attributes:
-        u: lateral offsets [m], (nu,), increasing; y: pick points along the belt in the robot's frame [m], (ny,).
-        ret: T_ret [s], (nu, ny); after: T_after [s], (nu, ny).
+        u: lateral offsets [m], (nu,), increasing; y: pick points along the belt in the line frame [m], (ny,).
+        ret: T_ret [s] of the return leg from each place, (P, nu, ny); after: T_after [s] of the grip and the
+            loaded leg to each place, (P, nu, ny). Arrays of (nu, ny) are one place's.
         speed: the belt speed U [m/s]; window: the pick window common over the width [m].
     """
 
@@ -56,22 +61,28 @@ class DurationTable:
     after: np.ndarray
     speed: float
     window: tuple[float, float]
-    _splines: tuple[RectBivariateSpline, RectBivariateSpline] = field(init=False, repr=False)
+    _splines: tuple[tuple[RectBivariateSpline, RectBivariateSpline], ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("u", "y", "ret", "after"):
             a = np.array(as_float_array(getattr(self, name), name), dtype=float)
+            if name in ("ret", "after") and a.ndim == 2:
+                a = a[None]
             a.setflags(write=False)
             object.__setattr__(self, name, a)
-        if self.ret.shape != (len(self.u), len(self.y)) or self.after.shape != self.ret.shape:
+        grid = (len(self.u), len(self.y))
+        if self.ret.ndim != 3 or self.ret.shape[1:] != grid or self.after.shape != self.ret.shape:
             raise InvalidParametersError(f"duration table of shape {self.ret.shape}, {self.after.shape} for grids "
-                                         f"of {len(self.u)} × {len(self.y)}", "table", self.ret.shape)
+                                         f"of {grid[0]} × {grid[1]} (places × lateral × belt)", "table",
+                                         self.ret.shape)
         if not (np.all(np.isfinite(self.ret)) and np.all(self.ret > 0) and np.all(np.isfinite(self.after))
                 and np.all(self.after > 0)):
             raise InvalidParametersError("duration table entries must be finite and > 0 s", "table", None)
         ku, ky = (3 if len(a) >= 4 else 1 for a in (self.u, self.y))
-        object.__setattr__(self, "_splines", tuple(RectBivariateSpline(self.u, self.y, v, kx=ku, ky=ky)
-                                                   for v in (self.ret, self.after)))
+        object.__setattr__(self, "_splines", tuple(
+            (RectBivariateSpline(self.u, self.y, r, kx=ku, ky=ky), RectBivariateSpline(self.u, self.y, a, kx=ku,
+                                                                                       ky=ky))
+            for r, a in zip(self.ret, self.after, strict=True)))
 
     @classmethod
     def constant(cls, return_time: float, after: float, speed: float, window: tuple[float, float],
@@ -84,85 +95,145 @@ class DurationTable:
     def __reduce__(self) -> tuple[type, tuple[Any, ...]]:  # the splines are remade, not pickled (Dask workers)
         return (DurationTable, (self.u, self.y, self.ret, self.after, self.speed, self.window))
 
+    @property
+    def places(self) -> int:
+        """How many place points the table holds."""
+        return len(self.ret)
+
     def _clip(self, u: float, y: float) -> tuple[float, float]:
         return min(max(u, self.u[0]), self.u[-1]), min(max(y, self.y[0]), self.y[-1])
 
-    def return_time(self, u: float, y: float) -> float:
-        """T_ret [s] of a pick at lateral offset u [m] and y [m] (clipped to the table)."""
+    def return_time(self, u: float, y: float, place: int = 0) -> float:
+        """T_ret [s] from place point ``place`` to a pick at lateral offset u [m] and y [m] (clipped to the
+        table)."""
         a, b = self._clip(u, y)
-        return float(self._splines[0].ev(a, b))
+        return float(self._splines[place][0].ev(a, b))
 
-    def after_time(self, u: float, y: float) -> float:
-        """T_after [s]: grip, loaded leg (and release) of a pick at (u, y) [m]."""
+    def after_time(self, u: float, y: float, place: int = 0) -> float:
+        """T_after [s]: grip, loaded leg to place point ``place`` (and release) of a pick at (u, y) [m]."""
         a, b = self._clip(u, y)
-        return float(self._splines[1].ev(a, b))
+        return float(self._splines[place][1].ev(a, b))
 
-    def cycle_time(self, u: float, y: float) -> float:
-        """T_ret + T_after [s] of a pick at (u, y) [m]."""
-        return self.return_time(u, y) + self.after_time(u, y)
+    def cycle_time(self, u: float, y: float, place: int = 0, to: int | None = None) -> float:
+        """T_ret from ``place`` + T_after to ``to`` (default the same place) [s] of a pick at (u, y) [m]."""
+        return self.return_time(u, y, place) + self.after_time(u, y, place if to is None else to)
+
+    def nearest_place(self, u: float, y: float) -> int:
+        """The place point whose loaded leg from a pick at (u, y) [m] is the shortest (the lowest index on a
+        tie)."""
+        times = [self.after_time(u, y, b) for b in range(self.places)]
+        return int(np.argmin(times))
 
     @property
     def min_cycle(self) -> float:
-        """The shortest cycle [s] of the interpolated table: its least value on a 41 × 41 grid of the domain and at
-        the planned points (the robot's highest rate is 60 / it picks/min)."""
+        """A lower bound [s] of every cycle of the interpolated table: the least over a 41 × 41 grid of the domain
+        and the planned points of the quickest return leg (from any place) plus the quickest loaded leg (to any);
+        with one place, its shortest cycle (the robot's highest rate is 60 / it picks/min)."""
         u = np.linspace(self.u[0], self.u[-1], 41)
         y = np.linspace(self.y[0], self.y[-1], 41)
-        dense = self._splines[0](u, y) + self._splines[1](u, y)
-        return float(min(np.min(dense), np.min(self.ret + self.after)))
+        dense = (np.min([s[0](u, y) for s in self._splines], axis=0)
+                 + np.min([s[1](u, y) for s in self._splines], axis=0))
+        return float(min(np.min(dense), np.min(self.ret.min(axis=0) + self.after.min(axis=0))))
 
-    def intercept(self, u: float, y0: float) -> tuple[float, float]:
-        """(pick y [m], T_ret [s]) of a robot leaving the place with the product at y0 [m] (module doc)."""
-        y = y0 + self.speed * self.return_time(u, y0)
+    @property
+    def mean_cycle(self) -> float:
+        """The mean planned cycle [s] over the grid, the places in turn (each return leg with each loaded leg)."""
+        return float(np.mean(self.ret) + np.mean(self.after))
+
+    def intercept(self, u: float, y0: float, place: int = 0) -> tuple[float, float]:
+        """(pick y [m], T_ret [s]) of a robot leaving place point ``place`` with the product at y0 [m] (module
+        doc)."""
+        y = y0 + self.speed * self.return_time(u, y0, place)
         for _ in range(MAX_STEPS):
-            t = self.return_time(u, y)
+            t = self.return_time(u, y, place)
             nxt = y0 + self.speed * t
             if abs(nxt - y) <= INTERCEPT_TOL_M:
-                return nxt, self.return_time(u, nxt)
+                return nxt, self.return_time(u, nxt, place)
             y = nxt
         raise ConvergenceError(f"the table's intercept did not converge in {MAX_STEPS} steps", "table intercept",
                                MAX_STEPS, abs(nxt - y), "m")
 
-    def launch_range(self, u: float, margin: float = 0.0) -> tuple[float, float]:
-        """Where the product may be (its y [m] in the robot's frame) when the robot leaves the place so that the
-        pick falls in the window shrunk by ``margin`` [m] at each end: (y_lo − U·T_ret(u, y_lo), y_hi − U·T_ret(u,
-        y_hi)) with [y_lo, y_hi] the shrunk window."""
+    def launch_range(self, u: float, margin: float = 0.0, place: int = 0) -> tuple[float, float]:
+        """Where the product may be (its y [m] in the line frame) when the robot leaves place point ``place`` so
+        that the pick falls in the window shrunk by ``margin`` [m] at each end: (y_lo − U·T_ret(u, y_lo), y_hi −
+        U·T_ret(u, y_hi)) with [y_lo, y_hi] the shrunk window."""
         lo, hi = self.window[0] + margin, self.window[1] - margin
-        return lo - self.speed * self.return_time(u, lo), hi - self.speed * self.return_time(u, hi)
+        return (lo - self.speed * self.return_time(u, lo, place), hi - self.speed * self.return_time(u, hi, place))
+
+
+def in_line_frame(params: DeltaParams, direction: float) -> DeltaParams:
+    """The robot ``params`` expressed in its line frame (:mod:`delta_pin.line.description`) for a belt running at
+    azimuth ``direction`` [rad] in the robot's own frame, a multiple of π/2: the frame turned by
+    ρ = direction − π/2 about z, so every motor azimuth becomes φᵢ − ρ and the workspace box (every robot has one,
+    given or derived) is turned with it (the dynamics are unchanged: gravity is along z).
+
+    Raises:
+        InvalidParametersError: ``direction`` not a multiple of π/2 (within 1e-9 rad): a turned box would no
+            longer be a box.
+    """
+    quarter = (direction - math.pi / 2) / (math.pi / 2)
+    turns = round(quarter)
+    if abs(quarter - turns) * math.pi / 2 > 1e-9:
+        raise InvalidParametersError(f"the belt direction must be a multiple of 90° in the robots' frames (their "
+                                     f"workspace boxes are axis-aligned there), got {math.degrees(direction):g}°",
+                                     "direction", direction)
+    if turns % 4 == 0:
+        return params
+    rho = turns * math.pi / 2
+    azimuths = tuple(math.remainder(a - rho, 2.0 * math.pi) for a in params.motor_azimuths)
+
+    def neg(v: float | None) -> float | None:
+        return None if v is None else -v
+
+    x0, x1, y0, y1 = params.x_min, params.x_max, params.y_min, params.y_max
+    # a point p of the robot's frame is R(−ρ)·p in the line frame: (y, −x) for ρ = 90°, (−x, −y) for 180°,
+    # (−y, x) for 270°, so the box's sides trade places and signs
+    turned = {1: (y0, y1, neg(x1), neg(x0)), 2: (neg(x1), neg(x0), neg(y1), neg(y0)),
+              3: (neg(y1), neg(y0), x0, x1)}[turns % 4]
+    return params.replace(motor_azimuths=azimuths, **dict(zip(("x_min", "x_max", "y_min", "y_max"), turned,
+                                                              strict=True)))
 
 
 @dataclass(frozen=True)
 class StationRobot:
-    """A station's robot, motor and conveyor task at lateral offset 0 (what its table is planned with)."""
+    """A station's robot (in its line frame), motor and conveyor task at lateral offset 0 and its first place
+    (what its table is planned with), and its place points [m]."""
 
     params: DeltaParams
     motor: MotorParams
     task: ConveyorTask
     options: SolverOptions
+    places: tuple[tuple[float, float, float], ...] = ()
 
-    def at(self, u: float) -> ConveyorTask:
-        """The conveyor task with the product at lateral offset ``u`` [m] (the pick's x moved by u)."""
+    def at(self, u: float, place: int = 0) -> ConveyorTask:
+        """The conveyor task with the product at lateral offset ``u`` [m] (the pick's x moved by u), to and from
+        place point ``place``."""
         pick = self.task.task.pick
-        ctask = CycleTask(pick=(pick[0] + u, 0.0, pick[2]), place=self.task.task.place, height=self.task.task.height,
+        target = self.places[place] if self.places else self.task.task.place
+        ctask = CycleTask(pick=(pick[0] + u, 0.0, pick[2]), place=target, height=self.task.task.height,
                           payload=self.task.task.payload)
         return ConveyorTask(ctask, self.task.belt_speed, self.task.grip_time,
                             place_belt_speed=self.task.place_belt_speed)
 
 
 def station_robot(line: Line, station: Station) -> StationRobot:
-    """The robot, motor and task of ``station`` on ``line`` (its files read; the thesis robot and example motor
-    where none is named)."""
+    """The robot (turned into its line frame, :func:`in_line_frame`), motor and task of ``station`` on ``line``
+    (its files read; the thesis robot and example motor where none is named)."""
     params = DeltaParams.from_toml(station.params) if station.params else DeltaParams()
+    params = in_line_frame(params, line.belt.direction)
     motor = MotorParams.from_toml(station.motor) if station.motor else MotorParams.example()
     belt, grip = line.belt, line.gripper
-    ctask = CycleTask(pick=(belt.centre_x, 0.0, belt.z), place=station.place, height=grip.height,
+    places = station.place_points
+    ctask = CycleTask(pick=(belt.centre_x, 0.0, belt.z), place=places[0], height=grip.height,
                       payload=line.stream.payload)
     task = ConveyorTask(ctask, belt.speed, grip.grip_time, place_belt_speed=station.place_belt_speed)
-    return StationRobot(params, motor, task, SolverOptions(n_points=line.simulation.planner_points))
+    return StationRobot(params, motor, task, SolverOptions(n_points=line.simulation.planner_points), places)
 
 
-def direct_durations(robot: StationRobot, u: float, y: float) -> tuple[float, float]:
-    """(T_ret, T_after) [s] planned directly at lateral offset u and pick y [m] (no table)."""
-    task = robot.at(u)
+def direct_durations(robot: StationRobot, u: float, y: float, place: int = 0) -> tuple[float, float]:
+    """(T_ret, T_after) [s] planned directly at lateral offset u and pick y [m] (no table), from and to place
+    point ``place``."""
+    task = robot.at(u, place)
     legs = leg_robots(robot.params, robot.motor, task.task, robot.options)
     t_ret = return_leg(robot.params, legs, task, y, robot.options)[0]
     law = outward_leg(robot.params, legs, task, y, robot.options)[1]
@@ -185,7 +256,8 @@ def common_window(robot: StationRobot, offsets: np.ndarray) -> tuple[float, floa
 
 def build_table(line: Line, station: Station, progress: Callable[[int, int], None] | None = None,
                 robot: StationRobot | None = None) -> DurationTable:
-    """The duration table of ``station`` (module doc): ``lateral_points`` × ``belt_points`` plans of both legs.
+    """The duration table of ``station`` (module doc): places × ``lateral_points`` × ``belt_points`` plans of both
+    legs.
 
     Raises:
         InfeasibleError, UnreachableError: a grid point the robot cannot plan (the message names it).
@@ -195,32 +267,39 @@ def build_table(line: Line, station: Station, progress: Callable[[int, int], Non
     u = np.linspace(-line.belt.width / 2, line.belt.width / 2, sim.lateral_points)
     window = common_window(robot, u)
     y = np.linspace(window[0], window[1], sim.belt_points)
-    ret = np.empty((len(u), len(y)))
+    ret = np.empty((max(1, len(robot.places)), len(u), len(y)))
     after = np.empty_like(ret)
     total = ret.size
-    for i, ui in enumerate(u):
-        for j, yj in enumerate(y):
-            ret[i, j], after[i, j] = direct_durations(robot, float(ui), float(yj))
-            if progress is not None:
-                progress(i * len(y) + j + 1, total)
+    for index in np.ndindex(ret.shape):
+        b, i, j = index
+        ret[index], after[index] = direct_durations(robot, float(u[i]), float(y[j]), b)
+        if progress is not None:
+            progress(int(np.ravel_multi_index(index, ret.shape)) + 1, total)
     return DurationTable(u, y, ret, after, line.belt.speed, window)
 
 
+def table_key(station: Station) -> tuple[Any, ...]:
+    """What a station's duration table depends on besides the line: its files, place points and place belt."""
+    return (station.params, station.motor, station.place_points, station.place_belt_speed)
+
+
 def build_tables(line: Line, progress: Callable[[int, int], None] | None = None) -> tuple[DurationTable, ...]:
-    """One table per robot of ``line``, planned once per distinct robot (files, place, place belt).
+    """One table per robot of ``line``, planned once per distinct robot (:func:`table_key`).
 
     Raises:
         InvalidParametersError: ``line`` not a :class:`~delta_pin.line.description.Line`.
     """
     if not isinstance(line, Line):
         raise InvalidParametersError(f"line must be a Line, got {type(line).__name__}", "line", line)
-    keys = [(s.params, s.motor, s.place, s.place_belt_speed) for s in line.robots]
+    keys = [table_key(s) for s in line.robots]
     distinct = list(dict.fromkeys(keys))
-    per = line.simulation.lateral_points * line.simulation.belt_points
+    per = [line.simulation.lateral_points * line.simulation.belt_points * len(line.robots[keys.index(k)].place_points)
+           for k in distinct]
     made: dict[tuple, DurationTable] = {}
     for k, key in enumerate(distinct):
         station = line.robots[keys.index(key)]
-        step = None if progress is None else (lambda done, _total, k=k: progress(k * per + done, len(distinct) * per))
+        before, whole = sum(per[:k]), sum(per)
+        step = None if progress is None else (lambda done, _total, b=before, w=whole: progress(b + done, w))
         made[key] = build_table(line, station, step)
     return tuple(made[key] for key in keys)
 
@@ -239,13 +318,14 @@ class TableError:
 
 def table_error(table: DurationTable, robot: StationRobot, count: int = 8, seed: int = 0) -> TableError:
     """The table's interpolation error at ``count`` random points (u, y) over its domain, drawn with ``seed``,
-    each planned directly (:func:`direct_durations`)."""
+    each planned directly (:func:`direct_durations`); with several place points, point i uses place i mod P."""
     rng = np.random.default_rng(seed)
     pts = np.column_stack([rng.uniform(table.u[0], table.u[-1], count), rng.uniform(*table.window, count)])
     er, ea, ec, rel = [], [], [], []
-    for u, y in pts:
-        d_ret, d_after = direct_durations(robot, float(u), float(y))
-        t_ret, t_after = table.return_time(u, y), table.after_time(u, y)
+    for i, (u, y) in enumerate(pts):
+        b = i % table.places
+        d_ret, d_after = direct_durations(robot, float(u), float(y), b)
+        t_ret, t_after = table.return_time(u, y, b), table.after_time(u, y, b)
         er.append(abs(t_ret - d_ret))
         ea.append(abs(t_after - d_after))
         ec.append(abs(t_ret + t_after - d_ret - d_after))

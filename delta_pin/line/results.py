@@ -4,8 +4,8 @@ binding robot, every pick attempt and the event log; and the closed form the one
 Rates are over the run, from t = 0 to its last event [s]: throughput = 60·picks/horizon picks/min, the arrival rate
 60·products/horizon. A robot's utilization is the time it moves (leaving its place to being back) over the horizon;
 its idle time, the time it spent at its place without a product in reach; a product's wait, the time from when it is
-known to its pick;
-its highest rate, 60/shortest cycle of its table. The **binding robot** is the most utilized one.
+known to its pick; its highest rate, 60/the shortest cycle of its table
+(:attr:`~delta_pin.line.durations.DurationTable.min_cycle`). The **binding robot** is the most utilized one.
 """
 
 from __future__ import annotations
@@ -30,8 +30,9 @@ EVENTS = ("arrive", "detect", "intercept", "pick", "fail", "place", "miss")
 @dataclass(frozen=True)
 class PickRecord:
     """One pick attempt: robot and product (0-based); the robot leaves its place at ``launch``, meets the product
-    at ``pick`` and is back at ``place`` [s]; where the gripper went (lateral û, y_k of the robot's frame) and where
-    the product was (u, y) [m]; the position error |e| [m]; whether it picked."""
+    at ``pick`` and is back at a place at ``place`` [s]; where the gripper went (lateral û, y_k of the line frame)
+    and where the product was (u, y) [m]; the position error |e| [m]; whether it picked; the robot's place points
+    it left from and went to (0-based indices into its places)."""
 
     robot: int
     product: int
@@ -44,21 +45,26 @@ class PickRecord:
     product_y: float
     error: float
     success: bool
+    place_from: int = 0
+    place_to: int = 0
 
 
 @dataclass(frozen=True)
 class RobotSummary:
-    """One robot's share of a run: picks and failed picks, utilization [1], idle time [s], highest rate [1/min]."""
+    """One robot's share of a run: picks and failed picks, utilization [1], idle time [s], highest rate [1/min],
+    the products put at each of its place points."""
 
     picks: int
     failed: int
     utilization: float
     idle_s: float
     highest_rate_per_min: float
+    placed: tuple[int, ...] = (0,)
 
     def as_dict(self) -> dict[str, Any]:
         return {"picks": self.picks, "failed": self.failed, "utilization": self.utilization,
-                "idle_s": self.idle_s, "highest_rate_per_min": self.highest_rate_per_min}
+                "idle_s": self.idle_s, "highest_rate_per_min": self.highest_rate_per_min,
+                "placed": list(self.placed)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,8 +107,10 @@ class LineResult:
         robots = []
         for k, table in enumerate(tables):
             mine = [p for p in picks if p.robot == k]
+            placed = tuple(sum(p.success and p.place_to == b for p in mine) for b in range(table.places))
             robots.append(RobotSummary(sum(p.success for p in mine), sum(not p.success for p in mine),
-                                       float(busy[k] / horizon), float(horizon - busy[k]), 60.0 / table.min_cycle))
+                                       float(busy[k] / horizon), float(horizon - busy[k]), 60.0 / table.min_cycle,
+                                       placed))
         n = len(products)
         picked = int(np.sum(picked_by >= 0))
         waits = [p.pick - float(detections.known_time[p.product]) for p in picks if p.success]

@@ -91,26 +91,55 @@ def simulate_line(line: Line, tables: Sequence[DurationTable], products: Product
     half = line.belt.width / 2
     u_hat = np.clip(detections.lateral, -half, half)
 
-    # E and D of every product and robot, from the tracked (unrounded) position: y(t) = ŝ_f + U·(t − t_f) − s_k
-    earliest = np.empty((n, m))
-    latest = np.empty((n, m))
+    # E and D of every product, robot and place point, from the tracked (unrounded) position:
+    # y(t) = ŝ_f + U·(t − t_f) − s_k; a robot's columns of E and D are those of the place it leaves from
+    e_base = [np.empty((t.places, n)) for t in tables]
+    d_base = [np.empty((t.places, n)) for t in tables]
     groups: dict[int, list[int]] = {}
     for k, t in enumerate(tables):
         groups.setdefault(id(t), []).append(k)
     for ks in groups.values():
         table = tables[ks[0]]
-        bounds = np.array([table.launch_range(float(u), res) for u in u_hat])
-        for k in ks:
-            base = detections.frame_time + (s_rob[k] - detections.position) / u_belt
-            earliest[:, k] = np.maximum(base + bounds[:, 0] / u_belt, detections.known_time)
-            latest[:, k] = base + bounds[:, 1] / u_belt
+        for b in range(table.places):
+            bounds = np.array([table.launch_range(float(u), res, b) for u in u_hat])
+            for k in ks:
+                base = detections.frame_time + (s_rob[k] - detections.position) / u_belt
+                e_base[k][b] = np.maximum(base + bounds[:, 0] / u_belt, detections.known_time)
+                d_base[k][b] = base + bounds[:, 1] / u_belt
+    at = [0] * m  # the place point each robot leaves from next (each starts at its first)
+    placed = [0] * m
+    earliest = np.column_stack([e[0] for e in e_base])
+    latest = np.column_stack([d[0] for d in d_base])
+    reach_end = np.max([d.max(axis=0) for d in d_base], axis=0)  # the last launch any robot has from any place
+    released = np.full(n, -np.inf)
+    barred = np.zeros((n, m), dtype=bool)
+
+    def move(k: int, b: int) -> None:
+        """Robot k will leave from place point b next: its columns of E and D become that place's."""
+        if b != at[k]:
+            at[k] = b
+            earliest[:, k] = np.where(barred[:, k], np.inf, np.maximum(e_base[k][b], released))
+            latest[:, k] = d_base[k][b]
+
+    def plan(k: int, p: int, now: float) -> tuple[float, float, int, float]:
+        """(pick y [m], T_ret [s], the place point it goes to, T_after [s]) of robot k leaving now for p."""
+        table, u = tables[k], float(u_hat[p])
+        y_pick, t_ret = table.intercept(u, detections.tracked(p, now, u_belt, res) - s_rob[k], at[k])
+        if table.places == 1:
+            to = 0
+        elif line.robots[k].place_order == "nearest":
+            to = table.nearest_place(u, y_pick)
+        else:
+            to = placed[k] % table.places
+        return y_pick, t_ret, to, table.after_time(u, y_pick, to)
+
     def cycle_now(k: int, p: int, now: float) -> float:
         """The cycle [s] robot k would have leaving now for product p (its table at the tracked intercept)."""
-        y_pick, t_ret = tables[k].intercept(float(u_hat[p]), detections.tracked(p, now, u_belt, res) - s_rob[k])
-        return t_ret + tables[k].after_time(float(u_hat[p]), y_pick)
+        _, t_ret, _, t_after = plan(k, p, now)
+        return t_ret + t_after
 
-    state = _State(earliest, latest, np.full(n, -1), [0.0] * m,
-                   [float(np.mean(t.ret + t.after)) for t in tables], [True] * m, cycle_now)
+    state = _State(earliest, latest, np.full(n, -1), [0.0] * m, [t.mean_cycle for t in tables], [True] * m,
+                   cycle_now)
     shares = np.array(line.shares)
     credit = np.zeros(m)
 
@@ -139,12 +168,10 @@ def simulate_line(line: Line, tables: Sequence[DurationTable], products: Product
         push(float(detections.known_time[p]), _KNOWN, p)
 
     def commit(k: int, p: int, now: float) -> None:
-        table = tables[k]
         t_launch = now  # a robot leaves as soon as it takes a product (it takes only those in reach now)
-        y0 = detections.tracked(p, t_launch, u_belt, res) - s_rob[k]
-        y_pick, t_ret = table.intercept(float(u_hat[p]), y0)
+        y_pick, t_ret, to, t_after = plan(k, p, now)
         t_pick = t_launch + t_ret
-        t_place = t_pick + table.after_time(float(u_hat[p]), y_pick)
+        t_place = t_pick + t_after
         status[p] = 2
         state.idle[k] = False
         state.free_at[k] = t_place
@@ -153,7 +180,9 @@ def simulate_line(line: Line, tables: Sequence[DurationTable], products: Product
         true_y = where(p, t_pick) - s_rob[k]
         error = float(np.hypot(detections.lateral[p] - products.lateral[p], y_pick - true_y))
         picks.append(PickRecord(k, p, t_launch, t_pick, t_place, float(u_hat[p]), y_pick,
-                                float(products.lateral[p]), true_y, error, error <= grip.tolerance))
+                                float(products.lateral[p]), true_y, error, error <= grip.tolerance, at[k], to))
+        placed[k] += picks[-1].success  # a failed pick leaves its tray's slot for the next product
+        move(k, to)
         push(t_launch, _LAUNCH, p, k)
         push(t_pick, _PICK, p, len(picks) - 1)
         push(t_place, _PLACE, p, k)
@@ -189,7 +218,7 @@ def simulate_line(line: Line, tables: Sequence[DurationTable], products: Product
             credit[owner] -= 1.0
             state.owner[p] = owner
             state.pending.append(p)
-            push(float(np.max(latest[p])), _MISS, p)
+            push(float(reach_end[p]), _MISS, p)
             dispatch(now)
         elif kind == _LAUNCH:
             record(now, p, who, "intercept")
@@ -204,10 +233,11 @@ def simulate_line(line: Line, tables: Sequence[DurationTable], products: Product
                 push(now + grip.grip_time, _RELEASE, p, rec.robot)
         elif kind == _RELEASE:
             status[p] = 1
-            earliest[p] = np.maximum(earliest[p], now)
-            earliest[p, who] = np.inf  # the robot that failed does not try again: it would plan the same pick
+            released[p] = now
+            barred[p, who] = True  # the robot that failed does not try again: it would plan the same pick
+            earliest[p] = np.where(barred[p], np.inf, np.maximum(earliest[p], now))
             state.pending.append(p)
-            push(max(now, float(np.max(latest[p]))), _MISS, p)
+            push(max(now, float(reach_end[p])), _MISS, p)
             dispatch(now)
         elif kind == _PLACE:
             record(now, p, who, "place")

@@ -133,21 +133,24 @@ def _smooth(x: np.ndarray) -> np.ndarray:
 
 
 def robot_platform(line: Line, result: LineResult, robot: int, t: np.ndarray) -> np.ndarray:
-    """The platform of ``robot`` (0-based) at times t (F,) [s] in its own frame, (F, 3) [m] (module doc)."""
+    """The platform of ``robot`` (0-based) at times t (F,) [s] in its line frame, (F, 3) [m] (module doc)."""
     from ..cycle.conveyor.geometry import belt_line, outward_path, return_path
     from ..line.durations import station_robot
 
     base = station_robot(line, line.robots[robot])
-    place = np.asarray(base.task.task.place)
-    p = np.repeat(place[None, :], len(t), axis=0)
+    places = np.asarray(base.places)
+    p = np.repeat(places[:1], len(t), axis=0)
     grip = line.gripper.grip_time
     for a in result.attempts:
+        if a.robot == robot and a.place <= t[0]:
+            p[:] = places[a.place_to]  # where the robot waits, until a later attempt moves it
         if a.robot != robot or a.launch > t[-1] or a.place < t[0]:
             continue
-        task = base.at(a.gripper_u)
-        legs = ((a.launch, a.pick, return_path(task, a.gripper_y)),
-                (a.pick, a.pick + grip, belt_line(task.pick_point(a.gripper_y), task.grip_length())),
-                (a.pick + grip, a.place, outward_path(task, a.gripper_y)))
+        come, go = base.at(a.gripper_u, a.place_from), base.at(a.gripper_u, a.place_to)
+        p[t >= a.place] = places[a.place_to]
+        legs = ((a.launch, a.pick, return_path(come, a.gripper_y)),
+                (a.pick, a.pick + grip, belt_line(go.pick_point(a.gripper_y), go.grip_length())),
+                (a.pick + grip, a.place, outward_path(go, a.gripper_y)))
         for start, stop, path in legs:
             inside = (t >= start) & (t < stop)
             if np.any(inside):
@@ -204,8 +207,9 @@ def line_html(line: Line, result: LineResult, path: str | Path, span: float = MA
             node[name].set_object(mg.Cylinder(style.motor_length, style.motor_radius),
                                   mg.MeshLambertMaterial(color=0x3C4046))
             node[name].set_transform(pose)
-        node["tray"].set_object(mg.Box([0.12, 0.12, 0.01]), mg.MeshLambertMaterial(color=0x8C564B))
-        node["tray"].set_transform(_translation(np.asarray(station.place) - [0.0, 0.0, 0.03]))
+        for b, place in enumerate(station.place_points):
+            node[f"tray{b + 1}"].set_object(mg.Box([0.12, 0.12, 0.01]), mg.MeshLambertMaterial(color=0x8C564B))
+            node[f"tray{b + 1}"].set_transform(_translation(np.asarray(place) - [0.0, 0.0, 0.03]))
         theta = inverse_kinematics(params, p)
         poses = part_poses(params, theta, p, style)
         shapes = {"arm": (mg.Box([params.L1, style.arm_width, style.arm_depth]), 0xED7519),
@@ -242,7 +246,7 @@ def line_html(line: Line, result: LineResult, path: str | Path, span: float = MA
             xyz[carried] = platforms[won.robot][carried] + [0.0, stations[won.robot], -0.5 * _PRODUCT_SIZE]
             placed = (t >= won.place) & (t < won.place + 0.5)  # half a second on the tray, then gone
             offset = np.array([0.0, stations[won.robot], 0.5 * _PRODUCT_SIZE])
-            xyz[placed] = np.asarray(line.robots[won.robot].place) + offset
+            xyz[placed] = np.asarray(line.robots[won.robot].place_points[won.place_to]) + offset
             xyz[t >= won.place + 0.5] = hidden
         box = root[f"products/p{product}"]
         box.set_object(mg.Box([_PRODUCT_SIZE] * 3), mg.MeshLambertMaterial(color=0x2CA02C if won else 0xD62728))

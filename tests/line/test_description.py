@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 import pytest
 
 from delta_pin.errors import InvalidParametersError
-from delta_pin.line.description import Belt, Camera, Line, Station, Stream
+from delta_pin.line.description import DEFAULT_PLACE, Belt, Camera, Line, Station, Stream
 
 
 def test_example_file_is_the_defaults() -> None:
@@ -49,6 +50,16 @@ def test_file_sections_and_relative_robot_files(tmp_path: Path) -> None:
                                     "(0.5 m"),
     ("[simulation]\nstrategy = \"random\"\n", "strategy must be one of first-come, share, look-ahead"),
     ("[simulation]\nbelt_points = 1\n", "simulation belt_points must lie in [2, 200], got 1"),
+    ("[belt]\ndirection_deg = 400\n", "belt direction_deg must lie in [-360°, 360°], got 400°"),
+    ("[belt]\ndirection_rpm = 4\n", "unknown belt parameter 'direction_rpm'"),
+    ("[[robot]]\nposition = 1\nplace = [0, 0, -0.6]\nplaces = [[0, 0, -0.6]]\n", "place (one point) or places "
+                                                                                "(several), not both"),
+    ("[[robot]]\nposition = 1\nplaces = [[0, 0]]\n", "robot places: every row needs three numbers, got [0, 0]"),
+    ("[[robot]]\nposition = 1\nplaces = []\n", "robot places must be a list of rows of three numbers"),
+    ("[[robot]]\nposition = 1\nplaces = [[0, 0, 7]]\n", "every coordinate must be finite and within ±5 m, got "
+                                                          "[0.0, 0.0, 7.0]"),
+    ("[[robot]]\nposition = 1\nplace_order = \"random\"\n", "robot place_order must be one of alternate, "
+                                                               "nearest, got 'random'"),
 ])
 def test_bad_files_refused_naming_value_and_limit(tmp_path: Path, text: str, words: str) -> None:
     with pytest.raises(InvalidParametersError) as info:
@@ -76,3 +87,18 @@ def test_with_robots_and_rate() -> None:
     assert len(two.robots) == 2 and two.shares == (0.5, 0.5)
     assert line.with_rate(120.0).stream.rate_per_min == 120.0
     assert dataclasses.replace(line.stream, rate_per_min=120.0) == line.with_rate(120.0).stream
+
+
+def test_several_places_and_the_belt_direction_from_a_file(tmp_path: Path) -> None:
+    path = _write(tmp_path, "[belt]\ndirection_deg = 180\n[[robot]]\nposition = 1\n"
+                            "places = [[0.15, -0.1, -0.6], [0.15, 0.1, -0.6]]\nplace_order = \"nearest\"\n"
+                            "[[robot]]\nposition = 2\n")
+    line = Line.from_toml(path)
+    assert line.belt.direction == pytest.approx(math.pi, abs=1e-15)  # written in degrees, held in rad
+    first, second = line.robots
+    assert first.place_points == ((0.15, -0.1, -0.6), (0.15, 0.1, -0.6)) and first.place_order == "nearest"
+    assert second.place_points == (DEFAULT_PLACE,) and second.place == DEFAULT_PLACE
+    with pytest.raises(InvalidParametersError, match="robot places must hold 1 to 20 points, got 21"):
+        Station(position=1.0, places=((0.0, 0.0, -0.6),) * 21)
+    with pytest.raises(InvalidParametersError, match=r"got \[0.0, nan, -0.6\]"):
+        Station(position=1.0, places=((0.0, math.nan, -0.6),))

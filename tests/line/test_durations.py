@@ -3,14 +3,19 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
+from helpers import THESIS, asymmetric_robot
 
 from delta_pin.cycle.conveyor.plan import plan_conveyor
+from delta_pin.dynamics.dispatch import torques
 from delta_pin.errors import InvalidParametersError
+from delta_pin.kinematics import joint_motion
 from delta_pin.line.description import Line
-from delta_pin.line.durations import DurationTable, direct_durations, station_robot, table_error
+from delta_pin.line.durations import DurationTable, direct_durations, in_line_frame, station_robot, table_error
+from delta_pin.workspace_limits import in_effective_workspace
 
 
 def test_table_holds_the_plans_at_its_points(small_line: Line, real_tables: tuple[DurationTable, ...]) -> None:
@@ -57,3 +62,38 @@ def test_constant_table_and_bad_tables() -> None:
     assert lo == pytest.approx(-0.29 - 0.1, abs=1e-12) and hi == pytest.approx(0.29 - 0.1, abs=1e-12)
     with pytest.raises(InvalidParametersError, match="finite and > 0 s"):
         DurationTable(np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.zeros((2, 2)), np.ones((2, 2)), 0.5, (0.0, 1.0))
+
+
+def _turn(points: np.ndarray, rho: float) -> np.ndarray:
+    """Line-frame points (N, 3) in the robot's own frame: turned by ρ about z."""
+    c, s = np.cos(rho), np.sin(rho)
+    return points @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T
+
+
+@pytest.mark.parametrize("robot", ["thesis", "asymmetric", "off-centre box"])
+@pytest.mark.parametrize("direction_deg", [0.0, 180.0, 270.0, -90.0, 450.0])
+def test_the_line_frame_robot_is_the_same_robot(robot: str, direction_deg: float) -> None:
+    """The turned robot moves, loads and limits like the original one seen from the turned frame: the same motor
+    angles by IK, the same torques by RNEA (friction and gravity included), the same workspace membership."""
+    params = {"thesis": THESIS, "asymmetric": asymmetric_robot(),  # the last: a box whose four sides all differ
+              "off-centre box": THESIS.replace(x_min=-0.1, x_max=0.3, y_min=-0.25, y_max=0.15)}[robot]
+    turned = in_line_frame(params, math.radians(direction_deg))
+    rho = math.radians(direction_deg - 90.0)
+    rng = np.random.default_rng(3)
+    p = np.column_stack([rng.uniform(-0.3, 0.3, 40), rng.uniform(-0.3, 0.3, 40), rng.uniform(-0.9, -0.6, 40)])
+    v, a = rng.normal(0.0, 1.0, (40, 3)), rng.normal(0.0, 10.0, (40, 3))
+    inside = np.asarray(in_effective_workspace(turned, p))
+    assert np.array_equal(inside, np.asarray(in_effective_workspace(params, _turn(p, rho))))
+    assert 5 < inside.sum() < 40  # both outcomes occur, so the box's sides are really compared
+    p, v, a = p[inside], v[inside], a[inside]
+    here = joint_motion(turned, p, v, a)
+    there = joint_motion(params, _turn(p, rho), _turn(v, rho), _turn(a, rho))
+    # the same closed-form IK on the same triangles: only rounding separates them
+    assert np.allclose(here.theta, there.theta, atol=1e-12) and np.allclose(here.theta_dot, there.theta_dot, atol=1e-9)
+    assert np.allclose(torques(turned, here), torques(params, there), atol=1e-8)
+
+
+def test_a_belt_direction_off_the_quarter_turns_is_refused() -> None:
+    with pytest.raises(InvalidParametersError, match=r"multiple of 90° in the robots' frames .* got 37°"):
+        in_line_frame(THESIS, math.radians(37.0))
+    assert in_line_frame(THESIS, math.pi / 2) is THESIS  # the default: the robot's own frame

@@ -146,3 +146,80 @@ def test_refusals(small_line: Line, real_tables: tuple[DurationTable, ...]) -> N
         simulate_line(small_line, real_tables, strategy="random")
     with pytest.raises(InvalidParametersError, match=r"a duration table for 0\.3 m/s on a 0\.5 m/s belt"):
         simulate_line(small_line, [DurationTable.constant(0.2, 0.2, 0.3, (-0.3, 0.3))] * 3)
+
+
+def _two_place_table(ret: tuple[float, float], after: tuple[float, float], window: tuple[float, float]
+                     ) -> DurationTable:
+    """A table of constant durations per place point: return legs ``ret`` from, loaded legs ``after`` to [s]."""
+    grid = np.ones((2, 2))
+    return DurationTable(np.array([-0.1, 0.1]), np.array(window), np.stack([r * grid for r in ret]),
+                         np.stack([a * grid for a in after]), 0.5, window)
+
+
+@pytest.mark.parametrize(("order", "cycle"), [("alternate", 0.5 * (0.2 + 0.45 + 0.3 + 0.3)), ("nearest", 0.2 + 0.3)])
+def test_two_trays_closed_form(order: str, cycle: float) -> None:
+    """One saturated robot, two trays: alternating, the cycles 0 → 1 and 1 → 0 take turns, so its mean cycle is
+    (T_ret(0) + T_ret(1) + T_after(0) + T_after(1))/2; nearest, it always goes to tray 0 (the shorter loaded leg)
+    and every cycle is T_ret(0) + T_after(0). With a product always in reach the missed fraction is 1 − Δ/C̄."""
+    table = _two_place_table((0.2, 0.45), (0.3, 0.3 + (0.0 if order == "alternate" else 0.1)), (0.0, 2.0))
+    places = ((0.15, -0.1, -0.6), (0.15, 0.1, -0.6))
+    line = _line(Line(robots=(Station(position=1.0, places=places, place_order=order),)), rate_per_min=60.0 / 0.3,
+                 arrivals="regular", count=900)
+    res = simulate_line(line, [table], strategy="first-come")
+    # the run's first and last few cycles (a product always waits, τ = 4 s ≫ Δ) differ from the long run
+    assert abs(res.missed_fraction - (1.0 - 0.3 / cycle)) <= 15 / 900
+    tos = [a.place_to for a in res.attempts]
+    assert tos == ([k % 2 for k in range(len(tos))] if order == "alternate" else [0] * len(tos))
+    assert res.robots[0].placed == (tos.count(0), tos.count(1))
+
+
+@pytest.fixture(scope="module")
+def trays(small_line: Line) -> tuple[Line, tuple[DurationTable, ...]]:
+    """Two robots with the same two trays, the first the thesis robot placing in turn, the second the shipped
+    asymmetric robot placing at the nearest (so two tables, each planned over both trays): 2 × 2 × 2 × 3 plans."""
+    from importlib import resources
+
+    from delta_pin.line.durations import build_tables
+
+    # the far tray first: from the near one the return leg to the window's start is the shorter, so a robot
+    # launching by the far tray's reach while at the near one would meet its product before the window
+    places = ((0.1525, 0.2, -0.6), (0.1525, -0.15, -0.6))
+    asymmetric = str(resources.files("delta_pin").joinpath("data/robots/asymmetric_example.toml"))
+    line = small_line.replace(
+        simulation=dataclasses.replace(small_line.simulation, lateral_points=2, belt_points=3),
+        robots=(Station(position=1.0, places=places),
+                Station(position=2.0, places=places, place_order="nearest", params=asymmetric)))
+    return line, build_tables(line)
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("line_trays")  # one worker plans the trays' tables once
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_trays_each_cycle_is_planned_from_and_to_its_places(trays: tuple[Line, tuple[DurationTable, ...]],
+                                                            strategy: str) -> None:
+    from delta_pin.line.durations import direct_durations, station_robot
+
+    line, tables = trays
+    assert tables[0] is not tables[1] and tables[0].places == 2
+    robot = station_robot(line, line.robots[1])
+    for b in (0, 1):  # each tray's slice holds that tray's plans (a spline interpolates its knots)
+        ret, after = direct_durations(robot, float(tables[1].u[1]), float(tables[1].y[2]), b)
+        assert tables[1].return_time(tables[1].u[1], tables[1].y[2], b) == pytest.approx(ret, abs=1e-12)
+        assert tables[1].after_time(tables[1].u[1], tables[1].y[2], b) == pytest.approx(after, abs=1e-12)
+    res = simulate_line(_line(line, rate_per_min=300.0, count=150), tables, strategy=strategy)
+    _check_conservation(res)
+    _check_one_at_a_time(res, 2)
+    for k in (0, 1):
+        mine = [a for a in res.attempts if a.robot == k]
+        assert mine[0].place_from == 0 and all(b.place_from == a.place_to for a, b in itertools.pairwise(mine))
+        table = tables[k]
+        for a in mine:  # the return leg from where it was, the loaded leg to where it goes, both from the table
+            assert abs(a.pick - a.launch - table.return_time(a.gripper_u, a.gripper_y, a.place_from)) <= 1e-9
+            assert abs(a.place - a.pick - table.after_time(a.gripper_u, a.gripper_y, a.place_to)) <= 1e-9
+            assert table.window[0] - 1e-12 <= a.gripper_y <= table.window[1] + 1e-12
+        if k == 0:
+            assert [a.place_to for a in mine] == [i % 2 for i in range(len(mine))]  # every pick succeeds here
+        else:
+            assert all(a.place_to == table.nearest_place(a.gripper_u, a.gripper_y) for a in mine)
+            assert {a.place_to for a in mine} == {0, 1}  # the nearest tray depends on the pick: both are used
+        assert sum(res.robots[k].placed) == res.robots[k].picks
