@@ -91,7 +91,15 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, _EXPORTS says
         motor_velocity,
         passive_angles,
     )
-    from .line import DurationTable, Line, LineResult, build_tables, line_sweep, simulate_line
+    from .line import (
+        DurationTable,
+        Line,
+        LineResult,
+        build_tables,
+        line_sweep,
+        simulate_line,
+        winding_temperatures,
+    )
     from .mass_models import MASS_MODELS
     from .motion import Motion
     from .params import DeltaParams, LegGeometry
@@ -151,7 +159,8 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
         "JointMotion", "elbow_positions", "forward_kinematics", "inverse_kinematics", "jacobians", "joint_motion",
         "leg_axes", "motor_velocity", "passive_angles",
     ),
-    "line": ("DurationTable", "Line", "LineResult", "build_tables", "line_sweep", "simulate_line"),
+    "line": ("DurationTable", "Line", "LineResult", "build_tables", "line_sweep", "simulate_line",
+             "winding_temperatures"),
     "workspace_limits": ("in_effective_workspace",),
     "mass_models": ("MASS_MODELS",),
     "pinocchio_model": ("DeltaModel",),
@@ -318,6 +327,7 @@ __all__ = [
     "time_optimal",
     "torques",
     "urdf_text",
+    "winding_temperatures",
     "workspace_cost",
     "write_html",
     "write_package",

@@ -93,6 +93,7 @@ from delta_pin import (
     thesis_trajectory,
     torques,
     urdf_text,
+    winding_temperatures,
     write_html,
 )
 from delta_pin.cli import main
@@ -493,6 +494,12 @@ GROUPS = [
      IPE, ("rates",)),
     ("line_sweep robots", lambda x: line_sweep(Line(), (), robots=x),
      {"fraction": [1.5], "zero": [0], "too many": [4], "str": ["1"]}, IPE, ("robots",)),
+    ("winding_temperatures start", lambda x: winding_temperatures(Line(), None, (), start=x),  # type: ignore[arg-type]
+     {"None": None, "str": "warm", "int": 1}, IPE, ("start",)),
+    ("winding_temperatures run", lambda x: winding_temperatures(Line(), x, ()),
+     {"None": None, "str": "abc", "line": Line()}, IPE, ("result", "LineResult")),
+    ("winding_temperatures line", lambda x: winding_temperatures(x, None, ()), {"None": None, "str": "abc"}, IPE,
+     ("Line",)),
     # -- conveyor tracking
     ("ConveyorTask belt_speed", lambda x: ConveyorTask(TASK, x), NOT_NUMBERS | NON_FINITE | {"negative": -0.5,
                                                                                             "absurd": 1e3},

@@ -70,6 +70,11 @@ def register(subparsers: Subparsers) -> None:
                    help="figure: per-robot timeline (a run), or missed fraction against arrival rate (a sweep)")
     p.add_argument("--html", type=Path, metavar="FILE.html",
                    help="the run animated in the viewer: the robots on one belt, products as boxes (one strategy)")
+    p.add_argument("--thermal", nargs="?", const="ambient", choices=("ambient", "steady"), default=None,
+                   help="each robot's winding temperatures pick by pick (its motor's thermal data), from the ambient "
+                        "(default) or from the equilibrium of the run's load (steady); the robots that overheat")
+    p.add_argument("--thermal-plot", type=Path, metavar="FILE.png",
+                   help="figure: each robot's winding temperatures over the run (implies --thermal)")
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout instead of a table")
     add_budget_options(p)
     p.set_defaults(func=run)
@@ -135,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
     events = outputs.add(args.events, "--events", "csv")
     plot = outputs.add(args.plot, "--plot", "figure")
     html = outputs.add(args.html, "--html", "html")
+    heat_plot = outputs.add(args.thermal_plot, "--thermal-plot", "figure")
+    thermal = args.thermal or ("ambient" if heat_plot is not None else None)
     if args.scheduler is None:
         check_workers("--workers", args.workers, cluster="--scheduler")
     line = _line(args)
@@ -144,6 +151,10 @@ def run(args: argparse.Namespace) -> int:
         [args.strategy or line.simulation.strategy]
     if (events is not None or html is not None) and (sweeping or len(strategies) > 1):
         raise UsageError("--events and --html show one run: give one --strategy and no --sweep")
+    if thermal is not None and sweeping:
+        raise UsageError("--thermal and --thermal-plot follow the runs of one line: not with --sweep")
+    if heat_plot is not None and len(strategies) > 1:
+        raise UsageError("--thermal-plot shows one run: give one --strategy")
     runs = len(rates or [0]) * len(counts or [0]) * len(strategies)
     if runs > MAX_SWEEP_RUNS:
         raise UsageError(f"the sweep has {runs} runs, more than {MAX_SWEEP_RUNS}: fewer points or strategies")
@@ -162,7 +173,7 @@ def run(args: argparse.Namespace) -> int:
 
         require("distributed")
     with outputs:
-        tables = _tables(line)
+        tables = _tables(line, thermal=thermal is not None)
         if sweeping:
             points = _sweep(line, tables, rates, counts, strategies, args)
             rows = [p.as_dict() for p in points]
@@ -186,6 +197,17 @@ def run(args: argparse.Namespace) -> int:
 
                 outputs.write(html, lambda path: line_html(line, first, path))
             summary = {"runs": [r.summary() for r in results]}
+            if thermal is not None:
+                from ..line.windings import winding_temperatures
+
+                heat = [winding_temperatures(line, r, tables, thermal) for r in results]
+                for run_summary, robots in zip(summary["runs"], heat, strict=True):
+                    run_summary["windings"] = [dict(robot=k + 1, **w.as_dict()) for k, w in enumerate(robots)]
+                    run_summary["overheating_robots"] = [k + 1 for k, w in enumerate(robots) if w.overheats]
+                if heat_plot is not None:
+                    from ..viz.line_plots import windings_figure
+
+                    outputs.write(heat_plot, lambda path: windings_figure(heat[0], path, first.strategy))
         if csv_file is not None:
             outputs.write(csv_file, lambda path: write_runs(rows, path))
     summary["line"] = _describe(line)
@@ -202,11 +224,11 @@ def _plans(line: Line) -> int:
     return sum(distinct.values()) * line.simulation.lateral_points * line.simulation.belt_points
 
 
-def _tables(line: Line) -> tuple[Any, ...]:
+def _tables(line: Line, thermal: bool) -> tuple[Any, ...]:
     from ..line.durations import build_tables
 
     with progress_bar("duration tables", _plans(line), "plan") as update:
-        return build_tables(line, progress=progress_callback(update))
+        return build_tables(line, progress=progress_callback(update), thermal=thermal)
 
 
 def _simulate(line: Line, tables: Any, strategy: str) -> LineResult:
@@ -280,6 +302,15 @@ def _table_summary(t: Any) -> dict[str, Any]:
             "highest_rate_per_min": 60.0 / t.min_cycle}
 
 
+def _windings_line(w: dict[str, Any]) -> str:
+    def temps(values: list[float | None]) -> str:
+        return " / ".join("runaway" if v is None else f"{v:.1f}" for v in values)
+
+    verdict = "overheats" if w["overheats"] else "within its limit"
+    return (f"  robot {w['robot']} windings (from {w['start']}): peak {temps(w['peak_temp_c'])} °C, at this load "
+            f"{temps(w['steady_temp_c'])} °C (limit {w['max_temp_c']:g} °C): {verdict}")
+
+
 def _text(s: dict[str, Any], sweeping: bool) -> str:
     ln = s["line"]
     lines = [f"line: {len(ln['robots_m'])} robots at {', '.join(f'{p:g}' for p in ln['robots_m'])} m on a "
@@ -299,4 +330,5 @@ def _text(s: dict[str, Any], sweeping: bool) -> str:
                      f"{r['binding_robot']}")
         lines += [f"  robot {x['robot']}: {x['picks']} picks, {x['failed']} failed, utilization "
                   f"{100 * x['utilization']:.1f} %, idle {x['idle_s']:.1f} s" for x in r["robots"]]
+        lines += [_windings_line(w) for w in r.get("windings", [])]
     return "\n".join(lines) + "\n"

@@ -33,7 +33,13 @@ if TYPE_CHECKING:  # what type checkers and IDEs see; at run time, the table bel
     from .steps import PulseSchedule, pulse_schedule
     from .sustained import PayloadRow, SustainedRate, payload_sweep, sustained_rate
     from .task import CycleTask, SolverOptions
-    from .thermal import ThermalState, periodic_temperature, thermal_state
+    from .thermal import (
+        ThermalState,
+        equilibrium_temperature,
+        periodic_temperature,
+        temperature_run,
+        thermal_state,
+    )
     from .timing.constraints import Limits
     from .timing.energy import kappa_timing, weighted_timing
     from .timing.jerk import JerkLimited, jerk_limited_time
@@ -50,7 +56,8 @@ __getattr__, __dir__ = namespace(__name__, {
     ".steps": ("PulseSchedule", "pulse_schedule"),
     ".sustained": ("PayloadRow", "SustainedRate", "payload_sweep", "sustained_rate"),
     ".task": ("CycleTask", "SolverOptions"),
-    ".thermal": ("ThermalState", "periodic_temperature", "thermal_state"),
+    ".thermal": ("ThermalState", "equilibrium_temperature", "periodic_temperature", "temperature_run",
+                 "thermal_state"),
     ".timing.constraints": ("Limits",),
     ".timing.energy": ("kappa_timing", "weighted_timing"),
     ".timing.jerk": ("JerkLimited", "jerk_limited_time"),
@@ -80,6 +87,7 @@ __all__ = [
     "TimeLaw",
     "check_in_workspace",
     "corner_path",
+    "equilibrium_temperature",
     "jerk_limited_time",
     "kappa_timing",
     "minimum_time",
@@ -92,6 +100,7 @@ __all__ = [
     "plan_cycle",
     "pulse_schedule",
     "sustained_rate",
+    "temperature_run",
     "thermal_state",
     "time_optimal",
     "weighted_timing",

@@ -209,6 +209,62 @@ def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.
                         monodromy=np.exp(-x.sum(axis=0)))
 
 
+def _thermal_data(motor: MotorParams) -> tuple[float, float, float]:
+    """(R_th [K/W], τ_th [s], T_amb [°C]) of a motor with thermal data."""
+    if not motor.has_thermal:
+        raise InvalidParametersError(f"motor {motor.name!r} has no thermal data ({', '.join(THERMAL_FIELDS)})",
+                                     "torque_constant", None)
+    assert motor.thermal_resistance is not None and motor.thermal_time_constant is not None
+    assert motor.ambient_temp_c is not None
+    return motor.thermal_resistance, motor.thermal_time_constant, motor.ambient_temp_c
+
+
+def temperature_run(motor: MotorParams, durations: npt.ArrayLike, loss_20: npt.ArrayLike,
+                    start_c: npt.ArrayLike) -> np.ndarray:
+    """The winding temperatures [°C] at the N + 1 boundaries of pieces of constant copper loss, from ``start_c``:
+    the model of the module doc stepped exactly, once (no periodicity assumed).
+
+    Args:
+        motor: a motor with thermal data.
+        durations: (N,) the pieces' lengths [s], ≥ 0, in order.
+        loss_20: (N, 3) each motor's loss at 20 °C, I²·R20 [W], on each piece (its mean over the piece: exact
+            when the current is constant there).
+        start_c: (3,) the temperatures at the start [°C].
+
+    Returns:
+        (N + 1, 3) [°C]; a winding past runaway keeps rising (finite for finite times).
+
+    Raises:
+        InvalidParametersError: no thermal data, shapes that do not match, values negative or not finite.
+    """
+    r_th, tau_th, t_amb = _thermal_data(motor)
+    h = np.asarray(durations, dtype=float)
+    p = np.asarray(loss_20, dtype=float)
+    theta0 = np.asarray(start_c, dtype=float) - t_amb
+    if h.ndim != 1 or p.shape != (h.size, 3) or theta0.shape != (3,):
+        raise InvalidParametersError(f"durations (N,), loss_20 (N, 3) and start_c (3,) expected, got shapes "
+                                     f"{h.shape}, {p.shape} and {theta0.shape}", "loss_20", p.shape)
+    if not (np.all(np.isfinite(h)) and np.all(np.isfinite(p)) and np.all(np.isfinite(theta0))) or np.any(h < 0.0) \
+            or np.any(p < 0.0):
+        raise InvalidParametersError("durations and losses must be finite and ≥ 0, the start temperatures finite",
+                                     "loss_20", None)
+    k = (1.0 - COPPER_ALPHA * p * r_th) / tau_th
+    f = (1.0 + COPPER_ALPHA * (t_amb - 20.0)) * p * r_th / tau_th
+    x = k * h[:, None]
+    a, b = _affine_run(x, f * h[:, None] * _phi(x))
+    return t_amb + a * theta0 + b
+
+
+def equilibrium_temperature(motor: MotorParams, loss_20: npt.ArrayLike) -> np.ndarray:
+    """The winding temperatures [°C] a constant loss I²·R20 = ``loss_20`` (3,) [W] settles at:
+    T_amb + β·p·R_th/(1 − α·p·R_th) (module doc); +inf where it runs away (α·p·R_th ≥ 1)."""
+    r_th, _, t_amb = _thermal_data(motor)
+    p = np.asarray(loss_20, dtype=float)
+    cooling = 1.0 - COPPER_ALPHA * p * r_th
+    rise = (1.0 + COPPER_ALPHA * (t_amb - 20.0)) * p * r_th / np.where(cooling > 0.0, cooling, 1.0)
+    return np.where(cooling > 0.0, t_amb + rise, np.inf)
+
+
 def thermal_state(cycle: Cycle) -> ThermalState:
     """The thermal limit of ``cycle`` repeated forever: the winding model's periodic steady state on the
     quadrature samples (:func:`periodic_temperature`) if the motor has thermal data, else the RMS rule of the

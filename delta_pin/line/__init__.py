@@ -7,7 +7,8 @@
 * :mod:`.strategies` — which product an idle robot takes: first-come, share, look-ahead;
 * :mod:`.simulate` — the discrete-event simulation;
 * :mod:`.results` — throughput, missed and failed fractions, per-robot figures, the event log; the closed form;
-* :mod:`.sweep` — missed fraction against arrival rate and robot count, in this process or on Dask.
+* :mod:`.sweep` — missed fraction against arrival rate and robot count, in this process or on Dask;
+* :mod:`.windings` — each robot's winding temperatures pick by pick, and which would overheat.
 
 The figures are in :mod:`delta_pin.viz.line_plots`, the command is ``delta-pin line``.
 """
@@ -19,20 +20,22 @@ from .._lazy import namespace
 if TYPE_CHECKING:
     from .camera import Detections, detect, failure_probability
     from .description import Belt, Camera, Gripper, Line, Simulation, Station, Stream
-    from .durations import DurationTable, TableError, build_table, build_tables, table_error
+    from .durations import DurationTable, TableError, build_table, build_tables, in_line_frame, table_error
     from .results import LineResult, PickRecord, RobotSummary, one_robot_missed_fraction
     from .simulate import simulate_line
     from .stream import Products, product_stream
     from .sweep import SweepPoint, line_sweep
+    from .windings import RobotWindings, winding_temperatures
 
 __getattr__, __dir__ = namespace(__name__, {
     ".camera": ("Detections", "detect", "failure_probability"),
     ".description": ("Belt", "Camera", "Gripper", "Line", "Simulation", "Station", "Stream"),
-    ".durations": ("DurationTable", "TableError", "build_table", "build_tables", "table_error"),
+    ".durations": ("DurationTable", "TableError", "build_table", "build_tables", "in_line_frame", "table_error"),
     ".results": ("LineResult", "PickRecord", "RobotSummary", "one_robot_missed_fraction"),
     ".simulate": ("simulate_line",),
     ".stream": ("Products", "product_stream"),
     ".sweep": ("SweepPoint", "line_sweep"),
+    ".windings": ("RobotWindings", "winding_temperatures"),
 })
 
 __all__ = [
@@ -46,6 +49,7 @@ __all__ = [
     "PickRecord",
     "Products",
     "RobotSummary",
+    "RobotWindings",
     "Simulation",
     "Station",
     "Stream",
@@ -55,9 +59,11 @@ __all__ = [
     "build_tables",
     "detect",
     "failure_probability",
+    "in_line_frame",
     "line_sweep",
     "one_robot_missed_fraction",
     "product_stream",
     "simulate_line",
     "table_error",
+    "winding_temperatures",
 ]

@@ -20,6 +20,7 @@ the root of y − y₀ − U·T_ret(a, u, y), found by fixed-point iteration (a 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -28,12 +29,17 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import RectBivariateSpline
 
-from ..cycle.conveyor.geometry import belt_reach, pick_window
+from ..cycle.conveyor.geometry import belt_line, belt_reach, pick_window
 from ..cycle.conveyor.leg_timing import leg_robots, outward_leg, return_leg
 from ..cycle.conveyor.task import ConveyorTask
+from ..cycle.solution import Cycle, Leg
 from ..cycle.task import CycleTask, SolverOptions
+from ..cycle.thermal import winding_loss_20
+from ..cycle.timing.moving_ends import constant_speed_law
+from ..dynamics.dispatch import torques
 from ..errors import ConvergenceError, InvalidParametersError, as_float_array
-from ..motor import MotorParams
+from ..kinematics import joint_motion
+from ..motor import THERMAL_FIELDS, MotorParams
 from ..params import DeltaParams
 from .description import Line, Station
 
@@ -53,6 +59,9 @@ class DurationTable:
         ret: T_ret [s] of the return leg from each place, (P, nu, ny); after: T_after [s] of the grip and the
             loaded leg to each place, (P, nu, ny). Arrays of (nu, ny) are one place's.
         speed: the belt speed U [m/s]; window: the pick window common over the width [m].
+        ret_loss, after_loss: the copper losses at 20 °C, ∫I²·R20 dt [J] of each motor over the return leg from
+            and over the grip and loaded leg to each place, (P, nu, ny, 3); hold_loss: I²·R20 [W] of each motor
+            holding the empty platform at each place, (P, 3). None: planned without them (``thermal=False``).
     """
 
     u: np.ndarray
@@ -61,7 +70,12 @@ class DurationTable:
     after: np.ndarray
     speed: float
     window: tuple[float, float]
+    ret_loss: np.ndarray | None = None
+    after_loss: np.ndarray | None = None
+    hold_loss: np.ndarray | None = None
     _splines: tuple[tuple[RectBivariateSpline, RectBivariateSpline], ...] = field(init=False, repr=False)
+    _loss_splines: tuple[tuple[tuple[RectBivariateSpline, ...], tuple[RectBivariateSpline, ...]], ...] = field(
+        init=False, repr=False, default=())
 
     def __post_init__(self) -> None:
         for name in ("u", "y", "ret", "after"):
@@ -83,6 +97,49 @@ class DurationTable:
             (RectBivariateSpline(self.u, self.y, r, kx=ku, ky=ky), RectBivariateSpline(self.u, self.y, a, kx=ku,
                                                                                        ky=ky))
             for r, a in zip(self.ret, self.after, strict=True)))
+        self._check_losses(ku, ky)
+
+    def _check_losses(self, ku: int, ky: int) -> None:
+        given = [x is not None for x in (self.ret_loss, self.after_loss, self.hold_loss)]
+        if not any(given):
+            return
+        if not all(given):
+            raise InvalidParametersError("a duration table's losses come all together (ret_loss, after_loss, "
+                                         "hold_loss) or not at all", "ret_loss", None)
+        shape = (*self.ret.shape, 3)
+        for name, want in (("ret_loss", shape), ("after_loss", shape), ("hold_loss", (self.places, 3))):
+            a = np.array(as_float_array(getattr(self, name), name), dtype=float)
+            if a.shape != want or not np.all(np.isfinite(a)) or np.any(a < 0.0):
+                raise InvalidParametersError(f"duration table {name} must be finite, ≥ 0 and of shape {want}, got "
+                                             f"shape {a.shape}", name, a.shape)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        assert self.ret_loss is not None and self.after_loss is not None
+        object.__setattr__(self, "_loss_splines", tuple(
+            tuple(tuple(RectBivariateSpline(self.u, self.y, q[..., j], kx=ku, ky=ky) for j in range(3))
+                  for q in (r, a))
+            for r, a in zip(self.ret_loss, self.after_loss, strict=True)))
+
+    @property
+    def has_losses(self) -> bool:
+        """Whether the table holds the motors' copper losses (planned with ``thermal=True``)."""
+        return self.ret_loss is not None
+
+    def losses(self, u: float, y: float, place: int = 0, to: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(∫I²·R20 dt [J] of the return leg from ``place``, of the grip and loaded leg to ``to`` (default the
+        same)), (3,) each, of a pick at (u, y) [m] (clipped to the table; interpolated, ≥ 0).
+
+        Raises:
+            InvalidParametersError: a table planned without losses.
+        """
+        if not self._loss_splines:
+            raise InvalidParametersError("this duration table was planned without the motors' losses: build it "
+                                         "with thermal=True", "thermal", False)
+        a, b = self._clip(u, y)
+        back = self._loss_splines[place][0]
+        ahead = self._loss_splines[place if to is None else to][1]
+        return (np.maximum([float(s.ev(a, b)) for s in back], 0.0),
+                np.maximum([float(s.ev(a, b)) for s in ahead], 0.0))
 
     @classmethod
     def constant(cls, return_time: float, after: float, speed: float, window: tuple[float, float],
@@ -93,7 +150,8 @@ class DurationTable:
         return cls(u, y, np.full((2, 2), return_time), np.full((2, 2), after), speed, (float(y[0]), float(y[1])))
 
     def __reduce__(self) -> tuple[type, tuple[Any, ...]]:  # the splines are remade, not pickled (Dask workers)
-        return (DurationTable, (self.u, self.y, self.ret, self.after, self.speed, self.window))
+        return (DurationTable, (self.u, self.y, self.ret, self.after, self.speed, self.window, self.ret_loss,
+                                self.after_loss, self.hold_loss))
 
     @property
     def places(self) -> int:
@@ -230,15 +288,57 @@ def station_robot(line: Line, station: Station) -> StationRobot:
     return StationRobot(params, motor, task, SolverOptions(n_points=line.simulation.planner_points), places)
 
 
+@dataclass(frozen=True)
+class PickPlan:
+    """One pick planned directly: T_ret and T_after [s] (module doc) and, if asked, the copper losses at 20 °C
+    ∫I²·R20 dt [J] of each motor over the return leg and over the grip, loaded leg (and release), (3,) each."""
+
+    ret_s: float
+    after_s: float
+    ret_loss: np.ndarray | None = None
+    after_loss: np.ndarray | None = None
+
+
+def direct_plan(robot: StationRobot, u: float, y: float, place: int = 0, *, losses: bool = False) -> PickPlan:
+    """The pick at lateral offset u and pick y [m] planned directly (no table), from and to place point ``place``;
+    with ``losses`` the legs' copper losses too, from the torques of the cycle's quadrature samples (the legs as
+    :func:`~delta_pin.cycle.conveyor.plan.plan_conveyor` joins them: grip, loaded leg, release, return)."""
+    task = robot.at(u, place)
+    legs = leg_robots(robot.params, robot.motor, task.task, robot.options)
+    t_ret, back_path, back_law = return_leg(robot.params, legs, task, y, robot.options)
+    out_path, out_law = outward_leg(robot.params, legs, task, y, robot.options)
+    release = task.grip_time if task.place_belt_speed > 0.0 else 0.0
+    plan = PickPlan(float(t_ret), float(task.grip_time + out_law.duration + release))
+    if not losses:
+        return plan
+    ctask, load = task.task, task.task.payload
+    grip = belt_line(task.pick_point(y), task.grip_length())
+    seq = [Leg("grip", grip, legs.loaded, load, constant_speed_law(grip.length, task.belt_speed)),
+           Leg("pick→place", out_path, legs.loaded, load, out_law)]
+    if task.place_belt_speed > 0.0:
+        line = belt_line(np.asarray(ctask.place), task.grip_length(task.place_belt_speed))
+        seq.append(Leg("release", line, legs.loaded, load, constant_speed_law(line.length, task.place_belt_speed)))
+    seq.append(Leg("place→pick", back_path, legs.empty, 0.0, back_law))
+    q = Cycle(tuple(seq), robot.motor, legs.limits, "ph", "time", mass_model=robot.options.mass_model).quadrature
+    loss = q.weights[:, None] * winding_loss_20(robot.motor, q.tau)
+    back = q.leg == len(seq) - 1
+    return dataclasses.replace(plan, ret_loss=loss[back].sum(axis=0), after_loss=loss[~back].sum(axis=0))
+
+
 def direct_durations(robot: StationRobot, u: float, y: float, place: int = 0) -> tuple[float, float]:
     """(T_ret, T_after) [s] planned directly at lateral offset u and pick y [m] (no table), from and to place
     point ``place``."""
-    task = robot.at(u, place)
-    legs = leg_robots(robot.params, robot.motor, task.task, robot.options)
-    t_ret = return_leg(robot.params, legs, task, y, robot.options)[0]
-    law = outward_leg(robot.params, legs, task, y, robot.options)[1]
-    release = task.grip_time if task.place_belt_speed > 0.0 else 0.0
-    return float(t_ret), float(task.grip_time + law.duration + release)
+    plan = direct_plan(robot, u, y, place)
+    return plan.ret_s, plan.after_s
+
+
+def hold_loss(robot: StationRobot, place: int = 0) -> np.ndarray:
+    """I²·R20 [W] of each motor holding the empty platform still at place point ``place``, (3,)."""
+    legs = leg_robots(robot.params, robot.motor, robot.at(0.0, place).task, robot.options)
+    point = np.asarray(robot.places[place] if robot.places else robot.task.task.place, dtype=float)[None]
+    zero = np.zeros((1, 3))
+    tau = torques(legs.empty, joint_motion(legs.empty, point, zero, zero), "pinocchio", robot.options.mass_model)
+    return winding_loss_20(robot.motor, tau[0])
 
 
 def common_window(robot: StationRobot, offsets: np.ndarray) -> tuple[float, float]:
@@ -255,27 +355,39 @@ def common_window(robot: StationRobot, offsets: np.ndarray) -> tuple[float, floa
 
 
 def build_table(line: Line, station: Station, progress: Callable[[int, int], None] | None = None,
-                robot: StationRobot | None = None) -> DurationTable:
+                robot: StationRobot | None = None, *, thermal: bool = False) -> DurationTable:
     """The duration table of ``station`` (module doc): places × ``lateral_points`` × ``belt_points`` plans of both
-    legs.
+    legs; with ``thermal`` the motors' copper losses of each too (:func:`direct_plan`, :func:`hold_loss`).
 
     Raises:
         InfeasibleError, UnreachableError: a grid point the robot cannot plan (the message names it).
+        InvalidParametersError: ``thermal`` for a motor without thermal data.
     """
     robot = station_robot(line, station) if robot is None else robot
+    if thermal and not robot.motor.has_thermal:
+        raise InvalidParametersError(f"the winding temperatures need the motor's thermal data "
+                                     f"({', '.join(THERMAL_FIELDS)}); motor {robot.motor.name!r} of the robot at "
+                                     f"{station.position:g} m has none", "motor", station.motor)
     sim = line.simulation
     u = np.linspace(-line.belt.width / 2, line.belt.width / 2, sim.lateral_points)
     window = common_window(robot, u)
     y = np.linspace(window[0], window[1], sim.belt_points)
     ret = np.empty((max(1, len(robot.places)), len(u), len(y)))
     after = np.empty_like(ret)
+    ret_loss, after_loss = np.zeros((*ret.shape, 3)), np.zeros((*ret.shape, 3))
     total = ret.size
     for index in np.ndindex(ret.shape):
         b, i, j = index
-        ret[index], after[index] = direct_durations(robot, float(u[i]), float(y[j]), b)
+        plan = direct_plan(robot, float(u[i]), float(y[j]), b, losses=thermal)
+        ret[index], after[index] = plan.ret_s, plan.after_s
+        if thermal:
+            ret_loss[index], after_loss[index] = plan.ret_loss, plan.after_loss
         if progress is not None:
             progress(int(np.ravel_multi_index(index, ret.shape)) + 1, total)
-    return DurationTable(u, y, ret, after, line.belt.speed, window)
+    if not thermal:
+        return DurationTable(u, y, ret, after, line.belt.speed, window)
+    holding = np.array([hold_loss(robot, b) for b in range(len(ret))])
+    return DurationTable(u, y, ret, after, line.belt.speed, window, ret_loss, after_loss, holding)
 
 
 def table_key(station: Station) -> tuple[Any, ...]:
@@ -283,11 +395,14 @@ def table_key(station: Station) -> tuple[Any, ...]:
     return (station.params, station.motor, station.place_points, station.place_belt_speed)
 
 
-def build_tables(line: Line, progress: Callable[[int, int], None] | None = None) -> tuple[DurationTable, ...]:
-    """One table per robot of ``line``, planned once per distinct robot (:func:`table_key`).
+def build_tables(line: Line, progress: Callable[[int, int], None] | None = None, *, thermal: bool = False
+                 ) -> tuple[DurationTable, ...]:
+    """One table per robot of ``line``, planned once per distinct robot (:func:`table_key`); ``thermal``: with the
+    motors' losses (:func:`build_table`).
 
     Raises:
-        InvalidParametersError: ``line`` not a :class:`~delta_pin.line.description.Line`.
+        InvalidParametersError: ``line`` not a :class:`~delta_pin.line.description.Line`; ``thermal`` for a motor
+            without thermal data.
     """
     if not isinstance(line, Line):
         raise InvalidParametersError(f"line must be a Line, got {type(line).__name__}", "line", line)
@@ -300,7 +415,7 @@ def build_tables(line: Line, progress: Callable[[int, int], None] | None = None)
         station = line.robots[keys.index(key)]
         before, whole = sum(per[:k]), sum(per)
         step = None if progress is None else (lambda done, _total, b=before, w=whole: progress(b + done, w))
-        made[key] = build_table(line, station, step)
+        made[key] = build_table(line, station, step, thermal=thermal)
     return tuple(made[key] for key in keys)
 
 

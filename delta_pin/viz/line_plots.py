@@ -4,6 +4,8 @@
 * :func:`sweep_figure` — missed fraction against arrival rate, one panel per strategy, a curve per robot count;
 * :func:`tolerance_figure` — failed fraction against the camera's noise for several gripper tolerances, the
   simulation's points over the normal distribution's curve;
+* :func:`windings_figure` — each robot's winding temperatures over a run, its limit and the equilibrium of the
+  run's load;
 * :func:`line_html` — several robots on one belt with the products as boxes, one self-contained HTML page
   (the viewer's offline export, :mod:`delta_pin.viz.html_export`).
 
@@ -27,6 +29,7 @@ if TYPE_CHECKING:
     from ..line.description import Line
     from ..line.results import LineResult
     from ..line.sweep import SweepPoint
+    from ..line.windings import RobotWindings
 
 #: Most simulated seconds the animation shows (its frames are recorded, so a long run would make a huge page).
 MAX_ANIMATION_S = 10.0
@@ -126,6 +129,35 @@ def tolerance_figure(rows: Sequence[tuple[float, float, float]], path: str | Pat
 
 
 # ---------------------------------------------------------------------------- the animation
+def windings_figure(windings: Sequence[RobotWindings], path: str | Path, strategy: str = "") -> Path:
+    """A panel per robot: its three windings' temperature over the run [°C], the limit (dashed red) and each
+    winding's equilibrium at the run's load (dotted, where it is finite and within twice the limit's rise)."""
+    from .figure_style import MOTOR_COLOURS, pyplot
+
+    plt = pyplot()
+    m = len(windings)
+    fig, axes = plt.subplots(m, 1, figsize=(10, 1.2 + 2.0 * m), sharex=True, squeeze=False)
+    for k, (w, ax) in enumerate(zip(windings, axes[:, 0], strict=True)):
+        for j in range(3):
+            ax.plot(w.t, w.temp_c[:, j], color=MOTOR_COLOURS[j], linewidth=1.0, label=f"motor {j + 1}")
+            steady = w.steady_c[j]
+            if np.isfinite(steady) and steady < 2.0 * w.max_temp_c:
+                ax.axhline(steady, color=MOTOR_COLOURS[j], linestyle=":", linewidth=0.9)
+        ax.axhline(w.max_temp_c, color="tab:red", linestyle="--", linewidth=1.0, label="limit")
+        hot = ", ".join("runaway" if not np.isfinite(v) else f"{v:.0f}" for v in w.steady_c)
+        ax.set_title(f"robot {k + 1}: from {w.start}, peak {w.peak_c.max():.1f} °C; at this load {hot} °C"
+                     + (" — overheats" if w.overheats else ""), fontsize=9)
+        ax.set_ylabel("winding [°C]")
+        ax.legend(loc="upper left", fontsize=7, ncol=4)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"winding temperatures pick by pick{f' ({strategy})' if strategy else ''}; dotted: the "
+                 "equilibrium of the run's mean load", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
 def _smooth(x: np.ndarray) -> np.ndarray:
     """A rest-to-rest profile 0 → 1 on [0, 1] (cubic smoothstep)."""
     x = np.clip(x, 0.0, 1.0)

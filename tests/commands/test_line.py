@@ -35,6 +35,11 @@ def cwd(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (["line", "small.toml", "--events", "e.txt"], "--events"),
     (["line", "small.toml", "--products", "1000000", "--max-samples", "1000"], "needs about 3.04e+06 samples"),
     (["line", "--max-samples", "20000"], "the duration tables (45 plans)"),
+    (["line", "small.toml", "--thermal", "--sweep", "arrival=200:400:2"], "--thermal and --thermal-plot follow the "
+                                                                          "runs of one line: not with --sweep"),
+    (["line", "small.toml", "--strategy", "all", "--thermal-plot", "w.png"], "--thermal-plot shows one run"),
+    (["line", "small.toml", "--thermal", "warm"], "--thermal: invalid choice: 'warm'"),
+    (["line", "small.toml", "--thermal-plot", "w.txt"], "--thermal-plot"),
 ])
 def test_refusals(argv: list[str], fragment: str, cwd: Path, capsys: pytest.CaptureFixture[str]) -> None:
     refused(argv, cwd, capsys, fragment)
@@ -68,3 +73,17 @@ def test_a_run_writes_its_outputs(cwd: Path, capsys: pytest.CaptureFixture[str])
     out, _ = ran(["line", "small.toml", "--sweep", "arrival=200:400:2", "--sweep", "robots=2:3", "--strategy",
                   "share"], capsys)
     assert out.count("share") == 4
+
+
+@pytest.mark.slow
+def test_a_run_with_its_windings(cwd: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--thermal: each robot's windings in the JSON and the table, the overheating robots named; the figure."""
+    out, _ = ran(["line", "small.toml", "--json", "--thermal", "steady", "--thermal-plot", "w.png"], capsys)
+    run = json.loads(out)["runs"][0]
+    assert [w["robot"] for w in run["windings"]] == [1, 2, 3] and run["windings"][0]["start"] == "steady"
+    assert run["overheating_robots"] == [w["robot"] for w in run["windings"] if w["overheats"]]
+    busy = run["windings"][0]  # 400 products/min on three example motors, every leg at minimum time
+    assert busy["overheats"] and min(busy["steady_temp_c"]) > busy["max_temp_c"]
+    assert (cwd / "w.png").stat().st_size > 5000
+    text, _ = ran(["line", "small.toml", "--products", "30", "--thermal"], capsys)
+    assert "robot 1 windings (from ambient): peak" in text and "(limit 155 °C)" in text

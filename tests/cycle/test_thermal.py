@@ -221,3 +221,25 @@ def test_a_piece_far_longer_than_the_time_constant():
                                atol=1e-9)
     mixed = periodic_temperature(motor, [1e9, 0.1, 0.2], np.vstack([tau, 2 * tau, tau]))
     assert np.all(np.isfinite(mixed.temp_c)) and np.all(mixed.peak_temp_c >= state.peak_temp_c)
+
+
+def test_a_run_from_the_periodic_state_stays_on_it_and_a_long_piece_settles_at_the_equilibrium():
+    """temperature_run (one pass, any start) against the periodic state of the same pieces, and against the
+    closed-form equilibrium of a constant loss; runaway is +inf there."""
+    from delta_pin.cycle.thermal import equilibrium_temperature, temperature_run, winding_loss_20
+
+    motor = MotorParams.example().replace(thermal_time_constant=2.0)
+    h = np.array([0.1, 0.3, 0.05, 0.4])
+    tau = np.array([[20.0, -5.0, 8.0], [3.0, 12.0, -30.0], [0.0, 0.0, 0.0], [-15.0, 9.0, 4.0]])
+    state = periodic_temperature(motor, h, tau)
+    run = temperature_run(motor, np.tile(h, 3), np.tile(winding_loss_20(motor, tau), (3, 1)), state.temp_c[0])
+    # the same exact step on the same pieces: only rounding separates a pass from the periodic state's boundaries
+    assert np.allclose(run[:5], state.temp_c, atol=1e-9) and np.allclose(run[-5:], state.temp_c, atol=1e-9)
+    loss = np.array([5.0, 40.0, 120.0])
+    settled = temperature_run(motor, np.array([200.0 * 2.0]), loss[None], np.full(3, 40.0))[-1]
+    assert np.allclose(settled, equilibrium_temperature(motor, loss), atol=1e-9)  # e^{-200} of the start is left
+    textbook = 40.0 + (1 + COPPER_ALPHA * 20.0) * loss * 1.6 / (1 - COPPER_ALPHA * loss * 1.6)
+    assert np.allclose(equilibrium_temperature(motor, loss), textbook, rtol=1e-12)
+    assert np.isposinf(equilibrium_temperature(motor, np.array([1.001 / (COPPER_ALPHA * 1.6), 0.0, 0.0]))[0])
+    with pytest.raises(InvalidParametersError, match="start_c"):
+        temperature_run(motor, h, winding_loss_20(motor, tau), [40.0, 40.0])
