@@ -6,9 +6,13 @@ against arrival rate for each strategy and 1 … 3 robots (figure); for three ro
 < 0.1 % missed per strategy (bisection on the rate, one long seeded stream each); per-robot utilization at
 300 products/min; the look-ahead's advantage at 500 products/min over five seeds, with its spread; failed picks
 against the camera's noise for two gripper tolerances (figure, with the normal distribution's value); the
-simulation's speed on this machine; the run animated in the viewer and rendered by headless Chromium.
+simulation's speed on this machine; the run animated in the viewer and rendered by headless Chromium; each robot's
+winding temperatures at 300 products/min (from cold and the equilibrium of the load, figure) and the hottest
+equilibrium against the arrival rate per strategy, with the highest rate whose windings all stay within the limit
+(figure).
 
     python scripts/line_study.py OUT_DIR [--write docs/line/study.json] [--quick]
+    python scripts/line_study.py OUT_DIR --thermal [--write docs/line/study.json]   # only the windings' part
     python scripts/line_study.py --docs [--check]     # the generated block of docs/guide/line.md from the JSON
 
 Progress on stderr (tqdm); the figures, the animation and its screenshot go to OUT_DIR.
@@ -133,7 +137,96 @@ def study(out: Path, quick: bool) -> dict[str, Any]:
     tolerance_figure(rows, out / "tolerance.png")
     result["failed_picks"] = [{"tolerance_m": t, "noise_m": s, "failed_per_attempt": f} for t, s, f in rows]
     result["screenshot"] = _screenshot(out / "line.html", out / "line.png")
+    result["windings"] = thermal_study(out, quick)
     return result
+
+
+def thermal_study(out: Path, quick: bool) -> dict[str, Any]:
+    """The windings' part of the study (module doc): its own table, planned with the motors' losses."""
+    from delta_pin.line.description import Line
+    from delta_pin.line.durations import build_table
+    from delta_pin.line.simulate import simulate_line
+    from delta_pin.line.windings import winding_temperatures
+    from delta_pin.viz.figure_style import pyplot
+    from delta_pin.viz.line_plots import windings_figure
+
+    line = Line.example()
+    count = 600 if quick else 2000
+    line = line.replace(stream=dataclasses.replace(line.stream, count=count))
+    with _bar(line.simulation.lateral_points * line.simulation.belt_points, "table with losses") as bar:
+        table = build_table(line, line.robots[0], progress=lambda done, total: bar.update(done - bar.n),
+                            thermal=True)
+    tables = [table] * len(line.robots)
+
+    def hottest(rate: float, strategy: str) -> tuple[float, Any, Any]:
+        sub = line.with_rate(rate)
+        res = simulate_line(sub, tables, strategy=strategy)
+        windings = winding_temperatures(sub, res, tables)
+        return max(float(w.steady_c.max()) for w in windings), res, windings
+
+    at_300 = {}
+    for s in STRATEGIES:
+        worst, res, windings = hottest(300.0, s)
+        at_300[s] = {"steady_temp_c": [[float(v) if np.isfinite(v) else None for v in w.steady_c] for w in windings],
+                     "peak_from_ambient_c": [w.peak_c.tolist() for w in windings],
+                     "overheating_robots": [k + 1 for k, w in enumerate(windings) if w.overheats],
+                     "horizon_s": res.horizon_s}
+        if s == "share":
+            windings_figure(windings, out / "windings.png", s)
+    limit = float(table_limit(line))
+    rates = [40.0 + 20.0 * k for k in range(8)] if quick else [40.0 + 10.0 * k for k in range(27)]
+    curve: dict[str, list[float | None]] = {}
+    highest: dict[str, float] = {}
+    with _bar(len(STRATEGIES) * (len(rates) + 8), "windings against the rate") as bar:
+        for s in STRATEGIES:
+            row = []
+            for rate in rates:
+                worst = hottest(rate, s)[0]
+                row.append(worst if np.isfinite(worst) else None)
+                bar.update(1)
+            curve[s] = row
+            lo, hi = 20.0, 300.0  # every strategy's windings stay cool at 20/min and overheat at 300/min
+            for _ in range(8):  # to 280/2⁸ ≈ 1.1 products/min
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if hottest(mid, s)[0] <= limit else (lo, mid)
+                bar.update(1)
+            highest[s] = lo
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for s in STRATEGIES:
+        ys = [np.nan if v is None else v for v in curve[s]]
+        ax.plot(rates, ys, marker="o", markersize=3, label=f"{s} (within the limit to {highest[s]:.0f}/min)")
+    ax.axhline(limit, color="tab:red", linestyle="--", label=f"winding limit {limit:g} °C")
+    ax.set_yscale("log")
+    ax.set_xlabel("arrival rate [products/min]")
+    ax.set_ylabel("hottest winding's equilibrium [°C]")
+    ax.set_title("three thesis robots, example motors: the windings' equilibrium at the run's load", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "thermal.png", dpi=110)
+    plt.close(fig)
+    return {"products": count, "limit_c": limit, "at_300_per_min": at_300, "rates_per_min": rates,
+            "hottest_steady_c": curve, "highest_rate_within_limit": highest,
+            "resolution_per_min": 280.0 / 2**8}
+
+
+def table_limit(line: Any) -> float:
+    """The winding limit of the line's (first) motor [°C]."""
+    from delta_pin.line.durations import station_robot
+
+    motor = station_robot(line, line.robots[0]).motor
+    assert motor.max_winding_temp_c is not None
+    return motor.max_winding_temp_c
+
+
+def thermal_only(out: Path, stored: Path, quick: bool) -> int:
+    """Run the windings' part alone and record it in the stored JSON (the rest of the study unchanged)."""
+    out.mkdir(parents=True, exist_ok=True)
+    data = json.loads(stored.read_text(encoding="utf-8"))
+    data["windings"] = thermal_study(out, quick)
+    stored.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+    sys.stdout.write(render(data) + "\n")
+    return 0
 
 
 def screenshot_only(out: Path, stored: Path) -> int:
@@ -190,8 +283,33 @@ def render(data: dict[str, Any]) -> str:
                       f"{100 * np.mean(la['missed'][s]):.2f} %" for s in STRATEGIES[2:]) + " against "
                   + ", ".join(f"{s} {100 * np.mean(la['missed'][s]):.2f} %" for s in STRATEGIES[:2])
                   + f": {100 * la['gain_mean']:.2f} points fewer than the better of the two on the same stream "
-                  f"(from {100 * la['gain_min']:.2f} to {100 * la['gain_max']:.2f} over the seeds).", "", BLOCK.end]
-    return "\n".join(lines)
+                  f"(from {100 * la['gain_min']:.2f} to {100 * la['gain_max']:.2f} over the seeds).", ""]
+    w = data.get("windings")
+    if w is not None:
+        lines += _render_windings(w)
+    return "\n".join([*lines, BLOCK.end])
+
+
+def _render_windings(w: dict[str, Any]) -> list[str]:
+    def temps(values: list[float | None]) -> str:
+        return " / ".join("runaway" if v is None else f"{v:.0f}" for v in values)
+
+    lines = [f"The windings (the example motor: limit {w['limit_c']:g} °C, τ_th = 20 min; every leg at minimum time). "
+             f"At 300 products/min, each robot's equilibrium at the run's load, motors 1 / 2 / 3 [°C], and the "
+             f"hottest winding after the {w['products']}-product run from cold:", "",
+             "| strategy | robot 1 | robot 2 | robot 3 | after the run from cold | overheating robots |",
+             "|---|---|---|---|---|---|"]
+    for s in STRATEGIES:
+        r = w["at_300_per_min"][s]
+        cold = max(max(x) for x in r["peak_from_ambient_c"])
+        lines.append(f"| {s} | " + " | ".join(temps(x) for x in r["steady_temp_c"])
+                     + f" | {cold:.1f} °C ({r['horizon_s']:.0f} s) | "
+                     + (", ".join(str(k) for k in r["overheating_robots"]) or "none") + " |")
+    h = w["highest_rate_within_limit"]
+    lines += ["", f"Highest arrival rate whose windings all settle within {w['limit_c']:g} °C (to "
+                  f"{w['resolution_per_min']:.1f} products/min): "
+              + ", ".join(f"{s} {h[s]:.1f}" for s in STRATEGIES) + " products/min.", ""]
+    return lines
 
 
 def render_schema() -> str:
@@ -234,6 +352,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="a small instance (fewer products and points)")
     parser.add_argument("--docs", action="store_true", help="write the block of docs/guide/line.md from the JSON")
     parser.add_argument("--check", action="store_true", help="with --docs: only compare (exit 1 if stale)")
+    parser.add_argument("--thermal", action="store_true",
+                        help="only the windings' part, recorded in --write's JSON (default the stored one)")
     parser.add_argument("--screenshot", action="store_true",
                         help="only render OUT_DIR/line.html again into OUT_DIR/line.png (recorded in --write's JSON)")
     args = parser.parse_args(argv)
@@ -245,6 +365,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("give OUT_DIR (or --docs)")
     if args.screenshot:
         return screenshot_only(args.out, args.write or STORED)
+    if args.thermal:
+        return thermal_only(args.out, args.write or STORED, args.quick)
     args.out.mkdir(parents=True, exist_ok=True)
     data = study(args.out, args.quick)
     text = json.dumps(data, indent=1) + "\n"

@@ -9,10 +9,13 @@ the last robot it could still meet); a **wake** of an idle robot when the next k
 After every event the idle robots choose (:mod:`.strategies`), each among the products it can leave for now, and
 leaves at once. A robot whose pick failed does not try that product again (it would plan the same pick).
 
-A robot's cycle comes from its :class:`~delta_pin.line.durations.DurationTable`: leaving at t_L with the product
-tracked at y₀ of its frame, it meets it at y_k (the table's intercept) at t_L + T_ret(û, y_k) and is back at the place
-T_after(û, y_k) later; û is the measured lateral offset, clipped to the belt for the table (the gripper goes to û
-itself). The picks inside the pick window are the ones planned: the window is shrunk by the encoder's resolution at
+A robot's cycle comes from its :class:`~delta_pin.line.durations.DurationTable`: leaving place a at t_L with the
+product tracked at y₀ of its line frame, it meets it at y_k (the table's intercept from a) at t_L + T_ret(a, û, y_k)
+and is at its next place b T_after(b, û, y_k) later (b by the station's ``place_order``; with one place a = b = 0);
+û is the measured lateral offset, clipped to the belt for the table (the gripper goes to û itself). What a robot can
+reach (its earliest and latest launch for each product) is that of the place it leaves from next, so it changes when
+the robot goes to another place; a product is missed at the last instant any robot could have left for it from any
+place. The picks inside the pick window are the ones planned: the window is shrunk by the encoder's resolution at
 each end so a count's rounding cannot push a pick out of it.
 """
 
