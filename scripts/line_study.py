@@ -191,6 +191,27 @@ def thermal_study(out: Path, quick: bool) -> dict[str, Any]:
                 lo, hi = (mid, hi) if hottest(mid, s)[0] <= limit else (lo, mid)
                 bar.update(1)
             highest[s] = lo
+    directions = {}
+    with _bar(4 * 9, "belt directions") as bar:
+        for deg in (90.0, 0.0, 180.0, 270.0):  # the belt's travel in the robots' frames; 90: along +y
+            turned = line.replace(belt=dataclasses.replace(line.belt, direction=float(np.radians(deg))))
+            own = [build_table(turned, turned.robots[0], thermal=True)] * len(turned.robots)
+            bar.update(1)
+
+            def share_hottest(rate: float, turned: Any = turned, own: Any = own) -> float:
+                sub = turned.with_rate(rate)
+                windings = winding_temperatures(sub, simulate_line(sub, own, strategy="share"), own)
+                return max(float(w.steady_c.max()) for w in windings)
+
+            lo, hi = 20.0, 300.0
+            for _ in range(8):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if share_hottest(mid) <= limit else (lo, mid)
+                bar.update(1)
+            sub = turned.with_rate(90.0)
+            windings = winding_temperatures(sub, simulate_line(sub, own, strategy="share"), own)
+            directions[f"{deg:g}"] = {"steady_temp_c_at_90": windings[0].steady_c.tolist(),
+                                      "highest_rate_within_limit": lo, "highest_rate_per_min": 60.0 / own[0].min_cycle}
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for s in STRATEGIES:
@@ -207,7 +228,7 @@ def thermal_study(out: Path, quick: bool) -> dict[str, Any]:
     plt.close(fig)
     return {"products": count, "limit_c": limit, "at_300_per_min": at_300, "rates_per_min": rates,
             "hottest_steady_c": curve, "highest_rate_within_limit": highest,
-            "resolution_per_min": 280.0 / 2**8}
+            "resolution_per_min": 280.0 / 2**8, "share_by_direction_deg": directions}
 
 
 def table_limit(line: Any) -> float:
@@ -309,6 +330,16 @@ def _render_windings(w: dict[str, Any]) -> list[str]:
     lines += ["", f"Highest arrival rate whose windings all settle within {w['limit_c']:g} °C (to "
                   f"{w['resolution_per_min']:.1f} products/min): "
               + ", ".join(f"{s} {h[s]:.1f}" for s in STRATEGIES) + " products/min.", ""]
+    d = w.get("share_by_direction_deg")
+    if d:
+        lines += ["The robots' orientation to the belt shares the work among the motors differently (share; the belt's "
+                  "direction in the robots' frames, 90° along +y):", "",
+                  "| direction | robot 1's equilibrium at 90/min, motors 1 / 2 / 3 [°C] "
+                  "| highest rate within the limit [1/min] | highest pick rate per robot [1/min] |",
+                  "|---|---|---|---|"]
+        lines += [f"| {deg}° | {temps(r['steady_temp_c_at_90'])} | {r['highest_rate_within_limit']:.1f} | "
+                  f"{r['highest_rate_per_min']:.1f} |" for deg, r in d.items()]
+        lines.append("")
     return lines
 
 

@@ -328,7 +328,9 @@ def _text(s: dict[str, Any], sweeping: bool) -> str:
                      f"{r['throughput_per_min']:.1f} picks/min, missed {100 * r['missed_fraction']:.2f} %, failed "
                      f"picks {100 * r['failed_fraction']:.2f} %, mean wait {r['mean_wait_s']:.3f} s, binding robot "
                      f"{r['binding_robot']}")
-        lines += [f"  robot {x['robot']}: {x['picks']} picks, {x['failed']} failed, utilization "
-                  f"{100 * x['utilization']:.1f} %, idle {x['idle_s']:.1f} s" for x in r["robots"]]
+        lines += [f"  robot {x['robot']}: {x['picks']} picks"
+                  + (f" (at its places: {', '.join(str(n) for n in x['placed'])})" if len(x["placed"]) > 1 else "")
+                  + f", {x['failed']} failed, utilization {100 * x['utilization']:.1f} %, idle {x['idle_s']:.1f} s"
+                  for x in r["robots"]]
         lines += [_windings_line(w) for w in r.get("windings", [])]
     return "\n".join(lines) + "\n"

@@ -37,5 +37,12 @@ def test_the_stored_study_holds_its_claims() -> None:
     assert la["gain_min"] > 0  # the look-ahead beats both others on every stored seed at overload
     for row in data["at_300_per_min"].values():
         assert abs(sum(row["picks"]) - (1 - row["missed_fraction"]) * data["products"]) < 0.5
-    for name in ("sweep.png", "gantt.png", "tolerance.png", "line.png"):
+    w = data["windings"]
+    # every leg at minimum time: the example motors' windings bind far below the missed-products capacity, and the
+    # equilibrium grows with the rate (the hottest winding at each stored rate, share)
+    for s in ("first-come", "share", "look-ahead"):
+        assert w["highest_rate_within_limit"][s] < 0.5 * data["highest_rate_below_0.1pct"][s]
+    hot = [v for v in w["hottest_steady_c"]["share"] if v is not None]
+    assert all(b > a for a, b in zip(hot, hot[1:], strict=False)) and hot[0] < w["limit_c"] < hot[-1]
+    for name in ("sweep.png", "gantt.png", "tolerance.png", "line.png", "windings.png", "thermal.png"):
         assert (REPO_ROOT / "docs" / "line" / name).stat().st_size > 5000
