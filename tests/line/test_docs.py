@@ -4,6 +4,7 @@ study block the stored study (scripts/line_study.py), whose numbers hold the iss
 from __future__ import annotations
 
 import importlib.util
+import itertools
 import json
 from types import ModuleType
 
@@ -43,6 +44,6 @@ def test_the_stored_study_holds_its_claims() -> None:
     for s in ("first-come", "share", "look-ahead"):
         assert w["highest_rate_within_limit"][s] < 0.5 * data["highest_rate_below_0.1pct"][s]
     hot = [v for v in w["hottest_steady_c"]["share"] if v is not None]
-    assert all(b > a for a, b in zip(hot, hot[1:], strict=False)) and hot[0] < w["limit_c"] < hot[-1]
+    assert all(b > a for a, b in itertools.pairwise(hot)) and hot[0] < w["limit_c"] < hot[-1]
     for name in ("sweep.png", "gantt.png", "tolerance.png", "line.png", "windings.png", "thermal.png"):
         assert (REPO_ROOT / "docs" / "line" / name).stat().st_size > 5000
