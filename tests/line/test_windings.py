@@ -136,3 +136,26 @@ def test_refusals(small_line: Line, real_tables: tuple[DurationTable, ...], tmp_
     line = small_line.replace(robots=(Station(position=1.0, motor=str(cold)),))
     with pytest.raises(InvalidParametersError, match=r"need the motor's thermal data .* of the robot at 1 m has none"):
         build_tables(line, thermal=True)
+
+
+@pytest.mark.slow
+def test_the_losses_on_a_turned_asymmetric_robot_with_friction(small_line: Line) -> None:
+    """The same agreement with the planner's own cycle on the shipped asymmetric robot (legs ±5 mm, friction),
+    turned for a belt along +x of its frame, to a place on a second belt (the release leg counted too)."""
+    from importlib import resources
+
+    asymmetric = str(resources.files("delta_pin").joinpath("data/robots/asymmetric_example.toml"))
+    line = small_line.replace(belt=dataclasses.replace(small_line.belt, direction=0.0),
+                              robots=(Station(position=1.0, params=asymmetric, place_belt_speed=0.3),))
+    robot = station_robot(line, line.robots[0])
+    assert robot.params.coulomb_friction != (0.0, 0.0, 0.0)
+    y = 0.05
+    plan = direct_plan(robot, 0.03, y, losses=True)
+    assert plan.ret_loss is not None and plan.after_loss is not None
+    task = dataclasses.replace(robot.at(0.03), belt_y0=y - 0.5 * plan.ret_s)
+    whole = plan_conveyor(robot.params, robot.motor, task, options=robot.options)
+    assert whole.intercept.pick_y == pytest.approx(y, abs=1e-6)
+    assert [leg.name for leg in whole.cycle.legs] == ["grip", "pick→place", "release", "place→pick"]
+    q = whole.cycle.quadrature
+    assert np.allclose(plan.ret_loss + plan.after_loss, q.weights @ winding_loss_20(robot.motor, q.tau), rtol=1e-5)
+    assert plan.after_s == pytest.approx(sum(leg.duration for leg in whole.cycle.legs[:3]), rel=1e-9)
