@@ -310,3 +310,152 @@ def plan_each_cycle_once(monkeypatch) -> list[str]:
 
     monkeypatch.setattr(planner, "plan_cycle", once)
     return planned
+
+
+_PLACE_FDS = "import os, sys; os.dup2(int(sys.argv[1]), 3); os.dup2(int(sys.argv[2]), 4); " \
+             "os.close(int(sys.argv[1])); os.close(int(sys.argv[2])); os.execv(sys.argv[3], sys.argv[3:])"
+
+
+class DevToolsChromium:
+    """Headless :func:`chromium` with software WebGL and no network, driven over the DevTools protocol on a pipe
+    (``--remote-debugging-pipe``: commands on the child's fd 3, answers on its fd 4, each a JSON message ended by a
+    NUL byte, as ``tests/docs/test_site.py`` drives it); one page of ``size`` (width, height) CSS px.
+
+    Nothing waits on the page's own clock (no ``--virtual-time-budget``, which never expires on some runs of a page
+    whose ``requestAnimationFrame`` loop keeps rendering): the test says when the page is ready (:meth:`evaluate`)
+    and then takes the picture. Every answer is awaited at most ``timeout`` s of real time, after which
+    ``TimeoutError``: a page that never answers fails in seconds instead of hanging. A context manager."""
+
+    def __init__(self, size: tuple[int, int], timeout: float = 30.0):
+        import fcntl
+        import os
+        import subprocess
+        import sys
+        import tempfile
+
+        self.size, self.timeout = size, timeout
+        self._profile = tempfile.TemporaryDirectory()
+        to_child, self._to_chrome = os.pipe()
+        self._from_chrome, from_child = os.pipe()
+        # the child's ends, moved above 3 and 4, are put at 3 and 4 by a small Python that then becomes Chromium (no
+        # preexec_fn, which is unsafe when the test process runs threads)
+        high = [fcntl.fcntl(fd, fcntl.F_DUPFD, 10) for fd in (to_child, from_child)]
+        for fd in (to_child, from_child):
+            os.close(fd)
+        cmd = [chromium(), "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+               "--disable-gpu", "--remote-debugging-pipe", "--no-first-run", "--disable-background-networking",
+               "--disable-component-update", "--disable-sync", "--disable-extensions", "--disable-dev-shm-usage",
+               "--hide-scrollbars", "--mute-audio", "--host-resolver-rules=MAP * ~NOTFOUND",
+               f"--user-data-dir={self._profile.name}", f"--window-size={size[0]},{size[1]}", "about:blank"]
+        self.process = subprocess.Popen([sys.executable, "-c", _PLACE_FDS, *map(str, high), *cmd],
+                                        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL, pass_fds=tuple(high))
+        for fd in high:
+            os.close(fd)
+        self._buffer = b""
+        self._next_id = 0
+        self._closed = False
+        self.events: list[dict] = []
+        try:
+            target = self.call("Target.createTarget", url="about:blank")["targetId"]
+            self.session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
+            for domain in ("Page", "Runtime"):
+                self.call(f"{domain}.enable", session=True)
+            self.call("Emulation.setDeviceMetricsOverride", session=True, width=size[0], height=size[1],
+                      deviceScaleFactor=1, mobile=False)
+        except BaseException:
+            self.close()
+            raise
+
+    def __enter__(self) -> DevToolsChromium:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _read(self, deadline: float) -> dict:
+        import json
+        import os
+        import select
+        import time
+
+        while b"\0" not in self._buffer:
+            left = deadline - time.monotonic()
+            # select, not a bare read: a read blocks for as long as Chromium stays silent
+            if left <= 0.0 or not select.select([self._from_chrome], [], [], left)[0]:
+                raise TimeoutError(f"Chromium did not answer within {self.timeout:g} s")
+            chunk = os.read(self._from_chrome, 1 << 16)
+            if not chunk:
+                raise RuntimeError("Chromium closed the pipe")
+            self._buffer += chunk
+        message, self._buffer = self._buffer.split(b"\0", 1)
+        return json.loads(message)
+
+    def call(self, method: str, session: bool = False, **params: object) -> dict:
+        """One DevTools command (``session``: to the page); its result. The events read meanwhile are kept."""
+        import json
+        import os
+        import time
+
+        self._next_id += 1
+        message: dict = {"id": self._next_id, "method": method, "params": params}
+        if session:
+            message["sessionId"] = self.session
+        os.write(self._to_chrome, json.dumps(message).encode() + b"\0")
+        deadline = time.monotonic() + self.timeout
+        while True:
+            reply = self._read(deadline)
+            if reply.get("id") == self._next_id:
+                if "error" in reply:
+                    raise RuntimeError(f"{method}: {reply['error']}")
+                return reply.get("result", {})
+            self.events.append(reply)
+
+    def open(self, url: str) -> None:
+        """Navigate to ``url`` and wait for its load event."""
+        import time
+
+        self.events.clear()
+        self.call("Page.navigate", session=True, url=url)
+        deadline = time.monotonic() + self.timeout
+        while not any(e.get("method") == "Page.loadEventFired" for e in self.events):
+            self.events.append(self._read(deadline))
+
+    def evaluate(self, expression: str) -> object:
+        """The value of a JavaScript expression in the page (a promise is awaited)."""
+        result = self.call("Runtime.evaluate", session=True, expression=expression, returnByValue=True,
+                           awaitPromise=True)
+        if "exceptionDetails" in result:
+            raise RuntimeError(result["exceptionDetails"])
+        return result["result"].get("value")
+
+    def screenshot(self) -> np.ndarray:
+        """The page's viewport as RGB pixels (height, width, 3) in [0, 1]."""
+        import base64
+        import io
+
+        import matplotlib.image
+
+        png = base64.b64decode(self.call("Page.captureScreenshot", session=True, format="png")["data"])
+        return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
+
+    def close(self) -> None:
+        import contextlib
+        import os
+        import subprocess
+
+        if self._closed:  # its descriptors' numbers may belong to other files by now
+            return
+        self._closed = True
+        with contextlib.suppress(RuntimeError, TimeoutError, OSError):  # it may be gone already
+            self.timeout = min(self.timeout, 10.0)
+            self.call("Browser.close")
+        try:
+            self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+        for fd in (self._to_chrome, self._from_chrome):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        self._profile.cleanup()

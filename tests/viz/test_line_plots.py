@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import chromium
+from helpers import DevToolsChromium
 
 from delta_pin.line.description import Line
 from delta_pin.line.durations import DurationTable
@@ -43,22 +43,31 @@ def test_platform_follows_the_picks(run: tuple[Line, LineResult]) -> None:
     assert np.allclose(p[1], [line.belt.centre_x + a.gripper_u, a.gripper_y, line.belt.z], atol=1e-6)
 
 
-def _screenshot(page: Path, out: Path) -> np.ndarray:
-    """``page`` rendered by headless Chromium (software WebGL, no network), RGB in [0, 1]."""
-    import subprocess
-    import tempfile
+WINDOW = (1000, 700)  # CSS px
+ANSWER_S = 30.0
+"""The longest a DevTools answer may take [s]: the slowest (the first page's load) took 2.7 s on an idle 2-core
+machine and 3.3 s beside a busy loop; a page that never gets ready fails after this instead of hanging."""
 
-    import matplotlib.image
+# the page's animation stopped at its end (the run's last animated instant), the scene drawn once more, and two
+# frames presented; the animation's length [s] back
+AT_THE_END = """(async () => {
+  const animator = window.viewer.animator;
+  animator.pause();
+  animator.seek(animator.duration);
+  window.viewer.render();
+  await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
+  return animator.duration;
+})()"""
 
-    with tempfile.TemporaryDirectory() as profile:
-        done = subprocess.run([chromium(), "--headless", "--no-sandbox", "--use-gl=swiftshader",
-                               "--enable-unsafe-swiftshader", "--disable-gpu", "--no-first-run", "--disable-extensions",
-                               "--disable-dev-shm-usage", "--hide-scrollbars", "--host-resolver-rules=MAP * ~NOTFOUND",
-                               f"--user-data-dir={profile}", "--window-size=1000,700", "--virtual-time-budget=3000",
-                               f"--screenshot={out}", page.resolve().as_uri()], capture_output=True, text=True,
-                              timeout=300)  # swiftshader on a loaded machine
-    assert done.returncode == 0 and out.exists(), done.stderr[-2000:]
-    return matplotlib.image.imread(str(out))[..., :3]
+
+def _screenshot(browser: DevToolsChromium, page: Path, span: float) -> np.ndarray:
+    """``page`` in ``browser`` at the end of its animation of ``span`` [s], RGB in [0, 1]. The picture is taken
+    when the page is at that instant (set, not waited for: the same picture however loaded the machine is), so
+    that neither the page's clock nor a virtual-time budget decides what it shows."""
+    browser.open(page.resolve().as_uri())
+    duration = browser.evaluate(AT_THE_END)
+    assert duration == pytest.approx(span), duration  # the page holds the run's animation, all of it
+    return browser.screenshot()
 
 
 def _colours(pixels: np.ndarray) -> tuple[int, int]:
@@ -72,12 +81,18 @@ def _colours(pixels: np.ndarray) -> tuple[int, int]:
 @pytest.mark.xdist_group("browser")
 @pytest.mark.slow
 def test_chromium_draws_every_robot_and_the_products(run: tuple[Line, LineResult], tmp_path: Path) -> None:
-    """The animation in headless Chromium, against the same scene with only its first robot drawn: the nearest
-    robot alone shows the arms' orange, and the two farther ones add at least a quarter to it (measured: 60 %; they
-    are smaller, farther from the camera, and partly behind the first); the products' green shows."""
+    """The animation in headless Chromium at its end, against the same scene with only its first robot drawn: the
+    nearest robot alone shows the arms' orange, and the two farther ones add at least a quarter to it (measured:
+    60 %; they are smaller, farther from the camera, and partly behind the first); the products' green shows.
+
+    Chromium is driven over DevTools and the page set to its animation's end before the picture, not given a
+    ``--virtual-time-budget``: with the page's requestAnimationFrame loop rendering, that budget never expired on
+    one run in eight here (the render waited out its timeout); the pictures taken now are the same pixels as those
+    of the runs whose budget did expire."""
     line, res = run
-    three = _colours(_screenshot(line_html(line, res, tmp_path / "line.html", span=2.0), tmp_path / "line.png"))
-    first = _colours(_screenshot(line_html(line, res, tmp_path / "1.html", span=2.0, robots=[0]), tmp_path / "1.png"))
+    with DevToolsChromium(WINDOW, timeout=ANSWER_S) as browser:
+        three = _colours(_screenshot(browser, line_html(line, res, tmp_path / "line.html", span=2.0), 2.0))
+        first = _colours(_screenshot(browser, line_html(line, res, tmp_path / "1.html", span=2.0, robots=[0]), 2.0))
     assert first[0] > 100
     assert three[0] > 1.25 * first[0]
     assert three[1] > 20
