@@ -29,7 +29,9 @@ So that a valid run stays short, every run gets a resource budget of at most 20 
 (``--max-samples``/``--max-memory-gb``, for the subcommands that take them; hostile values of those
 two are drawn too), and ``view`` always writes ``--html`` (the live viewer plays until Ctrl-C by
 design). ``validate``'s and ``design``'s smallest runs need more than 20 000 samples, so they are
-fuzzed up to their refusal.
+fuzzed up to their refusal; ``line``'s valid run reads a fixture line file (``line.toml``: 30 products, the
+coarsest duration table that plans) and sweeps two arrival rates, within the budget;
+:func:`test_the_line_fuzz_draws_every_line_option` checks that its vectors reach every option of ``line``.
 
 Examples per subcommand: 25 in CI; run it long with ``DELTA_PIN_FUZZ_EXAMPLES``, e.g.
 ``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/commands/test_cli_fuzz.py`` (12 subcommands: 12 000
@@ -127,6 +129,10 @@ FIXTURES.update({  # data files as a spreadsheet saves them, and broken ones (is
     "huge.csv": "theta1,theta2,theta3,x,y,z\n1e300,0.2,0.3,0,0,-0.6\n",
     "bom.toml": "\ufeffL1 = 0.6\r\ntheta1_step_deg = 30\r\n",
 })
+# line's LINE.toml: the example line with 30 products and the coarsest duration table that plans (2 × 2 plans of
+# 40 points; 30 points do not settle), so that a sweep's tables and runs fit the fuzz's 20 000 samples
+FIXTURES["line.toml"] = ("[stream]\ncount = 30\nrate_per_min = 400.0\n"
+                         "[simulation]\nlateral_points = 2\nbelt_points = 2\nplanner_points = 40\n")
 LINKS = {"link.csv": ("points.csv", False), "hard.csv": ("points.csv", True), "link.toml": ("robot.toml", False),
          "hard.toml": ("robot.toml", True)}
 """Links among the fixtures, name → (the fixture, a hard link): an output through one of them is an input by
@@ -159,6 +165,12 @@ SEMANTIC = {  # options whose text has a grammar of its own: valid and broken fo
                                 "lagrange,lagrange"]),
     "trajectories": st.sampled_from(["1", "8", "1-8", "1,5", "0", "9", "-1", "1-1000000000000", "5-1", "a-b", ",",
                                      "", "1-", "-"]),
+    "sweep": st.sampled_from(["arrival=200:400:2", "arrival=300:300:1", "arrival=100:500:3", "robots=1:3",
+                              "robots=2:2", "arrival=0:0:2", "arrival=1e5:1e5:1", "arrival=0:1e300:2",
+                              "arrival=nan:1:2", "arrival=1:inf:2", "arrival=400:100:3", "arrival=1:2:0",
+                              "arrival=1:2:1e9", "arrival=1:2:1001", "arrival=1:2", "arrival=1:2:3:4",
+                              "robots=0:3", "robots=3:1", "robots=1:4", "robots=a:b", "robots=1", "speed=1:2:3",
+                              "arrival", "=", ""]),
     "max_samples": st.one_of(st.sampled_from(["0", "-1", "1e3", "nan", "abc", ""]),
                              st.integers(1, MAX_SAMPLES).map(str)),
     "max_memory_gb": st.one_of(st.sampled_from(["0", "-1", "nan", "inf", "-inf", "abc", ""]),
@@ -245,6 +257,7 @@ VALID = {  # a valid invocation of each known subcommand within the fuzz's budge
     "fk": ["fk", "0.2", "0.3", "0.4", "--json"],
     "calibrate": ["calibrate", "--plan", "8", "--candidates", "200", "-o", "out.csv", "--json"],
     "identify": ["identify", "data.csv", "-o", "out.toml", "--json"],
+    "line": ["line", "line.toml", "--sweep", "arrival=200:400:2", "--strategy", "share", "--json", "-o", "out.csv"],
     "completion": ["completion", "bash"],
 }
 REFUSED_BY_THE_BUDGET = {"validate", "design"}
@@ -308,7 +321,7 @@ def argv_strategy(name: str) -> st.SearchStrategy[list[str]]:
     dests = {a.dest for a in options(PARSERS[name])}
 
     def finish(argv: list[str], samples: str, memory: str) -> list[str]:
-        if "html" in dests and "--html" not in argv:  # never the live viewer: it serves until Ctrl-C
+        if name == "view" and "--html" not in argv:  # never the live viewer: it serves until Ctrl-C
             argv = [*argv, "--html", "out.html"]
         if "max_samples" in dests:  # last, so they win over any drawn earlier
             argv = [*argv, "--max-samples", samples, "--max-memory-gb", memory]
@@ -533,6 +546,79 @@ def test_the_promise_holds_for_hostile_argument_vectors(name):
             box.check(argv, interrupt)
 
         check()
+
+
+WELL_FORMED_SWEEP = re.compile(r"arrival=\d+:\d+:\d+|robots=\d:\d")  # within range or not
+
+
+@pytest.mark.slow
+def test_the_line_fuzz_draws_every_line_option():
+    """``line``'s vectors reach each of its options with several values: both kinds of sweep, well formed and
+    not, the strategies, worker counts above the CPUs, and worker counts with a well-formed sweep (the one case
+    where they are used)."""
+    seen: dict[str, set[str]] = {}
+    with_workers: list[str] = []  # the worker counts drawn with a well-formed sweep
+
+    @settings(max_examples=150, database=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+    @given(argv=argv_strategy("line"))
+    def draw(argv: list[str]) -> None:
+        # each option's value: the token after it, or after its "=" (a count of tokens drawn wrong shows too)
+        values = dict(token.split("=", 1) if "=" in token else (token, argv[i + 1])
+                      for i, token in enumerate(argv[:-1]) if token.startswith("-"))
+        for flag, value in values.items():
+            seen.setdefault(flag, set()).add(value)
+        if "--workers" in values and WELL_FORMED_SWEEP.fullmatch(values.get("--sweep", "")):
+            with_workers.append(values["--workers"])
+
+    draw()
+    for flag in ("--sweep", "--strategy", "--workers", "--scheduler", "--rate", "--products", "--seed", "-o",
+                 "--events", "--plot", "--html", "--max-samples", "--max-memory-gb"):
+        assert len(seen.get(flag, ())) >= 2, f"{flag}: {seen.get(flag)}"
+    sweeps = seen["--sweep"]
+    assert any(s.startswith("arrival=") and WELL_FORMED_SWEEP.fullmatch(s) for s in sweeps), sweeps
+    assert any(s.startswith("robots=") and WELL_FORMED_SWEEP.fullmatch(s) for s in sweeps), sweeps
+    assert any(not WELL_FORMED_SWEEP.fullmatch(s) for s in sweeps), sweeps
+    # three of the four strategies at least: 150 draws (of every option, valid and hostile) need not hit all four
+    assert len(set(PARSERS["line"]._option_string_actions["--strategy"].choices) & seen["--strategy"]) >= 3
+    assert any(re.fullmatch(r"\d+", w) and int(w) > CPUS for w in seen["--workers"]), seen["--workers"]
+    actions = PARSERS["line"]._option_string_actions
+    # their values are drawn from the grammars of their own (0 and -1 workers among them), not as any text
+    assert value_strategy(actions["--sweep"]) is SEMANTIC["sweep"]
+    assert value_strategy(actions["--workers"]) is SEMANTIC["workers"]
+    assert with_workers
+
+
+LINE_RUN = ["line", "line.toml", "--json", "--max-samples", str(MAX_SAMPLES)]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rate", [["--rate", "5e-324"], ["--sweep", "arrival=5e-324:5e-324:1"]],
+                         ids=["rate", "sweep"])
+@pytest.mark.xfail(strict=True, reason="delta-pin line --rate 5e-324 (or a sweep of it): the stream's arrival "
+                                       "times overflow to inf and delta_pin/line/camera.py detect subtracts inf from "
+                                       "inf; the safety net says 'numerical failure (invalid value encountered in "
+                                       "subtract)' instead of a refusal naming the rate")
+def test_a_subnormal_arrival_rate_is_refused_at_its_source(rate: list[str]) -> None:
+    """A hostile value the fuzz draws (``FLOATS_HOSTILE``), here every time: refused in one line by the command,
+    not by the numerical-failure safety net."""
+    with sandbox() as box:
+        box.check([*LINE_RUN, *rate])
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="delta-pin line --rate 1e-12 exits 0 with 21 of its 30 products missed and "
+                                       "failed_fraction 2.1 on an idle line: arrival times of ~1e15 s leave too few "
+                                       "digits for the pick's position (from 1e-9 per minute down all are picked)")
+def test_a_tiny_arrival_rate_is_refused_or_every_product_picked() -> None:
+    """30 products a million years apart: the line is idle for each, so either every one is picked or the rate is
+    refused, never a run that misses most of them."""
+    with sandbox() as box:
+        result = box.check([*LINE_RUN, "--rate", "1e-12"])
+        if result.code == 0:
+            import json
+
+            run = json.loads(result.out)["runs"][0]
+            assert run["missed_fraction"] == 0.0 and run["failed_fraction"] == 0.0, run
 
 
 SAME_FILE = {  # a valid run that reads a file, with the place of its output: each spelling of that file goes there
