@@ -45,8 +45,9 @@ def test_platform_follows_the_picks(run: tuple[Line, LineResult]) -> None:
 
 WINDOW = (1000, 700)  # CSS px
 ANSWER_S = 30.0
-"""The longest a DevTools answer may take [s]: the slowest (the first page's load) took 2.7 s on an idle 2-core
-machine and 3.3 s beside a busy loop; a page that never gets ready fails after this instead of hanging."""
+"""The longest a DevTools answer may take [s]: the slowest (the first page's load) took 1.3 s on a 2-core machine
+shared with other work, 1.6 s beside a busy loop and 3.3 s beside three; a page that never gets ready fails after
+this instead of hanging."""
 
 # the page's animation stopped at its end (the run's last animated instant), the scene drawn once more, and two
 # frames presented; the animation's length [s] back
