@@ -151,6 +151,11 @@ def run(args: argparse.Namespace) -> int:
         [args.strategy or line.simulation.strategy]
     if (events is not None or html is not None) and (sweeping or len(strategies) > 1):
         raise UsageError("--events and --html show one run: give one --strategy and no --sweep")
+    for rate in rates or []:  # each point's line checked before the tables are planned (the stream's span)
+        line.with_rate(rate)
+    if not sweeping and (args.workers > 1 or args.scheduler is not None):
+        raise UsageError("--workers and --scheduler run a sweep's points on Dask: give --sweep (one run is one "
+                         "process)")
     if thermal is not None and sweeping:
         raise UsageError("--thermal and --thermal-plot follow the runs of one line: not with --sweep")
     if heat_plot is not None and len(strategies) > 1:

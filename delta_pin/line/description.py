@@ -40,6 +40,10 @@ MAX_PRODUCTS = 1_000_000
 #: Most robots on one line.
 MAX_ROBOTS = 50
 
+#: Longest expected stream, count·60/rate [s] (116 days of line time): the clock runs in float64 seconds, and at
+#: 1e8 s its resolution times the fastest belt (5 m/s) reaches 1e-7 m, a tenth of the picks' 1e-6 m position check.
+MAX_SPAN_S = 1e7
+
 #: How a robot with several place points chooses the next one (:class:`Station`).
 PLACE_ORDERS = ("alternate", "nearest")
 
@@ -278,7 +282,8 @@ class Line:
     Raises:
         InvalidParametersError: a bad section (its own checks); no robot or more than :data:`MAX_ROBOTS`; robots
             not in increasing positions; shares given for some robots only or not summing to 1; a field of view
-            shorter than the belt travels between two frames (a product could pass unseen).
+            shorter than the belt travels between two frames (a product could pass unseen); a stream spanning more
+            than :data:`MAX_SPAN_S` of line time.
     """
 
     belt: Belt = field(default_factory=Belt)
@@ -311,6 +316,13 @@ class Line:
             if abs(total - 1.0) > 1e-6:
                 raise InvalidParametersError(f"robot shares must sum to 1 (within 1e-6), got {total:.6g}", "share",
                                              total)
+        span = 60.0 * self.stream.count / self.stream.rate_per_min
+        if not span <= MAX_SPAN_S:
+            raise InvalidParametersError(
+                f"stream rate_per_min {self.stream.rate_per_min:g} with {self.stream.count} products spans "
+                f"{span:.3g} s of line time, more than {MAX_SPAN_S:g} s (116 days): the clock's resolution would "
+                "blur the products' positions on the belt; raise the rate or take fewer products", "rate_per_min",
+                self.stream.rate_per_min)
         travel = self.belt.speed / self.camera.frame_rate
         if self.camera.field_of_view < travel:
             raise InvalidParametersError(

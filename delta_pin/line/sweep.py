@@ -90,6 +90,9 @@ def line_sweep(line: Line, tables: Sequence[DurationTable], rates: Sequence[floa
         if not 1 <= n <= len(line.robots):
             raise InvalidParametersError(f"a sweep's robot count must lie in [1, {len(line.robots)}] (the line's "
                                          f"robots), got {n}", "robots", n)
+    for r in rates:  # every point's line is checked here, not on a worker (the stream's span, above all)
+        line.with_rate(float(r))
+    workers = as_count(workers, "workers")  # a bool or 2.5 is refused, not read as 1 or 2
     jobs = [(line, tuple(tables), float(r), int(n), s) for r in rates for n in counts for s in strategies]
     if scheduler is None and workers == 1:
         out = []

@@ -594,31 +594,28 @@ LINE_RUN = ["line", "line.toml", "--json", "--max-samples", str(MAX_SAMPLES)]
 @pytest.mark.slow
 @pytest.mark.parametrize("rate", [["--rate", "5e-324"], ["--sweep", "arrival=5e-324:5e-324:1"]],
                          ids=["rate", "sweep"])
-@pytest.mark.xfail(strict=True, reason="delta-pin line --rate 5e-324 (or a sweep of it): the stream's arrival "
-                                       "times overflow to inf and delta_pin/line/camera.py detect subtracts inf from "
-                                       "inf; the safety net says 'numerical failure (invalid value encountered in "
-                                       "subtract)' instead of a refusal naming the rate")
 def test_a_subnormal_arrival_rate_is_refused_at_its_source(rate: list[str]) -> None:
-    """A hostile value the fuzz draws (``FLOATS_HOSTILE``), here every time: refused in one line by the command,
-    not by the numerical-failure safety net."""
+    """A hostile value the fuzz draws (``FLOATS_HOSTILE``), here every time: refused in one line naming the stream's
+    span (its arrival times would overflow to inf), not by the numerical-failure safety net."""
     with sandbox() as box:
-        box.check([*LINE_RUN, *rate])
+        result = box.check([*LINE_RUN, *rate])
+        assert result.code == 2 and "stream rate_per_min 4.94066e-324 with 30 products spans" in result.err, result
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="delta-pin line --rate 1e-12 exits 0 with 21 of its 30 products missed and "
-                                       "failed_fraction 2.1 on an idle line: arrival times of ~1e15 s leave too few "
-                                       "digits for the pick's position (from 1e-9 per minute down all are picked)")
 def test_a_tiny_arrival_rate_is_refused_or_every_product_picked() -> None:
-    """30 products a million years apart: the line is idle for each, so either every one is picked or the rate is
-    refused, never a run that misses most of them."""
+    """30 products a million years apart: the clock (float64 seconds at ~1e15 s) would blur their positions, so the
+    rate is refused, never a run that misses most of them on an idle line; a rate whose span is within the bound
+    picks every one."""
     with sandbox() as box:
         result = box.check([*LINE_RUN, "--rate", "1e-12"])
-        if result.code == 0:
-            import json
+        assert result.code == 2 and "more than 1e+07 s (116 days)" in result.err, result
+        result = box.check([*LINE_RUN, "--rate", "0.0002"])  # 30 products over 9e6 s: just within
+        assert result.code == 0, result
+        import json
 
-            run = json.loads(result.out)["runs"][0]
-            assert run["missed_fraction"] == 0.0 and run["failed_fraction"] == 0.0, run
+        run = json.loads(result.out)["runs"][0]
+        assert run["missed_fraction"] == 0.0 and run["failed_fraction"] == 0.0, run
 
 
 SAME_FILE = {  # a valid run that reads a file, with the place of its output: each spelling of that file goes there

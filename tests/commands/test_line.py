@@ -39,6 +39,9 @@ def cwd(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
                                                                           "runs of one line: not with --sweep"),
     (["line", "small.toml", "--strategy", "all", "--thermal-plot", "w.png"], "--thermal-plot shows one run"),
     (["line", "small.toml", "--thermal", "warm"], "--thermal: invalid choice: 'warm'"),
+    (["line", "small.toml", "--workers", "2"], "--workers and --scheduler run a sweep's points on Dask: give --sweep"),
+    (["line", "small.toml", "--sweep", "arrival=0.0001:1:2"], "stream rate_per_min 0.0001 with 120 products spans "
+                                                              "7.2e+07 s"),
     (["line", "small.toml", "--thermal-plot", "w.txt"], "--thermal-plot"),
 ])
 def test_refusals(argv: list[str], fragment: str, cwd: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -51,6 +51,9 @@ def test_file_sections_and_relative_robot_files(tmp_path: Path) -> None:
     ("[simulation]\nstrategy = \"random\"\n", "strategy must be one of first-come, share, look-ahead"),
     ("[simulation]\nbelt_points = 1\n", "simulation belt_points must lie in [2, 200], got 1"),
     ("[belt]\ndirection_deg = 400\n", "belt direction_deg must lie in [-360°, 360°], got 400°"),
+    ("[belt]\ndirection_deg = 45\n", "belt direction must be a multiple of 90°"),
+    ("[stream]\nrate_per_min = 1e-3\ncount = 1000\n", "with 1000 products spans 6e+07 s of line time, more than "
+                                                       "1e+07 s (116 days)"),
     ("[belt]\ndirection_rpm = 4\n", "unknown belt parameter 'direction_rpm'"),
     ("[[robot]]\nposition = 1\nplace = [0, 0, -0.6]\nplaces = [[0, 0, -0.6]]\n", "place (one point) or places "
                                                                                 "(several), not both"),
