@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import chromium
+from helpers import DevToolsChromium, chromium
 from viewer_helpers import FPS, VISUALS, WINDOW, animation_tracks, html_commands, project, run, static_transforms
 
 from delta_pin import DeltaModel, DeltaParams, InvalidParametersError, UnreachableError, elbow_positions, leg_axes
@@ -64,21 +64,29 @@ def test_remote_reference_pattern_catches_remote_assets():
 
 
 # ---------------------------------------------------------------------------- Chromium
-def screenshot(exe: str, page: Path, out: Path) -> np.ndarray:
-    """Render ``page`` in headless Chromium (software WebGL, no network) and return its RGB pixels."""
-    with tempfile.TemporaryDirectory() as profile:
-        cmd = [exe, "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-               "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-               "--disable-sync", "--no-first-run", "--disable-quic", "--disable-extensions",
-               "--disable-dev-shm-usage", "--hide-scrollbars", "--mute-audio",
-               "--host-resolver-rules=MAP * ~NOTFOUND",  # any remote host would fail to resolve
-               f"--user-data-dir={profile}", f"--window-size={WINDOW[0]},{WINDOW[1]}",
-               "--virtual-time-budget=5000", f"--screenshot={out}", page.resolve().as_uri()]
-        done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0 and out.exists(), done.stderr[-2000:]
+#: The page drawn once more and two frames presented; with ``true`` first, its animation stopped at its end (a
+#: played animation rests there).
+DRAWN = """(async (atEnd) => {
+  const animator = window.viewer.animator;
+  if (atEnd) { animator.pause(); animator.seek(animator.duration); }
+  window.viewer.render();
+  await new Promise((done) => requestAnimationFrame(() => requestAnimationFrame(done)));
+  return true;
+})(%s)"""
+
+
+def screenshot(exe: str, page: Path, out: Path, at_end: bool = False) -> np.ndarray:
+    """Render ``page`` in headless Chromium (software WebGL, no network) and return its RGB pixels, also written
+    to ``out``. Driven over DevTools (``helpers.DevToolsChromium``), the picture taken once the page is drawn (at its
+    animation's end with ``at_end``): a ``--virtual-time-budget`` can wait forever on a page whose animation plays."""
     import matplotlib.image
 
-    pixels = matplotlib.image.imread(str(out))[..., :3]
+    assert Path(exe).exists()
+    with DevToolsChromium(WINDOW, timeout=30.0) as browser:
+        browser.open(page.resolve().as_uri())
+        assert browser.evaluate(DRAWN % ("true" if at_end else "false")) is True
+        pixels = browser.screenshot()
+    matplotlib.image.imsave(str(out), pixels)
     assert pixels.shape == (WINDOW[1], WINDOW[0], 3)
     return pixels
 
@@ -129,7 +137,7 @@ def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
 
     empty = screenshot(exe, empty_page, tmp_path / "empty.png")
     first = screenshot(exe, t3_page[0], tmp_path / "first.png")
-    played = screenshot(exe, played_page, tmp_path / "played.png")
+    played = screenshot(exe, played_page, tmp_path / "played.png", at_end=True)
     elapsed = time.monotonic() - started
 
     for pixels, pose in ((first, t3.start), (played, t3.end)):  # a played animation rests at its end
