@@ -29,6 +29,10 @@ from delta_pin.viz.meshcat_import import import_drawing_modules
 from delta_pin.viz.meshcat_server import MeshcatServer
 from delta_pin.viz.scene import DeltaScene
 
+# meshcat servers take the first free port from 7000: the tests that start them and check a port closed run on one
+# worker, one after another, else another worker's server can hold the port a test checks (a clean CI run failed so)
+pytestmark = pytest.mark.xdist_group("meshcat-server")
+
 ROOT = REPO_ROOT
 
 
