@@ -326,7 +326,7 @@ class DevToolsChromium:
     and then takes the picture. Every answer is awaited at most ``timeout`` s of real time, after which
     ``TimeoutError``: a page that never answers fails in seconds instead of hanging. A context manager."""
 
-    def __init__(self, size: tuple[int, int], timeout: float = 30.0):
+    def __init__(self, size: tuple[int, int], timeout: float = 30.0, loopback: bool = False):
         import fcntl
         import os
         import subprocess
@@ -345,7 +345,9 @@ class DevToolsChromium:
         cmd = [chromium(), "--headless", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
                "--disable-gpu", "--remote-debugging-pipe", "--no-first-run", "--disable-background-networking",
                "--disable-component-update", "--disable-sync", "--disable-extensions", "--disable-dev-shm-usage",
-               "--hide-scrollbars", "--mute-audio", "--host-resolver-rules=MAP * ~NOTFOUND",
+               # any host fails to resolve (but this machine with ``loopback``, for a page served here)
+               "--hide-scrollbars", "--mute-audio",
+               "--host-resolver-rules=MAP * ~NOTFOUND" + (", EXCLUDE 127.0.0.1" if loopback else ""),
                f"--user-data-dir={self._profile.name}", f"--window-size={size[0]},{size[1]}", "about:blank"]
         self.process = subprocess.Popen([sys.executable, "-c", _PLACE_FDS, *map(str, high), *cmd],
                                         stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
@@ -429,15 +431,25 @@ class DevToolsChromium:
             raise RuntimeError(result["exceptionDetails"])
         return result["result"].get("value")
 
-    def screenshot(self) -> np.ndarray:
-        """The page's viewport as RGB pixels (height, width, 3) in [0, 1]."""
+    def png(self, full_page: bool = False, max_height: int = 16000) -> bytes:
+        """The page's viewport as PNG bytes; ``full_page``: the whole page, up to ``max_height`` CSS px, at the
+        viewport's width."""
         import base64
+
+        clip = {}
+        if full_page:
+            height = self.call("Page.getLayoutMetrics", session=True)["cssContentSize"]["height"]
+            clip = {"clip": {"x": 0, "y": 0, "width": self.size[0], "height": min(height, max_height), "scale": 1},
+                    "captureBeyondViewport": True}
+        return base64.b64decode(self.call("Page.captureScreenshot", session=True, format="png", **clip)["data"])
+
+    def screenshot(self, full_page: bool = False) -> np.ndarray:
+        """The page's viewport (``full_page``: the whole page) as RGB pixels (height, width, 3) in [0, 1]."""
         import io
 
         import matplotlib.image
 
-        png = base64.b64decode(self.call("Page.captureScreenshot", session=True, format="png")["data"])
-        return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3]
+        return matplotlib.image.imread(io.BytesIO(self.png(full_page)), format="png")[..., :3]
 
     def close(self) -> None:
         import contextlib

@@ -13,18 +13,12 @@ directory, the screenshots are saved there (``index.png``, ``tutorial.png``, ``s
 
 from __future__ import annotations
 
-import base64
-import contextlib
-import fcntl
 import functools
 import http.server
 import io
 import json
 import os
 import re
-import subprocess
-import sys
-import tempfile
 import threading
 import time
 from collections.abc import Iterator
@@ -32,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import REPO_ROOT, chromium
+from helpers import REPO_ROOT, DevToolsChromium
 
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("browser"), pytest.mark.slow]
 
@@ -76,114 +70,19 @@ def served() -> Iterator[str]:
         server.server_close()
 
 
-_PLACE_FDS = "import os, sys; os.dup2(int(sys.argv[1]), 3); os.dup2(int(sys.argv[2]), 4); " \
-             "os.close(int(sys.argv[1])); os.close(int(sys.argv[2])); os.execv(sys.argv[3], sys.argv[3:])"
-
-
-class Browser:
-    """Headless Chromium driven over the DevTools protocol on a pipe (``--remote-debugging-pipe``: commands on the
-    child's fd 3, answers on its fd 4, each a JSON message ended by a NUL byte); one page."""
-
-    def __init__(self, exe: str, profile: str):
-        to_child, self._to_chrome = os.pipe()
-        self._from_chrome, from_child = os.pipe()
-        # the child's ends, moved above 3 and 4, are put at 3 and 4 by a small Python that then becomes Chromium (no
-        # preexec_fn: the server's thread is running)
-        high = [fcntl.fcntl(fd, fcntl.F_DUPFD, 10) for fd in (to_child, from_child)]
-        for fd in (to_child, from_child):
-            os.close(fd)
-        cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--remote-debugging-pipe", "--no-first-run",
-               "--disable-background-networking", "--disable-component-update", "--disable-sync",
-               "--disable-extensions", "--disable-dev-shm-usage", "--hide-scrollbars", "--mute-audio",
-               # any host but this machine fails to resolve: the site must carry its own assets
-               "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1",
-               f"--user-data-dir={profile}", "about:blank"]
-        self.process = subprocess.Popen([sys.executable, "-c", _PLACE_FDS, *map(str, high), *cmd],
-                                        stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                        stderr=subprocess.DEVNULL, pass_fds=tuple(high))
-        for fd in high:
-            os.close(fd)
-        self._buffer = b""
-        self._next_id = 0
-        self.events: list[dict] = []
-        target = self.call("Target.createTarget", url="about:blank")["targetId"]
-        self.session = self.call("Target.attachToTarget", targetId=target, flatten=True)["sessionId"]
-        for domain in ("Page", "Runtime"):
-            self.call(f"{domain}.enable", session=True)
-        self.call("Emulation.setDeviceMetricsOverride", session=True, width=VIEWPORT[0], height=VIEWPORT[1],
-                  deviceScaleFactor=1, mobile=False)
-
-    def _read(self, deadline: float) -> dict:
-        while b"\0" not in self._buffer:
-            if time.monotonic() > deadline:
-                raise TimeoutError("Chromium did not answer")
-            chunk = os.read(self._from_chrome, 1 << 16)
-            if not chunk:
-                raise RuntimeError("Chromium closed the pipe")
-            self._buffer += chunk
-        message, self._buffer = self._buffer.split(b"\0", 1)
-        return json.loads(message)
-
-    def call(self, method: str, session: bool = False, **params: object) -> dict:
-        self._next_id += 1
-        message: dict = {"id": self._next_id, "method": method, "params": params}
-        if session:
-            message["sessionId"] = self.session
-        os.write(self._to_chrome, json.dumps(message).encode() + b"\0")
-        deadline = time.monotonic() + TIMEOUT_S
-        while True:
-            reply = self._read(deadline)
-            if reply.get("id") == self._next_id:
-                if "error" in reply:
-                    raise RuntimeError(f"{method}: {reply['error']}")
-                return reply.get("result", {})
-            self.events.append(reply)
-
-    def open(self, url: str) -> None:
-        """Navigate to ``url`` and wait for its load event."""
-        self.events.clear()
-        self.call("Page.navigate", session=True, url=url)
-        deadline = time.monotonic() + TIMEOUT_S
-        while not any(e.get("method") == "Page.loadEventFired" for e in self.events):
-            self.events.append(self._read(deadline))
-
-    def evaluate(self, expression: str) -> object:
-        result = self.call("Runtime.evaluate", session=True, expression=expression, returnByValue=True,
-                           awaitPromise=True)
-        if "exceptionDetails" in result:
-            raise RuntimeError(result["exceptionDetails"])
-        return result["result"].get("value")
-
-    def screenshot(self) -> tuple[np.ndarray, bytes]:
-        """The whole page (not only the viewport) as RGB pixels (H, W, 3) in [0, 1], and as PNG bytes."""
-        import matplotlib.image
-
-        size = self.call("Page.getLayoutMetrics", session=True)["cssContentSize"]
-        clip = {"x": 0, "y": 0, "width": VIEWPORT[0], "height": min(size["height"], 16000), "scale": 1}
-        png = base64.b64decode(self.call("Page.captureScreenshot", session=True, format="png", clip=clip,
-                                         captureBeyondViewport=True)["data"])
-        return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3], png
-
-    def close(self) -> None:
-        with contextlib.suppress(RuntimeError, TimeoutError, OSError):  # it may be gone already
-            self.call("Browser.close")
-        try:
-            self.process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-        os.close(self._to_chrome)
-        os.close(self._from_chrome)
-
-
 @pytest.fixture(scope="module")
-def browser(served) -> Iterator[Browser]:
-    with tempfile.TemporaryDirectory() as profile:
-        driven = Browser(chromium(), profile)
-        try:
-            yield driven
-        finally:
-            driven.close()
+def browser(served) -> Iterator[DevToolsChromium]:
+    """Headless Chromium over DevTools, one page of the viewport's size, the loopback reachable (the served site)."""
+    with DevToolsChromium(VIEWPORT, timeout=TIMEOUT_S, loopback=True) as driven:
+        yield driven
+
+
+def page_shot(browser: DevToolsChromium) -> tuple[np.ndarray, bytes]:
+    """The whole page (not only the viewport) as RGB pixels (H, W, 3) in [0, 1], and as PNG bytes."""
+    import matplotlib.image
+
+    png = browser.png(full_page=True)
+    return matplotlib.image.imread(io.BytesIO(png), format="png")[..., :3], png
 
 
 # every image of the page's content, once it has loaded (or failed to), with its box on the page [CSS px]
@@ -216,13 +115,13 @@ def save(png: bytes, name: str) -> None:
         (Path(folder) / name).write_bytes(png)
 
 
-def figures_drawn(browser: Browser, url: str, shot: str) -> list[dict]:
+def figures_drawn(browser: DevToolsChromium, url: str, shot: str) -> list[dict]:
     """Open ``url``; every content image loaded and drawn (see the module doc). Returns the images."""
     browser.open(url)
     images = browser.evaluate(IMAGES)
     assert images, f"{url}: no image in the page's content"
     browser.evaluate("window.scrollTo(0, 0)")
-    pixels, png = browser.screenshot()
+    pixels, png = page_shot(browser)
     save(png, shot)
     for image in images:
         assert image["natural"] > 0, f"{url}: {image['src']} did not load"
@@ -288,7 +187,7 @@ def test_the_search_finds_computed_torque(browser, served):
     while not any(says(item["text"]) for item in results["items"]) and time.monotonic() < deadline:
         time.sleep(0.2)  # the summaries arrive as their pages are fetched
         results = browser.evaluate(RESULTS)
-    _, png = browser.screenshot()
+    _, png = page_shot(browser)
     save(png, "search.png")
     assert results["items"], f"the search found nothing: {results['status']}"
     hits = [item["href"] for item in results["items"]
