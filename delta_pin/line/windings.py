@@ -7,7 +7,8 @@ from the robot's duration table (planned with ``thermal=True``: :func:`~delta_pi
 at the table's points, interpolated at the pick; a failed pick's legs counted loaded, the planned ones) and is held at
 its mean over the piece; the winding model of :mod:`delta_pin.cycle.thermal` is then stepped exactly over the pieces
 (:func:`~delta_pin.cycle.thermal.temperature_run`). Holding each leg's loss at its mean moves the temperature by at
-most the leg's own ripple, of order p·R_th·h/τ_th for a leg of h ≪ τ_th (a few mK for the example motor).
+most the leg's own ripple, of order p·R_th·h/τ_th for a leg of h ≪ τ_th (about 0.05 K for a 0.2 s leg at 200 W on
+the example motor).
 
 ``start``: ``"ambient"`` (a cold robot) or ``"steady"``: the equilibrium the run's mean loss settles at
 (:func:`~delta_pin.cycle.thermal.equilibrium_temperature`), which is where a line running this load for hours
