@@ -371,8 +371,12 @@ def render_schema() -> str:
                 d = "none"
             unit = "" if spec.unit in ("", "1") else spec.unit
             name = f"[[{section}]]" if section == "robot" else f"[{section}]"
-            lines.append(f"| `{name}` | `{f.name}` | {unit} | `{d}` | {spec.range_text() if not spec.text else ''} | "
-                         f"{spec.doc.replace('|', '/')} |")
+            key, limits = f"`{f.name}`", spec.range_text() if not spec.text else ""
+            if spec.suffix is not None:  # the unit-suffixed key a file may use instead, its default and range so
+                key += f" or `{f.name}_{spec.suffix.text}`"
+                d = f"{d} ({format_number(f.default / spec.suffix.scale)}{spec.suffix.unit})"
+                limits += f" ({spec.range_text(spec.suffix)})"
+            lines.append(f"| `{name}` | {key} | {unit} | `{d}` | {limits} | {spec.doc.replace('|', '/')} |")
     return "\n".join([*lines, "", SCHEMA_BLOCK.end])
 
 

@@ -188,7 +188,7 @@ class Station:
 
     Raises:
         InvalidParametersError: both ``place`` and ``places``; no place or more than :data:`MAX_PLACES`; a place
-            coordinate not finite or outside ±5 m; an unknown ``place_order``; the checks of every field.
+            coordinate not finite or outside [−5, 5] m; an unknown ``place_order``; the checks of every field.
     """
 
     position: float = param("m", "the robot's position s along the line (its line frame's y = 0)", low=0.0,
@@ -196,7 +196,8 @@ class Station:
     place: tuple[float, float, float] | None = param("m", "the place point in the robot's line frame (default "
                                                      "[0.1525, 0, -0.6])", None, size=3, low=-5.0, high=5.0)
     places: tuple[tuple[float, float, float], ...] | None = param(
-        "m", "several place points in the line frame, rows of three (instead of place)", None, columns=3)
+        "m", "several place points in the line frame, rows of three (instead of place)", None, columns=3, low=-5.0,
+        high=5.0)
     place_order: str = param("", "with several places: alternate (in turn) or nearest (the shortest loaded leg)",
                              "alternate")
     place_belt_speed: float = param("m/s", "speed of a place belt along +y through the places (0: fixed trays)",
@@ -220,10 +221,11 @@ class Station:
             if not 1 <= len(rows) <= MAX_PLACES:
                 raise InvalidParametersError(f"robot places must hold 1 to {MAX_PLACES} points, got {len(rows)}",
                                              "places", len(rows))
+            spec = STATION.specs["places"]  # a table's values are checked here: check_values skips tables
             for row in rows:
-                if not all(math.isfinite(v) and abs(v) <= 5.0 for v in row):
-                    raise InvalidParametersError(f"robot places: every coordinate must be finite and within ±5 m, "
-                                                 f"got {list(row)}", "places", row)
+                if not all(math.isfinite(v) and spec.contains(v) for v in row):
+                    raise InvalidParametersError(f"robot places: every coordinate must be finite and lie in "
+                                                 f"{spec.range_text()}, got {list(row)}", "places", row)
             object.__setattr__(self, "places", rows)
         elif place is None:
             object.__setattr__(self, "place", DEFAULT_PLACE)

@@ -59,8 +59,8 @@ def test_file_sections_and_relative_robot_files(tmp_path: Path) -> None:
                                                                                 "(several), not both"),
     ("[[robot]]\nposition = 1\nplaces = [[0, 0]]\n", "robot places: every row needs three numbers, got [0, 0]"),
     ("[[robot]]\nposition = 1\nplaces = []\n", "robot places must be a list of rows of three numbers"),
-    ("[[robot]]\nposition = 1\nplaces = [[0, 0, 7]]\n", "every coordinate must be finite and within ±5 m, got "
-                                                          "[0.0, 0.0, 7.0]"),
+    ("[[robot]]\nposition = 1\nplaces = [[0, 0, 7]]\n", "every coordinate must be finite and lie in [-5, 5] m, "
+                                                          "got [0.0, 0.0, 7.0]"),
     ("[[robot]]\nposition = 1\nplace_order = \"random\"\n", "robot place_order must be one of alternate, "
                                                                "nearest, got 'random'"),
 ])
