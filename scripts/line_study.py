@@ -233,9 +233,9 @@ def thermal_study(out: Path, quick: bool) -> dict[str, Any]:
 
 def table_limit(line: Any) -> float:
     """The winding limit of the line's (first) motor [°C]."""
-    from delta_pin.line.durations import station_robot
+    from delta_pin.line.durations import station_motor
 
-    motor = station_robot(line, line.robots[0]).motor
+    motor = station_motor(line.robots[0])
     assert motor.max_winding_temp_c is not None
     return motor.max_winding_temp_c
 

@@ -151,6 +151,23 @@ def winding_loss_20(motor: MotorParams, tau: np.ndarray) -> np.ndarray:
     return (np.asarray(tau, dtype=float) / (motor.gear_ratio * motor.torque_constant)) ** 2 * motor.winding_resistance
 
 
+def _thermal_data(motor: MotorParams) -> tuple[float, float, float]:
+    """(R_th [K/W], τ_th [s], T_amb [°C]) of a motor with thermal data."""
+    if not motor.has_thermal:
+        raise InvalidParametersError(f"motor {motor.name!r} has no thermal data ({', '.join(THERMAL_FIELDS)})",
+                                     "torque_constant", None)
+    assert motor.thermal_resistance is not None and motor.thermal_time_constant is not None
+    assert motor.ambient_temp_c is not None
+    return motor.thermal_resistance, motor.thermal_time_constant, motor.ambient_temp_c
+
+
+def _rates(motor: MotorParams, loss_20: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(k [1/s], f [K/s]) of the linear model dθ/dt = −k·θ + f (module doc) for losses I²·R20 = ``loss_20`` [W]."""
+    r_th, tau_th, t_amb = _thermal_data(motor)
+    return ((1.0 - COPPER_ALPHA * loss_20 * r_th) / tau_th,
+            (1.0 + COPPER_ALPHA * (t_amb - 20.0)) * loss_20 * r_th / tau_th)
+
+
 def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.ArrayLike) -> ThermalState:
     """The winding's periodic steady state for arm torques held piecewise constant and repeated forever.
 
@@ -163,9 +180,7 @@ def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.
         InvalidParametersError: no thermal data, or inputs of the wrong shape, negative, not finite.
         InfeasibleError: thermal runaway, α·mean(I²)·R20·R_th ≥ 1 for a motor: no steady state.
     """
-    if not motor.has_thermal:
-        raise InvalidParametersError(f"motor {motor.name!r} has no thermal data ({', '.join(THERMAL_FIELDS)})",
-                                     "torque_constant", None)
+    r_th, _, t_amb = _thermal_data(motor)
     h = np.asarray(durations, dtype=float)
     torque = np.asarray(tau, dtype=float)
     if h.ndim != 1 or torque.shape != (h.size, 3):
@@ -174,10 +189,7 @@ def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.
     if not (np.all(np.isfinite(h)) and np.all(np.isfinite(torque))) or np.any(h < 0.0) or not h.sum() > 0.0:
         raise InvalidParametersError("durations must be finite and ≥ 0 with a positive sum, and torques finite",
                                      "durations", float(h.sum()))
-    assert motor.torque_constant is not None and motor.winding_resistance is not None  # has_thermal
-    assert motor.thermal_resistance is not None and motor.thermal_time_constant is not None
-    assert motor.max_winding_temp_c is not None and motor.ambient_temp_c is not None
-    r_th, tau_th, t_amb = motor.thermal_resistance, motor.thermal_time_constant, motor.ambient_temp_c
+    assert motor.winding_resistance is not None and motor.max_winding_temp_c is not None  # has_thermal
     period = float(h.sum())
     p = winding_loss_20(motor, torque)
     runaway = COPPER_ALPHA * r_th * (h @ p) / period
@@ -190,8 +202,7 @@ def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.
             f"{format_number(runaway[j])} ≥ 1: its resistance rises faster with the temperature than the "
             "winding cools, so no steady state exists", f"winding temperature of motor {j + 1}",
             float(runaway[j]), 1.0, "1")
-    k = (1.0 - COPPER_ALPHA * p * r_th) / tau_th  # [1/s]
-    f = (1.0 + COPPER_ALPHA * (t_amb - 20.0)) * p * r_th / tau_th  # [K/s]
+    k, f = _rates(motor, p)
     x = k * h[:, None]
     a, b = _affine_run(x, f * h[:, None] * _phi(x))
     theta0 = b[-1] / -np.expm1(-x.sum(axis=0))  # B/(1 − A); 1 − A > 0 (no runaway)
@@ -207,16 +218,6 @@ def periodic_temperature(motor: MotorParams, durations: npt.ArrayLike, tau: npt.
                         t=np.concatenate([[0.0], np.cumsum(h)]), temp_c=temp,
                         max_temp_c=motor.max_winding_temp_c, ambient_temp_c=t_amb,
                         monodromy=np.exp(-x.sum(axis=0)))
-
-
-def _thermal_data(motor: MotorParams) -> tuple[float, float, float]:
-    """(R_th [K/W], τ_th [s], T_amb [°C]) of a motor with thermal data."""
-    if not motor.has_thermal:
-        raise InvalidParametersError(f"motor {motor.name!r} has no thermal data ({', '.join(THERMAL_FIELDS)})",
-                                     "torque_constant", None)
-    assert motor.thermal_resistance is not None and motor.thermal_time_constant is not None
-    assert motor.ambient_temp_c is not None
-    return motor.thermal_resistance, motor.thermal_time_constant, motor.ambient_temp_c
 
 
 def temperature_run(motor: MotorParams, durations: npt.ArrayLike, loss_20: npt.ArrayLike,
@@ -237,7 +238,7 @@ def temperature_run(motor: MotorParams, durations: npt.ArrayLike, loss_20: npt.A
     Raises:
         InvalidParametersError: no thermal data, shapes that do not match, values negative or not finite.
     """
-    r_th, tau_th, t_amb = _thermal_data(motor)
+    t_amb = _thermal_data(motor)[2]
     h = np.asarray(durations, dtype=float)
     p = np.asarray(loss_20, dtype=float)
     theta0 = np.asarray(start_c, dtype=float) - t_amb
@@ -248,8 +249,7 @@ def temperature_run(motor: MotorParams, durations: npt.ArrayLike, loss_20: npt.A
             or np.any(p < 0.0):
         raise InvalidParametersError("durations and losses must be finite and ≥ 0, the start temperatures finite",
                                      "loss_20", None)
-    k = (1.0 - COPPER_ALPHA * p * r_th) / tau_th
-    f = (1.0 + COPPER_ALPHA * (t_amb - 20.0)) * p * r_th / tau_th
+    k, f = _rates(motor, p)
     x = k * h[:, None]
     a, b = _affine_run(x, f * h[:, None] * _phi(x))
     return t_amb + a * theta0 + b
@@ -258,11 +258,9 @@ def temperature_run(motor: MotorParams, durations: npt.ArrayLike, loss_20: npt.A
 def equilibrium_temperature(motor: MotorParams, loss_20: npt.ArrayLike) -> np.ndarray:
     """The winding temperatures [°C] a constant loss I²·R20 = ``loss_20`` (3,) [W] settles at:
     T_amb + β·p·R_th/(1 − α·p·R_th) (module doc); +inf where it runs away (α·p·R_th ≥ 1)."""
-    r_th, _, t_amb = _thermal_data(motor)
-    p = np.asarray(loss_20, dtype=float)
-    cooling = 1.0 - COPPER_ALPHA * p * r_th
-    rise = (1.0 + COPPER_ALPHA * (t_amb - 20.0)) * p * r_th / np.where(cooling > 0.0, cooling, 1.0)
-    return np.where(cooling > 0.0, t_amb + rise, np.inf)
+    t_amb = _thermal_data(motor)[2]
+    k, f = _rates(motor, np.asarray(loss_20, dtype=float))  # θ* = f/k, the rest point of dθ/dt = −k·θ + f
+    return np.where(k > 0.0, t_amb + f / np.where(k > 0.0, k, 1.0), np.inf)
 
 
 def thermal_state(cycle: Cycle) -> ThermalState:

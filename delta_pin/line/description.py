@@ -76,6 +76,23 @@ def _integer(label: str, value: object, low: int, high: int) -> int:
     return int(value)
 
 
+def quarter_turns(direction: float) -> int:
+    """The turn ρ = direction − 90° from a robot's frame to its line frame (module doc) in quarter turns, 0 … 3.
+
+    Raises:
+        InvalidParametersError: ``direction`` [rad] not a multiple of 90° (within 1e-9 rad): every robot's
+            workspace box (given or derived) is axis-aligned in its own frame, and a box turned otherwise is no box.
+    """
+    quarters = (direction - math.pi / 2) / (math.pi / 2)
+    turns = round(quarters)
+    if abs(quarters - turns) * math.pi / 2 > 1e-9:
+        raise InvalidParametersError(
+            f"belt direction must be a multiple of 90° in the robots' frames (every robot's workspace box is "
+            f"axis-aligned in its own frame, and a turned box is no box), got {math.degrees(direction):g}°",
+            "direction", direction)
+    return turns % 4
+
+
 @dataclass(frozen=True)
 class Belt:
     """The pick belt [SI]: its speed, its width, its centre line in the line frames, its direction in the robots'
@@ -93,12 +110,7 @@ class Belt:
 
     def __post_init__(self) -> None:
         _check(BELT, self)
-        quarters = self.direction / (math.pi / 2)
-        if abs(quarters - round(quarters)) * math.pi / 2 > 1e-9:
-            raise InvalidParametersError(
-                f"belt direction must be a multiple of 90° (every robot's workspace box is axis-aligned in its own "
-                f"frame, and a turned box is no box), got {math.degrees(self.direction):g}°", "direction",
-                self.direction)
+        quarter_turns(self.direction)
 
 
 @dataclass(frozen=True)

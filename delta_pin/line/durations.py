@@ -41,7 +41,7 @@ from ..errors import ConvergenceError, InvalidParametersError, as_float_array
 from ..kinematics import joint_motion
 from ..motor import THERMAL_FIELDS, MotorParams
 from ..params import DeltaParams
-from .description import Line, Station
+from .description import Line, Station, quarter_turns
 
 #: The table's intercept stops when the fixed-point step is below this [m].
 INTERCEPT_TOL_M = 1e-12
@@ -226,16 +226,10 @@ def in_line_frame(params: DeltaParams, direction: float) -> DeltaParams:
     given or derived) is turned with it (the dynamics are unchanged: gravity is along z).
 
     Raises:
-        InvalidParametersError: ``direction`` not a multiple of π/2 (within 1e-9 rad): a turned box would no
-            longer be a box.
+        InvalidParametersError: ``direction`` not a multiple of π/2 (:func:`~delta_pin.line.description.quarter_turns`).
     """
-    quarter = (direction - math.pi / 2) / (math.pi / 2)
-    turns = round(quarter)
-    if abs(quarter - turns) * math.pi / 2 > 1e-9:
-        raise InvalidParametersError(f"the belt direction must be a multiple of 90° in the robots' frames (their "
-                                     f"workspace boxes are axis-aligned there), got {math.degrees(direction):g}°",
-                                     "direction", direction)
-    if turns % 4 == 0:
+    turns = quarter_turns(direction)
+    if turns == 0:
         return params
     rho = turns * math.pi / 2
     azimuths = tuple(math.remainder(a - rho, 2.0 * math.pi) for a in params.motor_azimuths)
@@ -247,7 +241,7 @@ def in_line_frame(params: DeltaParams, direction: float) -> DeltaParams:
     # a point p of the robot's frame is R(−ρ)·p in the line frame: (y, −x) for ρ = 90°, (−x, −y) for 180°,
     # (−y, x) for 270°, so the box's sides trade places and signs
     turned = {1: (y0, y1, neg(x1), neg(x0)), 2: (neg(x1), neg(x0), neg(y1), neg(y0)),
-              3: (neg(y1), neg(y0), x0, x1)}[turns % 4]
+              3: (neg(y1), neg(y0), x0, x1)}[turns]
     return params.replace(motor_azimuths=azimuths, **dict(zip(("x_min", "x_max", "y_min", "y_max"), turned,
                                                               strict=True)))
 
@@ -274,12 +268,17 @@ class StationRobot:
                             place_belt_speed=self.task.place_belt_speed)
 
 
+def station_motor(station: Station) -> MotorParams:
+    """The motor of ``station``: its motor file read, or the example motor where it names none."""
+    return MotorParams.from_toml(station.motor) if station.motor else MotorParams.example()
+
+
 def station_robot(line: Line, station: Station) -> StationRobot:
     """The robot (turned into its line frame, :func:`in_line_frame`), motor and task of ``station`` on ``line``
     (its files read; the thesis robot and example motor where none is named)."""
     params = DeltaParams.from_toml(station.params) if station.params else DeltaParams()
     params = in_line_frame(params, line.belt.direction)
-    motor = MotorParams.from_toml(station.motor) if station.motor else MotorParams.example()
+    motor = station_motor(station)
     belt, grip = line.belt, line.gripper
     places = station.place_points
     ctask = CycleTask(pick=(belt.centre_x, 0.0, belt.z), place=places[0], height=grip.height,

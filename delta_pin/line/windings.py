@@ -28,7 +28,7 @@ import numpy as np
 from ..cycle.thermal import equilibrium_temperature, temperature_run
 from ..errors import InvalidParametersError
 from .description import Line
-from .durations import DurationTable, station_robot
+from .durations import DurationTable, station_motor
 from .results import LineResult
 
 #: Where the windings start: the ambient (cold) or the equilibrium of the run's mean loss.
@@ -126,7 +126,7 @@ def winding_temperatures(line: Line, result: LineResult, tables: Sequence[Durati
                                      f"{len(line.robots)} robots, {len(tables)} tables", "tables", len(tables))
     out = []
     for k, station in enumerate(line.robots):
-        motor = station_robot(line, station).motor
+        motor = station_motor(station)
         h, p = robot_pieces(result, tables[k], k)
         mean = (h @ p) / max(float(h.sum()), 1e-300)
         steady = equilibrium_temperature(motor, mean)
