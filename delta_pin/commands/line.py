@@ -29,6 +29,11 @@ STRATEGY_CHOICES = ("first-come", "share", "look-ahead", "all")
 #: Memory per product of one run [bytes]: its reach times per robot (16 B each) and its events (~7 of 48 B).
 PRODUCT_BYTES = 400
 
+#: What simulating one product at one robot costs, in the budget's samples (the time of one counted planning
+#: sample): measured 180–460 µs per product and robot (look-ahead at overload the most) against 32 µs per planning
+#: sample of the same machine, i.e. 6–14; an upper bound, as the planner's costs are.
+SIMULATION_SAMPLES_PER_PRODUCT = 20
+
 #: Most simulations of one sweep.
 MAX_SWEEP_RUNS = 10_000
 
@@ -168,7 +173,8 @@ def run(args: argparse.Namespace) -> int:
     n, sim = line.stream.count, line.simulation
     plans = _plans(line)
     # the duration tables' two legs per plan on the planner's grid, then every run's products at every robot
-    samples = plans * 2.0 * sim.planner_points * PLAN_SAMPLES_PER_POINT + float(runs) * n * len(line.robots)
+    samples = (plans * 2.0 * sim.planner_points * PLAN_SAMPLES_PER_POINT
+               + float(runs) * n * len(line.robots) * SIMULATION_SAMPLES_PER_PRODUCT)
     Budget.from_args(args).check(f"the duration tables ({plans} plans) and {runs} run(s) of {n} products on "
                                  f"{len(line.robots)} robots", samples=samples,
                                  memory_bytes=float(n) * (PRODUCT_BYTES + 16 * len(line.robots)),

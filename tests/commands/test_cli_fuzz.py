@@ -25,10 +25,10 @@ in-process in a scratch directory, and the contract is asserted:
 Parallelism options are drawn far above the machine's CPU count too (``--workers 1000``), and
 :func:`test_an_output_that_is_one_of_the_inputs_is_refused` draws each spelling of an input as the output.
 
-So that a valid run stays short, every run gets a resource budget of at most 20 000 samples and 0.5 GB
+So that a valid run stays short, every run gets a resource budget of at most 25 000 samples and 0.5 GB
 (``--max-samples``/``--max-memory-gb``, for the subcommands that take them; hostile values of those
 two are drawn too), and ``view`` always writes ``--html`` (the live viewer plays until Ctrl-C by
-design). ``validate``'s and ``design``'s smallest runs need more than 20 000 samples, so they are
+design). ``validate``'s and ``design``'s smallest runs need more than 25 000 samples, so they are
 fuzzed up to their refusal; ``line``'s valid run reads a fixture line file (``line.toml``: 30 products, the
 coarsest duration table that plans) and sweeps two arrival rates, within the budget;
 :func:`test_the_line_fuzz_draws_every_line_option` checks that its vectors reach every option of ``line``.
@@ -65,7 +65,7 @@ pytestmark = pytest.mark.fuzz
 
 EXAMPLES = int(os.environ.get("DELTA_PIN_FUZZ_EXAMPLES", "25"))
 TIME_BUDGET_S = float(os.environ.get("DELTA_PIN_FUZZ_TIME_BUDGET_S", "30"))
-MAX_SAMPLES = 20_000  # a valid run within it takes a few seconds at most
+MAX_SAMPLES = 25_000  # a valid run within it takes a few seconds at most (line's sweep estimates 22 800)
 AS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
 
@@ -130,7 +130,7 @@ FIXTURES.update({  # data files as a spreadsheet saves them, and broken ones (is
     "bom.toml": "\ufeffL1 = 0.6\r\ntheta1_step_deg = 30\r\n",
 })
 # line's LINE.toml: the example line with 30 products and the coarsest duration table that plans (2 × 2 plans of
-# 40 points; 30 points do not settle), so that a sweep's tables and runs fit the fuzz's 20 000 samples
+# 40 points; 30 points do not settle), so that a sweep's tables and runs fit the fuzz's 25 000 samples
 FIXTURES["line.toml"] = ("[stream]\ncount = 30\nrate_per_min = 400.0\n"
                          "[simulation]\nlateral_points = 2\nbelt_points = 2\nplanner_points = 40\n")
 LINKS = {"link.csv": ("points.csv", False), "hard.csv": ("points.csv", True), "link.toml": ("robot.toml", False),
@@ -668,7 +668,7 @@ def test_the_valid_invocations_are_valid(name):
         budget = ["--max-samples", str(MAX_SAMPLES), "--max-memory-gb", "0.5"] if "max_samples" in dests else []
         result = box.check([*VALID[name], *budget])
         if name in REFUSED_BY_THE_BUDGET:  # its smallest run is more than the fuzz's budget: refused, in one line
-            assert result.code == 2 and "more than the budget of 20,000" in result.err
+            assert result.code == 2 and f"more than the budget of {MAX_SAMPLES:,}" in result.err
         else:
             assert result.code == 0, result.err
 

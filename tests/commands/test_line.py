@@ -33,8 +33,11 @@ def cwd(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     (["line", "small.toml", "--rate", "-5"], "--rate"),
     (["line", "small.toml", "--workers", "1000"], "--workers 1000: at most"),
     (["line", "small.toml", "--events", "e.txt"], "--events"),
-    (["line", "small.toml", "--products", "1000000", "--max-samples", "1000"], "needs about 3.04e+06 samples"),
+    (["line", "small.toml", "--products", "1000000", "--max-samples", "1000"], "needs about 6e+07 samples"),
     (["line", "--max-samples", "20000"], "the duration tables (45 plans)"),
+    # about an hour of simulation (3 million product-runs at ~1 ms each): refused by the default budget
+    (["line", "--products", "1000000", "--strategy", "all"], "needs about 1.81e+08 samples, more than the budget of "
+                                                              "10,000,000"),
     (["line", "small.toml", "--thermal", "--sweep", "arrival=200:400:2"], "--thermal and --thermal-plot follow the "
                                                                           "runs of one line: not with --sweep"),
     (["line", "small.toml", "--strategy", "all", "--thermal-plot", "w.png"], "--thermal-plot shows one run"),
