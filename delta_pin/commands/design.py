@@ -48,7 +48,8 @@ def register(subparsers: Subparsers) -> None:
                     "batches, evaluated in parallel on Dask; the study lives in an Optuna storage and resumes. "
                     "SI units.")
     p.add_argument("--cylinder", type=float, nargs=2, metavar=("D", "H"), default=(0.80, 0.30),
-                   help="required workspace: diameter and height of the vertical cylinder [m] (default 0.8 0.3)")
+                   help="required workspace: diameter and height of the vertical cylinder [m] (default 0.8 0.3; "
+                        "at least 0.305 0.05, to hold the standard cycle)")
     p.add_argument("--payload", type=float, default=1.0, metavar="KG",
                    help="picked object [kg], carried from pick to place (default 1)")
     p.add_argument("--picks-per-min", type=float, default=150.0, metavar="R",

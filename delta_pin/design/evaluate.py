@@ -92,7 +92,8 @@ class DesignProblem:
             ``sustained`` and ``pareto`` objectives need.
 
     Raises:
-        InvalidParametersError: a non-positive or non-finite size, rate or payload < 0, a floor outside (0, 1].
+        InvalidParametersError: a non-positive or non-finite size, rate or payload < 0, a floor outside (0, 1], a
+            cylinder too small for the standard cycle (diameter < :data:`ACROSS_M`, height < 2·:data:`LIFT_M`).
     """
 
     params: DeltaParams = field(default_factory=DeltaParams)
@@ -111,6 +112,14 @@ class DesignProblem:
             value = _number(name, getattr(self, name))
             if not value > 0.0:
                 raise InvalidParametersError(f"{name} must be > 0 {unit}, got {value:g}", name, value)
+        # The standard cycle runs 305 mm across the axis at mid-height and lifts 25 mm: a cylinder that cannot hold
+        # it would leave every design's cycle outside its workspace box, and a study could only answer "none".
+        if self.diameter < ACROSS_M or self.height < 2.0 * LIFT_M:
+            raise InvalidParametersError(
+                f"the {self.diameter:g} × {self.height:g} m cylinder cannot hold the standard cycle (pick and place "
+                f"{ACROSS_M:g} m apart across its axis at mid-height, lifted {LIFT_M:g} m): the diameter must be ≥ "
+                f"{ACROSS_M:g} m and the height ≥ {2.0 * LIFT_M:g} m", "diameter" if self.diameter < ACROSS_M
+                else "height", self.diameter if self.diameter < ACROSS_M else self.height)
         if not _number("payload", self.payload) >= 0.0:
             raise InvalidParametersError(f"payload must be ≥ 0 kg, got {self.payload:g}", "payload", self.payload)
         floor = _number("min_dexterity", self.min_dexterity)

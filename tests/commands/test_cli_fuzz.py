@@ -10,7 +10,8 @@ subcommands also mutations of a valid invocation and, for those that read tables
 input and an output drawn from the same fixtures (often one file under two names). Each vector runs
 in-process in a scratch directory, and the contract is asserted:
 
-* the exit code is 0 or 2 (``--help``/``--version`` exit 0 too);
+* the exit code is 0 or 2 (``--help``/``--version`` exit 0 too), or 1 for a valid run whose documented answer is
+  no, its last stderr line saying so (:data:`ANSWER_IS_NO`: ``design`` without a feasible trial);
 * on 2, exactly one line on stderr, starting ``delta-pin``; no file created, changed or removed;
 * never a traceback (an exception escaping ``main`` fails the test), never the numerical-failure
   safety net of :mod:`delta_pin.cli` (a NumPy error reached it: a bug to fix at its source);
@@ -34,8 +35,8 @@ coarsest duration table that plans) and sweeps two arrival rates, within the bud
 :func:`test_the_line_fuzz_draws_every_line_option` checks that its vectors reach every option of ``line``.
 
 Examples per subcommand: 25 in CI; run it long with ``DELTA_PIN_FUZZ_EXAMPLES``, e.g.
-``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/commands/test_cli_fuzz.py`` (12 subcommands: 12 000
-examples), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
+``DELTA_PIN_FUZZ_EXAMPLES=1000 python -m pytest tests/commands/test_cli_fuzz.py`` (1000 examples for
+each subcommand), and ``DELTA_PIN_FUZZ_TIME_BUDGET_S`` changes the time budget.
 """
 
 from __future__ import annotations
@@ -262,6 +263,10 @@ VALID = {  # a valid invocation of each known subcommand within the fuzz's budge
 }
 REFUSED_BY_THE_BUDGET = {"validate", "design"}
 """Valid invocations whose smallest run needs more than the fuzz's budget: fuzzed up to their refusal."""
+ANSWER_IS_NO = {"design": "delta-pin design: no design in the bounds holds the "}
+"""Subcommands with a documented exit 1 for a valid run whose answer is no, and the start of the last stderr line
+that says so (``design``: no feasible trial, e.g. ``--trials 1 --cylinder 0.31 0.05 --points 20 --energy-points 20
+--picks-per-min 1000``, within the budget). Such a run has written its outputs, like a run that exits 0."""
 
 
 @st.composite
@@ -462,7 +467,10 @@ class Sandbox:
             result = self.run(argv, interrupt)
             after = self.snapshot()
             stopped = interrupt is not None and result.code == 128 + interrupt[0]
-            assert result.code in (0, 2) or stopped, f"{argv}: exit {result.code}\n{result.err}"
+            last_line = (result.err.strip().splitlines() or [""])[-1]
+            no = ANSWER_IS_NO.get(argv[0]) if argv else None
+            answered_no = result.code == 1 and no is not None and last_line.startswith(no)
+            assert result.code in (0, 2) or stopped or answered_no, f"{argv}: exit {result.code}\n{result.err}"
             assert "Traceback" not in result.err, f"{argv}: {result.err}"
             assert "numerical failure" not in result.err, f"{argv}: the safety net fired: {result.err}"
             changed = {k for k in self.fixtures if after.get(k) != self.fixtures[k]}
@@ -686,6 +694,7 @@ def test_the_sandbox_catches_a_broken_promise(monkeypatch):
                              (lambda self, argv, i=None: Outcome(2, "", "delta-pin: a\ndelta-pin: b\n"),
                               "'delta-pin: a"),
                              (lambda self, argv, i=None: Outcome(1, "", ""), "exit 1"),
+                             (lambda self, argv, i=None: Outcome(1, "", f"{ANSWER_IS_NO['design']}x\n"), "exit 1"),
                              (lambda self, argv, i=None: Outcome(0, "", "Traceback (most recent call last)"),
                               "Traceback"),
                              (lambda self, argv, i=None: Outcome(130, "", "delta-pin: terminated\n"), "exit 130")):
@@ -693,6 +702,12 @@ def test_the_sandbox_catches_a_broken_promise(monkeypatch):
                 patch.setattr(Sandbox, "run", run)
                 with pytest.raises(AssertionError, match=re.escape(message)):
                     box.check(["urdf"])
+        with monkeypatch.context() as patch:  # design's documented "no": exit 1 there, and only there
+            patch.setattr(Sandbox, "run", lambda self, argv, i=None: Outcome(
+                1, "", f"warning: slow\n{ANSWER_IS_NO['design']}Ø 1 × 1 m cylinder at 150 picks/min after 1 trials\n"))
+            assert box.check(["design"]).code == 1
+            with pytest.raises(AssertionError, match="exit 1"):
+                box.check(["cycle"])
         with monkeypatch.context() as patch:  # the wrong word for the signal
             patch.setattr(Sandbox, "run", lambda self, argv, i=None: Outcome(143, "", "delta-pin: interrupted\n"))
             with pytest.raises(AssertionError, match="interrupted"):

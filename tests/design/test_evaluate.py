@@ -13,6 +13,7 @@ import pytest
 
 from delta_pin import CycleTask, DeltaParams, InvalidParametersError, MotorParams, plan_cycle
 from delta_pin.design import DESIGN_OPTIONS, DesignProblem, DesignSpace, design_params, evaluate_design, parse_bounds
+from delta_pin.design.evaluate import ACROSS_M, LIFT_M
 from delta_pin.design.space import ARM_MASS_PER_LENGTH, ROD_MASS_PER_LENGTH, Bound, physical_range
 
 THESIS = DeltaParams()
@@ -46,6 +47,9 @@ def test_masses_follow_the_lengths_at_the_thesis_mass_per_length():
     (lambda: parse_bounds(["L1=a:0.9"]), "must be numbers"),
     (lambda: DesignSpace.create().check({"L1": 2.0, "L2": 1.0, "RA": 0.2, "gear_ratio": 30}), "outside its bounds"),
     (lambda: DesignProblem(diameter=0.0), "diameter must be > 0"),
+    (lambda: DesignProblem(diameter=0.3), r"the 0\.3 × 0\.3 m cylinder cannot hold the standard cycle .* the diameter "
+     r"must be ≥ 0\.305 m"),
+    (lambda: DesignProblem(height=0.049), r"cannot hold the standard cycle .* height ≥ 0\.05 m"),
     (lambda: DesignProblem(min_dexterity=1.5), "min_dexterity"),
     # issue 26, item 3: the physical range of what a variable sets, and designs in the box the robot refuses
     (lambda: Bound("gear_ratio", 10.0, 20000.0),
@@ -105,6 +109,14 @@ def test_the_thesis_robot_is_feasible_and_its_numbers_are_the_planner_s():
     # pure and picklable: a result and a problem survive a round trip; a second evaluation is identical
     again = pickle.loads(pickle.dumps(evaluate_design(pickle.loads(pickle.dumps(problem)))))
     assert again.row() == result.row()
+
+
+def test_the_smallest_cylinder_still_holds_the_standard_cycle():
+    """The cylinder's floor (Ø 0.305 × 0.05 m) is enough for the cycle: at the floor the thesis baseline's cycle
+    stays inside the design's workspace box (cylinder + 1 cm) and plans. A Ø 0.125 m cylinder, which the floor now
+    refuses, left every design's cycle outside the box ("the ph path leaves the effective workspace")."""
+    result = evaluate_design(DesignProblem(diameter=ACROSS_M, height=2.0 * LIFT_M))
+    assert result.feasible, result.reason
 
 
 def test_infeasible_designs_say_why():
