@@ -164,17 +164,23 @@ def test_jacobians_and_joint_motion_match_finite_differences(state, v, acc):
     """The motor rates (J_θ⁻¹·J_x·v), every leg joint's rate and acceleration (joint_motion) and the closure
     gaps against central differences of the closed-form IK along the motion p(t) = p + v t + a t²/2.
 
-    h = 1e-5 s: truncation ~h²·(third derivative) ≲ 1e-9, rounding ~1e-16/h² ≈ 1e-6 for the second
-    difference; the bounds 1e-7 (rates) and 1e-4 (accelerations, relative to their scale) leave a margin.
+    h = 1e-5 s. Rates: Richardson's combination of the central differences at h and h/2, whose truncation is
+    O(h⁴·q⁽⁵⁾) and rounding ~1e-16·|q|/h ≈ 1e-10; the plain central difference's h²·q‴/6 reached 1.2e-7 rad/s on a
+    0.25 m robot moving at 1 m/s (q‴ ≈ 7e3 rad/s³), so it is not used. Accelerations: the second difference at h,
+    rounding ~1e-16/h² ≈ 1e-6. The bounds 1e-7 (rates) and 1e-4 (accelerations, relative to their scale) leave a
+    margin.
     """
     p, theta = state
     v, acc = np.array(v), np.array(acc)
     x = forward_kinematics(p, theta)
     h = 1e-5
-    path = x + np.outer([-h, 0.0, h], v) + 0.5 * np.outer([h * h, 0.0, h * h], acc)
+    t = np.array([-h, -h / 2, 0.0, h / 2, h])
+    path = x + np.outer(t, v) + 0.5 * np.outer(t * t, acc)
     motions = joint_motion(p, path)
-    qd_fd = (motions.q[2] - motions.q[0]) / (2 * h)
-    qdd_fd = (motions.q[2] - 2 * motions.q[1] + motions.q[0]) / h**2
+    central_h = (motions.q[4] - motions.q[0]) / (2 * h)
+    central_half = (motions.q[3] - motions.q[1]) / h
+    qd_fd = (4.0 * central_half - central_h) / 3.0
+    qdd_fd = (motions.q[4] - 2 * motions.q[2] + motions.q[0]) / h**2
     jm = joint_motion(p, x[None], v[None], acc[None])
     assert np.max(np.abs(jm.qd[0] - qd_fd)) <= 1e-7
     assert np.max(np.abs(jm.qdd[0] - qdd_fd)) <= 1e-4 * (1.0 + np.max(np.abs(jm.qdd[0])))
