@@ -1,6 +1,8 @@
 """``delta-pin validate`` on a subset: outputs, keys, bounds, and numbers that come from the run."""
 
 import json
+import re
+import shlex
 
 import pytest
 
@@ -9,21 +11,40 @@ from delta_pin.analysis.validate import run_validation, summary
 from delta_pin.cli import main
 from delta_pin.description import MASS_MODELS
 
+NS = [str(n) for n in range(1, 9)]
+"""The main job validates all eight thesis trajectories."""
+
 
 @pytest.fixture(scope="module")
 def validation(tmp_path_factory):
-    """Trajectories 1 (fast, stable enough open loop) and 8 (slow, open-loop unstable), in two workers."""
-    out = tmp_path_factory.mktemp("validation")
-    assert main(["validate", "--out", str(out), "--trajectories", "1,8", "--quiet"]) == 0
+    """The README's main job as it is written (``delta-pin validate --out validation``: all eight trajectories, MuJoCo,
+    the control section, on a worker per core), run once for this module; CI checks the main job through these
+    tests instead of running it a second time."""
+    out = tmp_path_factory.mktemp("validation") / "validation"
+    assert main(main_job_argv(out)) == 0
     return out, json.loads((out / "summary.json").read_text())
+
+
+def main_job_argv(out):
+    """The README's main job (its first set-up command's ``delta-pin`` part), writing into ``out``, quiet."""
+    from helpers import REPO_ROOT
+
+    section = (REPO_ROOT / "README.md").read_text(encoding="utf-8").split("## Set-up: two commands", 1)[1]
+    first = re.findall(r"```bash\n(.+?)\n```", section.split("\n## ", 1)[0])[0]
+    job = shlex.split(first.split("&& delta-pin ", 1)[1])
+    assert job[:3] == ["validate", "--out", "validation"], job
+    return [*job[:2], str(out), *job[3:], "--quiet"]
 
 
 @pytest.mark.slow
 @pytest.mark.xdist_group("validation-run")
 def test_summary_keys_and_bounds(validation):
+    """The run's bounds on every trajectory: the three methods agree, the replays close, the stored torques are
+    reproduced, and the ADAMS RMS stays within the bounds of docs/validation.md (1.5 / 3.7 N·m on the fast
+    trajectories 1–4 with the ADAMS layout / lumped masses, 0.5 N·m on the slow 5–8)."""
     _, summary = validation
-    assert set(summary) == {"1", "8", "meta", "control"}
-    for n in ("1", "8"):
+    assert set(summary) == {*NS, "meta", "control"}
+    for n in NS:
         entry = summary[n]
         peak = max(max(v) for v in entry["peak_torque_Nm"].values())
         # the three methods agree to 1e-9 of the peak torque
@@ -45,29 +66,43 @@ def test_summary_keys_and_bounds(validation):
         assert entry["thesis_stored"]["reproduction_Nm"] <= 1e-12
         assert len(entry["adams_rms_Nm"]["thesis_stored"]) == 3
     assert summary["meta"]["mujoco_version"] and summary["meta"]["mujoco_timestep_s"] == 1e-4
-    assert max(summary["1"]["adams_rms_Nm"]["adams"]) <= 1.5 and max(summary["1"]["adams_rms_Nm"]["lumped"]) <= 3.7
-    assert max(summary["8"]["adams_rms_Nm"]["adams"]) <= 0.5 and max(summary["8"]["adams_rms_Nm"]["lumped"]) <= 0.5
+    for n in NS:
+        bounds = {"adams": 1.5, "lumped": 3.7} if int(n) <= 4 else {"adams": 0.5, "lumped": 0.5}
+        for mm, bound in bounds.items():
+            assert max(summary[n]["adams_rms_Nm"][mm]) <= bound, (n, mm, summary[n]["adams_rms_Nm"][mm])
 
 
 @pytest.mark.slow
 @pytest.mark.xdist_group("validation-run")
-def test_trajectory_8_is_decided(validation):
-    """Trajectory 1 is judged open loop (≤ 5e-6 m); trajectory 8 grows exponentially, so it is judged
-    closed loop: the PD replay ends ≤ 5e-6 m with a loop adding ≤ 1e-3 of the peak torque, and its
-    open-loop error grows at the linearized plant's rate (within 25 %) in both engines."""
+def test_every_trajectory_is_decided(validation):
+    """Each run (trajectory and mass model) is judged open loop or, when the linearized plant amplifies beyond the
+    threshold, closed loop. Open loop: MuJoCo's replay ends within the bound (5e-6 m). Closed loop: the PD replay
+    ends within it with a loop adding ≤ 1e-3 of the peak torque, and the open-loop error grows at the linearized
+    plant's rate (within 25 %) in both engines. Trajectory 1 is open loop and trajectory 8 closed loop on every
+    mass model (both outcomes occur)."""
     _, summary = validation
+    meta = summary["meta"]
+    assert meta["mujoco_end_error_bound_m"] == 5e-6
+    decided = {True: 0, False: 0}
+    for n in NS:
+        entry = summary[n]
+        for mm in MASS_MODELS:
+            grows = entry["linearized_amplification"][mm] > meta["exponential_amplification"]
+            decided[grows] += 1
+            if grows:
+                peak = max(entry["peak_torque_Nm"][mm])
+                assert entry["mujoco_pd_end_error_m"][mm] <= meta["mujoco_end_error_bound_m"], (n, mm)
+                assert entry["mujoco_pd_max_torque_Nm"][mm] <= 1e-3 * peak, (n, mm)
+                rate = entry["linearized_growth_rate_1_s"][mm]
+                for engine in ("pinocchio", "mujoco"):
+                    assert entry["open_loop_growth_rate_1_s"][engine][mm] == pytest.approx(rate, rel=0.25), (n, mm)
+            else:
+                assert entry["mujoco_replay_end_error_m"][mm] <= meta["mujoco_end_error_bound_m"], (n, mm)
     fast, slow = summary["1"], summary["8"]
     assert not fast["exponential_growth"] and "mujoco_pd_end_error_m" not in fast
-    assert max(fast["mujoco_replay_end_error_m"].values()) <= 5e-6
     assert slow["exponential_growth"]
-    assert min(slow["linearized_amplification"].values()) > summary["meta"]["exponential_amplification"]
-    for mm in MASS_MODELS:
-        peak = max(slow["peak_torque_Nm"][mm])
-        assert slow["mujoco_pd_end_error_m"][mm] <= 5e-6
-        assert slow["mujoco_pd_max_torque_Nm"][mm] <= 1e-3 * peak
-        rate = slow["linearized_growth_rate_1_s"][mm]
-        for engine in ("pinocchio", "mujoco"):
-            assert slow["open_loop_growth_rate_1_s"][engine][mm] == pytest.approx(rate, rel=0.25)
+    assert min(slow["linearized_amplification"].values()) > meta["exponential_amplification"]
+    assert decided[True] and decided[False]
 
 
 @pytest.mark.slow
@@ -77,12 +112,15 @@ def test_report_opens_with_a_summary_of_the_run(validation):
     report = (out / "report.md").read_text()
     head = report.split("## 1.", 1)[0]
     assert "## Summary" in head and len(head.splitlines()) < 20
-    end = max(summary[n]["replay_end_error_m"]["distributed"] for n in ("1", "8"))
+    end = max(summary[n]["replay_end_error_m"]["distributed"] for n in NS)
     assert f"{end:.3g}" in head  # the summary's numbers are the run's
     assert f"{summary['1']['thesis_stored']['correction_Nm']:.2f}" in report
-    inverse = max(summary[n]["mujoco_inverse_rel"][mm] for n in ("1", "8") for mm in MASS_MODELS)
+    inverse = max(summary[n]["mujoco_inverse_rel"][mm] for n in NS for mm in MASS_MODELS)
     assert f"{inverse:.1e} of the peak" in head
-    assert "## 6. MuJoCo" in report and "3 of 3 runs without exponential growth end within the target" in report
+    threshold = summary["meta"]["exponential_amplification"]
+    steady = sum(summary[n]["linearized_amplification"][mm] <= threshold for n in NS for mm in MASS_MODELS)
+    assert steady >= 3 and "## 6. MuJoCo" in report
+    assert f"{steady} of {steady} runs without exponential growth end within the target" in report
     assert "## 7. Open-loop stability" in report
     rate = summary["8"]["linearized_growth_rate_1_s"]["distributed"]
     fitted = summary["8"]["open_loop_growth_rate_1_s"]["mujoco"]["distributed"]
@@ -142,13 +180,13 @@ def test_exponential_runs_are_replayed_with_a_pd_loop(monkeypatch):
 @pytest.mark.slow
 @pytest.mark.xdist_group("validation-run")
 def test_closed_loop_control_section(validation):
-    """Section 8 on the run's trajectory 1 and the default cycle (8 is not one of its references): the issue's
+    """Section 8 on the run's trajectories 1 and 5 (its references) and the default cycle: the issue's
     bounds, the saturation of pd on the cycle, and the accuracy of the section's plant step against 1e-4 s,
     measured in the run: within 1 % on each controller's maximum error and 2e-5 m at any tick (the coarse RK4
     step and MuJoCo's dry-friction constraint at 1e-3 s; observed 0.03 % and 7e-6 m)."""
     out, summary = validation
     control = summary["control"]
-    assert set(control["cases"]) == {"trajectory_1", "cycle"}
+    assert set(control["cases"]) == {"trajectory_1", "trajectory_5", "cycle"}
     assert control["plant_step_s"] == 1e-3 and control["fine_plant_step_s"] == 1e-4
     nominal, mismatch = control["cases"]["trajectory_1"]["nominal"], control["cases"]["trajectory_1"]["mismatch"]
     assert set(nominal) == {"pd", "pd-gravity", "pd-feedforward", "computed-torque"}
@@ -282,10 +320,12 @@ def test_the_docs_validation_table_keeps_its_bounds_and_the_page_quotes_it():
 @pytest.mark.readme
 @pytest.mark.xdist_group("validation-run")
 def test_the_docs_validation_rows_are_this_run_s(validation):
-    """The stored rows of trajectories 1 and 8 are those of today's run (the other six: ``python
-    scripts/docs_validation.py --check``, a whole run)."""
+    """The stored rows of all eight trajectories are those of today's run (``python scripts/docs_validation.py``
+    rewrites them)."""
     _, summary = validation
     script, lines, _ = _docs_validation()
     assert lines[0] == script.HEADER
-    for fresh in script.rows(summary):
+    fresh_rows = script.rows(summary)
+    assert len(fresh_rows) == 8
+    for fresh in fresh_rows:
         assert fresh in lines, f"{fresh}: run python scripts/docs_validation.py"
