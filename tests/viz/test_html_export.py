@@ -73,17 +73,24 @@ DRAWN = """(async (atEnd) => {
 })(%s)"""
 
 
-def screenshot(exe: str, page: Path, out: Path, at_end: bool = False) -> np.ndarray:
+@pytest.fixture(scope="module")
+def browser():
+    """One headless Chromium for the module's renders (each opens its page anew): starting one costs about 1.5 s, a
+    page about 3 s."""
+    chromium()  # skips (fails on CI) without Chromium
+    with DevToolsChromium(WINDOW, timeout=30.0) as b:
+        yield b
+
+
+def screenshot(browser: DevToolsChromium, page: Path, out: Path, at_end: bool = False) -> np.ndarray:
     """Render ``page`` in headless Chromium (software WebGL, no network) and return its RGB pixels, also written
     to ``out``. Driven over DevTools (``helpers.DevToolsChromium``), the picture taken once the page is drawn (at its
     animation's end with ``at_end``): a ``--virtual-time-budget`` can wait forever on a page whose animation plays."""
     import matplotlib.image
 
-    assert Path(exe).exists()
-    with DevToolsChromium(WINDOW, timeout=30.0) as browser:
-        browser.open(page.resolve().as_uri())
-        assert browser.evaluate(DRAWN % ("true" if at_end else "false")) is True
-        pixels = browser.screenshot()
+    browser.open(page.resolve().as_uri())
+    assert browser.evaluate(DRAWN % ("true" if at_end else "false")) is True
+    pixels = browser.screenshot()
     matplotlib.image.imsave(str(out), pixels)
     assert pixels.shape == (WINDOW[1], WINDOW[0], 3)
     return pixels
@@ -116,14 +123,13 @@ def drawn_at(diff: np.ndarray, pixels: np.ndarray, radius: int = 4) -> np.ndarra
 @pytest.mark.browser
 @pytest.mark.xdist_group("browser")
 @pytest.mark.slow
-def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
+def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path, browser):
     """Thesis trajectory 3 in a real headless Chromium: the robot is drawn, first and after playing.
 
     Criterion: against a screenshot of the same stage without the robot, pixels change (max RGB
     difference > 0.1) within 4 px of every projected point on the arms, forearms and platform, and
     the changed pixels are a plausible share of the picture for a thin robot.
     """
-    exe = chromium()
     started = time.monotonic()
     empty_page = tmp_path / "empty.html"
     viewer = offline_visualizer()
@@ -133,9 +139,9 @@ def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
     played_page = tmp_path / "played.html"
     write_html(played_page, model, trajectory=t3, fps=FPS, play=True)
 
-    empty = screenshot(exe, empty_page, tmp_path / "empty.png")
-    first = screenshot(exe, t3_page[0], tmp_path / "first.png")
-    played = screenshot(exe, played_page, tmp_path / "played.png", at_end=True)
+    empty = screenshot(browser, empty_page, tmp_path / "empty.png")
+    first = screenshot(browser, t3_page[0], tmp_path / "first.png")
+    played = screenshot(browser, played_page, tmp_path / "played.png", at_end=True)
     elapsed = time.monotonic() - started
 
     for pixels, pose in ((first, t3.start), (played, t3.end)):  # a played animation rests at its end
@@ -153,33 +159,36 @@ def test_chromium_draws_the_robot_where_it_stands(model, t3, t3_page, tmp_path):
     assert elapsed < 60.0
 
 
-def render_pair(exe: str, model: DeltaModel, position: list[float], tmp_path: Path, name: str,
-                **options) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """Screenshots of the robot at ``position`` (no legend) and of the same stage without it, and the view."""
+def render_pair(browser: DevToolsChromium, model: DeltaModel, position: list[float], tmp_path: Path, name: str,
+                empty: bool = True, **options) -> tuple[np.ndarray, np.ndarray | None, tuple[np.ndarray, np.ndarray]]:
+    """Screenshots of the robot at ``position`` (no legend) and, with ``empty``, of the same stage without it (else
+    None), and the view."""
     viewer = offline_visualizer()
     scene = DeltaScene(model, viewer, **options)
     scene.show_position(position)
     page = tmp_path / f"{name}.html"
     page.write_text(scene_html(viewer), encoding="utf-8")  # no legend: only the scene's own pixels
-    empty = offline_visualizer()
+    shot = screenshot(browser, page, tmp_path / f"{name}.png")
+    if not empty:
+        return shot, None, scene.view
+    stage_only = offline_visualizer()
     q = configurations(model, position)
-    stage(empty, model.params, robot_extent(model, q))
+    stage(stage_only, model.params, robot_extent(model, q))
     empty_page = tmp_path / f"{name}_empty.html"
-    empty_page.write_text(scene_html(empty), encoding="utf-8")
-    return (screenshot(exe, page, tmp_path / f"{name}.png"), screenshot(exe, empty_page, tmp_path / f"{name}_e.png"),
-            scene.view)
+    empty_page.write_text(scene_html(stage_only), encoding="utf-8")
+    return shot, screenshot(browser, empty_page, tmp_path / f"{name}_e.png"), scene.view
 
 
 @pytest.mark.browser
 @pytest.mark.xdist_group("browser")
 @pytest.mark.slow
-def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(model, tmp_path):
+def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(model, tmp_path, browser):
     """A pose in headless Chromium. Criteria (pixels differing from the empty stage by > 0.1 in some
     channel): within 2 px of the projected midpoint of each of the six rods (the rods are ≥ 8 px apart
     there, so each is seen on its own), and on ≥ 15 % of the page (the issue's share)."""
-    exe = chromium()
     position = [0.1, 0.0, -0.6]
-    shot, empty, view = render_pair(exe, model, position, tmp_path, "pose")
+    shot, empty, view = render_pair(browser, model, position, tmp_path, "pose")
+    assert empty is not None
     diff = np.abs(shot - empty).max(axis=2) > 0.1
     theta = configurations(model, position)[0, model.leg_q[:, 0]]
     ends = rod_ends(model.params, theta[None], np.array([position]), MechanismStyle.for_robot(model.params))[0]
@@ -194,16 +203,15 @@ def test_chromium_shows_both_rods_of_every_forearm_and_the_robot_fills_the_view(
 @pytest.mark.browser
 @pytest.mark.xdist_group("browser")
 @pytest.mark.slow
-def test_chromium_workspace_overlay_changes_pixels_only_when_enabled(model, tmp_path):
+def test_chromium_workspace_overlay_changes_pixels_only_when_enabled(model, tmp_path, browser):
     """Two renders without the overlay are the same picture; with it, pixels change, and only where the
     usable box and cylinder project (their corners' bounding rectangle, 3 px margin)."""
     from delta_pin.analysis.inscribed import largest_box
 
-    exe = chromium()
     position = [0.0, 0.0, -0.6]
-    plain, _, view = render_pair(exe, model, position, tmp_path, "plain")
-    again, _, _ = render_pair(exe, model, position, tmp_path, "again")
-    overlay, _, view_ws = render_pair(exe, model, position, tmp_path, "overlay", workspace=True)
+    plain, _, view = render_pair(browser, model, position, tmp_path, "plain", empty=False)
+    again, _, _ = render_pair(browser, model, position, tmp_path, "again", empty=False)
+    overlay, _, view_ws = render_pair(browser, model, position, tmp_path, "overlay", empty=False, workspace=True)
     assert np.array_equal(plain, again)  # rendering is deterministic: a difference below is the overlay
     np.testing.assert_array_equal(view_ws[1], view[1])  # the overlay does not move the camera
     changed = np.abs(overlay - plain).max(axis=2) > 0.02
