@@ -240,7 +240,10 @@ def generic_argv(draw: st.DrawFn, name: str) -> list[str]:
     return [name, *(t for part in parts for t in part)]
 
 
-VALID = {  # a valid invocation of each known subcommand within the fuzz's budget, to mutate
+# A valid invocation of each known subcommand within the fuzz's budget, to mutate. ``steps`` has none here: its
+# valid run plans a whole cycle (2–3 s), so mutating one would add about half a minute to each CI run, and its
+# options are reached by the generic vectors and its outputs checked by tests/cycle/test_steps.py.
+VALID = {
     "urdf": ["urdf", "-o", "out.urdf", "--mass-model", "adams"],
     "mjcf": ["mjcf", "--timestep", "2e-4", "-o", "out.xml"],
     "torques": ["torques", "--trajectory", "1", "--methods", "lagrange", "-o", "out.csv"],
