@@ -331,12 +331,13 @@ def _text(s: dict[str, Any], sweeping: bool) -> str:
               for t in s["duration_tables"]]
     if sweeping:
         lines.append("rate [1/min]  robots  strategy     missed   failed  throughput [1/min]")
-        lines += [f"{r['rate_per_min']:12.1f}  {r['robots']:6d}  {r['strategy']:<11}  {r['missed_fraction']:7.4f}  "
-                  f"{r['failed_fraction']:7.4f}  {r['throughput_per_min']:10.1f}" for r in s["runs"]]
+        # four significant figures, not one decimal: a swept rate of 0.01/min must not print as 0.0
+        lines += [f"{r['rate_per_min']:12.4g}  {r['robots']:6d}  {r['strategy']:<11}  {r['missed_fraction']:7.4f}  "
+                  f"{r['failed_fraction']:7.4f}  {r['throughput_per_min']:10.4g}" for r in s["runs"]]
         return "\n".join(lines) + "\n"
     for r in s["runs"]:
-        lines.append(f"{r['strategy']}: {r['arrival_rate_per_min']:.1f} arrivals/min, throughput "
-                     f"{r['throughput_per_min']:.1f} picks/min, missed {100 * r['missed_fraction']:.2f} %, failed "
+        lines.append(f"{r['strategy']}: {r['arrival_rate_per_min']:.4g} arrivals/min, throughput "
+                     f"{r['throughput_per_min']:.4g} picks/min, missed {100 * r['missed_fraction']:.2f} %, failed "
                      f"picks {100 * r['failed_fraction']:.2f} %, mean wait {r['mean_wait_s']:.3f} s, binding robot "
                      f"{r['binding_robot']}")
         lines += [f"  robot {x['robot']}: {x['picks']} picks"

@@ -79,6 +79,12 @@ def test_a_run_writes_its_outputs(cwd: Path, capsys: pytest.CaptureFixture[str])
     out, _ = ran(["line", "small.toml", "--sweep", "arrival=200:400:2", "--sweep", "robots=2:3", "--strategy",
                   "share"], capsys)
     assert out.count("share") == 4
+    # a slow stream's rates keep their figures (one decimal printed 0.02/min as 0.0)
+    out, _ = ran(["line", "small.toml", "--products", "5", "--sweep", "arrival=0.02:0.04:2", "--strategy", "share"],
+                 capsys)
+    rows = out.split("throughput [1/min]\n", 1)[1].splitlines()
+    assert [row.split()[0] for row in rows] == ["0.02", "0.04"]
+    assert all(0.0 < float(row.split()[-1]) <= 0.04 for row in rows)
 
 
 @pytest.mark.slow
