@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import csv
 import json
+import math
 import os
 import signal
 import sqlite3
@@ -87,26 +88,65 @@ def test_cycle_reproduces_the_best_design_s_time_and_energy(study, capsys, tmp_p
     assert code == 0 and json.loads(out)["energy_J"] == pytest.approx(best["energy_J"], rel=1e-6)
 
 
+def motor_angle_span_deg(params: DeltaParams, cyl: dict, spacing: float = 0.01) -> tuple[float, float]:
+    """The motor angles [deg] (lowest, highest over the three motors) of the elbow-out IK of a ``spacing`` lattice
+    of the cylinder ``cyl`` (its boundary included). Asserts what makes the range the whole grid's share in the
+    cylinder: the lattice's neighbours differ by under 1° (so the angles between them stay within 1° of the
+    lattice's), and no cylinder point has an elbow-in root in the full grid's −90° … 90° (the other root of
+    θ = φ0 ± δ, 2·φ0 − θ with φ0 = atan2(z, −c) of :func:`delta_pin.kinematics.inverse_kinematics_masked`), so every
+    grid configuration whose platform lies in the cylinder is the elbow-out IK of its position."""
+    r = 0.5 * cyl["diameter_m"]
+    g = np.linspace(-r, r, round(2 * r / spacing) + 1)
+    zs = np.linspace(cyl["z_bottom_m"], cyl["z_top_m"], round(cyl["height_m"] / spacing) + 1)
+    x, y, z = np.meshgrid(g, g, zs, indexing="ij")
+    inside = np.hypot(x, y) <= r * (1 + 1e-12)
+    theta = np.full((*x.shape, 3), np.nan)
+    points = np.stack([x[inside], y[inside], z[inside]], axis=1)
+    theta[inside] = inverse_kinematics(params, points)
+    for axis in range(3):  # neighbours along each axis, both in the cylinder
+        step = np.abs(np.diff(theta, axis=axis))
+        assert np.nanmax(step) < np.radians(1.0)
+    legs = params.leg_arrays
+    phi0 = np.arctan2(points[:, 2:3], -(points @ legs.u.T + (legs.RB - legs.RA)))
+    elbow_in = np.angle(np.exp(1j * (2.0 * phi0 - theta[inside])))  # wrapped to (−π, π]
+    assert np.abs(elbow_in).min() > np.radians(90.0 + 1.0)
+    return float(np.degrees(np.nanmin(theta))), float(np.degrees(np.nanmax(theta)))
+
+
 @pytest.mark.slow
 @pytest.mark.xdist_group("design-study")  # one worker plans the study the four share
 def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(study, capsys):
     """``delta-pin workspace --params best.toml --step-deg 1``: every grid configuration inside the placed
     cylinder satisfies every constraint and the dexterity floor (recomputed here by an SVD), and the grid
-    covers the cylinder (each point of a 2 cm lattice in it has a grid point within 2 cm)."""
+    covers the cylinder (each point of a 2 cm lattice in it has a grid point within 2 cm).
+
+    The grid is the 1° grid's share that can reach the cylinder: the same 1° lattice of motor angles (whole
+    degrees, so the same values), over the cylinder's elbow-out angles (:func:`motor_angle_span_deg`, −13° … 60° for
+    the study's best) widened by 3° each way, instead of −90° … 90° (82³ = 551 368 configurations instead of 181³ =
+    5 929 741, of which FK made the test's cost). The configurations left out cannot land in the cylinder: there
+    every leg's other root lies beyond ±91° (asserted), outside even the full grid, and the elbow-out angles between
+    the 1 cm lattice's points lie within 1° of theirs (asserted), inside the 3° margin. The Cartesian estimate of
+    the largest cylinder applies the same θ1 range, which holds the placed cylinder."""
     from scipy.spatial import cKDTree
 
     tmp, summary = study
     cyl = summary["best"]["cylinder"]
-    code, out, _ = run(capsys, "workspace", "--params", str(tmp / "best.toml"), "--step-deg", "1", "--json",
+    best = DeltaParams.from_toml(tmp / "best.toml")
+    low, high = motor_angle_span_deg(best, cyl)
+    low, high = math.floor(low) - 3, math.ceil(high) + 3
+    assert low > -90 and high < 90  # a share of the full grid, not more
+    code, out, _ = run(capsys, "workspace", "--params", str(tmp / "best.toml"), "--step-deg", "1",
+                       "--set", f"theta1_min_deg={low}", "--set", f"theta1_max_deg={high}", "--json",
                        "-o", str(tmp / "grid.npz"))
     assert code == 0
     data = np.load(tmp / "grid.npz")
     pts, theta, flags = data["points_m"], data["theta_rad"], data["violations"]
+    assert len(data["grid_rad"]) == high - low + 1 and np.allclose(np.diff(np.degrees(data["grid_rad"])), 1.0)
     inside = (np.hypot(pts[:, 0], pts[:, 1]) <= 0.5 * cyl["diameter_m"]) & (pts[:, 2] >= cyl["z_bottom_m"]) \
         & (pts[:, 2] <= cyl["z_top_m"])
     assert inside.sum() > 10_000
     assert np.all(flags[inside] == 0)
-    j_x, j_theta = jacobians(DeltaParams.from_toml(tmp / "best.toml"), pts[inside], theta[inside])
+    j_x, j_theta = jacobians(best, pts[inside], theta[inside])
     sv = np.linalg.svd(np.linalg.solve(j_x, j_theta[:, :, None] * np.eye(3)), compute_uv=False)
     assert (sv[:, 2] / sv[:, 0]).min() >= 0.2
     g = np.arange(-0.4, 0.41, 0.02)
@@ -115,7 +155,7 @@ def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(stud
     lattice = lattice[np.hypot(lattice[:, 0], lattice[:, 1]) <= 0.4]
     assert cKDTree(pts[inside]).query(lattice)[0].max() <= 0.02
     # and the robot reaches every lattice point (the IK raises for one out of reach)
-    inverse_kinematics(DeltaParams.from_toml(tmp / "best.toml"), lattice)
+    inverse_kinematics(best, lattice)
     reported = json.loads(out)["cylinder"]
     assert reported["diameter_m"] >= 0.8 - 0.02 and reported["height_m"] >= 0.3 - 0.02  # within the 2 cm cells
 
