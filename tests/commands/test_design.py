@@ -28,7 +28,10 @@ from delta_pin.commands._parallel import available_cpus
 from delta_pin.design import DESIGN_OPTIONS
 
 ROOT = REPO_ROOT
-FAST = ["--points", "40", "--energy-points", "30"]
+# the command's fewest planner points (20 each): the runs below check the command's files, messages, signals and
+# clusters, none a number against a stored one (each compares a run with itself or with the library on the same
+# grids), and 20/20 evaluates a design in about two thirds of 40/30's time
+FAST = ["--points", "20", "--energy-points", "20"]
 
 
 def run(capsys, *argv):
@@ -574,7 +577,7 @@ def test_a_sustained_study_reports_the_sustained_rate_and_the_bounds_it_sits_on(
     best = s["best"]
     assert s["objective"] == "sustained" and best["sustained_cycle_time_s"] >= best["cycle_time_s"]
     problem = for_objective(DesignProblem(space=DesignSpace.create(["L1"], {"L1": (0.60, 0.64)}),
-                                          options=SolverOptions(40, 30)), "sustained")
+                                          options=SolverOptions(20, 20)), "sustained")  # FAST's grids
     again = evaluate_design(problem, {"L1": best["L1"]})
     half = 0.5 * ACROSS_M
     z = 0.5 * (again.z_bottom_m + again.z_top_m)

@@ -1,7 +1,11 @@
 """The study: determinism across workers, resuming, recovery after a kill, the optional dependencies.
 
-Small instances: one or two variables, a handful of trials, coarse planner grids (40/30 points) — the
-behaviour under test (sampling, storage, parallel evaluation) does not depend on the grids.
+Small instances: one or two variables, a handful of trials, coarse planner grids (20/15 points, the
+planner's fewest at which every design of these studies still plans: at 12/10 some refuse; 20/20 where the
+command runs, its fewest) — the behaviour
+under test (sampling, storage, parallel evaluation, the objectives' bookkeeping) does not depend on the grids,
+and every check compares the study's numbers with themselves (bit for bit) or with each other, none with a
+stored value. 20/15 evaluates a design in about two thirds of 40/30's time.
 """
 
 from __future__ import annotations
@@ -22,11 +26,12 @@ from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator, require
 from delta_pin.design.search import SEED_MAX, check_storage, open_study, run_study
 
 ROOT = REPO_ROOT
-FAST = SolverOptions(n_points=40, n_energy=30)
+FAST = SolverOptions(n_points=20, n_energy=15)
+COMMAND_FAST = SolverOptions(n_points=20, n_energy=20)  # the command's fewest (``--points``, ``--energy-points``)
 
 
-def problem(vary=("L1", "L2")) -> DesignProblem:
-    return DesignProblem(space=DesignSpace.create(list(vary)), options=FAST)
+def problem(vary=("L1", "L2"), options=FAST) -> DesignProblem:
+    return DesignProblem(space=DesignSpace.create(list(vary)), options=options)
 
 
 def designs(outcome):
@@ -36,13 +41,14 @@ def designs(outcome):
 
 @pytest.mark.slow
 def test_two_dask_workers_give_the_trials_of_one(tmp_path):
-    """Same seed and batch size: the same designs, in the same order, with the same metrics."""
+    """Same seed and batch size: the same designs, in the same order, with the same metrics. Two batches (3 + 1):
+    the first spread unevenly over the two workers, the second drawn from the history the first left."""
     pr = problem()
-    one = run_study(pr, "energy", 6, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'a.db'}", seed=3, batch=3)
+    one = run_study(pr, "energy", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'a.db'}", seed=3, batch=3)
     with DaskEvaluator(2) as evaluator:
         assert evaluator.workers == 2
-        two = run_study(pr, "energy", 6, evaluator, storage=f"sqlite:///{tmp_path / 'b.db'}", seed=3, batch=3)
-    assert designs(one) == designs(two) and len(one.trials) == 6
+        two = run_study(pr, "energy", 4, evaluator, storage=f"sqlite:///{tmp_path / 'b.db'}", seed=3, batch=3)
+    assert designs(one) == designs(two) and len(one.trials) == 4
     assert one.best is not None and one.best.row == two.best.row
 
 
@@ -84,7 +90,7 @@ def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
     its own."""
     url = f"sqlite:///{tmp_path / 'kill.db'}"
     argv = [sys.executable, "-m", "delta_pin", "design", "--vary", "L1", "--trials", "40", "--batch", "1",
-            "--points", "40", "--energy-points", "30", "--storage", url, "--json"]
+            "--points", "20", "--energy-points", "20", "--storage", url, "--json"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     import optuna
@@ -103,7 +109,7 @@ def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
     proc.wait()
     done = finished()
     assert done >= 3
-    after = run_study(problem(["L1"]), "energy", 2, InlineEvaluator(), storage=url, batch=2)
+    after = run_study(problem(["L1"], COMMAND_FAST), "energy", 2, InlineEvaluator(), storage=url, batch=2)
     assert len(after.trials) == done + 2
 
 
