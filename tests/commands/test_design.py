@@ -578,12 +578,15 @@ def test_a_sustained_study_reports_the_sustained_rate_and_the_bounds_it_sits_on(
     assert s["objective"] == "sustained" and best["sustained_cycle_time_s"] >= best["cycle_time_s"]
     problem = for_objective(DesignProblem(space=DesignSpace.create(["L1"], {"L1": (0.60, 0.64)}),
                                           options=SolverOptions(20, 20)), "sustained")  # FAST's grids
-    again = evaluate_design(problem, {"L1": best["L1"]})
+    # the design's robot, motor and placed cylinder, evaluated without the sustained search (which the next line
+    # runs by itself): they do not depend on the objective
+    again = evaluate_design(for_objective(problem, "energy"), {"L1": best["L1"]})
     half = 0.5 * ACROSS_M
     z = 0.5 * (again.z_bottom_m + again.z_top_m)
     task = CycleTask(pick=(-half, 0.0, z), place=(half, 0.0, z), height=LIFT_M, payload=problem.payload)
     rate = sustained_rate(again.params, again.motor, task, options=problem.options)
-    assert best["sustained_cycle_time_s"] == again.sustained_cycle_time_s == rate.cycle_time_s
+    assert again.sustained_cycle_time_s is None  # not searched twice
+    assert best["sustained_cycle_time_s"] == rate.cycle_time_s
     assert best["sustained_binding"] == f"{rate.binding_limit}, motor {rate.binding_motor}"
     width = 0.04
     side = "lower" if best["L1"] - 0.60 <= 0.05 * width else "upper" if 0.64 - best["L1"] <= 0.05 * width else None

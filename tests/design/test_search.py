@@ -2,7 +2,8 @@
 
 Small instances: one or two variables, a handful of trials, coarse planner grids (20/15 points, the
 planner's fewest at which every design of these studies still plans: at 12/10 some refuse; 20/20 where the
-command runs, its fewest) — the behaviour
+command runs, its fewest; 40/30 for the sustained rate, whose search converges in fewer steps there: at 20/20 it
+is no faster, at 20/15 slower and one of the four designs is lost) — the behaviour
 under test (sampling, storage, parallel evaluation, the objectives' bookkeeping) does not depend on the grids,
 and every check compares the study's numbers with themselves (bit for bit) or with each other, none with a
 stored value. 20/15 evaluates a design in about two thirds of 40/30's time.
@@ -11,8 +12,10 @@ stored value. 20/15 evaluates a design in about two thirds of 40/30's time.
 from __future__ import annotations
 
 import builtins
+import contextlib
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
@@ -27,7 +30,8 @@ from delta_pin.design.search import SEED_MAX, check_storage, open_study, run_stu
 
 ROOT = REPO_ROOT
 FAST = SolverOptions(n_points=20, n_energy=15)
-COMMAND_FAST = SolverOptions(n_points=20, n_energy=20)  # the command's fewest (``--points``, ``--energy-points``)
+FAST_20 = SolverOptions(n_points=20, n_energy=20)  # the command's fewest (``--points``, ``--energy-points``)
+SUSTAINED_FAST = SolverOptions(n_points=40, n_energy=30)  # the sustained search's quickest (module doc)
 
 
 def problem(vary=("L1", "L2"), options=FAST) -> DesignProblem:
@@ -102,14 +106,24 @@ def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
             return 0
         return len(s.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
 
+    def complete_rows() -> int:
+        """The COMPLETE trials read straight from the file (read-only, not waiting for the run's lock): polling
+        through Optuna would load the study five times a second."""
+        try:
+            with contextlib.closing(sqlite3.connect(f"file:{tmp_path / 'kill.db'}?mode=ro", uri=True,
+                                                    timeout=0.1)) as con:
+                return con.execute("SELECT COUNT(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+        except sqlite3.Error:  # no file or tables yet, or locked: ask again
+            return 0
+
     deadline = time.monotonic() + 120
-    while finished() < 3 and time.monotonic() < deadline and proc.poll() is None:
+    while complete_rows() < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     done = finished()
     assert done >= 3
-    after = run_study(problem(["L1"], COMMAND_FAST), "energy", 2, InlineEvaluator(), storage=url, batch=2)
+    after = run_study(problem(["L1"], FAST_20), "energy", 2, InlineEvaluator(), storage=url, batch=2)
     assert len(after.trials) == done + 2
 
 
@@ -147,7 +161,8 @@ def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
 def test_pareto_study_keeps_a_front(tmp_path):
     """Energy per pick at the rate against the sustained cycle time: the study evaluates the sustained rate, and
     its front is non-dominated."""
-    out = run_study(problem(), "pareto", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
+    out = run_study(problem(options=SUSTAINED_FAST), "pareto", 4, InlineEvaluator(),
+                    storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
     front = out.front()
     assert front, "some trial is feasible"
     assert out.time_key == "sustained"
@@ -164,8 +179,8 @@ def test_pareto_study_keeps_a_front(tmp_path):
 
 @pytest.mark.slow
 def test_a_sustained_study_finds_its_best_by_the_sustained_rate(tmp_path):
-    out = run_study(problem(), "sustained", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 's.db'}",
-                    batch=4)
+    out = run_study(problem(options=SUSTAINED_FAST), "sustained", 4, InlineEvaluator(),
+                    storage=f"sqlite:///{tmp_path / 's.db'}", batch=4)
     best = out.best
     assert best is not None
     assert best.value("sustained") == min(t.row["sustained_cycle_time_s"] for t in out.feasible)
