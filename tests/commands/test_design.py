@@ -208,8 +208,9 @@ def test_bad_input_is_one_line_and_exit_2(capsys, tmp_path, monkeypatch, argv, m
 def test_an_unreachable_scheduler_is_named(capsys, tmp_path, monkeypatch):
     import delta_pin.design.parallel as parallel
 
-    monkeypatch.setattr(parallel, "CONNECT_TIMEOUT_S", 2.0)
-    monkeypatch.setattr(parallel.DaskEvaluator.__init__, "__defaults__", (2, None, 2.0))
+    # nothing listens on port 9 (discard): refused at once, then retried until the timeout, which is all it costs
+    monkeypatch.setattr(parallel, "CONNECT_TIMEOUT_S", 0.5)
+    monkeypatch.setattr(parallel.DaskEvaluator.__init__, "__defaults__", (2, None, 0.5))
     code, _, err = run(capsys, "design", "--trials", "1", *FAST, "--scheduler", "tcp://127.0.0.1:9",
                        "--storage", f"sqlite:///{tmp_path / 's.db'}")
     assert code == 2 and "tcp://127.0.0.1:9" in err and err.count("\n") == 1

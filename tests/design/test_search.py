@@ -119,6 +119,7 @@ def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
     deadline = time.monotonic() + 120
     while complete_rows() < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
+    assert proc.poll() is None, "the run ended before it was killed"  # mid-study: 3 of 40 trials done
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     done = finished()
@@ -150,8 +151,9 @@ def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
     with pytest.raises(InvalidParametersError, match="rejected"):
         run_study(problem(), "energy", 1, InlineEvaluator(), storage="design.db")
     start = time.monotonic()
-    with pytest.raises(InvalidParametersError, match=r"tcp://127\.0\.0\.1:9 within 2 s"):
-        DaskEvaluator(scheduler="tcp://127.0.0.1:9", timeout=2.0)
+    # nothing listens on port 9 (discard): refused at once, then retried until the timeout, which is all it costs
+    with pytest.raises(InvalidParametersError, match=r"tcp://127\.0\.0\.1:9 within 0\.5 s"):
+        DaskEvaluator(scheduler="tcp://127.0.0.1:9", timeout=0.5)
     assert time.monotonic() - start < 30
     with pytest.raises(InvalidParametersError, match="trials must be an integer ≥ 1"):
         run_study(problem(), "energy", 0, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'x.db'}")
