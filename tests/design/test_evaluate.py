@@ -6,6 +6,7 @@ agree to rounding (1e-12 relative); the moving mass is a sum of five terms (1e-1
 
 from __future__ import annotations
 
+import functools
 import pickle
 
 import numpy as np
@@ -17,6 +18,13 @@ from delta_pin.design.evaluate import ACROSS_M, LIFT_M
 from delta_pin.design.space import ARM_MASS_PER_LENGTH, ROD_MASS_PER_LENGTH, Bound, physical_range
 
 THESIS = DeltaParams()
+
+
+@functools.cache
+def thesis_baseline():
+    """The default problem's baseline evaluation (the thesis robot at 150 picks/min), shared by the tests of this
+    module that evaluate it (a pure function of a frozen problem)."""
+    return evaluate_design(DesignProblem())
 
 
 def test_masses_follow_the_lengths_at_the_thesis_mass_per_length():
@@ -88,7 +96,7 @@ def test_the_thesis_robot_is_feasible_and_its_numbers_are_the_planner_s():
     """Baseline: feasible for Ø 0.80 × 0.30 m; the energy and minimum time are plan_cycle's on the design's
     parameters at the cylinder's mid-height (an independent call)."""
     problem = DesignProblem()
-    result = evaluate_design(problem)
+    result = thesis_baseline()
     assert result.feasible and result.constraint is None and result.reason == ""
     assert result.values == {"L1": 0.62, "L2": 0.88, "RA": 0.21, "gear_ratio": 30.0}
     assert result.moving_mass_kg == pytest.approx(3 * THESIS.m1 + 6 * THESIS.m2 + THESIS.mp, rel=1e-12)
@@ -141,7 +149,8 @@ def test_infeasible_designs_say_why():
 def test_a_higher_rate_costs_more_energy():
     """Copper losses of the minimum-energy cycle fall as the cycle time grows (towards the unconstrained
     minimum): 120 picks/min cheaper than 150."""
-    fast = evaluate_design(DesignProblem(picks_per_min=150.0))
+    assert DesignProblem(picks_per_min=150.0) == DesignProblem()  # the default rate: the baseline's evaluation
+    fast = thesis_baseline()
     slow = evaluate_design(DesignProblem(picks_per_min=120.0))
     assert slow.feasible and slow.energy_J < fast.energy_J
     assert slow.cycle_time_s == pytest.approx(fast.cycle_time_s, rel=1e-12)  # the minimum time does not care
