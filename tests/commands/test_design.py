@@ -30,7 +30,7 @@ from delta_pin.design import DESIGN_OPTIONS
 ROOT = REPO_ROOT
 # the command's fewest planner points (20 each): the runs below check the command's files, messages, signals and
 # clusters, none a number against a stored one (each compares a run with itself or with the library on the same
-# grids), and 20/20 evaluates a design in about two thirds of 40/30's time
+# grids), and 20/20 takes about half of 40/30's CPU time per design (ten random L1, L2 designs)
 FAST = ["--points", "20", "--energy-points", "20"]
 
 

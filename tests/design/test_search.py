@@ -1,12 +1,12 @@
 """The study: determinism across workers, resuming, recovery after a kill, the optional dependencies.
 
-Small instances: one or two variables, a handful of trials, coarse planner grids (20/15 points, the
-planner's fewest at which every design of these studies still plans: at 12/10 some refuse; 20/20 where the
-command runs, its fewest; 40/30 for the sustained rate, whose search converges in fewer steps there: at 20/20 it
-is no faster, at 20/15 slower and one of the four designs is lost) — the behaviour
-under test (sampling, storage, parallel evaluation, the objectives' bookkeeping) does not depend on the grids,
-and every check compares the study's numbers with themselves (bit for bit) or with each other, none with a
-stored value. 20/15 evaluates a design in about two thirds of 40/30's time.
+Small instances: one or two variables, a handful of trials, coarse planner grids. 20/15 points: over ten
+random L1, L2 designs it takes about 40 % of 40/30's CPU time and plans the designs these studies draw (at 12/10
+designs that plan at 40/30 are refused). 20/20 where the command runs (its fewest; about half of 40/30's time).
+40/30 for the sustained rate, whose search converges in fewer steps there: at 20/20 it is no faster, at 20/15
+slower and one of the four designs is lost. The behaviour under test (sampling, storage, parallel evaluation, the
+objectives' bookkeeping) does not depend on the grids: every check compares a study's numbers with themselves
+(bit for bit) or with each other, none with a stored value.
 """
 
 from __future__ import annotations
