@@ -124,12 +124,13 @@ def test_workspace_confirms_the_best_design_s_cylinder_on_the_1_degree_grid(stud
     covers the cylinder (each point of a 2 cm lattice in it has a grid point within 2 cm).
 
     The grid is the 1° grid's share that can reach the cylinder: the same 1° lattice of motor angles (whole
-    degrees, so the same values), over the cylinder's elbow-out angles (:func:`motor_angle_span_deg`, −13° … 60° for
-    the study's best) widened by 3° each way, instead of −90° … 90° (82³ = 551 368 configurations instead of 181³ =
-    5 929 741, of which FK made the test's cost). The configurations left out cannot land in the cylinder: there
-    every leg's other root lies beyond ±91° (asserted), outside even the full grid, and the elbow-out angles between
-    the 1 cm lattice's points lie within 1° of theirs (asserted), inside the 3° margin. The Cartesian estimate of
-    the largest cylinder applies the same θ1 range, which holds the placed cylinder."""
+    degrees, so the same values), over the cylinder's elbow-out angles (:func:`motor_angle_span_deg`) widened by 3°
+    each way, instead of −90° … 90° (for the study's best when this was written, −17° … 64°: 82³ = 551 368
+    configurations instead of 181³ = 5 929 741, whose FK made the test's cost, and the same 126 529 in the
+    cylinder). The configurations left out cannot land in the cylinder: there every leg's other root lies beyond
+    ±91° (asserted), outside even the full grid, and the elbow-out angles between the 1 cm lattice's points lie
+    within 1° of theirs (asserted), inside the 3° margin. The Cartesian estimate of the largest cylinder applies
+    the same θ1 range, which holds the placed cylinder."""
     from scipy.spatial import cKDTree
 
     tmp, summary = study
