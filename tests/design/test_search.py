@@ -1,14 +1,21 @@
 """The study: determinism across workers, resuming, recovery after a kill, the optional dependencies.
 
-Small instances: one or two variables, a handful of trials, coarse planner grids (40/30 points) — the
-behaviour under test (sampling, storage, parallel evaluation) does not depend on the grids.
+Small instances: one or two variables, a handful of trials, coarse planner grids. 20/15 points: over ten
+random L1, L2 designs it takes about 40 % of 40/30's CPU time and plans the designs these studies draw (at 12/10
+designs that plan at 40/30 are refused). 20/20 where the command runs (its fewest; about half of 40/30's time).
+40/30 for the sustained rate, whose search converges in fewer steps there: at 20/20 it is no faster, at 20/15
+slower and one of the four designs is lost. The behaviour under test (sampling, storage, parallel evaluation, the
+objectives' bookkeeping) does not depend on the grids: every check compares a study's numbers with themselves
+(bit for bit) or with each other, none with a stored value.
 """
 
 from __future__ import annotations
 
 import builtins
+import contextlib
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
@@ -22,11 +29,13 @@ from delta_pin.design.parallel import DaskEvaluator, InlineEvaluator, require
 from delta_pin.design.search import SEED_MAX, check_storage, open_study, run_study
 
 ROOT = REPO_ROOT
-FAST = SolverOptions(n_points=40, n_energy=30)
+FAST = SolverOptions(n_points=20, n_energy=15)
+FAST_20 = SolverOptions(n_points=20, n_energy=20)  # the command's fewest (``--points``, ``--energy-points``)
+SUSTAINED_FAST = SolverOptions(n_points=40, n_energy=30)  # the sustained search's quickest (module doc)
 
 
-def problem(vary=("L1", "L2")) -> DesignProblem:
-    return DesignProblem(space=DesignSpace.create(list(vary)), options=FAST)
+def problem(vary=("L1", "L2"), options=FAST) -> DesignProblem:
+    return DesignProblem(space=DesignSpace.create(list(vary)), options=options)
 
 
 def designs(outcome):
@@ -36,13 +45,14 @@ def designs(outcome):
 
 @pytest.mark.slow
 def test_two_dask_workers_give_the_trials_of_one(tmp_path):
-    """Same seed and batch size: the same designs, in the same order, with the same metrics."""
+    """Same seed and batch size: the same designs, in the same order, with the same metrics. Two batches (3 + 1):
+    the first spread unevenly over the two workers, the second drawn from the history the first left."""
     pr = problem()
-    one = run_study(pr, "energy", 6, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'a.db'}", seed=3, batch=3)
+    one = run_study(pr, "energy", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'a.db'}", seed=3, batch=3)
     with DaskEvaluator(2) as evaluator:
         assert evaluator.workers == 2
-        two = run_study(pr, "energy", 6, evaluator, storage=f"sqlite:///{tmp_path / 'b.db'}", seed=3, batch=3)
-    assert designs(one) == designs(two) and len(one.trials) == 6
+        two = run_study(pr, "energy", 4, evaluator, storage=f"sqlite:///{tmp_path / 'b.db'}", seed=3, batch=3)
+    assert designs(one) == designs(two) and len(one.trials) == 4
     assert one.best is not None and one.best.row == two.best.row
 
 
@@ -84,7 +94,7 @@ def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
     its own."""
     url = f"sqlite:///{tmp_path / 'kill.db'}"
     argv = [sys.executable, "-m", "delta_pin", "design", "--vary", "L1", "--trials", "40", "--batch", "1",
-            "--points", "40", "--energy-points", "30", "--storage", url, "--json"]
+            "--points", "20", "--energy-points", "20", "--storage", url, "--json"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     import optuna
@@ -96,14 +106,25 @@ def test_a_killed_run_resumes_without_losing_finished_trials(tmp_path):
             return 0
         return len(s.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
 
+    def complete_rows() -> int:
+        """The COMPLETE trials read straight from the file (read-only, not waiting for the run's lock): polling
+        through Optuna would load the study five times a second."""
+        try:
+            with contextlib.closing(sqlite3.connect(f"file:{tmp_path / 'kill.db'}?mode=ro", uri=True,
+                                                    timeout=0.1)) as con:
+                return con.execute("SELECT COUNT(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+        except sqlite3.Error:  # no file or tables yet, or locked: ask again
+            return 0
+
     deadline = time.monotonic() + 120
-    while finished() < 3 and time.monotonic() < deadline and proc.poll() is None:
+    while complete_rows() < 3 and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.2)
+    assert proc.poll() is None, "the run ended before it was killed"  # mid-study: 3 of 40 trials done
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     done = finished()
     assert done >= 3
-    after = run_study(problem(["L1"]), "energy", 2, InlineEvaluator(), storage=url, batch=2)
+    after = run_study(problem(["L1"], FAST_20), "energy", 2, InlineEvaluator(), storage=url, batch=2)
     assert len(after.trials) == done + 2
 
 
@@ -130,8 +151,9 @@ def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
     with pytest.raises(InvalidParametersError, match="rejected"):
         run_study(problem(), "energy", 1, InlineEvaluator(), storage="design.db")
     start = time.monotonic()
-    with pytest.raises(InvalidParametersError, match=r"tcp://127\.0\.0\.1:9 within 2 s"):
-        DaskEvaluator(scheduler="tcp://127.0.0.1:9", timeout=2.0)
+    # nothing listens on port 9 (discard): refused at once, then retried until the timeout, which is all it costs
+    with pytest.raises(InvalidParametersError, match=r"tcp://127\.0\.0\.1:9 within 0\.5 s"):
+        DaskEvaluator(scheduler="tcp://127.0.0.1:9", timeout=0.5)
     assert time.monotonic() - start < 30
     with pytest.raises(InvalidParametersError, match="trials must be an integer ≥ 1"):
         run_study(problem(), "energy", 0, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'x.db'}")
@@ -141,7 +163,8 @@ def test_bad_storage_and_scheduler_are_invalid_parameters(tmp_path):
 def test_pareto_study_keeps_a_front(tmp_path):
     """Energy per pick at the rate against the sustained cycle time: the study evaluates the sustained rate, and
     its front is non-dominated."""
-    out = run_study(problem(), "pareto", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
+    out = run_study(problem(options=SUSTAINED_FAST), "pareto", 4, InlineEvaluator(),
+                    storage=f"sqlite:///{tmp_path / 'p.db'}", batch=4)
     front = out.front()
     assert front, "some trial is feasible"
     assert out.time_key == "sustained"
@@ -158,8 +181,8 @@ def test_pareto_study_keeps_a_front(tmp_path):
 
 @pytest.mark.slow
 def test_a_sustained_study_finds_its_best_by_the_sustained_rate(tmp_path):
-    out = run_study(problem(), "sustained", 4, InlineEvaluator(), storage=f"sqlite:///{tmp_path / 's.db'}",
-                    batch=4)
+    out = run_study(problem(options=SUSTAINED_FAST), "sustained", 4, InlineEvaluator(),
+                    storage=f"sqlite:///{tmp_path / 's.db'}", batch=4)
     best = out.best
     assert best is not None
     assert best.value("sustained") == min(t.row["sustained_cycle_time_s"] for t in out.feasible)
