@@ -5,9 +5,15 @@ The reference (:func:`secant_fixed_time`, below) is the search the planner used 
 (:func:`~delta_pin.cycle.timing.energy.weighted_timing`) until the legs add up to S. Both solve one discrete
 problem on the same grids, so they must give the same optimum.
 
+The reference first tries the bracket [w − δ, w + δ] around the joint solve's w, δ the test's tolerance on w
+(ΣT − S is decreasing in w): where ΣT − S changes sign across it, its root is within the tolerance and the
+secant steps pin it down from there; where it does not, the reference searches from scratch (decades in w),
+so a wrong joint w still fails the test. The search from scratch spent most of its solves bracketing and,
+near the minimum, wandering in the barrier's noise on ΣT (~7e-10 of S) below its former stop at 1e-10.
+
 | check | tolerance | reason |
 |---|---|---|
-| ∫u² dt summed over the legs (copper losses / 3·P_peak), joint vs reference | 1e-6 relative | issue requirement; the reference searched to ΣT = S within 1e-10 relative, both barriers stop at a gap of 1e-9 of the cost; observed ≤ 4e-9 |
+| ∫u² dt summed over the legs (copper losses / 3·P_peak), joint vs reference | 1e-6 relative | issue requirement; the reference searches to ΣT = S within 1e-9 relative (just above the ~7e-10 noise of ΣT; a mismatch ΔS moves the effort by w·ΔS, ≤ 5e-9 of it here, and w by ≤ 4e-8 of it), both barriers stop at a gap of 1e-9 of the cost; observed ≤ 4e-9 |
 | w, joint vs reference | 1e-5 relative, 1e-7 absolute | the multiplier moves with the barrier's last parameter, which differs (each leg's own in the reference, one for all legs here); observed ≤ 2e-6; at the minimum-energy time the reference stops at w = 0 exactly (observed 7e-9 here, against w ~ 0.01–3 elsewhere) |
 | ΣT = S | 1e-9 relative | the joint solve holds the constraint to Newton accuracy (observed ~1e-15) |
 """  # noqa: E501 - Markdown table rows cannot wrap
@@ -31,10 +37,25 @@ MOTOR = MotorParams.example()
 TASK = CycleTask([-0.1525, 0.0, -0.6], [0.1525, 0.0, -0.6])
 OPTIONS = SolverOptions(n_points=120, n_energy=60)  # the design study's grids
 IRB = HELD_OUT_ROBOTS[0]
+W_REL, W_ABS = 1e-5, 1e-7  # the tolerance on w (module doc)
 
 
-def secant_fixed_time(dyns, limits, cycle_time, rtol=1e-10):
-    """(Σ ∫u² dt [s], w) by the safeguarded secant search on w (the reference; module doc)."""
+def _bracket_at(total, guess, width):
+    """(lo, f_lo, hi, f_hi) of w = ``guess`` ± ``width`` where ΣT − S changes sign across them, else None."""
+    lo, hi = guess - width, guess + width
+    f_lo = total(lo)[0]
+    if f_lo <= 0.0:  # ΣT − S decreases with w: the root is below lo
+        return None
+    f_hi = total(hi)[0]
+    return (lo, f_lo, hi, f_hi) if f_hi <= 0.0 else None
+
+
+def secant_fixed_time(dyns, limits, cycle_time, guess=None, rtol=1e-9):
+    """(Σ ∫u² dt [s], w) by the safeguarded secant search on w (the reference; module doc).
+
+    Args:
+        guess: a w [1] to bracket first (± the test's tolerance on w); None or no sign change: from scratch.
+    """
     starts = [None] * len(dyns)
 
     def total(w):
@@ -45,7 +66,11 @@ def secant_fixed_time(dyns, limits, cycle_time, rtol=1e-10):
     f0, e0 = total(0.0)
     if abs(f0) <= rtol * cycle_time:
         return e0, 0.0
-    if f0 > 0.0:  # faster than the minimum-energy cycle: w > 0, bracketed by decades in φ = log w
+    near = None if guess is None else _bracket_at(total, guess, max(W_REL * abs(guess), W_ABS))
+    if near is not None:
+        to_w = lambda phi: phi  # noqa: E731
+        lo, f_lo, hi, f_hi = near
+    elif f0 > 0.0:  # faster than the minimum-energy cycle: w > 0, bracketed by decades in φ = log w
         to_w, phi, decade = math.exp, 0.0, math.log(10.0)
         f_phi = total(1.0)[0]
         if f_phi > 0.0:
@@ -115,10 +140,10 @@ def test_joint_solve_matches_the_secant_search(name):
     # near the minimum, between, the minimum-energy time itself (w ≈ 0) and slower than it (w < 0)
     for s in (1.03 * minimum, 0.5 * (minimum + least), least, 1.25 * least):
         timings, w = fixed_time_timing(dyns, limits, s, fastest=fastest)
-        effort, w_ref = secant_fixed_time(dyns, limits, s)
+        effort, w_ref = secant_fixed_time(dyns, limits, s, guess=w)
         assert sum(t.duration for t in timings) == pytest.approx(s, rel=1e-9)
         assert sum(t.effort for t in timings) == pytest.approx(effort, rel=1e-6)
-        assert w == pytest.approx(w_ref, rel=1e-5, abs=1e-7)
+        assert w == pytest.approx(w_ref, rel=W_REL, abs=W_ABS)
         weights.append(w)
     assert weights[0] > weights[1] > 0.0 > weights[3]  # the cases span both signs of w
 
