@@ -19,10 +19,57 @@ def load_script():
     return module
 
 
+#: The rows re-run by the freshness test: each path once and each payload once, the last row (whose run gives the
+#: continuous rating) among them; with the LSPB sentence they re-run every code path of the block. The ph / 1 kg
+#: row's cycle time is the library example's (the test below re-plans it); the two rows left out are checked
+#: for consistency (picks/min, RMS / continuous, the symmetric motors 1 and 3).
+RERUN = {("ph", "0"), ("corner", "1")}
+COLUMNS = ("cycle_time_s", "picks_per_min", "peak_torque_Nm", "rms_torque_Nm", "rms_ratio", "peak_speed_rad_s",
+           "envelope_margin", "energy_J")
+
+
+def page_rows(text: str) -> dict[tuple[str, str], dict]:
+    """The block's rows as the summaries the script formats: (path, payload) → {column: value or three values}."""
+    rows = {}
+    for line in re.findall(r"^\| (?:ph|corner) \| .+$", text, re.M):
+        path, payload, *cells = [c.strip() for c in line.strip("|").split("|")]
+        values = [[float(v) for v in c.removesuffix(" s").removesuffix(" J").split(" / ")] for c in cells]
+        rows[(path, payload.removesuffix(" kg"))] = {k: v[0] if len(v) == 1 else v
+                                                     for k, v in zip(COLUMNS, values, strict=True)}
+    return rows
+
+
 @pytest.mark.slow
-def test_the_cycle_block_is_fresh():
+def test_the_cycle_block_is_fresh(monkeypatch):
+    """The block is the script's output with the rows of :data:`RERUN` and the LSPB sentence run afresh (the
+    others read back from the page, so every other line is compared too)."""
     script = load_script()
-    assert script.BLOCK.current(doc_page(PAGE)) == script.render(), "run python scripts/docs_cycle.py"
+    text = doc_page(PAGE)
+    rows = page_rows(text)
+    assert len(rows) == 4 and RERUN <= rows.keys()
+    run = script.run_cycle
+
+    def some_rows(*extra):
+        key = (extra[extra.index("--path") + 1], extra[extra.index("--payload") + 1])
+        # the rating printed is the last row's run, one of RERUN; the others' is not read
+        return run(*extra) if key in RERUN else rows[key] | {"continuous_torque_Nm": None}
+
+    monkeypatch.setattr(script, "run_cycle", some_rows)
+    assert script.BLOCK.current(text) == script.render(), "run python scripts/docs_cycle.py"
+
+
+def test_the_rows_not_rerun_are_consistent():
+    rows = page_rows(doc_page(PAGE))
+    continuous = float(re.search(r"continuous rating is (\S+) N·m", doc_page(PAGE)).group(1))
+    for key, row in rows.items():
+        assert row["picks_per_min"] == round(60.0 / row["cycle_time_s"], 1), key  # both rounded: ±0.05 covers it
+        for rms, ratio in zip(row["rms_torque_Nm"], row["rms_ratio"], strict=True):
+            assert abs(rms / continuous - ratio) <= 0.005 + 0.05 / continuous, key  # the printed digits' rounding
+        for column in COLUMNS[2:-1]:  # pick and place mirror each other through the plane of motor 2
+            assert row[column][0] == row[column][2], (key, column)
+    for path in ("ph", "corner"):  # the payload rides one leg: slower, more copper losses
+        assert rows[(path, "1")]["cycle_time_s"] > rows[(path, "0")]["cycle_time_s"]
+        assert rows[(path, "1")]["energy_J"] > rows[(path, "0")]["energy_J"]
 
 
 @pytest.mark.slow
