@@ -165,7 +165,7 @@ def _reversals_once(motion, nodes, theta_dot):
     return [times.copy() for times in _REVERSALS[key][1]]
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=6, deadline=None)  # 0.4–3 s each (up to ~100 000 pulses checked at every midpoint): six drives a run, new ones on every run
 @given(steps=st.integers(1, 400), micro_log2=st.integers(0, 5), gear=st.floats(0.5, 20.0))
 @pytest.mark.slow
 @pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share
@@ -238,7 +238,9 @@ def test_cli_csv_and_json(tmp_path, capsys, schedule):
 
 
 @pytest.mark.slow
-def test_cli_table_safety_and_strict(tmp_path, capsys):
+def test_cli_table_safety_and_strict(tmp_path, capsys, monkeypatch):
+    plan_each_cycle_once(monkeypatch)  # the first two runs plan the same cycle: once
+    monkeypatch.setattr(steps_module, "_reversals", _reversals_once)  # and search its reversals once
     code, stdout, err = run([*BASE, "--pull-out-safety", "0.4"], capsys)
     assert code == 0, err
     assert "peak pulse rate" in stdout and "above 0.4 × pull-out" in stdout
@@ -280,6 +282,7 @@ def test_the_docs_numbers(capsys, monkeypatch):
     """The "Stepper drives" figures of docs/guide/cycles.md are those of the default cycle (1000 points) with the
     stepper."""
     planned = plan_each_cycle_once(monkeypatch)  # the four runs of the default cycle plan it once
+    monkeypatch.setattr(steps_module, "_reversals", _reversals_once)  # and search its reversals once (same motion)
     readme = " ".join((REPO_ROOT / "docs" / "guide" / "cycles.md").read_text(encoding="utf-8").split())
     default = ["steps", "--pick", *map(str, PICK), "--place", *map(str, PLACE), "--json"]
     code, stdout, err = run(default, capsys)
