@@ -261,7 +261,21 @@ def test_8_the_plot_gives_the_table_s_counts(cwd, capsys, monkeypatch):
     reachable points (independent): each legend says both, and the table's numbers are those of the JSON."""
     import matplotlib
 
+    from matplotlib.collections import PathCollection
+    from matplotlib.figure import Figure
+
     monkeypatch.setitem(matplotlib.rcParams, "svg.fonttype", "none")  # text stays text in the SVG
+    save = Figure.savefig
+
+    def without_the_points(fig, *args, **kwargs):
+        # the ~64 000 scatter markers took 16 of the 19 s as SVG elements and no check reads them (test_2 checks
+        # that an .svg is SVG): the file is written with them hidden, legends and their text as drawn
+        for artist in fig.findobj(PathCollection):
+            if all(artist not in ax.get_legend().findobj() for ax in fig.axes if ax.get_legend()):
+                artist.set_visible(False)
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", without_the_points)
     # another L1 derives its own limits (docs/guide/workspace.md): the thesis's thresholds given, for the issue's counts
     out, _ = ran(["workspace", "--set", "L1=0.5", "--set", "det_jx_min=0.6", "--set", "det_jtheta_min=0.004", "--json",
                   "--plot", "w.svg"], capsys)
