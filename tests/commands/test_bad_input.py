@@ -189,7 +189,9 @@ class _Terminal(io.StringIO):
 @pytest.mark.parametrize("argv, label", [
     (["torques", "--trajectory", "1", "--dt", "2e-5", "-o", "t.csv"], "torques"),
     (["workspace", "--step-deg", "10"], "workspace"),
-    (["cycle", *PICK_PLACE, "--points", "100", "--objective", "energy", "--plot", "c.png"], "planning"),
+    # the figure's Pareto sweep reports into the same bar; on 50 energy points (not the default) it is 2.5 s, not 5.6
+    (["cycle", *PICK_PLACE, "--points", "100", "--energy-points", "50", "--objective", "energy", "--plot", "c.png"],
+     "planning"),
     (["view", "--trajectory", "1", "--fps", "200", "--html", "v.html"], "recording"),
 ])
 @pytest.mark.slow
