@@ -471,3 +471,26 @@ class DevToolsChromium:
             with contextlib.suppress(OSError):
                 os.close(fd)
         self._profile.cleanup()
+
+
+_CORNER_LSPB: dict[str, list] = {}
+
+
+def corner_lspb_once(*args, solve=None, **kwargs) -> list:
+    """:func:`delta_pin.cycle.timing.lspb.corner_lspb_cycle` once per distinct call in this process (its arguments
+    bound to its signature, so a default given or left out is one call): the corner path's LSPB baseline of the
+    default cycle is ~4 s, and the planner's comparison and the cycles page's sentence both time it (tests sharing
+    it run in one xdist group). Deterministic, so the same segments it would compute again. ``solve``: the
+    function to call (the library's; a test that patches the library's name with this passes the original)."""
+    import inspect
+
+    from delta_pin.cycle.timing import lspb
+
+    solve = lspb.corner_lspb_cycle if solve is None else solve
+    call = inspect.signature(solve).bind(*args, **kwargs)
+    call.apply_defaults()
+    key = repr({name: np.asarray(v).tolist() if name in ("pick", "place") else v
+                for name, v in call.arguments.items()})
+    if key not in _CORNER_LSPB:
+        _CORNER_LSPB[key] = solve(*args, **kwargs)
+    return list(_CORNER_LSPB[key])

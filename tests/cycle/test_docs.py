@@ -4,7 +4,9 @@ import importlib.util
 import re
 
 import pytest
-from helpers import REPO_ROOT, doc_page
+from helpers import REPO_ROOT, corner_lspb_once, doc_page
+
+from delta_pin.cycle.timing import lspb
 
 pytestmark = pytest.mark.readme
 
@@ -40,6 +42,7 @@ def page_rows(text: str) -> dict[tuple[str, str], dict]:
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("planner-default-cycle")  # shares the corner path's LSPB timing with the planner's test
 def test_the_cycle_block_is_fresh(monkeypatch):
     """The block is the script's output with the rows of :data:`RERUN` and the LSPB sentence run afresh (the
     others read back from the page, so every other line is compared too)."""
@@ -55,6 +58,8 @@ def test_the_cycle_block_is_fresh(monkeypatch):
         return run(*extra) if key in RERUN else rows[key] | {"continuous_torque_Nm": None}
 
     monkeypatch.setattr(script, "run_cycle", some_rows)
+    solve = lspb.corner_lspb_cycle  # the script's call, timed once per process
+    monkeypatch.setattr(lspb, "corner_lspb_cycle", lambda *a, **k: corner_lspb_once(*a, solve=solve, **k))
     assert script.BLOCK.current(text) == script.render(), "run python scripts/docs_cycle.py"
 
 

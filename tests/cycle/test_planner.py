@@ -16,14 +16,13 @@
 
 import numpy as np
 import pytest
-from helpers import THESIS
+from helpers import THESIS, corner_lspb_once
 
 from delta_pin import InfeasibleError, InvalidParametersError, UnreachableError
 from delta_pin.commands.cycle.summary import cycle_summary
 from delta_pin.cycle.planner import pareto_front, plan_cycle
 from delta_pin.cycle.task import CycleTask, SolverOptions
 from delta_pin.cycle.timing.constraints import Limits
-from delta_pin.cycle.timing.lspb import corner_lspb_cycle
 from delta_pin.motor import MotorParams
 
 MOTOR = MotorParams.example()
@@ -59,7 +58,7 @@ def test_default_cycle(default_cycle):
 @pytest.mark.xdist_group("planner-default-cycle")  # one worker plans the default cycle they share
 def test_minimum_time_beats_the_corner_path(default_cycle):
     limits = Limits.from_motor(MOTOR, margin=0.0)  # the full envelope: the baseline's best chance
-    lspb = corner_lspb_cycle(MOTOR.apply_to(THESIS), limits, PICK, PLACE)
+    lspb = corner_lspb_once(MOTOR.apply_to(THESIS), limits, PICK, PLACE)  # the cycles page's sentence times it too
     assert all(seg.usage <= 1.0 for seg in lspb)
     lspb_time = sum(seg.duration for seg in lspb)
     corner = plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, path_kind="corner"))
