@@ -47,8 +47,10 @@ def test_table_plot_and_options(tmp_path, capsys):
     motor.write_text("peak_torque = 8\ncontinuous_torque = 3\nno_load_speed_rpm = 4000\nmotor_constant = 0.4\n"
                      "gear_ratio = 30\nrotor_inertia = 1e-4\n")
     plot = tmp_path / "cycle.png"
+    # 50 energy points: the κ plan and the figure's Pareto sweep on a small real grid (2.5 s of the 6.5 s otherwise)
     code, stdout, err = run([*BENCH, "--motor", str(motor), "--objective", "kappa=0.5", "--points", "200",
-                             "--max-speed", "3", "-o", str(tmp_path / "c.csv"), "--plot", str(plot)], capsys)
+                             "--energy-points", "50", "--max-speed", "3", "-o", str(tmp_path / "c.csv"),
+                             "--plot", str(plot)], capsys)
     assert code == 0, err
     assert "picks/min" in stdout and "envelope margin" in stdout
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and plot.stat().st_size > 20_000
