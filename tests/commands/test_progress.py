@@ -174,15 +174,21 @@ def test_fk_in_chunks_is_one_call_bit_for_bit(robot):
 def test_the_command_s_file_is_the_same_for_any_chunk(cwd, capsys, monkeypatch):
     from delta_pin.commands import fk, ik
 
+    # the first 5000 rows (five of them out of reach): three chunks of 2000 (the last short) against sixteen of 333
+    # (the last of five rows), as 50 000 rows were three of 20 000 against 151 of 333; a tenth of the solves
+    for name in ("points.csv", "angles.csv"):
+        lines = (cwd / name).read_text().splitlines(keepends=True)
+        (cwd / name).write_text("".join(lines[:5001]))
     outputs = {}
-    for chunk in (20_000, 333):
+    for chunk in (2_000, 333):
         monkeypatch.setattr(ik.solve_rows, "__kwdefaults__", {"chunk": chunk})
         monkeypatch.setattr(fk.solve_rows, "__kwdefaults__", {"chunk": chunk})
         for command, argv in POINT_FILES.items():
             assert main(argv) == 0
             outputs[command, chunk] = (cwd / "out.csv").read_bytes()
     capsys.readouterr()
-    assert outputs["ik", 333] == outputs["ik", 20_000] and outputs["fk", 333] == outputs["fk", 20_000]
+    assert outputs["ik", 333] == outputs["ik", 2_000] and outputs["fk", 333] == outputs["fk", 2_000]
+    assert outputs["ik", 333].count(b"\n") == 5001 and b",," in outputs["ik", 333]  # every row, empty cells too
 
 
 # ---------------------------------------------------------------------------- the rate-limited timing
