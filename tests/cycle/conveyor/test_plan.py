@@ -40,6 +40,7 @@ from delta_pin import (
 )
 from delta_pin.cli import main
 from delta_pin.cycle.conveyor.geometry import belt_reach, leg_path, pick_window
+from delta_pin.cycle.conveyor import plan as conveyor_plan
 from delta_pin.cycle.conveyor.plan import belt_speed_limit
 from delta_pin.cycle.path import PlanarPath, ph_line
 from delta_pin.cycle.timing.constraints import Limits
@@ -70,13 +71,22 @@ def top() -> float:
 
 
 @pytest.mark.slow
-def test_the_stored_highest_belt_speed_is_found_again(top):
+def test_the_stored_highest_belt_speed_is_found_again(top, monkeypatch):
     """The search, by both routes (the limit with its bound, and ``max_belt_speed``), gives the stored speed
     (1e-9 relative: the fixed point is iterated to 1e-9 m/s, the same solves in the same order)."""
     limit = belt_speed_limit(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT)
     assert limit.bound == "window"
     assert limit.speed == pytest.approx(top, rel=1e-9)
+    searched = []
+
+    def once(*args):  # max_belt_speed's search with the arguments above is the one just run (deterministic)
+        searched.append(args)
+        return limit if args == (ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT, None) else \
+            belt_speed_limit(*args)
+
+    monkeypatch.setattr(conveyor_plan, "belt_speed_limit", once)
     assert max_belt_speed(ROBOT, MOTOR, ConveyorTask(TASK, 0.5, belt_y0=Y0), OPT) == pytest.approx(top, rel=1e-9)
+    assert len(searched) == 1  # the route goes through the search
 
 
 @pytest.mark.readme
