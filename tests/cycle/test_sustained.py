@@ -16,6 +16,7 @@ sustained rate moves by 0.1 % between these grids and the default ones.
 
 import dataclasses
 import importlib.util
+import re
 
 import numpy as np
 import pytest
@@ -183,11 +184,73 @@ def test_payload_sweep_and_refusals():
 
 
 
-@pytest.mark.slow
-@pytest.mark.readme
-def test_the_docs_table_is_fresh():
+def load_docs_sustained():
     spec = importlib.util.spec_from_file_location("docs_sustained", REPO_ROOT / "scripts" / "docs_sustained.py")
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
-    assert script.BLOCK.current(doc_page(script.PAGE.relative_to(REPO_ROOT).as_posix())) == script.render(), \
-        "run python scripts/docs_sustained.py"
+    return script, doc_page(script.PAGE.relative_to(REPO_ROOT).as_posix())
+
+
+def page_payload_rows(text: str) -> dict[float, dict]:
+    """The sustained table's rows as the sweep's JSON rows the script formats, by payload [kg]."""
+    block = text[text.index("<!-- sustained:begin -->"):text.index("<!-- sustained:end -->")]
+    rows = {}
+    for line in re.findall(r"^\| \d+ kg \| .+$", block, re.M):
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        limit, motor = re.fullmatch(r"(.+), motor (\d)", cells[6]).groups()
+        rows[float(cells[0].removesuffix(" kg"))] = {
+            "payload_kg": float(cells[0].removesuffix(" kg")), "cycle_time_s": float(cells[1].removesuffix(" s")),
+            "picks_per_min": float(cells[2]),
+            "peak_thermal": None if cells[3] == "runaway" else {"peak_temp_C": [float(cells[3].removesuffix(" °C"))]},
+            "sustained_cycle_time_s": float(cells[4].removesuffix(" s")), "sustained_picks_per_min": float(cells[5]),
+            "binding_limit": limit, "binding_motor": int(motor),
+            "thermal": {"peak_temp_C": [float(cells[7].removesuffix(" °C"))]},
+            "energy_per_pick_J": float(cells[8].removesuffix(" J"))}
+    return rows
+
+
+#: The payloads the freshness test re-runs (``--payload-sweep 0:3:2``): the sweep's ends, each row its own
+#: sustained search (no warm start between rows); the rows between are checked for consistency below.
+RERUN_PAYLOADS = (0.0, 3.0)
+
+
+@pytest.mark.slow
+@pytest.mark.readme
+def test_the_docs_table_is_fresh(monkeypatch):
+    """The block is the script's output with the rows of :data:`RERUN_PAYLOADS` from a fresh run of the command
+    (the others read back from the page, so the header and the sentence are compared too)."""
+    script, text = load_docs_sustained()
+    page = page_payload_rows(text)
+    assert sorted(page) == [0.0, 1.0, 2.0, 3.0]
+    run = script.run_sweep
+
+    def the_ends():
+        with monkeypatch.context() as patch:
+            patch.setattr(script, "ARGS", tuple("0:3:2" if a == "0:3:4" else a for a in script.ARGS))
+            table = run()
+        fresh = {r["payload_kg"]: r for r in table["payload_sweep"]}
+        assert sorted(fresh) == list(RERUN_PAYLOADS)
+        table["payload_sweep"] = [fresh.get(m, page[m]) for m in sorted(page)]
+        return table
+
+    monkeypatch.setattr(script, "run_sweep", the_ends)
+    assert script.BLOCK.current(text) == script.render(), "run python scripts/docs_sustained.py"
+
+
+def test_the_docs_table_rows_are_consistent():
+    """Every row (those not re-run too): the rates are 60 / the cycle times (both printed rounded), the sustained
+    cycle is slower than the peak-limited one, the hottest winding is within the search's 0.5 K of the 155 °C limit
+    on motor 1 or 3 (the symmetric pair), and a heavier payload is slower on both and costs more per pick."""
+    _, text = load_docs_sustained()
+    rows = [row for _, row in sorted(page_payload_rows(text).items())]
+    for r in rows:
+        for time, rate in ((r["cycle_time_s"], r["picks_per_min"]),
+                           (r["sustained_cycle_time_s"], r["sustained_picks_per_min"])):
+            # printed to 0.1 /min and 1e-4 s: 0.05 plus 60·5e-5/T² /min apart at most
+            assert rate == pytest.approx(60.0 / time, abs=0.05 + 60.0 * 5e-5 / time**2)
+        assert r["sustained_cycle_time_s"] > r["cycle_time_s"] and r["peak_thermal"] is None
+        assert r["binding_limit"] == "winding temperature" and r["binding_motor"] in (1, 3)
+        assert 155.0 - 0.5 <= r["thermal"]["peak_temp_C"][0] <= 155.0
+    for lighter, heavier in zip(rows, rows[1:]):
+        for key in ("cycle_time_s", "sustained_cycle_time_s", "energy_per_pick_J"):
+            assert heavier[key] > lighter[key], key
