@@ -494,3 +494,36 @@ def corner_lspb_once(*args, solve=None, **kwargs) -> list:
     if key not in _CORNER_LSPB:
         _CORNER_LSPB[key] = solve(*args, **kwargs)
     return list(_CORNER_LSPB[key])
+
+
+_PLANS: dict[str, object] = {}
+_PLANNER: dict[str, object] = {}
+
+
+def plan_cycle_once(*args, **kwargs):
+    """:func:`delta_pin.cycle.planner.plan_cycle` once per distinct cycle in this process: its arguments bound to
+    its signature (a default given or left out is one cycle), the progress callbacks left out of the key (a repeat
+    calls none of them). The planner is deterministic, so a repeat gets the same :class:`Cycle` it would plan
+    again; for tests that plan the same default cycles (the planner's, the cycles page's; one xdist group)."""
+    import inspect
+
+    from delta_pin.cycle import planner
+
+    real = _PLANNER.setdefault("plan_cycle", planner.plan_cycle)
+    call = inspect.signature(real).bind(*args, **kwargs)
+    call.apply_defaults()
+    key = repr({name: v for name, v in call.arguments.items() if name not in ("progress", "on_iteration")})
+    if key not in _PLANS:
+        _PLANS[key] = real(*args, **kwargs)
+    return _PLANS[key]
+
+
+def share_plans(monkeypatch) -> None:
+    """Within the calling test, every ``plan_cycle`` (the library's, the commands', ``from delta_pin import
+    plan_cycle``) is :func:`plan_cycle_once`."""
+    import delta_pin
+    from delta_pin.cycle import planner
+
+    _PLANNER.setdefault("plan_cycle", planner.plan_cycle)  # the real one, before it is patched
+    monkeypatch.setattr(planner, "plan_cycle", plan_cycle_once)
+    monkeypatch.setattr(delta_pin, "plan_cycle", plan_cycle_once)

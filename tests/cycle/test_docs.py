@@ -4,7 +4,9 @@ import importlib.util
 import re
 
 import pytest
-from helpers import REPO_ROOT, corner_lspb_once, doc_page
+from helpers import REPO_ROOT, corner_lspb_once, doc_page, share_plans
+
+from delta_pin.motor import MotorParams
 
 from delta_pin.cycle.timing import lspb
 
@@ -21,11 +23,11 @@ def load_script():
     return module
 
 
-#: The rows re-run by the freshness test: each path once and each payload once, the last row (whose run gives the
-#: continuous rating) among them; with the LSPB sentence they re-run every code path of the block. The ph / 1 kg
-#: row's cycle time is the library example's (the test below re-plans it); the two rows left out are checked
-#: for consistency (picks/min, RMS / continuous, the symmetric motors 1 and 3).
-RERUN = {("ph", "0"), ("corner", "1")}
+#: The rows re-run by the freshness test: each path and each payload, the three whose plans the planner's tests
+#: make too (shared within the process: :func:`helpers.plan_cycle_once`, one xdist group); with the LSPB sentence
+#: they re-run every code path of the block. The row left out is checked for consistency (picks/min,
+#: RMS / continuous, the symmetric motors 1 and 3, the payload slower and costlier).
+RERUN = {("ph", "0"), ("ph", "1"), ("corner", "0")}
 COLUMNS = ("cycle_time_s", "picks_per_min", "peak_torque_Nm", "rms_torque_Nm", "rms_ratio", "peak_speed_rad_s",
            "envelope_margin", "energy_J")
 
@@ -42,7 +44,7 @@ def page_rows(text: str) -> dict[tuple[str, str], dict]:
 
 
 @pytest.mark.slow
-@pytest.mark.xdist_group("planner-default-cycle")  # shares the corner path's LSPB timing with the planner's test
+@pytest.mark.xdist_group("planner-default-cycle")  # shares the LSPB timing and three plans with the planner's tests
 def test_the_cycle_block_is_fresh(monkeypatch):
     """The block is the script's output with the rows of :data:`RERUN` and the LSPB sentence run afresh (the
     others read back from the page, so every other line is compared too)."""
@@ -54,10 +56,12 @@ def test_the_cycle_block_is_fresh(monkeypatch):
 
     def some_rows(*extra):
         key = (extra[extra.index("--path") + 1], extra[extra.index("--payload") + 1])
-        # the rating printed is the last row's run, one of RERUN; the others' is not read
-        return run(*extra) if key in RERUN else rows[key] | {"continuous_torque_Nm": None}
+        # the rating printed is the last row's: the example motor's, at the arm (the summary's)
+        return run(*extra) if key in RERUN else \
+            rows[key] | {"continuous_torque_Nm": MotorParams.example().joint_continuous_torque}
 
     monkeypatch.setattr(script, "run_cycle", some_rows)
+    share_plans(monkeypatch)
     solve = lspb.corner_lspb_cycle  # the script's call, timed once per process
     monkeypatch.setattr(lspb, "corner_lspb_cycle", lambda *a, **k: corner_lspb_once(*a, solve=solve, **k))
     assert script.BLOCK.current(text) == script.render(), "run python scripts/docs_cycle.py"
@@ -78,12 +82,14 @@ def test_the_rows_not_rerun_are_consistent():
 
 
 @pytest.mark.slow
-def test_the_library_example_runs_and_matches_the_table(capsys):
+@pytest.mark.xdist_group("planner-default-cycle")  # its ph / 1 kg plan is the planner test's and the table's
+def test_the_library_example_runs_and_matches_the_table(capsys, monkeypatch):
     """The page's first Python example runs as printed, and what it prints is the table's ph / 1 kg cycle time
     (both come from the same plan)."""
     text = doc_page(PAGE)
     code = re.search(r"```python\n(.+?)\n```", text, re.S).group(1)
     scope: dict = {}
+    share_plans(monkeypatch)  # the example's first plan is the table's ph / 1 kg row's
     exec(compile(code, PAGE, "exec"), scope)
     printed = capsys.readouterr().out.strip()
     promised = re.search(r"print\(.*\)\s+# (\S+ s):", code).group(1)

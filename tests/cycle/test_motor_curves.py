@@ -99,13 +99,15 @@ def test_packaged_catalogue_motors_are_marked_illustrative():
 
 
 @pytest.mark.slow
-def test_the_line_written_as_a_curve_times_the_cycle_the_same():
+@pytest.mark.xdist_group("motor-curves-plans")  # one worker plans the module's shared cycles
+def test_the_line_written_as_a_curve_times_the_cycle_the_same(servo_cycles):
     line = MotorParams.example()
     t, w = line.peak_torque, line.no_load_speed
     as_curve = line.replace(torque_speed=((0.0, t), (w, 0.0)))
     five = line.replace(torque_speed=((0.0, t), (0.2 * w, 0.8 * t), (0.35 * w, 0.65 * t), (0.5 * w, 0.5 * t),
                                       (w, 0.0)))
-    base = plan_cycle(ROBOT, line, TASK, options=OPT).cycle_time
+    base = servo_cycles[1].cycle_time  # the straight line's plan, the fixture's
+    assert servo_cycles[1].motor == line
     assert plan_cycle(ROBOT, as_curve, TASK, options=OPT).cycle_time == base
     assert plan_cycle(ROBOT, five, TASK, options=OPT).cycle_time == pytest.approx(base, rel=1e-12)
     kappa = plan_cycle(ROBOT, line, TASK, objective="kappa", kappa=0.5, options=OPT).cycle_time
@@ -120,6 +122,7 @@ def _usage(cycle, dt=2e-5):
     return np.abs(data.tau) / avail, data
 
 
+@pytest.mark.xdist_group("motor-curves-plans")  # one worker plans the module's shared cycles
 def test_the_catalogue_servo_beats_the_straight_line_of_the_same_peak(servo_cycles):
     curve, line = servo_cycles
     # a flat curve gives more torque at mid speed: the same cycle is faster (measured 0.2656 vs 0.2905 s at
@@ -134,6 +137,7 @@ def test_the_catalogue_servo_beats_the_straight_line_of_the_same_peak(servo_cycl
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("motor-curves-plans")  # one worker plans the module's shared cycles
 def test_energy_objectives_respect_the_curve(stepper_cycle):
     motor = stepper_cycle.motor
     balanced = plan_cycle(ROBOT, motor, TASK, objective="kappa", kappa=0.5, options=OPT)
@@ -145,6 +149,7 @@ def test_energy_objectives_respect_the_curve(stepper_cycle):
     assert _usage(fixed)[0].max() <= 1.0 + 1e-6
 
 
+@pytest.mark.xdist_group("motor-curves-plans")  # one worker plans the module's shared cycles
 def test_the_stepper_reports_where_it_would_lose_steps(stepper_cycle, servo_cycles):
     loss = stepper_cycle.step_loss
     assert loss is not None and loss.safety == 0.5 and loss.at_risk
@@ -223,6 +228,7 @@ def test_the_closed_loop_clips_at_the_catalogue_curve():
     assert np.any(run.available > MotorParams.example().available_torque(run.theta_dot) * 1.05)
 
 
+@pytest.mark.xdist_group("motor-curves-plans")  # one worker plans the module's shared cycles
 def test_the_figure_draws_the_curves_and_the_step_loss(tmp_path, stepper_cycle):
     from delta_pin.viz.cycle_plots import cycle_figure, envelope_polygon
 

@@ -16,7 +16,7 @@
 
 import numpy as np
 import pytest
-from helpers import THESIS, corner_lspb_once
+from helpers import THESIS, corner_lspb_once, plan_cycle_once
 
 from delta_pin import InfeasibleError, InvalidParametersError, UnreachableError
 from delta_pin.commands.cycle.summary import cycle_summary
@@ -33,7 +33,7 @@ FAST = SolverOptions(n_points=400, n_energy=150)  # coarser grids keep the sweep
 
 @pytest.fixture(scope="module")
 def default_cycle():
-    return plan_cycle(THESIS, MOTOR, TASK)
+    return plan_cycle_once(THESIS, MOTOR, TASK)  # the cycles page's ph / 0 kg row plans it too
 
 
 @pytest.mark.slow
@@ -49,7 +49,7 @@ def test_default_cycle(default_cycle):
     assert np.all(m.peak_torque_Nm <= MOTOR.joint_peak_torque)
     s = cycle_summary(c)
     assert s["cycle_time_s"] == c.cycle_time and len(s["rms_torque_Nm"]) == 3
-    loaded = plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, payload=1.0))
+    loaded = plan_cycle_once(THESIS, MOTOR, CycleTask(PICK, PLACE, payload=1.0))  # the page's ph / 1 kg row's
     assert loaded.legs[0].duration > out.duration
     assert loaded.legs[1].duration == pytest.approx(back.duration, rel=1e-9)  # the return leg is empty
 
@@ -61,7 +61,7 @@ def test_minimum_time_beats_the_corner_path(default_cycle):
     lspb = corner_lspb_once(MOTOR.apply_to(THESIS), limits, PICK, PLACE)  # the cycles page's sentence times it too
     assert all(seg.usage <= 1.0 for seg in lspb)
     lspb_time = sum(seg.duration for seg in lspb)
-    corner = plan_cycle(THESIS, MOTOR, CycleTask(PICK, PLACE, path_kind="corner"))
+    corner = plan_cycle_once(THESIS, MOTOR, CycleTask(PICK, PLACE, path_kind="corner"))  # the page's corner / 0 kg
     assert len(corner.legs) == 6 and np.all(corner.metrics.envelope_margin >= -1e-6)
     assert default_cycle.cycle_time < corner.cycle_time < lspb_time
 
