@@ -235,7 +235,8 @@ def test_6_messages_in_the_unit_written_with_sensible_digits(cwd, capsys):
 
 @pytest.mark.slow
 def test_6_an_unsettled_check_names_the_binding_cap(cwd, capsys):
-    line = refused(["cycle", *PICK_PLACE, "--max-accel", "1e-6", "-o", "c.csv"], cwd, capsys,
+    # on 400 points (2.7 s; the default 1000 took 6.2) the check still does not settle; on 300 it does
+    line = refused(["cycle", *PICK_PLACE, "--max-accel", "1e-6", "--points", "400", "-o", "c.csv"], cwd, capsys,
                    "the platform acceleration cap max_accel is what binds")
     assert "raise the cap" in line
 
