@@ -229,7 +229,9 @@ def test_rate_limited_timing_with_friction_holds_every_limit_resampled_10x():
 
     robot = MOTOR.apply_to(THESIS.replace(viscous_friction=(4.0,) * 3, coulomb_friction=(2.0,) * 3))
     _name, path, _ = CycleTask(PICK, PLACE).legs[0]
-    bang = time_optimal(robot, path, Limits.from_motor(MOTOR), 120)
+    # 90 points (the two solves 3.8 s of CPU, 5.7 on 120): the limits bind as on 120 (measured: usage 0.99985,
+    # jerk 7999.2 m/s³, torque rate 9998.0 N·m/s)
+    bang = time_optimal(robot, path, Limits.from_motor(MOTOR), 90)
     for kwargs in ({"max_torque_rate": 10000.0}, {"max_jerk": 8000.0}):
         law = jerk_limited_time(bang.dyn, bang.limits, bang_bang=bang, **kwargs).law
         jerk, rate, tau, avail = resampled_law(robot, MOTOR, path, law)
