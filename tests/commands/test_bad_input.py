@@ -263,7 +263,6 @@ def test_8_the_plot_gives_the_table_s_counts(cwd, capsys, monkeypatch):
     """The panels count removals among the points within the angle limits (sequential), the table over all
     reachable points (independent): each legend says both, and the table's numbers are those of the JSON."""
     import matplotlib
-
     from matplotlib.collections import PathCollection
     from matplotlib.figure import Figure
 

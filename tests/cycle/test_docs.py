@@ -6,9 +6,8 @@ import re
 import pytest
 from helpers import REPO_ROOT, corner_lspb_once, doc_page, share_plans
 
-from delta_pin.motor import MotorParams
-
 from delta_pin.cycle.timing import lspb
+from delta_pin.motor import MotorParams
 
 pytestmark = pytest.mark.readme
 
@@ -51,7 +50,7 @@ def test_the_cycle_block_is_fresh(monkeypatch):
     script = load_script()
     text = doc_page(PAGE)
     rows = page_rows(text)
-    assert len(rows) == 4 and RERUN <= rows.keys()
+    assert len(rows) == 4 and rows.keys() >= RERUN
     run = script.run_cycle
 
     def some_rows(*extra):

@@ -165,7 +165,8 @@ def _reversals_once(motion, nodes, theta_dot):
     return [times.copy() for times in _REVERSALS[key][1]]
 
 
-@settings(max_examples=6, deadline=None)  # 0.4–3 s each (up to ~100 000 pulses checked at every midpoint): six drives a run, new ones on every run
+# 0.4–3 s each (up to ~100 000 pulses checked at every midpoint): six drives a run, new ones on every run
+@settings(max_examples=6, deadline=None)
 @given(steps=st.integers(1, 400), micro_log2=st.integers(0, 5), gear=st.floats(0.5, 20.0))
 @pytest.mark.slow
 @pytest.mark.xdist_group("steps-stepper-cycle")  # one worker plans the stepper cycle they share

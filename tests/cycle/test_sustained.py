@@ -16,6 +16,7 @@ sustained rate moves by 0.1 % between these grids and the default ones.
 
 import dataclasses
 import importlib.util
+import itertools
 import re
 
 import numpy as np
@@ -251,6 +252,6 @@ def test_the_docs_table_rows_are_consistent():
         assert r["sustained_cycle_time_s"] > r["cycle_time_s"] and r["peak_thermal"] is None
         assert r["binding_limit"] == "winding temperature" and r["binding_motor"] in (1, 3)
         assert 155.0 - 0.5 <= r["thermal"]["peak_temp_C"][0] <= 155.0
-    for lighter, heavier in zip(rows, rows[1:]):
+    for lighter, heavier in itertools.pairwise(rows):
         for key in ("cycle_time_s", "sustained_cycle_time_s", "energy_per_pick_J"):
             assert heavier[key] > lighter[key], key

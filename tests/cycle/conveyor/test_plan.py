@@ -39,8 +39,8 @@ from delta_pin import (
     torques,
 )
 from delta_pin.cli import main
-from delta_pin.cycle.conveyor.geometry import belt_reach, leg_path, pick_window
 from delta_pin.cycle.conveyor import plan as conveyor_plan
+from delta_pin.cycle.conveyor.geometry import belt_reach, leg_path, pick_window
 from delta_pin.cycle.conveyor.plan import belt_speed_limit
 from delta_pin.cycle.path import PlanarPath, ph_line
 from delta_pin.cycle.timing.constraints import Limits
