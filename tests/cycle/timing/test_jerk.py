@@ -45,9 +45,9 @@ pytest.importorskip("casadi")
 MOTOR = MotorParams.example()
 ROBOT = MOTOR.apply_to(DeltaParams())
 PICK, PLACE = (-0.1525, 0.0, -0.6), (0.1525, 0.0, -0.6)
-POINTS = 120  # a small but real grid: the fillets resolved, each solve a few seconds
+POINTS = 90  # a small but real grid: the fillets resolved, the six solves ~8 s of CPU (~12 on 120 points)
 JERKS = (3000.0, 8000.0, 30000.0)  # m/s³: the bang-bang leg's smooth pieces reach ~1e5, its switches are unbounded
-LOOSE = 1e8  # m/s³: above any jump the 120-point grid can express (Δa/Δt ≈ 3e5)
+LOOSE = 1e8  # m/s³: above any jump the 90-point grid can express (Δa/Δt ≈ 3e5 on 120 points, less on fewer)
 RATES = (3000.0, 10000.0)  # N·m/s
 TOL = 1e-3
 
