@@ -189,7 +189,9 @@ class _Terminal(io.StringIO):
 @pytest.mark.parametrize("argv, label", [
     (["torques", "--trajectory", "1", "--dt", "2e-5", "-o", "t.csv"], "torques"),
     (["workspace", "--step-deg", "10"], "workspace"),
-    (["cycle", *PICK_PLACE, "--points", "100", "--objective", "energy", "--plot", "c.png"], "planning"),
+    # the figure's Pareto sweep reports into the same bar; on 50 energy points (not the default) it is 2.5 s, not 5.6
+    (["cycle", *PICK_PLACE, "--points", "100", "--energy-points", "50", "--objective", "energy", "--plot", "c.png"],
+     "planning"),
     (["view", "--trajectory", "1", "--fps", "200", "--html", "v.html"], "recording"),
 ])
 @pytest.mark.slow
@@ -233,7 +235,8 @@ def test_6_messages_in_the_unit_written_with_sensible_digits(cwd, capsys):
 
 @pytest.mark.slow
 def test_6_an_unsettled_check_names_the_binding_cap(cwd, capsys):
-    line = refused(["cycle", *PICK_PLACE, "--max-accel", "1e-6", "-o", "c.csv"], cwd, capsys,
+    # on 400 points (2.7 s; the default 1000 took 6.2) the check still does not settle; on 300 it does
+    line = refused(["cycle", *PICK_PLACE, "--max-accel", "1e-6", "--points", "400", "-o", "c.csv"], cwd, capsys,
                    "the platform acceleration cap max_accel is what binds")
     assert "raise the cap" in line
 
@@ -260,8 +263,21 @@ def test_8_the_plot_gives_the_table_s_counts(cwd, capsys, monkeypatch):
     """The panels count removals among the points within the angle limits (sequential), the table over all
     reachable points (independent): each legend says both, and the table's numbers are those of the JSON."""
     import matplotlib
+    from matplotlib.collections import PathCollection
+    from matplotlib.figure import Figure
 
     monkeypatch.setitem(matplotlib.rcParams, "svg.fonttype", "none")  # text stays text in the SVG
+    save = Figure.savefig
+
+    def without_the_points(fig, *args, **kwargs):
+        # the ~64 000 scatter markers took 16 of the 19 s as SVG elements and no check reads them (test_2 checks
+        # that an .svg is SVG): the file is written with them hidden, legends and their text as drawn
+        for artist in fig.findobj(PathCollection):
+            if all(artist not in ax.get_legend().findobj() for ax in fig.axes if ax.get_legend()):
+                artist.set_visible(False)
+        return save(fig, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, "savefig", without_the_points)
     # another L1 derives its own limits (docs/guide/workspace.md): the thesis's thresholds given, for the issue's counts
     out, _ = ran(["workspace", "--set", "L1=0.5", "--set", "det_jx_min=0.6", "--set", "det_jtheta_min=0.004", "--json",
                   "--plot", "w.svg"], capsys)
