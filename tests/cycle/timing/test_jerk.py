@@ -8,6 +8,7 @@ solver's torques, the envelope from :meth:`MotorParams.available_torque`.
 | check | tolerance | reason |
 |---|---|---|
 | jerk norm, torque rate, torque envelope, resampled 10× | ≤ limit·(1 + 1e-3) | the issue's bound |
+| the jerk and torque-rate limits bind, resampled 10× | ≥ limit·(1 − 1e-3) | a limit met with room to spare costs time; the margin rounds reach it within 1e-4 |
 | difference quotients | ≈ 1e-7 relative | step 1e-4·Δt: rounding 1e-16·|f|/(1e-4·Δt), truncation far below |
 | loose limit against the bang-bang time | ≤ 1 % | the issue's bound |
 | monotonicity | 1e-6 relative slack | IPOPT's tolerance (1e-9 on the scaled cost) and the margin rounds |
@@ -74,7 +75,7 @@ def test_jerk_limit_and_envelope_hold_when_resampled_10x(leg, solved, j):
     path, _ = leg
     jerk, _, tau, avail = resampled_law(ROBOT, MOTOR, path, solved["jerk", j].law)
     assert jerk.max() <= j * (1 + TOL)
-    assert jerk.max() >= j * 0.95  # the limit is what binds (else the test could not fail)
+    assert jerk.max() >= j * (1 - TOL)  # the limit binds, to the margin rounds' accuracy (observed 1e-4 below)
     assert np.all(np.abs(tau) <= avail * (1 + TOL))
 
 
@@ -85,7 +86,7 @@ def test_torque_rate_limit_and_envelope_hold_when_resampled_10x(leg, solved, r):
     path, _ = leg
     _, rate, tau, avail = resampled_law(ROBOT, MOTOR, path, solved["rate", r].law)
     assert np.abs(rate).max() <= r * (1 + TOL)
-    assert np.abs(rate).max() >= r * 0.95
+    assert np.abs(rate).max() >= r * (1 - TOL)
     assert np.all(np.abs(tau) <= avail * (1 + TOL))
 
 
