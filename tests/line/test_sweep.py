@@ -34,7 +34,7 @@ SMALL = ("[stream]\ncount = 100\nrate_per_min = 400.0\n"
 """A line file whose duration tables plan fast (one robot kind × 2 × 3 plans on 60 points) and whose runs are short."""
 
 UNREACHABLE = "tcp://127.0.0.1:9"  # the discard port: nothing listens there, the connection is refused
-CONNECT_S = 2.0  # the scheduler's wait, shortened from its 10 s: the refusal is what is tested, not the wait
+CONNECT_S = 0.5  # the scheduler's wait, shortened from its 10 s: the refusal is what is tested, not the wait
 
 
 def test_sweep_points_are_their_simulations(small_line: Line, real_tables: tuple[DurationTable, ...]) -> None:
@@ -100,7 +100,7 @@ def test_a_scheduler_s_two_workers_give_the_points_of_one_process(
     assert seen == [(8, 8)]
 
 
-@pytest.mark.slow  # the 2 s wait for the scheduler
+@pytest.mark.slow  # the wait for the scheduler
 def test_a_bad_worker_count_or_an_unreachable_scheduler_is_refused(
         small_line: Line, real_tables: tuple[DurationTable, ...], monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("distributed")
@@ -110,7 +110,8 @@ def test_a_bad_worker_count_or_an_unreachable_scheduler_is_refused(
         with pytest.raises(InvalidParametersError, match=rf"workers must be an integer ≥ 1, got {workers}"):
             line_sweep(small_line, real_tables, robots=[1], strategies=["share"], workers=workers)  # type: ignore
     monkeypatch.setattr(parallel.DaskEvaluator.__init__, "__defaults__", (2, None, CONNECT_S))
-    with pytest.raises(InvalidParametersError, match=rf"cannot reach the Dask scheduler at {UNREACHABLE} within 2 s"):
+    with pytest.raises(InvalidParametersError,
+                       match=rf"cannot reach the Dask scheduler at {UNREACHABLE} within {CONNECT_S:g} s"):
         line_sweep(small_line, real_tables, robots=[1], strategies=["share"], scheduler=UNREACHABLE)
 
 
@@ -162,5 +163,5 @@ def test_the_command_refuses_a_bad_worker_count_or_an_unreachable_scheduler(
             "--scheduler")
     monkeypatch.setattr(parallel.DaskEvaluator.__init__, "__defaults__", (2, None, CONNECT_S))
     refused([*sweep, "--scheduler", UNREACHABLE], line_file, capsys,
-            f"cannot reach the Dask scheduler at {UNREACHABLE} within 2 s")
+            f"cannot reach the Dask scheduler at {UNREACHABLE} within {CONNECT_S:g} s")
     assert os.listdir(line_file) == ["small.toml"]  # no runs.csv begun

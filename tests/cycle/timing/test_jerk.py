@@ -8,7 +8,7 @@ solver's torques, the envelope from :meth:`MotorParams.available_torque`.
 | check | tolerance | reason |
 |---|---|---|
 | jerk norm, torque rate, torque envelope, resampled 10× | ≤ limit·(1 + 1e-3) | the issue's bound |
-| the jerk and torque-rate limits bind, resampled 10× | ≥ limit·(1 − 1e-3) | a limit met with room to spare costs time; the margin rounds reach it within 1e-4 |
+| the jerk and torque-rate limits bind, resampled 10× | ≥ limit·(1 − 1e-3) | room to spare costs time; observed 1e-4 |
 | difference quotients | ≈ 1e-7 relative | step 1e-4·Δt: rounding 1e-16·|f|/(1e-4·Δt), truncation far below |
 | loose limit against the bang-bang time | ≤ 1 % | the issue's bound |
 | monotonicity | 1e-6 relative slack | IPOPT's tolerance (1e-9 on the scaled cost) and the margin rounds |
