@@ -116,7 +116,7 @@ class DesignProblem:
         # it would leave every design's cycle outside its workspace box, and a study could only answer "none".
         if self.diameter < ACROSS_M or self.height < 2.0 * LIFT_M:
             raise InvalidParametersError(
-                f"the {self.diameter:g} × {self.height:g} m cylinder cannot hold the standard cycle (pick and place "
+                f"the Ø {self.diameter:g} × {self.height:g} m cylinder cannot hold the standard cycle (pick and place "
                 f"{ACROSS_M:g} m apart across its axis at mid-height, lifted {LIFT_M:g} m): the diameter must be ≥ "
                 f"{ACROSS_M:g} m and the height ≥ {2.0 * LIFT_M:g} m", "diameter" if self.diameter < ACROSS_M
                 else "height", self.diameter if self.diameter < ACROSS_M else self.height)

@@ -55,8 +55,8 @@ def test_masses_follow_the_lengths_at_the_thesis_mass_per_length():
     (lambda: parse_bounds(["L1=a:0.9"]), "must be numbers"),
     (lambda: DesignSpace.create().check({"L1": 2.0, "L2": 1.0, "RA": 0.2, "gear_ratio": 30}), "outside its bounds"),
     (lambda: DesignProblem(diameter=0.0), "diameter must be > 0"),
-    (lambda: DesignProblem(diameter=0.3), r"the 0\.3 × 0\.3 m cylinder cannot hold the standard cycle .* the diameter "
-     r"must be ≥ 0\.305 m"),
+    (lambda: DesignProblem(diameter=0.3), r"the Ø 0\.3 × 0\.3 m cylinder cannot hold the standard cycle .* the "
+     r"diameter must be ≥ 0\.305 m"),
     (lambda: DesignProblem(height=0.049), r"cannot hold the standard cycle .* height ≥ 0\.05 m"),
     (lambda: DesignProblem(min_dexterity=1.5), "min_dexterity"),
     # issue 26, item 3: the physical range of what a variable sets, and designs in the box the robot refuses
