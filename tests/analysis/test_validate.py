@@ -82,7 +82,7 @@ def test_every_trajectory_is_decided(validation):
     mass model (both outcomes occur)."""
     _, summary = validation
     meta = summary["meta"]
-    assert meta["mujoco_end_error_bound_m"] == 5e-6
+    assert meta["mujoco_end_error_bound_m"] == 5e-6 and meta["pd_torque_bound_rel"] == 1e-3
     decided = {True: 0, False: 0}
     for n in NS:
         entry = summary[n]
@@ -92,7 +92,7 @@ def test_every_trajectory_is_decided(validation):
             if grows:
                 peak = max(entry["peak_torque_Nm"][mm])
                 assert entry["mujoco_pd_end_error_m"][mm] <= meta["mujoco_end_error_bound_m"], (n, mm)
-                assert entry["mujoco_pd_max_torque_Nm"][mm] <= 1e-3 * peak, (n, mm)
+                assert entry["mujoco_pd_max_torque_Nm"][mm] <= meta["pd_torque_bound_rel"] * peak, (n, mm)
                 rate = entry["linearized_growth_rate_1_s"][mm]
                 for engine in ("pinocchio", "mujoco"):
                     assert entry["open_loop_growth_rate_1_s"][engine][mm] == pytest.approx(rate, rel=0.25), (n, mm)
