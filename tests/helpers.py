@@ -473,57 +473,69 @@ class DevToolsChromium:
         self._profile.cleanup()
 
 
-_CORNER_LSPB: dict[str, list] = {}
+_LIBRARY: dict[tuple[str, str], object] = {}
+_ONCE: dict[tuple[str, str, str], object] = {}
 
 
-def corner_lspb_once(*args, solve=None, **kwargs) -> list:
-    """:func:`delta_pin.cycle.timing.lspb.corner_lspb_cycle` once per distinct call in this process (its arguments
-    bound to its signature, so a default given or left out is one call): the corner path's LSPB baseline of the
-    default cycle is ~4 s, and the planner's comparison and the cycles page's sentence both time it (tests sharing
-    it run in one xdist group). Deterministic, so the same segments it would compute again. ``solve``: the
-    function to call (the library's; a test that patches the library's name with this passes the original)."""
+def _library(module, name: str):
+    """The library's own ``module.name`` as first seen in this process: the function to call once a test has
+    patched the name with its once-per-process stand-in."""
+    return _LIBRARY.setdefault((module.__name__, name), getattr(module, name))
+
+
+def _by_value(value: object) -> object:
+    """A call argument as its cache key sees it: arrays and tuples or lists of numbers by their float values (a
+    point given as a tuple or as an array is one point), anything else by its repr."""
+    import numbers
+
+    if isinstance(value, np.ndarray) or (isinstance(value, (tuple, list)) and value
+                                         and all(isinstance(v, numbers.Real) for v in value)):
+        return np.asarray(value, dtype=float).tolist()
+    return value
+
+
+def _once(solve, args: tuple, kwargs: dict, ignore: tuple[str, ...] = ()) -> object:
+    """``solve(*args, **kwargs)`` once per distinct call in this process: the arguments bound to its signature (a
+    default given or left out is one call), ``ignore`` left out of the key. For deterministic library calls that
+    several tests make with the same arguments (tests sharing one run in one xdist group)."""
     import inspect
 
-    from delta_pin.cycle.timing import lspb
-
-    solve = lspb.corner_lspb_cycle if solve is None else solve
     call = inspect.signature(solve).bind(*args, **kwargs)
     call.apply_defaults()
-    key = repr({name: np.asarray(v).tolist() if name in ("pick", "place") else v
-                for name, v in call.arguments.items()})
-    if key not in _CORNER_LSPB:
-        _CORNER_LSPB[key] = solve(*args, **kwargs)
-    return list(_CORNER_LSPB[key])
+    key = (solve.__module__, solve.__qualname__,
+           repr({name: _by_value(v) for name, v in call.arguments.items() if name not in ignore}))
+    if key not in _ONCE:
+        _ONCE[key] = solve(*args, **kwargs)
+    return _ONCE[key]
 
 
-_PLANS: dict[str, object] = {}
-_PLANNER: dict[str, object] = {}
+def corner_lspb_once(*args, **kwargs) -> list:
+    """:func:`delta_pin.cycle.timing.lspb.corner_lspb_cycle` once per distinct call in this process: the corner
+    path's LSPB baseline of the default cycle is ~4 s, and the planner's comparison and the cycles page's sentence
+    both time it. A fresh list of the same segments on each call."""
+    from delta_pin.cycle.timing import lspb
+
+    return list(_once(_library(lspb, "corner_lspb_cycle"), args, kwargs))
 
 
 def plan_cycle_once(*args, **kwargs):
-    """:func:`delta_pin.cycle.planner.plan_cycle` once per distinct cycle in this process: its arguments bound to
-    its signature (a default given or left out is one cycle), the progress callbacks left out of the key (a repeat
-    calls none of them). The planner is deterministic, so a repeat gets the same :class:`Cycle` it would plan
-    again; for tests that plan the same default cycles (the planner's, the cycles page's; one xdist group)."""
-    import inspect
-
+    """:func:`delta_pin.cycle.planner.plan_cycle` once per distinct cycle in this process, the progress callbacks
+    left out of the key (a repeat calls none of them): the same :class:`Cycle` it would plan again, for the tests
+    that plan the same default cycles (the planner's, the cycles page's)."""
     from delta_pin.cycle import planner
 
-    real = _PLANNER.setdefault("plan_cycle", planner.plan_cycle)
-    call = inspect.signature(real).bind(*args, **kwargs)
-    call.apply_defaults()
-    key = repr({name: v for name, v in call.arguments.items() if name not in ("progress", "on_iteration")})
-    if key not in _PLANS:
-        _PLANS[key] = real(*args, **kwargs)
-    return _PLANS[key]
+    return _once(_library(planner, "plan_cycle"), args, kwargs, ignore=("progress", "on_iteration"))
 
 
 def share_plans(monkeypatch) -> None:
     """Within the calling test, every ``plan_cycle`` (the library's, the commands', ``from delta_pin import
-    plan_cycle``) is :func:`plan_cycle_once`."""
+    plan_cycle``) is :func:`plan_cycle_once`, and every ``lspb.corner_lspb_cycle`` :func:`corner_lspb_once`."""
     import delta_pin
     from delta_pin.cycle import planner
+    from delta_pin.cycle.timing import lspb
 
-    _PLANNER.setdefault("plan_cycle", planner.plan_cycle)  # the real one, before it is patched
+    _library(planner, "plan_cycle")  # the real ones, before they are patched
+    _library(lspb, "corner_lspb_cycle")
     monkeypatch.setattr(planner, "plan_cycle", plan_cycle_once)
     monkeypatch.setattr(delta_pin, "plan_cycle", plan_cycle_once)
+    monkeypatch.setattr(lspb, "corner_lspb_cycle", corner_lspb_once)

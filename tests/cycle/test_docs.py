@@ -4,9 +4,8 @@ import importlib.util
 import re
 
 import pytest
-from helpers import REPO_ROOT, corner_lspb_once, doc_page, share_plans
+from helpers import REPO_ROOT, doc_page, share_plans
 
-from delta_pin.cycle.timing import lspb
 from delta_pin.motor import MotorParams
 
 pytestmark = pytest.mark.readme
@@ -60,9 +59,7 @@ def test_the_cycle_block_is_fresh(monkeypatch):
             rows[key] | {"continuous_torque_Nm": MotorParams.example().joint_continuous_torque}
 
     monkeypatch.setattr(script, "run_cycle", some_rows)
-    share_plans(monkeypatch)
-    solve = lspb.corner_lspb_cycle  # the script's call, timed once per process
-    monkeypatch.setattr(lspb, "corner_lspb_cycle", lambda *a, **k: corner_lspb_once(*a, solve=solve, **k))
+    share_plans(monkeypatch)  # its plans and the LSPB sentence's timing, once per process
     assert script.BLOCK.current(text) == script.render(), "run python scripts/docs_cycle.py"
 
 
