@@ -291,27 +291,6 @@ def chromium() -> str:
     return machine_tool(("chromium", "chromium-browser"), "install Debian's chromium: apt-get install -y chromium")
 
 
-def plan_each_cycle_once(monkeypatch) -> list[str]:
-    """Within the calling test, let :func:`delta_pin.cycle.planner.plan_cycle` plan each distinct cycle once: a
-    repeat of the same robot, motor, task, objective and options gets the first call's :class:`Cycle` (the planner
-    is deterministic, so the same object it would plan again), whoever asks (the commands import it from its module
-    at each run). For a test that runs one command several times to read what each prints; the progress callbacks
-    of a repeat are not called. Returns the keys planned, in order (a test can count them)."""
-    import delta_pin.cycle.planner as planner
-
-    plan, cycles, planned = planner.plan_cycle, {}, []
-
-    def once(params, motor, task, *, progress=None, on_iteration=None, **kwargs):
-        key = repr((params, motor, task, sorted(kwargs.items())))
-        if key not in cycles:
-            planned.append(key)
-            cycles[key] = plan(params, motor, task, progress=progress, on_iteration=on_iteration, **kwargs)
-        return cycles[key]
-
-    monkeypatch.setattr(planner, "plan_cycle", once)
-    return planned
-
-
 _PLACE_FDS = "import os, sys; os.dup2(int(sys.argv[1]), 3); os.dup2(int(sys.argv[2]), 4); " \
              "os.close(int(sys.argv[1])); os.close(int(sys.argv[2])); os.execv(sys.argv[3], sys.argv[3:])"
 
@@ -475,6 +454,8 @@ class DevToolsChromium:
 
 _LIBRARY: dict[tuple[str, str], object] = {}
 _ONCE: dict[tuple[str, str, str], object] = {}
+PROGRESS = ("progress", "on_iteration")
+"""The planner's progress callbacks: not part of a cycle's key (a repeat calls none of them)."""
 
 
 def _library(module, name: str):
@@ -494,19 +475,20 @@ def _by_value(value: object) -> object:
     return value
 
 
-def _once(solve, args: tuple, kwargs: dict, ignore: tuple[str, ...] = ()) -> object:
-    """``solve(*args, **kwargs)`` once per distinct call in this process: the arguments bound to its signature (a
-    default given or left out is one call), ``ignore`` left out of the key. For deterministic library calls that
-    several tests make with the same arguments (tests sharing one run in one xdist group)."""
+def _once(solve, args: tuple, kwargs: dict, ignore: tuple[str, ...] = (), cache: dict | None = None) -> object:
+    """``solve(*args, **kwargs)`` once per distinct call in ``cache`` (default: this process's): the arguments bound
+    to its signature (a default given or left out is one call), ``ignore`` left out of the key. For deterministic
+    library calls that several tests, or several runs of one test, make with the same arguments."""
     import inspect
 
+    cache = _ONCE if cache is None else cache
     call = inspect.signature(solve).bind(*args, **kwargs)
     call.apply_defaults()
     key = (solve.__module__, solve.__qualname__,
            repr({name: _by_value(v) for name, v in call.arguments.items() if name not in ignore}))
-    if key not in _ONCE:
-        _ONCE[key] = solve(*args, **kwargs)
-    return _ONCE[key]
+    if key not in cache:
+        cache[key] = solve(*args, **kwargs)
+    return cache[key]
 
 
 def corner_lspb_once(*args, **kwargs) -> list:
@@ -524,7 +506,21 @@ def plan_cycle_once(*args, **kwargs):
     that plan the same default cycles (the planner's, the cycles page's)."""
     from delta_pin.cycle import planner
 
-    return _once(_library(planner, "plan_cycle"), args, kwargs, ignore=("progress", "on_iteration"))
+    return _once(_library(planner, "plan_cycle"), args, kwargs, PROGRESS)
+
+
+def plan_each_cycle_once(monkeypatch) -> dict:
+    """Within the calling test, let :func:`delta_pin.cycle.planner.plan_cycle` plan each distinct cycle once: a
+    repeat of the same robot, motor, task, objective and options gets the first call's :class:`Cycle` (the planner
+    is deterministic, so the same object it would plan again), whoever asks (the commands import it from its module
+    at each run). For a test that runs one command several times to read what each prints; the progress callbacks
+    of a repeat are not called. Returns this test's cache, whose keys are the cycles planned, in order (a test can
+    count them); :func:`plan_cycle_once` keeps one for the whole process instead."""
+    from delta_pin.cycle import planner
+
+    plan, cycles = _library(planner, "plan_cycle"), {}
+    monkeypatch.setattr(planner, "plan_cycle", lambda *args, **kwargs: _once(plan, args, kwargs, PROGRESS, cycles))
+    return cycles
 
 
 def share_plans(monkeypatch) -> None:
