@@ -257,6 +257,16 @@ DOCS = REPO_ROOT / "docs"
 GENERATED_DOCS = ("_build", "tutorials")
 
 
+def setup_commands() -> list[str]:
+    """The README's two set-up commands (the bash blocks of its "Set-up: two commands" section): the main job's
+    install-and-run, then the tests'."""
+    import re
+
+    text = (REPO_ROOT / "README.md").read_text(encoding="utf-8")
+    section = text.split("## Set-up: two commands", 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```bash\n(.+?)\n```", section)
+
+
 def doc_pages() -> list[Path]:
     """The README and every Markdown page of the documentation site (``docs/**/*.md``, generated ones left out)."""
     pages = [p for p in sorted(DOCS.rglob("*.md")) if p.relative_to(DOCS).parts[0] not in GENERATED_DOCS]

@@ -5,7 +5,7 @@ import re
 from pathlib import Path
 
 import pytest
-from helpers import doc_pages
+from helpers import doc_pages, setup_commands
 
 pytestmark = pytest.mark.readme
 
@@ -17,14 +17,8 @@ LABEL = re.compile(r"^\(([\w-]+)\)=$", flags=re.M)
 NUMBER = re.compile(r"(?<![\w.])[−-]?\d+(?:[.,]\d+)*(?:e[−+-]?\d+)?(?![\w.])")
 
 
-def readme_commands() -> list[str]:
-    text = README.read_text(encoding="utf-8")
-    section = text.split("## Set-up: two commands", 1)[1].split("\n## ", 1)[0]
-    return re.findall(r"```bash\n(.+?)\n```", section)
-
-
 def test_two_setup_commands():
-    commands = readme_commands()
+    commands = setup_commands()
     assert len(commands) == 2
     assert "pip install" in commands[0] and "delta-pin validate" in commands[0]
     assert "pytest" in commands[1]
@@ -39,7 +33,7 @@ def test_two_setup_commands():
 
 def test_ci_runs_exactly_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8").splitlines()
-    assert readme_commands()[1] in ci
+    assert setup_commands()[1] in ci
 
 
 def test_every_figure_is_committed_and_small():

@@ -1,7 +1,6 @@
 """``delta-pin validate`` on a subset: outputs, keys, bounds, and numbers that come from the run."""
 
 import json
-import re
 import shlex
 
 import pytest
@@ -27,11 +26,9 @@ def validation(tmp_path_factory):
 
 def main_job_argv(out):
     """The README's main job (its first set-up command's ``delta-pin`` part), writing into ``out``, quiet."""
-    from helpers import REPO_ROOT
+    from helpers import setup_commands
 
-    section = (REPO_ROOT / "README.md").read_text(encoding="utf-8").split("## Set-up: two commands", 1)[1]
-    first = re.findall(r"```bash\n(.+?)\n```", section.split("\n## ", 1)[0])[0]
-    job = shlex.split(first.split("&& delta-pin ", 1)[1])
+    job = shlex.split(setup_commands()[0].split("&& delta-pin ", 1)[1])
     assert job[:3] == ["validate", "--out", "validation"], job
     return [*job[:2], str(out), *job[3:], "--quiet"]
 
