@@ -114,12 +114,12 @@ class DesignProblem:
                 raise InvalidParametersError(f"{name} must be > 0 {unit}, got {value:g}", name, value)
         # The standard cycle runs 305 mm across the axis at mid-height and lifts 25 mm: a cylinder that cannot hold
         # it would leave every design's cycle outside its workspace box, and a study could only answer "none".
-        if self.diameter < ACROSS_M or self.height < 2.0 * LIFT_M:
-            raise InvalidParametersError(
-                f"the Ø {self.diameter:g} × {self.height:g} m cylinder cannot hold the standard cycle (pick and place "
-                f"{ACROSS_M:g} m apart across its axis at mid-height, lifted {LIFT_M:g} m): the diameter must be ≥ "
-                f"{ACROSS_M:g} m and the height ≥ {2.0 * LIFT_M:g} m", "diameter" if self.diameter < ACROSS_M
-                else "height", self.diameter if self.diameter < ACROSS_M else self.height)
+        for name, value, floor in (("diameter", self.diameter, ACROSS_M), ("height", self.height, 2.0 * LIFT_M)):
+            if value < floor:
+                raise InvalidParametersError(
+                    f"the Ø {self.diameter:g} × {self.height:g} m cylinder cannot hold the standard cycle (pick and "
+                    f"place {ACROSS_M:g} m apart across its axis at mid-height, lifted {LIFT_M:g} m): the diameter "
+                    f"must be ≥ {ACROSS_M:g} m and the height ≥ {2.0 * LIFT_M:g} m", name, value)
         if not _number("payload", self.payload) >= 0.0:
             raise InvalidParametersError(f"payload must be ≥ 0 kg, got {self.payload:g}", "payload", self.payload)
         floor = _number("min_dexterity", self.min_dexterity)
